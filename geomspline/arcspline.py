@@ -1,0 +1,281 @@
+"""ArcSpline: a planar G1 chain of straight lines and circular arcs.
+
+Stored in intrinsic form, one row per segment: start point, unit start tangent,
+signed curvature (counter-clockwise > 0, exactly 0 for a line) and arc length.
+Everything else (end points, centres, radii, breaks) is derived.  This is the
+form Kurgla (6.3.1) produces and the planar case (tau = 0) of 6.3.2.
+"""
+
+from functools import cached_property
+
+import numpy as np
+
+from .validation import as_unit_vectors
+
+__all__ = ["ArcSpline"]
+
+
+def _perp(t):
+    """Rotate unit vectors by +90 degrees (the left normal)."""
+    return np.stack([-t[..., 1], t[..., 0]], axis=-1)
+
+
+def _arc_offsets(k, s):
+    """Local coordinates (along T, along N) after arc length ``s`` on curvature ``k``.
+
+    ``sin(ks)/k`` and ``(1 - cos(ks))/k`` written with ``sinc`` so that they are exact
+    for lines (k = 0) and lose no digits for tiny k*s.
+    """
+    ks = k * s
+    along = s * np.sinc(ks / np.pi)
+    half = np.sinc(ks / (2 * np.pi))
+    across = 0.5 * ks * s * half * half
+    return along, across
+
+
+def _rotate(t, angle):
+    c, s = np.cos(angle), np.sin(angle)
+    return t * c[..., None] + _perp(t) * s[..., None]
+
+
+class ArcSpline:
+    """Planar G1 arc spline (lines are segments with curvature 0).
+
+    Parameters
+    ----------
+    start_points : (m, 2) start of each segment.
+    start_tangents : (m, 2) tangent at each start (normalised here).
+    curvatures : (m,) signed curvature, CCW > 0.
+    lengths : (m,) arc length of each segment, > 0.
+    closed : the last segment ends where the first starts.
+    """
+
+    def __init__(self, start_points, start_tangents, curvatures, lengths, *, closed=False):
+        p = np.array(start_points, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 2 or len(p) == 0:
+            raise ValueError(f"start_points: expected shape (m, 2) with m >= 1, got {p.shape}")
+        m = len(p)
+        k = np.array(curvatures, dtype=float).reshape(-1)
+        length = np.array(lengths, dtype=float).reshape(-1)
+        if k.shape != (m,) or length.shape != (m,):
+            raise ValueError(f"curvatures and lengths need shape ({m},), got {k.shape} and {length.shape}")
+        for name, a in (("start_points", p), ("curvatures", k), ("lengths", length)):
+            bad = ~np.isfinite(a.reshape(m, -1)).all(axis=1)
+            if bad.any():
+                raise ValueError(f"{name}: non-finite value at segment {int(np.argmax(bad))}")
+        if (length <= 0).any():
+            raise ValueError(f"lengths: segment {int(np.argmax(length <= 0))} has length <= 0")
+        self.start_points = p
+        self.start_tangents = as_unit_vectors(start_tangents, m, name="start_tangents")
+        self.curvatures = k
+        self.lengths = length
+        self.closed = bool(closed)
+
+    @classmethod
+    def from_intrinsic(cls, start, heading, curvatures, lengths, *, closed=False):
+        """Chain segments G1 from one start point and heading (angle in rad or a vector)."""
+        k = np.array(curvatures, dtype=float).reshape(-1)
+        length = np.array(lengths, dtype=float).reshape(-1)
+        if k.shape != length.shape or len(k) == 0:
+            raise ValueError(f"curvatures and lengths need equal shapes (m,), got {k.shape}, {length.shape}")
+        h = np.asarray(heading, dtype=float)
+        t0 = np.array([np.cos(h), np.sin(h)]) if h.ndim == 0 else h / np.linalg.norm(h)
+        if not np.isfinite(t0).all():
+            raise ValueError(f"heading: not a finite angle or non-zero vector: {heading!r}")
+        turn = np.concatenate([[0.0], np.cumsum(k * length)[:-1]])
+        tangents = _rotate(np.broadcast_to(t0, (len(k), 2)), turn)
+        along, across = _arc_offsets(k, length)
+        steps = tangents * along[:, None] + _perp(tangents) * across[:, None]
+        starts = np.asarray(start, dtype=float) + np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)[:-1]])
+        return cls(starts, tangents, k, length, closed=closed)
+
+    # -- derived arrays ---------------------------------------------------------
+    def __len__(self):
+        return len(self.lengths)
+
+    @cached_property
+    def breaks(self):
+        """(m+1,) arc length at each segment start, and the total at the end."""
+        return np.concatenate([[0.0], np.cumsum(self.lengths)])
+
+    @property
+    def total_length(self):
+        return float(self.breaks[-1])
+
+    @cached_property
+    def end_points(self):
+        along, across = _arc_offsets(self.curvatures, self.lengths)
+        t = self.start_tangents
+        return self.start_points + t * along[:, None] + _perp(t) * across[:, None]
+
+    @cached_property
+    def end_tangents(self):
+        return _rotate(self.start_tangents, self.curvatures * self.lengths)
+
+    @cached_property
+    def radii(self):
+        """(m,) radius 1/|k|, inf for lines."""
+        with np.errstate(divide="ignore"):
+            return 1.0 / np.abs(self.curvatures)
+
+    @cached_property
+    def centers(self):
+        """(m, 2) arc centres, nan for lines."""
+        k = self.curvatures
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = self.start_points + _perp(self.start_tangents) / k[:, None]
+        c[k == 0] = np.nan
+        return c
+
+    @property
+    def sweep_angles(self):
+        """(m,) signed turning angle k*L of each segment."""
+        return self.curvatures * self.lengths
+
+    # -- evaluation -------------------------------------------------------------
+    def _local(self, s):
+        s = np.asarray(s, dtype=float)
+        if not np.isfinite(s).all():
+            raise ValueError("arc length s must be finite")
+        total = self.total_length
+        if self.closed:
+            s = np.mod(s, total)
+        elif ((s < -1e-9 * total) | (s > total * (1 + 1e-9))).any():
+            raise ValueError(f"arc length outside [0, {total}]")
+        i = self.segment_index(s)
+        return i, np.clip(s - self.breaks[i], 0.0, self.lengths[i])
+
+    def segment_index(self, s):
+        """Index of the segment holding arc length ``s`` (clipped to the ends)."""
+        i = np.searchsorted(self.breaks, s, side="right") - 1
+        return np.clip(i, 0, len(self) - 1)
+
+    def evaluate(self, s):
+        """Point(s) at arc length ``s``: shape ``s.shape + (2,)``."""
+        i, u = self._local(s)
+        along, across = _arc_offsets(self.curvatures[i], u)
+        t = self.start_tangents[i]
+        return self.start_points[i] + t * along[..., None] + _perp(t) * across[..., None]
+
+    __call__ = evaluate
+
+    def tangent(self, s):
+        """Unit tangent(s) at arc length ``s``."""
+        i, u = self._local(s)
+        return _rotate(self.start_tangents[i], self.curvatures[i] * u)
+
+    def curvature(self, s):
+        """Signed curvature at arc length ``s`` (that of the segment holding s)."""
+        i, _ = self._local(s)
+        return self.curvatures[i]
+
+    def sample(self, n=None, *, tol=None):
+        """Points on the spline: ``n`` uniform in arc length, or by chord tolerance ``tol``.
+
+        With ``tol`` every segment is split into equal pieces whose sagitta is at most
+        ``tol`` (lines are not split) and all segment ends are included.
+        """
+        if (n is None) == (tol is None):
+            raise ValueError("sample: give exactly one of n or tol")
+        if n is not None:
+            n = int(n)
+            if n < 2:
+                raise ValueError(f"sample: n must be >= 2, got {n}")
+            return self.evaluate(np.linspace(0.0, self.total_length, n))
+        if not tol > 0:
+            raise ValueError(f"sample: tol must be > 0, got {tol}")
+        r = self.radii
+        sweep = np.abs(self.sweep_angles)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.clip(1.0 - tol / r, -1.0, 1.0)
+            max_piece = 2.0 * np.arccos(ratio)  # angle whose sagitta is tol
+            pieces = np.where(self.curvatures == 0, 1, np.ceil(sweep / max_piece))
+        pieces = np.maximum(pieces, 1).astype(int)
+        seg = np.repeat(np.arange(len(self)), pieces)
+        first = np.repeat(np.cumsum(pieces) - pieces, pieces)
+        frac = (np.arange(len(seg)) - first) / pieces[seg]
+        s = np.append(self.breaks[seg] + frac * self.lengths[seg], self.total_length)
+        return self.evaluate(s)
+
+    # -- exact distance ---------------------------------------------------------
+    def closest(self, points):
+        """Exact closest point on the spline: ``(distance, segment index, arc length s)``.
+
+        Vectorised over points and segments; segments far from a point are pruned with
+        bounding disks, so large splines and large point sets stay cheap.
+        """
+        q = np.asarray(points, dtype=float)
+        if q.ndim != 2 or q.shape[1] != 2:
+            raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
+        pi, sj = self._candidate_pairs(q)
+        d, u = self._pair_distance(q[pi], sj)
+        # per point: the candidate of least distance
+        order = np.lexsort((d, pi))
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = pi[order][1:] != pi[order][:-1]
+        best = order[first]
+        return d[best], sj[best], self.breaks[sj[best]] + u[best]
+
+    def distance_to(self, points):
+        """Exact distance from each point (q, 2) to the spline -> (q,)."""
+        return self.closest(points)[0]
+
+    @cached_property
+    def _bounding_disks(self):
+        """Disk (centre, radius) holding each segment: around its mid-arc point."""
+        mid = self.evaluate(self.breaks[:-1] + 0.5 * self.lengths)
+        half = 0.5 * self.lengths  # every point is within half the arc length of the midpoint
+        return mid, half
+
+    def _candidate_pairs(self, q):
+        m = len(self)
+        if m * len(q) <= 4_000_000:
+            return np.repeat(np.arange(len(q)), m), np.tile(np.arange(m), len(q))
+        from scipy.spatial import cKDTree
+
+        mid, half = self._bounding_disks
+        tree = cKDTree(mid)
+        upper, _ = tree.query(q)  # distance to a point on the spline: an upper bound
+        reach = upper + half.max()
+        lists = tree.query_ball_point(q, reach)
+        counts = np.fromiter((len(c) for c in lists), dtype=np.intp, count=len(q))
+        pi = np.repeat(np.arange(len(q)), counts)
+        sj = np.fromiter((j for c in lists for j in c), dtype=np.intp, count=int(counts.sum()))
+        lower = np.linalg.norm(q[pi] - mid[sj], axis=1) - half[sj]
+        keep = lower <= upper[pi]
+        return pi[keep], sj[keep]
+
+    def _pair_distance(self, q, j):
+        """Distance from points q[i] to segment j[i], and the local arc length there."""
+        p = self.start_points[j]
+        t = self.start_tangents[j]
+        k = self.curvatures[j]
+        length = self.lengths[j]
+        dq = q - p
+        u = np.clip((dq * t).sum(axis=1), 0.0, length)  # line case
+        arc = k != 0
+        if arc.any():
+            ka, ta, la = k[arc], t[arc], length[arc]
+            r = 1.0 / np.abs(ka)
+            c = p[arc] + _perp(ta) / ka[:, None]
+            v0 = p[arc] - c
+            vq = q[arc] - c
+            ang = np.arctan2(v0[:, 0] * vq[:, 1] - v0[:, 1] * vq[:, 0], (v0 * vq).sum(axis=1))
+            a = np.mod(np.sign(ka) * ang, 2 * np.pi)  # angle swept from the start
+            sweep = np.abs(ka) * la
+            inside = a <= sweep
+            # outside the sweep: the nearer end point
+            to_start = np.linalg.norm(vq - v0, axis=1)
+            end = _rotate(v0, ka * la)
+            to_end = np.linalg.norm(vq - end, axis=1)
+            ua = np.where(inside, a * r, np.where(to_start <= to_end, 0.0, la))
+            u = u.copy()
+            u[arc] = ua
+        along, across = _arc_offsets(k, u)
+        foot = p + t * along[:, None] + _perp(t) * across[:, None]
+        return np.linalg.norm(q - foot, axis=1), u
+
+    def __repr__(self):
+        lines = int((self.curvatures == 0).sum())
+        return (f"ArcSpline({len(self)} segments: {len(self) - lines} arcs, {lines} lines, "
+                f"length {self.total_length:.6g}{', closed' if self.closed else ''})")

@@ -1,0 +1,201 @@
+"""Biarc spline interpolation of planar points (seed 6.1).
+
+``optimal_tangents`` solves the improved minimum-energy system (6.1.4) for the tangent
+directions; ``biarc_segments`` builds the biarc (6.1.5)-(6.1.7) of each interval with
+the seed's choice of the free parameter theta (C type: theta = alpha, S type:
+theta = (3 alpha - beta) / 2).
+
+Unknowns are written as beta_j, the angle from the chord arriving at P_j to T_j
+(beta_j = dtheta_j - alpha_{j+1} by (6.1.1)).  dU/d(beta_j) = 0 of (6.1.3) gives, with
+l_j the arriving and l_{j+1} the leaving chord and dtheta_j the turn at P_j,
+
+    lam/l_j b_{j-1} + (lam+1)(1/l_j + 1/l_{j+1}) b_j + lam/l_{j+1} b_{j+1}
+        = (lam+1) dtheta_j / l_{j+1} + lam dtheta_{j-1} / l_j,
+
+which is (6.1.4) after the substitution.  Every angle is measured locally, so no angle
+unwrapping is needed and the closed (cyclic) case has the same rows.
+"""
+
+import numpy as np
+from scipy.linalg import solve_banded
+
+from .arcspline import ArcSpline, _perp, _rotate
+from .validation import as_points, as_unit_vector, as_unit_vectors
+
+__all__ = ["optimal_tangents", "biarc_interpolate", "biarc_segments", "chord_angles"]
+
+
+def _signed_angle(a, b):
+    """Signed angle (-pi, pi] from unit vectors a to b, row by row."""
+    return np.arctan2(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], (a * b).sum(axis=-1))
+
+
+def _chords(p, closed):
+    d = np.diff(np.vstack([p, p[:1]]) if closed else p, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    return d / length[:, None], length
+
+
+def _circle_end_angle(l_near, l_far, turn):
+    """Angle between the end chord and the tangent of the circle through three points.
+
+    For chords l_near (at the end) and l_far meeting with turning angle ``turn``, the
+    circle through the three points turns by a on the end chord and turn - a on the
+    other, with sin(a) / sin(turn - a) = l_near / l_far (a second-order end condition).
+    """
+    return np.arctan2(l_near * np.sin(turn), l_far + l_near * np.cos(turn))
+
+
+def _solve_cyclic(lower, diag, upper, rhs):
+    """Cyclic tridiagonal solve (Sherman-Morrison on a banded solve); row i reads
+    lower[i] x[i-1] + diag[i] x[i] + upper[i] x[i+1] = rhs[i], indices mod n."""
+    n = len(diag)
+    gamma = -diag[0]
+    d = diag.copy()
+    d[0] -= gamma
+    d[-1] -= lower[0] * upper[-1] / gamma
+    ab = np.zeros((3, n))
+    ab[0, 1:] = upper[:-1]
+    ab[1] = d
+    ab[2, :-1] = lower[1:]
+    u = np.zeros(n)
+    u[0], u[-1] = gamma, upper[-1]
+    y, z = solve_banded((1, 1), ab, np.column_stack([rhs, u]), check_finite=False).T
+    v_last = lower[0] / gamma
+    return y - z * (y[0] + v_last * y[-1]) / (1.0 + z[0] + v_last * z[-1])
+
+
+def optimal_tangents(points, start_tangent=None, end_tangent=None, *, closed=False, lam=1.5):
+    """Unit tangents (n, 2) at the points by the improved minimum-energy method (6.1.4).
+
+    Open curves without a given end tangent use the tangent of the circle through the
+    first (last) three points; two points without tangents give the chord.  Closed
+    curves solve the cyclic system, so the seam is like any other point.
+    """
+    p = as_points(points, closed=closed)
+    if not (np.isfinite(lam) and lam > 0):
+        raise ValueError(f"lam must be a finite number > 0, got {lam!r}")
+    if closed and (start_tangent is not None or end_tangent is not None):
+        raise ValueError("a closed curve takes no end tangents")
+    u, length = _chords(p, closed)
+    if closed:
+        prev = np.roll(np.arange(len(u)), 1)  # chord arriving at point j
+        turn = _signed_angle(u[prev], u)  # turn at point j
+        lj, lj1 = length[prev], length
+        lower = lam / lj
+        upper = lam / lj1
+        diag = (lam + 1.0) * (1.0 / lj + 1.0 / lj1)
+        rhs = (lam + 1.0) * turn / lj1 + lam * np.roll(turn, 1) / lj
+        beta = _solve_cyclic(lower, diag, upper, rhs)
+        return _rotate(u[prev], beta)
+
+    n = len(u)  # intervals; points 0..n
+    turn = _signed_angle(u[:-1], u[1:])  # turn at interior points 1..n-1
+    # b[0] = angle chord_1 -> T_0 (= -alpha_1), b[n] = beta_n
+    if start_tangent is not None:
+        b0 = _signed_angle(u[0], as_unit_vector(start_tangent, name="start_tangent"))
+    else:
+        b0 = -_circle_end_angle(length[0], length[1], turn[0]) if n > 1 else 0.0
+    if end_tangent is not None:
+        bn = _signed_angle(u[-1], as_unit_vector(end_tangent, name="end_tangent"))
+    else:
+        bn = _circle_end_angle(length[-1], length[-2], turn[-1]) if n > 1 else 0.0
+    beta = np.empty(n + 1)
+    beta[0], beta[n] = b0, bn
+    if n > 1:
+        lj, lj1 = length[:-1], length[1:]
+        lower = lam / lj
+        upper = lam / lj1
+        diag = (lam + 1.0) * (1.0 / lj + 1.0 / lj1)
+        prev_turn = np.concatenate([[0.0], turn[:-1]])  # dtheta_0 := 0 (b_0 is on chord 1)
+        rhs = (lam + 1.0) * turn / lj1 + lam * prev_turn / lj
+        rhs[0] -= lower[0] * b0
+        rhs[-1] -= upper[-1] * bn
+        ab = np.zeros((3, n - 1))
+        ab[0, 1:] = upper[:-1]
+        ab[1] = diag
+        ab[2, :-1] = lower[1:]
+        beta[1:n] = solve_banded((1, 1), ab, rhs, check_finite=False)
+    ref = np.vstack([u[:1], u])  # chord each angle is measured from
+    return _rotate(ref, beta)
+
+
+def chord_angles(points, tangents, *, closed=False):
+    """Signed chord angles of the seed: ``alpha_i`` (T_{i-1} -> chord), ``beta_i``
+    (chord -> T_i) and chord lengths ``l_i``, one entry per interval."""
+    p = as_points(points, closed=closed)
+    t = as_unit_vectors(tangents, len(p))
+    u, length = _chords(p, closed)
+    t_end = np.roll(t, -1, axis=0) if closed else t[1:]
+    t_start = t if closed else t[:-1]
+    return _signed_angle(t_start, u), _signed_angle(u, t_end), length
+
+
+def biarc_segments(p0, t0, p1, t1):
+    """Vectorised biarcs joining p0 (tangent t0) to p1 (tangent t1), (6.1.5)-(6.1.7).
+
+    Returns ``(start_points, start_tangents, curvatures, lengths)`` with two rows per
+    interval (2i, 2i+1), ready for ``ArcSpline``.  The junction is placed by the chord
+    of each arc, c1 = l sin(phi2)/sin((a+b)/2), c2 = -l sin(phi1)/sin((a+b)/2), with phi1,
+    phi2 the chord directions of the arcs; a straight interval gives two lines (k = 0).
+    """
+    p0, p1 = np.atleast_2d(p0).astype(float), np.atleast_2d(p1).astype(float)
+    t0, t1 = np.atleast_2d(t0).astype(float), np.atleast_2d(t1).astype(float)
+    d = p1 - p0
+    length = np.hypot(d[:, 0], d[:, 1])
+    if (length == 0).any():
+        raise ValueError(f"biarc: coincident end points in interval {int(np.argmax(length == 0))}")
+    u = d / length[:, None]
+    alpha = _signed_angle(t0, u)
+    beta = _signed_angle(u, t1)
+    if (np.abs(alpha) >= np.pi).any() or (np.abs(beta) >= np.pi).any():
+        bad = int(np.argmax((np.abs(alpha) >= np.pi) | (np.abs(beta) >= np.pi)))
+        raise ValueError(f"biarc: tangent points straight back along the chord in interval {bad}")
+    c_type = alpha * beta > 0
+    theta = np.where(c_type, alpha, 0.5 * (3.0 * alpha - beta))
+    half_sum = 0.5 * (alpha + beta)
+    phi1 = 0.5 * theta - alpha
+    phi2 = 0.5 * (theta - alpha + beta)
+    s = np.sin(half_sum)
+    straight = s == 0  # only when alpha = beta = 0 (C type excludes zero, S type has phi1 = -phi2)
+    s_safe = np.where(straight, 1.0, s)
+    c1 = np.where(straight, 0.5 * length, length * np.sin(phi2) / s_safe)
+    c2 = np.where(straight, 0.5 * length, -length * np.sin(phi1) / s_safe)
+    # S type: equal chords l / (2 cos((a+b)/4)); avoids 0/0 when a = -b
+    eq = 0.5 * length / np.cos(0.5 * half_sum)
+    c1 = np.where(c_type, c1, eq)
+    c2 = np.where(c_type, c2, eq)
+    turn1, turn2 = theta, alpha + beta - theta
+    len1 = c1 / np.sinc(turn1 / (2 * np.pi))
+    len2 = c2 / np.sinc(turn2 / (2 * np.pi))
+    junction = p0 + _rotate(u, phi1) * c1[:, None]
+    tc = _rotate(t0, theta)
+    n = len(p0)
+    starts = np.empty((2 * n, 2))
+    starts[0::2], starts[1::2] = p0, junction
+    tangents = np.empty((2 * n, 2))
+    tangents[0::2], tangents[1::2] = t0, tc
+    curv = np.empty(2 * n)
+    curv[0::2], curv[1::2] = turn1 / len1, turn2 / len2
+    lengths = np.empty(2 * n)
+    lengths[0::2], lengths[1::2] = len1, len2
+    return starts, tangents, curv, lengths
+
+
+def biarc_interpolate(points, start_tangent=None, end_tangent=None, *, closed=False,
+                      lam=1.5, tangents=None):
+    """Biarc spline through ``points`` (Definition 6.1.1) -> ``ArcSpline``.
+
+    Tangents are the optimal ones of (6.1.4) unless ``tangents`` (n, 2) is given.
+    Segments 2i and 2i+1 join point i to point i+1.
+    """
+    p = as_points(points, closed=closed)
+    if tangents is None:
+        t = optimal_tangents(p, start_tangent, end_tangent, closed=closed, lam=lam)
+    else:
+        if start_tangent is not None or end_tangent is not None:
+            raise ValueError("give either tangents= or start/end tangents, not both")
+        t = as_unit_vectors(tangents, len(p))
+    q = np.vstack([p, p[:1]]) if closed else p
+    tq = np.vstack([t, t[:1]]) if closed else t
+    return ArcSpline(*biarc_segments(q[:-1], tq[:-1], q[1:], tq[1:]), closed=closed)
