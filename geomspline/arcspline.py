@@ -9,6 +9,7 @@ form Kurgla (6.3.1) produces and the planar case (tau = 0) of 6.3.2.
 from functools import cached_property
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .validation import as_unit_vectors
 
@@ -17,7 +18,10 @@ __all__ = ["ArcSpline"]
 
 def _perp(t):
     """Rotate unit vectors by +90 degrees (the left normal)."""
-    return np.stack([-t[..., 1], t[..., 0]], axis=-1)
+    out = np.empty_like(t)
+    out[..., 0] = -t[..., 1]
+    out[..., 1] = t[..., 0]
+    return out
 
 
 def _arc_offsets(k, s):
@@ -34,8 +38,13 @@ def _arc_offsets(k, s):
 
 
 def _rotate(t, angle):
+    """Rotate vectors ``t`` (..., 2) by ``angle`` (...)."""
     c, s = np.cos(angle), np.sin(angle)
-    return t * c[..., None] + _perp(t) * s[..., None]
+    x, y = t[..., 0], t[..., 1]
+    out = np.empty(np.broadcast_shapes(t.shape, np.shape(angle) + (2,)))
+    out[..., 0] = x * c - y * s
+    out[..., 1] = x * s + y * c
+    return out
 
 
 class ArcSpline:
@@ -70,6 +79,14 @@ class ArcSpline:
         self.curvatures = k
         self.lengths = length
         self.closed = bool(closed)
+
+    @classmethod
+    def _trusted(cls, start_points, start_tangents, curvatures, lengths, closed):
+        """Build from arrays already checked and normalised by the caller (hot paths)."""
+        self = cls.__new__(cls)
+        self.start_points, self.start_tangents = start_points, start_tangents
+        self.curvatures, self.lengths, self.closed = curvatures, lengths, bool(closed)
+        return self
 
     @classmethod
     def from_intrinsic(cls, start, heading, curvatures, lengths, *, closed=False):
@@ -207,10 +224,17 @@ class ArcSpline:
         q = np.asarray(points, dtype=float)
         if q.ndim != 2 or q.shape[1] != 2:
             raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
+        m = len(self)
+        if m * len(q) <= 200_000:  # small: all pairs
+            sj = np.tile(np.arange(m), len(q))
+            d, u = self._pair_distance(np.repeat(q, m, axis=0), sj)
+            d, u = d.reshape(len(q), m), u.reshape(len(q), m)
+            j = np.argmin(d, axis=1)
+            rows = np.arange(len(q))
+            return d[rows, j], j, self.breaks[j] + u[rows, j]
         pi, sj = self._candidate_pairs(q)
         d, u = self._pair_distance(q[pi], sj)
-        # per point: the candidate of least distance
-        order = np.lexsort((d, pi))
+        order = np.lexsort((d, pi))  # per point, the candidate of least distance first
         first = np.ones(len(order), dtype=bool)
         first[1:] = pi[order][1:] != pi[order][:-1]
         best = order[first]
@@ -228,11 +252,7 @@ class ArcSpline:
         return mid, half
 
     def _candidate_pairs(self, q):
-        m = len(self)
-        if m * len(q) <= 4_000_000:
-            return np.repeat(np.arange(len(q)), m), np.tile(np.arange(m), len(q))
-        from scipy.spatial import cKDTree
-
+        """(point, segment) pairs that can hold the closest point, by bounding disks."""
         mid, half = self._bounding_disks
         tree = cKDTree(mid)
         upper, _ = tree.query(q)  # distance to a point on the spline: an upper bound

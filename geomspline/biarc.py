@@ -24,10 +24,13 @@ from .validation import as_points, as_unit_vector, as_unit_vectors
 
 __all__ = ["optimal_tangents", "biarc_interpolate", "biarc_segments", "chord_angles"]
 
+_STRAIGHT = 1e-10  # chord angle (rad) below which a side counts as straight: sagitta < 2e-11 l
+
 
 def _signed_angle(a, b):
     """Signed angle (-pi, pi] from unit vectors a to b, row by row."""
-    return np.arctan2(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], (a * b).sum(axis=-1))
+    ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
+    return np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
 
 
 def _chords(p, closed):
@@ -72,7 +75,11 @@ def optimal_tangents(points, start_tangent=None, end_tangent=None, *, closed=Fal
     first (last) three points; two points without tangents give the chord.  Closed
     curves solve the cyclic system, so the seam is like any other point.
     """
-    p = as_points(points, closed=closed)
+    return _tangents(as_points(points, closed=closed), start_tangent, end_tangent, closed, lam)
+
+
+def _tangents(p, start_tangent, end_tangent, closed, lam):
+    """``optimal_tangents`` on points already checked by ``as_points``."""
     if not (np.isfinite(lam) and lam > 0):
         raise ValueError(f"lam must be a finite number > 0, got {lam!r}")
     if closed and (start_tangent is not None or end_tangent is not None):
@@ -148,6 +155,9 @@ def biarc_segments(p0, t0, p1, t1):
     u = d / length[:, None]
     alpha = _signed_angle(t0, u)
     beta = _signed_angle(u, t1)
+    # rounding-level chord angles (collinear runs) are exact lines, never 1e12 radii
+    alpha[np.abs(alpha) < _STRAIGHT] = 0.0
+    beta[np.abs(beta) < _STRAIGHT] = 0.0
     if (np.abs(alpha) >= np.pi).any() or (np.abs(beta) >= np.pi).any():
         bad = int(np.argmax((np.abs(alpha) >= np.pi) | (np.abs(beta) >= np.pi)))
         raise ValueError(f"biarc: tangent points straight back along the chord in interval {bad}")
@@ -191,11 +201,11 @@ def biarc_interpolate(points, start_tangent=None, end_tangent=None, *, closed=Fa
     """
     p = as_points(points, closed=closed)
     if tangents is None:
-        t = optimal_tangents(p, start_tangent, end_tangent, closed=closed, lam=lam)
+        t = _tangents(p, start_tangent, end_tangent, closed, lam)
     else:
         if start_tangent is not None or end_tangent is not None:
             raise ValueError("give either tangents= or start/end tangents, not both")
         t = as_unit_vectors(tangents, len(p))
     q = np.vstack([p, p[:1]]) if closed else p
     tq = np.vstack([t, t[:1]]) if closed else t
-    return ArcSpline(*biarc_segments(q[:-1], tq[:-1], q[1:], tq[1:]), closed=closed)
+    return ArcSpline._trusted(*biarc_segments(q[:-1], tq[:-1], q[1:], tq[1:]), closed)
