@@ -1,0 +1,105 @@
+"""GeomSpline commands: each builds one feature from the selection and opens its task panel."""
+
+import FreeCAD
+import FreeCADGui
+
+from . import features, icon_path, sources
+
+__all__ = ["COMMANDS", "register"]
+
+
+def _point_links():
+    """Selected objects (whole) or their selected vertices, as link-sub pairs."""
+    links = []
+    for sel in FreeCADGui.Selection.getSelectionEx():
+        vertices = [s for s in sel.SubElementNames if s.startswith("Vertex")]
+        links.append((sel.Object, tuple(vertices) if vertices else ("",)))
+    if not links:
+        raise ValueError("select a sketch, Draft wire, points object or vertices first")
+    return links
+
+
+def _selected_edges():
+    edges = [(sel.Object, s) for sel in FreeCADGui.Selection.getSelectionEx()
+             for s in sel.SubElementNames if s.startswith("Edge")]
+    if len(edges) != 2:
+        raise ValueError(f"select exactly two edges (got {len(edges)})")
+    return edges
+
+
+def _double_helix():
+    first, second = _selected_edges()
+    ends = [(a, b) for a in ("End", "Start") for b in ("Start", "End")]
+
+    def gap(pair):
+        p, _ = sources.edge_end(*first, pair[0])
+        q, _ = sources.edge_end(*second, pair[1])
+        return float(((p - q) ** 2).sum())
+    a, b = min(ends, key=gap)     # join the two nearest ends
+    return features.make_double_helix(first, second, first_end=a, second_end=b)
+
+
+def _curvature_plot():
+    sel = FreeCADGui.Selection.getSelection()
+    if len(sel) != 1 or not getattr(getattr(sel[0], "Shape", None), "Edges", None):
+        raise ValueError("select one curve (an object with edges) first")
+    return features.make_curvature_plot(sel[0])
+
+
+class _Command:
+    def __init__(self, name, menu, tooltip, create):
+        self.name, self.menu, self.tooltip, self.create = name, menu, tooltip, create
+
+    def GetResources(self):
+        return {"Pixmap": icon_path(self.name), "MenuText": self.menu, "ToolTip": self.tooltip}
+
+    def IsActive(self):
+        return FreeCAD.ActiveDocument is not None
+
+    def Activated(self):
+        doc = FreeCAD.ActiveDocument
+        doc.openTransaction(self.menu)
+        try:
+            obj = self.create()
+        except ValueError as exc:
+            doc.abortTransaction()
+            FreeCAD.Console.PrintError(f"GeomSpline {self.menu}: {exc}\n")
+            return
+        doc.recompute()
+        doc.commitTransaction()
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.ActiveDocument.setEdit(obj.Name, 0)
+
+
+COMMANDS = [
+    _Command("BiarcSpline", "Biarc spline",
+             "G1 spline of exact arcs through the vertices of the selected sketch, Draft wire, "
+             "points object or vertices", lambda: features.make_biarc_spline(_point_links())),
+    _Command("FairedSpline", "Faired spline",
+             "Move the selected points by at most a tolerance to remove wiggles, then fit a biarc spline",
+             lambda: features.make_faired_spline(_point_links())),
+    _Command("ArcApproximation", "Arc approximation",
+             "Fewest lines and arcs (G2/G3-ready) within a tolerance of the selected points",
+             lambda: features.make_arc_approximation(_point_links())),
+    _Command("HelixSpline", "Helix spline",
+             "3D spline of helix segments from curvature and torsion expressions in arc length s",
+             features.make_helix_spline),
+    _Command("DoubleHelix", "Double helix",
+             "Smooth (G1) double-helix bridge between the nearest ends of two selected edges",
+             _double_helix),
+    _Command("ScatteredSurface", "Scattered surface",
+             "B-spline surface z = F(x, y) through a selected points object or vertices "
+             "(thin-plate spline or Shepard)", lambda: features.make_scattered_surface(_point_links())),
+    _Command("CurvaturePlot", "Curvature plot",
+             "Curvature comb of the selected curve, to judge its fairness", _curvature_plot),
+]
+
+
+def register():
+    """Add every command to FreeCADGui; returns their names for toolbar and menu."""
+    names = []
+    for command in COMMANDS:
+        name = "GeomSpline_" + command.name
+        FreeCADGui.addCommand(name, command)
+        names.append(name)
+    return names

@@ -1,0 +1,114 @@
+"""geomspline data types -> FreeCAD Part shapes (FreeCAD's own OCC, no OCP).
+
+Arc splines become exact lines and circles, helix splines cylindrical helices
+(a 2D line on a ``Part.Cylinder``, or an exact circle / line when torsion /
+curvature vanish), gridded surfaces an interpolating ``Part.BSplineSurface``.
+"""
+
+import math
+
+import FreeCAD
+import numpy as np
+import Part
+
+from .sources import from_plane
+
+__all__ = ["arc_spline_wire", "helix_spline_wire", "grid_face", "curvature_comb"]
+
+V = FreeCAD.Vector
+
+
+def _vec(a):
+    return V(float(a[0]), float(a[1]), float(a[2]))
+
+
+def _arc(centre, normal, radius, start, sweep):
+    """Edge of the circle (centre, normal, radius) from ``start`` turning ``sweep`` > 0."""
+    circle = Part.Circle(centre, normal, radius)
+    u0 = circle.parameter(start)
+    return Part.ArcOfCircle(circle, u0, u0 + sweep).toShape()
+
+
+def arc_spline_wire(spline, placement):
+    """Wire of exact lines and arcs for an ``ArcSpline`` drawn in ``placement``'s XY."""
+    normal = placement.Rotation.multVec(V(0, 0, 1))
+    edges = []
+    for i in range(len(spline)):
+        k, length = float(spline.curvatures[i]), float(spline.lengths[i])
+        p0 = from_plane(spline.start_points[i], placement)
+        if abs(k) * length < 1e-12:
+            edges.append(Part.LineSegment(p0, from_plane(spline.end_points[i], placement)).toShape())
+        else:
+            centre = from_plane(spline.centers[i], placement)
+            edges.append(_arc(centre, normal if k > 0 else -normal, 1.0 / abs(k), p0, abs(k) * length))
+    return Part.Wire(edges)
+
+
+def _helix_edge(p0, frame, k, tau, length):
+    t, n, b = (np.asarray(r, dtype=float) for r in frame)
+    if k * length < 1e-12:
+        return Part.LineSegment(_vec(p0), _vec(p0 + length * t)).toShape()
+    if abs(tau) * length < 1e-12:
+        return _arc(_vec(p0 + n / k), _vec(b), 1.0 / k, _vec(p0), k * length)
+    w = math.hypot(k, tau)
+    axis = (tau * t + k * b) / w            # the Darboux vector: the helix axis
+    radius = k / w**2
+    cylinder = Part.Cylinder()
+    cylinder.Radius = radius
+    cylinder.Axis = _vec(axis)
+    cylinder.Center = _vec(p0 + radius * n)
+    u0, v0 = cylinder.parameter(_vec(p0))
+    line = Part.Geom2d.Line2dSegment(FreeCAD.Base.Vector2d(u0, v0),
+                                     FreeCAD.Base.Vector2d(u0 + w * length, v0 + tau / w * length))
+    return line.toShape(cylinder)
+
+
+def helix_spline_wire(helix):
+    """Wire of one helix (or arc / line) edge per ``HelixSpline`` segment."""
+    edges = [_helix_edge(helix.start_points[i], helix.frames[i], float(helix.curvatures[i]),
+                         float(helix.torsions[i]), float(helix.lengths[i]))
+             for i in range(len(helix.lengths))]
+    return Part.Wire(edges)
+
+
+def grid_face(x, y, z):
+    """B-spline face interpolating heights ``z[i, j]`` at (x[i], y[j]) (uniform grids)."""
+    surface = Part.BSplineSurface()
+    surface.interpolate(np.asarray(z, dtype=float).tolist(), float(x[0]), float(x[1] - x[0]),
+                        float(y[0]), float(y[1] - y[0]))
+    return Part.Face(surface)
+
+
+def _comb_samples(edge, samples):
+    """Points and curvature vectors (towards the centre, length k) along an edge."""
+    out = []
+    for u in np.linspace(edge.FirstParameter, edge.LastParameter, samples + 1):
+        p = edge.valueAt(float(u))
+        try:
+            k = edge.curvatureAt(float(u))
+            normal = edge.normalAt(float(u)) if k > 1e-12 else V()
+        except Part.OCCError:             # lines have no normal
+            k, normal = 0.0, V()
+        out.append((p, normal * k))
+    return out
+
+
+def curvature_comb(shape, samples, scale=0.0):
+    """Compound of comb teeth (outward, length k*scale) and the envelope of their tips.
+
+    ``scale`` <= 0 picks one that makes the longest tooth a fifth of the shape's
+    bounding-box diagonal.  Returns (compound, largest curvature).
+    """
+    combs = [_comb_samples(e, samples) for e in shape.Edges]
+    if not combs:
+        raise ValueError("the source has no edges")
+    k_max = max(kv.Length for comb in combs for _, kv in comb)
+    if scale <= 0:
+        scale = 0.2 * shape.BoundBox.DiagonalLength / k_max if k_max > 0 else 1.0
+    shapes = []
+    for comb in combs:
+        tips = [p - kv * scale for p, kv in comb]
+        shapes += [Part.LineSegment(p, tip).toShape()
+                   for (p, kv), tip in zip(comb, tips) if kv.Length * scale > 1e-9]
+        shapes.append(Part.makePolygon(tips))
+    return Part.makeCompound(shapes), k_max
