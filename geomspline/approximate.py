@@ -1,0 +1,323 @@
+"""Fewest-arcs G1 arc spline within a tolerance of a polyline (beyond the seed).
+
+``approximate_arcs`` joins a subset of the data points by biarcs that use the point
+tangents, so the chain is G1 by construction.  The breakpoints are chosen globally:
+for every start point a galloping search finds the farthest end point whose biarc
+keeps the points within ``tol``, and a minimum-jump shortest path over those reaches
+gives the fewest biarcs (every start is tried on a closed curve).  Each biarc on the
+path is then certified exactly; a failure shortens that reach and the path is redone.
+
+Certificate: for every biarc the two-sided (Hausdorff) distance to the polyline
+between its end points is bounded from above exactly, not on samples.
+
+* polyline -> spline: each edge is split by the normal line at the junction, each
+  part is measured against one arc.  Along a line the distance to an arc is smooth
+  except on the arc's medial axis, so its maximum is at the part ends, the foot of
+  the perpendicular from the centre or the crossing of the end points' bisector.
+* spline -> polyline: the arc lengths of the closest points of the data points split
+  the biarc into pieces, one per edge; along an arc the distance to a segment is C1,
+  so its maximum is at the piece ends or where the arc is parallel to the edge or
+  normal to the line through an edge end.
+
+The bound is stored on the result as ``spline.max_deviation`` (a float, <= tol).
+"""
+
+import numpy as np
+
+from .arcspline import ArcSpline, _arc_offsets, _perp, _rotate
+from .biarc import _tangents, biarc_segments
+from .validation import as_points, as_unit_vectors, positive
+
+__all__ = ["approximate_arcs"]
+
+_MAX_CHORD_ANGLE = 0.75 * np.pi  # biarcs with a larger tangent-chord angle are not tried
+
+
+def _dot(a, b):
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+
+
+def _norm(a):
+    return np.hypot(a[..., 0], a[..., 1])
+
+
+def _arc_point(a, t, k, s):
+    """Point at arc length ``s`` on the arc (start a, tangent t, curvature k)."""
+    along, across = _arc_offsets(k, s)
+    return a + t * along[..., None] + _perp(t) * across[..., None]
+
+
+def _point_arc(x, a, t, k, length, b):
+    """Exact distance from points x to arcs ending at b, and the closest arc length."""
+    d = x - a
+    u, v = _dot(d, t), _dot(d, _perp(t))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s = np.where(k != 0, np.arctan2(k * u, 1 - k * v) / k, u)
+        s = np.where((s < 0) & (k != 0), s + 2 * np.pi / np.abs(k), s)
+    inside = (s >= 0) & (s <= length)
+    g = k * (u * u + v * v) - 2 * v  # (|x - c|^2 - r^2) k, exact for lines
+    radial = np.abs(g) / (np.sqrt(np.maximum(1 + k * g, 0)) + 1)
+    da, db = _norm(d), _norm(x - b)
+    dist = np.where(inside, radial, np.minimum(da, db))
+    return dist, np.where(inside, s, np.where(da <= db, 0.0, length))
+
+
+def _segment_to_arc(p, q, lo, hi, a, t, k, length, b):
+    """Exact max over x in p + [lo, hi] (q - p) of the distance from x to the arc."""
+    d = q - p
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        foot = (_dot(a - p, d) + _dot(_perp(t), d) / k) / _dot(d, d)
+        e = b - a
+        bisector = _dot(0.5 * (a + b) - p, e) / _dot(d, e)
+    c = np.stack([lo, hi, foot, bisector], axis=-1)
+    c = np.clip(np.where(np.isfinite(c), c, lo[..., None]), lo[..., None], hi[..., None])
+    x = p[..., None, :] + c[..., None] * d[..., None, :]
+    ex = lambda z: z[..., None, :]  # noqa: E731  broadcast a row over the candidates
+    return _point_arc(x, ex(a), ex(t), k[..., None], length[..., None], ex(b))[0].max(axis=-1)
+
+
+def _arc_to_segment(a, t, k, lo, hi, p, q):
+    """Exact max over the arc lengths [lo, hi] of the arc of the distance to segment pq."""
+    n = _perp(t)
+    d = q - p
+    nd = _perp(d)
+    angles = [np.arctan2(-_dot(t, nd), _dot(n, nd))]  # arc tangent parallel to pq
+    for w in (p, q):  # arc normal through an end of pq
+        dw = w - a
+        angles.append(np.arctan2(k * _dot(dw, t), 1 - k * _dot(dw, n)))
+    phi = np.stack(angles, axis=-1)
+    phi = np.concatenate([phi, phi + np.pi], axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        period = 2 * np.pi / np.abs(k)
+        s = np.mod(phi / k[..., None], period[..., None])
+    s = np.concatenate([lo[..., None], hi[..., None], s], axis=-1)
+    s = np.clip(np.where(np.isfinite(s), s, lo[..., None]), lo[..., None], hi[..., None])
+    ex = lambda z: z[..., None, :]  # noqa: E731
+    y = _arc_point(ex(a), ex(t), k[..., None], s)
+    w = y - ex(p)
+    tau = np.clip(_dot(w, ex(d)) / _dot(d, d)[..., None], 0.0, 1.0)
+    return _norm(w - tau[..., None] * ex(d)).max(axis=-1)
+
+
+class _Problem:
+    """Points, tangents and limits; candidate biarcs between point indices i < j."""
+
+    def __init__(self, p, t, tol, closed, min_radius, max_radius, min_length):
+        self.n = len(p)
+        self.closed = closed
+        reps = 2 if closed else 1
+        self.p = np.tile(p, (reps, 1))  # index j >= n wraps round a closed curve
+        self.t = np.tile(t, (reps, 1))
+        self.tol = tol
+        self.kmax = np.inf if not min_radius else 1.0 / min_radius
+        self.kmin = 0.0 if max_radius is None else 1.0 / max_radius
+        self.min_length = min_length or 0.0
+        self.tiny = 1e-12 * float(np.ptp(p, axis=0).max())
+
+    def biarcs(self, i, j):
+        """Arcs of the biarcs i -> j as (a, t, k, L, b), each with a leading (c, 2) shape,
+        and a mask of the pairs whose biarc exists and meets the limits."""
+        p, t = self.p, self.t
+        chord = p[j] - p[i]
+        length = _norm(chord)
+        ok = length > self.tiny
+        u = chord / np.where(ok, length, 1.0)[:, None]
+        for a, b in ((t[i], u), (u, t[j])):
+            ok &= np.abs(np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], _dot(a, b))) <= _MAX_CHORD_ANGLE
+        # pairs that cannot be built get a stand-in line (and stay masked)
+        east = np.broadcast_to([1.0, 0.0], chord.shape)
+        t0, t1 = np.where(ok[:, None], t[i], east), np.where(ok[:, None], t[j], east)
+        end = np.where(ok[:, None], p[j], p[i] + east)
+        a, ta, k, L = (x.reshape((len(i), 2) + x.shape[1:]) for x in biarc_segments(p[i], t0, end, t1))
+        b = np.stack([a[:, 1], end], axis=1)
+        real = L > self.tiny
+        ak = np.abs(k)
+        fits = (ak <= self.kmax) & ((ak >= self.kmin) | (k == 0)) & (L >= self.min_length)
+        ok &= (fits | ~real).all(axis=1) & np.isfinite(k).all(axis=1)
+        return (a, ta, k, L, b), ok
+
+    def points_ok(self, i, j):
+        """Pairs whose biarc meets the limits and passes within tol of the points between."""
+        arcs, ok = self.biarcs(i, j)
+        cnt = np.where(ok, j - i - 1, 0)
+        if cnt.sum() == 0:
+            return ok
+        rows = np.repeat(np.arange(len(i)), cnt)
+        first = np.cumsum(cnt) - cnt
+        idx = i[rows] + 1 + np.arange(len(rows)) - first[rows]
+        x = self.p[idx]
+        dist = np.minimum(*(_point_arc(x, *(z[rows, h] for z in arcs))[0] for h in (0, 1)))
+        worst = np.zeros(len(i))
+        has = cnt > 0
+        worst[has] = np.maximum.reduceat(dist, first[has])
+        return ok & (worst <= self.tol)
+
+    def deviation(self, i, j):
+        """Certified two-sided distance between each biarc i -> j and its polyline."""
+        arcs, ok = self.biarcs(i, j)
+        a, ta, k, L, b = arcs
+        cnt = j - i  # edges
+        rows = np.repeat(np.arange(len(i)), cnt)
+        first = np.cumsum(cnt) - cnt
+        e = i[rows] + np.arange(len(rows)) - first[rows]
+        p, q = self.p[e], self.p[e + 1]
+        arc = [tuple(z[rows, h] for z in arcs) for h in (0, 1)]
+        # closest arc lengths of the edge ends; the biarc ends are exact
+        (d1, s1), (d2, s2) = (_point_arc(q, *arc[h]) for h in (0, 1))
+        l1 = L[rows, 0]
+        sq = np.where(d1 <= d2, s1, l1 + s2)
+        last = first + cnt - 1
+        sq[last] = (L[:, 0] + L[:, 1])
+        sp = np.roll(sq, 1)
+        sp[first] = 0.0
+        lo, hi = np.minimum(sp, sq), np.maximum(sp, sq)
+        worst = np.zeros(len(rows))
+        # spline -> polyline: the piece [lo, hi] of the biarc against edge e
+        for h, (s0, s1_) in enumerate(((lo, np.minimum(hi, l1)), (np.maximum(lo, l1) - l1, hi - l1))):
+            use = s0 <= s1_
+            if use.any():
+                ah, th, kh = (z[use] for z in arc[h][:3])
+                worst[use] = np.maximum(worst[use], _arc_to_segment(ah, th, kh, s0[use], s1_[use], p[use], q[use]))
+        # polyline -> spline: each edge against arc 1 before the junction normal, arc 2 after
+        junction, tj = a[rows, 1], ta[rows, 1]
+        hp, hq = _dot(p - junction, tj), _dot(q - junction, tj)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cut = hp / (hp - hq)
+        cut = np.clip(np.where(np.isfinite(cut), cut, 0.5), 0.0, 1.0)
+        parts = (((hp <= 0) | (hq <= 0), np.where(hp <= 0, 0.0, cut), np.where(hq <= 0, 1.0, cut)),
+                 ((hp >= 0) | (hq >= 0), np.where(hp >= 0, 0.0, cut), np.where(hq >= 0, 1.0, cut)))
+        for h, (use, t0, t1) in enumerate(parts):
+            if use.any():
+                worst[use] = np.maximum(worst[use], _segment_to_arc(p[use], q[use], t0[use], t1[use],
+                                                                    *(z[use] for z in arc[h])))
+        dev = np.maximum.reduceat(worst, first)
+        return np.where(ok, dev, np.inf)
+
+    def reaches(self):
+        """For each start i < n, the farthest j whose biarc passes the point check.
+
+        Feasibility is close to monotone in j and the reach moves by about one point
+        per start, so starts are swept in order from the previous reach (a guess, then
+        galloping and bisection), in many chunks at once.
+        """
+        n = self.n
+        top = (lambda i: i + n - 1) if self.closed else (lambda i: np.full_like(i, n - 1))
+        bounds = np.linspace(0, n, max(1, n // 24) + 1).astype(int)
+        i, last = bounds[:-1].copy(), bounds[1:]
+        reach = np.empty(n, dtype=int)
+        good, bad = i.copy(), top(i) + 1
+        j = np.minimum(i + 1, bad - 1)
+        mode = np.zeros(len(i), dtype=int)  # 0 galloping up, 1 galloping down, 2 bisecting
+        step = np.ones(len(i), dtype=int)
+        live = np.flatnonzero(bad - good > 1)
+        done = np.flatnonzero(bad - good <= 1)
+        while True:
+            for r in done:  # record, then move the chunk to its next start
+                reach[i[r]] = good[r]
+                i[r] += 1
+                if i[r] < last[r]:
+                    good[r], bad[r] = i[r], top(i[r:r + 1])[0] + 1
+                    j[r] = min(max(reach[i[r] - 1], i[r] + 1), bad[r] - 1)
+                    mode[r], step[r] = 3, 1
+            live = np.flatnonzero((i < last) & (bad - good > 1))
+            if len(live) == 0:
+                return reach
+            r = live
+            ok = self.points_ok(i[r], j[r])
+            good[r] = np.where(ok, j[r], good[r])
+            bad[r] = np.where(ok, bad[r], j[r])
+            m = mode[r]
+            m = np.where(m == 3, np.where(ok, 0, 1), np.where((m == 0) & ~ok | (m == 1) & ok, 2, m))
+            step[r] = np.where(mode[r] == 3, 1, 2 * step[r])
+            mode[r] = m
+            j[r] = np.where(m == 0, np.minimum(good[r] + step[r], bad[r] - 1),
+                            np.where(m == 1, np.maximum(bad[r] - step[r], good[r] + 1), (good[r] + bad[r]) // 2))
+            done = r[bad[r] - good[r] <= 1]
+
+
+def _fewest_jumps(reach, start, target):
+    """Breakpoints of the fewest jumps start -> target where i may jump to any j <= reach[i]
+    (greedy on the farthest next reach: optimal for this jump game), or None if stuck."""
+    path = [start]
+    b = start
+    while b < target:
+        r = reach[b]
+        if r >= target:
+            b = target
+        elif r <= b:
+            return None
+        else:
+            b = b + 1 + int(np.argmax(reach[b + 1:r + 1]))
+        path.append(b)
+    return path
+
+
+def _best_path(reach, n, closed):
+    """Fewest-jump breakpoints (absolute indices) for the open or closed problem."""
+    if not closed:
+        return _fewest_jumps(reach, 0, n - 1)
+    ext = np.concatenate([reach, reach + n])
+    best = None
+    for s in range(n):
+        path = _fewest_jumps(ext, s, s + n)
+        if path is not None and (best is None or len(path) < len(best)):
+            best = path
+    return best
+
+
+def _merge(a, t, k, L, tiny):
+    """Drop zero-length segments and merge neighbours on the same line or circle."""
+    keep = L > tiny
+    a, t, k, L = a[keep], t[keep], k[keep], L[keep]
+    out = [0]
+    for s in range(1, len(k)):
+        r = out[-1]
+        if abs(k[s] - k[r]) * (L[r] + L[s]) ** 2 <= tiny:
+            L[r] += L[s]
+        else:
+            out.append(s)
+    return a[out], t[out], k[out], L[out]
+
+
+def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=None,
+                     max_radius=None, min_length=None):
+    """G1 chain of lines and arcs within ``tol`` of the polyline, with few segments.
+
+    The chain joins a subset of the points by biarcs that use the points' tangents
+    (the optimal tangents of (6.1.4) unless ``tangents`` (n, 2) is given).  The
+    two-sided distance between chain and polyline is certified <= ``tol`` exactly and
+    returned as ``spline.max_deviation``.  ``min_radius`` / ``max_radius`` bound the
+    radius of every arc (lines, radius inf, are always allowed); ``min_length`` bounds
+    every segment's length.  ``ValueError`` if no such chain through the points exists.
+    """
+    p = as_points(points, closed=closed)
+    tol = positive(tol, "tol")
+    for name, v in (("min_radius", min_radius), ("min_length", min_length)):
+        if v is not None and not (np.isfinite(v) and v >= 0):
+            raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+    if max_radius is not None and not max_radius > 0:
+        raise ValueError(f"max_radius must be > 0, got {max_radius!r}")
+    if min_radius and max_radius is not None and min_radius > max_radius:
+        raise ValueError(f"min_radius {min_radius} exceeds max_radius {max_radius}")
+    t = _tangents(p, None, None, closed, 1.5) if tangents is None else as_unit_vectors(tangents, len(p))
+    prob = _Problem(p, t, tol, closed, min_radius, max_radius, min_length)
+    n = len(p)
+    reach = prob.reaches()
+    while True:
+        path = _best_path(reach, n, closed)
+        if path is None:
+            stuck = int(np.argmin(reach - np.arange(n)))
+            raise ValueError(f"no G1 arc spline through the points meets tol={tol} and the limits: "
+                             f"no biarc leaves point {stuck}; raise tol, relax the limits or "
+                             f"sample the curve more densely")
+        i, j = np.array(path[:-1]), np.array(path[1:])
+        dev = prob.deviation(i, j)
+        bad = dev > tol
+        if not bad.any():
+            break
+        reach[i[bad] % n] = j[bad] - 1 - (i[bad] - i[bad] % n)
+    arcs, _ = prob.biarcs(i, j)
+    a, ta, k, L = (z.reshape((-1,) + z.shape[2:]) for z in arcs[:4])
+    spline = ArcSpline(*_merge(a, ta, k, L, prob.tiny), closed=closed)
+    spline.max_deviation = float(dev.max())
+    return spline
