@@ -1,0 +1,391 @@
+"""Inflections of planar polylines: counting, and removal within a tolerance (seed 6.2.1).
+
+The seed describes 6.2.1 without specifying it; this module makes it concrete:
+
+1. *Split* (peak and valley points): starting from the end points (a closed curve: two
+   far-apart points of its convex hull) and the fixed points, every piece is split at its
+   point farthest from the piece's chord, recursively, until every point lies within
+   ``tol`` of its piece's chord.  The split points ("anchors") are never moved.
+2. *Types*: the sign of the turn of the anchor polygon at each anchor (peak < 0, valley
+   > 0).  A piece between equal types is rebuilt convex, a piece between a peak and a
+   valley with one inflection; open ends take the type of their neighbour.
+3. *Junctions*: at each anchor the quasi-tangent is the tangent of the circle through the
+   anchor and its two neighbour anchors; each rebuilt piece leaves and enters its anchors
+   between its chord and that tangent, so the turn at the anchor keeps the anchor's sign.
+4. *Rebuild*: a piece whose polyline already has its target sign pattern is kept as it is.
+   Otherwise its points move along the chord normal onto the least-squares cubic
+   ``y = x (x - L) (c0 + c1 x)`` (in the chord frame), whose second derivative is linear,
+   hence has at most one sign change: two linear constraints make it convex or give it one
+   inflection of the right kind.  The chord itself (c = 0) satisfies every constraint, so
+   shrinking c towards 0 enforces the tolerance and the junction slopes.
+
+Hard guarantees do not rest on the construction: a final pass puts back, exactly, every
+point that would leave the ``tol``-disc of its original, and then every point next to a
+changed turn sign until the inflection count is no higher than the input's.
+"""
+
+import numpy as np
+
+from .arcspline import _perp
+from .validation import as_points, positive
+
+__all__ = ["count_inflections", "remove_inflections"]
+
+_ZERO_TURN = 1e-12  # |sin(turn)| at or below which a corner counts as straight
+
+
+def _cross(a, b):
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def turn_signs(p, closed):
+    """Sign (-1, 0, +1) of the polyline's turn at every point (0 at open ends)."""
+    s = np.zeros(len(p), dtype=np.int8)
+    if closed:
+        a, b = p - np.roll(p, 1, axis=0), np.roll(p, -1, axis=0) - p
+        out = s
+    else:
+        a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
+        out = s[1:-1]
+    cr = _cross(a, b)
+    scale = np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])
+    out[:] = np.where(np.abs(cr) <= _ZERO_TURN * scale, 0, np.sign(cr))
+    return s
+
+
+def sign_changes(signs, closed):
+    """Number of sign changes of a sign sequence, zeros skipped (cyclic if closed)."""
+    nz = signs[signs != 0]
+    if len(nz) < 2:
+        return 0
+    count = int(np.count_nonzero(nz[1:] != nz[:-1]))
+    return count + int(closed and nz[-1] != nz[0])
+
+
+def count_inflections(points, *, closed=False):
+    """Number of sign changes of the polyline's turning angles (straight corners skipped)."""
+    p = as_points(points, closed=closed)
+    return sign_changes(turn_signs(p, closed), closed)
+
+
+def fixed_indices(fixed, n):
+    """``fixed`` as an array of distinct indices in [0, n); ``ValueError`` if out of range."""
+    f = np.asarray(fixed if fixed is not None else (), dtype=object).reshape(-1)
+    try:
+        idx = np.array([int(i) for i in f], dtype=np.intp)
+        if not all(int(i) == i for i in f):
+            raise TypeError
+    except (TypeError, ValueError):
+        raise ValueError(f"fixed: expected integer point indices, got {fixed!r}") from None
+    bad = (idx < -n) | (idx >= n)
+    if bad.any():
+        raise ValueError(f"fixed: index {int(idx[bad][0])} out of range for {n} points")
+    return np.unique(np.mod(idx, n))
+
+
+def guard(old, new, closed, limit, keep=None):
+    """``new`` with points put back to ``old`` until at most ``limit`` inflections remain.
+
+    Points of ``keep`` (bool mask) are forced back first.  Each round restores every moved
+    point next to a turn whose sign differs from ``old``; with none moved, the count is
+    that of ``old``, so the loop ends.
+    """
+    out = new.copy()
+    if keep is not None:
+        out[keep] = old[keep]
+    s_old = turn_signs(old, closed)
+    while True:
+        s_new = turn_signs(out, closed)
+        if sign_changes(s_new, closed) <= limit:
+            return out
+        moved = (out != old).any(axis=1)
+        differ = s_new != s_old
+        near = differ | np.roll(differ, 1) | np.roll(differ, -1)
+        if not closed:
+            near[0] |= differ[1]
+            near[-1] |= differ[-2]
+        back = near & moved
+        if not back.any():  # cannot happen: nothing moved near a differing turn
+            back = moved
+        out[back] = old[back]
+
+
+def within_disc(original, new, tol):
+    """``new`` with every point farther than ``tol`` from its original put back exactly."""
+    d = new - original
+    out = new.copy()
+    far = np.hypot(d[:, 0], d[:, 1]) > tol
+    out[far] = original[far]
+    return out
+
+
+def safe_tol(p, tol):
+    """``tol`` less a margin for the rounding of coordinates of this size."""
+    return tol * (1.0 - 1e-9) - 16.0 * np.finfo(float).eps * float(np.abs(p).max())
+
+
+def remove_inflections(points, tol, *, closed=False, fixed=()):
+    """Points (n, 2) with redundant inflections removed; each moves at most ``tol`` (6.2.1).
+
+    The result never has more inflections (``count_inflections``) than the input, and
+    the ``fixed`` indices are not moved.  A closed input whose last point repeats the
+    first is returned without the repeat.
+    """
+    p = as_points(points, closed=closed)
+    tol = positive(tol, "tol")
+    fix = fixed_indices(fixed, len(p))
+    return _remove(p, tol, closed, fix)
+
+
+def _remove(p, tol, closed, fix):
+    """``remove_inflections`` on checked input."""
+    n = len(p)
+    inner_tol = safe_tol(p, tol)
+    if n < 3 or inner_tol <= 0:
+        return p.copy()
+    if closed:
+        shift = int(np.argmax(np.hypot(*(p - p.mean(axis=0)).T)))
+        q = np.roll(p, -shift, axis=0)
+        q = np.vstack([q, q[:1]])
+        far = int(np.argmax(np.hypot(*(q - q[0]).T)))
+        start = np.concatenate([[0, far, n], np.mod(fix - shift, n)])
+    else:
+        q = p
+        start = np.concatenate([[0, n - 1], fix])
+    anchors = _split(q, np.unique(start), inner_tol)
+    q_new = _rebuild(q, anchors, inner_tol, closed)
+    out = np.roll(q_new[:n], shift, axis=0) if closed else q_new
+    out = within_disc(p, out, tol)
+    keep = np.zeros(n, dtype=bool)
+    keep[fix] = True
+    return guard(p, out, closed, sign_changes(turn_signs(p, closed), closed), keep)
+
+
+def _chord_frame(q, a, b):
+    """Unit chord u from q[a] to q[b], its left normal v and the chord length."""
+    d = q[b] - q[a]
+    length = np.hypot(d[:, 0], d[:, 1])
+    u = d / np.where(length > 0, length, 1.0)[:, None]
+    return u, _perp(u), length
+
+
+def _split(q, anchors, tol):
+    """Anchor indices after recursive splitting at the points farthest from their chords."""
+    idx = np.arange(len(q))
+    while True:
+        inner = np.ones(len(q), dtype=bool)
+        inner[anchors] = False
+        i = idx[inner]
+        if len(i) == 0:
+            return anchors
+        k = np.searchsorted(anchors, i) - 1  # piece of each inner point
+        u, v, length = _chord_frame(q, anchors[:-1], anchors[1:])
+        rel = q[i] - q[anchors[k]]
+        dist = np.abs((rel * v[k]).sum(axis=1))
+        degenerate = length[k] == 0  # piece closing on itself: distance to its start
+        dist[degenerate] = np.hypot(*rel[degenerate].T)
+        order = np.lexsort((-dist, k))
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = k[order][1:] != k[order][:-1]
+        best = order[first]
+        new = i[best][dist[best] > tol]
+        if len(new) == 0:
+            return anchors
+        anchors = np.sort(np.concatenate([anchors, new]))
+
+
+def _anchor_geometry(q, anchors, closed):
+    """Turn sign and quasi-tangent (circle through three anchors) at every anchor."""
+    m = len(anchors)
+    tangents = np.zeros((m, 2))
+    types = np.zeros(m, dtype=np.int8)
+    if closed:
+        ring = anchors[:-1]
+        prev, cur, nxt = np.roll(ring, 1), ring, np.roll(ring, -1)
+        sel = np.arange(m - 1)
+    else:
+        prev, cur, nxt = anchors[:-2], anchors[1:-1], anchors[2:]
+        sel = np.arange(1, m - 1)
+    if len(sel) == 0:
+        return types, tangents
+    a, c, b = q[prev], q[cur], q[nxt]
+    d_in, d_out = c - a, b - c
+    cr = _cross(d_in, d_out)
+    scale = np.hypot(*d_in.T) * np.hypot(*d_out.T)
+    sign = np.where(np.abs(cr) <= _ZERO_TURN * scale, 0, np.sign(cr))
+    turn = np.arctan2(cr, (d_in * d_out).sum(axis=1))
+    ang_a = np.arctan2(np.abs(_cross(c - a, b - a)), ((c - a) * (b - a)).sum(axis=1))
+    ang_b = np.arctan2(np.abs(_cross(c - b, a - b)), ((c - b) * (a - b)).sum(axis=1))
+    total = ang_a + ang_b
+    frac = np.where(total > 0, ang_b / np.where(total > 0, total, 1.0), 0.5)
+    rot = turn * frac  # tangent-chord angle: the inscribed angle at the far anchor
+    w = d_in / np.hypot(*d_in.T)[:, None]
+    t = np.c_[w[:, 0] * np.cos(rot) - w[:, 1] * np.sin(rot), w[:, 0] * np.sin(rot) + w[:, 1] * np.cos(rot)]
+    types[sel], tangents[sel] = sign, t
+    if closed:
+        types[-1], tangents[-1] = types[0], tangents[0]
+    return types, tangents
+
+
+def _leaf_sides(types, closed, data_sign):
+    """Required turn sign at the start and end of every piece (never 0)."""
+    ts, te = types[:-1].astype(int), types[1:].astype(int)
+    if not closed:
+        ts[0] = te[0] if len(ts) > 1 else 0
+        te[-1] = ts[-1] if len(te) > 1 else 0
+    s_start = np.where(ts != 0, ts, te)
+    s_end = np.where(te != 0, te, ts)
+    both_free = (s_start == 0) & (s_end == 0)
+    s_start[both_free] = s_end[both_free] = data_sign[both_free]
+    return s_start, s_end
+
+
+def _rebuild(q, anchors, tol, closed):
+    """Rebuild every piece between anchors whose sign pattern is not its target one."""
+    m = len(anchors) - 1  # pieces
+    a_idx, b_idx = anchors[:-1], anchors[1:]
+    u, v, length = _chord_frame(q, a_idx, b_idx)
+    types, qt = _anchor_geometry(q, anchors, closed)
+
+    inner = np.ones(len(q), dtype=bool)
+    inner[anchors] = False
+    i = np.flatnonzero(inner)
+    k = np.searchsorted(anchors, i) - 1
+    rel = q[i] - q[a_idx[k]]
+    x, y = (rel * u[k]).sum(axis=1), (rel * v[k]).sum(axis=1)
+    xi = x / np.where(length > 0, length, 1.0)[k]
+    bump = np.bincount(k, weights=xi * (1 - xi) * y, minlength=m)
+    s_start, s_end = _leaf_sides(types, closed, np.where(bump > 0, -1, 1))
+
+    # junction slope bounds in each piece's chord frame (the chord, slope 0, is feasible)
+    con_start = np.ones(m, dtype=bool) if closed else np.arange(m) > 0
+    con_end = np.ones(m, dtype=bool) if closed else np.arange(m) < m - 1
+    ta, tb = qt[:-1], qt[1:]
+    ta_u, tb_u = (ta * u).sum(axis=1), (tb * u).sum(axis=1)
+    usable = (length > 0) & (~con_start | (ta_u > 0)) & (~con_end | (tb_u > 0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope_a = np.where(con_start & usable, (ta * v).sum(axis=1) / ta_u, 0.0)
+        slope_b = np.where(con_end & usable, (tb * v).sum(axis=1) / tb_u, 0.0)
+    slope_a = np.where(s_start * slope_a > 0, 0.0, slope_a)
+    slope_b = np.where(s_end * slope_b < 0, 0.0, slope_b)
+    piece = dict(length=length, s_start=s_start, s_end=s_end, con_start=con_start,
+                 con_end=con_end, slope_a=slope_a, slope_b=slope_b)
+
+    sg = turn_signs(q[:-1], True) if closed else turn_signs(q, False)
+    keep = _pattern_ok(sg[i], i - a_idx[k] - 1, k, x, y, piece)
+    redo = ~keep & usable
+    sel = redo[k]
+    if not sel.any():
+        return q.copy()
+    ids, kc = np.unique(k[sel], return_inverse=True)
+    sub = {name: arr[ids] for name, arr in piece.items()}
+    x_new, y_new, ok = _fit_cubic(x[sel], y[sel], kc, tol, sub)
+    take = ok[kc]
+    pts, kk = i[sel][take], k[sel][take]
+    out = q.copy()
+    out[pts] = q[a_idx[kk]] + x_new[take, None] * u[kk] + y_new[take, None] * v[kk]
+    return out
+
+
+def _pattern_ok(s_int, rank, k, x, y, piece):
+    """Pieces whose polyline already has the target sign pattern and junction slopes.
+
+    ``s_int``: turn signs at the inner points, ``rank``: their position in the piece.
+    """
+    s_start, s_end, length = piece["s_start"], piece["s_end"], piece["length"]
+    m = len(length)
+    count = np.bincount(k, minlength=m)
+    block = count + 2
+    off = np.cumsum(block) - block
+    seq = np.zeros(int(block.sum()), dtype=int)
+    grp = np.repeat(np.arange(m), block)
+    seq[off], seq[off + block - 1] = s_start, s_end
+    seq[off[k] + 1 + rank] = s_int
+    nz = seq != 0
+    sq, gp = seq[nz], grp[nz]
+    change = (sq[1:] != sq[:-1]) & (gp[1:] == gp[:-1])
+    ok = np.bincount(gp[1:][change], minlength=m) == (s_start != s_end)
+    # first and last segment of each piece against the quasi-tangents (slope 0: chord)
+    has = count > 0
+    first = (np.cumsum(count) - count)[has]
+    last = np.cumsum(count)[has] - 1
+    m1, mk = np.zeros(m), np.zeros(m)
+    good = (x[first] > 0) & (x[last] < length[has])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        m1[has] = np.where(good, y[first] / x[first], np.nan)
+        mk[has] = np.where(good, -y[last] / (length[has] - x[last]), np.nan)
+    ok &= ~piece["con_start"] | (s_start * (m1 - piece["slope_a"]) >= 0)
+    ok &= ~piece["con_end"] | (s_end * (piece["slope_b"] - mk) >= 0)
+    return ok
+
+
+def _fit_cubic(x, y, k, tol, piece):
+    """Constrained least-squares cubic of each piece, sampled at its points.
+
+    ``k`` numbers the pieces 0..m-1 (non-decreasing).  Returns new x and y per point and a
+    per-piece flag (False: no feasible rebuild, leave the piece as it is).
+    """
+    length, s_start, s_end = piece["length"], piece["s_start"], piece["s_end"]
+    m = len(length)
+    first = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
+    last = np.r_[first[1:] - 1, len(k) - 1]
+    # abscissae must increase strictly inside (0, L); otherwise sort them and spend part
+    # of the tolerance on the move along the chord
+    def increasing(xx):
+        prev = np.r_[0.0, xx[:-1]]
+        prev[first] = 0.0
+        good = (xx > prev) & (xx < length[k])
+        return np.bincount(k, weights=~good, minlength=m) == 0
+
+    xs = np.where(increasing(x)[k], x, x[np.lexsort((x, k))])
+    dx = xs - x
+    room = tol * tol - dx * dx
+    radius = np.sqrt(np.maximum(room, 0.0))
+    bad = (room < 0) | (np.abs(y) > radius)
+    feasible = increasing(xs) & (np.bincount(k, weights=bad, minlength=m) == 0)
+
+    xi = xs / length[k]
+    phi = np.c_[xi * xi - xi, xi * xi * xi - xi * xi]  # y = c0 phi0 + c1 phi1: 0 at both ends
+    mtx = np.empty((m, 2, 2))
+    rhs = np.empty((m, 2))
+    for r in range(2):
+        rhs[:, r] = np.bincount(k, weights=phi[:, r] * y, minlength=m)
+        for c in range(2):
+            mtx[:, r, c] = np.bincount(k, weights=phi[:, r] * phi[:, c], minlength=m)
+    ridge = 1e-12 * (mtx[:, 0, 0] + mtx[:, 1, 1])  # one inner point: rank one
+    mtx[:, 0, 0] += ridge
+    mtx[:, 1, 1] += ridge
+    inv = np.linalg.inv(mtx)
+    c_ls = np.einsum("mij,mj->mi", inv, rhs)
+    # y'' at x = 0 and at x = L is proportional to g . c: the wedge g_s.c >= 0, g_e.c >= 0
+    g_s = s_start[:, None] * np.array([2.0, -2.0])
+    g_e = s_end[:, None] * np.array([2.0, 4.0])
+    cands = [c_ls, np.zeros_like(c_ls)]
+    for g in (g_s, g_e):  # least-squares point on each edge of the wedge
+        ig = np.einsum("mij,mj->mi", inv, g)
+        cands.append(c_ls - ig * ((g * c_ls).sum(1) / (g * ig).sum(1))[:, None])
+
+    best_val = np.full(m, np.inf)
+    best_c = np.zeros((m, 2))
+    for c in cands:
+        slack = 1e-12 * np.abs(c).sum(1)
+        in_wedge = ((g_s * c).sum(1) >= -slack) & ((g_e * c).sum(1) >= -slack)
+        f = (phi * c[k]).sum(1)
+        # shrink c towards the chord (lam = 0 meets every constraint): tolerance box ...
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lim = np.where(f > 0, (y + radius) / f, np.where(f < 0, (y - radius) / f, np.inf))
+            # ... and junction slopes s_start (f1/x1 - slope_a) >= 0, s_end (slope_b - mk) >= 0
+            g1 = s_start * f[first] / xs[first]
+            g2 = s_end * f[last] / (length - xs[last])
+            h1 = s_start * piece["slope_a"]
+            h2 = -s_end * piece["slope_b"]
+            b1 = np.where(piece["con_start"] & (g1 < h1), h1 / g1, np.inf)
+            b2 = np.where(piece["con_end"] & (g2 < h2), h2 / g2, np.inf)
+        lam = np.minimum(np.minimum.reduceat(lim, first), np.minimum(b1, b2))
+        lam = np.clip(np.nan_to_num(lam, nan=0.0), 0.0, 1.0)
+        cl = c * lam[:, None]
+        val = np.einsum("mi,mij,mj->m", cl, mtx, cl) - 2 * (cl * rhs).sum(1)
+        better = in_wedge & (val < best_val)
+        best_val[better] = val[better]
+        best_c[better] = cl[better]
+    return xs, (phi * best_c[k]).sum(1), feasible
