@@ -284,7 +284,11 @@ def _make(proxy_class, name, doc, **values):
 
 
 def _closed_default(links):
-    return sources.source_points(links)[1]
+    """Closed when the source is one closed wire; bad sources are reported by execute()."""
+    try:
+        return sources.source_points(links)[1]
+    except ValueError:
+        return False
 
 
 def make_biarc_spline(source, *, closed=None, lam=1.5, doc=None, name="BiarcSpline"):

@@ -19,6 +19,10 @@ class ViewProvider:
     def __init__(self, vobj, icon):
         self.icon = icon
         vobj.Proxy = self
+        comb = icon == "CurvaturePlot"
+        vobj.LineColor = (0.85, 0.28, 0.06) if comb else (0.12, 0.44, 0.82)
+        vobj.LineWidth = 1.0 if comb else 2.5
+        vobj.ShapeColor = (0.65, 0.78, 0.94)
 
     def attach(self, vobj):
         self.Object = vobj.Object

@@ -1,0 +1,123 @@
+"""Run by ``xvfb-run freecad`` from tests/test_freecad.py with the workbench installed in a
+scratch HOME: activate the workbench, check every command and its icon, run each on a
+prepared selection, edit through a task panel, save a screenshot; write the findings as
+JSON to $GEOMSPLINE_FC_OUT and quit FreeCAD (always, so the test never hangs)."""
+
+import json
+import math
+import os
+import traceback
+
+import FreeCAD as App
+import FreeCADGui as Gui
+import Part
+import Points
+from PySide import QtGui
+
+V = App.Vector
+OUT = os.environ["GEOMSPLINE_FC_OUT"]
+result = {}
+
+
+def icon_pixels(path):
+    """Opaque pixels of the icon rendered at 32x32 (0 if Qt cannot draw it)."""
+    image = QtGui.QIcon(path).pixmap(32, 32).toImage()
+    return sum(QtGui.QColor.fromRgba(image.pixel(x, y)).alpha() > 0
+               for x in range(image.width()) for y in range(image.height()))
+
+
+def prepare(doc):
+    sk = doc.addObject("Sketcher::SketchObject", "Sketch")
+    corners = [(0, 0), (12, 4), (22, 12), (34, 10), (44, 2)]
+    for a, b in zip(corners, corners[1:]):
+        sk.addGeometry(Part.LineSegment(V(*a, 0), V(*b, 0)))
+    cloud = doc.addObject("Points::Feature", "Ellipse")
+    kernel = Points.Points()
+    kernel.addPoints([V(40 * math.cos(t), 15 * math.sin(t), 0) for t in [i * math.pi / 80 for i in range(41)]])
+    cloud.Points = kernel
+    terrain = doc.addObject("Points::Feature", "Terrain")
+    kernel = Points.Points()
+    kernel.addPoints([V(x, y, 3 * math.sin(x / 6) * math.cos(y / 9)) for x in range(0, 31, 5) for y in range(-20, 1, 4)])
+    terrain.Points = kernel
+    lines = []
+    for name, (p, q) in (("Line1", ((0, 30, 0), (10, 30, 0))), ("Line2", ((25, 40, 6), (25, 50, 6)))):
+        line = doc.addObject("Part::Line", name)
+        line.X1, line.Y1, line.Z1 = p
+        line.X2, line.Y2, line.Z2 = q
+        lines.append(line)
+    doc.recompute()
+    return sk, cloud, terrain, lines
+
+
+def run_command(doc, name, selection):
+    Gui.Selection.clearSelection()
+    for obj, sub in selection:
+        Gui.Selection.addSelection(obj, sub) if sub else Gui.Selection.addSelection(obj)
+    before = {o.Name for o in doc.Objects}
+    Gui.runCommand(name)
+    new = [o for o in doc.Objects if o.Name not in before]
+    info = {"created": [o.Proxy.Type for o in new], "dialog": bool(Gui.Control.activeDialog())}
+    if new:
+        obj = new[0]
+        info.update(state=obj.State, valid=not obj.Shape.isNull() and obj.Shape.isValid(),
+                    icon=os.path.isfile(obj.ViewObject.Proxy.getIcon()))
+    Gui.ActiveDocument.resetEdit()
+    info["dialog_closed"] = not Gui.Control.activeDialog()
+    return info, new
+
+
+def main():
+    result["listed"] = "GeomSplineWorkbench" in Gui.listWorkbenches()
+    Gui.activateWorkbench("GeomSplineWorkbench")
+    result["active"] = Gui.activeWorkbench().name()
+    names = sorted(c for c in Gui.listCommands() if c.startswith("GeomSpline_"))
+    result["commands"] = {}
+    for name in names:
+        info = Gui.Command.get(name).getInfo()
+        result["commands"][name] = {"pixmap": info["pixmap"], "tooltip": info["toolTip"],
+                                    "icon_pixels": icon_pixels(info["pixmap"])}
+    bars = [b for b in Gui.getMainWindow().findChildren(QtGui.QToolBar) if b.windowTitle() == "GeomSpline"]
+    result["toolbar"] = [[a.text(), not a.icon().isNull()] for b in bars for a in b.actions() if a.text()]
+
+    doc = App.newDocument("GuiTest")
+    sk, cloud, terrain, (l1, l2) = prepare(doc)
+    runs = {}
+    plan = [("GeomSpline_BiarcSpline", [(sk, "")]), ("GeomSpline_FairedSpline", [(sk, "")]),
+            ("GeomSpline_ArcApproximation", [(cloud, "")]), ("GeomSpline_HelixSpline", []),
+            ("GeomSpline_DoubleHelix", [(l1, "Edge1"), (l2, "Edge1")]),
+            ("GeomSpline_ScatteredSurface", [(terrain, "")])]
+    created = {}
+    for name, selection in plan:
+        runs[name], created[name] = run_command(doc, name, selection)
+    runs["GeomSpline_CurvaturePlot"], _ = run_command(
+        doc, "GeomSpline_CurvaturePlot", [(created["GeomSpline_BiarcSpline"][0], "")])
+    result["runs"] = runs
+
+    from geomspline_fc.viewprovider import TaskPanel
+    helix = created["GeomSpline_HelixSpline"][0]
+    Gui.ActiveDocument.setEdit(helix.Name, 0)
+    panel = TaskPanel(helix)
+    panel.editors["Segments"][0].setValue(5)
+    panel.editors["Torsion"][0].setText("0.1")
+    panel.accept()
+    result["panel"] = {"segments": helix.Segments, "built": helix.SegmentCount, "torsion": helix.Torsion,
+                       "state": helix.State, "fields": sorted(panel.editors)}
+
+    for obj in (sk, cloud, l1, l2):
+        obj.ViewObject.Visibility = True
+    view = Gui.ActiveDocument.ActiveView
+    view.viewIsometric()
+    view.fitAll()
+    path = os.path.join(os.path.dirname(OUT), "geomspline_gui.png")
+    view.saveImage(path, 480, 360, "White")
+    result["screenshot"] = path
+
+
+try:
+    main()
+except Exception:
+    result["error"] = traceback.format_exc()
+finally:
+    with open(OUT, "w") as f:
+        json.dump(result, f)
+    QtGui.QApplication.instance().quit()

@@ -1,0 +1,228 @@
+"""Run by ``freecadcmd`` from tests/test_freecad.py: build every GeomSpline feature on a
+real document, edit sources, feed bad input, save and reopen; write what it measured
+as JSON to $GEOMSPLINE_FC_OUT (the test asserts on it).  Each section records its own
+traceback under "errors" so one failure does not hide the others."""
+
+import json
+import math
+import os
+import sys
+import traceback
+
+import Draft
+import FreeCAD as App
+import numpy as np
+import Part
+import Points
+import Sketcher
+
+V = App.Vector
+OUT = os.environ["GEOMSPLINE_FC_OUT"]
+result = {"modules": "geomspline_fc" in sys.modules, "errors": {}}
+ctx = {}
+rng = np.random.default_rng(7)
+
+
+def signature(shape):
+    """Geometry fingerprint: curve types, vertex coordinates, length, area."""
+    if shape.isNull():
+        return {"null": True}
+    return {"types": [type(e.Curve).__name__ for e in shape.Edges],
+            "faces": [type(f.Surface).__name__ for f in shape.Faces],
+            "vertices": [[v.X, v.Y, v.Z] for v in shape.Vertexes],
+            "length": shape.Length, "area": shape.Area, "valid": shape.isValid()}
+
+
+def g1_gaps(shape):
+    """Largest tangent jump (radians) between consecutive edges of the shape's wire."""
+    edges = shape.Wires[0].OrderedEdges
+    worst = 0.0
+    for a, b in zip(edges, edges[1:]):
+        ta = a.tangentAt(a.LastParameter) if a.Orientation == "Forward" else -a.tangentAt(a.FirstParameter)
+        tb = b.tangentAt(b.FirstParameter) if b.Orientation == "Forward" else -b.tangentAt(b.LastParameter)
+        worst = max(worst, ta.getAngle(tb))
+    return worst
+
+
+def max_dist(shape, points):
+    return max(shape.distToShape(Part.Vertex(V(*p)))[0] for p in points)
+
+
+def report(obj):
+    return {"state": obj.State, **signature(obj.Shape), "segments": obj.SegmentCount}
+
+
+def cloud(name, points):
+    obj = ctx["doc"].addObject("Points::Feature", name)
+    kernel = Points.Points()
+    kernel.addPoints([V(*p) for p in points])
+    obj.Points = kernel
+    return obj
+
+
+def biarc():
+    """BiarcSpline on a constrained sketch in a tilted plane; move a sketch vertex."""
+    doc = ctx["doc"] = App.newDocument("GeomSplineTest")
+    from geomspline_fc import features
+    ctx["features"] = features
+    sk = doc.addObject("Sketcher::SketchObject", "Sketch")
+    sk.Placement = App.Placement(V(5, -2, 3), App.Rotation(V(1, 1, 0), 35))
+    corners = [(0, 0), (12, 4), (22, 12), (34, 10), (44, 2), (52, 6)]
+    for i, (a, b) in enumerate(zip(corners, corners[1:])):
+        sk.addGeometry(Part.LineSegment(V(*a, 0), V(*b, 0)))
+        if i:
+            sk.addConstraint(Sketcher.Constraint("Coincident", i - 1, 2, i, 1))
+    doc.recompute()
+    obj = ctx["biarc"] = features.make_biarc_spline(sk)
+    doc.recompute()
+    pts = [[v.X, v.Y, v.Z] for v in sk.Shape.Wires[0].OrderedVertexes]
+    result["biarc"] = {**report(obj), "g1": g1_gaps(obj.Shape), "sketch_g1": g1_gaps(sk.Shape),
+                       "through": max_dist(obj.Shape, pts), "points": len(pts),
+                       "plane": max(abs(sk.Placement.inverse().multVec(v.Point).z) for v in obj.Shape.Vertexes)}
+    sk.movePoint(2, 2, V(30, 18, 0))          # the shared end of lines 2 and 3
+    doc.recompute()
+    moved = sk.Placement.multVec(V(30, 18, 0))
+    result["biarc_moved"] = {**report(obj), "through_new": max_dist(obj.Shape, [[moved.x, moved.y, moved.z]])}
+
+
+def comb():
+    """CurvaturePlot of the biarc spline."""
+    source = ctx["biarc"]
+    obj = ctx["features"].make_curvature_plot(source, samples=10)
+    ctx["doc"].recompute()
+    radii = [e.Curve.Radius for e in source.Shape.Edges if type(e.Curve).__name__ == "Circle"]
+    result["comb"] = {**report(obj), "max_curvature": obj.MaxCurvature, "expected": 1 / min(radii),
+                      "edges_source": len(source.Shape.Edges), "shape_type": obj.Shape.ShapeType}
+
+
+def approx():
+    """ArcApproximation of a points cloud; then bad input (tolerance 0) and recovery."""
+    doc = ctx["doc"]
+    t = np.linspace(0, math.pi / 2, 60)
+    ellipse = np.column_stack([40 * np.cos(t), 15 * np.sin(t), np.full_like(t, 3.0)])
+    obj = ctx["features"].make_arc_approximation(cloud("Cloud", ellipse), tolerance=0.05)
+    doc.recompute()
+    result["approx"] = {**report(obj), "g1": g1_gaps(obj.Shape), "through": max_dist(obj.Shape, ellipse),
+                        "points": len(ellipse), "z": [v.Z for v in obj.Shape.Vertexes]}
+    good = signature(obj.Shape)
+    obj.Tolerance = 0.0
+    doc.recompute()
+    result["bad_tolerance"] = {"state": obj.State, "kept": signature(obj.Shape) == good,
+                               "status": obj.getStatusString()}
+    obj.Tolerance = 0.05
+    doc.recompute()
+    result["recovered"] = {"state": obj.State, "same": signature(obj.Shape) == good}
+
+
+def faired():
+    """FairedSpline of a noisy Draft wire."""
+    s = np.linspace(0, 50, 26)
+    noisy = np.column_stack([s, 8 * np.sin(s / 9) + rng.normal(0, 0.15, s.size), np.zeros_like(s)])
+    wire = Draft.make_wire([V(*p) for p in noisy])
+    ctx["doc"].recompute()
+    obj = ctx["features"].make_faired_spline(wire, tolerance=0.3)
+    ctx["doc"].recompute()
+    result["faired"] = {**report(obj), "g1": g1_gaps(obj.Shape), "through": max_dist(obj.Shape, noisy),
+                        "max_displacement": obj.MaxDisplacement.Value, "tolerance": 0.3}
+
+
+def bad_points():
+    """Too few points and a NaN coordinate: clear errors, nothing built."""
+    doc = ctx["doc"]
+    out = {}
+    for name, pts in (("FewPoints", [(1, 2, 0)]), ("NaNPoints", [(0, 0, 0), (1, float("nan"), 0), (2, 1, 0)])):
+        obj = ctx["features"].make_biarc_spline(cloud(name + "Cloud", pts), name=name)
+        doc.recompute()
+        out[name] = {"state": obj.State, "null": obj.Shape.isNull(), "status": obj.getStatusString()}
+        doc.removeObject(obj.Name)
+    result["bad_points"] = out
+
+
+def helix():
+    """HelixSpline: constant k, tau against geomspline's own evaluation; expressions."""
+    doc = ctx["doc"]
+    obj = ctx["features"].make_helix_spline("0.2", "0.05", 60.0, 12)
+    doc.recompute()
+    from geomspline.helix import helix_spline_from_natural
+    ref = helix_spline_from_natural(lambda s: 0.2, lambda s: 0.05, 60.0, 12)
+    err = 0.0
+    for i, e in enumerate(obj.Shape.Wires[0].OrderedEdges):
+        for f in np.linspace(0, 1, 7):
+            p = e.valueAt(e.getParameterByLength(f * e.Length))
+            err = max(err, float(np.linalg.norm(np.array([p.x, p.y, p.z]) - ref.evaluate(ref.breaks[i] + f * ref.lengths[i]))))
+    result["helix"] = {**report(obj), "g1": g1_gaps(obj.Shape), "max_error": err}
+    obj.Curvature = "0.15 + 0.05*sin(s/10)"
+    doc.recompute()
+    result["helix_expr"] = report(obj)
+    obj.Torsion = "__import__('os').getcwd()"
+    doc.recompute()
+    result["helix_unsafe"] = {"state": obj.State, "status": obj.getStatusString()}
+    obj.Torsion = "0.05"
+    doc.recompute()
+
+
+def double_helix():
+    """DoubleHelix between the end of one parametric line and the start of another."""
+    doc = ctx["doc"]
+    l1 = doc.addObject("Part::Line", "Line1")
+    l1.X1, l1.Y1, l1.Z1, l1.X2, l1.Y2, l1.Z2 = 0, 0, 0, 10, 0, 0
+    l2 = doc.addObject("Part::Line", "Line2")
+    l2.X1, l2.Y1, l2.Z1, l2.X2, l2.Y2, l2.Z2 = 20, 10, 5, 20, 20, 5
+    doc.recompute()
+    obj = ctx["features"].make_double_helix((l1, "Edge1"), (l2, "Edge1"))
+    doc.recompute()
+
+    def ends():
+        edges = obj.Shape.Wires[0].OrderedEdges
+        a, b = edges[0], edges[-1]
+        return {"start": list(a.valueAt(a.FirstParameter)), "end": list(b.valueAt(b.LastParameter)),
+                "start_tangent": list(a.tangentAt(a.FirstParameter).normalize()),
+                "end_tangent": list(b.tangentAt(b.LastParameter).normalize())}
+    result["double_helix"] = {**report(obj), "g1": g1_gaps(obj.Shape), **ends()}
+    l2.Z1 = l2.Z2 = 9
+    doc.recompute()
+    result["double_helix_moved"] = {**report(obj), **ends()}
+
+
+def surface():
+    """ScatteredSurface (thin plate and Shepard) from a points cloud."""
+    doc = ctx["doc"]
+    xy = rng.uniform(0, 30, (80, 2))
+    height = 2 * np.sin(xy[:, 0] / 8) + 0.05 * xy[:, 1] ** 1.5
+    terrain = cloud("Terrain", np.column_stack([xy, height]))
+    inside = (xy > 3).all(axis=1) & (xy < 27).all(axis=1)
+    out = {}
+    for method in ("ThinPlate", "Shepard"):
+        obj = ctx["features"].make_scattered_surface(terrain, method=method, grid=(25, 25), name=method)
+        doc.recompute()
+        out[method] = {**report(obj), "z_range": float(np.ptp(height)), "points": obj.PointCount,
+                       "max_data_distance": max_dist(obj.Shape, np.column_stack([xy, height])[inside])}
+    result["surface"] = out
+
+
+def reopen():
+    """Save as .FCStd, reopen, recompute every feature: same shapes."""
+    doc = ctx["doc"]
+    names = [o.Name for o in doc.Objects if o.TypeId == "Part::FeaturePython"]
+    before = {n: signature(doc.getObject(n).Shape) for n in names}
+    path = os.path.join(os.path.dirname(OUT), "geomspline_test.FCStd")
+    doc.saveAs(path)
+    App.closeDocument(doc.Name)
+    doc = App.openDocument(path)
+    restored = {n: signature(doc.getObject(n).Shape) for n in names}
+    for n in names:
+        doc.getObject(n).touch()
+    doc.recompute()
+    result["reopen"] = {"names": names, "before": before, "restored": restored,
+                        "after": {n: signature(doc.getObject(n).Shape) for n in names},
+                        "proxies": {n: type(doc.getObject(n).Proxy).__name__ for n in names},
+                        "states": {n: doc.getObject(n).State for n in names}}
+
+
+for section in (biarc, comb, approx, faired, bad_points, helix, double_helix, surface, reopen):
+    try:
+        section()
+    except Exception:
+        result["errors"][section.__name__] = traceback.format_exc()
+with open(OUT, "w") as f:
+    json.dump(result, f)

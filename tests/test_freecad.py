@@ -1,0 +1,300 @@
+"""The FreeCAD workbench in real FreeCAD: headless with ``freecadcmd`` and in the GUI with
+``freecad`` under ``xvfb-run``.  Each runs one script from tests/freecad_scripts/ against
+a scratch HOME where ``geomspline.freecad_install.install()`` put the workbench, and the
+tests assert on what the script measured.  Without FreeCAD these tests skip (and fail
+when GEOMSPLINE_REQUIRE_FREECAD=1, as in CI)."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from geomspline.freecad_install import WORKBENCH_DIR, install
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPTS = Path(__file__).resolve().parent / "freecad_scripts"
+REQUIRED = os.environ.get("GEOMSPLINE_REQUIRE_FREECAD") == "1"
+ARC_TYPES = {"Circle", "Line"}
+
+
+def _need(*programs):
+    missing = [p for p in programs if shutil.which(p) is None]
+    if missing:
+        msg = (f"{', '.join(missing)} not found: FreeCAD tests need Debian's freecad-python3, "
+               "freecad, xvfb and xauth (`make system-deps`)")
+        if REQUIRED:
+            pytest.fail(msg + " and GEOMSPLINE_REQUIRE_FREECAD=1 is set")
+        pytest.skip(msg)
+
+
+def _run_freecad(command, script, workdir, timeout):
+    """Install the workbench into a scratch HOME, run ``script``, return (result, log)."""
+    home = workdir / "home"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("HOME", str(home))
+        mp.delenv("XDG_DATA_HOME", raising=False)
+        written = install()
+    assert written == [home / ".local" / "share" / "FreeCAD" / "Mod" / "GeomSpline"]
+    out = workdir / "result.json"
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV") and not k.startswith("XDG_")}
+    env.update(HOME=str(home), GEOMSPLINE_FC_OUT=str(out), QTWEBENGINE_CHROMIUM_FLAGS="--no-sandbox")
+    proc = subprocess.run(command + [str(script)], env=env, cwd=workdir, capture_output=True,
+                          text=True, timeout=timeout)
+    log = proc.stdout + proc.stderr
+    assert out.is_file(), f"{script.name} wrote no result (exit {proc.returncode}):\n{log[-4000:]}"
+    return json.loads(out.read_text()), log
+
+
+@pytest.fixture(scope="module")
+def headless(tmp_path_factory):
+    _need("freecadcmd")
+    return _run_freecad(["freecadcmd"], SCRIPTS / "headless.py", tmp_path_factory.mktemp("fc"), 120)
+
+
+@pytest.fixture(scope="module")
+def gui(tmp_path_factory):
+    _need("freecad", "xvfb-run")
+    result, log = _run_freecad(["xvfb-run", "-a", "freecad"], SCRIPTS / "gui.py",
+                               tmp_path_factory.mktemp("fcgui"), 180)
+    assert "error" not in result, result["error"]
+    return result
+
+
+def section(headless, name):
+    result, _ = headless
+    assert name not in result["errors"], result["errors"][name]
+    return result[name]
+
+
+def _same_shape(a, b, tol=1e-9):
+    if a.get("null") or b.get("null"):
+        return a == b
+    va, vb = np.array(a["vertices"]), np.array(b["vertices"])
+    return (a["types"] == b["types"] and a["faces"] == b["faces"] and va.shape == vb.shape
+            and np.allclose(va, vb, atol=tol * max(1.0, np.abs(va).max()))
+            and np.isclose(a["length"], b["length"], rtol=tol) and np.isclose(a["area"], b["area"], rtol=tol))
+
+
+# -- without FreeCAD -----------------------------------------------------------------
+
+def test_install_writes_loaders_and_refuses_foreign_folders(tmp_path):
+    (folder,) = install(target=tmp_path)
+    for name in ("Init.py", "InitGui.py"):
+        text = (folder / name).read_text()
+        compile(text, name, "exec")
+        assert str(WORKBENCH_DIR / name) in text
+    assert install(target=tmp_path) == [folder]          # re-running updates in place
+    foreign = tmp_path / "other"
+    (foreign / "GeomSpline").mkdir(parents=True)
+    (foreign / "GeomSpline" / "Init.py").write_text("print('mine')\n")
+    with pytest.raises(FileExistsError, match="not made by geomspline"):
+        install(target=foreign)
+    assert (foreign / "GeomSpline" / "Init.py").read_text() == "print('mine')\n"
+
+
+def test_expressions_evaluate_numpy_and_reject_code():
+    sys.path.insert(0, str(WORKBENCH_DIR))
+    try:
+        from geomspline_fc.expressions import compile_expression
+    finally:
+        sys.path.remove(str(WORKBENCH_DIR))
+    s = np.linspace(0, 10, 5)
+    assert np.allclose(compile_expression("0.2 + 0.05*sin(s/pi)")(s), 0.2 + 0.05 * np.sin(s / np.pi))
+    assert np.allclose(compile_expression("2")(s), 2.0)
+    assert compile_expression("sqrt(s)")(4.0) == 2.0
+    for text, why in (("__import__('os').getcwd()", "only plain calls"), ("s.real", "Attribute"),
+                      ("x + 1", "unknown name 'x'"), ("9**9**9", "fails"), ("1/s", "not finite at s = 0"),
+                      ("(lambda: 1)()", "only plain calls"), ("", "empty")):
+        with pytest.raises(ValueError, match=why.replace("(", r"\(")):
+            compile_expression(text)(s)
+
+
+# -- headless ------------------------------------------------------------------------
+
+def test_installed_workbench_loads_in_freecadcmd(headless):
+    result, _ = headless
+    assert result["modules"], "Init.py of the installed Mod folder did not import geomspline_fc"
+
+
+def test_biarc_spline_is_exact_arcs_through_the_sketch_vertices(headless):
+    r = section(headless, "biarc")
+    assert r["state"] == ["Up-to-date"] and r["valid"]
+    assert set(r["types"]) <= ARC_TYPES and r["segments"] == 2 * (r["points"] - 1)
+    assert r["through"] < 1e-9 and r["plane"] < 1e-9
+    assert r["g1"] < 1e-7 < 0.5 < r["sketch_g1"]    # the spline is G1, the polyline is not
+
+
+def test_moving_a_sketch_vertex_rebuilds_the_spline(headless):
+    before, after = section(headless, "biarc"), section(headless, "biarc_moved")
+    assert after["state"] == ["Up-to-date"] and after["valid"]
+    assert after["through_new"] < 1e-9
+    assert abs(after["length"] - before["length"]) > 1.0
+
+
+def test_curvature_comb_is_a_compound_of_lines_scaled_by_curvature(headless):
+    r = section(headless, "comb")
+    assert r["state"] == ["Up-to-date"] and r["valid"] and r["shape_type"] == "Compound"
+    assert set(r["types"]) == {"Line"} and r["segments"] >= 10 * r["edges_source"]
+    assert r["max_curvature"] == pytest.approx(r["expected"], rel=1e-9)
+
+
+def test_arc_approximation_of_a_points_cloud_stays_within_tolerance(headless):
+    r = section(headless, "approx")
+    assert r["state"] == ["Up-to-date"] and r["valid"]
+    assert set(r["types"]) <= ARC_TYPES and r["segments"] < r["points"] / 4
+    assert r["through"] <= 0.05 * (1 + 1e-9) and r["g1"] < 1e-7
+    assert np.allclose(r["z"], 3.0, atol=1e-9)
+
+
+def test_bad_tolerance_reports_once_marks_error_and_keeps_the_shape(headless):
+    r = section(headless, "bad_tolerance")
+    assert "Invalid" in r["state"] and r["kept"]
+    assert "Tolerance must be > 0" in r["status"]
+    _, log = headless
+    message = "GeomSpline ArcApproximation: Tolerance must be > 0, got 0"
+    printed = [line for line in log.splitlines() if message in line and "GeomSplineError" not in line]
+    assert len(printed) == 1, printed
+    assert section(headless, "recovered") == {"state": ["Up-to-date"], "same": True}
+
+
+def test_too_few_points_and_nan_give_clear_errors(headless):
+    r = section(headless, "bad_points")
+    assert "Invalid" in r["FewPoints"]["state"] and r["FewPoints"]["null"]
+    assert "at least 2" in r["FewPoints"]["status"]
+    assert "Invalid" in r["NaNPoints"]["state"] and "non-finite" in r["NaNPoints"]["status"]
+
+
+def test_faired_spline_moves_points_at_most_the_tolerance(headless):
+    r = section(headless, "faired")
+    assert r["state"] == ["Up-to-date"] and r["valid"] and set(r["types"]) <= ARC_TYPES
+    assert r["max_displacement"] <= r["tolerance"] * (1 + 1e-9)
+    assert r["through"] <= r["tolerance"] * (1 + 1e-6) and r["g1"] < 1e-7
+
+
+def test_helix_spline_follows_geomspline_and_rejects_unsafe_expressions(headless):
+    r = section(headless, "helix")
+    assert r["state"] == ["Up-to-date"] and r["valid"] and r["segments"] == 12
+    assert r["max_error"] < 1e-6 and r["g1"] < 1e-6
+    assert r["length"] == pytest.approx(60.0, rel=1e-6)
+    expr = section(headless, "helix_expr")
+    assert expr["valid"] and expr["length"] == pytest.approx(60.0, rel=1e-6)
+    unsafe = section(headless, "helix_unsafe")
+    assert "Invalid" in unsafe["state"] and "only plain calls" in unsafe["status"]
+
+
+def test_double_helix_joins_edge_ends_with_their_tangents(headless):
+    r = section(headless, "double_helix")
+    assert r["state"] == ["Up-to-date"] and r["valid"] and r["segments"] == 2 and r["g1"] < 1e-6
+    assert np.allclose(r["start"], [10, 0, 0], atol=1e-7) and np.allclose(r["end"], [20, 10, 5], atol=1e-7)
+    assert np.allclose(r["start_tangent"], [1, 0, 0], atol=1e-6)
+    assert np.allclose(r["end_tangent"], [0, 1, 0], atol=1e-6)
+    moved = section(headless, "double_helix_moved")
+    assert moved["valid"] and np.allclose(moved["end"], [20, 10, 9], atol=1e-7)
+
+
+def test_scattered_surface_is_a_bspline_face_near_the_data(headless):
+    r = section(headless, "surface")
+    for method, limit in (("ThinPlate", 0.01), ("Shepard", 0.05)):
+        s = r[method]
+        assert s["state"] == ["Up-to-date"] and s["valid"], method
+        assert s["faces"] == ["BSplineSurface"] and s["points"] == 80
+        assert s["max_data_distance"] < limit * s["z_range"], method
+
+
+def test_saved_document_reopens_and_recomputes_to_the_same_shapes(headless):
+    r = section(headless, "reopen")
+    assert set(r["proxies"].values()) == {"BiarcSpline", "CurvaturePlot", "ArcApproximation", "FairedSpline",
+                                          "HelixSpline", "DoubleHelix", "ScatteredSurface"}
+    for name in r["names"]:
+        assert r["states"][name] == ["Up-to-date"], name
+        assert _same_shape(r["before"][name], r["restored"][name]), name
+        assert _same_shape(r["before"][name], r["after"][name]), name
+
+
+# -- GUI -------------------------------------------------------------------------------
+
+COMMANDS = ["ArcApproximation", "BiarcSpline", "CurvaturePlot", "DoubleHelix", "FairedSpline",
+            "HelixSpline", "ScatteredSurface"]
+
+
+def test_workbench_activates_with_every_command_and_icon(gui):
+    assert gui["listed"] and gui["active"] == "GeomSplineWorkbench"
+    assert sorted(gui["commands"]) == ["GeomSpline_" + c for c in COMMANDS]
+    for name, info in gui["commands"].items():
+        assert Path(info["pixmap"]) == ROOT / "icons" / (name.split("_")[1] + ".svg")
+        assert info["icon_pixels"] > 50 and len(info["tooltip"]) > 20, name
+    assert len(gui["toolbar"]) == len(COMMANDS) and all(has_icon for _, has_icon in gui["toolbar"])
+
+
+def test_every_command_runs_on_a_prepared_selection(gui):
+    for command in COMMANDS:
+        run = gui["runs"]["GeomSpline_" + command]
+        assert run["created"] == [command], command
+        assert run["state"] == ["Up-to-date"] and run["valid"] and run["icon"], command
+        assert run["dialog"] and run["dialog_closed"], command
+
+
+def test_task_panel_edits_and_recomputes(gui):
+    panel = gui["panel"]
+    assert panel["fields"] == ["Curvature", "Length", "Segments", "Torsion"]
+    assert panel["segments"] == panel["built"] == 5 and panel["torsion"] == "0.1"
+    assert panel["state"] == ["Up-to-date"]
+
+
+def _read_png(path):
+    """RGB(A) pixels of an 8-bit non-interlaced PNG as a (h, w, c) uint8 array."""
+    data = Path(path).read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, header = 8, b"", None
+    while pos < len(data):
+        n = int.from_bytes(data[pos:pos + 4], "big")
+        kind, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + n]
+        header = body if kind == b"IHDR" else header
+        idat += body if kind == b"IDAT" else b""
+        pos += 12 + n
+    w, h = int.from_bytes(header[:4], "big"), int.from_bytes(header[4:8], "big")
+    depth, color, interlace = header[8], header[9], header[12]
+    assert depth == 8 and color in (2, 6) and interlace == 0
+    c = 3 if color == 2 else 4
+    raw = np.frombuffer(zlib.decompress(idat), dtype=np.uint8).reshape(h, 1 + w * c)
+    out = np.zeros((h, w * c), dtype=np.int32)
+    prev = np.zeros(w * c, dtype=np.int32)
+    for y in range(h):
+        kind, row = raw[y, 0], raw[y, 1:].astype(np.int32)
+        if kind == 0:
+            cur = row
+        elif kind == 2:
+            cur = (row + prev) % 256
+        elif kind == 1:        # Sub: a running sum per channel
+            cur = np.cumsum(row.reshape(w, c), axis=0).reshape(-1) % 256
+        else:                  # Average / Paeth need the left neighbour: pixel by pixel
+            cur = np.zeros_like(row)
+            for x in range(w * c):
+                a = cur[x - c] if x >= c else 0
+                b, d = prev[x], prev[x - c] if x >= c else 0
+                if kind == 3:
+                    cur[x] = (row[x] + (a + b) // 2) % 256
+                else:
+                    p = a + b - d
+                    pa, pb, pc = abs(p - a), abs(p - b), abs(p - d)
+                    cur[x] = (row[x] + (a if pa <= pb and pa <= pc else b if pb <= pc else d)) % 256
+        out[y], prev = cur, cur
+    return out.reshape(h, w, c).astype(np.uint8)
+
+
+def test_screenshot_shows_the_features(gui):
+    pixels = _read_png(gui["screenshot"])[..., :3].astype(float)
+    assert pixels.shape == (360, 480, 3)
+    gray = pixels.mean(axis=2)
+    assert gray.std() > 5.0                                # not a blank image
+    assert (gray < 200).mean() > 0.01                      # something is drawn on the white
+    blue = (pixels[..., 2] > pixels[..., 0] + 60).sum()    # spline / surface colour
+    orange = (pixels[..., 0] > pixels[..., 2] + 60).sum()  # curvature comb colour
+    assert blue > 500 and orange > 100
