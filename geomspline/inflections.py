@@ -32,6 +32,7 @@ from .validation import as_points, positive
 __all__ = ["count_inflections", "remove_inflections"]
 
 _ZERO_TURN = 1e-12  # |sin(turn)| at or below which a corner counts as straight
+_ROUNDING = 64 * np.finfo(float).eps  # relative coordinate error a turn must exceed
 
 
 def _cross(a, b):
@@ -39,7 +40,11 @@ def _cross(a, b):
 
 
 def turn_signs(p, closed):
-    """Sign (-1, 0, +1) of the polyline's turn at every point (0 at open ends)."""
+    """Sign (-1, 0, +1) of the polyline's turn at every point (0 at open ends).
+
+    A turn counts as zero when |sin(turn)| <= 1e-12 or when its cross product is within
+    what rounding of coordinates of this magnitude can produce.
+    """
     s = np.zeros(len(p), dtype=np.int8)
     if closed:
         a, b = p - np.roll(p, 1, axis=0), np.roll(p, -1, axis=0) - p
@@ -48,8 +53,9 @@ def turn_signs(p, closed):
         a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
         out = s[1:-1]
     cr = _cross(a, b)
-    scale = np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])
-    out[:] = np.where(np.abs(cr) <= _ZERO_TURN * scale, 0, np.sign(cr))
+    la, lb = np.hypot(a[:, 0], a[:, 1]), np.hypot(b[:, 0], b[:, 1])
+    noise = _ROUNDING * float(np.abs(p).max()) * (la + lb)
+    out[:] = np.where(np.abs(cr) <= _ZERO_TURN * la * lb + noise, 0, np.sign(cr))
     return s
 
 
@@ -329,15 +335,19 @@ def _fit_cubic(x, y, k, tol, piece):
     m = len(length)
     first = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
     last = np.r_[first[1:] - 1, len(k) - 1]
-    # abscissae must increase strictly inside (0, L); otherwise sort them and spend part
-    # of the tolerance on the move along the chord
+    # abscissae must increase strictly inside (0, L); otherwise replace them by their
+    # L-infinity isotonic fit, blended with uniform spacing, and spend part of the
+    # tolerance on that move along the chord
     def increasing(xx):
         prev = np.r_[0.0, xx[:-1]]
         prev[first] = 0.0
         good = (xx > prev) & (xx < length[k])
         return np.bincount(k, weights=~good, minlength=m) == 0
 
-    xs = np.where(increasing(x)[k], x, x[np.lexsort((x, k))])
+    xs = x.copy()
+    redo = ~increasing(x)[k]
+    if redo.any():
+        xs[redo] = _monotone(x[redo], k[redo], length, tol)
     dx = xs - x
     room = tol * tol - dx * dx
     radius = np.sqrt(np.maximum(room, 0.0))
@@ -352,10 +362,14 @@ def _fit_cubic(x, y, k, tol, piece):
         rhs[:, r] = np.bincount(k, weights=phi[:, r] * y, minlength=m)
         for c in range(2):
             mtx[:, r, c] = np.bincount(k, weights=phi[:, r] * phi[:, c], minlength=m)
-    ridge = 1e-12 * (mtx[:, 0, 0] + mtx[:, 1, 1])  # one inner point: rank one
-    mtx[:, 0, 0] += ridge
-    mtx[:, 1, 1] += ridge
-    inv = np.linalg.inv(mtx)
+    a, b, d = mtx[:, 0, 0], mtx[:, 0, 1], mtx[:, 1, 1]
+    det = a * d - b * b
+    full = det > 1e-9 * a * d  # else (one inner point) a parabola, c1 = 0
+    det = np.where(full, det, 1.0)
+    inv = np.zeros((m, 2, 2))
+    inv[:, 0, 0] = np.where(full, d / det, np.where(a > 0, 1.0 / np.where(a > 0, a, 1.0), 0.0))
+    inv[:, 0, 1] = inv[:, 1, 0] = np.where(full, -b / det, 0.0)
+    inv[:, 1, 1] = np.where(full, a / det, 0.0)
     c_ls = np.einsum("mij,mj->mi", inv, rhs)
     # y'' at x = 0 and at x = L is proportional to g . c: the wedge g_s.c >= 0, g_e.c >= 0
     g_s = s_start[:, None] * np.array([2.0, -2.0])
@@ -363,7 +377,9 @@ def _fit_cubic(x, y, k, tol, piece):
     cands = [c_ls, np.zeros_like(c_ls)]
     for g in (g_s, g_e):  # least-squares point on each edge of the wedge
         ig = np.einsum("mij,mj->mi", inv, g)
-        cands.append(c_ls - ig * ((g * c_ls).sum(1) / (g * ig).sum(1))[:, None])
+        gig = (g * ig).sum(1)
+        step = (g * c_ls).sum(1) / np.where(gig > 0, gig, 1.0)
+        cands.append(np.where((gig > 0)[:, None], c_ls - ig * step[:, None], 0.0))
 
     best_val = np.full(m, np.inf)
     best_c = np.zeros((m, 2))
@@ -389,3 +405,21 @@ def _fit_cubic(x, y, k, tol, piece):
         best_val[better] = val[better]
         best_c[better] = cl[better]
     return xs, (phi * best_c[k]).sum(1), feasible
+
+
+def _monotone(x, k, length, tol):
+    """Strictly increasing abscissae in (0, L) per piece near ``x`` (pieces ``k`` sorted).
+
+    The L-infinity isotonic fit (cummax + reverse cummin) / 2 of 0, x..., L moves each
+    value by half the largest backtrack; a 5 % of ``tol`` blend with uniform spacing makes
+    it strict.
+    """
+    first = np.r_[True, k[1:] != k[:-1]]
+    rank = np.arange(len(k)) - np.flatnonzero(first)[np.cumsum(first) - 1]
+    count = np.bincount(k)[k]
+    L = length[k]
+    xi = np.clip(x / L, -1.0, 2.0) + 4.0 * k  # offsets keep pieces apart in the scans
+    lo = np.clip(np.maximum.accumulate(xi) - 4.0 * k, 0.0, 1.0)
+    hi = np.clip(np.minimum.accumulate(xi[::-1])[::-1] - 4.0 * k, 0.0, 1.0)
+    w = np.minimum(0.5, 0.05 * tol / L)
+    return L * ((1.0 - w) * 0.5 * (lo + hi) + w * (rank + 1.0) / (count + 1.0))
