@@ -24,13 +24,16 @@ ARC_TYPES = {"Circle", "Line"}
 
 
 def _need(*programs):
-    missing = [p for p in programs if shutil.which(p) is None]
+    """Path of each program (any of its spellings), else skip (or fail when required)."""
+    found = [next(filter(None, map(shutil.which, names)), None) for names in programs]
+    missing = [names[0] for names, path in zip(programs, found) if path is None]
     if missing:
         msg = (f"{', '.join(missing)} not found: FreeCAD tests need Debian's freecad-python3, "
                "freecad, xvfb and xauth (`make system-deps`)")
         if REQUIRED:
             pytest.fail(msg + " and GEOMSPLINE_REQUIRE_FREECAD=1 is set")
         pytest.skip(msg)
+    return found
 
 
 def _run_freecad(command, script, workdir, timeout):
@@ -54,14 +57,14 @@ def _run_freecad(command, script, workdir, timeout):
 
 @pytest.fixture(scope="module")
 def headless(tmp_path_factory):
-    _need("freecadcmd")
-    return _run_freecad(["freecadcmd"], SCRIPTS / "headless.py", tmp_path_factory.mktemp("fc"), 120)
+    freecadcmd, = _need(("freecadcmd", "FreeCADCmd"))
+    return _run_freecad([freecadcmd], SCRIPTS / "headless.py", tmp_path_factory.mktemp("fc"), 120)
 
 
 @pytest.fixture(scope="module")
 def gui(tmp_path_factory):
-    _need("freecad", "xvfb-run")
-    result, log = _run_freecad(["xvfb-run", "-a", "freecad"], SCRIPTS / "gui.py",
+    freecad, xvfb = _need(("freecad", "FreeCAD"), ("xvfb-run",))
+    result, _ = _run_freecad([xvfb, "-a", freecad], SCRIPTS / "gui.py",
                                tmp_path_factory.mktemp("fcgui"), 180)
     assert "error" not in result, result["error"]
     return result
@@ -129,6 +132,12 @@ def test_biarc_spline_is_exact_arcs_through_the_sketch_vertices(headless):
     assert set(r["types"]) <= ARC_TYPES and r["segments"] == 2 * (r["points"] - 1)
     assert r["through"] < 1e-9 and r["plane"] < 1e-9
     assert r["g1"] < 1e-7 < 0.5 < r["sketch_g1"]    # the spline is G1, the polyline is not
+
+
+def test_closed_sketch_gives_a_closed_g1_spline(headless):
+    r = section(headless, "biarc_closed")
+    assert r["state"] == ["Up-to-date"] and r["valid"] and set(r["types"]) <= ARC_TYPES
+    assert r["closed_property"] and r["closed"] and r["segments"] == 8 and r["g1"] < 1e-7
 
 
 def test_moving_a_sketch_vertex_rebuilds_the_spline(headless):

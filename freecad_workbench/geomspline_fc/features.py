@@ -38,12 +38,13 @@ class _Feature:
     OUTPUTS = (_SEGMENTS,)
 
     def __init__(self, obj):
-        for kind, name, group, doc, default in self.PROPERTIES + self.OUTPUTS:
-            obj.addProperty(kind, name, group, doc, _OUTPUT if group == "Result" else 0)
-            if default is not None:
-                setattr(obj, name, default)
-        for output in self.OUTPUTS:
-            obj.setEditorMode(output[1], 1)
+        for props, attr in ((self.PROPERTIES, 0), (self.OUTPUTS, _OUTPUT)):
+            for kind, name, group, doc, default in props:
+                obj.addProperty(kind, name, group, doc, attr)
+                if default is not None:
+                    setattr(obj, name, default)
+                if attr:
+                    obj.setEditorMode(name, 1)   # read-only in the property editor
         obj.Proxy = self
         self.Type = type(self).__name__
 

@@ -35,9 +35,10 @@ def signature(shape):
 
 def g1_gaps(shape):
     """Largest tangent jump (radians) between consecutive edges of the shape's wire."""
-    edges = shape.Wires[0].OrderedEdges
+    wire = shape.Wires[0]
+    edges = wire.OrderedEdges
     worst = 0.0
-    for a, b in zip(edges, edges[1:]):
+    for a, b in zip(edges, edges[1:] + (edges[:1] if wire.isClosed() else [])):
         ta = a.tangentAt(a.LastParameter) if a.Orientation == "Forward" else -a.tangentAt(a.FirstParameter)
         tb = b.tangentAt(b.FirstParameter) if b.Orientation == "Forward" else -b.tangentAt(b.LastParameter)
         worst = max(worst, ta.getAngle(tb))
@@ -83,6 +84,15 @@ def biarc():
     doc.recompute()
     moved = sk.Placement.multVec(V(30, 18, 0))
     result["biarc_moved"] = {**report(obj), "through_new": max_dist(obj.Shape, [[moved.x, moved.y, moved.z]])}
+    loop = doc.addObject("Sketcher::SketchObject", "ClosedSketch")
+    square = [(0, 0), (20, 0), (24, 15), (3, 18)]
+    for a, b in zip(square, square[1:] + square[:1]):
+        loop.addGeometry(Part.LineSegment(V(*a, 0), V(*b, 0)))
+    doc.recompute()
+    ring = features.make_biarc_spline(loop, name="ClosedBiarc")
+    doc.recompute()
+    result["biarc_closed"] = {**report(ring), "closed_property": ring.Closed, "closed": ring.Shape.Wires[0].isClosed(),
+                              "g1": g1_gaps(ring.Shape)}
 
 
 def comb():
