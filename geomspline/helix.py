@@ -1,0 +1,330 @@
+"""Cylindrical-helix splines (seed 6.3.2).
+
+Each segment has constant curvature k >= 0 and torsion tau: a cylindrical helix (tau = 0:
+a circular arc, k = 0: a line).  In the Frenet frame (T, N, B) at a segment start the
+frame is transported by E(k, tau, u) (6.3.5) and the point moves by H(k, tau, u) (6.3.6).
+With A the Frenet matrix of (6.3.15) and theta = w u, w = sqrt(k^2 + tau^2),
+
+    E = I + u f1 A + u^2 f2 A^2,              H = (u - k^2 u^3 f3, k u^2 f2, k tau u^3 f3),
+    f1 = sin(theta)/theta, f2 = (1 - cos(theta))/theta^2, f3 = (theta - sin(theta))/theta^3,
+
+which equals G(0)^T G(u) of (6.3.4)-(6.3.5) and (6.3.6) term by term, but has no 1/w:
+it is exact for lines and loses no digits for small w u.  Theorem 6.3.2 (6.3.10) is the
+chaining F_{i+1} = E_i^T F_i, p_{i+1} = p_i + F_i^T H_i with F the frame as rows T, N, B.
+"""
+
+from functools import cached_property
+
+import numpy as np
+
+__all__ = ["HelixSpline", "helix_spline", "helix_spline_from_natural"]
+
+
+def _f1(theta):
+    """sin(theta) / theta (no cancellation; 1 at 0)."""
+    zero = theta == 0
+    safe = np.where(zero, 1.0, theta)
+    return np.where(zero, 1.0, np.sin(safe) / safe)
+
+
+def _f2(theta):
+    """(1 - cos theta) / theta^2 = f1(theta/2)^2 / 2, free of cancellation."""
+    half = _f1(0.5 * theta)
+    return 0.5 * half * half
+
+
+def _f3(theta):
+    """(theta - sin theta) / theta^3, by its series below 0.25 (no cancellation)."""
+    t2 = theta * theta
+    series = 1 / 6 - t2 / 120 * (1 - t2 / 42 * (1 - t2 / 72 * (1 - t2 / 110)))
+    small = np.abs(theta) < 0.25
+    safe = np.where(small, 1.0, theta)
+    return np.where(small, series, (safe - np.sin(safe)) / safe**3)
+
+
+def _frenet_matrix(k, tau):
+    """A of (6.3.15) in the frame's own coordinates: d(T, N, B) = (T, N, B) A ds."""
+    z = np.zeros_like(k)
+    return np.stack([np.stack([z, -k, z], -1), np.stack([k, z, -tau], -1),
+                     np.stack([z, tau, z], -1)], -2)
+
+
+def transport(k, tau, u):
+    """E (..., 3, 3) of (6.3.5) and H (..., 3) of (6.3.6) for arc length u, broadcasting."""
+    k, tau, u = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (k, tau, u)))
+    theta = np.hypot(k, tau) * u
+    f1, f2, f3 = _f1(theta), _f2(theta), _f3(theta)
+    a = _frenet_matrix(k, tau)
+    e = np.eye(3) + (u * f1)[..., None, None] * a + (u * u * f2)[..., None, None] * (a @ a)
+    u3f3 = u**3 * f3
+    h = np.stack([u - k * k * u3f3, k * u * u * f2, k * tau * u3f3], axis=-1)
+    return e, h
+
+
+def _prefix_products(m):
+    """Inclusive prefix products m[0] @ m[1] @ ... @ m[i] (Hillis-Steele scan, log depth)."""
+    out = m.copy()
+    step = 1
+    while step < len(out):
+        out[step:] = out[:-step] @ out[step:]
+        step *= 2
+    return out
+
+
+def _as_frame(frame):
+    """Rows T, N, B from ``frame`` (3, 3) or (2, 3) (T, N): Gram-Schmidt, right-handed."""
+    if frame is None:
+        return np.eye(3)
+    f = np.array(frame, dtype=float)
+    if f.shape not in ((3, 3), (2, 3)) or not np.isfinite(f).all():
+        raise ValueError(f"frame: expected finite rows T, N[, B] of shape (3, 3) or (2, 3), got {f.shape}")
+    t_len, n_len = np.linalg.norm(f[0]), np.linalg.norm(f[1])
+    if t_len == 0:
+        raise ValueError("frame: the tangent T is the zero vector")
+    t = f[0] / t_len
+    n = f[1] - (f[1] @ t) * t
+    if n_len == 0 or np.linalg.norm(n) <= 1e-12 * n_len:
+        raise ValueError("frame: the normal N is zero or parallel to T")
+    n /= np.linalg.norm(n)
+    b = np.cross(t, n)
+    if len(f) == 3 and f[2] @ b <= 0:
+        raise ValueError("frame: rows T, N, B must be right-handed (B = T x N)")
+    return np.array([t, n, b])
+
+
+def _as_vector3(v, name):
+    a = np.array(v, dtype=float)
+    if a.shape != (3,) or not np.isfinite(a).all():
+        raise ValueError(f"{name}: expected 3 finite numbers, got {np.asarray(v).tolist()!r}")
+    return a
+
+
+def _as_breaks(breaks):
+    b = np.array(breaks, dtype=float)
+    if b.ndim != 1 or len(b) < 2:
+        raise ValueError(f"breaks: expected a 1-D array of at least 2 arc lengths, got shape {b.shape}")
+    if not np.isfinite(b).all():
+        raise ValueError(f"breaks: non-finite value at index {int(np.argmax(~np.isfinite(b)))}")
+    d = np.diff(b)
+    if (d <= 0).any():
+        i = int(np.argmax(d <= 0))
+        raise ValueError(f"breaks: must increase strictly; breaks[{i + 1}] = {b[i + 1]!r} <= breaks[{i}] = {b[i]!r}")
+    return b
+
+
+def _as_segment_values(v, m, name):
+    a = np.array(v, dtype=float)
+    if a.ndim == 0:
+        a = np.full(m, float(a))
+    if a.shape != (m,):
+        raise ValueError(f"{name}: expected {m} values (one per segment), got shape {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name}: non-finite value at segment {int(np.argmax(~np.isfinite(a)))}")
+    return a
+
+
+class HelixSpline:
+    """Chain of cylindrical-helix segments, position and tangent continuous (Def. 6.3.3).
+
+    Built by ``helix_spline`` (continuous Frenet frame) or from per-segment start frames,
+    which may turn about the tangent at a joint (the G1 double helix of 6.4 does).
+
+    Parameters
+    ----------
+    breaks : (m+1,) arc length at the segment ends, strictly increasing.
+    curvatures, torsions : (m,) constant k >= 0 and tau of each segment.
+    start_points : (m, 3) segment start points.
+    frames : (m, 3, 3) Frenet frame at each segment start, rows T, N, B (orthonormal).
+    """
+
+    def __init__(self, breaks, curvatures, torsions, start_points, frames):
+        b = _as_breaks(breaks)
+        m = len(b) - 1
+        k = _as_segment_values(curvatures, m, "curvatures")
+        if (k < 0).any():
+            raise ValueError(f"curvatures: must be >= 0, segment {int(np.argmax(k < 0))} has {k[k < 0][0]!r}")
+        tau = _as_segment_values(torsions, m, "torsions")
+        p = np.array(start_points, dtype=float)
+        f = np.array(frames, dtype=float)
+        if p.shape != (m, 3) or f.shape != (m, 3, 3):
+            raise ValueError(f"start_points/frames: expected ({m}, 3) and ({m}, 3, 3), got {p.shape}, {f.shape}")
+        if not (np.isfinite(p).all() and np.isfinite(f).all()):
+            raise ValueError("start_points/frames: non-finite values")
+        err = np.abs(f @ np.swapaxes(f, 1, 2) - np.eye(3)).max(axis=(1, 2))
+        det = np.linalg.det(f)
+        if (err > 1e-9).any() or (det < 0).any():
+            i = int(np.argmax((err > 1e-9) | (det < 0)))
+            raise ValueError(f"frames: segment {i} is not a right-handed orthonormal frame (rows T, N, B)")
+        self.breaks, self.curvatures, self.torsions = b, k, tau
+        self.lengths = np.diff(b)
+        self.start_points, self.frames = p, f
+        if m > 1:
+            gap = np.linalg.norm(self._end_points[:-1] - p[1:], axis=1)
+            turn = np.linalg.norm(self._end_frames[:-1, 0] - f[1:, 0], axis=1)
+            scale = max(1.0, float(np.abs(p).max()), self.total_length)
+            if (gap > 1e-9 * scale).any() or (turn > 1e-9).any():
+                i = int(np.argmax((gap > 1e-9 * scale) | (turn > 1e-9)))
+                raise ValueError(f"segments {i} and {i + 1} do not join with a common point and tangent")
+
+    # -- segment geometry -----------------------------------------------------
+    def __len__(self):
+        return len(self.lengths)
+
+    @property
+    def total_length(self):
+        return float(self.breaks[-1] - self.breaks[0])
+
+    @cached_property
+    def _ends(self):
+        e, h = transport(self.curvatures, self.torsions, self.lengths)
+        return (self.start_points + np.einsum("mi,mij->mj", h, self.frames),
+                np.swapaxes(e, 1, 2) @ self.frames)
+
+    @property
+    def _end_points(self):
+        return self._ends[0]
+
+    @property
+    def _end_frames(self):
+        return self._ends[1]
+
+    @cached_property
+    def _w(self):
+        return np.hypot(self.curvatures, self.torsions)
+
+    @cached_property
+    def axes(self):
+        """(m, 3) unit axis of each segment, the Darboux direction (tau T + k B)/w (T for lines)."""
+        k, tau, w = self.curvatures, self.torsions, self._w
+        line = k == 0
+        ws = np.where(line, 1.0, w)
+        d = (tau / ws)[:, None] * self.frames[:, 0] + (k / ws)[:, None] * self.frames[:, 2]
+        return np.where(line[:, None], self.frames[:, 0], d)
+
+    @cached_property
+    def radii(self):
+        """(m,) cylinder radius a = k / w^2 (0 for lines)."""
+        ws = np.where(self.curvatures == 0, 1.0, self._w)
+        return self.curvatures / ws / ws
+
+    @cached_property
+    def pitches(self):
+        """(m,) signed pitch 2 pi b, b = tau / w^2 (> 0 right-handed; 0 for lines)."""
+        ws = np.where(self.curvatures == 0, 1.0, self._w)
+        return np.where(self.curvatures == 0, 0.0, 2 * np.pi * self.torsions / ws / ws)
+
+    @cached_property
+    def axis_points(self):
+        """(m, 3) point of each segment's axis nearest its start: p + a N."""
+        return self.start_points + self.radii[:, None] * self.frames[:, 1]
+
+    # -- evaluation -------------------------------------------------------------
+    def _local(self, s):
+        s = np.asarray(s, dtype=float)
+        if not np.isfinite(s).all():
+            raise ValueError("arc length s must be finite")
+        b0, b1 = self.breaks[0], self.breaks[-1]
+        tol = 1e-9 * max(1.0, abs(b0), abs(b1))
+        if ((s < b0 - tol) | (s > b1 + tol)).any():
+            raise ValueError(f"arc length outside [{b0}, {b1}]")
+        i = np.clip(np.searchsorted(self.breaks, s, side="right") - 1, 0, len(self) - 1)
+        return i, np.clip(s - self.breaks[i], 0.0, self.lengths[i])
+
+    def evaluate(self, s):
+        """Point(s) at arc length ``s``: shape ``s.shape + (3,)`` ((6.3.9)-(6.3.10))."""
+        i, u = self._local(s)
+        _, h = transport(self.curvatures[i], self.torsions[i], u)
+        return self.start_points[i] + np.einsum("...i,...ij->...j", h, self.frames[i])
+
+    __call__ = evaluate
+
+    def frame(self, s):
+        """Frenet frame(s) at ``s``: shape ``s.shape + (3, 3)``, rows T, N, B ((6.3.8))."""
+        i, u = self._local(s)
+        e, _ = transport(self.curvatures[i], self.torsions[i], u)
+        return np.swapaxes(e, -1, -2) @ self.frames[i]
+
+    def tangent(self, s):
+        """Unit tangent(s) at ``s``: shape ``s.shape + (3,)``."""
+        return self.frame(s)[..., 0, :]
+
+    def __repr__(self):
+        return f"HelixSpline({len(self)} segments, length {self.total_length:.6g})"
+
+
+def helix_spline(breaks, curvatures, torsions, *, origin=(0.0, 0.0, 0.0), frame=None):
+    """Helix spline with continuous Frenet frame (Theorem 6.3.2, (6.3.10)-(6.3.11)).
+
+    Segment i spans breaks[i]..breaks[i+1] with constant curvature k_i >= 0 and torsion
+    tau_i; it starts at ``origin`` with ``frame`` (rows T, N[, B]; identity by default).
+    """
+    b = _as_breaks(breaks)
+    m = len(b) - 1
+    k = _as_segment_values(curvatures, m, "curvatures")
+    if (k < 0).any():
+        raise ValueError(f"curvatures: must be >= 0, segment {int(np.argmax(k < 0))} has {k[k < 0][0]!r}")
+    tau = _as_segment_values(torsions, m, "torsions")
+    f0 = _as_frame(frame)
+    p0 = _as_vector3(origin, "origin")
+    e, h = transport(k, tau, np.diff(b))
+    # F_i = (E_0 ... E_{i-1})^T F_0 ; p_{i+1} = p_i + F_i^T H_i
+    prod = _prefix_products(e[:-1]) if m > 1 else np.empty((0, 3, 3))
+    frames = np.concatenate([f0[None], np.swapaxes(prod, 1, 2) @ f0])
+    steps = np.einsum("mi,mij->mj", h, frames)
+    starts = p0 + np.concatenate([np.zeros((1, 3)), np.cumsum(steps[:-1], axis=0)])
+    return HelixSpline(b, k, tau, starts, frames)
+
+
+def _sample_natural(fun, xi, name):
+    if callable(fun):
+        v = np.asarray(fun(xi), dtype=float)
+    else:
+        v = np.asarray(fun, dtype=float)
+    try:
+        v = np.broadcast_to(v, xi.shape).astype(float)
+    except ValueError:
+        raise ValueError(f"{name}(s) must return one value per s, got shape {v.shape} for {xi.shape}") from None
+    bad = ~np.isfinite(v)
+    if bad.any():
+        raise ValueError(f"{name}(s) is not finite at s = {xi[bad][0]!r}")
+    return v
+
+
+def helix_spline_from_natural(curvature, torsion, length, segments, *, sample="midpoint",
+                              origin=(0.0, 0.0, 0.0), frame=None):
+    """Helix-spline approximation of the curve with natural equations k(s) > 0, tau(s)
+    on [0, length] (Definition 6.3.4; error bound Theorem 6.3.3).
+
+    ``curvature`` and ``torsion`` are callables of an array of s (or constants);
+    ``segments`` is a count (equal pieces) or the (m+1,) breaks from 0 to ``length``;
+    ``sample`` picks xi_i in each piece: "midpoint" (second order), "left", "right" or
+    an (m,) array.
+    """
+    length = float(length)
+    if not (np.isfinite(length) and length > 0):
+        raise ValueError(f"length must be a finite number > 0, got {length!r}")
+    if np.ndim(segments) == 0:
+        m = int(segments)
+        if m < 1 or m != segments:
+            raise ValueError(f"segments must be a positive integer or an array of breaks, got {segments!r}")
+        b = np.linspace(0.0, length, m + 1)
+    else:
+        b = _as_breaks(segments)
+        if abs(b[0]) > 1e-12 * length or abs(b[-1] - length) > 1e-12 * length:
+            raise ValueError(f"segments: breaks must run from 0 to length = {length}, got {b[0]}..{b[-1]}")
+    if isinstance(sample, str):
+        weights = {"midpoint": 0.5, "left": 0.0, "right": 1.0}
+        if sample not in weights:
+            raise ValueError(f"sample must be 'midpoint', 'left', 'right' or an array, got {sample!r}")
+        xi = b[:-1] + weights[sample] * np.diff(b)
+    else:
+        xi = _as_segment_values(sample, len(b) - 1, "sample")
+        out = (xi < b[:-1]) | (xi > b[1:])
+        if out.any():
+            i = int(np.argmax(out))
+            raise ValueError(f"sample: xi[{i}] = {xi[i]!r} is outside its piece [{b[i]}, {b[i + 1]}]")
+    k = _sample_natural(curvature, xi, "curvature")
+    if (k <= 0).any():
+        raise ValueError(f"curvature(s) must be > 0 for a helix spline; it is {k[k <= 0][0]!r} at s = {xi[k <= 0][0]!r}")
+    tau = _sample_natural(torsion, xi, "torsion")
+    return helix_spline(b, k, tau, origin=origin, frame=frame)
