@@ -53,9 +53,11 @@ def turn_signs(p, closed):
         a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
         out = s[1:-1]
     cr = _cross(a, b)
-    la, lb = np.hypot(a[:, 0], a[:, 1]), np.hypot(b[:, 0], b[:, 1])
-    noise = _ROUNDING * float(np.abs(p).max()) * (la + lb)
-    out[:] = np.where(np.abs(cr) <= _ZERO_TURN * la * lb + noise, 0, np.sign(cr))
+    la, lb = np.sqrt((a * a).sum(axis=1)), np.sqrt((b * b).sum(axis=1))
+    noise = _ROUNDING * max(-float(p.min()), float(p.max()))
+    zero = np.abs(cr) <= la * (_ZERO_TURN * lb + noise) + noise * lb
+    out[:] = np.sign(cr)
+    out[zero] = 0
     return s
 
 
@@ -89,21 +91,21 @@ def fixed_indices(fixed, n):
     return np.unique(np.mod(idx, n))
 
 
-def guard(old, new, closed, limit, keep=None):
+def guard(old, new, closed, limit, keep=None, old_signs=None):
     """``new`` with points put back to ``old`` until at most ``limit`` inflections remain.
 
     Points of ``keep`` (bool mask) are forced back first.  Each round restores every moved
     point next to a turn whose sign differs from ``old``; with none moved, the count is
-    that of ``old``, so the loop ends.
+    that of ``old``, so the loop ends.  Returns the points and their turn signs.
     """
     out = new.copy()
     if keep is not None:
         out[keep] = old[keep]
-    s_old = turn_signs(old, closed)
+    s_old = turn_signs(old, closed) if old_signs is None else old_signs
     while True:
         s_new = turn_signs(out, closed)
         if sign_changes(s_new, closed) <= limit:
-            return out
+            return out, s_new
         moved = (out != old).any(axis=1)
         differ = s_new != s_old
         near = differ | np.roll(differ, 1) | np.roll(differ, -1)
@@ -164,7 +166,8 @@ def _remove(p, tol, closed, fix):
     out = within_disc(p, out, tol)
     keep = np.zeros(n, dtype=bool)
     keep[fix] = True
-    return guard(p, out, closed, sign_changes(turn_signs(p, closed), closed), keep)
+    signs = turn_signs(p, closed)
+    return guard(p, out, closed, sign_changes(signs, closed), keep, signs)[0]
 
 
 def _chord_frame(q, a, b):
@@ -278,7 +281,9 @@ def _rebuild(q, anchors, tol, closed):
                  con_end=con_end, slope_a=slope_a, slope_b=slope_b)
 
     sg = turn_signs(q[:-1], True) if closed else turn_signs(q, False)
-    keep = _pattern_ok(sg[i], i - a_idx[k] - 1, k, x, y, piece)
+    inner_ok, start_ok, end_ok = _pattern_ok(sg[i], i - a_idx[k] - 1, k, x, y, piece)
+    at = sg[np.minimum(anchors, len(sg) - 1)].astype(int)  # actual turn at each anchor
+    keep = _keep(inner_ok | ~usable, start_ok, end_ok, at, s_start, s_end, closed)
     redo = ~keep & usable
     sel = redo[k]
     if not sel.any():
@@ -293,8 +298,28 @@ def _rebuild(q, anchors, tol, closed):
     return out
 
 
+def _keep(keep, start_ok, end_ok, at, s_start, s_end, closed):
+    """Pieces that can stay as they are: right inner pattern, and at each anchor either
+    both neighbours kept with an actual turn of the anchor's sign, or the kept one leaving
+    (entering) between its chord and the quasi-tangent.  Iterated to a fixed point."""
+    keep = keep.copy()
+    m = len(keep)
+    left = np.arange(m) - 1 if closed else np.arange(m - 1)  # piece before each junction
+    right = left + 1
+    left = np.mod(left, m)
+    anchor_ok = (s_end[left] != s_start[right]) | (at[right] == 0) | (at[right] == s_end[left])
+    while True:
+        kl, kr = keep[left], keep[right]
+        drop_l = kl & np.where(kr, ~anchor_ok, ~end_ok[left])
+        drop_r = kr & np.where(kl, ~anchor_ok, ~start_ok[right])
+        if not (drop_l.any() or drop_r.any()):
+            return keep
+        keep[left[drop_l]] = False
+        keep[right[drop_r]] = False
+
+
 def _pattern_ok(s_int, rank, k, x, y, piece):
-    """Pieces whose polyline already has the target sign pattern and junction slopes.
+    """Per piece: inner sign pattern right; first and last segment inside the quasi-tangents.
 
     ``s_int``: turn signs at the inner points, ``rank``: their position in the piece.
     """
@@ -310,7 +335,7 @@ def _pattern_ok(s_int, rank, k, x, y, piece):
     nz = seq != 0
     sq, gp = seq[nz], grp[nz]
     change = (sq[1:] != sq[:-1]) & (gp[1:] == gp[:-1])
-    ok = np.bincount(gp[1:][change], minlength=m) == (s_start != s_end)
+    inner_ok = np.bincount(gp[1:][change], minlength=m) == (s_start != s_end)
     # first and last segment of each piece against the quasi-tangents (slope 0: chord)
     has = count > 0
     first = (np.cumsum(count) - count)[has]
@@ -320,9 +345,9 @@ def _pattern_ok(s_int, rank, k, x, y, piece):
     with np.errstate(divide="ignore", invalid="ignore"):
         m1[has] = np.where(good, y[first] / x[first], np.nan)
         mk[has] = np.where(good, -y[last] / (length[has] - x[last]), np.nan)
-    ok &= ~piece["con_start"] | (s_start * (m1 - piece["slope_a"]) >= 0)
-    ok &= ~piece["con_end"] | (s_end * (piece["slope_b"] - mk) >= 0)
-    return ok
+    start_ok = ~piece["con_start"] | (s_start * (m1 - piece["slope_a"]) >= 0)
+    end_ok = ~piece["con_end"] | (s_end * (piece["slope_b"] - mk) >= 0)
+    return inner_ok, start_ok, end_ok
 
 
 def _fit_cubic(x, y, k, tol, piece):

@@ -1,0 +1,352 @@
+"""Inflection removal (6.2.1) and automatic fairing of planar point sets (Algorithm 6.2.1)."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+from scipy.spatial import cKDTree
+
+from geomspline import biarc_interpolate
+from geomspline.fairing import curvature_roughness, discrete_curvature, fair_points
+from geomspline.inflections import count_inflections, remove_inflections
+
+
+def polar(r):
+    return lambda t: r(t)[:, None] * np.c_[np.cos(t), np.sin(t)]
+
+
+# name: (curve, parameter range, closed, true number of inflections)
+CURVES = {
+    "arc": (lambda t: np.c_[2 * np.cos(t), np.sin(t)], (0.3, 2.8), False, 0),
+    "half-sine": (lambda t: np.c_[t, np.sin(t)], (0.5 * np.pi, 1.5 * np.pi), False, 1),
+    "cubic": (lambda t: np.c_[t, t**3 - t], (-1.5, 1.5), False, 1),
+    "sine": (lambda t: np.c_[t, np.sin(t)], (0.5 * np.pi, 5.5 * np.pi), False, 5),
+    "ellipse": (lambda t: np.c_[3 * np.cos(t), np.sin(t)], (0.0, 2 * np.pi), True, 0),
+    "limacon": (polar(lambda t: 1.5 + np.cos(t)), (0.0, 2 * np.pi), True, 2),
+    "peanut": (polar(lambda t: 1 + 0.5 * np.cos(2 * t)), (0.0, 2 * np.pi), True, 4),
+}
+
+
+def sample(name, m=200, uniform=True):
+    f, (a, b), closed, true = CURVES[name]
+    s = np.linspace(0.0, 1.0, m, endpoint=not closed)
+    if not uniform:
+        s = s + 0.3 * np.sin(2 * np.pi * s) / (2 * np.pi)
+    return f(a + (b - a) * s), closed, true
+
+
+def add_noise(p, radius, rng):
+    """Noise uniform in the disc of ``radius`` around each point."""
+    ang = rng.uniform(0, 2 * np.pi, len(p))
+    r = radius * np.sqrt(rng.uniform(0, 1, len(p)))
+    return p + r[:, None] * np.c_[np.cos(ang), np.sin(ang)]
+
+
+def rms_distance_to_curve(name, q):
+    f, (a, b), _, _ = CURVES[name]
+    dense = f(np.linspace(a, b, 200_001))  # chord sagitta ~1e-10: far below the noise
+    return np.sqrt((cKDTree(dense).query(q)[0] ** 2).mean())
+
+
+def moved(a, b):
+    return np.hypot(*(a - b).T)
+
+
+# -- count_inflections --------------------------------------------------------------------
+
+def test_count_inflections_of_simple_polylines():
+    assert count_inflections([[0, 0], [1, 0], [2, 0], [3, 0]]) == 0  # straight: no turn
+    assert count_inflections([[0, 0], [1, 1], [2, 1], [3, 0]]) == 0  # one way
+    assert count_inflections([[0, 0], [1, 1], [2, 1], [3, 2]]) == 1  # S
+    assert count_inflections([[0, 0], [1, 1], [2, 0], [3, 1], [4, 0]]) == 2  # zig-zag: - + -
+    # zero turns are skipped: left, straight, left is convex; left, straight, right is one
+    assert count_inflections([[0, 0], [1, 0], [2, 1], [3, 2], [3, 3]]) == 0
+    assert count_inflections([[0, 0], [1, 0], [2, 1], [3, 2], [4, 2]]) == 1
+    square = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    assert count_inflections(square, closed=True) == 0
+    assert count_inflections(square + [[0, 0]], closed=True) == 0  # repeated first point dropped
+
+
+@pytest.mark.parametrize("name", list(CURVES))
+def test_clean_test_curves_have_their_inflection_count(name):
+    p, closed, true = sample(name)
+    assert count_inflections(p, closed=closed) == true
+    # a closed polyline changes sign an even number of times; reversing keeps the count
+    assert count_inflections(p[::-1], closed=closed) == true
+
+
+# -- discrete curvature and roughness --------------------------------------------------------
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_discrete_curvature_of_a_circle(closed):
+    t = np.linspace(0, 2 * np.pi if closed else 2.0, 100, endpoint=not closed)
+    p = 2.0 * np.c_[np.cos(t), np.sin(t)]
+    k = discrete_curvature(p, closed=closed)
+    np.testing.assert_allclose(k, 0.5, rtol=1e-3)
+    np.testing.assert_allclose(discrete_curvature(p[::-1], closed=closed), -0.5, rtol=1e-3)
+    assert curvature_roughness(p, closed=closed) < 1e-20  # alpha = beta on every interval
+
+
+def test_discrete_curvature_converges_on_an_ellipse():
+    errors = []
+    for m in (100, 200, 400):
+        t = np.linspace(0, 2 * np.pi, m, endpoint=False)
+        p = np.c_[3 * np.cos(t), np.sin(t)]
+        exact = 3.0 / (9 * np.sin(t) ** 2 + np.cos(t) ** 2) ** 1.5
+        errors.append(np.abs(discrete_curvature(p, closed=True) - exact).max() / exact.max())
+    assert errors[-1] < 2e-3
+    assert errors[0] / errors[1] > 3 and errors[1] / errors[2] > 3  # second order
+
+
+def test_discrete_curvature_uses_given_tangents():
+    """With the exact tangents of a circle alpha = beta, so (6.2.1) gives 2 sin(a) / l-ish
+    values independent of the optimal-tangent solve."""
+    t = np.linspace(0, 1.5, 16)
+    p = np.c_[np.cos(t), np.sin(t)]
+    exact_t = np.c_[-np.sin(t), np.cos(t)]
+    half = 0.05  # half the angle between samples
+    np.testing.assert_allclose(discrete_curvature(p, exact_t), half / np.sin(half), rtol=1e-12)
+
+
+def test_roughness_grows_with_noise():
+    p, closed, _ = sample("ellipse")
+    rng = np.random.default_rng(0)
+    r = [curvature_roughness(add_noise(p, e, rng), closed=True) for e in (0.0, 1e-3, 1e-2)]
+    assert r[0] < r[1] < r[2]
+
+
+# -- remove_inflections ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", list(CURVES))
+def test_remove_inflections_restores_the_true_count(name):
+    p, closed, true = sample(name)
+    tol = 0.005 * np.ptp(p, axis=0).max()
+    for seed in range(3):
+        q = add_noise(p, tol / 3, np.random.default_rng(seed))
+        assert count_inflections(q, closed=closed) > true  # the noise adds inflections
+        r = remove_inflections(q, tol, closed=closed)
+        assert count_inflections(r, closed=closed) == true
+        assert moved(r, q).max() <= tol
+
+
+def test_remove_inflections_on_dense_noisy_samples():
+    """Spacing far below the noise: the points also move along the curve."""
+    t = np.linspace(0.5 * np.pi, 5.5 * np.pi, 20_000)
+    tol = 0.01
+    q = add_noise(np.c_[t, np.sin(t)], tol / 3, np.random.default_rng(1))
+    assert count_inflections(q) > 5000
+    r = remove_inflections(q, tol)
+    assert count_inflections(r) == 5
+    assert moved(r, q).max() <= tol
+
+
+def test_remove_inflections_keeps_a_fair_polyline():
+    """Pieces that already have their sign pattern are kept as they are."""
+    t = np.linspace(0.2, 2.5, 40)
+    p = np.c_[np.cos(t), np.sin(t)]
+    np.testing.assert_array_equal(remove_inflections(p, 0.01), p)
+    s = np.linspace(0.5 * np.pi, 3.5 * np.pi, 300)
+    wave = np.c_[s, np.sin(s)]
+    np.testing.assert_array_equal(remove_inflections(wave, 1e-3), wave)
+
+
+def test_remove_inflections_with_a_large_tolerance_straightens():
+    """Everything within tol of the chord: no inflection is needed at all."""
+    t = np.linspace(0, 4 * np.pi, 200)
+    q = np.c_[t, 0.1 * np.sin(t)]
+    r = remove_inflections(q, 0.2)
+    assert count_inflections(r) == 0
+    assert moved(r, q).max() <= 0.2
+
+
+# -- hard guarantees on any input ---------------------------------------------------------
+
+@st.composite
+def noisy_curves(draw):
+    """A random smooth curve (a few Fourier terms), noise of any size, random fixed points."""
+    closed = draw(st.booleans())
+    n = draw(st.integers(5, 120))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    terms = draw(st.integers(1, 4))
+    t = np.linspace(0, 2 * np.pi, n, endpoint=not closed)
+    if not closed:
+        t = t * draw(st.floats(0.1, 1.0))
+    p = np.zeros((n, 2))
+    for j in range(terms + 1):
+        c = rng.normal(size=(2, 2)) / (1 + j) ** 1.5
+        p += np.c_[c[0, 0] * np.cos(j * t) + c[0, 1] * np.sin(j * t), c[1, 0] * np.cos(j * t) + c[1, 1] * np.sin(j * t)]
+    p *= 10.0 ** draw(st.floats(-3, 3))
+    scale = np.ptp(p, axis=0).max()
+    tol = scale * 10.0 ** draw(st.floats(-4, -0.5))
+    p = add_noise(p, tol * draw(st.floats(0.0, 3.0)), rng)
+    step = np.diff(np.vstack([p, p[:1]]) if closed else p, axis=0)
+    if (np.abs(step).max(axis=1) <= 1e-12 * np.abs(p).max()).any():
+        p = p + rng.normal(size=p.shape) * 1e-6 * scale
+    fixed = draw(st.lists(st.integers(0, n - 1), max_size=4, unique=True))
+    return p, tol, closed, fixed
+
+
+def assert_guarantees(q, out, tol, closed, fixed):
+    assert out.shape == q.shape and np.isfinite(out).all()
+    assert moved(out, q).max() <= tol
+    np.testing.assert_array_equal(out[fixed], q[fixed])
+    assert count_inflections(out, closed=closed) <= count_inflections(q, closed=closed)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(noisy_curves())
+def test_remove_inflections_guarantees(case):
+    q, tol, closed, fixed = case
+    assert_guarantees(q, remove_inflections(q, tol, closed=closed, fixed=fixed), tol, closed, fixed)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(noisy_curves(), st.integers(0, 6), st.booleans())
+def test_fair_points_guarantees(case, iterations, remove):
+    q, tol, closed, fixed = case
+    res = fair_points(q, tol, closed=closed, fixed=fixed, iterations=iterations, remove_inflections=remove)
+    assert_guarantees(q, res.points, tol, closed, fixed)
+    counts = [h.inflections for h in res.history]
+    assert counts == sorted(counts, reverse=True)  # never rises from one iteration to the next
+    assert counts[0] <= res.inflections_before == count_inflections(q, closed=closed)
+    np.testing.assert_allclose(res.displacement, moved(res.points, q), rtol=0, atol=0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(3, 30), st.booleans())
+def test_guarantees_on_random_points(seed, n, closed):
+    """Not a curve at all: random points, coarse grids with collinear runs."""
+    rng = np.random.default_rng(seed)
+    q = np.round(rng.normal(size=(n, 2)) * 3) if seed % 2 else rng.normal(size=(n, 2))
+    step = np.diff(np.vstack([q, q[:1]]) if closed else q, axis=0)
+    q[1:][(step[: n - 1] == 0).all(axis=1)] += 0.5  # no repeated consecutive points
+    if closed and (q[-1] == q[0]).all():
+        q[-1] += 0.25
+    tol = 10.0 ** rng.uniform(-2, 0.5)
+    fixed = [0, n - 1]
+    assert_guarantees(q, remove_inflections(q, tol, closed=closed, fixed=fixed), tol, closed, fixed)
+    assert_guarantees(q, fair_points(q, tol, closed=closed, fixed=fixed, iterations=3).points, tol, closed, fixed)
+
+
+# -- fairing quality on noisy samples of known curves ---------------------------------------
+
+@pytest.mark.parametrize("uniform", [True, False], ids=["uniform", "non-uniform"])
+@pytest.mark.parametrize("name", list(CURVES))
+def test_fairing_noisy_samples(name, uniform):
+    p, closed, true = sample(name, uniform=uniform)
+    tol = 0.005 * np.ptp(p, axis=0).max()
+    q = add_noise(p, tol / 3, np.random.default_rng(7))
+    res = fair_points(q, tol, closed=closed)
+    assert res.inflections_after == true == count_inflections(res.points, closed=closed)
+    assert curvature_roughness(q, closed=closed) >= 10 * curvature_roughness(res.points, closed=closed)
+    assert rms_distance_to_curve(name, res.points) < rms_distance_to_curve(name, q)
+    assert res.max_displacement <= tol
+    # 20 iterations when the longest chord is at most twice the shortest, else 20..80
+    chords = np.hypot(*np.diff(np.vstack([q, q[:1]]) if closed else q, axis=0).T)
+    if chords.max() <= 2 * chords.min():
+        assert res.iterations == 20
+    else:
+        assert 20 <= res.iterations <= 80
+
+
+def test_fair_points_result_fields():
+    p, closed, _ = sample("sine", m=120)
+    tol = 0.05
+    q = add_noise(p, tol / 3, np.random.default_rng(3))
+    calls = []
+    res = fair_points(q, tol, iterations=7, progress=lambda i, total: calls.append((i, total)))
+    assert calls == [(i, 7) for i in range(1, 8)]
+    assert res.iterations == 7 and len(res.history) == 8
+    assert [h.iteration for h in res.history] == list(range(8))
+    np.testing.assert_allclose(np.linalg.norm(res.tangents, axis=1), 1.0, atol=1e-12)
+    # the spline interpolates the faired points with their tangents
+    s = res.spline
+    assert len(s) == 2 * (len(q) - 1)
+    np.testing.assert_allclose(s.start_points[0::2], res.points[:-1], atol=1e-9)
+    np.testing.assert_allclose(s.end_points[-1], res.points[-1], atol=1e-9)
+    np.testing.assert_allclose(s.start_tangents[0::2], res.tangents[:-1], atol=1e-12)
+    ref = biarc_interpolate(res.points, tangents=res.tangents)
+    np.testing.assert_allclose(ref.curvatures, s.curvatures, rtol=1e-12, atol=1e-12)
+    h = res.history[-1]
+    assert h.roughness == pytest.approx(curvature_roughness(res.points), rel=1e-9)
+    assert h.energy == pytest.approx(float((s.curvatures**2 * s.lengths).sum()), rel=1e-9)
+    assert res.history[-1].roughness < res.history[0].roughness
+    assert res.inflections_before == count_inflections(q) and res.inflections_after == 5
+
+
+def test_fair_points_end_tangents_and_fixed_points():
+    p, _, _ = sample("half-sine", m=80)
+    tol = 0.02
+    q = add_noise(p, tol / 3, np.random.default_rng(5))
+    t0, t1 = np.array([1.0, -0.2]), np.array([1.0, 0.3])
+    fixed = [0, 40, 79]
+    res = fair_points(q, tol, start_tangent=t0, end_tangent=t1, fixed=fixed, iterations=10)
+    np.testing.assert_allclose(res.tangents[0], t0 / np.linalg.norm(t0), atol=1e-12)
+    np.testing.assert_allclose(res.tangents[-1], t1 / np.linalg.norm(t1), atol=1e-12)
+    np.testing.assert_array_equal(res.points[fixed], q[fixed])
+    assert np.all(res.displacement[fixed] == 0) and res.displacement.max() > 0
+
+
+def test_fairing_without_inflection_removal_still_never_adds_inflections():
+    p, closed, _ = sample("peanut")
+    q = add_noise(p, 0.004, np.random.default_rng(2))
+    res = fair_points(q, 0.012, closed=True, remove_inflections=False, iterations=15)
+    assert res.history[0].inflections == count_inflections(q, closed=True)
+    assert res.inflections_after <= res.history[0].inflections
+
+
+# -- bad input -------------------------------------------------------------------------
+
+GOOD = np.c_[np.linspace(0, 1, 10), np.linspace(0, 1, 10) ** 2]
+
+
+@pytest.mark.parametrize("fn", [
+    lambda p, **kw: count_inflections(p, **kw),
+    lambda p, **kw: discrete_curvature(p, **kw),
+    lambda p, **kw: remove_inflections(p, 0.1, **kw),
+    lambda p, **kw: fair_points(p, 0.1, **kw),
+], ids=["count", "curvature", "remove", "fair"])
+@pytest.mark.parametrize("points, match", [
+    ([[0, 0], [1, np.nan], [2, 0]], "non-finite"),
+    (np.zeros((4, 3)), "shape"),
+    ([[0, 0]], "at least"),
+    ([[0, 0], [1, 1], [1, 1], [2, 0]], "coincide"),
+])
+def test_bad_points(fn, points, match):
+    with pytest.raises(ValueError, match=match):
+        fn(points)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(tol=0.0), "tol"),
+    (dict(tol=-1.0), "tol"),
+    (dict(tol=np.nan), "tol"),
+    (dict(mu=0.0), "mu"),
+    (dict(mu=0.5), "mu"),
+    (dict(mu=-0.1), "mu"),
+    (dict(mu=np.nan), "mu"),
+    (dict(fixed=[10]), "fixed"),
+    (dict(fixed=[-11]), "fixed"),
+    (dict(fixed=[1.5]), "fixed"),
+    (dict(iterations=-1), "iterations"),
+    (dict(iterations=2.5), "iterations"),
+    (dict(lam=0.0), "lam"),
+    (dict(progress="bar"), "progress"),
+    (dict(closed=True, start_tangent=[1, 0]), "closed"),
+])
+def test_bad_fairing_arguments(kwargs, match):
+    kw = dict(tol=0.1, **kwargs) if "tol" not in kwargs else kwargs
+    with pytest.raises(ValueError, match=match):
+        fair_points(GOOD, **kw)
+
+
+@pytest.mark.parametrize("tol, fixed, match", [(0, (), "tol"), (-2, (), "tol"), (0.1, [3, 99], "fixed"), (0.1, ["a"], "fixed")])
+def test_bad_removal_arguments(tol, fixed, match):
+    with pytest.raises(ValueError, match=match):
+        remove_inflections(GOOD, tol, fixed=fixed)
+
+
+def test_negative_fixed_indices_count_from_the_end():
+    q = add_noise(sample("sine", m=60)[0], 0.02, np.random.default_rng(0))
+    res = fair_points(q, 0.06, fixed=[-1], iterations=5)
+    np.testing.assert_array_equal(res.points[-1], q[-1])
