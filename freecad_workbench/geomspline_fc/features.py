@@ -112,7 +112,7 @@ class FairedSpline(_Feature):
         _SOURCE, _CLOSED,
         ("App::PropertyLength", "Tolerance", "Fairing", "Largest allowed displacement of a point", 0.1),
         ("App::PropertyInteger", "Iterations", "Fairing", "Fairing sweeps; 0 lets the algorithm decide", 0),
-        ("App::PropertyFloat", "Mu", "Fairing", "Step factor mu of each fairing sweep (0 < mu <= 1)", 0.2),
+        ("App::PropertyFloat", "Mu", "Fairing", "Step factor mu of each fairing sweep (0 < mu < 0.5)", 0.2),
         _LAMBDA,
         ("App::PropertyBool", "FixedEnds", "Fairing", "Keep the first and last points where they are", True),
     )
