@@ -1,0 +1,97 @@
+"""Kurgla I and Kurgla II arc splines (seed 6.3.1).
+
+The curvature, linear between nodes (Mehlum's exact solution, Definition 6.3.1), is
+replaced by steps (Definition 6.3.2): on an interval of width h cut into n steps, step r
+has the node-to-node linear value at x_i + r h/(n-1), and the first and last steps are
+half as wide.  The two half steps that meet at an interior node carry the same
+curvature and become one arc.
+
+Kurgla I steps in x along a graph y(x): with psi the tangent angle, d(sin psi)/dx = k,
+so sin psi is piecewise linear in x and each step is an exact circular arc (error
+O(dx^2), Theorem 6.3.1).  Kurgla II steps in arc length s (the tau = 0 case of 6.3.2).
+"""
+
+import numpy as np
+
+from .arcspline import ArcSpline
+
+__all__ = ["kurgla1", "kurgla2"]
+
+
+def _nodes(nodes, curvatures, name):
+    x = np.array(nodes, dtype=float)
+    k = np.array(curvatures, dtype=float)
+    if x.ndim != 1 or len(x) < 2:
+        raise ValueError(f"{name}: expected a 1-D array of at least 2 nodes, got shape {x.shape}")
+    if k.shape != x.shape:
+        raise ValueError(f"k_nodes: expected {len(x)} curvatures (one per node), got shape {k.shape}")
+    for label, a in ((name, x), ("k_nodes", k)):
+        bad = ~np.isfinite(a)
+        if bad.any():
+            raise ValueError(f"{label}: non-finite value at index {int(np.argmax(bad))}")
+    d = np.diff(x)
+    if (d <= 0).any():
+        i = int(np.argmax(d <= 0))
+        raise ValueError(f"{name}: must increase strictly; {name}[{i + 1}] = {x[i + 1]!r} <= {name}[{i}] = {x[i]!r}")
+    return x, k
+
+
+def _steps(x, k, steps):
+    """Step edges (N+1,) and step curvatures (N,) of Definition 6.3.2, half steps merged."""
+    m = len(x) - 1
+    n = np.array(steps)
+    if n.ndim == 0:
+        n = np.full(m, n)
+    if n.shape != (m,) or not np.issubdtype(n.dtype, np.integer) or (n < 2).any():
+        raise ValueError(f"steps: expected an integer >= 2 or {m} such integers (one per interval), got {steps!r}")
+    interval = np.repeat(np.arange(m), n - 1)  # steps r = 0 .. n-2 of each interval
+    r = np.arange(len(interval)) - np.repeat(np.cumsum(n - 1) - (n - 1), n - 1)
+    frac = r / (n - 1)[interval]
+    width = np.diff(x)[interval]
+    inner = x[interval] + (frac + 0.5 / (n - 1)[interval]) * width
+    curv = k[interval] + frac * (k[interval + 1] - k[interval])
+    return np.concatenate([[x[0]], inner, [x[-1]]]), np.append(curv, k[-1])
+
+
+def kurgla1(x_nodes, k_nodes, *, steps, y0=0.0, slope0=0.0):
+    """Kurgla I arc spline of the graph y(x) with curvature k(x) linear between nodes
+    (Definition 6.3.2), from (x_nodes[0], y0) with slope dy/dx = slope0 -> ArcSpline.
+
+    ``steps``: steps per interval (an integer >= 2, or one per interval).  Raises
+    ``ValueError`` where the curve would turn vertical (|sin psi| reaches 1).
+    """
+    x, k = _nodes(x_nodes, k_nodes, "x_nodes")
+    y0, slope0 = float(y0), float(slope0)
+    if not (np.isfinite(y0) and np.isfinite(slope0)):
+        raise ValueError(f"y0 and slope0 must be finite, got {y0!r}, {slope0!r}")
+    edges, curv = _steps(x, k, steps)
+    dx = np.diff(edges)
+    sin = slope0 / np.hypot(1.0, slope0) + np.concatenate([[0.0], np.cumsum(curv * dx)])
+    vertical = np.abs(sin) >= 1
+    if vertical[0]:
+        raise ValueError(f"kurgla1: slope0 = {slope0!r} is too steep for a graph y(x)")
+    if vertical.any():
+        j = int(np.argmax(vertical)) - 1  # the step in which |sin psi| reaches 1
+        at = edges[j] + (np.sign(sin[j + 1]) - sin[j]) / curv[j]
+        raise ValueError(f"kurgla1: the curve turns vertical (|sin psi| = 1) at x = {at:.9g}; "
+                         "a graph y(x) cannot go on (use kurgla2)")
+    sa, sb = sin[:-1], sin[1:]
+    ca, cb = np.sqrt((1 - sa) * (1 + sa)), np.sqrt((1 - sb) * (1 + sb))
+    g = ca + sa * (sa + sb) / (ca + cb)  # sin(psi_b - psi_a) = k dx g, without cancellation
+    turn = np.arctan2(curv * dx * g, ca * cb + sa * sb)
+    small = np.abs(turn) <= 1e-3
+    safe_k = np.where(small, 1.0, curv)
+    lengths = np.where(small, dx * g * (1 + turn**2 / 6 + 7 * turn**4 / 360), turn / safe_k)
+    return ArcSpline.from_intrinsic((x[0], y0), np.arctan(slope0), curv, lengths)
+
+
+def kurgla2(s_nodes, k_nodes, *, steps, start=(0.0, 0.0), heading=0.0):
+    """Kurgla II arc spline: curvature k(s) linear between arc-length nodes, stepped as
+    in Definition 6.3.2, from ``start`` with ``heading`` (angle or vector) -> ArcSpline.
+    Its arc length runs from 0 to s_nodes[-1] - s_nodes[0]."""
+    s, k = _nodes(s_nodes, k_nodes, "s_nodes")
+    p = np.array(start, dtype=float)
+    if p.shape != (2,) or not np.isfinite(p).all():
+        raise ValueError(f"start: expected 2 finite numbers, got {np.asarray(start).tolist()!r}")
+    edges, curv = _steps(s, k, steps)
+    return ArcSpline.from_intrinsic(p, heading, curv, np.diff(edges))
