@@ -24,7 +24,7 @@ bench: $(VENV)/.installed
 
 system-deps:
 	apt-get update -q
-	DEBIAN_FRONTEND=noninteractive apt-get install -y -q freecad-python3 freecad xvfb xauth
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -q freecad-python3 freecad python3-numpy python3-scipy xvfb xauth
 
 clean:
 	rm -rf $(VENV) demo-output
