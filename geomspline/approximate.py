@@ -31,6 +31,7 @@ from .validation import as_points, as_unit_vectors, positive
 __all__ = ["approximate_arcs"]
 
 _MAX_CHORD_ANGLE = 0.75 * np.pi  # biarcs with a larger tangent-chord angle are not tried
+_SEARCH_POINTS = 64  # points per candidate biarc checked while searching (all are certified)
 
 
 def _dot(a, b):
@@ -137,14 +138,17 @@ class _Problem:
         return (a, ta, k, L, b), ok
 
     def points_ok(self, i, j):
-        """Pairs whose biarc meets the limits and passes within tol of the points between."""
+        """Pairs whose biarc meets the limits and passes within tol of the points between
+        (of at most _SEARCH_POINTS of them, evenly spread: a search heuristic only)."""
         arcs, ok = self.biarcs(i, j)
-        cnt = np.where(ok, j - i - 1, 0)
+        inner = np.where(ok, j - i - 1, 0)
+        stride = np.maximum(1, -(-inner // _SEARCH_POINTS))
+        cnt = -(-inner // stride)
         if cnt.sum() == 0:
             return ok
         rows = np.repeat(np.arange(len(i)), cnt)
         first = np.cumsum(cnt) - cnt
-        idx = i[rows] + 1 + np.arange(len(rows)) - first[rows]
+        idx = i[rows] + 1 + (np.arange(len(rows)) - first[rows]) * stride[rows]
         x = self.p[idx]
         dist = np.minimum(*(_point_arc(x, *(z[rows, h] for z in arcs))[0] for h in (0, 1)))
         worst = np.zeros(len(i))
@@ -193,6 +197,18 @@ class _Problem:
         dev = np.maximum.reduceat(worst, first)
         return np.where(ok, dev, np.inf)
 
+    def exact_reach(self, i, j):
+        """Largest j' < j with a certified biarc i -> j' (bisection; i when none)."""
+        good, bad = i.copy(), j.copy()
+        while True:
+            g = np.flatnonzero(bad - good > 1)
+            if len(g) == 0:
+                return good
+            mid = (good[g] + bad[g]) // 2
+            ok = self.deviation(i[g], mid) <= self.tol
+            good[g[ok]] = mid[ok]
+            bad[g[~ok]] = mid[~ok]
+
     def reaches(self):
         """For each start i < n, the farthest j whose biarc passes the point check.
 
@@ -235,34 +251,61 @@ class _Problem:
             done = r[bad[r] - good[r] <= 1]
 
 
-def _fewest_jumps(reach, start, target):
-    """Breakpoints of the fewest jumps start -> target where i may jump to any j <= reach[i]
-    (greedy on the farthest next reach: optimal for this jump game), or None if stuck."""
-    path = [start]
-    b = start
-    while b < target:
-        r = reach[b]
-        if r >= target:
-            b = target
-        elif r <= b:
-            return None
-        else:
-            b = b + 1 + int(np.argmax(reach[b + 1:r + 1]))
-        path.append(b)
-    return path
+def _greedy_next(reach):
+    """next[b]: the point in (b, reach[b]] of farthest reach (b itself when stuck), by
+    a sparse table of range arg-maxima."""
+    n = len(reach)
+    table = [np.arange(n)]  # table[k][i]: arg-max of reach over [i, i + 2^k)
+    while 2 ** len(table) <= n:
+        prev, half = table[-1], 2 ** (len(table) - 1)
+        right = prev[np.minimum(np.arange(n) + half, n - 1)]
+        table.append(np.where(reach[right] > reach[prev], right, prev))
+    b = np.arange(n)
+    lo, hi = np.minimum(b + 1, n - 1), np.maximum(reach, b + 1).clip(max=n - 1)
+    k = np.floor(np.log2(hi - lo + 1)).astype(int)
+    levels = np.stack(table)
+    left, right = levels[k, lo], levels[k, hi - 2 ** k + 1]
+    nxt = np.where(reach[right] > reach[left], right, left)
+    return np.where(reach > b, nxt, b)
+
+
+def _jumps(reach, nxt, start, target):
+    """Fewest jumps start -> target when point b may jump to any j <= reach[b]: the
+    greedy on the farthest next reach (optimal for this jump game), vectorised over
+    starts.  Returns the jump counts, or -1 where a start gets stuck, and the positions
+    where they got stuck."""
+    b = start.copy()
+    count = np.zeros(len(b), dtype=int)
+    live = b < target
+    while live.any():
+        g = np.flatnonzero(live)
+        to = np.where(reach[b[g]] >= target[g], target[g], nxt[b[g]])
+        stuck = to == b[g]
+        count[g[stuck]] = -1
+        b[g] = to
+        count[g[~stuck]] += 1
+        live[g] = ~stuck & (to < target[g])
+    return count, b
 
 
 def _best_path(reach, n, closed):
-    """Fewest-jump breakpoints (absolute indices) for the open or closed problem."""
-    if not closed:
-        return _fewest_jumps(reach, 0, n - 1)
-    ext = np.concatenate([reach, reach + n])
-    best = None
-    for s in range(n):
-        path = _fewest_jumps(ext, s, s + n)
-        if path is not None and (best is None or len(path) < len(best)):
-            best = path
-    return best
+    """Fewest-jump breakpoints (absolute indices), or (None, stuck point)."""
+    if closed:
+        reach = np.concatenate([reach, reach + n])
+        starts = np.arange(n)
+    else:
+        starts = np.zeros(1, dtype=int)
+    nxt = _greedy_next(np.minimum(reach, len(reach) - 1))
+    target = starts + (n if closed else n - 1)
+    count, end = _jumps(reach, nxt, starts, target)
+    if (count < 0).all():
+        return None, int(end[0] % n)
+    s = int(np.argmin(np.where(count < 0, n + 1, count)))
+    path = [starts[s]]
+    while path[-1] < target[s]:
+        b = path[-1]
+        path.append(target[s] if reach[b] >= target[s] else nxt[b])
+    return np.array(path), None
 
 
 def _merge(a, t, k, L, tiny):
@@ -304,18 +347,19 @@ def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=Non
     n = len(p)
     reach = prob.reaches()
     while True:
-        path = _best_path(reach, n, closed)
+        path, stuck = _best_path(reach, n, closed)
         if path is None:
-            stuck = int(np.argmin(reach - np.arange(n)))
             raise ValueError(f"no G1 arc spline through the points meets tol={tol} and the limits: "
-                             f"no biarc leaves point {stuck}; raise tol, relax the limits or "
-                             f"sample the curve more densely")
-        i, j = np.array(path[:-1]), np.array(path[1:])
+                             f"the biarcs leaving point {stuck} with the point tangents all leave the "
+                             f"tolerance (a corner, or too few points for tol); raise tol, relax the "
+                             f"limits or sample the curve more densely")
+        i, j = path[:-1], path[1:]
         dev = prob.deviation(i, j)
         bad = dev > tol
         if not bad.any():
             break
-        reach[i[bad] % n] = j[bad] - 1 - (i[bad] - i[bad] % n)
+        base = i[bad] % n
+        reach[base] = prob.exact_reach(i[bad], j[bad]) - (i[bad] - base)
     arcs, _ = prob.biarcs(i, j)
     a, ta, k, L = (z.reshape((-1,) + z.shape[2:]) for z in arcs[:4])
     spline = ArcSpline(*_merge(a, ta, k, L, prob.tiny), closed=closed)
