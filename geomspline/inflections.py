@@ -94,13 +94,15 @@ def fixed_indices(fixed, n):
 def guard(old, new, closed, limit, keep=None, old_signs=None):
     """``new`` with points put back to ``old`` until at most ``limit`` inflections remain.
 
-    Points of ``keep`` (bool mask) are forced back first.  Each round restores every moved
+    Points of ``keep`` (bool mask) are forced back first, then moved points that land on
+    a neighbour (``old`` has no repeated points, so this ends).  Each round restores every moved
     point next to a turn whose sign differs from ``old``; with none moved, the count is
     that of ``old``, so the loop ends.  Returns the points and their turn signs.
     """
     out = new.copy()
     if keep is not None:
         out[keep] = old[keep]
+    _separate(old, out, closed)
     s_old = turn_signs(old, closed) if old_signs is None else old_signs
     while True:
         s_new = turn_signs(out, closed)
@@ -116,6 +118,21 @@ def guard(old, new, closed, limit, keep=None, old_signs=None):
         if not back.any():  # cannot happen: nothing moved near a differing turn
             back = moved
         out[back] = old[back]
+
+
+def _separate(old, out, closed):
+    """Put back (in place) moved points that coincide with a neighbour."""
+    limit = 1e-12 * max(-float(old.min()), float(old.max()), np.finfo(float).tiny)
+    while True:
+        step = np.diff(np.vstack([out, out[:1]]) if closed else out, axis=0)
+        moved = (out != old).any(axis=1)
+        near = np.abs(step).max(axis=1) <= limit
+        near &= moved[: len(step)] | np.roll(moved, -1)[: len(step)]
+        if not near.any():
+            return
+        same = np.flatnonzero(near)
+        ends = np.concatenate([same, (same + 1) % len(out)])
+        out[ends] = old[ends]
 
 
 def within_disc(original, new, tol):
