@@ -154,7 +154,8 @@ def _best_plane_normal(d, t1, t2):
 
 
 def _biarc_start(t1, t2, d):
-    """Planar biarc of the data projected onto its best plane: x0 and its two end normals."""
+    """Planar biarc of the data projected onto its best plane: x0, its two end normals
+    and the plane normal."""
     n = _best_plane_normal(d, t1, t2)
     ey = np.cross(n, d)
     flat = []
@@ -172,27 +173,39 @@ def _biarc_start(t1, t2, d):
             v = np.cross(t, d) if np.linalg.norm(np.cross(t, d)) > 1e-9 else np.cross(t, ey)
         normals.append((-1.0 if kap < 0 else 1.0) * v / np.linalg.norm(v))
     k = np.abs(kappa)
-    return np.array([0.0, k[0], 0.0, lengths[0], 0.0, k[1], 0.0, lengths[1]]), normals
+    return np.array([0.0, k[0], 0.0, lengths[0], 0.0, k[1], 0.0, lengths[1]]), normals, n
 
 
 def _single_helix(t1, t2, d, x0, r1):
-    """One helix from (0, T1) to (d, T2) by Gauss-Newton on (alpha, k, tau, l) from the
-    start biarc: (k, tau, l) and its normals at both ends, or None."""
-    y = np.array([0.0, 0.5 * (x0[1] + x0[5]), 0.0, x0[3] + x0[7]])
+    """One helix from (0, T1) to (d, T2) by Levenberg-Marquardt on (alpha, k, tau, l)
+    from the start biarc: (k, tau, l) and its normals at both ends, or None.  (With
+    several turns other helices may fit the same data; this finds the one nearest the
+    biarc.)"""
     u = np.cross(t1, r1)
-    for i in range(20):
+
+    def residuals(y):
+        start, ends = _shoot(t1, r1, u, *np.atleast_2d(y).T)
+        return np.hstack([ends[:, 0] - d, ends[:, 1] - t2]), start, ends
+
+    y = np.array([0.0, 0.5 * (x0[1] + x0[5]), 0.0, x0[3] + x0[7]])
+    res = residuals(y)[0][0]
+    mu = 1e-3
+    for i in range(30):
+        if np.abs(res).max() < 1e-14 or (i >= 10 and np.abs(res).max() > 1e-6):
+            break  # fitted, or no helix fits
         h = 1e-6 * np.maximum(1.0, np.abs(y))
-        pts = np.vstack([y, y + np.diag(h), y - np.diag(h)])
-        _, ends = _shoot(t1, r1, u, *pts.T)
-        res = np.hstack([ends[:, 0] - d, ends[:, 1] - t2])
-        size = np.abs(res[0]).max()
-        if size < 1e-14 or (i >= 6 and size > 1e-6):  # fitted, or no helix fits
-            break
-        jac = ((res[1:5] - res[5:]) / (2 * h)[:, None]).T
-        y = np.maximum(y - np.linalg.lstsq(jac, res[0], rcond=None)[0], [-np.inf, 0.0, -np.inf, 1e-6])
-    start, ends = _shoot(t1, r1, u, *y[:, None])
-    if max(np.abs(ends[0, 0] - d).max(), np.abs(ends[0, 1] - t2).max()) > 1e-12 or y[1] <= 0:
+        r = residuals(np.vstack([y + np.diag(h), y - np.diag(h)]))[0]
+        jac = ((r[:4] - r[4:]) / (2 * h)[:, None]).T
+        step = np.linalg.solve(jac.T @ jac + mu * np.eye(4), jac.T @ res)
+        trial = np.maximum(y - step, [-np.inf, 0.0, -np.inf, 1e-6])
+        rt = residuals(trial)[0][0]
+        if rt @ rt < res @ res:
+            y, res, mu = trial, rt, max(mu / 10, 1e-15)
+        else:
+            mu *= 10
+    if np.abs(res).max() > 1e-12 or y[1] <= 0:
         return None
+    _, start, ends = residuals(y)
     return y[1:], (start[0, 1], ends[0, 2])
 
 
@@ -237,7 +250,11 @@ def double_helix(p1, t1, p2, t2, *, objective="normal", weight=0.5, normals=None
         raise ValueError("p1 and p2 coincide")
     d = (q2 - q1) / scale
 
-    x0, start_normals = _biarc_start(u1, u2, d)
+    x0, start_normals, plane = _biarc_start(u1, u2, d)
+    # planar data: torsions 0 and normals in the plane are held (the plane is a symmetry,
+    # so the solution lies in it; freeing them only lets rounding tilt it)
+    pinned = np.zeros(8, dtype=bool)
+    pinned[[0, 2, 4, 6]] = max(abs(plane @ u1), abs(plane @ u2)) < 1e-12
     helix = _single_helix(u1, u2, d, x0, start_normals[0])
     if helix is not None:
         (k, tau, length), start_normals = helix
@@ -245,14 +262,16 @@ def double_helix(p1, t1, p2, t2, *, objective="normal", weight=0.5, normals=None
     refs = start_normals if normals is None else _references(normals, u1, u2)
     x0[0] = _angle(u1, refs[0], start_normals[0])
     x0[4] = _angle(-u2, refs[1], start_normals[1])
+    x0[[2, 6]] = np.where(pinned[[2, 6]], 0.0, x0[[2, 6]])
     problem = _Problem(u1, u2, d, refs[0], refs[1], objective, weight)
-    x0 = problem.newton(x0, damped=helix is None)
-    on_helix = helix is not None and objective == "normal" and problem.normal(x0) < 1e-18
+    x0 = problem.newton(x0, fixed=pinned, damped=helix is None)
+    on_helix = helix is not None and objective == "normal" and problem.normal(x0) < 1e-12
     candidates = [x0]
     message = "single helix" if on_helix else ""
     if not on_helix:
         # copies: SLSQP may write into the arrays it is given
         lower, upper = np.minimum(_LOWER, x0), np.maximum(_UPPER, x0)
+        lower[pinned] = upper[pinned] = x0[pinned]
         res = minimize(lambda y: problem.value(y)[0], x0, jac=lambda y: problem.jacobian(y)[0].copy(),
                        method="SLSQP", bounds=list(zip(lower, upper)),
                        constraints=[{"type": "eq", "fun": lambda y: problem.value(y)[1:6].copy(),
@@ -260,7 +279,7 @@ def double_helix(p1, t1, p2, t2, *, objective="normal", weight=0.5, normals=None
                                     {"type": "ineq", "fun": lambda y: 1 - problem.value(y)[6:],
                                      "jac": lambda y: -problem.jacobian(y)[6:]}],
                        options={"maxiter": 100, "ftol": 1e-9})
-        fixed = (res.x <= lower + 1e-12) | (res.x >= upper - 1e-12)
+        fixed = pinned | (res.x <= lower + 1e-12) | (res.x >= upper - 1e-12)
         x = problem.newton(np.clip(res.x, lower, upper), fixed=fixed, iters=8)
         candidates.insert(0, x)
         message = res.message
