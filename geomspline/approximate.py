@@ -32,6 +32,7 @@ __all__ = ["approximate_arcs"]
 
 _MAX_CHORD_ANGLE = 0.75 * np.pi  # biarcs with a larger tangent-chord angle are not tried
 _SEARCH_POINTS = 64  # points per candidate biarc checked while searching (all are certified)
+_CHUNK = 1 << 16  # candidate biarcs built at once when checking the limits
 
 
 def _dot(a, b):
@@ -117,7 +118,7 @@ class _Problem:
 
     def biarcs(self, i, j):
         """Arcs of the biarcs i -> j as (a, t, k, L, b), each with a leading (c, 2) shape,
-        and a mask of the pairs whose biarc exists and meets the limits."""
+        and a mask of the pairs whose biarc exists."""
         p, t = self.p, self.t
         chord = p[j] - p[i]
         length = _norm(chord)
@@ -131,14 +132,29 @@ class _Problem:
         end = np.where(ok[:, None], p[j], p[i] + east)
         a, ta, k, L = (x.reshape((len(i), 2) + x.shape[1:]) for x in biarc_segments(p[i], t0, end, t1))
         b = np.stack([a[:, 1], end], axis=1)
-        real = L > self.tiny
-        ak = np.abs(k)
-        fits = (ak <= self.kmax) & ((ak >= self.kmin) | (k == 0)) & (L >= self.min_length)
-        ok &= (fits | ~real).all(axis=1) & np.isfinite(k).all(axis=1)
-        return (a, ta, k, L, b), ok
+        return (a, ta, k, L, b), ok & np.isfinite(k).all(axis=1)
+
+    @property
+    def limited(self):
+        return self.kmax < np.inf or self.kmin > 0 or self.min_length > 0
+
+    def allowed(self, reach):
+        """For each start i, a mask over j = i+1 .. reach[i]: the biarc meets the radius
+        and length limits (these are not monotone in j, so every pair is built)."""
+        n = self.n
+        width = np.maximum(reach - np.arange(n), 0)
+        i = np.repeat(np.arange(n), width)
+        j = i + 1 + np.arange(len(i)) - np.repeat(np.cumsum(width) - width, width)
+        fits = np.empty(len(i), dtype=bool)
+        for c in range(0, len(i), _CHUNK):
+            (_, _, k, L, _), ok = self.biarcs(i[c:c + _CHUNK], j[c:c + _CHUNK])
+            ak = np.abs(k)
+            good = (ak <= self.kmax) & ((ak >= self.kmin) | (k == 0)) & (L >= self.min_length)
+            fits[c:c + _CHUNK] = ok & (good | (L <= self.tiny)).all(axis=1)
+        return np.split(fits, np.cumsum(width)[:-1])
 
     def points_ok(self, i, j):
-        """Pairs whose biarc meets the limits and passes within tol of the points between
+        """Pairs whose biarc passes within tol of the points between
         (of at most _SEARCH_POINTS of them, evenly spread: a search heuristic only)."""
         arcs, ok = self.biarcs(i, j)
         inner = np.where(ok, j - i - 1, 0)
@@ -308,6 +324,41 @@ def _best_path(reach, n, closed):
     return np.array(path), None
 
 
+def _dp_path(reach, allowed, n, closed, starts=32):
+    """Fewest jumps i -> j with j <= reach[i] and allowed[i][j - i - 1], by dynamic
+    programming in index order.  A closed curve tries up to ``starts`` start points
+    spread over the longest jump (every cycle has a breakpoint there).
+    Returns (path, None) or (None, the farthest point reached)."""
+    size = 2 * n if closed else n
+    width = int((reach - np.arange(n)).max())
+    first = np.unique(np.linspace(0, max(width - 1, 0), min(starts, max(width, 1))).astype(int)) \
+        if closed else np.zeros(1, dtype=int)
+    rows = np.arange(len(first))
+    dist = np.full((len(first), size), size + 1)
+    dist[rows, first] = 0
+    parent = np.full((len(first), size), -1)
+    for i in range(size - 1):
+        base = i % n
+        hi = min(reach[base] + i - base, size - 1)
+        if hi <= i:
+            continue
+        cand = dist[:, i:i + 1] + 1
+        seg = dist[:, i + 1:hi + 1]
+        better = (cand < seg) & allowed[base][:hi - i]
+        seg[better] = np.broadcast_to(cand, seg.shape)[better]
+        parent[:, i + 1:hi + 1][better] = i
+    end = first + (n if closed else n - 1)
+    cost = dist[rows, end]
+    r = int(np.argmin(cost))
+    if cost[r] > size:
+        reached = np.flatnonzero(dist[r] <= size)
+        return None, int(reached.max() % n)
+    path = [end[r]]
+    while path[-1] != first[r]:
+        path.append(parent[r, path[-1]])
+    return np.array(path[::-1]), None
+
+
 def _merge(a, t, k, L, tiny):
     """Drop zero-length segments and merge neighbours on the same line or circle."""
     keep = L > tiny
@@ -346,13 +397,14 @@ def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=Non
     prob = _Problem(p, t, tol, closed, min_radius, max_radius, min_length)
     n = len(p)
     reach = prob.reaches()
+    allowed = prob.allowed(reach) if prob.limited else None
     while True:
-        path, stuck = _best_path(reach, n, closed)
+        path, stuck = _dp_path(reach, allowed, n, closed) if allowed else _best_path(reach, n, closed)
         if path is None:
             raise ValueError(f"no G1 arc spline through the points meets tol={tol} and the limits: "
-                             f"the biarcs leaving point {stuck} with the point tangents all leave the "
-                             f"tolerance (a corner, or too few points for tol); raise tol, relax the "
-                             f"limits or sample the curve more densely")
+                             f"no biarc on from point {stuck} (with the point tangents) stays within "
+                             f"tol and the limits (a corner, or too few points for tol); raise tol, "
+                             f"relax the limits or sample the curve more densely")
         i, j = path[:-1], path[1:]
         dev = prob.deviation(i, j)
         bad = dev > tol
