@@ -35,7 +35,8 @@ _STALL = 1e-3  # relative energy gain below which 5 iterations count as stalled
 class FairingStep:
     """Measures of the points after ``iteration`` iterations (0: after inflection removal).
 
-    ``roughness``: E_crv of (6.1.3), ``energy``: bending energy of the biarc spline,
+    ``roughness``: E_crv of (6.1.3); ``energy``: E_arc of 6.1.1, the energy of the circle
+    arcs through each point and its neighbours (the seed watches it stall);
     ``inflections``: sign changes of the polyline's turning angles.
     """
 
@@ -121,9 +122,17 @@ def _biarcs(p, t, closed):
     return biarc_segments(q[:-1], tq[:-1], q[1:], tq[1:])
 
 
-def _measure(iteration, p, t, closed, signs):
-    _, _, k, length = _biarcs(p, t, closed)
-    return FairingStep(iteration, _roughness(*_angles(p, t, closed)), float((k * k * length).sum()),
+def _arc_energy(alpha, beta, length, closed):
+    """E_arc = sum over points of E_i = 4 (beta_i sin beta_i / l_i + alpha_{i+1} sin alpha_{i+1} / l_{i+1})."""
+    a = alpha * np.sin(alpha) / length
+    b = beta * np.sin(beta) / length
+    if not closed:  # interior points only: no beta at the last point, no alpha at the first
+        a, b = a[1:], b[:-1]
+    return float(4.0 * (a.sum() + b.sum()))
+
+
+def _measure(iteration, angles, closed, signs):
+    return FairingStep(iteration, _roughness(*angles), _arc_energy(*angles, closed),
                        sign_changes(signs, closed))
 
 
@@ -134,13 +143,14 @@ def _neighbours(a, closed):
     return np.r_[a[:1], a[:-1]], np.r_[a[1:], a[-1:]]
 
 
-def _step(p, p0, t, closed, mu, move, tol):
+def _step(p, p0, t, closed, mu, move, tol, angles=None):
     """Points ``move`` shifted along their normals to the smoothed chord angles (6.2.3)-(6.2.7).
 
     Point j controls the angle gamma_j of its leaving chord (alpha_{j+1}; the last point of
     an open curve: beta_n of its arriving chord), whose curvature is k_j = c_j gamma_j.
+    ``angles``: ``_angles(p, t, closed)`` when already at hand.
     """
-    alpha, beta, length = _angles(p, t, closed)
+    alpha, beta, length = _angles(p, t, closed) if angles is None else angles
     c_type = alpha * beta > 0
     with np.errstate(divide="ignore", invalid="ignore"):
         c_out = (alpha + beta) / (length * beta)  # k_{i-1}^+ = c_out alpha (6.2.1)
@@ -194,7 +204,7 @@ def fair_points(points, tol, *, iterations=None, mu=0.2, lam=1.5, closed=False, 
     Step 1 removes redundant inflections (6.2.1, ``remove_inflections``); each iteration
     then recomputes optimal tangents and moves points by (6.2.3)-(6.2.7).  ``iterations``
     None runs 20 iterations for uniformly spaced points (longest chord <= 2 x shortest),
-    otherwise 20 to 80, stopping once the biarc energy stalls; an integer runs exactly
+    otherwise 20 to 80, stopping once the arc energy stalls; an integer runs exactly
     that many.  Every point stays within ``tol`` of its original, ``fixed`` indices do
     not move and the inflection count never rises.  ``progress(iteration, total)`` is
     called after each iteration.
@@ -230,12 +240,14 @@ def fair_points(points, tol, *, iterations=None, mu=0.2, lam=1.5, closed=False, 
     history = []
     for it in range(total + 1):
         t = _tangents(p, start_tangent, end_tangent, closed, lam)
-        history.append(_measure(it, p, t, closed, signs))
+        angles = _angles(p, t, closed)
+        history.append(_measure(it, angles, closed, signs))
         if it == total or (iterations is None and _stalled(history)):
             break
         for move in colours:
-            q = within_disc(p0, _step(p, p0, t, closed, mu, move, inner_tol), tol)
+            q = within_disc(p0, _step(p, p0, t, closed, mu, move, inner_tol, angles), tol)
             p, signs = guard(p, q, closed, sign_changes(signs, closed), old_signs=signs)
+            angles = None
         if progress is not None:
             progress(it + 1, total)
     spline = ArcSpline._trusted(*_biarcs(p, t, closed), closed)

@@ -124,15 +124,17 @@ def _separate(old, out, closed):
     """Put back (in place) moved points that coincide with a neighbour."""
     limit = 1e-12 * max(-float(old.min()), float(old.max()), np.finfo(float).tiny)
     while True:
-        step = np.diff(np.vstack([out, out[:1]]) if closed else out, axis=0)
-        moved = (out != old).any(axis=1)
-        near = np.abs(step).max(axis=1) <= limit
-        near &= moved[: len(step)] | np.roll(moved, -1)[: len(step)]
+        moved = np.flatnonzero((out != old).any(axis=1))
+        if len(moved) == 0:
+            return
+        ends = np.concatenate([moved, moved - 1])  # pairs (j, j + 1) with a moved end
+        ends = np.mod(ends, len(out)) if closed else ends[(ends >= 0) & (ends < len(out) - 1)]
+        nxt = (ends + 1) % len(out)
+        near = (np.abs(out[nxt] - out[ends]) <= limit).all(axis=1)
         if not near.any():
             return
-        same = np.flatnonzero(near)
-        ends = np.concatenate([same, (same + 1) % len(out)])
-        out[ends] = old[ends]
+        both = np.concatenate([ends[near], nxt[near]])
+        out[both] = old[both]
 
 
 def within_disc(original, new, tol):

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 from scipy.spatial import cKDTree
 
-from geomspline import biarc_interpolate
+from geomspline import biarc_interpolate, chord_angles
 from geomspline.fairing import curvature_roughness, discrete_curvature, fair_points
 from geomspline.inflections import count_inflections, remove_inflections
 
@@ -273,7 +273,10 @@ def test_fair_points_result_fields():
     np.testing.assert_allclose(ref.curvatures, s.curvatures, rtol=1e-12, atol=1e-12)
     h = res.history[-1]
     assert h.roughness == pytest.approx(curvature_roughness(res.points), rel=1e-9)
-    assert h.energy == pytest.approx(float((s.curvatures**2 * s.lengths).sum()), rel=1e-9)
+    # E_arc of 6.1.1: circles through P_{i-1}, P_i tangent to T_i and P_i, P_{i+1} tangent to T_i
+    a, b, l = chord_angles(res.points, res.tangents)
+    e_arc = sum(4 * (b[i] * np.sin(b[i]) / l[i] + a[i + 1] * np.sin(a[i + 1]) / l[i + 1]) for i in range(len(l) - 1))
+    assert h.energy == pytest.approx(e_arc, rel=1e-9)
     assert res.history[-1].roughness < res.history[0].roughness
     assert res.inflections_before == count_inflections(q) and res.inflections_after == 5
 
