@@ -78,7 +78,7 @@ class _Problem:
         # CH1 from P1, CH2 backwards from P2 (start rows -T2, N2, -B2): one batched shot
         self._tru = np.array([t1, -t2]), np.array([r1, r2]), np.cross([t1, -t2], [r1, r2])
         self._tiles = {}
-        self._x = self._jx = None
+        self._x = None
 
     def shots(self, x):
         """Start frames (2, n, 3, 3) and ends (2, n, 4, 3) of CH1 and of the back shot."""
@@ -109,18 +109,20 @@ class _Problem:
         cos = a[0, 2] @ b[0, 2]
         return 4 * np.sin(x[0] / 2) ** 2 + 4 * np.sin(x[4] / 2) ** 2 + 1 - cos * cos
 
-    def value(self, x):
+    def _eval(self, x):
+        """Values at x and their central-difference Jacobian (7, 8) from one batched call
+        of 17 shots (about the cost of one), cached for the last x."""
         if self._x is None or not np.array_equal(x, self._x):
-            self._x, self._v = x.copy(), self.values(x)[0]
-        return self._v
+            h = 1e-6 * np.maximum(1.0, np.abs(x))
+            v = self.values(np.vstack([x, x + np.diag(h), x - np.diag(h)]))
+            self._x, self._v, self._j = x.copy(), v[0], ((v[1:9] - v[9:]) / (2 * h)[:, None]).T
+        return self._v, self._j
+
+    def value(self, x):
+        return self._eval(x)[0]
 
     def jacobian(self, x):
-        """(7, 8) central-difference Jacobian, all 16 shots in one batched call (cached)."""
-        if self._jx is None or not np.array_equal(x, self._jx):
-            h = 1e-6 * np.maximum(1.0, np.abs(x))
-            v = self.values(np.vstack([x + np.diag(h), x - np.diag(h)]))
-            self._jx, self._j = x.copy(), ((v[:8] - v[8:]) / (2 * h)[:, None]).T
-        return self._j
+        return self._eval(x)[1]
 
     def newton(self, x, *, fixed=None, damped=False, iters=30):
         """Least-norm (Gauss-)Newton steps on the equations and 1 + T_a.T_b (Levenberg-
@@ -181,6 +183,8 @@ def _single_helix(t1, t2, d, x0, r1):
     from the start biarc: (k, tau, l) and its normals at both ends, or None.  (With
     several turns other helices may fit the same data; this finds the one nearest the
     biarc.)"""
+    if abs(d @ (t1 - t2)) > 1e-9:  # the chord of a helix makes equal angles with its ends
+        return None
     u = np.cross(t1, r1)
 
     def residuals(y):
