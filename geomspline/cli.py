@@ -1,0 +1,776 @@
+"""The ``geomspline`` command: fair, biarc, approx, helix, surface, report, demo,
+freecad-install.
+
+Each subcommand reads a point file (``geomspline.io``), runs one algorithm and writes
+the output its extension names; ``--plot FILE.png`` adds a figure.  User errors print
+one line ``geomspline: error: ...`` and exit with status 2.
+"""
+
+import argparse
+import ast
+import importlib.util
+import json
+import os
+import sys
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .io import InputError, read_curve, write_points
+
+__all__ = ["main"]
+
+CURVE_OUTPUTS = (".csv", ".dxf", ".svg", ".nc", ".gcode", ".ngc", ".step", ".stp", ".brep")
+SHAPE_OUTPUTS = (".csv", ".step", ".stp", ".brep")
+
+
+class UserError(Exception):
+    """A mistake of the user's (bad option, missing optional package): one line, status 2."""
+
+
+# -- progress and summary ------------------------------------------------------------------
+class Progress:
+    """A one-line progress bar on stderr, drawn only when stderr is a terminal."""
+
+    def __init__(self, label, *, quiet=False, stream=None):
+        self.stream = stream or sys.stderr
+        self.label = label
+        self.enabled = not quiet and self.stream.isatty()
+        self.drawn = False
+
+    def __call__(self, done, total):
+        if not self.enabled:
+            return
+        frac = min(max(done / total, 0.0), 1.0) if total else 1.0
+        bar = "#" * int(30 * frac)
+        self.stream.write(f"\r{self.label} [{bar:<30}] {done}/{total}")
+        self.stream.flush()
+        self.drawn = True
+
+    def close(self):
+        if self.drawn:
+            self.stream.write("\r" + " " * (len(self.label) + 50) + "\r")
+            self.stream.flush()
+            self.drawn = False
+
+
+@dataclass
+class Summary:
+    """Figures of one run; ``line()`` is the command's last line."""
+
+    what: str
+    points: int
+    segments: int = None
+    deviation: float = None
+    deviation_note: str = ""
+    inflections: tuple = None
+    seconds: float = 0.0
+    outputs: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+    def figures(self):
+        parts = [f"{self.points} points"]
+        if self.segments is not None:
+            parts.append(f"{self.segments} segments")
+        if self.deviation is not None:
+            parts.append(f"max deviation {self.deviation:.3g}{self.deviation_note}")
+        if self.inflections is not None:
+            parts.append(f"inflections {self.inflections[0]} -> {self.inflections[1]}")
+        parts.append(f"{self.seconds:.2f} s")
+        return ", ".join(parts)
+
+    def line(self):
+        out = f" -> {', '.join(map(str, self.outputs))}" if self.outputs else ""
+        return f"{self.what}: {self.figures()}{out}"
+
+
+# -- expressions in s -----------------------------------------------------------------------
+_FUNCTIONS = {name: getattr(np, name) for name in (
+    "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh", "tanh",
+    "exp", "log", "log10", "sqrt", "abs", "sign", "floor", "ceil", "minimum", "maximum",
+    "clip", "where", "hypot", "mod")}
+_CONSTANTS = {"pi": np.pi, "e": np.e}
+_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Compare, ast.Call, ast.Name, ast.Load,
+          ast.Constant, ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.Mod, ast.FloorDiv,
+          ast.USub, ast.UAdd, ast.Lt, ast.LtE, ast.Gt, ast.GtE, ast.Eq, ast.NotEq)
+
+
+class Expression:
+    """An arithmetic expression over arrays, checked against a whitelist of numpy
+    functions and known names, evaluated without builtins."""
+
+    def __init__(self, text, where, names):
+        self.text, self.where = str(text), where
+        try:
+            tree = ast.parse(self.text.strip(), mode="eval")
+        except SyntaxError as exc:
+            raise UserError(f"{where}: invalid expression {self.text!r}: {exc.msg}") from None
+        for node in ast.walk(tree):
+            if not isinstance(node, _NODES):
+                raise UserError(f"{where}: {type(node).__name__} is not allowed in {self.text!r}")
+            if isinstance(node, ast.Constant) and not isinstance(node.value, (int, float)):
+                raise UserError(f"{where}: only numbers are allowed as constants in {self.text!r}")
+            if isinstance(node, ast.Call) and (node.keywords or not isinstance(node.func, ast.Name)
+                                               or node.func.id not in _FUNCTIONS):
+                raise UserError(f"{where}: only calls of {', '.join(_FUNCTIONS)} are allowed in {self.text!r}")
+            if isinstance(node, ast.Name) and node.id not in _FUNCTIONS and node.id not in names:
+                raise UserError(f"{where}: unknown name {node.id!r} in {self.text!r} "
+                                f"(known: {', '.join(sorted(names))} and numpy functions)")
+        self.code = compile(tree, where, "eval")
+
+    def __call__(self, namespace):
+        with np.errstate(all="ignore"):
+            try:
+                return eval(self.code, {"__builtins__": {}}, {**_FUNCTIONS, **namespace})
+            except (ArithmeticError, ValueError, TypeError) as exc:
+                raise UserError(f"{self.where}: {self.text!r} failed: {exc}") from None
+
+
+class NaturalEquations:
+    """Curvature and torsion as functions of s, from ``let`` definitions (evaluated in
+    order; each may use s, length, pi, e and the ones before) and two expressions."""
+
+    def __init__(self, lets, curvature, torsion, length):
+        names = set(_CONSTANTS) | {"s", "length"}
+        self.lets = []
+        for name, text in lets:
+            if not name.isidentifier() or name in _FUNCTIONS or name in names:
+                raise UserError(f"--let {name}: not a free name for a definition")
+            self.lets.append((name, Expression(text, f"--let {name}", names)))
+            names.add(name)
+        self.curvature = Expression(curvature, "--curvature", names)
+        self.torsion = Expression(torsion, "--torsion", names)
+        self.length = length
+
+    def namespace(self, s):
+        ns = {**_CONSTANTS, "s": np.asarray(s, float), "length": self.length}
+        for name, expr in self.lets:
+            ns[name] = expr(ns)
+        return ns
+
+    def k(self, s):
+        return self.curvature(self.namespace(s))
+
+    def tau(self, s):
+        return self.torsion(self.namespace(s))
+
+
+# -- output ---------------------------------------------------------------------------------
+def _suffix(path, allowed, what):
+    ext = Path(path).suffix.lower()
+    if ext not in allowed:
+        raise UserError(f"{path}: unknown output kind {ext or '(none)'!r} for {what}; use one of {', '.join(allowed)}")
+    return ext
+
+
+def _need_build123d(what):
+    if importlib.util.find_spec("build123d") is None:
+        raise UserError(f"{what} needs build123d (pip install 'geomspline[build123d]')")
+
+
+def _write_shape(shape, path, ext):
+    from .export import write_brep, write_step
+
+    (write_brep if ext == ".brep" else write_step)(shape, str(path))
+
+
+def write_spline(spline, path, *, chord_tol=None, feed=None):
+    """Write an ArcSpline to ``path``: sampled points (.csv), DXF, SVG, G-code, STEP/BREP."""
+    ext = _suffix(path, CURVE_OUTPUTS, "a curve")
+    if ext == ".csv":
+        write_points(path, spline.sample(tol=chord_tol or 1e-4 * spline.total_length))
+    elif ext == ".dxf":
+        from .export import write_dxf
+
+        write_dxf(spline, str(path))
+    elif ext == ".svg":
+        from .export import write_svg
+
+        write_svg(spline, str(path))
+    elif ext in (".nc", ".gcode", ".ngc"):
+        from .export import write_gcode
+
+        write_gcode(spline, str(path), feed=feed)
+    else:
+        _need_build123d(f"{ext} output")
+        from .cad.build123d import arc_spline_wire
+
+        _write_shape(arc_spline_wire(spline), path, ext)
+    return path
+
+
+def spline_inflections(spline):
+    """Sign changes of the segment curvatures (lines skipped)."""
+    k = spline.curvatures[spline.curvatures != 0]
+    if spline.closed and len(k):
+        k = np.append(k, k[0])
+    return int(np.count_nonzero(np.diff(np.sign(k))))
+
+
+# -- subcommands ----------------------------------------------------------------------------
+def _read(args, dim=2):
+    return read_curve(args.input, columns=args.columns, dim=dim)
+
+
+@contextmanager
+def _geometry(path):
+    """Name the input file in the ValueErrors of the geometry code."""
+    try:
+        yield
+    except InputError:
+        raise
+    except ValueError as exc:
+        raise InputError(path, str(exc)) from None
+
+
+def fair_curve(points, tol, *, closed, iterations=None, quiet=False):
+    """Fair ``points`` within ``tol`` with a progress bar -> fairing result."""
+    from .fairing import fair_points
+
+    bar = Progress("fairing", quiet=quiet)
+    try:
+        return fair_points(points, tol, closed=closed, iterations=iterations, progress=bar)
+    finally:
+        bar.close()
+
+
+def cmd_fair(args):
+    from .inflections import count_inflections
+
+    curve = _read(args)
+    closed = args.closed or curve.closed
+    start = time.perf_counter()
+    with _geometry(args.input):
+        result = fair_curve(curve.points, args.tol, closed=closed, iterations=args.iterations, quiet=args.quiet)
+    moved = result.points
+    summary = Summary("fair", len(moved), len(result.spline),
+                      float(np.max(np.linalg.norm(moved - curve.points, axis=1))), f" (tol {args.tol:g})",
+                      (count_inflections(curve.points, closed=closed), count_inflections(moved, closed=closed)))
+    if args.output:
+        if Path(args.output).suffix.lower() == ".csv":
+            write_points(args.output, moved)
+        else:
+            write_spline(result.spline, args.output, feed=args.feed)
+        summary.outputs.append(args.output)
+    if args.plot:
+        from .plots import curve_figure
+
+        curve_figure(args.plot, curve.points, result.spline, after=moved, tol=args.tol, closed=closed,
+                     title=f"fair {Path(args.input).name}, tol {args.tol:g}")
+        summary.outputs.append(args.plot)
+    summary.seconds = time.perf_counter() - start
+    return summary
+
+
+def _spline_command(args, name, build):
+    from .inflections import count_inflections
+
+    curve = _read(args)
+    closed = args.closed or curve.closed
+    start = time.perf_counter()
+    with _geometry(args.input):
+        spline = build(curve.points, closed)
+    deviation = getattr(spline, "max_deviation", None)
+    if deviation is None:
+        deviation = float(spline.distance_to(curve.points).max())
+    summary = Summary(name, len(curve.points), len(spline), deviation, "",
+                      (count_inflections(curve.points, closed=closed), spline_inflections(spline)))
+    if args.output:
+        write_spline(spline, args.output, chord_tol=args.chord_tol, feed=args.feed)
+        summary.outputs.append(args.output)
+    if args.plot:
+        from .plots import curve_figure
+
+        curve_figure(args.plot, curve.points, spline, closed=closed, title=f"{name} {Path(args.input).name}")
+        summary.outputs.append(args.plot)
+    summary.seconds = time.perf_counter() - start
+    return summary
+
+
+def cmd_biarc(args):
+    from .biarc import biarc_interpolate
+
+    return _spline_command(args, "biarc", lambda p, closed: biarc_interpolate(p, closed=closed, lam=args.lam))
+
+
+def cmd_approx(args):
+    from .approximate import approximate_arcs
+
+    def build(p, closed):
+        return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
+                                max_radius=args.max_radius, min_length=args.min_length)
+
+    summary = _spline_command(args, "approx", build)
+    summary.deviation_note = f" (tol {args.tol:g}, certified)"
+    return summary
+
+
+def _load_spec(path):
+    """A helix spec: JSON with curvature, torsion, length, segments, let, wire_radius."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            spec = json.load(f)
+    except OSError as exc:
+        raise InputError(path, exc.strerror or str(exc)) from None
+    except json.JSONDecodeError as exc:
+        raise InputError(path, exc.msg, exc.lineno) from None
+    if not isinstance(spec, dict):
+        raise InputError(path, "expected a JSON object")
+    known = {"description", "curvature", "torsion", "length", "segments", "let", "wire_radius"}
+    unknown = sorted(set(spec) - known)
+    if unknown:
+        raise InputError(path, f"unknown key {unknown[0]!r}; expected {', '.join(sorted(known))}")
+    if not isinstance(spec.get("let", {}), dict):
+        raise InputError(path, "'let' must be an object of name: expression")
+    return spec
+
+
+def _helix_from_args(args):
+    spec = _load_spec(args.spec) if args.spec else {}
+    lets = [(k, str(v)) for k, v in spec.get("let", {}).items()]
+    for item in args.let or []:
+        name, eq, text = item.partition("=")
+        if not eq:
+            raise UserError(f"--let {item!r}: expected NAME=EXPRESSION")
+        lets = [(n, t) for n, t in lets if n != name.strip()] + [(name.strip(), text)]
+    values = {}
+    for key in ("curvature", "torsion", "length", "segments", "wire_radius"):
+        v = getattr(args, key)
+        values[key] = v if v is not None else spec.get(key)
+    missing = [k for k in ("curvature", "torsion", "length", "segments") if values[k] is None]
+    if missing:
+        raise UserError(f"helix needs --{missing[0]} (or a --spec file giving it)")
+    try:
+        length, segments = float(values["length"]), int(values["segments"])
+    except (TypeError, ValueError):
+        raise UserError(f"length and segments must be numbers, got {values['length']!r}, {values['segments']!r}") from None
+    eqs = NaturalEquations(lets, values["curvature"], values["torsion"], length)
+    return eqs, length, segments, values["wire_radius"]
+
+
+def helix_run(eqs, length, segments):
+    """Helix spline of the natural equations and its deviation from an 8x finer one."""
+    from .helix import helix_spline_from_natural
+
+    helix = helix_spline_from_natural(eqs.k, eqs.tau, length, segments)
+    fine = helix_spline_from_natural(eqs.k, eqs.tau, length, 8 * segments)
+    s = np.linspace(0.0, length, 20 * segments + 1)
+    return helix, float(np.max(np.linalg.norm(helix.evaluate(s) - fine.evaluate(s), axis=1)))
+
+
+def helix_shape(helix, wire_radius):
+    """A swept wire (solid) when ``wire_radius`` is given, else the helical wire."""
+    from .cad.build123d import helix_spline_wire, sweep_helix_spline
+
+    return sweep_helix_spline(helix, float(wire_radius)) if wire_radius else helix_spline_wire(helix)
+
+
+def cmd_helix(args):
+    eqs, length, segments, wire_radius = _helix_from_args(args)
+    start = time.perf_counter()
+    with _geometry(args.spec or "helix"):
+        helix, deviation = helix_run(eqs, length, segments)
+    summary = Summary("helix", segments + 1, segments, deviation, " (against an 8x finer spline)")
+    if args.output:
+        ext = _suffix(args.output, SHAPE_OUTPUTS, "a helix spline")
+        if ext == ".csv":
+            write_points(args.output, helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
+        else:
+            _need_build123d(f"{ext} output")
+            _write_shape(helix_shape(helix, wire_radius), args.output, ext)
+        summary.outputs.append(args.output)
+    if args.plot:
+        from .plots import helix_figure
+
+        helix_figure(args.plot, helix, title=f"helix spline, {segments} segments, length {length:g}")
+        summary.outputs.append(args.plot)
+    summary.seconds = time.perf_counter() - start
+    return summary
+
+
+LARGE_DATA = 8000  # above this many points "tps" fits local thin-plate splines
+
+
+def make_interpolator(xyz, args):
+    """The scattered-data interpolator ``args.method`` names, fitted to ``xyz``."""
+    from . import scattered
+
+    xy, z = xyz[:, :2], xyz[:, 2]
+    if args.method == "shepard":
+        return scattered.ShepardInterpolator(xy, z, power=args.power, radius=args.radius)
+    if len(xy) > LARGE_DATA:
+        return scattered.PartitionOfUnityTPS(xy, z, smoothing=args.smoothing)
+    return scattered.ThinPlateSpline(xy, z, smoothing=args.smoothing)
+
+
+def _bounds(args, xyz):
+    if args.bounds is None:
+        return (*(float(v) for v in (xyz[:, 0].min(), xyz[:, 0].max())),
+                *(float(v) for v in (xyz[:, 1].min(), xyz[:, 1].max())))
+    return args.bounds
+
+
+class _Counted:
+    """An interpolator that reports how many of ``total`` points it has evaluated."""
+
+    def __init__(self, interp, total, bar):
+        self.interp, self.total, self.bar, self.done = interp, total, bar, 0
+
+    def __call__(self, q):
+        z = self.interp(q)
+        self.done += len(q)
+        self.bar(min(self.done, self.total), self.total)
+        return z
+
+
+def sample_on_grid(interp, bounds, shape, *, quiet=False):
+    """(nx*ny, 3) grid points x, y, z of ``interp`` over ``bounds``, with a progress bar."""
+    from .scattered import sample_grid
+
+    nx, ny = shape
+    bar = Progress("sampling", quiet=quiet)
+    try:
+        x, y, z = sample_grid(_Counted(interp, nx * ny, bar), bounds, (ny, nx), max_points=1 << 14)
+    finally:
+        bar.close()
+    return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+
+
+def cmd_surface(args):
+    curve = read_curve(args.input, columns=args.columns, dim=3, min_points=3)
+    xyz = curve.points
+    start = time.perf_counter()
+    with _geometry(args.input):
+        interp = make_interpolator(xyz, args)
+        residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
+        bounds = _bounds(args, xyz)
+        summary = Summary(f"surface ({args.method})", len(xyz), None, residual, " at the data points")
+        if len(xyz) > LARGE_DATA and args.method == "tps":
+            summary.notes.append("large-data mode: local thin-plate splines blended by a partition of unity")
+        if args.output:
+            ext = _suffix(args.output, SHAPE_OUTPUTS, "a surface")
+            if ext == ".csv":
+                write_points(args.output, sample_on_grid(interp, bounds, args.grid, quiet=args.quiet))
+            else:
+                _need_build123d(f"{ext} output")
+                from .cad.build123d import thin_plate_surface
+
+                _write_shape(thin_plate_surface(interp, bounds, shape=args.grid, tol=args.tol), args.output, ext)
+                summary.notes.append(f"B-spline face within {args.tol:g} of the interpolant")
+            summary.outputs.append(args.output)
+    if args.plot:
+        from .plots import surface_figure
+
+        surface_figure(args.plot, interp, bounds, xyz, title=f"{args.method} surface of {Path(args.input).name}")
+        summary.outputs.append(args.plot)
+    summary.seconds = time.perf_counter() - start
+    return summary
+
+
+def _is_surface_data(path, columns):
+    if Path(path).suffix.lower() == ".dxf":
+        return False
+    try:
+        xyz = read_curve(path, columns=columns, dim=3).points
+    except InputError:
+        return False
+    return bool(np.ptp(xyz[:, 2]) > 0)
+
+
+def cmd_report(args):
+    """Figures and figures-as-text for a curve (faired when --tol is given) or surface data."""
+    args.output = None
+    args.plot = args.plot or f"{Path(args.input).stem}-report.png"
+    if _is_surface_data(args.input, args.columns if args.columns and len(args.columns) == 3 else None):
+        args.columns = args.columns if args.columns and len(args.columns) == 3 else None
+        return cmd_surface(args)
+    if args.columns is not None and len(args.columns) != 2:
+        raise UserError("--columns: a curve report needs two columns")
+    return cmd_fair(args) if args.tol else cmd_biarc(args)
+
+
+def cmd_freecad_install(args):
+    from .freecad_install import install
+
+    try:
+        folders = install(args.mod_dir)
+    except (OSError, FileNotFoundError) as exc:
+        raise UserError(str(exc)) from None
+    for folder in folders:
+        print(f"installed the GeomSpline workbench loader in {folder}")
+    return None
+
+
+def cmd_demo(args):
+    return run_demo(Path(args.out), quiet=args.quiet)
+
+
+# -- the demo -------------------------------------------------------------------------------
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def run_demo(out, *, quiet=False):
+    """Run the product on the bundled examples, write every file and ``index.md``."""
+    from .approximate import approximate_arcs
+    from .inflections import count_inflections
+    from .plots import curve_figure, helix_figure, surface_figure
+
+    for name in ("naca0012_noisy.csv", "terrain.xyz", "spring.json"):
+        if not (EXAMPLES / name).is_file():
+            raise UserError(f"example data {EXAMPLES / name} is missing (run examples/make_examples.py)")
+    out.mkdir(parents=True, exist_ok=True)
+    cad = importlib.util.find_spec("build123d") is not None
+    entries = []  # (title, summary)
+    start = time.perf_counter()
+
+    def say(summary):
+        entries.append(summary)
+        if not quiet:
+            print(summary.line())
+
+    # 1. airfoil: fair -> fewest arcs -> DXF, G-code, STEP, plot
+    t0 = time.perf_counter()
+    raw = read_curve(EXAMPLES / "naca0012_noisy.csv").points
+    fair_tol, arc_tol = 0.15, 0.02
+    faired = fair_curve(raw, fair_tol, closed=False, quiet=quiet)
+    write_points(out / "airfoil_faired.csv", faired.points)
+    s = Summary(f"airfoil: fair within {fair_tol} mm", len(raw), len(faired.spline),
+                float(np.max(np.linalg.norm(faired.points - raw, axis=1))), f" mm (tol {fair_tol})",
+                (count_inflections(raw), count_inflections(faired.points)), time.perf_counter() - t0,
+                ["airfoil_faired.csv"])
+    curve_figure(out / "airfoil_fair.png", raw, faired.spline, after=faired.points, tol=fair_tol,
+                 title="NACA 0012, 100 mm chord, measured with 0.05 mm noise: faired within 0.15 mm")
+    s.outputs.append("airfoil_fair.png")
+    say(s)
+
+    t0 = time.perf_counter()
+    arcs = approximate_arcs(faired.points, arc_tol)
+    s = Summary(f"airfoil: fewest arcs within {arc_tol} mm of the faired points", len(faired.points),
+                len(arcs), arcs.max_deviation, f" mm (tol {arc_tol}, certified)",
+                (count_inflections(raw), spline_inflections(arcs)))
+    for name in ("airfoil_arcs.dxf", "airfoil_arcs.nc", "airfoil_arcs.svg"):
+        write_spline(arcs, out / name, feed=600)
+        s.outputs.append(name)
+    if cad:
+        write_spline(arcs, out / "airfoil_arcs.step")
+        s.outputs.append("airfoil_arcs.step")
+    else:
+        s.notes.append("STEP skipped: build123d is not installed")
+    curve_figure(out / "airfoil_arcs.png", raw, arcs, title=f"{len(arcs)} lines and arcs within {arc_tol} mm")
+    s.outputs.append("airfoil_arcs.png")
+    s.seconds = time.perf_counter() - t0
+    say(s)
+
+    # 2. spring: helix spline swept with a circle
+    t0 = time.perf_counter()
+    spec_args = argparse.Namespace(spec=str(EXAMPLES / "spring.json"), let=None, curvature=None,
+                                   torsion=None, length=None, segments=None, wire_radius=None)
+    eqs, length, segments, wire_radius = _helix_from_args(spec_args)
+    helix, deviation = helix_run(eqs, length, segments)
+    s = Summary("spring: helix spline of spring.json", segments + 1, segments, deviation,
+                " mm (against an 8x finer spline)")
+    write_points(out / "spring_axis.csv", helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
+    s.outputs.append("spring_axis.csv")
+    if cad:
+        _write_shape(helix_shape(helix, wire_radius), out / "spring.step", ".step")
+        s.outputs.append("spring.step")
+        s.notes.append(f"swept with a circle of radius {wire_radius} mm")
+    else:
+        s.notes.append("STEP skipped: build123d is not installed")
+    helix_figure(out / "spring.png", helix, title="compression spring: helix spline (closed ends, ramped pitch)")
+    s.outputs.append("spring.png")
+    s.seconds = time.perf_counter() - t0
+    say(s)
+
+    # 3. terrain: thin-plate spline -> B-spline face, contour plot
+    t0 = time.perf_counter()
+    xyz = read_curve(EXAMPLES / "terrain.xyz", dim=3).points
+    surf_args = argparse.Namespace(method="tps", smoothing=_TERRAIN_SMOOTHING, power=2.0, radius=None)
+    interp = make_interpolator(xyz, surf_args)
+    residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
+    bounds = (0.0, 1000.0, 0.0, 800.0)
+    s = Summary("terrain: thin-plate spline of terrain.xyz", len(xyz), None, residual, " m at the data points")
+    write_points(out / "terrain_grid.csv", sample_on_grid(interp, bounds, (51, 41), quiet=quiet))
+    s.outputs.append("terrain_grid.csv")
+    if cad:
+        from .cad.build123d import thin_plate_surface
+
+        face = thin_plate_surface(interp, bounds, shape=(21, 17), tol=_TERRAIN_FACE_TOL)
+        _write_shape(face, out / "terrain.step", ".step")
+        s.outputs.append("terrain.step")
+        s.notes.append(f"B-spline face within {_TERRAIN_FACE_TOL} m of the thin-plate spline")
+    else:
+        s.notes.append("STEP skipped: build123d is not installed")
+    surface_figure(out / "terrain.png", interp, bounds, xyz, title="terrain: thin-plate spline of 2000 survey points")
+    s.outputs.append("terrain.png")
+    s.seconds = time.perf_counter() - t0
+    say(s)
+
+    total = time.perf_counter() - start
+    _write_index(out / "index.md", entries, total, cad)
+    return Summary("demo", sum(e.points for e in entries), None, None, seconds=total,
+                   outputs=[str(out / "index.md")])
+
+
+_TERRAIN_SMOOTHING = 1e-3
+_TERRAIN_FACE_TOL = 0.05
+
+
+def _write_index(path, entries, total, cad):
+    lines = ["# geomspline demo", "",
+             f"Made by `geomspline demo` in {total:.1f} s from the data in `examples/`."
+             + ("" if cad else " build123d is not installed: the STEP files were skipped."), ""]
+    for e in entries:
+        lines += [f"## {e.what}", "", e.figures() + ".", ""]
+        lines += [f"- `{name}`" for name in e.outputs]
+        lines += [f"- note: {note}" for note in e.notes]
+        lines.append("")
+    Path(path).write_text("\n".join(lines), encoding="utf-8")
+
+
+# -- argument parsing -----------------------------------------------------------------------
+def _columns(text):
+    try:
+        cols = [int(c) for c in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected column numbers like 0,1 -- got {text!r}") from None
+    if any(c < 0 for c in cols):
+        raise argparse.ArgumentTypeError("column numbers start at 0")
+    return cols
+
+
+def _positive(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (np.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
+    return v
+
+
+def _grid(text):
+    try:
+        nx, ny = (int(v) for v in text.lower().replace("x", ",").split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NX,NY (e.g. 33,33), got {text!r}") from None
+    if nx < 4 or ny < 4:
+        raise argparse.ArgumentTypeError("a grid needs at least 4 x 4 points")
+    return nx, ny
+
+
+def _bounds_arg(text):
+    try:
+        b = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        b = ()
+    if len(b) != 4 or not (b[0] < b[1] and b[2] < b[3]):
+        raise argparse.ArgumentTypeError(f"expected XMIN,XMAX,YMIN,YMAX with min < max, got {text!r}")
+    return b
+
+
+def build_parser():
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary line")
+    common.add_argument("--debug", action="store_true", help="show tracebacks instead of one-line errors")
+    curve_in = argparse.ArgumentParser(add_help=False)
+    curve_in.add_argument("input", help="point file: .csv, .xyz/.txt (x y [z]) or .dxf (first polyline)")
+    curve_in.add_argument("--columns", type=_columns, help="0-based columns to read, e.g. 1,2")
+    curve_in.add_argument("--closed", action="store_true", help="the points form a closed curve")
+    curve_out = argparse.ArgumentParser(add_help=False)
+    curve_out.add_argument("-o", "--output", help="output file: " + " ".join(CURVE_OUTPUTS))
+    curve_out.add_argument("--plot", metavar="FILE.png", help="also write a figure")
+    curve_out.add_argument("--feed", type=_positive, help="G-code feed rate (units/min)")
+    curve_out.add_argument("--chord-tol", type=_positive, help="sampling tolerance of .csv output")
+
+    parser = argparse.ArgumentParser(prog="geomspline", description=__doc__.split("\n\n")[0],
+                                     parents=[common])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("fair", parents=[common, curve_in, curve_out],
+                       help="fair noisy points within a tolerance (seed 6.2)")
+    p.add_argument("--tol", type=_positive, required=True, help="largest allowed point displacement")
+    p.add_argument("--iterations", type=int, help="fairing iterations (default: until converged)")
+    p.set_defaults(func=cmd_fair)
+
+    p = sub.add_parser("biarc", parents=[common, curve_in, curve_out],
+                       help="biarc spline through the points (seed 6.1)")
+    p.add_argument("--lam", type=_positive, default=1.5, help="tangent-smoothing weight of (6.1.3)")
+    p.set_defaults(func=cmd_biarc)
+
+    p = sub.add_parser("approx", parents=[common, curve_in, curve_out],
+                       help="fewest lines and arcs within a tolerance of the points")
+    p.add_argument("--tol", type=_positive, required=True, help="largest allowed distance")
+    p.add_argument("--min-radius", type=_positive)
+    p.add_argument("--max-radius", type=_positive)
+    p.add_argument("--min-length", type=_positive)
+    p.set_defaults(func=cmd_approx)
+
+    p = sub.add_parser("helix", parents=[common],
+                       help="helix spline from curvature and torsion in s (seed 6.3.2)")
+    p.add_argument("--spec", help="JSON file with curvature, torsion, length, segments, let, wire_radius")
+    p.add_argument("--curvature", help="expression in s, e.g. '0.1 + 0.01*s'")
+    p.add_argument("--torsion", help="expression in s")
+    p.add_argument("--length", type=_positive, help="arc length")
+    p.add_argument("--segments", type=int, help="number of helix segments")
+    p.add_argument("--let", action="append", metavar="NAME=EXPR", help="a definition usable in the expressions")
+    p.add_argument("--wire-radius", type=_positive, help="sweep a circle of this radius (STEP/BREP output)")
+    p.add_argument("-o", "--output", help="output file: " + " ".join(SHAPE_OUTPUTS))
+    p.add_argument("--plot", metavar="FILE.png", help="also write a figure")
+    p.set_defaults(func=cmd_helix)
+
+    surface_opts = argparse.ArgumentParser(add_help=False)
+    surface_opts.add_argument("--method", choices=("shepard", "tps"), default="tps")
+    surface_opts.add_argument("--power", type=_positive, default=2.0, help="Shepard power")
+    surface_opts.add_argument("--radius", type=_positive, help="Shepard radius of influence")
+    surface_opts.add_argument("--smoothing", type=float, default=0.0, help="thin-plate smoothing (>= 0)")
+    surface_opts.add_argument("--bounds", type=_bounds_arg, help="XMIN,XMAX,YMIN,YMAX (default: the data's)")
+
+    p = sub.add_parser("surface", parents=[common, surface_opts],
+                       help="surface through scattered x y z points (seed 6.5)")
+    p.add_argument("input", help="x y z point file (.csv, .xyz, .txt)")
+    p.add_argument("--columns", type=_columns, help="0-based columns of x, y, z")
+    p.add_argument("--grid", type=_grid, default=(33, 33), help="NX,NY of the sampled grid / first face grid")
+    p.add_argument("--tol", type=_positive, default=1e-3, help="face tolerance against the interpolant")
+    p.add_argument("-o", "--output", help="output file: " + " ".join(SHAPE_OUTPUTS))
+    p.add_argument("--plot", metavar="FILE.png", help="also write a figure")
+    p.set_defaults(func=cmd_surface)
+
+    p = sub.add_parser("report", parents=[common, surface_opts],
+                       help="figures of a curve (faired with --tol) or of scattered surface data")
+    p.add_argument("input", help="point file")
+    p.add_argument("--columns", type=_columns)
+    p.add_argument("--closed", action="store_true")
+    p.add_argument("--tol", type=_positive, help="fair the curve within this tolerance")
+    p.add_argument("--plot", metavar="FILE.png", help="figure to write (default: INPUT-report.png)")
+    p.set_defaults(func=cmd_report, iterations=None, lam=1.5, feed=None, chord_tol=None, grid=(33, 33))
+
+    p = sub.add_parser("demo", parents=[common], help="run everything on the bundled examples")
+    p.add_argument("--out", default="demo-output", help="output folder (default: demo-output)")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("freecad-install", parents=[common], help="make the workbench visible to FreeCAD")
+    p.add_argument("--mod-dir", help="FreeCAD Mod folder (default: the user's)")
+    p.set_defaults(func=cmd_freecad_install)
+    return parser
+
+
+def main(argv=None):
+    """Run the command line; returns the exit status (0, or 2 for a user error)."""
+    args = build_parser().parse_args(argv)
+    try:
+        summary = args.func(args)
+    except (UserError, ValueError, OSError) as exc:
+        if args.debug:
+            raise
+        message = str(exc)
+        if isinstance(exc, OSError) and exc.filename:
+            message = f"{exc.filename}: {exc.strerror}"
+        print(f"geomspline: error: {message.splitlines()[0] if message else type(exc).__name__}", file=sys.stderr)
+        return 2
+    if summary is not None and not args.quiet:
+        print(summary.line())
+    return 0

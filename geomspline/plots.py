@@ -1,0 +1,179 @@
+"""PNG figures for the command line: curves with curvature combs, curvature and
+displacement plots, surfaces with their data, helix splines.
+
+matplotlib is imported inside the functions and drawn with its Agg canvas (no pyplot,
+no display needed).
+"""
+
+import numpy as np
+
+__all__ = ["curve_figure", "surface_figure", "helix_figure"]
+
+
+def _figure(size):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig, path):
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _spline_samples(spline, per_segment=8, total=600):
+    """Arc lengths inside every segment (never on a joint), in order."""
+    n = max(per_segment, int(np.ceil(total / len(spline))))
+    frac = (np.arange(n) + 0.5) / n
+    return (spline.breaks[:-1, None] + frac[None, :] * spline.lengths[:, None]).ravel()
+
+
+def _comb(ax, points, normals, k, extent, color):
+    """Curvature comb: teeth of length proportional to k on the convex side, with their
+    outline; the median tooth is 5% of the extent, none longer than 15%."""
+    ref = np.median(np.abs(k[k != 0])) if np.any(k) else 1.0
+    scale = 0.05 * extent / ref
+    tips = points - np.clip(scale * k, -0.15 * extent, 0.15 * extent)[:, None] * normals
+    teeth = np.stack([points, tips], axis=1)
+    from matplotlib.collections import LineCollection
+
+    ax.add_collection(LineCollection(teeth, colors=color, linewidths=0.5, alpha=0.6))
+    ax.plot(tips[:, 0], tips[:, 1], color=color, lw=0.6, alpha=0.8)
+
+
+def _polygon_curvature(points, closed):
+    """Curvature of the circle through each point and its neighbours (ends: nan)."""
+    a = np.roll(points, 1, axis=0)
+    c = np.roll(points, -1, axis=0)
+    u, v, w = points - a, c - points, c - a
+    cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    k = 2 * cross / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1) * np.linalg.norm(w, axis=1))
+    if not closed:
+        k[[0, -1]] = np.nan
+    return k
+
+
+def _polygon_normals(points, closed):
+    if closed:
+        t = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
+    else:
+        t = np.gradient(points, axis=0)
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    return np.column_stack([-t[:, 1], t[:, 0]])
+
+
+def _arc_lengths(points):
+    step = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(step)])
+
+
+def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, title=""):
+    """Write a PNG: the input points and the result spline, each with a curvature comb;
+    curvature against arc length before and after; and, when ``after`` (the moved
+    points) and ``tol`` are given, each point's displacement against the tolerance."""
+    before = np.asarray(before, float)
+    rows = 4 if after is not None else 3
+    fig = _figure((10, 2.6 * rows + 1))
+    fig.suptitle(title)
+    axes = fig.subplots(rows, 1)
+    extent = float(np.ptp(before, axis=0).max())
+
+    k0 = _polygon_curvature(before, closed)
+    ok = np.isfinite(k0)
+    ax = axes[0]
+    ax.set_title(f"input: {len(before)} points, curvature comb of the polygon")
+    ax.plot(before[:, 0], before[:, 1], ".-", color="0.35", ms=2.5, lw=0.6)
+    _comb(ax, before[ok], _polygon_normals(before, closed)[ok], k0[ok], extent, "tab:red")
+
+    s = _spline_samples(spline)
+    p, t, k1 = spline.evaluate(s), spline.tangent(s), spline.curvature(s)
+    ax = axes[1]
+    ax.set_title(f"result: {len(spline)} segments (lines and arcs), curvature comb")
+    ax.plot(before[:, 0], before[:, 1], ".", color="0.6", ms=2)
+    ax.plot(p[:, 0], p[:, 1], color="tab:blue", lw=1.0)
+    _comb(ax, p, np.column_stack([-t[:, 1], t[:, 0]]), k1, extent, "tab:green")
+    for ax in axes[:2]:
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.autoscale_view()
+
+    ax = axes[2]
+    s0 = _arc_lengths(before)
+    ax.plot(s0[ok] * spline.total_length / s0[-1], k0[ok], color="tab:red", lw=0.7, label="input polygon")
+    ax.step(spline.breaks, np.append(spline.curvatures, spline.curvatures[-1]), where="post",
+            color="tab:blue", lw=1.0, label="result spline")
+    nonzero = np.abs(spline.curvatures[spline.curvatures != 0])
+    ax.set_yscale("symlog", linthresh=float(np.median(nonzero)) if len(nonzero) else 1.0)
+    ax.axhline(0.0, color="0.5", lw=0.5)
+    ax.set_xlabel("arc length")
+    ax.set_ylabel("curvature (symlog)")
+    ax.legend(loc="upper right", fontsize=8)
+
+    if after is not None:
+        ax = axes[3]
+        d = np.linalg.norm(np.asarray(after, float) - before, axis=1)
+        ax.plot(d, ".-", color="tab:purple", ms=2.5, lw=0.6, label="displacement")
+        if tol is not None:
+            ax.axhline(tol, color="tab:red", ls="--", lw=1.0, label=f"tolerance {tol:g}")
+        ax.set_xlabel("point index")
+        ax.set_ylabel("|moved - input|")
+        ax.set_ylim(0, max(d.max(), tol or 0) * 1.1 or 1.0)
+        ax.legend(loc="upper right", fontsize=8)
+    return _save(fig, path)
+
+
+def surface_figure(path, interpolator, bounds, xyz, *, shape=(121, 121), title=""):
+    """Write a PNG: contour map of ``interpolator`` over ``bounds`` with the data
+    points, and a shaded 3D view of the same surface."""
+    import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3d projection)
+    from matplotlib.colors import LightSource
+
+    xyz = np.asarray(xyz, float)
+    x0, x1, y0, y1 = bounds
+    gx, gy = np.meshgrid(np.linspace(x0, x1, shape[0]), np.linspace(y0, y1, shape[1]))
+    z = np.asarray(interpolator(np.column_stack([gx.ravel(), gy.ravel()])), float).reshape(gx.shape)
+    fig = _figure((13, 5.5))
+    fig.suptitle(title)
+    ax = fig.add_subplot(1, 2, 1)
+    filled = ax.contourf(gx, gy, z, levels=20, cmap="terrain")
+    ax.contour(gx, gy, z, levels=20, colors="k", linewidths=0.3)
+    ax.scatter(xyz[:, 0], xyz[:, 1], s=1.5, c="k", alpha=0.5, label=f"{len(xyz)} data points")
+    ax.set_aspect("equal")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.colorbar(filled, ax=ax, label="z")
+    ax = fig.add_subplot(1, 2, 2, projection="3d")
+    rgb = LightSource(azdeg=315, altdeg=45).shade(z, cmap=_cmap("terrain"), vert_exag=2, blend_mode="soft")
+    ax.plot_surface(gx, gy, z, facecolors=rgb, rstride=2, cstride=2, linewidth=0, antialiased=False, shade=False)
+    ax.set_box_aspect((1, (y1 - y0) / (x1 - x0), 0.35))
+    return _save(fig, path)
+
+
+def _cmap(name):
+    from matplotlib import colormaps
+
+    return colormaps[name]
+
+
+def helix_figure(path, helix, *, title=""):
+    """Write a PNG: the helix spline in 3D (segments coloured alternately) and its
+    piecewise-constant curvature and torsion against arc length."""
+    import mpl_toolkits.mplot3d  # noqa: F401
+
+    fig = _figure((12, 5.5))
+    fig.suptitle(title)
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    b = helix.breaks
+    for j in range(len(helix)):
+        s = np.linspace(b[j], b[j + 1], 24)
+        p = helix.evaluate(s)
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=("tab:blue", "tab:orange")[j % 2], lw=1.2)
+    p = helix.evaluate(np.linspace(0, helix.total_length, 200))
+    ax.set_box_aspect(tuple(np.maximum(np.ptp(p, axis=0), 1e-9 * np.ptp(p))))
+    ax = fig.add_subplot(1, 2, 2)
+    ax.step(b, np.append(helix.curvatures, helix.curvatures[-1]), where="post", label="curvature k")
+    ax.step(b, np.append(helix.torsions, helix.torsions[-1]), where="post", label="torsion tau")
+    ax.set_xlabel("arc length")
+    ax.legend(fontsize=8)
+    return _save(fig, path)
