@@ -26,7 +26,7 @@ changed turn sign until the inflection count is no higher than the input's.
 
 import numpy as np
 
-from .arcspline import _perp
+from .arcspline import _perp, _rotate
 from .validation import as_points, positive
 
 __all__ = ["count_inflections", "remove_inflections"]
@@ -95,9 +95,9 @@ def guard(old, new, closed, limit, keep=None, old_signs=None):
     """``new`` with points put back to ``old`` until at most ``limit`` inflections remain.
 
     Points of ``keep`` (bool mask) are forced back first, then moved points that land on
-    a neighbour (``old`` has no repeated points, so this ends).  Each round restores every moved
-    point next to a turn whose sign differs from ``old``; with none moved, the count is
-    that of ``old``, so the loop ends.  Returns the points and their turn signs.
+    a neighbour.  Each round restores every moved point next to a turn whose sign differs
+    from ``old``; with none moved, the count is that of ``old``, so the loop ends.
+    Returns the points and their turn signs.
     """
     out = new.copy()
     if keep is not None:
@@ -110,12 +110,9 @@ def guard(old, new, closed, limit, keep=None, old_signs=None):
             return out, s_new
         moved = (out != old).any(axis=1)
         differ = s_new != s_old
-        near = differ | np.roll(differ, 1) | np.roll(differ, -1)
-        if not closed:
-            near[0] |= differ[1]
-            near[-1] |= differ[-2]
+        near = differ | np.roll(differ, 1) | np.roll(differ, -1)  # open ends: differ is 0 there
         back = near & moved
-        if not back.any():  # cannot happen: nothing moved near a differing turn
+        if not back.any():  # the rounding margin follows the coordinates' size: all back
             back = moved
         out[back] = old[back]
 
@@ -247,20 +244,16 @@ def _anchor_geometry(q, anchors, closed):
     total = ang_a + ang_b
     frac = np.where(total > 0, ang_b / np.where(total > 0, total, 1.0), 0.5)
     rot = turn * frac  # tangent-chord angle: the inscribed angle at the far anchor
-    w = d_in / np.hypot(*d_in.T)[:, None]
-    t = np.c_[w[:, 0] * np.cos(rot) - w[:, 1] * np.sin(rot), w[:, 0] * np.sin(rot) + w[:, 1] * np.cos(rot)]
-    types[sel], tangents[sel] = sign, t
+    types[sel] = sign
+    tangents[sel] = _rotate(d_in / np.hypot(*d_in.T)[:, None], rot)
     if closed:
         types[-1], tangents[-1] = types[0], tangents[0]
     return types, tangents
 
 
-def _leaf_sides(types, closed, data_sign):
+def _leaf_sides(types, data_sign):
     """Required turn sign at the start and end of every piece (never 0)."""
-    ts, te = types[:-1].astype(int), types[1:].astype(int)
-    if not closed:
-        ts[0] = te[0] if len(ts) > 1 else 0
-        te[-1] = ts[-1] if len(te) > 1 else 0
+    ts, te = types[:-1].astype(int), types[1:].astype(int)  # open ends have type 0
     s_start = np.where(ts != 0, ts, te)
     s_end = np.where(te != 0, te, ts)
     both_free = (s_start == 0) & (s_end == 0)
@@ -283,7 +276,7 @@ def _rebuild(q, anchors, tol, closed):
     x, y = (rel * u[k]).sum(axis=1), (rel * v[k]).sum(axis=1)
     xi = x / np.where(length > 0, length, 1.0)[k]
     bump = np.bincount(k, weights=xi * (1 - xi) * y, minlength=m)
-    s_start, s_end = _leaf_sides(types, closed, np.where(bump > 0, -1, 1))
+    s_start, s_end = _leaf_sides(types, np.where(bump > 0, -1, 1))
 
     # junction slope bounds in each piece's chord frame (the chord, slope 0, is feasible)
     con_start = np.ones(m, dtype=bool) if closed else np.arange(m) > 0
@@ -301,7 +294,7 @@ def _rebuild(q, anchors, tol, closed):
 
     sg = turn_signs(q[:-1], True) if closed else turn_signs(q, False)
     inner_ok, start_ok, end_ok = _pattern_ok(sg[i], i - a_idx[k] - 1, k, x, y, piece)
-    at = sg[np.minimum(anchors, len(sg) - 1)].astype(int)  # actual turn at each anchor
+    at = sg[np.mod(anchors, len(sg))].astype(int)  # actual turn at each anchor
     keep = _keep(inner_ok | ~usable, start_ok, end_ok, at, s_start, s_end, closed)
     redo = ~keep & usable
     sel = redo[k]
