@@ -98,8 +98,8 @@ def test_discrete_curvature_converges_on_an_ellipse():
 
 
 def test_discrete_curvature_uses_given_tangents():
-    """With the exact tangents of a circle alpha = beta, so (6.2.1) gives 2 sin(a) / l-ish
-    values independent of the optimal-tangent solve."""
+    """Exact tangents of a unit circle: alpha = beta = a (half the angle between samples) on
+    every interval, so (6.2.1) gives exactly 2 a / l = a / sin(a)."""
     t = np.linspace(0, 1.5, 16)
     p = np.c_[np.cos(t), np.sin(t)]
     exact_t = np.c_[-np.sin(t), np.cos(t)]
