@@ -238,17 +238,14 @@ def fair_curve(points, tol, *, closed, iterations=None, quiet=False):
 
 
 def cmd_fair(args):
-    from .inflections import count_inflections
-
     curve = _read(args)
     closed = args.closed or curve.closed
     start = time.perf_counter()
     with _geometry(args.input):
         result = fair_curve(curve.points, args.tol, closed=closed, iterations=args.iterations, quiet=args.quiet)
     moved = result.points
-    summary = Summary("fair", len(moved), len(result.spline),
-                      float(np.max(np.linalg.norm(moved - curve.points, axis=1))), f" (tol {args.tol:g})",
-                      (count_inflections(curve.points, closed=closed), count_inflections(moved, closed=closed)))
+    summary = Summary("fair", len(moved), len(result.spline), result.max_displacement, f" (tol {args.tol:g})",
+                      (result.inflections_before, result.inflections_after))
     if args.output:
         if Path(args.output).suffix.lower() == ".csv":
             write_points(args.output, moved)
@@ -515,7 +512,6 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 def run_demo(out, *, quiet=False):
     """Run the product on the bundled examples, write every file and ``index.md``."""
     from .approximate import approximate_arcs
-    from .inflections import count_inflections
     from .plots import curve_figure, helix_figure, surface_figure
 
     for name in ("naca0012_noisy.csv", "terrain.xyz", "spring.json"):
@@ -534,23 +530,22 @@ def run_demo(out, *, quiet=False):
     # 1. airfoil: fair -> fewest arcs -> DXF, G-code, STEP, plot
     t0 = time.perf_counter()
     raw = read_curve(EXAMPLES / "naca0012_noisy.csv").points
-    fair_tol, arc_tol = 0.15, 0.02
+    fair_tol, arc_tol = 0.15, 0.02  # mm: 3 sigma of the noise; a CNC profile tolerance
     faired = fair_curve(raw, fair_tol, closed=False, quiet=quiet)
     write_points(out / "airfoil_faired.csv", faired.points)
-    s = Summary(f"airfoil: fair within {fair_tol} mm", len(raw), len(faired.spline),
-                float(np.max(np.linalg.norm(faired.points - raw, axis=1))), f" mm (tol {fair_tol})",
-                (count_inflections(raw), count_inflections(faired.points)), time.perf_counter() - t0,
-                ["airfoil_faired.csv"])
+    s = Summary(f"airfoil: fair within {fair_tol} mm", len(raw), len(faired.spline), faired.max_displacement,
+                f" mm (tol {fair_tol})", (faired.inflections_before, faired.inflections_after),
+                outputs=["airfoil_faired.csv", "airfoil_fair.png"])
     curve_figure(out / "airfoil_fair.png", raw, faired.spline, after=faired.points, tol=fair_tol,
                  title="NACA 0012, 100 mm chord, measured with 0.05 mm noise: faired within 0.15 mm")
-    s.outputs.append("airfoil_fair.png")
+    s.seconds = time.perf_counter() - t0
     say(s)
 
     t0 = time.perf_counter()
     arcs = approximate_arcs(faired.points, arc_tol)
     s = Summary(f"airfoil: fewest arcs within {arc_tol} mm of the faired points", len(faired.points),
                 len(arcs), arcs.max_deviation, f" mm (tol {arc_tol}, certified)",
-                (count_inflections(raw), spline_inflections(arcs)))
+                (faired.inflections_after, spline_inflections(arcs)))
     for name in ("airfoil_arcs.dxf", "airfoil_arcs.nc", "airfoil_arcs.svg"):
         write_spline(arcs, out / name, feed=600)
         s.outputs.append(name)
@@ -598,7 +593,7 @@ def run_demo(out, *, quiet=False):
     if cad:
         from .cad.build123d import thin_plate_surface
 
-        face = thin_plate_surface(interp, bounds, shape=(21, 17), tol=_TERRAIN_FACE_TOL)
+        face = thin_plate_surface(interp, bounds, shape=(41, 33), tol=_TERRAIN_FACE_TOL)
         _write_shape(face, out / "terrain.step", ".step")
         s.outputs.append("terrain.step")
         s.notes.append(f"B-spline face within {_TERRAIN_FACE_TOL} m of the thin-plate spline")
@@ -615,8 +610,8 @@ def run_demo(out, *, quiet=False):
                    outputs=[str(out / "index.md")])
 
 
-_TERRAIN_SMOOTHING = 1e-3
-_TERRAIN_FACE_TOL = 0.05
+_TERRAIN_SMOOTHING = 10.0  # residuals about the 5 cm noise
+_TERRAIN_FACE_TOL = 0.2
 
 
 def _write_index(path, entries, total, cad):

@@ -44,27 +44,6 @@ def _comb(ax, points, normals, k, extent, color):
     ax.plot(tips[:, 0], tips[:, 1], color=color, lw=0.6, alpha=0.8)
 
 
-def _polygon_curvature(points, closed):
-    """Curvature of the circle through each point and its neighbours (ends: nan)."""
-    a = np.roll(points, 1, axis=0)
-    c = np.roll(points, -1, axis=0)
-    u, v, w = points - a, c - points, c - a
-    cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
-    k = 2 * cross / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1) * np.linalg.norm(w, axis=1))
-    if not closed:
-        k[[0, -1]] = np.nan
-    return k
-
-
-def _polygon_normals(points, closed):
-    if closed:
-        t = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
-    else:
-        t = np.gradient(points, axis=0)
-    t /= np.linalg.norm(t, axis=1)[:, None]
-    return np.column_stack([-t[:, 1], t[:, 0]])
-
-
 def _arc_lengths(points):
     step = np.linalg.norm(np.diff(points, axis=0), axis=1)
     return np.concatenate([[0.0], np.cumsum(step)])
@@ -81,12 +60,15 @@ def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, ti
     axes = fig.subplots(rows, 1)
     extent = float(np.ptp(before, axis=0).max())
 
-    k0 = _polygon_curvature(before, closed)
-    ok = np.isfinite(k0)
+    from .biarc import optimal_tangents
+    from .fairing import discrete_curvature
+
+    t0 = optimal_tangents(before, closed=closed)
+    k0 = discrete_curvature(before, t0, closed=closed)
     ax = axes[0]
-    ax.set_title(f"input: {len(before)} points, curvature comb of the polygon")
+    ax.set_title(f"input: {len(before)} points, comb of their discrete curvature (6.2.1)")
     ax.plot(before[:, 0], before[:, 1], ".-", color="0.35", ms=2.5, lw=0.6)
-    _comb(ax, before[ok], _polygon_normals(before, closed)[ok], k0[ok], extent, "tab:red")
+    _comb(ax, before, np.column_stack([-t0[:, 1], t0[:, 0]]), k0, extent, "tab:red")
 
     s = _spline_samples(spline)
     p, t, k1 = spline.evaluate(s), spline.tangent(s), spline.curvature(s)
@@ -101,11 +83,11 @@ def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, ti
 
     ax = axes[2]
     s0 = _arc_lengths(before)
-    ax.plot(s0[ok] * spline.total_length / s0[-1], k0[ok], color="tab:red", lw=0.7, label="input polygon")
+    ax.plot(s0 * spline.total_length / s0[-1], k0, color="tab:red", lw=0.7, label="input points")
     ax.step(spline.breaks, np.append(spline.curvatures, spline.curvatures[-1]), where="post",
             color="tab:blue", lw=1.0, label="result spline")
     nonzero = np.abs(spline.curvatures[spline.curvatures != 0])
-    ax.set_yscale("symlog", linthresh=float(np.median(nonzero)) if len(nonzero) else 1.0)
+    ax.set_yscale("symlog", linthresh=float(np.median(nonzero)) if len(nonzero) else 1.0, linscale=2)
     ax.axhline(0.0, color="0.5", lw=0.5)
     ax.set_xlabel("arc length")
     ax.set_ylabel("curvature (symlog)")
