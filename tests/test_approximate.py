@@ -1,0 +1,359 @@
+"""Fewest-arcs G1 approximation within a tolerance (approximate_arcs).
+
+Every result is checked independently of the certificate: the spline is sampled
+densely and measured against the polyline by brute force, and the polyline is
+sampled densely and measured with ArcSpline.distance_to.
+"""
+
+import functools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from scipy.spatial import cKDTree
+
+from geomspline import biarc_segments, optimal_tangents
+from geomspline.approximate import _arc_point, _arc_to_segment, _segment_to_arc, approximate_arcs
+
+
+# -- curves ----------------------------------------------------------------------------
+
+def limacon(n, e=0.6, closed=True):
+    """Cardioid-like curve r = 1 + e cos t (e = 1 is the cardioid)."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=not closed)
+    r = 1 + e * np.cos(t)
+    return np.c_[r * np.cos(t), r * np.sin(t)]
+
+
+def ellipse(n, a=2.0, b=1.0, closed=True, span=2 * np.pi):
+    t = np.linspace(0, span, n, endpoint=not closed)
+    return np.c_[a * np.cos(t), b * np.sin(t)], np.c_[-a * np.sin(t), b * np.cos(t)]
+
+
+def spiral(n):
+    u = np.linspace(0, 6 * np.pi, n)
+    return np.c_[(1 + 0.2 * u) * np.cos(u), (1 + 0.2 * u) * np.sin(u)]
+
+
+def sine(n):
+    x = np.linspace(0, 4 * np.pi, n)
+    return np.c_[x, np.sin(x)]
+
+
+CURVES = {
+    "limacon-closed": (lambda: limacon(1500), True),
+    "ellipse-closed": (lambda: ellipse(1200)[0], True),
+    "spiral-open": (lambda: spiral(1500), False),
+    "sine-open": (lambda: sine(1000), False),
+    "limacon-open": (lambda: limacon(1500, e=0.9, closed=False), False),
+}
+
+
+# -- independent checks ------------------------------------------------------------------
+
+def extent(p):
+    return float(np.ptp(p, axis=0).max())
+
+
+def polyline(p, closed):
+    return np.vstack([p, p[:1]]) if closed else p
+
+
+def distance_to_polyline(y, p, closed, k=16):
+    """Distance from points y to the polyline: the k edges with the nearest midpoints,
+    checked to be enough (no farther edge can be closer), else all edges."""
+    q = polyline(p, closed)
+    a, d = q[:-1], np.diff(q, axis=0)
+    half = 0.5 * np.linalg.norm(d, axis=1).max()
+    k = min(k, len(a))
+    near, idx = cKDTree(a + 0.5 * d).query(y, k=k)
+    idx = idx.reshape(len(y), k)
+    out = segment_distance(y[:, None, :], a[idx], d[idx]).min(axis=1)
+    unsure = np.flatnonzero(np.asarray(near).reshape(len(y), k)[:, -1] - half < out)
+    for c in range(0, len(unsure), 64):
+        rows = unsure[c:c + 64]
+        out[rows] = segment_distance(y[rows, None, :], a[None], d[None]).min(axis=1)
+    return out
+
+
+def segment_distance(y, a, d):
+    w = y - a
+    t = np.clip((w * d).sum(-1) / (d * d).sum(-1), 0, 1)
+    return np.linalg.norm(w - t[..., None] * d, axis=-1)
+
+
+def dense_deviation(spline, p, closed, step):
+    """Two-sided distance spline <-> polyline by dense sampling of both."""
+    y = spline.sample(tol=step)
+    q = polyline(p, closed)
+    f = np.linspace(0, 1, 9, endpoint=False)
+    x = (q[:-1, None, :] + f[None, :, None] * np.diff(q, axis=0)[:, None, :]).reshape(-1, 2)
+    x = np.vstack([x, q[-1:]])
+    return max(distance_to_polyline(y, p, closed).max(), spline.distance_to(x).max())
+
+
+def joint_errors(spline):
+    """(largest tangent angle, largest position gap) at the joints."""
+    ta, tb = spline.end_tangents, np.roll(spline.start_tangents, -1, axis=0)
+    pa, pb = spline.end_points, np.roll(spline.start_points, -1, axis=0)
+    if not spline.closed:
+        ta, tb, pa, pb = ta[:-1], tb[:-1], pa[:-1], pb[:-1]
+    if len(ta) == 0:
+        return 0.0, 0.0
+    cross = ta[:, 0] * tb[:, 1] - ta[:, 1] * tb[:, 0]
+    angle = np.abs(np.arctan2(cross, (ta * tb).sum(1))).max()
+    return angle, np.linalg.norm(pa - pb, axis=1).max()
+
+
+def assert_valid(spline, p, tol, closed):
+    """G1, ends, certificate <= tol, and the certificate bounds (tightly) a dense check."""
+    size = extent(p)
+    angle, gap = joint_errors(spline)
+    assert angle < 1e-9 and gap < 1e-9 * size
+    assert spline.closed is closed
+    if not closed:
+        np.testing.assert_allclose(spline.start_points[0], p[0], atol=1e-12 * size)
+        np.testing.assert_allclose(spline.end_points[-1], p[-1], atol=1e-9 * size)
+    assert 0 <= spline.max_deviation <= tol
+    dense = dense_deviation(spline, p, closed, step=1e-4 * tol)
+    assert dense <= spline.max_deviation * (1 + 1e-9) + 1e-12 * size
+    assert dense >= spline.max_deviation * (1 - 1e-3)  # the bound is not loose
+    return dense
+
+
+def greedy_count(p, tol, closed):
+    """Baseline: biarcs on the same tangents, each reaching as far as a dense check
+    allows from the end of the previous one (starting at point 0)."""
+    n = len(p)
+    t = optimal_tangents(p, closed=closed)
+    q, tq = polyline(p, closed), np.vstack([t, t[:1]]) if closed else t
+    last = len(q) - 1
+
+    def fits(i, j):
+        from geomspline import ArcSpline
+        s = ArcSpline(*biarc_segments(q[i], tq[i], q[j], tq[j]))
+        sub = q[i:j + 1]
+        step = np.linspace(0, 1, 4, endpoint=False)
+        x = (sub[:-1, None, :] + step[None, :, None] * np.diff(sub, axis=0)[:, None, :]).reshape(-1, 2)
+        return max(s.distance_to(x).max(), distance_to_polyline(s.sample(tol=1e-2 * tol), sub, False).max()) <= tol
+
+    count, i = 0, 0
+    while i < last:
+        good, bad = i + 1, last + 1  # gallop then bisect for the farthest fit
+        step = 1
+        while good + step < bad and fits(i, good + step):
+            good += step
+            step *= 2
+        bad = min(bad, good + step)
+        while bad - good > 1:
+            mid = (good + bad) // 2
+            good, bad = (mid, bad) if fits(i, mid) else (good, mid)
+        count, i = count + 2, good
+    assert n > 0
+    return count
+
+
+# -- dense smooth curves -----------------------------------------------------------------
+
+@pytest.mark.parametrize("name", list(CURVES))
+def test_dense_curves_are_certified_g1_and_short(name):
+    make, closed = CURVES[name]
+    p = make()
+    tol = 1e-3 * extent(p)
+    s = approximate_arcs(p, tol, closed=closed)
+    assert_valid(s, p, tol, closed)
+    assert len(s) <= greedy_count(p, tol, closed)
+
+
+def test_closed_curves_choose_their_start_globally():
+    """Greedy from the seam of this limacon needs 16 segments; the best start 12."""
+    p = np.roll(limacon(1500), 600, axis=0)
+    tol = 1e-3 * extent(p)
+    s = approximate_arcs(p, tol, closed=True)
+    assert_valid(s, p, tol, True)
+    assert len(s) < greedy_count(p, tol, True)
+
+
+def test_cardioid_like_curve_needs_fewer_arcs_than_freecad():
+    """FreeCAD 0.20.2 Part.BSplineCurve.toBiArcs(tol) on the interpolating B-spline of
+    these 1,500 points needs 20 arcs (r = 1 + 0.6 cos t and 1 + 0.7 cos t, measured by
+    benchmarks/bench_approximate.py), and checks its error at two parameters per biarc."""
+    for e in (0.6, 0.7):
+        p = limacon(1500, e=e)
+        tol = 1e-3 * extent(p)
+        s = approximate_arcs(p, tol, closed=True)
+        assert len(s) < 20
+        assert s.max_deviation <= tol
+
+
+def test_certificate_measures_the_edges_not_only_the_points():
+    """Points exactly on a circle: the deviation is the polygon's sagitta."""
+    t = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    p = np.c_[np.cos(t), np.sin(t)]
+    s = approximate_arcs(p, 0.05, closed=True)
+    assert len(s) == 1 and s.curvatures[0] == pytest.approx(1.0, rel=1e-9)
+    assert s.max_deviation == pytest.approx(1 - np.cos(np.pi / 12), rel=1e-9)
+    with pytest.raises(ValueError, match="no G1 arc spline"):
+        approximate_arcs(p, 0.02, closed=True)  # below the sagitta: impossible through the points
+
+
+def test_lines_and_circles_are_recognised():
+    x = np.linspace(0, 3, 200)
+    s = approximate_arcs(np.c_[x, 0.5 * x + 1], 1e-4)
+    assert len(s) == 1 and s.curvatures[0] == 0 and s.total_length == pytest.approx(np.hypot(3, 1.5))
+    circle = ellipse(800, 2.0, 2.0)[0]
+    s = approximate_arcs(circle, 1e-3, closed=True)
+    assert len(s) == 1 and s.radii[0] == pytest.approx(2.0, rel=1e-9)
+    assert_valid(s, circle, 1e-3, True)
+    s = approximate_arcs([[0, 0], [1, 1]], 1e-6)
+    assert len(s) == 1 and s.max_deviation == pytest.approx(0, abs=1e-15)
+
+
+def test_given_tangents_are_used():
+    p, d = ellipse(600, closed=False, span=3.0)
+    tol = 1e-3 * extent(p)
+    s = approximate_arcs(p, tol, tangents=d)
+    unit = d / np.linalg.norm(d, axis=1)[:, None]
+    np.testing.assert_allclose(s.start_tangents[0], unit[0], atol=1e-12)
+    np.testing.assert_allclose(s.end_tangents[-1], unit[-1], atol=1e-9)
+    assert_valid(s, p, tol, False)
+
+
+def test_noisy_samples_stay_within_tolerance_of_the_true_curve():
+    rng = np.random.default_rng(7)
+    clean, _ = ellipse(2000)
+    tol = 4e-3
+    angle = rng.uniform(0, 2 * np.pi, len(clean))
+    noisy = clean + (tol / 3) * np.sqrt(rng.uniform(0, 1, len(clean)))[:, None] * np.c_[np.cos(angle), np.sin(angle)]
+    s = approximate_arcs(noisy, tol, closed=True)
+    assert_valid(s, noisy, tol, True)
+    true_curve = ellipse(200_000)[0]
+    y = s.sample(tol=1e-6)
+    assert cKDTree(true_curve).query(y)[0].max() <= tol + tol / 3 + 1e-4
+
+
+def test_similarity_invariance():
+    p = spiral(800)
+    tol = 1e-3 * extent(p)
+    base = approximate_arcs(p, tol)
+    a = 0.4
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    moved = approximate_arcs(1e3 * p @ rot.T + [5e3, -2e3], 1e3 * tol)
+    assert len(moved) == len(base)
+    assert moved.max_deviation == pytest.approx(1e3 * base.max_deviation, rel=1e-6)
+    np.testing.assert_allclose(moved.curvatures, base.curvatures / 1e3, rtol=1e-6, atol=1e-12)
+
+
+# -- limits ------------------------------------------------------------------------------
+
+ELLIPSE_TOL = 4e-3  # 1e-3 of the 4 x 2 ellipse; its radii of curvature run from 0.5 to 4
+
+
+@functools.lru_cache(maxsize=1)
+def free_ellipse():
+    return approximate_arcs(ellipse(1500)[0], ELLIPSE_TOL, closed=True)
+
+
+@pytest.mark.parametrize("limits", [dict(min_radius=0.5), dict(max_radius=3.95), dict(min_length=0.25),
+                                    dict(min_radius=0.5, max_radius=3.95, min_length=0.25)])
+def test_radius_and_length_limits_are_respected(limits):
+    p = ellipse(1500)[0]
+    free = free_ellipse()
+    s = approximate_arcs(p, ELLIPSE_TOL, closed=True, **limits)
+    arcs = s.curvatures != 0
+    assert (s.radii[arcs] >= limits.get("min_radius", 0)).all()
+    assert (s.radii[arcs] <= limits.get("max_radius", np.inf)).all()
+    assert (s.lengths >= limits.get("min_length", 0)).all()
+    assert_valid(s, p, ELLIPSE_TOL, True)
+    # the unconstrained result breaks at least one of these limits: they were active
+    broken = ((free.radii < limits.get("min_radius", 0)).any() or (free.lengths < limits.get("min_length", 0)).any()
+              or (free.radii[free.curvatures != 0] > limits.get("max_radius", np.inf)).any())
+    assert broken
+
+
+def test_limits_that_cannot_be_met_raise():
+    p = ellipse(1500)[0]
+    with pytest.raises(ValueError, match="no G1 arc spline"):
+        approximate_arcs(p, ELLIPSE_TOL, closed=True, max_radius=3.0)  # the flanks have radius 4
+
+
+# -- exact maxima of the certificate -------------------------------------------------------
+
+def random_arcs(rng, m):
+    a = rng.normal(size=(m, 2))
+    phi = rng.uniform(0, 2 * np.pi, m)
+    t = np.c_[np.cos(phi), np.sin(phi)]
+    k = rng.choice([0.0, 1e-9, 1.0, -1.0, 3.0, -0.01], m) * rng.uniform(0.5, 2, m)
+    length = rng.uniform(0.1, 5.0, m)  # some arcs sweep more than pi
+    length = np.where(np.abs(k) > 0, np.minimum(length, 1.9 * np.pi / np.maximum(np.abs(k), 1e-300)), length)
+    return a, t, k, length
+
+
+def test_segment_and_arc_maxima_match_dense_sampling():
+    rng = np.random.default_rng(11)
+    m = 400
+    a, t, k, length = random_arcs(rng, m)
+    b = _arc_point(a, t, k, length)
+    p, q = rng.normal(size=(m, 2)) * 2, rng.normal(size=(m, 2)) * 2
+    lo, hi = np.sort(rng.uniform(0, 1, (2, m)), axis=0)
+    s0, s1 = np.sort(rng.uniform(0, 1, (2, m)), axis=0) * length
+    exact_a = _segment_to_arc(p, q, lo, hi, a, t, k, length, b)
+    exact_b = _arc_to_segment(a, t, k, s0, s1, p, q)
+    f = np.linspace(0, 1, 4001)
+    # polyline side: points of the segment part against densely sampled arcs (and
+    # the exact point-arc distance via a one-segment ArcSpline)
+    from geomspline import ArcSpline
+    for r in range(m):
+        arc = ArcSpline(a[r:r + 1], t[r:r + 1], k[r:r + 1], length[r:r + 1])
+        x = p[r] + (lo[r] + f[:, None] * (hi[r] - lo[r])) * (q[r] - p[r])
+        sampled_a = arc.distance_to(x).max()
+        y = arc.evaluate(s0[r] + f * (s1[r] - s0[r]))
+        sampled_b = distance_to_polyline(y, np.array([p[r], q[r]]), False).max()
+        assert sampled_a <= exact_a[r] + 1e-12 and exact_a[r] <= sampled_a + 1e-5, r
+        assert sampled_b <= exact_b[r] + 1e-12 and exact_b[r] <= sampled_b + 1e-5, r
+
+
+# -- property: the certificate holds on random smooth closed curves -----------------------
+
+@settings(max_examples=12, deadline=None)
+@given(coef=st.lists(st.floats(-0.15, 0.15), min_size=6, max_size=6),
+       rel_tol=st.floats(1e-3, 2e-2), n=st.integers(300, 700))
+def test_certificate_holds_on_random_curves(coef, rel_tol, n):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    c = np.asarray(coef)
+    r = 1 + c[0] * np.cos(2 * t) + c[1] * np.sin(2 * t) + c[2] * np.cos(3 * t) + c[3] * np.sin(3 * t) \
+        + c[4] * np.cos(4 * t) + c[5] * np.sin(5 * t)
+    p = np.c_[r * np.cos(t), r * np.sin(t)] * [1.5, 1.0]
+    tol = rel_tol * extent(p)
+    s = approximate_arcs(p, tol, closed=True)
+    assert_valid(s, p, tol, True)
+
+
+# -- bad input ---------------------------------------------------------------------------
+
+GOOD = ellipse(50)[0]
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(points=np.where(np.arange(100).reshape(50, 2) == 7, np.nan, GOOD)), "non-finite"),
+    (dict(points=np.zeros((5, 3))), "shape"),
+    (dict(points=[[0.0, 0.0]], closed=False), "at least 2"),
+    (dict(points=GOOD[:2], closed=True), "at least 3"),
+    (dict(points=np.vstack([GOOD[:5], GOOD[4:]])), "coincide"),
+    (dict(tol=0.0), "tol"),
+    (dict(tol=-1e-3), "tol"),
+    (dict(tol=np.nan), "tol"),
+    (dict(min_radius=-1.0), "min_radius"),
+    (dict(max_radius=0.0), "max_radius"),
+    (dict(max_radius=-2.0), "max_radius"),
+    (dict(min_radius=2.0, max_radius=1.0), "exceeds"),
+    (dict(min_length=-0.1), "min_length"),
+    (dict(min_radius=np.nan), "min_radius"),
+    (dict(tangents=np.ones((49, 2))), "tangents"),
+    (dict(tangents=np.zeros((50, 2))), "zero-length"),
+])
+def test_bad_input_raises(kwargs, match):
+    args = dict(points=GOOD, tol=1e-2, closed=True)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        approximate_arcs(args.pop("points"), args.pop("tol"), **args)
