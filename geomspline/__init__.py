@@ -5,9 +5,21 @@ arc and helix splines (6.3, 6.4) and scattered-data surfaces (6.5).  CAD front e
 live in ``geomspline.cad`` and ``freecad_workbench`` and are imported only on demand.
 """
 
+from .approximate import approximate_arcs
 from .arcspline import ArcSpline
 from .biarc import biarc_interpolate, biarc_segments, chord_angles, optimal_tangents
+from .double_helix import double_helix
+from .fairing import FairingResult, FairingStep, curvature_roughness, discrete_curvature, fair_points
+from .helix import HelixSpline, helix_spline, helix_spline_from_natural
+from .inflections import count_inflections, remove_inflections
+from .kurgla import kurgla1, kurgla2
 
 __version__ = "0.1.0"
 
-__all__ = ["ArcSpline", "biarc_interpolate", "biarc_segments", "chord_angles", "optimal_tangents"]
+__all__ = [
+    "ArcSpline", "biarc_interpolate", "biarc_segments", "chord_angles", "optimal_tangents",
+    "FairingResult", "FairingStep", "count_inflections", "curvature_roughness",
+    "discrete_curvature", "fair_points", "remove_inflections", "approximate_arcs",
+    "kurgla1", "kurgla2", "HelixSpline", "helix_spline", "helix_spline_from_natural",
+    "double_helix",
+]
