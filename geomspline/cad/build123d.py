@@ -40,23 +40,17 @@ def helix_spline_wire(helix):
 def sweep_helix_spline(helix, profile):
     """``Solid`` swept along a HelixSpline with a Frenet frame (a spring or a pipe).
 
-    ``profile`` is a radius (a circle) or a ``Face`` / closed ``Wire`` drawn on the XY
-    plane; it is carried to the start of the spline with x -> N, y -> B, z -> T.
+    ``profile`` is a radius (a circle) or a ``Face`` / ``Sketch`` / closed ``Wire`` drawn
+    on the XY plane; it is carried to the start of the spline with x -> N, y -> B, z -> T.
     """
-    from build123d import Solid
+    from build123d import Solid, Wire
 
-    return Solid(occ.sweep_frenet(occ.helix_spline_wire(helix), _profile(helix, profile)))
-
-
-def _profile(helix, profile):
     if np.ndim(profile) == 0 and not hasattr(profile, "wrapped"):
-        from build123d import Wire
-
         radius = float(profile)
         if not radius > 0:
             raise ValueError(f"profile radius must be > 0, got {profile!r}")
         profile = Wire.make_circle(radius)
-    return occ.place_profile(occ.topods(profile), helix.start_points[0], helix.frames[0])
+    return Solid(occ.sweep_helix_spline(helix, occ.topods(profile)))
 
 
 def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3):

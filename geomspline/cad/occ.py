@@ -29,32 +29,37 @@ def _finite(name, *arrays):
             raise ValueError(f"{name} has non-finite values")
 
 
-def _chain(edges_and_vertices, closed):
-    """Assemble edges that already share vertices into a wire: linear in the count."""
+def _vertices(points):
+    """Shared vertices at ``points`` (n, 3), each also reversed (as an edge's end)."""
+    from OCP.BRep import BRep_Builder
+    from OCP.gp import gp_Pnt
+    from OCP.TopoDS import TopoDS_Vertex
+
+    make_vertex = BRep_Builder().MakeVertex
+    point = gp_Pnt()  # reused: OCCT copies it (fewer Python objects, ~20% faster)
+    forward, reversed_ = [], []
+    for x, y, z in points.tolist():
+        point.SetCoord(x, y, z)
+        v = TopoDS_Vertex()
+        make_vertex(v, point, VERTEX_TOL)
+        forward.append(v)
+        reversed_.append(v.Reversed())
+    return forward, reversed_
+
+
+def _wire(edges, closed):
+    """Wire of edges that already share their vertices: linear in the edge count."""
     from OCP.BRep import BRep_Builder
     from OCP.TopoDS import TopoDS_Wire
 
     builder = BRep_Builder()
     wire = TopoDS_Wire()
     builder.MakeWire(wire)
-    for edge in edges_and_vertices:
-        builder.Add(wire, edge)
+    add = builder.Add
+    for edge in edges:
+        add(wire, edge)
     wire.Closed(closed)
     return wire
-
-
-def _vertices(points):
-    from OCP.BRep import BRep_Builder
-    from OCP.gp import gp_Pnt
-    from OCP.TopoDS import TopoDS_Vertex
-
-    builder = BRep_Builder()
-    out = []
-    for x, y, z in points.tolist():
-        v = TopoDS_Vertex()
-        builder.MakeVertex(v, gp_Pnt(x, y, z), VERTEX_TOL)
-        out.append(v)
-    return out
 
 
 def _edge(maker, what):
@@ -65,62 +70,88 @@ def _edge(maker, what):
 
 def _check_joints(ends, starts, what):
     gaps = np.linalg.norm(ends - starts, axis=1)
-    bad = np.flatnonzero(gaps > VERTEX_TOL)
+    bad = np.flatnonzero(~(gaps <= VERTEX_TOL))
     if bad.size:
         j = int(bad[0])
         raise ValueError(f"{what}: segment {j} ends {gaps[j]:.3g} away from the next vertex")
 
 
-def arc_spline_wire(spline):
-    """Exact ``TopoDS_Wire`` (Geom_Line / Geom_Circle edges, plane z = 0) of an ArcSpline."""
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+def _straight(k, length, radius):
+    """Segments OCCT should get as lines: the tangent turns < 1e-7 rad and the curve stays
+    within 1e-9 of its chord (a circle of radius 1e10 would lose digits in OCCT)."""
+    return (k * length <= 1e-7) & (np.minimum(2 * radius, k * length**2 / 8) <= 1e-2 * VERTEX_TOL)
+
+
+def arc_spline_wire(spline, z=0.0):
+    """Exact ``TopoDS_Wire`` (Geom_Line / Geom_Circle edges, plane z) of an ArcSpline."""
+    from OCP.BRep import BRep_Builder
     from OCP.Geom import Geom_Circle, Geom_Line
     from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
+    from OCP.TopoDS import TopoDS_Edge
 
     p0 = np.asarray(spline.start_points, float)
     t0 = np.asarray(spline.start_tangents, float)
     k = np.asarray(spline.curvatures, float)
     length = np.asarray(spline.lengths, float)
-    _finite("arc spline", p0, t0, k, length)
+    _finite("arc spline", p0, t0, k, length, z)
     short = np.flatnonzero(length <= VERTEX_TOL)
     if short.size:
         raise ValueError(
             f"arc spline segment {short[0]} is {length[short[0]]:.3g} long, "
             f"shorter than the CAD tolerance {VERTEX_TOL}"
         )
-    m = len(k)
-    corners = np.zeros((m + 1, 3))
+    m, closed = len(k), bool(spline.closed)
+    corners = np.full((m + 1, 3), float(z))
     corners[:m, :2] = p0
-    corners[m, :2] = p0[0] if spline.closed else np.asarray(spline.end_points, float)[-1]
-    verts = _vertices(corners[: m + (not spline.closed)])
-    if spline.closed:
-        verts.append(verts[0])
+    corners[m, :2] = p0[0] if closed else np.asarray(spline.end_points, float)[-1]
 
-    # end points of the OCCT curves, checked against the shared vertices
-    normal = np.column_stack([-t0[:, 1], t0[:, 0]])
-    xdir = -np.sign(k)[:, None] * normal  # from the centre to the start point (arcs)
-    ends = p0 + t0 * length[:, None]
-    arc = k != 0
-    r, turn = 1.0 / np.abs(k[arc]), k[arc] * length[arc]
-    c, s = np.cos(turn), np.sin(turn)
-    xa = xdir[arc]
-    ends[arc] = p0[arc] + r[:, None] * (np.column_stack([c * xa[:, 0] - s * xa[:, 1], s * xa[:, 0] + c * xa[:, 1]]) - xa)
+    # Arcs: a circle with axis +z (CCW) or -z (CW) and x axis (1, 0, 0), so that the
+    # parameter is the polar angle (y mirrored for CW).  Lines (and arcs too flat for
+    # OCCT) run from vertex to vertex, parametrised by length.
+    radius = np.divide(1.0, np.abs(k), out=np.full(m, np.inf), where=k != 0)
+    arc = (k != 0) & ~_straight(np.abs(k), length, radius)
+    sign = np.where(k < 0, -1.0, 1.0)
+    centre = p0 - (sign * np.where(arc, radius, 0.0))[:, None] * np.column_stack([t0[:, 1], -t0[:, 0]])
+    direction = t0.copy()
+    flat = (k != 0) & ~arc
+    chord = corners[1:, :2][flat] - p0[flat]
+    direction[flat] = chord / np.linalg.norm(chord, axis=1)[:, None]
+    first = np.zeros(m)
+    last = np.where(flat, np.linalg.norm(corners[1:, :2] - p0, axis=1), length)
+    first[arc] = np.mod(np.arctan2(sign[arc] * (p0[arc, 1] - centre[arc, 1]), p0[arc, 0] - centre[arc, 0]), 2 * np.pi)
+    last[arc] = first[arc] + np.abs(k[arc]) * length[arc]
+    ends = p0 + direction * last[:, None]
+    ends[arc] = centre[arc] + radius[arc, None] * np.column_stack([np.cos(last[arc]), sign[arc] * np.sin(last[arc])])
     _check_joints(ends, corners[1:, :2], "arc spline")
 
-    up, down = gp_Dir(0, 0, 1), gp_Dir(0, 0, -1)
+    forward, backward = _vertices(corners[: m + (not closed)])
+    if closed:
+        forward.append(forward[0])
+        backward.append(backward[0])
+    builder = BRep_Builder()
+    make_edge, add, set_range = builder.MakeEdge, builder.Add, builder.Range
+    # gp objects are reused and updated in place: OCCT copies them into each curve
+    point, tangent = gp_Pnt(), gp_Dir()
+    up, down = gp_Ax2(point, gp_Dir(0, 0, 1), gp_Dir(1, 0, 0)), gp_Ax2(point, gp_Dir(0, 0, -1), gp_Dir(1, 0, 0))
     edges = []
-    for j, (x, y, tx, tY, kj, lj, xx, xy) in enumerate(
-        np.column_stack([p0, t0, k, length, xdir]).tolist()
-    ):
-        if kj == 0.0:
-            curve, p_end = Geom_Line(gp_Pnt(x, y, 0.0), gp_Dir(tx, tY, 0.0)), lj
+    rows = np.column_stack([arc, p0, direction, centre, radius, sign, first, last]).tolist()
+    for (is_arc, x, y, tx, ty, cx, cy, r, sj, a, b), v0, v1 in zip(rows, forward, backward[1:]):
+        if is_arc:
+            point.SetCoord(cx, cy, z)
+            axis = up if sj > 0 else down
+            axis.SetLocation(point)
+            curve = Geom_Circle(axis, r)
         else:
-            r = 1.0 / abs(kj)
-            axis = gp_Ax2(gp_Pnt(x - r * xx, y - r * xy, 0.0), up if kj > 0 else down, gp_Dir(xx, xy, 0.0))
-            curve, p_end = Geom_Circle(axis, r), abs(kj) * lj
-        maker = BRepBuilderAPI_MakeEdge(curve, verts[j], verts[j + 1], 0.0, p_end)
-        edges.append(_edge(maker, f"arc spline segment {j}"))
-    return _chain(edges, bool(spline.closed))
+            point.SetCoord(x, y, z)
+            tangent.SetCoord(tx, ty, 0.0)
+            curve = Geom_Line(point, tangent)
+        edge = TopoDS_Edge()
+        make_edge(edge, curve, VERTEX_TOL)
+        add(edge, v0)
+        add(edge, v1)
+        set_range(edge, a, b)
+        edges.append(edge)
+    return _wire(edges, closed)
 
 
 def planar_face(wire):
@@ -135,145 +166,217 @@ def planar_face(wire):
     return maker.Face()
 
 
-def _helix_edge(j, p, t, axis, axis_point, radius, length, v1, v2):
-    """One segment of a helix spline: a line, a circle arc or a helix on its cylinder."""
+def _helix_geometry(helix):
+    """Per segment: kind (0 line, 1 circle, 2 helix), centre, axis, x axis, radius,
+    turning rate du and axial rate dv per unit length, and the end point."""
+    p = np.asarray(helix.start_points, float)
+    t = np.asarray(helix.frames, float)[:, 0]
+    axis = np.asarray(helix.axes, float)
+    a = np.asarray(helix.radii, float)
+    k = np.asarray(helix.curvatures, float)
+    length = np.asarray(helix.lengths, float)
+    _finite("helix spline", p, t, axis, a, length, helix.axis_points)
+    end_last = np.asarray(helix.evaluate(helix.breaks[-1]), float).reshape(1, 3)
+    corners = np.vstack([p, end_last])
+    line = (a == 0) | _straight(k, length, a)
+    radial = p - np.asarray(helix.axis_points, float)
+    radial -= axis * np.einsum("ij,ij->i", radial, axis)[:, None]
+    norm = np.linalg.norm(radial, axis=1)
+    xdir = radial / np.where(line, 1.0, norm)[:, None]
+    ydir = np.cross(axis, xdir)
+    du = np.einsum("ij,ij->i", t, ydir) / np.where(line, 1.0, a)
+    dv = np.einsum("ij,ij->i", t, axis)
+    kind = np.where(line, 0, np.where(np.abs(dv) * length <= 1e-2 * VERTEX_TOL, 1, 2))
+    turn = du * length
+    ends = np.where(
+        line[:, None],
+        corners[1:],
+        p - a[:, None] * xdir + a[:, None] * (np.cos(turn)[:, None] * xdir + np.sin(turn)[:, None] * ydir)
+        + np.where(kind == 2, dv * length, 0.0)[:, None] * axis,
+    )
+    _check_joints(ends, corners[1:], "helix spline")
+    return kind, p - a[:, None] * xdir, axis, xdir, a, du, dv, corners
+
+
+def helix_spline_wire(helix):
+    """``TopoDS_Wire`` of a HelixSpline: helices as 2D lines on their cylinders (3D curve
+    built by OCCT to 1e-9), circles for tau = 0, lines for k = 0."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
     from OCP.BRepLib import BRepLib
     from OCP.Geom import Geom_Circle, Geom_CylindricalSurface, Geom_Line
     from OCP.Geom2d import Geom2d_Line
     from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 
-    what = f"helix spline segment {j}"
-    if radius == 0.0:
-        return _edge(BRepBuilderAPI_MakeEdge(Geom_Line(gp_Pnt(*p), gp_Dir(*t)), v1, v2, 0.0, length), what)
-    radial = p - axis_point
-    radial -= axis * (radial @ axis)
-    xdir = radial / np.linalg.norm(radial)
-    ydir = np.cross(axis, xdir)
-    du, dv = (t @ ydir) / radius, t @ axis  # turning rate and axial rate per unit length
-    centre = gp_Pnt(*(p - radius * xdir))
-    if abs(dv) * length <= VERTEX_TOL * 1e-3:  # no axial advance: a circle arc
-        frame = gp_Ax2(centre, gp_Dir(*(axis if du > 0 else -axis)), gp_Dir(*xdir))
-        return _edge(BRepBuilderAPI_MakeEdge(Geom_Circle(frame, radius), v1, v2, 0.0, abs(du) * length), what)
-    surface = Geom_CylindricalSurface(gp_Ax3(centre, gp_Dir(*axis), gp_Dir(*xdir)), radius)
-    line = Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(du, dv))
-    edge = _edge(BRepBuilderAPI_MakeEdge(line, surface, v1, v2, 0.0, np.hypot(du, dv) * length), what)
-    if not BRepLib.BuildCurves3d_s(edge, _HELIX_TOL, MaxSegment=2000):
-        raise ValueError(f"{what}: OCCT could not build the 3D curve of the helix")
-    return edge
-
-
-def helix_spline_wire(helix):
-    """``TopoDS_Wire`` of exact helical edges (circles for tau = 0, lines for k = 0)."""
-    starts = np.asarray(helix.start_points, float)
-    frames = np.asarray(helix.frames, float)
-    axes = np.asarray(helix.axes, float)
-    axis_points = np.asarray(helix.axis_points, float)
-    radii = np.asarray(helix.radii, float)
+    kind, centre, axis, xdir, radius, du, dv, corners = _helix_geometry(helix)
+    verts, _ = _vertices(corners)
     lengths = np.asarray(helix.lengths, float)
-    _finite("helix spline", starts, frames, radii, lengths)
-    m = len(lengths)
-    corners = np.vstack([starts, np.asarray(helix.evaluate(helix.total_length), float).reshape(1, 3)])
-    _check_joints(np.asarray(helix.evaluate(np.asarray(helix.breaks)[1:]), float), corners[1:], "helix spline")
-    verts = _vertices(corners)
-    edges = [
-        _helix_edge(j, starts[j], frames[j, 0], axes[j], axis_points[j], radii[j], lengths[j], verts[j], verts[j + 1])
-        for j in range(m)
-    ]
-    return _chain(edges, False)
+    edges = []
+    for j in range(len(lengths)):
+        what = f"helix spline segment {j}"
+        v0, v1, length = verts[j], verts[j + 1], lengths[j]
+        if kind[j] == 0:
+            chord = corners[j + 1] - corners[j]
+            span = float(np.linalg.norm(chord))
+            maker = BRepBuilderAPI_MakeEdge(Geom_Line(gp_Pnt(*corners[j]), gp_Dir(*chord)), v0, v1, 0.0, span)
+        elif kind[j] == 1:
+            sense = axis[j] if du[j] > 0 else -axis[j]
+            frame = gp_Ax2(gp_Pnt(*centre[j]), gp_Dir(*sense), gp_Dir(*xdir[j]))
+            maker = BRepBuilderAPI_MakeEdge(Geom_Circle(frame, radius[j]), v0, v1, 0.0, abs(du[j]) * length)
+        else:
+            surface = Geom_CylindricalSurface(gp_Ax3(gp_Pnt(*centre[j]), gp_Dir(*axis[j]), gp_Dir(*xdir[j])), radius[j])
+            line = Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(du[j], dv[j]))
+            maker = BRepBuilderAPI_MakeEdge(line, surface, v0, v1, 0.0, np.hypot(du[j], dv[j]) * length)
+        edge = _edge(maker, what)
+        if kind[j] == 2 and not BRepLib.BuildCurves3d_s(edge, _HELIX_TOL, MaxSegment=2000):
+            raise ValueError(f"{what}: OCCT could not build the 3D curve of the helix")
+        edges.append(edge)
+    return _wire(edges, False)
 
 
-def place_profile(profile, origin, frame):
-    """Move a profile drawn on the XY plane to ``origin`` with x -> N, y -> B, z -> T."""
+def sweep_helix_spline(helix, profile):
+    """Frenet sweep of a profile drawn on the XY plane along a HelixSpline.
+
+    The profile is carried to the start with x -> N, y -> B, z -> T.  A profile that
+    reaches past a centre of curvature (x >= 1/k) would sweep a self-intersecting solid:
+    ``ValueError``.
+    """
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
     from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Trsf
     from OCP.TopLoc import TopLoc_Location
 
-    t, n, _ = np.asarray(frame, float)
+    face = _profile_face(profile)
+    box = Bnd_Box()
+    BRepBndLib.AddOptimal_s(face, box, False, False)
+    reach, k_max = box.Get()[3], float(np.max(helix.curvatures))
+    if reach * k_max >= 1.0:
+        raise ValueError(
+            f"the profile reaches x = {reach:.4g} towards the centre of curvature, "
+            f"beyond the smallest radius of curvature {1 / k_max:.4g}: the sweep would self-intersect"
+        )
+    t, n, _ = np.asarray(helix.frames[0], float)
     trsf = gp_Trsf()
-    trsf.SetTransformation(gp_Ax3(gp_Pnt(*origin), gp_Dir(*t), gp_Dir(*n)), gp_Ax3())
-    return profile.Moved(TopLoc_Location(trsf))
+    trsf.SetTransformation(gp_Ax3(gp_Pnt(*helix.start_points[0]), gp_Dir(*t), gp_Dir(*n)), gp_Ax3())
+    return sweep_frenet(helix_spline_wire(helix), face.Moved(TopLoc_Location(trsf)))
+
+
+def _subshapes(shape, kind):
+    from OCP.TopExp import TopExp_Explorer
+
+    found = []
+    explorer = TopExp_Explorer(shape, kind)
+    while explorer.More():
+        found.append(explorer.Current())
+        explorer.Next()
+    return found
+
+
+def _profile_face(profile):
+    """The planar face of a profile: a face, a closed wire or edges, or a compound of one."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeWire
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_WIRE
+    from OCP.TopoDS import TopoDS
+
+    faces, wires = _subshapes(profile, TopAbs_FACE), _subshapes(profile, TopAbs_WIRE)
+    if len(faces) > 1 or (not faces and len(wires) > 1):
+        raise ValueError("the profile must be a single face or closed wire")
+    if faces:
+        return TopoDS.Face_s(faces[0])
+    if wires:
+        return planar_face(TopoDS.Wire_s(wires[0]))
+    maker = BRepBuilderAPI_MakeWire()
+    for edge in _subshapes(profile, TopAbs_EDGE):
+        maker.Add(TopoDS.Edge_s(edge))
+    if not maker.IsDone():
+        raise ValueError("the profile's edges do not form a wire")
+    return planar_face(maker.Wire())
 
 
 def sweep_frenet(spine, profile):
-    """Solid swept by a planar profile (face or closed wire) along a wire, Frenet frame."""
+    """Solid swept by a planar face along a wire with a Frenet frame."""
     from OCP.BRepCheck import BRepCheck_Analyzer
     from OCP.BRepOffsetAPI import BRepOffsetAPI_MakePipe
     from OCP.GeomFill import GeomFill_Trihedron
-    from OCP.TopAbs import TopAbs_WIRE
 
-    if profile.ShapeType() == TopAbs_WIRE:
-        from OCP.TopoDS import TopoDS
-
-        profile = planar_face(TopoDS.Wire_s(profile))
     pipe = BRepOffsetAPI_MakePipe(spine, profile, GeomFill_Trihedron.GeomFill_IsFrenet, False)
     pipe.Build()
     if not pipe.IsDone() or not BRepCheck_Analyzer(pipe.Shape()).IsValid():
-        raise ValueError("the sweep failed: is the profile larger than the radius of curvature?")
+        raise ValueError("OCCT could not sweep the profile along the spine")
     return pipe.Shape()
 
 
-def grid_face(x, y, z, tol):
-    """``TopoDS_Face`` of a B-spline surface z = F(x, y) approximating a regular grid.
-
-    ``x`` (nx,), ``y`` (ny,) evenly spaced; ``z`` (nx, ny) with z[i, j] = F(x[i], y[j]).
-    """
+def bspline_face(tx, ty, coefficients, degree=3):
+    """``TopoDS_Face`` of the B-spline function z(x, y) with knots ``tx``, ``ty`` (full,
+    end knots repeated) and ``coefficients`` (len(tx)-degree-1, len(ty)-degree-1), as
+    scipy's FITPACK stores it.  Poles sit at the Greville abscissae, so the surface is
+    (x, y, z(x, y)) with parameters (u, v) = (x, y) exactly."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
-    from OCP.GeomAPI import GeomAPI_PointsToBSplineSurface
-    from OCP.GeomAbs import GeomAbs_Shape
-    from OCP.TColStd import TColStd_Array2OfReal
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.gp import gp_Pnt
+    from OCP.TColgp import TColgp_Array2OfPnt
+    from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
 
-    nx, ny = z.shape
-    values = TColStd_Array2OfReal(1, nx, 1, ny)
-    for i, row in enumerate(z.tolist(), 1):
-        for j, value in enumerate(row, 1):
-            values.SetValue(i, j, value)
-    fit = GeomAPI_PointsToBSplineSurface()
-    fit.Init(values, x[0], x[1] - x[0], y[0], y[1] - y[0], 3, 8, GeomAbs_Shape.GeomAbs_C2, tol)
-    if not fit.IsDone():
-        raise ValueError("OCCT could not approximate the sampled surface")
-    return BRepBuilderAPI_MakeFace(fit.Surface(), 1e-9).Face()
+    def knots(t):
+        values, mults = np.unique(t, return_counts=True)
+        kv, km = TColStd_Array1OfReal(1, len(values)), TColStd_Array1OfInteger(1, len(values))
+        for i, (value, mult) in enumerate(zip(values.tolist(), mults.tolist()), 1):
+            kv.SetValue(i, value)
+            km.SetValue(i, mult)
+        return kv, km
+
+    def greville(t):
+        return np.convolve(t[1:-1], np.ones(degree) / degree, mode="valid")[: len(t) - degree - 1]
+
+    c = np.asarray(coefficients, float)
+    gx, gy = greville(np.asarray(tx, float)), greville(np.asarray(ty, float))
+    poles = TColgp_Array2OfPnt(1, len(gx), 1, len(gy))
+    set_pole = poles.SetValue
+    for i, (x, row) in enumerate(zip(gx.tolist(), c.tolist()), 1):
+        for j, (y, z) in enumerate(zip(gy.tolist(), row), 1):
+            set_pole(i, j, gp_Pnt(x, y, z))
+    (ukv, ukm), (vkv, vkm) = knots(tx), knots(ty)
+    surface = Geom_BSplineSurface(poles, ukv, vkv, ukm, vkm, degree, degree)
+    return BRepBuilderAPI_MakeFace(surface, 1e-9).Face()
 
 
-def interpolator_face(interpolator, bounds, shape, tol, max_nodes=257):
-    """Face of a B-spline surface within ``tol`` of ``interpolator`` over ``bounds``.
+def interpolator_face(interpolator, bounds, shape, tol, max_nodes=513):
+    """Face of a bicubic B-spline surface within ``tol`` of ``interpolator`` over ``bounds``.
 
-    Samples an (nx, ny) grid, fits it to tol/2 and checks the fit at the cell centres
-    and edge midpoints; the grid is refined (2n - 1 nodes) until the check passes.
+    Interpolates a ``shape`` = (ny, nx) grid of samples and checks the surface against the
+    interpolator at every cell centre and edge midpoint and at the interpolator's data
+    sites (``.xy``) inside the bounds; the grid is refined (2n - 1 nodes per side) until
+    the check passes.
     """
-    from OCP.BRep import BRep_Tool
+    from scipy.interpolate import RectBivariateSpline
 
-    try:
-        x0, x1, y0, y1 = (float(b) for b in np.ravel(bounds))
-    except (TypeError, ValueError):
-        raise ValueError("bounds must be (xmin, xmax, ymin, ymax)") from None
-    if not (x0 < x1 and y0 < y1) or not np.all(np.isfinite([x0, x1, y0, y1])):
-        raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds}")
-    nx, ny = (int(s) for s in shape)
+    from ..scattered import sample_grid
+
+    if not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
+    ny, nx = (int(shape), int(shape)) if np.ndim(shape) == 0 else (int(n) for n in shape)
     if nx < 4 or ny < 4:
-        raise ValueError(f"shape must be at least (4, 4), got {shape}")
-    if not tol > 0:
-        raise ValueError(f"tol must be positive, got {tol}")
-
-    def sample(x, y):
-        xx, yy = np.meshgrid(x, y, indexing="ij")
-        z = np.asarray(interpolator(np.column_stack([xx.ravel(), yy.ravel()])), float)
-        if z.shape != (xx.size,) or not np.all(np.isfinite(z)):
-            raise ValueError("the interpolator must return finite values of shape (q,)")
-        return z.reshape(xx.shape)
-
+        raise ValueError(f"shape must be at least (4, 4), got {shape!r}")
+    try:
+        x0, x1, y0, y1 = (float(b) for b in bounds)
+    except (TypeError, ValueError):
+        raise ValueError(f"bounds must be (xmin, xmax, ymin, ymax), got {bounds!r}") from None
+    if not (np.isfinite([x0, x1, y0, y1]).all() and x0 < x1 and y0 < y1):
+        raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds!r}")
+    sites = np.asarray(getattr(interpolator, "xy", np.empty((0, 2))), float).reshape(-1, 2)
+    sites = sites[(sites[:, 0] >= x0) & (sites[:, 0] <= x1) & (sites[:, 1] >= y0) & (sites[:, 1] <= y1)]
     while True:
-        x, y = np.linspace(x0, x1, nx), np.linspace(y0, y1, ny)
-        face = grid_face(x, y, sample(x, y), tol / 2)
-        surface = BRep_Tool.Surface_s(face)
+        X, Y, Z = sample_grid(interpolator, bounds, (ny, nx))
+        if not np.isfinite(Z).all():
+            raise ValueError("the interpolator returned non-finite values")
+        x, y = X[0], Y[:, 0]
+        spline = RectBivariateSpline(x, y, Z.T, kx=3, ky=3, s=0)
         xm, ym = (x[:-1] + x[1:]) / 2, (y[:-1] + y[1:]) / 2
-        worst = 0.0
-        for cx, cy in ((xm, ym), (xm, y), (x, ym)):
-            z = sample(cx, cy)
-            u, v = np.meshgrid(cx, cy, indexing="ij")
-            got = [surface.Value(a, b).Z() for a, b in zip(u.ravel().tolist(), v.ravel().tolist())]
-            worst = max(worst, float(np.max(np.abs(np.asarray(got) - z.ravel()))))
+        q = np.vstack([sites] + [np.column_stack([a.ravel(), b.ravel()]) for a, b in
+                                 (np.meshgrid(xm, ym), np.meshgrid(xm, y), np.meshgrid(x, ym))])
+        worst = float(np.max(np.abs(spline.ev(q[:, 0], q[:, 1]) - np.asarray(interpolator(q), float))))
         if worst <= tol:
-            return face
+            tx, ty, c = spline.tck
+            return bspline_face(tx, ty, np.reshape(c, (len(tx) - 4, len(ty) - 4)))
         if max(nx, ny) >= max_nodes:
-            raise ValueError(f"surface still {worst:.3g} from the interpolator at a {nx}x{ny} grid (tol {tol})")
+            raise ValueError(f"the surface is still {worst:.3g} from the interpolator on a {ny}x{nx} grid (tol {tol})")
         nx, ny = 2 * nx - 1, 2 * ny - 1

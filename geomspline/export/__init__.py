@@ -1,0 +1,48 @@
+"""Exports: arc splines to DXF (LINE/ARC), SVG (A commands) and G-code (G1/G2/G3);
+any CAD shape to STEP or BREP.  ezdxf and OCP are imported only when writing.
+
+Each arc-spline writer takes one ArcSpline or a sequence of them.
+"""
+
+import numpy as np
+
+__all__ = ["write_dxf", "svg_document", "write_svg", "gcode", "write_gcode", "write_step", "write_brep"]
+
+
+def as_splines(splines):
+    """A list of ArcSplines from one spline or an iterable of them."""
+    if hasattr(splines, "curvatures"):
+        return [splines]
+    out = list(splines)
+    if not out or not all(hasattr(s, "curvatures") for s in out):
+        raise ValueError("expected an ArcSpline or a non-empty sequence of ArcSplines")
+    return out
+
+
+def pieces(spline, max_sweep, line_tol):
+    """Segments as rows (start (2), end (2), centre (2), signed sweep): arcs sweeping more
+    than ``max_sweep`` split into equal parts, arcs with sagitta <= ``line_tol`` as lines
+    (sweep 0, centre nan).  Consecutive rows share their end points exactly."""
+    m = len(spline)
+    ends = np.vstack([spline.start_points[1:], spline.start_points[:1] if spline.closed else spline.end_points[-1:]])
+    sweep = np.asarray(spline.sweep_angles, float)
+    half = np.minimum(np.abs(sweep), np.pi) / 2
+    arc = sweep != 0
+    arc[arc] = spline.radii[arc] * (1 - np.cos(half[arc])) > line_tol  # sagitta
+    n = np.where(arc, np.maximum(1, np.ceil(np.abs(sweep) / max_sweep)), 1).astype(int)
+    seg = np.repeat(np.arange(m), n)
+    part = np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n)
+    starts = spline.evaluate(np.minimum(spline.breaks[seg] + part / n[seg] * spline.lengths[seg], spline.total_length))
+    starts[part == 0] = spline.start_points
+    last = part == n[seg] - 1
+    stops = np.empty_like(starts)
+    stops[:-1] = starts[1:]
+    stops[last] = ends
+    centres = np.where(arc[seg, None], spline.centers[seg], np.nan)
+    return np.column_stack([starts, stops, centres, np.where(arc, sweep, 0.0)[seg] / n[seg]])
+
+
+from .dxf import write_dxf  # noqa: E402  (the writers use the helpers above)
+from .gcode import gcode, write_gcode  # noqa: E402
+from .step import write_brep, write_step  # noqa: E402
+from .svg import svg_document, write_svg  # noqa: E402
