@@ -1,0 +1,144 @@
+"""approximate_arcs beside FreeCAD's Part.BSplineCurve.toBiArcs(tol).
+
+Same points, same tolerance (1e-3 of the extent).  FreeCAD gets the B-spline that
+interpolates the points and is timed on toBiArcs alone; it runs in `freecadcmd` in a
+subprocess when that is installed.  Its error is measured here by sampling its arcs
+(toBiArcs checks only two parameters per biarc), ours is certified exactly and
+checked the same way.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from geomspline import ArcSpline
+from geomspline.approximate import approximate_arcs
+
+FREECAD_SCRIPT = r"""
+import json, os, time
+import FreeCAD, Part
+out = []
+for w in json.load(open(os.environ["GEOMSPLINE_BENCH_IN"])):
+    curve = Part.BSplineCurve()
+    curve.interpolate([FreeCAD.Vector(x, y, 0) for x, y in w["points"]], PeriodicFlag=w["closed"])
+    best = float("inf")
+    for _ in range(3):
+        t = time.perf_counter()
+        arcs = curve.toBiArcs(w["tol"])
+        best = min(best, time.perf_counter() - t)
+    rows = []
+    for a in arcs:  # intrinsic form: start, tangent, signed curvature, length
+        t = a.tangent(a.FirstParameter)[0]
+        k = (1.0 / a.Radius) * (1 if a.Axis.z > 0 else -1) if hasattr(a, "Radius") else 0.0
+        rows.append((a.StartPoint.x, a.StartPoint.y, t.x, t.y, k, a.length()))
+    out.append(dict(count=len(arcs), seconds=best, arcs=rows))
+json.dump(out, open(os.environ["GEOMSPLINE_BENCH_OUT"], "w"))
+"""
+
+
+def workloads(n=1500):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    u = np.linspace(0, 6 * np.pi, n)
+    for e in (0.6, 0.9):
+        r = 1 + e * np.cos(t)
+        yield f"cardioid-like r = 1 + {e} cos t, {n} points, closed", np.c_[r * np.cos(t), r * np.sin(t)], True
+    yield f"ellipse 2:1, {n} points, closed", np.c_[2 * np.cos(t), np.sin(t)], True
+    yield f"spiral r = 1 + 0.2 u, 3 turns, {n} points, open", np.c_[(1 + 0.2 * u) * np.cos(u),
+                                                                     (1 + 0.2 * u) * np.sin(u)], False
+
+
+def polyline_distance(y, q, k=16):
+    """Exact distance from points y to the polyline q: the k edges of nearest
+    midpoints, and all edges where those might not hold the nearest one."""
+    a, d = q[:-1], np.diff(q, axis=0)
+    half = 0.5 * np.linalg.norm(d, axis=1).max()
+    near, idx = cKDTree(a + 0.5 * d).query(y, k=min(k, len(a)))
+    near, idx = near.reshape(len(y), -1), idx.reshape(len(y), -1)
+
+    def dist(y, a, d):
+        w = y - a
+        t = np.clip((w * d).sum(-1) / (d * d).sum(-1), 0, 1)
+        return np.linalg.norm(w - t[..., None] * d, axis=-1).min(axis=1)
+
+    out = dist(y[:, None], a[idx], d[idx])
+    for r in np.flatnonzero(near[:, -1] - half < out):
+        out[r] = dist(y[r:r + 1, None], a[None], d[None])[0]
+    return out
+
+
+def deviation(spline, points, closed, tol):
+    """Two-sided distance between a spline and the polyline: the spline sampled finely
+    against the exact polyline, the polyline sampled against the exact spline."""
+    q = np.vstack([points, points[:1]]) if closed else points
+    f = np.linspace(0, 1, 8, endpoint=False)
+    dense = (q[:-1, None, :] + f[None, :, None] * np.diff(q, axis=0)[:, None, :]).reshape(-1, 2)
+    return max(polyline_distance(spline.sample(tol=1e-4 * tol), q).max(), spline.distance_to(dense).max())
+
+
+def freecad(jobs):
+    """toBiArcs results for the jobs, or None when freecadcmd is not installed."""
+    exe = shutil.which("freecadcmd")
+    if exe is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        src, job_in, job_out = (os.path.join(tmp, f) for f in ("bench.py", "in.json", "out.json"))
+        with open(src, "w") as fh:
+            fh.write(FREECAD_SCRIPT)
+        with open(job_in, "w") as fh:
+            json.dump(jobs, fh)
+        env = dict(os.environ, GEOMSPLINE_BENCH_IN=job_in, GEOMSPLINE_BENCH_OUT=job_out)
+        subprocess.run([exe, src], env=env, check=True, capture_output=True, timeout=600)
+        with open(job_out) as fh:
+            return json.load(fh)
+
+
+def best_of(fn, repeat=3):
+    times, result = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t)
+    return min(times), result
+
+
+def run():
+    cases = list(workloads())
+    jobs = []
+    for _, p, closed in cases:
+        tol = 1e-3 * float(np.ptp(p, axis=0).max())
+        jobs.append(dict(points=p.tolist(), closed=closed, tol=tol))
+    theirs = freecad(jobs)
+    rows = []
+    for c, ((name, p, closed), job) in enumerate(zip(cases, jobs)):
+        tol = job["tol"]
+        ours_s, s = best_of(lambda: approximate_arcs(p, tol, closed=closed))
+        row = dict(workload=f"{name}, tol 1e-3 of extent", ours_s=ours_s, baseline_s=None, ratio=None,
+                   target="fewer segments than toBiArcs, certified <= tol; ours_s < 1 s",
+                   ours_segments=len(s), ours_deviation_over_tol=s.max_deviation / tol,
+                   ours_checked_over_tol=deviation(s, p, closed, tol) / tol,
+                   baseline_segments=None, baseline_deviation_over_tol=None)
+        if theirs is not None:
+            fc = theirs[c]
+            arcs = np.array(fc["arcs"])
+            spline = ArcSpline(arcs[:, :2], arcs[:, 2:4], arcs[:, 4], arcs[:, 5])
+            row.update(baseline_s=fc["seconds"], ratio=ours_s / fc["seconds"], baseline_segments=fc["count"],
+                       baseline_deviation_over_tol=deviation(spline, p, closed, tol) / tol)
+        rows.append(row)
+    return rows
+
+
+if __name__ == "__main__":
+    for row in run():
+        base = "FreeCAD not installed" if row["baseline_s"] is None else (
+            f"toBiArcs {row['baseline_segments']} arcs (error {row['baseline_deviation_over_tol']:.3f} tol) "
+            f"in {row['baseline_s'] * 1e3:.2f} ms, time ratio {row['ratio']:.0f}")
+        print(f"{row['workload']}: ours {row['ours_segments']} segments (certified "
+              f"{row['ours_deviation_over_tol']:.3f} tol, checked {row['ours_checked_over_tol']:.3f}) "
+              f"in {row['ours_s']:.3f} s; {base}; "
+              f"target: {row['target']}")
