@@ -42,33 +42,48 @@ def _f3(theta):
     return np.where(small, series, (safe - np.sin(safe)) / safe**3)
 
 
-def _frenet_matrix(k, tau):
-    """A of (6.3.15) in the frame's own coordinates: d(T, N, B) = (T, N, B) A ds."""
-    z = np.zeros_like(k)
-    return np.stack([np.stack([z, -k, z], -1), np.stack([k, z, -tau], -1),
-                     np.stack([z, tau, z], -1)], -2)
+def _terms(k, tau, u):
+    """u f1, u^2 f2, u^3 f3 at theta = w u, broadcasting (float arrays)."""
+    k, tau, u = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (k, tau, u)))
+    theta = np.hypot(k, tau) * u
+    return k, tau, u, u * _f1(theta), u * u * _f2(theta), u**3 * _f3(theta)
+
+
+def _offset(k, tau, u, g, b):
+    """H (..., 3) of (6.3.6): (u - k^2 u^3 f3, k u^2 f2, k tau u^3 f3)."""
+    return np.stack([u - k * k * g, k * b, k * tau * g], axis=-1)
+
+
+def _rotation(k, tau, a, b):
+    """E (..., 3, 3) of (6.3.5): I + u f1 A + u^2 f2 A^2, A the Frenet matrix of (6.3.15)."""
+    ak, at, bkt = a * k, a * tau, b * k * tau
+    e = np.stack([1 - b * k * k, -ak, bkt, ak, 1 - b * (k * k + tau * tau), -at, bkt, at, 1 - b * tau * tau],
+                 axis=-1)
+    return e.reshape(e.shape[:-1] + (3, 3))
 
 
 def transport(k, tau, u):
     """E (..., 3, 3) of (6.3.5) and H (..., 3) of (6.3.6) for arc length u, broadcasting."""
-    k, tau, u = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (k, tau, u)))
-    theta = np.hypot(k, tau) * u
-    f1, f2, f3 = _f1(theta), _f2(theta), _f3(theta)
-    a = _frenet_matrix(k, tau)
-    e = np.eye(3) + (u * f1)[..., None, None] * a + (u * u * f2)[..., None, None] * (a @ a)
-    u3f3 = u**3 * f3
-    h = np.stack([u - k * k * u3f3, k * u * u * f2, k * tau * u3f3], axis=-1)
-    return e, h
+    k, tau, u, a, b, g = _terms(k, tau, u)
+    return _rotation(k, tau, a, b), _offset(k, tau, u, g, b)
 
 
-def _prefix_products(m):
-    """Inclusive prefix products m[0] @ m[1] @ ... @ m[i] (Hillis-Steele scan, log depth)."""
-    out = m.copy()
-    step = 1
-    while step < len(out):
-        out[step:] = out[:-step] @ out[step:]
-        step *= 2
-    return out
+def _prefix_products(m, block=8):
+    """Inclusive prefix products m[0] @ m[1] @ ... @ m[i] of (n, 3, 3) matrices: running
+    products inside blocks (vectorised over blocks), then the same on the block products."""
+    n = len(m)
+    if n <= block:
+        out = m.copy()
+        for j in range(1, n):
+            out[j] = out[j - 1] @ out[j]
+        return out
+    blocks = -(-n // block)
+    pad = np.broadcast_to(np.eye(3), (blocks * block - n, 3, 3))
+    out = np.concatenate([m, pad]).reshape(blocks, block, 3, 3)
+    for j in range(1, block):
+        out[:, j] = out[:, j - 1] @ out[:, j]
+    out[1:] = _prefix_products(out[:, -1], block)[:-1, None] @ out[1:]
+    return out.reshape(-1, 3, 3)[:n]
 
 
 def _as_frame(frame):
@@ -112,6 +127,13 @@ def _as_breaks(breaks):
     return b
 
 
+def _as_curvatures(v, m):
+    k = _as_segment_values(v, m, "curvatures")
+    if (k < 0).any():
+        raise ValueError(f"curvatures: must be >= 0, segment {int(np.argmax(k < 0))} has {k[k < 0][0]!r}")
+    return k
+
+
 def _as_segment_values(v, m, name):
     a = np.array(v, dtype=float)
     if a.ndim == 0:
@@ -140,10 +162,7 @@ class HelixSpline:
     def __init__(self, breaks, curvatures, torsions, start_points, frames):
         b = _as_breaks(breaks)
         m = len(b) - 1
-        k = _as_segment_values(curvatures, m, "curvatures")
-        if (k < 0).any():
-            raise ValueError(f"curvatures: must be >= 0, segment {int(np.argmax(k < 0))} has {k[k < 0][0]!r}")
-        tau = _as_segment_values(torsions, m, "torsions")
+        k, tau = _as_curvatures(curvatures, m), _as_segment_values(torsions, m, "torsions")
         p = np.array(start_points, dtype=float)
         f = np.array(frames, dtype=float)
         if p.shape != (m, 3) or f.shape != (m, 3, 3):
@@ -155,9 +174,7 @@ class HelixSpline:
         if (err > 1e-9).any() or (det < 0).any():
             i = int(np.argmax((err > 1e-9) | (det < 0)))
             raise ValueError(f"frames: segment {i} is not a right-handed orthonormal frame (rows T, N, B)")
-        self.breaks, self.curvatures, self.torsions = b, k, tau
-        self.lengths = np.diff(b)
-        self.start_points, self.frames = p, f
+        self._set(b, k, tau, p, f)
         if m > 1:
             gap = np.linalg.norm(self._end_points[:-1] - p[1:], axis=1)
             turn = np.linalg.norm(self._end_frames[:-1, 0] - f[1:, 0], axis=1)
@@ -165,6 +182,18 @@ class HelixSpline:
             if (gap > 1e-9 * scale).any() or (turn > 1e-9).any():
                 i = int(np.argmax((gap > 1e-9 * scale) | (turn > 1e-9)))
                 raise ValueError(f"segments {i} and {i + 1} do not join with a common point and tangent")
+
+    def _set(self, breaks, curvatures, torsions, start_points, frames):
+        self.breaks, self.curvatures, self.torsions = breaks, curvatures, torsions
+        self.lengths = np.diff(breaks)
+        self.start_points, self.frames = start_points, frames
+
+    @classmethod
+    def _chained(cls, breaks, curvatures, torsions, start_points, frames):
+        """Constructor for arrays already checked and chained (by ``helix_spline``)."""
+        spline = cls.__new__(cls)
+        spline._set(breaks, curvatures, torsions, start_points, frames)
+        return spline
 
     # -- segment geometry -----------------------------------------------------
     def __len__(self):
@@ -233,16 +262,16 @@ class HelixSpline:
     def evaluate(self, s):
         """Point(s) at arc length ``s``: shape ``s.shape + (3,)`` ((6.3.9)-(6.3.10))."""
         i, u = self._local(s)
-        _, h = transport(self.curvatures[i], self.torsions[i], u)
-        return self.start_points[i] + np.einsum("...i,...ij->...j", h, self.frames[i])
+        k, tau, u, _, b, g = _terms(self.curvatures[i], self.torsions[i], u)
+        return self.start_points[i] + np.einsum("...i,...ij->...j", _offset(k, tau, u, g, b), self.frames[i])
 
     __call__ = evaluate
 
     def frame(self, s):
         """Frenet frame(s) at ``s``: shape ``s.shape + (3, 3)``, rows T, N, B ((6.3.8))."""
         i, u = self._local(s)
-        e, _ = transport(self.curvatures[i], self.torsions[i], u)
-        return np.swapaxes(e, -1, -2) @ self.frames[i]
+        k, tau, _, a, b, _ = _terms(self.curvatures[i], self.torsions[i], u)
+        return np.swapaxes(_rotation(k, tau, a, b), -1, -2) @ self.frames[i]
 
     def tangent(self, s):
         """Unit tangent(s) at ``s``: shape ``s.shape + (3,)``."""
@@ -260,19 +289,15 @@ def helix_spline(breaks, curvatures, torsions, *, origin=(0.0, 0.0, 0.0), frame=
     """
     b = _as_breaks(breaks)
     m = len(b) - 1
-    k = _as_segment_values(curvatures, m, "curvatures")
-    if (k < 0).any():
-        raise ValueError(f"curvatures: must be >= 0, segment {int(np.argmax(k < 0))} has {k[k < 0][0]!r}")
-    tau = _as_segment_values(torsions, m, "torsions")
+    k, tau = _as_curvatures(curvatures, m), _as_segment_values(torsions, m, "torsions")
     f0 = _as_frame(frame)
     p0 = _as_vector3(origin, "origin")
     e, h = transport(k, tau, np.diff(b))
-    # F_i = (E_0 ... E_{i-1})^T F_0 ; p_{i+1} = p_i + F_i^T H_i
-    prod = _prefix_products(e[:-1]) if m > 1 else np.empty((0, 3, 3))
-    frames = np.concatenate([f0[None], np.swapaxes(prod, 1, 2) @ f0])
-    steps = np.einsum("mi,mij->mj", h, frames)
+    # rows-T,N,B frames F_i = (E_0 ... E_{i-1})^T F_0: prefix products of F_0^T, E_0, E_1, ...
+    frames = np.swapaxes(_prefix_products(np.concatenate([f0.T[None], e[:-1]])), 1, 2)
+    steps = np.einsum("mi,mij->mj", h, frames)  # p_{i+1} = p_i + F_i^T H_i
     starts = p0 + np.concatenate([np.zeros((1, 3)), np.cumsum(steps[:-1], axis=0)])
-    return HelixSpline(b, k, tau, starts, frames)
+    return HelixSpline._chained(b, k, tau, starts, frames)
 
 
 def _sample_natural(fun, xi, name):
@@ -290,15 +315,32 @@ def _sample_natural(fun, xi, name):
     return v
 
 
+def _graded_breaks(curvature, torsion, length, m):
+    """m pieces that equidistribute |k' tau - k tau'|^(1/3) (plus 1% of its mean).
+
+    A constant-(k, tau) piece of length h sampled at its midpoint misses the frame
+    transport by the Magnus term h^3 [A, A'] / 12 + O(h^3 A''), and [A, A'] is a multiple
+    of k tau' - k' tau; measured by differences on a grid twice as fine as the pieces.
+    """
+    s = np.linspace(0.0, length, 2 * m + 1)
+    k = _sample_natural(curvature, s, "curvature")
+    tau = _sample_natural(torsion, s, "torsion")
+    c = np.abs(np.diff(k) * (tau[1:] + tau[:-1]) - (k[1:] + k[:-1]) * np.diff(tau))  # per cell
+    cum = np.concatenate([[0.0], np.cumsum(np.cbrt(c + 0.01 * c.mean() + np.finfo(float).tiny))])
+    b = np.interp(np.linspace(0.0, cum[-1], m + 1), cum, s)
+    b[0], b[-1] = 0.0, length
+    return b
+
+
 def helix_spline_from_natural(curvature, torsion, length, segments, *, sample="midpoint",
-                              origin=(0.0, 0.0, 0.0), frame=None):
+                              graded=False, origin=(0.0, 0.0, 0.0), frame=None):
     """Helix-spline approximation of the curve with natural equations k(s) > 0, tau(s)
     on [0, length] (Definition 6.3.4; error bound Theorem 6.3.3).
 
     ``curvature`` and ``torsion`` are callables of an array of s (or constants);
-    ``segments`` is a count (equal pieces) or the (m+1,) breaks from 0 to ``length``;
-    ``sample`` picks xi_i in each piece: "midpoint" (second order), "left", "right" or
-    an (m,) array.
+    ``segments`` is a count (equal pieces, or graded by the local error when ``graded``)
+    or the (m+1,) breaks from 0 to ``length``; ``sample`` picks xi_i in each piece:
+    "midpoint" (second order), "left", "right" or an (m,) array.
     """
     length = float(length)
     if not (np.isfinite(length) and length > 0):
@@ -307,8 +349,10 @@ def helix_spline_from_natural(curvature, torsion, length, segments, *, sample="m
         m = int(segments)
         if m < 1 or m != segments:
             raise ValueError(f"segments must be a positive integer or an array of breaks, got {segments!r}")
-        b = np.linspace(0.0, length, m + 1)
+        b = _graded_breaks(curvature, torsion, length, m) if graded else np.linspace(0.0, length, m + 1)
     else:
+        if graded:
+            raise ValueError("graded=True needs a segment count, not breaks")
         b = _as_breaks(segments)
         if abs(b[0]) > 1e-12 * length or abs(b[-1] - length) > 1e-12 * length:
             raise ValueError(f"segments: breaks must run from 0 to length = {length}, got {b[0]}..{b[-1]}")

@@ -109,6 +109,26 @@ def test_natural_equations_bound_of_theorem_633_and_second_order_with_midpoints(
     assert np.log2(errs["left"][-2] / errs["left"][-1]) > 0.8  # first order otherwise
 
 
+def test_graded_pieces_follow_the_local_error():
+    k, tau, _, _ = natural()
+    length = 6.0
+    s = np.linspace(0.0, length, 401)
+    ref, _ = integrate_frenet(k, tau, length, s)
+    err = {}
+    for graded in (False, True):
+        h = helix_spline_from_natural(k, tau, length, 200, graded=graded)
+        assert len(h) == 200 and h.breaks[0] == 0 and h.breaks[-1] == length
+        err[graded] = np.linalg.norm(h.evaluate(s) - ref, axis=1).max()
+    assert err[True] < 0.5 * err[False]
+    # where k tau' - k' tau is large the pieces are short
+    mid = 0.5 * (h.breaks[1:] + h.breaks[:-1])
+    d = 1e-6
+    c = np.abs((k(mid + d) - k(mid - d)) * tau(mid) - k(mid) * (tau(mid + d) - tau(mid - d))) / (2 * d)
+    assert np.corrcoef(np.log(h.lengths), np.log(c + 1e-3))[0, 1] < -0.8
+    with pytest.raises(ValueError, match="graded"):
+        helix_spline_from_natural(k, tau, length, [0.0, 1.0, length], graded=True)
+
+
 def test_every_segment_is_an_exact_helix_on_its_cylinder_with_constant_pitch():
     k, tau, _, _ = natural(tau_amp=1.0)  # torsion changes sign: both hands occur
     h = helix_spline_from_natural(k, tau, 8.0, 12)
