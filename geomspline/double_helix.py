@@ -21,6 +21,8 @@ start feasible, SLSQP optimises, a Newton projection makes the equations hold to
 rounding, and the finished curve is checked before it is returned.
 """
 
+import warnings
+
 import numpy as np
 from scipy.optimize import minimize
 
@@ -276,13 +278,15 @@ def double_helix(p1, t1, p2, t2, *, objective="normal", weight=0.5, normals=None
         # copies: SLSQP may write into the arrays it is given
         lower, upper = np.minimum(_LOWER, x0), np.maximum(_UPPER, x0)
         lower[pinned] = upper[pinned] = x0[pinned]
-        res = minimize(lambda y: problem.value(y)[0], x0, jac=lambda y: problem.jacobian(y)[0].copy(),
-                       method="SLSQP", bounds=list(zip(lower, upper)),
-                       constraints=[{"type": "eq", "fun": lambda y: problem.value(y)[1:6].copy(),
-                                     "jac": lambda y: problem.jacobian(y)[1:6].copy()},
-                                    {"type": "ineq", "fun": lambda y: 1 - problem.value(y)[6:],
-                                     "jac": lambda y: -problem.jacobian(y)[6:]}],
-                       options={"maxiter": 100, "ftol": 1e-9})
+        with warnings.catch_warnings():  # scipy < 1.11 warns when SLSQP steps past a bound
+            warnings.filterwarnings("ignore", "Values in x were outside bounds")
+            res = minimize(lambda y: problem.value(y)[0], x0, jac=lambda y: problem.jacobian(y)[0].copy(),
+                           method="SLSQP", bounds=list(zip(lower, upper)),
+                           constraints=[{"type": "eq", "fun": lambda y: problem.value(y)[1:6].copy(),
+                                         "jac": lambda y: problem.jacobian(y)[1:6].copy()},
+                                        {"type": "ineq", "fun": lambda y: 1 - problem.value(y)[6:],
+                                         "jac": lambda y: -problem.jacobian(y)[6:]}],
+                           options={"maxiter": 100, "ftol": 1e-9})
         fixed = pinned | (res.x <= lower + 1e-12) | (res.x >= upper - 1e-12)
         x = problem.newton(np.clip(res.x, lower, upper), fixed=fixed, iters=8)
         candidates.insert(0, x)
