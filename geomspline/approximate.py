@@ -2,10 +2,13 @@
 
 ``approximate_arcs`` joins a subset of the data points by biarcs that use the point
 tangents, so the chain is G1 by construction.  The breakpoints are chosen globally:
-for every start point a galloping search finds the farthest end point whose biarc
-keeps the points within ``tol``, and a minimum-jump shortest path over those reaches
-gives the fewest biarcs (every start is tried on a closed curve).  Each biarc on the
-path is then certified exactly; a failure shortens that reach and the path is redone.
+for every start point a search finds the farthest end point whose biarc keeps (a
+sample of at most 64 of) the points between within ``tol``; the fewest jumps over
+those reaches is a jump game, solved exactly by the farthest-next-reach greedy for
+every start of a closed curve at once.  With radius or length limits, which are not
+monotone in the end point, every candidate biarc is tested against them and the path
+is found by dynamic programming.  Each biarc on the path is then certified exactly; a
+failure shortens that reach (bisection on the certificate) and the path is redone.
 
 Certificate: for every biarc the two-sided (Hausdorff) distance to the polyline
 between its end points is bounded from above exactly, not on samples.
@@ -19,13 +22,14 @@ between its end points is bounded from above exactly, not on samples.
   so its maximum is at the piece ends or where the arc is parallel to the edge or
   normal to the line through an edge end.
 
-The bound is stored on the result as ``spline.max_deviation`` (a float, <= tol).
+The bound is returned as the attribute ``max_deviation`` (a float, <= tol) of the
+returned ``ArcSpline``.
 """
 
 import numpy as np
 
-from .arcspline import ArcSpline, _arc_offsets, _perp, _rotate
-from .biarc import _tangents, biarc_segments
+from .arcspline import ArcSpline, _arc_offsets, _perp
+from .biarc import biarc_segments, optimal_tangents
 from .validation import as_points, as_unit_vectors, positive
 
 __all__ = ["approximate_arcs"]
@@ -150,7 +154,7 @@ class _Problem:
             (_, _, k, L, _), ok = self.biarcs(i[c:c + _CHUNK], j[c:c + _CHUNK])
             ak = np.abs(k)
             good = (ak <= self.kmax) & ((ak >= self.kmin) | (k == 0)) & (L >= self.min_length)
-            fits[c:c + _CHUNK] = ok & (good | (L <= self.tiny)).all(axis=1)
+            fits[c:c + _CHUNK] = ok & good.all(axis=1)
         return np.split(fits, np.cumsum(width)[:-1])
 
     def points_ok(self, i, j):
@@ -360,9 +364,7 @@ def _dp_path(reach, allowed, n, closed, starts=32):
 
 
 def _merge(a, t, k, L, tiny):
-    """Drop zero-length segments and merge neighbours on the same line or circle."""
-    keep = L > tiny
-    a, t, k, L = a[keep], t[keep], k[keep], L[keep]
+    """Merge neighbours on the same line or circle (a move of at most ``tiny``)."""
     out = [0]
     for s in range(1, len(k)):
         r = out[-1]
@@ -379,10 +381,13 @@ def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=Non
 
     The chain joins a subset of the points by biarcs that use the points' tangents
     (the optimal tangents of (6.1.4) unless ``tangents`` (n, 2) is given).  The
-    two-sided distance between chain and polyline is certified <= ``tol`` exactly and
-    returned as ``spline.max_deviation``.  ``min_radius`` / ``max_radius`` bound the
-    radius of every arc (lines, radius inf, are always allowed); ``min_length`` bounds
-    every segment's length.  ``ValueError`` if no such chain through the points exists.
+    two-sided (Hausdorff) distance between chain and polyline is bounded exactly and
+    returned as ``spline.max_deviation`` (<= ``tol``).  ``min_radius`` / ``max_radius``
+    bound the radius of every arc: arcs flatter than ``max_radius`` are not used, while
+    straight lines (radius inf, from collinear runs of points) always are.
+    ``min_length`` bounds every segment's length.  ``ValueError`` on bad input, and when
+    no biarc chain through the points meets ``tol`` and the limits (a sharp corner, or
+    points too sparse for ``tol``).
     """
     p = as_points(points, closed=closed)
     tol = positive(tol, "tol")
@@ -393,13 +398,13 @@ def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=Non
         raise ValueError(f"max_radius must be > 0, got {max_radius!r}")
     if min_radius and max_radius is not None and min_radius > max_radius:
         raise ValueError(f"min_radius {min_radius} exceeds max_radius {max_radius}")
-    t = _tangents(p, None, None, closed, 1.5) if tangents is None else as_unit_vectors(tangents, len(p))
+    t = optimal_tangents(p, closed=closed) if tangents is None else as_unit_vectors(tangents, len(p))
     prob = _Problem(p, t, tol, closed, min_radius, max_radius, min_length)
     n = len(p)
     reach = prob.reaches()
     allowed = prob.allowed(reach) if prob.limited else None
     while True:
-        path, stuck = _dp_path(reach, allowed, n, closed) if allowed else _best_path(reach, n, closed)
+        path, stuck = _best_path(reach, n, closed) if allowed is None else _dp_path(reach, allowed, n, closed)
         if path is None:
             raise ValueError(f"no G1 arc spline through the points meets tol={tol} and the limits: "
                              f"no biarc on from point {stuck} (with the point tangents) stays within "
