@@ -115,7 +115,9 @@ class Expression:
                 raise UserError(f"{where}: only numbers are allowed as constants in {self.text!r}")
             if isinstance(node, ast.Call) and (node.keywords or not isinstance(node.func, ast.Name)
                                                or node.func.id not in _FUNCTIONS):
-                raise UserError(f"{where}: only calls of {', '.join(_FUNCTIONS)} are allowed in {self.text!r}")
+                name = node.func.id if isinstance(node.func, ast.Name) else ast.unparse(node.func)
+                raise UserError(f"{where}: unknown function {name!r} in {self.text!r} "
+                                f"(known: {', '.join(_FUNCTIONS)}; no keyword arguments)")
             if isinstance(node, ast.Name) and node.id not in _FUNCTIONS and node.id not in names:
                 raise UserError(f"{where}: unknown name {node.id!r} in {self.text!r} "
                                 f"(known: {', '.join(sorted(names))} and numpy functions)")
@@ -217,12 +219,14 @@ def _read(args, dim=2):
 
 @contextmanager
 def _geometry(path):
-    """Name the input file in the ValueErrors of the geometry code."""
+    """Name the input file (if any) in the ValueErrors of the geometry code."""
     try:
         yield
     except InputError:
         raise
     except ValueError as exc:
+        if path is None:
+            raise
         raise InputError(path, str(exc)) from None
 
 
@@ -368,7 +372,7 @@ def helix_shape(helix, wire_radius):
 def cmd_helix(args):
     eqs, length, segments, wire_radius = _helix_from_args(args)
     start = time.perf_counter()
-    with _geometry(args.spec or "helix"):
+    with _geometry(args.spec):
         helix, deviation = helix_run(eqs, length, segments)
     summary = Summary("helix", segments + 1, segments, deviation, " (against an 8x finer spline)")
     if args.output:

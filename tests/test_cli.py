@@ -1,0 +1,374 @@
+"""The ``geomspline`` command end to end: each subcommand runs as a subprocess on a small
+input and its output file is read back and checked; user errors exit 2 with one line."""
+
+import importlib.util
+import io
+import json
+import re
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from geomspline.cli import Progress, main
+from geomspline.inflections import count_inflections
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:  # benchmarks/ is a folder of the repository, not installed
+    sys.path.insert(0, str(ROOT))
+from benchmarks.__main__ import met, run_module, table  # noqa: E402
+
+HAS_CAD = importlib.util.find_spec("build123d") is not None
+needs_cad = pytest.mark.skipif(not HAS_CAD, reason="build123d is not installed")
+SCRIPT = Path(sys.executable).with_name("geomspline")
+
+
+def run(*args, cwd=None, entry_point=False):
+    """Run the command; returns the CompletedProcess (text)."""
+    cmd = [str(SCRIPT)] if entry_point else [sys.executable, "-m", "geomspline"]
+    return subprocess.run(cmd + [str(a) for a in args], capture_output=True, text=True, cwd=cwd, timeout=120)
+
+
+def ok(*args, **kw):
+    """Run the command, assert it succeeded; returns its last stdout line (the summary)."""
+    res = run(*args, **kw)
+    assert res.returncode == 0, res.stderr
+    return res.stdout.strip().splitlines()[-1]
+
+
+def figures(summary):
+    """Numbers of a summary line as a dict."""
+    out = {"points": int(re.search(r"(\d+) points", summary).group(1))}
+    for key, pattern in (("segments", r"(\d+) segments"), ("deviation", r"max deviation ([0-9.e+-]+)")):
+        m = re.search(pattern, summary)
+        if m:
+            out[key] = float(m.group(1))
+    m = re.search(r"inflections (\d+) -> (\d+)", summary)
+    if m:
+        out["inflections"] = (int(m.group(1)), int(m.group(2)))
+    return out
+
+
+def noisy_ellipse(n=60, noise=0.01, seed=3):
+    """An open arc of an ellipse (0 inflections) with noise."""
+    t = np.linspace(0.2, 2.8, n)
+    p = np.column_stack([3 * np.cos(t), np.sin(t)])
+    return p + np.random.default_rng(seed).normal(0, noise, p.shape)
+
+
+def polyline_distance(q, poly):
+    """Distance from each point q to the polyline ``poly``."""
+    a, b = poly[:-1], poly[1:]
+    ab = b - a
+    t = np.clip(((q[:, None] - a) * ab).sum(-1) / (ab * ab).sum(-1), 0, 1)
+    foot = a + t[..., None] * ab
+    return np.linalg.norm(q[:, None] - foot, axis=-1).min(axis=1)
+
+
+def read_csv(path):
+    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+
+
+def dxf_segments(path):
+    import ezdxf
+    from ezdxf import recover
+
+    doc = ezdxf.readfile(path)
+    assert not recover.readfile(path)[1].has_errors
+    return [e for e in doc.modelspace() if e.dxftype() in ("LINE", "ARC")]
+
+
+def png_size(path):
+    data = Path(path).read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
+# -- subcommands ----------------------------------------------------------------------------
+def test_fair_csv_moves_points_within_tol_and_removes_inflections(tmp_path):
+    raw = noisy_ellipse()
+    np.savetxt(tmp_path / "in.csv", raw, delimiter=",", header="x,y", comments="")
+    line = ok("fair", tmp_path / "in.csv", "--tol", 0.03, "-o", tmp_path / "out.csv", entry_point=True)
+    out = read_csv(tmp_path / "out.csv")
+    assert out.shape == raw.shape
+    moved = np.linalg.norm(out - raw, axis=1)
+    assert moved.max() <= 0.03 + 1e-12
+    f = figures(line)
+    assert f["points"] == len(raw) and f["deviation"] == pytest.approx(moved.max(), rel=1e-2)
+    assert f["inflections"] == (count_inflections(raw), count_inflections(out))
+    assert f["inflections"][0] > 0 and f["inflections"][1] == 0
+
+
+def test_fair_dxf_chain_and_plot(tmp_path):
+    raw = noisy_ellipse()
+    np.savetxt(tmp_path / "in.txt", raw)
+    line = ok("fair", tmp_path / "in.txt", "--tol", 0.03, "-o", tmp_path / "out.dxf", "--plot", tmp_path / "f.png")
+    segs = dxf_segments(tmp_path / "out.dxf")
+    assert len(segs) == figures(line)["segments"]
+    first = segs[0]
+    start = first.dxf.start if first.dxftype() == "LINE" else first.start_point
+    assert np.linalg.norm(np.array(start)[:2] - raw[0]) <= 0.03 + 1e-9
+    assert min(png_size(tmp_path / "f.png")) > 200
+
+
+def test_biarc_gcode_svg_pass_through_points(tmp_path):
+    t = np.linspace(0, 3, 12)
+    pts = np.column_stack([10 * t, 5 * np.sin(t)])
+    np.savetxt(tmp_path / "in.xyz", np.column_stack([pts, np.full(len(t), 2.0)]))
+    line = ok("biarc", tmp_path / "in.xyz", "-o", tmp_path / "out.nc")
+    assert figures(line)["segments"] == 2 * (len(pts) - 1)
+    ends = [(float(m.group(1)), float(m.group(2))) for m in
+            re.finditer(r"^G[0123]\b.*?X(-?[0-9.]+) Y(-?[0-9.]+)", (tmp_path / "out.nc").read_text(), re.M)]
+    assert polyline_distance(pts, np.array(ends)).max() < 1e-3  # every data point is a move end
+    ok("biarc", tmp_path / "in.xyz", "-o", tmp_path / "out.svg")
+    paths = [e for e in ET.parse(tmp_path / "out.svg").iter() if e.tag.endswith("path")]
+    assert paths and paths[0].get("d").startswith("M")
+
+
+@needs_cad
+def test_biarc_step_loads_and_holds_the_points(tmp_path):
+    from build123d import Vector, import_step
+
+    t = np.linspace(0, 3, 8)
+    pts = np.column_stack([10 * t, 5 * np.sin(t)])
+    np.savetxt(tmp_path / "in.csv", pts, delimiter=",")
+    line = ok("biarc", tmp_path / "in.csv", "-o", tmp_path / "out.step")
+    shape = import_step(tmp_path / "out.step")
+    assert len(shape.edges()) == figures(line)["segments"]
+    assert max(shape.distance_to(Vector(x, y, 0)) for x, y in pts) < 1e-6
+
+
+def test_approx_within_tol_both_ways(tmp_path):
+    s = np.linspace(0, 1, 400)
+    pts = np.column_stack([np.cos(3 * s) * (2 + s), np.sin(3 * s) * (2 + s)])
+    np.savetxt(tmp_path / "in.csv", pts, delimiter=",")
+    line = ok("approx", tmp_path / "in.csv", "--tol", 0.01, "-o", tmp_path / "out.csv", "--chord-tol", 1e-5)
+    f = figures(line)
+    assert f["deviation"] <= 0.01 and f["segments"] < 40
+    out = read_csv(tmp_path / "out.csv")
+    assert polyline_distance(pts, out).max() <= 0.01 + 2e-5
+    assert polyline_distance(out, pts).max() <= 0.01 + 2e-5
+    ok("approx", tmp_path / "in.csv", "--tol", 0.01, "-o", tmp_path / "out.dxf")
+    assert len(dxf_segments(tmp_path / "out.dxf")) >= f["segments"]  # long arcs may be split
+
+
+def test_helix_csv_is_a_helix(tmp_path):
+    k, tau, length = 0.1, 0.05, 60.0
+    ok("helix", "--curvature", k, "--torsion", "0.5 * k0", "--let", f"k0={k}", "--length", length,
+       "--segments", 10, "-o", tmp_path / "h.csv")
+    p = read_csv(tmp_path / "h.csv")
+    step = length / (len(p) - 1)
+    w = np.hypot(k, tau)
+    a, b = k / w**2, tau / w**2
+    for lag in (1, 7, 40):  # chord of a helix over arc length d: 4a^2 sin^2(wd/2) + (b w d)^2
+        d = lag * step
+        expect = np.sqrt(4 * a * a * np.sin(w * d / 2) ** 2 + (b * w * d) ** 2)
+        np.testing.assert_allclose(np.linalg.norm(p[lag:] - p[:-lag], axis=1), expect, rtol=1e-9)
+
+
+@needs_cad
+def test_helix_spec_swept_step_is_a_tube(tmp_path):
+    from build123d import import_step
+
+    spec = {"let": {"R": 5.0, "b": 1.0}, "curvature": "R / (R**2 + b**2)", "torsion": "b / (R**2 + b**2)",
+            "length": 80.0, "segments": 12, "wire_radius": 0.5}
+    (tmp_path / "spring.json").write_text(json.dumps(spec))
+    ok("helix", "--spec", tmp_path / "spring.json", "-o", tmp_path / "s.step", "--plot", tmp_path / "s.png")
+    solids = import_step(tmp_path / "s.step").solids()
+    assert len(solids) == 1
+    assert solids[0].volume == pytest.approx(np.pi * 0.5**2 * 80.0, rel=1e-3)  # tube: pi r^2 L
+    assert min(png_size(tmp_path / "s.png")) > 200
+
+
+def smooth(xy):
+    return 1 + 0.5 * np.sin(xy[:, 0]) * np.cos(0.7 * xy[:, 1])
+
+
+def scattered(tmp_path, n=80, f=smooth):
+    xy = np.vstack([[[0, 0], [4, 0], [0, 3], [4, 3]], np.random.default_rng(5).uniform([0, 0], [4, 3], (n, 2))])
+    np.savetxt(tmp_path / "pts.xyz", np.column_stack([xy, f(xy)]), fmt="%.17g")
+    return xy, f(xy)
+
+
+def test_surface_tps_grid_reproduces_a_plane(tmp_path):
+    scattered(tmp_path, f=lambda xy: 1 + 2 * xy[:, 0] - xy[:, 1])
+    line = ok("surface", tmp_path / "pts.xyz", "--method", "tps", "--grid", "9,7", "-o", tmp_path / "g.csv")
+    g = read_csv(tmp_path / "g.csv")
+    assert g.shape == (63, 3)
+    assert sorted(set(np.round(g[:, 0], 12))) == pytest.approx(np.linspace(0, 4, 9))
+    np.testing.assert_allclose(g[:, 2], 1 + 2 * g[:, 0] - g[:, 1], atol=1e-8)  # TPS keeps linear data
+    assert figures(line)["deviation"] < 1e-8
+
+
+def test_surface_shepard_grid_interpolates_and_is_bounded(tmp_path):
+    xy, z = scattered(tmp_path)
+    ok("surface", tmp_path / "pts.xyz", "--method", "shepard", "--grid", "5,4", "-o", tmp_path / "g.csv")
+    g = read_csv(tmp_path / "g.csv")
+    assert z.min() - 1e-12 <= g[:, 2].min() and g[:, 2].max() <= z.max() + 1e-12
+    corners = {(0, 0): z[0], (4, 0): z[1], (0, 3): z[2], (4, 3): z[3]}
+    for (x, y), value in corners.items():
+        row = g[(np.abs(g[:, 0] - x) < 1e-9) & (np.abs(g[:, 1] - y) < 1e-9)]
+        assert row[0, 2] == pytest.approx(value, abs=1e-12)
+
+
+@needs_cad
+def test_surface_step_face_within_tol_of_the_spline(tmp_path):
+    from build123d import import_step
+
+    from geomspline.scattered import ThinPlateSpline
+
+    xy, z = scattered(tmp_path)
+    ok("surface", tmp_path / "pts.xyz", "--tol", 1e-3, "-o", tmp_path / "face.step")
+    faces = import_step(tmp_path / "face.step").faces()
+    assert len(faces) == 1
+    uv = np.random.default_rng(0).uniform(0, 1, (40, 2))
+    p = np.array([tuple(faces[0].position_at(u, v)) for u, v in uv])
+    assert np.abs(ThinPlateSpline(xy, z)(p[:, :2]) - p[:, 2]).max() <= 1e-3
+
+
+def test_report_curve_and_surface_figures(tmp_path):
+    np.savetxt(tmp_path / "c.csv", noisy_ellipse(), delimiter=",")
+    line = ok("report", tmp_path / "c.csv", "--tol", 0.03, "--plot", tmp_path / "c.png")
+    assert figures(line)["inflections"][1] == 0 and min(png_size(tmp_path / "c.png")) > 200
+    scattered(tmp_path)
+    ok("report", tmp_path / "pts.xyz", cwd=tmp_path)
+    assert min(png_size(tmp_path / "pts-report.png")) > 200
+
+
+def test_quiet_prints_nothing(tmp_path):
+    np.savetxt(tmp_path / "c.csv", noisy_ellipse(), delimiter=",")
+    res = run("biarc", tmp_path / "c.csv", "-o", tmp_path / "o.svg", "--quiet")
+    assert res.returncode == 0 and res.stdout == "" and res.stderr == ""
+
+
+def test_freecad_install_writes_a_loader(tmp_path):
+    ok("freecad-install", "--mod-dir", tmp_path)
+    assert (tmp_path / "GeomSpline" / "InitGui.py").is_file()
+    (tmp_path / "other" / "GeomSpline").mkdir(parents=True)
+    res = run("freecad-install", "--mod-dir", tmp_path / "other")
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
+
+
+def test_demo_writes_every_file_of_its_index(tmp_path):
+    res = run("demo", "--out", tmp_path / "d", entry_point=True)
+    assert res.returncode == 0, res.stderr
+    index = (tmp_path / "d" / "index.md").read_text()
+    names = re.findall(r"^- `([^`]+)`", index, re.M)
+    kinds = {Path(n).suffix for n in names}
+    assert {".csv", ".dxf", ".nc", ".svg", ".png"} <= kinds
+    assert (".step" in kinds) == HAS_CAD
+    for name in names:
+        assert (tmp_path / "d" / name).stat().st_size > 0, name
+    assert len(dxf_segments(tmp_path / "d" / "airfoil_arcs.dxf")) > 0
+    faired = read_csv(tmp_path / "d" / "airfoil_faired.csv")
+    raw = read_csv(ROOT / "examples" / "naca0012_noisy.csv")
+    assert np.linalg.norm(faired - raw, axis=1).max() <= 0.15
+    assert re.search(r"inflections \d+ -> 0", index)
+    if HAS_CAD:
+        from build123d import import_step
+
+        assert len(import_step(tmp_path / "d" / "spring.step").solids()) == 1
+        assert len(import_step(tmp_path / "d" / "terrain.step").faces()) == 1
+
+
+# -- user errors ----------------------------------------------------------------------------
+@pytest.fixture
+def files(tmp_path):
+    (tmp_path / "bad.csv").write_text("x,y\n0,0\n1,oops\n")
+    (tmp_path / "ragged.txt").write_text("0 0\n1 1\n2 2 2 2\n")
+    (tmp_path / "dup.csv").write_text("0,0\n1,1\n1,1\n2,0\n")
+    (tmp_path / "ok.csv").write_text("0,0\n1,1\n2,0\n3,1\n")
+    (tmp_path / "spec.json").write_text('{\n  "curvature": "0.1",\n  "torsion": 0.1,,\n}\n')
+    return tmp_path
+
+
+ERRORS = [
+    (["fair", "{d}/missing.csv", "--tol", "1"], "{d}/missing.csv: no such file"),
+    (["fair", "{d}/bad.csv", "--tol", "1"], "{d}/bad.csv:3: not a number: 'oops'"),
+    (["biarc", "{d}/ragged.txt"], "{d}/ragged.txt:3: expected 2 fields like the first point, got 4"),
+    (["biarc", "{d}/dup.csv"], "{d}/dup.csv:3: point repeats the one on line 2"),
+    (["biarc", "{d}/ok.csv", "-o", "{d}/out.xyz"], "{d}/out.xyz: unknown output kind '.xyz'"),
+    (["biarc", "{d}/ok.csv", "-o", "{d}/no/such/dir/out.csv"], "{d}/no/such/dir/out.csv: No such file"),
+    (["biarc", "{d}/ok.csv", "--columns", "1,2"], "{d}/ok.csv: --columns 1,2: the file has columns 0..1"),
+    (["approx", "{d}/ok.csv", "--tol", "1", "--min-radius", "5", "--max-radius", "2"], "{d}/ok.csv: min_radius"),
+    (["helix", "--spec", "{d}/spec.json"], "{d}/spec.json:3: "),
+    (["helix", "--curvature", "-1", "--torsion", "0", "--length", "1", "--segments", "2"], "curvature(s) must be > 0"),
+    (["helix", "--curvature", "__import__('os')", "--torsion", "0", "--length", "1", "--segments", "2"],
+     "--curvature: unknown function '__import__'"),
+    (["helix", "--curvature", "s.__class__", "--torsion", "0", "--length", "1", "--segments", "2"],
+     "--curvature: Attribute is not allowed"),
+    (["helix", "--curvature", "1 +", "--torsion", "0", "--length", "1", "--segments", "2"],
+     "--curvature: invalid expression '1 +'"),
+    (["surface", "{d}/ok.csv"], "{d}/ok.csv:1: expected at least 3 numbers per point, got 2"),
+]
+
+
+@pytest.mark.parametrize("args, message", ERRORS)
+def test_user_errors_give_one_line_and_status_2(files, capsys, args, message):
+    assert main([a.format(d=files) for a in args]) == 2  # in-process: the same main() as the script
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err
+    assert lines[0].startswith("geomspline: error: " + message.format(d=files))
+
+
+def test_user_error_through_the_script(files):
+    res = run("fair", files / "bad.csv", "--tol", 1, entry_point=True)
+    assert res.returncode == 2 and res.stdout == ""
+    assert res.stderr == f"geomspline: error: {files}/bad.csv:3: not a number: 'oops'\n"
+
+
+def test_bad_option_is_an_argparse_error(tmp_path):
+    res = run("fair", tmp_path / "x.csv", "--tol", "-1")
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines()[-1].startswith("geomspline fair: error: argument --tol")
+
+
+# -- progress bar, imports, benchmark runner --------------------------------------------------
+class Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_bar_draws_on_a_terminal_only():
+    term, pipe = Terminal(), io.StringIO()
+    for stream in (term, pipe):
+        bar = Progress("fairing", stream=stream)
+        bar(5, 20)
+        bar(20, 20)
+        bar.close()
+    assert "[#######" in term.getvalue() and "20/20" in term.getvalue()
+    assert term.getvalue().endswith("\r")  # the line is cleared
+    assert pipe.getvalue() == ""
+    quiet = Terminal()
+    Progress("x", quiet=True, stream=quiet)(1, 2)
+    assert quiet.getvalue() == ""
+
+
+def test_imports_stay_light():
+    code = ("import sys, geomspline.cli, geomspline.io, geomspline.plots; "
+            "print(sorted(m for m in ('matplotlib', 'ezdxf', 'build123d', 'OCP') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out == "[]\n"
+
+
+def test_geomspline_package_does_not_import_the_cli():
+    code = "import sys, geomspline; print('geomspline.cli' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout == "False\n"
+
+
+def test_benchmark_runner_reports_failures_as_rows(tmp_path, monkeypatch):
+    (tmp_path / "bench_broken.py").write_text("import no_such_module_here\n")
+    (tmp_path / "bench_raises.py").write_text("def run():\n    raise RuntimeError('boom')\n")
+    (tmp_path / "bench_fine.py").write_text(
+        "def run():\n    return [dict(workload='w', ours_s=2.0, baseline_s=1.0, ratio=2.0, target='<= 3x')]\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    rows = [r for name in ("bench_broken", "bench_raises", "bench_fine") for r in run_module(name, package=None)]
+    assert rows[0]["workload"].startswith("import failed: ModuleNotFoundError")
+    assert rows[1]["workload"].startswith("run failed: RuntimeError: boom")
+    assert [met(r) for r in rows] == ["", "", "yes"]
+    text = table(rows)
+    assert len(text.splitlines()) == 2 + 3 and "| fine " in text and "2.00" in text
