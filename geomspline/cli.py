@@ -685,8 +685,11 @@ def build_parser():
     curve_out.add_argument("--feed", type=_positive, help="G-code feed rate (units/min)")
     curve_out.add_argument("--chord-tol", type=_positive, help="sampling tolerance of .csv output")
 
-    parser = argparse.ArgumentParser(prog="geomspline", description=__doc__.split("\n\n")[0],
-                                     parents=[common])
+    parser = argparse.ArgumentParser(
+        prog="geomspline", description="Geometric splines for CAD/CAM: fair and approximate point sets "
+        "with lines and arcs, build helix splines and scattered-data surfaces, write CSV, DXF, SVG, "
+        "G-code and STEP.", epilog="Run 'geomspline COMMAND -h' for a command's options; "
+        "'geomspline demo' runs them all on the bundled examples.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("fair", parents=[common, curve_in, curve_out],

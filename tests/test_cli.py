@@ -114,6 +114,25 @@ def test_fair_dxf_chain_and_plot(tmp_path):
     assert min(png_size(tmp_path / "f.png")) > 200
 
 
+def test_dxf_polyline_input_keeps_closed_and_columns_pick_fields(tmp_path):
+    import ezdxf
+
+    t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    pts = np.column_stack([4 * np.cos(t), 2 * np.sin(t)])
+    doc = ezdxf.new()
+    doc.modelspace().add_line((0, 0), (1, 1))  # not a polyline: skipped
+    doc.modelspace().add_lwpolyline(pts.tolist(), close=True)
+    doc.saveas(tmp_path / "in.dxf")
+    line = ok("biarc", tmp_path / "in.dxf", "-o", tmp_path / "out.csv")
+    assert figures(line)["segments"] == 2 * len(pts)  # closed: one biarc back to the start
+    out = read_csv(tmp_path / "out.csv")
+    np.testing.assert_allclose(out[0], out[-1], atol=1e-12)
+    assert polyline_distance(pts, out).max() < 1e-9
+    np.savetxt(tmp_path / "cols.txt", np.column_stack([np.arange(24), pts[:, 1], pts[:, 0]]))
+    line = ok("biarc", tmp_path / "cols.txt", "--columns", "2,1", "--closed", "-o", tmp_path / "c.csv")
+    assert polyline_distance(pts, read_csv(tmp_path / "c.csv")).max() < 1e-9
+
+
 def test_biarc_gcode_svg_pass_through_points(tmp_path):
     t = np.linspace(0, 3, 12)
     pts = np.column_stack([10 * t, 5 * np.sin(t)])
@@ -282,6 +301,12 @@ def files(tmp_path):
     (tmp_path / "dup.csv").write_text("0,0\n1,1\n1,1\n2,0\n")
     (tmp_path / "ok.csv").write_text("0,0\n1,1\n2,0\n3,1\n")
     (tmp_path / "spec.json").write_text('{\n  "curvature": "0.1",\n  "torsion": 0.1,,\n}\n')
+    (tmp_path / "junk.dxf").write_text("this is not a DXF file\n")
+    import ezdxf
+
+    doc = ezdxf.new()
+    doc.modelspace().add_line((0, 0), (1, 1))
+    doc.saveas(tmp_path / "lines.dxf")
     return tmp_path
 
 
@@ -291,6 +316,8 @@ ERRORS = [
     (["biarc", "{d}/ragged.txt"], "{d}/ragged.txt:3: expected 2 fields like the first point, got 4"),
     (["biarc", "{d}/dup.csv"], "{d}/dup.csv:3: point repeats the one on line 2"),
     (["biarc", "{d}/ok.csv", "-o", "{d}/out.xyz"], "{d}/out.xyz: unknown output kind '.xyz'"),
+    (["biarc", "{d}/lines.dxf"], "{d}/lines.dxf: no LWPOLYLINE, POLYLINE or SPLINE in the model space"),
+    (["biarc", "{d}/junk.dxf"], "{d}/junk.dxf: not a readable DXF file"),
     (["biarc", "{d}/ok.csv", "-o", "{d}/no/such/dir/out.csv"], "{d}/no/such/dir/out.csv: No such file"),
     (["biarc", "{d}/ok.csv", "--columns", "1,2"], "{d}/ok.csv: --columns 1,2: the file has columns 0..1"),
     (["approx", "{d}/ok.csv", "--tol", "1", "--min-radius", "5", "--max-radius", "2"], "{d}/ok.csv: min_radius"),
