@@ -19,16 +19,19 @@ def as_splines(splines):
     return out
 
 
-def pieces(spline, max_sweep, line_tol):
+def pieces(spline, max_sweep, line_tol=0.0):
     """Segments as rows (start (2), end (2), centre (2), signed sweep): arcs sweeping more
-    than ``max_sweep`` split into equal parts, arcs with sagitta <= ``line_tol`` as lines
-    (sweep 0, centre nan).  Consecutive rows share their end points exactly."""
+    than ``max_sweep`` split into equal parts; an arc becomes a line (sweep 0, centre nan)
+    when its sagitta is at most ``line_tol`` or at most 1e-15 x its radius (below the
+    precision a centre-and-radius form keeps: radius 1e12 arcs never reach a file).
+    Consecutive rows share their end points exactly."""
     m = len(spline)
     ends = np.vstack([spline.start_points[1:], spline.start_points[:1] if spline.closed else spline.end_points[-1:]])
     sweep = np.asarray(spline.sweep_angles, float)
     half = np.minimum(np.abs(sweep), np.pi) / 2
     arc = sweep != 0
-    arc[arc] = spline.radii[arc] * (1 - np.cos(half[arc])) > line_tol  # sagitta
+    r = spline.radii[arc]
+    arc[arc] = r * (1 - np.cos(half[arc])) > np.maximum(line_tol, 1e-15 * r)  # sagitta
     n = np.where(arc, np.maximum(1, np.ceil(np.abs(sweep) / max_sweep)), 1).astype(int)
     seg = np.repeat(np.arange(m), n)
     part = np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n)

@@ -8,11 +8,11 @@ _UNITS = {"mm": 4, "inch": 1}  # $INSUNITS codes
 _FULL_TURN = 2 * np.pi * (1 - 1e-9)  # an ARC needs distinct start and end angles
 
 
-def write_dxf(splines, path, *, units="mm", layer="0", line_tol=1e-12):
+def write_dxf(splines, path, *, units="mm", layer="0", line_tol=0.0):
     """Write ArcSpline(s) to ``path`` as DXF R2010 LINE and ARC entities; returns the path.
 
-    Arcs whose sagitta is at most ``line_tol`` are written as lines; arcs of a full turn
-    or more are split (an ARC cannot close on itself).
+    Arcs whose sagitta is at most ``line_tol``, or too flat for a centre and radius (see
+    ``pieces``), are written as lines; arcs of a full turn or more are split.
     """
     import ezdxf
 

@@ -9,7 +9,7 @@ def _num(x):
     return f"{x:.10g}"
 
 
-def svg_path(spline, *, line_tol=1e-12):
+def svg_path(spline, *, line_tol=0.0):
     """The ``d`` attribute of one ArcSpline (y up; arcs over 180 degrees are split)."""
     rows = pieces(spline, np.pi, line_tol)
     out = [f"M {_num(rows[0, 0])} {_num(rows[0, 1])}"]
