@@ -10,13 +10,17 @@ the same three degrees of freedom, spent on one of the seed's objectives
 
 - "normal":   4 sin^2(alpha1/2) + 4 sin^2(alpha2/2) + sin^2(Delta), Delta the angle
   between the two principal normals at P (the seed's angle sum, smoothed; the references
-  at P are N_p^(2) = +-N_p^(1), whichever is nearer, so an S-shaped biarc scores 0);
-- "fairness": the integral of k^2 ds = k1^2 l1 + k2^2 l2 (for a unit chord);
+  at P are N_p^(2) = +-N_p^(1), whichever is nearer, so an S-shaped biarc scores 0), plus
+  1% of "fairness": alone it is blind to curvature and runs into tight coils;
+- "fairness": (l1 + l2)(k1^2 l1 + k2^2 l2), the seed's integral of k^2 over [0, 1], i.e.
+  on the curve scaled to unit length (unscaled, huge flat loops would always win);
 - "mixed":    (1 - weight) * normal + weight * fairness.
 
 alpha_i are offsets from reference normals: ``normals`` if given, else those of the
 single helix through the data when there is one, else those of the planar biarc of the
-data projected onto its best plane (also the start).  A damped Newton step makes the
+data projected onto its best plane (also the start).  The search keeps each radius
+>= chord/50, |tau| <= 50/chord and each length in [chord/1000, 50 chord] (besides k >= 0).
+A damped Newton step makes the
 start feasible, SLSQP optimises, a Newton projection makes the equations hold to
 rounding, and the finished curve is checked before it is returned.
 """
@@ -126,6 +130,10 @@ class _Problem:
     def jacobian(self, x):
         return self._eval(x)[1]
 
+    def feasible(self, x):
+        r = self.value(x)[1:]
+        return np.abs(r[:5]).max() < 1e-12 and r[5] < 1e-12
+
     def newton(self, x, *, fixed=None, damped=False, iters=30):
         """Least-norm (Gauss-)Newton steps on the equations and 1 + T_a.T_b (Levenberg-
         damped if ``damped``), variables in ``fixed`` held, k >= 0 and l > 0 kept."""
@@ -215,6 +223,22 @@ def _single_helix(t1, t2, d, x0, r1):
     return y[1:], (start[0, 1], ends[0, 2])
 
 
+def _starts(x0, pinned):
+    """x0, then variants for when Newton cannot make it feasible: curvatures and lengths
+    clipped, end normals turned by half and quarter turns, then plain pairs of arcs."""
+    yield x0
+    clipped = x0.copy()
+    clipped[[1, 5]] = np.minimum(clipped[[1, 5]], 10.0)
+    clipped[[3, 7]] = np.minimum(clipped[[3, 7]], 5.0)
+    turns = [(0, 0), (0, np.pi), (np.pi, 0), (np.pi, np.pi)]
+    if not pinned[0]:  # quarter turns leave the plane
+        turns += [(np.pi / 2, np.pi / 2), (-np.pi / 2, -np.pi / 2), (np.pi / 2, -np.pi / 2), (-np.pi / 2, np.pi / 2)]
+    for a1, a2 in turns:
+        yield clipped + np.array([a1, 0, 0, 0, a2, 0, 0, 0])
+    for k in (1.0, 2.0, 4.0):
+        yield np.array([x0[0], k, 0.0, 1.0, x0[4], k, 0.0, 1.0])
+
+
 def _angle(t, ref, v):
     """Angle from ref to v about the unit t (both perpendicular to t)."""
     return np.arctan2(v @ np.cross(t, ref), v @ ref)
@@ -236,10 +260,14 @@ def _references(normals, u1, u2):
 
 def double_helix(p1, t1, p2, t2, *, objective="normal", weight=0.5, normals=None):
     """G1 double helix from P1 (tangent T1) to P2 (tangent T2) (seed 6.4) -> HelixSpline
-    of two segments.  Tangents are normalised.  ``normals`` = (N1, N2) are reference
-    principal normals at P1 and P2 (made perpendicular to the tangents).  Data on a single
-    helix give that helix (split at mid-length) for the "normal" objective.  Raises
-    ``ValueError`` when no solution is found.
+    of two segments, whose frames may turn about the tangent at the joint.
+
+    Tangents are normalised.  ``objective`` is "normal", "fairness" or "mixed" (with
+    ``weight`` the share of fairness); ``normals`` = (N1, N2) are reference principal
+    normals at P1 and P2 (made perpendicular to the tangents).  Data on a single helix
+    of up to about one turn give that helix back (split at mid-length) with "normal".
+    End points (relative to the chord), end tangents and the joint are checked to 1e-9;
+    ``ValueError`` when no such curve is found.
     """
     if objective not in _OBJECTIVES:
         raise ValueError(f"objective must be one of {_OBJECTIVES}, got {objective!r}")
@@ -270,12 +298,17 @@ def double_helix(p1, t1, p2, t2, *, objective="normal", weight=0.5, normals=None
     x0[4] = _angle(-u2, refs[1], start_normals[1])
     x0[[2, 6]] = np.where(pinned[[2, 6]], 0.0, x0[[2, 6]])
     problem = _Problem(u1, u2, d, refs[0], refs[1], objective, weight)
-    x0 = problem.newton(x0, fixed=pinned, damped=helix is None)
+    for x0 in _starts(x0, pinned):
+        x0 = problem.newton(x0, fixed=pinned, damped=helix is None, iters=40)
+        if problem.feasible(x0):
+            break
+    else:
+        raise ValueError(f"double_helix: no G1 double helix found from {q1.tolist()} to {q2.tolist()} "
+                         "(no start could be made to meet the end conditions)")
     on_helix = helix is not None and objective == "normal" and problem.normal(x0) < 1e-12
     candidates = [x0]
     message = "single helix" if on_helix else ""
-    if not on_helix:
-        # copies: SLSQP may write into the arrays it is given
+    if not on_helix:  # (copies below: SLSQP may write into the arrays it is given)
         lower, upper = np.minimum(_LOWER, x0), np.maximum(_UPPER, x0)
         lower[pinned] = upper[pinned] = x0[pinned]
         with warnings.catch_warnings():  # scipy < 1.11 warns when SLSQP steps past a bound
