@@ -77,6 +77,7 @@ def spring():
         "torsion": "b / (R**2 + b**2)",
         "length": length,
         "segments": 20 * turns,
+        "graded": True,
         "wire_radius": 0.9,
     }
     (HERE / "spring.json").write_text(json.dumps(spec, indent=2) + "\n")

@@ -41,12 +41,15 @@ class Progress:
         self.enabled = not quiet and self.stream.isatty()
         self.drawn = False
 
-    def __call__(self, done, total):
+    def __call__(self, done, total=None):
+        """Show ``done`` of ``total`` (a bar), or just the count when the total is unknown."""
         if not self.enabled:
             return
-        frac = min(max(done / total, 0.0), 1.0) if total else 1.0
-        bar = "#" * int(30 * frac)
-        self.stream.write(f"\r{self.label} [{bar:<30}] {done}/{total}")
+        if total:
+            bar = "#" * int(30 * min(max(done / total, 0.0), 1.0))
+            self.stream.write(f"\r{self.label} [{bar:<30}] {done}/{total}")
+        else:
+            self.stream.write(f"\r{self.label} {done}")
         self.stream.flush()
         self.drawn = True
 
@@ -320,7 +323,7 @@ def _load_spec(path):
         raise InputError(path, exc.msg, exc.lineno) from None
     if not isinstance(spec, dict):
         raise InputError(path, "expected a JSON object")
-    known = {"description", "curvature", "torsion", "length", "segments", "let", "wire_radius"}
+    known = {"description", "curvature", "torsion", "length", "segments", "graded", "let", "wire_radius"}
     unknown = sorted(set(spec) - known)
     if unknown:
         raise InputError(path, f"unknown key {unknown[0]!r}; expected {', '.join(sorted(known))}")
@@ -349,14 +352,15 @@ def _helix_from_args(args):
     except (TypeError, ValueError):
         raise UserError(f"length and segments must be numbers, got {values['length']!r}, {values['segments']!r}") from None
     eqs = NaturalEquations(lets, values["curvature"], values["torsion"], length)
-    return eqs, length, segments, values["wire_radius"]
+    graded = bool(args.graded or spec.get("graded", False))
+    return eqs, length, segments, graded, values["wire_radius"]
 
 
-def helix_run(eqs, length, segments):
+def helix_run(eqs, length, segments, graded=False):
     """Helix spline of the natural equations and its deviation from an 8x finer one."""
     from .helix import helix_spline_from_natural
 
-    helix = helix_spline_from_natural(eqs.k, eqs.tau, length, segments)
+    helix = helix_spline_from_natural(eqs.k, eqs.tau, length, segments, graded=graded)
     fine = helix_spline_from_natural(eqs.k, eqs.tau, length, 8 * segments)
     s = np.linspace(0.0, length, 20 * segments + 1)
     return helix, float(np.max(np.linalg.norm(helix.evaluate(s) - fine.evaluate(s), axis=1)))
@@ -370,10 +374,10 @@ def helix_shape(helix, wire_radius):
 
 
 def cmd_helix(args):
-    eqs, length, segments, wire_radius = _helix_from_args(args)
+    eqs, length, segments, graded, wire_radius = _helix_from_args(args)
     start = time.perf_counter()
     with _geometry(args.spec):
-        helix, deviation = helix_run(eqs, length, segments)
+        helix, deviation = helix_run(eqs, length, segments, graded)
     summary = Summary("helix", segments + 1, segments, deviation, " (against an 8x finer spline)")
     if args.output:
         ext = _suffix(args.output, SHAPE_OUTPUTS, "a helix spline")
@@ -415,7 +419,7 @@ def _bounds(args, xyz):
 
 
 class _Counted:
-    """An interpolator that reports how many of ``total`` points it has evaluated."""
+    """An interpolator that reports how many points (of ``total``, if known) it has evaluated."""
 
     def __init__(self, interp, total, bar):
         self.interp, self.total, self.bar, self.done = interp, total, bar, 0
@@ -423,7 +427,7 @@ class _Counted:
     def __call__(self, q):
         z = self.interp(q)
         self.done += len(q)
-        self.bar(min(self.done, self.total), self.total)
+        self.bar(min(self.done, self.total) if self.total else self.done, self.total)
         return z
 
 
@@ -438,6 +442,17 @@ def sample_on_grid(interp, bounds, shape, *, quiet=False):
     finally:
         bar.close()
     return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+
+
+def surface_face(interp, bounds, shape, tol, *, quiet=False):
+    """B-spline ``Face`` within ``tol`` of ``interp``, counting the samples on a terminal."""
+    from .cad.build123d import thin_plate_surface
+
+    bar = Progress("surface: points sampled", quiet=quiet)
+    try:
+        return thin_plate_surface(_Counted(interp, None, bar), bounds, shape=shape, tol=tol)
+    finally:
+        bar.close()
 
 
 def cmd_surface(args):
@@ -457,9 +472,7 @@ def cmd_surface(args):
                 write_points(args.output, sample_on_grid(interp, bounds, args.grid, quiet=args.quiet))
             else:
                 _need_build123d(f"{ext} output")
-                from .cad.build123d import thin_plate_surface
-
-                _write_shape(thin_plate_surface(interp, bounds, shape=args.grid, tol=args.tol), args.output, ext)
+                _write_shape(surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet), args.output, ext)
                 summary.notes.append(f"B-spline face within {args.tol:g} of the interpolant")
             summary.outputs.append(args.output)
     if args.plot:
@@ -558,7 +571,8 @@ def run_demo(out, *, quiet=False):
         s.outputs.append("airfoil_arcs.step")
     else:
         s.notes.append("STEP skipped: build123d is not installed")
-    curve_figure(out / "airfoil_arcs.png", raw, arcs, title=f"{len(arcs)} lines and arcs within {arc_tol} mm")
+    curve_figure(out / "airfoil_arcs.png", faired.points, arcs,
+                 title=f"faired NACA 0012: {len(arcs)} lines and arcs within {arc_tol} mm")
     s.outputs.append("airfoil_arcs.png")
     s.seconds = time.perf_counter() - t0
     say(s)
@@ -566,9 +580,9 @@ def run_demo(out, *, quiet=False):
     # 2. spring: helix spline swept with a circle
     t0 = time.perf_counter()
     spec_args = argparse.Namespace(spec=str(EXAMPLES / "spring.json"), let=None, curvature=None,
-                                   torsion=None, length=None, segments=None, wire_radius=None)
-    eqs, length, segments, wire_radius = _helix_from_args(spec_args)
-    helix, deviation = helix_run(eqs, length, segments)
+                                   torsion=None, length=None, segments=None, graded=False, wire_radius=None)
+    eqs, length, segments, graded, wire_radius = _helix_from_args(spec_args)
+    helix, deviation = helix_run(eqs, length, segments, graded)
     s = Summary("spring: helix spline of spring.json", segments + 1, segments, deviation,
                 " mm (against an 8x finer spline)")
     write_points(out / "spring_axis.csv", helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
@@ -595,9 +609,7 @@ def run_demo(out, *, quiet=False):
     write_points(out / "terrain_grid.csv", sample_on_grid(interp, bounds, (51, 41), quiet=quiet))
     s.outputs.append("terrain_grid.csv")
     if cad:
-        from .cad.build123d import thin_plate_surface
-
-        face = thin_plate_surface(interp, bounds, shape=(41, 33), tol=_TERRAIN_FACE_TOL)
+        face = surface_face(interp, bounds, (41, 33), _TERRAIN_FACE_TOL, quiet=quiet)
         _write_shape(face, out / "terrain.step", ".step")
         s.outputs.append("terrain.step")
         s.notes.append(f"B-spline face within {_TERRAIN_FACE_TOL} m of the thin-plate spline")
@@ -718,6 +730,7 @@ def build_parser():
     p.add_argument("--torsion", help="expression in s")
     p.add_argument("--length", type=_positive, help="arc length")
     p.add_argument("--segments", type=int, help="number of helix segments")
+    p.add_argument("--graded", action="store_true", help="grade the pieces by the local error (else equal)")
     p.add_argument("--let", action="append", metavar="NAME=EXPR", help="a definition usable in the expressions")
     p.add_argument("--wire-radius", type=_positive, help="sweep a circle of this radius (STEP/BREP output)")
     p.add_argument("-o", "--output", help="output file: " + " ".join(SHAPE_OUTPUTS))

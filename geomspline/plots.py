@@ -87,7 +87,7 @@ def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, ti
     ax.step(spline.breaks, np.append(spline.curvatures, spline.curvatures[-1]), where="post",
             color="tab:blue", lw=1.0, label="result spline")
     nonzero = np.abs(spline.curvatures[spline.curvatures != 0])
-    ax.set_yscale("symlog", linthresh=float(np.median(nonzero)) if len(nonzero) else 1.0, linscale=2)
+    ax.set_yscale("symlog", linthresh=float(np.median(nonzero)) if len(nonzero) else 1.0, linscale=3)
     ax.axhline(0.0, color="0.5", lw=0.5)
     ax.set_xlabel("arc length")
     ax.set_ylabel("curvature (symlog)")
