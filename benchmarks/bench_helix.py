@@ -90,5 +90,5 @@ def run():
 
 if __name__ == "__main__":
     for row in run():
-        print(f"{row['workload']}: ours {row['ours_s'] * 1e3:.2f} ms, baseline {row['baseline_s'] * 1e3:.2f} ms, "
-              f"ratio {row['ratio']:.2f} (target {row['target']})")
+        print(f"{row['workload']}: ours {row['ours_s'] * 1e3:.2f} ms, "
+              f"baseline {row['baseline_s'] * 1e3:.2f} ms, ratio {row['ratio']:.2f} (target {row['target']})")

@@ -81,7 +81,7 @@ class _Problem:
         # CH1 from P1, CH2 backwards from P2 (start rows -T2, N2, -B2): one batched shot
         self._tru = np.array([t1, -t2]), np.array([r1, r2]), np.cross([t1, -t2], [r1, r2])
         self._tiles = {}
-        self._x = None
+        self._key = None
 
     def shots(self, x):
         """Start frames (2, n, 3, 3) and ends (2, n, 4, 3) of CH1 and of the back shot."""
@@ -115,10 +115,11 @@ class _Problem:
     def _eval(self, x):
         """Values at x and their central-difference Jacobian (7, 8) from one batched call
         of 17 shots (about the cost of one), cached for the last x."""
-        if self._x is None or not np.array_equal(x, self._x):
+        key = x.tobytes()  # the optimiser asks for values and Jacobians at x several times
+        if key != self._key:
             h = 1e-6 * np.maximum(1.0, np.abs(x))
             v = self.values(np.vstack([x, x + np.diag(h), x - np.diag(h)]))
-            self._x, self._v, self._j = x.copy(), v[0], ((v[1:9] - v[9:]) / (2 * h)[:, None]).T
+            self._key, self._v, self._j = key, v[0], ((v[1:9] - v[9:]) / (2 * h)[:, None]).T
         return self._v, self._j
 
     def value(self, x):
@@ -229,7 +230,8 @@ def _starts(x0, pinned):
     clipped[[3, 7]] = np.minimum(clipped[[3, 7]], 5.0)
     turns = [(0, 0), (0, np.pi), (np.pi, 0), (np.pi, np.pi)]
     if not pinned[0]:  # quarter turns leave the plane
-        turns += [(np.pi / 2, np.pi / 2), (-np.pi / 2, -np.pi / 2), (np.pi / 2, -np.pi / 2), (-np.pi / 2, np.pi / 2)]
+        q = np.pi / 2
+        turns += [(q, q), (-q, -q), (q, -q), (-q, q)]
     for a1, a2 in turns:
         yield clipped + np.array([a1, 0, 0, 0, a2, 0, 0, 0])
     for k in (1.0, 2.0, 4.0):

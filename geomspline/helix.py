@@ -123,7 +123,8 @@ def _as_breaks(breaks):
     d = np.diff(b)
     if (d <= 0).any():
         i = int(np.argmax(d <= 0))
-        raise ValueError(f"breaks: must increase strictly; breaks[{i + 1}] = {b[i + 1]!r} <= breaks[{i}] = {b[i]!r}")
+        raise ValueError(f"breaks: must increase strictly; "
+                         f"breaks[{i + 1}] = {b[i + 1]!r} <= breaks[{i}] = {b[i]!r}")
     return b
 
 
@@ -166,7 +167,8 @@ class HelixSpline:
         p = np.array(start_points, dtype=float)
         f = np.array(frames, dtype=float)
         if p.shape != (m, 3) or f.shape != (m, 3, 3):
-            raise ValueError(f"start_points/frames: expected ({m}, 3) and ({m}, 3, 3), got {p.shape}, {f.shape}")
+            raise ValueError(f"start_points/frames: expected ({m}, 3) and ({m}, 3, 3), "
+                             f"got {p.shape}, {f.shape}")
         if not (np.isfinite(p).all() and np.isfinite(f).all()):
             raise ValueError("start_points/frames: non-finite values")
         err = np.abs(f @ np.swapaxes(f, 1, 2) - np.eye(3)).max(axis=(1, 2))
@@ -308,7 +310,8 @@ def _sample_natural(fun, xi, name):
     try:
         v = np.broadcast_to(v, xi.shape).astype(float)
     except ValueError:
-        raise ValueError(f"{name}(s) must return one value per s, got shape {v.shape} for {xi.shape}") from None
+        raise ValueError(f"{name}(s) must return one value per s, "
+                         f"got shape {v.shape} for {xi.shape}") from None
     bad = ~np.isfinite(v)
     if bad.any():
         raise ValueError(f"{name}(s) is not finite at s = {xi[bad][0]!r}")
@@ -369,6 +372,7 @@ def helix_spline_from_natural(curvature, torsion, length, segments, *, sample="m
             raise ValueError(f"sample: xi[{i}] = {xi[i]!r} is outside its piece [{b[i]}, {b[i + 1]}]")
     k = _sample_natural(curvature, xi, "curvature")
     if (k <= 0).any():
-        raise ValueError(f"curvature(s) must be > 0 for a helix spline; it is {k[k <= 0][0]!r} at s = {xi[k <= 0][0]!r}")
+        raise ValueError(f"curvature(s) must be > 0 for a helix spline; "
+                         f"it is {k[k <= 0][0]!r} at s = {xi[k <= 0][0]!r}")
     tau = _sample_natural(torsion, xi, "torsion")
     return helix_spline(b, k, tau, origin=origin, frame=frame)

@@ -32,7 +32,8 @@ def _nodes(nodes, curvatures, name):
     d = np.diff(x)
     if (d <= 0).any():
         i = int(np.argmax(d <= 0))
-        raise ValueError(f"{name}: must increase strictly; {name}[{i + 1}] = {x[i + 1]!r} <= {name}[{i}] = {x[i]!r}")
+        raise ValueError(f"{name}: must increase strictly; "
+                         f"{name}[{i + 1}] = {x[i + 1]!r} <= {name}[{i}] = {x[i]!r}")
     return x, k
 
 
@@ -43,7 +44,8 @@ def _steps(x, k, steps):
     if n.ndim == 0:
         n = np.full(m, n)
     if n.shape != (m,) or not np.issubdtype(n.dtype, np.integer) or (n < 2).any():
-        raise ValueError(f"steps: expected an integer >= 2 or {m} such integers (one per interval), got {steps!r}")
+        raise ValueError(f"steps: expected an integer >= 2 or {m} such integers (one per interval), "
+                         f"got {steps!r}")
     interval = np.repeat(np.arange(m), n - 1)  # steps r = 0 .. n-2 of each interval
     r = np.arange(len(interval)) - np.repeat(np.cumsum(n - 1) - (n - 1), n - 1)
     frac = r / (n - 1)[interval]

@@ -97,7 +97,7 @@ def test_hermite_data_from_one_helix_give_back_that_helix(k, tau, length, seed):
         assert np.abs(spline.axes - helix.axes[0]).max() < 1e-6
         off_axis = np.cross(spline.axis_points - helix.axis_points[0], helix.axes[0])
         assert np.abs(off_axis).max() < 1e-6  # both segments on the helix's own axis
-        assert np.abs(spline.evaluate(spline.breaks) - helix.evaluate(spline.breaks - spline.breaks[0])).max() < 1e-6
+        assert np.abs(spline.evaluate(spline.breaks) - helix.evaluate(spline.breaks)).max() < 1e-6
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)

@@ -43,7 +43,8 @@ def test_kurgla1_converges_to_mehlum_at_second_order(mehlum):
         errs.append(np.abs(p[:, 1] - mehlum(p[:, 0])).max())
         # R'(x): slope against the exact one, at the step ends
         t = spline.start_tangents
-        slope_errs.append(np.abs(t[:, 1] / t[:, 0] - np.tan(np.arcsin(mehlum_sin_psi(spline.start_points[:, 0])))).max())
+        exact = np.tan(np.arcsin(mehlum_sin_psi(spline.start_points[:, 0])))
+        slope_errs.append(np.abs(t[:, 1] / t[:, 0] - exact).max())
     for e in (errs, slope_errs):
         order = np.log2(np.array(e[:-1]) / e[1:])
         assert order.min() >= 1.8, order
