@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from geomspline import ArcSpline, biarc_interpolate
-from geomspline.export import gcode, pieces, svg_document, write_brep, write_dxf, write_gcode, write_step
+from geomspline.export import gcode, svg_document, write_brep, write_dxf, write_gcode, write_step
 
 
 def curve(n, *, closed):

@@ -57,8 +57,9 @@ def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3):
     """``Face`` of a B-spline surface z = F(x, y) within ``tol`` of ``interpolator``.
 
     ``interpolator`` maps (q, 2) -> (q,) (``ThinPlateSpline``, ``ShepardInterpolator``,
-    scipy's ``RBFInterpolator``); ``bounds`` = (xmin, xmax, ymin, ymax); ``shape`` is
-    the first sampling grid, refined until the check at the cell midpoints passes.
+    scipy's ``RBFInterpolator``); ``bounds`` = (xmin, xmax, ymin, ymax); ``shape`` =
+    (ny, nx) is the first sampling grid (as for ``sample_grid``), refined until the
+    surface is within ``tol`` at every cell midpoint and data site (``interpolator.xy``).
     """
     from build123d import Face
 

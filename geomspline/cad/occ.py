@@ -167,8 +167,12 @@ def planar_face(wire):
 
 
 def _helix_geometry(helix):
-    """Per segment: kind (0 line, 1 circle, 2 helix), centre, axis, x axis, radius,
-    turning rate du and axial rate dv per unit length, and the end point."""
+    """Per segment: kind (0 line, 1 circle, 2 helix), axis point, axis, x axis, radius,
+    turning rate du and axial rate dv per unit length; and the m + 1 joint points.
+
+    Read from the data type (axes, axis_points, radii, start tangents), so the sense of
+    rotation does not depend on a sign convention; each end is checked against the next
+    start."""
     p = np.asarray(helix.start_points, float)
     t = np.asarray(helix.frames, float)[:, 0]
     axis = np.asarray(helix.axes, float)
@@ -325,7 +329,7 @@ def bspline_face(tx, ty, coefficients, degree=3):
         return kv, km
 
     def greville(t):
-        return np.convolve(t[1:-1], np.ones(degree) / degree, mode="valid")[: len(t) - degree - 1]
+        return np.convolve(t[1:-1], np.ones(degree) / degree, mode="valid")  # len(t) - degree - 1
 
     c = np.asarray(coefficients, float)
     gx, gy = greville(np.asarray(tx, float)), greville(np.asarray(ty, float))

@@ -6,7 +6,7 @@ Each arc-spline writer takes one ArcSpline or a sequence of them.
 
 import numpy as np
 
-__all__ = ["write_dxf", "svg_document", "write_svg", "gcode", "write_gcode", "write_step", "write_brep"]
+__all__ = ["write_dxf", "svg_path", "svg_document", "write_svg", "gcode", "write_gcode", "write_step", "write_brep"]
 
 
 def as_splines(splines):
@@ -48,4 +48,4 @@ def pieces(spline, max_sweep, line_tol=0.0):
 from .dxf import write_dxf  # noqa: E402  (the writers use the helpers above)
 from .gcode import gcode, write_gcode  # noqa: E402
 from .step import write_brep, write_step  # noqa: E402
-from .svg import svg_document, write_svg  # noqa: E402
+from .svg import svg_document, svg_path, write_svg  # noqa: E402

@@ -9,10 +9,13 @@ def write_step(shape, path, *, units="mm"):
     """Write ``shape`` to a STEP (AP214) file; returns the path."""
     from OCP.IFSelect import IFSelect_ReturnStatus
     from OCP.Interface import Interface_Static
+    from OCP.Message import Message, Message_Gravity
     from OCP.STEPControl import STEPControl_StepModelType, STEPControl_Writer
 
     if units not in _STEP_UNITS:
         raise ValueError(f"units must be one of {sorted(_STEP_UNITS)}, got {units!r}")
+    for printer in Message.DefaultMessenger_s().Printers():  # no transfer statistics on stdout,
+        printer.SetTraceLevel(Message_Gravity.Message_Fail)  # as build123d and CadQuery do
     writer = STEPControl_Writer()
     Interface_Static.SetCVal_s("write.step.unit", _STEP_UNITS[units])
     if writer.Transfer(topods(shape), STEPControl_StepModelType.STEPControl_AsIs) != IFSelect_ReturnStatus.IFSelect_RetDone:
