@@ -1,0 +1,290 @@
+"""Low-level thin-plate-spline machinery shared by :mod:`geomspline.scattered`.
+
+Everything here works in *internal* coordinates (already shifted and scaled so that
+the sites lie in about [-1, 1]^2) and with the kernel
+
+    K(r) = r^2 log(r^2) = 2 * (r^2 log r),
+
+which saves one multiplication per kernel value.  With data f and a diagonal
+regularisation ``lam2`` the solved system is
+
+    (K + diag(lam2)) e + P^T g = f,      P e = 0,      P = [1; u; v]  (3 x N),
+
+so that the interpolant is ``g0 + g1 u + g2 v + sum_i e_i K(|x - x_i|)``.  The
+caller converts (e, g) into the coefficients (c, d) of the seed's form (6.5.4),
+``d = 2 e`` (in internal coordinates), and ``lam2 = 2 * smoothing``.
+
+The solve follows the seed, (6.5.7)-(6.5.12): three far-apart, non-collinear
+*pivot* sites carry the polynomial part.  With B1 (3x3) and B2 (3 x N-3) the
+columns of P for the pivots and the remaining sites, the orthogonality conditions
+(6.5.5) give  Z2 = M Z3  with  M = -B1^{-1} B2,  and eliminating Z1, Z2 leaves the
+symmetric (N-3) x (N-3) system
+
+    A~ Z3 = G3 + M^T G2,   A~ = A22 + M^T A12 + A12^T M + M^T A11 M      (6.5.12)
+
+(the seed writes M^T = -B2^T (B1^T)^{-1}).  A~ = V^T A V with V = [M; I] a basis
+of the null space of P; the TPS kernel is conditionally positive definite of order 2,
+so A~ is positive definite (adding lam2 >= 0 keeps it so) and is factored by
+Cholesky (LAPACK dpotrf: half the flops of the LU that a general solver uses).
+Only one triangle of A~ is ever built, in place, in one N-3 x N-3 array.
+Finally Z1 = g follows from the three pivot rows, B1^T g = G2 - A11 Z2 - A12 Z3.
+If Cholesky breaks down (numerically singular: e.g. near-duplicate sites) the same
+reduced system is rebuilt and solved by Bunch-Kaufman LDL^T (dsysv).
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from scipy.linalg import lapack as _lapack
+from scipy.linalg import blas as _blas
+from scipy.spatial.distance import cdist
+
+__all__ = [
+    "COLLINEAR_RTOL",
+    "pick_pivots",
+    "collinearity",
+    "tps_solve",
+    "tps_evaluate",
+    "kernel_block",
+]
+
+#: sites whose largest distance from the line through the two farthest-apart sites
+#: is below this fraction of that distance count as collinear (no unique TPS).
+COLLINEAR_RTOL = 1e-9
+
+_TINY = 1e-300  # log(max(r2, _TINY)) is finite; r2 * log(...) = 0 at r2 = 0
+
+# elements per evaluation block (rows x sites): small enough to stay in cache
+_EVAL_BLOCK = 1 << 16
+# kernel evaluations (queries x sites) above which evaluation uses threads
+_THREAD_MIN_WORK = 1 << 22
+_MAX_WORKERS = max(1, min(8, os.cpu_count() or 1))
+
+
+class SingularSystemError(ValueError):
+    """The TPS system is numerically singular (e.g. near-duplicate sites)."""
+
+
+# --------------------------------------------------------------------------- pivots
+def collinearity(u: np.ndarray) -> tuple[float, tuple[int, int, int]]:
+    """Pick three far-apart sites and measure how far the set is from collinear.
+
+    Returns ``(ratio, (i1, i2, i3))``: i1 is the site farthest from the centroid,
+    i2 the site farthest from i1, i3 the site farthest from the line i1-i2, and
+    ratio = dist(i3, line) / |i2 - i1| (0 for collinear sites).  This greedy choice
+    makes the triangle (hence B1) well conditioned, as the seed asks.
+    """
+    cen = u.mean(axis=0)
+    i1 = int(np.argmax(((u - cen) ** 2).sum(axis=1)))
+    d1 = u - u[i1]
+    i2 = int(np.argmax((d1 * d1).sum(axis=1)))
+    ax = u[i2] - u[i1]
+    length = float(np.hypot(ax[0], ax[1]))
+    if length == 0.0:
+        return 0.0, (i1, i2, i2)
+    cross = np.abs(d1[:, 0] * ax[1] - d1[:, 1] * ax[0])
+    i3 = int(np.argmax(cross))
+    return float(cross[i3]) / (length * length), (i1, i2, i3)
+
+
+def pick_pivots(u: np.ndarray) -> tuple[int, int, int]:
+    """Three far-apart, non-collinear sites; ValueError when all are collinear."""
+    ratio, piv = collinearity(u)
+    if not ratio > COLLINEAR_RTOL:
+        raise ValueError(
+            "all points are collinear (to a relative tolerance of %g): the thin-plate "
+            "spline has no unique solution (its linear part is undetermined)"
+            % COLLINEAR_RTOL
+        )
+    return piv
+
+
+# --------------------------------------------------------------------------- kernel
+def kernel_block(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Exact K(|a_i - b_j|) = r^2 log r^2 (r = 0 gives 0), small inputs."""
+    r2 = cdist(a, b, "sqeuclidean")
+    tmp = np.maximum(r2, _TINY)
+    np.log(tmp, out=tmp)
+    r2 *= tmp
+    return r2
+
+
+def _build_lower(u2: np.ndarray, K: np.ndarray) -> None:
+    """Fill the lower triangle (C order) of K with K(|u_i - u_j|), blockwise."""
+    n = u2.shape[0]
+    bs = max(8, min(512, (1 << 17) // max(n, 1)))
+    flat = np.empty(bs * n)
+    tmpf = np.empty(bs * n)
+    for i0 in range(0, n, bs):
+        i1 = min(n, i0 + bs)
+        m = (i1 - i0) * i1
+        buf = flat[:m].reshape(i1 - i0, i1)
+        tmp = tmpf[:m].reshape(i1 - i0, i1)
+        cdist(u2[i0:i1], u2[:i1], "sqeuclidean", out=buf)
+        np.maximum(buf, _TINY, out=tmp)
+        np.log(tmp, out=tmp)
+        buf *= tmp
+        K[i0:i1, :i1] = buf
+
+
+def _reduced_system(u, f, lam2, piv):
+    """Build A~ (lower triangle in C order, i.e. upper in the Fortran view) etc."""
+    n_all = u.shape[0]
+    piv = np.asarray(piv, dtype=np.intp)
+    mask = np.ones(n_all, dtype=bool)
+    mask[piv] = False
+    rest = np.flatnonzero(mask)
+    u1 = u[piv]
+    u2 = np.ascontiguousarray(u[rest])
+    n = rest.size
+
+    B1 = np.vstack([np.ones(3), u1.T])  # (3, 3)
+    B2 = np.vstack([np.ones(n), u2.T])  # (3, n)
+    M = -np.linalg.solve(B1, B2)  # (3, n), C-contiguous
+    M = np.ascontiguousarray(M)
+
+    K11 = kernel_block(u1, u1)
+    K12 = kernel_block(u1, u2)  # (3, n)
+    lam2 = np.broadcast_to(np.asarray(lam2, dtype=float), (n_all,))
+    K11[np.diag_indices(3)] += lam2[piv]
+
+    # zeros, not empty: the unused triangle must not hold garbage (denormals or NaN
+    # there slow OpenBLAS's blocked kernels down by orders of magnitude)
+    K = np.zeros((n, n))
+    _build_lower(u2, K)
+    if np.any(lam2[rest]):
+        K[np.diag_indices(n)] += lam2[rest]
+
+    W = K12 + 0.5 * (K11 @ M)  # (3, n)
+    # A~ = K + M^T W + W^T M : a symmetric rank-6 update of one triangle (BLAS syr2k).
+    # K.T is the Fortran view of K; its upper triangle is K's lower one.
+    KF = K.T
+    if n > 0:
+        res = _blas.dsyr2k(1.0, M.T, np.ascontiguousarray(W).T, beta=1.0, c=KF,
+                           trans=0, lower=0, overwrite_c=1)
+        if not np.shares_memory(res, K):  # pragma: no cover - defensive
+            KF = res
+    G2 = f[piv]
+    rhs = f[rest] + M.T @ G2
+    return KF, rhs, M, K11, K12, B1, G2, rest, piv
+
+
+def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
+    """Solve the (smoothing) TPS system in internal coordinates.
+
+    Parameters
+    ----------
+    u : (N, 2) float array of distinct, non-collinear sites (scaled to ~[-1, 1]^2)
+    f : (N,) data
+    lam2 : float or (N,) array added to the diagonal of the r^2 log r^2 kernel
+    piv : optional pivot triple (else :func:`pick_pivots`)
+
+    Returns ``(e, g)`` with interpolant ``g0 + g1 u + g2 v + sum e_i r_i^2 log r_i^2``.
+    """
+    u = np.ascontiguousarray(u, dtype=float)
+    f = np.asarray(f, dtype=float)
+    if piv is None:
+        piv = pick_pivots(u)
+    KF, rhs, M, K11, K12, B1, G2, rest, piv = _reduced_system(u, f, lam2, piv)
+    n = rest.size
+    if n > 0:
+        c, info = _lapack.dpotrf(KF, lower=0, overwrite_a=1, clean=0)
+        if info == 0:
+            z3, info = _lapack.dpotrs(c, rhs[:, None], lower=0)
+            z3 = z3[:, 0]
+        if info != 0:
+            del KF, c
+            # LDL^T reads the same (Fortran upper = C lower) triangle
+            KF, rhs, M, K11, K12, B1, G2, rest, piv = _reduced_system(u, f, lam2, piv)
+            _, _, z3, info = _lapack.dsysv(KF, rhs[:, None], lower=0,
+                                           overwrite_a=1, overwrite_b=1)
+            z3 = z3[:, 0]
+            if info != 0 or not np.all(np.isfinite(z3)):
+                raise SingularSystemError(
+                    "the thin-plate spline system is numerically singular "
+                    "(near-duplicate sites?)")
+    else:
+        z3 = np.zeros(0)
+    z2 = M @ z3
+    g = np.linalg.solve(B1.T, G2 - K11 @ z2 - K12 @ z3)
+    e = np.empty(u.shape[0])
+    e[piv] = z2
+    e[rest] = z3
+    return e, g
+
+
+# ------------------------------------------------------------------------ evaluate
+def _eval_range(xat, e, g, q, out, i0, i1, sites):
+    n = xat.shape[1]
+    rows = max(1, _EVAL_BLOCK // max(n, 1))
+    buf = np.empty((rows, n))
+    tmp = np.empty((rows, n))
+    qa = np.empty((rows, 4))
+    qa[:, 3] = 1.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for a in range(i0, i1, rows):
+            b = min(i1, a + rows)
+            m = b - a
+            qq = q[a:b]
+            qa[:m, :2] = qq
+            qa[:m, 2] = qq[:, 0] * qq[:, 0] + qq[:, 1] * qq[:, 1]
+            bb = buf[:m]
+            tt = tmp[:m]
+            # r^2 = |q|^2 + |x|^2 - 2 q.x as ONE small matrix product (K = 4)
+            np.dot(qa[:m], xat, out=bb)
+            np.log(bb, out=tt)
+            np.multiply(tt, bb, out=tt)
+            o = out[a:b]
+            np.dot(tt, e, out=o)
+            bad = ~np.isfinite(o)
+            if bad.any():
+                # r^2 <= 0 from cancellation at (or next to) a site: redo exactly
+                idx = np.flatnonzero(bad)
+                o[idx] = kernel_block(qq[idx], sites) @ e
+    out[i0:i1] += g[0] + g[1] * q[i0:i1, 0] + g[2] * q[i0:i1, 1]
+
+
+def evaluation_matrix(sites: np.ndarray) -> np.ndarray:
+    """(4, n) matrix [-2x; -2y; 1; |x|^2] used by :func:`tps_evaluate`."""
+    s = np.ascontiguousarray(sites, dtype=float)
+    xat = np.empty((4, s.shape[0]))
+    xat[0] = -2.0 * s[:, 0]
+    xat[1] = -2.0 * s[:, 1]
+    xat[2] = 1.0
+    xat[3] = s[:, 0] * s[:, 0] + s[:, 1] * s[:, 1]
+    return xat
+
+
+def tps_evaluate(sites, e, g, q, xat=None, workers=None):
+    """Evaluate ``g0 + g1 u + g2 v + sum e_i K(|q - x_i|)`` at q (m, 2).
+
+    One small matrix product gives a block of r^2, then log, multiply and a single
+    matrix-vector product, block by block in cache; large jobs run on threads
+    (numpy and BLAS release the GIL).  Rows where cancellation made r^2 <= 0 (a query
+    on or extremely close to a site) are recomputed with exact differences.
+    """
+    sites = np.ascontiguousarray(sites, dtype=float)
+    q = np.ascontiguousarray(q, dtype=float)
+    e = np.ascontiguousarray(e, dtype=float)
+    if xat is None:
+        xat = evaluation_matrix(sites)
+    m = q.shape[0]
+    out = np.empty(m)
+    if m == 0:
+        return out
+    n = sites.shape[0]
+    nw = _MAX_WORKERS if workers is None else max(1, int(workers))
+    nw = min(nw, max(1, (m * n) // _THREAD_MIN_WORK), m)
+    if nw <= 1:
+        _eval_range(xat, e, g, q, out, 0, m, sites)
+    else:
+        bounds = np.linspace(0, m, nw + 1).astype(int)
+        with ThreadPoolExecutor(nw) as ex:
+            futs = [ex.submit(_eval_range, xat, e, g, q, out, int(bounds[k]),
+                              int(bounds[k + 1]), sites) for k in range(nw)]
+            for fu in futs:
+                fu.result()
+    return out

@@ -1,0 +1,717 @@
+"""Scattered-data surfaces (seed section 6.5): F(x_i, y_i) = f_i  (6.5.1).
+
+Interpolators in scipy's style: the constructor fits, a call evaluates
+``(..., 2) -> (...)``.
+
+* :class:`ShepardInterpolator` -- inverse-distance weighting (6.5.2), optionally
+  restricted to data within a radius R (found with a KD-tree, never a dense matrix).
+* :class:`ThinPlateSpline` -- the thin-plate spline (6.5.3)-(6.5.5), solved by the
+  seed's elimination (6.5.8)-(6.5.12) with coordinate scaling and a Cholesky
+  factorisation of the reduced symmetric system; ``smoothing > 0`` gives the
+  smoothing spline.  Dense: O(N^2) memory, O(N^3) time, for N up to ~10^4.
+* :class:`PartitionOfUnityTPS` -- the large-data mode (10^5 .. 10^6 points and more):
+  local thin-plate splines on the cells of an adaptive quadtree, blended by a smooth
+  (C^2) partition of unity, so that the surface is C^1 everywhere -- unlike
+  ``scipy.interpolate.RBFInterpolator(neighbors=k)``, whose result jumps wherever the
+  neighbour set changes.  It still interpolates every data value.
+* :func:`sample_grid` -- evaluate any interpolator on a regular grid in bounded memory.
+* :func:`franke` -- Franke's test function (the usual benchmark for these methods).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.distance import cdist
+
+from . import _tps_kernel as _tk
+
+__all__ = [
+    "ShepardInterpolator",
+    "ThinPlateSpline",
+    "PartitionOfUnityTPS",
+    "sample_grid",
+    "franke",
+]
+
+
+# ------------------------------------------------------------------- validation
+def _as_xy(xy, name="xy") -> np.ndarray:
+    try:
+        a = np.asarray(xy, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a numeric array of shape (N, 2): {exc}") from None
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise ValueError(f"{name} must have shape (N, 2), got shape {a.shape}")
+    return a
+
+
+def _list_indices(idx, limit=8) -> str:
+    idx = [int(i) for i in idx]
+    s = ", ".join(str(i) for i in idx[:limit])
+    return s + (", ..." if len(idx) > limit else "")
+
+
+def _duplicate_groups(xy: np.ndarray) -> list[list[int]]:
+    """Groups (lists of indices, ascending) of exactly coincident sites."""
+    order = np.lexsort((xy[:, 1], xy[:, 0]))
+    s = xy[order]
+    same = (s[1:, 0] == s[:-1, 0]) & (s[1:, 1] == s[:-1, 1])
+    if not same.any():
+        return []
+    groups: list[list[int]] = []
+    k = np.flatnonzero(same)
+    # runs of consecutive equal neighbours form one group
+    starts = k[np.r_[True, np.diff(k) > 1]]
+    for st in starts:
+        en = st + 1
+        while en < len(same) and same[en]:
+            en += 1
+        groups.append(sorted(int(i) for i in order[st:en + 1]))
+    groups.sort()
+    return groups
+
+
+def _check_data(xy, f, *, min_points: int):
+    xy = _as_xy(xy)
+    try:
+        f = np.asarray(f, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"f must be a numeric array of shape (N,): {exc}") from None
+    if f.ndim != 1:
+        raise ValueError(f"f must have shape (N,), got shape {f.shape}")
+    n = xy.shape[0]
+    if f.shape[0] != n:
+        raise ValueError(f"mismatched lengths: xy has {n} points but f has {f.shape[0]} values")
+    if n < min_points:
+        raise ValueError(f"at least {min_points} data points are needed, got {n}")
+    bad = ~np.isfinite(xy).all(axis=1)
+    if bad.any():
+        raise ValueError("xy contains NaN or inf at index " + _list_indices(np.flatnonzero(bad)))
+    bad = ~np.isfinite(f)
+    if bad.any():
+        raise ValueError("f contains NaN or inf at index " + _list_indices(np.flatnonzero(bad)))
+    groups = _duplicate_groups(xy)
+    if groups:
+        parts = []
+        for g in groups[:5]:
+            p = xy[g[0]]
+            parts.append("points " + " and ".join(str(i) for i in g)
+                         + f" are all at ({p[0]:.17g}, {p[1]:.17g})")
+        more = f" (and {len(groups) - 5} more groups)" if len(groups) > 5 else ""
+        raise ValueError("duplicate sites: " + "; ".join(parts) + more
+                         + "; remove or average them")
+    return np.ascontiguousarray(xy), np.ascontiguousarray(f)
+
+
+def _check_smoothing(smoothing, n: int):
+    s = np.asarray(smoothing, dtype=float)
+    if s.ndim > 1 or (s.ndim == 1 and s.shape[0] != n):
+        raise ValueError(f"smoothing must be a scalar or have shape ({n},), got shape {s.shape}")
+    if not np.all(np.isfinite(s)) or np.any(s < 0):
+        raise ValueError("smoothing must be finite and >= 0")
+    return float(s) if s.ndim == 0 else np.ascontiguousarray(s)
+
+
+def _as_query(xy):
+    """(..., 2) -> ((M, 2) array, leading shape)."""
+    try:
+        q = np.asarray(xy, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"query points must be numeric, shape (..., 2): {exc}") from None
+    if q.ndim == 0 or q.shape[-1] != 2:
+        raise ValueError(f"query points must have shape (..., 2), got shape {q.shape}")
+    lead = q.shape[:-1]
+    q = np.ascontiguousarray(q.reshape(-1, 2))
+    if not np.isfinite(q).all():
+        raise ValueError("query points contain NaN or inf at index "
+                         + _list_indices(np.flatnonzero(~np.isfinite(q).all(axis=1))))
+    return q, lead
+
+
+def _normalisation(xy: np.ndarray):
+    """Centre of the bounding box and one isotropic scale (half the larger extent).
+
+    The thin-plate spline is invariant under translation, rotation and *uniform*
+    scaling (the r^2 log s term a scaling adds is a quadratic that the orthogonality
+    conditions (6.5.5) annihilate), so fitting in these coordinates gives the same
+    surface, with a far better conditioned system.
+    """
+    lo = xy.min(axis=0)
+    hi = xy.max(axis=0)
+    shift = 0.5 * (lo + hi)
+    scale = 0.5 * float(np.max(hi - lo))
+    if not scale > 0:
+        scale = 1.0
+    return shift, scale
+
+
+# ---------------------------------------------------------------------- franke
+def franke(x, y=None):
+    """Franke's bivariate test function on [0, 1]^2 (Franke 1979).
+
+    ``franke(x, y)`` or ``franke(xy)`` with ``xy`` of shape (..., 2).
+    """
+    if y is None:
+        a = np.asarray(x, dtype=float)
+        x, y = a[..., 0], a[..., 1]
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+
+
+# -------------------------------------------------------------------- Shepard
+class ShepardInterpolator:
+    """Shepard's inverse-distance-weighted interpolant (6.5.2).
+
+    ``F(p) = sum_i f_i W_i^mu / sum_i W_i^mu`` with ``W_i = 1 / |p - p_i|``.
+
+    Parameters
+    ----------
+    xy : (N, 2) array_like
+        Distinct, finite data sites (N >= 1; collinear sites are fine).
+    f : (N,) array_like
+        Data values.
+    power : float, keyword-only
+        The exponent mu > 0 of (6.5.2).  mu <= 1 gives cusps and corners at the sites;
+        mu > 1 a C^1 surface, flat spots around the sites for large mu; the seed
+        recommends mu = 2 (the default).
+    radius : float or None, keyword-only
+        The seed's cut-off R: only sites with ``|p - p_i| <= R`` count (W_i^mu = 0
+        beyond).  They are found with a KD-tree (``scipy.spatial.cKDTree``), so the
+        cost is O((N + M) log N + pairs), never N x M.  Note that the cut-off makes
+        the surface jump where a site enters or leaves the disc of radius R.
+    fallback_neighbors : int, keyword-only
+        A query with *no* site within R is given the inverse-distance formula over
+        its ``fallback_neighbors`` nearest sites (default 8, at most N), so no query
+        is ever left undefined (never a silent NaN).  Ignored without a radius.
+
+    The interpolant is exact at the sites: a query that coincides with a site
+    returns its value.  Evaluation works block by block (bounded memory).
+    """
+
+    def __init__(self, xy, f, *, power: float = 2.0, radius: float | None = None,
+                 fallback_neighbors: int = 8):
+        self.xy, self.f = _check_data(xy, f, min_points=1)
+        power = float(power)
+        if not (np.isfinite(power) and power > 0):
+            raise ValueError(f"power must be finite and > 0, got {power}")
+        self.power = power
+        if radius is not None:
+            radius = float(radius)
+            if not (np.isfinite(radius) and radius > 0):
+                raise ValueError(f"radius must be finite and > 0, got {radius}")
+        self.radius = radius
+        k = int(fallback_neighbors)
+        if k < 1:
+            raise ValueError(f"fallback_neighbors must be >= 1, got {fallback_neighbors}")
+        self.fallback_neighbors = min(k, self.xy.shape[0])
+        self._tree = cKDTree(self.xy) if radius is not None else None
+
+    # -- helpers
+    def _idw_from_distances(self, dist, idx):
+        """Rows of distances (all > 0, finite) to sites idx -> IDW values."""
+        dmin = dist.min(axis=1, keepdims=True)
+        w = dmin / dist  # in (0, 1]: no overflow whatever the scale
+        if self.power != 1.0:
+            np.power(w, self.power, out=w)
+        return (w * self.f[idx]).sum(axis=1) / w.sum(axis=1)
+
+    def _brute(self, q):
+        n = self.xy.shape[0]
+        out = np.empty(q.shape[0])
+        rows = max(1, (1 << 20) // n)
+        half = 0.5 * self.power
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for a in range(0, q.shape[0], rows):
+                b = min(q.shape[0], a + rows)
+                d2 = cdist(q[a:b], self.xy, "sqeuclidean")
+                jmin = d2.argmin(axis=1)
+                m = d2[np.arange(b - a), jmin]
+                np.divide(m[:, None], d2, out=d2)  # (dmin/d)^2 in (0, 1]
+                if half != 1.0:
+                    np.power(d2, half, out=d2)
+                val = (d2 @ self.f) / d2.sum(axis=1)
+                hit = m == 0.0
+                val[hit] = self.f[jmin[hit]]
+                out[a:b] = val
+        return out
+
+    def _with_radius(self, q):
+        m_all = q.shape[0]
+        out = np.empty(m_all)
+        R = self.radius
+        mu = self.power
+        chunk = 1 << 18
+        for a in range(0, m_all, chunk):
+            b = min(m_all, a + chunk)
+            qq = q[a:b]
+            m = b - a
+            tq = cKDTree(qq)
+            pairs = self._tree.sparse_distance_matrix(tq, R, output_type="ndarray")
+            i = pairs["i"]
+            j = pairs["j"]
+            v = pairs["v"]
+            with np.errstate(divide="ignore", over="ignore"):
+                w = np.divide(R, v)  # >= 1; inf at a site
+                if mu == 2.0:
+                    w *= w
+                elif mu != 1.0:
+                    np.power(w, mu, out=w)
+            hit = v == 0.0
+            w[hit] = 0.0
+            np.minimum(w, 1e200, out=w)  # absurdly near sites: no overflow
+            den = np.bincount(j, weights=w, minlength=m)
+            num = np.bincount(j, weights=w * self.f[i], minlength=m)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                val = num / den
+            if hit.any():
+                val[j[hit]] = self.f[i[hit]]
+            empty = den == 0.0
+            if hit.any():
+                empty[j[hit]] = False
+            if empty.any():
+                e_idx = np.flatnonzero(empty)
+                k = self.fallback_neighbors
+                dist, nn = self._tree.query(qq[e_idx], k=k)
+                if k == 1:
+                    dist, nn = dist[:, None], nn[:, None]
+                val[e_idx] = self._idw_from_distances(dist, nn)
+            out[a:b] = val
+        return out
+
+    def __call__(self, xy):
+        """Evaluate at query points of shape (..., 2); returns shape (...)."""
+        q, lead = _as_query(xy)
+        if q.shape[0] == 0:
+            return np.empty(lead)
+        out = self._brute(q) if self.radius is None else self._with_radius(q)
+        return out.reshape(lead)
+
+
+# --------------------------------------------------------------- thin plate
+class ThinPlateSpline:
+    """Thin-plate spline through scattered data, (6.5.3)-(6.5.5), solved as the seed does.
+
+    ``F(x, y) = c_1 + c_2 x + c_3 y + sum_i d_i r_i^2 log r_i``  (6.5.4) with
+    ``sum d_i = sum d_i x_i = sum d_i y_i = 0``  (6.5.5), minimising the bending
+    energy (6.5.3) among all interpolants.
+
+    The fit follows (6.5.7)-(6.5.12): three far-apart, non-collinear sites carry the
+    linear polynomial; eliminating it leaves a symmetric (N-3) x (N-3) system that is
+    positive definite (the kernel is conditionally positive definite of order 2) and
+    is factored by Cholesky.  Coordinates are shifted and uniformly scaled first (the
+    spline is invariant under that).  Cost: one (N-3)^2 matrix, N^3/3 flops.
+
+    Parameters
+    ----------
+    xy : (N, 2) array_like
+        Distinct, finite, not all collinear sites, N >= 3.
+    f : (N,) array_like
+        Data values.
+    smoothing : float or (N,) array_like, keyword-only
+        0 (default) interpolates.  ``smoothing > 0`` gives the smoothing spline, with
+        the convention of ``scipy.interpolate.RBFInterpolator``: ``smoothing`` is
+        added to the diagonal of the kernel matrix [r_ij^2 log r_ij], i.e. F minimises
+        ``sum_i (F(p_i) - f_i)^2 / smoothing + 8 pi * bending energy`` -- per point
+        with an array.
+
+    Attributes
+    ----------
+    c : (3,) ndarray -- c_1, c_2, c_3 of (6.5.4), in the caller's coordinates.
+    d : (N,) ndarray -- d_i of (6.5.4), in the caller's coordinates.
+    xy, f, smoothing -- the data.
+    """
+
+    def __init__(self, xy, f, *, smoothing=0.0):
+        self.xy, self.f = _check_data(xy, f, min_points=3)
+        n = self.xy.shape[0]
+        self.smoothing = _check_smoothing(smoothing, n)
+        shift, scale = _normalisation(self.xy)
+        u = (self.xy - shift) / scale
+        piv = _tk.pick_pivots(u)
+        lam2 = 2.0 * np.asarray(self.smoothing) / (scale * scale)
+        e, g = _tk.tps_solve(u, self.f, lam2, piv=piv)
+        self._shift, self._scale = shift, scale
+        self._u, self._e, self._g = u, e, g
+        self._xat = _tk.evaluation_matrix(u)
+        self.pivots = tuple(int(i) for i in piv)
+        # (6.5.4) in the caller's coordinates (see _normalisation for the algebra)
+        dp = 2.0 * e  # coefficients of rho^2 log rho in scaled coordinates
+        self.d = dp / (scale * scale)
+        k0 = float(dp @ (u * u).sum(axis=1))
+        self.c = np.array([
+            g[0] - (g[1] * shift[0] + g[2] * shift[1]) / scale - np.log(scale) * k0,
+            g[1] / scale,
+            g[2] / scale,
+        ])
+
+    def __call__(self, xy):
+        """Evaluate at query points of shape (..., 2); returns shape (...)."""
+        q, lead = _as_query(xy)
+        u = (q - self._shift) / self._scale
+        out = _tk.tps_evaluate(self._u, self._e, self._g, u, xat=self._xat)
+        return out.reshape(lead)
+
+
+# ------------------------------------------------------- partition of unity
+_D = 20  # quadtree depth limit below a top cell (2^20 cells per side)
+_MASK = (1 << _D) - 1
+
+
+def _part1by1(x):
+    x = x.astype(np.uint64) & np.uint64(0xFFFFFFFF)
+    x = (x | (x << np.uint64(16))) & np.uint64(0x0000FFFF0000FFFF)
+    x = (x | (x << np.uint64(8))) & np.uint64(0x00FF00FF00FF00FF)
+    x = (x | (x << np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
+    x = (x | (x << np.uint64(2))) & np.uint64(0x3333333333333333)
+    x = (x | (x << np.uint64(1))) & np.uint64(0x5555555555555555)
+    return x
+
+
+def _code(ix, iy, my):
+    """Sortable key of global integer coordinates: top cell, then Morton order.
+
+    Every quadtree cell is then one contiguous key interval."""
+    top = ((ix >> _D) * my + (iy >> _D)).astype(np.uint64)
+    local = _part1by1(ix & _MASK) | (_part1by1(iy & _MASK) << np.uint64(1))
+    return (top << np.uint64(2 * _D)) | local
+
+
+_CHILD_X = np.array([0, 1, 0, 1])
+_CHILD_Y = np.array([0, 0, 1, 1])
+
+
+def _split(lev, ix, iy):
+    h = (np.int64(1) << (_D - lev)) // 2
+    return (np.repeat(lev + 1, 4), (ix[:, None] + h[:, None] * _CHILD_X).ravel(),
+            (iy[:, None] + h[:, None] * _CHILD_Y).ravel())
+
+
+def _quadtree_leaves(icoord, mx, my, leaf_size, border_leaf_size):
+    """Adaptive, 2:1-balanced quadtree over mx x my square top cells.
+
+    icoord: (N, 2) integer coordinates in [0, mx 2^_D) x [0, my 2^_D).  A cell is
+    split while it holds more than leaf_size points (border_leaf_size for cells on
+    the border of the whole box).  Returns (level, ix0, iy0) of the leaves, which
+    tile the box; a leaf of level L has side 2^(_D - L).
+    """
+    codes = np.sort(_code(icoord[:, 0], icoord[:, 1], my))
+    tx, ty = np.meshgrid(np.arange(mx, dtype=np.int64), np.arange(my, dtype=np.int64),
+                         indexing="ij")
+    lev = np.zeros(mx * my, dtype=np.int64)
+    ix = tx.ravel() << _D
+    iy = ty.ravel() << _D
+    XT, YT = mx << _D, my << _D
+    out = []
+    while lev.size:
+        w = np.int64(1) << (_D - lev)
+        start = _code(ix, iy, my)
+        cnt = (np.searchsorted(codes, start + (w * w).astype(np.uint64))
+               - np.searchsorted(codes, start))
+        border = (ix == 0) | (iy == 0) | (ix + w == XT) | (iy + w == YT)
+        limit = np.where(border, border_leaf_size, leaf_size)
+        split = (cnt > limit) & (lev < _D)
+        out.append((lev[~split], ix[~split], iy[~split]))
+        lev, ix, iy = _split(lev[split], ix[split], iy[split])
+    lev = np.concatenate([o[0] for o in out])
+    ix = np.concatenate([o[1] for o in out])
+    iy = np.concatenate([o[2] for o in out])
+    # 2:1 balance: no leaf may touch (edge or corner) a leaf more than twice its size
+    offs = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
+    for _ in range(4 * _D + 8):
+        start = _code(ix, iy, my)
+        order = np.argsort(start)
+        sstart = start[order]
+        w = np.int64(1) << (_D - lev)
+        px = ix[:, None] + w[:, None] // 2 + offs[None, :, 0] * w[:, None]
+        py = iy[:, None] + w[:, None] // 2 + offs[None, :, 1] * w[:, None]
+        ok = (px >= 0) & (px < XT) & (py >= 0) & (py < YT)
+        src = np.broadcast_to(np.arange(lev.size)[:, None], px.shape)[ok]
+        px, py = px[ok], py[ok]
+        hit = order[np.searchsorted(sstart, _code(px, py, my), side="right") - 1]
+        big = np.unique(hit[lev[hit] < lev[src] - 1])
+        if big.size == 0:
+            break
+        keep = np.ones(lev.size, dtype=bool)
+        keep[big] = False
+        nl, nx, ny = _split(lev[big], ix[big], iy[big])
+        lev = np.concatenate([lev[keep], nl])
+        ix = np.concatenate([ix[keep], nx])
+        iy = np.concatenate([iy[keep], ny])
+    return lev, ix, iy
+
+
+def _bump(t):
+    """1 - smoothstep5(|t|) on [-1, 1], 0 outside: C^2, with b'(0) = b''(0) = 0."""
+    t = np.minimum(np.abs(t), 1.0)
+    return 1.0 - t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+
+
+class PartitionOfUnityTPS:
+    """Large-data thin-plate surface: local TPS blended by a smooth partition of unity.
+
+    For 10^5 .. 10^6 points and more, where a dense solve cannot go.  Fit and memory
+    are O(N), evaluation O(M) (times the patch size).
+
+    Construction
+        The data's bounding box is cut into nearly square top cells, and an adaptive
+        quadtree (2:1 balanced) splits those until each leaf holds at most
+        ``leaf_size`` sites.  Leaf k (centre c_k, half-width h_k) gets a weight
+        support, the square of half-width R_k = ``overlap`` * h_k, and a larger fit
+        region, the square of half-width ``margin`` * R_k, enlarged where needed to
+        hold ``min_points`` sites that are not nearly collinear.  A local thin-plate
+        spline (the same elimination and Cholesky as :class:`ThinPlateSpline`, in local
+        coordinates) interpolates -- or with ``smoothing`` smooths -- the sites of the
+        fit region.  On the border of the box the leaves are smaller and the fit
+        regions shallow (extrapolation to the box edge from a wide, shallow set of
+        sites is markedly more accurate than from a deep one).
+
+    Blending
+        ``F(p) = sum_k w_k(p) F_k(p) / sum_k w_k(p)`` with tensor-product weights
+        ``w_k(p) = b((x - c_kx)/R_k) b((y - c_ky)/R_k)``, b(t) = 1 - (10|t|^3 - 15|t|^4
+        + 6|t|^5) for |t| < 1 and 0 beyond: C^2, compactly supported.  Every point of
+        the box lies in its own leaf, where w_k >= b(1/overlap)^2 > 0, so the sum
+        never vanishes; patches on the border of the box keep b = 1 outward
+        (b'(0) = b''(0) = 0 keeps that C^2), which covers queries outside the box.
+        The weights are C^2 and every local TPS is C^1 (C^inf away from its sites), so
+        F is C^1 everywhere and C^2 away from the sites.  A site lies in the fit region
+        of every patch whose weight is nonzero there, and each of those interpolates
+        it, so F reproduces every data value.
+
+    Parameters
+    ----------
+    xy, f : as for :class:`ThinPlateSpline` (N >= 3, distinct, not all collinear).
+    smoothing : float or (N,) array, scipy's convention (see ThinPlateSpline), applied
+        in every patch.
+    leaf_size : int -- most sites per quadtree leaf (default 48).
+    overlap : float in (1, 2] -- weight support / leaf half-width (default 1.5).
+    margin : float >= 1 -- fit region / weight support (default 2).
+    min_points : int -- fewest sites in a fit region (default 24).
+
+    Attributes
+    ----------
+    n_patches, patch_centers (K, 2), patch_sizes (K,) (sites per local TPS).
+    """
+
+    # border treatment (see the class docstring)
+    _border_leaf_factor = 4   # border leaves hold at most leaf_size / this
+    _border_depth = 1.0       # inward depth of a border fit region / weight support
+
+    def __init__(self, xy, f, *, smoothing=0.0, leaf_size: int = 48, overlap: float = 1.5,
+                 margin: float = 2.0, min_points: int = 24):
+        self.xy, self.f = _check_data(xy, f, min_points=3)
+        n = self.xy.shape[0]
+        self.smoothing = _check_smoothing(smoothing, n)
+        leaf_size = int(leaf_size)
+        if leaf_size < 1:
+            raise ValueError(f"leaf_size must be >= 1, got {leaf_size}")
+        overlap = float(overlap)
+        if not (1.0 < overlap <= 2.0):
+            raise ValueError(f"overlap must be in (1, 2], got {overlap}")
+        margin = float(margin)
+        if not (margin >= 1.0 and np.isfinite(margin)):
+            raise ValueError(f"margin must be >= 1, got {margin}")
+        min_points = int(min_points)
+        if min_points < 3:
+            raise ValueError(f"min_points must be >= 3, got {min_points}")
+        self.leaf_size, self.overlap, self.margin = leaf_size, overlap, margin
+        self.min_points = min_points = min(min_points, n)
+
+        shift, scale = _normalisation(self.xy)
+        u = (self.xy - shift) / scale
+        _tk.pick_pivots(u)  # ValueError if all sites are collinear
+        self._shift, self._scale = shift, scale
+
+        # the box: the bounding box, a hair larger, cut into mx x my top cells
+        lo = u.min(axis=0)
+        width = u.max(axis=0) - lo
+        pad = 1e-9 * float(width.max())
+        lo = lo - pad
+        width = width + 2 * pad
+        ratio = float(width[0] / width[1])
+        mx = int(min(1024, max(1, round(ratio))))
+        my = int(min(1024, max(1, round(1.0 / ratio))))
+        unit = width / (np.array([mx, my], dtype=float) * (1 << _D))
+        self._lo, self._unit = lo, unit
+        self._zmax = np.array([mx << _D, my << _D], dtype=float)
+        z = (u - lo) / unit  # quadtree coordinates: cells are integer squares
+        ic = np.floor(z).astype(np.int64)
+        ic[:, 0] = np.clip(ic[:, 0], 0, (mx << _D) - 1)
+        ic[:, 1] = np.clip(ic[:, 1], 0, (my << _D) - 1)
+        blf = max(1, leaf_size // self._border_leaf_factor)
+        lev, ix, iy = _quadtree_leaves(ic, mx, my, leaf_size, blf)
+        w = np.int64(1) << (_D - lev)
+        cz = np.column_stack([ix + 0.5 * w, iy + 0.5 * w])
+        half = 0.5 * w.astype(float)
+        # border flags: -x, +x, -y, +y
+        border = np.column_stack([ix == 0, ix + w == (mx << _D), iy == 0, iy + w == (my << _D)])
+
+        tree = cKDTree(z)
+        R = overlap * half  # weight supports (Chebyshev half-widths, z units)
+        Rf = margin * R     # fit regions
+        depth = np.where(border.any(axis=1), self._border_depth * R, np.inf)
+        lists = tree.query_ball_point(cz, Rf, p=np.inf, return_sorted=True)
+
+        lam = np.asarray(self.smoothing)
+        umax = float(unit.max())
+        local_rtol = 1e-2
+        K = cz.shape[0]
+        cu = cz * unit + lo
+        sites, coefs, xats = [], [], []
+        gs, su = np.empty((K, 3)), np.empty(K)
+        for k in range(K):
+            idx = np.asarray(lists[k], dtype=np.intp)
+            rf, dep, onb = Rf[k], depth[k], border[k].any()
+            if onb and idx.size:
+                idx = idx[self._depth_mask(z[idx], cz[k], border[k], dep)]
+            while True:
+                if idx.size >= min_points:
+                    ratio_k, piv = _tk.collinearity(u[idx])
+                    if ratio_k > local_rtol or idx.size >= n:
+                        break
+                # too few sites, or nearly collinear ones: grow the fit region
+                rf *= 1.5
+                dep *= 1.5
+                idx = np.asarray(tree.query_ball_point(cz[k], rf, p=np.inf,
+                                                       return_sorted=True), dtype=np.intp)
+                if onb and idx.size:
+                    idx = idx[self._depth_mask(z[idx], cz[k], border[k], dep)]
+            Rf[k] = rf
+            s_k = rf * umax
+            v = (u[idx] - cu[k]) / s_k
+            lam2 = 2.0 * (lam if lam.ndim == 0 else lam[idx]) / (scale * s_k) ** 2
+            e, g = _tk.tps_solve(v, self.f[idx], lam2, piv=piv)
+            sites.append(v)
+            coefs.append(e)
+            xats.append(_tk.evaluation_matrix(v))
+            gs[k] = g
+            su[k] = s_k
+        self._cz, self._cu, self._R, self._su, self._border = cz, cu, R, su, border
+        self._sites, self._coefs, self._xats, self._g = sites, coefs, xats, gs
+        self.n_patches = K
+        self.patch_centers = cu * scale + shift
+        self.patch_sizes = np.array([len(s) for s in sites])
+
+    @staticmethod
+    def _depth_mask(zz, c, b, depth):
+        """Sites of a border patch within `depth` of its centre, inward."""
+        m = np.ones(zz.shape[0], dtype=bool)
+        if b[0]:
+            m &= zz[:, 0] - c[0] <= depth
+        if b[1]:
+            m &= c[0] - zz[:, 0] <= depth
+        if b[2]:
+            m &= zz[:, 1] - c[1] <= depth
+        if b[3]:
+            m &= c[1] - zz[:, 1] <= depth
+        return m
+
+    def _weights(self, k, t):
+        wx = _bump(t[:, 0])
+        wy = _bump(t[:, 1])
+        b = self._border[k]
+        if b[0]:
+            wx[t[:, 0] < 0] = 1.0
+        if b[1]:
+            wx[t[:, 0] > 0] = 1.0
+        if b[2]:
+            wy[t[:, 1] < 0] = 1.0
+        if b[3]:
+            wy[t[:, 1] > 0] = 1.0
+        return wx * wy
+
+    def __call__(self, xy):
+        """Evaluate at query points of shape (..., 2); returns shape (...)."""
+        q, lead = _as_query(xy)
+        m_all = q.shape[0]
+        out = np.empty(m_all)
+        chunk = 1 << 18
+        for a in range(0, m_all, chunk):
+            b = min(m_all, a + chunk)
+            out[a:b] = self._eval(q[a:b])
+        return out.reshape(lead)
+
+    def _eval(self, q):
+        u = (q - self._shift) / self._scale
+        z = (u - self._lo) / self._unit
+        # candidates from the query clipped into the box (a superset of the patches
+        # whose weight is nonzero, border patches' outward extension included)
+        zc = np.clip(z, 0.0, self._zmax)
+        lists = cKDTree(zc).query_ball_point(self._cz, self._R, p=np.inf,
+                                             return_sorted=False)
+        m = q.shape[0]
+        num = np.zeros(m)
+        den = np.zeros(m)
+        for k, lst in enumerate(lists):
+            if not lst:
+                continue
+            idx = np.asarray(lst, dtype=np.intp)
+            w = self._weights(k, (z[idx] - self._cz[k]) / self._R[k])
+            nz = w > 0
+            if not nz.all():
+                idx, w = idx[nz], w[nz]
+                if idx.size == 0:
+                    continue
+            v = (u[idx] - self._cu[k]) / self._su[k]
+            val = _tk.tps_evaluate(self._sites[k], self._coefs[k], self._g[k], v,
+                                   xat=self._xats[k], workers=1)
+            num[idx] += w * val
+            den[idx] += w
+        bad = den <= 0
+        if bad.any():  # pragma: no cover - the cover argument says this cannot happen
+            sel_all = np.flatnonzero(bad)
+            kk_all = np.argmin(cdist(z[bad], self._cz, "chebyshev"), axis=1)
+            for kk in np.unique(kk_all):
+                sel = sel_all[kk_all == kk]
+                v = (u[sel] - self._cu[kk]) / self._su[kk]
+                num[sel] = _tk.tps_evaluate(self._sites[kk], self._coefs[kk], self._g[kk],
+                                            v, xat=self._xats[kk], workers=1)
+                den[sel] = 1.0
+        return num / den
+
+
+# ---------------------------------------------------------------- sampling
+def sample_grid(interpolator, bounds, shape, *, max_points: int = 1 << 18):
+    """Evaluate ``interpolator`` on a regular grid, in bounded memory.
+
+    Parameters
+    ----------
+    interpolator : callable mapping (M, 2) points to (M,) values (any interpolator
+        here, or scipy's).
+    bounds : (xmin, xmax, ymin, ymax)
+    shape : int or (ny, nx) -- the grid's array shape (rows follow y, columns x).
+    max_points : most points passed to ``interpolator`` in one call.
+
+    Returns
+    -------
+    X, Y, Z : (ny, nx) arrays, ``X[i, j] = x_j``, ``Y[i, j] = y_i``,
+        ``Z[i, j] = interpolator((x_j, y_i))``.
+    """
+    try:
+        xmin, xmax, ymin, ymax = (float(b) for b in bounds)
+    except (TypeError, ValueError):
+        raise ValueError("bounds must be (xmin, xmax, ymin, ymax)") from None
+    if not all(np.isfinite([xmin, xmax, ymin, ymax])):
+        raise ValueError("bounds must be finite")
+    if np.ndim(shape) == 0:
+        ny = nx = int(shape)
+    else:
+        if len(shape) != 2:
+            raise ValueError(f"shape must be an int or (ny, nx), got {shape!r}")
+        ny, nx = (int(s) for s in shape)
+    if ny < 1 or nx < 1:
+        raise ValueError(f"shape must be positive, got {(ny, nx)}")
+    x = np.linspace(xmin, xmax, nx)
+    y = np.linspace(ymin, ymax, ny)
+    X, Y = np.meshgrid(x, y)
+    Z = np.empty((ny, nx))
+    rows = max(1, int(max_points) // nx)
+    for r0 in range(0, ny, rows):
+        r1 = min(ny, r0 + rows)
+        pts = np.column_stack([X[r0:r1].ravel(), Y[r0:r1].ravel()])
+        Z[r0:r1] = np.asarray(interpolator(pts), dtype=float).reshape(r1 - r0, nx)
+    return X, Y, Z
