@@ -8,7 +8,6 @@ one line ``geomspline: error: ...`` and exit with status 2.
 
 import argparse
 import ast
-import importlib.util
 import json
 import os
 import sys
@@ -86,8 +85,9 @@ class Summary:
         return ", ".join(parts)
 
     def line(self):
+        notes = "".join(f"; {note}" for note in self.notes)
         out = f" -> {', '.join(map(str, self.outputs))}" if self.outputs else ""
-        return f"{self.what}: {self.figures()}{out}"
+        return f"{self.what}: {self.figures()}{notes}{out}"
 
 
 # -- expressions in s -----------------------------------------------------------------------
@@ -172,8 +172,10 @@ def _suffix(path, allowed, what):
 
 
 def _need_build123d(what):
-    if importlib.util.find_spec("build123d") is None:
-        raise UserError(f"{what} needs build123d (pip install 'geomspline[build123d]')")
+    try:
+        import build123d  # noqa: F401
+    except ImportError as exc:
+        raise UserError(f"{what} needs build123d (pip install 'geomspline[build123d]'): {exc}") from None
 
 
 def _write_shape(shape, path, ext):
@@ -216,8 +218,8 @@ def spline_inflections(spline):
 
 
 # -- subcommands ----------------------------------------------------------------------------
-def _read(args, dim=2):
-    return read_curve(args.input, columns=args.columns, dim=dim)
+def _read(args):
+    return read_curve(args.input, columns=args.columns)
 
 
 @contextmanager
@@ -498,8 +500,9 @@ def cmd_report(args):
     """Figures and figures-as-text for a curve (faired when --tol is given) or surface data."""
     args.output = None
     args.plot = args.plot or f"{Path(args.input).stem}-report.png"
-    if _is_surface_data(args.input, args.columns if args.columns and len(args.columns) == 3 else None):
-        args.columns = args.columns if args.columns and len(args.columns) == 3 else None
+    xyz_columns = args.columns if args.columns and len(args.columns) == 3 else None
+    if _is_surface_data(args.input, xyz_columns):
+        args.columns = xyz_columns
         return cmd_surface(args)
     if args.columns is not None and len(args.columns) != 2:
         raise UserError("--columns: a curve report needs two columns")
@@ -511,7 +514,7 @@ def cmd_freecad_install(args):
 
     try:
         folders = install(args.mod_dir)
-    except (OSError, FileNotFoundError) as exc:
+    except OSError as exc:  # FileExistsError: a GeomSpline folder it did not make
         raise UserError(str(exc)) from None
     for folder in folders:
         print(f"installed the GeomSpline workbench loader in {folder}")
@@ -519,121 +522,138 @@ def cmd_freecad_install(args):
 
 
 def cmd_demo(args):
-    return run_demo(Path(args.out), quiet=args.quiet)
+    out = Path(args.out)
+    entries, seconds = run_demo(out, quiet=args.quiet)
+    files = sum(len(e.outputs) for e in entries)
+    if not args.quiet:
+        print(f"demo: {files} files in {out}, listed in {out / 'index.md'}, {seconds:.1f} s")
 
 
 # -- the demo -------------------------------------------------------------------------------
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+TERRAIN_SMOOTHING = 10.0  # thin-plate smoothing: residuals about the 5 cm noise
+TERRAIN_FACE_TOL = 0.2  # m, B-spline face against the thin-plate spline
+
+
+def cad_missing():
+    """None when build123d imports, else why not (the demo notes it and goes on)."""
+    try:
+        import build123d  # noqa: F401
+    except ImportError as exc:
+        return f"build123d is not available ({exc}): STEP skipped"
+    return None
 
 
 def run_demo(out, *, quiet=False):
-    """Run the product on the bundled examples, write every file and ``index.md``."""
-    from .approximate import approximate_arcs
-    from .plots import curve_figure, helix_figure, surface_figure
+    """Run the product on the bundled examples, write every file and ``index.md``.
 
+    Returns the Summary of each step and the total time.
+    """
     for name in ("naca0012_noisy.csv", "terrain.xyz", "spring.json"):
         if not (EXAMPLES / name).is_file():
             raise UserError(f"example data {EXAMPLES / name} is missing (run examples/make_examples.py)")
     out.mkdir(parents=True, exist_ok=True)
-    cad = importlib.util.find_spec("build123d") is not None
-    entries = []  # (title, summary)
+    no_cad = cad_missing()
     start = time.perf_counter()
+    entries = []
+    for step in (_demo_airfoil, _demo_spring, _demo_terrain):
+        for summary in step(out, no_cad, quiet):
+            entries.append(summary)
+            if not quiet:
+                print(summary.line())
+    total = time.perf_counter() - start
+    _write_index(out / "index.md", entries, total, no_cad)
+    return entries, total
 
-    def say(summary):
-        entries.append(summary)
-        if not quiet:
-            print(summary.line())
 
-    # 1. airfoil: fair -> fewest arcs -> DXF, G-code, STEP, plot
+def _demo_airfoil(out, no_cad, quiet):
+    """Noisy NACA 0012: fair -> fewest arcs -> DXF, G-code, SVG, STEP, figures."""
+    from .approximate import approximate_arcs
+    from .plots import curve_figure
+
     t0 = time.perf_counter()
     raw = read_curve(EXAMPLES / "naca0012_noisy.csv").points
     fair_tol, arc_tol = 0.15, 0.02  # mm: 3 sigma of the noise; a CNC profile tolerance
     faired = fair_curve(raw, fair_tol, closed=False, quiet=quiet)
     write_points(out / "airfoil_faired.csv", faired.points)
-    s = Summary(f"airfoil: fair within {fair_tol} mm", len(raw), len(faired.spline), faired.max_displacement,
-                f" mm (tol {fair_tol})", (faired.inflections_before, faired.inflections_after),
-                outputs=["airfoil_faired.csv", "airfoil_fair.png"])
     curve_figure(out / "airfoil_fair.png", raw, faired.spline, after=faired.points, tol=fair_tol,
-                 title="NACA 0012, 100 mm chord, measured with 0.05 mm noise: faired within 0.15 mm")
-    s.seconds = time.perf_counter() - t0
-    say(s)
+                 title=f"NACA 0012, 100 mm chord, measured with 0.05 mm noise: faired within {fair_tol} mm")
+    fair = Summary(f"airfoil: fair within {fair_tol} mm", len(raw), len(faired.spline), faired.max_displacement,
+                   f" mm (tol {fair_tol})", (faired.inflections_before, faired.inflections_after),
+                   time.perf_counter() - t0, ["airfoil_faired.csv", "airfoil_fair.png"])
 
     t0 = time.perf_counter()
     arcs = approximate_arcs(faired.points, arc_tol)
-    s = Summary(f"airfoil: fewest arcs within {arc_tol} mm of the faired points", len(faired.points),
-                len(arcs), arcs.max_deviation, f" mm (tol {arc_tol}, certified)",
-                (faired.inflections_after, spline_inflections(arcs)))
-    for name in ("airfoil_arcs.dxf", "airfoil_arcs.nc", "airfoil_arcs.svg"):
-        write_spline(arcs, out / name, feed=600)
-        s.outputs.append(name)
-    if cad:
-        write_spline(arcs, out / "airfoil_arcs.step")
-        s.outputs.append("airfoil_arcs.step")
+    approx = Summary(f"airfoil: fewest arcs within {arc_tol} mm of the faired points", len(faired.points),
+                     len(arcs), arcs.max_deviation, f" mm (tol {arc_tol}, certified)",
+                     (faired.inflections_after, spline_inflections(arcs)))
+    names = ["airfoil_arcs.dxf", "airfoil_arcs.nc", "airfoil_arcs.svg"]
+    if no_cad:
+        approx.notes.append(no_cad)
     else:
-        s.notes.append("STEP skipped: build123d is not installed")
+        names.append("airfoil_arcs.step")
+    for name in names:
+        write_spline(arcs, out / name, feed=600)
     curve_figure(out / "airfoil_arcs.png", faired.points, arcs,
                  title=f"faired NACA 0012: {len(arcs)} lines and arcs within {arc_tol} mm")
-    s.outputs.append("airfoil_arcs.png")
-    s.seconds = time.perf_counter() - t0
-    say(s)
+    approx.outputs = names + ["airfoil_arcs.png"]
+    approx.seconds = time.perf_counter() - t0
+    return fair, approx
 
-    # 2. spring: helix spline swept with a circle
+
+def _demo_spring(out, no_cad, quiet):
+    """spring.json: helix spline -> axis points, swept solid (STEP), figure."""
+    from .plots import helix_figure
+
     t0 = time.perf_counter()
-    spec_args = argparse.Namespace(spec=str(EXAMPLES / "spring.json"), let=None, curvature=None,
-                                   torsion=None, length=None, segments=None, graded=False, wire_radius=None)
-    eqs, length, segments, graded, wire_radius = _helix_from_args(spec_args)
+    spec = argparse.Namespace(spec=str(EXAMPLES / "spring.json"), let=None, curvature=None, torsion=None,
+                              length=None, segments=None, graded=False, wire_radius=None)
+    eqs, length, segments, graded, wire_radius = _helix_from_args(spec)
     helix, deviation = helix_run(eqs, length, segments, graded)
     s = Summary("spring: helix spline of spring.json", segments + 1, segments, deviation,
-                " mm (against an 8x finer spline)")
+                " mm (against an 8x finer spline)", outputs=["spring_axis.csv"])
     write_points(out / "spring_axis.csv", helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
-    s.outputs.append("spring_axis.csv")
-    if cad:
+    if no_cad:
+        s.notes.append(no_cad)
+    else:
         _write_shape(helix_shape(helix, wire_radius), out / "spring.step", ".step")
         s.outputs.append("spring.step")
         s.notes.append(f"swept with a circle of radius {wire_radius} mm")
-    else:
-        s.notes.append("STEP skipped: build123d is not installed")
     helix_figure(out / "spring.png", helix, title="compression spring: helix spline (closed ends, ramped pitch)")
     s.outputs.append("spring.png")
     s.seconds = time.perf_counter() - t0
-    say(s)
+    return (s,)
 
-    # 3. terrain: thin-plate spline -> B-spline face, contour plot
+
+def _demo_terrain(out, no_cad, quiet):
+    """terrain.xyz: thin-plate spline -> grid CSV, B-spline face (STEP), contour figure."""
+    from .plots import surface_figure
+
     t0 = time.perf_counter()
     xyz = read_curve(EXAMPLES / "terrain.xyz", dim=3).points
-    surf_args = argparse.Namespace(method="tps", smoothing=_TERRAIN_SMOOTHING, power=2.0, radius=None)
-    interp = make_interpolator(xyz, surf_args)
+    options = argparse.Namespace(method="tps", smoothing=TERRAIN_SMOOTHING, power=2.0, radius=None)
+    interp = make_interpolator(xyz, options)
     residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
     bounds = (0.0, 1000.0, 0.0, 800.0)
-    s = Summary("terrain: thin-plate spline of terrain.xyz", len(xyz), None, residual, " m at the data points")
+    s = Summary("terrain: thin-plate spline of terrain.xyz", len(xyz), None, residual, " m at the data points",
+                outputs=["terrain_grid.csv"])
     write_points(out / "terrain_grid.csv", sample_on_grid(interp, bounds, (51, 41), quiet=quiet))
-    s.outputs.append("terrain_grid.csv")
-    if cad:
-        face = surface_face(interp, bounds, (41, 33), _TERRAIN_FACE_TOL, quiet=quiet)
-        _write_shape(face, out / "terrain.step", ".step")
-        s.outputs.append("terrain.step")
-        s.notes.append(f"B-spline face within {_TERRAIN_FACE_TOL} m of the thin-plate spline")
+    if no_cad:
+        s.notes.append(no_cad)
     else:
-        s.notes.append("STEP skipped: build123d is not installed")
+        _write_shape(surface_face(interp, bounds, (41, 33), TERRAIN_FACE_TOL, quiet=quiet), out / "terrain.step", ".step")
+        s.outputs.append("terrain.step")
+        s.notes.append(f"B-spline face within {TERRAIN_FACE_TOL} m of the thin-plate spline")
     surface_figure(out / "terrain.png", interp, bounds, xyz, title="terrain: thin-plate spline of 2000 survey points")
     s.outputs.append("terrain.png")
     s.seconds = time.perf_counter() - t0
-    say(s)
-
-    total = time.perf_counter() - start
-    _write_index(out / "index.md", entries, total, cad)
-    return Summary("demo", sum(e.points for e in entries), None, None, seconds=total,
-                   outputs=[str(out / "index.md")])
+    return (s,)
 
 
-_TERRAIN_SMOOTHING = 10.0  # residuals about the 5 cm noise
-_TERRAIN_FACE_TOL = 0.2
-
-
-def _write_index(path, entries, total, cad):
+def _write_index(path, entries, total, no_cad):
     lines = ["# geomspline demo", "",
              f"Made by `geomspline demo` in {total:.1f} s from the data in `examples/`."
-             + ("" if cad else " build123d is not installed: the STEP files were skipped."), ""]
+             + (f" Note: {no_cad}." if no_cad else ""), ""]
     for e in entries:
         lines += [f"## {e.what}", "", e.figures() + ".", ""]
         lines += [f"- `{name}`" for name in e.outputs]
@@ -705,7 +725,9 @@ def build_parser():
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("fair", parents=[common, curve_in, curve_out],
-                       help="fair noisy points within a tolerance (seed 6.2)")
+                       help="fair noisy points within a tolerance (seed 6.2)",
+                       description="Fair the points within --tol; .csv output holds the moved points, "
+                       "the other kinds the biarc spline through them.")
     p.add_argument("--tol", type=_positive, required=True, help="largest allowed point displacement")
     p.add_argument("--iterations", type=int, help="fairing iterations (default: until converged)")
     p.set_defaults(func=cmd_fair)

@@ -4,6 +4,7 @@ input and its output file is read back and checked; user errors exit 2 with one 
 import importlib.util
 import io
 import json
+import os
 import re
 import subprocess
 import sys
@@ -26,10 +27,11 @@ needs_cad = pytest.mark.skipif(not HAS_CAD, reason="build123d is not installed")
 SCRIPT = Path(sys.executable).with_name("geomspline")
 
 
-def run(*args, cwd=None, entry_point=False):
+def run(*args, cwd=None, entry_point=False, env=None):
     """Run the command; returns the CompletedProcess (text)."""
     cmd = [str(SCRIPT)] if entry_point else [sys.executable, "-m", "geomspline"]
-    return subprocess.run(cmd + [str(a) for a in args], capture_output=True, text=True, cwd=cwd, timeout=120)
+    return subprocess.run(cmd + [str(a) for a in args], capture_output=True, text=True, cwd=cwd, timeout=120,
+                          env=env)
 
 
 def ok(*args, **kw):
@@ -291,6 +293,23 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
 
         assert len(import_step(tmp_path / "d" / "spring.step").solids()) == 1
         assert len(import_step(tmp_path / "d" / "terrain.step").faces()) == 1
+
+
+def test_without_build123d_the_demo_goes_on_and_step_output_is_a_user_error(tmp_path):
+    (tmp_path / "block").mkdir()
+    (tmp_path / "block" / "build123d.py").write_text("raise ImportError('blocked by the test')\n")
+    env = dict(os.environ, PYTHONPATH=str(tmp_path / "block"))
+    res = run("demo", "--out", tmp_path / "d", env=env)
+    assert res.returncode == 0, res.stderr
+    index = (tmp_path / "d" / "index.md").read_text()
+    assert "build123d is not available (blocked by the test)" in index
+    names = re.findall(r"^- `([^`]+)`", index, re.M)
+    assert names and not any(n.endswith(".step") for n in names)
+    assert all((tmp_path / "d" / n).stat().st_size > 0 for n in names)
+    (tmp_path / "p.csv").write_text("0,0\n1,1\n2,0\n")
+    res = run("biarc", tmp_path / "p.csv", "-o", tmp_path / "p.step", env=env)
+    assert res.returncode == 2
+    assert res.stderr.startswith("geomspline: error: .step output needs build123d") and res.stderr.count("\n") == 1
 
 
 # -- user errors ----------------------------------------------------------------------------
