@@ -9,7 +9,6 @@ one line ``geomspline: error: ...`` and exit with status 2.
 import argparse
 import ast
 import json
-import os
 import sys
 import time
 from contextlib import contextmanager
