@@ -140,11 +140,12 @@ def test_builder_and_algebra_modes_agree():
         bd.make_face()
     assert sketch.sketch.area == pytest.approx(abs(exact_area(algebra.spline)), rel=1e-9)
 
-    approx = gb.ArcApproximation(points, 0.02, closed=True)
+    smooth = curve(240, closed=True)
+    approx = gb.ArcApproximation(smooth, 0.01, closed=True)
     with bd.BuildLine() as line:
-        gb.ArcApproximation(points, 0.02, closed=True)
+        gb.ArcApproximation(smooth, 0.01, closed=True)
     assert_same(line.line, approx)
-    assert_same(approx, gb.arc_spline_wire(approximate_arcs(points, 0.02, closed=True)))
+    assert_same(approx, gb.arc_spline_wire(approximate_arcs(smooth, 0.01, closed=True)))
 
     faired = gb.FairedArcSpline(points, 0.02, closed=True, iterations=10)
     with bd.BuildLine() as line:

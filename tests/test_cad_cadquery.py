@@ -66,8 +66,9 @@ def test_arc_splines_equal_the_build123d_shapes():
     pytest.importorskip("build123d")
     points = curve(150, closed=True)
     assert_same(cq.Workplane("XY").biarcSpline(points, closed=True).val(), gb.BiarcSpline(points, closed=True))
-    assert_same(cq.Workplane("XY").arcApproximation(points, 0.02, closed=True).val(),
-                gb.ArcApproximation(points, 0.02, closed=True))
+    smooth = curve(240, closed=True, noise=0.0)
+    assert_same(cq.Workplane("XY").arcApproximation(smooth, 0.01, closed=True).val(),
+                gb.ArcApproximation(smooth, 0.01, closed=True))
     assert_same(cq.Workplane("XY").fairedSpline(points, 0.02, closed=True, iterations=10).val(),
                 gb.FairedArcSpline(points, 0.02, closed=True, iterations=10))
     helix = helix_spline([0, 2, 3, 5], [0.5, 0.0, 0.6], [0.3, 0.1, 0.0], origin=(1, 0, 2))
@@ -81,8 +82,9 @@ def test_arc_spline_wires_are_exact_and_match_the_geometry():
     assert_same(wire, occ.arc_spline_wire(spline))
     assert {e.geomType() for e in wire.Edges()} <= {"LINE", "CIRCLE"}
     assert wire.Length() == pytest.approx(spline.total_length, rel=1e-9)
-    approx = cq.Workplane("XY").arcApproximation(points, 0.01).val()
-    assert_same(approx, occ.arc_spline_wire(approximate_arcs(points, 0.01)))
+    smooth = curve(200, closed=False, noise=0.0)
+    approx = cq.Workplane("XY").arcApproximation(smooth, 0.01).val()
+    assert_same(approx, occ.arc_spline_wire(approximate_arcs(smooth, 0.01)))
     faired = cq.Workplane("XY").fairedSpline(points, 0.01, iterations=10).val()
     assert_same(faired, occ.arc_spline_wire(fair_points(points, 0.01, iterations=10).spline))
 

@@ -30,21 +30,20 @@ def _finite(name, *arrays):
 
 
 def _vertices(points):
-    """Shared vertices at ``points`` (n, 3), each also reversed (as an edge's end)."""
+    """Vertices at ``points`` (n, 3), to be shared by the edges that meet there."""
     from OCP.BRep import BRep_Builder
     from OCP.gp import gp_Pnt
     from OCP.TopoDS import TopoDS_Vertex
 
     make_vertex = BRep_Builder().MakeVertex
-    point = gp_Pnt()  # reused: OCCT copies it (fewer Python objects, ~20% faster)
-    forward, reversed_ = [], []
+    point = gp_Pnt()  # reused: OCCT copies it
+    out = []
     for x, y, z in points.tolist():
         point.SetCoord(x, y, z)
         v = TopoDS_Vertex()
         make_vertex(v, point, VERTEX_TOL)
-        forward.append(v)
-        reversed_.append(v.Reversed())
-    return forward, reversed_
+        out.append(v)
+    return out
 
 
 def _wire(edges, closed):
@@ -87,7 +86,7 @@ def arc_spline_wire(spline, z=0.0):
     from OCP.BRep import BRep_Builder
     from OCP.Geom import Geom_Circle, Geom_Line
     from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
-    from OCP.TopoDS import TopoDS_Edge
+    from OCP.TopoDS import TopoDS_Edge, TopoDS_Wire
 
     p0 = np.asarray(spline.start_points, float)
     t0 = np.asarray(spline.start_tangents, float)
@@ -124,34 +123,37 @@ def arc_spline_wire(spline, z=0.0):
     ends[arc] = centre[arc] + radius[arc, None] * np.column_stack([np.cos(last[arc]), sign[arc] * np.sin(last[arc])])
     _check_joints(ends, corners[1:, :2], "arc spline")
 
-    forward, backward = _vertices(corners[: m + (not closed)])
+    verts = _vertices(corners[: m + (not closed)])
     if closed:
-        forward.append(forward[0])
-        backward.append(backward[0])
+        verts.append(verts[0])
     builder = BRep_Builder()
     make_edge, add, set_range = builder.MakeEdge, builder.Add, builder.Range
-    # gp objects are reused and updated in place: OCCT copies them into each curve
+    wire = TopoDS_Wire()
+    builder.MakeWire(wire)
+    # gp objects are reused and updated in place (OCCT copies them into each curve), and
+    # no Python list of edges is kept: wrapper objects dominate the cost here
     point, tangent = gp_Pnt(), gp_Dir()
-    up, down = gp_Ax2(point, gp_Dir(0, 0, 1), gp_Dir(1, 0, 0)), gp_Ax2(point, gp_Dir(0, 0, -1), gp_Dir(1, 0, 0))
-    edges = []
-    rows = np.column_stack([arc, p0, direction, centre, radius, sign, first, last]).tolist()
-    for (is_arc, x, y, tx, ty, cx, cy, r, sj, a, b), v0, v1 in zip(rows, forward, backward[1:]):
-        if is_arc:
-            point.SetCoord(cx, cy, z)
-            axis = up if sj > 0 else down
+    axes = {1.0: gp_Ax2(point, gp_Dir(0, 0, 1), gp_Dir(1, 0, 0)), -1.0: gp_Ax2(point, gp_Dir(0, 0, -1), gp_Dir(1, 0, 0))}
+    kind = np.where(arc, sign, 0.0)
+    origin = np.where(arc[:, None], centre, p0)
+    rows = np.column_stack([kind, origin, np.where(arc[:, None], radius[:, None], direction), first, last]).tolist()
+    for (sj, x, y, u, w, a, b), v0, v1 in zip(rows, verts, verts[1:]):
+        point.SetCoord(x, y, z)
+        if sj:
+            axis = axes[sj]
             axis.SetLocation(point)
-            curve = Geom_Circle(axis, r)
+            curve = Geom_Circle(axis, u)
         else:
-            point.SetCoord(x, y, z)
-            tangent.SetCoord(tx, ty, 0.0)
+            tangent.SetCoord(u, w, 0.0)
             curve = Geom_Line(point, tangent)
         edge = TopoDS_Edge()
         make_edge(edge, curve, VERTEX_TOL)
         add(edge, v0)
-        add(edge, v1)
+        add(edge, v1.Reversed())
         set_range(edge, a, b)
-        edges.append(edge)
-    return _wire(edges, closed)
+        add(wire, edge)
+    wire.Closed(closed)
+    return wire
 
 
 def planar_face(wire):
@@ -212,7 +214,7 @@ def helix_spline_wire(helix):
     from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 
     kind, centre, axis, xdir, radius, du, dv, corners = _helix_geometry(helix)
-    verts, _ = _vertices(corners)
+    verts = _vertices(corners)
     lengths = np.asarray(helix.lengths, float)
     edges = []
     for j in range(len(lengths)):
