@@ -272,25 +272,19 @@ class ArcSpline:
         k = self.curvatures[j]
         length = self.lengths[j]
         dq = q - p
-        u = np.clip((dq * t).sum(axis=1), 0.0, length)  # line case
+        x = dq[:, 0] * t[:, 0] + dq[:, 1] * t[:, 1]  # local frame of the segment start
+        y = dq[:, 1] * t[:, 0] - dq[:, 0] * t[:, 1]
+        u = np.clip(x, 0.0, length)  # lines: project onto the segment
         arc = k != 0
         if arc.any():
-            ka, ta, la = k[arc], t[arc], length[arc]
-            r = 1.0 / np.abs(ka)
-            c = p[arc] + _perp(ta) / ka[:, None]
-            v0 = p[arc] - c
-            vq = q[arc] - c
-            ang = np.arctan2(v0[:, 0] * vq[:, 1] - v0[:, 1] * vq[:, 0], (v0 * vq).sum(axis=1))
-            a = np.mod(np.sign(ka) * ang, 2 * np.pi)  # angle swept from the start
-            sweep = np.abs(ka) * la
-            inside = a <= sweep
-            # outside the sweep: the nearer end point
-            to_start = np.linalg.norm(vq - v0, axis=1)
-            end = _rotate(v0, ka * la)
-            to_end = np.linalg.norm(vq - end, axis=1)
-            ua = np.where(inside, a * r, np.where(to_start <= to_end, 0.0, la))
-            u = u.copy()
-            u[arc] = ua
+            ka, la = k[arc], length[arc]
+            # angle swept around the centre (0, 1/k) from the start to q, written without
+            # 1/k so that nearly flat arcs lose no digits
+            a = np.mod(np.sign(ka) * np.arctan2(ka * x[arc], 1.0 - ka * y[arc]), 2 * np.pi)
+            inside = a <= np.abs(ka) * la
+            to_start = np.hypot(dq[arc, 0], dq[arc, 1])
+            to_end = np.linalg.norm(q[arc] - self.end_points[j[arc]], axis=1)
+            u[arc] = np.where(inside, a / np.abs(ka), np.where(to_start <= to_end, 0.0, la))
         along, across = _arc_offsets(k, u)
         foot = p + t * along[:, None] + _perp(t) * across[:, None]
         return np.linalg.norm(q - foot, axis=1), u

@@ -48,6 +48,12 @@ def test_tiny_curvature_loses_no_digits():
     s = ArcSpline.from_intrinsic([0, 0], 0.0, [k], [1.0])
     exact = np.array([np.sin(k) / k, 2 * np.sin(k / 2) ** 2 / k])
     np.testing.assert_allclose(s.end_points[0], exact, rtol=1e-15, atol=1e-24)
+    # distances to nearly flat arcs: no centre 1/k away to lose digits on
+    flat = ArcSpline.from_intrinsic([0, 0], 0.3, [1e-12, 2.0, -1e-13], [5.0, 1.0, 3.0])
+    on = flat.evaluate(np.linspace(0, flat.total_length, 1000))
+    assert flat.distance_to(on).max() < 1e-13
+    off = on[:-1] + 0.01 * (np.linspace(-1, 1, 999)[:, None] * [0.2, 1.0])
+    assert np.all(flat.distance_to(off) <= np.linalg.norm(off - on[:-1], axis=1) + 1e-15)
 
 
 def test_sample_by_count_and_by_tolerance():
