@@ -119,6 +119,7 @@ class _Problem:
         self.kmin = 0.0 if max_radius is None else 1.0 / max_radius
         self.min_length = min_length or 0.0
         self.tiny = 1e-12 * float(np.ptp(p, axis=0).max())
+        self.edge = float(_norm(np.diff(self.p, axis=0)).max())
 
     def biarcs(self, i, j):
         """Arcs of the biarcs i -> j as (a, t, k, L, b), each with a leading (c, 2) shape,
@@ -157,12 +158,13 @@ class _Problem:
             fits[c:c + _CHUNK] = ok & good.all(axis=1)
         return np.split(fits, np.cumsum(width)[:-1])
 
-    def points_ok(self, i, j):
-        """Pairs whose biarc passes within tol of the points between
-        (of at most _SEARCH_POINTS of them, evenly spread: a search heuristic only)."""
+    def points_ok(self, i, j, sample=_SEARCH_POINTS):
+        """Pairs whose biarc passes within tol of the points between: of at most
+        ``sample`` of them, evenly spread, if given (a search heuristic only); else of
+        all of them, less the most an edge or arc can sag from its ends (h^2 k / 8)."""
         arcs, ok = self.biarcs(i, j)
         inner = np.where(ok, j - i - 1, 0)
-        stride = np.maximum(1, -(-inner // _SEARCH_POINTS))
+        stride = np.maximum(1, -(-inner // sample)) if sample else np.ones_like(inner)
         cnt = -(-inner // stride)
         if cnt.sum() == 0:
             return ok
@@ -174,6 +176,8 @@ class _Problem:
         worst = np.zeros(len(i))
         has = cnt > 0
         worst[has] = np.maximum.reduceat(dist, first[has])
+        if not sample:
+            worst += (np.minimum(arcs[3], self.edge) ** 2 * np.abs(arcs[2])).max(axis=1) / 8
         return ok & (worst <= self.tol)
 
     def deviation(self, i, j):
@@ -217,17 +221,24 @@ class _Problem:
         dev = np.maximum.reduceat(worst, first)
         return np.where(ok, dev, np.inf)
 
-    def exact_reach(self, i, j):
-        """Largest j' < j with a certified biarc i -> j' (bisection; i when none)."""
+    def exact_reach(self, i, j, check=None):
+        """Largest j' < j with a certified biarc i -> j' (i when none), or one passing
+        ``check``: galloping down from j (the search overshoots by little), then
+        bisection."""
+        check = check or (lambda i, j: self.deviation(i, j) <= self.tol)
         good, bad = i.copy(), j.copy()
+        step = np.ones(len(i), dtype=int)
+        down = np.ones(len(i), dtype=bool)
         while True:
             g = np.flatnonzero(bad - good > 1)
             if len(g) == 0:
                 return good
-            mid = (good[g] + bad[g]) // 2
-            ok = self.deviation(i[g], mid) <= self.tol
-            good[g[ok]] = mid[ok]
-            bad[g[~ok]] = mid[~ok]
+            probe = np.where(down[g], np.maximum(bad[g] - step[g], good[g] + 1), (good[g] + bad[g]) // 2)
+            ok = check(i[g], probe)
+            good[g[ok]] = probe[ok]
+            bad[g[~ok]] = probe[~ok]
+            step[g] *= 2
+            down[g[ok]] = False
 
     def reaches(self):
         """For each start i < n, the farthest j whose biarc passes the point check.
@@ -245,16 +256,17 @@ class _Problem:
         j = np.minimum(i + 1, bad - 1)
         mode = np.zeros(len(i), dtype=int)  # 0 galloping up, 1 galloping down, 2 bisecting
         step = np.ones(len(i), dtype=int)
-        live = np.flatnonzero(bad - good > 1)
-        done = np.flatnonzero(bad - good <= 1)
         while True:
-            for r in done:  # record, then move the chunk to its next start
-                reach[i[r]] = good[r]
-                i[r] += 1
-                if i[r] < last[r]:
-                    good[r], bad[r] = i[r], top(i[r:r + 1])[0] + 1
-                    j[r] = min(max(reach[i[r] - 1], i[r] + 1), bad[r] - 1)
-                    mode[r], step[r] = 3, 1
+            done = np.flatnonzero((i < last) & (bad - good <= 1))
+            while len(done):  # record, then move the chunk to its next start
+                for r in done:
+                    reach[i[r]] = good[r]
+                    i[r] += 1
+                    if i[r] < last[r]:
+                        good[r], bad[r] = i[r], top(i[r:r + 1])[0] + 1
+                        j[r] = min(max(reach[i[r] - 1], i[r] + 1), bad[r] - 1)
+                        mode[r], step[r] = 3, 1
+                done = np.flatnonzero((i < last) & (bad - good <= 1))
             live = np.flatnonzero((i < last) & (bad - good > 1))
             if len(live) == 0:
                 return reach
@@ -268,24 +280,24 @@ class _Problem:
             mode[r] = m
             j[r] = np.where(m == 0, np.minimum(good[r] + step[r], bad[r] - 1),
                             np.where(m == 1, np.maximum(bad[r] - step[r], good[r] + 1), (good[r] + bad[r]) // 2))
-            done = r[bad[r] - good[r] <= 1]
 
 
 def _greedy_next(reach):
-    """next[b]: the point in (b, reach[b]] of farthest reach (b itself when stuck), by
-    a sparse table of range arg-maxima."""
+    """next[b]: the point in (b, reach[b]] of farthest reach, the last of ties (the
+    nearer to reach[b], which the search checked); b itself when stuck.  By a sparse
+    table of range arg-maxima."""
     n = len(reach)
     table = [np.arange(n)]  # table[k][i]: arg-max of reach over [i, i + 2^k)
     while 2 ** len(table) <= n:
         prev, half = table[-1], 2 ** (len(table) - 1)
         right = prev[np.minimum(np.arange(n) + half, n - 1)]
-        table.append(np.where(reach[right] > reach[prev], right, prev))
+        table.append(np.where(reach[right] >= reach[prev], right, prev))
     b = np.arange(n)
     lo, hi = np.minimum(b + 1, n - 1), np.maximum(reach, b + 1).clip(max=n - 1)
     k = np.floor(np.log2(hi - lo + 1)).astype(int)
     levels = np.stack(table)
     left, right = levels[k, lo], levels[k, hi - 2 ** k + 1]
-    nxt = np.where(reach[right] > reach[left], right, left)
+    nxt = np.where(reach[right] >= reach[left], right, left)
     return np.where(reach > b, nxt, b)
 
 
@@ -375,34 +387,31 @@ def _merge(a, t, k, L, tiny):
     return a[out], t[out], k[out], L[out]
 
 
-def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=None,
-                     max_radius=None, min_length=None):
-    """G1 chain of lines and arcs within ``tol`` of the polyline, with few segments.
+def _smoothed_tangents(p, m, closed, ends):
+    """Unit tangents of local least-squares lines over 2m+1 points (the Savitzky-Golay
+    derivative, sum of k (P[i+k] - P[i-k])): noise-robust.  Open curves shrink the
+    window towards the ends and keep ``ends`` at the two end points."""
+    n = len(p)
+    i = np.arange(n)
+    d = np.zeros_like(p)
+    for k in range(1, m + 1):
+        if closed:
+            d += k * (np.roll(p, -k, axis=0) - np.roll(p, k, axis=0))
+        else:
+            v = (i >= k) & (i + k < n)
+            d[v] += k * (p[i[v] + k] - p[i[v] - k])
+    if not closed:
+        d[[0, -1]] = ends[[0, -1]]
+    return d / _norm(d)[:, None]
 
-    The chain joins a subset of the points by biarcs that use the points' tangents
-    (the optimal tangents of (6.1.4) unless ``tangents`` (n, 2) is given).  The
-    two-sided (Hausdorff) distance between chain and polyline is bounded exactly and
-    returned as ``spline.max_deviation`` (<= ``tol``).  ``min_radius`` / ``max_radius``
-    bound the radius of every arc: arcs flatter than ``max_radius`` are not used, while
-    straight lines (radius inf, from collinear runs of points) always are.
-    ``min_length`` bounds every segment's length.  ``ValueError`` on bad input, and when
-    no biarc chain through the points meets ``tol`` and the limits (a sharp corner, or
-    points too sparse for ``tol``).
-    """
-    p = as_points(points, closed=closed)
-    tol = positive(tol, "tol")
-    for name, v in (("min_radius", min_radius), ("min_length", min_length)):
-        if v is not None and not (np.isfinite(v) and v >= 0):
-            raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-    if max_radius is not None and not max_radius > 0:
-        raise ValueError(f"max_radius must be > 0, got {max_radius!r}")
-    if min_radius and max_radius is not None and min_radius > max_radius:
-        raise ValueError(f"min_radius {min_radius} exceeds max_radius {max_radius}")
-    t = optimal_tangents(p, closed=closed) if tangents is None else as_unit_vectors(tangents, len(p))
-    prob = _Problem(p, t, tol, closed, min_radius, max_radius, min_length)
+
+def _solve(p, t, tol, closed, limits):
+    """The fewest-biarc chain on tangents t -> (ArcSpline with max_deviation)."""
+    prob = _Problem(p, t, tol, closed, *limits)
     n = len(p)
     reach = prob.reaches()
     allowed = prob.allowed(reach) if prob.limited else None
+    every = lambda i, j: prob.points_ok(i, j, sample=None)  # noqa: E731
     while True:
         path, stuck = _best_path(reach, n, closed) if allowed is None else _dp_path(reach, allowed, n, closed)
         if path is None:
@@ -415,6 +424,10 @@ def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=Non
         bad = dev > tol
         if not bad.any():
             break
+        if every and bad.mean() > 0.25:  # rough points: the sampled search was too hopeful
+            reach = prob.exact_reach(np.arange(n), reach + 1, every)
+            every = None
+            continue
         base = i[bad] % n
         reach[base] = prob.exact_reach(i[bad], j[bad]) - (i[bad] - base)
     arcs, _ = prob.biarcs(i, j)
@@ -422,3 +435,57 @@ def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=Non
     spline = ArcSpline(*_merge(a, ta, k, L, prob.tiny), closed=closed)
     spline.max_deviation = float(dev.max())
     return spline
+
+
+def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=None,
+                     max_radius=None, min_length=None):
+    """G1 chain of lines and arcs within ``tol`` of the polyline, with few segments.
+
+    The chain joins a subset of the points by biarcs that use tangents at the points:
+    ``tangents`` (n, 2) if given, else the optimal tangents of (6.1.4) or, when they
+    give fewer segments (noisy points), those of local least-squares lines over 33
+    points.  The two-sided (Hausdorff) distance between chain and polyline is
+    bounded exactly and returned as ``spline.max_deviation`` (<= ``tol``).
+    ``min_radius`` / ``max_radius`` bound the radius of every arc: arcs flatter than
+    ``max_radius`` are not used, while straight lines (radius inf, from collinear runs
+    of points) always are.  ``min_length`` bounds every segment's length.
+    ``ValueError`` on bad input, and when no biarc chain through the points meets
+    ``tol`` and the limits (a sharp corner, or points too sparse for ``tol``).
+    """
+    p = as_points(points, closed=closed)
+    tol = positive(tol, "tol")
+    for name, v in (("min_radius", min_radius), ("min_length", min_length)):
+        if v is not None and not (np.isfinite(v) and v >= 0):
+            raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+    if max_radius is not None and not max_radius > 0:
+        raise ValueError(f"max_radius must be > 0, got {max_radius!r}")
+    if min_radius and max_radius is not None and min_radius > max_radius:
+        raise ValueError(f"min_radius {min_radius} exceeds max_radius {max_radius}")
+    limits = (min_radius, max_radius, min_length)
+    if tangents is not None:
+        return _solve(p, as_unit_vectors(tangents, len(p)), tol, closed, limits)
+    raw = optimal_tangents(p, closed=closed)
+    best, error = None, None
+    try:
+        best = _solve(p, raw, tol, closed, limits)
+    except ValueError as exc:
+        error = exc
+    if len(p) < 33:
+        return _or_raise(best, error)
+    if best is not None:
+        # smooth points: lines fitted over 9 points turn the tangents too little to matter
+        t = _smoothed_tangents(p, 4, closed, raw)
+        turn = np.abs(np.arcsin(np.clip(raw[:, 0] * t[:, 1] - raw[:, 1] * t[:, 0], -1, 1))).max()
+        if turn * best.total_length / (len(best) / 2) < 0.1 * tol:
+            return best
+    try:  # noisy points: tangents of lines fitted over 33 points
+        cand = _solve(p, _smoothed_tangents(p, 16, closed, raw), tol, closed, limits)
+    except ValueError:
+        return _or_raise(best, error)
+    return cand if best is None or len(cand) < len(best) else best
+
+
+def _or_raise(result, error):
+    if result is None:
+        raise error
+    return result

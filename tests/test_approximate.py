@@ -207,6 +207,10 @@ def test_lines_and_circles_are_recognised():
     assert_valid(s, circle, 1e-3, True)
     s = approximate_arcs([[0, 0], [1, 1]], 1e-6)
     assert len(s) == 1 and s.max_deviation == pytest.approx(0, abs=1e-15)
+    triangle = np.array([[0, 0], [1, 0], [0.4, 0.8]])
+    s = approximate_arcs(triangle, 0.3, closed=True)  # one circle through two corners
+    assert len(s) == 1 and np.sort(s.distance_to(triangle))[1] < 1e-12
+    assert_valid(s, triangle, 0.3, True)
 
 
 def test_given_tangents_are_used():
@@ -227,6 +231,8 @@ def test_noisy_samples_stay_within_tolerance_of_the_true_curve():
     noisy = clean + (tol / 3) * np.sqrt(rng.uniform(0, 1, len(clean)))[:, None] * np.c_[np.cos(angle), np.sin(angle)]
     s = approximate_arcs(noisy, tol, closed=True)
     assert_valid(s, noisy, tol, True)
+    # the noise costs few segments (tangents of the raw points alone need five times more)
+    assert len(s) <= len(approximate_arcs(clean, tol, closed=True)) + 4
     true_curve = ellipse(200_000)[0]
     y = s.sample(tol=1e-6)
     assert cKDTree(true_curve).query(y)[0].max() <= tol + tol / 3 + 1e-4
