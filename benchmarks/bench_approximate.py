@@ -51,6 +51,10 @@ def workloads(n=1500):
     yield f"ellipse 2:1, {n} points, closed", np.c_[2 * np.cos(t), np.sin(t)], True
     yield f"spiral r = 1 + 0.2 u, 3 turns, {n} points, open", np.c_[(1 + 0.2 * u) * np.cos(u),
                                                                      (1 + 0.2 * u) * np.sin(u)], False
+    rng = np.random.default_rng(7)  # a scanned contour: noise up to tol / 3 (tol = 4e-3)
+    angle = rng.uniform(0, 2 * np.pi, n)
+    noise = 4e-3 / 3 * np.sqrt(rng.uniform(0, 1, n))[:, None] * np.c_[np.cos(angle), np.sin(angle)]
+    yield f"ellipse 2:1 with noise up to tol/3, {n} points, closed", np.c_[2 * np.cos(t), np.sin(t)] + noise, True
 
 
 def polyline_distance(y, q, k=16):
