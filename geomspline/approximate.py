@@ -8,7 +8,12 @@ those reaches is a jump game, solved exactly by the farthest-next-reach greedy f
 every start of a closed curve at once.  With radius or length limits, which are not
 monotone in the end point, every candidate biarc is tested against them and the path
 is found by dynamic programming.  Each biarc on the path is then certified exactly; a
-failure shortens that reach (bisection on the certificate) and the path is redone.
+failure shortens that reach (galloping down on the certificate) and the path is
+redone; when many fail (rough points), every reach is first re-checked on all points.
+
+Tangents: the optimal ones of (6.1.4); when lines fitted over 9 points turn them
+enough to matter (noisy points), the chain on tangents of lines fitted over 33 points
+is built too and the shorter one kept.
 
 Certificate: for every biarc the two-sided (Hausdorff) distance to the polyline
 between its end points is bounded from above exactly, not on samples.
