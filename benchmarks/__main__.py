@@ -2,8 +2,8 @@
 
     python -m benchmarks [--only NAME]
 
-Each module's ``run()`` returns rows ``{workload, ours_s, baseline_s, ratio, target}``.
-A module that fails to import or run gets a row saying why; the others still run.
+Each module's ``run()`` returns rows ``{workload, ours_s, baseline_s, ratio, target}``
+(further keys go to the details column).  A module that fails to import or run gets a row saying why; the others still run.
 """
 
 import argparse
@@ -14,8 +14,8 @@ import time
 import traceback
 from pathlib import Path
 
-COLUMNS = ("benchmark", "workload", "ours (s)", "baseline (s)", "ratio", "target", "met")
-KEYS = ("benchmark", "workload", "ours_s", "baseline_s", "ratio", "target", "met")
+COLUMNS = ("benchmark", "workload", "ours (s)", "baseline (s)", "ratio", "target", "met", "details")
+KEYS = ("benchmark", "workload", "ours_s", "baseline_s", "ratio", "target", "met", "details")
 
 
 def modules():
@@ -57,9 +57,17 @@ def met(row):
     return "yes" if ok else "no"
 
 
+def details(row):
+    """Any further keys of a row as ``key=value`` (numbers to 3 digits)."""
+    extra = [(k, v) for k, v in row.items() if k not in KEYS and v is not None]
+    return ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in extra)
+
+
 def _cell(row, key):
     if key == "met":
         return met(row)
+    if key == "details":
+        return details(row)
     value = row.get(key)
     if value is None:
         return ""

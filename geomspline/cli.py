@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import InputError, read_curve, write_points
+from .io import InputError, read_curve, read_points, write_points
 
 __all__ = ["main"]
 
@@ -457,8 +457,7 @@ def surface_face(interp, bounds, shape, tol, *, quiet=False):
 
 
 def cmd_surface(args):
-    curve = read_curve(args.input, columns=args.columns, dim=3, min_points=3)
-    xyz = curve.points
+    xyz = read_points(args.input, columns=args.columns, dim=3, min_points=3)
     start = time.perf_counter()
     with _geometry(args.input):
         interp = make_interpolator(xyz, args)
@@ -489,7 +488,7 @@ def _is_surface_data(path, columns):
     if Path(path).suffix.lower() == ".dxf":
         return False
     try:
-        xyz = read_curve(path, columns=columns, dim=3).points
+        xyz = read_points(path, columns=columns, dim=3)
     except InputError:
         return False
     return bool(np.ptp(xyz[:, 2]) > 0)
@@ -571,7 +570,7 @@ def _demo_airfoil(out, no_cad, quiet):
     from .plots import curve_figure
 
     t0 = time.perf_counter()
-    raw = read_curve(EXAMPLES / "naca0012_noisy.csv").points
+    raw = read_points(EXAMPLES / "naca0012_noisy.csv")
     fair_tol, arc_tol = 0.15, 0.02  # mm: 3 sigma of the noise; a CNC profile tolerance
     faired = fair_curve(raw, fair_tol, closed=False, quiet=quiet)
     write_points(out / "airfoil_faired.csv", faired.points)
@@ -629,7 +628,7 @@ def _demo_terrain(out, no_cad, quiet):
     from .plots import surface_figure
 
     t0 = time.perf_counter()
-    xyz = read_curve(EXAMPLES / "terrain.xyz", dim=3).points
+    xyz = read_points(EXAMPLES / "terrain.xyz", dim=3)
     options = argparse.Namespace(method="tps", smoothing=TERRAIN_SMOOTHING, power=2.0, radius=None)
     interp = make_interpolator(xyz, options)
     residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))

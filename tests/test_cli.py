@@ -410,7 +410,8 @@ def test_benchmark_runner_reports_failures_as_rows(tmp_path, monkeypatch):
     (tmp_path / "bench_broken.py").write_text("import no_such_module_here\n")
     (tmp_path / "bench_raises.py").write_text("def run():\n    raise RuntimeError('boom')\n")
     (tmp_path / "bench_fine.py").write_text(
-        "def run():\n    return [dict(workload='w', ours_s=2.0, baseline_s=1.0, ratio=2.0, target='<= 3x')]\n")
+        "def run():\n    return [dict(workload='w', ours_s=2.0, baseline_s=1.0, ratio=2.0, target='<= 3x', "
+        "segments=12, error=0.12345)]\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     rows = [r for name in ("bench_broken", "bench_raises", "bench_fine") for r in run_module(name, package=None)]
     assert rows[0]["workload"].startswith("import failed: ModuleNotFoundError")
@@ -418,3 +419,4 @@ def test_benchmark_runner_reports_failures_as_rows(tmp_path, monkeypatch):
     assert [met(r) for r in rows] == ["", "", "yes"]
     text = table(rows)
     assert len(text.splitlines()) == 2 + 3 and "| fine " in text and "2.00" in text
+    assert "segments=12, error=0.123" in text
