@@ -24,6 +24,7 @@ from .validation import as_points, as_unit_vector, as_unit_vectors
 
 __all__ = ["optimal_tangents", "biarc_interpolate", "biarc_segments", "chord_angles"]
 
+_WEDGE_MARGIN = 0.1  # share of the turn at a point kept on each side of a shape-preserving tangent
 _STRAIGHT = 1e-10  # chord angle (rad) below which a side counts as straight: sagitta < 2e-11 l
 
 
@@ -68,17 +69,82 @@ def _solve_cyclic(lower, diag, upper, rhs):
     return y - z * (y[0] + v_last * y[-1]) / (1.0 + z[0] + v_last * z[-1])
 
 
-def optimal_tangents(points, start_tangent=None, end_tangent=None, *, closed=False, lam=1.5):
+def _solve_tridiagonal(lower, diag, upper, rhs, cyclic):
+    """Row i: lower[i] x[i-1] + diag[i] x[i] + upper[i] x[i+1] = rhs[i] (indices mod n
+    when ``cyclic``; otherwise lower[0] and upper[-1] are ignored)."""
+    if cyclic:
+        return _solve_cyclic(lower, diag, upper, rhs)
+    ab = np.zeros((3, len(diag)))
+    ab[0, 1:] = upper[:-1]
+    ab[1] = diag
+    ab[2, :-1] = lower[1:]
+    return solve_banded((1, 1), ab, rhs, check_finite=False)
+
+
+def _solve_in_boxes(lower, diag, upper, rhs, lo, hi, cyclic):
+    """The tridiagonal system with each unknown kept in [lo, hi] (active-set rounds:
+    unknowns that leave their box are fixed at its edge and the rest solved again)."""
+    x = _solve_tridiagonal(lower, diag, upper, rhs, cyclic)
+    fixed = np.zeros(len(x), dtype=bool)
+    for _ in range(10):
+        out = ~fixed & ((x < lo) | (x > hi))
+        if not out.any():
+            break
+        fixed |= out
+        value = np.where(fixed, np.clip(x, lo, hi), 0.0)
+        prev_fixed, next_fixed = np.roll(fixed, 1), np.roll(fixed, -1)
+        if not cyclic:
+            prev_fixed[0] = next_fixed[-1] = False
+        r = rhs - np.where(prev_fixed, lower * np.roll(value, 1), 0.0) \
+            - np.where(next_fixed, upper * np.roll(value, -1), 0.0)
+        low = np.where(prev_fixed | fixed, 0.0, lower)
+        up = np.where(next_fixed | fixed, 0.0, upper)
+        x = _solve_tridiagonal(low, np.where(fixed, 1.0, diag), up, np.where(fixed, value, r), cyclic)
+    return np.clip(x, lo, hi)
+
+
+def _wedges(turn, closed):
+    """Bounds on beta_j keeping T_j strictly between the chords at P_j.
+
+    beta_j and alpha_{j+1} = dtheta_j - beta_j both keep at least ``_WEDGE_MARGIN`` of
+    the turn dtheta_j: a tangent on a chord (beta = 0) would make the biarc there S type.
+    Next to a straight point (zero turn, where T must follow the chord) the tangent is
+    pinned to that chord: a convex arc cannot end along its own chord, so any other
+    choice puts an inflection in the interval between them.
+    """
+    a, b = _WEDGE_MARGIN * turn, (1.0 - _WEDGE_MARGIN) * turn
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    flat = np.abs(turn) < _STRAIGHT
+    if closed:
+        before, after = np.roll(flat, 1), np.roll(flat, -1)
+    else:
+        before = np.concatenate([[False], flat[:-1]])
+        after = np.concatenate([flat[1:], [False]])
+    mild = np.abs(turn) < 0.5 * np.pi  # never pin a tangent onto a reversing chord
+    to_next, to_prev = after & ~before & mild, before & ~after & mild
+    lo[to_next] = hi[to_next] = turn[to_next]
+    lo[to_prev] = hi[to_prev] = 0.0
+    return lo, hi
+
+
+def optimal_tangents(points, start_tangent=None, end_tangent=None, *, closed=False, lam=1.5,
+                     shape_preserving=True):
     """Unit tangents (n, 2) at the points by the improved minimum-energy method (6.1.4).
 
     Open curves without a given end tangent use the tangent of the circle through the
     first (last) three points; two points without tangents give the chord.  Closed
     curves solve the cyclic system, so the seam is like any other point.
+
+    ``shape_preserving`` keeps each interior tangent between the two chords at its
+    point (the minimum of (6.1.3) under those bounds), so every biarc is C type where
+    the polygon turns one way and the spline has exactly the polygon's inflections;
+    ``False`` gives the plain solution of (6.1.4).
     """
-    return _tangents(as_points(points, closed=closed), start_tangent, end_tangent, closed, lam)
+    p = as_points(points, closed=closed)
+    return _tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving)
 
 
-def _tangents(p, start_tangent, end_tangent, closed, lam):
+def _tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving):
     """``optimal_tangents`` on points already checked by ``as_points``."""
     if not (np.isfinite(lam) and lam > 0):
         raise ValueError(f"lam must be a finite number > 0, got {lam!r}")
@@ -89,41 +155,40 @@ def _tangents(p, start_tangent, end_tangent, closed, lam):
         prev = np.roll(np.arange(len(u)), 1)  # chord arriving at point j
         turn = _signed_angle(u[prev], u)  # turn at point j
         lj, lj1 = length[prev], length
-        lower = lam / lj
-        upper = lam / lj1
-        diag = (lam + 1.0) * (1.0 / lj + 1.0 / lj1)
-        rhs = (lam + 1.0) * turn / lj1 + lam * np.roll(turn, 1) / lj
-        beta = _solve_cyclic(lower, diag, upper, rhs)
-        return _rotate(u[prev], beta)
-
-    n = len(u)  # intervals; points 0..n
-    turn = _signed_angle(u[:-1], u[1:])  # turn at interior points 1..n-1
-    # b[0] = angle chord_1 -> T_0 (= -alpha_1), b[n] = beta_n
-    if start_tangent is not None:
-        b0 = _signed_angle(u[0], as_unit_vector(start_tangent, name="start_tangent"))
+        prev_turn = np.roll(turn, 1)
+        b0 = bn = 0.0
+        ref = u[prev]
     else:
-        b0 = -_circle_end_angle(length[0], length[1], turn[0]) if n > 1 else 0.0
-    if end_tangent is not None:
-        bn = _signed_angle(u[-1], as_unit_vector(end_tangent, name="end_tangent"))
-    else:
-        bn = _circle_end_angle(length[-1], length[-2], turn[-1]) if n > 1 else 0.0
-    beta = np.empty(n + 1)
-    beta[0], beta[n] = b0, bn
-    if n > 1:
+        n = len(u)  # intervals; points 0..n
+        turn = _signed_angle(u[:-1], u[1:])  # turn at interior points 1..n-1
+        # b0 = angle chord_1 -> T_0 (= -alpha_1), bn = beta_n
+        if start_tangent is not None:
+            b0 = _signed_angle(u[0], as_unit_vector(start_tangent, name="start_tangent"))
+        else:
+            b0 = -_circle_end_angle(length[0], length[1], turn[0]) if n > 1 else 0.0
+        if end_tangent is not None:
+            bn = _signed_angle(u[-1], as_unit_vector(end_tangent, name="end_tangent"))
+        else:
+            bn = _circle_end_angle(length[-1], length[-2], turn[-1]) if n > 1 else 0.0
+        if n == 1:
+            return _rotate(np.vstack([u, u]), np.array([b0, bn]))
         lj, lj1 = length[:-1], length[1:]
-        lower = lam / lj
-        upper = lam / lj1
-        diag = (lam + 1.0) * (1.0 / lj + 1.0 / lj1)
-        prev_turn = np.concatenate([[0.0], turn[:-1]])  # dtheta_0 := 0 (b_0 is on chord 1)
-        rhs = (lam + 1.0) * turn / lj1 + lam * prev_turn / lj
+        prev_turn = np.concatenate([[0.0], turn[:-1]])  # dtheta_0 := 0 (b0 is on chord 1)
+        ref = np.vstack([u[:1], u])  # chord each angle is measured from
+    lower = lam / lj
+    upper = lam / lj1
+    diag = (lam + 1.0) * (1.0 / lj + 1.0 / lj1)
+    rhs = (lam + 1.0) * turn / lj1 + lam * prev_turn / lj
+    if not closed:
         rhs[0] -= lower[0] * b0
         rhs[-1] -= upper[-1] * bn
-        ab = np.zeros((3, n - 1))
-        ab[0, 1:] = upper[:-1]
-        ab[1] = diag
-        ab[2, :-1] = lower[1:]
-        beta[1:n] = solve_banded((1, 1), ab, rhs, check_finite=False)
-    ref = np.vstack([u[:1], u])  # chord each angle is measured from
+        lower[0] = upper[-1] = 0.0
+    if shape_preserving:
+        beta = _solve_in_boxes(lower, diag, upper, rhs, *_wedges(turn, closed), closed)
+    else:
+        beta = _solve_tridiagonal(lower, diag, upper, rhs, closed)
+    if not closed:
+        beta = np.concatenate([[b0], beta, [bn]])
     return _rotate(ref, beta)
 
 
@@ -193,15 +258,15 @@ def biarc_segments(p0, t0, p1, t1):
 
 
 def biarc_interpolate(points, start_tangent=None, end_tangent=None, *, closed=False,
-                      lam=1.5, tangents=None):
+                      lam=1.5, tangents=None, shape_preserving=True):
     """Biarc spline through ``points`` (Definition 6.1.1) -> ``ArcSpline``.
 
-    Tangents are the optimal ones of (6.1.4) unless ``tangents`` (n, 2) is given.
+    Tangents are those of ``optimal_tangents`` unless ``tangents`` (n, 2) is given.
     Segments 2i and 2i+1 join point i to point i+1.
     """
     p = as_points(points, closed=closed)
     if tangents is None:
-        t = _tangents(p, start_tangent, end_tangent, closed, lam)
+        t = _tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving)
     else:
         if start_tangent is not None or end_tangent is not None:
             raise ValueError("give either tangents= or start/end tangents, not both")

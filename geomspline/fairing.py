@@ -89,7 +89,7 @@ def _side_curvatures(alpha, beta, length):
 
 def _input(points, tangents, closed):
     p = as_points(points, closed=closed)
-    t = _tangents(p, None, None, closed, 1.5) if tangents is None else as_unit_vectors(tangents, len(p))
+    t = _tangents(p, None, None, closed, 1.5, False) if tangents is None else as_unit_vectors(tangents, len(p))
     return p, t
 
 
@@ -239,7 +239,7 @@ def fair_points(points, tol, *, iterations=None, mu=0.2, lam=1.5, closed=False, 
     inner_tol = safe_tol(p0, tol)
     history = []
     for it in range(total + 1):
-        t = _tangents(p, start_tangent, end_tangent, closed, lam)
+        t = _tangents(p, start_tangent, end_tangent, closed, lam, False)  # the seed's (6.1.4)
         angles = _angles(p, t, closed)
         history.append(_measure(it, angles, closed, signs))
         if it == total or (iterations is None and _stalled(history)):
@@ -250,6 +250,8 @@ def fair_points(points, tol, *, iterations=None, mu=0.2, lam=1.5, closed=False, 
             angles = None
         if progress is not None:
             progress(it + 1, total)
+    # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
+    t = _tangents(p, start_tangent, end_tangent, closed, lam, True)
     spline = ArcSpline._trusted(*_biarcs(p, t, closed), closed)
     d = p - p0
     return FairingResult(points=p, tangents=t, spline=spline, displacement=np.hypot(d[:, 0], d[:, 1]),

@@ -142,7 +142,7 @@ def test_tangents_solve_the_seed_energy():
     lam = 1.5
     t0 = np.array([1.0, 0.2])
     t1 = np.array([1.0, -0.1])
-    alpha, beta, length = chord_angles(pts, optimal_tangents(pts, t0, t1, lam=lam))
+    alpha, beta, length = chord_angles(pts, optimal_tangents(pts, t0, t1, lam=lam, shape_preserving=False))
     d = np.diff(pts, axis=0)
     psi = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
     dtheta = np.diff(psi)
@@ -268,6 +268,38 @@ def test_random_point_sets(steps, closed):
     s = biarc_interpolate(pts, closed=closed)
     assert np.isfinite(s.curvatures).all() and (s.lengths > 0).all()
     assert_interpolates(s, pts)
+
+
+def sign_changes(values):
+    v = values[values != 0]
+    return int((np.sign(v[1:]) != np.sign(v[:-1])).sum())
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(4, 40), st.integers(0, 3), st.integers(0, 10_000))
+def test_shape_preserving_spline_has_the_polygon_inflections(n, waves, seed):
+    """Tangents between the chords: every biarc is C type where the polygon turns one
+    way, so the spline changes curvature sign exactly where the polygon does."""
+    rng = np.random.default_rng(seed)
+    x = np.cumsum(rng.uniform(0.3, 1.7, n))
+    y = np.sin(waves * np.pi * x / x[-1] + 0.3) + 0.05 * rng.normal(size=n)
+    pts = np.c_[x, y]
+    d = np.diff(pts, axis=0)
+    turns = cross(d[:-1], d[1:])
+    assert np.abs(turns).min() > 0  # no straight points: a corner between lines forces S arcs
+    s = biarc_interpolate(pts)
+    assert sign_changes(s.curvatures) == sign_changes(turns)
+    plain = biarc_interpolate(pts, shape_preserving=False)
+    assert sign_changes(plain.curvatures) >= sign_changes(turns)
+    assert_interpolates(s, pts)
+
+
+def test_shape_preserving_pins_tangents_next_to_straight_runs():
+    x = np.linspace(-3, 3, 31)
+    pts = np.c_[x, np.where(x < 0, 0.0, x ** 2 / 3)]  # a line, then a convex arc
+    s = biarc_interpolate(pts)
+    assert (s.curvatures[: 2 * 15] == 0).all()  # the straight run stays exactly straight
+    assert (s.curvatures[2 * 15:] >= 0).all()  # and the rest never bends the wrong way
 
 
 # -- bad input -------------------------------------------------------------------------

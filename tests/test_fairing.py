@@ -5,7 +5,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 from scipy.spatial import cKDTree
 
-from geomspline import biarc_interpolate, chord_angles
+from geomspline import biarc_interpolate, chord_angles, optimal_tangents
 from geomspline.fairing import curvature_roughness, discrete_curvature, fair_points
 from geomspline.inflections import count_inflections, remove_inflections
 
@@ -253,6 +253,11 @@ def test_fairing_noisy_samples(name, uniform):
         assert 20 <= res.iterations <= 80
 
 
+def spline_inflections(spline):
+    k = spline.curvatures[spline.curvatures != 0]
+    return int((np.sign(k[1:]) != np.sign(k[:-1])).sum())
+
+
 def test_fair_points_result_fields():
     p, closed, _ = sample("sine", m=120)
     tol = 0.05
@@ -273,12 +278,17 @@ def test_fair_points_result_fields():
     np.testing.assert_allclose(ref.curvatures, s.curvatures, rtol=1e-12, atol=1e-12)
     h = res.history[-1]
     assert h.roughness == pytest.approx(curvature_roughness(res.points), rel=1e-9)
-    # E_arc of 6.1.1: circles through P_{i-1}, P_i tangent to T_i and P_i, P_{i+1} tangent to T_i
-    a, b, l = chord_angles(res.points, res.tangents)
+    # E_arc of 6.1.1 (with the seed's tangents (6.1.4)): circles through P_{i-1}, P_i tangent
+    # to T_i and P_i, P_{i+1} tangent to T_i
+    a, b, l = chord_angles(res.points, optimal_tangents(res.points, shape_preserving=False))
     e_arc = sum(4 * (b[i] * np.sin(b[i]) / l[i] + a[i + 1] * np.sin(a[i + 1]) / l[i + 1]) for i in range(len(l) - 1))
     assert h.energy == pytest.approx(e_arc, rel=1e-9)
     assert res.history[-1].roughness < res.history[0].roughness
     assert res.inflections_before == count_inflections(q) and res.inflections_after == 5
+    # the delivered spline keeps its tangents between the chords: no more inflections than
+    # the plain (6.1.4) spline (corners between straight runs force some either way)
+    plain = biarc_interpolate(res.points, shape_preserving=False)
+    assert spline_inflections(s) <= spline_inflections(plain)
 
 
 def test_fair_points_end_tangents_and_fixed_points():
