@@ -424,6 +424,8 @@ class _Counted:
 
     def __init__(self, interp, total, bar):
         self.interp, self.total, self.bar, self.done = interp, total, bar, 0
+        if hasattr(interp, "xy"):  # the data sites, where surface builders check the fit
+            self.xy = interp.xy
 
     def __call__(self, q):
         z = self.interp(q)
