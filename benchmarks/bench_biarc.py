@@ -1,20 +1,10 @@
 """biarc_interpolate on 1e6 points beside scipy's CubicSpline (an O(n) tridiagonal fit)."""
 
-import time
-
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from benchmarks.timing import best_of
 from geomspline import biarc_interpolate
-
-
-def best_of(fn, repeat=3):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def run(n=1_000_000):

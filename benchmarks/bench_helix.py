@@ -13,6 +13,7 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from benchmarks.timing import best_of
 from geomspline.double_helix import double_helix
 from geomspline.helix import helix_spline_from_natural
 
@@ -47,14 +48,6 @@ def spline_points(segments, s):
     return helix_spline_from_natural(curvature, torsion, LENGTH, segments, graded=True).evaluate(s)
 
 
-def best_of(fn, repeat=5):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
-
 
 def natural_equations():
     s = np.linspace(0.0, LENGTH, 2000)
@@ -63,8 +56,8 @@ def natural_equations():
     segments = next(m for m in np.unique(np.geomspace(100, 20000, 40).astype(int))
                     if err(spline_points(m, s)) <= TOL)
     rtol = next(r for r in np.geomspace(1e-4, 1e-12, 33) if err(integrate(r, s)) <= TOL)
-    ours = best_of(lambda: spline_points(segments, s))
-    base = best_of(lambda: integrate(rtol, s))
+    ours = best_of(lambda: spline_points(segments, s), repeat=5)
+    base = best_of(lambda: integrate(rtol, s), repeat=5)
     return dict(workload=f"natural equations to {TOL:g}: helix spline ({segments} segments) "
                          f"vs solve_ivp DOP853 (rtol {rtol:.1e})",
                 ours_s=ours, baseline_s=base, ratio=ours / base, target="<= 0.5x")
