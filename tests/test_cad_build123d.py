@@ -54,19 +54,20 @@ def exact_area(spline):
     return shoelace + np.sum(np.sign(spline.curvatures[arc]) * 0.5 * r * r * (phi - np.sin(phi)))
 
 
-def signature(shape):
-    """(type, first vertex, last vertex, length) of every edge, in wire order."""
-    return [(e.geom_type, *ends(e), e.length) for e in shape.edges()]
-
-
 def assert_same(a, b):
-    """Equal edges (a closed wire may start at another vertex: compare in vertex order)."""
-    sa, sb = (sorted(signature(s), key=lambda e: tuple(e[1])) for s in (a, b))
-    assert len(sa) == len(sb)
-    for (ta, pa, qa, la), (tb, pb, qb, lb) in zip(sa, sb):
-        assert ta == tb
-        np.testing.assert_allclose([*pa, *qa], [*pb, *qb], atol=1e-9)
-        assert la == pytest.approx(lb, rel=1e-9)
+    """The same exact curve: equal length, every edge of each on the other (BuildLine
+    merges neighbouring edges on one line or circle, so edge counts may differ), and
+    the vertices of the coarser one among the vertices of the finer one."""
+    assert {e.geom_type for e in a.edges()} | {e.geom_type for e in b.edges()} <= LINE_OR_CIRCLE
+    assert sum(e.length for e in a.edges()) == pytest.approx(sum(e.length for e in b.edges()), rel=1e-9)
+    for x, y in ((a, b), (b, a)):
+        for e in x.edges():
+            for u in (0.0, 0.3, 0.7):
+                assert y.distance_to(e.position_at(u)) < 1e-9
+    coarse, fine = sorted((a, b), key=lambda s: len(s.edges()))
+    fine_vertices = np.array([tuple(v) for v in fine.vertices()])
+    for v in coarse.vertices():
+        assert np.linalg.norm(fine_vertices - tuple(v), axis=1).min() < 1e-9
 
 
 def check_exact_wire(wire, spline, points=None):
