@@ -17,6 +17,8 @@ from functools import cached_property
 
 import numpy as np
 
+from .validation import as_increasing
+
 __all__ = ["HelixSpline", "helix_spline", "helix_spline_from_natural"]
 
 
@@ -115,17 +117,7 @@ def _as_vector3(v, name):
 
 
 def _as_breaks(breaks):
-    b = np.array(breaks, dtype=float)
-    if b.ndim != 1 or len(b) < 2:
-        raise ValueError(f"breaks: expected a 1-D array of at least 2 arc lengths, got shape {b.shape}")
-    if not np.isfinite(b).all():
-        raise ValueError(f"breaks: non-finite value at index {int(np.argmax(~np.isfinite(b)))}")
-    d = np.diff(b)
-    if (d <= 0).any():
-        i = int(np.argmax(d <= 0))
-        raise ValueError(f"breaks: must increase strictly; "
-                         f"breaks[{i + 1}] = {b[i + 1]!r} <= breaks[{i}] = {b[i]!r}")
-    return b
+    return as_increasing(breaks, "breaks", what="arc lengths")
 
 
 def _as_curvatures(v, m):

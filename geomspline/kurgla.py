@@ -14,26 +14,19 @@ O(dx^2), Theorem 6.3.1).  Kurgla II steps in arc length s (the tau = 0 case of 6
 import numpy as np
 
 from .arcspline import ArcSpline
+from .validation import as_increasing
 
 __all__ = ["kurgla1", "kurgla2"]
 
 
 def _nodes(nodes, curvatures, name):
-    x = np.array(nodes, dtype=float)
+    x = as_increasing(nodes, name, what="nodes")
     k = np.array(curvatures, dtype=float)
-    if x.ndim != 1 or len(x) < 2:
-        raise ValueError(f"{name}: expected a 1-D array of at least 2 nodes, got shape {x.shape}")
     if k.shape != x.shape:
         raise ValueError(f"k_nodes: expected {len(x)} curvatures (one per node), got shape {k.shape}")
-    for label, a in ((name, x), ("k_nodes", k)):
-        bad = ~np.isfinite(a)
-        if bad.any():
-            raise ValueError(f"{label}: non-finite value at index {int(np.argmax(bad))}")
-    d = np.diff(x)
-    if (d <= 0).any():
-        i = int(np.argmax(d <= 0))
-        raise ValueError(f"{name}: must increase strictly; "
-                         f"{name}[{i + 1}] = {x[i + 1]!r} <= {name}[{i}] = {x[i]!r}")
+    bad = ~np.isfinite(k)
+    if bad.any():
+        raise ValueError(f"k_nodes: non-finite value at index {int(np.argmax(bad))}")
     return x, k
 
 

@@ -72,3 +72,20 @@ def positive(value, name):
     if not np.isfinite(v) or v <= 0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return v
+
+
+def as_increasing(values, name, *, what="values"):
+    """Return ``values`` as a float 1-D array of at least 2 strictly increasing finite
+    numbers, or raise ``ValueError`` naming the offending index."""
+    x = np.array(values, dtype=float)
+    if x.ndim != 1 or len(x) < 2:
+        raise ValueError(f"{name}: expected a 1-D array of at least 2 {what}, got shape {x.shape}")
+    bad = ~np.isfinite(x)
+    if bad.any():
+        raise ValueError(f"{name}: non-finite value at index {int(np.argmax(bad))}")
+    d = np.diff(x)
+    if (d <= 0).any():
+        i = int(np.argmax(d <= 0))
+        raise ValueError(f"{name}: must increase strictly; "
+                         f"{name}[{i + 1}] = {x[i + 1]!r} <= {name}[{i}] = {x[i]!r}")
+    return x
