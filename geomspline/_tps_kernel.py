@@ -34,7 +34,10 @@ reduced system is rebuilt and solved by Bunch-Kaufman LDL^T (dsysv).
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -62,6 +65,73 @@ _EVAL_BLOCK = 1 << 16
 # kernel evaluations (queries x sites) above which evaluation uses threads
 _THREAD_MIN_WORK = 1 << 22
 _MAX_WORKERS = max(1, min(8, os.cpu_count() or 1))
+# below this many sites a fit runs BLAS single-threaded (threads cost more than they
+# give on small matrices, and far more on a loaded machine)
+_SMALL_SOLVE = 1200
+
+
+# ------------------------------------------------------------- BLAS threads
+_blas_lock = threading.Lock()
+_blas_state = {"libs": None, "depth": 0, "saved": []}
+
+
+def _openblas_controls():
+    """(get, set) thread-count functions of every OpenBLAS loaded in the process.
+
+    numpy and scipy wheels each bundle their own OpenBLAS; Debian's link the system
+    one.  Best effort: an empty list where none is found (other BLAS, no /proc).
+    """
+    found = []
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = sorted({ln.split()[-1] for ln in fh
+                            if "openblas" in ln.lower() and ".so" in ln})
+    except OSError:
+        return found
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for pre in ("scipy_openblas", "openblas"):
+            for suf in ("64_", ""):
+                g = getattr(lib, pre + "_get_num_threads" + suf, None)
+                s = getattr(lib, pre + "_set_num_threads" + suf, None)
+                if g is not None and s is not None:
+                    g.restype = ctypes.c_int
+                    s.argtypes = [ctypes.c_int]
+                    found.append((g, s))
+                    break
+            else:
+                continue
+            break
+    return found
+
+
+@contextlib.contextmanager
+def blas_single_thread():
+    """Run BLAS/LAPACK single-threaded inside the block (many small calls).
+
+    Multi-threaded OpenBLAS on small matrices costs more than it gains, and on a
+    loaded machine each parallel region can wait a whole scheduler tick: the local
+    fits of PartitionOfUnityTPS ran ~10x slower that way.  Nested use is fine.
+    """
+    with _blas_lock:
+        if _blas_state["libs"] is None:
+            _blas_state["libs"] = _openblas_controls()
+        if _blas_state["depth"] == 0:
+            _blas_state["saved"] = [g() for g, _ in _blas_state["libs"]]
+            for _, s in _blas_state["libs"]:
+                s(1)
+        _blas_state["depth"] += 1
+    try:
+        yield
+    finally:
+        with _blas_lock:
+            _blas_state["depth"] -= 1
+            if _blas_state["depth"] == 0:
+                for (_, s), n in zip(_blas_state["libs"], _blas_state["saved"]):
+                    s(max(1, int(n)))
 
 
 class SingularSystemError(ValueError):
@@ -131,45 +201,58 @@ def _build_lower(u2: np.ndarray, K: np.ndarray) -> None:
 
 
 def _reduced_system(u, f, lam2, piv):
-    """Build A~ (lower triangle in C order, i.e. upper in the Fortran view) etc."""
+    """Build A~ of (6.5.12) in one (N-3)^2 array, and what the back substitution needs.
+
+    A~ is returned as the Fortran view of a C array; its upper triangle (the C lower
+    one) is the valid one.
+    """
     n_all = u.shape[0]
     piv = np.asarray(piv, dtype=np.intp)
-    mask = np.ones(n_all, dtype=bool)
-    mask[piv] = False
-    rest = np.flatnonzero(mask)
+    rest = np.delete(np.arange(n_all), piv)
     u1 = u[piv]
-    u2 = np.ascontiguousarray(u[rest])
+    u2 = u[rest]
     n = rest.size
 
-    B1 = np.vstack([np.ones(3), u1.T])  # (3, 3)
-    B2 = np.vstack([np.ones(n), u2.T])  # (3, n)
-    M = -np.linalg.solve(B1, B2)  # (3, n), C-contiguous
-    M = np.ascontiguousarray(M)
+    B1 = np.ones((3, 3))
+    B1[1:] = u1.T
+    B1inv = np.linalg.inv(B1)
+    # M = -B1^{-1} B2 with B2 = [1 ... 1; x_4 ... x_N; y_4 ... y_N]
+    M = -(B1inv[:, :1] + B1inv[:, 1:] @ u2.T)  # (3, n), C-contiguous
 
-    K11 = kernel_block(u1, u1)
-    K12 = kernel_block(u1, u2)  # (3, n)
-    lam2 = np.broadcast_to(np.asarray(lam2, dtype=float), (n_all,))
-    K11[np.diag_indices(3)] += lam2[piv]
+    K1 = kernel_block(u1, u)  # (3, N): pivot rows of the kernel matrix
+    K11 = K1[:, piv]
+    K12 = K1[:, rest]
+    scalar_lam = np.ndim(lam2) == 0
+    if scalar_lam:
+        K11[np.diag_indices(3)] += float(lam2)
+    else:
+        lam2 = np.asarray(lam2, dtype=float)
+        K11[np.diag_indices(3)] += lam2[piv]
 
-    # zeros, not empty: the unused triangle must not hold garbage (denormals or NaN
-    # there slow OpenBLAS's blocked kernels down by orders of magnitude)
-    K = np.zeros((n, n))
-    _build_lower(u2, K)
-    if np.any(lam2[rest]):
-        K[np.diag_indices(n)] += lam2[rest]
+    if n <= 1024:
+        K = kernel_block(u2, u2)  # small: the full matrix at once
+    else:
+        # zeros, not empty: the unused triangle must not hold garbage (denormals or
+        # NaN there slow OpenBLAS's blocked kernels down by orders of magnitude)
+        K = np.zeros((n, n))
+        _build_lower(u2, K)
+    if scalar_lam:
+        if lam2:
+            K.flat[::n + 1] += float(lam2)
+    else:
+        K.flat[::n + 1] += lam2[rest]
 
     W = K12 + 0.5 * (K11 @ M)  # (3, n)
     # A~ = K + M^T W + W^T M : a symmetric rank-6 update of one triangle (BLAS syr2k).
     # K.T is the Fortran view of K; its upper triangle is K's lower one.
     KF = K.T
     if n > 0:
-        res = _blas.dsyr2k(1.0, M.T, np.ascontiguousarray(W).T, beta=1.0, c=KF,
-                           trans=0, lower=0, overwrite_c=1)
+        res = _blas.dsyr2k(1.0, M.T, W.T, beta=1.0, c=KF, trans=0, lower=0, overwrite_c=1)
         if not np.shares_memory(res, K):  # pragma: no cover - defensive
             KF = res
     G2 = f[piv]
-    rhs = f[rest] + M.T @ G2
-    return KF, rhs, M, K11, K12, B1, G2, rest, piv
+    rhs = f[rest] + G2 @ M
+    return KF, rhs, M, K11, K12, B1inv, G2, rest, piv
 
 
 def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
@@ -188,7 +271,14 @@ def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
     f = np.asarray(f, dtype=float)
     if piv is None:
         piv = pick_pivots(u)
-    KF, rhs, M, K11, K12, B1, G2, rest, piv = _reduced_system(u, f, lam2, piv)
+    if u.shape[0] <= _SMALL_SOLVE:
+        with blas_single_thread():
+            return _tps_solve(u, f, lam2, piv)
+    return _tps_solve(u, f, lam2, piv)
+
+
+def _tps_solve(u, f, lam2, piv):
+    KF, rhs, M, K11, K12, B1inv, G2, rest, piv = _reduced_system(u, f, lam2, piv)
     n = rest.size
     if n > 0:
         c, info = _lapack.dpotrf(KF, lower=0, overwrite_a=1, clean=0)
@@ -198,7 +288,7 @@ def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
         if info != 0:
             del KF, c
             # LDL^T reads the same (Fortran upper = C lower) triangle
-            KF, rhs, M, K11, K12, B1, G2, rest, piv = _reduced_system(u, f, lam2, piv)
+            KF, rhs, M, K11, K12, B1inv, G2, rest, piv = _reduced_system(u, f, lam2, piv)
             _, _, z3, info = _lapack.dsysv(KF, rhs[:, None], lower=0,
                                            overwrite_a=1, overwrite_b=1)
             z3 = z3[:, 0]
@@ -209,7 +299,7 @@ def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
     else:
         z3 = np.zeros(0)
     z2 = M @ z3
-    g = np.linalg.solve(B1.T, G2 - K11 @ z2 - K12 @ z3)
+    g = B1inv.T @ (G2 - K11 @ z2 - K12 @ z3)  # B1^T g = G2 - A11 Z2 - A12 Z3
     e = np.empty(u.shape[0])
     e[piv] = z2
     e[rest] = z3
@@ -279,12 +369,141 @@ def tps_evaluate(sites, e, g, q, xat=None, workers=None):
     nw = _MAX_WORKERS if workers is None else max(1, int(workers))
     nw = min(nw, max(1, (m * n) // _THREAD_MIN_WORK), m)
     if nw <= 1:
-        _eval_range(xat, e, g, q, out, 0, m, sites)
+        with blas_single_thread():  # small blocks: BLAS threads cannot help
+            _eval_range(xat, e, g, q, out, 0, m, sites)
     else:
         bounds = np.linspace(0, m, nw + 1).astype(int)
-        with ThreadPoolExecutor(nw) as ex:
+        with blas_single_thread(), ThreadPoolExecutor(nw) as ex:
             futs = [ex.submit(_eval_range, xat, e, g, q, out, int(bounds[k]),
                               int(bounds[k + 1]), sites) for k in range(nw)]
             for fu in futs:
                 fu.result()
     return out
+
+
+# ------------------------------------------------------------------- batches
+def tps_solve_batch(U, F, counts, lam2, rtol):
+    """Many small TPS systems at once (the local fits of a partition of unity).
+
+    U (B, n, 2), F (B, n): item b uses its first ``counts[b]`` rows (the rest is
+    padding); lam2 (B,) or (B, n) diagonal additions.  Each item is solved exactly like
+    :func:`tps_solve`: three far-apart pivots (:func:`collinearity`), the
+    elimination (6.5.8)-(6.5.12) and a Cholesky factorisation of A~, here as stacked
+    arrays (``numpy.linalg.cholesky`` on the stack, substitutions vectorised over it).
+    Padding enters A~ as identity rows with zero right-hand side, so it changes
+    nothing.
+
+    Returns (E (B, n), G (B, 3), ok (B,)): ok is False where the sites are collinear
+    to ``rtol`` (as :func:`collinearity` measures) or the factorisation failed; those
+    items are left to the caller.
+    """
+    B, n, _ = U.shape
+    ar = np.arange(n)
+    valid = ar[None, :] < counts[:, None]
+    bi = np.arange(B)
+    # -- pivots, as collinearity() chooses them
+    cnt = counts.astype(float)
+    cen = (U * valid[..., None]).sum(axis=1) / cnt[:, None]
+    d = ((U - cen[:, None, :]) ** 2).sum(axis=2)
+    d[~valid] = -1.0
+    i1 = d.argmax(axis=1)
+    d1 = U - U[bi, i1][:, None, :]
+    dd = (d1 * d1).sum(axis=2)
+    dd[~valid] = -1.0
+    i2 = dd.argmax(axis=1)
+    ax = U[bi, i2] - U[bi, i1]
+    length2 = (ax * ax).sum(axis=1)
+    cross = np.abs(d1[:, :, 0] * ax[:, None, 1] - d1[:, :, 1] * ax[:, None, 0])
+    cross[~valid] = -1.0
+    i3 = cross.argmax(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = cross[bi, i3] / length2
+    ok = ratio > rtol
+    # -- reorder: pivots first, then the other valid sites, then padding
+    key = np.where(valid, ar[None, :], n + ar[None, :]).astype(float)
+    key[bi, i1] = -3.0
+    key[bi, i2] = -2.0
+    key[bi, i3] = -1.0
+    perm = np.argsort(key, axis=1, kind="stable")
+    if not ok.all():  # keep the arrays well defined for the items given back
+        perm[~ok] = ar
+    Up = np.take_along_axis(U, perm[..., None], axis=1)
+    Fp = np.take_along_axis(F, perm, axis=1)
+    lam2 = np.asarray(lam2, dtype=float)
+    lp = (np.take_along_axis(lam2, perm, axis=1) if lam2.ndim == 2
+          else np.broadcast_to(lam2[:, None], (B, n)))
+    m = n - 3
+    v2 = valid[:, 3:]  # counts >= 3: positions 3.. are valid iff < count
+    u1 = Up[:, :3]
+    u2 = Up[:, 3:]
+    # -- B1^{-1}, M = -B1^{-1} B2
+    B1 = np.ones((B, 3, 3))
+    B1[:, 1:, :] = u1.transpose(0, 2, 1)
+    if not ok.all():
+        B1[~ok] = np.eye(3)
+    B1inv = np.linalg.inv(B1)
+    M = -(B1inv[:, :, :1] + B1inv[:, :, 1:] @ u2.transpose(0, 2, 1))  # (B, 3, m)
+    M *= v2[:, None, :]
+    # -- kernel blocks, K(r) = r^2 log r^2
+    def kern(r2):
+        t = np.maximum(r2, _TINY)
+        np.log(t, out=t)
+        r2 *= t
+        return r2
+
+    K1 = kern(((u1[:, :, None, :] - Up[:, None, :, :]) ** 2).sum(axis=3))  # (B, 3, n)
+    K11 = K1[:, :, :3].copy()
+    K12 = K1[:, :, 3:] * v2[:, None, :]
+    K11[:, ar[:3], ar[:3]] += lp[:, :3]
+    r2 = u2[:, :, None, 0] - u2[:, None, :, 0]
+    r2 *= r2
+    t = u2[:, :, None, 1] - u2[:, None, :, 1]
+    t *= t
+    r2 += t
+    del t
+    A = kern(r2)  # (B, m, m)
+    A *= v2[:, :, None]
+    A *= v2[:, None, :]
+    am = ar[:m]
+    A[:, am, am] += np.where(v2, lp[:, 3:], 1.0)  # padding: identity rows
+    W = K12 + 0.5 * (K11 @ M)
+    T = M.transpose(0, 2, 1) @ W
+    A += T
+    A += T.transpose(0, 2, 1)
+    del T
+    G2 = Fp[:, :3]
+    rhs = Fp[:, 3:] * v2 + (G2[:, None, :] @ M)[:, 0, :]
+    eye = np.eye(m)
+    if not ok.all():
+        A[~ok] = eye
+        rhs[~ok] = 0.0
+    try:
+        L = np.linalg.cholesky(A)
+    except np.linalg.LinAlgError:  # rare: find the items that are not PD
+        for b in range(B):
+            try:
+                np.linalg.cholesky(A[b])
+            except np.linalg.LinAlgError:
+                ok[b] = False
+                A[b] = eye
+                rhs[b] = 0.0
+        L = np.linalg.cholesky(A)
+    del A
+    # L y = rhs, then L^T z = y: substitutions vectorised over the stack
+    y = np.empty((B, m))
+    for j in range(m):
+        s = rhs[:, j] - np.einsum("bk,bk->b", L[:, j, :j], y[:, :j])
+        y[:, j] = s / L[:, j, j]
+    z3 = np.empty((B, m))
+    for j in range(m - 1, -1, -1):
+        s = y[:, j] - np.einsum("bk,bk->b", L[:, j + 1:, j], z3[:, j + 1:])
+        z3[:, j] = s / L[:, j, j]
+    z3 *= v2
+    z2 = (M @ z3[:, :, None])[:, :, 0]
+    rhs1 = G2 - (K11 @ z2[:, :, None])[:, :, 0] - (K12 @ z3[:, :, None])[:, :, 0]
+    G = (B1inv.transpose(0, 2, 1) @ rhs1[:, :, None])[:, :, 0]
+    Ep = np.concatenate([z2, z3], axis=1)
+    E = np.zeros((B, n))
+    np.put_along_axis(E, perm, Ep, axis=1)
+    good = np.isfinite(E).all(axis=1) & np.isfinite(G).all(axis=1)
+    return E, G, ok & good

@@ -20,6 +20,8 @@ Interpolators in scipy's style: the constructor fits, a call evaluates
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
@@ -54,15 +56,24 @@ def _list_indices(idx, limit=8) -> str:
 
 def _duplicate_groups(xy: np.ndarray) -> list[list[int]]:
     """Groups (lists of indices, ascending) of exactly coincident sites."""
-    order = np.lexsort((xy[:, 1], xy[:, 0]))
+    ox = np.argsort(xy[:, 0], kind="stable")
+    xs = xy[ox, 0]
+    eqx = xs[1:] == xs[:-1]
+    if not eqx.any():  # the common case: all x distinct, one sort suffices
+        return []
+    # only sites sharing their x with another site can be duplicates
+    cand = np.zeros(len(xs), dtype=bool)
+    cand[1:] |= eqx
+    cand[:-1] |= eqx
+    sub = ox[cand]
+    order = sub[np.lexsort((xy[sub, 1], xy[sub, 0]))]
     s = xy[order]
     same = (s[1:, 0] == s[:-1, 0]) & (s[1:, 1] == s[:-1, 1])
     if not same.any():
         return []
     groups: list[list[int]] = []
     k = np.flatnonzero(same)
-    # runs of consecutive equal neighbours form one group
-    starts = k[np.r_[True, np.diff(k) > 1]]
+    starts = k[np.r_[True, np.diff(k) > 1]]  # runs of equal neighbours: one group each
     for st in starts:
         en = st + 1
         while en < len(same) and same[en]:
@@ -209,16 +220,24 @@ class ShepardInterpolator:
         if k < 1:
             raise ValueError(f"fallback_neighbors must be >= 1, got {fallback_neighbors}")
         self.fallback_neighbors = min(k, self.xy.shape[0])
-        self._tree = cKDTree(self.xy) if radius is not None else None
+        self._tree = self._f_tree = None
+        if radius is not None:
+            # the tree holds the sites in Morton order: gathers of f stay cache-local
+            lo = self.xy.min(axis=0)
+            span = float(np.max(self.xy.max(axis=0) - lo)) or 1.0
+            ic = np.minimum(((self.xy - lo) / span * 65535.0).astype(np.int64), 65535)
+            perm = np.argsort(_morton(ic[:, 0], ic[:, 1]), kind="stable")
+            self._tree = cKDTree(self.xy[perm], balanced_tree=False, compact_nodes=False)
+            self._f_tree = self.f[perm]
 
     # -- helpers
-    def _idw_from_distances(self, dist, idx):
+    def _idw_from_distances(self, dist, idx, fvals):
         """Rows of distances (all > 0, finite) to sites idx -> IDW values."""
         dmin = dist.min(axis=1, keepdims=True)
         w = dmin / dist  # in (0, 1]: no overflow whatever the scale
         if self.power != 1.0:
             np.power(w, self.power, out=w)
-        return (w * self.f[idx]).sum(axis=1) / w.sum(axis=1)
+        return (w * fvals[idx]).sum(axis=1) / w.sum(axis=1)
 
     def _brute(self, q):
         n = self.xy.shape[0]
@@ -240,47 +259,67 @@ class ShepardInterpolator:
                 out[a:b] = val
         return out
 
-    def _with_radius(self, q):
-        m_all = q.shape[0]
-        out = np.empty(m_all)
+    def _radius_chunk(self, qq):
+        """Radius Shepard for one (spatially compact) block of queries."""
+        m = qq.shape[0]
         R = self.radius
         mu = self.power
-        chunk = 1 << 18
-        for a in range(0, m_all, chunk):
-            b = min(m_all, a + chunk)
-            qq = q[a:b]
-            m = b - a
-            tq = cKDTree(qq)
-            pairs = self._tree.sparse_distance_matrix(tq, R, output_type="ndarray")
-            i = pairs["i"]
-            j = pairs["j"]
-            v = pairs["v"]
-            with np.errstate(divide="ignore", over="ignore"):
-                w = np.divide(R, v)  # >= 1; inf at a site
-                if mu == 2.0:
-                    w *= w
-                elif mu != 1.0:
-                    np.power(w, mu, out=w)
-            hit = v == 0.0
+        fs = self._f_tree
+        tq = cKDTree(qq, balanced_tree=False, compact_nodes=False)
+        pairs = self._tree.sparse_distance_matrix(tq, R, output_type="ndarray")
+        i = pairs["i"]
+        j = np.ascontiguousarray(pairs["j"])
+        v = pairs["v"]
+        with np.errstate(divide="ignore", over="ignore"):
+            w = np.divide(R, v)  # >= 1; inf at a site
+            if mu == 2.0:
+                w *= w
+            elif mu != 1.0:
+                np.power(w, mu, out=w)
+        hit = np.flatnonzero(v == 0.0)
+        if hit.size:
             w[hit] = 0.0
-            np.minimum(w, 1e200, out=w)  # absurdly near sites: no overflow
-            den = np.bincount(j, weights=w, minlength=m)
-            num = np.bincount(j, weights=w * self.f[i], minlength=m)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                val = num / den
-            if hit.any():
-                val[j[hit]] = self.f[i[hit]]
-            empty = den == 0.0
-            if hit.any():
-                empty[j[hit]] = False
-            if empty.any():
-                e_idx = np.flatnonzero(empty)
-                k = self.fallback_neighbors
-                dist, nn = self._tree.query(qq[e_idx], k=k)
-                if k == 1:
-                    dist, nn = dist[:, None], nn[:, None]
-                val[e_idx] = self._idw_from_distances(dist, nn)
-            out[a:b] = val
+        np.minimum(w, 1e200, out=w)  # absurdly near a site: no overflow
+        den = np.bincount(j, weights=w, minlength=m)
+        fw = fs[i]
+        fw *= w
+        num = np.bincount(j, weights=fw, minlength=m)
+        empty = den == 0.0
+        den[empty] = 1.0
+        val = num / den
+        if hit.size:
+            val[j[hit]] = fs[i[hit]]
+            empty[j[hit]] = False
+        if empty.any():
+            e_idx = np.flatnonzero(empty)
+            k = self.fallback_neighbors
+            dist, nn = self._tree.query(qq[e_idx], k=k)
+            if k == 1:
+                dist, nn = dist[:, None], nn[:, None]
+            val[e_idx] = self._idw_from_distances(dist, nn, fs)
+        return val
+
+    def _with_radius(self, q):
+        m = q.shape[0]
+        chunk = 1 << 17
+        if m <= chunk:
+            return self._radius_chunk(q)
+        # blocks of queries sorted by x are compact strips: the dual-tree search
+        # prunes well, memory stays bounded, and blocks run on threads (cKDTree
+        # and numpy release the GIL)
+        order = np.argsort(q[:, 0], kind="stable")
+        qs = q[order]
+        bounds = list(range(0, m, chunk)) + [m]
+        res = np.empty(m)
+
+        def job(a, b):
+            res[a:b] = self._radius_chunk(qs[a:b])
+
+        with ThreadPoolExecutor(max(1, min(_tk._MAX_WORKERS, len(bounds) - 1))) as ex:
+            for fu in [ex.submit(job, a, b) for a, b in zip(bounds[:-1], bounds[1:])]:
+                fu.result()
+        out = np.empty(m)
+        out[order] = res
         return out
 
     def __call__(self, xy):
@@ -370,6 +409,11 @@ def _part1by1(x):
     x = (x | (x << np.uint64(2))) & np.uint64(0x3333333333333333)
     x = (x | (x << np.uint64(1))) & np.uint64(0x5555555555555555)
     return x
+
+
+def _morton(ix, iy):
+    """Morton (Z-order) key of integer coordinates below 2^32."""
+    return _part1by1(ix) | (_part1by1(iy) << np.uint64(1))
 
 
 def _code(ix, iy, my):
@@ -466,9 +510,10 @@ class PartitionOfUnityTPS:
         hold ``min_points`` sites that are not nearly collinear.  A local thin-plate
         spline (the same elimination and Cholesky as :class:`ThinPlateSpline`, in local
         coordinates) interpolates -- or with ``smoothing`` smooths -- the sites of the
-        fit region.  On the border of the box the leaves are smaller and the fit
-        regions shallow (extrapolation to the box edge from a wide, shallow set of
-        sites is markedly more accurate than from a deep one).
+        fit region.  Leaves on the border of the box hold at most ``leaf_size``/4
+        sites, and their fit regions reach 2.5 R_k along the border but only R_k
+        inward: extrapolating to the edge of the box from a wide, shallow set of sites
+        is markedly more accurate than from a deep one (measured on Franke's function).
 
     Blending
         ``F(p) = sum_k w_k(p) F_k(p) / sum_k w_k(p)`` with tensor-product weights
@@ -489,20 +534,23 @@ class PartitionOfUnityTPS:
         in every patch.
     leaf_size : int -- most sites per quadtree leaf (default 48).
     overlap : float in (1, 2] -- weight support / leaf half-width (default 1.5).
-    margin : float >= 1 -- fit region / weight support (default 2).
+    margin : float >= 1 -- fit region / weight support (default 1.6).
     min_points : int -- fewest sites in a fit region (default 24).
 
     Attributes
     ----------
-    n_patches, patch_centers (K, 2), patch_sizes (K,) (sites per local TPS).
+    n_patches, patch_centers (K, 2), patch_half_widths (K, 2) (of the weight supports:
+    w_k = 0 outside centre +- half-width), patch_sizes (K,) (sites per local TPS); all
+    in the caller's coordinates.
     """
 
     # border treatment (see the class docstring)
     _border_leaf_factor = 4   # border leaves hold at most leaf_size / this
     _border_depth = 1.0       # inward depth of a border fit region / weight support
+    _border_margin = 2.5      # lateral extent of a border fit region / weight support
 
     def __init__(self, xy, f, *, smoothing=0.0, leaf_size: int = 48, overlap: float = 1.5,
-                 margin: float = 2.0, min_points: int = 24):
+                 margin: float = 1.6, min_points: int = 24):
         self.xy, self.f = _check_data(xy, f, min_points=3)
         n = self.xy.shape[0]
         self.smoothing = _check_smoothing(smoothing, n)
@@ -553,48 +601,128 @@ class PartitionOfUnityTPS:
         tree = cKDTree(z)
         R = overlap * half  # weight supports (Chebyshev half-widths, z units)
         Rf = margin * R     # fit regions
-        depth = np.where(border.any(axis=1), self._border_depth * R, np.inf)
+        onb = border.any(axis=1)
+        Rf[onb] = max(margin, self._border_margin) * R[onb]
+        depth = np.where(onb, max(1.0, self._border_depth) * R, np.inf)
         lists = tree.query_ball_point(cz, Rf, p=np.inf, return_sorted=True)
 
         lam = np.asarray(self.smoothing)
         umax = float(unit.max())
         local_rtol = 1e-2
+        cap = max(8 * leaf_size, 4 * min_points)
         K = cz.shape[0]
         cu = cz * unit + lo
-        sites, coefs, xats = [], [], []
-        gs, su = np.empty((K, 3)), np.empty(K)
+        self._tree_z, self._z, self._u, self._n = tree, z, u, n
+        self._cz, self._R, self._Rf, self._depth, self._border = cz, R, Rf, depth, border
+
+        # 1. the sites of every fit region
+        idxs = []
         for k in range(K):
             idx = np.asarray(lists[k], dtype=np.intp)
-            rf, dep, onb = Rf[k], depth[k], border[k].any()
+            onb = border[k].any()
             if onb and idx.size:
-                idx = idx[self._depth_mask(z[idx], cz[k], border[k], dep)]
-            while True:
-                if idx.size >= min_points:
-                    ratio_k, piv = _tk.collinearity(u[idx])
-                    if ratio_k > local_rtol or idx.size >= n:
+                idx = idx[self._depth_mask(z[idx], cz[k], border[k], depth[k])]
+            if idx.size > cap:
+                # a much denser neighbourhood: shrink the fit region toward the
+                # weight support (which it must contain), bounding the local size
+                for frac in (0.5, 0.25, 0.0):
+                    rf = R[k] * (1.0 + (Rf[k] / R[k] - 1.0) * frac)
+                    sub = idx[np.abs(z[idx] - cz[k]).max(axis=1) <= rf]
+                    if sub.size <= cap or frac == 0.0:
+                        idx, Rf[k], depth[k] = sub, rf, min(depth[k], rf)
                         break
-                # too few sites, or nearly collinear ones: grow the fit region
-                rf *= 1.5
-                dep *= 1.5
-                idx = np.asarray(tree.query_ball_point(cz[k], rf, p=np.inf,
-                                                       return_sorted=True), dtype=np.intp)
-                if onb and idx.size:
-                    idx = idx[self._depth_mask(z[idx], cz[k], border[k], dep)]
-            Rf[k] = rf
-            s_k = rf * umax
-            v = (u[idx] - cu[k]) / s_k
-            lam2 = 2.0 * (lam if lam.ndim == 0 else lam[idx]) / (scale * s_k) ** 2
-            e, g = _tk.tps_solve(v, self.f[idx], lam2, piv=piv)
-            sites.append(v)
-            coefs.append(e)
-            xats.append(_tk.evaluation_matrix(v))
-            gs[k] = g
-            su[k] = s_k
+            if idx.size < min_points:
+                idx = self._grow(k, idx, min_points, local_rtol, check=False)
+            idxs.append(idx)
+
+        # 2. local fits, in stacks of similar size; 3. the few left over one by one
+        sizes = np.array([i.size for i in idxs], dtype=np.intp)
+        sites = [None] * K
+        coefs = [None] * K
+        gs, su = np.empty((K, 3)), np.empty(K)
+        lam_is_array = lam.ndim > 0
+        order = np.argsort(sizes, kind="stable")
+        left = []
+        budget = 1 << 18  # elements of one (stack, n, n) array
+        with _tk.blas_single_thread():  # thousands of small factorisations
+            pos = 0
+            while pos < K:
+                n0 = int(sizes[order[pos]])
+                nmax_allowed = n0 + max(8, n0 // 8)
+                end = pos
+                while (end < K and sizes[order[end]] <= nmax_allowed
+                       and (end - pos + 1) * int(sizes[order[end]]) ** 2 <= budget):
+                    end += 1
+                end = max(end, pos + 1)
+                ks = order[pos:end]
+                pos = end
+                nb = int(sizes[ks].max())
+                if nb < 4 or len(ks) < 4:
+                    left.extend(int(k) for k in ks)
+                    continue
+                Ub = np.zeros((len(ks), nb, 2))
+                Fb = np.zeros((len(ks), nb))
+                Lb = np.zeros((len(ks), nb)) if lam_is_array else np.empty(len(ks))
+                for b, k in enumerate(ks):
+                    idx = idxs[k]
+                    s_k = Rf[k] * umax
+                    Ub[b, :idx.size] = (u[idx] - cu[k]) / s_k
+                    Fb[b, :idx.size] = self.f[idx]
+                    if lam_is_array:
+                        Lb[b, :idx.size] = 2.0 * lam[idx] / (scale * s_k) ** 2
+                    else:
+                        Lb[b] = 2.0 * float(lam) / (scale * s_k) ** 2
+                E, G, ok = _tk.tps_solve_batch(Ub, Fb, sizes[ks], Lb, local_rtol)
+                for b, k in enumerate(ks):
+                    if ok[b]:
+                        c = sizes[k]
+                        sites[k] = Ub[b, :c].copy()
+                        coefs[k] = E[b, :c].copy()
+                        gs[k] = G[b]
+                        su[k] = Rf[k] * umax
+                    else:
+                        left.append(int(k))
+            for k in left:
+                idx = self._grow(k, idxs[k], min_points, local_rtol, check=True)
+                s_k = Rf[k] * umax
+                v = (u[idx] - cu[k]) / s_k
+                lam2 = 2.0 * (lam[idx] if lam_is_array else float(lam)) / (scale * s_k) ** 2
+                e, g = _tk.tps_solve(v, self.f[idx], lam2)
+                sites[k], coefs[k], gs[k], su[k] = v, e, g, s_k
+        del self._tree_z, self._z, self._u, self._n, self._Rf, self._depth
         self._cz, self._cu, self._R, self._su, self._border = cz, cu, R, su, border
-        self._sites, self._coefs, self._xats, self._g = sites, coefs, xats, gs
+        sizes = np.array([len(v) for v in sites], dtype=np.intp)
+        self._off = np.concatenate([[0], np.cumsum(sizes)])
+        self._sites = np.concatenate(sites)  # local coordinates, patch after patch
+        self._coefs = np.concatenate(coefs)
+        self._g = gs
         self.n_patches = K
         self.patch_centers = cu * scale + shift
-        self.patch_sizes = np.array([len(s) for s in sites])
+        self.patch_half_widths = R[:, None] * unit[None, :] * scale
+        self.patch_sizes = sizes
+
+    def _grow(self, k, idx, min_points, rtol, check):
+        """Enlarge fit region k until it holds min_points sites (and, with check,
+        until they are not nearly collinear)."""
+        tree, z, u, n = self._tree_z, self._z, self._u, self._n
+        cz, b = self._cz[k], self._border[k]
+        rf, dep = self._Rf[k], self._depth[k]
+        while True:
+            if idx.size >= min_points:
+                if not check or idx.size >= n or _tk.collinearity(u[idx])[0] > rtol:
+                    break
+                rf *= 1.5
+                dep *= 1.5
+            else:
+                dk = float(np.max(tree.query(cz, k=min_points, p=np.inf)[0]))
+                rf = max(1.1 * rf, dk * (1 + 1e-9))
+                dep = max(1.5 * dep, dk * (1 + 1e-9))
+            idx = np.asarray(tree.query_ball_point(cz, rf, p=np.inf, return_sorted=True),
+                             dtype=np.intp)
+            if b.any() and idx.size:
+                idx = idx[self._depth_mask(z[idx], cz, b, dep)]
+        self._Rf[k], self._depth[k] = rf, dep
+        return idx
 
     @staticmethod
     def _depth_mask(zz, c, b, depth):
@@ -609,6 +737,11 @@ class PartitionOfUnityTPS:
         if b[3]:
             m &= c[1] - zz[:, 1] <= depth
         return m
+
+    def _local(self, k, v):
+        """Local TPS k at local coordinates v."""
+        a, b = self._off[k], self._off[k + 1]
+        return _tk.tps_evaluate(self._sites[a:b], self._coefs[a:b], self._g[k], v, workers=1)
 
     def _weights(self, k, t):
         wx = _bump(t[:, 0])
@@ -630,9 +763,10 @@ class PartitionOfUnityTPS:
         m_all = q.shape[0]
         out = np.empty(m_all)
         chunk = 1 << 18
-        for a in range(0, m_all, chunk):
-            b = min(m_all, a + chunk)
-            out[a:b] = self._eval(q[a:b])
+        with _tk.blas_single_thread():  # many small products
+            for a in range(0, m_all, chunk):
+                b = min(m_all, a + chunk)
+                out[a:b] = self._eval(q[a:b])
         return out.reshape(lead)
 
     def _eval(self, q):
@@ -657,8 +791,7 @@ class PartitionOfUnityTPS:
                 if idx.size == 0:
                     continue
             v = (u[idx] - self._cu[k]) / self._su[k]
-            val = _tk.tps_evaluate(self._sites[k], self._coefs[k], self._g[k], v,
-                                   xat=self._xats[k], workers=1)
+            val = self._local(k, v)
             num[idx] += w * val
             den[idx] += w
         bad = den <= 0
@@ -668,8 +801,7 @@ class PartitionOfUnityTPS:
             for kk in np.unique(kk_all):
                 sel = sel_all[kk_all == kk]
                 v = (u[sel] - self._cu[kk]) / self._su[kk]
-                num[sel] = _tk.tps_evaluate(self._sites[kk], self._coefs[kk], self._g[kk],
-                                            v, xat=self._xats[kk], workers=1)
+                num[sel] = self._local(kk, v)
                 den[sel] = 1.0
         return num / den
 

@@ -1,0 +1,408 @@
+"""Scattered-data surfaces (seed 6.5): Shepard, thin-plate spline, partition of unity.
+
+References: the brute-force formula (6.5.2) for Shepard, and scipy's
+``RBFInterpolator`` (thin-plate kernel, linear polynomial) for the thin-plate spline.
+"""
+
+import numpy as np
+import pytest
+from scipy.interpolate import RBFInterpolator
+from scipy.spatial import cKDTree
+
+from geomspline.scattered import (
+    PartitionOfUnityTPS,
+    ShepardInterpolator,
+    ThinPlateSpline,
+    franke,
+    sample_grid,
+)
+
+
+def scattered(n, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.random((n, 2))
+
+
+def grid(m=33):
+    g = np.linspace(0.0, 1.0, m)
+    X, Y = np.meshgrid(g, g)
+    return np.column_stack([X.ravel(), Y.ravel()])
+
+
+def rms(a):
+    return float(np.sqrt(np.mean(np.square(a))))
+
+
+def tps_formula(tps, q):
+    """(6.5.4) evaluated directly from the public coefficients c, d."""
+    r2 = ((q[:, None, :] - tps.xy[None, :, :]) ** 2).sum(axis=2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(r2 > 0, 0.5 * r2 * np.log(r2), 0.0)  # r^2 log r
+    return tps.c[0] + tps.c[1] * q[:, 0] + tps.c[2] * q[:, 1] + k @ tps.d
+
+
+# ----------------------------------------------------------------- thin plate
+def test_tps_reproduces_data_and_matches_scipy():
+    xy = scattered(400, seed=1)
+    f = franke(xy) + 0.1 * np.sin(7 * xy[:, 0])
+    tps = ThinPlateSpline(xy, f)
+    scale = np.abs(f).max()
+    assert np.abs(tps(xy) - f).max() <= 1e-9 * scale
+    ref = RBFInterpolator(xy, f, kernel="thin_plate_spline", degree=1)
+    q = np.vstack([grid(41), scattered(500, seed=2) * 1.4 - 0.2])  # some outside the hull
+    ours, theirs = tps(q), ref(q)
+    assert np.abs(ours - theirs).max() <= 1e-8 * np.abs(theirs).max()
+    # the public coefficients are those of (6.5.4) in the caller's coordinates
+    assert np.abs(tps_formula(tps, q[:300]) - theirs[:300]).max() <= 1e-8 * np.abs(theirs).max()
+
+
+def test_tps_coefficients_and_orthogonality_far_from_origin():
+    # survey-like coordinates: large offsets, metres
+    rng = np.random.default_rng(3)
+    xy = np.column_stack([512_000 + 800 * rng.random(300), 4_100_000 + 600 * rng.random(300)])
+    f = np.sin(xy[:, 0] / 150) + np.cos(xy[:, 1] / 110)
+    tps = ThinPlateSpline(xy, f)
+    assert tps.c.shape == (3,) and tps.d.shape == (300,)
+    assert np.abs(tps(xy) - f).max() <= 1e-9 * np.abs(f).max()
+    # (6.5.5): sum d = sum d x = sum d y = 0 (relative to the size of the terms)
+    d = tps.d
+    x0 = xy.mean(axis=0)
+    assert abs(d.sum()) <= 1e-12 * np.abs(d).sum()
+    assert abs(d @ (xy[:, 0] - x0[0])) <= 1e-12 * np.abs(d).sum() * 800
+    assert abs(d @ (xy[:, 1] - x0[1])) <= 1e-12 * np.abs(d).sum() * 600
+    assert abs(d @ xy[:, 0]) <= 1e-10 * np.abs(d).sum() * np.abs(xy[:, 0]).max()
+    q = xy[:50] + 3.0
+    ref = RBFInterpolator(xy, f, kernel="thin_plate_spline", degree=1)(q)
+    assert np.abs(tps(q) - ref).max() <= 1e-8 * np.abs(ref).max()
+
+
+def test_tps_reproduces_linear_functions_exactly():
+    xy = scattered(200, seed=4)
+    f = 2.0 + 3.0 * xy[:, 0] - 4.0 * xy[:, 1]
+    tps = ThinPlateSpline(xy, f)
+    assert np.allclose(tps.c, [2.0, 3.0, -4.0], rtol=0, atol=1e-10)
+    assert np.abs(tps.d).max() <= 1e-10
+    q = scattered(1000, seed=5) * 3 - 1
+    assert np.abs(tps(q) - (2.0 + 3.0 * q[:, 0] - 4.0 * q[:, 1])).max() <= 1e-10
+
+
+def test_tps_small_cases_and_shapes():
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    tps = ThinPlateSpline(xy, [1.0, 2.0, 3.0])  # 3 points: the plane through them
+    assert np.allclose(tps([[0.5, 0.5]]), [2.5])
+    assert np.allclose(tps.d, 0)
+    xy4 = np.vstack([xy, [[1.0, 1.0]]])
+    tps4 = ThinPlateSpline(xy4, [0.0, 0.0, 0.0, 1.0])
+    assert np.allclose(tps4(xy4), [0, 0, 0, 1], atol=1e-12)
+    # (..., 2) in, (...) out
+    q = np.zeros((3, 4, 2))
+    assert tps4(q).shape == (3, 4)
+    assert tps4(np.zeros((0, 2))).shape == (0,)
+
+
+def test_tps_smoothing_matches_scipy():
+    xy = scattered(300, seed=6)
+    rng = np.random.default_rng(7)
+    f = franke(xy) + 0.01 * rng.standard_normal(300)
+    q = grid(25)
+    for s in (1e-4, 1e-2, 1.0):
+        ours = ThinPlateSpline(xy, f, smoothing=s)
+        ref = RBFInterpolator(xy, f, kernel="thin_plate_spline", degree=1, smoothing=s)
+        assert np.abs(ours(q) - ref(q)).max() <= 1e-8 * np.abs(ref(q)).max()
+        assert np.abs(ours(xy) - f).max() > 1e-6  # it smooths, not interpolates
+        assert abs(ours.d.sum()) <= 1e-11 * np.abs(ours.d).sum()
+    # per-point smoothing, as scipy allows
+    sv = np.where(np.arange(300) % 2 == 0, 1e-3, 1e-1)
+    ours = ThinPlateSpline(xy, f, smoothing=sv)
+    ref = RBFInterpolator(xy, f, kernel="thin_plate_spline", degree=1, smoothing=sv)
+    assert np.abs(ours(q) - ref(q)).max() <= 1e-8 * np.abs(ref(q)).max()
+    # large smoothing tends to the least-squares plane
+    plane = ThinPlateSpline(xy, f, smoothing=1e9)
+    A = np.column_stack([np.ones(300), xy])
+    coef = np.linalg.lstsq(A, f, rcond=None)[0]
+    assert np.allclose(plane.c, coef, atol=1e-5)
+
+
+def test_tps_franke_convergence_matches_scipy():
+    q = grid(33)
+    exact = franke(q)
+    errs = []
+    for n in (100, 1000, 4000):
+        xy = scattered(n, seed=10 + n)
+        f = franke(xy)
+        ours = ThinPlateSpline(xy, f)(q)
+        theirs = RBFInterpolator(xy, f, kernel="thin_plate_spline", degree=1)(q)
+        e_rms, e_max = rms(ours - exact), np.abs(ours - exact).max()
+        s_rms, s_max = rms(theirs - exact), np.abs(theirs - exact).max()
+        assert abs(e_rms - s_rms) <= 1e-6 * s_rms
+        assert abs(e_max - s_max) <= 1e-6 * s_max
+        assert np.abs(ours - theirs).max() <= 1e-8 * np.abs(theirs).max()
+        errs.append((e_rms, e_max))
+    rms_errs, max_errs = zip(*errs)
+    assert rms_errs[0] > rms_errs[1] > rms_errs[2]
+    assert max_errs[0] > max_errs[1] > max_errs[2]
+    assert rms_errs[2] < 1e-3 * rms_errs[0] ** 0  # sanity: small at N = 4000
+    assert rms_errs[2] < rms_errs[0] / 20
+
+
+# ------------------------------------------------------------------ bad input
+BAD = [
+    (lambda: ([[0, 0], [1, 1]], [1, 2]), "at least 3"),
+    (lambda: ([[0, 0], [1, 1], [2, 2], [3, 3]], [1, 2, 3, 4]), "collinear"),
+    (lambda: ([[0, 0], [1, 0], [0, 1], [1, 0]], [1, 2, 3, 4]), "points 1 and 3"),
+    (lambda: ([[0, 0], [1, 0], [0, np.nan], [1, 1]], [1, 2, 3, 4]), "NaN or inf at index 2"),
+    (lambda: ([[0, 0], [1, 0], [0, 1], [1, 1]], [1, 2, np.inf, 4]), "f contains NaN or inf at index 2"),
+    (lambda: ([[0, 0], [1, 0], [0, 1], [1, 1]], [1, 2, 3]), "mismatched lengths"),
+    (lambda: ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [1, 2, 3]), "shape (N, 2)"),
+    (lambda: ([[0, 0], [1, 0], [0, 1]], [[1], [2], [3]]), "shape (N,)"),
+]
+
+
+@pytest.mark.parametrize("cls", [ThinPlateSpline, PartitionOfUnityTPS])
+@pytest.mark.parametrize("case,msg", BAD)
+def test_bad_input_tps(cls, case, msg):
+    xy, f = case()
+    with pytest.raises(ValueError, match=msg.replace("(", r"\(").replace(")", r"\)")):
+        cls(xy, f)
+
+
+def test_bad_input_more():
+    xy = scattered(20)
+    f = franke(xy)
+    with pytest.raises(ValueError, match="smoothing"):
+        ThinPlateSpline(xy, f, smoothing=-1.0)
+    with pytest.raises(ValueError, match="smoothing"):
+        ThinPlateSpline(xy, f, smoothing=np.ones(3))
+    with pytest.raises(ValueError, match="query"):
+        ThinPlateSpline(xy, f)([[np.nan, 0.0]])
+    with pytest.raises(ValueError, match="shape"):
+        ThinPlateSpline(xy, f)([1.0, 2.0, 3.0])
+    # several duplicate groups are all named
+    d = np.vstack([xy, xy[[4]], xy[[9]]])
+    with pytest.raises(ValueError, match=r"points 4 and 20.*points 9 and 21"):
+        ThinPlateSpline(d, np.r_[f, 0, 0])
+    # nearly (not exactly) collinear data still fit; exactly collinear do not
+    t = np.linspace(0, 1, 50)
+    with pytest.raises(ValueError, match="collinear"):
+        ThinPlateSpline(np.column_stack([t, 2 * t + 1]), t)
+    with pytest.raises(ValueError, match="power"):
+        ShepardInterpolator(xy, f, power=0)
+    with pytest.raises(ValueError, match="radius"):
+        ShepardInterpolator(xy, f, radius=-1)
+    with pytest.raises(ValueError, match="duplicate sites: points 0 and 2"):
+        ShepardInterpolator([[0, 0], [1, 1], [0, 0]], [1, 2, 3])
+    with pytest.raises(ValueError, match="mismatched"):
+        ShepardInterpolator([[0, 0], [1, 1]], [1, 2, 3])
+    with pytest.raises(ValueError, match="at least 1"):
+        ShepardInterpolator(np.zeros((0, 2)), [])
+    with pytest.raises(ValueError, match="overlap"):
+        PartitionOfUnityTPS(xy, f, overlap=1.0)
+
+
+# -------------------------------------------------------------------- Shepard
+def shepard_brute(xy, f, q, mu, R=None):
+    """(6.5.2) literally, W_i = 1/|p - p_i|, W_i^mu = 0 beyond R."""
+    out = np.empty(len(q))
+    for k, p in enumerate(q):
+        d = np.hypot(*(xy - p).T)
+        if np.any(d == 0):
+            out[k] = f[np.argmin(d)]
+            continue
+        w = d ** (-mu)
+        if R is not None:
+            w[d > R] = 0.0
+        out[k] = (w @ f) / w.sum() if w.sum() > 0 else np.nan
+    return out
+
+
+@pytest.mark.parametrize("mu", [0.5, 1.0, 2.0, 3.5])
+def test_shepard_equals_brute_force(mu):
+    xy = scattered(60, seed=11)
+    f = np.cos(4 * xy[:, 0]) + xy[:, 1]
+    q = np.vstack([scattered(200, seed=12), xy[:5]])
+    ours = ShepardInterpolator(xy, f, power=mu)(q)
+    assert np.allclose(ours, shepard_brute(xy, f, q, mu), rtol=1e-12, atol=1e-13)
+    R = 0.25
+    ref = shepard_brute(xy, f, q, mu, R)
+    sh = ShepardInterpolator(xy, f, power=mu, radius=R)
+    ours = sh(q)
+    have = ~np.isnan(ref)
+    assert have.sum() > 150
+    assert np.allclose(ours[have], ref[have], rtol=1e-12, atol=1e-13)
+
+
+def test_shepard_exact_at_sites_and_fallback():
+    xy = scattered(500, seed=13)
+    f = franke(xy)
+    for R in (None, 0.05):
+        sh = ShepardInterpolator(xy, f, radius=R)
+        assert np.array_equal(sh(xy), f)
+    # queries with nothing inside R: the documented fallback (IDW over the k nearest)
+    sh = ShepardInterpolator(xy, f, radius=0.01, fallback_neighbors=5)
+    far = np.array([[3.0, 3.0], [-2.0, 0.5], [0.5, 10.0]])
+    got = sh(far)
+    assert np.all(np.isfinite(got))
+    dist, nn = cKDTree(xy).query(far, k=5)
+    w = dist ** -2.0
+    assert np.allclose(got, (w * f[nn]).sum(1) / w.sum(1), rtol=1e-12)
+    # a query just off a site is finite and close to its value
+    near = xy[:3] + 1e-300
+    assert np.all(np.isfinite(sh(near)))
+    # one site, no radius: constant
+    assert np.allclose(ShepardInterpolator([[0.0, 0.0]], [7.0])(scattered(5)), 7.0)
+
+
+def test_shepard_radius_many_points_bounded():
+    xy = scattered(100_000, seed=14)
+    f = franke(xy)
+    q = scattered(50_000, seed=15)
+    sh = ShepardInterpolator(xy, f, radius=0.01)
+    v = sh(q)
+    assert np.all(np.isfinite(v))
+    assert rms(v - franke(q)) < 0.01
+    # many queries run in sorted blocks on threads: same values as one block each
+    qq = scattered(300_000, seed=16)
+    whole = sh(qq)
+    parts = np.concatenate([sh(qq[a:a + 60_000]) for a in range(0, 300_000, 60_000)])
+    assert np.allclose(whole, parts, rtol=1e-13, atol=0)
+
+
+# --------------------------------------------------------- partition of unity
+def test_pu_reproduces_data_and_matches_dense_tps_closely():
+    xy = scattered(3000, seed=16)
+    f = franke(xy)
+    pu = PartitionOfUnityTPS(xy, f, leaf_size=24)
+    assert pu.n_patches > 20
+    assert np.abs(pu(xy) - f).max() <= 1e-9
+    q = grid(33)
+    dense = ThinPlateSpline(xy, f)(q)
+    ours = pu(q)
+    assert rms(ours - franke(q)) <= 2.0 * rms(dense - franke(q))
+    # linear data are reproduced exactly by every patch, hence by the blend
+    g = 1.0 - 2.0 * xy[:, 0] + 0.5 * xy[:, 1]
+    lin = PartitionOfUnityTPS(xy, g, leaf_size=24)
+    qq = scattered(2000, seed=17) * 1.6 - 0.3  # inside and outside the box
+    assert np.abs(lin(qq) - (1.0 - 2.0 * qq[:, 0] + 0.5 * qq[:, 1])).max() <= 1e-9
+
+
+def _support_edges(pu, rng, n_edges):
+    """Points on the edges of patch weight supports, each with its edge normal."""
+    k = rng.choice(pu.n_patches, size=n_edges, replace=True)
+    c, h = pu.patch_centers[k], pu.patch_half_widths[k]
+    side = rng.integers(0, 4, size=n_edges)
+    t = rng.uniform(-0.9, 0.9, size=n_edges)
+    p = c.copy()
+    normal = np.zeros((n_edges, 2))
+    ax = side // 2
+    sign = np.where(side % 2 == 0, -1.0, 1.0)
+    p[np.arange(n_edges), ax] += sign * h[np.arange(n_edges), ax]
+    p[np.arange(n_edges), 1 - ax] += t * h[np.arange(n_edges), 1 - ax]
+    normal[np.arange(n_edges), ax] = 1.0
+    lo, hi = pu.xy.min(0), pu.xy.max(0)
+    inside = np.all((p > lo) & (p < hi), axis=1)
+    return p[inside], normal[inside]
+
+
+def test_pu_is_c1_across_patch_boundaries():
+    # rough data (random values) make neighbouring local splines disagree strongly,
+    # so any jump in value or gradient at a patch boundary would be large
+    rng = np.random.default_rng(18)
+    xy = scattered(4000, seed=19)
+    f = rng.random(4000)
+    pu = PartitionOfUnityTPS(xy, f, leaf_size=16)
+    p, nrm = _support_edges(pu, rng, 400)
+    assert len(p) > 200
+    eps = 1e-6 * float(np.ptp(xy))
+    F = {s: pu(p + s * eps * nrm) for s in (-2, -1, 1, 2)}
+    slope_r = (F[2] - F[1]) / eps  # one-sided slopes across the edge
+    slope_l = (F[-1] - F[-2]) / eps
+    # the surface is steep (random data, spacing ~0.016): slopes of order 20
+    assert np.median(np.abs(slope_r)) > 5.0
+    # value continuity: F(+eps) - F(-eps) is what the slopes predict; a jump would
+    # leave a residual of jump/eps (with C^0-only weights this is still ~5e-3, with
+    # discontinuous weights ~1e5; here ~2e-4)
+    assert np.abs(F[1] - F[-1] - eps * (slope_r + slope_l)).max() / eps <= 1.0
+    # gradient continuity: the one-sided slopes agree to O(eps * F'') (here ~0.2;
+    # C^0-only "hat" weights give ~20)
+    assert np.abs(slope_r - slope_l).max() <= 2.0
+    # and along a dense line crossing hundreds of patch edges, the difference
+    # quotient changes smoothly from step to step (~0.3 here; ~7 with hat weights)
+    s = np.linspace(0.05, 0.95, 200_001)
+    v = pu(np.column_stack([s, 0.3 + 0.4 * s]))
+    first = np.diff(v) / (s[1] - s[0])
+    assert np.abs(first).max() > 50.0
+    assert np.abs(np.diff(first)).max() <= 2.0
+
+
+def test_pu_smoothing_and_outside_and_shapes():
+    xy = scattered(2000, seed=20)
+    rng = np.random.default_rng(21)
+    f = franke(xy) + 0.02 * rng.standard_normal(2000)
+    pu = PartitionOfUnityTPS(xy, f, smoothing=1e-3, leaf_size=32)
+    q = grid(33)
+    dense = ThinPlateSpline(xy, f, smoothing=1e-3)(q)
+    assert rms(pu(q) - dense) < 0.01
+    assert rms(pu(q) - franke(q)) < rms(PartitionOfUnityTPS(xy, f)(q) - franke(q))
+    far = np.array([[5.0, 5.0], [-3.0, 0.2], [0.4, -7.0], [1.0000001, 0.5]])
+    assert np.all(np.isfinite(pu(far)))
+    assert pu(np.zeros((2, 3, 2))).shape == (2, 3)
+
+
+def test_pu_clustered_and_elongated_data():
+    rng = np.random.default_rng(22)
+    # a dense cluster inside sparse data, in a 6:1 box
+    a = rng.random((3000, 2)) * [6.0, 1.0]
+    b = 0.02 * rng.standard_normal((3000, 2)) + [2.0, 0.5]
+    xy = np.vstack([a, b])
+    f = np.sin(xy[:, 0]) * np.cos(2 * xy[:, 1])
+    pu = PartitionOfUnityTPS(xy, f)
+    assert pu.patch_sizes.max() < 600
+    assert np.abs(pu(xy) - f).max() <= 1e-8
+    q = rng.random((2000, 2)) * [6.0, 1.0]
+    exact = np.sin(q[:, 0]) * np.cos(2 * q[:, 1])
+    assert rms(pu(q) - exact) <= 2.0 * rms(ThinPlateSpline(xy, f)(q) - exact)
+    # data on survey lines (each line collinear): patches grow until they are not
+    t = np.linspace(0, 1, 400)
+    lines = np.vstack([np.column_stack([t, np.full_like(t, y)]) for y in np.linspace(0, 1, 9)])
+    g = np.sin(3 * lines[:, 0]) + lines[:, 1] ** 2
+    pl = PartitionOfUnityTPS(lines, g, leaf_size=32)
+    assert np.abs(pl(lines) - g).max() <= 1e-8
+    assert np.all(np.isfinite(pl(grid(21))))
+
+
+def test_pu_large_matches_scipy_neighbors():
+    """N = 1e5 on Franke's function: RMS no worse than 1.2x scipy's neighbors=50."""
+    n = 100_000
+    xy = scattered(n, seed=2)
+    f = franke(xy)
+    q = grid(60)
+    exact = franke(q)
+    pu = PartitionOfUnityTPS(xy, f)
+    ours = rms(pu(q) - exact)
+    theirs = rms(RBFInterpolator(xy, f, kernel="thin_plate_spline", neighbors=50)(q) - exact)
+    assert ours <= 1.2 * theirs
+    assert np.abs(pu(xy[:5000]) - f[:5000]).max() <= 1e-9
+
+
+# ------------------------------------------------------------------ sample_grid
+def test_sample_grid_shapes_values_and_chunks():
+    xy = scattered(200, seed=23)
+    tps = ThinPlateSpline(xy, franke(xy))
+    X, Y, Z = sample_grid(tps, (0.0, 1.0, -0.5, 0.5), (7, 11))
+    assert X.shape == Y.shape == Z.shape == (7, 11)
+    assert np.allclose(X[0], np.linspace(0, 1, 11)) and np.allclose(Y[:, 0], np.linspace(-0.5, 0.5, 7))
+    assert np.allclose(Z, tps(np.stack([X, Y], axis=-1)), rtol=0, atol=1e-14)
+    _, _, Z2 = sample_grid(tps, (0.0, 1.0, -0.5, 0.5), (7, 11), max_points=5)
+    assert np.allclose(Z, Z2, rtol=0, atol=1e-14)
+    calls = []
+
+    def counting(p):
+        calls.append(len(p))
+        return tps(p)
+
+    sample_grid(counting, (0, 1, 0, 1), 40, max_points=100)
+    assert max(calls) <= 100 and sum(calls) == 1600
+    with pytest.raises(ValueError, match="bounds"):
+        sample_grid(tps, (0, 1, 0), 5)
+    with pytest.raises(ValueError, match="shape"):
+        sample_grid(tps, (0, 1, 0, 1), (0, 5))
