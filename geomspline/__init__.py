@@ -13,6 +13,7 @@ from .fairing import FairingResult, FairingStep, curvature_roughness, discrete_c
 from .helix import HelixSpline, helix_spline, helix_spline_from_natural
 from .inflections import count_inflections, remove_inflections
 from .kurgla import kurgla1, kurgla2
+from .scattered import PartitionOfUnityTPS, ShepardInterpolator, ThinPlateSpline, sample_grid
 
 __version__ = "0.1.0"
 
@@ -21,5 +22,5 @@ __all__ = [
     "FairingResult", "FairingStep", "count_inflections", "curvature_roughness",
     "discrete_curvature", "fair_points", "remove_inflections", "approximate_arcs",
     "kurgla1", "kurgla2", "HelixSpline", "helix_spline", "helix_spline_from_natural",
-    "double_helix",
+    "double_helix", "ShepardInterpolator", "ThinPlateSpline", "PartitionOfUnityTPS", "sample_grid",
 ]
