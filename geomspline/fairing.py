@@ -29,6 +29,7 @@ __all__ = ["FairingResult", "FairingStep", "curvature_roughness", "discrete_curv
 _MAX_ANGLE = 1.4  # rad: smoothed chord angles are kept below this (tan stays finite)
 _MIN_ITER, _MAX_ITER = 20, 80  # the seed: 20 for uniform data, 60-80 for non-uniform
 _STALL = 1e-3  # relative energy gain below which 5 iterations count as stalled
+_HALVINGS = 6  # a move the guard would undo is first halved this many times
 
 
 @dataclass(frozen=True)
@@ -143,12 +144,41 @@ def _neighbours(a, closed):
     return np.r_[a[:1], a[:-1]], np.r_[a[1:], a[-1:]]
 
 
-def _step(p, p0, t, closed, mu, move, tol, angles=None):
+def _one_signed(signs, closed):
+    """Per chord (j, j+1), and the last point of an open curve: the turn sign of its
+    neighbourhood, or 0.  A zero turn between nonzero turns of one sign (open ends: the
+    nearest nonzero turn) takes that sign; a chord gets the sign its two ends share."""
+    n = len(signs)
+    s = signs.astype(int)
+    idx = np.arange(n)
+    nz = s != 0
+    if not nz.any():
+        return np.zeros(n, dtype=int)
+    if closed:  # three copies: every zero run sees its nonzero ends
+        s3, nz3 = np.tile(s, 3), np.tile(nz, 3)
+        i3 = np.arange(3 * n)
+    else:
+        s3, nz3, i3 = s, nz, idx
+    prev = np.maximum.accumulate(np.where(nz3, i3, -1))
+    nxt = np.minimum.accumulate(np.where(nz3, i3, len(i3))[::-1])[::-1]
+    sp = np.where(prev >= 0, s3[np.maximum(prev, 0)], 0)
+    sn = np.where(nxt < len(i3), s3[np.minimum(nxt, len(i3) - 1)], 0)
+    if closed:
+        sp, sn = sp[n:2 * n], sn[n:2 * n]
+    eff = np.where(nz, s, np.where(sp == 0, sn, np.where((sn == 0) | (sn == sp), sp, 0)))
+    e_next = np.roll(eff, -1) if closed else np.r_[eff[1:], eff[-1:]]
+    return np.where(eff == e_next, eff, 0)
+
+
+def _step(p, p0, t, closed, mu, move, tol, angles=None, signs=None):
     """Points ``move`` shifted along their normals to the smoothed chord angles (6.2.3)-(6.2.7).
 
     Point j controls the angle gamma_j of its leaving chord (alpha_{j+1}; the last point of
     an open curve: beta_n of its arriving chord), whose curvature is k_j = c_j gamma_j.
-    ``angles``: ``_angles(p, t, closed)`` when already at hand.
+    ``angles``: ``_angles(p, t, closed)`` when already at hand.  ``signs``: the polygon's
+    turn signs; where a chord lies in a one-signed neighbourhood, a curvature of the other
+    sign (the plain tangents can tilt that way on nearly straight runs) counts as 0, so the
+    smoothed curvature takes the neighbourhood's sign and diffuses into straight runs.
     """
     alpha, beta, length = _angles(p, t, closed) if angles is None else angles
     c_type = alpha * beta > 0
@@ -167,6 +197,10 @@ def _step(p, p0, t, closed, mu, move, tol, angles=None):
     mode = ct & ct_prev & ct_next  # C formula only if all three samples are C type
     k_c = np.where(ct, c_c, 0.0) * gamma
     k_s = c_s * gamma
+    if signs is not None:
+        side = _one_signed(signs, closed)
+        k_c = np.where(side * k_c < 0, 0.0, k_c)
+        k_s = np.where(side * k_s < 0, 0.0, k_s)
     kc_prev, kc_next = _neighbours(k_c, closed)
     ks_prev, ks_next = _neighbours(k_s, closed)
     k = np.where(mode, k_c, k_s)
@@ -245,8 +279,8 @@ def fair_points(points, tol, *, iterations=None, mu=0.2, lam=1.5, closed=False, 
         if it == total or (iterations is None and _stalled(history)):
             break
         for move in colours:
-            q = within_disc(p0, _step(p, p0, t, closed, mu, move, inner_tol, angles), tol)
-            p, signs = guard(p, q, closed, sign_changes(signs, closed), old_signs=signs)
+            q = within_disc(p0, _step(p, p0, t, closed, mu, move, inner_tol, angles, signs), tol)
+            p, signs = guard(p, q, closed, sign_changes(signs, closed), old_signs=signs, halvings=_HALVINGS)
             angles = None
         if progress is not None:
             progress(it + 1, total)

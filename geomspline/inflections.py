@@ -91,12 +91,14 @@ def fixed_indices(fixed, n):
     return np.unique(np.mod(idx, n))
 
 
-def guard(old, new, closed, limit, keep=None, old_signs=None):
+def guard(old, new, closed, limit, keep=None, old_signs=None, halvings=0):
     """``new`` with points put back to ``old`` until at most ``limit`` inflections remain.
 
     Points of ``keep`` (bool mask) are forced back first, then moved points that land on
-    a neighbour.  Each round restores every moved point next to a turn whose sign differs
-    from ``old``; with none moved, the count is that of ``old``, so the loop ends.
+    a neighbour.  Each round takes back every moved point next to a turn whose sign
+    differs from ``old``: the first ``halvings`` rounds halve its move, later ones restore
+    it; with none moved, the count is that of ``old``, so the loop ends.  Every point
+    stays on the segment from its ``old`` to its ``new`` position.
     Returns the points and their turn signs.
     """
     out = new.copy()
@@ -114,7 +116,12 @@ def guard(old, new, closed, limit, keep=None, old_signs=None):
         back = near & moved
         if not back.any():  # the rounding margin follows the coordinates' size: all back
             back = moved
-        out[back] = old[back]
+        if halvings > 0:  # first shorten the offending moves (the segment old -> new
+            halvings -= 1  # stays in the tol-disc), so small turns can still grow
+            out[back] = old[back] + 0.5 * (out[back] - old[back])
+            _separate(old, out, closed)
+        else:
+            out[back] = old[back]
 
 
 def _separate(old, out, closed):
@@ -411,37 +418,65 @@ def _fit_cubic(x, y, k, tol, piece):
     # y'' at x = 0 and at x = L is proportional to g . c: the wedge g_s.c >= 0, g_e.c >= 0
     g_s = s_start[:, None] * np.array([2.0, -2.0])
     g_e = s_end[:, None] * np.array([2.0, 4.0])
-    cands = [c_ls, np.zeros_like(c_ls)]
-    for g in (g_s, g_e):  # least-squares point on each edge of the wedge
+    slopes = dict(first=first, last=last, xs=xs, radius=radius, y=y, k=k, phi=phi)
+    # the base: a strictly convex parabola (or a cubic with its inflection in the middle),
+    # never the bare chord, so that no rebuilt turn is zero; it bends like the anchors'
+    # circles (the quasi-tangents' slopes) or, with both ends free, like the data
+    s_conv = s_start == s_end
+    direction = np.where(s_conv[:, None], np.c_[s_start, np.zeros(m)], s_end[:, None] * np.array([-0.5, 1.0]))
+    end_slope = np.where(s_conv, 1.0, 0.5)  # |y'| at both ends of c = direction, times L
+    con_a, con_b = piece["con_start"], piece["con_end"]
+    n_con = con_a.astype(float) + con_b
+    mean_slope = (np.where(con_a, np.abs(piece["slope_a"]), 0.0)
+                  + np.where(con_b, np.abs(piece["slope_b"]), 0.0)) / np.maximum(n_con, 1.0)
+    c0_data = np.abs(c_ls[:, 0] + 0.5 * c_ls[:, 1])  # the cubic's mean bend
+    h = np.where(n_con > 0, mean_slope * length / end_slope, c0_data)
+    c_try = direction * np.nan_to_num(h)[:, None]
+    base = c_try * (0.5 * _shrink(np.zeros((m, 2)), c_try, piece, slopes))[:, None]
+    # least squares over the wedge shifted to the base: the base, the unconstrained
+    # optimum, and the optimum on each edge
+    cands = [c_ls, base]
+    for g in (g_s, g_e):  # least-squares point on each edge of the shifted wedge
         ig = np.einsum("mij,mj->mi", inv, g)
         gig = (g * ig).sum(1)
-        step = (g * c_ls).sum(1) / np.where(gig > 0, gig, 1.0)
-        cands.append(np.where((gig > 0)[:, None], c_ls - ig * step[:, None], 0.0))
+        step = (g * (c_ls - base)).sum(1) / np.where(gig > 0, gig, 1.0)
+        cands.append(np.where((gig > 0)[:, None], c_ls - ig * step[:, None], base))
 
     best_val = np.full(m, np.inf)
     best_c = np.zeros((m, 2))
     for c in cands:
-        slack = 1e-12 * np.abs(c).sum(1)
-        in_wedge = ((g_s * c).sum(1) >= -slack) & ((g_e * c).sum(1) >= -slack)
-        f = (phi * c[k]).sum(1)
-        # shrink c towards the chord (lam = 0 meets every constraint): tolerance box ...
-        with np.errstate(divide="ignore", invalid="ignore"):
-            lim = np.where(f > 0, (y + radius) / f, np.where(f < 0, (y - radius) / f, np.inf))
-            # ... and junction slopes s_start (f1/x1 - slope_a) >= 0, s_end (slope_b - mk) >= 0
-            g1 = s_start * f[first] / xs[first]
-            g2 = s_end * f[last] / (length - xs[last])
-            h1 = s_start * piece["slope_a"]
-            h2 = -s_end * piece["slope_b"]
-            b1 = np.where(piece["con_start"] & (g1 < h1), h1 / g1, np.inf)
-            b2 = np.where(piece["con_end"] & (g2 < h2), h2 / g2, np.inf)
-        lam = np.minimum(np.minimum.reduceat(lim, first), np.minimum(b1, b2))
-        lam = np.clip(np.nan_to_num(lam, nan=0.0), 0.0, 1.0)
-        cl = c * lam[:, None]
+        slack = 1e-12 * (np.abs(c).sum(1) + np.abs(base).sum(1))
+        in_wedge = ((g_s * (c - base)).sum(1) >= -slack) & ((g_e * (c - base)).sum(1) >= -slack)
+        # shrink c towards the base (which meets every constraint)
+        lam = _shrink(base, c, piece, slopes)
+        cl = base + (c - base) * lam[:, None]
         val = np.einsum("mi,mij,mj->m", cl, mtx, cl) - 2 * (cl * rhs).sum(1)
         better = in_wedge & (val < best_val)
         best_val[better] = val[better]
         best_c[better] = cl[better]
     return xs, (phi * best_c[k]).sum(1), feasible
+
+
+def _shrink(base, c, piece, d):
+    """Per piece the largest lam in [0, 1] for which base + lam (c - base) keeps every point
+    in its tolerance box and the first and last segments inside the quasi-tangents
+    (``base`` must meet both)."""
+    k, phi, y, radius, xs = d["k"], d["phi"], d["y"], d["radius"], d["xs"]
+    first, last = d["first"], d["last"]
+    length, s_start, s_end = piece["length"], piece["s_start"], piece["s_end"]
+    fb = (phi * base[k]).sum(1)
+    df = (phi * (c - base)[k]).sum(1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lim = np.where(df > 0, (y + radius - fb) / df, np.where(df < 0, (y - radius - fb) / df, np.inf))
+        # junction slopes s_start (f1/x1 - slope_a) >= 0, s_end (slope_b - mk) >= 0
+        g1 = s_start * df[first] / xs[first]
+        g2 = s_end * df[last] / (length - xs[last])
+        h1 = s_start * (piece["slope_a"] - fb[first] / xs[first])
+        h2 = -s_end * (piece["slope_b"] + fb[last] / (length - xs[last]))
+        b1 = np.where(piece["con_start"] & (g1 < h1), h1 / g1, np.inf)
+        b2 = np.where(piece["con_end"] & (g2 < h2), h2 / g2, np.inf)
+    lam = np.minimum(np.minimum.reduceat(lim, first), np.minimum(b1, b2))
+    return np.clip(np.nan_to_num(lam, nan=0.0), 0.0, 1.0)
 
 
 def _monotone(x, k, length, tol):
