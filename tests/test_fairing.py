@@ -7,7 +7,7 @@ from scipy.spatial import cKDTree
 
 from geomspline import biarc_interpolate, chord_angles, optimal_tangents
 from geomspline.fairing import curvature_roughness, discrete_curvature, fair_points
-from geomspline.inflections import count_inflections, remove_inflections
+from geomspline.inflections import count_inflections, remove_inflections, turn_signs
 
 
 def polar(r):
@@ -367,3 +367,39 @@ def test_negative_fixed_indices_count_from_the_end():
     q = add_noise(sample("sine", m=60)[0], 0.02, np.random.default_rng(0))
     res = fair_points(q, 0.06, fixed=[-1], iterations=5)
     np.testing.assert_array_equal(res.points[-1], q[-1])
+
+
+# -- convex data stays convex: no straight runs, no corners ---------------------------------
+
+def naca0012(m):
+    """Symmetric NACA 0012 profile, chord 1, cosine spacing, ``m`` points per side, traversed
+    trailing edge upper -> leading edge -> trailing edge lower (an open, convex curve; the
+    curvature varies from ~0.2 near the trailing edge to ~60 at the leading edge)."""
+    x = 0.5 * (1 + np.cos(np.linspace(0, np.pi, m)))
+    y = 0.6 * (0.2969 * np.sqrt(x) - 0.126 * x - 0.3516 * x**2 + 0.2843 * x**3 - 0.1036 * x**4)
+    return np.r_[np.c_[x, y], np.c_[x, -y][::-1][1:]]
+
+
+def flat_ellipse(m):
+    """Closed ellipse of axes 4.64 and 1: the curvature varies by 100x."""
+    t = np.linspace(0, 2 * np.pi, m, endpoint=False)
+    return np.c_[4.64 * np.cos(t), np.sin(t)]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("curve, closed, tol", [(naca0012(70), False, 1.5e-3), (flat_ellipse(140), True, 0.02)],
+                         ids=["naca0012", "flat-ellipse"])
+def test_fairing_keeps_convex_data_strictly_convex(curve, closed, tol, seed):
+    """Noise near tol / 3 on sparse samples of a convex curve: every turn of the faired
+    points keeps the curve's sign (no straight runs between corners) and the delivered
+    biarc spline has no curvature of the other sign, hence no spurious inflection."""
+    q = add_noise(curve, tol / 3, np.random.default_rng(seed))
+    assert count_inflections(q, closed=closed) > 10
+    res = fair_points(q, tol, closed=closed)
+    assert res.max_displacement <= tol
+    turns = turn_signs(res.points, closed)
+    inner = turns if closed else turns[1:-1]
+    assert (inner == 1).all(), "".join("+-0"[[1, -1, 0].index(int(v))] for v in inner)
+    k = res.spline.curvatures
+    assert (k > 0).all() and spline_inflections(res.spline) == 0
+    assert curvature_roughness(q, closed=closed) >= 100 * curvature_roughness(res.points, closed=closed)
