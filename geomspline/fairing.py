@@ -29,7 +29,6 @@ __all__ = ["FairingResult", "FairingStep", "curvature_roughness", "discrete_curv
 _MAX_ANGLE = 1.4  # rad: smoothed chord angles are kept below this (tan stays finite)
 _MIN_ITER, _MAX_ITER = 20, 80  # the seed: 20 for uniform data, 60-80 for non-uniform
 _STALL = 1e-3  # relative energy gain below which 5 iterations count as stalled
-_HALVINGS = 6  # a move the guard would undo is first halved this many times
 
 
 @dataclass(frozen=True)
@@ -280,7 +279,7 @@ def fair_points(points, tol, *, iterations=None, mu=0.2, lam=1.5, closed=False, 
             break
         for move in colours:
             q = within_disc(p0, _step(p, p0, t, closed, mu, move, inner_tol, angles, signs), tol)
-            p, signs = guard(p, q, closed, sign_changes(signs, closed), old_signs=signs, halvings=_HALVINGS)
+            p, signs = guard(p, q, closed, sign_changes(signs, closed), old_signs=signs)
             angles = None
         if progress is not None:
             progress(it + 1, total)

@@ -91,14 +91,12 @@ def fixed_indices(fixed, n):
     return np.unique(np.mod(idx, n))
 
 
-def guard(old, new, closed, limit, keep=None, old_signs=None, halvings=0):
+def guard(old, new, closed, limit, keep=None, old_signs=None):
     """``new`` with points put back to ``old`` until at most ``limit`` inflections remain.
 
     Points of ``keep`` (bool mask) are forced back first, then moved points that land on
-    a neighbour.  Each round takes back every moved point next to a turn whose sign
-    differs from ``old``: the first ``halvings`` rounds halve its move, later ones restore
-    it; with none moved, the count is that of ``old``, so the loop ends.  Every point
-    stays on the segment from its ``old`` to its ``new`` position.
+    a neighbour.  Each round restores every moved point next to a turn whose sign differs
+    from ``old``; with none moved, the count is that of ``old``, so the loop ends.
     Returns the points and their turn signs.
     """
     out = new.copy()
@@ -116,12 +114,7 @@ def guard(old, new, closed, limit, keep=None, old_signs=None, halvings=0):
         back = near & moved
         if not back.any():  # the rounding margin follows the coordinates' size: all back
             back = moved
-        if halvings > 0:  # first shorten the offending moves (the segment old -> new
-            halvings -= 1  # stays in the tol-disc), so small turns can still grow
-            out[back] = old[back] + 0.5 * (out[back] - old[back])
-            _separate(old, out, closed)
-        else:
-            out[back] = old[back]
+        out[back] = old[back]
 
 
 def _separate(old, out, closed):
