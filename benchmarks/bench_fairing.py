@@ -5,22 +5,12 @@ the final spline and inflection removal are left out; the removal and a full def
 run are reported beside it for information.
 """
 
-import time
-
 import numpy as np
 
+from benchmarks.timing import best_of
 from geomspline import biarc_interpolate
 from geomspline.fairing import fair_points
 from geomspline.inflections import remove_inflections
-
-
-def best_of(fn, repeat=3):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def noisy_curve(n, rng):
