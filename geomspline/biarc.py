@@ -14,6 +14,12 @@ l_j the arriving and l_{j+1} the leaving chord and dtheta_j the turn at P_j,
 
 which is (6.1.4) after the substitution.  Every angle is measured locally, so no angle
 unwrapping is needed and the closed (cyclic) case has the same rows.
+
+By default the minimum is taken with each beta_j kept strictly between the two chords
+at P_j (``shape_preserving``): the seed's unconstrained optimum can put a tangent
+outside that wedge on noisy or unevenly spaced data, which makes S-type biarcs, and so
+inflections, where the points turn one way.  On well-sampled smooth curves the bounds
+are inactive and the result is the seed's.
 """
 
 import numpy as np
