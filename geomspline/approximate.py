@@ -35,6 +35,7 @@ import numpy as np
 
 from .arcspline import ArcSpline, _arc_offsets, _perp
 from .biarc import biarc_segments, optimal_tangents
+from .inflections import turn_signs
 from .validation import as_points, as_unit_vectors, positive
 
 __all__ = ["approximate_arcs"]
@@ -42,6 +43,7 @@ __all__ = ["approximate_arcs"]
 _MAX_CHORD_ANGLE = 0.75 * np.pi  # biarcs with a larger tangent-chord angle are not tried
 _SEARCH_POINTS = 64  # points per candidate biarc checked while searching (all are certified)
 _CHUNK = 1 << 16  # candidate biarcs built at once when checking the limits
+_NEAR = 24  # starts either side of a failed biarc whose biarcs to its end are checked with it
 
 
 def _dot(a, b):
@@ -125,6 +127,17 @@ class _Problem:
         self.min_length = min_length or 0.0
         self.tiny = 1e-12 * float(np.ptp(p, axis=0).max())
         self.edge = float(_norm(np.diff(self.p, axis=0)).max())
+        # turn signs of the polygon and, per sign, the next (at or after) and previous (at
+        # or before) point of that sign: a biarc's arc signs must appear in order there
+        s = np.tile(turn_signs(p, closed), reps)
+        idx = np.arange(len(s))
+        size = len(s)
+        self.next_sign, self.prev_sign = {}, {}
+        for sign in (-1, 1):
+            hit = s == sign
+            nxt = np.where(hit, idx, size)
+            self.next_sign[sign] = np.append(np.minimum.accumulate(nxt[::-1])[::-1], size)
+            self.prev_sign[sign] = np.maximum.accumulate(np.where(hit, idx, -1))
 
     def biarcs(self, i, j):
         """Arcs of the biarcs i -> j as (a, t, k, L, b), each with a leading (c, 2) shape,
@@ -148,20 +161,43 @@ class _Problem:
     def limited(self):
         return self.kmax < np.inf or self.kmin > 0 or self.min_length > 0
 
-    def allowed(self, reach):
-        """For each start i, a mask over j = i+1 .. reach[i]: the biarc meets the radius
-        and length limits (these are not monotone in j, so every pair is built)."""
+    def admissible(self, i, j, sig):
+        """Pairs whose arc signs ``sig`` (c, 2) follow the polygon's turns on i..j: each
+        arc's sign is the turn sign of a point in i..j, in order (lines are free).  A
+        chain of such biarcs has no more curvature sign changes than the polygon."""
+        first = np.where(sig[:, 0] != 0, sig[:, 0], sig[:, 1])
+        last = np.where(sig[:, 1] != 0, sig[:, 1], sig[:, 0])
+        ok = first == 0
+        for a in (-1, 1):
+            for b in (-1, 1):
+                m = (first == a) & (last == b)
+                if m.any():
+                    ok[m] = self.next_sign[a][i[m]] <= self.prev_sign[b][j[m]]
+        return ok
+
+    def candidates(self, reach):
+        """Every pair i -> j <= reach[i] (i < n): whether its biarc exists and meets the
+        limits, whether it follows the polygon's turns, and its two arc signs."""
         n = self.n
         width = np.maximum(reach - np.arange(n), 0)
+        offset = np.cumsum(width) - width
         i = np.repeat(np.arange(n), width)
-        j = i + 1 + np.arange(len(i)) - np.repeat(np.cumsum(width) - width, width)
+        j = i + 1 + np.arange(len(i)) - np.repeat(offset, width)
         fits = np.empty(len(i), dtype=bool)
+        sig = np.zeros((len(i), 2), dtype=np.int8)
         for c in range(0, len(i), _CHUNK):
             (_, _, k, L, _), ok = self.biarcs(i[c:c + _CHUNK], j[c:c + _CHUNK])
-            ak = np.abs(k)
-            good = (ak <= self.kmax) & ((ak >= self.kmin) | (k == 0)) & (L >= self.min_length)
-            fits[c:c + _CHUNK] = ok & good.all(axis=1)
-        return np.split(fits, np.cumsum(width)[:-1])
+            if self.limited:
+                ak = np.abs(k)
+                ok &= ((ak <= self.kmax) & ((ak >= self.kmin) | (k == 0)) & (L >= self.min_length)).all(axis=1)
+            fits[c:c + _CHUNK] = ok
+            sig[c:c + _CHUNK] = np.where(ok[:, None], np.sign(k), 0)
+        return _Candidates(offset, fits, self.admissible(i, j, sig), sig)
+
+    def signs(self, i, j):
+        """Arc signs (c, 2) of the biarcs i -> j."""
+        (_, _, k, _, _), ok = self.biarcs(i, j)
+        return np.where(ok[:, None], np.sign(k), 0).astype(np.int8)
 
     def points_ok(self, i, j, sample=_SEARCH_POINTS):
         """Pairs whose biarc passes within tol of the points between: of at most
@@ -345,38 +381,99 @@ def _best_path(reach, n, closed):
     return np.array(path), None
 
 
-def _dp_path(reach, allowed, n, closed, starts=32):
-    """Fewest jumps i -> j with j <= reach[i] and allowed[i][j - i - 1], by dynamic
-    programming in index order.  A closed curve tries up to ``starts`` start points
-    spread over the longest jump (every cycle has a breakpoint there).
+class _Candidates:
+    """Candidate biarcs i -> j (i < n, j <= the reach of i when built): row
+    ``offset[i] + j - i - 1`` of ``fits`` (exists, meets the limits), ``follows``
+    (arc signs follow the polygon's turns) and ``sig`` (the two arc signs)."""
+
+    def __init__(self, offset, fits, follows, sig):
+        self.offset, self.fits, self.follows, self.sig = offset, fits, follows, sig
+
+
+def _sign_changes(signs, closed):
+    """Sign changes of a sequence of curvature signs, zeros skipped (cyclic if closed)."""
+    nz = np.asarray(signs)[np.asarray(signs) != 0]
+    if len(nz) < 2:
+        return 0
+    return int(np.count_nonzero(nz[1:] != nz[:-1])) + int(closed and nz[-1] != nz[0])
+
+
+def _dp_path(reach, cand, usable, n, closed, starts=16):
+    """Fewest curvature sign changes, then fewest jumps, over chains i -> j with
+    j <= reach[i] and ``usable`` candidates, by dynamic programming in index order on
+    (point, sign of the last arc).  A closed curve tries up to ``starts`` start points
+    spread over the longest jump (every cycle has a breakpoint there), each with both
+    signs assumed for the arc before the start (the cyclic count is then exact for the
+    sign the chain starts with, and too high for the other).
     Returns (path, None) or (None, the farthest point reached)."""
     size = 2 * n if closed else n
-    width = int((reach - np.arange(n)).max())
-    first = np.unique(np.linspace(0, max(width - 1, 0), min(starts, max(width, 1))).astype(int)) \
-        if closed else np.zeros(1, dtype=int)
+    big = np.iinfo(np.int64).max // 4
+    weight = size + 1  # one sign change outweighs any number of segments
+    if closed:
+        width = int((reach - np.arange(n)).max())
+        first = np.unique(np.linspace(0, max(width - 1, 0), min(starts, max(width, 1))).astype(int))
+        sign0 = np.repeat([-1, 1], len(first))
+        first = np.tile(first, 2)
+    else:
+        first, sign0 = np.zeros(1, dtype=int), np.zeros(1, dtype=int)
     rows = np.arange(len(first))
-    dist = np.full((len(first), size), size + 1)
-    dist[rows, first] = 0
-    parent = np.full((len(first), size), -1)
-    for i in range(size - 1):
+    # dist[state, point, row], state = sign of the last arc + 1 (1: no arc yet)
+    dist = np.full((3, size, len(first)), big, dtype=np.int64)
+    dist[sign0 + 1, first, rows] = 0
+    parent = np.full((3, size, len(first)), -1, dtype=np.int32)
+    pstate = np.zeros((3, size, len(first)), dtype=np.int8)
+    sig, fits = cand.sig.astype(int), cand.fits & usable
+    lead = np.where(sig[:, 0] != 0, sig[:, 0], sig[:, 1])
+    tail = np.where(sig[:, 1] != 0, sig[:, 1], sig[:, 0])
+    extra = 1 + (sig[:, 0] * sig[:, 1] < 0) * weight  # a jump, and an S biarc's sign change
+    change = weight * (np.arange(3)[:, None] + np.arange(3)[None, :] == 2)  # [source, lead + 1]
+    change[1] = 0
+    start = int(first.min())
+    for i in range(start, size - 1):
         base = i % n
         hi = min(reach[base] + i - base, size - 1)
         if hi <= i:
             continue
-        cand = dist[:, i:i + 1] + 1
-        seg = dist[:, i + 1:hi + 1]
-        better = (cand < seg) & allowed[base][:hi - i]
-        seg[better] = np.broadcast_to(cand, seg.shape)[better]
-        parent[:, i + 1:hi + 1][better] = i
+        d = dist[:, i]  # (3, rows)
+        if (d >= big).all():
+            continue
+        o = cand.offset[base]
+        sl = slice(o, o + hi - i)
+        ok, f, t, e = fits[sl], lead[sl], tail[sl], extra[sl]
+        for fs in (-1, 0, 1):
+            if fs:
+                cost = d + change[:, fs + 1][:, None]
+                src = np.argmin(cost, axis=0)
+                best = cost[src, rows]
+            for ts in ((-1, 1) if fs else (None,)):
+                sel = np.flatnonzero(ok & (f == fs) & ((t == ts) if fs else True))
+                if not len(sel):
+                    continue
+                cols = i + 1 + sel
+                if fs:
+                    targets = ((ts + 1, best[None, :] + e[sel, None], src),)
+                else:  # lines keep the state
+                    targets = tuple((s, d[s][None, :] + 1, s) for s in range(3))
+                for st, val, frm in targets:
+                    seg = dist[st, cols]
+                    better = val < seg
+                    if better.any():
+                        dist[st, cols] = np.where(better, val, seg)
+                        parent[st, cols] = np.where(better, i, parent[st, cols])
+                        pstate[st, cols] = np.where(better, frm, pstate[st, cols])
     end = first + (n if closed else n - 1)
-    cost = dist[rows, end]
-    r = int(np.argmin(cost))
-    if cost[r] > size:
-        reached = np.flatnonzero(dist[r] <= size)
+    cost = dist[:, end, rows].T  # (rows, 3)
+    if closed:  # the arc before the start is the chain's last arc
+        cost = cost + weight * (np.arange(3)[None, :] - 1 != sign0[:, None])
+    r, s = np.unravel_index(int(np.argmin(cost)), cost.shape)
+    if cost[r, s] >= big:
+        reached = np.flatnonzero((dist[:, :, r] < big).any(axis=0))
         return None, int(reached.max() % n)
-    path = [end[r]]
+    path, state = [end[r]], s
     while path[-1] != first[r]:
-        path.append(parent[r, path[-1]])
+        b = path[-1]
+        path.append(int(parent[state, b, r]))
+        state = int(pstate[state, b, r])
     return np.array(path[::-1]), None
 
 
@@ -415,10 +512,23 @@ def _solve(p, t, tol, closed, limits):
     prob = _Problem(p, t, tol, closed, *limits)
     n = len(p)
     reach = prob.reaches()
-    allowed = prob.allowed(reach) if prob.limited else None
+    cand = prob.candidates(reach) if prob.limited else None
+    strict = True  # every biarc follows the polygon's turns (else only fewest sign changes)
     every = lambda i, j: prob.points_ok(i, j, sample=None)  # noqa: E731
     while True:
-        path, stuck = _best_path(reach, n, closed) if allowed is None else _dp_path(reach, allowed, n, closed)
+        path = None
+        if cand is None:  # the fewest-jump path, if it has no sign change
+            path, stuck = _best_path(reach, n, closed)
+            if path is not None:
+                i, j = path[:-1], path[1:]
+                sig = prob.signs(i, j)
+                if not (prob.admissible(i, j, sig).all() and _sign_changes(sig.ravel(), closed) == 0):
+                    path, cand = None, prob.candidates(reach)
+        if cand is not None:
+            path, stuck = _dp_path(reach, cand, cand.follows if strict else True, n, closed)
+            if path is None and strict:
+                strict = False
+                path, stuck = _dp_path(reach, cand, True, n, closed)
         if path is None:
             raise ValueError(f"no G1 arc spline through the points meets tol={tol} and the limits: "
                              f"no biarc on from point {stuck} (with the point tangents) stays within "
@@ -433,8 +543,21 @@ def _solve(p, t, tol, closed, limits):
             reach = prob.exact_reach(np.arange(n), reach + 1, every)
             every = None
             continue
-        base = i[bad] % n
-        reach[base] = prob.exact_reach(i[bad], j[bad]) - (i[bad] - base)
+        if cand is None:  # the fewest-jump path ends at reaches: shorten them
+            base = i[bad] % n
+            reach[base] = prob.exact_reach(i[bad], j[bad]) - (i[bad] - base)
+            continue
+        # the shape path may end anywhere below the reaches, where feasibility is not
+        # monotone: drop the failed biarcs, and those near them that fail too (checked
+        # now, or the path moves by one point per round)
+        step = np.arange(-_NEAR, _NEAR + 1)
+        si = np.concatenate([(i[bad, None] + step).ravel(), np.repeat(i[bad], len(step))])
+        sj = np.concatenate([np.repeat(j[bad], len(step)), (j[bad, None] + step).ravel()])
+        base = si % n
+        keep = (si >= 0) & (si < sj) & (sj < len(prob.p)) & (sj - si <= reach[base] - base)
+        si, sj, base = si[keep], sj[keep], base[keep]
+        fail = prob.deviation(si, sj) > tol
+        cand.fits[cand.offset[base[fail]] + (sj - si)[fail] - 1] = False
     arcs, _ = prob.biarcs(i, j)
     a, ta, k, L = (z.reshape((-1,) + z.shape[2:]) for z in arcs[:4])
     spline = ArcSpline(*_merge(a, ta, k, L, prob.tiny), closed=closed)
@@ -487,7 +610,12 @@ def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=Non
         cand = _solve(p, _smoothed_tangents(p, 16, closed, raw), tol, closed, limits)
     except ValueError:
         return _or_raise(best, error)
-    return cand if best is None or len(cand) < len(best) else best
+    return cand if best is None or _rank(cand) < _rank(best) else best
+
+
+def _rank(spline):
+    """Fewer curvature sign changes first, then fewer segments."""
+    return _sign_changes(np.sign(spline.curvatures), spline.closed), len(spline)
 
 
 def _or_raise(result, error):
