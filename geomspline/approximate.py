@@ -43,7 +43,8 @@ __all__ = ["approximate_arcs"]
 _MAX_CHORD_ANGLE = 0.75 * np.pi  # biarcs with a larger tangent-chord angle are not tried
 _SEARCH_POINTS = 64  # points per candidate biarc checked while searching (all are certified)
 _CHUNK = 1 << 16  # candidate biarcs built at once when checking the limits
-_NEAR = 24  # starts either side of a failed biarc whose biarcs to its end are checked with it
+_NEAR = 24  # a failed shape-path biarc: neighbours checked with it along lines through it ...
+_BLOCK = 8  # ... and in a block round it
 
 
 def _dot(a, b):
@@ -129,7 +130,9 @@ class _Problem:
         self.edge = float(_norm(np.diff(self.p, axis=0)).max())
         # turn signs of the polygon and, per sign, the next (at or after) and previous (at
         # or before) point of that sign: a biarc's arc signs must appear in order there
-        s = np.tile(turn_signs(p, closed), reps)
+        s = turn_signs(p, closed)
+        self.inflections = _sign_changes(s, closed)
+        s = np.tile(s, reps)
         idx = np.arange(len(s))
         size = len(s)
         self.next_sign, self.prev_sign = {}, {}
@@ -416,52 +419,56 @@ def _dp_path(reach, cand, usable, n, closed, starts=16):
         first = np.tile(first, 2)
     else:
         first, sign0 = np.zeros(1, dtype=int), np.zeros(1, dtype=int)
+    end = first + (n if closed else n - 1)
     rows = np.arange(len(first))
     # dist[state, point, row], state = sign of the last arc + 1 (1: no arc yet)
     dist = np.full((3, size, len(first)), big, dtype=np.int64)
     dist[sign0 + 1, first, rows] = 0
     parent = np.full((3, size, len(first)), -1, dtype=np.int32)
     pstate = np.zeros((3, size, len(first)), dtype=np.int8)
-    sig, fits = cand.sig.astype(int), cand.fits & usable
+    sig = cand.sig.astype(np.int64)
+    fits = cand.fits & usable
     lead = np.where(sig[:, 0] != 0, sig[:, 0], sig[:, 1])
-    tail = np.where(sig[:, 1] != 0, sig[:, 1], sig[:, 0])
+    state = np.where(sig[:, 1] != 0, sig[:, 1], sig[:, 0]) + 1  # after the biarc
     extra = 1 + (sig[:, 0] * sig[:, 1] < 0) * weight  # a jump, and an S biarc's sign change
-    change = weight * (np.arange(3)[:, None] + np.arange(3)[None, :] == 2)  # [source, lead + 1]
-    change[1] = 0
-    start = int(first.min())
-    for i in range(start, size - 1):
+    arc = fits & (lead != 0)
+    line = fits & (lead == 0)
+    # cost of a sign change from each state into an arc turning - (column 0) or + (column 1)
+    change = weight * np.array([[0, 1], [0, 0], [1, 0]])[:, :, None]
+    for i in range(int(first.min()), int(end.max())):
         base = i % n
         hi = min(reach[base] + i - base, size - 1)
         if hi <= i:
             continue
         d = dist[:, i]  # (3, rows)
-        if (d >= big).all():
+        if d.min() >= big:
             continue
         o = cand.offset[base]
-        sl = slice(o, o + hi - i)
-        ok, f, t, e = fits[sl], lead[sl], tail[sl], extra[sl]
-        for fs in (-1, 0, 1):
-            if fs:
-                cost = d + change[:, fs + 1][:, None]
-                src = np.argmin(cost, axis=0)
-                best = cost[src, rows]
-            for ts in ((-1, 1) if fs else (None,)):
-                sel = np.flatnonzero(ok & (f == fs) & ((t == ts) if fs else True))
-                if not len(sel):
-                    continue
-                cols = i + 1 + sel
-                if fs:
-                    targets = ((ts + 1, best[None, :] + e[sel, None], src),)
-                else:  # lines keep the state
-                    targets = tuple((s, d[s][None, :] + 1, s) for s in range(3))
-                for st, val, frm in targets:
-                    seg = dist[st, cols]
-                    better = val < seg
-                    if better.any():
-                        dist[st, cols] = np.where(better, val, seg)
-                        parent[st, cols] = np.where(better, i, parent[st, cols])
-                        pstate[st, cols] = np.where(better, frm, pstate[st, cols])
-    end = first + (n if closed else n - 1)
+        sel = np.flatnonzero(arc[o:o + hi - i])
+        if len(sel):
+            cost = d[:, None, :] + change  # (3 sources, 2 leads, rows)
+            src = np.argmin(cost, axis=0)  # (2, rows)
+            best = np.take_along_axis(cost, src[None], axis=0)[0]
+            k = (lead[o + sel] > 0).astype(np.intp)
+            val = best[k] + extra[o + sel, None]
+            st, cols = state[o + sel], i + 1 + sel
+            seg = dist[st, cols]
+            better = val < seg
+            if better.any():
+                dist[st, cols] = np.where(better, val, seg)
+                parent[st, cols] = np.where(better, i, parent[st, cols])
+                pstate[st, cols] = np.where(better, src[k], pstate[st, cols])
+        sel = np.flatnonzero(line[o:o + hi - i])
+        if len(sel):  # lines keep the state
+            cols = i + 1 + sel
+            for s in range(3):
+                val = d[s][None, :] + 1
+                seg = dist[s, cols]
+                better = val < seg
+                if better.any():
+                    dist[s, cols] = np.where(better, val, seg)
+                    parent[s, cols] = np.where(better, i, parent[s, cols])
+                    pstate[s, cols] = np.where(better, s, pstate[s, cols])
     cost = dist[:, end, rows].T  # (rows, 3)
     if closed:  # the arc before the start is the chain's last arc
         cost = cost + weight * (np.arange(3)[None, :] - 1 != sign0[:, None])
@@ -469,11 +476,11 @@ def _dp_path(reach, cand, usable, n, closed, starts=16):
     if cost[r, s] >= big:
         reached = np.flatnonzero((dist[:, :, r] < big).any(axis=0))
         return None, int(reached.max() % n)
-    path, state = [end[r]], s
+    path, s = [end[r]], int(s)
     while path[-1] != first[r]:
         b = path[-1]
-        path.append(int(parent[state, b, r]))
-        state = int(pstate[state, b, r])
+        path.append(int(parent[s, b, r]))
+        s = int(pstate[s, b, r])
     return np.array(path[::-1]), None
 
 
@@ -517,12 +524,13 @@ def _solve(p, t, tol, closed, limits):
     every = lambda i, j: prob.points_ok(i, j, sample=None)  # noqa: E731
     while True:
         path = None
-        if cand is None:  # the fewest-jump path, if it has no sign change
+        if cand is None:  # the fewest-jump path, if it has no sign change or follows the polygon's
             path, stuck = _best_path(reach, n, closed)
             if path is not None:
                 i, j = path[:-1], path[1:]
                 sig = prob.signs(i, j)
-                if not (prob.admissible(i, j, sig).all() and _sign_changes(sig.ravel(), closed) == 0):
+                changes = _sign_changes(sig.ravel(), closed)
+                if not (prob.admissible(i, j, sig).all() and changes in (0, prob.inflections)):
                     path, cand = None, prob.candidates(reach)
         if cand is not None:
             path, stuck = _dp_path(reach, cand, cand.follows if strict else True, n, closed)
@@ -548,11 +556,13 @@ def _solve(p, t, tol, closed, limits):
             reach[base] = prob.exact_reach(i[bad], j[bad]) - (i[bad] - base)
             continue
         # the shape path may end anywhere below the reaches, where feasibility is not
-        # monotone: drop the failed biarcs, and those near them that fail too (checked
-        # now, or the path moves by one point per round)
+        # monotone: drop the failed biarcs, and those near them (same start, same end, both
+        # moved, or both near) that fail too, checked now, or the path moves by one point per round
         step = np.arange(-_NEAR, _NEAR + 1)
-        si = np.concatenate([(i[bad, None] + step).ravel(), np.repeat(i[bad], len(step))])
-        sj = np.concatenate([np.repeat(j[bad], len(step)), (j[bad, None] + step).ravel()])
+        fixed = np.zeros_like(step)
+        bi, bj = (z.ravel() for z in np.meshgrid(np.arange(-_BLOCK, _BLOCK + 1), np.arange(-_BLOCK, _BLOCK + 1)))
+        si = np.concatenate([(i[bad, None] + d).ravel() for d in (step, fixed, step, step, bi)])
+        sj = np.concatenate([(j[bad, None] + d).ravel() for d in (fixed, step, step, -step, bj)])
         base = si % n
         keep = (si >= 0) & (si < sj) & (sj < len(prob.p)) & (sj - si <= reach[base] - base)
         si, sj, base = si[keep], sj[keep], base[keep]
