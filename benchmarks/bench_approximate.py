@@ -17,7 +17,7 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from geomspline import ArcSpline
+from geomspline import ArcSpline, count_inflections
 from geomspline.approximate import approximate_arcs
 
 FREECAD_SCRIPT = r"""
@@ -102,6 +102,14 @@ def freecad(jobs):
             return json.load(fh)
 
 
+def _sign_changes(spline):
+    """Curvature sign changes of the segments, lines skipped (cyclic when closed)."""
+    k = np.sign(spline.curvatures[spline.curvatures != 0])
+    if spline.closed and len(k):
+        k = np.append(k, k[0])
+    return int(np.count_nonzero(np.diff(k)))
+
+
 def best_of(fn, repeat=3):
     times, result = [], None
     for _ in range(repeat):
@@ -126,6 +134,7 @@ def run():
                    target="fewer segments than toBiArcs, certified <= tol; ours_s < 1 s",
                    ours_segments=len(s), ours_deviation_over_tol=s.max_deviation / tol,
                    ours_checked_over_tol=deviation(s, p, closed, tol) / tol,
+                   ours_sign_changes=_sign_changes(s), data_inflections=count_inflections(p, closed=closed),
                    baseline_segments=None, baseline_deviation_over_tol=None)
         if theirs is not None:
             fc = theirs[c]
@@ -142,7 +151,8 @@ if __name__ == "__main__":
         base = "FreeCAD not installed" if row["baseline_s"] is None else (
             f"toBiArcs {row['baseline_segments']} arcs (error {row['baseline_deviation_over_tol']:.3f} tol) "
             f"in {row['baseline_s'] * 1e3:.2f} ms, time ratio {row['ratio']:.0f}")
-        print(f"{row['workload']}: ours {row['ours_segments']} segments (certified "
+        print(f"{row['workload']}: ours {row['ours_segments']} segments, {row['ours_sign_changes']} curvature "
+              f"sign changes (data polygon {row['data_inflections']}) (certified "
               f"{row['ours_deviation_over_tol']:.3f} tol, checked {row['ours_checked_over_tol']:.3f}) "
               f"in {row['ours_s']:.3f} s; {base}; "
               f"target: {row['target']}")

@@ -11,7 +11,15 @@ is found by dynamic programming.  Each biarc on the path is then certified exact
 failure shortens that reach (galloping down on the certificate) and the path is
 redone; when many fail (rough points), every reach is first re-checked on all points.
 
-Tangents: the optimal ones of (6.1.4); when lines fitted over 9 points turn them
+Shape: a biarc is a candidate only if its arcs' curvature signs follow the polygon's
+turns on the points it spans (each arc's sign is the turn sign of one of them, in
+order; lines are free), so the chain has no more curvature sign changes than the
+polygon (``count_inflections``): convex data gives arcs of one sign.  When the
+fewest-jump path has sign changes the polygon does not force, a dynamic programme on
+(point, sign of the last arc) finds the fewest sign changes, then the fewest biarcs
+(noisy convex data, whose polygon turns both ways, still gives arcs of one sign).
+
+Tangents: the optimal ones of (6.1.4) (shape-preserving: between the chords); when lines fitted over 9 points turn them
 enough to matter (noisy points), the chain on tangents of lines fitted over 33 points
 is built too and the shorter one kept.
 
@@ -584,6 +592,12 @@ def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=Non
     give fewer segments (noisy points), those of local least-squares lines over 33
     points.  The two-sided (Hausdorff) distance between chain and polyline is
     bounded exactly and returned as ``spline.max_deviation`` (<= ``tol``).
+    Shape-preserving: the chain has no more curvature sign changes (lines skipped,
+    cyclic when closed) than the polygon has turn sign changes
+    (``count_inflections(points, closed=closed)``), and of all chains found it has the
+    fewest sign changes first, then the fewest segments, so convex data, noisy or not,
+    gives curvatures of one sign.  (Only given ``tangents`` that admit no such chain
+    drop the first guarantee, keeping the fewest sign changes.)
     ``min_radius`` / ``max_radius`` bound the radius of every arc: arcs flatter than
     ``max_radius`` are not used, while straight lines (radius inf, from collinear runs
     of points) always are.  ``min_length`` bounds every segment's length.

@@ -6,6 +6,7 @@ sampled densely and measured with ArcSpline.distance_to.
 """
 
 import functools
+import pathlib
 
 import numpy as np
 import pytest
@@ -333,6 +334,9 @@ def test_certificate_holds_on_random_curves(coef, rel_tol, n):
     tol = rel_tol * extent(p)
     s = approximate_arcs(p, tol, closed=True)
     assert_valid(s, p, tol, True)
+    from geomspline import count_inflections
+    k = np.sign(s.curvatures[s.curvatures != 0])
+    assert np.count_nonzero(np.diff(np.append(k, k[:1]))) <= count_inflections(p, closed=True)
 
 
 # -- bad input ---------------------------------------------------------------------------
@@ -363,3 +367,59 @@ def test_bad_input_raises(kwargs, match):
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         approximate_arcs(args.pop("points"), args.pop("tol"), **args)
+
+
+# -- shape: no inflections the data does not have --------------------------------------------
+
+def sign_changes(spline):
+    """Curvature sign changes of the segments, lines skipped (cyclic when closed)."""
+    k = np.sign(spline.curvatures[spline.curvatures != 0])
+    if spline.closed and len(k):
+        k = np.append(k, k[0])
+    return int(np.count_nonzero(np.diff(k)))
+
+
+def test_convex_data_gives_curvature_of_one_sign():
+    from geomspline import count_inflections, fair_points
+    rng = np.random.default_rng(3)
+    clean, _ = ellipse(900)
+    tol = 4e-3
+    angle = rng.uniform(0, 2 * np.pi, len(clean))
+    noisy = clean + (tol / 3) * np.sqrt(rng.uniform(0, 1, len(clean)))[:, None] * np.c_[np.cos(angle), np.sin(angle)]
+    assert count_inflections(noisy, closed=True) > 100  # the noise turns both ways ...
+    s = approximate_arcs(noisy, tol, closed=True)
+    assert_valid(s, noisy, tol, True)
+    assert sign_changes(s) == 0 and (s.curvatures >= 0).all()  # ... the arcs do not
+    for p, closed in ((clean, True), (spiral(800), False), (limacon(900, e=0.4), True)):
+        s = approximate_arcs(p, 1e-3 * extent(p), closed=closed)
+        assert sign_changes(s) == 0
+    # the demo's airfoil: 139 measured points of a NACA 0012 half profile, faired
+    raw = np.loadtxt(pathlib.Path(__file__).parents[1] / "examples" / "naca0012_noisy.csv", delimiter=",", skiprows=1)
+    faired = fair_points(raw, 0.15).points
+    s = approximate_arcs(faired, 0.02)
+    assert s.max_deviation <= 0.02
+    assert sign_changes(s) <= count_inflections(faired)
+
+
+@pytest.mark.parametrize("make, closed, k", [(lambda: sine(1000), False, 3), (lambda: limacon(1500), True, 2),
+                                              (lambda: limacon(1500, e=0.9, closed=False), False, 2)])
+def test_inflections_are_not_added(make, closed, k):
+    from geomspline import count_inflections
+    p = make()
+    assert count_inflections(p, closed=closed) == k
+    s = approximate_arcs(p, 1e-3 * extent(p), closed=closed)
+    assert sign_changes(s) <= k
+
+
+def test_faired_noisy_profile_keeps_the_inflections_of_its_points():
+    from geomspline import count_inflections, fair_points
+    rng = np.random.default_rng(1)
+    x = 50 * (1 - np.cos(np.linspace(0, np.pi, 200)))  # NACA 0012 upper half, 100 mm chord
+    u = x / 100
+    y = 60 * (0.2969 * np.sqrt(u) - 0.1260 * u - 0.3516 * u ** 2 + 0.2843 * u ** 3 - 0.1036 * u ** 4)
+    noisy = np.c_[x, y] + rng.normal(0, 0.02, (200, 2))
+    faired = fair_points(noisy, 0.06).points
+    for p, tol in ((faired, 0.02), (faired, 0.05), (noisy, 0.08)):
+        s = approximate_arcs(p, tol)
+        assert s.max_deviation <= tol
+        assert sign_changes(s) <= count_inflections(p)
