@@ -102,14 +102,6 @@ def freecad(jobs):
             return json.load(fh)
 
 
-def _sign_changes(spline):
-    """Curvature sign changes of the segments, lines skipped (cyclic when closed)."""
-    k = np.sign(spline.curvatures[spline.curvatures != 0])
-    if spline.closed and len(k):
-        k = np.append(k, k[0])
-    return int(np.count_nonzero(np.diff(k)))
-
-
 def best_of(fn, repeat=3):
     times, result = [], None
     for _ in range(repeat):
@@ -134,7 +126,7 @@ def run():
                    target="fewer segments than toBiArcs, certified <= tol; ours_s < 1 s",
                    ours_segments=len(s), ours_deviation_over_tol=s.max_deviation / tol,
                    ours_checked_over_tol=deviation(s, p, closed, tol) / tol,
-                   ours_sign_changes=_sign_changes(s), data_inflections=count_inflections(p, closed=closed),
+                   ours_sign_changes=s.inflections, data_inflections=count_inflections(p, closed=closed),
                    baseline_segments=None, baseline_deviation_over_tol=None)
         if theirs is not None:
             fc = theirs[c]

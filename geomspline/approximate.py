@@ -41,7 +41,7 @@ returned ``ArcSpline``.
 
 import numpy as np
 
-from .arcspline import ArcSpline, _arc_offsets, _perp
+from .arcspline import ArcSpline, _arc_offsets, _perp, sign_changes
 from .biarc import biarc_segments, optimal_tangents
 from .inflections import turn_signs
 from .validation import as_points, as_unit_vectors, positive
@@ -139,7 +139,7 @@ class _Problem:
         # turn signs of the polygon and, per sign, the next (at or after) and previous (at
         # or before) point of that sign: a biarc's arc signs must appear in order there
         s = turn_signs(p, closed)
-        self.inflections = _sign_changes(s, closed)
+        self.inflections = sign_changes(s, closed)
         s = np.tile(s, reps)
         idx = np.arange(len(s))
         size = len(s)
@@ -401,14 +401,6 @@ class _Candidates:
         self.offset, self.fits, self.follows, self.sig = offset, fits, follows, sig
 
 
-def _sign_changes(signs, closed):
-    """Sign changes of a sequence of curvature signs, zeros skipped (cyclic if closed)."""
-    nz = np.asarray(signs)[np.asarray(signs) != 0]
-    if len(nz) < 2:
-        return 0
-    return int(np.count_nonzero(nz[1:] != nz[:-1])) + int(closed and nz[-1] != nz[0])
-
-
 def _dp_path(reach, cand, usable, n, closed, starts=16):
     """Fewest curvature sign changes, then fewest jumps, over chains i -> j with
     j <= reach[i] and ``usable`` candidates, by dynamic programming in index order on
@@ -537,7 +529,7 @@ def _solve(p, t, tol, closed, limits):
             if path is not None:
                 i, j = path[:-1], path[1:]
                 sig = prob.signs(i, j)
-                changes = _sign_changes(sig.ravel(), closed)
+                changes = sign_changes(sig.ravel(), closed)
                 if not (prob.admissible(i, j, sig).all() and changes in (0, prob.inflections)):
                     path, cand = None, prob.candidates(reach)
         if cand is not None:
@@ -639,7 +631,7 @@ def approximate_arcs(points, tol, *, closed=False, tangents=None, min_radius=Non
 
 def _rank(spline):
     """Fewer curvature sign changes first, then fewer segments."""
-    return _sign_changes(np.sign(spline.curvatures), spline.closed), len(spline)
+    return spline.inflections, len(spline)
 
 
 def _or_raise(result, error):

@@ -24,6 +24,15 @@ def _perp(t):
     return out
 
 
+def sign_changes(signs, closed):
+    """Number of sign changes of a sign sequence, zeros skipped (cyclic if closed)."""
+    nz = signs[signs != 0]
+    if len(nz) < 2:
+        return 0
+    count = int(np.count_nonzero(nz[1:] != nz[:-1]))
+    return count + int(closed and nz[-1] != nz[0])
+
+
 def _arc_offsets(k, s):
     """Local coordinates (along T, along N) after arc length ``s`` on curvature ``k``.
 
@@ -143,6 +152,11 @@ class ArcSpline:
             c = self.start_points + _perp(self.start_tangents) / k[:, None]
         c[k == 0] = np.nan
         return c
+
+    @property
+    def inflections(self):
+        """Number of curvature sign changes between segments (lines skipped, cyclic if closed)."""
+        return sign_changes(np.sign(self.curvatures), self.closed)
 
     @property
     def sweep_angles(self):

@@ -208,14 +208,6 @@ def write_spline(spline, path, *, chord_tol=None, feed=None):
     return path
 
 
-def spline_inflections(spline):
-    """Sign changes of the segment curvatures (lines skipped)."""
-    k = spline.curvatures[spline.curvatures != 0]
-    if spline.closed and len(k):
-        k = np.append(k, k[0])
-    return int(np.count_nonzero(np.diff(np.sign(k))))
-
-
 # -- subcommands ----------------------------------------------------------------------------
 def _read(args):
     return read_curve(args.input, columns=args.columns)
@@ -282,7 +274,7 @@ def _spline_command(args, name, build):
     if deviation is None:
         deviation = float(spline.distance_to(curve.points).max())
     summary = Summary(name, len(curve.points), len(spline), deviation, "",
-                      (count_inflections(curve.points, closed=closed), spline_inflections(spline)))
+                      (count_inflections(curve.points, closed=closed), spline.inflections))
     if args.output:
         write_spline(spline, args.output, chord_tol=args.chord_tol, feed=args.feed)
         summary.outputs.append(args.output)
@@ -586,7 +578,7 @@ def _demo_airfoil(out, no_cad, quiet):
     arcs = approximate_arcs(faired.points, arc_tol)
     approx = Summary(f"airfoil: fewest arcs within {arc_tol} mm of the faired points", len(faired.points),
                      len(arcs), arcs.max_deviation, f" mm (tol {arc_tol}, certified)",
-                     (faired.inflections_after, spline_inflections(arcs)))
+                     (faired.inflections_after, arcs.inflections))
     names = ["airfoil_arcs.dxf", "airfoil_arcs.nc", "airfoil_arcs.svg"]
     if no_cad:
         approx.notes.append(no_cad)

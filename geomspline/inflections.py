@@ -26,7 +26,7 @@ changed turn sign until the inflection count is no higher than the input's.
 
 import numpy as np
 
-from .arcspline import _perp, _rotate
+from .arcspline import _perp, _rotate, sign_changes
 from .validation import as_points, positive
 
 __all__ = ["count_inflections", "remove_inflections"]
@@ -59,15 +59,6 @@ def turn_signs(p, closed):
     out[:] = np.sign(cr)
     out[zero] = 0
     return s
-
-
-def sign_changes(signs, closed):
-    """Number of sign changes of a sign sequence, zeros skipped (cyclic if closed)."""
-    nz = signs[signs != 0]
-    if len(nz) < 2:
-        return 0
-    count = int(np.count_nonzero(nz[1:] != nz[:-1]))
-    return count + int(closed and nz[-1] != nz[0])
 
 
 def count_inflections(points, *, closed=False):

@@ -115,3 +115,11 @@ def test_closed_spline_wraps_arc_length():
 def test_bad_segments(kwargs, message):
     with pytest.raises(ValueError, match=message):
         ArcSpline(**kwargs)
+
+
+def test_inflections_count_curvature_sign_changes():
+    k = [1.0, 0.0, 0.5, -2.0, -1.0, 0.0, 3.0]  # lines do not count: + + - - + -> 2 changes
+    open_spline = ArcSpline.from_intrinsic([0, 0], 0.0, k, np.full(len(k), 0.1))
+    assert open_spline.inflections == 2
+    closed = ArcSpline.from_intrinsic([0, 0], 0.0, [1.0, -1.0, -1.0, 0.0, -2.0], np.full(5, 0.1), closed=True)
+    assert closed.inflections == 2  # the seam between the last arc (-) and the first (+) counts

@@ -253,11 +253,6 @@ def test_fairing_noisy_samples(name, uniform):
         assert 20 <= res.iterations <= 80
 
 
-def spline_inflections(spline):
-    k = spline.curvatures[spline.curvatures != 0]
-    return int((np.sign(k[1:]) != np.sign(k[:-1])).sum())
-
-
 def test_fair_points_result_fields():
     p, closed, _ = sample("sine", m=120)
     tol = 0.05
@@ -288,7 +283,7 @@ def test_fair_points_result_fields():
     # the delivered spline keeps its tangents between the chords: no more inflections than
     # the plain (6.1.4) spline (corners between straight runs force some either way)
     plain = biarc_interpolate(res.points, shape_preserving=False)
-    assert spline_inflections(s) <= spline_inflections(plain)
+    assert s.inflections <= plain.inflections
 
 
 def test_fair_points_end_tangents_and_fixed_points():
@@ -401,5 +396,5 @@ def test_fairing_keeps_convex_data_strictly_convex(curve, closed, tol, seed):
     inner = turns if closed else turns[1:-1]
     assert (inner == 1).all(), "".join("+-0"[[1, -1, 0].index(int(v))] for v in inner)
     k = res.spline.curvatures
-    assert (k > 0).all() and spline_inflections(res.spline) == 0
+    assert (k > 0).all() and res.spline.inflections == 0
     assert curvature_roughness(q, closed=closed) >= 100 * curvature_roughness(res.points, closed=closed)
