@@ -12,7 +12,10 @@
   query_ball_point (lists) is timed too, for reference.
 
 Times are the best of a few repeats, ours and scipy's interleaved, so that a
-loaded machine slows both alike.
+loaded machine slows both alike.  (On a machine shared with other busy processes
+OpenBLAS's multi-threaded dpotrf -- the floor of the TPS fit -- is erratic: single
+calls were seen 10-20x slower than usual, while dgesv suffered less; the best of
+five keeps one such spike from deciding the row.)
 """
 
 import time
@@ -46,7 +49,7 @@ def _rms(a):
     return float(np.sqrt(np.mean(np.square(a))))
 
 
-def bench_tps(n=4000, m=40_000, repeat=3):
+def bench_tps(n=4000, m=40_000, repeat=5):
     rng = np.random.default_rng(0)
     xy = rng.random((n, 2))
     f = franke(xy)

@@ -11,8 +11,8 @@ regularisation ``lam2`` the solved system is
     (K + diag(lam2)) e + P^T g = f,      P e = 0,      P = [1; u; v]  (3 x N),
 
 so that the interpolant is ``g0 + g1 u + g2 v + sum_i e_i K(|x - x_i|)``.  The
-caller converts (e, g) into the coefficients (c, d) of the seed's form (6.5.4),
-``d = 2 e`` (in internal coordinates), and ``lam2 = 2 * smoothing``.
+caller converts (e, g) into the coefficients (c, d) of the seed's form (6.5.4)
+(``d = 2 e`` in internal coordinates) and passes ``lam2 = 2 * smoothing / scale^2``.
 
 The solve follows the seed, (6.5.7)-(6.5.12): three far-apart, non-collinear
 *pivot* sites carry the polynomial part.  With B1 (3x3) and B2 (3 x N-3) the
@@ -26,7 +26,8 @@ symmetric (N-3) x (N-3) system
 of the null space of P; the TPS kernel is conditionally positive definite of order 2,
 so A~ is positive definite (adding lam2 >= 0 keeps it so) and is factored by
 Cholesky (LAPACK dpotrf: half the flops of the LU that a general solver uses).
-Only one triangle of A~ is ever built, in place, in one N-3 x N-3 array.
+A~ is built in place in one (N-3) x (N-3) array (for N > 1027 only its lower
+triangle: the kernel block by block in cache, then a BLAS syr2k rank-6 update).
 Finally Z1 = g follows from the three pivot rows, B1^T g = G2 - A11 Z2 - A12 Z3.
 If Cholesky breaks down (numerically singular: e.g. near-duplicate sites) the same
 reduced system is rebuilt and solved by Bunch-Kaufman LDL^T (dsysv).
@@ -47,11 +48,14 @@ from scipy.spatial.distance import cdist
 
 __all__ = [
     "COLLINEAR_RTOL",
-    "pick_pivots",
+    "SingularSystemError",
+    "blas_single_thread",
     "collinearity",
-    "tps_solve",
-    "tps_evaluate",
+    "evaluation_matrix",
     "kernel_block",
+    "pick_pivots",
+    "tps_evaluate",
+    "tps_solve",
 ]
 
 #: sites whose largest distance from the line through the two farthest-apart sites
@@ -65,9 +69,10 @@ _EVAL_BLOCK = 1 << 16
 # kernel evaluations (queries x sites) above which evaluation uses threads
 _THREAD_MIN_WORK = 1 << 22
 _MAX_WORKERS = max(1, min(8, os.cpu_count() or 1))
-# below this many sites a fit runs BLAS single-threaded (threads cost more than they
-# give on small matrices, and far more on a loaded machine)
-_SMALL_SOLVE = 1200
+# up to this many sites a fit runs BLAS single-threaded: threads gain little there,
+# and on a machine shared with other busy processes OpenBLAS's multi-threaded dpotrf
+# is erratic (single calls 10-20x slower than usual were seen), single-threaded not
+_SMALL_SOLVE = 3500
 
 
 # ------------------------------------------------------------- BLAS threads
@@ -380,130 +385,3 @@ def tps_evaluate(sites, e, g, q, xat=None, workers=None):
                 fu.result()
     return out
 
-
-# ------------------------------------------------------------------- batches
-def tps_solve_batch(U, F, counts, lam2, rtol):
-    """Many small TPS systems at once (the local fits of a partition of unity).
-
-    U (B, n, 2), F (B, n): item b uses its first ``counts[b]`` rows (the rest is
-    padding); lam2 (B,) or (B, n) diagonal additions.  Each item is solved exactly like
-    :func:`tps_solve`: three far-apart pivots (:func:`collinearity`), the
-    elimination (6.5.8)-(6.5.12) and a Cholesky factorisation of A~, here as stacked
-    arrays (``numpy.linalg.cholesky`` on the stack, substitutions vectorised over it).
-    Padding enters A~ as identity rows with zero right-hand side, so it changes
-    nothing.
-
-    Returns (E (B, n), G (B, 3), ok (B,)): ok is False where the sites are collinear
-    to ``rtol`` (as :func:`collinearity` measures) or the factorisation failed; those
-    items are left to the caller.
-    """
-    B, n, _ = U.shape
-    ar = np.arange(n)
-    valid = ar[None, :] < counts[:, None]
-    bi = np.arange(B)
-    # -- pivots, as collinearity() chooses them
-    cnt = counts.astype(float)
-    cen = (U * valid[..., None]).sum(axis=1) / cnt[:, None]
-    d = ((U - cen[:, None, :]) ** 2).sum(axis=2)
-    d[~valid] = -1.0
-    i1 = d.argmax(axis=1)
-    d1 = U - U[bi, i1][:, None, :]
-    dd = (d1 * d1).sum(axis=2)
-    dd[~valid] = -1.0
-    i2 = dd.argmax(axis=1)
-    ax = U[bi, i2] - U[bi, i1]
-    length2 = (ax * ax).sum(axis=1)
-    cross = np.abs(d1[:, :, 0] * ax[:, None, 1] - d1[:, :, 1] * ax[:, None, 0])
-    cross[~valid] = -1.0
-    i3 = cross.argmax(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = cross[bi, i3] / length2
-    ok = ratio > rtol
-    # -- reorder: pivots first, then the other valid sites, then padding
-    key = np.where(valid, ar[None, :], n + ar[None, :]).astype(float)
-    key[bi, i1] = -3.0
-    key[bi, i2] = -2.0
-    key[bi, i3] = -1.0
-    perm = np.argsort(key, axis=1, kind="stable")
-    if not ok.all():  # keep the arrays well defined for the items given back
-        perm[~ok] = ar
-    Up = np.take_along_axis(U, perm[..., None], axis=1)
-    Fp = np.take_along_axis(F, perm, axis=1)
-    lam2 = np.asarray(lam2, dtype=float)
-    lp = (np.take_along_axis(lam2, perm, axis=1) if lam2.ndim == 2
-          else np.broadcast_to(lam2[:, None], (B, n)))
-    m = n - 3
-    v2 = valid[:, 3:]  # counts >= 3: positions 3.. are valid iff < count
-    u1 = Up[:, :3]
-    u2 = Up[:, 3:]
-    # -- B1^{-1}, M = -B1^{-1} B2
-    B1 = np.ones((B, 3, 3))
-    B1[:, 1:, :] = u1.transpose(0, 2, 1)
-    if not ok.all():
-        B1[~ok] = np.eye(3)
-    B1inv = np.linalg.inv(B1)
-    M = -(B1inv[:, :, :1] + B1inv[:, :, 1:] @ u2.transpose(0, 2, 1))  # (B, 3, m)
-    M *= v2[:, None, :]
-    # -- kernel blocks, K(r) = r^2 log r^2
-    def kern(r2):
-        t = np.maximum(r2, _TINY)
-        np.log(t, out=t)
-        r2 *= t
-        return r2
-
-    K1 = kern(((u1[:, :, None, :] - Up[:, None, :, :]) ** 2).sum(axis=3))  # (B, 3, n)
-    K11 = K1[:, :, :3].copy()
-    K12 = K1[:, :, 3:] * v2[:, None, :]
-    K11[:, ar[:3], ar[:3]] += lp[:, :3]
-    r2 = u2[:, :, None, 0] - u2[:, None, :, 0]
-    r2 *= r2
-    t = u2[:, :, None, 1] - u2[:, None, :, 1]
-    t *= t
-    r2 += t
-    del t
-    A = kern(r2)  # (B, m, m)
-    A *= v2[:, :, None]
-    A *= v2[:, None, :]
-    am = ar[:m]
-    A[:, am, am] += np.where(v2, lp[:, 3:], 1.0)  # padding: identity rows
-    W = K12 + 0.5 * (K11 @ M)
-    T = M.transpose(0, 2, 1) @ W
-    A += T
-    A += T.transpose(0, 2, 1)
-    del T
-    G2 = Fp[:, :3]
-    rhs = Fp[:, 3:] * v2 + (G2[:, None, :] @ M)[:, 0, :]
-    eye = np.eye(m)
-    if not ok.all():
-        A[~ok] = eye
-        rhs[~ok] = 0.0
-    try:
-        L = np.linalg.cholesky(A)
-    except np.linalg.LinAlgError:  # rare: find the items that are not PD
-        for b in range(B):
-            try:
-                np.linalg.cholesky(A[b])
-            except np.linalg.LinAlgError:
-                ok[b] = False
-                A[b] = eye
-                rhs[b] = 0.0
-        L = np.linalg.cholesky(A)
-    del A
-    # L y = rhs, then L^T z = y: substitutions vectorised over the stack
-    y = np.empty((B, m))
-    for j in range(m):
-        s = rhs[:, j] - np.einsum("bk,bk->b", L[:, j, :j], y[:, :j])
-        y[:, j] = s / L[:, j, j]
-    z3 = np.empty((B, m))
-    for j in range(m - 1, -1, -1):
-        s = y[:, j] - np.einsum("bk,bk->b", L[:, j + 1:, j], z3[:, j + 1:])
-        z3[:, j] = s / L[:, j, j]
-    z3 *= v2
-    z2 = (M @ z3[:, :, None])[:, :, 0]
-    rhs1 = G2 - (K11 @ z2[:, :, None])[:, :, 0] - (K12 @ z3[:, :, None])[:, :, 0]
-    G = (B1inv.transpose(0, 2, 1) @ rhs1[:, :, None])[:, :, 0]
-    Ep = np.concatenate([z2, z3], axis=1)
-    E = np.zeros((B, n))
-    np.put_along_axis(E, perm, Ep, axis=1)
-    good = np.isfinite(E).all(axis=1) & np.isfinite(G).all(axis=1)
-    return E, G, ok & good

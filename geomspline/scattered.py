@@ -239,25 +239,42 @@ class ShepardInterpolator:
             np.power(w, self.power, out=w)
         return (w * fvals[idx]).sum(axis=1) / w.sum(axis=1)
 
-    def _brute(self, q):
+    def _brute(self, q, radius=None):
+        """Dense blocks of the formula; with a radius, sites beyond it weigh 0."""
         n = self.xy.shape[0]
         out = np.empty(q.shape[0])
         rows = max(1, (1 << 20) // n)
         half = 0.5 * self.power
+        r2max = None if radius is None else radius * radius
         with np.errstate(divide="ignore", invalid="ignore"):
             for a in range(0, q.shape[0], rows):
                 b = min(q.shape[0], a + rows)
                 d2 = cdist(q[a:b], self.xy, "sqeuclidean")
+                far = None if r2max is None else d2 > r2max
                 jmin = d2.argmin(axis=1)
                 m = d2[np.arange(b - a), jmin]
                 np.divide(m[:, None], d2, out=d2)  # (dmin/d)^2 in (0, 1]
                 if half != 1.0:
                     np.power(d2, half, out=d2)
+                if far is not None:
+                    d2[far] = 0.0
                 val = (d2 @ self.f) / d2.sum(axis=1)
                 hit = m == 0.0
                 val[hit] = self.f[jmin[hit]]
+                if r2max is not None:
+                    empty = np.flatnonzero(m > r2max)
+                    if empty.size:
+                        val[empty] = self._fallback(q[a:b][empty])
                 out[a:b] = val
         return out
+
+    def _fallback(self, qq):
+        """IDW over the fallback_neighbors nearest sites (queries with none within R)."""
+        k = self.fallback_neighbors
+        dist, nn = self._tree.query(qq, k=k)
+        if k == 1:
+            dist, nn = dist[:, None], nn[:, None]
+        return self._idw_from_distances(dist, nn, self._f_tree)  # tree order
 
     def _radius_chunk(self, qq):
         """Radius Shepard for one (spatially compact) block of queries."""
@@ -292,16 +309,19 @@ class ShepardInterpolator:
             empty[j[hit]] = False
         if empty.any():
             e_idx = np.flatnonzero(empty)
-            k = self.fallback_neighbors
-            dist, nn = self._tree.query(qq[e_idx], k=k)
-            if k == 1:
-                dist, nn = dist[:, None], nn[:, None]
-            val[e_idx] = self._idw_from_distances(dist, nn, fs)
+            val[e_idx] = self._fallback(qq[e_idx])
         return val
 
     def _with_radius(self, q):
         m = q.shape[0]
-        chunk = 1 << 17
+        # pairs per query, estimated on a sample, set the block size (bounded memory);
+        # a radius that takes in a large part of the data is done densely
+        samp = q[:: max(1, m // 256)][:256]
+        mean = float(np.mean(self._tree.query_ball_point(samp, self.radius,
+                                                         return_length=True)))
+        if mean > 0.25 * self.xy.shape[0]:
+            return self._brute(q, radius=self.radius)
+        chunk = int(np.clip((1 << 22) / max(1.0, 2.0 * mean), 256, 1 << 17))
         if m <= chunk:
             return self._radius_chunk(q)
         # blocks of queries sorted by x are compact strips: the dual-tree search
@@ -354,9 +374,9 @@ class ThinPlateSpline:
     smoothing : float or (N,) array_like, keyword-only
         0 (default) interpolates.  ``smoothing > 0`` gives the smoothing spline, with
         the convention of ``scipy.interpolate.RBFInterpolator``: ``smoothing`` is
-        added to the diagonal of the kernel matrix [r_ij^2 log r_ij], i.e. F minimises
-        ``sum_i (F(p_i) - f_i)^2 / smoothing + 8 pi * bending energy`` -- per point
-        with an array.
+        added to the diagonal of the kernel matrix [r_ij^2 log r_ij].  So F minimises
+        ``sum_i (F(p_i) - f_i)^2 / s_i + E(F) / (8 pi)``, E the bending energy (6.5.3)
+        (which is 8 pi d^T A d) and s_i the smoothing of point i.
 
     Attributes
     ----------
@@ -615,80 +635,33 @@ class PartitionOfUnityTPS:
         self._tree_z, self._z, self._u, self._n = tree, z, u, n
         self._cz, self._R, self._Rf, self._depth, self._border = cz, R, Rf, depth, border
 
-        # 1. the sites of every fit region
-        idxs = []
-        for k in range(K):
-            idx = np.asarray(lists[k], dtype=np.intp)
-            onb = border[k].any()
-            if onb and idx.size:
-                idx = idx[self._depth_mask(z[idx], cz[k], border[k], depth[k])]
-            if idx.size > cap:
-                # a much denser neighbourhood: shrink the fit region toward the
-                # weight support (which it must contain), bounding the local size
-                for frac in (0.5, 0.25, 0.0):
-                    rf = R[k] * (1.0 + (Rf[k] / R[k] - 1.0) * frac)
-                    sub = idx[np.abs(z[idx] - cz[k]).max(axis=1) <= rf]
-                    if sub.size <= cap or frac == 0.0:
-                        idx, Rf[k], depth[k] = sub, rf, min(depth[k], rf)
-                        break
-            if idx.size < min_points:
-                idx = self._grow(k, idx, min_points, local_rtol, check=False)
-            idxs.append(idx)
-
-        # 2. local fits, in stacks of similar size; 3. the few left over one by one
-        sizes = np.array([i.size for i in idxs], dtype=np.intp)
-        sites = [None] * K
-        coefs = [None] * K
+        sites, coefs = [], []
         gs, su = np.empty((K, 3)), np.empty(K)
         lam_is_array = lam.ndim > 0
-        order = np.argsort(sizes, kind="stable")
-        left = []
-        budget = 1 << 18  # elements of one (stack, n, n) array
         with _tk.blas_single_thread():  # thousands of small factorisations
-            pos = 0
-            while pos < K:
-                n0 = int(sizes[order[pos]])
-                nmax_allowed = n0 + max(8, n0 // 8)
-                end = pos
-                while (end < K and sizes[order[end]] <= nmax_allowed
-                       and (end - pos + 1) * int(sizes[order[end]]) ** 2 <= budget):
-                    end += 1
-                end = max(end, pos + 1)
-                ks = order[pos:end]
-                pos = end
-                nb = int(sizes[ks].max())
-                if nb < 4 or len(ks) < 4:
-                    left.extend(int(k) for k in ks)
-                    continue
-                Ub = np.zeros((len(ks), nb, 2))
-                Fb = np.zeros((len(ks), nb))
-                Lb = np.zeros((len(ks), nb)) if lam_is_array else np.empty(len(ks))
-                for b, k in enumerate(ks):
-                    idx = idxs[k]
-                    s_k = Rf[k] * umax
-                    Ub[b, :idx.size] = (u[idx] - cu[k]) / s_k
-                    Fb[b, :idx.size] = self.f[idx]
-                    if lam_is_array:
-                        Lb[b, :idx.size] = 2.0 * lam[idx] / (scale * s_k) ** 2
-                    else:
-                        Lb[b] = 2.0 * float(lam) / (scale * s_k) ** 2
-                E, G, ok = _tk.tps_solve_batch(Ub, Fb, sizes[ks], Lb, local_rtol)
-                for b, k in enumerate(ks):
-                    if ok[b]:
-                        c = sizes[k]
-                        sites[k] = Ub[b, :c].copy()
-                        coefs[k] = E[b, :c].copy()
-                        gs[k] = G[b]
-                        su[k] = Rf[k] * umax
-                    else:
-                        left.append(int(k))
-            for k in left:
-                idx = self._grow(k, idxs[k], min_points, local_rtol, check=True)
+            for k in range(K):
+                idx = np.asarray(lists[k], dtype=np.intp)
+                if border[k].any() and idx.size:
+                    idx = idx[self._depth_mask(z[idx], cz[k], border[k], depth[k])]
+                if idx.size > cap:
+                    # a much denser neighbourhood: shrink the fit region toward the
+                    # weight support (which it must contain), bounding the local size
+                    for frac in (0.5, 0.25, 0.0):
+                        rf = R[k] * (1.0 + (Rf[k] / R[k] - 1.0) * frac)
+                        sub = idx[np.abs(z[idx] - cz[k]).max(axis=1) <= rf]
+                        if sub.size <= cap or frac == 0.0:
+                            idx, Rf[k], depth[k] = sub, rf, min(depth[k], rf)
+                            break
+                # at least min_points sites, not nearly collinear (else grow)
+                idx, piv = self._grow(k, idx, min_points, local_rtol)
                 s_k = Rf[k] * umax
                 v = (u[idx] - cu[k]) / s_k
                 lam2 = 2.0 * (lam[idx] if lam_is_array else float(lam)) / (scale * s_k) ** 2
-                e, g = _tk.tps_solve(v, self.f[idx], lam2)
-                sites[k], coefs[k], gs[k], su[k] = v, e, g, s_k
+                e, g = _tk.tps_solve(v, self.f[idx], lam2, piv=piv)
+                sites.append(v)
+                coefs.append(e)
+                gs[k] = g
+                su[k] = s_k
         del self._tree_z, self._z, self._u, self._n, self._Rf, self._depth
         self._cz, self._cu, self._R, self._su, self._border = cz, cu, R, su, border
         sizes = np.array([len(v) for v in sites], dtype=np.intp)
@@ -701,15 +674,16 @@ class PartitionOfUnityTPS:
         self.patch_half_widths = R[:, None] * unit[None, :] * scale
         self.patch_sizes = sizes
 
-    def _grow(self, k, idx, min_points, rtol, check):
-        """Enlarge fit region k until it holds min_points sites (and, with check,
-        until they are not nearly collinear)."""
+    def _grow(self, k, idx, min_points, rtol):
+        """Enlarge fit region k until it holds min_points sites that are not nearly
+        collinear; returns the sites and their pivot triple."""
         tree, z, u, n = self._tree_z, self._z, self._u, self._n
         cz, b = self._cz[k], self._border[k]
         rf, dep = self._Rf[k], self._depth[k]
         while True:
             if idx.size >= min_points:
-                if not check or idx.size >= n or _tk.collinearity(u[idx])[0] > rtol:
+                ratio, piv = _tk.collinearity(u[idx])
+                if ratio > rtol or idx.size >= n:
                     break
                 rf *= 1.5
                 dep *= 1.5
@@ -722,7 +696,7 @@ class PartitionOfUnityTPS:
             if b.any() and idx.size:
                 idx = idx[self._depth_mask(z[idx], cz, b, dep)]
         self._Rf[k], self._depth[k] = rf, dep
-        return idx
+        return idx, piv
 
     @staticmethod
     def _depth_mask(zz, c, b, depth):

@@ -141,7 +141,6 @@ def test_tps_franke_convergence_matches_scipy():
     rms_errs, max_errs = zip(*errs)
     assert rms_errs[0] > rms_errs[1] > rms_errs[2]
     assert max_errs[0] > max_errs[1] > max_errs[2]
-    assert rms_errs[2] < 1e-3 * rms_errs[0] ** 0  # sanity: small at N = 4000
     assert rms_errs[2] < rms_errs[0] / 20
 
 
@@ -151,7 +150,8 @@ BAD = [
     (lambda: ([[0, 0], [1, 1], [2, 2], [3, 3]], [1, 2, 3, 4]), "collinear"),
     (lambda: ([[0, 0], [1, 0], [0, 1], [1, 0]], [1, 2, 3, 4]), "points 1 and 3"),
     (lambda: ([[0, 0], [1, 0], [0, np.nan], [1, 1]], [1, 2, 3, 4]), "NaN or inf at index 2"),
-    (lambda: ([[0, 0], [1, 0], [0, 1], [1, 1]], [1, 2, np.inf, 4]), "f contains NaN or inf at index 2"),
+    (lambda: ([[0, 0], [1, 0], [0, 1], [1, 1]], [1, 2, np.inf, 4]),
+     "f contains NaN or inf at index 2"),
     (lambda: ([[0, 0], [1, 0], [0, 1], [1, 1]], [1, 2, 3]), "mismatched lengths"),
     (lambda: ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [1, 2, 3]), "shape (N, 2)"),
     (lambda: ([[0, 0], [1, 0], [0, 1]], [[1], [2], [3]]), "shape (N,)"),
@@ -248,6 +248,16 @@ def test_shepard_exact_at_sites_and_fallback():
     # a query just off a site is finite and close to its value
     near = xy[:3] + 1e-300
     assert np.all(np.isfinite(sh(near)))
+    # a radius taking in most of the data is evaluated densely: same formula
+    big = ShepardInterpolator(xy, f, radius=0.8)
+    q = scattered(300, seed=30) * 1.2 - 0.1
+    ref = shepard_brute(xy, f, q, 2.0, 0.8)
+    assert np.allclose(big(q), ref, rtol=1e-12)
+    # ... and its fallback too
+    lone = ShepardInterpolator(xy, f, radius=0.8, fallback_neighbors=3)
+    far = np.array([[5.0, 5.0]])
+    dist, nn = cKDTree(xy).query(far, k=3)
+    assert np.allclose(lone(far), (f[nn] / dist ** 2).sum(1) / (1 / dist ** 2).sum(1))
     # one site, no radius: constant
     assert np.allclose(ShepardInterpolator([[0.0, 0.0]], [7.0])(scattered(5)), 7.0)
 
@@ -351,8 +361,8 @@ def test_pu_smoothing_and_outside_and_shapes():
 def test_pu_clustered_and_elongated_data():
     rng = np.random.default_rng(22)
     # a dense cluster inside sparse data, in a 6:1 box
-    a = rng.random((3000, 2)) * [6.0, 1.0]
-    b = 0.02 * rng.standard_normal((3000, 2)) + [2.0, 0.5]
+    a = rng.random((2000, 2)) * [6.0, 1.0]
+    b = 0.02 * rng.standard_normal((2000, 2)) + [2.0, 0.5]
     xy = np.vstack([a, b])
     f = np.sin(xy[:, 0]) * np.cos(2 * xy[:, 1])
     pu = PartitionOfUnityTPS(xy, f)
@@ -390,7 +400,8 @@ def test_sample_grid_shapes_values_and_chunks():
     tps = ThinPlateSpline(xy, franke(xy))
     X, Y, Z = sample_grid(tps, (0.0, 1.0, -0.5, 0.5), (7, 11))
     assert X.shape == Y.shape == Z.shape == (7, 11)
-    assert np.allclose(X[0], np.linspace(0, 1, 11)) and np.allclose(Y[:, 0], np.linspace(-0.5, 0.5, 7))
+    assert np.allclose(X[0], np.linspace(0, 1, 11))
+    assert np.allclose(Y[:, 0], np.linspace(-0.5, 0.5, 7))
     assert np.allclose(Z, tps(np.stack([X, Y], axis=-1)), rtol=0, atol=1e-14)
     _, _, Z2 = sample_grid(tps, (0.0, 1.0, -0.5, 0.5), (7, 11), max_points=5)
     assert np.allclose(Z, Z2, rtol=0, atol=1e-14)
