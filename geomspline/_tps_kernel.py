@@ -36,7 +36,6 @@ reduced system is rebuilt and solved by Bunch-Kaufman LDL^T (dsysv).
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -45,6 +44,7 @@ import numpy as np
 from scipy.linalg import lapack as _lapack
 from scipy.linalg import blas as _blas
 from scipy.spatial.distance import cdist
+
 
 __all__ = [
     "COLLINEAR_RTOL",
@@ -76,41 +76,16 @@ _SMALL_SOLVE = 3500
 
 
 # ------------------------------------------------------------- BLAS threads
-_blas_lock = threading.Lock()
-_blas_state = {"libs": None, "depth": 0, "saved": []}
+_blas_limit = {"lock": threading.Lock(), "depth": 0, "controller": None, "limiter": None}
 
 
-def _openblas_controls():
-    """(get, set) thread-count functions of every OpenBLAS loaded in the process.
-
-    numpy and scipy wheels each bundle their own OpenBLAS; Debian's link the system
-    one.  Best effort: an empty list where none is found (other BLAS, no /proc).
-    """
-    found = []
+def _threadpool_controller():
+    """threadpoolctl's controller, or False without it (imported on first use)."""
     try:
-        with open("/proc/self/maps") as fh:
-            paths = sorted({ln.split()[-1] for ln in fh
-                            if "openblas" in ln.lower() and ".so" in ln})
-    except OSError:
-        return found
-    for path in paths:
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for pre in ("scipy_openblas", "openblas"):
-            for suf in ("64_", ""):
-                g = getattr(lib, pre + "_get_num_threads" + suf, None)
-                s = getattr(lib, pre + "_set_num_threads" + suf, None)
-                if g is not None and s is not None:
-                    g.restype = ctypes.c_int
-                    s.argtypes = [ctypes.c_int]
-                    found.append((g, s))
-                    break
-            else:
-                continue
-            break
-    return found
+        from threadpoolctl import ThreadpoolController
+    except ImportError:
+        return False
+    return ThreadpoolController()
 
 
 @contextlib.contextmanager
@@ -119,24 +94,24 @@ def blas_single_thread():
 
     Multi-threaded OpenBLAS on small matrices costs more than it gains, and on a
     loaded machine each parallel region can wait a whole scheduler tick: the local
-    fits of PartitionOfUnityTPS ran ~10x slower that way.  Nested use is fine.
+    fits of PartitionOfUnityTPS ran ~10x slower that way.  Uses threadpoolctl when it
+    is installed (the ``fast`` extra), else leaves BLAS alone.  Nested and concurrent
+    use is fine: the limit is lifted when the last block ends.
     """
-    with _blas_lock:
-        if _blas_state["libs"] is None:
-            _blas_state["libs"] = _openblas_controls()
-        if _blas_state["depth"] == 0:
-            _blas_state["saved"] = [g() for g, _ in _blas_state["libs"]]
-            for _, s in _blas_state["libs"]:
-                s(1)
-        _blas_state["depth"] += 1
+    with _blas_limit["lock"]:
+        if _blas_limit["controller"] is None:
+            _blas_limit["controller"] = _threadpool_controller()
+        control = _blas_limit["controller"]
+        if control and _blas_limit["depth"] == 0:
+            _blas_limit["limiter"] = control.limit(limits=1, user_api="blas")
+        _blas_limit["depth"] += 1
     try:
         yield
     finally:
-        with _blas_lock:
-            _blas_state["depth"] -= 1
-            if _blas_state["depth"] == 0:
-                for (_, s), n in zip(_blas_state["libs"], _blas_state["saved"]):
-                    s(max(1, int(n)))
+        with _blas_limit["lock"]:
+            _blas_limit["depth"] -= 1
+            if control and _blas_limit["depth"] == 0:
+                _blas_limit["limiter"].restore_original_limits()
 
 
 class SingularSystemError(ValueError):
