@@ -7,7 +7,6 @@ one line ``geomspline: error: ...`` and exit with status 2.
 """
 
 import argparse
-import ast
 import json
 import sys
 import time
@@ -17,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .expressions import CONSTANTS, FUNCTIONS, Expression
 from .io import InputError, read_curve, read_points, write_points
 
 __all__ = ["main"]
@@ -90,47 +90,11 @@ class Summary:
 
 
 # -- expressions in s -----------------------------------------------------------------------
-_FUNCTIONS = {name: getattr(np, name) for name in (
-    "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh", "tanh",
-    "exp", "log", "log10", "sqrt", "abs", "sign", "floor", "ceil", "minimum", "maximum",
-    "clip", "where", "hypot", "mod")}
-_CONSTANTS = {"pi": np.pi, "e": np.e}
-_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Compare, ast.Call, ast.Name, ast.Load,
-          ast.Constant, ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.Mod, ast.FloorDiv,
-          ast.USub, ast.UAdd, ast.Lt, ast.LtE, ast.Gt, ast.GtE, ast.Eq, ast.NotEq)
-
-
-class Expression:
-    """An arithmetic expression over arrays, checked against a whitelist of numpy
-    functions and known names, evaluated without builtins."""
-
-    def __init__(self, text, where, names):
-        self.text, self.where = str(text), where
-        try:
-            tree = ast.parse(self.text.strip(), mode="eval")
-        except SyntaxError as exc:
-            raise UserError(f"{where}: invalid expression {self.text!r}: {exc.msg}") from None
-        for node in ast.walk(tree):
-            if not isinstance(node, _NODES):
-                raise UserError(f"{where}: {type(node).__name__} is not allowed in {self.text!r}")
-            if isinstance(node, ast.Constant) and not isinstance(node.value, (int, float)):
-                raise UserError(f"{where}: only numbers are allowed as constants in {self.text!r}")
-            if isinstance(node, ast.Call) and (node.keywords or not isinstance(node.func, ast.Name)
-                                               or node.func.id not in _FUNCTIONS):
-                name = node.func.id if isinstance(node.func, ast.Name) else ast.unparse(node.func)
-                raise UserError(f"{where}: unknown function {name!r} in {self.text!r} "
-                                f"(known: {', '.join(_FUNCTIONS)}; no keyword arguments)")
-            if isinstance(node, ast.Name) and node.id not in _FUNCTIONS and node.id not in names:
-                raise UserError(f"{where}: unknown name {node.id!r} in {self.text!r} "
-                                f"(known: {', '.join(sorted(names))} and numpy functions)")
-        self.code = compile(tree, where, "eval")
-
-    def __call__(self, namespace):
-        with np.errstate(all="ignore"):
-            try:
-                return eval(self.code, {"__builtins__": {}}, {**_FUNCTIONS, **namespace})
-            except (ArithmeticError, ValueError, TypeError) as exc:
-                raise UserError(f"{self.where}: {self.text!r} failed: {exc}") from None
+def _expression(text, where, names):
+    try:
+        return Expression(text, names)
+    except ValueError as exc:
+        raise UserError(f"{where}: {exc}") from None
 
 
 class NaturalEquations:
@@ -138,19 +102,19 @@ class NaturalEquations:
     order; each may use s, length, pi, e and the ones before) and two expressions."""
 
     def __init__(self, lets, curvature, torsion, length):
-        names = set(_CONSTANTS) | {"s", "length"}
+        names = set(CONSTANTS) | {"s", "length"}
         self.lets = []
         for name, text in lets:
-            if not name.isidentifier() or name in _FUNCTIONS or name in names:
+            if not name.isidentifier() or name in FUNCTIONS or name in names:
                 raise UserError(f"--let {name}: not a free name for a definition")
-            self.lets.append((name, Expression(text, f"--let {name}", names)))
+            self.lets.append((name, _expression(text, f"--let {name}", names)))
             names.add(name)
-        self.curvature = Expression(curvature, "--curvature", names)
-        self.torsion = Expression(torsion, "--torsion", names)
+        self.curvature = _expression(curvature, "--curvature", names)
+        self.torsion = _expression(torsion, "--torsion", names)
         self.length = length
 
     def namespace(self, s):
-        ns = {**_CONSTANTS, "s": np.asarray(s, float), "length": self.length}
+        ns = {"s": np.asarray(s, float), "length": self.length}
         for name, expr in self.lets:
             ns[name] = expr(ns)
         return ns

@@ -8,7 +8,6 @@ import json
 import os
 import shutil
 import subprocess
-import sys
 import zlib
 from pathlib import Path
 
@@ -100,23 +99,6 @@ def test_install_writes_loaders_and_refuses_foreign_folders(tmp_path):
     with pytest.raises(FileExistsError, match="not made by geomspline"):
         install(target=foreign)
     assert (foreign / "GeomSpline" / "Init.py").read_text() == "print('mine')\n"
-
-
-def test_expressions_evaluate_numpy_and_reject_code():
-    sys.path.insert(0, str(WORKBENCH_DIR))
-    try:
-        from geomspline_fc.expressions import compile_expression
-    finally:
-        sys.path.remove(str(WORKBENCH_DIR))
-    s = np.linspace(0, 10, 5)
-    assert np.allclose(compile_expression("0.2 + 0.05*sin(s/pi)")(s), 0.2 + 0.05 * np.sin(s / np.pi))
-    assert np.allclose(compile_expression("2")(s), 2.0)
-    assert compile_expression("sqrt(s)")(4.0) == 2.0
-    for text, why in (("__import__('os').getcwd()", "only plain calls"), ("s.real", "Attribute"),
-                      ("x + 1", "unknown name 'x'"), ("9**9**9", "fails"), ("1/s", "not finite at s = 0"),
-                      ("(lambda: 1)()", "only plain calls"), ("", "empty")):
-        with pytest.raises(ValueError, match=why.replace("(", r"\(")):
-            compile_expression(text)(s)
 
 
 # -- headless ------------------------------------------------------------------------

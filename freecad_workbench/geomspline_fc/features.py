@@ -164,7 +164,7 @@ class HelixSpline(_Feature):
 
     def build(self, obj):
         from geomspline.helix import helix_spline_from_natural
-        from .expressions import compile_expression
+        from geomspline.expressions import compile_expression
         if obj.Segments < 1:
             raise ValueError(f"Segments must be >= 1, got {obj.Segments}")
         helix = helix_spline_from_natural(compile_expression(obj.Curvature),
