@@ -25,7 +25,7 @@ are inactive and the result is the seed's.
 import numpy as np
 from scipy.linalg import solve_banded
 
-from .arcspline import ArcSpline, _perp, _rotate
+from .arcspline import ArcSpline, _rotate
 from .validation import as_points, as_unit_vector, as_unit_vectors
 
 __all__ = ["optimal_tangents", "biarc_interpolate", "biarc_segments", "chord_angles"]

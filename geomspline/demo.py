@@ -1,0 +1,150 @@
+"""``geomspline demo``: the whole product on the bundled examples in ``examples/``.
+
+A noisy NACA 0012 airfoil faired (6.2) and approximated by fewest arcs (DXF, G-code,
+SVG, STEP, figures), a spring from a helix spline (6.3.2) swept into a solid, and a
+scattered-data terrain (6.5) as a B-spline face, listed with their figures in
+``index.md``.
+"""
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .cli import (Summary, UserError, _helix_from_args, _write_shape, fair_curve, helix_run,
+                  helix_shape, make_interpolator, sample_on_grid, surface_face, write_spline)
+from .io import read_points, write_points
+
+__all__ = ["run_demo"]
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+TERRAIN_SMOOTHING = 10.0  # thin-plate smoothing: residuals about the 5 cm noise
+TERRAIN_FACE_TOL = 0.2  # m, B-spline face against the thin-plate spline
+
+
+def cad_missing():
+    """None when build123d imports, else why not (the demo notes it and goes on)."""
+    try:
+        import build123d  # noqa: F401
+    except ImportError as exc:
+        return f"build123d is not available ({exc}): STEP skipped"
+    return None
+
+
+def run_demo(out, *, quiet=False):
+    """Run the product on the bundled examples, write every file and ``index.md``.
+
+    Returns the Summary of each step and the total time.
+    """
+    for name in ("naca0012_noisy.csv", "terrain.xyz", "spring.json"):
+        if not (EXAMPLES / name).is_file():
+            raise UserError(f"example data {EXAMPLES / name} is missing (run examples/make_examples.py)")
+    out.mkdir(parents=True, exist_ok=True)
+    no_cad = cad_missing()
+    start = time.perf_counter()
+    entries = []
+    for step in (_demo_airfoil, _demo_spring, _demo_terrain):
+        for summary in step(out, no_cad, quiet):
+            entries.append(summary)
+            if not quiet:
+                print(summary.line())
+    total = time.perf_counter() - start
+    _write_index(out / "index.md", entries, total, no_cad)
+    return entries, total
+
+
+def _demo_airfoil(out, no_cad, quiet):
+    """Noisy NACA 0012: fair -> fewest arcs -> DXF, G-code, SVG, STEP, figures."""
+    from .approximate import approximate_arcs
+    from .plots import curve_figure
+
+    t0 = time.perf_counter()
+    raw = read_points(EXAMPLES / "naca0012_noisy.csv")
+    fair_tol, arc_tol = 0.15, 0.02  # mm: 3 sigma of the noise; a CNC profile tolerance
+    faired = fair_curve(raw, fair_tol, closed=False, quiet=quiet)
+    write_points(out / "airfoil_faired.csv", faired.points)
+    curve_figure(out / "airfoil_fair.png", raw, faired.spline, after=faired.points, tol=fair_tol,
+                 title=f"NACA 0012, 100 mm chord, measured with 0.05 mm noise: faired within {fair_tol} mm")
+    fair = Summary(f"airfoil: fair within {fair_tol} mm", len(raw), len(faired.spline), faired.max_displacement,
+                   f" mm (tol {fair_tol})", (faired.inflections_before, faired.inflections_after),
+                   time.perf_counter() - t0, ["airfoil_faired.csv", "airfoil_fair.png"])
+
+    t0 = time.perf_counter()
+    arcs = approximate_arcs(faired.points, arc_tol)
+    approx = Summary(f"airfoil: fewest arcs within {arc_tol} mm of the faired points", len(faired.points),
+                     len(arcs), arcs.max_deviation, f" mm (tol {arc_tol}, certified)",
+                     (faired.inflections_after, arcs.inflections))
+    names = ["airfoil_arcs.dxf", "airfoil_arcs.nc", "airfoil_arcs.svg"]
+    if no_cad:
+        approx.notes.append(no_cad)
+    else:
+        names.append("airfoil_arcs.step")
+    for name in names:
+        write_spline(arcs, out / name, feed=600)
+    curve_figure(out / "airfoil_arcs.png", faired.points, arcs,
+                 title=f"faired NACA 0012: {len(arcs)} lines and arcs within {arc_tol} mm")
+    approx.outputs = names + ["airfoil_arcs.png"]
+    approx.seconds = time.perf_counter() - t0
+    return fair, approx
+
+
+def _demo_spring(out, no_cad, quiet):
+    """spring.json: helix spline -> axis points, swept solid (STEP), figure."""
+    from .plots import helix_figure
+
+    t0 = time.perf_counter()
+    spec = argparse.Namespace(spec=str(EXAMPLES / "spring.json"), let=None, curvature=None, torsion=None,
+                              length=None, segments=None, graded=False, wire_radius=None)
+    eqs, length, segments, graded, wire_radius = _helix_from_args(spec)
+    helix, deviation = helix_run(eqs, length, segments, graded)
+    s = Summary("spring: helix spline of spring.json", segments + 1, segments, deviation,
+                " mm (against an 8x finer spline)", outputs=["spring_axis.csv"])
+    write_points(out / "spring_axis.csv", helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
+    if no_cad:
+        s.notes.append(no_cad)
+    else:
+        _write_shape(helix_shape(helix, wire_radius), out / "spring.step", ".step")
+        s.outputs.append("spring.step")
+        s.notes.append(f"swept with a circle of radius {wire_radius} mm")
+    helix_figure(out / "spring.png", helix, title="compression spring: helix spline (closed ends, ramped pitch)")
+    s.outputs.append("spring.png")
+    s.seconds = time.perf_counter() - t0
+    return (s,)
+
+
+def _demo_terrain(out, no_cad, quiet):
+    """terrain.xyz: thin-plate spline -> grid CSV, B-spline face (STEP), contour figure."""
+    from .plots import surface_figure
+
+    t0 = time.perf_counter()
+    xyz = read_points(EXAMPLES / "terrain.xyz", dim=3)
+    options = argparse.Namespace(method="tps", smoothing=TERRAIN_SMOOTHING, power=2.0, radius=None)
+    interp = make_interpolator(xyz, options)
+    residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
+    bounds = (0.0, 1000.0, 0.0, 800.0)
+    s = Summary("terrain: thin-plate spline of terrain.xyz", len(xyz), None, residual, " m at the data points",
+                outputs=["terrain_grid.csv"])
+    write_points(out / "terrain_grid.csv", sample_on_grid(interp, bounds, (51, 41), quiet=quiet))
+    if no_cad:
+        s.notes.append(no_cad)
+    else:
+        _write_shape(surface_face(interp, bounds, (41, 33), TERRAIN_FACE_TOL, quiet=quiet), out / "terrain.step", ".step")
+        s.outputs.append("terrain.step")
+        s.notes.append(f"B-spline face within {TERRAIN_FACE_TOL} m of the thin-plate spline")
+    surface_figure(out / "terrain.png", interp, bounds, xyz, title="terrain: thin-plate spline of 2000 survey points")
+    s.outputs.append("terrain.png")
+    s.seconds = time.perf_counter() - t0
+    return (s,)
+
+
+def _write_index(path, entries, total, no_cad):
+    lines = ["# geomspline demo", "",
+             f"Made by `geomspline demo` in {total:.1f} s from the data in `examples/`."
+             + (f" Note: {no_cad}." if no_cad else ""), ""]
+    for e in entries:
+        lines += [f"## {e.what}", "", e.figures() + ".", ""]
+        lines += [f"- `{name}`" for name in e.outputs]
+        lines += [f"- note: {note}" for note in e.notes]
+        lines.append("")
+    Path(path).write_text("\n".join(lines), encoding="utf-8")
