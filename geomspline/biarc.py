@@ -56,6 +56,17 @@ def _circle_end_angle(l_near, l_far, turn):
     return np.arctan2(l_near * np.sin(turn), l_far + l_near * np.cos(turn))
 
 
+def _end_angle(l_near, l_far, turn, shape_preserving):
+    """End chord -> end tangent angle of the circle end condition; shape-preserving, it is
+    kept inside the turn like an interior tangent (which also keeps a hairpin's end
+    tangent from pointing back along its chord)."""
+    a = _circle_end_angle(l_near, l_far, turn)
+    if shape_preserving:
+        lo, hi = sorted((_WEDGE_MARGIN * turn, (1.0 - _WEDGE_MARGIN) * turn))
+        a = min(max(a, lo), hi)
+    return a
+
+
 def _solve_cyclic(lower, diag, upper, rhs):
     """Cyclic tridiagonal solve (Sherman-Morrison on a banded solve); row i reads
     lower[i] x[i-1] + diag[i] x[i] + upper[i] x[i+1] = rhs[i], indices mod n."""
@@ -171,11 +182,11 @@ def _tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving):
         if start_tangent is not None:
             b0 = _signed_angle(u[0], as_unit_vector(start_tangent, name="start_tangent"))
         else:
-            b0 = -_circle_end_angle(length[0], length[1], turn[0]) if n > 1 else 0.0
+            b0 = -_end_angle(length[0], length[1], turn[0], shape_preserving) if n > 1 else 0.0
         if end_tangent is not None:
             bn = _signed_angle(u[-1], as_unit_vector(end_tangent, name="end_tangent"))
         else:
-            bn = _circle_end_angle(length[-1], length[-2], turn[-1]) if n > 1 else 0.0
+            bn = _end_angle(length[-1], length[-2], turn[-1], shape_preserving) if n > 1 else 0.0
         if n == 1:
             return _rotate(np.vstack([u, u]), np.array([b0, bn]))
         lj, lj1 = length[:-1], length[1:]

@@ -236,6 +236,18 @@ def test_sharp_turns_give_valid_biarcs(turn_deg):
     assert abs(s.sweep_angles.sum() - a) < 1e-9
 
 
+@pytest.mark.parametrize("pts", [
+    [(-2, 0), (5, 0), (1, 0)],  # a hairpin: the data double back on one line
+    [(0, 0), (1, 0), (2, 0), (1.5, 0)],
+])
+def test_points_doubling_back_give_a_loop(pts):
+    pts = np.array(pts, dtype=float)
+    s = biarc_interpolate(pts)
+    assert_interpolates(s, pts)
+    assert np.isfinite(s.curvatures).all() and (s.lengths > 0).all()
+    assert abs(s.sweep_angles.sum()) <= 2 * np.pi + 1e-9  # one loop, no spiralling
+
+
 def test_c_and_s_type_biarcs():
     # C type: both chord angles of one sign; theta = alpha puts the junction tangent on the chord
     p0, p1 = np.array([0.0, 0.0]), np.array([1.0, 0.0])
