@@ -66,7 +66,12 @@ class ArcSpline:
     curvatures : (m,) signed curvature, CCW > 0.
     lengths : (m,) arc length of each segment, > 0.
     closed : the last segment ends where the first starts.
+
+    ``max_deviation`` is the certified distance bound to the input polyline when the
+    spline comes from ``approximate_arcs``, else ``None``.
     """
+
+    max_deviation = None
 
     def __init__(self, start_points, start_tangents, curvatures, lengths, *, closed=False):
         p = np.array(start_points, dtype=float)
