@@ -12,12 +12,15 @@ The seed moves points one after another; here the even and the odd points move i
 the seed.  Guarantees are enforced, not hoped for: each move is clamped to the
 tau-neighbourhood of the *original* point, fixed points are never moved, and a half-step
 that would raise the inflection count is undone point by point (``inflections.guard``), so
-the count never rises from one half-step to the next.
+the count never rises from one half-step to the next.  After each iteration, near-straight
+runs inside one-signed stretches are bent as a whole (``_bulge``, under the same guard):
+moved one by one, their points would flip a neighbouring tiny turn and be undone.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import maximum_filter1d
 
 from .arcspline import ArcSpline, _perp
 from .biarc import _chords, _signed_angle, _tangents, biarc_segments
@@ -29,6 +32,7 @@ __all__ = ["FairingResult", "FairingStep", "curvature_roughness", "discrete_curv
 _MAX_ANGLE = 1.4  # rad: smoothed chord angles are kept below this (tan stays finite)
 _MIN_ITER, _MAX_ITER = 20, 80  # the seed: 20 for uniform data, 60-80 for non-uniform
 _STALL = 1e-3  # relative energy gain below which 5 iterations count as stalled
+_FLAT, _FLAT_WINDOW = 0.03, 8  # a curvature below 0.03 x the largest within 8 points is "flat"
 
 
 @dataclass(frozen=True)
@@ -214,6 +218,90 @@ def _step(p, p0, t, closed, mu, move, tol, angles=None, signs=None):
     return p + dh[:, None] * normal
 
 
+def _point_sides(signs, closed):
+    """Per point: the turn sign of its one-signed neighbourhood (both chords agree), or 0."""
+    cs = _one_signed(signs, closed)
+    if closed:
+        return np.where(np.roll(cs, 1) == cs, cs, 0)
+    side = np.zeros(len(cs), dtype=int)
+    side[1:-1] = np.where(cs[:-2] == cs[1:-1], cs[1:-1], 0)
+    return side
+
+
+def _bulge(p, p0, closed, signs, movable, tol):
+    """Displacements (n, 2) bending near-straight runs inside one-signed stretches.
+
+    A run of consecutive movable points whose curvatures (turn of the neighbourhood's sign over
+    the mean adjacent chord) are below ``_FLAT`` x the largest within ``_FLAT_WINDOW`` points is moved, as one piece, along
+    the normal of the chord joining its two neighbours by the parabola 4 h xi (1 - xi): the
+    two neighbours give up turn to the run (total turn is kept), h chosen so that their turn
+    drops towards the mean over run and neighbours; each run is scaled down to stay in the
+    ``tol``-discs.  A smoothing step alone cannot do it: moving one point of such a run
+    flips a neighbouring tiny turn, which the inflection guard undoes.
+    """
+    n = len(p)
+    disp = np.zeros_like(p)
+    if n < 4:
+        return disp
+    u, ls = _chords(p, closed)
+    if closed:
+        turn = _signed_angle(np.roll(u, 1, axis=0), u)
+        span = 0.5 * (np.roll(ls, 1) + ls)
+    else:
+        turn = np.r_[0.0, _signed_angle(u[:-1], u[1:]), 0.0]
+        span = 0.5 * (np.r_[ls[:1], ls] + np.r_[ls, ls[-1:]])
+    side = _point_sides(signs, closed)
+    st = side * turn
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bend = np.where(side != 0, st / span, 0.0)  # curvature, not turn: spacing may vary
+    bend = np.nan_to_num(bend, nan=0.0, posinf=0.0, neginf=0.0)
+    local = maximum_filter1d(bend, 2 * _FLAT_WINDOW + 1, mode="wrap" if closed else "constant")
+    flat = (side != 0) & (bend < _FLAT * local) & movable
+    if not closed:
+        flat[0] = flat[-1] = False
+    if not flat.any() or flat.all():
+        return disp
+    shift = int(np.argmin(flat)) if closed else 0  # a closed run never wraps past index 0
+    order = np.roll(np.arange(n), -shift)
+    f, sd = flat[order], side[order]
+    start = f & ~np.r_[False, f[:-1] & (sd[:-1] == sd[1:])]
+    run = np.cumsum(start) - 1
+    first = np.flatnonzero(start)
+    idx = np.flatnonzero(f)  # a run ends at its last flat point
+    r_idx = run[idx]
+    last = np.full(len(first), -1)
+    np.maximum.at(last, r_idx, idx)
+    a, b = order[first - 1], order[(last + 1) % n]  # the neighbours (first >= 1: order[0] not flat)
+    s_run = sd[first]
+    ta, tb = s_run * turn[a], s_run * turn[b]
+    size = last - first + 1
+    total = np.bincount(r_idx, weights=st[order][idx], minlength=len(first))
+    mean = (ta + tb + total) / (size + 2)
+    delta = np.minimum(ta, tb) - mean
+    ok = (ta > 0) & (tb > 0) & (delta > 0) & (side[a] == s_run) & (side[b] == s_run)
+    chord = p[b] - p[a]
+    length = np.hypot(chord[:, 0], chord[:, 1])
+    ok &= length > 0
+    if not ok.any():
+        return disp
+    uc = chord / np.where(length > 0, length, 1.0)[:, None]
+    pts = order[idx]
+    xi = ((p[pts] - p[a[r_idx]]) * uc[r_idx]).sum(axis=1) / np.where(ok, length, 1.0)[r_idx]
+    h = -s_run * delta * length / 4.0  # to the right of the chord for a left (+) turn
+    dh = h[r_idx] * 4.0 * np.clip(xi, 0.0, 1.0) * (1.0 - np.clip(xi, 0.0, 1.0))
+    normal = _perp(uc)[r_idx]
+    offset = p[pts] - p0[pts]
+    on = (offset * normal).sum(axis=1)
+    root = np.sqrt(np.maximum(on * on - (offset * offset).sum(axis=1) + tol * tol, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.where(dh > 0, (-on + root) / dh, np.where(dh < 0, (-on - root) / dh, np.inf))
+    scale = np.full(len(first), np.inf)
+    np.minimum.at(scale, r_idx, lam)
+    scale = np.where(ok, np.clip(np.nan_to_num(scale, nan=0.0), 0.0, 1.0), 0.0)
+    disp[pts] = (scale[r_idx] * dh)[:, None] * normal
+    return disp
+
+
 def _colours(n, closed):
     """Masks of points that move together: no two neighbours share a mask."""
     parity = np.arange(n) % 2
@@ -281,6 +369,10 @@ def fair_points(points, tol, *, iterations=None, mu=0.2, lam=1.5, closed=False, 
             q = within_disc(p0, _step(p, p0, t, closed, mu, move, inner_tol, angles, signs), tol)
             p, signs = guard(p, q, closed, sign_changes(signs, closed), old_signs=signs)
             angles = None
+        d = _bulge(p, p0, closed, signs, movable, inner_tol)
+        if d.any():
+            q = within_disc(p0, p + d, tol)
+            p, signs = guard(p, q, closed, sign_changes(signs, closed), old_signs=signs)
         if progress is not None:
             progress(it + 1, total)
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections

@@ -1,5 +1,7 @@
 """Inflection removal (6.2.1) and automatic fairing of planar point sets (Algorithm 6.2.1)."""
 
+import pathlib
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
@@ -398,3 +400,21 @@ def test_fairing_keeps_convex_data_strictly_convex(curve, closed, tol, seed):
     k = res.spline.curvatures
     assert (k > 0).all() and res.spline.inflections == 0
     assert curvature_roughness(q, closed=closed) >= 100 * curvature_roughness(res.points, closed=closed)
+
+
+def test_fairing_leaves_no_flat_run_on_the_noisy_demo_airfoil():
+    """The demo NACA 0012 (139 measured points, noise 0.05 mm, tol 0.15 mm): the lower
+    surface near x = 80..90 mm (true turns ~3e-3 rad) used to collapse to a straight run
+    (turns ~1e-6), since each single move that would bend it flips a neighbouring tiny turn
+    and the inflection guard undoes it.  The runs are now bent as a whole."""
+    raw = np.loadtxt(pathlib.Path(__file__).parents[1] / "examples" / "naca0012_noisy.csv",
+                     delimiter=",", skiprows=1)
+    tol = 0.15
+    res = fair_points(raw, tol)
+    d = np.diff(res.points, axis=0)
+    u = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+    turn = np.arctan2(u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0], (u[:-1] * u[1:]).sum(axis=1))
+    assert turn[4:133].min() >= 1e-4  # points 5..133: no turn collapses inside the profile
+    assert (res.spline.curvatures > 0).all() and res.inflections_after == 0
+    assert res.history[-1].roughness <= 0.0016
+    assert res.max_displacement <= tol
