@@ -402,9 +402,9 @@ def test_sample_grid_shapes_values_and_chunks():
     assert X.shape == Y.shape == Z.shape == (7, 11)
     assert np.allclose(X[0], np.linspace(0, 1, 11))
     assert np.allclose(Y[:, 0], np.linspace(-0.5, 0.5, 7))
-    assert np.allclose(Z, tps(np.stack([X, Y], axis=-1)), rtol=0, atol=1e-14)
+    assert np.allclose(Z, tps(np.stack([X, Y], axis=-1)), rtol=0, atol=1e-12)  # BLAS blocking rounds
     _, _, Z2 = sample_grid(tps, (0.0, 1.0, -0.5, 0.5), (7, 11), max_points=5)
-    assert np.allclose(Z, Z2, rtol=0, atol=1e-14)
+    assert np.allclose(Z, Z2, rtol=0, atol=1e-12)
     calls = []
 
     def counting(p):
