@@ -1,11 +1,13 @@
 # make demo  : set up .venv (when missing) and run the demo on the bundled examples
-# make test  : set up .venv (when missing) and run the test suite
+# make test  : set up .venv (when missing) and run the test suite, then the algorithm
+#              tests again on Debian's python3 when it has numpy, scipy and pytest
 # make system-deps : (root) Debian packages for the FreeCAD tests: FreeCAD and Xvfb
+# make test-system-python : the algorithm tests on Debian's python3 (numpy 1.24, scipy 1.10)
 VENV   ?= .venv
 PYTHON ?= python3
 PY      = $(VENV)/bin/python
 
-.PHONY: demo test bench system-deps clean
+.PHONY: demo test test-system-python bench system-deps clean
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -18,13 +20,23 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed
 	$(PY) -m pytest -q
+	@if /usr/bin/python3 -c "import numpy, scipy, pytest, hypothesis" 2>/dev/null; then \
+		$(MAKE) --no-print-directory test-system-python; \
+	else echo "skipped: algorithm tests on Debian's python3 (needs make system-deps)"; fi
+
+# the algorithm layer on Debian's python3 with numpy 1.24 / scipy 1.10 (FreeCAD 0.20's Python)
+CORE_TESTS = tests/test_arcspline.py tests/test_biarc.py tests/test_fairing.py tests/test_approximate.py \
+	tests/test_kurgla.py tests/test_helix.py tests/test_double_helix.py tests/test_scattered.py \
+	tests/test_expressions.py
+test-system-python:
+	PYTHONPATH=$(CURDIR) /usr/bin/python3 -m pytest -q -p no:cacheprovider $(CORE_TESTS)
 
 bench: $(VENV)/.installed
 	$(PY) -m benchmarks
 
 system-deps:
 	apt-get update -q
-	DEBIAN_FRONTEND=noninteractive apt-get install -y -q freecad-python3 freecad python3-numpy python3-scipy xvfb xauth
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -q freecad-python3 freecad python3-numpy python3-scipy python3-pytest python3-hypothesis xvfb xauth
 
 clean:
 	rm -rf $(VENV) demo-output
