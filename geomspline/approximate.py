@@ -539,7 +539,7 @@ def _solve(p, t, tol, closed, limits):
                 path, stuck = _dp_path(reach, cand, True, n, closed)
         if path is None:
             raise ValueError(f"no G1 arc spline through the points meets tol={tol} and the limits: "
-                             f"no biarc on from point {stuck} (with the point tangents) stays within "
+                             f"no biarc leaving point {stuck} (with the point tangents) stays within "
                              f"tol and the limits (a corner, or too few points for tol); raise tol, "
                              f"relax the limits or sample the curve more densely")
         i, j = path[:-1], path[1:]
