@@ -224,12 +224,18 @@ def test_given_tangents_are_used():
     assert_valid(s, p, tol, False)
 
 
+def noisy_ellipse(n, noise, seed):
+    """Clean ellipse samples and a copy moved by up to ``noise`` in random directions."""
+    rng = np.random.default_rng(seed)
+    clean, _ = ellipse(n)
+    angle = rng.uniform(0, 2 * np.pi, n)
+    step = noise * np.sqrt(rng.uniform(0, 1, n))[:, None] * np.c_[np.cos(angle), np.sin(angle)]
+    return clean, clean + step
+
+
 def test_noisy_samples_stay_within_tolerance_of_the_true_curve():
-    rng = np.random.default_rng(7)
-    clean, _ = ellipse(2000)
     tol = 4e-3
-    angle = rng.uniform(0, 2 * np.pi, len(clean))
-    noisy = clean + (tol / 3) * np.sqrt(rng.uniform(0, 1, len(clean)))[:, None] * np.c_[np.cos(angle), np.sin(angle)]
+    clean, noisy = noisy_ellipse(2000, tol / 3, seed=7)
     s = approximate_arcs(noisy, tol, closed=True)
     assert_valid(s, noisy, tol, True)
     # the noise costs few segments (tangents of the raw points alone need five times more)
@@ -381,11 +387,8 @@ def sign_changes(spline):
 
 def test_convex_data_gives_curvature_of_one_sign():
     from geomspline import count_inflections, fair_points
-    rng = np.random.default_rng(3)
-    clean, _ = ellipse(900)
     tol = 4e-3
-    angle = rng.uniform(0, 2 * np.pi, len(clean))
-    noisy = clean + (tol / 3) * np.sqrt(rng.uniform(0, 1, len(clean)))[:, None] * np.c_[np.cos(angle), np.sin(angle)]
+    clean, noisy = noisy_ellipse(900, tol / 3, seed=3)
     assert count_inflections(noisy, closed=True) > 100  # the noise turns both ways ...
     s = approximate_arcs(noisy, tol, closed=True)
     assert_valid(s, noisy, tol, True)
