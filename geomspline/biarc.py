@@ -288,6 +288,11 @@ def biarc_interpolate(points, start_tangent=None, end_tangent=None, *, closed=Fa
         if start_tangent is not None or end_tangent is not None:
             raise ValueError("give either tangents= or start/end tangents, not both")
         t = as_unit_vectors(tangents, len(p))
+    return _spline_through(p, t, closed)
+
+
+def _spline_through(p, t, closed):
+    """Biarc ArcSpline through checked points ``p`` with unit tangents ``t``."""
     q = np.vstack([p, p[:1]]) if closed else p
     tq = np.vstack([t, t[:1]]) if closed else t
     return ArcSpline._trusted(*biarc_segments(q[:-1], tq[:-1], q[1:], tq[1:]), closed)

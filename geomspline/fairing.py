@@ -23,7 +23,7 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d
 
 from .arcspline import ArcSpline, _perp
-from .biarc import _chords, _signed_angle, _tangents, biarc_segments
+from .biarc import _chords, _signed_angle, _spline_through, _tangents
 from .inflections import _remove, fixed_indices, guard, safe_tol, sign_changes, turn_signs, within_disc
 from .validation import as_points, as_unit_vectors, positive
 
@@ -118,12 +118,6 @@ def curvature_roughness(points, tangents=None, *, closed=False):
 
 def _roughness(alpha, beta, length):
     return float((4.0 * (np.sin(alpha) - np.sin(beta)) ** 2 / length).sum())
-
-
-def _biarcs(p, t, closed):
-    q = np.vstack([p, p[:1]]) if closed else p
-    tq = np.vstack([t, t[:1]]) if closed else t
-    return biarc_segments(q[:-1], tq[:-1], q[1:], tq[1:])
 
 
 def _arc_energy(alpha, beta, length, closed):
@@ -377,7 +371,7 @@ def fair_points(points, tol, *, iterations=None, mu=0.2, lam=1.5, closed=False, 
             progress(it + 1, total)
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
     t = _tangents(p, start_tangent, end_tangent, closed, lam, True)
-    spline = ArcSpline._trusted(*_biarcs(p, t, closed), closed)
+    spline = _spline_through(p, t, closed)
     d = p - p0
     return FairingResult(points=p, tangents=t, spline=spline, displacement=np.hypot(d[:, 0], d[:, 1]),
                          history=tuple(history), iterations=len(history) - 1,
