@@ -56,6 +56,19 @@ def _rotate(t, angle):
     return out
 
 
+def _corner_indices(corners, m, closed):
+    """Sorted unique corner segment indices, checked against m segments."""
+    c = np.asarray(corners if corners is not None else (), dtype=float).reshape(-1)
+    if not np.isfinite(c).all() or (c != np.round(c)).any():
+        raise ValueError(f"corners: expected segment indices (integers), got {corners!r}")
+    c = np.unique(c.astype(np.intp))
+    lo = 0 if closed else 1
+    if len(c) and (c[0] < lo or c[-1] > m - 1):
+        raise ValueError(f"corners: segment indices must lie in [{lo}, {m - 1}] "
+                         f"({'closed' if closed else 'open'} spline of {m} segments), got {c.tolist()}")
+    return c
+
+
 class ArcSpline:
     """Planar G1 arc spline (lines are segments with curvature 0).
 
@@ -66,6 +79,9 @@ class ArcSpline:
     curvatures : (m,) signed curvature, CCW > 0.
     lengths : (m,) arc length of each segment, > 0.
     closed : the last segment ends where the first starts.
+    corners : indices c of segments whose start is a corner: the tangent jumps from
+        segment c-1 (the last one for c = 0 of a closed spline) to segment c on purpose.
+        The spline is G1 at every other joint and one contiguous path throughout.
 
     ``max_deviation`` is the certified distance bound to the input polyline when the
     spline comes from ``approximate_arcs``, else ``None``.
@@ -73,7 +89,7 @@ class ArcSpline:
 
     max_deviation = None
 
-    def __init__(self, start_points, start_tangents, curvatures, lengths, *, closed=False):
+    def __init__(self, start_points, start_tangents, curvatures, lengths, *, closed=False, corners=()):
         p = np.array(start_points, dtype=float)
         if p.ndim != 2 or p.shape[1] != 2 or len(p) == 0:
             raise ValueError(f"start_points: expected shape (m, 2) with m >= 1, got {p.shape}")
@@ -93,13 +109,15 @@ class ArcSpline:
         self.curvatures = k
         self.lengths = length
         self.closed = bool(closed)
+        self.corners = _corner_indices(corners, m, self.closed)
 
     @classmethod
-    def _trusted(cls, start_points, start_tangents, curvatures, lengths, closed):
+    def _trusted(cls, start_points, start_tangents, curvatures, lengths, closed, corners=()):
         """Build from arrays already checked and normalised by the caller (hot paths)."""
         self = cls.__new__(cls)
         self.start_points, self.start_tangents = start_points, start_tangents
         self.curvatures, self.lengths, self.closed = curvatures, lengths, bool(closed)
+        self.corners = np.asarray(corners, dtype=np.intp)
         return self
 
     @classmethod
@@ -310,5 +328,6 @@ class ArcSpline:
 
     def __repr__(self):
         lines = int((self.curvatures == 0).sum())
-        return (f"ArcSpline({len(self)} segments: {len(self) - lines} arcs, {lines} lines, "
+        corners = f", {len(self.corners)} corners" if len(self.corners) else ""
+        return (f"ArcSpline({len(self)} segments: {len(self) - lines} arcs, {lines} lines{corners}, "
                 f"length {self.total_length:.6g}{', closed' if self.closed else ''})")
