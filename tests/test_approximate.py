@@ -14,7 +14,8 @@ from hypothesis import given, settings, strategies as st
 from scipy.spatial import cKDTree
 
 from geomspline import biarc_segments, optimal_tangents
-from geomspline.approximate import _arc_point, _arc_to_segment, _segment_to_arc, approximate_arcs
+from geomspline.approximate import approximate_arcs
+from geomspline.approximate.kernels import arc_point as _arc_point, arc_to_segment as _arc_to_segment, segment_to_arc as _segment_to_arc
 
 
 # -- curves ----------------------------------------------------------------------------

@@ -1,0 +1,184 @@
+"""Few lines and arcs within a certified tolerance of planar points (what G2/G3
+controllers, laser cutters and CAD sketches want), beyond the book's §6.1-6.3.
+
+Layers, one per module: ``kernels`` (exact point / segment / arc distances),
+``certificate`` (two-sided distance between a segment and a stretch of polyline),
+``corners`` (turns no G1 chain within tol follows), ``search`` (the greedy G1 chain
+with look-ahead) and this driver (input checks, reference curve, corners, assembly).
+"""
+
+import numpy as np
+
+from .._tps_kernel import blas_single_thread
+from ..arcspline import ArcSpline
+from ..biarc import biarc_interpolate
+from ..validation import as_points, positive
+from .corners import detect_corners
+from .polish import _MAX_SEGMENTS, g1_fit
+from .primitives import free_runs
+from .search import _SEARCH, Limits, chain, refine, trial_junction
+
+__all__ = ["approximate_arcs"]
+
+_REFERENCES = ("polyline", "spline")
+_SAG = 1.0 / 64  # reference="spline": the samples stay this share of tol from the spline
+_FINER = (1.0, 0.7, 0.5)  # shares of the search tolerance for the free runs tried in turn
+import os
+_DEBUG = os.environ.get("GSDBG")
+_FLAT = 1e-4  # arcs flatter than curvature _FLAT / extent only where the data demand them
+
+
+def approximate_arcs(points, tol, *, closed=False, reference="polyline", corners=None,
+                     corner_angle=30.0, min_radius=None, max_radius=None, min_length=None):
+    """Few-segment chain of lines and circular arcs within ``tol`` of planar points.
+
+    Parameters
+    ----------
+    points : (n, 2) array_like
+        The curve's points, in order.
+    tol : float
+        Largest allowed distance, > 0.
+    closed : bool
+        The points form a closed curve.
+    reference : {"polyline", "spline"}
+        What the chain is certified against.  ``"polyline"``: the polyline through the
+        points (CAM input that *is* a polyline: drawings, toolpaths, dense scans).
+        ``"spline"``: the biarc spline through the points (§6.1): every point within
+        tol and the chain follows the smooth curve that sparse points sample
+        (published coordinates, 30-300 points).
+    corners : sequence of int, optional
+        Indices of the points where the tangent may jump (kept sharp).  Default:
+        detected (``corners.detect_corners``); ``()`` for none.
+    corner_angle : float
+        Smallest turn, in degrees, between the lines fitted on either side of a point
+        (over 6 tol of arc length) for it to be detected as a corner.
+    min_radius, max_radius : float, optional
+        Bounds on every arc's radius (lines are always allowed).
+    min_length : float, optional
+        Shortest allowed segment.
+
+    Returns
+    -------
+    ArcSpline
+        G1 at every joint except ``spline.corners`` (which sit exactly on the corner
+        points), starting at the first point and, when open, ending at the last.
+        ``spline.max_deviation`` is the certified bound (<= tol) of the two-sided
+        (Hausdorff) distance to the reference.  Lines have curvature exactly 0; no arc
+        is flatter than curvature 1e-4 / extent unless the data demand it.
+
+    Raises
+    ------
+    ValueError
+        Bad input, or no chain within tol and the limits (naming the point).
+
+    Notes
+    -----
+    Each segment leaves its junction tangent to the previous one; the points it can
+    follow are found from one curvature interval per point, and where it ends (anywhere
+    along the polyline) is chosen so that the next segment reaches farthest
+    (``search``).  Every segment is then certified exactly (``certificate``).
+    Memory is linear in n and time about linear.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, np.pi, 50)
+    >>> slot = np.vstack([np.c_[np.linspace(0, 4, 40), np.zeros(40)],
+    ...                   np.c_[4 + np.sin(t), 1 - np.cos(t)][1:],
+    ...                   np.c_[np.linspace(4, 0, 40), np.full(40, 2.0)][1:],
+    ...                   np.c_[-np.sin(t), 1 + np.cos(t)][1:-1]])
+    >>> arcs = approximate_arcs(slot, 1e-3, closed=True)
+    >>> len(arcs), int((arcs.curvatures == 0).sum())
+    (4, 2)
+    """
+    p = as_points(points, closed=closed)
+    tol = positive(tol, "tol")
+    if reference not in _REFERENCES:
+        raise ValueError(f"reference must be one of {_REFERENCES}, got {reference!r}")
+    for name, v in (("min_radius", min_radius), ("min_length", min_length)):
+        if v is not None and not (np.isfinite(v) and v >= 0):
+            raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+    if max_radius is not None and not max_radius > 0:
+        raise ValueError(f"max_radius must be > 0, got {max_radius!r}")
+    if min_radius and max_radius is not None and min_radius > max_radius:
+        raise ValueError(f"min_radius {min_radius} exceeds max_radius {max_radius}")
+    if not (np.isfinite(corner_angle) and 0 < corner_angle < 180):
+        raise ValueError(f"corner_angle must be in (0, 180) degrees, got {corner_angle!r}")
+    with blas_single_thread():  # many small least-squares problems
+        return _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, max_radius, min_length)
+
+
+def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, max_radius, min_length):
+    n = len(p)
+    extent = float(np.ptp(p, axis=0).max())
+    limits = Limits(min_radius, max_radius, min_length, _FLAT / extent)
+    cut = _corner_points(p, tol, closed, corners, corner_angle)
+    rows, first, sag = [], [], 0.0
+    for piece, wrap in _pieces(n, cut, closed):
+        sub = p[piece % n]
+        if reference == "spline":
+            spline = biarc_interpolate(sub, closed=wrap)
+            sub, sag = spline.sample(tol=_SAG * tol), _SAG * tol
+            if wrap:
+                sub = sub[:-1]
+        first.append(len(rows))
+        rows += _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits)
+    a, t, k, length = (np.array([r[h] for r in rows]) for h in range(4))
+    corner_segments = (first if closed else first[1:]) if len(cut) else ()
+    out = ArcSpline(a, t, k, length, closed=closed, corners=corner_segments)
+    out.max_deviation = float(max(r[6] for r in rows)) + sag
+    return out
+
+
+def _corner_points(p, tol, closed, corners, corner_angle):
+    n = len(p)
+    if corners is None:
+        return detect_corners(p, tol, closed, np.radians(corner_angle))
+    c = np.asarray(corners, dtype=float).reshape(-1)
+    if not np.isfinite(c).all() or (c != np.round(c)).any() or ((c < 0) | (c > n - 1)).any():
+        raise ValueError(f"corners: expected point indices in [0, {n - 1}], got {corners!r}")
+    c = np.unique(c.astype(np.intp))
+    return c if closed else c[(c > 0) & (c < n - 1)]
+
+
+def _pieces(n, cut, closed):
+    """Index runs between corners (as absolute indices, wrapping past n when closed), and
+    whether the run is a whole closed curve."""
+    if not closed:
+        b = np.concatenate([[0], cut, [n - 1]])
+        return [(np.arange(b[i], b[i + 1] + 1), False) for i in range(len(b) - 1)]
+    if len(cut) == 0:
+        return [(np.arange(n), True)]
+    b = np.append(cut, cut[0] + n)
+    return [(np.arange(b[i], b[i + 1] + 1), False) for i in range(len(b) - 1)]
+
+
+def _piece_chain(sub, piece, tol, wrap, limits):
+    """Rows (a, t, k, L, j0, j1, dev) of the chain along one piece: one G1 segment per
+    free primitive run when that certifies (``polish``; the fewest possible), else
+    the run split finer, else the greedy chain (``search``)."""
+    q, origin = refine(np.vstack([sub, sub[:1]]) if wrap else sub, tol)
+    origin = None if piece is None else np.append(piece, piece[:1])[origin]
+    search_tol = _SEARCH * tol
+    if wrap:  # start the lap at a primitive boundary
+        bounds, _ = free_runs(q, search_tol, limit=_MAX_SEGMENTS)
+        if bounds is not None and len(bounds) > 2:
+            b = bounds[1]
+            q = np.vstack([q[b:-1], q[:b + 1]])
+            origin = None if origin is None else np.concatenate([origin[b:-1], origin[:b + 1]])
+    for share in _FINER:
+        bounds, prims = free_runs(q, share * search_tol, limit=_MAX_SEGMENTS)
+        if bounds is None:
+            break
+        rows = g1_fit(q, bounds, prims, wrap, tol, limits)
+        if _DEBUG:
+            print("piece", len(q), "share", share, "runs", len(prims), [(round(p.k, 4), round(p.error / tol, 2)) for p in prims], "g1", rows is not None)
+        if rows is not None:
+            return rows
+    if not wrap:
+        return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin)
+    m = len(q) - 1  # a lap
+    qq = np.vstack([q[:-1], q[:-1], q[:1]])
+    J, T, j = trial_junction(qq, 0, 2 * m, tol, search_tol, limits)
+    return chain(qq, (J, T, j), j + m, tol, search_tol, limits, close=(J, T, j + m),
+                 origin=None if origin is None else np.tile(origin[:-1], 2))

@@ -1,0 +1,299 @@
+"""G1 chain with one segment per free primitive run, by least squares.
+
+The chain is written in intrinsic form (start point, heading, then curvature and
+length per segment) so that it is G1 by construction; the ends are exact by
+construction too: an open piece's last segment is the arc from its start state
+through the end point, a closed piece ends with the G1 Hermite pair (``search``) back
+to its start state.  The free parameters (heading; curvature - none for a line - and
+log length of each other segment; start point and the pair's turn share when closed)
+minimise the distances of the vertices to their segments, each vertex assigned to the
+segment of its closest point, reassigned between rounds.  The result is certified
+like every chain (``certificate``).
+"""
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..arcspline import ArcSpline, _perp, _rotate
+from .certificate import deviation, nearest_param, point_at
+from .kernels import arc_point, dot
+from .search import _hermite_pairs, _through
+
+__all__ = ["g1_fit"]
+
+import os
+_DEBUG = os.environ.get("GSDBG")
+_ROUNDS = 3
+_PER_RUN = 48  # vertices per run in the least-squares fit
+_EVALS = 40  # Jacobians per least-squares round, at most
+_HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
+_MAX_SEGMENTS = 60  # larger pieces are left to the greedy chain
+_CLOSE = 30.0  # weight of the closing gap (in tolerances) against the distances
+
+
+def _junction(p, r, x):
+    """Point on primitive p nearest to primitive r (their tangent point when they touch),
+    or the projection of x onto p when that is far from x."""
+    if p.k == 0 and r.k == 0:
+        return p.project(x)
+    if p.k == 0:
+        j = p.project(r.c)
+    elif r.k == 0:
+        foot = r.project(p.c)
+        u = foot - p.c
+        j = p.c + u / np.linalg.norm(u) / abs(p.k)
+    else:
+        u = r.c - p.c
+        u = u / max(np.linalg.norm(u), np.finfo(float).tiny)
+        a, b = p.c + u / abs(p.k), p.c - u / abs(p.k)
+        j = a if np.linalg.norm(a - x) <= np.linalg.norm(b - x) else b
+    return j if np.linalg.norm(j - x) <= 0.5 * np.linalg.norm(p.project(x) - x) + _scale(p, x) else p.project(x)
+
+
+def _scale(p, x):
+    return 0.05 / abs(p.k) if p.k else np.inf
+
+
+def _along(p, a, b):
+    """Length along primitive p from a to b (forwards)."""
+    if p.k == 0:
+        return max(dot(b - a, p.d), 1e-12)
+    u, v = a - p.c, b - p.c
+    ang = np.arctan2(u[0] * v[1] - u[1] * v[0], dot(u, v)) * np.sign(p.k)
+    return (ang % (2 * np.pi)) / abs(p.k) or 1e-12
+
+
+class _Model:
+    """Parameter vector <-> chain for one piece."""
+
+    def __init__(self, q, bounds, prims, closed, lines=None):
+        self.q, self.closed = q, closed
+        self.m = len(prims)
+        self.line = np.array([p.k == 0 for p in prims]) if lines is None else lines
+        m = self.m
+        starts = [q[0] if not closed else prims[0].project(q[0])]
+        for i in range(m - 1):
+            starts.append(_junction(prims[i], prims[i + 1], q[bounds[i + 1]]))
+        ends = starts[1:] + [q[-1] if not closed else starts[0]]
+        self.k0 = np.array([p.k for p in prims])
+        self.L0 = np.array([_along(p, a, b) for p, a, b in zip(prims, starts, ends)])
+        self.heading0 = prims[0].tangent(starts[0])
+        self.start0 = np.asarray(starts[0], dtype=float)
+        # segments with free parameters: all but the last of an open piece, which goes
+        # through the end point; a closed piece is closed by residuals, then exactly
+        self.free = m - 1 if not closed else m
+
+    def x0(self):
+        th = np.arctan2(self.heading0[1], self.heading0[0])
+        parts = [[th]]
+        for i in range(self.free):
+            parts.append([np.log(self.L0[i])] if self.line[i] else [self.k0[i], np.log(self.L0[i])])
+        if self.closed:
+            parts.append(list(self.start0))
+        return np.concatenate(parts)
+
+    def batch(self, X):
+        """The parametrised chains of many parameter vectors X (P, n) at once:
+        (a, t, k, L) with shapes (P, rows, ...) and a validity mask (P,).  Closed: the
+        rows are the m segments and then the end state; open: the m segments, the last
+        through the end point."""
+        P = len(X)
+        th = X[:, 0]
+        pos = 1
+        f, m = self.free, self.m
+        k, L = np.zeros((P, m)), np.ones((P, m))
+        for i in range(f):
+            if not self.line[i]:
+                k[:, i] = X[:, pos]
+                pos += 1
+            L[:, i] = np.exp(np.minimum(X[:, pos], 50.0))
+            pos += 1
+        start = X[:, pos:pos + 2] if self.closed else np.broadcast_to(self.q[0], (P, 2))
+        turn = th[:, None] + np.concatenate([np.zeros((P, 1)), np.cumsum(k[:, :f] * L[:, :f], axis=1)], axis=1)
+        t = np.stack([np.cos(turn), np.sin(turn)], axis=2)  # (P, f + 1, 2)
+        a = np.empty((P, f + 1, 2))
+        a[:, 0] = start
+        for i in range(f):
+            a[:, i + 1] = arc_point(a[:, i], t[:, i], k[:, i], L[:, i])
+        ok = np.ones(P, dtype=bool)
+        if self.closed:
+            return a, t, np.concatenate([k, np.zeros((P, 1))], axis=1), np.concatenate([L, np.zeros((P, 1))], axis=1), ok
+        J, T = a[:, f], t[:, f]
+        d = self.q[-1] - J
+        if f == 0 and self.line[0]:
+            length = np.hypot(d[:, 0], d[:, 1])
+            return J[:, None], (d / length[:, None])[:, None], np.zeros((P, 1)), length[:, None], ok
+        u, v = dot(d, T), dot(d, _perp(T))
+        kb = 2 * v / np.maximum(u * u + v * v, np.finfo(float).tiny)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sb = np.where(kb != 0, np.arctan2(kb * u, 1 - kb * v) / kb, u)
+            sb = np.where((sb <= 0) & (kb != 0), sb + 2 * np.pi / np.abs(kb), sb)
+        ok = np.isfinite(sb) & (sb > 0)
+        k[:, f], L[:, f] = kb, np.where(ok, sb, 1.0)
+        return a, t, k, L, ok
+
+    def chain(self, x, exact=False):
+        """(a, t, k, L) of the chain, or None when it cannot be built.  Closed: the
+        chain as parametrised (``exact`` False; its gap is a residual), or with its
+        last two segments replaced by the exact G1 Hermite pair back to the start."""
+        th = x[0]
+        pos = 1
+        k, L = np.zeros(self.m), np.zeros(self.m)
+        for i in range(self.free):
+            if not self.line[i]:
+                k[i] = x[pos]
+                pos += 1
+            L[i] = np.exp(min(x[pos], 50.0))
+            pos += 1
+        start = x[pos:pos + 2] if self.closed else self.q[0]
+        t0 = np.array([np.cos(th), np.sin(th)])
+        f = self.free
+        turn = np.concatenate([[0.0], np.cumsum(k[:f] * L[:f])])
+        tangents = _rotate(np.broadcast_to(t0, (f + 1, 2)), turn)
+        a = np.zeros((f + 1, 2))
+        a[0] = start
+        for i in range(f):
+            a[i + 1] = arc_point(a[i], tangents[i], k[i], L[i])
+        if self.closed:
+            if not exact:
+                return a, tangents, np.append(k, 0.0), np.append(L, 0.0)  # row m: the end state
+            J, T = a[-3], tangents[-3]
+            t2 = k[-2] * L[-2] + k[-1] * L[-1]
+            share = 0.0 if self.line[-2] else 1.0 if self.line[-1] else (k[-2] * L[-2] / t2 if t2 else 0.5)
+            pa, pt, pk, pl, ok = _hermite_pairs(J, T, start, t0, np.array([share]), near=t2)
+            if not ok[0]:
+                return None
+            return (np.vstack([a[:-3], pa[0]]), np.vstack([tangents[:-3], pt[0]]),
+                    np.concatenate([k[:-2], pk[0]]), np.concatenate([L[:-2], pl[0]]))
+        J, T = a[f], tangents[f]
+        if f == 0 and self.line[0]:  # one line between the pinned ends
+            d = self.q[-1] - J
+            return J[None], (d / np.hypot(*d))[None], np.zeros(1), np.array([np.hypot(*d)])
+        kb = _through(J[None], T[None], self.q[-1][None])[0]
+        d = self.q[-1] - J
+        u, v = dot(d, T), dot(d, _perp(T))
+        s = np.arctan2(kb * u, 1 - kb * v) / kb if kb else u
+        if s <= 0:
+            s += 2 * np.pi / abs(kb) if kb else np.inf
+        if not np.isfinite(s):
+            return None
+        return np.vstack([a[:f], J]), np.vstack([tangents[:f], T]), np.append(k[:f], kb), np.append(L[:f], s)
+
+
+def _radial(x, a, t, k):
+    d = x - a
+    g = k * dot(d, d) - 2 * dot(d, _perp(t))
+    return g / (np.sqrt(np.maximum(1 + k * g, 0)) + 1)
+
+
+def _assign(spline, q):
+    """Segment of each vertex's closest point, kept in order along the piece (the start
+    of a closed lap before, its end after the seam)."""
+    _, _, s = spline.closest(q)
+    total = spline.total_length
+    if spline.closed:  # the lap of s nearest to the share of the polyline's length
+        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q, axis=0).T))])
+        s = s + total * np.round(cum / cum[-1] - s / total)
+    seg = np.clip(np.searchsorted(spline.breaks, s, side="right") - 1, 0, len(spline) - 1)
+    seg = np.maximum.accumulate(seg)
+    seg[0], seg[-1] = 0, len(spline) - 1
+    return np.maximum.accumulate(seg)
+
+
+def g1_fit(q, bounds, prims, closed, tol, limits):
+    """Rows (a, t, k, L, j0, j1, dev) of the certified G1 chain with one segment per run,
+    or None (no such chain within tol, or the piece is too large for this fit).  Arcs
+    that sag less than tol from their chord are then tried as lines (a drawing's lines
+    whose runs took in a little of the neighbouring arcs)."""
+    m = len(prims)
+    if m > _MAX_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
+        return None
+    rows = _fit(q, bounds, prims, closed, tol, limits, None)
+    if rows is None:
+        return None
+    k = np.array([r[2] for r in rows])
+    L = np.array([r[3] for r in rows])
+    flat = (k != 0) & (np.abs(k) * L * L / 8 <= tol)
+    if flat.any():
+        lines = (k == 0) | flat
+        if closed and lines[-1] and lines[-2]:
+            lines[-2] = k[-2] == 0
+        straight = _fit(q, bounds, prims, closed, tol, limits, lines)
+        if straight is not None:
+            return straight
+    return rows
+
+
+def _fit(q, bounds, prims, closed, tol, limits, lines):
+    m = len(prims)
+    model = _Model(q, bounds, prims, closed, lines)
+    # the fit uses up to _PER_RUN vertices of each run; the certificate uses them all
+    pick = np.unique(np.concatenate([np.linspace(b0, b1, min(_PER_RUN, b1 - b0 + 1)).astype(int)
+                                     for b0, b1 in zip(bounds[:-1], bounds[1:])]))
+    full, q = q, q[pick]
+    seg = np.minimum(np.searchsorted(bounds, pick, side="right") - 1, m - 1)
+    x = model.x0()
+    big = np.full(len(q), 1e3)
+
+    def residual_batch(X, seg):
+        a, t, k, L, ok = model.batch(X)
+        r = _radial(q[None], a[:, seg], t[:, seg], k[:, seg]) / tol
+        if closed:  # the end state meets the start state
+            te, t0 = t[:, -1], t[:, 0]
+            turn = np.arctan2(te[:, 0] * t0[:, 1] - te[:, 1] * t0[:, 0], dot(te, t0))
+            r = np.concatenate([r, _CLOSE * (a[:, -1] - a[:, 0]) / tol, _CLOSE * turn[:, None]], axis=1)
+        elif model.line[-1] and model.m > 1:
+            r = np.concatenate([r, 10 * (k[:, -1] * L[:, -1] ** 2 / 8 / tol)[:, None]], axis=1)
+        return np.where(ok[:, None], r, 1e3)
+
+    def residuals(xv, seg):
+        return residual_batch(xv[None], seg)[0]
+
+    def jacobian(xv, seg):
+        h = 1e-7 * np.maximum(1.0, np.abs(xv))
+        X = np.vstack([xv, xv + np.diag(h)])
+        R = residual_batch(X, seg)
+        return ((R[1:] - R[0]) / h[:, None]).T
+
+    for _ in range(_ROUNDS):
+        fit = least_squares(residuals, x, jac=jacobian, args=(seg,), method="trf", x_scale="jac", xtol=1e-10, ftol=1e-10,
+                            max_nfev=_EVALS * (len(x) + 1))
+        x = fit.x
+        if _DEBUG:
+            print("ls", fit.status, fit.nfev, fit.njev, round(float(np.abs(fit.fun[:len(q)]).max()), 3), round(float(np.abs(fit.fun[len(q):]).max()) if len(fit.fun) > len(q) else 0, 5))
+        if np.abs(fit.fun[:len(q)]).max() > _HOPELESS:  # far outside tol: more segments are needed
+            return None
+        c = model.chain(x, exact=True)
+        if c is None:
+            return None
+        new = _assign(ArcSpline._trusted(*c, closed), q)
+        if np.array_equal(new, seg):
+            break
+        seg = new
+    a, t, k, L = c
+    q = full
+    seg = _assign(ArcSpline._trusted(a, t, k, L, closed), q)
+    if not closed and model.line[-1] and abs(k[-1]) * L[-1] ** 2 / 8 <= 1e-9 * tol:
+        k = k.copy()
+        k[-1] = 0.0
+    if not limits.segment_ok(k, L).all():
+        return None
+    if closed:  # the lap read from the polyline's point nearest the chain's start
+        v0 = int(np.argmin(np.hypot(*(q[:-1] - a[0]).T)))
+        tau = nearest_param(q, a[:1], np.array([v0]))[0]
+        e, x0 = int(np.floor(tau)), point_at(q, np.array([tau]))
+        q = np.vstack([x0, q[e + 1:-1], q[:e + 1], x0])
+        seg = _assign(ArcSpline._trusted(a, t, k, L, closed), q)
+    # polyline stretches: from the polyline's point nearest each junction to the next
+    last = len(q) - 1
+    b = np.searchsorted(seg, np.arange(1, m), side="left")
+    tau = np.maximum.accumulate(nearest_param(q, a[1:], b))
+    j0, j1 = np.concatenate([[0.0], tau]), np.concatenate([tau, [float(last)]])
+    if (j1 <= j0).any():
+        return None
+    dev = deviation(q, a, t, k, L, j0, j1)
+    if _DEBUG:
+        print("g1 dev/tol", np.round(dev / tol, 3), "k", np.round(k, 5), "L", np.round(L, 4))
+    if (dev > tol).any():
+        return None
+    return [(a[i], t[i], k[i], L[i], j0[i], j1[i], dev[i]) for i in range(m)]

@@ -1,0 +1,391 @@
+"""Few-segment G1 chains of lines and arcs along a polyline: greedy steps with one step
+of look-ahead, each segment certified exactly.
+
+From a junction J with unit tangent T the segments leaving J tangent to T are the
+circles (and the line, k = 0) of curvature k through J.  One passes within ``tol`` of a
+point x exactly when ``|(rho^2 - tol^2) k - 2 v| <= 2 tol`` ((u, v): x in the frame
+T, N at J; rho^2 = u^2 + v^2): an interval of k per point, so the vertices a segment
+can follow are a prefix whose intervals still meet (with the radius limits) - the
+reach of J, found in O(reach).  A step chooses where the segment ends (a vertex up to
+the reach; the junction is the arc's closest point to it) and its curvature (a line
+whenever the interval holds 0) so that the next segment reaches farthest, then
+certifies the segment (``certificate.deviation``).  Junctions thus fall anywhere along
+the polyline (between data points after ``refine``), and a segment ends where the next
+primitive of a drawing begins.
+
+A closed curve starts at the first junction of a trial chain (a primitive boundary) and
+is closed by a G1 Hermite pair (two segments, one of them a line where that fits) from
+one of the last two junctions back to the start.
+"""
+
+import numpy as np
+
+from ..arcspline import _perp, _rotate
+from .certificate import deviation
+from .kernels import arc_point, dot, norm
+
+__all__ = ["Limits", "chain", "refine", "trial_junction"]
+
+_SEARCH = 0.9  # share of the tolerance used by the interval search (the rest: sag between vertices)
+_ENDS = 4  # end vertices near the reach whose curvature intervals are tried
+_JUNCTIONS = 16  # junction positions tried per curvature
+_ZOOM = 2  # refinements of the junction grid round the best
+_TIE = 0.1  # next reaches this share shorter than the best count as equally good
+_CURVES = 3  # curvatures tried per end vertex when no line fits
+_PAIRS = np.concatenate([[0.0, 1.0], np.linspace(-0.5, 1.5, 41)])  # Hermite pair family: junction turn share
+_FIRST_WINDOW = 32
+
+
+class Limits:
+    """Curvature and length limits of every segment; ``flat``: smallest |k| of an arc
+    unless the data demand less (no absurd radii)."""
+
+    def __init__(self, min_radius, max_radius, min_length, flat):
+        self.kmax = np.inf if not min_radius else 1.0 / min_radius
+        self.kmin = 0.0 if max_radius is None else 1.0 / max_radius
+        self.min_length = min_length or 0.0
+        self.flat = flat
+
+    def admissible(self, lo, hi):
+        """Whether [lo, hi] holds 0 or an allowed curvature."""
+        ok = (lo <= 0) & (hi >= 0)
+        for a, b in ((self.kmin, self.kmax), (-self.kmax, -self.kmin)):
+            ok |= np.maximum(lo, a) <= np.minimum(hi, b)
+        return ok & (lo <= hi)
+
+    def curvatures(self, lo, hi):
+        """Curvatures to try in [lo, hi]: 0 when it fits, else a spread inside the allowed part."""
+        if lo <= 0 <= hi:
+            return np.zeros(1)
+        if hi < 0:
+            return -self.curvatures(-hi, -lo)
+        a, b = max(lo, self.kmin), min(hi, self.kmax)
+        if b > self.flat:
+            a = max(a, self.flat)
+        return a + (b - a) * np.linspace(0.1, 0.9, _CURVES) if b > a else np.array([a])
+
+    def segment_ok(self, k, length):
+        ak = np.abs(k)
+        return (ak <= self.kmax) & ((ak >= self.kmin) | (k == 0)) & (length >= self.min_length)
+
+
+def refine(p, tol, pieces_max=16):
+    """Polyline ``p`` with every edge longer than 4 tol cut into equal pieces (at most
+    ``pieces_max``): the same curve, with room for junctions between data points.
+    Returns the points and the data index each comes from."""
+    h = norm(np.diff(p, axis=0))
+    pieces = np.clip(np.ceil(h / (4 * tol)), 1, pieces_max).astype(int)
+    seg = np.repeat(np.arange(len(h)), pieces)
+    f = (np.arange(len(seg)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / pieces[seg]
+    q = np.vstack([p[seg] + f[:, None] * (p[seg + 1] - p[seg]), p[-1:]])
+    return q, np.append(seg, len(p) - 1)
+
+
+def _frame(J, T, x):
+    d = x - J[:, None]
+    return dot(d, T[:, None]), dot(d, _perp(T)[:, None])
+
+
+def _intervals(J, T, x, tol):
+    """Curvatures of the circles tangent to T at J within tol of x: (lo, hi), (c, w)."""
+    u, v = _frame(J, T, x)
+    c = u * u + v * v - tol * tol
+    free = c <= 0  # within tol of J: every circle through J is near enough
+    cs = np.where(free, 1.0, c)
+    return np.where(free, -np.inf, (2 * v - 2 * tol) / cs), np.where(free, np.inf, (2 * v + 2 * tol) / cs)
+
+
+def _through(J, T, x):
+    """Curvature of the circle tangent to T at J through x (c,)."""
+    d = x - J
+    u, v = dot(d, T), dot(d, _perp(T))
+    return 2 * v / np.maximum(u * u + v * v, np.finfo(float).tiny)
+
+
+def _reach(q, J, T, j, last, tol, limits, pinned):
+    """For each state (J, T) at vertex j (c,): the farthest vertex r <= last the segment
+    can follow, and the prefix intervals (lo, hi) (c, w) of vertices j+1 ... (column
+    r - j - 1 is the reach's).  ``pinned``: the vertex ``last`` must be passed through."""
+    w = _FIRST_WINDOW
+    while True:
+        cols = j[:, None] + 1 + np.arange(w)
+        valid = cols <= last
+        x = q[np.minimum(cols, last)]
+        lo, hi = _intervals(J, T, x, tol)
+        if pinned:
+            at_end = cols == last
+            kb = _through(J, T, np.broadcast_to(q[last], J.shape))[:, None]
+            lo, hi = np.where(at_end, np.maximum(lo, kb), lo), np.where(at_end, np.minimum(hi, kb), hi)
+        lo[~valid], hi[~valid] = np.inf, -np.inf
+        lo, hi = np.maximum.accumulate(lo, axis=1), np.minimum.accumulate(hi, axis=1)
+        feas = limits.admissible(lo, hi)
+        count = np.where(feas.all(axis=1), w, np.argmin(feas, axis=1))
+        if (count < w).all() or (j + w >= last).all():
+            return j + count, lo, hi
+        w *= 4
+
+
+def _line_reach(j, lo, hi):
+    """Farthest vertex a line (k = 0) from each state follows, from ``_reach``'s intervals."""
+    line = (lo <= 0) & (hi >= 0)
+    return j + np.where(line.all(axis=1), line.shape[1], np.argmin(line, axis=1))
+
+
+def _advance(J, T, k, x):
+    """Junction on the arc (J, T, k) closest to x (c, 2): (point, tangent, arc length)."""
+    u, v = _frame(J, T, x[:, None])
+    u, v = u[:, 0], v[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(k != 0, np.arctan2(k * u, 1 - k * v) / k, u)
+        s = np.where((s < 0) & (k != 0), s + 2 * np.pi / np.abs(k), s)
+    return arc_point(J, T, k, s), _rotate(T, k * s), s
+
+
+def _lengths(q):
+    """Cumulative length along the polyline q at each vertex."""
+    return np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+
+
+class _Chain:
+    """Segments (start, tangent, curvature, length) with their polyline ranges."""
+
+    def __init__(self):
+        self.rows = []
+
+    def add(self, a, t, k, length, j0, j1, dev):
+        self.rows.append((a, t, float(k), float(length), int(j0), int(j1), float(dev)))
+
+    def pop(self):
+        return self.rows.pop()
+
+
+def _hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
+    """G1 Hermite pairs (J, T) -> (E, TE): arc turning ``share`` of the total turn, then
+    the rest; share 0 / 1 gives a line first / last.  The total turn is the angle from T
+    to TE nearest to ``near``.  Returns per member the two arcs (a, t, k, L) stacked
+    (c, 2, ...) and a mask of members that exist."""
+    delta = np.arctan2(T[0] * TE[1] - T[1] * TE[0], dot(T, TE))
+    delta += 2 * np.pi * np.round((near - delta) / (2 * np.pi))
+    phi1 = share * delta
+    phi2 = delta - phi1
+    e1, e2 = _rotate(np.broadcast_to(T, (len(share), 2)), 0.5 * phi1), _rotate(np.broadcast_to(TE, (len(share), 2)), -0.5 * phi2)
+    d = E - J
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c1 = (d[0] * e2[:, 1] - d[1] * e2[:, 0]) / det
+        c2 = (e1[:, 0] * d[1] - e1[:, 1] * d[0]) / det
+    ok = np.isfinite(c1) & np.isfinite(c2) & (c1 > 0) & (c2 > 0)
+    c1, c2 = np.where(ok, c1, 1.0), np.where(ok, c2, 1.0)
+    k1, k2 = 2 * np.sin(0.5 * phi1) / c1, 2 * np.sin(0.5 * phi2) / c2
+    l1, l2 = c1 / np.sinc(phi1 / (2 * np.pi)), c2 / np.sinc(phi2 / (2 * np.pi))
+    mid = J + c1[:, None] * e1
+    a = np.stack([np.broadcast_to(J, mid.shape), mid], axis=1)
+    t = np.stack([np.broadcast_to(T, mid.shape), _rotate(np.broadcast_to(T, (len(share), 2)), phi1)], axis=1)
+    return a, t, np.stack([k1, k2], axis=1), np.stack([l1, l2], axis=1), ok
+
+
+def _pair(q, state, end_state, tol, limits):
+    """Best certified Hermite pair from ``state`` to ``end_state`` over the vertices
+    between: rows for ``_Chain.add`` or None."""
+    (J, T, j), (E, TE, e) = state, end_state
+    if e - j < 2:
+        return None
+    a, t, k, L, ok = _hermite_pairs(J, T, E, TE)
+    ok &= limits.segment_ok(k, L).all(axis=1)
+    if not ok.any():
+        return None
+    a, t, k, L = a[ok], t[ok], k[ok], L[ok]
+    inner = q[j + 1:e]
+    jm = j + 1 + np.argmin(norm(inner[None] - a[:, 1][:, None]), axis=1)
+    jm = np.clip(jm, j + 1, e - 1)
+    c = len(k)
+    dev = deviation(q, a.reshape(-1, 2), t.reshape(-1, 2), k.ravel(), L.ravel(),
+                    np.stack([np.full(c, j), jm], axis=1).ravel(),
+                    np.stack([jm, np.full(c, e)], axis=1).ravel()).reshape(c, 2)
+    worst = dev.max(axis=1)
+    good = worst <= tol
+    if not good.any():
+        return None
+    lines = (k == 0).any(axis=1)
+    best = int(np.flatnonzero(good)[np.lexsort((worst[good], ~lines[good]))[0]])
+    return [(a[best, h], t[best, h], k[best, h], L[best, h], (j, jm[best])[h], (jm[best], e)[h], dev[best, h])
+            for h in (0, 1)]
+
+
+def _start_tangent(q, j, last, tol):
+    """Heading at a free start: the tangent at q[j] of the circle (or line) through q[j]
+    fitted (least squares, algebraic) to the longest run of following points, doubling,
+    that it keeps within tol / 2 - a central estimate, not one at the edge of the band."""
+    best, m = None, 2
+    while True:
+        x = q[j + 1:min(j + 1 + m, last + 1)] - q[j]
+        scale = norm(x).max()
+        z = x / scale
+        vec = np.linalg.svd(np.column_stack([dot(z, z), z]), full_matrices=False)[2][-1]
+        a, b = vec[0], vec[1:]
+        if abs(a) * scale <= 1e-12 * np.linalg.norm(b):
+            resid = np.abs(z @ b) / np.linalg.norm(b)
+        else:
+            c = -b / (2 * a)
+            resid = np.abs(norm(z - c) - np.linalg.norm(c))
+        t = np.array([b[1], -b[0]]) / np.linalg.norm(b)  # perpendicular to the normal at q[j]
+        t = -t if dot(t, x[-1]) < 0 else t
+        if best is None or resid.max() * scale <= 0.5 * tol:
+            best = t
+        else:
+            return best
+        if j + m >= last:
+            return best
+        m *= 2
+
+
+def _free_start(q, j, last, tol_search, limits, pinned):
+    """State (q[j], fitted heading, j) at a free start."""
+    return q[j].copy(), _start_tangent(q, j, last, tol_search), j
+
+
+def trial_junction(q, j, last, tol, tol_search, limits):
+    """The end of a first segment from a free start at vertex j: a primitive boundary,
+    where a closed curve's chain is started."""
+    J, T, j = _free_start(q, j, last, tol_search, limits, False)
+    r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, False)
+    step = _step(q, _lengths(q), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
+    if step is None:
+        raise ValueError(f"no segment from ({q[j][0]:.6g}, {q[j][1]:.6g}) stays within tol={tol} "
+                         f"and the limits: raise tol or relax the limits")
+    return step[-1]
+
+
+def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None):
+    """G1 chain along q[start ...] -> list of rows (a, t, k, L, j0, j1, dev).
+
+    ``start``: a vertex index (free heading) or a state (J, T, j).  Open (``close``
+    None): the chain ends through q[last].  Closed: ``close`` is the state (J, T, last)
+    the chain returns to, G1.
+    """
+    out = _Chain()
+    state = _free_start(q, int(start), last, tol_search, limits, close is None) if not isinstance(start, tuple) else start
+    states = [state]
+    cum = _lengths(q)
+    while True:
+        J, T, j = states[-1]
+        r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None)
+        r = int(r[0])
+        if close is not None and r >= last:
+            done = None
+            for back in (2, 1):
+                if len(states) >= back:
+                    done = _pair(q, states[-back], close, tol, limits)
+                    if done is not None:
+                        for _ in range(back - 1):
+                            out.pop()
+                        break
+            if done is not None:
+                for row in done:
+                    out.add(*row)
+                return out.rows
+            r = last - 1
+        if close is None and r == last:
+            k = lo[0, r - j - 1]
+            E, TE, s = _advance(J[None], T[None], np.array([k]), q[last][None])
+            dev = deviation(q, J[None], T[None], np.array([k]), s, np.array([j]), np.array([last]))[0]
+            if dev <= tol and limits.segment_ok(k, s[0]):
+                out.add(J, T, k, s[0], j, last, dev)
+                return out.rows
+            r = last - 1
+        step = _step(q, cum, J, T, j, r, lo[0], hi[0], last, tol, tol_search, limits, close is None)
+        if step is None:
+            x, y = q[j]
+            where = f"point {int(origin[j])} " if origin is not None else ""
+            raise ValueError(f"no segment leaving the chain near {where}({x:.6g}, {y:.6g}) stays within "
+                             f"tol={tol} and the limits: a corner there (pass its index in corners= or "
+                             f"lower corner_angle), or raise tol / relax the limits")
+        a, t, k, length, j1, dev, nxt = step
+        out.add(a, t, k, length, j, j1, dev)
+        states.append(nxt)
+
+
+def _arc_lengths(J, T, k, x):
+    """Arc lengths of the closest points of x (w, 2) on the circles (J, T, k (c,)): (c, w)."""
+    u, v = _frame(J, T, x)
+    k = k[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(k != 0, np.arctan2(k * u, 1 - k * v) / k, u)
+        return np.where((s < 0) & (k != 0), s + 2 * np.pi / np.abs(k), s)
+
+
+def _step(q, cum, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
+    """One greedy step from (J, T) at vertex j with reach r: the certified segment whose
+    successor reaches farthest -> (a, t, k, L, j1, dev, next state) or None.
+
+    Curvatures come from the prefix intervals at end vertices near the reach; for each,
+    the junction is searched over the second half of what it covers, on a grid of
+    _JUNCTIONS arc lengths refined _ZOOM times round the best.  Next reaches within _TIE
+    of the best count as equal (preferring junctions after which a line reaches as
+    far: a drawing's lines come out as lines); of those, lines first, then the junction
+    whose next segment reaches farthest at half the tolerance (the most central state,
+    so errors do not build up along the chain)."""
+    while r > j:
+        width = r - j
+        ends = r - np.unique(np.round(np.geomspace(1, width, min(_ENDS, width))).astype(int) - 1)
+        ks = np.unique(np.concatenate([limits.curvatures(lo[e - j - 1], hi[e - j - 1]) for e in ends]))
+        inside = (lo[None, :width] <= ks[:, None]) & (hi[None, :width] >= ks[:, None])
+        cover = np.where(inside.all(axis=1), width, np.argmin(inside, axis=1))
+        ks, cover = ks[cover > 0], cover[cover > 0]
+        if len(ks) == 0:
+            return None
+        K = len(ks)
+        sv = _arc_lengths(J[None], T[None], ks, q[j + 1:r + 1])  # (K, width)
+        rows = np.arange(K)
+        s_hi, s_lo = sv[rows, cover - 1], sv[rows, (cover - 1) // 2]
+        s_lo = np.where((cover - 1) // 2 == 0, 0.5 * s_hi, s_lo)
+        frac = np.linspace(0.0, 1.0, _JUNCTIONS)
+        grid = s_lo[:, None] + (s_hi - s_lo)[:, None] * frac[None]
+        found = []
+        for level in range(_ZOOM + 1):
+            cand = _junctions(q, cum, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned)
+            found.append(cand)
+            progress = cand[-1].reshape(K, -1)
+            at = np.argmax(progress, axis=1)
+            step = (grid[:, 1] - grid[:, 0])
+            centre = grid[rows, at]
+            grid = np.clip(centre[:, None] + step[:, None] * np.linspace(-1, 1, _JUNCTIONS)[None],
+                           s_lo[:, None], s_hi[:, None])
+        k, S, Jn, Tn, j1, as_line, robust, progress = (np.concatenate([c[h] for c in found]) for h in range(8))
+        fine = progress > -np.inf
+        near = progress >= (1 - _TIE) * progress.max()
+        if (near & (as_line >= (1 - _TIE) * progress.max())).any():  # the next segment can be a line
+            near &= as_line >= (1 - _TIE) * progress.max()
+        order = np.lexsort((-robust, k != 0, ~near))
+        order = order[fine[order]][:64]
+        for c0 in range(0, len(order), 8):
+            g = order[c0:c0 + 8]
+            dev = deviation(q, np.broadcast_to(J, (len(g), 2)), np.broadcast_to(T, (len(g), 2)), k[g], S[g],
+                            np.full(len(g), j), j1[g])
+            ok = np.flatnonzero(dev <= tol)
+            if len(ok):
+                b = g[ok[0]]
+                return J, T, k[b], S[b], j1[b], dev[ok[0]], (Jn[b], Tn[b], int(j1[b]))
+        r = j + (r - j) // 2
+    return None
+
+
+def _junctions(q, cum, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned):
+    """Junctions at arc lengths ``grid`` (K, g) on the arcs of curvature ``ks`` from (J, T):
+    (k, s, point, tangent, vertex, and the length from vertex j to the next reach of a
+    line / of any segment), flat."""
+    K, g = grid.shape
+    S = grid.ravel()
+    k = np.repeat(ks, g)
+    c = len(k)
+    Jn = arc_point(np.broadcast_to(J, (c, 2)), np.broadcast_to(T, (c, 2)), k, S)
+    Tn = _rotate(np.broadcast_to(T, (c, 2)), k * S)
+    width = sv.shape[1]
+    below = (np.repeat(sv, g, axis=0) <= S[:, None]) & (np.arange(width)[None] < np.repeat(cover, g)[:, None])
+    j1 = j + np.maximum(below.sum(axis=1), 1)
+    fine = limits.segment_ok(k, S) & (S > 0) & (np.abs(k) * S < 2 * np.pi)
+    rn, lo, hi = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned)
+    progress = np.where(fine, cum[rn] - cum[j], -np.inf)
+    as_line = np.where(fine, cum[_line_reach(j1, lo, hi)] - cum[j], -np.inf)
+    robust = cum[_reach(q, Jn, Tn, j1, last, 0.5 * tol_search, limits, pinned)[0]] - cum[j]
+    return k, S, Jn, Tn, j1, as_line, robust, progress
