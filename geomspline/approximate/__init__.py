@@ -157,20 +157,21 @@ def _piece_chain(sub, piece, tol, wrap, limits):
     """Rows (a, t, k, L, j0, j1, dev) of the chain along one piece: one G1 segment per
     free primitive run when that certifies (``polish``; the fewest possible), else
     the run split finer, else the greedy chain (``search``)."""
-    q, origin = refine(np.vstack([sub, sub[:1]]) if wrap else sub, tol)
+    q, origin, data = refine(np.vstack([sub, sub[:1]]) if wrap else sub, tol)
     origin = None if piece is None else np.append(piece, piece[:1])[origin]
     search_tol = _SEARCH * tol
     if wrap:  # start the lap at a primitive boundary
-        bounds, _ = free_runs(q, search_tol, limit=_MAX_SEGMENTS)
+        bounds, _ = free_runs(q, search_tol, data, limit=_MAX_SEGMENTS)
         if bounds is not None and len(bounds) > 2:
             b = bounds[1]
             q = np.vstack([q[b:-1], q[:b + 1]])
+            data = np.concatenate([data[b:-1], data[:b + 1]])
             origin = None if origin is None else np.concatenate([origin[b:-1], origin[:b + 1]])
     for share in _FINER:
-        bounds, prims = free_runs(q, share * search_tol, limit=_MAX_SEGMENTS)
+        bounds, prims = free_runs(q, share * search_tol, data, limit=_MAX_SEGMENTS)
         if bounds is None:
             break
-        rows = g1_fit(q, bounds, prims, wrap, tol, limits)
+        rows = g1_fit(q, bounds, prims, wrap, tol, limits, data)
         if _DEBUG:
             print("piece", len(q), "share", share, "runs", len(prims), [(round(p.k, 4), round(p.error / tol, 2)) for p in prims], "g1", rows is not None)
         if rows is not None:

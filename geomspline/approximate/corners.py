@@ -1,51 +1,53 @@
 """Corners of a sampled curve: turns that no G1 chain within the tolerance follows.
 
 A point is a corner when the curve on either side of it, over an arc length of
-``WINDOW * tol``, is a straight line through the point (RMS distance <= tol / 2) and
-the two lines meet at an angle of at least ``corner_angle``.  A smooth turn of that
-angle spread over the window does not fit two lines within the tolerance, and noise
-below the tolerance does not tilt lines fitted over many points: this is a corner in
-the sense of the tolerance, not a large angle between two tiny noisy edges.  Where the
-points are sparser than the window (one neighbour each side) the lines are the chords
-and the turn must also stand out: at least twice the turns at both neighbours.
-Of several corners within one window, the sharpest is kept.
+``WINDOW * tol``, is a line or circle through the point (every sampled point within
+``FIT * tol`` of it) and the two meet with a tangent jump of at least ``corner_angle``.
+A smooth turn fits one circle on both sides (no jump), and noise below the tolerance
+does not tilt a fit over many points: this is a corner in the sense of the tolerance,
+not a large angle between two tiny noisy edges.  Where the points are sparser than the
+window (one neighbour each side) the fits are the chords and the turn must also stand
+out: at least twice the turns at both neighbours.  Both sides must reach half the
+window (no corners from the few points at an open end).  Of several corners within one
+window, the sharpest is kept.
 """
 
 import numpy as np
 
 __all__ = ["detect_corners", "WINDOW"]
 
-WINDOW = 8.0  # arc length each side, in tolerances, over which the two lines are fitted
+WINDOW = 8.0  # arc length each side, in tolerances, over which the sides are fitted
+FIT = 0.5  # largest distance of a side's points from its line or circle, in tolerances
+_SAMPLES = 16  # points of a side used in its fit
 
 
-def _range_sums(c, lo, hi):
-    """Sums of rows lo..hi-1 from cumulative sums ``c`` (with a leading zero row)."""
-    return c[hi] - c[lo]
-
-
-def _side_lines(p, s, lo, hi):
-    """Unit direction and RMS residual of lines through each point i fitted to the points
-    lo[i]..hi[i]-1 (moment sums: O(n) for all windows)."""
-    n = len(p)
-    x, y = p[:, 0], p[:, 1]
-    cols = np.stack([np.ones(n), x, y, x * x, x * y, y * y], axis=1)
-    c = np.vstack([np.zeros(6), np.cumsum(cols, axis=0)])
-    m = _range_sums(c, lo, hi)
-    cnt, sx, sy, sxx, sxy, syy = m.T
-    px, py = p[:, 0], p[:, 1]  # second moments about the point itself
-    mxx = sxx - 2 * px * sx + cnt * px * px
-    mxy = sxy - px * sy - py * sx + cnt * px * py
-    myy = syy - 2 * py * sy + cnt * py * py
-    half = 0.5 * (mxx + myy)
-    root = np.hypot(0.5 * (mxx - myy), mxy)
+def _side_tangents(q, i, lo, hi, tol):
+    """Unit tangent at q[i] (pointing into the side) of the line or circle through q[i]
+    that fits each side q[lo:hi] (the line when it fits), and the largest distance of the
+    side's sampled points from it."""
+    cnt = np.maximum(hi - lo, 1)
+    pick = lo[:, None] + np.floor(np.linspace(0, 1, _SAMPLES)[None] * (cnt[:, None] - 1)).astype(np.intp)
+    d = q[np.minimum(pick, len(q) - 1)] - q[i][:, None]
+    mxx, mxy, myy = ((d[..., 0] ** 2).sum(1), (d[..., 0] * d[..., 1]).sum(1), (d[..., 1] ** 2).sum(1))
     angle = 0.5 * np.arctan2(2 * mxy, mxx - myy)
-    d = np.stack([np.cos(angle), np.sin(angle)], axis=1)
-    rms = np.sqrt(np.maximum(half - root, 0) / np.maximum(cnt, 1))
-    # orient from the mean offset (towards the window)
-    ox, oy = sx - cnt * px, sy - cnt * py
-    flip = d[:, 0] * ox + d[:, 1] * oy < 0
-    d[flip] *= -1
-    return d, rms
+    line = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    line_err = np.abs(d[..., 0] * line[:, None, 1] - d[..., 1] * line[:, None, 0]).max(axis=1)
+    # circle through q[i]: centre offset w with 2 d.w = |d|^2 in least squares
+    dd = (d * d).sum(-1)
+    bx, by = (d[..., 0] * dd).sum(1), (d[..., 1] * dd).sum(1)
+    det = mxx * myy - mxy * mxy
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = 0.5 * np.stack([myy * bx - mxy * by, mxx * by - mxy * bx], axis=1) / det[:, None]
+        r = np.hypot(w[:, 0], w[:, 1])
+        circle_err = np.abs(np.hypot(d[..., 0] - w[:, None, 0], d[..., 1] - w[:, None, 1]) - r[:, None]).max(axis=1)
+        circle = np.stack([-w[:, 1], w[:, 0]], axis=1) / r[:, None]
+    # the circle only where the line does not fit and it turns less than a radian a side
+    use = np.isfinite(circle_err) & (line_err > FIT * tol) & (circle_err < line_err) & (r >= WINDOW * tol)
+    t = np.where(use[:, None], circle, line)
+    err = np.where(use, circle_err, line_err)
+    mean = d.sum(axis=1)
+    t[(t * mean).sum(axis=1) < 0] *= -1
+    return t, err
 
 
 def detect_corners(p, tol, closed, corner_angle):
@@ -63,11 +65,12 @@ def detect_corners(p, tol, closed, corner_angle):
     idx = np.arange(len(q))
     lo = np.minimum(np.searchsorted(s, s - w, side="left"), np.maximum(idx - 1, 0))
     hi = np.maximum(np.searchsorted(s, s + w, side="right"), np.minimum(idx + 2, len(q)))
-    back, rb = _side_lines(q, s, lo, idx)  # points before i (direction towards them)
-    ahead, ra = _side_lines(q, s, idx + 1, hi)
+    back, rb = _side_tangents(q, idx, lo, idx, tol)  # towards the points before i
+    ahead, ra = _side_tangents(q, idx, idx + 1, hi, tol)
     turn = np.abs(np.arctan2(back[:, 0] * ahead[:, 1] - back[:, 1] * ahead[:, 0],
                              -(back[:, 0] * ahead[:, 0] + back[:, 1] * ahead[:, 1])))
-    ok = (rb <= 0.25 * tol) & (ra <= 0.25 * tol) & (turn >= corner_angle)
+    ok = (rb <= FIT * tol) & (ra <= FIT * tol) & (turn >= corner_angle)
+    ok &= (s - s[lo] >= 0.5 * w) & (s[hi - 1] - s >= 0.5 * w)  # both sides seen (not at an open end)
     ok[[0, -1]] = False
     sparse = (idx - lo <= 1) & (hi - idx <= 2)
     prev, nxt = np.roll(turn, 1), np.roll(turn, -1)

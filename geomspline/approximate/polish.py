@@ -83,13 +83,15 @@ class _Model:
         # through the end point; a closed piece is closed by residuals, then exactly
         self.free = m - 1 if not closed else m
 
-    def x0(self):
-        th = np.arctan2(self.heading0[1], self.heading0[0])
-        parts = [[th]]
+    def x0(self, start=None):
+        """Parameters of the initial chain, or of the chain ``start`` = (a, t, k, L)."""
+        a0, t0, k0, L0 = (self.start0, self.heading0, self.k0, self.L0) if start is None else \
+            (start[0][0], start[1][0], start[2], start[3])
+        parts = [[np.arctan2(t0[1], t0[0])]]
         for i in range(self.free):
-            parts.append([np.log(self.L0[i])] if self.line[i] else [self.k0[i], np.log(self.L0[i])])
+            parts.append([np.log(L0[i])] if self.line[i] else [k0[i], np.log(L0[i])])
         if self.closed:
-            parts.append(list(self.start0))
+            parts.append(list(a0))
         return np.concatenate(parts)
 
     def batch(self, X):
@@ -200,15 +202,17 @@ def _assign(spline, q):
     return np.maximum.accumulate(seg)
 
 
-def g1_fit(q, bounds, prims, closed, tol, limits):
+def g1_fit(q, bounds, prims, closed, tol, limits, data):
     """Rows (a, t, k, L, j0, j1, dev) of the certified G1 chain with one segment per run,
     or None (no such chain within tol, or the piece is too large for this fit).  Arcs
     that sag less than tol from their chord are then tried as lines (a drawing's lines
     whose runs took in a little of the neighbouring arcs)."""
     m = len(prims)
+    if closed and m == 1 and prims[0].k != 0:
+        return _circle(q, prims[0], tol, limits)
     if m > _MAX_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
-    rows = _fit(q, bounds, prims, closed, tol, limits, None)
+    rows = _fit(q, bounds, prims, closed, tol, limits, data, None)
     if rows is None:
         return None
     k = np.array([r[2] for r in rows])
@@ -218,21 +222,38 @@ def g1_fit(q, bounds, prims, closed, tol, limits):
         lines = (k == 0) | flat
         if closed and lines[-1] and lines[-2]:
             lines[-2] = k[-2] == 0
-        straight = _fit(q, bounds, prims, closed, tol, limits, lines)
+        straight = _fit(q, bounds, prims, closed, tol, limits, data, lines, start=tuple(np.array([r[h] for r in rows]) for h in range(4)))
         if straight is not None:
             return straight
     return rows
 
 
-def _fit(q, bounds, prims, closed, tol, limits, lines):
+def _circle(q, prim, tol, limits):
+    """The fitted circle as one closed segment, certified, or None."""
+    a = prim.project(q[0])
+    t, k = prim.tangent(a), prim.k
+    L = 2 * np.pi / abs(k)
+    if not limits.segment_ok(np.array([k]), np.array([L])).all():
+        return None
+    q = np.vstack([a, q[1:-1], a]) if np.hypot(*(a - q[0])) > 0 else q
+    dev = deviation(q, a[None], t[None], np.array([k]), np.array([L]), np.array([0.0]), np.array([len(q) - 1.0]))[0]
+    return [(a, t, k, L, 0, len(q) - 1, dev)] if dev <= tol else None
+
+
+def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
     m = len(prims)
     model = _Model(q, bounds, prims, closed, lines)
-    # the fit uses up to _PER_RUN vertices of each run; the certificate uses them all
-    pick = np.unique(np.concatenate([np.linspace(b0, b1, min(_PER_RUN, b1 - b0 + 1)).astype(int)
-                                     for b0, b1 in zip(bounds[:-1], bounds[1:])]))
+    # the fit uses up to _PER_RUN data points of each run (all its vertices when it has
+    # fewer than two); the certificate uses every vertex
+    def run_pick(b0, b1):
+        idx = np.arange(b0, b1 + 1)
+        idx = idx[data[b0:b1 + 1]] if data[b0:b1 + 1].sum() >= 2 else idx
+        return idx[np.linspace(0, len(idx) - 1, min(_PER_RUN, len(idx))).astype(int)]
+    pick = np.unique(np.concatenate([run_pick(b0, b1) for b0, b1 in zip(bounds[:-1], bounds[1:])] + [[0, len(q) - 1]]))
     full, q = q, q[pick]
-    seg = np.minimum(np.searchsorted(bounds, pick, side="right") - 1, m - 1)
-    x = model.x0()
+    seg = np.minimum(np.searchsorted(bounds, pick, side="right") - 1, m - 1) if start is None else \
+        _assign(ArcSpline._trusted(*start, closed), q)
+    x = model.x0(start)
     big = np.full(len(q), 1e3)
 
     def residual_batch(X, seg):

@@ -51,7 +51,7 @@ def _circle(x):
     s = max(float(np.abs(x - m).max()), np.finfo(float).tiny)
     z = (x - m) / s
     design = np.column_stack([(z * z).sum(axis=1), z, np.ones(len(z))])
-    A, B, C, D = np.linalg.svd(design, full_matrices=False)[2][-1]
+    A, B, C, D = np.linalg.svd(design, full_matrices=len(z) < 4)[2][-1]  # 3 points: the null vector
     if abs(A) < 1e-12:
         return None
     c = -np.array([B, C]) / (2 * A)
@@ -61,14 +61,17 @@ def _circle(x):
     r = np.sqrt(r2)
     err = np.abs(norm(z - c) - r).max() * s
     centre = m + c * s
-    d0, d1 = x[0] - centre, x[-1] - centre
-    mid = x[len(x) // 2] - centre
-    turn = (d0[0] * mid[1] - d0[1] * mid[0]) + (mid[0] * d1[1] - mid[1] * d1[0])
+    d = x - centre  # travel direction round the centre: the sum of the turns
+    turn = (d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]).sum()
     return Primitive((1.0 if turn > 0 else -1.0) / (r * s), centre, None, err)
 
 
-def fit(x, tol):
-    """The line through x if it is within tol, else the fitted circle if it is; else None."""
+def fit(x, tol, data=None):
+    """The line through x if it is within tol, else the fitted circle if it is; else None.
+    ``data``: mask of the points that are data (the others lie on chords between them):
+    with two or more, only they are fitted."""
+    if data is not None and data.sum() >= 2:
+        x = x[data]
     if len(x) <= 2:
         return _line(x)
     line = _line(x)
@@ -78,12 +81,12 @@ def fit(x, tol):
     return circle if circle is not None and circle.error <= tol else None
 
 
-def _longest(q, i, last, tol):
+def _longest(q, i, last, tol, data):
     """Largest e <= last with q[i..e] within tol of one primitive (galloping, bisection)."""
     good, step = min(i + 1, last), 2
     while good < last:
         e = min(i + step, last)
-        if fit(q[i:e + 1], tol) is None:
+        if fit(q[i:e + 1], tol, data[i:e + 1]) is None:
             bad = e
             break
         good, step = e, 2 * step
@@ -91,22 +94,24 @@ def _longest(q, i, last, tol):
         return good
     while bad - good > 1:
         e = (good + bad) // 2
-        if fit(q[i:e + 1], tol) is None:
+        if fit(q[i:e + 1], tol, data[i:e + 1]) is None:
             bad = e
         else:
             good = e
     return good
 
 
-def free_runs(q, tol, limit=None):
+def free_runs(q, tol, data, limit=None):
     """Boundaries 0 = b0 < b1 < ... = len(q) - 1 of the fewest runs q[b_i .. b_{i+1}]
     each within tol of a line or circle (greedy farthest runs: optimal, since a part of
-    a run fits too), with their primitives; None after ``limit`` runs."""
+    a run fits too), with their primitives; None after ``limit`` runs.  ``data``: mask
+    of the data points among q (the fits use those)."""
     last = len(q) - 1
     bounds, prims = [0], []
     while bounds[-1] < last:
-        e = _longest(q, bounds[-1], last, tol)
-        prims.append(fit(q[bounds[-1]:e + 1], tol) or _line(q[bounds[-1]:e + 1]))
+        i = bounds[-1]
+        e = _longest(q, i, last, tol, data)
+        prims.append(fit(q[i:e + 1], tol, data[i:e + 1]) or _line(q[i:e + 1]))
         bounds.append(e)
         if limit is not None and len(prims) > limit:
             return None, None

@@ -72,13 +72,13 @@ class Limits:
 def refine(p, tol, pieces_max=16):
     """Polyline ``p`` with every edge longer than 4 tol cut into equal pieces (at most
     ``pieces_max``): the same curve, with room for junctions between data points.
-    Returns the points and the data index each comes from."""
+    Returns the points, the data index each comes from and a mask of the data points."""
     h = norm(np.diff(p, axis=0))
     pieces = np.clip(np.ceil(h / (4 * tol)), 1, pieces_max).astype(int)
     seg = np.repeat(np.arange(len(h)), pieces)
     f = (np.arange(len(seg)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / pieces[seg]
     q = np.vstack([p[seg] + f[:, None] * (p[seg + 1] - p[seg]), p[-1:]])
-    return q, np.append(seg, len(p) - 1)
+    return q, np.append(seg, len(p) - 1), np.append(f == 0, True)
 
 
 def _frame(J, T, x):
@@ -251,8 +251,8 @@ def trial_junction(q, j, last, tol, tol_search, limits):
     r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, False)
     step = _step(q, _lengths(q), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
     if step is None:
-        raise ValueError(f"no segment from ({q[j][0]:.6g}, {q[j][1]:.6g}) stays within tol={tol} "
-                         f"and the limits: raise tol or relax the limits")
+        raise ValueError(f"no G1 arc spline within tol={tol} and the limits: no segment from "
+                         f"({q[j][0]:.6g}, {q[j][1]:.6g}) stays within them; raise tol or relax the limits")
     return step[-1]
 
 
@@ -297,9 +297,10 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None):
         if step is None:
             x, y = q[j]
             where = f"point {int(origin[j])} " if origin is not None else ""
-            raise ValueError(f"no segment leaving the chain near {where}({x:.6g}, {y:.6g}) stays within "
-                             f"tol={tol} and the limits: a corner there (pass its index in corners= or "
-                             f"lower corner_angle), or raise tol / relax the limits")
+            raise ValueError(f"no G1 arc spline within tol={tol} and the limits: no segment leaving the "
+                             f"chain near {where}({x:.6g}, {y:.6g}) stays within them; a corner there (pass "
+                             f"its index in corners= or lower corner_angle), points too sparse for tol "
+                             f"(reference='spline'), or raise tol / relax the limits")
         a, t, k, length, j1, dev, nxt = step
         out.add(a, t, k, length, j, j1, dev)
         states.append(nxt)
