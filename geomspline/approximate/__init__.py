@@ -109,9 +109,16 @@ def approximate_arcs(points, tol, *, closed=False, reference="polyline", corners
 
 
 def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, max_radius, min_length):
+    """Worked in a frame of the data (origin at the first point, first chord along x,
+    extent 1), so that the result moves, turns and scales with the points."""
     n = len(p)
-    extent = float(np.ptp(p, axis=0).max())
-    limits = Limits(min_radius, max_radius, min_length, _FLAT / extent)
+    origin, scale = p[0].copy(), float(np.ptp(p, axis=0).max())
+    u = (p[1] - p[0]) / np.hypot(*(p[1] - p[0]))
+    frame = np.array([[u[0], u[1]], [-u[1], u[0]]])  # rows: the frame's axes
+    p = (p - origin) @ frame.T / scale
+    tol = tol / scale
+    shrink = (lambda v: None if v is None else v / scale)  # noqa: E731
+    limits = Limits(shrink(min_radius), shrink(max_radius), shrink(min_length), _FLAT)
     cut = _corner_points(p, tol, closed, corners, corner_angle)
     rows, first, sag = [], [], 0.0
     for piece, wrap in _pieces(n, cut, closed):
@@ -125,8 +132,9 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
         rows += _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits)
     a, t, k, length = (np.array([r[h] for r in rows]) for h in range(4))
     corner_segments = (first if closed else first[1:]) if len(cut) else ()
-    out = ArcSpline(a, t, k, length, closed=closed, corners=corner_segments)
-    out.max_deviation = float(max(r[6] for r in rows)) + sag
+    out = ArcSpline(origin + scale * a @ frame, t @ frame, k / scale, scale * length, closed=closed,
+                    corners=corner_segments)
+    out.max_deviation = scale * (float(max(r[6] for r in rows)) + sag)
     return out
 
 

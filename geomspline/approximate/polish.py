@@ -6,15 +6,16 @@ construction too: an open piece's last segment is the arc from its start state
 through the end point, a closed piece ends with the G1 Hermite pair (``search``) back
 to its start state.  The free parameters (heading; curvature - none for a line - and
 log length of each other segment; start point and the pair's turn share when closed)
-minimise the distances of the vertices to their segments, each vertex assigned to the
-segment of its closest point, reassigned between rounds.  The result is certified
+minimise the distances of the vertices to their segments (squares, then sixth powers,
+which weigh the largest), each vertex assigned to the segment of its closest point,
+reassigned between rounds.  The result is certified
 like every chain (``certificate``).
 """
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..arcspline import ArcSpline, _perp, _rotate
+from ..arcspline import ArcSpline, _perp, _rotate, sign_changes
 from .certificate import deviation, nearest_param, point_at
 from .kernels import arc_point, dot
 from .search import _hermite_pairs, _through
@@ -24,6 +25,7 @@ __all__ = ["g1_fit"]
 import os
 _DEBUG = os.environ.get("GSDBG")
 _ROUNDS = 3
+_POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near the largest)
 _PER_RUN = 48  # vertices per run in the least-squares fit
 _EVALS = 40  # Jacobians per least-squares round, at most
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
@@ -213,8 +215,8 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data):
     if m > _MAX_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
     rows = _fit(q, bounds, prims, closed, tol, limits, data, None)
-    if rows is None:
-        return None
+    if rows is None or _changes([r[2] for r in rows], closed) > _changes([p.k for p in prims], closed):
+        return None  # no curvature sign change the free fits do not have
     k = np.array([r[2] for r in rows])
     L = np.array([r[3] for r in rows])
     flat = (k != 0) & (np.abs(k) * L * L / 8 <= tol)
@@ -223,9 +225,13 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data):
         if closed and lines[-1] and lines[-2]:
             lines[-2] = k[-2] == 0
         straight = _fit(q, bounds, prims, closed, tol, limits, data, lines, start=tuple(np.array([r[h] for r in rows]) for h in range(4)))
-        if straight is not None:
+        if straight is not None and _changes([r[2] for r in straight], closed) <= _changes(k, closed):
             return straight
     return rows
+
+
+def _changes(k, closed):
+    return sign_changes(np.sign(np.asarray(k, dtype=float)), closed)
 
 
 def _circle(q, prim, tol, limits):
@@ -256,9 +262,10 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
     x = model.x0(start)
     big = np.full(len(q), 1e3)
 
-    def residual_batch(X, seg):
+    def residual_batch(X, seg, power=1):
         a, t, k, L, ok = model.batch(X)
         r = _radial(q[None], a[:, seg], t[:, seg], k[:, seg]) / tol
+        r = r if power == 1 else r * np.abs(r) ** (power - 1)
         if closed:  # the end state meets the start state
             te, t0 = t[:, -1], t[:, 0]
             turn = np.arctan2(te[:, 0] * t0[:, 1] - te[:, 1] * t0[:, 0], dot(te, t0))
@@ -267,13 +274,13 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
             r = np.concatenate([r, 10 * (k[:, -1] * L[:, -1] ** 2 / 8 / tol)[:, None]], axis=1)
         return np.where(ok[:, None], r, 1e3)
 
-    def residuals(xv, seg):
-        return residual_batch(xv[None], seg)[0]
+    def residuals(xv, seg, power=1):
+        return residual_batch(xv[None], seg, power)[0]
 
-    def jacobian(xv, seg):
+    def jacobian(xv, seg, power=1):
         h = 1e-7 * np.maximum(1.0, np.abs(xv))
         X = np.vstack([xv, xv + np.diag(h)])
-        R = residual_batch(X, seg)
+        R = residual_batch(X, seg, power)
         return ((R[1:] - R[0]) / h[:, None]).T
 
     for _ in range(_ROUNDS):
@@ -291,6 +298,12 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
         if np.array_equal(new, seg):
             break
         seg = new
+    # then towards the least largest distance: the sum of sixth powers
+    fit = least_squares(residuals, x, jac=jacobian, args=(seg, _POWER), method="trf", x_scale="jac",
+                        xtol=1e-10, ftol=1e-10, max_nfev=_EVALS * (len(x) + 1))
+    better = model.chain(fit.x, exact=True)
+    if better is not None:
+        c = better
     a, t, k, L = c
     q = full
     seg = _assign(ArcSpline._trusted(a, t, k, L, closed), q)

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..arcspline import _perp, _rotate
 from .certificate import deviation
+from ..inflections import turn_signs
 from .kernels import arc_point, dot, norm
 
 __all__ = ["Limits", "chain", "refine", "trial_junction"]
@@ -141,9 +142,22 @@ def _advance(J, T, k, x):
     return arc_point(J, T, k, s), _rotate(T, k * s), s
 
 
-def _lengths(q):
-    """Cumulative length along the polyline q at each vertex."""
-    return np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+class _Track:
+    """Per vertex of q: cumulative length, and counts of left / right turns so far (an
+    arc may only turn the way some vertex it covers turns: no added inflections)."""
+
+    def __init__(self, q):
+        self.cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+        s = np.zeros(len(q), dtype=np.int8)
+        s[1:-1] = turn_signs(q, False)[1:-1]
+        self.left, self.right = np.cumsum(s > 0), np.cumsum(s < 0)
+
+    def sign_ok(self, k, j, j1):
+        """Arcs of curvature k covering vertices j ... j1 turn as one of them does (any
+        way where none of them turns)."""
+        b = np.maximum(j - 1, 0)
+        left, right = self.left[j1] - self.left[b], self.right[j1] - self.right[b]
+        return (k == 0) | ((left == 0) & (right == 0)) | ((k > 0) & (left > 0)) | ((k < 0) & (right > 0))
 
 
 class _Chain:
@@ -249,7 +263,7 @@ def trial_junction(q, j, last, tol, tol_search, limits):
     where a closed curve's chain is started."""
     J, T, j = _free_start(q, j, last, tol_search, limits, False)
     r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, False)
-    step = _step(q, _lengths(q), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
+    step = _step(q, _Track(q), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
     if step is None:
         raise ValueError(f"no G1 arc spline within tol={tol} and the limits: no segment from "
                          f"({q[j][0]:.6g}, {q[j][1]:.6g}) stays within them; raise tol or relax the limits")
@@ -266,7 +280,7 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None):
     out = _Chain()
     state = _free_start(q, int(start), last, tol_search, limits, close is None) if not isinstance(start, tuple) else start
     states = [state]
-    cum = _lengths(q)
+    track = _Track(q)
     while True:
         J, T, j = states[-1]
         r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None)
@@ -293,8 +307,21 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None):
                 out.add(J, T, k, s[0], j, last, dev)
                 return out.rows
             r = last - 1
-        step = _step(q, cum, J, T, j, r, lo[0], hi[0], last, tol, tol_search, limits, close is None)
-        if step is None:
+        step = _step(q, track, J, T, j, r, lo[0], hi[0], last, tol, tol_search, limits, close is None)
+        if step is None:  # bridge by a Hermite pair to a vertex ahead, from here or one back
+            for back in (1, 2):
+                bridge = _bridge(q, states[-back], last, tol, limits) if len(states) >= back else None
+                if bridge is not None:
+                    for _ in range(back - 1):
+                        out.pop()
+                        states.pop()
+                    rows, nxt = bridge
+                    for row in rows:
+                        out.add(*row)
+                    states.append(nxt)
+                    break
+            if bridge is not None:
+                continue
             x, y = q[j]
             where = f"point {int(origin[j])} " if origin is not None else ""
             raise ValueError(f"no G1 arc spline within tol={tol} and the limits: no segment leaving the "
@@ -315,7 +342,23 @@ def _arc_lengths(J, T, k, x):
         return np.where((s < 0) & (k != 0), s + 2 * np.pi / np.abs(k), s)
 
 
-def _step(q, cum, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
+def _bridge(q, state, last, tol, limits):
+    """A certified Hermite pair from ``state`` to the farthest of a few vertices ahead,
+    arriving along the polyline's direction there: (rows, next state) or None."""
+    J, T, j = state
+    for d in (32, 16, 8, 4, 2):
+        e = min(j + d, last)
+        if e - j < 2:
+            continue
+        te = q[min(e + 1, last)] - q[max(e - 1, j)]
+        te = te / np.hypot(*te)
+        rows = _pair(q, state, (q[e], te, e), tol, limits)
+        if rows is not None:
+            return rows, (q[e].copy(), te, e)
+    return None
+
+
+def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
     """One greedy step from (J, T) at vertex j with reach r: the certified segment whose
     successor reaches farthest -> (a, t, k, L, j1, dev, next state) or None.
 
@@ -344,7 +387,7 @@ def _step(q, cum, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
         grid = s_lo[:, None] + (s_hi - s_lo)[:, None] * frac[None]
         found = []
         for level in range(_ZOOM + 1):
-            cand = _junctions(q, cum, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned)
+            cand = _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned)
             found.append(cand)
             progress = cand[-1].reshape(K, -1)
             at = np.argmax(progress, axis=1)
@@ -371,7 +414,7 @@ def _step(q, cum, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
     return None
 
 
-def _junctions(q, cum, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned):
+def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned):
     """Junctions at arc lengths ``grid`` (K, g) on the arcs of curvature ``ks`` from (J, T):
     (k, s, point, tangent, vertex, and the length from vertex j to the next reach of a
     line / of any segment), flat."""
@@ -384,7 +427,8 @@ def _junctions(q, cum, J, T, j, ks, grid, sv, cover, last, tol_search, limits, p
     width = sv.shape[1]
     below = (np.repeat(sv, g, axis=0) <= S[:, None]) & (np.arange(width)[None] < np.repeat(cover, g)[:, None])
     j1 = j + np.maximum(below.sum(axis=1), 1)
-    fine = limits.segment_ok(k, S) & (S > 0) & (np.abs(k) * S < 2 * np.pi)
+    fine = limits.segment_ok(k, S) & (S > 0) & (np.abs(k) * S < 2 * np.pi) & track.sign_ok(k, j, j1)
+    cum = track.cum
     rn, lo, hi = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned)
     progress = np.where(fine, cum[rn] - cum[j], -np.inf)
     as_line = np.where(fine, cum[_line_reach(j1, lo, hi)] - cum[j], -np.inf)
