@@ -16,13 +16,13 @@ from ..validation import as_points, positive
 from .corners import detect_corners
 from .polish import _MAX_SEGMENTS, g1_fit
 from .primitives import free_runs
-from .search import _SEARCH, Limits, chain, refine, trial_junction
+from .search import _SEARCH, Limits, NoChain, chain, refine, trial_junction
 
 __all__ = ["approximate_arcs"]
 
 _REFERENCES = ("polyline", "spline")
 _SAG = 1.0 / 64  # reference="spline": the samples stay this share of tol from the spline
-_FINER = (1.0, 0.7, 0.5)  # shares of the search tolerance for the free runs tried in turn
+_FINER = (1.0, 0.7)  # shares of the search tolerance for the free runs tried in turn
 import os
 _DEBUG = os.environ.get("GSDBG")
 _FLAT = 1e-4  # arcs flatter than curvature _FLAT / extent only where the data demand them
@@ -129,7 +129,16 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
             if wrap:
                 sub = sub[:-1]
         first.append(len(rows))
-        rows += _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits)
+        try:
+            rows += _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits)
+        except NoChain as exc:
+            x, y = origin + scale * exc.point @ frame
+            where = f"point {exc.index} " if exc.index is not None else ""
+            raise ValueError(
+                f"no G1 arc spline within tol={scale * tol:g} and the limits: no segment leaving the chain "
+                f"near {where}({x:.6g}, {y:.6g}) stays within them; a corner there (pass its index in "
+                f"corners= or lower corner_angle), points too sparse for the polyline "
+                f"(reference='spline'), or raise tol / relax the limits") from None
     a, t, k, length = (np.array([r[h] for r in rows]) for h in range(4))
     corner_segments = (first if closed else first[1:]) if len(cut) else ()
     out = ArcSpline(origin + scale * a @ frame, t @ frame, k / scale, scale * length, closed=closed,

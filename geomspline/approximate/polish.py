@@ -96,6 +96,25 @@ class _Model:
             parts.append(list(a0))
         return np.concatenate(parts)
 
+    def bounds(self, limits):
+        """Bounds of the parameters: curvatures keep the sign of their run's fit within
+        the radius limits, lengths at least the shortest allowed."""
+        lo, hi = [-np.inf], [np.inf]
+        log_min = np.log(limits.min_length) if limits.min_length > 0 else -np.inf
+        for i in range(self.free):
+            if not self.line[i]:
+                if self.k0[i] > 0:
+                    lo.append(max(limits.kmin, 0.0)), hi.append(limits.kmax)
+                elif self.k0[i] < 0:
+                    lo.append(-limits.kmax), hi.append(-limits.kmin)
+                else:
+                    lo.append(-limits.kmax), hi.append(limits.kmax)
+            lo.append(log_min), hi.append(np.inf)
+        if self.closed:
+            lo += [-np.inf, -np.inf]
+            hi += [np.inf, np.inf]
+        return np.array(lo), np.array(hi)
+
     def batch(self, X):
         """The parametrised chains of many parameter vectors X (P, n) at once:
         (a, t, k, L) with shapes (P, rows, ...) and a validity mask (P,).  Closed: the
@@ -259,7 +278,9 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
     full, q = q, q[pick]
     seg = np.minimum(np.searchsorted(bounds, pick, side="right") - 1, m - 1) if start is None else \
         _assign(ArcSpline._trusted(*start, closed), q)
-    x = model.x0(start)
+    lb, ub = model.bounds(limits)
+    inset = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(lb), lb, 0.0)) + np.abs(np.where(np.isfinite(ub), ub, 0.0)))
+    x = np.clip(model.x0(start), lb + inset, ub - inset)
     big = np.full(len(q), 1e3)
 
     def residual_batch(X, seg, power=1):
@@ -284,7 +305,7 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
         return ((R[1:] - R[0]) / h[:, None]).T
 
     for _ in range(_ROUNDS):
-        fit = least_squares(residuals, x, jac=jacobian, args=(seg,), method="trf", x_scale="jac", xtol=1e-10, ftol=1e-10,
+        fit = least_squares(residuals, x, jac=jacobian, args=(seg,), bounds=(lb, ub), method="trf", x_scale="jac", xtol=1e-10, ftol=1e-10,
                             max_nfev=_EVALS * (len(x) + 1))
         x = fit.x
         if _DEBUG:
@@ -299,7 +320,7 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
             break
         seg = new
     # then towards the least largest distance: the sum of sixth powers
-    fit = least_squares(residuals, x, jac=jacobian, args=(seg, _POWER), method="trf", x_scale="jac",
+    fit = least_squares(residuals, x, jac=jacobian, args=(seg, _POWER), bounds=(lb, ub), method="trf", x_scale="jac",
                         xtol=1e-10, ftol=1e-10, max_nfev=_EVALS * (len(x) + 1))
     better = model.chain(fit.x, exact=True)
     if better is not None:

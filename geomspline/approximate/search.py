@@ -25,7 +25,7 @@ from .certificate import deviation
 from ..inflections import turn_signs
 from .kernels import arc_point, dot, norm
 
-__all__ = ["Limits", "chain", "refine", "trial_junction"]
+__all__ = ["Limits", "NoChain", "chain", "refine", "trial_junction"]
 
 _SEARCH = 0.9  # share of the tolerance used by the interval search (the rest: sag between vertices)
 _ENDS = 4  # end vertices near the reach whose curvature intervals are tried
@@ -35,6 +35,15 @@ _TIE = 0.1  # next reaches this share shorter than the best count as equally goo
 _CURVES = 3  # curvatures tried per end vertex when no line fits
 _PAIRS = np.concatenate([[0.0, 1.0], np.linspace(-0.5, 1.5, 41)])  # Hermite pair family: junction turn share
 _FIRST_WINDOW = 32
+
+
+class NoChain(ValueError):
+    """No segment leaves the chain near ``point`` (data index ``index`` or None) within
+    tol and the limits; the driver words it in the user's units."""
+
+    def __init__(self, point, index):
+        super().__init__("no G1 arc spline within tol and the limits")
+        self.point, self.index = point, index
 
 
 class Limits:
@@ -265,8 +274,7 @@ def trial_junction(q, j, last, tol, tol_search, limits):
     r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, False)
     step = _step(q, _Track(q), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
     if step is None:
-        raise ValueError(f"no G1 arc spline within tol={tol} and the limits: no segment from "
-                         f"({q[j][0]:.6g}, {q[j][1]:.6g}) stays within them; raise tol or relax the limits")
+        raise NoChain(q[j], None)
     return step[-1]
 
 
@@ -322,12 +330,7 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None):
                     break
             if bridge is not None:
                 continue
-            x, y = q[j]
-            where = f"point {int(origin[j])} " if origin is not None else ""
-            raise ValueError(f"no G1 arc spline within tol={tol} and the limits: no segment leaving the "
-                             f"chain near {where}({x:.6g}, {y:.6g}) stays within them; a corner there (pass "
-                             f"its index in corners= or lower corner_angle), points too sparse for tol "
-                             f"(reference='spline'), or raise tol / relax the limits")
+            raise NoChain(q[j], None if origin is None else int(origin[j]))
         a, t, k, length, j1, dev, nxt = step
         out.add(a, t, k, length, j, j1, dev)
         states.append(nxt)
