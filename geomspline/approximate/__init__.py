@@ -22,7 +22,7 @@ __all__ = ["approximate_arcs"]
 
 _REFERENCES = ("polyline", "spline")
 _SAG = 1.0 / 64  # reference="spline": the samples stay this share of tol from the spline
-_FINER = (1.0, 0.7)  # shares of the search tolerance for the free runs tried in turn
+_FINER = (1.0, 0.7, 0.5)  # shares of the search tolerance for the free runs tried in turn
 import os
 _DEBUG = os.environ.get("GSDBG")
 _FLAT = 1e-4  # arcs flatter than curvature _FLAT / extent only where the data demand them

@@ -234,8 +234,8 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data):
     if m > _MAX_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
     rows = _fit(q, bounds, prims, closed, tol, limits, data, None)
-    if rows is None or _changes([r[2] for r in rows], closed) > _changes([p.k for p in prims], closed):
-        return None  # no curvature sign change the free fits do not have
+    if rows is None:
+        return None
     k = np.array([r[2] for r in rows])
     L = np.array([r[3] for r in rows])
     flat = (k != 0) & (np.abs(k) * L * L / 8 <= tol)
@@ -243,10 +243,12 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data):
         lines = (k == 0) | flat
         if closed and lines[-1] and lines[-2]:
             lines[-2] = k[-2] == 0
-        straight = _fit(q, bounds, prims, closed, tol, limits, data, lines, start=tuple(np.array([r[h] for r in rows]) for h in range(4)))
-        if straight is not None and _changes([r[2] for r in straight], closed) <= _changes(k, closed):
-            return straight
-    return rows
+        straight = _fit(q, bounds, prims, closed, tol, limits, data, lines,
+                        start=tuple(np.array([r[h] for r in rows]) for h in range(4)))
+        if straight is not None:
+            rows = straight
+    # no curvature sign change that the free fits do not have
+    return rows if _changes([r[2] for r in rows], closed) <= _changes([p.k for p in prims], closed) else None
 
 
 def _changes(k, closed):
@@ -278,7 +280,7 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
     full, q = q, q[pick]
     seg = np.minimum(np.searchsorted(bounds, pick, side="right") - 1, m - 1) if start is None else \
         _assign(ArcSpline._trusted(*start, closed), q)
-    lb, ub = model.bounds(limits)
+    lb, ub = model.bounds(limits) if limits.active else (np.full(len(model.x0()), -np.inf), np.full(len(model.x0()), np.inf))
     inset = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(lb), lb, 0.0)) + np.abs(np.where(np.isfinite(ub), ub, 0.0)))
     x = np.clip(model.x0(start), lb + inset, ub - inset)
     big = np.full(len(q), 1e3)
@@ -319,14 +321,21 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
         if np.array_equal(new, seg):
             break
         seg = new
-    # then towards the least largest distance: the sum of sixth powers
+    rows = _certified(full, c, closed, model, tol, limits)
+    if rows is not None:
+        return rows
+    # else towards the least largest distance: the sum of sixth powers
     fit = least_squares(residuals, x, jac=jacobian, args=(seg, _POWER), bounds=(lb, ub), method="trf", x_scale="jac",
                         xtol=1e-10, ftol=1e-10, max_nfev=_EVALS * (len(x) + 1))
-    better = model.chain(fit.x, exact=True)
-    if better is not None:
-        c = better
+    c = model.chain(fit.x, exact=True)
+    return None if c is None else _certified(full, c, closed, model, tol, limits)
+
+
+def _certified(q, c, closed, model, tol, limits):
+    """Rows of the chain c = (a, t, k, L) measured against the polyline q, or None when
+    it breaks tol or the limits."""
     a, t, k, L = c
-    q = full
+    m = len(k)
     seg = _assign(ArcSpline._trusted(a, t, k, L, closed), q)
     if not closed and model.line[-1] and abs(k[-1]) * L[-1] ** 2 / 8 <= 1e-9 * tol:
         k = k.copy()

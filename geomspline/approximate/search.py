@@ -56,6 +56,10 @@ class Limits:
         self.min_length = min_length or 0.0
         self.flat = flat
 
+    @property
+    def active(self):
+        return self.kmax < np.inf or self.kmin > 0 or self.min_length > 0
+
     def admissible(self, lo, hi):
         """Whether [lo, hi] holds 0 or an allowed curvature."""
         ok = (lo <= 0) & (hi >= 0)
