@@ -29,7 +29,7 @@ _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near 
 _PER_RUN = 48  # vertices per run in the least-squares fit
 _EVALS = 40  # Jacobians per least-squares round, at most
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
-_MAX_SEGMENTS = 60  # larger pieces are left to the greedy chain
+_MAX_SEGMENTS = 24  # larger pieces are left to the greedy chain
 _CLOSE = 30.0  # weight of the closing gap (in tolerances) against the distances
 
 

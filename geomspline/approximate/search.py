@@ -31,6 +31,7 @@ _SEARCH = 0.9  # share of the tolerance used by the interval search (the rest: s
 _ENDS = 4  # end vertices near the reach whose curvature intervals are tried
 _JUNCTIONS = 16  # junction positions tried per curvature
 _ZOOM = 2  # refinements of the junction grid round the best
+_RANK_SAMPLES = 128  # vertices per segment length read when ranking junctions
 _TIE = 0.1  # next reaches this share shorter than the best count as equally good
 _CURVES = 3  # curvatures tried per end vertex when no line fits
 _PAIRS = np.concatenate([[0.0, 1.0], np.linspace(-0.5, 1.5, 41)])  # Hermite pair family: junction turn share
@@ -116,15 +117,18 @@ def _through(J, T, x):
     return 2 * v / np.maximum(u * u + v * v, np.finfo(float).tiny)
 
 
-def _reach(q, J, T, j, last, tol, limits, pinned):
+def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
     """For each state (J, T) at vertex j (c,): the farthest vertex r <= last the segment
     can follow, and the prefix intervals (lo, hi) (c, w) of vertices j+1 ... (column
-    r - j - 1 is the reach's).  ``pinned``: the vertex ``last`` must be passed through."""
+    r - j - 1 is the reach's).  ``pinned``: the vertex ``last`` must be passed through.
+    ``stride`` > 1 reads every stride-th vertex only (a ranking estimate); ``columns``
+    also returns the vertex of each column."""
     w = _FIRST_WINDOW
     while True:
-        cols = j[:, None] + 1 + np.arange(w)
-        valid = cols <= last
-        x = q[np.minimum(cols, last)]
+        raw = j[:, None] + 1 + stride * np.arange(w)
+        cols = np.minimum(raw, last)
+        valid = raw - stride < last
+        x = q[cols]
         lo, hi = _intervals(J, T, x, tol)
         if pinned:
             at_end = cols == last
@@ -134,15 +138,18 @@ def _reach(q, J, T, j, last, tol, limits, pinned):
         lo, hi = np.maximum.accumulate(lo, axis=1), np.minimum.accumulate(hi, axis=1)
         feas = limits.admissible(lo, hi)
         count = np.where(feas.all(axis=1), w, np.argmin(feas, axis=1))
-        if (count < w).all() or (j + w >= last).all():
-            return j + count, lo, hi
+        if (count < w).all() or (j + stride * w >= last).all():
+            rows = np.arange(len(j))
+            r = np.where(count > 0, cols[rows, np.maximum(count - 1, 0)], j)
+            return (r, lo, hi, cols) if columns else (r, lo, hi)
         w *= 4
 
 
-def _line_reach(j, lo, hi):
+def _line_reach(j, lo, hi, cols):
     """Farthest vertex a line (k = 0) from each state follows, from ``_reach``'s intervals."""
     line = (lo <= 0) & (hi >= 0)
-    return j + np.where(line.all(axis=1), line.shape[1], np.argmin(line, axis=1))
+    count = np.where(line.all(axis=1), line.shape[1], np.argmin(line, axis=1))
+    return np.where(count > 0, cols[np.arange(len(j)), np.maximum(count - 1, 0)], j)
 
 
 def _advance(J, T, k, x):
@@ -436,8 +443,9 @@ def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits,
     j1 = j + np.maximum(below.sum(axis=1), 1)
     fine = limits.segment_ok(k, S) & (S > 0) & (np.abs(k) * S < 2 * np.pi) & track.sign_ok(k, j, j1)
     cum = track.cum
-    rn, lo, hi = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned)
+    stride = max(1, (int(j1.max()) - j) // _RANK_SAMPLES)  # the next reach is read on a sample
+    rn, lo, hi, cols = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride, columns=True)
     progress = np.where(fine, cum[rn] - cum[j], -np.inf)
-    as_line = np.where(fine, cum[_line_reach(j1, lo, hi)] - cum[j], -np.inf)
-    robust = cum[_reach(q, Jn, Tn, j1, last, 0.5 * tol_search, limits, pinned)[0]] - cum[j]
+    as_line = np.where(fine, cum[_line_reach(j1, lo, hi, cols)] - cum[j], -np.inf)
+    robust = cum[_reach(q, Jn, Tn, j1, last, 0.5 * tol_search, limits, pinned, stride)[0]] - cum[j]
     return k, S, Jn, Tn, j1, as_line, robust, progress
