@@ -13,6 +13,7 @@ from .._tps_kernel import blas_single_thread
 from ..arcspline import ArcSpline
 from ..biarc import biarc_interpolate
 from ..validation import as_points, positive
+from .certificate import chain_deviation
 from .corners import detect_corners
 from .polish import _MAX_SEGMENTS, g1_fit
 from .primitives import free_runs
@@ -23,8 +24,6 @@ __all__ = ["approximate_arcs"]
 _REFERENCES = ("polyline", "spline")
 _SAG = 1.0 / 64  # reference="spline": the samples stay this share of tol from the spline
 _FINER = (1.0, 0.7, 0.5)  # shares of the search tolerance for the free runs tried in turn
-import os
-_DEBUG = os.environ.get("GSDBG")
 _FLAT = 1e-4  # arcs flatter than curvature _FLAT / extent only where the data demand them
 
 
@@ -171,6 +170,16 @@ def _pieces(n, cut, closed):
 
 
 def _piece_chain(sub, piece, tol, wrap, limits):
+    """Rows of the chain along one piece (``_chain_rows``), each distance bound then
+    tightened by ``chain_deviation``."""
+    rows, q, period = _chain_rows(sub, piece, tol, wrap, limits)
+    a, t, k, length = (np.array([r[h] for r in rows]) for h in range(4))
+    j0, j1 = np.array([r[4] for r in rows]), np.array([r[5] for r in rows])
+    tight = chain_deviation(q, a, t, k, length, j0, j1, wrap, period)
+    return [r[:6] + (min(r[6], d),) for r, d in zip(rows, tight)]
+
+
+def _chain_rows(sub, piece, tol, wrap, limits):
     """Rows (a, t, k, L, j0, j1, dev) of the chain along one piece: one G1 segment per
     free primitive run when that certifies (``polish``; the fewest possible), else
     the run split finer, else the greedy chain (``search``)."""
@@ -189,14 +198,12 @@ def _piece_chain(sub, piece, tol, wrap, limits):
         if bounds is None:
             break
         rows = g1_fit(q, bounds, prims, wrap, tol, limits, data)
-        if _DEBUG:
-            print("piece", len(q), "share", share, "runs", len(prims), [(round(p.k, 4), round(p.error / tol, 2)) for p in prims], "g1", rows is not None)
         if rows is not None:
-            return rows
+            return [r[:7] for r in rows], rows[0][7], None
     if not wrap:
-        return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin)
+        return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin), q, None
     m = len(q) - 1  # a lap
     qq = np.vstack([q[:-1], q[:-1], q[:1]])
     J, T, j = trial_junction(qq, 0, 2 * m, tol, search_tol, limits)
     return chain(qq, (J, T, j), j + m, tol, search_tol, limits, close=(J, T, j + m),
-                 origin=None if origin is None else np.tile(origin[:-1], 2))
+                 origin=None if origin is None else np.tile(origin[:-1], 2)), qq, m

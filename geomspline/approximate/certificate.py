@@ -18,7 +18,7 @@ import numpy as np
 
 from .kernels import arc_point, arc_to_segment, point_arc, segment_to_arc
 
-__all__ = ["deviation", "nearest_param", "point_at"]
+__all__ = ["chain_deviation", "deviation", "nearest_param", "point_at"]
 
 _ROWS = 1 << 17  # polyline edges measured at once (bounds the temporary arrays)
 
@@ -82,4 +82,61 @@ def _deviation(q, a, t, k, length, j0, j1, e0, cnt):
     zero = np.zeros(len(rows))
     worst = np.maximum(arc_to_segment(arc[0], arc[1], arc[2], s0, s1, p, r),
                        segment_to_arc(p, r, zero, zero + 1.0, *arc))
+    return np.maximum.reduceat(worst, first)
+
+
+def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
+    """Certified distance between a whole chain (consecutive segments on consecutive
+    stretches j0 -> j1 of q, re-cut at the junctions) and the polyline, per segment: as
+    ``deviation``, each edge
+    piece also measured against the neighbouring segments and each arc piece against the
+    neighbouring edge pieces, the least of these maxima kept (still an upper bound of the
+    distance to the nearest, and tight at junctions).  ``period``: q repeats with this
+    many vertices (a closed lap read twice)."""
+    a, t, k, length = (np.asarray(z, dtype=float) for z in (a, t, k, length))
+    j0, j1 = np.asarray(j0, dtype=float), np.asarray(j1, dtype=float)
+    m = len(k)
+    if period is not None:  # a lap of a periodic q: its seam re-cut too
+        tau0 = nearest_param(q, a[:1], np.round(j0[:1]).astype(np.intp))[0]
+        if tau0 + period <= len(q) - 1:
+            j0, j1 = j0.copy(), j1.copy()
+            j0[0], j1[-1] = tau0, tau0 + period
+    if m > 1:  # inner stretches meet at the polyline's points nearest the junctions
+        tau = nearest_param(q, a[1:], np.round(j0[1:]).astype(np.intp))
+        tau = np.clip(np.maximum.accumulate(tau), j0[0], j1[-1])
+        j0, j1 = np.concatenate([j0[:1], tau]), np.concatenate([tau, j1[-1:]])
+        if (j1 <= j0).any():
+            return np.full(m, np.inf)
+    e0 = np.minimum(np.floor(j0), len(q) - 2).astype(np.intp)
+    cnt = np.maximum(np.ceil(j1), e0 + 1).astype(np.intp) - e0
+    b = arc_point(a, t, k, length)
+    seg = np.repeat(np.arange(m), cnt)
+    first = np.cumsum(cnt) - cnt
+    e = e0[seg] + np.arange(len(seg)) - first[seg]
+    p = point_at(q, np.maximum(e, j0[seg]))
+    r = point_at(q, np.minimum(e + 1, j1[seg]))
+    arc = lambda i: (a[i], t[i], k[i], length[i], b[i])  # noqa: E731
+    _, sr = point_arc(r, *arc(seg))
+    sr[first + cnt - 1] = length
+    sp = np.roll(sr, 1)
+    sp[first] = 0.0
+    s0, s1 = np.minimum(sp, sr), np.maximum(sp, sr)
+    rows = len(seg)
+    near = np.arange(rows)
+    prev_row, next_row = (near - 1) % rows, (near + 1) % rows
+    if not closed:
+        prev_row[0], next_row[-1] = 0, rows - 1
+    prev_seg, next_seg = (seg - 1) % m, (seg + 1) % m
+    if not closed:
+        prev_seg, next_seg = np.maximum(seg - 1, 0), np.minimum(seg + 1, m - 1)
+    worst = np.empty(rows)
+    for c in range(0, rows, _ROWS):
+        g = slice(c, min(c + _ROWS, rows))
+        zero = np.zeros(g.stop - g.start)
+        to_arc = np.minimum.reduce([segment_to_arc(p[g], r[g], zero, zero + 1.0, *arc(s[g]))
+                                    for s in (seg, prev_seg, next_seg)])
+        own = seg[g]
+        to_poly = np.minimum.reduce([arc_to_segment(a[own], t[own], k[own], s0[g], s1[g], p[o[g]], r[o[g]])
+                                     for o in (near, prev_row, next_row)])
+        worst[g] = np.maximum(to_arc, to_poly)
     return np.maximum.reduceat(worst, first)

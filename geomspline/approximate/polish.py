@@ -22,8 +22,6 @@ from .search import _hermite_pairs, _through
 
 __all__ = ["g1_fit"]
 
-import os
-_DEBUG = os.environ.get("GSDBG")
 _ROUNDS = 3
 _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near the largest)
 _PER_RUN = 48  # vertices per run in the least-squares fit
@@ -264,7 +262,7 @@ def _circle(q, prim, tol, limits):
         return None
     q = np.vstack([a, q[1:-1], a]) if np.hypot(*(a - q[0])) > 0 else q
     dev = deviation(q, a[None], t[None], np.array([k]), np.array([L]), np.array([0.0]), np.array([len(q) - 1.0]))[0]
-    return [(a, t, k, L, 0, len(q) - 1, dev)] if dev <= tol else None
+    return [(a, t, k, L, 0, len(q) - 1, dev, q)] if dev <= tol else None
 
 
 def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
@@ -310,8 +308,6 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
         fit = least_squares(residuals, x, jac=jacobian, args=(seg,), bounds=(lb, ub), method="trf", x_scale="jac", xtol=1e-10, ftol=1e-10,
                             max_nfev=_EVALS * (len(x) + 1))
         x = fit.x
-        if _DEBUG:
-            print("ls", fit.status, fit.nfev, fit.njev, round(float(np.abs(fit.fun[:len(q)]).max()), 3), round(float(np.abs(fit.fun[len(q):]).max()) if len(fit.fun) > len(q) else 0, 5))
         if np.abs(fit.fun[:len(q)]).max() > _HOPELESS:  # far outside tol: more segments are needed
             return None
         c = model.chain(x, exact=True)
@@ -356,8 +352,6 @@ def _certified(q, c, closed, model, tol, limits):
     if (j1 <= j0).any():
         return None
     dev = deviation(q, a, t, k, L, j0, j1)
-    if _DEBUG:
-        print("g1 dev/tol", np.round(dev / tol, 3), "k", np.round(k, 5), "L", np.round(L, 4))
     if (dev > tol).any():
         return None
-    return [(a[i], t[i], k[i], L[i], j0[i], j1[i], dev[i]) for i in range(m)]
+    return [(a[i], t[i], k[i], L[i], j0[i], j1[i], dev[i], q) for i in range(m)]
