@@ -13,7 +13,11 @@ from scipy.spatial import cKDTree
 
 from .validation import as_unit_vectors
 
-__all__ = ["ArcSpline"]
+__all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL"]
+
+# An arc is drawn as its chord when its sagitta is at most line_tol (SegmentTable); the
+# default is this fraction of the largest coordinate (see ArcSpline.segments)
+DEFAULT_LINE_TOL = 1e-8
 
 
 def _perp(t):
@@ -326,8 +330,117 @@ class ArcSpline:
         foot = p + t * along[:, None] + _perp(t) * across[:, None]
         return np.linalg.norm(q - foot, axis=1), u
 
+    # -- the segment table every file and CAD back end draws -------------------------------
+    def segments(self, *, line_tol=None, max_sweep=np.pi):
+        """The :class:`SegmentTable` of this spline: lines and arcs as file formats and CAD
+        kernels take them.
+
+        ``line_tol`` is the one rule for "this arc is a line": an arc (or arc piece) whose
+        sagitta -- the largest distance between it and its chord -- is at most ``line_tol``
+        is drawn as its chord.  The default is ``DEFAULT_LINE_TOL`` (1e-8) x the largest
+        coordinate S: 1e-6 on a 100 mm part, far below what a machine or a CAD kernel
+        resolves.  Every arc kept then has radius r < c^2 / (8 line_tol) <= S / 8e-8 for a
+        chord c <= 2S, so writing it as centre and radius costs at most r x 2^-52 < 0.3 x
+        line_tol: no radius-1e10 circles that lose digits.  G-code passes its own output
+        resolution.  Arcs sweeping more than ``max_sweep`` (default 180 degrees; ``None``
+        for no limit) are split into equal pieces.
+        """
+        return SegmentTable.of(self, line_tol=line_tol, max_sweep=max_sweep)
+
+
     def __repr__(self):
         lines = int((self.curvatures == 0).sum())
         corners = f", {len(self.corners)} corners" if len(self.corners) else ""
         return (f"ArcSpline({len(self)} segments: {len(self) - lines} arcs, {lines} lines{corners}, "
                 f"length {self.total_length:.6g}{', closed' if self.closed else ''})")
+
+
+class SegmentTable:
+    """Rows of lines and circular arcs, in order, one contiguous path (see
+    :meth:`ArcSpline.segments`).  Consecutive rows share their end points exactly.
+
+    Arrays (n rows): ``start``, ``end`` (n, 2); ``centre`` (n, 2), nan for lines;
+    ``radius`` (n,), inf for lines; ``start_angle`` (polar angle of ``start`` about the
+    centre, nan for lines) and signed ``sweep`` (CCW > 0, 0 for lines), in radians;
+    ``source`` the spline segment of each row; ``corner`` True where the row starts at a
+    corner of the spline (a deliberate tangent jump from the row before, cyclic when
+    ``closed``).  ``line_tol`` is the rule applied and ``chord_error`` the largest
+    sagitta of an arc drawn as a line (0 when none was).
+    """
+
+    def __init__(self, start, end, centre, radius, start_angle, sweep, source, corner, *,
+                 closed, line_tol, chord_error):
+        self.start, self.end, self.centre, self.radius = start, end, centre, radius
+        self.start_angle, self.sweep, self.source, self.corner = start_angle, sweep, source, corner
+        self.closed, self.line_tol, self.chord_error = bool(closed), float(line_tol), float(chord_error)
+
+    @classmethod
+    def of(cls, spline, *, line_tol=None, max_sweep=np.pi):
+        """Table of an ArcSpline (see :meth:`ArcSpline.segments`)."""
+        m = len(spline)
+        ends = np.vstack([spline.start_points[1:],
+                          spline.start_points[:1] if spline.closed else spline.end_points[-1:]])
+        if line_tol is None:
+            scale = max(float(np.abs(spline.start_points).max()), float(np.abs(ends).max()))
+            line_tol = DEFAULT_LINE_TOL * max(scale, np.finfo(float).tiny)
+        line_tol = float(line_tol)
+        if not (np.isfinite(line_tol) and line_tol >= 0):
+            raise ValueError(f"line_tol must be a finite number >= 0, got {line_tol!r}")
+        max_sweep = np.inf if max_sweep is None else float(max_sweep)
+        if not max_sweep > 0:
+            raise ValueError(f"max_sweep must be > 0, got {max_sweep!r}")
+        sweep = np.asarray(spline.sweep_angles, float)
+        parts = np.where(sweep != 0, np.maximum(1, np.ceil(np.abs(sweep) / max_sweep)), 1)
+        parts = np.where(np.isfinite(parts), parts, 1).astype(np.intp)
+        piece = np.abs(sweep) / parts
+        r = spline.radii
+        with np.errstate(invalid="ignore"):
+            # sagitta of one piece: r (1 - cos(a/2)) = 2 r sin^2(a/4), written without cancellation
+            sagitta = np.where(sweep != 0, 2.0 * r * np.sin(np.minimum(piece, np.pi) / 4) ** 2, 0.0)
+            sagitta = np.where(piece > np.pi, 2 * r, sagitta)  # pieces over 180 degrees: the diameter
+        arc = (sweep != 0) & (sagitta > line_tol)
+        chord_error = float(sagitta[(sweep != 0) & ~arc].max(initial=0.0))
+        n = np.where(arc, parts, 1)  # a line is one row, whatever its sweep was
+        seg = np.repeat(np.arange(m), n)
+        part = np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n)
+        first = part == 0
+        s = np.minimum(spline.breaks[seg] + part / n[seg] * spline.lengths[seg], spline.total_length)
+        starts = np.empty((len(seg), 2))
+        starts[first] = spline.start_points
+        if not first.all():
+            starts[~first] = spline.evaluate(s[~first])
+        stops = np.empty_like(starts)
+        stops[:-1] = starts[1:]
+        stops[part == n[seg] - 1] = ends
+        is_arc = arc[seg]
+        centre = np.where(is_arc[:, None], spline.centers[seg], np.nan)
+        radius = np.where(is_arc, r[seg], np.inf)
+        with np.errstate(invalid="ignore"):
+            angle = np.where(is_arc, np.arctan2(starts[:, 1] - centre[:, 1], starts[:, 0] - centre[:, 0]), np.nan)
+        row_sweep = np.where(is_arc, sweep[seg] / n[seg], 0.0)
+        corner = first & np.isin(seg, spline.corners)
+        return cls(starts, stops, centre, radius, angle, row_sweep, seg, corner,
+                   closed=spline.closed, line_tol=line_tol, chord_error=chord_error)
+
+    def __len__(self):
+        return len(self.sweep)
+
+    @property
+    def is_arc(self):
+        """(n,) True for arc rows."""
+        return self.sweep != 0
+
+    @property
+    def end_angle(self):
+        """(n,) polar angle of ``end`` about the centre along the sweep (nan for lines)."""
+        return self.start_angle + self.sweep
+
+    @property
+    def corner_rows(self):
+        """Indices of the rows that start at a corner."""
+        return np.flatnonzero(self.corner)
+
+    def __repr__(self):
+        arcs = int(np.count_nonzero(self.is_arc))
+        return (f"SegmentTable({len(self)} rows: {arcs} arcs, {len(self) - arcs} lines, "
+                f"{int(self.corner.sum())} corners{', closed' if self.closed else ''}, line_tol {self.line_tol:.3g})")
