@@ -81,47 +81,44 @@ def _straight(k, length, radius):
     return (k * length <= 1e-7) & (np.minimum(2 * radius, k * length**2 / 8) <= 1e-2 * VERTEX_TOL)
 
 
-def arc_spline_wire(spline, z=0.0):
-    """Exact ``TopoDS_Wire`` (Geom_Line / Geom_Circle edges, plane z) of an ArcSpline."""
+def arc_spline_wire(spline, z=0.0, *, line_tol=None):
+    """Exact ``TopoDS_Wire`` (Geom_Line / Geom_Circle edges, plane z) of an ArcSpline:
+    one edge per row of ``spline.segments(line_tol=line_tol, max_sweep=None)``, so an arc
+    is a line here exactly when it is one in every file the exports write."""
     from OCP.BRep import BRep_Builder
     from OCP.Geom import Geom_Circle, Geom_Line
     from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
     from OCP.TopoDS import TopoDS_Edge, TopoDS_Wire
 
-    p0 = np.asarray(spline.start_points, float)
-    t0 = np.asarray(spline.start_tangents, float)
-    k = np.asarray(spline.curvatures, float)
+    _finite("arc spline", spline.start_points, spline.start_tangents, spline.curvatures, spline.lengths, z)
     length = np.asarray(spline.lengths, float)
-    _finite("arc spline", p0, t0, k, length, z)
     short = np.flatnonzero(length <= VERTEX_TOL)
     if short.size:
         raise ValueError(
             f"arc spline segment {short[0]} is {length[short[0]]:.3g} long, "
             f"shorter than the CAD tolerance {VERTEX_TOL}"
         )
-    m, closed = len(k), bool(spline.closed)
+    table = spline.segments(line_tol=line_tol, max_sweep=None)
+    m, closed = len(table), table.closed
     corners = np.full((m + 1, 3), float(z))
-    corners[:m, :2] = p0
-    corners[m, :2] = p0[0] if closed else np.asarray(spline.end_points, float)[-1]
+    corners[:m, :2] = table.start
+    corners[m, :2] = table.end[-1]
 
     # Arcs: a circle with axis +z (CCW) or -z (CW) and x axis (1, 0, 0), so that the
-    # parameter is the polar angle (y mirrored for CW).  Lines (and arcs too flat for
-    # OCCT) run from vertex to vertex, parametrised by length.
-    radius = np.divide(1.0, np.abs(k), out=np.full(m, np.inf), where=k != 0)
-    arc = (k != 0) & ~_straight(np.abs(k), length, radius)
-    sign = np.where(k < 0, -1.0, 1.0)
-    centre = p0 - (sign * np.where(arc, radius, 0.0))[:, None] * np.column_stack([t0[:, 1], -t0[:, 0]])
-    direction = t0.copy()
-    flat = (k != 0) & ~arc
-    chord = corners[1:, :2][flat] - p0[flat]
-    direction[flat] = chord / np.linalg.norm(chord, axis=1)[:, None]
-    first = np.zeros(m)
-    last = np.where(flat, np.linalg.norm(corners[1:, :2] - p0, axis=1), length)
-    first[arc] = np.mod(np.arctan2(sign[arc] * (p0[arc, 1] - centre[arc, 1]), p0[arc, 0] - centre[arc, 0]), 2 * np.pi)
-    last[arc] = first[arc] + np.abs(k[arc]) * length[arc]
-    ends = p0 + direction * last[:, None]
-    ends[arc] = centre[arc] + radius[arc, None] * np.column_stack([np.cos(last[arc]), sign[arc] * np.sin(last[arc])])
-    _check_joints(ends, corners[1:, :2], "arc spline")
+    # parameter is the polar angle (negated for CW).  Lines run from vertex to vertex,
+    # parametrised by length.
+    arc = table.is_arc
+    sign = np.where(table.sweep < 0, -1.0, 1.0)
+    chord = table.end - table.start
+    span = np.linalg.norm(chord, axis=1)
+    direction = np.divide(chord, span[:, None], out=np.zeros_like(chord), where=span[:, None] > 0)
+    first = np.where(arc, np.mod(sign * np.nan_to_num(table.start_angle), 2 * np.pi), 0.0)
+    last = np.where(arc, first + np.abs(table.sweep), span)
+    radius = np.where(arc, table.radius, 0.0)
+    centre = np.where(arc[:, None], table.centre, table.start)
+    ends = np.where(arc[:, None], centre + radius[:, None] * np.column_stack([np.cos(last), sign * np.sin(last)]),
+                    table.end)
+    _check_joints(ends, table.end, "arc spline")
 
     verts = _vertices(corners[: m + (not closed)])
     if closed:
@@ -135,8 +132,7 @@ def arc_spline_wire(spline, z=0.0):
     point, tangent = gp_Pnt(), gp_Dir()
     axes = {1.0: gp_Ax2(point, gp_Dir(0, 0, 1), gp_Dir(1, 0, 0)), -1.0: gp_Ax2(point, gp_Dir(0, 0, -1), gp_Dir(1, 0, 0))}
     kind = np.where(arc, sign, 0.0)
-    origin = np.where(arc[:, None], centre, p0)
-    rows = np.column_stack([kind, origin, np.where(arc[:, None], radius[:, None], direction), first, last]).tolist()
+    rows = np.column_stack([kind, centre, np.where(arc[:, None], radius[:, None], direction), first, last]).tolist()
     for (sj, x, y, u, w, a, b), v0, v1 in zip(rows, verts, verts[1:]):
         point.SetCoord(x, y, z)
         if sj:

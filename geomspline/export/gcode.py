@@ -1,57 +1,262 @@
-"""G-code export of arc splines: G0 to each start, then one G1/G2/G3 line per segment.
+"""G-code export of arc splines: programs that LinuxCNC and grbl run as they are.
 
-Absolute XY coordinates (G90, G17), arc centres as incremental I/J (the RS-274 default).
-Arcs sweeping more than 180 degrees are split into equal parts, so that no controller
-can read an arc as a full circle; arcs whose sagitta is below the output resolution are
-written as G1, so a radius is never huge and never NaN.
+A program states its modes (plane G17/G18/G19, units G21/G20, absolute G90, feed per
+minute G94, incremental arc centres G91.1, no cutter or length compensation, no canned
+cycle), sets a feed before the first cut, goes with G0 to the start of each spline and
+then cuts it with G1/G2/G3 only -- corners too, so a laser never switches off inside a
+contour -- and ends with M2 (or M30), wrapped in ``%`` when asked.
+
+Rounding is part of the geometry, not an afterthought.  Coordinates are written on the
+grid of ``digits`` decimals (h = 10^-digits); the segment table is taken with line_tol
+= h / 2, so an arc that the grid cannot tell from its chord is a G1.  Each arc's centre
+is chosen among the grid points next to the perpendicular bisector of its *rounded* end
+points so that its start and end radii agree within h (grbl rejects a mismatch over
+0.005 mm and 0.1% of r, LinuxCNC over 0.002 mm) and the written arc stays closest to the
+exact one.  The largest distance between the written path and the spline is bounded per
+move and returned; with ``tol`` the program is refused, or written with more digits,
+unless that bound plus the spline's certified ``max_deviation`` is within ``tol``.
 """
+
+import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
-from . import as_splines, pieces
+from . import as_splines, write_text
 
-_UNITS = {"mm": ("G21", 4), "inch": ("G20", 5)}
+_UNITS = {"mm": ("G21", 4, 3), "inch": ("G20", 5, 4)}  # word, default digits, fewest digits
+_PLANES = {"xy": ("G17", "XY", "IJ"), "zx": ("G18", "ZX", "KI"), "yz": ("G19", "YZ", "JK")}
+_AXIS_ORDER = "XYZIJK"
+DEFAULT_FEED = {"mm": 500.0, "inch": 20.0}  # units per minute, used (with a warning) when no feed is given
+MAX_DIGITS = 9
+_TWO_PI = 2 * np.pi
 
 
-def gcode(splines, *, units="mm", feed=None, digits=None):
-    """G-code text for ArcSpline(s) given in ``units`` ("mm" or "inch").
+@dataclass
+class GcodeProgram:
+    """A G-code program and what it guarantees.
 
-    ``feed`` (units per minute) is set on the first cutting move; ``digits`` decimals
-    (default 4 for mm, 5 for inch).
+    ``max_error`` bounds the distance between the written path (after rounding) and the
+    spline(s), both ways; ``digits`` is the number of decimals used, ``moves`` the number
+    of cutting moves and ``arcs`` how many of them are G2/G3.
+    """
+
+    text: str
+    digits: int
+    max_error: float
+    moves: int
+    arcs: int
+    feed: float
+
+
+class FeedWarning(UserWarning):
+    """No feed was given: the program uses ``DEFAULT_FEED``."""
+
+
+def _format_int(values, digits):
+    """Decimal text of integers counted in units of 10^-digits."""
+    scale = 10**digits
+    out = []
+    for n in values:
+        q, r = divmod(abs(n), scale)
+        text = f"{q}.{r:0{digits}d}".rstrip("0") if r else str(q)
+        out.append(f"-{text}" if n < 0 else text)
+    return out
+
+
+def _number(x, digits):
+    return _format_int([int(round(float(x) * 10**digits))], digits)[0]
+
+
+def _in_range(angle, start, sweep):
+    """Whether polar ``angle`` lies on the arc from ``start`` turning ``sweep`` (signed)."""
+    return np.mod(np.sign(sweep) * (angle - start), _TWO_PI) <= np.abs(sweep)
+
+
+def _radial_range(centre, radius, start, sweep, other):
+    """Smallest and largest distance from ``other`` to the points of an arc."""
+    d_vec = centre - other
+    d = np.hypot(d_vec[..., 0], d_vec[..., 1])
+    psi = np.arctan2(d_vec[..., 1], d_vec[..., 0])
+    # |X - other|^2 = d^2 + rho^2 + 2 d rho cos(t - psi'), psi' the direction other -> centre
+    psi_out = psi + np.pi  # the arc point farthest from `other` lies along +d_vec
+    c_ends = np.stack([np.cos(start - psi_out), np.cos(start + sweep - psi_out)])
+    c_max = np.where(_in_range(psi_out, start, sweep), 1.0, c_ends.max(axis=0))
+    c_min = np.where(_in_range(psi, start, sweep), -1.0, c_ends.min(axis=0))
+
+    def dist(c):
+        return np.sqrt(np.maximum(d * d + radius * radius + 2 * d * radius * c, 0.0))
+
+    return dist(c_min), dist(c_max)
+
+
+def _arc_errors(c_true, r_true, a_true, s_true, c_w, r0, r1, a_w, s_w):
+    """Bound of the distance between an exact arc and a written one (centre c_w, radius
+    going from r0 to r1), both ways, apart from the end points (bounded separately)."""
+    lo, hi = np.minimum(r0, r1), np.maximum(r0, r1)
+    # written -> exact circle: the written radius anywhere in [lo, hi]
+    g_lo_a, g_hi_a = _radial_range(c_w, lo, a_w, s_w, c_true)
+    g_lo_b, g_hi_b = _radial_range(c_w, hi, a_w, s_w, c_true)
+    out = np.maximum.reduce([np.abs(g - r_true) for g in (g_lo_a, g_hi_a, g_lo_b, g_hi_b)])
+    # exact -> written: distance to a radius anywhere in [lo, hi] about c_w
+    g_lo, g_hi = _radial_range(c_true, r_true, a_true, s_true, c_w)
+    back = np.maximum.reduce([np.abs(g - r) for g in (g_lo, g_hi) for r in (lo, hi)])
+    return np.maximum(out, back)
+
+
+_OFFSETS = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)], dtype=np.int64)
+
+
+def _moves(spline, digits):
+    """Rounded moves of one spline: vertex grid ints (n+1, 2), rows that move, arc flags,
+    counter-clockwise flags, centre offsets (n, 2) ints, and the bound of the distance
+    between the written path and the spline."""
+    h = 10.0**-digits
+    table = spline.segments(line_tol=0.5 * h, max_sweep=np.pi)
+    verts = np.vstack([table.start, table.end[-1:]])
+    if not np.isfinite(verts).all():
+        raise ValueError("spline has non-finite coordinates")
+    if np.abs(verts).max() / h >= 2.0**52:
+        raise ValueError(f"coordinates up to {np.abs(verts).max():.3g} do not fit {digits} decimals")
+    vi = np.rint(verts / h).astype(np.int64)
+    vw = vi * h
+    dv = np.hypot(*(vw - verts).T)
+    n = len(table)
+    end_err = np.maximum(dv[:-1], dv[1:])
+    arc = table.is_arc.copy()
+    offsets = np.zeros((n, 2), dtype=np.int64)
+    sag_true = np.zeros(n)
+    sag_true[arc] = 2 * table.radius[arc] * np.sin(np.abs(table.sweep[arc]) / 4) ** 2
+    err = end_err + np.where(arc, 0.0, table.chord_error)  # lines: endpoints + chord rule
+    a = np.flatnonzero(arc & np.any(vi[:-1] != vi[1:], axis=1))
+    if len(a):
+        p0, p1 = vw[a], vw[a + 1]
+        c, r, sw, a0 = table.centre[a], table.radius[a], table.sweep[a], table.start_angle[a]
+        mid = 0.5 * (p0 + p1)
+        u = (p1 - p0) / np.hypot(*(p1 - p0).T)[:, None]
+        target = c - np.einsum("ij,ij->i", c - mid, u)[:, None] * u  # on the written bisector
+        grid = np.rint(target / h).astype(np.int64)[:, None, :] + _OFFSETS[None]  # (na, 9, 2)
+        cw = grid * h
+        r0 = np.hypot(*(p0[:, None] - cw).transpose(2, 0, 1))
+        r1 = np.hypot(*(p1[:, None] - cw).transpose(2, 0, 1))
+        t0 = np.arctan2(p0[:, None, 1] - cw[..., 1], p0[:, None, 0] - cw[..., 0])
+        t1 = np.arctan2(p1[:, None, 1] - cw[..., 1], p1[:, None, 0] - cw[..., 0])
+        sgn = np.sign(sw)[:, None]
+        s_w = sgn * np.mod(sgn * (t1 - t0), _TWO_PI)
+        with np.errstate(invalid="ignore"):
+            e = _arc_errors(c[:, None], r[:, None], a0[:, None], sw[:, None], cw, r0, r1, t0, s_w)
+        ok = (np.abs(r0 - r1) <= h * (1 - 1e-9)) & (np.abs(s_w - sw[:, None]) <= np.pi / 4) & (r0 > 0) & (s_w != 0)
+        e = np.where(ok, e, np.inf)
+        best = np.argmin(e, axis=1)
+        rows = np.arange(len(a))
+        e_best = e[rows, best]
+        keep = np.isfinite(e_best)
+        offsets[a[keep]] = grid[rows, best][keep] - vi[a[keep]]
+        err[a[keep]] = np.maximum(e_best[keep], end_err[a[keep]])
+        demoted = a[~keep]  # no grid centre fits: the chord
+        arc[demoted] = False
+        err[demoted] = end_err[demoted] + sag_true[demoted]
+    moving = np.any(vi[:-1] != vi[1:], axis=1)
+    arc &= moving
+    still = ~moving  # a move the grid cannot resolve is left out: its extent is its error
+    err[still] = np.maximum(dv[:-1], dv[1:])[still] + np.hypot(*(table.end - table.start)[still].T) + sag_true[still]
+    return vi, moving, arc, table.sweep > 0, offsets, float(err.max(initial=0.0))
+
+
+def gcode_program(splines, *, units="mm", feed=None, digits=None, plane="xy", laser=None, laser_mode="M4",
+                  program_end="M2", percent=False, tol=None):
+    """G-code program of ArcSpline(s) given in ``units`` ("mm" or "inch") -> GcodeProgram.
+
+    ``feed``: units per minute (default ``DEFAULT_FEED``, with a ``FeedWarning``).
+    ``digits``: decimals (default 4 for mm, 5 for inch; at least 3 / 4, so that radii can
+    meet grbl's 0.005 mm rule).  ``plane``: "xy" (G17), "zx" (G18: u -> Z, v -> X) or
+    "yz" (G19: u -> Y, v -> Z), the spline's (u, v) mapped so that counter-clockwise stays
+    G3.  ``laser``: power S for ``laser_mode`` M3 (constant) or M4 (dynamic, grbl's laser
+    mode) switched on after the G0 to each spline and off (M5) after it.
+    ``program_end``: "M2" or "M30"; ``percent`` wraps the program in ``%`` lines.
+    ``tol``: the largest distance the written path may have from the points the spline
+    approximates (its ``max_deviation`` plus the rounding bound; from the spline itself
+    when it has none).  Without ``digits`` more decimals are used until it holds;
+    with ``digits`` a ``ValueError`` says how many are needed.
     """
     if units not in _UNITS:
         raise ValueError(f"units must be one of {sorted(_UNITS)}, got {units!r}")
-    code, default_digits = _UNITS[units]
-    digits = default_digits if digits is None else int(digits)
-    if not 0 <= digits <= 12:
-        raise ValueError(f"digits must be in 0..12, got {digits}")
-    if feed is not None and not (np.isfinite(feed) and feed > 0):
+    if plane not in _PLANES:
+        raise ValueError(f"plane must be one of {sorted(_PLANES)}, got {plane!r}")
+    if program_end not in ("M2", "M30"):
+        raise ValueError(f"program_end must be 'M2' or 'M30', got {program_end!r}")
+    if laser_mode not in ("M3", "M4"):
+        raise ValueError(f"laser_mode must be 'M3' or 'M4', got {laser_mode!r}")
+    if laser is not None and not (np.isfinite(laser) and laser >= 0):
+        raise ValueError(f"laser power must be a finite number >= 0, got {laser!r}")
+    unit_word, default_digits, fewest = _UNITS[units]
+    if digits is not None:
+        if int(digits) != digits or not fewest <= digits <= MAX_DIGITS:
+            raise ValueError(f"digits must be an integer in {fewest}..{MAX_DIGITS} for {units}, got {digits!r}")
+    if feed is None:
+        feed = DEFAULT_FEED[units]
+        warnings.warn(f"no feed given: F{feed:g} ({units}/min) written", FeedWarning, stacklevel=2)
+    if not (np.isfinite(feed) and feed > 0):
         raise ValueError(f"feed must be a finite number > 0, got {feed!r}")
+    if tol is not None and not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
+    splines = as_splines(splines)
+    certified = max(float(getattr(s, "max_deviation", None) or 0.0) for s in splines)
+    if tol is not None and certified >= tol:
+        raise ValueError(f"the spline's certified deviation {certified:.3g} leaves nothing of tol {tol:g} for rounding")
+    d = default_digits if digits is None else int(digits)
+    while True:
+        moves = [_moves(s, d) for s in splines]
+        error = max(m[-1] for m in moves)
+        if tol is None or certified + error <= tol:
+            break
+        if digits is not None or d == MAX_DIGITS:
+            more = "" if d == MAX_DIGITS else f"; use more digits (now {d})"
+            raise ValueError(f"with {d} decimals the written path is up to {error:.3g} from the spline, "
+                             f"{certified:.3g} + {error:.3g} > tol {tol:g}{more}")
+        d += 1
+    return _render(moves, d, error, units, unit_word, feed, plane, laser, laser_mode, program_end, percent)
 
-    def num(x):
-        text = f"{x:.{digits}f}".rstrip("0").rstrip(".") if digits else f"{x:.0f}"
-        return "0" if text in ("-0", "") else text
 
-    lines = [f"G17 {code} G90 G94"]
-    feed_word = f" F{num(feed)}" if feed is not None else ""
-    for spline in as_splines(splines):
-        rows = pieces(spline, np.pi, 0.5 * 10.0**-digits)
-        if not np.isfinite(rows[:, :4]).all():
-            raise ValueError("spline has non-finite coordinates")
-        rounded = np.round(rows[:, :4], digits)
-        lines.append(f"G0 X{num(rounded[0, 0])} Y{num(rounded[0, 1])}")
-        for (x0, y0, x1, y1), (cx, cy, sweep) in zip(rounded.tolist(), rows[:, 4:].tolist()):
-            word = "G1" if sweep == 0.0 else ("G3" if sweep > 0 else "G2")
-            line = f"{word} X{num(x1)} Y{num(y1)}"
-            if sweep != 0.0:
-                line += f" I{num(cx - x0)} J{num(cy - y0)}"
-            lines.append(line + feed_word)
-            feed_word = ""
-    return "\n".join(lines) + "\n"
+def _render(moves, d, error, units, unit_word, feed, plane, laser, laser_mode, program_end, percent):
+    plane_word, axes, centre_axes = _PLANES[plane]
+    count = sum(int(m[1].sum()) for m in moves)
+    arcs = sum(int(m[2].sum()) for m in moves)
+    lines = ["%"] if percent else []
+    lines += [f"(geomspline: {len(moves)} path{'s' if len(moves) > 1 else ''}, {count} moves, {arcs} arcs, {units}, "
+              f"within {error:.2g} of the spline)",
+              f"{plane_word} {unit_word} G90 G94 G91.1 G40 G49 G80",
+              f"F{_number(feed, min(d, 3))}"]
+
+    def words(pairs):
+        return " ".join(f"{k}{v}" for k, v in sorted(pairs, key=lambda kv: _AXIS_ORDER.index(kv[0])))
+
+    for vi, moving, arc, ccw, offsets, _ in moves:
+        text = np.array(_format_int(vi.ravel().tolist(), d), dtype=object).reshape(vi.shape)
+        off = np.array(_format_int(offsets.ravel().tolist(), d), dtype=object).reshape(offsets.shape)
+        lines.append(f"G0 {words(zip(axes, text[0]))}")
+        if laser is not None:
+            lines.append(f"{laser_mode} S{_number(laser, 3)}")
+        for i in np.flatnonzero(moving).tolist():
+            end = list(zip(axes, text[i + 1]))
+            if arc[i]:
+                lines.append(f"{'G3' if ccw[i] else 'G2'} {words(end + list(zip(centre_axes, off[i])))}")
+            else:
+                lines.append(f"G1 {words(end)}")
+        if laser is not None:
+            lines.append("M5")
+    lines.append(program_end)
+    if percent:
+        lines.append("%")
+    text = "\n".join(lines) + "\n"
+    return GcodeProgram(text, d, error, count, arcs, float(feed))
+
+
+def gcode(splines, **options):
+    """G-code text of ArcSpline(s): ``gcode_program(splines, **options).text``."""
+    return gcode_program(splines, **options).text
 
 
 def write_gcode(splines, path, **options):
-    """Write :func:`gcode` to ``path``; returns the path."""
-    with open(path, "w", encoding="ascii") as f:
-        f.write(gcode(splines, **options))
-    return path
+    """Write :func:`gcode` to ``path`` (atomically); returns the path."""
+    return write_text(path, gcode_program(splines, **options).text, encoding="ascii")

@@ -1,12 +1,48 @@
-"""STEP and BREP export of any shape (build123d, CadQuery or a raw OCP TopoDS_Shape)."""
+"""STEP and BREP export: arc splines as one wire each (a face too when asked), and any
+shape (build123d, CadQuery or a raw OCP TopoDS_Shape) as it is."""
+
+import re
 
 from ..cad.occ import topods
+from . import as_splines, atomic_path
 
 _STEP_UNITS = {"mm": "MM", "inch": "IN"}
 
 
-def write_step(shape, path, *, units="mm"):
-    """Write ``shape`` to a STEP (AP214) file; returns the path."""
+def _shape(obj, face):
+    """A TopoDS shape: ArcSplines become wires (faces when ``face``), shapes pass through.
+    Returns (shape, edges per wire, closed per wire, joint continuity per wire) for splines."""
+    if hasattr(obj, "curvatures") or (isinstance(obj, (list, tuple)) and obj and hasattr(obj[0], "curvatures")):
+        from OCP.BRep import BRep_Builder
+        from OCP.TopoDS import TopoDS_Compound
+
+        from ..cad.occ import arc_spline_wire, planar_face
+
+        splines = as_splines(obj)
+        wires = [arc_spline_wire(s) for s in splines]
+        tables = [s.segments(max_sweep=None) for s in splines]
+        shapes = [planar_face(w) for w in wires] if face else wires
+        if len(shapes) == 1:
+            shape = shapes[0]
+        else:
+            shape = TopoDS_Compound()
+            builder = BRep_Builder()
+            builder.MakeCompound(shape)
+            for s in shapes:
+                builder.Add(shape, s)
+        return shape, None if face else tables
+    if face:
+        raise ValueError("face=True needs closed ArcSplines, not a shape")
+    return topods(obj), None
+
+
+def write_step(shape, path, *, units="mm", face=False):
+    """Write ``shape`` -- ArcSpline(s) or a CAD shape -- to a STEP (AP214) file; returns the path.
+
+    An ArcSpline becomes one wire: its lines and arcs as one COMPOSITE_CURVE (closed when
+    the spline is), which CAD programs import as one wire rather than loose edges.
+    ``face=True`` writes each closed spline as the planar face it bounds.
+    """
     from OCP.IFSelect import IFSelect_ReturnStatus
     from OCP.Interface import Interface_Static
     from OCP.Message import Message, Message_Gravity
@@ -14,21 +50,65 @@ def write_step(shape, path, *, units="mm"):
 
     if units not in _STEP_UNITS:
         raise ValueError(f"units must be one of {sorted(_STEP_UNITS)}, got {units!r}")
+    shape, tables = _shape(shape, face)
     for printer in Message.DefaultMessenger_s().Printers():  # no transfer statistics on stdout,
         printer.SetTraceLevel(Message_Gravity.Message_Fail)  # as build123d and CadQuery do
     writer = STEPControl_Writer()
     Interface_Static.SetCVal_s("write.step.unit", _STEP_UNITS[units])
-    if writer.Transfer(topods(shape), STEPControl_StepModelType.STEPControl_AsIs) != IFSelect_ReturnStatus.IFSelect_RetDone:
+    if writer.Transfer(shape, STEPControl_StepModelType.STEPControl_AsIs) != IFSelect_ReturnStatus.IFSelect_RetDone:
         raise ValueError("OCCT could not translate the shape to STEP")
-    if writer.Write(str(path)) != IFSelect_ReturnStatus.IFSelect_RetDone:
-        raise ValueError(f"could not write STEP file {path}")
+    with atomic_path(path) as tmp:
+        if writer.Write(str(tmp)) != IFSelect_ReturnStatus.IFSelect_RetDone:
+            raise ValueError(f"could not write STEP file {path}")
+        if tables is not None:
+            with open(tmp, encoding="latin-1") as f:
+                text = f.read()
+            with open(tmp, "w", encoding="latin-1", newline="\n") as f:
+                f.write(_composite_curves(text, tables))
     return path
 
 
-def write_brep(shape, path):
-    """Write ``shape`` to an OCCT BREP file; returns the path."""
+_CURVE_SET = re.compile(r"#(\d+) = GEOMETRIC_CURVE_SET\('',\(([^;]*?)\)\);", re.S)
+
+
+def _composite_curves(text, tables):
+    """Regroup the trimmed curves OCCT writes for wires (one GEOMETRIC_CURVE_SET of loose
+    curves) into one COMPOSITE_CURVE per wire, in wire order: G1 joints are
+    CONT_SAME_GRADIENT, corners CONTINUOUS, the end of an open curve DISCONTINUOUS."""
+    found = _CURVE_SET.search(text)
+    if found is None:
+        raise ValueError("STEP writer: no curve set for the wire(s)")
+    items = [i.strip() for i in found.group(2).replace("\n", " ").split(",")]
+    rows = [len(t) for t in tables]
+    if len(items) != sum(rows):
+        raise ValueError(f"STEP writer: {len(items)} curves for {sum(rows)} segments")
+    next_id = max(int(i) for i in re.findall(r"^#(\d+) =", text, re.M)) + 1
+    lines, composites, at = [], [], 0
+    for table, n in zip(tables, rows):
+        corner = table.corner
+        ids = list(range(next_id + 1, next_id + 1 + n))
+        for j, (entity, item) in enumerate(zip(ids, items[at:at + n])):
+            following = (j + 1) % n
+            if j == n - 1 and not table.closed:
+                transition = ".DISCONTINUOUS."
+            else:
+                transition = ".CONTINUOUS." if corner[following] else ".CONT_SAME_GRADIENT."
+            lines.append(f"#{entity} = COMPOSITE_CURVE_SEGMENT({transition},.T.,{item});")
+        lines.insert(len(lines) - n, f"#{next_id} = COMPOSITE_CURVE('',({','.join(f'#{i}' for i in ids)}),.F.);")
+        composites.append(f"#{next_id}")
+        next_id += n + 1
+        at += n
+    head = f"#{found.group(1)} = GEOMETRIC_CURVE_SET('',({','.join(composites)}));\n"
+    return text[:found.start()] + head + "\n".join(lines) + text[found.end():]
+
+
+def write_brep(shape, path, *, face=False):
+    """Write ``shape`` -- ArcSpline(s) (one wire each, or faces) or a CAD shape -- to an
+    OCCT BREP file; returns the path."""
     from OCP.BRepTools import BRepTools
 
-    if not BRepTools.Write_s(topods(shape), str(path)):
-        raise ValueError(f"could not write BREP file {path}")
+    shape, _ = _shape(shape, face)
+    with atomic_path(path) as tmp:
+        if not BRepTools.Write_s(shape, str(tmp)):
+            raise ValueError(f"could not write BREP file {path}")
     return path

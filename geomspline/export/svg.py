@@ -1,51 +1,67 @@
-"""SVG export of arc splines: one path per spline, arcs as ``A`` commands."""
+"""SVG export of arc splines: one path per spline, arcs as ``A`` commands, at true size.
+
+The document's ``width`` / ``height`` carry the unit (mm or in) and the ``viewBox`` is in
+the same unit, so a viewer or laser program opens a 110 mm part at 110 mm; y points up
+as in the CAD data (a ``scale(1,-1)`` group).
+"""
 
 import numpy as np
 
-from . import as_splines, pieces
+from . import as_splines, write_text
+
+_UNITS = {"mm": "mm", "inch": "in"}
 
 
 def _num(x):
     return f"{x:.10g}"
 
 
-def svg_path(spline, *, line_tol=0.0):
-    """The ``d`` attribute of one ArcSpline (y up; arcs over 180 degrees are split)."""
-    rows = pieces(spline, np.pi, line_tol)
-    out = [f"M {_num(rows[0, 0])} {_num(rows[0, 1])}"]
-    for x0, y0, x1, y1, cx, cy, sweep in rows.tolist():
+def svg_path(spline, *, line_tol=None):
+    """The ``d`` attribute of one ArcSpline (its segment table; arcs over 180 degrees are
+    split, so the large-arc flag is always 0)."""
+    table = spline.segments(line_tol=line_tol, max_sweep=np.pi)
+    out = [f"M {_num(table.start[0, 0])} {_num(table.start[0, 1])}"]
+    last = len(table) - 1
+    for i, ((x1, y1), r, sweep) in enumerate(zip(table.end.tolist(), table.radius.tolist(), table.sweep.tolist())):
         if sweep == 0.0:
+            if spline.closed and i == last:
+                break  # Z draws the closing line
             out.append(f"L {_num(x1)} {_num(y1)}")
         else:
-            r = _num(float(np.hypot(x0 - cx, y0 - cy)))
-            out.append(f"A {r} {r} 0 0 {int(sweep > 0)} {_num(x1)} {_num(y1)}")
+            out.append(f"A {_num(r)} {_num(r)} 0 0 {int(sweep > 0)} {_num(x1)} {_num(y1)}")
     if spline.closed:
         out.append("Z")
     return " ".join(out)
 
 
-def svg_document(splines, *, stroke="black", stroke_width=None, margin=0.05):
-    """An SVG document of ArcSpline(s), drawn y up, scaled to their bounding box."""
+def svg_document(splines, *, units="mm", stroke="black", stroke_width=None, margin=0.05, line_tol=None):
+    """An SVG document of ArcSpline(s) in ``units`` ("mm" or "inch"): width, height and
+    viewBox in that unit around the bounding box (plus ``margin`` of its size), y up."""
+    if units not in _UNITS:
+        raise ValueError(f"units must be one of {sorted(_UNITS)}, got {units!r}")
     splines = as_splines(splines)
     pts = np.vstack([s.sample(tol=1e-3 * max(s.total_length, 1e-300)) for s in splines])
+    if not np.isfinite(pts).all():
+        raise ValueError("spline has non-finite coordinates")
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     size = float(max((hi - lo).max(), 1e-12))
     lo, hi = lo - margin * size, hi + margin * size
     width = stroke_width if stroke_width is not None else 2e-3 * size
     paths = "\n".join(
-        f'    <path d="{svg_path(s)}" fill="none" stroke="{stroke}" stroke-width="{_num(width)}"/>'
+        f'    <path d="{svg_path(s, line_tol=line_tol)}" fill="none" stroke="{stroke}" stroke-width="{_num(width)}"/>'
         for s in splines
     )
     w, h = hi - lo
+    unit = _UNITS[units]
     return (
-        '<svg xmlns="http://www.w3.org/2000/svg" '
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        '<svg xmlns="http://www.w3.org/2000/svg" version="1.1" '
+        f'width="{_num(w)}{unit}" height="{_num(h)}{unit}" '
         f'viewBox="{_num(lo[0])} {_num(-hi[1])} {_num(w)} {_num(h)}">\n'
         f'  <g transform="scale(1,-1)">\n{paths}\n  </g>\n</svg>\n'
     )
 
 
 def write_svg(splines, path, **options):
-    """Write :func:`svg_document` to ``path``; returns the path."""
-    with open(path, "w", encoding="utf-8") as f:
-        f.write(svg_document(splines, **options))
-    return path
+    """Write :func:`svg_document` to ``path`` (atomically); returns the path."""
+    return write_text(path, svg_document(splines, **options))
