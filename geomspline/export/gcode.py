@@ -11,8 +11,9 @@ grid of ``digits`` decimals (h = 10^-digits); the segment table is taken with li
 = h / 2, so an arc that the grid cannot tell from its chord is a G1.  Each arc's centre
 is chosen among the grid points next to the perpendicular bisector of its *rounded* end
 points so that its start and end radii agree within h (grbl rejects a mismatch over
-0.005 mm and 0.1% of r, LinuxCNC over 0.002 mm) and the written arc stays closest to the
-exact one.  The largest distance between the written path and the spline is bounded per
+0.005 mm and 0.1% of r, LinuxCNC one over about 0.028 mm) and the written arc stays
+closest to the exact one; arcs of radius below 0.00005 inch, which LinuxCNC refuses,
+are lines.  The largest distance between the written path and the spline is bounded per
 move and returned; with ``tol`` the program is refused, or written with more digits,
 unless that bound plus the spline's certified ``max_deviation`` is within ``tol``.
 """
@@ -25,6 +26,8 @@ import numpy as np
 from . import as_splines, write_text
 
 _UNITS = {"mm": ("G21", 4, 3), "inch": ("G20", 5, 4)}  # word, default digits, fewest digits
+# LinuxCNC refuses arcs of radius below 0.00005 inch ("Zero-radius arc"): such arcs are G1
+_MIN_RADIUS = {"mm": 0.00005 * 25.4, "inch": 0.00005}
 _PLANES = {"xy": ("G17", "XY", "IJ"), "zx": ("G18", "ZX", "KI"), "yz": ("G19", "YZ", "JK")}
 _AXIS_ORDER = "XYZIJK"
 DEFAULT_FEED = {"mm": 500.0, "inch": 20.0}  # units per minute, used (with a warning) when no feed is given
@@ -107,7 +110,7 @@ def _arc_errors(c_true, r_true, a_true, s_true, c_w, r0, r1, a_w, s_w):
 _OFFSETS = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)], dtype=np.int64)
 
 
-def _moves(spline, digits):
+def _moves(spline, digits, min_radius):
     """Rounded moves of one spline: vertex grid ints (n+1, 2), rows that move, arc flags,
     counter-clockwise flags, centre offsets (n, 2) ints, and the bound of the distance
     between the written path and the spline."""
@@ -145,7 +148,8 @@ def _moves(spline, digits):
         s_w = sgn * np.mod(sgn * (t1 - t0), _TWO_PI)
         with np.errstate(invalid="ignore"):
             e = _arc_errors(c[:, None], r[:, None], a0[:, None], sw[:, None], cw, r0, r1, t0, s_w)
-        ok = (np.abs(r0 - r1) <= h * (1 - 1e-9)) & (np.abs(s_w - sw[:, None]) <= np.pi / 4) & (r0 > 0) & (s_w != 0)
+        ok = ((np.abs(r0 - r1) <= h * (1 - 1e-9)) & (np.abs(s_w - sw[:, None]) <= np.pi / 4)
+              & (np.minimum(r0, r1) >= min_radius) & (s_w != 0))
         e = np.where(ok, e, np.inf)
         best = np.argmin(e, axis=1)
         rows = np.arange(len(a))
@@ -160,7 +164,8 @@ def _moves(spline, digits):
     arc &= moving
     still = ~moving  # a move the grid cannot resolve is left out: its extent is its error
     err[still] = np.maximum(dv[:-1], dv[1:])[still] + np.hypot(*(table.end - table.start)[still].T) + sag_true[still]
-    return vi, moving, arc, table.sweep > 0, offsets, float(err.max(initial=0.0))
+    float_noise = 64 * np.finfo(float).eps * float(np.abs(verts).max() + np.max(np.abs(offsets), initial=0) * h)
+    return vi, moving, arc, table.sweep > 0, offsets, float(err.max(initial=0.0)) + float_noise
 
 
 def gcode_program(splines, *, units="mm", feed=None, digits=None, plane="xy", laser=None, laser_mode="M4",
@@ -206,7 +211,7 @@ def gcode_program(splines, *, units="mm", feed=None, digits=None, plane="xy", la
         raise ValueError(f"the spline's certified deviation {certified:.3g} leaves nothing of tol {tol:g} for rounding")
     d = default_digits if digits is None else int(digits)
     while True:
-        moves = [_moves(s, d) for s in splines]
+        moves = [_moves(s, d, _MIN_RADIUS[units]) for s in splines]
         error = max(m[-1] for m in moves)
         if tol is None or certified + error <= tol:
             break

@@ -72,34 +72,39 @@ _CURVE_SET = re.compile(r"#(\d+) = GEOMETRIC_CURVE_SET\('',\(([^;]*?)\)\);", re.
 
 
 def _composite_curves(text, tables):
-    """Regroup the trimmed curves OCCT writes for wires (one GEOMETRIC_CURVE_SET of loose
-    curves) into one COMPOSITE_CURVE per wire, in wire order: G1 joints are
-    CONT_SAME_GRADIENT, corners CONTINUOUS, the end of an open curve DISCONTINUOUS."""
-    found = _CURVE_SET.search(text)
-    if found is None:
-        raise ValueError("STEP writer: no curve set for the wire(s)")
-    items = [i.strip() for i in found.group(2).replace("\n", " ").split(",")]
-    rows = [len(t) for t in tables]
-    if len(items) != sum(rows):
-        raise ValueError(f"STEP writer: {len(items)} curves for {sum(rows)} segments")
+    """Regroup the trimmed curves OCCT writes for wires (a GEOMETRIC_CURVE_SET of loose
+    curves per wire, or per compound) into one COMPOSITE_CURVE per wire, in wire order:
+    G1 joints are CONT_SAME_GRADIENT, corners CONTINUOUS, the end of an open curve
+    DISCONTINUOUS."""
+    sets = list(_CURVE_SET.finditer(text))
     next_id = max(int(i) for i in re.findall(r"^#(\d+) =", text, re.M)) + 1
-    lines, composites, at = [], [], 0
-    for table, n in zip(tables, rows):
-        corner = table.corner
-        ids = list(range(next_id + 1, next_id + 1 + n))
-        for j, (entity, item) in enumerate(zip(ids, items[at:at + n])):
-            following = (j + 1) % n
-            if j == n - 1 and not table.closed:
-                transition = ".DISCONTINUOUS."
-            else:
-                transition = ".CONTINUOUS." if corner[following] else ".CONT_SAME_GRADIENT."
-            lines.append(f"#{entity} = COMPOSITE_CURVE_SEGMENT({transition},.T.,{item});")
-        lines.insert(len(lines) - n, f"#{next_id} = COMPOSITE_CURVE('',({','.join(f'#{i}' for i in ids)}),.F.);")
-        composites.append(f"#{next_id}")
-        next_id += n + 1
-        at += n
-    head = f"#{found.group(1)} = GEOMETRIC_CURVE_SET('',({','.join(composites)}));\n"
-    return text[:found.start()] + head + "\n".join(lines) + text[found.end():]
+    pending = list(tables)
+    out, at = [], 0
+    for found in sets:
+        items = [i.strip() for i in found.group(2).replace("\n", " ").split(",")]
+        lines, composites = [], []
+        while items:
+            if not pending or len(pending[0]) > len(items):
+                raise ValueError("STEP writer: the curve sets do not match the wires")
+            table = pending.pop(0)
+            n = len(table)
+            ids = list(range(next_id + 1, next_id + 1 + n))
+            lines.append(f"#{next_id} = COMPOSITE_CURVE('',({','.join(f'#{i}' for i in ids)}),.F.);")
+            for j, (entity, item) in enumerate(zip(ids, items[:n])):
+                if j == n - 1 and not table.closed:
+                    transition = ".DISCONTINUOUS."
+                else:
+                    transition = ".CONTINUOUS." if table.corner[(j + 1) % n] else ".CONT_SAME_GRADIENT."
+                lines.append(f"#{entity} = COMPOSITE_CURVE_SEGMENT({transition},.T.,{item});")
+            composites.append(f"#{next_id}")
+            next_id += n + 1
+            items = items[n:]
+        out += [text[at:found.start()], f"#{found.group(1)} = GEOMETRIC_CURVE_SET('',({','.join(composites)}));\n",
+                "\n".join(lines)]
+        at = found.end()
+    if pending:
+        raise ValueError(f"STEP writer: {len(pending)} wire(s) without curves")
+    return "".join(out) + text[at:]
 
 
 def write_brep(shape, path, *, face=False):
