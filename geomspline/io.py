@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["InputError", "Curve", "read_curve", "read_points", "write_points"]
+__all__ = ["InputError", "Curve", "read_curve", "read_points", "write_points", "read_arc_splines",
+           "arc_spline_from_pieces"]
 
 _SPLIT = re.compile(r"[,;\s]+")
 
@@ -132,38 +133,293 @@ def _pick_columns(path, data, lines, columns, dim):
     return data[:, :dim]
 
 
-def _read_dxf(path, dim):
+def _dxf_doc(path):
     try:
         import ezdxf
     except ImportError:
         raise InputError(path, "reading DXF needs ezdxf (pip install ezdxf)") from None
     try:
-        doc = ezdxf.readfile(path)
+        return ezdxf.readfile(path)
     except (OSError, ezdxf.DXFError) as exc:
         raise InputError(path, f"not a readable DXF file ({exc})") from None
-    for entity in doc.modelspace():
+
+
+def _dxf_line(path, handle):
+    """File line where the entity with ``handle`` starts (its type name), or None."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            lines = f.read().splitlines()
+    except OSError:
+        return None
+    for i in range(1, len(lines) - 1):
+        if lines[i].strip() == "5" and lines[i + 1].strip().upper() == str(handle).upper():
+            return i  # the type name is two lines above the handle value: line i (1-based)
+    return None
+
+
+class _DxfEntityError(Exception):
+    """A problem in one DXF entity; turned into an InputError with its file line."""
+
+    def __init__(self, entity, message):
+        self.entity, self.message = entity, message
+
+
+def _dxf_error(path, entity, message):
+    handle = entity.dxf.handle
+    return InputError(path, f"{entity.dxftype()} #{handle}: {message}", _dxf_line(path, handle))
+
+
+_CURVE_KINDS = ("LINE", "ARC", "CIRCLE", "LWPOLYLINE", "POLYLINE", "SPLINE")
+
+
+def _read_dxf(path, dim):
+    """The first curve of the model space as points: a LINE/ARC chain, a polyline (bulges
+    are arcs) or a circle sampled on its arcs, a SPLINE sampled on the curve."""
+    doc = _dxf_doc(path)
+    msp = doc.modelspace()
+    for entity in msp:
         kind = entity.dxftype()
-        if kind == "LWPOLYLINE":
-            xy = np.array([p[:2] for p in entity.get_points("xy")], dtype=float)
-            pts = np.column_stack([xy, np.full(len(xy), float(entity.dxf.elevation))])
-            closed = bool(entity.closed)
-        elif kind == "POLYLINE":
-            pts = np.array([tuple(v.dxf.location) for v in entity.vertices], dtype=float)
-            closed = bool(entity.is_closed)
-        elif kind == "SPLINE":
-            pts = np.array(entity.fit_points if entity.fit_point_count() else entity.control_points, dtype=float)
-            closed = bool(entity.closed)
-        else:
+        if kind not in _CURVE_KINDS:
             continue
-        name = f"{kind} #{entity.dxf.handle}"  # ezdxf keeps handles, not line numbers
+        name = f"{kind} #{entity.dxf.handle}"  # ezdxf keeps handles; the error finds the line
+        try:
+            if kind == "SPLINE":
+                pts, closed = _dxf_spline_points(entity), bool(entity.closed)
+            elif kind == "POLYLINE" and (entity.is_3d_polyline or not any(v.dxf.bulge for v in entity.vertices)):
+                pts = np.array([tuple(v.dxf.location) for v in entity.vertices], dtype=float).reshape(-1, 3)
+                if entity.is_2d_polyline:
+                    pts[:, 2] = float(entity.dxf.elevation[2])
+                closed = bool(entity.is_closed)
+            elif kind == "LWPOLYLINE" and not any(b for *_, b in entity.get_points("xyb")):
+                xy = np.array([p[:2] for p in entity.get_points("xy")], dtype=float).reshape(-1, 2)
+                pts = np.column_stack([xy, np.full(len(xy), float(entity.dxf.elevation))])
+                pts = _ocs_to_wcs(entity, pts)
+                closed = bool(entity.closed)
+            else:
+                spline, z = _dxf_arc_spline(path, msp, entity)
+                pts = spline.sample(tol=_SAMPLE_TOL * _size(spline))
+                pts = np.column_stack([pts, np.full(len(pts), z)])
+                closed = spline.closed
+        except _DxfEntityError as exc:
+            raise _dxf_error(path, exc.entity, exc.message) from None
         if pts.size == 0:
-            raise InputError(path, f"{name} has no vertices")
+            raise _dxf_error(path, entity, "has no vertices")
         if dim == 2:
             if np.ptp(pts[:, 2]) > 1e-12 * max(1.0, np.abs(pts).max()):
-                raise InputError(path, f"{name} is not in a plane z = const")
+                raise _dxf_error(path, entity, "is not in a plane z = const")
             pts = pts[:, :2]
         return Curve(pts, None, closed, name)
-    raise InputError(path, "no LWPOLYLINE, POLYLINE or SPLINE in the model space")
+    raise InputError(path, "no LINE, ARC, CIRCLE, LWPOLYLINE, POLYLINE or SPLINE in the model space")
+
+
+_SAMPLE_TOL = 1e-5  # points read from arcs and splines: chord error, relative to the curve's size
+
+
+def _size(spline):
+    p = spline.sample(n=64)
+    return max(float(np.ptp(p, axis=0).max()), np.finfo(float).tiny)
+
+
+def _ocs_to_wcs(entity, pts):
+    """2D entities live in their object coordinate system: the usual extrusions (0, 0, +-1)."""
+    ez = np.asarray(tuple(entity.dxf.get("extrusion", (0.0, 0.0, 1.0))), float)
+    if np.allclose(ez, (0, 0, 1)):
+        return pts
+    if np.allclose(ez, (0, 0, -1)):
+        return pts * np.array([-1.0, 1.0, -1.0])
+    raise _DxfEntityError(entity, f"extrusion {tuple(ez)} is not along z: not a planar XY curve")
+
+
+def _dxf_spline_points(entity):
+    """Points along a DXF SPLINE (its B-spline evaluated, not the control polygon)."""
+    try:
+        curve = entity.construction_tool()
+    except Exception as exc:  # ezdxf raises its own and value errors for bad splines
+        raise _DxfEntityError(entity, f"not a valid B-spline ({exc})") from None
+    ctrl = np.asarray([tuple(p) for p in curve.control_points], float)
+    size = max(float(np.ptp(ctrl, axis=0).max()), np.finfo(float).tiny)
+    pts = np.asarray([tuple(p) for p in curve.flattening(_SAMPLE_TOL * size, segments=8)], float)
+    if entity.closed and len(pts) > 1 and np.allclose(pts[0], pts[-1], rtol=0, atol=1e-12 * size):
+        pts = pts[:-1]
+    return pts
+
+
+def _dxf_pieces(entity):
+    """(starts, ends, centres (nan for lines), ccw, z, closed) of one LINE / ARC / CIRCLE /
+    LWPOLYLINE / 2D POLYLINE in world XY; polyline bulges become arcs."""
+    kind = entity.dxftype()
+    nan = (np.nan, np.nan)
+    if kind == "LINE":
+        p0, p1 = np.asarray(tuple(entity.dxf.start), float), np.asarray(tuple(entity.dxf.end), float)
+        if abs(p0[2] - p1[2]) > 1e-12 * max(1.0, np.abs(p0).max()):
+            raise _DxfEntityError(entity, "is not in a plane z = const")
+        return [p0[:2]], [p1[:2]], [nan], [True], p0[2], False
+    if kind in ("ARC", "CIRCLE"):
+        pts = np.asarray([tuple(entity.dxf.center)], float)
+        c = _ocs_to_wcs(entity, pts)[0]
+        r = float(entity.dxf.radius)
+        if not r > 0:
+            raise _DxfEntityError(entity, f"radius {r} is not > 0")
+        mirrored = np.allclose(tuple(entity.dxf.get("extrusion", (0, 0, 1))), (0, 0, -1))
+        if kind == "CIRCLE":
+            p = c[:2] + (r, 0.0)
+            return [p], [p], [c[:2]], [not mirrored], c[2], True
+        a0, a1 = np.radians(float(entity.dxf.start_angle)), np.radians(float(entity.dxf.end_angle))
+        if mirrored:  # OCS x is world -x: angles mirror and the sense turns clockwise
+            a0, a1 = np.pi - a0, np.pi - a1
+        p0 = c[:2] + r * np.array([np.cos(a0), np.sin(a0)])
+        p1 = c[:2] + r * np.array([np.cos(a1), np.sin(a1)])
+        return [p0], [p1], [c[:2]], [not mirrored], c[2], False
+    if kind == "LWPOLYLINE":
+        rows = np.asarray([(x, y, b) for x, y, b in entity.get_points("xyb")], float).reshape(-1, 3)
+        xyz = _ocs_to_wcs(entity, np.column_stack([rows[:, :2], np.full(len(rows), float(entity.dxf.elevation))]))
+        bulge = rows[:, 2] * (-1 if np.allclose(tuple(entity.dxf.get("extrusion", (0, 0, 1))), (0, 0, -1)) else 1)
+        closed, z = bool(entity.closed), xyz[0, 2] if len(xyz) else 0.0
+    else:  # 2D POLYLINE with bulges
+        vs = list(entity.vertices)
+        xyz = np.asarray([tuple(v.dxf.location) for v in vs], float).reshape(-1, 3)
+        bulge = np.asarray([float(v.dxf.bulge) for v in vs])
+        closed, z = bool(entity.is_closed), float(entity.dxf.elevation[2])
+    xy = xyz[:, :2]
+    if len(xy) < 2:
+        raise _DxfEntityError(entity, "has fewer than 2 vertices")
+    if closed:
+        if np.array_equal(xy[0], xy[-1]):
+            xy, bulge = xy[:-1], bulge[:-1]
+        starts, ends, b = xy, np.roll(xy, -1, axis=0), bulge
+    else:
+        starts, ends, b = xy[:-1], xy[1:], bulge[:-1]
+    sweep = 4 * np.arctan(b)  # bulge = tan(sweep / 4), > 0 counter-clockwise
+    chord = ends - starts
+    c_len = np.hypot(chord[:, 0], chord[:, 1])
+    centres = np.full((len(starts), 2), np.nan)
+    arc = (b != 0) & (c_len > 0)
+    # centre on the chord's left (CCW) at distance (c/2) / tan(sweep/2) from its midpoint
+    half = sweep[arc] / 2
+    normal = np.column_stack([-chord[arc, 1], chord[arc, 0]]) / c_len[arc, None]
+    centres[arc] = (starts[arc] + ends[arc]) / 2 + normal * (c_len[arc] / 2 / np.tan(half))[:, None]
+    return list(starts), list(ends), list(centres), list(sweep >= 0), z, closed
+
+
+def _dxf_arc_spline(path, msp, entity):
+    """ArcSpline of a polyline / circle, or of the LINE/ARC chain that holds ``entity``."""
+    kind = entity.dxftype()
+    if kind in ("LINE", "ARC"):
+        chains = _dxf_chains(path, msp)
+        for chain, z, closed in chains:
+            if any(e is entity for e, _ in chain):
+                starts, ends, centres, ccw = [], [], [], []
+                for e, reverse in chain:
+                    s0, e0, c0, w0, _, _ = _dxf_pieces(e)
+                    if reverse:
+                        s0, e0, w0 = e0, s0, [not w0[0]]
+                    starts += s0
+                    ends += e0
+                    centres += c0
+                    ccw += w0
+                return arc_spline_from_pieces(starts, ends, centres, ccw, closed=closed, name=_entity_name(entity)), z
+    starts, ends, centres, ccw, z, closed = _dxf_pieces(entity)
+    return arc_spline_from_pieces(starts, ends, centres, ccw, closed=closed, name=_entity_name(entity)), z
+
+
+def _entity_name(entity):
+    return f"{entity.dxftype()} #{entity.dxf.handle}"
+
+
+def _dxf_chains(path, msp, join_tol=None):
+    """LINE and ARC entities chained end to end (either way round), in file order:
+    [(entities with their orientation, z, closed)]."""
+    from scipy.spatial import cKDTree
+
+    items, ends = [], []
+    for e in msp:
+        if e.dxftype() in ("LINE", "ARC"):
+            try:
+                s0, e0, _, _, z, _ = _dxf_pieces(e)
+            except _DxfEntityError as exc:
+                raise _dxf_error(path, exc.entity, exc.message) from None
+            items.append((e, z))
+            ends.append((s0[0], e0[0]))
+    if not items:
+        return []
+    ends = np.asarray(ends, float)  # (n, 2 ends, 2)
+    scale = max(1.0, float(np.abs(ends).max()))
+    tol = 1e-9 * scale if join_tol is None else join_tol
+    tree = cKDTree(ends.reshape(-1, 2))
+    used = np.zeros(len(items), dtype=bool)
+    chains = []
+    for first in range(len(items)):
+        if used[first]:
+            continue
+        used[first] = True
+        chain = [(first, False)]
+        for direction in (1, 0):  # grow forward from the end, then backward from the start
+            while True:
+                j, rev = chain[-1] if direction else chain[0]
+                tip = ends[j, 1 - rev if direction else rev]
+                hits = [h for h in tree.query_ball_point(tip, tol) if not used[h // 2]]
+                if not hits:
+                    break
+                h = min(hits)
+                k, at_end = h // 2, h % 2
+                used[k] = True
+                if direction:
+                    chain.append((k, bool(at_end)))  # joined at its end: run it backwards
+                else:
+                    chain.insert(0, (k, not at_end))
+        (j0, r0), (j1, r1) = chain[0], chain[-1]
+        start, stop = ends[j0, int(r0)], ends[j1, 1 - int(r1)]
+        closed = np.linalg.norm(start - stop) <= tol and len(chain) > 1
+        zs = [items[j][1] for j, _ in chain]
+        if np.ptp(zs) > 1e-12 * scale:
+            raise _dxf_error(path, items[chain[0][0]][0], "chain of LINE/ARC is not in a plane z = const")
+        chains.append(([(items[j][0], rev) for j, rev in chain], zs[0], closed))
+    return chains
+
+
+def arc_spline_from_pieces(starts, ends, centres, ccw, *, closed=False, corner_angle=1e-3, name="curve"):
+    """ArcSpline of consecutive pieces: a line from start to end where the centre is nan,
+    else the arc about the centre (counter-clockwise when ``ccw``; a full circle when
+    start and end coincide).  Joints where the tangent turns by more than
+    ``corner_angle`` (radians) become corners; zero-length pieces are dropped."""
+    from .arcspline import ArcSpline
+
+    p0 = np.asarray(starts, float).reshape(-1, 2)
+    p1 = np.asarray(ends, float).reshape(-1, 2)
+    c = np.asarray(centres, float).reshape(-1, 2)
+    w = np.asarray(ccw, bool).reshape(-1)
+    line = np.isnan(c).any(axis=1)
+    chord = p1 - p0
+    length = np.hypot(chord[:, 0], chord[:, 1])
+    tangent = np.divide(chord, length[:, None], out=np.zeros_like(chord), where=length[:, None] > 0)
+    k = np.zeros(len(p0))
+    radial = np.where(line[:, None], 0.0, p0 - c)
+    r = np.hypot(radial[:, 0], radial[:, 1])
+    a0 = np.arctan2(radial[:, 1], radial[:, 0])
+    a1 = np.arctan2(p1[:, 1] - c[:, 1], p1[:, 0] - c[:, 0])
+    with np.errstate(invalid="ignore"):
+        sweep = np.where(w, np.mod(a1 - a0, 2 * np.pi), -np.mod(a0 - a1, 2 * np.pi))
+    sweep = np.where(~line & (sweep == 0), np.where(w, 2 * np.pi, -2 * np.pi), sweep)  # a full circle
+    arc = ~line & (r > 0)
+    sign = np.where(w, 1.0, -1.0)
+    k[arc] = sign[arc] / r[arc]
+    length[arc] = r[arc] * np.abs(sweep[arc])
+    tangent[arc] = sign[arc, None] * np.column_stack([-radial[arc, 1], radial[arc, 0]]) / r[arc, None]
+    keep = length > 0
+    if not keep.any():
+        raise ValueError(f"{name}: no piece of non-zero length")
+    p0, tangent, k, length = p0[keep], tangent[keep], k[keep], length[keep]
+    turn_end = np.column_stack([np.cos(k * length), np.sin(k * length)])
+    t_end = np.column_stack([tangent[:, 0] * turn_end[:, 0] - tangent[:, 1] * turn_end[:, 1],
+                             tangent[:, 0] * turn_end[:, 1] + tangent[:, 1] * turn_end[:, 0]])
+    nxt = np.roll(tangent, -1, axis=0)
+    jump = np.arctan2(t_end[:, 0] * nxt[:, 1] - t_end[:, 1] * nxt[:, 0], np.einsum("ij,ij->i", t_end, nxt))
+    corner_after = np.abs(jump) > corner_angle
+    corners = (np.flatnonzero(corner_after[:-1]) + 1).tolist()
+    closed = bool(closed)
+    if closed and corner_after[-1]:
+        corners = [0] + corners
+    return ArcSpline(p0, tangent, k, length, closed=closed, corners=corners)
 
 
 def _check(path, curve, min_points):
@@ -186,3 +442,325 @@ def write_points(path, points, *, header=None):
     p = np.asarray(points, dtype=float)
     names = header or ["x", "y", "z"][: p.shape[1]]
     np.savetxt(path, p, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+
+
+# -- lines and arcs back from the files the exports write -----------------------------------
+def read_arc_splines(path, *, corner_angle=1e-3):
+    """The lines and arcs of a DXF, SVG or G-code file as ArcSplines, exactly (no sampling).
+
+    DXF: LINE/ARC chains (joined end to end either way round), LWPOLYLINE / POLYLINE with
+    bulges as arcs, CIRCLE.  SVG: every ``path`` (M, L, H, V, circular A, Z; transforms
+    applied, y up, in mm when the document states its size).  G-code: the feed moves
+    (G1/G2/G3 with I/J/K or R) between rapid moves, in the selected plane's (u, v).
+    Joints where the tangent turns by more than ``corner_angle`` are corners.
+    """
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise InputError(path, "no such file" if not os.path.exists(path) else "not a file")
+    ext = os.path.splitext(path)[1].lower()
+    if ext == ".dxf":
+        return _dxf_arc_splines(path, corner_angle)
+    if ext == ".svg":
+        return _svg_arc_splines(path, corner_angle)
+    if ext in (".nc", ".ngc", ".gcode", ".tap"):
+        return _gcode_arc_splines(path, corner_angle)
+    raise InputError(path, f"unknown kind {ext or '(none)'!r}: expected .dxf, .svg or G-code (.nc .ngc .gcode .tap)")
+
+
+def _dxf_arc_splines(path, corner_angle):
+    msp = _dxf_doc(path).modelspace()
+    out = []
+    try:
+        for chain, _, closed in _dxf_chains(path, msp):
+            starts, ends, centres, ccw = [], [], [], []
+            for e, reverse in chain:
+                s0, e0, c0, w0, _, _ = _dxf_pieces(e)
+                if reverse:
+                    s0, e0, w0 = e0, s0, [not w0[0]]
+                starts, ends, centres, ccw = starts + s0, ends + e0, centres + c0, ccw + w0
+            out.append((chain[0][0], arc_spline_from_pieces(starts, ends, centres, ccw, closed=closed,
+                                                            corner_angle=corner_angle, name=_entity_name(chain[0][0]))))
+        for e in msp:
+            if e.dxftype() in ("LWPOLYLINE", "POLYLINE", "CIRCLE") and not (e.dxftype() == "POLYLINE" and e.is_3d_polyline):
+                starts, ends, centres, ccw, _, closed = _dxf_pieces(e)
+                out.append((e, arc_spline_from_pieces(starts, ends, centres, ccw, closed=closed,
+                                                      corner_angle=corner_angle, name=_entity_name(e))))
+    except _DxfEntityError as exc:
+        raise _dxf_error(path, exc.entity, exc.message) from None
+    if not out:
+        raise InputError(path, "no LINE, ARC, CIRCLE, LWPOLYLINE or 2D POLYLINE in the model space")
+    order = {id(e): i for i, e in enumerate(msp)}
+    return [spline for _, spline in sorted(out, key=lambda item: order[id(item[0])])]
+
+
+_SVG_UNITS = {"mm": 1.0, "cm": 10.0, "in": 25.4, "pt": 25.4 / 72, "pc": 25.4 / 6, "px": 25.4 / 96, "": 25.4 / 96}
+_SVG_TOKEN = re.compile(r"[MmLlHhVvAaZzCcSsQqTt]|[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+_SVG_TRANSFORM = re.compile(r"(matrix|translate|scale|rotate)\s*\(([^)]*)\)")
+
+
+def _svg_transform(path, text, line):
+    """3x3 matrix of an SVG transform attribute (matrix, translate, scale, rotate)."""
+    m = np.eye(3)
+    rest = _SVG_TRANSFORM.sub("", text or "").strip(" ,")
+    if rest:
+        raise InputError(path, f"transform {text!r}: only matrix, translate, scale and rotate are read", line)
+    for name, args in _SVG_TRANSFORM.findall(text or ""):
+        v = [float(x) for x in re.split(r"[\s,]+", args.strip()) if x]
+        if name == "matrix" and len(v) == 6:
+            t = np.array([[v[0], v[2], v[4]], [v[1], v[3], v[5]], [0, 0, 1]])
+        elif name == "translate" and len(v) in (1, 2):
+            t = np.array([[1, 0, v[0]], [0, 1, v[1] if len(v) > 1 else 0.0], [0, 0, 1]])
+        elif name == "scale" and len(v) in (1, 2):
+            t = np.diag([v[0], v[1] if len(v) > 1 else v[0], 1.0])
+        elif name == "rotate" and len(v) in (1, 3):
+            a = np.radians(v[0])
+            t = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+            if len(v) == 3:
+                t = np.array([[1, 0, v[1]], [0, 1, v[2]], [0, 0, 1]]) @ t @ np.array([[1, 0, -v[1]], [0, 1, -v[2]], [0, 0, 1]])
+        else:
+            raise InputError(path, f"transform {name}({args}): wrong number of values", line)
+        m = m @ t
+    return m
+
+
+def _svg_length_mm(path, text, line):
+    found = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-z]*)\s*", text or "")
+    if not found or found.group(2) not in _SVG_UNITS:
+        raise InputError(path, f"length {text!r}: expected a number with mm, cm, in, pt, pc or px", line)
+    return float(found.group(1)) * _SVG_UNITS[found.group(2)]
+
+
+def _svg_elements(path):
+    """(tag, attributes, line, transform to the canvas) of every element, by expat."""
+    import xml.parsers.expat
+
+    stack, out = [np.eye(3)], []
+    parser = xml.parsers.expat.ParserCreate(namespace_separator="}")
+
+    def start(tag, attrs):
+        tag = tag.rsplit("}", 1)[-1]  # the local name
+        line = parser.CurrentLineNumber
+        m = stack[-1] @ _svg_transform(path, attrs.get("transform"), line)
+        stack.append(m)
+        out.append((tag, attrs, line, m))
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = lambda tag: stack.pop()
+    try:
+        with open(path, "rb") as f:
+            parser.ParseFile(f)
+    except xml.parsers.expat.ExpatError as exc:
+        raise InputError(path, f"not a readable SVG (XML) file: {xml.parsers.expat.errors.messages.get(exc.code, exc)}",
+                         exc.lineno) from None
+    return out
+
+
+def _svg_arc_splines(path, corner_angle):
+    elements = _svg_elements(path)
+    if not elements or elements[0][0] != "svg":
+        raise InputError(path, "not an SVG document (no <svg> root)")
+    _, root, root_line, _ = elements[0]
+    scale = 1.0  # user units -> mm when the document states its width and viewBox
+    if root.get("width") and root.get("viewBox"):
+        box = [float(v) for v in re.split(r"[\s,]+", root["viewBox"].strip())]
+        if len(box) != 4 or not box[2] > 0:
+            raise InputError(path, f"viewBox {root['viewBox']!r}: expected x y width height", root_line)
+        scale = _svg_length_mm(path, root["width"], root_line) / box[2]
+    flip = np.diag([scale, -scale, 1.0])  # the canvas is y down; CAD data y up
+    out = []
+    for tag, attrs, line, m in elements:
+        if tag == "path":
+            out += _svg_path_splines(path, attrs.get("d", ""), flip @ m, line, corner_angle)
+    if not out:
+        raise InputError(path, "no path in the SVG document")
+    return out
+
+
+def _svg_path_splines(path, d, m, line, corner_angle):
+    """ArcSplines of one ``d`` attribute, mapped by the affine ``m`` (uniform scale only)."""
+    lin = m[:2, :2]
+    det = np.linalg.det(lin)
+    if abs(abs(det) - abs(lin[0, 0] ** 2 + lin[1, 0] ** 2)) > 1e-9 * abs(det) or det == 0:
+        raise InputError(path, "path transform is not a rotation and uniform scale: circles would become ellipses", line)
+
+    def place(p):
+        return (lin @ np.asarray(p, float).T).T + m[:2, 2]
+
+    tokens = _SVG_TOKEN.findall(d)
+    pieces, subpaths = [], []  # (start, end, centre or nan, ccw) in path coordinates
+    pos = start = np.zeros(2)
+    closed, i, cmd = False, 0, None
+
+    def number():
+        nonlocal i
+        if i >= len(tokens) or tokens[i].isalpha():
+            raise InputError(path, f"path data: a number expected after {cmd!r}", line)
+        i += 1
+        return float(tokens[i - 1])
+
+    def finish():
+        nonlocal pieces, closed
+        if pieces:
+            subpaths.append((pieces, closed))
+        pieces, closed = [], False
+
+    while i < len(tokens):
+        if tokens[i].isalpha():
+            cmd = tokens[i]
+            i += 1
+            if cmd in "Zz":
+                if np.linalg.norm(pos - start) > 0:
+                    pieces.append((pos, start, (np.nan, np.nan), True))
+                pos, closed = start, True
+                finish()
+                continue
+            if cmd in "CcSsQqTt":
+                raise InputError(path, f"path command {cmd!r} (a Bezier curve): only lines and circular arcs are read", line)
+        elif cmd is None:
+            raise InputError(path, "path data must start with M", line)
+        rel = cmd.islower() and pos is not None
+        c = cmd.upper()
+        base = pos if rel else np.zeros(2)
+        if c == "M":
+            finish()
+            pos = start = base + (number(), number())
+            cmd = "l" if cmd == "m" else "L"  # further pairs are lines
+        elif c == "L":
+            end = base + (number(), number())
+            pieces.append((pos, end, (np.nan, np.nan), True))
+            pos = end
+        elif c in "HV":
+            v = number()
+            end = pos.copy()
+            axis = 0 if c == "H" else 1
+            end[axis] = (pos[axis] if rel else 0.0) + v
+            pieces.append((pos, end, (np.nan, np.nan), True))
+            pos = end
+        elif c == "A":
+            rx, ry, _, large, sweep = number(), number(), number(), number(), number()
+            end = base + (number(), number())
+            if abs(abs(rx) - abs(ry)) > 1e-9 * max(abs(rx), abs(ry)):
+                raise InputError(path, f"elliptical arc (rx {rx:g} != ry {ry:g}): only circular arcs are read", line)
+            if rx == 0 or np.array_equal(end, pos):
+                pieces.append((pos, end, (np.nan, np.nan), True))  # SVG: a straight line / nothing
+            else:
+                half = (pos - end) / 2
+                dist2 = float(half @ half)
+                r2 = max(rx * rx, dist2)
+                coef = np.sqrt(max(0.0, (r2 - dist2) / dist2)) * (-1.0 if bool(large) == bool(sweep) else 1.0)
+                centre = (pos + end) / 2 + coef * np.array([half[1], -half[0]])
+                pieces.append((pos, end, centre, bool(sweep)))
+            pos = end
+        else:
+            raise InputError(path, f"path command {cmd!r} is not read", line)
+    finish()
+    out = []
+    for parts, closed in subpaths:
+        s0 = place([p[0] for p in parts])
+        e0 = place([p[1] for p in parts])
+        cs = np.asarray([p[2] for p in parts], float)
+        centres = np.where(np.isnan(cs), np.nan, place(np.nan_to_num(cs)))
+        ccw = np.asarray([p[3] for p in parts]) ^ (det < 0)
+        # a Z that closes with a zero-length line leaves the last piece ending at the start
+        try:
+            out.append(arc_spline_from_pieces(s0, e0, centres, ccw, closed=closed, corner_angle=corner_angle,
+                                              name="path"))
+        except ValueError as exc:
+            raise InputError(path, str(exc), line) from None
+    return out
+
+
+_GCODE_WORD = re.compile(r"([A-Za-z])\s*([-+]?(?:\d+\.?\d*|\.\d+))")
+_GCODE_PLANES = {17: ("X", "Y", "I", "J"), 18: ("Z", "X", "K", "I"), 19: ("Y", "Z", "J", "K")}
+
+
+def _gcode_arc_splines(path, corner_angle):
+    """Feed moves of a G-code program as ArcSplines, one per run between rapid moves."""
+    state = {"plane": 17, "absolute": True, "ij_absolute": False, "motion": None}
+    pos = {"X": 0.0, "Y": 0.0, "Z": 0.0}
+    runs, pieces = [], []
+
+    def end_run():
+        nonlocal pieces
+        if pieces:
+            runs.append(pieces)
+        pieces = []
+
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            lines = f.read().splitlines()
+    except OSError as exc:
+        raise InputError(path, exc.strerror or str(exc)) from None
+    for number, raw in enumerate(lines, start=1):
+        text = re.sub(r"\([^)]*\)", " ", raw.split(";", 1)[0]).strip()
+        if not text or text.startswith("%"):
+            continue
+        words = _GCODE_WORD.findall(text)
+        leftover = _GCODE_WORD.sub("", text).strip()
+        if leftover:
+            raise InputError(path, f"not G-code: {leftover[:20]!r}", number)
+        values = {}
+        for letter, value in words:
+            letter = letter.upper()
+            if letter == "G":
+                g = float(value)
+                if g in (0, 1, 2, 3):
+                    state["motion"] = int(g)
+                elif g in (17, 18, 19):
+                    end_run()
+                    state["plane"] = int(g)
+                elif g in (90, 91):
+                    state["absolute"] = g == 90
+                elif g in (90.1, 91.1):
+                    state["ij_absolute"] = g == 90.1
+                elif g in (2.5, 5.1, 41, 42, 41.1, 42.1, 81, 82, 83, 84, 85, 86, 87, 88, 89):
+                    raise InputError(path, f"G{value}: not a plain line or arc move", number)
+            elif letter in "XYZIJKRF":
+                values[letter] = float(value)
+        u, v, iu, iv = _GCODE_PLANES[state["plane"]]
+        third = ({"X", "Y", "Z"} - {u, v}).pop()
+        axes = {a for a in "XYZ" if a in values}
+        if not axes:
+            continue
+        new = dict(pos)
+        for a in axes:
+            new[a] = values[a] if state["absolute"] else pos[a] + values[a]
+        motion = state["motion"]
+        if motion is None:
+            raise InputError(path, "a move before any G0/G1/G2/G3", number)
+        p0, p1 = np.array([pos[u], pos[v]]), np.array([new[u], new[v]])
+        if motion == 0 or (new[third] != pos[third]):
+            if motion != 0 and np.any(p0 != p1):
+                raise InputError(path, f"a feed move along {third} and in the plane at once: not a planar path", number)
+            end_run()
+        elif motion == 1:
+            if np.any(p0 != p1):
+                pieces.append((p0, p1, (np.nan, np.nan), True))
+        else:
+            if "R" in values:
+                r = values["R"]
+                chord = p1 - p0
+                c2 = float(chord @ chord)
+                if c2 == 0 or 4 * r * r < c2 * (1 - 1e-9):
+                    raise InputError(path, f"R{r:g} is too small for the chord {np.sqrt(c2):.6g}", number)
+                h = np.sqrt(max(r * r - c2 / 4, 0.0))
+                left = np.array([-chord[1], chord[0]]) / np.sqrt(c2)
+                # G3 with R > 0 turns counter-clockwise the short way: centre on the left
+                side = (1 if motion == 3 else -1) * (1 if r > 0 else -1)
+                centre = (p0 + p1) / 2 + side * h * left
+            else:
+                off = np.array([values.get(iu, 0.0), values.get(iv, 0.0)])
+                centre = off if state["ij_absolute"] else p0 + off
+            pieces.append((p0, p1, centre, motion == 3))
+        pos = new
+    end_run()
+    out = []
+    for run in runs:
+        s0 = np.array([p[0] for p in run])
+        e0 = np.array([p[1] for p in run])
+        closed = len(run) > 1 and np.array_equal(e0[-1], s0[0])
+        out.append(arc_spline_from_pieces(s0, e0, [p[2] for p in run], [p[3] for p in run], closed=closed,
+                                          corner_angle=corner_angle, name="program"))
+    if not out:
+        raise InputError(path, "no feed moves (G1/G2/G3) in the program")
+    return out

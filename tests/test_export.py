@@ -268,7 +268,7 @@ def test_svg_path_equals_the_spline(spline):
     root = ET.fromstring(svg_document([spline, spline]))
     # true size: width and height in mm, the viewBox in the same unit, y up
     x0, y0, w, h = (float(v) for v in root.get("viewBox").split())
-    assert root.get("width") == f"{w:.10g}mm" and root.get("height") == f"{h:.10g}mm"
+    assert root.get("width") == f"{w:.12g}mm" and root.get("height") == f"{h:.12g}mm"
     pts = spline.sample(n=500)
     assert x0 < pts[:, 0].min() and pts[:, 0].max() < x0 + w
     assert -(y0 + h) < pts[:, 1].min() and pts[:, 1].max() < -y0  # drawn under scale(1,-1)

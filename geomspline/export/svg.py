@@ -13,7 +13,7 @@ _UNITS = {"mm": "mm", "inch": "in"}
 
 
 def _num(x):
-    return f"{x:.10g}"
+    return f"{x:.12g}"
 
 
 def svg_path(spline, *, line_tol=None):
