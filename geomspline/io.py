@@ -47,7 +47,8 @@ def read_curve(path, *, columns=None, dim=2, min_points=2):
     ``columns`` picks the fields used as coordinates (0-based, e.g. ``(1, 2)``); by
     default the first ``dim``.  A third coordinate of a planar curve (``dim=2``) must be
     constant: a varying one is an error rather than silently dropped.  DXF files give
-    the first LWPOLYLINE / POLYLINE / SPLINE of the model space, closed when it is.
+    the first LWPOLYLINE / POLYLINE / SPLINE of the model space (bulges and SPLINEs
+    sampled on the curve), else the first LINE/ARC chain or CIRCLE, closed when it is.
     """
     path = os.fspath(path)
     if not os.path.isfile(path):
@@ -173,14 +174,16 @@ _CURVE_KINDS = ("LINE", "ARC", "CIRCLE", "LWPOLYLINE", "POLYLINE", "SPLINE")
 
 
 def _read_dxf(path, dim):
-    """The first curve of the model space as points: a LINE/ARC chain, a polyline (bulges
-    are arcs) or a circle sampled on its arcs, a SPLINE sampled on the curve."""
+    """The first polyline or SPLINE of the model space as points -- else the first LINE/ARC
+    chain or CIRCLE: polylines' bulges, chains and circles sampled on their arcs, a SPLINE
+    sampled on the B-spline curve."""
     doc = _dxf_doc(path)
     msp = doc.modelspace()
-    for entity in msp:
+    # a polyline or spline first (as before chains were read), else the first LINE/ARC chain or circle
+    found = [e for e in msp if e.dxftype() in _CURVE_KINDS]
+    found.sort(key=lambda e: e.dxftype() not in ("LWPOLYLINE", "POLYLINE", "SPLINE"))
+    for entity in found[:1]:
         kind = entity.dxftype()
-        if kind not in _CURVE_KINDS:
-            continue
         name = f"{kind} #{entity.dxf.handle}"  # ezdxf keeps handles; the error finds the line
         try:
             if kind == "SPLINE":

@@ -324,7 +324,7 @@ def files(tmp_path):
     import ezdxf
 
     doc = ezdxf.new()
-    doc.modelspace().add_line((0, 0), (1, 1))
+    doc.modelspace().add_point((0, 0))
     doc.saveas(tmp_path / "lines.dxf")
     return tmp_path
 
@@ -335,7 +335,7 @@ ERRORS = [
     (["biarc", "{d}/ragged.txt"], "{d}/ragged.txt:3: expected 2 fields like the first point, got 4"),
     (["biarc", "{d}/dup.csv"], "{d}/dup.csv:3: point repeats the one on line 2"),
     (["biarc", "{d}/ok.csv", "-o", "{d}/out.xyz"], "{d}/out.xyz: unknown output kind '.xyz'"),
-    (["biarc", "{d}/lines.dxf"], "{d}/lines.dxf: no LWPOLYLINE, POLYLINE or SPLINE in the model space"),
+    (["biarc", "{d}/lines.dxf"], "{d}/lines.dxf: no LINE, ARC, CIRCLE, LWPOLYLINE, POLYLINE or SPLINE in the model space"),
     (["biarc", "{d}/junk.dxf"], "{d}/junk.dxf: not a readable DXF file"),
     (["biarc", "{d}/ok.csv", "-o", "{d}/no/such/dir/out.csv"], "{d}/no/such/dir/out.csv: No such file"),
     (["biarc", "{d}/ok.csv", "--columns", "1,2"], "{d}/ok.csv: --columns 1,2: the file has columns 0..1"),
