@@ -21,7 +21,7 @@ from .io import InputError, read_curve, read_points, write_points
 
 __all__ = ["main"]
 
-CURVE_OUTPUTS = (".csv", ".dxf", ".svg", ".nc", ".gcode", ".ngc", ".step", ".stp", ".brep")
+CURVE_OUTPUTS = (".csv", ".dxf", ".svg", ".nc", ".gcode", ".ngc", ".tap", ".step", ".stp", ".brep")
 SHAPE_OUTPUTS = (".csv", ".step", ".stp", ".brep")
 
 
@@ -147,29 +147,43 @@ def _write_shape(shape, path, ext):
     (write_brep if ext == ".brep" else write_step)(shape, str(path))
 
 
-def write_spline(spline, path, *, chord_tol=None, feed=None):
-    """Write an ArcSpline to ``path``: sampled points (.csv), DXF, SVG, G-code, STEP/BREP."""
+def write_spline(spline, path, *, chord_tol=None, feed=None, notes=None, **export):
+    """Write an ArcSpline to ``path``: sampled points (.csv), DXF, SVG, G-code, STEP/BREP.
+
+    ``export`` holds the file options of the CLI (units, digits, plane, laser,
+    program_end, tol), each given to the writers that take it; a G-code program without
+    ``feed`` gets the documented default and a note in ``notes``.
+    """
     ext = _suffix(path, CURVE_OUTPUTS, "a curve")
     if ext == ".csv":
         write_points(path, spline.sample(tol=chord_tol or 1e-4 * spline.total_length))
-    elif ext == ".dxf":
-        from .export import write_dxf
+        return path
+    import warnings
 
-        write_dxf(spline, str(path))
-    elif ext == ".svg":
-        from .export import write_svg
+    from .export import write_curve
+    from .export.gcode import FeedWarning
 
-        write_svg(spline, str(path))
-    elif ext in (".nc", ".gcode", ".ngc"):
-        from .export import write_gcode
-
-        write_gcode(spline, str(path), feed=feed)
+    export = {k: v for k, v in export.items() if v is not None}
+    if ext in (".nc", ".gcode", ".ngc", ".tap"):
+        options = dict(export, feed=feed)
     else:
+        options = {k: v for k, v in export.items() if k == "units" and ext != ".brep"}
+    if ext in (".step", ".stp", ".brep"):
         _need_build123d(f"{ext} output")
-        from .cad.build123d import arc_spline_wire
-
-        _write_shape(arc_spline_wire(spline), path, ext)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", FeedWarning)
+        write_curve(spline, path, **options)
+    for w in caught:
+        if issubclass(w.category, FeedWarning) and notes is not None:
+            notes.append(f"{w.message} (set it with --feed)")
     return path
+
+
+def export_options(args):
+    """The file options of a curve command's arguments (see ``write_spline``)."""
+    return {"units": getattr(args, "units", None), "digits": getattr(args, "digits", None),
+            "plane": getattr(args, "plane", None), "laser": getattr(args, "laser", None),
+            "program_end": getattr(args, "program_end", None)}
 
 
 # -- subcommands ----------------------------------------------------------------------------
@@ -214,7 +228,7 @@ def cmd_fair(args):
         if Path(args.output).suffix.lower() == ".csv":
             write_points(args.output, moved)
         else:
-            write_spline(result.spline, args.output, feed=args.feed)
+            write_spline(result.spline, args.output, feed=args.feed, notes=summary.notes, **export_options(args))
         summary.outputs.append(args.output)
     if args.plot:
         from .plots import curve_figure
@@ -226,7 +240,7 @@ def cmd_fair(args):
     return summary
 
 
-def _spline_command(args, name, build):
+def _spline_command(args, name, build, tol=None):
     from .inflections import count_inflections
 
     curve = _read(args)
@@ -240,7 +254,8 @@ def _spline_command(args, name, build):
     summary = Summary(name, len(curve.points), len(spline), deviation, "",
                       (count_inflections(curve.points, closed=closed), spline.inflections))
     if args.output:
-        write_spline(spline, args.output, chord_tol=args.chord_tol, feed=args.feed)
+        write_spline(spline, args.output, chord_tol=args.chord_tol, feed=args.feed, notes=summary.notes,
+                     tol=tol, **export_options(args))
         summary.outputs.append(args.output)
     if args.plot:
         from .plots import curve_figure
@@ -264,7 +279,7 @@ def cmd_approx(args):
         return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
                                 max_radius=args.max_radius, min_length=args.min_length)
 
-    summary = _spline_command(args, "approx", build)
+    summary = _spline_command(args, "approx", build, tol=args.tol)  # G-code stays within tol
     summary.deviation_note = f" (tol {args.tol:g}, certified)"
     return summary
 
@@ -539,7 +554,17 @@ def build_parser():
     curve_out = argparse.ArgumentParser(add_help=False)
     curve_out.add_argument("-o", "--output", help="output file: " + " ".join(CURVE_OUTPUTS))
     curve_out.add_argument("--plot", metavar="FILE.png", help="also write a figure")
-    curve_out.add_argument("--feed", type=_positive, help="G-code feed rate (units/min)")
+    files = curve_out.add_argument_group("file options (DXF, SVG, G-code, STEP)")
+    files.add_argument("--units", choices=("mm", "inch"), help="unit of the data: DXF $INSUNITS, SVG size, "
+                       "G21/G20, STEP unit (default mm)")
+    files.add_argument("--feed", type=_positive, help="G-code feed rate, units/min (default 500 mm/min or "
+                       "20 in/min, with a note)")
+    files.add_argument("--digits", type=int, help="G-code decimals (default 4 mm / 5 inch; approx adds "
+                       "more when rounding would leave --tol)")
+    files.add_argument("--plane", choices=("xy", "zx", "yz"), help="G-code plane: G17 (default), G18, G19")
+    files.add_argument("--laser", type=float, metavar="POWER", help="G-code for a laser: M4 SPOWER on each "
+                       "contour, M5 after it")
+    files.add_argument("--program-end", choices=("M2", "M30"), help="G-code program end (default M2)")
     curve_out.add_argument("--chord-tol", type=_positive, help="sampling tolerance of .csv output")
 
     parser = argparse.ArgumentParser(

@@ -359,7 +359,7 @@ def _dxf_chains(path, msp, join_tol=None):
         for direction in (1, 0):  # grow forward from the end, then backward from the start
             while True:
                 j, rev = chain[-1] if direction else chain[0]
-                tip = ends[j, 1 - rev if direction else rev]
+                tip = ends[j, int(1 - rev if direction else rev)]
                 hits = [h for h in tree.query_ball_point(tip, tol) if not used[h // 2]]
                 if not hits:
                     break

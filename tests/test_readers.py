@@ -157,3 +157,29 @@ def test_pieces_make_corners_only_where_the_tangent_jumps():
     circle = arc_spline_from_pieces([(1, 0)], [(1, 0)], [(0, 0)], [True], closed=True)
     assert circle.total_length == pytest.approx(2 * np.pi) and len(circle.corners) == 0
     assert isinstance(circle, ArcSpline)
+
+
+@pytest.mark.parametrize("spline", [CASES[1], mixed()])
+def test_dxf_chains_join_in_any_order_and_direction(spline, tmp_path):
+    """LINE/ARC entities of a foreign file in shuffled order, some lines reversed: one chain."""
+    ezdxf = pytest.importorskip("ezdxf")
+    source = ezdxf.readfile(write_dxf(spline, tmp_path / "a.dxf"))
+    doc = ezdxf.new()
+    msp = doc.modelspace()
+    entities = list(source.modelspace())
+    rng = np.random.default_rng(3)
+    for i in rng.permutation(len(entities)):
+        e = entities[i]
+        if e.dxftype() == "LINE":
+            ends = (e.dxf.end, e.dxf.start) if i % 2 else (e.dxf.start, e.dxf.end)
+            msp.add_line(*ends)
+        else:
+            msp.add_arc(e.dxf.center, e.dxf.radius, e.dxf.start_angle, e.dxf.end_angle)
+    doc.saveas(tmp_path / "b.dxf")
+    back = read_arc_splines(tmp_path / "b.dxf")
+    assert len(back) == 1
+    got = back[0]
+    if np.linalg.norm(got.start_points[0] - spline.start_points[0]) > 1e-9:  # read the other way round
+        assert np.linalg.norm(got.start_points[0] - spline.evaluate(spline.total_length)) <= 1e-9
+    assert hausdorff(spline, got) <= 1e-9
+    assert got.total_length == pytest.approx(spline.total_length, rel=1e-12)
