@@ -151,3 +151,22 @@ def test_rs274_tiny_and_huge_arcs(rs274, tmp_path):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             check_runs(rs274, spline, tmp_path, digits=digits)
+
+
+def test_rs274_runs_what_the_command_writes(rs274, tmp_path):
+    """`geomspline approx ... -o x.nc`, with and without --feed, runs unedited; the path it
+    runs stays within --tol of the points (certificate + the stated rounding bound)."""
+    from geomspline.cli import main
+    from geomspline.io import read_curve, read_arc_splines
+
+    example = Path(__file__).resolve().parent.parent / "examples" / "naca0012_noisy.csv"
+    points = read_curve(example).points
+    for extra in ([], ["--feed", "900", "--laser", "120", "--program-end", "M30"]):
+        out = tmp_path / "x.nc"
+        assert main(["approx", str(example), "--tol", "0.05", "-o", str(out), "-q", *extra]) == 0
+        status, canon, messages = run(rs274, out.read_text(), tmp_path)
+        assert status == 0, messages
+        samples, traverses, feeds = canonical_path(canonical(canon), "xy")
+        assert len(traverses) == 1 and min(feeds) > 0
+        written = read_arc_splines(out)[0]
+        assert written.distance_to(points).max() <= 0.05 + PRINTED
