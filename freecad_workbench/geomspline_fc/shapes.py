@@ -30,17 +30,17 @@ def _arc(centre, normal, radius, start, sweep):
 
 
 def arc_spline_wire(spline, placement):
-    """Wire of exact lines and arcs for an ``ArcSpline`` drawn in ``placement``'s XY."""
+    """Wire of exact lines and arcs for an ``ArcSpline`` drawn in ``placement``'s XY: one
+    edge per row of the core's segment table (the line-or-arc rule every export uses)."""
     normal = placement.Rotation.multVec(V(0, 0, 1))
+    table = spline.segments(max_sweep=None)
     edges = []
-    for i in range(len(spline)):
-        k, length = float(spline.curvatures[i]), float(spline.lengths[i])
-        p0 = from_plane(spline.start_points[i], placement)
-        if abs(k) * length < 1e-12:
-            edges.append(Part.LineSegment(p0, from_plane(spline.end_points[i], placement)).toShape())
+    for p0, p1, c, r, sweep in zip(table.start, table.end, table.centre, table.radius.tolist(), table.sweep.tolist()):
+        start = from_plane(p0, placement)
+        if sweep == 0.0:
+            edges.append(Part.LineSegment(start, from_plane(p1, placement)).toShape())
         else:
-            centre = from_plane(spline.centers[i], placement)
-            edges.append(_arc(centre, normal if k > 0 else -normal, 1.0 / abs(k), p0, abs(k) * length))
+            edges.append(_arc(from_plane(c, placement), normal if sweep > 0 else -normal, r, start, abs(sweep)))
     return Part.Wire(edges)
 
 

@@ -6,6 +6,7 @@ R2010 LINE / ARC, with handles from the document's handle seed.  A million segme
 then take seconds rather than minutes, and ``ezdxf.readfile`` + ``audit`` accept the file.
 """
 
+import gc
 import io
 
 import numpy as np
@@ -39,9 +40,10 @@ def dxf_entities(table, first_handle, owner, layer):
     a1 = a0 + np.degrees(np.abs(table.sweep))
     a0, a1 = np.mod(a0, 360.0), np.mod(a1, 360.0)
     out = []
-    rows = zip(arc.tolist(), handles.tolist(), table.start.tolist(), table.end.tolist(),
-               table.centre.tolist(), table.radius.tolist(), a0.tolist(), a1.tolist())
-    for is_arc, h, (x0, y0), (x1, y1), (cx, cy), r, s0, s1 in rows:
+    # flat float columns (no per-row lists for the garbage collector to scan)
+    cols = (arc.tolist(), handles.tolist(), *(a.tolist() for a in (table.start[:, 0], table.start[:, 1],
+            table.end[:, 0], table.end[:, 1], table.centre[:, 0], table.centre[:, 1], table.radius, a0, a1)))
+    for is_arc, h, x0, y0, x1, y1, cx, cy, r, s0, s1 in zip(*cols):
         if is_arc:
             out.append(arc_fmt % (h, cx, cy, r, s0, s1))
         else:
@@ -68,11 +70,17 @@ def write_dxf(splines, path, *, units="mm", layer="0", line_tol=None):
     owner = doc.modelspace().block_record_handle
     first = int(doc.header["$HANDSEED"], 16) + 16  # clear of handles ezdxf may still hand out
     chunks, handle = [], first
-    for table in tables:
-        if not (np.isfinite(table.start).all() and np.isfinite(table.end).all()):
-            raise ValueError("spline has non-finite coordinates")
-        chunks.append(dxf_entities(table, handle, owner, layer))
-        handle += len(table)
+    collecting = gc.isenabled()
+    gc.disable()  # millions of short strings: the collector would rescan them over and over
+    try:
+        for table in tables:
+            if not (np.isfinite(table.start).all() and np.isfinite(table.end).all()):
+                raise ValueError("spline has non-finite coordinates")
+            chunks.append(dxf_entities(table, handle, owner, layer))
+            handle += len(table)
+    finally:
+        if collecting:
+            gc.enable()
     doc.header["$HANDSEED"] = f"{handle:X}"
     stream = io.StringIO()
     doc.write(stream)
