@@ -3,11 +3,12 @@
 #              tests again on Debian's python3 when it has numpy, scipy and pytest
 # make system-deps : (root) Debian packages for the FreeCAD tests: FreeCAD and Xvfb
 # make test-system-python : the algorithm tests on Debian's python3 (numpy 1.24, scipy 1.10)
+# make rs274 : fetch LinuxCNC's G-code interpreter from Debian (not installed) for the G-code tests
 VENV   ?= .venv
 PYTHON ?= python3
 PY      = $(VENV)/bin/python
 
-.PHONY: demo test test-system-python bench system-deps clean
+.PHONY: demo test test-system-python bench system-deps rs274 clean
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -25,7 +26,7 @@ test: $(VENV)/.installed
 	else echo "skipped: algorithm tests on Debian's python3 (needs make system-deps)"; fi
 
 # the algorithm layer on Debian's python3 with numpy 1.24 / scipy 1.10 (FreeCAD 0.20's Python)
-CORE_TESTS = tests/test_arcspline.py tests/test_biarc.py tests/test_fairing.py tests/test_approximate.py \
+CORE_TESTS = tests/test_arcspline.py tests/test_segments.py tests/test_biarc.py tests/test_fairing.py tests/test_approximate.py \
 	tests/test_kurgla.py tests/test_helix.py tests/test_double_helix.py tests/test_scattered.py \
 	tests/test_expressions.py
 test-system-python:
@@ -33,6 +34,11 @@ test-system-python:
 
 bench: $(VENV)/.installed
 	$(PY) -m benchmarks
+
+# unpacked into $(RS274_DIR); the tests find it there (tests/tools/fetch_rs274.sh)
+RS274_DIR ?= $(HOME)/.cache/geomspline/rs274
+rs274:
+	GEOMSPLINE_RS274_DIR=$(RS274_DIR) sh tests/tools/fetch_rs274.sh
 
 system-deps:
 	apt-get update -q
