@@ -3,9 +3,8 @@ OCP and build123d (and FreeCAD when present); the segment table they all draw; a
 
 import os
 import re
-import subprocess
 import shutil
-import warnings
+import subprocess
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -13,8 +12,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from geomspline import ArcSpline, biarc_interpolate
-from geomspline.export import (gcode, gcode_program, svg_document, write_brep, write_curve, write_dxf, write_gcode,
-                               write_step, write_svg)
+from geomspline.export import (gcode, gcode_program, svg_document, write_brep, write_curve, write_dxf,
+                               write_step)
 
 
 def curve(n, *, closed):
