@@ -448,3 +448,18 @@ def _umask():
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def test_command_that_cannot_keep_its_tolerance_leaves_the_old_file(tmp_path):
+    """`approx --tol T --digits D -o x.nc` where D decimals cannot keep the path within T:
+    status 2 with the reason, and the earlier x.nc is as it was."""
+    from geomspline.cli import main
+
+    example = os.path.join(os.path.dirname(__file__), "..", "examples", "naca0012_noisy.csv")
+    target = tmp_path / "x.nc"
+    target.write_text("an earlier program\n")
+    assert main(["approx", example, "--tol", "0.05", "--digits", "3", "--feed", "500", "-o", str(target), "-q"]) == 2
+    assert target.read_text() == "an earlier program\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.nc"]
+    assert main(["approx", example, "--tol", "0.05", "--feed", "500", "-o", str(target), "-q"]) == 0
+    assert target.read_text().startswith("(geomspline")
