@@ -339,9 +339,10 @@ class ArcSpline:
         sagitta -- the largest distance between it and its chord -- is at most ``line_tol``
         is drawn as its chord.  The default is ``DEFAULT_LINE_TOL`` (1e-8) x the largest
         coordinate S: 1e-6 on a 100 mm part, far below what a machine or a CAD kernel
-        resolves.  Every arc kept then has radius r < c^2 / (8 line_tol) <= S / 8e-8 for a
-        chord c <= 2S, so writing it as centre and radius costs at most r x 2^-52 < 0.3 x
-        line_tol: no radius-1e10 circles that lose digits.  G-code passes its own output
+        resolves.  Every arc kept then has radius r < c^2 / (8 line_tol): at most 1.25e7 S
+        for a chord c <= S, so writing it as centre and radius costs r x 2^-52 < 0.3 x
+        line_tol (about 2 x line_tol for a chord across the whole part): no radius-1e10
+        circles that lose digits.  G-code passes its own output
         resolution.  Arcs sweeping more than ``max_sweep`` (default 180 degrees; ``None``
         for no limit) are split into equal pieces.
         """
