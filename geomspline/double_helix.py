@@ -31,7 +31,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from .biarc import biarc_segments
-from .helix import HelixSpline, _terms
+from .helix import HelixSpline, transport
 
 __all__ = ["double_helix"]
 
@@ -61,12 +61,8 @@ def _shoot(t, r, u, alpha, k, tau, length):
     point, T, N, B.  E and H of (6.3.5)-(6.3.6) written out."""
     c, s = np.cos(alpha)[:, None], np.sin(alpha)[:, None]
     start = np.stack([np.broadcast_to(t, (len(alpha), 3)), c * r + s * u, c * u - s * r], axis=1)
-    k, tau, length, a, b, g = _terms(k, tau, length)
-    kk, kt, tt = k * k, k * tau, tau * tau
-    ak, at, bkt = a * k, a * tau, b * kt
-    coef = np.stack([length - kk * g, k * b, kt * g,  # H, then the columns of E
-                     1 - b * kk, ak, bkt, -ak, 1 - b * (kk + tt), at, bkt, -at, 1 - b * tt],
-                    axis=1).reshape(-1, 4, 3)
+    e, h = transport(k, tau, length)
+    coef = np.concatenate([h[:, None], np.swapaxes(e, 1, 2)], axis=1)  # H, then the columns of E
     return start, coef @ start
 
 

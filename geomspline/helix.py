@@ -29,12 +29,6 @@ def _f1(theta):
     return np.where(zero, 1.0, np.sin(safe) / safe)
 
 
-def _f2(theta):
-    """(1 - cos theta) / theta^2 = f1(theta/2)^2 / 2, free of cancellation."""
-    half = _f1(0.5 * theta)
-    return 0.5 * half * half
-
-
 def _f3(theta):
     """(theta - sin theta) / theta^3, by its series below 0.25 (no cancellation)."""
     t2 = theta * theta
@@ -44,30 +38,53 @@ def _f3(theta):
     return np.where(small, series, (safe - np.sin(safe)) / safe**3)
 
 
+#: most turning w*u (radians) of one segment: beyond, the angle itself carries more than
+#: 1e-8 rad of rounding (2^-53 * 1e8 ~ 1e-8) and the geometry would be silently wrong
+MAX_SEGMENT_TURN = 1e8
+
+
 def _terms(k, tau, u):
-    """u f1, u^2 f2, u^3 f3 at theta = w u, broadcasting (float arrays)."""
+    """kappa = k/w, t = tau/w (0 for lines), u, and the bounded functions of theta = w u
+    sin(theta), 1 - cos(theta), (1 - cos theta)/theta, (theta - sin theta)/theta.
+
+    Every term of E (6.3.5) and H (6.3.6) is a product of these (below), so nothing
+    overflows for huge k, tau or u and nothing cancels for small theta."""
     k, tau, u = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (k, tau, u)))
-    theta = np.hypot(k, tau) * u
-    return k, tau, u, u * _f1(theta), u * u * _f2(theta), u**3 * _f3(theta)
+    w = np.hypot(k, tau)
+    line = w == 0
+    ws = np.where(line, 1.0, w)
+    kappa, t = np.where(line, 0.0, k / ws), np.where(line, 0.0, tau / ws)
+    theta = w * u
+    with np.errstate(invalid="ignore", over="ignore"):
+        s1 = np.sin(theta)
+        s2 = 2.0 * np.sin(0.5 * theta) ** 2
+        zero = theta == 0
+        r2 = np.where(zero, 0.0, s2 / np.where(zero, 1.0, theta))
+        small = np.abs(theta) < 0.25
+        r3 = np.where(small, theta * theta * _f3(np.where(small, theta, 0.0)),
+                      1.0 - s1 / np.where(small, 1.0, theta))
+    return kappa, t, u, s1, s2, r2, r3
 
 
-def _offset(k, tau, u, g, b):
-    """H (..., 3) of (6.3.6): (u - k^2 u^3 f3, k u^2 f2, k tau u^3 f3)."""
-    return np.stack([u - k * k * g, k * b, k * tau * g], axis=-1)
+def _offset(kappa, t, u, r2, r3):
+    """H (..., 3) of (6.3.6): (u - k^2 u^3 f3, k u^2 f2, k tau u^3 f3), written as
+    u (1 - kappa^2 r3, kappa r2, kappa t r3) with kappa = k/w, t = tau/w."""
+    return u[..., None] * np.stack([1 - kappa * kappa * r3, kappa * r2, kappa * t * r3], axis=-1)
 
 
-def _rotation(k, tau, a, b):
-    """E (..., 3, 3) of (6.3.5): I + u f1 A + u^2 f2 A^2, A the Frenet matrix of (6.3.15)."""
-    ak, at, bkt = a * k, a * tau, b * k * tau
-    e = np.stack([1 - b * k * k, -ak, bkt, ak, 1 - b * (k * k + tau * tau), -at, bkt, at, 1 - b * tau * tau],
-                 axis=-1)
+def _rotation(kappa, t, s1, s2):
+    """E (..., 3, 3) of (6.3.5): I + u f1 A + u^2 f2 A^2, A the Frenet matrix of (6.3.15),
+    with u f1 A = sin(theta) A/w and u^2 f2 A^2 = (1 - cos theta) (A/w)^2."""
+    ak, at, bkt = s1 * kappa, s1 * t, s2 * kappa * t
+    e = np.stack([1 - s2 * kappa * kappa, -ak, bkt, ak, 1 - s2 * (kappa * kappa + t * t), -at,
+                  bkt, at, 1 - s2 * t * t], axis=-1)
     return e.reshape(e.shape[:-1] + (3, 3))
 
 
 def transport(k, tau, u):
     """E (..., 3, 3) of (6.3.5) and H (..., 3) of (6.3.6) for arc length u, broadcasting."""
-    k, tau, u, a, b, g = _terms(k, tau, u)
-    return _rotation(k, tau, a, b), _offset(k, tau, u, g, b)
+    kappa, t, u, s1, s2, r2, r3 = _terms(k, tau, u)
+    return _rotation(kappa, t, s1, s2), _offset(kappa, t, u, r2, r3)
 
 
 def _prefix_products(m, block=8):
@@ -138,6 +155,24 @@ def _as_segment_values(v, m, name):
     return a
 
 
+def _check_turns(breaks, k, tau):
+    """Each segment turns at most MAX_SEGMENT_TURN (and k, tau, lengths are finite)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        turn = np.hypot(k, tau) * np.diff(breaks)
+    bad = ~(turn <= MAX_SEGMENT_TURN)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f"segment {i} turns {turn[i]:.3g} rad (curvature {k[i]:.3g}, torsion {tau[i]:.3g}, "
+                         f"length {breaks[i + 1] - breaks[i]:.3g}): more than {MAX_SEGMENT_TURN:.0e} rad "
+                         "cannot be represented in double precision")
+
+
+def _check_finite(name, *arrays):
+    for a in arrays:
+        if not np.isfinite(a).all():
+            raise ValueError(f"{name}: the result is not finite (values out of floating-point range)")
+
+
 class HelixSpline:
     """Chain of cylindrical-helix segments, position and tangent continuous (Def. 6.3.3).
 
@@ -168,7 +203,9 @@ class HelixSpline:
         if (err > 1e-9).any() or (det < 0).any():
             i = int(np.argmax((err > 1e-9) | (det < 0)))
             raise ValueError(f"frames: segment {i} is not a right-handed orthonormal frame (rows T, N, B)")
+        _check_turns(b, k, tau)
         self._set(b, k, tau, p, f)
+        _check_finite("helix spline", *self._ends)
         if m > 1:
             gap = np.linalg.norm(self._end_points[:-1] - p[1:], axis=1)
             turn = np.linalg.norm(self._end_frames[:-1, 0] - f[1:, 0], axis=1)
@@ -256,20 +293,42 @@ class HelixSpline:
     def evaluate(self, s):
         """Point(s) at arc length ``s``: shape ``s.shape + (3,)`` ((6.3.9)-(6.3.10))."""
         i, u = self._local(s)
-        k, tau, u, _, b, g = _terms(self.curvatures[i], self.torsions[i], u)
-        return self.start_points[i] + np.einsum("...i,...ij->...j", _offset(k, tau, u, g, b), self.frames[i])
+        kappa, t, u, _, _, r2, r3 = _terms(self.curvatures[i], self.torsions[i], u)
+        out = self.start_points[i] + np.einsum("...i,...ij->...j", _offset(kappa, t, u, r2, r3), self.frames[i])
+        _check_finite("HelixSpline.evaluate", out)
+        return out
 
     __call__ = evaluate
 
     def frame(self, s):
         """Frenet frame(s) at ``s``: shape ``s.shape + (3, 3)``, rows T, N, B ((6.3.8))."""
         i, u = self._local(s)
-        k, tau, _, a, b, _ = _terms(self.curvatures[i], self.torsions[i], u)
-        return np.swapaxes(_rotation(k, tau, a, b), -1, -2) @ self.frames[i]
+        kappa, t, _, s1, s2, _, _ = _terms(self.curvatures[i], self.torsions[i], u)
+        return np.swapaxes(_rotation(kappa, t, s1, s2), -1, -2) @ self.frames[i]
 
     def tangent(self, s):
         """Unit tangent(s) at ``s``: shape ``s.shape + (3,)``."""
         return self.frame(s)[..., 0, :]
+
+    def subdivided(self, max_turn):
+        """The same curve with every segment that turns more than ``max_turn`` radians
+        (w * length) cut into equal pieces; each piece starts where the segment passes
+        (E and H of (6.3.5)-(6.3.6) from the segment start, no accumulated rounding)."""
+        max_turn = float(max_turn)
+        if not (np.isfinite(max_turn) and max_turn > 0):
+            raise ValueError(f"max_turn must be a finite number > 0, got {max_turn!r}")
+        pieces = np.maximum(1, np.ceil(self._w * self.lengths / max_turn)).astype(np.intp)
+        if (pieces == 1).all():
+            return self
+        seg = np.repeat(np.arange(len(self)), pieces)
+        first = np.concatenate([[0], np.cumsum(pieces)[:-1]])
+        j = np.arange(len(seg)) - first[seg]  # piece number inside its segment
+        u = self.lengths[seg] * j / pieces[seg]
+        e, h = transport(self.curvatures[seg], self.torsions[seg], u)
+        frames = np.swapaxes(e, 1, 2) @ self.frames[seg]
+        starts = self.start_points[seg] + np.einsum("mi,mij->mj", h, self.frames[seg])
+        breaks = np.append(self.breaks[seg] + u, self.breaks[-1])
+        return HelixSpline._chained(breaks, self.curvatures[seg], self.torsions[seg], starts, frames)
 
     def __repr__(self):
         return f"HelixSpline({len(self)} segments, length {self.total_length:.6g})"
@@ -286,12 +345,15 @@ def helix_spline(breaks, curvatures, torsions, *, origin=(0.0, 0.0, 0.0), frame=
     k, tau = _as_curvatures(curvatures, m), _as_segment_values(torsions, m, "torsions")
     f0 = _as_frame(frame)
     p0 = _as_vector3(origin, "origin")
+    _check_turns(b, k, tau)
     e, h = transport(k, tau, np.diff(b))
     # rows-T,N,B frames F_i = (E_0 ... E_{i-1})^T F_0: prefix products of F_0^T, E_0, E_1, ...
     frames = np.swapaxes(_prefix_products(np.concatenate([f0.T[None], e[:-1]])), 1, 2)
     steps = np.einsum("mi,mij->mj", h, frames)  # p_{i+1} = p_i + F_i^T H_i
     starts = p0 + np.concatenate([np.zeros((1, 3)), np.cumsum(steps[:-1], axis=0)])
-    return HelixSpline._chained(b, k, tau, starts, frames)
+    spline = HelixSpline._chained(b, k, tau, starts, frames)
+    _check_finite("helix spline", starts, frames, *spline._ends)
+    return spline
 
 
 def _sample_natural(fun, xi, name):

@@ -5,6 +5,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 bd = pytest.importorskip("build123d")
 
@@ -195,13 +197,61 @@ def test_helix_wire_matches_helix_spline():
 
 def test_helix_edges_lie_on_their_cylinders():
     helix = helix_spline([0, 4 * np.pi], [0.8], [0.6])  # a = 0.8, pitch 2 pi 0.6
-    edge = gb.helix_spline_wire(helix).edges()[0]
-    pts = np.array([tuple(edge.position_at(f)) for f in np.linspace(0, 1, 50)])
+    edges = gb.helix_spline_wire(helix).edges()
+    assert len(edges) == 4  # two turns, cut into half turns
+    pts = np.array([tuple(e.position_at(f)) for e in edges for f in np.linspace(0, 1, 50)])
     axis, centre = helix.axes[0], helix.axis_points[0]
     d = pts - centre
     radial = np.linalg.norm(d - np.outer(d @ axis, axis), axis=1)
     np.testing.assert_allclose(radial, helix.radii[0], atol=1e-7)
     assert (d @ axis)[-1] == pytest.approx(2 * helix.pitches[0], rel=1e-7)  # two turns
+
+
+def wire_against_helix(helix, samples=9):
+    """Largest distance of the wire's edges from ``helix.evaluate`` (each edge is a piece of
+    ``helix.subdivided(occ.MAX_EDGE_TURN)``), and the wire's length."""
+    wire = gb.helix_spline_wire(helix)
+    assert wire.is_valid
+    pieces = helix.subdivided(occ.MAX_EDGE_TURN)
+    edges = wire.edges()
+    assert len(edges) == len(pieces)
+    fractions = np.linspace(0, 1, samples)
+    worst = 0.0
+    for j, e in enumerate(edges):
+        got = np.array([tuple(e.position_at(f)) for f in fractions])
+        worst = max(worst, float(np.abs(got - helix.evaluate(pieces.breaks[j] + fractions * pieces.lengths[j])).max()))
+    return worst, wire.length
+
+
+@settings(max_examples=40, deadline=None)
+@given(k=st.floats(0.05, 5.0),
+       tau=st.one_of(st.sampled_from([0.0, 1e-12, -1e-12, 1e-9, -1e-6]), st.floats(-3.0, 3.0)),
+       turns=st.floats(0.1, 60.0))
+def test_helix_wire_is_exact_for_any_turn_count_and_torsion(k, tau, turns):
+    """BREP length and points of one long segment agree with HelixSpline.evaluate,
+    whatever the number of turns and however small the torsion (tau = 0 is a circle
+    traversed many times: its length is not taken modulo 2 pi)."""
+    w = np.hypot(k, tau)
+    length = 2 * np.pi * turns / w
+    helix = helix_spline([0, length], [k], [tau])
+    worst, wire_length = wire_against_helix(helix)
+    assert wire_length == pytest.approx(length, rel=1e-8)
+    assert worst < 1e-6 * max(1.0, helix.radii[0])
+
+
+def test_long_circle_sweep_and_step_keep_the_length(tmp_path):
+    from geomspline.export import write_step
+    from geomspline.helix import helix_spline_from_natural
+
+    for tau in (0.0, 1e-12):
+        helix = helix_spline_from_natural(1, tau, 20, 1)  # 3.2 turns of the unit circle
+        assert gb.helix_spline_wire(helix).length == pytest.approx(20, rel=1e-12)
+        solid = gb.sweep_helix_spline(helix, 0.1)
+        assert solid.volume == pytest.approx(np.pi * 0.01 * 20, rel=1e-6)
+        path = tmp_path / "helix.step"
+        write_step(gb.helix_spline_wire(helix), str(path))
+        back = bd.import_step(str(path))
+        assert sum(e.length for e in back.edges()) == pytest.approx(20, rel=1e-9)
 
 
 @pytest.mark.parametrize("profile, area", [(0.05, np.pi * 0.05**2), ("rect", 0.08 * 0.04)])

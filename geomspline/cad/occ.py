@@ -204,15 +204,25 @@ def _helix_geometry(helix):
     return kind, p - a[:, None] * xdir, axis, xdir, a, du, dv, corners
 
 
+# most turning (radians) of one OCCT edge: a circle edge must stay below 2 pi (OCCT reduces
+# a periodic range modulo 2 pi: 20 turns became 1.15 of length), and a helix edge's 3D
+# curve is approximated edge by edge
+MAX_EDGE_TURN = np.pi
+
+
 def helix_spline_wire(helix):
     """``TopoDS_Wire`` of a HelixSpline: helices as 2D lines on their cylinders (3D curve
-    built by OCCT to 1e-9), circles for tau = 0, lines for k = 0."""
+    built by OCCT to 1e-9), circles for tau = 0, lines for k = 0.
+
+    A segment that turns more than ``MAX_EDGE_TURN`` is cut into equal pieces first
+    (``HelixSpline.subdivided``), so the wire is exact for any length and turn count."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
     from OCP.BRepLib import BRepLib
     from OCP.Geom import Geom_Circle, Geom_CylindricalSurface, Geom_Line
     from OCP.Geom2d import Geom2d_Line
     from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 
+    helix = helix.subdivided(MAX_EDGE_TURN)
     kind, centre, axis, xdir, radius, du, dv, corners = _helix_geometry(helix)
     verts = _vertices(corners)
     lengths = np.asarray(helix.lengths, float)
