@@ -30,7 +30,9 @@ A~ is built in place in one (N-3) x (N-3) array (for N > 1027 only its lower
 triangle: the kernel block by block in cache, then a BLAS syr2k rank-6 update).
 Finally Z1 = g follows from the three pivot rows, B1^T g = G2 - A11 Z2 - A12 Z3.
 If Cholesky breaks down (numerically singular: e.g. near-duplicate sites) the same
-reduced system is rebuilt and solved by Bunch-Kaufman LDL^T (dsysv).
+reduced system is rebuilt and factored by Bunch-Kaufman LDL^T (dsytrf).  Every solve is
+checked at the sites and refined with its factorisation; a system that still misses its
+data beyond ``RESIDUAL_RTOL`` of their range raises ``SingularSystemError``.
 """
 
 from __future__ import annotations
@@ -48,9 +50,11 @@ from scipy.spatial.distance import cdist
 
 __all__ = [
     "COLLINEAR_RTOL",
+    "RESIDUAL_RTOL",
     "SingularSystemError",
     "blas_single_thread",
     "collinearity",
+    "data_scale",
     "evaluation_matrix",
     "kernel_block",
     "pick_pivots",
@@ -235,8 +239,27 @@ def _reduced_system(u, f, lam2, piv):
     return KF, rhs, M, K11, K12, B1inv, G2, rest, piv
 
 
-def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
-    """Solve the (smoothing) TPS system in internal coordinates.
+#: interpolation residual allowed after a solve, relative to the data's range: the
+#: solution is refined (at most REFINE_STEPS steps) until F(x_i) + lam2_i e_i - f_i is
+#: within it at every site, else SingularSystemError names the sites that cause it
+RESIDUAL_RTOL = 1e-6
+REFINE_STEPS = 3
+# above this many sites the dense factorisation runs with ONE BLAS thread: OpenBLAS's
+# threaded dpotrf crashed the process on a 16,000^2 matrix here, a single thread did not
+_THREADED_MAX = 8000
+
+
+def data_scale(f) -> float:
+    """The scale residuals are measured against: the range of f (else max |f|, else 1)."""
+    f = np.asarray(f, dtype=float)
+    if f.size == 0:
+        return 1.0
+    span = float(np.ptp(f))
+    return span if span > 0 else (float(np.max(np.abs(f))) or 1.0)
+
+
+def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None, *, rtol=RESIDUAL_RTOL):
+    """Solve the (smoothing) TPS system in internal coordinates, checked at the sites.
 
     Parameters
     ----------
@@ -244,6 +267,9 @@ def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
     f : (N,) data
     lam2 : float or (N,) array added to the diagonal of the r^2 log r^2 kernel
     piv : optional pivot triple (else :func:`pick_pivots`)
+    rtol : largest residual (F(x_i) + lam2_i e_i - f_i) relative to ``data_scale(f)``;
+        the solution is refined with the same factorisation until it holds, else
+        :class:`SingularSystemError` (naming the nearest sites) is raised.
 
     Returns ``(e, g)`` with interpolant ``g0 + g1 u + g2 v + sum e_i r_i^2 log r_i^2``.
     """
@@ -251,39 +277,88 @@ def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
     f = np.asarray(f, dtype=float)
     if piv is None:
         piv = pick_pivots(u)
-    if u.shape[0] <= _SMALL_SOLVE:
-        with blas_single_thread():
-            return _tps_solve(u, f, lam2, piv)
-    return _tps_solve(u, f, lam2, piv)
+    n = u.shape[0]
+    single = n <= _SMALL_SOLVE or n > _THREADED_MAX
+    with blas_single_thread() if single else contextlib.nullcontext():
+        solve = _factor(u, lam2, piv)
+        e, g = solve(f)
+        lam_diag = np.broadcast_to(np.asarray(lam2, dtype=float), (n,))
+        bound = rtol * data_scale(f)
+        xat = evaluation_matrix(u)
+        for step in range(REFINE_STEPS + 1):
+            if not (np.isfinite(e).all() and np.isfinite(g).all()):
+                worst, r = np.inf, None
+                break
+            r = tps_evaluate(u, e, g, u, xat=xat, workers=1 if single else None) + lam_diag * e - f
+            worst = float(np.max(np.abs(r)))
+            if worst <= bound or step == REFINE_STEPS:
+                break
+            de, dg = solve(r)
+            e, g = e - de, g - dg
+    if not worst <= bound:
+        raise SingularSystemError(_residual_message(u, r, worst, bound))
+    return e, g
 
 
-def _tps_solve(u, f, lam2, piv):
-    KF, rhs, M, K11, K12, B1inv, G2, rest, piv = _reduced_system(u, f, lam2, piv)
+def _residual_message(u, r, worst, bound):
+    """Which sites the failed solve misses, and the nearest pair of sites near them."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(u)
+    d, j = tree.query(u, k=2)
+    near = int(np.argmin(d[:, 1]))
+    i = near if r is None else int(np.argmax(np.abs(r)))
+    di, ji = (d[i, 1], j[i, 1])
+    span = float(np.max(np.ptp(u, axis=0))) or 1.0
+    miss = "gives non-finite coefficients" if r is None else \
+        f"misses site {i} by {worst:.3g} (allowed {bound:.3g})"
+    return (f"the thin-plate spline system is numerically singular: the solution {miss}; "
+            f"site {i} is {di / span:.2g} (relative) from site {int(ji)}, and the nearest sites are "
+            f"{near} and {int(j[near, 1])}, {d[near, 1] / span:.2g} apart: merge or average "
+            "near-duplicate sites, fit very different scales separately, or use smoothing > 0")
+
+
+def _factor(u, lam2, piv):
+    """Factor the reduced system (6.5.12) once; returns solve(f) -> (e, g).
+
+    Cholesky (dpotrf); if it breaks down, the same system is rebuilt and factored by
+    Bunch-Kaufman LDL^T (dsytrf)."""
+    KF, _, M, K11, K12, B1inv, _, rest, piv = _reduced_system(u, np.zeros(u.shape[0]), lam2, piv)
     n = rest.size
+    kind = "none"
     if n > 0:
         c, info = _lapack.dpotrf(KF, lower=0, overwrite_a=1, clean=0)
-        if info == 0:
-            z3, info = _lapack.dpotrs(c, rhs[:, None], lower=0)
-            z3 = z3[:, 0]
+        kind = "chol"
         if info != 0:
             del KF, c
             # LDL^T reads the same (Fortran upper = C lower) triangle
-            KF, rhs, M, K11, K12, B1inv, G2, rest, piv = _reduced_system(u, f, lam2, piv)
-            _, _, z3, info = _lapack.dsysv(KF, rhs[:, None], lower=0,
-                                           overwrite_a=1, overwrite_b=1)
-            z3 = z3[:, 0]
-            if info != 0 or not np.all(np.isfinite(z3)):
+            KF = _reduced_system(u, np.zeros(u.shape[0]), lam2, piv)[0]
+            c, ipiv, info = _lapack.dsytrf(KF, lower=0, overwrite_a=1)
+            kind = "ldl"
+            if info != 0:
                 raise SingularSystemError(
                     "the thin-plate spline system is numerically singular "
                     "(near-duplicate sites?)")
-    else:
-        z3 = np.zeros(0)
-    z2 = M @ z3
-    g = B1inv.T @ (G2 - K11 @ z2 - K12 @ z3)  # B1^T g = G2 - A11 Z2 - A12 Z3
-    e = np.empty(u.shape[0])
-    e[piv] = z2
-    e[rest] = z3
-    return e, g
+
+    def solve(f):
+        f = np.asarray(f, dtype=float)
+        g2 = f[piv]
+        rhs = f[rest] + g2 @ M
+        if kind == "chol":
+            z3, info = _lapack.dpotrs(c, rhs[:, None], lower=0)
+        elif kind == "ldl":
+            z3, info = _lapack.dsytrs(c, ipiv, rhs[:, None], lower=0)
+        else:
+            z3, info = np.zeros((0, 1)), 0
+        z3 = z3[:, 0]
+        z2 = M @ z3
+        g = B1inv.T @ (g2 - K11 @ z2 - K12 @ z3)  # B1^T g = G2 - A11 Z2 - A12 Z3
+        e = np.empty(u.shape[0])
+        e[piv] = z2
+        e[rest] = z3
+        return e, g
+
+    return solve
 
 
 # ------------------------------------------------------------------------ evaluate

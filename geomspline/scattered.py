@@ -32,6 +32,7 @@ __all__ = [
     "ShepardInterpolator",
     "ThinPlateSpline",
     "PartitionOfUnityTPS",
+    "DENSE_MAX_POINTS",
     "sample_grid",
     "franke",
 ]
@@ -155,6 +156,25 @@ def _normalisation(xy: np.ndarray):
     if not scale > 0:
         scale = 1.0
     return shift, scale
+
+
+#: most sites ThinPlateSpline accepts by default (a 1.1 GiB dense matrix)
+DENSE_MAX_POINTS = 12000
+
+
+def _pou_memory_estimate(n: int) -> float:
+    """Rough peak bytes of PartitionOfUnityTPS on n points (measured ~4 KiB a point)."""
+    return 4096.0 * n + 50e6
+
+
+def _finite_result(out, q):
+    """``out``, or ValueError naming the first query whose value is not finite."""
+    bad = ~np.isfinite(out)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f"the surface is not finite at query point {i} ({q[i, 0]:.6g}, {q[i, 1]:.6g}): "
+                         "out of floating-point range")
+    return out
 
 
 # ---------------------------------------------------------------------- franke
@@ -348,7 +368,7 @@ class ShepardInterpolator:
         if q.shape[0] == 0:
             return np.empty(lead)
         out = self._brute(q) if self.radius is None else self._with_radius(q)
-        return out.reshape(lead)
+        return _finite_result(out, q).reshape(lead)
 
 
 # --------------------------------------------------------------- thin plate
@@ -377,6 +397,17 @@ class ThinPlateSpline:
         added to the diagonal of the kernel matrix [r_ij^2 log r_ij].  So F minimises
         ``sum_i (F(p_i) - f_i)^2 / s_i + E(F) / (8 pi)``, E the bending energy (6.5.3)
         (which is 8 pi d^T A d) and s_i the smoothing of point i.
+    max_points : int, keyword-only
+        Most sites accepted (default ``DENSE_MAX_POINTS`` = 12,000, a 1.1 GiB matrix);
+        beyond, ``ValueError`` names the memory needed and points to
+        :class:`PartitionOfUnityTPS`.  Above 8,000 sites the factorisation runs on one
+        BLAS thread (OpenBLAS's threaded Cholesky crashed on 16,000 sites).
+
+    Every fit is checked at its sites: if F(p_i) (plus the smoothing term) misses f_i by
+    more than 1e-6 of the data's range after iterative refinement -- sites 1e-10 apart
+    with different values, clusters 1e6 times smaller than the spread of the data --
+    :class:`~geomspline._tps_kernel.SingularSystemError` (a ValueError) names the
+    nearest sites instead of returning a wrong surface.
 
     Attributes
     ----------
@@ -385,9 +416,15 @@ class ThinPlateSpline:
     xy, f, smoothing -- the data.
     """
 
-    def __init__(self, xy, f, *, smoothing=0.0):
+    def __init__(self, xy, f, *, smoothing=0.0, max_points: int = DENSE_MAX_POINTS):
         self.xy, self.f = _check_data(xy, f, min_points=3)
         n = self.xy.shape[0]
+        if n > int(max_points):
+            gib = 8.0 * (n - 3) ** 2 / 2**30
+            raise ValueError(
+                f"ThinPlateSpline is dense: {n} points need a {n - 3}x{n - 3} matrix ({gib:.3g} GiB) and "
+                f"~{n**3 / 3:.2g} flops; above max_points = {int(max_points)} use PartitionOfUnityTPS "
+                f"(O(N) memory, about {_pou_memory_estimate(n) / 2**20:.0f} MiB here)")
         self.smoothing = _check_smoothing(smoothing, n)
         shift, scale = _normalisation(self.xy)
         u = (self.xy - shift) / scale
@@ -413,11 +450,12 @@ class ThinPlateSpline:
         q, lead = _as_query(xy)
         u = (q - self._shift) / self._scale
         out = _tk.tps_evaluate(self._u, self._e, self._g, u, xat=self._xat)
-        return out.reshape(lead)
+        return _finite_result(out, q).reshape(lead)
 
 
 # ------------------------------------------------------- partition of unity
 _D = 20  # quadtree depth limit below a top cell (2^20 cells per side)
+_MAX_NESTING = 4  # nested partitions of unity (each resolves another 2^20 in scale)
 _MASK = (1 << _D) - 1
 
 
@@ -570,7 +608,7 @@ class PartitionOfUnityTPS:
     _border_margin = 2.5      # lateral extent of a border fit region / weight support
 
     def __init__(self, xy, f, *, smoothing=0.0, leaf_size: int = 48, overlap: float = 1.5,
-                 margin: float = 1.6, min_points: int = 24):
+                 margin: float = 1.6, min_points: int = 24, _level: int = 0):
         self.xy, self.f = _check_data(xy, f, min_points=3)
         n = self.xy.shape[0]
         self.smoothing = _check_smoothing(smoothing, n)
@@ -636,7 +674,9 @@ class PartitionOfUnityTPS:
         self._cz, self._R, self._Rf, self._depth, self._border = cz, R, Rf, depth, border
 
         sites, coefs = [], []
-        gs, su = np.empty((K, 3)), np.empty(K)
+        gs, su, vc = np.empty((K, 3)), np.empty(K), np.empty((K, 2))
+        self._nested = {}
+        self._level = level = int(_level)
         lam_is_array = lam.ndim > 0
         with _tk.blas_single_thread():  # thousands of small factorisations
             for k in range(K):
@@ -652,18 +692,33 @@ class PartitionOfUnityTPS:
                         if sub.size <= cap or frac == 0.0:
                             idx, Rf[k], depth[k] = sub, rf, min(depth[k], rf)
                             break
-                # at least min_points sites, not nearly collinear (else grow)
-                idx, piv = self._grow(k, idx, min_points, local_rtol)
-                s_k = Rf[k] * umax
-                v = (u[idx] - cu[k]) / s_k
-                lam2 = 2.0 * (lam[idx] if lam_is_array else float(lam)) / (scale * s_k) ** 2
-                e, g = _tk.tps_solve(v, self.f[idx], lam2, piv=piv)
+                if idx.size <= cap:
+                    # at least min_points sites (else grow), not nearly collinear (else
+                    # grow, at most to `cap` sites; then ghost sites fix the linear part)
+                    idx = self._grow(k, idx, min_points, local_rtol, min(cap, 2 * min_points))
+                lam_k = lam[idx] if lam_is_array else float(lam)
+                model = None
+                if idx.size <= cap:
+                    model = self._local_fit(u[idx], self.f[idx], lam_k, scale)
+                if model is None:
+                    # too many sites in the support (a quadtree leaf at the depth limit) or
+                    # a multiscale neighbourhood: the sites of the weight support alone,
+                    # by a nested partition of unity when there are many
+                    inner = self._support_mask(z[idx], k)
+                    if not inner.any():  # no data to interpolate here: a plausible level
+                        inner = np.zeros(idx.size, dtype=bool)
+                        inner[np.argmin(np.abs(z[idx] - cz[k]).max(axis=1))] = True
+                    idx = idx[inner]
+                    lam_k = lam[idx] if lam_is_array else float(lam)
+                    model = self._local_fit(u[idx], self.f[idx], lam_k, scale) if idx.size <= cap else None
+                    if model is None:
+                        model = self._nested_fit(u[idx], self.f[idx], lam_k, scale, level, k)
+                v, e, g, c_k, s_k = model
                 sites.append(v)
                 coefs.append(e)
-                gs[k] = g
-                su[k] = s_k
+                gs[k], vc[k], su[k] = g, c_k, s_k
         del self._tree_z, self._z, self._u, self._n, self._Rf, self._depth
-        self._cz, self._cu, self._R, self._su, self._border = cz, cu, R, su, border
+        self._cz, self._cu, self._R, self._su, self._vc, self._border = cz, cu, R, su, vc, border
         sizes = np.array([len(v) for v in sites], dtype=np.intp)
         self._off = np.concatenate([[0], np.cumsum(sizes)])
         self._sites = np.concatenate(sites)  # local coordinates, patch after patch
@@ -673,17 +728,84 @@ class PartitionOfUnityTPS:
         self.patch_centers = cu * scale + shift
         self.patch_half_widths = R[:, None] * unit[None, :] * scale
         self.patch_sizes = sizes
+        for k, nested in self._nested.items():
+            self.patch_sizes[k] = nested.xy.shape[0]
 
-    def _grow(self, k, idx, min_points, rtol):
+    def _support_mask(self, zz, k):
+        """Sites (quadtree coordinates zz) inside the weight support of patch k."""
+        t = (zz - self._cz[k]) / self._R[k]
+        return self._weights(k, t) > 0
+
+    @staticmethod
+    def _local_fit(uu, ff, lam, scale):
+        """Local TPS through sites uu (internal coordinates), in coordinates centred and
+        scaled on those sites -> (v, e, g, centre, scale); None if the solve fails its
+        residual check.  Fewer than 3 sites give their polynomial interpolant (constant /
+        linear); (nearly) collinear sites get two ghost sites off their line, valued by
+        the line's least-squares fit, which fix the otherwise undetermined linear part."""
+        n = uu.shape[0]
+        lo, hi = uu.min(axis=0), uu.max(axis=0)
+        c = 0.5 * (lo + hi)
+        s = 0.5 * float(np.max(hi - lo))
+        if not s > 0:
+            s = 1.0
+        v = (uu - c) / s
+        if n <= 2:
+            g = np.zeros(3)
+            if n == 2:
+                d = v[1] - v[0]
+                slope = (ff[1] - ff[0]) / float(d @ d) * d  # min-norm linear interpolant
+                g[1:] = slope
+                g[0] = ff[0] - slope @ v[0]
+            elif n == 1:
+                g[0] = ff[0]
+            return np.empty((0, 2)), np.empty(0), g, c, s
+        ratio, piv = _tk.collinearity(v)
+        lam2 = 2.0 * np.asarray(lam) / (scale * s) ** 2
+        if ratio <= 1e-6:
+            i1, i2 = piv[0], piv[1]
+            axis = v[i2] - v[i1]
+            axis /= np.linalg.norm(axis)
+            t = (v - v[i1]) @ axis
+            fit = np.polyfit(t, ff, 1)
+            mid = 0.5 * (v[i1] + v[i2])
+            normal = np.array([-axis[1], axis[0]])
+            ghosts = mid + np.array([normal, -normal])
+            v = np.vstack([v, ghosts])
+            ff = np.concatenate([ff, np.polyval(fit, (ghosts - v[i1]) @ axis)])
+            if np.ndim(lam2):
+                lam2 = np.concatenate([lam2, [0.0, 0.0]])
+            piv = _tk.collinearity(v)[1]
+        try:
+            e, g = _tk.tps_solve(v, ff, lam2, piv=piv)
+        except _tk.SingularSystemError:
+            return None
+        return v, e, g, c, s
+
+    def _nested_fit(self, uu, ff, lam, scale, level, k):
+        """A nested PartitionOfUnityTPS on sites too many or too multiscale for one local
+        TPS (its own quadtree, normalised to these sites, resolves another 2^20)."""
+        if level >= _MAX_NESTING or uu.shape[0] < 3:
+            raise _tk.SingularSystemError(
+                f"PartitionOfUnityTPS: patch {k} ({uu.shape[0]} sites) cannot be fitted even "
+                f"after {level} nested levels: near-duplicate sites with different values?")
+        smoothing = np.asarray(lam) / scale**2 if np.ndim(lam) else float(lam) / scale**2
+        nested = PartitionOfUnityTPS(uu, ff, smoothing=smoothing, leaf_size=self.leaf_size,
+                                     overlap=self.overlap, margin=self.margin,
+                                     min_points=self.min_points, _level=level + 1)
+        self._nested[k] = nested
+        return np.empty((0, 2)), np.empty(0), np.zeros(3), np.zeros(2), 1.0
+
+    def _grow(self, k, idx, min_points, rtol, cap):
         """Enlarge fit region k until it holds min_points sites that are not nearly
-        collinear; returns the sites and their pivot triple."""
-        tree, z, u, n = self._tree_z, self._z, self._u, self._n
+        collinear, but past min_points to at most ``cap`` sites; returns the sites."""
+        tree, z, n = self._tree_z, self._z, self._n
+        u = self._u
         cz, b = self._cz[k], self._border[k]
         rf, dep = self._Rf[k], self._depth[k]
         while True:
             if idx.size >= min_points:
-                ratio, piv = _tk.collinearity(u[idx])
-                if ratio > rtol or idx.size >= n:
+                if idx.size >= min(cap, n) or _tk.collinearity(u[idx])[0] > rtol:
                     break
                 rf *= 1.5
                 dep *= 1.5
@@ -691,12 +813,15 @@ class PartitionOfUnityTPS:
                 dk = float(np.max(tree.query(cz, k=min_points, p=np.inf)[0]))
                 rf = max(1.1 * rf, dk * (1 + 1e-9))
                 dep = max(1.5 * dep, dk * (1 + 1e-9))
-            idx = np.asarray(tree.query_ball_point(cz, rf, p=np.inf, return_sorted=True),
-                             dtype=np.intp)
-            if b.any() and idx.size:
-                idx = idx[self._depth_mask(z[idx], cz, b, dep)]
+            grown = np.asarray(tree.query_ball_point(cz, rf, p=np.inf, return_sorted=True),
+                               dtype=np.intp)
+            if b.any() and grown.size:
+                grown = grown[self._depth_mask(z[grown], cz, b, dep)]
+            if grown.size > cap and idx.size >= min_points:
+                break  # growing further would pass the cap: keep what we have
+            idx = grown
         self._Rf[k], self._depth[k] = rf, dep
-        return idx, piv
+        return idx
 
     @staticmethod
     def _depth_mask(zz, c, b, depth):
@@ -712,9 +837,16 @@ class PartitionOfUnityTPS:
             m &= c[1] - zz[:, 1] <= depth
         return m
 
-    def _local(self, k, v):
-        """Local TPS k at local coordinates v."""
+    def _local(self, k, uu):
+        """Local model k at internal coordinates uu."""
+        nested = self._nested.get(k)
+        if nested is not None:
+            return nested._eval(uu)
+        v = (uu - self._vc[k]) / self._su[k]
         a, b = self._off[k], self._off[k + 1]
+        if a == b:
+            g = self._g[k]
+            return g[0] + v @ g[1:]
         return _tk.tps_evaluate(self._sites[a:b], self._coefs[a:b], self._g[k], v, workers=1)
 
     def _weights(self, k, t):
@@ -741,7 +873,7 @@ class PartitionOfUnityTPS:
             for a in range(0, m_all, chunk):
                 b = min(m_all, a + chunk)
                 out[a:b] = self._eval(q[a:b])
-        return out.reshape(lead)
+        return _finite_result(out, q).reshape(lead)
 
     def _eval(self, q):
         u = (q - self._shift) / self._scale
@@ -764,8 +896,7 @@ class PartitionOfUnityTPS:
                 idx, w = idx[nz], w[nz]
                 if idx.size == 0:
                     continue
-            v = (u[idx] - self._cu[k]) / self._su[k]
-            val = self._local(k, v)
+            val = self._local(k, u[idx])
             num[idx] += w * val
             den[idx] += w
         bad = den <= 0
@@ -774,8 +905,7 @@ class PartitionOfUnityTPS:
             kk_all = np.argmin(cdist(z[bad], self._cz, "chebyshev"), axis=1)
             for kk in np.unique(kk_all):
                 sel = sel_all[kk_all == kk]
-                v = (u[sel] - self._cu[kk]) / self._su[kk]
-                num[sel] = self._local(kk, v)
+                num[sel] = self._local(kk, u[sel])
                 den[sel] = 1.0
         return num / den
 
