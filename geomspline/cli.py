@@ -120,10 +120,18 @@ class NaturalEquations:
         return ns
 
     def k(self, s):
-        return self.curvature(self.namespace(s))
+        return _numeric(self.curvature(self.namespace(s)), "--curvature", self.curvature.text)
 
     def tau(self, s):
-        return self.torsion(self.namespace(s))
+        return _numeric(self.torsion(self.namespace(s)), "--torsion", self.torsion.text)
+
+
+def _numeric(value, option, text):
+    """An expression's value as floats; a bare function name (``sin``) is a user error."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise UserError(f"{option} {text!r} is not a number (a function needs its argument, e.g. sin(s))") from None
 
 
 # -- output ---------------------------------------------------------------------------------
@@ -306,8 +314,12 @@ def _helix_from_args(args):
         raise UserError(f"helix needs --{missing[0]} (or a --spec file giving it)")
     try:
         length, segments = float(values["length"]), int(values["segments"])
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise UserError(f"length and segments must be numbers, got {values['length']!r}, {values['segments']!r}") from None
+    if not (np.isfinite(length) and length > 0):
+        raise UserError(f"length must be a finite number > 0, got {values['length']!r}")
+    if not (1 <= segments <= MAX_SEGMENTS and segments == float(values["segments"])):
+        raise UserError(f"segments must be a whole number between 1 and {MAX_SEGMENTS:,}, got {values['segments']!r}")
     eqs = NaturalEquations(lets, values["curvature"], values["torsion"], length)
     graded = bool(args.graded or spec.get("graded", False))
     return eqs, length, segments, graded, values["wire_radius"]
@@ -515,6 +527,8 @@ def _grid(text):
         raise argparse.ArgumentTypeError(f"expected NX,NY (e.g. 33,33), got {text!r}") from None
     if nx < 4 or ny < 4:
         raise argparse.ArgumentTypeError("a grid needs at least 4 x 4 points")
+    if nx > MAX_GRID or ny > MAX_GRID:
+        raise argparse.ArgumentTypeError(f"a grid has at most {MAX_GRID} points a side, got {nx}x{ny}")
     return nx, ny
 
 
@@ -526,6 +540,31 @@ def _bounds_arg(text):
     if len(b) != 4 or not (b[0] < b[1] and b[2] < b[3]):
         raise argparse.ArgumentTypeError(f"expected XMIN,XMAX,YMIN,YMAX with min < max, got {text!r}")
     return b
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``geomspline CMD: error: ...``, status 2), no usage dump."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message.splitlines()[0]}\n")
+
+
+# bounds on counts typed by users: beyond them a run would take hours or all memory
+MAX_SEGMENTS = 100_000
+MAX_ITERATIONS = 100_000
+MAX_GRID = 4097
+
+
+def _count(limit, what):
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number of {what}, got {text!r}") from None
+        if not 1 <= v <= limit:
+            raise argparse.ArgumentTypeError(f"{what} must be between 1 and {limit:,}, got {v:,}")
+        return v
+    return parse
 
 
 def build_parser():
@@ -542,7 +581,7 @@ def build_parser():
     curve_out.add_argument("--feed", type=_positive, help="G-code feed rate (units/min)")
     curve_out.add_argument("--chord-tol", type=_positive, help="sampling tolerance of .csv output")
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="geomspline", description="Geometric splines for CAD/CAM: fair and approximate point sets "
         "with lines and arcs, build helix splines and scattered-data surfaces, write CSV, DXF, SVG, "
         "G-code and STEP.", epilog="Run 'geomspline COMMAND -h' for a command's options; "
@@ -554,7 +593,8 @@ def build_parser():
                        description="Fair the points within --tol; .csv output holds the moved points, "
                        "the other kinds the biarc spline through them.")
     p.add_argument("--tol", type=_positive, required=True, help="largest allowed point displacement")
-    p.add_argument("--iterations", type=int, help="fairing iterations (default: until converged)")
+    p.add_argument("--iterations", type=_count(MAX_ITERATIONS, "iterations"),
+                   help="fairing iterations (default: until converged)")
     p.set_defaults(func=cmd_fair)
 
     p = sub.add_parser("biarc", parents=[common, curve_in, curve_out],
@@ -576,7 +616,7 @@ def build_parser():
     p.add_argument("--curvature", help="expression in s, e.g. '0.1 + 0.01*s'")
     p.add_argument("--torsion", help="expression in s")
     p.add_argument("--length", type=_positive, help="arc length")
-    p.add_argument("--segments", type=int, help="number of helix segments")
+    p.add_argument("--segments", type=_count(MAX_SEGMENTS, "segments"), help="number of helix segments")
     p.add_argument("--graded", action="store_true", help="grade the pieces by the local error (else equal)")
     p.add_argument("--let", action="append", metavar="NAME=EXPR", help="a definition usable in the expressions")
     p.add_argument("--wire-radius", type=_positive, help="sweep a circle of this radius (STEP/BREP output)")
@@ -623,14 +663,23 @@ def build_parser():
 def main(argv=None):
     """Run the command line; returns the exit status (0, or 2 for a user error)."""
     args = build_parser().parse_args(argv)
+    outputs = [p for p in (getattr(args, "output", None), getattr(args, "plot", None)) if p]
+    existed = {p: Path(p).exists() for p in outputs}
     try:
         summary = args.func(args)
-    except (UserError, ValueError, OSError) as exc:
+    except Exception as exc:  # noqa: BLE001 - every failure is one line, never a traceback
         if args.debug:
             raise
+        for p in outputs:  # no half-written or wrong output file is left behind
+            if not existed[p]:
+                Path(p).unlink(missing_ok=True)
         message = str(exc)
         if isinstance(exc, OSError) and exc.filename:
             message = f"{exc.filename}: {exc.strerror}"
+        elif isinstance(exc, MemoryError):
+            message = "out of memory (" + (message or "the data are too large for this method") + ")"
+        elif not isinstance(exc, (UserError, ValueError, OSError)):
+            message = f"{type(exc).__name__}: {message}" if message else type(exc).__name__
         print(f"geomspline: error: {message.splitlines()[0] if message else type(exc).__name__}", file=sys.stderr)
         return 2
     if summary is not None and not args.quiet:

@@ -69,6 +69,9 @@ def count_inflections(points, *, closed=False):
 
 def fixed_indices(fixed, n):
     """``fixed`` as an array of distinct indices in [0, n); ``ValueError`` if out of range."""
+    if np.asarray(fixed if fixed is not None else ()).dtype == bool:
+        raise ValueError("fixed: expected integer point indices, got a boolean mask "
+                         "(use np.flatnonzero(mask))")
     f = np.asarray(fixed if fixed is not None else (), dtype=object).reshape(-1)
     try:
         idx = np.array([int(i) for i in f], dtype=np.intp)

@@ -1,7 +1,8 @@
 """Point files in: CSV, whitespace-separated XYZ/TXT, DXF polylines; CSV points out.
 
 Text files hold one point per line; ``#`` starts a comment, blank lines are skipped and
-a first line that is not numeric is taken as a header.  Fields are separated by commas,
+a first line with no number in it is taken as a header (one with some numbers and a
+non-number is an error, not a header).  Fields are separated by commas,
 semicolons or white space.  DXF files are read with ezdxf (imported only then).
 Every problem raises ``InputError`` naming the file and, where there is one, the line.
 """
@@ -79,7 +80,9 @@ def _read_text(path, columns, dim):
                 try:
                     values = [float(x) for x in fields]
                 except ValueError:
-                    if header and any(c.isalpha() for c in text):
+                    # a header names its columns: no field of it is a number (a first row
+                    # with some numbers and a typo is data misread, not a header)
+                    if header and not any(_is_number(x) for x in fields):
                         continue
                     bad = next(x for x in fields if not _is_number(x))
                     raise InputError(path, f"not a number: {bad!r}", number) from None
@@ -117,6 +120,9 @@ def _pick_columns(path, data, lines, columns, dim):
             raise InputError(path, f"--columns needs {dim} column numbers, got {len(cols)}")
         if max(cols) >= width or min(cols) < 0:
             raise InputError(path, f"--columns {','.join(map(str, cols))}: the file has columns 0..{width - 1}")
+        if len(set(cols)) != len(cols):
+            twice = next(c for c in cols if cols.count(c) > 1)
+            raise InputError(path, f"--columns {','.join(map(str, cols))}: column {twice} is given twice", int(lines[0]))
         return data[:, cols]
     if width < dim:
         raise InputError(path, f"expected at least {dim} numbers per point, got {width}", int(lines[0]))

@@ -27,6 +27,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
 from . import _tps_kernel as _tk
+from .validation import _complex
 
 __all__ = [
     "ShepardInterpolator",
@@ -40,6 +41,8 @@ __all__ = [
 
 # ------------------------------------------------------------------- validation
 def _as_xy(xy, name="xy") -> np.ndarray:
+    if _complex(xy):
+        raise ValueError(f"{name}: complex numbers are not coordinates")
     try:
         a = np.asarray(xy, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -86,6 +89,8 @@ def _duplicate_groups(xy: np.ndarray) -> list[list[int]]:
 
 def _check_data(xy, f, *, min_points: int):
     xy = _as_xy(xy)
+    if _complex(f):
+        raise ValueError("f: complex values (a surface z = F(x, y) takes real values)")
     try:
         f = np.asarray(f, dtype=float)
     except (TypeError, ValueError) as exc:

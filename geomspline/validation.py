@@ -4,6 +4,18 @@ gets one clear ``ValueError`` that says what is wrong and where."""
 import numpy as np
 
 
+def _complex(values):
+    """True if ``values`` holds complex numbers (np.array(..., float) would drop their
+    imaginary parts with only a warning)."""
+    try:
+        a = np.asarray(values)
+    except (TypeError, ValueError):
+        return False
+    if a.dtype == object:
+        return any(isinstance(v, complex) for v in a.ravel())
+    return np.iscomplexobj(a)
+
+
 def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
     """Return ``points`` as a float ``(n, dim)`` array or raise ``ValueError``.
 
@@ -11,6 +23,8 @@ def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
     ``closed``) and repeated consecutive points (naming the index).  For a closed
     curve a last point equal to the first is dropped.
     """
+    if _complex(points):
+        raise ValueError(f"{name}: complex numbers are not coordinates (give (n, {dim}) real values)")
     try:
         p = np.array(points, dtype=float)
     except (TypeError, ValueError) as exc:
