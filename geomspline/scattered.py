@@ -35,6 +35,8 @@ __all__ = [
     "PartitionOfUnityTPS",
     "DENSE_MAX_POINTS",
     "sample_grid",
+    "fit_bspline_surface",
+    "SurfaceFit",
     "franke",
 ]
 
@@ -913,6 +915,126 @@ class PartitionOfUnityTPS:
                 num[sel] = self._local(kk, u[sel])
                 den[sel] = 1.0
         return num / den
+
+
+# ------------------------------------------------------- B-spline surfaces
+class SurfaceFit:
+    """Result of :func:`fit_bspline_surface`: the bicubic B-spline z = S(x, y) with full
+    knot vectors ``tx``, ``ty`` and coefficients ``c`` (len(tx)-4, len(ty)-4) in scipy's
+    FITPACK layout, the achieved ``deviation`` max |S(x_i, y_i) - z_i| over the samples,
+    ``tol`` and the number of refinement ``rounds``.  Call it with (..., 2) points."""
+
+    def __init__(self, tx, ty, c, deviation, tol, rounds):
+        self.tx, self.ty, self.c = tx, ty, c
+        self.deviation, self.tol, self.rounds = float(deviation), float(tol), rounds
+
+    def __call__(self, xy):
+        q, lead = _as_query(xy)
+        return _finite_result(_bspline_rows(self.tx, self.ty, q) @ self.c.ravel(), q).reshape(lead)
+
+    def __repr__(self):
+        return (f"SurfaceFit({len(self.tx) - 4}x{len(self.ty) - 4} coefficients, "
+                f"deviation {self.deviation:.3g}, tol {self.tol:.3g})")
+
+
+def _bspline_rows(tx, ty, q):
+    """Sparse (M, nx*ny) matrix of the tensor-product cubic B-splines at points q."""
+    from scipy.interpolate import BSpline
+    from scipy.sparse import csr_matrix
+
+    x = np.clip(q[:, 0], tx[3], tx[-4])
+    y = np.clip(q[:, 1], ty[3], ty[-4])
+    bx = BSpline.design_matrix(x, tx, 3).tocsr()
+    by = BSpline.design_matrix(y, ty, 3).tocsr()
+    ny = len(ty) - 4
+    # each row has 4 x-splines times 4 y-splines
+    cx = bx.indices.reshape(-1, 4)
+    vx = bx.data.reshape(-1, 4)
+    cy = by.indices.reshape(-1, 4)
+    vy = by.data.reshape(-1, 4)
+    cols = (cx[:, :, None] * ny + cy[:, None, :]).reshape(-1, 16)
+    vals = (vx[:, :, None] * vy[:, None, :]).reshape(-1, 16)
+    m = q.shape[0]
+    return csr_matrix((vals.ravel(), cols.ravel(), np.arange(0, 16 * m + 1, 16)),
+                      shape=(m, (len(tx) - 4) * ny))
+
+
+def _second_differences(n):
+    from scipy.sparse import diags
+
+    return diags([1.0, -2.0, 1.0], [0, 1, 2], shape=(max(n - 2, 1), n))
+
+
+def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rounds=20):
+    """Adaptive least-squares bicubic B-spline surface z = S(x, y) within ``tol`` of samples.
+
+    Starts with ``start`` uniform knot intervals per side over ``bounds`` (default: the
+    samples' box), solves the least-squares problem (with a tiny second-difference
+    penalty so that cells without samples stay smooth), and halves every knot interval,
+    in x and in y, that holds a sample missed by more than ``tol``: knots go where the
+    error is.  Stops when every sample is within ``tol``; ``max_knots`` (knot lines per
+    side) caps the refinement, and reaching it without ``tol`` is a ValueError that
+    names the deviation achieved.  Returns a :class:`SurfaceFit` (its ``deviation`` is
+    the achieved maximum error over the samples).
+    """
+    from scipy.sparse import identity, kron
+    from scipy.sparse.linalg import spsolve
+
+    xy = _as_xy(xy)
+    z = np.asarray(z, dtype=float).reshape(-1)
+    if z.shape[0] != xy.shape[0] or xy.shape[0] < 16:
+        raise ValueError(f"need matching xy (N, 2) and z (N,) with N >= 16, got {xy.shape} and {z.shape}")
+    if not (np.isfinite(xy).all() and np.isfinite(z).all()):
+        raise ValueError("samples contain NaN or inf")
+    tol = float(tol)
+    if not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
+    max_knots = int(max_knots)
+    if max_knots < 2:
+        raise ValueError(f"max_knots must be >= 2, got {max_knots}")
+    if bounds is None:
+        bounds = (xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max())
+    x0, x1, y0, y1 = (float(b) for b in bounds)
+    if not (np.isfinite([x0, x1, y0, y1]).all() and x0 < x1 and y0 < y1):
+        raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds!r}")
+    inside = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
+    xy, z = xy[inside], z[inside]
+    kx = np.linspace(x0, x1, min(start, max_knots - 1) + 1)
+    ky = np.linspace(y0, y1, min(start, max_knots - 1) + 1)
+    relief = data_scale_of(z)
+    for r in range(1, int(rounds) + 1):
+        tx = np.r_[[x0] * 3, kx, [x1] * 3]
+        ty = np.r_[[y0] * 3, ky, [y1] * 3]
+        nx, ny = len(tx) - 4, len(ty) - 4
+        A = _bspline_rows(tx, ty, xy)
+        D = kron(_second_differences(nx), identity(ny)).tocsr()
+        E = kron(identity(nx), _second_differences(ny)).tocsr()
+        N = (A.T @ A).tocsc()
+        lam = 1e-9 * N.diagonal().max()
+        c = spsolve((N + lam * (D.T @ D + E.T @ E)).tocsc(), A.T @ z)
+        err = np.abs(A @ c - z)
+        worst = float(err.max()) if err.size else 0.0
+        if worst <= tol:
+            return SurfaceFit(tx, ty, c.reshape(nx, ny), worst, tol, r)
+        bad = err > tol
+        ix = np.unique(np.clip(np.searchsorted(kx, xy[bad, 0], side="right") - 1, 0, len(kx) - 2))
+        iy = np.unique(np.clip(np.searchsorted(ky, xy[bad, 1], side="right") - 1, 0, len(ky) - 2))
+        new_x = 0.5 * (kx[ix] + kx[ix + 1])
+        new_y = 0.5 * (ky[iy] + ky[iy + 1])
+        if len(kx) + len(new_x) > max_knots and len(ky) + len(new_y) > max_knots:
+            break
+        if len(kx) + len(new_x) <= max_knots:
+            kx = np.union1d(kx, new_x)
+        if len(ky) + len(new_y) <= max_knots:
+            ky = np.union1d(ky, new_y)
+    raise ValueError(f"the B-spline surface is still {worst:.3g} ({worst / relief:.2g} of the relief) from "
+                     f"the samples with {len(kx)}x{len(ky)} knot lines (tol {tol:g}); raise max_knots "
+                     f"(now {max_knots}) or tol")
+
+
+def data_scale_of(z):
+    """Relief of the values z (their range; max |z| if flat; 1 if all zero)."""
+    return _tk.data_scale(z)
 
 
 # ---------------------------------------------------------------- sampling

@@ -53,17 +53,24 @@ def sweep_helix_spline(helix, profile):
     return Solid(occ.sweep_helix_spline(helix, occ.topods(profile)))
 
 
-def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3):
+def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_knots=1025):
     """``Face`` of a B-spline surface z = F(x, y) within ``tol`` of ``interpolator``.
 
-    ``interpolator`` maps (q, 2) -> (q,) (``ThinPlateSpline``, ``ShepardInterpolator``,
-    scipy's ``RBFInterpolator``); ``bounds`` = (xmin, xmax, ymin, ymax); ``shape`` =
-    (ny, nx) is the first sampling grid (as for ``sample_grid``), refined until the
-    surface is within ``tol`` at every cell midpoint and data site (``interpolator.xy``).
+    ``interpolator`` maps (q, 2) -> (q,) (``ThinPlateSpline``, ``PartitionOfUnityTPS``,
+    ``ShepardInterpolator``, scipy's ``RBFInterpolator``); ``bounds`` = (xmin, xmax, ymin,
+    ymax).  An adaptive least-squares bicubic B-spline (knots refined where the error is,
+    ``geomspline.scattered.fit_bspline_surface``) of the data sites (``interpolator.xy``)
+    and a ``shape`` = (ny, nx) grid of samples, checked between them; ``max_knots`` caps
+    the knot lines per side.  The face carries ``.deviation`` (the achieved maximum
+    error) and ``.surface_fit``.
     """
     from build123d import Face
 
-    return Face(occ.interpolator_face(interpolator, bounds, shape, tol))
+    fit = occ.interpolator_fit(interpolator, bounds, shape, tol, max_knots)
+    topo = occ.fit_face(fit)
+    face = Face(topo)
+    face.deviation, face.surface_fit = fit.deviation, fit
+    return face
 
 
 @cache

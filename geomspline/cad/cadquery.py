@@ -53,10 +53,14 @@ def helixSpline(self, helix):
     return self.newObject([_place(self, occ.helix_spline_wire(helix), "Wire")])
 
 
-def thinPlateSurface(self, interpolator, bounds, *, shape=(33, 33), tol=1e-3):
-    """Face of a B-spline surface z = F(x, y) within ``tol`` of ``interpolator`` over ``bounds``."""
-    face = occ.interpolator_face(interpolator, bounds, shape, tol)
-    return self.newObject([_place(self, face, "Face")])
+def thinPlateSurface(self, interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_knots=1025):
+    """Face of an adaptive least-squares B-spline surface z = F(x, y) within ``tol`` of
+    ``interpolator`` over ``bounds`` (``.deviation`` on the face: the achieved error)."""
+    fit = occ.interpolator_fit(interpolator, bounds, shape, tol, max_knots)
+    topo = occ.fit_face(fit)
+    face = _place(self, topo, "Face")
+    face.deviation = fit.deviation
+    return self.newObject([face])
 
 
 def register():

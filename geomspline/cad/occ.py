@@ -355,17 +355,15 @@ def bspline_face(tx, ty, coefficients, degree=3):
     return BRepBuilderAPI_MakeFace(surface, 1e-9).Face()
 
 
-def interpolator_face(interpolator, bounds, shape, tol, max_nodes=513):
-    """Face of a bicubic B-spline surface within ``tol`` of ``interpolator`` over ``bounds``.
+def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025):
+    """Adaptive least-squares B-spline (``geomspline.scattered.fit_bspline_surface``) within
+    ``tol`` of ``interpolator`` over ``bounds``.
 
-    Interpolates a ``shape`` = (ny, nx) grid of samples and checks the surface against the
-    interpolator at every cell centre and edge midpoint and at the interpolator's data
-    sites (``.xy``) inside the bounds; the grid is refined (2n - 1 nodes per side) until
-    the check passes.
-    """
-    from scipy.interpolate import RectBivariateSpline
-
-    from ..scattered import sample_grid
+    Samples: the interpolator's data sites (``.xy``) inside the bounds and a ``shape`` =
+    (ny, nx) grid of its values; the fit is then checked at the centres of the grid cells
+    and of the knot cells, and refitted with the points it misses, until all are within
+    ``tol``.  Returns the ``SurfaceFit`` (``deviation`` = the achieved maximum error)."""
+    from ..scattered import fit_bspline_surface, sample_grid
 
     if not (np.isfinite(tol) and tol > 0):
         raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
@@ -380,19 +378,35 @@ def interpolator_face(interpolator, bounds, shape, tol, max_nodes=513):
         raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds!r}")
     sites = np.asarray(getattr(interpolator, "xy", np.empty((0, 2))), float).reshape(-1, 2)
     sites = sites[(sites[:, 0] >= x0) & (sites[:, 0] <= x1) & (sites[:, 1] >= y0) & (sites[:, 1] <= y1)]
-    while True:
-        X, Y, Z = sample_grid(interpolator, bounds, (ny, nx))
-        if not np.isfinite(Z).all():
+    X, Y, _ = sample_grid(lambda q: np.zeros(len(q)), bounds, (ny, nx))
+    q = np.vstack([sites, np.column_stack([X.ravel(), Y.ravel()])])
+
+    def values(p):
+        v = np.asarray(interpolator(p), float).reshape(-1)
+        if not np.isfinite(v).all():
             raise ValueError("the interpolator returned non-finite values")
-        x, y = X[0], Y[:, 0]
-        spline = RectBivariateSpline(x, y, Z.T, kx=3, ky=3, s=0)
-        xm, ym = (x[:-1] + x[1:]) / 2, (y[:-1] + y[1:]) / 2
-        q = np.vstack([sites] + [np.column_stack([a.ravel(), b.ravel()]) for a, b in
-                                 (np.meshgrid(xm, ym), np.meshgrid(xm, y), np.meshgrid(x, ym))])
-        worst = float(np.max(np.abs(spline.ev(q[:, 0], q[:, 1]) - np.asarray(interpolator(q), float))))
-        if worst <= tol:
-            tx, ty, c = spline.tck
-            return bspline_face(tx, ty, np.reshape(c, (len(tx) - 4, len(ty) - 4)))
-        if max(nx, ny) >= max_nodes:
-            raise ValueError(f"the surface is still {worst:.3g} from the interpolator on a {ny}x{nx} grid (tol {tol})")
-        nx, ny = 2 * nx - 1, 2 * ny - 1
+        return v
+
+    z = values(q)
+    for _ in range(12):
+        fit = fit_bspline_surface(q, z, tol, bounds=(x0, x1, y0, y1), max_knots=max_knots)
+        xm = np.convolve(np.unique(np.r_[X[0], fit.tx[3:-3]]), [0.5, 0.5], "valid")
+        ym = np.convolve(np.unique(np.r_[Y[:, 0], fit.ty[3:-3]]), [0.5, 0.5], "valid")
+        check = np.column_stack([a.ravel() for a in np.meshgrid(xm, ym)])
+        cz = values(check)
+        miss = np.abs(fit(check) - cz) > tol
+        if not miss.any():
+            fit.deviation = max(fit.deviation, float(np.max(np.abs(fit(check) - cz))))
+            return fit
+        q, z = np.vstack([q, check[miss]]), np.concatenate([z, cz[miss]])
+    raise ValueError(f"the surface still misses the interpolator by more than {tol:g} between its samples")
+
+
+def interpolator_face(interpolator, bounds, shape, tol, max_knots=1025):
+    """Face of the bicubic B-spline surface of ``interpolator_fit``."""
+    return fit_face(interpolator_fit(interpolator, bounds, shape, tol, max_knots))
+
+
+def fit_face(fit):
+    """Face of a ``SurfaceFit`` (``fit_bspline_surface`` / ``interpolator_fit``)."""
+    return bspline_face(fit.tx, fit.ty, fit.c)
