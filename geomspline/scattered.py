@@ -965,24 +965,60 @@ def _second_differences(n):
     return diags([1.0, -2.0, 1.0], [0, 1, 2], shape=(max(n - 2, 1), n))
 
 
-def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rounds=20):
+def _grid_points(xs, ys):
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    return np.column_stack([X.ravel(), Y.ravel()])
+
+
+def _halves(k):
+    """Knots and the midpoints of their intervals."""
+    return np.sort(np.r_[k, 0.5 * (k[:-1] + k[1:])])
+
+
+def _quarters(k):
+    """The points 1/4 and 3/4 into each knot interval (none of them a sample)."""
+    d = np.diff(k)
+    return np.sort(np.r_[k[:-1] + 0.25 * d, k[:-1] + 0.75 * d])
+
+
+def _lsq_surface(xy, z, kx, ky):
+    """Least-squares bicubic spline with interior knot lines kx, ky (end knots included),
+    plus a tiny second-difference penalty (smooth where no sample constrains it)."""
+    from scipy.sparse import identity, kron
+    from scipy.sparse.linalg import spsolve
+
+    tx = np.r_[[kx[0]] * 3, kx, [kx[-1]] * 3]
+    ty = np.r_[[ky[0]] * 3, ky, [ky[-1]] * 3]
+    nx, ny = len(tx) - 4, len(ty) - 4
+    A = _bspline_rows(tx, ty, xy)
+    D = kron(_second_differences(nx), identity(ny))
+    E = kron(identity(nx), _second_differences(ny))
+    N = (A.T @ A).tocsc()
+    lam = 1e-9 * N.diagonal().max()
+    c = spsolve((N + lam * (D.T @ D + E.T @ E)).tocsc(), A.T @ z)
+    return tx, ty, c.reshape(nx, ny), A
+
+
+def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rounds=30, function=None):
     """Adaptive least-squares bicubic B-spline surface z = S(x, y) within ``tol`` of samples.
 
     Starts with ``start`` uniform knot intervals per side over ``bounds`` (default: the
     samples' box), solves the least-squares problem (with a tiny second-difference
     penalty so that cells without samples stay smooth), and halves every knot interval,
-    in x and in y, that holds a sample missed by more than ``tol``: knots go where the
-    error is.  Stops when every sample is within ``tol``; ``max_knots`` (knot lines per
+    in x and in y, that holds a point missed by more than ``tol``: knots go where the
+    error is.  Stops when every point is within ``tol``; ``max_knots`` (knot lines per
     side) caps the refinement, and reaching it without ``tol`` is a ValueError that
-    names the deviation achieved.  Returns a :class:`SurfaceFit` (its ``deviation`` is
-    the achieved maximum error over the samples).
-    """
-    from scipy.sparse import identity, kron
-    from scipy.sparse.linalg import spsolve
+    names the deviation achieved.
 
+    ``function`` (a callable (M, 2) -> (M,), e.g. an interpolator) adds, in every round,
+    its values on the knot lines and interval midpoints to the samples, and the error is
+    also checked at the quarter points of every knot cell, so the surface follows the
+    function between the samples too.  Returns a :class:`SurfaceFit` whose ``deviation``
+    is the achieved maximum error over all points checked.
+    """
     xy = _as_xy(xy)
     z = np.asarray(z, dtype=float).reshape(-1)
-    if z.shape[0] != xy.shape[0] or xy.shape[0] < 16:
+    if z.shape[0] != xy.shape[0] or (function is None and xy.shape[0] < 16):
         raise ValueError(f"need matching xy (N, 2) and z (N,) with N >= 16, got {xy.shape} and {z.shape}")
     if not (np.isfinite(xy).all() and np.isfinite(z).all()):
         raise ValueError("samples contain NaN or inf")
@@ -993,42 +1029,52 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
     if max_knots < 2:
         raise ValueError(f"max_knots must be >= 2, got {max_knots}")
     if bounds is None:
+        if xy.shape[0] == 0:
+            raise ValueError("bounds are needed without samples")
         bounds = (xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max())
     x0, x1, y0, y1 = (float(b) for b in bounds)
     if not (np.isfinite([x0, x1, y0, y1]).all() and x0 < x1 and y0 < y1):
         raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds!r}")
     inside = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
     xy, z = xy[inside], z[inside]
-    kx = np.linspace(x0, x1, min(start, max_knots - 1) + 1)
-    ky = np.linspace(y0, y1, min(start, max_knots - 1) + 1)
-    relief = data_scale_of(z)
+
+    def values(q):
+        v = np.asarray(function(q), dtype=float).reshape(-1)
+        if v.shape[0] != q.shape[0] or not np.isfinite(v).all():
+            raise ValueError("the function returned non-finite values (or not one per point)")
+        return v
+
+    nstart = max(1, min(int(start), max_knots - 1))
+    kx, ky = np.linspace(x0, x1, nstart + 1), np.linspace(y0, y1, nstart + 1)
+    relief = data_scale_of(z) if z.size else 1.0
+    worst = np.inf
     for r in range(1, int(rounds) + 1):
-        tx = np.r_[[x0] * 3, kx, [x1] * 3]
-        ty = np.r_[[y0] * 3, ky, [y1] * 3]
-        nx, ny = len(tx) - 4, len(ty) - 4
-        A = _bspline_rows(tx, ty, xy)
-        D = kron(_second_differences(nx), identity(ny)).tocsr()
-        E = kron(identity(nx), _second_differences(ny)).tocsr()
-        N = (A.T @ A).tocsc()
-        lam = 1e-9 * N.diagonal().max()
-        c = spsolve((N + lam * (D.T @ D + E.T @ E)).tocsc(), A.T @ z)
-        err = np.abs(A @ c - z)
+        pts, vals, check, cvals = xy, z, xy, z
+        if function is not None:
+            grid = _grid_points(_halves(kx), _halves(ky))
+            pts, vals = np.vstack([xy, grid]), np.concatenate([z, values(grid)])
+            quarter = _grid_points(_quarters(kx), _quarters(ky))
+            check, cvals = np.vstack([pts, quarter]), np.concatenate([vals, values(quarter)])
+        tx, ty, c, A = _lsq_surface(pts, vals, kx, ky)
+        if function is not None:
+            A = _bspline_rows(tx, ty, check)
+        err = np.abs(A @ c.ravel() - cvals)
         worst = float(err.max()) if err.size else 0.0
         if worst <= tol:
-            return SurfaceFit(tx, ty, c.reshape(nx, ny), worst, tol, r)
-        bad = err > tol
-        ix = np.unique(np.clip(np.searchsorted(kx, xy[bad, 0], side="right") - 1, 0, len(kx) - 2))
-        iy = np.unique(np.clip(np.searchsorted(ky, xy[bad, 1], side="right") - 1, 0, len(ky) - 2))
-        new_x = 0.5 * (kx[ix] + kx[ix + 1])
-        new_y = 0.5 * (ky[iy] + ky[iy + 1])
-        if len(kx) + len(new_x) > max_knots and len(ky) + len(new_y) > max_knots:
+            return SurfaceFit(tx, ty, c, worst, tol, r)
+        bad = err > tol  # refine where the error is: every interval holding a miss
+        ix = np.unique(np.clip(np.searchsorted(kx, check[bad, 0], side="right") - 1, 0, len(kx) - 2))
+        iy = np.unique(np.clip(np.searchsorted(ky, check[bad, 1], side="right") - 1, 0, len(ky) - 2))
+        new_x, new_y = 0.5 * (kx[ix] + kx[ix + 1]), 0.5 * (ky[iy] + ky[iy + 1])
+        grow_x, grow_y = len(kx) + len(new_x) <= max_knots, len(ky) + len(new_y) <= max_knots
+        if not (grow_x or grow_y):
             break
-        if len(kx) + len(new_x) <= max_knots:
+        if grow_x:
             kx = np.union1d(kx, new_x)
-        if len(ky) + len(new_y) <= max_knots:
+        if grow_y:
             ky = np.union1d(ky, new_y)
     raise ValueError(f"the B-spline surface is still {worst:.3g} ({worst / relief:.2g} of the relief) from "
-                     f"the samples with {len(kx)}x{len(ky)} knot lines (tol {tol:g}); raise max_knots "
+                     f"the data with {len(kx)}x{len(ky)} knot lines (tol {tol:g}); raise max_knots "
                      f"(now {max_knots}) or tol")
 
 

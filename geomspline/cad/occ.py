@@ -357,13 +357,11 @@ def bspline_face(tx, ty, coefficients, degree=3):
 
 def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025):
     """Adaptive least-squares B-spline (``geomspline.scattered.fit_bspline_surface``) within
-    ``tol`` of ``interpolator`` over ``bounds``.
-
-    Samples: the interpolator's data sites (``.xy``) inside the bounds and a ``shape`` =
-    (ny, nx) grid of its values; the fit is then checked at the centres of the grid cells
-    and of the knot cells, and refitted with the points it misses, until all are within
-    ``tol``.  Returns the ``SurfaceFit`` (``deviation`` = the achieved maximum error)."""
-    from ..scattered import fit_bspline_surface, sample_grid
+    ``tol`` of ``interpolator`` over ``bounds``: fitted to the interpolator's data sites
+    (``.xy``) inside the bounds and to its values on the knot grid, which starts as
+    ``shape`` = (ny, nx) and is refined where the error is; checked between the samples.
+    Returns the ``SurfaceFit`` (``deviation`` = the achieved maximum error)."""
+    from ..scattered import fit_bspline_surface
 
     if not (np.isfinite(tol) and tol > 0):
         raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
@@ -378,28 +376,9 @@ def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025):
         raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds!r}")
     sites = np.asarray(getattr(interpolator, "xy", np.empty((0, 2))), float).reshape(-1, 2)
     sites = sites[(sites[:, 0] >= x0) & (sites[:, 0] <= x1) & (sites[:, 1] >= y0) & (sites[:, 1] <= y1)]
-    X, Y, _ = sample_grid(lambda q: np.zeros(len(q)), bounds, (ny, nx))
-    q = np.vstack([sites, np.column_stack([X.ravel(), Y.ravel()])])
-
-    def values(p):
-        v = np.asarray(interpolator(p), float).reshape(-1)
-        if not np.isfinite(v).all():
-            raise ValueError("the interpolator returned non-finite values")
-        return v
-
-    z = values(q)
-    for _ in range(12):
-        fit = fit_bspline_surface(q, z, tol, bounds=(x0, x1, y0, y1), max_knots=max_knots)
-        xm = np.convolve(np.unique(np.r_[X[0], fit.tx[3:-3]]), [0.5, 0.5], "valid")
-        ym = np.convolve(np.unique(np.r_[Y[:, 0], fit.ty[3:-3]]), [0.5, 0.5], "valid")
-        check = np.column_stack([a.ravel() for a in np.meshgrid(xm, ym)])
-        cz = values(check)
-        miss = np.abs(fit(check) - cz) > tol
-        if not miss.any():
-            fit.deviation = max(fit.deviation, float(np.max(np.abs(fit(check) - cz))))
-            return fit
-        q, z = np.vstack([q, check[miss]]), np.concatenate([z, cz[miss]])
-    raise ValueError(f"the surface still misses the interpolator by more than {tol:g} between its samples")
+    z = np.asarray(interpolator(sites), float).reshape(-1) if len(sites) else np.empty(0)
+    return fit_bspline_surface(sites, z, tol, bounds=(x0, x1, y0, y1), start=(max(nx, ny) - 1) // 2,
+                               max_knots=max_knots, function=interpolator)
 
 
 def interpolator_face(interpolator, bounds, shape, tol, max_knots=1025):
