@@ -68,6 +68,9 @@ COLLINEAR_RTOL = 1e-9
 
 _TINY = 1e-300  # log(max(r2, _TINY)) is finite; r2 * log(...) = 0 at r2 = 0
 
+# squared distance (internal coordinates, sites in ~[-1, 1]^2) below which a query's row
+# of kernel values is computed from exact differences instead of the expanded product
+_NEAR_R2 = 1e-6
 # elements per evaluation block (rows x sites): small enough to stay in cache
 _EVAL_BLOCK = 1 << 16
 # kernel evaluations (queries x sites) above which evaluation uses threads
@@ -380,13 +383,16 @@ def _eval_range(xat, e, g, q, out, i0, i1, sites):
             tt = tmp[:m]
             # r^2 = |q|^2 + |x|^2 - 2 q.x as ONE small matrix product (K = 4)
             np.dot(qa[:m], xat, out=bb)
+            near = bb.min(axis=1) < _NEAR_R2
             np.log(bb, out=tt)
             np.multiply(tt, bb, out=tt)
             o = out[a:b]
             np.dot(tt, e, out=o)
-            bad = ~np.isfinite(o)
+            bad = near | ~np.isfinite(o)
             if bad.any():
-                # r^2 <= 0 from cancellation at (or next to) a site: redo exactly
+                # r^2 from |q|^2 + |x|^2 - 2 q.x has an absolute error ~1e-16: next to a
+                # site (r^2 < _NEAR_R2) that is a large relative error, which the huge
+                # coefficients of near-duplicate sites would amplify: redo exactly
                 idx = np.flatnonzero(bad)
                 o[idx] = kernel_block(qq[idx], sites) @ e
     out[i0:i1] += g[0] + g[1] * q[i0:i1, 0] + g[2] * q[i0:i1, 1]

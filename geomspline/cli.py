@@ -442,8 +442,9 @@ def cmd_surface(args):
                 write_points(args.output, sample_on_grid(interp, bounds, args.grid, quiet=args.quiet))
             else:
                 _need_build123d(f"{ext} output")
-                _write_shape(surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet), args.output, ext)
-                summary.notes.append(f"B-spline face within {args.tol:g} of the interpolant")
+                face = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet)
+                _write_shape(face, args.output, ext)
+                summary.notes.append(f"B-spline face within {face.deviation:.3g} of the interpolant (tol {args.tol:g})")
             summary.outputs.append(args.output)
     if args.plot:
         from .plots import surface_figure
