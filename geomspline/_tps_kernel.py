@@ -287,12 +287,21 @@ def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None, *, rtol=RESIDUAL
         e, g = solve(f)
         lam_diag = np.broadcast_to(np.asarray(lam2, dtype=float), (n,))
         bound = rtol * data_scale(f)
-        xat = evaluation_matrix(u)
+        if n <= 1024:  # small: the exact kernel matrix at once (as the evaluation would)
+            K = kernel_block(u, u)
+
+            def at_sites(e, g):
+                return K @ e + g[0] + g[1] * u[:, 0] + g[2] * u[:, 1]
+        else:
+            xat = evaluation_matrix(u)
+
+            def at_sites(e, g):
+                return tps_evaluate(u, e, g, u, xat=xat, workers=1 if single else None)
         for step in range(REFINE_STEPS + 1):
             if not (np.isfinite(e).all() and np.isfinite(g).all()):
                 worst, r = np.inf, None
                 break
-            r = tps_evaluate(u, e, g, u, xat=xat, workers=1 if single else None) + lam_diag * e - f
+            r = at_sites(e, g) + lam_diag * e - f
             worst = float(np.max(np.abs(r)))
             if worst <= bound or step == REFINE_STEPS:
                 break
@@ -372,7 +381,7 @@ def _eval_range(xat, e, g, q, out, i0, i1, sites):
     tmp = np.empty((rows, n))
     qa = np.empty((rows, 4))
     qa[:, 3] = 1.0
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for a in range(i0, i1, rows):
             b = min(i1, a + rows)
             m = b - a

@@ -774,12 +774,14 @@ class PartitionOfUnityTPS:
             axis = v[i2] - v[i1]
             axis /= np.linalg.norm(axis)
             t = (v - v[i1]) @ axis
-            fit = np.polyfit(t, ff, 1)
+            tm, fm = t.mean(), ff.mean()
+            dt = t - tm
+            slope = float(dt @ (ff - fm)) / max(float(dt @ dt), np.finfo(float).tiny)
             mid = 0.5 * (v[i1] + v[i2])
             normal = np.array([-axis[1], axis[0]])
             ghosts = mid + np.array([normal, -normal])
             v = np.vstack([v, ghosts])
-            ff = np.concatenate([ff, np.polyval(fit, (ghosts - v[i1]) @ axis)])
+            ff = np.concatenate([ff, fm + slope * ((ghosts - v[i1]) @ axis - tm)])
             if np.ndim(lam2):
                 lam2 = np.concatenate([lam2, [0.0, 0.0]])
             piv = _tk.collinearity(v)[1]

@@ -321,6 +321,7 @@ def files(tmp_path):
     (tmp_path / "ok.csv").write_text("0,0\n1,1\n2,0\n3,1\n")
     (tmp_path / "spec.json").write_text('{\n  "curvature": "0.1",\n  "torsion": 0.1,,\n}\n')
     (tmp_path / "junk.dxf").write_text("this is not a DXF file\n")
+    (tmp_path / "typo.csv").write_text("0,0.O\n1,1\n2,0\n3,1\n")  # a typo, not a header
     import ezdxf
 
     doc = ezdxf.new()
@@ -349,7 +350,53 @@ ERRORS = [
     (["helix", "--curvature", "1 +", "--torsion", "0", "--length", "1", "--segments", "2"],
      "--curvature: invalid expression '1 +'"),
     (["surface", "{d}/ok.csv"], "{d}/ok.csv:1: expected at least 3 numbers per point, got 2"),
+    # misreads that used to pass silently
+    (["biarc", "{d}/typo.csv"], "{d}/typo.csv:1: not a number: '0.O'"),
+    (["biarc", "{d}/ok.csv", "--columns", "0,0"], "{d}/ok.csv:1: --columns 0,0: column 0 is given twice"),
+    # a bare function name, values out of range, unbounded counts
+    (["helix", "--curvature", "sin", "--torsion", "0", "--length", "1", "--segments", "2"],
+     "--curvature 'sin' is not a number"),
+    (["helix", "--curvature", "1e300", "--torsion", "0.1", "--length", "10", "--segments", "10", "-o", "{d}/h.csv"],
+     "segment 0 turns 1e+300 rad"),
+    (["helix", "--curvature", "1", "--torsion", "0", "--length", "1e300", "--segments", "3"], "segment 0 turns"),
 ]
+
+BAD_OPTIONS = [
+    (["helix", "--curvature", "1", "--torsion", "0", "--length", "1", "--segments", "1000000000"],
+     "geomspline helix: error: argument --segments: segments must be between 1 and 100,000"),
+    (["helix", "--curvature", "1", "--torsion", "0", "--length", "1", "--segments", "1e9"],
+     "geomspline helix: error: argument --segments: expected a whole number of segments"),
+    (["fair", "{d}/ok.csv", "--tol", "1", "--iterations", "1000000000"],
+     "geomspline fair: error: argument --iterations: iterations must be between 1 and 100,000"),
+    (["surface", "{d}/ok.csv", "--grid", "100000,100000"], "geomspline surface: error: argument --grid: a grid has at most"),
+]
+
+
+@pytest.mark.parametrize("args, message", BAD_OPTIONS)
+def test_bad_counts_are_one_line_and_status_2(files, args, message):
+    res = run(*[a.format(d=files) for a in args])
+    assert res.returncode == 2 and res.stdout == ""
+    assert res.stderr.count("\n") == 1 and res.stderr.startswith(message)
+
+
+def test_a_failed_run_writes_no_file(files):
+    out = files / "h.csv"
+    assert main(["helix", "--curvature", "1e300", "--torsion", "0.1", "--length", "10", "--segments", "10",
+                 "-o", str(out)]) == 2
+    assert not out.exists()
+
+
+def test_unexpected_exceptions_are_one_line(files, capsys, monkeypatch):
+    import geomspline.cli as cli
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("std::bad_cast")  # what OCCT raised on a full disk
+
+    monkeypatch.setattr(cli, "read_curve", boom)
+    assert main(["biarc", str(files / "ok.csv"), "-o", str(files / "x.csv")]) == 2
+    err = capsys.readouterr().err
+    assert err == "geomspline: error: RuntimeError: std::bad_cast\n"
+    assert not (files / "x.csv").exists()
 
 
 @pytest.mark.parametrize("args, message", ERRORS)

@@ -227,3 +227,47 @@ def test_bad_input_is_refused_clearly():
         helix_spline_from_natural(k, tau, 2.0, [0.0, 1.0, 1.5])
     with pytest.raises(ValueError, match="do not join"):
         HelixSpline([0, 1, 2], [1, 1], [0, 0], np.zeros((2, 3)), np.stack([np.eye(3)] * 2))
+
+
+@pytest.mark.parametrize("k, tau, length", [(1e300, 0.0, 1.0), (1.0, 1e300, 1.0), (1.0, 0.0, 1e300),
+                                            (1e200, 1e200, 1e-100), (0.3, 0.1, 1e12)])
+def test_values_out_of_range_are_errors_not_nan(k, tau, length):
+    """A segment turning more than MAX_SEGMENT_TURN rad cannot be represented (the angle's
+    own rounding exceeds 1e-8 rad): ValueError, never a spline that evaluates to NaN."""
+    with pytest.raises(ValueError, match="rad"):
+        helix_spline_from_natural(k, tau, length, 1)
+    with pytest.raises(ValueError, match="rad"):
+        helix_spline([0.0, length], [k], [tau])
+
+
+@pytest.mark.parametrize("k, length", [(1e200, 3e-200), (1e-200, 1.0), (1e150, 2e-150)])
+def test_extreme_but_representable_values_stay_exact(k, length):
+    """E and H are written in k/w, tau/w and theta = w u: no k^2 or u^3 overflows, and a
+    huge curvature over a tiny length is still a circle of radius 1/k."""
+    h = helix_spline([0.0, length], [k], [0.0])
+    s = np.linspace(0.0, length, 7)
+    p = h.evaluate(s)
+    assert np.isfinite(p).all() and np.isfinite(h.frame(s)).all()
+    centre = h.axis_points[0]
+    np.testing.assert_allclose(np.linalg.norm((p - centre) * k, axis=1), 1.0, rtol=1e-12)  # (scaled: |1e-200|^2 underflows)
+    chord = np.linalg.norm((p[-1] - p[0]) * k)
+    assert chord == pytest.approx(2 * np.sin(k * length / 2), rel=1e-12)
+
+
+@pytest.mark.parametrize("k, tau, turns", [(1.0, 0.0, 3.2), (0.8, 1e-12, 40.0), (0.5, 0.7, 7.5), (2.0, -0.3, 0.2)])
+def test_subdivided_is_the_same_curve_in_short_pieces(k, tau, turns):
+    w = np.hypot(k, tau)
+    length = 2 * np.pi * turns / w
+    h = helix_spline([0.0, 0.5, 0.5 + length], [0.0, k], [0.0, tau], origin=(1, 2, 3))
+    pieces = h.subdivided(np.pi)
+    assert np.all(np.hypot(pieces.curvatures, pieces.torsions) * pieces.lengths <= np.pi * (1 + 1e-12))
+    assert len(pieces) == 1 + max(1, int(np.ceil(2 * turns - 1e-12)))
+    s = np.linspace(0.0, h.total_length, 2001)
+    scale = max(1.0, length)
+    np.testing.assert_allclose(pieces.evaluate(s), h.evaluate(s), atol=1e-12 * scale)
+    np.testing.assert_allclose(pieces.frame(s), h.frame(s), atol=1e-12 * scale)
+    # the pieces join with a common point and frame, checked by the full constructor
+    HelixSpline(pieces.breaks, pieces.curvatures, pieces.torsions, pieces.start_points, pieces.frames)
+    assert h.subdivided(1e9) is h
+    with pytest.raises(ValueError, match="max_turn"):
+        h.subdivided(0.0)

@@ -9,10 +9,13 @@ import pytest
 from scipy.interpolate import RBFInterpolator
 from scipy.spatial import cKDTree
 
+from geomspline._tps_kernel import SingularSystemError
 from geomspline.scattered import (
+    DENSE_MAX_POINTS,
     PartitionOfUnityTPS,
     ShepardInterpolator,
     ThinPlateSpline,
+    fit_bspline_surface,
     franke,
     sample_grid,
 )
@@ -417,3 +420,147 @@ def test_sample_grid_shapes_values_and_chunks():
         sample_grid(tps, (0, 1, 0), 5)
     with pytest.raises(ValueError, match="shape"):
         sample_grid(tps, (0, 1, 0, 1), (0, 5))
+
+
+# ------------------------------------------------- hard but valid data (issue 15)
+def hard_data(kind, n, seed=0):
+    """Distributions that broke the fits: a 1e-4 cluster plus 10 far sites, one line with
+    five sites off it, clusters spanning 1e-9 .. 1e2, and every site twice, 1e-9 apart."""
+    rng = np.random.default_rng(seed)
+    if kind == "clustered":
+        xy = np.vstack([0.5 + 1e-4 * rng.random((n - 10, 2)), 1e2 * rng.random((10, 2))])
+        f = np.r_[franke((xy[:-10] - 0.5) / 1e-4), franke(xy[-10:] / 1e2)]
+    elif kind == "collinear":
+        t = rng.random(n - 5)
+        xy = np.vstack([np.column_stack([t, 0.3 * t + 0.1]), rng.random((5, 2))])
+        f = np.sin(6 * xy[:, 0]) + xy[:, 1]
+    elif kind == "multiscale":
+        m = max(10, n // 200)
+        sizes = 10.0 ** rng.uniform(-9, 2, m)
+        which = rng.integers(0, m, n)
+        local = rng.random((n, 2))
+        xy = 1e3 * rng.random((m, 2))[which] + sizes[which, None] * local
+        f = franke(local) + 0.1 * which
+    else:  # near-duplicates
+        base = rng.random((n // 2, 2))
+        xy = np.vstack([base, base + 1e-9 * rng.standard_normal(base.shape)])
+        f = franke(xy)
+    return xy, f
+
+
+@pytest.mark.parametrize("kind", ["clustered", "collinear", "multiscale", "duplicates"])
+def test_pu_interpolates_hard_distributions_with_bounded_patches(kind):
+    xy, f = hard_data(kind, 3000)
+    pu = PartitionOfUnityTPS(xy, f)
+    assert np.abs(pu(xy) - f).max() <= 1e-6 * np.ptp(f)
+    # a local TPS holds a bounded number of sites; a larger patch is a nested partition
+    direct = np.array([k not in pu._nested for k in range(pu.n_patches)])
+    assert pu.patch_sizes[direct].max() <= 8 * pu.leaf_size + 2
+    q = np.random.default_rng(1).uniform(xy.min(axis=0), xy.max(axis=0), (500, 2))
+    assert np.isfinite(pu(q)).all()
+
+
+def test_tps_refuses_more_than_max_points_naming_the_memory():
+    n = DENSE_MAX_POINTS + 1
+    xy = np.random.default_rng(0).random((n, 2))
+    with pytest.raises(ValueError, match=r"GiB.*PartitionOfUnityTPS"):
+        ThinPlateSpline(xy, xy[:, 0])
+    with pytest.raises(ValueError, match="74.5 GiB"):
+        ThinPlateSpline(np.random.default_rng(0).random((100_000, 2)), np.zeros(100_000))
+    small = ThinPlateSpline(xy[:50], xy[:50, 0], max_points=50)  # the limit is a parameter
+    assert np.abs(small(xy[:50]) - xy[:50, 0]).max() < 1e-12
+
+
+def test_tps_never_returns_an_interpolant_that_misses_its_data():
+    """Near-duplicate sites with different values, and a 1e-6 cluster beside far sites,
+    made the solve silently wrong (954 instead of 1); now each fit is checked at the
+    sites and either holds to 1e-6 of the range or names the sites that break it."""
+    rng = np.random.default_rng(0)
+    xy = rng.random((200, 2))
+    f = franke(xy)
+    xy[1] = xy[0] + 1e-10
+    f[1] = f[0] + 1
+    with pytest.raises(SingularSystemError, match="nearest sites are 0 and 1"):
+        ThinPlateSpline(xy, f)
+    xy = np.vstack([1e-6 * rng.random((50, 2)), rng.random((5, 2)) + 1])
+    f = np.r_[np.sin(1e6 * xy[:50, 0]), np.arange(5.0)]
+    try:
+        tps = ThinPlateSpline(xy, f)
+    except SingularSystemError as exc:
+        assert "apart" in str(exc)
+    else:
+        assert np.abs(tps(xy) - f).max() <= 1e-6 * np.ptp(f)
+    # well-posed data pass the check untouched
+    xy = scattered(500)
+    f = franke(xy)
+    assert np.abs(ThinPlateSpline(xy, f)(xy) - f).max() <= 1e-12
+
+
+def test_non_finite_results_and_complex_input_are_errors():
+    xy = scattered(40)
+    f = franke(xy)
+    for interp in (ThinPlateSpline(xy, f), PartitionOfUnityTPS(xy, f), ShepardInterpolator(xy, f)):
+        with pytest.raises(ValueError, match="not finite"):
+            interp(np.array([[1e300, 1e300]]))
+    with pytest.raises(ValueError, match="complex"):
+        ThinPlateSpline(xy + 1j, f)
+    with pytest.raises(ValueError, match="complex"):
+        PartitionOfUnityTPS(xy, f + 0j)
+
+
+def dem_like(n, seed=0):
+    """Terrain-like samples: ridges, a valley and a fault scarp, 800 m of relief."""
+    rng = np.random.default_rng(seed)
+    xy = rng.random((n, 2)) * 10_000.0
+    x, y = xy[:, 0] / 10_000, xy[:, 1] / 10_000
+    z = (300 * np.sin(3 * x + 1) * np.cos(2 * y) + 200 * np.exp(-((x - 0.6) ** 2 + (y - 0.4) ** 2) / 0.02)
+         + 150 * np.tanh((y - 0.3 * x - 0.5) / 0.03) + 40 * np.sin(17 * x) * np.sin(13 * y))
+    return xy, z
+
+
+def check_fit(fit, xy, z, tol):
+    from scipy.interpolate import BSpline
+
+    assert fit.deviation <= tol
+    assert np.abs(fit(xy) - z).max() == pytest.approx(fit.deviation, rel=1e-6, abs=1e-9 * tol)
+    # the surface is the tensor-product B-spline of its knots and coefficients
+    q = xy[:20]
+    bx = BSpline.design_matrix(q[:, 0], fit.tx, 3).toarray()
+    by = BSpline.design_matrix(q[:, 1], fit.ty, 3).toarray()
+    np.testing.assert_allclose(np.einsum("qi,ij,qj->q", bx, fit.c, by), fit(q), atol=1e-9 * np.ptp(z))
+
+
+def test_bspline_surface_reaches_tol_on_terrain_by_refining_where_the_error_is():
+    xy, z = dem_like(4000)
+    tol = 1e-3 * np.ptp(z)
+    fit = fit_bspline_surface(xy, z, tol)
+    check_fit(fit, xy, z, tol)
+    assert fit.rounds > 1
+    # knots are not uniform: they went where the error was
+    assert np.ptp(np.diff(np.unique(fit.tx))) > 0
+    # a cap that cannot reach tol says how far it got
+    with pytest.raises(ValueError, match=r"still [0-9.e+-]+ .*of the relief.*max_knots"):
+        fit_bspline_surface(xy, z, tol, max_knots=12)
+
+
+def test_bspline_surface_on_real_dem():
+    cbook = pytest.importorskip("matplotlib.cbook")
+    dem = cbook.get_sample_data("topobathy.npz")
+    topo = np.asarray(dem["topo"], float)
+    lon, lat = np.asarray(dem["longitude"], float), np.asarray(dem["latitude"], float)
+    X, Y = np.meshgrid(lon, lat)
+    pick = np.random.default_rng(0).choice(topo.size, 5000, replace=False)
+    xy = np.column_stack([X.ravel()[pick], Y.ravel()[pick]])
+    z = topo.ravel()[pick]
+    tol = 1e-3 * np.ptp(z)
+    fit = fit_bspline_surface(xy, z, tol)
+    check_fit(fit, xy, z, tol)
+
+
+def test_bspline_surface_of_a_function_follows_it_between_samples():
+    xy = scattered(150, seed=3)
+    tps = ThinPlateSpline(xy, franke(xy))
+    fit = fit_bspline_surface(xy, tps(xy), 1e-3, bounds=(0, 1, 0, 1), function=tps)
+    q = np.random.default_rng(9).random((3000, 2))
+    assert np.abs(fit(q) - tps(q)).max() <= 2e-3  # checked at quarter points, not everywhere
+    assert fit.deviation <= 1e-3
