@@ -101,9 +101,11 @@ def blas_single_thread():
 
     Multi-threaded OpenBLAS on small matrices costs more than it gains, and on a
     loaded machine each parallel region can wait a whole scheduler tick: the local
-    fits of PartitionOfUnityTPS ran ~10x slower that way.  Uses threadpoolctl when it
-    is installed (the ``fast`` extra), else leaves BLAS alone.  Nested and concurrent
-    use is fine: the limit is lifted when the last block ends.
+    fits of PartitionOfUnityTPS ran ~10x slower that way.  Dense factorisations above
+    8,000 sites run in it too (threaded dpotrf crashed at 16,000).  Uses threadpoolctl (a
+    dependency; without it, e.g. on a bare system Python, BLAS is left alone and
+    ThinPlateSpline's size limit is the guard).  Nested and concurrent use is fine: the
+    limit is lifted when the last block ends.
     """
     with _blas_limit["lock"]:
         if _blas_limit["controller"] is None:
