@@ -6,6 +6,10 @@
    building the curve and evaluating it at 2,000 points.
 2. double_helix: median time per solve over random Hermite data and all objectives,
    against a 20 ms budget.
+3. BREP of long helices (build123d): helix_spline_wire of one segment of 50 turns (cut
+   into edges of at most 8 turns) beside build123d's Edge.make_helix of the same helix, with both
+   lengths against the exact 2 pi turns sqrt(a^2 + b^2) (target <= 2x); and a circle
+   of 20 turns (tau = 0), whose wire length must be the spline's, not taken mod 2 pi.
 """
 
 import time
@@ -77,11 +81,41 @@ def double_helix_solves(cases=30, budget=0.020):
                 ours_s=median, baseline_s=budget, ratio=median / budget, target="<= 1x")
 
 
+def long_helix_wires(turns=50, k=0.8, tau=0.3):
+    try:
+        from build123d import Edge, Vector
+    except ImportError:
+        return [dict(workload="long helix wires: build123d is not installed")]
+    from geomspline.cad.build123d import helix_spline_wire
+    from geomspline.helix import helix_spline
+
+    w = np.hypot(k, tau)
+    length = 2 * np.pi * turns / w
+    helix = helix_spline([0.0, length], [k], [tau])
+    a, pitch = float(helix.radii[0]), float(helix.pitches[0])
+    ours = best_of(lambda: helix_spline_wire(helix), repeat=3)
+    base = best_of(lambda: Edge.make_helix(pitch, pitch * turns, a, Vector(0, 0, 0), Vector(0, 0, 1)), repeat=3)
+    wire = helix_spline_wire(helix)
+    edge = Edge.make_helix(pitch, pitch * turns, a, Vector(0, 0, 0), Vector(0, 0, 1))
+    circle = helix_spline([0.0, 2 * np.pi * 20], [1.0], [0.0])
+    return [dict(workload=f"helix_spline_wire, {turns} turns ({len(wire.edges())} edges) vs build123d "
+                          "Edge.make_helix", ours_s=ours, baseline_s=base, ratio=ours / base, target="<= 2x",
+                 length_error_ours=abs(wire.length - length) / length,
+                 length_error_build123d=abs(edge.length - length) / length,
+                 circle_20_turns_length_error=abs(helix_spline_wire(circle).length - circle.total_length)
+                 / circle.total_length)]
+
+
 def run():
-    return [natural_equations(), double_helix_solves()]
+    return [natural_equations(), double_helix_solves(), *long_helix_wires()]
 
 
 if __name__ == "__main__":
     for row in run():
+        if row.get("ratio") is None:
+            print(row["workload"])
+            continue
+        rest = {k: v for k, v in row.items() if k not in ("workload", "ours_s", "baseline_s", "ratio", "target")}
         print(f"{row['workload']}: ours {row['ours_s'] * 1e3:.2f} ms, "
-              f"baseline {row['baseline_s'] * 1e3:.2f} ms, ratio {row['ratio']:.2f} (target {row['target']})")
+              f"baseline {row['baseline_s'] * 1e3:.2f} ms, ratio {row['ratio']:.2f} (target {row['target']})"
+              + (f" {rest}" if rest else ""))

@@ -11,6 +11,16 @@
   fastest cKDTree call that returns every pair within R), target <= 2x.  The usual
   query_ball_point (lists) is timed too, for reference.
 
+* PartitionOfUnityTPS on hard distributions, N = 1e5 each (``hard_data``: a 1e-4 cluster
+  plus 10 far sites, one line with 5 sites off it, clusters spanning 1e-9 .. 1e2, every
+  site twice 1e-9 apart), each fitted in a child process under a 4 GiB address-space
+  limit: fit time beside the same fit of uniform data in that child (target <= 3x), and
+  the targets of issue 15 in the details: <= 10 s, <= 2 GiB peak, max residual at the
+  data <= 1e-6 of their range.
+* fit_bspline_surface on a real DEM (matplotlib's jacksboro_fault_dem.npz, 2e4 random
+  pixels, tol 1e-3 of the relief) beside scipy's ``LSQBivariateSpline`` given our
+  final knots (one least-squares solve, no refinement; it may refuse that many knots).
+
 Times are the best of a few repeats, ours and scipy's interleaved, so that a
 loaded machine slows both alike.  (On a machine shared with other busy processes
 OpenBLAS's multi-threaded dpotrf -- the floor of the TPS fit -- is erratic: single
@@ -113,9 +123,117 @@ def bench_shepard(n=1_000_000, m=1_000_000, repeat=2):
     ]
 
 
+def hard_data(kind, n, seed=0):
+    """Distributions that broke the fits (issue 15): a 1e-4 cluster plus 10 far sites,
+    one line with five sites off it, clusters spanning 1e-9 .. 1e2, every site twice
+    1e-9 apart; values of smooth functions at the scale of each part."""
+    rng = np.random.default_rng(seed)
+    if kind == "clustered":
+        xy = np.vstack([0.5 + 1e-4 * rng.random((n - 10, 2)), 1e2 * rng.random((10, 2))])
+        f = np.r_[franke((xy[:-10] - 0.5) / 1e-4), franke(xy[-10:] / 1e2)]
+    elif kind == "collinear":
+        t = rng.random(n - 5)
+        xy = np.vstack([np.column_stack([t, 0.3 * t + 0.1]), rng.random((5, 2))])
+        f = np.sin(6 * xy[:, 0]) + xy[:, 1]
+    elif kind == "multiscale":
+        m = max(10, n // 200)
+        sizes = 10.0 ** rng.uniform(-9, 2, m)
+        which = rng.integers(0, m, n)
+        local = rng.random((n, 2))
+        xy = 1e3 * rng.random((m, 2))[which] + sizes[which, None] * local
+        f = franke(local) + 0.1 * which
+    elif kind == "duplicates":
+        base = rng.random((n // 2, 2))
+        xy = np.vstack([base, base + 1e-9 * rng.standard_normal(base.shape)])
+        f = franke(xy)
+    else:  # uniform
+        xy = rng.random((n, 2))
+        f = franke(xy)
+    return xy, f
+
+
+_CHILD = """
+import json, resource, sys, time
+import numpy as np
+from benchmarks.bench_scattered import hard_data
+from geomspline.scattered import PartitionOfUnityTPS
+kind, n = sys.argv[1], int(sys.argv[2])
+out = {}
+for name in ("uniform", kind):
+    xy, f = hard_data(name, n)
+    t = time.perf_counter()
+    pu = PartitionOfUnityTPS(xy, f)
+    out[name] = time.perf_counter() - t
+    out["residual"] = float(np.abs(pu(xy) - f).max() / np.ptp(f))
+out["peak_gib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+print(json.dumps(out))
+"""
+
+
+def bench_pu_hard(n=100_000, limit_gib=4):
+    import json
+    import resource
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parent.parent)
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (limit_gib << 30, limit_gib << 30))
+
+    rows = []
+    for kind in ("clustered", "collinear", "multiscale", "duplicates"):
+        res = subprocess.run([sys.executable, "-c", _CHILD, kind, str(n)], capture_output=True, text=True,
+                             cwd=root, preexec_fn=limit, timeout=900)
+        if res.returncode != 0:
+            why = (res.stderr.strip().splitlines() or [f"exit {res.returncode}"])[-1]
+            rows.append(dict(workload=f"PartitionOfUnityTPS {kind} N={n:.0e}: failed ({why})"))
+            continue
+        r = json.loads(res.stdout)
+        rows.append(dict(workload=f"PartitionOfUnityTPS {kind} N={n:.0e} vs uniform data",
+                         ours_s=r[kind], baseline_s=r["uniform"], ratio=r[kind] / r["uniform"],
+                         target="<= 3x", within_10s=r[kind] <= 10.0, peak_GiB=r["peak_gib"],
+                         residual_of_range=r["residual"]))
+    return rows
+
+
+def bench_dem_surface(samples=20_000):
+    from scipy.interpolate import LSQBivariateSpline
+
+    try:
+        from matplotlib import cbook
+    except ImportError:
+        return [dict(workload="fit_bspline_surface on a DEM: matplotlib missing (no sample DEM)")]
+    from geomspline.scattered import fit_bspline_surface
+
+    dem = cbook.get_sample_data("jacksboro_fault_dem.npz")
+    z_all = np.asarray(dem["elevation"], float)
+    ny, nx = z_all.shape
+    pick = np.random.default_rng(0).choice(z_all.size, samples, replace=False)
+    xy = np.column_stack([(pick % nx) * 30.0, (pick // nx) * 30.0])  # 30 m pixels
+    z = z_all.ravel()[pick]
+    tol = 1e-3 * np.ptp(z)
+    t, fit = _time(lambda: fit_bspline_surface(xy, z, tol))
+
+    def base():
+        return LSQBivariateSpline(xy[:, 0], xy[:, 1], z, fit.tx[4:-4], fit.ty[4:-4], kx=3, ky=3)
+
+    try:
+        tb, ref = _time(base)
+        dev_b = float(np.abs(ref.ev(xy[:, 0], xy[:, 1]) - z).max())
+    except Exception as exc:  # FITPACK refuses that many knots for the data
+        tb, dev_b = None, f"LSQBivariateSpline failed ({type(exc).__name__})"
+    return [dict(workload=f"fit_bspline_surface, real DEM, {samples} samples, tol 1e-3 of "
+                          f"{np.ptp(z):.0f} m relief vs LSQBivariateSpline on our final knots",
+                 ours_s=t, baseline_s=tb, ratio=None if tb is None else t / tb, target="",
+                 deviation=fit.deviation, tol=tol, knots=f"{len(fit.tx) - 8}x{len(fit.ty) - 8}",
+                 baseline_deviation=dev_b)]
+
+
 def run():
     rows = []
-    for bench in (bench_tps, bench_pu, bench_shepard):
+    for bench in (bench_tps, bench_pu, bench_shepard, bench_pu_hard, bench_dem_surface):
         rows.extend(bench())
     return rows
 
@@ -124,4 +242,6 @@ if __name__ == "__main__":
     for row in run():
         extra = (f"ours {row['ours_s']:.3f} s, baseline {row['baseline_s']:.3f} s, "
                  if row.get("ours_s") is not None else "")
-        print(f"{row['workload']}: {extra}ratio {row['ratio']:.2f} (target {row['target']})")
+        ratio = f"ratio {row['ratio']:.2f} (target {row['target']})" if row.get("ratio") is not None else ""
+        rest = {k: v for k, v in row.items() if k not in ("workload", "ours_s", "baseline_s", "ratio", "target")}
+        print(f"{row['workload']}: {extra}{ratio} {rest if rest else ''}")

@@ -312,11 +312,12 @@ class HelixSpline:
 
     def subdivided(self, max_turn):
         """The same curve with every segment that turns more than ``max_turn`` radians
-        (w * length) cut into equal pieces; each piece starts where the segment passes
-        (E and H of (6.3.5)-(6.3.6) from the segment start, no accumulated rounding)."""
-        max_turn = float(max_turn)
-        if not (np.isfinite(max_turn) and max_turn > 0):
-            raise ValueError(f"max_turn must be a finite number > 0, got {max_turn!r}")
+        (w * length; a number or one per segment, inf: never cut) cut into equal pieces;
+        each piece starts where the segment passes (E and H of (6.3.5)-(6.3.6) from the
+        segment start, no accumulated rounding)."""
+        max_turn = np.broadcast_to(np.asarray(max_turn, dtype=float), self.lengths.shape)
+        if not (max_turn > 0).all():
+            raise ValueError(f"max_turn must be > 0, got {max_turn[~(max_turn > 0)][0]!r}")
         pieces = np.maximum(1, np.ceil(self._w * self.lengths / max_turn)).astype(np.intp)
         if (pieces == 1).all():
             return self

@@ -198,7 +198,7 @@ def test_helix_wire_matches_helix_spline():
 def test_helix_edges_lie_on_their_cylinders():
     helix = helix_spline([0, 4 * np.pi], [0.8], [0.6])  # a = 0.8, pitch 2 pi 0.6
     edges = gb.helix_spline_wire(helix).edges()
-    assert len(edges) == 4  # two turns, cut into half turns
+    assert len(edges) == 1  # two turns: one edge (a 2D line on the cylinder)
     pts = np.array([tuple(e.position_at(f)) for e in edges for f in np.linspace(0, 1, 50)])
     axis, centre = helix.axes[0], helix.axis_points[0]
     d = pts - centre
@@ -209,10 +209,10 @@ def test_helix_edges_lie_on_their_cylinders():
 
 def wire_against_helix(helix, samples=9):
     """Largest distance of the wire's edges from ``helix.evaluate`` (each edge is a piece of
-    ``helix.subdivided(occ.MAX_EDGE_TURN)``), and the wire's length."""
+    ``helix.subdivided(occ.helix_edge_turns(helix))``), and the wire's length."""
     wire = gb.helix_spline_wire(helix)
     assert wire.is_valid
-    pieces = helix.subdivided(occ.MAX_EDGE_TURN)
+    pieces = helix.subdivided(occ.helix_edge_turns(helix))
     edges = wire.edges()
     assert len(edges) == len(pieces)
     fractions = np.linspace(0, 1, samples)

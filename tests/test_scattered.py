@@ -4,6 +4,9 @@ References: the brute-force formula (6.5.2) for Shepard, and scipy's
 ``RBFInterpolator`` (thin-plate kernel, linear polynomial) for the thin-plate spline.
 """
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.interpolate import RBFInterpolator
@@ -19,6 +22,12 @@ from geomspline.scattered import (
     franke,
     sample_grid,
 )
+
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:  # benchmarks/ is a folder of the repository, not installed
+    sys.path.insert(0, str(ROOT))
+from benchmarks.bench_scattered import hard_data  # noqa: E402  (the distributions of issue 15)
 
 
 def scattered(n, seed=0):
@@ -423,31 +432,6 @@ def test_sample_grid_shapes_values_and_chunks():
 
 
 # ------------------------------------------------- hard but valid data (issue 15)
-def hard_data(kind, n, seed=0):
-    """Distributions that broke the fits: a 1e-4 cluster plus 10 far sites, one line with
-    five sites off it, clusters spanning 1e-9 .. 1e2, and every site twice, 1e-9 apart."""
-    rng = np.random.default_rng(seed)
-    if kind == "clustered":
-        xy = np.vstack([0.5 + 1e-4 * rng.random((n - 10, 2)), 1e2 * rng.random((10, 2))])
-        f = np.r_[franke((xy[:-10] - 0.5) / 1e-4), franke(xy[-10:] / 1e2)]
-    elif kind == "collinear":
-        t = rng.random(n - 5)
-        xy = np.vstack([np.column_stack([t, 0.3 * t + 0.1]), rng.random((5, 2))])
-        f = np.sin(6 * xy[:, 0]) + xy[:, 1]
-    elif kind == "multiscale":
-        m = max(10, n // 200)
-        sizes = 10.0 ** rng.uniform(-9, 2, m)
-        which = rng.integers(0, m, n)
-        local = rng.random((n, 2))
-        xy = 1e3 * rng.random((m, 2))[which] + sizes[which, None] * local
-        f = franke(local) + 0.1 * which
-    else:  # near-duplicates
-        base = rng.random((n // 2, 2))
-        xy = np.vstack([base, base + 1e-9 * rng.standard_normal(base.shape)])
-        f = franke(xy)
-    return xy, f
-
-
 @pytest.mark.parametrize("kind", ["clustered", "collinear", "multiscale", "duplicates"])
 def test_pu_interpolates_hard_distributions_with_bounded_patches(kind):
     xy, f = hard_data(kind, 3000)

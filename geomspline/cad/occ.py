@@ -205,16 +205,24 @@ def _helix_geometry(helix):
 
 
 # most turning (radians) of one OCCT edge: a circle edge must stay below 2 pi (OCCT reduces
-# a periodic range modulo 2 pi: 20 turns became 1.15 of length), and a helix edge's 3D
-# curve is approximated edge by edge
+# a periodic range modulo 2 pi: 20 turns became 1.15 of length); a helix edge (a 2D line
+# on its cylinder) has no such limit, but its 3D curve is approximated edge by edge
 MAX_EDGE_TURN = np.pi
+MAX_HELIX_EDGE_TURN = 16 * np.pi
+
+
+def helix_edge_turns(helix):
+    """The ``max_turn`` per segment that ``helix_spline_wire`` cuts at (for
+    ``HelixSpline.subdivided``): half a turn for circles, 8 turns for helices."""
+    kind = _helix_geometry(helix)[0]
+    return np.where(kind == 0, np.inf, np.where(kind == 1, MAX_EDGE_TURN, MAX_HELIX_EDGE_TURN))
 
 
 def helix_spline_wire(helix):
     """``TopoDS_Wire`` of a HelixSpline: helices as 2D lines on their cylinders (3D curve
     built by OCCT to 1e-9), circles for tau = 0, lines for k = 0.
 
-    A segment that turns more than ``MAX_EDGE_TURN`` is cut into equal pieces first
+    A segment that turns more than ``helix_edge_turns`` is cut into equal pieces first
     (``HelixSpline.subdivided``), so the wire is exact for any length and turn count."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
     from OCP.BRepLib import BRepLib
@@ -222,7 +230,7 @@ def helix_spline_wire(helix):
     from OCP.Geom2d import Geom2d_Line
     from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 
-    helix = helix.subdivided(MAX_EDGE_TURN)
+    helix = helix.subdivided(helix_edge_turns(helix))
     kind, centre, axis, xdir, radius, du, dv, corners = _helix_geometry(helix)
     verts = _vertices(corners)
     lengths = np.asarray(helix.lengths, float)
