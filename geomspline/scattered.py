@@ -934,6 +934,22 @@ class SurfaceFit:
         q, lead = _as_query(xy)
         return _finite_result(_bspline_rows(self.tx, self.ty, q) @ self.c.ravel(), q).reshape(lead)
 
+    def poles(self):
+        """(nx, ny, 3) control points (x_i, y_j, c_ij): x, y at the Greville abscissae,
+        so that the surface (x, y, S(x, y)) has parameters (u, v) = (x, y) exactly."""
+        gx = np.convolve(self.tx[1:-1], np.ones(3) / 3, mode="valid")
+        gy = np.convolve(self.ty[1:-1], np.ones(3) / 3, mode="valid")
+        X, Y = np.meshgrid(gx, gy, indexing="ij")
+        return np.stack([X, Y, self.c], axis=-1)
+
+    def knots(self):
+        """(u knots, u multiplicities, v knots, v multiplicities): the distinct knots of
+        tx and ty with their multiplicities (end knots 4), as CAD B-spline surfaces take
+        them (with the poles, degree 3 in both directions)."""
+        ux, mx = np.unique(self.tx, return_counts=True)
+        uy, my = np.unique(self.ty, return_counts=True)
+        return ux, mx, uy, my
+
     def __repr__(self):
         return (f"SurfaceFit({len(self.tx) - 4}x{len(self.ty) - 4} coefficients, "
                 f"deviation {self.deviation:.3g}, tol {self.tol:.3g})")

@@ -512,6 +512,15 @@ def check_fit(fit, xy, z, tol):
     bx = BSpline.design_matrix(q[:, 0], fit.tx, 3).toarray()
     by = BSpline.design_matrix(q[:, 1], fit.ty, 3).toarray()
     np.testing.assert_allclose(np.einsum("qi,ij,qj->q", bx, fit.c, by), fit(q), atol=1e-9 * np.ptp(z))
+    # the CAD form: knots with multiplicities, poles at the Greville abscissae, so that
+    # the parametric surface (x(u), y(v), z(u, v)) has x(u) = u and y(v) = v
+    ux, mx, uy, my = fit.knots()
+    np.testing.assert_array_equal(np.repeat(ux, mx), fit.tx)
+    np.testing.assert_array_equal(np.repeat(uy, my), fit.ty)
+    poles = fit.poles()
+    np.testing.assert_allclose(poles[..., 2], fit.c)
+    np.testing.assert_allclose(BSpline(fit.tx, poles[:, 0, 0], 3)(q[:, 0]), q[:, 0], atol=1e-9 * np.ptp(xy))
+    np.testing.assert_allclose(BSpline(fit.ty, poles[0, :, 1], 3)(q[:, 1]), q[:, 1], atol=1e-9 * np.ptp(xy))
 
 
 def test_bspline_surface_reaches_tol_on_terrain_by_refining_where_the_error_is():
