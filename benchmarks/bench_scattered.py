@@ -208,6 +208,8 @@ def bench_dem_surface(samples=20_000):
     from geomspline.scattered import fit_bspline_surface
 
     dem = cbook.get_sample_data("jacksboro_fault_dem.npz")
+    if not hasattr(dem, "files"):  # matplotlib < 3.8 gives the open file
+        dem = np.load(dem)
     z_all = np.asarray(dem["elevation"], float)
     ny, nx = z_all.shape
     pick = np.random.default_rng(0).choice(z_all.size, samples, replace=False)

@@ -30,7 +30,8 @@ A~ is built in place in one (N-3) x (N-3) array (for N > 1027 only its lower
 triangle: the kernel block by block in cache, then a BLAS syr2k rank-6 update).
 Finally Z1 = g follows from the three pivot rows, B1^T g = G2 - A11 Z2 - A12 Z3.
 If Cholesky breaks down (numerically singular: e.g. near-duplicate sites) the same
-reduced system is rebuilt and factored by Bunch-Kaufman LDL^T (dsytrf).  Every solve is
+reduced system is rebuilt and factored by Bunch-Kaufman LDL^T (dsytrf; LU where scipy
+wraps no dsytrs).  Every solve is
 checked at the sites and refined with its factorisation; a system that still misses its
 data beyond ``RESIDUAL_RTOL`` of their range raises ``SingularSystemError``.
 """
@@ -347,8 +348,15 @@ def _factor(u, lam2, piv):
             del KF, c
             # LDL^T reads the same (Fortran upper = C lower) triangle
             KF = _reduced_system(u, np.zeros(u.shape[0]), lam2, piv)[0]
-            c, ipiv, info = _lapack.dsytrf(KF, lower=0, overwrite_a=1)
-            kind = "ldl"
+            if hasattr(_lapack, "dsytrs"):
+                c, ipiv, info = _lapack.dsytrf(KF, lower=0, overwrite_a=1)
+                kind = "ldl"
+            else:  # scipy < 1.11 wraps no dsytrs: LU of the full symmetric matrix
+                full = np.triu(KF)
+                full += np.triu(full, 1).T
+                del KF
+                c, ipiv, info = _lapack.dgetrf(full, overwrite_a=1)
+                kind = "lu"
             if info != 0:
                 raise SingularSystemError(
                     "the thin-plate spline system is numerically singular "
@@ -362,6 +370,8 @@ def _factor(u, lam2, piv):
             z3, info = _lapack.dpotrs(c, rhs[:, None], lower=0)
         elif kind == "ldl":
             z3, info = _lapack.dsytrs(c, ipiv, rhs[:, None], lower=0)
+        elif kind == "lu":
+            z3, info = _lapack.dgetrs(c, ipiv, rhs[:, None])
         else:
             z3, info = np.zeros((0, 1)), 0
         z3 = z3[:, 0]

@@ -539,6 +539,8 @@ def test_bspline_surface_reaches_tol_on_terrain_by_refining_where_the_error_is()
 def test_bspline_surface_on_real_dem():
     cbook = pytest.importorskip("matplotlib.cbook")
     dem = cbook.get_sample_data("topobathy.npz")
+    if not hasattr(dem, "files"):  # matplotlib < 3.8 gives the open file
+        dem = np.load(dem)
     topo = np.asarray(dem["topo"], float)
     lon, lat = np.asarray(dem["longitude"], float), np.asarray(dem["latitude"], float)
     X, Y = np.meshgrid(lon, lat)
