@@ -18,8 +18,9 @@
   the targets of issue 15 in the details: <= 10 s, <= 2 GiB peak, max residual at the
   data <= 1e-6 of their range.
 * fit_bspline_surface on a real DEM (matplotlib's jacksboro_fault_dem.npz, 2e4 random
-  pixels, tol 1e-3 of the relief) beside scipy's ``LSQBivariateSpline`` given our
-  final knots (one least-squares solve, no refinement; it may refuse that many knots).
+  pixels, tol 1e-3 of the relief), with the build of scipy's CloughTocher2DInterpolator
+  on the same samples as a reference (a piecewise-cubic interpolant, not a B-spline
+  surface; FITPACK's LSQBivariateSpline on our final knots ran for minutes at 1.4 GB).
 
 Times are the best of a few repeats, ours and scipy's interleaved, so that a
 loaded machine slows both alike.  (On a machine shared with other busy processes
@@ -199,7 +200,7 @@ def bench_pu_hard(n=100_000, limit_gib=4):
 
 
 def bench_dem_surface(samples=20_000):
-    from scipy.interpolate import LSQBivariateSpline
+    from scipy.interpolate import CloughTocher2DInterpolator
 
     try:
         from matplotlib import cbook
@@ -218,19 +219,11 @@ def bench_dem_surface(samples=20_000):
     tol = 1e-3 * np.ptp(z)
     t, fit = _time(lambda: fit_bspline_surface(xy, z, tol))
 
-    def base():
-        return LSQBivariateSpline(xy[:, 0], xy[:, 1], z, fit.tx[4:-4], fit.ty[4:-4], kx=3, ky=3)
-
-    try:
-        tb, ref = _time(base)
-        dev_b = float(np.abs(ref.ev(xy[:, 0], xy[:, 1]) - z).max())
-    except Exception as exc:  # FITPACK refuses that many knots for the data
-        tb, dev_b = None, f"LSQBivariateSpline failed ({type(exc).__name__})"
+    tb, ref = _time(lambda: CloughTocher2DInterpolator(xy, z))
     return [dict(workload=f"fit_bspline_surface, real DEM, {samples} samples, tol 1e-3 of "
-                          f"{np.ptp(z):.0f} m relief vs LSQBivariateSpline on our final knots",
-                 ours_s=t, baseline_s=tb, ratio=None if tb is None else t / tb, target="",
-                 deviation=fit.deviation, tol=tol, knots=f"{len(fit.tx) - 8}x{len(fit.ty) - 8}",
-                 baseline_deviation=dev_b)]
+                          f"{np.ptp(z):.0f} m relief vs CloughTocher2DInterpolator build (reference)",
+                 ours_s=t, baseline_s=tb, ratio=t / tb, target="", deviation=fit.deviation, tol=tol,
+                 coefficients=f"{len(fit.tx) - 4}x{len(fit.ty) - 4}", rounds=fit.rounds)]
 
 
 def run():

@@ -685,6 +685,7 @@ class PartitionOfUnityTPS:
         self._nested = {}
         self._level = level = int(_level)
         lam_is_array = lam.ndim > 0
+        empty = []
         with _tk.blas_single_thread():  # thousands of small factorisations
             for k in range(K):
                 idx = np.asarray(lists[k], dtype=np.intp)
@@ -699,6 +700,13 @@ class PartitionOfUnityTPS:
                         if sub.size <= cap or frac == 0.0:
                             idx, Rf[k], depth[k] = sub, rf, min(depth[k], rf)
                             break
+                if idx.size <= cap and not self._support_mask(z[idx], k).any():
+                    # no site to interpolate in the weight support (the empty cells around
+                    # clusters): the least-squares plane of the nearest sites, no solve
+                    empty.append(k)
+                    sites.append(np.empty((0, 2)))
+                    coefs.append(np.empty(0))
+                    continue
                 if idx.size <= cap:
                     # at least min_points sites (else grow), not nearly collinear (else
                     # grow, at most to `cap` sites; then ghost sites fix the linear part)
@@ -724,6 +732,9 @@ class PartitionOfUnityTPS:
                 sites.append(v)
                 coefs.append(e)
                 gs[k], vc[k], su[k] = g, c_k, s_k
+        if empty:
+            empty = np.array(empty, dtype=np.intp)
+            gs[empty], vc[empty], su[empty] = self._planes(u, self.f, tree.query(cz[empty], k=min_points)[1])
         del self._tree_z, self._z, self._u, self._n, self._Rf, self._depth
         self._cz, self._cu, self._R, self._su, self._vc, self._border = cz, cu, R, su, vc, border
         sizes = np.array([len(v) for v in sites], dtype=np.intp)
@@ -742,6 +753,22 @@ class PartitionOfUnityTPS:
         """Sites (quadtree coordinates zz) inside the weight support of patch k."""
         t = (zz - self._cz[k]) / self._R[k]
         return self._weights(k, t) > 0
+
+    @staticmethod
+    def _planes(u, f, near):
+        """Least-squares planes through the sites near[k] (rows of indices), one per
+        patch, batched: (g (K, 3), centre (K, 2), scale (K,)) of local models without
+        kernel terms (min-norm where the sites are collinear)."""
+        near = near.reshape(len(near), -1)
+        p = u[near]  # (K, m, 2)
+        lo, hi = p.min(axis=1), p.max(axis=1)
+        c = 0.5 * (lo + hi)
+        s = 0.5 * np.max(hi - lo, axis=1)
+        s = np.where(s > 0, s, 1.0)
+        v = (p - c[:, None]) / s[:, None, None]
+        a = np.concatenate([np.ones(v.shape[:2] + (1,)), v], axis=2)  # (K, m, 3)
+        g = np.linalg.pinv(a) @ f[near][:, :, None]
+        return g[:, :, 0], c, s
 
     @staticmethod
     def _local_fit(uu, ff, lam, scale):
