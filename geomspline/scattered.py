@@ -685,7 +685,7 @@ class PartitionOfUnityTPS:
         self._nested = {}
         self._level = level = int(_level)
         lam_is_array = lam.ndim > 0
-        empty = []
+        empty, overflow = [], []
         with _tk.blas_single_thread():  # thousands of small factorisations
             for k in range(K):
                 idx = np.asarray(lists[k], dtype=np.intp)
@@ -724,14 +724,27 @@ class PartitionOfUnityTPS:
                         inner = np.zeros(idx.size, dtype=bool)
                         inner[np.argmin(np.abs(z[idx] - cz[k]).max(axis=1))] = True
                     idx = idx[inner]
+                    if idx.size > cap:  # one nested fit per group of overlapping such patches
+                        overflow.append((k, idx))
+                        sites.append(np.empty((0, 2)))
+                        coefs.append(np.empty(0))
+                        gs[k], vc[k], su[k] = 0.0, 0.0, 1.0
+                        continue
                     lam_k = lam[idx] if lam_is_array else float(lam)
-                    model = self._local_fit(u[idx], self.f[idx], lam_k, scale) if idx.size <= cap else None
+                    model = self._local_fit(u[idx], self.f[idx], lam_k, scale)
                     if model is None:
                         model = self._nested_fit(u[idx], self.f[idx], lam_k, scale, level, k)
                 v, e, g, c_k, s_k = model
                 sites.append(v)
                 coefs.append(e)
                 gs[k], vc[k], su[k] = g, c_k, s_k
+        for group in self._overlapping(overflow, cz, R):
+            idx = np.unique(np.concatenate([overflow[i][1] for i in group]))
+            lam_k = lam[idx] if lam_is_array else float(lam)
+            with _tk.blas_single_thread():
+                self._nested_fit(u[idx], self.f[idx], lam_k, scale, level, overflow[group[0]][0])
+            for i in group[1:]:
+                self._nested[overflow[i][0]] = self._nested[overflow[group[0]][0]]
         if empty:
             empty = np.array(empty, dtype=np.intp)
             gs[empty], vc[empty], su[empty] = self._planes(u, self.f, tree.query(cz[empty], k=min_points)[1])
@@ -753,6 +766,29 @@ class PartitionOfUnityTPS:
         """Sites (quadtree coordinates zz) inside the weight support of patch k."""
         t = (zz - self._cz[k]) / self._R[k]
         return self._weights(k, t) > 0
+
+    @staticmethod
+    def _overlapping(items, cz, R):
+        """Groups (lists of positions in ``items`` = [(patch, sites)]) of patches whose
+        weight supports overlap, directly or through others."""
+        ks = np.array([k for k, _ in items], dtype=np.intp)
+        left = list(range(len(ks)))
+        groups = []
+        while left:
+            group, todo = [left.pop(0)], None
+            todo = list(group)
+            while todo:
+                a = ks[todo.pop()]
+                rest = np.array(left, dtype=np.intp)
+                if rest.size == 0:
+                    break
+                touch = rest[np.abs(cz[ks[rest]] - cz[a]).max(axis=1) < R[ks[rest]] + R[a]]
+                for t in touch.tolist():
+                    left.remove(t)
+                    group.append(t)
+                    todo.append(t)
+            groups.append(group)
+        return groups
 
     @staticmethod
     def _planes(u, f, near):
