@@ -763,9 +763,10 @@ class PartitionOfUnityTPS:
             self.patch_sizes[k] = nested.xy.shape[0]
 
     def _support_mask(self, zz, k):
-        """Sites (quadtree coordinates zz) inside the weight support of patch k."""
-        t = (zz - self._cz[k]) / self._R[k]
-        return self._weights(k, t) > 0
+        """Sites (quadtree coordinates zz) where the weight of patch k is > 0: inside its
+        square support (a border patch's outward extension holds no site: sites lie in
+        the box)."""
+        return np.abs(zz - self._cz[k]).max(axis=1) < self._R[k]
 
     @staticmethod
     def _overlapping(items, cz, R):
@@ -803,7 +804,9 @@ class PartitionOfUnityTPS:
         s = np.where(s > 0, s, 1.0)
         v = (p - c[:, None]) / s[:, None, None]
         a = np.concatenate([np.ones(v.shape[:2] + (1,)), v], axis=2)  # (K, m, 3)
-        g = np.linalg.pinv(a) @ f[near][:, :, None]
+        ata = np.swapaxes(a, 1, 2) @ a
+        ata += 1e-12 * np.eye(3) * np.trace(ata, axis1=1, axis2=2)[:, None, None]  # collinear: min-norm-like
+        g = np.linalg.solve(ata, np.swapaxes(a, 1, 2) @ f[near][:, :, None])
         return g[:, :, 0], c, s
 
     @staticmethod
