@@ -30,7 +30,10 @@ A~ is built in place in one (N-3) x (N-3) array (for N > 1027 only its lower
 triangle: the kernel block by block in cache, then a BLAS syr2k rank-6 update).
 Finally Z1 = g follows from the three pivot rows, B1^T g = G2 - A11 Z2 - A12 Z3.
 If Cholesky breaks down (numerically singular: e.g. near-duplicate sites) the same
-reduced system is rebuilt and solved by Bunch-Kaufman LDL^T (dsysv).
+reduced system is rebuilt and factored by Bunch-Kaufman LDL^T (dsytrf; LU where scipy
+wraps no dsytrs).  Every solve is
+checked at the sites and refined with its factorisation; a system that still misses its
+data beyond ``RESIDUAL_RTOL`` of their range raises ``SingularSystemError``.
 """
 
 from __future__ import annotations
@@ -48,9 +51,11 @@ from scipy.spatial.distance import cdist
 
 __all__ = [
     "COLLINEAR_RTOL",
+    "RESIDUAL_RTOL",
     "SingularSystemError",
     "blas_single_thread",
     "collinearity",
+    "data_scale",
     "evaluation_matrix",
     "kernel_block",
     "pick_pivots",
@@ -64,6 +69,9 @@ COLLINEAR_RTOL = 1e-9
 
 _TINY = 1e-300  # log(max(r2, _TINY)) is finite; r2 * log(...) = 0 at r2 = 0
 
+# squared distance (internal coordinates, sites in ~[-1, 1]^2) below which a query's row
+# of kernel values is computed from exact differences instead of the expanded product
+_NEAR_R2 = 1e-6
 # elements per evaluation block (rows x sites): small enough to stay in cache
 _EVAL_BLOCK = 1 << 16
 # kernel evaluations (queries x sites) above which evaluation uses threads
@@ -94,9 +102,11 @@ def blas_single_thread():
 
     Multi-threaded OpenBLAS on small matrices costs more than it gains, and on a
     loaded machine each parallel region can wait a whole scheduler tick: the local
-    fits of PartitionOfUnityTPS ran ~10x slower that way.  Uses threadpoolctl when it
-    is installed (the ``fast`` extra), else leaves BLAS alone.  Nested and concurrent
-    use is fine: the limit is lifted when the last block ends.
+    fits of PartitionOfUnityTPS ran ~10x slower that way.  Dense factorisations above
+    8,000 sites run in it too (threaded dpotrf crashed at 16,000).  Uses threadpoolctl (a
+    dependency; without it, e.g. on a bare system Python, BLAS is left alone and
+    ThinPlateSpline's size limit is the guard).  Nested and concurrent use is fine: the
+    limit is lifted when the last block ends.
     """
     with _blas_limit["lock"]:
         if _blas_limit["controller"] is None:
@@ -235,8 +245,27 @@ def _reduced_system(u, f, lam2, piv):
     return KF, rhs, M, K11, K12, B1inv, G2, rest, piv
 
 
-def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
-    """Solve the (smoothing) TPS system in internal coordinates.
+#: interpolation residual allowed after a solve, relative to the data's range: the
+#: solution is refined (at most REFINE_STEPS steps) until F(x_i) + lam2_i e_i - f_i is
+#: within it at every site, else SingularSystemError names the sites that cause it
+RESIDUAL_RTOL = 1e-6
+REFINE_STEPS = 3
+# above this many sites the dense factorisation runs with ONE BLAS thread: OpenBLAS's
+# threaded dpotrf crashed the process on a 16,000^2 matrix here, a single thread did not
+_THREADED_MAX = 8000
+
+
+def data_scale(f) -> float:
+    """The scale residuals are measured against: the range of f (else max |f|, else 1)."""
+    f = np.asarray(f, dtype=float)
+    if f.size == 0:
+        return 1.0
+    span = float(np.ptp(f))
+    return span if span > 0 else (float(np.max(np.abs(f))) or 1.0)
+
+
+def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None, *, rtol=RESIDUAL_RTOL):
+    """Solve the (smoothing) TPS system in internal coordinates, checked at the sites.
 
     Parameters
     ----------
@@ -244,6 +273,9 @@ def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
     f : (N,) data
     lam2 : float or (N,) array added to the diagonal of the r^2 log r^2 kernel
     piv : optional pivot triple (else :func:`pick_pivots`)
+    rtol : largest residual (F(x_i) + lam2_i e_i - f_i) relative to ``data_scale(f)``;
+        the solution is refined with the same factorisation until it holds, else
+        :class:`SingularSystemError` (naming the nearest sites) is raised.
 
     Returns ``(e, g)`` with interpolant ``g0 + g1 u + g2 v + sum e_i r_i^2 log r_i^2``.
     """
@@ -251,39 +283,106 @@ def tps_solve(u: np.ndarray, f: np.ndarray, lam2=0.0, piv=None):
     f = np.asarray(f, dtype=float)
     if piv is None:
         piv = pick_pivots(u)
-    if u.shape[0] <= _SMALL_SOLVE:
-        with blas_single_thread():
-            return _tps_solve(u, f, lam2, piv)
-    return _tps_solve(u, f, lam2, piv)
+    n = u.shape[0]
+    single = n <= _SMALL_SOLVE or n > _THREADED_MAX
+    with blas_single_thread() if single else contextlib.nullcontext():
+        solve = _factor(u, lam2, piv)
+        e, g = solve(f)
+        lam_diag = np.broadcast_to(np.asarray(lam2, dtype=float), (n,))
+        bound = rtol * data_scale(f)
+        if n <= 1024:  # small: the exact kernel matrix at once (as the evaluation would)
+            K = kernel_block(u, u)
+
+            def at_sites(e, g):
+                return K @ e + g[0] + g[1] * u[:, 0] + g[2] * u[:, 1]
+        else:
+            xat = evaluation_matrix(u)
+
+            def at_sites(e, g):
+                return tps_evaluate(u, e, g, u, xat=xat, workers=1 if single else None)
+        for step in range(REFINE_STEPS + 1):
+            if not (np.isfinite(e).all() and np.isfinite(g).all()):
+                worst, r = np.inf, None
+                break
+            r = at_sites(e, g) + lam_diag * e - f
+            worst = float(np.max(np.abs(r)))
+            if worst <= bound or step == REFINE_STEPS:
+                break
+            de, dg = solve(r)
+            e, g = e - de, g - dg
+    if not worst <= bound:
+        raise SingularSystemError(_residual_message(u, r, worst, bound))
+    return e, g
 
 
-def _tps_solve(u, f, lam2, piv):
-    KF, rhs, M, K11, K12, B1inv, G2, rest, piv = _reduced_system(u, f, lam2, piv)
+def _residual_message(u, r, worst, bound):
+    """Which sites the failed solve misses, and the nearest pair of sites near them."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(u)
+    d, j = tree.query(u, k=2)
+    near = int(np.argmin(d[:, 1]))
+    i = near if r is None else int(np.argmax(np.abs(r)))
+    di, ji = (d[i, 1], j[i, 1])
+    span = float(np.max(np.ptp(u, axis=0))) or 1.0
+    miss = "gives non-finite coefficients" if r is None else \
+        f"misses site {i} by {worst:.3g} (allowed {bound:.3g})"
+    return (f"the thin-plate spline system is numerically singular: the solution {miss}; "
+            f"site {i} is {di / span:.2g} (relative) from site {int(ji)}, and the nearest sites are "
+            f"{near} and {int(j[near, 1])}, {d[near, 1] / span:.2g} apart: merge or average "
+            "near-duplicate sites, fit very different scales separately, or use smoothing > 0")
+
+
+def _factor(u, lam2, piv):
+    """Factor the reduced system (6.5.12) once; returns solve(f) -> (e, g).
+
+    Cholesky (dpotrf); if it breaks down, the same system is rebuilt and factored by
+    Bunch-Kaufman LDL^T (dsytrf)."""
+    KF, _, M, K11, K12, B1inv, _, rest, piv = _reduced_system(u, np.zeros(u.shape[0]), lam2, piv)
     n = rest.size
+    kind = "none"
     if n > 0:
         c, info = _lapack.dpotrf(KF, lower=0, overwrite_a=1, clean=0)
-        if info == 0:
-            z3, info = _lapack.dpotrs(c, rhs[:, None], lower=0)
-            z3 = z3[:, 0]
+        kind = "chol"
         if info != 0:
             del KF, c
             # LDL^T reads the same (Fortran upper = C lower) triangle
-            KF, rhs, M, K11, K12, B1inv, G2, rest, piv = _reduced_system(u, f, lam2, piv)
-            _, _, z3, info = _lapack.dsysv(KF, rhs[:, None], lower=0,
-                                           overwrite_a=1, overwrite_b=1)
-            z3 = z3[:, 0]
-            if info != 0 or not np.all(np.isfinite(z3)):
+            KF = _reduced_system(u, np.zeros(u.shape[0]), lam2, piv)[0]
+            if hasattr(_lapack, "dsytrs"):
+                c, ipiv, info = _lapack.dsytrf(KF, lower=0, overwrite_a=1)
+                kind = "ldl"
+            else:  # scipy < 1.11 wraps no dsytrs: LU of the full symmetric matrix
+                full = np.triu(KF)
+                full += np.triu(full, 1).T
+                del KF
+                c, ipiv, info = _lapack.dgetrf(full, overwrite_a=1)
+                kind = "lu"
+            if info != 0:
                 raise SingularSystemError(
                     "the thin-plate spline system is numerically singular "
                     "(near-duplicate sites?)")
-    else:
-        z3 = np.zeros(0)
-    z2 = M @ z3
-    g = B1inv.T @ (G2 - K11 @ z2 - K12 @ z3)  # B1^T g = G2 - A11 Z2 - A12 Z3
-    e = np.empty(u.shape[0])
-    e[piv] = z2
-    e[rest] = z3
-    return e, g
+
+    def solve(f):
+        f = np.asarray(f, dtype=float)
+        g2 = f[piv]
+        rhs = f[rest] + g2 @ M
+        if kind == "chol":
+            z3, info = _lapack.dpotrs(c, rhs[:, None], lower=0)
+        elif kind == "ldl":
+            z3, info = _lapack.dsytrs(c, ipiv, rhs[:, None], lower=0)
+        elif kind == "lu":
+            z3, info = _lapack.dgetrs(c, ipiv, rhs[:, None])
+        else:
+            z3, info = np.zeros((0, 1)), 0
+        z3 = z3[:, 0]
+        z2 = M @ z3
+        g = B1inv.T @ (g2 - K11 @ z2 - K12 @ z3)  # B1^T g = G2 - A11 Z2 - A12 Z3
+        e = np.empty(u.shape[0])
+        e[piv] = z2
+        e[rest] = z3
+        return e, g
+
+    return solve
 
 
 # ------------------------------------------------------------------------ evaluate
@@ -294,7 +393,7 @@ def _eval_range(xat, e, g, q, out, i0, i1, sites):
     tmp = np.empty((rows, n))
     qa = np.empty((rows, 4))
     qa[:, 3] = 1.0
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for a in range(i0, i1, rows):
             b = min(i1, a + rows)
             m = b - a
@@ -305,13 +404,16 @@ def _eval_range(xat, e, g, q, out, i0, i1, sites):
             tt = tmp[:m]
             # r^2 = |q|^2 + |x|^2 - 2 q.x as ONE small matrix product (K = 4)
             np.dot(qa[:m], xat, out=bb)
+            near = bb.min(axis=1) < _NEAR_R2
             np.log(bb, out=tt)
             np.multiply(tt, bb, out=tt)
             o = out[a:b]
             np.dot(tt, e, out=o)
-            bad = ~np.isfinite(o)
+            bad = near | ~np.isfinite(o)
             if bad.any():
-                # r^2 <= 0 from cancellation at (or next to) a site: redo exactly
+                # r^2 from |q|^2 + |x|^2 - 2 q.x has an absolute error ~1e-16: next to a
+                # site (r^2 < _NEAR_R2) that is a large relative error, which the huge
+                # coefficients of near-duplicate sites would amplify: redo exactly
                 idx = np.flatnonzero(bad)
                 o[idx] = kernel_block(qq[idx], sites) @ e
     out[i0:i1] += g[0] + g[1] * q[i0:i1, 0] + g[2] * q[i0:i1, 1]

@@ -27,18 +27,24 @@ from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
 from . import _tps_kernel as _tk
+from .validation import _complex
 
 __all__ = [
     "ShepardInterpolator",
     "ThinPlateSpline",
     "PartitionOfUnityTPS",
+    "DENSE_MAX_POINTS",
     "sample_grid",
+    "fit_bspline_surface",
+    "SurfaceFit",
     "franke",
 ]
 
 
 # ------------------------------------------------------------------- validation
 def _as_xy(xy, name="xy") -> np.ndarray:
+    if _complex(xy):
+        raise ValueError(f"{name}: complex numbers are not coordinates")
     try:
         a = np.asarray(xy, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -85,6 +91,8 @@ def _duplicate_groups(xy: np.ndarray) -> list[list[int]]:
 
 def _check_data(xy, f, *, min_points: int):
     xy = _as_xy(xy)
+    if _complex(f):
+        raise ValueError("f: complex values (a surface z = F(x, y) takes real values)")
     try:
         f = np.asarray(f, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -155,6 +163,25 @@ def _normalisation(xy: np.ndarray):
     if not scale > 0:
         scale = 1.0
     return shift, scale
+
+
+#: most sites ThinPlateSpline accepts by default (a 1.1 GiB dense matrix)
+DENSE_MAX_POINTS = 12000
+
+
+def _pou_memory_estimate(n: int) -> float:
+    """Rough peak bytes of PartitionOfUnityTPS on n points (measured ~4 KiB a point)."""
+    return 4096.0 * n + 50e6
+
+
+def _finite_result(out, q):
+    """``out``, or ValueError naming the first query whose value is not finite."""
+    bad = ~np.isfinite(out)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f"the surface is not finite at query point {i} ({q[i, 0]:.6g}, {q[i, 1]:.6g}): "
+                         "out of floating-point range")
+    return out
 
 
 # ---------------------------------------------------------------------- franke
@@ -348,7 +375,7 @@ class ShepardInterpolator:
         if q.shape[0] == 0:
             return np.empty(lead)
         out = self._brute(q) if self.radius is None else self._with_radius(q)
-        return out.reshape(lead)
+        return _finite_result(out, q).reshape(lead)
 
 
 # --------------------------------------------------------------- thin plate
@@ -377,6 +404,17 @@ class ThinPlateSpline:
         added to the diagonal of the kernel matrix [r_ij^2 log r_ij].  So F minimises
         ``sum_i (F(p_i) - f_i)^2 / s_i + E(F) / (8 pi)``, E the bending energy (6.5.3)
         (which is 8 pi d^T A d) and s_i the smoothing of point i.
+    max_points : int, keyword-only
+        Most sites accepted (default ``DENSE_MAX_POINTS`` = 12,000, a 1.1 GiB matrix);
+        beyond, ``ValueError`` names the memory needed and points to
+        :class:`PartitionOfUnityTPS`.  Above 8,000 sites the factorisation runs on one
+        BLAS thread (OpenBLAS's threaded Cholesky crashed on 16,000 sites).
+
+    Every fit is checked at its sites: if F(p_i) (plus the smoothing term) misses f_i by
+    more than 1e-6 of the data's range after iterative refinement -- sites 1e-10 apart
+    with different values, clusters 1e6 times smaller than the spread of the data --
+    :class:`~geomspline._tps_kernel.SingularSystemError` (a ValueError) names the
+    nearest sites instead of returning a wrong surface.
 
     Attributes
     ----------
@@ -385,9 +423,15 @@ class ThinPlateSpline:
     xy, f, smoothing -- the data.
     """
 
-    def __init__(self, xy, f, *, smoothing=0.0):
+    def __init__(self, xy, f, *, smoothing=0.0, max_points: int = DENSE_MAX_POINTS):
         self.xy, self.f = _check_data(xy, f, min_points=3)
         n = self.xy.shape[0]
+        if n > int(max_points):
+            gib = 8.0 * (n - 3) ** 2 / 2**30
+            raise ValueError(
+                f"ThinPlateSpline is dense: {n} points need a {n - 3}x{n - 3} matrix ({gib:.3g} GiB) and "
+                f"~{n**3 / 3:.2g} flops; above max_points = {int(max_points)} use PartitionOfUnityTPS "
+                f"(O(N) memory, about {_pou_memory_estimate(n) / 2**20:.0f} MiB here)")
         self.smoothing = _check_smoothing(smoothing, n)
         shift, scale = _normalisation(self.xy)
         u = (self.xy - shift) / scale
@@ -413,11 +457,12 @@ class ThinPlateSpline:
         q, lead = _as_query(xy)
         u = (q - self._shift) / self._scale
         out = _tk.tps_evaluate(self._u, self._e, self._g, u, xat=self._xat)
-        return out.reshape(lead)
+        return _finite_result(out, q).reshape(lead)
 
 
 # ------------------------------------------------------- partition of unity
 _D = 20  # quadtree depth limit below a top cell (2^20 cells per side)
+_MAX_NESTING = 4  # nested partitions of unity (each resolves another 2^20 in scale)
 _MASK = (1 << _D) - 1
 
 
@@ -570,7 +615,7 @@ class PartitionOfUnityTPS:
     _border_margin = 2.5      # lateral extent of a border fit region / weight support
 
     def __init__(self, xy, f, *, smoothing=0.0, leaf_size: int = 48, overlap: float = 1.5,
-                 margin: float = 1.6, min_points: int = 24):
+                 margin: float = 1.6, min_points: int = 24, _level: int = 0):
         self.xy, self.f = _check_data(xy, f, min_points=3)
         n = self.xy.shape[0]
         self.smoothing = _check_smoothing(smoothing, n)
@@ -636,8 +681,11 @@ class PartitionOfUnityTPS:
         self._cz, self._R, self._Rf, self._depth, self._border = cz, R, Rf, depth, border
 
         sites, coefs = [], []
-        gs, su = np.empty((K, 3)), np.empty(K)
+        gs, su, vc = np.empty((K, 3)), np.empty(K), np.empty((K, 2))
+        self._nested = {}
+        self._level = level = int(_level)
         lam_is_array = lam.ndim > 0
+        empty, overflow = [], []
         with _tk.blas_single_thread():  # thousands of small factorisations
             for k in range(K):
                 idx = np.asarray(lists[k], dtype=np.intp)
@@ -652,18 +700,56 @@ class PartitionOfUnityTPS:
                         if sub.size <= cap or frac == 0.0:
                             idx, Rf[k], depth[k] = sub, rf, min(depth[k], rf)
                             break
-                # at least min_points sites, not nearly collinear (else grow)
-                idx, piv = self._grow(k, idx, min_points, local_rtol)
-                s_k = Rf[k] * umax
-                v = (u[idx] - cu[k]) / s_k
-                lam2 = 2.0 * (lam[idx] if lam_is_array else float(lam)) / (scale * s_k) ** 2
-                e, g = _tk.tps_solve(v, self.f[idx], lam2, piv=piv)
+                if idx.size <= cap and not self._support_mask(z[idx], k).any():
+                    # no site to interpolate in the weight support (the empty cells around
+                    # clusters): the least-squares plane of the nearest sites, no solve
+                    empty.append(k)
+                    sites.append(np.empty((0, 2)))
+                    coefs.append(np.empty(0))
+                    continue
+                if idx.size <= cap:
+                    # at least min_points sites (else grow), not nearly collinear (else
+                    # grow, at most to `cap` sites; then ghost sites fix the linear part)
+                    idx = self._grow(k, idx, min_points, local_rtol, min(cap, 2 * min_points))
+                lam_k = lam[idx] if lam_is_array else float(lam)
+                model = None
+                if idx.size <= cap:
+                    model = self._local_fit(u[idx], self.f[idx], lam_k, scale)
+                if model is None:
+                    # too many sites in the support (a quadtree leaf at the depth limit) or
+                    # a multiscale neighbourhood: the sites of the weight support alone,
+                    # by a nested partition of unity when there are many
+                    inner = self._support_mask(z[idx], k)
+                    if not inner.any():  # no data to interpolate here: a plausible level
+                        inner = np.zeros(idx.size, dtype=bool)
+                        inner[np.argmin(np.abs(z[idx] - cz[k]).max(axis=1))] = True
+                    idx = idx[inner]
+                    if idx.size > cap:  # one nested fit per group of overlapping such patches
+                        overflow.append((k, idx))
+                        sites.append(np.empty((0, 2)))
+                        coefs.append(np.empty(0))
+                        gs[k], vc[k], su[k] = 0.0, 0.0, 1.0
+                        continue
+                    lam_k = lam[idx] if lam_is_array else float(lam)
+                    model = self._local_fit(u[idx], self.f[idx], lam_k, scale)
+                    if model is None:
+                        model = self._nested_fit(u[idx], self.f[idx], lam_k, scale, level, k)
+                v, e, g, c_k, s_k = model
                 sites.append(v)
                 coefs.append(e)
-                gs[k] = g
-                su[k] = s_k
+                gs[k], vc[k], su[k] = g, c_k, s_k
+        for group in self._overlapping(overflow, cz, R):
+            idx = np.unique(np.concatenate([overflow[i][1] for i in group]))
+            lam_k = lam[idx] if lam_is_array else float(lam)
+            with _tk.blas_single_thread():
+                self._nested_fit(u[idx], self.f[idx], lam_k, scale, level, overflow[group[0]][0])
+            for i in group[1:]:
+                self._nested[overflow[i][0]] = self._nested[overflow[group[0]][0]]
+        if empty:
+            empty = np.array(empty, dtype=np.intp)
+            gs[empty], vc[empty], su[empty] = self._planes(u, self.f, tree.query(cz[empty], k=min_points)[1])
         del self._tree_z, self._z, self._u, self._n, self._Rf, self._depth
-        self._cz, self._cu, self._R, self._su, self._border = cz, cu, R, su, border
+        self._cz, self._cu, self._R, self._su, self._vc, self._border = cz, cu, R, su, vc, border
         sizes = np.array([len(v) for v in sites], dtype=np.intp)
         self._off = np.concatenate([[0], np.cumsum(sizes)])
         self._sites = np.concatenate(sites)  # local coordinates, patch after patch
@@ -673,17 +759,128 @@ class PartitionOfUnityTPS:
         self.patch_centers = cu * scale + shift
         self.patch_half_widths = R[:, None] * unit[None, :] * scale
         self.patch_sizes = sizes
+        for k, nested in self._nested.items():
+            self.patch_sizes[k] = nested.xy.shape[0]
 
-    def _grow(self, k, idx, min_points, rtol):
+    def _support_mask(self, zz, k):
+        """Sites (quadtree coordinates zz) where the weight of patch k is > 0: inside its
+        square support (a border patch's outward extension holds no site: sites lie in
+        the box)."""
+        return np.abs(zz - self._cz[k]).max(axis=1) < self._R[k]
+
+    @staticmethod
+    def _overlapping(items, cz, R):
+        """Groups (lists of positions in ``items`` = [(patch, sites)]) of patches whose
+        weight supports overlap, directly or through others."""
+        ks = np.array([k for k, _ in items], dtype=np.intp)
+        left = list(range(len(ks)))
+        groups = []
+        while left:
+            group, todo = [left.pop(0)], None
+            todo = list(group)
+            while todo:
+                a = ks[todo.pop()]
+                rest = np.array(left, dtype=np.intp)
+                if rest.size == 0:
+                    break
+                touch = rest[np.abs(cz[ks[rest]] - cz[a]).max(axis=1) < R[ks[rest]] + R[a]]
+                for t in touch.tolist():
+                    left.remove(t)
+                    group.append(t)
+                    todo.append(t)
+            groups.append(group)
+        return groups
+
+    @staticmethod
+    def _planes(u, f, near):
+        """Least-squares planes through the sites near[k] (rows of indices), one per
+        patch, batched: (g (K, 3), centre (K, 2), scale (K,)) of local models without
+        kernel terms (min-norm where the sites are collinear)."""
+        near = near.reshape(len(near), -1)
+        p = u[near]  # (K, m, 2)
+        lo, hi = p.min(axis=1), p.max(axis=1)
+        c = 0.5 * (lo + hi)
+        s = 0.5 * np.max(hi - lo, axis=1)
+        s = np.where(s > 0, s, 1.0)
+        v = (p - c[:, None]) / s[:, None, None]
+        a = np.concatenate([np.ones(v.shape[:2] + (1,)), v], axis=2)  # (K, m, 3)
+        ata = np.swapaxes(a, 1, 2) @ a
+        ata += 1e-12 * np.eye(3) * np.trace(ata, axis1=1, axis2=2)[:, None, None]  # collinear: min-norm-like
+        g = np.linalg.solve(ata, np.swapaxes(a, 1, 2) @ f[near][:, :, None])
+        return g[:, :, 0], c, s
+
+    @staticmethod
+    def _local_fit(uu, ff, lam, scale):
+        """Local TPS through sites uu (internal coordinates), in coordinates centred and
+        scaled on those sites -> (v, e, g, centre, scale); None if the solve fails its
+        residual check.  Fewer than 3 sites give their polynomial interpolant (constant /
+        linear); (nearly) collinear sites get two ghost sites off their line, valued by
+        the line's least-squares fit, which fix the otherwise undetermined linear part."""
+        n = uu.shape[0]
+        lo, hi = uu.min(axis=0), uu.max(axis=0)
+        c = 0.5 * (lo + hi)
+        s = 0.5 * float(np.max(hi - lo))
+        if not s > 0:
+            s = 1.0
+        v = (uu - c) / s
+        if n <= 2:
+            g = np.zeros(3)
+            if n == 2:
+                d = v[1] - v[0]
+                slope = (ff[1] - ff[0]) / float(d @ d) * d  # min-norm linear interpolant
+                g[1:] = slope
+                g[0] = ff[0] - slope @ v[0]
+            elif n == 1:
+                g[0] = ff[0]
+            return np.empty((0, 2)), np.empty(0), g, c, s
+        ratio, piv = _tk.collinearity(v)
+        lam2 = 2.0 * np.asarray(lam) / (scale * s) ** 2
+        if ratio <= 1e-6:
+            i1, i2 = piv[0], piv[1]
+            axis = v[i2] - v[i1]
+            axis /= np.linalg.norm(axis)
+            t = (v - v[i1]) @ axis
+            tm, fm = t.mean(), ff.mean()
+            dt = t - tm
+            slope = float(dt @ (ff - fm)) / max(float(dt @ dt), np.finfo(float).tiny)
+            mid = 0.5 * (v[i1] + v[i2])
+            normal = np.array([-axis[1], axis[0]])
+            ghosts = mid + np.array([normal, -normal])
+            v = np.vstack([v, ghosts])
+            ff = np.concatenate([ff, fm + slope * ((ghosts - v[i1]) @ axis - tm)])
+            if np.ndim(lam2):
+                lam2 = np.concatenate([lam2, [0.0, 0.0]])
+            piv = _tk.collinearity(v)[1]
+        try:
+            e, g = _tk.tps_solve(v, ff, lam2, piv=piv)
+        except _tk.SingularSystemError:
+            return None
+        return v, e, g, c, s
+
+    def _nested_fit(self, uu, ff, lam, scale, level, k):
+        """A nested PartitionOfUnityTPS on sites too many or too multiscale for one local
+        TPS (its own quadtree, normalised to these sites, resolves another 2^20)."""
+        if level >= _MAX_NESTING or uu.shape[0] < 3:
+            raise _tk.SingularSystemError(
+                f"PartitionOfUnityTPS: patch {k} ({uu.shape[0]} sites) cannot be fitted even "
+                f"after {level} nested levels: near-duplicate sites with different values?")
+        smoothing = np.asarray(lam) / scale**2 if np.ndim(lam) else float(lam) / scale**2
+        nested = PartitionOfUnityTPS(uu, ff, smoothing=smoothing, leaf_size=self.leaf_size,
+                                     overlap=self.overlap, margin=self.margin,
+                                     min_points=self.min_points, _level=level + 1)
+        self._nested[k] = nested
+        return np.empty((0, 2)), np.empty(0), np.zeros(3), np.zeros(2), 1.0
+
+    def _grow(self, k, idx, min_points, rtol, cap):
         """Enlarge fit region k until it holds min_points sites that are not nearly
-        collinear; returns the sites and their pivot triple."""
-        tree, z, u, n = self._tree_z, self._z, self._u, self._n
+        collinear, but past min_points to at most ``cap`` sites; returns the sites."""
+        tree, z, n = self._tree_z, self._z, self._n
+        u = self._u
         cz, b = self._cz[k], self._border[k]
         rf, dep = self._Rf[k], self._depth[k]
         while True:
             if idx.size >= min_points:
-                ratio, piv = _tk.collinearity(u[idx])
-                if ratio > rtol or idx.size >= n:
+                if idx.size >= min(cap, n) or _tk.collinearity(u[idx])[0] > rtol:
                     break
                 rf *= 1.5
                 dep *= 1.5
@@ -691,12 +888,15 @@ class PartitionOfUnityTPS:
                 dk = float(np.max(tree.query(cz, k=min_points, p=np.inf)[0]))
                 rf = max(1.1 * rf, dk * (1 + 1e-9))
                 dep = max(1.5 * dep, dk * (1 + 1e-9))
-            idx = np.asarray(tree.query_ball_point(cz, rf, p=np.inf, return_sorted=True),
-                             dtype=np.intp)
-            if b.any() and idx.size:
-                idx = idx[self._depth_mask(z[idx], cz, b, dep)]
+            grown = np.asarray(tree.query_ball_point(cz, rf, p=np.inf, return_sorted=True),
+                               dtype=np.intp)
+            if b.any() and grown.size:
+                grown = grown[self._depth_mask(z[grown], cz, b, dep)]
+            if grown.size > cap and idx.size >= min_points:
+                break  # growing further would pass the cap: keep what we have
+            idx = grown
         self._Rf[k], self._depth[k] = rf, dep
-        return idx, piv
+        return idx
 
     @staticmethod
     def _depth_mask(zz, c, b, depth):
@@ -712,9 +912,16 @@ class PartitionOfUnityTPS:
             m &= c[1] - zz[:, 1] <= depth
         return m
 
-    def _local(self, k, v):
-        """Local TPS k at local coordinates v."""
+    def _local(self, k, uu):
+        """Local model k at internal coordinates uu."""
+        nested = self._nested.get(k)
+        if nested is not None:
+            return nested._eval(uu)
+        v = (uu - self._vc[k]) / self._su[k]
         a, b = self._off[k], self._off[k + 1]
+        if a == b:
+            g = self._g[k]
+            return g[0] + v @ g[1:]
         return _tk.tps_evaluate(self._sites[a:b], self._coefs[a:b], self._g[k], v, workers=1)
 
     def _weights(self, k, t):
@@ -741,7 +948,7 @@ class PartitionOfUnityTPS:
             for a in range(0, m_all, chunk):
                 b = min(m_all, a + chunk)
                 out[a:b] = self._eval(q[a:b])
-        return out.reshape(lead)
+        return _finite_result(out, q).reshape(lead)
 
     def _eval(self, q):
         u = (q - self._shift) / self._scale
@@ -764,8 +971,7 @@ class PartitionOfUnityTPS:
                 idx, w = idx[nz], w[nz]
                 if idx.size == 0:
                     continue
-            v = (u[idx] - self._cu[k]) / self._su[k]
-            val = self._local(k, v)
+            val = self._local(k, u[idx])
             num[idx] += w * val
             den[idx] += w
         bad = den <= 0
@@ -774,10 +980,191 @@ class PartitionOfUnityTPS:
             kk_all = np.argmin(cdist(z[bad], self._cz, "chebyshev"), axis=1)
             for kk in np.unique(kk_all):
                 sel = sel_all[kk_all == kk]
-                v = (u[sel] - self._cu[kk]) / self._su[kk]
-                num[sel] = self._local(kk, v)
+                num[sel] = self._local(kk, u[sel])
                 den[sel] = 1.0
         return num / den
+
+
+# ------------------------------------------------------- B-spline surfaces
+class SurfaceFit:
+    """Result of :func:`fit_bspline_surface`: the bicubic B-spline z = S(x, y) with full
+    knot vectors ``tx``, ``ty`` and coefficients ``c`` (len(tx)-4, len(ty)-4) in scipy's
+    FITPACK layout, the achieved ``deviation`` max |S(x_i, y_i) - z_i| over the samples,
+    ``tol`` and the number of refinement ``rounds``.  Call it with (..., 2) points."""
+
+    def __init__(self, tx, ty, c, deviation, tol, rounds):
+        self.tx, self.ty, self.c = tx, ty, c
+        self.deviation, self.tol, self.rounds = float(deviation), float(tol), rounds
+
+    def __call__(self, xy):
+        q, lead = _as_query(xy)
+        return _finite_result(_bspline_rows(self.tx, self.ty, q) @ self.c.ravel(), q).reshape(lead)
+
+    def poles(self):
+        """(nx, ny, 3) control points (x_i, y_j, c_ij): x, y at the Greville abscissae,
+        so that the surface (x, y, S(x, y)) has parameters (u, v) = (x, y) exactly."""
+        gx = np.convolve(self.tx[1:-1], np.ones(3) / 3, mode="valid")
+        gy = np.convolve(self.ty[1:-1], np.ones(3) / 3, mode="valid")
+        X, Y = np.meshgrid(gx, gy, indexing="ij")
+        return np.stack([X, Y, self.c], axis=-1)
+
+    def knots(self):
+        """(u knots, u multiplicities, v knots, v multiplicities): the distinct knots of
+        tx and ty with their multiplicities (end knots 4), as CAD B-spline surfaces take
+        them (with the poles, degree 3 in both directions)."""
+        ux, mx = np.unique(self.tx, return_counts=True)
+        uy, my = np.unique(self.ty, return_counts=True)
+        return ux, mx, uy, my
+
+    def __repr__(self):
+        return (f"SurfaceFit({len(self.tx) - 4}x{len(self.ty) - 4} coefficients, "
+                f"deviation {self.deviation:.3g}, tol {self.tol:.3g})")
+
+
+def _bspline_rows(tx, ty, q):
+    """Sparse (M, nx*ny) matrix of the tensor-product cubic B-splines at points q."""
+    from scipy.interpolate import BSpline
+    from scipy.sparse import csr_matrix
+
+    x = np.clip(q[:, 0], tx[3], tx[-4])
+    y = np.clip(q[:, 1], ty[3], ty[-4])
+    bx = BSpline.design_matrix(x, tx, 3).tocsr()
+    by = BSpline.design_matrix(y, ty, 3).tocsr()
+    ny = len(ty) - 4
+    # each row has 4 x-splines times 4 y-splines
+    cx = bx.indices.reshape(-1, 4)
+    vx = bx.data.reshape(-1, 4)
+    cy = by.indices.reshape(-1, 4)
+    vy = by.data.reshape(-1, 4)
+    cols = (cx[:, :, None] * ny + cy[:, None, :]).reshape(-1, 16)
+    vals = (vx[:, :, None] * vy[:, None, :]).reshape(-1, 16)
+    m = q.shape[0]
+    return csr_matrix((vals.ravel(), cols.ravel(), np.arange(0, 16 * m + 1, 16)),
+                      shape=(m, (len(tx) - 4) * ny))
+
+
+def _second_differences(n):
+    from scipy.sparse import diags
+
+    return diags([1.0, -2.0, 1.0], [0, 1, 2], shape=(max(n - 2, 1), n))
+
+
+def _grid_points(xs, ys):
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    return np.column_stack([X.ravel(), Y.ravel()])
+
+
+def _halves(k):
+    """Knots and the midpoints of their intervals."""
+    return np.sort(np.r_[k, 0.5 * (k[:-1] + k[1:])])
+
+
+def _quarters(k):
+    """The points 1/4 and 3/4 into each knot interval (none of them a sample)."""
+    d = np.diff(k)
+    return np.sort(np.r_[k[:-1] + 0.25 * d, k[:-1] + 0.75 * d])
+
+
+def _lsq_surface(xy, z, kx, ky):
+    """Least-squares bicubic spline with interior knot lines kx, ky (end knots included),
+    plus a tiny second-difference penalty (smooth where no sample constrains it)."""
+    from scipy.sparse import identity, kron
+    from scipy.sparse.linalg import spsolve
+
+    tx = np.r_[[kx[0]] * 3, kx, [kx[-1]] * 3]
+    ty = np.r_[[ky[0]] * 3, ky, [ky[-1]] * 3]
+    nx, ny = len(tx) - 4, len(ty) - 4
+    A = _bspline_rows(tx, ty, xy)
+    D = kron(_second_differences(nx), identity(ny))
+    E = kron(identity(nx), _second_differences(ny))
+    N = (A.T @ A).tocsc()
+    lam = 1e-9 * N.diagonal().max()
+    c = spsolve((N + lam * (D.T @ D + E.T @ E)).tocsc(), A.T @ z)
+    return tx, ty, c.reshape(nx, ny), A
+
+
+def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rounds=30, function=None):
+    """Adaptive least-squares bicubic B-spline surface z = S(x, y) within ``tol`` of samples.
+
+    Starts with ``start`` uniform knot intervals per side over ``bounds`` (default: the
+    samples' box), solves the least-squares problem (with a tiny second-difference
+    penalty so that cells without samples stay smooth), and halves every knot interval,
+    in x and in y, that holds a point missed by more than ``tol``: knots go where the
+    error is.  Stops when every point is within ``tol``; ``max_knots`` (knot lines per
+    side) caps the refinement, and reaching it without ``tol`` is a ValueError that
+    names the deviation achieved.
+
+    ``function`` (a callable (M, 2) -> (M,), e.g. an interpolator) adds, in every round,
+    its values on the knot lines and interval midpoints to the samples, and the error is
+    also checked at the quarter points of every knot cell, so the surface follows the
+    function between the samples too.  Returns a :class:`SurfaceFit` whose ``deviation``
+    is the achieved maximum error over all points checked.
+    """
+    xy = _as_xy(xy)
+    z = np.asarray(z, dtype=float).reshape(-1)
+    if z.shape[0] != xy.shape[0] or (function is None and xy.shape[0] < 16):
+        raise ValueError(f"need matching xy (N, 2) and z (N,) with N >= 16, got {xy.shape} and {z.shape}")
+    if not (np.isfinite(xy).all() and np.isfinite(z).all()):
+        raise ValueError("samples contain NaN or inf")
+    tol = float(tol)
+    if not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
+    max_knots = int(max_knots)
+    if max_knots < 2:
+        raise ValueError(f"max_knots must be >= 2, got {max_knots}")
+    if bounds is None:
+        if xy.shape[0] == 0:
+            raise ValueError("bounds are needed without samples")
+        bounds = (xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max())
+    x0, x1, y0, y1 = (float(b) for b in bounds)
+    if not (np.isfinite([x0, x1, y0, y1]).all() and x0 < x1 and y0 < y1):
+        raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds!r}")
+    inside = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
+    xy, z = xy[inside], z[inside]
+
+    def values(q):
+        v = np.asarray(function(q), dtype=float).reshape(-1)
+        if v.shape[0] != q.shape[0] or not np.isfinite(v).all():
+            raise ValueError("the function returned non-finite values (or not one per point)")
+        return v
+
+    nstart = max(1, min(int(start), max_knots - 1))
+    kx, ky = np.linspace(x0, x1, nstart + 1), np.linspace(y0, y1, nstart + 1)
+    relief = data_scale_of(z) if z.size else 1.0
+    worst = np.inf
+    for r in range(1, int(rounds) + 1):
+        pts, vals, check, cvals = xy, z, xy, z
+        if function is not None:
+            grid = _grid_points(_halves(kx), _halves(ky))
+            pts, vals = np.vstack([xy, grid]), np.concatenate([z, values(grid)])
+            quarter = _grid_points(_quarters(kx), _quarters(ky))
+            check, cvals = np.vstack([pts, quarter]), np.concatenate([vals, values(quarter)])
+        tx, ty, c, A = _lsq_surface(pts, vals, kx, ky)
+        if function is not None:
+            A = _bspline_rows(tx, ty, check)
+        err = np.abs(A @ c.ravel() - cvals)
+        worst = float(err.max()) if err.size else 0.0
+        if worst <= tol:
+            return SurfaceFit(tx, ty, c, worst, tol, r)
+        bad = err > tol  # refine where the error is: every interval holding a miss
+        ix = np.unique(np.clip(np.searchsorted(kx, check[bad, 0], side="right") - 1, 0, len(kx) - 2))
+        iy = np.unique(np.clip(np.searchsorted(ky, check[bad, 1], side="right") - 1, 0, len(ky) - 2))
+        new_x, new_y = 0.5 * (kx[ix] + kx[ix + 1]), 0.5 * (ky[iy] + ky[iy + 1])
+        grow_x, grow_y = len(kx) + len(new_x) <= max_knots, len(ky) + len(new_y) <= max_knots
+        if not (grow_x or grow_y):
+            break
+        if grow_x:
+            kx = np.union1d(kx, new_x)
+        if grow_y:
+            ky = np.union1d(ky, new_y)
+    raise ValueError(f"the B-spline surface is still {worst:.3g} ({worst / relief:.2g} of the relief) from "
+                     f"the data with {len(kx)}x{len(ky)} knot lines (tol {tol:g}); raise max_knots "
+                     f"(now {max_knots}) or tol")
+
+
+def data_scale_of(z):
+    """Relief of the values z (their range; max |z| if flat; 1 if all zero)."""
+    return _tk.data_scale(z)
 
 
 # ---------------------------------------------------------------- sampling

@@ -200,15 +200,33 @@ def _helix_geometry(helix):
     return kind, p - a[:, None] * xdir, axis, xdir, a, du, dv, corners
 
 
+# most turning (radians) of one OCCT edge: a circle edge must stay below 2 pi (OCCT reduces
+# a periodic range modulo 2 pi: 20 turns became 1.15 of length); a helix edge (a 2D line
+# on its cylinder) has no such limit, but its 3D curve is approximated edge by edge
+MAX_EDGE_TURN = np.pi
+MAX_HELIX_EDGE_TURN = 16 * np.pi
+
+
+def helix_edge_turns(helix):
+    """The ``max_turn`` per segment that ``helix_spline_wire`` cuts at (for
+    ``HelixSpline.subdivided``): half a turn for circles, 8 turns for helices."""
+    kind = _helix_geometry(helix)[0]
+    return np.where(kind == 0, np.inf, np.where(kind == 1, MAX_EDGE_TURN, MAX_HELIX_EDGE_TURN))
+
+
 def helix_spline_wire(helix):
     """``TopoDS_Wire`` of a HelixSpline: helices as 2D lines on their cylinders (3D curve
-    built by OCCT to 1e-9), circles for tau = 0, lines for k = 0."""
+    built by OCCT to 1e-9), circles for tau = 0, lines for k = 0.
+
+    A segment that turns more than ``helix_edge_turns`` is cut into equal pieces first
+    (``HelixSpline.subdivided``), so the wire is exact for any length and turn count."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
     from OCP.BRepLib import BRepLib
     from OCP.Geom import Geom_Circle, Geom_CylindricalSurface, Geom_Line
     from OCP.Geom2d import Geom2d_Line
     from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 
+    helix = helix.subdivided(helix_edge_turns(helix))
     kind, centre, axis, xdir, radius, du, dv, corners = _helix_geometry(helix)
     verts = _vertices(corners)
     lengths = np.asarray(helix.lengths, float)
@@ -341,17 +359,13 @@ def bspline_face(tx, ty, coefficients, degree=3):
     return BRepBuilderAPI_MakeFace(surface, 1e-9).Face()
 
 
-def interpolator_face(interpolator, bounds, shape, tol, max_nodes=513):
-    """Face of a bicubic B-spline surface within ``tol`` of ``interpolator`` over ``bounds``.
-
-    Interpolates a ``shape`` = (ny, nx) grid of samples and checks the surface against the
-    interpolator at every cell centre and edge midpoint and at the interpolator's data
-    sites (``.xy``) inside the bounds; the grid is refined (2n - 1 nodes per side) until
-    the check passes.
-    """
-    from scipy.interpolate import RectBivariateSpline
-
-    from ..scattered import sample_grid
+def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025):
+    """Adaptive least-squares B-spline (``geomspline.scattered.fit_bspline_surface``) within
+    ``tol`` of ``interpolator`` over ``bounds``: fitted to the interpolator's data sites
+    (``.xy``) inside the bounds and to its values on the knot grid, which starts as
+    ``shape`` = (ny, nx) and is refined where the error is; checked between the samples.
+    Returns the ``SurfaceFit`` (``deviation`` = the achieved maximum error)."""
+    from ..scattered import fit_bspline_surface
 
     if not (np.isfinite(tol) and tol > 0):
         raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
@@ -366,19 +380,16 @@ def interpolator_face(interpolator, bounds, shape, tol, max_nodes=513):
         raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds!r}")
     sites = np.asarray(getattr(interpolator, "xy", np.empty((0, 2))), float).reshape(-1, 2)
     sites = sites[(sites[:, 0] >= x0) & (sites[:, 0] <= x1) & (sites[:, 1] >= y0) & (sites[:, 1] <= y1)]
-    while True:
-        X, Y, Z = sample_grid(interpolator, bounds, (ny, nx))
-        if not np.isfinite(Z).all():
-            raise ValueError("the interpolator returned non-finite values")
-        x, y = X[0], Y[:, 0]
-        spline = RectBivariateSpline(x, y, Z.T, kx=3, ky=3, s=0)
-        xm, ym = (x[:-1] + x[1:]) / 2, (y[:-1] + y[1:]) / 2
-        q = np.vstack([sites] + [np.column_stack([a.ravel(), b.ravel()]) for a, b in
-                                 (np.meshgrid(xm, ym), np.meshgrid(xm, y), np.meshgrid(x, ym))])
-        worst = float(np.max(np.abs(spline.ev(q[:, 0], q[:, 1]) - np.asarray(interpolator(q), float))))
-        if worst <= tol:
-            tx, ty, c = spline.tck
-            return bspline_face(tx, ty, np.reshape(c, (len(tx) - 4, len(ty) - 4)))
-        if max(nx, ny) >= max_nodes:
-            raise ValueError(f"the surface is still {worst:.3g} from the interpolator on a {ny}x{nx} grid (tol {tol})")
-        nx, ny = 2 * nx - 1, 2 * ny - 1
+    z = np.asarray(interpolator(sites), float).reshape(-1) if len(sites) else np.empty(0)
+    return fit_bspline_surface(sites, z, tol, bounds=(x0, x1, y0, y1), start=(max(nx, ny) - 1) // 2,
+                               max_knots=max_knots, function=interpolator)
+
+
+def interpolator_face(interpolator, bounds, shape, tol, max_knots=1025):
+    """Face of the bicubic B-spline surface of ``interpolator_fit``."""
+    return fit_face(interpolator_fit(interpolator, bounds, shape, tol, max_knots))
+
+
+def fit_face(fit):
+    """Face of a ``SurfaceFit`` (``fit_bspline_surface`` / ``interpolator_fit``)."""
+    return bspline_face(fit.tx, fit.ty, fit.c)
