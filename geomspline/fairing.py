@@ -1,38 +1,53 @@
-"""Automatic fairing of planar point sets (seed 6.2, Algorithm 6.2.1).
+"""Automatic fairing of planar point sets (§6.2, Algorithm 6.2.1).
 
-Each iteration computes the optimal tangents (6.1.4), the discrete curvature of the
-biarcs (6.2.1)/(6.2.2), smooths it by the heat step (6.2.3) and moves points along their
-normals so that their chord angles take the smoothed values (6.2.4)-(6.2.7).  With the
-erratum of (6.2.4): k = c alpha with c_i = (alpha_i + beta_i) / (l_i beta_i) where the
-three intervals around the point are C type, c_i = 2 / l_i otherwise, so that
-omega_i0 = c_{i-1} / c_i and omega_i1 = c_{i+1} / c_i.
+Two schedules after the inflection removal of §6.2.1 (``inflections``):
 
-The seed moves points one after another; here the even and the odd points move in turn
-(red-black), each half-step vectorised, so every moved point sees fixed neighbours as in
-the seed.  Guarantees are enforced, not hoped for: each move is clamped to the
-tau-neighbourhood of the *original* point, fixed points are never moved, and a half-step
-that would raise the inflection count is undone point by point (``inflections.guard``), so
-the count never rises from one half-step to the next.  After each iteration, near-straight
-runs inside one-signed stretches are bent as a whole (``_bulge``, under the same guard):
-moved one by one, their points would flip a neighbouring tiny turn and be undone.
+* The book's plain iterations (``iterations=N``): optimal tangents (6.1.4), discrete
+  curvature of the biarcs (6.2.1)/(6.2.2), the explicit heat step (6.2.3), points moved
+  along their normals to the smoothed chord angles (6.2.4)-(6.2.7).  With the erratum of
+  (6.2.4): k = c alpha with c_i = (alpha_i + beta_i) / (l_i beta_i) where the three
+  intervals around the point are C type, c_i = 2 / l_i otherwise, so that
+  omega_i0 = c_{i-1} / c_i and omega_i1 = c_{i+1} / c_i.  Even and odd points move in
+  turn (red-black), so every moved point sees fixed neighbours as in the book.  An
+  explicit heat step moves a wander of wavelength m points by ~1/m^2 per iteration, so
+  this schedule needs O(n^2) iterations to converge.
+* The default: Gauss-Newton steps to the fair state (``fair_points`` says which energy,
+  under which constraints).  The moves along the normals of all points are found at
+  once from (6.2.7) linearised, by banded solves (cyclic for closed curves), so a few
+  steps converge whatever n.
+
+Guarantees are enforced, not hoped for: every move is clamped to the disc around the
+*original* point, fixed points are never moved, and a step that would raise the
+inflection count is halved or undone point by point (``inflections.guard``).
 """
 
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import maximum_filter1d
+from scipy import sparse
+from scipy.linalg import solve_banded
 
 from .arcspline import ArcSpline, _perp
 from .biarc import _chords, _signed_angle, _spline_through, _tangents
 from .inflections import _remove, fixed_indices, guard, safe_tol, sign_changes, turn_signs, within_disc
 from .validation import as_points, as_unit_vectors, positive
 
-__all__ = ["FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature", "fair_points"]
+__all__ = ["FAIR_DEFAULTS", "FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature",
+           "fair_points", "noise_level"]
 
 _MAX_ANGLE = 1.4  # rad: smoothed chord angles are kept below this (tan stays finite)
-_MIN_ITER, _MAX_ITER = 20, 80  # the seed: 20 for uniform data, 60-80 for non-uniform
-_STALL = 1e-3  # relative energy gain below which 5 iterations count as stalled
-_FLAT, _FLAT_WINDOW = 0.03, 8  # a curvature below 0.03 x the largest within 8 points is "flat"
+_CONVERGED = 1e-3  # converged: a step changes the curvature by <= this x its largest size
+_MAX_STEPS = 30  # Gauss-Newton steps at most (each a few O(n) banded solves)
+_NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations (and tol)
+_HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
+_SEARCH = 12  # secant steps at most for the discrepancy's lambda
+_ROUNDS = 8  # active-set rounds at most (sign pattern, discs)
+_SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
+_PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
+_MAX_TURN = 0.5  # rad: largest turn change of one step (trust region of the linear model)
+
+# defaults shared by every front end (CLI, FreeCAD feature, build123d, CadQuery)
+FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=1.5)
 
 
 @dataclass(frozen=True)
@@ -41,13 +56,16 @@ class FairingStep:
 
     ``roughness``: E_crv of (6.1.3); ``energy``: E_arc of 6.1.1, the energy of the circle
     arcs through each point and its neighbours (the seed watches it stall);
-    ``inflections``: sign changes of the polyline's turning angles.
+    ``inflections``: sign changes of the polyline's turning angles; ``curvature_change``:
+    the last iteration's largest curvature change over the largest curvature (the
+    convergence measure of the default schedule; nan where not measured).
     """
 
     iteration: int
     roughness: float
     energy: float
     inflections: int
+    curvature_change: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -56,7 +74,11 @@ class FairingResult:
 
     ``points`` (n, 2) faired points, ``tangents`` (n, 2) their optimal tangents, ``spline``
     the biarc ArcSpline through them, ``displacement`` (n,) distance of each point from
-    its original, ``history`` one FairingStep per state (len = iterations + 1).
+    its original, ``history`` one FairingStep per state: the start and, by default, one
+    per level of the cascade (``iterations=N``: one per iteration).  Fairness figures of
+    the discrete curvature (6.2.1) at the points, input and result: ``curvature_tv_*``
+    its total variation sum |k_{i+1} - k_i|, ``extrema_*`` its number of local extrema.
+    ``noise`` the estimated noise (``noise_level``), ``radius`` how far points could move.
     """
 
     points: np.ndarray
@@ -67,6 +89,12 @@ class FairingResult:
     iterations: int
     inflections_before: int
     inflections_after: int
+    curvature_tv_before: float = float("nan")
+    curvature_tv_after: float = float("nan")
+    extrema_before: int = 0
+    extrema_after: int = 0
+    noise: float = float("nan")
+    radius: float = float("nan")
 
     @property
     def max_displacement(self):
@@ -129,9 +157,9 @@ def _arc_energy(alpha, beta, length, closed):
     return float(4.0 * (a.sum() + b.sum()))
 
 
-def _measure(iteration, angles, closed, signs):
+def _measure(iteration, angles, closed, signs, change=float("nan")):
     return FairingStep(iteration, _roughness(*angles), _arc_energy(*angles, closed),
-                       sign_changes(signs, closed))
+                       sign_changes(signs, closed), float(change))
 
 
 def _neighbours(a, closed):
@@ -212,6 +240,69 @@ def _step(p, p0, t, closed, mu, move, tol, angles=None, signs=None):
     return p + dh[:, None] * normal
 
 
+def _colours(n, closed):
+    """Masks of points that move together: no two neighbours share a mask."""
+    parity = np.arange(n) % 2
+    if closed and n % 2:
+        parity[-1] = 2
+    return [parity == c for c in range(parity.max() + 1)]
+
+
+def noise_level(points, *, closed=False):
+    """Robust estimate of the noise (standard deviation across the curve) of a point set.
+
+    Each point is compared with the least-squares cubic, in the chord frame of its
+    neighbours, through itself and two neighbours on either side; the residual divided
+    by sqrt(1 - leverage) has the noise's standard deviation, and the median of their
+    sizes / 0.6745 estimates it (so that a few genuinely sharp places, such as a leading
+    edge, do not count as noise).  0 for fewer than 5 points.
+    """
+    p = as_points(points, closed=closed)
+    return _noise(p, closed)
+
+
+def _noise(p, closed):
+    n = len(p)
+    if n < 5:
+        return 0.0
+    idx = np.arange(n)
+    win = (idx[:, None] + np.arange(-2, 3)) % n if closed else idx[2:-2, None] + np.arange(-2, 3)
+    q = p[win]
+    u = q[:, 3] - q[:, 1]
+    u = u / np.maximum(np.hypot(u[:, 0], u[:, 1]), np.finfo(float).tiny)[:, None]
+    rel = q - q[:, 2:3]
+    x = (rel * u[:, None]).sum(axis=-1)
+    y = rel[..., 1] * u[:, None, 0] - rel[..., 0] * u[:, None, 1]
+    x = x / np.maximum(np.abs(x).max(axis=1, keepdims=True), np.finfo(float).tiny)
+    basis = np.stack([np.ones_like(x), x, x * x, x ** 3], axis=-1)
+    gram = np.einsum("mki,mkj->mij", basis, basis)
+    ok = np.linalg.cond(gram) < 1e12
+    if not ok.any():
+        return 0.0
+    inv = np.linalg.inv(gram[ok])
+    coef = np.einsum("mij,mkj,mk->mi", inv, basis[ok], y[ok])
+    z = np.abs(coef[:, 0]) / np.sqrt(np.maximum(1.0 - inv[:, 0, 0], 1e-3))
+    return float(np.median(z) / 0.6745)
+
+
+def _iterate(p, p0, closed, mu, lam, ends, movable, tol, signs):
+    """One plain iteration of Algorithm 6.2.1: red-black (6.2.3)-(6.2.7) steps, each point
+    kept in the ``tol``-disc of ``p0``, inflection guard.  Returns points and turn signs."""
+    inner = safe_tol(p0, tol)
+    if inner <= 0 or len(p) < 3:
+        return p, signs
+    limit = sign_changes(signs, closed)
+    t = _tangents(p, *ends, closed, lam, False)
+    angles = _angles(p, t, closed)
+    for move in [c & movable for c in _colours(len(p), closed)]:
+        q = within_disc(p0, _step(p, p0, t, closed, mu, move, inner, angles, signs), tol)
+        p, signs = guard(p, q, closed, limit, old_signs=signs)
+        angles = None
+    return p, signs
+
+
+# -- the converging schedule: Gauss-Newton steps on the fair-state energy -----------------
+
 def _point_sides(signs, closed):
     """Per point: the turn sign of its one-signed neighbourhood (both chords agree), or 0."""
     cs = _one_signed(signs, closed)
@@ -222,107 +313,226 @@ def _point_sides(signs, closed):
     return side
 
 
-def _bulge(p, p0, closed, signs, movable, tol):
-    """Displacements (n, 2) bending near-straight runs inside one-signed stretches.
+def _difference(m, closed):
+    """(m or m-1, m) forward differences x[j+1] - x[j] (cyclic when closed)."""
+    j = np.arange(m if closed else m - 1)
+    return sparse.csr_matrix((np.r_[np.ones(len(j)), -np.ones(len(j))], (np.r_[j, j], np.r_[(j + 1) % m, j])),
+                             shape=(len(j), m))
 
-    A run of consecutive movable points whose curvatures (turn of the neighbourhood's sign over
-    the mean adjacent chord) are below ``_FLAT`` x the largest within ``_FLAT_WINDOW`` points is moved, as one piece, along
-    the normal of the chord joining its two neighbours by the parabola 4 h xi (1 - xi): the
-    two neighbours give up turn to the run (total turn is kept), h chosen so that their turn
-    drops towards the mean over run and neighbours; each run is scaled down to stay in the
-    ``tol``-discs.  A smoothing step alone cannot do it: moving one point of such a run
-    flips a neighbouring tiny turn, which the inflection guard undoes.
+
+def _linear_model(p, normal, closed):
+    """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K (sparse)
+    with respect to moves d along the normals, the weighted residuals J d + r0 of the
+    energy, the arc-length weight of each point and the turning points' indices.
+
+    A move d_j of P_j along N_j turns chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} -
+    cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
     """
     n = len(p)
-    disp = np.zeros_like(p)
-    if n < 4:
-        return disp
-    u, ls = _chords(p, closed)
+    u, length = _chords(p, closed)
+    m = len(length)
+    a = np.arange(m)
+    b = (a + 1) % n
+    c_end = _cross2(u, normal[b]) / length
+    c_start = _cross2(u, normal[a]) / length
+    chord_turn = sparse.csr_matrix((np.r_[c_end, -c_start], (np.r_[a, a], np.r_[b, a])), shape=(m, n))
     if closed:
         turn = _signed_angle(np.roll(u, 1, axis=0), u)
-        span = 0.5 * (np.roll(ls, 1) + ls)
+        span = 0.5 * (np.roll(length, 1) + length)
+        to_turn = sparse.csr_matrix((np.r_[np.ones(n), -np.ones(n)], (np.r_[a, a], np.r_[a, (a - 1) % n])), shape=(n, m))
+        at, weight, gap = a, span, length
     else:
-        turn = np.r_[0.0, _signed_angle(u[:-1], u[1:]), 0.0]
-        span = 0.5 * (np.r_[ls[:1], ls] + np.r_[ls, ls[-1:]])
+        turn = _signed_angle(u[:-1], u[1:])
+        span = 0.5 * (length[:-1] + length[1:])
+        j = np.arange(n - 2)
+        to_turn = sparse.csr_matrix((np.r_[np.ones(n - 2), -np.ones(n - 2)], (np.r_[j, j], np.r_[j + 1, j])),
+                                    shape=(n - 2, m))
+        at, weight, gap = j + 1, np.r_[0.5 * length[0], span, 0.5 * length[-1]], length[1:-1]
+    k = turn / span
+    dk = (sparse.diags(1.0 / span) @ to_turn @ chord_turn).tocsr()
+    # k_ss at the turning points between two gaps, weighted by its share of arc length and
+    # by 1 / (k^2 + k0^2): curvature variation relative to the curvature (k0: mean |k|)
+    ks = sparse.diags(1.0 / gap) @ _difference(len(k), closed)
+    mid = 0.5 * (gap + np.roll(gap, -1)) if closed else 0.5 * (gap[1:] + gap[:-1])
+    kss = sparse.diags(1.0 / mid) @ _difference(len(gap), closed) @ ks
+    size = np.abs(k)
+    size = np.maximum(size, np.maximum(np.roll(size, 1), np.roll(size, -1)))
+    k0 = np.abs(turn).sum() / span.sum()
+    rel = 1.0 / (size * size + k0 * k0) if k0 > 0 else np.ones(len(k))
+    rel = np.roll(rel, -1) if closed else rel[1:-1]
+    w = np.sqrt(mid * rel / rel.mean())
+    jac = (sparse.diags(w) @ kss @ dk).tocsr()
+    return k, dk, jac, w * (kss @ k), weight, at, span
+
+
+def _cross2(a, b):
+    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+
+
+def _solve(a, rhs, closed):
+    """Solve the sparse system ``a`` (band of half-width 4, plus the corners of a cyclic
+    band when closed) by a banded LU solve, corners by Woodbury's identity."""
+    n = a.shape[0]
+    coo = a.tocoo()
+    off = coo.col - coo.row
+    band = np.abs(off) <= _HALF_BAND
+    ab = np.zeros((2 * _HALF_BAND + 1, n))
+    np.add.at(ab, (_HALF_BAND - off[band], coo.col[band]), coo.data[band])
+    rows, cols, vals = coo.row[~band], coo.col[~band], coo.data[~band]
+    try:
+        if not len(rows):
+            return solve_banded((_HALF_BAND, _HALF_BAND), ab, rhs, check_finite=False)
+        r = np.unique(rows)
+        pick = np.zeros((n, len(r)))
+        pick[r, np.arange(len(r))] = 1.0
+        sol = solve_banded((_HALF_BAND, _HALF_BAND), ab, np.column_stack([rhs, pick]), check_finite=False)
+        x, z = sol[:, 0], sol[:, 1:]
+        slot = np.searchsorted(r, rows)
+        vt = np.zeros((len(r), n))
+        np.add.at(vt, (slot, cols), vals)
+        cap = np.eye(len(r)) + vt @ z
+        return x - z @ np.linalg.solve(cap, vt @ x)
+    except (np.linalg.LinAlgError, ValueError):
+        return np.linalg.lstsq(a.toarray(), rhs, rcond=None)[0] if n <= 2000 else np.zeros(n)
+
+
+def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress):
+    """Gauss-Newton steps towards the fair state (see ``fair_points``) from the points
+    ``p`` (Step 1 done), each point kept within ``allowed`` (n,) of ``p0``.  Stops once a
+    step changes the turn curvature by at most ``_CONVERGED`` x its largest size."""
+    n = len(p)
+    signs = turn_signs(p, closed)
+    limit = sign_changes(signs, closed)
     side = _point_sides(signs, closed)
-    st = side * turn
-    with np.errstate(divide="ignore", invalid="ignore"):
-        bend = np.where(side != 0, st / span, 0.0)  # curvature, not turn: spacing may vary
-    bend = np.nan_to_num(bend, nan=0.0, posinf=0.0, neginf=0.0)
-    local = maximum_filter1d(bend, 2 * _FLAT_WINDOW + 1, mode="wrap" if closed else "constant")
-    flat = (side != 0) & (bend < _FLAT * local) & movable
-    if not closed:
-        flat[0] = flat[-1] = False
-    if not flat.any() or flat.all():
-        return disp
-    shift = int(np.argmin(flat)) if closed else 0  # a closed run never wraps past index 0
-    order = np.roll(np.arange(n), -shift)
-    f, sd = flat[order], side[order]
-    start = f & ~np.r_[False, f[:-1] & (sd[:-1] == sd[1:])]
-    run = np.cumsum(start) - 1
-    first = np.flatnonzero(start)
-    idx = np.flatnonzero(f)  # a run ends at its last flat point
-    r_idx = run[idx]
-    last = np.full(len(first), -1)
-    np.maximum.at(last, r_idx, idx)
-    a, b = order[first - 1], order[(last + 1) % n]  # the neighbours (first >= 1: order[0] not flat)
-    s_run = sd[first]
-    ta, tb = s_run * turn[a], s_run * turn[b]
-    size = last - first + 1
-    total = np.bincount(r_idx, weights=st[order][idx], minlength=len(first))
-    mean = (ta + tb + total) / (size + 2)
-    delta = np.minimum(ta, tb) - mean
-    ok = (ta > 0) & (tb > 0) & (delta > 0) & (side[a] == s_run) & (side[b] == s_run)
-    chord = p[b] - p[a]
-    length = np.hypot(chord[:, 0], chord[:, 1])
-    ok &= length > 0
-    if not ok.any():
-        return disp
-    uc = chord / np.where(length > 0, length, 1.0)[:, None]
-    pts = order[idx]
-    xi = ((p[pts] - p[a[r_idx]]) * uc[r_idx]).sum(axis=1) / np.where(ok, length, 1.0)[r_idx]
-    h = -s_run * delta * length / 4.0  # to the right of the chord for a left (+) turn
-    dh = h[r_idx] * 4.0 * np.clip(xi, 0.0, 1.0) * (1.0 - np.clip(xi, 0.0, 1.0))
-    normal = _perp(uc)[r_idx]
-    offset = p[pts] - p0[pts]
-    on = (offset * normal).sum(axis=1)
-    root = np.sqrt(np.maximum(on * on - (offset * offset).sum(axis=1) + tol * tol, 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lam = np.where(dh > 0, (-on + root) / dh, np.where(dh < 0, (-on - root) / dh, np.inf))
-    scale = np.full(len(first), np.inf)
-    np.minimum.at(scale, r_idx, lam)
-    scale = np.where(ok, np.clip(np.nan_to_num(scale, nan=0.0), 0.0, 1.0), 0.0)
-    disp[pts] = (scale[r_idx] * dh)[:, None] * normal
-    return disp
+    inner = safe_tol(p0, allowed)
+    target = sigma
+    smooth = None
+    for it in range(1, _MAX_STEPS + 1):
+        t = _tangents(p, *ends, closed, lam, False)
+        normal = _perp(t)
+        k, dk, jac, r0, weight, at, span = _linear_model(p, normal, closed)
+        hess = (jac.T @ jac).tocsr()
+        grad = jac.T @ r0
+        offset = p - p0
+        along = (offset * normal).sum(axis=1)
+        root = np.sqrt(np.maximum(along * along - (offset * offset).sum(axis=1) + inner * inner, 0.0))
+        lo, hi = np.where(movable, -along - root, 0.0), np.where(movable, -along + root, 0.0)
+        scale = max(float(hess.diagonal().mean()), np.finfo(float).tiny)
+        unit = scale / weight.mean()  # lambda in units of the energy's diagonal
+        if smooth is None:
+            smooth = 1e-3 * unit
+        need = side[at]
+        floor = _SIGN_MARGIN * np.sqrt(np.mean(k * k))
+        rows = np.sqrt(np.asarray(dk.multiply(dk).sum(axis=1)).ravel())
+        rho = _PENALTY * scale / np.maximum(rows, np.finfo(float).tiny) ** 2
+
+        def solve(smooth, signed, pinned, value):
+            a = hess + sparse.diags(smooth * weight + 1e-12 * scale)
+            b = -grad - smooth * weight * along
+            if signed.any():  # one-sided penalty: need * k >= floor
+                ks = dk[signed]
+                a = a + ks.T @ sparse.diags(rho[signed]) @ ks
+                b = b + ks.T @ (rho[signed] * (floor * need[signed] - k[signed]))
+            a = sparse.diags((~pinned).astype(float)) @ a + sparse.diags(pinned * scale)
+            return _solve(a, np.where(pinned, scale * value, b), closed)
+
+        def rms(d):
+            e = offset + d[:, None] * normal
+            return float(np.sqrt((e * e).sum(axis=1)[movable].mean())) if movable.any() else 0.0
+
+        signed = np.zeros(len(at), dtype=bool)
+        pinned, value = ~movable, np.zeros(n)
+        for _ in range(_SEARCH):  # discrepancy: rms distance to the data = noise level
+            d = solve(smooth, signed, pinned, value)
+            r = rms(d)
+            if target <= 0 or r <= 0 or abs(np.log(r / target)) < 0.02:
+                break
+            smooth = float(np.clip(smooth * (r / target) ** 3, 1e-12 * unit, 1e6 * unit))
+        for _ in range(_ROUNDS):  # the sign pattern and the discs as active sets
+            lin = k + dk @ d
+            now = (need != 0) & ((need * lin < floor) | (signed & (need * lin < 2 * floor)))
+            out = movable & ~pinned & ((d < lo) | (d > hi))
+            if (now == signed).all() and not out.any():
+                break
+            signed = now
+            value = np.where(out, np.clip(d, lo, hi), value)
+            pinned = pinned | out
+            d = solve(smooth, signed, pinned, value)
+        d = np.clip(d, lo, hi)
+        big = np.abs((dk @ d) * span).max()
+        if big > _MAX_TURN:  # trust region: the model is (6.2.7) linearised
+            d *= _MAX_TURN / big
+        for _ in range(8):  # halve the step while it would add inflections
+            q = p + d[:, None] * normal
+            q = np.where((np.hypot(*(q - p0).T) > allowed)[:, None], p, q)
+            s_q = turn_signs(q, closed)
+            if sign_changes(s_q, closed) <= limit:
+                break
+            d *= 0.5
+        else:
+            q, s_q = guard(p, q, closed, limit, old_signs=signs)
+        p, signs = q, s_q
+        k_new = _turn_curvature(p, closed)
+        size = np.abs(k_new).max()
+        change = float(np.abs(k_new - k).max() / size) if size > 0 else 0.0
+        t = _tangents(p, *ends, closed, lam, False)
+        history.append(_measure(it, _angles(p, t, closed), closed, signs, change))
+        if progress is not None:
+            progress(it, _MAX_STEPS)
+        if change <= _CONVERGED:
+            break
+    return p
 
 
-def _colours(n, closed):
-    """Masks of points that move together: no two neighbours share a mask."""
-    parity = np.arange(n) % 2
-    if closed and n % 2:
-        parity[-1] = 2
-    return [parity == c for c in range(parity.max() + 1)]
+def _turn_curvature(p, closed):
+    """Turn over the mean adjacent chord at the turning points (all points when closed)."""
+    u, length = _chords(p, closed)
+    if closed:
+        return _signed_angle(np.roll(u, 1, axis=0), u) / (0.5 * (np.roll(length, 1) + length))
+    return _signed_angle(u[:-1], u[1:]) / (0.5 * (length[:-1] + length[1:]))
 
 
-def _stalled(history):
-    """The energy gained less than 0.1 % over the last five iterations."""
-    if len(history) <= _MIN_ITER:
-        return False
-    e = np.array([h.energy for h in history])
-    return e[-5:].min() >= (1.0 - _STALL) * e[:-5].min()
+def _extrema(k, closed):
+    """Number of strict local extrema of the sequence ``k`` (plateaus count once)."""
+    d = np.sign(np.diff(np.r_[k, k[:1]] if closed else k))
+    return sign_changes(d.astype(np.int8), closed)
 
 
-def fair_points(points, tol, *, iterations=None, mu=0.2, lam=1.5, closed=False, fixed=(),
-                start_tangent=None, end_tangent=None, remove_inflections=True, progress=None):
+def _curvature_tv(k, closed):
+    return float(np.abs(np.diff(np.r_[k, k[:1]] if closed else k)).sum())
+
+
+def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
+                lam=FAIR_DEFAULTS["lam"], closed=False, fixed=(), start_tangent=None, end_tangent=None,
+                remove_inflections=True, progress=None):
     """Fair a planar point set within ``tol`` (Algorithm 6.2.1) -> ``FairingResult``.
 
-    Step 1 removes redundant inflections (6.2.1, ``remove_inflections``); each iteration
-    then recomputes optimal tangents and moves points by (6.2.3)-(6.2.7).  ``iterations``
-    None runs 20 iterations for uniformly spaced points (longest chord <= 2 x shortest),
-    otherwise 20 to 80, stopping once the arc energy stalls; an integer runs exactly
-    that many.  Every point stays within ``tol`` of its original, ``fixed`` indices do
-    not move and the inflection count never rises.  ``progress(iteration, total)`` is
-    called after each iteration.
+    Step 1 removes redundant inflections (6.2.1, ``remove_inflections``).  Then, by default
+    (``iterations=None``), points move along their normals (as in (6.2.7)) towards the
+    *fair state*: the points P minimising
+
+        E(P) = sum_j w_j h_j (k_ss)_j^2  +  lambda sum_i s_i |P_i - Q_i|^2
+
+    (k_ss the second divided difference of the turn curvature, h_j and s_i arc-length
+    shares, w_j = 1 / (k_j^2 + k0^2) so that curvature varies *relative to its size*,
+    k0 the mean |k|; Q the input points) subject to: every point within r of its input,
+    r = min(tol, 6 x ``noise_level(Q)``) (or as far as Step 1 moved it); fixed points
+    fixed; the turn signs of Step 1 kept (so its inflections).  lambda follows from the
+    discrepancy principle: the rms distance to the input equals the estimated noise.
+    Data that is already fair (clean samples of a smooth curve: noise ~ 0) is left nearly
+    alone, which keeps real curvature such as a leading edge.  Each step solves the
+    linearised problem (a band of 9 diagonals, cyclic when closed; (6.2.3) made implicit)
+    by O(n) banded solves; it stops once a step changes the curvature by at most 1e-3 of
+    its largest size (at most 30 steps).
+
+    ``iterations=N`` runs instead N plain iterations of the book: the explicit heat step
+    (6.2.3) with ``mu``, points moved by (6.2.4)-(6.2.7) (even and odd points in turn),
+    clamped to the ``tol``-discs; 20 for even spacing, 60-80 for uneven in the book.  It
+    needs O(n^2) iterations to converge.
+
+    Either way every point stays within ``tol`` of its input, ``fixed`` indices do not
+    move and the inflection count never rises.  ``lam`` is the tangent parameter of
+    (6.1.4).  ``progress(step, total)`` is called after each step.
     """
     p0 = as_points(points, closed=closed)
     tol = positive(tol, "tol")
@@ -338,41 +548,40 @@ def fair_points(points, tol, *, iterations=None, mu=0.2, lam=1.5, closed=False, 
         raise ValueError("progress must be callable(iteration, total)")
     n = len(p0)
     fix = fixed_indices(fixed, n)
+    k_before = discrete_curvature(p0, closed=closed)
     before = sign_changes(turn_signs(p0, closed), closed)
     p = _remove(p0, tol, closed, fix) if remove_inflections else p0.copy()
     signs = turn_signs(p, closed)
-    if iterations is not None:
-        total = int(iterations)
-    else:
-        _, length = _chords(p0, closed)
-        total = _MIN_ITER if length.max() <= 2.0 * length.min() else _MAX_ITER
-    if n < 3:
-        total = 0
     movable = np.ones(n, dtype=bool)
     movable[fix] = False
-    colours = [c & movable for c in _colours(n, closed)]
-    inner_tol = safe_tol(p0, tol)
-    history = []
-    for it in range(total + 1):
-        t = _tangents(p, start_tangent, end_tangent, closed, lam, False)  # the seed's (6.1.4)
-        angles = _angles(p, t, closed)
-        history.append(_measure(it, angles, closed, signs))
-        if it == total or (iterations is None and _stalled(history)):
-            break
-        for move in colours:
-            q = within_disc(p0, _step(p, p0, t, closed, mu, move, inner_tol, angles, signs), tol)
-            p, signs = guard(p, q, closed, sign_changes(signs, closed), old_signs=signs)
-            angles = None
-        d = _bulge(p, p0, closed, signs, movable, inner_tol)
-        if d.any():
-            q = within_disc(p0, p + d, tol)
-            p, signs = guard(p, q, closed, sign_changes(signs, closed), old_signs=signs)
-        if progress is not None:
-            progress(it + 1, total)
+    ends = (start_tangent, end_tangent)
+    sigma = _noise(p0, closed)
+
+    def measure(it):
+        t = _tangents(p, *ends, closed, lam, False)
+        return _measure(it, _angles(p, t, closed), closed, signs)
+
+    history = [measure(0)]
+    radius = tol
+    if iterations is not None:
+        for it in range(int(iterations) if n >= 3 else 0):
+            p, signs = _iterate(p, p0, closed, mu, lam, ends, movable, tol, signs)
+            history.append(measure(it + 1))
+            if progress is not None:
+                progress(it + 1, int(iterations))
+    elif n >= 4:
+        radius = min(tol, _NOISE_FACTOR * sigma)
+        allowed = np.minimum(tol, np.maximum(radius, np.hypot(*(p - p0).T)))
+        p = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
     t = _tangents(p, start_tangent, end_tangent, closed, lam, True)
     spline = _spline_through(p, t, closed)
     d = p - p0
+    k_after = discrete_curvature(p, closed=closed)
     return FairingResult(points=p, tangents=t, spline=spline, displacement=np.hypot(d[:, 0], d[:, 1]),
-                         history=tuple(history), iterations=len(history) - 1,
-                         inflections_before=before, inflections_after=history[-1].inflections)
+                         history=tuple(history), iterations=history[-1].iteration,
+                         inflections_before=before, inflections_after=history[-1].inflections,
+                         curvature_tv_before=_curvature_tv(k_before, closed),
+                         curvature_tv_after=_curvature_tv(k_after, closed),
+                         extrema_before=_extrema(k_before, closed), extrema_after=_extrema(k_after, closed),
+                         noise=sigma, radius=radius)

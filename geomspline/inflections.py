@@ -45,19 +45,27 @@ def turn_signs(p, closed):
     A turn counts as zero when |sin(turn)| <= 1e-12 or when its cross product is within
     what rounding of coordinates of this magnitude can produce.
     """
-    s = np.zeros(len(p), dtype=np.int8)
-    if closed:
-        a, b = p - np.roll(p, 1, axis=0), np.roll(p, -1, axis=0) - p
-        out = s
-    else:
-        a, b = p[1:-1] - p[:-2], p[2:] - p[1:-1]
-        out = s[1:-1]
+    return _signs_at(p, np.arange(len(p)), closed, _noise_scale(p))
+
+
+def _noise_scale(p):
+    return _ROUNDING * max(-float(p.min()), float(p.max()))
+
+
+def _signs_at(p, idx, closed, noise):
+    """``turn_signs(p, closed)[idx]`` (``noise``: ``_noise_scale`` of the coordinates)."""
+    n = len(p)
+    s = np.zeros(len(idx), dtype=np.int8)
+    inner = np.ones(len(idx), dtype=bool) if closed else (idx > 0) & (idx < n - 1)
+    j = idx[inner]
+    c = p[j]
+    a, b = c - p[(j - 1) % n], p[(j + 1) % n] - c
     cr = _cross(a, b)
     la, lb = np.sqrt((a * a).sum(axis=1)), np.sqrt((b * b).sum(axis=1))
-    noise = _ROUNDING * max(-float(p.min()), float(p.max()))
     zero = np.abs(cr) <= la * (_ZERO_TURN * lb + noise) + noise * lb
-    out[:] = np.sign(cr)
+    out = np.sign(cr).astype(np.int8)
     out[zero] = 0
+    s[inner] = out
     return s
 
 
@@ -95,17 +103,31 @@ def guard(old, new, closed, limit, keep=None, old_signs=None):
         out[keep] = old[keep]
     _separate(old, out, closed)
     s_old = turn_signs(old, closed) if old_signs is None else old_signs
-    while True:
-        s_new = turn_signs(out, closed)
+    n = len(out)
+    while True:  # rounds update the signs near restored points; a full recount ends them
+        noise = _noise_scale(out)
+        s_new = _signs_at(out, np.arange(n), closed, noise)
         if sign_changes(s_new, closed) <= limit:
             return out, s_new
-        moved = (out != old).any(axis=1)
+        out, s_new = _restore(old, out, closed, limit, s_old, s_new, noise)
+
+
+def _restore(old, out, closed, limit, s_old, s_new, noise):
+    """The rounds of ``guard``: put back moved points next to changed turn signs."""
+    n = len(out)
+    moved = (out != old).any(axis=1)
+    while sign_changes(s_new, closed) > limit:
         differ = s_new != s_old
         near = differ | np.roll(differ, 1) | np.roll(differ, -1)  # open ends: differ is 0 there
         back = near & moved
         if not back.any():  # the rounding margin follows the coordinates' size: all back
             back = moved
         out[back] = old[back]
+        moved &= ~back
+        j = np.flatnonzero(back)
+        j = np.unique(np.concatenate([j - 1, j, j + 1]) % n)
+        s_new[j] = _signs_at(out, j, closed, noise)
+    return out, s_new
 
 
 def _separate(old, out, closed):
