@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 from scipy.linalg import solve_banded
+from scipy.ndimage import maximum_filter1d
 
 from .arcspline import ArcSpline, _perp
 from .biarc import _chords, _signed_angle, _spline_through, _tangents
@@ -36,14 +37,16 @@ __all__ = ["FAIR_DEFAULTS", "FairingResult", "FairingStep", "curvature_roughness
            "fair_points", "noise_level"]
 
 _MAX_ANGLE = 1.4  # rad: smoothed chord angles are kept below this (tan stays finite)
-_CONVERGED = 1e-3  # converged: a step changes the curvature by <= this x its largest size
+_CONVERGED = 1e-3  # converged: a step changes the curvature by <= this x its size (rms both)
 _MAX_STEPS = 30  # Gauss-Newton steps at most (each a few O(n) banded solves)
 _NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations (and tol)
 _HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
-_SEARCH = 12  # secant steps at most for the discrepancy's lambda
-_ROUNDS = 8  # active-set rounds at most (sign pattern, discs)
+_SEARCH = 8  # secant steps at most for the discrepancy's lambda ...
+_ADAPT = 3  # ... in each of the first steps only
+_ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
 _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
+_DEBUG = False
 _MAX_TURN = 0.5  # rad: largest turn change of one step (trust region of the linear model)
 
 # defaults shared by every front end (CLI, FreeCAD feature, build123d, CadQuery)
@@ -373,12 +376,18 @@ def _solve(a, rhs, closed):
     """Solve the sparse system ``a`` (band of half-width 4, plus the corners of a cyclic
     band when closed) by a banded LU solve, corners by Woodbury's identity."""
     n = a.shape[0]
-    coo = a.tocoo()
-    off = coo.col - coo.row
-    band = np.abs(off) <= _HALF_BAND
-    ab = np.zeros((2 * _HALF_BAND + 1, n))
-    np.add.at(ab, (_HALF_BAND - off[band], coo.col[band]), coo.data[band])
-    rows, cols, vals = coo.row[~band], coo.col[~band], coo.data[~band]
+    w = _HALF_BAND
+    ab = np.zeros((2 * w + 1, n))
+    for off in range(-min(w, n - 1), min(w, n - 1) + 1):
+        if off >= 0:
+            ab[w - off, off:] = a.diagonal(off)
+        else:
+            ab[w - off, :off] = a.diagonal(off)
+    rows = cols = vals = np.zeros(0)
+    if closed:
+        coo = a.tocoo()
+        out = np.abs(coo.col - coo.row) > w
+        rows, cols, vals = coo.row[out], coo.col[out], coo.data[out]
     try:
         if not len(rows):
             return solve_banded((_HALF_BAND, _HALF_BAND), ab, rhs, check_finite=False)
@@ -399,14 +408,14 @@ def _solve(a, rhs, closed):
 def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress):
     """Gauss-Newton steps towards the fair state (see ``fair_points``) from the points
     ``p`` (Step 1 done), each point kept within ``allowed`` (n,) of ``p0``.  Stops once a
-    step changes the turn curvature by at most ``_CONVERGED`` x its largest size."""
+    step changes the turn curvature by at most ``_CONVERGED`` x its size (rms)."""
     n = len(p)
     signs = turn_signs(p, closed)
     limit = sign_changes(signs, closed)
-    side = _point_sides(signs, closed)
+    side = _point_sides(signs, closed)  # Step 1's turn signs, free at its sign changes
     inner = safe_tol(p0, allowed)
     target = sigma
-    smooth = None
+    smooth = signed = None
     for it in range(1, _MAX_STEPS + 1):
         t = _tangents(p, *ends, closed, lam, False)
         normal = _perp(t)
@@ -421,7 +430,6 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
         unit = scale / weight.mean()  # lambda in units of the energy's diagonal
         if smooth is None:
             smooth = 1e-3 * unit
-        need = side[at]
         floor = _SIGN_MARGIN * np.sqrt(np.mean(k * k))
         rows = np.sqrt(np.asarray(dk.multiply(dk).sum(axis=1)).ravel())
         rho = _PENALTY * scale / np.maximum(rows, np.finfo(float).tiny) ** 2
@@ -440,14 +448,16 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             e = offset + d[:, None] * normal
             return float(np.sqrt((e * e).sum(axis=1)[movable].mean())) if movable.any() else 0.0
 
-        signed = np.zeros(len(at), dtype=bool)
+        if signed is None:  # the sign penalty's active set carries over from step to step
+            signed = np.zeros(len(at), dtype=bool)
         pinned, value = ~movable, np.zeros(n)
-        for _ in range(_SEARCH):  # discrepancy: rms distance to the data = noise level
+        for _ in range(_SEARCH if it <= _ADAPT else 1):  # discrepancy: rms distance to the data = noise
             d = solve(smooth, signed, pinned, value)
             r = rms(d)
-            if target <= 0 or r <= 0 or abs(np.log(r / target)) < 0.02:
-                break
+            if target <= 0 or r <= 0 or abs(np.log(r / target)) < 0.02 or it > _ADAPT:
+                break  # lambda is fixed after the first steps, so that the steps converge
             smooth = float(np.clip(smooth * (r / target) ** 3, 1e-12 * unit, 1e6 * unit))
+        need = side[at]
         for _ in range(_ROUNDS):  # the sign pattern and the discs as active sets
             lin = k + dk @ d
             now = (need != 0) & ((need * lin < floor) | (signed & (need * lin < 2 * floor)))
@@ -459,22 +469,31 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             pinned = pinned | out
             d = solve(smooth, signed, pinned, value)
         d = np.clip(d, lo, hi)
-        big = np.abs((dk @ d) * span).max()
-        if big > _MAX_TURN:  # trust region: the model is (6.2.7) linearised
-            d *= _MAX_TURN / big
-        for _ in range(8):  # halve the step while it would add inflections
-            q = p + d[:, None] * normal
+        mode = "wrap" if closed else "nearest"
+        turned = np.zeros(n)
+        turned[at] = np.abs((dk @ d) * span)
+        # trust region of the linear model ((6.2.7) linearised), point by point
+        factor = np.minimum(1.0, _MAX_TURN / np.maximum(maximum_filter1d(turned, 5, mode=mode), 1e-300))
+        for _damp in range(10):  # damp the step where it would break Step 1's sign pattern
+            q = p + (factor * d)[:, None] * normal
             q = np.where((np.hypot(*(q - p0).T) > allowed)[:, None], p, q)
             s_q = turn_signs(q, closed)
             if sign_changes(s_q, closed) <= limit:
                 break
-            d *= 0.5
+            bad = np.zeros(n, dtype=bool)
+            bad[at] = (need != 0) & (s_q[at] != need) & (s_q[at] != 0)
+            if not bad.any():
+                bad[at] = need == 0
+            factor = np.where(maximum_filter1d(bad.astype(np.int8), 7, mode=mode) > 0, 0.25 * factor, factor)
         else:
             q, s_q = guard(p, q, closed, limit, old_signs=signs)
+        if _DEBUG:
+            print(it, "damp", _damp, "factor<1", (factor < 1).sum(), "signed", signed.sum(), "pinned", pinned.sum(),
+                  "rms %.3g target %.3g" % (rms(d), target))
         p, signs = q, s_q
         k_new = _turn_curvature(p, closed)
-        size = np.abs(k_new).max()
-        change = float(np.abs(k_new - k).max() / size) if size > 0 else 0.0
+        size = np.sqrt(np.mean(k_new * k_new))
+        change = float(np.sqrt(np.mean((k_new - k) ** 2)) / size) if size > 0 else 0.0
         t = _tangents(p, *ends, closed, lam, False)
         history.append(_measure(it, _angles(p, t, closed), closed, signs, change))
         if progress is not None:
@@ -522,8 +541,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     Data that is already fair (clean samples of a smooth curve: noise ~ 0) is left nearly
     alone, which keeps real curvature such as a leading edge.  Each step solves the
     linearised problem (a band of 9 diagonals, cyclic when closed; (6.2.3) made implicit)
-    by O(n) banded solves; it stops once a step changes the curvature by at most 1e-3 of
-    its largest size (at most 30 steps).
+    by O(n) banded solves; it stops once a step changes the turn curvature by at most
+    1e-3 of its size, both as rms over the points (at most 30 steps).
 
     ``iterations=N`` runs instead N plain iterations of the book: the explicit heat step
     (6.2.3) with ``mu``, points moved by (6.2.4)-(6.2.7) (even and odd points in turn),
