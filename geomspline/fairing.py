@@ -415,7 +415,8 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     side = _point_sides(signs, closed)  # Step 1's turn signs, free at its sign changes
     inner = safe_tol(p0, allowed)
     target = sigma
-    smooth = signed = None
+    smooth = None
+    changes = []
     for it in range(1, _MAX_STEPS + 1):
         t = _tangents(p, *ends, closed, lam, False)
         normal = _perp(t)
@@ -448,8 +449,7 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             e = offset + d[:, None] * normal
             return float(np.sqrt((e * e).sum(axis=1)[movable].mean())) if movable.any() else 0.0
 
-        if signed is None:  # the sign penalty's active set carries over from step to step
-            signed = np.zeros(len(at), dtype=bool)
+        signed = np.zeros(len(at), dtype=bool)
         pinned, value = ~movable, np.zeros(n)
         for _ in range(_SEARCH if it <= _ADAPT else 1):  # discrepancy: rms distance to the data = noise
             d = solve(smooth, signed, pinned, value)
@@ -498,8 +498,9 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
         history.append(_measure(it, _angles(p, t, closed), closed, signs, change))
         if progress is not None:
             progress(it, _MAX_STEPS)
-        if change <= _CONVERGED:
-            break
+        changes.append(change)
+        if change <= _CONVERGED or (it > _ADAPT + 3 and change >= 0.9 * min(changes[-4:-1])):
+            break  # converged, or stalled (the sign penalty's active set cycles)
     return p
 
 
