@@ -201,6 +201,13 @@ def fair_curve(points, tol, *, closed, iterations=None, quiet=False):
         bar.close()
 
 
+def fairness_notes(result):
+    """The fairness figures of a FairingResult, as Summary notes."""
+    return [f"curvature TV {result.curvature_tv_before:.4g} -> {result.curvature_tv_after:.4g}",
+            f"curvature extrema {result.extrema_before} -> {result.extrema_after}",
+            f"{result.iterations} steps"]
+
+
 def cmd_fair(args):
     curve = _read(args)
     closed = args.closed or curve.closed
@@ -210,6 +217,7 @@ def cmd_fair(args):
     moved = result.points
     summary = Summary("fair", len(moved), len(result.spline), result.max_displacement, f" (tol {args.tol:g})",
                       (result.inflections_before, result.inflections_after))
+    summary.notes += fairness_notes(result)
     if args.output:
         if Path(args.output).suffix.lower() == ".csv":
             write_points(args.output, moved)
@@ -220,7 +228,7 @@ def cmd_fair(args):
         from .plots import curve_figure
 
         curve_figure(args.plot, curve.points, result.spline, after=moved, tol=args.tol, closed=closed,
-                     title=f"fair {Path(args.input).name}, tol {args.tol:g}")
+                     title=f"fair {Path(args.input).name}, tol {args.tol:g}", fairing=result)
         summary.outputs.append(args.plot)
     summary.seconds = time.perf_counter() - start
     return summary

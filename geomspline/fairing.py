@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import sparse
-from scipy.linalg import solve_banded
+from scipy.linalg.lapack import dgbtrf, dgbtrs
 from scipy.ndimage import maximum_filter1d
 
 from .arcspline import ArcSpline, _perp
@@ -390,11 +390,11 @@ def _solve(a, rhs, closed):
         rows, cols, vals = coo.row[out], coo.col[out], coo.data[out]
     try:
         if not len(rows):
-            return solve_banded((_HALF_BAND, _HALF_BAND), ab, rhs, check_finite=False)
+            return _banded(ab, rhs)
         r = np.unique(rows)
         pick = np.zeros((n, len(r)))
         pick[r, np.arange(len(r))] = 1.0
-        sol = solve_banded((_HALF_BAND, _HALF_BAND), ab, np.column_stack([rhs, pick]), check_finite=False)
+        sol = _banded(ab, np.column_stack([rhs, pick]))
         x, z = sol[:, 0], sol[:, 1:]
         slot = np.searchsorted(r, rows)
         vt = np.zeros((len(r), n))
@@ -403,6 +403,19 @@ def _solve(a, rhs, closed):
         return x - z @ np.linalg.solve(cap, vt @ x)
     except (np.linalg.LinAlgError, ValueError):
         return np.linalg.lstsq(a.toarray(), rhs, rcond=None)[0] if n <= 2000 else np.zeros(n)
+
+
+def _banded(ab, rhs):
+    """Solve the band ``ab`` (``solve_banded`` layout, half-width ``_HALF_BAND``) by LAPACK's
+    banded LU (gbtrf/gbtrs); ``LinAlgError`` if singular."""
+    w = _HALF_BAND
+    lu, piv, info = dgbtrf(np.vstack([np.zeros((w, ab.shape[1])), ab]), w, w)
+    if info != 0:
+        raise np.linalg.LinAlgError("singular band")
+    x, info = dgbtrs(lu, w, w, rhs, piv)
+    if info != 0 or not np.isfinite(x).all():
+        raise np.linalg.LinAlgError("band solve failed")
+    return x
 
 
 def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress):

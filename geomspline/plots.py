@@ -49,10 +49,12 @@ def _arc_lengths(points):
     return np.concatenate([[0.0], np.cumsum(step)])
 
 
-def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, title=""):
+def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, title="", fairing=None):
     """Write a PNG: the input points and the result spline, each with a curvature comb;
     curvature against arc length before and after; and, when ``after`` (the moved
-    points) and ``tol`` are given, each point's displacement against the tolerance."""
+    points) and ``tol`` are given, each point's displacement against the tolerance.
+    ``fairing`` (a FairingResult) adds its fairness figures (curvature total variation
+    and extrema, before -> after) to the curvature plot."""
     before = np.asarray(before, float)
     rows = 4 if after is not None else 3
     fig = _figure((10, 2.6 * rows + 1))
@@ -92,6 +94,10 @@ def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, ti
     ax.set_xlabel("arc length")
     ax.set_ylabel("curvature (symlog)")
     ax.legend(loc="upper right", fontsize=8)
+    if fairing is not None:
+        ax.set_title(f"discrete curvature at the points: total variation {fairing.curvature_tv_before:.4g} -> "
+                     f"{fairing.curvature_tv_after:.4g}, extrema {fairing.extrema_before} -> {fairing.extrema_after}, "
+                     f"inflections {fairing.inflections_before} -> {fairing.inflections_after}", fontsize=9)
 
     if after is not None:
         ax = axes[3]

@@ -102,6 +102,9 @@ def test_fair_csv_moves_points_within_tol_and_removes_inflections(tmp_path):
     assert f["points"] == len(raw) and f["deviation"] == pytest.approx(moved.max(), rel=1e-2)
     assert f["inflections"] == (count_inflections(raw), count_inflections(out))
     assert f["inflections"][0] > 0 and f["inflections"][1] == 0
+    tv = re.search(r"curvature TV ([0-9.e+-]+) -> ([0-9.e+-]+)", line)
+    ext = re.search(r"curvature extrema (\d+) -> (\d+)", line)
+    assert tv and ext and float(tv[2]) < float(tv[1]) and int(ext[2]) < int(ext[1])
 
 
 def test_fair_dxf_chain_and_plot(tmp_path):
