@@ -1,48 +1,205 @@
-"""One fairing iteration (Algorithm 6.2.1) on 1e5 noisy points beside one biarc_interpolate.
+"""Fairing (Algorithm 6.2.1) beside scipy's smoothing splines, and its speed.
 
-The iteration cost is (time of k + 5 iterations - time of k iterations) / 5, so set-up,
-the final spline and inflection removal are left out; the removal and a full default
-run are reported beside it for information.
+Fairness is measured at the points, on the discrete curvature (6.2.1) of the faired points
+and on the exact curvature of each smoothing spline at its data parameters, against the
+true curvature of the noise-free curve there: TV(k) / TV(k_true) (total variation, 1 for
+the true curve) and the curvature error RMS(k - k_true) / RMS(k_true).  The baselines get
+the same largest displacement as ours: ``splprep`` (parametric, its smoothing factor
+bisected) and ``make_smoothing_spline`` per coordinate over chord length (scipy >= 1.10,
+its lam bisected; closed curves wrapped by a third on either side).  ``splprep`` is also
+run at largest displacement ``tol`` (as a user would set it).
+
+The family: open and closed, convex and inflected, curvature varying up to 100-fold,
+uniform and 0.2-1.8x uneven spacing in arc length, 100 points, tol = 0.003 x the extent,
+noise uniform in a disc of radius tol / 3.
+
+    python -m benchmarks --only fairing
 """
 
+import time
+
 import numpy as np
+from scipy import interpolate
 
 from benchmarks.timing import best_of
 from geomspline import biarc_interpolate
-from geomspline.fairing import fair_points
-from geomspline.inflections import remove_inflections
+from geomspline.fairing import discrete_curvature, fair_points
+from geomspline.inflections import count_inflections, remove_inflections
 
 
-def noisy_curve(n, rng):
+def _polar(r):
+    return lambda t: r(t)[:, None] * np.c_[np.cos(t), np.sin(t)]
+
+
+# name: (curve of t, t range, closed, true number of inflections)
+FAMILY = {
+    "arc": (lambda t: np.c_[2 * np.cos(t), np.sin(t)], (0.3, 2.8), False, 0),
+    "flat-arc": (lambda t: np.c_[4.64 * np.cos(t), np.sin(t)], (-1.4, 1.4), False, 0),  # k 0.05..4.6
+    "cubic": (lambda t: np.c_[t, t**3 - t], (-1.5, 1.5), False, 1),
+    "sine": (lambda t: np.c_[t, np.sin(t)], (0.5 * np.pi, 5.5 * np.pi), False, 5),
+    "flat-ellipse": (lambda t: np.c_[4.64 * np.cos(t), np.sin(t)], (0.0, 2 * np.pi), True, 0),  # 100-fold
+    "limacon": (_polar(lambda t: 1.5 + np.cos(t)), (0.0, 2 * np.pi), True, 2),
+    "peanut": (_polar(lambda t: 1 + 0.5 * np.cos(2 * t)), (0.0, 2 * np.pi), True, 4),
+}
+POINTS, TOL, NOISE = 100, 3e-3, 1.0 / 3.0
+
+
+def _curvature_of(f, t, h=1e-4):
+    d1 = (f(t + h) - f(t - h)) / (2 * h)
+    d2 = (f(t + h) - 2 * f(t) + f(t - h)) / h**2
+    return (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(d1[:, 0], d1[:, 1]) ** 3
+
+
+def case(name, uneven, seed=7):
+    """(noisy points, clean points, true curvature at them, tol, closed, true inflections)."""
+    f, (a, b), closed, true = FAMILY[name]
+    tt = np.linspace(a, b, 20001)
+    dense = f(tt)
+    s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(dense, axis=0).T))]
+    u = np.linspace(0.0, 1.0, POINTS, endpoint=not closed)
+    if uneven:  # spacing 0.2x .. 1.8x of the mean
+        u = u + 0.8 * np.sin(6 * np.pi * u) / (6 * np.pi)
+    t = np.interp(u * s[-1], s, tt)
+    p = f(t)
+    tol = TOL * np.ptp(p, axis=0).max()
+    rng = np.random.default_rng(seed)
+    ang = rng.uniform(0, 2 * np.pi, len(p))
+    r = NOISE * tol * np.sqrt(rng.uniform(0, 1, len(p)))
+    return p + r[:, None] * np.c_[np.cos(ang), np.sin(ang)], p, _curvature_of(f, t), tol, closed, true
+
+
+def tv_ratio(k, k_true, closed):
+    def tv(v):
+        return np.abs(np.diff(np.r_[v, v[:1]] if closed else v)).sum()
+    return float(tv(k) / tv(k_true))
+
+
+def curvature_error(k, k_true):
+    return float(np.sqrt(np.mean((k - k_true) ** 2)) / np.sqrt(np.mean(k_true**2)))
+
+
+def _bisect(fit, largest, lo, hi, steps=40, log=False):
+    """The smoothing parameter in [lo, hi] whose fit moves the points by at most ``largest``
+    (fit(x) -> (largest displacement, curvature)); displacement grows with x."""
+    while fit(hi)[0] < largest and hi < 1e30:
+        hi *= 4
+    for _ in range(steps):
+        mid = np.sqrt(lo * hi) if log else 0.5 * (lo + hi)
+        if fit(mid)[0] > largest:
+            hi = mid
+        else:
+            lo = mid
+    return lo
+
+
+def splprep_fit(q, closed, largest):
+    """splprep with its smoothing factor raised until its largest displacement is
+    ``largest``: (curvature at the data, seconds of one fit)."""
+    qq = np.vstack([q, q[:1]]) if closed else q
+
+    def fit(s):
+        tck, u = interpolate.splprep(qq.T, s=s, per=int(closed), quiet=2)
+        x, y = interpolate.splev(u, tck)
+        dx, dy = interpolate.splev(u, tck, der=1)
+        ddx, ddy = interpolate.splev(u, tck, der=2)
+        pts, k = np.c_[x, y], (dx * ddy - dy * ddx) / np.hypot(dx, dy) ** 3
+        if closed:
+            pts, k = pts[:-1], k[:-1]
+        return float(np.hypot(*(pts - q).T).max()), k
+
+    s = _bisect(fit, largest, 0.0, len(q) * largest**2)
+    return fit(s)[1], best_of(lambda: fit(s))
+
+
+def smoothing_spline_fit(q, closed, largest):
+    """make_smoothing_spline per coordinate over chord length, lam raised until the largest
+    displacement is ``largest``: (curvature, seconds of one fit), or None (scipy < 1.10)."""
+    make = getattr(interpolate, "make_smoothing_spline", None)
+    if make is None:
+        return None
+    n = len(q)
+    pad = n // 3 if closed else 0
+    qq = np.vstack([q[n - pad:], q, q[:pad]]) if closed else q
+    u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(qq, axis=0).T))]
+    mid = slice(pad, pad + n)
+
+    def fit(lam):
+        sx, sy = make(u, qq[:, 0], lam=lam), make(u, qq[:, 1], lam=lam)
+        x, y = sx(u[mid]), sy(u[mid])
+        dx, dy = sx(u[mid], 1), sy(u[mid], 1)
+        ddx, ddy = sx(u[mid], 2), sy(u[mid], 2)
+        return float(np.hypot(x - q[:, 0], y - q[:, 1]).max()), (dx * ddy - dy * ddx) / np.hypot(dx, dy) ** 3
+
+    scale = u[-1] ** 3 / n
+    lam = _bisect(fit, largest, 1e-14 * scale, scale, steps=60, log=True)
+    return fit(lam)[1], best_of(lambda: fit(lam))
+
+
+def compare(name, uneven):
+    """Both fairness measures, ours and the baselines', for one curve of the family."""
+    q, _, k_true, tol, closed, true = case(name, uneven)
+    start = time.perf_counter()
+    res = fair_points(q, tol, closed=closed)
+    ours_s = time.perf_counter() - start
+    k = discrete_curvature(res.points, closed=closed)
+    largest = res.max_displacement
+    k_spl, spl_s = splprep_fit(q, closed, largest)
+    k_tol, _ = splprep_fit(q, closed, tol)
+    row = dict(case=f"{name} {'uneven' if uneven else 'uniform'}", ours_s=ours_s, splprep_s=spl_s,
+               tv=tv_ratio(k, k_true, closed), err=curvature_error(k, k_true),
+               tv_splprep=tv_ratio(k_spl, k_true, closed), err_splprep=curvature_error(k_spl, k_true),
+               err_splprep_at_tol=curvature_error(k_tol, k_true), displacement_over_tol=largest / tol,
+               inflections_exact=count_inflections(res.points, closed=closed) == true)
+    mss = smoothing_spline_fit(q, closed, largest)
+    if mss is not None:
+        row.update(tv_smoothing_spline=tv_ratio(mss[0], k_true, closed),
+                   err_smoothing_spline=curvature_error(mss[0], k_true), smoothing_spline_s=mss[1])
+    return row
+
+
+def noisy_flower(n, rel_tol, rng):
     """A closed flower-like curve (10 inflections) with noise of a third of the tolerance."""
     t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
     p = (1.0 + 0.3 * np.cos(5 * t))[:, None] * np.c_[3 * np.cos(t), np.sin(t)]
-    tol = 1e-3 * np.ptp(p, axis=0).max()
+    tol = rel_tol * np.ptp(p, axis=0).max()
     ang = rng.uniform(0, 2 * np.pi, n)
     r = tol / 3 * np.sqrt(rng.uniform(0, 1, n))
     return p + r[:, None] * np.c_[np.cos(ang), np.sin(ang)], tol
 
 
 def run(n=100_000, extra=5):
-    pts, tol = noisy_curve(n, np.random.default_rng(0))
+    rows = []
+    for name in FAMILY:
+        for uneven in (False, True):
+            c = compare(name, uneven)
+            rows.append(dict(workload=f"fairness {c.pop('case')}: curvature error, ours vs splprep at equal "
+                             "largest displacement", ours_s=c.pop("ours_s"), baseline_s=c.pop("splprep_s"),
+                             ratio=c["err"] / c["err_splprep"], target="<= 1x", **c))
+    # speed on a dense scan (noise about a tenth of the spacing)
+    pts, tol = noisy_flower(n, 1e-5, np.random.default_rng(0))
     kw = dict(closed=True, remove_inflections=False)
     base = best_of(lambda: biarc_interpolate(pts, closed=True))
     few = best_of(lambda: fair_points(pts, tol, iterations=1, **kw))
     more = best_of(lambda: fair_points(pts, tol, iterations=1 + extra, **kw))
     one = (more - few) / extra
     removal = best_of(lambda: remove_inflections(pts, tol, closed=True))
-    full = best_of(lambda: fair_points(pts, tol, closed=True), repeat=1)
-    return [
-        dict(workload=f"one fairing iteration, {n:.0e} points vs biarc_interpolate", ours_s=one,
+    start = time.perf_counter()
+    res = fair_points(pts, tol, closed=True)
+    full = time.perf_counter() - start
+    rows += [
+        dict(workload=f"fair_points default, {n:.0e} points vs biarc_interpolate", ours_s=full,
+             baseline_s=base, ratio=full / base, target="<= 50x", steps=res.iterations,
+             last_change=res.history[-1].curvature_change, extrema=f"{res.extrema_before}->{res.extrema_after}"),
+        dict(workload=f"one plain iteration (iterations=N), {n:.0e} points vs biarc_interpolate", ours_s=one,
              baseline_s=base, ratio=one / base, target="<= 3x"),
         dict(workload=f"remove_inflections, {n:.0e} points vs biarc_interpolate", ours_s=removal,
              baseline_s=base, ratio=removal / base, target="none (information)"),
-        dict(workload=f"fair_points default (removal + 20..80 iterations), {n:.0e} points vs biarc_interpolate",
-             ours_s=full, baseline_s=base, ratio=full / base, target="none (information)"),
     ]
+    return rows
 
 
 if __name__ == "__main__":
     for row in run():
+        extra = {k: v for k, v in row.items() if k not in ("workload", "ours_s", "baseline_s", "ratio", "target")}
         print(f"{row['workload']}: ours {row['ours_s']:.3f} s, baseline {row['baseline_s']:.3f} s, "
-              f"ratio {row['ratio']:.2f} (target {row['target']})")
+              f"ratio {row['ratio']:.2f} (target {row['target']}) {extra}")

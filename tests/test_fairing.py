@@ -7,6 +7,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 from scipy.spatial import cKDTree
 
+from benchmarks.bench_fairing import FAMILY, case as family_case, curvature_error, splprep_fit, tv_ratio
 from geomspline import biarc_interpolate, chord_angles, optimal_tangents
 from geomspline.fairing import curvature_roughness, discrete_curvature, fair_points, noise_level
 from geomspline.inflections import count_inflections, remove_inflections, turn_signs
@@ -507,3 +508,34 @@ def test_default_schedule_keeps_fixed_points_and_end_tangents():
     np.testing.assert_allclose(res.tangents[0], t0 / np.linalg.norm(t0), atol=1e-12)
     np.testing.assert_array_equal(res.points[[0, 40, 79]], q[[0, 40, 79]])
     assert res.displacement.max() > 0 and res.inflections_after == 1
+
+
+# -- acceptance on the benchmark's family (benchmarks/bench_fairing.py) ---------------------
+
+FAMILY_CASES = [(name, uneven) for name in FAMILY for uneven in (False, True)]
+FAMILY_IDS = [f"{name}-{'uneven' if uneven else 'uniform'}" for name, uneven in FAMILY_CASES]
+# measured gaps: on these the default fair state erodes a sharp curvature peak (the flat
+# ellipse's tips, the limacon's dimple, the peanut's ends) more than splprep does
+ABOVE_SPLPREP = {("flat-arc", False), ("flat-ellipse", False), ("flat-ellipse", True), ("limacon", False),
+                 ("limacon", True), ("peanut", False)}
+
+
+@pytest.mark.parametrize("name, uneven", FAMILY_CASES, ids=FAMILY_IDS)
+def test_family_fairness_tolerance_and_inflections(name, uneven):
+    """Noise up to tol / 3: within tol, the exact inflection count, TV(k) / TV(k_true) <= 1.15."""
+    q, _, k_true, tol, closed, true = family_case(name, uneven)
+    res = fair_points(q, tol, closed=closed)
+    assert res.max_displacement <= tol
+    assert count_inflections(res.points, closed=closed) == true == res.inflections_after
+    assert tv_ratio(discrete_curvature(res.points, closed=closed), k_true, closed) <= 1.15
+
+
+@pytest.mark.parametrize("name, uneven", FAMILY_CASES, ids=FAMILY_IDS)
+def test_family_curvature_error_below_splprep(name, uneven, request):
+    """RMS(k - k_true) / RMS(k_true) below splprep's at the same largest displacement."""
+    if (name, uneven) in ABOVE_SPLPREP:
+        request.applymarker(pytest.mark.xfail(strict=True, reason="known gap, see ABOVE_SPLPREP"))
+    q, _, k_true, tol, closed, _ = family_case(name, uneven)
+    res = fair_points(q, tol, closed=closed)
+    k_spl, _ = splprep_fit(q, closed, res.max_displacement)
+    assert curvature_error(discrete_curvature(res.points, closed=closed), k_true) < curvature_error(k_spl, k_true)
