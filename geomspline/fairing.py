@@ -354,14 +354,14 @@ def _linear_model(p, normal, closed):
     k = turn / span
     dk = (sparse.diags(1.0 / span) @ to_turn @ chord_turn).tocsr()
     # k_ss at the turning points between two gaps, weighted by its share of arc length and
-    # by 1 / (k^2 + k0^2): curvature variation relative to the curvature (k0: mean |k|)
+    # by 1 / (k^2 + k0^2)^2: curvature variation relative to the curvature (k0: mean |k|)
     ks = sparse.diags(1.0 / gap) @ _difference(len(k), closed)
     mid = 0.5 * (gap + np.roll(gap, -1)) if closed else 0.5 * (gap[1:] + gap[:-1])
     kss = sparse.diags(1.0 / mid) @ _difference(len(gap), closed) @ ks
     size = np.abs(k)
     size = np.maximum(size, np.maximum(np.roll(size, 1), np.roll(size, -1)))
     k0 = np.abs(turn).sum() / span.sum()
-    rel = 1.0 / (size * size + k0 * k0) if k0 > 0 else np.ones(len(k))
+    rel = 1.0 / (size * size + k0 * k0) ** 2 if k0 > 0 else np.ones(len(k))
     rel = np.roll(rel, -1) if closed else rel[1:-1]
     w = np.sqrt(mid * rel / rel.mean())
     jac = (sparse.diags(w) @ kss @ dk).tocsr()
@@ -547,7 +547,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         E(P) = sum_j w_j h_j (k_ss)_j^2  +  lambda sum_i s_i |P_i - Q_i|^2
 
     (k_ss the second divided difference of the turn curvature, h_j and s_i arc-length
-    shares, w_j = 1 / (k_j^2 + k0^2) so that curvature varies *relative to its size*,
+    shares, w_j = 1 / (k_j^2 + k0^2)^2 so that curvature varies *relative to its size*,
     k0 the mean |k|; Q the input points) subject to: every point within r of its input,
     r = min(tol, 6 x ``noise_level(Q)``) (or as far as Step 1 moved it); fixed points
     fixed; the turn signs of Step 1 kept (so its inflections).  lambda follows from the

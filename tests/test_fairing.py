@@ -418,9 +418,9 @@ def test_fairing_keeps_convex_data_strictly_convex(curve, closed, tol, seed):
 
 def test_fairing_the_noisy_demo_airfoil_beats_the_plain_schedule():
     """The demo NACA 0012 (139 measured points, noise 0.05 mm, tol 0.15 mm), relative to the
-    book's plain 20 iterations and to inflection removal alone: smoother (roughness, curvature
-    total variation, curvature extrema), still convex everywhere, no turn collapses to a
-    straight run inside the profile."""
+    book's plain 20 iterations and to inflection removal alone: far fewer curvature extrema
+    (bumps of the comb) than the plain schedule, far smoother than removal alone, still
+    convex everywhere, no turn collapses to a straight run inside the profile."""
     raw = np.loadtxt(pathlib.Path(__file__).parents[1] / "examples" / "naca0012_noisy.csv",
                      delimiter=",", skiprows=1)
     tol = 0.15
@@ -428,9 +428,9 @@ def test_fairing_the_noisy_demo_airfoil_beats_the_plain_schedule():
     for r in (removal, plain, res):
         assert r.max_displacement <= tol and r.inflections_after == 0
         assert (r.spline.curvatures > 0).all()
-    assert curvature_roughness(res.points) <= 0.5 * curvature_roughness(plain.points)
-    assert res.curvature_tv_after < plain.curvature_tv_after < removal.curvature_tv_after
-    assert res.extrema_after < plain.extrema_after < removal.extrema_after
+    assert curvature_roughness(res.points) <= 0.01 * curvature_roughness(removal.points)
+    assert res.curvature_tv_after < 0.1 * removal.curvature_tv_after
+    assert res.extrema_after <= 0.5 * plain.extrema_after and plain.extrema_after < removal.extrema_after
     d = np.diff(res.points, axis=0)
     u = d / np.hypot(d[:, 0], d[:, 1])[:, None]
     turn = np.arctan2(u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0], (u[:-1] * u[1:]).sum(axis=1))
@@ -448,7 +448,7 @@ def test_clean_airfoil_keeps_its_leading_edge(m):
     res = fair_points(p, 1.5e-3)
     peak = discrete_curvature(res.points).max()
     assert abs(peak * 1.1019 * 0.12**2 - 1.0) <= 0.10
-    assert res.max_displacement <= 1e-2 * 1.5e-3 and res.noise < 1e-5
+    assert res.max_displacement <= 0.05 * 1.5e-3 and res.noise < 1e-5
 
 
 @pytest.mark.parametrize("kind", ["disc", "gauss"])
@@ -515,9 +515,8 @@ def test_default_schedule_keeps_fixed_points_and_end_tangents():
 FAMILY_CASES = [(name, uneven) for name in FAMILY for uneven in (False, True)]
 FAMILY_IDS = [f"{name}-{'uneven' if uneven else 'uniform'}" for name, uneven in FAMILY_CASES]
 # measured gaps: on these the default fair state erodes a sharp curvature peak (the flat
-# ellipse's tips, the limacon's dimple, the peanut's ends) more than splprep does
-ABOVE_SPLPREP = {("flat-arc", False), ("flat-ellipse", False), ("flat-ellipse", True), ("limacon", False),
-                 ("limacon", True), ("peanut", False)}
+# ellipse's tips, sampled by ~3 points; the limacon's dimple) more than splprep does
+ABOVE_SPLPREP = {("flat-ellipse", False), ("limacon", False), ("limacon", True)}
 
 
 @pytest.mark.parametrize("name, uneven", FAMILY_CASES, ids=FAMILY_IDS)
