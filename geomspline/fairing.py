@@ -43,6 +43,7 @@ _NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations 
 _HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
 _SEARCH = 8  # secant steps at most for the discrepancy's lambda ...
 _ADAPT = 3  # ... in each of the first steps only
+_STALL_AFTER = 10  # from this step on, a change no smaller than 0.9 x the least of the last 3 ends it
 _ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
 _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
@@ -77,8 +78,9 @@ class FairingResult:
 
     ``points`` (n, 2) faired points, ``tangents`` (n, 2) their optimal tangents, ``spline``
     the biarc ArcSpline through them, ``displacement`` (n,) distance of each point from
-    its original, ``history`` one FairingStep per state: the start and, by default, one
-    per level of the cascade (``iterations=N``: one per iteration).  Fairness figures of
+    its original, ``history`` one FairingStep per state: after Step 1, then one per
+    step (Gauss-Newton step by default, plain iteration with ``iterations=N``);
+    ``iterations`` the number of steps run.  Fairness figures of
     the discrete curvature (6.2.1) at the points, input and result: ``curvature_tv_*``
     its total variation sum |k_{i+1} - k_i|, ``extrema_*`` its number of local extrema.
     ``noise`` the estimated noise (``noise_level``), ``radius`` how far points could move.
@@ -512,7 +514,7 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
         if progress is not None:
             progress(it, _MAX_STEPS)
         changes.append(change)
-        if change <= _CONVERGED or (it > _ADAPT + 3 and change >= 0.9 * min(changes[-4:-1])):
+        if change <= _CONVERGED or (it >= _STALL_AFTER and change >= 0.9 * min(changes[-4:-1])):
             break  # converged, or stalled (the sign penalty's active set cycles)
     return p
 
@@ -550,13 +552,17 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     shares, w_j = 1 / (k_j^2 + k0^2)^2 so that curvature varies *relative to its size*,
     k0 the mean |k|; Q the input points) subject to: every point within r of its input,
     r = min(tol, 6 x ``noise_level(Q)``) (or as far as Step 1 moved it); fixed points
-    fixed; the turn signs of Step 1 kept (so its inflections).  lambda follows from the
+    fixed; the turn signs of Step 1 kept (a one-sided penalty; free at its sign changes),
+    so its inflections, and no step adds any (damped locally, else the guard of
+    ``inflections``).  lambda follows from the
     discrepancy principle: the rms distance to the input equals the estimated noise.
     Data that is already fair (clean samples of a smooth curve: noise ~ 0) is left nearly
     alone, which keeps real curvature such as a leading edge.  Each step solves the
     linearised problem (a band of 9 diagonals, cyclic when closed; (6.2.3) made implicit)
-    by O(n) banded solves; it stops once a step changes the turn curvature by at most
-    1e-3 of its size, both as rms over the points (at most 30 steps).
+    by O(n) banded solves.  It stops once a step changes the turn curvature by at most
+    1e-3 of its size, both as rms over the points (``history[-1].curvature_change``), or
+    when that change stalls (from step 10 on, no smaller than 0.9 x the least of the three
+    before: the sign constraints' active set cycles), at most after 30 steps.
 
     ``iterations=N`` runs instead N plain iterations of the book: the explicit heat step
     (6.2.3) with ``mu``, points moved by (6.2.4)-(6.2.7) (even and odd points in turn),
