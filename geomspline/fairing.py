@@ -506,6 +506,7 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             print(it, "damp", _damp, "factor<1", (factor < 1).sum(), "signed", signed.sum(), "pinned", pinned.sum(),
                   "rms %.3g target %.3g" % (rms(d), target))
         p, signs = q, s_q
+        limit = sign_changes(signs, closed)  # the count never rises from one step to the next
         k_new = _turn_curvature(p, closed)
         size = np.sqrt(np.mean(k_new * k_new))
         change = float(np.sqrt(np.mean((k_new - k) ** 2)) / size) if size > 0 else 0.0
@@ -608,7 +609,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
             history.append(measure(it + 1))
             if progress is not None:
                 progress(it + 1, int(iterations))
-    elif n >= 4:
+    elif n >= (4 if closed else 5):  # k_ss needs 5 points
         radius = min(tol, _NOISE_FACTOR * sigma)
         allowed = np.minimum(tol, np.maximum(radius, np.hypot(*(p - p0).T)))
         p = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)

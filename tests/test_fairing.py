@@ -204,7 +204,7 @@ def test_remove_inflections_guarantees(case):
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(noisy_curves(), st.integers(0, 6), st.booleans())
+@given(noisy_curves(), st.one_of(st.none(), st.integers(0, 6)), st.booleans())
 def test_fair_points_guarantees(case, iterations, remove):
     q, tol, closed, fixed = case
     res = fair_points(q, tol, closed=closed, fixed=fixed, iterations=iterations, remove_inflections=remove)
@@ -232,7 +232,9 @@ def test_guarantees_on_random_points(seed, n, closed):
     except ValueError:
         assume(False)
     assert_guarantees(q, remove_inflections(q, tol, closed=closed, fixed=fixed), tol, closed, fixed)
-    assert_guarantees(q, fair_points(q, tol, closed=closed, fixed=fixed, iterations=3).points, tol, closed, fixed)
+    for iterations in (3, None):
+        res = fair_points(q, tol, closed=closed, fixed=fixed, iterations=iterations)
+        assert_guarantees(q, res.points, tol, closed, fixed)
 
 
 # -- fairing quality on noisy samples of known curves ---------------------------------------
