@@ -281,7 +281,8 @@ def _noise(p, closed):
     x = x / np.maximum(np.abs(x).max(axis=1, keepdims=True), np.finfo(float).tiny)
     basis = np.stack([np.ones_like(x), x, x * x, x ** 3], axis=-1)
     gram = np.einsum("mki,mkj->mij", basis, basis)
-    ok = np.linalg.cond(gram) < 1e12
+    scale = np.einsum("mii->m", gram)
+    ok = np.linalg.det(gram) > 1e-12 * scale**4
     if not ok.any():
         return 0.0
     inv = np.linalg.inv(gram[ok])
@@ -466,12 +467,17 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
 
         signed = np.zeros(len(at), dtype=bool)
         pinned, value = ~movable, np.zeros(n)
+        tried = []
         for _ in range(_SEARCH if it <= _ADAPT else 1):  # discrepancy: rms distance to the data = noise
             d = solve(smooth, signed, pinned, value)
             r = rms(d)
             if target <= 0 or r <= 0 or abs(np.log(r / target)) < 0.02 or it > _ADAPT:
                 break  # lambda is fixed after the first steps, so that the steps converge
-            smooth = float(np.clip(smooth * (r / target) ** 3, 1e-12 * unit, 1e6 * unit))
+            tried.append((np.log(smooth), np.log(r)))
+            slope = -1.0 / 3.0  # d log r / d log lambda: secant once two tries are known
+            if len(tried) > 1 and tried[-1][0] != tried[-2][0]:
+                slope = float(np.clip((tried[-1][1] - tried[-2][1]) / (tried[-1][0] - tried[-2][0]), -1.0, -0.05))
+            smooth = float(np.clip(smooth * np.exp(np.log(target / r) / slope), 1e-12 * unit, 1e6 * unit))
         need = side[at]
         for _ in range(_ROUNDS):  # the sign pattern and the discs as active sets
             lin = k + dk @ d
