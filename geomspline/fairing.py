@@ -43,6 +43,7 @@ _NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations 
 _HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
 _SEARCH = 8  # secant steps at most for the discrepancy's lambda ...
 _ADAPT = 3  # ... in each of the first steps only
+_FREEZE = 6  # the relative weights follow the curvature up to this step, then stay (plain Gauss-Newton)
 _STALL_AFTER = 10  # from this step on, a change no smaller than 0.9 x the least of the last 3 ends it
 _ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
@@ -326,7 +327,7 @@ def _difference(m, closed):
                              shape=(len(j), m))
 
 
-def _linear_model(p, normal, closed):
+def _linear_model(p, normal, closed, rel=None):
     """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K (sparse)
     with respect to moves d along the normals, the weighted residuals J d + r0 of the
     energy, the arc-length weight of each point and the turning points' indices.
@@ -361,14 +362,16 @@ def _linear_model(p, normal, closed):
     ks = sparse.diags(1.0 / gap) @ _difference(len(k), closed)
     mid = 0.5 * (gap + np.roll(gap, -1)) if closed else 0.5 * (gap[1:] + gap[:-1])
     kss = sparse.diags(1.0 / mid) @ _difference(len(gap), closed) @ ks
-    size = np.abs(k)
-    size = np.maximum(size, np.maximum(np.roll(size, 1), np.roll(size, -1)))
-    k0 = np.abs(turn).sum() / span.sum()
-    rel = 1.0 / (size * size + k0 * k0) ** 2 if k0 > 0 else np.ones(len(k))
-    rel = np.roll(rel, -1) if closed else rel[1:-1]
-    w = np.sqrt(mid * rel / rel.mean())
+    if rel is None:
+        size = np.abs(k)
+        size = np.maximum(size, np.maximum(np.roll(size, 1), np.roll(size, -1)))
+        k0 = np.abs(turn).sum() / span.sum()
+        rel = 1.0 / (size * size + k0 * k0) ** 2 if k0 > 0 else np.ones(len(k))
+        rel = np.roll(rel, -1) if closed else rel[1:-1]
+        rel = rel / rel.mean()
+    w = np.sqrt(mid * rel)
     jac = (sparse.diags(w) @ kss @ dk).tocsr()
-    return k, dk, jac, w * (kss @ k), weight, at, span
+    return k, dk, jac, w * (kss @ k), weight, at, span, rel
 
 
 def _cross2(a, b):
@@ -431,12 +434,12 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     side = _point_sides(signs, closed)  # Step 1's turn signs, free at its sign changes
     inner = safe_tol(p0, allowed)
     target = sigma
-    smooth = None
+    smooth = rel = None  # lambda and the relative weights are fixed after the first steps
     changes = []
     for it in range(1, _MAX_STEPS + 1):
         t = _tangents(p, *ends, closed, lam, False)
         normal = _perp(t)
-        k, dk, jac, r0, weight, at, span = _linear_model(p, normal, closed)
+        k, dk, jac, r0, weight, at, span, rel = _linear_model(p, normal, closed, rel if it > _FREEZE else None)
         hess = (jac.T @ jac).tocsr()
         grad = jac.T @ r0
         offset = p - p0
