@@ -48,7 +48,6 @@ _STALL_AFTER = 10  # from this step on, a change no smaller than 0.9 x the least
 _ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
 _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
-_DEBUG = False
 _MAX_TURN = 0.5  # rad: largest turn change of one step (trust region of the linear model)
 
 # defaults shared by every front end (CLI, FreeCAD feature, build123d, CadQuery)
@@ -498,7 +497,7 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
         turned[at] = np.abs((dk @ d) * span)
         # trust region of the linear model ((6.2.7) linearised), point by point
         factor = np.minimum(1.0, _MAX_TURN / np.maximum(maximum_filter1d(turned, 5, mode=mode), 1e-300))
-        for _damp in range(10):  # damp the step where it would break Step 1's sign pattern
+        for _ in range(10):  # damp the step where it would break Step 1's sign pattern
             q = p + (factor * d)[:, None] * normal
             q = np.where((np.hypot(*(q - p0).T) > allowed)[:, None], p, q)
             s_q = turn_signs(q, closed)
@@ -511,9 +510,6 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             factor = np.where(maximum_filter1d(bad.astype(np.int8), 7, mode=mode) > 0, 0.25 * factor, factor)
         else:
             q, s_q = guard(p, q, closed, limit, old_signs=signs)
-        if _DEBUG:
-            print(it, "damp", _damp, "factor<1", (factor < 1).sum(), "signed", signed.sum(), "pinned", pinned.sum(),
-                  "rms %.3g target %.3g" % (rms(d), target))
         p, signs = q, s_q
         limit = sign_changes(signs, closed)  # the count never rises from one step to the next
         k_new = _turn_curvature(p, closed)
