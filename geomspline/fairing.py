@@ -382,6 +382,15 @@ def _solve(a, rhs, closed):
     band when closed) by a banded LU solve, corners by Woodbury's identity."""
     n = a.shape[0]
     w = _HALF_BAND
+    diag = np.abs(a.diagonal())
+    eq = 1.0 / np.sqrt(np.where(diag > 0, diag, 1.0))  # equilibrate: unit diagonal
+    a = (sparse.diags(eq) @ a @ sparse.diags(eq)).tocsr()
+    return eq * _solve_scaled(a, eq * rhs, closed)
+
+
+def _solve_scaled(a, rhs, closed):
+    n = a.shape[0]
+    w = _HALF_BAND
     ab = np.zeros((2 * w + 1, n))
     for off in range(-min(w, n - 1), min(w, n - 1) + 1):
         if off >= 0:
