@@ -40,6 +40,7 @@ _MAX_ANGLE = 1.4  # rad: smoothed chord angles are kept below this (tan stays fi
 _CONVERGED = 1e-3  # converged: a step changes the curvature by <= this x its size (rms both)
 _MAX_STEPS = 30  # Gauss-Newton steps at most (each a few O(n) banded solves)
 _NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations (and tol)
+_LIFT = 1e-100  # keeps the Woodbury columns of the cyclic solve out of subnormal numbers
 _HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
 _SEARCH = 8  # secant steps at most for the discrepancy's lambda ...
 _ADAPT = 3  # ... in each of the first steps only
@@ -406,10 +407,13 @@ def _solve_scaled(a, rhs, closed):
         if not len(rows):
             return _banded(ab, rhs)
         r = np.unique(rows)
-        pick = np.zeros((n, len(r)))
-        pick[r, np.arange(len(r))] = 1.0
+        # B^-1 e_r decays along the band into subnormal numbers, which are ~100x slower:
+        # solve for e_r + c instead and take c B^-1 1 off again (c = 1e-100, error ~1e-116)
+        pick = np.full((n, len(r) + 1), _LIFT)
+        pick[r, np.arange(len(r))] += 1.0
+        pick[:, -1] = 1.0
         sol = _banded(ab, np.column_stack([rhs, pick]))
-        x, z = sol[:, 0], sol[:, 1:]
+        x, z = sol[:, 0], sol[:, 1:-1] - _LIFT * sol[:, -1:]
         slot = np.searchsorted(r, rows)
         vt = np.zeros((len(r), n))
         np.add.at(vt, (slot, cols), vals)
