@@ -1,4 +1,5 @@
-"""Write the example data used by ``geomspline demo`` (run once; the files are committed).
+"""Write the example data used by ``geomspline demo`` into ``geomspline/examples/`` (run
+once; the files are committed and shipped in the wheel).
 
     python examples/make_examples.py
 
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parent.parent / "geomspline" / "examples"
 RNG = np.random.default_rng(20240608)
 
 

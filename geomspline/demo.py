@@ -1,4 +1,5 @@
-"""``geomspline demo``: the whole product on the bundled examples in ``examples/``.
+"""``geomspline demo``: the whole product on the example data shipped in
+``geomspline/examples/``.
 
 A noisy NACA 0012 airfoil faired (6.2) and approximated by fewest arcs (DXF, G-code,
 SVG, STEP, figures), a spring from a helix spline (6.3.2) swept into a solid, and a
@@ -8,6 +9,7 @@ scattered-data terrain (6.5) as a B-spline face, listed with their figures in
 
 import argparse
 import time
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +20,7 @@ from .io import read_points, write_points
 
 __all__ = ["run_demo"]
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+EXAMPLES = resources.files(__package__) / "examples"  # package data, also in the wheel
 TERRAIN_SMOOTHING = 10.0  # thin-plate smoothing: residuals about the 5 cm noise
 TERRAIN_FACE_TOL = 0.2  # m, B-spline face against the thin-plate spline
 
@@ -140,7 +142,7 @@ def _demo_terrain(out, no_cad, quiet):
 
 def _write_index(path, entries, total, no_cad):
     lines = ["# geomspline demo", "",
-             f"Made by `geomspline demo` in {total:.1f} s from the data in `examples/`."
+             f"Made by `geomspline demo` in {total:.1f} s from the example data shipped with geomspline."
              + (f" Note: {no_cad}." if no_cad else ""), ""]
     for e in entries:
         lines += [f"## {e.what}", "", e.figures() + ".", ""]

@@ -397,7 +397,7 @@ def test_convex_data_gives_curvature_of_one_sign():
         s = approximate_arcs(p, 1e-3 * extent(p), closed=closed)
         assert sign_changes(s) == 0
     # the demo's airfoil: 139 measured points of a NACA 0012 half profile, faired
-    raw = np.loadtxt(pathlib.Path(__file__).parents[1] / "examples" / "naca0012_noisy.csv", delimiter=",", skiprows=1)
+    raw = np.loadtxt(pathlib.Path(__file__).parents[1] / "geomspline" / "examples" / "naca0012_noisy.csv", delimiter=",", skiprows=1)
     faired = fair_points(raw, 0.15).points
     s = approximate_arcs(faired, 0.02)
     assert s.max_deviation <= 0.02

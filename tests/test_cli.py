@@ -285,7 +285,7 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
         assert (tmp_path / "d" / name).stat().st_size > 0, name
     assert len(dxf_segments(tmp_path / "d" / "airfoil_arcs.dxf")) > 0
     faired = read_csv(tmp_path / "d" / "airfoil_faired.csv")
-    raw = read_csv(ROOT / "examples" / "naca0012_noisy.csv")
+    raw = read_csv(ROOT / "geomspline" / "examples" / "naca0012_noisy.csv")
     assert np.linalg.norm(faired - raw, axis=1).max() <= 0.15
     assert re.search(r"inflections \d+ -> 0", index)
     if HAS_CAD:

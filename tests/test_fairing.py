@@ -407,7 +407,7 @@ def test_fairing_leaves_no_flat_run_on_the_noisy_demo_airfoil():
     surface near x = 80..90 mm (true turns ~3e-3 rad) used to collapse to a straight run
     (turns ~1e-6), since each single move that would bend it flips a neighbouring tiny turn
     and the inflection guard undoes it.  The runs are now bent as a whole."""
-    raw = np.loadtxt(pathlib.Path(__file__).parents[1] / "examples" / "naca0012_noisy.csv",
+    raw = np.loadtxt(pathlib.Path(__file__).parents[1] / "geomspline" / "examples" / "naca0012_noisy.csv",
                      delimiter=",", skiprows=1)
     tol = 0.15
     res = fair_points(raw, tol)

@@ -1,6 +1,9 @@
-# GeomSpline workbench, GUI part.  FreeCAD runs this file with exec(), so the class
-# methods import what they need themselves.
+"""GeomSpline workbench, GUI part: FreeCAD imports ``freecad.geomspline.init_gui`` at
+start-up when the GUI is up."""
+
 import FreeCADGui
+
+from . import icon_path
 
 
 class GeomSplineWorkbench(FreeCADGui.Workbench):
@@ -9,9 +12,10 @@ class GeomSplineWorkbench(FreeCADGui.Workbench):
     MenuText = "GeomSpline"
     ToolTip = ("Geometric splines for CAD/CAM: biarc and arc splines through points, "
                "point fairing, helix splines, double helices, scattered-data surfaces")
+    Icon = icon_path("GeomSpline")
 
     def Initialize(self):
-        from geomspline_fc import commands
+        from freecad.geomspline import commands
         names = commands.register()
         self.appendToolbar("GeomSpline", names)
         self.appendMenu("GeomSpline", names)
@@ -26,7 +30,4 @@ class GeomSplineWorkbench(FreeCADGui.Workbench):
         return "Gui::PythonWorkbench"
 
 
-import geomspline_fc  # noqa: E402
-
-GeomSplineWorkbench.Icon = geomspline_fc.icon_path("GeomSpline")
 FreeCADGui.addWorkbench(GeomSplineWorkbench())
