@@ -3,11 +3,20 @@
 #              tests again on Debian's python3 when it has numpy, scipy and pytest
 # make system-deps : (root) Debian packages for the FreeCAD tests: FreeCAD and Xvfb
 # make test-system-python : the algorithm tests on Debian's python3 (numpy 1.24, scipy 1.10)
+# make test-trixie / test-forky : (root) the FreeCAD tests (headless and GUI) and the algorithm
+#              tests in a Debian trixie (FreeCAD 1.0) / forky (FreeCAD 1.1) root under $(ROOTS),
+#              built first by `make root-trixie` / `make root-forky` (mmdebstrap, ~2 min each)
+# make wheel-check : build the wheel, install it into a fresh venv, run `geomspline demo` and
+#              `geomspline freecad-install` from another directory, load it in freecadcmd
 VENV   ?= .venv
 PYTHON ?= python3
 PY      = $(VENV)/bin/python
 
-.PHONY: demo test test-system-python bench system-deps clean
+ROOTS  ?= /var/tmp/geomspline-roots
+SUITES  = trixie forky
+
+.PHONY: demo test test-system-python bench system-deps clean wheel-check \
+	$(addprefix root-,$(SUITES)) $(addprefix test-,$(SUITES))
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -31,12 +40,22 @@ CORE_TESTS = tests/test_arcspline.py tests/test_biarc.py tests/test_fairing.py t
 test-system-python:
 	PYTHONPATH=$(CURDIR) /usr/bin/python3 -m pytest -q -p no:cacheprovider $(CORE_TESTS)
 
+# one root per Debian suite, outside the repository (about 2 GB each)
+$(addprefix root-,$(SUITES)): root-%:
+	.ci/freecad-root build $* $(ROOTS)/$*
+
+$(addprefix test-,$(SUITES)): test-%: root-%
+	.ci/freecad-root run $(ROOTS)/$* $(CURDIR) python3 -m pytest -q -p no:cacheprovider tests/test_freecad.py $(CORE_TESTS)
+
+wheel-check:
+	.ci/wheel-check
+
 bench: $(VENV)/.installed
 	$(PY) -m benchmarks
 
 system-deps:
 	apt-get update -q
-	DEBIAN_FRONTEND=noninteractive apt-get install -y -q freecad-python3 freecad python3-numpy python3-scipy python3-pytest python3-hypothesis xvfb xauth
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -q freecad-python3 freecad python3-numpy python3-scipy python3-pytest python3-hypothesis xvfb xauth mmdebstrap
 
 clean:
 	rm -rf $(VENV) demo-output

@@ -1,7 +1,8 @@
 """The FreeCAD workbench in real FreeCAD: headless with ``freecadcmd`` and in the GUI with
 ``freecad`` under ``xvfb-run``.  Each runs one script from tests/freecad_scripts/ against
-a scratch HOME where ``geomspline.freecad_install.install()`` put the workbench, and the
-tests assert on what the script measured.  Without FreeCAD these tests skip (and fail
+a scratch HOME where ``geomspline.freecad_install.install()`` put the workbench (links to
+this checkout's ``freecad/geomspline`` and ``geomspline``, the layout of an Addon Manager
+clone), and the tests assert on what the script measured.  Without FreeCAD these tests skip (and fail
 when GEOMSPLINE_REQUIRE_FREECAD=1, as in CI)."""
 
 import json
@@ -14,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from geomspline.freecad_install import WORKBENCH_DIR, install
+from geomspline.freecad_install import PACKAGE_DIR, WORKBENCH_DIR, install
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = Path(__file__).resolve().parent / "freecad_scripts"
@@ -42,7 +43,7 @@ def _run_freecad(command, script, workdir, timeout):
         mp.setenv("HOME", str(home))
         mp.delenv("XDG_DATA_HOME", raising=False)
         written = install()
-    assert written == [home / ".local" / "share" / "FreeCAD" / "Mod" / "GeomSpline"]
+    assert home / ".local" / "share" / "FreeCAD" / "Mod" / "GeomSpline" in written
     out = workdir / "result.json"
     env = {k: v for k, v in os.environ.items()
            if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV") and not k.startswith("XDG_")}
@@ -86,13 +87,13 @@ def _same_shape(a, b, tol=1e-9):
 
 # -- without FreeCAD -----------------------------------------------------------------
 
-def test_install_writes_loaders_and_refuses_foreign_folders(tmp_path):
+def test_install_links_the_packages_and_refuses_foreign_folders(tmp_path):
     (folder,) = install(target=tmp_path)
-    for name in ("Init.py", "InitGui.py"):
-        text = (folder / name).read_text()
-        compile(text, name, "exec")
-        assert str(WORKBENCH_DIR / name) in text
-    assert install(target=tmp_path) == [folder]          # re-running updates in place
+    assert (folder / "freecad" / "geomspline").resolve() == WORKBENCH_DIR.resolve()
+    assert (folder / "geomspline").resolve() == PACKAGE_DIR.resolve()
+    assert not (folder / "freecad" / "__init__.py").exists()   # FreeCAD's own freecad package extends
+    assert (folder / "freecad" / "geomspline" / "icons" / "GeomSpline.svg").is_file()
+    assert install(target=tmp_path) == [folder]          # re-running replaces its own folder
     foreign = tmp_path / "other"
     (foreign / "GeomSpline").mkdir(parents=True)
     (foreign / "GeomSpline" / "Init.py").write_text("print('mine')\n")
@@ -105,7 +106,8 @@ def test_install_writes_loaders_and_refuses_foreign_folders(tmp_path):
 
 def test_installed_workbench_loads_in_freecadcmd(headless):
     result, _ = headless
-    assert result["modules"], "Init.py of the installed Mod folder did not import geomspline_fc"
+    assert result["modules"], "FreeCAD did not import freecad.geomspline from the installed Mod folder"
+    assert result["package"].endswith("Mod/GeomSpline/geomspline/__init__.py"), result["package"]
 
 
 def test_biarc_spline_is_exact_arcs_through_the_sketch_vertices(headless):
@@ -219,7 +221,7 @@ def test_workbench_activates_with_every_command_and_icon(gui):
     assert gui["listed"] and gui["active"] == "GeomSplineWorkbench"
     assert sorted(gui["commands"]) == ["GeomSpline_" + c for c in COMMANDS]
     for name, info in gui["commands"].items():
-        assert Path(info["pixmap"]) == ROOT / "icons" / (name.split("_")[1] + ".svg")
+        assert Path(info["pixmap"]).resolve() == WORKBENCH_DIR / "icons" / (name.split("_")[1] + ".svg")
         assert info["icon_pixels"] > 50 and len(info["tooltip"]) > 20, name
     assert len(gui["toolbar"]) == len(COMMANDS) and all(has_icon for _, has_icon in gui["toolbar"])
 

@@ -1,7 +1,8 @@
 """Run by ``xvfb-run freecad`` from tests/test_freecad.py with the workbench installed in a
 scratch HOME: activate the workbench, check every command and its icon, run each on a
 prepared selection, edit through a task panel, save a screenshot; write the findings as
-JSON to $GEOMSPLINE_FC_OUT and quit FreeCAD (always, so the test never hangs)."""
+JSON to $GEOMSPLINE_FC_OUT, close the documents (FreeCAD 1.0 crashes in teardown with one
+open) and quit FreeCAD (always, so the test never hangs)."""
 
 import json
 import math
@@ -12,7 +13,7 @@ import FreeCAD as App
 import FreeCADGui as Gui
 import Part
 import Points
-from PySide import QtGui
+from PySide import QtCore, QtGui
 
 V = App.Vector
 OUT = os.environ["GEOMSPLINE_FC_OUT"]
@@ -93,7 +94,7 @@ def main():
         doc, "GeomSpline_CurvaturePlot", [(created["GeomSpline_BiarcSpline"][0], "")])
     result["runs"] = runs
 
-    from geomspline_fc.viewprovider import TaskPanel
+    from freecad.geomspline.viewprovider import TaskPanel
     helix = created["GeomSpline_HelixSpline"][0]
     Gui.ActiveDocument.setEdit(helix.Name, 0)
     panel = TaskPanel(helix)
@@ -120,4 +121,8 @@ except Exception:
 finally:
     with open(OUT, "w") as f:
         json.dump(result, f)
-    QtGui.QApplication.instance().quit()
+    for name in list(App.listDocuments()):
+        App.closeDocument(name)
+    app = QtGui.QApplication.instance()
+    app.quit()                              # 0.20 and 1.0 run this script inside the event loop,
+    QtCore.QTimer.singleShot(0, app.quit)   # 1.1 before it starts

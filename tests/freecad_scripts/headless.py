@@ -18,7 +18,8 @@ import Sketcher
 
 V = App.Vector
 OUT = os.environ["GEOMSPLINE_FC_OUT"]
-result = {"modules": "geomspline_fc" in sys.modules, "errors": {}}
+result = {"modules": "freecad.geomspline" in sys.modules, "errors": {},
+          "package": __import__("geomspline").__file__}
 ctx = {}
 rng = np.random.default_rng(7)
 
@@ -64,7 +65,7 @@ def cloud(name, points):
 def biarc():
     """BiarcSpline on a constrained sketch in a tilted plane; move a sketch vertex."""
     doc = ctx["doc"] = App.newDocument("GeomSplineTest")
-    from geomspline_fc import features
+    from freecad.geomspline import features
     ctx["features"] = features
     sk = doc.addObject("Sketcher::SketchObject", "Sketch")
     sk.Placement = App.Placement(V(5, -2, 3), App.Rotation(V(1, 1, 0), 35))
@@ -80,7 +81,8 @@ def biarc():
     result["biarc"] = {**report(obj), "g1": g1_gaps(obj.Shape), "sketch_g1": g1_gaps(sk.Shape),
                        "through": max_dist(obj.Shape, pts), "points": len(pts),
                        "plane": max(abs(sk.Placement.inverse().multVec(v.Point).z) for v in obj.Shape.Vertexes)}
-    sk.movePoint(2, 2, V(30, 18, 0))          # the shared end of lines 2 and 3
+    move = getattr(sk, "movePoint", None) or sk.moveGeometry   # renamed in FreeCAD 1.1
+    move(2, 2, V(30, 18, 0))          # the shared end of lines 2 and 3
     doc.recompute()
     moved = sk.Placement.multVec(V(30, 18, 0))
     result["biarc_moved"] = {**report(obj), "through_new": max_dist(obj.Shape, [[moved.x, moved.y, moved.z]])}
