@@ -151,10 +151,19 @@ def test_bad_tolerance_reports_once_marks_error_and_keeps_the_shape(headless):
     assert "Invalid" in r["state"] and r["kept"]
     assert "Tolerance must be > 0" in r["status"]
     _, log = headless
-    message = "GeomSpline ArcApproximation: Tolerance must be > 0, got 0"
-    printed = [line for line in log.splitlines() if message in line and "GeomSplineError" not in line]
+    # one line names the feature and the error (FreeCAD >= 1.0 prints it, 0.20 does not);
+    # the traceback's last line names the exception class
+    printed = [line for line in log.splitlines() if "Tolerance must be > 0, got 0" in line
+               and "ArcApproximation" in line and "GeomSplineError" not in line]
     assert len(printed) == 1, printed
     assert section(headless, "recovered") == {"state": ["Up-to-date"], "same": True}
+
+
+def test_missing_scipy_says_what_to_install(headless):
+    r = section(headless, "no_scipy")
+    assert "Invalid" in r["state"]
+    assert "'scipy' is missing from FreeCAD's Python" in r["status"] and "python3-scipy" in r["status"]
+    assert "\n" not in r["status"]
 
 
 def test_too_few_points_and_nan_give_clear_errors(headless):
@@ -192,13 +201,27 @@ def test_double_helix_joins_edge_ends_with_their_tangents(headless):
     assert moved["valid"] and np.allclose(moved["end"], [20, 10, 9], atol=1e-7)
 
 
-def test_scattered_surface_is_a_bspline_face_near_the_data(headless):
+def test_scattered_surface_is_a_bspline_face_within_its_tolerance_of_the_data(headless):
     r = section(headless, "surface")
-    for method, limit in (("ThinPlate", 0.01), ("Shepard", 0.05)):
+    for method in ("ThinPlate", "Shepard"):
         s = r[method]
         assert s["state"] == ["Up-to-date"] and s["valid"], method
-        assert s["faces"] == ["BSplineSurface"] and s["points"] == 80
-        assert s["max_data_distance"] < limit * s["z_range"], method
+        assert s["faces"] == ["BSplineSurface"] and s["points"] == 80 and s["poles"] >= 33 * 33
+        # both interpolate (data deviation at rounding level), the face is within tol of them
+        assert s["data_deviation"] < 1e-6 * s["z_range"], method
+        assert s["max_data_distance"] <= s["tol"] * (1 + 1e-6) + s["data_deviation"], method
+    assert r["ThinPlate"]["hidden"] == ["Power", "Radius"] and r["Shepard"]["hidden"] == ["Smoothing"]
+    assert r["switched"] == ["Power", "Radius"]
+
+
+def test_document_of_version_0_1_reopens_migrated(headless):
+    r = section(headless, "legacy")
+    assert set(r["proxies"].values()) == {f"freecad.geomspline.features.{c}" for c in
+                                          ("FairedSpline", "ArcApproximation", "ScatteredSurface", "HelixSpline")}
+    assert r["grid"] == 16 and not r["old_grid"] and r["hidden"] == ["Smoothing"]
+    assert r["min_length"] and r["graded"] and r["fixed_ends"] is True   # a saved value stays
+    for name, state in r["states"].items():
+        assert state == ["Up-to-date"] and r["valid"][name], name
 
 
 def test_saved_document_reopens_and_recomputes_to_the_same_shapes(headless):
@@ -236,7 +259,7 @@ def test_every_command_runs_on_a_prepared_selection(gui):
 
 def test_task_panel_edits_and_recomputes(gui):
     panel = gui["panel"]
-    assert panel["fields"] == ["Curvature", "Length", "Segments", "Torsion"]
+    assert panel["fields"] == ["Curvature", "Graded", "Length", "Segments", "Torsion"]
     assert panel["segments"] == panel["built"] == 5 and panel["torsion"] == "0.1"
     assert panel["state"] == ["Up-to-date"]
 

@@ -9,7 +9,6 @@ package beside it.  Nothing here imports FreeCAD or FreeCADGui; the GUI modules 
 """
 
 import importlib
-import importlib.abc
 import importlib.util
 import os
 import sys
@@ -25,7 +24,7 @@ def icon_path(name):
     return os.path.join(ICON_DIR, name + ".svg")
 
 
-class _LegacyModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+class _LegacyModules:
     """Resolve ``geomspline_fc[.X]`` (the proxies' module in files saved by geomspline
     0.1) to ``freecad.geomspline[.X]``, so those documents restore their features."""
 

@@ -1,13 +1,20 @@
 """Parametric GeomSpline features (``Part::FeaturePython`` proxies) and their makers.
 
-Each proxy declares its properties (type, name, group, documentation, default),
-rebuilds ``obj.Shape`` in ``execute()`` from its linked source, and on bad input
-prints one line to the Report view, marks the object in error and keeps the
-last good shape.  No GUI imports here, so ``freecadcmd`` can recompute.
+Each proxy declares its properties (type, name, group, documentation, default; the
+method options come from ``geomspline.options``, as for the command line and build123d),
+rebuilds ``obj.Shape`` in ``execute()`` from its linked source, and on bad input reports
+one line, marks the object in error and keeps the last good shape.  Documents saved
+without the GUI or by an older version are migrated in ``onDocumentRestored``;
+``onChanged`` hides the properties that do not apply.  No GUI imports here, so
+``freecadcmd`` can recompute.
 """
+
+import sys
 
 import FreeCAD
 import numpy as np
+
+from geomspline.options import option
 
 from . import shapes, sources
 
@@ -15,49 +22,130 @@ __all__ = ["make_biarc_spline", "make_faired_spline", "make_arc_approximation",
            "make_helix_spline", "make_double_helix", "make_scattered_surface",
            "make_curvature_plot", "GeomSplineError"]
 
+# FreeCAD 1.0 and later print "<Label>: <message>" for a feature whose execute() raises;
+# 0.20 prints only the traceback, so there the feature prints its own line first
+_FREECAD_REPORTS = int(FreeCAD.Version()[0]) >= 1
+
 
 class GeomSplineError(RuntimeError):
     """Raised from execute() so that FreeCAD marks the feature in error."""
+
+
+_TYPES = {"length": "App::PropertyLength", "float": "App::PropertyFloat", "int": "App::PropertyInteger",
+          "bool": "App::PropertyBool", "choice": "App::PropertyEnumeration"}
+_NONE = {"int": "0: automatic", "length": "0: none"}   # how a None default reads in a property
+SURFACE_METHODS = {"tps": "ThinPlate", "shepard": "Shepard"}   # enumeration labels (0.1 names)
+
+
+def _opt(method, key, group, *, choices=None):
+    """Property row of the library option ``key`` of ``method`` (``geomspline.options``)."""
+    o = option(method, key)
+    doc = f"{o.doc} ({o.range_text()}" + (f"; {_NONE[o.kind]})" if o.initial is None else ")")
+    if o.kind == "choice":
+        return (_TYPES[o.kind], o.prop, group, doc, list(choices or o.choices))
+    return (_TYPES[o.kind], o.prop, group, doc, 0 if o.initial is None else o.initial)
+
+
+def _value(obj, method, key):
+    """Library value of a property: quantities as floats, 0 as None where None is the default."""
+    o = option(method, key)
+    v = getattr(obj, o.prop)
+    v = getattr(v, "Value", v)
+    return None if o.default is None and o.start is None and not v else v
 
 
 _SOURCE = ("App::PropertyLinkSubList", "Source", "Source",
            "Sketch, Draft wire, points object or vertices giving the points, in order", None)
 _CLOSED = ("App::PropertyBool", "Closed", "Spline",
            "Closed curve: the last point joins the first", False)
-_LAMBDA = ("App::PropertyFloat", "Lambda", "Spline",
-           "Weight lambda > 1 of the optimal-tangent system (6.1.4); larger is stiffer", 1.5)
 _OUTPUT = 8  # App::Prop_Output: setting it in execute() does not touch the object
 _SEGMENTS = ("App::PropertyInteger", "SegmentCount", "Result", "Number of edges built", 0)
 
 
+def _missing_module(exc):
+    """One line for a Python package FreeCAD's Python lacks (Debian's FreeCAD 1.1 has no scipy)."""
+    name = (exc.name or str(exc)).split(".")[0]
+    return (f"the Python package '{name}' is missing from FreeCAD's Python {sys.version.split()[0]}: "
+            f"install it (Debian/Ubuntu: apt install python3-{name}; otherwise pip install {name} "
+            "for that Python, or the Addon Manager's Python dependencies)")
+
+
 class _Feature:
-    """Common part: properties, error handling, persistence."""
+    """Common part: properties, migration, error handling, persistence."""
 
     ICON = ""
     PROPERTIES = ()
     OUTPUTS = (_SEGMENTS,)
 
     def __init__(self, obj):
+        obj.Proxy = self
+        self.Type = type(self).__name__
+        self._add_properties(obj)
+        self._update_modes(obj)
+
+    def _add_properties(self, obj):
+        """Add every declared property ``obj`` lacks; returns the names added."""
+        added = []
         for props, attr in ((self.PROPERTIES, 0), (self.OUTPUTS, _OUTPUT)):
             for kind, name, group, doc, default in props:
+                if name in obj.PropertiesList:
+                    continue
                 obj.addProperty(kind, name, group, doc, attr)
+                added.append(name)
                 if default is not None:
                     setattr(obj, name, default)
                 if attr:
                     obj.setEditorMode(name, 1)   # read-only in the property editor
-        obj.Proxy = self
+        return added
+
+    def onDocumentRestored(self, obj):
+        """Migrate a feature saved by an older version (or without the GUI): add the new
+        properties with their defaults, carry renamed ones over (``migrate``), and set
+        which properties show."""
         self.Type = type(self).__name__
+        self._add_properties(obj)
+        self.migrate(obj)
+        self._update_modes(obj)
+
+    def migrate(self, obj):
+        """Carry properties an older version named differently over to the current ones."""
+
+    def onChanged(self, obj, prop):
+        if prop in self.MODE_TRIGGERS:
+            self._update_modes(obj)
+
+    MODE_TRIGGERS = ()
+
+    def hidden(self, obj):
+        """Names of the parameters that do not apply with the current settings."""
+        return set()
+
+    def _update_modes(self, obj):
+        names = {p[1] for p in self.PROPERTIES}
+        if not names <= set(obj.PropertiesList):
+            return   # still being built (onChanged during __init__)
+        hide = self.hidden(obj)
+        for name in names:
+            obj.setEditorMode(name, 2 if name in hide else 0)
 
     @classmethod
-    def editable(cls):
-        """Names of the parameters shown in the task panel."""
-        return [p[1] for p in cls.PROPERTIES if not p[0].startswith("App::PropertyLink")]
+    def editable(cls, obj=None):
+        """Names of the parameters shown in the task panel (those that apply to ``obj``)."""
+        hide = cls.hidden(obj.Proxy, obj) if obj is not None else set()
+        return [p[1] for p in cls.PROPERTIES if not p[0].startswith("App::PropertyLink") and p[1] not in hide]
 
     def execute(self, obj):
         try:
             shape = self.build(obj)
         except Exception as exc:  # every failure becomes one clear message
-            text = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+            if isinstance(exc, ImportError):
+                text = _missing_module(exc)
+            elif isinstance(exc, ValueError):
+                text = str(exc)
+            else:
+                text = f"{type(exc).__name__}: {exc}"
+            if _FREECAD_REPORTS:         # FreeCAD prints "<Label>: <message>"
+                raise GeomSplineError(f"GeomSpline: {text}") from None
             message = f"GeomSpline {obj.Label}: {text}"
             FreeCAD.Console.PrintError(message + "\n")
             raise GeomSplineError(message) from None
@@ -91,6 +179,9 @@ def _tolerance(value, name="Tolerance"):
     return value
 
 
+_LAMBDA = _opt("biarc", "lam", "Spline")
+
+
 class BiarcSpline(_Feature):
     """G1 biarc spline (lines and arcs) through the source points (6.1)."""
 
@@ -109,13 +200,13 @@ class FairedSpline(_Feature):
 
     ICON = "FairedSpline"
     PROPERTIES = (
-        _SOURCE, _CLOSED,
-        ("App::PropertyLength", "Tolerance", "Fairing", "Largest allowed displacement of a point", 0.1),
-        ("App::PropertyInteger", "Iterations", "Fairing", "Fairing sweeps; 0 lets the algorithm decide", 0),
-        ("App::PropertyFloat", "Mu", "Fairing", "Step factor mu of each fairing sweep (0 < mu < 0.5)", 0.2),
-        _LAMBDA,
-        ("App::PropertyBool", "FixedEnds", "Fairing", "Keep the first and last points where they are", True),
+        _SOURCE, _CLOSED, _opt("fair", "tol", "Fairing"), _opt("fair", "iterations", "Fairing"),
+        _opt("fair", "mu", "Fairing"), _LAMBDA, _opt("fair", "fixed_ends", "Fairing"),
     )
+    MODE_TRIGGERS = ("Closed",)
+
+    def hidden(self, obj):
+        return {"FixedEnds"} if obj.Closed else set()
     OUTPUTS = (_SEGMENTS, ("App::PropertyLength", "MaxDisplacement", "Result",
                            "Largest distance a point was moved", 0.0))
 
@@ -123,7 +214,7 @@ class FairedSpline(_Feature):
         from geomspline.fairing import fair_points
         xy, placement = _planar(obj)
         fixed = (0, len(xy) - 1) if obj.FixedEnds and not obj.Closed else ()
-        result = fair_points(xy, _tolerance(obj.Tolerance.Value), iterations=obj.Iterations or None,
+        result = fair_points(xy, _tolerance(obj.Tolerance.Value), iterations=_value(obj, "fair", "iterations"),
                              mu=obj.Mu, lam=obj.Lambda, closed=obj.Closed, fixed=fixed)
         obj.MaxDisplacement = float(np.max(np.abs(result.displacement)))
         return shapes.arc_spline_wire(result.spline, placement)
@@ -135,18 +226,14 @@ class ArcApproximation(_Feature):
     ICON = "ArcApproximation"
     PROPERTIES = (
         _SOURCE, _CLOSED,
-        ("App::PropertyLength", "Tolerance", "Approximation", "Largest distance from a point to the arcs", 0.01),
-        ("App::PropertyLength", "MinRadius", "Approximation", "Smallest arc radius; 0 for no limit", 0.0),
-        ("App::PropertyLength", "MaxRadius", "Approximation",
-         "Largest arc radius (flatter arcs become lines); 0 for no limit", 0.0),
+        *(_opt("approx", key, "Approximation") for key in ("tol", "min_radius", "max_radius", "min_length")),
     )
 
     def build(self, obj):
         from geomspline.approximate import approximate_arcs
         xy, placement = _planar(obj)
         spline = approximate_arcs(xy, _tolerance(obj.Tolerance.Value), closed=obj.Closed,
-                                  min_radius=obj.MinRadius.Value or None,
-                                  max_radius=obj.MaxRadius.Value or None)
+                                  **{k: _value(obj, "approx", k) for k in ("min_radius", "max_radius", "min_length")})
         return shapes.arc_spline_wire(spline, placement)
 
 
@@ -158,8 +245,7 @@ class HelixSpline(_Feature):
         ("App::PropertyString", "Curvature", "Helix",
          "Curvature k(s) > 0 as an expression in arc length s (pi, sin, cos, exp, sqrt, ...)", "0.2"),
         ("App::PropertyString", "Torsion", "Helix", "Torsion tau(s) as an expression in s", "0.05"),
-        ("App::PropertyLength", "Length", "Helix", "Total arc length", 60.0),
-        ("App::PropertyInteger", "Segments", "Helix", "Number of constant-k, constant-tau helix segments", 12),
+        _opt("helix", "length", "Helix"), _opt("helix", "segments", "Helix"), _opt("helix", "graded", "Helix"),
     )
 
     def build(self, obj):
@@ -169,7 +255,8 @@ class HelixSpline(_Feature):
             raise ValueError(f"Segments must be >= 1, got {obj.Segments}")
         helix = helix_spline_from_natural(compile_expression(obj.Curvature),
                                           compile_expression(obj.Torsion),
-                                          _tolerance(obj.Length.Value, "Length"), obj.Segments)
+                                          _tolerance(obj.Length.Value, "Length"), obj.Segments,
+                                          graded=obj.Graded)
         wire = shapes.helix_spline_wire(helix)
         wire.Placement = obj.Placement
         return wire
@@ -185,10 +272,12 @@ class DoubleHelix(_Feature):
          ["End", "Start"]),
         ("App::PropertyEnumeration", "SecondEnd", "Source", "End of the second edge to arrive at",
          ["Start", "End"]),
-        ("App::PropertyEnumeration", "Objective", "Helix",
-         "What the free parameters minimise (see geomspline.double_helix)", ["normal", "fairness", "mixed"]),
-        ("App::PropertyFloat", "Weight", "Helix", "Weight of the fairness term for 'mixed' (0..1)", 0.5),
+        _opt("double_helix", "objective", "Helix"), _opt("double_helix", "weight", "Helix"),
     )
+    MODE_TRIGGERS = ("Objective",)
+
+    def hidden(self, obj):
+        return set() if obj.Objective == "mixed" else {"Weight"}
 
     def build(self, obj):
         from geomspline.double_helix import double_helix
@@ -206,38 +295,53 @@ class DoubleHelix(_Feature):
 
 
 class ScatteredSurface(_Feature):
-    """B-spline face z = F(x, y) interpolating scattered points (Shepard or thin plate, 6.5)."""
+    """B-spline face z = F(x, y) within a tolerance of the interpolant of scattered points
+    (thin plate 6.5.4 or Shepard 6.5.2): the interpolator and surface refinement of the
+    command line and build123d."""
 
     ICON = "ScatteredSurface"
     PROPERTIES = (
         ("App::PropertyLinkSubList", "Source", "Source", "Points object(s) or vertices with the data", None),
-        ("App::PropertyEnumeration", "Method", "Surface", "Interpolation method", ["ThinPlate", "Shepard"]),
-        ("App::PropertyFloat", "Power", "Surface", "Shepard: inverse-distance power (> 0)", 2.0),
-        ("App::PropertyLength", "Radius", "Surface", "Shepard: support radius; 0 uses every point", 0.0),
-        ("App::PropertyFloat", "Smoothing", "Surface", "Thin plate: smoothing (0 interpolates)", 0.0),
-        ("App::PropertyInteger", "GridX", "Surface", "Surface grid samples along x", 20),
-        ("App::PropertyInteger", "GridY", "Surface", "Surface grid samples along y", 20),
+        _opt("surface", "method", "Surface", choices=SURFACE_METHODS.values()),
+        *(_opt("surface", key, "Surface") for key in ("power", "radius", "smoothing", "grid", "tol")),
     )
-    OUTPUTS = (_SEGMENTS, ("App::PropertyInteger", "PointCount", "Result", "Number of data points", 0))
+    OUTPUTS = (_SEGMENTS, ("App::PropertyInteger", "PointCount", "Result", "Number of data points", 0),
+               ("App::PropertyLength", "DataDeviation", "Result",
+                "Largest distance of the interpolant from the data heights", 0.0),
+               ("App::PropertyInteger", "Poles", "Result", "Poles of the B-spline surface", 0))
+    def migrate(self, obj):
+        # geomspline 0.1 sampled a fixed, unrefined GridX x GridY grid: the larger starts the refinement
+        if "GridX" in obj.PropertiesList:
+            obj.Grid = max(4, obj.GridX, obj.GridY)
+            obj.removeProperty("GridX")
+            obj.removeProperty("GridY")
+
+    MODE_TRIGGERS = ("Method",)
+
+    def hidden(self, obj):
+        return {"Smoothing"} if obj.Method == "Shepard" else {"Power", "Radius"}
 
     def build(self, obj):
-        from geomspline.scattered import ShepardInterpolator, ThinPlateSpline
+        from types import SimpleNamespace
+
+        from geomspline.cad.occ import surface_spline
+        from geomspline.cli import make_interpolator
         pts, _ = sources.source_points(obj.Source)
-        if min(obj.GridX, obj.GridY) < 4:
-            raise ValueError(f"GridX and GridY must be >= 4, got {obj.GridX} and {obj.GridY}")
-        if obj.Method == "Shepard":
-            interp = ShepardInterpolator(pts[:, :2], pts[:, 2], power=obj.Power,
-                                         radius=obj.Radius.Value or None)
-        else:
-            interp = ThinPlateSpline(pts[:, :2], pts[:, 2], smoothing=obj.Smoothing)
-        x = np.linspace(pts[:, 0].min(), pts[:, 0].max(), obj.GridX)
-        y = np.linspace(pts[:, 1].min(), pts[:, 1].max(), obj.GridY)
-        if x[-1] - x[0] <= 0 or y[-1] - y[0] <= 0:
+        if len(pts) < 3:
+            raise ValueError(f"needs at least 3 data points, got {len(pts)}")
+        for key in ("power", "smoothing", "grid", "tol"):
+            option("surface", key).check(_value(obj, "surface", key))
+        bounds = (pts[:, 0].min(), pts[:, 0].max(), pts[:, 1].min(), pts[:, 1].max())
+        if bounds[1] - bounds[0] <= 0 or bounds[3] - bounds[2] <= 0:
             raise ValueError("the points span no area in x and y")
-        gx, gy = np.meshgrid(x, y, indexing="ij")
-        z = np.asarray(interp(np.column_stack([gx.ravel(), gy.ravel()])), dtype=float).reshape(gx.shape)
+        method = {label: key for key, label in SURFACE_METHODS.items()}[obj.Method]
+        interp = make_interpolator(pts, SimpleNamespace(method=method, power=obj.Power, smoothing=obj.Smoothing,
+                                                        radius=_value(obj, "surface", "radius")))
+        tx, ty, c = surface_spline(interp, bounds, (obj.Grid, obj.Grid), obj.SurfaceTolerance.Value)
         obj.PointCount = len(pts)
-        return shapes.grid_face(x, y, z)
+        obj.DataDeviation = float(np.max(np.abs(interp(pts[:, :2]) - pts[:, 2])))
+        obj.Poles = int(np.size(c))
+        return shapes.bspline_function_face(tx, ty, c)
 
 
 class CurvaturePlot(_Feature):
@@ -292,14 +396,15 @@ def _closed_default(links):
         return False
 
 
-def make_biarc_spline(source, *, closed=None, lam=1.5, doc=None, name="BiarcSpline"):
+def make_biarc_spline(source, *, closed=None, lam=option("biarc", "lam").default, doc=None, name="BiarcSpline"):
     """BiarcSpline feature through the points of ``source`` (object, (obj, subs) or list)."""
     links = _links(source)
     closed = _closed_default(links) if closed is None else closed
     return _make(BiarcSpline, name, doc, Source=links, Closed=closed, Lambda=lam)
 
 
-def make_faired_spline(source, *, tolerance=0.1, iterations=0, mu=0.2, lam=1.5, fixed_ends=True,
+def make_faired_spline(source, *, tolerance=0.1, iterations=0, mu=option("fair", "mu").default,
+                       lam=option("fair", "lam").default, fixed_ends=option("fair", "fixed_ends").default,
                        closed=None, doc=None, name="FairedSpline"):
     """FairedSpline feature: fair the source points within ``tolerance``, then a biarc spline."""
     links = _links(source)
@@ -308,20 +413,20 @@ def make_faired_spline(source, *, tolerance=0.1, iterations=0, mu=0.2, lam=1.5, 
                  Iterations=iterations, Mu=mu, Lambda=lam, FixedEnds=fixed_ends)
 
 
-def make_arc_approximation(source, *, tolerance=0.01, min_radius=0.0, max_radius=0.0, closed=None,
-                           doc=None, name="ArcApproximation"):
+def make_arc_approximation(source, *, tolerance=0.01, min_radius=0.0, max_radius=0.0, min_length=0.0,
+                           closed=None, doc=None, name="ArcApproximation"):
     """ArcApproximation feature: few arcs and lines within ``tolerance`` of the source points."""
     links = _links(source)
     closed = _closed_default(links) if closed is None else closed
     return _make(ArcApproximation, name, doc, Source=links, Closed=closed, Tolerance=tolerance,
-                 MinRadius=min_radius, MaxRadius=max_radius)
+                 MinRadius=min_radius, MaxRadius=max_radius, MinLength=min_length)
 
 
-def make_helix_spline(curvature="0.2", torsion="0.05", length=60.0, segments=12, *, doc=None,
+def make_helix_spline(curvature="0.2", torsion="0.05", length=60.0, segments=12, *, graded=False, doc=None,
                       name="HelixSpline"):
     """HelixSpline feature from curvature and torsion expressions in arc length s."""
     return _make(HelixSpline, name, doc, Curvature=curvature, Torsion=torsion, Length=length,
-                 Segments=segments)
+                 Segments=segments, Graded=graded)
 
 
 def make_double_helix(first, second, *, first_end="End", second_end="Start", objective="normal",
@@ -332,10 +437,11 @@ def make_double_helix(first, second, *, first_end="End", second_end="Start", obj
 
 
 def make_scattered_surface(source, *, method="ThinPlate", power=2.0, radius=0.0, smoothing=0.0,
-                           grid=(20, 20), doc=None, name="ScatteredSurface"):
+                           grid=option("surface", "grid").default, tolerance=option("surface", "tol").default,
+                           doc=None, name="ScatteredSurface"):
     """ScatteredSurface feature: a B-spline face through scattered points z = F(x, y)."""
-    return _make(ScatteredSurface, name, doc, Source=_links(source), Method=method, Power=power,
-                 Radius=radius, Smoothing=smoothing, GridX=grid[0], GridY=grid[1])
+    return _make(ScatteredSurface, name, doc, Source=_links(source), Method=SURFACE_METHODS.get(method, method),
+                 Power=power, Radius=radius, Smoothing=smoothing, Grid=grid, SurfaceTolerance=tolerance)
 
 
 def make_curvature_plot(source, *, samples=16, scale=0.0, doc=None, name="CurvaturePlot"):

@@ -2,7 +2,7 @@
 
 Arc splines become exact lines and circles, helix splines cylindrical helices
 (a 2D line on a ``Part.Cylinder``, or an exact circle / line when torsion /
-curvature vanish), gridded surfaces an interpolating ``Part.BSplineSurface``.
+curvature vanish), B-spline functions z(x, y) a ``Part.BSplineSurface`` face.
 """
 
 import math
@@ -13,7 +13,7 @@ import Part
 
 from .sources import from_plane
 
-__all__ = ["arc_spline_wire", "helix_spline_wire", "grid_face", "curvature_comb"]
+__all__ = ["arc_spline_wire", "helix_spline_wire", "bspline_function_face", "curvature_comb"]
 
 V = FreeCAD.Vector
 
@@ -71,14 +71,6 @@ def helix_spline_wire(helix):
     return Part.Wire(edges)
 
 
-def grid_face(x, y, z):
-    """B-spline face interpolating heights ``z[i, j]`` at (x[i], y[j]) (uniform grids)."""
-    surface = Part.BSplineSurface()
-    surface.interpolate(np.asarray(z, dtype=float).tolist(), float(x[0]), float(x[1] - x[0]),
-                        float(y[0]), float(y[1] - y[0]))
-    return Part.Face(surface)
-
-
 def _comb_samples(edge, samples):
     """Points and curvature vectors (towards the centre, length k) along an edge."""
     out = []
@@ -112,3 +104,18 @@ def curvature_comb(shape, samples, scale=0.0):
                    for (p, kv), tip in zip(comb, tips) if kv.Length * scale > 1e-9]
         shapes.append(Part.makePolygon(tips))
     return Part.makeCompound(shapes), k_max
+
+
+def bspline_function_face(tx, ty, coefficients, degree=3):
+    """Face of the B-spline function z(x, y) with full knot vectors ``tx``, ``ty`` and
+    FITPACK-layout ``coefficients``: poles at the Greville abscissae, (u, v) = (x, y)."""
+    from geomspline.cad.occ import greville
+
+    c = np.asarray(coefficients, float)
+    gx, gy = greville(tx, degree), greville(ty, degree)
+    poles = [[V(float(x), float(y), float(z)) for y, z in zip(gy, row)] for x, row in zip(gx, c)]
+    (uk, um), (vk, vm) = (np.unique(np.asarray(t, float), return_counts=True) for t in (tx, ty))
+    surface = Part.BSplineSurface()
+    surface.buildFromPolesMultsKnots(poles, [int(m) for m in um], [int(m) for m in vm], uk.tolist(), vk.tolist(),
+                                     False, False, degree, degree)
+    return Part.Face(surface)

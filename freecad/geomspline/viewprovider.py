@@ -94,7 +94,7 @@ class TaskPanel:
         self.form.setWindowIcon(QtGui.QIcon(icon_path(obj.Proxy.ICON)))
         layout = QtGui.QFormLayout(self.form)
         self.editors = {}
-        for name in obj.Proxy.editable():
+        for name in obj.Proxy.editable(obj):
             widget, read = _editor(obj, name)
             widget.setToolTip(obj.getDocumentationOfProperty(name))
             layout.addRow(name, widget)

@@ -311,6 +311,11 @@ def sweep_frenet(spine, profile):
     return pipe.Shape()
 
 
+def greville(t, degree=3):
+    """Greville abscissae of the full knot vector ``t``: len(t) - degree - 1 pole sites."""
+    return np.convolve(np.asarray(t, float)[1:-1], np.ones(degree) / degree, mode="valid")
+
+
 def bspline_face(tx, ty, coefficients, degree=3):
     """``TopoDS_Face`` of the B-spline function z(x, y) with knots ``tx``, ``ty`` (full,
     end knots repeated) and ``coefficients`` (len(tx)-degree-1, len(ty)-degree-1), as
@@ -330,11 +335,8 @@ def bspline_face(tx, ty, coefficients, degree=3):
             km.SetValue(i, mult)
         return kv, km
 
-    def greville(t):
-        return np.convolve(t[1:-1], np.ones(degree) / degree, mode="valid")  # len(t) - degree - 1
-
     c = np.asarray(coefficients, float)
-    gx, gy = greville(np.asarray(tx, float)), greville(np.asarray(ty, float))
+    gx, gy = greville(tx, degree), greville(ty, degree)
     poles = TColgp_Array2OfPnt(1, len(gx), 1, len(gy))
     set_pole = poles.SetValue
     for i, (x, row) in enumerate(zip(gx.tolist(), c.tolist()), 1):
@@ -346,7 +348,14 @@ def bspline_face(tx, ty, coefficients, degree=3):
 
 
 def interpolator_face(interpolator, bounds, shape, tol, max_nodes=513):
-    """Face of a bicubic B-spline surface within ``tol`` of ``interpolator`` over ``bounds``.
+    """Face of a bicubic B-spline surface within ``tol`` of ``interpolator`` over ``bounds``
+    (``surface_spline``, then ``bspline_face``)."""
+    return bspline_face(*surface_spline(interpolator, bounds, shape, tol, max_nodes))
+
+
+def surface_spline(interpolator, bounds, shape, tol, max_nodes=513):
+    """Bicubic B-spline z(x, y) within ``tol`` of ``interpolator`` over ``bounds``, as
+    (tx, ty, coefficients) in FITPACK's layout; numpy / scipy only (FreeCAD uses it too).
 
     Interpolates a ``shape`` = (ny, nx) grid of samples and checks the surface against the
     interpolator at every cell centre and edge midpoint and at the interpolator's data
@@ -382,7 +391,7 @@ def interpolator_face(interpolator, bounds, shape, tol, max_nodes=513):
         worst = float(np.max(np.abs(spline.ev(q[:, 0], q[:, 1]) - np.asarray(interpolator(q), float))))
         if worst <= tol:
             tx, ty, c = spline.tck
-            return bspline_face(tx, ty, np.reshape(c, (len(tx) - 4, len(ty) - 4)))
+            return tx, ty, np.reshape(c, (len(tx) - 4, len(ty) - 4))
         if max(nx, ny) >= max_nodes:
             raise ValueError(f"the surface is still {worst:.3g} from the interpolator on a {ny}x{nx} grid (tol {tol})")
         nx, ny = 2 * nx - 1, 2 * ny - 1

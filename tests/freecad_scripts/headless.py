@@ -54,6 +54,11 @@ def report(obj):
     return {"state": obj.State, **signature(obj.Shape), "segments": obj.SegmentCount}
 
 
+def hidden(obj):
+    """The feature's parameters hidden in the property editor."""
+    return sorted(p[1] for p in obj.Proxy.PROPERTIES if "Hidden" in obj.getEditorMode(p[1]))
+
+
 def cloud(name, points):
     obj = ctx["doc"].addObject("Points::Feature", name)
     kernel = Points.Points()
@@ -197,25 +202,77 @@ def double_helix():
 
 
 def surface():
-    """ScatteredSurface (thin plate and Shepard) from a points cloud."""
+    """ScatteredSurface (thin plate and Shepard) from a points cloud; which properties show."""
     doc = ctx["doc"]
     xy = rng.uniform(0, 30, (80, 2))
     height = 2 * np.sin(xy[:, 0] / 8) + 0.05 * xy[:, 1] ** 1.5
     terrain = cloud("Terrain", np.column_stack([xy, height]))
-    inside = (xy > 3).all(axis=1) & (xy < 27).all(axis=1)
     out = {}
     for method in ("ThinPlate", "Shepard"):
-        obj = ctx["features"].make_scattered_surface(terrain, method=method, grid=(25, 25), name=method)
+        obj = ctx["features"].make_scattered_surface(terrain, method=method, name=method)
         doc.recompute()
         out[method] = {**report(obj), "z_range": float(np.ptp(height)), "points": obj.PointCount,
-                       "max_data_distance": max_dist(obj.Shape, np.column_stack([xy, height])[inside])}
+                       "tol": obj.SurfaceTolerance.Value, "data_deviation": obj.DataDeviation.Value,
+                       "poles": obj.Poles, "max_data_distance": max_dist(obj.Shape, np.column_stack([xy, height])),
+                       "hidden": hidden(obj)}
+    obj.Method = "ThinPlate"
+    out["switched"] = hidden(obj)
+    obj.Method = "Shepard"
     result["surface"] = out
+
+
+def no_scipy():
+    """A FreeCAD Python without scipy: one line saying what to install."""
+    doc = ctx["doc"]
+    saved = {k: v for k, v in sys.modules.items() if k.split(".")[0] == "scipy" or k.startswith("geomspline.")}
+
+    class Block:
+        def find_spec(self, name, path=None, target=None):
+            if name.split(".")[0] == "scipy":
+                raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+
+    for k in saved:
+        del sys.modules[k]
+    sys.meta_path.insert(0, Block())
+    try:
+        obj = ctx["features"].make_biarc_spline(cloud("NoScipyCloud", [(0, 0, 0), (5, 2, 0), (9, 1, 0)]),
+                                                name="NoScipy")
+        doc.recompute()
+        result["no_scipy"] = {"state": obj.State, "status": obj.getStatusString()}
+        doc.removeObject(obj.Name)
+    finally:
+        sys.meta_path = [f for f in sys.meta_path if not isinstance(f, Block)]
+        sys.modules.update(saved)
+
+
+def legacy():
+    """A document saved by geomspline 0.1 (module geomspline_fc, GridX/GridY, no MinLength)."""
+    import shutil
+    path = os.path.join(os.path.dirname(OUT), "legacy.FCStd")
+    shutil.copy(os.path.join(os.path.dirname(os.path.abspath(__file__)), "geomspline-0.1.FCStd"), path)
+    doc = App.openDocument(path)
+    objs = {o.Name: o for o in doc.Objects if o.TypeId == "Part::FeaturePython"}
+    surface = objs["ScatteredSurface"]
+    out = {"proxies": {n: f"{type(o.Proxy).__module__}.{type(o.Proxy).__name__}" for n, o in objs.items()},
+           "grid": surface.Grid, "old_grid": "GridX" in surface.PropertiesList,
+           "hidden": hidden(surface),
+           "min_length": "MinLength" in objs["ArcApproximation"].PropertiesList,
+           "graded": "Graded" in objs["HelixSpline"].PropertiesList,
+           "fixed_ends": objs["FairedSpline"].FixedEnds}
+    for o in objs.values():
+        o.touch()
+    doc.recompute()
+    out["states"] = {n: o.State for n, o in objs.items()}
+    out["valid"] = {n: (not o.Shape.isNull()) and o.Shape.isValid() for n, o in objs.items()}
+    App.closeDocument(doc.Name)
+    result["legacy"] = out
 
 
 def reopen():
     """Save as .FCStd, reopen, recompute every feature: same shapes."""
     doc = ctx["doc"]
-    names = [o.Name for o in doc.Objects if o.TypeId == "Part::FeaturePython"]
+    names = [o.Name for o in doc.Objects if o.TypeId == "Part::FeaturePython"
+             and type(o.Proxy).__module__.startswith("freecad.geomspline")]   # not Draft's wire
     before = {n: signature(doc.getObject(n).Shape) for n in names}
     path = os.path.join(os.path.dirname(OUT), "geomspline_test.FCStd")
     doc.saveAs(path)
@@ -231,7 +288,8 @@ def reopen():
                         "states": {n: doc.getObject(n).State for n in names}}
 
 
-for section in (biarc, comb, approx, faired, bad_points, helix, double_helix, surface, reopen):
+for section in (biarc, comb, approx, faired, bad_points, helix, double_helix, surface, no_scipy, reopen,
+                legacy):
     try:
         section()
     except Exception:

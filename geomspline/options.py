@@ -1,0 +1,145 @@
+"""The user-facing options of every method in one table: default, allowed range, kind and
+a one-sentence description.
+
+The FreeCAD property tables (``freecad.geomspline.features``), the build123d builder
+keywords (``geomspline.cad.build123d``) and the command line (``geomspline.cli``) read
+their defaults, limits and help from here, so every front end offers what the library
+accepts (the library's own checks stay the authority; ``Option.check`` repeats them
+for front ends that validate before calling).  A default of ``None`` means "automatic"
+or "no limit", as in the library.
+"""
+
+from dataclasses import dataclass
+
+__all__ = ["Option", "OPTIONS", "option", "defaults"]
+
+
+@dataclass(frozen=True)
+class Option:
+    """One keyword option of a library function.
+
+    ``kind`` is "length" (a distance, mm in CAD), "float", "int", "bool" or "choice";
+    ``low`` / ``high`` bound the value (excluded when ``low_open`` / ``high_open``);
+    ``start`` is the value a new CAD feature starts with where the library has no
+    default (a required argument such as a tolerance).
+    """
+
+    key: str
+    prop: str
+    kind: str
+    default: object
+    doc: str
+    low: float = None
+    low_open: bool = False
+    high: float = None
+    high_open: bool = False
+    choices: tuple = ()
+    start: object = None
+
+    @property
+    def initial(self):
+        """The value a new feature gets: ``start`` for a required option, else the default."""
+        return self.default if self.start is None else self.start
+
+    def range_text(self):
+        """The allowed values in words, e.g. "> 0", "in (0, 0.5)", ">= 1"."""
+        if self.choices:
+            return "one of " + ", ".join(map(str, self.choices))
+        if self.low is not None and self.high is not None:
+            return (f"in {'(' if self.low_open else '['}{self.low:g}, "
+                    f"{self.high:g}{')' if self.high_open else ']'}")
+        if self.low is not None:
+            return f"{'>' if self.low_open else '>='} {self.low:g}"
+        if self.high is not None:
+            return f"{'<' if self.high_open else '<='} {self.high:g}"
+        return "any value"
+
+    def check(self, value):
+        """``value`` if allowed (None always is when the default is None), else ValueError."""
+        if value is None and self.default is None:
+            return None
+        if self.choices:
+            if value not in self.choices:
+                raise ValueError(f"{self.key} must be {self.range_text()}, got {value!r}")
+            return value
+        if self.kind == "bool":
+            return bool(value)
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.key} must be a number, got {value!r}") from None
+        if self.kind == "int" and v != int(v):
+            raise ValueError(f"{self.key} must be an integer, got {value!r}")
+        below = self.low is not None and (v <= self.low if self.low_open else v < self.low)
+        above = self.high is not None and (v >= self.high if self.high_open else v > self.high)
+        if below or above or v != v:
+            raise ValueError(f"{self.key} must be {self.range_text()}, got {value!r}")
+        return int(v) if self.kind == "int" else v
+
+
+_LAM = Option("lam", "Lambda", "float", 1.5,
+              "Weight lambda of the optimal-tangent system (6.1.4); larger gives stiffer tangents",
+              low=0.0, low_open=True)
+
+OPTIONS = {
+    "biarc": (_LAM,),
+    "fair": (
+        Option("tol", "Tolerance", "length", None, "Largest distance a point may be moved (6.2)",
+               low=0.0, low_open=True, start=0.1),
+        Option("iterations", "Iterations", "int", None,
+               "Fairing sweeps of Algorithm 6.2.1; automatic: until the energy stalls", low=0),
+        Option("mu", "Mu", "float", 0.2, "Step factor mu of each fairing sweep (6.2.3)",
+               low=0.0, low_open=True, high=0.5, high_open=True),
+        _LAM,
+        Option("fixed_ends", "FixedEnds", "bool", False, "Keep the first and last points where they are"),
+    ),
+    "approx": (
+        Option("tol", "Tolerance", "length", None, "Largest distance between the points and the arcs",
+               low=0.0, low_open=True, start=0.01),
+        Option("min_radius", "MinRadius", "length", None, "Smallest arc radius (none: no limit)", low=0.0),
+        Option("max_radius", "MaxRadius", "length", None,
+               "Largest arc radius; flatter arcs become lines (none: no limit)", low=0.0, low_open=True),
+        Option("min_length", "MinLength", "length", None, "Shortest segment (none: no limit)", low=0.0),
+    ),
+    "helix": (
+        Option("length", "Length", "length", None, "Total arc length of the helix spline",
+               low=0.0, low_open=True, start=60.0),
+        Option("segments", "Segments", "int", None,
+               "Number of constant-curvature, constant-torsion helix segments (6.3.2)", low=1, start=12),
+        Option("graded", "Graded", "bool", False,
+               "Grade the segment lengths by the local error instead of equal lengths"),
+    ),
+    "double_helix": (
+        Option("objective", "Objective", "choice", "normal",
+               "What the free parameters of the double helix minimise (6.4)",
+               choices=("normal", "fairness", "mixed")),
+        Option("weight", "Weight", "float", 0.5, "Weight of the fairness term for the mixed objective",
+               low=0.0, high=1.0),
+    ),
+    "surface": (
+        Option("method", "Method", "choice", "tps",
+               "Thin-plate spline (6.5.4; local fits blended above 8000 points) or Shepard (6.5.2)",
+               choices=("tps", "shepard")),
+        Option("power", "Power", "float", 2.0, "Shepard: inverse-distance power", low=0.0, low_open=True),
+        Option("radius", "Radius", "length", None, "Shepard: radius of influence (none: every point)",
+               low=0.0, low_open=True),
+        Option("smoothing", "Smoothing", "float", 0.0, "Thin plate: smoothing (0 interpolates)", low=0.0),
+        Option("grid", "Grid", "int", 33, "First sampling grid per side of the B-spline surface, refined "
+               "until within the surface tolerance", low=4),
+        Option("tol", "SurfaceTolerance", "length", 1e-3,
+               "Largest distance between the B-spline surface and the interpolant", low=0.0, low_open=True),
+    ),
+}
+
+
+def option(method, key):
+    """The ``Option`` ``key`` of ``method`` (a key of ``OPTIONS``)."""
+    for opt in OPTIONS[method]:
+        if opt.key == key:
+            return opt
+    raise KeyError(f"{method} has no option {key!r}")
+
+
+def defaults(method):
+    """``{key: default}`` of a method's options (None: automatic / no limit / required)."""
+    return {opt.key: opt.default for opt in OPTIONS[method]}
