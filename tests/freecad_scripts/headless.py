@@ -208,8 +208,8 @@ def surface():
     height = 2 * np.sin(xy[:, 0] / 8) + 0.05 * xy[:, 1] ** 1.5
     terrain = cloud("Terrain", np.column_stack([xy, height]))
     out = {}
-    for method in ("ThinPlate", "Shepard"):
-        obj = ctx["features"].make_scattered_surface(terrain, method=method, name=method)
+    for method, tol in (("ThinPlate", 1e-3), ("Shepard", 0.05)):   # Shepard's flat spots need more poles
+        obj = ctx["features"].make_scattered_surface(terrain, method=method, tolerance=tol, name=method)
         doc.recompute()
         out[method] = {**report(obj), "z_range": float(np.ptp(height)), "points": obj.PointCount,
                        "tol": obj.SurfaceTolerance.Value, "data_deviation": obj.DataDeviation.Value,
