@@ -5,10 +5,13 @@ this checkout's ``freecad/geomspline`` and ``geomspline``, the layout of an Addo
 clone), and the tests assert on what the script measured.  Without FreeCAD these tests skip (and fail
 when GEOMSPLINE_REQUIRE_FREECAD=1, as in CI)."""
 
+import ast
 import json
 import os
+import re
 import shutil
 import subprocess
+import xml.etree.ElementTree as ET
 import zlib
 from pathlib import Path
 
@@ -100,6 +103,52 @@ def test_install_links_the_packages_and_refuses_foreign_folders(tmp_path):
     with pytest.raises(FileExistsError, match="not made by geomspline"):
         install(target=foreign)
     assert (foreign / "GeomSpline" / "Init.py").read_text() == "print('mine')\n"
+
+
+def _version(text):
+    return tuple(int(part) for part in text.split("."))
+
+
+def test_package_xml_is_what_the_addon_manager_needs_and_every_path_resolves():
+    import geomspline
+
+    ns = {"p": "https://wiki.freecad.org/Package_Metadata"}
+    root = ET.parse(ROOT / "package.xml").getroot()
+    assert root.tag == "{%s}package" % ns["p"] and root.get("format") == "1"
+
+    def one(node, tag):
+        found = node.findall(f"p:{tag}", ns)
+        assert len(found) == 1, f"<{tag}>: {len(found)} elements"
+        return found[0]
+    for tag in ("name", "description", "version", "date", "license"):
+        assert one(root, tag).text.strip(), tag
+    assert re.fullmatch(r"\d{4}-\d{2}-\d{2}", one(root, "date").text)
+    assert "@" in one(root, "maintainer").get("email")
+    assert (ROOT / one(root, "license").get("file")).is_file()
+    # one version: package.xml = geomspline.__version__ = what the wheel is built as
+    pyproject = (ROOT / "pyproject.toml").read_text()
+    assert one(root, "version").text == geomspline.__version__
+    assert re.search(r'^version = \{attr = "geomspline.__version__"\}', pyproject, re.M)
+    urls = {u.get("type"): u for u in root.findall("p:url", ns)}
+    assert urls["repository"].text.startswith("https://") and urls["repository"].get("branch")
+    assert (ROOT / one(root, "icon").text).is_file()            # package icon: from the root
+    requires = re.search(r'^requires-python = ">=([\d.]+)"', pyproject, re.M).group(1)
+    deps = {re.split(r"[<>=!~ \[]", d)[0] for d in re.findall(r'"([^"]+)"', re.search(
+        r"^dependencies = \[(.*?)\]", pyproject, re.M).group(1))}
+    for node in (root, *one(root, "content")):                   # the package and each content item
+        assert _version(one(node, "freecadmin").text) <= (0, 20, 0)
+        assert _version(one(node, "pythonmin").text) == _version(requires)
+    (wb,) = one(root, "content").findall("p:workbench", ns)
+    sub = ROOT / one(wb, "subdirectory").text
+    assert sub.is_dir()
+    assert (sub / one(wb, "icon").text).is_file()                # content icon: from its subdirectory
+    # FreeCAD imports the freecad.* namespace packages below the subdirectory
+    init_gui = sub / "freecad" / "geomspline" / "init_gui.py"
+    assert not (sub / "freecad" / "__init__.py").exists()
+    classes = [n.name for n in ast.parse(init_gui.read_text()).body if isinstance(n, ast.ClassDef)]
+    assert one(wb, "classname").text in classes
+    python_deps = {d.text for d in wb.findall("p:depend", ns) if d.get("type") == "python"}
+    assert python_deps == deps == {"numpy", "scipy"}
 
 
 # -- headless ------------------------------------------------------------------------
