@@ -18,6 +18,7 @@ import numpy as np
 
 from .expressions import CONSTANTS, FUNCTIONS, Expression
 from .io import InputError, read_curve, read_points, write_points
+from .options import cli_kwargs
 
 __all__ = ["main"]
 
@@ -553,21 +554,21 @@ def build_parser():
                        help="fair noisy points within a tolerance (seed 6.2)",
                        description="Fair the points within --tol; .csv output holds the moved points, "
                        "the other kinds the biarc spline through them.")
-    p.add_argument("--tol", type=_positive, required=True, help="largest allowed point displacement")
-    p.add_argument("--iterations", type=int, help="fairing iterations (default: until converged)")
+    p.add_argument("--tol", type=_positive, required=True, help=cli_kwargs("fair", "tol")["help"])
+    p.add_argument("--iterations", type=int, **cli_kwargs("fair", "iterations"))
     p.set_defaults(func=cmd_fair)
 
     p = sub.add_parser("biarc", parents=[common, curve_in, curve_out],
                        help="biarc spline through the points (seed 6.1)")
-    p.add_argument("--lam", type=_positive, default=1.5, help="tangent-smoothing weight of (6.1.3)")
+    p.add_argument("--lam", type=_positive, **cli_kwargs("biarc", "lam"))
     p.set_defaults(func=cmd_biarc)
 
     p = sub.add_parser("approx", parents=[common, curve_in, curve_out],
                        help="fewest lines and arcs within a tolerance of the points")
-    p.add_argument("--tol", type=_positive, required=True, help="largest allowed distance")
-    p.add_argument("--min-radius", type=_positive)
-    p.add_argument("--max-radius", type=_positive)
-    p.add_argument("--min-length", type=_positive)
+    p.add_argument("--tol", type=_positive, required=True, help=cli_kwargs("approx", "tol")["help"])
+    p.add_argument("--min-radius", type=_positive, **cli_kwargs("approx", "min_radius"))
+    p.add_argument("--max-radius", type=_positive, **cli_kwargs("approx", "max_radius"))
+    p.add_argument("--min-length", type=_positive, **cli_kwargs("approx", "min_length"))
     p.set_defaults(func=cmd_approx)
 
     p = sub.add_parser("helix", parents=[common],
@@ -586,9 +587,9 @@ def build_parser():
 
     surface_opts = argparse.ArgumentParser(add_help=False)
     surface_opts.add_argument("--method", choices=("shepard", "tps"), default="tps")
-    surface_opts.add_argument("--power", type=_positive, default=2.0, help="Shepard power")
-    surface_opts.add_argument("--radius", type=_positive, help="Shepard radius of influence")
-    surface_opts.add_argument("--smoothing", type=float, default=0.0, help="thin-plate smoothing (>= 0)")
+    surface_opts.add_argument("--power", type=_positive, **cli_kwargs("surface", "power"))
+    surface_opts.add_argument("--radius", type=_positive, **cli_kwargs("surface", "radius"))
+    surface_opts.add_argument("--smoothing", type=float, **cli_kwargs("surface", "smoothing"))
     surface_opts.add_argument("--bounds", type=_bounds_arg, help="XMIN,XMAX,YMIN,YMAX (default: the data's)")
 
     p = sub.add_parser("surface", parents=[common, surface_opts],
@@ -596,7 +597,7 @@ def build_parser():
     p.add_argument("input", help="x y z point file (.csv, .xyz, .txt)")
     p.add_argument("--columns", type=_columns, help="0-based columns of x, y, z")
     p.add_argument("--grid", type=_grid, default=(33, 33), help="NX,NY of the sampled grid / first face grid")
-    p.add_argument("--tol", type=_positive, default=1e-3, help="face tolerance against the interpolant")
+    p.add_argument("--tol", type=_positive, **cli_kwargs("surface", "tol"))
     p.add_argument("-o", "--output", help="output file: " + " ".join(SHAPE_OUTPUTS))
     p.add_argument("--plot", metavar="FILE.png", help="also write a figure")
     p.set_defaults(func=cmd_surface)
@@ -608,7 +609,8 @@ def build_parser():
     p.add_argument("--closed", action="store_true")
     p.add_argument("--tol", type=_positive, help="fair the curve within this tolerance")
     p.add_argument("--plot", metavar="FILE.png", help="figure to write (default: INPUT-report.png)")
-    p.set_defaults(func=cmd_report, iterations=None, lam=1.5, feed=None, chord_tol=None, grid=(33, 33))
+    p.set_defaults(func=cmd_report, iterations=None, lam=cli_kwargs("biarc", "lam")["default"], feed=None,
+                   chord_tol=None, grid=(33, 33))
 
     p = sub.add_parser("demo", parents=[common], help="run everything on the bundled examples")
     p.add_argument("--out", default="demo-output", help="output folder (default: demo-output)")

@@ -11,7 +11,7 @@ or "no limit", as in the library.
 
 from dataclasses import dataclass
 
-__all__ = ["Option", "OPTIONS", "option", "defaults"]
+__all__ = ["Option", "OPTIONS", "option", "defaults", "cli_kwargs"]
 
 
 @dataclass(frozen=True)
@@ -143,3 +143,9 @@ def option(method, key):
 def defaults(method):
     """``{key: default}`` of a method's options (None: automatic / no limit / required)."""
     return {opt.key: opt.default for opt in OPTIONS[method]}
+
+
+def cli_kwargs(method, key):
+    """``default`` and ``help`` of the command-line flag of an option (argparse keywords)."""
+    o = option(method, key)
+    return {"default": o.default, "help": f"{o.doc} ({o.range_text()})"}

@@ -10,6 +10,7 @@ from functools import cache
 
 import numpy as np
 
+from ..options import option
 from . import occ
 
 __all__ = [
@@ -80,8 +81,8 @@ def _builders():
         ``.spline`` holds the ArcSpline.
         """
 
-        def __init__(self, points, start_tangent=None, end_tangent=None, *, closed=False, lam=1.5,
-                     mode=Mode.ADD):
+        def __init__(self, points, start_tangent=None, end_tangent=None, *, closed=False,
+                     lam=option("biarc", "lam").default, mode=Mode.ADD):
             from ..biarc import biarc_interpolate
 
             init(self, biarc_interpolate(points, start_tangent, end_tangent, closed=closed, lam=lam), mode)

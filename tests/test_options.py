@@ -1,0 +1,82 @@
+"""geomspline.options against the library: every default is the library's, every range is
+what the library's own validation accepts (the bound itself when closed, not beyond it),
+and the command line shows the same defaults."""
+
+import inspect
+
+import numpy as np
+import pytest
+
+from geomspline import approximate_arcs, biarc_interpolate, double_helix, fair_points, helix_spline_from_natural
+from geomspline.cad.build123d import thin_plate_surface
+from geomspline.cad.occ import surface_spline
+from geomspline.cli import build_parser
+from geomspline.options import OPTIONS, option
+from geomspline.scattered import ShepardInterpolator, ThinPlateSpline
+
+T = np.linspace(0.0, np.pi, 100)   # sagitta of a chord 1.3e-3: within every tolerance used
+ARC = np.column_stack([np.cos(T), np.sin(T)]) * 10.0
+RNG = np.random.default_rng(3)
+XY = RNG.uniform(0.0, 1.0, (30, 2))
+Z = np.sin(3 * XY[:, 0]) + XY[:, 1] ** 2
+
+RUN = {   # method -> call of the library function with one option set
+    "biarc": lambda kw: biarc_interpolate(ARC, **kw),
+    "fair": lambda kw: fair_points(ARC, kw.pop("tol", 0.1), **kw),
+    "approx": lambda kw: approximate_arcs(ARC, kw.pop("tol", 0.05), **kw),
+    "helix": lambda kw: helix_spline_from_natural(lambda s: 0.2 + 0 * s, lambda s: 0.05 + 0 * s,
+                                                  kw.pop("length", 30.0), kw.pop("segments", 4), **kw),
+    "double_helix": lambda kw: double_helix([0, 0, 0], [1, 0, 0], [10, 5, 2], [0, 1, 0], **kw),
+    "surface": lambda kw: surface_spline(
+        (ShepardInterpolator(XY, Z, **{k: kw.pop(k) for k in ("power", "radius") if k in kw})
+         if {"power", "radius"} & set(kw) else ThinPlateSpline(XY, Z, smoothing=kw.pop("smoothing", 0.0))),
+        (0.0, 1.0, 0.0, 1.0), (kw.pop("grid", 8),) * 2, kw.pop("tol", 0.5)),
+}
+LIBRARY = {"biarc": [biarc_interpolate], "fair": [fair_points], "approx": [approximate_arcs],
+           "helix": [helix_spline_from_natural], "double_helix": [double_helix],
+           "surface": [ShepardInterpolator, ThinPlateSpline, thin_plate_surface]}
+# options of a front end (FreeCAD / command line) with no keyword of that name in the library
+FRONT_END_ONLY = {("fair", "fixed_ends"), ("surface", "method"), ("surface", "grid")}
+CASES = [(m, o) for m, opts in OPTIONS.items() for o in opts]
+
+
+LIBRARY_CASES = [c for c in CASES if (c[0], c[1].key) not in FRONT_END_ONLY]
+RANGED = [c for c in CASES if c[1].low is not None or c[1].high is not None]
+
+
+@pytest.mark.parametrize("method, opt", LIBRARY_CASES, ids=[f"{m}.{o.key}" for m, o in LIBRARY_CASES])
+def test_default_is_the_librarys(method, opt):
+    params = [inspect.signature(f).parameters for f in LIBRARY[method]]
+    found = [p[opt.key] for p in params if opt.key in p]
+    assert found, f"{opt.key} is no keyword of {method}"
+    for p in found:
+        expected = inspect.Parameter.empty if opt.start is not None else opt.default
+        assert p.default == expected, (method, opt.key, p.default)
+
+
+@pytest.mark.parametrize("method, opt", RANGED, ids=[f"{m}.{o.key}" for m, o in RANGED])
+def test_range_is_what_the_library_accepts(method, opt):
+    step = 1 if opt.kind == "int" else 1e-9 * max(1.0, abs(opt.low or 0.0), abs(opt.high or 0.0))
+    for bound, is_open, outward in ((opt.low, opt.low_open, -1), (opt.high, opt.high_open, +1)):
+        if bound is None:
+            continue
+        beyond = bound if is_open else bound + outward * step
+        with pytest.raises(ValueError):
+            opt.check(beyond)
+        with pytest.raises(ValueError):
+            RUN[method]({opt.key: beyond})             # the library refuses it too
+        if not is_open:
+            assert opt.check(bound) == bound
+            RUN[method]({opt.key: bound})              # and accepts the closed bound itself
+    if opt.initial is not None:
+        RUN[method]({opt.key: opt.check(opt.initial)})
+
+
+def test_command_line_defaults_are_the_options():
+    parser = build_parser()
+    sub = parser._subparsers._group_actions[0].choices
+    flags = {("biarc", "lam"): ("biarc", "lam"), ("fair", "iterations"): ("fair", "iterations"),
+             ("approx", "min_radius"): ("approx", "min_radius"), ("surface", "power"): ("surface", "power"),
+             ("surface", "smoothing"): ("surface", "smoothing"), ("surface", "tol"): ("surface", "tol")}
+    for (command, dest), (method, key) in flags.items():
+        assert sub[command].get_default(dest) == option(method, key).default, (command, dest)
