@@ -474,7 +474,7 @@ def cmd_freecad_install(args):
     except OSError as exc:  # FileExistsError: a GeomSpline folder it did not make
         raise UserError(str(exc)) from None
     for folder in folders:
-        print(f"installed the GeomSpline workbench loader in {folder}")
+        print(f"installed the GeomSpline workbench in {folder}")
     return None
 
 

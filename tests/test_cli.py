@@ -267,7 +267,7 @@ def test_quiet_prints_nothing(tmp_path):
 
 def test_freecad_install_writes_a_loader(tmp_path):
     ok("freecad-install", "--mod-dir", tmp_path)
-    assert (tmp_path / "GeomSpline" / "InitGui.py").is_file()
+    assert (tmp_path / "GeomSpline" / "freecad" / "geomspline" / "init_gui.py").is_file()
     (tmp_path / "other" / "GeomSpline").mkdir(parents=True)
     res = run("freecad-install", "--mod-dir", tmp_path / "other")
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
