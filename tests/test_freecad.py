@@ -67,8 +67,13 @@ def headless(tmp_path_factory):
 @pytest.fixture(scope="module")
 def gui(tmp_path_factory):
     freecad, xvfb = _need(("freecad", "FreeCAD"), ("xvfb-run",))
-    result, _ = _run_freecad([xvfb, "-a", freecad], SCRIPTS / "gui.py",
-                               tmp_path_factory.mktemp("fcgui"), 180)
+    workdir = tmp_path_factory.mktemp("fcgui")
+    result, _ = _run_freecad([xvfb, "-a", freecad], SCRIPTS / "gui.py", workdir, 180)
+    keep = os.environ.get("GEOMSPLINE_ARTEFACTS")      # screenshots kept for CI
+    if keep:
+        os.makedirs(keep, exist_ok=True)
+        for png in workdir.glob("*.png"):
+            shutil.copy(png, keep)
     assert "error" not in result, result["error"]
     return result
 
@@ -304,6 +309,27 @@ def test_every_command_runs_on_a_prepared_selection(gui):
         assert run["created"] == [command], command
         assert run["state"] == ["Up-to-date"] and run["valid"] and run["icon"], command
         assert run["dialog"] and run["dialog_closed"], command
+
+
+def test_every_panel_takes_units_shows_the_result_and_refuses_bad_input(gui):
+    words = {"BiarcSpline": "points ->", "FairedSpline": "inflections", "ArcApproximation": "certified deviation",
+             "HelixSpline": "error estimate", "DoubleHelix": "segments", "ScatteredSurface": "poles",
+             "CurvaturePlot": "curvature"}
+    for command in COMMANDS:
+        p = gui["runs"]["GeomSpline_" + command]["panel"]
+        assert p["fields"] and p["tooltips"], command
+        assert words[command] in p["result"], (command, p["result"])
+        assert p["accepted"] and p["final_state"] == ["Up-to-date"], command
+        assert _read_png(p["picture"]).shape[0] > 50, command
+        if command in ("FairedSpline", "ArcApproximation", "HelixSpline", "ScatteredSurface"):
+            assert p["scheduled"], command                       # a change starts the delayed preview
+            assert p["value"] == pytest.approx(p["wanted"], rel=1e-9), command   # inches, full precision
+            assert p["changed_result"] != p["result"] and p["state"] == ["Up-to-date"], command
+            assert p["red"] and p["invalid"] and p["accept_refused"], command
+            assert "must be > 0" in p["error"] and "\n" not in p["error"], command
+            assert p["valid_again"] and p["final_value"] == pytest.approx(p["wanted"], rel=1e-9), command
+    faired = gui["runs"]["GeomSpline_FairedSpline"]["panel"]
+    assert "Iterations" in faired["fields"]    # with an "automatic" box instead of a magic 0
 
 
 def test_task_panel_edits_and_recomputes(gui):

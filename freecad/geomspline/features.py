@@ -14,7 +14,7 @@ import sys
 import FreeCAD
 import numpy as np
 
-from geomspline.options import option
+from geomspline.options import OPTIONS, option
 
 from . import shapes, sources
 
@@ -60,6 +60,25 @@ _CLOSED = ("App::PropertyBool", "Closed", "Spline",
            "Closed curve: the last point joins the first", False)
 _OUTPUT = 8  # App::Prop_Output: setting it in execute() does not touch the object
 _SEGMENTS = ("App::PropertyInteger", "SegmentCount", "Result", "Number of edges built", 0)
+_POINTS = ("App::PropertyInteger", "PointCount", "Result", "Number of source points", 0)
+_LINES_ARCS = (("App::PropertyInteger", "Lines", "Result", "Straight segments built", 0),
+               ("App::PropertyInteger", "Arcs", "Result", "Circular arcs built", 0))
+
+
+def _text(quantity):
+    """A length in the user's unit schema, unless its rounding hides the value (then mm)."""
+    v = float(quantity.Value)
+    shown = quantity.UserString
+    try:
+        back = FreeCAD.Units.Quantity(shown).getValueAs("mm").Value
+    except Exception:
+        back = None
+    return shown if back is not None and abs(back - v) <= 0.01 * abs(v) else f"{v:.3g} mm"
+
+
+def _count_kinds(obj, spline):
+    straight = np.abs(np.asarray(spline.curvatures)) * np.asarray(spline.lengths) < 1e-12
+    obj.Lines, obj.Arcs = int(straight.sum()), int((~straight).sum())
 
 
 def _missing_module(exc):
@@ -74,8 +93,14 @@ class _Feature:
     """Common part: properties, migration, error handling, persistence."""
 
     ICON = ""
+    METHOD = None      # the key of geomspline.options.OPTIONS its parameters come from
     PROPERTIES = ()
     OUTPUTS = (_SEGMENTS,)
+
+    @classmethod
+    def option_of(cls, prop):
+        """The ``geomspline.options.Option`` behind property ``prop`` (None if none)."""
+        return next((o for o in OPTIONS.get(cls.METHOD, ()) if o.prop == prop), None)
 
     def __init__(self, obj):
         obj.Proxy = self
@@ -155,6 +180,10 @@ class _Feature:
     def build(self, obj):
         raise NotImplementedError
 
+    def summary(self, obj):
+        """The result in words, one line (the task panel shows it)."""
+        return f"{obj.SegmentCount} segments"
+
     def dumps(self):
         return self.Type
 
@@ -186,19 +215,27 @@ class BiarcSpline(_Feature):
     """G1 biarc spline (lines and arcs) through the source points (6.1)."""
 
     ICON = "BiarcSpline"
+    METHOD = "biarc"
     PROPERTIES = (_SOURCE, _CLOSED, _LAMBDA)
+    OUTPUTS = (_SEGMENTS, _POINTS, *_LINES_ARCS)
 
     def build(self, obj):
         from geomspline.biarc import biarc_interpolate
         xy, placement = _planar(obj)
         spline = biarc_interpolate(xy, closed=obj.Closed, lam=obj.Lambda)
+        obj.PointCount = len(xy)
+        _count_kinds(obj, spline)
         return shapes.arc_spline_wire(spline, placement)
+
+    def summary(self, obj):
+        return f"{obj.PointCount} points -> {obj.SegmentCount} segments ({obj.Lines} lines, {obj.Arcs} arcs)"
 
 
 class FairedSpline(_Feature):
     """Biarc spline through the source points after fairing them within a tolerance (6.2)."""
 
     ICON = "FairedSpline"
+    METHOD = "fair"
     PROPERTIES = (
         _SOURCE, _CLOSED, _opt("fair", "tol", "Fairing"), _opt("fair", "iterations", "Fairing"),
         _opt("fair", "mu", "Fairing"), _LAMBDA, _opt("fair", "fixed_ends", "Fairing"),
@@ -207,16 +244,32 @@ class FairedSpline(_Feature):
 
     def hidden(self, obj):
         return {"FixedEnds"} if obj.Closed else set()
-    OUTPUTS = (_SEGMENTS, ("App::PropertyLength", "MaxDisplacement", "Result",
-                           "Largest distance a point was moved", 0.0))
+    OUTPUTS = (_SEGMENTS, _POINTS,
+               ("App::PropertyLength", "MaxDisplacement", "Result", "Largest distance a point was moved", 0.0),
+               ("App::PropertyInteger", "InflectionsBefore", "Result", "Inflections of the source points", 0),
+               ("App::PropertyInteger", "InflectionsAfter", "Result", "Inflections of the faired points", 0),
+               ("App::PropertyFloat", "RoughnessBefore", "Result",
+                "Curvature variation E_crv (6.1.3) of the source points", 0.0),
+               ("App::PropertyFloat", "RoughnessAfter", "Result",
+                "Curvature variation E_crv (6.1.3) of the faired points", 0.0))
+
+    def summary(self, obj):
+        return (f"{obj.PointCount} points moved at most {_text(obj.MaxDisplacement)} "
+                f"(tolerance {_text(obj.Tolerance)}); inflections {obj.InflectionsBefore} -> "
+                f"{obj.InflectionsAfter}; curvature variation {obj.RoughnessBefore:.3g} -> {obj.RoughnessAfter:.3g}; "
+                f"{obj.SegmentCount} segments")
 
     def build(self, obj):
-        from geomspline.fairing import fair_points
+        from geomspline.fairing import curvature_roughness, fair_points
         xy, placement = _planar(obj)
         fixed = (0, len(xy) - 1) if obj.FixedEnds and not obj.Closed else ()
         result = fair_points(xy, _tolerance(obj.Tolerance.Value), iterations=_value(obj, "fair", "iterations"),
                              mu=obj.Mu, lam=obj.Lambda, closed=obj.Closed, fixed=fixed)
         obj.MaxDisplacement = float(np.max(np.abs(result.displacement)))
+        obj.PointCount = len(xy)
+        obj.InflectionsBefore, obj.InflectionsAfter = result.inflections_before, result.inflections_after
+        obj.RoughnessBefore = curvature_roughness(xy, closed=obj.Closed)
+        obj.RoughnessAfter = result.history[-1].roughness
         return shapes.arc_spline_wire(result.spline, placement)
 
 
@@ -224,6 +277,7 @@ class ArcApproximation(_Feature):
     """Fewest exact arcs and lines within a tolerance of the source points."""
 
     ICON = "ArcApproximation"
+    METHOD = "approx"
     PROPERTIES = (
         _SOURCE, _CLOSED,
         *(_opt("approx", key, "Approximation") for key in ("tol", "min_radius", "max_radius", "min_length")),
@@ -234,13 +288,28 @@ class ArcApproximation(_Feature):
         xy, placement = _planar(obj)
         spline = approximate_arcs(xy, _tolerance(obj.Tolerance.Value), closed=obj.Closed,
                                   **{k: _value(obj, "approx", k) for k in ("min_radius", "max_radius", "min_length")})
+        obj.PointCount = len(xy)
+        obj.Deviation = spline.max_deviation
+        obj.Corners = len(getattr(spline, "corners", ()) or ())
+        _count_kinds(obj, spline)
         return shapes.arc_spline_wire(spline, placement)
+
+    OUTPUTS = (_SEGMENTS, _POINTS, *_LINES_ARCS,
+               ("App::PropertyInteger", "Corners", "Result", "Sharp corners kept", 0),
+               ("App::PropertyLength", "Deviation", "Result",
+                "Certified largest distance between the points' polyline and the arcs", 0.0))
+
+    def summary(self, obj):
+        return (f"{obj.PointCount} points -> {obj.SegmentCount} segments ({obj.Lines} lines, {obj.Arcs} arcs, "
+                f"{obj.Corners} corners); certified deviation {_text(obj.Deviation)} "
+                f"(tolerance {_text(obj.Tolerance)})")
 
 
 class HelixSpline(_Feature):
     """Helix spline from curvature k(s) and torsion tau(s) expressions (6.3.2)."""
 
     ICON = "HelixSpline"
+    METHOD = "helix"
     PROPERTIES = (
         ("App::PropertyString", "Curvature", "Helix",
          "Curvature k(s) > 0 as an expression in arc length s (pi, sin, cos, exp, sqrt, ...)", "0.2"),
@@ -248,15 +317,22 @@ class HelixSpline(_Feature):
         _opt("helix", "length", "Helix"), _opt("helix", "segments", "Helix"), _opt("helix", "graded", "Helix"),
     )
 
+    OUTPUTS = (_SEGMENTS, ("App::PropertyLength", "ErrorEstimate", "Result",
+                           "Largest distance from a helix spline of 8 times more segments", 0.0))
+
+    def summary(self, obj):
+        return f"{obj.SegmentCount} helix segments; error estimate {_text(obj.ErrorEstimate)}"
+
     def build(self, obj):
-        from geomspline.helix import helix_spline_from_natural
         from geomspline.expressions import compile_expression
         if obj.Segments < 1:
             raise ValueError(f"Segments must be >= 1, got {obj.Segments}")
-        helix = helix_spline_from_natural(compile_expression(obj.Curvature),
-                                          compile_expression(obj.Torsion),
-                                          _tolerance(obj.Length.Value, "Length"), obj.Segments,
-                                          graded=obj.Graded)
+        from types import SimpleNamespace
+
+        from geomspline.cli import helix_run
+        equations = SimpleNamespace(k=compile_expression(obj.Curvature), tau=compile_expression(obj.Torsion))
+        helix, obj.ErrorEstimate = helix_run(equations, _tolerance(obj.Length.Value, "Length"), obj.Segments,
+                                             obj.Graded)
         wire = shapes.helix_spline_wire(helix)
         wire.Placement = obj.Placement
         return wire
@@ -266,6 +342,7 @@ class DoubleHelix(_Feature):
     """G1 double helix from the end of one edge to the end of another (6.4)."""
 
     ICON = "DoubleHelix"
+    METHOD = "double_helix"
     PROPERTIES = (
         ("App::PropertyLinkSubList", "Edges", "Source", "The two edges to join, in order", None),
         ("App::PropertyEnumeration", "FirstEnd", "Source", "End of the first edge to start from",
@@ -300,6 +377,7 @@ class ScatteredSurface(_Feature):
     command line and build123d."""
 
     ICON = "ScatteredSurface"
+    METHOD = "surface"
     PROPERTIES = (
         ("App::PropertyLinkSubList", "Source", "Source", "Points object(s) or vertices with the data", None),
         _opt("surface", "method", "Surface", choices=SURFACE_METHODS.values()),
@@ -317,6 +395,10 @@ class ScatteredSurface(_Feature):
             obj.removeProperty("GridY")
 
     MODE_TRIGGERS = ("Method",)
+
+    def summary(self, obj):
+        return (f"{obj.PointCount} data points; interpolant {_text(obj.DataDeviation)} from the data; "
+                f"surface within {_text(obj.SurfaceTolerance)} of it, {obj.Poles} poles")
 
     def hidden(self, obj):
         return {"Smoothing"} if obj.Method == "Shepard" else {"Power", "Radius"}
@@ -364,6 +446,10 @@ class CurvaturePlot(_Feature):
         comb, k_max = shapes.curvature_comb(obj.Source.Shape, obj.Samples, obj.Scale)
         obj.MaxCurvature = k_max
         return comb
+
+    def summary(self, obj):
+        return f"largest curvature {obj.MaxCurvature:.4g} /mm (radius {1 / obj.MaxCurvature:.4g} mm)" \
+            if obj.MaxCurvature > 0 else "the curve is straight"
 
 
 # -- makers ------------------------------------------------------------------------

@@ -1,12 +1,17 @@
 """GUI side of the features: view provider (icon, double-click to edit) and task panel.
 
-The task panel is built from the feature's own property table, so every feature
-gets a panel with its parameters, each with the property's documentation as
-tooltip.  Qt comes from FreeCAD's ``PySide`` shim (PySide2 on 0.20, PySide6 on 1.x).
+The task panel is built from the feature's own property table: every parameter with
+the property's documentation as tooltip, lengths in FreeCAD's quantity field (any unit,
+shown in the user's unit schema), "automatic" / "no limit" as a check box instead of a
+magic 0, ranges from ``geomspline.options``.  Each change recomputes the feature after a
+short pause and shows the result in words (``summary()``); an error shows in red and OK
+refuses to close the panel.  Cancel undoes the edits.  Qt comes from FreeCAD's ``PySide`` shim
+(PySide2 on 0.20 and 1.0, PySide6 on 1.1).
 """
 
+import FreeCAD
 import FreeCADGui
-from PySide import QtGui
+from PySide import QtCore, QtGui
 
 from . import icon_path
 
@@ -33,7 +38,8 @@ class ViewProvider:
     def setEdit(self, vobj, mode=0):
         if mode != 0:
             return None
-        FreeCADGui.Control.showDialog(TaskPanel(vobj.Object))
+        self.panel = TaskPanel(vobj.Object)
+        FreeCADGui.Control.showDialog(self.panel)
         return True
 
     def unsetEdit(self, vobj, mode=0):
@@ -47,7 +53,7 @@ class ViewProvider:
         return True
 
     def dumps(self):
-        return self.icon
+        return self.icon   # (the open panel is not saved)
 
     def loads(self, state):
         self.icon = state
@@ -56,65 +62,183 @@ class ViewProvider:
     __setstate__ = loads
 
 
-def _editor(obj, name):
-    """(widget, read function) for one property."""
-    kind = obj.getTypeIdOfProperty(name)
-    value = getattr(obj, name)
-    if kind == "App::PropertyBool":
-        w = QtGui.QCheckBox()
-        w.setChecked(bool(value))
-        return w, w.isChecked
-    if kind == "App::PropertyInteger":
-        w = QtGui.QSpinBox()
-        w.setRange(-10**6, 10**6)
-        w.setValue(int(value))
-        return w, w.value
-    if kind == "App::PropertyEnumeration":
-        w = QtGui.QComboBox()
-        w.addItems(obj.getEnumerationsOfProperty(name))
-        w.setCurrentIndex(w.findText(value))
-        return w, w.currentText
-    if kind == "App::PropertyString":
-        w = QtGui.QLineEdit(value)
-        return w, w.text
-    w = QtGui.QDoubleSpinBox()   # PropertyFloat, PropertyLength
-    w.setDecimals(6)
-    w.setRange(-1e9, 1e9)
-    w.setValue(float(getattr(value, "Value", value)))
-    return w, w.value
+_LOADERS = []
+
+
+def _loader():
+    """FreeCAD's widget factory, kept alive: the widgets it makes die with it."""
+    if not _LOADERS:
+        _LOADERS.append(FreeCADGui.UiLoader())
+    return _LOADERS[0]
+
+
+_AUTO = {"int": "automatic", "length": "no limit"}   # what None means, by option kind
+_LENGTH = FreeCAD.Units.Quantity(1, "mm").Unit
+
+
+class _Field:
+    """One parameter's editor: ``widget`` (in the form), ``read()`` -> value or ValueError,
+    ``changed`` signals to watch."""
+
+    def __init__(self, obj, name, opt, parent):
+        kind = obj.getTypeIdOfProperty(name)
+        value = getattr(obj, name)
+        self.name, self.opt, self.auto = name, opt, None
+        low = getattr(opt, "low", None)
+        high = getattr(opt, "high", None)
+        if kind == "App::PropertyBool":
+            w = QtGui.QCheckBox()
+            w.setChecked(bool(value))
+            self.read, self.changed = w.isChecked, [w.toggled]
+        elif kind == "App::PropertyInteger":
+            w = QtGui.QSpinBox()
+            w.setRange(int(low) if low is not None else -10**6, int(high) if high is not None else 10**6)
+            w.setValue(int(value))
+            self.read, self.changed = w.value, [w.valueChanged]
+        elif kind == "App::PropertyEnumeration":
+            w = QtGui.QComboBox()
+            w.addItems(obj.getEnumerationsOfProperty(name))
+            w.setCurrentIndex(w.findText(value))
+            self.read, self.changed = w.currentText, [w.currentIndexChanged]
+        elif kind == "App::PropertyString":
+            w = QtGui.QLineEdit(value)
+            self.read, self.changed = w.text, [w.textChanged]
+        elif kind in ("App::PropertyLength", "App::PropertyDistance"):
+            w = _loader().createWidget("Gui::InputField", parent)   # keeps full precision
+            w.setProperty("unit", "mm")
+            w.setProperty("quantity", FreeCAD.Units.Quantity(value.Value, "mm"))
+            self.read, self.changed = lambda: self._length(w.text()), [w.textChanged]
+        else:                                   # App::PropertyFloat
+            w = QtGui.QDoubleSpinBox()
+            w.setDecimals(6)
+            w.setRange(low if low is not None else -1e9, high if high is not None else 1e9)
+            w.setSingleStep(0.1 if high is None or high - (low or 0) > 1 else 0.05)
+            w.setValue(float(value))
+            self.read, self.changed = w.value, [w.valueChanged]
+        self.field = w
+        self.widget = w
+        if opt is not None and opt.initial is None and opt.kind in _AUTO:
+            box = QtGui.QCheckBox(_AUTO[opt.kind])
+            box.setChecked(not getattr(value, "Value", value))
+            w.setEnabled(not box.isChecked())
+            box.toggled.connect(lambda on: w.setEnabled(not on))
+            self.auto = box
+            row = QtGui.QWidget()
+            layout = QtGui.QHBoxLayout(row)
+            layout.setContentsMargins(0, 0, 0, 0)
+            layout.addWidget(w, 1)
+            layout.addWidget(box)
+            self.widget = row
+            self.changed.append(box.toggled)
+        tip = obj.getDocumentationOfProperty(name)
+        for x in {w, self.widget}:
+            x.setToolTip(tip)
+
+    def _length(self, text):
+        try:
+            q = FreeCAD.Units.Quantity(text)
+        except Exception:
+            raise ValueError(f"{self.name}: {text!r} is not a length") from None
+        if q.Unit != _LENGTH and q.Unit != FreeCAD.Units.Quantity(1).Unit:
+            raise ValueError(f"{self.name}: {text!r} is not a length")
+        return q.getValueAs("mm").Value if q.Unit == _LENGTH else q.Value
+
+    def value(self):
+        """The property value to write; ValueError (one line) when out of range."""
+        if self.auto is not None and self.auto.isChecked():
+            return 0
+        v = self.read()
+        if self.opt is not None and self.opt.kind not in ("bool", "choice"):
+            self.opt.check(v)
+        return v
 
 
 class TaskPanel:
-    """Edit a feature's parameters; OK writes them and recomputes, Cancel leaves them."""
+    """Edit a feature's parameters with a live result; OK keeps the edits, Cancel undoes them."""
+
+    DELAY_MS = 400   # recompute this long after the last change
 
     def __init__(self, obj):
         self.obj = obj
+        self.doc = obj.Document
+        self.doc.openTransaction(f"Edit {obj.Label}")
         self.form = QtGui.QWidget()
         self.form.setWindowTitle(obj.Label)
         self.form.setWindowIcon(QtGui.QIcon(icon_path(obj.Proxy.ICON)))
         layout = QtGui.QFormLayout(self.form)
-        self.editors = {}
+        self.fields, self.editors = {}, {}
         for name in obj.Proxy.editable(obj):
-            widget, read = _editor(obj, name)
-            widget.setToolTip(obj.getDocumentationOfProperty(name))
-            layout.addRow(name, widget)
-            self.editors[name] = (widget, read)
+            field = _Field(obj, name, type(obj.Proxy).option_of(name), self.form)
+            layout.addRow(name, field.widget)
+            self.fields[name] = field
+            self.editors[name] = (field.field, field.read)
+            for signal in field.changed:
+                signal.connect(self.schedule)
+        self.result = QtGui.QLabel()
+        self.result.setWordWrap(True)
+        layout.addRow(self.result)
+        self.timer = QtCore.QTimer()
+        self.timer.setSingleShot(True)
+        self.timer.setInterval(self.DELAY_MS)
+        self.timer.timeout.connect(self.preview)
+        self.valid = True
+        self.show_result()
 
     def values(self):
-        return {name: read() for name, (_, read) in self.editors.items()}
+        """{name: value} of every field; ValueError for the first one out of range."""
+        return {name: field.value() for name, field in self.fields.items()}
+
+    def schedule(self, *args):
+        self.timer.start()
+
+    def _write(self, values):
+        for name, value in values.items():
+            old = getattr(self.obj, name)
+            if value != getattr(old, "Value", old):
+                setattr(self.obj, name, value)
+
+    def preview(self):
+        """Write the fields into the feature, recompute it and show the result."""
+        self.timer.stop()
+        try:
+            values = self.values()
+        except ValueError as exc:
+            return self.show_error(str(exc))
+        self._write(values)
+        self.doc.recompute()
+        self.show_result()
+
+    def show_result(self):
+        if "Invalid" in self.obj.State:
+            return self.show_error(self.obj.getStatusString())
+        self.result.setStyleSheet("")
+        self.result.setText(self.obj.Proxy.summary(self.obj))
+        self._set_valid(True)
+
+    def show_error(self, text):
+        self.result.setStyleSheet("color: #c00000")
+        self.result.setText(text.splitlines()[0] if text else "error")
+        self._set_valid(False)
+
+    def _set_valid(self, valid):
+        # (walking up from the form to the dialog's OK button destroys FreeCAD's quantity
+        # fields in PySide2, so OK stays enabled and accept() refuses instead)
+        self.valid = valid
 
     def accept(self):
-        for name, value in self.values().items():
-            if value != getattr(getattr(self.obj, name), "Value", getattr(self.obj, name)):
-                setattr(self.obj, name, value)
-        self.obj.Document.recompute()
+        self.preview()
+        if not self.valid:
+            return False   # stays open with the error shown
+        self.doc.commitTransaction()
         FreeCADGui.ActiveDocument.resetEdit()
         return True
 
     def reject(self):
+        self.timer.stop()
+        self.doc.abortTransaction()
+        self.doc.recompute()
         FreeCADGui.ActiveDocument.resetEdit()
         return True
 
     def getStandardButtons(self):
         return QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel
-

@@ -62,9 +62,45 @@ def run_command(doc, name, selection):
         obj = new[0]
         info.update(state=obj.State, valid=not obj.Shape.isNull() and obj.Shape.isValid(),
                     icon=os.path.isfile(obj.ViewObject.Proxy.getIcon()))
+        try:
+            info["panel"] = exercise_panel(obj, obj.ViewObject.Proxy.panel)
+        except Exception:
+            info["panel"] = {"error": traceback.format_exc()}
     Gui.ActiveDocument.resetEdit()
     info["dialog_closed"] = not Gui.Control.activeDialog()
     return info, new
+
+
+def exercise_panel(obj, panel):
+    """Read the panel, type a length in inches, read the live result, type a bad value,
+    fix it, accept; save a picture of the panel."""
+    out = {"fields": list(panel.fields), "result": panel.result.text(),
+           "tooltips": all(f.widget.toolTip() for f in panel.fields.values())}
+    lengths = [n for n, f in panel.fields.items() if obj.getTypeIdOfProperty(n) == "App::PropertyLength"
+               and (f.auto is None or not f.auto.isChecked())]
+    if lengths:
+        name = lengths[0]
+        field = panel.fields[name].field
+        wanted = 2 * getattr(obj, name).Value
+        field.setText(f"{wanted / 25.4:.12g} in")
+        out.update(name=name, wanted=wanted, scheduled=panel.timer.isActive())
+        panel.preview()
+        out.update(value=getattr(obj, name).Value, changed_result=panel.result.text(), state=obj.State)
+        field.setText("-1 mm")
+        panel.preview()
+        out.update(error=panel.result.text(), red="c00000" in panel.result.styleSheet(),
+                   invalid=not panel.valid, accept_refused=panel.accept() is False)
+        field.setText(f"{wanted} mm")
+        panel.preview()
+        out["valid_again"] = panel.valid
+    path = os.path.join(os.path.dirname(OUT), f"panel_{obj.Proxy.Type}.png")
+    panel.form.grab().save(path)
+    out["picture"] = path
+    out["accepted"] = panel.accept()
+    out["final_state"] = obj.State
+    if lengths:
+        out["final_value"] = getattr(obj, lengths[0]).Value
+    return out
 
 
 def main():
