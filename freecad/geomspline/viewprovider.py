@@ -164,6 +164,7 @@ class TaskPanel:
         self.doc.openTransaction(f"Edit {obj.Label}")
         self.form = QtGui.QWidget()
         self.form.setWindowTitle(obj.Label)
+        self.form.setMinimumWidth(320)
         self.form.setWindowIcon(QtGui.QIcon(icon_path(obj.Proxy.ICON)))
         layout = QtGui.QFormLayout(self.form)
         self.fields, self.editors = {}, {}

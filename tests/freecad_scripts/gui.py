@@ -94,6 +94,7 @@ def exercise_panel(obj, panel):
         panel.preview()
         out["valid_again"] = panel.valid
     path = os.path.join(os.path.dirname(OUT), f"panel_{obj.Proxy.Type}.png")
+    panel.form.adjustSize()
     panel.form.grab().save(path)
     out["picture"] = path
     out["accepted"] = panel.accept()
