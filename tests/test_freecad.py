@@ -332,6 +332,12 @@ def test_every_panel_takes_units_shows_the_result_and_refuses_bad_input(gui):
     assert "Iterations" in faired["fields"]    # with an "automatic" box instead of a magic 0
 
 
+def test_document_saved_without_the_gui_gets_view_providers_and_panels(gui):
+    r = gui["restored"]
+    assert r["providers"] == ["ViewProvider"] * 4 and r["icon"]
+    assert r["panel"] == sorted(["Closed", "Tolerance", "Iterations", "Mu", "Lambda", "FixedEnds"])
+
+
 def test_task_panel_edits_and_recomputes(gui):
     panel = gui["panel"]
     assert panel["fields"] == ["Curvature", "Graded", "Length", "Segments", "Torsion"]

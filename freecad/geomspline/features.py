@@ -131,6 +131,9 @@ class _Feature:
         self._add_properties(obj)
         self.migrate(obj)
         self._update_modes(obj)
+        if FreeCAD.GuiUp and getattr(obj.ViewObject, "Proxy", None) is None:   # saved by freecadcmd
+            from .viewprovider import ViewProvider
+            ViewProvider(obj.ViewObject, self.ICON)
 
     def migrate(self, obj):
         """Carry properties an older version named differently over to the current ones."""

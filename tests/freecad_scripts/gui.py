@@ -141,6 +141,24 @@ def main():
     result["panel"] = {"segments": helix.Segments, "built": helix.SegmentCount, "torsion": helix.Torsion,
                        "state": helix.State, "fields": sorted(panel.editors)}
 
+    # a document saved by freecadcmd (and by geomspline 0.1): view providers attached on restore
+    import shutil
+    path = os.path.join(os.path.dirname(OUT), "headless_saved.FCStd")
+    shutil.copy(os.path.join(os.path.dirname(os.path.abspath(__file__)), "geomspline-0.1.FCStd"), path)
+    old = App.openDocument(path)
+    faired = old.getObject("FairedSpline")
+    restored = {"providers": sorted(type(o.ViewObject.Proxy).__name__ for o in old.Objects
+                                    if o.TypeId == "Part::FeaturePython"),
+                "icon": os.path.isfile(faired.ViewObject.Proxy.getIcon())}
+    Gui.ActiveDocument = Gui.getDocument(old.Name)
+    Gui.getDocument(old.Name).setEdit(faired.Name, 0)
+    restored["panel"] = sorted(faired.ViewObject.Proxy.panel.fields)
+    Gui.getDocument(old.Name).resetEdit()
+    result["restored"] = restored
+    App.closeDocument(old.Name)
+    App.setActiveDocument(doc.Name)
+    Gui.ActiveDocument = Gui.getDocument(doc.Name)
+
     for obj in (sk, cloud, l1, l2):
         obj.ViewObject.Visibility = True
     view = Gui.ActiveDocument.ActiveView
