@@ -332,9 +332,20 @@ def test_every_panel_takes_units_shows_the_result_and_refuses_bad_input(gui):
     assert "Iterations" in faired["fields"]    # with an "automatic" box instead of a magic 0
 
 
+def test_curvature_comb_is_a_view_option_of_planar_features(gui):
+    c = gui["comb_view"]
+    assert c["properties"] == ["CurvatureComb", "CombScale", "CombDensity"] and c["none_on_3d"]
+    assert c["off"] == c["hidden"] == [0, 0]
+    # per edge of the curve, density teeth + 1 (none where it is straight) and an envelope of
+    # density lines; every line drawn from its two end points
+    edges = c["edges"]
+    for (points, lines), density in ((c["on"], 8), (c["sparser"], 4)):
+        assert points == 2 * lines and density * edges <= lines <= (2 * density + 1) * edges, density
+
+
 def test_document_saved_without_the_gui_gets_view_providers_and_panels(gui):
     r = gui["restored"]
-    assert r["providers"] == ["ViewProvider"] * 4 and r["icon"]
+    assert r["providers"] == ["ViewProvider"] * 4 and r["icon"] and r["comb_property"]
     assert r["panel"] == sorted(["Closed", "Tolerance", "Iterations", "Mu", "Lambda", "FixedEnds"])
 
 

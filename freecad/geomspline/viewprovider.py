@@ -18,12 +18,23 @@ from . import icon_path
 __all__ = ["ViewProvider", "TaskPanel"]
 
 
+PLANAR = ("BiarcSpline", "FairedSpline", "ArcApproximation")   # features with a curvature comb option
+_COMB_PROPERTIES = (
+    ("App::PropertyBool", "CurvatureComb", "Show the curvature comb of the curve (teeth of length "
+     "curvature x scale, and the envelope of their tips)", False),
+    ("App::PropertyFloat", "CombScale", "Tooth length per unit curvature (mm^2); 0: the longest tooth is "
+     "a fifth of the curve's size", 0.0),
+    ("App::PropertyInteger", "CombDensity", "Teeth per segment of the curve", 8),
+)
+
+
 class ViewProvider:
-    """Icon from ``icons/``; double-click or Edit opens the task panel."""
+    """Icon from ``icons/``; double-click or Edit opens the task panel; planar features
+    draw their curvature comb when ``CurvatureComb`` is on."""
 
     def __init__(self, vobj, icon):
         self.icon = icon
-        vobj.Proxy = self
+        vobj.Proxy = self          # (calls attach)
         comb = icon == "CurvaturePlot"
         vobj.LineColor = (0.85, 0.28, 0.06) if comb else (0.12, 0.44, 0.82)
         vobj.LineWidth = 1.0 if comb else 2.5
@@ -31,6 +42,63 @@ class ViewProvider:
 
     def attach(self, vobj):
         self.Object = vobj.Object
+        self.comb = None
+        if self.icon not in PLANAR:
+            return
+        for kind, name, doc, default in _COMB_PROPERTIES:
+            if name not in vobj.PropertiesList:     # also for documents saved before the option
+                vobj.addProperty(kind, name, "Curvature comb", doc)
+                setattr(vobj, name, default)
+        from pivy import coin
+        self.comb = coin.SoSwitch()
+        sep = coin.SoSeparator()
+        colour = coin.SoBaseColor()
+        colour.rgb.setValue(0.85, 0.28, 0.06)
+        self.comb_points = coin.SoCoordinate3()
+        self.comb_lines = coin.SoIndexedLineSet()
+        for node in (colour, self.comb_points, self.comb_lines):
+            sep.addChild(node)
+        self.comb.addChild(sep)
+        vobj.RootNode.addChild(self.comb)
+        self.draw_comb(vobj)
+
+    def draw_comb(self, vobj):
+        """Rebuild the comb from the shape (hidden when off, when the object is hidden or broken)."""
+        if self.comb is None:
+            return
+        obj = vobj.Object
+        on = (getattr(vobj, "CurvatureComb", False) and vobj.Visibility and not obj.Shape.isNull()
+              and "Invalid" not in obj.State)
+        points, index = [], []
+        if on:
+            from .shapes import curvature_comb
+            try:
+                comb, _ = curvature_comb(obj.Shape, max(1, vobj.CombDensity), vobj.CombScale)
+            except ValueError:
+                comb = None
+            for edge in (comb.Edges if comb is not None else ()):
+                start = len(points)
+                points += [(v.x, v.y, v.z) for v in edge.discretize(2)]
+                index += list(range(start, len(points))) + [-1]
+        self.comb_points.point.setValues(0, len(points), points)
+        self.comb_points.point.setNum(len(points))
+        self.comb_lines.coordIndex.setValues(0, len(index), index)
+        self.comb_lines.coordIndex.setNum(len(index))
+        self.comb.whichChild = 0 if points else -1
+
+    def comb_size(self):
+        """(points, teeth and envelope lines) drawn by the comb: (0, 0) when it is off."""
+        if self.comb is None or self.comb.whichChild.getValue() < 0:
+            return 0, 0
+        return self.comb_points.point.getNum(), list(self.comb_lines.coordIndex.getValues()).count(-1)
+
+    def updateData(self, obj, prop):
+        if prop == "Shape" and getattr(self, "comb", None) is not None:
+            self.draw_comb(obj.ViewObject)
+
+    def onChanged(self, vobj, prop):
+        if prop in ("CurvatureComb", "CombScale", "CombDensity", "Visibility") and getattr(self, "comb", None):
+            self.draw_comb(vobj)
 
     def getIcon(self):
         return icon_path(self.icon)

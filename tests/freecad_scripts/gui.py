@@ -141,6 +141,22 @@ def main():
     result["panel"] = {"segments": helix.Segments, "built": helix.SegmentCount, "torsion": helix.Torsion,
                        "state": helix.State, "fields": sorted(panel.editors)}
 
+    # the curvature comb as a view option of a planar feature
+    faired = created["GeomSpline_FairedSpline"][0]
+    vp = faired.ViewObject.Proxy
+    comb = {"off": vp.comb_size(), "edges": len(faired.Shape.Edges)}
+    faired.ViewObject.CurvatureComb = True
+    comb["on"] = vp.comb_size()
+    faired.ViewObject.CombDensity = 4
+    comb["sparser"] = vp.comb_size()
+    faired.ViewObject.Visibility = False
+    comb["hidden"] = vp.comb_size()
+    faired.ViewObject.Visibility = True
+    comb["properties"] = [p for p in ("CurvatureComb", "CombScale", "CombDensity")
+                          if p in faired.ViewObject.PropertiesList]
+    comb["none_on_3d"] = "CurvatureComb" not in created["GeomSpline_HelixSpline"][0].ViewObject.PropertiesList
+    result["comb_view"] = comb
+
     # a document saved by freecadcmd (and by geomspline 0.1): view providers attached on restore
     import shutil
     path = os.path.join(os.path.dirname(OUT), "headless_saved.FCStd")
@@ -149,7 +165,8 @@ def main():
     faired = old.getObject("FairedSpline")
     restored = {"providers": sorted(type(o.ViewObject.Proxy).__name__ for o in old.Objects
                                     if o.TypeId == "Part::FeaturePython"),
-                "icon": os.path.isfile(faired.ViewObject.Proxy.getIcon())}
+                "icon": os.path.isfile(faired.ViewObject.Proxy.getIcon()),
+                "comb_property": "CurvatureComb" in faired.ViewObject.PropertiesList}
     Gui.ActiveDocument = Gui.getDocument(old.Name)
     Gui.getDocument(old.Name).setEdit(faired.Name, 0)
     restored["panel"] = sorted(faired.ViewObject.Proxy.panel.fields)
