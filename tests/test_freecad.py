@@ -330,6 +330,11 @@ def test_every_panel_takes_units_shows_the_result_and_refuses_bad_input(gui):
             assert p["valid_again"] and p["final_value"] == pytest.approx(p["wanted"], rel=1e-9), command
     faired = gui["runs"]["GeomSpline_FairedSpline"]["panel"]
     assert "Iterations" in faired["fields"]    # with an "automatic" box instead of a magic 0
+    for command in ("BiarcSpline", "FairedSpline", "ArcApproximation"):
+        p = gui["runs"]["GeomSpline_" + command]["panel"]
+        (result_points, _), (source_points, _) = p["combs"]   # while the panel is open: both combs
+        assert result_points > 0 and source_points > 0, command
+        assert p["combs_after"] == [[0, 0], [0, 0]], command   # closed: the view option (off) rules
 
 
 def test_curvature_comb_is_a_view_option_of_planar_features(gui):

@@ -28,6 +28,60 @@ _COMB_PROPERTIES = (
 )
 
 
+def _source_spline(obj):
+    """Wire of the biarc spline through the feature's source points as they are (6.1)."""
+    from geomspline.biarc import biarc_interpolate
+
+    from .features import _planar
+    from .shapes import arc_spline_wire
+    xy, placement = _planar(obj)
+    return arc_spline_wire(biarc_interpolate(xy, closed=obj.Closed), placement)
+
+
+class _CombNode:
+    """Coin lines of a curvature comb under a view provider's root node."""
+
+    def __init__(self, root, rgb):
+        from pivy import coin
+        self.switch = coin.SoSwitch()
+        sep = coin.SoSeparator()
+        colour = coin.SoBaseColor()
+        colour.rgb.setValue(*rgb)
+        self.points = coin.SoCoordinate3()
+        self.lines = coin.SoIndexedLineSet()
+        for node in (colour, self.points, self.lines):
+            sep.addChild(node)
+        self.switch.addChild(sep)
+        root.addChild(self.switch)
+
+    def draw(self, shape, density, scale):
+        """Draw the comb of ``shape`` (None: hide); returns the scale used (0 if none)."""
+        from .shapes import curvature_comb
+        points, index, used = [], [], 0.0
+        if shape is not None:
+            try:
+                comb, k_max = curvature_comb(shape, density, scale)
+            except ValueError:
+                comb, k_max = None, 0.0
+            if comb is not None:
+                used = scale if scale > 0 else (0.2 * shape.BoundBox.DiagonalLength / k_max if k_max > 0 else 1.0)
+                for edge in comb.Edges:
+                    start = len(points)
+                    points += [(v.x, v.y, v.z) for v in edge.discretize(2)]
+                    index += list(range(start, len(points))) + [-1]
+        self.points.point.setValues(0, len(points), points)
+        self.points.point.setNum(len(points))
+        self.lines.coordIndex.setValues(0, len(index), index)
+        self.lines.coordIndex.setNum(len(index))
+        self.switch.whichChild = 0 if points else -1
+        return used
+
+    def size(self):
+        if self.switch.whichChild.getValue() < 0:
+            return 0, 0
+        return self.points.point.getNum(), list(self.lines.coordIndex.getValues()).count(-1)
+
+
 class ViewProvider:
     """Icon from ``icons/``; double-click or Edit opens the task panel; planar features
     draw their curvature comb when ``CurvatureComb`` is on."""
@@ -43,60 +97,51 @@ class ViewProvider:
     def attach(self, vobj):
         self.Object = vobj.Object
         self.comb = None
+        self.editing = False
         if self.icon not in PLANAR:
             return
         for kind, name, doc, default in _COMB_PROPERTIES:
             if name not in vobj.PropertiesList:     # also for documents saved before the option
                 vobj.addProperty(kind, name, "Curvature comb", doc)
                 setattr(vobj, name, default)
-        from pivy import coin
-        self.comb = coin.SoSwitch()
-        sep = coin.SoSeparator()
-        colour = coin.SoBaseColor()
-        colour.rgb.setValue(0.85, 0.28, 0.06)
-        self.comb_points = coin.SoCoordinate3()
-        self.comb_lines = coin.SoIndexedLineSet()
-        for node in (colour, self.comb_points, self.comb_lines):
-            sep.addChild(node)
-        self.comb.addChild(sep)
-        vobj.RootNode.addChild(self.comb)
+        self.comb = _CombNode(vobj.RootNode, (0.85, 0.28, 0.06))
+        self.source_comb = _CombNode(vobj.RootNode, (0.45, 0.45, 0.45))
         self.draw_comb(vobj)
 
     def draw_comb(self, vobj):
-        """Rebuild the comb from the shape (hidden when off, when the object is hidden or broken)."""
+        """Rebuild the comb from the shape: shown when ``CurvatureComb`` is on or the task
+        panel is open (then beside the comb of the biarc spline through the unchanged
+        source points, at the same scale), hidden with the object or when it is broken."""
         if self.comb is None:
             return
         obj = vobj.Object
-        on = (getattr(vobj, "CurvatureComb", False) and vobj.Visibility and not obj.Shape.isNull()
-              and "Invalid" not in obj.State)
-        points, index = [], []
-        if on:
-            from .shapes import curvature_comb
+        visible = vobj.Visibility and not obj.Shape.isNull() and "Invalid" not in obj.State
+        density, scale = max(1, vobj.CombDensity), vobj.CombScale
+        shown = visible and (vobj.CurvatureComb or self.editing)
+        scale = self.comb.draw(obj.Shape if shown else None, density, scale)
+        source = None
+        if shown and self.editing and scale:
             try:
-                comb, _ = curvature_comb(obj.Shape, max(1, vobj.CombDensity), vobj.CombScale)
+                source = _source_spline(obj)
             except ValueError:
-                comb = None
-            for edge in (comb.Edges if comb is not None else ()):
-                start = len(points)
-                points += [(v.x, v.y, v.z) for v in edge.discretize(2)]
-                index += list(range(start, len(points))) + [-1]
-        self.comb_points.point.setValues(0, len(points), points)
-        self.comb_points.point.setNum(len(points))
-        self.comb_lines.coordIndex.setValues(0, len(index), index)
-        self.comb_lines.coordIndex.setNum(len(index))
-        self.comb.whichChild = 0 if points else -1
+                source = None
+        self.source_comb.draw(source, density, scale)
 
     def comb_size(self):
         """(points, teeth and envelope lines) drawn by the comb: (0, 0) when it is off."""
-        if self.comb is None or self.comb.whichChild.getValue() < 0:
-            return 0, 0
-        return self.comb_points.point.getNum(), list(self.comb_lines.coordIndex.getValues()).count(-1)
+        return self.comb.size() if self.comb is not None else (0, 0)
+
+    def set_editing(self, on):
+        """The task panel is open (both combs shown) or closed."""
+        self.editing = on
+        if self.comb is not None:
+            self.draw_comb(self.Object.ViewObject)
 
     def updateData(self, obj, prop):
         if prop == "Shape" and getattr(self, "comb", None) is not None:
             self.draw_comb(obj.ViewObject)
 
-    def onChanged(self, vobj, prop):
+    def onChanged(self, vobj, prop):  # noqa: D102
         if prop in ("CurvatureComb", "CombScale", "CombDensity", "Visibility") and getattr(self, "comb", None):
             self.draw_comb(vobj)
 
@@ -252,6 +297,17 @@ class TaskPanel:
         self.timer.timeout.connect(self.preview)
         self.valid = True
         self.show_result()
+        self._editing(True)
+
+    def _editing(self, on):
+        proxy = getattr(getattr(self.obj, "ViewObject", None), "Proxy", None)
+        if hasattr(proxy, "set_editing"):
+            proxy.set_editing(on)
+
+    def source_comb_size(self):
+        """(points, lines) of the source's comb drawn while the panel is open."""
+        proxy = self.obj.ViewObject.Proxy
+        return proxy.source_comb.size() if getattr(proxy, "comb", None) is not None else (0, 0)
 
     def values(self):
         """{name: value} of every field; ValueError for the first one out of range."""
@@ -299,6 +355,7 @@ class TaskPanel:
         if not self.valid:
             return False   # stays open with the error shown
         self.doc.commitTransaction()
+        self._editing(False)
         FreeCADGui.ActiveDocument.resetEdit()
         return True
 
@@ -306,6 +363,7 @@ class TaskPanel:
         self.timer.stop()
         self.doc.abortTransaction()
         self.doc.recompute()
+        self._editing(False)
         FreeCADGui.ActiveDocument.resetEdit()
         return True
 

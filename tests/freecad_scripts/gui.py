@@ -75,6 +75,8 @@ def exercise_panel(obj, panel):
     """Read the panel, type a length in inches, read the live result, type a bad value,
     fix it, accept; save a picture of the panel."""
     out = {"fields": list(panel.fields), "result": panel.result.text(),
+           "combs": [obj.ViewObject.Proxy.comb_size(), panel.source_comb_size()]
+           if hasattr(obj.ViewObject.Proxy, "comb_size") else None,
            "tooltips": all(f.widget.toolTip() for f in panel.fields.values())}
     lengths = [n for n, f in panel.fields.items() if obj.getTypeIdOfProperty(n) == "App::PropertyLength"
                and (f.auto is None or not f.auto.isChecked())]
@@ -99,6 +101,8 @@ def exercise_panel(obj, panel):
     out["picture"] = path
     out["accepted"] = panel.accept()
     out["final_state"] = obj.State
+    if out["combs"] is not None:
+        out["combs_after"] = [obj.ViewObject.Proxy.comb_size(), panel.source_comb_size()]
     if lengths:
         out["final_value"] = getattr(obj, lengths[0]).Value
     return out
