@@ -104,6 +104,7 @@ class ViewProvider:
             if name not in vobj.PropertiesList:     # also for documents saved before the option
                 vobj.addProperty(kind, name, "Curvature comb", doc)
                 setattr(vobj, name, default)
+        from pivy import coin  # noqa: F401  (before RootNode: FreeCAD hands out SWIG nodes once pivy is loaded)
         self.comb = _CombNode(vobj.RootNode, (0.85, 0.28, 0.06))
         self.source_comb = _CombNode(vobj.RootNode, (0.45, 0.45, 0.45))
         self.draw_comb(vobj)
