@@ -45,6 +45,7 @@ $(addprefix root-,$(SUITES)): root-%:
 	.ci/freecad-root build $* $(ROOTS)/$*
 
 $(addprefix test-,$(SUITES)): test-%: root-%
+	GEOMSPLINE_ARTEFACTS=$${GEOMSPLINE_ARTEFACTS:+artefacts/$*} \
 	.ci/freecad-root run $(ROOTS)/$* $(CURDIR) python3 -m pytest -q -p no:cacheprovider tests/test_freecad.py $(CORE_TESTS)
 
 wheel-check:
