@@ -270,7 +270,7 @@ def test_quiet_prints_nothing(tmp_path):
 
 def test_freecad_install_writes_a_loader(tmp_path):
     ok("freecad-install", "--mod-dir", tmp_path)
-    assert (tmp_path / "GeomSpline" / "InitGui.py").is_file()
+    assert (tmp_path / "GeomSpline" / "freecad" / "geomspline" / "init_gui.py").is_file()
     (tmp_path / "other" / "GeomSpline").mkdir(parents=True)
     res = run("freecad-install", "--mod-dir", tmp_path / "other")
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
@@ -288,7 +288,7 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
         assert (tmp_path / "d" / name).stat().st_size > 0, name
     assert len(dxf_segments(tmp_path / "d" / "airfoil_arcs.dxf")) > 0
     faired = read_csv(tmp_path / "d" / "airfoil_faired.csv")
-    raw = read_csv(ROOT / "examples" / "naca0012_noisy.csv")
+    raw = read_csv(ROOT / "geomspline" / "examples" / "naca0012_noisy.csv")
     assert np.linalg.norm(faired - raw, axis=1).max() <= 0.15
     assert re.search(r"inflections \d+ -> 0", index)
     if HAS_CAD:

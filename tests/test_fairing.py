@@ -423,7 +423,7 @@ def test_fairing_the_noisy_demo_airfoil_beats_the_plain_schedule():
     book's plain 20 iterations and to inflection removal alone: far fewer curvature extrema
     (bumps of the comb) than the plain schedule, far smoother than removal alone, still
     convex everywhere, no turn collapses to a straight run inside the profile."""
-    raw = np.loadtxt(pathlib.Path(__file__).parents[1] / "examples" / "naca0012_noisy.csv",
+    raw = np.loadtxt(pathlib.Path(__file__).parents[1] / "geomspline" / "examples" / "naca0012_noisy.csv",
                      delimiter=",", skiprows=1)
     tol = 0.15
     removal, plain, res = (fair_points(raw, tol, iterations=i) for i in (0, 20, None))

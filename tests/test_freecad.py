@@ -1,20 +1,24 @@
 """The FreeCAD workbench in real FreeCAD: headless with ``freecadcmd`` and in the GUI with
 ``freecad`` under ``xvfb-run``.  Each runs one script from tests/freecad_scripts/ against
-a scratch HOME where ``geomspline.freecad_install.install()`` put the workbench, and the
-tests assert on what the script measured.  Without FreeCAD these tests skip (and fail
+a scratch HOME where ``geomspline.freecad_install.install()`` put the workbench (links to
+this checkout's ``freecad/geomspline`` and ``geomspline``, the layout of an Addon Manager
+clone), and the tests assert on what the script measured.  Without FreeCAD these tests skip (and fail
 when GEOMSPLINE_REQUIRE_FREECAD=1, as in CI)."""
 
+import ast
 import json
 import os
+import re
 import shutil
 import subprocess
+import xml.etree.ElementTree as ET
 import zlib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from geomspline.freecad_install import WORKBENCH_DIR, install
+from geomspline.freecad_install import PACKAGE_DIR, WORKBENCH_DIR, install
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = Path(__file__).resolve().parent / "freecad_scripts"
@@ -42,7 +46,7 @@ def _run_freecad(command, script, workdir, timeout):
         mp.setenv("HOME", str(home))
         mp.delenv("XDG_DATA_HOME", raising=False)
         written = install()
-    assert written == [home / ".local" / "share" / "FreeCAD" / "Mod" / "GeomSpline"]
+    assert home / ".local" / "share" / "FreeCAD" / "Mod" / "GeomSpline" in written
     out = workdir / "result.json"
     env = {k: v for k, v in os.environ.items()
            if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV") and not k.startswith("XDG_")}
@@ -63,8 +67,13 @@ def headless(tmp_path_factory):
 @pytest.fixture(scope="module")
 def gui(tmp_path_factory):
     freecad, xvfb = _need(("freecad", "FreeCAD"), ("xvfb-run",))
-    result, _ = _run_freecad([xvfb, "-a", freecad], SCRIPTS / "gui.py",
-                               tmp_path_factory.mktemp("fcgui"), 180)
+    workdir = tmp_path_factory.mktemp("fcgui")
+    result, _ = _run_freecad([xvfb, "-a", freecad], SCRIPTS / "gui.py", workdir, 180)
+    keep = os.environ.get("GEOMSPLINE_ARTEFACTS")      # screenshots kept for CI
+    if keep:
+        os.makedirs(keep, exist_ok=True)
+        for png in workdir.glob("*.png"):
+            shutil.copy(png, keep)
     assert "error" not in result, result["error"]
     return result
 
@@ -86,13 +95,13 @@ def _same_shape(a, b, tol=1e-9):
 
 # -- without FreeCAD -----------------------------------------------------------------
 
-def test_install_writes_loaders_and_refuses_foreign_folders(tmp_path):
+def test_install_links_the_packages_and_refuses_foreign_folders(tmp_path):
     (folder,) = install(target=tmp_path)
-    for name in ("Init.py", "InitGui.py"):
-        text = (folder / name).read_text()
-        compile(text, name, "exec")
-        assert str(WORKBENCH_DIR / name) in text
-    assert install(target=tmp_path) == [folder]          # re-running updates in place
+    assert (folder / "freecad" / "geomspline").resolve() == WORKBENCH_DIR.resolve()
+    assert (folder / "geomspline").resolve() == PACKAGE_DIR.resolve()
+    assert not (folder / "freecad" / "__init__.py").exists()   # FreeCAD's own freecad package extends
+    assert (folder / "freecad" / "geomspline" / "icons" / "GeomSpline.svg").is_file()
+    assert install(target=tmp_path) == [folder]          # re-running replaces its own folder
     foreign = tmp_path / "other"
     (foreign / "GeomSpline").mkdir(parents=True)
     (foreign / "GeomSpline" / "Init.py").write_text("print('mine')\n")
@@ -101,11 +110,58 @@ def test_install_writes_loaders_and_refuses_foreign_folders(tmp_path):
     assert (foreign / "GeomSpline" / "Init.py").read_text() == "print('mine')\n"
 
 
+def _version(text):
+    return tuple(int(part) for part in text.split("."))
+
+
+def test_package_xml_is_what_the_addon_manager_needs_and_every_path_resolves():
+    import geomspline
+
+    ns = {"p": "https://wiki.freecad.org/Package_Metadata"}
+    root = ET.parse(ROOT / "package.xml").getroot()
+    assert root.tag == "{%s}package" % ns["p"] and root.get("format") == "1"
+
+    def one(node, tag):
+        found = node.findall(f"p:{tag}", ns)
+        assert len(found) == 1, f"<{tag}>: {len(found)} elements"
+        return found[0]
+    for tag in ("name", "description", "version", "date", "license"):
+        assert one(root, tag).text.strip(), tag
+    assert re.fullmatch(r"\d{4}-\d{2}-\d{2}", one(root, "date").text)
+    assert "@" in one(root, "maintainer").get("email")
+    assert (ROOT / one(root, "license").get("file")).is_file()
+    # one version: package.xml = geomspline.__version__ = what the wheel is built as
+    pyproject = (ROOT / "pyproject.toml").read_text()
+    assert one(root, "version").text == geomspline.__version__
+    assert re.search(r'^version = \{attr = "geomspline.__version__"\}', pyproject, re.M)
+    urls = {u.get("type"): u for u in root.findall("p:url", ns)}
+    assert urls["repository"].text.startswith("https://") and urls["repository"].get("branch")
+    assert (ROOT / one(root, "icon").text).is_file()            # package icon: from the root
+    requires = re.search(r'^requires-python = ">=([\d.]+)"', pyproject, re.M).group(1)
+    deps = {re.split(r"[<>=!~ \[]", d)[0] for d in re.findall(r'"([^"]+)"', re.search(
+        r"^dependencies = \[(.*?)\]", pyproject, re.M).group(1))}
+    for node in (root, *one(root, "content")):                   # the package and each content item
+        assert _version(one(node, "freecadmin").text) <= (0, 20, 0)
+        assert _version(one(node, "pythonmin").text) == _version(requires)
+    (wb,) = one(root, "content").findall("p:workbench", ns)
+    sub = ROOT / one(wb, "subdirectory").text
+    assert sub.is_dir()
+    assert (sub / one(wb, "icon").text).is_file()                # content icon: from its subdirectory
+    # FreeCAD imports the freecad.* namespace packages below the subdirectory
+    init_gui = sub / "freecad" / "geomspline" / "init_gui.py"
+    assert not (sub / "freecad" / "__init__.py").exists()
+    classes = [n.name for n in ast.parse(init_gui.read_text()).body if isinstance(n, ast.ClassDef)]
+    assert one(wb, "classname").text in classes
+    python_deps = {d.text for d in wb.findall("p:depend", ns) if d.get("type") == "python"}
+    assert python_deps == deps == {"numpy", "scipy"}
+
+
 # -- headless ------------------------------------------------------------------------
 
 def test_installed_workbench_loads_in_freecadcmd(headless):
     result, _ = headless
-    assert result["modules"], "Init.py of the installed Mod folder did not import geomspline_fc"
+    assert result["modules"], "FreeCAD did not import freecad.geomspline from the installed Mod folder"
+    assert result["package"].endswith("Mod/GeomSpline/geomspline/__init__.py"), result["package"]
 
 
 def test_biarc_spline_is_exact_arcs_through_the_sketch_vertices(headless):
@@ -149,10 +205,19 @@ def test_bad_tolerance_reports_once_marks_error_and_keeps_the_shape(headless):
     assert "Invalid" in r["state"] and r["kept"]
     assert "Tolerance must be > 0" in r["status"]
     _, log = headless
-    message = "GeomSpline ArcApproximation: Tolerance must be > 0, got 0"
-    printed = [line for line in log.splitlines() if message in line and "GeomSplineError" not in line]
+    # one line names the feature and the error (FreeCAD >= 1.0 prints it, 0.20 does not);
+    # the traceback's last line names the exception class
+    printed = [line for line in log.splitlines() if "Tolerance must be > 0, got 0" in line
+               and "ArcApproximation" in line and "GeomSplineError" not in line]
     assert len(printed) == 1, printed
     assert section(headless, "recovered") == {"state": ["Up-to-date"], "same": True}
+
+
+def test_missing_scipy_says_what_to_install(headless):
+    r = section(headless, "no_scipy")
+    assert "Invalid" in r["state"]
+    assert "'scipy' is missing from FreeCAD's Python" in r["status"] and "python3-scipy" in r["status"]
+    assert "\n" not in r["status"]
 
 
 def test_too_few_points_and_nan_give_clear_errors(headless):
@@ -190,13 +255,27 @@ def test_double_helix_joins_edge_ends_with_their_tangents(headless):
     assert moved["valid"] and np.allclose(moved["end"], [20, 10, 9], atol=1e-7)
 
 
-def test_scattered_surface_is_a_bspline_face_near_the_data(headless):
+def test_scattered_surface_is_a_bspline_face_within_its_tolerance_of_the_data(headless):
     r = section(headless, "surface")
-    for method, limit in (("ThinPlate", 0.01), ("Shepard", 0.05)):
+    for method in ("ThinPlate", "Shepard"):
         s = r[method]
         assert s["state"] == ["Up-to-date"] and s["valid"], method
-        assert s["faces"] == ["BSplineSurface"] and s["points"] == 80
-        assert s["max_data_distance"] < limit * s["z_range"], method
+        assert s["faces"] == ["BSplineSurface"] and s["points"] == 80 and s["poles"] >= 33 * 33
+        # both interpolate (data deviation at rounding level), the face is within tol of them
+        assert s["data_deviation"] < 1e-6 * s["z_range"], method
+        assert s["max_data_distance"] <= s["tol"] * (1 + 1e-6) + s["data_deviation"], method
+    assert r["ThinPlate"]["hidden"] == ["Power", "Radius"] and r["Shepard"]["hidden"] == ["Smoothing"]
+    assert r["switched"] == ["Power", "Radius"]
+
+
+def test_document_of_version_0_1_reopens_migrated(headless):
+    r = section(headless, "legacy")
+    assert set(r["proxies"].values()) == {f"freecad.geomspline.features.{c}" for c in
+                                          ("FairedSpline", "ArcApproximation", "ScatteredSurface", "HelixSpline")}
+    assert r["grid"] == 16 and not r["old_grid"] and r["hidden"] == ["Smoothing"]
+    assert r["min_length"] and r["graded"] and r["fixed_ends"] is True   # a saved value stays
+    for name, state in r["states"].items():
+        assert state == ["Up-to-date"] and r["valid"][name], name
 
 
 def test_saved_document_reopens_and_recomputes_to_the_same_shapes(headless):
@@ -219,7 +298,7 @@ def test_workbench_activates_with_every_command_and_icon(gui):
     assert gui["listed"] and gui["active"] == "GeomSplineWorkbench"
     assert sorted(gui["commands"]) == ["GeomSpline_" + c for c in COMMANDS]
     for name, info in gui["commands"].items():
-        assert Path(info["pixmap"]) == ROOT / "icons" / (name.split("_")[1] + ".svg")
+        assert Path(info["pixmap"]).resolve() == WORKBENCH_DIR / "icons" / (name.split("_")[1] + ".svg")
         assert info["icon_pixels"] > 50 and len(info["tooltip"]) > 20, name
     assert len(gui["toolbar"]) == len(COMMANDS) and all(has_icon for _, has_icon in gui["toolbar"])
 
@@ -232,9 +311,52 @@ def test_every_command_runs_on_a_prepared_selection(gui):
         assert run["dialog"] and run["dialog_closed"], command
 
 
+def test_every_panel_takes_units_shows_the_result_and_refuses_bad_input(gui):
+    words = {"BiarcSpline": "points ->", "FairedSpline": "inflections", "ArcApproximation": "certified deviation",
+             "HelixSpline": "error estimate", "DoubleHelix": "segments", "ScatteredSurface": "poles",
+             "CurvaturePlot": "curvature"}
+    for command in COMMANDS:
+        p = gui["runs"]["GeomSpline_" + command]["panel"]
+        assert p["fields"] and p["tooltips"], command
+        assert words[command] in p["result"], (command, p["result"])
+        assert p["accepted"] and p["final_state"] == ["Up-to-date"], command
+        assert _read_png(p["picture"]).shape[0] > 50, command
+        if command in ("FairedSpline", "ArcApproximation", "HelixSpline", "ScatteredSurface"):
+            assert p["scheduled"], command                       # a change starts the delayed preview
+            assert p["value"] == pytest.approx(p["wanted"], rel=1e-9), command   # inches, full precision
+            assert p["changed_result"] != p["result"] and p["state"] == ["Up-to-date"], command
+            assert p["red"] and p["invalid"] and p["accept_refused"], command
+            assert "must be > 0" in p["error"] and "\n" not in p["error"], command
+            assert p["valid_again"] and p["final_value"] == pytest.approx(p["wanted"], rel=1e-9), command
+    faired = gui["runs"]["GeomSpline_FairedSpline"]["panel"]
+    assert "Iterations" in faired["fields"]    # with an "automatic" box instead of a magic 0
+    for command in ("BiarcSpline", "FairedSpline", "ArcApproximation"):
+        p = gui["runs"]["GeomSpline_" + command]["panel"]
+        (result_points, _), (source_points, _) = p["combs"]   # while the panel is open: both combs
+        assert result_points > 0 and source_points > 0, command
+        assert p["combs_after"] == [[0, 0], [0, 0]], command   # closed: the view option (off) rules
+
+
+def test_curvature_comb_is_a_view_option_of_planar_features(gui):
+    c = gui["comb_view"]
+    assert c["properties"] == ["CurvatureComb", "CombScale", "CombDensity"] and c["none_on_3d"]
+    assert c["off"] == c["hidden"] == [0, 0]
+    # per edge of the curve, density teeth + 1 (none where it is straight) and an envelope of
+    # density lines; every line drawn from its two end points
+    edges = c["edges"]
+    for (points, lines), density in ((c["on"], 8), (c["sparser"], 4)):
+        assert points == 2 * lines and density * edges <= lines <= (2 * density + 1) * edges, density
+
+
+def test_document_saved_without_the_gui_gets_view_providers_and_panels(gui):
+    r = gui["restored"]
+    assert r["providers"] == ["ViewProvider"] * 4 and r["icon"] and r["comb_property"]
+    assert r["panel"] == sorted(["Closed", "Tolerance", "Iterations", "Mu", "Lambda", "FixedEnds"])
+
+
 def test_task_panel_edits_and_recomputes(gui):
     panel = gui["panel"]
-    assert panel["fields"] == ["Curvature", "Length", "Segments", "Torsion"]
+    assert panel["fields"] == ["Curvature", "Graded", "Length", "Segments", "Torsion"]
     assert panel["segments"] == panel["built"] == 5 and panel["torsion"] == "0.1"
     assert panel["state"] == ["Up-to-date"]
 

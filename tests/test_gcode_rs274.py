@@ -159,7 +159,7 @@ def test_rs274_runs_what_the_command_writes(rs274, tmp_path):
     from geomspline.cli import main
     from geomspline.io import read_curve, read_arc_splines
 
-    example = Path(__file__).resolve().parent.parent / "examples" / "naca0012_noisy.csv"
+    example = Path(__file__).resolve().parent.parent / "geomspline" / "examples" / "naca0012_noisy.csv"
     points = read_curve(example).points
     for extra in ([], ["--feed", "900", "--laser", "120", "--program-end", "M30"]):
         out = tmp_path / "x.nc"

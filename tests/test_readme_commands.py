@@ -33,7 +33,7 @@ def workdir(tmp_path_factory):
     pytest.importorskip("ezdxf")
     pytest.importorskip("matplotlib")
     folder = tmp_path_factory.mktemp("readme")
-    shutil.copytree(ROOT / "examples", folder / "examples")
+    shutil.copytree(ROOT / "geomspline" / "examples", folder / "geomspline" / "examples")
     return folder
 
 

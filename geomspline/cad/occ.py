@@ -325,6 +325,11 @@ def sweep_frenet(spine, profile):
     return pipe.Shape()
 
 
+def greville(t, degree=3):
+    """Greville abscissae of the full knot vector ``t``: len(t) - degree - 1 pole sites."""
+    return np.convolve(np.asarray(t, float)[1:-1], np.ones(degree) / degree, mode="valid")
+
+
 def bspline_face(tx, ty, coefficients, degree=3):
     """``TopoDS_Face`` of the B-spline function z(x, y) with knots ``tx``, ``ty`` (full,
     end knots repeated) and ``coefficients`` (len(tx)-degree-1, len(ty)-degree-1), as
@@ -344,11 +349,8 @@ def bspline_face(tx, ty, coefficients, degree=3):
             km.SetValue(i, mult)
         return kv, km
 
-    def greville(t):
-        return np.convolve(t[1:-1], np.ones(degree) / degree, mode="valid")  # len(t) - degree - 1
-
     c = np.asarray(coefficients, float)
-    gx, gy = greville(np.asarray(tx, float)), greville(np.asarray(ty, float))
+    gx, gy = greville(tx, degree), greville(ty, degree)
     poles = TColgp_Array2OfPnt(1, len(gx), 1, len(gy))
     set_pole = poles.SetValue
     for i, (x, row) in enumerate(zip(gx.tolist(), c.tolist()), 1):
@@ -388,6 +390,13 @@ def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025):
 def interpolator_face(interpolator, bounds, shape, tol, max_knots=1025):
     """Face of the bicubic B-spline surface of ``interpolator_fit``."""
     return fit_face(interpolator_fit(interpolator, bounds, shape, tol, max_knots))
+
+
+def surface_spline(interpolator, bounds, shape, tol, max_knots=1025):
+    """(tx, ty, coefficients) of ``interpolator_fit``: numpy and scipy only (the FreeCAD
+    feature builds its own face from them)."""
+    fit = interpolator_fit(interpolator, bounds, shape, tol, max_knots)
+    return fit.tx, fit.ty, fit.c
 
 
 def fit_face(fit):

@@ -1,7 +1,8 @@
 """Run by ``xvfb-run freecad`` from tests/test_freecad.py with the workbench installed in a
 scratch HOME: activate the workbench, check every command and its icon, run each on a
 prepared selection, edit through a task panel, save a screenshot; write the findings as
-JSON to $GEOMSPLINE_FC_OUT and quit FreeCAD (always, so the test never hangs)."""
+JSON to $GEOMSPLINE_FC_OUT, close the documents (FreeCAD 1.0 crashes in teardown with one
+open) and quit FreeCAD (always, so the test never hangs)."""
 
 import json
 import math
@@ -12,7 +13,7 @@ import FreeCAD as App
 import FreeCADGui as Gui
 import Part
 import Points
-from PySide import QtGui
+from PySide import QtCore, QtGui
 
 V = App.Vector
 OUT = os.environ["GEOMSPLINE_FC_OUT"]
@@ -61,9 +62,50 @@ def run_command(doc, name, selection):
         obj = new[0]
         info.update(state=obj.State, valid=not obj.Shape.isNull() and obj.Shape.isValid(),
                     icon=os.path.isfile(obj.ViewObject.Proxy.getIcon()))
+        try:
+            info["panel"] = exercise_panel(obj, obj.ViewObject.Proxy.panel)
+        except Exception:
+            info["panel"] = {"error": traceback.format_exc()}
     Gui.ActiveDocument.resetEdit()
     info["dialog_closed"] = not Gui.Control.activeDialog()
     return info, new
+
+
+def exercise_panel(obj, panel):
+    """Read the panel, type a length in inches, read the live result, type a bad value,
+    fix it, accept; save a picture of the panel."""
+    out = {"fields": list(panel.fields), "result": panel.result.text(),
+           "combs": [obj.ViewObject.Proxy.comb_size(), panel.source_comb_size()]
+           if hasattr(obj.ViewObject.Proxy, "comb_size") else None,
+           "tooltips": all(f.widget.toolTip() for f in panel.fields.values())}
+    lengths = [n for n, f in panel.fields.items() if obj.getTypeIdOfProperty(n) == "App::PropertyLength"
+               and (f.auto is None or not f.auto.isChecked())]
+    if lengths:
+        name = lengths[0]
+        field = panel.fields[name].field
+        wanted = 2 * getattr(obj, name).Value
+        field.setText(f"{wanted / 25.4:.12g} in")
+        out.update(name=name, wanted=wanted, scheduled=panel.timer.isActive())
+        panel.preview()
+        out.update(value=getattr(obj, name).Value, changed_result=panel.result.text(), state=obj.State)
+        field.setText("-1 mm")
+        panel.preview()
+        out.update(error=panel.result.text(), red="c00000" in panel.result.styleSheet(),
+                   invalid=not panel.valid, accept_refused=panel.accept() is False)
+        field.setText(f"{wanted} mm")
+        panel.preview()
+        out["valid_again"] = panel.valid
+    path = os.path.join(os.path.dirname(OUT), f"panel_{obj.Proxy.Type}.png")
+    panel.form.adjustSize()
+    panel.form.grab().save(path)
+    out["picture"] = path
+    out["accepted"] = panel.accept()
+    out["final_state"] = obj.State
+    if out["combs"] is not None:
+        out["combs_after"] = [obj.ViewObject.Proxy.comb_size(), panel.source_comb_size()]
+    if lengths:
+        out["final_value"] = getattr(obj, lengths[0]).Value
+    return out
 
 
 def main():
@@ -93,7 +135,7 @@ def main():
         doc, "GeomSpline_CurvaturePlot", [(created["GeomSpline_BiarcSpline"][0], "")])
     result["runs"] = runs
 
-    from geomspline_fc.viewprovider import TaskPanel
+    from freecad.geomspline.viewprovider import TaskPanel
     helix = created["GeomSpline_HelixSpline"][0]
     Gui.ActiveDocument.setEdit(helix.Name, 0)
     panel = TaskPanel(helix)
@@ -102,6 +144,41 @@ def main():
     panel.accept()
     result["panel"] = {"segments": helix.Segments, "built": helix.SegmentCount, "torsion": helix.Torsion,
                        "state": helix.State, "fields": sorted(panel.editors)}
+
+    # the curvature comb as a view option of a planar feature
+    faired = created["GeomSpline_FairedSpline"][0]
+    vp = faired.ViewObject.Proxy
+    comb = {"off": vp.comb_size(), "edges": len(faired.Shape.Edges)}
+    faired.ViewObject.CurvatureComb = True
+    comb["on"] = vp.comb_size()
+    faired.ViewObject.CombDensity = 4
+    comb["sparser"] = vp.comb_size()
+    faired.ViewObject.Visibility = False
+    comb["hidden"] = vp.comb_size()
+    faired.ViewObject.Visibility = True
+    comb["properties"] = [p for p in ("CurvatureComb", "CombScale", "CombDensity")
+                          if p in faired.ViewObject.PropertiesList]
+    comb["none_on_3d"] = "CurvatureComb" not in created["GeomSpline_HelixSpline"][0].ViewObject.PropertiesList
+    result["comb_view"] = comb
+
+    # a document saved by freecadcmd (and by geomspline 0.1): view providers attached on restore
+    import shutil
+    path = os.path.join(os.path.dirname(OUT), "headless_saved.FCStd")
+    shutil.copy(os.path.join(os.path.dirname(os.path.abspath(__file__)), "geomspline-0.1.FCStd"), path)
+    old = App.openDocument(path)
+    faired = old.getObject("FairedSpline")
+    restored = {"providers": sorted(type(o.ViewObject.Proxy).__name__ for o in old.Objects
+                                    if o.TypeId == "Part::FeaturePython"),
+                "icon": os.path.isfile(faired.ViewObject.Proxy.getIcon()),
+                "comb_property": "CurvatureComb" in faired.ViewObject.PropertiesList}
+    Gui.ActiveDocument = Gui.getDocument(old.Name)
+    Gui.getDocument(old.Name).setEdit(faired.Name, 0)
+    restored["panel"] = sorted(faired.ViewObject.Proxy.panel.fields)
+    Gui.getDocument(old.Name).resetEdit()
+    result["restored"] = restored
+    App.closeDocument(old.Name)
+    App.setActiveDocument(doc.Name)
+    Gui.ActiveDocument = Gui.getDocument(doc.Name)
 
     for obj in (sk, cloud, l1, l2):
         obj.ViewObject.Visibility = True
@@ -120,4 +197,8 @@ except Exception:
 finally:
     with open(OUT, "w") as f:
         json.dump(result, f)
-    QtGui.QApplication.instance().quit()
+    for name in list(App.listDocuments()):
+        App.closeDocument(name)
+    app = QtGui.QApplication.instance()
+    app.quit()                              # 0.20 and 1.0 run this script inside the event loop,
+    QtCore.QTimer.singleShot(0, app.quit)   # 1.1 before it starts
