@@ -1,10 +1,16 @@
-"""approximate_arcs beside FreeCAD's Part.BSplineCurve.toBiArcs(tol).
+"""approximate_arcs beside what a user would pick instead, and its scaling.
 
-Same points, same tolerance (1e-3 of the extent).  FreeCAD gets the B-spline that
-interpolates the points and is timed on toBiArcs alone; it runs in `freecadcmd` in a
-subprocess when that is installed.  Its error is measured here by sampling its arcs
-(toBiArcs checks only two parameters per biarc), ours is certified exactly and
-checked the same way.
+* FreeCAD's Part.BSplineCurve.toBiArcs(tol): same points, same tolerance (1e-3 of the
+  extent).  FreeCAD gets the B-spline that interpolates the points and is timed on
+  toBiArcs alone; it runs in `freecadcmd` in a subprocess when that is installed.  Its
+  error is measured here by sampling its arcs (toBiArcs checks only two parameters per
+  biarc), ours is certified exactly and checked the same way.
+* A greedy ArcWelder-style fitter (each arc through the first, middle and last point of
+  the longest run whose points stay within tol): not G1, so its tangent jumps are
+  reported; on sampled line-and-arc drawings beside the drawing's own segment count.
+* Scaling, 1e3 ... 1e6 points of a noisy closed contour: time over one
+  ``biarc_interpolate`` of the same points, and peak memory, each size in a child
+  process under ``ulimit -v``.
 """
 
 import json
@@ -12,7 +18,9 @@ import os
 import shutil
 import subprocess
 import tempfile
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -102,7 +110,7 @@ def freecad(jobs):
             return json.load(fh)
 
 
-def best_of(fn, repeat=3):
+def best_of(fn, repeat=3):  # noqa: D103  (returns the result too, unlike timing.best_of)
     times, result = [], None
     for _ in range(repeat):
         t = time.perf_counter()
@@ -111,7 +119,99 @@ def best_of(fn, repeat=3):
     return min(times), result
 
 
+def welder(p, tol, closed):
+    """Greedy arc fitting (ArcWelder-style): (segments, largest tangent jump in degrees)."""
+    q = np.vstack([p, p[:1]]) if closed else p
+
+    def circle_fits(i, j):
+        a, b, c = q[i], q[(i + j) // 2], q[j]
+        d = 2 * ((a[0] - c[0]) * (b[1] - c[1]) - (b[0] - c[0]) * (a[1] - c[1]))
+        x = q[i:j + 1]
+        if abs(d) < 1e-15:
+            u = (c - a) / max(np.hypot(*(c - a)), 1e-300)
+            return np.abs((x - a) @ np.array([-u[1], u[0]])).max() <= tol, None
+        aa, bb, cc = (a * a).sum(), (b * b).sum(), (c * c).sum()
+        ux = (aa * (b[1] - c[1]) + bb * (c[1] - a[1]) + cc * (a[1] - b[1])) / d
+        uy = (aa * (c[0] - b[0]) + bb * (a[0] - c[0]) + cc * (b[0] - a[0])) / d
+        centre = np.array([ux, uy])
+        return np.abs(np.hypot(*(x - centre).T) - np.hypot(*(a - centre))).max() <= tol, centre
+
+    i, tangents = 0, []
+    while i < len(q) - 1:
+        j = i + 1
+        while j + 1 < len(q) and circle_fits(i, j + 1)[0]:
+            j += 1
+        _, centre = circle_fits(i, j)
+        mid = q[(i + j) // 2]
+        for at, towards in ((q[i], mid - q[i]), (q[j], q[j] - mid)):  # tangents of travel at both ends
+            if centre is None:
+                t = (q[j] - q[i]) / np.hypot(*(q[j] - q[i]))
+            else:
+                r = at - centre
+                t = np.array([-r[1], r[0]]) / np.hypot(*r)
+                t = t if np.dot(t, towards) >= 0 else -t
+            tangents.append(t)
+        i = j
+    t = np.array(tangents)
+    ends, starts = t[1:-1:2], t[2::2]
+    jump = np.degrees(np.arccos(np.clip((ends * starts).sum(1), -1, 1))).max(initial=0.0)
+    return len(t) // 2, jump
+
+
+def drawing_rows():
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from drawings import NAMES, sample
+    rows = []
+    for name in NAMES:
+        for noise in (0.0, 0.25):
+            tol = 3e-3
+            p, closed, _, m = sample(name, spacing=0.02, noise=noise * tol, seed=1)
+            ours_s, s = best_of(lambda: approximate_arcs(p, tol, closed=closed), repeat=1)
+            base_s, (count, jump) = best_of(lambda: welder(p, tol, closed), repeat=1)
+            rows.append(dict(workload=f"drawing {name}, {len(p)} points, noise {noise} tol, tol {tol}",
+                             ours_s=ours_s, baseline_s=base_s, ratio=ours_s / base_s,
+                             target="the drawing's segment count (greedy welder: more, with tangent jumps)",
+                             drawing_segments=m, ours_segments=len(s), ours_lines=int((s.curvatures == 0).sum()),
+                             welder_segments=count, welder_tangent_jump_deg=round(jump, 2)))
+    return rows
+
+
+SCALING = r"""
+import json, resource, sys, time
+import numpy as np
+from geomspline import biarc_interpolate
+from geomspline.approximate import approximate_arcs
+n, tol = int(sys.argv[1]), 0.01
+t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+r = 1 + 0.1 * np.cos(3 * t) + 0.05 * np.sin(7 * t)
+p = np.c_[50 * r * np.cos(t), 30 * r * np.sin(t)] + np.random.default_rng(0).uniform(-1, 1, (n, 2)) * tol / 4
+a = time.perf_counter(); biarc_interpolate(p, closed=True); b = time.perf_counter() - a
+a = time.perf_counter(); s = approximate_arcs(p, tol, closed=True); o = time.perf_counter() - a
+print(json.dumps(dict(ours=o, biarc=b, segments=len(s), peak_gib=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20)))
+"""
+
+
+def scaling_rows(sizes=(1000, 10000, 100000, 1000000)):
+    rows = []
+    for n in sizes:
+        cmd = f"ulimit -v {16 * 2**20}; exec {sys.executable} -c '{SCALING}' {n}"
+        out = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=1800)
+        if out.returncode:
+            rows.append(dict(workload=f"scaling, {n} points: failed ({out.stderr.strip().splitlines()[-1]})"))
+            continue
+        r = json.loads(out.stdout)
+        rows.append(dict(workload=f"scaling, noisy closed contour, {n} points, tol 0.01 (noise tol/4)",
+                         ours_s=r["ours"], baseline_s=r["biarc"], ratio=r["ours"] / r["biarc"],
+                         target="1e5: ratio <= 100 to one biarc_interpolate, peak < 2 GiB; 1e6 completes",
+                         segments=r["segments"], peak_gib=round(r["peak_gib"], 2)))
+    return rows
+
+
 def run():
+    return freecad_rows() + drawing_rows() + scaling_rows()
+
+
+def freecad_rows():
     cases = list(workloads())
     jobs = []
     for _, p, closed in cases:
@@ -139,7 +239,9 @@ def run():
 
 
 if __name__ == "__main__":
-    for row in run():
+    for row in drawing_rows() + scaling_rows():
+        print(row)
+    for row in freecad_rows():
         base = "FreeCAD not installed" if row["baseline_s"] is None else (
             f"toBiArcs {row['baseline_segments']} arcs (error {row['baseline_deviation_over_tol']:.3f} tol) "
             f"in {row['baseline_s'] * 1e3:.2f} ms, time ratio {row['ratio']:.0f}")

@@ -18,7 +18,7 @@ import numpy as np
 
 from .expressions import CONSTANTS, FUNCTIONS, Expression
 from .io import InputError, read_curve, read_points, write_points
-from .options import cli_kwargs
+from .options import cli_kwargs, option
 
 __all__ = ["main"]
 
@@ -294,7 +294,9 @@ def cmd_approx(args):
 
     def build(p, closed):
         return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
-                                max_radius=args.max_radius, min_length=args.min_length)
+                                max_radius=args.max_radius, min_length=args.min_length,
+                                reference=args.reference, corner_angle=args.corner_angle,
+                                corners=() if args.no_corners else None)
 
     summary = _spline_command(args, "approx", build, tol=args.tol)  # G-code stays within tol
     summary.deviation_note = f" (tol {args.tol:g}, certified)"
@@ -642,6 +644,9 @@ def build_parser():
     p.add_argument("--min-radius", type=_positive, **cli_kwargs("approx", "min_radius"))
     p.add_argument("--max-radius", type=_positive, **cli_kwargs("approx", "max_radius"))
     p.add_argument("--min-length", type=_positive, **cli_kwargs("approx", "min_length"))
+    p.add_argument("--reference", choices=option("approx", "reference").choices, **cli_kwargs("approx", "reference"))
+    p.add_argument("--corner-angle", type=_positive, metavar="DEG", **cli_kwargs("approx", "corner_angle"))
+    p.add_argument("--no-corners", action="store_true", help="G1 throughout: keep no corner sharp")
     p.set_defaults(func=cmd_approx)
 
     p = sub.add_parser("helix", parents=[common],

@@ -18,7 +18,8 @@ __all__ = ["Option", "OPTIONS", "option", "defaults", "cli_kwargs"]
 class Option:
     """One keyword option of a library function.
 
-    ``kind`` is "length" (a distance, mm in CAD), "float", "int", "bool" or "choice";
+    ``kind`` is "length" (a distance, mm in CAD), "angle" (degrees), "float", "int", "bool"
+    or "choice";
     ``low`` / ``high`` bound the value (excluded when ``low_open`` / ``high_open``);
     ``start`` is the value a new CAD feature starts with where the library has no
     default (a required argument such as a tolerance).
@@ -100,6 +101,13 @@ OPTIONS = {
         Option("max_radius", "MaxRadius", "length", None,
                "Largest arc radius; flatter arcs become lines (none: no limit)", low=0.0, low_open=True),
         Option("min_length", "MinLength", "length", None, "Shortest segment (none: no limit)", low=0.0),
+        Option("reference", "Reference", "choice", "polyline",
+               "What the arcs are certified against: the polyline through the points (drawings, "
+               "toolpaths, dense scans) or the biarc spline through them (sparse smooth points)",
+               choices=("polyline", "spline")),
+        Option("corner_angle", "CornerAngle", "angle", 30.0,
+               "Smallest turn, in degrees, kept as a sharp corner (sides straight or circular within tol/2)",
+               low=0.0, low_open=True, high=180.0, high_open=True),
     ),
     "helix": (
         Option("length", "Length", "length", None, "Total arc length of the helix spline",

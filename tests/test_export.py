@@ -455,7 +455,7 @@ def test_command_that_cannot_keep_its_tolerance_leaves_the_old_file(tmp_path):
     status 2 with the reason, and the earlier x.nc is as it was."""
     from geomspline.cli import main
 
-    example = os.path.join(os.path.dirname(__file__), "..", "examples", "naca0012_noisy.csv")
+    example = os.path.join(os.path.dirname(__file__), "..", "geomspline", "examples", "naca0012_noisy.csv")
     target = tmp_path / "x.nc"
     target.write_text("an earlier program\n")
     assert main(["approx", example, "--tol", "0.05", "--digits", "3", "--feed", "500", "-o", str(target), "-q"]) == 2

@@ -31,7 +31,8 @@ class GeomSplineError(RuntimeError):
     """Raised from execute() so that FreeCAD marks the feature in error."""
 
 
-_TYPES = {"length": "App::PropertyLength", "float": "App::PropertyFloat", "int": "App::PropertyInteger",
+_TYPES = {"length": "App::PropertyLength", "angle": "App::PropertyAngle", "float": "App::PropertyFloat",
+          "int": "App::PropertyInteger",
           "bool": "App::PropertyBool", "choice": "App::PropertyEnumeration"}
 _NONE = {"int": "0: automatic", "length": "0: none"}   # how a None default reads in a property
 SURFACE_METHODS = {"tps": "ThinPlate", "shepard": "Shepard"}   # enumeration labels (0.1 names)
@@ -283,14 +284,16 @@ class ArcApproximation(_Feature):
     METHOD = "approx"
     PROPERTIES = (
         _SOURCE, _CLOSED,
-        *(_opt("approx", key, "Approximation") for key in ("tol", "min_radius", "max_radius", "min_length")),
+        *(_opt("approx", key, "Approximation")
+          for key in ("tol", "min_radius", "max_radius", "min_length", "reference", "corner_angle")),
     )
 
     def build(self, obj):
         from geomspline.approximate import approximate_arcs
         xy, placement = _planar(obj)
         spline = approximate_arcs(xy, _tolerance(obj.Tolerance.Value), closed=obj.Closed,
-                                  **{k: _value(obj, "approx", k) for k in ("min_radius", "max_radius", "min_length")})
+                                  **{k: _value(obj, "approx", k) for k in ("min_radius", "max_radius", "min_length",
+                                                                           "reference", "corner_angle")})
         obj.PointCount = len(xy)
         obj.Deviation = spline.max_deviation
         obj.Corners = len(getattr(spline, "corners", ()) or ())

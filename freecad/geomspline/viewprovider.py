@@ -222,6 +222,11 @@ class _Field:
             w.setProperty("unit", "mm")
             w.setProperty("quantity", FreeCAD.Units.Quantity(value.Value, "mm"))
             self.read, self.changed = lambda: self._length(w.text()), [w.textChanged]
+        elif kind == "App::PropertyAngle":
+            w = _loader().createWidget("Gui::InputField", parent)
+            w.setProperty("unit", "deg")
+            w.setProperty("quantity", FreeCAD.Units.Quantity(value.Value, "deg"))
+            self.read, self.changed = lambda: self._angle(w.text()), [w.textChanged]
         else:                                   # App::PropertyFloat
             w = QtGui.QDoubleSpinBox()
             w.setDecimals(6)
@@ -256,6 +261,16 @@ class _Field:
         if q.Unit != _LENGTH and q.Unit != FreeCAD.Units.Quantity(1).Unit:
             raise ValueError(f"{self.name}: {text!r} is not a length")
         return q.getValueAs("mm").Value if q.Unit == _LENGTH else q.Value
+
+    def _angle(self, text):
+        try:
+            q = FreeCAD.Units.Quantity(text)
+        except Exception:
+            raise ValueError(f"{self.name}: {text!r} is not an angle") from None
+        degree = FreeCAD.Units.Quantity(1, "deg").Unit
+        if q.Unit != degree and q.Unit != FreeCAD.Units.Quantity(1).Unit:
+            raise ValueError(f"{self.name}: {text!r} is not an angle")
+        return q.getValueAs("deg").Value if q.Unit == degree else q.Value
 
     def value(self):
         """The property value to write; ValueError (one line) when out of range."""

@@ -327,15 +327,42 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
     return None if c is None else _certified(full, c, closed, model, tol, limits)
 
 
+def _line_into(c, end, steps=30):
+    """The chain with its last segment an exact line into ``end``: the arc before it
+    keeps its start and curvature, its length solved (Newton) so that its end tangent
+    points at ``end``; None when that does not converge."""
+    a, t, k, L = (np.array(z, dtype=float) for z in c)
+    J, T, kk, s = a[-2], t[-2], k[-2], L[-2]
+    for _ in range(steps):
+        E, TE = arc_point(J, T, kk, s), _rotate(T, kk * s)
+        d = end - E
+        f = d[0] * TE[1] - d[1] * TE[0]
+        slope = kk * dot(d, TE)
+        if slope == 0:
+            return None
+        s -= f / slope
+        if abs(f) <= 1e-15 * (1 + np.hypot(*d)):
+            break
+    E, TE = arc_point(J, T, kk, s), _rotate(T, kk * s)
+    d = end - E
+    length = float(np.hypot(*d))
+    if not (s > 0 and np.isfinite(s) and length > 0 and dot(d, TE) > 0):
+        return None
+    L[-2], a[-1], t[-1], k[-1], L[-1] = s, E, d / length, 0.0, length
+    return a, t, k, L
+
+
 def _certified(q, c, closed, model, tol, limits):
     """Rows of the chain c = (a, t, k, L) measured against the polyline q, or None when
     it breaks tol or the limits."""
     a, t, k, L = c
     m = len(k)
+    if not closed and model.line[-1] and m > 1 and k[-2] != 0:
+        c = _line_into(c, q[-1])
+        if c is None:
+            return None
+        a, t, k, L = c
     seg = _assign(ArcSpline._trusted(a, t, k, L, closed), q)
-    if not closed and model.line[-1] and abs(k[-1]) * L[-1] ** 2 / 8 <= 1e-9 * tol:
-        k = k.copy()
-        k[-1] = 0.0
     if not limits.segment_ok(k, L).all():
         return None
     if closed:  # the lap read from the polyline's point nearest the chain's start
