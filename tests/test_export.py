@@ -458,7 +458,7 @@ def test_command_that_cannot_keep_its_tolerance_leaves_the_old_file(tmp_path):
     example = os.path.join(os.path.dirname(__file__), "..", "geomspline", "examples", "naca0012_noisy.csv")
     target = tmp_path / "x.nc"
     target.write_text("an earlier program\n")
-    assert main(["approx", example, "--tol", "0.05", "--digits", "3", "--feed", "500", "-o", str(target), "-q"]) == 2
+    assert main(["approx", example, "--tol", "0.05", "--digits", "1", "--feed", "500", "-o", str(target), "-q"]) == 2
     assert target.read_text() == "an earlier program\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.nc"]
     assert main(["approx", example, "--tol", "0.05", "--feed", "500", "-o", str(target), "-q"]) == 0
