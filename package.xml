@@ -29,6 +29,7 @@
       <tag>surface</tag>
       <depend type="python">numpy</depend>
       <depend type="python">scipy</depend>
+      <depend type="python">threadpoolctl</depend>
     </workbench>
   </content>
 </package>

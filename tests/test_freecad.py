@@ -153,7 +153,7 @@ def test_package_xml_is_what_the_addon_manager_needs_and_every_path_resolves():
     classes = [n.name for n in ast.parse(init_gui.read_text()).body if isinstance(n, ast.ClassDef)]
     assert one(wb, "classname").text in classes
     python_deps = {d.text for d in wb.findall("p:depend", ns) if d.get("type") == "python"}
-    assert python_deps == deps == {"numpy", "scipy"}
+    assert python_deps == deps == {"numpy", "scipy", "threadpoolctl"}
 
 
 # -- headless ------------------------------------------------------------------------
@@ -260,7 +260,8 @@ def test_scattered_surface_is_a_bspline_face_within_its_tolerance_of_the_data(he
     for method in ("ThinPlate", "Shepard"):
         s = r[method]
         assert s["state"] == ["Up-to-date"] and s["valid"], method
-        assert s["faces"] == ["BSplineSurface"] and s["points"] == 80 and s["poles"] >= 33 * 33
+        # an adaptive least-squares B-spline (refined where the error is): the distance is what counts
+        assert s["faces"] == ["BSplineSurface"] and s["points"] == 80 and s["poles"] >= 8 * 8
         # both interpolate (data deviation at rounding level), the face is within tol of them
         assert s["data_deviation"] < 1e-6 * s["z_range"], method
         assert s["max_data_distance"] <= s["tol"] * (1 + 1e-6) + s["data_deviation"], method
