@@ -35,7 +35,7 @@ test: $(VENV)/.installed
 	else echo "skipped: algorithm tests on Debian's python3 (needs make system-deps)"; fi
 
 # the algorithm layer on Debian's python3 with numpy 1.24 / scipy 1.10 (FreeCAD 0.20's Python)
-CORE_TESTS = tests/test_arcspline.py tests/test_segments.py tests/test_biarc.py tests/test_fairing.py tests/test_approximate.py \
+CORE_TESTS = tests/test_arcspline.py tests/test_segments.py tests/test_biarc.py tests/test_fairing.py tests/test_approximate.py tests/test_approximate_drawings.py \
 	tests/test_kurgla.py tests/test_helix.py tests/test_double_helix.py tests/test_scattered.py \
 	tests/test_expressions.py tests/test_options.py
 test-system-python:

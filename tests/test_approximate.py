@@ -195,8 +195,15 @@ def test_certificate_measures_the_edges_not_only_the_points():
     s = approximate_arcs(p, 0.05, closed=True)
     assert len(s) == 1 and s.curvatures[0] == pytest.approx(1.0, rel=1e-9)
     assert s.max_deviation == pytest.approx(1 - np.cos(np.pi / 12), rel=1e-9)
-    with pytest.raises(ValueError, match="no G1 arc spline"):
-        approximate_arcs(p, 0.02, closed=True)  # below the sagitta: impossible through the points
+    # below the sagitta no circle through the points will do; a circle between vertices and
+    # edge midpoints (radius ~0.983) or lines with small fillets would: whatever comes back
+    # is certified and valid
+    try:
+        s = approximate_arcs(p, 0.02, closed=True, corners=())
+    except ValueError as exc:
+        assert "no G1 arc spline" in str(exc)
+    else:
+        assert_valid(s, p, 0.02, True)
 
 
 def test_lines_and_circles_are_recognised():

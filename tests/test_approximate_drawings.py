@@ -157,9 +157,11 @@ def test_no_absurd_radii_and_lines_exactly_straight():
 
 
 def test_errors_name_the_point_and_what_to_change():
-    t = np.linspace(0, 2 * np.pi, 12, endpoint=False)
-    with pytest.raises(ValueError, match=r"no G1 arc spline within tol=0\.02.*near.*point \d+.*raise tol"):
-        approximate_arcs(np.c_[np.cos(t), np.sin(t)], 0.02, closed=True, corners=())
+    """The D-shape's straight side (length 2, between its corners) cannot be made of
+    segments at least 3 long."""
+    p, closed, _, _ = sample("d-shape", noise=0)
+    with pytest.raises(ValueError, match=r"no G1 arc spline within tol=0\.001.*near point \d+ \(.*relax the limits"):
+        approximate_arcs(p, 1e-3, closed=closed, min_length=3.0)
 
 
 def test_corners_live_in_one_spline():
