@@ -296,7 +296,7 @@ class ArcApproximation(_Feature):
                                                                            "reference", "corner_angle")})
         obj.PointCount = len(xy)
         obj.Deviation = spline.max_deviation
-        obj.Corners = len(getattr(spline, "corners", ()) or ())
+        obj.Corners = len(spline.corners)
         _count_kinds(obj, spline)
         return shapes.arc_spline_wire(spline, placement)
 
