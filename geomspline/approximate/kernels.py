@@ -11,7 +11,8 @@ import numpy as np
 
 from ..arcspline import _arc_offsets, _perp
 
-__all__ = ["dot", "norm", "arc_point", "point_arc", "segment_to_arc", "arc_to_segment"]
+__all__ = ["dot", "norm", "arc_point", "circle_arc_length", "circle_offset", "point_arc", "segment_to_arc",
+           "arc_to_segment"]
 
 
 def dot(a, b):
@@ -28,16 +29,28 @@ def arc_point(a, t, k, s):
     return a + t * along[..., None] + _perp(t) * across[..., None]
 
 
+def circle_arc_length(u, v, k):
+    """Arc length in [0, 2 pi / |k|) of the point of the whole circle (or line, k = 0)
+    through the origin with tangent (1, 0) and curvature k nearest to (u, v)."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s = np.where(k != 0, np.arctan2(k * u, 1 - k * v) / k, u)
+        return np.where((s < 0) & (k != 0), s + 2 * np.pi / np.abs(k), s)
+
+
+def circle_offset(u, v, k):
+    """Signed distance of (u, v) from that circle (or line), written without 1/k so
+    that it is exact for lines and keeps every digit for nearly flat arcs."""
+    g = k * (u * u + v * v) - 2 * v  # (|x - c|^2 - r^2) k
+    return g / (np.sqrt(np.maximum(1 + k * g, 0)) + 1)
+
+
 def point_arc(x, a, t, k, length, b):
     """Exact distance from points x to arcs ending at b, and the closest arc length."""
     d = x - a
     u, v = dot(d, t), dot(d, _perp(t))
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        s = np.where(k != 0, np.arctan2(k * u, 1 - k * v) / k, u)
-        s = np.where((s < 0) & (k != 0), s + 2 * np.pi / np.abs(k), s)
+    s = circle_arc_length(u, v, k)
     inside = (s >= 0) & (s <= length)
-    g = k * (u * u + v * v) - 2 * v  # (|x - c|^2 - r^2) k, exact for lines
-    radial = np.abs(g) / (np.sqrt(np.maximum(1 + k * g, 0)) + 1)
+    radial = np.abs(circle_offset(u, v, k))
     da, db = norm(d), norm(x - b)
     dist = np.where(inside, radial, np.minimum(da, db))
     return dist, np.where(inside, s, np.where(da <= db, 0.0, length))

@@ -17,7 +17,7 @@ from scipy.optimize import least_squares
 
 from ..arcspline import ArcSpline, _perp, _rotate, sign_changes
 from .certificate import deviation, nearest_param, point_at
-from .kernels import arc_point, dot
+from .kernels import arc_point, circle_arc_length, circle_offset, dot
 from .search import _hermite_pairs, _through
 
 __all__ = ["g1_fit"]
@@ -144,67 +144,33 @@ class _Model:
         if f == 0 and self.line[0]:
             length = np.hypot(d[:, 0], d[:, 1])
             return J[:, None], (d / length[:, None])[:, None], np.zeros((P, 1)), length[:, None], ok
-        u, v = dot(d, T), dot(d, _perp(T))
-        kb = 2 * v / np.maximum(u * u + v * v, np.finfo(float).tiny)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            sb = np.where(kb != 0, np.arctan2(kb * u, 1 - kb * v) / kb, u)
-            sb = np.where((sb <= 0) & (kb != 0), sb + 2 * np.pi / np.abs(kb), sb)
+        kb = _through(J, T, np.broadcast_to(self.q[-1], J.shape))
+        sb = circle_arc_length(dot(d, T), dot(d, _perp(T)), kb)
         ok = np.isfinite(sb) & (sb > 0)
         k[:, f], L[:, f] = kb, np.where(ok, sb, 1.0)
         return a, t, k, L, ok
 
-    def chain(self, x, exact=False):
-        """(a, t, k, L) of the chain, or None when it cannot be built.  Closed: the
-        chain as parametrised (``exact`` False; its gap is a residual), or with its
-        last two segments replaced by the exact G1 Hermite pair back to the start."""
-        th = x[0]
-        pos = 1
-        k, L = np.zeros(self.m), np.zeros(self.m)
-        for i in range(self.free):
-            if not self.line[i]:
-                k[i] = x[pos]
-                pos += 1
-            L[i] = np.exp(min(x[pos], 50.0))
-            pos += 1
-        start = x[pos:pos + 2] if self.closed else self.q[0]
-        t0 = np.array([np.cos(th), np.sin(th)])
-        f = self.free
-        turn = np.concatenate([[0.0], np.cumsum(k[:f] * L[:f])])
-        tangents = _rotate(np.broadcast_to(t0, (f + 1, 2)), turn)
-        a = np.zeros((f + 1, 2))
-        a[0] = start
-        for i in range(f):
-            a[i + 1] = arc_point(a[i], tangents[i], k[i], L[i])
-        if self.closed:
-            if not exact:
-                return a, tangents, np.append(k, 0.0), np.append(L, 0.0)  # row m: the end state
-            J, T = a[-3], tangents[-3]
-            t2 = k[-2] * L[-2] + k[-1] * L[-1]
-            share = 0.0 if self.line[-2] else 1.0 if self.line[-1] else (k[-2] * L[-2] / t2 if t2 else 0.5)
-            pa, pt, pk, pl, ok = _hermite_pairs(J, T, start, t0, np.array([share]), near=t2)
-            if not ok[0]:
-                return None
-            return (np.vstack([a[:-3], pa[0]]), np.vstack([tangents[:-3], pt[0]]),
-                    np.concatenate([k[:-2], pk[0]]), np.concatenate([L[:-2], pl[0]]))
-        J, T = a[f], tangents[f]
-        if f == 0 and self.line[0]:  # one line between the pinned ends
-            d = self.q[-1] - J
-            return J[None], (d / np.hypot(*d))[None], np.zeros(1), np.array([np.hypot(*d)])
-        kb = _through(J[None], T[None], self.q[-1][None])[0]
-        d = self.q[-1] - J
-        u, v = dot(d, T), dot(d, _perp(T))
-        s = np.arctan2(kb * u, 1 - kb * v) / kb if kb else u
-        if s <= 0:
-            s += 2 * np.pi / abs(kb) if kb else np.inf
-        if not np.isfinite(s):
+    def chain(self, x):
+        """(a, t, k, L) of the chain of ``batch``, exact at the ends (closed: its last two
+        segments replaced by the G1 Hermite pair back to the start), or None."""
+        a, t, k, L, ok = (z[0] for z in self.batch(x[None]))
+        if not ok:
             return None
-        return np.vstack([a[:f], J]), np.vstack([tangents[:f], T]), np.append(k[:f], kb), np.append(L[:f], s)
+        if not self.closed:
+            return a, t, k, L
+        m = self.m
+        t2 = k[m - 2] * L[m - 2] + k[m - 1] * L[m - 1]
+        share = 0.0 if self.line[-2] else 1.0 if self.line[-1] else (k[m - 2] * L[m - 2] / t2 if t2 else 0.5)
+        pa, pt, pk, pl, ok = _hermite_pairs(a[m - 2], t[m - 2], a[0], t[0], np.array([share]), near=t2)
+        if not ok[0]:
+            return None
+        return (np.vstack([a[:m - 2], pa[0]]), np.vstack([t[:m - 2], pt[0]]),
+                np.concatenate([k[:m - 2], pk[0]]), np.concatenate([L[:m - 2], pl[0]]))
 
 
 def _radial(x, a, t, k):
     d = x - a
-    g = k * dot(d, d) - 2 * dot(d, _perp(t))
-    return g / (np.sqrt(np.maximum(1 + k * g, 0)) + 1)
+    return circle_offset(dot(d, t), dot(d, _perp(t)), k)
 
 
 def _assign(spline, q):
@@ -310,7 +276,7 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
         x = fit.x
         if np.abs(fit.fun[:len(q)]).max() > _HOPELESS:  # far outside tol: more segments are needed
             return None
-        c = model.chain(x, exact=True)
+        c = model.chain(x)
         if c is None:
             return None
         new = _assign(ArcSpline._trusted(*c, closed), q)
@@ -323,7 +289,7 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
     # else towards the least largest distance: the sum of sixth powers
     fit = least_squares(residuals, x, jac=jacobian, args=(seg, _POWER), bounds=(lb, ub), method="trf", x_scale="jac",
                         xtol=1e-10, ftol=1e-10, max_nfev=_EVALS * (len(x) + 1))
-    c = model.chain(fit.x, exact=True)
+    c = model.chain(fit.x)
     return None if c is None else _certified(full, c, closed, model, tol, limits)
 
 

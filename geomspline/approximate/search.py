@@ -23,7 +23,7 @@ import numpy as np
 from ..arcspline import _perp, _rotate
 from .certificate import deviation
 from ..inflections import turn_signs
-from .kernels import arc_point, dot, norm
+from .kernels import arc_point, circle_arc_length, dot, norm
 
 __all__ = ["Limits", "NoChain", "chain", "refine", "trial_junction"]
 
@@ -155,10 +155,7 @@ def _line_reach(j, lo, hi, cols):
 def _advance(J, T, k, x):
     """Junction on the arc (J, T, k) closest to x (c, 2): (point, tangent, arc length)."""
     u, v = _frame(J, T, x[:, None])
-    u, v = u[:, 0], v[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(k != 0, np.arctan2(k * u, 1 - k * v) / k, u)
-        s = np.where((s < 0) & (k != 0), s + 2 * np.pi / np.abs(k), s)
+    s = circle_arc_length(u[:, 0], v[:, 0], k)
     return arc_point(J, T, k, s), _rotate(T, k * s), s
 
 
@@ -178,19 +175,6 @@ class _Track:
         b = np.maximum(j - 1, 0)
         left, right = self.left[j1] - self.left[b], self.right[j1] - self.right[b]
         return (k == 0) | ((left == 0) & (right == 0)) | ((k > 0) & (left > 0)) | ((k < 0) & (right > 0))
-
-
-class _Chain:
-    """Segments (start, tangent, curvature, length) with their polyline ranges."""
-
-    def __init__(self):
-        self.rows = []
-
-    def add(self, a, t, k, length, j0, j1, dev):
-        self.rows.append((a, t, float(k), float(length), int(j0), int(j1), float(dev)))
-
-    def pop(self):
-        return self.rows.pop()
 
 
 def _hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
@@ -220,7 +204,7 @@ def _hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
 
 def _pair(q, state, end_state, tol, limits):
     """Best certified Hermite pair from ``state`` to ``end_state`` over the vertices
-    between: rows for ``_Chain.add`` or None."""
+    between: two rows (a, t, k, L, j0, j1, dev) or None."""
     (J, T, j), (E, TE, e) = state, end_state
     if e - j < 2:
         return None
@@ -296,7 +280,7 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None):
     None): the chain ends through q[last].  Closed: ``close`` is the state (J, T, last)
     the chain returns to, G1.
     """
-    out = _Chain()
+    out = []  # rows (a, t, k, L, j0, j1, dev)
     state = _free_start(q, int(start), last, tol_search, limits, close is None) if not isinstance(start, tuple) else start
     states = [state]
     track = _Track(q)
@@ -315,16 +299,16 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None):
                         break
             if done is not None:
                 for row in done:
-                    out.add(*row)
-                return out.rows
+                    out.append(row)
+                return out
             r = last - 1
         if close is None and r == last:
             k = lo[0, r - j - 1]
             E, TE, s = _advance(J[None], T[None], np.array([k]), q[last][None])
             dev = deviation(q, J[None], T[None], np.array([k]), s, np.array([j]), np.array([last]))[0]
             if dev <= tol and limits.segment_ok(k, s[0]):
-                out.add(J, T, k, s[0], j, last, dev)
-                return out.rows
+                out.append((J, T, k, s[0], j, last, dev))
+                return out
             r = last - 1
         step = _step(q, track, J, T, j, r, lo[0], hi[0], last, tol, tol_search, limits, close is None)
         if step is None:  # bridge by a Hermite pair to a vertex ahead, from here or one back
@@ -336,24 +320,21 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None):
                         states.pop()
                     rows, nxt = bridge
                     for row in rows:
-                        out.add(*row)
+                        out.append(row)
                     states.append(nxt)
                     break
             if bridge is not None:
                 continue
             raise NoChain(q[j], None if origin is None else int(origin[j]))
         a, t, k, length, j1, dev, nxt = step
-        out.add(a, t, k, length, j, j1, dev)
+        out.append((a, t, k, length, j, j1, dev))
         states.append(nxt)
 
 
 def _arc_lengths(J, T, k, x):
     """Arc lengths of the closest points of x (w, 2) on the circles (J, T, k (c,)): (c, w)."""
     u, v = _frame(J, T, x)
-    k = k[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(k != 0, np.arctan2(k * u, 1 - k * v) / k, u)
-        return np.where((s < 0) & (k != 0), s + 2 * np.pi / np.abs(k), s)
+    return circle_arc_length(u, v, k[:, None])
 
 
 def _bridge(q, state, last, tol, limits):
