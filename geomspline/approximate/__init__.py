@@ -204,6 +204,14 @@ def _chain_rows(sub, piece, tol, wrap, limits):
         return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin), q, None
     m = len(q) - 1  # a lap
     qq = np.vstack([q[:-1], q[:-1], q[:1]])
-    J, T, j = trial_junction(qq, 0, 2 * m, tol, search_tol, limits)
-    return chain(qq, (J, T, j), j + m, tol, search_tol, limits, close=(J, T, j + m),
-                 origin=None if origin is None else np.tile(origin[:-1], 2)), qq, m
+    error = NoChain(qq[0], None)
+    for start in (0, m // 2):  # a second start half a lap on when the first gets stuck
+        try:
+            J, T, j = trial_junction(qq, start, 2 * m, tol, search_tol, limits)
+            if j + m > 2 * m:
+                continue
+            return chain(qq, (J, T, j), j + m, tol, search_tol, limits, close=(J, T, j + m),
+                         origin=None if origin is None else np.tile(origin[:-1], 2)), qq, m
+        except NoChain as exc:
+            error = exc
+    raise error
