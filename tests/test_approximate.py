@@ -10,7 +10,7 @@ import pathlib
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 from scipy.spatial import cKDTree
 
 from geomspline import biarc_segments, optimal_tangents
@@ -332,6 +332,8 @@ def test_segment_and_arc_maxima_match_dense_sampling():
 @settings(max_examples=12, deadline=None)
 @given(coef=st.lists(st.floats(-0.15, 0.15), min_size=6, max_size=6),
        rel_tol=st.floats(1e-3, 2e-2), n=st.integers(300, 700))
+@example(coef=[0.0, 0.0, 0.125, -0.125, 0.0, 0.125], rel_tol=0.0078125, n=300)  # a fitted segment vanished (L = 0)
+@example(coef=[-0.0680, -0.0161, 0.0, -0.05, 0.0, 0.0], rel_tol=0.00879, n=627)  # greedy stuck from the first start
 def test_certificate_holds_on_random_curves(coef, rel_tol, n):
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
     c = np.asarray(coef)

@@ -29,6 +29,7 @@ _EVALS = 40  # Jacobians per least-squares round, at most
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
 _MAX_SEGMENTS = 24  # larger pieces are left to the greedy chain
 _CLOSE = 30.0  # weight of the closing gap (in tolerances) against the distances
+_VANISHED = 1e-12  # a fitted segment this short (extent 1) was not needed: it is dropped
 
 
 def _junction(p, r, x):
@@ -203,7 +204,7 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data):
     k = np.array([r[2] for r in rows])
     L = np.array([r[3] for r in rows])
     flat = (k != 0) & (np.abs(k) * L * L / 8 <= tol)
-    if flat.any():
+    if flat.any() and len(rows) == m:  # (not when the fit dropped a vanished segment)
         lines = (k == 0) | flat
         if closed and lines[-1] and lines[-2]:
             lines[-2] = k[-2] == 0
@@ -328,6 +329,12 @@ def _certified(q, c, closed, model, tol, limits):
         if c is None:
             return None
         a, t, k, L = c
+    kept = (L > _VANISHED) | (np.abs(k) * L > _VANISHED)  # dropping a segment that neither turns nor moves keeps G1
+    if not kept.all():
+        a, t, k, L = a[kept], t[kept], k[kept], L[kept]
+        m = len(k)
+        if m == 0 or (closed and m < 2):
+            return None
     seg = _assign(ArcSpline._trusted(a, t, k, L, closed), q)
     if not limits.segment_ok(k, L).all():
         return None
