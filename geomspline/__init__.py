@@ -1,8 +1,14 @@
 """geomspline: geometric splines for CAD and CAM (numpy + scipy only).
 
-Lines-and-arcs splines through or near planar points (seed 6.1, 6.2), curvature-driven
-arc and helix splines (6.3, 6.4) and scattered-data surfaces (6.5).  CAD front ends
-live in ``geomspline.cad`` and ``freecad_workbench`` and are imported only on demand.
+Lines-and-arcs splines through or near planar points (biarc interpolation §6.1, fairing
+§6.2), curvature-driven arc and helix splines (§6.3, §6.4) and scattered-data surfaces
+(§6.5).  CAD front ends live in ``geomspline.cad`` and the FreeCAD workbench
+``freecad.geomspline``; they are imported only on demand.
+
+Section and equation numbers such as §6.2 or (6.1.4) refer to chapter 6 of Wang Guojin
+and Wang Guozhao's computational-geometry text, "几何样条插值、逼近及平面点列光顺"
+(geometric spline interpolation and approximation, and fairing of planar point sets),
+cited in short as "Wang & Wang, Computational Geometry".
 """
 
 from .approximate import approximate_arcs

@@ -3,7 +3,8 @@
 Stored in intrinsic form, one row per segment: start point, unit start tangent,
 signed curvature (counter-clockwise > 0, exactly 0 for a line) and arc length.
 Everything else (end points, centres, radii, breaks) is derived.  This is the
-form Kurgla (6.3.1) produces and the planar case (tau = 0) of 6.3.2.
+form Kurgla (Wang & Wang, Computational Geometry, §6.3.1) produces and the planar
+case (tau = 0) of the helix spline of §6.3.2.
 """
 
 from functools import cached_property
@@ -11,6 +12,8 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .planar import arc_point, perp, point_arc, rotate
+from .turns import sign_changes
 from .validation import as_unit_vectors
 
 __all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL"]
@@ -18,46 +21,6 @@ __all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL"]
 # An arc is drawn as its chord when its sagitta is at most line_tol (SegmentTable); the
 # default is this fraction of the largest coordinate (see ArcSpline.segments)
 DEFAULT_LINE_TOL = 1e-8
-
-
-def _perp(t):
-    """Rotate unit vectors by +90 degrees (the left normal)."""
-    out = np.empty_like(t)
-    out[..., 0] = -t[..., 1]
-    out[..., 1] = t[..., 0]
-    return out
-
-
-def sign_changes(signs, closed):
-    """Number of sign changes of a sign sequence, zeros skipped (cyclic if closed)."""
-    nz = signs[signs != 0]
-    if len(nz) < 2:
-        return 0
-    count = int(np.count_nonzero(nz[1:] != nz[:-1]))
-    return count + int(closed and nz[-1] != nz[0])
-
-
-def _arc_offsets(k, s):
-    """Local coordinates (along T, along N) after arc length ``s`` on curvature ``k``.
-
-    ``sin(ks)/k`` and ``(1 - cos(ks))/k`` written with ``sinc`` so that they are exact
-    for lines (k = 0) and lose no digits for tiny k*s.
-    """
-    ks = k * s
-    along = s * np.sinc(ks / np.pi)
-    half = np.sinc(ks / (2 * np.pi))
-    across = 0.5 * ks * s * half * half
-    return along, across
-
-
-def _rotate(t, angle):
-    """Rotate vectors ``t`` (..., 2) by ``angle`` (...)."""
-    c, s = np.cos(angle), np.sin(angle)
-    x, y = t[..., 0], t[..., 1]
-    out = np.empty(np.broadcast_shapes(t.shape, np.shape(angle) + (2,)))
-    out[..., 0] = x * c - y * s
-    out[..., 1] = x * s + y * c
-    return out
 
 
 def _corner_indices(corners, m, closed):
@@ -78,17 +41,49 @@ class ArcSpline:
 
     Parameters
     ----------
-    start_points : (m, 2) start of each segment.
-    start_tangents : (m, 2) tangent at each start (normalised here).
-    curvatures : (m,) signed curvature, CCW > 0.
-    lengths : (m,) arc length of each segment, > 0.
-    closed : the last segment ends where the first starts.
-    corners : indices c of segments whose start is a corner: the tangent jumps from
-        segment c-1 (the last one for c = 0 of a closed spline) to segment c on purpose.
-        The spline is G1 at every other joint and one contiguous path throughout.
+    start_points : array_like, shape (m, 2)
+        Start of each segment.
+    start_tangents : array_like, shape (m, 2)
+        Tangent at each start (normalised here).
+    curvatures : array_like, shape (m,)
+        Signed curvature, counter-clockwise > 0, exactly 0 for a line.
+    lengths : array_like, shape (m,)
+        Arc length of each segment, > 0.
+    closed : bool
+        The last segment ends where the first starts.
+    corners : sequence of int
+        Indices c of segments whose start is a corner: the tangent jumps from segment
+        c-1 (the last one for c = 0 of a closed spline) to segment c on purpose.  The
+        spline is G1 at every other joint and one contiguous path throughout.
 
-    ``max_deviation`` is the certified distance bound to the input polyline when the
-    spline comes from ``approximate_arcs``, else ``None``.
+    Attributes
+    ----------
+    max_deviation : float or None
+        The certified distance bound to the input polyline when the spline comes from
+        :func:`~geomspline.approximate_arcs`, else ``None``.
+
+    Raises
+    ------
+    ValueError
+        Shapes that do not match, non-finite values, a length <= 0, a zero tangent or
+        corner indices out of range.
+
+    Notes
+    -----
+    Points and tangents are derived exactly from the rows (no sampling): the point at
+    arc length s of a segment is a + t sin(ks)/k + N (1 - cos(ks))/k, evaluated without
+    1/k (:func:`geomspline.planar.arc_point`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = ArcSpline.from_intrinsic((0, 0), 0.0, [0.0, 1.0], [2.0, np.pi])  # a line, a half circle
+    >>> s
+    ArcSpline(2 segments: 1 arcs, 1 lines, length 5.14159)
+    >>> s.evaluate(s.total_length).round(12).tolist()
+    [2.0, 2.0]
+    >>> float(s.distance_to([[2.0, 1.0]])[0])   # the half circle's centre
+    1.0
     """
 
     max_deviation = None
@@ -126,7 +121,24 @@ class ArcSpline:
 
     @classmethod
     def from_intrinsic(cls, start, heading, curvatures, lengths, *, closed=False):
-        """Chain segments G1 from one start point and heading (angle in rad or a vector)."""
+        """Chain segments G1 from one start point and heading.
+
+        Parameters
+        ----------
+        start : array_like, shape (2,)
+            The first segment's start.
+        heading : float or array_like, shape (2,)
+            Start direction, an angle in radians or a non-zero vector.
+        curvatures, lengths : array_like, shape (m,)
+            Curvature and arc length of each segment (the natural equation k(s) in
+            steps, as Kurgla II builds it, §6.3.1).
+        closed : bool
+            Mark the chain closed (the caller makes sure it returns to ``start``).
+
+        Returns
+        -------
+        ArcSpline
+        """
         k = np.array(curvatures, dtype=float).reshape(-1)
         length = np.array(lengths, dtype=float).reshape(-1)
         if k.shape != length.shape or len(k) == 0:
@@ -136,9 +148,8 @@ class ArcSpline:
         if not np.isfinite(t0).all():
             raise ValueError(f"heading: not a finite angle or non-zero vector: {heading!r}")
         turn = np.concatenate([[0.0], np.cumsum(k * length)[:-1]])
-        tangents = _rotate(np.broadcast_to(t0, (len(k), 2)), turn)
-        along, across = _arc_offsets(k, length)
-        steps = tangents * along[:, None] + _perp(tangents) * across[:, None]
+        tangents = rotate(np.broadcast_to(t0, (len(k), 2)), turn)
+        steps = arc_point(0.0, tangents, k, length)
         starts = np.asarray(start, dtype=float) + np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)[:-1]])
         return cls(starts, tangents, k, length, closed=closed)
 
@@ -157,13 +168,11 @@ class ArcSpline:
 
     @cached_property
     def end_points(self):
-        along, across = _arc_offsets(self.curvatures, self.lengths)
-        t = self.start_tangents
-        return self.start_points + t * along[:, None] + _perp(t) * across[:, None]
+        return arc_point(self.start_points, self.start_tangents, self.curvatures, self.lengths)
 
     @cached_property
     def end_tangents(self):
-        return _rotate(self.start_tangents, self.curvatures * self.lengths)
+        return rotate(self.start_tangents, self.curvatures * self.lengths)
 
     @cached_property
     def radii(self):
@@ -176,7 +185,7 @@ class ArcSpline:
         """(m, 2) arc centres, nan for lines."""
         k = self.curvatures
         with np.errstate(divide="ignore", invalid="ignore"):
-            c = self.start_points + _perp(self.start_tangents) / k[:, None]
+            c = self.start_points + perp(self.start_tangents) / k[:, None]
         c[k == 0] = np.nan
         return c
 
@@ -211,16 +220,14 @@ class ArcSpline:
     def evaluate(self, s):
         """Point(s) at arc length ``s``: shape ``s.shape + (2,)``."""
         i, u = self._local(s)
-        along, across = _arc_offsets(self.curvatures[i], u)
-        t = self.start_tangents[i]
-        return self.start_points[i] + t * along[..., None] + _perp(t) * across[..., None]
+        return arc_point(self.start_points[i], self.start_tangents[i], self.curvatures[i], u)
 
     __call__ = evaluate
 
     def tangent(self, s):
         """Unit tangent(s) at arc length ``s``."""
         i, u = self._local(s)
-        return _rotate(self.start_tangents[i], self.curvatures[i] * u)
+        return rotate(self.start_tangents[i], self.curvatures[i] * u)
 
     def curvature(self, s):
         """Signed curvature at arc length ``s`` (that of the segment holding s)."""
@@ -308,27 +315,8 @@ class ArcSpline:
 
     def _pair_distance(self, q, j):
         """Distance from points q[i] to segment j[i], and the local arc length there."""
-        p = self.start_points[j]
-        t = self.start_tangents[j]
-        k = self.curvatures[j]
-        length = self.lengths[j]
-        dq = q - p
-        x = dq[:, 0] * t[:, 0] + dq[:, 1] * t[:, 1]  # local frame of the segment start
-        y = dq[:, 1] * t[:, 0] - dq[:, 0] * t[:, 1]
-        u = np.clip(x, 0.0, length)  # lines: project onto the segment
-        arc = k != 0
-        if arc.any():
-            ka, la = k[arc], length[arc]
-            # angle swept around the centre (0, 1/k) from the start to q, written without
-            # 1/k so that nearly flat arcs lose no digits
-            a = np.mod(np.sign(ka) * np.arctan2(ka * x[arc], 1.0 - ka * y[arc]), 2 * np.pi)
-            inside = a <= np.abs(ka) * la
-            to_start = np.hypot(dq[arc, 0], dq[arc, 1])
-            to_end = np.linalg.norm(q[arc] - self.end_points[j[arc]], axis=1)
-            u[arc] = np.where(inside, a / np.abs(ka), np.where(to_start <= to_end, 0.0, la))
-        along, across = _arc_offsets(k, u)
-        foot = p + t * along[:, None] + _perp(t) * across[:, None]
-        return np.linalg.norm(q - foot, axis=1), u
+        return point_arc(q, self.start_points[j], self.start_tangents[j], self.curvatures[j], self.lengths[j],
+                         self.end_points[j])
 
     # -- the segment table every file and CAD back end draws -------------------------------
     def segments(self, *, line_tol=None, max_sweep=np.pi):

@@ -1,8 +1,8 @@
-"""Biarc spline interpolation of planar points (seed 6.1).
+"""Biarc spline interpolation of planar points (Wang & Wang, Computational Geometry, §6.1).
 
 ``optimal_tangents`` solves the improved minimum-energy system (6.1.4) for the tangent
 directions; ``biarc_segments`` builds the biarc (6.1.5)-(6.1.7) of each interval with
-the seed's choice of the free parameter theta (C type: theta = alpha, S type:
+the book's choice of the free parameter theta (C type: theta = alpha, S type:
 theta = (3 alpha - beta) / 2).
 
 Unknowns are written as beta_j, the angle from the chord arriving at P_j to T_j
@@ -16,34 +16,25 @@ which is (6.1.4) after the substitution.  Every angle is measured locally, so no
 unwrapping is needed and the closed (cyclic) case has the same rows.
 
 By default the minimum is taken with each beta_j kept strictly between the two chords
-at P_j (``shape_preserving``): the seed's unconstrained optimum can put a tangent
+at P_j (``shape_preserving``): the unconstrained optimum of (6.1.4) can put a tangent
 outside that wedge on noisy or unevenly spaced data, which makes S-type biarcs, and so
 inflections, where the points turn one way.  On well-sampled smooth curves the bounds
-are inactive and the result is the seed's.
+are inactive and the result is the book's.
 """
 
 import numpy as np
 from scipy.linalg import solve_banded
 
-from .arcspline import ArcSpline, _rotate
+from .arcspline import ArcSpline
+from .planar import rotate, signed_angle, unit_chords
 from .validation import as_points, as_unit_vector, as_unit_vectors
 
-__all__ = ["optimal_tangents", "biarc_interpolate", "biarc_segments", "chord_angles"]
+__all__ = ["optimal_tangents", "biarc_interpolate", "biarc_segments", "chord_angles", "DEFAULT_LAM"]
+
+DEFAULT_LAM = 1.5  # weight lambda of the energy (6.1.3) that (6.1.4) minimises
 
 _WEDGE_MARGIN = 0.1  # share of the turn at a point kept on each side of a shape-preserving tangent
 _STRAIGHT = 1e-10  # chord angle (rad) below which a side counts as straight: sagitta < 2e-11 l
-
-
-def _signed_angle(a, b):
-    """Signed angle (-pi, pi] from unit vectors a to b, row by row."""
-    ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
-    return np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
-
-
-def _chords(p, closed):
-    d = np.diff(np.vstack([p, p[:1]]) if closed else p, axis=0)
-    length = np.hypot(d[:, 0], d[:, 1])
-    return d / length[:, None], length
 
 
 def _circle_end_angle(l_near, l_far, turn):
@@ -144,51 +135,81 @@ def _wedges(turn, closed):
     return lo, hi
 
 
-def optimal_tangents(points, start_tangent=None, end_tangent=None, *, closed=False, lam=1.5,
+def optimal_tangents(points, start_tangent=None, end_tangent=None, *, closed=False, lam=DEFAULT_LAM,
                      shape_preserving=True):
-    """Unit tangents (n, 2) at the points by the improved minimum-energy method (6.1.4).
+    """Unit tangents at the points by the improved minimum-energy method (6.1.4).
 
-    Open curves without a given end tangent use the tangent of the circle through the
-    first (last) three points; two points without tangents give the chord.  Closed
-    curves solve the cyclic system, so the seam is like any other point.
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Distinct consecutive points (n >= 2; closed: n >= 3, a repeated first point at
+        the end is dropped).
+    start_tangent, end_tangent : array_like, shape (2,), optional
+        Prescribed end directions of an open curve (normalised here).  Without them
+        the tangent of the circle through the first (last) three points is used; two
+        points without tangents give the chord.
+    closed : bool
+        Solve the cyclic system, so the seam is like any other point.
+    lam : float
+        Weight lambda > 0 of the energy (6.1.3).
+    shape_preserving : bool
+        Keep each interior tangent between the two chords at its point (the minimum
+        of (6.1.3) under those bounds), so every biarc is C type where the polygon
+        turns one way and the spline has exactly the polygon's inflections; ``False``
+        gives the plain solution of (6.1.4).
 
-    ``shape_preserving`` keeps each interior tangent between the two chords at its
-    point (the minimum of (6.1.3) under those bounds), so every biarc is C type where
-    the polygon turns one way and the spline has exactly the polygon's inflections;
-    ``False`` gives the plain solution of (6.1.4).
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        Unit tangents.
+
+    Raises
+    ------
+    ValueError
+        Bad points (non-finite, coincident neighbours, too few), bad ``lam``, or end
+        tangents given for a closed curve.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = np.linspace(0, np.pi, 7)
+    >>> t = optimal_tangents(np.c_[np.cos(a), np.sin(a)])
+    >>> bool(np.allclose(t[3], [-1, 0], atol=1e-3))   # the half circle's top
+    True
     """
     p = as_points(points, closed=closed)
-    return _tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving)
+    return energy_tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving)
 
 
-def _tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving):
-    """``optimal_tangents`` on points already checked by ``as_points``."""
+def energy_tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving):
+    """``optimal_tangents`` on points already checked by ``as_points`` (for modules
+    that keep validated arrays, such as fairing)."""
     if not (np.isfinite(lam) and lam > 0):
         raise ValueError(f"lam must be a finite number > 0, got {lam!r}")
     if closed and (start_tangent is not None or end_tangent is not None):
         raise ValueError("a closed curve takes no end tangents")
-    u, length = _chords(p, closed)
+    u, length = unit_chords(p, closed)
     if closed:
         prev = np.roll(np.arange(len(u)), 1)  # chord arriving at point j
-        turn = _signed_angle(u[prev], u)  # turn at point j
+        turn = signed_angle(u[prev], u)  # turn at point j
         lj, lj1 = length[prev], length
         prev_turn = np.roll(turn, 1)
         b0 = bn = 0.0
         ref = u[prev]
     else:
         n = len(u)  # intervals; points 0..n
-        turn = _signed_angle(u[:-1], u[1:])  # turn at interior points 1..n-1
+        turn = signed_angle(u[:-1], u[1:])  # turn at interior points 1..n-1
         # b0 = angle chord_1 -> T_0 (= -alpha_1), bn = beta_n
         if start_tangent is not None:
-            b0 = _signed_angle(u[0], as_unit_vector(start_tangent, name="start_tangent"))
+            b0 = signed_angle(u[0], as_unit_vector(start_tangent, name="start_tangent"))
         else:
             b0 = -_end_angle(length[0], length[1], turn[0], shape_preserving) if n > 1 else 0.0
         if end_tangent is not None:
-            bn = _signed_angle(u[-1], as_unit_vector(end_tangent, name="end_tangent"))
+            bn = signed_angle(u[-1], as_unit_vector(end_tangent, name="end_tangent"))
         else:
             bn = _end_angle(length[-1], length[-2], turn[-1], shape_preserving) if n > 1 else 0.0
         if n == 1:
-            return _rotate(np.vstack([u, u]), np.array([b0, bn]))
+            return rotate(np.vstack([u, u]), np.array([b0, bn]))
         lj, lj1 = length[:-1], length[1:]
         prev_turn = np.concatenate([[0.0], turn[:-1]])  # dtheta_0 := 0 (b0 is on chord 1)
         ref = np.vstack([u[:1], u])  # chord each angle is measured from
@@ -206,27 +227,76 @@ def _tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving):
         beta = _solve_tridiagonal(lower, diag, upper, rhs, closed)
     if not closed:
         beta = np.concatenate([[b0], beta, [bn]])
-    return _rotate(ref, beta)
+    return rotate(ref, beta)
 
 
 def chord_angles(points, tangents, *, closed=False):
-    """Signed chord angles of the seed: ``alpha_i`` (T_{i-1} -> chord), ``beta_i``
-    (chord -> T_i) and chord lengths ``l_i``, one entry per interval."""
+    """Signed chord angles of (6.1.1), one entry per interval.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        The points.
+    tangents : array_like, shape (n, 2)
+        Tangent directions at the points (normalised here).
+    closed : bool
+        Include the interval from the last point back to the first.
+
+    Returns
+    -------
+    alpha, beta, length : ndarray, shape (n - 1,) or (n,) when closed
+        ``alpha_i`` from T_{i-1} to the chord, ``beta_i`` from the chord to T_i, in
+        (-pi, pi], and the chord lengths ``l_i``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> alpha, beta, length = chord_angles([[0, 0], [1, 0]], [[1, 1], [1, -1]])
+    >>> np.degrees(alpha).round(6).tolist(), np.degrees(beta).round(6).tolist()
+    ([-45.0], [-45.0])
+    """
     p = as_points(points, closed=closed)
     t = as_unit_vectors(tangents, len(p))
-    u, length = _chords(p, closed)
+    return angles_to_chords(p, t, closed)
+
+
+def angles_to_chords(p, t, closed):
+    """``chord_angles`` of checked points and unit tangents."""
+    u, length = unit_chords(p, closed)
     t_end = np.roll(t, -1, axis=0) if closed else t[1:]
     t_start = t if closed else t[:-1]
-    return _signed_angle(t_start, u), _signed_angle(u, t_end), length
+    return signed_angle(t_start, u), signed_angle(u, t_end), length
 
 
 def biarc_segments(p0, t0, p1, t1):
-    """Vectorised biarcs joining p0 (tangent t0) to p1 (tangent t1), (6.1.5)-(6.1.7).
+    """Biarcs joining p0 (tangent t0) to p1 (tangent t1), by (6.1.5)-(6.1.7).
 
-    Returns ``(start_points, start_tangents, curvatures, lengths)`` with two rows per
-    interval (2i, 2i+1), ready for ``ArcSpline``.  The junction is placed by the chord
-    of each arc, c1 = l sin(phi2)/sin((a+b)/2), c2 = -l sin(phi1)/sin((a+b)/2), with phi1,
-    phi2 the chord directions of the arcs; a straight interval gives two lines (k = 0).
+    Parameters
+    ----------
+    p0, p1 : array_like, shape (m, 2)
+        Start and end point of each interval.
+    t0, t1 : array_like, shape (m, 2)
+        Unit tangents there.
+
+    Returns
+    -------
+    start_points, start_tangents, curvatures, lengths : ndarray
+        Two rows per interval (2i, 2i+1), the intrinsic rows of :class:`ArcSpline`.
+
+    Notes
+    -----
+    The junction is placed by the chord of each arc, c1 = l sin(phi2)/sin((a+b)/2),
+    c2 = -l sin(phi1)/sin((a+b)/2), with phi1, phi2 the chord directions of the arcs;
+    a straight interval gives two lines (k = 0).  The free parameter theta is the
+    book's: theta = alpha (C type), theta = (3 alpha - beta)/2 (S type).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a, t, k, L = biarc_segments(np.array([[0.0, 0.0]]), np.array([[0.0, 1.0]]),
+    ...                             np.array([[2.0, 0.0]]), np.array([[0.0, -1.0]]))
+    >>> k.round(12).tolist(), float(L.sum().round(12))   # the half circle of radius 1
+    ([-1.0, -1.0], 3.14159265359)
     """
     p0, p1 = np.atleast_2d(p0).astype(float), np.atleast_2d(p1).astype(float)
     t0, t1 = np.atleast_2d(t0).astype(float), np.atleast_2d(t1).astype(float)
@@ -235,8 +305,8 @@ def biarc_segments(p0, t0, p1, t1):
     if (length == 0).any():
         raise ValueError(f"biarc: coincident end points in interval {int(np.argmax(length == 0))}")
     u = d / length[:, None]
-    alpha = _signed_angle(t0, u)
-    beta = _signed_angle(u, t1)
+    alpha = signed_angle(t0, u)
+    beta = signed_angle(u, t1)
     # rounding-level chord angles (collinear runs) are exact lines, never 1e12 radii
     alpha[np.abs(alpha) < _STRAIGHT] = 0.0
     beta[np.abs(beta) < _STRAIGHT] = 0.0
@@ -260,8 +330,8 @@ def biarc_segments(p0, t0, p1, t1):
     turn1, turn2 = theta, alpha + beta - theta
     len1 = c1 / np.sinc(turn1 / (2 * np.pi))
     len2 = c2 / np.sinc(turn2 / (2 * np.pi))
-    junction = p0 + _rotate(u, phi1) * c1[:, None]
-    tc = _rotate(t0, theta)
+    junction = p0 + rotate(u, phi1) * c1[:, None]
+    tc = rotate(t0, theta)
     n = len(p0)
     starts = np.empty((2 * n, 2))
     starts[0::2], starts[1::2] = p0, junction
@@ -275,23 +345,51 @@ def biarc_segments(p0, t0, p1, t1):
 
 
 def biarc_interpolate(points, start_tangent=None, end_tangent=None, *, closed=False,
-                      lam=1.5, tangents=None, shape_preserving=True):
-    """Biarc spline through ``points`` (Definition 6.1.1) -> ``ArcSpline``.
+                      lam=DEFAULT_LAM, tangents=None, shape_preserving=True):
+    """Biarc spline through the points (Definition 6.1.1).
 
-    Tangents are those of ``optimal_tangents`` unless ``tangents`` (n, 2) is given.
-    Segments 2i and 2i+1 join point i to point i+1.
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Points to interpolate (see :func:`optimal_tangents`).
+    start_tangent, end_tangent : array_like, shape (2,), optional
+        End directions of an open curve.
+    closed : bool
+        A closed spline (the last biarc returns to the first point).
+    lam, shape_preserving
+        As in :func:`optimal_tangents`.
+    tangents : array_like, shape (n, 2), optional
+        Tangents to use instead of those of :func:`optimal_tangents`.
+
+    Returns
+    -------
+    ArcSpline
+        Segments 2i and 2i+1 join point i to point i+1, G1 at every point.
+
+    Raises
+    ------
+    ValueError
+        Bad points or tangents, or both ``tangents`` and end tangents given.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> p = np.array([[0, 0], [1, 1], [2, 0], [3, 1]], dtype=float)
+    >>> s = biarc_interpolate(p)
+    >>> len(s), float(np.abs(s.evaluate(s.breaks[::2]) - p).max()) < 1e-12
+    (6, True)
     """
     p = as_points(points, closed=closed)
     if tangents is None:
-        t = _tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving)
+        t = energy_tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving)
     else:
         if start_tangent is not None or end_tangent is not None:
             raise ValueError("give either tangents= or start/end tangents, not both")
         t = as_unit_vectors(tangents, len(p))
-    return _spline_through(p, t, closed)
+    return spline_through(p, t, closed)
 
 
-def _spline_through(p, t, closed):
+def spline_through(p, t, closed):
     """Biarc ArcSpline through checked points ``p`` with unit tangents ``t``."""
     q = np.vstack([p, p[:1]]) if closed else p
     tq = np.vstack([t, t[:1]]) if closed else t

@@ -1,18 +1,18 @@
-"""G1 double-helix Hermite interpolation (seed 6.4).
+"""G1 double-helix Hermite interpolation (Wang & Wang, Computational Geometry, §6.4).
 
 Two helix segments CH1, CH2 join at an unknown point P with a common tangent and
-interpolate P1, T1 and P2, T2.  The seed's nine unknowns (P, T_p and four normal offset
+interpolate P1, T1 and P2, T2.  The book's nine unknowns (P, T_p and four normal offset
 angles) against six equations leave three degrees of freedom; here they are posed as
 two shots that meet at P: CH1 leaves P1 with normal N1(alpha1) and (k1, tau1, l1), CH2
 is shot backwards from P2 with normal N2(alpha2) and (k2, tau2, l2) (a reversed helix
 has the same k and tau).  Eight unknowns, five equations (common point and tangent at P):
-the same three degrees of freedom, spent on one of the seed's objectives
+the same three degrees of freedom, spent on one of the book's objectives
 
 - "normal":   4 sin^2(alpha1/2) + 4 sin^2(alpha2/2) + sin^2(Delta), Delta the angle
-  between the two principal normals at P (the seed's angle sum, smoothed; the references
+  between the two principal normals at P (the book's angle sum, smoothed; the references
   at P are N_p^(2) = +-N_p^(1), whichever is nearer, so an S-shaped biarc scores 0), plus
   1% of "fairness": alone it is blind to curvature and runs into tight coils;
-- "fairness": (l1 + l2)(k1^2 l1 + k2^2 l2), the seed's integral of k^2 over [0, 1], i.e.
+- "fairness": (l1 + l2)(k1^2 l1 + k2^2 l2), the book's integral of k^2 over [0, 1], i.e.
   on the curve scaled to unit length (unscaled, huge flat loops would always win);
 - "mixed":    (1 - weight) * normal + weight * fairness.
 
@@ -103,7 +103,7 @@ class _Problem:
         return np.column_stack([(1 - w) * normal + w * fair, res])
 
     def normal(self, x):
-        """The seed's normal criterion alone (without the regularising fairness share)."""
+        """The book's normal criterion alone (without the regularising fairness share)."""
         _, (a, b) = self.shots(x)
         cos = a[0, 2] @ b[0, 2]
         return 4 * np.sin(x[0] / 2) ** 2 + 4 * np.sin(x[4] / 2) ** 2 + 1 - cos * cos
@@ -254,15 +254,41 @@ def _references(normals, u1, u2):
 
 
 def double_helix(p1, t1, p2, t2, *, objective="normal", weight=0.5, normals=None):
-    """G1 double helix from P1 (tangent T1) to P2 (tangent T2) (seed 6.4) -> HelixSpline
-    of two segments, whose frames may turn about the tangent at the joint.
+    """G1 double helix from P1 (tangent T1) to P2 (tangent T2), §6.4.
 
-    Tangents are normalised.  ``objective`` is "normal", "fairness" or "mixed" (with
-    ``weight`` the share of fairness); ``normals`` = (N1, N2) are reference principal
-    normals at P1 and P2 (made perpendicular to the tangents).  Data on a single helix
-    of up to about one turn give that helix back (split at mid-length) with "normal".
-    End points (relative to the chord), end tangents and the joint are checked to 1e-9;
-    ``ValueError`` when no such curve is found.
+    Parameters
+    ----------
+    p1, p2 : array_like, shape (3,)
+        End points (distinct).
+    t1, t2 : array_like, shape (3,)
+        Tangent directions there (normalised here).
+    objective : {"normal", "fairness", "mixed"}
+        What the three free degrees of freedom minimise (module docstring).
+    weight : float
+        Share of "fairness" in "mixed", in [0, 1].
+    normals : pair of array_like, shape (3,), optional
+        Reference principal normals (N1, N2) at P1 and P2 (made perpendicular to the
+        tangents); default: those of the single helix or planar biarc of the data.
+
+    Returns
+    -------
+    HelixSpline
+        Two segments, G1 at the joint, whose frames may turn about the tangent there.
+        Data on a single helix of up to about one turn give that helix back (split at
+        mid-length) with "normal".
+
+    Raises
+    ------
+    ValueError
+        Bad input, or no such curve found.  End points (relative to the chord), end
+        tangents and the joint are checked to 1e-9 before the curve is returned.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> h = double_helix([0, 0, 0], [1, 0, 0], [1, 1, 1], [0, 1, 0])
+    >>> len(h), bool(np.allclose(h.evaluate(h.total_length), [1, 1, 1], atol=1e-9))
+    (2, True)
     """
     if objective not in _OBJECTIVES:
         raise ValueError(f"objective must be one of {_OBJECTIVES}, got {objective!r}")

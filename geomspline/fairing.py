@@ -28,9 +28,11 @@ from scipy import sparse
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 from scipy.ndimage import maximum_filter1d
 
-from .arcspline import ArcSpline, _perp
-from .biarc import _chords, _signed_angle, _spline_through, _tangents
-from .inflections import _remove, fixed_indices, guard, safe_tol, sign_changes, turn_signs, within_disc
+from .arcspline import ArcSpline
+from .biarc import DEFAULT_LAM, angles_to_chords, energy_tangents, spline_through
+from .inflections import fixed_indices, remove_redundant
+from .planar import cross, perp, signed_angle, unit_chords
+from .turns import guard, safe_tol, sign_changes, turn_signs, within_disc
 from .validation import as_points, as_unit_vectors, positive
 
 __all__ = ["FAIR_DEFAULTS", "FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature",
@@ -52,7 +54,7 @@ _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy
 _MAX_TURN = 0.5  # rad: largest turn change of one step (trust region of the linear model)
 
 # defaults shared by every front end (CLI, FreeCAD feature, build123d, CadQuery)
-FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=1.5)
+FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=DEFAULT_LAM)
 
 
 @dataclass(frozen=True)
@@ -107,14 +109,6 @@ class FairingResult:
         return float(self.displacement.max())
 
 
-def _angles(p, t, closed):
-    """Chord angles alpha (T_{i-1} -> chord), beta (chord -> T_i) and lengths l per interval."""
-    u, length = _chords(p, closed)
-    t_start = t if closed else t[:-1]
-    t_end = np.roll(t, -1, axis=0) if closed else t[1:]
-    return _signed_angle(t_start, u), _signed_angle(u, t_end), length
-
-
 def _side_curvatures(alpha, beta, length):
     """Curvature leaving P_{i-1} (k_{i-1}^+) and reaching P_i (k_i^-) of each interval:
     (6.2.1) for C-type intervals (alpha beta > 0), (6.2.2) otherwise."""
@@ -127,7 +121,7 @@ def _side_curvatures(alpha, beta, length):
 
 def _input(points, tangents, closed):
     p = as_points(points, closed=closed)
-    t = _tangents(p, None, None, closed, 1.5, False) if tangents is None else as_unit_vectors(tangents, len(p))
+    t = energy_tangents(p, None, None, closed, DEFAULT_LAM, False) if tangents is None else as_unit_vectors(tangents, len(p))
     return p, t
 
 
@@ -137,7 +131,7 @@ def discrete_curvature(points, tangents=None, *, closed=False):
     Open ends take k_0^+ and k_n^-.  ``tangents`` default to the optimal ones (6.1.4).
     """
     p, t = _input(points, tangents, closed)
-    k_out, k_in = _side_curvatures(*_angles(p, t, closed))
+    k_out, k_in = _side_curvatures(*angles_to_chords(p, t, closed))
     if closed:
         return 0.5 * (k_out + np.roll(k_in, 1))
     return np.concatenate([k_out[:1], 0.5 * (k_in[:-1] + k_out[1:]), k_in[-1:]])
@@ -147,7 +141,7 @@ def curvature_roughness(points, tangents=None, *, closed=False):
     """E_crv of (6.1.3): sum of (Delta k_i)^2 l_i, Delta k_i = 2 |sin alpha_i - sin beta_i| / l_i
     the curvature difference of the two circles through each interval."""
     p, t = _input(points, tangents, closed)
-    return _roughness(*_angles(p, t, closed))
+    return _roughness(*angles_to_chords(p, t, closed))
 
 
 def _roughness(alpha, beta, length):
@@ -206,12 +200,12 @@ def _step(p, p0, t, closed, mu, move, tol, angles=None, signs=None):
 
     Point j controls the angle gamma_j of its leaving chord (alpha_{j+1}; the last point of
     an open curve: beta_n of its arriving chord), whose curvature is k_j = c_j gamma_j.
-    ``angles``: ``_angles(p, t, closed)`` when already at hand.  ``signs``: the polygon's
+    ``angles``: ``angles_to_chords(p, t, closed)`` when already at hand.  ``signs``: the polygon's
     turn signs; where a chord lies in a one-signed neighbourhood, a curvature of the other
     sign (the plain tangents can tilt that way on nearly straight runs) counts as 0, so the
     smoothed curvature takes the neighbourhood's sign and diffuses into straight runs.
     """
-    alpha, beta, length = _angles(p, t, closed) if angles is None else angles
+    alpha, beta, length = angles_to_chords(p, t, closed) if angles is None else angles
     c_type = alpha * beta > 0
     with np.errstate(divide="ignore", invalid="ignore"):
         c_out = (alpha + beta) / (length * beta)  # k_{i-1}^+ = c_out alpha (6.2.1)
@@ -238,7 +232,7 @@ def _step(p, p0, t, closed, mu, move, tol, angles=None, signs=None):
     k_bar = k + 0.5 * mu * (np.where(mode, kc_prev + kc_next, ks_prev + ks_next) - 2.0 * k)  # (6.2.3)
     g_bar = np.clip(k_bar / np.where(mode, c_c, c_s), -_MAX_ANGLE, _MAX_ANGLE)  # (6.2.6)
     dh = ls * (np.sin(gamma) - np.cos(gamma) * np.tan(g_bar))  # (6.2.7)
-    normal = _perp(t)
+    normal = perp(t)
     offset = p - p0
     a = (offset * normal).sum(axis=1)
     root = np.sqrt(np.maximum(a * a - (offset * offset).sum(axis=1) + tol * tol, 0.0))
@@ -299,8 +293,8 @@ def _iterate(p, p0, closed, mu, lam, ends, movable, tol, signs):
     if inner <= 0 or len(p) < 3:
         return p, signs
     limit = sign_changes(signs, closed)
-    t = _tangents(p, *ends, closed, lam, False)
-    angles = _angles(p, t, closed)
+    t = energy_tangents(p, *ends, closed, lam, False)
+    angles = angles_to_chords(p, t, closed)
     for move in [c & movable for c in _colours(len(p), closed)]:
         q = within_disc(p0, _step(p, p0, t, closed, mu, move, inner, angles, signs), tol)
         p, signs = guard(p, q, closed, limit, old_signs=signs)
@@ -336,20 +330,20 @@ def _linear_model(p, normal, closed, rel=None):
     cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
     """
     n = len(p)
-    u, length = _chords(p, closed)
+    u, length = unit_chords(p, closed)
     m = len(length)
     a = np.arange(m)
     b = (a + 1) % n
-    c_end = _cross2(u, normal[b]) / length
-    c_start = _cross2(u, normal[a]) / length
+    c_end = cross(u, normal[b]) / length
+    c_start = cross(u, normal[a]) / length
     chord_turn = sparse.csr_matrix((np.r_[c_end, -c_start], (np.r_[a, a], np.r_[b, a])), shape=(m, n))
     if closed:
-        turn = _signed_angle(np.roll(u, 1, axis=0), u)
+        turn = signed_angle(np.roll(u, 1, axis=0), u)
         span = 0.5 * (np.roll(length, 1) + length)
         to_turn = sparse.csr_matrix((np.r_[np.ones(n), -np.ones(n)], (np.r_[a, a], np.r_[a, (a - 1) % n])), shape=(n, m))
         at, weight, gap = a, span, length
     else:
-        turn = _signed_angle(u[:-1], u[1:])
+        turn = signed_angle(u[:-1], u[1:])
         span = 0.5 * (length[:-1] + length[1:])
         j = np.arange(n - 2)
         to_turn = sparse.csr_matrix((np.r_[np.ones(n - 2), -np.ones(n - 2)], (np.r_[j, j], np.r_[j + 1, j])),
@@ -372,10 +366,6 @@ def _linear_model(p, normal, closed, rel=None):
     w = np.sqrt(mid * rel)
     jac = (sparse.diags(w) @ kss @ dk).tocsr()
     return k, dk, jac, w * (kss @ k), weight, at, span, rel
-
-
-def _cross2(a, b):
-    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
 
 
 def _solve(a, rhs, closed):
@@ -449,8 +439,8 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     smooth = rel = None  # lambda and the relative weights are fixed after the first steps
     changes = []
     for it in range(1, _MAX_STEPS + 1):
-        t = _tangents(p, *ends, closed, lam, False)
-        normal = _perp(t)
+        t = energy_tangents(p, *ends, closed, lam, False)
+        normal = perp(t)
         k, dk, jac, r0, weight, at, span, rel = _linear_model(p, normal, closed, rel if it > _FREEZE else None)
         hess = (jac.T @ jac).tocsr()
         grad = jac.T @ r0
@@ -528,8 +518,8 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
         k_new = _turn_curvature(p, closed)
         size = np.sqrt(np.mean(k_new * k_new))
         change = float(np.sqrt(np.mean((k_new - k) ** 2)) / size) if size > 0 else 0.0
-        t = _tangents(p, *ends, closed, lam, False)
-        history.append(_measure(it, _angles(p, t, closed), closed, signs, change))
+        t = energy_tangents(p, *ends, closed, lam, False)
+        history.append(_measure(it, angles_to_chords(p, t, closed), closed, signs, change))
         if progress is not None:
             progress(it, _MAX_STEPS)
         changes.append(change)
@@ -540,10 +530,10 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
 
 def _turn_curvature(p, closed):
     """Turn over the mean adjacent chord at the turning points (all points when closed)."""
-    u, length = _chords(p, closed)
+    u, length = unit_chords(p, closed)
     if closed:
-        return _signed_angle(np.roll(u, 1, axis=0), u) / (0.5 * (np.roll(length, 1) + length))
-    return _signed_angle(u[:-1], u[1:]) / (0.5 * (length[:-1] + length[1:]))
+        return signed_angle(np.roll(u, 1, axis=0), u) / (0.5 * (np.roll(length, 1) + length))
+    return signed_angle(u[:-1], u[1:]) / (0.5 * (length[:-1] + length[1:]))
 
 
 def _extrema(k, closed):
@@ -608,7 +598,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     fix = fixed_indices(fixed, n)
     k_before = discrete_curvature(p0, closed=closed)
     before = sign_changes(turn_signs(p0, closed), closed)
-    p = _remove(p0, tol, closed, fix) if remove_inflections else p0.copy()
+    p = remove_redundant(p0, tol, closed, fix) if remove_inflections else p0.copy()
     signs = turn_signs(p, closed)
     movable = np.ones(n, dtype=bool)
     movable[fix] = False
@@ -616,8 +606,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     sigma = _noise(p0, closed)
 
     def measure(it):
-        t = _tangents(p, *ends, closed, lam, False)
-        return _measure(it, _angles(p, t, closed), closed, signs)
+        t = energy_tangents(p, *ends, closed, lam, False)
+        return _measure(it, angles_to_chords(p, t, closed), closed, signs)
 
     history = [measure(0)]
     radius = tol
@@ -632,8 +622,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         allowed = np.minimum(tol, np.maximum(radius, np.hypot(*(p - p0).T)))
         p = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
-    t = _tangents(p, start_tangent, end_tangent, closed, lam, True)
-    spline = _spline_through(p, t, closed)
+    t = energy_tangents(p, start_tangent, end_tangent, closed, lam, True)
+    spline = spline_through(p, t, closed)
     d = p - p0
     k_after = discrete_curvature(p, closed=closed)
     return FairingResult(points=p, tangents=t, spline=spline, displacement=np.hypot(d[:, 0], d[:, 1]),

@@ -1,6 +1,7 @@
-"""Inflections of planar polylines: counting, and removal within a tolerance (seed 6.2.1).
+"""Removal of redundant inflections of planar polylines within a tolerance (Wang & Wang,
+Computational Geometry, §6.2.1; counting and the guards live in :mod:`geomspline.turns`).
 
-The seed describes 6.2.1 without specifying it; this module makes it concrete:
+The book describes §6.2.1 without specifying it; this module makes it concrete:
 
 1. *Split* (peak and valley points): starting from the end points (a closed curve: two
    far-apart points of its convex hull) and the fixed points, every piece is split at its
@@ -26,53 +27,11 @@ changed turn sign until the inflection count is no higher than the input's.
 
 import numpy as np
 
-from .arcspline import _perp, _rotate, sign_changes
+from .planar import cross, perp, rotate
+from .turns import ZERO_TURN, count_inflections, guard, safe_tol, sign_changes, turn_signs, within_disc
 from .validation import as_points, positive
 
-__all__ = ["count_inflections", "remove_inflections"]
-
-_ZERO_TURN = 1e-12  # |sin(turn)| at or below which a corner counts as straight
-_ROUNDING = 64 * np.finfo(float).eps  # relative coordinate error a turn must exceed
-
-
-def _cross(a, b):
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
-def turn_signs(p, closed):
-    """Sign (-1, 0, +1) of the polyline's turn at every point (0 at open ends).
-
-    A turn counts as zero when |sin(turn)| <= 1e-12 or when its cross product is within
-    what rounding of coordinates of this magnitude can produce.
-    """
-    return _signs_at(p, np.arange(len(p)), closed, _noise_scale(p))
-
-
-def _noise_scale(p):
-    return _ROUNDING * max(-float(p.min()), float(p.max()))
-
-
-def _signs_at(p, idx, closed, noise):
-    """``turn_signs(p, closed)[idx]`` (``noise``: ``_noise_scale`` of the coordinates)."""
-    n = len(p)
-    s = np.zeros(len(idx), dtype=np.int8)
-    inner = np.ones(len(idx), dtype=bool) if closed else (idx > 0) & (idx < n - 1)
-    j = idx[inner]
-    c = p[j]
-    a, b = c - p[(j - 1) % n], p[(j + 1) % n] - c
-    cr = _cross(a, b)
-    la, lb = np.sqrt((a * a).sum(axis=1)), np.sqrt((b * b).sum(axis=1))
-    zero = np.abs(cr) <= la * (_ZERO_TURN * lb + noise) + noise * lb
-    out = np.sign(cr).astype(np.int8)
-    out[zero] = 0
-    s[inner] = out
-    return s
-
-
-def count_inflections(points, *, closed=False):
-    """Number of sign changes of the polyline's turning angles (straight corners skipped)."""
-    p = as_points(points, closed=closed)
-    return sign_changes(turn_signs(p, closed), closed)
+__all__ = ["count_inflections", "remove_inflections", "fixed_indices"]
 
 
 def fixed_indices(fixed, n):
@@ -93,92 +52,48 @@ def fixed_indices(fixed, n):
     return np.unique(np.mod(idx, n))
 
 
-def guard(old, new, closed, limit, keep=None, old_signs=None):
-    """``new`` with points put back to ``old`` until at most ``limit`` inflections remain.
-
-    Points of ``keep`` (bool mask) are forced back first, then moved points that land on
-    a neighbour.  Each round restores every moved point next to a turn whose sign differs
-    from ``old``; with none moved, the count is that of ``old``, so the loop ends.
-    Returns the points and their turn signs.
-    """
-    out = new.copy()
-    if keep is not None:
-        out[keep] = old[keep]
-    _separate(old, out, closed)
-    s_old = turn_signs(old, closed) if old_signs is None else old_signs
-    n = len(out)
-    while True:  # rounds update the signs near restored points; a full recount ends them
-        noise = _noise_scale(out)
-        s_new = _signs_at(out, np.arange(n), closed, noise)
-        if sign_changes(s_new, closed) <= limit:
-            return out, s_new
-        out, s_new = _restore(old, out, closed, limit, s_old, s_new, noise)
-
-
-def _restore(old, out, closed, limit, s_old, s_new, noise):
-    """The rounds of ``guard``: put back moved points next to changed turn signs."""
-    n = len(out)
-    moved = (out != old).any(axis=1)
-    while sign_changes(s_new, closed) > limit:
-        differ = s_new != s_old
-        near = differ | np.roll(differ, 1) | np.roll(differ, -1)  # open ends: differ is 0 there
-        back = near & moved
-        if not back.any():  # the rounding margin follows the coordinates' size: all back
-            back = moved
-        out[back] = old[back]
-        moved &= ~back
-        j = np.flatnonzero(back)
-        j = np.unique(np.concatenate([j - 1, j, j + 1]) % n)
-        s_new[j] = _signs_at(out, j, closed, noise)
-    return out, s_new
-
-
-def _separate(old, out, closed):
-    """Put back (in place) moved points that coincide with a neighbour."""
-    limit = 1e-12 * max(-float(old.min()), float(old.max()), np.finfo(float).tiny)
-    while True:
-        moved = np.flatnonzero((out != old).any(axis=1))
-        if len(moved) == 0:
-            return
-        ends = np.concatenate([moved, moved - 1])  # pairs (j, j + 1) with a moved end
-        ends = np.mod(ends, len(out)) if closed else ends[(ends >= 0) & (ends < len(out) - 1)]
-        nxt = (ends + 1) % len(out)
-        near = (np.abs(out[nxt] - out[ends]) <= limit).all(axis=1)
-        if not near.any():
-            return
-        both = np.concatenate([ends[near], nxt[near]])
-        out[both] = old[both]
-
-
-def within_disc(original, new, tol):
-    """``new`` with every point farther than ``tol`` from its original put back exactly."""
-    d = new - original
-    out = new.copy()
-    far = np.hypot(d[:, 0], d[:, 1]) > tol
-    out[far] = original[far]
-    return out
-
-
-def safe_tol(p, tol):
-    """``tol`` less a margin for the rounding of coordinates of this size."""
-    return tol * (1.0 - 1e-9) - 16.0 * np.finfo(float).eps * float(np.abs(p).max())
-
-
 def remove_inflections(points, tol, *, closed=False, fixed=()):
-    """Points (n, 2) with redundant inflections removed; each moves at most ``tol`` (6.2.1).
+    """Points with redundant inflections removed, each moved at most ``tol`` (§6.2.1).
 
-    The result never has more inflections (``count_inflections``) than the input, and
-    the ``fixed`` indices are not moved.  A closed input whose last point repeats the
-    first is returned without the repeat.
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        The polyline's points, in order.
+    tol : float
+        Largest move of a point, > 0.
+    closed : bool
+        A closed polyline.
+    fixed : sequence of int
+        Indices of points that must not move.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        The moved points; never more inflections (:func:`count_inflections`) than the
+        input.  A closed input whose last point repeats the first is returned without
+        the repeat.
+
+    Raises
+    ------
+    ValueError
+        Bad points, ``tol`` or ``fixed``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.linspace(0, 1, 41)
+    >>> wavy = np.c_[x, x * (1 - x) + 0.002 * (-1.0) ** np.arange(41)]   # a zigzag on a parabola
+    >>> count_inflections(wavy), count_inflections(remove_inflections(wavy, 0.005))
+    (38, 0)
     """
     p = as_points(points, closed=closed)
     tol = positive(tol, "tol")
     fix = fixed_indices(fixed, len(p))
-    return _remove(p, tol, closed, fix)
+    return remove_redundant(p, tol, closed, fix)
 
 
-def _remove(p, tol, closed, fix):
-    """``remove_inflections`` on checked input."""
+def remove_redundant(p, tol, closed, fix):
+    """``remove_inflections`` on checked input (points, tol and fixed indices)."""
     n = len(p)
     inner_tol = safe_tol(p, tol)
     if n < 3 or inner_tol <= 0:
@@ -207,7 +122,7 @@ def _chord_frame(q, a, b):
     d = q[b] - q[a]
     length = np.hypot(d[:, 0], d[:, 1])
     u = d / np.where(length > 0, length, 1.0)[:, None]
-    return u, _perp(u), length
+    return u, perp(u), length
 
 
 def _split(q, anchors, tol):
@@ -251,17 +166,17 @@ def _anchor_geometry(q, anchors, closed):
         return types, tangents
     a, c, b = q[prev], q[cur], q[nxt]
     d_in, d_out = c - a, b - c
-    cr = _cross(d_in, d_out)
+    cr = cross(d_in, d_out)
     scale = np.hypot(*d_in.T) * np.hypot(*d_out.T)
-    sign = np.where(np.abs(cr) <= _ZERO_TURN * scale, 0, np.sign(cr))
+    sign = np.where(np.abs(cr) <= ZERO_TURN * scale, 0, np.sign(cr))
     turn = np.arctan2(cr, (d_in * d_out).sum(axis=1))
-    ang_a = np.arctan2(np.abs(_cross(c - a, b - a)), ((c - a) * (b - a)).sum(axis=1))
-    ang_b = np.arctan2(np.abs(_cross(c - b, a - b)), ((c - b) * (a - b)).sum(axis=1))
+    ang_a = np.arctan2(np.abs(cross(c - a, b - a)), ((c - a) * (b - a)).sum(axis=1))
+    ang_b = np.arctan2(np.abs(cross(c - b, a - b)), ((c - b) * (a - b)).sum(axis=1))
     total = ang_a + ang_b
     frac = np.where(total > 0, ang_b / np.where(total > 0, total, 1.0), 0.5)
     rot = turn * frac  # tangent-chord angle: the inscribed angle at the far anchor
     types[sel] = sign
-    tangents[sel] = _rotate(d_in / np.hypot(*d_in.T)[:, None], rot)
+    tangents[sel] = rotate(d_in / np.hypot(*d_in.T)[:, None], rot)
     if closed:
         types[-1], tangents[-1] = types[0], tangents[0]
     return types, tangents

@@ -1,4 +1,4 @@
-"""Kurgla I and Kurgla II arc splines (seed 6.3.1).
+"""Kurgla I and Kurgla II arc splines (Wang & Wang, Computational Geometry, §6.3.1).
 
 The curvature, linear between nodes (Mehlum's exact solution, Definition 6.3.1), is
 replaced by steps (Definition 6.3.2): on an interval of width h cut into n steps, step r
@@ -49,11 +49,37 @@ def _steps(x, k, steps):
 
 
 def kurgla1(x_nodes, k_nodes, *, steps, y0=0.0, slope0=0.0):
-    """Kurgla I arc spline of the graph y(x) with curvature k(x) linear between nodes
-    (Definition 6.3.2), from (x_nodes[0], y0) with slope dy/dx = slope0 -> ArcSpline.
+    """Kurgla I: the arc spline of a graph y(x) whose curvature k(x) is linear between
+    nodes, in steps of x (Definition 6.3.2).
 
-    ``steps``: steps per interval (an integer >= 2, or one per interval).  Raises
-    ``ValueError`` where the curve would turn vertical (|sin psi| reaches 1).
+    Parameters
+    ----------
+    x_nodes : array_like, shape (m + 1,)
+        Strictly increasing nodes in x.
+    k_nodes : array_like, shape (m + 1,)
+        Curvature at the nodes (counter-clockwise > 0).
+    steps : int or array_like of int, shape (m,)
+        Steps per interval, >= 2 (one number for all, or one per interval).
+    y0, slope0 : float
+        Start point (x_nodes[0], y0) and slope dy/dx there.
+
+    Returns
+    -------
+    ArcSpline
+        One arc per step (the two half steps at an interior node merged), G1, the
+        error against the exact curve O(dx^2) (Theorem 6.3.1).
+
+    Raises
+    ------
+    ValueError
+        Bad nodes or steps, or where the curve would turn vertical (|sin psi| reaches
+        1): a graph y(x) cannot go on there (use :func:`kurgla2`).
+
+    Examples
+    --------
+    >>> s = kurgla1([0.0, 0.5], [1.0, 1.0], steps=4)   # constant curvature 1: a unit circle arc
+    >>> float(abs(s.distance_to([[0.0, 1.0]])[0] - 1.0)) < 1e-12
+    True
     """
     x, k = _nodes(x_nodes, k_nodes, "x_nodes")
     y0, slope0 = float(y0), float(slope0)
@@ -81,9 +107,44 @@ def kurgla1(x_nodes, k_nodes, *, steps, y0=0.0, slope0=0.0):
 
 
 def kurgla2(s_nodes, k_nodes, *, steps, start=(0.0, 0.0), heading=0.0):
-    """Kurgla II arc spline: curvature k(s) linear between arc-length nodes, stepped as
-    in Definition 6.3.2, from ``start`` with ``heading`` (angle or vector) -> ArcSpline.
-    Its arc length runs from 0 to s_nodes[-1] - s_nodes[0]."""
+    """Kurgla II: the arc spline of a natural equation k(s) linear between arc-length
+    nodes, in steps of s (Definition 6.3.2; the tau = 0 case of §6.3.2).
+
+    Parameters
+    ----------
+    s_nodes : array_like, shape (m + 1,)
+        Strictly increasing arc-length nodes.
+    k_nodes : array_like, shape (m + 1,)
+        Curvature at the nodes.
+    steps : int or array_like of int, shape (m,)
+        Steps per interval, >= 2.
+    start : array_like, shape (2,)
+        Start point.
+    heading : float or array_like, shape (2,)
+        Start direction, an angle in radians or a vector.
+
+    Returns
+    -------
+    ArcSpline
+        Its arc length runs from 0 to s_nodes[-1] - s_nodes[0].
+
+    Raises
+    ------
+    ValueError
+        Bad nodes, curvatures, steps or start.
+
+    Examples
+    --------
+    A clothoid k(s) = s, from the origin along x, against the Fresnel integrals:
+
+    >>> import numpy as np
+    >>> from scipy.special import fresnel
+    >>> s = kurgla2([0.0, 2.0], [0.0, 2.0], steps=400)
+    >>> S, C = fresnel(2.0 / np.sqrt(np.pi))
+    >>> end = s.evaluate(2.0)
+    >>> float(np.hypot(*(end - np.sqrt(np.pi) * np.array([C, S])))) < 1e-4
+    True
+    """
     s, k = _nodes(s_nodes, k_nodes, "s_nodes")
     p = np.array(start, dtype=float)
     if p.shape != (2,) or not np.isfinite(p).all():

@@ -1,10 +1,12 @@
 """Few lines and arcs within a certified tolerance of planar points (what G2/G3
 controllers, laser cutters and CAD sketches want), beyond the book's §6.1-6.3.
 
-Layers, one per module: ``kernels`` (exact point / segment / arc distances),
-``certificate`` (two-sided distance between a segment and a stretch of polyline),
-``corners`` (turns no G1 chain within tol follows), ``search`` (the greedy G1 chain
-with look-ahead) and this driver (input checks, reference curve, corners, assembly).
+Layers, one per module: ``kernels`` (exact largest distances between segments and
+arcs, on the point-arc distance of :mod:`geomspline.planar`), ``certificate``
+(two-sided distance between a segment and a stretch of polyline), ``corners`` (turns
+no G1 chain within tol follows), ``primitives`` (the fewest line and circle runs),
+``polish`` (their G1 least-squares fit), ``search`` (the greedy G1 chain with
+look-ahead) and this driver (input checks, reference curve, corners, assembly).
 """
 
 import numpy as np
@@ -15,9 +17,9 @@ from ..biarc import biarc_interpolate
 from ..validation import as_points, positive
 from .certificate import chain_deviation
 from .corners import detect_corners
-from .polish import _MAX_SEGMENTS, g1_fit
+from .polish import MAX_FIT_SEGMENTS, g1_fit
 from .primitives import free_runs
-from .search import _SEARCH, Limits, NoChain, chain, refine, trial_junction
+from .search import SEARCH_SHARE, Limits, NoChain, chain, refine, trial_junction
 
 __all__ = ["approximate_arcs"]
 
@@ -185,16 +187,16 @@ def _chain_rows(sub, piece, tol, wrap, limits):
     the run split finer, else the greedy chain (``search``)."""
     q, origin, data = refine(np.vstack([sub, sub[:1]]) if wrap else sub, tol)
     origin = None if piece is None else np.append(piece, piece[:1])[origin]
-    search_tol = _SEARCH * tol
+    search_tol = SEARCH_SHARE * tol
     if wrap:  # start the lap at a primitive boundary
-        bounds, _ = free_runs(q, search_tol, data, limit=_MAX_SEGMENTS)
+        bounds, _ = free_runs(q, search_tol, data, limit=MAX_FIT_SEGMENTS)
         if bounds is not None and len(bounds) > 2:
             b = bounds[1]
             q = np.vstack([q[b:-1], q[:b + 1]])
             data = np.concatenate([data[b:-1], data[:b + 1]])
             origin = None if origin is None else np.concatenate([origin[b:-1], origin[:b + 1]])
     for share in _FINER:
-        bounds, prims = free_runs(q, share * search_tol, data, limit=_MAX_SEGMENTS)
+        bounds, prims = free_runs(q, share * search_tol, data, limit=MAX_FIT_SEGMENTS)
         if bounds is None:
             break
         rows = g1_fit(q, bounds, prims, wrap, tol, limits, data)

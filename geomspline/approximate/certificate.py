@@ -16,7 +16,8 @@ the polyline exactly, not on samples.
 
 import numpy as np
 
-from .kernels import arc_point, arc_to_segment, point_arc, segment_to_arc
+from ..planar import arc_point, point_arc
+from .kernels import arc_to_segment, segment_to_arc
 
 __all__ = ["chain_deviation", "deviation", "nearest_param", "point_at"]
 

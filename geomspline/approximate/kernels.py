@@ -1,4 +1,5 @@
-"""Exact distance kernels between points, straight segments and circular arcs.
+"""Exact largest distances between straight segments and circular arcs (the point-arc
+distance they build on is :func:`geomspline.planar.point_arc`).
 
 An arc is given by its start ``a``, unit start tangent ``t``, signed curvature ``k``
 (0: a line), length and end ``b``; everything is vectorised over leading axes.
@@ -9,58 +10,16 @@ over a short list of candidate positions that provably holds it.
 
 import numpy as np
 
-from ..arcspline import _arc_offsets, _perp
+from ..planar import arc_point, dot, norm, perp, point_arc
 
-__all__ = ["dot", "norm", "arc_point", "circle_arc_length", "circle_offset", "point_arc", "segment_to_arc",
-           "arc_to_segment"]
-
-
-def dot(a, b):
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
-
-
-def norm(a):
-    return np.hypot(a[..., 0], a[..., 1])
-
-
-def arc_point(a, t, k, s):
-    """Point at arc length ``s`` on the arc (start a, tangent t, curvature k)."""
-    along, across = _arc_offsets(k, s)
-    return a + t * along[..., None] + _perp(t) * across[..., None]
-
-
-def circle_arc_length(u, v, k):
-    """Arc length in [0, 2 pi / |k|) of the point of the whole circle (or line, k = 0)
-    through the origin with tangent (1, 0) and curvature k nearest to (u, v)."""
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        s = np.where(k != 0, np.arctan2(k * u, 1 - k * v) / k, u)
-        return np.where((s < 0) & (k != 0), s + 2 * np.pi / np.abs(k), s)
-
-
-def circle_offset(u, v, k):
-    """Signed distance of (u, v) from that circle (or line), written without 1/k so
-    that it is exact for lines and keeps every digit for nearly flat arcs."""
-    g = k * (u * u + v * v) - 2 * v  # (|x - c|^2 - r^2) k
-    return g / (np.sqrt(np.maximum(1 + k * g, 0)) + 1)
-
-
-def point_arc(x, a, t, k, length, b):
-    """Exact distance from points x to arcs ending at b, and the closest arc length."""
-    d = x - a
-    u, v = dot(d, t), dot(d, _perp(t))
-    s = circle_arc_length(u, v, k)
-    inside = (s >= 0) & (s <= length)
-    radial = np.abs(circle_offset(u, v, k))
-    da, db = norm(d), norm(x - b)
-    dist = np.where(inside, radial, np.minimum(da, db))
-    return dist, np.where(inside, s, np.where(da <= db, 0.0, length))
+__all__ = ["segment_to_arc", "arc_to_segment"]
 
 
 def segment_to_arc(p, q, lo, hi, a, t, k, length, b):
     """Exact max over x in p + [lo, hi] (q - p) of the distance from x to the arc."""
     d = q - p
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        foot = (dot(a - p, d) + dot(_perp(t), d) / k) / dot(d, d)
+        foot = (dot(a - p, d) + dot(perp(t), d) / k) / dot(d, d)
         e = b - a
         bisector = dot(0.5 * (a + b) - p, e) / dot(d, e)
     c = np.stack([lo, hi, foot, bisector], axis=-1)
@@ -72,9 +31,9 @@ def segment_to_arc(p, q, lo, hi, a, t, k, length, b):
 
 def arc_to_segment(a, t, k, lo, hi, p, q):
     """Exact max over the arc lengths [lo, hi] of the arc of the distance to segment pq."""
-    n = _perp(t)
+    n = perp(t)
     d = q - p
-    nd = _perp(d)
+    nd = perp(d)
     angles = [np.arctan2(-dot(t, nd), dot(n, nd))]  # arc tangent parallel to pq
     for w in (p, q):  # arc normal through an end of pq
         dw = w - a

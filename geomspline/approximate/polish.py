@@ -15,10 +15,11 @@ like every chain (``certificate``).
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..arcspline import ArcSpline, _perp, _rotate, sign_changes
+from ..arcspline import ArcSpline
+from ..planar import arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
+from ..turns import sign_changes
 from .certificate import deviation, nearest_param, point_at
-from .kernels import arc_point, circle_arc_length, circle_offset, dot
-from .search import _hermite_pairs, _through
+from .search import hermite_pairs
 
 __all__ = ["g1_fit"]
 
@@ -27,7 +28,7 @@ _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near 
 _PER_RUN = 48  # vertices per run in the least-squares fit
 _EVALS = 40  # Jacobians per least-squares round, at most
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
-_MAX_SEGMENTS = 24  # larger pieces are left to the greedy chain
+MAX_FIT_SEGMENTS = 24  # larger pieces are left to the greedy chain
 _CLOSE = 30.0  # weight of the closing gap (in tolerances) against the distances
 _VANISHED = 1e-12  # a fitted segment this short (extent 1) was not needed: it is dropped
 
@@ -145,8 +146,8 @@ class _Model:
         if f == 0 and self.line[0]:
             length = np.hypot(d[:, 0], d[:, 1])
             return J[:, None], (d / length[:, None])[:, None], np.zeros((P, 1)), length[:, None], ok
-        kb = _through(J, T, np.broadcast_to(self.q[-1], J.shape))
-        sb = circle_arc_length(dot(d, T), dot(d, _perp(T)), kb)
+        kb = tangent_circle_curvature(J, T, np.broadcast_to(self.q[-1], J.shape))
+        sb = circle_arc_length(dot(d, T), dot(d, perp(T)), kb)
         ok = np.isfinite(sb) & (sb > 0)
         k[:, f], L[:, f] = kb, np.where(ok, sb, 1.0)
         return a, t, k, L, ok
@@ -162,7 +163,7 @@ class _Model:
         m = self.m
         t2 = k[m - 2] * L[m - 2] + k[m - 1] * L[m - 1]
         share = 0.0 if self.line[-2] else 1.0 if self.line[-1] else (k[m - 2] * L[m - 2] / t2 if t2 else 0.5)
-        pa, pt, pk, pl, ok = _hermite_pairs(a[m - 2], t[m - 2], a[0], t[0], np.array([share]), near=t2)
+        pa, pt, pk, pl, ok = hermite_pairs(a[m - 2], t[m - 2], a[0], t[0], np.array([share]), near=t2)
         if not ok[0]:
             return None
         return (np.vstack([a[:m - 2], pa[0]]), np.vstack([t[:m - 2], pt[0]]),
@@ -171,7 +172,7 @@ class _Model:
 
 def _radial(x, a, t, k):
     d = x - a
-    return circle_offset(dot(d, t), dot(d, _perp(t)), k)
+    return circle_offset(dot(d, t), dot(d, perp(t)), k)
 
 
 def _assign(spline, q):
@@ -196,7 +197,7 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data):
     m = len(prims)
     if closed and m == 1 and prims[0].k != 0:
         return _circle(q, prims[0], tol, limits)
-    if m > _MAX_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
+    if m > MAX_FIT_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
     rows = _fit(q, bounds, prims, closed, tol, limits, data, None)
     if rows is None:
@@ -248,7 +249,6 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
     lb, ub = model.bounds(limits) if limits.active else (np.full(len(model.x0()), -np.inf), np.full(len(model.x0()), np.inf))
     inset = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(lb), lb, 0.0)) + np.abs(np.where(np.isfinite(ub), ub, 0.0)))
     x = np.clip(model.x0(start), lb + inset, ub - inset)
-    big = np.full(len(q), 1e3)
 
     def residual_batch(X, seg, power=1):
         a, t, k, L, ok = model.batch(X)
@@ -301,7 +301,7 @@ def _line_into(c, end, steps=30):
     a, t, k, L = (np.array(z, dtype=float) for z in c)
     J, T, kk, s = a[-2], t[-2], k[-2], L[-2]
     for _ in range(steps):
-        E, TE = arc_point(J, T, kk, s), _rotate(T, kk * s)
+        E, TE = arc_point(J, T, kk, s), rotate(T, kk * s)
         d = end - E
         f = d[0] * TE[1] - d[1] * TE[0]
         slope = kk * dot(d, TE)
@@ -310,7 +310,7 @@ def _line_into(c, end, steps=30):
         s -= f / slope
         if abs(f) <= 1e-15 * (1 + np.hypot(*d)):
             break
-    E, TE = arc_point(J, T, kk, s), _rotate(T, kk * s)
+    E, TE = arc_point(J, T, kk, s), rotate(T, kk * s)
     d = end - E
     length = float(np.hypot(*d))
     if not (s > 0 and np.isfinite(s) and length > 0 and dot(d, TE) > 0):

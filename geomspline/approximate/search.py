@@ -20,14 +20,13 @@ one of the last two junctions back to the start.
 
 import numpy as np
 
-from ..arcspline import _perp, _rotate
+from ..planar import arc_point, circle_arc_length, dot, norm, perp, rotate, tangent_circle_curvature
+from ..turns import turn_signs
 from .certificate import deviation
-from ..inflections import turn_signs
-from .kernels import arc_point, circle_arc_length, dot, norm
 
-__all__ = ["Limits", "NoChain", "chain", "refine", "trial_junction"]
+__all__ = ["Limits", "NoChain", "chain", "hermite_pairs", "refine", "trial_junction"]
 
-_SEARCH = 0.9  # share of the tolerance used by the interval search (the rest: sag between vertices)
+SEARCH_SHARE = 0.9  # share of the tolerance used by the interval search (the rest: sag between vertices)
 _ENDS = 4  # end vertices near the reach whose curvature intervals are tried
 _JUNCTIONS = 16  # junction positions tried per curvature
 _ZOOM = 2  # refinements of the junction grid round the best
@@ -98,7 +97,7 @@ def refine(p, tol, pieces_max=16):
 
 def _frame(J, T, x):
     d = x - J[:, None]
-    return dot(d, T[:, None]), dot(d, _perp(T)[:, None])
+    return dot(d, T[:, None]), dot(d, perp(T)[:, None])
 
 
 def _intervals(J, T, x, tol):
@@ -108,13 +107,6 @@ def _intervals(J, T, x, tol):
     free = c <= 0  # within tol of J: every circle through J is near enough
     cs = np.where(free, 1.0, c)
     return np.where(free, -np.inf, (2 * v - 2 * tol) / cs), np.where(free, np.inf, (2 * v + 2 * tol) / cs)
-
-
-def _through(J, T, x):
-    """Curvature of the circle tangent to T at J through x (c,)."""
-    d = x - J
-    u, v = dot(d, T), dot(d, _perp(T))
-    return 2 * v / np.maximum(u * u + v * v, np.finfo(float).tiny)
 
 
 def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
@@ -132,7 +124,7 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
         lo, hi = _intervals(J, T, x, tol)
         if pinned:
             at_end = cols == last
-            kb = _through(J, T, np.broadcast_to(q[last], J.shape))[:, None]
+            kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape))[:, None]
             lo, hi = np.where(at_end, np.maximum(lo, kb), lo), np.where(at_end, np.minimum(hi, kb), hi)
         lo[~valid], hi[~valid] = np.inf, -np.inf
         lo, hi = np.maximum.accumulate(lo, axis=1), np.minimum.accumulate(hi, axis=1)
@@ -156,7 +148,7 @@ def _advance(J, T, k, x):
     """Junction on the arc (J, T, k) closest to x (c, 2): (point, tangent, arc length)."""
     u, v = _frame(J, T, x[:, None])
     s = circle_arc_length(u[:, 0], v[:, 0], k)
-    return arc_point(J, T, k, s), _rotate(T, k * s), s
+    return arc_point(J, T, k, s), rotate(T, k * s), s
 
 
 class _Track:
@@ -177,7 +169,7 @@ class _Track:
         return (k == 0) | ((left == 0) & (right == 0)) | ((k > 0) & (left > 0)) | ((k < 0) & (right > 0))
 
 
-def _hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
+def hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
     """G1 Hermite pairs (J, T) -> (E, TE): arc turning ``share`` of the total turn, then
     the rest; share 0 / 1 gives a line first / last.  The total turn is the angle from T
     to TE nearest to ``near``.  Returns per member the two arcs (a, t, k, L) stacked
@@ -186,7 +178,7 @@ def _hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
     delta += 2 * np.pi * np.round((near - delta) / (2 * np.pi))
     phi1 = share * delta
     phi2 = delta - phi1
-    e1, e2 = _rotate(np.broadcast_to(T, (len(share), 2)), 0.5 * phi1), _rotate(np.broadcast_to(TE, (len(share), 2)), -0.5 * phi2)
+    e1, e2 = rotate(np.broadcast_to(T, (len(share), 2)), 0.5 * phi1), rotate(np.broadcast_to(TE, (len(share), 2)), -0.5 * phi2)
     d = E - J
     det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -198,7 +190,7 @@ def _hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
     l1, l2 = c1 / np.sinc(phi1 / (2 * np.pi)), c2 / np.sinc(phi2 / (2 * np.pi))
     mid = J + c1[:, None] * e1
     a = np.stack([np.broadcast_to(J, mid.shape), mid], axis=1)
-    t = np.stack([np.broadcast_to(T, mid.shape), _rotate(np.broadcast_to(T, (len(share), 2)), phi1)], axis=1)
+    t = np.stack([np.broadcast_to(T, mid.shape), rotate(np.broadcast_to(T, (len(share), 2)), phi1)], axis=1)
     return a, t, np.stack([k1, k2], axis=1), np.stack([l1, l2], axis=1), ok
 
 
@@ -208,7 +200,7 @@ def _pair(q, state, end_state, tol, limits):
     (J, T, j), (E, TE, e) = state, end_state
     if e - j < 2:
         return None
-    a, t, k, L, ok = _hermite_pairs(J, T, E, TE)
+    a, t, k, L, ok = hermite_pairs(J, T, E, TE)
     ok &= limits.segment_ok(k, L).all(axis=1)
     if not ok.any():
         return None
@@ -418,7 +410,7 @@ def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits,
     k = np.repeat(ks, g)
     c = len(k)
     Jn = arc_point(np.broadcast_to(J, (c, 2)), np.broadcast_to(T, (c, 2)), k, S)
-    Tn = _rotate(np.broadcast_to(T, (c, 2)), k * S)
+    Tn = rotate(np.broadcast_to(T, (c, 2)), k * S)
     width = sv.shape[1]
     below = (np.repeat(sv, g, axis=0) <= S[:, None]) & (np.arange(width)[None] < np.repeat(cover, g)[:, None])
     j1 = j + np.maximum(below.sum(axis=1), 1)

@@ -1,0 +1,119 @@
+"""Planar primitives every module shares: vectors, chords, and points and distances on
+circular arcs in the intrinsic form of :class:`~geomspline.ArcSpline` (start ``a``, unit
+start tangent ``t``, signed curvature ``k``, 0 for a line, arc length).
+
+All functions are vectorised over leading axes of (..., 2) arrays and exact for lines:
+the arc formulas are written without ``1/k`` so that nearly flat arcs keep every digit.
+
+Examples
+--------
+>>> import numpy as np
+>>> a, t = np.array([0.0, 0.0]), np.array([1.0, 0.0])
+>>> np.round(arc_point(a, t, 1.0, np.pi / 2), 12)   # a quarter of the unit circle
+array([1., 1.])
+>>> float(np.degrees(signed_angle(t, perp(t))))
+90.0
+"""
+
+import numpy as np
+
+__all__ = ["dot", "cross", "norm", "perp", "rotate", "signed_angle", "unit_chords", "arc_offsets", "arc_point",
+           "circle_arc_length", "circle_offset", "point_arc", "tangent_circle_curvature"]
+
+
+def dot(a, b):
+    """Row-wise dot product of (..., 2) arrays."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+
+
+def cross(a, b):
+    """Row-wise z component of the cross product of (..., 2) arrays."""
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def norm(a):
+    """Row-wise length of (..., 2) arrays."""
+    return np.hypot(a[..., 0], a[..., 1])
+
+
+def perp(t):
+    """Vectors turned by +90 degrees (the left normal of a tangent)."""
+    out = np.empty_like(t)
+    out[..., 0] = -t[..., 1]
+    out[..., 1] = t[..., 0]
+    return out
+
+
+def rotate(t, angle):
+    """Vectors ``t`` (..., 2) turned by ``angle`` (...) counter-clockwise."""
+    c, s = np.cos(angle), np.sin(angle)
+    x, y = t[..., 0], t[..., 1]
+    out = np.empty(np.broadcast_shapes(t.shape, np.shape(angle) + (2,)))
+    out[..., 0] = x * c - y * s
+    out[..., 1] = x * s + y * c
+    return out
+
+
+def signed_angle(a, b):
+    """Signed angle in (-pi, pi] from unit vectors ``a`` to ``b``, row by row."""
+    return np.arctan2(cross(a, b), dot(a, b))
+
+
+def unit_chords(p, closed):
+    """Unit chord directions and lengths of the polyline ``p`` (n, 2) (closed: n chords,
+    the last back to the first point)."""
+    d = np.diff(np.vstack([p, p[:1]]) if closed else p, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    return d / length[:, None], length
+
+
+def arc_offsets(k, s):
+    """Local coordinates (along ``t``, along ``perp(t)``) after arc length ``s`` on
+    curvature ``k``: ``sin(ks)/k`` and ``(1 - cos(ks))/k``, written with ``sinc``."""
+    ks = k * s
+    along = s * np.sinc(ks / np.pi)
+    half = np.sinc(ks / (2 * np.pi))
+    across = 0.5 * ks * s * half * half
+    return along, across
+
+
+def arc_point(a, t, k, s):
+    """Point at arc length ``s`` on the arc (start ``a``, tangent ``t``, curvature ``k``)."""
+    along, across = arc_offsets(k, s)
+    return a + t * np.asarray(along)[..., None] + perp(t) * np.asarray(across)[..., None]
+
+
+def circle_arc_length(u, v, k):
+    """Arc length in [0, 2 pi / |k|) of the point of the whole circle (or line, k = 0)
+    through the origin with tangent (1, 0) and curvature k nearest to (u, v)."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s = np.where(k != 0, np.arctan2(k * u, 1 - k * v) / k, u)
+        return np.where((s < 0) & (k != 0), s + 2 * np.pi / np.abs(k), s)
+
+
+def circle_offset(u, v, k):
+    """Signed distance of (u, v) from that circle (or line), written without 1/k so
+    that it is exact for lines and keeps every digit for nearly flat arcs."""
+    g = k * (u * u + v * v) - 2 * v  # (|x - c|^2 - r^2) k
+    return g / (np.sqrt(np.maximum(1 + k * g, 0)) + 1)
+
+
+def point_arc(x, a, t, k, length, b):
+    """Exact distance from points ``x`` to the arcs (start ``a``, tangent ``t``, curvature
+    ``k``, ``length``) ending at ``b``, and the arc length of the closest point."""
+    d = x - a
+    u, v = dot(d, t), dot(d, perp(t))
+    s = circle_arc_length(u, v, k)
+    inside = (s >= 0) & (s <= length)
+    radial = np.abs(circle_offset(u, v, k))
+    da, db = norm(d), norm(x - b)
+    dist = np.where(inside, radial, np.minimum(da, db))
+    return dist, np.where(inside, s, np.where(da <= db, 0.0, length))
+
+
+def tangent_circle_curvature(a, t, x):
+    """Signed curvature of the circle tangent to ``t`` at ``a`` through ``x`` (0: the
+    line through both)."""
+    d = x - a
+    u, v = dot(d, t), dot(d, perp(t))
+    return 2 * v / np.maximum(u * u + v * v, np.finfo(float).tiny)
