@@ -34,12 +34,10 @@ test: $(VENV)/.installed
 		$(MAKE) --no-print-directory test-system-python; \
 	else echo "skipped: algorithm tests on Debian's python3 (needs make system-deps)"; fi
 
-# the algorithm layer on Debian's python3 with numpy 1.24 / scipy 1.10 (FreeCAD 0.20's Python)
-CORE_TESTS = tests/test_arcspline.py tests/test_segments.py tests/test_biarc.py tests/test_fairing.py tests/test_approximate.py tests/test_approximate_drawings.py \
-	tests/test_kurgla.py tests/test_helix.py tests/test_double_helix.py tests/test_scattered.py \
-	tests/test_expressions.py tests/test_options.py
+# the algorithm layer on Debian's python3 with numpy 1.24 / scipy 1.10 (FreeCAD 0.20's Python):
+# every test and docstring example marked core (conftest.py: all that are not extras/freecad)
 test-system-python:
-	PYTHONPATH=$(CURDIR) /usr/bin/python3 -m pytest -q -p no:cacheprovider $(CORE_TESTS)
+	PYTHONPATH=$(CURDIR) /usr/bin/python3 -m pytest -q -p no:cacheprovider -m core
 
 # one root per Debian suite, outside the repository (about 2 GB each)
 $(addprefix root-,$(SUITES)): root-%:
@@ -47,7 +45,7 @@ $(addprefix root-,$(SUITES)): root-%:
 
 $(addprefix test-,$(SUITES)): test-%: root-%
 	GEOMSPLINE_ARTEFACTS=$${GEOMSPLINE_ARTEFACTS:+artefacts/$*} \
-	.ci/freecad-root run $(ROOTS)/$* $(CURDIR) python3 -m pytest -q -p no:cacheprovider tests/test_freecad.py $(CORE_TESTS)
+	.ci/freecad-root run $(ROOTS)/$* $(CURDIR) python3 -m pytest -q -p no:cacheprovider -m "core or freecad"
 
 wheel-check:
 	.ci/wheel-check

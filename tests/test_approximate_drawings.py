@@ -66,6 +66,18 @@ def test_other_samplings_and_seeds(name):
         assert_chain(s, p, tol, closed)
 
 
+@pytest.mark.parametrize("name", NAMES)
+def test_sparse_samplings_whose_chords_sag_near_tol(name):
+    """Sparse samplings of the drawings (a DXF polyline export): the chords of the arcs
+    sag up to 0.6 tol inside them, the seam can fall anywhere on a run, yet the drawing
+    comes back as its own lines and arcs."""
+    for spacing, tol in ((0.05, 1e-3), (0.1, 3e-3), (0.15, 1e-2)):
+        p, closed, _, m = sample(name, spacing=spacing)
+        s = approximate_arcs(p, tol, closed=closed)
+        assert len(s) == m and int((s.curvatures == 0).sum()) == lines_of(name), (name, spacing)
+        assert_chain(s, p, tol, closed)
+
+
 def test_corners_survive_dense_noise_up_to_a_third_of_tol():
     """A corner is a turn no G1 chain within tol follows, not an angle between two tiny
     noisy edges: dense noisy D-shapes and keyholes keep exactly their corners."""

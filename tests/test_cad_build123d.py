@@ -23,6 +23,8 @@ from geomspline.fairing import fair_points  # noqa: E402
 from geomspline.helix import helix_spline  # noqa: E402
 from geomspline.scattered import ShepardInterpolator, ThinPlateSpline, franke  # noqa: E402
 
+pytestmark = pytest.mark.extras  # needs build123d
+
 LINE_OR_CIRCLE = {bd.GeomType.LINE, bd.GeomType.CIRCLE}
 
 

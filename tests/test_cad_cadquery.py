@@ -21,6 +21,8 @@ from geomspline.fairing import fair_points  # noqa: E402
 from geomspline.helix import helix_spline  # noqa: E402
 from geomspline.scattered import ThinPlateSpline, franke  # noqa: E402
 
+pytestmark = pytest.mark.extras  # needs cadquery
+
 
 def curve(n, *, closed, noise=0.01):
     t = np.linspace(0, 2 * np.pi if closed else 1.6 * np.pi, n, endpoint=not closed)

@@ -22,6 +22,8 @@ if str(ROOT) not in sys.path:  # benchmarks/ is a folder of the repository, not 
     sys.path.insert(0, str(ROOT))
 from benchmarks.__main__ import met, run_module, table  # noqa: E402
 
+pytestmark = pytest.mark.extras  # needs matplotlib, ezdxf and build123d for the outputs
+
 HAS_CAD = importlib.util.find_spec("build123d") is not None
 needs_cad = pytest.mark.skipif(not HAS_CAD, reason="build123d is not installed")
 SCRIPT = Path(sys.executable).with_name("geomspline")

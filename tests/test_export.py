@@ -15,6 +15,8 @@ from geomspline import ArcSpline, biarc_interpolate
 from geomspline.export import (gcode, gcode_program, svg_document, write_brep, write_curve, write_dxf,
                                write_step)
 
+pytestmark = pytest.mark.extras  # needs ezdxf and OCP
+
 
 def curve(n, *, closed):
     t = np.linspace(0, 2 * np.pi if closed else 1.6 * np.pi, n, endpoint=not closed)

@@ -20,6 +20,8 @@ import pytest
 
 from geomspline.freecad_install import PACKAGE_DIR, WORKBENCH_DIR, install
 
+pytestmark = pytest.mark.freecad  # needs FreeCAD
+
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = Path(__file__).resolve().parent / "freecad_scripts"
 REQUIRED = os.environ.get("GEOMSPLINE_REQUIRE_FREECAD") == "1"

@@ -18,6 +18,8 @@ from geomspline.export import gcode_program
 
 from test_export import CASES, corner_spline, curve, mixed
 
+pytestmark = pytest.mark.extras  # needs LinuxCNC's rs274
+
 REQUIRED = os.environ.get("GEOMSPLINE_REQUIRE_RS274") == "1"
 FETCH = Path(__file__).parent / "tools" / "fetch_rs274.sh"
 PRINTED = 0.5e-4 * np.sqrt(2)  # rs274 prints canonical coordinates with 4 decimals

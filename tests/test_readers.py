@@ -12,6 +12,8 @@ from geomspline.io import InputError, arc_spline_from_pieces, read_arc_splines, 
 
 from test_export import CASES, corner_spline, mixed
 
+pytestmark = pytest.mark.extras  # needs ezdxf
+
 
 def hausdorff(a, b):
     """Distance between two arc splines, both ways, exact on one side, sampled on the other."""

@@ -536,6 +536,7 @@ def test_bspline_surface_reaches_tol_on_terrain_by_refining_where_the_error_is()
         fit_bspline_surface(xy, z, tol, max_knots=12)
 
 
+@pytest.mark.extras  # matplotlib's sample data
 def test_bspline_surface_on_real_dem():
     cbook = pytest.importorskip("matplotlib.cbook")
     dem = cbook.get_sample_data("topobathy.npz")

@@ -175,17 +175,22 @@ def _radial(x, a, t, k):
     return circle_offset(dot(d, t), dot(d, perp(t)), k)
 
 
-def _assign(spline, q):
+def _assign(spline, q, wrap=False):
     """Segment of each vertex's closest point, kept in order along the piece (the start
-    of a closed lap before, its end after the seam)."""
+    of a closed lap before, its end after the seam).  ``wrap``: points of a closed lap
+    past the seam belong to the first segment (the fit's points; the certificate's
+    stretches end at the seam)."""
     _, _, s = spline.closest(q)
-    total = spline.total_length
+    total, m = spline.total_length, len(spline)
     if spline.closed:  # the lap of s nearest to the share of the polyline's length
         cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q, axis=0).T))])
         s = s + total * np.round(cum / cum[-1] - s / total)
-    seg = np.clip(np.searchsorted(spline.breaks, s, side="right") - 1, 0, len(spline) - 1)
+    seg = np.clip(np.searchsorted(spline.breaks, s, side="right") - 1, 0, m if wrap else m - 1)
     seg = np.maximum.accumulate(seg)
-    seg[0], seg[-1] = 0, len(spline) - 1
+    seg[0] = 0
+    if wrap:
+        return seg % m
+    seg[-1] = m - 1
     return np.maximum.accumulate(seg)
 
 
@@ -238,60 +243,73 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
     model = _Model(q, bounds, prims, closed, lines)
     # the fit uses up to _PER_RUN data points of each run (all its vertices when it has
     # fewer than two); the certificate uses every vertex
-    def run_pick(b0, b1):
+    def run_pick(b0, b1, everywhere=False):
         idx = np.arange(b0, b1 + 1)
-        idx = idx[data[b0:b1 + 1]] if data[b0:b1 + 1].sum() >= 2 else idx
-        return idx[np.linspace(0, len(idx) - 1, min(_PER_RUN, len(idx))).astype(int)]
-    pick = np.unique(np.concatenate([run_pick(b0, b1) for b0, b1 in zip(bounds[:-1], bounds[1:])] + [[0, len(q) - 1]]))
-    full, q = q, q[pick]
+        if not everywhere and data[b0:b1 + 1].sum() >= 2:
+            idx = idx[data[b0:b1 + 1]]
+        count = min((8 if everywhere else 1) * _PER_RUN, len(idx))
+        return idx[np.linspace(0, len(idx) - 1, count).astype(int)]
+
+    def picks(everywhere=False):
+        pick = np.unique(np.concatenate([run_pick(b0, b1, everywhere) for b0, b1 in zip(bounds[:-1], bounds[1:])]
+                                        + [[0, len(q) - 1]]))
+        return pick[:-1] if closed else pick  # a lap's end is its start: measured once, on the first segment
+
+    pick = picks()
     seg = np.minimum(np.searchsorted(bounds, pick, side="right") - 1, m - 1) if start is None else \
-        _assign(ArcSpline._trusted(*start, closed), q)
+        _assign(ArcSpline._trusted(*start, closed), q[pick], closed)
     lb, ub = model.bounds(limits) if limits.active else (np.full(len(model.x0()), -np.inf), np.full(len(model.x0()), np.inf))
     inset = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(lb), lb, 0.0)) + np.abs(np.where(np.isfinite(ub), ub, 0.0)))
     x = np.clip(model.x0(start), lb + inset, ub - inset)
 
-    def residual_batch(X, seg, power=1):
+    def residual_batch(X, pts, seg, power=1):
         a, t, k, L, ok = model.batch(X)
-        r = _radial(q[None], a[:, seg], t[:, seg], k[:, seg]) / tol
+        r = _radial(pts[None], a[:, seg], t[:, seg], k[:, seg]) / tol
         r = r if power == 1 else r * np.abs(r) ** (power - 1)
         if closed:  # the end state meets the start state
             te, t0 = t[:, -1], t[:, 0]
             turn = np.arctan2(te[:, 0] * t0[:, 1] - te[:, 1] * t0[:, 0], dot(te, t0))
-            r = np.concatenate([r, _CLOSE * (a[:, -1] - a[:, 0]) / tol, _CLOSE * turn[:, None]], axis=1)
+            r = np.concatenate([r, _CLOSE * (a[:, -1] - a[:, 0]) / tol, _CLOSE * turn[:, None] / tol], axis=1)
         elif model.line[-1] and model.m > 1:
             r = np.concatenate([r, 10 * (k[:, -1] * L[:, -1] ** 2 / 8 / tol)[:, None]], axis=1)
         return np.where(ok[:, None], r, 1e3)
 
-    def residuals(xv, seg, power=1):
-        return residual_batch(xv[None], seg, power)[0]
+    def solve(x, pts, seg, power=1):
+        def residuals(xv):
+            return residual_batch(xv[None], pts, seg, power)[0]
 
-    def jacobian(xv, seg, power=1):
-        h = 1e-7 * np.maximum(1.0, np.abs(xv))
-        X = np.vstack([xv, xv + np.diag(h)])
-        R = residual_batch(X, seg, power)
-        return ((R[1:] - R[0]) / h[:, None]).T
+        def jacobian(xv):
+            h = 1e-7 * np.maximum(1.0, np.abs(xv))
+            R = residual_batch(np.vstack([xv, xv + np.diag(h)]), pts, seg, power)
+            return ((R[1:] - R[0]) / h[:, None]).T
+        return least_squares(residuals, x, jac=jacobian, bounds=(lb, ub), method="trf", x_scale="jac",
+                             xtol=1e-10, ftol=1e-10, max_nfev=_EVALS * (len(x) + 1))
 
+    pts = q[pick]
     for _ in range(_ROUNDS):
-        fit = least_squares(residuals, x, jac=jacobian, args=(seg,), bounds=(lb, ub), method="trf", x_scale="jac", xtol=1e-10, ftol=1e-10,
-                            max_nfev=_EVALS * (len(x) + 1))
+        fit = solve(x, pts, seg)
         x = fit.x
-        if np.abs(fit.fun[:len(q)]).max() > _HOPELESS:  # far outside tol: more segments are needed
-            return None
         c = model.chain(x)
         if c is None:
             return None
-        new = _assign(ArcSpline._trusted(*c, closed), q)
+        new = _assign(ArcSpline._trusted(*c, closed), pts, closed)
         if np.array_equal(new, seg):
             break
-        seg = new
-    rows = _certified(full, c, closed, model, tol, limits)
+        seg = new  # vertices near a junction may belong to the neighbour: fit again
+    if np.abs(fit.fun[:len(pts)]).max() > _HOPELESS:  # far outside tol: more segments are needed
+        return None
+    rows = _certified(q, c, closed, model, tol, limits)
     if rows is not None:
         return rows
-    # else towards the least largest distance: the sum of sixth powers
-    fit = least_squares(residuals, x, jac=jacobian, args=(seg, _POWER), bounds=(lb, ub), method="trf", x_scale="jac",
-                        xtol=1e-10, ftol=1e-10, max_nfev=_EVALS * (len(x) + 1))
+    # else towards the least largest distance to the polyline: the sum of sixth powers
+    # over points along its edges too (chords of sparse arcs sag inside them)
+    dense = picks(everywhere=True)
+    edge = dense[dense < len(q) - 1]
+    order = np.argsort(np.concatenate([dense, edge + 0.5]), kind="stable")
+    pts = np.vstack([q[dense], 0.5 * (q[edge] + q[edge + 1])])[order]
+    fit = solve(x, pts, _assign(ArcSpline._trusted(*c, closed), pts, closed), _POWER)
     c = model.chain(fit.x)
-    return None if c is None else _certified(full, c, closed, model, tol, limits)
+    return None if c is None else _certified(q, c, closed, model, tol, limits)
 
 
 def _line_into(c, end, steps=30):
