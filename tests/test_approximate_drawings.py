@@ -8,6 +8,7 @@ import pytest
 
 from drawings import NAMES, drawing, sample, spline_of
 from geomspline import ArcSpline, approximate_arcs, biarc_interpolate
+from geomspline.approximate.corners import detect_corners
 from test_approximate import dense_deviation, extent
 
 TOLS = (1e-3, 3e-3, 1e-2, 3e-2)  # the drawings are 2 to 8 units across
@@ -76,6 +77,27 @@ def test_sparse_samplings_whose_chords_sag_near_tol(name):
         s = approximate_arcs(p, tol, closed=closed)
         assert len(s) == m and int((s.curvatures == 0).sum()) == lines_of(name), (name, spacing)
         assert_chain(s, p, tol, closed)
+
+
+def test_no_false_corners_where_noise_zigzags_a_very_dense_polyline():
+    """Points a twelfth of tol apart with noise tol/3: the polyline zigzags and is several
+    times longer than the curve, yet a smooth contour has no corner and the drawings'
+    corners are found, each within tol/2 of the true one."""
+    tol = 0.01
+    n = 30000
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 1 + 0.1 * np.cos(3 * t) + 0.05 * np.sin(7 * t)
+    rng = np.random.default_rng(0)
+    p = np.c_[5 * r * np.cos(t), 3 * r * np.sin(t)] + rng.uniform(-1, 1, (n, 2)) * tol / 3
+    assert len(detect_corners(p, tol, True, np.radians(30))) == 0
+    for name in ("d-shape", "keyhole", "tab"):
+        p, closed, corners, _ = sample(name, spacing=tol / 12, noise=tol / 3, seed=5)
+        truth = spline_of(name)
+        true_points = truth.start_points[truth.corners]
+        found = detect_corners(p, tol, closed, np.radians(30))
+        assert len(found) == len(corners), name
+        nearest = np.hypot(*(p[found][:, None] - true_points[None]).transpose(2, 0, 1)).min(axis=1)
+        assert nearest.max() < tol / 2, name
 
 
 def test_corners_survive_dense_noise_up_to_a_third_of_tol():

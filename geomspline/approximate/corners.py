@@ -3,6 +3,10 @@
 A point is a corner when the curve on either side of it, over an arc length of
 ``WINDOW * tol``, is a line or circle through the point (every sampled point within
 ``FIT * tol`` of it) and the two meet with a tangent jump of at least ``corner_angle``.
+The arc length is read on chords about 2 tol long (noise zigzags a very dense polyline
+and inflates its own length), and a side is a circle only where that explains it at
+least twice as well as a line (a circle bent to fit the noise of a straight side
+tilts its tangent).
 A smooth turn fits one circle on both sides (no jump), and noise below the tolerance
 does not tilt a fit over many points: this is a corner in the sense of the tolerance,
 not a large angle between two tiny noisy edges.  Where the points are sparser than the
@@ -19,6 +23,7 @@ __all__ = ["detect_corners", "WINDOW"]
 WINDOW = 8.0  # arc length each side, in tolerances, over which the sides are fitted
 FIT = 0.5  # largest distance of a side's points from its line or circle, in tolerances
 _SAMPLES = 16  # points of a side used in its fit
+_BLOCK = 1 << 14  # points whose sides are fitted at once
 
 
 def _side_tangents(q, i, lo, hi, tol):
@@ -42,12 +47,25 @@ def _side_tangents(q, i, lo, hi, tol):
         circle_err = np.abs(np.hypot(d[..., 0] - w[:, None, 0], d[..., 1] - w[:, None, 1]) - r[:, None]).max(axis=1)
         circle = np.stack([-w[:, 1], w[:, 0]], axis=1) / r[:, None]
     # the circle only where the line does not fit and it turns less than a radian a side
-    use = np.isfinite(circle_err) & (line_err > FIT * tol) & (circle_err < line_err) & (r >= WINDOW * tol)
+    use = np.isfinite(circle_err) & (line_err > FIT * tol) & (circle_err < 0.5 * line_err) & (r >= WINDOW * tol)
     t = np.where(use[:, None], circle, line)
     err = np.where(use, circle_err, line_err)
     mean = d.sum(axis=1)
     t[(t * mean).sum(axis=1) < 0] *= -1
     return t, err
+
+
+def _arc_length(q, tol):
+    """Arc length along the points, read on chords about ``tol`` long where the points
+    are denser than that: noise below tol zigzags a dense polyline and inflates its own
+    length several times, not that of chords over many points."""
+    edge = np.hypot(*np.diff(q, axis=0).T)
+    stride = max(1, int(2 * tol / max(float(np.median(edge)), np.finfo(float).tiny)))
+    if stride == 1:
+        return np.concatenate([[0.0], np.cumsum(edge)])
+    at = np.append(np.arange(0, len(q) - 1, stride), len(q) - 1)
+    chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q[at], axis=0).T))])
+    return np.interp(np.arange(len(q)), at, chord)
 
 
 def detect_corners(p, tol, closed, corner_angle):
@@ -59,14 +77,17 @@ def detect_corners(p, tol, closed, corner_angle):
     q = np.tile(p, (reps, 1))
     if closed:
         q = np.vstack([q, p[:1]])
-    edge = np.hypot(*np.diff(q, axis=0).T)
-    s = np.concatenate([[0.0], np.cumsum(edge)])
+    s = _arc_length(q, tol)
     w = WINDOW * tol
     idx = np.arange(len(q))
     lo = np.minimum(np.searchsorted(s, s - w, side="left"), np.maximum(idx - 1, 0))
     hi = np.maximum(np.searchsorted(s, s + w, side="right"), np.minimum(idx + 2, len(q)))
-    back, rb = _side_tangents(q, idx, lo, idx, tol)  # towards the points before i
-    ahead, ra = _side_tangents(q, idx, idx + 1, hi, tol)
+    back, ahead = np.empty((len(q), 2)), np.empty((len(q), 2))
+    rb, ra = np.empty(len(q)), np.empty(len(q))
+    for b in range(0, len(q), _BLOCK):  # blocks of points: the fits' arrays stay in cache
+        c = slice(b, b + _BLOCK)
+        back[c], rb[c] = _side_tangents(q, idx[c], lo[c], idx[c], tol)  # towards the points before i
+        ahead[c], ra[c] = _side_tangents(q, idx[c], idx[c] + 1, hi[c], tol)
     turn = np.abs(np.arctan2(back[:, 0] * ahead[:, 1] - back[:, 1] * ahead[:, 0],
                              -(back[:, 0] * ahead[:, 0] + back[:, 1] * ahead[:, 1])))
     ok = (rb <= FIT * tol) & (ra <= FIT * tol) & (turn >= corner_angle)
