@@ -103,3 +103,120 @@ def as_increasing(values, name, *, what="values"):
         raise ValueError(f"{name}: must increase strictly; "
                          f"{name}[{i + 1}] = {x[i + 1]!r} <= {name}[{i}] = {x[i]!r}")
     return x
+
+
+# -- scattered data (geomspline.scattered) ----------------------------------------
+def as_sites(xy, name="xy") -> np.ndarray:
+    if _complex(xy):
+        raise ValueError(f"{name}: complex numbers are not coordinates")
+    try:
+        a = np.asarray(xy, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a numeric array of shape (N, 2): {exc}") from None
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise ValueError(f"{name} must have shape (N, 2), got shape {a.shape}")
+    return a
+
+
+def _list_indices(idx, limit=8) -> str:
+    idx = [int(i) for i in idx]
+    s = ", ".join(str(i) for i in idx[:limit])
+    return s + (", ..." if len(idx) > limit else "")
+
+
+def _duplicate_groups(xy: np.ndarray) -> list[list[int]]:
+    """Groups (lists of indices, ascending) of exactly coincident sites."""
+    ox = np.argsort(xy[:, 0], kind="stable")
+    xs = xy[ox, 0]
+    eqx = xs[1:] == xs[:-1]
+    if not eqx.any():  # the common case: all x distinct, one sort suffices
+        return []
+    # only sites sharing their x with another site can be duplicates
+    cand = np.zeros(len(xs), dtype=bool)
+    cand[1:] |= eqx
+    cand[:-1] |= eqx
+    sub = ox[cand]
+    order = sub[np.lexsort((xy[sub, 1], xy[sub, 0]))]
+    s = xy[order]
+    same = (s[1:, 0] == s[:-1, 0]) & (s[1:, 1] == s[:-1, 1])
+    if not same.any():
+        return []
+    groups: list[list[int]] = []
+    k = np.flatnonzero(same)
+    starts = k[np.r_[True, np.diff(k) > 1]]  # runs of equal neighbours: one group each
+    for st in starts:
+        en = st + 1
+        while en < len(same) and same[en]:
+            en += 1
+        groups.append(sorted(int(i) for i in order[st:en + 1]))
+    groups.sort()
+    return groups
+
+
+def as_scattered_data(xy, f, *, min_points: int):
+    xy = as_sites(xy)
+    if _complex(f):
+        raise ValueError("f: complex values (a surface z = F(x, y) takes real values)")
+    try:
+        f = np.asarray(f, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"f must be a numeric array of shape (N,): {exc}") from None
+    if f.ndim != 1:
+        raise ValueError(f"f must have shape (N,), got shape {f.shape}")
+    n = xy.shape[0]
+    if f.shape[0] != n:
+        raise ValueError(f"mismatched lengths: xy has {n} points but f has {f.shape[0]} values")
+    if n < min_points:
+        raise ValueError(f"at least {min_points} data points are needed, got {n}")
+    bad = ~np.isfinite(xy).all(axis=1)
+    if bad.any():
+        raise ValueError("xy contains NaN or inf at index " + _list_indices(np.flatnonzero(bad)))
+    bad = ~np.isfinite(f)
+    if bad.any():
+        raise ValueError("f contains NaN or inf at index " + _list_indices(np.flatnonzero(bad)))
+    groups = _duplicate_groups(xy)
+    if groups:
+        parts = []
+        for g in groups[:5]:
+            p = xy[g[0]]
+            parts.append("points " + " and ".join(str(i) for i in g)
+                         + f" are all at ({p[0]:.17g}, {p[1]:.17g})")
+        more = f" (and {len(groups) - 5} more groups)" if len(groups) > 5 else ""
+        raise ValueError("duplicate sites: " + "; ".join(parts) + more
+                         + "; remove or average them")
+    return np.ascontiguousarray(xy), np.ascontiguousarray(f)
+
+
+def as_smoothing(smoothing, n: int):
+    s = np.asarray(smoothing, dtype=float)
+    if s.ndim > 1 or (s.ndim == 1 and s.shape[0] != n):
+        raise ValueError(f"smoothing must be a scalar or have shape ({n},), got shape {s.shape}")
+    if not np.all(np.isfinite(s)) or np.any(s < 0):
+        raise ValueError("smoothing must be finite and >= 0")
+    return float(s) if s.ndim == 0 else np.ascontiguousarray(s)
+
+
+def as_query_points(xy):
+    """(..., 2) -> ((M, 2) array, leading shape)."""
+    try:
+        q = np.asarray(xy, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"query points must be numeric, shape (..., 2): {exc}") from None
+    if q.ndim == 0 or q.shape[-1] != 2:
+        raise ValueError(f"query points must have shape (..., 2), got shape {q.shape}")
+    lead = q.shape[:-1]
+    q = np.ascontiguousarray(q.reshape(-1, 2))
+    if not np.isfinite(q).all():
+        raise ValueError("query points contain NaN or inf at index "
+                         + _list_indices(np.flatnonzero(~np.isfinite(q).all(axis=1))))
+    return q, lead
+
+
+def finite_surface_values(out, q):
+    """``out``, or ValueError naming the first query whose value is not finite."""
+    bad = ~np.isfinite(out)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f"the surface is not finite at query point {i} ({q[i, 0]:.6g}, {q[i, 1]:.6g}): "
+                         "out of floating-point range")
+    return out

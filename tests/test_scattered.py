@@ -12,7 +12,7 @@ import pytest
 from scipy.interpolate import RBFInterpolator
 from scipy.spatial import cKDTree
 
-from geomspline._tps_kernel import SingularSystemError
+from geomspline.scattered import SingularSystemError
 from geomspline.scattered import (
     DENSE_MAX_POINTS,
     PartitionOfUnityTPS,

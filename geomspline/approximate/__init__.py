@@ -9,7 +9,7 @@ with look-ahead) and this driver (input checks, reference curve, corners, assemb
 
 import numpy as np
 
-from .._tps_kernel import blas_single_thread
+from .._blas import blas_single_thread
 from ..arcspline import ArcSpline
 from ..biarc import biarc_interpolate
 from ..validation import as_points, positive

@@ -1,4 +1,4 @@
-"""Low-level thin-plate-spline machinery shared by :mod:`geomspline.scattered`.
+"""Low-level thin-plate-spline machinery of :mod:`geomspline.scattered` (private).
 
 Everything here works in *internal* coordinates (already shifted and scaled so that
 the sites lie in about [-1, 1]^2) and with the kernel
@@ -40,13 +40,14 @@ from __future__ import annotations
 
 import contextlib
 import os
-import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from scipy.linalg import lapack as _lapack
 from scipy.linalg import blas as _blas
 from scipy.spatial.distance import cdist
+
+from .._blas import blas_single_thread
 
 
 __all__ = [
@@ -76,52 +77,11 @@ _NEAR_R2 = 1e-6
 _EVAL_BLOCK = 1 << 16
 # kernel evaluations (queries x sites) above which evaluation uses threads
 _THREAD_MIN_WORK = 1 << 22
-_MAX_WORKERS = max(1, min(8, os.cpu_count() or 1))
+MAX_WORKERS = max(1, min(8, os.cpu_count() or 1))
 # up to this many sites a fit runs BLAS single-threaded: threads gain little there,
 # and on a machine shared with other busy processes OpenBLAS's multi-threaded dpotrf
 # is erratic (single calls 10-20x slower than usual were seen), single-threaded not
 _SMALL_SOLVE = 3500
-
-
-# ------------------------------------------------------------- BLAS threads
-_blas_limit = {"lock": threading.Lock(), "depth": 0, "controller": None, "limiter": None}
-
-
-def _threadpool_controller():
-    """threadpoolctl's controller, or False without it (imported on first use)."""
-    try:
-        from threadpoolctl import ThreadpoolController
-    except ImportError:
-        return False
-    return ThreadpoolController()
-
-
-@contextlib.contextmanager
-def blas_single_thread():
-    """Run BLAS/LAPACK single-threaded inside the block (many small calls).
-
-    Multi-threaded OpenBLAS on small matrices costs more than it gains, and on a
-    loaded machine each parallel region can wait a whole scheduler tick: the local
-    fits of PartitionOfUnityTPS ran ~10x slower that way.  Dense factorisations above
-    8,000 sites run in it too (threaded dpotrf crashed at 16,000).  Uses threadpoolctl (a
-    dependency; without it, e.g. on a bare system Python, BLAS is left alone and
-    ThinPlateSpline's size limit is the guard).  Nested and concurrent use is fine: the
-    limit is lifted when the last block ends.
-    """
-    with _blas_limit["lock"]:
-        if _blas_limit["controller"] is None:
-            _blas_limit["controller"] = _threadpool_controller()
-        control = _blas_limit["controller"]
-        if control and _blas_limit["depth"] == 0:
-            _blas_limit["limiter"] = control.limit(limits=1, user_api="blas")
-        _blas_limit["depth"] += 1
-    try:
-        yield
-    finally:
-        with _blas_limit["lock"]:
-            _blas_limit["depth"] -= 1
-            if control and _blas_limit["depth"] == 0:
-                _blas_limit["limiter"].restore_original_limits()
 
 
 class SingularSystemError(ValueError):
@@ -448,7 +408,7 @@ def tps_evaluate(sites, e, g, q, xat=None, workers=None):
     if m == 0:
         return out
     n = sites.shape[0]
-    nw = _MAX_WORKERS if workers is None else max(1, int(workers))
+    nw = MAX_WORKERS if workers is None else max(1, int(workers))
     nw = min(nw, max(1, (m * n) // _THREAD_MIN_WORK), m)
     if nw <= 1:
         with blas_single_thread():  # small blocks: BLAS threads cannot help

@@ -1,0 +1,97 @@
+"""Morton codes and the adaptive, 2:1-balanced quadtree of the partition of unity."""
+
+import numpy as np
+
+__all__ = ["DEPTH", "MAX_NESTING", "morton", "quadtree_leaves"]
+
+DEPTH = 20  # quadtree depth limit below a top cell (2^20 cells per side)
+MAX_NESTING = 4  # nested partitions of unity (each resolves another 2^20 in scale)
+_MASK = (1 << DEPTH) - 1
+
+
+def _part1by1(x):
+    x = x.astype(np.uint64) & np.uint64(0xFFFFFFFF)
+    x = (x | (x << np.uint64(16))) & np.uint64(0x0000FFFF0000FFFF)
+    x = (x | (x << np.uint64(8))) & np.uint64(0x00FF00FF00FF00FF)
+    x = (x | (x << np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
+    x = (x | (x << np.uint64(2))) & np.uint64(0x3333333333333333)
+    x = (x | (x << np.uint64(1))) & np.uint64(0x5555555555555555)
+    return x
+
+
+def morton(ix, iy):
+    """Morton (Z-order) key of integer coordinates below 2^32."""
+    return _part1by1(ix) | (_part1by1(iy) << np.uint64(1))
+
+
+def _code(ix, iy, my):
+    """Sortable key of global integer coordinates: top cell, then Morton order.
+
+    Every quadtree cell is then one contiguous key interval."""
+    top = ((ix >> DEPTH) * my + (iy >> DEPTH)).astype(np.uint64)
+    local = _part1by1(ix & _MASK) | (_part1by1(iy & _MASK) << np.uint64(1))
+    return (top << np.uint64(2 * DEPTH)) | local
+
+
+_CHILD_X = np.array([0, 1, 0, 1])
+_CHILD_Y = np.array([0, 0, 1, 1])
+
+
+def _split(lev, ix, iy):
+    h = (np.int64(1) << (DEPTH - lev)) // 2
+    return (np.repeat(lev + 1, 4), (ix[:, None] + h[:, None] * _CHILD_X).ravel(),
+            (iy[:, None] + h[:, None] * _CHILD_Y).ravel())
+
+
+def quadtree_leaves(icoord, mx, my, leaf_size, border_leaf_size):
+    """Adaptive, 2:1-balanced quadtree over mx x my square top cells.
+
+    icoord: (N, 2) integer coordinates in [0, mx 2^DEPTH) x [0, my 2^DEPTH).  A cell is
+    split while it holds more than leaf_size points (border_leaf_size for cells on
+    the border of the whole box).  Returns (level, ix0, iy0) of the leaves, which
+    tile the box; a leaf of level L has side 2^(DEPTH - L).
+    """
+    codes = np.sort(_code(icoord[:, 0], icoord[:, 1], my))
+    tx, ty = np.meshgrid(np.arange(mx, dtype=np.int64), np.arange(my, dtype=np.int64),
+                         indexing="ij")
+    lev = np.zeros(mx * my, dtype=np.int64)
+    ix = tx.ravel() << DEPTH
+    iy = ty.ravel() << DEPTH
+    XT, YT = mx << DEPTH, my << DEPTH
+    out = []
+    while lev.size:
+        w = np.int64(1) << (DEPTH - lev)
+        start = _code(ix, iy, my)
+        cnt = (np.searchsorted(codes, start + (w * w).astype(np.uint64))
+               - np.searchsorted(codes, start))
+        border = (ix == 0) | (iy == 0) | (ix + w == XT) | (iy + w == YT)
+        limit = np.where(border, border_leaf_size, leaf_size)
+        split = (cnt > limit) & (lev < DEPTH)
+        out.append((lev[~split], ix[~split], iy[~split]))
+        lev, ix, iy = _split(lev[split], ix[split], iy[split])
+    lev = np.concatenate([o[0] for o in out])
+    ix = np.concatenate([o[1] for o in out])
+    iy = np.concatenate([o[2] for o in out])
+    # 2:1 balance: no leaf may touch (edge or corner) a leaf more than twice its size
+    offs = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
+    for _ in range(4 * DEPTH + 8):
+        start = _code(ix, iy, my)
+        order = np.argsort(start)
+        sstart = start[order]
+        w = np.int64(1) << (DEPTH - lev)
+        px = ix[:, None] + w[:, None] // 2 + offs[None, :, 0] * w[:, None]
+        py = iy[:, None] + w[:, None] // 2 + offs[None, :, 1] * w[:, None]
+        ok = (px >= 0) & (px < XT) & (py >= 0) & (py < YT)
+        src = np.broadcast_to(np.arange(lev.size)[:, None], px.shape)[ok]
+        px, py = px[ok], py[ok]
+        hit = order[np.searchsorted(sstart, _code(px, py, my), side="right") - 1]
+        big = np.unique(hit[lev[hit] < lev[src] - 1])
+        if big.size == 0:
+            break
+        keep = np.ones(lev.size, dtype=bool)
+        keep[big] = False
+        nl, nx, ny = _split(lev[big], ix[big], iy[big])
+        lev = np.concatenate([lev[keep], nl])
+        ix = np.concatenate([ix[keep], nx])
+        iy = np.concatenate([iy[keep], ny])
+    return lev, ix, iy

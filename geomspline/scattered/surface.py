@@ -1,0 +1,233 @@
+"""Adaptive least-squares bicubic B-spline surfaces and grid sampling of interpolators."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..validation import as_query_points, as_sites, finite_surface_values
+from . import _tps_kernel as _tk
+
+__all__ = ["SurfaceFit", "fit_bspline_surface", "sample_grid", "data_scale_of"]
+
+
+class SurfaceFit:
+    """Result of :func:`fit_bspline_surface`: the bicubic B-spline z = S(x, y) with full
+    knot vectors ``tx``, ``ty`` and coefficients ``c`` (len(tx)-4, len(ty)-4) in scipy's
+    FITPACK layout, the achieved ``deviation`` max |S(x_i, y_i) - z_i| over the samples,
+    ``tol`` and the number of refinement ``rounds``.  Call it with (..., 2) points."""
+
+    def __init__(self, tx, ty, c, deviation, tol, rounds):
+        self.tx, self.ty, self.c = tx, ty, c
+        self.deviation, self.tol, self.rounds = float(deviation), float(tol), rounds
+
+    def __call__(self, xy):
+        q, lead = as_query_points(xy)
+        return finite_surface_values(_bspline_rows(self.tx, self.ty, q) @ self.c.ravel(), q).reshape(lead)
+
+    def poles(self):
+        """(nx, ny, 3) control points (x_i, y_j, c_ij): x, y at the Greville abscissae,
+        so that the surface (x, y, S(x, y)) has parameters (u, v) = (x, y) exactly."""
+        gx = np.convolve(self.tx[1:-1], np.ones(3) / 3, mode="valid")
+        gy = np.convolve(self.ty[1:-1], np.ones(3) / 3, mode="valid")
+        X, Y = np.meshgrid(gx, gy, indexing="ij")
+        return np.stack([X, Y, self.c], axis=-1)
+
+    def knots(self):
+        """(u knots, u multiplicities, v knots, v multiplicities): the distinct knots of
+        tx and ty with their multiplicities (end knots 4), as CAD B-spline surfaces take
+        them (with the poles, degree 3 in both directions)."""
+        ux, mx = np.unique(self.tx, return_counts=True)
+        uy, my = np.unique(self.ty, return_counts=True)
+        return ux, mx, uy, my
+
+    def __repr__(self):
+        return (f"SurfaceFit({len(self.tx) - 4}x{len(self.ty) - 4} coefficients, "
+                f"deviation {self.deviation:.3g}, tol {self.tol:.3g})")
+
+
+def _bspline_rows(tx, ty, q):
+    """Sparse (M, nx*ny) matrix of the tensor-product cubic B-splines at points q."""
+    from scipy.interpolate import BSpline
+    from scipy.sparse import csr_matrix
+
+    x = np.clip(q[:, 0], tx[3], tx[-4])
+    y = np.clip(q[:, 1], ty[3], ty[-4])
+    bx = BSpline.design_matrix(x, tx, 3).tocsr()
+    by = BSpline.design_matrix(y, ty, 3).tocsr()
+    ny = len(ty) - 4
+    # each row has 4 x-splines times 4 y-splines
+    cx = bx.indices.reshape(-1, 4)
+    vx = bx.data.reshape(-1, 4)
+    cy = by.indices.reshape(-1, 4)
+    vy = by.data.reshape(-1, 4)
+    cols = (cx[:, :, None] * ny + cy[:, None, :]).reshape(-1, 16)
+    vals = (vx[:, :, None] * vy[:, None, :]).reshape(-1, 16)
+    m = q.shape[0]
+    return csr_matrix((vals.ravel(), cols.ravel(), np.arange(0, 16 * m + 1, 16)),
+                      shape=(m, (len(tx) - 4) * ny))
+
+
+def _second_differences(n):
+    from scipy.sparse import diags
+
+    return diags([1.0, -2.0, 1.0], [0, 1, 2], shape=(max(n - 2, 1), n))
+
+
+def _grid_points(xs, ys):
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    return np.column_stack([X.ravel(), Y.ravel()])
+
+
+def _halves(k):
+    """Knots and the midpoints of their intervals."""
+    return np.sort(np.r_[k, 0.5 * (k[:-1] + k[1:])])
+
+
+def _quarters(k):
+    """The points 1/4 and 3/4 into each knot interval (none of them a sample)."""
+    d = np.diff(k)
+    return np.sort(np.r_[k[:-1] + 0.25 * d, k[:-1] + 0.75 * d])
+
+
+def _lsq_surface(xy, z, kx, ky):
+    """Least-squares bicubic spline with interior knot lines kx, ky (end knots included),
+    plus a tiny second-difference penalty (smooth where no sample constrains it)."""
+    from scipy.sparse import identity, kron
+    from scipy.sparse.linalg import spsolve
+
+    tx = np.r_[[kx[0]] * 3, kx, [kx[-1]] * 3]
+    ty = np.r_[[ky[0]] * 3, ky, [ky[-1]] * 3]
+    nx, ny = len(tx) - 4, len(ty) - 4
+    A = _bspline_rows(tx, ty, xy)
+    D = kron(_second_differences(nx), identity(ny))
+    E = kron(identity(nx), _second_differences(ny))
+    N = (A.T @ A).tocsc()
+    lam = 1e-9 * N.diagonal().max()
+    c = spsolve((N + lam * (D.T @ D + E.T @ E)).tocsc(), A.T @ z)
+    return tx, ty, c.reshape(nx, ny), A
+
+
+def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rounds=30, function=None):
+    """Adaptive least-squares bicubic B-spline surface z = S(x, y) within ``tol`` of samples.
+
+    Starts with ``start`` uniform knot intervals per side over ``bounds`` (default: the
+    samples' box), solves the least-squares problem (with a tiny second-difference
+    penalty so that cells without samples stay smooth), and halves every knot interval,
+    in x and in y, that holds a point missed by more than ``tol``: knots go where the
+    error is.  Stops when every point is within ``tol``; ``max_knots`` (knot lines per
+    side) caps the refinement, and reaching it without ``tol`` is a ValueError that
+    names the deviation achieved.
+
+    ``function`` (a callable (M, 2) -> (M,), e.g. an interpolator) adds, in every round,
+    its values on the knot lines and interval midpoints to the samples, and the error is
+    also checked at the quarter points of every knot cell, so the surface follows the
+    function between the samples too.  Returns a :class:`SurfaceFit` whose ``deviation``
+    is the achieved maximum error over all points checked.
+    """
+    xy = as_sites(xy)
+    z = np.asarray(z, dtype=float).reshape(-1)
+    if z.shape[0] != xy.shape[0] or (function is None and xy.shape[0] < 16):
+        raise ValueError(f"need matching xy (N, 2) and z (N,) with N >= 16, got {xy.shape} and {z.shape}")
+    if not (np.isfinite(xy).all() and np.isfinite(z).all()):
+        raise ValueError("samples contain NaN or inf")
+    tol = float(tol)
+    if not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
+    max_knots = int(max_knots)
+    if max_knots < 2:
+        raise ValueError(f"max_knots must be >= 2, got {max_knots}")
+    if bounds is None:
+        if xy.shape[0] == 0:
+            raise ValueError("bounds are needed without samples")
+        bounds = (xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max())
+    x0, x1, y0, y1 = (float(b) for b in bounds)
+    if not (np.isfinite([x0, x1, y0, y1]).all() and x0 < x1 and y0 < y1):
+        raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds!r}")
+    inside = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
+    xy, z = xy[inside], z[inside]
+
+    def values(q):
+        v = np.asarray(function(q), dtype=float).reshape(-1)
+        if v.shape[0] != q.shape[0] or not np.isfinite(v).all():
+            raise ValueError("the function returned non-finite values (or not one per point)")
+        return v
+
+    nstart = max(1, min(int(start), max_knots - 1))
+    kx, ky = np.linspace(x0, x1, nstart + 1), np.linspace(y0, y1, nstart + 1)
+    relief = data_scale_of(z) if z.size else 1.0
+    worst = np.inf
+    for r in range(1, int(rounds) + 1):
+        pts, vals, check, cvals = xy, z, xy, z
+        if function is not None:
+            grid = _grid_points(_halves(kx), _halves(ky))
+            pts, vals = np.vstack([xy, grid]), np.concatenate([z, values(grid)])
+            quarter = _grid_points(_quarters(kx), _quarters(ky))
+            check, cvals = np.vstack([pts, quarter]), np.concatenate([vals, values(quarter)])
+        tx, ty, c, A = _lsq_surface(pts, vals, kx, ky)
+        if function is not None:
+            A = _bspline_rows(tx, ty, check)
+        err = np.abs(A @ c.ravel() - cvals)
+        worst = float(err.max()) if err.size else 0.0
+        if worst <= tol:
+            return SurfaceFit(tx, ty, c, worst, tol, r)
+        bad = err > tol  # refine where the error is: every interval holding a miss
+        ix = np.unique(np.clip(np.searchsorted(kx, check[bad, 0], side="right") - 1, 0, len(kx) - 2))
+        iy = np.unique(np.clip(np.searchsorted(ky, check[bad, 1], side="right") - 1, 0, len(ky) - 2))
+        new_x, new_y = 0.5 * (kx[ix] + kx[ix + 1]), 0.5 * (ky[iy] + ky[iy + 1])
+        grow_x, grow_y = len(kx) + len(new_x) <= max_knots, len(ky) + len(new_y) <= max_knots
+        if not (grow_x or grow_y):
+            break
+        if grow_x:
+            kx = np.union1d(kx, new_x)
+        if grow_y:
+            ky = np.union1d(ky, new_y)
+    raise ValueError(f"the B-spline surface is still {worst:.3g} ({worst / relief:.2g} of the relief) from "
+                     f"the data with {len(kx)}x{len(ky)} knot lines (tol {tol:g}); raise max_knots "
+                     f"(now {max_knots}) or tol")
+
+
+def data_scale_of(z):
+    """Relief of the values z (their range; max |z| if flat; 1 if all zero)."""
+    return _tk.data_scale(z)
+
+
+def sample_grid(interpolator, bounds, shape, *, max_points: int = 1 << 18):
+    """Evaluate ``interpolator`` on a regular grid, in bounded memory.
+
+    Parameters
+    ----------
+    interpolator : callable mapping (M, 2) points to (M,) values (any interpolator
+        here, or scipy's).
+    bounds : (xmin, xmax, ymin, ymax)
+    shape : int or (ny, nx) -- the grid's array shape (rows follow y, columns x).
+    max_points : most points passed to ``interpolator`` in one call.
+
+    Returns
+    -------
+    X, Y, Z : (ny, nx) arrays, ``X[i, j] = x_j``, ``Y[i, j] = y_i``,
+        ``Z[i, j] = interpolator((x_j, y_i))``.
+    """
+    try:
+        xmin, xmax, ymin, ymax = (float(b) for b in bounds)
+    except (TypeError, ValueError):
+        raise ValueError("bounds must be (xmin, xmax, ymin, ymax)") from None
+    if not all(np.isfinite([xmin, xmax, ymin, ymax])):
+        raise ValueError("bounds must be finite")
+    if np.ndim(shape) == 0:
+        ny = nx = int(shape)
+    else:
+        if len(shape) != 2:
+            raise ValueError(f"shape must be an int or (ny, nx), got {shape!r}")
+        ny, nx = (int(s) for s in shape)
+    if ny < 1 or nx < 1:
+        raise ValueError(f"shape must be positive, got {(ny, nx)}")
+    x = np.linspace(xmin, xmax, nx)
+    y = np.linspace(ymin, ymax, ny)
+    X, Y = np.meshgrid(x, y)
+    Z = np.empty((ny, nx))
+    rows = max(1, int(max_points) // nx)
+    for r0 in range(0, ny, rows):
+        r1 = min(ny, r0 + rows)
+        pts = np.column_stack([X[r0:r1].ravel(), Y[r0:r1].ravel()])
+        Z[r0:r1] = np.asarray(interpolator(pts), dtype=float).reshape(r1 - r0, nx)
+    return X, Y, Z
