@@ -7,132 +7,22 @@ one line ``geomspline: error: ...`` and exit with status 2.
 """
 
 import argparse
-import json
 import sys
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .expressions import CONSTANTS, FUNCTIONS, Expression
-from .io import InputError, read_curve, read_points, write_points
+from .console import Progress, Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
+from .export import WRITE_FORMATS
+from .io import MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, read_curve, read_points, write_points
 from .options import cli_kwargs, option
 
 __all__ = ["main"]
 
-CURVE_OUTPUTS = (".csv", ".dxf", ".svg", ".nc", ".gcode", ".ngc", ".tap", ".step", ".stp", ".brep")
+CURVE_OUTPUTS = WRITE_FORMATS
 SHAPE_OUTPUTS = (".csv", ".step", ".stp", ".brep")
-
-
-class UserError(Exception):
-    """A mistake of the user's (bad option, missing optional package): one line, status 2."""
-
-
-# -- progress and summary ------------------------------------------------------------------
-class Progress:
-    """A one-line progress bar on stderr, drawn only when stderr is a terminal."""
-
-    def __init__(self, label, *, quiet=False, stream=None):
-        self.stream = stream or sys.stderr
-        self.label = label
-        self.enabled = not quiet and self.stream.isatty()
-        self.drawn = False
-
-    def __call__(self, done, total=None):
-        """Show ``done`` of ``total`` (a bar), or just the count when the total is unknown."""
-        if not self.enabled:
-            return
-        if total:
-            bar = "#" * int(30 * min(max(done / total, 0.0), 1.0))
-            self.stream.write(f"\r{self.label} [{bar:<30}] {done}/{total}")
-        else:
-            self.stream.write(f"\r{self.label} {done}")
-        self.stream.flush()
-        self.drawn = True
-
-    def close(self):
-        if self.drawn:
-            self.stream.write("\r" + " " * (len(self.label) + 50) + "\r")
-            self.stream.flush()
-            self.drawn = False
-
-
-@dataclass
-class Summary:
-    """Figures of one run; ``line()`` is the command's last line."""
-
-    what: str
-    points: int
-    segments: int = None
-    deviation: float = None
-    deviation_note: str = ""
-    inflections: tuple = None
-    seconds: float = 0.0
-    outputs: list = field(default_factory=list)
-    notes: list = field(default_factory=list)
-
-    def figures(self):
-        parts = [f"{self.points} points"]
-        if self.segments is not None:
-            parts.append(f"{self.segments} segments")
-        if self.deviation is not None:
-            parts.append(f"max deviation {self.deviation:.3g}{self.deviation_note}")
-        if self.inflections is not None:
-            parts.append(f"inflections {self.inflections[0]} -> {self.inflections[1]}")
-        parts.append(f"{self.seconds:.2f} s")
-        return ", ".join(parts)
-
-    def line(self):
-        notes = "".join(f"; {note}" for note in self.notes)
-        out = f" -> {', '.join(map(str, self.outputs))}" if self.outputs else ""
-        return f"{self.what}: {self.figures()}{notes}{out}"
-
-
-# -- expressions in s -----------------------------------------------------------------------
-def _expression(text, where, names):
-    try:
-        return Expression(text, names)
-    except ValueError as exc:
-        raise UserError(f"{where}: {exc}") from None
-
-
-class NaturalEquations:
-    """Curvature and torsion as functions of s, from ``let`` definitions (evaluated in
-    order; each may use s, length, pi, e and the ones before) and two expressions."""
-
-    def __init__(self, lets, curvature, torsion, length):
-        names = set(CONSTANTS) | {"s", "length"}
-        self.lets = []
-        for name, text in lets:
-            if not name.isidentifier() or name in FUNCTIONS or name in names:
-                raise UserError(f"--let {name}: not a free name for a definition")
-            self.lets.append((name, _expression(text, f"--let {name}", names)))
-            names.add(name)
-        self.curvature = _expression(curvature, "--curvature", names)
-        self.torsion = _expression(torsion, "--torsion", names)
-        self.length = length
-
-    def namespace(self, s):
-        ns = {"s": np.asarray(s, float), "length": self.length}
-        for name, expr in self.lets:
-            ns[name] = expr(ns)
-        return ns
-
-    def k(self, s):
-        return _numeric(self.curvature(self.namespace(s)), "--curvature", self.curvature.text)
-
-    def tau(self, s):
-        return _numeric(self.torsion(self.namespace(s)), "--torsion", self.torsion.text)
-
-
-def _numeric(value, option, text):
-    """An expression's value as floats; a bare function name (``sin``) is a user error."""
-    try:
-        return np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise UserError(f"{option} {text!r} is not a number (a function needs its argument, e.g. sin(s))") from None
 
 
 # -- output ---------------------------------------------------------------------------------
@@ -150,38 +40,20 @@ def _need_build123d(what):
         raise UserError(f"{what} needs build123d (pip install 'geomspline[build123d]'): {exc}") from None
 
 
-def _write_shape(shape, path, ext):
-    from .export import write_brep, write_step
-
-    (write_brep if ext == ".brep" else write_step)(shape, str(path))
-
-
 def write_spline(spline, path, *, chord_tol=None, feed=None, notes=None, **export):
-    """Write an ArcSpline to ``path``: sampled points (.csv), DXF, SVG, G-code, STEP/BREP.
-
-    ``export`` holds the file options of the CLI (units, digits, plane, laser,
-    program_end, tol), each given to the writers that take it; a G-code program without
-    ``feed`` gets the documented default and a note in ``notes``.
-    """
+    """``geomspline.export.write`` with the command's checks: a known extension, build123d
+    for STEP/BREP, and the note of a G-code program written without ``feed``."""
     ext = _suffix(path, CURVE_OUTPUTS, "a curve")
-    if ext == ".csv":
-        write_points(path, spline.sample(tol=chord_tol or 1e-4 * spline.total_length))
-        return path
     import warnings
 
-    from .export import write_curve
+    from .export import write
     from .export.gcode import FeedWarning
 
-    export = {k: v for k, v in export.items() if v is not None}
-    if ext in (".nc", ".gcode", ".ngc", ".tap"):
-        options = dict(export, feed=feed)
-    else:
-        options = {k: v for k, v in export.items() if k == "units" and ext != ".brep"}
     if ext in (".step", ".stp", ".brep"):
         _need_build123d(f"{ext} output")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FeedWarning)
-        write_curve(spline, path, **options)
+        write(spline, path, chord_tol=chord_tol, feed=feed, **export)
     for w in caught:
         if issubclass(w.category, FeedWarning) and notes is not None:
             notes.append(f"{w.message} (set it with --feed)")
@@ -211,24 +83,6 @@ def _geometry(path):
         if path is None:
             raise
         raise InputError(path, str(exc)) from None
-
-
-def fair_curve(points, tol, *, closed, iterations=None, quiet=False):
-    """Fair ``points`` within ``tol`` with a progress bar -> fairing result."""
-    from .fairing import fair_points
-
-    bar = Progress("fairing", quiet=quiet)
-    try:
-        return fair_points(points, tol, closed=closed, iterations=iterations, progress=bar)
-    finally:
-        bar.close()
-
-
-def fairness_notes(result):
-    """The fairness figures of a FairingResult, as Summary notes."""
-    return [f"curvature TV {result.curvature_tv_before:.4g} -> {result.curvature_tv_after:.4g}",
-            f"curvature extrema {result.extrema_before} -> {result.extrema_after}",
-            f"{result.iterations} steps"]
 
 
 def cmd_fair(args):
@@ -303,28 +157,20 @@ def cmd_approx(args):
     return summary
 
 
-def _load_spec(path):
-    """A helix spec: JSON with curvature, torsion, length, segments, let, wire_radius."""
+@contextmanager
+def _option_names():
+    """Name the command's options in the errors of the natural equations (``--curvature: ...``)."""
+    from .helix import EquationError
+
     try:
-        with open(path, encoding="utf-8") as f:
-            spec = json.load(f)
-    except OSError as exc:
-        raise InputError(path, exc.strerror or str(exc)) from None
-    except json.JSONDecodeError as exc:
-        raise InputError(path, exc.msg, exc.lineno) from None
-    if not isinstance(spec, dict):
-        raise InputError(path, "expected a JSON object")
-    known = {"description", "curvature", "torsion", "length", "segments", "graded", "let", "wire_radius"}
-    unknown = sorted(set(spec) - known)
-    if unknown:
-        raise InputError(path, f"unknown key {unknown[0]!r}; expected {', '.join(sorted(known))}")
-    if not isinstance(spec.get("let", {}), dict):
-        raise InputError(path, "'let' must be an object of name: expression")
-    return spec
+        yield
+    except EquationError as exc:
+        raise UserError(f"--{exc}") from None
 
 
 def _helix_from_args(args):
-    spec = _load_spec(args.spec) if args.spec else {}
+    """The HelixSpec of ``--spec`` with the options given on the command line on top."""
+    spec = load_helix_spec(args.spec) if args.spec else {}
     lets = [(k, str(v)) for k, v in spec.get("let", {}).items()]
     for item in args.let or []:
         name, eq, text = item.partition("=")
@@ -338,49 +184,32 @@ def _helix_from_args(args):
     missing = [k for k in ("curvature", "torsion", "length", "segments") if values[k] is None]
     if missing:
         raise UserError(f"helix needs --{missing[0]} (or a --spec file giving it)")
-    try:
-        length, segments = float(values["length"]), int(values["segments"])
-    except (TypeError, ValueError, OverflowError):
-        raise UserError(f"length and segments must be numbers, got {values['length']!r}, {values['segments']!r}") from None
-    if not (np.isfinite(length) and length > 0):
-        raise UserError(f"length must be a finite number > 0, got {values['length']!r}")
-    if not (1 <= segments <= MAX_SEGMENTS and segments == float(values["segments"])):
-        raise UserError(f"segments must be a whole number between 1 and {MAX_SEGMENTS:,}, got {values['segments']!r}")
-    eqs = NaturalEquations(lets, values["curvature"], values["torsion"], length)
-    graded = bool(args.graded or spec.get("graded", False))
-    return eqs, length, segments, graded, values["wire_radius"]
-
-
-def helix_run(eqs, length, segments, graded=False):
-    """Helix spline of the natural equations and its deviation from an 8x finer one."""
-    from .helix import helix_spline_from_natural
-
-    helix = helix_spline_from_natural(eqs.k, eqs.tau, length, segments, graded=graded)
-    fine = helix_spline_from_natural(eqs.k, eqs.tau, length, 8 * segments)
-    s = np.linspace(0.0, length, 20 * segments + 1)
-    return helix, float(np.max(np.linalg.norm(helix.evaluate(s) - fine.evaluate(s), axis=1)))
-
-
-def helix_shape(helix, wire_radius):
-    """A swept wire (solid) when ``wire_radius`` is given, else the helical wire."""
-    from .cad.build123d import helix_spline_wire, sweep_helix_spline
-
-    return sweep_helix_spline(helix, float(wire_radius)) if wire_radius else helix_spline_wire(helix)
+    helix_spec = HelixSpec(values["curvature"], values["torsion"], values["length"], values["segments"],
+                           let=tuple(lets), graded=bool(args.graded or spec.get("graded", False)),
+                           wire_radius=values["wire_radius"])
+    with _option_names():
+        return helix_spec, helix_spec.equations()
 
 
 def cmd_helix(args):
-    eqs, length, segments, graded, wire_radius = _helix_from_args(args)
+    from .helix import natural_helix
+
+    spec, eqs = _helix_from_args(args)
+    length, segments = spec.length, spec.segments
     start = time.perf_counter()
-    with _geometry(args.spec):
-        helix, deviation = helix_run(eqs, length, segments, graded)
+    with _geometry(args.spec), _option_names():
+        helix, deviation = natural_helix(eqs, length, segments, spec.graded)
     summary = Summary("helix", segments + 1, segments, deviation, " (against an 8x finer spline)")
     if args.output:
         ext = _suffix(args.output, SHAPE_OUTPUTS, "a helix spline")
         if ext == ".csv":
             write_points(args.output, helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
         else:
+            from .cad.build123d import helix_spline_shape
+            from .export import write_shape
+
             _need_build123d(f"{ext} output")
-            _write_shape(helix_shape(helix, wire_radius), args.output, ext)
+            write_shape(helix_spline_shape(helix, spec.wire_radius), args.output)
         summary.outputs.append(args.output)
     if args.plot:
         from .plots import helix_figure
@@ -391,19 +220,11 @@ def cmd_helix(args):
     return summary
 
 
-LARGE_DATA = 8000  # above this many points "tps" fits local thin-plate splines
-
-
 def make_interpolator(xyz, args):
-    """The scattered-data interpolator ``args.method`` names, fitted to ``xyz``."""
-    from . import scattered
+    """``geomspline.scattered.make_interpolator`` with the command's options."""
+    from .scattered import make_interpolator
 
-    xy, z = xyz[:, :2], xyz[:, 2]
-    if args.method == "shepard":
-        return scattered.ShepardInterpolator(xy, z, power=args.power, radius=args.radius)
-    if len(xy) > LARGE_DATA:
-        return scattered.PartitionOfUnityTPS(xy, z, smoothing=args.smoothing)
-    return scattered.ThinPlateSpline(xy, z, smoothing=args.smoothing)
+    return make_interpolator(xyz, args.method, power=args.power, radius=args.radius, smoothing=args.smoothing)
 
 
 def _bounds(args, xyz):
@@ -411,45 +232,6 @@ def _bounds(args, xyz):
         return (*(float(v) for v in (xyz[:, 0].min(), xyz[:, 0].max())),
                 *(float(v) for v in (xyz[:, 1].min(), xyz[:, 1].max())))
     return args.bounds
-
-
-class _Counted:
-    """An interpolator that reports how many points (of ``total``, if known) it has evaluated."""
-
-    def __init__(self, interp, total, bar):
-        self.interp, self.total, self.bar, self.done = interp, total, bar, 0
-        if hasattr(interp, "xy"):  # the data sites, where surface builders check the fit
-            self.xy = interp.xy
-
-    def __call__(self, q):
-        z = self.interp(q)
-        self.done += len(q)
-        self.bar(min(self.done, self.total) if self.total else self.done, self.total)
-        return z
-
-
-def sample_on_grid(interp, bounds, shape, *, quiet=False):
-    """(nx*ny, 3) grid points x, y, z of ``interp`` over ``bounds``, with a progress bar."""
-    from .scattered import sample_grid
-
-    nx, ny = shape
-    bar = Progress("sampling", quiet=quiet)
-    try:
-        x, y, z = sample_grid(_Counted(interp, nx * ny, bar), bounds, (ny, nx), max_points=1 << 14)
-    finally:
-        bar.close()
-    return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
-
-
-def surface_face(interp, bounds, shape, tol, *, quiet=False):
-    """B-spline ``Face`` within ``tol`` of ``interp``, counting the samples on a terminal."""
-    from .cad.build123d import thin_plate_surface
-
-    bar = Progress("surface: points sampled", quiet=quiet)
-    try:
-        return thin_plate_surface(_Counted(interp, None, bar), bounds, shape=shape, tol=tol)
-    finally:
-        bar.close()
 
 
 def cmd_surface(args):
@@ -460,6 +242,8 @@ def cmd_surface(args):
         residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
         bounds = _bounds(args, xyz)
         summary = Summary(f"surface ({args.method})", len(xyz), None, residual, " at the data points")
+        from .scattered import LARGE_DATA
+
         if len(xyz) > LARGE_DATA and args.method == "tps":
             summary.notes.append("large-data mode: local thin-plate splines blended by a partition of unity")
         if args.output:
@@ -467,9 +251,11 @@ def cmd_surface(args):
             if ext == ".csv":
                 write_points(args.output, sample_on_grid(interp, bounds, args.grid, quiet=args.quiet))
             else:
+                from .export import write_shape
+
                 _need_build123d(f"{ext} output")
                 face = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet)
-                _write_shape(face, args.output, ext)
+                write_shape(face, args.output)
                 summary.notes.append(f"B-spline face within {face.deviation:.3g} of the interpolant (tol {args.tol:g})")
             summary.outputs.append(args.output)
     if args.plot:
@@ -577,7 +363,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 # bounds on counts typed by users: beyond them a run would take hours or all memory
-MAX_SEGMENTS = 100_000
+# (MAX_SEGMENTS, of a helix spec, comes from geomspline.io)
 MAX_ITERATIONS = 100_000
 MAX_GRID = 4097
 
@@ -622,11 +408,12 @@ def build_parser():
         prog="geomspline", description="Geometric splines for CAD/CAM: fair and approximate point sets "
         "with lines and arcs, build helix splines and scattered-data surfaces, write CSV, DXF, SVG, "
         "G-code and STEP.", epilog="Run 'geomspline COMMAND -h' for a command's options; "
-        "'geomspline demo' runs them all on the bundled examples.")
+        "'geomspline demo' runs them all on the bundled examples. Sections (§) are those of Wang & Wang, "
+        "Computational Geometry, chapter 6.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("fair", parents=[common, curve_in, curve_out],
-                       help="fair noisy points within a tolerance (seed 6.2)",
+                       help="fair noisy points within a tolerance: fewer inflections, even curvature (§6.2)",
                        description="Fair the points within --tol; .csv output holds the moved points, "
                        "the other kinds the biarc spline through them.")
     p.add_argument("--tol", type=_positive, required=True, help=cli_kwargs("fair", "tol")["help"])
@@ -634,7 +421,7 @@ def build_parser():
     p.set_defaults(func=cmd_fair)
 
     p = sub.add_parser("biarc", parents=[common, curve_in, curve_out],
-                       help="biarc spline through the points (seed 6.1)")
+                       help="biarc spline through the points with optimal tangents (§6.1)")
     p.add_argument("--lam", type=_positive, **cli_kwargs("biarc", "lam"))
     p.set_defaults(func=cmd_biarc)
 
@@ -650,7 +437,7 @@ def build_parser():
     p.set_defaults(func=cmd_approx)
 
     p = sub.add_parser("helix", parents=[common],
-                       help="helix spline from curvature and torsion in s (seed 6.3.2)")
+                       help="helix spline from curvature and torsion in s (§6.3.2)")
     p.add_argument("--spec", help="JSON file with curvature, torsion, length, segments, let, wire_radius")
     p.add_argument("--curvature", help="expression in s, e.g. '0.1 + 0.01*s'")
     p.add_argument("--torsion", help="expression in s")
@@ -671,7 +458,7 @@ def build_parser():
     surface_opts.add_argument("--bounds", type=_bounds_arg, help="XMIN,XMAX,YMIN,YMAX (default: the data's)")
 
     p = sub.add_parser("surface", parents=[common, surface_opts],
-                       help="surface through scattered x y z points (seed 6.5)")
+                       help="surface through scattered x y z points: thin-plate spline or Shepard (§6.5)")
     p.add_argument("input", help="x y z point file (.csv, .xyz, .txt)")
     p.add_argument("--columns", type=_columns, help="0-based columns of x, y, z")
     p.add_argument("--grid", type=_grid, default=(33, 33), help="NX,NY of the sampled grid / first face grid")

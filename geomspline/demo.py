@@ -1,22 +1,22 @@
 """``geomspline demo``: the whole product on the example data shipped in
 ``geomspline/examples/``.
 
-A noisy NACA 0012 airfoil faired (6.2) and approximated by fewest arcs (DXF, G-code,
-SVG, STEP, figures), a spring from a helix spline (6.3.2) swept into a solid, and a
-scattered-data terrain (6.5) as a B-spline face, listed with their figures in
-``index.md``.
+A noisy NACA 0012 airfoil faired (§6.2) and approximated by fewest arcs (DXF, G-code,
+SVG, STEP, figures), a spring from a helix spline (§6.3.2) swept into a solid, and a
+scattered-data terrain (§6.5) as a B-spline face, listed with their figures in
+``index.md``.  It calls the library (and the terminal helpers of ``console``), not the
+command line.
 """
 
-import argparse
 import time
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from .cli import (Summary, UserError, _helix_from_args, _write_shape, fair_curve, helix_run,
-                  helix_shape, make_interpolator, sample_on_grid, surface_face, write_spline)
-from .io import read_points, write_points
+from .console import Summary, UserError, fair_curve, sample_on_grid, surface_face
+from .export import write, write_shape
+from .io import read_helix_spec, read_points, write_points
 
 __all__ = ["run_demo"]
 
@@ -83,7 +83,7 @@ def _demo_airfoil(out, no_cad, quiet):
     else:
         names.append("airfoil_arcs.step")
     for name in names:
-        write_spline(arcs, out / name, feed=600)
+        write(arcs, out / name, feed=600)
     curve_figure(out / "airfoil_arcs.png", faired.points, arcs,
                  title=f"faired NACA 0012: {len(arcs)} lines and arcs within {arc_tol} mm")
     approx.outputs = names + ["airfoil_arcs.png"]
@@ -93,20 +93,22 @@ def _demo_airfoil(out, no_cad, quiet):
 
 def _demo_spring(out, no_cad, quiet):
     """spring.json: helix spline -> axis points, swept solid (STEP), figure."""
+    from .helix import natural_helix
     from .plots import helix_figure
 
     t0 = time.perf_counter()
-    spec = argparse.Namespace(spec=str(EXAMPLES / "spring.json"), let=None, curvature=None, torsion=None,
-                              length=None, segments=None, graded=False, wire_radius=None)
-    eqs, length, segments, graded, wire_radius = _helix_from_args(spec)
-    helix, deviation = helix_run(eqs, length, segments, graded)
+    spec = read_helix_spec(EXAMPLES / "spring.json")
+    length, segments, wire_radius = spec.length, spec.segments, spec.wire_radius
+    helix, deviation = natural_helix(spec.equations(), length, segments, spec.graded)
     s = Summary("spring: helix spline of spring.json", segments + 1, segments, deviation,
                 " mm (against an 8x finer spline)", outputs=["spring_axis.csv"])
     write_points(out / "spring_axis.csv", helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
     if no_cad:
         s.notes.append(no_cad)
     else:
-        _write_shape(helix_shape(helix, wire_radius), out / "spring.step", ".step")
+        from .cad.build123d import helix_spline_shape
+
+        write_shape(helix_spline_shape(helix, wire_radius), out / "spring.step")
         s.outputs.append("spring.step")
         s.notes.append(f"swept with a circle of radius {wire_radius} mm")
     helix_figure(out / "spring.png", helix, title="compression spring: helix spline (closed ends, ramped pitch)")
@@ -118,11 +120,11 @@ def _demo_spring(out, no_cad, quiet):
 def _demo_terrain(out, no_cad, quiet):
     """terrain.xyz: thin-plate spline -> grid CSV, B-spline face (STEP), contour figure."""
     from .plots import surface_figure
+    from .scattered import make_interpolator
 
     t0 = time.perf_counter()
     xyz = read_points(EXAMPLES / "terrain.xyz", dim=3)
-    options = argparse.Namespace(method="tps", smoothing=TERRAIN_SMOOTHING, power=2.0, radius=None)
-    interp = make_interpolator(xyz, options)
+    interp = make_interpolator(xyz, "tps", smoothing=TERRAIN_SMOOTHING)
     residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
     bounds = (0.0, 1000.0, 0.0, 800.0)
     s = Summary("terrain: thin-plate spline of terrain.xyz", len(xyz), None, residual, " m at the data points",
@@ -131,7 +133,7 @@ def _demo_terrain(out, no_cad, quiet):
     if no_cad:
         s.notes.append(no_cad)
     else:
-        _write_shape(surface_face(interp, bounds, (41, 33), TERRAIN_FACE_TOL, quiet=quiet), out / "terrain.step", ".step")
+        write_shape(surface_face(interp, bounds, (41, 33), TERRAIN_FACE_TOL, quiet=quiet), out / "terrain.step")
         s.outputs.append("terrain.step")
         s.notes.append(f"B-spline face within {TERRAIN_FACE_TOL} m of the thin-plate spline")
     surface_figure(out / "terrain.png", interp, bounds, xyz, title="terrain: thin-plate spline of 2000 survey points")

@@ -19,7 +19,8 @@ import numpy as np
 
 from .validation import as_increasing
 
-__all__ = ["HelixSpline", "helix_spline", "helix_spline_from_natural"]
+__all__ = ["HelixSpline", "helix_spline", "helix_spline_from_natural", "NaturalEquations", "EquationError",
+           "helix_error_estimate", "natural_helix"]
 
 
 def _f1(theta):
@@ -431,3 +432,161 @@ def helix_spline_from_natural(curvature, torsion, length, segments, *, sample="m
                          f"it is {k[k <= 0][0]!r} at s = {xi[k <= 0][0]!r}")
     tau = _sample_natural(torsion, xi, "torsion")
     return helix_spline(b, k, tau, origin=origin, frame=frame)
+
+
+class EquationError(ValueError):
+    """A bad ``let`` definition, curvature or torsion expression of :class:`NaturalEquations`.
+
+    The message starts with the field it concerns (``curvature``, ``torsion`` or
+    ``let NAME``), so a front end can name its own option.
+    """
+
+
+class NaturalEquations:
+    """Curvature k(s) and torsion tau(s) of a space curve given as expressions in s.
+
+    The natural equations of Wang & Wang, Computational Geometry, §6.3.2 (Definition
+    6.3.4), typed by a user: ``let`` definitions are evaluated in order, each may use
+    ``s``, ``length``, ``pi``, ``e``, the functions of :mod:`geomspline.expressions`
+    and the definitions before it; the two expressions may use them all.
+
+    Parameters
+    ----------
+    lets : sequence of (str, str)
+        ``(name, expression)`` pairs, in order of evaluation.
+    curvature, torsion : str
+        Expressions of k(s) and tau(s).
+    length : float
+        Arc length of the curve (the name ``length`` in the expressions).
+
+    Raises
+    ------
+    EquationError
+        For a name that is not free (a constant, a function, ``s``, ``length`` or one
+        defined before) or an expression that does not compile.
+
+    Examples
+    --------
+    >>> eqs = NaturalEquations([("k0", "0.5")], "k0 + 0.1*s", "0.5*k0", length=2.0)
+    >>> eqs.k([0.0, 1.0]).tolist(), float(eqs.tau(2.0))
+    ([0.5, 0.6], 0.25)
+    """
+
+    def __init__(self, lets, curvature, torsion, length):
+        from .expressions import CONSTANTS, FUNCTIONS
+
+        names = set(CONSTANTS) | {"s", "length"}
+        self.lets = []
+        for name, text in lets:
+            if not name.isidentifier() or name in FUNCTIONS or name in names:
+                raise EquationError(f"let {name}: not a free name for a definition")
+            self.lets.append((name, _expression(text, f"let {name}", names)))
+            names.add(name)
+        self.curvature = _expression(curvature, "curvature", names)
+        self.torsion = _expression(torsion, "torsion", names)
+        self.length = length
+
+    def namespace(self, s):
+        """The values of ``s``, ``length`` and every ``let`` definition at ``s``."""
+        ns = {"s": np.asarray(s, float), "length": self.length}
+        for name, expr in self.lets:
+            ns[name] = expr(ns)
+        return ns
+
+    def k(self, s):
+        """Curvature at arc length ``s`` (array in, array out)."""
+        return _numeric(self.curvature(self.namespace(s)), "curvature", self.curvature.text)
+
+    def tau(self, s):
+        """Torsion at arc length ``s`` (array in, array out)."""
+        return _numeric(self.torsion(self.namespace(s)), "torsion", self.torsion.text)
+
+
+def _expression(text, where, names):
+    from .expressions import Expression
+
+    try:
+        return Expression(text, names)
+    except ValueError as exc:
+        raise EquationError(f"{where}: {exc}") from None
+
+
+def _numeric(value, field, text):
+    """An expression's value as floats; a bare function name (``sin``) is an EquationError."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise EquationError(f"{field} {text!r} is not a number (a function needs its argument, "
+                            "e.g. sin(s))") from None
+
+
+#: the finer spline of :func:`helix_error_estimate` has this many times more segments
+ERROR_REFINEMENT = 8
+
+
+def helix_error_estimate(helix, curvature, torsion, *, refine=ERROR_REFINEMENT):
+    """Largest distance of ``helix`` from the helix spline of ``refine`` times as many
+    equal segments of the same natural equations.
+
+    The helix spline converges to the curve as its pieces shrink (Wang & Wang,
+    Computational Geometry, §6.3.2, Theorem 6.3.3), so the distance to a much finer one
+    estimates the error against the curve itself.
+
+    Parameters
+    ----------
+    helix : HelixSpline
+        A spline of ``curvature`` and ``torsion`` starting at the origin with the
+        identity frame (as :func:`helix_spline_from_natural` makes by default).
+    curvature, torsion : callable or float
+        The natural equations k(s), tau(s), as for :func:`helix_spline_from_natural`.
+    refine : int, keyword-only
+        Segments of the finer spline per segment of ``helix`` (default 8).
+
+    Returns
+    -------
+    float
+        The largest distance, over 20 points a segment, between the two splines.
+
+    Examples
+    --------
+    >>> h = helix_spline_from_natural(lambda s: 0.5 + 0.1 * s, 0.2, 10.0, 20)
+    >>> err = helix_error_estimate(h, lambda s: 0.5 + 0.1 * s, 0.2)
+    >>> 0 < err < 0.01
+    True
+    """
+    m = len(helix.lengths)
+    length = float(helix.breaks[-1])
+    fine = helix_spline_from_natural(curvature, torsion, length, int(refine) * m)
+    s = np.linspace(0.0, length, 20 * m + 1)
+    return float(np.max(np.linalg.norm(helix.evaluate(s) - fine.evaluate(s), axis=1)))
+
+
+def natural_helix(equations, length, segments, graded=False):
+    """Helix spline of natural equations and its error estimate.
+
+    Parameters
+    ----------
+    equations : NaturalEquations or object
+        Anything with methods ``k(s)`` and ``tau(s)``.
+    length : float
+        Arc length.
+    segments : int
+        Number of helix segments.
+    graded : bool
+        Grade the pieces by the local error (see :func:`helix_spline_from_natural`).
+
+    Returns
+    -------
+    helix : HelixSpline
+    deviation : float
+        :func:`helix_error_estimate` of it.
+
+    Examples
+    --------
+    >>> eqs = NaturalEquations([], "1", "0.5", length=3.0)
+    >>> helix, deviation = natural_helix(eqs, 3.0, 12)
+    >>> len(helix.lengths), deviation < 1e-9  # constant k, tau: every spline is exact
+    (12, True)
+    """
+    helix = helix_spline_from_natural(equations.k, equations.tau, length, segments, graded=graded)
+    return helix, helix_error_estimate(helix, equations.k, equations.tau)

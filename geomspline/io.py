@@ -7,6 +7,7 @@ semicolons or white space.  DXF files are read with ezdxf (imported only then).
 Every problem raises ``InputError`` naming the file and, where there is one, the line.
 """
 
+import json
 import os
 import re
 from dataclasses import dataclass
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["InputError", "Curve", "read_curve", "read_points", "write_points", "read_arc_splines",
-           "arc_spline_from_pieces"]
+           "arc_spline_from_pieces", "HelixSpec", "load_helix_spec", "read_helix_spec", "MAX_SEGMENTS"]
 
 _SPLIT = re.compile(r"[,;\s]+")
 
@@ -773,3 +774,127 @@ def _gcode_arc_splines(path, corner_angle):
     if not out:
         raise InputError(path, "no feed moves (G1/G2/G3) in the program")
     return out
+
+
+# -- helix specs ----------------------------------------------------------------------------
+#: most helix segments a spec may ask for: beyond, a run would take hours or all memory
+MAX_SEGMENTS = 100_000
+
+#: the keys of a helix spec file
+HELIX_SPEC_KEYS = ("curvature", "description", "graded", "length", "let", "segments", "torsion", "wire_radius")
+
+
+@dataclass(frozen=True)
+class HelixSpec:
+    """A helix spline from natural equations, as a JSON spec file gives it.
+
+    Parameters
+    ----------
+    curvature, torsion : str
+        Expressions of k(s) and tau(s) (see :class:`geomspline.helix.NaturalEquations`).
+    length : float
+        Arc length, finite and > 0.
+    segments : int
+        Number of helix segments, 1 to ``MAX_SEGMENTS``.
+    let : tuple of (str, str)
+        Definitions ``(name, expression)`` usable in the expressions, in order.
+    graded : bool
+        Grade the pieces by the local error (else equal pieces).
+    wire_radius : float or None
+        Radius of a circle swept along the spline (a spring), if any.
+    description : str
+        Free text.
+
+    Raises
+    ------
+    ValueError
+        If ``length`` or ``segments`` is not a number in range.
+
+    Examples
+    --------
+    >>> spec = HelixSpec("0.5", "0.1", length=10, segments=4, let=(("a", "2"),))
+    >>> spec.length, spec.segments, spec.equations().k(0.0).item()
+    (10.0, 4, 0.5)
+    """
+
+    curvature: str
+    torsion: str
+    length: float
+    segments: int
+    let: tuple = ()
+    graded: bool = False
+    wire_radius: float = None
+    description: str = ""
+
+    def __post_init__(self):
+        try:
+            length, segments = float(self.length), int(self.segments)
+        except (TypeError, ValueError, OverflowError):
+            raise ValueError(f"length and segments must be numbers, got {self.length!r}, {self.segments!r}") from None
+        if not (np.isfinite(length) and length > 0):
+            raise ValueError(f"length must be a finite number > 0, got {self.length!r}")
+        if not (1 <= segments <= MAX_SEGMENTS and segments == float(self.segments)):
+            raise ValueError(f"segments must be a whole number between 1 and {MAX_SEGMENTS:,}, got {self.segments!r}")
+        object.__setattr__(self, "length", length)
+        object.__setattr__(self, "segments", segments)
+        object.__setattr__(self, "let", tuple((str(n), str(t)) for n, t in self.let))
+        object.__setattr__(self, "graded", bool(self.graded))
+
+    def equations(self):
+        """The :class:`~geomspline.helix.NaturalEquations` of this spec."""
+        from .helix import NaturalEquations
+
+        return NaturalEquations(self.let, self.curvature, self.torsion, self.length)
+
+
+def load_helix_spec(path):
+    """The keys of a helix spec file as a dict, checked but not completed.
+
+    A spec is a JSON object with some of the keys ``HELIX_SPEC_KEYS``; ``let`` is an
+    object ``{name: expression}``.  Raises :class:`InputError` naming the file for
+    unreadable JSON, another value than an object, an unknown key or a bad ``let``.
+    A front end merges its own options into the dict and makes a :class:`HelixSpec`.
+    """
+    try:
+        with open(path, encoding="utf-8") as f:
+            spec = json.load(f)
+    except OSError as exc:
+        raise InputError(path, exc.strerror or str(exc)) from None
+    except json.JSONDecodeError as exc:
+        raise InputError(path, exc.msg, exc.lineno) from None
+    if not isinstance(spec, dict):
+        raise InputError(path, "expected a JSON object")
+    unknown = sorted(set(spec) - set(HELIX_SPEC_KEYS))
+    if unknown:
+        raise InputError(path, f"unknown key {unknown[0]!r}; expected {', '.join(HELIX_SPEC_KEYS)}")
+    if not isinstance(spec.get("let", {}), dict):
+        raise InputError(path, "'let' must be an object of name: expression")
+    return spec
+
+
+def read_helix_spec(path):
+    """Read a complete helix spec file -> :class:`HelixSpec`.
+
+    Raises
+    ------
+    InputError
+        As :func:`load_helix_spec`, and for a missing key or a value out of range.
+
+    Examples
+    --------
+    >>> from importlib import resources
+    >>> spec = read_helix_spec(resources.files("geomspline") / "examples" / "spring.json")
+    >>> spec.segments > 0 and spec.wire_radius > 0
+    True
+    """
+    raw = load_helix_spec(path)
+    missing = [k for k in ("curvature", "torsion", "length", "segments") if raw.get(k) is None]
+    if missing:
+        raise InputError(path, f"missing key {missing[0]!r}")
+    try:
+        return HelixSpec(raw["curvature"], raw["torsion"], raw["length"], raw["segments"],
+                         let=tuple((k, str(v)) for k, v in raw.get("let", {}).items()),
+                         graded=raw.get("graded", False), wire_radius=raw.get("wire_radius"),
+                         description=str(raw.get("description", "")))
+    except ValueError as exc:
+        raise InputError(path, str(exc)) from None

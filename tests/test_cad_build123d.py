@@ -313,3 +313,23 @@ def test_importing_the_adapters_loads_no_cad_package():
             "print(sorted(m for m in ('build123d', 'cadquery', 'OCP', 'ezdxf') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_line_objects_are_module_level_classes_that_pickle_by_reference():
+    import pickle
+
+    from geomspline.cad import build123d_objects
+
+    for name in ("BiarcSpline", "FairedArcSpline", "ArcApproximation"):
+        cls = getattr(gb, name)
+        assert cls is getattr(build123d_objects, name)
+        assert cls.__qualname__ == name and "<locals>" not in cls.__qualname__
+        assert issubclass(cls, bd.BaseLineObject)
+        assert pickle.loads(pickle.dumps(cls)) is cls
+        assert "Args:" in cls.__doc__ and "mode (Mode, optional)" in cls.__doc__
+    assert {"BiarcSpline", "FairedArcSpline", "ArcApproximation"} <= set(dir(gb))
+    wire = gb.BiarcSpline(curve(40, closed=True), closed=True)
+    copy = pickle.loads(pickle.dumps(wire))
+    assert type(copy) is gb.BiarcSpline
+    assert np.allclose(copy.spline.start_points, wire.spline.start_points)
+    assert abs(copy.length - wire.length) < 1e-9 * wire.length

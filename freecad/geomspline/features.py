@@ -335,7 +335,7 @@ class HelixSpline(_Feature):
             raise ValueError(f"Segments must be >= 1, got {obj.Segments}")
         from types import SimpleNamespace
 
-        from geomspline.cli import helix_run
+        from geomspline.helix import natural_helix as helix_run
         equations = SimpleNamespace(k=compile_expression(obj.Curvature), tau=compile_expression(obj.Torsion))
         helix, obj.ErrorEstimate = helix_run(equations, _tolerance(obj.Length.Value, "Length"), obj.Segments,
                                              obj.Graded)
@@ -413,7 +413,7 @@ class ScatteredSurface(_Feature):
         from types import SimpleNamespace
 
         from geomspline.cad.occ import surface_spline
-        from geomspline.cli import make_interpolator
+        from geomspline.scattered import make_interpolator
         pts, _ = sources.source_points(obj.Source)
         if len(pts) < 3:
             raise ValueError(f"needs at least 3 data points, got {len(pts)}")

@@ -1,16 +1,16 @@
 """build123d helpers: exact arc/line wires, helical wires and sweeps, B-spline surfaces.
 
-Functions return build123d ``Wire`` / ``Solid`` / ``Face``.  The builder objects
+Functions return build123d ``Wire`` / ``Solid`` / ``Face``.  The line objects
 ``BiarcSpline``, ``FairedArcSpline`` and ``ArcApproximation`` are ``BaseLineObject``
-subclasses: use them inside ``with BuildLine():`` or in algebra mode.  build123d is
-imported on first use, not when this module is imported.
+subclasses defined in :mod:`geomspline.cad.build123d_objects` and reachable here: use
+them inside ``with BuildLine():`` or in algebra mode.  build123d is imported on first
+use, not when this module is imported.
 """
 
-from functools import cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..options import option
 from . import occ
 
 __all__ = [
@@ -18,6 +18,7 @@ __all__ = [
     "helix_spline_wire",
     "sweep_helix_spline",
     "thin_plate_surface",
+    "helix_spline_shape",
     "BiarcSpline",
     "FairedArcSpline",
     "ArcApproximation",
@@ -74,57 +75,40 @@ def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_kn
     return face
 
 
-@cache
-def _builders():
-    from build123d import BaseLineObject, Mode
+def helix_spline_shape(helix, wire_radius=None):
+    """The CAD shape of a HelixSpline: a swept wire or the bare helical wire.
 
-    def init(obj, spline, mode):
-        BaseLineObject.__init__(obj, arc_spline_wire(spline), mode=mode)
-        obj.spline = spline
+    Parameters
+    ----------
+    helix : HelixSpline
+        The spline.
+    wire_radius : float, optional
+        Radius of a circle swept along it (a spring); without it the helical wire.
 
-    class BiarcSpline(BaseLineObject):
-        """Biarc spline through planar points (optimal tangents, seed 6.1).
+    Returns
+    -------
+    Solid or Wire
+        :func:`sweep_helix_spline` of a circle of ``wire_radius``, else
+        :func:`helix_spline_wire`.
+    """
+    return sweep_helix_spline(helix, float(wire_radius)) if wire_radius else helix_spline_wire(helix)
 
-        ``.spline`` holds the ArcSpline.
-        """
 
-        def __init__(self, points, start_tangent=None, end_tangent=None, *, closed=False,
-                     lam=option("biarc", "lam").default, mode=Mode.ADD):
-            from ..biarc import biarc_interpolate
+_OBJECTS = ("BiarcSpline", "FairedArcSpline", "ArcApproximation")
 
-            init(self, biarc_interpolate(points, start_tangent, end_tangent, closed=closed, lam=lam), mode)
-
-    class FairedArcSpline(BaseLineObject):
-        """Biarc spline through the points faired within ``tol`` (seed 6.2).
-
-        Keyword options go to ``geomspline.fairing.fair_points``; ``.fairing`` holds its result.
-        """
-
-        def __init__(self, points, tol, *, closed=False, mode=Mode.ADD, **options):
-            from ..fairing import fair_points
-
-            result = fair_points(points, tol, closed=closed, **options)
-            init(self, result.spline, mode)
-            self.fairing = result
-
-    class ArcApproximation(BaseLineObject):
-        """Fewest-arcs G1 arc spline within ``tol`` of the points.
-
-        Keyword options go to ``geomspline.approximate.approximate_arcs``.
-        """
-
-        def __init__(self, points, tol, *, closed=False, mode=Mode.ADD, **options):
-            from ..approximate import approximate_arcs
-
-            init(self, approximate_arcs(points, tol, closed=closed, **options), mode)
-
-    for cls in (BiarcSpline, FairedArcSpline, ArcApproximation):
-        cls.__module__ = __name__
-    return {cls.__name__: cls for cls in (BiarcSpline, FairedArcSpline, ArcApproximation)}
+if TYPE_CHECKING:  # IDEs and type checkers see the classes; at run time they load on use
+    from .build123d_objects import ArcApproximation, BiarcSpline, FairedArcSpline  # noqa: F401
 
 
 def __getattr__(name):
-    """Create the builder classes (which subclass build123d's) on first access."""
-    if name in ("BiarcSpline", "FairedArcSpline", "ArcApproximation"):
-        return _builders()[name]
+    """The line objects of :mod:`geomspline.cad.build123d_objects` (which import
+    build123d), loaded on first access."""
+    if name in _OBJECTS:
+        from . import build123d_objects
+
+        return getattr(build123d_objects, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_OBJECTS))

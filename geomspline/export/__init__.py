@@ -13,7 +13,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 __all__ = ["write_dxf", "svg_path", "svg_document", "write_svg", "gcode", "gcode_program", "write_gcode",
-           "write_step", "write_brep", "write_curve", "atomic_path", "CURVE_FORMATS"]
+           "write_step", "write_brep", "write_curve", "write", "write_shape", "atomic_path", "CURVE_FORMATS", "WRITE_FORMATS"]
 
 
 def as_splines(splines):
@@ -75,3 +75,75 @@ def write_curve(splines, path, **options):
     if ext not in CURVE_FORMATS:
         raise ValueError(f"{path}: unknown curve format {ext or '(none)'!r}; use one of {', '.join(CURVE_FORMATS)}")
     return CURVE_FORMATS[ext](splines, path, **options)
+
+
+#: extensions :func:`write` takes: sampled points (.csv) and every ``CURVE_FORMATS`` kind
+WRITE_FORMATS = (".csv", ".dxf", ".svg", ".nc", ".gcode", ".ngc", ".tap", ".step", ".stp", ".brep")
+_GCODE = (".nc", ".gcode", ".ngc", ".tap")
+
+
+def write(spline, path, *, chord_tol=None, **options):
+    """Write an ArcSpline to ``path`` in the kind its extension names.
+
+    Parameters
+    ----------
+    spline : ArcSpline
+        The curve.
+    path : str or os.PathLike
+        ``.csv`` (points sampled on the curve), ``.dxf``, ``.svg``, G-code (``.nc``,
+        ``.gcode``, ``.ngc``, ``.tap``), ``.step`` / ``.stp`` or ``.brep``.
+    chord_tol : float, optional
+        Sampling tolerance of ``.csv`` output (default 1e-4 of the length).
+    **options
+        File options; ``None`` values are dropped.  G-code takes all of them (``units``,
+        ``feed``, ``digits``, ``plane``, ``laser``, ``program_end``, ``tol``, see
+        :func:`gcode_program`); DXF, SVG and STEP take ``units``; the others are ignored
+        by the kinds that have no use for them.
+
+    Returns
+    -------
+    path
+        As given.
+
+    Raises
+    ------
+    ValueError
+        For an extension not in ``WRITE_FORMATS``.
+
+    Notes
+    -----
+    A G-code program without ``feed`` gets the documented default and a
+    :class:`geomspline.export.gcode.FeedWarning`.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [1, 1], [2, 0]])
+    >>> folder = tempfile.mkdtemp()
+    >>> write(spline, os.path.join(folder, "curve.svg"), units="mm", feed=300).endswith("curve.svg")
+    True
+    """
+    ext = Path(path).suffix.lower()
+    if ext not in WRITE_FORMATS:
+        raise ValueError(f"{path}: unknown output kind {ext or '(none)'!r} for a curve; use one of "
+                         f"{', '.join(WRITE_FORMATS)}")
+    if ext == ".csv":
+        from ..io import write_points
+
+        write_points(path, spline.sample(tol=chord_tol or 1e-4 * spline.total_length))
+        return path
+    options = {k: v for k, v in options.items() if v is not None}
+    if ext not in _GCODE:
+        options = {k: v for k, v in options.items() if k == "units" and ext != ".brep"}
+    write_curve(spline, path, **options)
+    return path
+
+
+def write_shape(shape, path):
+    """Write a CAD shape (or an ArcSpline) to STEP (``.step`` / ``.stp``) or BREP (``.brep``)
+    by the extension of ``path``; returns the path."""
+    ext = Path(path).suffix.lower()
+    if ext not in (".step", ".stp", ".brep"):
+        raise ValueError(f"{path}: unknown shape format {ext or '(none)'!r}; use one of .step, .stp, .brep")
+    return (write_brep if ext == ".brep" else write_step)(shape, str(path))

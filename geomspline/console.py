@@ -1,0 +1,136 @@
+"""Terminal side of the front ends (the ``geomspline`` command and its demo): a progress
+bar, the summary line of a run, and library calls that report progress on a terminal.
+
+Nothing here computes geometry; the library does (``fairing``, ``scattered``, ``cad``).
+"""
+
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["UserError", "Progress", "Summary", "fair_curve", "fairness_notes", "Counted", "sample_on_grid",
+           "surface_face"]
+
+
+class UserError(Exception):
+    """A mistake of the user's (bad option, missing optional package): one line, status 2."""
+
+
+class Progress:
+    """A one-line progress bar on stderr, drawn only when stderr is a terminal."""
+
+    def __init__(self, label, *, quiet=False, stream=None):
+        self.stream = stream or sys.stderr
+        self.label = label
+        self.enabled = not quiet and self.stream.isatty()
+        self.drawn = False
+
+    def __call__(self, done, total=None):
+        """Show ``done`` of ``total`` (a bar), or just the count when the total is unknown."""
+        if not self.enabled:
+            return
+        if total:
+            bar = "#" * int(30 * min(max(done / total, 0.0), 1.0))
+            self.stream.write(f"\r{self.label} [{bar:<30}] {done}/{total}")
+        else:
+            self.stream.write(f"\r{self.label} {done}")
+        self.stream.flush()
+        self.drawn = True
+
+    def close(self):
+        """Clear the bar's line (if it was drawn)."""
+        if self.drawn:
+            self.stream.write("\r" + " " * (len(self.label) + 50) + "\r")
+            self.stream.flush()
+            self.drawn = False
+
+
+@dataclass
+class Summary:
+    """Figures of one run; ``line()`` is the command's last line."""
+
+    what: str
+    points: int
+    segments: int = None
+    deviation: float = None
+    deviation_note: str = ""
+    inflections: tuple = None
+    seconds: float = 0.0
+    outputs: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+    def figures(self):
+        """The figures as text: points, segments, deviation, inflections, time."""
+        parts = [f"{self.points} points"]
+        if self.segments is not None:
+            parts.append(f"{self.segments} segments")
+        if self.deviation is not None:
+            parts.append(f"max deviation {self.deviation:.3g}{self.deviation_note}")
+        if self.inflections is not None:
+            parts.append(f"inflections {self.inflections[0]} -> {self.inflections[1]}")
+        parts.append(f"{self.seconds:.2f} s")
+        return ", ".join(parts)
+
+    def line(self):
+        """``what: figures; notes -> outputs``."""
+        notes = "".join(f"; {note}" for note in self.notes)
+        out = f" -> {', '.join(map(str, self.outputs))}" if self.outputs else ""
+        return f"{self.what}: {self.figures()}{notes}{out}"
+
+
+def fair_curve(points, tol, *, closed, iterations=None, quiet=False):
+    """Fair ``points`` within ``tol`` with a progress bar -> fairing result."""
+    from .fairing import fair_points
+
+    bar = Progress("fairing", quiet=quiet)
+    try:
+        return fair_points(points, tol, closed=closed, iterations=iterations, progress=bar)
+    finally:
+        bar.close()
+
+
+def fairness_notes(result):
+    """The fairness figures of a FairingResult, as Summary notes."""
+    return [f"curvature TV {result.curvature_tv_before:.4g} -> {result.curvature_tv_after:.4g}",
+            f"curvature extrema {result.extrema_before} -> {result.extrema_after}",
+            f"{result.iterations} steps"]
+
+
+class Counted:
+    """An interpolator that reports how many points (of ``total``, if known) it has evaluated."""
+
+    def __init__(self, interp, total, bar):
+        self.interp, self.total, self.bar, self.done = interp, total, bar, 0
+        if hasattr(interp, "xy"):  # the data sites, where surface builders check the fit
+            self.xy = interp.xy
+
+    def __call__(self, q):
+        z = self.interp(q)
+        self.done += len(q)
+        self.bar(min(self.done, self.total) if self.total else self.done, self.total)
+        return z
+
+
+def sample_on_grid(interp, bounds, shape, *, quiet=False):
+    """(nx*ny, 3) grid points x, y, z of ``interp`` over ``bounds``, with a progress bar."""
+    from .scattered import sample_grid
+
+    nx, ny = shape
+    bar = Progress("sampling", quiet=quiet)
+    try:
+        x, y, z = sample_grid(Counted(interp, nx * ny, bar), bounds, (ny, nx), max_points=1 << 14)
+    finally:
+        bar.close()
+    return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+
+
+def surface_face(interp, bounds, shape, tol, *, quiet=False):
+    """B-spline ``Face`` within ``tol`` of ``interp``, counting the samples on a terminal."""
+    from .cad.build123d import thin_plate_surface
+
+    bar = Progress("surface: points sampled", quiet=quiet)
+    try:
+        return thin_plate_surface(Counted(interp, None, bar), bounds, shape=shape, tol=tol)
+    finally:
+        bar.close()
