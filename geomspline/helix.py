@@ -1,4 +1,4 @@
-"""Cylindrical-helix splines (seed 6.3.2).
+"""Cylindrical-helix splines (Wang & Wang, Computational Geometry, §6.3.2).
 
 Each segment has constant curvature k >= 0 and torsion tau: a cylindrical helix (tau = 0:
 a circular arc, k = 0: a line).  In the Frenet frame (T, N, B) at a segment start the

@@ -21,7 +21,22 @@ _SPLIT = re.compile(r"[,;\s]+")
 
 
 class InputError(ValueError):
-    """A problem in an input file: ``str()`` is ``FILE:LINE: message``."""
+    """A problem in an input file: ``str()`` is ``FILE:LINE: message``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    message : str
+        What is wrong.
+    line : int, optional
+        The 1-based line, where there is one.
+
+    Examples
+    --------
+    >>> str(InputError("points.csv", "not a number: 'x'", 3))
+    "points.csv:3: not a number: 'x'"
+    """
 
     def __init__(self, path, message, line=None):
         self.path, self.line, self.message = os.fspath(path), line, message
@@ -33,8 +48,16 @@ class InputError(ValueError):
 class Curve:
     """Points read from a file and whether the curve is closed.
 
-    ``lines`` holds the file line of each point (text files); for DXF it is None and
-    ``entity`` names the polyline the points came from.
+    Attributes
+    ----------
+    points : (n, dim) ndarray
+        The points.
+    lines : (n,) ndarray or None
+        The file line of each point (text files); None for DXF.
+    closed : bool
+        True when the file says the curve is closed (a closed DXF polyline).
+    entity : str
+        The DXF entity the points came from ("" for text files).
     """
 
     points: np.ndarray
@@ -44,13 +67,47 @@ class Curve:
 
 
 def read_curve(path, *, columns=None, dim=2, min_points=2):
-    """Read points from ``path`` -> ``Curve`` with ``(n, dim)`` points.
+    """Read the points of a curve from a file.
 
-    ``columns`` picks the fields used as coordinates (0-based, e.g. ``(1, 2)``); by
-    default the first ``dim``.  A third coordinate of a planar curve (``dim=2``) must be
-    constant: a varying one is an error rather than silently dropped.  DXF files give
-    the first LWPOLYLINE / POLYLINE / SPLINE of the model space (bulges and SPLINEs
-    sampled on the curve), else the first LINE/ARC chain or CIRCLE, closed when it is.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.csv``, ``.xyz`` / ``.txt`` (one point a line, separated by commas, semicolons
+        or white space; ``#`` comments, an optional header line) or ``.dxf``.
+    columns : sequence of int, optional, keyword-only
+        The 0-based fields used as coordinates (e.g. ``(1, 2)``); default the first ``dim``.
+    dim : int, keyword-only
+        2 (planar, default) or 3.  A third coordinate of a planar curve must be constant:
+        a varying one is an error rather than silently dropped.
+    min_points : int, keyword-only
+        Fewest points accepted (default 2).
+
+    Returns
+    -------
+    Curve
+        The ``(n, dim)`` points, the file line of each, and whether the curve is closed.
+
+    Raises
+    ------
+    InputError
+        Naming the file and line: a missing file, a field that is not a number, too few
+        points, a point that repeats the one before.
+
+    Notes
+    -----
+    A DXF file gives the first LWPOLYLINE / POLYLINE / SPLINE of the model space (bulges
+    and SPLINEs sampled on the curve), else the first LINE/ARC chain or CIRCLE, closed when
+    it is.  ezdxf is imported only then.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "pts.csv")
+    >>> with open(path, "w") as f:
+    ...     print("x,y", "0,0", "1,0.5", "2,0", sep=chr(10), file=f)
+    >>> curve = read_curve(path)
+    >>> curve.points.tolist(), curve.lines.tolist(), curve.closed
+    ([[0.0, 0.0], [1.0, 0.5], [2.0, 0.0]], [2, 3, 4], False)
     """
     path = os.fspath(path)
     if not os.path.isfile(path):
@@ -64,7 +121,25 @@ def read_curve(path, *, columns=None, dim=2, min_points=2):
 
 
 def read_points(path, **options):
-    """``read_curve(path, **options).points``."""
+    """The points of a file: ``read_curve(path, **options).points``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A point file (see :func:`read_curve`).
+    **options
+        ``columns``, ``dim``, ``min_points`` as for :func:`read_curve`.
+
+    Returns
+    -------
+    (n, dim) ndarray
+
+    Examples
+    --------
+    >>> from importlib import resources
+    >>> read_points(resources.files("geomspline") / "examples" / "terrain.xyz", dim=3).shape
+    (2000, 3)
+    """
     return read_curve(path, **options).points
 
 
@@ -388,10 +463,40 @@ def _dxf_chains(path, msp, join_tol=None):
 
 
 def arc_spline_from_pieces(starts, ends, centres, ccw, *, closed=False, corner_angle=1e-3, name="curve"):
-    """ArcSpline of consecutive pieces: a line from start to end where the centre is nan,
-    else the arc about the centre (counter-clockwise when ``ccw``; a full circle when
-    start and end coincide).  Joints where the tangent turns by more than
-    ``corner_angle`` (radians) become corners; zero-length pieces are dropped."""
+    """ArcSpline of consecutive lines and arcs given by their end points and centres.
+
+    Parameters
+    ----------
+    starts, ends : (m, 2) array_like
+        Start and end point of each piece.
+    centres : (m, 2) array_like
+        Centre of each arc; nan for a line.
+    ccw : (m,) array_like of bool
+        True for a counter-clockwise arc (ignored for lines).
+    closed : bool, keyword-only
+        The chain is closed.
+    corner_angle : float, keyword-only
+        Joints where the tangent turns by more than this (radians) become corners.
+    name : str, keyword-only
+        Named in the error messages.
+
+    Returns
+    -------
+    ArcSpline
+        Zero-length pieces dropped; an arc whose start and end coincide is a full circle.
+
+    Raises
+    ------
+    ValueError
+        If the pieces do not join end to end or an arc's end is not on its circle.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = arc_spline_from_pieces([[0, 0], [1, 0]], [[1, 0], [2, 1]], [[np.nan, np.nan], [1, 1]], [False, True])
+    >>> s.curvatures.tolist(), round(s.total_length, 6)
+    ([0.0, 1.0], 2.570796)
+    """
     from .arcspline import ArcSpline
 
     p0 = np.asarray(starts, float).reshape(-1, 2)
@@ -448,7 +553,27 @@ def _check(path, curve, min_points):
 
 
 def write_points(path, points, *, header=None):
-    """Write points ``(n, d)`` as CSV with full precision; ``header`` names the columns."""
+    """Write points as CSV with full precision (17 significant digits).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+    points : (n, d) array_like
+        The points.
+    header : sequence of str, optional, keyword-only
+        Column names (default x, y[, z]).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "out.csv")
+    >>> write_points(path, [[0.1, 2.0], [3.0, 4.5]])
+    >>> open(path).read().splitlines()
+    ['x,y', '0.10000000000000001,2', '3,4.5']
+    >>> read_points(path).tolist()
+    [[0.1, 2.0], [3.0, 4.5]]
+    """
     p = np.asarray(points, dtype=float)
     names = header or ["x", "y", "z"][: p.shape[1]]
     np.savetxt(path, p, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
@@ -458,11 +583,41 @@ def write_points(path, points, *, header=None):
 def read_arc_splines(path, *, corner_angle=1e-3):
     """The lines and arcs of a DXF, SVG or G-code file as ArcSplines, exactly (no sampling).
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.dxf``, ``.svg`` or G-code (``.nc``, ``.ngc``, ``.gcode``, ``.tap``).
+    corner_angle : float, keyword-only
+        Joints where the tangent turns by more than this (radians) are corners.
+
+    Returns
+    -------
+    list of ArcSpline
+        One per chain (DXF), path (SVG) or run of feed moves (G-code).
+
+    Raises
+    ------
+    InputError
+        For an unknown kind, a missing file or content that is not lines and arcs.
+
+    Notes
+    -----
     DXF: LINE/ARC chains (joined end to end either way round), LWPOLYLINE / POLYLINE with
     bulges as arcs, CIRCLE.  SVG: every ``path`` (M, L, H, V, circular A, Z; transforms
     applied, y up, in mm when the document states its size).  G-code: the feed moves
-    (G1/G2/G3 with I/J/K or R) between rapid moves, in the selected plane's (u, v).
-    Joints where the tangent turns by more than ``corner_angle`` are corners.
+    (G1/G2/G3 with I/J/K or R) between rapid moves, in the selected plane's (u, v).  It
+    reads back what :mod:`geomspline.export` writes.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline import biarc_interpolate
+    >>> from geomspline.export import write_svg
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])
+    >>> path = write_svg(spline, os.path.join(tempfile.mkdtemp(), "c.svg"))
+    >>> (back,) = read_arc_splines(path)
+    >>> len(back) == len(spline), abs(back.total_length - spline.total_length) < 1e-6
+    (True, True)
     """
     path = os.fspath(path)
     if not os.path.isfile(path):
@@ -851,9 +1006,30 @@ def load_helix_spec(path):
     """The keys of a helix spec file as a dict, checked but not completed.
 
     A spec is a JSON object with some of the keys ``HELIX_SPEC_KEYS``; ``let`` is an
-    object ``{name: expression}``.  Raises :class:`InputError` naming the file for
-    unreadable JSON, another value than an object, an unknown key or a bad ``let``.
-    A front end merges its own options into the dict and makes a :class:`HelixSpec`.
+    object ``{name: expression}``.  A front end merges its own options into the dict and
+    makes a :class:`HelixSpec` (see :func:`read_helix_spec` for a complete file).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The JSON file.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    InputError
+        Naming the file: unreadable JSON, another value than an object, an unknown key or
+        a ``let`` that is not an object.
+
+    Examples
+    --------
+    >>> from importlib import resources
+    >>> raw = load_helix_spec(resources.files("geomspline") / "examples" / "spring.json")
+    >>> sorted(raw["let"])[:3]
+    ['R', 'b', 'p_active']
     """
     try:
         with open(path, encoding="utf-8") as f:

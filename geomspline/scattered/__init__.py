@@ -1,4 +1,4 @@
-"""Scattered-data surfaces (seed section 6.5): F(x_i, y_i) = f_i  (6.5.1).
+"""Scattered-data surfaces (Wang & Wang, Computational Geometry, §6.5): F(x_i, y_i) = f_i  (6.5.1).
 
 Interpolators in scipy's style: the constructor fits, a call evaluates
 ``(..., 2) -> (...)``.
@@ -6,7 +6,7 @@ Interpolators in scipy's style: the constructor fits, a call evaluates
 * :class:`ShepardInterpolator` -- inverse-distance weighting (6.5.2), optionally
   restricted to data within a radius R (found with a KD-tree, never a dense matrix).
 * :class:`ThinPlateSpline` -- the thin-plate spline (6.5.3)-(6.5.5), solved by the
-  seed's elimination (6.5.8)-(6.5.12) with coordinate scaling and a Cholesky
+  book's elimination (6.5.8)-(6.5.12) with coordinate scaling and a Cholesky
   factorisation of the reduced symmetric system; ``smoothing > 0`` gives the
   smoothing spline.  Dense: O(N^2) memory, O(N^3) time, for N up to ~10^4.
 * :class:`PartitionOfUnityTPS` -- the large-data mode (10^5 .. 10^6 points and more):

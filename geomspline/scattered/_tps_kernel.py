@@ -11,10 +11,10 @@ regularisation ``lam2`` the solved system is
     (K + diag(lam2)) e + P^T g = f,      P e = 0,      P = [1; u; v]  (3 x N),
 
 so that the interpolant is ``g0 + g1 u + g2 v + sum_i e_i K(|x - x_i|)``.  The
-caller converts (e, g) into the coefficients (c, d) of the seed's form (6.5.4)
+caller converts (e, g) into the coefficients (c, d) of the book's form (6.5.4)
 (``d = 2 e`` in internal coordinates) and passes ``lam2 = 2 * smoothing / scale^2``.
 
-The solve follows the seed, (6.5.7)-(6.5.12): three far-apart, non-collinear
+The solve follows §6.5, (6.5.7)-(6.5.12): three far-apart, non-collinear
 *pivot* sites carry the polynomial part.  With B1 (3x3) and B2 (3 x N-3) the
 columns of P for the pivots and the remaining sites, the orthogonality conditions
 (6.5.5) give  Z2 = M Z3  with  M = -B1^{-1} B2,  and eliminating Z1, Z2 leaves the
@@ -22,7 +22,7 @@ symmetric (N-3) x (N-3) system
 
     A~ Z3 = G3 + M^T G2,   A~ = A22 + M^T A12 + A12^T M + M^T A11 M      (6.5.12)
 
-(the seed writes M^T = -B2^T (B1^T)^{-1}).  A~ = V^T A V with V = [M; I] a basis
+(the book writes M^T = -B2^T (B1^T)^{-1}).  A~ = V^T A V with V = [M; I] a basis
 of the null space of P; the TPS kernel is conditionally positive definite of order 2,
 so A~ is positive definite (adding lam2 >= 0 keeps it so) and is factored by
 Cholesky (LAPACK dpotrf: half the flops of the LU that a general solver uses).
@@ -95,7 +95,7 @@ def collinearity(u: np.ndarray) -> tuple[float, tuple[int, int, int]]:
     Returns ``(ratio, (i1, i2, i3))``: i1 is the site farthest from the centroid,
     i2 the site farthest from i1, i3 the site farthest from the line i1-i2, and
     ratio = dist(i3, line) / |i2 - i1| (0 for collinear sites).  This greedy choice
-    makes the triangle (hence B1) well conditioned, as the seed asks.
+    makes the triangle (hence B1) well conditioned, as §6.5 asks.
     """
     cen = u.mean(axis=0)
     i1 = int(np.argmax(((u - cen) ** 2).sum(axis=1)))

@@ -28,10 +28,10 @@ class ShepardInterpolator:
         Data values.
     power : float, keyword-only
         The exponent mu > 0 of (6.5.2).  mu <= 1 gives cusps and corners at the sites;
-        mu > 1 a C^1 surface, flat spots around the sites for large mu; the seed
+        mu > 1 a C^1 surface, flat spots around the sites for large mu; §6.5
         recommends mu = 2 (the default).
     radius : float or None, keyword-only
-        The seed's cut-off R: only sites with ``|p - p_i| <= R`` count (W_i^mu = 0
+        The cut-off R of §6.5: only sites with ``|p - p_i| <= R`` count (W_i^mu = 0
         beyond).  They are found with a KD-tree (``scipy.spatial.cKDTree``), so the
         cost is O((N + M) log N + pairs), never N x M.  Note that the cut-off makes
         the surface jump where a site enters or leaves the disc of radius R.

@@ -40,7 +40,7 @@ def _pou_memory_estimate(n: int) -> float:
 
 
 class ThinPlateSpline:
-    """Thin-plate spline through scattered data, (6.5.3)-(6.5.5), solved as the seed does.
+    """Thin-plate spline through scattered data, (6.5.3)-(6.5.5), solved as §6.5 does.
 
     ``F(x, y) = c_1 + c_2 x + c_3 y + sum_i d_i r_i^2 log r_i``  (6.5.4) with
     ``sum d_i = sum d_i x_i = sum d_i y_i = 0``  (6.5.5), minimising the bending
