@@ -35,7 +35,17 @@ def _umask():
 @contextmanager
 def atomic_path(path):
     """Yield a temporary file name beside ``path`` (same extension); when the block ends
-    without an error it replaces ``path``, else it is removed and ``path`` is untouched."""
+    without an error it replaces ``path``, else it is removed and ``path`` is untouched.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> target = os.path.join(tempfile.mkdtemp(), "out.txt")
+    >>> with atomic_path(target) as tmp:
+    ...     _ = open(tmp, "w").write("done")
+    >>> open(target).read()
+    'done'
+    """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
@@ -69,8 +79,35 @@ CURVE_FORMATS = {".dxf": write_dxf, ".svg": write_svg, ".nc": write_gcode, ".ngc
 
 
 def write_curve(splines, path, **options):
-    """Write ArcSpline(s) in the format the extension of ``path`` names (see
-    ``CURVE_FORMATS``); ``options`` go to that writer.  Returns the path."""
+    """Write ArcSpline(s) in the format the extension of ``path`` names.
+
+    Parameters
+    ----------
+    splines : ArcSpline or sequence of ArcSpline
+    path : str or os.PathLike
+        An extension of ``CURVE_FORMATS``: ``.dxf``, ``.svg``, G-code, ``.step``, ``.brep``.
+    **options
+        Given to that writer, all of them (an option it does not take is a TypeError;
+        :func:`write` instead passes each writer only the options it takes).
+
+    Returns
+    -------
+    path
+
+    Raises
+    ------
+    ValueError
+        For an unknown extension.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])
+    >>> path = write_curve(spline, os.path.join(tempfile.mkdtemp(), "c.ngc"), feed=200, digits=3)
+    >>> open(path).read().splitlines()[4]
+    'G2 X4.41 Y3.68 I10 J-7.5'
+    """
     ext = Path(path).suffix.lower()
     if ext not in CURVE_FORMATS:
         raise ValueError(f"{path}: unknown curve format {ext or '(none)'!r}; use one of {', '.join(CURVE_FORMATS)}")
@@ -141,8 +178,23 @@ def write(spline, path, *, chord_tol=None, **options):
 
 
 def write_shape(shape, path):
-    """Write a CAD shape (or an ArcSpline) to STEP (``.step`` / ``.stp``) or BREP (``.brep``)
-    by the extension of ``path``; returns the path."""
+    """Write a CAD shape (or ArcSpline(s)) to STEP or BREP by the extension of ``path``.
+
+    Parameters
+    ----------
+    shape : CAD shape or ArcSpline
+    path : str or os.PathLike
+        ``.step`` / ``.stp`` (:func:`write_step`) or ``.brep`` (:func:`write_brep`).
+
+    Returns
+    -------
+    path
+
+    Raises
+    ------
+    ValueError
+        For another extension.
+    """
     ext = Path(path).suffix.lower()
     if ext not in (".step", ".stp", ".brep"):
         raise ValueError(f"{path}: unknown shape format {ext or '(none)'!r}; use one of .step, .stp, .brep")

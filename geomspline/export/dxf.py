@@ -52,10 +52,46 @@ def dxf_entities(table, first_handle, owner, layer):
 
 
 def write_dxf(splines, path, *, units="mm", layer="0", line_tol=None):
-    """Write ArcSpline(s) to ``path`` as DXF R2010 LINE and ARC entities; returns the path.
+    """Write ArcSpline(s) as DXF R2010 LINE and ARC entities.
 
-    Rows of :meth:`~geomspline.ArcSpline.segments` (``line_tol`` as there; arcs of a full
-    turn are split in two): one entity per segment, joined end to end.
+    Parameters
+    ----------
+    splines : ArcSpline or sequence of ArcSpline
+        The curves.
+    path : str or os.PathLike
+        The ``.dxf`` file (written atomically).
+    units : {"mm", "inch"}, keyword-only
+        ``$INSUNITS`` of the drawing (default mm).
+    layer : str, keyword-only
+        Layer of the entities (default "0").
+    line_tol : float, optional, keyword-only
+        An arc whose sagitta is below this is written as a LINE (see
+        :meth:`~geomspline.ArcSpline.segments`).
+
+    Returns
+    -------
+    path
+
+    Raises
+    ------
+    ValueError
+        For an empty or wrong ``splines`` or an unknown unit.
+
+    Notes
+    -----
+    One entity per row of :meth:`~geomspline.ArcSpline.segments` (arcs of a full turn split
+    in two), joined end to end; arcs counter-clockwise, as DXF draws them.  ezdxf is
+    imported only here.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])  # four arcs of radius 12.5
+    >>> path = write_dxf(spline, os.path.join(tempfile.mkdtemp(), "curve.dxf"))
+    >>> from geomspline.io import read_arc_splines
+    >>> [len(s) for s in read_arc_splines(path)]
+    [4]
     """
     import ezdxf
 

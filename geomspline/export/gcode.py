@@ -39,9 +39,19 @@ _TWO_PI = 2 * np.pi
 class GcodeProgram:
     """A G-code program and what it guarantees.
 
-    ``max_error`` bounds the distance between the written path (after rounding) and the
-    spline(s), both ways; ``digits`` is the number of decimals used, ``moves`` the number
-    of cutting moves and ``arcs`` how many of them are G2/G3.
+    Attributes
+    ----------
+    text : str
+        The program.
+    max_error : float
+        Bound on the distance between the written path (after rounding) and the
+        spline(s), both ways.
+    digits : int
+        Decimals used.
+    moves : int
+        Cutting moves (G1/G2/G3).
+    arcs : int
+        How many of them are G2/G3.
     """
 
     text: str
@@ -170,19 +180,60 @@ def _moves(spline, digits, min_radius):
 
 def gcode_program(splines, *, units="mm", feed=None, digits=None, plane="xy", laser=None, laser_mode="M4",
                   program_end="M2", percent=False, tol=None):
-    """G-code program of ArcSpline(s) given in ``units`` ("mm" or "inch") -> GcodeProgram.
+    """G-code program of ArcSpline(s): one G1 per line, one G2/G3 per arc.
 
-    ``feed``: units per minute (default ``DEFAULT_FEED``, with a ``FeedWarning``).
-    ``digits``: decimals (default 4 for mm, 5 for inch; at least 3 / 4, so that radii can
-    meet grbl's 0.005 mm rule).  ``plane``: "xy" (G17), "zx" (G18: u -> Z, v -> X) or
-    "yz" (G19: u -> Y, v -> Z), the spline's (u, v) mapped so that counter-clockwise stays
-    G3.  ``laser``: power S for ``laser_mode`` M3 (constant) or M4 (dynamic, grbl's laser
-    mode) switched on after the G0 to each spline and off (M5) after it.
-    ``program_end``: "M2" or "M30"; ``percent`` wraps the program in ``%`` lines.
-    ``tol``: the largest distance the written path may have from the points the spline
-    approximates (its ``max_deviation`` plus the rounding bound; from the spline itself
-    when it has none).  Without ``digits`` more decimals are used until it holds;
-    with ``digits`` a ``ValueError`` says how many are needed.
+    Parameters
+    ----------
+    splines : ArcSpline or sequence of ArcSpline
+        The paths, each reached by a G0.
+    units : {"mm", "inch"}, keyword-only
+        Unit of the data (G21 / G20).
+    feed : float, optional, keyword-only
+        Units per minute (default ``DEFAULT_FEED``, with a :class:`FeedWarning`).
+    digits : int, optional, keyword-only
+        Decimals (default 4 for mm, 5 for inch; at least 3 / 4, so that radii can meet
+        grbl's 0.005 mm rule).
+    plane : {"xy", "zx", "yz"}, keyword-only
+        G17, G18 (u -> Z, v -> X) or G19 (u -> Y, v -> Z); the spline's (u, v) mapped so
+        that counter-clockwise stays G3.
+    laser : float, optional, keyword-only
+        Power S of a laser switched on (``laser_mode`` M3 constant or M4 dynamic) after the
+        G0 to each path and off (M5) after it.
+    laser_mode : {"M4", "M3"}, keyword-only
+    program_end : {"M2", "M30"}, keyword-only
+    percent : bool, keyword-only
+        Wrap the program in ``%`` lines.
+    tol : float, optional, keyword-only
+        Largest distance the written path may have from the points the spline approximates
+        (its ``max_deviation`` plus the rounding bound; from the spline itself when it has
+        none).  Without ``digits`` more decimals are used until it holds.
+
+    Returns
+    -------
+    GcodeProgram
+
+    Raises
+    ------
+    ValueError
+        For a bad option, or ``digits`` too few for ``tol`` (naming how many are needed).
+
+    Examples
+    --------
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])  # four arcs of radius 12.5
+    >>> program = gcode_program(spline, feed=300)
+    >>> print(program.text, end="")
+    (geomspline: 1 path, 4 moves, 4 arcs, mm, within 5e-05 of the spline)
+    G17 G21 G90 G94 G91.1 G40 G49 G80
+    F300
+    G0 X0 Y0
+    G2 X4.4098 Y3.6803 I10 J-7.5
+    G2 X10 Y5 I5.5902 J-11.1803
+    G2 X15.5902 Y3.6803 I0 J-12.5
+    G2 X20 Y0 I-5.5902 J-11.1803
+    M2
+    >>> program.arcs, bool(program.max_error < 1e-4)
+    (4, True)
     """
     if units not in _UNITS:
         raise ValueError(f"units must be one of {sorted(_UNITS)}, got {units!r}")
@@ -258,10 +309,49 @@ def _render(moves, d, error, units, unit_word, feed, plane, laser, laser_mode, p
 
 
 def gcode(splines, **options):
-    """G-code text of ArcSpline(s): ``gcode_program(splines, **options).text``."""
+    """G-code text of ArcSpline(s): ``gcode_program(splines, **options).text``.
+
+    Parameters
+    ----------
+    splines : ArcSpline or sequence of ArcSpline
+    **options
+        As for :func:`gcode_program`.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])  # four arcs of radius 12.5
+    >>> gcode(spline, feed=300, program_end="M30").splitlines()[-1]
+    'M30'
+    """
     return gcode_program(splines, **options).text
 
 
 def write_gcode(splines, path, **options):
-    """Write :func:`gcode` to ``path`` (atomically); returns the path."""
+    """Write :func:`gcode` to ``path`` (atomically, ASCII).
+
+    Parameters
+    ----------
+    splines : ArcSpline or sequence of ArcSpline
+    path : str or os.PathLike
+    **options
+        As for :func:`gcode_program`.
+
+    Returns
+    -------
+    path
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])  # four arcs of radius 12.5
+    >>> path = write_gcode(spline, os.path.join(tempfile.mkdtemp(), "c.nc"), feed=300)
+    >>> sum(line.startswith("G2") for line in open(path))
+    4
+    """
     return write_text(path, gcode_program(splines, **options).text, encoding="ascii")

@@ -37,11 +37,39 @@ def _shape(obj, face):
 
 
 def write_step(shape, path, *, units="mm", face=False):
-    """Write ``shape`` -- ArcSpline(s) or a CAD shape -- to a STEP (AP214) file; returns the path.
+    """Write ArcSpline(s) or a CAD shape to a STEP (AP214) file.
 
+    Parameters
+    ----------
+    shape : ArcSpline, sequence of ArcSpline, or a CAD shape
+        A build123d / CadQuery object or an OCP ``TopoDS_Shape``.
+    path : str or os.PathLike
+        The ``.step`` / ``.stp`` file (written atomically).
+    units : {"mm", "inch"}, keyword-only
+        Length unit of the file.
+    face : bool, keyword-only
+        Write each closed spline as the planar face it bounds.
+
+    Returns
+    -------
+    path
+
+    Raises
+    ------
+    ImportError
+        Without OCP (``pip install 'geomspline[build123d]'``).
+
+    Notes
+    -----
     An ArcSpline becomes one wire: its lines and arcs as one COMPOSITE_CURVE (closed when
     the spline is), which CAD programs import as one wire rather than loose edges.
-    ``face=True`` writes each closed spline as the planar face it bounds.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])
+    >>> path = write_step(spline, os.path.join(tempfile.mkdtemp(), "c.step"))  # doctest: +SKIP
     """
     from OCP.IFSelect import IFSelect_ReturnStatus
     from OCP.Interface import Interface_Static
@@ -108,8 +136,24 @@ def _composite_curves(text, tables):
 
 
 def write_brep(shape, path, *, face=False):
-    """Write ``shape`` -- ArcSpline(s) (one wire each, or faces) or a CAD shape -- to an
-    OCCT BREP file; returns the path."""
+    """Write ArcSpline(s) or a CAD shape to an OCCT BREP file.
+
+    Parameters
+    ----------
+    shape : ArcSpline, sequence of ArcSpline, or a CAD shape
+        Each ArcSpline becomes one wire (or, with ``face``, the planar face it bounds).
+    path : str or os.PathLike
+    face : bool, keyword-only
+
+    Returns
+    -------
+    path
+
+    Raises
+    ------
+    ImportError
+        Without OCP.
+    """
     from OCP.BRepTools import BRepTools
 
     shape, _ = _shape(shape, face)

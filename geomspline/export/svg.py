@@ -17,8 +17,27 @@ def _num(x):
 
 
 def svg_path(spline, *, line_tol=None):
-    """The ``d`` attribute of one ArcSpline (its segment table; arcs over 180 degrees are
-    split, so the large-arc flag is always 0)."""
+    """The ``d`` attribute of one ArcSpline.
+
+    Parameters
+    ----------
+    spline : ArcSpline
+    line_tol : float, optional, keyword-only
+        An arc whose sagitta is below this is written as ``L``.
+
+    Returns
+    -------
+    str
+        ``M`` then one ``L`` or ``A`` per row of :meth:`~geomspline.ArcSpline.segments`
+        (arcs over 180 degrees split, so the large-arc flag is always 0), ``Z`` if closed.
+
+    Examples
+    --------
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])  # four arcs of radius 12.5
+    >>> svg_path(spline).split(" A ")[:2]
+    ['M 0 0', '12.5 12.5 0 0 0 4.40983005625 3.6803398875']
+    """
     table = spline.segments(line_tol=line_tol, max_sweep=np.pi)
     out = [f"M {_num(table.start[0, 0])} {_num(table.start[0, 1])}"]
     last = len(table) - 1
@@ -35,8 +54,33 @@ def svg_path(spline, *, line_tol=None):
 
 
 def svg_document(splines, *, units="mm", stroke="black", stroke_width=None, margin=0.05, line_tol=None):
-    """An SVG document of ArcSpline(s) in ``units`` ("mm" or "inch"): width, height and
-    viewBox in that unit around the bounding box (plus ``margin`` of its size), y up."""
+    """An SVG document of ArcSpline(s), y up.
+
+    Parameters
+    ----------
+    splines : ArcSpline or sequence of ArcSpline
+    units : {"mm", "inch"}, keyword-only
+        Width, height and viewBox are in this unit.
+    stroke : str, keyword-only
+        Stroke colour.
+    stroke_width : float, optional, keyword-only
+        Default: a fraction of the drawing's size.
+    margin : float, keyword-only
+        Margin around the bounding box, as a fraction of its size.
+    line_tol : float, optional, keyword-only
+        As for :func:`svg_path`.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])  # four arcs of radius 12.5
+    >>> svg_document(spline).splitlines()[1]
+    '<svg xmlns="http://www.w3.org/2000/svg" version="1.1" width="22mm" height="7mm" viewBox="-1 -6 22 7">'
+    """
     if units not in _UNITS:
         raise ValueError(f"units must be one of {sorted(_UNITS)}, got {units!r}")
     splines = as_splines(splines)
@@ -63,5 +107,26 @@ def svg_document(splines, *, units="mm", stroke="black", stroke_width=None, marg
 
 
 def write_svg(splines, path, **options):
-    """Write :func:`svg_document` to ``path`` (atomically); returns the path."""
+    """Write :func:`svg_document` to ``path`` (atomically).
+
+    Parameters
+    ----------
+    splines : ArcSpline or sequence of ArcSpline
+    path : str or os.PathLike
+    **options
+        As for :func:`svg_document`.
+
+    Returns
+    -------
+    path
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])  # four arcs of radius 12.5
+    >>> path = write_svg(spline, os.path.join(tempfile.mkdtemp(), "c.svg"), units="inch")
+    >>> 'width="22in"' in open(path).read()  # the data are in inches
+    True
+    """
     return write_text(path, svg_document(splines, **options))
