@@ -175,17 +175,42 @@ def _check_finite(name, *arrays):
 
 
 class HelixSpline:
-    """Chain of cylindrical-helix segments, position and tangent continuous (Def. 6.3.3).
+    """Chain of cylindrical-helix segments, position and tangent continuous (Definition 6.3.3).
 
-    Built by ``helix_spline`` (continuous Frenet frame) or from per-segment start frames,
-    which may turn about the tangent at a joint (the G1 double helix of 6.4 does).
+    Built by :func:`helix_spline` (continuous Frenet frame) or from per-segment start
+    frames, which may turn about the tangent at a joint (the G1 double helix of §6.4 does).
 
     Parameters
     ----------
-    breaks : (m+1,) arc length at the segment ends, strictly increasing.
-    curvatures, torsions : (m,) constant k >= 0 and tau of each segment.
-    start_points : (m, 3) segment start points.
-    frames : (m, 3, 3) Frenet frame at each segment start, rows T, N, B (orthonormal).
+    breaks : (m+1,) array_like
+        Arc length at the segment ends, strictly increasing.
+    curvatures, torsions : (m,) array_like
+        Constant k >= 0 and tau of each segment.
+    start_points : (m, 3) array_like
+        Segment start points.
+    frames : (m, 3, 3) array_like
+        Frenet frame at each segment start, rows T, N, B (right-handed, orthonormal).
+
+    Raises
+    ------
+    ValueError
+        For bad arrays, frames that are not orthonormal, or segments that do not join
+        with a common point and tangent.
+
+    Notes
+    -----
+    Segment i moves its frame by E(k, tau, u) (6.3.5) and its point by H(k, tau, u) (6.3.6)
+    (Wang & Wang, Computational Geometry, §6.3.2); ``axes``, ``radii`` (a = k/w^2) and
+    ``pitches`` (2 pi b, b = tau/w^2) describe each helix.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> h = HelixSpline([0.0, np.pi], [1.0], [0.0], [[0, 0, 0]], [np.eye(3)])  # a half circle
+    >>> np.round(h.evaluate([0.0, np.pi / 2, np.pi]), 12).tolist()
+    [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 2.0, 0.0]]
+    >>> h.radii.tolist(), len(h), h.total_length == np.pi
+    ([1.0], 1, True)
     """
 
     def __init__(self, breaks, curvatures, torsions, start_points, frames):
@@ -339,8 +364,42 @@ class HelixSpline:
 def helix_spline(breaks, curvatures, torsions, *, origin=(0.0, 0.0, 0.0), frame=None):
     """Helix spline with continuous Frenet frame (Theorem 6.3.2, (6.3.10)-(6.3.11)).
 
-    Segment i spans breaks[i]..breaks[i+1] with constant curvature k_i >= 0 and torsion
-    tau_i; it starts at ``origin`` with ``frame`` (rows T, N[, B]; identity by default).
+    Parameters
+    ----------
+    breaks : (m+1,) array_like
+        Segment i spans ``breaks[i]`` .. ``breaks[i+1]`` (arc length).
+    curvatures : (m,) array_like
+        Constant curvature k_i >= 0 of each segment.
+    torsions : (m,) array_like
+        Constant torsion tau_i of each segment.
+    origin : (3,) array_like, keyword-only
+        Start point.
+    frame : (2, 3) or (3, 3) array_like, optional, keyword-only
+        Start frame, rows T, N[, B] (default the identity).
+
+    Returns
+    -------
+    HelixSpline
+
+    Raises
+    ------
+    ValueError
+        For bad arrays, or a segment that turns more than ``MAX_SEGMENT_TURN`` radians.
+
+    Notes
+    -----
+    Frames chain as F_{i+1} = E_i^T F_i and points as p_{i+1} = p_i + F_i^T H_i (6.3.10),
+    with E and H of (6.3.5)-(6.3.6) (Wang & Wang, Computational Geometry, §6.3.2).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> h = helix_spline([0, 2 * np.pi * np.sqrt(2)], [0.5], [0.5])  # one turn, radius 1, pitch 2 pi
+    >>> np.round(h.radii, 12).tolist(), np.round(h.pitches / np.pi, 12).tolist()
+    ([1.0], [2.0])
+    >>> end = h.evaluate(h.total_length)  # one pitch along the axis from the start
+    >>> np.allclose(end, 2 * np.pi * h.axes[0]), np.round(h.axes[0], 12).tolist()
+    (True, [0.707106781187, 0.0, 0.707106781187])
     """
     b = _as_breaks(breaks)
     m = len(b) - 1
@@ -393,13 +452,47 @@ def _graded_breaks(curvature, torsion, length, m):
 
 def helix_spline_from_natural(curvature, torsion, length, segments, *, sample="midpoint",
                               graded=False, origin=(0.0, 0.0, 0.0), frame=None):
-    """Helix-spline approximation of the curve with natural equations k(s) > 0, tau(s)
-    on [0, length] (Definition 6.3.4; error bound Theorem 6.3.3).
+    """Helix-spline approximation of the curve of natural equations k(s) > 0, tau(s).
 
-    ``curvature`` and ``torsion`` are callables of an array of s (or constants);
-    ``segments`` is a count (equal pieces, or graded by the local error when ``graded``)
-    or the (m+1,) breaks from 0 to ``length``; ``sample`` picks xi_i in each piece:
-    "midpoint" (second order), "left", "right" or an (m,) array.
+    Parameters
+    ----------
+    curvature, torsion : callable or float
+        k(s) and tau(s), callables of an array of s (or constants).
+    length : float
+        Arc length; the curve is s in [0, length].
+    segments : int or (m+1,) array_like
+        A count (equal pieces, or graded by the local error when ``graded``) or the breaks
+        from 0 to ``length``.
+    sample : {"midpoint", "left", "right"} or (m,) array_like, keyword-only
+        Where k and tau of each piece are sampled: xi_i (midpoint: second order).
+    graded : bool, keyword-only
+        Equidistribute the local error |k' tau - k tau'|^(1/3) instead of equal pieces.
+    origin, frame : keyword-only
+        As for :func:`helix_spline`.
+
+    Returns
+    -------
+    HelixSpline
+
+    Raises
+    ------
+    ValueError
+        For a length that is not > 0, bad segments or samples, or a curvature that is not
+        > 0 (or not finite) at a sample.
+
+    Notes
+    -----
+    Definition 6.3.4 and the error bound of Theorem 6.3.3 (Wang & Wang, Computational
+    Geometry, §6.3.2): piece i is the helix of k(xi_i), tau(xi_i).
+    :func:`helix_error_estimate` measures the error against a finer spline.
+
+    Examples
+    --------
+    >>> h = helix_spline_from_natural(lambda s: 0.2 + 0.01 * s, 0.1, 30.0, 60)
+    >>> len(h), h.total_length
+    (60, 30.0)
+    >>> round(float(h.curvatures[0]), 6)  # k at the first midpoint, s = 0.25
+    0.2025
     """
     length = float(length)
     if not (np.isfinite(length) and length > 0):
