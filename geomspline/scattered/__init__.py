@@ -45,7 +45,24 @@ __all__ = [
 def franke(x, y=None):
     """Franke's bivariate test function on [0, 1]^2 (Franke 1979).
 
-    ``franke(x, y)`` or ``franke(xy)`` with ``xy`` of shape (..., 2).
+    Parameters
+    ----------
+    x : array_like
+        x coordinates, or points of shape (..., 2) when ``y`` is None.
+    y : array_like, optional
+        y coordinates (broadcast with ``x``).
+
+    Returns
+    -------
+    ndarray
+        F(x, y), the usual benchmark of scattered-data methods.
+
+    Examples
+    --------
+    >>> round(float(franke(0.5, 0.5)), 6)
+    0.325762
+    >>> franke([[0, 0], [1, 1]]).round(6).tolist()
+    [0.766421, 0.03587]
     """
     if y is None:
         a = np.asarray(x, dtype=float)

@@ -68,6 +68,22 @@ class PartitionOfUnityTPS:
     n_patches, patch_centers (K, 2), patch_half_widths (K, 2) (of the weight supports:
     w_k = 0 outside centre +- half-width), patch_sizes (K,) (sites per local TPS); all
     in the caller's coordinates.
+
+    Raises
+    ------
+    ValueError
+        As :class:`ThinPlateSpline`, and for options out of range.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geomspline.scattered import PartitionOfUnityTPS, franke
+    >>> xy = np.random.default_rng(1).random((200, 2))
+    >>> pou = PartitionOfUnityTPS(xy, franke(xy), leaf_size=16)
+    >>> pou.n_patches > 1, bool(np.abs(pou(xy) - franke(xy)).max() < 1e-12)
+    (True, True)
+    >>> bool(abs(pou([0.5, 0.5]) - franke(0.5, 0.5)) < 1e-3)
+    True
     """
 
     # border treatment (see the class docstring)

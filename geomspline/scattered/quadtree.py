@@ -20,7 +20,15 @@ def _part1by1(x):
 
 
 def morton(ix, iy):
-    """Morton (Z-order) key of integer coordinates below 2^32."""
+    """Morton (Z-order) key of integer coordinates below 2^32: the bits of ``ix`` and
+    ``iy`` interleaved, so that nearby cells get nearby keys.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> morton(np.array([0, 1, 0, 1, 2]), np.array([0, 0, 1, 1, 0])).tolist()
+    [0, 1, 2, 3, 4]
+    """
     return _part1by1(ix) | (_part1by1(iy) << np.uint64(1))
 
 
@@ -44,12 +52,32 @@ def _split(lev, ix, iy):
 
 
 def quadtree_leaves(icoord, mx, my, leaf_size, border_leaf_size):
-    """Adaptive, 2:1-balanced quadtree over mx x my square top cells.
+    """Adaptive, 2:1-balanced quadtree over ``mx`` x ``my`` square top cells.
 
-    icoord: (N, 2) integer coordinates in [0, mx 2^DEPTH) x [0, my 2^DEPTH).  A cell is
-    split while it holds more than leaf_size points (border_leaf_size for cells on
-    the border of the whole box).  Returns (level, ix0, iy0) of the leaves, which
-    tile the box; a leaf of level L has side 2^(DEPTH - L).
+    Parameters
+    ----------
+    icoord : (N, 2) integer ndarray
+        Point coordinates in [0, mx 2^DEPTH) x [0, my 2^DEPTH).
+    mx, my : int
+        Top cells along x and y.
+    leaf_size : int
+        A cell is split while it holds more points than this ...
+    border_leaf_size : int
+        ... or than this, for cells on the border of the whole box.
+
+    Returns
+    -------
+    level, ix0, iy0 : (K,) integer ndarray
+        The leaves, which tile the box; a leaf of level L has side 2^(DEPTH - L) and
+        lower-left corner (ix0, iy0).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> pts = np.array([[1, 1], [2, 2], [3, 3], [1 << 19, 1 << 19]])
+    >>> level, ix, iy = quadtree_leaves(pts, 1, 1, leaf_size=2, border_leaf_size=2)
+    >>> int(level.min()), int(((1 << (2 * DEPTH)) >> (2 * level)).sum()) == 1 << (2 * DEPTH)  # they tile the cell
+    (1, True)
     """
     codes = np.sort(_code(icoord[:, 0], icoord[:, 1], my))
     tx, ty = np.meshgrid(np.arange(mx, dtype=np.int64), np.arange(my, dtype=np.int64),

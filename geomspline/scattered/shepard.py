@@ -42,6 +42,22 @@ class ShepardInterpolator:
 
     The interpolant is exact at the sites: a query that coincides with a site
     returns its value.  Evaluation works block by block (bounded memory).
+
+    Raises
+    ------
+    ValueError
+        For bad or duplicate sites, non-finite values, or a power / radius that is not > 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geomspline.scattered import ShepardInterpolator, franke
+    >>> xy = np.random.default_rng(1).random((200, 2))
+    >>> interp = ShepardInterpolator(xy, franke(xy), radius=0.3)
+    >>> np.allclose(interp(xy), franke(xy))  # exact at the sites
+    True
+    >>> interp(np.zeros((4, 5, 2))).shape
+    (4, 5)
     """
 
     def __init__(self, xy, f, *, power: float = 2.0, radius: float | None = None,

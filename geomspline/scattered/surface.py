@@ -11,10 +11,23 @@ __all__ = ["SurfaceFit", "fit_bspline_surface", "sample_grid", "data_scale_of"]
 
 
 class SurfaceFit:
-    """Result of :func:`fit_bspline_surface`: the bicubic B-spline z = S(x, y) with full
-    knot vectors ``tx``, ``ty`` and coefficients ``c`` (len(tx)-4, len(ty)-4) in scipy's
-    FITPACK layout, the achieved ``deviation`` max |S(x_i, y_i) - z_i| over the samples,
-    ``tol`` and the number of refinement ``rounds``.  Call it with (..., 2) points."""
+    """Result of :func:`fit_bspline_surface`: a bicubic B-spline z = S(x, y).
+
+    Call it with (..., 2) points.
+
+    Attributes
+    ----------
+    tx, ty : ndarray
+        Full knot vectors (end knots repeated 4 times).
+    c : (len(tx) - 4, len(ty) - 4) ndarray
+        Coefficients, in scipy's FITPACK layout.
+    deviation : float
+        Achieved max |S(x_i, y_i) - z_i| over the points checked.
+    tol : float
+        The tolerance asked for.
+    rounds : int
+        Refinement rounds taken.
+    """
 
     def __init__(self, tx, ty, c, deviation, tol, rounds):
         self.tx, self.ty, self.c = tx, ty, c
@@ -110,19 +123,54 @@ def _lsq_surface(xy, z, kx, ky):
 def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rounds=30, function=None):
     """Adaptive least-squares bicubic B-spline surface z = S(x, y) within ``tol`` of samples.
 
-    Starts with ``start`` uniform knot intervals per side over ``bounds`` (default: the
-    samples' box), solves the least-squares problem (with a tiny second-difference
-    penalty so that cells without samples stay smooth), and halves every knot interval,
-    in x and in y, that holds a point missed by more than ``tol``: knots go where the
-    error is.  Stops when every point is within ``tol``; ``max_knots`` (knot lines per
-    side) caps the refinement, and reaching it without ``tol`` is a ValueError that
-    names the deviation achieved.
+    Parameters
+    ----------
+    xy : (N, 2) array_like
+        Sample sites.
+    z : (N,) array_like
+        Sample values (N >= 16 unless ``function`` is given).
+    tol : float
+        Largest deviation allowed, > 0.
+    bounds : (xmin, xmax, ymin, ymax), optional, keyword-only
+        The surface's domain (default: the samples' box).
+    start : int, keyword-only
+        Uniform knot intervals per side to start with (default 8).
+    max_knots : int, keyword-only
+        Most knot lines per side.
+    rounds : int, keyword-only
+        Most refinement rounds.
+    function : callable, optional, keyword-only
+        (M, 2) -> (M,), e.g. an interpolator: its values on the knot lines and interval
+        midpoints join the samples every round, and the error is also checked at the
+        quarter points of every knot cell, so the surface follows the function between
+        the samples too.
 
-    ``function`` (a callable (M, 2) -> (M,), e.g. an interpolator) adds, in every round,
-    its values on the knot lines and interval midpoints to the samples, and the error is
-    also checked at the quarter points of every knot cell, so the surface follows the
-    function between the samples too.  Returns a :class:`SurfaceFit` whose ``deviation``
-    is the achieved maximum error over all points checked.
+    Returns
+    -------
+    SurfaceFit
+        Its ``deviation`` is the achieved maximum error over all points checked.
+
+    Raises
+    ------
+    ValueError
+        For bad samples or options, or ``max_knots`` reached without ``tol`` (naming the
+        deviation achieved).
+
+    Notes
+    -----
+    Each round solves the least-squares problem (with a tiny second-difference penalty, so
+    that cells without samples stay smooth) and halves every knot interval, in x and in y,
+    that holds a point missed by more than ``tol``: knots go where the error is.  The CAD
+    adapters turn the result into a B-spline face of the surfaces of §6.5.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g = np.linspace(0, 1, 9)
+    >>> xy = np.array(np.meshgrid(g, g)).reshape(2, -1).T
+    >>> fit = fit_bspline_surface(xy, xy[:, 0] ** 2 + xy[:, 1], 1e-6)
+    >>> fit.deviation < 1e-6, fit([0.5, 0.25]).round(6).item()  # at a sample
+    (True, 0.5)
     """
     xy = as_sites(xy)
     z = np.asarray(z, dtype=float).reshape(-1)
@@ -187,7 +235,13 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
 
 
 def data_scale_of(z):
-    """Relief of the values z (their range; max |z| if flat; 1 if all zero)."""
+    """Relief of the values z: their range; max |z| if flat; 1 if all zero.
+
+    Examples
+    --------
+    >>> data_scale_of([1, 4]), data_scale_of([2, 2]), data_scale_of([0, 0])
+    (3.0, 2.0, 1.0)
+    """
     return _tk.data_scale(z)
 
 
@@ -196,16 +250,31 @@ def sample_grid(interpolator, bounds, shape, *, max_points: int = 1 << 18):
 
     Parameters
     ----------
-    interpolator : callable mapping (M, 2) points to (M,) values (any interpolator
-        here, or scipy's).
+    interpolator : callable
+        Maps (M, 2) points to (M,) values (any interpolator here, or scipy's).
     bounds : (xmin, xmax, ymin, ymax)
-    shape : int or (ny, nx) -- the grid's array shape (rows follow y, columns x).
-    max_points : most points passed to ``interpolator`` in one call.
+        The grid's box.
+    shape : int or (ny, nx)
+        The grid's array shape (rows follow y, columns x).
+    max_points : int, keyword-only
+        Most points passed to ``interpolator`` in one call.
 
     Returns
     -------
-    X, Y, Z : (ny, nx) arrays, ``X[i, j] = x_j``, ``Y[i, j] = y_i``,
-        ``Z[i, j] = interpolator((x_j, y_i))``.
+    X, Y, Z : (ny, nx) ndarray
+        ``X[i, j] = x_j``, ``Y[i, j] = y_i``, ``Z[i, j] = interpolator((x_j, y_i))``.
+
+    Raises
+    ------
+    ValueError
+        For bounds that are not four finite numbers or a shape that is not positive.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X, Y, Z = sample_grid(lambda q: q[:, 0] + 10 * q[:, 1], (0, 1, 0, 1), (3, 4))
+    >>> X.shape, Y[:, 0].tolist(), Z[-1].round(6).tolist()
+    ((3, 4), [0.0, 0.5, 1.0], [10.0, 10.333333, 10.666667, 11.0])
     """
     try:
         xmin, xmax, ymin, ymax = (float(b) for b in bounds)

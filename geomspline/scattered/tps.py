@@ -20,6 +20,13 @@ def normalisation(xy: np.ndarray):
     scaling (the r^2 log s term a scaling adds is a quadratic that the orthogonality
     conditions (6.5.5) annihilate), so fitting in these coordinates gives the same
     surface, with a far better conditioned system.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> shift, scale = normalisation(np.array([[0.0, 0.0], [4.0, 2.0]]))
+    >>> shift.tolist(), scale
+    ([2.0, 1.0], 2.0)
     """
     lo = xy.min(axis=0)
     hi = xy.max(axis=0)
@@ -81,6 +88,27 @@ class ThinPlateSpline:
     c : (3,) ndarray -- c_1, c_2, c_3 of (6.5.4), in the caller's coordinates.
     d : (N,) ndarray -- d_i of (6.5.4), in the caller's coordinates.
     xy, f, smoothing -- the data.
+
+    Raises
+    ------
+    ValueError
+        For bad or duplicate sites, fewer than 3 or all collinear, more than
+        ``max_points``, a negative smoothing, or a system too singular to solve
+        (:class:`~geomspline.scattered.SingularSystemError`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geomspline.scattered import ThinPlateSpline, franke
+    >>> xy = np.random.default_rng(1).random((200, 2))
+    >>> tps = ThinPlateSpline(xy, franke(xy))
+    >>> bool(np.abs(tps(xy) - franke(xy)).max() < 1e-12)  # interpolates
+    True
+    >>> bool(abs(tps([0.5, 0.5]) - franke(0.5, 0.5)) < 1e-3)  # and approximates between
+    True
+    >>> plane = ThinPlateSpline([[0, 0], [1, 0], [0, 1], [1, 1]], [1, 3, 4, 6])
+    >>> np.round(plane.c, 12).tolist(), np.round(plane.d, 12).tolist()  # a plane: no bending, (6.5.4)
+    ([1.0, 2.0, 3.0], [0.0, 0.0, 0.0, 0.0])
     """
 
     def __init__(self, xy, f, *, smoothing=0.0, max_points: int = DENSE_MAX_POINTS):
