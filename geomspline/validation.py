@@ -19,9 +19,37 @@ def _complex(values):
 def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
     """Return ``points`` as a float ``(n, dim)`` array or raise ``ValueError``.
 
-    Rejects NaN/inf, a wrong shape, fewer than ``min_points`` points (3 when
-    ``closed``) and repeated consecutive points (naming the index).  For a closed
-    curve a last point equal to the first is dropped.
+    Parameters
+    ----------
+    points : array_like
+        The points.
+    name : str, keyword-only
+        Named in the messages.
+    min_points : int, keyword-only
+        Fewest points (3 when ``closed``).
+    closed : bool, keyword-only
+        A closed curve: a last point equal to the first is dropped.
+    dim : int, keyword-only
+        Coordinates per point.
+
+    Returns
+    -------
+    (n, dim) ndarray
+
+    Raises
+    ------
+    ValueError
+        For complex or non-numeric values, NaN/inf, a wrong shape, too few points and
+        repeated consecutive points (naming the index).
+
+    Examples
+    --------
+    >>> as_points([[0, 0], [1, 0], [1, 1], [0, 0]], closed=True).tolist()
+    [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]
+    >>> as_points([[0, 0], [0, 0], [1, 1]])
+    Traceback (most recent call last):
+    ...
+    ValueError: points: points 0 and 1 coincide (repeated consecutive point)
     """
     if _complex(points):
         raise ValueError(f"{name}: complex numbers are not coordinates (give (n, {dim}) real values)")
@@ -51,7 +79,13 @@ def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
 
 
 def as_unit_vector(v, *, name="tangent", dim=2):
-    """Return ``v`` normalised to unit length; ``ValueError`` for zero, NaN or bad shape."""
+    """Return ``v`` normalised to unit length; ``ValueError`` for zero, NaN or a bad shape.
+
+    Examples
+    --------
+    >>> as_unit_vector([3, 4]).tolist()
+    [0.6, 0.8]
+    """
     try:
         a = np.array(v, dtype=float)
     except (TypeError, ValueError):
@@ -67,7 +101,13 @@ def as_unit_vector(v, *, name="tangent", dim=2):
 
 
 def as_unit_vectors(v, n, *, name="tangents", dim=2):
-    """Return ``(n, dim)`` unit vectors from ``v``; ``ValueError`` naming a bad row."""
+    """Return ``(n, dim)`` unit vectors from ``v``; ``ValueError`` naming a bad row.
+
+    Examples
+    --------
+    >>> as_unit_vectors([[2, 0], [0, -5]], 2).tolist()
+    [[1.0, 0.0], [0.0, -1.0]]
+    """
     a = np.array(v, dtype=float)
     if a.shape != (n, dim):
         raise ValueError(f"{name}: expected shape ({n}, {dim}), got {a.shape}")
@@ -81,7 +121,17 @@ def as_unit_vectors(v, n, *, name="tangents", dim=2):
 
 
 def positive(value, name):
-    """Return ``value`` as a float, ``ValueError`` unless it is finite and > 0."""
+    """Return ``value`` as a float; ``ValueError`` unless it is finite and > 0.
+
+    Examples
+    --------
+    >>> positive("0.5", "tol")
+    0.5
+    >>> positive(0, "tol")
+    Traceback (most recent call last):
+    ...
+    ValueError: tol must be a finite number > 0, got 0
+    """
     v = float(value)
     if not np.isfinite(v) or v <= 0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
@@ -90,7 +140,15 @@ def positive(value, name):
 
 def as_increasing(values, name, *, what="values"):
     """Return ``values`` as a float 1-D array of at least 2 strictly increasing finite
-    numbers, or raise ``ValueError`` naming the offending index."""
+    numbers, or raise ``ValueError`` naming the offending index.
+
+    Examples
+    --------
+    >>> as_increasing([0, 1, 1], "breaks")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: breaks: must increase strictly; breaks[2] = ... <= breaks[1] = ...
+    """
     x = np.array(values, dtype=float)
     if x.ndim != 1 or len(x) < 2:
         raise ValueError(f"{name}: expected a 1-D array of at least 2 {what}, got shape {x.shape}")
@@ -107,6 +165,14 @@ def as_increasing(values, name, *, what="values"):
 
 # -- scattered data (geomspline.scattered) ----------------------------------------
 def as_sites(xy, name="xy") -> np.ndarray:
+    """Return scattered-data sites as a float ``(N, 2)`` array; ``ValueError`` for complex or
+    non-numeric values or another shape (finiteness is checked by :func:`as_scattered_data`).
+
+    Examples
+    --------
+    >>> as_sites([[0, 1], [2, 3]]).shape
+    (2, 2)
+    """
     if _complex(xy):
         raise ValueError(f"{name}: complex numbers are not coordinates")
     try:
@@ -154,6 +220,32 @@ def _duplicate_groups(xy: np.ndarray) -> list[list[int]]:
 
 
 def as_scattered_data(xy, f, *, min_points: int):
+    """Check scattered data z = F(x, y): sites ``xy`` (N, 2) and values ``f`` (N,).
+
+    Parameters
+    ----------
+    xy : (N, 2) array_like
+    f : (N,) array_like
+    min_points : int, keyword-only
+        Fewest sites (1 for Shepard, 3 for a thin-plate spline).
+
+    Returns
+    -------
+    xy, f : contiguous float ndarray
+
+    Raises
+    ------
+    ValueError
+        For complex values, wrong shapes or lengths, too few sites, NaN/inf (naming the
+        indices) or exactly coincident sites (naming each group).
+
+    Examples
+    --------
+    >>> as_scattered_data([[0, 0], [1, 0], [0, 0]], [1, 2, 3], min_points=1)
+    Traceback (most recent call last):
+    ...
+    ValueError: duplicate sites: points 0 and 2 are all at (0, 0); remove or average them
+    """
     xy = as_sites(xy)
     if _complex(f):
         raise ValueError("f: complex values (a surface z = F(x, y) takes real values)")
@@ -188,6 +280,13 @@ def as_scattered_data(xy, f, *, min_points: int):
 
 
 def as_smoothing(smoothing, n: int):
+    """Return a smoothing parameter (a scalar, or one value per site), finite and >= 0.
+
+    Examples
+    --------
+    >>> as_smoothing(0.5, 10), as_smoothing([0.0, 1.0], 2).tolist()
+    (0.5, [0.0, 1.0])
+    """
     s = np.asarray(smoothing, dtype=float)
     if s.ndim > 1 or (s.ndim == 1 and s.shape[0] != n):
         raise ValueError(f"smoothing must be a scalar or have shape ({n},), got shape {s.shape}")
@@ -197,7 +296,14 @@ def as_smoothing(smoothing, n: int):
 
 
 def as_query_points(xy):
-    """(..., 2) -> ((M, 2) array, leading shape)."""
+    """Query points (..., 2) -> (a contiguous (M, 2) array, the leading shape).
+
+    Examples
+    --------
+    >>> q, lead = as_query_points([[[0, 0], [1, 1], [2, 2]]])
+    >>> q.shape, lead
+    ((3, 2), (1, 3))
+    """
     try:
         q = np.asarray(xy, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -213,7 +319,9 @@ def as_query_points(xy):
 
 
 def finite_surface_values(out, q):
-    """``out``, or ValueError naming the first query whose value is not finite."""
+    """Return ``out``, or raise ``ValueError`` naming the first query point ``q[i]`` whose
+    value is not finite (the surface is out of floating-point range there).
+    """
     bad = ~np.isfinite(out)
     if bad.any():
         i = int(np.argmax(bad))
