@@ -6,6 +6,7 @@ Importing this module registers ``biarcSpline``, ``fairedSpline``, ``arcApproxim
 spline is queued as a pending wire, so ``.extrude()`` works on it.
 """
 
+from ..options import option
 from . import occ
 
 __all__ = ["register"]
@@ -25,9 +26,25 @@ def _arc_spline(workplane, spline, forConstruction):
     return workplane.newObject([wire])
 
 
-def biarcSpline(self, points, start_tangent=None, end_tangent=None, *, closed=False, lam=1.5,
+def biarcSpline(self, points, start_tangent=None, end_tangent=None, *, closed=False, lam=option("biarc", "lam").default,
                 forConstruction=False):
-    """Biarc spline through planar points (optimal tangents): a wire of lines and arcs."""
+    """Biarc spline through planar points with optimal tangents (§6.1): a wire of lines and arcs.
+
+    Parameters
+    ----------
+    points : (n, 2) array_like
+        Points in workplane coordinates.
+    start_tangent, end_tangent : (2,) array_like, optional
+    closed : bool, keyword-only
+    lam : float, keyword-only
+        Weight of the tangent smoothness in (6.1.3).
+    forConstruction : bool, keyword-only
+
+    Returns
+    -------
+    cadquery.Workplane
+        With the wire on the stack (a pending wire too, when closed).
+    """
     from ..biarc import biarc_interpolate
 
     spline = biarc_interpolate(points, start_tangent, end_tangent, closed=closed, lam=lam)
@@ -35,27 +52,77 @@ def biarcSpline(self, points, start_tangent=None, end_tangent=None, *, closed=Fa
 
 
 def fairedSpline(self, points, tol, *, closed=False, forConstruction=False, **options):
-    """Biarc spline through the points faired within ``tol`` (options: ``fair_points``)."""
+    """Biarc spline through the points faired within ``tol`` (§6.2).
+
+    Parameters
+    ----------
+    points : (n, 2) array_like
+    tol : float
+        Largest distance a point may move.
+    closed, forConstruction : bool, keyword-only
+    **options
+        Keyword options of :func:`geomspline.fairing.fair_points`.
+
+    Returns
+    -------
+    cadquery.Workplane
+    """
     from ..fairing import fair_points
 
     return _arc_spline(self, fair_points(points, tol, closed=closed, **options).spline, forConstruction)
 
 
 def arcApproximation(self, points, tol, *, closed=False, forConstruction=False, **options):
-    """Fewest-arcs G1 arc spline within ``tol`` (options: ``approximate_arcs``)."""
+    """Fewest lines and arcs within ``tol`` of the points (a certified G1 arc spline).
+
+    Parameters
+    ----------
+    points : (n, 2) array_like
+    tol : float
+    closed, forConstruction : bool, keyword-only
+    **options
+        Keyword options of :func:`geomspline.approximate.approximate_arcs`.
+
+    Returns
+    -------
+    cadquery.Workplane
+    """
     from ..approximate import approximate_arcs
 
     return _arc_spline(self, approximate_arcs(points, tol, closed=closed, **options), forConstruction)
 
 
 def helixSpline(self, helix):
-    """Wire of a HelixSpline (exact helices, circles, lines); a path for ``sweep(isFrenet=True)``."""
+    """Wire of a HelixSpline (exact helices, circles, lines); a path for ``sweep(isFrenet=True)``.
+
+    Parameters
+    ----------
+    helix : HelixSpline
+
+    Returns
+    -------
+    cadquery.Workplane
+    """
     return self.newObject([_place(self, occ.helix_spline_wire(helix), "Wire")])
 
 
 def thinPlateSurface(self, interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_knots=1025):
     """Face of an adaptive least-squares B-spline surface z = F(x, y) within ``tol`` of
-    ``interpolator`` over ``bounds`` (``.deviation`` on the face: the achieved error)."""
+    ``interpolator`` over ``bounds``.
+
+    Parameters
+    ----------
+    interpolator : callable
+        (q, 2) -> (q,), e.g. :class:`geomspline.scattered.ThinPlateSpline`.
+    bounds : (xmin, xmax, ymin, ymax)
+    shape, tol, max_knots : keyword-only
+        As for :func:`geomspline.cad.build123d.thin_plate_surface`.
+
+    Returns
+    -------
+    cadquery.Workplane
+        With the face (``.deviation``: the achieved error) on the stack.
+    """
     fit = occ.interpolator_fit(interpolator, bounds, shape, tol, max_knots)
     topo = occ.fit_face(fit)
     face = _place(self, topo, "Face")
