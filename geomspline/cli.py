@@ -488,7 +488,30 @@ def build_parser():
 
 
 def main(argv=None):
-    """Run the command line; returns the exit status (0, or 2 for a user error)."""
+    """Run the ``geomspline`` command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0, or 2 after a user error (printed as one line ``geomspline: error: ...``, with
+        no output file left behind).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline.io import read_points, write_points
+    >>> folder = tempfile.mkdtemp()
+    >>> write_points(os.path.join(folder, "p.csv"), [[0, 0], [10, 5], [20, 0], [30, -4]])
+    >>> main(["biarc", "-q", os.path.join(folder, "p.csv"), "-o", os.path.join(folder, "p.svg")])
+    0
+    >>> main(["biarc", "-q", os.path.join(folder, "missing.csv")])
+    2
+    """
     args = build_parser().parse_args(argv)
     outputs = [p for p in (getattr(args, "output", None), getattr(args, "plot", None)) if p]
     existed = {p: Path(p).exists() for p in outputs}

@@ -35,9 +35,30 @@ def cad_missing():
 
 
 def run_demo(out, *, quiet=False):
-    """Run the product on the bundled examples, write every file and ``index.md``.
+    """Run the product on the bundled examples; write every file and ``index.md``.
 
-    Returns the Summary of each step and the total time.
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output folder (made if missing).
+    quiet : bool, keyword-only
+        No progress bars and no summary lines.
+
+    Returns
+    -------
+    entries : list of Summary
+        One per step (airfoil fair, airfoil arcs, spring, terrain).
+    seconds : float
+        Total time.
+
+    Raises
+    ------
+    UserError
+        If the example data are missing.
+
+    Notes
+    -----
+    STEP files are skipped (with a note in ``index.md``) when build123d is missing.
     """
     for name in ("naca0012_noisy.csv", "terrain.xyz", "spring.json"):
         if not (EXAMPLES / name).is_file():

@@ -50,11 +50,42 @@ def _arc_lengths(points):
 
 
 def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, title="", fairing=None):
-    """Write a PNG: the input points and the result spline, each with a curvature comb;
-    curvature against arc length before and after; and, when ``after`` (the moved
-    points) and ``tol`` are given, each point's displacement against the tolerance.
-    ``fairing`` (a FairingResult) adds its fairness figures (curvature total variation
-    and extrema, before -> after) to the curvature plot."""
+    """Write a PNG of a planar curve: points and spline with curvature combs, and curvature
+    against arc length before and after.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The PNG to write.
+    before : (n, 2) array_like
+        The input points.
+    spline : ArcSpline
+        The result.
+    after : (n, 2) array_like, optional, keyword-only
+        The moved points (fairing); with ``tol`` a panel of each point's displacement
+        against the tolerance is added.
+    tol : float, optional, keyword-only
+    closed : bool, keyword-only
+    title : str, keyword-only
+    fairing : FairingResult, optional, keyword-only
+        Adds its fairness figures (curvature total variation and extrema, before ->
+        after) to the curvature plot.
+
+    Returns
+    -------
+    path
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline import biarc_interpolate
+    >>> pts = [[0, 0], [10, 5], [20, 0], [30, -4]]
+    >>> path = os.path.join(tempfile.mkdtemp(), "curve.png")
+    >>> curve_figure(path, pts, biarc_interpolate(pts), title="biarc") == path
+    True
+    >>> open(path, "rb").read(8)[1:4]
+    b'PNG'
+    """
     before = np.asarray(before, float)
     rows = 4 if after is not None else 3
     fig = _figure((10, 2.6 * rows + 1))
@@ -113,8 +144,21 @@ def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, ti
 
 
 def surface_figure(path, interpolator, bounds, xyz, *, shape=(121, 121), title=""):
-    """Write a PNG: contour map of ``interpolator`` over ``bounds`` with the data
-    points, and a shaded 3D view of the same surface."""
+    """Write a PNG of a surface z = F(x, y): a contour map over ``bounds`` with the data points,
+    and a shaded 3D view.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    interpolator : callable
+        (q, 2) -> (q,).
+    bounds : (xmin, xmax, ymin, ymax)
+    xyz : (N, 3) array_like
+        The data points, drawn on the map.
+    shape : (ny, nx), keyword-only
+        Sampling grid.
+    title : str, keyword-only
+    """
     import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3d projection)
     from matplotlib.colors import LightSource
 
@@ -145,8 +189,15 @@ def _cmap(name):
 
 
 def helix_figure(path, helix, *, title=""):
-    """Write a PNG: the helix spline in 3D (segments coloured alternately) and its
-    piecewise-constant curvature and torsion against arc length."""
+    """Write a PNG of a HelixSpline: the curve in 3D (segments coloured alternately) and its
+    piecewise-constant curvature and torsion against arc length.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    helix : HelixSpline
+    title : str, keyword-only
+    """
     import mpl_toolkits.mplot3d  # noqa: F401
 
     fig = _figure((12, 5.5))
