@@ -12,7 +12,13 @@ _HELIX_TOL = 1e-9  # tolerance of the 3D curve OCCT builds for a helix on its cy
 
 
 def topods(shape):
-    """Return the ``TopoDS_Shape`` inside a build123d / CadQuery object (or itself)."""
+    """Return the ``TopoDS_Shape`` inside a build123d / CadQuery object (or itself).
+
+    Raises
+    ------
+    ValueError
+        For anything else, or a null shape.
+    """
     from OCP.TopoDS import TopoDS_Shape
 
     if hasattr(shape, "val") and callable(shape.val):  # cq.Workplane
@@ -84,7 +90,32 @@ def _straight(k, length, radius):
 def arc_spline_wire(spline, z=0.0, *, line_tol=None):
     """Exact ``TopoDS_Wire`` (Geom_Line / Geom_Circle edges, plane z) of an ArcSpline:
     one edge per row of ``spline.segments(line_tol=line_tol, max_sweep=None)``, so an arc
-    is a line here exactly when it is one in every file the exports write."""
+    is a line here exactly when it is one in every file the exports write.
+
+    Parameters
+    ----------
+    spline : ArcSpline
+    z : float
+        Height of the plane.
+    line_tol : float, optional, keyword-only
+        As for :meth:`geomspline.ArcSpline.segments`.
+
+    Returns
+    -------
+    OCP.TopoDS.TopoDS_Wire
+
+    Raises
+    ------
+    ValueError
+        For non-finite data or a segment shorter than ``VERTEX_TOL``.
+
+    Examples
+    --------
+    >>> from geomspline import biarc_interpolate
+    >>> wire = arc_spline_wire(biarc_interpolate([[0, 0], [10, 5], [20, 0]]))
+    >>> type(wire).__name__
+    'TopoDS_Wire'
+    """
     from OCP.BRep import BRep_Builder
     from OCP.Geom import Geom_Circle, Geom_Line
     from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
@@ -153,7 +184,13 @@ def arc_spline_wire(spline, z=0.0, *, line_tol=None):
 
 
 def planar_face(wire):
-    """Planar ``TopoDS_Face`` bounded by a closed wire."""
+    """Planar ``TopoDS_Face`` bounded by a closed wire.
+
+    Raises
+    ------
+    ValueError
+        For an open wire.
+    """
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
 
     if not wire.Closed():
@@ -219,7 +256,16 @@ def helix_spline_wire(helix):
     built by OCCT to 1e-9), circles for tau = 0, lines for k = 0.
 
     A segment that turns more than ``helix_edge_turns`` is cut into equal pieces first
-    (``HelixSpline.subdivided``), so the wire is exact for any length and turn count."""
+    (``HelixSpline.subdivided``), so the wire is exact for any length and turn count.
+
+    Parameters
+    ----------
+    helix : HelixSpline
+
+    Returns
+    -------
+    OCP.TopoDS.TopoDS_Wire
+    """
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
     from OCP.BRepLib import BRepLib
     from OCP.Geom import Geom_Circle, Geom_CylindricalSurface, Geom_Line
@@ -259,6 +305,16 @@ def sweep_helix_spline(helix, profile):
     The profile is carried to the start with x -> N, y -> B, z -> T.  A profile that
     reaches past a centre of curvature (x >= 1/k) would sweep a self-intersecting solid:
     ``ValueError``.
+
+    Parameters
+    ----------
+    helix : HelixSpline
+    profile : OCP.TopoDS.TopoDS_Shape
+        A face or closed wire on the XY plane.
+
+    Returns
+    -------
+    OCP.TopoDS.TopoDS_Solid
     """
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
@@ -326,7 +382,13 @@ def sweep_frenet(spine, profile):
 
 
 def greville(t, degree=3):
-    """Greville abscissae of the full knot vector ``t``: len(t) - degree - 1 pole sites."""
+    """Greville abscissae of the full knot vector ``t``: len(t) - degree - 1 pole sites.
+
+    Examples
+    --------
+    >>> (3 * greville([0, 0, 0, 0, 1, 2, 2, 2, 2])).round(12).tolist()
+    [0.0, 1.0, 3.0, 5.0, 6.0]
+    """
     return np.convolve(np.asarray(t, float)[1:-1], np.ones(degree) / degree, mode="valid")
 
 
@@ -334,7 +396,19 @@ def bspline_face(tx, ty, coefficients, degree=3):
     """``TopoDS_Face`` of the B-spline function z(x, y) with knots ``tx``, ``ty`` (full,
     end knots repeated) and ``coefficients`` (len(tx)-degree-1, len(ty)-degree-1), as
     scipy's FITPACK stores it.  Poles sit at the Greville abscissae, so the surface is
-    (x, y, z(x, y)) with parameters (u, v) = (x, y) exactly."""
+    (x, y, z(x, y)) with parameters (u, v) = (x, y) exactly.
+
+    Parameters
+    ----------
+    tx, ty : ndarray
+        Full knot vectors.
+    coefficients : (len(tx) - degree - 1, len(ty) - degree - 1) ndarray
+    degree : int
+
+    Returns
+    -------
+    OCP.TopoDS.TopoDS_Face
+    """
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
     from OCP.Geom import Geom_BSplineSurface
     from OCP.gp import gp_Pnt
@@ -366,7 +440,35 @@ def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025):
     ``tol`` of ``interpolator`` over ``bounds``: fitted to the interpolator's data sites
     (``.xy``) inside the bounds and to its values on the knot grid, which starts as
     ``shape`` = (ny, nx) and is refined where the error is; checked between the samples.
-    Returns the ``SurfaceFit`` (``deviation`` = the achieved maximum error)."""
+    Returns the ``SurfaceFit`` (``deviation`` = the achieved maximum error).
+
+    Parameters
+    ----------
+    interpolator : callable
+        (q, 2) -> (q,).
+    bounds : (xmin, xmax, ymin, ymax)
+    shape : (ny, nx)
+    tol : float
+    max_knots : int
+
+    Returns
+    -------
+    geomspline.scattered.SurfaceFit
+
+    Raises
+    ------
+    ValueError
+        For bad bounds or tolerance, or ``tol`` not reached within ``max_knots``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geomspline.scattered import ThinPlateSpline, franke
+    >>> xy = np.random.default_rng(1).random((200, 2))
+    >>> fit = interpolator_fit(ThinPlateSpline(xy, franke(xy)), (0, 1, 0, 1), (33, 33), 1e-3)
+    >>> fit.deviation <= 1e-3
+    True
+    """
     from ..scattered import fit_bspline_surface
 
     if not (np.isfinite(tol) and tol > 0):
