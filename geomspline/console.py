@@ -18,7 +18,24 @@ class UserError(Exception):
 
 
 class Progress:
-    """A one-line progress bar on stderr, drawn only when stderr is a terminal."""
+    """A one-line progress bar on stderr, drawn only when the stream is a terminal.
+
+    Parameters
+    ----------
+    label : str
+        Text before the bar.
+    quiet : bool, keyword-only
+        Never draw.
+    stream : file, optional, keyword-only
+        Default ``sys.stderr``.
+
+    Examples
+    --------
+    >>> import io
+    >>> bar = Progress("fairing", stream=io.StringIO())  # not a terminal: draws nothing
+    >>> bar(5, 20); bar.close(); bar.stream.getvalue()
+    ''
+    """
 
     def __init__(self, label, *, quiet=False, stream=None):
         self.stream = stream or sys.stderr
@@ -48,7 +65,14 @@ class Progress:
 
 @dataclass
 class Summary:
-    """Figures of one run; ``line()`` is the command's last line."""
+    """Figures of one run; ``line()`` is the command's last line.
+
+    Examples
+    --------
+    >>> s = Summary("biarc", 40, 39, 0.0012, inflections=(3, 2), seconds=0.5, outputs=["a.dxf"])
+    >>> s.line()
+    'biarc: 40 points, 39 segments, max deviation 0.0012, inflections 3 -> 2, 0.50 s -> a.dxf'
+    """
 
     what: str
     points: int
@@ -80,7 +104,9 @@ class Summary:
 
 
 def fair_curve(points, tol, *, closed, iterations=None, quiet=False):
-    """Fair ``points`` within ``tol`` with a progress bar -> fairing result."""
+    """Fair ``points`` within ``tol`` (:func:`geomspline.fairing.fair_points`) with a
+    progress bar; returns its FairingResult.
+    """
     from .fairing import fair_points
 
     bar = Progress("fairing", quiet=quiet)
@@ -98,7 +124,9 @@ def fairness_notes(result):
 
 
 class Counted:
-    """An interpolator that reports how many points (of ``total``, if known) it has evaluated."""
+    """An interpolator that reports to ``bar`` how many points (of ``total``, if known) it
+    has evaluated; it keeps the data sites ``xy`` where the surface builders look for them.
+    """
 
     def __init__(self, interp, total, bar):
         self.interp, self.total, self.bar, self.done = interp, total, bar, 0
