@@ -463,3 +463,31 @@ def test_command_that_cannot_keep_its_tolerance_leaves_the_old_file(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.nc"]
     assert main(["approx", example, "--tol", "0.05", "--feed", "500", "-o", str(target), "-q"]) == 0
     assert target.read_text().startswith("(geomspline")
+
+
+def test_write_by_extension_gives_each_writer_the_options_it_takes(tmp_path):
+    import warnings
+
+    from geomspline.export import write
+    from geomspline.export.gcode import FeedWarning
+    from geomspline.io import read_arc_splines, read_points
+
+    spline = mixed()
+    options = dict(units="inch", feed=40, digits=5, plane="xy", program_end="M30", laser=None)
+    nc = write(spline, tmp_path / "c.nc", **options)
+    assert nc == tmp_path / "c.nc"
+    text = nc.read_text()
+    assert "G20" in text and "F40" in text and text.rstrip().endswith("M30")
+    svg = write(spline, tmp_path / "c.svg", **options)  # feed, digits, ... are not SVG options
+    assert 'width="' in svg.read_text() and "in\"" in svg.read_text()
+    for path, scale in ((nc, 1.0), (svg, 25.4)):  # G-code reads back in its units, SVG in mm
+        (back,) = read_arc_splines(path)
+        assert abs(back.total_length - scale * spline.total_length) < 1e-4 * back.total_length
+    pts = read_points(write(spline, tmp_path / "c.csv", chord_tol=1e-3))
+    assert spline.distance_to(pts).max() < 1e-9 and len(pts) > len(spline)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", FeedWarning)
+        write(spline, tmp_path / "d.nc")
+    assert any(issubclass(w.category, FeedWarning) for w in caught)
+    with pytest.raises(ValueError, match="unknown output kind '.png'"):
+        write(spline, tmp_path / "c.png")

@@ -271,3 +271,40 @@ def test_subdivided_is_the_same_curve_in_short_pieces(k, tau, turns):
     assert h.subdivided(1e9) is h
     with pytest.raises(ValueError, match="max_turn"):
         h.subdivided(0.0)
+
+
+def test_error_estimate_against_a_finer_spline_tracks_the_true_error():
+    from geomspline.helix import helix_error_estimate
+
+    k, tau, _, _ = natural()
+    length = 6.0
+    s = np.linspace(0.0, length, 601)
+    ref, _ = integrate_frenet(k, tau, length, s)
+    for segments in (10, 20, 40):
+        h = helix_spline_from_natural(k, tau, length, segments)
+        true = np.linalg.norm(h.evaluate(s) - ref, axis=1).max()
+        estimate = helix_error_estimate(h, k, tau)
+        # second order: the 8x finer spline is 64x closer to the curve, so the estimate is
+        # the true error within a few percent (63/64 .. 65/64 of it, up to sampling)
+        assert 0.9 * true < estimate < 1.1 * true, (segments, true, estimate)
+
+
+def test_natural_equations_of_expressions_and_their_errors():
+    from geomspline.helix import EquationError, NaturalEquations, natural_helix
+
+    eqs = NaturalEquations([("k0", "1 + 0.5*s/length"), ("t0", "0.3*k0")], "k0", "t0 - 0.1", length=4.0)
+    s = np.linspace(0.0, 4.0, 9)
+    assert np.allclose(eqs.k(s), 1 + 0.5 * s / 4) and np.allclose(eqs.tau(s), 0.3 * (1 + 0.5 * s / 4) - 0.1)
+    helix, deviation = natural_helix(eqs, 4.0, 16)
+    same = helix_spline_from_natural(lambda u: 1 + 0.125 * u, lambda u: 0.3 + 0.0375 * u - 0.1, 4.0, 16)
+    assert np.allclose(helix.evaluate(s), same.evaluate(s), atol=1e-12) and 0 < deviation < 1e-2
+    for lets, k, message in [([("sin", "1")], "1", "let sin: not a free name"),
+                             ([("s", "1")], "1", "let s: not a free name"),
+                             ([("a", "1"), ("a", "2")], "1", "let a: not a free name"),
+                             ([], "b + 1", "curvature: unknown name 'b'"),
+                             ([("a", "1 +")], "a", "let a: invalid expression")]:
+        with pytest.raises(EquationError, match=message):
+            NaturalEquations(lets, k, "0", length=1.0)
+    with pytest.raises(EquationError, match="torsion 'cos' is not a number"):
+        NaturalEquations([], "1", "cos", length=1.0).tau(0.5)
+    assert issubclass(EquationError, ValueError)

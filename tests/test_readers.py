@@ -183,3 +183,32 @@ def test_dxf_chains_join_in_any_order_and_direction(spline, tmp_path):
         assert np.linalg.norm(got.start_points[0] - spline.evaluate(spline.total_length)) <= 1e-9
     assert hausdorff(spline, got) <= 1e-9
     assert got.total_length == pytest.approx(spline.total_length, rel=1e-12)
+
+
+def test_helix_spec_files_are_read_and_checked(tmp_path):
+    import json
+
+    from geomspline.io import HelixSpec, load_helix_spec, read_helix_spec
+
+    path = tmp_path / "h.json"
+    path.write_text(json.dumps({"curvature": "k0", "torsion": "0.2", "length": 12, "segments": 24,
+                                "let": {"k0": 0.5}, "graded": True, "wire_radius": 0.3}))
+    spec = read_helix_spec(path)
+    assert (spec.length, spec.segments, spec.graded, spec.wire_radius, spec.let) == (12.0, 24, True, 0.3,
+                                                                                   (("k0", "0.5"),))
+    assert np.allclose(spec.equations().k(np.linspace(0, 12, 5)), 0.5)
+    for bad, message in [({"curvature": "1", "torsion": "0", "length": 1}, "missing key 'segments'"),
+                         ({"curvature": "1", "torsion": "0", "length": -1, "segments": 2}, "length must be"),
+                         ({"curvature": "1", "torsion": "0", "length": 1, "segments": 2.5}, "segments must be"),
+                         ({"curvature": "1", "torsion": "0", "length": 1, "segments": 2, "pitch": 1},
+                          "unknown key 'pitch'"),
+                         ({"let": [1]}, "'let' must be an object"), ([1, 2], "expected a JSON object")]:
+        path.write_text(json.dumps(bad))
+        with pytest.raises(InputError, match=message) as info:
+            read_helix_spec(path)
+        assert str(info.value).startswith(str(path))
+    path.write_text('{"curvature": "1",\n "torsion": 0,,\n}')
+    with pytest.raises(InputError, match=r"h\.json:2: "):
+        load_helix_spec(path)
+    with pytest.raises(ValueError, match="segments must be a whole number between 1 and 100,000"):
+        HelixSpec("1", "0", 1.0, 10**6)

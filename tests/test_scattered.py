@@ -559,3 +559,20 @@ def test_bspline_surface_of_a_function_follows_it_between_samples():
     q = np.random.default_rng(9).random((3000, 2))
     assert np.abs(fit(q) - tps(q)).max() <= 2e-3  # checked at quarter points, not everywhere
     assert fit.deviation <= 1e-3
+
+
+def test_make_interpolator_picks_the_method_and_the_large_data_mode(monkeypatch):
+    import geomspline.scattered as sc
+
+    xy = np.random.default_rng(4).random((300, 2))
+    xyz = np.column_stack([xy, franke(xy)])
+    assert isinstance(sc.make_interpolator(xyz, "shepard", radius=0.2), ShepardInterpolator)
+    tps = sc.make_interpolator(xyz, "tps", smoothing=0.0)
+    assert isinstance(tps, ThinPlateSpline) and np.abs(tps(xy) - xyz[:, 2]).max() < 1e-10
+    monkeypatch.setattr(sc, "LARGE_DATA", 200)  # above it: local TPS blended by a partition of unity
+    pou = sc.make_interpolator(xyz)
+    assert isinstance(pou, PartitionOfUnityTPS) and np.abs(pou(xy) - xyz[:, 2]).max() < 1e-10
+    with pytest.raises(ValueError, match="unknown method 'rbf'"):
+        sc.make_interpolator(xyz, "rbf")
+    with pytest.raises(ValueError, match=r"shape \(N, 3\)"):
+        sc.make_interpolator(xy)
