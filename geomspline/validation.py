@@ -19,9 +19,37 @@ def _complex(values):
 def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
     """Return ``points`` as a float ``(n, dim)`` array or raise ``ValueError``.
 
-    Rejects NaN/inf, a wrong shape, fewer than ``min_points`` points (3 when
-    ``closed``) and repeated consecutive points (naming the index).  For a closed
-    curve a last point equal to the first is dropped.
+    Parameters
+    ----------
+    points : array_like
+        The points.
+    name : str, keyword-only
+        Named in the messages.
+    min_points : int, keyword-only
+        Fewest points (3 when ``closed``).
+    closed : bool, keyword-only
+        A closed curve: a last point equal to the first is dropped.
+    dim : int, keyword-only
+        Coordinates per point.
+
+    Returns
+    -------
+    (n, dim) ndarray
+
+    Raises
+    ------
+    ValueError
+        For complex or non-numeric values, NaN/inf, a wrong shape, too few points and
+        repeated consecutive points (naming the index).
+
+    Examples
+    --------
+    >>> as_points([[0, 0], [1, 0], [1, 1], [0, 0]], closed=True).tolist()
+    [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]
+    >>> as_points([[0, 0], [0, 0], [1, 1]])
+    Traceback (most recent call last):
+    ...
+    ValueError: points: points 0 and 1 coincide (repeated consecutive point)
     """
     if _complex(points):
         raise ValueError(f"{name}: complex numbers are not coordinates (give (n, {dim}) real values)")
@@ -51,7 +79,13 @@ def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
 
 
 def as_unit_vector(v, *, name="tangent", dim=2):
-    """Return ``v`` normalised to unit length; ``ValueError`` for zero, NaN or bad shape."""
+    """Return ``v`` normalised to unit length; ``ValueError`` for zero, NaN or a bad shape.
+
+    Examples
+    --------
+    >>> as_unit_vector([3, 4]).tolist()
+    [0.6, 0.8]
+    """
     try:
         a = np.array(v, dtype=float)
     except (TypeError, ValueError):
@@ -67,7 +101,13 @@ def as_unit_vector(v, *, name="tangent", dim=2):
 
 
 def as_unit_vectors(v, n, *, name="tangents", dim=2):
-    """Return ``(n, dim)`` unit vectors from ``v``; ``ValueError`` naming a bad row."""
+    """Return ``(n, dim)`` unit vectors from ``v``; ``ValueError`` naming a bad row.
+
+    Examples
+    --------
+    >>> as_unit_vectors([[2, 0], [0, -5]], 2).tolist()
+    [[1.0, 0.0], [0.0, -1.0]]
+    """
     a = np.array(v, dtype=float)
     if a.shape != (n, dim):
         raise ValueError(f"{name}: expected shape ({n}, {dim}), got {a.shape}")
@@ -81,7 +121,17 @@ def as_unit_vectors(v, n, *, name="tangents", dim=2):
 
 
 def positive(value, name):
-    """Return ``value`` as a float, ``ValueError`` unless it is finite and > 0."""
+    """Return ``value`` as a float; ``ValueError`` unless it is finite and > 0.
+
+    Examples
+    --------
+    >>> positive("0.5", "tol")
+    0.5
+    >>> positive(0, "tol")
+    Traceback (most recent call last):
+    ...
+    ValueError: tol must be a finite number > 0, got 0
+    """
     v = float(value)
     if not np.isfinite(v) or v <= 0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
@@ -90,7 +140,15 @@ def positive(value, name):
 
 def as_increasing(values, name, *, what="values"):
     """Return ``values`` as a float 1-D array of at least 2 strictly increasing finite
-    numbers, or raise ``ValueError`` naming the offending index."""
+    numbers, or raise ``ValueError`` naming the offending index.
+
+    Examples
+    --------
+    >>> as_increasing([0, 1, 1], "breaks")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: breaks: must increase strictly; breaks[2] = ... <= breaks[1] = ...
+    """
     x = np.array(values, dtype=float)
     if x.ndim != 1 or len(x) < 2:
         raise ValueError(f"{name}: expected a 1-D array of at least 2 {what}, got shape {x.shape}")
@@ -103,3 +161,170 @@ def as_increasing(values, name, *, what="values"):
         raise ValueError(f"{name}: must increase strictly; "
                          f"{name}[{i + 1}] = {x[i + 1]!r} <= {name}[{i}] = {x[i]!r}")
     return x
+
+
+# -- scattered data (geomspline.scattered) ----------------------------------------
+def as_sites(xy, name="xy") -> np.ndarray:
+    """Return scattered-data sites as a float ``(N, 2)`` array; ``ValueError`` for complex or
+    non-numeric values or another shape (finiteness is checked by :func:`as_scattered_data`).
+
+    Examples
+    --------
+    >>> as_sites([[0, 1], [2, 3]]).shape
+    (2, 2)
+    """
+    if _complex(xy):
+        raise ValueError(f"{name}: complex numbers are not coordinates")
+    try:
+        a = np.asarray(xy, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a numeric array of shape (N, 2): {exc}") from None
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise ValueError(f"{name} must have shape (N, 2), got shape {a.shape}")
+    return a
+
+
+def _list_indices(idx, limit=8) -> str:
+    idx = [int(i) for i in idx]
+    s = ", ".join(str(i) for i in idx[:limit])
+    return s + (", ..." if len(idx) > limit else "")
+
+
+def _duplicate_groups(xy: np.ndarray) -> list[list[int]]:
+    """Groups (lists of indices, ascending) of exactly coincident sites."""
+    ox = np.argsort(xy[:, 0], kind="stable")
+    xs = xy[ox, 0]
+    eqx = xs[1:] == xs[:-1]
+    if not eqx.any():  # the common case: all x distinct, one sort suffices
+        return []
+    # only sites sharing their x with another site can be duplicates
+    cand = np.zeros(len(xs), dtype=bool)
+    cand[1:] |= eqx
+    cand[:-1] |= eqx
+    sub = ox[cand]
+    order = sub[np.lexsort((xy[sub, 1], xy[sub, 0]))]
+    s = xy[order]
+    same = (s[1:, 0] == s[:-1, 0]) & (s[1:, 1] == s[:-1, 1])
+    if not same.any():
+        return []
+    groups: list[list[int]] = []
+    k = np.flatnonzero(same)
+    starts = k[np.r_[True, np.diff(k) > 1]]  # runs of equal neighbours: one group each
+    for st in starts:
+        en = st + 1
+        while en < len(same) and same[en]:
+            en += 1
+        groups.append(sorted(int(i) for i in order[st:en + 1]))
+    groups.sort()
+    return groups
+
+
+def as_scattered_data(xy, f, *, min_points: int):
+    """Check scattered data z = F(x, y): sites ``xy`` (N, 2) and values ``f`` (N,).
+
+    Parameters
+    ----------
+    xy : (N, 2) array_like
+    f : (N,) array_like
+    min_points : int, keyword-only
+        Fewest sites (1 for Shepard, 3 for a thin-plate spline).
+
+    Returns
+    -------
+    xy, f : contiguous float ndarray
+
+    Raises
+    ------
+    ValueError
+        For complex values, wrong shapes or lengths, too few sites, NaN/inf (naming the
+        indices) or exactly coincident sites (naming each group).
+
+    Examples
+    --------
+    >>> as_scattered_data([[0, 0], [1, 0], [0, 0]], [1, 2, 3], min_points=1)
+    Traceback (most recent call last):
+    ...
+    ValueError: duplicate sites: points 0 and 2 are all at (0, 0); remove or average them
+    """
+    xy = as_sites(xy)
+    if _complex(f):
+        raise ValueError("f: complex values (a surface z = F(x, y) takes real values)")
+    try:
+        f = np.asarray(f, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"f must be a numeric array of shape (N,): {exc}") from None
+    if f.ndim != 1:
+        raise ValueError(f"f must have shape (N,), got shape {f.shape}")
+    n = xy.shape[0]
+    if f.shape[0] != n:
+        raise ValueError(f"mismatched lengths: xy has {n} points but f has {f.shape[0]} values")
+    if n < min_points:
+        raise ValueError(f"at least {min_points} data points are needed, got {n}")
+    bad = ~np.isfinite(xy).all(axis=1)
+    if bad.any():
+        raise ValueError("xy contains NaN or inf at index " + _list_indices(np.flatnonzero(bad)))
+    bad = ~np.isfinite(f)
+    if bad.any():
+        raise ValueError("f contains NaN or inf at index " + _list_indices(np.flatnonzero(bad)))
+    groups = _duplicate_groups(xy)
+    if groups:
+        parts = []
+        for g in groups[:5]:
+            p = xy[g[0]]
+            parts.append("points " + " and ".join(str(i) for i in g)
+                         + f" are all at ({p[0]:.17g}, {p[1]:.17g})")
+        more = f" (and {len(groups) - 5} more groups)" if len(groups) > 5 else ""
+        raise ValueError("duplicate sites: " + "; ".join(parts) + more
+                         + "; remove or average them")
+    return np.ascontiguousarray(xy), np.ascontiguousarray(f)
+
+
+def as_smoothing(smoothing, n: int):
+    """Return a smoothing parameter (a scalar, or one value per site), finite and >= 0.
+
+    Examples
+    --------
+    >>> as_smoothing(0.5, 10), as_smoothing([0.0, 1.0], 2).tolist()
+    (0.5, [0.0, 1.0])
+    """
+    s = np.asarray(smoothing, dtype=float)
+    if s.ndim > 1 or (s.ndim == 1 and s.shape[0] != n):
+        raise ValueError(f"smoothing must be a scalar or have shape ({n},), got shape {s.shape}")
+    if not np.all(np.isfinite(s)) or np.any(s < 0):
+        raise ValueError("smoothing must be finite and >= 0")
+    return float(s) if s.ndim == 0 else np.ascontiguousarray(s)
+
+
+def as_query_points(xy):
+    """Query points (..., 2) -> (a contiguous (M, 2) array, the leading shape).
+
+    Examples
+    --------
+    >>> q, lead = as_query_points([[[0, 0], [1, 1], [2, 2]]])
+    >>> q.shape, lead
+    ((3, 2), (1, 3))
+    """
+    try:
+        q = np.asarray(xy, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"query points must be numeric, shape (..., 2): {exc}") from None
+    if q.ndim == 0 or q.shape[-1] != 2:
+        raise ValueError(f"query points must have shape (..., 2), got shape {q.shape}")
+    lead = q.shape[:-1]
+    q = np.ascontiguousarray(q.reshape(-1, 2))
+    if not np.isfinite(q).all():
+        raise ValueError("query points contain NaN or inf at index "
+                         + _list_indices(np.flatnonzero(~np.isfinite(q).all(axis=1))))
+    return q, lead
+
+
+def finite_surface_values(out, q):
+    """Return ``out``, or raise ``ValueError`` naming the first query point ``q[i]`` whose
+    value is not finite (the surface is out of floating-point range there).
+    """
+    bad = ~np.isfinite(out)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f"the surface is not finite at query point {i} ({q[i, 0]:.6g}, {q[i, 1]:.6g}): "
+                         "out of floating-point range")
+    return out

@@ -11,7 +11,7 @@ look-ahead) and this driver (input checks, reference curve, corners, assembly).
 
 import numpy as np
 
-from .._tps_kernel import blas_single_thread
+from .._blas import blas_single_thread
 from ..arcspline import ArcSpline
 from ..biarc import biarc_interpolate
 from ..validation import as_points, positive

@@ -13,7 +13,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 __all__ = ["write_dxf", "svg_path", "svg_document", "write_svg", "gcode", "gcode_program", "write_gcode",
-           "write_step", "write_brep", "write_curve", "atomic_path", "CURVE_FORMATS"]
+           "write_step", "write_brep", "write_curve", "write", "write_shape", "atomic_path", "CURVE_FORMATS", "WRITE_FORMATS"]
 
 
 def as_splines(splines):
@@ -35,7 +35,17 @@ def _umask():
 @contextmanager
 def atomic_path(path):
     """Yield a temporary file name beside ``path`` (same extension); when the block ends
-    without an error it replaces ``path``, else it is removed and ``path`` is untouched."""
+    without an error it replaces ``path``, else it is removed and ``path`` is untouched.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> target = os.path.join(tempfile.mkdtemp(), "out.txt")
+    >>> with atomic_path(target) as tmp:
+    ...     _ = open(tmp, "w").write("done")
+    >>> open(target).read()
+    'done'
+    """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
@@ -69,9 +79,123 @@ CURVE_FORMATS = {".dxf": write_dxf, ".svg": write_svg, ".nc": write_gcode, ".ngc
 
 
 def write_curve(splines, path, **options):
-    """Write ArcSpline(s) in the format the extension of ``path`` names (see
-    ``CURVE_FORMATS``); ``options`` go to that writer.  Returns the path."""
+    """Write ArcSpline(s) in the format the extension of ``path`` names.
+
+    Parameters
+    ----------
+    splines : ArcSpline or sequence of ArcSpline
+    path : str or os.PathLike
+        An extension of ``CURVE_FORMATS``: ``.dxf``, ``.svg``, G-code, ``.step``, ``.brep``.
+    **options
+        Given to that writer, all of them (an option it does not take is a TypeError;
+        :func:`write` instead passes each writer only the options it takes).
+
+    Returns
+    -------
+    path
+
+    Raises
+    ------
+    ValueError
+        For an unknown extension.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [10, 5], [20, 0]])
+    >>> path = write_curve(spline, os.path.join(tempfile.mkdtemp(), "c.ngc"), feed=200, digits=3)
+    >>> open(path).read().splitlines()[4]
+    'G2 X4.41 Y3.68 I10 J-7.5'
+    """
     ext = Path(path).suffix.lower()
     if ext not in CURVE_FORMATS:
         raise ValueError(f"{path}: unknown curve format {ext or '(none)'!r}; use one of {', '.join(CURVE_FORMATS)}")
     return CURVE_FORMATS[ext](splines, path, **options)
+
+
+#: extensions :func:`write` takes: sampled points (.csv) and every ``CURVE_FORMATS`` kind
+WRITE_FORMATS = (".csv", ".dxf", ".svg", ".nc", ".gcode", ".ngc", ".tap", ".step", ".stp", ".brep")
+_GCODE = (".nc", ".gcode", ".ngc", ".tap")
+
+
+def write(spline, path, *, chord_tol=None, **options):
+    """Write an ArcSpline to ``path`` in the kind its extension names.
+
+    Parameters
+    ----------
+    spline : ArcSpline
+        The curve.
+    path : str or os.PathLike
+        ``.csv`` (points sampled on the curve), ``.dxf``, ``.svg``, G-code (``.nc``,
+        ``.gcode``, ``.ngc``, ``.tap``), ``.step`` / ``.stp`` or ``.brep``.
+    chord_tol : float, optional
+        Sampling tolerance of ``.csv`` output (default 1e-4 of the length).
+    **options
+        File options; ``None`` values are dropped.  G-code takes all of them (``units``,
+        ``feed``, ``digits``, ``plane``, ``laser``, ``program_end``, ``tol``, see
+        :func:`gcode_program`); DXF, SVG and STEP take ``units``; the others are ignored
+        by the kinds that have no use for them.
+
+    Returns
+    -------
+    path
+        As given.
+
+    Raises
+    ------
+    ValueError
+        For an extension not in ``WRITE_FORMATS``.
+
+    Notes
+    -----
+    A G-code program without ``feed`` gets the documented default and a
+    :class:`geomspline.export.gcode.FeedWarning`.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from geomspline import biarc_interpolate
+    >>> spline = biarc_interpolate([[0, 0], [1, 1], [2, 0]])
+    >>> folder = tempfile.mkdtemp()
+    >>> write(spline, os.path.join(folder, "curve.svg"), units="mm", feed=300).endswith("curve.svg")
+    True
+    """
+    ext = Path(path).suffix.lower()
+    if ext not in WRITE_FORMATS:
+        raise ValueError(f"{path}: unknown output kind {ext or '(none)'!r} for a curve; use one of "
+                         f"{', '.join(WRITE_FORMATS)}")
+    if ext == ".csv":
+        from ..io import write_points
+
+        write_points(path, spline.sample(tol=chord_tol or 1e-4 * spline.total_length))
+        return path
+    options = {k: v for k, v in options.items() if v is not None}
+    if ext not in _GCODE:
+        options = {k: v for k, v in options.items() if k == "units" and ext != ".brep"}
+    write_curve(spline, path, **options)
+    return path
+
+
+def write_shape(shape, path):
+    """Write a CAD shape (or ArcSpline(s)) to STEP or BREP by the extension of ``path``.
+
+    Parameters
+    ----------
+    shape : CAD shape or ArcSpline
+    path : str or os.PathLike
+        ``.step`` / ``.stp`` (:func:`write_step`) or ``.brep`` (:func:`write_brep`).
+
+    Returns
+    -------
+    path
+
+    Raises
+    ------
+    ValueError
+        For another extension.
+    """
+    ext = Path(path).suffix.lower()
+    if ext not in (".step", ".stp", ".brep"):
+        raise ValueError(f"{path}: unknown shape format {ext or '(none)'!r}; use one of .step, .stp, .brep")
+    return (write_brep if ext == ".brep" else write_step)(shape, str(path))
