@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .console import Progress, Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
+from .console import Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
 from .export import WRITE_FORMATS
 from .io import MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, read_curve, read_points, write_points
 from .options import cli_kwargs, option

@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from geomspline.cli import Progress, main
+from geomspline.cli import main
+from geomspline.console import Progress
 from geomspline.inflections import count_inflections
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -149,7 +149,6 @@ class PartitionOfUnityTPS:
         lists = tree.query_ball_point(cz, Rf, p=np.inf, return_sorted=True)
 
         lam = np.asarray(self.smoothing)
-        umax = float(unit.max())
         local_rtol = 1e-2
         cap = max(8 * leaf_size, 4 * min_points)
         K = cz.shape[0]
