@@ -11,6 +11,8 @@ or "no limit", as in the library.
 
 from dataclasses import dataclass
 
+from .biarc import DEFAULT_LAM
+
 __all__ = ["Option", "OPTIONS", "option", "defaults", "cli_kwargs"]
 
 
@@ -78,7 +80,7 @@ class Option:
         return int(v) if self.kind == "int" else v
 
 
-_LAM = Option("lam", "Lambda", "float", 1.5,
+_LAM = Option("lam", "Lambda", "float", DEFAULT_LAM,
               "Weight lambda of the optimal-tangent system (6.1.4); larger gives stiffer tangents",
               low=0.0, low_open=True)
 
