@@ -164,14 +164,17 @@ class ArcSpline:
 
     @property
     def total_length(self):
+        """Arc length of the whole spline."""
         return float(self.breaks[-1])
 
     @cached_property
     def end_points(self):
+        """(m, 2) end of each segment."""
         return arc_point(self.start_points, self.start_tangents, self.curvatures, self.lengths)
 
     @cached_property
     def end_tangents(self):
+        """(m, 2) unit tangent at the end of each segment."""
         return rotate(self.start_tangents, self.curvatures * self.lengths)
 
     @cached_property
@@ -218,14 +221,30 @@ class ArcSpline:
         return np.clip(i, 0, len(self) - 1)
 
     def evaluate(self, s):
-        """Point(s) at arc length ``s``: shape ``s.shape + (2,)``."""
+        """Points at arc lengths ``s``.
+
+        Parameters
+        ----------
+        s : float or array_like
+            Arc length from the start, in [0, total_length] (closed: any value, taken
+            modulo the length).
+
+        Returns
+        -------
+        ndarray, shape ``s.shape + (2,)``
+
+        Raises
+        ------
+        ValueError
+            Non-finite ``s``, or outside the length of an open spline.
+        """
         i, u = self._local(s)
         return arc_point(self.start_points[i], self.start_tangents[i], self.curvatures[i], u)
 
     __call__ = evaluate
 
     def tangent(self, s):
-        """Unit tangent(s) at arc length ``s``."""
+        """Unit tangents at arc lengths ``s`` (as :meth:`evaluate`), shape ``s.shape + (2,)``."""
         i, u = self._local(s)
         return rotate(self.start_tangents[i], self.curvatures[i] * u)
 
@@ -235,10 +254,32 @@ class ArcSpline:
         return self.curvatures[i]
 
     def sample(self, n=None, *, tol=None):
-        """Points on the spline: ``n`` uniform in arc length, or by chord tolerance ``tol``.
+        """Points on the spline, uniform in arc length or by chord tolerance.
 
-        With ``tol`` every segment is split into equal pieces whose sagitta is at most
-        ``tol`` (lines are not split) and all segment ends are included.
+        Parameters
+        ----------
+        n : int, optional
+            Number of points, >= 2, uniform in arc length (both ends included).
+        tol : float, optional
+            Largest sagitta of the polyline through the points: every segment is split
+            into equal pieces whose chord is within ``tol`` of it (lines are not split)
+            and all segment ends are included.
+
+        Returns
+        -------
+        ndarray, shape (k, 2)
+
+        Raises
+        ------
+        ValueError
+            Neither or both of ``n`` and ``tol``, or a bad value.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> circle = ArcSpline([[1.0, 0.0]], [[0.0, 1.0]], [1.0], [2 * np.pi], closed=True)
+        >>> len(circle.sample(tol=0.01))   # 23 chords of a unit circle sag less than 0.01
+        24
         """
         if (n is None) == (tol is None):
             raise ValueError("sample: give exactly one of n or tol")
@@ -264,8 +305,22 @@ class ArcSpline:
 
     # -- exact distance ---------------------------------------------------------
     def closest(self, points):
-        """Exact closest point on the spline: ``(distance, segment index, arc length s)``.
+        """Exact closest points on the spline.
 
+        Parameters
+        ----------
+        points : array_like, shape (q, 2)
+
+        Returns
+        -------
+        distance : ndarray, shape (q,)
+        segment : ndarray of int, shape (q,)
+            Index of the segment holding the closest point.
+        s : ndarray, shape (q,)
+            Arc length of the closest point.
+
+        Notes
+        -----
         Vectorised over points and segments; segments far from a point are pruned with
         bounding disks, so large splines and large point sets stay cheap.
         """
@@ -323,19 +378,37 @@ class ArcSpline:
         """The :class:`SegmentTable` of this spline: lines and arcs as file formats and CAD
         kernels take them.
 
-        ``line_tol`` is the one rule for "this arc is a line": an arc (or arc piece) whose
-        sagitta -- the largest distance between it and its chord -- is at most ``line_tol``
-        is drawn as its chord.  The default is ``DEFAULT_LINE_TOL`` (1e-8) x the largest
-        coordinate S: 1e-6 on a 100 mm part, far below what a machine or a CAD kernel
-        resolves.  Every arc kept then has radius r < c^2 / (8 line_tol): at most 1.25e7 S
-        for a chord c <= S, so writing it as centre and radius costs r x 2^-52 < 0.3 x
-        line_tol (about 2 x line_tol for a chord across the whole part): no radius-1e10
-        circles that lose digits.  G-code passes its own output
-        resolution.  Arcs sweeping more than ``max_sweep`` (default 180 degrees; ``None``
-        for no limit) are split into equal pieces.
+        Parameters
+        ----------
+        line_tol : float, optional
+            The one rule for "this arc is a line": an arc (or arc piece) whose sagitta --
+            the largest distance between it and its chord -- is at most ``line_tol`` is
+            drawn as its chord.  Default: ``DEFAULT_LINE_TOL`` (1e-8) x the largest
+            coordinate S, 1e-6 on a 100 mm part, far below what a machine or a CAD
+            kernel resolves.  G-code passes its own output resolution.
+        max_sweep : float or None
+            Arcs sweeping more than this (radians, default 180 degrees; ``None`` for no
+            limit) are split into equal pieces.
+
+        Returns
+        -------
+        SegmentTable
+
+        Notes
+        -----
+        Every arc kept has radius r < c^2 / (8 line_tol): at most 1.25e7 S for a chord
+        c <= S, so writing it as centre and radius costs r x 2^-52 < 0.3 x line_tol
+        (about 2 x line_tol for a chord across the whole part): no radius-1e10 circles
+        that lose digits.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> s = ArcSpline.from_intrinsic((0, 0), 0.0, [0.0, 1.0, 1e-12], [2.0, 2 * np.pi, 1.0])
+        >>> s.segments()   # the full circle in two halves, the nearly flat arc as a line
+        SegmentTable(4 rows: 2 arcs, 2 lines, 0 corners, line_tol 3e-08)
         """
         return SegmentTable.of(self, line_tol=line_tol, max_sweep=max_sweep)
-
 
     def __repr__(self):
         lines = int((self.curvatures == 0).sum())
