@@ -418,16 +418,31 @@ class ArcSpline:
 
 
 class SegmentTable:
-    """Rows of lines and circular arcs, in order, one contiguous path (see
+    """Rows of lines and circular arcs, in order, one contiguous path (made by
     :meth:`ArcSpline.segments`).  Consecutive rows share their end points exactly.
 
-    Arrays (n rows): ``start``, ``end`` (n, 2); ``centre`` (n, 2), nan for lines;
-    ``radius`` (n,), inf for lines; ``start_angle`` (polar angle of ``start`` about the
-    centre, nan for lines) and signed ``sweep`` (CCW > 0, 0 for lines), in radians;
-    ``source`` the spline segment of each row; ``corner`` True where the row starts at a
-    corner of the spline (a deliberate tangent jump from the row before, cyclic when
-    ``closed``).  ``line_tol`` is the rule applied and ``chord_error`` the largest
-    sagitta of an arc drawn as a line (0 when none was).
+    Attributes
+    ----------
+    start, end : ndarray, shape (n, 2)
+        End points of each row.
+    centre : ndarray, shape (n, 2)
+        Arc centres, nan for lines.
+    radius : ndarray, shape (n,)
+        Arc radii, inf for lines.
+    start_angle : ndarray, shape (n,)
+        Polar angle of ``start`` about the centre (radians, nan for lines).
+    sweep : ndarray, shape (n,)
+        Signed sweep (radians, counter-clockwise > 0, 0 for lines).
+    source : ndarray of int, shape (n,)
+        The spline segment of each row.
+    corner : ndarray of bool, shape (n,)
+        True where the row starts at a corner of the spline (a deliberate tangent jump
+        from the row before, cyclic when ``closed``).
+    closed : bool
+    line_tol : float
+        The line rule applied.
+    chord_error : float
+        Largest sagitta of an arc drawn as a line (0 when none was).
     """
 
     def __init__(self, start, end, centre, radius, start_angle, sweep, source, corner, *,

@@ -7,6 +7,8 @@ arcs, on the point-arc distance of :mod:`geomspline.planar`), ``certificate``
 no G1 chain within tol follows), ``primitives`` (the fewest line and circle runs),
 ``polish`` (their G1 least-squares fit), ``search`` (the greedy G1 chain with
 look-ahead) and this driver (input checks, reference curve, corners, assembly).
+Only :func:`approximate_arcs` is public; the layers are its private building blocks,
+documented in one line each.
 """
 
 import numpy as np
