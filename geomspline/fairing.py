@@ -24,9 +24,8 @@ inflection count is halved or undone point by point (``inflections.guard``).
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import sparse
-from scipy.linalg.lapack import dgbtrf, dgbtrs
-from scipy.ndimage import maximum_filter1d
+from scipy.linalg.lapack import dpbtrf, dpbtrs
+from scipy.ndimage import maximum_filter1d, uniform_filter1d
 
 from .arcspline import ArcSpline, _perp
 from .biarc import _chords, _signed_angle, _spline_through, _tangents
@@ -280,15 +279,21 @@ def _noise(p, closed):
     x = (rel * u[:, None]).sum(axis=-1)
     y = rel[..., 1] * u[:, None, 0] - rel[..., 0] * u[:, None, 1]
     x = x / np.maximum(np.abs(x).max(axis=1, keepdims=True), np.finfo(float).tiny)
-    basis = np.stack([np.ones_like(x), x, x * x, x ** 3], axis=-1)
-    gram = np.einsum("mki,mkj->mij", basis, basis)
-    scale = np.einsum("mii->m", gram)
+    powers = [np.ones_like(x), x]
+    for _ in range(5):
+        powers.append(powers[-1] * x)
+    moments = np.stack([w.sum(axis=1) for w in powers], axis=1)  # sum of x^0 .. x^6
+    gram = moments[:, np.add.outer(np.arange(4), np.arange(4))]  # cubic basis 1, x, x^2, x^3
+    scale = gram[:, 0, 0] + gram[:, 1, 1] + gram[:, 2, 2] + gram[:, 3, 3]
     ok = np.linalg.det(gram) > 1e-12 * scale**4
     if not ok.any():
         return 0.0
-    inv = np.linalg.inv(gram[ok])
-    coef = np.einsum("mij,mkj,mk->mi", inv, basis[ok], y[ok])
-    z = np.abs(coef[:, 0]) / np.sqrt(np.maximum(1.0 - inv[:, 0, 0], 1e-3))
+    # the cubic's value at the point: v . (B^T y) with v = gram^-1 e_0 (its leverage: v_0)
+    e0 = np.zeros((int(ok.sum()), 4, 1))
+    e0[:, 0] = 1.0
+    v = np.linalg.solve(gram[ok], e0)[..., 0]
+    fit = sum(v[:, i] * (powers[i][ok] * y[ok]).sum(axis=1) for i in range(4))
+    z = np.abs(fit) / np.sqrt(np.maximum(1.0 - v[:, 0], 1e-3))
     return float(np.median(z) / 0.6745)
 
 
@@ -320,48 +325,89 @@ def _point_sides(signs, closed):
     return side
 
 
-def _difference(m, closed):
-    """(m or m-1, m) forward differences x[j+1] - x[j] (cyclic when closed)."""
-    j = np.arange(m if closed else m - 1)
-    return sparse.csr_matrix((np.r_[np.ones(len(j)), -np.ones(len(j))], (np.r_[j, j], np.r_[(j + 1) % m, j])),
-                             shape=(len(j), m))
+class _Rows:
+    """A matrix whose row r has the values ``vals[r]`` in the consecutive columns
+    ``first[r] + 0 .. width - 1`` (cyclic mod n when closed): the derivatives of the turn
+    curvature (3 columns) and of its second difference (5 columns)."""
+
+    def __init__(self, vals, first, n, closed):
+        self.vals, self.first, self.n, self.closed = vals, first, n, closed
+
+    def _cols(self, c):
+        col = self.first + c
+        return col % self.n if self.closed else col
+
+    def __matmul__(self, d):
+        return sum(self.vals[:, c] * d[self._cols(c)] for c in range(self.vals.shape[1]))
+
+    def rmatvec(self, v):
+        """``M.T @ v``."""
+        out = np.zeros(self.n)
+        for c in range(self.vals.shape[1]):
+            _place(out, self.first, c, self.vals[:, c] * v, self.n, self.closed)
+        return out
+
+    def row_norms(self):
+        return np.sqrt((self.vals * self.vals).sum(axis=1))
+
+    def gram(self, band, weights=None):
+        """Add ``M.T diag(weights) M`` to the cyclic ``band`` (see ``_band_solve``)."""
+        width = self.vals.shape[1]
+        for a in range(width):
+            va = self.vals[:, a] if weights is None else weights * self.vals[:, a]
+            for b in range(width):
+                _place(band[_HALF_BAND + b - a], self.first, a, va * self.vals[:, b], self.n, self.closed)
+        return band
+
+
+def _add_run(out, start, v):
+    out[start:start + len(v)] += v
+
+
+def _place(row, first, shift, v, n, closed):
+    """row[first + shift] += v, where ``first`` is a run of consecutive indices (cyclic)."""
+    if closed:
+        np.add.at(row, (first + shift) % n, v) if len(first) != n else _add_roll(row, v, first[0] + shift)
+    else:
+        _add_run(row, first[0] + shift, v)
+
+
+def _add_roll(row, v, shift):
+    row += np.roll(v, shift)
 
 
 def _linear_model(p, normal, closed, rel=None):
-    """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K (sparse)
-    with respect to moves d along the normals, the weighted residuals J d + r0 of the
-    energy, the arc-length weight of each point and the turning points' indices.
+    """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K with
+    respect to moves d along the normals, the weighted residuals J d + r0 of the energy
+    (K and J as ``_Rows``), the arc-length weight of each point and the turning points.
 
     A move d_j of P_j along N_j turns chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} -
     cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
     """
     n = len(p)
     u, length = _chords(p, closed)
-    m = len(length)
-    a = np.arange(m)
-    b = (a + 1) % n
-    c_end = _cross2(u, normal[b]) / length
+    a = np.arange(len(length))
+    c_end = _cross2(u, normal[(a + 1) % n]) / length
     c_start = _cross2(u, normal[a]) / length
-    chord_turn = sparse.csr_matrix((np.r_[c_end, -c_start], (np.r_[a, a], np.r_[b, a])), shape=(m, n))
-    if closed:
+    if closed:  # turn at point j: from chord j - 1 to chord j
         turn = _signed_angle(np.roll(u, 1, axis=0), u)
         span = 0.5 * (np.roll(length, 1) + length)
-        to_turn = sparse.csr_matrix((np.r_[np.ones(n), -np.ones(n)], (np.r_[a, a], np.r_[a, (a - 1) % n])), shape=(n, m))
         at, weight, gap = a, span, length
+        before, after = (np.roll(c_start, 1), np.roll(c_end, 1)), (c_start, c_end)
     else:
         turn = _signed_angle(u[:-1], u[1:])
         span = 0.5 * (length[:-1] + length[1:])
-        j = np.arange(n - 2)
-        to_turn = sparse.csr_matrix((np.r_[np.ones(n - 2), -np.ones(n - 2)], (np.r_[j, j], np.r_[j + 1, j])),
-                                    shape=(n - 2, m))
-        at, weight, gap = j + 1, np.r_[0.5 * length[0], span, 0.5 * length[-1]], length[1:-1]
+        at, weight, gap = np.arange(1, n - 1), np.r_[0.5 * length[0], span, 0.5 * length[-1]], length[1:-1]
+        before, after = (c_start[:-1], c_end[:-1]), (c_start[1:], c_end[1:])
     k = turn / span
-    dk = (sparse.diags(1.0 / span) @ to_turn @ chord_turn).tocsr()
+    # row of turning point j: columns j - 1, j, j + 1
+    dk = _Rows(np.stack([before[0], -after[0] - before[1], after[1]], axis=1) / span[:, None], at - 1, n, closed)
     # k_ss at the turning points between two gaps, weighted by its share of arc length and
     # by 1 / (k^2 + k0^2)^2: curvature variation relative to the curvature (k0: mean |k|)
-    ks = sparse.diags(1.0 / gap) @ _difference(len(k), closed)
-    mid = 0.5 * (gap + np.roll(gap, -1)) if closed else 0.5 * (gap[1:] + gap[:-1])
-    kss = sparse.diags(1.0 / mid) @ _difference(len(gap), closed) @ ks
+    nxt = np.roll(gap, -1) if closed else gap[1:]
+    gap = gap if closed else gap[:-1]
+    mid = 0.5 * (gap + nxt)
+    lo, hi = 1.0 / (gap * mid), 1.0 / (nxt * mid)  # k_ss = lo k_j - (lo + hi) k_{j+1} + hi k_{j+2}
     if rel is None:
         size = np.abs(k)
         size = np.maximum(size, np.maximum(np.roll(size, 1), np.roll(size, -1)))
@@ -370,67 +416,101 @@ def _linear_model(p, normal, closed, rel=None):
         rel = np.roll(rel, -1) if closed else rel[1:-1]
         rel = rel / rel.mean()
     w = np.sqrt(mid * rel)
-    jac = (sparse.diags(w) @ kss @ dk).tocsr()
-    return k, dk, jac, w * (kss @ k), weight, at, span, rel
+    rows = len(mid)
+    shifted = [np.roll(dk.vals, -s, axis=0)[:rows] if closed else dk.vals[s:s + rows] for s in range(3)]
+    jac = np.zeros((rows, 5))
+    jac[:, 0:3] += lo[:, None] * shifted[0]
+    jac[:, 1:4] -= (lo + hi)[:, None] * shifted[1]
+    jac[:, 2:5] += hi[:, None] * shifted[2]
+    jac *= w[:, None]
+    kk = [np.roll(k, -s)[:rows] if closed else k[s:s + rows] for s in range(3)]
+    r0 = w * (lo * kk[0] - (lo + hi) * kk[1] + hi * kk[2])
+    return k, dk, _Rows(jac, dk.first[:rows], n, closed), r0, weight, at, span, rel
 
 
 def _cross2(a, b):
     return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
 
 
-def _solve(a, rhs, closed):
-    """Solve the sparse system ``a`` (band of half-width 4, plus the corners of a cyclic
-    band when closed) by a banded LU solve, corners by Woodbury's identity."""
-    n = a.shape[0]
+def _band_solve(band, rhs, closed, pinned=None, value=None):
+    """Solve A x = rhs for the symmetric positive definite A given as a cyclic band:
+    ``band[_HALF_BAND + o, i] = A[i, (i + o) mod n]`` for |o| <= ``_HALF_BAND`` (an open
+    curve's band has no entries that wrap).  ``pinned`` points get x = ``value`` (their
+    rows and columns are eliminated, so A stays symmetric).  Equilibrated to a unit
+    diagonal, then a banded Cholesky factorisation (LAPACK pbtrf/pbtrs); a cyclic band by
+    its Schur complement on the first ``_HALF_BAND`` unknowns; small systems densely."""
     w = _HALF_BAND
-    diag = np.abs(a.diagonal())
+    n = band.shape[1]
+    band = band.copy()
+    rhs = np.array(rhs, dtype=float)
+    if pinned is not None and pinned.any():
+        fixed = np.where(pinned, value, 0.0)
+        for o in range(-w, w + 1):  # move the pinned columns to the right-hand side, zero them
+            col = np.roll(pinned, -o)
+            rhs -= band[w + o] * np.roll(fixed, -o)
+            band[w + o, col] = 0.0
+        band[:, pinned] = 0.0
+        band[w, pinned] = 1.0
+        rhs[pinned] = value[pinned]
+    diag = np.abs(band[w])
     eq = 1.0 / np.sqrt(np.where(diag > 0, diag, 1.0))  # equilibrate: unit diagonal
-    a = (sparse.diags(eq) @ a @ sparse.diags(eq)).tocsr()
-    return eq * _solve_scaled(a, eq * rhs, closed)
+    for o in range(-w, w + 1):
+        band[w + o] *= eq * np.roll(eq, -o)
+    b = eq * rhs
 
+    def dense():
+        a = np.zeros((n, n))
+        for o in range(-w, w + 1):
+            i = np.arange(n) if closed else np.arange(max(0, -o), min(n, n - o))
+            np.add.at(a, (i, (i + o) % n), band[w + o, i])
+        return a
 
-def _solve_scaled(a, rhs, closed):
-    n = a.shape[0]
-    w = _HALF_BAND
-    ab = np.zeros((2 * w + 1, n))
-    for off in range(-min(w, n - 1), min(w, n - 1) + 1):
-        if off >= 0:
-            ab[w - off, off:] = a.diagonal(off)
-        else:
-            ab[w - off, :off] = a.diagonal(off)
-    rows = cols = vals = np.zeros(0)
-    if closed:
-        coo = a.tocoo()
-        out = np.abs(coo.col - coo.row) > w
-        rows, cols, vals = coo.row[out], coo.col[out], coo.data[out]
     try:
-        if not len(rows):
-            return _banded(ab, rhs)
-        r = np.unique(rows)
-        # B^-1 e_r decays along the band into subnormal numbers, which are ~100x slower:
-        # solve for e_r + c instead and take c B^-1 1 off again (c = 1e-100, error ~1e-116)
-        pick = np.full((n, len(r) + 1), _LIFT)
-        pick[r, np.arange(len(r))] += 1.0
-        pick[:, -1] = 1.0
-        sol = _banded(ab, np.column_stack([rhs, pick]))
-        x, z = sol[:, 0], sol[:, 1:-1] - _LIFT * sol[:, -1:]
-        slot = np.searchsorted(r, rows)
-        vt = np.zeros((len(r), n))
-        np.add.at(vt, (slot, cols), vals)
-        cap = np.eye(len(r)) + vt @ z
-        return x - z @ np.linalg.solve(cap, vt @ x)
+        if n <= 4 * w + 2:  # the band wraps onto itself
+            return eq * np.linalg.solve(dense(), b)
+        if not closed:
+            return eq * _cholesky_solve(band[w:], b)
+        # unknowns E = 0..w-1 and I = w..n-1: A_II is a plain band; x_E from the Schur
+        # complement S = A_EE - A_IE^T A_II^-1 A_IE
+        lower = band[w:, w:].copy()  # lower[k, j] = A[w + j + k, w + j]
+        border = np.zeros((n - w, w))  # A_IE
+        for o in range(1, w + 1):
+            lower[o, n - w - o:] = 0.0  # entries that wrap to E
+            for e in range(w):
+                i = (e - o) % n  # A[i, e] with i + o = e (mod n), i in I near its end
+                if i >= w:
+                    border[i - w, e] += band[w + o, i]
+                i = e + o  # A[i, e] below the diagonal, i in I near its start
+                if w <= i < n:
+                    border[i - w, e] += band[w - o, i]
+        a_ee = dense()[:w, :w] if n <= 8 * w else _corner(band, w)
+        # B^-1 A_IE decays along the band into subnormal numbers, which are ~100x slower:
+        # solve for A_IE + c instead and take c B^-1 1 off again (c = 1e-100, error ~1e-116)
+        cols = np.column_stack([b[w:], border + _LIFT, np.ones(n - w)])
+        sol = _cholesky_solve(lower, cols)
+        y, z = sol[:, 0], sol[:, 1:-1] - _LIFT * sol[:, -1:]
+        x_e = np.linalg.solve(a_ee - border.T @ z, b[:w] - border.T @ y)
+        return eq * np.r_[x_e, y - z @ x_e]
     except (np.linalg.LinAlgError, ValueError):
-        return np.linalg.lstsq(a.toarray(), rhs, rcond=None)[0] if n <= 2000 else np.zeros(n)
+        return eq * np.linalg.lstsq(dense(), b, rcond=None)[0] if n <= 2000 else np.zeros(n)
 
 
-def _banded(ab, rhs):
-    """Solve the band ``ab`` (``solve_banded`` layout, half-width ``_HALF_BAND``) by LAPACK's
-    banded LU (gbtrf/gbtrs); ``LinAlgError`` if singular."""
-    w = _HALF_BAND
-    lu, piv, info = dgbtrf(np.vstack([np.zeros((w, ab.shape[1])), ab]), w, w)
+def _corner(band, w):
+    """The leading (w, w) block of the matrix of a cyclic band (no wrap inside it)."""
+    a = np.zeros((w, w))
+    for i in range(w):
+        for j in range(w):
+            a[i, j] = band[w + j - i, i]
+    return a
+
+
+def _cholesky_solve(lower, rhs):
+    """Solve with the symmetric positive definite band in LAPACK's lower storage
+    ``lower[k, j] = A[j + k, j]``; ``LinAlgError`` if not positive definite."""
+    c, info = dpbtrf(lower, lower=1)
     if info != 0:
-        raise np.linalg.LinAlgError("singular band")
-    x, info = dgbtrs(lu, w, w, rhs, piv)
+        raise np.linalg.LinAlgError("band not positive definite")
+    x, info = dpbtrs(c, rhs, lower=1)
     if info != 0 or not np.isfinite(x).all():
         raise np.linalg.LinAlgError("band solve failed")
     return x
@@ -448,39 +528,41 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     target = sigma
     smooth = rel = None  # lambda and the relative weights are fixed after the first steps
     changes = []
+    t = _tangents(p, *ends, closed, lam, False)
     for it in range(1, _MAX_STEPS + 1):
-        t = _tangents(p, *ends, closed, lam, False)
         normal = _perp(t)
         k, dk, jac, r0, weight, at, span, rel = _linear_model(p, normal, closed, rel if it > _FREEZE else None)
-        hess = (jac.T @ jac).tocsr()
-        grad = jac.T @ r0
+        hess = jac.gram(np.zeros((2 * _HALF_BAND + 1, n)))
+        grad = jac.rmatvec(r0)
         offset = p - p0
         along = (offset * normal).sum(axis=1)
         root = np.sqrt(np.maximum(along * along - (offset * offset).sum(axis=1) + inner * inner, 0.0))
         lo, hi = np.where(movable, -along - root, 0.0), np.where(movable, -along + root, 0.0)
-        scale = max(float(hess.diagonal().mean()), np.finfo(float).tiny)
+        scale = max(float(hess[_HALF_BAND].mean()), np.finfo(float).tiny)
         unit = scale / weight.mean()  # lambda in units of the energy's diagonal
         if smooth is None:
             smooth = 1e-3 * unit
         floor = _SIGN_MARGIN * np.sqrt(np.mean(k * k))
-        rows = np.sqrt(np.asarray(dk.multiply(dk).sum(axis=1)).ravel())
+        rows = dk.row_norms()
         rho = _PENALTY * scale / np.maximum(rows, np.finfo(float).tiny) ** 2
 
         def solve(smooth, signed, pinned, value):
-            a = hess + sparse.diags(smooth * weight + 1e-12 * scale)
+            a = hess.copy()  # (copied again by the solve: it eliminates the pinned points)
+            a[_HALF_BAND] += smooth * weight + 1e-12 * scale
             b = -grad - smooth * weight * along
             if signed.any():  # one-sided penalty: need * k >= floor
-                ks = dk[signed]
-                a = a + ks.T @ sparse.diags(rho[signed]) @ ks
-                b = b + ks.T @ (rho[signed] * (floor * need[signed] - k[signed]))
-            a = sparse.diags((~pinned).astype(float)) @ a + sparse.diags(pinned * scale)
-            return _solve(a, np.where(pinned, scale * value, b), closed)
+                on = np.where(signed, rho, 0.0)
+                dk.gram(a, on)
+                b = b + dk.rmatvec(on * (floor * need - k))
+            return _band_solve(a, b, closed, pinned, value)
 
         def rms(d):
             e = offset + d[:, None] * normal
             return float(np.sqrt((e * e).sum(axis=1)[movable].mean())) if movable.any() else 0.0
 
-        signed = np.zeros(len(at), dtype=bool)
+        # the sign pattern's active set starts from the last step's once lambda is fixed
+        signed = kept if it > _ADAPT else np.zeros(len(at), dtype=bool)
+        need = side[at]
         pinned, value = ~movable, np.zeros(n)
         tried = []
         for _ in range(_SEARCH if it <= _ADAPT else 1):  # discrepancy: rms distance to the data = noise
@@ -504,18 +586,26 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             value = np.where(out, np.clip(d, lo, hi), value)
             pinned = pinned | out
             d = solve(smooth, signed, pinned, value)
+        kept = signed
         d = np.clip(d, lo, hi)
         mode = "wrap" if closed else "nearest"
         turned = np.zeros(n)
         turned[at] = np.abs((dk @ d) * span)
         # trust region of the linear model ((6.2.7) linearised), point by point
         factor = np.minimum(1.0, _MAX_TURN / np.maximum(maximum_filter1d(turned, 5, mode=mode), 1e-300))
+        best = None
         for _ in range(10):  # damp the step where it would break Step 1's sign pattern
             q = p + (factor * d)[:, None] * normal
             q = np.where((np.hypot(*(q - p0).T) > allowed)[:, None], p, q)
             s_q = turn_signs(q, closed)
-            if sign_changes(s_q, closed) <= limit:
+            count = sign_changes(s_q, closed)
+            if count <= limit:
                 break
+            if best is not None and count >= best[0]:  # damping no longer helps: guard the best
+                q, s_q = guard(p, best[1], closed, limit, old_signs=signs)
+                break
+            if best is None or count < best[0]:
+                best = (count, q, s_q)
             bad = np.zeros(n, dtype=bool)
             bad[at] = (need != 0) & (s_q[at] != need) & (s_q[at] != 0)
             if not bad.any():

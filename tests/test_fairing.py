@@ -484,21 +484,34 @@ def test_fairness_figures_match_the_discrete_curvature():
 
 @pytest.mark.parametrize("closed", [False, True])
 def test_banded_solve_matches_a_dense_solve(closed):
-    """The normal equations' solver: band of half-width 4 (plus cyclic corners)."""
-    from scipy import sparse
-    from geomspline.fairing import _solve
+    """The normal equations' solver: a symmetric positive definite band of half-width 4
+    (cyclic when closed) given by its diagonals, pinned unknowns eliminated."""
+    from geomspline.fairing import _HALF_BAND, _band_solve
 
+    w = _HALF_BAND
     rng = np.random.default_rng(0)
-    for n in (6, 9, 40):
-        a = np.zeros((n, n))
-        for off in range(-4, 5):
-            for i in range(n):
-                j = i + off
-                if 0 <= j < n or closed:
-                    a[i, j % n] += rng.normal()
-        a += 12 * np.eye(n)
+    for n in (6, 9, 17, 40, 300):
+        # J^T J + D for rows of 5 consecutive columns, the shape of the fairing's k_ss rows
+        a = np.diag(rng.uniform(0.5, 2.0, n))
+        for r in range(n if closed else n - 4):
+            row = np.zeros(n)
+            row[(r + np.arange(5)) % n] += rng.normal(size=5)
+            a += 10 * np.outer(row, row)
+        band = np.zeros((2 * w + 1, n))
+        for o in range(-w, w + 1):
+            i = np.arange(n) if closed else np.arange(max(0, -o), min(n, n - o))
+            band[w + o, i] = a[i, (i + o) % n]
+        if closed and n < 2 * w + 1:  # the band covers the matrix more than once
+            continue
         b = rng.normal(size=n)
-        np.testing.assert_allclose(_solve(sparse.csr_matrix(a), b, closed), np.linalg.solve(a, b), atol=1e-10)
+        np.testing.assert_allclose(_band_solve(band, b, closed), np.linalg.solve(a, b), rtol=1e-8, atol=1e-10)
+        pinned = np.zeros(n, dtype=bool)
+        pinned[[1, n // 2]] = True
+        value = np.where(pinned, rng.normal(size=n), 0.0)
+        free = ~pinned
+        x = value.copy()
+        x[free] = np.linalg.solve(a[np.ix_(free, free)], b[free] - a[np.ix_(free, pinned)] @ value[pinned])
+        np.testing.assert_allclose(_band_solve(band, b, closed, pinned, value), x, rtol=1e-8, atol=1e-10)
 
 
 def test_default_schedule_keeps_fixed_points_and_end_tangents():
