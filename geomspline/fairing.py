@@ -39,7 +39,7 @@ _MAX_ANGLE = 1.4  # rad: smoothed chord angles are kept below this (tan stays fi
 _CONVERGED = 1e-3  # converged: a step changes the curvature by <= this x its size (rms both)
 _MAX_STEPS = 30  # Gauss-Newton steps at most (each a few O(n) banded solves)
 _NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations (and tol)
-_LIFT = 1e-100  # keeps the Woodbury columns of the cyclic solve out of subnormal numbers
+_LIFT = 1e-100  # keeps the Schur columns of the cyclic solve out of subnormal numbers
 _HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
 _SEARCH = 8  # secant steps at most for the discrepancy's lambda ...
 _ADAPT = 3  # ... in each of the first steps only
@@ -327,53 +327,57 @@ def _point_sides(signs, closed):
 
 class _Rows:
     """A matrix whose row r has the values ``vals[r]`` in the consecutive columns
-    ``first[r] + 0 .. width - 1`` (cyclic mod n when closed): the derivatives of the turn
-    curvature (3 columns) and of its second difference (5 columns)."""
+    ``first + r + 0 .. width - 1`` (cyclic mod n when closed; a closed curve has n rows):
+    the derivatives of the turn curvature (3 columns) and of its second difference (5)."""
 
     def __init__(self, vals, first, n, closed):
-        self.vals, self.first, self.n, self.closed = vals, first, n, closed
+        self.vals, self.first, self.n, self.closed = vals, int(first), n, closed
 
-    def _cols(self, c):
-        col = self.first + c
-        return col % self.n if self.closed else col
+    def _take(self, d, c):
+        """d at the columns of entry c of every row."""
+        start = self.first + c
+        if self.closed:
+            return np.roll(d, -start)
+        return d[start:start + len(self.vals)]
+
+    def _put(self, out, c, v):
+        """out at the columns of entry c of every row += v."""
+        start = self.first + c
+        if self.closed:
+            out += np.roll(v, start)
+        else:
+            out[start:start + len(v)] += v
 
     def __matmul__(self, d):
-        return sum(self.vals[:, c] * d[self._cols(c)] for c in range(self.vals.shape[1]))
+        return sum(self.vals[:, c] * self._take(d, c) for c in range(self.vals.shape[1]))
 
     def rmatvec(self, v):
         """``M.T @ v``."""
         out = np.zeros(self.n)
         for c in range(self.vals.shape[1]):
-            _place(out, self.first, c, self.vals[:, c] * v, self.n, self.closed)
+            self._put(out, c, self.vals[:, c] * v)
         return out
 
     def row_norms(self):
         return np.sqrt((self.vals * self.vals).sum(axis=1))
 
     def gram(self, band, weights=None):
-        """Add ``M.T diag(weights) M`` to the cyclic ``band`` (see ``_band_solve``)."""
+        """Add ``M.T diag(weights) M`` to the cyclic ``band`` (see ``_band_solve``): the
+        offsets >= 0 from the products of entries, the others by symmetry."""
         width = self.vals.shape[1]
+        upper = np.zeros((width, self.n))
         for a in range(width):
             va = self.vals[:, a] if weights is None else weights * self.vals[:, a]
-            for b in range(width):
-                _place(band[_HALF_BAND + b - a], self.first, a, va * self.vals[:, b], self.n, self.closed)
+            for b in range(a, width):
+                self._put(upper[b - a], a, va * self.vals[:, b])
+        for o in range(width):
+            band[_HALF_BAND + o] += upper[o]
+            if o:  # A[i, i - o] = A[i - o, i]
+                if self.closed:
+                    band[_HALF_BAND - o] += np.roll(upper[o], o)
+                else:
+                    band[_HALF_BAND - o, o:] += upper[o, :-o]
         return band
-
-
-def _add_run(out, start, v):
-    out[start:start + len(v)] += v
-
-
-def _place(row, first, shift, v, n, closed):
-    """row[first + shift] += v, where ``first`` is a run of consecutive indices (cyclic)."""
-    if closed:
-        np.add.at(row, (first + shift) % n, v) if len(first) != n else _add_roll(row, v, first[0] + shift)
-    else:
-        _add_run(row, first[0] + shift, v)
-
-
-def _add_roll(row, v, shift):
-    row += np.roll(v, shift)
 
 
 def _linear_model(p, normal, closed, rel=None):
@@ -401,7 +405,7 @@ def _linear_model(p, normal, closed, rel=None):
         before, after = (c_start[:-1], c_end[:-1]), (c_start[1:], c_end[1:])
     k = turn / span
     # row of turning point j: columns j - 1, j, j + 1
-    dk = _Rows(np.stack([before[0], -after[0] - before[1], after[1]], axis=1) / span[:, None], at - 1, n, closed)
+    dk = _Rows(np.stack([before[0], -after[0] - before[1], after[1]], axis=1) / span[:, None], at[0] - 1, n, closed)
     # k_ss at the turning points between two gaps, weighted by its share of arc length and
     # by 1 / (k^2 + k0^2)^2: curvature variation relative to the curvature (k0: mean |k|)
     nxt = np.roll(gap, -1) if closed else gap[1:]
@@ -425,7 +429,7 @@ def _linear_model(p, normal, closed, rel=None):
     jac *= w[:, None]
     kk = [np.roll(k, -s)[:rows] if closed else k[s:s + rows] for s in range(3)]
     r0 = w * (lo * kk[0] - (lo + hi) * kk[1] + hi * kk[2])
-    return k, dk, _Rows(jac, dk.first[:rows], n, closed), r0, weight, at, span, rel
+    return k, dk, _Rows(jac, dk.first, n, closed), r0, weight, at, span, rel
 
 
 def _cross2(a, b):
@@ -484,11 +488,14 @@ def _band_solve(band, rhs, closed, pinned=None, value=None):
                 if w <= i < n:
                     border[i - w, e] += band[w - o, i]
         a_ee = dense()[:w, :w] if n <= 8 * w else _corner(band, w)
-        # B^-1 A_IE decays along the band into subnormal numbers, which are ~100x slower:
-        # solve for A_IE + c instead and take c B^-1 1 off again (c = 1e-100, error ~1e-116)
-        cols = np.column_stack([b[w:], border + _LIFT, np.ones(n - w)])
+        # A_II^-1 A_IE decays along the band into subnormal numbers, which are ~100x slower:
+        # solve for A_IE + c instead (c = 1e-100; the error c A_II^-1 1 is below 1e-80, as
+        # the unit diagonal and the 1e-12 regularisation bound A_II^-1 by ~1e12)
+        cols = np.empty((n - w, w + 1), order="F")
+        cols[:, 0] = b[w:]
+        cols[:, 1:] = border + _LIFT
         sol = _cholesky_solve(lower, cols)
-        y, z = sol[:, 0], sol[:, 1:-1] - _LIFT * sol[:, -1:]
+        y, z = sol[:, 0], sol[:, 1:]
         x_e = np.linalg.solve(a_ee - border.T @ z, b[:w] - border.T @ y)
         return eq * np.r_[x_e, y - z @ x_e]
     except (np.linalg.LinAlgError, ValueError):
@@ -574,8 +581,9 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             slope = -1.0 / 3.0  # d log r / d log lambda: secant once two tries are known
             if len(tried) > 1 and tried[-1][0] != tried[-2][0]:
                 slope = float(np.clip((tried[-1][1] - tried[-2][1]) / (tried[-1][0] - tried[-2][0]), -1.0, -0.05))
-            smooth = float(np.clip(smooth * np.exp(np.log(target / r) / slope), 1e-12 * unit, 1e6 * unit))
-        need = side[at]
+            last, smooth = smooth, float(np.clip(smooth * np.exp(np.log(target / r) / slope), 1e-12 * unit, 1e6 * unit))
+            if smooth == last:
+                break  # lambda at its bound (the discs keep the points nearer than the noise): d stands
         for _ in range(_ROUNDS):  # the sign pattern and the discs as active sets
             lin = k + dk @ d
             now = (need != 0) & ((need * lin < floor) | (signed & (need * lin < 2 * floor)))
