@@ -50,19 +50,53 @@ _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear 
 _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
 _MAX_TURN = 0.5  # rad: largest turn change of one step (trust region of the linear model)
 
-# defaults shared by every front end (CLI, FreeCAD feature, build123d, CadQuery)
 FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=1.5)
+"""Defaults of ``fair_points`` shared by every front end (CLI, FreeCAD feature, build123d,
+CadQuery).
+
+``iterations``
+    None: the converging schedule (Gauss-Newton steps to the fair state, see
+    ``fair_points``); an integer N: N plain iterations of Algorithm 6.2.1 (§6.2).
+``mu``
+    Smoothing factor of the explicit heat step (6.2.3), plain schedule only.
+``lam``
+    Combination constant lambda of the optimal tangents, §6.1.1 (6.1.3)/(6.1.4); the book
+    finds 1.5 suitable.
+
+Examples
+--------
+>>> from geomspline.fairing import FAIR_DEFAULTS
+>>> sorted(FAIR_DEFAULTS)
+['iterations', 'lam', 'mu']
+>>> FAIR_DEFAULTS["lam"]
+1.5
+"""
 
 
 @dataclass(frozen=True)
 class FairingStep:
-    """Measures of the points after ``iteration`` iterations (0: after inflection removal).
+    """Measures of the points after one step of ``fair_points`` (one entry of
+    ``FairingResult.history``).
 
-    ``roughness``: E_crv of (6.1.3); ``energy``: E_arc of 6.1.1, the energy of the circle
-    arcs through each point and its neighbours (the seed watches it stall);
-    ``inflections``: sign changes of the polyline's turning angles; ``curvature_change``:
-    the last iteration's largest curvature change over the largest curvature (the
-    convergence measure of the default schedule; nan where not measured).
+    Attributes
+    ----------
+    iteration : int
+        Steps done: 0 after Step 1 of Algorithm 6.2.1 (inflection removal, §6.2.1), then
+        one per Gauss-Newton step (default) or per plain iteration (``iterations=N``).
+    roughness : float
+        E_crv of §6.1.1, sum of (Delta k_i)^2 l_i with Delta k_i the curvature difference
+        of the two circles through each interval (its small-angle form is the lambda-term
+        of (6.1.3)); see ``curvature_roughness``.
+    energy : float
+        E_arc of §6.1.1, sum over the points of E_i = 4 (beta_i sin beta_i / l_i +
+        alpha_{i+1} sin alpha_{i+1} / l_{i+1}), the energy of the two circle arcs through
+        each point and its neighbours, with the optimal tangents (6.1.4).
+    inflections : int
+        Sign changes of the polyline's turning angles (``count_inflections``).
+    curvature_change : float
+        The step's rms change of the turn curvature over its rms (the stop criterion
+        of the default schedule, see ``fair_points``); nan for the plain schedule and for
+        step 0.
     """
 
     iteration: int
@@ -74,16 +108,37 @@ class FairingStep:
 
 @dataclass(frozen=True)
 class FairingResult:
-    """Result of ``fair_points``.
+    """Faired points of ``fair_points`` (Algorithm 6.2.1, §6.2) and how fair they are.
 
-    ``points`` (n, 2) faired points, ``tangents`` (n, 2) their optimal tangents, ``spline``
-    the biarc ArcSpline through them, ``displacement`` (n,) distance of each point from
-    its original, ``history`` one FairingStep per state: after Step 1, then one per
-    step (Gauss-Newton step by default, plain iteration with ``iterations=N``);
-    ``iterations`` the number of steps run.  Fairness figures of
-    the discrete curvature (6.2.1) at the points, input and result: ``curvature_tv_*``
-    its total variation sum |k_{i+1} - k_i|, ``extrema_*`` its number of local extrema.
-    ``noise`` the estimated noise (``noise_level``), ``radius`` how far points could move.
+    Attributes
+    ----------
+    points : ndarray, shape (n, 2)
+        The faired points, in the order of the input.
+    tangents : ndarray, shape (n, 2)
+        Their unit tangents: optimal tangents of §6.1.1 (6.1.4), kept between the
+        adjacent chords (so the spline has exactly the polygon's inflections).
+    spline : ArcSpline
+        The biarc spline through ``points`` with ``tangents`` (§6.1.2, (6.1.5)-(6.1.7)).
+    displacement : ndarray, shape (n,)
+        Distance of each faired point from its input point (all <= ``tol``).
+    history : tuple of FairingStep
+        One entry per state: after Step 1 (inflection removal), then one per step.
+    iterations : int
+        Number of steps run (Gauss-Newton steps, or plain iterations).
+    inflections_before, inflections_after : int
+        Inflections of the input polygon and of the faired one.
+    curvature_tv_before, curvature_tv_after : float
+        Total variation sum |k_{i+1} - k_i| of the discrete curvature (6.2.1)/(6.2.2)
+        at the points (``discrete_curvature``), input and result.
+    extrema_before, extrema_after : int
+        Number of local extrema of that discrete curvature (bumps of a curvature comb).
+    noise : float
+        Estimated noise of the input (``noise_level``).
+    radius : float
+        How far the default schedule let points move: min(tol, 6 x noise) (``tol``
+        with ``iterations=N``).
+    max_displacement : float
+        Largest entry of ``displacement`` (a property).
     """
 
     points: np.ndarray
@@ -256,11 +311,49 @@ def _colours(n, closed):
 def noise_level(points, *, closed=False):
     """Robust estimate of the noise (standard deviation across the curve) of a point set.
 
-    Each point is compared with the least-squares cubic, in the chord frame of its
-    neighbours, through itself and two neighbours on either side; the residual divided
-    by sqrt(1 - leverage) has the noise's standard deviation, and the median of their
-    sizes / 0.6745 estimates it (so that a few genuinely sharp places, such as a leading
-    edge, do not count as noise).  0 for fewer than 5 points.
+    The default schedule of ``fair_points`` uses it for the discrepancy principle (the
+    faired points' rms distance to the input equals the noise) and for the radius the
+    points may move (min(tol, 6 x noise)).
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Ordered points of a planar curve.
+    closed : bool, optional
+        The points form a closed curve (every point has neighbours on both sides).
+
+    Returns
+    -------
+    float
+        The estimated standard deviation of the points' offsets across the curve; 0 for
+        fewer than 5 points (or when every neighbourhood is degenerate).
+
+    Raises
+    ------
+    ValueError
+        If the points are not an (n, 2) array of finite numbers, n < 2, or consecutive
+        points coincide.
+
+    Notes
+    -----
+    Each point is compared with the least-squares cubic through itself and two
+    neighbours on either side, in the frame of the chord of its neighbours; the residual
+    divided by sqrt(1 - leverage) has the noise's standard deviation, and the median of
+    their sizes / 0.6745 estimates it, so that a few genuinely sharp places (a leading
+    edge) do not count as noise.  Clean samples of a smooth curve give nearly 0.  Not a
+    method of the book: it sets the scale of the fair state of ``fair_points`` (§6.2).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geomspline.fairing import noise_level
+    >>> t = np.linspace(0.0, 2 * np.pi, 200, endpoint=False)
+    >>> circle = np.c_[np.cos(t), np.sin(t)]
+    >>> noisy = circle + np.random.default_rng(0).normal(scale=0.003, size=circle.shape)
+    >>> bool(0.002 < noise_level(noisy, closed=True) < 0.004)
+    True
+    >>> bool(noise_level(circle, closed=True) < 1e-5)
+    True
     """
     p = as_points(points, closed=closed)
     return _noise(p, closed)
@@ -657,38 +750,115 @@ def _curvature_tv(k, closed):
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
                 lam=FAIR_DEFAULTS["lam"], closed=False, fixed=(), start_tangent=None, end_tangent=None,
                 remove_inflections=True, progress=None):
-    """Fair a planar point set within ``tol`` (Algorithm 6.2.1) -> ``FairingResult``.
+    """Fair a planar point set within ``tol``: Algorithm 6.2.1 (§6.2) -> ``FairingResult``.
 
-    Step 1 removes redundant inflections (6.2.1, ``remove_inflections``).  Then, by default
-    (``iterations=None``), points move along their normals (as in (6.2.7)) towards the
-    *fair state*: the points P minimising
+    Step 1 removes redundant inflections (§6.2.1).  Then, by default, points move along
+    their normals as in (6.2.7) towards the *fair state* (see Notes) by Gauss-Newton
+    steps; with ``iterations=N``, by N plain iterations of the book: the curvature heat
+    step (6.2.3) and the point moves (6.2.4)-(6.2.7).  Either way every point stays
+    within ``tol`` of its input, ``fixed`` points do not move and the number of
+    inflections never rises.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Ordered points of a planar curve (n >= 2, no two consecutive ones equal; a
+        repeated first point of a closed curve is dropped).
+    tol : float
+        Largest distance any point may move (> 0): the tau-neighbourhood of §6.2.2.
+    iterations : int or None, optional
+        None (default): the converging schedule, which stops on a stated criterion (see
+        Notes).  An integer N >= 0: N plain iterations of (6.2.3)-(6.2.7); the book uses
+        20 for even spacing and 60-80 for uneven, and this schedule needs O(n^2)
+        iterations to converge (an explicit heat step moves a wander of m points by
+        ~1/m^2 per iteration).  0 runs Step 1 only.
+    mu : float, optional
+        Smoothing factor of the heat step (6.2.3), in (0, 0.5); plain schedule only.
+    lam : float, optional
+        Combination constant lambda (> 0) of the optimal tangents (6.1.3)/(6.1.4).
+    closed : bool, optional
+        The points form a closed curve.
+    fixed : sequence of int, optional
+        Indices of points that must not move (negative ones count from the end).
+    start_tangent, end_tangent : array_like, shape (2,), optional
+        Tangent directions at the ends of an open curve (default: the circle through
+        the first / last three points).
+    remove_inflections : bool, optional
+        Run Step 1 (§6.2.1); without it the inflection count of the input is kept as the
+        limit.
+    progress : callable, optional
+        ``progress(step, total)`` after each step (``total``: the cap of 30 steps, or N).
+
+    Returns
+    -------
+    FairingResult
+        The faired points, their tangents and biarc spline, displacements, the history of
+        each step and the fairness figures before and after.
+
+    Raises
+    ------
+    ValueError
+        If the points are not an (n, 2) array of finite numbers with n >= 2 and distinct
+        consecutive points; ``tol`` is not a finite number > 0; ``mu`` is not in
+        (0, 0.5); ``lam`` is not finite and > 0; ``iterations`` is neither None nor an
+        integer >= 0; a ``fixed`` index is out of range or not an integer; a closed
+        curve is given end tangents; ``progress`` is not callable.
+
+    Notes
+    -----
+    Wang & Wang, Computational Geometry, §6.2, Algorithm 6.2.1: discrete curvature
+    (6.2.1)/(6.2.2), curvature smoothing (6.2.3), new chord angles (6.2.4)-(6.2.6) and
+    point moves along the normals (6.2.7), each clamped to the tol-disc of its input
+    point.
+
+    The default schedule makes (6.2.3) implicit and global: the fair state is the set
+    of points P minimising
 
         E(P) = sum_j w_j h_j (k_ss)_j^2  +  lambda sum_i s_i |P_i - Q_i|^2
 
-    (k_ss the second divided difference of the turn curvature, h_j and s_i arc-length
-    shares, w_j = 1 / (k_j^2 + k0^2)^2 so that curvature varies *relative to its size*,
-    k0 the mean |k|; Q the input points) subject to: every point within r of its input,
-    r = min(tol, 6 x ``noise_level(Q)``) (or as far as Step 1 moved it); fixed points
-    fixed; the turn signs of Step 1 kept (a one-sided penalty; free at its sign changes),
-    so its inflections, and no step adds any (damped locally, else the guard of
-    ``inflections``).  lambda follows from the
-    discrepancy principle: the rms distance to the input equals the estimated noise.
-    Data that is already fair (clean samples of a smooth curve: noise ~ 0) is left nearly
-    alone, which keeps real curvature such as a leading edge.  Each step solves the
-    linearised problem (a band of 9 diagonals, cyclic when closed; (6.2.3) made implicit)
-    by O(n) banded solves.  It stops once a step changes the turn curvature by at most
-    1e-3 of its size, both as rms over the points (``history[-1].curvature_change``), or
-    when that change stalls (from step 10 on, no smaller than 0.9 x the least of the three
-    before: the sign constraints' active set cycles), at most after 30 steps.
+    where k_j is the turn curvature (turn angle over the mean adjacent chord), k_ss its
+    second divided difference, h_j and s_i arc-length shares, w_j = 1 / (k_j^2 +
+    k0^2)^2 (k0 the mean |k|) so that curvature varies relative to its size, and Q the
+    input points; subject to: every point within r = min(tol, 6 x ``noise_level(Q)``)
+    of its input (or as far as Step 1 moved it), fixed points fixed, the turn signs of
+    Step 1 kept (a one-sided penalty, free at its sign changes) and no step adding an
+    inflection (damped locally, else undone point by point by ``inflections.guard``).
+    Since k_ss, not k_s, is penalised, curvature may vary linearly for free.  lambda
+    follows from the discrepancy principle: the rms distance to the input equals the
+    estimated noise, so clean samples of a smooth curve (noise ~ 0) are left nearly
+    alone, which keeps real curvature such as a leading edge.
 
-    ``iterations=N`` runs instead N plain iterations of the book: the explicit heat step
-    (6.2.3) with ``mu``, points moved by (6.2.4)-(6.2.7) (even and odd points in turn),
-    clamped to the ``tol``-discs; 20 for even spacing, 60-80 for uneven in the book.  It
-    needs O(n^2) iterations to converge.
+    Each step linearises (6.2.7) for all points at once (moves d along the normals turn
+    chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} - cross(u, N_j) d_j) / l) and solves the
+    normal equations, a band of 9 diagonals (cyclic when closed), by a banded Cholesky
+    factorisation in O(n).  lambda adapts during the first 3 steps, the weights w_j
+    during the first 6.  The schedule stops once a step changes the turn curvature by
+    at most 1e-3 of its size (both rms over the points, ``history[-1].curvature_change``),
+    or when that change stalls (from step 10 on, no smaller than 0.9 x the least of the
+    three before), at the latest after 30 steps.
 
-    Either way every point stays within ``tol`` of its input, ``fixed`` indices do not
-    move and the inflection count never rises.  ``lam`` is the tangent parameter of
-    (6.1.4).  ``progress(step, total)`` is called after each step.
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geomspline.fairing import FAIR_DEFAULTS, fair_points
+    >>> t = np.linspace(0.0, np.pi, 60)
+    >>> arc = 2.0 * np.c_[np.cos(t), np.sin(t)]
+    >>> noisy = arc + np.random.default_rng(1).normal(scale=0.003, size=arc.shape)
+    >>> result = fair_points(noisy, 0.02)
+    >>> result.inflections_before > 0, result.inflections_after
+    (True, 0)
+    >>> bool(result.max_displacement <= 0.02)
+    True
+    >>> bool(result.curvature_tv_after < 0.1 * result.curvature_tv_before)
+    True
+    >>> bool(result.history[-1].curvature_change <= 1e-3)
+    True
+
+    The book's plain schedule, 20 iterations of (6.2.3)-(6.2.7):
+
+    >>> plain = fair_points(noisy, 0.02, iterations=20, mu=FAIR_DEFAULTS["mu"])
+    >>> plain.iterations, plain.inflections_after
+    (20, 0)
     """
     p0 = as_points(points, closed=closed)
     tol = positive(tol, "tol")
