@@ -660,8 +660,8 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             e = offset + d[:, None] * normal
             return float(np.sqrt((e * e).sum(axis=1)[movable].mean())) if movable.any() else 0.0
 
-        # the sign pattern's active set starts from the last step's once lambda is fixed
-        signed = kept if it > _ADAPT else np.zeros(len(at), dtype=bool)
+        # the sign pattern's active set starts from the last step's (no cycling between steps)
+        signed = kept if it > 1 else np.zeros(len(at), dtype=bool)
         need = side[at]
         pinned, value = ~movable, np.zeros(n)
         tried = []

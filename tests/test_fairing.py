@@ -239,16 +239,9 @@ def test_guarantees_on_random_points(seed, n, closed):
 
 # -- fairing quality on noisy samples of known curves ---------------------------------------
 
-ERODED = pytest.mark.xfail(strict=True, reason="known gap: the default fair state erodes the limacon's "
-                           "dimple (true curvature -2, faired -1.1), so the faired points end farther "
-                           "from the true curve than the data")
-
-
 @pytest.mark.parametrize("uniform", [True, False], ids=["uniform", "non-uniform"])
 @pytest.mark.parametrize("name", list(CURVES))
-def test_fairing_noisy_samples(name, uniform, request):
-    if name == "limacon" and not uniform:
-        request.applymarker(ERODED)
+def test_fairing_noisy_samples(name, uniform):
     p, closed, true = sample(name, uniform=uniform)
     tol = 0.005 * np.ptp(p, axis=0).max()
     q = add_noise(p, tol / 3, np.random.default_rng(7))
@@ -260,6 +253,20 @@ def test_fairing_noisy_samples(name, uniform, request):
     # the default schedule stops on its convergence criterion, well before its cap
     assert res.history[-1].curvature_change <= 1e-3 and res.iterations < 30
     assert res.extrema_after < res.extrema_before / 2 and res.curvature_tv_after < res.curvature_tv_before / 5
+
+
+@pytest.mark.parametrize("seed", [7, 8, 9])
+def test_limacon_dimple_converges_instead_of_cycling(seed):
+    """The limacon's dimple (curvature -2 between two inflections), unevenly sampled: the
+    sign pattern's active set carries over from step to step, so the steps converge on
+    the stated criterion (they used to cycle until the stall rule ended them, with the
+    points farther from the true curve than the data)."""
+    p, closed, true = sample("limacon", uniform=False)
+    tol = 0.005 * np.ptp(p, axis=0).max()
+    q = add_noise(p, tol / 3, np.random.default_rng(seed))
+    res = fair_points(q, tol, closed=closed)
+    assert res.history[-1].curvature_change <= 1e-3 and res.inflections_after == true
+    assert rms_distance_to_curve("limacon", res.points) < 0.95 * rms_distance_to_curve("limacon", q)
 
 
 def test_plain_schedule_runs_the_given_number_of_iterations():
