@@ -536,8 +536,13 @@ def test_default_schedule_keeps_fixed_points_and_end_tangents():
 
 FAMILY_CASES = [(name, uneven) for name in FAMILY for uneven in (False, True)]
 FAMILY_IDS = [f"{name}-{'uneven' if uneven else 'uniform'}" for name, uneven in FAMILY_CASES]
-# measured gaps: on these the default fair state erodes a sharp curvature peak (the flat
-# ellipse's tips, sampled by ~3 points; the limacon's dimple) more than splprep does
+# measured gaps (curvature error ours / splprep at equal largest displacement): the flat
+# ellipse's tips, sampled by ~3 points (0.224 / 0.109: the tips' curvature is barely
+# regularised by the relative weights and follows the noise), the limacon's dimple
+# (0.192 / 0.149 uniform, 0.274 / 0.115 uneven: eroded to ~-1.3 of -2; on the clean
+# points with the same lambda the fair state erodes it to -1.0, so it is the energy's
+# bias, not the noise).  A lambda 1000x larger on a window of the dimple's 13 points
+# passes (0.089 / 0.142), but no residual statistic tried located it reliably.
 ABOVE_SPLPREP = {("flat-ellipse", False), ("limacon", False), ("limacon", True)}
 
 
