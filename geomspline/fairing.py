@@ -541,11 +541,13 @@ def _band_solve(band, rhs, closed, pinned=None, value=None):
     band = band.copy()
     rhs = np.array(rhs, dtype=float)
     if pinned is not None and pinned.any():
-        fixed = np.where(pinned, value, 0.0)
+        j = np.nonzero(pinned)[0]
         for o in range(-w, w + 1):  # move the pinned columns to the right-hand side, zero them
-            col = np.roll(pinned, -o)
-            rhs -= band[w + o] * np.roll(fixed, -o)
-            band[w + o, col] = 0.0
+            i = j - o  # rows whose entry at offset o lies in a pinned column
+            keep = (i >= 0) & (i < n)
+            i, jj = (i % n, j) if closed else (i[keep], j[keep])
+            rhs[i] -= band[w + o, i] * value[jj]
+            band[w + o, i] = 0.0
         band[:, pinned] = 0.0
         band[w, pinned] = 1.0
         rhs[pinned] = value[pinned]
@@ -660,9 +662,10 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             e = offset + d[:, None] * normal
             return float(np.sqrt((e * e).sum(axis=1)[movable].mean())) if movable.any() else 0.0
 
-        # the sign pattern's active set starts from the last step's (no cycling between steps)
-        signed = kept if it > 1 else np.zeros(len(at), dtype=bool)
         need = side[at]
+        # the sign pattern's active set starts from the last step's rows that are still
+        # near their floor (so the lambda search sees the constrained step)
+        signed = kept & (need * k < 2 * floor) if it > 1 else np.zeros(len(at), dtype=bool)
         pinned, value = ~movable, np.zeros(n)
         tried = []
         for _ in range(_SEARCH if it <= _ADAPT else 1):  # discrepancy: rms distance to the data = noise
@@ -702,11 +705,17 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             count = sign_changes(s_q, closed)
             if count <= limit:
                 break
-            if best is not None and count >= best[0]:  # damping no longer helps: guard the best
+            if best is not None and count >= best[0]:
+                # local damping no longer helps (its kinks break signs too): the best step,
+                # or that step halved everywhere if it breaks fewer, to the guard
+                half = p + (0.5 * best[2] * d)[:, None] * normal
+                half = np.where((np.hypot(*(half - p0).T) > allowed)[:, None], p, half)
+                if sign_changes(turn_signs(half, closed), closed) < best[0]:
+                    best = (None, half, None)
                 q, s_q = guard(p, best[1], closed, limit, old_signs=signs)
                 break
             if best is None or count < best[0]:
-                best = (count, q, s_q)
+                best = (count, q, factor)
             bad = np.zeros(n, dtype=bool)
             bad[at] = (need != 0) & (s_q[at] != need) & (s_q[at] != 0)
             if not bad.any():
