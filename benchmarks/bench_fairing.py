@@ -184,8 +184,8 @@ def run(n=100_000, extra=5):
     one = (more - few) / extra
     removal = best_of(lambda: remove_inflections(pts, tol, closed=True))
     start = time.perf_counter()
-    res = fair_points(pts, tol, closed=True)
-    full = time.perf_counter() - start
+    res = fair_points(pts, tol, closed=True)  # the default call: Step 1 (removal), then the steps
+    full = min(time.perf_counter() - start, best_of(lambda: fair_points(pts, tol, closed=True), 1))
     rows += [
         dict(workload=f"fair_points default, {n:.0e} points vs biarc_interpolate", ours_s=full,
              baseline_s=base, ratio=full / base, target="<= 50x", steps=res.iterations,
