@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg.lapack import dpbtrf, dpbtrs
-from scipy.ndimage import maximum_filter1d, uniform_filter1d
+from scipy.ndimage import maximum_filter1d
 
 from .arcspline import ArcSpline, _perp
 from .biarc import _chords, _signed_angle, _spline_through, _tangents
@@ -582,7 +582,7 @@ def _band_solve(band, rhs, closed, pinned=None, value=None):
                 i = e + o  # A[i, e] below the diagonal, i in I near its start
                 if w <= i < n:
                     border[i - w, e] += band[w - o, i]
-        a_ee = dense()[:w, :w] if n <= 8 * w else _corner(band, w)
+        a_ee = _corner(band, w)
         # A_II^-1 A_IE decays along the band into subnormal numbers, which are ~100x slower:
         # solve for A_IE + c instead (c = 1e-100; the error c A_II^-1 1 is below 1e-80, as
         # the unit diagonal and the 1e-12 regularisation bound A_II^-1 by ~1e12)
