@@ -44,6 +44,7 @@ _HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves:
 _SEARCH = 8  # secant steps at most for the discrepancy's lambda ...
 _ADAPT = 3  # ... in each of the first steps only
 _FREEZE = 6  # the relative weights follow the curvature up to this step, then stay (plain Gauss-Newton)
+_RELAX = 1.5  # once the weights are fixed, each step moves this many times its Gauss-Newton step
 _STALL_AFTER = 10  # from this step on, a change no smaller than 0.9 x the least of the last 3 ends it
 _ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
@@ -691,6 +692,8 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             pinned = pinned | out
             d = solve(smooth, signed, pinned, value)
         kept = signed
+        if it > _FREEZE:  # plain Gauss-Newton converges linearly here (~0.7 a step): over-relax
+            d = _RELAX * d
         d = np.clip(d, lo, hi)
         mode = "wrap" if closed else "nearest"
         turned = np.zeros(n)
@@ -841,7 +844,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} - cross(u, N_j) d_j) / l) and solves the
     normal equations, a band of 9 diagonals (cyclic when closed), by a banded Cholesky
     factorisation in O(n).  lambda adapts during the first 3 steps, the weights w_j
-    during the first 6.  The schedule stops once a step changes the turn curvature by
+    during the first 6; after that the steps converge linearly (about 0.7 a step) and are
+    over-relaxed by 1.5.  The schedule stops once a step changes the turn curvature by
     at most 1e-3 of its size (both rms over the points, ``history[-1].curvature_change``),
     or when that change stalls (from step 10 on, no smaller than 0.9 x the least of the
     three before), at the latest after 30 steps.
