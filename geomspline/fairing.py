@@ -24,8 +24,7 @@ inflection count is halved or undone point by point (``inflections.guard``).
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import sparse
-from scipy.linalg.lapack import dgbtrf, dgbtrs
+from scipy.linalg.lapack import dpbtrf, dpbtrs
 from scipy.ndimage import maximum_filter1d
 
 from .arcspline import ArcSpline
@@ -42,30 +41,65 @@ _MAX_ANGLE = 1.4  # rad: smoothed chord angles are kept below this (tan stays fi
 _CONVERGED = 1e-3  # converged: a step changes the curvature by <= this x its size (rms both)
 _MAX_STEPS = 30  # Gauss-Newton steps at most (each a few O(n) banded solves)
 _NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations (and tol)
-_LIFT = 1e-100  # keeps the Woodbury columns of the cyclic solve out of subnormal numbers
+_LIFT = 1e-100  # keeps the Schur columns of the cyclic solve out of subnormal numbers
 _HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
 _SEARCH = 8  # secant steps at most for the discrepancy's lambda ...
 _ADAPT = 3  # ... in each of the first steps only
 _FREEZE = 6  # the relative weights follow the curvature up to this step, then stay (plain Gauss-Newton)
+_RELAX = 1.5  # once the weights are fixed, each step moves this many times its Gauss-Newton step
 _STALL_AFTER = 10  # from this step on, a change no smaller than 0.9 x the least of the last 3 ends it
 _ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
 _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
 _MAX_TURN = 0.5  # rad: largest turn change of one step (trust region of the linear model)
 
-# defaults shared by every front end (CLI, FreeCAD feature, build123d, CadQuery)
 FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=DEFAULT_LAM)
+"""Defaults of ``fair_points`` shared by every front end (CLI, FreeCAD feature, build123d,
+CadQuery).
+
+``iterations``
+    None: the converging schedule (Gauss-Newton steps to the fair state, see
+    ``fair_points``); an integer N: N plain iterations of Algorithm 6.2.1 (§6.2).
+``mu``
+    Smoothing factor of the explicit heat step (6.2.3), plain schedule only.
+``lam``
+    Combination constant lambda of the optimal tangents, §6.1.1 (6.1.3)/(6.1.4); the book
+    finds 1.5 suitable.
+
+Examples
+--------
+>>> from geomspline.fairing import FAIR_DEFAULTS
+>>> sorted(FAIR_DEFAULTS)
+['iterations', 'lam', 'mu']
+>>> FAIR_DEFAULTS["lam"]
+1.5
+"""
 
 
 @dataclass(frozen=True)
 class FairingStep:
-    """Measures of the points after ``iteration`` iterations (0: after inflection removal).
+    """Measures of the points after one step of ``fair_points`` (one entry of
+    ``FairingResult.history``).
 
-    ``roughness``: E_crv of (6.1.3); ``energy``: E_arc of 6.1.1, the energy of the circle
-    arcs through each point and its neighbours (the seed watches it stall);
-    ``inflections``: sign changes of the polyline's turning angles; ``curvature_change``:
-    the last iteration's largest curvature change over the largest curvature (the
-    convergence measure of the default schedule; nan where not measured).
+    Attributes
+    ----------
+    iteration : int
+        Steps done: 0 after Step 1 of Algorithm 6.2.1 (inflection removal, §6.2.1), then
+        one per Gauss-Newton step (default) or per plain iteration (``iterations=N``).
+    roughness : float
+        E_crv of §6.1.1, sum of (Delta k_i)^2 l_i with Delta k_i the curvature difference
+        of the two circles through each interval (its small-angle form is the lambda-term
+        of (6.1.3)); see ``curvature_roughness``.
+    energy : float
+        E_arc of §6.1.1, sum over the points of E_i = 4 (beta_i sin beta_i / l_i +
+        alpha_{i+1} sin alpha_{i+1} / l_{i+1}), the energy of the two circle arcs through
+        each point and its neighbours, with the optimal tangents (6.1.4).
+    inflections : int
+        Sign changes of the polyline's turning angles (``count_inflections``).
+    curvature_change : float
+        The step's rms change of the turn curvature over its rms (the stop criterion
+        of the default schedule, see ``fair_points``); nan for the plain schedule and for
+        step 0.
     """
 
     iteration: int
@@ -77,16 +111,37 @@ class FairingStep:
 
 @dataclass(frozen=True)
 class FairingResult:
-    """Result of ``fair_points``.
+    """Faired points of ``fair_points`` (Algorithm 6.2.1, §6.2) and how fair they are.
 
-    ``points`` (n, 2) faired points, ``tangents`` (n, 2) their optimal tangents, ``spline``
-    the biarc ArcSpline through them, ``displacement`` (n,) distance of each point from
-    its original, ``history`` one FairingStep per state: after Step 1, then one per
-    step (Gauss-Newton step by default, plain iteration with ``iterations=N``);
-    ``iterations`` the number of steps run.  Fairness figures of
-    the discrete curvature (6.2.1) at the points, input and result: ``curvature_tv_*``
-    its total variation sum |k_{i+1} - k_i|, ``extrema_*`` its number of local extrema.
-    ``noise`` the estimated noise (``noise_level``), ``radius`` how far points could move.
+    Attributes
+    ----------
+    points : ndarray, shape (n, 2)
+        The faired points, in the order of the input.
+    tangents : ndarray, shape (n, 2)
+        Their unit tangents: optimal tangents of §6.1.1 (6.1.4), kept between the
+        adjacent chords (so the spline has exactly the polygon's inflections).
+    spline : ArcSpline
+        The biarc spline through ``points`` with ``tangents`` (§6.1.2, (6.1.5)-(6.1.7)).
+    displacement : ndarray, shape (n,)
+        Distance of each faired point from its input point (all <= ``tol``).
+    history : tuple of FairingStep
+        One entry per state: after Step 1 (inflection removal), then one per step.
+    iterations : int
+        Number of steps run (Gauss-Newton steps, or plain iterations).
+    inflections_before, inflections_after : int
+        Inflections of the input polygon and of the faired one.
+    curvature_tv_before, curvature_tv_after : float
+        Total variation sum |k_{i+1} - k_i| of the discrete curvature (6.2.1)/(6.2.2)
+        at the points (``discrete_curvature``), input and result.
+    extrema_before, extrema_after : int
+        Number of local extrema of that discrete curvature (bumps of a curvature comb).
+    noise : float
+        Estimated noise of the input (``noise_level``).
+    radius : float
+        How far the default schedule let points move: min(tol, 6 x noise) (``tol``
+        with ``iterations=N``).
+    max_displacement : float
+        Largest entry of ``displacement`` (a property).
     """
 
     points: np.ndarray
@@ -251,11 +306,49 @@ def _colours(n, closed):
 def noise_level(points, *, closed=False):
     """Robust estimate of the noise (standard deviation across the curve) of a point set.
 
-    Each point is compared with the least-squares cubic, in the chord frame of its
-    neighbours, through itself and two neighbours on either side; the residual divided
-    by sqrt(1 - leverage) has the noise's standard deviation, and the median of their
-    sizes / 0.6745 estimates it (so that a few genuinely sharp places, such as a leading
-    edge, do not count as noise).  0 for fewer than 5 points.
+    The default schedule of ``fair_points`` uses it for the discrepancy principle (the
+    faired points' rms distance to the input equals the noise) and for the radius the
+    points may move (min(tol, 6 x noise)).
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Ordered points of a planar curve.
+    closed : bool, optional
+        The points form a closed curve (every point has neighbours on both sides).
+
+    Returns
+    -------
+    float
+        The estimated standard deviation of the points' offsets across the curve; 0 for
+        fewer than 5 points (or when every neighbourhood is degenerate).
+
+    Raises
+    ------
+    ValueError
+        If the points are not an (n, 2) array of finite numbers, n < 2, or consecutive
+        points coincide.
+
+    Notes
+    -----
+    Each point is compared with the least-squares cubic through itself and two
+    neighbours on either side, in the frame of the chord of its neighbours; the residual
+    divided by sqrt(1 - leverage) has the noise's standard deviation, and the median of
+    their sizes / 0.6745 estimates it, so that a few genuinely sharp places (a leading
+    edge) do not count as noise.  Clean samples of a smooth curve give nearly 0.  Not a
+    method of the book: it sets the scale of the fair state of ``fair_points`` (§6.2).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geomspline.fairing import noise_level
+    >>> t = np.linspace(0.0, 2 * np.pi, 200, endpoint=False)
+    >>> circle = np.c_[np.cos(t), np.sin(t)]
+    >>> noisy = circle + np.random.default_rng(0).normal(scale=0.003, size=circle.shape)
+    >>> bool(0.002 < noise_level(noisy, closed=True) < 0.004)
+    True
+    >>> bool(noise_level(circle, closed=True) < 1e-5)
+    True
     """
     p = as_points(points, closed=closed)
     return _noise(p, closed)
@@ -274,15 +367,21 @@ def _noise(p, closed):
     x = (rel * u[:, None]).sum(axis=-1)
     y = rel[..., 1] * u[:, None, 0] - rel[..., 0] * u[:, None, 1]
     x = x / np.maximum(np.abs(x).max(axis=1, keepdims=True), np.finfo(float).tiny)
-    basis = np.stack([np.ones_like(x), x, x * x, x ** 3], axis=-1)
-    gram = np.einsum("mki,mkj->mij", basis, basis)
-    scale = np.einsum("mii->m", gram)
+    powers = [np.ones_like(x), x]
+    for _ in range(5):
+        powers.append(powers[-1] * x)
+    moments = np.stack([w.sum(axis=1) for w in powers], axis=1)  # sum of x^0 .. x^6
+    gram = moments[:, np.add.outer(np.arange(4), np.arange(4))]  # cubic basis 1, x, x^2, x^3
+    scale = gram[:, 0, 0] + gram[:, 1, 1] + gram[:, 2, 2] + gram[:, 3, 3]
     ok = np.linalg.det(gram) > 1e-12 * scale**4
     if not ok.any():
         return 0.0
-    inv = np.linalg.inv(gram[ok])
-    coef = np.einsum("mij,mkj,mk->mi", inv, basis[ok], y[ok])
-    z = np.abs(coef[:, 0]) / np.sqrt(np.maximum(1.0 - inv[:, 0, 0], 1e-3))
+    # the cubic's value at the point: v . (B^T y) with v = gram^-1 e_0 (its leverage: v_0)
+    e0 = np.zeros((int(ok.sum()), 4, 1))
+    e0[:, 0] = 1.0
+    v = np.linalg.solve(gram[ok], e0)[..., 0]
+    fit = sum(v[:, i] * (powers[i][ok] * y[ok]).sum(axis=1) for i in range(4))
+    z = np.abs(fit) / np.sqrt(np.maximum(1.0 - v[:, 0], 1e-3))
     return float(np.median(z) / 0.6745)
 
 
@@ -314,48 +413,93 @@ def _point_sides(signs, closed):
     return side
 
 
-def _difference(m, closed):
-    """(m or m-1, m) forward differences x[j+1] - x[j] (cyclic when closed)."""
-    j = np.arange(m if closed else m - 1)
-    return sparse.csr_matrix((np.r_[np.ones(len(j)), -np.ones(len(j))], (np.r_[j, j], np.r_[(j + 1) % m, j])),
-                             shape=(len(j), m))
+class _Rows:
+    """A matrix whose row r has the values ``vals[r]`` in the consecutive columns
+    ``first + r + 0 .. width - 1`` (cyclic mod n when closed; a closed curve has n rows):
+    the derivatives of the turn curvature (3 columns) and of its second difference (5)."""
+
+    def __init__(self, vals, first, n, closed):
+        self.vals, self.first, self.n, self.closed = vals, int(first), n, closed
+
+    def _take(self, d, c):
+        """d at the columns of entry c of every row."""
+        start = self.first + c
+        if self.closed:
+            return np.roll(d, -start)
+        return d[start:start + len(self.vals)]
+
+    def _put(self, out, c, v):
+        """out at the columns of entry c of every row += v."""
+        start = self.first + c
+        if self.closed:
+            out += np.roll(v, start)
+        else:
+            out[start:start + len(v)] += v
+
+    def __matmul__(self, d):
+        return sum(self.vals[:, c] * self._take(d, c) for c in range(self.vals.shape[1]))
+
+    def rmatvec(self, v):
+        """``M.T @ v``."""
+        out = np.zeros(self.n)
+        for c in range(self.vals.shape[1]):
+            self._put(out, c, self.vals[:, c] * v)
+        return out
+
+    def row_norms(self):
+        return np.sqrt((self.vals * self.vals).sum(axis=1))
+
+    def gram(self, band, weights=None):
+        """Add ``M.T diag(weights) M`` to the cyclic ``band`` (see ``_band_solve``): the
+        offsets >= 0 from the products of entries, the others by symmetry."""
+        width = self.vals.shape[1]
+        upper = np.zeros((width, self.n))
+        for a in range(width):
+            va = self.vals[:, a] if weights is None else weights * self.vals[:, a]
+            for b in range(a, width):
+                self._put(upper[b - a], a, va * self.vals[:, b])
+        for o in range(width):
+            band[_HALF_BAND + o] += upper[o]
+            if o:  # A[i, i - o] = A[i - o, i]
+                if self.closed:
+                    band[_HALF_BAND - o] += np.roll(upper[o], o)
+                else:
+                    band[_HALF_BAND - o, o:] += upper[o, :-o]
+        return band
 
 
 def _linear_model(p, normal, closed, rel=None):
-    """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K (sparse)
-    with respect to moves d along the normals, the weighted residuals J d + r0 of the
-    energy, the arc-length weight of each point and the turning points' indices.
+    """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K with
+    respect to moves d along the normals, the weighted residuals J d + r0 of the energy
+    (K and J as ``_Rows``), the arc-length weight of each point and the turning points.
 
     A move d_j of P_j along N_j turns chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} -
     cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
     """
     n = len(p)
     u, length = unit_chords(p, closed)
-    m = len(length)
-    a = np.arange(m)
-    b = (a + 1) % n
-    c_end = cross(u, normal[b]) / length
+    a = np.arange(len(length))
+    c_end = cross(u, normal[(a + 1) % n]) / length
     c_start = cross(u, normal[a]) / length
-    chord_turn = sparse.csr_matrix((np.r_[c_end, -c_start], (np.r_[a, a], np.r_[b, a])), shape=(m, n))
-    if closed:
+    if closed:  # turn at point j: from chord j - 1 to chord j
         turn = signed_angle(np.roll(u, 1, axis=0), u)
         span = 0.5 * (np.roll(length, 1) + length)
-        to_turn = sparse.csr_matrix((np.r_[np.ones(n), -np.ones(n)], (np.r_[a, a], np.r_[a, (a - 1) % n])), shape=(n, m))
         at, weight, gap = a, span, length
+        before, after = (np.roll(c_start, 1), np.roll(c_end, 1)), (c_start, c_end)
     else:
         turn = signed_angle(u[:-1], u[1:])
         span = 0.5 * (length[:-1] + length[1:])
-        j = np.arange(n - 2)
-        to_turn = sparse.csr_matrix((np.r_[np.ones(n - 2), -np.ones(n - 2)], (np.r_[j, j], np.r_[j + 1, j])),
-                                    shape=(n - 2, m))
-        at, weight, gap = j + 1, np.r_[0.5 * length[0], span, 0.5 * length[-1]], length[1:-1]
+        at, weight, gap = np.arange(1, n - 1), np.r_[0.5 * length[0], span, 0.5 * length[-1]], length[1:-1]
+        before, after = (c_start[:-1], c_end[:-1]), (c_start[1:], c_end[1:])
     k = turn / span
-    dk = (sparse.diags(1.0 / span) @ to_turn @ chord_turn).tocsr()
+    # row of turning point j: columns j - 1, j, j + 1
+    dk = _Rows(np.stack([before[0], -after[0] - before[1], after[1]], axis=1) / span[:, None], at[0] - 1, n, closed)
     # k_ss at the turning points between two gaps, weighted by its share of arc length and
     # by 1 / (k^2 + k0^2)^2: curvature variation relative to the curvature (k0: mean |k|)
-    ks = sparse.diags(1.0 / gap) @ _difference(len(k), closed)
-    mid = 0.5 * (gap + np.roll(gap, -1)) if closed else 0.5 * (gap[1:] + gap[:-1])
-    kss = sparse.diags(1.0 / mid) @ _difference(len(gap), closed) @ ks
+    nxt = np.roll(gap, -1) if closed else gap[1:]
+    gap = gap if closed else gap[:-1]
+    mid = 0.5 * (gap + nxt)
+    lo, hi = 1.0 / (gap * mid), 1.0 / (nxt * mid)  # k_ss = lo k_j - (lo + hi) k_{j+1} + hi k_{j+2}
     if rel is None:
         size = np.abs(k)
         size = np.maximum(size, np.maximum(np.roll(size, 1), np.roll(size, -1)))
@@ -364,63 +508,102 @@ def _linear_model(p, normal, closed, rel=None):
         rel = np.roll(rel, -1) if closed else rel[1:-1]
         rel = rel / rel.mean()
     w = np.sqrt(mid * rel)
-    jac = (sparse.diags(w) @ kss @ dk).tocsr()
-    return k, dk, jac, w * (kss @ k), weight, at, span, rel
+    rows = len(mid)
+    shifted = [np.roll(dk.vals, -s, axis=0)[:rows] if closed else dk.vals[s:s + rows] for s in range(3)]
+    jac = np.zeros((rows, 5))
+    jac[:, 0:3] += lo[:, None] * shifted[0]
+    jac[:, 1:4] -= (lo + hi)[:, None] * shifted[1]
+    jac[:, 2:5] += hi[:, None] * shifted[2]
+    jac *= w[:, None]
+    kk = [np.roll(k, -s)[:rows] if closed else k[s:s + rows] for s in range(3)]
+    r0 = w * (lo * kk[0] - (lo + hi) * kk[1] + hi * kk[2])
+    return k, dk, _Rows(jac, dk.first, n, closed), r0, weight, at, span, rel
 
 
-def _solve(a, rhs, closed):
-    """Solve the sparse system ``a`` (band of half-width 4, plus the corners of a cyclic
-    band when closed) by a banded LU solve, corners by Woodbury's identity."""
-    n = a.shape[0]
+def _band_solve(band, rhs, closed, pinned=None, value=None):
+    """Solve A x = rhs for the symmetric positive definite A given as a cyclic band:
+    ``band[_HALF_BAND + o, i] = A[i, (i + o) mod n]`` for |o| <= ``_HALF_BAND`` (an open
+    curve's band has no entries that wrap).  ``pinned`` points get x = ``value`` (their
+    rows and columns are eliminated, so A stays symmetric).  Equilibrated to a unit
+    diagonal, then a banded Cholesky factorisation (LAPACK pbtrf/pbtrs); a cyclic band by
+    its Schur complement on the first ``_HALF_BAND`` unknowns; small systems densely."""
     w = _HALF_BAND
-    diag = np.abs(a.diagonal())
+    n = band.shape[1]
+    band = band.copy()
+    rhs = np.array(rhs, dtype=float)
+    if pinned is not None and pinned.any():
+        j = np.nonzero(pinned)[0]
+        for o in range(-w, w + 1):  # move the pinned columns to the right-hand side, zero them
+            i = j - o  # rows whose entry at offset o lies in a pinned column
+            keep = (i >= 0) & (i < n)
+            i, jj = (i % n, j) if closed else (i[keep], j[keep])
+            rhs[i] -= band[w + o, i] * value[jj]
+            band[w + o, i] = 0.0
+        band[:, pinned] = 0.0
+        band[w, pinned] = 1.0
+        rhs[pinned] = value[pinned]
+    diag = np.abs(band[w])
     eq = 1.0 / np.sqrt(np.where(diag > 0, diag, 1.0))  # equilibrate: unit diagonal
-    a = (sparse.diags(eq) @ a @ sparse.diags(eq)).tocsr()
-    return eq * _solve_scaled(a, eq * rhs, closed)
+    for o in range(-w, w + 1):
+        band[w + o] *= eq * np.roll(eq, -o)
+    b = eq * rhs
 
+    def dense():
+        a = np.zeros((n, n))
+        for o in range(-w, w + 1):
+            i = np.arange(n) if closed else np.arange(max(0, -o), min(n, n - o))
+            np.add.at(a, (i, (i + o) % n), band[w + o, i])
+        return a
 
-def _solve_scaled(a, rhs, closed):
-    n = a.shape[0]
-    w = _HALF_BAND
-    ab = np.zeros((2 * w + 1, n))
-    for off in range(-min(w, n - 1), min(w, n - 1) + 1):
-        if off >= 0:
-            ab[w - off, off:] = a.diagonal(off)
-        else:
-            ab[w - off, :off] = a.diagonal(off)
-    rows = cols = vals = np.zeros(0)
-    if closed:
-        coo = a.tocoo()
-        out = np.abs(coo.col - coo.row) > w
-        rows, cols, vals = coo.row[out], coo.col[out], coo.data[out]
     try:
-        if not len(rows):
-            return _banded(ab, rhs)
-        r = np.unique(rows)
-        # B^-1 e_r decays along the band into subnormal numbers, which are ~100x slower:
-        # solve for e_r + c instead and take c B^-1 1 off again (c = 1e-100, error ~1e-116)
-        pick = np.full((n, len(r) + 1), _LIFT)
-        pick[r, np.arange(len(r))] += 1.0
-        pick[:, -1] = 1.0
-        sol = _banded(ab, np.column_stack([rhs, pick]))
-        x, z = sol[:, 0], sol[:, 1:-1] - _LIFT * sol[:, -1:]
-        slot = np.searchsorted(r, rows)
-        vt = np.zeros((len(r), n))
-        np.add.at(vt, (slot, cols), vals)
-        cap = np.eye(len(r)) + vt @ z
-        return x - z @ np.linalg.solve(cap, vt @ x)
+        if n <= 4 * w + 2:  # the band wraps onto itself
+            return eq * np.linalg.solve(dense(), b)
+        if not closed:
+            return eq * _cholesky_solve(band[w:], b)
+        # unknowns E = 0..w-1 and I = w..n-1: A_II is a plain band; x_E from the Schur
+        # complement S = A_EE - A_IE^T A_II^-1 A_IE
+        lower = band[w:, w:].copy()  # lower[k, j] = A[w + j + k, w + j]
+        border = np.zeros((n - w, w))  # A_IE
+        for o in range(1, w + 1):
+            lower[o, n - w - o:] = 0.0  # entries that wrap to E
+            for e in range(w):
+                i = (e - o) % n  # A[i, e] with i + o = e (mod n), i in I near its end
+                if i >= w:
+                    border[i - w, e] += band[w + o, i]
+                i = e + o  # A[i, e] below the diagonal, i in I near its start
+                if w <= i < n:
+                    border[i - w, e] += band[w - o, i]
+        a_ee = _corner(band, w)
+        # A_II^-1 A_IE decays along the band into subnormal numbers, which are ~100x slower:
+        # solve for A_IE + c instead (c = 1e-100; the error c A_II^-1 1 is below 1e-80, as
+        # the unit diagonal and the 1e-12 regularisation bound A_II^-1 by ~1e12)
+        cols = np.empty((n - w, w + 1), order="F")
+        cols[:, 0] = b[w:]
+        cols[:, 1:] = border + _LIFT
+        sol = _cholesky_solve(lower, cols)
+        y, z = sol[:, 0], sol[:, 1:]
+        x_e = np.linalg.solve(a_ee - border.T @ z, b[:w] - border.T @ y)
+        return eq * np.r_[x_e, y - z @ x_e]
     except (np.linalg.LinAlgError, ValueError):
-        return np.linalg.lstsq(a.toarray(), rhs, rcond=None)[0] if n <= 2000 else np.zeros(n)
+        return eq * np.linalg.lstsq(dense(), b, rcond=None)[0] if n <= 2000 else np.zeros(n)
 
 
-def _banded(ab, rhs):
-    """Solve the band ``ab`` (``solve_banded`` layout, half-width ``_HALF_BAND``) by LAPACK's
-    banded LU (gbtrf/gbtrs); ``LinAlgError`` if singular."""
-    w = _HALF_BAND
-    lu, piv, info = dgbtrf(np.vstack([np.zeros((w, ab.shape[1])), ab]), w, w)
+def _corner(band, w):
+    """The leading (w, w) block of the matrix of a cyclic band (no wrap inside it)."""
+    a = np.zeros((w, w))
+    for i in range(w):
+        for j in range(w):
+            a[i, j] = band[w + j - i, i]
+    return a
+
+
+def _cholesky_solve(lower, rhs):
+    """Solve with the symmetric positive definite band in LAPACK's lower storage
+    ``lower[k, j] = A[j + k, j]``; ``LinAlgError`` if not positive definite."""
+    c, info = dpbtrf(lower, lower=1)
     if info != 0:
-        raise np.linalg.LinAlgError("singular band")
-    x, info = dgbtrs(lu, w, w, rhs, piv)
+        raise np.linalg.LinAlgError("band not positive definite")
+    x, info = dpbtrs(c, rhs, lower=1)
     if info != 0 or not np.isfinite(x).all():
         raise np.linalg.LinAlgError("band solve failed")
     return x
@@ -438,39 +621,42 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     target = sigma
     smooth = rel = None  # lambda and the relative weights are fixed after the first steps
     changes = []
+    t = energy_tangents(p, *ends, closed, lam, False)
     for it in range(1, _MAX_STEPS + 1):
-        t = energy_tangents(p, *ends, closed, lam, False)
         normal = perp(t)
         k, dk, jac, r0, weight, at, span, rel = _linear_model(p, normal, closed, rel if it > _FREEZE else None)
-        hess = (jac.T @ jac).tocsr()
-        grad = jac.T @ r0
+        hess = jac.gram(np.zeros((2 * _HALF_BAND + 1, n)))
+        grad = jac.rmatvec(r0)
         offset = p - p0
         along = (offset * normal).sum(axis=1)
         root = np.sqrt(np.maximum(along * along - (offset * offset).sum(axis=1) + inner * inner, 0.0))
         lo, hi = np.where(movable, -along - root, 0.0), np.where(movable, -along + root, 0.0)
-        scale = max(float(hess.diagonal().mean()), np.finfo(float).tiny)
+        scale = max(float(hess[_HALF_BAND].mean()), np.finfo(float).tiny)
         unit = scale / weight.mean()  # lambda in units of the energy's diagonal
         if smooth is None:
             smooth = 1e-3 * unit
         floor = _SIGN_MARGIN * np.sqrt(np.mean(k * k))
-        rows = np.sqrt(np.asarray(dk.multiply(dk).sum(axis=1)).ravel())
+        rows = dk.row_norms()
         rho = _PENALTY * scale / np.maximum(rows, np.finfo(float).tiny) ** 2
 
         def solve(smooth, signed, pinned, value):
-            a = hess + sparse.diags(smooth * weight + 1e-12 * scale)
+            a = hess.copy()  # (copied again by the solve: it eliminates the pinned points)
+            a[_HALF_BAND] += smooth * weight + 1e-12 * scale
             b = -grad - smooth * weight * along
             if signed.any():  # one-sided penalty: need * k >= floor
-                ks = dk[signed]
-                a = a + ks.T @ sparse.diags(rho[signed]) @ ks
-                b = b + ks.T @ (rho[signed] * (floor * need[signed] - k[signed]))
-            a = sparse.diags((~pinned).astype(float)) @ a + sparse.diags(pinned * scale)
-            return _solve(a, np.where(pinned, scale * value, b), closed)
+                on = np.where(signed, rho, 0.0)
+                dk.gram(a, on)
+                b = b + dk.rmatvec(on * (floor * need - k))
+            return _band_solve(a, b, closed, pinned, value)
 
         def rms(d):
             e = offset + d[:, None] * normal
             return float(np.sqrt((e * e).sum(axis=1)[movable].mean())) if movable.any() else 0.0
 
-        signed = np.zeros(len(at), dtype=bool)
+        need = side[at]
+        # the sign pattern's active set starts from the last step's rows that are still
+        # near their floor (so the lambda search sees the constrained step)
+        signed = kept & (need * k < 2 * floor) if it > 1 else np.zeros(len(at), dtype=bool)
         pinned, value = ~movable, np.zeros(n)
         tried = []
         for _ in range(_SEARCH if it <= _ADAPT else 1):  # discrepancy: rms distance to the data = noise
@@ -482,8 +668,9 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             slope = -1.0 / 3.0  # d log r / d log lambda: secant once two tries are known
             if len(tried) > 1 and tried[-1][0] != tried[-2][0]:
                 slope = float(np.clip((tried[-1][1] - tried[-2][1]) / (tried[-1][0] - tried[-2][0]), -1.0, -0.05))
-            smooth = float(np.clip(smooth * np.exp(np.log(target / r) / slope), 1e-12 * unit, 1e6 * unit))
-        need = side[at]
+            last, smooth = smooth, float(np.clip(smooth * np.exp(np.log(target / r) / slope), 1e-12 * unit, 1e6 * unit))
+            if smooth == last:
+                break  # lambda at its bound (the discs keep the points nearer than the noise): d stands
         for _ in range(_ROUNDS):  # the sign pattern and the discs as active sets
             lin = k + dk @ d
             now = (need != 0) & ((need * lin < floor) | (signed & (need * lin < 2 * floor)))
@@ -494,18 +681,34 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             value = np.where(out, np.clip(d, lo, hi), value)
             pinned = pinned | out
             d = solve(smooth, signed, pinned, value)
+        kept = signed
+        if it > _FREEZE:  # plain Gauss-Newton converges linearly here (~0.7 a step): over-relax
+            d = _RELAX * d
         d = np.clip(d, lo, hi)
         mode = "wrap" if closed else "nearest"
         turned = np.zeros(n)
         turned[at] = np.abs((dk @ d) * span)
         # trust region of the linear model ((6.2.7) linearised), point by point
         factor = np.minimum(1.0, _MAX_TURN / np.maximum(maximum_filter1d(turned, 5, mode=mode), 1e-300))
+        best = None
         for _ in range(10):  # damp the step where it would break Step 1's sign pattern
             q = p + (factor * d)[:, None] * normal
             q = np.where((np.hypot(*(q - p0).T) > allowed)[:, None], p, q)
             s_q = turn_signs(q, closed)
-            if sign_changes(s_q, closed) <= limit:
+            count = sign_changes(s_q, closed)
+            if count <= limit:
                 break
+            if best is not None and count >= best[0]:
+                # local damping no longer helps (its kinks break signs too): the best step,
+                # or that step halved everywhere if it breaks fewer, to the guard
+                half = p + (0.5 * best[2] * d)[:, None] * normal
+                half = np.where((np.hypot(*(half - p0).T) > allowed)[:, None], p, half)
+                if sign_changes(turn_signs(half, closed), closed) < best[0]:
+                    best = (None, half, None)
+                q, s_q = guard(p, best[1], closed, limit, old_signs=signs)
+                break
+            if best is None or count < best[0]:
+                best = (count, q, factor)
             bad = np.zeros(n, dtype=bool)
             bad[at] = (need != 0) & (s_q[at] != need) & (s_q[at] != 0)
             if not bad.any():
@@ -549,38 +752,116 @@ def _curvature_tv(k, closed):
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
                 lam=FAIR_DEFAULTS["lam"], closed=False, fixed=(), start_tangent=None, end_tangent=None,
                 remove_inflections=True, progress=None):
-    """Fair a planar point set within ``tol`` (Algorithm 6.2.1) -> ``FairingResult``.
+    """Fair a planar point set within ``tol``: Algorithm 6.2.1 (§6.2) -> ``FairingResult``.
 
-    Step 1 removes redundant inflections (6.2.1, ``remove_inflections``).  Then, by default
-    (``iterations=None``), points move along their normals (as in (6.2.7)) towards the
-    *fair state*: the points P minimising
+    Step 1 removes redundant inflections (§6.2.1).  Then, by default, points move along
+    their normals as in (6.2.7) towards the *fair state* (see Notes) by Gauss-Newton
+    steps; with ``iterations=N``, by N plain iterations of the book: the curvature heat
+    step (6.2.3) and the point moves (6.2.4)-(6.2.7).  Either way every point stays
+    within ``tol`` of its input, ``fixed`` points do not move and the number of
+    inflections never rises.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Ordered points of a planar curve (n >= 2, no two consecutive ones equal; a
+        repeated first point of a closed curve is dropped).
+    tol : float
+        Largest distance any point may move (> 0): the tau-neighbourhood of §6.2.2.
+    iterations : int or None, optional
+        None (default): the converging schedule, which stops on a stated criterion (see
+        Notes).  An integer N >= 0: N plain iterations of (6.2.3)-(6.2.7); the book uses
+        20 for even spacing and 60-80 for uneven, and this schedule needs O(n^2)
+        iterations to converge (an explicit heat step moves a wander of m points by
+        ~1/m^2 per iteration).  0 runs Step 1 only.
+    mu : float, optional
+        Smoothing factor of the heat step (6.2.3), in (0, 0.5); plain schedule only.
+    lam : float, optional
+        Combination constant lambda (> 0) of the optimal tangents (6.1.3)/(6.1.4).
+    closed : bool, optional
+        The points form a closed curve.
+    fixed : sequence of int, optional
+        Indices of points that must not move (negative ones count from the end).
+    start_tangent, end_tangent : array_like, shape (2,), optional
+        Tangent directions at the ends of an open curve (default: the circle through
+        the first / last three points).
+    remove_inflections : bool, optional
+        Run Step 1 (§6.2.1); without it the inflection count of the input is kept as the
+        limit.
+    progress : callable, optional
+        ``progress(step, total)`` after each step (``total``: the cap of 30 steps, or N).
+
+    Returns
+    -------
+    FairingResult
+        The faired points, their tangents and biarc spline, displacements, the history of
+        each step and the fairness figures before and after.
+
+    Raises
+    ------
+    ValueError
+        If the points are not an (n, 2) array of finite numbers with n >= 2 and distinct
+        consecutive points; ``tol`` is not a finite number > 0; ``mu`` is not in
+        (0, 0.5); ``lam`` is not finite and > 0; ``iterations`` is neither None nor an
+        integer >= 0; a ``fixed`` index is out of range or not an integer; a closed
+        curve is given end tangents; ``progress`` is not callable.
+
+    Notes
+    -----
+    Wang & Wang, Computational Geometry, §6.2, Algorithm 6.2.1: discrete curvature
+    (6.2.1)/(6.2.2), curvature smoothing (6.2.3), new chord angles (6.2.4)-(6.2.6) and
+    point moves along the normals (6.2.7), each clamped to the tol-disc of its input
+    point.
+
+    The default schedule makes (6.2.3) implicit and global: the fair state is the set
+    of points P minimising
 
         E(P) = sum_j w_j h_j (k_ss)_j^2  +  lambda sum_i s_i |P_i - Q_i|^2
 
-    (k_ss the second divided difference of the turn curvature, h_j and s_i arc-length
-    shares, w_j = 1 / (k_j^2 + k0^2)^2 so that curvature varies *relative to its size*,
-    k0 the mean |k|; Q the input points) subject to: every point within r of its input,
-    r = min(tol, 6 x ``noise_level(Q)``) (or as far as Step 1 moved it); fixed points
-    fixed; the turn signs of Step 1 kept (a one-sided penalty; free at its sign changes),
-    so its inflections, and no step adds any (damped locally, else the guard of
-    ``inflections``).  lambda follows from the
-    discrepancy principle: the rms distance to the input equals the estimated noise.
-    Data that is already fair (clean samples of a smooth curve: noise ~ 0) is left nearly
-    alone, which keeps real curvature such as a leading edge.  Each step solves the
-    linearised problem (a band of 9 diagonals, cyclic when closed; (6.2.3) made implicit)
-    by O(n) banded solves.  It stops once a step changes the turn curvature by at most
-    1e-3 of its size, both as rms over the points (``history[-1].curvature_change``), or
-    when that change stalls (from step 10 on, no smaller than 0.9 x the least of the three
-    before: the sign constraints' active set cycles), at most after 30 steps.
+    where k_j is the turn curvature (turn angle over the mean adjacent chord), k_ss its
+    second divided difference, h_j and s_i arc-length shares, w_j = 1 / (k_j^2 +
+    k0^2)^2 (k0 the mean |k|) so that curvature varies relative to its size, and Q the
+    input points; subject to: every point within r = min(tol, 6 x ``noise_level(Q)``)
+    of its input (or as far as Step 1 moved it), fixed points fixed, the turn signs of
+    Step 1 kept (a one-sided penalty, free at its sign changes) and no step adding an
+    inflection (damped locally, else undone point by point by ``inflections.guard``).
+    Since k_ss, not k_s, is penalised, curvature may vary linearly for free.  lambda
+    follows from the discrepancy principle: the rms distance to the input equals the
+    estimated noise, so clean samples of a smooth curve (noise ~ 0) are left nearly
+    alone, which keeps real curvature such as a leading edge.
 
-    ``iterations=N`` runs instead N plain iterations of the book: the explicit heat step
-    (6.2.3) with ``mu``, points moved by (6.2.4)-(6.2.7) (even and odd points in turn),
-    clamped to the ``tol``-discs; 20 for even spacing, 60-80 for uneven in the book.  It
-    needs O(n^2) iterations to converge.
+    Each step linearises (6.2.7) for all points at once (moves d along the normals turn
+    chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} - cross(u, N_j) d_j) / l) and solves the
+    normal equations, a band of 9 diagonals (cyclic when closed), by a banded Cholesky
+    factorisation in O(n).  lambda adapts during the first 3 steps, the weights w_j
+    during the first 6; after that the steps converge linearly (about 0.7 a step) and are
+    over-relaxed by 1.5.  The schedule stops once a step changes the turn curvature by
+    at most 1e-3 of its size (both rms over the points, ``history[-1].curvature_change``),
+    or when that change stalls (from step 10 on, no smaller than 0.9 x the least of the
+    three before), at the latest after 30 steps.
 
-    Either way every point stays within ``tol`` of its input, ``fixed`` indices do not
-    move and the inflection count never rises.  ``lam`` is the tangent parameter of
-    (6.1.4).  ``progress(step, total)`` is called after each step.
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geomspline.fairing import FAIR_DEFAULTS, fair_points
+    >>> t = np.linspace(0.0, np.pi, 60)
+    >>> arc = 2.0 * np.c_[np.cos(t), np.sin(t)]
+    >>> noisy = arc + np.random.default_rng(1).normal(scale=0.003, size=arc.shape)
+    >>> result = fair_points(noisy, 0.02)
+    >>> result.inflections_before > 0, result.inflections_after
+    (True, 0)
+    >>> bool(result.max_displacement <= 0.02)
+    True
+    >>> bool(result.curvature_tv_after < 0.1 * result.curvature_tv_before)
+    True
+    >>> bool(result.history[-1].curvature_change <= 1e-3)
+    True
+
+    The book's plain schedule, 20 iterations of (6.2.3)-(6.2.7):
+
+    >>> plain = fair_points(noisy, 0.02, iterations=20, mu=FAIR_DEFAULTS["mu"])
+    >>> plain.iterations, plain.inflections_after
+    (20, 0)
     """
     p0 = as_points(points, closed=closed)
     tol = positive(tol, "tol")

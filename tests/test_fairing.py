@@ -239,16 +239,9 @@ def test_guarantees_on_random_points(seed, n, closed):
 
 # -- fairing quality on noisy samples of known curves ---------------------------------------
 
-ERODED = pytest.mark.xfail(strict=True, reason="known gap: the default fair state erodes the limacon's "
-                           "dimple (true curvature -2, faired -1.1), so the faired points end farther "
-                           "from the true curve than the data")
-
-
 @pytest.mark.parametrize("uniform", [True, False], ids=["uniform", "non-uniform"])
 @pytest.mark.parametrize("name", list(CURVES))
-def test_fairing_noisy_samples(name, uniform, request):
-    if name == "limacon" and not uniform:
-        request.applymarker(ERODED)
+def test_fairing_noisy_samples(name, uniform):
     p, closed, true = sample(name, uniform=uniform)
     tol = 0.005 * np.ptp(p, axis=0).max()
     q = add_noise(p, tol / 3, np.random.default_rng(7))
@@ -260,6 +253,24 @@ def test_fairing_noisy_samples(name, uniform, request):
     # the default schedule stops on its convergence criterion, well before its cap
     assert res.history[-1].curvature_change <= 1e-3 and res.iterations < 30
     assert res.extrema_after < res.extrema_before / 2 and res.curvature_tv_after < res.curvature_tv_before / 5
+
+
+@pytest.mark.parametrize("seed", [7, pytest.param(8, marks=pytest.mark.xfail(strict=True, reason=(
+    "measured: faired points 1.86x farther from the true curve than the data (the dimple, "
+    "k = -2, eroded)"))), pytest.param(9, marks=pytest.mark.xfail(strict=True, reason=(
+    "measured: 1.40x farther than the data (the dimple eroded)")))])
+def test_limacon_dimple_ends_closer_to_the_true_curve(seed):
+    """The limacon's dimple (curvature -2 between two inflections), unevenly sampled: the
+    sign pattern's active set carries over from step to step (rows still near their
+    floor), so the lambda search sees the constrained step and the faired points end
+    nearer the true curve than the data.  Without that, all three seeds ended farther
+    (2.09x, 1.62x, 1.79x); with it seed 7 ends at 0.78x, seeds 8 and 9 not yet."""
+    p, closed, true = sample("limacon", uniform=False)
+    tol = 0.005 * np.ptp(p, axis=0).max()
+    q = add_noise(p, tol / 3, np.random.default_rng(seed))
+    res = fair_points(q, tol, closed=closed)
+    assert res.inflections_after == true and res.max_displacement <= tol and res.iterations < 30
+    assert rms_distance_to_curve("limacon", res.points) < 0.9 * rms_distance_to_curve("limacon", q)
 
 
 def test_plain_schedule_runs_the_given_number_of_iterations():
@@ -484,21 +495,34 @@ def test_fairness_figures_match_the_discrete_curvature():
 
 @pytest.mark.parametrize("closed", [False, True])
 def test_banded_solve_matches_a_dense_solve(closed):
-    """The normal equations' solver: band of half-width 4 (plus cyclic corners)."""
-    from scipy import sparse
-    from geomspline.fairing import _solve
+    """The normal equations' solver: a symmetric positive definite band of half-width 4
+    (cyclic when closed) given by its diagonals, pinned unknowns eliminated."""
+    from geomspline.fairing import _HALF_BAND, _band_solve
 
+    w = _HALF_BAND
     rng = np.random.default_rng(0)
-    for n in (6, 9, 40):
-        a = np.zeros((n, n))
-        for off in range(-4, 5):
-            for i in range(n):
-                j = i + off
-                if 0 <= j < n or closed:
-                    a[i, j % n] += rng.normal()
-        a += 12 * np.eye(n)
+    for n in (6, 9, 17, 40, 300):
+        # J^T J + D for rows of 5 consecutive columns, the shape of the fairing's k_ss rows
+        a = np.diag(rng.uniform(0.5, 2.0, n))
+        for r in range(n if closed else n - 4):
+            row = np.zeros(n)
+            row[(r + np.arange(5)) % n] += rng.normal(size=5)
+            a += 10 * np.outer(row, row)
+        band = np.zeros((2 * w + 1, n))
+        for o in range(-w, w + 1):
+            i = np.arange(n) if closed else np.arange(max(0, -o), min(n, n - o))
+            band[w + o, i] = a[i, (i + o) % n]
+        if closed and n < 2 * w + 1:  # the band covers the matrix more than once
+            continue
         b = rng.normal(size=n)
-        np.testing.assert_allclose(_solve(sparse.csr_matrix(a), b, closed), np.linalg.solve(a, b), atol=1e-10)
+        np.testing.assert_allclose(_band_solve(band, b, closed), np.linalg.solve(a, b), rtol=1e-8, atol=1e-10)
+        pinned = np.zeros(n, dtype=bool)
+        pinned[[1, n // 2]] = True
+        value = np.where(pinned, rng.normal(size=n), 0.0)
+        free = ~pinned
+        x = value.copy()
+        x[free] = np.linalg.solve(a[np.ix_(free, free)], b[free] - a[np.ix_(free, pinned)] @ value[pinned])
+        np.testing.assert_allclose(_band_solve(band, b, closed, pinned, value), x, rtol=1e-8, atol=1e-10)
 
 
 def test_default_schedule_keeps_fixed_points_and_end_tangents():
@@ -516,8 +540,13 @@ def test_default_schedule_keeps_fixed_points_and_end_tangents():
 
 FAMILY_CASES = [(name, uneven) for name in FAMILY for uneven in (False, True)]
 FAMILY_IDS = [f"{name}-{'uneven' if uneven else 'uniform'}" for name, uneven in FAMILY_CASES]
-# measured gaps: on these the default fair state erodes a sharp curvature peak (the flat
-# ellipse's tips, sampled by ~3 points; the limacon's dimple) more than splprep does
+# measured gaps (curvature error ours / splprep at equal largest displacement): the flat
+# ellipse's tips, sampled by ~3 points (0.224 / 0.109: the tips' curvature is barely
+# regularised by the relative weights and follows the noise), the limacon's dimple
+# (0.192 / 0.149 uniform, 0.274 / 0.115 uneven: eroded to ~-1.3 of -2; on the clean
+# points with the same lambda the fair state erodes it to -1.0, so it is the energy's
+# bias, not the noise).  A lambda 1000x larger on a window of the dimple's 13 points
+# passes (0.089 / 0.142), but no residual statistic tried located it reliably.
 ABOVE_SPLPREP = {("flat-ellipse", False), ("limacon", False), ("limacon", True)}
 
 
