@@ -32,6 +32,9 @@ def assert_chain(s, p, tol, closed):
     smooth = np.setdiff1d(np.arange(len(s)), s.corners)
     assert turn[smooth].max(initial=0) < 1e-9
     assert (turn[s.corners] > 1e-3).all()
+    line = s.curvatures == 0  # two lines joined smoothly are one line (but at the seam)
+    joined = np.flatnonzero(line & np.roll(line, 1))
+    assert set(joined.tolist()) <= set(s.corners.tolist()) | {0}
     assert 0 <= s.max_deviation <= tol
     assert dense_deviation(s, p, closed, step=1e-3 * tol) <= s.max_deviation * (1 + 1e-9) + 1e-12 * extent(p)
 

@@ -180,7 +180,21 @@ def _piece_chain(sub, piece, tol, wrap, limits):
     a, t, k, length = (np.array([r[h] for r in rows]) for h in range(4))
     j0, j1 = np.array([r[4] for r in rows]), np.array([r[5] for r in rows])
     tight = chain_deviation(q, a, t, k, length, j0, j1, wrap, period)
-    return [r[:6] + (min(r[6], d),) for r, d in zip(rows, tight)]
+    return _merge_lines([r[:6] + (min(r[6], d),) for r, d in zip(rows, tight)])
+
+
+def _merge_lines(rows):
+    """Rows with each run of consecutive lines made one line: in a G1 chain they are
+    collinear, so the merged line is the same geometry, its stretch the union and its
+    bound the larger (a closed lap keeps its start)."""
+    out = [rows[0]]
+    for r in rows[1:]:
+        last = out[-1]
+        if r[2] == 0 and last[2] == 0:
+            out[-1] = (last[0], last[1], 0.0, last[3] + r[3], last[4], r[5], max(last[6], r[6]))
+        else:
+            out.append(r)
+    return out
 
 
 def _chain_rows(sub, piece, tol, wrap, limits):
