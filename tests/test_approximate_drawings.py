@@ -3,11 +3,14 @@ drawings (exact and noisy), corners, sparse published coordinates (reference="sp
 looser tolerances.  Every result is checked against the polyline by dense sampling
 (tests/test_approximate.py: dense_deviation), independently of the certificate."""
 
+import warnings
+
 import numpy as np
 import pytest
 
 from drawings import NAMES, drawing, sample, spline_of
-from geomspline import ArcSpline, approximate_arcs, biarc_interpolate
+from geomspline import ArcSpline, approximate_arcs, biarc_interpolate, count_inflections
+from geomspline.approximate import InflectionWarning
 from geomspline.approximate.corners import detect_corners
 from test_approximate import dense_deviation, extent
 
@@ -80,6 +83,24 @@ def test_sparse_samplings_whose_chords_sag_near_tol(name):
         s = approximate_arcs(p, tol, closed=closed)
         assert len(s) == m and int((s.curvatures == 0).sum()) == lines_of(name), (name, spacing)
         assert_chain(s, p, tol, closed)
+
+
+@pytest.mark.parametrize("name, spacing, tol", [("gasket", 0.13, 3e-3), ("slot", 0.13, 1e-3), ("keyhole", 0.1, 1e-3),
+                                                ("d-shape", 0.1, 1e-3)])
+def test_chords_sagging_beyond_tol_add_inflections_only_with_a_warning(name, spacing, tol):
+    """So sparse that the chords of the arcs sag 2-8 tol inside them: many segments are
+    needed, and where the chain returned adds inflections between corners it says so
+    (InflectionWarning)."""
+    p, closed, _, _ = sample(name, spacing=spacing)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        s = approximate_arcs(p, tol, closed=closed)
+    warned = any(issubclass(w.category, InflectionWarning) for w in caught)
+    added = s.inflections > count_inflections(p, closed=closed)
+    assert warned or not added, name
+    if not len(s.corners):  # one piece: the warning says exactly whether it adds any
+        assert warned == added, name
+    assert_chain(s, p, tol, closed)
 
 
 def test_no_false_corners_where_noise_zigzags_a_very_dense_polyline():

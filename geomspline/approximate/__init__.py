@@ -11,11 +11,14 @@ Only :func:`approximate_arcs` is public; the layers are its private building blo
 documented in one line each.
 """
 
+import warnings
+
 import numpy as np
 
 from .._blas import blas_single_thread
 from ..arcspline import ArcSpline
 from ..biarc import biarc_interpolate
+from ..turns import sign_changes, turn_signs
 from ..validation import as_points, positive
 from .certificate import chain_deviation
 from .corners import detect_corners
@@ -23,7 +26,13 @@ from .polish import MAX_FIT_SEGMENTS, g1_fit
 from .primitives import free_runs
 from .search import SEARCH_SHARE, Limits, NoChain, chain, refine, trial_junction
 
-__all__ = ["approximate_arcs"]
+__all__ = ["approximate_arcs", "InflectionWarning"]
+
+
+class InflectionWarning(UserWarning):
+    """The arc spline turns where the points do not: no chain within tol keeps their
+    inflections."""
+
 
 _REFERENCES = ("polyline", "spline")
 _SAG = 1.0 / 64  # reference="spline": the samples stay this share of tol from the spline
@@ -218,18 +227,33 @@ def _chain_rows(sub, piece, tol, wrap, limits):
         rows = g1_fit(q, bounds, prims, wrap, tol, limits, data)
         if rows is not None:
             return [r[:7] for r in rows], rows[0][7], None
+    try:
+        rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, True)
+    except NoChain:  # no chain keeps the inflections locally: one that may add some
+        rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, False)
+    turns = turn_signs(q[:-1] if wrap else q, wrap)
+    if sign_changes(np.sign([r[2] for r in rows]), wrap) > sign_changes(turns, wrap):
+        warnings.warn("approximate_arcs: the arc spline adds inflections the points do not have (no chain within "
+                      "tol keeps them where the chords sag far inside the curve): sample the curve more densely, "
+                      "use reference='spline', or raise tol", InflectionWarning, stacklevel=5)
+    return rows, qq, period
+
+
+def _greedy(q, origin, tol, search_tol, wrap, limits, strict):
+    """The greedy chain (``search.chain``) along the refined piece q; a closed one from
+    a trial junction, and from a second start half a lap on when the first gets stuck."""
     if not wrap:
-        return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin), q, None
+        return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin, strict=strict), q, None
     m = len(q) - 1  # a lap
     qq = np.vstack([q[:-1], q[:-1], q[:1]])
     error = NoChain(qq[0], None)
-    for start in (0, m // 2):  # a second start half a lap on when the first gets stuck
+    for start in (0, m // 2):
         try:
-            J, T, j = trial_junction(qq, start, 2 * m, tol, search_tol, limits)
+            J, T, j = trial_junction(qq, start, 2 * m, tol, search_tol, limits, strict)
             if j + m > 2 * m:
                 continue
             return chain(qq, (J, T, j), j + m, tol, search_tol, limits, close=(J, T, j + m),
-                         origin=None if origin is None else np.tile(origin[:-1], 2)), qq, m
+                         origin=None if origin is None else np.tile(origin[:-1], 2), strict=strict), qq, m
         except NoChain as exc:
             error = exc
     raise error

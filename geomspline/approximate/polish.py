@@ -17,7 +17,7 @@ from scipy.optimize import least_squares
 
 from ..arcspline import ArcSpline
 from ..planar import arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
-from ..turns import sign_changes
+from ..turns import sign_changes, turn_signs
 from .certificate import deviation, nearest_param, point_at
 from .search import hermite_pairs
 
@@ -218,8 +218,9 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data):
                         start=tuple(np.array([r[h] for r in rows]) for h in range(4)))
         if straight is not None:
             rows = straight
-    # no curvature sign change that the free fits do not have
-    return rows if _changes([r[2] for r in rows], closed) <= _changes([p.k for p in prims], closed) else None
+    # no curvature sign change that the free fits or the polyline do not have
+    limit = min(_changes([p.k for p in prims], closed), sign_changes(turn_signs(q[:-1] if closed else q, closed), closed))
+    return rows if _changes([r[2] for r in rows], closed) <= limit else None
 
 
 def _changes(k, closed):

@@ -152,21 +152,33 @@ def _advance(J, T, k, x):
 
 
 class _Track:
-    """Per vertex of q: cumulative length, and counts of left / right turns so far (an
-    arc may only turn the way some vertex it covers turns: no added inflections)."""
+    """Per vertex of q: cumulative length, and counts of vertices so far where an arc may
+    turn left / right: where the polyline turns that way and, along a straight stretch,
+    the ways of the turns at its two ends (no added inflections).  ``strict=False``:
+    any way along a straight stretch (the fallback where no chain keeps the
+    inflections)."""
 
-    def __init__(self, q):
+    def __init__(self, q, strict=True):
         self.cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
         s = np.zeros(len(q), dtype=np.int8)
         s[1:-1] = turn_signs(q, False)[1:-1]
-        self.left, self.right = np.cumsum(s > 0), np.cumsum(s < 0)
+        turns = np.flatnonzero(s)
+        straight = s == 0
+        if not strict or len(turns) == 0:
+            left, right = s >= 0, s <= 0
+        else:
+            at = np.arange(len(q))
+            before = s[turns[np.clip(np.searchsorted(turns, at, side="right") - 1, 0, None)]]
+            after = s[turns[np.minimum(np.searchsorted(turns, at, side="left"), len(turns) - 1)]]
+            left = (s > 0) | (straight & ((before > 0) | (after > 0)))
+            right = (s < 0) | (straight & ((before < 0) | (after < 0)))
+        self.left, self.right = np.cumsum(left), np.cumsum(right)
 
     def sign_ok(self, k, j, j1):
-        """Arcs of curvature k covering vertices j ... j1 turn as one of them does (any
-        way where none of them turns)."""
+        """Arcs of curvature k covering vertices j ... j1 turn as one of them may."""
         b = np.maximum(j - 1, 0)
         left, right = self.left[j1] - self.left[b], self.right[j1] - self.right[b]
-        return (k == 0) | ((left == 0) & (right == 0)) | ((k > 0) & (left > 0)) | ((k < 0) & (right > 0))
+        return (k == 0) | ((k > 0) & (left > 0)) | ((k < 0) & (right > 0))
 
 
 def hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
@@ -194,9 +206,11 @@ def hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
     return a, t, np.stack([k1, k2], axis=1), np.stack([l1, l2], axis=1), ok
 
 
-def _pair(q, state, end_state, tol, limits):
+def _pair(q, state, end_state, tol, limits, track, strict=True):
     """Best certified Hermite pair from ``state`` to ``end_state`` over the vertices
-    between: two rows (a, t, k, L, j0, j1, dev) or None."""
+    between: two rows (a, t, k, L, j0, j1, dev) or None.  ``strict``: only pairs whose
+    arcs turn as the vertices they cover may (no added inflections); then those with
+    a line first, then the closest."""
     (J, T, j), (E, TE, e) = state, end_state
     if e - j < 2:
         return None
@@ -214,6 +228,8 @@ def _pair(q, state, end_state, tol, limits):
                     np.stack([jm, np.full(c, e)], axis=1).ravel()).reshape(c, 2)
     worst = dev.max(axis=1)
     good = worst <= tol
+    if strict:
+        good &= track.sign_ok(k[:, 0], np.full(c, j), jm) & track.sign_ok(k[:, 1], jm, np.full(c, e))
     if not good.any():
         return None
     lines = (k == 0).any(axis=1)
@@ -254,45 +270,42 @@ def _free_start(q, j, last, tol_search, limits, pinned):
     return q[j].copy(), _start_tangent(q, j, last, tol_search), j
 
 
-def trial_junction(q, j, last, tol, tol_search, limits):
+def trial_junction(q, j, last, tol, tol_search, limits, strict=True):
     """The end of a first segment from a free start at vertex j: a primitive boundary,
     where a closed curve's chain is started."""
     J, T, j = _free_start(q, j, last, tol_search, limits, False)
     r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, False)
-    step = _step(q, _Track(q), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
+    step = _step(q, _Track(q, strict), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
     if step is None:
         raise NoChain(q[j], None)
     return step[-1]
 
 
-def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None):
+def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, strict=True):
     """G1 chain along q[start ...] -> list of rows (a, t, k, L, j0, j1, dev).
 
     ``start``: a vertex index (free heading) or a state (J, T, j).  Open (``close``
     None): the chain ends through q[last].  Closed: ``close`` is the state (J, T, last)
-    the chain returns to, G1.
+    the chain returns to, G1.  ``strict``: no inflection the polyline does not have
+    (see ``_Track``).
     """
     out = []  # rows (a, t, k, L, j0, j1, dev)
     state = _free_start(q, int(start), last, tol_search, limits, close is None) if not isinstance(start, tuple) else start
     states = [state]
-    track = _Track(q)
+    track = _Track(q, strict)
     while True:
         J, T, j = states[-1]
         r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None)
         r = int(r[0])
         if close is not None and r >= last:
-            done = None
-            for back in (2, 1):
+            done, back = None, 0
+            for keep, back in ((True, 2), (True, 1), (False, 2), (False, 1))[:4 if not strict else 2]:
                 if len(states) >= back:
-                    done = _pair(q, states[-back], close, tol, limits)
+                    done = _pair(q, states[-back], close, tol, limits, track, keep)
                     if done is not None:
-                        for _ in range(back - 1):
-                            out.pop()
                         break
             if done is not None:
-                for row in done:
-                    out.append(row)
-                return out
+                return out[:len(out) - (back - 1)] + done
             r = last - 1
         if close is None and r == last:
             k = lo[0, r - j - 1]
@@ -305,7 +318,7 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None):
         step = _step(q, track, J, T, j, r, lo[0], hi[0], last, tol, tol_search, limits, close is None)
         if step is None:  # bridge by a Hermite pair to a vertex ahead, from here or one back
             for back in (1, 2):
-                bridge = _bridge(q, states[-back], last, tol, limits) if len(states) >= back else None
+                bridge = _bridge(q, states[-back], last, tol, limits, track, strict) if len(states) >= back else None
                 if bridge is not None:
                     for _ in range(back - 1):
                         out.pop()
@@ -329,19 +342,21 @@ def _arc_lengths(J, T, k, x):
     return circle_arc_length(u, v, k[:, None])
 
 
-def _bridge(q, state, last, tol, limits):
+def _bridge(q, state, last, tol, limits, track, strict):
     """A certified Hermite pair from ``state`` to the farthest of a few vertices ahead,
-    arriving along the polyline's direction there: (rows, next state) or None."""
+    arriving along the polyline's direction there: (rows, next state) or None.  One that
+    adds no inflection first; ``strict``: only such."""
     J, T, j = state
-    for d in (32, 16, 8, 4, 2):
-        e = min(j + d, last)
-        if e - j < 2:
-            continue
-        te = q[min(e + 1, last)] - q[max(e - 1, j)]
-        te = te / np.hypot(*te)
-        rows = _pair(q, state, (q[e], te, e), tol, limits)
-        if rows is not None:
-            return rows, (q[e].copy(), te, e)
+    for keep in (True,) if strict else (True, False):
+        for d in (32, 16, 8, 4, 2):
+            e = min(j + d, last)
+            if e - j < 2:
+                continue
+            te = q[min(e + 1, last)] - q[max(e - 1, j)]
+            te = te / np.hypot(*te)
+            rows = _pair(q, state, (q[e], te, e), tol, limits, track, keep)
+            if rows is not None:
+                return rows, (q[e].copy(), te, e)
     return None
 
 
