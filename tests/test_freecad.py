@@ -265,8 +265,9 @@ def test_scattered_surface_is_a_bspline_face_within_its_tolerance_of_the_data(he
         # both interpolate (data deviation at rounding level), the face is within tol of them
         assert s["data_deviation"] < 1e-6 * s["z_range"], method
         assert s["max_data_distance"] <= s["tol"] * (1 + 1e-6) + s["data_deviation"], method
-    assert r["ThinPlate"]["hidden"] == ["Power", "Radius"] and r["Shepard"]["hidden"] == ["Smoothing"]
-    assert r["switched"] == ["Power", "Radius"]
+    # the choice "no limit" hides with the radius it stands for
+    assert r["ThinPlate"]["hidden"] == ["Power", "Radius", "RadiusNoLimit"] and r["Shepard"]["hidden"] == ["Smoothing"]
+    assert r["switched"] == ["Power", "Radius", "RadiusNoLimit"]
 
 
 def test_document_of_version_0_1_reopens_migrated(headless):

@@ -71,27 +71,21 @@ class _Command:
         FreeCADGui.ActiveDocument.setEdit(obj.Name, 0)
 
 
+_POINTS = "a sketch, Draft wire, points object or vertices"
 COMMANDS = [
-    _Command("BiarcSpline", "Biarc spline",
-             "G1 spline of exact arcs through the vertices of the selected sketch, Draft wire, "
-             "points object or vertices", lambda: features.make_biarc_spline(_point_links())),
-    _Command("FairedSpline", "Faired spline",
-             "Move the selected points by at most a tolerance to remove wiggles, then fit a biarc spline",
+    _Command("BiarcSpline", "Biarc spline", f"{features.BiarcSpline.ABOUT}. Select {_POINTS} first.",
+             lambda: features.make_biarc_spline(_point_links())),
+    _Command("FairedSpline", "Faired spline", f"{features.FairedSpline.ABOUT}. Select {_POINTS} first.",
              lambda: features.make_faired_spline(_point_links())),
-    _Command("ArcApproximation", "Arc approximation",
-             "Fewest lines and arcs (G2/G3-ready) within a tolerance of the selected points",
-             lambda: features.make_arc_approximation(_point_links())),
-    _Command("HelixSpline", "Helix spline",
-             "3D spline of helix segments from curvature and torsion expressions in arc length s",
-             features.make_helix_spline),
-    _Command("DoubleHelix", "Double helix",
-             "Smooth (G1) double-helix bridge between the nearest ends of two selected edges",
-             _double_helix),
-    _Command("ScatteredSurface", "Scattered surface",
-             "B-spline surface z = F(x, y) through a selected points object or vertices "
-             "(thin-plate spline or Shepard)", lambda: features.make_scattered_surface(_point_links())),
-    _Command("CurvaturePlot", "Curvature plot",
-             "Curvature comb of the selected curve, to judge its fairness", _curvature_plot),
+    _Command("ArcApproximation", "Arc approximation", f"{features.ArcApproximation.ABOUT}. Select {_POINTS} "
+             "first.", lambda: features.make_arc_approximation(_point_links())),
+    _Command("HelixSpline", "Helix spline", f"{features.HelixSpline.ABOUT}.", features.make_helix_spline),
+    _Command("DoubleHelix", "Double helix", f"{features.DoubleHelix.ABOUT}. Select two edges first; their "
+             "nearest ends are joined.", _double_helix),
+    _Command("ScatteredSurface", "Scattered surface", f"{features.ScatteredSurface.ABOUT}. Select a points "
+             "object or vertices first.", lambda: features.make_scattered_surface(_point_links())),
+    _Command("CurvaturePlot", "Curvature plot", f"{features.CurvaturePlot.ABOUT}. Select one curve first.",
+             _curvature_plot),
 ]
 
 

@@ -3,13 +3,25 @@
 Each proxy declares its properties (type, name, group, documentation, default; the
 method options come from ``geomspline.options``, as for the command line and build123d),
 rebuilds ``obj.Shape`` in ``execute()`` from its linked source, and on bad input reports
-one line, marks the object in error and keeps the last good shape.  Documents saved
-without the GUI or by an older version are migrated in ``onDocumentRestored``;
-``onChanged`` hides the properties that do not apply.  No GUI imports here, so
-``freecadcmd`` can recompute.
+one line, marks the object in error and keeps the last good shape.  "Automatic" and "no
+limit" are stored choices (a bool property beside the value it stands for, ``Choice``),
+not a magic 0.  Documents saved without the GUI or by an older version are migrated in
+``onDocumentRestored``; ``onChanged`` hides the properties that do not apply.
+
+A rebuild runs in three steps so that the task panel can run the slow middle one in a
+worker thread: ``prepare`` reads the document (source points, parameters) into plain
+values, ``compute`` (a static method: the library call, no FreeCAD object) turns them
+into a result, and ``finish`` writes the result properties and builds the shape.  A
+result the panel computed is kept under a fingerprint of its inputs (``Job.key``), so
+the document recompute that follows takes it instead of computing again.
+
+No GUI imports here, so ``freecadcmd`` can recompute.
 """
 
+import hashlib
 import sys
+from collections import OrderedDict
+from typing import NamedTuple
 
 import FreeCAD
 import numpy as np
@@ -20,7 +32,9 @@ from . import shapes, sources
 
 __all__ = ["make_biarc_spline", "make_faired_spline", "make_arc_approximation",
            "make_helix_spline", "make_double_helix", "make_scattered_surface",
-           "make_curvature_plot", "GeomSplineError"]
+           "make_curvature_plot", "GeomSplineError", "Choice", "Job", "BOOK", "describe"]
+
+BOOK = "Wang & Wang, Computational Geometry"   # the chapter the methods follow ("§6.2")
 
 # FreeCAD 1.0 and later print "<Label>: <message>" for a feature whose execute() raises;
 # 0.20 prints only the traceback, so there the feature prints its own line first
@@ -34,25 +48,101 @@ class GeomSplineError(RuntimeError):
 _TYPES = {"length": "App::PropertyLength", "angle": "App::PropertyAngle", "float": "App::PropertyFloat",
           "int": "App::PropertyInteger",
           "bool": "App::PropertyBool", "choice": "App::PropertyEnumeration"}
-_NONE = {"int": "0: automatic", "length": "0: none"}   # how a None default reads in a property
 SURFACE_METHODS = {"tps": "ThinPlate", "shepard": "Shepard"}   # enumeration labels (0.1 names)
 
 
+class Choice(NamedTuple):
+    """A named choice stored instead of a value: the bool property ``prop`` (True: the
+    choice is made, ``value`` is not used) beside the property ``value``.  A document
+    saved with 0 in ``value`` for the choice gets ``prop`` True and ``start`` in
+    ``value`` on restore."""
+
+    prop: str
+    value: str
+    label: str      # the panel's check box: "automatic" / "no limit"
+    start: float    # the value offered when the choice is unmade
+    doc: str
+
+
+CHOICES = {}   # value property name -> Choice
+
+
+def _choice(value, label, start, doc, group):
+    """The property row of the choice that stands for ``value``'s "automatic" / "no limit"."""
+    choice = Choice(value + ("Automatic" if label == "automatic" else "NoLimit"), value, label, start, doc)
+    CHOICES[value] = choice
+    return ("App::PropertyBool", choice.prop, group, doc, True)
+
+
+# the choice for an option whose library default is None, and the value offered beside it
+_NONE = {
+    ("fair", "iterations"): ("automatic", 20, "Automatic schedule: Gauss-Newton steps until the curvature "
+                             "converges (§6.2); off: exactly Iterations plain sweeps of Algorithm 6.2.1"),
+    ("approx", "min_radius"): ("no limit", 1.0, "Arcs of any radius; off: no arc smaller than MinRadius"),
+    ("approx", "max_radius"): ("no limit", 1000.0,
+                               "Arcs of any radius; off: arcs flatter than MaxRadius become lines"),
+    ("approx", "min_length"): ("no limit", 0.1, "Segments of any length; off: none shorter than MinLength"),
+    ("surface", "radius"): ("no limit", 10.0, "Shepard: every data point counts; off: only those within Radius"),
+}
+
+
 def _opt(method, key, group, *, choices=None):
-    """Property row of the library option ``key`` of ``method`` (``geomspline.options``)."""
+    """Property rows of the library option ``key`` of ``method`` (``geomspline.options``):
+    where the library's default is None, the stored choice standing for it, then the value."""
     o = option(method, key)
-    doc = f"{o.doc} ({o.range_text()}" + (f"; {_NONE[o.kind]})" if o.initial is None else ")")
+    doc = f"{o.doc.split(' (none:')[0]} ({o.range_text()})"
     if o.kind == "choice":
-        return (_TYPES[o.kind], o.prop, group, doc, list(choices or o.choices))
-    return (_TYPES[o.kind], o.prop, group, doc, 0 if o.initial is None else o.initial)
+        return ((_TYPES[o.kind], o.prop, group, doc, list(choices or o.choices)),)
+    if o.initial is None:
+        label, start, what = _NONE[method, key]
+        return (_choice(o.prop, label, start, what, group), (_TYPES[o.kind], o.prop, group, doc, start))
+    return ((_TYPES[o.kind], o.prop, group, doc, o.initial),)
 
 
-def _value(obj, method, key):
-    """Library value of a property: quantities as floats, 0 as None where None is the default."""
-    o = option(method, key)
-    v = getattr(obj, o.prop)
-    v = getattr(v, "Value", v)
-    return None if o.default is None and o.start is None and not v else v
+def _value(p, cls, prop):
+    """Library value of parameter ``prop``: None when its choice ("automatic", "no limit") is made."""
+    choice = cls.choice_of(prop)
+    return None if choice is not None and getattr(p, choice.prop) else getattr(p, prop)
+
+
+class _Params:
+    """The parameters of a feature as plain values (quantities as floats in mm / deg):
+    ``values`` (the task panel's fields, not written yet) before the properties."""
+
+    def __init__(self, obj, values=None):
+        self._obj, self._values = obj, values or {}
+
+    def __getattr__(self, name):
+        v = self._values[name] if name in self._values else getattr(self._obj, name)
+        return v.Value if isinstance(v, FreeCAD.Units.Quantity) else v
+
+
+def _fingerprint(value, h):
+    if isinstance(value, np.ndarray):
+        h.update(f"array{value.shape}{value.dtype}".encode())
+        h.update(np.ascontiguousarray(value).tobytes())
+    elif isinstance(value, (tuple, list)):
+        h.update(f"seq{len(value)}(".encode())
+        for v in value:
+            _fingerprint(v, h)
+        h.update(b")")
+    else:
+        h.update(f"{type(value).__name__}:{value!r};".encode())
+
+
+class Job:
+    """The library call of a rebuild: ``compute(*args)`` on plain values only (``size``
+    points or data sites), so that it may run in a worker thread; ``key`` fingerprints it."""
+
+    def __init__(self, compute, size, args):
+        self.compute, self.size, self.args = compute, size, args
+        h = hashlib.sha256(compute.__qualname__.encode())
+        _fingerprint(args, h)
+        self.key = h.hexdigest()
+
+    def run(self, progress=None):
+        """The result; ``progress(step, total)`` is called where the method counts steps."""
+        return self.compute(*self.args, progress=progress)
 
 
 _SOURCE = ("App::PropertyLinkSubList", "Source", "Source",
@@ -90,18 +180,42 @@ def _missing_module(exc):
             "for that Python, or the Addon Manager's Python dependencies)")
 
 
+def describe(exc):
+    """One line for an exception raised while rebuilding a feature."""
+    if isinstance(exc, ImportError):
+        return _missing_module(exc)
+    if isinstance(exc, ValueError):
+        return str(exc)
+    return f"{type(exc).__name__}: {exc}"
+
+
 class _Feature:
-    """Common part: properties, migration, error handling, persistence."""
+    """Common part: properties, stored choices, migration, error handling, the result
+    cache of the task panel's previews, persistence."""
 
     ICON = ""
+    ABOUT = ""         # what the method does, with the book's section (command tooltip, panel)
     METHOD = None      # the key of geomspline.options.OPTIONS its parameters come from
     PROPERTIES = ()
     OUTPUTS = (_SEGMENTS,)
+    THREADED = True    # compute() may run in a worker thread (no FreeCAD object in it)
+    KEPT = 3           # results remembered (the panel's previews, the state it opened on)
 
     @classmethod
     def option_of(cls, prop):
         """The ``geomspline.options.Option`` behind property ``prop`` (None if none)."""
         return next((o for o in OPTIONS.get(cls.METHOD, ()) if o.prop == prop), None)
+
+    @classmethod
+    def choices(cls):
+        """The stored choices ("automatic", "no limit") of this feature's parameters."""
+        names = {p[1] for p in cls.PROPERTIES}
+        return [c for c in CHOICES.values() if c.prop in names and c.value in names]
+
+    @classmethod
+    def choice_of(cls, prop):
+        """The ``Choice`` standing for a value of property ``prop`` (None if none)."""
+        return next((c for c in cls.choices() if c.value == prop), None)
 
     def __init__(self, obj):
         obj.Proxy = self
@@ -126,10 +240,17 @@ class _Feature:
 
     def onDocumentRestored(self, obj):
         """Migrate a feature saved by an older version (or without the GUI): add the new
-        properties with their defaults, carry renamed ones over (``migrate``), and set
-        which properties show."""
+        properties with their defaults, turn a stored 0 into its named choice, carry
+        renamed properties over (``migrate``), and set which properties show."""
         self.Type = type(self).__name__
+        zero = [c for c in self.choices() if c.prop not in obj.PropertiesList and c.value in obj.PropertiesList]
         self._add_properties(obj)
+        for c in zero:            # saved when 0 meant "automatic" / "no limit"
+            v = getattr(obj, c.value)
+            made = not getattr(v, "Value", v)
+            setattr(obj, c.prop, made)
+            if made:
+                setattr(obj, c.value, c.start)
         self.migrate(obj)
         self._update_modes(obj)
         if FreeCAD.GuiUp and getattr(obj.ViewObject, "Proxy", None) is None:   # saved by freecadcmd
@@ -140,7 +261,7 @@ class _Feature:
         """Carry properties an older version named differently over to the current ones."""
 
     def onChanged(self, obj, prop):
-        if prop in self.MODE_TRIGGERS:
+        if prop in self.MODE_TRIGGERS or any(c.prop == prop for c in self.choices()):
             self._update_modes(obj)
 
     MODE_TRIGGERS = ()
@@ -154,25 +275,80 @@ class _Feature:
         if not names <= set(obj.PropertiesList):
             return   # still being built (onChanged during __init__)
         hide = self.hidden(obj)
+        for c in self.choices():
+            if c.value in hide:
+                hide.add(c.prop)
+        fixed = {c.value for c in self.choices() if getattr(obj, c.prop)}   # shown, not used
         for name in names:
-            obj.setEditorMode(name, 2 if name in hide else 0)
+            obj.setEditorMode(name, 2 if name in hide else 1 if name in fixed else 0)
 
     @classmethod
     def editable(cls, obj=None):
-        """Names of the parameters shown in the task panel (those that apply to ``obj``)."""
+        """Names of the parameters shown in the task panel (those that apply to ``obj``; a
+        choice is the check box beside its value)."""
         hide = cls.hidden(obj.Proxy, obj) if obj is not None else set()
-        return [p[1] for p in cls.PROPERTIES if not p[0].startswith("App::PropertyLink") and p[1] not in hide]
+        own = {c.prop for c in cls.choices()}
+        return [p[1] for p in cls.PROPERTIES
+                if not p[0].startswith("App::PropertyLink") and p[1] not in hide and p[1] not in own]
+
+    # -- rebuild: prepare (document) -> compute (library) -> finish (document) ---------
+
+    def prepare(self, obj, p):
+        """(size, args of ``compute``, context for ``finish``) from the document and the
+        parameters ``p`` (``_Params``); ValueError for bad input."""
+        raise NotImplementedError
+
+    @staticmethod
+    def compute(*args, progress=None):
+        raise NotImplementedError
+
+    def finish(self, obj, context, result):
+        """Write the result properties; returns the shape."""
+        raise NotImplementedError
+
+    def job(self, obj, values=None):
+        """(``Job``, context) of a rebuild of ``obj`` with ``values`` (property name ->
+        value) in place of the stored ones; reads the document (GUI thread)."""
+        size, args, context = self.prepare(obj, _Params(obj, values))
+        return Job(type(self).compute, size, args), context
+
+    def _kept(self):
+        if getattr(self, "_results", None) is None:
+            self._results, self._pinned = OrderedDict(), None
+        return self._results
+
+    def recall(self, job):
+        """The result of ``job`` if it was computed already (else None)."""
+        results = self._kept()
+        if job.key in results:
+            results.move_to_end(job.key)
+            return results[job.key]
+        return None
+
+    def remember(self, job, result):
+        """Keep ``result`` of ``job`` for the next recompute with the same inputs."""
+        results = self._kept()
+        results[job.key] = result
+        results.move_to_end(job.key)
+        for key in list(results)[:-self.KEPT]:
+            if key != self._pinned and len(results) > self.KEPT:
+                del results[key]
+
+    def pin(self, job):
+        """Keep ``job``'s result (the state a task panel opened on) whatever follows; None: unpin."""
+        self._kept()
+        self._pinned = None if job is None else job.key
 
     def execute(self, obj):
         try:
-            shape = self.build(obj)
+            job, context = self.job(obj)
+            result = self.recall(job)
+            if result is None:
+                result = job.run()
+                self.remember(job, result)
+            shape = self.finish(obj, context, result)
         except Exception as exc:  # every failure becomes one clear message
-            if isinstance(exc, ImportError):
-                text = _missing_module(exc)
-            elif isinstance(exc, ValueError):
-                text = str(exc)
-            else:
-                text = f"{type(exc).__name__}: {exc}"
+            text = describe(exc)
             if _FREECAD_REPORTS:         # FreeCAD prints "<Label>: <message>"
                 raise GeomSplineError(f"GeomSpline: {text}") from None
             message = f"GeomSpline {obj.Label}: {text}"
@@ -180,9 +356,6 @@ class _Feature:
             raise GeomSplineError(message) from None
         obj.Shape = shape
         obj.SegmentCount = len(shape.Edges)
-
-    def build(self, obj):
-        raise NotImplementedError
 
     def summary(self, obj):
         """The result in words, one line (the task panel shows it)."""
@@ -212,22 +385,30 @@ def _tolerance(value, name="Tolerance"):
     return value
 
 
-_LAMBDA = _opt("biarc", "lam", "Spline")
+_LAMBDA, = _opt("biarc", "lam", "Spline")
 
 
 class BiarcSpline(_Feature):
     """G1 biarc spline (lines and arcs) through the source points (6.1)."""
 
     ICON = "BiarcSpline"
+    ABOUT = (f"G1 spline of exact arcs through the points, one biarc per interval with the tangents "
+             f"of least energy (6.1.4) ({BOOK}, §6.1)")
     METHOD = "biarc"
     PROPERTIES = (_SOURCE, _CLOSED, _LAMBDA)
     OUTPUTS = (_SEGMENTS, _POINTS, *_LINES_ARCS)
 
-    def build(self, obj):
+    def prepare(self, obj, p):
+        xy, placement = _planar(p)
+        return len(xy), (xy, bool(p.Closed), float(p.Lambda)), (placement, len(xy))
+
+    @staticmethod
+    def compute(xy, closed, lam, progress=None):
         from geomspline.biarc import biarc_interpolate
-        xy, placement = _planar(obj)
-        spline = biarc_interpolate(xy, closed=obj.Closed, lam=obj.Lambda)
-        obj.PointCount = len(xy)
+        return biarc_interpolate(xy, closed=closed, lam=lam)
+
+    def finish(self, obj, context, spline):
+        placement, obj.PointCount = context
         _count_kinds(obj, spline)
         return shapes.arc_spline_wire(spline, placement)
 
@@ -239,10 +420,12 @@ class FairedSpline(_Feature):
     """Biarc spline through the source points after fairing them within a tolerance (6.2)."""
 
     ICON = "FairedSpline"
+    ABOUT = (f"Moves the points by at most a tolerance to remove redundant inflections and smooth "
+             f"the discrete curvature, then fits a biarc spline ({BOOK}, §6.2, Algorithm 6.2.1)")
     METHOD = "fair"
     PROPERTIES = (
-        _SOURCE, _CLOSED, _opt("fair", "tol", "Fairing"), _opt("fair", "iterations", "Fairing"),
-        _opt("fair", "mu", "Fairing"), _LAMBDA, _opt("fair", "fixed_ends", "Fairing"),
+        _SOURCE, _CLOSED, *_opt("fair", "tol", "Fairing"), *_opt("fair", "iterations", "Fairing"),
+        *_opt("fair", "mu", "Fairing"), _LAMBDA, *_opt("fair", "fixed_ends", "Fairing"),
     )
     MODE_TRIGGERS = ("Closed",)
 
@@ -263,38 +446,58 @@ class FairedSpline(_Feature):
                 f"{obj.InflectionsAfter}; curvature variation {obj.RoughnessBefore:.3g} -> {obj.RoughnessAfter:.3g}; "
                 f"{obj.SegmentCount} segments")
 
-    def build(self, obj):
+    def prepare(self, obj, p):
+        xy, placement = _planar(p)
+        closed = bool(p.Closed)
+        fixed = (0, len(xy) - 1) if p.FixedEnds and not closed else ()
+        iterations = _value(p, type(self), "Iterations")
+        args = (xy, _tolerance(p.Tolerance), None if iterations is None else int(iterations), float(p.Mu),
+                float(p.Lambda), closed, fixed)
+        return len(xy), args, (placement, len(xy))
+
+    @staticmethod
+    def compute(xy, tol, iterations, mu, lam, closed, fixed, progress=None):
         from geomspline.fairing import curvature_roughness, fair_points
-        xy, placement = _planar(obj)
-        fixed = (0, len(xy) - 1) if obj.FixedEnds and not obj.Closed else ()
-        result = fair_points(xy, _tolerance(obj.Tolerance.Value), iterations=_value(obj, "fair", "iterations"),
-                             mu=obj.Mu, lam=obj.Lambda, closed=obj.Closed, fixed=fixed)
+        result = fair_points(xy, tol, iterations=iterations, mu=mu, lam=lam, closed=closed, fixed=fixed,
+                             progress=progress)
+        return result, curvature_roughness(xy, closed=closed)
+
+    def finish(self, obj, context, computed):
+        (placement, obj.PointCount), (result, before) = context, computed
         obj.MaxDisplacement = float(np.max(np.abs(result.displacement)))
-        obj.PointCount = len(xy)
         obj.InflectionsBefore, obj.InflectionsAfter = result.inflections_before, result.inflections_after
-        obj.RoughnessBefore = curvature_roughness(xy, closed=obj.Closed)
+        obj.RoughnessBefore = before
         obj.RoughnessAfter = result.history[-1].roughness
         return shapes.arc_spline_wire(result.spline, placement)
+
+
+_LIMITS = ("min_radius", "max_radius", "min_length", "reference", "corner_angle")
 
 
 class ArcApproximation(_Feature):
     """Fewest exact arcs and lines within a tolerance of the source points."""
 
     ICON = "ArcApproximation"
+    ABOUT = (f"Fewest lines and arcs (a G1 arc spline as in {BOOK}, §6.1, ready for G2/G3) within a "
+             "certified tolerance of the points, sharp corners kept")
     METHOD = "approx"
     PROPERTIES = (
         _SOURCE, _CLOSED,
-        *(_opt("approx", key, "Approximation")
-          for key in ("tol", "min_radius", "max_radius", "min_length", "reference", "corner_angle")),
+        *(row for key in ("tol", *_LIMITS) for row in _opt("approx", key, "Approximation")),
     )
 
-    def build(self, obj):
+    def prepare(self, obj, p):
+        xy, placement = _planar(p)
+        limits = tuple((key, _value(p, type(self), option("approx", key).prop)) for key in _LIMITS)
+        return len(xy), (xy, _tolerance(p.Tolerance), bool(p.Closed), limits), (placement, len(xy))
+
+    @staticmethod
+    def compute(xy, tol, closed, limits, progress=None):
         from geomspline.approximate import approximate_arcs
-        xy, placement = _planar(obj)
-        spline = approximate_arcs(xy, _tolerance(obj.Tolerance.Value), closed=obj.Closed,
-                                  **{k: _value(obj, "approx", k) for k in ("min_radius", "max_radius", "min_length",
-                                                                           "reference", "corner_angle")})
-        obj.PointCount = len(xy)
+        return approximate_arcs(xy, tol, closed=closed, **dict(limits))
+
+    def finish(self, obj, context, spline):
+        placement, obj.PointCount = context
         obj.Deviation = spline.max_deviation
         obj.Corners = len(spline.corners)
         _count_kinds(obj, spline)
@@ -315,12 +518,14 @@ class HelixSpline(_Feature):
     """Helix spline from curvature k(s) and torsion tau(s) expressions (6.3.2)."""
 
     ICON = "HelixSpline"
+    ABOUT = (f"3D spline of cylindrical-helix segments of constant curvature and torsion approximating "
+             f"the natural equations k(s), tau(s) ({BOOK}, §6.3.2)")
     METHOD = "helix"
     PROPERTIES = (
         ("App::PropertyString", "Curvature", "Helix",
          "Curvature k(s) > 0 as an expression in arc length s (pi, sin, cos, exp, sqrt, ...)", "0.2"),
         ("App::PropertyString", "Torsion", "Helix", "Torsion tau(s) as an expression in s", "0.05"),
-        _opt("helix", "length", "Helix"), _opt("helix", "segments", "Helix"), _opt("helix", "graded", "Helix"),
+        *_opt("helix", "length", "Helix"), *_opt("helix", "segments", "Helix"), *_opt("helix", "graded", "Helix"),
     )
 
     OUTPUTS = (_SEGMENTS, ("App::PropertyLength", "ErrorEstimate", "Result",
@@ -329,18 +534,25 @@ class HelixSpline(_Feature):
     def summary(self, obj):
         return f"{obj.SegmentCount} helix segments; error estimate {_text(obj.ErrorEstimate)}"
 
-    def build(self, obj):
+    def prepare(self, obj, p):
+        if p.Segments < 1:
+            raise ValueError(f"Segments must be >= 1, got {p.Segments}")
+        args = (str(p.Curvature), str(p.Torsion), _tolerance(p.Length, "Length"), int(p.Segments), bool(p.Graded))
+        return int(p.Segments), args, p.Placement
+
+    @staticmethod
+    def compute(curvature, torsion, length, segments, graded, progress=None):
         from geomspline.expressions import compile_expression
-        if obj.Segments < 1:
-            raise ValueError(f"Segments must be >= 1, got {obj.Segments}")
         from types import SimpleNamespace
 
         from geomspline.cli import helix_run
-        equations = SimpleNamespace(k=compile_expression(obj.Curvature), tau=compile_expression(obj.Torsion))
-        helix, obj.ErrorEstimate = helix_run(equations, _tolerance(obj.Length.Value, "Length"), obj.Segments,
-                                             obj.Graded)
+        equations = SimpleNamespace(k=compile_expression(curvature), tau=compile_expression(torsion))
+        return helix_run(equations, length, segments, graded)
+
+    def finish(self, obj, placement, computed):
+        helix, obj.ErrorEstimate = computed
         wire = shapes.helix_spline_wire(helix)
-        wire.Placement = obj.Placement
+        wire.Placement = placement
         return wire
 
 
@@ -348,6 +560,8 @@ class DoubleHelix(_Feature):
     """G1 double helix from the end of one edge to the end of another (6.4)."""
 
     ICON = "DoubleHelix"
+    ABOUT = (f"Smooth (G1) bridge of two helix segments from the end of one edge to another, matching "
+             f"points and tangents ({BOOK}, §6.4)")
     METHOD = "double_helix"
     PROPERTIES = (
         ("App::PropertyLinkSubList", "Edges", "Source", "The two edges to join, in order", None),
@@ -355,25 +569,31 @@ class DoubleHelix(_Feature):
          ["End", "Start"]),
         ("App::PropertyEnumeration", "SecondEnd", "Source", "End of the second edge to arrive at",
          ["Start", "End"]),
-        _opt("double_helix", "objective", "Helix"), _opt("double_helix", "weight", "Helix"),
+        *_opt("double_helix", "objective", "Helix"), *_opt("double_helix", "weight", "Helix"),
     )
     MODE_TRIGGERS = ("Objective",)
 
     def hidden(self, obj):
         return set() if obj.Objective == "mixed" else {"Weight"}
 
-    def build(self, obj):
-        from geomspline.double_helix import double_helix
-        edges = [(o, s) for o, subs in obj.Edges for s in subs if s]
+    def prepare(self, obj, p):
+        edges = [(o, s) for o, subs in p.Edges for s in subs if s]
         if len(edges) != 2:
             raise ValueError(f"needs exactly 2 edges, got {len(edges)}")
-        p1, t1 = sources.edge_end(*edges[0], obj.FirstEnd)
-        p2, t2 = sources.edge_end(*edges[1], obj.SecondEnd)
-        if obj.FirstEnd == "Start":     # leave the first edge, continuing away from it
+        p1, t1 = sources.edge_end(*edges[0], p.FirstEnd)
+        p2, t2 = sources.edge_end(*edges[1], p.SecondEnd)
+        if p.FirstEnd == "Start":     # leave the first edge, continuing away from it
             t1 = -t1
-        if obj.SecondEnd == "End":      # arrive so as to run on along the second edge
+        if p.SecondEnd == "End":      # arrive so as to run on along the second edge
             t2 = -t2
-        helix = double_helix(p1, t1, p2, t2, objective=obj.Objective, weight=obj.Weight)
+        return 2, (p1, t1, p2, t2, str(p.Objective), float(p.Weight)), None
+
+    @staticmethod
+    def compute(p1, t1, p2, t2, objective, weight, progress=None):
+        from geomspline.double_helix import double_helix
+        return double_helix(p1, t1, p2, t2, objective=objective, weight=weight)
+
+    def finish(self, obj, context, helix):
         return shapes.helix_spline_wire(helix)
 
 
@@ -383,11 +603,13 @@ class ScatteredSurface(_Feature):
     command line and build123d."""
 
     ICON = "ScatteredSurface"
+    ABOUT = (f"B-spline surface z = F(x, y) within a tolerance of the thin-plate spline (6.5.4) or "
+             f"Shepard (6.5.2) interpolant of scattered points ({BOOK}, §6.5)")
     METHOD = "surface"
     PROPERTIES = (
         ("App::PropertyLinkSubList", "Source", "Source", "Points object(s) or vertices with the data", None),
-        _opt("surface", "method", "Surface", choices=SURFACE_METHODS.values()),
-        *(_opt("surface", key, "Surface") for key in ("power", "radius", "smoothing", "grid", "tol")),
+        *_opt("surface", "method", "Surface", choices=SURFACE_METHODS.values()),
+        *(row for key in ("power", "radius", "smoothing", "grid", "tol") for row in _opt("surface", key, "Surface")),
     )
     OUTPUTS = (_SEGMENTS, ("App::PropertyInteger", "PointCount", "Result", "Number of data points", 0),
                ("App::PropertyLength", "DataDeviation", "Result",
@@ -409,25 +631,36 @@ class ScatteredSurface(_Feature):
     def hidden(self, obj):
         return {"Smoothing"} if obj.Method == "Shepard" else {"Power", "Radius"}
 
-    def build(self, obj):
+    def prepare(self, obj, p):
+        pts, _ = sources.source_points(p.Source)
+        if len(pts) < 3:
+            raise ValueError(f"needs at least 3 data points, got {len(pts)}")
+        cls = type(self)
+        for key in ("power", "smoothing", "grid", "tol"):
+            option("surface", key).check(_value(p, cls, option("surface", key).prop))
+        bounds = (pts[:, 0].min(), pts[:, 0].max(), pts[:, 1].min(), pts[:, 1].max())
+        if bounds[1] - bounds[0] <= 0 or bounds[3] - bounds[2] <= 0:
+            raise ValueError("the points span no area in x and y")
+        method = {label: key for key, label in SURFACE_METHODS.items()}[p.Method]
+        radius = _value(p, cls, "Radius")
+        args = (pts, method, float(p.Power), float(p.Smoothing), None if radius is None else float(radius),
+                tuple(float(b) for b in bounds), int(p.Grid), float(p.SurfaceTolerance))
+        return len(pts), args, len(pts)
+
+    @staticmethod
+    def compute(pts, method, power, smoothing, radius, bounds, grid, tol, progress=None):
         from types import SimpleNamespace
 
         from geomspline.cad.occ import surface_spline
         from geomspline.cli import make_interpolator
-        pts, _ = sources.source_points(obj.Source)
-        if len(pts) < 3:
-            raise ValueError(f"needs at least 3 data points, got {len(pts)}")
-        for key in ("power", "smoothing", "grid", "tol"):
-            option("surface", key).check(_value(obj, "surface", key))
-        bounds = (pts[:, 0].min(), pts[:, 0].max(), pts[:, 1].min(), pts[:, 1].max())
-        if bounds[1] - bounds[0] <= 0 or bounds[3] - bounds[2] <= 0:
-            raise ValueError("the points span no area in x and y")
-        method = {label: key for key, label in SURFACE_METHODS.items()}[obj.Method]
-        interp = make_interpolator(pts, SimpleNamespace(method=method, power=obj.Power, smoothing=obj.Smoothing,
-                                                        radius=_value(obj, "surface", "radius")))
-        tx, ty, c = surface_spline(interp, bounds, (obj.Grid, obj.Grid), obj.SurfaceTolerance.Value)
-        obj.PointCount = len(pts)
-        obj.DataDeviation = float(np.max(np.abs(interp(pts[:, :2]) - pts[:, 2])))
+        interp = make_interpolator(pts, SimpleNamespace(method=method, power=power, smoothing=smoothing,
+                                                        radius=radius))
+        tx, ty, c = surface_spline(interp, bounds, (grid, grid), tol)
+        return tx, ty, c, float(np.max(np.abs(interp(pts[:, :2]) - pts[:, 2])))
+
+    def finish(self, obj, count, computed):
+        tx, ty, c, obj.DataDeviation = computed
+        obj.PointCount = count
         obj.Poles = int(np.size(c))
         return shapes.bspline_function_face(tx, ty, c)
 
@@ -436,21 +669,40 @@ class CurvaturePlot(_Feature):
     """Curvature comb of a curve: teeth of length k * scale and the envelope of their tips."""
 
     ICON = "CurvaturePlot"
+    ABOUT = "Curvature comb of a curve (teeth of length curvature x scale), to judge its fairness"
+    THREADED = False   # builds OCC edges: in the GUI thread
     PROPERTIES = (
         ("App::PropertyLink", "Source", "Source", "Object whose edges are plotted", None),
         ("App::PropertyInteger", "Samples", "Comb", "Teeth per edge", 16),
-        ("App::PropertyFloat", "Scale", "Comb", "Tooth length per unit curvature; 0 picks one", 0.0),
+        _choice("Scale", "automatic", 10.0, "Tooth length picked so that the longest tooth is a fifth of the "
+                "curve's size; off: Scale", "Comb"),
+        ("App::PropertyFloat", "Scale", "Comb", "Tooth length per unit curvature (mm^2)", 10.0),
     )
     OUTPUTS = (_SEGMENTS, ("App::PropertyFloat", "MaxCurvature", "Result",
                            "Largest curvature on the curve (1/mm)", 0.0))
 
-    def build(self, obj):
-        if obj.Source is None:
+    def prepare(self, obj, p):
+        if p.Source is None:
             raise ValueError("no source curve set")
-        if obj.Samples < 1:
-            raise ValueError(f"Samples must be >= 1, got {obj.Samples}")
-        comb, k_max = shapes.curvature_comb(obj.Source.Shape, obj.Samples, obj.Scale)
-        obj.MaxCurvature = k_max
+        if p.Samples < 1:
+            raise ValueError(f"Samples must be >= 1, got {p.Samples}")
+        scale = _value(p, type(self), "Scale")
+        if scale is not None and not scale > 0:
+            raise ValueError(f"Scale must be > 0, got {scale:g}")
+        return int(p.Samples), (p.Source.Shape, int(p.Samples), scale), None
+
+    @staticmethod
+    def compute(shape, samples, scale, progress=None):
+        return shapes.curvature_comb(shape, samples, 0.0 if scale is None else scale)
+
+    def recall(self, job):
+        return None   # the source is a shape: no fingerprint of its geometry
+
+    def remember(self, job, result):
+        pass
+
+    def finish(self, obj, context, computed):
+        comb, obj.MaxCurvature = computed
         return comb
 
     def summary(self, obj):
@@ -468,10 +720,15 @@ def _links(source):
 
 
 def _make(proxy_class, name, doc, **values):
+    """A new feature; a value None for a parameter with a choice makes the choice
+    ("automatic", "no limit"), another value unmakes it."""
     doc = doc or FreeCAD.ActiveDocument or FreeCAD.newDocument()
     obj = doc.addObject("Part::FeaturePython", name)
     proxy_class(obj)
     for key, value in values.items():
+        choice = proxy_class.choice_of(key)
+        if choice is not None:
+            setattr(obj, choice.prop, value is None)
         if value is not None:
             setattr(obj, key, value)
     if FreeCAD.GuiUp:
@@ -495,19 +752,21 @@ def make_biarc_spline(source, *, closed=None, lam=option("biarc", "lam").default
     return _make(BiarcSpline, name, doc, Source=links, Closed=closed, Lambda=lam)
 
 
-def make_faired_spline(source, *, tolerance=0.1, iterations=0, mu=option("fair", "mu").default,
+def make_faired_spline(source, *, tolerance=0.1, iterations=None, mu=option("fair", "mu").default,
                        lam=option("fair", "lam").default, fixed_ends=option("fair", "fixed_ends").default,
                        closed=None, doc=None, name="FairedSpline"):
-    """FairedSpline feature: fair the source points within ``tolerance``, then a biarc spline."""
+    """FairedSpline feature: fair the source points within ``tolerance``, then a biarc spline
+    (``iterations`` None: the automatic schedule, §6.2)."""
     links = _links(source)
     closed = _closed_default(links) if closed is None else closed
     return _make(FairedSpline, name, doc, Source=links, Closed=closed, Tolerance=tolerance,
                  Iterations=iterations, Mu=mu, Lambda=lam, FixedEnds=fixed_ends)
 
 
-def make_arc_approximation(source, *, tolerance=0.01, min_radius=0.0, max_radius=0.0, min_length=0.0,
+def make_arc_approximation(source, *, tolerance=0.01, min_radius=None, max_radius=None, min_length=None,
                            closed=None, doc=None, name="ArcApproximation"):
-    """ArcApproximation feature: few arcs and lines within ``tolerance`` of the source points."""
+    """ArcApproximation feature: few arcs and lines within ``tolerance`` of the source points
+    (a limit None: no limit)."""
     links = _links(source)
     closed = _closed_default(links) if closed is None else closed
     return _make(ArcApproximation, name, doc, Source=links, Closed=closed, Tolerance=tolerance,
@@ -528,14 +787,15 @@ def make_double_helix(first, second, *, first_end="End", second_end="Start", obj
                  SecondEnd=second_end, Objective=objective, Weight=weight)
 
 
-def make_scattered_surface(source, *, method="ThinPlate", power=2.0, radius=0.0, smoothing=0.0,
+def make_scattered_surface(source, *, method="ThinPlate", power=2.0, radius=None, smoothing=0.0,
                            grid=option("surface", "grid").default, tolerance=option("surface", "tol").default,
                            doc=None, name="ScatteredSurface"):
-    """ScatteredSurface feature: a B-spline face through scattered points z = F(x, y)."""
+    """ScatteredSurface feature: a B-spline face through scattered points z = F(x, y)
+    (``radius`` None: every point counts in Shepard's method)."""
     return _make(ScatteredSurface, name, doc, Source=_links(source), Method=SURFACE_METHODS.get(method, method),
                  Power=power, Radius=radius, Smoothing=smoothing, Grid=grid, SurfaceTolerance=tolerance)
 
 
-def make_curvature_plot(source, *, samples=16, scale=0.0, doc=None, name="CurvaturePlot"):
-    """CurvaturePlot feature: the curvature comb of ``source``'s edges."""
+def make_curvature_plot(source, *, samples=16, scale=None, doc=None, name="CurvaturePlot"):
+    """CurvaturePlot feature: the curvature comb of ``source``'s edges (``scale`` None: picked)."""
     return _make(CurvaturePlot, name, doc, Source=source, Samples=samples, Scale=scale)

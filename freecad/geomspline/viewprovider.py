@@ -2,12 +2,19 @@
 
 The task panel is built from the feature's own property table: every parameter with
 the property's documentation as tooltip, lengths in FreeCAD's quantity field (any unit,
-shown in the user's unit schema), "automatic" / "no limit" as a check box instead of a
-magic 0, ranges from ``geomspline.options``.  Each change recomputes the feature after a
-short pause and shows the result in words (``summary()``); an error shows in red and OK
-refuses to close the panel.  Cancel undoes the edits.  Qt comes from FreeCAD's ``PySide`` shim
-(PySide2 on 0.20 and 1.0, PySide6 on 1.1).
+shown in the user's unit schema), the stored choices "automatic" / "no limit" as a check
+box beside their value, ranges from ``geomspline.options``.  Each change previews the
+result after a short pause and shows it in words (``summary()``); an error shows in red
+and OK is disabled.  The library call of a preview runs in a worker thread on plain
+copies of the input: when it takes longer than a moment the panel says "computing", shows
+a progress bar and a Stop button that discards the result (the feature stays as it was).
+A finished preview is written into the feature and the document recomputes, taking the
+result already computed.  Cancel undoes the edits.  Qt comes from FreeCAD's ``PySide``
+shim (PySide2 on 0.20 and 1.0, PySide6 on 1.1).
 """
+
+import threading
+import time
 
 import FreeCAD
 import FreeCADGui
@@ -22,8 +29,9 @@ PLANAR = ("BiarcSpline", "FairedSpline", "ArcApproximation")   # features with a
 _COMB_PROPERTIES = (
     ("App::PropertyBool", "CurvatureComb", "Show the curvature comb of the curve (teeth of length "
      "curvature x scale, and the envelope of their tips)", False),
-    ("App::PropertyFloat", "CombScale", "Tooth length per unit curvature (mm^2); 0: the longest tooth is "
-     "a fifth of the curve's size", 0.0),
+    ("App::PropertyBool", "CombScaleAutomatic", "Tooth length picked so that the longest tooth is a fifth of "
+     "the curve's size; off: CombScale", True),
+    ("App::PropertyFloat", "CombScale", "Tooth length per unit curvature (mm^2)", 10.0),
     ("App::PropertyInteger", "CombDensity", "Teeth per segment of the curve", 8),
 )
 
@@ -100,10 +108,16 @@ class ViewProvider:
         self.editing = False
         if self.icon not in PLANAR:
             return
+        zero = "CombScale" in vobj.PropertiesList and "CombScaleAutomatic" not in vobj.PropertiesList
         for kind, name, doc, default in _COMB_PROPERTIES:
             if name not in vobj.PropertiesList:     # also for documents saved before the option
                 vobj.addProperty(kind, name, "Curvature comb", doc)
                 setattr(vobj, name, default)
+        if zero:        # saved when CombScale 0 meant "automatic"
+            vobj.CombScaleAutomatic = vobj.CombScale <= 0
+            if vobj.CombScale <= 0:
+                vobj.CombScale = 10.0
+        vobj.setEditorMode("CombScale", 1 if vobj.CombScaleAutomatic else 0)
         from pivy import coin  # noqa: F401  (before RootNode: FreeCAD hands out SWIG nodes once pivy is loaded)
         self.comb = _CombNode(vobj.RootNode, (0.85, 0.28, 0.06))
         self.source_comb = _CombNode(vobj.RootNode, (0.45, 0.45, 0.45))
@@ -117,7 +131,7 @@ class ViewProvider:
             return
         obj = vobj.Object
         visible = vobj.Visibility and not obj.Shape.isNull() and "Invalid" not in obj.State
-        density, scale = max(1, vobj.CombDensity), vobj.CombScale
+        density, scale = max(1, vobj.CombDensity), 0.0 if vobj.CombScaleAutomatic else max(vobj.CombScale, 1e-12)
         shown = visible and (vobj.CurvatureComb or self.editing)
         scale = self.comb.draw(obj.Shape if shown else None, density, scale)
         source = None
@@ -143,7 +157,10 @@ class ViewProvider:
             self.draw_comb(obj.ViewObject)
 
     def onChanged(self, vobj, prop):  # noqa: D102
-        if prop in ("CurvatureComb", "CombScale", "CombDensity", "Visibility") and getattr(self, "comb", None):
+        if prop in ("CurvatureComb", "CombScale", "CombScaleAutomatic", "CombDensity", "Visibility") \
+                and getattr(self, "comb", None):
+            if prop == "CombScaleAutomatic":
+                vobj.setEditorMode("CombScale", 1 if vobj.CombScaleAutomatic else 0)
             self.draw_comb(vobj)
 
     def getIcon(self):
@@ -154,6 +171,7 @@ class ViewProvider:
             return None
         self.panel = TaskPanel(vobj.Object)
         FreeCADGui.Control.showDialog(self.panel)
+        self.panel.sync_ok()    # the OK button exists now
         return True
 
     def unsetEdit(self, vobj, mode=0):
@@ -186,18 +204,19 @@ def _loader():
     return _LOADERS[0]
 
 
-_AUTO = {"int": "automatic", "length": "no limit"}   # what None means, by option kind
 _LENGTH = FreeCAD.Units.Quantity(1, "mm").Unit
 
 
 class _Field:
-    """One parameter's editor: ``widget`` (in the form), ``read()`` -> value or ValueError,
-    ``changed`` signals to watch."""
+    """One parameter's editor: ``widget`` (in the form), ``values()`` -> {property: value}
+    or ValueError, ``changed`` signals to watch; ``auto`` the check box of its stored
+    choice ("automatic", "no limit"), if it has one."""
 
     def __init__(self, obj, name, opt, parent):
         kind = obj.getTypeIdOfProperty(name)
         value = getattr(obj, name)
         self.name, self.opt, self.auto = name, opt, None
+        self.choice = type(obj.Proxy).choice_of(name)
         low = getattr(opt, "low", None)
         high = getattr(opt, "high", None)
         if kind == "App::PropertyBool":
@@ -236,9 +255,11 @@ class _Field:
             self.read, self.changed = w.value, [w.valueChanged]
         self.field = w
         self.widget = w
-        if opt is not None and opt.initial is None and opt.kind in _AUTO:
-            box = QtGui.QCheckBox(_AUTO[opt.kind])
-            box.setChecked(not getattr(value, "Value", value))
+        tip = obj.getDocumentationOfProperty(name)
+        if self.choice is not None:
+            box = QtGui.QCheckBox(self.choice.label)
+            box.setChecked(bool(getattr(obj, self.choice.prop)))
+            box.setToolTip(obj.getDocumentationOfProperty(self.choice.prop))
             w.setEnabled(not box.isChecked())
             box.toggled.connect(lambda on: w.setEnabled(not on))
             self.auto = box
@@ -249,45 +270,79 @@ class _Field:
             layout.addWidget(box)
             self.widget = row
             self.changed.append(box.toggled)
-        tip = obj.getDocumentationOfProperty(name)
         for x in {w, self.widget}:
             x.setToolTip(tip)
 
-    def _length(self, text):
+    def _quantity(self, text, unit, what):
         try:
             q = FreeCAD.Units.Quantity(text)
         except Exception:
-            raise ValueError(f"{self.name}: {text!r} is not a length") from None
-        if q.Unit != _LENGTH and q.Unit != FreeCAD.Units.Quantity(1).Unit:
-            raise ValueError(f"{self.name}: {text!r} is not a length")
-        return q.getValueAs("mm").Value if q.Unit == _LENGTH else q.Value
+            raise ValueError(f"{self.name}: {text!r} is not {what}") from None
+        if q.Unit != FreeCAD.Units.Quantity(1, unit).Unit and q.Unit != FreeCAD.Units.Quantity(1).Unit:
+            raise ValueError(f"{self.name}: {text!r} is not {what}")
+        return q.getValueAs(unit).Value if q.Unit != FreeCAD.Units.Quantity(1).Unit else q.Value
+
+    def _length(self, text):
+        return self._quantity(text, "mm", "a length")
 
     def _angle(self, text):
-        try:
-            q = FreeCAD.Units.Quantity(text)
-        except Exception:
-            raise ValueError(f"{self.name}: {text!r} is not an angle") from None
-        degree = FreeCAD.Units.Quantity(1, "deg").Unit
-        if q.Unit != degree and q.Unit != FreeCAD.Units.Quantity(1).Unit:
-            raise ValueError(f"{self.name}: {text!r} is not an angle")
-        return q.getValueAs("deg").Value if q.Unit == degree else q.Value
+        return self._quantity(text, "deg", "an angle")
 
-    def value(self):
-        """The property value to write; ValueError (one line) when out of range."""
+    def values(self):
+        """{property: value} to write (a made choice leaves the value as stored);
+        ValueError (one line) when out of range."""
         if self.auto is not None and self.auto.isChecked():
-            return 0
+            return {self.choice.prop: True}
         v = self.read()
         if self.opt is not None and self.opt.kind not in ("bool", "choice"):
             self.opt.check(v)
-        return v
+        return {self.name: v, **({self.choice.prop: False} if self.choice is not None else {})}
+
+
+class _Stopped(Exception):
+    """Raised in the worker from a progress report after Stop."""
+
+
+class _Run:
+    """One preview's library call in a worker thread (``job.run``, no FreeCAD object in
+    it): ``result`` or ``error`` once ``done``; ``step`` the last progress report."""
+
+    def __init__(self, job, values):
+        self.job, self.values = job, values
+        self.result = self.error = self.step = None
+        self.stopped = threading.Event()
+        self.started = time.monotonic()
+        self.thread = threading.Thread(target=self._work, name="GeomSpline preview", daemon=True)
+        self.thread.start()
+
+    def _work(self):
+        try:
+            self.result = self.job.run(progress=self._progress)
+        except _Stopped:
+            pass
+        except Exception as exc:     # shown in the panel, one line
+            self.error = exc
+
+    def _progress(self, step, total):
+        self.step = (step, total)
+        if self.stopped.is_set():
+            raise _Stopped
+
+    @property
+    def done(self):
+        return not self.thread.is_alive()
 
 
 class TaskPanel:
     """Edit a feature's parameters with a live result; OK keeps the edits, Cancel undoes them."""
 
-    DELAY_MS = 400   # recompute this long after the last change
+    DELAY_MS = 400   # preview this long after the last change
+    BLOCK_S = 0.3    # a preview not done by then goes on in the background (progress bar, Stop)
+    POLL_MS = 100    # how often a background preview is looked at
 
     def __init__(self, obj):
+        from .features import describe
+        self.describe = describe
         self.obj = obj
         self.doc = obj.Document
         self.doc.openTransaction(f"Edit {obj.Label}")
@@ -296,6 +351,9 @@ class TaskPanel:
         self.form.setMinimumWidth(320)
         self.form.setWindowIcon(QtGui.QIcon(icon_path(obj.Proxy.ICON)))
         layout = QtGui.QFormLayout(self.form)
+        about = QtGui.QLabel(obj.Proxy.ABOUT)
+        about.setWordWrap(True)
+        layout.addRow(about)
         self.fields, self.editors = {}, {}
         for name in obj.Proxy.editable(obj):
             field = _Field(obj, name, type(obj.Proxy).option_of(name), self.form)
@@ -307,11 +365,34 @@ class TaskPanel:
         self.result = QtGui.QLabel()
         self.result.setWordWrap(True)
         layout.addRow(self.result)
+        self.progress = QtGui.QProgressBar()
+        self.stop_button = QtGui.QPushButton("Stop")
+        self.stop_button.setToolTip("Stop computing this preview; the feature keeps its last result")
+        self.stop_button.clicked.connect(self.stop)
+        busy = QtGui.QWidget()
+        row = QtGui.QHBoxLayout(busy)
+        row.setContentsMargins(0, 0, 0, 0)
+        row.addWidget(self.progress, 1)
+        row.addWidget(self.stop_button)
+        self.busy = busy
+        layout.addRow(busy)
+        busy.hide()
         self.timer = QtCore.QTimer()
         self.timer.setSingleShot(True)
         self.timer.setInterval(self.DELAY_MS)
         self.timer.timeout.connect(self.preview)
+        self.poll = QtCore.QTimer()
+        self.poll.setInterval(self.POLL_MS)
+        self.poll.timeout.connect(self._poll)
+        self.run = None               # the preview computing in the background
+        self.close_when_done = False  # OK pressed while computing
+        self.written = False
+        self._ok = None
         self.valid = True
+        try:
+            self.obj.Proxy.pin(self.obj.Proxy.job(self.obj)[0])   # Cancel goes back to it at once
+        except Exception:
+            pass
         self.show_result()
         self._editing(True)
 
@@ -326,8 +407,11 @@ class TaskPanel:
         return proxy.source_comb.size() if getattr(proxy, "comb", None) is not None else (0, 0)
 
     def values(self):
-        """{name: value} of every field; ValueError for the first one out of range."""
-        return {name: field.value() for name, field in self.fields.items()}
+        """{property: value} of every field; ValueError for the first one out of range."""
+        values = {}
+        for field in self.fields.values():
+            values.update(field.values())
+        return values
 
     def schedule(self, *args):
         self.timer.start()
@@ -337,17 +421,95 @@ class TaskPanel:
             old = getattr(self.obj, name)
             if value != getattr(old, "Value", old):
                 setattr(self.obj, name, value)
+                self.written = True
 
     def preview(self):
-        """Write the fields into the feature, recompute it and show the result."""
+        """Compute the result of the fields: at once when it is quick (or known), else in
+        the background; when done, write the fields into the feature and recompute."""
         self.timer.stop()
+        self._discard()
         try:
             values = self.values()
-        except ValueError as exc:
-            return self.show_error(str(exc))
+            job, _ = self.obj.Proxy.job(self.obj, values)   # reads the document here
+        except Exception as exc:
+            return self.show_error(self.describe(exc))
+        if self.obj.Proxy.recall(job) is not None or not self.obj.Proxy.THREADED:
+            return self._apply(values)
+        self.run = _Run(job, values)
+        self.run.thread.join(self.BLOCK_S)
+        if self.run.done:
+            return self._finished()
+        self._show_busy()
+        self.poll.start()
+
+    def _apply(self, values):
         self._write(values)
-        self.doc.recompute()
+        self.doc.recompute()      # takes the result of the preview
         self.show_result()
+
+    def _finished(self):
+        run, self.run = self.run, None
+        self.poll.stop()
+        self.busy.hide()
+        if run.error is not None:
+            self.close_when_done = False
+            return self.show_error(self.describe(run.error))
+        self.obj.Proxy.remember(run.job, run.result)
+        self._apply(run.values)
+        if self.close_when_done:
+            self.close_when_done = False
+            if self.valid:
+                self.accept()
+
+    def _poll(self):
+        if self.run is None:
+            return self.poll.stop()
+        if self.run.done:
+            return self._finished()
+        self._show_busy()
+
+    def _show_busy(self):
+        run = self.run
+        seconds = time.monotonic() - run.started
+        if run.step is not None and run.step[1]:
+            step, total = run.step
+            self.progress.setRange(0, total)
+            self.progress.setValue(step)
+            what = f"step {step} of at most {total}"
+        else:
+            self.progress.setRange(0, 0)       # busy, no steps known
+            what = f"{run.job.size} points"
+        then = "; the panel closes when done" if self.close_when_done else ""
+        self.result.setStyleSheet("")
+        self.result.setText(f"computing... ({what}, {seconds:.0f} s){then}")
+        self.busy.show()
+        self._set_ok(not self.close_when_done)
+
+    def _discard(self):
+        """Forget the background preview: its thread runs out (stopped at its next progress
+        report, where the method has them) and its result is dropped."""
+        if self.run is not None:
+            self.run.stopped.set()
+            self.run = None
+        self.poll.stop()
+        self.busy.hide()
+
+    def stop(self):
+        """The Stop button: discard the preview; the feature stays as it was."""
+        if self.run is None:
+            return
+        self._discard()
+        self.close_when_done = False
+        self.show_result()
+        self.result.setText("preview stopped; the feature is unchanged: " + self.result.text())
+
+    def wait(self, timeout=60.0):
+        """Process events until the background preview is done (scripts and tests)."""
+        end = time.monotonic() + timeout
+        while self.run is not None and time.monotonic() < end:
+            QtGui.QApplication.processEvents()
+            time.sleep(0.01)
+        return self.run is None
 
     def show_result(self):
         if "Invalid" in self.obj.State:
@@ -362,26 +524,65 @@ class TaskPanel:
         self._set_valid(False)
 
     def _set_valid(self, valid):
-        # (walking up from the form to the dialog's OK button destroys FreeCAD's quantity
-        # fields in PySide2, so OK stays enabled and accept() refuses instead)
         self.valid = valid
+        self._set_ok(valid)
+
+    def ok_button(self):
+        """The OK button of the task view holding this panel (None before it is shown).
+        Found from the main window down (a walk up from the form with parentWidget()
+        destroys FreeCAD's quantity fields in PySide2); kept referenced."""
+        if self._ok is None:
+            try:
+                views = [w for w in FreeCADGui.getMainWindow().findChildren(QtGui.QWidget)
+                         if w.metaObject().className() == "Gui::TaskView::TaskView" and w.isAncestorOf(self.form)]
+                buttons = [b.button(QtGui.QDialogButtonBox.Ok) for v in views
+                           for b in v.findChildren(QtGui.QDialogButtonBox)]
+                self._ok = next((b for b in buttons if b is not None), None)
+            except RuntimeError:      # the form is gone
+                return None
+        return self._ok
+
+    def _set_ok(self, enabled):
+        button = self.ok_button()
+        if button is not None:
+            try:
+                button.setEnabled(enabled)
+            except RuntimeError:      # the dialog is closed
+                self._ok = None
+
+    def sync_ok(self):
+        """Enable OK as the panel's state says (called once the dialog is shown)."""
+        self._ok = None
+        self._set_ok(self.valid and self.run is None)
 
     def accept(self):
-        self.preview()
+        if self.run is None:
+            self.preview()
+        if self.run is not None:   # still computing: close when done (Stop goes back)
+            self.close_when_done = True
+            self._show_busy()
+            return False
         if not self.valid:
             return False   # stays open with the error shown
+        self.doc.recompute()
         self.doc.commitTransaction()
-        self._editing(False)
-        FreeCADGui.ActiveDocument.resetEdit()
+        self._close()
         return True
 
     def reject(self):
         self.timer.stop()
+        self._discard()
         self.doc.abortTransaction()
-        self.doc.recompute()
-        self._editing(False)
-        FreeCADGui.ActiveDocument.resetEdit()
+        if self.written:
+            self.doc.recompute()       # back to the pinned result
+        self._close()
         return True
+
+    def _close(self):
+        self.obj.Proxy.pin(None)
+        self._editing(False)
+        self._ok = None
+        FreeCADGui.ActiveDocument.resetEdit()
 
     def getStandardButtons(self):
         return QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel
