@@ -220,6 +220,20 @@ def test_missing_scipy_says_what_to_install(headless):
     assert "\n" not in r["status"]
 
 
+def test_automatic_and_no_limit_are_stored_choices_that_reach_the_library(headless):
+    r = section(headless, "choices")
+    assert r["states"] == [["Up-to-date"]] * 3
+    assert r["free"] == [True, True, True] and r["capped"] == [False, 80.0]
+    # the limit reaches the library: every arc of the capped one within it, the free one beyond
+    assert r["capped_radius"] <= 80.0 * (1 + 1e-9) < r["free_radius"]
+    assert r["plain"] == [False, 3]
+    assert r["plain_displacement"] == pytest.approx(r["ref_displacement"], rel=1e-12, abs=1e-12)
+    # a value whose choice is made shows read-only in the property editor; no doc explains a magic 0
+    assert r["modes"] == {"Iterations": [], "MaxRadius": [], "MinRadius": ["ReadOnly"]}
+    assert r["magic_zero"] == []
+    assert "MinRadiusNoLimit" not in r["panel_fields"] and "MinRadius" in r["panel_fields"]
+
+
 def test_too_few_points_and_nan_give_clear_errors(headless):
     r = section(headless, "bad_points")
     assert "Invalid" in r["FewPoints"]["state"] and r["FewPoints"]["null"]
@@ -276,6 +290,11 @@ def test_document_of_version_0_1_reopens_migrated(headless):
                                           ("FairedSpline", "ArcApproximation", "ScatteredSurface", "HelixSpline")}
     assert r["grid"] == 16 and not r["old_grid"] and r["hidden"] == ["Smoothing"]
     assert r["min_length"] and r["graded"] and r["fixed_ends"] is True   # a saved value stays
+    # a stored 0 became its named choice, with the value offered beside it; other values stay
+    assert r["choices"] == {"iterations": [True, 20], "approx": [True, False, 500.0, True], "radius": [True, 10.0]}
+    assert r["faired_same"]                                   # = the library's automatic schedule
+    edges, segments, deviation, ref_deviation = r["approx_same"]   # = no MinRadius limit, MaxRadius 500
+    assert edges == segments and deviation == pytest.approx(ref_deviation, rel=1e-12)
     for name, state in r["states"].items():
         assert state == ["Up-to-date"] and r["valid"][name], name
 

@@ -143,6 +143,37 @@ def faired():
                         "max_displacement": obj.MaxDisplacement.Value, "tolerance": 0.3}
 
 
+def choices():
+    """"Automatic" / "no limit" as stored choices: the maker's None makes them, a number
+    unmakes them and reaches the library; no property documents a magic 0."""
+    doc, features = ctx["doc"], ctx["features"]
+    from geomspline.fairing import fair_points
+    t = np.linspace(0, math.pi / 2, 60)
+    ellipse = np.column_stack([40 * np.cos(t), 15 * np.sin(t), np.zeros_like(t)])
+    src = cloud("ChoiceCloud", ellipse)
+    free = features.make_arc_approximation(src, tolerance=0.05, name="NoLimits")
+    capped = features.make_arc_approximation(src, tolerance=0.05, max_radius=80.0, name="Capped")
+    s = np.linspace(0, 50, 26)
+    wavy = np.column_stack([s, 8 * np.sin(s / 9) + rng.normal(0, 0.15, s.size), np.zeros_like(s)])
+    plain = features.make_faired_spline(cloud("WavyCloud", wavy), tolerance=0.3, iterations=3, name="Plain")
+    doc.recompute()
+    radii = lambda o: [e.Curve.Radius for e in o.Shape.Edges if type(e.Curve).__name__ == "Circle"]   # noqa: E731
+    ref = fair_points(wavy[:, :2], 0.3, iterations=3)
+    docs = [o.getDocumentationOfProperty(p[1]) for o in (free, plain) for p in o.Proxy.PROPERTIES]
+    result["choices"] = {
+        "free": [free.MinRadiusNoLimit, free.MaxRadiusNoLimit, free.MinLengthNoLimit],
+        "capped": [capped.MaxRadiusNoLimit, capped.MaxRadius.Value], "free_radius": max(radii(free)),
+        "capped_radius": max(radii(capped)), "states": [free.State, capped.State, plain.State],
+        "plain": [plain.IterationsAutomatic, plain.Iterations],
+        "plain_displacement": plain.MaxDisplacement.Value, "ref_displacement": float(ref.displacement.max()),
+        "modes": {"Iterations": plain.getEditorMode("Iterations"), "MaxRadius": capped.getEditorMode("MaxRadius"),
+                  "MinRadius": capped.getEditorMode("MinRadius")},
+        "magic_zero": [d for d in docs if "0:" in d or "0 for" in d or "0 lets" in d],
+        "panel_fields": features.ArcApproximation.editable(free)}
+    for o in (free, capped, plain):
+        doc.removeObject(o.Name)
+
+
 def bad_points():
     """Too few points and a NaN coordinate: clear errors, nothing built."""
     doc = ctx["doc"]
@@ -253,7 +284,13 @@ def legacy():
     doc = App.openDocument(path)
     objs = {o.Name: o for o in doc.Objects if o.TypeId == "Part::FeaturePython"}
     surface = objs["ScatteredSurface"]
-    out = {"proxies": {n: f"{type(o.Proxy).__module__}.{type(o.Proxy).__name__}" for n, o in objs.items()},
+    faired, approx = objs["FairedSpline"], objs["ArcApproximation"]
+    # 0.1 stored Iterations 0 (automatic), MinRadius 0 (no limit), MaxRadius 500, Radius 0
+    out_choices = {"iterations": [faired.IterationsAutomatic, faired.Iterations],
+                   "approx": [approx.MinRadiusNoLimit, approx.MaxRadiusNoLimit, approx.MaxRadius.Value,
+                              approx.MinLengthNoLimit],
+                   "radius": [surface.RadiusNoLimit, surface.Radius.Value]}
+    out = {"choices": out_choices, "proxies": {n: f"{type(o.Proxy).__module__}.{type(o.Proxy).__name__}" for n, o in objs.items()},
            "grid": surface.Grid, "old_grid": "GridX" in surface.PropertiesList,
            "hidden": hidden(surface),
            "min_length": "MinLength" in objs["ArcApproximation"].PropertiesList,
@@ -264,6 +301,23 @@ def legacy():
     doc.recompute()
     out["states"] = {n: o.State for n, o in objs.items()}
     out["valid"] = {n: (not o.Shape.isNull()) and o.Shape.isValid() for n, o in objs.items()}
+    # the same result as the library's None for the migrated choices
+    from geomspline.approximate import approximate_arcs
+    from geomspline.fairing import fair_points
+    from freecad.geomspline import sources
+    features = ctx["features"]
+    xy, _ = features._planar(faired)
+    ref = fair_points(xy, faired.Tolerance.Value, iterations=None, mu=faired.Mu, lam=faired.Lambda,
+                      closed=faired.Closed, fixed=(0, len(xy) - 1) if faired.FixedEnds and not faired.Closed else ())
+    out["faired_same"] = abs(faired.MaxDisplacement.Value - float(ref.displacement.max())) <= 1e-12 \
+        and faired.InflectionsAfter == ref.inflections_after
+    xy, _ = features._planar(approx)
+    spline = approximate_arcs(xy, approx.Tolerance.Value, closed=approx.Closed, min_radius=None, max_radius=500.0,
+                              min_length=None, reference=approx.Reference, corner_angle=approx.CornerAngle.Value)
+    out["approx_same"] = [len(approx.Shape.Edges), len(spline.lengths), approx.Deviation.Value,
+                          float(spline.max_deviation)]
+    pts, _ = sources.source_points(surface.Source)
+    out["surface_points"] = len(pts)
     App.closeDocument(doc.Name)
     result["legacy"] = out
 
@@ -288,7 +342,7 @@ def reopen():
                         "states": {n: doc.getObject(n).State for n in names}}
 
 
-for section in (biarc, comb, approx, faired, bad_points, helix, double_helix, surface, no_scipy, reopen,
+for section in (biarc, comb, approx, faired, choices, bad_points, helix, double_helix, surface, no_scipy, reopen,
                 legacy):
     try:
         section()
