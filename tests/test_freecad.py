@@ -348,6 +348,8 @@ def test_every_panel_takes_units_shows_the_result_and_refuses_bad_input(gui):
             assert p["changed_result"] != p["result"] and p["state"] == ["Up-to-date"], command
             assert p["red"] and p["invalid"] and p["accept_refused"], command
             assert "must be > 0" in p["error"] and "\n" not in p["error"], command
+            # the task view's own OK button: enabled, greyed out while invalid, enabled again
+            assert p["ok_at_start"] and p["ok_disabled"] and p["ok_enabled_again"], command
             assert p["valid_again"] and p["final_value"] == pytest.approx(p["wanted"], rel=1e-9), command
     faired = gui["runs"]["GeomSpline_FairedSpline"]["panel"]
     assert "Iterations" in faired["fields"]    # with an "automatic" box instead of a magic 0
@@ -356,6 +358,28 @@ def test_every_panel_takes_units_shows_the_result_and_refuses_bad_input(gui):
         (result_points, _), (source_points, _) = p["combs"]   # while the panel is open: both combs
         assert result_points > 0 and source_points > 0, command
         assert p["combs_after"] == [[0, 0], [0, 0]], command   # closed: the view option (off) rules
+
+
+def test_a_slow_preview_shows_progress_and_stop_leaves_the_feature_unchanged(gui):
+    b = gui["background"]
+    assert b["busy"] == [True, True, True, True]       # "computing...", progress bar, Stop
+    stopped = b["stopped"]
+    assert stopped["idle"] and stopped["unchanged"] and stopped["tolerance"] != 0.2
+    assert "stopped" in stopped["text"] and "unchanged" in stopped["text"]
+    # the same preview run to the end is applied, and the document's recompute takes its result
+    assert b["finished"] and b["applied"]["tolerance"] == pytest.approx(0.2, rel=1e-12)
+    assert b["applied"]["state"] == ["Up-to-date"] and b["applied"]["changed"]
+    assert b["applied"]["calls"] == 2 and b["recompute_calls"] == 2   # the stopped one ran out unseen
+    assert "certified deviation" in b["applied"]["text"]
+    # OK while computing: the panel stays until the result is in, then closes with it
+    assert b["deferred"] and b["closed"] == {"dialog": False, "tolerance": pytest.approx(0.3, rel=1e-12),
+                                             "state": ["Up-to-date"]}
+    # fairing counts its steps: Stop ends the library call; the unapplied choice was not stored
+    fs = b["fair_stop"]
+    assert fs["ended"] and 0 < fs["step"][0] < fs["step"][1] == 10 ** 6
+    assert fs["unchanged"] and fs["automatic"] is True
+    assert b["fair_plain"] == {"automatic": False, "iterations": 4, "state": ["Up-to-date"], "changed": True}
+    assert b["fair_cancel"] == {"automatic": True, "same": True, "dialog": False}   # Cancel: as it was
 
 
 def test_curvature_comb_is_a_view_option_of_planar_features(gui):

@@ -295,7 +295,12 @@ class _Field:
             return {self.choice.prop: True}
         v = self.read()
         if self.opt is not None and self.opt.kind not in ("bool", "choice"):
-            self.opt.check(v)
+            try:
+                self.opt.check(v)
+            except ValueError as exc:     # named as the field is: "Tolerance must be > 0, ..."
+                text = str(exc)
+                raise ValueError(self.name + text[len(self.opt.key):] if text.startswith(self.opt.key + " ")
+                                 else text) from None
         return {self.name: v, **({self.choice.prop: False} if self.choice is not None else {})}
 
 

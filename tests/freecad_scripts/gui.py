@@ -7,6 +7,7 @@ open) and quit FreeCAD (always, so the test never hangs)."""
 import json
 import math
 import os
+import time
 import traceback
 
 import FreeCAD as App
@@ -71,6 +72,19 @@ def run_command(doc, name, selection):
     return info, new
 
 
+def ok_button():
+    """The OK button of the open task dialog, found as a user sees it (the task view's buttons)."""
+    buttons = [b.button(QtGui.QDialogButtonBox.Ok) for b in Gui.getMainWindow().findChildren(QtGui.QDialogButtonBox)]
+    buttons = [b for b in buttons if b is not None]
+    return buttons[0] if len(buttons) == 1 else None
+
+
+def events(n=20):
+    for _ in range(n):
+        QtGui.QApplication.processEvents()
+        time.sleep(0.005)
+
+
 def exercise_panel(obj, panel):
     """Read the panel, type a length in inches, read the live result, type a bad value,
     fix it, accept; save a picture of the panel."""
@@ -84,17 +98,23 @@ def exercise_panel(obj, panel):
         name = lengths[0]
         field = panel.fields[name].field
         wanted = 2 * getattr(obj, name).Value
+        out["ok_at_start"] = ok_button() is not None and ok_button().isEnabled()
         field.setText(f"{wanted / 25.4:.12g} in")
         out.update(name=name, wanted=wanted, scheduled=panel.timer.isActive())
         panel.preview()
+        panel.wait()
         out.update(value=getattr(obj, name).Value, changed_result=panel.result.text(), state=obj.State)
         field.setText("-1 mm")
         panel.preview()
+        panel.wait()
         out.update(error=panel.result.text(), red="c00000" in panel.result.styleSheet(),
-                   invalid=not panel.valid, accept_refused=panel.accept() is False)
-        field.setText(f"{wanted} mm")
+                   invalid=not panel.valid, ok_disabled=ok_button() is not None and not ok_button().isEnabled(),
+                   accept_refused=panel.accept() is False)
+        field.setText(f"{wanted} mm")     # the quantity field is still alive
         panel.preview()
+        panel.wait()
         out["valid_again"] = panel.valid
+        out["ok_enabled_again"] = ok_button() is not None and ok_button().isEnabled()
     path = os.path.join(os.path.dirname(OUT), f"panel_{obj.Proxy.Type}.png")
     panel.form.adjustSize()
     panel.form.grab().save(path)
@@ -105,6 +125,86 @@ def exercise_panel(obj, panel):
         out["combs_after"] = [obj.ViewObject.Proxy.comb_size(), panel.source_comb_size()]
     if lengths:
         out["final_value"] = getattr(obj, lengths[0]).Value
+    return out
+
+
+def shape_state(obj):
+    """What a preview must not change unless it is applied."""
+    props = [p for p in obj.PropertiesList if obj.getGroupOfProperty(p) in ("Result", "Fairing", "Approximation")]
+    return {"props": {p: str(getattr(obj, p)) for p in props}, "state": obj.State,
+            "vertices": [[round(c, 12) for c in v.Point] for v in obj.Shape.Vertexes]}
+
+
+def background(approx, faired):
+    """Previews that go on in the background: progress shown, Stop leaves the feature as it
+    was, a finished one is applied without computing again, OK while computing closes when done."""
+    out = {}
+    cls = type(approx.Proxy)
+    compute = cls.__dict__["compute"].__func__
+    calls = []
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return compute(*args, **kwargs)
+    cls.compute = staticmethod(counting)
+    try:
+        Gui.ActiveDocument.setEdit(approx.Name, 0)
+        panel = approx.ViewObject.Proxy.panel
+        panel.BLOCK_S = 0.0                  # every preview goes on in the background
+        before = shape_state(approx)
+        panel.fields["Tolerance"].field.setText("0.2 mm")
+        panel.preview()
+        run = panel.run
+        out["busy"] = [run is not None, not panel.busy.isHidden(), "computing" in panel.result.text(),
+                       panel.stop_button.isEnabled()]
+        panel.stop_button.click()
+        run.thread.join(60)
+        events()
+        out["stopped"] = {"text": panel.result.text(), "idle": panel.run is None and panel.busy.isHidden(),
+                          "unchanged": shape_state(approx) == before, "tolerance": approx.Tolerance.Value}
+        panel.preview()
+        out["finished"] = panel.wait()
+        out["applied"] = {"tolerance": approx.Tolerance.Value, "state": approx.State, "calls": len(calls),
+                          "text": panel.result.text(), "changed": shape_state(approx) != before}
+        approx.touch()
+        App.ActiveDocument.recompute()        # the same inputs: the kept result, no computing
+        out["recompute_calls"] = len(calls)
+        panel.fields["Tolerance"].field.setText("0.3 mm")
+        out["deferred"] = panel.accept() is False and bool(Gui.Control.activeDialog())
+        panel.wait()
+        events()
+        out["closed"] = {"dialog": bool(Gui.Control.activeDialog()), "tolerance": approx.Tolerance.Value,
+                         "state": approx.State}
+    finally:
+        cls.compute = staticmethod(compute)
+        if Gui.Control.activeDialog():
+            Gui.ActiveDocument.resetEdit()
+
+    # fairing reports its steps: Stop ends the library call itself; the choice box is part of the preview
+    Gui.ActiveDocument.setEdit(faired.Name, 0)
+    panel = faired.ViewObject.Proxy.panel
+    panel.BLOCK_S = 0.0
+    before = shape_state(faired)
+    field = panel.fields["Iterations"]
+    field.auto.setChecked(False)
+    field.field.setValue(10 ** 6)
+    panel.preview()
+    run = panel.run
+    events(40)
+    panel.stop()
+    run.thread.join(60)
+    events()
+    out["fair_stop"] = {"ended": not run.thread.is_alive(), "step": list(run.step or (0, 0)),
+                        "unchanged": shape_state(faired) == before, "automatic": faired.IterationsAutomatic}
+    field.field.setValue(4)
+    panel.preview()
+    panel.wait()
+    out["fair_plain"] = {"automatic": faired.IterationsAutomatic, "iterations": faired.Iterations,
+                         "state": faired.State, "changed": shape_state(faired) != before}
+    panel.reject()
+    events()
+    out["fair_cancel"] = {"automatic": faired.IterationsAutomatic, "same": shape_state(faired)["vertices"]
+                          == before["vertices"], "dialog": bool(Gui.Control.activeDialog())}
     return out
 
 
@@ -134,6 +234,7 @@ def main():
     runs["GeomSpline_CurvaturePlot"], _ = run_command(
         doc, "GeomSpline_CurvaturePlot", [(created["GeomSpline_BiarcSpline"][0], "")])
     result["runs"] = runs
+    result["background"] = background(created["GeomSpline_ArcApproximation"][0], created["GeomSpline_FairedSpline"][0])
 
     from freecad.geomspline.viewprovider import TaskPanel
     helix = created["GeomSpline_HelixSpline"][0]
