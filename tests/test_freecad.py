@@ -375,6 +375,7 @@ def test_a_slow_preview_shows_progress_and_stop_leaves_the_feature_unchanged(gui
     assert b["deferred"] and b["closed"] == {"dialog": False, "tolerance": pytest.approx(0.3, rel=1e-12),
                                              "state": ["Up-to-date"]}
     # fairing counts its steps: Stop ends the library call; the unapplied choice was not stored
+    assert b["edit_again"]                      # after that close, another panel opens
     fs = b["fair_stop"]
     assert fs["ended"] and 0 < fs["step"][0] < fs["step"][1] == 10 ** 6
     assert fs["unchanged"] and fs["automatic"] is True

@@ -169,6 +169,7 @@ class ViewProvider:
     def setEdit(self, vobj, mode=0):
         if mode != 0:
             return None
+        self.panel = None          # (its quantity fields must be gone before new ones are made)
         self.panel = TaskPanel(vobj.Object)
         FreeCADGui.Control.showDialog(self.panel)
         self.panel.sync_ok()    # the OK button exists now
@@ -177,6 +178,8 @@ class ViewProvider:
     def unsetEdit(self, vobj, mode=0):
         if mode != 0:
             return None
+        if getattr(self, "panel", None) is not None:
+            self.panel.release()
         FreeCADGui.Control.closeDialog()
         return True
 
@@ -215,7 +218,7 @@ class _Field:
     def __init__(self, obj, name, opt, parent):
         kind = obj.getTypeIdOfProperty(name)
         value = getattr(obj, name)
-        self.name, self.opt, self.auto = name, opt, None
+        self.name, self.opt, self.auto, self.native = name, opt, None, None
         self.choice = type(obj.Proxy).choice_of(name)
         low = getattr(opt, "low", None)
         high = getattr(opt, "high", None)
@@ -237,12 +240,12 @@ class _Field:
             w = QtGui.QLineEdit(value)
             self.read, self.changed = w.text, [w.textChanged]
         elif kind in ("App::PropertyLength", "App::PropertyDistance"):
-            w = _loader().createWidget("Gui::InputField", parent)   # keeps full precision
+            w = self.native = _loader().createWidget("Gui::InputField", parent)   # keeps full precision
             w.setProperty("unit", "mm")
             w.setProperty("quantity", FreeCAD.Units.Quantity(value.Value, "mm"))
             self.read, self.changed = lambda: self._length(w.text()), [w.textChanged]
         elif kind == "App::PropertyAngle":
-            w = _loader().createWidget("Gui::InputField", parent)
+            w = self.native = _loader().createWidget("Gui::InputField", parent)
             w.setProperty("unit", "deg")
             w.setProperty("quantity", FreeCAD.Units.Quantity(value.Value, "deg"))
             self.read, self.changed = lambda: self._angle(w.text()), [w.textChanged]
@@ -463,12 +466,15 @@ class TaskPanel:
         self._apply(run.values)
         if self.close_when_done:
             self.close_when_done = False
-            if self.valid:
-                self.accept()
+            button = self.ok_button()
+            if self.valid and button is not None:
+                button.click()     # FreeCAD's own OK path (a direct accept() leaves 1.0 unable to edit again)
 
     def _poll(self):
         if self.run is None:
             return self.poll.stop()
+        if getattr(self.doc, "Recomputing", False):   # a recompute's progress bar runs the event loop
+            return
         if self.run.done:
             return self._finished()
         self._show_busy()
@@ -586,8 +592,24 @@ class TaskPanel:
     def _close(self):
         self.obj.Proxy.pin(None)
         self._editing(False)
-        self._ok = None
+        self.release()
         FreeCADGui.ActiveDocument.resetEdit()
+
+    def release(self):
+        """Drop every widget made in C++ (the panel is closing).  FreeCAD deletes the
+        quantity fields and the OK button with the dialog without telling PySide: a wrapper
+        kept past that can be handed to a new widget at the same address ("Internal C++
+        object already deleted" in the next panel)."""
+        self.timer.stop()
+        self.poll.stop()
+        self._discard()
+        for field in self.fields.values():
+            if field.native is not None:
+                try:
+                    field.native.setParent(None)   # Python's now: deleted with its last reference
+                except RuntimeError:
+                    pass
+        self.fields, self.editors, self._ok = {}, {}, None
 
     def getStandardButtons(self):
         return QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel

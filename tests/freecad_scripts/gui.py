@@ -181,7 +181,7 @@ def background(approx, faired):
             Gui.ActiveDocument.resetEdit()
 
     # fairing reports its steps: Stop ends the library call itself; the choice box is part of the preview
-    Gui.ActiveDocument.setEdit(faired.Name, 0)
+    out["edit_again"] = bool(Gui.ActiveDocument.setEdit(faired.Name, 0))
     panel = faired.ViewObject.Proxy.panel
     panel.BLOCK_S = 0.0
     before = shape_state(faired)
@@ -242,9 +242,10 @@ def main():
     panel = TaskPanel(helix)
     panel.editors["Segments"][0].setValue(5)
     panel.editors["Torsion"][0].setText("0.1")
+    fields = sorted(panel.editors)
     panel.accept()
     result["panel"] = {"segments": helix.Segments, "built": helix.SegmentCount, "torsion": helix.Torsion,
-                       "state": helix.State, "fields": sorted(panel.editors)}
+                       "state": helix.State, "fields": fields}
 
     # the curvature comb as a view option of a planar feature
     faired = created["GeomSpline_FairedSpline"][0]
