@@ -185,6 +185,16 @@ def test_moving_a_sketch_vertex_rebuilds_the_spline(headless):
     assert abs(after["length"] - before["length"]) > 1.0
 
 
+def test_a_long_spline_is_still_one_ordered_g1_wire(headless):
+    r = section(headless, "long_chain")
+    for closed in ("False", "True"):
+        c = r[closed]
+        assert c["state"] == ["Up-to-date"] and c["wires"] == 1, closed
+        assert c["edges"] == c["segments"] > r["fast_wire"] and c["closed"] == (closed == "True"), closed
+        assert c["g1"] < 1e-7 and c["through"] < 1e-9, closed
+    assert np.allclose(r["False"]["start"], [35, 0, 0], atol=1e-9)   # open: from the first point
+
+
 def test_curvature_comb_is_a_compound_of_lines_scaled_by_curvature(headless):
     r = section(headless, "comb")
     assert r["state"] == ["Up-to-date"] and r["valid"] and r["shape_type"] == "Compound"

@@ -29,6 +29,21 @@ def _arc(centre, normal, radius, start, sweep):
     return Part.ArcOfCircle(circle, u0, u0 + sweep).toShape()
 
 
+FAST_WIRE = 1000   # edges above which a wire is joined by proximity (Part.Wire(edges) is quadratic)
+
+
+def _wire(edges):
+    """One wire of ``edges`` (in order, end to start).  OCC's MakeWire searches all the
+    wire's vertices for each edge added: 10,000 edges take 4.6 s, 60,000 minutes.  Above
+    ``FAST_WIRE`` edges they are joined by proximity instead (ShapeAnalysis, 0.4 s for
+    30,000); an open chain keeps its order, a closed one may start at another vertex."""
+    if len(edges) > FAST_WIRE:
+        wires = Part.Compound(edges).connectEdgesToWires(False, 1e-7).Wires
+        if len(wires) == 1 and len(wires[0].Edges) == len(edges):
+            return wires[0]
+    return Part.Wire(edges)
+
+
 def arc_spline_wire(spline, placement):
     """Wire of exact lines and arcs for an ``ArcSpline`` drawn in ``placement``'s XY: one
     edge per row of the core's segment table (the line-or-arc rule every export uses)."""
@@ -41,7 +56,7 @@ def arc_spline_wire(spline, placement):
             edges.append(Part.LineSegment(start, from_plane(p1, placement)).toShape())
         else:
             edges.append(_arc(from_plane(c, placement), normal if sweep > 0 else -normal, r, start, abs(sweep)))
-    return Part.Wire(edges)
+    return _wire(edges)
 
 
 def _helix_edge(p0, frame, k, tau, length):
@@ -68,7 +83,7 @@ def helix_spline_wire(helix):
     edges = [_helix_edge(helix.start_points[i], helix.frames[i], float(helix.curvatures[i]),
                          float(helix.torsions[i]), float(helix.lengths[i]))
              for i in range(len(helix.lengths))]
-    return Part.Wire(edges)
+    return _wire(edges)
 
 
 def _comb_samples(edge, samples):

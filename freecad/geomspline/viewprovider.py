@@ -26,6 +26,7 @@ __all__ = ["ViewProvider", "TaskPanel"]
 
 
 PLANAR = ("BiarcSpline", "FairedSpline", "ArcApproximation")   # features with a curvature comb option
+EDITING_COMB_SEGMENTS = 4000   # above, the open panel draws no combs (the view option still does)
 _COMB_PROPERTIES = (
     ("App::PropertyBool", "CurvatureComb", "Show the curvature comb of the curve (teeth of length "
      "curvature x scale, and the envelope of their tips)", False),
@@ -132,10 +133,12 @@ class ViewProvider:
         obj = vobj.Object
         visible = vobj.Visibility and not obj.Shape.isNull() and "Invalid" not in obj.State
         density, scale = max(1, vobj.CombDensity), 0.0 if vobj.CombScaleAutomatic else max(vobj.CombScale, 1e-12)
-        shown = visible and (vobj.CurvatureComb or self.editing)
+        # the combs the open panel adds are left out for large curves (seconds of OCC work)
+        small = max(obj.SegmentCount, 2 * getattr(obj, "PointCount", 0)) <= EDITING_COMB_SEGMENTS
+        shown = visible and (vobj.CurvatureComb or (self.editing and small))
         scale = self.comb.draw(obj.Shape if shown else None, density, scale)
         source = None
-        if shown and self.editing and scale:
+        if shown and self.editing and scale and small:
             try:
                 source = _source_spline(obj)
             except ValueError:

@@ -102,6 +102,32 @@ def biarc():
                               "g1": g1_gaps(ring.Shape)}
 
 
+def long_chain():
+    """A biarc spline of more segments than Part.Wire joins in good time: still one wire
+    of every edge, in order when open, through every point, G1; closed when closed."""
+    from freecad.geomspline.shapes import FAST_WIRE
+    out = {"fast_wire": FAST_WIRE}
+    for closed in (False, True):
+        n = FAST_WIRE // 2 + 200
+        t = np.linspace(0, (2 if closed else 1.8) * math.pi, n, endpoint=not closed)
+        pts = np.column_stack([30 * np.cos(t) + 5 * np.cos(7 * t), 20 * np.sin(t), np.zeros_like(t)])
+        src = cloud(f"Chain{closed}", pts)
+        obj = ctx["features"].make_biarc_spline(src, closed=closed, name=f"Chain{closed}")
+        ctx["doc"].recompute()
+        pts = np.array([[p.x, p.y, p.z] for p in src.Points.Points])   # as stored (single precision)
+        wire = obj.Shape.Wires[0]
+        vertices = np.array([[v.X, v.Y, v.Z] for v in wire.OrderedVertexes])
+        first = wire.OrderedVertexes[0].Point
+        # every point is a vertex of the wire (nearest vertex; the biarc junctions lie between)
+        through = max(float(np.min(np.linalg.norm(vertices - p, axis=1))) for p in pts)
+        out[str(closed)] = {"state": obj.State, "wires": len(obj.Shape.Wires), "edges": len(wire.Edges),
+                            "segments": obj.SegmentCount, "closed": wire.isClosed(), "g1": g1_gaps(obj.Shape),
+                            "through": through, "start": [first.x, first.y, first.z],
+                            "points": len(pts)}
+        ctx["doc"].removeObject(obj.Name)
+    result["long_chain"] = out
+
+
 def comb():
     """CurvaturePlot of the biarc spline."""
     source = ctx["biarc"]
@@ -342,7 +368,7 @@ def reopen():
                         "states": {n: doc.getObject(n).State for n in names}}
 
 
-for section in (biarc, comb, approx, faired, choices, bad_points, helix, double_helix, surface, no_scipy, reopen,
+for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, double_helix, surface, no_scipy, reopen,
                 legacy):
     try:
         section()
