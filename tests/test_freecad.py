@@ -187,6 +187,16 @@ def test_moving_a_sketch_vertex_rebuilds_the_spline(headless):
     assert abs(after["length"] - before["length"]) > 1.0
 
 
+def test_a_long_spline_is_still_one_ordered_g1_wire(headless):
+    r = section(headless, "long_chain")
+    for closed in ("False", "True"):
+        c = r[closed]
+        assert c["state"] == ["Up-to-date"] and c["wires"] == 1, closed
+        assert c["edges"] == c["segments"] > r["fast_wire"] and c["closed"] == (closed == "True"), closed
+        assert c["g1"] < 1e-7 and c["through"] < 1e-9, closed
+    assert np.allclose(r["False"]["start"], [35, 0, 0], atol=1e-9)   # open: from the first point
+
+
 def test_curvature_comb_is_a_compound_of_lines_scaled_by_curvature(headless):
     r = section(headless, "comb")
     assert r["state"] == ["Up-to-date"] and r["valid"] and r["shape_type"] == "Compound"
@@ -220,6 +230,20 @@ def test_missing_scipy_says_what_to_install(headless):
     assert "Invalid" in r["state"]
     assert "'scipy' is missing from FreeCAD's Python" in r["status"] and "python3-scipy" in r["status"]
     assert "\n" not in r["status"]
+
+
+def test_automatic_and_no_limit_are_stored_choices_that_reach_the_library(headless):
+    r = section(headless, "choices")
+    assert r["states"] == [["Up-to-date"]] * 3
+    assert r["free"] == [True, True, True] and r["capped"] == [False, 80.0]
+    # the limit reaches the library: every arc of the capped one within it, the free one beyond
+    assert r["capped_radius"] <= 80.0 * (1 + 1e-9) < r["free_radius"]
+    assert r["plain"] == [False, 3]
+    assert r["plain_displacement"] == pytest.approx(r["ref_displacement"], rel=1e-12, abs=1e-12)
+    # a value whose choice is made shows read-only in the property editor; no doc explains a magic 0
+    assert r["modes"] == {"Iterations": [], "MaxRadius": [], "MinRadius": ["ReadOnly"]}
+    assert r["magic_zero"] == []
+    assert "MinRadiusNoLimit" not in r["panel_fields"] and "MinRadius" in r["panel_fields"]
 
 
 def test_too_few_points_and_nan_give_clear_errors(headless):
@@ -267,8 +291,9 @@ def test_scattered_surface_is_a_bspline_face_within_its_tolerance_of_the_data(he
         # both interpolate (data deviation at rounding level), the face is within tol of them
         assert s["data_deviation"] < 1e-6 * s["z_range"], method
         assert s["max_data_distance"] <= s["tol"] * (1 + 1e-6) + s["data_deviation"], method
-    assert r["ThinPlate"]["hidden"] == ["Power", "Radius"] and r["Shepard"]["hidden"] == ["Smoothing"]
-    assert r["switched"] == ["Power", "Radius"]
+    # the choice "no limit" hides with the radius it stands for
+    assert r["ThinPlate"]["hidden"] == ["Power", "Radius", "RadiusNoLimit"] and r["Shepard"]["hidden"] == ["Smoothing"]
+    assert r["switched"] == ["Power", "Radius", "RadiusNoLimit"]
 
 
 def test_document_of_version_0_1_reopens_migrated(headless):
@@ -277,6 +302,11 @@ def test_document_of_version_0_1_reopens_migrated(headless):
                                           ("FairedSpline", "ArcApproximation", "ScatteredSurface", "HelixSpline")}
     assert r["grid"] == 16 and not r["old_grid"] and r["hidden"] == ["Smoothing"]
     assert r["min_length"] and r["graded"] and r["fixed_ends"] is True   # a saved value stays
+    # a stored 0 became its named choice, with the value offered beside it; other values stay
+    assert r["choices"] == {"iterations": [True, 20], "approx": [True, False, 500.0, True], "radius": [True, 10.0]}
+    assert r["faired_same"]                                   # = the library's automatic schedule
+    edges, segments, deviation, ref_deviation = r["approx_same"]   # = no MinRadius limit, MaxRadius 500
+    assert edges == segments and deviation == pytest.approx(ref_deviation, rel=1e-12)
     for name, state in r["states"].items():
         assert state == ["Up-to-date"] and r["valid"][name], name
 
@@ -330,6 +360,8 @@ def test_every_panel_takes_units_shows_the_result_and_refuses_bad_input(gui):
             assert p["changed_result"] != p["result"] and p["state"] == ["Up-to-date"], command
             assert p["red"] and p["invalid"] and p["accept_refused"], command
             assert "must be > 0" in p["error"] and "\n" not in p["error"], command
+            # the task view's own OK button: enabled, greyed out while invalid, enabled again
+            assert p["ok_at_start"] and p["ok_disabled"] and p["ok_enabled_again"], command
             assert p["valid_again"] and p["final_value"] == pytest.approx(p["wanted"], rel=1e-9), command
     faired = gui["runs"]["GeomSpline_FairedSpline"]["panel"]
     assert "Iterations" in faired["fields"]    # with an "automatic" box instead of a magic 0
@@ -338,6 +370,29 @@ def test_every_panel_takes_units_shows_the_result_and_refuses_bad_input(gui):
         (result_points, _), (source_points, _) = p["combs"]   # while the panel is open: both combs
         assert result_points > 0 and source_points > 0, command
         assert p["combs_after"] == [[0, 0], [0, 0]], command   # closed: the view option (off) rules
+
+
+def test_a_slow_preview_shows_progress_and_stop_leaves_the_feature_unchanged(gui):
+    b = gui["background"]
+    assert b["busy"] == [True, True, True, True]       # "computing...", progress bar, Stop
+    stopped = b["stopped"]
+    assert stopped["idle"] and stopped["unchanged"] and stopped["tolerance"] != 0.2
+    assert "stopped" in stopped["text"] and "unchanged" in stopped["text"]
+    # the same preview run to the end is applied, and the document's recompute takes its result
+    assert b["finished"] and b["applied"]["tolerance"] == pytest.approx(0.2, rel=1e-12)
+    assert b["applied"]["state"] == ["Up-to-date"] and b["applied"]["changed"]
+    assert b["applied"]["calls"] == 2 and b["recompute_calls"] == 2   # the stopped one ran out unseen
+    assert "certified deviation" in b["applied"]["text"]
+    # OK while computing: the panel stays until the result is in, then closes with it
+    assert b["deferred"] and b["closed"] == {"dialog": False, "tolerance": pytest.approx(0.3, rel=1e-12),
+                                             "state": ["Up-to-date"]}
+    # fairing counts its steps: Stop ends the library call; the unapplied choice was not stored
+    assert b["edit_again"]                      # after that close, another panel opens
+    fs = b["fair_stop"]
+    assert fs["ended"] and 0 < fs["step"][0] < fs["step"][1] == 10 ** 6
+    assert fs["unchanged"] and fs["automatic"] is True
+    assert b["fair_plain"] == {"automatic": False, "iterations": 4, "state": ["Up-to-date"], "changed": True}
+    assert b["fair_cancel"] == {"automatic": True, "same": True, "dialog": False}   # Cancel: as it was
 
 
 def test_curvature_comb_is_a_view_option_of_planar_features(gui):

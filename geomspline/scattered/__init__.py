@@ -87,11 +87,10 @@ def make_interpolator(xyz, method="tps", *, power=2.0, radius=None, smoothing=0.
     ----------
     xyz : (N, 3) array_like
         Data points x, y, z: sites (x, y) and values z.
-    method : {"tps", "shepard"} or object
+    method : {"tps", "shepard"}
         ``"shepard"``: :class:`ShepardInterpolator` (6.5.2).  ``"tps"``: a
         :class:`ThinPlateSpline` (6.5.4), or a :class:`PartitionOfUnityTPS` above
-        ``LARGE_DATA`` points.  A front end may pass an options object instead, whose
-        attributes ``method``, ``power``, ``radius`` and ``smoothing`` are used.
+        ``LARGE_DATA`` points.
     power, radius : float, keyword-only
         Shepard's exponent mu and cut-off R (see :class:`ShepardInterpolator`).
     smoothing : float, keyword-only
@@ -118,10 +117,6 @@ def make_interpolator(xyz, method="tps", *, power=2.0, radius=None, smoothing=0.
     >>> np.allclose(interp(xyz[:, :2]), xyz[:, 2])
     True
     """
-    if not isinstance(method, str):
-        options = method
-        method = options.method
-        power, radius, smoothing = options.power, options.radius, options.smoothing
     xyz = np.asarray(xyz, dtype=float)
     if xyz.ndim != 2 or xyz.shape[1] != 3:
         raise ValueError(f"xyz must have shape (N, 3), got shape {xyz.shape}")
