@@ -349,6 +349,17 @@ def test_certificate_holds_on_random_curves(coef, rel_tol, n):
     assert np.count_nonzero(np.diff(np.append(k, k[:1]))) <= count_inflections(p, closed=True)
 
 
+def test_max_radius_below_the_curves_own_radius_ends_in_lines():
+    """A quarter ellipse whose flat end (radius 107) is beyond max_radius=30: lines and
+    tight arcs within tol, every arc within the bound, through both end points (this
+    once cycled between two Hermite bridges at the end vertex)."""
+    t = np.linspace(0, np.pi / 2, 60)
+    p = np.c_[40 * np.cos(t), 15 * np.sin(t)]
+    s = approximate_arcs(p, 0.05, max_radius=30.0)
+    assert (s.radii[s.curvatures != 0] <= 30.0 * (1 + 1e-9)).all()
+    assert_valid(s, p, 0.05, False)
+
+
 # -- bad input ---------------------------------------------------------------------------
 
 GOOD = ellipse(50)[0]

@@ -293,8 +293,10 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
     state = _free_start(q, int(start), last, tol_search, limits, close is None) if not isinstance(start, tuple) else start
     states = [state]
     track = _Track(q, strict)
-    while True:
+    for _ in range(4 * (last - states[0][2]) + 16):  # every round advances, bar a bounded few back-steps
         J, T, j = states[-1]
+        if close is None and j == last:  # a bridge ended on the last vertex: through it
+            return out
         r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None)
         r = int(r[0])
         if close is not None and r >= last:
@@ -334,6 +336,7 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
         a, t, k, length, j1, dev, nxt = step
         out.append((a, t, k, length, j, j1, dev))
         states.append(nxt)
+    raise NoChain(q[states[-1][2]], None if origin is None else int(origin[states[-1][2]]))
 
 
 def _arc_lengths(J, T, k, x):
