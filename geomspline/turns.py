@@ -15,7 +15,7 @@ Examples
 
 import numpy as np
 
-from .planar import cross
+from .planar import cross, dot
 from .validation import as_points
 
 __all__ = ["sign_changes", "turn_signs", "count_inflections", "guard", "within_disc", "safe_tol"]
@@ -39,7 +39,7 @@ def turn_signs(p, closed):
     A turn counts as zero when |sin(turn)| <= 1e-12 or when its cross product is within
     what rounding of coordinates of this magnitude can produce.
     """
-    return _signs_at(p, np.arange(len(p)), closed, _noise_scale(p))
+    return _signs_at(p, None, closed, _noise_scale(p))
 
 
 def _noise_scale(p):
@@ -47,20 +47,42 @@ def _noise_scale(p):
 
 
 def _signs_at(p, idx, closed, noise):
-    """``turn_signs(p, closed)[idx]`` (``noise``: ``_noise_scale`` of the coordinates)."""
+    """``turn_signs(p, closed)[idx]`` (``idx`` None: every point; ``noise``:
+    ``_noise_scale`` of the coordinates)."""
+    if idx is None:
+        return _all_signs(p, closed, noise)
     n = len(p)
     s = np.zeros(len(idx), dtype=np.int8)
     inner = np.ones(len(idx), dtype=bool) if closed else (idx > 0) & (idx < n - 1)
     j = idx[inner]
     c = p[j]
     a, b = c - p[(j - 1) % n], p[(j + 1) % n] - c
-    cr = cross(a, b)
-    la, lb = np.sqrt((a * a).sum(axis=1)), np.sqrt((b * b).sum(axis=1))
-    zero = np.abs(cr) <= la * (ZERO_TURN * lb + noise) + noise * lb
-    out = np.sign(cr).astype(np.int8)
-    out[zero] = 0
-    s[inner] = out
+    s[inner] = _sign_of_turn(cross(a, b), np.sqrt(dot(a, a)), np.sqrt(dot(b, b)), noise)
     return s
+
+
+def _all_signs(p, closed, noise):
+    """``_signs_at`` of every point, from the chords computed once (the same arithmetic)."""
+    n = len(p)
+    s = np.zeros(n, dtype=np.int8)
+    if n < 3 and not closed:
+        return s
+    e = np.diff(np.vstack([p, p[:1]]) if closed else p, axis=0)  # e[i] = p[i + 1] - p[i]
+    length = np.sqrt(dot(e, e))
+    inner = _sign_of_turn(cross(e[:-1], e[1:]), length[:-1], length[1:], noise)  # points 1 .. len(e) - 1
+    if closed:
+        s[0] = _sign_of_turn(cross(e[-1:], e[:1]), length[-1:], length[:1], noise)[0]
+        s[1:] = inner
+    else:
+        s[1:-1] = inner
+    return s
+
+
+def _sign_of_turn(cr, la, lb, noise):
+    """Turn signs from the cross product and the lengths of the chords in and out."""
+    out = np.sign(cr).astype(np.int8)
+    out[np.abs(cr) <= la * (ZERO_TURN * lb + noise) + noise * lb] = 0
+    return out
 
 
 def count_inflections(points, *, closed=False):
@@ -105,31 +127,74 @@ def guard(old, new, closed, limit, keep=None, old_signs=None):
         out[keep] = old[keep]
     _separate(old, out, closed)
     s_old = turn_signs(old, closed) if old_signs is None else old_signs
-    n = len(out)
     while True:  # rounds update the signs near restored points; a full recount ends them
         noise = _noise_scale(out)
-        s_new = _signs_at(out, np.arange(n), closed, noise)
+        s_new = _signs_at(out, None, closed, noise)
         if sign_changes(s_new, closed) <= limit:
             return out, s_new
         out, s_new = _restore(old, out, closed, limit, s_old, s_new, noise)
 
 
 def _restore(old, out, closed, limit, s_old, s_new, noise):
-    """The rounds of ``guard``: put back moved points next to changed turn signs."""
+    """The rounds of ``guard``: put back moved points next to changed turn signs.
+
+    A round restores every moved neighbour of every changed sign, so afterwards only the
+    signs it recomputed can have moved neighbours: each round works on those alone, and
+    the count is updated from them (:func:`_recount`)."""
     n = len(out)
     moved = (out != old).any(axis=1)
-    while sign_changes(s_new, closed) > limit:
-        differ = s_new != s_old
-        near = differ | np.roll(differ, 1) | np.roll(differ, -1)  # open ends: differ is 0 there
-        back = near & moved
-        if not back.any():  # the rounding margin follows the coordinates' size: all back
-            back = moved
+    count = sign_changes(s_new, closed)
+    differ = np.flatnonzero(s_new != s_old)
+    while count > limit:
+        near = np.unique(np.concatenate([differ - 1, differ, differ + 1]) % n)  # open ends never differ
+        back = near[moved[near]]
+        if len(back) == 0:  # the rounding margin follows the coordinates' size: all back
+            back = np.flatnonzero(moved)
+            if len(back) == 0:  # all back already: the caller recounts with their margin
+                break
         out[back] = old[back]
-        moved &= ~back
-        j = np.flatnonzero(back)
-        j = np.unique(np.concatenate([j - 1, j, j + 1]) % n)
+        moved[back] = False
+        j = np.unique(np.concatenate([back - 1, back, back + 1]) % n)
+        before = s_new[j]
         s_new[j] = _signs_at(out, j, closed, noise)
+        count = _recount(count, s_new, j, before, closed)
+        differ = j[s_new[j] != s_old[j]]
     return out, s_new
+
+
+def _recount(count, s, j, before, closed):
+    """``sign_changes(s, closed)`` after ``s[j]`` (sorted, distinct) changed from
+    ``before``, given the count before: recounted over windows around ``j`` that end on
+    unchanged nonzero signs (or the open ends), else over all of ``s``."""
+    n = len(s)
+    if len(j) == 0:
+        return count
+    brk = np.flatnonzero(j[1:] - j[:-1] > 5) + 1  # windows j - 2 .. j + 2, merged
+    lo = j[np.r_[0, brk]] - 2
+    hi = j[np.r_[brk - 1, len(j) - 1]] + 2
+    if closed:
+        if lo[0] < 0 or hi[-1] > n - 1:  # a window across the seam
+            return sign_changes(s, closed)
+        edge_ok = (s[lo] != 0) & (s[hi] != 0)
+    else:
+        lo, hi = np.maximum(lo, 0), np.minimum(hi, n - 1)
+        edge_ok = ((lo == 0) | (s[lo] != 0)) & ((hi == n - 1) | (s[hi] != 0))
+    size = hi - lo + 1
+    if not edge_ok.all() or size.sum() > n // 4:
+        return sign_changes(s, closed)
+    grp = np.repeat(np.arange(len(lo)), size)
+    idx = np.arange(int(size.sum())) + np.repeat(lo - (np.cumsum(size) - size), size)
+    now = s[idx]
+    was = now.copy()
+    was[np.searchsorted(idx, j)] = before
+    return count + _grouped_changes(now, grp) - _grouped_changes(was, grp)
+
+
+def _grouped_changes(signs, grp):
+    """Sign changes (zeros skipped) within each group of consecutive entries, summed."""
+    nz = signs != 0
+    v, g = signs[nz], grp[nz]
+    return int(np.count_nonzero((v[1:] != v[:-1]) & (g[1:] == g[:-1])))
 
 
 def _separate(old, out, closed):
