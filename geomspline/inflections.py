@@ -126,28 +126,70 @@ def _chord_frame(q, a, b):
 
 
 def _split(q, anchors, tol):
-    """Anchor indices after recursive splitting at the points farthest from their chords."""
-    idx = np.arange(len(q))
+    """Anchor indices after recursive splitting at the points farthest from their chords.
+
+    Each round looks only at the pieces the last round made (a piece that did not split
+    never will) and splits each at the first of its points farthest from its chord."""
+    qx, qy = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])
+    found = [anchors]
+    a, b = anchors[:-1], anchors[1:]
     while True:
-        inner = np.ones(len(q), dtype=bool)
-        inner[anchors] = False
-        i = idx[inner]
-        if len(i) == 0:
-            return anchors
-        k = np.searchsorted(anchors, i) - 1  # piece of each inner point
-        u, v, length = _chord_frame(q, anchors[:-1], anchors[1:])
-        rel = q[i] - q[anchors[k]]
-        dist = np.abs((rel * v[k]).sum(axis=1))
-        degenerate = length[k] == 0  # piece closing on itself: distance to its start
-        dist[degenerate] = np.hypot(*rel[degenerate].T)
-        order = np.lexsort((-dist, k))
-        first = np.ones(len(order), dtype=bool)
-        first[1:] = k[order][1:] != k[order][:-1]
-        best = order[first]
-        new = i[best][dist[best] > tol]
+        count = b - a - 1
+        a, b, count = a[count > 0], b[count > 0], count[count > 0]
+        if len(a) == 0:
+            break
+        u, _, length = _chord_frame(q, a, b)
+        if len(a) <= _FEW_PIECES:
+            new, piece = _split_few(qx, qy, a, b, u, length, tol)
+        else:
+            new, piece = _split_many(qx, qy, a, count, u, length, tol)
         if len(new) == 0:
-            return anchors
-        anchors = np.sort(np.concatenate([anchors, new]))
+            break
+        found.append(new)
+        a, b = np.concatenate([a[piece], new]), np.concatenate([new, b[piece]])
+    return np.sort(np.concatenate(found))
+
+
+_FEW_PIECES = 48  # below this many pieces a round loops over them (slices, no gathers)
+
+
+def _distances(rx, ry, ux, uy, degenerate):
+    """Distances of points at (rx, ry) from a piece's start to its chord (direction
+    (ux, uy)); to the start itself for a piece closing on itself."""
+    dist = np.abs(ry * ux - rx * uy)
+    if degenerate.any():
+        dist[degenerate] = np.hypot(rx[degenerate], ry[degenerate])
+    return dist
+
+
+def _split_few(qx, qy, a, b, u, length, tol):
+    """One round of ``_split`` piece by piece: (new anchors, their pieces)."""
+    new, piece = [], []
+    for m in range(len(a)):
+        s, e = a[m], b[m]
+        rx, ry = qx[s + 1:e] - qx[s], qy[s + 1:e] - qy[s]
+        dist = _distances(rx, ry, u[m, 0], u[m, 1], np.full(len(rx), length[m] == 0))
+        j = int(np.argmax(dist))  # the first of the farthest
+        if dist[j] > tol:
+            new.append(s + 1 + j)
+            piece.append(m)
+    return np.array(new, dtype=a.dtype), np.array(piece, dtype=np.intp)
+
+
+def _split_many(qx, qy, a, count, u, length, tol):
+    """One round of ``_split`` over all pieces at once: (new anchors, their pieces)."""
+    start = np.cumsum(count) - count
+    i = np.arange(int(count.sum())) + np.repeat(a + 1 - start, count)
+    rx, ry = qx[i] - np.repeat(qx[a], count), qy[i] - np.repeat(qy[a], count)
+    dist = _distances(rx, ry, np.repeat(u[:, 0], count), np.repeat(u[:, 1], count),
+                      np.repeat(length == 0, count))
+    top = np.maximum.reduceat(dist, start)
+    hit = np.flatnonzero(dist == np.repeat(top, count))
+    k = np.searchsorted(start, hit, side="right") - 1
+    first = np.r_[True, k[1:] != k[:-1]]  # the first of the farthest
+    hit, k = hit[first], k[first]
+    far = top[k] > tol
+    return i[hit[far]], k[far]
 
 
 def _anchor_geometry(q, anchors, closed):
