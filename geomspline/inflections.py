@@ -108,13 +108,22 @@ def remove_redundant(p, tol, closed, fix):
         q = p
         start = np.concatenate([[0, n - 1], fix])
     anchors = _split(q, np.unique(start), inner_tol)
-    q_new = _rebuild(q, anchors, inner_tol, closed)
-    out = np.roll(q_new[:n], shift, axis=0) if closed else q_new
-    out = within_disc(p, out, tol)
+    q_new, blocked = _rebuild(q, anchors, inner_tol, closed)
+    tries = [q_new]
+    if blocked:  # pieces left as they are for a backwards quasi-tangent: also without it
+        tries.append(_rebuild(q, anchors, inner_tol, closed, free=True)[0])
     keep = np.zeros(n, dtype=bool)
     keep[fix] = True
     signs = turn_signs(p, closed)
-    return guard(p, out, closed, sign_changes(signs, closed), keep, signs)[0]
+    best = None
+    for q_new in tries:  # the fewer inflections (the first on a tie)
+        out = np.roll(q_new[:n], shift, axis=0) if closed else q_new
+        out = within_disc(p, out, tol)
+        out, s_out = guard(p, out, closed, sign_changes(signs, closed), keep, signs)
+        count = sign_changes(s_out, closed)
+        if best is None or count < best[0]:
+            best = (count, out)
+    return best[1]
 
 
 def _chord_frame(q, a, b):
@@ -234,8 +243,12 @@ def _leaf_sides(types, data_sign):
     return s_start, s_end
 
 
-def _rebuild(q, anchors, tol, closed):
-    """Rebuild every piece between anchors whose sign pattern is not its target one."""
+def _rebuild(q, anchors, tol, closed, free=False):
+    """Rebuild every piece between anchors whose sign pattern is not its target one.
+
+    Returns the points and whether a piece was left as it is for a quasi-tangent
+    pointing backwards from its chord; ``free``: such an end is left unconstrained (the
+    turn at its anchor may then change sign: the caller compares the counts)."""
     m = len(anchors) - 1  # pieces
     a_idx, b_idx = anchors[:-1], anchors[1:]
     u, v, length = _chord_frame(q, a_idx, b_idx)
@@ -256,7 +269,11 @@ def _rebuild(q, anchors, tol, closed):
     con_end = np.ones(m, dtype=bool) if closed else np.arange(m) < m - 1
     ta, tb = qt[:-1], qt[1:]
     ta_u, tb_u = (ta * u).sum(axis=1), (tb * u).sum(axis=1)
+    if free:
+        con_start = con_start & (ta_u > 0)
+        con_end = con_end & (tb_u > 0)
     usable = (length > 0) & (~con_start | (ta_u > 0)) & (~con_end | (tb_u > 0))
+    blocked = bool(((length > 0) & ~usable).any())
     with np.errstate(divide="ignore", invalid="ignore"):
         slope_a = np.where(con_start & usable, (ta * v).sum(axis=1) / ta_u, 0.0)
         slope_b = np.where(con_end & usable, (tb * v).sum(axis=1) / tb_u, 0.0)
@@ -272,7 +289,7 @@ def _rebuild(q, anchors, tol, closed):
     redo = ~keep & usable
     sel = redo[k]
     if not sel.any():
-        return q.copy()
+        return q.copy(), blocked
     ids, kc = np.unique(k[sel], return_inverse=True)
     sub = {name: arr[ids] for name, arr in piece.items()}
     x_new, y_new, ok = _fit_cubic(x[sel], y[sel], kc, tol, sub)
@@ -280,7 +297,7 @@ def _rebuild(q, anchors, tol, closed):
     pts, kk = i[sel][take], k[sel][take]
     out = q.copy()
     out[pts] = q[a_idx[kk]] + x_new[take, None] * u[kk] + y_new[take, None] * v[kk]
-    return out
+    return out, blocked
 
 
 def _keep(keep, start_ok, end_ok, at, s_start, s_end, closed):
@@ -358,11 +375,22 @@ def _fit_cubic(x, y, k, tol, piece):
     redo = ~increasing(x)[k]
     if redo.any():
         xs[redo] = _monotone(x[redo], k[redo], length, tol)
-    dx = xs - x
-    room = tol * tol - dx * dx
-    radius = np.sqrt(np.maximum(room, 0.0))
-    bad = (room < 0) | (np.abs(y) > radius)
-    feasible = increasing(xs) & (np.bincount(k, weights=bad, minlength=m) == 0)
+    def check(xs):
+        dx = xs - x
+        room = tol * tol - dx * dx
+        radius = np.sqrt(np.maximum(room, 0.0))
+        bad = (room < 0) | (np.abs(y) > radius)
+        return radius, increasing(xs) & (np.bincount(k, weights=bad, minlength=m) == 0)
+
+    radius, feasible = check(xs)
+    if redo.any() and not feasible[k[redo]].all():  # abscissae moved within each point's box
+        again = redo & ~feasible[k]
+        xs_box = xs.copy()
+        xs_box[again] = _boxed_monotone(x[again], y[again], k[again], length, tol)
+        radius_box, feasible_box = check(xs_box)
+        use = (~feasible & feasible_box)[k]
+        xs[use], radius[use] = xs_box[use], radius_box[use]
+        feasible = feasible | feasible_box
 
     xi = xs / length[k]
     phi = np.c_[xi * xi - xi, xi * xi * xi - xi * xi]  # y = c0 phi0 + c1 phi1: 0 at both ends
@@ -443,6 +471,25 @@ def _shrink(base, c, piece, d):
         b2 = np.where(piece["con_end"] & (g2 < h2), h2 / g2, np.inf)
     lam = np.minimum(np.minimum.reduceat(lim, first), np.minimum(b1, b2))
     return np.clip(np.nan_to_num(lam, nan=0.0), 0.0, 1.0)
+
+
+def _boxed_monotone(x, y, k, length, tol):
+    """Strictly increasing abscissae in (0, L) per piece (pieces ``k`` sorted), each moved
+    along the chord by at most 0.9 of what its distance ``|y|`` to the chord leaves of
+    ``tol``: the mean of the lowest and the highest such sequence (NaN if none)."""
+    first = np.r_[True, k[1:] != k[:-1]]
+    rank = np.arange(len(k)) - np.flatnonzero(first)[np.cumsum(first) - 1]
+    count = np.bincount(k)[k]
+    L = length[k]
+    step = 1e-6 * L / (count + 1.0)  # strictness: sequences x - step * rank non-decreasing
+    reach = 0.9 * np.sqrt(np.maximum(tol * tol - y * y, 0.0))
+    lo = np.maximum(x - reach, step * (rank + 1)) - step * rank
+    hi = np.minimum(x + reach, L - step * (count - rank)) - step * rank
+    off = 4.0 * (np.max(L) + np.max(np.abs(x)) + tol) * k  # keeps pieces apart in the scans
+    low = np.maximum.accumulate(lo + off) - off
+    high = np.minimum.accumulate((hi + off)[::-1])[::-1] - off
+    xs = 0.5 * (low + high) + step * rank
+    return np.where(low <= high, xs, np.nan)
 
 
 def _monotone(x, k, length, tol):
