@@ -146,7 +146,7 @@ def _restore(old, out, closed, limit, s_old, s_new, noise):
     count = sign_changes(s_new, closed)
     differ = np.flatnonzero(s_new != s_old)
     while count > limit:
-        near = np.unique(np.concatenate([differ - 1, differ, differ + 1]) % n)  # open ends never differ
+        near = _neighbours(differ, n)  # open ends never differ: their wrap is harmless
         back = near[moved[near]]
         if len(back) == 0:  # the rounding margin follows the coordinates' size: all back
             back = np.flatnonzero(moved)
@@ -154,12 +154,23 @@ def _restore(old, out, closed, limit, s_old, s_new, noise):
                 break
         out[back] = old[back]
         moved[back] = False
-        j = np.unique(np.concatenate([back - 1, back, back + 1]) % n)
+        j = _neighbours(back, n)
         before = s_new[j]
         s_new[j] = _signs_at(out, j, closed, noise)
         count = _recount(count, s_new, j, before, closed)
         differ = j[s_new[j] != s_old[j]]
     return out, s_new
+
+
+def _neighbours(idx, n):
+    """Sorted distinct ``idx - 1, idx, idx + 1`` (mod ``n``) of sorted distinct ``idx``."""
+    if 3 * len(idx) > n // 16:  # many: through a mask
+        mask = np.zeros(n, dtype=bool)
+        for shift in (-1, 0, 1):
+            mask[(idx + shift) % n] = True
+        return np.flatnonzero(mask)
+    c = np.sort(np.concatenate([idx - 1, idx, idx + 1]) % n)
+    return c[np.r_[True, c[1:] != c[:-1]]] if len(c) else c
 
 
 def _recount(count, s, j, before, closed):
@@ -200,17 +211,16 @@ def _grouped_changes(signs, grp):
 def _separate(old, out, closed):
     """Put back (in place) moved points that coincide with a neighbour."""
     limit = 1e-12 * max(-float(old.min()), float(old.max()), np.finfo(float).tiny)
+    n = len(out)
     while True:
-        moved = np.flatnonzero((out != old).any(axis=1))
-        if len(moved) == 0:
+        moved = (out != old).any(axis=1)
+        near = (np.abs(out[1:] - out[:-1]) <= limit).all(axis=1) & (moved[1:] | moved[:-1])  # pairs (j, j + 1)
+        j = np.flatnonzero(near)
+        if closed and n and (np.abs(out[0] - out[-1]) <= limit).all() and (moved[0] or moved[-1]):
+            j = np.r_[j, n - 1]
+        if len(j) == 0:
             return
-        ends = np.concatenate([moved, moved - 1])  # pairs (j, j + 1) with a moved end
-        ends = np.mod(ends, len(out)) if closed else ends[(ends >= 0) & (ends < len(out) - 1)]
-        nxt = (ends + 1) % len(out)
-        near = (np.abs(out[nxt] - out[ends]) <= limit).all(axis=1)
-        if not near.any():
-            return
-        both = np.concatenate([ends[near], nxt[near]])
+        both = np.concatenate([j, (j + 1) % n])
         out[both] = old[both]
 
 
