@@ -18,7 +18,12 @@ The book describes §6.2.1 without specifying it; this module makes it concrete:
    ``y = x (x - L) (c0 + c1 x)`` (in the chord frame), whose second derivative is linear,
    hence has at most one sign change: two linear constraints make it convex or give it one
    inflection of the right kind.  The chord itself (c = 0) satisfies every constraint, so
-   shrinking c towards 0 enforces the tolerance and the junction slopes.
+   shrinking c towards 0 enforces the tolerance and the junction slopes.  Abscissae
+   that backtrack are first made increasing (their L-infinity isotonic fit, or, where
+   that leaves a point no room across the chord, moves bounded by each point's room).
+5. *Fallback*: a quasi-tangent pointing backwards from a piece's chord (neighbour
+   anchors a spacing apart on noisy data) leaves the piece as it is; the rebuild is then
+   also tried with such ends unconstrained, and the result with fewer inflections kept.
 
 Hard guarantees do not rest on the construction: a final pass puts back, exactly, every
 point that would leave the ``tol``-disc of its original, and then every point next to a
