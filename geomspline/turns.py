@@ -119,8 +119,8 @@ def guard(old, new, closed, limit, keep=None, old_signs=None):
 
     Points of ``keep`` (bool mask) are forced back first, then moved points that land on
     a neighbour.  Each round restores every moved point next to a turn whose sign differs
-    from ``old``; with none moved, the count is that of ``old``, so the loop ends.
-    Returns the points and their turn signs.
+    from ``old``; with none moved, the count is that of ``old``, so the loop ends (with
+    ``limit`` below ``old``'s count: all points back).  Returns the points and their turn signs.
     """
     out = new.copy()
     if keep is not None:
@@ -130,7 +130,7 @@ def guard(old, new, closed, limit, keep=None, old_signs=None):
     while True:  # rounds update the signs near restored points; a full recount ends them
         noise = _noise_scale(out)
         s_new = _signs_at(out, None, closed, noise)
-        if sign_changes(s_new, closed) <= limit:
+        if sign_changes(s_new, closed) <= limit or np.array_equal(out, old):
             return out, s_new
         out, s_new = _restore(old, out, closed, limit, s_old, s_new, noise)
 

@@ -24,7 +24,7 @@ def reference_guard(old, new, closed, limit, keep=None):
     turns._separate(old, out, closed)
     s_old = turn_signs(old, closed)
     n = len(out)
-    while sign_changes(turn_signs(out, closed), closed) > limit:
+    while sign_changes(turn_signs(out, closed), closed) > limit and (out != old).any():
         noise = turns._noise_scale(out)
         s_new = turns._signs_at(out, np.arange(n), closed, noise)
         moved = (out != old).any(axis=1)
