@@ -220,19 +220,19 @@ def _chain_rows(sub, piece, tol, wrap, limits):
             q = np.vstack([q[b:-1], q[:b + 1]])
             data = np.concatenate([data[b:-1], data[:b + 1]])
             origin = None if origin is None else np.concatenate([origin[b:-1], origin[:b + 1]])
+    inflections = sign_changes(turn_signs(q[:-1] if wrap else q, wrap), wrap)  # the polyline's own
     for share in _FINER:
         bounds, prims = free_runs(q, share * search_tol, data, limit=MAX_FIT_SEGMENTS)
         if bounds is None:
             break
-        rows = g1_fit(q, bounds, prims, wrap, tol, limits, data)
+        rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections)
         if rows is not None:
             return [r[:7] for r in rows], rows[0][7], None
     try:
         rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, True)
     except NoChain:  # no chain keeps the inflections locally: one that may add some
         rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, False)
-    turns = turn_signs(q[:-1] if wrap else q, wrap)
-    if sign_changes(np.sign([r[2] for r in rows]), wrap) > sign_changes(turns, wrap):
+    if sign_changes(np.sign([r[2] for r in rows]), wrap) > inflections:
         warnings.warn("approximate_arcs: the arc spline adds inflections the points do not have (no chain within "
                       "tol keeps them where the chords sag far inside the curve): sample the curve more densely, "
                       "use reference='spline', or raise tol", InflectionWarning, stacklevel=5)

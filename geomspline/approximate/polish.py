@@ -17,7 +17,7 @@ from scipy.optimize import least_squares
 
 from ..arcspline import ArcSpline
 from ..planar import arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
-from ..turns import sign_changes, turn_signs
+from ..turns import sign_changes
 from .certificate import deviation, nearest_param, point_at
 from .search import hermite_pairs
 
@@ -194,11 +194,12 @@ def _assign(spline, q, wrap=False):
     return np.maximum.accumulate(seg)
 
 
-def g1_fit(q, bounds, prims, closed, tol, limits, data):
+def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections):
     """Rows (a, t, k, L, j0, j1, dev) of the certified G1 chain with one segment per run,
     or None (no such chain within tol, or the piece is too large for this fit).  Arcs
     that sag less than tol from their chord are then tried as lines (a drawing's lines
-    whose runs took in a little of the neighbouring arcs)."""
+    whose runs took in a little of the neighbouring arcs).  ``inflections``: the
+    polyline's own count, which the chain may not exceed."""
     m = len(prims)
     if closed and m == 1 and prims[0].k != 0:
         return _circle(q, prims[0], tol, limits)
@@ -219,7 +220,7 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data):
         if straight is not None:
             rows = straight
     # no curvature sign change that the free fits or the polyline do not have
-    limit = min(_changes([p.k for p in prims], closed), sign_changes(turn_signs(q[:-1] if closed else q, closed), closed))
+    limit = min(_changes([p.k for p in prims], closed), inflections)
     return rows if _changes([r[2] for r in rows], closed) <= limit else None
 
 

@@ -206,9 +206,9 @@ def hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
     return a, t, np.stack([k1, k2], axis=1), np.stack([l1, l2], axis=1), ok
 
 
-def _pair(q, state, end_state, tol, limits, track, strict=True):
+def _pair(q, state, end_state, tol, limits, track, keep):
     """Best certified Hermite pair from ``state`` to ``end_state`` over the vertices
-    between: two rows (a, t, k, L, j0, j1, dev) or None.  ``strict``: only pairs whose
+    between: two rows (a, t, k, L, j0, j1, dev) or None.  ``keep``: only pairs whose
     arcs turn as the vertices they cover may (no added inflections); then those with
     a line first, then the closest."""
     (J, T, j), (E, TE, e) = state, end_state
@@ -228,7 +228,7 @@ def _pair(q, state, end_state, tol, limits, track, strict=True):
                     np.stack([jm, np.full(c, e)], axis=1).ravel()).reshape(c, 2)
     worst = dev.max(axis=1)
     good = worst <= tol
-    if strict:
+    if keep:
         good &= track.sign_ok(k[:, 0], np.full(c, j), jm) & track.sign_ok(k[:, 1], jm, np.full(c, e))
     if not good.any():
         return None
@@ -293,6 +293,7 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
     state = _free_start(q, int(start), last, tol_search, limits, close is None) if not isinstance(start, tuple) else start
     states = [state]
     track = _Track(q, strict)
+    keeps = (True,) if strict else (True, False)  # Hermite pairs that add no inflection, first or only
     for _ in range(4 * (last - states[0][2]) + 16):  # every round advances, bar a bounded few back-steps
         J, T, j = states[-1]
         if close is None and j == last:  # a bridge ended on the last vertex: through it
@@ -300,14 +301,10 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
         r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None)
         r = int(r[0])
         if close is not None and r >= last:
-            done, back = None, 0
-            for keep, back in ((True, 2), (True, 1), (False, 2), (False, 1))[:4 if not strict else 2]:
-                if len(states) >= back:
-                    done = _pair(q, states[-back], close, tol, limits, track, keep)
-                    if done is not None:
-                        break
-            if done is not None:
-                return out[:len(out) - (back - 1)] + done
+            for keep, back in [(keep, back) for keep in keeps for back in (2, 1) if len(states) >= back]:
+                done = _pair(q, states[-back], close, tol, limits, track, keep)
+                if done is not None:
+                    return out[:len(out) - (back - 1)] + done
             r = last - 1
         if close is None and r == last:
             k = lo[0, r - j - 1]
@@ -320,7 +317,7 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
         step = _step(q, track, J, T, j, r, lo[0], hi[0], last, tol, tol_search, limits, close is None)
         if step is None:  # bridge by a Hermite pair to a vertex ahead, from here or one back
             for back in (1, 2):
-                bridge = _bridge(q, states[-back], last, tol, limits, track, strict) if len(states) >= back else None
+                bridge = _bridge(q, states[-back], last, tol, limits, track, keeps) if len(states) >= back else None
                 if bridge is not None:
                     for _ in range(back - 1):
                         out.pop()
@@ -345,12 +342,12 @@ def _arc_lengths(J, T, k, x):
     return circle_arc_length(u, v, k[:, None])
 
 
-def _bridge(q, state, last, tol, limits, track, strict):
+def _bridge(q, state, last, tol, limits, track, keeps):
     """A certified Hermite pair from ``state`` to the farthest of a few vertices ahead,
-    arriving along the polyline's direction there: (rows, next state) or None.  One that
-    adds no inflection first; ``strict``: only such."""
+    arriving along the polyline's direction there: (rows, next state) or None.
+    ``keeps``: whether it must add no inflection, in the order tried."""
     J, T, j = state
-    for keep in (True,) if strict else (True, False):
+    for keep in keeps:
         for d in (32, 16, 8, 4, 2):
             e = min(j + d, last)
             if e - j < 2:
