@@ -157,6 +157,26 @@ def compare(name, uneven):
     return row
 
 
+def seed_summary(seeds=range(10)):
+    """The family over several noise seeds (the tests use seed 7 only): per case, the seeds on
+    which ours is below splprep at equal largest displacement with TV(k) / TV(k_true) <= 1.15
+    and the exact inflection count, and the median of our error over splprep's."""
+    per_case, ratios = {}, []
+    for name in FAMILY:
+        for uneven in (False, True):
+            wins = 0
+            for seed in seeds:
+                q, _, k_true, tol, closed, true = case(name, uneven, seed)
+                res = fair_points(q, tol, closed=closed)
+                k = discrete_curvature(res.points, closed=closed)
+                ratio = curvature_error(k, k_true) / curvature_error(splprep_fit(q, closed, res.max_displacement)[0], k_true)
+                ratios.append(ratio)
+                wins += bool(ratio < 1 and tv_ratio(k, k_true, closed) <= 1.15
+                             and count_inflections(res.points, closed=closed) == true)
+            per_case[f"{name} {'uneven' if uneven else 'uniform'}"] = wins
+    return per_case, float(np.median(ratios))
+
+
 def noisy_flower(n, rel_tol, rng):
     """A closed flower-like curve (10 inflections) with noise of a third of the tolerance."""
     t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
@@ -175,6 +195,14 @@ def run(n=100_000, extra=5):
             rows.append(dict(workload=f"fairness {c.pop('case')}: curvature error, ours vs splprep at equal "
                              "largest displacement", ours_s=c.pop("ours_s"), baseline_s=c.pop("splprep_s"),
                              ratio=c["err"] / c["err_splprep"], target="<= 1x", **c))
+    seeds = range(10)
+    start = time.perf_counter()
+    per_case, median = seed_summary(seeds)
+    total = sum(per_case.values())
+    rows.append(dict(workload=f"fairness over seeds 0-{len(seeds) - 1}: median curvature error, ours vs splprep "
+                     "at equal largest displacement", ours_s=time.perf_counter() - start, baseline_s=None,
+                     ratio=median, target="<= 1x", met_on=f"{total}/{len(per_case) * len(seeds)}",
+                     failing=", ".join(f"{c} {w}/{len(seeds)}" for c, w in per_case.items() if w < len(seeds) // 2)))
     # speed on a dense scan (noise about a tenth of the spacing)
     pts, tol = noisy_flower(n, 1e-5, np.random.default_rng(0))
     kw = dict(closed=True, remove_inflections=False)
