@@ -1,4 +1,4 @@
-"""BLAS thread control shared by the dense solves (``scattered``, ``approximate``)."""
+"""BLAS thread control shared by the many small solves (``scattered``, ``approximate``, ``fairing``)."""
 
 import contextlib
 import threading

@@ -27,6 +27,7 @@ import numpy as np
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 from scipy.ndimage import maximum_filter1d
 
+from ._blas import blas_single_thread
 from .arcspline import ArcSpline
 from .biarc import DEFAULT_LAM, angles_to_chords, energy_tangents, spline_through
 from .inflections import fixed_indices, remove_redundant
@@ -901,7 +902,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     elif n >= (4 if closed else 5):  # k_ss needs 5 points
         radius = min(tol, _NOISE_FACTOR * sigma)
         allowed = np.minimum(tol, np.maximum(radius, np.hypot(*(p - p0).T)))
-        p = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
+        with blas_single_thread():  # thousands of small band solves
+            p = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
     t = energy_tangents(p, start_tangent, end_tangent, closed, lam, True)
     spline = spline_through(p, t, closed)
