@@ -160,21 +160,22 @@ def compare(name, uneven):
 def seed_summary(seeds=range(10)):
     """The family over several noise seeds (the tests use seed 7 only): per case, the seeds on
     which ours is below splprep at equal largest displacement with TV(k) / TV(k_true) <= 1.15
-    and the exact inflection count, and the median of our error over splprep's."""
-    per_case, ratios = {}, []
+    and the exact inflection count, and the median over the seeds of our error over splprep's."""
+    wins, medians = {}, {}
     for name in FAMILY:
         for uneven in (False, True):
-            wins = 0
+            won, ratios = 0, []
             for seed in seeds:
                 q, _, k_true, tol, closed, true = case(name, uneven, seed)
                 res = fair_points(q, tol, closed=closed)
                 k = discrete_curvature(res.points, closed=closed)
                 ratio = curvature_error(k, k_true) / curvature_error(splprep_fit(q, closed, res.max_displacement)[0], k_true)
                 ratios.append(ratio)
-                wins += bool(ratio < 1 and tv_ratio(k, k_true, closed) <= 1.15
-                             and count_inflections(res.points, closed=closed) == true)
-            per_case[f"{name} {'uneven' if uneven else 'uniform'}"] = wins
-    return per_case, float(np.median(ratios))
+                won += bool(ratio < 1 and tv_ratio(k, k_true, closed) <= 1.15
+                            and count_inflections(res.points, closed=closed) == true)
+            key = f"{name} {'uneven' if uneven else 'uniform'}"
+            wins[key], medians[key] = won, float(np.median(ratios))
+    return wins, medians
 
 
 def noisy_flower(n, rel_tol, rng):
@@ -197,12 +198,14 @@ def run(n=100_000, extra=5):
                              ratio=c["err"] / c["err_splprep"], target="<= 1x", **c))
     seeds = range(10)
     start = time.perf_counter()
-    per_case, median = seed_summary(seeds)
-    total = sum(per_case.values())
-    rows.append(dict(workload=f"fairness over seeds 0-{len(seeds) - 1}: median curvature error, ours vs splprep "
-                     "at equal largest displacement", ours_s=time.perf_counter() - start, baseline_s=None,
-                     ratio=median, target="<= 1x", met_on=f"{total}/{len(per_case) * len(seeds)}",
-                     failing=", ".join(f"{c} {w}/{len(seeds)}" for c, w in per_case.items() if w < len(seeds) // 2)))
+    wins, medians = seed_summary(seeds)
+    worst = max(medians, key=medians.get)
+    rows.append(dict(workload=f"fairness over seeds 0-{len(seeds) - 1}: curvature error ours / splprep at equal "
+                     "largest displacement, median over the seeds of the worst case", ours_s=time.perf_counter() - start,
+                     baseline_s=None, ratio=medians[worst], target="<= 1x", worst=worst,
+                     met_on=f"{sum(wins.values())}/{len(wins) * len(seeds)}",
+                     median_of_cases=float(np.median(list(medians.values()))),
+                     failing=", ".join(f"{c} {w}/{len(seeds)}" for c, w in wins.items() if w < len(seeds) // 2)))
     # speed on a dense scan (noise about a tenth of the spacing)
     pts, tol = noisy_flower(n, 1e-5, np.random.default_rng(0))
     kw = dict(closed=True, remove_inflections=False)

@@ -472,7 +472,8 @@ class _Rows:
 def _linear_model(p, normal, closed, rel=None):
     """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K with
     respect to moves d along the normals, the weighted residuals J d + r0 of the energy
-    (K and J as ``_Rows``), the arc-length weight of each point and the turning points.
+    (K and J as ``_Rows``), the mean chord (the fidelity weight of every point) and the
+    turning points.
 
     A move d_j of P_j along N_j turns chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} -
     cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
@@ -485,12 +486,12 @@ def _linear_model(p, normal, closed, rel=None):
     if closed:  # turn at point j: from chord j - 1 to chord j
         turn = signed_angle(np.roll(u, 1, axis=0), u)
         span = 0.5 * (np.roll(length, 1) + length)
-        at, weight, gap = a, span, length
+        at, gap = a, length
         before, after = (np.roll(c_start, 1), np.roll(c_end, 1)), (c_start, c_end)
     else:
         turn = signed_angle(u[:-1], u[1:])
         span = 0.5 * (length[:-1] + length[1:])
-        at, weight, gap = np.arange(1, n - 1), np.r_[0.5 * length[0], span, 0.5 * length[-1]], length[1:-1]
+        at, gap = np.arange(1, n - 1), length[1:-1]
         before, after = (c_start[:-1], c_end[:-1]), (c_start[1:], c_end[1:])
     k = turn / span
     # row of turning point j: columns j - 1, j, j + 1
@@ -518,7 +519,7 @@ def _linear_model(p, normal, closed, rel=None):
     jac *= w[:, None]
     kk = [np.roll(k, -s)[:rows] if closed else k[s:s + rows] for s in range(3)]
     r0 = w * (lo * kk[0] - (lo + hi) * kk[1] + hi * kk[2])
-    return k, dk, _Rows(jac, dk.first, n, closed), r0, weight, at, span, rel
+    return k, dk, _Rows(jac, dk.first, n, closed), r0, float(length.sum()) / n, at, span, rel
 
 
 def _band_solve(band, rhs, closed, pinned=None, value=None):
@@ -625,7 +626,7 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     t = energy_tangents(p, *ends, closed, lam, False)
     for it in range(1, _MAX_STEPS + 1):
         normal = perp(t)
-        k, dk, jac, r0, weight, at, span, rel = _linear_model(p, normal, closed, rel if it > _FREEZE else None)
+        k, dk, jac, r0, h, at, span, rel = _linear_model(p, normal, closed, rel if it > _FREEZE else None)
         hess = jac.gram(np.zeros((2 * _HALF_BAND + 1, n)))
         grad = jac.rmatvec(r0)
         offset = p - p0
@@ -633,7 +634,7 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
         root = np.sqrt(np.maximum(along * along - (offset * offset).sum(axis=1) + inner * inner, 0.0))
         lo, hi = np.where(movable, -along - root, 0.0), np.where(movable, -along + root, 0.0)
         scale = max(float(hess[_HALF_BAND].mean()), np.finfo(float).tiny)
-        unit = scale / weight.mean()  # lambda in units of the energy's diagonal
+        unit = scale / h  # lambda in units of the energy's diagonal
         if smooth is None:
             smooth = 1e-3 * unit
         floor = _SIGN_MARGIN * np.sqrt(np.mean(k * k))
@@ -642,8 +643,8 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
 
         def solve(smooth, signed, pinned, value):
             a = hess.copy()  # (copied again by the solve: it eliminates the pinned points)
-            a[_HALF_BAND] += smooth * weight + 1e-12 * scale
-            b = -grad - smooth * weight * along
+            a[_HALF_BAND] += smooth * h + 1e-12 * scale
+            b = -grad - smooth * h * along
             if signed.any():  # one-sided penalty: need * k >= floor
                 on = np.where(signed, rho, 0.0)
                 dk.gram(a, on)
@@ -817,12 +818,13 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     The default schedule makes (6.2.3) implicit and global: the fair state is the set
     of points P minimising
 
-        E(P) = sum_j w_j h_j (k_ss)_j^2  +  lambda sum_i s_i |P_i - Q_i|^2
+        E(P) = sum_j w_j h_j (k_ss)_j^2  +  lambda h sum_i |P_i - Q_i|^2
 
     where k_j is the turn curvature (turn angle over the mean adjacent chord), k_ss its
-    second divided difference, h_j and s_i arc-length shares, w_j = 1 / (k_j^2 +
-    k0^2)^2 (k0 the mean |k|) so that curvature varies relative to its size, and Q the
-    input points; subject to: every point within r = min(tol, 6 x ``noise_level(Q)``)
+    second divided difference, h_j its share of arc length, w_j = 1 / (k_j^2 + k0^2)^2
+    (k0 the mean |k|) so that curvature varies relative to its size, Q the input points
+    and h their mean spacing: every point carries the same noise, so each counts once
+    however unevenly they are spaced; subject to: every point within r = min(tol, 6 x ``noise_level(Q)``)
     of its input (or as far as Step 1 moved it), fixed points fixed, the turn signs of
     Step 1 kept (a one-sided penalty, free at its sign changes) and no step adding an
     inflection (damped locally, else undone point by point by ``inflections.guard``).

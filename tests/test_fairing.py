@@ -255,16 +255,16 @@ def test_fairing_noisy_samples(name, uniform):
     assert res.extrema_after < res.extrema_before / 2 and res.curvature_tv_after < res.curvature_tv_before / 5
 
 
-@pytest.mark.parametrize("seed", [7, pytest.param(8, marks=pytest.mark.xfail(strict=True, reason=(
-    "measured: faired points 1.86x farther from the true curve than the data (the dimple, "
-    "k = -2, eroded)"))), pytest.param(9, marks=pytest.mark.xfail(strict=True, reason=(
-    "measured: 1.40x farther than the data (the dimple eroded)")))])
+@pytest.mark.parametrize("seed", [7, 8, pytest.param(9, marks=pytest.mark.xfail(strict=True, reason=(
+    "measured: faired points 1.11x farther from the true curve than the data (the dimple, "
+    "k = -2, eroded)")))])
 def test_limacon_dimple_ends_closer_to_the_true_curve(seed):
     """The limacon's dimple (curvature -2 between two inflections), unevenly sampled: the
     sign pattern's active set carries over from step to step (rows still near their
     floor), so the lambda search sees the constrained step and the faired points end
     nearer the true curve than the data.  Without that, all three seeds ended farther
-    (2.09x, 1.62x, 1.79x); with it seed 7 ends at 0.78x, seeds 8 and 9 not yet."""
+    (2.09x, 1.62x, 1.79x); with it and the fidelity counted per point, seeds 7 and 8 end
+    at 0.65x and 0.71x, seed 9 not yet (over seeds 7-19: 7 of 13 below 0.9x)."""
     p, closed, true = sample("limacon", uniform=False)
     tol = 0.005 * np.ptp(p, axis=0).max()
     q = add_noise(p, tol / 3, np.random.default_rng(seed))
@@ -541,9 +541,11 @@ def test_default_schedule_keeps_fixed_points_and_end_tangents():
 FAMILY_CASES = [(name, uneven) for name in FAMILY for uneven in (False, True)]
 FAMILY_IDS = [f"{name}-{'uneven' if uneven else 'uniform'}" for name, uneven in FAMILY_CASES]
 # measured gaps (curvature error ours / splprep at equal largest displacement): the flat
-# ellipse's tips, sampled by ~3 points (0.224 / 0.109: the tips' curvature is barely
-# regularised by the relative weights and follows the noise), the limacon's dimple
-# (0.192 / 0.149 uniform, 0.274 / 0.115 uneven: eroded to ~-1.3 of -2; on the clean
+# ellipse's tips, sampled by ~3 points (0.224 / 0.108: the tips' curvature is barely
+# regularised by the relative weights and follows the noise; with uniform weights it is
+# flattened instead, 0.23 / 0.11: to an energy on curvature a 3-point peak is as rough as
+# noise, and the clean points' turn curvature is itself 0.107 off there), the limacon's
+# dimple (0.192 / 0.149 uniform, 0.285 / 0.099 uneven: eroded to ~-1.3 of -2; on the clean
 # points with the same lambda the fair state erodes it to -1.0, so it is the energy's
 # bias, not the noise).  A lambda 1000x larger on a window of the dimple's 13 points
 # passes (0.089 / 0.142), but no residual statistic tried located it reliably.
