@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg.lapack import dpbtrf, dpbtrs
-from scipy.ndimage import maximum_filter1d
+from scipy.ndimage import maximum_filter1d, uniform_filter1d
 
 from ._blas import blas_single_thread
 from .arcspline import ArcSpline
@@ -46,8 +46,9 @@ _LIFT = 1e-100  # keeps the Schur columns of the cyclic solve out of subnormal n
 _HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
 _SEARCH = 8  # secant steps at most for the discrepancy's lambda ...
 _ADAPT = 3  # ... in each of the first steps only
-_FREEZE = 6  # the relative weights follow the curvature up to this step, then stay (plain Gauss-Newton)
-_RELAX = 1.5  # once the weights are fixed, each step moves this many times its Gauss-Newton step
+_FREEZE = 6  # the relative weights give way to phi at this step at the latest (then plain Gauss-Newton)
+_SETTLED = 0.3  # ... or once a step changes the curvature by <= this x its size (rms both)
+_RELAX = 1.5  # after step _FREEZE, each step moves this many times its Gauss-Newton step
 _STALL_AFTER = 10  # from this step on, a change no smaller than 0.9 x the least of the last 3 ends it
 _ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
@@ -469,11 +470,12 @@ class _Rows:
         return band
 
 
-def _linear_model(p, normal, closed, rel=None):
+def _linear_model(p, normal, closed, about=None):
     """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K with
     respect to moves d along the normals, the weighted residuals J d + r0 of the energy
     (K and J as ``_Rows``), the mean chord (the fidelity weight of every point) and the
-    turning points.
+    turning points.  ``about``: (k0, kb), the energy on phi(k) linearised about kb (see
+    ``_about``); None: on k_ss with relative weights from these points.
 
     A move d_j of P_j along N_j turns chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} -
     cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
@@ -496,30 +498,48 @@ def _linear_model(p, normal, closed, rel=None):
     k = turn / span
     # row of turning point j: columns j - 1, j, j + 1
     dk = _Rows(np.stack([before[0], -after[0] - before[1], after[1]], axis=1) / span[:, None], at[0] - 1, n, closed)
-    # k_ss at the turning points between two gaps, weighted by its share of arc length and
-    # by 1 / (k^2 + k0^2)^2: curvature variation relative to the curvature (k0: mean |k|)
+    # phi(k)_ss at the turning points between two gaps, weighted by its share of arc length
     nxt = np.roll(gap, -1) if closed else gap[1:]
     gap = gap if closed else gap[:-1]
     mid = 0.5 * (gap + nxt)
     lo, hi = 1.0 / (gap * mid), 1.0 / (nxt * mid)  # k_ss = lo k_j - (lo + hi) k_{j+1} + hi k_{j+2}
-    if rel is None:
+    if about is None:  # k_ss weighted by 1 / (k^2 + k0^2)^2 (k0: mean |k|), k the largest |k| of its 3
+        slope, phi = np.ones(len(k)), k
         size = np.abs(k)
         size = np.maximum(size, np.maximum(np.roll(size, 1), np.roll(size, -1)))
         k0 = np.abs(turn).sum() / span.sum()
         rel = 1.0 / (size * size + k0 * k0) ** 2 if k0 > 0 else np.ones(len(k))
         rel = np.roll(rel, -1) if closed else rel[1:-1]
-        rel = rel / rel.mean()
-    w = np.sqrt(mid * rel)
+        w = np.sqrt(mid * rel / rel.mean())
+    else:  # phi(k) ~ phi(kb) + phi'(kb) (k - kb), phi(x) = k0 arctan(x / k0)
+        k0, kb = about
+        slope = 1.0 / (1.0 + (kb / k0) ** 2)
+        phi = k0 * np.arctan(kb / k0) + slope * (k - kb)
+        w = np.sqrt(mid)
     rows = len(mid)
-    shifted = [np.roll(dk.vals, -s, axis=0)[:rows] if closed else dk.vals[s:s + rows] for s in range(3)]
+    dphi = dk.vals * slope[:, None]
+    shifted = [np.roll(dphi, -s, axis=0)[:rows] if closed else dphi[s:s + rows] for s in range(3)]
     jac = np.zeros((rows, 5))
     jac[:, 0:3] += lo[:, None] * shifted[0]
     jac[:, 1:4] -= (lo + hi)[:, None] * shifted[1]
     jac[:, 2:5] += hi[:, None] * shifted[2]
     jac *= w[:, None]
-    kk = [np.roll(k, -s)[:rows] if closed else k[s:s + rows] for s in range(3)]
-    r0 = w * (lo * kk[0] - (lo + hi) * kk[1] + hi * kk[2])
-    return k, dk, _Rows(jac, dk.first, n, closed), r0, float(length.sum()) / n, at, span, rel
+    pp = [np.roll(phi, -s)[:rows] if closed else phi[s:s + rows] for s in range(3)]
+    r0 = w * (lo * pp[0] - (lo + hi) * pp[1] + hi * pp[2])
+    return k, dk, _Rows(jac, dk.first, n, closed), r0, float(length.sum()) / n, at, span
+
+
+def _about(p, closed):
+    """Where the energy's phi is linearised: (k0, kb), k0 the mean curvature (total |turn|
+    over length) and kb the curvature over 3 turning points (their total turn over their
+    total span); None for a straight polygon."""
+    k, span = _turn_curvature(p, closed)
+    turn = k * span
+    k0 = float(np.abs(turn).sum() / span.sum())
+    if not k0 > 0:
+        return None
+    mode = "wrap" if closed else "nearest"
+    return k0, uniform_filter1d(turn, 3, mode=mode) / uniform_filter1d(span, 3, mode=mode)
 
 
 def _band_solve(band, rhs, closed, pinned=None, value=None):
@@ -621,12 +641,13 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     side = _point_sides(signs, closed)  # Step 1's turn signs, free at its sign changes
     inner = safe_tol(p0, allowed)
     target = sigma
-    smooth = rel = None  # lambda and the relative weights are fixed after the first steps
+    smooth = about = None  # lambda is fixed after the first steps, phi's linearisation once set
+    adapt, settled_at = _ADAPT, None
     changes = []
     t = energy_tangents(p, *ends, closed, lam, False)
     for it in range(1, _MAX_STEPS + 1):
         normal = perp(t)
-        k, dk, jac, r0, h, at, span, rel = _linear_model(p, normal, closed, rel if it > _FREEZE else None)
+        k, dk, jac, r0, h, at, span = _linear_model(p, normal, closed, about)
         hess = jac.gram(np.zeros((2 * _HALF_BAND + 1, n)))
         grad = jac.rmatvec(r0)
         offset = p - p0
@@ -661,10 +682,10 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
         signed = kept & (need * k < 2 * floor) if it > 1 else np.zeros(len(at), dtype=bool)
         pinned, value = ~movable, np.zeros(n)
         tried = []
-        for _ in range(_SEARCH if it <= _ADAPT else 1):  # discrepancy: rms distance to the data = noise
+        for _ in range(_SEARCH if it <= adapt else 1):  # discrepancy: rms distance to the data = noise
             d = solve(smooth, signed, pinned, value)
             r = rms(d)
-            if target <= 0 or r <= 0 or abs(np.log(r / target)) < 0.02 or it > _ADAPT:
+            if target <= 0 or r <= 0 or abs(np.log(r / target)) < 0.02 or it > adapt:
                 break  # lambda is fixed after the first steps, so that the steps converge
             tried.append((np.log(smooth), np.log(r)))
             slope = -1.0 / 3.0  # d log r / d log lambda: secant once two tries are known
@@ -720,25 +741,31 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             q, s_q = guard(p, q, closed, limit, old_signs=signs)
         p, signs = q, s_q
         limit = sign_changes(signs, closed)  # the count never rises from one step to the next
-        k_new = _turn_curvature(p, closed)
+        k_new = _turn_curvature(p, closed)[0]
         size = np.sqrt(np.mean(k_new * k_new))
         change = float(np.sqrt(np.mean((k_new - k) ** 2)) / size) if size > 0 else 0.0
+        if settled_at is None and (change <= _SETTLED or it >= _FREEZE):
+            # from the next step on: phi about these points' curvature, lambda searched once more
+            settled_at, about, adapt = it, _about(p, closed), max(_ADAPT, it + 1)
         t = energy_tangents(p, *ends, closed, lam, False)
         history.append(_measure(it, angles_to_chords(p, t, closed), closed, signs, change))
         if progress is not None:
             progress(it, _MAX_STEPS)
         changes.append(change)
-        if change <= _CONVERGED or (it >= _STALL_AFTER and change >= 0.9 * min(changes[-4:-1])):
+        if settled_at != it and (change <= _CONVERGED or (it >= _STALL_AFTER and change >= 0.9 * min(changes[-4:-1]))):
             break  # converged, or stalled (the sign penalty's active set cycles)
     return p
 
 
 def _turn_curvature(p, closed):
-    """Turn over the mean adjacent chord at the turning points (all points when closed)."""
+    """Turn over the mean adjacent chord at the turning points (all points when closed),
+    and those mean chords."""
     u, length = unit_chords(p, closed)
     if closed:
-        return signed_angle(np.roll(u, 1, axis=0), u) / (0.5 * (np.roll(length, 1) + length))
-    return signed_angle(u[:-1], u[1:]) / (0.5 * (length[:-1] + length[1:]))
+        span = 0.5 * (np.roll(length, 1) + length)
+        return signed_angle(np.roll(u, 1, axis=0), u) / span, span
+    span = 0.5 * (length[:-1] + length[1:])
+    return signed_angle(u[:-1], u[1:]) / span, span
 
 
 def _extrema(k, closed):
@@ -818,17 +845,24 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     The default schedule makes (6.2.3) implicit and global: the fair state is the set
     of points P minimising
 
-        E(P) = sum_j w_j h_j (k_ss)_j^2  +  lambda h sum_i |P_i - Q_i|^2
+        E(P) = sum_j h_j (phi(k)_ss)_j^2  +  lambda h sum_i |P_i - Q_i|^2,
+        phi(k) = k0 arctan(k / k0)
 
-    where k_j is the turn curvature (turn angle over the mean adjacent chord), k_ss its
-    second divided difference, h_j its share of arc length, w_j = 1 / (k_j^2 + k0^2)^2
-    (k0 the mean |k|) so that curvature varies relative to its size, Q the input points
-    and h their mean spacing: every point carries the same noise, so each counts once
-    however unevenly they are spaced; subject to: every point within r = min(tol, 6 x ``noise_level(Q)``)
-    of its input (or as far as Step 1 moved it), fixed points fixed, the turn signs of
-    Step 1 kept (a one-sided penalty, free at its sign changes) and no step adding an
-    inflection (damped locally, else undone point by point by ``inflections.guard``).
-    Since k_ss, not k_s, is penalised, curvature may vary linearly for free.  lambda
+    where k_j is the turn curvature (turn angle over the mean adjacent chord), k0 the
+    mean |k| (total turn over length), phi(k)_ss the second divided difference of phi(k)
+    over arc length, h_j its share of arc length, Q the input points and h their mean
+    spacing: every point carries the same noise, so each counts once however unevenly
+    they are spaced.  phi is k where |k| << k0 and k0 (pi / 2 - k0 / k), a multiple of
+    the radius of curvature, where |k| >> k0: a rounded tip whose radius grows with the
+    square of arc length (an ellipse's vertex, a leading edge) costs little, while
+    wiggles on flat parts pay as k_ss.  phi is linearised about kb, the curvature of the
+    settled points (see below) over 3 turning points, so that E is quadratic in k and a
+    noise spike cannot make itself cheap.  Subject to: every point within
+    r = min(tol, 6 x ``noise_level(Q)``) of its input (or as far as Step 1 moved it),
+    fixed points fixed, the turn signs of Step 1 kept (a one-sided penalty, free at its
+    sign changes) and no step adding an inflection (damped locally, else undone point by
+    point by ``inflections.guard``).
+    Since phi(k)_ss, not phi(k)_s, is penalised, phi may vary linearly for free.  lambda
     follows from the discrepancy principle: the rms distance to the input equals the
     estimated noise, so clean samples of a smooth curve (noise ~ 0) are left nearly
     alone, which keeps real curvature such as a leading edge.
@@ -836,12 +870,17 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     Each step linearises (6.2.7) for all points at once (moves d along the normals turn
     chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} - cross(u, N_j) d_j) / l) and solves the
     normal equations, a band of 9 diagonals (cyclic when closed), by a banded Cholesky
-    factorisation in O(n).  lambda adapts during the first 3 steps, the weights w_j
-    during the first 6; after that the steps converge linearly (about 0.7 a step) and are
-    over-relaxed by 1.5.  The schedule stops once a step changes the turn curvature by
-    at most 1e-3 of its size (both rms over the points, ``history[-1].curvature_change``),
-    or when that change stalls (from step 10 on, no smaller than 0.9 x the least of the
-    three before), at the latest after 30 steps.
+    factorisation in O(n).  While the points are noisy, phi's linearisation would follow
+    the noise, so the first steps minimise instead sum_j w_j h_j (k_ss)_j^2 with
+    w_j = 1 / (k_j^2 + k0^2)^2 from the current points (k_j the largest |k| of the three
+    around j): curvature varying relative to its size.  Once a step changes the
+    curvature by at most 0.3 of its size (or at step 6) the points count as settled and
+    E takes over, lambda searched once more.  lambda adapts during the first 3 steps;
+    from step 7 the steps converge linearly (about 0.7 a step) and are over-relaxed by
+    1.5.  The schedule stops once a step changes the turn curvature by at most 1e-3 of
+    its size (both rms over the points, ``history[-1].curvature_change``), or when that
+    change stalls (from step 10 on, no smaller than 0.9 x the least of the three
+    before), at the latest after 30 steps.
 
     Examples
     --------
