@@ -21,6 +21,7 @@ Guarantees are enforced, not hoped for: every move is clamped to the disc around
 inflection count is halved or undone point by point (``inflections.guard``).
 """
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +44,7 @@ _CONVERGED = 1e-3  # converged: a step changes the curvature by <= this x its si
 _MAX_STEPS = 30  # Gauss-Newton steps at most (each a few O(n) banded solves)
 _NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations (and tol)
 _LIFT = 1e-100  # keeps the Schur columns of the cyclic solve out of subnormal numbers
+_SHIFTS = (0.0, 1e-10, 1e-8, 1e-6)  # added to the unit diagonal when a band does not factorise
 _HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
 _SEARCH = 8  # secant steps at most for the discrepancy's lambda ...
 _ADAPT = 3  # ... in each of the first steps only
@@ -577,11 +579,11 @@ def _band_solve(band, rhs, closed, pinned=None, value=None):
             np.add.at(a, (i, (i + o) % n), band[w + o, i])
         return a
 
-    try:
+    def solve(band):
         if n <= 4 * w + 2:  # the band wraps onto itself
-            return eq * np.linalg.solve(dense(), b)
+            return np.linalg.solve(dense(), b)
         if not closed:
-            return eq * _cholesky_solve(band[w:], b)
+            return _cholesky_solve(band[w:], b)
         # unknowns E = 0..w-1 and I = w..n-1: A_II is a plain band; x_E from the Schur
         # complement S = A_EE - A_IE^T A_II^-1 A_IE
         lower = band[w:, w:].copy()  # lower[k, j] = A[w + j + k, w + j]
@@ -605,9 +607,19 @@ def _band_solve(band, rhs, closed, pinned=None, value=None):
         sol = _cholesky_solve(lower, cols)
         y, z = sol[:, 0], sol[:, 1:]
         x_e = np.linalg.solve(a_ee - border.T @ z, b[:w] - border.T @ y)
-        return eq * np.r_[x_e, y - z @ x_e]
-    except (np.linalg.LinAlgError, ValueError):
-        return eq * np.linalg.lstsq(dense(), b, rcond=None)[0] if n <= 2000 else np.zeros(n)
+        return np.r_[x_e, y - z @ x_e]
+
+    free = np.ones(n) if pinned is None else (~pinned).astype(float)
+    for shift in _SHIFTS:
+        # a factorisation fails once the smallest eigenvalue is below ~n eps (a weak lambda on
+        # 1e6 points): raising the free points' diagonal stiffens only the slowest moves
+        try:
+            return eq * solve(band if shift == 0 else band + np.outer(np.arange(2 * w + 1) == w, shift * free))
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+    if n <= 2000:
+        return eq * np.linalg.lstsq(dense(), b, rcond=None)[0]
+    raise np.linalg.LinAlgError(f"the fairing step's band of {n} points could not be factorised")
 
 
 def _corner(band, w):
@@ -835,6 +847,15 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         integer >= 0; a ``fixed`` index is out of range or not an integer; a closed
         curve is given end tangents; ``progress`` is not callable.
 
+    Warns
+    -----
+    RuntimeWarning
+        The default schedule ended before its convergence criterion: stalled (the sign
+        penalty's active set cycling: seen on random point sets and on 1 of 13 noisy
+        limacons of the tests, none of the benchmark's 280 curves), or at 30 steps.  Dense
+        scans whose curvature noise is ~1e4 x the curve's (1e6 points, noise ~0.2 x their
+        spacing) stall after ~10 steps barely fairer.
+
     Notes
     -----
     Wang & Wang, Computational Geometry, §6.2, Algorithm 6.2.1: discrete curvature
@@ -945,6 +966,12 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         allowed = np.minimum(tol, np.maximum(radius, np.hypot(*(p - p0).T)))
         with blas_single_thread():  # thousands of small band solves
             p = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
+        last = history[-1]
+        if last.curvature_change > _CONVERGED:
+            warnings.warn(f"fair_points stopped after {last.iteration} steps without converging: the last "
+                          f"changed the curvature by {last.curvature_change:.2g} of its size (converged: "
+                          f"<= {_CONVERGED:g}); the points are fairer, not at the fair state", RuntimeWarning,
+                          stacklevel=2)
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
     t = energy_tangents(p, start_tangent, end_tangent, closed, lam, True)
     spline = spline_through(p, t, closed)

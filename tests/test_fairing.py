@@ -524,6 +524,54 @@ def test_banded_solve_matches_a_dense_solve(closed):
         np.testing.assert_allclose(_band_solve(band, b, closed, pinned, value), x, rtol=1e-8, atol=1e-10)
 
 
+@pytest.mark.parametrize("closed", [False, True])
+def test_banded_solve_of_a_band_that_does_not_factorise(closed):
+    """A singular band (fourth differences squared, no fidelity: what a weak lambda on 1e6
+    points comes to in floating point) that LAPACK's Cholesky rejects: the solve still
+    answers, through a shift of the free points' diagonal, with a residual at rounding
+    level for a right-hand side in its range, and keeps pinned unknowns exact (it used to
+    return zeros for n > 2000, so the step silently did nothing)."""
+    from scipy.linalg.lapack import dpbtrf
+
+    from geomspline.fairing import _HALF_BAND, _band_solve
+
+    w, n = _HALF_BAND, 3000
+    d = np.zeros((n if closed else n - 4, n))
+    for r in range(len(d)):
+        d[r, (r + np.arange(5)) % n] = [1.0, -4.0, 6.0, -4.0, 1.0]
+    a = d.T @ d
+    band = np.zeros((2 * w + 1, n))
+    for o in range(-w, w + 1):
+        i = np.arange(n) if closed else np.arange(max(0, -o), min(n, n - o))
+        band[w + o, i] = a[i, (i + o) % n]
+    assert dpbtrf(band[w:, w:] / 70.0, lower=1)[1] > 0  # the plain factorisation fails
+    b = a @ np.random.default_rng(1).normal(size=n)
+    x = _band_solve(band, b, closed)
+    assert np.linalg.norm(a @ x - b) <= 1e-6 * np.linalg.norm(b)
+    pinned = np.zeros(n, dtype=bool)
+    pinned[[3, n // 2]] = True
+    value = np.where(pinned, 0.5, 0.0)
+    x = _band_solve(band, b, closed, pinned, value)
+    assert (x[pinned] == 0.5).all() and np.isfinite(x).all()
+
+
+def test_default_schedule_warns_when_it_stops_before_converging(monkeypatch):
+    """A schedule cut short (here: a cap of 2 steps) says so; the converged one is silent."""
+    import warnings
+
+    import geomspline.fairing as fairing
+
+    q, _, _, tol, closed, _ = family_case("peanut", True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = fair_points(q, tol, closed=closed)
+    assert res.history[-1].curvature_change <= 1e-3
+    monkeypatch.setattr(fairing, "_MAX_STEPS", 2)
+    with pytest.warns(RuntimeWarning, match="stopped after 2 steps without converging"):
+        res = fair_points(q, tol, closed=closed)
+    assert res.iterations == 2 and res.max_displacement <= tol
+
+
 def test_default_schedule_keeps_fixed_points_and_end_tangents():
     p, _, _ = sample("half-sine", m=80)
     tol = 0.02
