@@ -336,6 +336,9 @@ class _Run:
 
     def _progress(self, step, total):
         self.step = (step, total)
+        # hand the GIL to the GUI thread once a step: under FreeCAD 1.1.3 (Python 3.14,
+        # PySide 6.11) a worker of short numpy steps otherwise starves it (the panel froze)
+        time.sleep(0)
         if self.stopped.is_set():
             raise _Stopped
 
