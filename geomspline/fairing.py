@@ -506,10 +506,10 @@ def _linear_model(p, normal, closed, about=None):
     mid = 0.5 * (gap + nxt)
     lo, hi = 1.0 / (gap * mid), 1.0 / (nxt * mid)  # k_ss = lo k_j - (lo + hi) k_{j+1} + hi k_{j+2}
     if about is None:  # k_ss weighted by 1 / (k^2 + k0^2)^2 (k0: mean |k|), k the largest |k| of its 3
-        slope, phi = np.ones(len(k)), k
+        phi, dphi = k, dk.vals
         size = np.abs(k)
         size = np.maximum(size, np.maximum(np.roll(size, 1), np.roll(size, -1)))
-        k0 = np.abs(turn).sum() / span.sum()
+        k0 = _mean_curvature(turn, span)
         rel = 1.0 / (size * size + k0 * k0) ** 2 if k0 > 0 else np.ones(len(k))
         rel = np.roll(rel, -1) if closed else rel[1:-1]
         w = np.sqrt(mid * rel / rel.mean())
@@ -517,9 +517,9 @@ def _linear_model(p, normal, closed, about=None):
         k0, kb = about
         slope = 1.0 / (1.0 + (kb / k0) ** 2)
         phi = k0 * np.arctan(kb / k0) + slope * (k - kb)
+        dphi = dk.vals * slope[:, None]
         w = np.sqrt(mid)
     rows = len(mid)
-    dphi = dk.vals * slope[:, None]
     shifted = [np.roll(dphi, -s, axis=0)[:rows] if closed else dphi[s:s + rows] for s in range(3)]
     jac = np.zeros((rows, 5))
     jac[:, 0:3] += lo[:, None] * shifted[0]
@@ -531,13 +531,18 @@ def _linear_model(p, normal, closed, about=None):
     return k, dk, _Rows(jac, dk.first, n, closed), r0, float(length.sum()) / n, at, span
 
 
-def _about(p, closed):
-    """Where the energy's phi is linearised: (k0, kb), k0 the mean curvature (total |turn|
-    over length) and kb the curvature over 3 turning points (their total turn over their
-    total span); None for a straight polygon."""
-    k, span = _turn_curvature(p, closed)
+def _mean_curvature(turn, span):
+    """k0 of the energies: total |turn| over the total span of the turning points."""
+    return float(np.abs(turn).sum() / span.sum())
+
+
+def _about(k, span, closed):
+    """Where the energy's phi is linearised, from the turn curvature ``k`` at the turning
+    points and their ``span`` (``_turn_curvature``): (k0, kb), k0 the mean curvature and kb
+    the curvature over 3 turning points (their total turn over their total span); None for
+    a straight polygon."""
     turn = k * span
-    k0 = float(np.abs(turn).sum() / span.sum())
+    k0 = _mean_curvature(turn, span)
     if not k0 > 0:
         return None
     mode = "wrap" if closed else "nearest"
@@ -753,12 +758,12 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             q, s_q = guard(p, q, closed, limit, old_signs=signs)
         p, signs = q, s_q
         limit = sign_changes(signs, closed)  # the count never rises from one step to the next
-        k_new = _turn_curvature(p, closed)[0]
+        k_new, span_new = _turn_curvature(p, closed)
         size = np.sqrt(np.mean(k_new * k_new))
         change = float(np.sqrt(np.mean((k_new - k) ** 2)) / size) if size > 0 else 0.0
         if settled_at is None and (change <= _SETTLED or it >= _FREEZE):
             # from the next step on: phi about these points' curvature, lambda searched once more
-            settled_at, about, adapt = it, _about(p, closed), max(_ADAPT, it + 1)
+            settled_at, about, adapt = it, _about(k_new, span_new, closed), max(_ADAPT, it + 1)
         t = energy_tangents(p, *ends, closed, lam, False)
         history.append(_measure(it, angles_to_chords(p, t, closed), closed, signs, change))
         if progress is not None:

@@ -1,5 +1,6 @@
 """Inflection removal (6.2.1) and automatic fairing of planar point sets (Algorithm 6.2.1)."""
 
+import functools
 import pathlib
 
 import numpy as np
@@ -606,11 +607,18 @@ ABOVE_SPLPREP = {("limacon", False), ("limacon", True)}
 ROUGHER = {("limacon", False)}
 
 
+@functools.lru_cache(maxsize=None)
+def faired_family_case(name, uneven):
+    """(case of ``bench_fairing.case``, its default ``fair_points`` result), once per case for
+    the three tests that read it."""
+    q, clean, k_true, tol, closed, true = family_case(name, uneven)
+    return (q, clean, k_true, tol, closed, true), fair_points(q, tol, closed=closed)
+
+
 @pytest.mark.parametrize("name, uneven", FAMILY_CASES, ids=FAMILY_IDS)
 def test_family_tolerance_and_inflections(name, uneven):
     """Noise up to tol / 3: every point within tol, the exact inflection count."""
-    q, _, _, tol, closed, true = family_case(name, uneven)
-    res = fair_points(q, tol, closed=closed)
+    (q, _, _, tol, closed, true), res = faired_family_case(name, uneven)
     assert res.max_displacement <= tol
     assert count_inflections(res.points, closed=closed) == true == res.inflections_after
 
@@ -620,8 +628,7 @@ def test_family_fairness(name, uneven, request):
     """Noise up to tol / 3: TV(k) / TV(k_true) <= 1.15 for the discrete curvature (6.2.1)."""
     if (name, uneven) in ROUGHER:
         request.applymarker(pytest.mark.xfail(strict=True, reason="known gap, see ROUGHER"))
-    q, _, k_true, tol, closed, _ = family_case(name, uneven)
-    res = fair_points(q, tol, closed=closed)
+    (_, _, k_true, _, closed, _), res = faired_family_case(name, uneven)
     assert tv_ratio(discrete_curvature(res.points, closed=closed), k_true, closed) <= 1.15
 
 
@@ -630,7 +637,6 @@ def test_family_curvature_error_below_splprep(name, uneven, request):
     """RMS(k - k_true) / RMS(k_true) below splprep's at the same largest displacement."""
     if (name, uneven) in ABOVE_SPLPREP:
         request.applymarker(pytest.mark.xfail(strict=True, reason="known gap, see ABOVE_SPLPREP"))
-    q, _, k_true, tol, closed, _ = family_case(name, uneven)
-    res = fair_points(q, tol, closed=closed)
+    (q, _, k_true, _, closed, _), res = faired_family_case(name, uneven)
     k_spl, _ = splprep_fit(q, closed, res.max_displacement)
     assert curvature_error(discrete_curvature(res.points, closed=closed), k_true) < curvature_error(k_spl, k_true)
