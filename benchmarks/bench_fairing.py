@@ -17,6 +17,7 @@ noise uniform in a disc of radius tol / 3.
 """
 
 import time
+import warnings
 
 import numpy as np
 from scipy import interpolate
@@ -188,6 +189,39 @@ def noisy_flower(n, rel_tol, rng):
     return p + r[:, None] * np.c_[np.cos(ang), np.sin(ang)], tol
 
 
+
+def random_curve(rng):
+    """A random smooth curve (a few Fourier terms, open or closed, 20-300 points) with noise
+    uniform in a disc of radius up to tol: (points, tol, closed, noise radius / tol)."""
+    closed, n, terms = bool(rng.integers(2)), int(rng.integers(20, 301)), int(rng.integers(1, 5))
+    t = np.linspace(0.0, 2 * np.pi, n, endpoint=not closed) * (1.0 if closed else rng.uniform(0.3, 1.0))
+    p = np.zeros((n, 2))
+    for j in range(terms + 1):
+        c = rng.normal(size=(2, 2)) / (1 + j) ** 1.5
+        p += np.c_[c[0, 0] * np.cos(j * t) + c[0, 1] * np.sin(j * t), c[1, 0] * np.cos(j * t) + c[1, 1] * np.sin(j * t)]
+    tol = np.ptp(p, axis=0).max() * 10 ** rng.uniform(-3.5, -1.0)
+    level = rng.uniform(0.05, 1.0)
+    ang = rng.uniform(0, 2 * np.pi, n)
+    r = level * tol * np.sqrt(rng.uniform(0, 1, n))
+    return p + r[:, None] * np.c_[np.cos(ang), np.sin(ang)], tol, closed, level
+
+
+def convergence_census(count=300):
+    """The default schedule on ``count`` random noisy curves: how many stop on the convergence
+    criterion (a step changes the curvature by <= 1e-3), split by noise below / above tol / 3."""
+    done = {False: [0, 0], True: [0, 0]}  # heavy noise: [converged, runs]
+    steps = []
+    for seed in range(count):
+        q, tol, closed, level = random_curve(np.random.default_rng(seed))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # the stop before convergence is counted here
+            res = fair_points(q, tol, closed=closed)
+        heavy = level > 1.0 / 3.0
+        done[heavy][0] += res.history[-1].curvature_change <= 1e-3
+        done[heavy][1] += 1
+        steps.append(res.iterations)
+    return done, float(np.mean(steps))
+
 def run(n=100_000, extra=5):
     rows = []
     for name in FAMILY:
@@ -206,6 +240,13 @@ def run(n=100_000, extra=5):
                      met_on=f"{sum(wins.values())}/{len(wins) * len(seeds)}",
                      median_of_cases=float(np.median(list(medians.values()))),
                      failing=", ".join(f"{c} {w}/{len(seeds)}" for c, w in wins.items() if w < len(seeds) // 2)))
+    start = time.perf_counter()
+    done, steps = convergence_census()
+    runs = done[False][1] + done[True][1]
+    rows.append(dict(workload=f"convergence of the default schedule on {runs} random noisy curves (noise up to tol): "
+                     "share that stops on its criterion", ours_s=time.perf_counter() - start, baseline_s=None,
+                     ratio=(done[False][0] + done[True][0]) / runs, target=">= 1x", mean_steps=steps,
+                     noise_below_tol_3=f"{done[False][0]}/{done[False][1]}", noise_above_tol_3=f"{done[True][0]}/{done[True][1]}"))
     # speed on a dense scan (noise about a tenth of the spacing)
     pts, tol = noisy_flower(n, 1e-5, np.random.default_rng(0))
     kw = dict(closed=True, remove_inflections=False)
@@ -232,5 +273,6 @@ def run(n=100_000, extra=5):
 if __name__ == "__main__":
     for row in run():
         extra = {k: v for k, v in row.items() if k not in ("workload", "ours_s", "baseline_s", "ratio", "target")}
-        print(f"{row['workload']}: ours {row['ours_s']:.3f} s, baseline {row['baseline_s']:.3f} s, "
+        base = "-" if row["baseline_s"] is None else f"{row['baseline_s']:.3f} s"
+        print(f"{row['workload']}: ours {row['ours_s']:.3f} s, baseline {base}, "
               f"ratio {row['ratio']:.2f} (target {row['target']}) {extra}")
