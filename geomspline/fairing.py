@@ -50,8 +50,7 @@ _SEARCH = 8  # secant steps at most for the discrepancy's lambda ...
 _ADAPT = 3  # ... in each of the first steps only
 _FREEZE = 6  # the relative weights give way to phi at this step at the latest (then plain Gauss-Newton)
 _SETTLED = 0.3  # ... or once a step changes the curvature by <= this x its size (rms both)
-_RELAX = 1.5  # after step _FREEZE, each step moves this many times its Gauss-Newton step
-_STALL_AFTER = 10  # from this step on, a change no smaller than 0.9 x the least of the last 3 ends it
+_STALL_AFTER = 15  # from this step on, a change no smaller than 0.9 x the least of the last 3 ends it
 _ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
 _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
@@ -722,8 +721,6 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             pinned = pinned | out
             d = solve(smooth, signed, pinned, value)
         kept = signed
-        if it > _FREEZE:  # plain Gauss-Newton converges linearly here (~0.7 a step): over-relax
-            d = _RELAX * d
         d = np.clip(d, lo, hi)
         mode = "wrap" if closed else "nearest"
         turned = np.zeros(n)
@@ -902,11 +899,11 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     around j): curvature varying relative to its size.  Once a step changes the
     curvature by at most 0.3 of its size (or at step 6) the points count as settled and
     E takes over, lambda searched once more.  lambda adapts during the first 3 steps;
-    from step 7 the steps converge linearly (about 0.7 a step) and are over-relaxed by
-    1.5.  The schedule stops once a step changes the turn curvature by at most 1e-3 of
-    its size (both rms over the points, ``history[-1].curvature_change``), or when that
-    change stalls (from step 10 on, no smaller than 0.9 x the least of the three
-    before), at the latest after 30 steps.
+    then the Gauss-Newton steps converge linearly (about 0.7 a step; over-relaxing them
+    made the sign penalty's active set cycle).  The schedule stops once a step changes
+    the turn curvature by at most 1e-3 of its size (both rms over the points,
+    ``history[-1].curvature_change``), or when that change stalls (from step 15 on, no
+    smaller than 0.9 x the least of the three before), at the latest after 30 steps.
 
     Examples
     --------
