@@ -192,7 +192,7 @@ def noisy_flower(n, rel_tol, rng):
 
 def random_curve(rng):
     """A random smooth curve (a few Fourier terms, open or closed, 20-300 points) with noise
-    uniform in a disc of radius up to tol: (points, tol, closed, noise radius / tol)."""
+    uniform in a disc of radius up to tol: (points, tol, closed, rms noise / mean spacing)."""
     closed, n, terms = bool(rng.integers(2)), int(rng.integers(20, 301)), int(rng.integers(1, 5))
     t = np.linspace(0.0, 2 * np.pi, n, endpoint=not closed) * (1.0 if closed else rng.uniform(0.3, 1.0))
     p = np.zeros((n, 2))
@@ -203,20 +203,22 @@ def random_curve(rng):
     level = rng.uniform(0.05, 1.0)
     ang = rng.uniform(0, 2 * np.pi, n)
     r = level * tol * np.sqrt(rng.uniform(0, 1, n))
-    return p + r[:, None] * np.c_[np.cos(ang), np.sin(ang)], tol, closed, level
+    spacing = np.hypot(*np.diff(p, axis=0).T).mean()
+    return p + r[:, None] * np.c_[np.cos(ang), np.sin(ang)], tol, closed, float(np.sqrt(np.mean(r * r)) / spacing)
 
 
 def convergence_census(count=300):
     """The default schedule on ``count`` random noisy curves: how many stop on the convergence
-    criterion (a step changes the curvature by <= 1e-3), split by noise below / above tol / 3."""
+    criterion (a step changes the curvature by <= 1e-3), split by rms noise below / above
+    0.3 x the mean spacing of the points."""
     done = {False: [0, 0], True: [0, 0]}  # heavy noise: [converged, runs]
     steps = []
     for seed in range(count):
-        q, tol, closed, level = random_curve(np.random.default_rng(seed))
+        q, tol, closed, noise = random_curve(np.random.default_rng(seed))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # the stop before convergence is counted here
             res = fair_points(q, tol, closed=closed)
-        heavy = level > 1.0 / 3.0
+        heavy = noise > 0.3
         done[heavy][0] += res.history[-1].curvature_change <= 1e-3
         done[heavy][1] += 1
         steps.append(res.iterations)
@@ -246,7 +248,8 @@ def run(n=100_000, extra=5):
     rows.append(dict(workload=f"convergence of the default schedule on {runs} random noisy curves (noise up to tol): "
                      "share that stops on its criterion", ours_s=time.perf_counter() - start, baseline_s=None,
                      ratio=(done[False][0] + done[True][0]) / runs, target=">= 1x", mean_steps=steps,
-                     noise_below_tol_3=f"{done[False][0]}/{done[False][1]}", noise_above_tol_3=f"{done[True][0]}/{done[True][1]}"))
+                     noise_below_0_3_spacing=f"{done[False][0]}/{done[False][1]}",
+                     noise_above_0_3_spacing=f"{done[True][0]}/{done[True][1]}"))
     # speed on a dense scan (noise about a tenth of the spacing)
     pts, tol = noisy_flower(n, 1e-5, np.random.default_rng(0))
     kw = dict(closed=True, remove_inflections=False)
