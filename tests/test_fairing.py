@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 from scipy.spatial import cKDTree
 
-from benchmarks.bench_fairing import FAMILY, case as family_case, curvature_error, splprep_fit, tv_ratio
+from benchmarks.bench_fairing import FAMILY, case as family_case, curvature_error, random_curve, splprep_fit, tv_ratio
 from geomspline import biarc_interpolate, chord_angles, optimal_tangents
 from geomspline.fairing import curvature_roughness, discrete_curvature, fair_points, noise_level
 from geomspline.inflections import count_inflections, remove_inflections, turn_signs
@@ -571,6 +571,26 @@ def test_default_schedule_warns_when_it_stops_before_converging(monkeypatch):
     with pytest.warns(RuntimeWarning, match="stopped after 2 steps without converging"):
         res = fair_points(q, tol, closed=closed)
     assert res.iterations == 2 and res.max_displacement <= tol
+
+
+CYCLED = pytest.mark.xfail(strict=True, reason="a held turn sign beside a cusp-like turn (k = -49) is reversed on "
+                           "every other step, its disc-pinned neighbours stopping the sign penalty (issue 12)")
+
+
+@pytest.mark.parametrize("seed", [54, 96, 101, 143, pytest.param(20, marks=CYCLED)])
+def test_default_schedule_converges_on_random_curves(seed):
+    """Random curves of the convergence census with noise below 0.1 x their spacing, on
+    which the over-relaxed steps made the sign penalty's active set cycle."""
+    import warnings
+
+    q, tol, closed, noise = random_curve(np.random.default_rng(seed))
+    assert noise < 0.1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        res = fair_points(q, tol, closed=closed)
+    assert res.history[-1].curvature_change <= 1e-3 and res.iterations < 20
+    assert res.max_displacement <= tol and res.inflections_after <= res.inflections_before
+    assert res.extrema_after < res.extrema_before
 
 
 def test_default_schedule_keeps_fixed_points_and_end_tangents():
