@@ -51,6 +51,13 @@ def _curvature_of(f, t, h=1e-4):
     return (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(d1[:, 0], d1[:, 1]) ** 3
 
 
+def _disc_noise(rng, n, radius):
+    """n offsets uniform in a disc of ``radius`` (n,) or scalar: (n, 2)."""
+    ang = rng.uniform(0, 2 * np.pi, n)
+    r = radius * np.sqrt(rng.uniform(0, 1, n))
+    return r[:, None] * np.c_[np.cos(ang), np.sin(ang)]
+
+
 def case(name, uneven, seed=7):
     """(noisy points, clean points, true curvature at them, tol, closed, true inflections)."""
     f, (a, b), closed, true = FAMILY[name]
@@ -64,9 +71,7 @@ def case(name, uneven, seed=7):
     p = f(t)
     tol = TOL * np.ptp(p, axis=0).max()
     rng = np.random.default_rng(seed)
-    ang = rng.uniform(0, 2 * np.pi, len(p))
-    r = NOISE * tol * np.sqrt(rng.uniform(0, 1, len(p)))
-    return p + r[:, None] * np.c_[np.cos(ang), np.sin(ang)], p, _curvature_of(f, t), tol, closed, true
+    return p + _disc_noise(rng, len(p), NOISE * tol), p, _curvature_of(f, t), tol, closed, true
 
 
 def tv_ratio(k, k_true, closed):
@@ -184,10 +189,7 @@ def noisy_flower(n, rel_tol, rng):
     t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
     p = (1.0 + 0.3 * np.cos(5 * t))[:, None] * np.c_[3 * np.cos(t), np.sin(t)]
     tol = rel_tol * np.ptp(p, axis=0).max()
-    ang = rng.uniform(0, 2 * np.pi, n)
-    r = tol / 3 * np.sqrt(rng.uniform(0, 1, n))
-    return p + r[:, None] * np.c_[np.cos(ang), np.sin(ang)], tol
-
+    return p + _disc_noise(rng, n, tol / 3), tol
 
 
 def random_curve(rng):
@@ -200,11 +202,9 @@ def random_curve(rng):
         c = rng.normal(size=(2, 2)) / (1 + j) ** 1.5
         p += np.c_[c[0, 0] * np.cos(j * t) + c[0, 1] * np.sin(j * t), c[1, 0] * np.cos(j * t) + c[1, 1] * np.sin(j * t)]
     tol = np.ptp(p, axis=0).max() * 10 ** rng.uniform(-3.5, -1.0)
-    level = rng.uniform(0.05, 1.0)
-    ang = rng.uniform(0, 2 * np.pi, n)
-    r = level * tol * np.sqrt(rng.uniform(0, 1, n))
+    noise = _disc_noise(rng, n, rng.uniform(0.05, 1.0) * tol)
     spacing = np.hypot(*np.diff(p, axis=0).T).mean()
-    return p + r[:, None] * np.c_[np.cos(ang), np.sin(ang)], tol, closed, float(np.sqrt(np.mean(r * r)) / spacing)
+    return p + noise, tol, closed, float(np.sqrt(np.mean((noise * noise).sum(axis=1))) / spacing)
 
 
 def convergence_census(count=300):
@@ -223,6 +223,7 @@ def convergence_census(count=300):
         done[heavy][1] += 1
         steps.append(res.iterations)
     return done, float(np.mean(steps))
+
 
 def run(n=100_000, extra=5):
     rows = []

@@ -2,6 +2,7 @@
 
 import functools
 import pathlib
+import warnings
 
 import numpy as np
 import pytest
@@ -558,8 +559,6 @@ def test_banded_solve_of_a_band_that_does_not_factorise(closed):
 
 def test_default_schedule_warns_when_it_stops_before_converging(monkeypatch):
     """A schedule cut short (here: a cap of 2 steps) says so; the converged one is silent."""
-    import warnings
-
     import geomspline.fairing as fairing
 
     q, _, _, tol, closed, _ = family_case("peanut", True)
@@ -581,8 +580,6 @@ CYCLED = pytest.mark.xfail(strict=True, reason="a held turn sign beside a cusp-l
 def test_default_schedule_converges_on_random_curves(seed):
     """Random curves of the convergence census with noise below 0.1 x their spacing, on
     which the over-relaxed steps made the sign penalty's active set cycle."""
-    import warnings
-
     q, tol, closed, noise = random_curve(np.random.default_rng(seed))
     assert noise < 0.1
     with warnings.catch_warnings():
