@@ -163,17 +163,19 @@ def compare(name, uneven):
     return row
 
 
-def seed_summary(seeds=range(10)):
+def seed_summary(seeds=range(10), known_noise=False):
     """The family over several noise seeds (the tests use seed 7 only): per case, the seeds on
     which ours is below splprep at equal largest displacement with TV(k) / TV(k_true) <= 1.15
-    and the exact inflection count, and the median over the seeds of our error over splprep's."""
+    and the exact inflection count, and the median over the seeds of our error over splprep's.
+    ``known_noise``: ``fair_points`` is told the noise (tol / 6, the std across the curve of
+    noise uniform in a disc of radius tol / 3) instead of estimating it."""
     wins, medians = {}, {}
     for name in FAMILY:
         for uneven in (False, True):
             won, ratios = 0, []
             for seed in seeds:
                 q, _, k_true, tol, closed, true = case(name, uneven, seed)
-                res = fair_points(q, tol, closed=closed)
+                res = fair_points(q, tol, closed=closed, noise=NOISE * tol / 2 if known_noise else None)
                 k = discrete_curvature(res.points, closed=closed)
                 ratio = curvature_error(k, k_true) / curvature_error(splprep_fit(q, closed, res.max_displacement)[0], k_true)
                 ratios.append(ratio)
@@ -243,6 +245,15 @@ def run(n=100_000, extra=5):
                      met_on=f"{sum(wins.values())}/{len(wins) * len(seeds)}",
                      median_of_cases=float(np.median(list(medians.values()))),
                      failing=", ".join(f"{c} {w}/{len(seeds)}" for c, w in wins.items() if w < len(seeds) // 2)))
+    seeds = range(20)
+    for known in (False, True):
+        start = time.perf_counter()
+        wins, medians = seed_summary(seeds, known_noise=known)
+        rows.append(dict(workload=f"fairness over seeds 0-{len(seeds) - 1}, noise {'known' if known else 'estimated'}: "
+                         "curves where ours meets both targets", ours_s=time.perf_counter() - start, baseline_s=None,
+                         ratio=sum(wins.values()) / (len(wins) * len(seeds)), target=">= 1x",
+                         met_on=f"{sum(wins.values())}/{len(wins) * len(seeds)}",
+                         arcs=f"{wins['arc uniform'] + wins['arc uneven']}/{2 * len(seeds)}"))
     start = time.perf_counter()
     done, steps = convergence_census()
     runs = done[False][1] + done[True][1]

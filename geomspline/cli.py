@@ -90,7 +90,8 @@ def cmd_fair(args):
     closed = args.closed or curve.closed
     start = time.perf_counter()
     with _geometry(args.input):
-        result = fair_curve(curve.points, args.tol, closed=closed, iterations=args.iterations, quiet=args.quiet)
+        result = fair_curve(curve.points, args.tol, closed=closed, iterations=args.iterations, noise=args.noise,
+                            quiet=args.quiet)
     moved = result.points
     summary = Summary("fair", len(moved), len(result.spline), result.max_displacement, f" (tol {args.tol:g})",
                       (result.inflections_before, result.inflections_after))
@@ -324,12 +325,20 @@ def _columns(text):
 
 
 def _positive(text):
+    return _number(text, lambda v: v > 0, "> 0")
+
+
+def _non_negative(text):
+    return _number(text, lambda v: v >= 0, ">= 0")
+
+
+def _number(text, allowed, what):
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (np.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
+    if not (np.isfinite(v) and allowed(v)):
+        raise argparse.ArgumentTypeError(f"must be a number {what}, got {text!r}")
     return v
 
 
@@ -418,6 +427,7 @@ def build_parser():
                        "the other kinds the biarc spline through them.")
     p.add_argument("--tol", type=_positive, required=True, help=cli_kwargs("fair", "tol")["help"])
     p.add_argument("--iterations", type=_count(MAX_ITERATIONS, "iterations"), **cli_kwargs("fair", "iterations"))
+    p.add_argument("--noise", type=_non_negative, **cli_kwargs("fair", "noise"))
     p.set_defaults(func=cmd_fair)
 
     p = sub.add_parser("biarc", parents=[common, curve_in, curve_out],
@@ -474,7 +484,7 @@ def build_parser():
     p.add_argument("--closed", action="store_true")
     p.add_argument("--tol", type=_positive, help="fair the curve within this tolerance")
     p.add_argument("--plot", metavar="FILE.png", help="figure to write (default: INPUT-report.png)")
-    p.set_defaults(func=cmd_report, iterations=None, lam=cli_kwargs("biarc", "lam")["default"], feed=None,
+    p.set_defaults(func=cmd_report, iterations=None, noise=None, lam=cli_kwargs("biarc", "lam")["default"], feed=None,
                    chord_tol=None, grid=(33, 33))
 
     p = sub.add_parser("demo", parents=[common], help="run everything on the bundled examples")

@@ -103,7 +103,7 @@ class Summary:
         return f"{self.what}: {self.figures()}{notes}{out}"
 
 
-def fair_curve(points, tol, *, closed, iterations=None, quiet=False):
+def fair_curve(points, tol, *, closed, iterations=None, noise=None, quiet=False):
     """Fair ``points`` within ``tol`` (:func:`geomspline.fairing.fair_points`) with a
     progress bar; returns its FairingResult.
     """
@@ -111,7 +111,7 @@ def fair_curve(points, tol, *, closed, iterations=None, quiet=False):
 
     bar = Progress("fairing", quiet=quiet)
     try:
-        return fair_points(points, tol, closed=closed, iterations=iterations, progress=bar)
+        return fair_points(points, tol, closed=closed, iterations=iterations, noise=noise, progress=bar)
     finally:
         bar.close()
 

@@ -56,7 +56,7 @@ _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear 
 _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
 _MAX_TURN = 0.5  # rad: largest turn change of one step (trust region of the linear model)
 
-FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=DEFAULT_LAM)
+FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=DEFAULT_LAM, noise=None)
 """Defaults of ``fair_points`` shared by every front end (CLI, FreeCAD feature, build123d,
 CadQuery).
 
@@ -68,12 +68,15 @@ CadQuery).
 ``lam``
     Combination constant lambda of the optimal tangents, §6.1.1 (6.1.3)/(6.1.4); the book
     finds 1.5 suitable.
+``noise``
+    None: the noise of the points is estimated (``noise_level``); a number: the known
+    standard deviation of their offsets across the curve (default schedule only).
 
 Examples
 --------
 >>> from geomspline.fairing import FAIR_DEFAULTS
 >>> sorted(FAIR_DEFAULTS)
-['iterations', 'lam', 'mu']
+['iterations', 'lam', 'mu', 'noise']
 >>> FAIR_DEFAULTS["lam"]
 1.5
 """
@@ -139,7 +142,8 @@ class FairingResult:
     extrema_before, extrema_after : int
         Number of local extrema of that discrete curvature (bumps of a curvature comb).
     noise : float
-        Estimated noise of the input (``noise_level``).
+        Noise of the input: the ``noise`` given to ``fair_points``, else its estimate
+        (``noise_level``).
     radius : float
         How far the default schedule let points move: min(tol, 6 x noise) (``tol``
         with ``iterations=N``).
@@ -793,8 +797,8 @@ def _curvature_tv(k, closed):
 
 
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
-                lam=FAIR_DEFAULTS["lam"], closed=False, fixed=(), start_tangent=None, end_tangent=None,
-                remove_inflections=True, progress=None):
+                lam=FAIR_DEFAULTS["lam"], noise=FAIR_DEFAULTS["noise"], closed=False, fixed=(), start_tangent=None,
+                end_tangent=None, remove_inflections=True, progress=None):
     """Fair a planar point set within ``tol``: Algorithm 6.2.1 (§6.2) -> ``FairingResult``.
 
     Step 1 removes redundant inflections (§6.2.1).  Then, by default, points move along
@@ -821,6 +825,14 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         Smoothing factor of the heat step (6.2.3), in (0, 0.5); plain schedule only.
     lam : float, optional
         Combination constant lambda (> 0) of the optimal tangents (6.1.3)/(6.1.4).
+    noise : float or None, optional
+        Standard deviation (>= 0) of the points' offsets across the curve when it is known
+        (a scanner's or digitiser's specification); None (default): estimated from the
+        points by ``noise_level``, whose estimate from 100 points lies within ~0.7-1.5x
+        the true value.  Default schedule only: it sets the fair state's discrepancy (the
+        rms distance to the input) and the radius min(tol, 6 x noise) the points may
+        move; 0 declares the points exact: only those that Step 1 moves may move, no
+        farther than Step 1 moved them.
     closed : bool, optional
         The points form a closed curve.
     fixed : sequence of int, optional
@@ -845,7 +857,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     ValueError
         If the points are not an (n, 2) array of finite numbers with n >= 2 and distinct
         consecutive points; ``tol`` is not a finite number > 0; ``mu`` is not in
-        (0, 0.5); ``lam`` is not finite and > 0; ``iterations`` is neither None nor an
+        (0, 0.5); ``lam`` is not finite and > 0; ``noise`` is neither None nor a finite
+        number >= 0; ``iterations`` is neither None nor an
         integer >= 0; a ``fixed`` index is out of range or not an integer; a closed
         curve is given end tangents; ``progress`` is not callable.
 
@@ -883,13 +896,13 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     wiggles on flat parts pay as k_ss.  phi is linearised about kb, the curvature of the
     settled points (see below) over 3 turning points, so that E is quadratic in k and a
     noise spike cannot make itself cheap.  Subject to: every point within
-    r = min(tol, 6 x ``noise_level(Q)``) of its input (or as far as Step 1 moved it),
+    r = min(tol, 6 x sigma) of its input (or as far as Step 1 moved it),
     fixed points fixed, the turn signs of Step 1 kept (a one-sided penalty, free at its
     sign changes) and no step adding an inflection (damped locally, else undone point by
     point by ``inflections.guard``).
     Since phi(k)_ss, not phi(k)_s, is penalised, phi may vary linearly for free.  lambda
     follows from the discrepancy principle: the rms distance to the input equals the
-    estimated noise, so clean samples of a smooth curve (noise ~ 0) are left nearly
+    noise sigma (``noise``, else ``noise_level(Q)``), so clean samples of a smooth curve (noise ~ 0) are left nearly
     alone, which keeps real curvature such as a leading edge.
 
     Each step linearises (6.2.7) for all points at once (moves d along the normals turn
@@ -938,6 +951,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         raise ValueError(f"lam must be a finite number > 0, got {lam!r}")
     if closed and (start_tangent is not None or end_tangent is not None):
         raise ValueError("a closed curve takes no end tangents")
+    if noise is not None and not (isinstance(noise, (int, float, np.floating, np.integer)) and np.isfinite(noise)
+                                  and noise >= 0):
+        raise ValueError(f"noise must be None or a finite number >= 0, got {noise!r}")
     if iterations is not None and (int(iterations) != iterations or iterations < 0):
         raise ValueError(f"iterations must be an integer >= 0 or None, got {iterations!r}")
     if progress is not None and not callable(progress):
@@ -951,7 +967,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     movable = np.ones(n, dtype=bool)
     movable[fix] = False
     ends = (start_tangent, end_tangent)
-    sigma = _noise(p0, closed)
+    sigma = _noise(p0, closed) if noise is None else float(noise)
 
     def measure(it):
         t = energy_tangents(p, *ends, closed, lam, False)

@@ -94,6 +94,9 @@ OPTIONS = {
         Option("mu", "Mu", "float", 0.2, "Step factor mu of each fairing sweep (6.2.3)",
                low=0.0, low_open=True, high=0.5, high_open=True),
         _LAM,
+        Option("noise", "Noise", "length", None,
+               "Known noise of the points (standard deviation across the curve) for the automatic "
+               "schedule (none: estimated from the points)", low=0.0),
         Option("fixed_ends", "FixedEnds", "bool", False, "Keep the first and last points where they are"),
     ),
     "approx": (

@@ -16,6 +16,7 @@ import pytest
 
 from geomspline.cli import main
 from geomspline.console import Progress
+from geomspline.fairing import fair_points
 from geomspline.inflections import count_inflections
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -108,6 +109,15 @@ def test_fair_csv_moves_points_within_tol_and_removes_inflections(tmp_path):
     tv = re.search(r"curvature TV ([0-9.e+-]+) -> ([0-9.e+-]+)", line)
     ext = re.search(r"curvature extrema (\d+) -> (\d+)", line)
     assert tv and ext and float(tv[2]) < float(tv[1]) and int(ext[2]) < int(ext[1])
+
+
+def test_fair_with_a_known_noise_reaches_the_library(tmp_path):
+    raw = noisy_ellipse()
+    np.savetxt(tmp_path / "in.csv", raw, delimiter=",", header="x,y", comments="")
+    ok("fair", tmp_path / "in.csv", "--tol", 0.03, "--noise", 0.004, "-o", tmp_path / "out.csv")
+    ref = fair_points(raw, 0.03, noise=0.004)
+    np.testing.assert_allclose(read_csv(tmp_path / "out.csv"), ref.points, atol=1e-9)
+    assert not np.allclose(ref.points, fair_points(raw, 0.03).points, atol=1e-6)
 
 
 def test_fair_dxf_chain_and_plot(tmp_path):
@@ -374,6 +384,8 @@ BAD_OPTIONS = [
      "geomspline helix: error: argument --segments: expected a whole number of segments"),
     (["fair", "{d}/ok.csv", "--tol", "1", "--iterations", "1000000000"],
      "geomspline fair: error: argument --iterations: iterations must be between 1 and 100,000"),
+    (["fair", "{d}/ok.csv", "--tol", "1", "--noise", "-0.1"],
+     "geomspline fair: error: argument --noise: must be a number >= 0, got '-0.1'"),
     (["surface", "{d}/ok.csv", "--grid", "100000,100000"], "geomspline surface: error: argument --grid: a grid has at most"),
 ]
 

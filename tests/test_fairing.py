@@ -373,6 +373,10 @@ def test_bad_points(fn, points, match):
     (dict(iterations=-1), "iterations"),
     (dict(iterations=2.5), "iterations"),
     (dict(lam=0.0), "lam"),
+    (dict(noise=-1e-9), "noise"),
+    (dict(noise=np.nan), "noise"),
+    (dict(noise=np.inf), "noise"),
+    (dict(noise="0.1"), "noise"),
     (dict(progress="bar"), "progress"),
     (dict(closed=True, start_tangent=[1, 0]), "closed"),
 ])
@@ -599,6 +603,45 @@ def test_default_schedule_keeps_fixed_points_and_end_tangents():
     np.testing.assert_allclose(res.tangents[0], t0 / np.linalg.norm(t0), atol=1e-12)
     np.testing.assert_array_equal(res.points[[0, 40, 79]], q[[0, 40, 79]])
     assert res.displacement.max() > 0 and res.inflections_after == 1
+
+
+def test_known_noise_sets_the_discrepancy_and_the_radius():
+    """A noise the user knows replaces the estimate: the rms distance to the input is that
+    noise (the discrepancy principle), the radius min(tol, 6 noise)."""
+    q, tol = family_case("sine", False, 3)[0], family_case("sine", False, 3)[3]
+    for noise in (tol / 8, tol / 5):
+        res = fair_points(q, tol, noise=noise)
+        assert res.noise == noise and res.radius == min(tol, 6 * noise)
+        assert res.max_displacement <= res.radius
+        assert np.sqrt(np.mean(res.displacement**2)) == pytest.approx(noise, rel=0.05)
+        assert res.history[-1].curvature_change <= 1e-3
+
+
+def test_known_noise_where_the_estimate_from_100_points_reads_low():
+    """The arc of the family, seed 8: noise_level reads 0.8 x the noise (std tol / 6 across
+    the curve of noise uniform in a disc of radius tol / 3), the points stay rougher than the
+    true curve; told the noise, the result is as fair as the curve and its curvature nearer
+    the truth than splprep's at the same largest displacement."""
+    q, _, k_true, tol, closed, true = family_case("arc", False, 8)
+    estimated = fair_points(q, tol, closed=closed)
+    assert estimated.noise < 0.85 * tol / 6
+    known = fair_points(q, tol, closed=closed, noise=tol / 6)
+    k = discrete_curvature(known.points, closed=closed)
+    assert tv_ratio(k, k_true, closed) <= 1.15
+    assert curvature_error(k, k_true) < curvature_error(splprep_fit(q, closed, known.max_displacement)[0], k_true)
+    assert known.max_displacement <= tol and known.inflections_after == true
+
+
+def test_zero_noise_moves_only_what_step_1_moves():
+    """noise=0 declares the points exact: the points Step 1 leaves stay, the others move no
+    farther than Step 1 moved them."""
+    q = add_noise(sample("sine", m=60)[0], 0.02, np.random.default_rng(0))
+    step1 = fair_points(q, 0.06, iterations=0)
+    exact = fair_points(q, 0.06, noise=0.0)
+    assert exact.radius == 0.0 and exact.inflections_after == step1.inflections_after
+    still = step1.displacement == 0
+    assert still.any() and (exact.displacement[still] == 0).all()
+    assert (exact.displacement <= step1.displacement + 1e-12).all()
 
 
 # -- acceptance on the benchmark's family (benchmarks/bench_fairing.py) ---------------------

@@ -240,6 +240,10 @@ def test_automatic_and_no_limit_are_stored_choices_that_reach_the_library(headle
     assert r["capped_radius"] <= 80.0 * (1 + 1e-9) < r["free_radius"]
     assert r["plain"] == [False, 3]
     assert r["plain_displacement"] == pytest.approx(r["ref_displacement"], rel=1e-12, abs=1e-12)
+    # a known noise reaches the library; the maker's default leaves it to the estimate
+    assert r["told"] == [False, 0.05, True, ["Up-to-date"]]
+    told, ref_told, ref_estimated = r["told_displacement"]
+    assert told == pytest.approx(ref_told, rel=1e-6) and ref_told != pytest.approx(ref_estimated, rel=1e-3)
     # a value whose choice is made shows read-only in the property editor; no doc explains a magic 0
     assert r["modes"] == {"Iterations": [], "MaxRadius": [], "MinRadius": ["ReadOnly"]}
     assert r["magic_zero"] == []
@@ -303,7 +307,8 @@ def test_document_of_version_0_1_reopens_migrated(headless):
     assert r["grid"] == 16 and not r["old_grid"] and r["hidden"] == ["Smoothing"]
     assert r["min_length"] and r["graded"] and r["fixed_ends"] is True   # a saved value stays
     # a stored 0 became its named choice, with the value offered beside it; other values stay
-    assert r["choices"] == {"iterations": [True, 20], "approx": [True, False, 500.0, True], "radius": [True, 10.0]}
+    assert r["choices"] == {"iterations": [True, 20], "noise": True, "approx": [True, False, 500.0, True],
+                            "radius": [True, 10.0]}
     assert r["faired_same"]                                   # = the library's automatic schedule
     edges, segments, deviation, ref_deviation = r["approx_same"]   # = no MinRadius limit, MaxRadius 500
     assert edges == segments and deviation == pytest.approx(ref_deviation, rel=1e-12)
@@ -409,7 +414,7 @@ def test_curvature_comb_is_a_view_option_of_planar_features(gui):
 def test_document_saved_without_the_gui_gets_view_providers_and_panels(gui):
     r = gui["restored"]
     assert r["providers"] == ["ViewProvider"] * 4 and r["icon"] and r["comb_property"]
-    assert r["panel"] == sorted(["Closed", "Tolerance", "Iterations", "Mu", "Lambda", "FixedEnds"])
+    assert r["panel"] == sorted(["Closed", "Tolerance", "Iterations", "Mu", "Lambda", "Noise", "FixedEnds"])
 
 
 def test_task_panel_edits_and_recomputes(gui):

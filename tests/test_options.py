@@ -76,6 +76,7 @@ def test_command_line_defaults_are_the_options():
     parser = build_parser()
     sub = parser._subparsers._group_actions[0].choices
     flags = {("biarc", "lam"): ("biarc", "lam"), ("fair", "iterations"): ("fair", "iterations"),
+             ("fair", "noise"): ("fair", "noise"),
              ("approx", "min_radius"): ("approx", "min_radius"), ("surface", "power"): ("surface", "power"),
              ("surface", "smoothing"): ("surface", "smoothing"), ("surface", "tol"): ("surface", "tol")}
     for (command, dest), (method, key) in flags.items():

@@ -78,6 +78,8 @@ def _choice(value, label, start, doc, group):
 _NONE = {
     ("fair", "iterations"): ("automatic", 20, "Automatic schedule: Gauss-Newton steps until the curvature "
                              "converges (§6.2); off: exactly Iterations plain sweeps of Algorithm 6.2.1"),
+    ("fair", "noise"): ("automatic", 0.01, "Noise estimated from the points; off: the points' noise "
+                        "(standard deviation across the curve) is Noise, e.g. a scanner's specification"),
     ("approx", "min_radius"): ("no limit", 1.0, "Arcs of any radius; off: no arc smaller than MinRadius"),
     ("approx", "max_radius"): ("no limit", 1000.0,
                                "Arcs of any radius; off: arcs flatter than MaxRadius become lines"),
@@ -425,7 +427,8 @@ class FairedSpline(_Feature):
     METHOD = "fair"
     PROPERTIES = (
         _SOURCE, _CLOSED, *_opt("fair", "tol", "Fairing"), *_opt("fair", "iterations", "Fairing"),
-        *_opt("fair", "mu", "Fairing"), _LAMBDA, *_opt("fair", "fixed_ends", "Fairing"),
+        *_opt("fair", "mu", "Fairing"), _LAMBDA, *_opt("fair", "noise", "Fairing"),
+        *_opt("fair", "fixed_ends", "Fairing"),
     )
     MODE_TRIGGERS = ("Closed",)
 
@@ -451,15 +454,16 @@ class FairedSpline(_Feature):
         closed = bool(p.Closed)
         fixed = (0, len(xy) - 1) if p.FixedEnds and not closed else ()
         iterations = _value(p, type(self), "Iterations")
+        noise = _value(p, type(self), "Noise")
         args = (xy, _tolerance(p.Tolerance), None if iterations is None else int(iterations), float(p.Mu),
-                float(p.Lambda), closed, fixed)
+                float(p.Lambda), None if noise is None else float(noise), closed, fixed)
         return len(xy), args, (placement, len(xy))
 
     @staticmethod
-    def compute(xy, tol, iterations, mu, lam, closed, fixed, progress=None):
+    def compute(xy, tol, iterations, mu, lam, noise, closed, fixed, progress=None):
         from geomspline.fairing import curvature_roughness, fair_points
-        result = fair_points(xy, tol, iterations=iterations, mu=mu, lam=lam, closed=closed, fixed=fixed,
-                             progress=progress)
+        result = fair_points(xy, tol, iterations=iterations, mu=mu, lam=lam, noise=noise, closed=closed,
+                             fixed=fixed, progress=progress)
         return result, curvature_roughness(xy, closed=closed)
 
     def finish(self, obj, context, computed):
@@ -750,14 +754,14 @@ def make_biarc_spline(source, *, closed=None, lam=option("biarc", "lam").default
 
 
 def make_faired_spline(source, *, tolerance=0.1, iterations=None, mu=option("fair", "mu").default,
-                       lam=option("fair", "lam").default, fixed_ends=option("fair", "fixed_ends").default,
-                       closed=None, doc=None, name="FairedSpline"):
+                       lam=option("fair", "lam").default, noise=option("fair", "noise").default,
+                       fixed_ends=option("fair", "fixed_ends").default, closed=None, doc=None, name="FairedSpline"):
     """FairedSpline feature: fair the source points within ``tolerance``, then a biarc spline
-    (``iterations`` None: the automatic schedule, §6.2)."""
+    (``iterations`` None: the automatic schedule, §6.2; ``noise`` None: estimated from the points)."""
     links = _links(source)
     closed = _closed_default(links) if closed is None else closed
     return _make(FairedSpline, name, doc, Source=links, Closed=closed, Tolerance=tolerance,
-                 Iterations=iterations, Mu=mu, Lambda=lam, FixedEnds=fixed_ends)
+                 Iterations=iterations, Mu=mu, Lambda=lam, Noise=noise, FixedEnds=fixed_ends)
 
 
 def make_arc_approximation(source, *, tolerance=0.01, min_radius=None, max_radius=None, min_length=None,

@@ -181,10 +181,13 @@ def choices():
     capped = features.make_arc_approximation(src, tolerance=0.05, max_radius=80.0, name="Capped")
     s = np.linspace(0, 50, 26)
     wavy = np.column_stack([s, 8 * np.sin(s / 9) + rng.normal(0, 0.15, s.size), np.zeros_like(s)])
-    plain = features.make_faired_spline(cloud("WavyCloud", wavy), tolerance=0.3, iterations=3, name="Plain")
+    wavy_cloud = cloud("WavyCloud", wavy)
+    plain = features.make_faired_spline(wavy_cloud, tolerance=0.3, iterations=3, name="Plain")
+    told = features.make_faired_spline(wavy_cloud, tolerance=0.3, noise=0.05, name="Told")
     doc.recompute()
     radii = lambda o: [e.Curve.Radius for e in o.Shape.Edges if type(e.Curve).__name__ == "Circle"]   # noqa: E731
     ref = fair_points(wavy[:, :2], 0.3, iterations=3)
+    ref_told, ref_estimated = fair_points(wavy[:, :2], 0.3, noise=0.05), fair_points(wavy[:, :2], 0.3)
     docs = [o.getDocumentationOfProperty(p[1]) for o in (free, plain) for p in o.Proxy.PROPERTIES]
     result["choices"] = {
         "free": [free.MinRadiusNoLimit, free.MaxRadiusNoLimit, free.MinLengthNoLimit],
@@ -192,11 +195,14 @@ def choices():
         "capped_radius": max(radii(capped)), "states": [free.State, capped.State, plain.State],
         "plain": [plain.IterationsAutomatic, plain.Iterations],
         "plain_displacement": plain.MaxDisplacement.Value, "ref_displacement": float(ref.displacement.max()),
+        "told": [told.NoiseAutomatic, told.Noise.Value, plain.NoiseAutomatic, told.State],
+        "told_displacement": [told.MaxDisplacement.Value, float(ref_told.displacement.max()),
+                              float(ref_estimated.displacement.max())],
         "modes": {"Iterations": plain.getEditorMode("Iterations"), "MaxRadius": capped.getEditorMode("MaxRadius"),
                   "MinRadius": capped.getEditorMode("MinRadius")},
         "magic_zero": [d for d in docs if "0:" in d or "0 for" in d or "0 lets" in d],
         "panel_fields": features.ArcApproximation.editable(free)}
-    for o in (free, capped, plain):
+    for o in (free, capped, plain, told):
         doc.removeObject(o.Name)
 
 
@@ -312,7 +318,7 @@ def legacy():
     surface = objs["ScatteredSurface"]
     faired, approx = objs["FairedSpline"], objs["ArcApproximation"]
     # 0.1 stored Iterations 0 (automatic), MinRadius 0 (no limit), MaxRadius 500, Radius 0
-    out_choices = {"iterations": [faired.IterationsAutomatic, faired.Iterations],
+    out_choices = {"iterations": [faired.IterationsAutomatic, faired.Iterations], "noise": faired.NoiseAutomatic,
                    "approx": [approx.MinRadiusNoLimit, approx.MaxRadiusNoLimit, approx.MaxRadius.Value,
                               approx.MinLengthNoLimit],
                    "radius": [surface.RadiusNoLimit, surface.Radius.Value]}
