@@ -858,9 +858,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         If the points are not an (n, 2) array of finite numbers with n >= 2 and distinct
         consecutive points; ``tol`` is not a finite number > 0; ``mu`` is not in
         (0, 0.5); ``lam`` is not finite and > 0; ``noise`` is neither None nor a finite
-        number >= 0; ``iterations`` is neither None nor an
-        integer >= 0; a ``fixed`` index is out of range or not an integer; a closed
-        curve is given end tangents; ``progress`` is not callable.
+        number >= 0; ``iterations`` is neither None nor an integer >= 0; a ``fixed``
+        index is out of range or not an integer; a closed curve is given end tangents;
+        ``progress`` is not callable.
 
     Warns
     -----
@@ -902,8 +902,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     point by ``inflections.guard``).
     Since phi(k)_ss, not phi(k)_s, is penalised, phi may vary linearly for free.  lambda
     follows from the discrepancy principle: the rms distance to the input equals the
-    noise sigma (``noise``, else ``noise_level(Q)``), so clean samples of a smooth curve (noise ~ 0) are left nearly
-    alone, which keeps real curvature such as a leading edge.
+    noise sigma (``noise``, else ``noise_level(Q)``), so clean samples of a smooth curve
+    (noise ~ 0) are left nearly alone, which keeps real curvature such as a leading edge.
 
     Each step linearises (6.2.7) for all points at once (moves d along the normals turn
     chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} - cross(u, N_j) d_j) / l) and solves the
@@ -951,8 +951,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         raise ValueError(f"lam must be a finite number > 0, got {lam!r}")
     if closed and (start_tangent is not None or end_tangent is not None):
         raise ValueError("a closed curve takes no end tangents")
-    if noise is not None and not (isinstance(noise, (int, float, np.floating, np.integer)) and np.isfinite(noise)
-                                  and noise >= 0):
+    number = isinstance(noise, (int, float, np.floating, np.integer)) and not isinstance(noise, bool)
+    if noise is not None and not (number and np.isfinite(noise) and noise >= 0):
         raise ValueError(f"noise must be None or a finite number >= 0, got {noise!r}")
     if iterations is not None and (int(iterations) != iterations or iterations < 0):
         raise ValueError(f"iterations must be an integer >= 0 or None, got {iterations!r}")

@@ -377,6 +377,7 @@ def test_bad_points(fn, points, match):
     (dict(noise=np.nan), "noise"),
     (dict(noise=np.inf), "noise"),
     (dict(noise="0.1"), "noise"),
+    (dict(noise=True), "noise"),
     (dict(progress="bar"), "progress"),
     (dict(closed=True, start_tangent=[1, 0]), "closed"),
 ])
