@@ -235,25 +235,18 @@ def run(n=100_000, extra=5):
             rows.append(dict(workload=f"fairness {c.pop('case')}: curvature error, ours vs splprep at equal "
                              "largest displacement", ours_s=c.pop("ours_s"), baseline_s=c.pop("splprep_s"),
                              ratio=c["err"] / c["err_splprep"], target="<= 1x", **c))
-    seeds = range(10)
-    start = time.perf_counter()
-    wins, medians = seed_summary(seeds)
-    worst = max(medians, key=medians.get)
-    rows.append(dict(workload=f"fairness over seeds 0-{len(seeds) - 1}: curvature error ours / splprep at equal "
-                     "largest displacement, median over the seeds of the worst case", ours_s=time.perf_counter() - start,
-                     baseline_s=None, ratio=medians[worst], target="<= 1x", worst=worst,
-                     met_on=f"{sum(wins.values())}/{len(wins) * len(seeds)}",
-                     median_of_cases=float(np.median(list(medians.values()))),
-                     failing=", ".join(f"{c} {w}/{len(seeds)}" for c, w in wins.items() if w < len(seeds) // 2)))
     seeds = range(20)
-    for known in (False, True):
+    for known in (False, True):  # one run per noise mode gives both figures of its row
         start = time.perf_counter()
         wins, medians = seed_summary(seeds, known_noise=known)
+        worst = max(medians, key=medians.get)
         rows.append(dict(workload=f"fairness over seeds 0-{len(seeds) - 1}, noise {'known' if known else 'estimated'}: "
-                         "curves where ours meets both targets", ours_s=time.perf_counter() - start, baseline_s=None,
-                         ratio=sum(wins.values()) / (len(wins) * len(seeds)), target=">= 1x",
-                         met_on=f"{sum(wins.values())}/{len(wins) * len(seeds)}",
-                         arcs=f"{wins['arc uniform'] + wins['arc uneven']}/{2 * len(seeds)}"))
+                         "curvature error ours / splprep at equal largest displacement, median over the seeds of "
+                         "the worst case", ours_s=time.perf_counter() - start, baseline_s=None, ratio=medians[worst],
+                         target="<= 1x", worst=worst, met_on=f"{sum(wins.values())}/{len(wins) * len(seeds)}",
+                         arcs=f"{wins['arc uniform'] + wins['arc uneven']}/{2 * len(seeds)}",
+                         median_of_cases=float(np.median(list(medians.values()))),
+                         failing=", ".join(f"{c} {w}/{len(seeds)}" for c, w in wins.items() if w < len(seeds) // 2)))
     start = time.perf_counter()
     done, steps = convergence_census()
     runs = done[False][1] + done[True][1]

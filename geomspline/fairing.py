@@ -34,7 +34,7 @@ from .biarc import DEFAULT_LAM, angles_to_chords, energy_tangents, spline_throug
 from .inflections import fixed_indices, remove_redundant
 from .planar import cross, perp, signed_angle, unit_chords
 from .turns import guard, safe_tol, sign_changes, turn_signs, within_disc
-from .validation import as_points, as_unit_vectors, positive
+from .validation import as_points, as_unit_vectors, non_negative, positive
 
 __all__ = ["FAIR_DEFAULTS", "FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature",
            "fair_points", "noise_level"]
@@ -951,9 +951,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         raise ValueError(f"lam must be a finite number > 0, got {lam!r}")
     if closed and (start_tangent is not None or end_tangent is not None):
         raise ValueError("a closed curve takes no end tangents")
-    number = isinstance(noise, (int, float, np.floating, np.integer)) and not isinstance(noise, bool)
-    if noise is not None and not (number and np.isfinite(noise) and noise >= 0):
-        raise ValueError(f"noise must be None or a finite number >= 0, got {noise!r}")
+    noise = None if noise is None else non_negative(noise, "noise")
     if iterations is not None and (int(iterations) != iterations or iterations < 0):
         raise ValueError(f"iterations must be an integer >= 0 or None, got {iterations!r}")
     if progress is not None and not callable(progress):
@@ -967,7 +965,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     movable = np.ones(n, dtype=bool)
     movable[fix] = False
     ends = (start_tangent, end_tangent)
-    sigma = _noise(p0, closed) if noise is None else float(noise)
+    sigma = _noise(p0, closed) if noise is None else noise
 
     def measure(it):
         t = energy_tangents(p, *ends, closed, lam, False)

@@ -138,6 +138,25 @@ def positive(value, name):
     return v
 
 
+def non_negative(value, name):
+    """Return the number ``value`` as a float; ``ValueError`` unless it is a real number
+    (not a bool or a string), finite and >= 0.
+
+    Examples
+    --------
+    >>> non_negative(0, "noise")
+    0.0
+    >>> non_negative(-1e-9, "noise")
+    Traceback (most recent call last):
+    ...
+    ValueError: noise must be a finite number >= 0, got -1e-09
+    """
+    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    if not (number and np.isfinite(value) and value >= 0):
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return float(value)
+
+
 def as_increasing(values, name, *, what="values"):
     """Return ``values`` as a float 1-D array of at least 2 strictly increasing finite
     numbers, or raise ``ValueError`` naming the offending index.

@@ -19,7 +19,7 @@ from .._blas import blas_single_thread
 from ..arcspline import ArcSpline
 from ..biarc import biarc_interpolate
 from ..turns import sign_changes, turn_signs
-from ..validation import as_points, positive
+from ..validation import as_points, non_negative, positive
 from .certificate import chain_deviation
 from .corners import detect_corners
 from .polish import MAX_FIT_SEGMENTS, g1_fit
@@ -107,9 +107,8 @@ def approximate_arcs(points, tol, *, closed=False, reference="polyline", corners
     tol = positive(tol, "tol")
     if reference not in _REFERENCES:
         raise ValueError(f"reference must be one of {_REFERENCES}, got {reference!r}")
-    for name, v in (("min_radius", min_radius), ("min_length", min_length)):
-        if v is not None and not (np.isfinite(v) and v >= 0):
-            raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+    min_radius = None if min_radius is None else non_negative(min_radius, "min_radius")
+    min_length = None if min_length is None else non_negative(min_length, "min_length")
     if max_radius is not None and not max_radius > 0:
         raise ValueError(f"max_radius must be > 0, got {max_radius!r}")
     if min_radius and max_radius is not None and min_radius > max_radius:

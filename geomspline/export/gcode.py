@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import non_negative
 from . import as_splines, write_text
 
 _UNITS = {"mm": ("G21", 4, 3), "inch": ("G20", 5, 4)}  # word, default digits, fewest digits
@@ -243,8 +244,7 @@ def gcode_program(splines, *, units="mm", feed=None, digits=None, plane="xy", la
         raise ValueError(f"program_end must be 'M2' or 'M30', got {program_end!r}")
     if laser_mode not in ("M3", "M4"):
         raise ValueError(f"laser_mode must be 'M3' or 'M4', got {laser_mode!r}")
-    if laser is not None and not (np.isfinite(laser) and laser >= 0):
-        raise ValueError(f"laser power must be a finite number >= 0, got {laser!r}")
+    laser = None if laser is None else non_negative(laser, "laser power")
     unit_word, default_digits, fewest = _UNITS[units]
     if digits is not None:
         if int(digits) != digits or not fewest <= digits <= MAX_DIGITS:
