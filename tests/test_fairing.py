@@ -652,11 +652,12 @@ FAMILY_IDS = [f"{name}-{'uneven' if uneven else 'uniform'}" for name, uneven in 
 # measured gaps.  Curvature error ours / splprep at equal largest displacement: the
 # limacon's dimple (0.187 / 0.144 uniform, 0.255 / 0.101 uneven), eroded to -1.2 of -2
 # where splprep keeps -1.3 / -2.0 (with the earlier energy, the fair state of the clean
-# points with the same lambda eroded it too: the energy's bias, not the noise).  A lambda
-# 1000x larger on a window of the dimple's 13 points passed, but no residual statistic
-# tried located it reliably.  The flat ellipse's tips (sampled by ~3 points) passed once
-# the energy took phi(k) = k0 arctan(k / k0) (0.087 / 0.101; k_ss weighted by
-# 1 / (k^2 + k0^2)^2: 0.224 / 0.108).
+# points with the same lambda eroded it too: the energy's bias, not the noise).  Told where
+# the dimple is (benchmarks/bench_fairing_bound.py), its 7 rows weighted 1e-3 once the steps
+# settle pass on 10 and 9 of 10 seeds; 5 or 11 rows pass on 0-3, and the windows read off
+# the settled points (their signs or k_s) are 10-11 rows wide.  The flat ellipse's tips
+# (sampled by ~3 points) passed once the energy took phi(k) = k0 arctan(k / k0) (0.087 /
+# 0.101; k_ss weighted by 1 / (k^2 + k0^2)^2: 0.224 / 0.108).
 ABOVE_SPLPREP = {("limacon", False), ("limacon", True)}
 # TV(k) / TV(k_true) of the limacon, uniform: 1.28, all of the excess at one point before
 # an inflection, where the chord angles are alpha = 4e-3, beta = 6e-5 and the estimate
