@@ -155,9 +155,10 @@ class FairingResult:
         How far the default schedule let points move: min(tol, 6 x noise) (``tol``
         with ``iterations=N``).
     relaxed : tuple of int
-        The points of the relaxed window of the fair state's energy in order along the
-        curve (``fair_points``, Notes): where the curvature changes faster than the energy lets it, such as a
-        dimple a few points wide; () when none was found or searched.
+        The points of the relaxed window of the fair state's energy, in order along the
+        curve (``fair_points``, Notes): where the curvature changes faster than the
+        energy lets it, such as a dimple a few points wide; () when none was found or
+        searched.
     max_displacement : float
         Largest entry of ``displacement`` (a property).
     """
@@ -734,16 +735,17 @@ def _window_fits(p, p0, normal, closed, about, target, free, windows):
         lo, hi = np.where(above, mid, lo), np.where(above, hi, mid)
     log_mu = 0.5 * (lo + hi)
     _, d, dv, schur = solve(log_mu)
-    dof = np.exp(log_mu) * (d.sum(axis=1) + np.trace(np.linalg.solve(schur, vt @ (d[:, :, None] * dv)), axis1=1, axis2=2))
+    inverse_trace = d.sum(axis=1) + np.trace(np.linalg.solve(schur, vt @ (d[:, :, None] * dv)), axis1=1, axis2=2)
+    dof = np.exp(log_mu) * inverse_trace
     return np.where(valid, dof, np.inf), np.exp(log_mu) / h
 
 
 def _relaxed_window(p, p0, normal, closed, about, target, free):
-    """The relaxed window of E (see ``fair_points``) as point weights, and the lambda of
-    the discrepancy with it and its points in order along the curve; (None, None, ())
-    when no window saves more than ``_WINDOW_SAVES`` degrees of freedom.  Windows of every width are tried about the
-    largest local maxima of the 3-point mean residual, then about the points beside the
-    best of them."""
+    """The relaxed window of E (see ``fair_points``) as point weights, the lambda of the
+    discrepancy with it and its points in order along the curve; (None, None, ()) when
+    no window saves more than ``_WINDOW_SAVES`` degrees of freedom.  Windows of every
+    width are tried about the largest local maxima of the 3-point mean residual, then
+    about the points beside the best of them."""
     n = len(p)
     mode = "wrap" if closed else "nearest"
     z = np.abs(uniform_filter1d(((p0 - p) * normal).sum(axis=1), 3, mode=mode))
@@ -1056,9 +1058,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     side of the best; none is taken unless it saves more than 5 degrees of freedom
     (measured on the benchmark's family over 20 noise seeds: 8-26 saved on the limacon's
     dimple, median 20; at most 7.2 on the 12 other curves, median < 1.5), nor kept when
-    the steps with it do not converge (``FairingResult.relaxed``).  Measured on dimples wider than 25 points (200 points,
-    unevenly sampled), the 25-point window made 1 of 13 seeds end farther from the true
-    curve: hence the 150-point limit.
+    the steps with it do not converge (then the schedule runs again without it; the
+    window is ``FairingResult.relaxed``).  On a dimple wider than 25 points (200 points,
+    unevenly sampled) the 25-point window left 1 of 13 seeds farther from the true curve
+    than the data (1.24x): hence the 150-point limit.
 
     Each step linearises (6.2.7) for all points at once (moves d along the normals turn
     chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} - cross(u, N_j) d_j) / l) and solves the
