@@ -120,8 +120,7 @@ def fairness_notes(result):
     """The fairness figures of a FairingResult, as Summary notes."""
     return [f"curvature TV {result.curvature_tv_before:.4g} -> {result.curvature_tv_after:.4g}",
             f"curvature extrema {result.extrema_before} -> {result.extrema_after}",
-            f"{result.iterations} steps"] + \
-        ([f"energy relaxed on {len(result.relaxed)} points from point {result.relaxed[0]}"] if result.relaxed else [])
+            f"{result.iterations} steps"]
 
 
 class Counted:

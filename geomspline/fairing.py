@@ -55,13 +55,6 @@ _ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
 _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
 _MAX_TURN = 0.5  # rad: largest turn change of one step (trust region of the linear model)
-_WINDOW_POINTS = 150  # the relaxed window is searched on curves of at most this many points (see fair_points)
-_WINDOW_WEIGHT = 1e-4  # the k_ss rows of a relaxed window weigh this
-_WINDOW_SAVES = 5.0  # a window is taken when it saves more degrees of freedom than this ...
-_WINDOW_TIE = 0.5  # ... the narrowest of those within this of the fewest
-_WINDOW_PEAKS = 5  # window centres: the largest local maxima of the 3-point residual mean ...
-_WINDOW_SHIFT = 2  # ... and the points this near them
-_WINDOW_WIDTHS = range(3, 26, 2)  # points in a window
 
 FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=DEFAULT_LAM, noise=None)
 """Defaults of ``fair_points`` shared by every front end (CLI, FreeCAD feature, build123d,
@@ -154,11 +147,6 @@ class FairingResult:
     radius : float
         How far the default schedule let points move: min(tol, 6 x noise) (``tol``
         with ``iterations=N``).
-    relaxed : tuple of int
-        The points of the relaxed window of the fair state's energy, in order along the
-        curve (``fair_points``, Notes): where the curvature changes faster than the
-        energy lets it, such as a dimple a few points wide; () when none was found or
-        searched.
     max_displacement : float
         Largest entry of ``displacement`` (a property).
     """
@@ -177,7 +165,6 @@ class FairingResult:
     extrema_after: int = 0
     noise: float = float("nan")
     radius: float = float("nan")
-    relaxed: tuple = ()
 
     @property
     def max_displacement(self):
@@ -488,14 +475,12 @@ class _Rows:
         return band
 
 
-def _linear_model(p, normal, closed, about=None, relax=None):
+def _linear_model(p, normal, closed, about=None):
     """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K with
     respect to moves d along the normals, the weighted residuals J d + r0 of the energy
     (K and J as ``_Rows``), the mean chord (the fidelity weight of every point) and the
     turning points.  ``about``: (k0, kb), the energy on phi(k) linearised about kb (see
-    ``_about``), its rows centred at point i weighted by ``relax[i]`` when given (the
-    relaxed window, ``_relaxed_window``); None: on k_ss with relative weights from these
-    points.
+    ``_about``); None: on k_ss with relative weights from these points.
 
     A move d_j of P_j along N_j turns chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} -
     cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
@@ -537,8 +522,6 @@ def _linear_model(p, normal, closed, about=None, relax=None):
         phi = k0 * np.arctan(kb / k0) + slope * (k - kb)
         dphi = dk.vals * slope[:, None]
         w = np.sqrt(mid)
-        if relax is not None:  # row r is centred at turning point r + 1: point r + 1 (closed), r + 2
-            w = w * np.sqrt(np.roll(relax, -1) if closed else relax[2:-2])
     rows = len(mid)
     shifted = [np.roll(dphi, -s, axis=0)[:rows] if closed else dphi[s:s + rows] for s in range(3)]
     jac = np.zeros((rows, 5))
@@ -597,9 +580,16 @@ def _band_solve(band, rhs, closed, pinned=None, value=None):
         band[w + o] *= eq * np.roll(eq, -o)
     b = eq * rhs
 
+    def dense():
+        a = np.zeros((n, n))
+        for o in range(-w, w + 1):
+            i = np.arange(n) if closed else np.arange(max(0, -o), min(n, n - o))
+            np.add.at(a, (i, (i + o) % n), band[w + o, i])
+        return a
+
     def solve(band):
         if n <= 4 * w + 2:  # the band wraps onto itself
-            return np.linalg.solve(_dense(band, closed), b)
+            return np.linalg.solve(dense(), b)
         if not closed:
             return _cholesky_solve(band[w:], b)
         # unknowns E = 0..w-1 and I = w..n-1: A_II is a plain band; x_E from the Schur
@@ -636,18 +626,8 @@ def _band_solve(band, rhs, closed, pinned=None, value=None):
         except (np.linalg.LinAlgError, ValueError):
             continue
     if n <= 2000:
-        return eq * np.linalg.lstsq(_dense(band, closed), b, rcond=None)[0]
+        return eq * np.linalg.lstsq(dense(), b, rcond=None)[0]
     raise np.linalg.LinAlgError(f"the fairing step's band of {n} points could not be factorised")
-
-
-def _dense(band, closed):
-    """The (n, n) matrix of a cyclic band (see ``_band_solve``)."""
-    w, n = _HALF_BAND, band.shape[1]
-    a = np.zeros((n, n))
-    for o in range(-w, w + 1):
-        i = np.arange(n) if closed else np.arange(max(0, -o), min(n, n - o))
-        np.add.at(a, (i, (i + o) % n), band[w + o, i])
-    return a
 
 
 def _corner(band, w):
@@ -671,142 +651,23 @@ def _cholesky_solve(lower, rhs):
     return x
 
 
-def _window_fits(p, p0, normal, closed, about, target, free, windows):
-    """Degrees of freedom tr(d fit / d data) of the next step's fit with the rows of E
-    centred at each of ``windows`` (lists of points) weighted by ``_WINDOW_WEIGHT``, at
-    the lambda of the discrepancy (rms distance to the data = ``target`` over the
-    ``free`` points), in the step's linear model without the discs and the sign
-    penalty: (dof, lambda) arrays, dof inf where no lambda in 1e-12 .. 1e6 x the
-    energy's diagonal meets the discrepancy.
-
-    One eigendecomposition Q diag(e) Q^T of the normal equations serves every window and
-    lambda: a window takes its rows' share (1 - W) U U^T off them, so its system is
-    diag(e) + mu - V V^T in Q's basis (V = sqrt(1 - W) Q^T U), solved by the
-    Sherman-Morrison-Woodbury identity; lambda by bisection in log lambda, all windows at
-    once."""
-    n = len(p)
-    _, _, jac, r0, h, _, _ = _linear_model(p, normal, closed, about)
-    cols = np.nonzero(free)[0]
-    where = np.full(n, -1)
-    where[cols] = np.arange(len(cols))
-    e, q = np.linalg.eigh(_dense(jac.gram(np.zeros((2 * _HALF_BAND + 1, n))), closed)[np.ix_(cols, cols)])
-    e = np.maximum(e, 0.0)
-    offset = (p - p0)[cols]
-    along = q.T @ (offset * normal[cols]).sum(axis=1)
-    rows = len(r0)
-    at = (jac.first + np.arange(rows)[:, None] + np.arange(jac.vals.shape[1])) % n
-    ok = where[at] >= 0  # the rows' entries in free columns
-    u = np.zeros((rows, len(cols)))
-    for c in range(at.shape[1]):  # the rows in Q's basis: sum of their entries x rows of Q
-        u[ok[:, c]] += jac.vals[ok[:, c], c, None] * q[where[at[ok[:, c], c]]]
-    centre = (np.arange(rows) + 1) % n if closed else np.arange(rows) + 2
-    row_of = np.full(n, -1)
-    row_of[centre] = np.arange(rows)
-    width = max((len(w) for w in windows), default=0)
-    v = np.zeros((len(windows) + 1, len(cols), width))  # candidate 0: no window
-    grad = np.tile(q.T @ jac.rmatvec(r0)[cols], (len(windows) + 1, 1))
-    share = 1.0 - _WINDOW_WEIGHT
-    for i, points in enumerate(windows, start=1):
-        inside = row_of[np.asarray(points)]
-        inside = inside[inside >= 0]
-        v[i, :, :len(inside)] = np.sqrt(share) * u[inside].T
-        grad[i] -= share * (r0[inside] @ u[inside])
-    vt = v.transpose(0, 2, 1)
-    eye = np.eye(width)
-    moved = float((offset * offset).sum())
-
-    def solve(log_mu):
-        mu = np.exp(log_mu)[:, None]
-        d = 1.0 / (e + mu)
-        dv = d[:, :, None] * v
-        schur = eye - vt @ dv
-        dy = d * (-grad - mu * along)
-        x = dy + (dv @ np.linalg.solve(schur, (vt @ dy[:, :, None])))[:, :, 0]
-        rms = np.sqrt(np.maximum(moved + 2.0 * x @ along + (x * x).sum(axis=1), 0.0) / len(cols))
-        return np.log(np.maximum(rms, np.finfo(float).tiny) / target), d, dv, schur
-
-    scale = max(float(e.mean()), np.finfo(float).tiny)
-    lo = np.full(len(windows) + 1, np.log(1e-12 * scale))
-    hi = np.full(len(windows) + 1, np.log(1e6 * scale))
-    valid = (solve(lo)[0] >= 0) & (solve(hi)[0] <= 0)
-    for _ in range(14):  # bisection: 1e-12 .. 1e6 to 3e-3 in log lambda (the step's search refines it)
-        mid = 0.5 * (lo + hi)
-        above = solve(mid)[0] > 0
-        lo, hi = np.where(above, mid, lo), np.where(above, hi, mid)
-    log_mu = 0.5 * (lo + hi)
-    _, d, dv, schur = solve(log_mu)
-    inverse_trace = d.sum(axis=1) + np.trace(np.linalg.solve(schur, vt @ (d[:, :, None] * dv)), axis1=1, axis2=2)
-    dof = np.exp(log_mu) * inverse_trace
-    return np.where(valid, dof, np.inf), np.exp(log_mu) / h
-
-
-def _relaxed_window(p, p0, normal, closed, about, target, free):
-    """The relaxed window of E (see ``fair_points``) as point weights, the lambda of the
-    discrepancy with it and its points in order along the curve; (None, None, ()) when
-    no window saves more than ``_WINDOW_SAVES`` degrees of freedom.  Windows of every
-    width are tried about the largest local maxima of the 3-point mean residual, then
-    about the points beside the best of them."""
-    n = len(p)
-    mode = "wrap" if closed else "nearest"
-    z = np.abs(uniform_filter1d(((p0 - p) * normal).sum(axis=1), 3, mode=mode))
-    peak = (z >= maximum_filter1d(z, 3, mode=mode)) & free
-    centres = np.nonzero(peak)[0][np.argsort(-z[peak], kind="stable")][:_WINDOW_PEAKS]
-
-    def windows(centres):
-        out = []
-        for c in centres:
-            for m in _WINDOW_WIDTHS:
-                inside = np.arange(c - m // 2, c + m // 2 + 1)
-                out.append((m, c, inside % n if closed else inside[(inside >= 0) & (inside < n)]))
-        return out
-
-    tried = windows(centres)
-    if not tried:
-        return None, None, ()
-    dof, lam = _window_fits(p, p0, normal, closed, about, target, free, [w[2] for w in tried])
-    base, dof, lam = dof[0], list(dof[1:]), list(lam[1:])
-    c = tried[int(np.argmin(dof))][1]
-    beside = [c + o for o in range(-_WINDOW_SHIFT, _WINDOW_SHIFT + 1) if o]
-    beside = [b % n for b in beside] if closed else [b for b in beside if 0 <= b < n]
-    more = windows(beside)
-    if more:
-        d2, l2 = _window_fits(p, p0, normal, closed, about, target, free, [w[2] for w in more])
-        tried, dof, lam = tried + more, dof + list(d2[1:]), lam + list(l2[1:])
-    dof = np.asarray(dof)
-    fewest = dof.min()
-    if not (np.isfinite(base) and fewest < base - _WINDOW_SAVES):
-        return None, None, ()
-    best = min((i for i in range(len(tried)) if dof[i] <= fewest + _WINDOW_TIE), key=lambda i: (tried[i][0], dof[i]))
-    relax = np.ones(n)
-    relax[tried[best][2]] = _WINDOW_WEIGHT
-    return relax, float(lam[best]), tuple(int(i) for i in tried[best][2])
-
-
-def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress, window=True):
+def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress):
     """Gauss-Newton steps towards the fair state (see ``fair_points``) from the points
-    ``p`` (Step 1 done), each point kept within ``allowed`` (n,) of ``p0``, with the
-    relaxed window searched when ``window``.  Stops once a step changes the turn
-    curvature by at most ``_CONVERGED`` x its size (rms).  Returns the points and the
-    relaxed window's points."""
+    ``p`` (Step 1 done), each point kept within ``allowed`` (n,) of ``p0``.  Stops once a
+    step changes the turn curvature by at most ``_CONVERGED`` x its size (rms)."""
     n = len(p)
     signs = turn_signs(p, closed)
     limit = sign_changes(signs, closed)
     side = _point_sides(signs, closed)  # Step 1's turn signs, free at its sign changes
     inner = safe_tol(p0, allowed)
     target = sigma
-    smooth = about = relax = None  # lambda is fixed after the first steps, phi's linearisation once set
-    search, window_points = False, ()  # the relaxed window is searched once the points have settled
+    smooth = about = None  # lambda is fixed after the first steps, phi's linearisation once set
     adapt, settled_at = _ADAPT, None
     changes = []
     t = energy_tangents(p, *ends, closed, lam, False)
     for it in range(1, _MAX_STEPS + 1):
         normal = perp(t)
-        if search:
-            search = False
-            relax, found, window_points = _relaxed_window(p, p0, normal, closed, about, target, movable)
-            if found is not None:
-                smooth = found  # the discrepancy's lambda with the window: the search below refines it
-        k, dk, jac, r0, h, at, span = _linear_model(p, normal, closed, about, relax)
+        k, dk, jac, r0, h, at, span = _linear_model(p, normal, closed, about)
         hess = jac.gram(np.zeros((2 * _HALF_BAND + 1, n)))
         grad = jac.rmatvec(r0)
         offset = p - p0
@@ -904,7 +765,6 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
         if settled_at is None and (change <= _SETTLED or it >= _FREEZE):
             # from the next step on: phi about these points' curvature, lambda searched once more
             settled_at, about, adapt = it, _about(k_new, span_new, closed), max(_ADAPT, it + 1)
-            search = window and about is not None and target > 0 and movable.sum() >= 5 and n <= _WINDOW_POINTS
         t = energy_tangents(p, *ends, closed, lam, False)
         history.append(_measure(it, angles_to_chords(p, t, closed), closed, signs, change))
         if progress is not None:
@@ -912,7 +772,7 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
         changes.append(change)
         if settled_at != it and (change <= _CONVERGED or (it >= _STALL_AFTER and change >= 0.9 * min(changes[-4:-1]))):
             break  # converged, or stalled (the sign penalty's active set cycles)
-    return p, window_points
+    return p
 
 
 def _turn_curvature(p, closed):
@@ -1045,24 +905,6 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     noise sigma (``noise``, else ``noise_level(Q)``), so clean samples of a smooth curve
     (noise ~ 0) are left nearly alone, which keeps real curvature such as a leading edge.
 
-    The relaxed window: where the curvature changes across a few points faster than E
-    lets it (a dimple of 7 points, 0.9 -> -2 -> 0.9), a global lambda erodes the feature
-    and spends the discrepancy there, leaving the rest too rough.  On curves of at most
-    150 points with noise > 0, once the points have settled, the terms h_j (phi(k)_ss)_j^2
-    centred in one window of 3-25 points weigh 1e-4 instead of 1, lambda again from the
-    discrepancy (then about 1000x smaller: the rest is smoothed harder, the window about
-    as before).  The window is the one whose fit has the fewest degrees of freedom
-    tr(d fit / d data) at the discrepancy (the narrowest within 0.5 of the fewest), in
-    the step's linear model without the discs and the sign penalty; windows are tried
-    about the 5 largest local maxima of the 3-point mean residual and the 2 points either
-    side of the best; none is taken unless it saves more than 5 degrees of freedom
-    (measured on the benchmark's family over 20 noise seeds: 8-26 saved on the limacon's
-    dimple, median 20; at most 7.2 on the 12 other curves, median < 1.5), nor kept when
-    the steps with it do not converge (then the schedule runs again without it; the
-    window is ``FairingResult.relaxed``).  On a dimple wider than 25 points (200 points,
-    unevenly sampled) the 25-point window left 1 of 13 seeds farther from the true curve
-    than the data (1.24x): hence the 150-point limit.
-
     Each step linearises (6.2.7) for all points at once (moves d along the normals turn
     chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} - cross(u, N_j) d_j) / l) and solves the
     normal equations, a band of 9 diagonals (cyclic when closed), by a banded Cholesky
@@ -1130,7 +972,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         return _measure(it, angles_to_chords(p, t, closed), closed, signs)
 
     history = [measure(0)]
-    radius, relaxed = tol, ()
+    radius = tol
     if iterations is not None:
         for it in range(int(iterations) if n >= 3 else 0):
             p, signs = _iterate(p, p0, closed, mu, lam, ends, movable, tol, signs)
@@ -1141,12 +983,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         radius = min(tol, _NOISE_FACTOR * sigma)
         allowed = np.minimum(tol, np.maximum(radius, np.hypot(*(p - p0).T)))
         with blas_single_thread():  # thousands of small band solves
-            steps = len(history)
-            q, relaxed = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
-            if relaxed and history[-1].curvature_change > _CONVERGED:  # not with the window: without it
-                del history[steps:]
-                q, relaxed = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress, False)
-            p = q
+            p = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
         last = history[-1]
         if last.curvature_change > _CONVERGED:
             warnings.warn(f"fair_points stopped after {last.iteration} steps without converging: the last "
@@ -1164,4 +1001,4 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
                          curvature_tv_before=_curvature_tv(k_before, closed),
                          curvature_tv_after=_curvature_tv(k_after, closed),
                          extrema_before=_extrema(k_before, closed), extrema_after=_extrema(k_after, closed),
-                         noise=sigma, radius=radius, relaxed=relaxed)
+                         noise=sigma, radius=radius)
