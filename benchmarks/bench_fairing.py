@@ -11,7 +11,8 @@ run at largest displacement ``tol`` (as a user would set it).
 
 The family: open and closed, convex and inflected, curvature varying up to 100-fold,
 uniform and 0.2-1.8x uneven spacing in arc length, 100 points, tol = 0.003 x the extent,
-noise uniform in a disc of radius tol / 3.
+noise uniform in a disc of radius tol / 3.  A wider test beside it: 200 random curves with
+dimples (``dimpled_curve``), where the family's limacon is one of many.
 
     python -m benchmarks --only fairing
 """
@@ -209,6 +210,36 @@ def random_curve(rng):
     return p + noise, tol, closed, float(np.sqrt(np.mean((noise * noise).sum(axis=1))) / spacing)
 
 
+def dimpled_curve(rng):
+    """A random curve r = 1.5 + a cos t + 0.2 cos 3t (a in 0.5-1.2: up to two dimples),
+    closed or an open piece of it, 20-150 points, Gaussian noise tol / 6 with tol 0.5-5 x
+    0.003 of the extent: (points, true curvature at them, tol, closed)."""
+    n, closed = int(rng.integers(20, 150)), bool(rng.integers(2))
+    span, a = (1.0 if closed else rng.uniform(0.3, 1.0)), rng.uniform(0.5, 1.2)
+    f = _polar(lambda t: 1.5 + a * np.cos(t) + 0.2 * np.cos(3 * t))
+    t = np.linspace(0.0, 2 * np.pi, n, endpoint=not closed) * span
+    p = f(t)
+    tol = 0.003 * np.ptp(p, axis=0).max() * rng.uniform(0.5, 5.0)
+    return p + rng.normal(scale=tol / 6, size=p.shape), _curvature_of(f, t), tol, closed
+
+
+def dimpled_census(count=200):
+    """The default schedule beside splprep (equal largest displacement) on ``count``
+    ``dimpled_curve``s, a wider test than the family: (curves meeting both fairness
+    targets, median error ratio to splprep)."""
+    won, ratios = 0, []
+    for seed in range(count):
+        q, k_true, tol, closed = dimpled_curve(np.random.default_rng(seed))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            res = fair_points(q, tol, closed=closed)
+        k = discrete_curvature(res.points, closed=closed)
+        ratio = curvature_error(k, k_true) / curvature_error(splprep_fit(q, closed, res.max_displacement)[0], k_true)
+        ratios.append(ratio)
+        won += bool(ratio < 1 and tv_ratio(k, k_true, closed) <= 1.15)
+    return won, float(np.median(ratios))
+
+
 def convergence_census(count=300):
     """The default schedule on ``count`` random noisy curves: how many stop on the convergence
     criterion (a step changes the curvature by <= 1e-3), split by rms noise below / above
@@ -247,6 +278,12 @@ def run(n=100_000, extra=5):
                          arcs=f"{wins['arc uniform'] + wins['arc uneven']}/{2 * len(seeds)}",
                          median_of_cases=float(np.median(list(medians.values()))),
                          failing=", ".join(f"{c} {w}/{len(seeds)}" for c, w in wins.items() if w < len(seeds) // 2)))
+    start = time.perf_counter()
+    won, median = dimpled_census()
+    rows.append(dict(workload="fairness on 200 random curves with dimples (r = 1.5 + a cos t + 0.2 cos 3t, 20-150 "
+                     "points, noise tol / 6): curvature error ours / splprep at equal largest displacement, median",
+                     ours_s=time.perf_counter() - start, baseline_s=None, ratio=median, target="<= 1x",
+                     met_on=f"{won}/200"))
     start = time.perf_counter()
     done, steps = convergence_census()
     runs = done[False][1] + done[True][1]
