@@ -281,9 +281,9 @@ def run(n=100_000, extra=5):
     start = time.perf_counter()
     won, median = dimpled_census()
     rows.append(dict(workload="fairness on 200 random curves with dimples (r = 1.5 + a cos t + 0.2 cos 3t, 20-150 "
-                     "points, noise tol / 6): curvature error ours / splprep at equal largest displacement, median",
-                     ours_s=time.perf_counter() - start, baseline_s=None, ratio=median, target="<= 1x",
-                     met_on=f"{won}/200"))
+                     "points, noise tol / 6): share meeting both targets against splprep at equal largest "
+                     "displacement", ours_s=time.perf_counter() - start, baseline_s=None, ratio=won / 200,
+                     target=">= 1x", met_on=f"{won}/200", median_error_ratio=median))
     start = time.perf_counter()
     done, steps = convergence_census()
     runs = done[False][1] + done[True][1]
