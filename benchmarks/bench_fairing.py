@@ -164,6 +164,18 @@ def compare(name, uneven):
     return row
 
 
+def score(q, res, k_true, closed, inflections=None):
+    """One ``fair_points`` result ``res`` of the data ``q`` against the truth: (our curvature
+    error over splprep's at equal largest displacement, TV(k) / TV(k_true), whether both
+    targets are met: the error below splprep's, TV <= 1.15 and, when ``inflections`` is
+    given, the exact inflection count)."""
+    k = discrete_curvature(res.points, closed=closed)
+    ratio = curvature_error(k, k_true) / curvature_error(splprep_fit(q, closed, res.max_displacement)[0], k_true)
+    tv = tv_ratio(k, k_true, closed)
+    exact = inflections is None or count_inflections(res.points, closed=closed) == inflections
+    return ratio, tv, bool(ratio < 1 and tv <= 1.15 and exact)
+
+
 def seed_summary(seeds=range(10), known_noise=False):
     """The family over several noise seeds (the tests use seed 7 only): per case, the seeds on
     which ours is below splprep at equal largest displacement with TV(k) / TV(k_true) <= 1.15
@@ -177,11 +189,9 @@ def seed_summary(seeds=range(10), known_noise=False):
             for seed in seeds:
                 q, _, k_true, tol, closed, true = case(name, uneven, seed)
                 res = fair_points(q, tol, closed=closed, noise=NOISE * tol / 2 if known_noise else None)
-                k = discrete_curvature(res.points, closed=closed)
-                ratio = curvature_error(k, k_true) / curvature_error(splprep_fit(q, closed, res.max_displacement)[0], k_true)
+                ratio, _, met = score(q, res, k_true, closed, true)
                 ratios.append(ratio)
-                won += bool(ratio < 1 and tv_ratio(k, k_true, closed) <= 1.15
-                            and count_inflections(res.points, closed=closed) == true)
+                won += met
             key = f"{name} {'uneven' if uneven else 'uniform'}"
             wins[key], medians[key] = won, float(np.median(ratios))
     return wins, medians
@@ -233,10 +243,9 @@ def dimpled_census(count=200):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             res = fair_points(q, tol, closed=closed)
-        k = discrete_curvature(res.points, closed=closed)
-        ratio = curvature_error(k, k_true) / curvature_error(splprep_fit(q, closed, res.max_displacement)[0], k_true)
+        ratio, _, met = score(q, res, k_true, closed)
         ratios.append(ratio)
-        won += bool(ratio < 1 and tv_ratio(k, k_true, closed) <= 1.15)
+        won += met
     return won, float(np.median(ratios))
 
 

@@ -21,8 +21,7 @@ import time
 import numpy as np
 
 import geomspline.fairing as fairing
-from benchmarks.bench_fairing import case, curvature_error, splprep_fit, tv_ratio
-from geomspline.inflections import count_inflections
+from benchmarks.bench_fairing import case, score
 
 # (half, W, settled only): the rows within half (rad of t) either side of pi weighted by W,
 # in every step or once the steps have settled; None: the default energy
@@ -43,14 +42,14 @@ def relaxed(relaxation):
     half, weight, settled = relaxation
 
     def model(p, normal, closed, about=None):
-        out = list(original(p, normal, closed, about))
+        out = original(p, normal, closed, about)
         if settled and about is None:
-            return tuple(out)
+            return out
         t = np.arctan2(p[:, 1], p[:, 0]) % (2 * np.pi)
         w = np.sqrt(np.where(np.abs(np.roll(t, -1) - np.pi) < half, weight, 1.0))
-        jac, out[3] = out[2], out[3] * w
+        k, dk, jac, r0, *rest = out
         jac.vals = jac.vals * w[:, None]
-        return tuple(out)
+        return (k, dk, jac, r0 * w, *rest)
 
     fairing._linear_model = model
     try:
@@ -67,12 +66,10 @@ def limacon_seeds(uneven, relaxation):
         q, _, k_true, tol, closed, true = case("limacon", uneven, seed)
         with relaxed(relaxation):
             res = fairing.fair_points(q, tol, closed=closed)
-        k = fairing.discrete_curvature(res.points, closed=closed)
-        ratio = curvature_error(k, k_true) / curvature_error(splprep_fit(q, closed, res.max_displacement)[0], k_true)
-        tv = tv_ratio(k, k_true, closed)
+        ratio, tv, met = score(q, res, k_true, closed, true)
         ratios.append(ratio)
         tvs.append(tv)
-        won += bool(ratio < 1 and tv <= 1.15 and count_inflections(res.points, closed=closed) == true)
+        won += met
     return won, float(np.median(ratios)), max(tvs)
 
 
