@@ -2,9 +2,11 @@
 
 The limacon of ``bench_fairing`` (r = 1.5 + cos t, 100 points) has its dimple at t = pi:
 the true curvature runs 0.9 -> -2 -> 0.9 over 7 points (uniform spacing; 0.2x spacing
-there when uneven).  The default fair state erodes it (-1.1 to -1.4 of -2) where
-``splprep``, whose knots gather there, keeps -1.3 / -2.0.  This benchmark gives the
-energy what no statistic of the data has yet given it: where the dimple is.  The k_ss
+there when uneven).  The uniformly weighted fair state erodes it (-1.1 to -1.4 of -2)
+where ``splprep``, whose knots gather there, keeps -1.3 / -2.0; the default's local
+weights (Lepski's rule, see ``fair_points``) find it from the data.  This benchmark gives
+the default energy, on top of those weights, what a perfect locator would: where the
+dimple is, a bound on what finding it better can gain.  The k_ss
 rows centred within |t - pi| < half are weighted by W, in every Gauss-Newton step or
 only once the steps have settled (the phi(k) energy, see ``fair_points``).  Relaxed
 there, the acceptance (TV(k) / TV(k_true) <= 1.15, curvature error below splprep's at
@@ -41,8 +43,8 @@ def relaxed(relaxation):
         return
     half, weight, settled = relaxation
 
-    def model(p, normal, closed, about=None):
-        out = original(p, normal, closed, about)
+    def model(p, normal, closed, about=None, weights=None):
+        out = original(p, normal, closed, about, weights)
         if settled and about is None:
             return out
         t = np.arctan2(p[:, 1], p[:, 0]) % (2 * np.pi)

@@ -12,9 +12,10 @@ Two schedules after the inflection removal of §6.2.1 (``inflections``):
   explicit heat step moves a wander of wavelength m points by ~1/m^2 per iteration, so
   this schedule needs O(n^2) iterations to converge.
 * The default: Gauss-Newton steps to the fair state (``fair_points`` says which energy,
-  under which constraints).  The moves along the normals of all points are found at
-  once from (6.2.7) linearised, by banded solves (cyclic for closed curves), so a few
-  steps converge whatever n.
+  under which constraints), first uniformly weighted, then with local weights from
+  Lepski's rule.  The moves along the normals of all points are found at once from
+  (6.2.7) linearised, by banded solves (cyclic for closed curves), so a few steps
+  converge whatever n.
 
 Guarantees are enforced, not hoped for: every move is clamped to the disc around the
 *original* point, fixed points are never moved, and a step that would raise the
@@ -55,6 +56,11 @@ _ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
 _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
 _MAX_TURN = 0.5  # rad: largest turn change of one step (trust region of the linear model)
+_LADDER = (3, -4)  # local weights: lambda x 4^m for m from 3 down to -4 (``_local_weights``) ...
+_PROBES = 16  # ... noise draws that give the spread of each level ...
+_KAPPA = 3.5  # ... a smoother level is kept while within this many spreads of every less smooth one ...
+_SPREAD = 11  # ... and log lambda is averaged over this many points
+_LOCAL_STEPS = 10  # Gauss-Newton steps at most to the locally weighted fair state (then the uniform one stands)
 
 FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=DEFAULT_LAM, noise=None)
 """Defaults of ``fair_points`` shared by every front end (CLI, FreeCAD feature, build123d,
@@ -475,12 +481,14 @@ class _Rows:
         return band
 
 
-def _linear_model(p, normal, closed, about=None):
+def _linear_model(p, normal, closed, about=None, weights=None):
     """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K with
     respect to moves d along the normals, the weighted residuals J d + r0 of the energy
     (K and J as ``_Rows``), the mean chord (the fidelity weight of every point) and the
     turning points.  ``about``: (k0, kb), the energy on phi(k) linearised about kb (see
-    ``_about``); None: on k_ss with relative weights from these points.
+    ``_about``); None: on k_ss with relative weights from these points.  ``weights``
+    (n,): the local weights of the energy (``_local_weights``), row by row at its centre
+    point.
 
     A move d_j of P_j along N_j turns chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} -
     cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
@@ -522,6 +530,8 @@ def _linear_model(p, normal, closed, about=None):
         phi = k0 * np.arctan(kb / k0) + slope * (k - kb)
         dphi = dk.vals * slope[:, None]
         w = np.sqrt(mid)
+    if weights is not None:  # row r of phi_ss is centred at point r + 1 (closed) or r + 2 (open)
+        w = w * np.sqrt(np.roll(weights, -1)[:len(mid)] if closed else weights[2:2 + len(mid)])
     rows = len(mid)
     shifted = [np.roll(dphi, -s, axis=0)[:rows] if closed else dphi[s:s + rows] for s in range(3)]
     jac = np.zeros((rows, 5))
@@ -558,27 +568,29 @@ def _band_solve(band, rhs, closed, pinned=None, value=None):
     curve's band has no entries that wrap).  ``pinned`` points get x = ``value`` (their
     rows and columns are eliminated, so A stays symmetric).  Equilibrated to a unit
     diagonal, then a banded Cholesky factorisation (LAPACK pbtrf/pbtrs); a cyclic band by
-    its Schur complement on the first ``_HALF_BAND`` unknowns; small systems densely."""
+    its Schur complement on the first ``_HALF_BAND`` unknowns; small systems densely.
+    ``rhs`` (n,) or (n, m): one or m right-hand sides."""
     w = _HALF_BAND
     n = band.shape[1]
     band = band.copy()
-    rhs = np.array(rhs, dtype=float)
+    shape = np.shape(rhs)
+    rhs = np.array(rhs, dtype=float).reshape(n, -1)
     if pinned is not None and pinned.any():
         j = np.nonzero(pinned)[0]
         for o in range(-w, w + 1):  # move the pinned columns to the right-hand side, zero them
             i = j - o  # rows whose entry at offset o lies in a pinned column
             keep = (i >= 0) & (i < n)
             i, jj = (i % n, j) if closed else (i[keep], j[keep])
-            rhs[i] -= band[w + o, i] * value[jj]
+            rhs[i] -= (band[w + o, i] * value[jj])[:, None]
             band[w + o, i] = 0.0
         band[:, pinned] = 0.0
         band[w, pinned] = 1.0
-        rhs[pinned] = value[pinned]
+        rhs[pinned] = value[pinned][:, None]
     diag = np.abs(band[w])
     eq = 1.0 / np.sqrt(np.where(diag > 0, diag, 1.0))  # equilibrate: unit diagonal
     for o in range(-w, w + 1):
         band[w + o] *= eq * np.roll(eq, -o)
-    b = eq * rhs
+    b = eq[:, None] * rhs
 
     def dense():
         a = np.zeros((n, n))
@@ -609,11 +621,12 @@ def _band_solve(band, rhs, closed, pinned=None, value=None):
         # A_II^-1 A_IE decays along the band into subnormal numbers, which are ~100x slower:
         # solve for A_IE + c instead (c = 1e-100; the error c A_II^-1 1 is below 1e-80, as
         # the unit diagonal and the 1e-12 regularisation bound A_II^-1 by ~1e12)
-        cols = np.empty((n - w, w + 1), order="F")
-        cols[:, 0] = b[w:]
-        cols[:, 1:] = border + _LIFT
+        m = b.shape[1]
+        cols = np.empty((n - w, m + w), order="F")
+        cols[:, :m] = b[w:]
+        cols[:, m:] = border + _LIFT
         sol = _cholesky_solve(lower, cols)
-        y, z = sol[:, 0], sol[:, 1:]
+        y, z = sol[:, :m], sol[:, m:]
         x_e = np.linalg.solve(a_ee - border.T @ z, b[:w] - border.T @ y)
         return np.r_[x_e, y - z @ x_e]
 
@@ -622,11 +635,12 @@ def _band_solve(band, rhs, closed, pinned=None, value=None):
         # a factorisation fails once the smallest eigenvalue is below ~n eps (a weak lambda on
         # 1e6 points): raising the free points' diagonal stiffens only the slowest moves
         try:
-            return eq * solve(band if shift == 0 else band + np.outer(np.arange(2 * w + 1) == w, shift * free))
+            x = solve(band if shift == 0 else band + np.outer(np.arange(2 * w + 1) == w, shift * free))
+            return (eq[:, None] * x).reshape(shape)
         except (np.linalg.LinAlgError, ValueError):
             continue
     if n <= 2000:
-        return eq * np.linalg.lstsq(dense(), b, rcond=None)[0]
+        return (eq[:, None] * np.linalg.lstsq(dense(), b, rcond=None)[0]).reshape(shape)
     raise np.linalg.LinAlgError(f"the fairing step's band of {n} points could not be factorised")
 
 
@@ -651,23 +665,33 @@ def _cholesky_solve(lower, rhs):
     return x
 
 
-def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress):
+def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress, local=None):
     """Gauss-Newton steps towards the fair state (see ``fair_points``) from the points
     ``p`` (Step 1 done), each point kept within ``allowed`` (n,) of ``p0``.  Stops once a
-    step changes the turn curvature by at most ``_CONVERGED`` x its size (rms)."""
+    step changes the turn curvature by at most ``_CONVERGED`` x its size (rms).
+
+    ``local``: None, the energy weighted uniformly, lambda by the discrepancy; else
+    (weights, lambda, about) of a settled run (``_local_weights``): the locally weighted
+    energy at that fixed lambda, phi linearised about the settled points' curvature.
+    Returns the points, lambda and phi's linearisation."""
     n = len(p)
     signs = turn_signs(p, closed)
     limit = sign_changes(signs, closed)
     side = _point_sides(signs, closed)  # Step 1's turn signs, free at its sign changes
     inner = safe_tol(p0, allowed)
-    target = sigma
-    smooth = about = None  # lambda is fixed after the first steps, phi's linearisation once set
-    adapt, settled_at = _ADAPT, None
+    if local is None:
+        weights, target = None, sigma
+        smooth = about = None  # lambda is fixed after the first steps, phi's linearisation once set
+        adapt, settled_at = _ADAPT, None
+    else:
+        (weights, smooth, about), target = local, 0.0
+        adapt, settled_at = 0, 0
+    first = history[-1].iteration
     changes = []
     t = energy_tangents(p, *ends, closed, lam, False)
-    for it in range(1, _MAX_STEPS + 1):
+    for it in range(1, (_MAX_STEPS if local is None else _LOCAL_STEPS) + 1):
         normal = perp(t)
-        k, dk, jac, r0, h, at, span = _linear_model(p, normal, closed, about)
+        k, dk, jac, r0, h, at, span = _linear_model(p, normal, closed, about, weights)
         hess = jac.gram(np.zeros((2 * _HALF_BAND + 1, n)))
         grad = jac.rmatvec(r0)
         offset = p - p0
@@ -766,13 +790,58 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
             # from the next step on: phi about these points' curvature, lambda searched once more
             settled_at, about, adapt = it, _about(k_new, span_new, closed), max(_ADAPT, it + 1)
         t = energy_tangents(p, *ends, closed, lam, False)
-        history.append(_measure(it, angles_to_chords(p, t, closed), closed, signs, change))
+        history.append(_measure(first + it, angles_to_chords(p, t, closed), closed, signs, change))
         if progress is not None:
-            progress(it, _MAX_STEPS)
+            progress(first + it, _MAX_STEPS + _LOCAL_STEPS)
         changes.append(change)
         if settled_at != it and (change <= _CONVERGED or (it >= _STALL_AFTER and change >= 0.9 * min(changes[-4:-1]))):
             break  # converged, or stalled (the sign penalty's active set cycles)
-    return p
+        if local is not None and it >= 3 and (change >= changes[-2] or it + np.log(_CONVERGED / change) / np.log(
+                change / changes[-2]) > _LOCAL_STEPS):
+            break  # at its linear rate (or rising) the change would not reach the criterion within the cap
+    return p, smooth, about
+
+
+def _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about):
+    """Local weights (n,) of the energy, by the intersection of confidence intervals over
+    a ladder of lambdas (Lepski's rule; not a method of the book).
+
+    About the settled points ``p`` the fair state's moves along the normals are linear in
+    the data.  For lambda_m = ``smooth`` x 4^m, m = 3 .. -4 (least smooth first), the
+    linearised fair state and its response to ``_PROBES`` draws of the noise ``sigma``
+    give each point's offset and the noise of its differences between levels.  A point
+    keeps the smoothest level whose offset lies within ``_KAPPA`` noise deviations of
+    every less smooth level's: where the energy erodes a real feature (a dimple) the
+    smoother levels part from the others beyond the noise, elsewhere they do not.  The
+    log of the chosen lambda is averaged over ``_SPREAD`` points and the energy's rows
+    weigh smooth / lambda_j, so smooth parts are smoothed harder than the discrepancy
+    alone would and features less.
+    """
+    n = len(p)
+    normal = perp(energy_tangents(p, *ends, closed, lam, False))
+    _, _, jac, r0, h, _, _ = _linear_model(p, normal, closed, about)
+    hess = jac.gram(np.zeros((2 * _HALF_BAND + 1, n)))
+    grad = jac.rmatvec(r0)
+    along = ((p - p0) * normal).sum(axis=1)
+    scale = max(float(hess[_HALF_BAND].mean()), np.finfo(float).tiny)
+    noise = np.random.default_rng(0).normal(scale=sigma, size=(n, _PROBES))
+    levels = smooth * 4.0 ** np.arange(_LADDER[0], _LADDER[1] - 1, -1)
+    fits, spreads = [], []
+    for level in levels:
+        a = hess.copy()
+        a[_HALF_BAND] += level * h + 1e-12 * scale
+        x = _band_solve(a, np.c_[-grad - level * h * along, level * h * noise], closed, ~movable, np.zeros(n))
+        fits.append(x[:, 0])
+        spreads.append(x[:, 1:])
+    choice = np.zeros(n, dtype=int)
+    alive = np.ones(n, dtype=bool)
+    for j in range(1, len(levels)):
+        for m in range(j):
+            sd = np.sqrt(((spreads[j] - spreads[m]) ** 2).mean(axis=1))
+            alive &= np.abs(fits[j] - fits[m]) <= _KAPPA * sd
+        choice = np.where(alive, j, choice)
+    log_level = uniform_filter1d(np.log(levels)[choice], _SPREAD, mode="wrap" if closed else "nearest")
+    return smooth / np.exp(log_level)
 
 
 def _turn_curvature(p, closed):
@@ -844,7 +913,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         Run Step 1 (§6.2.1); without it the inflection count of the input is kept as the
         limit.
     progress : callable, optional
-        ``progress(step, total)`` after each step (``total``: the cap of 30 steps, or N).
+        ``progress(step, total)`` after each step (``total``: the cap of 30 + 10 steps, or N).
 
     Returns
     -------
@@ -883,10 +952,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     The default schedule makes (6.2.3) implicit and global: the fair state is the set
     of points P minimising
 
-        E(P) = sum_j h_j (phi(k)_ss)_j^2  +  lambda h sum_i |P_i - Q_i|^2,
+        E(P) = sum_j w_j h_j (phi(k)_ss)_j^2  +  lambda h sum_i |P_i - Q_i|^2,
         phi(k) = k0 arctan(k / k0)
 
-    where k_j is the turn curvature (turn angle over the mean adjacent chord), k0 the
+    where w_j are local weights (below; first all 1), k_j is the turn curvature (turn angle over the mean adjacent chord), k0 the
     mean |k| (total turn over length), phi(k)_ss the second divided difference of phi(k)
     over arc length, h_j its share of arc length, Q the input points and h their mean
     spacing: every point carries the same noise, so each counts once however unevenly
@@ -919,6 +988,18 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     the turn curvature by at most 1e-3 of its size (both rms over the points,
     ``history[-1].curvature_change``), or when that change stalls (from step 15 on, no
     smaller than 0.9 x the least of the three before), at the latest after 30 steps.
+
+    One lambda for the whole curve spends the discrepancy on the bias at a narrow feature
+    (a limacon's dimple) and under-smooths the rest.  So, once converged with w = 1, the
+    local weights w_j = lambda / lambda_j follow from Lepski's rule (intersection of
+    confidence intervals; ``_local_weights``): about the converged points, the fair states
+    for lambda_m = lambda x 4^m, m = 3 .. -4, are linear in the data; each point takes the
+    smoothest lambda_m whose offset along the normal lies within 3.5 noise deviations (from
+    16 fixed draws of the noise sigma) of every less smooth one's, and log lambda_j is the
+    mean of those over 11 points.  Gauss-Newton steps at the same lambda then converge to
+    the weighted E, at most 10 of them; if they would not converge (judged by their linear
+    rate), the uniformly weighted fair state stands.  The weights fall to ~0.03-0.2 on a
+    dimple and rise to ~100 on smooth runs: the data decide where the curve is smooth.
 
     Examples
     --------
@@ -983,7 +1064,16 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         radius = min(tol, _NOISE_FACTOR * sigma)
         allowed = np.minimum(tol, np.maximum(radius, np.hypot(*(p - p0).T)))
         with blas_single_thread():  # thousands of small band solves
-            p = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
+            p, smooth, about = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
+            settled = len(history)
+            if sigma > 0 and about is not None and history[-1].curvature_change <= _CONVERGED:
+                weights = _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about)
+                q, _, _ = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
+                                    (weights, smooth, about))
+                if history[-1].curvature_change <= _CONVERGED:
+                    p = q
+                else:  # the weighted steps did not converge: the uniformly weighted fair state stands
+                    del history[settled:]
         last = history[-1]
         if last.curvature_change > _CONVERGED:
             warnings.warn(f"fair_points stopped after {last.iteration} steps without converging: the last "

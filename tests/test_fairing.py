@@ -529,6 +529,11 @@ def test_banded_solve_matches_a_dense_solve(closed):
         x = value.copy()
         x[free] = np.linalg.solve(a[np.ix_(free, free)], b[free] - a[np.ix_(free, pinned)] @ value[pinned])
         np.testing.assert_allclose(_band_solve(band, b, closed, pinned, value), x, rtol=1e-8, atol=1e-10)
+        many = np.c_[b, rng.normal(size=(n, 3))]  # several right-hand sides at once
+        np.testing.assert_allclose(_band_solve(band, many, closed), np.linalg.solve(a, many), rtol=1e-8, atol=1e-10)
+        got = _band_solve(band, many, closed, pinned, value)
+        np.testing.assert_allclose(got[:, 0], x, rtol=1e-8, atol=1e-10)
+        assert (got[pinned] == value[pinned][:, None]).all()
 
 
 @pytest.mark.parametrize("closed", [False, True])
@@ -606,16 +611,39 @@ def test_default_schedule_keeps_fixed_points_and_end_tangents():
     assert res.displacement.max() > 0 and res.inflections_after == 1
 
 
-def test_known_noise_sets_the_discrepancy_and_the_radius():
-    """A noise the user knows replaces the estimate: the rms distance to the input is that
-    noise (the discrepancy principle), the radius min(tol, 6 noise)."""
+def test_known_noise_sets_the_discrepancy_and_the_radius(monkeypatch):
+    """A noise the user knows replaces the estimate: the uniformly weighted fair state's rms
+    distance to the input is that noise (the discrepancy principle), the radius
+    min(tol, 6 noise); the local weights then move the rms (0.95-1.25 x the noise here)."""
     q, tol = family_case("sine", False, 3)[0], family_case("sine", False, 3)[3]
     for noise in (tol / 8, tol / 5):
         res = fair_points(q, tol, noise=noise)
         assert res.noise == noise and res.radius == min(tol, 6 * noise)
         assert res.max_displacement <= res.radius
+        assert 0.8 * noise < np.sqrt(np.mean(res.displacement**2)) < 1.5 * noise
+        assert res.history[-1].curvature_change <= 1e-3
+    import geomspline.fairing as fairing
+
+    monkeypatch.setattr(fairing, "_LOCAL_STEPS", 0)  # the uniformly weighted fair state alone
+    for noise in (tol / 8, tol / 5):
+        res = fair_points(q, tol, noise=noise)
         assert np.sqrt(np.mean(res.displacement**2)) == pytest.approx(noise, rel=0.05)
         assert res.history[-1].curvature_change <= 1e-3
+
+
+def test_local_weights_follow_the_limacon_dimple(monkeypatch):
+    """Lepski's rule over the ladder of lambdas finds the limacon's dimple without being
+    told: its rows weigh less than the uniform energy, the smooth rest far more."""
+    import geomspline.fairing as fairing
+
+    q, _, _, tol, closed, _ = family_case("limacon", False)
+    seen = []
+    original = fairing._local_weights
+    monkeypatch.setattr(fairing, "_local_weights", lambda *args: seen.append(original(*args)) or seen[-1])
+    fair_points(q, tol, closed=closed)
+    (w,) = seen
+    dimple = np.abs(np.arctan2(q[:, 1], q[:, 0]) % (2 * np.pi) - np.pi) < 0.6
+    assert w[dimple].max() < 0.5 and np.median(w[~dimple]) > 20
 
 
 def test_known_noise_where_the_estimate_from_100_points_reads_low():
@@ -649,24 +677,10 @@ def test_zero_noise_moves_only_what_step_1_moves():
 
 FAMILY_CASES = [(name, uneven) for name in FAMILY for uneven in (False, True)]
 FAMILY_IDS = [f"{name}-{'uneven' if uneven else 'uniform'}" for name, uneven in FAMILY_CASES]
-# measured gaps.  Curvature error ours / splprep at equal largest displacement: the
-# limacon's dimple (0.187 / 0.144 uniform, 0.255 / 0.101 uneven), eroded to -1.2 of -2
-# where splprep keeps -1.3 / -2.0 (with the earlier energy, the fair state of the clean
-# points with the same lambda eroded it too: the energy's bias, not the noise).  Told where
-# the dimple is (benchmarks/bench_fairing_bound.py), its 7 rows weighted 1e-3 once the steps
-# settle pass on 10 and 9 of 10 seeds; 5 or 11 rows pass on 0-3, and the windows read off
-# the settled points (their signs or k_s) are 10-11 rows wide.  The flat ellipse's tips
-# (sampled by ~3 points) passed once the energy took phi(k) = k0 arctan(k / k0) (0.087 /
-# 0.101; k_ss weighted by 1 / (k^2 + k0^2)^2: 0.224 / 0.108).
-ABOVE_SPLPREP = {("limacon", False), ("limacon", True)}
-# TV(k) / TV(k_true) of the limacon, uniform: 1.28, all of the excess at one point before
-# an inflection, where the chord angles are alpha = 4e-3, beta = 6e-5 and the estimate
-# (6.2.1) (alpha + beta) alpha / (l beta) reads 1.54 for a true 0.66; the turn curvature's
-# TV is 1.04 x the clean points', the biarcs' own arc curvatures' 1.07.  The uneven
-# limacon passes here (1.13, seed 7) but not on 17 of seeds 0-19 (up to 1.79, turn
-# curvature 1.1-1.36): noise is left on the densely sampled shoulders beside the dimple,
-# where |k| > k0 and phi's slope is ~0.3 (with k_ss weighted throughout: 3 of 20).
-ROUGHER = {("limacon", False)}
+# Every case passes at this seed (the limacon only since the local weights of the energy,
+# ``_local_weights``: curvature error ours / splprep 0.81 uniform, 0.95 uneven, TV ratio
+# 1.05 / 1.03).  Over seeds 0-19 the limacon meets both targets on 13 and 11 of 20
+# (``python -m benchmarks --only fairing``), the other cases on 16-20.
 
 
 @functools.lru_cache(maxsize=None)
@@ -686,19 +700,15 @@ def test_family_tolerance_and_inflections(name, uneven):
 
 
 @pytest.mark.parametrize("name, uneven", FAMILY_CASES, ids=FAMILY_IDS)
-def test_family_fairness(name, uneven, request):
+def test_family_fairness(name, uneven):
     """Noise up to tol / 3: TV(k) / TV(k_true) <= 1.15 for the discrete curvature (6.2.1)."""
-    if (name, uneven) in ROUGHER:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="known gap, see ROUGHER"))
     (_, _, k_true, _, closed, _), res = faired_family_case(name, uneven)
     assert tv_ratio(discrete_curvature(res.points, closed=closed), k_true, closed) <= 1.15
 
 
 @pytest.mark.parametrize("name, uneven", FAMILY_CASES, ids=FAMILY_IDS)
-def test_family_curvature_error_below_splprep(name, uneven, request):
+def test_family_curvature_error_below_splprep(name, uneven):
     """RMS(k - k_true) / RMS(k_true) below splprep's at the same largest displacement."""
-    if (name, uneven) in ABOVE_SPLPREP:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="known gap, see ABOVE_SPLPREP"))
     (q, _, k_true, _, closed, _), res = faired_family_case(name, uneven)
     k_spl, _ = splprep_fit(q, closed, res.max_displacement)
     assert curvature_error(discrete_curvature(res.points, closed=closed), k_true) < curvature_error(k_spl, k_true)

@@ -18,6 +18,7 @@ import numpy as np
 from .._blas import blas_single_thread
 from ..arcspline import ArcSpline
 from ..biarc import biarc_interpolate
+from ..planar import arc_point, rotate
 from ..turns import sign_changes, turn_signs
 from ..validation import as_points, non_negative, positive
 from .certificate import chain_deviation
@@ -238,11 +239,29 @@ def _chain_rows(sub, piece, tol, wrap, limits):
     return rows, qq, period
 
 
+def _reversed_rows(rows, last):
+    """Rows (a, t, k, L, j0, j1, dev) of a chain along the reversed polyline (vertices
+    last ... 0) as the same arcs run forwards."""
+    out = []
+    for a, t, k, length, j0, j1, dev in reversed(rows):
+        end = arc_point(np.asarray(a), np.asarray(t), k, length)
+        out.append((end, -rotate(np.asarray(t), k * length), -k, length, last - j1, last - j0, dev))
+    return out
+
+
 def _greedy(q, origin, tol, search_tol, wrap, limits, strict):
     """The greedy chain (``search.chain``) along the refined piece q; a closed one from
     a trial junction, and from a second start half a lap on when the first gets stuck."""
     if not wrap:
-        return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin, strict=strict), q, None
+        try:
+            return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin, strict=strict), q, None
+        except NoChain:
+            if not strict:
+                raise
+            # stuck near the end: the chain from the other end (whose stuck point, if any, differs)
+            back = chain(q[::-1].copy(), 0, len(q) - 1, tol, search_tol, limits,
+                         origin=None if origin is None else origin[::-1], strict=True)
+            return _reversed_rows(back, len(q) - 1), q, None
     m = len(q) - 1  # a lap
     qq = np.vstack([q[:-1], q[:-1], q[:1]])
     error = NoChain(qq[0], None)

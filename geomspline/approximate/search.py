@@ -310,7 +310,7 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
             k = lo[0, r - j - 1]
             E, TE, s = _advance(J[None], T[None], np.array([k]), q[last][None])
             dev = deviation(q, J[None], T[None], np.array([k]), s, np.array([j]), np.array([last]))[0]
-            if dev <= tol and limits.segment_ok(k, s[0]):
+            if dev <= tol and limits.segment_ok(k, s[0]) and track.sign_ok(k, j, last):
                 out.append((J, T, k, s[0], j, last, dev))
                 return out
             r = last - 1
