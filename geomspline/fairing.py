@@ -955,10 +955,11 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         E(P) = sum_j w_j h_j (phi(k)_ss)_j^2  +  lambda h sum_i |P_i - Q_i|^2,
         phi(k) = k0 arctan(k / k0)
 
-    where w_j are local weights (below; first all 1), k_j is the turn curvature (turn angle over the mean adjacent chord), k0 the
-    mean |k| (total turn over length), phi(k)_ss the second divided difference of phi(k)
-    over arc length, h_j its share of arc length, Q the input points and h their mean
-    spacing: every point carries the same noise, so each counts once however unevenly
+    where w_j are local weights (below; first all 1), k_j is the turn curvature (turn
+    angle over the mean adjacent chord), k0 the mean |k| (total turn over length),
+    phi(k)_ss the second divided difference of phi(k) over arc length, h_j its share of
+    arc length, Q the input points and h their mean spacing: every point carries the
+    same noise, so each counts once however unevenly
     they are spaced.  phi is k where |k| << k0 and k0 (pi / 2 - k0 / k), a multiple of
     the radius of curvature, where |k| >> k0: a rounded tip whose radius grows with the
     square of arc length (an ellipse's vertex, a leading edge) costs little, while
