@@ -832,7 +832,7 @@ def _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about):
         a[_HALF_BAND] += level * h + 1e-12 * scale
         x = _band_solve(a, np.c_[-grad - level * h * along, level * h * noise], closed, ~movable, np.zeros(n))
         fits.append(x[:, 0])
-        spreads.append(x[:, 1:])
+        spreads.append(x[:, 1:].astype(np.float32))  # only compared against each other: half the memory
     choice = np.zeros(n, dtype=int)
     alive = np.ones(n, dtype=bool)
     for j in range(1, len(levels)):
