@@ -665,6 +665,21 @@ def _cholesky_solve(lower, rhs):
     return x
 
 
+def _normal_equations(jac, r0, n):
+    """Gauss-Newton normal equations of the energy's residuals J d + r0: J^T J as a cyclic
+    band (see ``_band_solve``), J^T r0, and the mean of the band's diagonal (its scale)."""
+    hess = jac.gram(np.zeros((2 * _HALF_BAND + 1, n)))
+    return hess, jac.rmatvec(r0), max(float(hess[_HALF_BAND].mean()), np.finfo(float).tiny)
+
+
+def _with_fidelity(hess, fidelity, scale):
+    """A copy of the band ``hess`` with the fidelity lambda h (a number) on its diagonal,
+    plus 1e-12 x ``scale`` so that it factorises where the energy is flat."""
+    a = hess.copy()
+    a[_HALF_BAND] += fidelity + 1e-12 * scale
+    return a
+
+
 def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress, local=None):
     """Gauss-Newton steps towards the fair state (see ``fair_points``) from the points
     ``p`` (Step 1 done), each point kept within ``allowed`` (n,) of ``p0``.  Stops once a
@@ -692,13 +707,11 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     for it in range(1, (_MAX_STEPS if local is None else _LOCAL_STEPS) + 1):
         normal = perp(t)
         k, dk, jac, r0, h, at, span = _linear_model(p, normal, closed, about, weights)
-        hess = jac.gram(np.zeros((2 * _HALF_BAND + 1, n)))
-        grad = jac.rmatvec(r0)
+        hess, grad, scale = _normal_equations(jac, r0, n)
         offset = p - p0
         along = (offset * normal).sum(axis=1)
         root = np.sqrt(np.maximum(along * along - (offset * offset).sum(axis=1) + inner * inner, 0.0))
         lo, hi = np.where(movable, -along - root, 0.0), np.where(movable, -along + root, 0.0)
-        scale = max(float(hess[_HALF_BAND].mean()), np.finfo(float).tiny)
         unit = scale / h  # lambda in units of the energy's diagonal
         if smooth is None:
             smooth = 1e-3 * unit
@@ -707,8 +720,7 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
         rho = _PENALTY * scale / np.maximum(rows, np.finfo(float).tiny) ** 2
 
         def solve(smooth, signed, pinned, value):
-            a = hess.copy()  # (copied again by the solve: it eliminates the pinned points)
-            a[_HALF_BAND] += smooth * h + 1e-12 * scale
+            a = _with_fidelity(hess, smooth * h, scale)  # (copied again by the solve: it eliminates the pinned points)
             b = -grad - smooth * h * along
             if signed.any():  # one-sided penalty: need * k >= floor
                 on = np.where(signed, rho, 0.0)
@@ -820,16 +832,13 @@ def _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about):
     n = len(p)
     normal = perp(energy_tangents(p, *ends, closed, lam, False))
     _, _, jac, r0, h, _, _ = _linear_model(p, normal, closed, about)
-    hess = jac.gram(np.zeros((2 * _HALF_BAND + 1, n)))
-    grad = jac.rmatvec(r0)
+    hess, grad, scale = _normal_equations(jac, r0, n)
     along = ((p - p0) * normal).sum(axis=1)
-    scale = max(float(hess[_HALF_BAND].mean()), np.finfo(float).tiny)
     noise = np.random.default_rng(0).normal(scale=sigma, size=(n, _PROBES))
     levels = smooth * 4.0 ** np.arange(_LADDER[0], _LADDER[1] - 1, -1)
     fits, spreads = [], []
     for level in levels:
-        a = hess.copy()
-        a[_HALF_BAND] += level * h + 1e-12 * scale
+        a = _with_fidelity(hess, level * h, scale)
         x = _band_solve(a, np.c_[-grad - level * h * along, level * h * noise], closed, ~movable, np.zeros(n))
         fits.append(x[:, 0])
         spreads.append(x[:, 1:].astype(np.float32))  # only compared against each other: half the memory
