@@ -13,23 +13,22 @@ like every chain (``certificate``).
 """
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from ..arcspline import ArcSpline
 from ..planar import arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
 from ..turns import sign_changes
 from .certificate import deviation, nearest_param, point_at
+from . import shooting
 from .search import hermite_pairs
+from .shooting import VARS
 
 __all__ = ["g1_fit"]
 
 _ROUNDS = 3
 _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near the largest)
 _PER_RUN = 48  # vertices per run in the least-squares fit
-_EVALS = 40  # Jacobians per least-squares round, at most
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
 MAX_FIT_SEGMENTS = 24  # larger pieces are left to the greedy chain
-_CLOSE = 30.0  # weight of the closing gap (in tolerances) against the distances
 _VANISHED = 1e-12  # a fitted segment this short (extent 1) was not needed: it is dropped
 
 
@@ -79,41 +78,58 @@ class _Model:
         ends = starts[1:] + [q[-1] if not closed else starts[0]]
         self.k0 = np.array([p.k for p in prims])
         self.L0 = np.array([_along(p, a, b) for p, a, b in zip(prims, starts, ends)])
-        self.heading0 = prims[0].tangent(starts[0])
-        self.start0 = np.asarray(starts[0], dtype=float)
-        # segments with free parameters: all but the last of an open piece, which goes
-        # through the end point; a closed piece is closed by residuals, then exactly
+        self.starts = np.array(starts, dtype=float)
+        self.headings = np.array([np.arctan2(*p.tangent(s)[::-1]) for p, s in zip(prims, starts)])
+        # segments with free parameters in the intrinsic form: all but the last of an
+        # open piece, which goes through the end point; a closed piece is closed by the
+        # Hermite pair of ``chain``
         self.free = m - 1 if not closed else m
 
-    def x0(self, start=None):
-        """Parameters of the initial chain, or of the chain ``start`` = (a, t, k, L)."""
-        a0, t0, k0, L0 = (self.start0, self.heading0, self.k0, self.L0) if start is None else \
-            (start[0][0], start[1][0], start[2], start[3])
-        parts = [[np.arctan2(t0[1], t0[0])]]
-        for i in range(self.free):
-            parts.append([np.log(L0[i])] if self.line[i] else [k0[i], np.log(L0[i])])
-        if self.closed:
-            parts.append(list(a0))
-        return np.concatenate(parts)
+    def state0(self, start=None):
+        """Multiple-shooting states (m, VARS) of the primitives (each segment on its own
+        run, the joints not yet met), or of the chain ``start`` = (a, t, k, L); and the
+        closed chain's number of turns."""
+        if start is None:
+            a, phi, k, L = self.starts, self.headings, self.k0, self.L0
+        else:
+            a, t, k, L = (np.asarray(z, dtype=float) for z in start)
+            phi = np.arctan2(t[:, 1], t[:, 0])
+        k = np.where(self.line, 0.0, k)
+        phi = phi.copy()
+        for i in range(1, self.m):  # headings unwrapped along the chain
+            ahead = phi[i - 1] + k[i - 1] * L[i - 1]
+            phi[i] = ahead + np.angle(np.exp(1j * (phi[i] - ahead)))
+        z = np.column_stack([a, phi, k, np.log(np.maximum(L, 1e-300))])
+        turns = round((phi[-1] + k[-1] * L[-1] - phi[0]) / (2 * np.pi)) if self.closed else 0
+        return z, turns
 
-    def bounds(self, limits):
-        """Bounds of the parameters: curvatures keep the sign of their run's fit within
-        the radius limits, lengths at least the shortest allowed."""
-        lo, hi = [-np.inf], [np.inf]
-        log_min = np.log(limits.min_length) if limits.min_length > 0 else -np.inf
+    def variables(self, limits):
+        """Free variables (m, VARS) and their bounds: curvatures keep the sign of their
+        run's fit within the radius limits, lengths at least the shortest allowed; an
+        open piece starts on its first point; lines have k = 0."""
+        m = self.m
+        free = np.ones((m, VARS), dtype=bool)
+        free[:, 3] = ~self.line
+        if not self.closed:
+            free[0, :2] = False
+        lo, hi = np.full((m, VARS), -np.inf), np.full((m, VARS), np.inf)
+        if limits.active:
+            pos, neg = self.k0 > 0, self.k0 < 0
+            lo[:, 3] = np.where(pos, max(limits.kmin, 0.0), -limits.kmax)
+            hi[:, 3] = np.where(neg, -limits.kmin, limits.kmax)
+            if limits.min_length > 0:
+                lo[:, 4] = np.log(limits.min_length)
+        return free, lo, hi
+
+    def x_of(self, z):
+        """The intrinsic parameters (heading; curvature - none for a line - and log
+        length of each free segment; the start point when closed) of states z."""
+        parts = [[z[0, 2]]]
         for i in range(self.free):
-            if not self.line[i]:
-                if self.k0[i] > 0:
-                    lo.append(max(limits.kmin, 0.0)), hi.append(limits.kmax)
-                elif self.k0[i] < 0:
-                    lo.append(-limits.kmax), hi.append(-limits.kmin)
-                else:
-                    lo.append(-limits.kmax), hi.append(limits.kmax)
-            lo.append(log_min), hi.append(np.inf)
+            parts.append([z[i, 4]] if self.line[i] else [z[i, 3], z[i, 4]])
         if self.closed:
-            lo += [-np.inf, -np.inf]
-            hi += [np.inf, np.inf]
-        return np.array(lo), np.array(hi)
+            parts.append(z[0, :2])
+        return np.concatenate(parts)
 
     def batch(self, X):
         """The parametrised chains of many parameter vectors X (P, n) at once:
@@ -260,45 +276,25 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
     pick = picks()
     seg = np.minimum(np.searchsorted(bounds, pick, side="right") - 1, m - 1) if start is None else \
         _assign(ArcSpline._trusted(*start, closed), q[pick], closed)
-    lb, ub = model.bounds(limits) if limits.active else (np.full(len(model.x0()), -np.inf), np.full(len(model.x0()), np.inf))
-    inset = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(lb), lb, 0.0)) + np.abs(np.where(np.isfinite(ub), ub, 0.0)))
-    x = np.clip(model.x0(start), lb + inset, ub - inset)
+    free, lo, hi = model.variables(limits)
+    z, turns = model.state0(start)
+    inset = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(lo), lo, 0.0)) + np.abs(np.where(np.isfinite(hi), hi, 0.0)))
+    z = np.where(free, np.clip(z, lo + inset, hi - inset), z)
 
-    def residual_batch(X, pts, seg, power=1):
-        a, t, k, L, ok = model.batch(X)
-        r = _radial(pts[None], a[:, seg], t[:, seg], k[:, seg]) / tol
-        r = r if power == 1 else r * np.abs(r) ** (power - 1)
-        if closed:  # the end state meets the start state
-            te, t0 = t[:, -1], t[:, 0]
-            turn = np.arctan2(te[:, 0] * t0[:, 1] - te[:, 1] * t0[:, 0], dot(te, t0))
-            r = np.concatenate([r, _CLOSE * (a[:, -1] - a[:, 0]) / tol, _CLOSE * turn[:, None] / tol], axis=1)
-        elif model.line[-1] and model.m > 1:
-            r = np.concatenate([r, 10 * (k[:, -1] * L[:, -1] ** 2 / 8 / tol)[:, None]], axis=1)
-        return np.where(ok[:, None], r, 1e3)
-
-    def solve(x, pts, seg, power=1):
-        def residuals(xv):
-            return residual_batch(xv[None], pts, seg, power)[0]
-
-        def jacobian(xv):
-            h = 1e-7 * np.maximum(1.0, np.abs(xv))
-            R = residual_batch(np.vstack([xv, xv + np.diag(h)]), pts, seg, power)
-            return ((R[1:] - R[0]) / h[:, None]).T
-        return least_squares(residuals, x, jac=jacobian, bounds=(lb, ub), method="trf", x_scale="jac",
-                             xtol=1e-10, ftol=1e-10, max_nfev=_EVALS * (len(x) + 1))
+    def solve(z, pts, seg, power=1):
+        return shooting.solve(z, free, lo, hi, pts, seg, tol, power, closed, q[-1], turns)
 
     pts = q[pick]
     for _ in range(_ROUNDS):
-        fit = solve(x, pts, seg)
-        x = fit.x
-        c = model.chain(x)
+        z, res = solve(z, pts, seg)
+        c = model.chain(model.x_of(z))
         if c is None:
             return None
         new = _assign(ArcSpline._trusted(*c, closed), pts, closed)
         if np.array_equal(new, seg):
             break
         seg = new  # vertices near a junction may belong to the neighbour: fit again
-    if np.abs(fit.fun[:len(pts)]).max() > _HOPELESS:  # far outside tol: more segments are needed
+    if np.abs(res).max() > _HOPELESS:  # far outside tol: more segments are needed
         return None
     rows = _certified(q, c, closed, model, tol, limits)
     if rows is not None:
@@ -309,8 +305,8 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
     edge = dense[dense < len(q) - 1]
     order = np.argsort(np.concatenate([dense, edge + 0.5]), kind="stable")
     pts = np.vstack([q[dense], 0.5 * (q[edge] + q[edge + 1])])[order]
-    fit = solve(x, pts, _assign(ArcSpline._trusted(*c, closed), pts, closed), _POWER)
-    c = model.chain(fit.x)
+    z, _ = solve(z, pts, _assign(ArcSpline._trusted(*c, closed), pts, closed), _POWER)
+    c = model.chain(model.x_of(z))
     return None if c is None else _certified(q, c, closed, model, tol, limits)
 
 

@@ -1,0 +1,178 @@
+"""Least squares of a G1 chain of lines and arcs by multiple shooting.
+
+Every segment has its own state - start point ``a``, heading ``phi``, curvature ``k``
+and log length - and the chain's joints are equality constraints (the end of each
+segment is the start of the next, position and heading; an open chain ends on its end
+point, a closed one on its own start).  A vertex's residual is its signed distance to
+the circle of its segment, so it depends on that segment's state alone; a joint
+couples two neighbours.  Unlike the single shooting of the intrinsic form (one heading
+at the start, every later segment swung by every earlier parameter), the problem is
+then nearly linear near a fit that follows the points, and a Gauss-Newton step with
+the constraints linearised (an SQP step, Levenberg-Marquardt damped) converges in a
+handful of iterations.  Derivatives are analytic.
+"""
+
+import numpy as np
+
+from ..planar import circle_offset
+
+__all__ = ["VARS", "solve"]
+
+VARS = 5  # per segment: ax, ay, phi, k, log L
+_SERIES = 1e-3  # |k L| below which the arc's offsets are expanded in series
+_STEPS = 30  # Gauss-Newton iterations at most
+_FTOL = 1e-5  # relative decrease of the merit below which the fit has converged
+_GAP = 1e-13  # joint gap (extent 1) below which the constraints hold
+
+
+def _offsets(k, L):
+    """sin(z)/k, (1 - cos z)/k (z = kL) and their derivatives in k and in L."""
+    z = k * L
+    small = np.abs(z) < _SERIES
+    zs = np.where(small, 1.0, z)
+    s, c = np.sin(z), np.cos(z)
+    S = np.where(small, 1 - z * z / 6, s / zs)
+    Q = np.where(small, z / 2 - z ** 3 / 24, (1 - c) / zs)
+    dS = np.where(small, -z / 3 + z ** 3 / 30, (zs * c - s) / (zs * zs))
+    dQ = np.where(small, 0.5 - z * z / 8, (zs * s - 1 + c) / (zs * zs))
+    return L * S, L * Q, L * L * dS, L * L * dQ, c, s
+
+
+def _ends(a, phi, k, L):
+    """End points of the segments and their derivatives in phi, k and L ((m, 2) each)."""
+    t = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    n = np.stack([-t[:, 1], t[:, 0]], axis=1)
+    A, C, Ak, Ck, cz, sz = _offsets(k, L)
+    end = a + t * A[:, None] + n * C[:, None]
+    d_phi = n * A[:, None] - t * C[:, None]
+    d_k = t * Ak[:, None] + n * Ck[:, None]
+    d_L = t * cz[:, None] + n * sz[:, None]
+    return end, d_phi, d_k, d_L
+
+
+def _points(z, pts, seg, tol, power):
+    """Residuals (signed distances in tolerances, to ``power``) of the points and their
+    derivatives in (ax, ay, phi, k) of their segments: (N,), (N, 4)."""
+    a, phi, k = z[seg, :2], z[seg, 2], z[seg, 3]
+    t = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    d = pts - a
+    u = d[:, 0] * t[:, 0] + d[:, 1] * t[:, 1]
+    v = d[:, 1] * t[:, 0] - d[:, 0] * t[:, 1]
+    f = circle_offset(u, v, k)
+    g = k * (u * u + v * v) - 2 * v
+    D = np.sqrt(np.maximum(1 + k * g, 1e-30))
+    fg = ((D + 1) - g * k / (2 * D)) / (D + 1) ** 2
+    fu, fv = fg * 2 * k * u, fg * (2 * k * v - 2)
+    fk = fg * (u * u + v * v) - g * g / (2 * D * (D + 1) ** 2)
+    grad = np.stack([-(fu * t[:, 0] - fv * t[:, 1]), -(fu * t[:, 1] + fv * t[:, 0]), fu * v - fv * u, fk], axis=1)
+    r = f / tol
+    grad /= tol
+    if power != 1:
+        grad *= (power * np.abs(r) ** (power - 1))[:, None]
+        r = r * np.abs(r) ** (power - 1)
+    return r, grad
+
+
+def _joints(z, closed, end, turns, tol):
+    """Joint constraints (positions in tolerances, headings) and their Jacobian."""
+    m = len(z)
+    a, phi, k, L = z[:, :2], z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
+    b, b_phi, b_k, b_L = _ends(a, phi, k, L)
+    rows = 3 * (m - 1) + (3 if closed else 2)
+    c = np.zeros(rows)
+    G = np.zeros((rows, VARS * m))
+    for i in range(m):
+        r0 = 3 * i
+        nxt = (i + 1) % m
+        last = i == m - 1
+        target = end if (last and not closed) else a[nxt]
+        c[r0:r0 + 2] = (b[i] - target) / tol
+        cols = slice(VARS * i, VARS * i + VARS)
+        G[r0:r0 + 2, cols] = np.column_stack([np.eye(2), b_phi[i], b_k[i], b_L[i] * L[i]]) / tol
+        if not (last and not closed):
+            G[r0:r0 + 2, VARS * nxt:VARS * nxt + 2] -= np.eye(2) / tol
+            wrap = 2 * np.pi * turns if last else 0.0
+            c[r0 + 2] = phi[i] + k[i] * L[i] - phi[nxt] - wrap
+            G[r0 + 2, VARS * i + 2] += 1.0
+            G[r0 + 2, VARS * i + 3] += L[i]
+            G[r0 + 2, VARS * i + 4] += k[i] * L[i]
+            G[r0 + 2, VARS * nxt + 2] -= 1.0
+    return c, G
+
+
+def _restore(z, free, lo, hi, closed, end, turns, tol):
+    """z moved back onto the joints to first order (the least change of the free
+    variables): the second-order correction that keeps the merit from refusing good
+    steps."""
+    c, G = _joints(z, closed, end, turns, tol)
+    idx = np.flatnonzero(free)
+    Gf = G[:, idx]
+    try:
+        corr = -Gf.T @ np.linalg.solve(Gf @ Gf.T, c)
+    except (np.linalg.LinAlgError, ValueError):
+        return z
+    flat = z.ravel().copy()
+    flat[idx] += corr
+    return np.clip(flat, lo.ravel(), hi.ravel()).reshape(z.shape)
+
+
+def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns):
+    """Least-squares chain states z (m, VARS) from the start ``z``: minimise the squared
+    residuals of ``pts`` (each on its segment ``seg``) subject to the joints, over the
+    variables ``free`` (m, VARS) within [lo, hi].  Returns z and the residuals."""
+    m = len(z)
+    z = z.copy()
+    cols = VARS * seg[:, None] + np.arange(4)[None]
+    mu = 1e-6
+    nu = 10.0
+
+    def evaluate(z):
+        with np.errstate(all="ignore"):  # a wild trial step is refused by its merit
+            r, grad = _points(z, pts, seg, tol, power)
+            c, G = _joints(z, closed, end, turns, tol)
+            merit = 0.5 * r @ r + nu * np.abs(c).sum()
+        return r, grad, c, G, merit if np.isfinite(merit) else np.inf
+
+    r, grad, c, G, merit = evaluate(z)
+    for _ in range(_STEPS):
+        J = np.zeros((len(r), VARS * m))
+        np.put_along_axis(J, cols, grad, axis=1)
+        H, g = J.T @ J, J.T @ r
+        fv = free.ravel().copy()
+        flat = z.ravel()
+        for _ in range(4):  # variables at a bound the step pushes against are held there
+            idx = np.flatnonzero(fv)
+            nf = len(idx)
+            Hf = H[np.ix_(idx, idx)]
+            K = np.zeros((nf + len(c), nf + len(c)))
+            K[:nf, :nf] = Hf + mu * np.diag(np.maximum(np.diag(Hf), 1e-12))
+            K[:nf, nf:] = G[:, idx].T
+            K[nf:, :nf] = G[:, idx]
+            rhs = -np.concatenate([g[idx], c])
+            try:
+                sol = np.linalg.solve(K, rhs)
+            except np.linalg.LinAlgError:
+                sol = np.linalg.lstsq(K, rhs, rcond=None)[0]
+            step = np.zeros(VARS * m)
+            step[idx] = sol[:nf]
+            pushed = ((flat <= lo.ravel()) & (step < 0)) | ((flat >= hi.ravel()) & (step > 0))
+            if not (pushed & fv).any():
+                break
+            fv &= ~pushed
+        nu = max(nu, 2 * float(np.abs(sol[nf:]).max(initial=0.0)))
+        merit = 0.5 * r @ r + nu * np.abs(c).sum()
+        trial = np.clip(flat + step, lo.ravel(), hi.ravel()).reshape(m, VARS)
+        with np.errstate(all="ignore"):
+            trial = _restore(trial, fv, lo, hi, closed, end, turns, tol)
+        r1, grad1, c1, G1, merit1 = evaluate(trial)
+        if merit1 <= merit:
+            done = merit - merit1 <= _FTOL * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
+            z, r, grad, c, G = trial, r1, grad1, c1, G1
+            mu = max(mu / 3, 1e-9)
+            if done:
+                break
+        elif (np.isfinite(merit1) and merit1 - merit <= _FTOL * merit) or mu > 1e8:  # no better point near: converged
+            break
+        else:
+            mu *= 10
+    return z, r
