@@ -81,23 +81,73 @@ def fit(x, tol, data=None):
     return circle if circle is not None and circle.error <= tol else None
 
 
+def _fits(q, i, ends, tol, data):
+    """Whether q[i..e] is within tol of one primitive, for each e of ``ends`` (as
+    ``fit``, all ends at once): the scatter of the rows [|y|^2, y, 1] (y = x - q[i]) is
+    summed along the run once, then moved to each run's mean and scale - the design
+    of ``_circle`` - and the least eigenvector of each is its circle."""
+    w = int(ends.max()) - i + 1
+    x = q[i:i + w]
+    use = data[i:i + w]
+    inside = np.arange(w)[None] <= (ends - i)[:, None]  # (E, w)
+    pick = inside & use[None]
+    pick = np.where(pick.sum(axis=1, keepdims=True) >= 2, pick, inside)
+    y = x - x[0]
+    rows = np.column_stack([(y * y).sum(axis=1), y, np.ones(w)])
+    weight = pick.astype(float)
+    moments = weight @ (rows[:, :, None] * rows[:, None, :]).reshape(w, 16)  # (E, 16): sums of row products
+    M = moments.reshape(-1, 4, 4)
+    cnt = M[:, 3, 3]
+    mean = M[:, 1:3, 3] / cnt[:, None]
+    cov = M[:, 1:3, 1:3] - cnt[:, None, None] * mean[:, :, None] * mean[:, None, :]
+    angle = 0.5 * np.arctan2(2 * cov[:, 0, 1], cov[:, 0, 0] - cov[:, 1, 1])
+    zx, zy = y[None, :, 0] - mean[:, :1], y[None, :, 1] - mean[:, 1:]  # (E, w)
+    line_err = np.where(pick, np.abs(zx * np.sin(angle)[:, None] - zy * np.cos(angle)[:, None]), 0)
+    ok = (line_err.max(axis=1) <= tol) | (cnt <= 2)
+    if ok.all():
+        return ok
+    s = np.maximum(np.where(pick, np.maximum(np.abs(zx), np.abs(zy)), 0).max(axis=1), np.finfo(float).tiny)
+    T = np.zeros((len(ends), 4, 4))  # rows of y -> rows of (y - mean) / s
+    T[:, 0, 0] = 1 / s ** 2
+    T[:, 0, 1:3] = -2 * mean / s[:, None] ** 2
+    T[:, 0, 3] = (mean * mean).sum(axis=1) / s ** 2
+    T[:, 1, 1] = T[:, 2, 2] = 1 / s
+    T[:, 1:3, 3] = -mean / s[:, None]
+    T[:, 3, 3] = 1.0
+    vec = np.linalg.eigh(T @ M @ T.transpose(0, 2, 1))[1][:, :, 0]  # (E, 4)
+    A, B, C, D = vec.T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cx, cy = -B / (2 * A), -C / (2 * A)
+        r2 = cx * cx + cy * cy - D / A
+        err = np.abs(np.hypot(zx / s[:, None] - cx[:, None], zy / s[:, None] - cy[:, None]) - np.sqrt(r2)[:, None])
+        circle_err = np.where(pick, err, 0).max(axis=1) * s
+    return ok | ((np.abs(A) >= 1e-12) & (r2 > 0) & (circle_err <= tol))
+
+
+_BATCH = 8  # candidate ends tested at once
+
+
 def _longest(q, i, last, tol, data):
-    """Largest e <= last with q[i..e] within tol of one primitive (galloping, bisection)."""
-    good, step = min(i + 1, last), 2
-    while good < last:
-        e = min(i + step, last)
-        if fit(q[i:e + 1], tol, data[i:e + 1]) is None:
-            bad = e
-            break
-        good, step = e, 2 * step
-    else:
-        return good
-    while bad - good > 1:
-        e = (good + bad) // 2
-        if fit(q[i:e + 1], tol, data[i:e + 1]) is None:
-            bad = e
+    """Largest e <= last with q[i..e] within tol of one primitive: galloping, then
+    bisection, each round on a batch of candidate ends."""
+    good, bad, step = min(i + 1, last), None, 2
+    while bad is None and good < last:
+        ends = np.minimum(i + step * 2 ** np.arange(_BATCH), last)
+        ends = np.unique(ends[ends > good])
+        ok = _fits(q, i, ends, tol, data)
+        if ok.all():
+            good, step = int(ends[-1]), step * 2 ** _BATCH
         else:
-            good = e
+            first = int(np.argmin(ok))
+            bad = int(ends[first])
+            good = int(ends[first - 1]) if first else good
+    while bad is not None and bad - good > 1:
+        ends = np.unique(np.linspace(good, bad, _BATCH + 2).astype(int)[1:-1])
+        ends = ends[(ends > good) & (ends < bad)]
+        ok = _fits(q, i, ends, tol, data)
+        first = int(np.argmin(ok)) if not ok.all() else len(ends)
+        good = int(ends[first - 1]) if first else good
+        bad = int(ends[first]) if first < len(ends) else bad
     return good
 
 

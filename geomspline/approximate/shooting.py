@@ -74,30 +74,46 @@ def _points(z, pts, seg, tol, power):
 
 
 def _joints(z, closed, end, turns, tol):
-    """Joint constraints (positions in tolerances, headings) and their Jacobian."""
+    """Joint constraints (positions in tolerances, headings) and their Jacobian: per
+    segment, its end minus the next start (an open chain's last: minus its end point)
+    and its end heading minus the next (a closed lap's last: less its turns)."""
     m = len(z)
     a, phi, k, L = z[:, :2], z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
     b, b_phi, b_k, b_L = _ends(a, phi, k, L)
-    rows = 3 * (m - 1) + (3 if closed else 2)
-    c = np.zeros(rows)
-    G = np.zeros((rows, VARS * m))
-    for i in range(m):
-        r0 = 3 * i
-        nxt = (i + 1) % m
-        last = i == m - 1
-        target = end if (last and not closed) else a[nxt]
-        c[r0:r0 + 2] = (b[i] - target) / tol
-        cols = slice(VARS * i, VARS * i + VARS)
-        G[r0:r0 + 2, cols] = np.column_stack([np.eye(2), b_phi[i], b_k[i], b_L[i] * L[i]]) / tol
-        if not (last and not closed):
-            G[r0:r0 + 2, VARS * nxt:VARS * nxt + 2] -= np.eye(2) / tol
-            wrap = 2 * np.pi * turns if last else 0.0
-            c[r0 + 2] = phi[i] + k[i] * L[i] - phi[nxt] - wrap
-            G[r0 + 2, VARS * i + 2] += 1.0
-            G[r0 + 2, VARS * i + 3] += L[i]
-            G[r0 + 2, VARS * i + 4] += k[i] * L[i]
-            G[r0 + 2, VARS * nxt + 2] -= 1.0
-    return c, G
+    i = np.arange(m)
+    nxt = (i + 1) % m
+    target = a[nxt].copy()
+    wrap = np.zeros(m)
+    wrap[-1] = 2 * np.pi * turns
+    if not closed:
+        target[-1] = end
+    c = np.empty((m, 3))
+    c[:, :2] = (b - target) / tol
+    c[:, 2] = phi + k * L - phi[nxt] - wrap
+    G = np.zeros((m, 3, m, VARS))
+    G[i, 0, i, 0] = G[i, 1, i, 1] = 1 / tol
+    G[i, :2, i, 2], G[i, :2, i, 3], G[i, :2, i, 4] = b_phi / tol, b_k / tol, (b_L * L[:, None]) / tol
+    G[i, 2, i, 2], G[i, 2, i, 3], G[i, 2, i, 4] = 1.0, L, k * L
+    joined = i if closed else i[:-1]  # rows that meet the next segment
+    G[joined, 0, nxt[joined], 0] -= 1 / tol
+    G[joined, 1, nxt[joined], 1] -= 1 / tol
+    G[joined, 2, nxt[joined], 2] -= 1.0
+    c, G = c.reshape(-1), G.reshape(3 * m, VARS * m)
+    return (c, G) if closed else (c[:-1], G[:-1])
+
+
+def _normal(grad, r, seg, m):
+    """J^T J and J^T r of the points' residuals: block diagonal, one (ax, ay, phi, k)
+    block per segment."""
+    H = np.zeros((m, VARS, m, VARS))
+    i = np.arange(m)
+    outer = (grad[:, :, None] * grad[:, None, :]).reshape(len(r), 16)
+    H[i, :4, i, :4] = np.bincount((16 * seg[:, None] + np.arange(16)).ravel(), outer.ravel(),
+                                  16 * m).reshape(m, 4, 4)
+    g = np.zeros((m, VARS))
+    g[:, :4] = np.bincount((4 * seg[:, None] + np.arange(4)).ravel(), (grad * r[:, None]).ravel(),
+                           4 * m).reshape(m, 4)
+    return H.reshape(VARS * m, VARS * m), g.ravel()
 
 
 def _restore(z, free, lo, hi, closed, end, turns, tol):
@@ -122,7 +138,6 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns):
     variables ``free`` (m, VARS) within [lo, hi].  Returns z and the residuals."""
     m = len(z)
     z = z.copy()
-    cols = VARS * seg[:, None] + np.arange(4)[None]
     mu = 1e-6
     nu = 10.0
 
@@ -135,9 +150,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns):
 
     r, grad, c, G, merit = evaluate(z)
     for _ in range(_STEPS):
-        J = np.zeros((len(r), VARS * m))
-        np.put_along_axis(J, cols, grad, axis=1)
-        H, g = J.T @ J, J.T @ r
+        H, g = _normal(grad, r, seg, m)
         fv = free.ravel().copy()
         flat = z.ravel()
         for _ in range(4):  # variables at a bound the step pushes against are held there
