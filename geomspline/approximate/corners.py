@@ -82,12 +82,16 @@ def detect_corners(p, tol, closed, corner_angle):
     idx = np.arange(len(q))
     lo = np.minimum(np.searchsorted(s, s - w, side="left"), np.maximum(idx - 1, 0))
     hi = np.maximum(np.searchsorted(s, s + w, side="right"), np.minimum(idx + 2, len(q)))
-    back, ahead = np.empty((len(q), 2)), np.empty((len(q), 2))
-    rb, ra = np.empty(len(q)), np.empty(len(q))
-    for b in range(0, len(q), _BLOCK):  # blocks of points: the fits' arrays stay in cache
-        c = slice(b, b + _BLOCK)
-        back[c], rb[c] = _side_tangents(q, idx[c], lo[c], idx[c], tol)  # towards the points before i
-        ahead[c], ra[c] = _side_tangents(q, idx[c], idx[c] + 1, hi[c], tol)
+    own = np.arange(n, 2 * n) if closed else idx  # a closed curve's sides are fitted on the middle lap
+    back, ahead = np.empty((len(own), 2)), np.empty((len(own), 2))
+    rb, ra = np.empty(len(own)), np.empty(len(own))
+    for b in range(0, len(own), _BLOCK):  # blocks of points: the fits' arrays stay in cache
+        c, i = slice(b, b + _BLOCK), own[b:b + _BLOCK]
+        back[c], rb[c] = _side_tangents(q, i, lo[i], i, tol)  # towards the points before i
+        ahead[c], ra[c] = _side_tangents(q, i, i + 1, hi[i], tol)
+    if closed:  # and repeat on the others
+        back, ahead = np.vstack([back] * 3 + [back[:1]]), np.vstack([ahead] * 3 + [ahead[:1]])
+        rb, ra = np.concatenate([rb] * 3 + [rb[:1]]), np.concatenate([ra] * 3 + [ra[:1]])
     turn = np.abs(np.arctan2(back[:, 0] * ahead[:, 1] - back[:, 1] * ahead[:, 0],
                              -(back[:, 0] * ahead[:, 0] + back[:, 1] * ahead[:, 1])))
     ok = (rb <= FIT * tol) & (ra <= FIT * tol) & (turn >= corner_angle)
