@@ -213,16 +213,19 @@ def _chain_rows(sub, piece, tol, wrap, limits):
     q, origin, data = refine(np.vstack([sub, sub[:1]]) if wrap else sub, tol)
     origin = None if piece is None else np.append(piece, piece[:1])[origin]
     search_tol = SEARCH_SHARE * tol
+    known = None  # runs of the full share already found
     if wrap:  # start the lap at a primitive boundary
-        bounds, _ = free_runs(q, search_tol, data, limit=MAX_FIT_SEGMENTS)
+        bounds, prims = free_runs(q, search_tol, data, limit=MAX_FIT_SEGMENTS)
         if bounds is not None and len(bounds) > 2:
             b = bounds[1]
             q = np.vstack([q[b:-1], q[:b + 1]])
             data = np.concatenate([data[b:-1], data[:b + 1]])
             origin = None if origin is None else np.concatenate([origin[b:-1], origin[:b + 1]])
+            known = (bounds[1:-1] - b, prims[1:-1])  # all but the run through the seam stand
     inflections = sign_changes(turn_signs(q[:-1] if wrap else q, wrap), wrap)  # the polyline's own
     for share in _FINER:
-        bounds, prims = free_runs(q, share * search_tol, data, limit=MAX_FIT_SEGMENTS)
+        bounds, prims = free_runs(q, share * search_tol, data, limit=MAX_FIT_SEGMENTS,
+                                  known=known if share == 1 else None)
         if bounds is None:
             break
         rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections)

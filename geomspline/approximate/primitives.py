@@ -151,13 +151,14 @@ def _longest(q, i, last, tol, data):
     return good
 
 
-def free_runs(q, tol, data, limit=None):
+def free_runs(q, tol, data, limit=None, known=None):
     """Boundaries 0 = b0 < b1 < ... = len(q) - 1 of the fewest runs q[b_i .. b_{i+1}]
     each within tol of a line or circle (greedy farthest runs: optimal, since a part of
     a run fits too), with their primitives; None after ``limit`` runs.  ``data``: mask
-    of the data points among q (the fits use those)."""
+    of the data points among q (the fits use those).  ``known``: (boundaries,
+    primitives) of the first runs, already found; the greedy goes on from there."""
     last = len(q) - 1
-    bounds, prims = [0], []
+    bounds, prims = ([0], []) if known is None else (list(known[0]), list(known[1]))
     while bounds[-1] < last:
         i = bounds[-1]
         e = _longest(q, i, last, tol, data)
