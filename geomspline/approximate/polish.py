@@ -12,6 +12,8 @@ reassigned between rounds.  The result is certified
 like every chain (``certificate``).
 """
 
+import copy
+
 import numpy as np
 
 from ..arcspline import ArcSpline
@@ -29,6 +31,8 @@ _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near 
 _PER_RUN = 48  # vertices per run in the least-squares fit
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
 MAX_FIT_SEGMENTS = 24  # larger pieces are left to the greedy chain
+_SPLITS = lambda m: m // 2 + 1  # noqa: E731  segments a fit may add where one per run does not certify
+_TINY = 1e3  # |k| tol above which an arc (radius below tol / 1000) is refused
 _VANISHED = 1e-12  # a fitted segment this short (extent 1) was not needed: it is dropped
 
 
@@ -120,6 +124,26 @@ class _Model:
             if limits.min_length > 0:
                 lo[:, 4] = np.log(limits.min_length)
         return free, lo, hi
+
+    def freed(self, z, s):
+        """The model with line s an arc (of curvature 0 to start with)."""
+        out = copy.copy(self)
+        out.line = self.line.copy()
+        out.line[s] = False
+        return out, z
+
+    def split(self, z, s):
+        """The model with segment s cut into two halves, and the states z cut alike."""
+        out = copy.copy(self)
+        out.m = self.m + 1
+        out.line = np.insert(self.line, s, self.line[s])
+        out.k0 = np.insert(self.k0, s, self.k0[s])
+        out.free = out.m - 1 if not self.closed else out.m
+        a, phi, k, logL = z[s, :2], z[s, 2], z[s, 3], z[s, 4]
+        half = 0.5 * np.exp(logL)
+        mid = arc_point(a, np.array([np.cos(phi), np.sin(phi)]), k, half)
+        rows = np.array([[a[0], a[1], phi, k, np.log(half)], [mid[0], mid[1], phi + k * half, k, np.log(half)]])
+        return out, np.vstack([z[:s], rows, z[s + 1:]])
 
     def x_of(self, z):
         """The intrinsic parameters (heading; curvature - none for a line - and log
@@ -221,7 +245,7 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections):
         return _circle(q, prims[0], tol, limits)
     if m > MAX_FIT_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
-    rows = _fit(q, bounds, prims, closed, tol, limits, data, None)
+    rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=_SPLITS(m))
     if rows is None:
         return None
     k = np.array([r[2] for r in rows])
@@ -256,7 +280,11 @@ def _circle(q, prim, tol, limits):
     return [(a, t, k, L, 0, len(q) - 1, dev, q)] if dev <= tol else None
 
 
-def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
+def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=0):
+    """Rows of the certified chain with one segment per run (``start``: from that chain),
+    or None.  ``splits``: when it does not certify, the segment with the largest
+    residual is cut in two (the same arc, so the fit goes on from where it was) and
+    the chain fitted again, at most this many times."""
     m = len(prims)
     model = _Model(q, bounds, prims, closed, lines)
     # the fit uses up to _PER_RUN data points of each run (all its vertices when it has
@@ -273,41 +301,59 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None):
                                         + [[0, len(q) - 1]]))
         return pick[:-1] if closed else pick  # a lap's end is its start: measured once, on the first segment
 
-    pick = picks()
-    seg = np.minimum(np.searchsorted(bounds, pick, side="right") - 1, m - 1) if start is None else \
-        _assign(ArcSpline._trusted(*start, closed), q[pick], closed)
-    free, lo, hi = model.variables(limits)
+    pts = q[picks()]
+    seg = np.minimum(np.searchsorted(bounds, picks(), side="right") - 1, m - 1) if start is None else \
+        _assign(ArcSpline._trusted(*start, closed), pts, closed)
     z, turns = model.state0(start)
+    for attempt in range(splits + 1):
+        if attempt:  # more freedom where the fit is worst: a line becomes an arc, an arc two
+            worst = int(seg[np.argmax(np.abs(res))])
+            model, z = model.freed(z, worst) if model.line[worst] else model.split(z, worst)
+            c = model.chain(model.x_of(z))
+            if c is None:
+                return None
+            seg = _assign(ArcSpline._trusted(*c, closed), pts, closed)
+        rows, z, res = _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks)
+        if rows is not None:
+            return rows
+        if z is None or model.m >= MAX_FIT_SEGMENTS:
+            return None
+    return None
+
+
+def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks):
+    """The rounds of least squares (vertices reassigned between them), then the sixth
+    powers when that does not certify: (rows or None, states, residuals)."""
+    free, lo, hi = model.variables(limits)
     inset = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(lo), lo, 0.0)) + np.abs(np.where(np.isfinite(hi), hi, 0.0)))
     z = np.where(free, np.clip(z, lo + inset, hi - inset), z)
 
     def solve(z, pts, seg, power=1):
         return shooting.solve(z, free, lo, hi, pts, seg, tol, power, closed, q[-1], turns)
 
-    pts = q[pick]
     for _ in range(_ROUNDS):
         z, res = solve(z, pts, seg)
         c = model.chain(model.x_of(z))
         if c is None:
-            return None
+            return None, None, None
         new = _assign(ArcSpline._trusted(*c, closed), pts, closed)
         if np.array_equal(new, seg):
             break
         seg = new  # vertices near a junction may belong to the neighbour: fit again
     if np.abs(res).max() > _HOPELESS:  # far outside tol: more segments are needed
-        return None
+        return None, z, res
     rows = _certified(q, c, closed, model, tol, limits)
     if rows is not None:
-        return rows
+        return rows, z, res
     # else towards the least largest distance to the polyline: the sum of sixth powers
     # over points along its edges too (chords of sparse arcs sag inside them)
     dense = picks(everywhere=True)
     edge = dense[dense < len(q) - 1]
     order = np.argsort(np.concatenate([dense, edge + 0.5]), kind="stable")
-    pts = np.vstack([q[dense], 0.5 * (q[edge] + q[edge + 1])])[order]
-    z, _ = solve(z, pts, _assign(ArcSpline._trusted(*c, closed), pts, closed), _POWER)
-    c = model.chain(model.x_of(z))
-    return None if c is None else _certified(q, c, closed, model, tol, limits)
+    dense_pts = np.vstack([q[dense], 0.5 * (q[edge] + q[edge + 1])])[order]
+    z6, _ = solve(z, dense_pts, _assign(ArcSpline._trusted(*c, closed), dense_pts, closed), _POWER)
+    c = model.chain(model.x_of(z6))
+    return (None if c is None else _certified(q, c, closed, model, tol, limits)), z, res
 
 
 def _line_into(c, end, steps=30):
@@ -345,6 +391,8 @@ def _certified(q, c, closed, model, tol, limits):
         if c is None:
             return None
         a, t, k, L = c
+    if (np.abs(k) * tol > _TINY).any():  # an arc far smaller than tol is a corner in disguise
+        return None
     kept = (L > _VANISHED) | (np.abs(k) * L > _VANISHED)  # dropping a segment that neither turns nor moves keeps G1
     if not kept.all():
         a, t, k, L = a[kept], t[kept], k[kept], L[kept]
