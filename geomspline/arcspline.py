@@ -293,8 +293,7 @@ class ArcSpline:
         r = self.radii
         sweep = np.abs(self.sweep_angles)
         with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.clip(1.0 - tol / r, -1.0, 1.0)
-            max_piece = 2.0 * np.arccos(ratio)  # angle whose sagitta is tol
+            max_piece = 4.0 * np.arcsin(np.sqrt(np.clip(tol / (2.0 * r), 0.0, 1.0)))  # angle whose sagitta is tol
             pieces = np.where(self.curvatures == 0, 1, np.ceil(sweep / max_piece))
         pieces = np.maximum(pieces, 1).astype(int)
         seg = np.repeat(np.arange(len(self)), pieces)

@@ -10,7 +10,7 @@ import pytest
 
 from drawings import NAMES, drawing, sample, spline_of
 from geomspline import ArcSpline, approximate_arcs, biarc_interpolate, count_inflections
-from geomspline.approximate import InflectionWarning
+from geomspline.approximate import CornerWarning, InflectionWarning
 from geomspline.approximate.corners import detect_corners
 from test_approximate import dense_deviation, extent
 
@@ -198,8 +198,15 @@ def test_sparse_published_sections_at_cnc_tolerance(code):
         assert reference.distance_to(y).max() <= tol * (1 + 1e-6)
         counts.append(len(s))
     assert counts[0] <= counts[1] + 2 and counts[1] <= counts[2] + 2, counts
+    # its polyline is too coarse for a G1 chain within 1e-4: corners are added where it
+    # turns (and said), or with none allowed the refusal names the point
+    p = naca(code, 18)
+    with pytest.warns(CornerWarning, match="corners? added"):
+        s = approximate_arcs(p, tol, closed=True)
+    assert len(s.added_corners) and set(s.added_corners) <= set(range(len(p)))
+    assert_chain(s, p, tol, True)
     with pytest.raises(ValueError, match="no G1 arc spline"):
-        approximate_arcs(naca(code, 18), tol, closed=True)
+        approximate_arcs(p, tol, closed=True, corners=())
 
 
 def test_no_absurd_radii_and_lines_exactly_straight():

@@ -123,3 +123,13 @@ def test_inflections_count_curvature_sign_changes():
     assert open_spline.inflections == 2
     closed = ArcSpline.from_intrinsic([0, 0], 0.0, [1.0, -1.0, -1.0, 0.0, -2.0], np.full(5, 0.1), closed=True)
     assert closed.inflections == 2  # the seam between the last arc (-) and the first (+) counts
+
+
+def test_sample_by_tolerance_on_nearly_flat_arcs():
+    """An arc of radius 1e13 (flatter than any tol) samples as one piece, not as an
+    overflowing count of pieces."""
+    s = ArcSpline(np.zeros((2, 2)) + [[0, 0], [1, 0]], np.array([[1.0, 0], [1.0, 0]]), np.array([1e-13, 1.0]),
+                  np.array([1.0, np.pi]))
+    y = s.sample(tol=1e-7)
+    assert len(y) > 2 and np.isfinite(y).all()
+    assert s.distance_to(y).max() < 1e-12

@@ -27,7 +27,11 @@ from .polish import MAX_FIT_SEGMENTS, g1_fit
 from .primitives import free_runs
 from .search import SEARCH_SHARE, Limits, NoChain, chain, refine, trial_junction
 
-__all__ = ["approximate_arcs", "InflectionWarning"]
+__all__ = ["approximate_arcs", "CornerWarning", "InflectionWarning"]
+
+
+class CornerWarning(UserWarning):
+    """Corners were added where no G1 chain within tol turns (automatic corners only)."""
 
 
 class InflectionWarning(UserWarning):
@@ -132,31 +136,67 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
     shrink = (lambda v: None if v is None else v / scale)  # noqa: E731
     limits = Limits(shrink(min_radius), shrink(max_radius), shrink(min_length), _FLAT)
     cut = _corner_points(p, tol, closed, corners, corner_angle)
-    rows, first, sag = [], [], 0.0
-    for piece, wrap in _pieces(n, cut, closed):
+    rows, first, sag, added = [], [], 0.0, []
+    todo = _pieces(n, cut, closed)[::-1]
+    while todo:
+        piece, wrap = todo.pop()
         sub = p[piece % n]
         if reference == "spline":
             spline = biarc_interpolate(sub, closed=wrap)
             sub, sag = spline.sample(tol=_SAG * tol), _SAG * tol
             if wrap:
                 sub = sub[:-1]
-        first.append(len(rows))
         try:
-            rows += _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits)
+            piece_rows = _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits)
         except NoChain as exc:
-            x, y = origin + scale * exc.point @ frame
-            where = f"point {exc.index} " if exc.index is not None else ""
-            raise ValueError(
-                f"no G1 arc spline within tol={scale * tol:g} and the limits: no segment leaving the chain "
-                f"near {where}({x:.6g}, {y:.6g}) stays within them; a corner there (pass its index in "
-                f"corners= or lower corner_angle), points too sparse for the polyline "
-                f"(reference='spline'), or raise tol / relax the limits") from None
+            # automatic corners and no limits: a corner where the chain stuck (the polyline's
+            # own corners are always within tol), else the refusal
+            at = _added_corner(p, piece, exc.index, wrap) if corners is None and not limits.active else None
+            if at is None:
+                x, y = origin + scale * exc.point @ frame
+                where = f"point {exc.index} " if exc.index is not None else ""
+                raise ValueError(
+                    f"no G1 arc spline within tol={scale * tol:g} and the limits: no segment leaving the chain "
+                    f"near {where}({x:.6g}, {y:.6g}) stays within them; a corner there (pass its index in "
+                    f"corners= or lower corner_angle), points too sparse for the polyline "
+                    f"(reference='spline'), or raise tol / relax the limits") from None
+            added.append(int(piece[at] % n))
+            todo += [(piece[at:], False), (piece[:at + 1], False)] if not wrap else \
+                [(np.arange(piece[at], piece[at] + n + 1), False)]
+            continue
+        first.append(len(rows))
+        rows += piece_rows
+    if added:
+        warnings.warn(f"approximate_arcs: no G1 chain within tol turns at point{'s' * (len(added) > 1)} "
+                      f"{', '.join(map(str, sorted(added)))}: corner{'s' * (len(added) > 1)} added there",
+                      CornerWarning, stacklevel=3)
     a, t, k, length = (np.array([r[h] for r in rows]) for h in range(4))
-    corner_segments = (first if closed else first[1:]) if len(cut) else ()
+    corner_segments = (first if closed else first[1:]) if len(cut) or added else ()
     out = ArcSpline(origin + scale * a @ frame, t @ frame, k / scale, scale * length, closed=closed,
                     corners=corner_segments)
     out.max_deviation = scale * (float(max(r[6] for r in rows)) + sag)
+    out.added_corners = np.array(sorted(added), dtype=np.intp)
     return out
+
+
+def _added_corner(p, piece, index, wrap):
+    """Where to add a corner to a piece whose chain stuck near data point ``index``: the
+    inner vertex of the piece within two points before or three after it that turns
+    most (a whole closed curve stuck nowhere in particular: its sharpest vertex), as
+    its position in the piece, or None."""
+    n, m = len(p), len(piece)
+    if index is None:
+        at = np.arange(m) if wrap else np.zeros(0, dtype=np.intp)
+    else:
+        hits = np.flatnonzero(piece % n == index)
+        lo, hi = (0, m) if wrap else (1, m - 1)
+        at = np.arange(max(hits[0] - 2, lo), min(hits[0] + 4, hi)) if len(hits) else np.zeros(0, dtype=np.intp)
+    if len(at) == 0:
+        return None
+    x = p[piece % n]
+    before, after = x[at] - x[(at - 1) % m], x[(at + 1) % m] - x[at]
+    turn = np.abs(np.arctan2(before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0], (before * after).sum(axis=1)))
+    return int(at[np.argmax(turn)])
 
 
 def _corner_points(p, tol, closed, corners, corner_angle):
@@ -228,7 +268,7 @@ def _chain_rows(sub, piece, tol, wrap, limits):
                                   known=known if share == 1 else None)
         if bounds is None:
             break
-        rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections)
+        rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections, split=share == 1)
         if rows is not None:
             return [r[:7] for r in rows], rows[0][7], None
     try:

@@ -11,7 +11,8 @@ A smooth turn fits one circle on both sides (no jump), and noise below the toler
 does not tilt a fit over many points: this is a corner in the sense of the tolerance,
 not a large angle between two tiny noisy edges.  Where the points are sparser than the
 window (one neighbour each side) the fits are the chords and the turn must also stand
-out: at least twice the turns at both neighbours.  Both sides must reach half the
+out: at least twice the turns at both neighbours (or, for two corners on one edge, each
+at least twice the turn on its other side).  Both sides must reach half the
 window (no corners from the few points at an open end).  Of several corners within one
 window, the sharpest is kept.
 """
@@ -99,7 +100,9 @@ def detect_corners(p, tol, closed, corner_angle):
     ok[[0, -1]] = False
     sparse = (idx - lo <= 1) & (hi - idx <= 2)
     prev, nxt = np.roll(turn, 1), np.roll(turn, -1)
-    ok &= ~sparse | (turn >= 2 * np.maximum(prev, nxt))
+    # two corners on one edge (a stroke's square end): each stands out on its other side
+    pair = (turn >= corner_angle) & (nxt >= corner_angle) & (turn >= 2 * prev) & (nxt >= 2 * np.roll(turn, -2))
+    ok &= ~sparse | (turn >= 2 * np.maximum(prev, nxt)) | pair | np.roll(pair, 1)
     # the sharpest within a window: no stronger candidate within w before or after
     cand = np.flatnonzero(ok)
     sc = s[cand]

@@ -30,6 +30,7 @@ _ROUNDS = 3
 _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near the largest)
 _PER_RUN = 48  # vertices per run in the least-squares fit
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
+_CORNERED = 4.0  # ... this many: no cut helps (a corner is missing), stop cutting
 MAX_FIT_SEGMENTS = 24  # larger pieces are left to the greedy chain
 _SPLITS = lambda m: m // 2 + 1  # noqa: E731  segments a fit may add where one per run does not certify
 _TINY = 1e3  # |k| tol above which an arc (radius below tol / 1000) is refused
@@ -234,9 +235,10 @@ def _assign(spline, q, wrap=False):
     return np.maximum.accumulate(seg)
 
 
-def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections):
-    """Rows (a, t, k, L, j0, j1, dev) of the certified G1 chain with one segment per run,
-    or None (no such chain within tol, or the piece is too large for this fit).  Arcs
+def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True):
+    """Rows (a, t, k, L, j0, j1, dev) of the certified G1 chain with one segment per run
+    (``split``: or a few more, see ``_fit``), or None (no such chain within tol, or the
+    piece is too large for this fit).  Arcs
     that sag less than tol from their chord are then tried as lines (a drawing's lines
     whose runs took in a little of the neighbouring arcs).  ``inflections``: the
     polyline's own count, which the chain may not exceed."""
@@ -245,7 +247,7 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections):
         return _circle(q, prims[0], tol, limits)
     if m > MAX_FIT_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
-    rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=_SPLITS(m))
+    rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=_SPLITS(m) if split else 0)
     if rows is None:
         return None
     k = np.array([r[2] for r in rows])
@@ -316,7 +318,7 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
         rows, z, res = _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks)
         if rows is not None:
             return rows
-        if z is None or model.m >= MAX_FIT_SEGMENTS:
+        if z is None or model.m >= MAX_FIT_SEGMENTS or np.abs(res).max() > _CORNERED:
             return None
     return None
 

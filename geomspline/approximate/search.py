@@ -203,6 +203,8 @@ def hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
     mid = J + c1[:, None] * e1
     a = np.stack([np.broadcast_to(J, mid.shape), mid], axis=1)
     t = np.stack([np.broadcast_to(T, mid.shape), rotate(np.broadcast_to(T, (len(share), 2)), phi1)], axis=1)
+    # nearly parallel chords (det ~ 0) solve inexactly: only pairs that end on E
+    ok &= norm(arc_point(mid, t[:, 1], k2, l2) - E) <= 1e-12 * (1 + norm(d))
     return a, t, np.stack([k1, k2], axis=1), np.stack([l1, l2], axis=1), ok
 
 
