@@ -137,9 +137,10 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
     limits = Limits(shrink(min_radius), shrink(max_radius), shrink(min_length), _FLAT)
     cut = _corner_points(p, tol, closed, corners, corner_angle)
     rows, first, sag, added = [], [], 0.0, []
-    todo = _pieces(n, cut, closed)[::-1]
+    cornering = corners is None and not limits.active and reference == "polyline"
+    todo = [(piece, wrap, cornering) for piece, wrap in _pieces(n, cut, closed)[::-1]]
     while todo:
-        piece, wrap = todo.pop()
+        piece, wrap, keep = todo.pop()  # keep: no inflection the polyline does not have, else a corner
         sub = p[piece % n]
         if reference == "spline":
             spline = biarc_interpolate(sub, closed=wrap)
@@ -147,11 +148,16 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
             if wrap:
                 sub = sub[:-1]
         try:
-            piece_rows = _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits)
+            piece_rows = _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits,
+                                      keep)
         except NoChain as exc:
             # automatic corners and no limits: a corner where the chain stuck (the polyline's
-            # own corners are always within tol), else the refusal
-            at = _added_corner(p, piece, exc.index, wrap) if corners is None and not limits.active else None
+            # own corners are always within tol) - where the polyline turns little there,
+            # only when no chain that adds inflections exists either; else the refusal
+            at, turn = _added_corner(p, piece, exc.index, wrap) if cornering else (None, 0.0)
+            if keep and turn < 0.5 * np.radians(corner_angle):
+                todo.append((piece, wrap, False))
+                continue
             if at is None:
                 x, y = origin + scale * exc.point @ frame
                 where = f"point {exc.index} " if exc.index is not None else ""
@@ -161,8 +167,8 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
                     f"corners= or lower corner_angle), points too sparse for the polyline "
                     f"(reference='spline'), or raise tol / relax the limits") from None
             added.append(int(piece[at] % n))
-            todo += [(piece[at:], False), (piece[:at + 1], False)] if not wrap else \
-                [(np.arange(piece[at], piece[at] + n + 1), False)]
+            todo += [(piece[at:], False, cornering), (piece[:at + 1], False, cornering)] if not wrap else \
+                [(np.arange(piece[at], piece[at] + n + 1), False, cornering)]
             continue
         first.append(len(rows))
         rows += piece_rows
@@ -182,8 +188,8 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
 def _added_corner(p, piece, index, wrap):
     """Where to add a corner to a piece whose chain stuck near data point ``index``: the
     inner vertex of the piece within two points before or three after it that turns
-    most (a whole closed curve stuck nowhere in particular: its sharpest vertex), as
-    its position in the piece, or None."""
+    most (a whole closed curve stuck nowhere in particular: its sharpest vertex): its
+    position in the piece (or None) and its turn."""
     n, m = len(p), len(piece)
     if index is None:
         at = np.arange(m) if wrap else np.zeros(0, dtype=np.intp)
@@ -192,11 +198,11 @@ def _added_corner(p, piece, index, wrap):
         lo, hi = (0, m) if wrap else (1, m - 1)
         at = np.arange(max(hits[0] - 2, lo), min(hits[0] + 4, hi)) if len(hits) else np.zeros(0, dtype=np.intp)
     if len(at) == 0:
-        return None
+        return None, 0.0
     x = p[piece % n]
     before, after = x[at] - x[(at - 1) % m], x[(at + 1) % m] - x[at]
     turn = np.abs(np.arctan2(before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0], (before * after).sum(axis=1)))
-    return int(at[np.argmax(turn)])
+    return int(at[np.argmax(turn)]), float(turn.max())
 
 
 def _corner_points(p, tol, closed, corners, corner_angle):
@@ -222,10 +228,10 @@ def _pieces(n, cut, closed):
     return [(np.arange(b[i], b[i + 1] + 1), False) for i in range(len(b) - 1)]
 
 
-def _piece_chain(sub, piece, tol, wrap, limits):
+def _piece_chain(sub, piece, tol, wrap, limits, cornering):
     """Rows of the chain along one piece (``_chain_rows``), each distance bound then
     tightened by ``chain_deviation``."""
-    rows, q, period = _chain_rows(sub, piece, tol, wrap, limits)
+    rows, q, period = _chain_rows(sub, piece, tol, wrap, limits, cornering)
     a, t, k, length = (np.array([r[h] for r in rows]) for h in range(4))
     j0, j1 = np.array([r[4] for r in rows]), np.array([r[5] for r in rows])
     tight = chain_deviation(q, a, t, k, length, j0, j1, wrap, period)
@@ -246,10 +252,12 @@ def _merge_lines(rows):
     return out
 
 
-def _chain_rows(sub, piece, tol, wrap, limits):
+def _chain_rows(sub, piece, tol, wrap, limits, cornering):
     """Rows (a, t, k, L, j0, j1, dev) of the chain along one piece: one G1 segment per
     free primitive run when that certifies (``polish``; the fewest possible), else
-    the run split finer, else the greedy chain (``search``)."""
+    the run split finer, else the greedy chain (``search``).  Where no chain keeps the
+    polyline's inflections, ``cornering``: NoChain (the driver adds a corner there),
+    else a chain that may add some (and a warning)."""
     q, origin, data = refine(np.vstack([sub, sub[:1]]) if wrap else sub, tol)
     origin = None if piece is None else np.append(piece, piece[:1])[origin]
     search_tol = SEARCH_SHARE * tol
@@ -274,6 +282,8 @@ def _chain_rows(sub, piece, tol, wrap, limits):
     try:
         rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, True)
     except NoChain:  # no chain keeps the inflections locally: one that may add some
+        if cornering:
+            raise
         rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, False)
     if sign_changes(np.sign([r[2] for r in rows]), wrap) > inflections:
         warnings.warn("approximate_arcs: the arc spline adds inflections the points do not have (no chain within "

@@ -310,6 +310,8 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
     for attempt in range(splits + 1):
         if attempt:  # more freedom where the fit is worst: a line becomes an arc, an arc two
             worst = int(seg[np.argmax(np.abs(res))])
+            if not model.line[worst] and np.exp(z[worst, 4]) <= 2 * _VANISHED:
+                return None
             model, z = model.freed(z, worst) if model.line[worst] else model.split(z, worst)
             c = model.chain(model.x_of(z))
             if c is None:

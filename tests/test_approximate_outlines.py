@@ -1,0 +1,42 @@
+"""approximate_arcs on outlines nobody here drew: DejaVu glyphs (matplotlib's TextPath
+on its bundled fonts), their contours sampled as the font's curves are flattened -
+sparse, with real corners next to each other (a stroke's square end)."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from geomspline import count_inflections
+from geomspline.approximate import CornerWarning, approximate_arcs
+from test_approximate_drawings import assert_chain
+
+pytestmark = pytest.mark.extras  # matplotlib
+
+GLYPHS = [("DejaVu Sans", "S"), ("DejaVu Sans", "g"), ("DejaVu Sans", "@"), ("DejaVu Sans", "&"),
+          ("DejaVu Serif", "g"), ("DejaVu Serif", "2"), ("DejaVu Serif", "O")]
+
+
+def contours(family, char, size=100.0):
+    """The closed contours of a glyph, each without its repeated last point."""
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import TextPath
+    path = TextPath((0, 0), char, size=size, prop=FontProperties(family=family))
+    return [c[:-1] for c in path.to_polygons(closed_only=True) if len(c) > 4]
+
+
+@pytest.mark.parametrize("tol", [0.5, 2.0])
+@pytest.mark.parametrize("family, char", GLYPHS)
+def test_glyph_contours_always_give_a_certified_chain(family, char, tol):
+    """Every contour gets a chain (corners added where needed, never 'no chain'), G1 at
+    every joint that is not a corner, corners on the contour's vertices, within tol by
+    a dense check, and no inflection the contour does not have."""
+    for p in contours(family, char):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", CornerWarning)
+            s = approximate_arcs(p, tol, closed=True)
+        assert_chain(s, p, tol, True)
+        starts = s.start_points[s.corners]
+        assert np.hypot(*(starts[:, None] - p[None]).transpose(2, 0, 1)).min(axis=1).max(initial=0) < 1e-9 * 100
+        assert set(s.added_corners.tolist()) <= set(range(len(p)))
+        assert s.inflections <= count_inflections(p, closed=True)
