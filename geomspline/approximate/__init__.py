@@ -23,7 +23,7 @@ from ..turns import sign_changes, turn_signs
 from ..validation import as_points, non_negative, positive
 from .certificate import chain_deviation
 from .corners import detect_corners
-from .polish import MAX_FIT_SEGMENTS, g1_fit
+from .polish import MAX_FIT_SEGMENTS, Cornered, g1_fit
 from .primitives import free_runs
 from .search import SEARCH_SHARE, Limits, NoChain, chain, refine, trial_junction
 
@@ -43,6 +43,7 @@ _REFERENCES = ("polyline", "spline")
 _SAG = 1.0 / 64  # reference="spline": the samples stay this share of tol from the spline
 _FINER = (1.0, 0.7, 0.5)  # shares of the search tolerance for the free runs tried in turn
 _FLAT = 1e-4  # arcs flatter than curvature _FLAT / extent only where the data demand them
+_LOOSE, _STRICT, _FIT = range(3)  # how a piece's stuck chain is answered (``_chain_rows``)
 
 
 def approximate_arcs(points, tol, *, closed=False, reference="polyline", corners=None,
@@ -138,9 +139,9 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
     cut = _corner_points(p, tol, closed, corners, corner_angle)
     rows, first, sag, added = [], [], 0.0, []
     cornering = corners is None and not limits.active and reference == "polyline"
-    todo = [(piece, wrap, cornering) for piece, wrap in _pieces(n, cut, closed)[::-1]]
+    todo = [(piece, wrap, _FIT if cornering else _LOOSE) for piece, wrap in _pieces(n, cut, closed)[::-1]]
     while todo:
-        piece, wrap, keep = todo.pop()  # keep: no inflection the polyline does not have, else a corner
+        piece, wrap, level = todo.pop()  # how a stuck chain is answered (_FIT, _STRICT, _LOOSE)
         sub = p[piece % n]
         if reference == "spline":
             spline = biarc_interpolate(sub, closed=wrap)
@@ -149,14 +150,15 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
                 sub = sub[:-1]
         try:
             piece_rows = _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits,
-                                      keep)
+                                      level)
         except NoChain as exc:
             # automatic corners and no limits: a corner where the chain stuck (the polyline's
-            # own corners are always within tol) - where the polyline turns little there,
-            # only when no chain that adds inflections exists either; else the refusal
+            # own corners are always within tol) if the polyline turns there by the corner
+            # angle (the fit stuck) or half of it (no chain keeps the inflections); else the
+            # piece again, answered more patiently; at last the refusal
             at, turn = _added_corner(p, piece, exc.index, wrap) if cornering else (None, 0.0)
-            if keep and turn < 0.5 * np.radians(corner_angle):
-                todo.append((piece, wrap, False))
+            if level > _LOOSE and turn < np.radians(corner_angle) * (1.0 if level == _FIT else 0.5):
+                todo.append((piece, wrap, level - 1))
                 continue
             if at is None:
                 x, y = origin + scale * exc.point @ frame
@@ -167,8 +169,8 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
                     f"corners= or lower corner_angle), points too sparse for the polyline "
                     f"(reference='spline'), or raise tol / relax the limits") from None
             added.append(int(piece[at] % n))
-            todo += [(piece[at:], False, cornering), (piece[:at + 1], False, cornering)] if not wrap else \
-                [(np.arange(piece[at], piece[at] + n + 1), False, cornering)]
+            todo += [(piece[at:], False, _FIT), (piece[:at + 1], False, _FIT)] if not wrap else \
+                [(np.arange(piece[at], piece[at] + n + 1), False, _FIT)]
             continue
         first.append(len(rows))
         rows += piece_rows
@@ -180,9 +182,25 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
     corner_segments = (first if closed else first[1:]) if len(cut) or added else ()
     out = ArcSpline(origin + scale * a @ frame, t @ frame, k / scale, scale * length, closed=closed,
                     corners=corner_segments)
+    _check_g1(out, scale)
     out.max_deviation = scale * (float(max(r[6] for r in rows)) + sag)
     out.added_corners = np.array(sorted(added), dtype=np.intp)
     return out
+
+
+def _check_g1(spline, scale):
+    """The promise checked on the result: one contiguous path, G1 at every joint that is
+    not a corner (to 1e-9)."""
+    joint = np.arange(len(spline)) if spline.closed else np.arange(1, len(spline))
+    before = joint - 1
+    te, ts = spline.end_tangents[before], spline.start_tangents[joint]
+    turn = np.abs(np.arctan2(te[:, 0] * ts[:, 1] - te[:, 1] * ts[:, 0], (te * ts).sum(axis=1)))
+    gap = np.hypot(*(spline.end_points[before] - spline.start_points[joint]).T)
+    smooth = ~np.isin(joint, spline.corners)
+    bad = (gap > 1e-9 * scale) | (smooth & (turn > 1e-9))
+    if bad.any():
+        raise RuntimeError(f"approximate_arcs: internal error, the chain breaks G1 at joint {int(joint[bad][0])} "
+                           f"(turn {float(turn[bad][0]):.3g} rad, gap {float(gap[bad][0]):.3g}); please report it")
 
 
 def _added_corner(p, piece, index, wrap):
@@ -228,10 +246,10 @@ def _pieces(n, cut, closed):
     return [(np.arange(b[i], b[i + 1] + 1), False) for i in range(len(b) - 1)]
 
 
-def _piece_chain(sub, piece, tol, wrap, limits, cornering):
+def _piece_chain(sub, piece, tol, wrap, limits, level):
     """Rows of the chain along one piece (``_chain_rows``), each distance bound then
     tightened by ``chain_deviation``."""
-    rows, q, period = _chain_rows(sub, piece, tol, wrap, limits, cornering)
+    rows, q, period = _chain_rows(sub, piece, tol, wrap, limits, level)
     a, t, k, length = (np.array([r[h] for r in rows]) for h in range(4))
     j0, j1 = np.array([r[4] for r in rows]), np.array([r[5] for r in rows])
     tight = chain_deviation(q, a, t, k, length, j0, j1, wrap, period)
@@ -252,12 +270,13 @@ def _merge_lines(rows):
     return out
 
 
-def _chain_rows(sub, piece, tol, wrap, limits, cornering):
+def _chain_rows(sub, piece, tol, wrap, limits, level):
     """Rows (a, t, k, L, j0, j1, dev) of the chain along one piece: one G1 segment per
     free primitive run when that certifies (``polish``; the fewest possible), else
-    the run split finer, else the greedy chain (``search``).  Where no chain keeps the
-    polyline's inflections, ``cornering``: NoChain (the driver adds a corner there),
-    else a chain that may add some (and a warning)."""
+    the run split finer, else the greedy chain (``search``).  ``level``: _FIT, a fit
+    that no cut brings near tol raises NoChain there; _STRICT, so does a greedy chain
+    that cannot keep the polyline's inflections; _LOOSE, that chain may add some (and
+    warns)."""
     q, origin, data = refine(np.vstack([sub, sub[:1]]) if wrap else sub, tol)
     origin = None if piece is None else np.append(piece, piece[:1])[origin]
     search_tol = SEARCH_SHARE * tol
@@ -276,13 +295,18 @@ def _chain_rows(sub, piece, tol, wrap, limits, cornering):
                                   known=known if share == 1 else None)
         if bounds is None:
             break
-        rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections, split=share == 1)
+        try:
+            rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections, split=share == 1)
+        except Cornered as exc:  # a corner near there: where allowed, the driver adds it
+            if level == _FIT and origin is not None:
+                raise NoChain(q[exc.index], int(origin[exc.index])) from None
+            break
         if rows is not None:
             return [r[:7] for r in rows], rows[0][7], None
     try:
         rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, True)
     except NoChain:  # no chain keeps the inflections locally: one that may add some
-        if cornering:
+        if level > _LOOSE:
             raise
         rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, False)
     if sign_changes(np.sign([r[2] for r in rows]), wrap) > inflections:

@@ -24,7 +24,7 @@ from . import shooting
 from .search import hermite_pairs
 from .shooting import VARS
 
-__all__ = ["g1_fit"]
+__all__ = ["Cornered", "g1_fit"]
 
 _ROUNDS = 3
 _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near the largest)
@@ -257,8 +257,11 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
         lines = (k == 0) | flat
         if closed and lines[-1] and lines[-2]:
             lines[-2] = k[-2] == 0
-        straight = _fit(q, bounds, prims, closed, tol, limits, data, lines,
-                        start=tuple(np.array([r[h] for r in rows]) for h in range(4)))
+        try:
+            straight = _fit(q, bounds, prims, closed, tol, limits, data, lines,
+                            start=tuple(np.array([r[h] for r in rows]) for h in range(4)))
+        except Cornered:
+            straight = None
         if straight is not None:
             rows = straight
     # no curvature sign change that the free fits or the polyline do not have
@@ -320,9 +323,20 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
         rows, z, res = _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks)
         if rows is not None:
             return rows
-        if z is None or model.m >= MAX_FIT_SEGMENTS or np.abs(res).max() > _CORNERED:
+        if z is not None and np.abs(res).max() > _CORNERED:
+            raise Cornered(int(picks()[np.argmax(np.abs(res))]))
+        if z is None or model.m >= MAX_FIT_SEGMENTS:
             return None
     return None
+
+
+class Cornered(Exception):
+    """The fit stays far outside tol near vertex ``index`` of q however it is cut: the
+    runs there meet at a corner no G1 chain rounds."""
+
+    def __init__(self, index):
+        super().__init__(index)
+        self.index = index
 
 
 def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks):
