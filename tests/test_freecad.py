@@ -70,14 +70,30 @@ def headless(tmp_path_factory):
 def gui(tmp_path_factory):
     freecad, xvfb = _need(("freecad", "FreeCAD"), ("xvfb-run",))
     workdir = tmp_path_factory.mktemp("fcgui")
-    result, _ = _run_freecad([xvfb, "-a", freecad], SCRIPTS / "gui.py", workdir, 180)
+    result, log = _run_freecad([xvfb, "-a", freecad], SCRIPTS / "gui.py", workdir, 180)
     keep = os.environ.get("GEOMSPLINE_ARTEFACTS")      # screenshots kept for CI
     if keep:
         os.makedirs(keep, exist_ok=True)
         for png in workdir.glob("*.png"):
             shutil.copy(png, keep)
     assert "error" not in result, result["error"]
+    result["log"] = log
     return result
+
+
+def _unexpected_errors(text):
+    """Exceptions a text reports (Python tracebacks and FreeCAD's one-line
+    ``file(line)<class 'X'>: ...``) other than GeomSplineError, the one a feature in
+    error raises from execute() for FreeCAD to mark it (0.20 prints its traceback)."""
+    lines = text.splitlines()
+    found = []
+    for i, line in enumerate(lines):
+        if line.strip().startswith("Traceback (most recent call last)"):
+            end = next((j for j in range(i + 1, len(lines)) if lines[j][:1] not in (" ", "\t")), len(lines) - 1)
+            found.append(lines[end])
+        elif re.search(r"\(\d+\)<class '", line):
+            found.append(line)
+    return [f for f in found if "GeomSplineError" not in f]
 
 
 def section(headless, name):
@@ -275,6 +291,20 @@ def test_helix_spline_follows_geomspline_and_rejects_unsafe_expressions(headless
     assert "Invalid" in unsafe["state"] and "only plain calls" in unsafe["status"]
 
 
+def test_helix_expressions_know_length_and_let_definitions_as_the_command_does(headless):
+    r = section(headless, "helix_let")
+    assert r["state"] == ["Up-to-date"] and r["valid"]
+    assert r["end_gap"] < 1e-9       # the same spline as geomspline.io.HelixSpec's equations give
+    bad = section(headless, "helix_bad_let")
+    assert "Invalid" in bad["state"] and "expected NAME = EXPRESSION" in bad["status"] and "\n" not in bad["status"]
+
+
+def test_lines_and_arcs_are_counted_by_the_rule_the_wire_is_built_by(headless):
+    r = section(headless, "line_rule")
+    assert r["state"] == ["Up-to-date"] and r["built"][0] > 0     # nearly flat arcs built as lines
+    assert r["counted"] == r["built"] and sum(r["counted"]) == r["edges"]
+
+
 def test_double_helix_joins_edge_ends_with_their_tangents(headless):
     r = section(headless, "double_helix")
     assert r["state"] == ["Up-to-date"] and r["valid"] and r["segments"] == 2 and r["g1"] < 1e-6
@@ -330,6 +360,68 @@ def test_saved_document_reopens_and_recomputes_to_the_same_shapes(headless):
 
 COMMANDS = ["ArcApproximation", "BiarcSpline", "CurvaturePlot", "DoubleHelix", "FairedSpline",
             "HelixSpline", "ScatteredSurface"]
+
+
+def test_no_traceback_in_the_report_view_or_on_stderr(gui):
+    assert gui["report_view"] is not None, "no report view found"
+    assert _unexpected_errors(gui["report_view"]) == [] and _unexpected_errors(gui["log"]) == []
+    assert "already deleted" not in gui["report_view"] + gui["log"]
+
+
+def test_cancel_removes_a_new_feature_and_another_close_keeps_it(gui):
+    r = gui["lifecycle"]
+    for case in ("helix", "biarc", "invalid"):
+        c = r["cancel_" + case]
+        assert c["made"] == 1 and c["opened"] and c["closed"] and c["removed"], case
+    assert r["cancel_invalid"]["invalid"] and not r["cancel_biarc"]["invalid"]
+    for case in ("close_dialog", "reset_edit"):      # kept as it is (an undo could take more), edit mode ends
+        assert r[case] == {"made": 1, "closed": True, "removed": False, "not_editing": True}, case
+
+
+def test_an_ok_waiting_for_its_result_is_kept_whatever_closes_the_panel(gui):
+    r = gui["lifecycle"]
+    for case, tolerance in (("another_command", 0.4), ("closed_after_ok", 0.5)):
+        c = r[case]
+        assert c["waits"] and c["tolerance"] == pytest.approx(tolerance, rel=1e-12), case
+        assert c["state"] == ["Up-to-date"] and c["closed"] and c["not_editing"], case
+        assert c["combs"] == [[0, 0], [0, 0]], case      # the panel's combs went with it
+    assert r["another_command"]["refused"]     # the other command did not start meanwhile
+
+
+def test_stop_ends_a_runaway_surface_and_ok_after_it_does_not_restart_it(gui):
+    r = gui["shepard_stop"]
+    assert r["reported"] and r["ended"] and not r["error"]    # the refinement reports and stops
+    assert "stopped" in r["text"] and "unchanged" in r["text"]
+    assert r["accepted"] is True and not r["rerun"] and r["closed"]
+    assert r["method"] == "ThinPlate" and r["unchanged"]
+
+
+def test_panels_fit_the_default_combo_view(gui):
+    for command in COMMANDS:
+        assert gui["runs"]["GeomSpline_" + command]["panel"]["cut_off"] == [], command
+    assert gui["background"]["busy_cut_off"] == []      # progress bar and Stop
+    assert gui["noisy"]["cut_off"] == []                 # the automatic boxes
+
+
+def test_noisy_points_show_the_estimate_keep_the_source_comb_near_and_say_fair_first(gui):
+    r = gui["noisy"]
+    assert r["automatic"] and r["noise_field"] == pytest.approx(r["estimate"], rel=1e-9) and r["estimate"] > 0
+    # the source's comb at the result's scale, its noise spikes capped at the result's longest tooth
+    # (a fifth of the part's diagonal: the box grows by at most that on each side)
+    bound = r["part"] * (1 + 2 * 2 ** 0.5 * 0.2) * (1 + 1e-6)
+    assert 0 < r["source_comb"] <= bound and r["comb"] <= bound
+    a = r["approx"]
+    assert a["state"] == ["Up-to-date"] and a["noise"] > a["tolerance"] / 3
+    assert "fair them first" in a["text"]
+
+
+def test_double_helix_summary_names_each_helix_and_the_length(gui):
+    r = gui["double_helix"]
+    found = [tuple(map(float, m)) for m in re.findall(r"k ([-\d.e+]+) tau ([-\d.e+]+)", r["text"])]
+    assert found == [pytest.approx((k, t), rel=1e-3, abs=1e-9) for k, t in zip(r["curvatures"], r["torsions"])]
+    assert len(found) == 2
+    length = float(re.search(r"length ([\d.]+) mm", r["text"]).group(1))
+    assert length == pytest.approx(r["length"], rel=1e-3)
 
 
 def test_workbench_activates_with_every_command_and_icon(gui):
@@ -409,6 +501,8 @@ def test_curvature_comb_is_a_view_option_of_planar_features(gui):
     edges = c["edges"]
     for (points, lines), density in ((c["on"], 8), (c["sparser"], 4)):
         assert points == 2 * lines and density * edges <= lines <= (2 * density + 1) * edges, density
+    # teeth far shorter than OCC's precision are drawn too (from the samples, not OCC edges)
+    assert c["tiny"] == c["sparser"] and c["tiny_extent"] <= c["part"] * (1 + 1e-3)
 
 
 def test_document_saved_without_the_gui_gets_view_providers_and_panels(gui):
@@ -419,9 +513,10 @@ def test_document_saved_without_the_gui_gets_view_providers_and_panels(gui):
 
 def test_task_panel_edits_and_recomputes(gui):
     panel = gui["panel"]
-    assert panel["fields"] == ["Curvature", "Graded", "Length", "Segments", "Torsion"]
+    assert panel["fields"] == ["Curvature", "Graded", "Length", "Let", "Segments", "Torsion"]
     assert panel["segments"] == panel["built"] == 5 and panel["torsion"] == "0.1"
-    assert panel["state"] == ["Up-to-date"]
+    assert panel["let"] == ["k0 = 0.2", "k1 = k0/2"] and panel["curvature"] == "k0 - k1*s/length"
+    assert panel["state"] == ["Up-to-date"] and panel["accepted"] and panel["closed"]
 
 
 def _read_png(path):

@@ -1,4 +1,5 @@
-"""GeomSpline commands: each builds one feature from the selection and opens its task panel."""
+"""GeomSpline commands: each builds one feature from the selection and opens its task panel
+(whose Cancel removes it again); none starts while a task dialog is open."""
 
 import FreeCAD
 import FreeCADGui
@@ -57,6 +58,9 @@ class _Command:
         return FreeCAD.ActiveDocument is not None
 
     def Activated(self):
+        from .viewprovider import task_view_busy
+        if task_view_busy(self.menu):
+            return
         doc = FreeCAD.ActiveDocument
         doc.openTransaction(self.menu)
         try:
@@ -68,6 +72,7 @@ class _Command:
         doc.recompute()
         doc.commitTransaction()
         FreeCADGui.Selection.clearSelection()
+        obj.ViewObject.Proxy.creating = True      # the panel's Cancel removes it
         FreeCADGui.ActiveDocument.setEdit(obj.Name, 0)
 
 

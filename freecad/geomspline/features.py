@@ -62,14 +62,15 @@ class Choice(NamedTuple):
     label: str      # the panel's check box: "automatic" / "no limit"
     start: float    # the value offered when the choice is unmade
     doc: str
+    shown: str = ""  # result property the panel's greyed field shows while the choice is made
 
 
 CHOICES = {}   # value property name -> Choice
 
 
-def _choice(value, label, start, doc, group):
+def _choice(value, label, start, doc, group, shown=""):
     """The property row of the choice that stands for ``value``'s "automatic" / "no limit"."""
-    choice = Choice(value + ("Automatic" if label == "automatic" else "NoLimit"), value, label, start, doc)
+    choice = Choice(value + ("Automatic" if label == "automatic" else "NoLimit"), value, label, start, doc, shown)
     CHOICES[value] = choice
     return ("App::PropertyBool", choice.prop, group, doc, True)
 
@@ -79,7 +80,8 @@ _NONE = {
     ("fair", "iterations"): ("automatic", 20, "Automatic schedule: Gauss-Newton steps until the curvature "
                              "converges (§6.2); off: exactly Iterations plain sweeps of Algorithm 6.2.1"),
     ("fair", "noise"): ("automatic", 0.01, "Noise estimated from the points; off: the points' noise "
-                        "(standard deviation across the curve) is Noise, e.g. a scanner's specification"),
+                        "(standard deviation across the curve) is Noise, e.g. a scanner's specification",
+                        "NoiseLevel"),
     ("approx", "min_radius"): ("no limit", 1.0, "Arcs of any radius; off: no arc smaller than MinRadius"),
     ("approx", "max_radius"): ("no limit", 1000.0,
                                "Arcs of any radius; off: arcs flatter than MaxRadius become lines"),
@@ -96,8 +98,8 @@ def _opt(method, key, group, *, choices=None):
     if o.kind == "choice":
         return ((_TYPES[o.kind], o.prop, group, doc, list(choices or o.choices)),)
     if o.initial is None:
-        label, start, what = _NONE[method, key]
-        return (_choice(o.prop, label, start, what, group), (_TYPES[o.kind], o.prop, group, doc, start))
+        label, start, what, *shown = _NONE[method, key]
+        return (_choice(o.prop, label, start, what, group, *shown), (_TYPES[o.kind], o.prop, group, doc, start))
     return ((_TYPES[o.kind], o.prop, group, doc, o.initial),)
 
 
@@ -169,9 +171,13 @@ def _text(quantity):
     return shown if back is not None and abs(back - v) <= 0.01 * abs(v) else f"{v:.3g} mm"
 
 
-def _count_kinds(obj, spline):
-    straight = np.abs(np.asarray(spline.curvatures)) * np.asarray(spline.lengths) < 1e-12
-    obj.Lines, obj.Arcs = int(straight.sum()), int((~straight).sum())
+def _wire(obj, spline, placement):
+    """The wire of an ``ArcSpline`` and its line and arc counts, both from the one segment
+    table (``ArcSpline.segments``: an arc whose sagitta is within ``line_tol`` is a line)."""
+    table = spline.segments(max_sweep=None)
+    lines = int(np.count_nonzero(table.sweep == 0.0))
+    obj.Lines, obj.Arcs = lines, len(table.sweep) - lines
+    return shapes.arc_spline_wire(table, placement)
 
 
 def _missing_module(exc):
@@ -387,6 +393,9 @@ def _tolerance(value, name="Tolerance"):
     return value
 
 
+_NOISE_LEVEL = ("App::PropertyLength", "NoiseLevel", "Result",
+                "Noise of the points (standard deviation across the curve): estimated (noise_level), "
+                "or the Noise given", 0.0)
 _LAMBDA, = _opt("biarc", "lam", "Spline")
 
 
@@ -411,8 +420,7 @@ class BiarcSpline(_Feature):
 
     def finish(self, obj, context, spline):
         placement, obj.PointCount = context
-        _count_kinds(obj, spline)
-        return shapes.arc_spline_wire(spline, placement)
+        return _wire(obj, spline, placement)
 
     def summary(self, obj):
         return f"{obj.PointCount} points -> {obj.SegmentCount} segments ({obj.Lines} lines, {obj.Arcs} arcs)"
@@ -441,7 +449,7 @@ class FairedSpline(_Feature):
                ("App::PropertyFloat", "RoughnessBefore", "Result",
                 "Curvature variation E_crv (6.1.3) of the source points", 0.0),
                ("App::PropertyFloat", "RoughnessAfter", "Result",
-                "Curvature variation E_crv (6.1.3) of the faired points", 0.0))
+                "Curvature variation E_crv (6.1.3) of the faired points", 0.0), _NOISE_LEVEL)
 
     def summary(self, obj):
         return (f"{obj.PointCount} points moved at most {_text(obj.MaxDisplacement)} "
@@ -472,7 +480,8 @@ class FairedSpline(_Feature):
         obj.InflectionsBefore, obj.InflectionsAfter = result.inflections_before, result.inflections_after
         obj.RoughnessBefore = before
         obj.RoughnessAfter = result.history[-1].roughness
-        return shapes.arc_spline_wire(result.spline, placement)
+        obj.NoiseLevel = result.noise
+        return shapes.arc_spline_wire(result.spline.segments(max_sweep=None), placement)
 
 
 _LIMITS = ("min_radius", "max_radius", "min_length", "reference", "corner_angle")
@@ -498,24 +507,29 @@ class ArcApproximation(_Feature):
     @staticmethod
     def compute(xy, tol, closed, limits, progress=None):
         from geomspline.approximate import approximate_arcs
-        return approximate_arcs(xy, tol, closed=closed, **dict(limits))
+        from geomspline.fairing import noise_level
+        return approximate_arcs(xy, tol, closed=closed, **dict(limits)), noise_level(xy, closed=closed)
 
-    def finish(self, obj, context, spline):
-        placement, obj.PointCount = context
+    def finish(self, obj, context, computed):
+        (placement, obj.PointCount), (spline, obj.NoiseLevel) = context, computed
         obj.Deviation = spline.max_deviation
         obj.Corners = len(spline.corners)
-        _count_kinds(obj, spline)
-        return shapes.arc_spline_wire(spline, placement)
+        return _wire(obj, spline, placement)
 
     OUTPUTS = (_SEGMENTS, _POINTS, *_LINES_ARCS,
                ("App::PropertyInteger", "Corners", "Result", "Sharp corners kept", 0),
                ("App::PropertyLength", "Deviation", "Result",
-                "Certified largest distance between the points' polyline and the arcs", 0.0))
+                "Certified largest distance between the points' polyline and the arcs", 0.0), _NOISE_LEVEL)
+    NOISY = 1 / 3   # noise above this share of the tolerance: the arcs follow it (and make corners)
 
     def summary(self, obj):
-        return (f"{obj.PointCount} points -> {obj.SegmentCount} segments ({obj.Lines} lines, {obj.Arcs} arcs, "
+        text = (f"{obj.PointCount} points -> {obj.SegmentCount} segments ({obj.Lines} lines, {obj.Arcs} arcs, "
                 f"{obj.Corners} corners); certified deviation {_text(obj.Deviation)} "
                 f"(tolerance {_text(obj.Tolerance)})")
+        if obj.NoiseLevel.Value > self.NOISY * obj.Tolerance.Value:
+            text += (f"; the points' noise (about {_text(obj.NoiseLevel)}) is more than a third of the tolerance, "
+                     "so the arcs follow it: fair them first (Faired spline) or raise the tolerance")
+        return text
 
 
 class HelixSpline(_Feature):
@@ -529,6 +543,9 @@ class HelixSpline(_Feature):
         ("App::PropertyString", "Curvature", "Helix",
          "Curvature k(s) > 0 as an expression in arc length s (pi, sin, cos, exp, sqrt, ...)", "0.2"),
         ("App::PropertyString", "Torsion", "Helix", "Torsion tau(s) as an expression in s", "0.05"),
+        ("App::PropertyStringList", "Let", "Helix", "Definitions NAME = EXPRESSION, in order, usable in "
+         "Curvature, Torsion and the definitions after them (the command's --let); every expression also "
+         "knows s and length", []),
         *_opt("helix", "length", "Helix"), *_opt("helix", "segments", "Helix"), *_opt("helix", "graded", "Helix"),
     )
 
@@ -541,17 +558,22 @@ class HelixSpline(_Feature):
     def prepare(self, obj, p):
         if p.Segments < 1:
             raise ValueError(f"Segments must be >= 1, got {p.Segments}")
-        args = (str(p.Curvature), str(p.Torsion), _tolerance(p.Length, "Length"), int(p.Segments), bool(p.Graded))
+        lets = []
+        for item in p.Let:
+            name, eq, text = item.partition("=")
+            if not eq:
+                raise ValueError(f"Let {item!r}: expected NAME = EXPRESSION")
+            lets.append((name.strip(), text.strip()))
+        args = (str(p.Curvature), str(p.Torsion), _tolerance(p.Length, "Length"), int(p.Segments), bool(p.Graded),
+                tuple(lets))
         return int(p.Segments), args, p.Placement
 
     @staticmethod
-    def compute(curvature, torsion, length, segments, graded, progress=None):
-        from geomspline.expressions import compile_expression
-        from types import SimpleNamespace
-
+    def compute(curvature, torsion, length, segments, graded, lets, progress=None):
         from geomspline.helix import natural_helix
-        equations = SimpleNamespace(k=compile_expression(curvature), tau=compile_expression(torsion))
-        return natural_helix(equations, length, segments, graded)
+        from geomspline.io import HelixSpec
+        spec = HelixSpec(curvature, torsion, length, segments, let=lets, graded=graded)
+        return natural_helix(spec.equations(), spec.length, spec.segments, spec.graded)
 
     def finish(self, obj, placement, computed):
         helix, obj.ErrorEstimate = computed
@@ -597,8 +619,34 @@ class DoubleHelix(_Feature):
         from geomspline.double_helix import double_helix
         return double_helix(p1, t1, p2, t2, objective=objective, weight=weight)
 
+    OUTPUTS = (_SEGMENTS, ("App::PropertyLength", "Length", "Result", "Arc length of the double helix", 0.0),
+               ("App::PropertyFloatList", "Curvatures", "Result", "Curvature of each helix (1/mm)", None),
+               ("App::PropertyFloatList", "Torsions", "Result", "Torsion of each helix (1/mm)", None))
+
     def finish(self, obj, context, helix):
+        obj.Length = float(np.sum(helix.lengths))
+        obj.Curvatures, obj.Torsions = [float(k) for k in helix.curvatures], [float(t) for t in helix.torsions]
         return shapes.helix_spline_wire(helix)
+
+    def summary(self, obj):
+        each = ", ".join(f"k {k:.4g} tau {t:.4g}" for k, t in zip(obj.Curvatures, obj.Torsions))
+        return (f"{obj.SegmentCount} helix segments ({each}, per mm), length {_text(obj.Length)}; "
+                f"{obj.Objective} objective")
+
+
+class _Reporting:
+    """An interpolator that reports each evaluation to ``progress`` (no step count): the
+    surface refinement evaluates it every round, so Stop ends the library call there."""
+
+    def __init__(self, interpolator, progress):
+        self.interpolator, self.progress, self.calls = interpolator, progress, 0
+        self.xy = interpolator.xy
+
+    def __call__(self, q):
+        if self.progress is not None:
+            self.calls += 1
+            self.progress(self.calls, 0)
+        return self.interpolator(q)
 
 
 class ScatteredSurface(_Feature):
@@ -656,7 +704,7 @@ class ScatteredSurface(_Feature):
         from geomspline.cad.occ import surface_spline
         from geomspline.scattered import make_interpolator
         interp = make_interpolator(pts, method, power=power, smoothing=smoothing, radius=radius)
-        tx, ty, c = surface_spline(interp, bounds, (grid, grid), tol)
+        tx, ty, c = surface_spline(_Reporting(interp, progress), bounds, (grid, grid), tol)
         return tx, ty, c, float(np.max(np.abs(interp(pts[:, :2]) - pts[:, 2])))
 
     def finish(self, obj, count, computed):
@@ -774,11 +822,12 @@ def make_arc_approximation(source, *, tolerance=0.01, min_radius=None, max_radiu
                  MinRadius=min_radius, MaxRadius=max_radius, MinLength=min_length)
 
 
-def make_helix_spline(curvature="0.2", torsion="0.05", length=60.0, segments=12, *, graded=False, doc=None,
-                      name="HelixSpline"):
-    """HelixSpline feature from curvature and torsion expressions in arc length s."""
-    return _make(HelixSpline, name, doc, Curvature=curvature, Torsion=torsion, Length=length,
-                 Segments=segments, Graded=graded)
+def make_helix_spline(curvature="0.2", torsion="0.05", length=60.0, segments=12, *, let=(), graded=False,
+                      doc=None, name="HelixSpline"):
+    """HelixSpline feature from curvature and torsion expressions in arc length s and the
+    total ``length``, with ``let`` definitions ((name, expression) pairs, as ``HelixSpec``)."""
+    return _make(HelixSpline, name, doc, Curvature=curvature, Torsion=torsion, Let=[f"{n} = {t}" for n, t in let],
+                 Length=length, Segments=segments, Graded=graded)
 
 
 def make_double_helix(first, second, *, first_end="End", second_end="Start", objective="normal",

@@ -13,7 +13,7 @@ import Part
 
 from .sources import from_plane
 
-__all__ = ["arc_spline_wire", "helix_spline_wire", "bspline_function_face", "curvature_comb"]
+__all__ = ["arc_spline_wire", "helix_spline_wire", "bspline_function_face", "comb_lines", "curvature_comb"]
 
 V = FreeCAD.Vector
 
@@ -44,11 +44,11 @@ def _wire(edges):
     return Part.Wire(edges)
 
 
-def arc_spline_wire(spline, placement):
-    """Wire of exact lines and arcs for an ``ArcSpline`` drawn in ``placement``'s XY: one
-    edge per row of the core's segment table (the line-or-arc rule every export uses)."""
+def arc_spline_wire(table, placement):
+    """Wire of exact lines and arcs drawn in ``placement``'s XY: one edge per row of an
+    ``ArcSpline``'s segment table (``spline.segments(max_sweep=None)``: the line-or-arc
+    rule every export uses)."""
     normal = placement.Rotation.multVec(V(0, 0, 1))
-    table = spline.segments(max_sweep=None)
     edges = []
     for p0, p1, c, r, sweep in zip(table.start, table.end, table.centre, table.radius.tolist(), table.sweep.tolist()):
         start = from_plane(p0, placement)
@@ -100,11 +100,14 @@ def _comb_samples(edge, samples):
     return out
 
 
-def curvature_comb(shape, samples, scale=0.0):
-    """Compound of comb teeth (outward, length k*scale) and the envelope of their tips.
+def comb_lines(shape, samples, scale=0.0, cap=None):
+    """The curvature comb of ``shape``'s edges as point pairs, drawn from the samples
+    themselves (no OCC edges: a tooth may be far shorter than OCC's precision).
 
+    Per edge: a tooth (outward, length k*scale, at most ``cap``) at each of its
+    ``samples`` + 1 points where the curvature is not 0, and the envelope of the tips.
     ``scale`` <= 0 picks one that makes the longest tooth a fifth of the shape's
-    bounding-box diagonal.  Returns (compound, largest curvature).
+    bounding-box diagonal.  Returns (teeth, envelope lines, largest curvature, scale).
     """
     combs = [_comb_samples(e, samples) for e in shape.Edges]
     if not combs:
@@ -112,12 +115,29 @@ def curvature_comb(shape, samples, scale=0.0):
     k_max = max(kv.Length for comb in combs for _, kv in comb)
     if scale <= 0:
         scale = 0.2 * shape.BoundBox.DiagonalLength / k_max if k_max > 0 else 1.0
-    shapes = []
+    teeth, envelope = [], []
     for comb in combs:
-        tips = [p - kv * scale for p, kv in comb]
-        shapes += [Part.LineSegment(p, tip).toShape()
-                   for (p, kv), tip in zip(comb, tips) if kv.Length * scale > 1e-9]
-        shapes.append(Part.makePolygon(tips))
+        tips = []
+        for p, kv in comb:
+            length = kv.Length * scale if cap is None else min(kv.Length * scale, cap)
+            tip = p - kv * (length / kv.Length) if kv.Length > 0 else p
+            if kv.Length > 0:
+                teeth.append((p, tip))
+            tips.append(tip)
+        envelope += list(zip(tips, tips[1:]))
+    return teeth, envelope, k_max, scale
+
+
+CONFUSION = 1e-7   # OCC's Precision::Confusion (mm): no edge is shorter
+
+
+def curvature_comb(shape, samples, scale=0.0):
+    """Compound of comb teeth (outward, length k*scale) and the envelope of their tips
+    (``comb_lines``; teeth shorter than OCC's precision are left out).  Returns
+    (compound, largest curvature)."""
+    teeth, envelope, k_max, _ = comb_lines(shape, samples, scale)
+    shapes = [Part.LineSegment(p, tip).toShape() for p, tip in teeth if (tip - p).Length > CONFUSION]
+    shapes += [Part.LineSegment(a, b).toShape() for a, b in envelope if (b - a).Length > CONFUSION]
     return Part.makeCompound(shapes), k_max
 
 

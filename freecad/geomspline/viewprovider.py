@@ -1,16 +1,19 @@
 """GUI side of the features: view provider (icon, double-click to edit) and task panel.
 
 The task panel is built from the feature's own property table: every parameter with
-the property's documentation as tooltip, lengths in FreeCAD's quantity field (any unit,
-shown in the user's unit schema), the stored choices "automatic" / "no limit" as a check
-box beside their value, ranges from ``geomspline.options``.  Each change previews the
+the property's documentation as tooltip, lengths and angles typed in any unit (shown in
+the user's unit schema where that keeps their digits), the stored choices "automatic" /
+"no limit" as a check box under their value (greyed: the value the last result used,
+e.g. the noise estimated), ranges from ``geomspline.options``.  Each change previews the
 result after a short pause and shows it in words (``summary()``); an error shows in red
 and OK is disabled.  The library call of a preview runs in a worker thread on plain
 copies of the input: when it takes longer than a moment the panel says "computing", shows
-a progress bar and a Stop button that discards the result (the feature stays as it was).
-A finished preview is written into the feature and the document recomputes, taking the
-result already computed.  Cancel undoes the edits.  Qt comes from FreeCAD's ``PySide``
-shim (PySide2 on 0.20 and 1.0, PySide6 on 1.1).
+a progress bar and a Stop button that ends the call at its next progress report and
+discards it (the feature stays as it was; OK then keeps it so).  A finished preview is
+written into the feature and the document recomputes, taking the result already
+computed.  Cancel undoes the edits (and removes a feature its command just made); a
+dialog closed otherwise keeps the feature as it is, after the result an OK waits for.
+Qt comes from FreeCAD's ``PySide`` shim (PySide2 on 0.20 and 1.0, PySide6 on 1.1).
 """
 
 import threading
@@ -44,7 +47,7 @@ def _source_spline(obj):
     from .features import _planar
     from .shapes import arc_spline_wire
     xy, placement = _planar(obj)
-    return arc_spline_wire(biarc_interpolate(xy, closed=obj.Closed), placement)
+    return arc_spline_wire(biarc_interpolate(xy, closed=obj.Closed).segments(max_sweep=None), placement)
 
 
 class _CombNode:
@@ -63,27 +66,35 @@ class _CombNode:
         self.switch.addChild(sep)
         root.addChild(self.switch)
 
-    def draw(self, shape, density, scale):
-        """Draw the comb of ``shape`` (None: hide); returns the scale used (0 if none)."""
-        from .shapes import curvature_comb
-        points, index, used = [], [], 0.0
+    def draw(self, shape, density, scale, cap=None):
+        """Draw the comb of ``shape`` (None: hide), teeth at most ``cap`` long; returns
+        (scale used, longest tooth), (0, 0) if none."""
+        from .shapes import comb_lines
+        points, index, used, longest = [], [], 0.0, 0.0
         if shape is not None:
             try:
-                comb, k_max = curvature_comb(shape, density, scale)
+                teeth, envelope, k_max, used = comb_lines(shape, density, scale, cap)
             except ValueError:
-                comb, k_max = None, 0.0
-            if comb is not None:
-                used = scale if scale > 0 else (0.2 * shape.BoundBox.DiagonalLength / k_max if k_max > 0 else 1.0)
-                for edge in comb.Edges:
-                    start = len(points)
-                    points += [(v.x, v.y, v.z) for v in edge.discretize(2)]
-                    index += list(range(start, len(points))) + [-1]
+                teeth, envelope, k_max, used = [], [], 0.0, 0.0
+            longest = k_max * used if cap is None else min(k_max * used, cap)
+            for a, b in teeth + envelope:
+                index += [len(points), len(points) + 1, -1]
+                points += [(a.x, a.y, a.z), (b.x, b.y, b.z)]
         self.points.point.setValues(0, len(points), points)
         self.points.point.setNum(len(points))
         self.lines.coordIndex.setValues(0, len(index), index)
         self.lines.coordIndex.setNum(len(index))
         self.switch.whichChild = 0 if points else -1
-        return used
+        return used, longest
+
+    def extent(self):
+        """Diagonal of the bounding box of the points drawn (0 when hidden)."""
+        n = self.size()[0]
+        if not n:
+            return 0.0
+        import numpy as np
+        pts = np.array([tuple(self.points.point[i]) for i in range(n)])
+        return float(np.linalg.norm(np.ptp(pts, axis=0)))
 
     def size(self):
         if self.switch.whichChild.getValue() < 0:
@@ -136,14 +147,17 @@ class ViewProvider:
         # the combs the open panel adds are left out for large curves (seconds of OCC work)
         small = max(obj.SegmentCount, 2 * getattr(obj, "PointCount", 0)) <= EDITING_COMB_SEGMENTS
         shown = visible and (vobj.CurvatureComb or (self.editing and small))
-        scale = self.comb.draw(obj.Shape if shown else None, density, scale)
+        scale, longest = self.comb.draw(obj.Shape if shown else None, density, scale)
         source = None
         if shown and self.editing and scale and small:
             try:
                 source = _source_spline(obj)
             except ValueError:
                 source = None
-        self.source_comb.draw(source, density, scale)
+        # at the result's scale; the teeth of a rough source (noise: curvature spikes 100x the
+        # part) capped at the result's longest tooth, so that the comb shows where, not how much
+        cap = (longest or 0.2 * obj.Shape.BoundBox.DiagonalLength) if source is not None else None
+        self.source_comb.draw(source, density, scale, cap=cap)
 
     def comb_size(self):
         """(points, teeth and envelope lines) drawn by the comb: (0, 0) when it is off."""
@@ -173,7 +187,7 @@ class ViewProvider:
         if mode != 0:
             return None
         self.panel = None          # (its quantity fields must be gone before new ones are made)
-        self.panel = TaskPanel(vobj.Object)
+        self.panel = TaskPanel(vobj.Object, new=self.__dict__.pop("creating", False))
         FreeCADGui.Control.showDialog(self.panel)
         self.panel.sync_ok()    # the OK button exists now
         return True
@@ -181,12 +195,17 @@ class ViewProvider:
     def unsetEdit(self, vobj, mode=0):
         if mode != 0:
             return None
-        if getattr(self, "panel", None) is not None:
-            self.panel.release()
-        FreeCADGui.Control.closeDialog()
+        panel, self.panel = getattr(self, "panel", None), None
+        if panel is not None and panel.alive():
+            panel.leave()          # (a no-op after OK or Cancel)
+            FreeCADGui.Control.closeDialog()
+        elif panel is not None:    # the dialog is gone already: finish once FreeCAD is done closing it
+            QtCore.QTimer.singleShot(0, panel.dialog_gone)
         return True
 
     def doubleClicked(self, vobj):
+        if task_view_busy(vobj.Object.Label):
+            return True
         FreeCADGui.ActiveDocument.setEdit(vobj.Object.Name, 0)
         return True
 
@@ -200,17 +219,35 @@ class ViewProvider:
     __setstate__ = loads
 
 
-_LOADERS = []
+def task_view_busy(what):
+    """True (and one line said) when a task dialog is open: it is closed with OK or Cancel
+    before another feature is made or edited; a GeomSpline panel that waits for its result
+    after OK says so."""
+    if not FreeCADGui.Control.activeDialog():
+        return False
+    gui_doc = FreeCADGui.ActiveDocument
+    editing = gui_doc.getInEdit() if gui_doc is not None else None
+    panel = getattr(getattr(editing, "Proxy", None), "panel", None)
+    if isinstance(panel, TaskPanel) and panel.close_when_done:
+        why = f"the {panel.label} panel closes when its result is in (or press Stop)"
+    else:
+        why = "close the open task panel (OK or Cancel) first"
+    FreeCAD.Console.PrintError(f"GeomSpline {what}: {why}\n")
+    return True
 
 
-def _loader():
-    """FreeCAD's widget factory, kept alive: the widgets it makes die with it."""
-    if not _LOADERS:
-        _LOADERS.append(FreeCADGui.UiLoader())
-    return _LOADERS[0]
+def _quantity_text(value, unit):
+    """``value`` in ``unit`` as the user's unit schema shows it when that keeps its digits
+    (to 1e-12), else in ``unit`` with 12 significant digits."""
+    q = FreeCAD.Units.Quantity(value, unit)
+    try:
+        back = FreeCAD.Units.Quantity(q.UserString).getValueAs(unit).Value
+    except Exception:
+        back = None
+    return q.UserString if back is not None and abs(back - value) <= 1e-12 * max(abs(value), 1e-300) \
+        else f"{value:.12g} {unit}"
 
 
-_LENGTH = FreeCAD.Units.Quantity(1, "mm").Unit
 
 
 class _Field:
@@ -218,10 +255,10 @@ class _Field:
     or ValueError, ``changed`` signals to watch; ``auto`` the check box of its stored
     choice ("automatic", "no limit"), if it has one."""
 
-    def __init__(self, obj, name, opt, parent):
+    def __init__(self, obj, name, opt):
         kind = obj.getTypeIdOfProperty(name)
         value = getattr(obj, name)
-        self.name, self.opt, self.auto, self.native = name, opt, None, None
+        self.name, self.opt, self.auto, self.unit = name, opt, None, None
         self.choice = type(obj.Proxy).choice_of(name)
         low = getattr(opt, "low", None)
         high = getattr(opt, "high", None)
@@ -242,16 +279,17 @@ class _Field:
         elif kind == "App::PropertyString":
             w = QtGui.QLineEdit(value)
             self.read, self.changed = w.text, [w.textChanged]
-        elif kind in ("App::PropertyLength", "App::PropertyDistance"):
-            w = self.native = _loader().createWidget("Gui::InputField", parent)   # keeps full precision
-            w.setProperty("unit", "mm")
-            w.setProperty("quantity", FreeCAD.Units.Quantity(value.Value, "mm"))
-            self.read, self.changed = lambda: self._length(w.text()), [w.textChanged]
-        elif kind == "App::PropertyAngle":
-            w = self.native = _loader().createWidget("Gui::InputField", parent)
-            w.setProperty("unit", "deg")
-            w.setProperty("quantity", FreeCAD.Units.Quantity(value.Value, "deg"))
-            self.read, self.changed = lambda: self._angle(w.text()), [w.textChanged]
+        elif kind == "App::PropertyStringList":     # one line, the items separated by ";"
+            w = QtGui.QLineEdit("; ".join(value))
+            w.setPlaceholderText("NAME = EXPRESSION; ...")
+            self.read, self.changed = lambda: [t.strip() for t in w.text().split(";") if t.strip()], [w.textChanged]
+        elif kind in ("App::PropertyLength", "App::PropertyDistance", "App::PropertyAngle"):
+            # a line edit of quantities in any unit (made here, not by FreeCAD's UiLoader: PySide
+            # knows when it is deleted, so no stale wrapper reaches the next panel)
+            self.unit = "deg" if kind == "App::PropertyAngle" else "mm"
+            w = QtGui.QLineEdit(_quantity_text(value.Value, self.unit))
+            what = "an angle" if self.unit == "deg" else "a length"
+            self.read, self.changed = lambda: self._quantity(w.text(), self.unit, what), [w.textChanged]
         else:                                   # App::PropertyFloat
             w = QtGui.QDoubleSpinBox()
             w.setDecimals(6)
@@ -269,15 +307,29 @@ class _Field:
             w.setEnabled(not box.isChecked())
             box.toggled.connect(lambda on: w.setEnabled(not on))
             self.auto = box
+            self.show_choice(obj)
             row = QtGui.QWidget()
-            layout = QtGui.QHBoxLayout(row)
+            layout = QtGui.QVBoxLayout(row)      # the box under its value: fits a narrow task view
             layout.setContentsMargins(0, 0, 0, 0)
-            layout.addWidget(w, 1)
+            layout.addWidget(w)
             layout.addWidget(box)
             self.widget = row
             self.changed.append(box.toggled)
         for x in {w, self.widget}:
             x.setToolTip(tip)
+
+    def show_choice(self, obj):
+        """While the choice is made, show the value it stood for in the last result
+        (``Choice.shown``: the noise estimated), not the value offered when unmade."""
+        if self.auto is None or not self.choice.shown or not self.auto.isChecked():
+            return
+        value = getattr(obj, self.choice.shown)
+        self.field.blockSignals(True)      # not an edit
+        if self.unit is not None:
+            self.field.setText(_quantity_text(value.Value, self.unit))
+        else:
+            self.field.setValue(float(value))
+        self.field.blockSignals(False)
 
     def _quantity(self, text, unit, what):
         try:
@@ -287,12 +339,6 @@ class _Field:
         if q.Unit != FreeCAD.Units.Quantity(1, unit).Unit and q.Unit != FreeCAD.Units.Quantity(1).Unit:
             raise ValueError(f"{self.name}: {text!r} is not {what}")
         return q.getValueAs(unit).Value if q.Unit != FreeCAD.Units.Quantity(1).Unit else q.Value
-
-    def _length(self, text):
-        return self._quantity(text, "mm", "a length")
-
-    def _angle(self, text):
-        return self._quantity(text, "deg", "an angle")
 
     def values(self):
         """{property: value} to write (a made choice leaves the value as stored);
@@ -348,29 +394,32 @@ class _Run:
 
 
 class TaskPanel:
-    """Edit a feature's parameters with a live result; OK keeps the edits, Cancel undoes them."""
+    """Edit a feature's parameters with a live result; OK keeps the edits, Cancel undoes
+    them (and removes a feature its command just made: ``new``)."""
 
     DELAY_MS = 400   # preview this long after the last change
     BLOCK_S = 0.3    # a preview not done by then goes on in the background (progress bar, Stop)
     POLL_MS = 100    # how often a background preview is looked at
 
-    def __init__(self, obj):
+    def __init__(self, obj, new=False):
         from .features import describe
         self.describe = describe
-        self.obj = obj
+        # the feature, its proxies and name kept apart: Cancel of a new one deletes it
+        self.obj, self.name, self.label, self.new = obj, obj.Name, obj.Label, new
+        self.proxy, self.view = obj.Proxy, getattr(obj.ViewObject, "Proxy", None)
         self.doc = obj.Document
         self.doc.openTransaction(f"Edit {obj.Label}")
         self.form = QtGui.QWidget()
         self.form.setWindowTitle(obj.Label)
-        self.form.setMinimumWidth(320)
         self.form.setWindowIcon(QtGui.QIcon(icon_path(obj.Proxy.ICON)))
         layout = QtGui.QFormLayout(self.form)
+        layout.setRowWrapPolicy(QtGui.QFormLayout.WrapLongRows)   # narrow task view: label above field
         about = QtGui.QLabel(obj.Proxy.ABOUT)
         about.setWordWrap(True)
         layout.addRow(about)
         self.fields, self.editors = {}, {}
         for name in obj.Proxy.editable(obj):
-            field = _Field(obj, name, type(obj.Proxy).option_of(name), self.form)
+            field = _Field(obj, name, type(obj.Proxy).option_of(name))
             layout.addRow(name, field.widget)
             self.fields[name] = field
             self.editors[name] = (field.field, field.read)
@@ -400,20 +449,39 @@ class TaskPanel:
         self.poll.timeout.connect(self._poll)
         self.run = None               # the preview computing in the background
         self.close_when_done = False  # OK pressed while computing
+        self.active = True            # until OK, Cancel or the dialog closes otherwise (not 'open': FreeCAD calls that)
+        self.form.destroyed.connect(lambda *_: QtCore.QTimer.singleShot(0, self.dialog_gone))
         self.written = False
         self._ok = None
         self.valid = True
         try:
-            self.obj.Proxy.pin(self.obj.Proxy.job(self.obj)[0])   # Cancel goes back to it at once
+            self.proxy.pin(self.proxy.job(self.obj)[0])   # Cancel goes back to it at once
         except Exception:
             pass
         self.show_result()
         self._editing(True)
 
     def _editing(self, on):
-        proxy = getattr(getattr(self.obj, "ViewObject", None), "Proxy", None)
-        if hasattr(proxy, "set_editing"):
-            proxy.set_editing(on)
+        if hasattr(self.view, "set_editing") and self._exists():
+            self.view.set_editing(on)
+
+    def _exists(self):
+        """The feature is still in its document (Cancel of a new one deletes it)."""
+        return self._document_open() and self.doc.getObject(self.name) is not None
+
+    def _document_open(self):
+        try:
+            return bool(self.doc.Name)
+        except ReferenceError:     # the document is closed
+            return False
+
+    def alive(self):
+        """The panel's widgets still exist (FreeCAD deletes them with the dialog)."""
+        try:
+            self.result.objectName()
+            return True
+        except RuntimeError:
+            return False
 
     def source_comb_size(self):
         """(points, lines) of the source's comb drawn while the panel is open."""
@@ -444,10 +512,10 @@ class TaskPanel:
         self._discard()
         try:
             values = self.values()
-            job, _ = self.obj.Proxy.job(self.obj, values)   # reads the document here
+            job, _ = self.proxy.job(self.obj, values)   # reads the document here
         except Exception as exc:
             return self.show_error(self.describe(exc))
-        if self.obj.Proxy.recall(job) is not None or not self.obj.Proxy.THREADED:
+        if self.proxy.recall(job) is not None or not self.proxy.THREADED:
             return self._apply(values)
         self.run = _Run(job, values)
         self.run.thread.join(self.BLOCK_S)
@@ -464,13 +532,14 @@ class TaskPanel:
     def _finished(self):
         run, self.run = self.run, None
         self.poll.stop()
-        self.busy.hide()
+        if self.alive():
+            self.busy.hide()
         if run.error is not None:
             self.close_when_done = False
             return self.show_error(self.describe(run.error))
-        self.obj.Proxy.remember(run.job, run.result)
+        self.proxy.remember(run.job, run.result)
         self._apply(run.values)
-        if self.close_when_done:
+        if self.close_when_done and self.active:
             self.close_when_done = False
             button = self.ok_button()
             if self.valid and button is not None:
@@ -479,6 +548,8 @@ class TaskPanel:
     def _poll(self):
         if self.run is None:
             return self.poll.stop()
+        if not self.alive():      # the dialog went without unsetEdit
+            return self.dialog_gone()
         if getattr(self.doc, "Recomputing", False):   # a recompute's progress bar runs the event loop
             return
         if self.run.done:
@@ -509,7 +580,8 @@ class TaskPanel:
             self.run.stopped.set()
             self.run = None
         self.poll.stop()
-        self.busy.hide()
+        if self.alive():
+            self.busy.hide()
 
     def stop(self):
         """The Stop button: discard the preview; the feature stays as it was."""
@@ -518,7 +590,7 @@ class TaskPanel:
         self._discard()
         self.close_when_done = False
         self.show_result()
-        self.result.setText("preview stopped; the feature is unchanged: " + self.result.text())
+        self.result.setText("preview stopped; the feature is unchanged (OK keeps it so): " + self.result.text())
 
     def wait(self, timeout=60.0):
         """Process events until the background preview is done (scripts and tests)."""
@@ -528,17 +600,35 @@ class TaskPanel:
             time.sleep(0.01)
         return self.run is None
 
+    def _wait_for_ok(self):
+        """OK was pressed while computing and the dialog is closing now: wait for that
+        result (Stop still works while the widgets live) and apply it."""
+        self.timer.stop()
+        self.poll.stop()
+        self.close_when_done = False      # applied here, not through the OK button
+        run = self.run
+        while self.run is run and not run.done:
+            if self.alive():
+                QtGui.QApplication.processEvents()
+            run.thread.join(0.02)
+        if self.run is run:
+            self._finished()
+
     def show_result(self):
         if "Invalid" in self.obj.State:
             return self.show_error(self.obj.getStatusString())
-        self.result.setStyleSheet("")
-        self.result.setText(self.obj.Proxy.summary(self.obj))
         self._set_valid(True)
+        if self.alive():
+            self.result.setStyleSheet("")
+            self.result.setText(self.proxy.summary(self.obj))
+            for field in self.fields.values():
+                field.show_choice(self.obj)
 
     def show_error(self, text):
-        self.result.setStyleSheet("color: #c00000")
-        self.result.setText(text.splitlines()[0] if text else "error")
         self._set_valid(False)
+        if self.alive():
+            self.result.setStyleSheet("color: #c00000")
+            self.result.setText(text.splitlines()[0] if text else "error")
 
     def _set_valid(self, valid):
         self.valid = valid
@@ -573,7 +663,9 @@ class TaskPanel:
         self._set_ok(self.valid and self.run is None)
 
     def accept(self):
-        if self.run is None:
+        """OK: a change not previewed yet is previewed first; while computing, the panel
+        closes when the result is in.  After Stop the feature is kept as it is."""
+        if self.timer.isActive():
             self.preview()
         if self.run is not None:   # still computing: close when done (Stop goes back)
             self.close_when_done = True
@@ -581,40 +673,66 @@ class TaskPanel:
             return False
         if not self.valid:
             return False   # stays open with the error shown
-        self.doc.recompute()
-        self.doc.commitTransaction()
-        self._close()
+        self._end(commit=True)
         return True
 
     def reject(self):
-        self.timer.stop()
-        self._discard()
-        self.doc.abortTransaction()
-        if self.written:
-            self.doc.recompute()       # back to the pinned result
-        self._close()
+        self._end(commit=False)
         return True
 
-    def _close(self):
-        self.obj.Proxy.pin(None)
+    def leave(self):
+        """The dialog closes without OK or Cancel (another edit, ``Control.closeDialog``):
+        an OK waiting for its result gets it; the feature is kept as it is (an undo of
+        everything since the panel opened could take other objects made meanwhile)."""
+        if not self.active:
+            return
+        if self.close_when_done and self.run is not None:
+            self._wait_for_ok()
+        self._end(commit=True, reset=False)
+
+    def dialog_gone(self):
+        """The dialog was deleted without OK, Cancel or unsetEdit (``Control.closeDialog``):
+        as ``leave``, then this feature out of edit mode."""
+        if not self.active:
+            return
+        self.leave()
+        gui_doc = FreeCADGui.getDocument(self.doc.Name) if self._document_open() else None
+        editing = gui_doc.getInEdit() if gui_doc is not None else None
+        if editing is not None and getattr(editing, "Object", None) is not None and editing.Object.Name == self.name:
+            gui_doc.resetEdit()
+
+    def _end(self, commit, reset=True):
+        """Close once: stop the preview, commit or undo the edits (undoing a new feature
+        removes it), hide the panel's combs, leave edit mode (``reset``)."""
+        if not self.active:
+            return
+        self.active = False
+        self.timer.stop()
+        self._discard()
+        if self._document_open():
+            if commit:
+                self.doc.recompute()
+                self.doc.commitTransaction()
+            else:
+                self.doc.abortTransaction()
+                if self._exists() and self.new:      # (the abort undid its creation too, on 0.20)
+                    self.doc.removeObject(self.name)
+                elif self._exists() and self.written:
+                    self.doc.recompute()       # back to the pinned result
+        self.proxy.pin(None)
         self._editing(False)
         self.release()
-        FreeCADGui.ActiveDocument.resetEdit()
+        if reset and FreeCADGui.ActiveDocument is not None:
+            FreeCADGui.ActiveDocument.resetEdit()
 
     def release(self):
-        """Drop every widget made in C++ (the panel is closing).  FreeCAD deletes the
-        quantity fields and the OK button with the dialog without telling PySide: a wrapper
+        """Stop the timers and the preview and drop the OK button (the panel is closing):
+        FreeCAD deletes that button with the dialog without telling PySide, and a wrapper
         kept past that can be handed to a new widget at the same address ("Internal C++
         object already deleted" in the next panel)."""
         self.timer.stop()
         self.poll.stop()
         self._discard()
-        for field in self.fields.values():
-            if field.native is not None:
-                try:
-                    field.native.setParent(None)   # Python's now: deleted with its last reference
-                except RuntimeError:
-                    pass
         self.fields, self.editors, self._ok = {}, {}, None
 
     def getStandardButtons(self):

@@ -72,11 +72,41 @@ def run_command(doc, name, selection):
     return info, new
 
 
-def ok_button():
-    """The OK button of the open task dialog, found as a user sees it (the task view's buttons)."""
-    buttons = [b.button(QtGui.QDialogButtonBox.Ok) for b in Gui.getMainWindow().findChildren(QtGui.QDialogButtonBox)]
+def ok_button(which=QtGui.QDialogButtonBox.Ok):
+    """The OK (or ``which``) button of the open task dialog, found as a user sees it (the task view's buttons)."""
+    buttons = [b.button(which) for b in Gui.getMainWindow().findChildren(QtGui.QDialogButtonBox)]
     buttons = [b for b in buttons if b is not None]
     return buttons[0] if len(buttons) == 1 else None
+
+
+def report_view():
+    """The text of FreeCAD's report view (Python errors of slots and callbacks go there)."""
+    views = [w for w in Gui.getMainWindow().findChildren(QtGui.QTextEdit)
+             if w.metaObject().className() == "Gui::DockWnd::ReportOutput"]
+    return views[0].toPlainText() if views else None
+
+
+def cut_off(panel):
+    """The panel's widgets not shown whole in the task view: the form wider than the part
+    of it in view, a widget beyond that part, a text label or button narrower than its
+    text, a wrapped label shorter than its lines."""
+    form = panel.form
+    form.layout().activate()      # (rows just shown or hidden)
+    view = form.visibleRegion().boundingRect()
+    bad = [["form", form.width(), view.width()]] if form.width() > view.width() else []
+    for w in form.findChildren(QtGui.QWidget):
+        if not w.isVisible():
+            continue
+        name = f"{w.metaObject().className()} {w.text() if isinstance(w, (QtGui.QLabel, QtGui.QAbstractButton)) else ''}"
+        left = w.mapTo(form, QtCore.QPoint(0, 0)).x()
+        if left + w.width() > view.right() + 1:
+            bad.append(["beyond", name[:50], left + w.width(), view.right() + 1])
+        if isinstance(w, QtGui.QLabel) and w.wordWrap():
+            if w.height() < w.heightForWidth(w.width()):
+                bad.append(["short", name[:50], w.height(), w.heightForWidth(w.width())])
+        elif isinstance(w, (QtGui.QLabel, QtGui.QAbstractButton)) and w.text() and w.width() < w.sizeHint().width():
+            bad.append(["narrow", name[:50], w.width(), w.sizeHint().width()])
+    return bad
 
 
 def events(n=20):
@@ -88,7 +118,8 @@ def events(n=20):
 def exercise_panel(obj, panel):
     """Read the panel, type a length in inches, read the live result, type a bad value,
     fix it, accept; save a picture of the panel."""
-    out = {"fields": list(panel.fields), "result": panel.result.text(),
+    events()
+    out = {"fields": list(panel.fields), "result": panel.result.text(), "cut_off": cut_off(panel),
            "combs": [obj.ViewObject.Proxy.comb_size(), panel.source_comb_size()]
            if hasattr(obj.ViewObject.Proxy, "comb_size") else None,
            "tooltips": all(f.widget.toolTip() for f in panel.fields.values())}
@@ -149,6 +180,7 @@ def background(approx, faired):
     cls.compute = staticmethod(counting)
     try:
         Gui.ActiveDocument.setEdit(approx.Name, 0)
+        events()
         panel = approx.ViewObject.Proxy.panel
         panel.BLOCK_S = 0.0                  # every preview goes on in the background
         before = shape_state(approx)
@@ -157,6 +189,7 @@ def background(approx, faired):
         run = panel.run
         out["busy"] = [run is not None, not panel.busy.isHidden(), "computing" in panel.result.text(),
                        panel.stop_button.isEnabled()]
+        out["busy_cut_off"] = cut_off(panel)
         panel.stop_button.click()
         run.thread.join(60)
         events()
@@ -208,6 +241,130 @@ def background(approx, faired):
     return out
 
 
+def names(doc):
+    return sorted(o.Name for o in doc.Objects)
+
+
+def lifecycle(doc, sk, approx):
+    """Cancel of a feature a command just made, the dialog closed without OK or Cancel,
+    another command while a panel waits for its result after OK: the document as the user
+    left it (the fixture fails on any traceback in the report view or the log)."""
+    out = {}
+    cancel = QtGui.QDialogButtonBox.Cancel
+    for case, command, selection in (("helix", "GeomSpline_HelixSpline", []),
+                                     ("biarc", "GeomSpline_BiarcSpline", [(sk, "")]),
+                                     ("invalid", "GeomSpline_BiarcSpline", [(sk, "Vertex1")])):
+        before = names(doc)
+        Gui.Selection.clearSelection()
+        for obj, sub in selection:
+            Gui.Selection.addSelection(obj, sub) if sub else Gui.Selection.addSelection(obj)
+        Gui.runCommand(command)
+        made = [n for n in names(doc) if n not in before]
+        opened = bool(Gui.Control.activeDialog()) and ok_button(cancel) is not None
+        invalid = bool(made) and "Invalid" in doc.getObject(made[0]).State
+        ok_button(cancel).click()
+        events()
+        out["cancel_" + case] = {"made": len(made), "opened": opened, "invalid": invalid,
+                                 "closed": not Gui.Control.activeDialog(), "removed": names(doc) == before}
+    for case, close in (("close_dialog", Gui.Control.closeDialog), ("reset_edit", Gui.ActiveDocument.resetEdit)):
+        before = names(doc)
+        Gui.Selection.clearSelection()
+        Gui.runCommand("GeomSpline_HelixSpline")
+        made = len(names(doc)) - len(before)
+        close()
+        events()
+        out[case] = {"made": made, "closed": not Gui.Control.activeDialog(), "removed": names(doc) == before,
+                     "not_editing": Gui.ActiveDocument.getInEdit() is None}
+    vp = approx.ViewObject.Proxy
+    for case, tolerance in (("another_command", 0.4), ("closed_after_ok", 0.5)):
+        Gui.ActiveDocument.setEdit(approx.Name, 0)
+        panel = vp.panel
+        panel.BLOCK_S = 0.0                  # the result comes in the background
+        panel.fields["Tolerance"].field.setText(f"{tolerance} mm")
+        waits = panel.accept() is False and panel.run is not None
+        before = names(doc)
+        if case == "another_command":
+            Gui.Selection.clearSelection()
+            Gui.runCommand("GeomSpline_HelixSpline")      # refused: the panel closes when its result is in
+            refused = names(doc) == before and bool(Gui.Control.activeDialog())
+            panel.wait()
+        else:
+            Gui.Control.closeDialog()
+            refused = None
+        end = time.monotonic() + 60
+        while panel.active and time.monotonic() < end:
+            events(1)
+        events()
+        out[case] = {"waits": waits, "refused": refused, "tolerance": approx.Tolerance.Value, "state": approx.State,
+                     "closed": not Gui.Control.activeDialog(), "combs": [vp.comb_size(), vp.source_comb.size()],
+                     "not_editing": Gui.ActiveDocument.getInEdit() is None}
+    return out
+
+
+def shepard_stop(surface):
+    """A surface preview that would refine for hours: Stop ends the library call, OK after
+    Stop keeps the feature as it was and closes (no second run)."""
+    Gui.ActiveDocument.setEdit(surface.Name, 0)
+    panel = surface.ViewObject.Proxy.panel
+    panel.BLOCK_S = 0.0
+    before = shape_state(surface)
+    method = panel.fields["Method"].field
+    method.setCurrentIndex(method.findText("Shepard"))
+    panel.fields["SurfaceTolerance"].field.setText("1e-7 mm")
+    panel.preview()
+    run = panel.run
+    end = time.monotonic() + 30
+    while run.step is None and not run.done and time.monotonic() < end:
+        time.sleep(0.01)
+    reported = run.step is not None
+    panel.stop_button.click()
+    run.thread.join(60)
+    out = {"reported": reported, "ended": not run.thread.is_alive(), "error": run.error is not None,
+           "text": panel.result.text()}
+    out["accepted"] = panel.accept()
+    events()
+    out.update(rerun=panel.run is not None, closed=not Gui.Control.activeDialog(), method=surface.Method,
+               unchanged=shape_state(surface) == before)
+    return out
+
+
+def noisy(doc):
+    """Noisy points: the greyed automatic Noise shows the estimate, the source comb stays
+    near the part, the approximation says the noise is too much for its tolerance."""
+    import numpy as np
+    from freecad.geomspline import features
+    from geomspline.fairing import noise_level
+    n = 150
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    rng = np.random.default_rng(3)
+    turn, radius = rng.uniform(0, 2 * np.pi, n), 0.05 * np.sqrt(rng.uniform(0, 1, n))
+    xy = np.c_[40 * np.cos(t), 15 * np.sin(t)] + radius[:, None] * np.c_[np.cos(turn), np.sin(turn)]
+    cloud = doc.addObject("Points::Feature", "Noisy")
+    kernel = Points.Points()
+    kernel.addPoints([V(float(x), float(y), 0) for x, y in xy])
+    cloud.Points = kernel
+    faired = features.make_faired_spline(cloud, tolerance=0.3, closed=True)
+    doc.recompute()
+    Gui.ActiveDocument.setEdit(faired.Name, 0)
+    panel = faired.ViewObject.Proxy.panel
+    events()
+    vp = faired.ViewObject.Proxy
+    stored = np.array([[p.x, p.y] for p in cloud.Points.Points])      # (single precision)
+    out = {"noise_field": panel.fields["Noise"].read(), "automatic": panel.fields["Noise"].auto.isChecked(),
+           "estimate": noise_level(stored, closed=True), "cut_off": cut_off(panel),
+           "part": faired.Shape.BoundBox.DiagonalLength, "comb": vp.comb.extent(), "source_comb": vp.source_comb.extent()}
+    panel.reject()
+    approx = features.make_arc_approximation(cloud, tolerance=0.06, closed=True)
+    doc.recompute()
+    Gui.ActiveDocument.setEdit(approx.Name, 0)
+    panel = approx.ViewObject.Proxy.panel
+    out["approx"] = {"text": panel.result.text(), "noise": approx.NoiseLevel.Value, "tolerance": approx.Tolerance.Value,
+                     "state": approx.State}
+    panel.reject()
+    events()
+    return out
+
+
 def main():
     result["listed"] = "GeomSplineWorkbench" in Gui.listWorkbenches()
     Gui.activateWorkbench("GeomSplineWorkbench")
@@ -235,17 +392,25 @@ def main():
         doc, "GeomSpline_CurvaturePlot", [(created["GeomSpline_BiarcSpline"][0], "")])
     result["runs"] = runs
     result["background"] = background(created["GeomSpline_ArcApproximation"][0], created["GeomSpline_FairedSpline"][0])
+    result["lifecycle"] = lifecycle(doc, sk, created["GeomSpline_ArcApproximation"][0])
+    result["shepard_stop"] = shepard_stop(created["GeomSpline_ScatteredSurface"][0])
+    result["noisy"] = noisy(doc)
+    double = created["GeomSpline_DoubleHelix"][0]
+    result["double_helix"] = {"text": double.Proxy.summary(double), "length": double.Shape.Length,
+                              "curvatures": list(double.Curvatures), "torsions": list(double.Torsions)}
 
-    from freecad.geomspline.viewprovider import TaskPanel
     helix = created["GeomSpline_HelixSpline"][0]
     Gui.ActiveDocument.setEdit(helix.Name, 0)
-    panel = TaskPanel(helix)
+    panel = helix.ViewObject.Proxy.panel
     panel.editors["Segments"][0].setValue(5)
     panel.editors["Torsion"][0].setText("0.1")
+    panel.editors["Let"][0].setText("k0 = 0.2; k1 = k0/2")
+    panel.editors["Curvature"][0].setText("k0 - k1*s/length")
     fields = sorted(panel.editors)
-    panel.accept()
+    accepted = panel.accept()
     result["panel"] = {"segments": helix.Segments, "built": helix.SegmentCount, "torsion": helix.Torsion,
-                       "state": helix.State, "fields": fields}
+                       "state": helix.State, "fields": fields, "let": list(helix.Let), "curvature": helix.Curvature,
+                       "accepted": accepted, "closed": not Gui.Control.activeDialog()}
 
     # the curvature comb as a view option of a planar feature
     faired = created["GeomSpline_FairedSpline"][0]
@@ -255,6 +420,12 @@ def main():
     comb["on"] = vp.comb_size()
     faired.ViewObject.CombDensity = 4
     comb["sparser"] = vp.comb_size()
+    faired.ViewObject.CombScaleAutomatic = False
+    k_max = max(1 / e.Curve.Radius for e in faired.Shape.Edges if hasattr(e.Curve, "Radius"))
+    faired.ViewObject.CombScale = 5e-8 / k_max
+    comb["tiny"] = vp.comb_size()                  # every tooth far below OCC's 1e-7 mm
+    comb["tiny_extent"], comb["part"] = vp.comb.extent(), faired.Shape.BoundBox.DiagonalLength
+    faired.ViewObject.CombScaleAutomatic = True
     faired.ViewObject.Visibility = False
     comb["hidden"] = vp.comb_size()
     faired.ViewObject.Visibility = True
@@ -290,6 +461,8 @@ def main():
     path = os.path.join(os.path.dirname(OUT), "geomspline_gui.png")
     view.saveImage(path, 480, 360, "White")
     result["screenshot"] = path
+    events()
+    result["report_view"] = report_view()
 
 
 try:

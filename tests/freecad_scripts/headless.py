@@ -239,6 +239,33 @@ def helix():
     result["helix_unsafe"] = {"state": obj.State, "status": obj.getStatusString()}
     obj.Torsion = "0.05"
     doc.recompute()
+    # the command's expressions: s, length and let definitions (geomspline.io.HelixSpec)
+    from geomspline.helix import natural_helix
+    from geomspline.io import HelixSpec
+    lets = (("k0", "0.2"), ("b", "0.5*k0"))
+    obj.Curvature, obj.Torsion, obj.Let = "k0 + 0.1*s/length", "b*cos(s/length)", [f"{n} = {t}" for n, t in lets]
+    doc.recompute()
+    ref, _ = natural_helix(HelixSpec(obj.Curvature, obj.Torsion, 60.0, 12, let=lets).equations(), 60.0, 12)
+    ends = [e.valueAt(e.LastParameter) for e in obj.Shape.Wires[0].OrderedEdges]
+    result["helix_let"] = {"state": obj.State, "valid": not obj.Shape.isNull(),
+                           "end_gap": max(float(np.linalg.norm(np.array([p.x, p.y, p.z]) - ref.evaluate(b)))
+                                          for p, b in zip(ends, ref.breaks[1:])) if ends else None}
+    obj.Let = ["k0 0.2"]
+    doc.recompute()
+    result["helix_bad_let"] = {"state": obj.State, "status": obj.getStatusString()}
+    obj.Let = [f"{n} = {t}" for n, t in lets]
+    doc.recompute()
+
+
+def line_rule():
+    """Nearly collinear points: arcs whose sagitta is within line_tol are built as lines
+    and counted as lines (one rule, the segment table's)."""
+    pts = [(0, 0, 0), (10, 0, 0), (20, 1e-6, 0), (30, 0, 0), (40, 2, 0)]
+    obj = ctx["features"].make_biarc_spline(cloud("Flat", pts))
+    ctx["doc"].recompute()
+    kinds = [type(e.Curve).__name__ for e in obj.Shape.Edges]
+    result["line_rule"] = {"state": obj.State, "counted": [obj.Lines, obj.Arcs],
+                           "built": [kinds.count("Line"), kinds.count("Circle")], "edges": len(kinds)}
 
 
 def double_helix():
@@ -374,7 +401,7 @@ def reopen():
                         "states": {n: doc.getObject(n).State for n in names}}
 
 
-for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, double_helix, surface, no_scipy, reopen,
+for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, line_rule, double_helix, surface, no_scipy, reopen,
                 legacy):
     try:
         section()
