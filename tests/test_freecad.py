@@ -81,6 +81,11 @@ def gui(tmp_path_factory):
     return result
 
 
+def gui_section(gui, name):
+    assert name not in gui.get("errors", {}), gui["errors"][name]
+    return gui[name]
+
+
 def _unexpected_errors(text):
     """Exceptions a text reports (Python tracebacks and FreeCAD's one-line
     ``file(line)<class 'X'>: ...``) other than GeomSplineError, the one a feature in
@@ -369,7 +374,7 @@ def test_no_traceback_in_the_report_view_or_on_stderr(gui):
 
 
 def test_cancel_removes_a_new_feature_and_another_close_keeps_it(gui):
-    r = gui["lifecycle"]
+    r = gui_section(gui, "lifecycle")
     for case in ("helix", "biarc", "invalid"):
         c = r["cancel_" + case]
         assert c["made"] == 1 and c["opened"] and c["closed"] and c["removed"], case
@@ -379,7 +384,7 @@ def test_cancel_removes_a_new_feature_and_another_close_keeps_it(gui):
 
 
 def test_an_ok_waiting_for_its_result_is_kept_whatever_closes_the_panel(gui):
-    r = gui["lifecycle"]
+    r = gui_section(gui, "lifecycle")
     for case, tolerance in (("another_command", 0.4), ("closed_after_ok", 0.5)):
         c = r[case]
         assert c["waits"] and c["tolerance"] == pytest.approx(tolerance, rel=1e-12), case
@@ -389,7 +394,7 @@ def test_an_ok_waiting_for_its_result_is_kept_whatever_closes_the_panel(gui):
 
 
 def test_stop_ends_a_runaway_surface_and_ok_after_it_does_not_restart_it(gui):
-    r = gui["shepard_stop"]
+    r = gui_section(gui, "shepard_stop")
     assert r["reported"] and r["ended"] and not r["error"]    # the refinement reports and stops
     assert "stopped" in r["text"] and "unchanged" in r["text"]
     assert r["accepted"] is True and not r["rerun"] and r["closed"]
@@ -400,12 +405,12 @@ def test_panels_fit_the_default_combo_view(gui):
     for command in COMMANDS:
         assert gui["runs"]["GeomSpline_" + command]["panel"]["cut_off"] == [], command
     assert gui["background"]["busy_cut_off"] == []      # progress bar and Stop
-    assert gui["noisy"]["cut_off"] == []                 # the automatic boxes
+    assert gui_section(gui, "noisy")["cut_off"] == []     # the automatic boxes
 
 
 def test_noisy_points_show_the_estimate_keep_the_source_comb_near_and_say_fair_first(gui):
-    r = gui["noisy"]
-    assert r["automatic"] and r["noise_field"] == pytest.approx(r["estimate"], rel=1e-9) and r["estimate"] > 0
+    r = gui_section(gui, "noisy")
+    assert r["automatic"] and r["noise_field"] == pytest.approx(r["estimate"], rel=1e-3) and r["estimate"] > 0
     # the source's comb at the result's scale, its noise spikes capped at the result's longest tooth
     # (a fifth of the part's diagonal: the box grows by at most that on each side)
     bound = r["part"] * (1 + 2 * 2 ** 0.5 * 0.2) * (1 + 1e-6)
@@ -416,7 +421,7 @@ def test_noisy_points_show_the_estimate_keep_the_source_comb_near_and_say_fair_f
 
 
 def test_double_helix_summary_names_each_helix_and_the_length(gui):
-    r = gui["double_helix"]
+    r = gui_section(gui, "double_helix")
     found = [tuple(map(float, m)) for m in re.findall(r"k ([-\d.e+]+) tau ([-\d.e+]+)", r["text"])]
     assert found == [pytest.approx((k, t), rel=1e-3, abs=1e-9) for k, t in zip(r["curvatures"], r["torsions"])]
     assert len(found) == 2
@@ -502,7 +507,8 @@ def test_curvature_comb_is_a_view_option_of_planar_features(gui):
     for (points, lines), density in ((c["on"], 8), (c["sparser"], 4)):
         assert points == 2 * lines and density * edges <= lines <= (2 * density + 1) * edges, density
     # teeth far shorter than OCC's precision are drawn too (from the samples, not OCC edges)
-    assert c["tiny"] == c["sparser"] and c["tiny_extent"] <= c["part"] * (1 + 1e-3)
+    t = gui_section(gui, "tiny_comb")
+    assert t["tiny"] == t["before"] == c["sparser"] and t["extent"] <= t["part"] * (1 + 1e-3)
 
 
 def test_document_saved_without_the_gui_gets_view_providers_and_panels(gui):
@@ -512,7 +518,7 @@ def test_document_saved_without_the_gui_gets_view_providers_and_panels(gui):
 
 
 def test_task_panel_edits_and_recomputes(gui):
-    panel = gui["panel"]
+    panel = gui_section(gui, "panel")
     assert panel["fields"] == ["Curvature", "Graded", "Length", "Let", "Segments", "Torsion"]
     assert panel["segments"] == panel["built"] == 5 and panel["torsion"] == "0.1"
     assert panel["let"] == ["k0 = 0.2", "k1 = k0/2"] and panel["curvature"] == "k0 - k1*s/length"

@@ -365,6 +365,46 @@ def noisy(doc):
     return out
 
 
+def helix_panel(helix):
+    """Edit the helix in its panel: segments, torsion, a let definition the curvature uses."""
+    Gui.ActiveDocument.setEdit(helix.Name, 0)
+    panel = helix.ViewObject.Proxy.panel
+    panel.editors["Segments"][0].setValue(5)
+    panel.editors["Torsion"][0].setText("0.1")
+    panel.editors["Let"][0].setText("k0 = 0.2; k1 = k0/2")
+    panel.editors["Curvature"][0].setText("k0 - k1*s/length")
+    fields = sorted(panel.editors)
+    accepted = panel.accept()
+    return {"segments": helix.Segments, "built": helix.SegmentCount, "torsion": helix.Torsion,
+            "state": helix.State, "fields": fields, "let": list(helix.Let), "curvature": helix.Curvature,
+            "accepted": accepted, "closed": not Gui.Control.activeDialog()}
+
+
+def tiny_comb(faired):
+    """The comb at a scale that makes every tooth far shorter than OCC's 1e-7 mm."""
+    vp = faired.ViewObject.Proxy
+    before = vp.comb_size()
+    faired.ViewObject.CombScaleAutomatic = False
+    k_max = max(1 / e.Curve.Radius for e in faired.Shape.Edges if hasattr(e.Curve, "Radius"))
+    faired.ViewObject.CombScale = 5e-8 / k_max
+    out = {"before": before, "tiny": vp.comb_size(), "extent": vp.comb.extent(),
+           "part": faired.Shape.BoundBox.DiagonalLength}
+    faired.ViewObject.CombScaleAutomatic = True
+    return out
+
+
+def section(name, run, *args):
+    """result[name] = run(*args), or its traceback under result["errors"][name] (the dialog
+    it left open closed), so that one failure does not hide the others."""
+    try:
+        result[name] = run(*args)
+    except Exception:
+        result.setdefault("errors", {})[name] = traceback.format_exc()
+        if Gui.Control.activeDialog():
+            Gui.Control.closeDialog()
+            events()
+
+
 def main():
     result["listed"] = "GeomSplineWorkbench" in Gui.listWorkbenches()
     Gui.activateWorkbench("GeomSplineWorkbench")
@@ -392,25 +432,14 @@ def main():
         doc, "GeomSpline_CurvaturePlot", [(created["GeomSpline_BiarcSpline"][0], "")])
     result["runs"] = runs
     result["background"] = background(created["GeomSpline_ArcApproximation"][0], created["GeomSpline_FairedSpline"][0])
-    result["lifecycle"] = lifecycle(doc, sk, created["GeomSpline_ArcApproximation"][0])
-    result["shepard_stop"] = shepard_stop(created["GeomSpline_ScatteredSurface"][0])
-    result["noisy"] = noisy(doc)
-    double = created["GeomSpline_DoubleHelix"][0]
-    result["double_helix"] = {"text": double.Proxy.summary(double), "length": double.Shape.Length,
-                              "curvatures": list(double.Curvatures), "torsions": list(double.Torsions)}
+    section("lifecycle", lifecycle, doc, sk, created["GeomSpline_ArcApproximation"][0])
+    section("shepard_stop", shepard_stop, created["GeomSpline_ScatteredSurface"][0])
+    section("noisy", noisy, doc)
+    section("double_helix", lambda double: {"text": double.Proxy.summary(double), "length": double.Shape.Length,
+                                            "curvatures": list(double.Curvatures), "torsions": list(double.Torsions)},
+            created["GeomSpline_DoubleHelix"][0])
 
-    helix = created["GeomSpline_HelixSpline"][0]
-    Gui.ActiveDocument.setEdit(helix.Name, 0)
-    panel = helix.ViewObject.Proxy.panel
-    panel.editors["Segments"][0].setValue(5)
-    panel.editors["Torsion"][0].setText("0.1")
-    panel.editors["Let"][0].setText("k0 = 0.2; k1 = k0/2")
-    panel.editors["Curvature"][0].setText("k0 - k1*s/length")
-    fields = sorted(panel.editors)
-    accepted = panel.accept()
-    result["panel"] = {"segments": helix.Segments, "built": helix.SegmentCount, "torsion": helix.Torsion,
-                       "state": helix.State, "fields": fields, "let": list(helix.Let), "curvature": helix.Curvature,
-                       "accepted": accepted, "closed": not Gui.Control.activeDialog()}
+    section("panel", helix_panel, created["GeomSpline_HelixSpline"][0])
 
     # the curvature comb as a view option of a planar feature
     faired = created["GeomSpline_FairedSpline"][0]
@@ -420,12 +449,7 @@ def main():
     comb["on"] = vp.comb_size()
     faired.ViewObject.CombDensity = 4
     comb["sparser"] = vp.comb_size()
-    faired.ViewObject.CombScaleAutomatic = False
-    k_max = max(1 / e.Curve.Radius for e in faired.Shape.Edges if hasattr(e.Curve, "Radius"))
-    faired.ViewObject.CombScale = 5e-8 / k_max
-    comb["tiny"] = vp.comb_size()                  # every tooth far below OCC's 1e-7 mm
-    comb["tiny_extent"], comb["part"] = vp.comb.extent(), faired.Shape.BoundBox.DiagonalLength
-    faired.ViewObject.CombScaleAutomatic = True
+    section("tiny_comb", tiny_comb, faired)
     faired.ViewObject.Visibility = False
     comb["hidden"] = vp.comb_size()
     faired.ViewObject.Visibility = True

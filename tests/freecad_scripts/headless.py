@@ -239,11 +239,17 @@ def helix():
     result["helix_unsafe"] = {"state": obj.State, "status": obj.getStatusString()}
     obj.Torsion = "0.05"
     doc.recompute()
-    # the command's expressions: s, length and let definitions (geomspline.io.HelixSpec)
+    ctx["helix"] = obj
+
+
+def helix_let():
+    """The command's expressions: s, length and let definitions (geomspline.io.HelixSpec)."""
+    doc, obj = ctx["doc"], ctx["helix"]
     from geomspline.helix import natural_helix
     from geomspline.io import HelixSpec
     lets = (("k0", "0.2"), ("b", "0.5*k0"))
-    obj.Curvature, obj.Torsion, obj.Let = "k0 + 0.1*s/length", "b*cos(s/length)", [f"{n} = {t}" for n, t in lets]
+    obj.Let = [f"{n} = {t}" for n, t in lets]
+    obj.Curvature, obj.Torsion = "k0 + 0.1*s/length", "b*cos(s/length)"
     doc.recompute()
     ref, _ = natural_helix(HelixSpec(obj.Curvature, obj.Torsion, 60.0, 12, let=lets).equations(), 60.0, 12)
     ends = [e.valueAt(e.LastParameter) for e in obj.Shape.Wires[0].OrderedEdges]
@@ -401,7 +407,7 @@ def reopen():
                         "states": {n: doc.getObject(n).State for n in names}}
 
 
-for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, line_rule, double_helix, surface, no_scipy, reopen,
+for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, helix_let, line_rule, double_helix, surface, no_scipy, reopen,
                 legacy):
     try:
         section()
