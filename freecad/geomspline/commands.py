@@ -72,8 +72,10 @@ class _Command:
         doc.recompute()
         doc.commitTransaction()
         FreeCADGui.Selection.clearSelection()
-        obj.ViewObject.Proxy.creating = True      # the panel's Cancel removes it
+        view = obj.ViewObject.Proxy
+        view.creating = True      # the panel's Cancel removes it (setEdit takes the flag)
         FreeCADGui.ActiveDocument.setEdit(obj.Name, 0)
+        view.__dict__.pop("creating", None)
 
 
 _POINTS = "a sketch, Draft wire, points object or vertices"

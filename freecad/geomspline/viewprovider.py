@@ -186,7 +186,6 @@ class ViewProvider:
     def setEdit(self, vobj, mode=0):
         if mode != 0:
             return None
-        self.panel = None          # (its quantity fields must be gone before new ones are made)
         self.panel = TaskPanel(vobj.Object, new=self.__dict__.pop("creating", False))
         FreeCADGui.Control.showDialog(self.panel)
         self.panel.sync_ok()    # the OK button exists now
@@ -236,17 +235,16 @@ def task_view_busy(what):
     return True
 
 
-def _quantity_text(value, unit):
-    """``value`` in ``unit`` as the user's unit schema shows it when that keeps its digits
-    (to 1e-12), else in ``unit`` with 12 significant digits."""
+def _quantity_text(value, unit, digits=12):
+    """``value`` in ``unit`` as the user's unit schema shows it when that keeps its
+    ``digits``, else in ``unit`` with that many significant digits."""
     q = FreeCAD.Units.Quantity(value, unit)
     try:
         back = FreeCAD.Units.Quantity(q.UserString).getValueAs(unit).Value
     except Exception:
         back = None
-    return q.UserString if back is not None and abs(back - value) <= 1e-12 * max(abs(value), 1e-300) \
-        else f"{value:.12g} {unit}"
-
+    return q.UserString if back is not None and abs(back - value) <= 10.0 ** -digits * max(abs(value), 1e-300) \
+        else f"{value:.{digits}g} {unit}"
 
 
 
@@ -326,7 +324,7 @@ class _Field:
         value = getattr(obj, self.choice.shown)
         self.field.blockSignals(True)      # not an edit
         if self.unit is not None:
-            self.field.setText(_quantity_text(value.Value, self.unit))
+            self.field.setText(_quantity_text(value.Value, self.unit, 4))     # (greyed: read, not typed)
         else:
             self.field.setValue(float(value))
         self.field.blockSignals(False)
@@ -449,7 +447,7 @@ class TaskPanel:
         self.poll.timeout.connect(self._poll)
         self.run = None               # the preview computing in the background
         self.close_when_done = False  # OK pressed while computing
-        self.active = True            # until OK, Cancel or the dialog closes otherwise (not 'open': FreeCAD calls that)
+        self.active = True            # until OK, Cancel or another close ('open' is FreeCAD's name)
         self.form.destroyed.connect(lambda *_: QtCore.QTimer.singleShot(0, self.dialog_gone))
         self.written = False
         self._ok = None
@@ -707,8 +705,7 @@ class TaskPanel:
         if not self.active:
             return
         self.active = False
-        self.timer.stop()
-        self._discard()
+        self.release()
         if self._document_open():
             if commit:
                 self.doc.recompute()
@@ -721,7 +718,6 @@ class TaskPanel:
                     self.doc.recompute()       # back to the pinned result
         self.proxy.pin(None)
         self._editing(False)
-        self.release()
         if reset and FreeCADGui.ActiveDocument is not None:
             FreeCADGui.ActiveDocument.resetEdit()
 
