@@ -82,7 +82,7 @@ def ok_button(which=QtGui.QDialogButtonBox.Ok):
 def report_view():
     """The text of FreeCAD's report view (Python errors of slots and callbacks go there)."""
     views = [w for w in Gui.getMainWindow().findChildren(QtGui.QTextEdit)
-             if w.metaObject().className() == "Gui::DockWnd::ReportOutput"]
+             if w.metaObject().className() == "Gui::DockWnd::ReportOutput" or w.objectName() == "Report view"]
     return views[0].toPlainText() if views else None
 
 
