@@ -390,7 +390,7 @@ def test_an_ok_waiting_for_its_result_is_kept_whatever_closes_the_panel(gui):
         assert c["waits"] and c["tolerance"] == pytest.approx(tolerance, rel=1e-12), case
         assert c["state"] == ["Up-to-date"] and c["closed"] and c["not_editing"], case
         assert c["combs"] == [[0, 0], [0, 0]], case      # the panel's combs went with it
-    assert r["another_command"]["refused"]     # the other command did not start meanwhile
+    assert r["another_command"]["refused"]     # neither another command nor another edit started meanwhile
 
 
 def test_stop_ends_a_runaway_surface_and_ok_after_it_does_not_restart_it(gui):

@@ -97,7 +97,8 @@ def cut_off(panel):
     for w in form.findChildren(QtGui.QWidget):
         if not w.isVisible():
             continue
-        name = f"{w.metaObject().className()} {w.text() if isinstance(w, (QtGui.QLabel, QtGui.QAbstractButton)) else ''}"
+        text = w.text() if isinstance(w, (QtGui.QLabel, QtGui.QAbstractButton)) else ""
+        name = f"{w.metaObject().className()} {text}"
         left = w.mapTo(form, QtCore.QPoint(0, 0)).x()
         if left + w.width() > view.right() + 1:
             bad.append(["beyond", name[:50], left + w.width(), view.right() + 1])
@@ -245,7 +246,7 @@ def names(doc):
     return sorted(o.Name for o in doc.Objects)
 
 
-def lifecycle(doc, sk, approx):
+def lifecycle(doc, sk, approx, other):
     """Cancel of a feature a command just made, the dialog closed without OK or Cancel,
     another command while a panel waits for its result after OK: the document as the user
     left it (the fixture fails on any traceback in the report view or the log)."""
@@ -286,7 +287,8 @@ def lifecycle(doc, sk, approx):
         if case == "another_command":
             Gui.Selection.clearSelection()
             Gui.runCommand("GeomSpline_HelixSpline")      # refused: the panel closes when its result is in
-            refused = names(doc) == before and bool(Gui.Control.activeDialog())
+            other.ViewObject.Proxy.doubleClicked(other.ViewObject)     # so is editing another feature
+            refused = names(doc) == before and bool(Gui.Control.activeDialog()) and vp.panel is panel
             panel.wait()
         else:
             Gui.Control.closeDialog()
@@ -352,7 +354,8 @@ def noisy(doc):
     stored = np.array([[p.x, p.y] for p in cloud.Points.Points])      # (single precision)
     out = {"noise_field": panel.fields["Noise"].read(), "automatic": panel.fields["Noise"].auto.isChecked(),
            "estimate": noise_level(stored, closed=True), "cut_off": cut_off(panel),
-           "part": faired.Shape.BoundBox.DiagonalLength, "comb": vp.comb.extent(), "source_comb": vp.source_comb.extent()}
+           "part": faired.Shape.BoundBox.DiagonalLength, "comb": vp.comb.extent(),
+           "source_comb": vp.source_comb.extent()}
     panel.reject()
     approx = features.make_arc_approximation(cloud, tolerance=0.06, closed=True)
     doc.recompute()
@@ -432,7 +435,8 @@ def main():
         doc, "GeomSpline_CurvaturePlot", [(created["GeomSpline_BiarcSpline"][0], "")])
     result["runs"] = runs
     result["background"] = background(created["GeomSpline_ArcApproximation"][0], created["GeomSpline_FairedSpline"][0])
-    section("lifecycle", lifecycle, doc, sk, created["GeomSpline_ArcApproximation"][0])
+    section("lifecycle", lifecycle, doc, sk, created["GeomSpline_ArcApproximation"][0],
+            created["GeomSpline_HelixSpline"][0])
     section("shepard_stop", shepard_stop, created["GeomSpline_ScatteredSurface"][0])
     section("noisy", noisy, doc)
     section("double_helix", lambda double: {"text": double.Proxy.summary(double), "length": double.Shape.Length,
