@@ -5,7 +5,7 @@ start-up from any ``sys.path`` entry (site-packages after ``pip install geomspli
 or a Mod folder: an Addon Manager clone or ``geomspline freecad-install``) and, with
 the GUI, ``freecad.geomspline.init_gui``.  The algorithms come from the ``geomspline``
 package beside it.  Nothing here imports FreeCAD or FreeCADGui; the GUI modules are
-``viewprovider``, ``commands`` and ``init_gui``.
+``viewprovider``, ``panel``, ``commands`` and ``init_gui``.
 """
 
 import importlib

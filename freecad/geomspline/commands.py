@@ -58,7 +58,7 @@ class _Command:
         return FreeCAD.ActiveDocument is not None
 
     def Activated(self):
-        from .viewprovider import task_view_busy
+        from .panel import task_view_busy
         if task_view_busy(self.menu):
             return
         doc = FreeCAD.ActiveDocument
