@@ -1,4 +1,5 @@
-"""GeomSpline commands: each builds one feature from the selection and opens its task panel."""
+"""GeomSpline commands: each builds one feature from the selection and opens its task panel
+(whose Cancel removes it again); none starts while a task dialog is open."""
 
 import FreeCAD
 import FreeCADGui
@@ -57,6 +58,9 @@ class _Command:
         return FreeCAD.ActiveDocument is not None
 
     def Activated(self):
+        from .panel import task_view_busy
+        if task_view_busy(self.menu):
+            return
         doc = FreeCAD.ActiveDocument
         doc.openTransaction(self.menu)
         try:
@@ -68,7 +72,10 @@ class _Command:
         doc.recompute()
         doc.commitTransaction()
         FreeCADGui.Selection.clearSelection()
+        view = obj.ViewObject.Proxy
+        view.creating = True      # the panel's Cancel removes it (setEdit takes the flag)
         FreeCADGui.ActiveDocument.setEdit(obj.Name, 0)
+        view.__dict__.pop("creating", None)
 
 
 _POINTS = "a sketch, Draft wire, points object or vertices"

@@ -1,28 +1,14 @@
-"""GUI side of the features: view provider (icon, double-click to edit) and task panel.
+"""View provider of the features: icon, double-click or Edit opens the task panel
+(``panel``), and the curvature comb of planar features (a view option, and beside the
+comb of the unchanged source while the panel is open).  GUI only, like ``panel``."""
 
-The task panel is built from the feature's own property table: every parameter with
-the property's documentation as tooltip, lengths in FreeCAD's quantity field (any unit,
-shown in the user's unit schema), the stored choices "automatic" / "no limit" as a check
-box beside their value, ranges from ``geomspline.options``.  Each change previews the
-result after a short pause and shows it in words (``summary()``); an error shows in red
-and OK is disabled.  The library call of a preview runs in a worker thread on plain
-copies of the input: when it takes longer than a moment the panel says "computing", shows
-a progress bar and a Stop button that discards the result (the feature stays as it was).
-A finished preview is written into the feature and the document recomputes, taking the
-result already computed.  Cancel undoes the edits.  Qt comes from FreeCAD's ``PySide``
-shim (PySide2 on 0.20 and 1.0, PySide6 on 1.1).
-"""
-
-import threading
-import time
-
-import FreeCAD
 import FreeCADGui
-from PySide import QtCore, QtGui
+from PySide import QtCore
 
 from . import icon_path
+from .panel import TaskPanel, task_view_busy
 
-__all__ = ["ViewProvider", "TaskPanel"]
+__all__ = ["ViewProvider"]
 
 
 PLANAR = ("BiarcSpline", "FairedSpline", "ArcApproximation")   # features with a curvature comb option
@@ -44,7 +30,7 @@ def _source_spline(obj):
     from .features import _planar
     from .shapes import arc_spline_wire
     xy, placement = _planar(obj)
-    return arc_spline_wire(biarc_interpolate(xy, closed=obj.Closed), placement)
+    return arc_spline_wire(biarc_interpolate(xy, closed=obj.Closed).segments(max_sweep=None), placement)
 
 
 class _CombNode:
@@ -63,27 +49,35 @@ class _CombNode:
         self.switch.addChild(sep)
         root.addChild(self.switch)
 
-    def draw(self, shape, density, scale):
-        """Draw the comb of ``shape`` (None: hide); returns the scale used (0 if none)."""
-        from .shapes import curvature_comb
-        points, index, used = [], [], 0.0
+    def draw(self, shape, density, scale, cap=None):
+        """Draw the comb of ``shape`` (None: hide), teeth at most ``cap`` long; returns
+        (scale used, longest tooth), (0, 0) if none."""
+        from .shapes import comb_lines
+        points, index, used, longest = [], [], 0.0, 0.0
         if shape is not None:
             try:
-                comb, k_max = curvature_comb(shape, density, scale)
+                teeth, envelope, k_max, used = comb_lines(shape, density, scale, cap)
             except ValueError:
-                comb, k_max = None, 0.0
-            if comb is not None:
-                used = scale if scale > 0 else (0.2 * shape.BoundBox.DiagonalLength / k_max if k_max > 0 else 1.0)
-                for edge in comb.Edges:
-                    start = len(points)
-                    points += [(v.x, v.y, v.z) for v in edge.discretize(2)]
-                    index += list(range(start, len(points))) + [-1]
+                teeth, envelope, k_max, used = [], [], 0.0, 0.0
+            longest = k_max * used if cap is None else min(k_max * used, cap)
+            for a, b in teeth + envelope:
+                index += [len(points), len(points) + 1, -1]
+                points += [(a.x, a.y, a.z), (b.x, b.y, b.z)]
         self.points.point.setValues(0, len(points), points)
         self.points.point.setNum(len(points))
         self.lines.coordIndex.setValues(0, len(index), index)
         self.lines.coordIndex.setNum(len(index))
         self.switch.whichChild = 0 if points else -1
-        return used
+        return used, longest
+
+    def extent(self):
+        """Diagonal of the bounding box of the points drawn (0 when hidden)."""
+        n = self.size()[0]
+        if not n:
+            return 0.0
+        import numpy as np
+        pts = np.array([tuple(self.points.point[i]) for i in range(n)])
+        return float(np.linalg.norm(np.ptp(pts, axis=0)))
 
     def size(self):
         if self.switch.whichChild.getValue() < 0:
@@ -136,14 +130,17 @@ class ViewProvider:
         # the combs the open panel adds are left out for large curves (seconds of OCC work)
         small = max(obj.SegmentCount, 2 * getattr(obj, "PointCount", 0)) <= EDITING_COMB_SEGMENTS
         shown = visible and (vobj.CurvatureComb or (self.editing and small))
-        scale = self.comb.draw(obj.Shape if shown else None, density, scale)
+        scale, longest = self.comb.draw(obj.Shape if shown else None, density, scale)
         source = None
         if shown and self.editing and scale and small:
             try:
                 source = _source_spline(obj)
             except ValueError:
                 source = None
-        self.source_comb.draw(source, density, scale)
+        # at the result's scale; the teeth of a rough source (noise: curvature spikes 100x the
+        # part) capped at the result's longest tooth, so that the comb shows where, not how much
+        cap = (longest or 0.2 * obj.Shape.BoundBox.DiagonalLength) if source is not None else None
+        self.source_comb.draw(source, density, scale, cap=cap)
 
     def comb_size(self):
         """(points, teeth and envelope lines) drawn by the comb: (0, 0) when it is off."""
@@ -172,8 +169,7 @@ class ViewProvider:
     def setEdit(self, vobj, mode=0):
         if mode != 0:
             return None
-        self.panel = None          # (its quantity fields must be gone before new ones are made)
-        self.panel = TaskPanel(vobj.Object)
+        self.panel = TaskPanel(vobj.Object, new=self.__dict__.pop("creating", False))
         FreeCADGui.Control.showDialog(self.panel)
         self.panel.sync_ok()    # the OK button exists now
         return True
@@ -181,12 +177,17 @@ class ViewProvider:
     def unsetEdit(self, vobj, mode=0):
         if mode != 0:
             return None
-        if getattr(self, "panel", None) is not None:
-            self.panel.release()
-        FreeCADGui.Control.closeDialog()
+        panel, self.panel = getattr(self, "panel", None), None
+        if panel is not None and panel.alive():
+            panel.leave()          # (a no-op after OK or Cancel)
+            FreeCADGui.Control.closeDialog()
+        elif panel is not None:    # the dialog is gone already: finish once FreeCAD is done closing it
+            QtCore.QTimer.singleShot(0, panel.dialog_gone)
         return True
 
     def doubleClicked(self, vobj):
+        if task_view_busy(vobj.Object.Label):
+            return True
         FreeCADGui.ActiveDocument.setEdit(vobj.Object.Name, 0)
         return True
 
@@ -198,424 +199,3 @@ class ViewProvider:
 
     __getstate__ = dumps
     __setstate__ = loads
-
-
-_LOADERS = []
-
-
-def _loader():
-    """FreeCAD's widget factory, kept alive: the widgets it makes die with it."""
-    if not _LOADERS:
-        _LOADERS.append(FreeCADGui.UiLoader())
-    return _LOADERS[0]
-
-
-_LENGTH = FreeCAD.Units.Quantity(1, "mm").Unit
-
-
-class _Field:
-    """One parameter's editor: ``widget`` (in the form), ``values()`` -> {property: value}
-    or ValueError, ``changed`` signals to watch; ``auto`` the check box of its stored
-    choice ("automatic", "no limit"), if it has one."""
-
-    def __init__(self, obj, name, opt, parent):
-        kind = obj.getTypeIdOfProperty(name)
-        value = getattr(obj, name)
-        self.name, self.opt, self.auto, self.native = name, opt, None, None
-        self.choice = type(obj.Proxy).choice_of(name)
-        low = getattr(opt, "low", None)
-        high = getattr(opt, "high", None)
-        if kind == "App::PropertyBool":
-            w = QtGui.QCheckBox()
-            w.setChecked(bool(value))
-            self.read, self.changed = w.isChecked, [w.toggled]
-        elif kind == "App::PropertyInteger":
-            w = QtGui.QSpinBox()
-            w.setRange(int(low) if low is not None else -10**6, int(high) if high is not None else 10**6)
-            w.setValue(int(value))
-            self.read, self.changed = w.value, [w.valueChanged]
-        elif kind == "App::PropertyEnumeration":
-            w = QtGui.QComboBox()
-            w.addItems(obj.getEnumerationsOfProperty(name))
-            w.setCurrentIndex(w.findText(value))
-            self.read, self.changed = w.currentText, [w.currentIndexChanged]
-        elif kind == "App::PropertyString":
-            w = QtGui.QLineEdit(value)
-            self.read, self.changed = w.text, [w.textChanged]
-        elif kind in ("App::PropertyLength", "App::PropertyDistance"):
-            w = self.native = _loader().createWidget("Gui::InputField", parent)   # keeps full precision
-            w.setProperty("unit", "mm")
-            w.setProperty("quantity", FreeCAD.Units.Quantity(value.Value, "mm"))
-            self.read, self.changed = lambda: self._length(w.text()), [w.textChanged]
-        elif kind == "App::PropertyAngle":
-            w = self.native = _loader().createWidget("Gui::InputField", parent)
-            w.setProperty("unit", "deg")
-            w.setProperty("quantity", FreeCAD.Units.Quantity(value.Value, "deg"))
-            self.read, self.changed = lambda: self._angle(w.text()), [w.textChanged]
-        else:                                   # App::PropertyFloat
-            w = QtGui.QDoubleSpinBox()
-            w.setDecimals(6)
-            w.setRange(low if low is not None else -1e9, high if high is not None else 1e9)
-            w.setSingleStep(0.1 if high is None or high - (low or 0) > 1 else 0.05)
-            w.setValue(float(value))
-            self.read, self.changed = w.value, [w.valueChanged]
-        self.field = w
-        self.widget = w
-        tip = obj.getDocumentationOfProperty(name)
-        if self.choice is not None:
-            box = QtGui.QCheckBox(self.choice.label)
-            box.setChecked(bool(getattr(obj, self.choice.prop)))
-            box.setToolTip(obj.getDocumentationOfProperty(self.choice.prop))
-            w.setEnabled(not box.isChecked())
-            box.toggled.connect(lambda on: w.setEnabled(not on))
-            self.auto = box
-            row = QtGui.QWidget()
-            layout = QtGui.QHBoxLayout(row)
-            layout.setContentsMargins(0, 0, 0, 0)
-            layout.addWidget(w, 1)
-            layout.addWidget(box)
-            self.widget = row
-            self.changed.append(box.toggled)
-        for x in {w, self.widget}:
-            x.setToolTip(tip)
-
-    def _quantity(self, text, unit, what):
-        try:
-            q = FreeCAD.Units.Quantity(text)
-        except Exception:
-            raise ValueError(f"{self.name}: {text!r} is not {what}") from None
-        if q.Unit != FreeCAD.Units.Quantity(1, unit).Unit and q.Unit != FreeCAD.Units.Quantity(1).Unit:
-            raise ValueError(f"{self.name}: {text!r} is not {what}")
-        return q.getValueAs(unit).Value if q.Unit != FreeCAD.Units.Quantity(1).Unit else q.Value
-
-    def _length(self, text):
-        return self._quantity(text, "mm", "a length")
-
-    def _angle(self, text):
-        return self._quantity(text, "deg", "an angle")
-
-    def values(self):
-        """{property: value} to write (a made choice leaves the value as stored);
-        ValueError (one line) when out of range."""
-        if self.auto is not None and self.auto.isChecked():
-            return {self.choice.prop: True}
-        v = self.read()
-        if self.opt is not None and self.opt.kind not in ("bool", "choice"):
-            try:
-                self.opt.check(v)
-            except ValueError as exc:     # named as the field is: "Tolerance must be > 0, ..."
-                text = str(exc)
-                raise ValueError(self.name + text[len(self.opt.key):] if text.startswith(self.opt.key + " ")
-                                 else text) from None
-        return {self.name: v, **({self.choice.prop: False} if self.choice is not None else {})}
-
-
-class _Stopped(Exception):
-    """Raised in the worker from a progress report after Stop."""
-
-
-class _Run:
-    """One preview's library call in a worker thread (``job.run``, no FreeCAD object in
-    it): ``result`` or ``error`` once ``done``; ``step`` the last progress report."""
-
-    def __init__(self, job, values):
-        self.job, self.values = job, values
-        self.result = self.error = self.step = None
-        self.stopped = threading.Event()
-        self.started = time.monotonic()
-        self.thread = threading.Thread(target=self._work, name="GeomSpline preview", daemon=True)
-        self.thread.start()
-
-    def _work(self):
-        try:
-            self.result = self.job.run(progress=self._progress)
-        except _Stopped:
-            pass
-        except Exception as exc:     # shown in the panel, one line
-            self.error = exc
-
-    def _progress(self, step, total):
-        self.step = (step, total)
-        # hand the GIL to the GUI thread once a step: under FreeCAD 1.1.3 (Python 3.14,
-        # PySide 6.11) a worker of short numpy steps otherwise starves it (the panel froze)
-        time.sleep(0)
-        if self.stopped.is_set():
-            raise _Stopped
-
-    @property
-    def done(self):
-        return not self.thread.is_alive()
-
-
-class TaskPanel:
-    """Edit a feature's parameters with a live result; OK keeps the edits, Cancel undoes them."""
-
-    DELAY_MS = 400   # preview this long after the last change
-    BLOCK_S = 0.3    # a preview not done by then goes on in the background (progress bar, Stop)
-    POLL_MS = 100    # how often a background preview is looked at
-
-    def __init__(self, obj):
-        from .features import describe
-        self.describe = describe
-        self.obj = obj
-        self.doc = obj.Document
-        self.doc.openTransaction(f"Edit {obj.Label}")
-        self.form = QtGui.QWidget()
-        self.form.setWindowTitle(obj.Label)
-        self.form.setMinimumWidth(320)
-        self.form.setWindowIcon(QtGui.QIcon(icon_path(obj.Proxy.ICON)))
-        layout = QtGui.QFormLayout(self.form)
-        about = QtGui.QLabel(obj.Proxy.ABOUT)
-        about.setWordWrap(True)
-        layout.addRow(about)
-        self.fields, self.editors = {}, {}
-        for name in obj.Proxy.editable(obj):
-            field = _Field(obj, name, type(obj.Proxy).option_of(name), self.form)
-            layout.addRow(name, field.widget)
-            self.fields[name] = field
-            self.editors[name] = (field.field, field.read)
-            for signal in field.changed:
-                signal.connect(self.schedule)
-        self.result = QtGui.QLabel()
-        self.result.setWordWrap(True)
-        layout.addRow(self.result)
-        self.progress = QtGui.QProgressBar()
-        self.stop_button = QtGui.QPushButton("Stop")
-        self.stop_button.setToolTip("Stop computing this preview; the feature keeps its last result")
-        self.stop_button.clicked.connect(self.stop)
-        busy = QtGui.QWidget()
-        row = QtGui.QHBoxLayout(busy)
-        row.setContentsMargins(0, 0, 0, 0)
-        row.addWidget(self.progress, 1)
-        row.addWidget(self.stop_button)
-        self.busy = busy
-        layout.addRow(busy)
-        busy.hide()
-        self.timer = QtCore.QTimer()
-        self.timer.setSingleShot(True)
-        self.timer.setInterval(self.DELAY_MS)
-        self.timer.timeout.connect(self.preview)
-        self.poll = QtCore.QTimer()
-        self.poll.setInterval(self.POLL_MS)
-        self.poll.timeout.connect(self._poll)
-        self.run = None               # the preview computing in the background
-        self.close_when_done = False  # OK pressed while computing
-        self.written = False
-        self._ok = None
-        self.valid = True
-        try:
-            self.obj.Proxy.pin(self.obj.Proxy.job(self.obj)[0])   # Cancel goes back to it at once
-        except Exception:
-            pass
-        self.show_result()
-        self._editing(True)
-
-    def _editing(self, on):
-        proxy = getattr(getattr(self.obj, "ViewObject", None), "Proxy", None)
-        if hasattr(proxy, "set_editing"):
-            proxy.set_editing(on)
-
-    def source_comb_size(self):
-        """(points, lines) of the source's comb drawn while the panel is open."""
-        proxy = self.obj.ViewObject.Proxy
-        return proxy.source_comb.size() if getattr(proxy, "comb", None) is not None else (0, 0)
-
-    def values(self):
-        """{property: value} of every field; ValueError for the first one out of range."""
-        values = {}
-        for field in self.fields.values():
-            values.update(field.values())
-        return values
-
-    def schedule(self, *args):
-        self.timer.start()
-
-    def _write(self, values):
-        for name, value in values.items():
-            old = getattr(self.obj, name)
-            if value != getattr(old, "Value", old):
-                setattr(self.obj, name, value)
-                self.written = True
-
-    def preview(self):
-        """Compute the result of the fields: at once when it is quick (or known), else in
-        the background; when done, write the fields into the feature and recompute."""
-        self.timer.stop()
-        self._discard()
-        try:
-            values = self.values()
-            job, _ = self.obj.Proxy.job(self.obj, values)   # reads the document here
-        except Exception as exc:
-            return self.show_error(self.describe(exc))
-        if self.obj.Proxy.recall(job) is not None or not self.obj.Proxy.THREADED:
-            return self._apply(values)
-        self.run = _Run(job, values)
-        self.run.thread.join(self.BLOCK_S)
-        if self.run.done:
-            return self._finished()
-        self._show_busy()
-        self.poll.start()
-
-    def _apply(self, values):
-        self._write(values)
-        self.doc.recompute()      # takes the result of the preview
-        self.show_result()
-
-    def _finished(self):
-        run, self.run = self.run, None
-        self.poll.stop()
-        self.busy.hide()
-        if run.error is not None:
-            self.close_when_done = False
-            return self.show_error(self.describe(run.error))
-        self.obj.Proxy.remember(run.job, run.result)
-        self._apply(run.values)
-        if self.close_when_done:
-            self.close_when_done = False
-            button = self.ok_button()
-            if self.valid and button is not None:
-                button.click()     # FreeCAD's own OK path (a direct accept() leaves 1.0 unable to edit again)
-
-    def _poll(self):
-        if self.run is None:
-            return self.poll.stop()
-        if getattr(self.doc, "Recomputing", False):   # a recompute's progress bar runs the event loop
-            return
-        if self.run.done:
-            return self._finished()
-        self._show_busy()
-
-    def _show_busy(self):
-        run = self.run
-        seconds = time.monotonic() - run.started
-        if run.step is not None and run.step[1]:
-            step, total = run.step
-            self.progress.setRange(0, total)
-            self.progress.setValue(step)
-            what = f"step {step} of at most {total}"
-        else:
-            self.progress.setRange(0, 0)       # busy, no steps known
-            what = f"{run.job.size} points"
-        then = "; the panel closes when done" if self.close_when_done else ""
-        self.result.setStyleSheet("")
-        self.result.setText(f"computing... ({what}, {seconds:.0f} s){then}")
-        self.busy.show()
-        self._set_ok(not self.close_when_done)
-
-    def _discard(self):
-        """Forget the background preview: its thread runs out (stopped at its next progress
-        report, where the method has them) and its result is dropped."""
-        if self.run is not None:
-            self.run.stopped.set()
-            self.run = None
-        self.poll.stop()
-        self.busy.hide()
-
-    def stop(self):
-        """The Stop button: discard the preview; the feature stays as it was."""
-        if self.run is None:
-            return
-        self._discard()
-        self.close_when_done = False
-        self.show_result()
-        self.result.setText("preview stopped; the feature is unchanged: " + self.result.text())
-
-    def wait(self, timeout=60.0):
-        """Process events until the background preview is done (scripts and tests)."""
-        end = time.monotonic() + timeout
-        while self.run is not None and time.monotonic() < end:
-            QtGui.QApplication.processEvents()
-            time.sleep(0.01)
-        return self.run is None
-
-    def show_result(self):
-        if "Invalid" in self.obj.State:
-            return self.show_error(self.obj.getStatusString())
-        self.result.setStyleSheet("")
-        self.result.setText(self.obj.Proxy.summary(self.obj))
-        self._set_valid(True)
-
-    def show_error(self, text):
-        self.result.setStyleSheet("color: #c00000")
-        self.result.setText(text.splitlines()[0] if text else "error")
-        self._set_valid(False)
-
-    def _set_valid(self, valid):
-        self.valid = valid
-        self._set_ok(valid)
-
-    def ok_button(self):
-        """The OK button of the task view holding this panel (None before it is shown).
-        Found from the main window down (a walk up from the form with parentWidget()
-        destroys FreeCAD's quantity fields in PySide2); kept referenced."""
-        if self._ok is None:
-            try:
-                views = [w for w in FreeCADGui.getMainWindow().findChildren(QtGui.QWidget)
-                         if w.metaObject().className() == "Gui::TaskView::TaskView" and w.isAncestorOf(self.form)]
-                buttons = [b.button(QtGui.QDialogButtonBox.Ok) for v in views
-                           for b in v.findChildren(QtGui.QDialogButtonBox)]
-                self._ok = next((b for b in buttons if b is not None), None)
-            except RuntimeError:      # the form is gone
-                return None
-        return self._ok
-
-    def _set_ok(self, enabled):
-        button = self.ok_button()
-        if button is not None:
-            try:
-                button.setEnabled(enabled)
-            except RuntimeError:      # the dialog is closed
-                self._ok = None
-
-    def sync_ok(self):
-        """Enable OK as the panel's state says (called once the dialog is shown)."""
-        self._ok = None
-        self._set_ok(self.valid and self.run is None)
-
-    def accept(self):
-        if self.run is None:
-            self.preview()
-        if self.run is not None:   # still computing: close when done (Stop goes back)
-            self.close_when_done = True
-            self._show_busy()
-            return False
-        if not self.valid:
-            return False   # stays open with the error shown
-        self.doc.recompute()
-        self.doc.commitTransaction()
-        self._close()
-        return True
-
-    def reject(self):
-        self.timer.stop()
-        self._discard()
-        self.doc.abortTransaction()
-        if self.written:
-            self.doc.recompute()       # back to the pinned result
-        self._close()
-        return True
-
-    def _close(self):
-        self.obj.Proxy.pin(None)
-        self._editing(False)
-        self.release()
-        FreeCADGui.ActiveDocument.resetEdit()
-
-    def release(self):
-        """Drop every widget made in C++ (the panel is closing).  FreeCAD deletes the
-        quantity fields and the OK button with the dialog without telling PySide: a wrapper
-        kept past that can be handed to a new widget at the same address ("Internal C++
-        object already deleted" in the next panel)."""
-        self.timer.stop()
-        self.poll.stop()
-        self._discard()
-        for field in self.fields.values():
-            if field.native is not None:
-                try:
-                    field.native.setParent(None)   # Python's now: deleted with its last reference
-                except RuntimeError:
-                    pass
-        self.fields, self.editors, self._ok = {}, {}, None
-
-    def getStandardButtons(self):
-        return QtGui.QDialogButtonBox.Ok | QtGui.QDialogButtonBox.Cancel
