@@ -443,3 +443,27 @@ def test_faired_noisy_profile_keeps_the_inflections_of_its_points():
         s = approximate_arcs(p, tol)
         assert s.max_deviation <= tol
         assert sign_changes(s) <= count_inflections(p)
+
+
+def test_progress_reports_the_points_chained_and_a_raise_stops_the_call():
+    """``progress(done, total)``: never backwards, ending at (n, n); an exception from it
+    (a Stop button) ends the call; a non-callable is refused."""
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 2 * np.pi, 3000, endpoint=False)
+    p = np.c_[2 * np.cos(t), np.sin(t) + 0.2 * np.cos(3 * t)] + rng.uniform(-1, 1, (3000, 2)) * 1e-4
+    calls = []
+    approximate_arcs(p, 4e-4, closed=True, progress=lambda done, total: calls.append((done, total)))
+    done = [d for d, _ in calls]
+    assert len(calls) >= 2 and all(total == len(p) for _, total in calls)
+    assert done == sorted(done) and calls[-1] == (len(p), len(p))
+
+    class Stop(Exception):
+        pass
+
+    def stop(done, total):
+        raise Stop
+
+    with pytest.raises(Stop):
+        approximate_arcs(p, 4e-4, closed=True, progress=stop)
+    with pytest.raises(ValueError, match="progress must be callable"):
+        approximate_arcs(p, 4e-4, closed=True, progress=3)

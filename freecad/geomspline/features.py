@@ -508,7 +508,8 @@ class ArcApproximation(_Feature):
     def compute(xy, tol, closed, limits, progress=None):
         from geomspline.approximate import approximate_arcs
         from geomspline.fairing import noise_level
-        return approximate_arcs(xy, tol, closed=closed, **dict(limits)), noise_level(xy, closed=closed)
+        return (approximate_arcs(xy, tol, closed=closed, progress=progress, **dict(limits)),
+                noise_level(xy, closed=closed))
 
     def finish(self, obj, context, computed):
         (placement, obj.PointCount), (spline, obj.NoiseLevel) = context, computed

@@ -47,7 +47,7 @@ _LOOSE, _STRICT, _FIT = range(3)  # how a piece's stuck chain is answered (``_ch
 
 
 def approximate_arcs(points, tol, *, closed=False, reference="polyline", corners=None,
-                     corner_angle=30.0, min_radius=None, max_radius=None, min_length=None):
+                     corner_angle=30.0, min_radius=None, max_radius=None, min_length=None, progress=None):
     """Few-segment chain of lines and circular arcs within ``tol`` of planar points.
 
     Parameters
@@ -74,6 +74,9 @@ def approximate_arcs(points, tol, *, closed=False, reference="polyline", corners
         Bounds on every arc's radius (lines are always allowed).
     min_length : float, optional
         Shortest allowed segment.
+    progress : callable, optional
+        ``progress(done, total)``: how many of the ``total`` points are chained, called
+        as the chain advances (an exception it raises, e.g. a Stop, ends the call).
 
     Returns
     -------
@@ -121,11 +124,15 @@ def approximate_arcs(points, tol, *, closed=False, reference="polyline", corners
         raise ValueError(f"min_radius {min_radius} exceeds max_radius {max_radius}")
     if not (np.isfinite(corner_angle) and 0 < corner_angle < 180):
         raise ValueError(f"corner_angle must be in (0, 180) degrees, got {corner_angle!r}")
+    if progress is not None and not callable(progress):
+        raise ValueError("progress must be callable(done, total)")
     with blas_single_thread():  # many small least-squares problems
-        return _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, max_radius, min_length)
+        return _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, max_radius, min_length,
+                            progress)
 
 
-def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, max_radius, min_length):
+def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, max_radius, min_length,
+                 progress):
     """Worked in a frame of the data (origin at the first point, first chord along x,
     extent 1), so that the result moves, turns and scales with the points."""
     n = len(p)
@@ -137,7 +144,7 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
     shrink = (lambda v: None if v is None else v / scale)  # noqa: E731
     limits = Limits(shrink(min_radius), shrink(max_radius), shrink(min_length), _FLAT)
     cut = _corner_points(p, tol, closed, corners, corner_angle)
-    rows, first, sag, added = [], [], 0.0, []
+    rows, first, sag, added, done = [], [], 0.0, [], 0
     cornering = corners is None and not limits.active and reference == "polyline"
     todo = [(piece, wrap, _FIT if cornering else _LOOSE) for piece, wrap in _pieces(n, cut, closed)[::-1]]
     while todo:
@@ -149,8 +156,10 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
             if wrap:
                 sub = sub[:-1]
         try:
+            tick = None if progress is None else \
+                (lambda share, base=done, size=len(piece) - 1: progress(min(n, base + int(share * size)), n))
             piece_rows = _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits,
-                                      level)
+                                      level, tick)
         except NoChain as exc:
             # automatic corners and no limits: a corner where the chain stuck (the polyline's
             # own corners are always within tol) if the polyline turns there by the corner
@@ -174,6 +183,11 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
             continue
         first.append(len(rows))
         rows += piece_rows
+        done += len(piece) - 1
+        if progress is not None:
+            progress(min(done, n), n)
+    if progress is not None:
+        progress(n, n)
     if added:
         warnings.warn(f"approximate_arcs: no G1 chain within tol turns at point{'s' * (len(added) > 1)} "
                       f"{', '.join(map(str, sorted(added)))}: corner{'s' * (len(added) > 1)} added there",
@@ -246,10 +260,10 @@ def _pieces(n, cut, closed):
     return [(np.arange(b[i], b[i + 1] + 1), False) for i in range(len(b) - 1)]
 
 
-def _piece_chain(sub, piece, tol, wrap, limits, level):
+def _piece_chain(sub, piece, tol, wrap, limits, level, tick=None):
     """Rows of the chain along one piece (``_chain_rows``), each distance bound then
     tightened by ``chain_deviation``."""
-    rows, q, period = _chain_rows(sub, piece, tol, wrap, limits, level)
+    rows, q, period = _chain_rows(sub, piece, tol, wrap, limits, level, tick)
     a, t, k, length = (np.array([r[h] for r in rows]) for h in range(4))
     j0, j1 = np.array([r[4] for r in rows]), np.array([r[5] for r in rows])
     tight = chain_deviation(q, a, t, k, length, j0, j1, wrap, period)
@@ -270,7 +284,7 @@ def _merge_lines(rows):
     return out
 
 
-def _chain_rows(sub, piece, tol, wrap, limits, level):
+def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
     """Rows (a, t, k, L, j0, j1, dev) of the chain along one piece: one G1 segment per
     free primitive run when that certifies (``polish``; the fewest possible), else
     the run split finer, else the greedy chain (``search``).  ``level``: _FIT, a fit
@@ -304,11 +318,11 @@ def _chain_rows(sub, piece, tol, wrap, limits, level):
         if rows is not None:
             return [r[:7] for r in rows], rows[0][7], None
     try:
-        rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, True)
+        rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, True, tick)
     except NoChain:  # no chain keeps the inflections locally: one that may add some
         if level > _LOOSE:
             raise
-        rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, False)
+        rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, False, tick)
     if sign_changes(np.sign([r[2] for r in rows]), wrap) > inflections:
         warnings.warn("approximate_arcs: the arc spline adds inflections the points do not have (no chain within "
                       "tol keeps them where the chords sag far inside the curve): sample the curve more densely, "
@@ -326,18 +340,18 @@ def _reversed_rows(rows, last):
     return out
 
 
-def _greedy(q, origin, tol, search_tol, wrap, limits, strict):
+def _greedy(q, origin, tol, search_tol, wrap, limits, strict, tick=None):
     """The greedy chain (``search.chain``) along the refined piece q; a closed one from
     a trial junction, and from a second start half a lap on when the first gets stuck."""
     if not wrap:
         try:
-            return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin, strict=strict), q, None
+            return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin, strict=strict, tick=tick), q, None
         except NoChain:
             if not strict:
                 raise
             # stuck near the end: the chain from the other end (whose stuck point, if any, differs)
             back = chain(q[::-1].copy(), 0, len(q) - 1, tol, search_tol, limits,
-                         origin=None if origin is None else origin[::-1], strict=True)
+                         origin=None if origin is None else origin[::-1], strict=True, tick=tick)
             return _reversed_rows(back, len(q) - 1), q, None
     m = len(q) - 1  # a lap
     qq = np.vstack([q[:-1], q[:-1], q[:1]])
@@ -347,8 +361,9 @@ def _greedy(q, origin, tol, search_tol, wrap, limits, strict):
             J, T, j = trial_junction(qq, start, 2 * m, tol, search_tol, limits, strict)
             if j + m > 2 * m:
                 continue
+            lap = None if tick is None else (lambda share, j=j: tick(max(share * (j + m) - j, 0) / m))
             return chain(qq, (J, T, j), j + m, tol, search_tol, limits, close=(J, T, j + m),
-                         origin=None if origin is None else np.tile(origin[:-1], 2), strict=strict), qq, m
+                         origin=None if origin is None else np.tile(origin[:-1], 2), strict=strict, tick=lap), qq, m
         except NoChain as exc:
             error = exc
     raise error

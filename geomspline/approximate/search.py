@@ -283,13 +283,14 @@ def trial_junction(q, j, last, tol, tol_search, limits, strict=True):
     return step[-1]
 
 
-def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, strict=True):
+def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, strict=True, tick=None):
     """G1 chain along q[start ...] -> list of rows (a, t, k, L, j0, j1, dev).
 
     ``start``: a vertex index (free heading) or a state (J, T, j).  Open (``close``
     None): the chain ends through q[last].  Closed: ``close`` is the state (J, T, last)
     the chain returns to, G1.  ``strict``: no inflection the polyline does not have
-    (see ``_Track``).
+    (see ``_Track``).  ``tick(share)``: called with the share of q chained after each
+    step.
     """
     out = []  # rows (a, t, k, L, j0, j1, dev)
     state = _free_start(q, int(start), last, tol_search, limits, close is None) if not isinstance(start, tuple) else start
@@ -335,6 +336,8 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
         a, t, k, length, j1, dev, nxt = step
         out.append((a, t, k, length, j, j1, dev))
         states.append(nxt)
+        if tick is not None:
+            tick(j1 / last)
     raise NoChain(q[states[-1][2]], None if origin is None else int(origin[states[-1][2]]))
 
 
