@@ -112,29 +112,45 @@ def _intervals(J, T, x, tol):
 def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
     """For each state (J, T) at vertex j (c,): the farthest vertex r <= last the segment
     can follow, and the prefix intervals (lo, hi) (c, w) of vertices j+1 ... (column
-    r - j - 1 is the reach's).  ``pinned``: the vertex ``last`` must be passed through.
-    ``stride`` > 1 reads every stride-th vertex only (a ranking estimate); ``columns``
-    also returns the vertex of each column."""
-    w = _FIRST_WINDOW
+    r - j - 1 is the reach's; past it, empty).  ``pinned``: the vertex ``last`` must be
+    passed through.  ``stride`` > 1 reads every stride-th vertex only (a ranking
+    estimate); ``columns`` also returns the vertex of each column.  The window grows
+    fourfold until every reach is found, each new block of columns computed only for
+    the states still going."""
+    c = len(j)
+    kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape)) if pinned else None
+    run_lo, run_hi = np.full(c, -np.inf), np.full(c, np.inf)  # the intervals so far
+    count = np.zeros(c, dtype=np.intp)
+    going = np.arange(c)
+    blocks_lo, blocks_hi = [], []
+    start, w = 0, _FIRST_WINDOW
     while True:
-        raw = j[:, None] + 1 + stride * np.arange(w)
+        raw = j[going, None] + 1 + stride * np.arange(start, w)
         cols = np.minimum(raw, last)
-        valid = raw - stride < last
-        x = q[cols]
-        lo, hi = _intervals(J, T, x, tol)
+        lo, hi = _intervals(J[going], T[going], q[cols], tol)
         if pinned:
             at_end = cols == last
-            kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape))[:, None]
-            lo, hi = np.where(at_end, np.maximum(lo, kb), lo), np.where(at_end, np.minimum(hi, kb), hi)
+            lo = np.where(at_end, np.maximum(lo, kb[going, None]), lo)
+            hi = np.where(at_end, np.minimum(hi, kb[going, None]), hi)
+        valid = raw - stride < last
         lo[~valid], hi[~valid] = np.inf, -np.inf
+        lo[:, 0], hi[:, 0] = np.maximum(lo[:, 0], run_lo[going]), np.minimum(hi[:, 0], run_hi[going])
         lo, hi = np.maximum.accumulate(lo, axis=1), np.minimum.accumulate(hi, axis=1)
         feas = limits.admissible(lo, hi)
-        count = np.where(feas.all(axis=1), w, np.argmin(feas, axis=1))
-        if (count < w).all() or (j + stride * w >= last).all():
-            rows = np.arange(len(j))
-            r = np.where(count > 0, cols[rows, np.maximum(count - 1, 0)], j)
+        whole = feas.all(axis=1)
+        count[going] += np.where(whole, w - start, np.argmin(feas, axis=1))
+        block_lo, block_hi = np.full((c, w - start), np.inf), np.full((c, w - start), -np.inf)
+        block_lo[going], block_hi[going] = lo, hi
+        blocks_lo.append(block_lo)
+        blocks_hi.append(block_hi)
+        run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
+        going = going[whole & (j[going] + stride * w < last)]
+        if len(going) == 0:
+            lo, hi = np.hstack(blocks_lo), np.hstack(blocks_hi)
+            cols = np.minimum(j[:, None] + 1 + stride * np.arange(w), last)
+            r = np.where(count > 0, cols[np.arange(c), np.maximum(count - 1, 0)], j)
             return (r, lo, hi, cols) if columns else (r, lo, hi)
-        w *= 4
+        start, w = w, 4 * w
 
 
 def _line_reach(j, lo, hi, cols):
