@@ -4,13 +4,15 @@
   extent).  FreeCAD gets the B-spline that interpolates the points and is timed on
   toBiArcs alone; it runs in `freecadcmd` in a subprocess when that is installed.  Its
   error is measured here by sampling its arcs (toBiArcs checks only two parameters per
-  biarc), ours is certified exactly and checked the same way.
+  biarc), ours is certified exactly and checked the same way.  Target (small inputs):
+  within max(30 x toBiArcs, 0.05 s), and no more segments.
 * A greedy ArcWelder-style fitter (each arc through the first, middle and last point of
   the longest run whose points stay within tol): not G1, so its tangent jumps are
-  reported; on sampled line-and-arc drawings beside the drawing's own segment count.
+  reported; on sampled line-and-arc drawings beside the drawing's own segment count,
+  and on DejaVu glyph contours (matplotlib's TextPath).
 * Scaling, 1e3 ... 1e6 points of a noisy closed contour: time over one
-  ``biarc_interpolate`` of the same points, and peak memory, each size in a child
-  process under ``ulimit -v``.
+  ``biarc_interpolate`` of the same points (1e5: <= 50x, 1e6: <= 30x), and peak memory,
+  each size in a child process under ``ulimit -v``.
 """
 
 import json
@@ -20,6 +22,7 @@ import subprocess
 import tempfile
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -51,14 +54,24 @@ json.dump(out, open(os.environ["GEOMSPLINE_BENCH_OUT"], "w"))
 
 
 def workloads(n=1500):
+    """The issue's small inputs and the earlier 1500-point curves: (name, points, closed)."""
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
     u = np.linspace(0, 6 * np.pi, n)
+    s = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    yield "closed curve r = 1 + 0.3 cos 2t (3:1), 400 points", np.c_[3 * np.cos(s), np.sin(s) + 0.3 * np.cos(2 * s)], True
     for e in (0.6, 0.9):
         r = 1 + e * np.cos(t)
-        yield f"cardioid-like r = 1 + {e} cos t, {n} points, closed", np.c_[r * np.cos(t), r * np.sin(t)], True
+        yield f"limacon r = 1 + {e} cos t, {n} points, closed", np.c_[r * np.cos(t), r * np.sin(t)], True
     yield f"ellipse 2:1, {n} points, closed", np.c_[2 * np.cos(t), np.sin(t)], True
     yield f"spiral r = 1 + 0.2 u, 3 turns, {n} points, open", np.c_[(1 + 0.2 * u) * np.cos(u),
                                                                      (1 + 0.2 * u) * np.sin(u)], False
+    v = np.linspace(0, 6 * np.pi, 2000)
+    yield "spiral r = 1 + 0.2 u, 3 turns, 2000 points, open", np.c_[(1 + 0.2 * v) * np.cos(v),
+                                                                     (1 + 0.2 * v) * np.sin(v)], False
+    b = np.linspace(0, np.pi, 90)
+    x = 0.5 * (1 - np.cos(b))
+    y = 0.6 * (0.2969 * np.sqrt(x) - 0.126 * x - 0.3516 * x ** 2 + 0.2843 * x ** 3 - 0.1036 * x ** 4)
+    yield "NACA 0012, 179 points (cosine spacing), open", np.vstack([np.c_[x[::-1], y[::-1]], np.c_[x[1:], -y[1:]]]), False
     rng = np.random.default_rng(7)  # a scanned contour: noise up to tol / 3 (tol = 4e-3)
     angle = rng.uniform(0, 2 * np.pi, n)
     noise = 4e-3 / 3 * np.sqrt(rng.uniform(0, 1, n))[:, None] * np.c_[np.cos(angle), np.sin(angle)]
@@ -200,15 +213,16 @@ def scaling_rows(sizes=(1000, 10000, 100000, 1000000)):
             rows.append(dict(workload=f"scaling, {n} points: failed ({out.stderr.strip().splitlines()[-1]})"))
             continue
         r = json.loads(out.stdout)
-        rows.append(dict(workload=f"scaling, noisy closed contour, {n} points, tol 0.01 (noise tol/4)",
+        rows.append(dict(workload=f"scaling, noisy closed contour, {n} points, tol 0.01 (noise tol/4), "
+                                  "vs one biarc_interpolate",
                          ours_s=r["ours"], baseline_s=r["biarc"], ratio=r["ours"] / r["biarc"],
-                         target="1e5: ratio <= 100 to one biarc_interpolate, peak < 2 GiB; 1e6 completes",
+                         target={100000: "<= 50x", 1000000: "<= 30x"}.get(n, ""),
                          segments=r["segments"], peak_gib=round(r["peak_gib"], 2)))
     return rows
 
 
 def run():
-    return freecad_rows() + drawing_rows() + scaling_rows()
+    return freecad_rows() + drawing_rows() + glyph_rows() + scaling_rows()
 
 
 def freecad_rows():
@@ -222,9 +236,9 @@ def freecad_rows():
     for c, ((name, p, closed), job) in enumerate(zip(cases, jobs)):
         tol = job["tol"]
         ours_s, s = best_of(lambda: approximate_arcs(p, tol, closed=closed))
-        row = dict(workload=f"{name}, tol 1e-3 of extent", ours_s=ours_s, baseline_s=None, ratio=None,
-                   target="fewer segments than toBiArcs, certified <= tol; ours_s < 1 s",
-                   ours_segments=len(s), ours_deviation_over_tol=s.max_deviation / tol,
+        row = dict(workload=f"{name}, tol 1e-3 of extent (ratio: ours / max(30 x toBiArcs, 0.05 s))",
+                   ours_s=ours_s, baseline_s=None, ratio=None,
+                   target="<= 1x", ours_segments=len(s), ours_deviation_over_tol=s.max_deviation / tol,
                    ours_checked_over_tol=deviation(s, p, closed, tol) / tol,
                    ours_sign_changes=s.inflections, data_inflections=count_inflections(p, closed=closed),
                    baseline_segments=None, baseline_deviation_over_tol=None)
@@ -232,14 +246,36 @@ def freecad_rows():
             fc = theirs[c]
             arcs = np.array(fc["arcs"])
             spline = ArcSpline(arcs[:, :2], arcs[:, 2:4], arcs[:, 4], arcs[:, 5])
-            row.update(baseline_s=fc["seconds"], ratio=ours_s / fc["seconds"], baseline_segments=fc["count"],
+            row.update(baseline_s=fc["seconds"], ratio=ours_s / max(30 * fc["seconds"], 0.05),
+                       baseline_segments=fc["count"], fewer_segments=len(s) <= fc["count"],
                        baseline_deviation_over_tol=deviation(spline, p, closed, tol) / tol)
         rows.append(row)
     return rows
 
 
+def glyph_rows(tol=0.5):
+    """DejaVu glyph contours (matplotlib's TextPath, 100 units high) beside the greedy
+    welder: segments, corners added, time."""
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import TextPath
+    rows = []
+    for family, char in (("DejaVu Sans", "S"), ("DejaVu Sans", "g"), ("DejaVu Sans", "@"), ("DejaVu Serif", "&")):
+        path = TextPath((0, 0), char, size=100, prop=FontProperties(family=family))
+        for p in (c[:-1] for c in path.to_polygons(closed_only=True) if len(c) > 4):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ours_s, s = best_of(lambda: approximate_arcs(p, tol, closed=True), repeat=1)
+            base_s, (count, jump) = best_of(lambda: welder(p, tol, True), repeat=1)
+            rows.append(dict(workload=f"glyph {family} {char!r} contour, {len(p)} points, tol {tol}",
+                             ours_s=ours_s, baseline_s=base_s, ratio=ours_s / base_s,
+                             target="a chain always, G1 off its corners", ours_segments=len(s),
+                             corners=len(s.corners), corners_added=len(s.added_corners),
+                             welder_segments=count, welder_tangent_jump_deg=round(jump, 2)))
+    return rows
+
+
 if __name__ == "__main__":
-    for row in drawing_rows() + scaling_rows():
+    for row in drawing_rows() + glyph_rows() + scaling_rows():
         print(row)
     for row in freecad_rows():
         base = "FreeCAD not installed" if row["baseline_s"] is None else (

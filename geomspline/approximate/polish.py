@@ -354,13 +354,17 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks):
         c = model.chain(model.x_of(z))
         if c is None:
             return None, None, None
+        if np.abs(res).max() <= 1:  # every fitted vertex within tol: it may certify already
+            rows = _certified(q, c, closed, model, tol, limits)
+            if rows is not None:
+                return rows, z, res
         new = _assign(ArcSpline._trusted(*c, closed), pts, closed)
         if np.array_equal(new, seg):
             break
         seg = new  # vertices near a junction may belong to the neighbour: fit again
     if np.abs(res).max() > _HOPELESS:  # far outside tol: more segments are needed
         return None, z, res
-    rows = _certified(q, c, closed, model, tol, limits)
+    rows = None if np.abs(res).max() <= 1 else _certified(q, c, closed, model, tol, limits)
     if rows is not None:
         return rows, z, res
     # else towards the least largest distance to the polyline: the sum of sixth powers
