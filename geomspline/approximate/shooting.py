@@ -12,6 +12,8 @@ the constraints linearised (an SQP step, Levenberg-Marquardt damped) converges i
 handful of iterations.  Derivatives are analytic.
 """
 
+import functools
+
 import numpy as np
 
 from ..planar import circle_offset
@@ -73,6 +75,24 @@ def _points(z, pts, seg, tol, power):
     return r, grad
 
 
+@functools.lru_cache(maxsize=64)
+def _joint_pattern(m, closed):
+    """Rows and columns of the joints' Jacobian entries, in the order ``_joints`` lists
+    their values: per (row in the joint, variable) of each segment's own state, then
+    the next segment's start (position and heading) for the joints that meet one."""
+    i = np.arange(m)
+    joined = i if closed else i[:-1]
+    nxt = (joined + 1) % m
+    rows = [3 * i + r for r, _ in _OWN] + [3 * joined + r for r in range(3)]
+    cols = [VARS * i + v for _, v in _OWN] + [VARS * nxt + v for v in range(3)]
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    keep = rows < (3 * m if closed else 3 * m - 1)  # an open chain's end heading is free
+    return rows[keep], cols[keep], keep, (3 * m if closed else 3 * m - 1, VARS * m)
+
+
+_OWN = ((0, 0), (1, 1), (0, 2), (1, 2), (0, 3), (1, 3), (0, 4), (1, 4), (2, 2), (2, 3), (2, 4))
+
+
 def _joints(z, closed, end, turns, tol):
     """Joint constraints (positions in tolerances, headings) and their Jacobian: per
     segment, its end minus the next start (an open chain's last: minus its end point)
@@ -80,26 +100,23 @@ def _joints(z, closed, end, turns, tol):
     m = len(z)
     a, phi, k, L = z[:, :2], z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
     b, b_phi, b_k, b_L = _ends(a, phi, k, L)
-    i = np.arange(m)
-    nxt = (i + 1) % m
-    target = a[nxt].copy()
-    wrap = np.zeros(m)
-    wrap[-1] = 2 * np.pi * turns
+    nxt = np.roll(np.arange(m), -1)
+    target = a[nxt]
     if not closed:
         target[-1] = end
     c = np.empty((m, 3))
     c[:, :2] = (b - target) / tol
-    c[:, 2] = phi + k * L - phi[nxt] - wrap
-    G = np.zeros((m, 3, m, VARS))
-    G[i, 0, i, 0] = G[i, 1, i, 1] = 1 / tol
-    G[i, :2, i, 2], G[i, :2, i, 3], G[i, :2, i, 4] = b_phi / tol, b_k / tol, (b_L * L[:, None]) / tol
-    G[i, 2, i, 2], G[i, 2, i, 3], G[i, 2, i, 4] = 1.0, L, k * L
-    joined = i if closed else i[:-1]  # rows that meet the next segment
-    G[joined, 0, nxt[joined], 0] -= 1 / tol
-    G[joined, 1, nxt[joined], 1] -= 1 / tol
-    G[joined, 2, nxt[joined], 2] -= 1.0
-    c, G = c.reshape(-1), G.reshape(3 * m, VARS * m)
-    return (c, G) if closed else (c[:-1], G[:-1])
+    c[:, 2] = phi + k * L - phi[nxt]
+    c[-1, 2] -= 2 * np.pi * turns
+    rows, cols, keep, shape = _joint_pattern(m, closed)
+    one = np.full(m, 1 / tol)
+    joined = m if closed else m - 1
+    vals = np.concatenate([one, one, b_phi[:, 0] / tol, b_phi[:, 1] / tol, b_k[:, 0] / tol, b_k[:, 1] / tol,
+                           b_L[:, 0] * L / tol, b_L[:, 1] * L / tol, np.ones(m), L, k * L,
+                           -one[:joined], -one[:joined], -np.ones(joined)])
+    G = np.zeros(shape)
+    G[rows, cols] = vals[keep]
+    return c.reshape(-1)[:shape[0]], G
 
 
 def _normal(grad, r, seg, m):
