@@ -207,6 +207,18 @@ def test_helix_csv_is_a_helix(tmp_path):
 
 
 @needs_cad
+def test_helix_step_wire_is_one_wire(tmp_path):
+    """`helix -o spring.step` without a wire radius: one open wire of every segment."""
+    from build123d import import_step
+
+    ok("helix", "--curvature", "0.2", "--torsion", "0.05*cos(s/10)", "--length", 60, "--segments", 40,
+       "-o", tmp_path / "w.step")
+    wires = import_step(tmp_path / "w.step").wires()
+    assert len(wires) == 1 and not wires[0].is_closed and len(wires[0].edges()) >= 40
+    assert wires[0].length == pytest.approx(60.0, rel=1e-9)
+
+
+@needs_cad
 def test_helix_spec_swept_step_is_a_tube(tmp_path):
     from build123d import import_step
 

@@ -347,10 +347,14 @@ def test_step_and_brep_read_back_with_the_same_edges(tmp_path):
 
 
 def wires_of(shape):
-    from OCP.TopAbs import TopAbs_WIRE
+    return shapes_of(shape, "WIRE")
+
+
+def shapes_of(shape, kind):
+    from OCP import TopAbs
     from OCP.TopExp import TopExp_Explorer
 
-    out, explorer = [], TopExp_Explorer(shape, TopAbs_WIRE)
+    out, explorer = [], TopExp_Explorer(shape, getattr(TopAbs, f"TopAbs_{kind}"))
     while explorer.More():
         out.append(explorer.Current())
         explorer.Next()
@@ -406,24 +410,67 @@ print("WIRES", len(s.Wires), int(s.Wires[0].isValid()), int(s.Wires[0].isClosed(
 
 
 def test_step_curve_is_one_wire_in_freecad(tmp_path):
-    """FreeCAD (0.20 on Debian, its own OCCT) imports the written STEP as one valid wire."""
+    """FreeCAD (0.20 on Debian, its own OCCT) imports the written STEP of an arc spline and
+    of a helix spline as one valid wire with every edge."""
     freecadcmd = shutil.which("freecadcmd")
     if freecadcmd is None:
         if os.environ.get("GEOMSPLINE_REQUIRE_FREECAD") == "1":
             pytest.fail("freecadcmd not found and GEOMSPLINE_REQUIRE_FREECAD=1 is set")
         pytest.skip("freecadcmd not found (make system-deps installs FreeCAD)")
     pytest.importorskip("OCP")
-    spline = corner_spline()
-    path = write_step(spline, tmp_path / "fc.step")
+    from geomspline.cad.occ import helix_spline_wire
+
     script = tmp_path / "read.py"
     script.write_text(FREECAD_READ)
-    done = subprocess.run([freecadcmd, str(script), str(path)], capture_output=True, text=True, timeout=300,
-                          env=dict(os.environ, PYTHONPATH=""))
-    line = next((ln for ln in done.stdout.splitlines() if "WIRES" in ln), None)
-    assert line is not None, done.stdout + done.stderr
-    words = line[line.index("WIRES"):].split()
-    assert words[1:5] == ["1", "1", "1", str(len(spline.segments(max_sweep=None)))]
-    assert float(words[5]) == pytest.approx(spline.total_length, rel=1e-9)
+    spline, helix = corner_spline(), spring()
+    for curve, closed, count in ((spline, "1", len(spline.segments(max_sweep=None))),
+                                 (helix, "0", len(shapes_of(helix_spline_wire(helix), "EDGE")))):
+        path = write_step(curve, tmp_path / "fc.step")
+        done = subprocess.run([freecadcmd, str(script), str(path)], capture_output=True, text=True, timeout=300,
+                              env=dict(os.environ, PYTHONPATH=""))
+        line = next((ln for ln in done.stdout.splitlines() if "WIRES" in ln), None)
+        assert line is not None, done.stdout + done.stderr
+        words = line[line.index("WIRES"):].split()
+        assert words[1:5] == ["1", "1", closed, str(count)]
+        assert float(words[5]) == pytest.approx(curve.total_length, rel=1e-9)
+
+
+def spring():
+    """A helix spline of 40 segments with varying torsion (the README's spring)."""
+    from geomspline.helix import helix_spline_from_natural
+
+    return helix_spline_from_natural(lambda s: 0.2 + 0 * s, lambda s: 0.05 * np.cos(s / 10), 60.0, 40)
+
+
+def test_step_helix_is_one_wire_when_read_back(tmp_path):
+    """A HelixSpline, and its build123d wire, written to STEP come back as one open wire
+    with every edge, joined end to end through the spline's joints (issue 31, item 8)."""
+    bd = pytest.importorskip("build123d")
+    from geomspline.cad.build123d import helix_spline_wire
+
+    helix = spring()
+    for i, source in enumerate((helix, helix_spline_wire(helix))):
+        wires = bd.import_step(write_step(source, tmp_path / f"h{i}.step")).wires()
+        assert len(wires) == 1
+        wire = wires[0]
+        edges = wire.edges()
+        assert wire.is_valid and not wire.is_closed and len(edges) == len(helix_spline_wire(helix).edges())
+        starts = np.array([tuple(e.position_at(0)) for e in edges])
+        ends = np.array([tuple(e.position_at(1)) for e in edges])
+        assert np.abs(ends[:-1] - starts[1:]).max() < 1e-7
+        joints = np.vstack([helix.start_points, helix.evaluate(helix.total_length)])
+        assert np.abs(np.vstack([starts, ends[-1:]]) - joints).max() < 1e-7
+        assert wire.length == pytest.approx(helix.total_length, rel=1e-9)
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepTools import BRepTools
+    from OCP.TopoDS import TopoDS_Shape
+
+    shape = TopoDS_Shape()
+    BRepTools.Read_s(shape, str(write_brep(helix, tmp_path / "h.brep")), BRep_Builder())
+    assert len(wires_of(shape)) == 1
+    with pytest.raises(ValueError, match="HelixSpline is a space curve"):
+        write_dxf(helix, tmp_path / "h.dxf")
+    assert not (tmp_path / "h.dxf").exists()
 
 
 # --------------------------------------------------------------------- atomic writes

@@ -18,6 +18,8 @@ __all__ = ["write_dxf", "svg_path", "svg_document", "write_svg", "gcode", "gcode
 
 def as_splines(splines):
     """A list of ArcSplines from one spline or an iterable of them."""
+    if hasattr(splines, "torsions"):
+        raise ValueError("a HelixSpline is a space curve: write it to STEP or BREP (write_step, write_brep)")
     if hasattr(splines, "curvatures"):
         return [splines]
     out = list(splines) if not isinstance(splines, (str, bytes)) and hasattr(splines, "__iter__") else []

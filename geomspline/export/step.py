@@ -1,4 +1,4 @@
-"""STEP and BREP export: arc splines as one wire each (a face too when asked), and any
+"""STEP and BREP export: arc and helix splines as one wire each (a face too when asked), and any
 shape (build123d, CadQuery or a raw OCP TopoDS_Shape) as it is."""
 
 import re
@@ -9,10 +9,78 @@ from . import as_splines, atomic_path
 _STEP_UNITS = {"mm": "MM", "inch": "IN"}
 
 
+class _Joints:
+    """What a COMPOSITE_CURVE needs of a wire: its edge count, whether it is closed and
+    which joints are corners (``corner[j]``: edge j starts with a tangent jump)."""
+
+    def __init__(self, corner, closed):
+        self.corner, self.closed = corner, closed
+
+    def __len__(self):
+        return len(self.corner)
+
+
+def _wire_joints(wire):
+    """``_Joints`` of a TopoDS_Wire, its edges in the wire's order (the order OCCT writes
+    them): a joint is a corner where the tangents differ by more than 1e-9 rad."""
+    import numpy as np
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.gp import gp_Pnt, gp_Vec
+    from OCP.TopAbs import TopAbs_REVERSED
+    from OCP.TopoDS import TopoDS, TopoDS_Iterator
+
+    ends = []
+    it = TopoDS_Iterator(wire)
+    while it.More():
+        edge = TopoDS.Edge_s(it.Value())
+        curve = BRepAdaptor_Curve(edge)
+        tangents = []
+        for u in (curve.FirstParameter(), curve.LastParameter()):
+            point, d1 = gp_Pnt(), gp_Vec()
+            curve.D1(u, point, d1)
+            tangents.append(np.array([d1.X(), d1.Y(), d1.Z()]) / max(d1.Magnitude(), 1e-300))
+        if edge.Orientation() == TopAbs_REVERSED:
+            tangents = [-tangents[1], -tangents[0]]
+        ends.append(tangents)
+        it.Next()
+    closed = bool(BRep_Tool.IsClosed_s(wire))
+    corner = [False] * len(ends)
+    for j in range(len(ends)) if closed else range(1, len(ends)):
+        before, after = ends[j - 1][1], ends[j][0]
+        corner[j] = bool(np.linalg.norm(np.cross(before, after)) > 1e-9 or np.dot(before, after) < 0)
+    return _Joints(corner, closed)
+
+
+def _wires_only(shape):
+    """The wires of a shape that is a wire or a compound of wires (else None)."""
+    from OCP.TopAbs import TopAbs_COMPOUND, TopAbs_WIRE
+    from OCP.TopoDS import TopoDS, TopoDS_Iterator
+
+    if shape.ShapeType() == TopAbs_WIRE:
+        return [TopoDS.Wire_s(shape)]
+    if shape.ShapeType() != TopAbs_COMPOUND:
+        return None
+    out, it = [], TopoDS_Iterator(shape)
+    while it.More():
+        if it.Value().ShapeType() != TopAbs_WIRE:
+            return None
+        out.append(TopoDS.Wire_s(it.Value()))
+        it.Next()
+    return out or None
+
+
 def _shape(obj, face):
-    """A TopoDS shape: ArcSplines become wires (faces when ``face``), shapes pass through.
-    Returns (shape, edges per wire, closed per wire, joint continuity per wire) for splines."""
-    if hasattr(obj, "curvatures") or (isinstance(obj, (list, tuple)) and obj and hasattr(obj[0], "curvatures")):
+    """A TopoDS shape: ArcSplines become wires (faces when ``face``), a HelixSpline its
+    helical wire, shapes pass through.  Returns (shape, the ``_Joints`` of each wire, or
+    None when the shape is not made of wires)."""
+    if hasattr(obj, "curvatures") and hasattr(obj, "torsions"):  # a HelixSpline
+        if face:
+            raise ValueError("face=True needs closed ArcSplines, not a helix spline")
+        from ..cad.occ import helix_spline_wire
+
+        obj = helix_spline_wire(obj)
+    elif hasattr(obj, "curvatures") or (isinstance(obj, (list, tuple)) and obj and hasattr(obj[0], "curvatures")):
         from OCP.BRep import BRep_Builder
         from OCP.TopoDS import TopoDS_Compound
 
@@ -33,7 +101,9 @@ def _shape(obj, face):
         return shape, None if face else tables
     if face:
         raise ValueError("face=True needs closed ArcSplines, not a shape")
-    return topods(obj), None
+    shape = topods(obj)
+    wires = _wires_only(shape)
+    return shape, None if wires is None else [_wire_joints(w) for w in wires]
 
 
 def write_step(shape, path, *, units="mm", face=False):
@@ -41,7 +111,7 @@ def write_step(shape, path, *, units="mm", face=False):
 
     Parameters
     ----------
-    shape : ArcSpline, sequence of ArcSpline, or a CAD shape
+    shape : ArcSpline, sequence of ArcSpline, HelixSpline, or a CAD shape
         A build123d / CadQuery object or an OCP ``TopoDS_Shape``.
     path : str or os.PathLike
         The ``.step`` / ``.stp`` file (written atomically).
@@ -62,7 +132,9 @@ def write_step(shape, path, *, units="mm", face=False):
     Notes
     -----
     An ArcSpline becomes one wire: its lines and arcs as one COMPOSITE_CURVE (closed when
-    the spline is), which CAD programs import as one wire rather than loose edges.
+    the spline is), which CAD programs import as one wire rather than loose edges.  So
+    does a HelixSpline (its helical wire) and every wire of a shape that is a wire or a
+    compound of wires (OCCT alone writes their edges as loose curves).
 
     Examples
     --------
@@ -140,8 +212,8 @@ def write_brep(shape, path, *, face=False):
 
     Parameters
     ----------
-    shape : ArcSpline, sequence of ArcSpline, or a CAD shape
-        Each ArcSpline becomes one wire (or, with ``face``, the planar face it bounds).
+    shape : ArcSpline, sequence of ArcSpline, HelixSpline, or a CAD shape
+        Each ArcSpline (or HelixSpline) becomes one wire (or, with ``face``, the planar face it bounds).
     path : str or os.PathLike
     face : bool, keyword-only
 
