@@ -235,6 +235,12 @@ def _bounds(args, xyz):
     return args.bounds
 
 
+def _surface_name(args):
+    if args.method == "shepard":
+        return "Shepard interpolant"
+    return f"thin-plate spline (smoothing {args.smoothing:g})" if args.smoothing else "thin-plate spline"
+
+
 def cmd_surface(args):
     xyz = read_points(args.input, columns=args.columns, dim=3, min_points=3)
     start = time.perf_counter()
@@ -255,7 +261,7 @@ def cmd_surface(args):
                 from .export import write_shape
 
                 _need_build123d(f"{ext} output")
-                face = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet)
+                face = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet, what=_surface_name(args))
                 write_shape(face, args.output)
                 summary.notes.append(f"B-spline face within {face.deviation:.3g} of the interpolant (tol {args.tol:g})")
             summary.outputs.append(args.output)

@@ -18,40 +18,62 @@ class UserError(Exception):
 
 
 class Progress:
-    """A one-line progress bar on stderr, drawn only when the stream is a terminal.
+    """Progress on stderr: a one-line bar on a terminal; elsewhere (a log, a pipe) one
+    line when the work starts and one per ``stage``.
 
     Parameters
     ----------
     label : str
         Text before the bar.
     quiet : bool, keyword-only
-        Never draw.
+        Never write.
     stream : file, optional, keyword-only
         Default ``sys.stderr``.
 
     Examples
     --------
     >>> import io
-    >>> bar = Progress("fairing", stream=io.StringIO())  # not a terminal: draws nothing
-    >>> bar(5, 20); bar.close(); bar.stream.getvalue()
-    ''
+    >>> bar = Progress("fairing", stream=io.StringIO())  # not a terminal: lines, no bar
+    >>> bar(5, 20); bar(6, 20); bar.stage("fairing: step 2"); bar.close(); bar.stream.getvalue().splitlines()
+    ['fairing ...', 'fairing: step 2']
     """
 
     def __init__(self, label, *, quiet=False, stream=None):
         self.stream = stream or sys.stderr
         self.label = label
-        self.enabled = not quiet and self.stream.isatty()
-        self.drawn = False
+        self.enabled = not quiet
+        self.terminal = self.stream.isatty()
+        self.drawn = self.started = False
 
     def __call__(self, done, total=None):
         """Show ``done`` of ``total`` (a bar), or just the count when the total is unknown."""
         if not self.enabled:
             return
+        if not self.terminal:
+            if not self.started:
+                self.stream.write(f"{self.label} ...\n")
+                self.stream.flush()
+                self.started = True
+            return
         if total:
             bar = "#" * int(30 * min(max(done / total, 0.0), 1.0))
-            self.stream.write(f"\r{self.label} [{bar:<30}] {done}/{total}")
+            self._draw(f"{self.label} [{bar:<30}] {done}/{total}")
         else:
-            self.stream.write(f"\r{self.label} {done}")
+            self._draw(f"{self.label} {done}")
+
+    def stage(self, text):
+        """Report a stage of the work: its own line off a terminal, the bar's line on one."""
+        if not self.enabled:
+            return
+        if self.terminal:
+            self._draw(text)
+        else:
+            self.stream.write(text + "\n")
+            self.stream.flush()
+            self.started = True
+
+    def _draw(self, text):
+        self.stream.write("\r" + text.ljust(len(self.label) + 50))
         self.stream.flush()
         self.drawn = True
 
@@ -153,12 +175,32 @@ def sample_on_grid(interp, bounds, shape, *, quiet=False):
     return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
 
 
-def surface_face(interp, bounds, shape, tol, *, quiet=False):
-    """B-spline ``Face`` within ``tol`` of ``interp``, counting the samples on a terminal."""
+def surface_face(interp, bounds, shape, tol, *, quiet=False, what="interpolant"):
+    """B-spline ``Face`` within ``tol`` of ``interp`` (the ``what``), with a line per
+    refinement round; a fit stopped short of ``tol`` is a UserError naming ``--tol``."""
     from .cad.build123d import thin_plate_surface
+    from .scattered import SurfaceToleranceError
 
-    bar = Progress("surface: points sampled", quiet=quiet)
+    bar = Progress("surface: fitting the B-spline face", quiet=quiet)
+
+    def report(r, knots, deviation):
+        bar.stage(f"surface: round {r}, {knots[0]}x{knots[1]} knot lines, max error {deviation:.3g} (tol {tol:g})")
+
     try:
-        return thin_plate_surface(Counted(interp, None, bar), bounds, shape=shape, tol=tol)
+        return thin_plate_surface(interp, bounds, shape=shape, tol=tol, progress=report)
+    except SurfaceToleranceError as exc:
+        raise UserError(f"the B-spline face stays {exc.deviation:.3g} from the {what}, not within --tol {tol:g} "
+                        f"({exc.knots[0]}x{exc.knots[1]} knot lines; {exc.reason}): "
+                        f"use --tol {exc.deviation:.2g} or more{_smoother(what)}") from None
     finally:
         bar.close()
+
+
+def _smoother(what):
+    """What else makes a surface a B-spline face can follow."""
+    if what.lower().startswith("shepard"):
+        return (", or --method tps (Shepard's interpolant has flat spots at the data points "
+                "that a B-spline face follows only with very many knots)")
+    if "smoothing" not in what:
+        return ", or --smoothing (an exact interpolant of noisy data has a kink at every point)"
+    return ""

@@ -16,6 +16,25 @@ def _complex(values):
     return np.iscomplexobj(a)
 
 
+def shown(value):
+    """``repr`` of a value with numpy scalars (also inside tuples and lists) written as
+    plain Python numbers, for messages: ``3.0``, never ``np.float64(3.0)``.
+
+    Examples
+    --------
+    >>> shown(np.float64(3.0)), shown((np.int64(2), 0.5)), shown("x")
+    ('3.0', '(2, 0.5)', "'x'")
+    """
+    if isinstance(value, np.generic):
+        return repr(value.item())
+    if isinstance(value, np.ndarray):
+        return repr(value.tolist())
+    if isinstance(value, (tuple, list)):
+        items = ", ".join(shown(v) for v in value)
+        return f"({items}{',' if len(value) == 1 else ''})" if isinstance(value, tuple) else f"[{items}]"
+    return repr(value)
+
+
 def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
     """Return ``points`` as a float ``(n, dim)`` array or raise ``ValueError``.
 

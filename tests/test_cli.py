@@ -242,6 +242,28 @@ def scattered(tmp_path, n=80, f=smooth):
     return xy, f(xy)
 
 
+@needs_cad
+def test_surface_shepard_at_default_tol_stops_with_a_line_per_round(tmp_path, capsys):
+    """Shepard at the default --tol (issue 31, item 7): progress lines off a terminal, then
+    one error naming --tol and the deviation reached; that --tol then writes the face."""
+    from geomspline.scattered import franke
+
+    xy = np.random.default_rng(3).random((200, 2))
+    np.savetxt(tmp_path / "s.xyz", np.column_stack([100 * xy, 50 * franke(xy)]))
+    assert main(["surface", str(tmp_path / "s.xyz"), "--method", "shepard", "-o", str(tmp_path / "s.step")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) >= 3 and all(re.match(r"surface: round \d+, \d+x\d+ knot lines", ln) for ln in lines[:-1])
+    assert lines[-1].startswith("geomspline: error: the B-spline face stays") and "--method tps" in lines[-1]
+    reached = float(re.search(r"use --tol ([0-9.e+-]+) or more", lines[-1]).group(1))
+    assert not (tmp_path / "s.step").exists()
+    assert main(["surface", str(tmp_path / "s.xyz"), "--method", "shepard", "--tol", str(reached),
+                 "-o", str(tmp_path / "s.step")]) == 0
+    summary = capsys.readouterr().out
+    within, tol = map(float, re.search(r"face within ([0-9.e+-]+) of the interpolant \(tol ([0-9.e+-]+)\)",
+                                       summary).groups())
+    assert within <= tol == reached and (tmp_path / "s.step").stat().st_size > 0
+
+
 def test_surface_tps_grid_reproduces_a_plane(tmp_path):
     scattered(tmp_path, f=lambda xy: 1 + 2 * xy[:, 0] - xy[:, 1])
     line = ok("surface", tmp_path / "pts.xyz", "--method", "tps", "--grid", "9,7", "-o", tmp_path / "g.csv")
@@ -456,16 +478,19 @@ class Terminal(io.StringIO):
         return True
 
 
-def test_progress_bar_draws_on_a_terminal_only():
+def test_progress_bar_on_a_terminal_lines_elsewhere():
+    """A bar on a terminal; off one (a log, a pipe) a line when the work starts and one per
+    stage, never a carriage return (issue 31, item 7)."""
     term, pipe = Terminal(), io.StringIO()
     for stream in (term, pipe):
         bar = Progress("fairing", stream=stream)
         bar(5, 20)
+        bar.stage("fairing: step 2")
         bar(20, 20)
         bar.close()
     assert "[#######" in term.getvalue() and "20/20" in term.getvalue()
     assert term.getvalue().endswith("\r")  # the line is cleared
-    assert pipe.getvalue() == ""
+    assert pipe.getvalue() == "fairing ...\nfairing: step 2\n"
     quiet = Terminal()
     Progress("x", quiet=True, stream=quiet)(1, 2)
     assert quiet.getvalue() == ""

@@ -562,6 +562,27 @@ def test_bspline_surface_of_a_function_follows_it_between_samples():
     assert fit.deviation <= 1e-3
 
 
+def test_bspline_surface_of_shepard_stops_in_bounded_work_naming_what_it_reached():
+    """Shepard's interpolant (flat spots at its sites) converges slowly: a tight tol is
+    refused after a few rounds (issue 31, items 3 and 7), with the deviation reached, and
+    that deviation is a tol the fit then meets."""
+    from geomspline.scattered import MAX_COEFFICIENTS, SurfaceToleranceError
+
+    xy = scattered(100, seed=5)
+    shepard = ShepardInterpolator(xy, franke(xy))
+    rounds = []
+    with pytest.raises(SurfaceToleranceError, match=r"still [0-9.e+-]+ .*raise tol to") as caught:
+        fit_bspline_surface(xy, franke(xy), 1e-6, bounds=(0, 1, 0, 1), function=shepard,
+                            progress=lambda r, knots, dev: rounds.append((r, knots, dev)))
+    err = caught.value
+    nx, ny = err.knots
+    assert (nx + 2) * (ny + 2) <= MAX_COEFFICIENTS and len(rounds) <= 6
+    assert [r for r, _, _ in rounds] == list(range(1, len(rounds) + 1)) and rounds[-1][2] == err.deviation
+    assert err.deviation > err.tol == 1e-6
+    fit = fit_bspline_surface(xy, franke(xy), 1.01 * err.deviation, bounds=(0, 1, 0, 1), function=shepard)
+    assert fit.deviation <= 1.01 * err.deviation
+
+
 def test_make_interpolator_picks_the_method_and_the_large_data_mode(monkeypatch):
     import geomspline.scattered as sc
 

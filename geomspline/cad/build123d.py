@@ -117,7 +117,7 @@ def sweep_helix_spline(helix, profile):
     return Solid(occ.sweep_helix_spline(helix, occ.topods(profile)))
 
 
-def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_knots=1025):
+def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_knots=1025, progress=None):
     """``Face`` of a B-spline surface z = F(x, y) within ``tol`` of ``interpolator``.
 
     Parameters
@@ -134,6 +134,8 @@ def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_kn
         Largest deviation from ``interpolator``.
     max_knots : int, keyword-only
         Most knot lines per side.
+    progress : callable, optional, keyword-only
+        ``progress(round, (nx, ny), deviation)`` after each refinement round.
 
     Returns
     -------
@@ -144,7 +146,9 @@ def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_kn
     Raises
     ------
     ValueError
-        For bad bounds, or ``tol`` not reached within ``max_knots``.
+        For bad bounds, or ``tol`` not reached (``SurfaceToleranceError``: in bounded time
+        the fit stops, naming the deviation reached, see
+        :func:`geomspline.scattered.fit_bspline_surface`).
 
     Notes
     -----
@@ -163,7 +167,7 @@ def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_kn
     """
     from build123d import Face
 
-    fit = occ.interpolator_fit(interpolator, bounds, shape, tol, max_knots)
+    fit = occ.interpolator_fit(interpolator, bounds, shape, tol, max_knots, progress)
     topo = occ.fit_face(fit)
     face = Face(topo)
     face.deviation, face.surface_fit = fit.deviation, fit

@@ -435,7 +435,7 @@ def bspline_face(tx, ty, coefficients, degree=3):
     return BRepBuilderAPI_MakeFace(surface, 1e-9).Face()
 
 
-def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025):
+def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025, progress=None):
     """Adaptive least-squares B-spline (``geomspline.scattered.fit_bspline_surface``) within
     ``tol`` of ``interpolator`` over ``bounds``: fitted to the interpolator's data sites
     (``.xy``) inside the bounds and to its values on the knot grid, which starts as
@@ -450,6 +450,8 @@ def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025):
     shape : (ny, nx)
     tol : float
     max_knots : int
+    progress : callable, optional
+        ``progress(round, (nx, ny), deviation)`` after each refinement round.
 
     Returns
     -------
@@ -458,7 +460,8 @@ def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025):
     Raises
     ------
     ValueError
-        For bad bounds or tolerance, or ``tol`` not reached within ``max_knots``.
+        For bad bounds or tolerance; ``SurfaceToleranceError`` for ``tol`` not reached
+        (or not reachable) within the limits of ``fit_bspline_surface``.
 
     Examples
     --------
@@ -486,7 +489,7 @@ def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025):
     sites = sites[(sites[:, 0] >= x0) & (sites[:, 0] <= x1) & (sites[:, 1] >= y0) & (sites[:, 1] <= y1)]
     z = np.asarray(interpolator(sites), float).reshape(-1) if len(sites) else np.empty(0)
     return fit_bspline_surface(sites, z, tol, bounds=(x0, x1, y0, y1), start=(max(nx, ny) - 1) // 2,
-                               max_knots=max_knots, function=interpolator)
+                               max_knots=max_knots, function=interpolator, progress=progress)
 
 
 def interpolator_face(interpolator, bounds, shape, tol, max_knots=1025):

@@ -24,7 +24,7 @@ import numpy as np
 from ._tps_kernel import SingularSystemError
 from .partition import PartitionOfUnityTPS
 from .shepard import ShepardInterpolator
-from .surface import SurfaceFit, fit_bspline_surface, sample_grid
+from .surface import MAX_COEFFICIENTS, SurfaceFit, SurfaceToleranceError, fit_bspline_surface, sample_grid
 from .tps import DENSE_MAX_POINTS, ThinPlateSpline
 
 __all__ = [
@@ -37,6 +37,8 @@ __all__ = [
     "sample_grid",
     "fit_bspline_surface",
     "SurfaceFit",
+    "SurfaceToleranceError",
+    "MAX_COEFFICIENTS",
     "SingularSystemError",
     "franke",
 ]

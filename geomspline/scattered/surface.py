@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..validation import as_query_points, as_sites, finite_surface_values
+from ..validation import as_query_points, as_sites, finite_surface_values, shown
 from . import _tps_kernel as _tk
 
-__all__ = ["SurfaceFit", "fit_bspline_surface", "sample_grid", "data_scale_of"]
+__all__ = ["SurfaceFit", "SurfaceToleranceError", "MAX_COEFFICIENTS", "fit_bspline_surface", "sample_grid",
+           "data_scale_of"]
 
 
 class SurfaceFit:
@@ -120,7 +121,37 @@ def _lsq_surface(xy, z, kx, ky):
     return tx, ty, c.reshape(nx, ny), A
 
 
-def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rounds=30, function=None):
+#: most coefficients of a fitted surface by default: the sparse solve of 2**16 takes ~25 s here
+MAX_COEFFICIENTS = 1 << 16
+_WORK = 4  # all rounds together solve at most this many times max_coefficients
+_HOPELESS = 64  # stop early when the rate predicts this many times max_coefficients (twice, or once
+#                before an expensive round)
+
+
+class SurfaceToleranceError(ValueError):
+    """``fit_bspline_surface`` stopped short of ``tol``: ``deviation`` is what it reached
+    with ``knots`` = (nx, ny) knot lines, ``reason`` why it stopped; the message says
+    what to change."""
+
+    def __init__(self, deviation, tol, knots, reason, relief):
+        self.deviation, self.tol, self.knots, self.reason = deviation, tol, knots, reason
+        super().__init__(f"the B-spline surface is still {deviation:.3g} ({deviation / relief:.2g} of the relief) "
+                         f"from the data with {knots[0]}x{knots[1]} knot lines (tol {tol:g}): {reason}; "
+                         f"raise tol to {deviation:.2g} or more, or smooth the data")
+
+
+def _hopeless(history, tol):
+    """Coefficients the last two rounds' rate predicts for ``tol`` (inf without progress),
+    from ``history`` [(coefficients, error), ...]."""
+    (n0, e0), (n1, e1) = history[-2:]
+    if not e1 < 0.95 * e0:
+        return np.inf
+    rounds = np.log(e1 / tol) / np.log(e0 / e1)
+    return n1 * (n1 / n0) ** rounds
+
+
+def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rounds=30, function=None,
+                        max_coefficients=MAX_COEFFICIENTS, progress=None):
     """Adaptive least-squares bicubic B-spline surface z = S(x, y) within ``tol`` of samples.
 
     Parameters
@@ -144,6 +175,11 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
         midpoints join the samples every round, and the error is also checked at the
         quarter points of every knot cell, so the surface follows the function between
         the samples too.
+    max_coefficients : int, keyword-only
+        Most coefficients (the cost of a round grows with them; default ``MAX_COEFFICIENTS``);
+        all rounds together solve for at most 4 times as many.
+    progress : callable, optional, keyword-only
+        Called after each round as ``progress(round, (nx, ny), deviation)``.
 
     Returns
     -------
@@ -152,15 +188,22 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
 
     Raises
     ------
+    SurfaceToleranceError
+        A ``ValueError``: ``tol`` not reached within ``max_knots`` or ``max_coefficients``,
+        or not reachable within them at the rate the error falls (naming the deviation
+        achieved and what to change).
     ValueError
-        For bad samples or options, or ``max_knots`` reached without ``tol`` (naming the
-        deviation achieved).
+        For bad samples or options.
 
     Notes
     -----
     Each round solves the least-squares problem (with a tiny second-difference penalty, so
     that cells without samples stay smooth) and halves every knot interval, in x and in y,
-    that holds a point missed by more than ``tol``: knots go where the error is.  The CAD
+    that holds a point missed by more than ``tol``: knots go where the error is.  With a
+    ``function`` the fit stops early, in bounded time, when the rate of convergence of the
+    last rounds predicts far more than ``max_coefficients`` for ``tol`` (twice running, or
+    once before an expensive round): a function with kinks, cusps or flat spots
+    at its data points (Shepard's) converges too slowly for a tight ``tol``.  The CAD
     adapters turn the result into a B-spline face of the surfaces of §6.5.
 
     Examples
@@ -180,8 +223,8 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
         raise ValueError("samples contain NaN or inf")
     tol = float(tol)
     if not (np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
-    max_knots = int(max_knots)
+        raise ValueError(f"tol must be a finite number > 0, got {shown(tol)}")
+    max_knots, max_coefficients = int(max_knots), int(max_coefficients)
     if max_knots < 2:
         raise ValueError(f"max_knots must be >= 2, got {max_knots}")
     if bounds is None:
@@ -190,7 +233,7 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
         bounds = (xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max())
     x0, x1, y0, y1 = (float(b) for b in bounds)
     if not (np.isfinite([x0, x1, y0, y1]).all() and x0 < x1 and y0 < y1):
-        raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds!r}")
+        raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {shown(bounds)}")
     inside = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
     xy, z = xy[inside], z[inside]
 
@@ -200,10 +243,16 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
             raise ValueError("the function returned non-finite values (or not one per point)")
         return v
 
+    def coefficients(kx, ky):
+        return (len(kx) + 2) * (len(ky) + 2)
+
     nstart = max(1, min(int(start), max_knots - 1))
     kx, ky = np.linspace(x0, x1, nstart + 1), np.linspace(y0, y1, nstart + 1)
+    if coefficients(kx, ky) > max_coefficients:
+        raise ValueError(f"max_coefficients {max_coefficients:,} is below the first grid's "
+                         f"{coefficients(kx, ky):,}: lower start or raise max_coefficients")
     relief = data_scale_of(z) if z.size else 1.0
-    worst = np.inf
+    history, strikes, spent, why = [], 0, 0, f"max_knots (now {max_knots}) reached"
     for r in range(1, int(rounds) + 1):
         pts, vals, check, cvals = xy, z, xy, z
         if function is not None:
@@ -215,9 +264,12 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
         if function is not None:
             A = _bspline_rows(tx, ty, check)
         err = np.abs(A @ c.ravel() - cvals)
-        worst = float(err.max()) if err.size else 0.0
+        worst, solved = (float(err.max()) if err.size else 0.0), (len(kx), len(ky))
+        if progress is not None:
+            progress(r, solved, worst)
         if worst <= tol:
             return SurfaceFit(tx, ty, c, worst, tol, r)
+        history.append((c.size, worst))
         bad = err > tol  # refine where the error is: every interval holding a miss
         ix = np.unique(np.clip(np.searchsorted(kx, check[bad, 0], side="right") - 1, 0, len(kx) - 2))
         iy = np.unique(np.clip(np.searchsorted(ky, check[bad, 1], side="right") - 1, 0, len(ky) - 2))
@@ -225,13 +277,28 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
         grow_x, grow_y = len(kx) + len(new_x) <= max_knots, len(ky) + len(new_y) <= max_knots
         if not (grow_x or grow_y):
             break
-        if grow_x:
-            kx = np.union1d(kx, new_x)
-        if grow_y:
-            ky = np.union1d(ky, new_y)
-    raise ValueError(f"the B-spline surface is still {worst:.3g} ({worst / relief:.2g} of the relief) from "
-                     f"the data with {len(kx)}x{len(ky)} knot lines (tol {tol:g}); raise max_knots "
-                     f"(now {max_knots}) or tol")
+        nkx = np.union1d(kx, new_x) if grow_x else kx
+        nky = np.union1d(ky, new_y) if grow_y else ky
+        spent += c.size
+        if function is not None and len(history) >= 2:  # samples alone are met once knots isolate them
+            need = _hopeless(history, tol)
+            strikes = strikes + 1 if need > _HOPELESS * max_coefficients else 0
+            if strikes >= 2 or (strikes and coefficients(nkx, nky) > max_coefficients / 4):
+                (_, e0), (_, e1) = history[-2:]
+                why = (f"the error fell {e0 / e1:.2g}x a round: tol would need "
+                       + (f"~{need:.2g}" if np.isfinite(need) else "unbounded") + " coefficients, "
+                       + f"far above max_coefficients {max_coefficients:,}")
+                break
+        if coefficients(nkx, nky) > max_coefficients:
+            why = f"the next round would exceed max_coefficients {max_coefficients:,}"
+            break
+        if spent + coefficients(nkx, nky) > _WORK * max_coefficients:
+            why = f"the rounds have used their work, {_WORK} x max_coefficients {max_coefficients:,}"
+            break
+        kx, ky = nkx, nky
+    else:
+        why = f"all {int(rounds)} rounds used"
+    raise SurfaceToleranceError(worst, tol, solved, why, relief)
 
 
 def data_scale_of(z):
@@ -286,7 +353,7 @@ def sample_grid(interpolator, bounds, shape, *, max_points: int = 1 << 18):
         ny = nx = int(shape)
     else:
         if len(shape) != 2:
-            raise ValueError(f"shape must be an int or (ny, nx), got {shape!r}")
+            raise ValueError(f"shape must be an int or (ny, nx), got {shown(shape)}")
         ny, nx = (int(s) for s in shape)
     if ny < 1 or nx < 1:
         raise ValueError(f"shape must be positive, got {(ny, nx)}")
