@@ -14,7 +14,7 @@ from scipy.spatial import cKDTree
 
 from .planar import arc_point, perp, point_arc, rotate
 from .turns import sign_changes
-from .validation import as_unit_vectors
+from .validation import as_unit_vectors, shown
 
 __all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL"]
 
@@ -27,7 +27,7 @@ def _corner_indices(corners, m, closed):
     """Sorted unique corner segment indices, checked against m segments."""
     c = np.asarray(corners if corners is not None else (), dtype=float).reshape(-1)
     if not np.isfinite(c).all() or (c != np.round(c)).any():
-        raise ValueError(f"corners: expected segment indices (integers), got {corners!r}")
+        raise ValueError(f"corners: expected segment indices (integers), got {shown(corners)}")
     c = np.unique(c.astype(np.intp))
     lo = 0 if closed else 1
     if len(c) and (c[0] < lo or c[-1] > m - 1):
@@ -146,7 +146,7 @@ class ArcSpline:
         h = np.asarray(heading, dtype=float)
         t0 = np.array([np.cos(h), np.sin(h)]) if h.ndim == 0 else h / np.linalg.norm(h)
         if not np.isfinite(t0).all():
-            raise ValueError(f"heading: not a finite angle or non-zero vector: {heading!r}")
+            raise ValueError(f"heading: not a finite angle or non-zero vector: {shown(heading)}")
         turn = np.concatenate([[0.0], np.cumsum(k * length)[:-1]])
         tangents = rotate(np.broadcast_to(t0, (len(k), 2)), turn)
         steps = arc_point(0.0, tangents, k, length)
@@ -462,10 +462,10 @@ class SegmentTable:
             line_tol = DEFAULT_LINE_TOL * max(scale, np.finfo(float).tiny)
         line_tol = float(line_tol)
         if not (np.isfinite(line_tol) and line_tol >= 0):
-            raise ValueError(f"line_tol must be a finite number >= 0, got {line_tol!r}")
+            raise ValueError(f"line_tol must be a finite number >= 0, got {shown(line_tol)}")
         max_sweep = np.inf if max_sweep is None else float(max_sweep)
         if not max_sweep > 0:
-            raise ValueError(f"max_sweep must be > 0, got {max_sweep!r}")
+            raise ValueError(f"max_sweep must be > 0, got {shown(max_sweep)}")
         sweep = np.asarray(spline.sweep_angles, float)
         parts = np.where(sweep != 0, np.maximum(1, np.ceil(np.abs(sweep) / max_sweep)), 1)
         parts = np.where(np.isfinite(parts), parts, 1).astype(np.intp)

@@ -27,7 +27,7 @@ from scipy.linalg import solve_banded
 
 from .arcspline import ArcSpline
 from .planar import rotate, signed_angle, unit_chords
-from .validation import as_points, as_unit_vector, as_unit_vectors
+from .validation import as_points, as_unit_vector, as_unit_vectors, shown
 
 __all__ = ["optimal_tangents", "biarc_interpolate", "biarc_segments", "chord_angles", "DEFAULT_LAM"]
 
@@ -185,7 +185,7 @@ def energy_tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving
     """``optimal_tangents`` on points already checked by ``as_points`` (for modules
     that keep validated arrays, such as fairing)."""
     if not (np.isfinite(lam) and lam > 0):
-        raise ValueError(f"lam must be a finite number > 0, got {lam!r}")
+        raise ValueError(f"lam must be a finite number > 0, got {shown(lam)}")
     if closed and (start_tangent is not None or end_tangent is not None):
         raise ValueError("a closed curve takes no end tangents")
     u, length = unit_chords(p, closed)

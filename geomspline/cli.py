@@ -86,6 +86,7 @@ def _geometry(path):
 
 
 def cmd_fair(args):
+    check_output_options(args)
     curve = _read(args)
     closed = args.closed or curve.closed
     start = time.perf_counter()
@@ -115,6 +116,7 @@ def cmd_fair(args):
 def _spline_command(args, name, build, tol=None):
     from .inflections import count_inflections
 
+    check_output_options(args)
     curve = _read(args)
     closed = args.closed or curve.closed
     start = time.perf_counter()
@@ -228,10 +230,18 @@ def make_interpolator(xyz, args):
     return make_interpolator(xyz, args.method, power=args.power, radius=args.radius, smoothing=args.smoothing)
 
 
-def _bounds(args, xyz):
+def _bounds(args, xyz, notes):
+    """``--bounds`` (refused when it misses the data, noted when it reaches beyond it), or
+    the data's box."""
+    box = tuple(float(v) for v in (xyz[:, 0].min(), xyz[:, 0].max(), xyz[:, 1].min(), xyz[:, 1].max()))
     if args.bounds is None:
-        return (*(float(v) for v in (xyz[:, 0].min(), xyz[:, 0].max())),
-                *(float(v) for v in (xyz[:, 1].min(), xyz[:, 1].max())))
+        return box
+    (x0, x1, y0, y1), (a0, a1, b0, b1) = args.bounds, box
+    data = f"the data span x {a0:g}..{a1:g}, y {b0:g}..{b1:g}"
+    if x0 >= a1 or x1 <= a0 or y0 >= b1 or y1 <= b0:
+        raise UserError(f"--bounds {x0:g},{x1:g},{y0:g},{y1:g} holds none of the data ({data})")
+    if x0 < a0 or x1 > a1 or y0 < b0 or y1 > b1:
+        notes.append(f"--bounds reach beyond the data ({data}): extrapolated there")
     return args.bounds
 
 
@@ -243,12 +253,13 @@ def _surface_name(args):
 
 def cmd_surface(args):
     xyz = read_points(args.input, columns=args.columns, dim=3, min_points=3)
+    notes = []
+    bounds = _bounds(args, xyz, notes)
     start = time.perf_counter()
     with _geometry(args.input):
         interp = make_interpolator(xyz, args)
         residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
-        bounds = _bounds(args, xyz)
-        summary = Summary(f"surface ({args.method})", len(xyz), None, residual, " at the data points")
+        summary = Summary(f"surface ({args.method})", len(xyz), None, residual, " at the data points", notes=notes)
         from .scattered import LARGE_DATA
 
         if len(xyz) > LARGE_DATA and args.method == "tps":
@@ -383,16 +394,58 @@ MAX_ITERATIONS = 100_000
 MAX_GRID = 4097
 
 
-def _count(limit, what):
+def _count(low, high, what):
     def parse(text):
         try:
             v = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected a whole number of {what}, got {text!r}") from None
-        if not 1 <= v <= limit:
-            raise argparse.ArgumentTypeError(f"{what} must be between 1 and {limit:,}, got {v:,}")
+        if not low <= v <= high:
+            raise argparse.ArgumentTypeError(f"{what} must be in [{low:,}, {high:,}], got {v:,}")
         return v
     return parse
+
+
+class _Help(argparse.HelpFormatter):
+    """Help that states every default (argparse's ArgumentDefaultsHelpFormatter, but only
+    where there is one and the text does not already say it)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if (text and action.option_strings and default is not None and default is not False
+                and default != argparse.SUPPRESS and "default" not in text):
+            value = ",".join(map(str, default)) if isinstance(default, (tuple, list)) else f"{default}"
+            text += f" (default: {value.replace('%', '%%')})"
+        return text
+
+
+# options that only G-code output uses, and the one only .csv output uses
+GCODE_OPTIONS = ("feed", "digits", "plane", "laser", "program_end")
+GCODE_OUTPUTS = (".nc", ".gcode", ".ngc", ".tap")
+
+
+def check_output_options(args):
+    """Refuse, before any work, file options the output kind has no use for, and G-code
+    options out of range (``geomspline.export.gcode.check_options``)."""
+    if not getattr(args, "output", None):
+        return
+    ext = Path(args.output).suffix.lower()
+    given = [k for k in GCODE_OPTIONS if getattr(args, k, None) is not None]
+    if given and ext not in GCODE_OUTPUTS:
+        flag = "--" + given[0].replace("_", "-")
+        raise UserError(f"{flag} is a G-code option: it does nothing for {ext or 'this'} output "
+                        f"(write {', '.join(GCODE_OUTPUTS)})")
+    if getattr(args, "chord_tol", None) is not None and ext != ".csv":
+        raise UserError(f"--chord-tol is the sampling of .csv output: it does nothing for {ext or 'this'} output")
+    if ext in GCODE_OUTPUTS:
+        from .export.gcode import check_options
+
+        options = {k: v for k, v in export_options(args).items() if v is not None}
+        try:
+            check_options(**options)
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
 
 
 def build_parser():
@@ -427,22 +480,34 @@ def build_parser():
         "Computational Geometry, chapter 6.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("fair", parents=[common, curve_in, curve_out],
+    def command(name, help, description=None, **kw):
+        """A subcommand whose page opens with a description (its help line by default)."""
+        return sub.add_parser(name, help=help, description=description or help[0].upper() + help[1:] + ".",
+                              formatter_class=_Help, **kw)
+
+    p = command("fair", parents=[common, curve_in, curve_out],
                        help="fair noisy points within a tolerance: fewer inflections, even curvature (§6.2)",
                        description="Fair the points within --tol; .csv output holds the moved points, "
                        "the other kinds the biarc spline through them.")
     p.add_argument("--tol", type=_positive, required=True, help=cli_kwargs("fair", "tol")["help"])
-    p.add_argument("--iterations", type=_count(MAX_ITERATIONS, "iterations"), **cli_kwargs("fair", "iterations"))
+    p.add_argument("--iterations", type=_count(0, MAX_ITERATIONS, "iterations"),
+                   help=f"{option('fair', 'iterations').doc} (in [0, {MAX_ITERATIONS:,}])")
     p.add_argument("--noise", type=_non_negative, **cli_kwargs("fair", "noise"))
     p.set_defaults(func=cmd_fair)
 
-    p = sub.add_parser("biarc", parents=[common, curve_in, curve_out],
-                       help="biarc spline through the points with optimal tangents (§6.1)")
+    p = command("biarc", parents=[common, curve_in, curve_out],
+                help="biarc spline through the points with optimal tangents (§6.1)",
+                description="Biarc spline through the points with optimal tangents (§6.1): .csv output samples "
+                "it, the other kinds write its arcs.  Shape-preserving (no inflection the points do not have) "
+                "except beside a point that turns between straight runs and at sharp corners, where a G1 "
+                "curve must add them: use approx, which keeps corners, for such drawings.")
     p.add_argument("--lam", type=_positive, **cli_kwargs("biarc", "lam"))
     p.set_defaults(func=cmd_biarc)
 
-    p = sub.add_parser("approx", parents=[common, curve_in, curve_out],
-                       help="fewest lines and arcs within a tolerance of the points")
+    p = command("approx", parents=[common, curve_in, curve_out],
+                help="fewest lines and arcs within a tolerance of the points",
+                description="Fewest lines and arcs within --tol of the points, certified, corners kept sharp: "
+                "the path a G2/G3 controller runs.  Noisy points: fair them first (--fair TOL).")
     p.add_argument("--tol", type=_positive, required=True, help=cli_kwargs("approx", "tol")["help"])
     p.add_argument("--min-radius", type=_positive, **cli_kwargs("approx", "min_radius"))
     p.add_argument("--max-radius", type=_positive, **cli_kwargs("approx", "max_radius"))
@@ -452,13 +517,14 @@ def build_parser():
     p.add_argument("--no-corners", action="store_true", help="G1 throughout: keep no corner sharp")
     p.set_defaults(func=cmd_approx)
 
-    p = sub.add_parser("helix", parents=[common],
+    p = command("helix", parents=[common],
                        help="helix spline from curvature and torsion in s (§6.3.2)")
     p.add_argument("--spec", help="JSON file with curvature, torsion, length, segments, let, wire_radius")
     p.add_argument("--curvature", help="expression in s, e.g. '0.1 + 0.01*s'")
     p.add_argument("--torsion", help="expression in s")
     p.add_argument("--length", type=_positive, help="arc length")
-    p.add_argument("--segments", type=_count(MAX_SEGMENTS, "segments"), help="number of helix segments")
+    p.add_argument("--segments", type=_count(1, MAX_SEGMENTS, "segments"),
+                   help=f"number of helix segments (in [1, {MAX_SEGMENTS:,}])")
     p.add_argument("--graded", action="store_true", help="grade the pieces by the local error (else equal)")
     p.add_argument("--let", action="append", metavar="NAME=EXPR", help="a definition usable in the expressions")
     p.add_argument("--wire-radius", type=_positive, help="sweep a circle of this radius (STEP/BREP output)")
@@ -467,13 +533,13 @@ def build_parser():
     p.set_defaults(func=cmd_helix)
 
     surface_opts = argparse.ArgumentParser(add_help=False)
-    surface_opts.add_argument("--method", choices=("shepard", "tps"), default="tps")
+    surface_opts.add_argument("--method", choices=option("surface", "method").choices, **cli_kwargs("surface", "method"))
     surface_opts.add_argument("--power", type=_positive, **cli_kwargs("surface", "power"))
     surface_opts.add_argument("--radius", type=_positive, **cli_kwargs("surface", "radius"))
-    surface_opts.add_argument("--smoothing", type=float, **cli_kwargs("surface", "smoothing"))
+    surface_opts.add_argument("--smoothing", type=_non_negative, **cli_kwargs("surface", "smoothing"))
     surface_opts.add_argument("--bounds", type=_bounds_arg, help="XMIN,XMAX,YMIN,YMAX (default: the data's)")
 
-    p = sub.add_parser("surface", parents=[common, surface_opts],
+    p = command("surface", parents=[common, surface_opts],
                        help="surface through scattered x y z points: thin-plate spline or Shepard (§6.5)")
     p.add_argument("input", help="x y z point file (.csv, .xyz, .txt)")
     p.add_argument("--columns", type=_columns, help="0-based columns of x, y, z")
@@ -483,21 +549,21 @@ def build_parser():
     p.add_argument("--plot", metavar="FILE.png", help="also write a figure")
     p.set_defaults(func=cmd_surface)
 
-    p = sub.add_parser("report", parents=[common, surface_opts],
+    p = command("report", parents=[common, surface_opts],
                        help="figures of a curve (faired with --tol) or of scattered surface data")
-    p.add_argument("input", help="point file")
-    p.add_argument("--columns", type=_columns)
-    p.add_argument("--closed", action="store_true")
+    p.add_argument("input", help="point file: a curve (.csv, .xyz/.txt, .dxf, .svg, G-code) or x y z surface data")
+    p.add_argument("--columns", type=_columns, help="0-based columns to read: two for a curve, three for surface data")
+    p.add_argument("--closed", action="store_true", help="the points form a closed curve")
     p.add_argument("--tol", type=_positive, help="fair the curve within this tolerance")
     p.add_argument("--plot", metavar="FILE.png", help="figure to write (default: INPUT-report.png)")
     p.set_defaults(func=cmd_report, iterations=None, noise=None, lam=cli_kwargs("biarc", "lam")["default"], feed=None,
                    chord_tol=None, grid=(33, 33))
 
-    p = sub.add_parser("demo", parents=[common], help="run everything on the bundled examples")
-    p.add_argument("--out", default="demo-output", help="output folder (default: demo-output)")
+    p = command("demo", parents=[common], help="run everything on the bundled examples")
+    p.add_argument("--out", default="demo-output", help="output folder")
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("freecad-install", parents=[common], help="make the workbench visible to FreeCAD")
+    p = command("freecad-install", parents=[common], help="make the workbench visible to FreeCAD")
     p.add_argument("--mod-dir", help="FreeCAD Mod folder (default: the user's)")
     p.set_defaults(func=cmd_freecad_install)
     return parser

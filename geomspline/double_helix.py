@@ -32,6 +32,7 @@ from scipy.optimize import minimize
 
 from .biarc import biarc_segments
 from .helix import HelixSpline, transport
+from .validation import shown
 
 __all__ = ["double_helix"]
 
@@ -47,7 +48,7 @@ _REGULAR = 0.01  # share of the fairness term in "normal": keeps it from tight c
 def _unit3(v, name):
     a = np.array(v, dtype=float)
     if a.shape != (3,) or not np.isfinite(a).all():
-        raise ValueError(f"{name}: expected 3 finite numbers, got {np.asarray(v).tolist()!r}")
+        raise ValueError(f"{name}: expected 3 finite numbers, got {shown(np.asarray(v).tolist())}")
     n = float(np.linalg.norm(a))
     if n == 0:
         raise ValueError(f"{name}: zero-length vector")
@@ -291,14 +292,14 @@ def double_helix(p1, t1, p2, t2, *, objective="normal", weight=0.5, normals=None
     (2, True)
     """
     if objective not in _OBJECTIVES:
-        raise ValueError(f"objective must be one of {_OBJECTIVES}, got {objective!r}")
+        raise ValueError(f"objective must be one of {_OBJECTIVES}, got {shown(objective)}")
     weight = float(weight)
     if not 0.0 <= weight <= 1.0:
-        raise ValueError(f"weight must be in [0, 1], got {weight!r}")
+        raise ValueError(f"weight must be in [0, 1], got {shown(weight)}")
     q1, q2 = np.array(p1, dtype=float), np.array(p2, dtype=float)
     for name, q in (("p1", q1), ("p2", q2)):
         if q.shape != (3,) or not np.isfinite(q).all():
-            raise ValueError(f"{name}: expected 3 finite numbers, got {q.tolist()!r}")
+            raise ValueError(f"{name}: expected 3 finite numbers, got {shown(q.tolist())}")
     u1, u2 = _unit3(t1, "t1"), _unit3(t2, "t2")
     scale = float(np.linalg.norm(q2 - q1))
     if scale <= 1e-12 * max(1.0, np.abs(q1).max()):

@@ -17,7 +17,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .validation import as_increasing
+from .validation import as_increasing, shown
 
 __all__ = ["HelixSpline", "helix_spline", "helix_spline_from_natural", "NaturalEquations", "EquationError",
            "helix_error_estimate", "natural_helix"]
@@ -130,7 +130,7 @@ def _as_frame(frame):
 def _as_vector3(v, name):
     a = np.array(v, dtype=float)
     if a.shape != (3,) or not np.isfinite(a).all():
-        raise ValueError(f"{name}: expected 3 finite numbers, got {np.asarray(v).tolist()!r}")
+        raise ValueError(f"{name}: expected 3 finite numbers, got {shown(np.asarray(v).tolist())}")
     return a
 
 
@@ -141,7 +141,7 @@ def _as_breaks(breaks):
 def _as_curvatures(v, m):
     k = _as_segment_values(v, m, "curvatures")
     if (k < 0).any():
-        raise ValueError(f"curvatures: must be >= 0, segment {int(np.argmax(k < 0))} has {k[k < 0][0]!r}")
+        raise ValueError(f"curvatures: must be >= 0, segment {int(np.argmax(k < 0))} has {shown(k[k < 0][0])}")
     return k
 
 
@@ -343,7 +343,7 @@ class HelixSpline:
         segment start, no accumulated rounding)."""
         max_turn = np.broadcast_to(np.asarray(max_turn, dtype=float), self.lengths.shape)
         if not (max_turn > 0).all():
-            raise ValueError(f"max_turn must be > 0, got {max_turn[~(max_turn > 0)][0]!r}")
+            raise ValueError(f"max_turn must be > 0, got {shown(max_turn[~(max_turn > 0)][0])}")
         pieces = np.maximum(1, np.ceil(self._w * self.lengths / max_turn)).astype(np.intp)
         if (pieces == 1).all():
             return self
@@ -429,7 +429,7 @@ def _sample_natural(fun, xi, name):
                          f"got shape {v.shape} for {xi.shape}") from None
     bad = ~np.isfinite(v)
     if bad.any():
-        raise ValueError(f"{name}(s) is not finite at s = {xi[bad][0]!r}")
+        raise ValueError(f"{name}(s) is not finite at s = {shown(xi[bad][0])}")
     return v
 
 
@@ -496,11 +496,11 @@ def helix_spline_from_natural(curvature, torsion, length, segments, *, sample="m
     """
     length = float(length)
     if not (np.isfinite(length) and length > 0):
-        raise ValueError(f"length must be a finite number > 0, got {length!r}")
+        raise ValueError(f"length must be a finite number > 0, got {shown(length)}")
     if np.ndim(segments) == 0:
         m = int(segments)
         if m < 1 or m != segments:
-            raise ValueError(f"segments must be a positive integer or an array of breaks, got {segments!r}")
+            raise ValueError(f"segments must be a positive integer or an array of breaks, got {shown(segments)}")
         b = _graded_breaks(curvature, torsion, length, m) if graded else np.linspace(0.0, length, m + 1)
     else:
         if graded:
@@ -511,18 +511,18 @@ def helix_spline_from_natural(curvature, torsion, length, segments, *, sample="m
     if isinstance(sample, str):
         weights = {"midpoint": 0.5, "left": 0.0, "right": 1.0}
         if sample not in weights:
-            raise ValueError(f"sample must be 'midpoint', 'left', 'right' or an array, got {sample!r}")
+            raise ValueError(f"sample must be 'midpoint', 'left', 'right' or an array, got {shown(sample)}")
         xi = b[:-1] + weights[sample] * np.diff(b)
     else:
         xi = _as_segment_values(sample, len(b) - 1, "sample")
         out = (xi < b[:-1]) | (xi > b[1:])
         if out.any():
             i = int(np.argmax(out))
-            raise ValueError(f"sample: xi[{i}] = {xi[i]!r} is outside its piece [{b[i]}, {b[i + 1]}]")
+            raise ValueError(f"sample: xi[{i}] = {shown(xi[i])} is outside its piece [{b[i]}, {b[i + 1]}]")
     k = _sample_natural(curvature, xi, "curvature")
     if (k <= 0).any():
         raise ValueError(f"curvature(s) must be > 0 for a helix spline; "
-                         f"it is {k[k <= 0][0]!r} at s = {xi[k <= 0][0]!r}")
+                         f"it is {shown(k[k <= 0][0])} at s = {shown(xi[k <= 0][0])}")
     tau = _sample_natural(torsion, xi, "torsion")
     return helix_spline(b, k, tau, origin=origin, frame=frame)
 
@@ -609,7 +609,7 @@ def _numeric(value, field, text):
     try:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise EquationError(f"{field} {text!r} is not a number (a function needs its argument, "
+        raise EquationError(f"{field} {shown(text)} is not a number (a function needs its argument, "
                             "e.g. sin(s))") from None
 
 

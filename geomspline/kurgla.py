@@ -14,7 +14,7 @@ O(dx^2), Theorem 6.3.1).  Kurgla II steps in arc length s (the tau = 0 case of 6
 import numpy as np
 
 from .arcspline import ArcSpline
-from .validation import as_increasing
+from .validation import as_increasing, shown
 
 __all__ = ["kurgla1", "kurgla2"]
 
@@ -38,7 +38,7 @@ def _steps(x, k, steps):
         n = np.full(m, n)
     if n.shape != (m,) or not np.issubdtype(n.dtype, np.integer) or (n < 2).any():
         raise ValueError(f"steps: expected an integer >= 2 or {m} such integers (one per interval), "
-                         f"got {steps!r}")
+                         f"got {shown(steps)}")
     interval = np.repeat(np.arange(m), n - 1)  # steps r = 0 .. n-2 of each interval
     r = np.arange(len(interval)) - np.repeat(np.cumsum(n - 1) - (n - 1), n - 1)
     frac = r / (n - 1)[interval]
@@ -84,13 +84,13 @@ def kurgla1(x_nodes, k_nodes, *, steps, y0=0.0, slope0=0.0):
     x, k = _nodes(x_nodes, k_nodes, "x_nodes")
     y0, slope0 = float(y0), float(slope0)
     if not (np.isfinite(y0) and np.isfinite(slope0)):
-        raise ValueError(f"y0 and slope0 must be finite, got {y0!r}, {slope0!r}")
+        raise ValueError(f"y0 and slope0 must be finite, got {shown(y0)}, {shown(slope0)}")
     edges, curv = _steps(x, k, steps)
     dx = np.diff(edges)
     sin = slope0 / np.hypot(1.0, slope0) + np.concatenate([[0.0], np.cumsum(curv * dx)])
     vertical = np.abs(sin) >= 1
     if vertical[0]:
-        raise ValueError(f"kurgla1: slope0 = {slope0!r} is too steep for a graph y(x)")
+        raise ValueError(f"kurgla1: slope0 = {shown(slope0)} is too steep for a graph y(x)")
     if vertical.any():
         j = int(np.argmax(vertical)) - 1  # the step in which |sin psi| reaches 1
         at = edges[j] + (np.sign(sin[j + 1]) - sin[j]) / curv[j]
@@ -148,6 +148,6 @@ def kurgla2(s_nodes, k_nodes, *, steps, start=(0.0, 0.0), heading=0.0):
     s, k = _nodes(s_nodes, k_nodes, "s_nodes")
     p = np.array(start, dtype=float)
     if p.shape != (2,) or not np.isfinite(p).all():
-        raise ValueError(f"start: expected 2 finite numbers, got {np.asarray(start).tolist()!r}")
+        raise ValueError(f"start: expected 2 finite numbers, got {shown(np.asarray(start).tolist())}")
     edges, curv = _steps(s, k, steps)
     return ArcSpline.from_intrinsic(p, heading, curv, np.diff(edges))

@@ -12,6 +12,7 @@ or "no limit", as in the library.
 from dataclasses import dataclass
 
 from .biarc import DEFAULT_LAM
+from .validation import shown
 
 __all__ = ["Option", "OPTIONS", "option", "defaults", "cli_kwargs"]
 
@@ -63,20 +64,20 @@ class Option:
             return None
         if self.choices:
             if value not in self.choices:
-                raise ValueError(f"{self.key} must be {self.range_text()}, got {value!r}")
+                raise ValueError(f"{self.key} must be {self.range_text()}, got {shown(value)}")
             return value
         if self.kind == "bool":
             return bool(value)
         try:
             v = float(value)
         except (TypeError, ValueError):
-            raise ValueError(f"{self.key} must be a number, got {value!r}") from None
+            raise ValueError(f"{self.key} must be a number, got {shown(value)}") from None
         if self.kind == "int" and v != int(v):
-            raise ValueError(f"{self.key} must be an integer, got {value!r}")
+            raise ValueError(f"{self.key} must be an integer, got {shown(value)}")
         below = self.low is not None and (v <= self.low if self.low_open else v < self.low)
         above = self.high is not None and (v >= self.high if self.high_open else v > self.high)
         if below or above or v != v:
-            raise ValueError(f"{self.key} must be {self.range_text()}, got {value!r}")
+            raise ValueError(f"{self.key} must be {self.range_text()}, got {shown(value)}")
         return int(v) if self.kind == "int" else v
 
 

@@ -153,7 +153,7 @@ def positive(value, name):
     """
     v = float(value)
     if not np.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        raise ValueError(f"{name} must be a finite number > 0, got {shown(value)}")
     return v
 
 
@@ -172,7 +172,7 @@ def non_negative(value, name):
     """
     number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
     if not (number and np.isfinite(value) and value >= 0):
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        raise ValueError(f"{name} must be a finite number >= 0, got {shown(value)}")
     return float(value)
 
 
@@ -197,7 +197,7 @@ def as_increasing(values, name, *, what="values"):
     if (d <= 0).any():
         i = int(np.argmax(d <= 0))
         raise ValueError(f"{name}: must increase strictly; "
-                         f"{name}[{i + 1}] = {x[i + 1]!r} <= {name}[{i}] = {x[i]!r}")
+                         f"{name}[{i + 1}] = {shown(x[i + 1])} <= {name}[{i}] = {shown(x[i])}")
     return x
 
 

@@ -369,6 +369,7 @@ def files(tmp_path):
     (tmp_path / "ragged.txt").write_text("0 0\n1 1\n2 2 2 2\n")
     (tmp_path / "dup.csv").write_text("0,0\n1,1\n1,1\n2,0\n")
     (tmp_path / "ok.csv").write_text("0,0\n1,1\n2,0\n3,1\n")
+    (tmp_path / "plane.xyz").write_text("0 0 0\n2 0 1\n0 1 2\n2 1 3\n1 0.5 1.5\n")
     (tmp_path / "spec.json").write_text('{\n  "curvature": "0.1",\n  "torsion": 0.1,,\n}\n')
     (tmp_path / "junk.dxf").write_text("this is not a DXF file\n")
     (tmp_path / "typo.csv").write_text("0,0.O\n1,1\n2,0\n3,1\n")  # a typo, not a header
@@ -403,6 +404,19 @@ ERRORS = [
     # misreads that used to pass silently
     (["biarc", "{d}/typo.csv"], "{d}/typo.csv:1: not a number: '0.O'"),
     (["biarc", "{d}/ok.csv", "--columns", "0,0"], "{d}/ok.csv:1: --columns 0,0: column 0 is given twice"),
+    # numbers written plainly (issue 31, item 10), never np.float64(3.5)
+    (["helix", "--curvature", "3-s", "--torsion", "0", "--length", "10", "--segments", "10"],
+     "curvature(s) must be > 0 for a helix spline; it is -0.5 at s = 3.5"),
+    (["helix", "--curvature", "1", "--torsion", "log(s-3)", "--length", "10", "--segments", "10"],
+     "torsion(s) is not finite at s = 0.5"),
+    # options the output kind has no use for, data the bounds miss (issue 31, item 10)
+    (["biarc", "{d}/ok.csv", "--laser", "100", "-o", "{d}/o.dxf"],
+     "--laser is a G-code option: it does nothing for .dxf output (write .nc, .gcode, .ngc, .tap)"),
+    (["biarc", "{d}/ok.csv", "--feed", "100", "-o", "{d}/o.svg"], "--feed is a G-code option"),
+    (["fair", "{d}/ok.csv", "--tol", "0.1", "--program-end", "M30", "-o", "{d}/o.step"], "--program-end is a G-code option"),
+    (["biarc", "{d}/ok.csv", "--chord-tol", "0.1", "-o", "{d}/o.nc"], "--chord-tol is the sampling of .csv output"),
+    (["surface", "{d}/plane.xyz", "--bounds", "5,6,0,1"],
+     "--bounds 5,6,0,1 holds none of the data (the data span x 0..2, y 0..1)"),
     # a bare function name, values out of range, unbounded counts
     (["helix", "--curvature", "sin", "--torsion", "0", "--length", "1", "--segments", "2"],
      "--curvature 'sin' is not a number"),
@@ -413,11 +427,11 @@ ERRORS = [
 
 BAD_OPTIONS = [
     (["helix", "--curvature", "1", "--torsion", "0", "--length", "1", "--segments", "1000000000"],
-     "geomspline helix: error: argument --segments: segments must be between 1 and 100,000"),
+     "geomspline helix: error: argument --segments: segments must be in [1, 100,000], got 1,000,000,000"),
     (["helix", "--curvature", "1", "--torsion", "0", "--length", "1", "--segments", "1e9"],
      "geomspline helix: error: argument --segments: expected a whole number of segments"),
     (["fair", "{d}/ok.csv", "--tol", "1", "--iterations", "1000000000"],
-     "geomspline fair: error: argument --iterations: iterations must be between 1 and 100,000"),
+     "geomspline fair: error: argument --iterations: iterations must be in [0, 100,000], got 1,000,000,000"),
     (["fair", "{d}/ok.csv", "--tol", "1", "--noise", "-0.1"],
      "geomspline fair: error: argument --noise: must be a number >= 0, got '-0.1'"),
     (["surface", "{d}/ok.csv", "--grid", "100000,100000"], "geomspline surface: error: argument --grid: a grid has at most"),
@@ -429,6 +443,62 @@ def test_bad_counts_are_one_line_and_status_2(files, args, message):
     res = run(*[a.format(d=files) for a in args])
     assert res.returncode == 2 and res.stdout == ""
     assert res.stderr.count("\n") == 1 and res.stderr.startswith(message)
+
+
+def test_gcode_options_are_checked_before_any_work(files, capsys, monkeypatch):
+    """`--digits 0` is refused before the points are even read (issue 31, item 10)."""
+    import geomspline.cli as cli
+
+    def never(*args, **kwargs):
+        raise AssertionError("the input was read before the options were checked")
+
+    monkeypatch.setattr(cli, "read_curve", never)
+    for command in (["approx", "--tol", "0.1"], ["biarc"], ["fair", "--tol", "0.1"]):
+        assert main([command[0], str(files / "ok.csv"), *command[1:], "--digits", "0", "-o", str(files / "o.nc")]) == 2
+        assert capsys.readouterr().err == "geomspline: error: digits must be an integer in 3..9 for mm, got 0\n"
+    assert not (files / "o.nc").exists()
+
+
+def test_iterations_help_and_error_agree_and_zero_runs(files, capsys):
+    """--iterations: the range in its help is the one its error states, and 0 (inflection
+    removal only, as the library allows) runs (issue 31, item 10)."""
+    from geomspline.cli import build_parser
+
+    fair = build_parser()._subparsers._group_actions[0].choices["fair"]
+    text = " ".join(fair.format_help().split())
+    stated = re.search(r"--iterations ITERATIONS .*?\((in \[[0-9, ]+\])\)", text).group(1)
+    res = run("fair", files / "ok.csv", "--tol", 1, "--iterations", 10**6)
+    assert res.returncode == 2 and f"iterations must be {stated}, got" in res.stderr
+    assert main(["fair", str(files / "ok.csv"), "--tol", "0.1", "--iterations", "0"]) == 0
+    assert figures(capsys.readouterr().out)["points"] == 4
+
+
+def test_bounds_beyond_the_data_are_noted(files, capsys):
+    assert main(["surface", str(files / "plane.xyz"), "--bounds=-1,2,0,1", "-o", str(files / "g.csv")]) == 0
+    assert "--bounds reach beyond the data (the data span x 0..2, y 0..1): extrapolated there" in capsys.readouterr().out
+    assert main(["surface", str(files / "plane.xyz"), "--bounds", "0,2,0,1", "-o", str(files / "g.csv")]) == 0
+    assert "--bounds" not in capsys.readouterr().out
+
+
+def test_help_pages_describe_every_command_and_option_with_defaults():
+    """Every command page opens with a description, every option has help, and every
+    option with a default states it (issue 31, item 14)."""
+    from geomspline.cli import build_parser
+
+    commands = build_parser()._subparsers._group_actions[0].choices
+    for name, parser in commands.items():
+        assert parser.description, name
+        formatter = parser._get_formatter()
+        for action in parser._actions:
+            if not action.option_strings or action.dest == "help":
+                continue
+            assert action.help, (name, action.option_strings)
+            if action.default is None or action.default is False:
+                continue
+            text = formatter._expand_help(action)  # the text the page shows for it
+            value = ",".join(map(str, action.default)) if isinstance(action.default, tuple) else str(action.default)
+            assert "default" in text and value in text, (name, action.option_strings, text)
+    assert {"biarc", "approx"} <= set(commands)
 
 
 def test_a_failed_run_writes_no_file(files):

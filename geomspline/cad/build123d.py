@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import occ
+from ..validation import shown
 
 __all__ = [
     "arc_spline_wire",
@@ -112,7 +113,7 @@ def sweep_helix_spline(helix, profile):
     if np.ndim(profile) == 0 and not hasattr(profile, "wrapped"):
         radius = float(profile)
         if not radius > 0:
-            raise ValueError(f"profile radius must be > 0, got {profile!r}")
+            raise ValueError(f"profile radius must be > 0, got {shown(profile)}")
         profile = Wire.make_circle(radius)
     return Solid(occ.sweep_helix_spline(helix, occ.topods(profile)))
 

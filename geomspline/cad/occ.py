@@ -7,6 +7,8 @@ so that importing this module never loads a CAD kernel.  Bad input raises
 
 import numpy as np
 
+from ..validation import shown
+
 VERTEX_TOL = 1e-7  # OCCT's Precision::Confusion()
 _HELIX_TOL = 1e-9  # tolerance of the 3D curve OCCT builds for a helix on its cylinder
 
@@ -475,16 +477,16 @@ def interpolator_fit(interpolator, bounds, shape, tol, max_knots=1025, progress=
     from ..scattered import fit_bspline_surface
 
     if not (np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
+        raise ValueError(f"tol must be a finite number > 0, got {shown(tol)}")
     ny, nx = (int(shape), int(shape)) if np.ndim(shape) == 0 else (int(n) for n in shape)
     if nx < 4 or ny < 4:
-        raise ValueError(f"shape must be at least (4, 4), got {shape!r}")
+        raise ValueError(f"shape must be at least (4, 4), got {shown(shape)}")
     try:
         x0, x1, y0, y1 = (float(b) for b in bounds)
     except (TypeError, ValueError):
-        raise ValueError(f"bounds must be (xmin, xmax, ymin, ymax), got {bounds!r}") from None
+        raise ValueError(f"bounds must be (xmin, xmax, ymin, ymax), got {shown(bounds)}") from None
     if not (np.isfinite([x0, x1, y0, y1]).all() and x0 < x1 and y0 < y1):
-        raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {bounds!r}")
+        raise ValueError(f"bounds must be finite with xmin < xmax and ymin < ymax, got {shown(bounds)}")
     sites = np.asarray(getattr(interpolator, "xy", np.empty((0, 2))), float).reshape(-1, 2)
     sites = sites[(sites[:, 0] >= x0) & (sites[:, 0] <= x1) & (sites[:, 1] >= y0) & (sites[:, 1] <= y1)]
     z = np.asarray(interpolator(sites), float).reshape(-1) if len(sites) else np.empty(0)

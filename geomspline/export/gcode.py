@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import non_negative
+from ..validation import non_negative, shown
 from . import as_splines, write_text
 
 _UNITS = {"mm": ("G21", 4, 3), "inch": ("G20", 5, 4)}  # word, default digits, fewest digits
@@ -179,6 +179,36 @@ def _moves(spline, digits, min_radius):
     return vi, moving, arc, table.sweep > 0, offsets, float(err.max(initial=0.0)) + float_noise
 
 
+def check_options(*, units="mm", feed=None, digits=None, plane="xy", laser=None, laser_mode="M4", program_end="M2",
+                  tol=None):
+    """ValueError for an option of :func:`gcode_program` out of range (front ends check
+    before computing); returns the laser power as a float (or None).
+
+    Examples
+    --------
+    >>> check_options(digits=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: digits must be an integer in 3..9 for mm, got 0
+    """
+    if units not in _UNITS:
+        raise ValueError(f"units must be one of {sorted(_UNITS)}, got {shown(units)}")
+    if plane not in _PLANES:
+        raise ValueError(f"plane must be one of {sorted(_PLANES)}, got {shown(plane)}")
+    if program_end not in ("M2", "M30"):
+        raise ValueError(f"program_end must be 'M2' or 'M30', got {shown(program_end)}")
+    if laser_mode not in ("M3", "M4"):
+        raise ValueError(f"laser_mode must be 'M3' or 'M4', got {shown(laser_mode)}")
+    fewest = _UNITS[units][2]
+    if digits is not None and (int(digits) != digits or not fewest <= digits <= MAX_DIGITS):
+        raise ValueError(f"digits must be an integer in {fewest}..{MAX_DIGITS} for {units}, got {shown(digits)}")
+    if feed is not None and not (np.isfinite(feed) and feed > 0):
+        raise ValueError(f"feed must be a finite number > 0, got {shown(feed)}")
+    if tol is not None and not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a finite number > 0, got {shown(tol)}")
+    return None if laser is None else non_negative(laser, "laser power")
+
+
 def gcode_program(splines, *, units="mm", feed=None, digits=None, plane="xy", laser=None, laser_mode="M4",
                   program_end="M2", percent=False, tol=None):
     """G-code program of ArcSpline(s): one G1 per line, one G2/G3 per arc.
@@ -236,26 +266,12 @@ def gcode_program(splines, *, units="mm", feed=None, digits=None, plane="xy", la
     >>> program.arcs, bool(program.max_error < 1e-4)
     (4, True)
     """
-    if units not in _UNITS:
-        raise ValueError(f"units must be one of {sorted(_UNITS)}, got {units!r}")
-    if plane not in _PLANES:
-        raise ValueError(f"plane must be one of {sorted(_PLANES)}, got {plane!r}")
-    if program_end not in ("M2", "M30"):
-        raise ValueError(f"program_end must be 'M2' or 'M30', got {program_end!r}")
-    if laser_mode not in ("M3", "M4"):
-        raise ValueError(f"laser_mode must be 'M3' or 'M4', got {laser_mode!r}")
-    laser = None if laser is None else non_negative(laser, "laser power")
+    laser = check_options(units=units, feed=feed, digits=digits, plane=plane, laser=laser, laser_mode=laser_mode,
+                          program_end=program_end, tol=tol)
     unit_word, default_digits, fewest = _UNITS[units]
-    if digits is not None:
-        if int(digits) != digits or not fewest <= digits <= MAX_DIGITS:
-            raise ValueError(f"digits must be an integer in {fewest}..{MAX_DIGITS} for {units}, got {digits!r}")
     if feed is None:
         feed = DEFAULT_FEED[units]
         warnings.warn(f"no feed given: F{feed:g} ({units}/min) written", FeedWarning, stacklevel=2)
-    if not (np.isfinite(feed) and feed > 0):
-        raise ValueError(f"feed must be a finite number > 0, got {feed!r}")
-    if tol is not None and not (np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
     splines = as_splines(splines)
     certified = max(float(getattr(s, "max_deviation", None) or 0.0) for s in splines)
     if tol is not None and certified >= tol:
