@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .validation import too_large, too_large_text
+
 __all__ = ["InputError", "Curve", "read_curve", "read_points", "write_points", "read_arc_splines",
            "arc_spline_from_pieces", "HelixSpec", "load_helix_spec", "read_helix_spec", "MAX_SEGMENTS"]
 
@@ -543,6 +545,12 @@ def _check(path, curve, min_points):
         curve.points = p = p[:-1]
     if len(p) < min_points:
         raise InputError(path, f"need at least {min_points} points, got {len(p)}")
+    big = too_large(p)
+    if big is not None:
+        text = too_large_text(p[big][np.argmax(np.abs(p[big]))])
+        if curve.lines is None:
+            raise InputError(path, f"{curve.entity}: {text}")
+        raise InputError(path, text, int(curve.lines[big]))
     scale = max(float(np.abs(p).max()), np.finfo(float).tiny)
     same = np.flatnonzero(np.abs(np.diff(p, axis=0)).max(axis=1) <= 1e-14 * scale)
     if len(same):

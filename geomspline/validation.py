@@ -3,6 +3,36 @@ gets one clear ``ValueError`` that says what is wrong and where."""
 
 import numpy as np
 
+#: largest coordinate magnitude accepted: beyond it squares, curvatures and energies leave
+#: the float range (fairing overflows near 1e30); rescale such data (other units)
+MAX_COORDINATE = 1e15
+
+
+def too_large(values):
+    """Index of the first row of ``values`` (n, d) with a coordinate beyond
+    ``MAX_COORDINATE`` in magnitude, or None.
+
+    Examples
+    --------
+    >>> too_large([[0, 1], [2e300, 0]]), too_large([[0, 1]])
+    (1, None)
+    """
+    big = (np.abs(np.asarray(values, dtype=float)) > MAX_COORDINATE).reshape(len(values), -1).any(axis=1)
+    return int(np.argmax(big)) if big.any() else None
+
+
+def too_large_text(value, what="coordinate"):
+    """The message for a coordinate (``what``) beyond ``MAX_COORDINATE``."""
+    return (f"{what} {value:.3g} is beyond +-{MAX_COORDINATE:.0e} (the float range would overflow): "
+            "rescale the data, e.g. to other units")
+
+
+def _check_size(values, name, what="coordinate"):
+    i = too_large(values)
+    if i is not None:
+        row = np.asarray(values, dtype=float).reshape(len(values), -1)[i]
+        raise ValueError(f"{name}: {too_large_text(float(row[np.argmax(np.abs(row))]), f'{what} at index {i}:')}")
+
 
 def _complex(values):
     """True if ``values`` holds complex numbers (np.array(..., float) would drop their
@@ -58,8 +88,8 @@ def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
     Raises
     ------
     ValueError
-        For complex or non-numeric values, NaN/inf, a wrong shape, too few points and
-        repeated consecutive points (naming the index).
+        For complex or non-numeric values, NaN/inf, coordinates beyond ``MAX_COORDINATE``,
+        a wrong shape, too few points and repeated consecutive points (naming the index).
 
     Examples
     --------
@@ -81,6 +111,7 @@ def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
     bad = ~np.isfinite(p).all(axis=1)
     if bad.any():
         raise ValueError(f"{name}: non-finite coordinates (NaN or inf) at index {int(np.argmax(bad))}")
+    _check_size(p, name)
     if closed and len(p) > 1 and np.array_equal(p[0], p[-1]):
         p = p[:-1]
     need = max(min_points, 3) if closed else min_points
@@ -304,6 +335,8 @@ def as_scattered_data(xy, f, *, min_points: int):
     bad = ~np.isfinite(f)
     if bad.any():
         raise ValueError("f contains NaN or inf at index " + _list_indices(np.flatnonzero(bad)))
+    _check_size(xy, "xy")
+    _check_size(f, "f", "value")
     groups = _duplicate_groups(xy)
     if groups:
         parts = []

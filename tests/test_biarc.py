@@ -347,3 +347,23 @@ def test_two_points_give_a_line_or_a_biarc():
     assert (s.curvatures == 0).all()
     np.testing.assert_allclose(s.total_length, np.sqrt(5))
     assert isinstance(s, ArcSpline)
+
+
+@pytest.mark.parametrize("scale", [1e16, 1e300])
+def test_coordinates_that_would_overflow_are_refused_before_computing(scale):
+    """One ValueError naming the coordinate, no numpy overflow warning (issue 31, item 9)."""
+    import warnings
+
+    from geomspline import approximate_arcs, fair_points
+    from geomspline.scattered import ShepardInterpolator, ThinPlateSpline
+
+    t = np.linspace(0, 2 * np.pi, 30, endpoint=False)
+    p = np.column_stack([np.cos(t), np.sin(t)]) * scale
+    calls = [lambda: biarc_interpolate(p, closed=True), lambda: fair_points(p, 0.01 * scale, closed=True),
+             lambda: approximate_arcs(p, 0.01 * scale, closed=True), lambda: ThinPlateSpline(p, t),
+             lambda: ShepardInterpolator(p / scale, t * scale)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for call in calls:
+            with pytest.raises(ValueError, match=r"(coordinate|value) at index \d+: [0-9.e+-]+ is beyond \+-1e\+15"):
+                call()

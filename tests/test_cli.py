@@ -369,6 +369,7 @@ def files(tmp_path):
     (tmp_path / "ragged.txt").write_text("0 0\n1 1\n2 2 2 2\n")
     (tmp_path / "dup.csv").write_text("0,0\n1,1\n1,1\n2,0\n")
     (tmp_path / "ok.csv").write_text("0,0\n1,1\n2,0\n3,1\n")
+    (tmp_path / "big.csv").write_text("0,0\n1e300,1\n2e300,0\n")
     (tmp_path / "plane.xyz").write_text("0 0 0\n2 0 1\n0 1 2\n2 1 3\n1 0.5 1.5\n")
     (tmp_path / "spec.json").write_text('{\n  "curvature": "0.1",\n  "torsion": 0.1,,\n}\n')
     (tmp_path / "junk.dxf").write_text("this is not a DXF file\n")
@@ -409,6 +410,9 @@ ERRORS = [
      "curvature(s) must be > 0 for a helix spline; it is -0.5 at s = 3.5"),
     (["helix", "--curvature", "1", "--torsion", "log(s-3)", "--length", "10", "--segments", "10"],
      "torsion(s) is not finite at s = 0.5"),
+    # coordinates that would overflow: refused before computing, no file written (item 9)
+    (["biarc", "{d}/big.csv", "-o", "{d}/big.dxf"], "{d}/big.csv:2: coordinate 1e+300 is beyond +-1e+15"),
+    (["approx", "{d}/big.csv", "--tol", "1", "-o", "{d}/big.svg"], "{d}/big.csv:2: coordinate 1e+300 is beyond"),
     # options the output kind has no use for, data the bounds miss (issue 31, item 10)
     (["biarc", "{d}/ok.csv", "--laser", "100", "-o", "{d}/o.dxf"],
      "--laser is a G-code option: it does nothing for .dxf output (write .nc, .gcode, .ngc, .tap)"),
@@ -528,6 +532,7 @@ def test_user_errors_give_one_line_and_status_2(files, capsys, args, message):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err
     assert lines[0].startswith("geomspline: error: " + message.format(d=files))
+    assert not (files / "big.dxf").exists() and not (files / "big.svg").exists()
 
 
 def test_user_error_through_the_script(files):
