@@ -16,7 +16,7 @@ import numpy as np
 
 from .console import Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
 from .export import WRITE_FORMATS
-from .io import MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, read_curve, read_points, write_points
+from .io import ARC_FILES, MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, read_curve, read_points, write_points
 from .options import cli_kwargs, option
 
 __all__ = ["main"]
@@ -286,7 +286,7 @@ def cmd_surface(args):
 
 
 def _is_surface_data(path, columns):
-    if Path(path).suffix.lower() == ".dxf":
+    if Path(path).suffix.lower() in (".dxf",) + ARC_FILES:
         return False
     try:
         xyz = read_points(path, columns=columns, dim=3)
@@ -453,7 +453,8 @@ def build_parser():
     common.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary line")
     common.add_argument("--debug", action="store_true", help="show tracebacks instead of one-line errors")
     curve_in = argparse.ArgumentParser(add_help=False)
-    curve_in.add_argument("input", help="point file: .csv, .xyz/.txt (x y [z]) or .dxf (first polyline)")
+    curve_in.add_argument("input", help="point file: .csv, .xyz/.txt (x y [z]), .dxf (first polyline), .svg or "
+                          "G-code (first path, sampled on its lines and arcs)")
     curve_in.add_argument("--columns", type=_columns, help="0-based columns to read, e.g. 1,2")
     curve_in.add_argument("--closed", action="store_true", help="the points form a closed curve")
     curve_out = argparse.ArgumentParser(add_help=False)

@@ -75,7 +75,8 @@ def read_curve(path, *, columns=None, dim=2, min_points=2):
     ----------
     path : str or os.PathLike
         ``.csv``, ``.xyz`` / ``.txt`` (one point a line, separated by commas, semicolons
-        or white space; ``#`` comments, an optional header line) or ``.dxf``.
+        or white space; ``#`` comments, an optional header line), ``.dxf``, ``.svg`` or
+        G-code (``.nc``, ``.ngc``, ``.gcode``, ``.tap``).
     columns : sequence of int, optional, keyword-only
         The 0-based fields used as coordinates (e.g. ``(1, 2)``); default the first ``dim``.
     dim : int, keyword-only
@@ -99,7 +100,9 @@ def read_curve(path, *, columns=None, dim=2, min_points=2):
     -----
     A DXF file gives the first LWPOLYLINE / POLYLINE / SPLINE of the model space (bulges
     and SPLINEs sampled on the curve), else the first LINE/ARC chain or CIRCLE, closed when
-    it is.  ezdxf is imported only then.
+    it is.  ezdxf is imported only then.  An SVG or G-code file gives its first path (run
+    of feed moves), its lines and arcs (:func:`read_arc_splines`) sampled to 1e-5 of its
+    size.
 
     Examples
     --------
@@ -114,12 +117,28 @@ def read_curve(path, *, columns=None, dim=2, min_points=2):
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise InputError(path, "no such file" if not os.path.exists(path) else "not a file")
-    if path.lower().endswith(".dxf"):
+    ext = os.path.splitext(path)[1].lower()
+    if ext == ".dxf":
         curve = _read_dxf(path, dim)
+    elif ext in ARC_FILES:
+        curve = _read_arc_file(path, dim)
     else:
         curve = _read_text(path, columns, dim)
     _check(path, curve, min_points)
     return curve
+
+
+#: extensions read as lines and arcs (besides DXF): SVG and G-code
+ARC_FILES = (".svg", ".nc", ".ngc", ".gcode", ".tap")
+
+
+def _read_arc_file(path, dim):
+    """The first path of an SVG or G-code file, sampled on its lines and arcs."""
+    if dim != 2:
+        raise InputError(path, "an SVG or G-code file holds planar paths, not x y z points")
+    spline = read_arc_splines(path)[0]
+    kind = "path 1" if path.lower().endswith(".svg") else "feed run 1"
+    return Curve(spline.sample(tol=_SAMPLE_TOL * _size(spline)), None, spline.closed, kind)
 
 
 def read_points(path, **options):

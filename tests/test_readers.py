@@ -214,3 +214,23 @@ def test_helix_spec_files_are_read_and_checked(tmp_path):
         load_helix_spec(path)
     with pytest.raises(ValueError, match="segments must be a whole number between 1 and 100,000"):
         HelixSpec("1", "0", 1.0, 10**6)
+
+
+@pytest.mark.parametrize("ext", [".svg", ".nc"])
+def test_the_point_reader_reads_svg_and_gcode_paths_like_dxf(ext, tmp_path):
+    """`geomspline biarc slot.svg` (issue 31, item 11): read_curve samples the first path of
+    an SVG or G-code file on its lines and arcs, as it samples a DXF chain."""
+    from geomspline.cli import main
+
+    spline = corner_spline()
+    path = tmp_path / f"c{ext}"
+    (write_svg(spline, path) if ext == ".svg" else write_gcode(spline, path, feed=100, digits=6))
+    curve = read_curve(path)
+    size = np.ptp(spline.sample(n=64), axis=0).max()
+    assert curve.closed and len(curve.points) > 4 * len(spline)
+    assert spline.distance_to(curve.points).max() < 1e-5 * size
+    gaps = np.linalg.norm(np.diff(np.vstack([curve.points, curve.points[:1]]), axis=0), axis=1)
+    assert gaps.sum() == pytest.approx(spline.total_length, rel=1e-4)  # all of the path, once round
+    with pytest.raises(InputError, match="planar paths, not x y z points"):
+        read_curve(path, dim=3)
+    assert main(["biarc", "-q", str(path), "-o", str(tmp_path / "b.csv")]) == 0
