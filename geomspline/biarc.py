@@ -20,6 +20,13 @@ at P_j (``shape_preserving``): the unconstrained optimum of (6.1.4) can put a ta
 outside that wedge on noisy or unevenly spaced data, which makes S-type biarcs, and so
 inflections, where the points turn one way.  On well-sampled smooth curves the bounds
 are inactive and the result is the book's.
+
+Where the default cannot hold: beside a point that turns between two straight runs
+(collinear neighbours on both sides, as in sampled line-and-arc drawings or coordinates
+rounded to a coarse grid), and at a sharp corner (a turn of 90 degrees or more next to a
+straight run).  A tangent there cannot lie along both straight chords, and a convex arc
+cannot start along its own chord, so any G1 curve through the points adds an inflection
+on each side.  Lines and arcs with sharp corners are ``approximate_arcs``' job.
 """
 
 import numpy as np
@@ -155,8 +162,10 @@ def optimal_tangents(points, start_tangent=None, end_tangent=None, *, closed=Fal
     shape_preserving : bool
         Keep each interior tangent between the two chords at its point (the minimum
         of (6.1.3) under those bounds), so every biarc is C type where the polygon
-        turns one way and the spline has exactly the polygon's inflections; ``False``
-        gives the plain solution of (6.1.4).
+        turns one way and the spline has the polygon's inflections -- except beside a
+        point that turns between straight runs and at sharp corners, where any G1 curve
+        adds one on each side (see the module notes); ``False`` gives the plain
+        solution of (6.1.4).
 
     Returns
     -------

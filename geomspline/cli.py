@@ -3,12 +3,14 @@ freecad-install.
 
 Each subcommand reads a point file (``geomspline.io``), runs one algorithm and writes
 the output its extension names; ``--plot FILE.png`` adds a figure.  User errors print
-one line ``geomspline: error: ...`` and exit with status 2.
+one line ``geomspline: error: ...`` and exit with status 2; the warnings of a run that
+succeeds print one line each, ``geomspline: warning: ...``.
 """
 
 import argparse
 import sys
 import time
+import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -44,8 +46,6 @@ def write_spline(spline, path, *, chord_tol=None, feed=None, notes=None, **expor
     """``geomspline.export.write`` with the command's checks: a known extension, build123d
     for STEP/BREP, and the note of a G-code program written without ``feed``."""
     ext = _suffix(path, CURVE_OUTPUTS, "a curve")
-    import warnings
-
     from .export import write
     from .export.gcode import FeedWarning
 
@@ -127,6 +127,10 @@ def _spline_command(args, name, build, tol=None):
         deviation = float(spline.distance_to(curve.points).max())
     summary = Summary(name, len(curve.points), len(spline), deviation, "",
                       (count_inflections(curve.points, closed=closed), spline.inflections))
+    added = summary.inflections[1] - summary.inflections[0]
+    if name == "biarc" and added > 0:
+        summary.notes.append(f"{added} inflections added: a G1 curve must add them beside points that turn between "
+                             "straight runs and at sharp corners (approx keeps corners and lines)")
     if args.output:
         write_spline(spline, args.output, chord_tol=args.chord_tol, feed=args.feed, notes=summary.notes,
                      tol=tol, **export_options(args))
@@ -149,7 +153,12 @@ def cmd_biarc(args):
 def cmd_approx(args):
     from .approximate import approximate_arcs
 
+    faired = []
+
     def build(p, closed):
+        if args.fair:  # fair the noisy points first, then approximate the faired ones
+            faired.append(fair_curve(p, args.fair, closed=closed, quiet=args.quiet))
+            p = faired[0].points
         return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
                                 max_radius=args.max_radius, min_length=args.min_length,
                                 reference=args.reference, corner_angle=args.corner_angle,
@@ -157,6 +166,11 @@ def cmd_approx(args):
 
     summary = _spline_command(args, "approx", build, tol=args.tol)  # G-code stays within tol
     summary.deviation_note = f" (tol {args.tol:g}, certified)"
+    if faired:
+        moved = faired[0].max_displacement
+        summary.deviation_note = f" (tol {args.tol:g}, certified, of the faired points)"
+        summary.notes.insert(0, f"faired first: points moved up to {moved:.3g} (--fair {args.fair:g}), so the arcs "
+                                f"are within {moved + summary.deviation:.3g} of the input")
     return summary
 
 
@@ -516,6 +530,8 @@ def build_parser():
     p.add_argument("--reference", choices=option("approx", "reference").choices, **cli_kwargs("approx", "reference"))
     p.add_argument("--corner-angle", type=_positive, metavar="DEG", **cli_kwargs("approx", "corner_angle"))
     p.add_argument("--no-corners", action="store_true", help="G1 throughout: keep no corner sharp")
+    p.add_argument("--fair", type=_positive, metavar="TOL", help="fair the points within TOL first (as the fair "
+                   "command does), then approximate the faired points: for noisy points")
     p.set_defaults(func=cmd_approx)
 
     p = command("helix", parents=[common],
@@ -599,7 +615,9 @@ def main(argv=None):
     outputs = [p for p in (getattr(args, "output", None), getattr(args, "plot", None)) if p]
     existed = {p: Path(p).exists() for p in outputs}
     try:
-        summary = args.func(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            summary = args.func(args)
     except Exception as exc:  # noqa: BLE001 - every failure is one line, never a traceback
         if args.debug:
             raise
@@ -615,6 +633,8 @@ def main(argv=None):
             message = f"{type(exc).__name__}: {message}" if message else type(exc).__name__
         print(f"geomspline: error: {message.splitlines()[0] if message else type(exc).__name__}", file=sys.stderr)
         return 2
+    for message in dict.fromkeys(str(w.message).splitlines()[0] for w in caught):  # each once, one line
+        print(f"geomspline: warning: {message}", file=sys.stderr)
     if summary is not None and not args.quiet:
         print(summary.line())
     return 0

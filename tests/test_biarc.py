@@ -367,3 +367,18 @@ def test_coordinates_that_would_overflow_are_refused_before_computing(scale):
         for call in calls:
             with pytest.raises(ValueError, match=r"(coordinate|value) at index \d+: [0-9.e+-]+ is beyond \+-1e\+15"):
                 call()
+
+
+def test_where_shape_preservation_cannot_hold_one_inflection_each_side():
+    """The documented exception (issue 31, item 13): a point that turns between two straight
+    runs gets exactly one added inflection on each side -- the fewest any G1 curve through
+    the points can have -- and a smooth convex curve none."""
+    line = np.column_stack([np.arange(7.0), np.zeros(7)])
+    kinked = np.vstack([line, line[-1] + np.column_stack([np.arange(1.0, 6.0), 0.2 * np.arange(1.0, 6.0)])])
+    from geomspline.inflections import count_inflections
+
+    assert count_inflections(kinked) == 0
+    spline = biarc_interpolate(kinked)
+    assert spline.inflections == 2
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    assert biarc_interpolate(np.column_stack([3 * np.cos(t), np.sin(t)]), closed=True).inflections == 0

@@ -597,3 +597,34 @@ def test_benchmark_runner_reports_failures_as_rows(tmp_path, monkeypatch):
     text = table(rows)
     assert len(text.splitlines()) == 2 + 3 and "| fine " in text and "2.00" in text
     assert "segments=12, error=0.123" in text
+
+
+def test_biarc_notes_the_inflections_a_g1_curve_must_add(tmp_path):
+    """A sampled D-shape (an arc and a line meeting at right angles): the biarc spline adds
+    inflections at the corners and the summary says why (issue 31, item 13)."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from drawings import sample
+
+    points = sample("d-shape", spacing=0.2)[0]
+    np.savetxt(tmp_path / "d.csv", points, delimiter=",")
+    line = ok("biarc", tmp_path / "d.csv", "--closed")
+    before, after = figures(line)["inflections"]
+    assert after > before and f"{after - before} inflections added: a G1 curve must add them" in line
+    np.savetxt(tmp_path / "e.csv", noisy_ellipse(), delimiter=",")
+    assert "inflections added" not in ok("biarc", tmp_path / "e.csv")
+
+
+def test_approx_fair_first_gives_the_shape_not_the_noise(tmp_path):
+    """`approx --fair TOL` (issue 31, item 12) on the README's noisy NACA 0012 (a convex
+    contour): the points faired first, then approximated, come back as a few arcs with no
+    inflection, within the stated bound of every input point."""
+    from geomspline.io import read_arc_splines, read_points
+
+    example = ROOT / "geomspline" / "examples" / "naca0012_noisy.csv"
+    points = read_points(example)
+    line = ok("approx", example, "--fair", 0.15, "--tol", 0.05, "-o", tmp_path / "a.dxf")
+    f = figures(line)
+    assert f["inflections"][0] > 50 and f["inflections"][1] == 0 and f["segments"] < len(points) / 5
+    bound = float(re.search(r"so the arcs are within ([0-9.e+-]+) of the input", line).group(1))
+    (spline,) = read_arc_splines(tmp_path / "a.dxf")
+    assert spline.distance_to(points).max() <= bound * (1 + 1e-3) and bound <= 0.15 + 0.05

@@ -68,3 +68,13 @@ def test_readme_python_examples_run(workdir):
     for code in blocks("python"):
         done = _python(code, workdir)
         assert done.returncode == 0, done.stderr
+
+
+def test_the_readme_names_the_freecad_programs_as_debian_installs_them():
+    """Debian's binaries are `freecad` and `freecadcmd` (issue 31, item 6): the README says
+    so, and where FreeCAD is installed from Debian those are the programs on the PATH."""
+    named = set(re.findall(r"`(freecad(?:cmd)?)` \((?:the GUI|headless)\)", README))
+    assert named == {"freecad", "freecadcmd"}
+    if shutil.which("freecadcmd") and shutil.which("dpkg") and subprocess.run(
+            ["dpkg", "-s", "freecad"], capture_output=True).returncode == 0:
+        assert all(shutil.which(name) for name in named)
