@@ -1,5 +1,5 @@
-"""Terminal side of the front ends (the ``geomspline`` command and its demo): a progress
-bar, the summary line of a run, and library calls that report progress on a terminal.
+"""Terminal side of the front ends (the ``geomspline`` command and its demo): progress on
+stderr, the summary line of a run, and library calls that report their progress.
 
 Nothing here computes geometry; the library does (``fairing``, ``scattered``, ``cad``).
 """
@@ -147,13 +147,10 @@ def fairness_notes(result):
 
 class Counted:
     """An interpolator that reports to ``bar`` how many points (of ``total``, if known) it
-    has evaluated; it keeps the data sites ``xy`` where the surface builders look for them.
-    """
+    has evaluated."""
 
     def __init__(self, interp, total, bar):
         self.interp, self.total, self.bar, self.done = interp, total, bar, 0
-        if hasattr(interp, "xy"):  # the data sites, where surface builders check the fit
-            self.xy = interp.xy
 
     def __call__(self, q):
         z = self.interp(q)

@@ -628,3 +628,23 @@ def test_approx_fair_first_gives_the_shape_not_the_noise(tmp_path):
     bound = float(re.search(r"so the arcs are within ([0-9.e+-]+) of the input", line).group(1))
     (spline,) = read_arc_splines(tmp_path / "a.dxf")
     assert spline.distance_to(points).max() <= bound * (1 + 1e-3) and bound <= 0.15 + 0.05
+
+
+def test_warnings_of_a_run_are_one_line_each(files, capsys, monkeypatch):
+    """A warning raised during a run that succeeds is printed as one line
+    ``geomspline: warning: ...`` (no source line, no Python category), once."""
+    import warnings
+
+    import geomspline.biarc as biarc
+
+    original = biarc.biarc_interpolate
+
+    def warns(*args, **kwargs):
+        for _ in range(2):
+            warnings.warn("fairing stopped early\nsecond line", RuntimeWarning)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(biarc, "biarc_interpolate", warns)
+    assert main(["biarc", str(files / "ok.csv")]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "geomspline: warning: fairing stopped early\n" and captured.out.startswith("biarc:")
