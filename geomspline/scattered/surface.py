@@ -124,8 +124,7 @@ def _lsq_surface(xy, z, kx, ky):
 #: most coefficients of a fitted surface by default: the sparse solve of 2**16 takes ~25 s here
 MAX_COEFFICIENTS = 1 << 16
 _WORK = 4  # all rounds together solve at most this many times max_coefficients
-_HOPELESS = 64  # stop early when the rate predicts this many times max_coefficients (twice, or once
-#                before an expensive round)
+_HOPELESS = 64  # stop early when the rate predicts this many times max_coefficients, twice running
 
 
 class SurfaceToleranceError(ValueError):
@@ -201,10 +200,10 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
     that cells without samples stay smooth) and halves every knot interval, in x and in y,
     that holds a point missed by more than ``tol``: knots go where the error is.  With a
     ``function`` the fit stops early, in bounded time, when the rate of convergence of the
-    last rounds predicts far more than ``max_coefficients`` for ``tol`` (twice running, or
-    once before an expensive round): a function with kinks, cusps or flat spots
-    at its data points (Shepard's) converges too slowly for a tight ``tol``.  The CAD
-    adapters turn the result into a B-spline face of the surfaces of §6.5.
+    last rounds predicts far more than ``max_coefficients`` for ``tol``, twice running: a
+    function with kinks, cusps or flat spots at its data points (Shepard's) converges too
+    slowly for a tight ``tol``.  The CAD adapters turn the result into a B-spline face of
+    the surfaces of §6.5.
 
     Examples
     --------
@@ -283,7 +282,7 @@ def fit_bspline_surface(xy, z, tol, *, bounds=None, start=8, max_knots=1025, rou
         if function is not None and len(history) >= 2:  # samples alone are met once knots isolate them
             need = _hopeless(history, tol)
             strikes = strikes + 1 if need > _HOPELESS * max_coefficients else 0
-            if strikes >= 2 or (strikes and coefficients(nkx, nky) > max_coefficients / 4):
+            if strikes >= 2:
                 (_, e0), (_, e1) = history[-2:]
                 why = (f"the error fell {e0 / e1:.2g}x a round: tol would need "
                        + (f"~{need:.2g}" if np.isfinite(need) else "unbounded") + " coefficients, "
