@@ -3,20 +3,22 @@ freecad-install.
 
 Each subcommand reads a point file (``geomspline.io``), runs one algorithm and writes
 the output its extension names; ``--plot FILE.png`` adds a figure.  User errors print
-one line ``geomspline: error: ...`` and exit with status 2.
+one line ``geomspline: error: ...`` and exit with status 2; the warnings of a run that
+succeeds print one line each, ``geomspline: warning: ...``.
 """
 
 import argparse
 import sys
 import time
+import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
-from .console import Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
+from .console import Progress, Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
 from .export import WRITE_FORMATS
-from .io import MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, read_curve, read_points, write_points
+from .io import ARC_FILES, MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, read_curve, read_points, write_points
 from .options import cli_kwargs, option
 
 __all__ = ["main"]
@@ -44,8 +46,6 @@ def write_spline(spline, path, *, chord_tol=None, feed=None, notes=None, **expor
     """``geomspline.export.write`` with the command's checks: a known extension, build123d
     for STEP/BREP, and the note of a G-code program written without ``feed``."""
     ext = _suffix(path, CURVE_OUTPUTS, "a curve")
-    import warnings
-
     from .export import write
     from .export.gcode import FeedWarning
 
@@ -86,6 +86,7 @@ def _geometry(path):
 
 
 def cmd_fair(args):
+    check_output_options(args)
     curve = _read(args)
     closed = args.closed or curve.closed
     start = time.perf_counter()
@@ -115,6 +116,7 @@ def cmd_fair(args):
 def _spline_command(args, name, build, tol=None):
     from .inflections import count_inflections
 
+    check_output_options(args)
     curve = _read(args)
     closed = args.closed or curve.closed
     start = time.perf_counter()
@@ -125,6 +127,10 @@ def _spline_command(args, name, build, tol=None):
         deviation = float(spline.distance_to(curve.points).max())
     summary = Summary(name, len(curve.points), len(spline), deviation, "",
                       (count_inflections(curve.points, closed=closed), spline.inflections))
+    added = summary.inflections[1] - summary.inflections[0]
+    if name == "biarc" and added > 0:
+        summary.notes.append(f"{added} inflections added: a G1 curve must add them beside points that turn between "
+                             "straight runs and at sharp corners (approx keeps corners and lines)")
     if args.output:
         write_spline(spline, args.output, chord_tol=args.chord_tol, feed=args.feed, notes=summary.notes,
                      tol=tol, **export_options(args))
@@ -147,14 +153,29 @@ def cmd_biarc(args):
 def cmd_approx(args):
     from .approximate import approximate_arcs
 
+    faired = []
+
     def build(p, closed):
-        return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
-                                max_radius=args.max_radius, min_length=args.min_length,
-                                reference=args.reference, corner_angle=args.corner_angle,
-                                corners=() if args.no_corners else None)
+        if args.fair:  # fair the noisy points first, then approximate the faired ones
+            faired.append(fair_curve(p, args.fair, closed=closed, quiet=args.quiet))
+            p = faired[0].points
+        bar = Progress("approx", quiet=args.quiet)
+        bar.stage(f"approx: lines and arcs within {args.tol:g} of {len(p)} points ...")
+        try:
+            return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
+                                    max_radius=args.max_radius, min_length=args.min_length,
+                                    reference=args.reference, corner_angle=args.corner_angle,
+                                    corners=() if args.no_corners else None)
+        finally:
+            bar.close()
 
     summary = _spline_command(args, "approx", build, tol=args.tol)  # G-code stays within tol
     summary.deviation_note = f" (tol {args.tol:g}, certified)"
+    if faired:
+        moved = faired[0].max_displacement
+        summary.deviation_note = f" (tol {args.tol:g}, certified, of the faired points)"
+        summary.notes.insert(0, f"faired first: points moved up to {moved:.3g} (--fair {args.fair:g}), so the arcs "
+                                f"are within {moved + summary.deviation:.3g} of the input")
     return summary
 
 
@@ -228,21 +249,36 @@ def make_interpolator(xyz, args):
     return make_interpolator(xyz, args.method, power=args.power, radius=args.radius, smoothing=args.smoothing)
 
 
-def _bounds(args, xyz):
+def _bounds(args, xyz, notes):
+    """``--bounds`` (refused when it misses the data, noted when it reaches beyond it), or
+    the data's box."""
+    box = tuple(float(v) for v in (xyz[:, 0].min(), xyz[:, 0].max(), xyz[:, 1].min(), xyz[:, 1].max()))
     if args.bounds is None:
-        return (*(float(v) for v in (xyz[:, 0].min(), xyz[:, 0].max())),
-                *(float(v) for v in (xyz[:, 1].min(), xyz[:, 1].max())))
+        return box
+    (x0, x1, y0, y1), (a0, a1, b0, b1) = args.bounds, box
+    data = f"the data span x {a0:g}..{a1:g}, y {b0:g}..{b1:g}"
+    if x0 >= a1 or x1 <= a0 or y0 >= b1 or y1 <= b0:
+        raise UserError(f"--bounds {x0:g},{x1:g},{y0:g},{y1:g} holds none of the data ({data})")
+    if x0 < a0 or x1 > a1 or y0 < b0 or y1 > b1:
+        notes.append(f"--bounds reach beyond the data ({data}): extrapolated there")
     return args.bounds
+
+
+def _surface_name(args):
+    if args.method == "shepard":
+        return "Shepard interpolant"
+    return f"thin-plate spline (smoothing {args.smoothing:g})" if args.smoothing else "thin-plate spline"
 
 
 def cmd_surface(args):
     xyz = read_points(args.input, columns=args.columns, dim=3, min_points=3)
+    notes = []
+    bounds = _bounds(args, xyz, notes)
     start = time.perf_counter()
     with _geometry(args.input):
         interp = make_interpolator(xyz, args)
         residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
-        bounds = _bounds(args, xyz)
-        summary = Summary(f"surface ({args.method})", len(xyz), None, residual, " at the data points")
+        summary = Summary(f"surface ({args.method})", len(xyz), None, residual, " at the data points", notes=notes)
         from .scattered import LARGE_DATA
 
         if len(xyz) > LARGE_DATA and args.method == "tps":
@@ -255,7 +291,7 @@ def cmd_surface(args):
                 from .export import write_shape
 
                 _need_build123d(f"{ext} output")
-                face = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet)
+                face = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet, what=_surface_name(args))
                 write_shape(face, args.output)
                 summary.notes.append(f"B-spline face within {face.deviation:.3g} of the interpolant (tol {args.tol:g})")
             summary.outputs.append(args.output)
@@ -269,7 +305,7 @@ def cmd_surface(args):
 
 
 def _is_surface_data(path, columns):
-    if Path(path).suffix.lower() == ".dxf":
+    if Path(path).suffix.lower() in (".dxf",) + ARC_FILES:
         return False
     try:
         xyz = read_points(path, columns=columns, dim=3)
@@ -377,16 +413,58 @@ MAX_ITERATIONS = 100_000
 MAX_GRID = 4097
 
 
-def _count(limit, what):
+def _count(low, high, what):
     def parse(text):
         try:
             v = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected a whole number of {what}, got {text!r}") from None
-        if not 1 <= v <= limit:
-            raise argparse.ArgumentTypeError(f"{what} must be between 1 and {limit:,}, got {v:,}")
+        if not low <= v <= high:
+            raise argparse.ArgumentTypeError(f"{what} must be in [{low:,}, {high:,}], got {v:,}")
         return v
     return parse
+
+
+class _Help(argparse.HelpFormatter):
+    """Help that states every default (argparse's ArgumentDefaultsHelpFormatter, but only
+    where there is one and the text does not already say it)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if (text and action.option_strings and default is not None and default is not False
+                and default != argparse.SUPPRESS and "default" not in text):
+            value = ",".join(map(str, default)) if isinstance(default, (tuple, list)) else f"{default}"
+            text += f" (default: {value.replace('%', '%%')})"
+        return text
+
+
+# options that only G-code output uses, and the one only .csv output uses
+GCODE_OPTIONS = ("feed", "digits", "plane", "laser", "program_end")
+GCODE_OUTPUTS = (".nc", ".gcode", ".ngc", ".tap")
+
+
+def check_output_options(args):
+    """Refuse, before any work, file options the output kind has no use for, and G-code
+    options out of range (``geomspline.export.gcode.check_options``)."""
+    if not getattr(args, "output", None):
+        return
+    ext = Path(args.output).suffix.lower()
+    given = [k for k in GCODE_OPTIONS if getattr(args, k, None) is not None]
+    if given and ext not in GCODE_OUTPUTS:
+        flag = "--" + given[0].replace("_", "-")
+        raise UserError(f"{flag} is a G-code option: it does nothing for {ext or 'this'} output "
+                        f"(write {', '.join(GCODE_OUTPUTS)})")
+    if getattr(args, "chord_tol", None) is not None and ext != ".csv":
+        raise UserError(f"--chord-tol is the sampling of .csv output: it does nothing for {ext or 'this'} output")
+    if ext in GCODE_OUTPUTS:
+        from .export.gcode import check_options
+
+        options = {k: v for k, v in export_options(args).items() if v is not None}
+        try:
+            check_options(**options)
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
 
 
 def build_parser():
@@ -394,7 +472,8 @@ def build_parser():
     common.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary line")
     common.add_argument("--debug", action="store_true", help="show tracebacks instead of one-line errors")
     curve_in = argparse.ArgumentParser(add_help=False)
-    curve_in.add_argument("input", help="point file: .csv, .xyz/.txt (x y [z]) or .dxf (first polyline)")
+    curve_in.add_argument("input", help="point file: .csv, .xyz/.txt (x y [z]), .dxf (first polyline), .svg or "
+                          "G-code (first path, sampled on its lines and arcs)")
     curve_in.add_argument("--columns", type=_columns, help="0-based columns to read, e.g. 1,2")
     curve_in.add_argument("--closed", action="store_true", help="the points form a closed curve")
     curve_out = argparse.ArgumentParser(add_help=False)
@@ -421,22 +500,34 @@ def build_parser():
         "Computational Geometry, chapter 6.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("fair", parents=[common, curve_in, curve_out],
+    def command(name, help, description=None, **kw):
+        """A subcommand whose page opens with a description (its help line by default)."""
+        return sub.add_parser(name, help=help, description=description or help[0].upper() + help[1:] + ".",
+                              formatter_class=_Help, **kw)
+
+    p = command("fair", parents=[common, curve_in, curve_out],
                        help="fair noisy points within a tolerance: fewer inflections, even curvature (§6.2)",
                        description="Fair the points within --tol; .csv output holds the moved points, "
                        "the other kinds the biarc spline through them.")
     p.add_argument("--tol", type=_positive, required=True, help=cli_kwargs("fair", "tol")["help"])
-    p.add_argument("--iterations", type=_count(MAX_ITERATIONS, "iterations"), **cli_kwargs("fair", "iterations"))
+    p.add_argument("--iterations", type=_count(0, MAX_ITERATIONS, "iterations"),
+                   help=f"{option('fair', 'iterations').doc} (in [0, {MAX_ITERATIONS:,}])")
     p.add_argument("--noise", type=_non_negative, **cli_kwargs("fair", "noise"))
     p.set_defaults(func=cmd_fair)
 
-    p = sub.add_parser("biarc", parents=[common, curve_in, curve_out],
-                       help="biarc spline through the points with optimal tangents (§6.1)")
+    p = command("biarc", parents=[common, curve_in, curve_out],
+                help="biarc spline through the points with optimal tangents (§6.1)",
+                description="Biarc spline through the points with optimal tangents (§6.1): .csv output samples "
+                "it, the other kinds write its arcs.  Shape-preserving (no inflection the points do not have) "
+                "except beside a point that turns between straight runs and at sharp corners, where a G1 "
+                "curve must add them: use approx, which keeps corners, for such drawings.")
     p.add_argument("--lam", type=_positive, **cli_kwargs("biarc", "lam"))
     p.set_defaults(func=cmd_biarc)
 
-    p = sub.add_parser("approx", parents=[common, curve_in, curve_out],
-                       help="fewest lines and arcs within a tolerance of the points")
+    p = command("approx", parents=[common, curve_in, curve_out],
+                help="fewest lines and arcs within a tolerance of the points",
+                description="Fewest lines and arcs within --tol of the points, certified, corners kept sharp: "
+                "the path a G2/G3 controller runs.  Noisy points: fair them first (--fair TOL).")
     p.add_argument("--tol", type=_positive, required=True, help=cli_kwargs("approx", "tol")["help"])
     p.add_argument("--min-radius", type=_positive, **cli_kwargs("approx", "min_radius"))
     p.add_argument("--max-radius", type=_positive, **cli_kwargs("approx", "max_radius"))
@@ -444,15 +535,18 @@ def build_parser():
     p.add_argument("--reference", choices=option("approx", "reference").choices, **cli_kwargs("approx", "reference"))
     p.add_argument("--corner-angle", type=_positive, metavar="DEG", **cli_kwargs("approx", "corner_angle"))
     p.add_argument("--no-corners", action="store_true", help="G1 throughout: keep no corner sharp")
+    p.add_argument("--fair", type=_positive, metavar="TOL", help="fair the points within TOL first (as the fair "
+                   "command does), then approximate the faired points: for noisy points")
     p.set_defaults(func=cmd_approx)
 
-    p = sub.add_parser("helix", parents=[common],
+    p = command("helix", parents=[common],
                        help="helix spline from curvature and torsion in s (§6.3.2)")
     p.add_argument("--spec", help="JSON file with curvature, torsion, length, segments, let, wire_radius")
     p.add_argument("--curvature", help="expression in s, e.g. '0.1 + 0.01*s'")
     p.add_argument("--torsion", help="expression in s")
     p.add_argument("--length", type=_positive, help="arc length")
-    p.add_argument("--segments", type=_count(MAX_SEGMENTS, "segments"), help="number of helix segments")
+    p.add_argument("--segments", type=_count(1, MAX_SEGMENTS, "segments"),
+                   help=f"number of helix segments (in [1, {MAX_SEGMENTS:,}])")
     p.add_argument("--graded", action="store_true", help="grade the pieces by the local error (else equal)")
     p.add_argument("--let", action="append", metavar="NAME=EXPR", help="a definition usable in the expressions")
     p.add_argument("--wire-radius", type=_positive, help="sweep a circle of this radius (STEP/BREP output)")
@@ -461,13 +555,13 @@ def build_parser():
     p.set_defaults(func=cmd_helix)
 
     surface_opts = argparse.ArgumentParser(add_help=False)
-    surface_opts.add_argument("--method", choices=("shepard", "tps"), default="tps")
+    surface_opts.add_argument("--method", choices=option("surface", "method").choices, **cli_kwargs("surface", "method"))
     surface_opts.add_argument("--power", type=_positive, **cli_kwargs("surface", "power"))
     surface_opts.add_argument("--radius", type=_positive, **cli_kwargs("surface", "radius"))
-    surface_opts.add_argument("--smoothing", type=float, **cli_kwargs("surface", "smoothing"))
+    surface_opts.add_argument("--smoothing", type=_non_negative, **cli_kwargs("surface", "smoothing"))
     surface_opts.add_argument("--bounds", type=_bounds_arg, help="XMIN,XMAX,YMIN,YMAX (default: the data's)")
 
-    p = sub.add_parser("surface", parents=[common, surface_opts],
+    p = command("surface", parents=[common, surface_opts],
                        help="surface through scattered x y z points: thin-plate spline or Shepard (§6.5)")
     p.add_argument("input", help="x y z point file (.csv, .xyz, .txt)")
     p.add_argument("--columns", type=_columns, help="0-based columns of x, y, z")
@@ -477,21 +571,21 @@ def build_parser():
     p.add_argument("--plot", metavar="FILE.png", help="also write a figure")
     p.set_defaults(func=cmd_surface)
 
-    p = sub.add_parser("report", parents=[common, surface_opts],
+    p = command("report", parents=[common, surface_opts],
                        help="figures of a curve (faired with --tol) or of scattered surface data")
-    p.add_argument("input", help="point file")
-    p.add_argument("--columns", type=_columns)
-    p.add_argument("--closed", action="store_true")
+    p.add_argument("input", help="point file: a curve (.csv, .xyz/.txt, .dxf, .svg, G-code) or x y z surface data")
+    p.add_argument("--columns", type=_columns, help="0-based columns to read: two for a curve, three for surface data")
+    p.add_argument("--closed", action="store_true", help="the points form a closed curve")
     p.add_argument("--tol", type=_positive, help="fair the curve within this tolerance")
     p.add_argument("--plot", metavar="FILE.png", help="figure to write (default: INPUT-report.png)")
     p.set_defaults(func=cmd_report, iterations=None, noise=None, lam=cli_kwargs("biarc", "lam")["default"], feed=None,
                    chord_tol=None, grid=(33, 33))
 
-    p = sub.add_parser("demo", parents=[common], help="run everything on the bundled examples")
-    p.add_argument("--out", default="demo-output", help="output folder (default: demo-output)")
+    p = command("demo", parents=[common], help="run everything on the bundled examples")
+    p.add_argument("--out", default="demo-output", help="output folder")
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("freecad-install", parents=[common], help="make the workbench visible to FreeCAD")
+    p = command("freecad-install", parents=[common], help="make the workbench visible to FreeCAD")
     p.add_argument("--mod-dir", help="FreeCAD Mod folder (default: the user's)")
     p.set_defaults(func=cmd_freecad_install)
     return parser
@@ -526,7 +620,9 @@ def main(argv=None):
     outputs = [p for p in (getattr(args, "output", None), getattr(args, "plot", None)) if p]
     existed = {p: Path(p).exists() for p in outputs}
     try:
-        summary = args.func(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            summary = args.func(args)
     except Exception as exc:  # noqa: BLE001 - every failure is one line, never a traceback
         if args.debug:
             raise
@@ -542,6 +638,8 @@ def main(argv=None):
             message = f"{type(exc).__name__}: {message}" if message else type(exc).__name__
         print(f"geomspline: error: {message.splitlines()[0] if message else type(exc).__name__}", file=sys.stderr)
         return 2
+    for message in dict.fromkeys(str(w.message).splitlines()[0] for w in caught):  # each once, one line
+        print(f"geomspline: warning: {message}", file=sys.stderr)
     if summary is not None and not args.quiet:
         print(summary.line())
     return 0

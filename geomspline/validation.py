@@ -3,6 +3,36 @@ gets one clear ``ValueError`` that says what is wrong and where."""
 
 import numpy as np
 
+#: largest coordinate magnitude accepted: beyond it squares, curvatures and energies leave
+#: the float range (fairing overflows near 1e30); rescale such data (other units)
+MAX_COORDINATE = 1e15
+
+
+def too_large(values):
+    """Index of the first row of ``values`` (n, d) with a coordinate beyond
+    ``MAX_COORDINATE`` in magnitude, or None.
+
+    Examples
+    --------
+    >>> too_large([[0, 1], [2e300, 0]]), too_large([[0, 1]])
+    (1, None)
+    """
+    big = (np.abs(np.asarray(values, dtype=float)) > MAX_COORDINATE).reshape(len(values), -1).any(axis=1)
+    return int(np.argmax(big)) if big.any() else None
+
+
+def too_large_text(value, what="coordinate"):
+    """The message for a coordinate (``what``) beyond ``MAX_COORDINATE``."""
+    return (f"{what} {value:.3g} is beyond +-{MAX_COORDINATE:.0e} (the float range would overflow): "
+            "rescale the data, e.g. to other units")
+
+
+def _check_size(values, name, what="coordinate"):
+    i = too_large(values)
+    if i is not None:
+        row = np.asarray(values, dtype=float).reshape(len(values), -1)[i]
+        raise ValueError(f"{name}: {too_large_text(float(row[np.argmax(np.abs(row))]), f'{what} at index {i}:')}")
+
 
 def _complex(values):
     """True if ``values`` holds complex numbers (np.array(..., float) would drop their
@@ -14,6 +44,25 @@ def _complex(values):
     if a.dtype == object:
         return any(isinstance(v, complex) for v in a.ravel())
     return np.iscomplexobj(a)
+
+
+def shown(value):
+    """``repr`` of a value with numpy scalars (also inside tuples and lists) written as
+    plain Python numbers, for messages: ``3.0``, never ``np.float64(3.0)``.
+
+    Examples
+    --------
+    >>> shown(np.float64(3.0)), shown((np.int64(2), 0.5)), shown("x")
+    ('3.0', '(2, 0.5)', "'x'")
+    """
+    if isinstance(value, np.generic):
+        return repr(value.item())
+    if isinstance(value, np.ndarray):
+        return repr(value.tolist())
+    if isinstance(value, (tuple, list)):
+        items = ", ".join(shown(v) for v in value)
+        return f"({items}{',' if len(value) == 1 else ''})" if isinstance(value, tuple) else f"[{items}]"
+    return repr(value)
 
 
 def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
@@ -39,8 +88,8 @@ def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
     Raises
     ------
     ValueError
-        For complex or non-numeric values, NaN/inf, a wrong shape, too few points and
-        repeated consecutive points (naming the index).
+        For complex or non-numeric values, NaN/inf, coordinates beyond ``MAX_COORDINATE``,
+        a wrong shape, too few points and repeated consecutive points (naming the index).
 
     Examples
     --------
@@ -62,6 +111,7 @@ def as_points(points, *, name="points", min_points=2, closed=False, dim=2):
     bad = ~np.isfinite(p).all(axis=1)
     if bad.any():
         raise ValueError(f"{name}: non-finite coordinates (NaN or inf) at index {int(np.argmax(bad))}")
+    _check_size(p, name)
     if closed and len(p) > 1 and np.array_equal(p[0], p[-1]):
         p = p[:-1]
     need = max(min_points, 3) if closed else min_points
@@ -134,7 +184,7 @@ def positive(value, name):
     """
     v = float(value)
     if not np.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        raise ValueError(f"{name} must be a finite number > 0, got {shown(value)}")
     return v
 
 
@@ -153,7 +203,7 @@ def non_negative(value, name):
     """
     number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
     if not (number and np.isfinite(value) and value >= 0):
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        raise ValueError(f"{name} must be a finite number >= 0, got {shown(value)}")
     return float(value)
 
 
@@ -178,7 +228,7 @@ def as_increasing(values, name, *, what="values"):
     if (d <= 0).any():
         i = int(np.argmax(d <= 0))
         raise ValueError(f"{name}: must increase strictly; "
-                         f"{name}[{i + 1}] = {x[i + 1]!r} <= {name}[{i}] = {x[i]!r}")
+                         f"{name}[{i + 1}] = {shown(x[i + 1])} <= {name}[{i}] = {shown(x[i])}")
     return x
 
 
@@ -285,6 +335,8 @@ def as_scattered_data(xy, f, *, min_points: int):
     bad = ~np.isfinite(f)
     if bad.any():
         raise ValueError("f contains NaN or inf at index " + _list_indices(np.flatnonzero(bad)))
+    _check_size(xy, "xy")
+    _check_size(f, "f", "value")
     groups = _duplicate_groups(xy)
     if groups:
         parts = []

@@ -347,3 +347,38 @@ def test_two_points_give_a_line_or_a_biarc():
     assert (s.curvatures == 0).all()
     np.testing.assert_allclose(s.total_length, np.sqrt(5))
     assert isinstance(s, ArcSpline)
+
+
+@pytest.mark.parametrize("scale", [1e16, 1e300])
+def test_coordinates_that_would_overflow_are_refused_before_computing(scale):
+    """One ValueError naming the coordinate, no numpy overflow warning (issue 31, item 9)."""
+    import warnings
+
+    from geomspline import approximate_arcs, fair_points
+    from geomspline.scattered import ShepardInterpolator, ThinPlateSpline
+
+    t = np.linspace(0, 2 * np.pi, 30, endpoint=False)
+    p = np.column_stack([np.cos(t), np.sin(t)]) * scale
+    calls = [lambda: biarc_interpolate(p, closed=True), lambda: fair_points(p, 0.01 * scale, closed=True),
+             lambda: approximate_arcs(p, 0.01 * scale, closed=True), lambda: ThinPlateSpline(p, t),
+             lambda: ShepardInterpolator(p / scale, t * scale)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for call in calls:
+            with pytest.raises(ValueError, match=r"(coordinate|value) at index \d+: [0-9.e+-]+ is beyond \+-1e\+15"):
+                call()
+
+
+def test_where_shape_preservation_cannot_hold_one_inflection_each_side():
+    """The documented exception (issue 31, item 13): a point that turns between two straight
+    runs gets exactly one added inflection on each side -- the fewest any G1 curve through
+    the points can have -- and a smooth convex curve none."""
+    line = np.column_stack([np.arange(7.0), np.zeros(7)])
+    kinked = np.vstack([line, line[-1] + np.column_stack([np.arange(1.0, 6.0), 0.2 * np.arange(1.0, 6.0)])])
+    from geomspline.inflections import count_inflections
+
+    assert count_inflections(kinked) == 0
+    spline = biarc_interpolate(kinked)
+    assert spline.inflections == 2
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    assert biarc_interpolate(np.column_stack([3 * np.cos(t), np.sin(t)]), closed=True).inflections == 0

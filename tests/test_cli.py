@@ -207,6 +207,18 @@ def test_helix_csv_is_a_helix(tmp_path):
 
 
 @needs_cad
+def test_helix_step_wire_is_one_wire(tmp_path):
+    """`helix -o spring.step` without a wire radius: one open wire of every segment."""
+    from build123d import import_step
+
+    ok("helix", "--curvature", "0.2", "--torsion", "0.05*cos(s/10)", "--length", 60, "--segments", 40,
+       "-o", tmp_path / "w.step")
+    wires = import_step(tmp_path / "w.step").wires()
+    assert len(wires) == 1 and not wires[0].is_closed and len(wires[0].edges()) >= 40
+    assert wires[0].length == pytest.approx(60.0, rel=1e-9)
+
+
+@needs_cad
 def test_helix_spec_swept_step_is_a_tube(tmp_path):
     from build123d import import_step
 
@@ -228,6 +240,28 @@ def scattered(tmp_path, n=80, f=smooth):
     xy = np.vstack([[[0, 0], [4, 0], [0, 3], [4, 3]], np.random.default_rng(5).uniform([0, 0], [4, 3], (n, 2))])
     np.savetxt(tmp_path / "pts.xyz", np.column_stack([xy, f(xy)]), fmt="%.17g")
     return xy, f(xy)
+
+
+@needs_cad
+def test_surface_shepard_at_default_tol_stops_with_a_line_per_round(tmp_path, capsys):
+    """Shepard at the default --tol (issue 31, item 7): progress lines off a terminal, then
+    one error naming --tol and the deviation reached; that --tol then writes the face."""
+    from geomspline.scattered import franke
+
+    xy = np.random.default_rng(3).random((200, 2))
+    np.savetxt(tmp_path / "s.xyz", np.column_stack([100 * xy, 50 * franke(xy)]))
+    assert main(["surface", str(tmp_path / "s.xyz"), "--method", "shepard", "-o", str(tmp_path / "s.step")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) >= 3 and all(re.match(r"surface: round \d+, \d+x\d+ knot lines", ln) for ln in lines[:-1])
+    assert lines[-1].startswith("geomspline: error: the B-spline face stays") and "--method tps" in lines[-1]
+    reached = float(re.search(r"use --tol ([0-9.e+-]+) or more", lines[-1]).group(1))
+    assert not (tmp_path / "s.step").exists()
+    assert main(["surface", str(tmp_path / "s.xyz"), "--method", "shepard", "--tol", str(reached),
+                 "-o", str(tmp_path / "s.step")]) == 0
+    summary = capsys.readouterr().out
+    within, tol = map(float, re.search(r"face within ([0-9.e+-]+) of the interpolant \(tol ([0-9.e+-]+)\)",
+                                       summary).groups())
+    assert within <= tol == reached and (tmp_path / "s.step").stat().st_size > 0
 
 
 def test_surface_tps_grid_reproduces_a_plane(tmp_path):
@@ -335,6 +369,8 @@ def files(tmp_path):
     (tmp_path / "ragged.txt").write_text("0 0\n1 1\n2 2 2 2\n")
     (tmp_path / "dup.csv").write_text("0,0\n1,1\n1,1\n2,0\n")
     (tmp_path / "ok.csv").write_text("0,0\n1,1\n2,0\n3,1\n")
+    (tmp_path / "big.csv").write_text("0,0\n1e300,1\n2e300,0\n")
+    (tmp_path / "plane.xyz").write_text("0 0 0\n2 0 1\n0 1 2\n2 1 3\n1 0.5 1.5\n")
     (tmp_path / "spec.json").write_text('{\n  "curvature": "0.1",\n  "torsion": 0.1,,\n}\n')
     (tmp_path / "junk.dxf").write_text("this is not a DXF file\n")
     (tmp_path / "typo.csv").write_text("0,0.O\n1,1\n2,0\n3,1\n")  # a typo, not a header
@@ -369,6 +405,22 @@ ERRORS = [
     # misreads that used to pass silently
     (["biarc", "{d}/typo.csv"], "{d}/typo.csv:1: not a number: '0.O'"),
     (["biarc", "{d}/ok.csv", "--columns", "0,0"], "{d}/ok.csv:1: --columns 0,0: column 0 is given twice"),
+    # numbers written plainly (issue 31, item 10), never np.float64(3.5)
+    (["helix", "--curvature", "3-s", "--torsion", "0", "--length", "10", "--segments", "10"],
+     "curvature(s) must be > 0 for a helix spline; it is -0.5 at s = 3.5"),
+    (["helix", "--curvature", "1", "--torsion", "log(s-3)", "--length", "10", "--segments", "10"],
+     "torsion(s) is not finite at s = 0.5"),
+    # coordinates that would overflow: refused before computing, no file written (item 9)
+    (["biarc", "{d}/big.csv", "-o", "{d}/big.dxf"], "{d}/big.csv:2: coordinate 1e+300 is beyond +-1e+15"),
+    (["approx", "{d}/big.csv", "--tol", "1", "-o", "{d}/big.svg"], "{d}/big.csv:2: coordinate 1e+300 is beyond"),
+    # options the output kind has no use for, data the bounds miss (issue 31, item 10)
+    (["biarc", "{d}/ok.csv", "--laser", "100", "-o", "{d}/o.dxf"],
+     "--laser is a G-code option: it does nothing for .dxf output (write .nc, .gcode, .ngc, .tap)"),
+    (["biarc", "{d}/ok.csv", "--feed", "100", "-o", "{d}/o.svg"], "--feed is a G-code option"),
+    (["fair", "{d}/ok.csv", "--tol", "0.1", "--program-end", "M30", "-o", "{d}/o.step"], "--program-end is a G-code option"),
+    (["biarc", "{d}/ok.csv", "--chord-tol", "0.1", "-o", "{d}/o.nc"], "--chord-tol is the sampling of .csv output"),
+    (["surface", "{d}/plane.xyz", "--bounds", "5,6,0,1"],
+     "--bounds 5,6,0,1 holds none of the data (the data span x 0..2, y 0..1)"),
     # a bare function name, values out of range, unbounded counts
     (["helix", "--curvature", "sin", "--torsion", "0", "--length", "1", "--segments", "2"],
      "--curvature 'sin' is not a number"),
@@ -379,11 +431,11 @@ ERRORS = [
 
 BAD_OPTIONS = [
     (["helix", "--curvature", "1", "--torsion", "0", "--length", "1", "--segments", "1000000000"],
-     "geomspline helix: error: argument --segments: segments must be between 1 and 100,000"),
+     "geomspline helix: error: argument --segments: segments must be in [1, 100,000], got 1,000,000,000"),
     (["helix", "--curvature", "1", "--torsion", "0", "--length", "1", "--segments", "1e9"],
      "geomspline helix: error: argument --segments: expected a whole number of segments"),
     (["fair", "{d}/ok.csv", "--tol", "1", "--iterations", "1000000000"],
-     "geomspline fair: error: argument --iterations: iterations must be between 1 and 100,000"),
+     "geomspline fair: error: argument --iterations: iterations must be in [0, 100,000], got 1,000,000,000"),
     (["fair", "{d}/ok.csv", "--tol", "1", "--noise", "-0.1"],
      "geomspline fair: error: argument --noise: must be a number >= 0, got '-0.1'"),
     (["surface", "{d}/ok.csv", "--grid", "100000,100000"], "geomspline surface: error: argument --grid: a grid has at most"),
@@ -395,6 +447,62 @@ def test_bad_counts_are_one_line_and_status_2(files, args, message):
     res = run(*[a.format(d=files) for a in args])
     assert res.returncode == 2 and res.stdout == ""
     assert res.stderr.count("\n") == 1 and res.stderr.startswith(message)
+
+
+def test_gcode_options_are_checked_before_any_work(files, capsys, monkeypatch):
+    """`--digits 0` is refused before the points are even read (issue 31, item 10)."""
+    import geomspline.cli as cli
+
+    def never(*args, **kwargs):
+        raise AssertionError("the input was read before the options were checked")
+
+    monkeypatch.setattr(cli, "read_curve", never)
+    for command in (["approx", "--tol", "0.1"], ["biarc"], ["fair", "--tol", "0.1"]):
+        assert main([command[0], str(files / "ok.csv"), *command[1:], "--digits", "0", "-o", str(files / "o.nc")]) == 2
+        assert capsys.readouterr().err == "geomspline: error: digits must be an integer in 3..9 for mm, got 0\n"
+    assert not (files / "o.nc").exists()
+
+
+def test_iterations_help_and_error_agree_and_zero_runs(files, capsys):
+    """--iterations: the range in its help is the one its error states, and 0 (inflection
+    removal only, as the library allows) runs (issue 31, item 10)."""
+    from geomspline.cli import build_parser
+
+    fair = build_parser()._subparsers._group_actions[0].choices["fair"]
+    text = " ".join(fair.format_help().split())
+    stated = re.search(r"--iterations ITERATIONS .*?\((in \[[0-9, ]+\])\)", text).group(1)
+    res = run("fair", files / "ok.csv", "--tol", 1, "--iterations", 10**6)
+    assert res.returncode == 2 and f"iterations must be {stated}, got" in res.stderr
+    assert main(["fair", str(files / "ok.csv"), "--tol", "0.1", "--iterations", "0"]) == 0
+    assert figures(capsys.readouterr().out)["points"] == 4
+
+
+def test_bounds_beyond_the_data_are_noted(files, capsys):
+    assert main(["surface", str(files / "plane.xyz"), "--bounds=-1,2,0,1", "-o", str(files / "g.csv")]) == 0
+    assert "--bounds reach beyond the data (the data span x 0..2, y 0..1): extrapolated there" in capsys.readouterr().out
+    assert main(["surface", str(files / "plane.xyz"), "--bounds", "0,2,0,1", "-o", str(files / "g.csv")]) == 0
+    assert "--bounds" not in capsys.readouterr().out
+
+
+def test_help_pages_describe_every_command_and_option_with_defaults():
+    """Every command page opens with a description, every option has help, and every
+    option with a default states it (issue 31, item 14)."""
+    from geomspline.cli import build_parser
+
+    commands = build_parser()._subparsers._group_actions[0].choices
+    for name, parser in commands.items():
+        assert parser.description, name
+        formatter = parser._get_formatter()
+        for action in parser._actions:
+            if not action.option_strings or action.dest == "help":
+                continue
+            assert action.help, (name, action.option_strings)
+            if action.default is None or action.default is False:
+                continue
+            text = formatter._expand_help(action)  # the text the page shows for it
+            value = ",".join(map(str, action.default)) if isinstance(action.default, tuple) else str(action.default)
+            assert "default" in text and value in text, (name, action.option_strings, text)
+    assert {"biarc", "approx"} <= set(commands)
 
 
 def test_a_failed_run_writes_no_file(files):
@@ -424,6 +532,7 @@ def test_user_errors_give_one_line_and_status_2(files, capsys, args, message):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err
     assert lines[0].startswith("geomspline: error: " + message.format(d=files))
+    assert not (files / "big.dxf").exists() and not (files / "big.svg").exists()
 
 
 def test_user_error_through_the_script(files):
@@ -444,16 +553,19 @@ class Terminal(io.StringIO):
         return True
 
 
-def test_progress_bar_draws_on_a_terminal_only():
+def test_progress_bar_on_a_terminal_lines_elsewhere():
+    """A bar on a terminal; off one (a log, a pipe) a line when the work starts and one per
+    stage, never a carriage return (issue 31, item 7)."""
     term, pipe = Terminal(), io.StringIO()
     for stream in (term, pipe):
         bar = Progress("fairing", stream=stream)
         bar(5, 20)
+        bar.stage("fairing: step 2")
         bar(20, 20)
         bar.close()
     assert "[#######" in term.getvalue() and "20/20" in term.getvalue()
     assert term.getvalue().endswith("\r")  # the line is cleared
-    assert pipe.getvalue() == ""
+    assert pipe.getvalue() == "fairing ...\nfairing: step 2\n"
     quiet = Terminal()
     Progress("x", quiet=True, stream=quiet)(1, 2)
     assert quiet.getvalue() == ""
@@ -485,3 +597,54 @@ def test_benchmark_runner_reports_failures_as_rows(tmp_path, monkeypatch):
     text = table(rows)
     assert len(text.splitlines()) == 2 + 3 and "| fine " in text and "2.00" in text
     assert "segments=12, error=0.123" in text
+
+
+def test_biarc_notes_the_inflections_a_g1_curve_must_add(tmp_path):
+    """A sampled D-shape (an arc and a line meeting at right angles): the biarc spline adds
+    inflections at the corners and the summary says why (issue 31, item 13)."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from drawings import sample
+
+    points = sample("d-shape", spacing=0.2)[0]
+    np.savetxt(tmp_path / "d.csv", points, delimiter=",")
+    line = ok("biarc", tmp_path / "d.csv", "--closed")
+    before, after = figures(line)["inflections"]
+    assert after > before and f"{after - before} inflections added: a G1 curve must add them" in line
+    np.savetxt(tmp_path / "e.csv", noisy_ellipse(), delimiter=",")
+    assert "inflections added" not in ok("biarc", tmp_path / "e.csv")
+
+
+def test_approx_fair_first_gives_the_shape_not_the_noise(tmp_path):
+    """`approx --fair TOL` (issue 31, item 12) on the README's noisy NACA 0012 (a convex
+    contour): the points faired first, then approximated, come back as a few arcs with no
+    inflection, within the stated bound of every input point."""
+    from geomspline.io import read_arc_splines, read_points
+
+    example = ROOT / "geomspline" / "examples" / "naca0012_noisy.csv"
+    points = read_points(example)
+    line = ok("approx", example, "--fair", 0.15, "--tol", 0.05, "-o", tmp_path / "a.dxf")
+    f = figures(line)
+    assert f["inflections"][0] > 50 and f["inflections"][1] == 0 and f["segments"] < len(points) / 5
+    bound = float(re.search(r"so the arcs are within ([0-9.e+-]+) of the input", line).group(1))
+    (spline,) = read_arc_splines(tmp_path / "a.dxf")
+    assert spline.distance_to(points).max() <= bound * (1 + 1e-3) and bound <= 0.15 + 0.05
+
+
+def test_warnings_of_a_run_are_one_line_each(files, capsys, monkeypatch):
+    """A warning raised during a run that succeeds is printed as one line
+    ``geomspline: warning: ...`` (no source line, no Python category), once."""
+    import warnings
+
+    import geomspline.biarc as biarc
+
+    original = biarc.biarc_interpolate
+
+    def warns(*args, **kwargs):
+        for _ in range(2):
+            warnings.warn("fairing stopped early\nsecond line", RuntimeWarning)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(biarc, "biarc_interpolate", warns)
+    assert main(["biarc", str(files / "ok.csv")]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "geomspline: warning: fairing stopped early\n" and captured.out.startswith("biarc:")
