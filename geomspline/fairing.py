@@ -26,6 +26,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import splev, splprep
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 from scipy.ndimage import maximum_filter1d, uniform_filter1d
 
@@ -34,7 +35,7 @@ from .arcspline import ArcSpline
 from .biarc import DEFAULT_LAM, angles_to_chords, energy_tangents, spline_through
 from .inflections import fixed_indices, remove_redundant
 from .planar import cross, perp, signed_angle, unit_chords
-from .turns import guard, safe_tol, sign_changes, turn_signs, within_disc
+from .turns import crossing_chords, guard, safe_tol, sign_changes, turn_signs, uncross, within_disc
 from .validation import as_points, as_unit_vectors, non_negative, positive
 
 __all__ = ["FAIR_DEFAULTS", "FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature",
@@ -61,6 +62,8 @@ _PROBES = 16  # ... noise draws that give the spread of each level ...
 _KAPPA = 3.5  # ... a smoother level is kept while within this many spreads of every less smooth one ...
 _SPREAD = 11  # ... and log lambda is averaged over this many points
 _LOCAL_STEPS = 10  # Gauss-Newton steps at most to the locally weighted fair state (then the uniform one stands)
+_FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
+_FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
 
 FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=DEFAULT_LAM, noise=None)
 """Defaults of ``fair_points`` shared by every front end (CLI, FreeCAD feature, build123d,
@@ -171,6 +174,7 @@ class FairingResult:
     extrema_after: int = 0
     noise: float = float("nan")
     radius: float = float("nan")
+    method: str = "steps"
 
     @property
     def max_displacement(self):
@@ -680,7 +684,7 @@ def _with_fidelity(hess, fidelity, scale):
     return a
 
 
-def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress, local=None):
+def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress, local=None, target=None):
     """Gauss-Newton steps towards the fair state (see ``fair_points``) from the points
     ``p`` (Step 1 done), each point kept within ``allowed`` (n,) of ``p0``.  Stops once a
     step changes the turn curvature by at most ``_CONVERGED`` x its size (rms).
@@ -692,7 +696,7 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     n = len(p)
     signs = turn_signs(p, closed)
     limit = sign_changes(signs, closed)
-    side = _point_sides(signs, closed)  # Step 1's turn signs, free at its sign changes
+    side = _point_sides(signs if target is None else target, closed)  # the turn signs kept, free at their changes
     inner = safe_tol(p0, allowed)
     if local is None:
         weights, target = None, sigma
@@ -851,6 +855,42 @@ def _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about):
         choice = np.where(alive, j, choice)
     log_level = uniform_filter1d(np.log(levels)[choice], _SPREAD, mode="wrap" if closed else "nearest")
     return smooth / np.exp(log_level)
+
+
+def _splprep_floor(p0, radius, sigma, closed):
+    """The candidate under the fair state and the turn signs it suggests: scipy's smoothing
+    spline (``splprep``, cubic, chord-length parameters) at the data parameters, smoothing
+    factor n sigma^2 (rms distance to the data = the noise, the fair state's discrepancy)
+    or, where that moves a point beyond ``radius``, the largest factor below it that does
+    not (bisected in log; None if none tried does); the signs are those of the fit at
+    n sigma^2 (None if it fails)."""
+    n = len(p0)
+    q = np.vstack([p0, p0[:1]]) if closed else p0
+    u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(q, axis=0).T))]
+    u /= u[-1]
+    inner = safe_tol(p0, radius)
+
+    def fit(s):
+        tck, _ = splprep(q.T, u=u, s=s, per=int(closed), quiet=2)
+        return np.array(splev(u[:n], tck)).T
+
+    def within(f):
+        return f if np.hypot(*(f - p0).T).max() <= inner else None
+
+    top = n * sigma * sigma
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # fitpack's notes on its knot search
+        try:
+            smooth = fit(top)
+            best = within(smooth)
+            lo, hi = np.log(top) - 2 * np.log(10.0), np.log(top)  # down to 1e-2 n sigma^2
+            for _ in range(_FLOOR_TRIES if best is None else 0):
+                mid = 0.5 * (lo + hi)
+                f = within(fit(np.exp(mid)))
+                lo, hi, best = (mid, hi, f) if f is not None else (lo, mid, best)
+        except ValueError:
+            return None, None
+    return best, turn_signs(smooth, closed)
 
 
 def _turn_curvature(p, closed):
@@ -1051,54 +1091,69 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     fix = fixed_indices(fixed, n)
     k_before = discrete_curvature(p0, closed=closed)
     before = sign_changes(turn_signs(p0, closed), closed)
-    p = remove_redundant(p0, tol, closed, fix) if remove_inflections else p0.copy()
+    sigma = _noise(p0, closed) if noise is None else noise
+    radius = min(tol, _NOISE_FACTOR * sigma)  # the bound of every move, Step 1's too
+    p = remove_redundant(p0, radius, closed, fix) if remove_inflections and radius > 0 else p0.copy()
     signs = turn_signs(p, closed)
     movable = np.ones(n, dtype=bool)
     movable[fix] = False
     ends = (start_tangent, end_tangent)
-    sigma = _noise(p0, closed) if noise is None else noise
 
     def measure(it):
         t = energy_tangents(p, *ends, closed, lam, False)
         return _measure(it, angles_to_chords(p, t, closed), closed, signs)
 
+    floor = target = None
+    if iterations is None and not len(fix) and radius > 0 and 4 <= n <= _FLOOR_POINTS:
+        floor, target = _splprep_floor(p0, radius, sigma, closed)
+        if floor is not None and len(crossing_chords(floor, closed)):
+            floor = None
+        if floor is not None and sign_changes(turn_signs(floor, closed), closed) < sign_changes(signs, closed):
+            p, signs = floor.copy(), turn_signs(floor, closed)  # the steps start from the fewer inflections
+        if target is not None and sign_changes(target, closed) > sign_changes(signs, closed):
+            target = None
     history = [measure(0)]
-    radius = tol
+    method = "plain" if iterations is not None else "steps"
     if iterations is not None:
-        for it in range(int(iterations) if n >= 3 else 0):
-            p, signs = _iterate(p, p0, closed, mu, lam, ends, movable, tol, signs)
+        for it in range(int(iterations) if n >= 3 and radius > 0 else 0):
+            p, signs = _iterate(p, p0, closed, mu, lam, ends, movable, radius, signs)
             history.append(measure(it + 1))
             if progress is not None:
                 progress(it + 1, int(iterations))
-    elif n >= (4 if closed else 5):  # k_ss needs 5 points
-        radius = min(tol, _NOISE_FACTOR * sigma)
-        allowed = np.minimum(tol, np.maximum(radius, np.hypot(*(p - p0).T)))
+    elif n >= (4 if closed else 5) and radius > 0:  # k_ss needs 5 points
+        allowed = np.full(n, radius)
         with blas_single_thread():  # thousands of small band solves
-            p, smooth, about = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
+            p, smooth, about = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
+                                         target=target)
             settled = len(history)
-            if sigma > 0 and about is not None and history[-1].curvature_change <= _CONVERGED:
+            if about is not None and history[-1].curvature_change <= _CONVERGED:
                 weights = _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about)
                 q, _, _ = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
-                                    (weights, smooth, about))
+                                    (weights, smooth, about), target)
                 if history[-1].curvature_change <= _CONVERGED:
                     p = q
                 else:  # the weighted steps did not converge: the uniformly weighted fair state stands
                     del history[settled:]
         last = history[-1]
         if last.curvature_change > _CONVERGED:
-            warnings.warn(f"fair_points stopped after {last.iteration} steps without converging: the last "
-                          f"changed the curvature by {last.curvature_change:.2g} of its size (converged: "
-                          f"<= {_CONVERGED:g}); the points are fairer, not at the fair state", RuntimeWarning,
-                          stacklevel=2)
+            warnings.warn(f"fair_points stopped after {last.iteration} steps without converging (the last changed "
+                          f"the curvature by {last.curvature_change:.2g} of its size, converged: <= {_CONVERGED:g}); "
+                          f"the points are fairer, not at the fair state", RuntimeWarning, stacklevel=2)
+    p = uncross(p0, p, closed, before)
+    k_after = discrete_curvature(p, closed=closed)
+    tv_after, after = _curvature_tv(k_after, closed), sign_changes(turn_signs(p, closed), closed)
+    if floor is not None:
+        k_floor = discrete_curvature(floor, closed=closed)
+        key = (sign_changes(turn_signs(floor, closed), closed), _curvature_tv(k_floor, closed))
+        if key < (after, tv_after):  # the fewer inflections, then the smaller curvature TV
+            p, k_after, (after, tv_after), method = floor, k_floor, key, "splprep"
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
     t = energy_tangents(p, start_tangent, end_tangent, closed, lam, True)
     spline = spline_through(p, t, closed)
     d = p - p0
-    k_after = discrete_curvature(p, closed=closed)
     return FairingResult(points=p, tangents=t, spline=spline, displacement=np.hypot(d[:, 0], d[:, 1]),
                          history=tuple(history), iterations=history[-1].iteration,
-                         inflections_before=before, inflections_after=history[-1].inflections,
-                         curvature_tv_before=_curvature_tv(k_before, closed),
-                         curvature_tv_after=_curvature_tv(k_after, closed),
+                         inflections_before=before, inflections_after=after,
+                         curvature_tv_before=_curvature_tv(k_before, closed), curvature_tv_after=tv_after,
                          extrema_before=_extrema(k_before, closed), extrema_after=_extrema(k_after, closed),
-                         noise=sigma, radius=radius)
+                         noise=sigma, radius=radius, method=method)

@@ -2,8 +2,9 @@
 moved points from gaining inflections (Wang & Wang, Computational Geometry, §6.2.1).
 
 Fairing (§6.2) and inflection removal move points within a tolerance disc; these
-functions check the two promises they make: no point leaves its disc
-(:func:`within_disc`) and the number of inflections never rises (:func:`guard`).
+functions check the promises they make: no point leaves its disc (:func:`within_disc`),
+the number of inflections never rises (:func:`guard`) and a polygon that does not cross
+itself is not made to (:func:`crossing_chords`, :func:`uncross`).
 
 Examples
 --------
@@ -14,11 +15,13 @@ Examples
 """
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .planar import cross, dot
 from .validation import as_points
 
-__all__ = ["sign_changes", "turn_signs", "count_inflections", "guard", "within_disc", "safe_tol"]
+__all__ = ["sign_changes", "turn_signs", "count_inflections", "guard", "within_disc", "safe_tol", "crossing_chords",
+           "uncross"]
 
 ZERO_TURN = 1e-12  # |sin(turn)| at or below which a corner counts as straight
 _ROUNDING = 64 * np.finfo(float).eps  # relative coordinate error a turn must exceed
@@ -236,3 +239,57 @@ def within_disc(original, new, tol):
 def safe_tol(p, tol):
     """``tol`` less a margin for the rounding of coordinates of this size."""
     return tol * (1.0 - 1e-9) - 16.0 * np.finfo(float).eps * float(np.abs(p).max())
+
+
+def crossing_chords(p, closed):
+    """Sorted indices j of the chords (P_j, P_j+1) that properly cross a non-adjacent chord.
+
+    Candidate pairs come from a k-d tree over points spaced at most L along every chord
+    (L: the larger of the median chord and the length over 3 n, so at most ~4 n of them):
+    two crossing chords have such points within L of each other.  Each pair is then
+    decided exactly by the signs of four cross products.
+    """
+    a = p
+    b = np.roll(p, -1, axis=0) if closed else p[1:]
+    a = a[:len(b)]
+    m = len(a)
+    if m < 3:
+        return np.zeros(0, dtype=int)
+    e = b - a
+    length = np.hypot(e[:, 0], e[:, 1])
+    step = max(float(np.median(length)), float(length.sum()) / (3 * m), np.finfo(float).tiny)
+    count = np.ceil(length / step).astype(int) + 1
+    chord = np.repeat(np.arange(m), count)
+    frac = (np.arange(len(chord)) - np.repeat(np.cumsum(count) - count, count)) / np.repeat(count - 1, count)
+    pairs = cKDTree(a[chord] + frac[:, None] * e[chord]).query_pairs(step, output_type="ndarray")
+    i, j = chord[pairs[:, 0]], chord[pairs[:, 1]]
+    i, j = np.minimum(i, j), np.maximum(i, j)
+    far = (j - i > 1) & ~(closed & (i == 0) & (j == m - 1))
+    i, j = i[far], j[far]
+
+    def side(o, d, q):  # sign of the turn from chord o + t d to the point q
+        return np.sign(cross(d, q - o))
+
+    hit = ((side(a[i], e[i], a[j]) * side(a[i], e[i], b[j]) < 0)
+           & (side(a[j], e[j], a[i]) * side(a[j], e[j], b[i]) < 0))
+    return np.unique(np.r_[i[hit], j[hit]])
+
+
+def uncross(original, new, closed, limit):
+    """``new`` with moved points put back to ``original`` until the polygon does not cross
+    itself (the ends of crossing chords, round by round), each round followed by ``guard``
+    (at most ``limit`` inflections); ``new`` as it is when ``original`` crosses itself."""
+    out = new
+    bad = crossing_chords(out, closed)
+    if len(bad) and len(crossing_chords(original, closed)):
+        return out
+    while len(bad):
+        ends = np.unique(np.r_[bad, (bad + 1) % len(out)])
+        back = ends[(out[ends] != original[ends]).any(axis=1)]
+        if len(back) == 0:
+            break
+        out = out.copy()
+        out[back] = original[back]
+        out, _ = guard(original, out, closed, limit)
+        bad = crossing_chords(out, closed)
+    return out
