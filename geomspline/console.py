@@ -105,20 +105,30 @@ class Summary:
 
 def fair_curve(points, tol, *, closed, iterations=None, noise=None, quiet=False):
     """Fair ``points`` within ``tol`` (:func:`geomspline.fairing.fair_points`) with a
-    progress bar; returns its FairingResult.
+    progress bar; returns its FairingResult.  Its warnings go to stderr as one plain line
+    each, ``geomspline: warning: ...``.
     """
+    import warnings
+
     from .fairing import fair_points
 
     bar = Progress("fairing", quiet=quiet)
     try:
-        return fair_points(points, tol, closed=closed, iterations=iterations, noise=noise, progress=bar)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            result = fair_points(points, tol, closed=closed, iterations=iterations, noise=noise, progress=bar)
     finally:
         bar.close()
+    for w in caught:
+        print(f"geomspline: warning: {w.message}", file=sys.stderr)
+    return result
 
 
 def fairness_notes(result):
     """The fairness figures of a FairingResult, as Summary notes."""
-    return [f"curvature TV {result.curvature_tv_before:.4g} -> {result.curvature_tv_after:.4g}",
+    from .fairing import fairness_text
+
+    return [fairness_text(result.curvature_tv_before, result.curvature_tv_after),
             f"curvature extrema {result.extrema_before} -> {result.extrema_after}",
             f"{result.iterations} steps"]
 

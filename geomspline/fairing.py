@@ -38,8 +38,8 @@ from .planar import cross, perp, signed_angle, unit_chords
 from .turns import crossing_chords, guard, safe_tol, sign_changes, turn_signs, uncross, within_disc
 from .validation import as_points, as_unit_vectors, non_negative, positive
 
-__all__ = ["FAIR_DEFAULTS", "FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature",
-           "fair_points", "noise_level"]
+__all__ = ["FAIR_DEFAULTS", "FAIRNESS", "FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature",
+           "fair_points", "fairness_text", "noise_level"]
 
 _MAX_ANGLE = 1.4  # rad: smoothed chord angles are kept below this (tan stays finite)
 _CONVERGED = 1e-3  # converged: a step changes the curvature by <= this x its size (rms both)
@@ -64,6 +64,21 @@ _SPREAD = 11  # ... and log lambda is averaged over this many points
 _LOCAL_STEPS = 10  # Gauss-Newton steps at most to the locally weighted fair state (then the uniform one stands)
 _FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
 _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
+
+FAIRNESS = "curvature TV"
+"""Name of the one fairness figure every front end reports: the total variation
+sum |k_{i+1} - k_i| of the discrete curvature (6.2.1)/(6.2.2) at the points
+(``FairingResult.curvature_tv_before`` / ``curvature_tv_after``)."""
+
+
+def fairness_text(before, after):
+    """The fairness figure as the front ends print it.
+
+    >>> fairness_text(265.93, 3.4449)
+    'curvature TV 265.9 -> 3.445'
+    """
+    return f"{FAIRNESS} {before:.4g} -> {after:.4g}"
+
 
 FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=DEFAULT_LAM, noise=None)
 """Defaults of ``fair_points`` shared by every front end (CLI, FreeCAD feature, build123d,
@@ -1142,11 +1157,12 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     p = uncross(p0, p, closed, before)
     k_after = discrete_curvature(p, closed=closed)
     tv_after, after = _curvature_tv(k_after, closed), sign_changes(turn_signs(p, closed), closed)
-    if floor is not None:
-        k_floor = discrete_curvature(floor, closed=closed)
-        key = (sign_changes(turn_signs(floor, closed), closed), _curvature_tv(k_floor, closed))
-        if key < (after, tv_after):  # the fewer inflections, then the smaller curvature TV
-            p, k_after, (after, tv_after), method = floor, k_floor, key, "splprep"
+    if floor is not None and sign_changes(turn_signs(floor, closed), closed) < after:
+        # splprep's fewer inflections stand (on a tie, its smaller curvature TV is the bias of
+        # flattened curvature peaks, not fairness: the steps' result stays)
+        p, method = floor, "splprep"
+        k_after, after = discrete_curvature(p, closed=closed), sign_changes(turn_signs(p, closed), closed)
+        tv_after = _curvature_tv(k_after, closed)
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
     t = energy_tangents(p, start_tangent, end_tangent, closed, lam, True)
     spline = spline_through(p, t, closed)

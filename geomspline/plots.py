@@ -7,6 +7,8 @@ no display needed).
 
 import numpy as np
 
+from .fairing import fairness_text
+
 __all__ = ["curve_figure", "surface_figure", "helix_figure"]
 
 
@@ -126,8 +128,8 @@ def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, ti
     ax.set_ylabel("curvature (symlog)")
     ax.legend(loc="upper right", fontsize=8)
     if fairing is not None:
-        ax.set_title(f"discrete curvature at the points: total variation {fairing.curvature_tv_before:.4g} -> "
-                     f"{fairing.curvature_tv_after:.4g}, extrema {fairing.extrema_before} -> {fairing.extrema_after}, "
+        figure = fairness_text(fairing.curvature_tv_before, fairing.curvature_tv_after)
+        ax.set_title(f"discrete curvature at the points: {figure}, extrema {fairing.extrema_before} -> {fairing.extrema_after}, "
                      f"inflections {fairing.inflections_before} -> {fairing.inflections_after}", fontsize=9)
 
     if after is not None:

@@ -582,14 +582,12 @@ def test_default_schedule_warns_when_it_stops_before_converging(monkeypatch):
     assert res.iterations == 2 and res.max_displacement <= tol
 
 
-CYCLED = pytest.mark.xfail(strict=True, reason="a held turn sign beside a cusp-like turn (k = -49) is reversed on "
-                           "every other step, its disc-pinned neighbours stopping the sign penalty (issue 12)")
-
-
-@pytest.mark.parametrize("seed", [54, 96, 101, 143, pytest.param(20, marks=CYCLED)])
+@pytest.mark.parametrize("seed", [54, 96, 101, 143, 20])
 def test_default_schedule_converges_on_random_curves(seed):
     """Random curves of the convergence census with noise below 0.1 x their spacing, on
-    which the over-relaxed steps made the sign penalty's active set cycle."""
+    which the over-relaxed steps made the sign penalty's active set cycle (seed 20: a held
+    turn sign beside a cusp-like turn, reversed every other step while the signs kept were
+    Step 1's rather than the smoothing spline's)."""
     q, tol, closed, noise = random_curve(np.random.default_rng(seed))
     assert noise < 0.1
     with warnings.catch_warnings():
@@ -661,16 +659,14 @@ def test_known_noise_where_the_estimate_from_100_points_reads_low():
     assert known.max_displacement <= tol and known.inflections_after == true
 
 
-def test_zero_noise_moves_only_what_step_1_moves():
-    """noise=0 declares the points exact: the points Step 1 leaves stay, the others move no
-    farther than Step 1 moved them."""
+def test_zero_noise_moves_nothing():
+    """noise=0 declares the points exact: the bound min(tol, 6 x noise) is 0 in both
+    schedules, Step 1 included."""
     q = add_noise(sample("sine", m=60)[0], 0.02, np.random.default_rng(0))
-    step1 = fair_points(q, 0.06, iterations=0)
-    exact = fair_points(q, 0.06, noise=0.0)
-    assert exact.radius == 0.0 and exact.inflections_after == step1.inflections_after
-    still = step1.displacement == 0
-    assert still.any() and (exact.displacement[still] == 0).all()
-    assert (exact.displacement <= step1.displacement + 1e-12).all()
+    for iterations in (None, 0, 5):
+        exact = fair_points(q, 0.06, noise=0.0, iterations=iterations)
+        assert exact.radius == 0.0 and exact.max_displacement == 0.0
+        assert exact.inflections_after == exact.inflections_before
 
 
 # -- acceptance on the benchmark's family (benchmarks/bench_fairing.py) ---------------------

@@ -439,14 +439,15 @@ class FairedSpline(_Feature):
                ("App::PropertyInteger", "InflectionsBefore", "Result", "Inflections of the source points", 0),
                ("App::PropertyInteger", "InflectionsAfter", "Result", "Inflections of the faired points", 0),
                ("App::PropertyFloat", "RoughnessBefore", "Result",
-                "Curvature variation E_crv (6.1.3) of the source points", 0.0),
+                "Curvature TV (total variation of the discrete curvature, 6.2.1) of the source points", 0.0),
                ("App::PropertyFloat", "RoughnessAfter", "Result",
-                "Curvature variation E_crv (6.1.3) of the faired points", 0.0))
+                "Curvature TV (total variation of the discrete curvature, 6.2.1) of the faired points", 0.0))
 
     def summary(self, obj):
+        from geomspline.fairing import fairness_text
         return (f"{obj.PointCount} points moved at most {_text(obj.MaxDisplacement)} "
                 f"(tolerance {_text(obj.Tolerance)}); inflections {obj.InflectionsBefore} -> "
-                f"{obj.InflectionsAfter}; curvature variation {obj.RoughnessBefore:.3g} -> {obj.RoughnessAfter:.3g}; "
+                f"{obj.InflectionsAfter}; {fairness_text(obj.RoughnessBefore, obj.RoughnessAfter)}; "
                 f"{obj.SegmentCount} segments")
 
     def prepare(self, obj, p):
@@ -461,17 +462,15 @@ class FairedSpline(_Feature):
 
     @staticmethod
     def compute(xy, tol, iterations, mu, lam, noise, closed, fixed, progress=None):
-        from geomspline.fairing import curvature_roughness, fair_points
-        result = fair_points(xy, tol, iterations=iterations, mu=mu, lam=lam, noise=noise, closed=closed,
-                             fixed=fixed, progress=progress)
-        return result, curvature_roughness(xy, closed=closed)
+        from geomspline.fairing import fair_points
+        return fair_points(xy, tol, iterations=iterations, mu=mu, lam=lam, noise=noise, closed=closed,
+                           fixed=fixed, progress=progress)
 
     def finish(self, obj, context, computed):
-        (placement, obj.PointCount), (result, before) = context, computed
+        (placement, obj.PointCount), result = context, computed
         obj.MaxDisplacement = float(np.max(np.abs(result.displacement)))
         obj.InflectionsBefore, obj.InflectionsAfter = result.inflections_before, result.inflections_after
-        obj.RoughnessBefore = before
-        obj.RoughnessAfter = result.history[-1].roughness
+        obj.RoughnessBefore, obj.RoughnessAfter = result.curvature_tv_before, result.curvature_tv_after
         return shapes.arc_spline_wire(result.spline, placement)
 
 
