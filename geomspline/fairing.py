@@ -26,9 +26,11 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import sparse
 from scipy.interpolate import splev, splprep
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 from scipy.ndimage import maximum_filter1d, uniform_filter1d
+from scipy.optimize import linprog
 
 from ._blas import blas_single_thread
 from .arcspline import ArcSpline
@@ -699,7 +701,7 @@ def _with_fidelity(hess, fidelity, scale):
     return a
 
 
-def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress, local=None, target=None):
+def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress, local=None, kept_signs=None):
     """Gauss-Newton steps towards the fair state (see ``fair_points``) from the points
     ``p`` (Step 1 done), each point kept within ``allowed`` (n,) of ``p0``.  Stops once a
     step changes the turn curvature by at most ``_CONVERGED`` x its size (rms).
@@ -707,11 +709,12 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     ``local``: None, the energy weighted uniformly, lambda by the discrepancy; else
     (weights, lambda, about) of a settled run (``_local_weights``): the locally weighted
     energy at that fixed lambda, phi linearised about the settled points' curvature.
+    ``kept_signs``: the turn signs the sign penalty holds (default: those of ``p``).
     Returns the points, lambda and phi's linearisation."""
     n = len(p)
     signs = turn_signs(p, closed)
     limit = sign_changes(signs, closed)
-    side = _point_sides(signs if target is None else target, closed)  # the turn signs kept, free at their changes
+    side = _point_sides(signs if kept_signs is None else kept_signs, closed)  # kept, free at their changes
     inner = safe_tol(p0, allowed)
     if local is None:
         weights, target = None, sigma
@@ -877,8 +880,8 @@ def _splprep_floor(p0, radius, sigma, closed):
     spline (``splprep``, cubic, chord-length parameters) at the data parameters, smoothing
     factor n sigma^2 (rms distance to the data = the noise, the fair state's discrepancy)
     or, where that moves a point beyond ``radius``, the largest factor below it that does
-    not (bisected in log; None if none tried does); the signs are those of the fit at
-    n sigma^2 (None if it fails)."""
+    not (bisected in log; None if none tried does), and the fit at n sigma^2 itself
+    (None if it fails)."""
     n = len(p0)
     q = np.vstack([p0, p0[:1]]) if closed else p0
     u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(q, axis=0).T))]
@@ -905,7 +908,60 @@ def _splprep_floor(p0, radius, sigma, closed):
                 lo, hi, best = (mid, hi, f) if f is not None else (lo, mid, best)
         except ValueError:
             return None, None
-    return best, turn_signs(smooth, closed)
+    return best, smooth
+
+
+def _sign_projection(p0, radius, smooth, closed):
+    """Points within ``radius`` of ``p0`` with the turn signs of the curve ``smooth`` (each
+    turn at least a quarter of its turn there, free next to its sign changes), nearest to
+    it in L1 along its normals, or None: each point moves along the normal of ``smooth``,
+    the turns' cross products linearised about the last solution, three linear programs
+    at most (scipy's HiGHS).  Not a method of the book: a start for the steps of §6.2.2
+    that has only the inflections the smooth fit has."""
+    n = len(p0)
+    want = turn_signs(smooth, closed)
+    target = sign_changes(want, closed)
+    side = _point_sides(want, closed)
+    tangent = (np.roll(smooth, -1, axis=0) - np.roll(smooth, 1, axis=0)) if closed else np.gradient(smooth, axis=0)
+    normal = perp(tangent / np.hypot(*tangent.T)[:, None])
+    at = np.arange(n) if closed else np.arange(1, n - 1)
+    rows = at[side[at] != 0]
+    if len(rows) == 0:
+        return None
+    prev, nxt = (rows - 1) % n, (rows + 1) % n
+
+    def turns(q):
+        a, b = q[rows] - q[prev], q[nxt] - q[rows]
+        return a, b, cross(a, b) / (np.hypot(*a.T) * np.hypot(*b.T))
+
+    need = side[rows]
+    margin = 0.25 * np.abs(turns(smooth)[2])
+    goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
+    inner = safe_tol(p0, radius)
+    d = np.clip(goal, -inner, inner)
+    r = np.arange(len(rows))
+    for _ in range(3):
+        q = p0 + d[:, None] * normal
+        a, b, sin = turns(q)
+        scale = 1.0 / (np.hypot(*a.T) * np.hypot(*b.T))
+        # d sin / d d_j for j = i - 1, i, i + 1 (chord lengths held), times -need: A d <= rhs
+        coef = np.stack([cross(-normal[prev], b), cross(normal[rows], b) - cross(a, normal[rows]),
+                         cross(a, normal[nxt])], axis=1) * (scale * -need)[:, None]
+        cols = np.stack([prev, rows, nxt], axis=1)
+        lin = sparse.coo_matrix((coef.ravel(), (np.repeat(r, 3), cols.ravel())), shape=(len(rows), 2 * n))
+        rhs = need * sin - margin + (coef * d[cols]).sum(axis=1)
+        eye = sparse.identity(n, format="csr")
+        gap = sparse.bmat([[eye, -eye], [-eye, -eye]])  # |d - goal| <= t
+        res = linprog(np.r_[np.zeros(n), np.ones(n)], A_ub=sparse.vstack([lin, gap]).tocsr(),
+                      b_ub=np.r_[rhs, goal, -goal], bounds=[(-inner, inner)] * n + [(0, None)] * n,
+                      method="highs")
+        if res.status != 0:
+            return None
+        d = res.x[:n]
+        q = p0 + d[:, None] * normal
+        if sign_changes(turn_signs(q, closed), closed) <= target:
+            return q
+    return None
 
 
 def _turn_curvature(p, closed):
@@ -1120,11 +1176,13 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
 
     floor = target = None
     if iterations is None and not len(fix) and radius > 0 and 4 <= n <= _FLOOR_POINTS:
-        floor, target = _splprep_floor(p0, radius, sigma, closed)
+        floor, smooth = _splprep_floor(p0, radius, sigma, closed)
         if floor is not None and len(crossing_chords(floor, closed)):
             floor = None
-        if floor is not None and sign_changes(turn_signs(floor, closed), closed) < sign_changes(signs, closed):
-            p, signs = floor.copy(), turn_signs(floor, closed)  # the steps start from the fewer inflections
+        for start in (floor, None if smooth is None else _sign_projection(p0, radius, smooth, closed)):
+            if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
+                p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
+        target = None if smooth is None else turn_signs(smooth, closed)
         if target is not None and sign_changes(target, closed) > sign_changes(signs, closed):
             target = None
     history = [measure(0)]
@@ -1139,7 +1197,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         allowed = np.full(n, radius)
         with blas_single_thread():  # thousands of small band solves
             p, smooth, about = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
-                                         target=target)
+                                         kept_signs=target)
             settled = len(history)
             if about is not None and history[-1].curvature_change <= _CONVERGED:
                 weights = _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about)
