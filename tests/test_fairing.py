@@ -13,6 +13,7 @@ from benchmarks.bench_fairing import FAMILY, case as family_case, curvature_erro
 from geomspline import biarc_interpolate, chord_angles, optimal_tangents
 from geomspline.fairing import curvature_roughness, discrete_curvature, fair_points, noise_level
 from geomspline.inflections import count_inflections, remove_inflections, turn_signs
+from geomspline.turns import crossing_chords
 
 
 def polar(r):
@@ -708,3 +709,150 @@ def test_family_curvature_error_below_splprep(name, uneven):
     (q, _, k_true, _, closed, _), res = faired_family_case(name, uneven)
     k_spl, _ = splprep_fit(q, closed, res.max_displacement)
     assert curvature_error(discrete_curvature(res.points, closed=closed), k_true) < curvature_error(k_spl, k_true)
+
+
+# -- the guarantees: bound, no self-crossing, no inflection the data do not need -------------
+
+def noisy_ellipse(seed, sigma=0.05, m=300, clip=None):
+    """A 100 x 40 ellipse, ``m`` points, Gaussian noise ``sigma`` along the normals (each
+    offset clipped to ``clip`` when given: the true curve then lies within it of every
+    point); (noisy points, clean points)."""
+    t = np.linspace(0, 2 * np.pi, m, endpoint=False)
+    p = np.c_[50 * np.cos(t), 20 * np.sin(t)]
+    normal = np.c_[20 * np.cos(t), 50 * np.sin(t)]
+    normal /= np.hypot(*normal.T)[:, None]
+    e = np.random.default_rng(seed).normal(scale=sigma, size=m)
+    if clip is not None:
+        e = np.clip(e, -clip, clip)
+    return p + e[:, None] * normal, p
+
+
+@pytest.mark.parametrize("iterations", [None, 20])
+@pytest.mark.parametrize("tol", [0.5, 100.0, 1e9, 1e300])
+def test_loose_tolerances_keep_the_shape(tol, iterations):
+    """Issue 28: tol = 100 used to move points 40 mm into a figure eight, tol = 1e9 by 5e8 mm.
+    Every move, Step 1's included, is bounded by min(tol, 6 x noise) in both schedules."""
+    q, clean = noisy_ellipse(0)
+    res = fair_points(q, tol, closed=True, iterations=iterations)
+    assert res.radius == min(tol, 6 * res.noise) and 0.04 < res.noise < 0.06
+    assert res.max_displacement <= res.radius
+    assert len(crossing_chords(res.points, True)) == 0
+    assert res.inflections_after == count_inflections(res.points, closed=True) < res.inflections_before
+    if iterations is None:
+        assert res.inflections_after == 0
+        assert rms_to_polygon(res.points, clean) < 0.5 * rms_to_polygon(q, clean)
+
+
+def rms_to_polygon(q, p):
+    """RMS distance of ``q`` to the closed polygon through the dense points ``p`` (here
+    nearest of 40 points per chord)."""
+    s = np.linspace(0, 1, 40, endpoint=False)
+    dense = (p[:, None] + s[:, None] * (np.roll(p, -1, axis=0) - p)[:, None]).reshape(-1, 2)
+    return np.sqrt((cKDTree(dense).query(q)[0] ** 2).mean())
+
+
+def test_crossing_chords_of_simple_polygons():
+    t = np.linspace(0, 2 * np.pi, 9, endpoint=False)
+    eight = np.c_[np.sin(t), np.sin(t) * np.cos(t)]
+    assert list(crossing_chords(eight, True)) == [0, 4]
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]])
+    assert len(crossing_chords(square, True)) == 0 and len(crossing_chords(square, False)) == 0
+    assert list(crossing_chords(square[[0, 1, 3, 2]], True)) == [1, 3]  # a bow tie
+    spoke = np.r_[np.c_[np.linspace(0, 1, 50), np.zeros(50)], [[0.5, 1.0], [0.5, -1.0]]]  # one long chord
+    assert list(crossing_chords(spoke, False)) == [24, 50]
+
+
+def slot(gap, half_length, m, rng, noise):
+    """A closed thin slot: two lines ``gap`` apart joined by half circles, ``m`` points,
+    noise uniform in a disc of radius ``noise``."""
+    length = 2 * half_length + np.pi * gap
+    s = np.linspace(0, length, m, endpoint=False)
+    r = gap / 2
+    out = np.empty((m, 2))
+    for i, v in enumerate(s):
+        if v < half_length:
+            out[i] = v, -r
+        elif v < half_length + np.pi * r:
+            a = (v - half_length) / r - np.pi / 2
+            out[i] = half_length + r * np.cos(a), r * np.sin(a)
+        elif v < 2 * half_length + np.pi * r:
+            out[i] = 2 * half_length + np.pi * r - v, r
+        else:
+            a = (v - 2 * half_length - np.pi * r) / r + np.pi / 2
+            out[i] = r * np.cos(a), r * np.sin(a)
+    return out + add_noise(np.zeros((m, 2)), noise, rng)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_fairing_never_crosses_itself(seed):
+    """A slot 0.1 wide with a noise figure given above its width (0.2): the steps alone
+    cross the slot (measured: 10, 8 and 4 crossing chords); the result does not, within
+    the bound and with no more inflections than the input."""
+    q = slot(0.1, 3.0, 150, np.random.default_rng(seed), 0.02)
+    assert len(crossing_chords(q, True)) == 0
+    res = fair_points(q, 1.0, closed=True, noise=0.2)
+    assert len(crossing_chords(res.points, True)) == 0
+    assert res.max_displacement <= res.radius == 1.0
+    assert res.inflections_after <= res.inflections_before
+
+
+@pytest.mark.parametrize("noise", [None, 0.05])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_convex_data_within_tol_come_out_convex(seed, noise):
+    """The true ellipse lies within tol = 0.1 (2 x the noise) of every point: a convex
+    polygon exists within tol, and the result is one, with the noise estimated or given
+    (Step 1 alone left 10-30 inflections)."""
+    q, _ = noisy_ellipse(seed, clip=0.095)
+    res = fair_points(q, 0.1, closed=True, noise=noise)
+    assert res.max_displacement <= 0.1
+    assert res.inflections_before > 100 and res.inflections_after == 0 == count_inflections(res.points, closed=True)
+
+
+def test_open_convex_arc_within_tol_comes_out_convex():
+    """An open arc of the ellipse, the true curve within 0.19 = tol - 5% of every point."""
+    t = np.linspace(0.2, 2.9, 200)
+    p = np.c_[50 * np.cos(t), 20 * np.sin(t)]
+    normal = np.c_[20 * np.cos(t), 50 * np.sin(t)]
+    normal /= np.hypot(*normal.T)[:, None]
+    for seed in range(3):
+        e = np.clip(np.random.default_rng(seed).normal(scale=0.05, size=len(t)), -0.19, 0.19)
+        for noise in (None, 0.05):
+            res = fair_points(p + e[:, None] * normal, 0.2, noise=noise)
+            assert res.max_displacement <= 0.2 and count_inflections(res.points) == 0
+
+
+@pytest.mark.parametrize("case", ["ellipse", "limacon", "sine"])
+def test_never_more_inflections_than_the_smoothing_spline(case):
+    """splprep's smoothing spline held to the same bound is a floor: the result has no
+    more inflections than it, and says which it kept."""
+    from geomspline.fairing import _noise, _splprep_floor
+
+    if case == "ellipse":
+        q, closed, tol = noisy_ellipse(1)[0], True, 0.1
+    else:
+        q, _, _, tol, closed, _ = family_case(case, True)
+    res = fair_points(q, tol, closed=closed)
+    floor, _ = _splprep_floor(q, res.radius, _noise(q, closed), closed)
+    assert floor is not None and np.hypot(*(floor - q).T).max() <= res.radius
+    assert res.inflections_after <= count_inflections(floor, closed=closed)
+    assert res.method in ("steps", "splprep")
+    if res.method == "splprep":
+        np.testing.assert_array_equal(res.points, floor)
+
+
+def test_the_command_prints_a_stop_as_one_plain_line(monkeypatch, capsys):
+    """The schedule cut short: one line ``geomspline: warning: ...`` on stderr, no source path."""
+    import geomspline.fairing as fairing
+    from geomspline.console import fair_curve, fairness_notes
+    from geomspline.fairing import fairness_text
+
+    monkeypatch.setattr(fairing, "_MAX_STEPS", 2)
+    q, _, _, tol, closed, _ = family_case("peanut", True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = fair_curve(q, tol, closed=closed, quiet=True)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("geomspline: warning: fair_points stopped after 2 steps")
+    assert ".py" not in err[0]
+    assert fairness_notes(res)[0] == fairness_text(res.curvature_tv_before, res.curvature_tv_after)
+    assert fairness_text(res.curvature_tv_before, res.curvature_tv_after).startswith("curvature TV ")
