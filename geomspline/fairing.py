@@ -17,9 +17,12 @@ Two schedules after the inflection removal of §6.2.1 (``inflections``):
   (6.2.7) linearised, by banded solves (cyclic for closed curves), so a few steps
   converge whatever n.
 
-Guarantees are enforced, not hoped for: every move is clamped to the disc around the
-*original* point, fixed points are never moved, and a step that would raise the
-inflection count is halved or undone point by point (``inflections.guard``).
+Guarantees are enforced, not hoped for: every move (Step 1's too) is clamped to the disc
+of radius min(tol, 6 x noise) around the *original* point, fixed points are never moved,
+a step that would raise the inflection count is halved or undone point by point
+(``turns.guard``), and moved points are put back where the polygon would cross itself
+(``turns.uncross``).  Under the default schedule lies a floor: scipy's smoothing spline
+held to the same disc, kept when it has fewer inflections (``FairingResult.method``).
 """
 
 import warnings
@@ -65,6 +68,7 @@ _KAPPA = 3.5  # ... a smoother level is kept while within this many spreads of e
 _SPREAD = 11  # ... and log lambda is averaged over this many points
 _LOCAL_STEPS = 10  # Gauss-Newton steps at most to the locally weighted fair state (then the uniform one stands)
 _FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
+_TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: at least this x the smooth fit's (the second if the first is infeasible)
 _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
 
 FAIRNESS = "curvature TV"
@@ -155,7 +159,7 @@ class FairingResult:
     spline : ArcSpline
         The biarc spline through ``points`` with ``tangents`` (§6.1.2, (6.1.5)-(6.1.7)).
     displacement : ndarray, shape (n,)
-        Distance of each faired point from its input point (all <= ``tol``).
+        Distance of each faired point from its input point (all <= ``radius``).
     history : tuple of FairingStep
         One entry per state: after Step 1 (inflection removal), then one per step.
     iterations : int
@@ -171,8 +175,11 @@ class FairingResult:
         Noise of the input: the ``noise`` given to ``fair_points``, else its estimate
         (``noise_level``).
     radius : float
-        How far the default schedule let points move: min(tol, 6 x noise) (``tol``
-        with ``iterations=N``).
+        How far points may move, in both schedules and Step 1: min(tol, 6 x noise).
+    method : str
+        Which result was kept: ``"steps"`` (the default schedule), ``"plain"``
+        (``iterations=N``) or ``"splprep"`` (the floor: scipy's smoothing spline held to
+        ``radius``, kept for its fewer inflections).
     max_displacement : float
         Largest entry of ``displacement`` (a property).
     """
@@ -913,11 +920,20 @@ def _splprep_floor(p0, radius, sigma, closed):
 
 def _sign_projection(p0, radius, smooth, closed):
     """Points within ``radius`` of ``p0`` with the turn signs of the curve ``smooth`` (each
-    turn at least a quarter of its turn there, free next to its sign changes), nearest to
-    it in L1 along its normals, or None: each point moves along the normal of ``smooth``,
-    the turns' cross products linearised about the last solution, three linear programs
-    at most (scipy's HiGHS).  Not a method of the book: a start for the steps of §6.2.2
-    that has only the inflections the smooth fit has."""
+    turn at least a quarter of its turn there, else 3%; free next to its sign changes),
+    nearest to it in L1 along its normals, or None: each point moves along the normal of
+    ``smooth``, the turns' sines linearised about the last solution, three linear
+    programs at most per margin (scipy's HiGHS).  Not a method of the book: a start for
+    the steps of §6.2.2 that has only the inflections the smooth fit has."""
+    for margin in _TURN_MARGINS:
+        q = _project_signs(p0, radius, smooth, closed, margin)
+        if q is not None:
+            return q
+    return None
+
+
+def _project_signs(p0, radius, smooth, closed, margin):
+    """``_sign_projection`` with the turns at least ``margin`` x the smooth fit's."""
     n = len(p0)
     want = turn_signs(smooth, closed)
     target = sign_changes(want, closed)
@@ -935,7 +951,7 @@ def _sign_projection(p0, radius, smooth, closed):
         return a, b, cross(a, b) / (np.hypot(*a.T) * np.hypot(*b.T))
 
     need = side[rows]
-    margin = 0.25 * np.abs(turns(smooth)[2])
+    margin = margin * np.abs(turns(smooth)[2])
     goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
     inner = safe_tol(p0, radius)
     d = np.clip(goal, -inner, inner)
@@ -994,8 +1010,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     their normals as in (6.2.7) towards the *fair state* (see Notes) by Gauss-Newton
     steps; with ``iterations=N``, by N plain iterations of the book: the curvature heat
     step (6.2.3) and the point moves (6.2.4)-(6.2.7).  Either way every point stays
-    within ``tol`` of its input, ``fixed`` points do not move and the number of
-    inflections never rises.
+    within min(tol, 6 x noise) of its input (for any ``tol``; ``noise`` given or
+    estimated), ``fixed`` points do not move, the number of inflections never rises and
+    a polygon that does not cross itself is not made to.
 
     Parameters
     ----------
@@ -1018,10 +1035,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         Standard deviation (>= 0) of the points' offsets across the curve when it is known
         (a scanner's or digitiser's specification); None (default): estimated from the
         points by ``noise_level``, whose estimate from 100 points lies within ~0.7-1.5x
-        the true value.  Default schedule only: it sets the fair state's discrepancy (the
-        rms distance to the input) and the radius min(tol, 6 x noise) the points may
-        move; 0 declares the points exact: only those that Step 1 moves may move, no
-        farther than Step 1 moved them.
+        the true value.  It sets the radius min(tol, 6 x noise) every point may move
+        (both schedules, Step 1 included) and the fair state's discrepancy (the rms
+        distance to the input); 0 declares the points exact: none moves.
     closed : bool, optional
         The points form a closed curve.
     fixed : sequence of int, optional
@@ -1086,10 +1102,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     wiggles on flat parts pay as k_ss.  phi is linearised about kb, the curvature of the
     settled points (see below) over 3 turning points, so that E is quadratic in k and a
     noise spike cannot make itself cheap.  Subject to: every point within
-    r = min(tol, 6 x sigma) of its input (or as far as Step 1 moved it),
-    fixed points fixed, the turn signs of Step 1 kept (a one-sided penalty, free at its
-    sign changes) and no step adding an inflection (damped locally, else undone point by
-    point by ``inflections.guard``).
+    r = min(tol, 6 x sigma) of its input, fixed points fixed, the turn signs kept (a
+    one-sided penalty, free at their sign changes; see the floor below) and no step adding
+    an inflection (damped locally, else undone point by point by ``turns.guard``).
     Since phi(k)_ss, not phi(k)_s, is penalised, phi may vary linearly for free.  lambda
     follows from the discrepancy principle: the rms distance to the input equals the
     noise sigma (``noise``, else ``noise_level(Q)``), so clean samples of a smooth curve
@@ -1121,6 +1136,17 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     the weighted E, at most 10 of them; if they would not converge (judged by their linear
     rate), the uniformly weighted fair state stands.  The weights fall to ~0.03-0.2 on a
     dimple and rise to ~100 on smooth runs: the data decide where the curve is smooth.
+
+    The floor (curves of 4-2000 points without ``fixed``; not a method of the book): the
+    smoothing spline of scipy's ``splprep`` with smoothing factor n sigma^2 (rms distance
+    sigma, the fair state's discrepancy), lowered where that leaves the discs of radius r.
+    Its turn signs at n sigma^2 are the ones the sign penalty keeps, when they have no more
+    sign changes than Step 1's.  The steps start from whichever has the fewest inflections:
+    Step 1, the floor, or the projection of the data onto those turn signs within the
+    discs (linear programs on the turns linearised, ``_sign_projection``).  At the end the
+    floor replaces the steps' result when it has fewer inflections; on a tie the steps'
+    result stays (the floor's smaller curvature TV is then the bias of flattened
+    curvature peaks: on the benchmark family it raised the curvature error up to 3.6x).
 
     Examples
     --------
@@ -1179,12 +1205,12 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         floor, smooth = _splprep_floor(p0, radius, sigma, closed)
         if floor is not None and len(crossing_chords(floor, closed)):
             floor = None
-        for start in (floor, None if smooth is None else _sign_projection(p0, radius, smooth, closed)):
+        want = None if smooth is None else turn_signs(smooth, closed)
+        fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
+        target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes
+        for start in (floor, _sign_projection(p0, radius, smooth, closed) if fewer else None):
             if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
                 p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
-        target = None if smooth is None else turn_signs(smooth, closed)
-        if target is not None and sign_changes(target, closed) > sign_changes(signs, closed):
-            target = None
     history = [measure(0)]
     method = "plain" if iterations is not None else "steps"
     if iterations is not None:

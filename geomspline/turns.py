@@ -244,10 +244,10 @@ def safe_tol(p, tol):
 def crossing_chords(p, closed):
     """Sorted indices j of the chords (P_j, P_j+1) that properly cross a non-adjacent chord.
 
-    Candidate pairs come from a k-d tree over points spaced at most L along every chord
-    (L: the larger of the median chord and the length over 3 n, so at most ~4 n of them):
-    two crossing chords have such points within L of each other.  Each pair is then
-    decided exactly by the signs of four cross products.
+    Candidate pairs come from a k-d tree over the midpoints of pieces at most L long that
+    cut every chord (L: the larger of the median chord and the length over 3 n, so at most
+    ~4 n pieces): a point where two chords cross lies within L / 2 of a midpoint of each.
+    Each pair is then decided exactly by the signs of four cross products.
     """
     a = p
     b = np.roll(p, -1, axis=0) if closed else p[1:]
@@ -258,9 +258,9 @@ def crossing_chords(p, closed):
     e = b - a
     length = np.hypot(e[:, 0], e[:, 1])
     step = max(float(np.median(length)), float(length.sum()) / (3 * m), np.finfo(float).tiny)
-    count = np.ceil(length / step).astype(int) + 1
+    count = np.maximum(np.ceil(length / step).astype(int), 1)
     chord = np.repeat(np.arange(m), count)
-    frac = (np.arange(len(chord)) - np.repeat(np.cumsum(count) - count, count)) / np.repeat(count - 1, count)
+    frac = (np.arange(len(chord)) - np.repeat(np.cumsum(count) - count, count) + 0.5) / count[chord]
     pairs = cKDTree(a[chord] + frac[:, None] * e[chord]).query_pairs(step, output_type="ndarray")
     i, j = chord[pairs[:, 0]], chord[pairs[:, 1]]
     i, j = np.minimum(i, j), np.maximum(i, j)
