@@ -68,6 +68,7 @@ _KAPPA = 3.5  # ... a smoother level is kept while within this many spreads of e
 _SPREAD = 11  # ... and log lambda is averaged over this many points
 _LOCAL_STEPS = 10  # Gauss-Newton steps at most to the locally weighted fair state (then the uniform one stands)
 _FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
+_FLOOR_TV = 2.0  # the floor replaces the steps' result at as many inflections if this x its curvature TV is smaller
 _TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: at least this x the smooth fit's (the second if the first is infeasible)
 _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
 
@@ -1144,9 +1145,11 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     sign changes than Step 1's.  The steps start from whichever has the fewest inflections:
     Step 1, the floor, or the projection of the data onto those turn signs within the
     discs (linear programs on the turns linearised, ``_sign_projection``).  At the end the
-    floor replaces the steps' result when it has fewer inflections; on a tie the steps'
-    result stays (the floor's smaller curvature TV is then the bias of flattened
-    curvature peaks: on the benchmark family it raised the curvature error up to 3.6x).
+    floor replaces the steps' result when it has fewer inflections, or as many and less
+    than half its curvature TV (a cosine-spaced airfoil section: 0.5-0.9 x the true
+    curve's against 11-55 x).  A smaller margin would reward the floor's bias: it flattens
+    curvature peaks, and keeping it for any smaller TV raised the curvature error on the
+    benchmark family up to 3.6x.
 
     Examples
     --------
@@ -1241,12 +1244,11 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     p = uncross(p0, p, closed, before)
     k_after = discrete_curvature(p, closed=closed)
     tv_after, after = _curvature_tv(k_after, closed), sign_changes(turn_signs(p, closed), closed)
-    if floor is not None and sign_changes(turn_signs(floor, closed), closed) < after:
-        # splprep's fewer inflections stand (on a tie, its smaller curvature TV is the bias of
-        # flattened curvature peaks, not fairness: the steps' result stays)
-        p, method = floor, "splprep"
-        k_after, after = discrete_curvature(p, closed=closed), sign_changes(turn_signs(p, closed), closed)
-        tv_after = _curvature_tv(k_after, closed)
+    if floor is not None:
+        k_floor = discrete_curvature(floor, closed=closed)
+        key = (sign_changes(turn_signs(floor, closed), closed), _FLOOR_TV * _curvature_tv(k_floor, closed))
+        if key < (after, tv_after):  # fewer inflections, or as many and a far smaller curvature TV
+            p, k_after, after, tv_after, method = floor, k_floor, key[0], key[1] / _FLOOR_TV, "splprep"
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
     t = energy_tangents(p, start_tangent, end_tangent, closed, lam, True)
     spline = spline_through(p, t, closed)
