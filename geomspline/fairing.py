@@ -69,7 +69,7 @@ _SPREAD = 11  # ... and log lambda is averaged over this many points
 _LOCAL_STEPS = 10  # Gauss-Newton steps at most to the locally weighted fair state (then the uniform one stands)
 _FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
 _FLOOR_TV = 2.0  # the floor replaces the steps' result at as many inflections if this x its curvature TV is smaller
-_TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: at least this x the smooth fit's (the second if the first is infeasible)
+_TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: >= this x the smooth fit's (the second if the first fails)
 _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
 
 FAIRNESS = "curvature TV"
@@ -1002,6 +1002,54 @@ def _curvature_tv(k, closed):
     return float(np.abs(np.diff(np.r_[k, k[:1]] if closed else k)).sum())
 
 
+def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, progress):
+    """The default schedule of ``fair_points`` from Step 1's points ``p``: the floor and the
+    starts it offers, the Gauss-Newton steps (uniform, then local weights), the crossing
+    guard, and the floor kept where it is fairer.  Returns (points, (inflections,
+    curvature TV), history, method)."""
+    n = len(p0)
+    signs = turn_signs(p, closed)
+
+    def measure(it):
+        t = energy_tangents(p, *ends, closed, lam, False)
+        return _measure(it, angles_to_chords(p, t, closed), closed, signs)
+
+    floor = target = None
+    if movable.all() and radius > 0 and 4 <= n <= _FLOOR_POINTS:
+        floor, smooth = _splprep_floor(p0, radius, sigma, closed)
+        if floor is not None and len(crossing_chords(floor, closed)):
+            floor = None
+        want = None if smooth is None else turn_signs(smooth, closed)
+        fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
+        target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes
+        for start in (floor, _sign_projection(p0, radius, smooth, closed) if fewer else None):
+            if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
+                p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
+    history, method = [measure(0)], "steps"
+    if n >= (4 if closed else 5) and radius > 0:  # k_ss needs 5 points
+        allowed = np.full(n, radius)
+        with blas_single_thread():  # thousands of small band solves
+            p, smooth, about = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
+                                         kept_signs=target)
+            settled = len(history)
+            if about is not None and history[-1].curvature_change <= _CONVERGED:
+                weights = _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about)
+                q, _, _ = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
+                                    (weights, smooth, about), target)
+                if history[-1].curvature_change <= _CONVERGED:
+                    p = q
+                else:  # the weighted steps did not converge: the uniformly weighted fair state stands
+                    del history[settled:]
+    p = uncross(p0, p, closed, limit)
+    key = (sign_changes(turn_signs(p, closed), closed), _curvature_tv(discrete_curvature(p, closed=closed), closed))
+    if floor is not None:
+        f_key = (sign_changes(turn_signs(floor, closed), closed),
+                 _FLOOR_TV * _curvature_tv(discrete_curvature(floor, closed=closed), closed))
+        if f_key < key:  # fewer inflections, or as many and a far smaller curvature TV
+            p, key, method = floor, (f_key[0], f_key[1] / _FLOOR_TV), "splprep"
+    return p, key, history, method
+
+
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
                 lam=FAIR_DEFAULTS["lam"], noise=FAIR_DEFAULTS["noise"], closed=False, fixed=(), start_tangent=None,
                 end_tangent=None, remove_inflections=True, progress=None):
@@ -1038,7 +1086,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         points by ``noise_level``, whose estimate from 100 points lies within ~0.7-1.5x
         the true value.  It sets the radius min(tol, 6 x noise) every point may move
         (both schedules, Step 1 included) and the fair state's discrepancy (the rms
-        distance to the input); 0 declares the points exact: none moves.
+        distance to the input); 0 declares the points exact: none moves.  Given, on up
+        to 2000 points, the default schedule also runs with the estimate's discrepancy
+        in the same discs and keeps that result if it has fewer inflections, so giving
+        the noise never leaves more inflections than estimating it.
     closed : bool, optional
         The points form a closed curve.
     fixed : sequence of int, optional
@@ -1194,61 +1245,39 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     sigma = _noise(p0, closed) if noise is None else noise
     radius = min(tol, _NOISE_FACTOR * sigma)  # the bound of every move, Step 1's too
     p = remove_redundant(p0, radius, closed, fix) if remove_inflections and radius > 0 else p0.copy()
-    signs = turn_signs(p, closed)
     movable = np.ones(n, dtype=bool)
     movable[fix] = False
     ends = (start_tangent, end_tangent)
-
-    def measure(it):
-        t = energy_tangents(p, *ends, closed, lam, False)
-        return _measure(it, angles_to_chords(p, t, closed), closed, signs)
-
-    floor = target = None
-    if iterations is None and not len(fix) and radius > 0 and 4 <= n <= _FLOOR_POINTS:
-        floor, smooth = _splprep_floor(p0, radius, sigma, closed)
-        if floor is not None and len(crossing_chords(floor, closed)):
-            floor = None
-        want = None if smooth is None else turn_signs(smooth, closed)
-        fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
-        target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes
-        for start in (floor, _sign_projection(p0, radius, smooth, closed) if fewer else None):
-            if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
-                p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
-    history = [measure(0)]
-    method = "plain" if iterations is not None else "steps"
     if iterations is not None:
+        signs = turn_signs(p, closed)
+
+        def measure(it):
+            t = energy_tangents(p, *ends, closed, lam, False)
+            return _measure(it, angles_to_chords(p, t, closed), closed, signs)
+
+        history, method = [measure(0)], "plain"
         for it in range(int(iterations) if n >= 3 and radius > 0 else 0):
             p, signs = _iterate(p, p0, closed, mu, lam, ends, movable, radius, signs)
             history.append(measure(it + 1))
             if progress is not None:
                 progress(it + 1, int(iterations))
-    elif n >= (4 if closed else 5) and radius > 0:  # k_ss needs 5 points
-        allowed = np.full(n, radius)
-        with blas_single_thread():  # thousands of small band solves
-            p, smooth, about = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
-                                         kept_signs=target)
-            settled = len(history)
-            if about is not None and history[-1].curvature_change <= _CONVERGED:
-                weights = _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about)
-                q, _, _ = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
-                                    (weights, smooth, about), target)
-                if history[-1].curvature_change <= _CONVERGED:
-                    p = q
-                else:  # the weighted steps did not converge: the uniformly weighted fair state stands
-                    del history[settled:]
+        p = uncross(p0, p, closed, before)
+    else:
+        run = _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, before, progress)
+        if noise is not None and n <= _FLOOR_POINTS and radius > 0:
+            # the noise given is never worse than its estimate: the same discs, the estimate's
+            # discrepancy, and the fewer inflections kept (the given noise's on a tie)
+            other = _default_schedule(p0, p, radius, _noise(p0, closed), closed, lam, ends, movable, before, None)
+            if other[1][0] < run[1][0]:
+                run = other
+        p, _, history, method = run
         last = history[-1]
-        if last.curvature_change > _CONVERGED:
+        if last.curvature_change > _CONVERGED and method == "steps":
             warnings.warn(f"fair_points stopped after {last.iteration} steps without converging (the last changed "
                           f"the curvature by {last.curvature_change:.2g} of its size, converged: <= {_CONVERGED:g}); "
                           f"the points are fairer, not at the fair state", RuntimeWarning, stacklevel=2)
-    p = uncross(p0, p, closed, before)
     k_after = discrete_curvature(p, closed=closed)
-    tv_after, after = _curvature_tv(k_after, closed), sign_changes(turn_signs(p, closed), closed)
-    if floor is not None:
-        k_floor = discrete_curvature(floor, closed=closed)
-        key = (sign_changes(turn_signs(floor, closed), closed), _FLOOR_TV * _curvature_tv(k_floor, closed))
-        if key < (after, tv_after):  # fewer inflections, or as many and a far smaller curvature TV
-            p, k_after, after, tv_after, method = floor, k_floor, key[0], key[1] / _FLOOR_TV, "splprep"
+    after = sign_changes(turn_signs(p, closed), closed)
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
     t = energy_tangents(p, start_tangent, end_tangent, closed, lam, True)
     spline = spline_through(p, t, closed)
@@ -1256,6 +1285,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     return FairingResult(points=p, tangents=t, spline=spline, displacement=np.hypot(d[:, 0], d[:, 1]),
                          history=tuple(history), iterations=history[-1].iteration,
                          inflections_before=before, inflections_after=after,
-                         curvature_tv_before=_curvature_tv(k_before, closed), curvature_tv_after=tv_after,
+                         curvature_tv_before=_curvature_tv(k_before, closed),
+                         curvature_tv_after=_curvature_tv(k_after, closed),
                          extrema_before=_extrema(k_before, closed), extrema_after=_extrema(k_after, closed),
                          noise=sigma, radius=radius, method=method)

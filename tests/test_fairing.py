@@ -823,6 +823,19 @@ def test_open_convex_arc_within_tol_comes_out_convex():
             assert res.max_displacement <= 0.2 and count_inflections(res.points) == 0
 
 
+@pytest.mark.parametrize("tol", [0.1, 0.5])
+@pytest.mark.parametrize("seed", range(5))
+def test_known_noise_keeps_no_more_inflections_than_the_estimate(seed, tol):
+    """Gaussian noise 0.05 (at tol = 0.1 the true curve is not within tol of every point):
+    giving the true noise leaves no more inflections than estimating it (issue 28: 36
+    with the noise given against 12 estimated)."""
+    q, _ = noisy_ellipse(seed)
+    estimated = fair_points(q, tol, closed=True)
+    known = fair_points(q, tol, closed=True, noise=0.05)
+    assert known.max_displacement <= known.radius == min(tol, 6 * 0.05)
+    assert known.inflections_after <= estimated.inflections_after
+
+
 @pytest.mark.parametrize("case", ["ellipse", "limacon", "sine"])
 def test_never_more_inflections_than_the_smoothing_spline(case):
     """splprep's smoothing spline held to the same bound is a floor: the result has no
