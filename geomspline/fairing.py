@@ -1005,8 +1005,8 @@ def _curvature_tv(k, closed):
 def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, progress):
     """The default schedule of ``fair_points`` from Step 1's points ``p``: the floor and the
     starts it offers, the Gauss-Newton steps (uniform, then local weights), the crossing
-    guard, and the floor kept where it is fairer.  Returns (points, (inflections,
-    curvature TV), history, method)."""
+    guard, and the floor kept where it is fairer.  Returns (points, inflections,
+    history, method)."""
     n = len(p0)
     signs = turn_signs(p, closed)
 
@@ -1041,13 +1041,14 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
                 else:  # the weighted steps did not converge: the uniformly weighted fair state stands
                     del history[settled:]
     p = uncross(p0, p, closed, limit)
-    key = (sign_changes(turn_signs(p, closed), closed), _curvature_tv(discrete_curvature(p, closed=closed), closed))
+    count = sign_changes(turn_signs(p, closed), closed)
     if floor is not None:
+        key = (count, _curvature_tv(discrete_curvature(p, closed=closed), closed))
         f_key = (sign_changes(turn_signs(floor, closed), closed),
                  _FLOOR_TV * _curvature_tv(discrete_curvature(floor, closed=closed), closed))
         if f_key < key:  # fewer inflections, or as many and a far smaller curvature TV
-            p, key, method = floor, (f_key[0], f_key[1] / _FLOOR_TV), "splprep"
-    return p, key, history, method
+            p, count, method = floor, f_key[0], "splprep"
+    return p, count, history, method
 
 
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
@@ -1268,7 +1269,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
             # the noise given is never worse than its estimate: the same discs, the estimate's
             # discrepancy, and the fewer inflections kept (the given noise's on a tie)
             other = _default_schedule(p0, p, radius, _noise(p0, closed), closed, lam, ends, movable, before, None)
-            if other[1][0] < run[1][0]:
+            if other[1] < run[1]:
                 run = other
         p, _, history, method = run
         last = history[-1]

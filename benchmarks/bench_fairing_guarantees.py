@@ -1,0 +1,99 @@
+"""The curves of issue 28 ("fairing that holds on every curve a user brings").
+
+* A noisy 100 x 40 ellipse (300 points, Gaussian noise 0.05 along the normals) at
+  tolerances near the noise (tol = 2 and 3 x noise): spurious inflections left, with the
+  noise estimated and given, over seeds 0-9; and at loose tolerances (100, 1e9), where
+  points once moved 40 mm and 5e8 mm: the largest move.
+* The open, cosine-spaced upper surface of a NACA 0012 (chord 100, 240 points from the
+  nose to the trailing edge, noise uniform in +-tol/3 along the normals): TV(k) /
+  TV(k_true) of the default over seeds 0-4, beside the book's plain schedule with 500
+  iterations.
+
+    python -m benchmarks --only fairing_guarantees
+"""
+
+import time
+import warnings
+
+import numpy as np
+
+from geomspline.fairing import discrete_curvature, fair_points
+from geomspline.turns import count_inflections, crossing_chords
+
+
+def ellipse(seed, sigma=0.05, m=300):
+    t = np.linspace(0, 2 * np.pi, m, endpoint=False)
+    p = np.c_[50 * np.cos(t), 20 * np.sin(t)]
+    normal = np.c_[20 * np.cos(t), 50 * np.sin(t)]
+    normal /= np.hypot(*normal.T)[:, None]
+    return p + np.random.default_rng(seed).normal(scale=sigma, size=m)[:, None] * normal
+
+
+def naca_upper(m=240, chord=100.0):
+    """Cosine-spaced points of the NACA 0012 upper surface from the nose, their unit
+    normals and the true curvature there (from the beta parametrisation, smooth at the
+    nose; the trailing edge point left out)."""
+    def f(beta):
+        x = 0.5 * (1 - np.cos(beta))
+        y = 0.6 * (0.2969 * np.sqrt(x) - 0.126 * x - 0.3516 * x**2 + 0.2843 * x**3 - 0.1036 * x**4)
+        return chord * np.c_[x, y]
+
+    beta = np.linspace(0, np.pi, m)
+    b, h = np.clip(beta, 1e-4, np.pi - 1e-4), 1e-6
+    d1 = (f(b + h) - f(b - h)) / (2 * h)
+    d2 = (f(b + h) - 2 * f(b) + f(b - h)) / h**2
+    k = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(*d1.T) ** 3
+    u = d1 / np.hypot(*d1.T)[:, None]
+    return f(beta), np.c_[-u[:, 1], u[:, 0]], k
+
+
+def _tv(k):
+    return float(np.abs(np.diff(k)).sum())
+
+
+def run():
+    rows = []
+    warnings.simplefilter("ignore", RuntimeWarning)
+    for tol in (0.1, 0.15):
+        start = time.perf_counter()
+        left = {None: [], 0.05: []}
+        for seed in range(10):
+            q = ellipse(seed)
+            for noise in left:
+                left[noise].append(fair_points(q, tol, closed=True, noise=noise).inflections_after)
+        est, known = np.array(left[None]), np.array(left[0.05])
+        rows.append(dict(workload=f"noisy ellipse, tol {tol:g} = {tol / 0.05:g} x noise, seeds 0-9: curves left "
+                         "with no inflection, noise estimated", ours_s=time.perf_counter() - start, baseline_s=None,
+                         ratio=float(np.mean(est == 0)), target=">= 1x", convex_estimated=f"{(est == 0).sum()}/10",
+                         convex_known=f"{(known == 0).sum()}/10", inflections_estimated=list(map(int, est)),
+                         inflections_known=list(map(int, known)), known_never_more=bool((known <= est).all())))
+    for tol in (100.0, 1e9):
+        start = time.perf_counter()
+        res = fair_points(ellipse(0), tol, closed=True)
+        rows.append(dict(workload=f"noisy ellipse, tol {tol:g}: largest move over 6 x noise",
+                         ours_s=time.perf_counter() - start, baseline_s=None,
+                         ratio=res.max_displacement / (6 * res.noise), target="<= 1x",
+                         inflections=f"{res.inflections_before}->{res.inflections_after}",
+                         crossings=len(crossing_chords(res.points, True))))
+    p, normal, k_true = naca_upper()
+    for tol in (0.1, 0.3):
+        start = time.perf_counter()
+        ours, plain, kept = [], [], []
+        for seed in range(5):
+            q = p + np.random.default_rng(seed).uniform(-tol / 3, tol / 3, len(p))[:, None] * normal
+            res = fair_points(q, tol)
+            ours.append(_tv(discrete_curvature(res.points)[:-1]) / _tv(k_true[:-1]))
+            kept.append(f"{res.method}:{count_inflections(res.points)}")
+            book = fair_points(q, tol, iterations=500)
+            plain.append(_tv(discrete_curvature(book.points)[:-1]) / _tv(k_true[:-1]))
+        rows.append(dict(workload=f"NACA 0012 upper surface, cosine spacing, tol {tol:g} (noise +-tol/3): "
+                         "TV(k) / TV(k_true) of the default, median over seeds 0-4",
+                         ours_s=time.perf_counter() - start, baseline_s=None, ratio=float(np.median(ours)),
+                         target="<= 1.15x", tv=[round(v, 2) for v in ours], kept=kept,
+                         tv_plain_500=[round(v, 2) for v in plain]))
+    return rows
+
+
+if __name__ == "__main__":
+    for row in run():
+        print(row)
