@@ -129,8 +129,9 @@ def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, ti
     ax.legend(loc="upper right", fontsize=8)
     if fairing is not None:
         figure = fairness_text(fairing.curvature_tv_before, fairing.curvature_tv_after)
-        ax.set_title(f"discrete curvature at the points: {figure}, extrema {fairing.extrema_before} -> {fairing.extrema_after}, "
-                     f"inflections {fairing.inflections_before} -> {fairing.inflections_after}", fontsize=9)
+        ax.set_title(f"discrete curvature at the points: {figure}, extrema {fairing.extrema_before} -> "
+                     f"{fairing.extrema_after}, inflections {fairing.inflections_before} -> "
+                     f"{fairing.inflections_after}", fontsize=9)
 
     if after is not None:
         ax = axes[3]
