@@ -180,7 +180,8 @@ class FairingResult:
     method : str
         Which result was kept: ``"steps"`` (the default schedule), ``"plain"``
         (``iterations=N``) or ``"splprep"`` (the floor: scipy's smoothing spline held to
-        ``radius``, kept for its fewer inflections).
+        ``radius``, kept for fewer inflections or, at as many, under half the curvature
+        TV).
     max_displacement : float
         Largest entry of ``displacement`` (a property).
     """
@@ -1032,7 +1033,7 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
             p, smooth, about = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
                                          kept_signs=target)
             settled = len(history)
-            if about is not None and history[-1].curvature_change <= _CONVERGED:
+            if sigma > 0 and about is not None and history[-1].curvature_change <= _CONVERGED:
                 weights = _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about)
                 q, _, _ = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
                                     (weights, smooth, about), target)
@@ -1129,8 +1130,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         (``benchmarks.bench_fairing.convergence_census``): 59 of 300 random noisy curves,
         49 of them with rms noise above 0.3 x the point spacing; none of the benchmark's
         280 family curves; a tolerance of 2 x the noise (many points held at their discs)
-        often.  Not raised when the floor's result is kept.  Dense scans whose curvature noise is ~1e4 x the curve's (1e6
-        points, noise ~0.2 x their spacing) stall after ~16 steps barely fairer.
+        often.  Not raised when the floor's result is kept.  Dense scans whose curvature
+        noise is ~1e4 x the curve's (1e6 points, noise ~0.2 x their spacing) stall after
+        ~16 steps barely fairer.
 
     Notes
     -----
@@ -1194,7 +1196,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     The floor (curves of 4-2000 points without ``fixed``; not a method of the book): the
     smoothing spline of scipy's ``splprep`` with smoothing factor n sigma^2 (rms distance
     sigma, the fair state's discrepancy), lowered where that leaves the discs of radius r.
-    Its turn signs at n sigma^2 are the ones the sign penalty keeps, when they have no more
+    Its turn signs at n sigma^2 are the ones the sign penalty keeps, when they have fewer
     sign changes than Step 1's.  The steps start from whichever has the fewest inflections:
     Step 1, the floor, or the projection of the data onto those turn signs within the
     discs (linear programs on the turns linearised, ``_sign_projection``).  At the end the
