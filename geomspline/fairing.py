@@ -920,24 +920,25 @@ def _splprep_floor(p0, radius, sigma, closed):
     return best, smooth
 
 
-def _sign_projection(p0, radius, smooth, closed):
-    """Points within ``radius`` of ``p0`` with the turn signs of the curve ``smooth`` (each
-    turn at least a quarter of its turn there, else 3%; free next to its sign changes),
-    nearest to it in L1 along its normals, or None: each point moves along the normal of
-    ``smooth``, the turns' sines linearised about the last solution, three linear
-    programs at most per margin (scipy's HiGHS).  Not a method of the book: a start for
-    the steps of §6.2.2 that has only the inflections the smooth fit has."""
+def _sign_projection(p0, radius, smooth, closed, want=None):
+    """Points within ``radius`` of ``p0`` with the turn signs ``want`` (default: those of
+    the curve ``smooth``; each turn at least a quarter of its turn there, else 3%; free
+    next to their sign changes), nearest to ``smooth`` in L1 along its normals, or None:
+    each point moves along the normal of ``smooth``, the turns' sines linearised about
+    the last solution, three linear programs at most per margin (scipy's HiGHS).  Not a
+    method of the book: a start or a floor for the steps of §6.2.2 with no more
+    inflections than ``want``."""
     for margin in _TURN_MARGINS:
-        q = _project_signs(p0, radius, smooth, closed, margin)
+        q = _project_signs(p0, radius, smooth, closed, margin, turn_signs(smooth, closed) if want is None else want)
         if q is not None:
             return q
     return None
 
 
-def _project_signs(p0, radius, smooth, closed, margin):
-    """``_sign_projection`` with the turns at least ``margin`` x the smooth fit's."""
+def _project_signs(p0, radius, smooth, closed, margin, want):
+    """``_sign_projection`` onto the signs ``want``, the turns at least ``margin`` x the
+    smooth fit's (and x 1e-3 of their rms)."""
     n = len(p0)
-    want = turn_signs(smooth, closed)
     target = sign_changes(want, closed)
     side = _point_sides(want, closed)
     tangent = (np.roll(smooth, -1, axis=0) - np.roll(smooth, 1, axis=0)) if closed else np.gradient(smooth, axis=0)
@@ -953,7 +954,7 @@ def _project_signs(p0, radius, smooth, closed, margin):
         return a, b, cross(a, b) / (np.hypot(*a.T) * np.hypot(*b.T))
 
     need = side[rows]
-    margin = margin * np.abs(turns(smooth)[2])
+    margin = margin * np.maximum(np.abs(turns(smooth)[2]), 1e-3 * np.sqrt(np.mean(turns(smooth)[2] ** 2)))
     goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
     inner = safe_tol(p0, radius)
     d = np.clip(goal, -inner, inner)
@@ -1023,6 +1024,10 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
         want = None if smooth is None else turn_signs(smooth, closed)
         fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
         target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes
+        if floor is not None and sign_changes(turn_signs(floor, closed), closed) > sign_changes(signs, closed):
+            floor = _sign_projection(p0, radius, floor, closed, signs)  # the floor on Step 1's fewer signs
+            if floor is not None and len(crossing_chords(floor, closed)):
+                floor = None
         for start in (floor, _sign_projection(p0, radius, smooth, closed) if fewer else None):
             if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
                 p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
@@ -1197,7 +1202,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     smoothing spline of scipy's ``splprep`` with smoothing factor n sigma^2 (rms distance
     sigma, the fair state's discrepancy), lowered where that leaves the discs of radius r.
     Its turn signs at n sigma^2 are the ones the sign penalty keeps, when they have fewer
-    sign changes than Step 1's.  The steps start from whichever has the fewest inflections:
+    sign changes than Step 1's; when the floor has more inflections than Step 1, it is
+    projected onto Step 1's turn signs within the discs (``_sign_projection``).  The steps start from whichever has the fewest inflections:
     Step 1, the floor, or the projection of the data onto those turn signs within the
     discs (linear programs on the turns linearised, ``_sign_projection``).  At the end the
     floor replaces the steps' result when it has fewer inflections, or as many and less

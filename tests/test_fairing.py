@@ -871,3 +871,20 @@ def test_the_command_prints_a_stop_as_one_plain_line(monkeypatch, capsys):
     assert ".py" not in err[0]
     assert fairness_notes(res)[0] == fairness_text(res.curvature_tv_before, res.curvature_tv_after)
     assert fairness_text(res.curvature_tv_before, res.curvature_tv_after).startswith("curvature TV ")
+
+
+@pytest.mark.parametrize("tol", [0.1, 0.3])
+def test_cosine_spaced_section_is_fair(tol):
+    """Issue 28, item 1: the open NACA 0012 upper surface, chord 100, 240 cosine-spaced
+    points from the nose, noise uniform in +-tol/3 along the normals.  The steps alone
+    left a staircase of near-zero turns and spikes (TV(k) 11-65 x the true curve's); the
+    result is convex with TV(k) within 2.5 x the true curve's (the book's 500 plain
+    iterations: 0.7-1.4 x)."""
+    from benchmarks.bench_fairing_guarantees import _tv, naca_upper
+
+    p, normal, k_true = naca_upper()
+    for seed in range(5):
+        q = p + np.random.default_rng(seed).uniform(-tol / 3, tol / 3, len(p))[:, None] * normal
+        res = fair_points(q, tol)
+        assert res.max_displacement <= res.radius <= tol and count_inflections(res.points) == 0
+        assert _tv(discrete_curvature(res.points)[:-1]) <= 2.5 * _tv(k_true[:-1])
