@@ -1016,7 +1016,7 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
         t = energy_tangents(p, *ends, closed, lam, False)
         return _measure(it, angles_to_chords(p, t, closed), closed, signs)
 
-    floor = target = None
+    floor = target = projected = None
     if movable.all() and radius > 0 and 4 <= n <= _FLOOR_POINTS:
         floor, smooth = _splprep_floor(p0, radius, sigma, closed)
         if floor is not None and len(crossing_chords(floor, closed)):
@@ -1028,7 +1028,10 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
             floor = _sign_projection(p0, radius, floor, closed, signs)  # the floor on Step 1's fewer signs
             if floor is not None and len(crossing_chords(floor, closed)):
                 floor = None
-        for start in (floor, _sign_projection(p0, radius, smooth, closed) if fewer else None):
+        projected = _sign_projection(p0, radius, smooth, closed) if fewer else None
+        if projected is not None and len(crossing_chords(projected, closed)):
+            projected = None
+        for start in (floor, projected):
             if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
                 p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
     history, method = [measure(0)], "steps"
@@ -1048,12 +1051,16 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
                     del history[settled:]
     p = uncross(p0, p, closed, limit)
     count = sign_changes(turn_signs(p, closed), closed)
-    if floor is not None:
-        key = (count, _curvature_tv(discrete_curvature(p, closed=closed), closed))
-        f_key = (sign_changes(turn_signs(floor, closed), closed),
-                 _FLOOR_TV * _curvature_tv(discrete_curvature(floor, closed=closed), closed))
-        if f_key < key:  # fewer inflections, or as many and a far smaller curvature TV
-            p, count, method = floor, f_key[0], "splprep"
+    key = None
+    for other in (floor, projected):
+        if other is None:
+            continue
+        if key is None:
+            key = (count, _curvature_tv(discrete_curvature(p, closed=closed), closed))
+        o_key = (sign_changes(turn_signs(other, closed), closed),
+                 _FLOOR_TV * _curvature_tv(discrete_curvature(other, closed=closed), closed))
+        if o_key < key:  # fewer inflections, or as many and a far smaller curvature TV
+            p, count, key, method = other, o_key[0], (o_key[0], o_key[1] / _FLOOR_TV), "splprep"
     return p, count, history, method
 
 
@@ -1199,18 +1206,20 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     dimple and rise to ~100 on smooth runs: the data decide where the curve is smooth.
 
     The floor (curves of 4-2000 points without ``fixed``; not a method of the book): the
-    smoothing spline of scipy's ``splprep`` with smoothing factor n sigma^2 (rms distance
-    sigma, the fair state's discrepancy), lowered where that leaves the discs of radius r.
-    Its turn signs at n sigma^2 are the ones the sign penalty keeps, when they have fewer
-    sign changes than Step 1's; when the floor has more inflections than Step 1, it is
-    projected onto Step 1's turn signs within the discs (``_sign_projection``).  The steps start from whichever has the fewest inflections:
+    smoothing spline of scipy's ``splprep`` with smoothing factor n sigma^2 (rms
+    distance sigma, the fair state's discrepancy), lowered where that leaves the discs
+    of radius r.  Its turn signs at n sigma^2 are the ones the sign penalty keeps, when
+    they have fewer sign changes than Step 1's; when the floor has more inflections than
+    Step 1, it is projected onto Step 1's turn signs within the discs
+    (``_sign_projection``). The steps start from whichever has the fewest inflections:
     Step 1, the floor, or the projection of the data onto those turn signs within the
-    discs (linear programs on the turns linearised, ``_sign_projection``).  At the end the
-    floor replaces the steps' result when it has fewer inflections, or as many and less
-    than half its curvature TV (a cosine-spaced airfoil section: 0.5-0.9 x the true
-    curve's against 11-55 x).  A smaller margin would reward the floor's bias: it flattens
-    curvature peaks, and keeping it for any smaller TV raised the curvature error on the
-    benchmark family up to 3.6x.
+    discs (linear programs on the turns linearised, ``_sign_projection``). At the end
+    the floor, or that projection, replaces the steps' result when it has fewer
+    inflections, or as many and less than half its curvature TV (the noisy ellipse at
+    tol = 2 x noise: TV 5-14 instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil
+    section: TV(k) 0.45-2.1 x the true curve's instead of 11-65 x). A smaller margin
+    would reward the floor's bias: it flattens curvature peaks, and keeping it for any
+    smaller TV raised the curvature error on the benchmark family up to 3.6x.
 
     Examples
     --------
