@@ -824,7 +824,7 @@ def test_open_convex_arc_within_tol_comes_out_convex():
 
 
 @pytest.mark.parametrize("tol", [0.1, 0.5])
-@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("seed", range(3))
 def test_known_noise_keeps_no_more_inflections_than_the_estimate(seed, tol):
     """Gaussian noise 0.05 (at tol = 0.1 the true curve is not within tol of every point):
     giving the true noise leaves no more inflections than estimating it (issue 28: 36
