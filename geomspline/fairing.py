@@ -17,28 +17,34 @@ Two schedules after the inflection removal of §6.2.1 (``inflections``):
   (6.2.7) linearised, by banded solves (cyclic for closed curves), so a few steps
   converge whatever n.
 
-Guarantees are enforced, not hoped for: every move is clamped to the disc around the
-*original* point, fixed points are never moved, and a step that would raise the
-inflection count is halved or undone point by point (``inflections.guard``).
+Guarantees are enforced, not hoped for: every move (Step 1's too) is clamped to the disc
+of radius min(tol, 6 x noise) around the *original* point, fixed points are never moved,
+a step that would raise the inflection count is halved or undone point by point
+(``turns.guard``), and moved points are put back where the polygon would cross itself
+(``turns.uncross``).  Under the default schedule lies a floor: scipy's smoothing spline
+held to the same disc, kept when it has fewer inflections (``FairingResult.method``).
 """
 
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import sparse
+from scipy.interpolate import splev, splprep
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 from scipy.ndimage import maximum_filter1d, uniform_filter1d
+from scipy.optimize import linprog
 
 from ._blas import blas_single_thread
 from .arcspline import ArcSpline
 from .biarc import DEFAULT_LAM, angles_to_chords, energy_tangents, spline_through
 from .inflections import fixed_indices, remove_redundant
 from .planar import cross, perp, signed_angle, unit_chords
-from .turns import guard, safe_tol, sign_changes, turn_signs, within_disc
+from .turns import crossing_chords, guard, safe_tol, sign_changes, turn_signs, uncross, within_disc
 from .validation import as_points, as_unit_vectors, non_negative, positive
 
-__all__ = ["FAIR_DEFAULTS", "FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature",
-           "fair_points", "noise_level"]
+__all__ = ["FAIR_DEFAULTS", "FAIRNESS", "FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature",
+           "fair_points", "fairness_text", "noise_level"]
 
 _MAX_ANGLE = 1.4  # rad: smoothed chord angles are kept below this (tan stays finite)
 _CONVERGED = 1e-3  # converged: a step changes the curvature by <= this x its size (rms both)
@@ -61,6 +67,25 @@ _PROBES = 16  # ... noise draws that give the spread of each level ...
 _KAPPA = 3.5  # ... a smoother level is kept while within this many spreads of every less smooth one ...
 _SPREAD = 11  # ... and log lambda is averaged over this many points
 _LOCAL_STEPS = 10  # Gauss-Newton steps at most to the locally weighted fair state (then the uniform one stands)
+_FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
+_FLOOR_TV = 2.0  # the floor replaces the steps' result at as many inflections if this x its curvature TV is smaller
+_TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: >= this x the smooth fit's (the second if the first fails)
+_FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
+
+FAIRNESS = "curvature TV"
+"""Name of the one fairness figure every front end reports: the total variation
+sum |k_{i+1} - k_i| of the discrete curvature (6.2.1)/(6.2.2) at the points
+(``FairingResult.curvature_tv_before`` / ``curvature_tv_after``)."""
+
+
+def fairness_text(before, after):
+    """The fairness figure as the front ends print it.
+
+    >>> fairness_text(265.93, 3.4449)
+    'curvature TV 265.9 -> 3.445'
+    """
+    return f"{FAIRNESS} {before:.4g} -> {after:.4g}"
+
 
 FAIR_DEFAULTS = dict(iterations=None, mu=0.2, lam=DEFAULT_LAM, noise=None)
 """Defaults of ``fair_points`` shared by every front end (CLI, FreeCAD feature, build123d,
@@ -135,7 +160,7 @@ class FairingResult:
     spline : ArcSpline
         The biarc spline through ``points`` with ``tangents`` (§6.1.2, (6.1.5)-(6.1.7)).
     displacement : ndarray, shape (n,)
-        Distance of each faired point from its input point (all <= ``tol``).
+        Distance of each faired point from its input point (all <= ``radius``).
     history : tuple of FairingStep
         One entry per state: after Step 1 (inflection removal), then one per step.
     iterations : int
@@ -151,8 +176,12 @@ class FairingResult:
         Noise of the input: the ``noise`` given to ``fair_points``, else its estimate
         (``noise_level``).
     radius : float
-        How far the default schedule let points move: min(tol, 6 x noise) (``tol``
-        with ``iterations=N``).
+        How far points may move, in both schedules and Step 1: min(tol, 6 x noise).
+    method : str
+        Which result was kept: ``"steps"`` (the default schedule), ``"plain"``
+        (``iterations=N``) or ``"splprep"`` (the floor: scipy's smoothing spline held to
+        ``radius``, kept for fewer inflections or, at as many, under half the curvature
+        TV).
     max_displacement : float
         Largest entry of ``displacement`` (a property).
     """
@@ -171,6 +200,7 @@ class FairingResult:
     extrema_after: int = 0
     noise: float = float("nan")
     radius: float = float("nan")
+    method: str = "steps"
 
     @property
     def max_displacement(self):
@@ -680,7 +710,7 @@ def _with_fidelity(hess, fidelity, scale):
     return a
 
 
-def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress, local=None):
+def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress, local=None, kept_signs=None):
     """Gauss-Newton steps towards the fair state (see ``fair_points``) from the points
     ``p`` (Step 1 done), each point kept within ``allowed`` (n,) of ``p0``.  Stops once a
     step changes the turn curvature by at most ``_CONVERGED`` x its size (rms).
@@ -688,11 +718,12 @@ def _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progre
     ``local``: None, the energy weighted uniformly, lambda by the discrepancy; else
     (weights, lambda, about) of a settled run (``_local_weights``): the locally weighted
     energy at that fixed lambda, phi linearised about the settled points' curvature.
+    ``kept_signs``: the turn signs the sign penalty holds (default: those of ``p``).
     Returns the points, lambda and phi's linearisation."""
     n = len(p)
     signs = turn_signs(p, closed)
     limit = sign_changes(signs, closed)
-    side = _point_sides(signs, closed)  # Step 1's turn signs, free at its sign changes
+    side = _point_sides(signs if kept_signs is None else kept_signs, closed)  # kept, free at their changes
     inner = safe_tol(p0, allowed)
     if local is None:
         weights, target = None, sigma
@@ -853,6 +884,105 @@ def _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about):
     return smooth / np.exp(log_level)
 
 
+def _splprep_floor(p0, radius, sigma, closed):
+    """The candidate under the fair state and the turn signs it suggests: scipy's smoothing
+    spline (``splprep``, cubic, chord-length parameters) at the data parameters, smoothing
+    factor n sigma^2 (rms distance to the data = the noise, the fair state's discrepancy)
+    or, where that moves a point beyond ``radius``, the largest factor below it that does
+    not (bisected in log; None if none tried does), and the fit at n sigma^2 itself
+    (None if it fails)."""
+    n = len(p0)
+    q = np.vstack([p0, p0[:1]]) if closed else p0
+    u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(q, axis=0).T))]
+    u /= u[-1]
+    inner = safe_tol(p0, radius)
+
+    def fit(s):
+        tck, _ = splprep(q.T, u=u, s=s, per=int(closed), quiet=2)
+        return np.array(splev(u[:n], tck)).T
+
+    def within(f):
+        return f if np.hypot(*(f - p0).T).max() <= inner else None
+
+    top = n * sigma * sigma
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # fitpack's notes on its knot search
+        try:
+            smooth = fit(top)
+            best = within(smooth)
+            lo, hi = np.log(top) - 2 * np.log(10.0), np.log(top)  # down to 1e-2 n sigma^2
+            for _ in range(_FLOOR_TRIES if best is None else 0):
+                mid = 0.5 * (lo + hi)
+                f = within(fit(np.exp(mid)))
+                lo, hi, best = (mid, hi, f) if f is not None else (lo, mid, best)
+        except ValueError:
+            return None, None
+    return best, smooth
+
+
+def _sign_projection(p0, radius, smooth, closed, want=None):
+    """Points within ``radius`` of ``p0`` with the turn signs ``want`` (default: those of
+    the curve ``smooth``; each turn at least a quarter of its turn there, else 3%; free
+    next to their sign changes), nearest to ``smooth`` in L1 along its normals, or None:
+    each point moves along the normal of ``smooth``, the turns' sines linearised about
+    the last solution, three linear programs at most per margin (scipy's HiGHS).  Not a
+    method of the book: a start or a floor for the steps of §6.2.2 with no more
+    inflections than ``want``."""
+    for margin in _TURN_MARGINS:
+        q = _project_signs(p0, radius, smooth, closed, margin, turn_signs(smooth, closed) if want is None else want)
+        if q is not None:
+            return q
+    return None
+
+
+def _project_signs(p0, radius, smooth, closed, margin, want):
+    """``_sign_projection`` onto the signs ``want``, the turns at least ``margin`` x the
+    smooth fit's (and x 1e-3 of their rms)."""
+    n = len(p0)
+    target = sign_changes(want, closed)
+    side = _point_sides(want, closed)
+    tangent = (np.roll(smooth, -1, axis=0) - np.roll(smooth, 1, axis=0)) if closed else np.gradient(smooth, axis=0)
+    normal = perp(tangent / np.hypot(*tangent.T)[:, None])
+    at = np.arange(n) if closed else np.arange(1, n - 1)
+    rows = at[side[at] != 0]
+    if len(rows) == 0:
+        return None
+    prev, nxt = (rows - 1) % n, (rows + 1) % n
+
+    def turns(q):
+        a, b = q[rows] - q[prev], q[nxt] - q[rows]
+        return a, b, cross(a, b) / (np.hypot(*a.T) * np.hypot(*b.T))
+
+    need = side[rows]
+    margin = margin * np.maximum(np.abs(turns(smooth)[2]), 1e-3 * np.sqrt(np.mean(turns(smooth)[2] ** 2)))
+    goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
+    inner = safe_tol(p0, radius)
+    d = np.clip(goal, -inner, inner)
+    r = np.arange(len(rows))
+    for _ in range(3):
+        q = p0 + d[:, None] * normal
+        a, b, sin = turns(q)
+        scale = 1.0 / (np.hypot(*a.T) * np.hypot(*b.T))
+        # d sin / d d_j for j = i - 1, i, i + 1 (chord lengths held), times -need: A d <= rhs
+        coef = np.stack([cross(-normal[prev], b), cross(normal[rows], b) - cross(a, normal[rows]),
+                         cross(a, normal[nxt])], axis=1) * (scale * -need)[:, None]
+        cols = np.stack([prev, rows, nxt], axis=1)
+        lin = sparse.coo_matrix((coef.ravel(), (np.repeat(r, 3), cols.ravel())), shape=(len(rows), 2 * n))
+        rhs = need * sin - margin + (coef * d[cols]).sum(axis=1)
+        eye = sparse.identity(n, format="csr")
+        gap = sparse.bmat([[eye, -eye], [-eye, -eye]])  # |d - goal| <= t
+        res = linprog(np.r_[np.zeros(n), np.ones(n)], A_ub=sparse.vstack([lin, gap]).tocsr(),
+                      b_ub=np.r_[rhs, goal, -goal], bounds=[(-inner, inner)] * n + [(0, None)] * n,
+                      method="highs")
+        if res.status != 0:
+            return None
+        d = res.x[:n]
+        q = p0 + d[:, None] * normal
+        if sign_changes(turn_signs(q, closed), closed) <= target:
+            return q
+    return None
+
+
 def _turn_curvature(p, closed):
     """Turn over the mean adjacent chord at the turning points (all points when closed),
     and those mean chords."""
@@ -874,6 +1004,66 @@ def _curvature_tv(k, closed):
     return float(np.abs(np.diff(np.r_[k, k[:1]] if closed else k)).sum())
 
 
+def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, progress):
+    """The default schedule of ``fair_points`` from Step 1's points ``p``: the floor and the
+    starts it offers, the Gauss-Newton steps (uniform, then local weights), the crossing
+    guard, and the floor kept where it is fairer.  Returns (points, inflections,
+    history, method)."""
+    n = len(p0)
+    signs = turn_signs(p, closed)
+
+    def measure(it):
+        t = energy_tangents(p, *ends, closed, lam, False)
+        return _measure(it, angles_to_chords(p, t, closed), closed, signs)
+
+    floor = target = projected = None
+    if movable.all() and radius > 0 and 4 <= n <= _FLOOR_POINTS:
+        floor, smooth = _splprep_floor(p0, radius, sigma, closed)
+        if floor is not None and len(crossing_chords(floor, closed)):
+            floor = None
+        want = None if smooth is None else turn_signs(smooth, closed)
+        fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
+        target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes
+        if floor is not None and sign_changes(turn_signs(floor, closed), closed) > sign_changes(signs, closed):
+            floor = _sign_projection(p0, radius, floor, closed, signs)  # the floor on Step 1's fewer signs
+            if floor is not None and len(crossing_chords(floor, closed)):
+                floor = None
+        projected = _sign_projection(p0, radius, smooth, closed) if fewer else None
+        if projected is not None and len(crossing_chords(projected, closed)):
+            projected = None
+        for start in (floor, projected):
+            if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
+                p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
+    history, method = [measure(0)], "steps"
+    if n >= (4 if closed else 5) and radius > 0:  # k_ss needs 5 points
+        allowed = np.full(n, radius)
+        with blas_single_thread():  # thousands of small band solves
+            p, smooth, about = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
+                                         kept_signs=target)
+            settled = len(history)
+            if sigma > 0 and about is not None and history[-1].curvature_change <= _CONVERGED:
+                weights = _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about)
+                q, _, _ = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
+                                    (weights, smooth, about), target)
+                if history[-1].curvature_change <= _CONVERGED:
+                    p = q
+                else:  # the weighted steps did not converge: the uniformly weighted fair state stands
+                    del history[settled:]
+    p = uncross(p0, p, closed, limit)
+    count = sign_changes(turn_signs(p, closed), closed)
+    key = None
+    for other in (floor, projected):
+        if other is None:
+            continue
+        if key is None:
+            key = (count, _curvature_tv(discrete_curvature(p, closed=closed), closed))
+        o_key = (sign_changes(turn_signs(other, closed), closed),
+                 _FLOOR_TV * _curvature_tv(discrete_curvature(other, closed=closed), closed))
+        if o_key < key:  # fewer inflections, or as many and a far smaller curvature TV
+            p, count, key, method = other, o_key[0], (o_key[0], o_key[1] / _FLOOR_TV), "splprep"
+    return p, count, history, method
+
+
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
                 lam=FAIR_DEFAULTS["lam"], noise=FAIR_DEFAULTS["noise"], closed=False, fixed=(), start_tangent=None,
                 end_tangent=None, remove_inflections=True, progress=None):
@@ -883,8 +1073,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     their normals as in (6.2.7) towards the *fair state* (see Notes) by Gauss-Newton
     steps; with ``iterations=N``, by N plain iterations of the book: the curvature heat
     step (6.2.3) and the point moves (6.2.4)-(6.2.7).  Either way every point stays
-    within ``tol`` of its input, ``fixed`` points do not move and the number of
-    inflections never rises.
+    within min(tol, 6 x noise) of its input (for any ``tol``; ``noise`` given or
+    estimated), ``fixed`` points do not move, the number of inflections never rises and
+    a polygon that does not cross itself is not made to.
 
     Parameters
     ----------
@@ -907,10 +1098,12 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         Standard deviation (>= 0) of the points' offsets across the curve when it is known
         (a scanner's or digitiser's specification); None (default): estimated from the
         points by ``noise_level``, whose estimate from 100 points lies within ~0.7-1.5x
-        the true value.  Default schedule only: it sets the fair state's discrepancy (the
-        rms distance to the input) and the radius min(tol, 6 x noise) the points may
-        move; 0 declares the points exact: only those that Step 1 moves may move, no
-        farther than Step 1 moved them.
+        the true value.  It sets the radius min(tol, 6 x noise) every point may move
+        (both schedules, Step 1 included) and the fair state's discrepancy (the rms
+        distance to the input); 0 declares the points exact: none moves.  Given, on up
+        to 2000 points, the default schedule also runs with the estimate's discrepancy
+        in the same discs and keeps that result if it has fewer inflections, so giving
+        the noise never leaves more inflections than estimating it.
     closed : bool, optional
         The points form a closed curve.
     fixed : sequence of int, optional
@@ -946,10 +1139,12 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         The default schedule ended before its convergence criterion: stalled (the sign
         penalty's active set cycling, or lambda at its floor where the discs and signs
         keep the points nearer to the data than the noise), or at 30 steps.  Measured
-        (``benchmarks.bench_fairing.convergence_census``): 64 of 300 random noisy curves,
-        52 of them with rms noise above 0.3 x the point spacing; none of the benchmark's
-        280 family curves.  Dense scans whose curvature noise is ~1e4 x the curve's (1e6
-        points, noise ~0.2 x their spacing) stall after ~16 steps barely fairer.
+        (``benchmarks.bench_fairing.convergence_census``): 56 of 300 random noisy curves,
+        46 of them with rms noise above 0.3 x the point spacing; none of the benchmark's
+        280 family curves; a tolerance of 2 x the noise (many points held at their discs)
+        often.  Not raised when the floor's result is kept.  Dense scans whose curvature
+        noise is ~1e4 x the curve's (1e6 points, noise ~0.2 x their spacing) stall after
+        ~16 steps barely fairer.
 
     Notes
     -----
@@ -975,10 +1170,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     wiggles on flat parts pay as k_ss.  phi is linearised about kb, the curvature of the
     settled points (see below) over 3 turning points, so that E is quadratic in k and a
     noise spike cannot make itself cheap.  Subject to: every point within
-    r = min(tol, 6 x sigma) of its input (or as far as Step 1 moved it),
-    fixed points fixed, the turn signs of Step 1 kept (a one-sided penalty, free at its
-    sign changes) and no step adding an inflection (damped locally, else undone point by
-    point by ``inflections.guard``).
+    r = min(tol, 6 x sigma) of its input, fixed points fixed, the turn signs kept (a
+    one-sided penalty, free at their sign changes; see the floor below) and no step adding
+    an inflection (damped locally, else undone point by point by ``turns.guard``).
     Since phi(k)_ss, not phi(k)_s, is penalised, phi may vary linearly for free.  lambda
     follows from the discrepancy principle: the rms distance to the input equals the
     noise sigma (``noise``, else ``noise_level(Q)``), so clean samples of a smooth curve
@@ -1010,6 +1204,22 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     the weighted E, at most 10 of them; if they would not converge (judged by their linear
     rate), the uniformly weighted fair state stands.  The weights fall to ~0.03-0.2 on a
     dimple and rise to ~100 on smooth runs: the data decide where the curve is smooth.
+
+    The floor (curves of 4-2000 points without ``fixed``; not a method of the book): the
+    smoothing spline of scipy's ``splprep`` with smoothing factor n sigma^2 (rms
+    distance sigma, the fair state's discrepancy), lowered where that leaves the discs
+    of radius r.  Its turn signs at n sigma^2 are the ones the sign penalty keeps, when
+    they have fewer sign changes than Step 1's; when the floor has more inflections than
+    Step 1, it is projected onto Step 1's turn signs within the discs
+    (``_sign_projection``). The steps start from whichever has the fewest inflections:
+    Step 1, the floor, or the projection of the data onto those turn signs within the
+    discs (linear programs on the turns linearised, ``_sign_projection``). At the end
+    the floor, or that projection, replaces the steps' result when it has fewer
+    inflections, or as many and less than half its curvature TV (the noisy ellipse at
+    tol = 2 x noise: TV 5-14 instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil
+    section: TV(k) 0.45-2.1 x the true curve's instead of 11-65 x). A smaller margin
+    would reward the floor's bias: it flattens curvature peaks, and keeping it for any
+    smaller TV raised the curvature error on the benchmark family up to 3.6x.
 
     Examples
     --------
@@ -1051,54 +1261,50 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     fix = fixed_indices(fixed, n)
     k_before = discrete_curvature(p0, closed=closed)
     before = sign_changes(turn_signs(p0, closed), closed)
-    p = remove_redundant(p0, tol, closed, fix) if remove_inflections else p0.copy()
-    signs = turn_signs(p, closed)
+    sigma = _noise(p0, closed) if noise is None else noise
+    radius = min(tol, _NOISE_FACTOR * sigma)  # the bound of every move, Step 1's too
+    p = remove_redundant(p0, radius, closed, fix) if remove_inflections and radius > 0 else p0.copy()
     movable = np.ones(n, dtype=bool)
     movable[fix] = False
     ends = (start_tangent, end_tangent)
-    sigma = _noise(p0, closed) if noise is None else noise
-
-    def measure(it):
-        t = energy_tangents(p, *ends, closed, lam, False)
-        return _measure(it, angles_to_chords(p, t, closed), closed, signs)
-
-    history = [measure(0)]
-    radius = tol
     if iterations is not None:
-        for it in range(int(iterations) if n >= 3 else 0):
-            p, signs = _iterate(p, p0, closed, mu, lam, ends, movable, tol, signs)
+        signs = turn_signs(p, closed)
+
+        def measure(it):
+            t = energy_tangents(p, *ends, closed, lam, False)
+            return _measure(it, angles_to_chords(p, t, closed), closed, signs)
+
+        history, method = [measure(0)], "plain"
+        for it in range(int(iterations) if n >= 3 and radius > 0 else 0):
+            p, signs = _iterate(p, p0, closed, mu, lam, ends, movable, radius, signs)
             history.append(measure(it + 1))
             if progress is not None:
                 progress(it + 1, int(iterations))
-    elif n >= (4 if closed else 5):  # k_ss needs 5 points
-        radius = min(tol, _NOISE_FACTOR * sigma)
-        allowed = np.minimum(tol, np.maximum(radius, np.hypot(*(p - p0).T)))
-        with blas_single_thread():  # thousands of small band solves
-            p, smooth, about = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress)
-            settled = len(history)
-            if sigma > 0 and about is not None and history[-1].curvature_change <= _CONVERGED:
-                weights = _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about)
-                q, _, _ = _converge(p, p0, allowed, closed, lam, ends, movable, sigma, history, progress,
-                                    (weights, smooth, about))
-                if history[-1].curvature_change <= _CONVERGED:
-                    p = q
-                else:  # the weighted steps did not converge: the uniformly weighted fair state stands
-                    del history[settled:]
+        p = uncross(p0, p, closed, before)
+    else:
+        run = _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, before, progress)
+        if noise is not None and n <= _FLOOR_POINTS and radius > 0:
+            # the noise given is never worse than its estimate: the same discs, the estimate's
+            # discrepancy, and the fewer inflections kept (the given noise's on a tie)
+            other = _default_schedule(p0, p, radius, _noise(p0, closed), closed, lam, ends, movable, before, None)
+            if other[1] < run[1]:
+                run = other
+        p, _, history, method = run
         last = history[-1]
-        if last.curvature_change > _CONVERGED:
-            warnings.warn(f"fair_points stopped after {last.iteration} steps without converging: the last "
-                          f"changed the curvature by {last.curvature_change:.2g} of its size (converged: "
-                          f"<= {_CONVERGED:g}); the points are fairer, not at the fair state", RuntimeWarning,
-                          stacklevel=2)
+        if last.curvature_change > _CONVERGED and method == "steps":
+            warnings.warn(f"fair_points stopped after {last.iteration} steps without converging (the last changed "
+                          f"the curvature by {last.curvature_change:.2g} of its size, converged: <= {_CONVERGED:g}); "
+                          f"the points are fairer, not at the fair state", RuntimeWarning, stacklevel=2)
+    k_after = discrete_curvature(p, closed=closed)
+    after = sign_changes(turn_signs(p, closed), closed)
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
     t = energy_tangents(p, start_tangent, end_tangent, closed, lam, True)
     spline = spline_through(p, t, closed)
     d = p - p0
-    k_after = discrete_curvature(p, closed=closed)
     return FairingResult(points=p, tangents=t, spline=spline, displacement=np.hypot(d[:, 0], d[:, 1]),
                          history=tuple(history), iterations=history[-1].iteration,
-                         inflections_before=before, inflections_after=history[-1].inflections,
+                         inflections_before=before, inflections_after=after,
                          curvature_tv_before=_curvature_tv(k_before, closed),
                          curvature_tv_after=_curvature_tv(k_after, closed),
                          extrema_before=_extrema(k_before, closed), extrema_after=_extrema(k_after, closed),
-                         noise=sigma, radius=radius)
+                         noise=sigma, radius=radius, method=method)
