@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .console import Progress, Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
+from .console import Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
 from .export import WRITE_FORMATS
 from .io import ARC_FILES, MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, read_curve, read_points, write_points
 from .options import cli_kwargs, option
@@ -159,15 +159,10 @@ def cmd_approx(args):
         if args.fair:  # fair the noisy points first, then approximate the faired ones
             faired.append(fair_curve(p, args.fair, closed=closed, quiet=args.quiet))
             p = faired[0].points
-        bar = Progress("approx", quiet=args.quiet)
-        bar.stage(f"approx: lines and arcs within {args.tol:g} of {len(p)} points ...")
-        try:
-            return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
-                                    max_radius=args.max_radius, min_length=args.min_length,
-                                    reference=args.reference, corner_angle=args.corner_angle,
-                                    corners=() if args.no_corners else None)
-        finally:
-            bar.close()
+        return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
+                                max_radius=args.max_radius, min_length=args.min_length,
+                                reference=args.reference, corner_angle=args.corner_angle,
+                                corners=() if args.no_corners else None)
 
     summary = _spline_command(args, "approx", build, tol=args.tol)  # G-code stays within tol
     summary.deviation_note = f" (tol {args.tol:g}, certified)"
