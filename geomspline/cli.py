@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .console import Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
+from .console import Progress, Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
 from .export import WRITE_FORMATS
 from .io import ARC_FILES, MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, read_curve, read_points, write_points
 from .options import cli_kwargs, option
@@ -159,10 +159,14 @@ def cmd_approx(args):
         if args.fair:  # fair the noisy points first, then approximate the faired ones
             faired.append(fair_curve(p, args.fair, closed=closed, quiet=args.quiet))
             p = faired[0].points
-        return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
-                                max_radius=args.max_radius, min_length=args.min_length,
-                                reference=args.reference, corner_angle=args.corner_angle,
-                                corners=() if args.no_corners else None)
+        bar = Progress("approx", quiet=args.quiet)  # a bar on a terminal only: errors stay one line
+        try:
+            return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
+                                    max_radius=args.max_radius, min_length=args.min_length,
+                                    reference=args.reference, corner_angle=args.corner_angle,
+                                    corners=() if args.no_corners else None, progress=bar)
+        finally:
+            bar.close()
 
     summary = _spline_command(args, "approx", build, tol=args.tol)  # G-code stays within tol
     summary.deviation_note = f" (tol {args.tol:g}, certified)"
@@ -598,7 +602,7 @@ def main(argv=None):
     -------
     int
         0, or 2 after a user error (printed as one line ``geomspline: error: ...``, with
-        no output file left behind).
+        no output file left behind), or 130 after Ctrl-C (one line, nothing left either).
 
     Examples
     --------
@@ -618,6 +622,12 @@ def main(argv=None):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             summary = args.func(args)
+    except KeyboardInterrupt:  # Ctrl-C: one line, and no output file it was writing
+        for p in outputs:
+            if not existed[p]:
+                Path(p).unlink(missing_ok=True)
+        print("\ngeomspline: interrupted", file=sys.stderr)
+        return 130
     except Exception as exc:  # noqa: BLE001 - every failure is one line, never a traceback
         if args.debug:
             raise

@@ -648,3 +648,25 @@ def test_warnings_of_a_run_are_one_line_each(files, capsys, monkeypatch):
     assert main(["biarc", str(files / "ok.csv")]) == 0
     captured = capsys.readouterr()
     assert captured.err == "geomspline: warning: fairing stopped early\n" and captured.out.startswith("biarc:")
+
+
+def test_ctrl_c_during_approx_is_one_line_and_leaves_no_file(tmp_path, monkeypatch, capsys):
+    """Ctrl-C while the arcs are computed (raised here from the progress report, where a
+    real one lands too): exit 130, one line on stderr, no output file."""
+    import geomspline.approximate as approximate
+
+    real = approximate.approximate_arcs
+
+    def interrupted(*args, progress=None, **kwargs):
+        def press(done, total):
+            raise KeyboardInterrupt
+        return real(*args, progress=press, **kwargs)
+
+    monkeypatch.setattr(approximate, "approximate_arcs", interrupted)
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    src = tmp_path / "c.csv"
+    np.savetxt(src, np.c_[np.cos(t), np.sin(t)], delimiter=",")
+    out = tmp_path / "c.dxf"
+    assert main(["approx", "-q", str(src), "--tol", "1e-3", "--closed", "-o", str(out)]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["geomspline: interrupted"] and not out.exists()
