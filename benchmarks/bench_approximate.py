@@ -222,7 +222,7 @@ def scaling_rows(sizes=(1000, 10000, 100000, 1000000)):
 
 
 def run():
-    return freecad_rows() + drawing_rows() + glyph_rows() + scaling_rows()
+    return freecad_rows() + drawing_rows() + glyph_rows() + bitmap_rows() + scaling_rows()
 
 
 def freecad_rows():
@@ -274,8 +274,31 @@ def glyph_rows(tol=0.5):
     return rows
 
 
+def bitmap_rows():
+    """The longest outlines of scikit-image's sample photographs (find_contours: pixel
+    staircases) at 0.5 and 1 px beside the greedy welder."""
+    from skimage import data, measure
+    rows = []
+    for name in ("camera", "horse", "coins"):
+        img = getattr(data, name)().astype(float)
+        c = max(measure.find_contours(img, 0.5 if name == "horse" else img.mean()), key=len)
+        closed = bool(np.allclose(c[0], c[-1]))
+        p = c[:-1] if closed else c
+        for tol in (0.5, 1.0):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ours_s, s = best_of(lambda: approximate_arcs(p, tol, closed=closed), repeat=1)
+            base_s, (count, jump) = best_of(lambda: welder(p, tol, closed), repeat=1)
+            rows.append(dict(workload=f"skimage {name!r} outline, {len(p)} points, {'closed' if closed else 'open'}, "
+                                      f"tol {tol} px", ours_s=ours_s, baseline_s=base_s, ratio=ours_s / base_s,
+                             target="a chain always, G1 off its corners", ours_segments=len(s),
+                             corners=len(s.corners), corners_added=len(s.added_corners),
+                             welder_segments=count, welder_tangent_jump_deg=round(jump, 2)))
+    return rows
+
+
 if __name__ == "__main__":
-    for row in drawing_rows() + glyph_rows() + scaling_rows():
+    for row in drawing_rows() + glyph_rows() + bitmap_rows() + scaling_rows():
         print(row)
     for row in freecad_rows():
         base = "FreeCAD not installed" if row["baseline_s"] is None else (

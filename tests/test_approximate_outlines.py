@@ -1,6 +1,7 @@
 """approximate_arcs on outlines nobody here drew: DejaVu glyphs (matplotlib's TextPath
 on its bundled fonts), their contours sampled as the font's curves are flattened -
-sparse, with real corners next to each other (a stroke's square end)."""
+sparse, with real corners next to each other (a stroke's square end) - and the pixel
+staircases of scikit-image's sample photographs traced by ``find_contours``."""
 
 import warnings
 
@@ -11,7 +12,7 @@ from geomspline import count_inflections
 from geomspline.approximate import CornerWarning, approximate_arcs
 from test_approximate_drawings import assert_chain
 
-pytestmark = pytest.mark.extras  # matplotlib
+pytestmark = pytest.mark.extras  # matplotlib, scikit-image
 
 GLYPHS = [("DejaVu Sans", "S"), ("DejaVu Sans", "g"), ("DejaVu Sans", "@"), ("DejaVu Sans", "&"),
           ("DejaVu Serif", "g"), ("DejaVu Serif", "2"), ("DejaVu Serif", "O")]
@@ -40,3 +41,18 @@ def test_glyph_contours_always_give_a_certified_chain(family, char, tol):
         assert np.hypot(*(starts[:, None] - p[None]).transpose(2, 0, 1)).min(axis=1).max(initial=0) < 1e-9 * 100
         assert set(s.added_corners.tolist()) <= set(range(len(p)))
         assert s.inflections <= count_inflections(p, closed=True)
+
+
+def test_traced_photograph_outlines_always_give_a_certified_chain():
+    """The closed outlines of skimage's ``coins`` (222-322 points) at 1 px: a chain for
+    each (corners where the staircase needs them), G1 off them, within tol."""
+    data = pytest.importorskip("skimage.data")
+    measure = pytest.importorskip("skimage.measure")
+    img = data.coins().astype(float)
+    closed = [c[:-1] for c in measure.find_contours(img, img.mean()) if np.allclose(c[0], c[-1]) and len(c) > 200]
+    assert len(closed) >= 3
+    for p in sorted(closed, key=len)[:3]:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", CornerWarning)
+            s = approximate_arcs(p, 1.0, closed=True)
+        assert_chain(s, p, 1.0, True)
