@@ -920,22 +920,24 @@ def _splprep_floor(p0, radius, sigma, closed):
     return best, smooth
 
 
-def _sign_projection(p0, radius, smooth, closed, want=None):
+def _sign_projection(p0, radius, smooth, closed, want=None, movable=None):
     """Points within ``radius`` of ``p0`` with the turn signs ``want`` (default: those of
     the curve ``smooth``; each turn at least a quarter of its turn there, else 3%; free
     next to their sign changes), nearest to ``smooth`` in L1 along its normals, or None:
     each point moves along the normal of ``smooth``, the turns' sines linearised about
     the last solution, three linear programs at most per margin (scipy's HiGHS).  Not a
     method of the book: a start or a floor for the steps of §6.2.2 with no more
-    inflections than ``want``."""
+    inflections than ``want``.  Points not ``movable`` (n,) stay where they are."""
+    movable = np.ones(len(p0), dtype=bool) if movable is None else movable
     for margin in _TURN_MARGINS:
-        q = _project_signs(p0, radius, smooth, closed, margin, turn_signs(smooth, closed) if want is None else want)
+        q = _project_signs(p0, radius, smooth, closed, margin, turn_signs(smooth, closed) if want is None else want,
+                           movable)
         if q is not None:
             return q
     return None
 
 
-def _project_signs(p0, radius, smooth, closed, margin, want):
+def _project_signs(p0, radius, smooth, closed, margin, want, movable):
     """``_sign_projection`` onto the signs ``want``, the turns at least ``margin`` x the
     smooth fit's (and x 1e-3 of their rms)."""
     n = len(p0)
@@ -957,7 +959,8 @@ def _project_signs(p0, radius, smooth, closed, margin, want):
     margin = margin * np.maximum(np.abs(turns(smooth)[2]), 1e-3 * np.sqrt(np.mean(turns(smooth)[2] ** 2)))
     goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
     inner = safe_tol(p0, radius)
-    d = np.clip(goal, -inner, inner)
+    d = np.where(movable, np.clip(goal, -inner, inner), 0.0)
+    box = np.where(movable, inner, 0.0)
     r = np.arange(len(rows))
     for _ in range(3):
         q = p0 + d[:, None] * normal
@@ -972,7 +975,7 @@ def _project_signs(p0, radius, smooth, closed, margin, want):
         eye = sparse.identity(n, format="csr")
         gap = sparse.bmat([[eye, -eye], [-eye, -eye]])  # |d - goal| <= t
         res = linprog(np.r_[np.zeros(n), np.ones(n)], A_ub=sparse.vstack([lin, gap]).tocsr(),
-                      b_ub=np.r_[rhs, goal, -goal], bounds=[(-inner, inner)] * n + [(0, None)] * n,
+                      b_ub=np.r_[rhs, goal, -goal], bounds=list(zip(-box, box)) + [(0, None)] * n,
                       method="highs")
         if res.status != 0:
             return None
@@ -1017,18 +1020,19 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
         return _measure(it, angles_to_chords(p, t, closed), closed, signs)
 
     floor = target = projected = None
-    if movable.all() and radius > 0 and 4 <= n <= _FLOOR_POINTS:
+    if radius > 0 and 4 <= n <= _FLOOR_POINTS:
         floor, smooth = _splprep_floor(p0, radius, sigma, closed)
-        if floor is not None and len(crossing_chords(floor, closed)):
-            floor = None
         want = None if smooth is None else turn_signs(smooth, closed)
         fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
         target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes
-        if floor is not None and sign_changes(turn_signs(floor, closed), closed) > sign_changes(signs, closed):
-            floor = _sign_projection(p0, radius, floor, closed, signs)  # the floor on Step 1's fewer signs
-            if floor is not None and len(crossing_chords(floor, closed)):
-                floor = None
-        projected = _sign_projection(p0, radius, smooth, closed) if fewer else None
+        if floor is not None:
+            own = turn_signs(floor, closed)
+            more = sign_changes(own, closed) > sign_changes(signs, closed)
+            if more or not movable.all():  # onto Step 1's fewer signs; fixed points back in place
+                floor = _sign_projection(p0, radius, floor, closed, signs if more else own, movable)
+        if floor is not None and len(crossing_chords(floor, closed)):
+            floor = None
+        projected = _sign_projection(p0, radius, smooth, closed, None, movable) if fewer else None
         if projected is not None and len(crossing_chords(projected, closed)):
             projected = None
         for start in (floor, projected):
@@ -1205,21 +1209,22 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     rate), the uniformly weighted fair state stands.  The weights fall to ~0.03-0.2 on a
     dimple and rise to ~100 on smooth runs: the data decide where the curve is smooth.
 
-    The floor (curves of 4-2000 points without ``fixed``; not a method of the book): the
-    smoothing spline of scipy's ``splprep`` with smoothing factor n sigma^2 (rms
-    distance sigma, the fair state's discrepancy), lowered where that leaves the discs
-    of radius r.  Its turn signs at n sigma^2 are the ones the sign penalty keeps, when
-    they have fewer sign changes than Step 1's; when the floor has more inflections than
-    Step 1, it is projected onto Step 1's turn signs within the discs
-    (``_sign_projection``). The steps start from whichever has the fewest inflections:
-    Step 1, the floor, or the projection of the data onto those turn signs within the
-    discs (linear programs on the turns linearised, ``_sign_projection``). At the end
-    the floor, or that projection, replaces the steps' result when it has fewer
-    inflections, or as many and less than half its curvature TV (the noisy ellipse at
-    tol = 2 x noise: TV 5-14 instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil
-    section: TV(k) 0.45-2.1 x the true curve's instead of 11-65 x). A smaller margin
-    would reward the floor's bias: it flattens curvature peaks, and keeping it for any
-    smaller TV raised the curvature error on the benchmark family up to 3.6x.
+    The floor (curves of 4-2000 points; not a method of the book; with ``fixed`` points
+    only through the projections below, which keep them in place): the smoothing spline
+    of scipy's ``splprep`` with smoothing factor n sigma^2 (rms distance sigma, the fair
+    state's discrepancy), lowered where that leaves the discs of radius r.  Its turn
+    signs at n sigma^2 are the ones the sign penalty keeps, when they have fewer sign
+    changes than Step 1's; when the floor has more inflections than Step 1, it is
+    projected onto Step 1's turn signs within the discs (``_sign_projection``).  The
+    steps start from whichever has the fewest inflections: Step 1, the floor, or the
+    projection of the data onto those turn signs within the discs (linear programs on
+    the turns linearised, ``_sign_projection``).  At the end the floor, or that
+    projection, replaces the steps' result when it has fewer inflections, or as many and
+    less than half its curvature TV (the noisy ellipse at tol = 2 x noise: TV 5-14
+    instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil section: TV(k) 0.45-2.1 x
+    the true curve's instead of 11-65 x).  A smaller margin would reward the floor's
+    bias: it flattens curvature peaks, and keeping it for any smaller TV raised the
+    curvature error on the benchmark family up to 3.6x.
 
     Examples
     --------

@@ -810,8 +810,10 @@ def test_convex_data_within_tol_come_out_convex(seed, noise):
     assert res.inflections_before > 100 and res.inflections_after == 0 == count_inflections(res.points, closed=True)
 
 
-def test_open_convex_arc_within_tol_comes_out_convex():
-    """An open arc of the ellipse, the true curve within 0.19 = tol - 5% of every point."""
+@pytest.mark.parametrize("fixed", [(), (0, -1)])
+def test_open_convex_arc_within_tol_comes_out_convex(fixed):
+    """An open arc of the ellipse, the true curve within 0.19 = tol - 5% of every point,
+    also with its (noisy) end points fixed."""
     t = np.linspace(0.2, 2.9, 200)
     p = np.c_[50 * np.cos(t), 20 * np.sin(t)]
     normal = np.c_[20 * np.cos(t), 50 * np.sin(t)]
@@ -819,8 +821,9 @@ def test_open_convex_arc_within_tol_comes_out_convex():
     for seed in range(3):
         e = np.clip(np.random.default_rng(seed).normal(scale=0.05, size=len(t)), -0.19, 0.19)
         for noise in (None, 0.05):
-            res = fair_points(p + e[:, None] * normal, 0.2, noise=noise)
+            res = fair_points(p + e[:, None] * normal, 0.2, noise=noise, fixed=fixed)
             assert res.max_displacement <= 0.2 and count_inflections(res.points) == 0
+            assert (res.displacement[list(fixed)] == 0).all()
 
 
 @pytest.mark.parametrize("tol", [0.1, 0.5])
