@@ -87,7 +87,8 @@ _LAM = Option("lam", "Lambda", "float", DEFAULT_LAM,
 OPTIONS = {
     "biarc": (_LAM,),
     "fair": (
-        Option("tol", "Tolerance", "length", None, "Largest distance a point may be moved (6.2)",
+        Option("tol", "Tolerance", "length", None, "Largest distance a point may be moved (6.2); never more than "
+               "6 x the noise",
                low=0.0, low_open=True, start=0.1),
         Option("iterations", "Iterations", "int", None,
                "Fairing sweeps of Algorithm 6.2.1 (the book's plain schedule); automatic: until the curvature converges", low=0),
@@ -95,8 +96,8 @@ OPTIONS = {
                low=0.0, low_open=True, high=0.5, high_open=True),
         _LAM,
         Option("noise", "Noise", "length", None,
-               "Known noise of the points (standard deviation across the curve) for the automatic "
-               "schedule (none: estimated from the points)", low=0.0),
+               "Known noise of the points (standard deviation across the curve): no point moves more than "
+               "6 x it (none: estimated from the points)", low=0.0),
         Option("fixed_ends", "FixedEnds", "bool", False, "Keep the first and last points where they are"),
     ),
     "approx": (
