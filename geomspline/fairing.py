@@ -69,6 +69,7 @@ _SPREAD = 11  # ... and log lambda is averaged over this many points
 _LOCAL_STEPS = 10  # Gauss-Newton steps at most to the locally weighted fair state (then the uniform one stands)
 _FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
 _FLOOR_TV = 2.0  # the floor replaces the steps' result at as many inflections if this x its curvature TV is smaller
+_REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
 _TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: >= this x the smooth fit's (the second if the first fails)
 _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
 
@@ -916,8 +917,18 @@ def _splprep_floor(p0, radius, sigma, closed):
                 f = within(fit(np.exp(mid)))
                 lo, hi, best = (mid, hi, f) if f is not None else (lo, mid, best)
         except ValueError:
-            return None, None
-    return best, smooth
+            return None, None, None
+    return best, smooth, fit
+
+
+def _quiet_fit(fit, s):
+    """``fit(s)`` of ``_splprep_floor`` without fitpack's notes; None if it fails."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return fit(s)
+        except ValueError:
+            return None
 
 
 def _sign_projection(p0, radius, smooth, closed, want=None, movable=None):
@@ -1021,7 +1032,7 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
 
     floor = target = projected = None
     if radius > 0 and 4 <= n <= _FLOOR_POINTS:
-        floor, smooth = _splprep_floor(p0, radius, sigma, closed)
+        floor, smooth, fit = _splprep_floor(p0, radius, sigma, closed)
         want = None if smooth is None else turn_signs(smooth, closed)
         fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
         target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes
@@ -1032,9 +1043,20 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
                 floor = _sign_projection(p0, radius, floor, closed, signs if more else own, movable)
         if floor is not None and len(crossing_chords(floor, closed)):
             floor = None
-        projected = _sign_projection(p0, radius, smooth, closed, None, movable) if fewer else None
-        if projected is not None and len(crossing_chords(projected, closed)):
-            projected = None
+        projected = None
+        for factor in _REFERENCES if smooth is not None else ():  # the smoothest fit whose signs the discs allow
+            ref = smooth if factor == 1 else _quiet_fit(fit, factor * len(p0) * sigma * sigma)
+            if ref is None:
+                continue
+            ref_signs = turn_signs(ref, closed)
+            if sign_changes(ref_signs, closed) >= sign_changes(signs, closed):
+                continue
+            projected = _sign_projection(p0, radius, ref, closed, None, movable)
+            if projected is not None and len(crossing_chords(projected, closed)):
+                projected = None
+            if projected is not None:
+                target = ref_signs
+                break
         for start in (floor, projected):
             if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
                 p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
@@ -1217,8 +1239,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     changes than Step 1's; when the floor has more inflections than Step 1, it is
     projected onto Step 1's turn signs within the discs (``_sign_projection``).  The
     steps start from whichever has the fewest inflections: Step 1, the floor, or the
-    projection of the data onto those turn signs within the discs (linear programs on
-    the turns linearised, ``_sign_projection``).  At the end the floor, or that
+    projection of the data onto the turn signs of the smoothest of the fits at 8, 4, 2
+    and 1 x n sigma^2 that has fewer sign changes than Step 1 and whose signs the discs
+    allow (linear programs on the turns linearised, ``_sign_projection``; those signs
+    are then the ones kept: on dense data the fit at n sigma^2 still wiggles).  At the end the floor, or that
     projection, replaces the steps' result when it has fewer inflections, or as many and
     less than half its curvature TV (the noisy ellipse at tol = 2 x noise: TV 5-14
     instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil section: TV(k) 0.45-2.1 x

@@ -810,6 +810,15 @@ def test_convex_data_within_tol_come_out_convex(seed, noise):
     assert res.inflections_before > 100 and res.inflections_after == 0 == count_inflections(res.points, closed=True)
 
 
+def test_dense_convex_data_within_tol_come_out_convex():
+    """1000 points (spacing 0.07 mm, noise 0.05 mm), the true ellipse within tol = 0.1 of
+    every point: the smoothing spline at n sigma^2 has dozens of inflections on such data,
+    a smoother one's signs are met within the discs (once: 300 inflections left)."""
+    q, _ = noisy_ellipse(0, m=1000, clip=0.095)
+    res = fair_points(q, 0.1, closed=True)
+    assert res.max_displacement <= 0.1 and count_inflections(res.points, closed=True) == 0
+
+
 @pytest.mark.parametrize("fixed", [(), (0, -1)])
 def test_open_convex_arc_within_tol_comes_out_convex(fixed):
     """An open arc of the ellipse, the true curve within 0.19 = tol - 5% of every point,
@@ -850,7 +859,7 @@ def test_never_more_inflections_than_the_smoothing_spline(case):
     else:
         q, _, _, tol, closed, _ = family_case(case, True)
     res = fair_points(q, tol, closed=closed)
-    floor, _ = _splprep_floor(q, res.radius, _noise(q, closed), closed)
+    floor = _splprep_floor(q, res.radius, _noise(q, closed), closed)[0]
     assert floor is not None and np.hypot(*(floor - q).T).max() <= res.radius
     assert res.inflections_after <= count_inflections(floor, closed=closed)
     assert res.method in ("steps", "splprep")
