@@ -1165,7 +1165,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         The default schedule ended before its convergence criterion: stalled (the sign
         penalty's active set cycling, or lambda at its floor where the discs and signs
         keep the points nearer to the data than the noise), or at 30 steps.  Measured
-        (``benchmarks.bench_fairing.convergence_census``): 56 of 300 random noisy curves,
+        (``benchmarks.bench_fairing.convergence_census``): 59 of 300 random noisy curves,
         46 of them with rms noise above 0.3 x the point spacing; none of the benchmark's
         280 family curves; a tolerance of 2 x the noise (many points held at their discs)
         often.  Not raised when the floor's result is kept.  Dense scans whose curvature
