@@ -886,12 +886,12 @@ def _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about):
 
 
 def _splprep_floor(p0, radius, sigma, closed):
-    """The candidate under the fair state and the turn signs it suggests: scipy's smoothing
-    spline (``splprep``, cubic, chord-length parameters) at the data parameters, smoothing
-    factor n sigma^2 (rms distance to the data = the noise, the fair state's discrepancy)
-    or, where that moves a point beyond ``radius``, the largest factor below it that does
-    not (bisected in log; None if none tried does), and the fit at n sigma^2 itself
-    (None if it fails)."""
+    """The candidate under the fair state: scipy's smoothing spline (``splprep``, cubic,
+    chord-length parameters) at the data parameters, smoothing factor n sigma^2 (rms
+    distance to the data = the noise, the fair state's discrepancy) or, where that moves
+    a point beyond ``radius``, the largest factor below it that does not (bisected in
+    log; None if none tried does).  Also returns the fit at n sigma^2 itself and
+    ``fit(s)``, the fit at any factor s (both None if the fit fails)."""
     n = len(p0)
     q = np.vstack([p0, p0[:1]]) if closed else p0
     u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(q, axis=0).T))]
