@@ -810,8 +810,19 @@ def test_convex_data_within_tol_come_out_convex(seed, noise):
     assert res.inflections_before > 100 and res.inflections_after == 0 == count_inflections(res.points, closed=True)
 
 
-def test_open_convex_arc_within_tol_comes_out_convex():
-    """An open arc of the ellipse, the true curve within 0.19 = tol - 5% of every point."""
+def test_dense_convex_data_within_tol_come_out_convex():
+    """1000 points (spacing 0.07 mm, noise 0.05 mm), the true ellipse within tol = 0.1 of
+    every point: the smoothing spline at n sigma^2 has dozens of inflections on such data,
+    a smoother one's signs are met within the discs (once: 300 inflections left)."""
+    q, _ = noisy_ellipse(0, m=1000, clip=0.095)
+    res = fair_points(q, 0.1, closed=True)
+    assert res.max_displacement <= 0.1 and count_inflections(res.points, closed=True) == 0
+
+
+@pytest.mark.parametrize("fixed", [(), (0, -1)])
+def test_open_convex_arc_within_tol_comes_out_convex(fixed):
+    """An open arc of the ellipse, the true curve within 0.19 = tol - 5% of every point,
+    also with its (noisy) end points fixed."""
     t = np.linspace(0.2, 2.9, 200)
     p = np.c_[50 * np.cos(t), 20 * np.sin(t)]
     normal = np.c_[20 * np.cos(t), 50 * np.sin(t)]
@@ -819,8 +830,9 @@ def test_open_convex_arc_within_tol_comes_out_convex():
     for seed in range(3):
         e = np.clip(np.random.default_rng(seed).normal(scale=0.05, size=len(t)), -0.19, 0.19)
         for noise in (None, 0.05):
-            res = fair_points(p + e[:, None] * normal, 0.2, noise=noise)
+            res = fair_points(p + e[:, None] * normal, 0.2, noise=noise, fixed=fixed)
             assert res.max_displacement <= 0.2 and count_inflections(res.points) == 0
+            assert (res.displacement[list(fixed)] == 0).all()
 
 
 @pytest.mark.parametrize("tol", [0.1, 0.5])
@@ -847,7 +859,7 @@ def test_never_more_inflections_than_the_smoothing_spline(case):
     else:
         q, _, _, tol, closed, _ = family_case(case, True)
     res = fair_points(q, tol, closed=closed)
-    floor, _ = _splprep_floor(q, res.radius, _noise(q, closed), closed)
+    floor = _splprep_floor(q, res.radius, _noise(q, closed), closed)[0]
     assert floor is not None and np.hypot(*(floor - q).T).max() <= res.radius
     assert res.inflections_after <= count_inflections(floor, closed=closed)
     assert res.method in ("steps", "splprep")
