@@ -509,3 +509,40 @@ def surface_spline(interpolator, bounds, shape, tol, max_knots=1025):
 def fit_face(fit):
     """Face of a ``SurfaceFit`` (``fit_bspline_surface`` / ``interpolator_fit``)."""
     return bspline_face(fit.tx, fit.ty, fit.c)
+
+
+def _shape_list(*shapes):
+    from OCP.TopTools import TopTools_ListOfShape
+
+    out = TopTools_ListOfShape()
+    for shape in shapes:
+        out.Append(shape)
+    return out
+
+
+def spring_solid(spring):
+    """``TopoDS_Solid`` of a ``geomspline.springs.Spring``: a circle of the wire diameter
+    swept along the centreline (Frenet), ground flat at z = 0 and z = free length when
+    the ends are ground (a common with the slab between the two planes)."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeWire
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.gp import gp, gp_Circ, gp_Pnt
+    from OCP.TopAbs import TopAbs_SOLID
+
+    profile = BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(gp_Circ(gp.XOY_s(), 0.5 * spring.wire_diameter)).Edge())
+    solid = sweep_helix_spline(spring.centerline, profile.Wire())
+    if spring.ends != "closed_ground":
+        return solid
+    reach = spring.mean_diameter + 2 * spring.wire_diameter
+    box = BRepPrimAPI_MakeBox(gp_Pnt(-reach, -reach, 0.0), 2 * reach, 2 * reach, spring.free_length).Shape()
+    common = BRepAlgoAPI_Common()
+    common.SetArguments(_shape_list(solid))
+    common.SetTools(_shape_list(box))
+    common.SetUseOBB(True)
+    common.Build()
+    solids = _subshapes(common.Shape(), TopAbs_SOLID) if common.IsDone() else []
+    if len(solids) != 1 or not BRepCheck_Analyzer(solids[0]).IsValid():
+        raise ValueError(f"OCCT could not grind the spring's ends ({len(solids)} solids)")
+    return solids[0]
