@@ -3,7 +3,8 @@
 Functions return build123d ``Wire`` / ``Solid`` / ``Face``.  The line objects
 ``BiarcSpline``, ``FairedArcSpline`` and ``ArcApproximation`` are ``BaseLineObject``
 subclasses defined in :mod:`geomspline.cad.build123d_objects` and reachable here: use
-them inside ``with BuildLine():`` or in algebra mode.  build123d is imported on first
+them inside ``with BuildLine():`` or in algebra mode; so is the part object
+``CompressionSpring`` (``with BuildPart():``).  build123d is imported on first
 use, not when this module is imported.
 """
 
@@ -23,6 +24,7 @@ __all__ = [
     "BiarcSpline",
     "FairedArcSpline",
     "ArcApproximation",
+    "CompressionSpring",
 ]
 
 
@@ -201,10 +203,10 @@ def helix_spline_shape(helix, wire_radius=None):
     return sweep_helix_spline(helix, float(wire_radius)) if wire_radius else helix_spline_wire(helix)
 
 
-_OBJECTS = ("BiarcSpline", "FairedArcSpline", "ArcApproximation")
+_OBJECTS = ("BiarcSpline", "FairedArcSpline", "ArcApproximation", "CompressionSpring")
 
 if TYPE_CHECKING:  # IDEs and type checkers see the classes; at run time they load on use
-    from .build123d_objects import ArcApproximation, BiarcSpline, FairedArcSpline  # noqa: F401
+    from .build123d_objects import ArcApproximation, BiarcSpline, CompressionSpring, FairedArcSpline  # noqa: F401
 
 
 def __getattr__(name):

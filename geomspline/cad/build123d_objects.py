@@ -1,5 +1,5 @@
-"""build123d line objects of geomspline: ``BiarcSpline``, ``FairedArcSpline``,
-``ArcApproximation``.
+"""build123d objects of geomspline: the line objects ``BiarcSpline``, ``FairedArcSpline``,
+``ArcApproximation`` and the part object ``CompressionSpring``.
 
 Each is a ``BaseLineObject`` whose curve is the exact LINE/CIRCLE wire of an ArcSpline
 (:func:`geomspline.cad.build123d.arc_spline_wire`); use it inside ``with BuildLine():``
@@ -9,12 +9,12 @@ use of the names through :mod:`geomspline.cad.build123d`, never by ``import geom
 
 from __future__ import annotations
 
-from build123d import BaseLineObject, Mode
+from build123d import Align, BaseLineObject, BasePartObject, Mode, RotationLike, Solid
 
 from ..options import option
-from .build123d import arc_spline_wire
+from .build123d import arc_spline_wire, helix_spline_wire
 
-__all__ = ["BiarcSpline", "FairedArcSpline", "ArcApproximation"]
+__all__ = ["BiarcSpline", "FairedArcSpline", "ArcApproximation", "CompressionSpring"]
 
 
 class _ArcSplineObject(BaseLineObject):
@@ -113,3 +113,52 @@ class ArcApproximation(_ArcSplineObject):
         from ..approximate import approximate_arcs
 
         self._build(approximate_arcs(points, tol, closed=closed, **options), mode)
+
+
+class CompressionSpring(BasePartObject):
+    """Part Object: CompressionSpring
+
+    Helical compression spring: a circle of the wire diameter swept (Frenet) along the
+    G2 helix-spline centreline of ``geomspline.springs.compression_spring`` (exact
+    helices, smooth pitch transitions), axis z from z = 0; ground ends are planar faces
+    at z = 0 and z = free_length.
+
+    Args:
+        mean_diameter (float): D, mm
+        wire_diameter (float): d < D, mm
+        free_length (float): L0, mm
+        active_coils (float): n_a
+        ends (str, optional): "closed_ground", "closed" or "open". Defaults to "closed_ground"
+        dead_coils (float, optional): closed coils per end. Defaults to None (1 for closed ends)
+        pitch (None | Callable | ArrayLike, optional): pitch shape along the active coils,
+            p(u) or (u, pitch) rows, scaled to the free length. Defaults to None (uniform)
+        handedness (str, optional): "right" or "left". Defaults to "right"
+        rotation (RotationLike, optional): angles to rotate about axes. Defaults to (0, 0, 0)
+        align (Align | tuple[Align, Align, Align] | None, optional): align MIN, CENTER,
+            or MAX of object. Defaults to None (the spring's own placement)
+        mode (Mode, optional): combination mode. Defaults to Mode.ADD
+        **options: further keywords of ``compression_spring`` (shear_modulus, density,
+            transition, tol)
+
+    Attributes:
+        spring (Spring): the centreline and the spring maker's numbers
+        rate (float): G d^4 / (8 D^3 n_a), N/mm
+        centerline (Wire): the centreline as one wire, in the spring's own placement
+
+    Raises:
+        ValueError: naming the limit (see ``geomspline.springs.compression_spring``)
+    """
+
+    def __init__(self, mean_diameter: float, wire_diameter: float, free_length: float, active_coils: float, *,
+                 ends: str = "closed_ground", dead_coils: float | None = None, pitch=None,
+                 handedness: str = "right", rotation: RotationLike = (0, 0, 0),
+                 align: Align | tuple[Align, Align, Align] | None = None, mode: Mode = Mode.ADD, **options):
+        from ..springs import compression_spring
+        from . import occ
+
+        spring = compression_spring(mean_diameter, wire_diameter, free_length, active_coils, ends=ends,
+                                    dead_coils=dead_coils, pitch=pitch, handedness=handedness, **options)
+        super().__init__(part=Solid(occ.spring_solid(spring)), rotation=rotation, align=align, mode=mode)
+        self.spring = spring
+        self.rate = spring.rate
+        self.centerline = helix_spline_wire(spring.centerline)
