@@ -20,7 +20,7 @@ symmetric composition whose commutator reproduces the rotation about N that cons
 correction of k and tau (three sine modes each, zero at the ends) makes the part end
 exactly (to rounding) in the designed point and frame, so the helices after it lie on the
 cylinder.  The segment count is doubled until the part is within ``tol`` of the designed
-curve (measured at every joint and at the quarter points of every segment).
+curve (0.8 tol at eight points a segment, a margin for the error between them).
 """
 
 import warnings
@@ -329,8 +329,9 @@ def compression_spring(mean_diameter, wire_diameter, free_length, active_coils, 
     shear_modulus, density : float, keyword-only
         G (MPa = N/mm^2) and rho (t/mm^3); the defaults are spring steel's.
     transition : float, keyword-only
-        Turns over which the pitch blends from the closed coils into the active ones,
-        centred on their boundary (<= 2 x dead_coils and <= active_coils).
+        Turns at each end of the active coils over which the pitch blends from the
+        closed coils' (<= active_coils / 2); the closed coils stay closed, so each
+        tip touches the coil above it.
     tol : float, keyword-only
         Largest distance of the transitions and variable-pitch coils from the designed
         curve, as a fraction of D.
@@ -386,9 +387,8 @@ def compression_spring(mean_diameter, wire_diameter, free_length, active_coils, 
         raise ValueError("dead_coils: open ends have no closed coils (use ends='closed' or 'closed_ground')")
     if closed:
         width = positive(transition, "transition")
-        if width > 2 * dead or width > na:
-            raise ValueError(f"transition {width:g} turns must be at most 2 x dead_coils = {2 * dead:g} "
-                             f"and at most active_coils = {na:g}")
+        if 2 * width > na:
+            raise ValueError(f"transition {width:g} turns must be at most half the active coils ({na:g})")
     r = 0.5 * dm
     p_c = touching_pitch(dm, d)
     total = na + 2 * dead
@@ -400,8 +400,7 @@ def compression_spring(mean_diameter, wire_diameter, free_length, active_coils, 
     rise = free if ground else free - d
     shape = _pitch_shape(pitch, na)
     theta_a, theta_end = 2 * np.pi * dead, 2 * np.pi * total
-    ramps = [(theta_a - np.pi * width, 2 * np.pi * width),
-             (theta_end - theta_a - np.pi * width, 2 * np.pi * width)] if closed else []
+    ramps = [(theta_a, 2 * np.pi * width), (theta_end - theta_a - 2 * np.pi * width, 2 * np.pi * width)] if closed else []
     z0 = 0.0 if ground else 0.5 * d
     unit = _Design(r, p_c, 1.0, shape, theta_a, na, ramps, theta_end, z0)
     zero = _Design(r, p_c, 0.0, shape, theta_a, na, ramps, theta_end, z0)
@@ -458,15 +457,15 @@ def _check_pitch(design, p_c, d, na):
 
 def _fitted_part(design, a, b, tol):
     """``_varying_part`` with the fewest segments (error ~ h^3, predicted, then checked)
-    that keep it within ``tol`` of the designed curve at its joints and quarter points."""
+    that keep it within 0.8 ``tol`` of the designed curve at eight points a segment."""
     n = 8
     while True:
         rel, k, tau, theta = _varying_part(design, a, b, n)
-        probe = (theta[:-1, None] + np.diff(theta)[:, None] * np.array([0.0, 0.25, 0.5, 0.75])).ravel()
+        probe = (theta[:-1, None] + np.diff(theta)[:, None] * np.arange(8) / 8).ravel()
         h = helix_spline(rel, k, tau, origin=design.points(a), frame=design.frames(np.array(a)))
         s_rel = design.height_and_length(probe)[1] - design.height_and_length(a)[1]
         gap = np.linalg.norm(h.evaluate(np.clip(s_rel, 0, rel[-1])) - design.points(probe), axis=1).max()
-        if gap <= tol or n >= 1024:
+        if gap <= 0.8 * tol or n >= 1024:  # 0.8: a margin for the error between the probes
             return rel, k, tau, np.append(probe, b)
         n = min(1024, max(2 * n, int(np.ceil(1.2 * n * (gap / tol) ** (1 / 3)))))
 
