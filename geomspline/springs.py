@@ -65,7 +65,7 @@ def touching_pitch(mean_diameter, wire_diameter):
     Examples
     --------
     >>> p = touching_pitch(20.0, 2.0)
-    >>> 2.0 < p < 2.0 / np.cos(np.arctan(2.0 / (np.pi * 20.0))) * 1.0001
+    >>> bool(2.0 < p < 2.0 / np.cos(np.arctan(2.0 / (np.pi * 20.0))) * 1.0001)
     True
     """
     r, d = 0.5 * float(mean_diameter), float(wire_diameter)
@@ -362,8 +362,10 @@ def compression_spring(mean_diameter, wire_diameter, free_length, active_coils, 
     Examples
     --------
     >>> s = compression_spring(20.0, 2.0, 40.0, 6)
-    >>> round(s.rate, 3), round(s.spring_index, 1), s.centerline.total_length > 6 * np.pi * 20
-    (2.753, 10.0, True)
+    >>> round(s.rate, 3), s.spring_index, s.spans[:2]
+    (3.304, 10.0, [(0.0, 1.0, 'closed'), (1.0, 1.5, 'transition')])
+    >>> bool(np.abs(np.hypot(*s.centerline.evaluate([0.0, 10.0, 100.0])[:, :2].T) - 10).max() < 1e-12)
+    True
     """
     dm = positive(mean_diameter, "mean_diameter")
     d = positive(wire_diameter, "wire_diameter")
