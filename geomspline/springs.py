@@ -129,33 +129,39 @@ class _Design:
         self.z_grid = z0 + np.concatenate([[0.0], np.cumsum(dz)])
         self.s_grid = np.concatenate([[0.0], np.cumsum(ds)])
 
-    def blend(self, theta, nu=0):
-        """B(theta): 0 on the closed coils, 1 on the active ones (product of the ramps)."""
+    def blend(self, theta, order):
+        """[B, B', ...] up to ``order`` (<= 2): B is 0 on the closed coils, 1 on the active
+        ones (the product of the two ramps)."""
         if not self.ramps:
-            return np.ones_like(theta) if nu == 0 else np.zeros_like(theta)
+            return [np.ones_like(theta)] + [np.zeros_like(theta)] * order
         (a1, w1), (a2, w2) = self.ramps
-        x1, x2 = (theta - a1) / w1, (a2 + w2 - theta) / w2
-        d1 = [_step(x1, n) / w1**n for n in range(3)]
-        d2 = [_step(x2, n) * (-1 / w2) ** n for n in range(3)]
-        if nu == 0:
-            return d1[0] * d2[0]
-        if nu == 1:
-            return d1[1] * d2[0] + d1[0] * d2[1]
-        return d1[2] * d2[0] + 2 * d1[1] * d2[1] + d1[0] * d2[2]
+        d1 = [_step((theta - a1) / w1, n) / w1**n for n in range(order + 1)]
+        d2 = [_step((a2 + w2 - theta) / w2, n) * (-1 / w2) ** n for n in range(order + 1)]
+        out = [d1[0] * d2[0]]
+        if order >= 1:
+            out.append(d1[1] * d2[0] + d1[0] * d2[1])
+        if order >= 2:
+            out.append(d1[2] * d2[0] + 2 * d1[1] * d2[1] + d1[0] * d2[2])
+        return out
 
-    def pitch(self, theta, nu=0):
-        """P(theta) = p_c + (lambda s(u) - p_c) B(theta) and its theta-derivatives."""
+    def pitches(self, theta, order):
+        """[P, P', ...] up to ``order`` (<= 2) of P(theta) = p_c + (lambda s(u) - p_c) B(theta)."""
         theta = np.asarray(theta, dtype=float)
         du = 1.0 / (2 * np.pi * self.active_coils)
         u = (theta - self.theta_active) * du
-        s = [self.scale * self.shape(u, n) * du**n for n in range(nu + 1)]
-        b = [self.blend(theta, n) for n in range(nu + 1)]
+        s = [self.scale * self.shape(u, n) * du**n for n in range(order + 1)]
+        b = self.blend(theta, order)
         f = s[0] - self.p_closed
-        if nu == 0:
-            return self.p_closed + f * b[0]
-        if nu == 1:
-            return s[1] * b[0] + f * b[1]
-        return s[2] * b[0] + 2 * s[1] * b[1] + f * b[2]
+        out = [self.p_closed + f * b[0]]
+        if order >= 1:
+            out.append(s[1] * b[0] + f * b[1])
+        if order >= 2:
+            out.append(s[2] * b[0] + 2 * s[1] * b[1] + f * b[2])
+        return out
+
+    def pitch(self, theta, nu=0):
+        """P(theta) or its derivative of order ``nu``."""
+        return self.pitches(theta, nu)[nu]
 
     def _panel(self, a, b):
         """Rise and arc length over [a, b] (8-point Gauss-Legendre; exact for the rise on
@@ -189,7 +195,7 @@ class _Design:
     def frames(self, theta):
         """Frenet frames (rows T, N, B) from r' and r''."""
         theta = np.asarray(theta, dtype=float)
-        c, c1 = self.pitch(theta) / (2 * np.pi), self.pitch(theta, 1) / (2 * np.pi)
+        c, c1 = (p / (2 * np.pi) for p in self.pitches(theta, 1))
         sn, cs = np.sin(theta), np.cos(theta)
         d1 = np.stack([-self.r * sn, self.r * cs, c], axis=-1)
         d2 = np.stack([-self.r * cs, -self.r * sn, c1], axis=-1)
@@ -200,7 +206,7 @@ class _Design:
 
     def natural(self, theta):
         """Curvature and torsion at theta (module docstring)."""
-        c, c1, c2 = (self.pitch(theta, n) / (2 * np.pi) for n in range(3))
+        c, c1, c2 = (p / (2 * np.pi) for p in self.pitches(theta, 2))
         r2 = self.r**2
         return r2**0.5 * np.sqrt(r2 + c * c + c1 * c1) / (r2 + c * c) ** 1.5, (c + c2) / (r2 + c * c + c1 * c1)
 
