@@ -19,6 +19,7 @@ from .fairing import FairingResult, FairingStep, curvature_roughness, discrete_c
 from .helix import HelixSpline, helix_spline, helix_spline_from_natural
 from .inflections import count_inflections, remove_inflections
 from .kurgla import kurgla1, kurgla2
+from .springs import Spring, compression_spring
 from .scattered import (PartitionOfUnityTPS, ShepardInterpolator, SurfaceFit, ThinPlateSpline,
                         fit_bspline_surface, sample_grid)
 
@@ -30,5 +31,5 @@ __all__ = [
     "discrete_curvature", "fair_points", "remove_inflections", "approximate_arcs",
     "kurgla1", "kurgla2", "HelixSpline", "helix_spline", "helix_spline_from_natural",
     "double_helix", "ShepardInterpolator", "ThinPlateSpline", "PartitionOfUnityTPS", "sample_grid",
-    "fit_bspline_surface", "SurfaceFit",
+    "fit_bspline_surface", "SurfaceFit", "Spring", "compression_spring",
 ]

@@ -381,7 +381,8 @@ def compression_spring(mean_diameter, wire_diameter, free_length, active_coils, 
     rho = positive(density, "density")
     tol = positive(tol, "tol")
     if d >= dm:
-        raise ValueError(f"wire_diameter {d:g} must be smaller than mean_diameter {dm:g} (the coil would close on its axis)")
+        raise ValueError(f"wire_diameter {d:g} must be smaller than mean_diameter {dm:g} "
+                         "(the coil would close on its axis)")
     if ends not in ENDS:
         raise ValueError(f"ends must be one of {', '.join(map(repr, ENDS))}, got {shown(ends)}")
     if handedness not in ("right", "left"):
@@ -408,7 +409,9 @@ def compression_spring(mean_diameter, wire_diameter, free_length, active_coils, 
     rise = free if ground else free - d
     shape = _pitch_shape(pitch, na)
     theta_a, theta_end = 2 * np.pi * dead, 2 * np.pi * total
-    ramps = [(theta_a, 2 * np.pi * width), (theta_end - theta_a - 2 * np.pi * width, 2 * np.pi * width)] if closed else []
+    ramps = []  # (start, width) of the blends at both ends of the active coils
+    if closed:
+        ramps = [(theta_a, 2 * np.pi * width), (theta_end - theta_a - 2 * np.pi * width, 2 * np.pi * width)]
     z0 = 0.0 if ground else 0.5 * d
     unit = _Design(r, p_c, 1.0, shape, theta_a, na, ramps, theta_end, z0)
     zero = _Design(r, p_c, 0.0, shape, theta_a, na, ramps, theta_end, z0)

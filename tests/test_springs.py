@@ -46,7 +46,7 @@ def test_uniform_spring_exact_helices_on_the_cylinder_and_ends_at_the_free_lengt
         if kind in ("closed", "active"):
             exact |= (n >= a) & (n <= b)
     assert exact.sum() > 0.5 * len(n)
-    assert np.abs(radial(p[exact]) - D / 2).max() <= 1e-9 * D
+    assert np.abs(radial(p[exact]) - D / 2).max() <= 1e-12 * D
     assert np.abs(radial(p) - D / 2).max() <= 1e-7 * D  # the transitions: within tol
     z0 = 0.0 if ends == "closed_ground" else d / 2
     np.testing.assert_allclose([p[0, 2], p[-1, 2]], [z0, L0 - z0], atol=1e-9 * L0)
@@ -58,7 +58,8 @@ def test_uniform_spring_exact_helices_on_the_cylinder_and_ends_at_the_free_lengt
         w = 0.5  # turns of each transition: its rise is w (p_c + p) / 2 (the blend is symmetric)
         p_active = (rise - (2 * s.dead_coils + w) * s.closed_pitch) / (NA - w)
         assert s.pitch(s.total_coils / 2) == pytest.approx(p_active, rel=1e-12)
-        assert s.height(1.0) - s.height(0.0) == pytest.approx(s.closed_pitch, rel=1e-14)  # the tip touches the coil above
+        # the tip touches the coil above
+        assert s.height(1.0) - s.height(0.0) == pytest.approx(s.closed_pitch, rel=1e-14)
     # every exact helix has the cylinder's radius and its span's pitch
     radii, pitches = h.radii, h.pitches
     assert np.abs(radii[[0, -1]] - D / 2).max() <= 1e-12 * D
@@ -169,7 +170,11 @@ def neighbour_gap(s, per_turn=180):
             m = int(np.argmin(dist))
             if dist[m] < best[0]:
                 best = (dist[m], u[i], u[j[m]])
-    f = lambda x: np.sum((h.evaluate(np.clip(x[0], 0, h.total_length)) - h.evaluate(np.clip(x[1], 0, h.total_length))) ** 2)  # noqa: E731
+
+    def f(x):
+        a, b = np.clip(x, 0, h.total_length)
+        return np.sum((h.evaluate(a) - h.evaluate(b)) ** 2)
+
     res = minimize(f, best[1:], method="Nelder-Mead", options={"xatol": 1e-10, "fatol": 1e-16})
     return min(best[0], np.sqrt(res.fun))
 
