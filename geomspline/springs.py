@@ -87,8 +87,10 @@ def _pitch_shape(pitch, active_coils):
     if callable(pitch):
         u = np.linspace(0.0, 1.0, max(33, 8 * int(np.ceil(active_coils)) + 1))
         v = np.asarray(pitch(u), dtype=float)
-        if v.shape != u.shape:
-            raise ValueError(f"pitch(u) must return one value per u, got shape {v.shape} for {u.shape}")
+        try:
+            v = np.broadcast_to(v, u.shape).astype(float)
+        except ValueError:
+            raise ValueError(f"pitch(u) must return one value per u, got shape {v.shape} for {u.shape}") from None
         _check_shape_values(u, v)
         return make_interp_spline(u, v, k=5)
     table = np.array(pitch, dtype=float)

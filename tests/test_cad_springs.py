@@ -53,6 +53,15 @@ def test_builder_and_algebra_mode_agree(ground):
     assert moved.volume == pytest.approx(part.part.volume, rel=1e-9)
 
 
+def test_left_handed_open_spring_is_the_mirror_image():
+    right = gb.CompressionSpring(D, d, 30.0, 4, ends="open")
+    left = gb.CompressionSpring(D, d, 30.0, 4, ends="open", handedness="left")
+    assert left.is_valid and len(left.solids()) == 1
+    assert left.volume == pytest.approx(right.volume, rel=1e-9)
+    mirrored = right.mirror(bd.Plane.XZ)
+    assert (left - mirrored).volume < 1e-6 * left.volume  # the same solid
+
+
 def test_variable_pitch_measured_on_the_solid():
     table = [[0, 1.0], [0.5, 2.0], [1, 1.0]]
     spring = gb.CompressionSpring(D, d, 70.0, NA, ends="closed", pitch=table, tol=1e-6)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from geomspline.helix import transport
+from geomspline.helix import helix_spline, transport
 from geomspline.springs import SpringWarning, compression_spring, touching_pitch
 
 D, d, L0, NA = 20.0, 2.0, 50.0, 6
@@ -81,6 +81,37 @@ def test_centerline_within_tol_of_its_design_between_the_checked_points(pitch, t
     assert np.linalg.norm(p - want, axis=1).max() <= tol * D
     assert s.deviation <= tol * D
     assert np.abs(radial(p) - D / 2).max() <= tol * D
+
+
+def test_varying_parts_converge_faster_than_midpoint_sampling():
+    """The paired halves (mean -/+ a third of the change) cut the error of a transition by
+    at least 8 per halving of the segments; sampling each piece at its midpoint (Definition
+    6.3.4) only by 4."""
+    from geomspline.helix import helix_spline_from_natural
+    from geomspline.springs import _varying_part
+
+    s = spring()
+    design = s._design
+    a, b = (2 * np.pi * t for t in s.spans[1][:2])
+    assert s.spans[1][2] == "transition"
+    theta = np.linspace(a, b, 4001)
+    want = design.points(theta)
+    s_of = design.height_and_length(theta)[1] - design.height_and_length(a)[1]
+
+    def error(h):
+        return np.linalg.norm(h.evaluate(np.clip(s_of, 0, h.total_length)) - want, axis=1).max()
+
+    ours, midpoint = [], []
+    for n in (8, 16, 32):
+        rel, k, tau, _ = _varying_part(design, a, b, n)
+        ours.append(error(helix_spline(rel, k, tau, origin=want[0], frame=design.frames(np.array(a)))))
+        th = design.theta_at(np.linspace(0, rel[-1], 4 * n + 1)[1::2] + design.height_and_length(a)[1],
+                             np.linspace(a, b, 4 * n + 1)[1::2])  # the midpoints of 2n equal pieces
+        kk, tt = design.natural(th)
+        midpoint.append(error(helix_spline_from_natural(kk, tt, rel[-1], 2 * n, origin=want[0],
+                                                        frame=design.frames(np.array(a)))))
+    assert ours[1] <= ours[0] / 8 and ours[2] <= ours[1] / 8
+    assert midpoint[2] >= midpoint[1] / 5 and ours[2] < midpoint[2] / 100
 
 
 def end_frames(h):
