@@ -123,8 +123,8 @@ class _Design:
         knots = [np.linspace(0.0, theta_end, int(np.ceil(theta_end / (2 * np.pi) * _PANELS_PER_TURN)) + 1)]
         for a, w in ramps:
             knots.append([a, a + w])
-        x = getattr(shape, "x", None) if not hasattr(shape, "t") else shape.t
-        knots.append(theta_active + 2 * np.pi * active_coils * np.asarray(x))
+        u_knots = shape.t if hasattr(shape, "t") else shape.x  # BSpline or CubicSpline
+        knots.append(theta_active + 2 * np.pi * active_coils * np.asarray(u_knots))
         g = np.unique(np.concatenate(knots))
         self.grid = g[(g >= 0) & (g <= theta_end)]
         dz, ds = self._panel(self.grid[:-1], self.grid[1:])
@@ -268,9 +268,9 @@ class Spring:
     spans : list of (start_turn, end_turn, kind)
         Turns from the bottom tip; kind "closed", "transition", "active" (exact helices:
         "closed", "active" of uniform pitch) or "variable".
-    deviation : float
+    deviation, tol : float
         Largest distance of the centreline from the designed curve on the cylinder
-        (exact helices: rounding; the other spans: at most ``tol`` x D).
+        (exact helices: rounding; the other spans: at most ``tol`` x D), and that tol.
     rate, solid_height, wire_length, mass, spring_index, wahl_factor
     slenderness, buckling_limit, buckling : float, float, str or None
     """
@@ -430,6 +430,9 @@ def compression_spring(mean_diameter, wire_diameter, free_length, active_coils, 
         edges, kinds = [0.0, theta_end], ["active" if uniform else "variable"]
     spans = [(a, b, kind) for a, b, kind in zip(edges[:-1], edges[1:], kinds) if b > a]
     centerline, deviation = _centerline(design, spans, tol * dm)
+    if not deviation <= tol * dm:
+        raise ValueError(f"tol {tol:g}: the centreline reached only {deviation / dm:.3g} x D of its design "
+                         "(with 1024 segments in each part of at most a turn); ask for a larger tol")
     if handedness == "left":
         centerline = _mirrored(centerline)
     index = dm / d
