@@ -130,13 +130,13 @@ _BATCH = 8  # candidate ends tested at once
 def _longest(q, i, last, tol, data):
     """Largest e <= last with q[i..e] within tol of one primitive: galloping, then
     bisection, each round on a batch of candidate ends."""
-    good, bad, step = min(i + 1, last), None, 2
+    good, bad, step, batch = min(i + 1, last), None, 2, _BATCH
     while bad is None and good < last:
-        ends = np.minimum(i + step * 2 ** np.arange(_BATCH), last)
+        ends = np.minimum(i + step * 2 ** np.arange(batch), last)
         ends = np.unique(ends[ends > good])
         ok = _fits(q, i, ends, tol, data)
-        if ok.all():
-            good, step = int(ends[-1]), step * 2 ** _BATCH
+        if ok.all():  # further on, three doublings a batch (never far past the run's end)
+            good, step, batch = int(ends[-1]), step * 2 ** batch, 3
         else:
             first = int(np.argmin(ok))
             bad = int(ends[first])
