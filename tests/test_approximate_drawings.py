@@ -238,3 +238,16 @@ def test_corners_live_in_one_spline():
     y = s.sample(5000)  # uniform in arc length: no jump anywhere, corners included
     assert np.hypot(*np.diff(y, axis=0).T).max() <= s.total_length / 4999 * (1 + 1e-9)
     assert s.distance_to(p).max() <= 1e-3
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_a_polygon_given_by_its_vertices_keeps_them_as_corners(closed):
+    """A square of four points (a CAD polygon): its vertices are corners from the start
+    (found, not added after a failed chain), its sides exact lines."""
+    sq = np.array([[0, 0], [10, 0], [10, 10], [0, 10.0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CornerWarning)
+        s = approximate_arcs(sq, 0.01, closed=closed)
+    assert len(s) == (4 if closed else 3) and (s.curvatures == 0).all() and len(s.added_corners) == 0
+    assert s.corners.tolist() == ([0, 1, 2, 3] if closed else [1, 2])
+    np.testing.assert_allclose(s.start_points, sq[:len(s)], atol=1e-12)

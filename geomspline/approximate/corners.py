@@ -12,7 +12,8 @@ does not tilt a fit over many points: this is a corner in the sense of the toler
 not a large angle between two tiny noisy edges.  Where the points are sparser than the
 window (one neighbour each side) the fits are the chords and the turn must also stand
 out: at least twice the turns at both neighbours (or, for two corners on one edge, each
-at least twice the turn on its other side).  Both sides must reach half the
+at least twice the turn on its other side), or turn by twice the corner angle (a
+polygon's vertices).  Both sides must reach half the
 window (no corners from the few points at an open end).  Of several corners within one
 window, the sharpest is kept.
 """
@@ -102,7 +103,7 @@ def detect_corners(p, tol, closed, corner_angle):
     prev, nxt = np.roll(turn, 1), np.roll(turn, -1)
     # two corners on one edge (a stroke's square end): each stands out on its other side
     pair = (turn >= corner_angle) & (nxt >= corner_angle) & (turn >= 2 * prev) & (nxt >= 2 * np.roll(turn, -2))
-    ok &= ~sparse | (turn >= 2 * np.maximum(prev, nxt)) | pair | np.roll(pair, 1)
+    ok &= ~sparse | (turn >= 2 * np.maximum(prev, nxt)) | pair | np.roll(pair, 1) | (turn >= 2 * corner_angle)
     # the sharpest within a window: no stronger candidate within w before or after
     cand = np.flatnonzero(ok)
     sc = s[cand]
