@@ -1,0 +1,266 @@
+"""Arc welding of existing G-code: runs of G1 moves rewritten as certified G2/G3 arcs.
+
+A run is a sequence of consecutive ``G1`` lines in G17, G90, G91.1 (incremental
+centres), the same feed and no Z change, all extruding at one rate (within 5 %) or
+none extruding.  Every other line -- comments, M-codes, tool changes, G0, feed and mode
+changes, expressions -- is passed through byte for byte and ends the run.  A run is cut
+into pieces at its corners (turns of 30 degrees or more) and where its chords are too
+long for any arc within tol; each piece is welded (``fit.weld_piece``) when that
+certifies and gains moves, else passed through.  E of a welded piece stays
+proportional to length, and its total is that of the input exactly (in the input's E
+decimals); the end points of each piece are the input's vertices.
+
+Lines are read and written as text that maps bytes one to one (latin-1), with their
+own line ends; the welder holds one run at a time (at most ``MAX_RUN`` moves).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..io import InputError
+from ..export.gcode import _format_int
+from .fit import grbl_accepts, weld_piece
+from .parse import State, candidate, follow
+
+__all__ = ["weld_gcode", "WeldStats", "FIRMWARES", "grbl_accepts"]
+
+MAX_RUN = 20_000
+E_VARIANCE = 0.05
+CORNER = np.radians(30.0)
+
+
+@dataclass(frozen=True)
+class Firmware:
+    """What a controller takes: default decimals (mm), smallest arc radius (mm)."""
+
+    digits: int
+    min_radius: float
+
+
+FIRMWARES = {"linuxcnc": Firmware(4, 0.00005 * 25.4), "grbl": Firmware(3, 0.0),
+             "marlin": Firmware(3, 0.0), "klipper": Firmware(3, 0.0)}
+
+
+@dataclass
+class WeldStats:
+    """Counts of one welding pass; ``error`` the largest certified distance of a welded
+    piece from its input polyline."""
+
+    lines: int = 0
+    moves_in: int = 0
+    moves_out: int = 0
+    arcs: int = 0
+    pieces: int = 0
+    error: float = 0.0
+
+
+def weld_gcode(lines, tol, *, firmware="marlin", digits=None, min_radius=None, max_radius=None,
+               source="<input>", stats=None):
+    """Yield the lines of a G-code program with its G1 runs welded into arcs.
+
+    Parameters
+    ----------
+    lines : iterable of str
+        The program's lines, each with its line end (as ``open(..., newline="")`` gives).
+    tol : float
+        Largest distance, in program units, between the written path of a welded piece
+        (after rounding) and its input polyline, both ways.
+    firmware : {"linuxcnc", "grbl", "marlin", "klipper"}, keyword-only
+        Sets the default decimals and the smallest arc radius.
+    digits : int, optional, keyword-only
+        Output decimals of X, Y, I, J (default: the firmware's, 4 or 3 in mm, one more in
+        inch; never fewer than the run's input has).
+    min_radius, max_radius : float, optional, keyword-only
+        Bounds on arc radii (program units).
+    source : str, keyword-only
+        The file named in errors (``FILE:LINE: message``).
+    stats : WeldStats, optional, keyword-only
+        Filled in as the lines go.
+
+    Yields
+    ------
+    str
+
+    Raises
+    ------
+    geomspline.io.InputError
+        A malformed motion line or binary data (naming FILE:LINE).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, np.pi / 2, 21)  # a quarter circle of radius 10 in 20 moves
+    >>> program = ["G17 G21 G90 G91.1\\n", "G0 X10 Y0\\n", "F600\\n"]
+    >>> program += [f"G1 X{10 * np.cos(a):.4f} Y{10 * np.sin(a):.4f}\\n" for a in t[1:]] + ["M2\\n"]
+    >>> list(weld_gcode(program, 0.01, firmware="linuxcnc"))[3:]  # between the vertices and the chords
+    ['G3 X0 Y10 I-10.0169 J-0.0169\\n', 'M2\\n']
+    """
+    if firmware not in FIRMWARES:
+        raise ValueError(f"firmware must be one of {', '.join(FIRMWARES)}, got {firmware!r}")
+    if not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
+    if digits is not None and not (int(digits) == digits and 3 <= digits <= 9):
+        raise ValueError(f"digits must be an integer in 3..9, got {digits!r}")
+    welder = _Welder(tol, FIRMWARES[firmware], digits, (min_radius, max_radius), stats or WeldStats())
+    state = State()
+    for number, line in enumerate(lines, 1):
+        body = line.rstrip("\r\n")
+        if "\0" in body:
+            raise InputError(source, "a NUL byte: binary data, not G-code", number)
+        move = candidate(body) if state.weldable() else None
+        yield from welder.take(state, move, line)
+        follow(state, body, (source, number))
+        welder.stats.lines = number
+    yield from welder.flush()
+
+
+class _Welder:
+    """The run being collected, and its welding when it ends."""
+
+    def __init__(self, tol, firmware, digits, limits, stats):
+        self.tol, self.firmware, self.digits, self.limits, self.stats = tol, firmware, digits, limits, stats
+        self.run = []  # (line, x, y, E increment or None, words' decimals, E word or None)
+        self.start = None  # (x, y, absolute E or None, relative E, inch)
+
+    def take(self, state, move, line):
+        """Lines to write before ``line`` is followed: ``line`` joins the run, or ends it."""
+        step = self._step(state, move) if move is not None else None
+        if step is None:
+            yield from self.flush()
+            yield line
+            return
+        if self.run and (len(self.run) >= MAX_RUN or not self._same_rate(step)):
+            yield from self.flush()
+        if not self.run:
+            self.start = (state.pos["X"], state.pos["Y"], state.pos["E"], state.e_relative, state.inch)
+        self.run.append((line, *step))
+
+    def _step(self, state, move):
+        """(x, y, e increment, decimals) of a move that may join a run, else None."""
+        w, pos = move.words, state.pos
+        if move.feed is not None and move.feed != state.feed or state.feed is None:
+            return None
+        if "Z" in w and w["Z"] != pos["Z"]:
+            return None
+        x, y = w.get("X", pos["X"]), w.get("Y", pos["Y"])
+        if x == pos["X"] and y == pos["Y"]:
+            return None
+        de = None
+        if "E" in w:
+            if state.e_relative:
+                de = w["E"]
+            elif pos["E"] is not None:
+                de = w["E"] - pos["E"]
+            else:
+                return None
+            if de < 0:
+                return None  # a wipe that retracts: left as it is
+            de = de or None
+        return x, y, de, move.decimals, w.get("E")
+
+    def _same_rate(self, step):
+        """Whether a step extrudes at the run's rate (within E_VARIANCE), or neither does."""
+        (x0, y0, e0), (x1, y1) = self.run[0][1:4], self.run[-1][1:3]
+        if e0 is None or step[2] is None:
+            return e0 is None and step[2] is None
+        rate0 = e0 / np.hypot(x0 - self.start[0], y0 - self.start[1])
+        rate = step[2] / np.hypot(step[0] - x1, step[1] - y1)
+        return abs(rate / rate0 - 1) <= E_VARIANCE
+
+    def flush(self):
+        """The lines of the run collected so far: welded pieces, the rest as they were."""
+        run, self.run = self.run, []
+        if not run:
+            return
+        self.stats.moves_in += len(run)
+        grid = _grid(run, self.start, self.digits or self.firmware.digits + self.start[4])
+        if len(run) < 3 or grid is None:
+            self.stats.moves_out += len(run)
+            yield from (r[0] for r in run)
+            return
+        v, d, e, e_abs = grid
+        cuts = _cuts(v, self.tol * 10**d)
+        mm = 25.4 if self.start[4] else 1.0
+        for i0, i1 in zip(cuts[:-1], cuts[1:]):
+            welded = None
+            if i1 - i0 >= 3:
+                welded = weld_piece(v[i0:i1 + 1], d, self.tol, limits=self.limits,
+                                    controller_min_radius=self.firmware.min_radius / mm, mm=mm)
+            if welded is None:
+                self.stats.moves_out += i1 - i0
+                yield from (r[0] for r in run[i0:i1])
+                continue
+            self.stats.moves_out += len(welded.lines)
+            self.stats.arcs += welded.arcs
+            self.stats.pieces += 1
+            self.stats.error = max(self.stats.error, welded.error)
+            last = i0
+            for end, text in zip(welded.ends, welded.lines):
+                end += i0
+                line = run[end - 1][0]
+                if end == last + 1 and not text.startswith("G2") and not text.startswith("G3"):
+                    yield line  # one input move kept as it is
+                else:
+                    yield text + _e_word(e, e_abs, last, end) + line[len(line.rstrip("\r\n")):]
+                last = end
+
+
+def _e_word(e, e_abs, i, j):
+    """`` E...`` of a move from vertex i to j: the E of the input moves it replaces."""
+    if e is None:
+        return ""
+    value = e_abs[j] if e_abs is not None else int(e[0][i:j].sum())
+    if e_abs is not None and e_abs[j] == e_abs[i]:
+        return ""
+    return " E" + _format_int([int(value)], e[1])[0]
+
+
+def _decimals(values, at_least):
+    """Fewest decimals >= at_least (at most 9) that write every value exactly, or None."""
+    values = np.asarray(values, float)
+    for d in range(at_least, 10):
+        scaled = values * 10.0**d
+        if np.all(np.abs(scaled - np.rint(scaled)) <= 1e-6):
+            return d
+    return None
+
+
+def _grid(run, start, digits):
+    """The run on integer grids: vertices (n+1, 2) at d decimals, d, E increments with
+    their decimals (or None) and absolute E at each vertex (or None); None when a value
+    needs more than 9 decimals."""
+    xy = np.array([start[:2]] + [r[1:3] for r in run], float)
+    d = _decimals(xy, max([digits] + [r[4].get(a, 0) for r in run for a in "XY"]))
+    if d is None:
+        return None
+    v = np.rint(xy * 10.0**d).astype(np.int64)
+    if all(r[3] is None for r in run):
+        return v, d, None, None
+    relative = start[3]
+    if relative:
+        values = np.array([r[5] or 0.0 for r in run])
+    else:
+        values = [start[2]]
+        for r in run:
+            values.append(values[-1] if r[5] is None else r[5])
+    de = _decimals(values, max(r[4].get("E", 0) for r in run))
+    if de is None:
+        return None
+    e = np.rint(np.asarray(values) * 10.0**de).astype(np.int64)
+    return (v, d, (e, de), None) if relative else (v, d, (np.diff(e), de), e)
+
+
+def _cuts(v, tol):
+    """Vertex indices where a run is cut into pieces: its ends, its corners (a turn of
+    CORNER or more) and vertices whose chords sag more than 2 tol on the circle through
+    them and their neighbours (no arc within tol follows both)."""
+    a = (v[1:-1] - v[:-2]).astype(float)
+    b = (v[2:] - v[1:-1]).astype(float)
+    cross = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+    dot = (a * b).sum(axis=1)
+    la, lb, lab = np.hypot(*a.T), np.hypot(*b.T), np.hypot(*(a + b).T)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sag = np.maximum(la, lb) ** 2 * cross / (4 * la * lb * lab)
+    cut = (np.arctan2(cross, dot) >= CORNER) | ~(sag <= 2 * tol)
+    return np.concatenate([[0], 1 + np.flatnonzero(cut), [len(v) - 1]])

@@ -1,0 +1,94 @@
+"""One piece of a run (a polyline without corners) as certified lines and arcs.
+
+The piece's vertices are joined by the longest certified arcs (``arcs.greedy_arcs``,
+within tol less a rounding allowance), then written by the G-code writer's own move
+rounding (``export.gcode._moves``: each centre on the output grid so that start and end
+radii agree within one unit; the vertices are on the grid already).  The piece is kept
+only when the arcs' certified deviation plus the writer's bound of the written path
+from them is within tol and every arc passes grbl's radius rule.  Every move ends on an
+input vertex and carries the E of the input moves it replaces.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..arcspline import ArcSpline
+from ..export.gcode import _format_int, _moves
+from .arcs import greedy_arcs
+
+_ALLOWANCES = (1.5, 3.0, 6.0)  # rounding allowances tried, in output units
+
+
+@dataclass
+class Welded:
+    """A welded piece: per move its last input vertex and its text (no newline), the
+    arcs written, and the certified two-sided distance of the written path from the
+    piece's polyline."""
+
+    ends: list
+    lines: list
+    arcs: int
+    error: float
+
+
+def grbl_accepts(start, end, centre, mm=1.0):
+    """grbl's check of arcs (start, end, centre (n, 2) in program units, ``mm``
+    millimetres per unit): radii at start and end differ by at most 0.005 mm, or else by
+    at most 0.1 % of the radius and 0.5 mm."""
+    r0 = np.hypot(*(np.asarray(start, float) - centre).T) * mm
+    r1 = np.hypot(*(np.asarray(end, float) - centre).T) * mm
+    diff = np.abs(r0 - r1)
+    return (diff <= 0.005) | ((diff <= 0.5) & (diff <= 0.001 * r0))
+
+
+def weld_piece(v, d, tol, *, limits=(None, None), controller_min_radius=0.0, mm=1.0):
+    """The welded moves of one piece, or None when welding gains nothing or cannot
+    certify.  ``v``: (k+1, 2) int vertices in units of 10^-d; ``limits``: (min, max)
+    arc radius; arcs below ``controller_min_radius`` are lines; ``mm`` per unit."""
+    h = 10.0**-d
+    p = v * h
+    for allowance in _ALLOWANCES:
+        fit_tol = tol - allowance * h
+        if fit_tol <= 0:
+            return None
+        moves = greedy_arcs(p, fit_tol, limits)
+        if len(moves) >= len(v) - 1:
+            return None
+        vi, _, arc, ccw, offsets, bound = _moves(_spline(p, moves), d, controller_min_radius)
+        if len(vi) != len(moves) + 1:
+            return None  # a move the writer split or dropped: left as it was
+        deviation = max(dev for *_, dev in moves)
+        if deviation + bound <= tol:
+            break
+    else:
+        return None
+    ends = [m[1] for m in moves]
+    if (vi != v[[0] + ends]).any():
+        return None
+    centre = vi[:-1] + offsets
+    if not grbl_accepts(vi[:-1][arc] * h, vi[1:][arc] * h, centre[arc] * h, mm).all():
+        return None
+    text = np.array(_format_int(np.c_[vi[1:], offsets].ravel().tolist(), d), dtype=object).reshape(-1, 4)
+    lines = [f"{('G3' if ccw[i] else 'G2') if arc[i] else 'G1'} X{x} Y{y}" + (f" I{ci} J{cj}" if arc[i] else "")
+             for i, (x, y, ci, cj) in enumerate(text)]
+    return Welded(ends, lines, int(arc.sum()), float(deviation + bound))
+
+
+def _spline(p, moves):
+    """The moves as an ArcSpline with a corner at every joint."""
+    starts, tangents, curvatures, lengths = [], [], [], []
+    for i, j, centre, sweep, _ in moves:
+        a, b = p[i], p[j]
+        if centre is None:
+            chord = b - a
+            length = float(np.hypot(*chord))
+            starts.append(a), tangents.append(chord / length), curvatures.append(0.0), lengths.append(length)
+            continue
+        radial = (a - centre) / np.hypot(*(a - centre))
+        side = np.sign(sweep)
+        r = float(np.hypot(*(a - centre)))
+        starts.append(a), tangents.append(side * np.array([-radial[1], radial[0]]))
+        curvatures.append(side / r), lengths.append(r * abs(sweep))
+    return ArcSpline(np.array(starts), np.array(tangents), np.array(curvatures), np.array(lengths),
+                     corners=range(1, len(moves)))

@@ -1,0 +1,158 @@
+"""G-code lines as the welder sees them: the few that may join a run, and the modal
+state every other line leaves behind.
+
+A line may join a run only if it is exactly ``G1`` followed by X, Y, Z, E and F words
+(numbers, no comment, no line number or checksum).  Every other line is passed through
+as it is; the state (position, plane, units, distance modes, feed, extruder mode) is
+followed through the lines made of plain words, and a line this module cannot follow
+(expressions ``#<v>`` and ``[ ]``, O-words, macros, homing, offsets) forgets the
+position until absolute moves give it again.
+"""
+
+import re
+from dataclasses import dataclass, field
+
+from ..io import InputError
+
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)"
+_WORD = re.compile(rf"\s*([A-Za-z])\s*({_NUMBER})")
+_COMMENT = re.compile(r"\([^)]*\)|;.*$")
+_CANDIDATE = re.compile(rf"\s*[Gg]0*1(?![\d.])(?:\s*[XYZEFxyzef]\s*{_NUMBER})+\s*")
+_MOTION_WORD = re.compile(r"^\s*(?:[Nn]\d+\s*)?[Gg]0*[0-3](?![\d.])")
+# G codes that leave the position as it was in program coordinates
+_MODAL = {4, 17, 18, 19, 20, 21, 40, 49, 61, 61.1, 64, 80, 90, 91, 90.1, 91.1, 93, 94, 95}
+AXES = "XYZE"
+
+
+@dataclass
+class Move:
+    """A candidate G1: its end words (values and decimals), the feed word if any."""
+
+    words: dict
+    decimals: dict
+    feed: float = None
+
+
+@dataclass
+class State:
+    """Modal state after the lines so far; positions are None where unknown."""
+
+    pos: dict = field(default_factory=lambda: dict.fromkeys(AXES))
+    motion: float = None
+    plane: int = 17
+    inch: bool = False
+    absolute: bool = True
+    arc_incremental: bool = True
+    feed_mode: int = 94
+    compensation: bool = False
+    e_relative: bool = False
+    feed: float = None
+
+    def weldable(self):
+        """Whether a G1 now may be rewritten as arcs (G17, G90, G91.1, feed per minute or
+        per revolution, no cutter compensation, the XY position known)."""
+        return (self.plane == 17 and self.absolute and self.arc_incremental and self.feed_mode != 93
+                and not self.compensation and self.pos["X"] is not None and self.pos["Y"] is not None)
+
+
+def candidate(code):
+    """The Move of a line that may join a run, else None."""
+    if not _CANDIDATE.fullmatch(code):
+        return None
+    words, decimals = {}, {}
+    for letter, number in _WORD.findall(code)[1:]:
+        letter = letter.upper()
+        if letter in words:
+            return None  # a repeated word: left to ``follow``, which reports it
+        words[letter] = float(number)
+        decimals[letter] = len(number.partition(".")[2])
+    feed = words.pop("F", None)
+    decimals.pop("F", None)
+    if "X" not in words and "Y" not in words:
+        return None
+    return Move(words, decimals, feed)
+
+
+def _words(code):
+    """(letter, value) pairs of a line of plain words, or None when it holds anything else."""
+    code = _COMMENT.sub(" ", code)
+    pairs, end = [], 0
+    for m in _WORD.finditer(code):
+        if code[end:m.start()].strip():
+            return None
+        pairs.append((m.group(1).upper(), float(m.group(2))))
+        end = m.end()
+    if code[end:].strip():
+        return None
+    return pairs
+
+
+def follow(state, code, where):
+    """Update ``state`` by one line's code (newline stripped); ``where`` = (file, line)
+    for errors.  A malformed motion line is an InputError naming FILE:LINE."""
+    pairs = _words(code)
+    if pairs is None:
+        if _MOTION_WORD.match(_COMMENT.sub(" ", code)) and not re.search(r"[#\[<=*]", code):
+            raise InputError(where[0], f"cannot read this motion line: {code.strip()!r}", where[1])
+        state.pos = dict.fromkeys(AXES)  # an expression, a macro, a checksum: position unknown
+        return
+    seen, gs, ms = {}, [], []
+    for letter, value in pairs:
+        if letter == "G":
+            gs.append(round(value, 1))
+        elif letter == "M":
+            ms.append(value)
+        elif letter in seen and letter in "XYZEFIJKR":
+            raise InputError(where[0], f"{letter} given twice in one line: {code.strip()!r}", where[1])
+        else:
+            seen[letter] = value
+    for g in gs:
+        _g_code(state, g)
+    for m in ms:
+        if m in (82, 83):
+            state.e_relative = m == 83
+    if "F" in seen:
+        state.feed = seen["F"]
+    if 92 in gs:
+        for axis in AXES:
+            if axis in seen:
+                state.pos[axis] = seen[axis]
+        if not any(axis in seen for axis in AXES):
+            state.pos = dict.fromkeys(AXES)
+        return
+    if any(g not in _MODAL and g not in (0, 1, 2, 3) for g in gs):
+        state.pos = dict.fromkeys(AXES)  # homing, probing, offsets, canned cycles, ...
+        return
+    if any(axis in seen for axis in AXES) and state.motion in (0, 1, 2, 3):
+        _advance(state, seen)
+
+
+def _g_code(state, g):
+    if g in (0, 1, 2, 3):
+        state.motion = g
+    elif g in (17, 18, 19):
+        state.plane = int(g)
+    elif g in (20, 21):
+        state.inch = g == 20
+    elif g in (90, 91):
+        state.absolute = g == 90
+    elif g in (90.1, 91.1):
+        state.arc_incremental = g == 91.1
+    elif g in (93, 94, 95):
+        state.feed_mode = int(g)
+    elif g in (40, 41, 42, 41.1, 42.1):
+        state.compensation = g != 40
+    elif g == 80:
+        state.motion = None
+
+
+def _advance(state, seen):
+    """The position after a move with the words ``seen``."""
+    for axis in AXES:
+        if axis not in seen:
+            continue
+        relative = state.e_relative if axis == "E" else not state.absolute
+        if relative:
+            state.pos[axis] = None if state.pos[axis] is None else state.pos[axis] + seen[axis]
+        else:
+            state.pos[axis] = seen[axis]
