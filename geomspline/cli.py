@@ -18,6 +18,7 @@ from .console import Summary, UserError, fair_curve, fairness_notes, sample_on_g
 from .export import WRITE_FORMATS
 from .io import MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, read_curve, read_points, write_points
 from .options import cli_kwargs, option
+from .weld import command as weld_command
 
 __all__ = ["main"]
 
@@ -487,6 +488,7 @@ def build_parser():
     p.set_defaults(func=cmd_report, iterations=None, noise=None, lam=cli_kwargs("biarc", "lam")["default"], feed=None,
                    chord_tol=None, grid=(33, 33))
 
+    weld_command.add_parser(sub, [common])
     p = sub.add_parser("demo", parents=[common], help="run everything on the bundled examples")
     p.add_argument("--out", default="demo-output", help="output folder (default: demo-output)")
     p.set_defaults(func=cmd_demo)

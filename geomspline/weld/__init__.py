@@ -188,7 +188,7 @@ class _Welder:
                 welded = weld_piece(v[i0:i1 + 1], d, self.tol, limits=self.limits,
                                     controller_min_radius=self.firmware.min_radius / mm, mm=mm)
             if welded is None:
-                self.stats.moves_out += i1 - i0
+                self.stats.moves_out += int(i1 - i0)
                 yield from (r[0] for r in run[i0:i1])
                 continue
             self.stats.moves_out += len(welded.lines)
