@@ -1,0 +1,53 @@
+"""Welded programs run through LinuxCNC's own interpreter (rs274, see test_gcode_rs274):
+it accepts every arc, and the canonical moves it prints for the welded program stay
+within tol of those of the input program, both ways."""
+
+import numpy as np
+import pytest
+
+from geomspline.weld import weld_gcode
+
+from drawings import NAMES
+from gcode_paths import cnc_program, polyline, samples
+from test_gcode_rs274 import PRINTED, canonical, rs274, run  # noqa: F401 (fixture)
+
+pytestmark = pytest.mark.extras  # needs LinuxCNC's rs274
+
+
+def _cuts(root, text, tmp_path, name):
+    """rs274's feed moves of a program, sampled (arcs as it runs them)."""
+    status, canon, messages = run(root, text, tmp_path, name)
+    assert status == 0, messages
+    calls = canonical(canon)
+    assert "PROGRAM_END" in [c[0] for c in calls]
+    return calls
+
+
+@pytest.mark.parametrize("tol, names, scale", [(0.01, NAMES, 10.0), (0.002, ("slot", "tab"), 3.0)])
+def test_rs274_runs_the_welded_program_within_tol(rs274, tmp_path, tol, names, scale):
+    before = cnc_program(names, scale=scale, spacing=0.06 * scale)
+    after = "".join(weld_gcode(before.splitlines(keepends=True), tol, firmware="linuxcnc"))
+    calls_in, calls_out = _cuts(rs274, before, tmp_path, "in.ngc"), _cuts(rs274, after, tmp_path, "out.ngc")
+    names = [c[0] for c in calls_out]
+    assert names.count("ARC_FEED") > 0 and len(calls_out) < len(calls_in)
+    # the same traverses, plunges and program end: every call but the feed moves
+    assert [c for c in calls_out if c[0] not in ("STRAIGHT_FEED", "ARC_FEED")] == \
+        [c for c in calls_in if c[0] not in ("STRAIGHT_FEED", "ARC_FEED")]
+    step = tol / 4
+    path_in, path_out = _path(calls_in, step), _path(calls_out, step)
+    reach = tol + 2 * PRINTED
+    assert polyline(path_in).distance_to(path_out).max() <= reach
+    assert polyline(path_out).distance_to(path_in).max() <= reach + step**2  # the sampled arcs' sag (r >= 1)
+
+
+def _path(calls, step):
+    """XY points along every move rs274 makes, at most ``step`` apart (its arcs as spirals
+    from the start radius to the end radius, as it runs them)."""
+    start, moves = None, []
+    for name, v in calls:
+        if name in ("STRAIGHT_TRAVERSE", "STRAIGHT_FEED"):
+            start = start or (v[0], v[1])
+            moves.append((1, (v[0], v[1]), None, None))
+        elif name == "ARC_FEED":  # end (first, second axis), centre, turn (> 0 counter-clockwise), ...
+            moves.append((3 if v[4] > 0 else 2, (v[0], v[1]), (v[2], v[3]), None))
+    return samples(start, moves, step)
