@@ -171,3 +171,19 @@ def test_command_file_and_pipe(tmp_path, capsys):
                            input=source.read_bytes(), capture_output=True, check=True)
     assert piped.stdout == out.read_bytes() and b"certified" in piped.stderr
     check_welded(source.read_text(), out.read_text(), 0.02)
+
+
+def test_interrupt_leaves_no_file(tmp_path, monkeypatch):
+    """Ctrl-C in the middle of a file: neither the target nor a temporary file is left."""
+    import geomspline.weld.command as command
+
+    def interrupted(lines, *args, **kwargs):
+        for number, line in enumerate(lines):
+            if number == 100:
+                raise KeyboardInterrupt
+            yield line
+
+    monkeypatch.setattr(command, "weld_gcode", interrupted)
+    target = tmp_path / "out.gcode"
+    assert main(["arcweld", str(DATA / "prusa-torus-m82.gcode"), "-o", str(target), "--tol", "0.02", "-q"]) == 2
+    assert list(tmp_path.iterdir()) == []

@@ -46,7 +46,7 @@ def run(args):
     size = None if args.input == "-" else os.path.getsize(args.input)
     bar = Progress("arcweld", quiet=args.quiet)
     try:
-        with _reader(args.input) as lines, _writer(args.target) as out:
+        with _stream(args.input, False) as lines, _stream(args.target, True) as out:
             done = 0
             for line in weld_gcode(lines, args.tol, firmware=args.firmware, digits=args.digits,
                                    min_radius=args.min_radius, max_radius=args.max_radius, source=source, stats=stats):
@@ -68,29 +68,22 @@ def run(args):
 
 
 @contextmanager
-def _reader(path):
+def _stream(path, write):
+    """A text stream (one character per byte, line ends kept) on a file or on stdin /
+    stdout for ``-``; a file written goes to a temporary name renamed when complete."""
     if path == "-":
-        stream = io.TextIOWrapper(sys.stdin.buffer, encoding=_ENCODING, newline="")
+        stream = io.TextIOWrapper((sys.stdout if write else sys.stdin).buffer, encoding=_ENCODING, newline="")
         try:
             yield stream
         finally:
+            if write:
+                stream.flush()
             stream.detach()
-        return
-    with open(path, encoding=_ENCODING, newline="") as stream:
-        yield stream
+    elif write:
+        from ..export import atomic_path
 
-
-@contextmanager
-def _writer(path):
-    from ..export import atomic_path
-
-    if path == "-":
-        stream = io.TextIOWrapper(sys.stdout.buffer, encoding=_ENCODING, newline="")
-        try:
+        with atomic_path(path) as tmp, open(tmp, "w", encoding=_ENCODING, newline="") as stream:
             yield stream
-        finally:
-            stream.flush()
-            stream.detach()
-        return
-    with atomic_path(path) as tmp, open(tmp, "w", encoding=_ENCODING, newline="") as stream:
-        yield stream
+    else:
+        with open(path, encoding=_ENCODING, newline="") as stream:
+            yield stream
