@@ -79,6 +79,13 @@ def polyline(points):
     return ArcSpline(p[:-1], d / length[:, None], np.zeros(len(d)), length, corners=range(1, len(d)))
 
 
+def distance(a, b, step):
+    """Largest distance between two chains' paths, both ways, at points ``step`` apart
+    on each (each side's points to the other side sampled as a polyline)."""
+    pa, pb = samples(a["start"], a["moves"], step), samples(b["start"], b["moves"], step)
+    return max(polyline(pa).distance_to(pb).max(), polyline(pb).distance_to(pa).max())
+
+
 def e_total(chain):
     """E extruded along a chain (Decimal): the last absolute E less the one before, or
     the sum of the relative ones."""
@@ -88,18 +95,20 @@ def e_total(chain):
     return values[-1] - chain["e0"] if values else Decimal(0)
 
 
-def cnc_program(names, *, scale=10.0, spacing=0.2, digits=4, crlf=False):
+def cnc_program(names, *, scale=10.0, spacing=0.2, digits=4, crlf=False, expressions=True):
     """A LinuxCNC G1 program cutting the drawings of ``tests/drawings.py`` (scaled to mm,
     side by side), with comments, a named parameter and expressions between the cuts."""
     from drawings import sample
 
     eol = "\r\n" if crlf else "\n"
-    lines = ["(G1 program from drawings)", "G17 G21 G90 G94 G91.1 G40 G49 G80", "#<depth> = -1.5", "F600"]
+    depth = "[#<depth>]" if expressions else "-1.5"
+    lines = ["(G1 program from drawings)", "G17 G21 G90 G94 G91.1 G40 G49 G80"]
+    lines += ["#<depth> = -1.5"] * expressions + ["F600"]
     for k, name in enumerate(names):
         p, closed, _, _ = sample(name, spacing=spacing / scale)
         p = (np.vstack([p, p[:1]]) if closed else p) * scale + [30.0 * k, 0.0]
         lines += [f"({name})", "G0 Z5", f"G0 X{p[0, 0]:.{digits}f} Y{p[0, 1]:.{digits}f}",
-                  "G1 Z[#<depth>] F200", "F600"]
+                  f"G1 Z{depth} F200", "F600"]
         lines += [f"G1 X{x:.{digits}f} Y{y:.{digits}f}" for x, y in p[1:]]
     lines += ["G0 Z5", "M2"]
     return eol.join(lines) + eol

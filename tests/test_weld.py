@@ -19,10 +19,10 @@ from geomspline.io import InputError
 from geomspline.weld import WeldStats, weld_gcode
 
 from drawings import NAMES
-from gcode_paths import chains, cnc_program, e_total, polyline, samples
+from gcode_paths import chains, cnc_program, distance, e_total
 
 DATA = Path(__file__).parent / "data"
-SLACK = 1e-6  # the distances below are exact up to float rounding and the sampling step's sag
+SLACK = 5e-5  # the sampled arcs' sag, (tol / 8)^2 / 8r, for radii r >= 0.1 mm
 
 
 def welded(text, tol, **options):
@@ -42,12 +42,7 @@ def check_welded(before, after, tol):
         assert e_total(b) == e_total(a)  # exactly, in the input's decimals
         if b["moves"] == a["moves"]:
             continue
-        step = tol / 8
-        inside, outside = samples(a["start"], a["moves"], step), samples(b["start"], b["moves"], step)
-        sag = step**2 / 8  # each sampled arc's chords cut it by at most this per mm of radius
-        radius = max([np.hypot(*np.subtract(m[1], m[2])) for m in b["moves"] if m[2] is not None], default=0.0)
-        assert polyline(inside).distance_to(outside).max() <= tol + SLACK
-        assert polyline(outside).distance_to(inside).max() <= tol + SLACK + sag / max(radius, 1e-3) * 10
+        assert distance(a, b, tol / 8) <= tol + SLACK
         pos = np.asarray(b["start"])
         for g, end, centre, _ in b["moves"]:
             if centre is not None:  # grbl: radii differ by <= 0.005 mm, or 0.1 % of r (<= 0.5 mm)
