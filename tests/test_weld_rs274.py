@@ -51,3 +51,14 @@ def _path(calls, step):
         elif name == "ARC_FEED":  # end (first, second axis), centre, turn (> 0 counter-clockwise), ...
             moves.append((3 if v[4] > 0 else 2, (v[0], v[1]), (v[2], v[3]), None))
     return samples(start, moves, step)
+
+
+def test_linuxcnc_example_programs(rs274):
+    """LinuxCNC's own example programs (subroutines, expressions, parameters, canned
+    cycles, moves without a G word): none has a G1 run the welder may rewrite, and each
+    comes out byte for byte as it went in."""
+    programs = sorted((rs274 / "usr/share/linuxcnc/ncfiles").glob("*.ngc"))
+    assert len(programs) > 20
+    for path in programs:
+        text = path.read_bytes().decode("latin-1")
+        assert "".join(weld_gcode(text.splitlines(keepends=True), 0.01, firmware="linuxcnc", source=str(path))) == text
