@@ -3,12 +3,11 @@
 A run is a sequence of consecutive ``G1`` lines in G17, G90, G91.1 (incremental
 centres), the same feed and no Z change, all extruding at one rate (within 5 %) or
 none extruding.  Every other line -- comments, M-codes, tool changes, G0, feed and mode
-changes, expressions -- is passed through byte for byte and ends the run.  A run is cut
-into pieces at its corners (turns of 30 degrees or more) and where its chords are too
-long for any arc within tol; each piece is welded (``fit.weld_piece``) when that
-certifies and gains moves, else passed through.  E of a welded piece stays
-proportional to length, and its total is that of the input exactly (in the input's E
-decimals); the end points of each piece are the input's vertices.
+changes, expressions -- is passed through byte for byte and ends the run.  A run is
+welded (``fit.weld_run``) when that certifies and gains moves, else passed through.
+Every written move ends on an input vertex and carries the E of the input moves it
+replaces: E stays proportional to length (within the run's rate) and every total is
+the input's exactly, in its E decimals.
 
 Lines are read and written as text that maps bytes one to one (latin-1), with their
 own line ends; the welder holds one run at a time (at most ``MAX_RUN`` moves).
@@ -20,14 +19,13 @@ import numpy as np
 
 from ..io import InputError
 from ..export.gcode import _format_int
-from .fit import grbl_accepts, weld_piece
+from .fit import grbl_accepts, weld_run
 from .parse import State, candidate, follow
 
 __all__ = ["weld_gcode", "WeldStats", "FIRMWARES", "grbl_accepts"]
 
 MAX_RUN = 20_000
 E_VARIANCE = 0.05
-CORNER = np.radians(30.0)
 
 
 @dataclass(frozen=True)
@@ -44,14 +42,15 @@ FIRMWARES = {"linuxcnc": Firmware(4, 0.00005 * 25.4), "grbl": Firmware(3, 0.0),
 
 @dataclass
 class WeldStats:
-    """Counts of one welding pass; ``error`` the largest certified distance of a welded
-    piece from its input polyline."""
+    """Counts of one welding pass: lines read, moves in runs and written for them, arcs
+    written, runs welded; ``error`` the largest certified distance of a welded run from
+    its input polyline."""
 
     lines: int = 0
     moves_in: int = 0
     moves_out: int = 0
     arcs: int = 0
-    pieces: int = 0
+    runs: int = 0
     error: float = 0.0
 
 
@@ -64,7 +63,7 @@ def weld_gcode(lines, tol, *, firmware="marlin", digits=None, min_radius=None, m
     lines : iterable of str
         The program's lines, each with its line end (as ``open(..., newline="")`` gives).
     tol : float
-        Largest distance, in program units, between the written path of a welded piece
+        Largest distance, in program units, between the written path of a welded run
         (after rounding) and its input polyline, both ways.
     firmware : {"linuxcnc", "grbl", "marlin", "klipper"}, keyword-only
         Sets the default decimals and the smallest arc radius.
@@ -169,7 +168,7 @@ class _Welder:
         return abs(rate / rate0 - 1) <= E_VARIANCE
 
     def flush(self):
-        """The lines of the run collected so far: welded pieces, the rest as they were."""
+        """The lines of the run collected so far: welded, or as they were."""
         run, self.run = self.run, []
         if not run:
             return
@@ -180,30 +179,25 @@ class _Welder:
             yield from (r[0] for r in run)
             return
         v, d, e, e_abs = grid
-        cuts = _cuts(v, self.tol * 10**d)
         mm = 25.4 if self.start[4] else 1.0
-        for i0, i1 in zip(cuts[:-1], cuts[1:]):
-            welded = None
-            if i1 - i0 >= 3:
-                welded = weld_piece(v[i0:i1 + 1], d, self.tol, limits=self.limits,
-                                    controller_min_radius=self.firmware.min_radius / mm, mm=mm)
-            if welded is None:
-                self.stats.moves_out += int(i1 - i0)
-                yield from (r[0] for r in run[i0:i1])
-                continue
-            self.stats.moves_out += len(welded.lines)
-            self.stats.arcs += welded.arcs
-            self.stats.pieces += 1
-            self.stats.error = max(self.stats.error, welded.error)
-            last = i0
-            for end, text in zip(welded.ends, welded.lines):
-                end += i0
-                line = run[end - 1][0]
-                if end == last + 1 and not text.startswith("G2") and not text.startswith("G3"):
-                    yield line  # one input move kept as it is
-                else:
-                    yield text + _e_word(e, e_abs, last, end) + line[len(line.rstrip("\r\n")):]
-                last = end
+        welded = weld_run(v, d, self.tol, limits=self.limits, controller_min_radius=self.firmware.min_radius / mm,
+                            mm=mm)
+        if welded is None:
+            self.stats.moves_out += len(run)
+            yield from (r[0] for r in run)
+            return
+        self.stats.moves_out += len(welded.lines)
+        self.stats.arcs += welded.arcs
+        self.stats.runs += 1
+        self.stats.error = max(self.stats.error, welded.error)
+        last = 0
+        for end, text in zip(welded.ends, welded.lines):
+            line = run[end - 1][0]
+            if end == last + 1 and text.startswith("G1"):
+                yield line  # one input move kept as it is
+            else:
+                yield text + _e_word(e, e_abs, last, end) + line[len(line.rstrip("\r\n")):]
+            last = end
 
 
 def _e_word(e, e_abs, i, j):
@@ -249,18 +243,3 @@ def _grid(run, start, digits):
         return None
     e = np.rint(np.asarray(values) * 10.0**de).astype(np.int64)
     return (v, d, (e, de), None) if relative else (v, d, (np.diff(e), de), e)
-
-
-def _cuts(v, tol):
-    """Vertex indices where a run is cut into pieces: its ends, its corners (a turn of
-    CORNER or more) and vertices whose chords sag more than 2 tol on the circle through
-    them and their neighbours (no arc within tol follows both)."""
-    a = (v[1:-1] - v[:-2]).astype(float)
-    b = (v[2:] - v[1:-1]).astype(float)
-    cross = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
-    dot = (a * b).sum(axis=1)
-    la, lb, lab = np.hypot(*a.T), np.hypot(*b.T), np.hypot(*(a + b).T)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sag = np.maximum(la, lb) ** 2 * cross / (4 * la * lb * lab)
-    cut = (np.arctan2(cross, dot) >= CORNER) | ~(sag <= 2 * tol)
-    return np.concatenate([[0], 1 + np.flatnonzero(cut), [len(v) - 1]])

@@ -62,8 +62,8 @@ def run(args):
         bar.close()
     if not args.quiet:
         where = "" if args.target == "-" else f" -> {args.target}"
-        print(f"arcweld: {stats.moves_in} moves -> {stats.moves_out} ({stats.arcs} arcs in {stats.pieces} welded "
-              f"pieces), within {stats.error:.3g} of the input (tol {args.tol:g}, certified), "
+        print(f"arcweld: {stats.moves_in} moves -> {stats.moves_out} ({stats.arcs} arcs in {stats.runs} welded "
+              f"runs), within {stats.error:.3g} of the input (tol {args.tol:g}, certified), "
               f"{time.perf_counter() - start:.2f} s{where}", file=sys.stderr if args.target == "-" else sys.stdout)
 
 

@@ -1,9 +1,9 @@
-"""One piece of a run (a polyline without corners) as certified lines and arcs.
+"""One run (a polyline) as certified lines and arcs.
 
-The piece's vertices are joined by the longest certified arcs (``arcs.greedy_arcs``,
+The run's vertices are joined by the longest certified arcs (``arcs.greedy_arcs``,
 within tol less a rounding allowance), then written by the G-code writer's own move
 rounding (``export.gcode._moves``: each centre on the output grid so that start and end
-radii agree within one unit; the vertices are on the grid already).  The piece is kept
+radii agree within one unit; the vertices are on the grid already).  The run is rewritten
 only when the arcs' certified deviation plus the writer's bound of the written path
 from them is within tol and every arc passes grbl's radius rule.  Every move ends on an
 input vertex and carries the E of the input moves it replaces.
@@ -22,9 +22,9 @@ _ALLOWANCES = (1.5, 3.0, 6.0)  # rounding allowances tried, in output units
 
 @dataclass
 class Welded:
-    """A welded piece: per move its last input vertex and its text (no newline), the
+    """A welded run: per move its last input vertex and its text (no newline), the
     arcs written, and the certified two-sided distance of the written path from the
-    piece's polyline."""
+    run's polyline."""
 
     ends: list
     lines: list
@@ -42,8 +42,8 @@ def grbl_accepts(start, end, centre, mm=1.0):
     return (diff <= 0.005) | ((diff <= 0.5) & (diff <= 0.001 * r0))
 
 
-def weld_piece(v, d, tol, *, limits=(None, None), controller_min_radius=0.0, mm=1.0):
-    """The welded moves of one piece, or None when welding gains nothing or cannot
+def weld_run(v, d, tol, *, limits=(None, None), controller_min_radius=0.0, mm=1.0):
+    """The welded moves of one run, or None when welding gains nothing or cannot
     certify.  ``v``: (k+1, 2) int vertices in units of 10^-d; ``limits``: (min, max)
     arc radius; arcs below ``controller_min_radius`` are lines; ``mm`` per unit."""
     h = 10.0**-d
