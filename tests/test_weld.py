@@ -122,6 +122,8 @@ def test_runs_never_span_other_lines_or_modes():
         program = "".join(head + [forget] + circle + ["M2\n"])  # after the first absolute XY move
         out = welded(program, 0.05)[0]
         assert out.startswith("".join(head + [forget] + circle[:1])) and len(out) < len(program)
+    program = "".join(head + ["M117 Printing layer 3\n"] + circle + ["M2\n"])  # a message keeps the position
+    assert welded(program, 0.05)[0].startswith("".join(head + ["M117 Printing layer 3\n", "G3 "]))
     expression = [f"G1 X[10 * COS[{a:.3f}]] Y{10 * np.sin(np.radians(a)):.4f}\n" for a in np.linspace(0, 180, 60)[1:]]
     for changed in (expression, [line.rstrip("\n") + " (cut)\n" for line in circle], [f"N{i} {line}" for i, line in enumerate(circle)],
                     [line.rstrip("\n") + f" F{500 + 100 * (i % 2)}\n" for i, line in enumerate(circle)]):

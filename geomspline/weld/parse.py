@@ -5,8 +5,8 @@ A line may join a run only if it is exactly ``G1`` followed by X, Y, Z, E and F 
 (numbers, no comment, no line number or checksum).  Every other line is passed through
 as it is; the state (position, plane, units, distance modes, feed, extruder mode) is
 followed through the lines made of plain words, and a line this module cannot follow
-(expressions ``#<v>`` and ``[ ]``, O-words, macros, homing, offsets) forgets the
-position until absolute moves give it again.
+(expressions ``#<v>`` and ``[ ]``, O-words, macros, homing, offsets; not an M-code
+with a message) forgets the position until absolute moves give it again.
 """
 
 import re
@@ -18,6 +18,7 @@ _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)"
 _WORD = re.compile(rf"\s*([A-Za-z])\s*({_NUMBER})")
 _COMMENT = re.compile(r"\([^)]*\)|;.*$")
 _CANDIDATE = re.compile(rf"\s*[Gg]0*1(?![\d.])(?:\s*[XYZEFxyzef]\s*{_NUMBER})+\s*")
+_MESSAGE = re.compile(r"^\s*[Mm]\d+(?![\d.])")  # M117 Hello and the like: no motion
 _MOTION_WORD = re.compile(r"^\s*(?:[Nn]\d+\s*)?[Gg]0*[0-3](?![\d.])")
 # G codes that leave the position as it was in program coordinates
 _MODAL = {4, 17, 18, 19, 20, 21, 40, 49, 61, 61.1, 64, 80, 90, 91, 90.1, 91.1, 93, 94, 95}
@@ -94,7 +95,8 @@ def follow(state, code, where):
     if pairs is None:
         if _MOTION_WORD.match(_COMMENT.sub(" ", code)) and not re.search(r"[#\[<=*]", code):
             raise InputError(where[0], f"cannot read this motion line: {code.strip()!r}", where[1])
-        state.pos = dict.fromkeys(AXES)  # an expression, a macro, a checksum: position unknown
+        if not _MESSAGE.match(code):
+            state.pos = dict.fromkeys(AXES)  # an expression, a macro, a checksum: position unknown
         return
     seen, gs, ms = {}, [], []
     for letter, value in pairs:
