@@ -7,7 +7,6 @@ every path within tol of the input's both ways, E totals, grbl's arc rule."""
 import itertools
 import subprocess
 import sys
-from decimal import Decimal
 from pathlib import Path
 
 import numpy as np
