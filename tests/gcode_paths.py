@@ -112,3 +112,52 @@ def cnc_program(names, *, scale=10.0, spacing=0.2, digits=4, crlf=False, express
         lines += [f"G1 X{x:.{digits}f} Y{y:.{digits}f}" for x, y in p[1:]]
     lines += ["G0 Z5", "M2"]
     return eol.join(lines) + eol
+
+
+def helix_program(turns=3.0, radius=10.0, pitch=1.0, moves_per_turn=80, digits=4):
+    """A LinuxCNC helical ramp in G1 moves: Z falls linearly with the angle, then a
+    straight ramp out."""
+    t = np.linspace(0, 2 * np.pi * turns, int(moves_per_turn * turns) + 1)
+    pts = np.c_[radius * np.cos(t), radius * np.sin(t), -pitch * t / (2 * np.pi)]
+    ramp = pts[-1] + np.linspace(0, 1, 21)[1:, None] * [8.0, 6.0, -0.5]
+    lines = ["G17 G21 G90 G94 G91.1 G40", f"G0 X{radius:.{digits}f} Y0 Z0", "F600"]
+    lines += [f"G1 X{x:.{digits}f} Y{y:.{digits}f} Z{z:.{digits}f}" for x, y, z in np.vstack([pts[1:], ramp])]
+    return "\n".join(lines + ["G0 Z5", "M2"]) + "\n"
+
+
+def samples_3d(moves, step):
+    """Points at most ``step`` apart along 3D moves [(start, end, centre or None, ccw)]:
+    lines, and helices whose Z is linear in the angle (the radius going linearly from
+    the start's to the end's)."""
+    out = []
+    for start, end, centre, ccw in moves:
+        start, end = np.asarray(start, float), np.asarray(end, float)
+        if centre is None:
+            n = max(1, int(np.ceil(np.linalg.norm(end - start) / step)))
+            out.append(start + np.linspace(0, 1, n + 1)[:, None] * (end - start))
+            continue
+        c = np.asarray(centre, float)
+        a0, a1 = np.arctan2(*(start[:2] - c)[::-1]), np.arctan2(*(end[:2] - c)[::-1])
+        sweep = np.mod(a1 - a0, 2 * np.pi) if ccw else -np.mod(a0 - a1, 2 * np.pi)
+        r0, r1 = np.hypot(*(start[:2] - c)), np.hypot(*(end[:2] - c))
+        n = max(2, int(np.ceil(np.hypot(abs(sweep) * max(r0, r1), end[2] - start[2]) / step)))
+        t = np.linspace(0, 1, n + 1)
+        rho, a = r0 + (r1 - r0) * t, a0 + sweep * t
+        out.append(np.c_[c + rho[:, None] * np.c_[np.cos(a), np.sin(a)], start[2] + (end[2] - start[2]) * t])
+    return np.vstack(out)
+
+
+def moves_3d(text):
+    """The feed moves of a program in absolute XYZ with I/J (the form `helix_program`
+    and the welder write): [(start, end, centre or None, ccw)]."""
+    pos, out = None, []
+    for line in text.splitlines():
+        words = {k: float(v) for k, v in WORD.findall(line)}
+        g = words.get("G")
+        if g in (0, 1, 2, 3):
+            end = [words.get(a, pos[i] if pos else 0.0) for i, a in enumerate("XYZ")]
+            if g != 0 and pos is not None:
+                centre = None if g == 1 else (pos[0] + words["I"], pos[1] + words["J"])
+                out.append((pos, end, centre, g == 3))
+            pos = end
+    return out

@@ -183,3 +183,23 @@ def test_interrupt_leaves_no_file(tmp_path, monkeypatch):
     target = tmp_path / "out.gcode"
     assert main(["arcweld", str(DATA / "prusa-torus-m82.gcode"), "-o", str(target), "--tol", "0.02", "-q"]) == 2
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("tol, per_turn", [(0.01, 80), (0.003, 240)])
+def test_helical_runs(tol, per_turn):
+    """G1 moves with Z linear in the angle become helical G2/G3 with Z; the welded
+    path stays within tol of the input's in 3D, both ways (at samples tol/8 apart:
+    measured <= tol + tol/16), and ends on its vertices."""
+    from scipy.spatial import cKDTree
+
+    from gcode_paths import helix_program, moves_3d, samples_3d
+
+    before = helix_program(moves_per_turn=per_turn)
+    after, stats = welded(before, tol, firmware="linuxcnc")
+    assert stats.arcs > 0 and stats.moves_out < stats.moves_in / 4 and stats.error <= tol
+    assert all(" Z" in line for line in after.splitlines() if line.startswith(("G2", "G3")))
+    a, b = moves_3d(before), moves_3d(after)
+    assert a[0][0] == b[0][0] and a[-1][1] == b[-1][1]
+    step = tol / 8
+    pa, pb = samples_3d(a, step), samples_3d(b, step)
+    assert max(cKDTree(pa).query(pb)[0].max(), cKDTree(pb).query(pa)[0].max()) <= tol + step / 2

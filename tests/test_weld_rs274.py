@@ -62,3 +62,30 @@ def test_linuxcnc_example_programs(rs274):
     for path in programs:
         text = path.read_bytes().decode("latin-1")
         assert "".join(weld_gcode(text.splitlines(keepends=True), 0.01, firmware="linuxcnc", source=str(path))) == text
+
+
+def test_rs274_runs_welded_helices(rs274, tmp_path):
+    """A helical ramp welded into G2/G3 with Z: rs274 runs it, and its canonical moves
+    (helices as it runs them) stay within tol of the input's in 3D, both ways."""
+    from scipy.spatial import cKDTree
+
+    from gcode_paths import helix_program, samples_3d
+
+    tol = 0.01
+    before = helix_program()
+    after = "".join(weld_gcode(before.splitlines(keepends=True), tol, firmware="linuxcnc"))
+    paths = []
+    for name, text in (("in.ngc", before), ("out.ngc", after)):
+        pos, moves = None, []
+        for call, v in _cuts(rs274, text, tmp_path, name):
+            if call in ("STRAIGHT_TRAVERSE", "STRAIGHT_FEED", "ARC_FEED"):
+                end = (v[0], v[1], v[5] if call == "ARC_FEED" else v[2])
+                if pos is not None and call != "STRAIGHT_TRAVERSE":
+                    moves.append((pos, end, (v[2], v[3]) if call == "ARC_FEED" else None,
+                                  call == "ARC_FEED" and v[4] > 0))
+                pos = end
+        paths.append(moves)
+    assert sum(m[2] is not None for m in paths[1]) > 0
+    step = tol / 8
+    pa, pb = samples_3d(paths[0], step), samples_3d(paths[1], step)
+    assert max(cKDTree(pa).query(pb)[0].max(), cKDTree(pb).query(pa)[0].max()) <= tol + step / 2 + 2 * PRINTED

@@ -1,8 +1,9 @@
 """Arc welding of existing G-code: runs of G1 moves rewritten as certified G2/G3 arcs.
 
 A run is a sequence of consecutive ``G1`` lines in G17, G90, G91.1 (incremental
-centres), the same feed and no Z change, all extruding at one rate (within 5 %) or
-none extruding.  Every other line -- comments, M-codes, tool changes, G0, feed and mode
+centres) and the same feed, moving Z the same way (not at all: arcs; up or down:
+helices, Z linear in the angle, certified in 3D), all extruding at one rate (within
+5 %) or none extruding.  Every other line -- comments, M-codes, tool changes, G0, feed and mode
 changes, expressions -- is passed through byte for byte and ends the run.  A run is
 welded (``fit.weld_run``) when that certifies and gains moves, else passed through.
 Every written move ends on an input vertex and carries the E of the input moves it
@@ -119,8 +120,8 @@ class _Welder:
 
     def __init__(self, tol, firmware, digits, limits, stats):
         self.tol, self.firmware, self.digits, self.limits, self.stats = tol, firmware, digits, limits, stats
-        self.run = []  # (line, x, y, E increment or None, words' decimals, E word or None)
-        self.start = None  # (x, y, absolute E or None, relative E, inch)
+        self.run = []  # (line, x, y, E increment or None, words' decimals, E word or None, Z)
+        self.start = None  # (x, y, absolute E or None, relative E, inch, Z)
 
     def take(self, state, move, line):
         """Lines to write before ``line`` is followed: ``line`` joins the run, or ends it."""
@@ -132,15 +133,15 @@ class _Welder:
         if self.run and (len(self.run) >= MAX_RUN or not self._same_rate(step)):
             yield from self.flush()
         if not self.run:
-            self.start = (state.pos["X"], state.pos["Y"], state.pos["E"], state.e_relative, state.inch)
+            self.start = (state.pos["X"], state.pos["Y"], state.pos["E"], state.e_relative, state.inch, state.pos["Z"])
         self.run.append((line, *step))
 
     def _step(self, state, move):
-        """(x, y, e increment, decimals) of a move that may join a run, else None."""
+        """(x, y, e increment, decimals, E word, z) of a move that may join a run, else None."""
         w, pos = move.words, state.pos
         if move.feed is not None and move.feed != state.feed or state.feed is None:
             return None
-        if "Z" in w and w["Z"] != pos["Z"]:
+        if "Z" in w and pos["Z"] is None:
             return None
         x, y = w.get("X", pos["X"]), w.get("Y", pos["Y"])
         if x == pos["X"] and y == pos["Y"]:
@@ -156,11 +157,15 @@ class _Welder:
             if de < 0:
                 return None  # a wipe that retracts: left as it is
             de = de or None
-        return x, y, de, move.decimals, w.get("E")
+        return x, y, de, move.decimals, w.get("E"), w.get("Z", pos["Z"])
 
     def _same_rate(self, step):
-        """Whether a step extrudes at the run's rate (within E_VARIANCE), or neither does."""
+        """Whether a step extrudes at the run's rate (within E_VARIANCE), or neither does,
+        and moves Z the same way (up, down or not at all)."""
         (x0, y0, e0), (x1, y1) = self.run[0][1:4], self.run[-1][1:3]
+        climb = np.sign(_dz(self.run[0][6], self.start[5]))
+        if np.sign(_dz(step[5], self.run[-1][6])) != climb:
+            return False
         if e0 is None or step[2] is None:
             return e0 is None and step[2] is None
         rate0 = e0 / np.hypot(x0 - self.start[0], y0 - self.start[1])
@@ -178,10 +183,10 @@ class _Welder:
             self.stats.moves_out += len(run)
             yield from (r[0] for r in run)
             return
-        v, d, e, e_abs = grid
+        v, d, e, e_abs, z = grid
         mm = 25.4 if self.start[4] else 1.0
-        welded = weld_run(v, d, self.tol, limits=self.limits, controller_min_radius=self.firmware.min_radius / mm,
-                            mm=mm)
+        welded = weld_run(v, d, self.tol, z=z, limits=self.limits,
+                          controller_min_radius=self.firmware.min_radius / mm, mm=mm)
         if welded is None:
             self.stats.moves_out += len(run)
             yield from (r[0] for r in run)
@@ -198,6 +203,10 @@ class _Welder:
             else:
                 yield text + _e_word(e, e_abs, last, end) + line[len(line.rstrip("\r\n")):]
             last = end
+
+
+def _dz(z, before):
+    return 0.0 if z is None or before is None else z - before
 
 
 def _e_word(e, e_abs, i, j):
@@ -222,15 +231,23 @@ def _decimals(values, at_least):
 
 def _grid(run, start, digits):
     """The run on integer grids: vertices (n+1, 2) at d decimals, d, E increments with
-    their decimals (or None) and absolute E at each vertex (or None); None when a value
-    needs more than 9 decimals."""
+    their decimals (or None), absolute E at each vertex (or None), and Z at each vertex
+    with its decimals when Z changes (or None); None when a value needs more than 9
+    decimals."""
     xy = np.array([start[:2]] + [r[1:3] for r in run], float)
     d = _decimals(xy, max([digits] + [r[4].get(a, 0) for r in run for a in "XY"]))
     if d is None:
         return None
     v = np.rint(xy * 10.0**d).astype(np.int64)
+    z = None
+    if any(_dz(r[6], start[5]) for r in run):
+        zs = [start[5]] + [r[6] for r in run]
+        zd = _decimals(zs, max(r[4].get("Z", 0) for r in run))
+        if zd is None:
+            return None
+        z = (np.rint(np.asarray(zs) * 10.0**zd).astype(np.int64), zd)
     if all(r[3] is None for r in run):
-        return v, d, None, None
+        return v, d, None, None, z
     relative = start[3]
     if relative:
         values = np.array([r[5] or 0.0 for r in run])
@@ -242,4 +259,4 @@ def _grid(run, start, digits):
     if de is None:
         return None
     e = np.rint(np.asarray(values) * 10.0**de).astype(np.int64)
-    return (v, d, (e, de), None) if relative else (v, d, (np.diff(e), de), e)
+    return (v, d, (e, de), None, z) if relative else (v, d, (np.diff(e), de), e, z)

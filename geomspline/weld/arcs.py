@@ -35,9 +35,11 @@ def _best_t(a, y):
     return 0.5 * (lo + hi)
 
 
-def stretch_fit(p, limits=(None, None)):
+def stretch_fit(p, limits=(None, None), z=None):
     """(deviation, centre or None for a line, sweep) of the best arc or line from p[0] to
-    p[-1] that the certificate covers, else (inf, None, 0)."""
+    p[-1] that the certificate covers, else (inf, None, 0).  With ``z`` (the vertices'
+    Z) the arc is a helix whose Z is linear in its angle (a line: in its length), and
+    the deviation is in 3D."""
     a_pt, b_pt = p[0], p[-1]
     chord = b_pt - a_pt
     c = float(np.hypot(*chord))
@@ -49,12 +51,12 @@ def stretch_fit(p, limits=(None, None)):
     t = _best_t(x * x + y * y - 0.25 * c * c, y)
     s = np.inf if t == 0 else 0.5 / t
     if abs(s) > _LINE * c:
-        return _line(p - mid, ex, ey)
+        return _line(p - mid, ex, ey, z)
     centre = mid + s * ey
     r = float(np.hypot(0.5 * c, s))
     lo, hi = limits
     if (lo is not None and r < lo) or (hi is not None and r > hi):
-        return _line(p - mid, ex, ey)
+        return _line(p - mid, ex, ey, z)
     v = p - centre
     turn = np.diff(np.unwrap(np.arctan2(v[:, 1], v[:, 0])))
     sweep = float(turn.sum())
@@ -64,17 +66,35 @@ def stretch_fit(p, limits=(None, None)):
     d = p[1:] - p[:-1]
     u = np.clip(-np.einsum("ij,ij->i", v[:-1], d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
     nearest = np.hypot(*(v[:-1] + u[:, None] * d).T)
-    return float(max(np.abs(rho - r).max(), (r - nearest).max())), centre, sweep
+    dev = float(max(np.abs(rho - r).max(), (r - nearest).max()))
+    fraction = np.concatenate([[0.0], np.cumsum(turn)]) / sweep
+    # the ray's angle along a chord is linear in the chord's parameter but for the
+    # spread of 1 / rho^2 over it
+    bend = np.diff(fraction) * (np.maximum(rho[:-1], rho[1:]) ** 2 / nearest**2 - 1)
+    return _with_z(dev, z, fraction, bend), centre, sweep
 
 
-def _line(q, ex, ey):
+def _line(q, ex, ey, z):
     x = q @ ex
     if np.any(np.diff(x) <= 0):
         return np.inf, None, 0.0
-    return float(np.abs(q @ ey).max()), None, 0.0
+    return _with_z(float(np.abs(q @ ey).max()), z, (x - x[0]) / (x[-1] - x[0]), 0.0), None, 0.0
 
 
-def greedy_arcs(p, tol, limits=(None, None)):
+def _with_z(dev, z, fraction, bend):
+    """The 3D deviation of a stretch paired point by point (by the same rays, or
+    perpendiculars) with its arc or line.  The written Z is linear in ``fraction`` (0 at
+    the first vertex, 1 at the last), the stretch's Z linear along each chord, and the
+    fraction along a chord departs from linear in it by at most ``bend`` (0 for a line):
+    their gap is at most the larger one at the chord's vertices plus |dZ| x bend."""
+    if z is None:
+        return dev
+    gap = np.abs(z - (z[0] + (z[-1] - z[0]) * fraction))
+    dz = (np.maximum(gap[:-1], gap[1:]) + abs(z[-1] - z[0]) * bend).max()
+    return float(np.hypot(dev, dz))
+
+
+def greedy_arcs(p, tol, limits=(None, None), z=None):
     """Moves (i, j, centre or None, sweep, deviation) from p[0] to p[-1], each the longest stretch
     from the last end that ``stretch_fit`` certifies within tol (a single chord always
     does: itself)."""
@@ -84,7 +104,7 @@ def greedy_arcs(p, tol, limits=(None, None)):
         best = (i + 1, None, 0.0, 0.0)
 
         def fits(j):
-            dev, centre, sweep = stretch_fit(p[i:j + 1], limits)
+            dev, centre, sweep = stretch_fit(p[i:j + 1], limits, None if z is None else z[i:j + 1])
             return (j, centre, sweep, dev) if dev <= tol else None
 
         step, bad = 2, n + 1

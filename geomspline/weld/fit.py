@@ -42,22 +42,26 @@ def grbl_accepts(start, end, centre, mm=1.0):
     return (diff <= 0.005) | ((diff <= 0.5) & (diff <= 0.001 * r0))
 
 
-def weld_run(v, d, tol, *, limits=(None, None), controller_min_radius=0.0, mm=1.0):
+def weld_run(v, d, tol, *, z=None, limits=(None, None), controller_min_radius=0.0, mm=1.0):
     """The welded moves of one run, or None when welding gains nothing or cannot
-    certify.  ``v``: (k+1, 2) int vertices in units of 10^-d; ``limits``: (min, max)
-    arc radius; arcs below ``controller_min_radius`` are lines; ``mm`` per unit."""
+    certify.  ``v``: (k+1, 2) int vertices in units of 10^-d; ``z``: (Z ints at the
+    vertices, their decimals) for a helical run; ``limits``: (min, max) arc radius;
+    arcs below ``controller_min_radius`` are lines; ``mm`` per unit."""
     h = 10.0**-d
     p = v * h
+    zf = None if z is None else z[0] * 10.0**-z[1]
     for allowance in _ALLOWANCES:
         fit_tol = tol - allowance * h
         if fit_tol <= 0:
             return None
-        moves = greedy_arcs(p, fit_tol, limits)
+        moves = greedy_arcs(p, fit_tol, limits, zf)
         if len(moves) >= len(v) - 1:
             return None
         vi, _, arc, ccw, offsets, bound = _moves(_spline(p, moves), d, controller_min_radius)
         if len(vi) != len(moves) + 1:
             return None  # a move the writer split or dropped: left as it was
+        if zf is not None:  # a helix: written and exact point at the same fraction, Z alike
+            bound = _parametric(p, moves, vi * h, arc, offsets * h)
         deviation = max(dev for *_, dev in moves)
         if deviation + bound <= tol:
             break
@@ -70,9 +74,31 @@ def weld_run(v, d, tol, *, limits=(None, None), controller_min_radius=0.0, mm=1.
     if not grbl_accepts(vi[:-1][arc] * h, vi[1:][arc] * h, centre[arc] * h, mm).all():
         return None
     text = np.array(_format_int(np.c_[vi[1:], offsets].ravel().tolist(), d), dtype=object).reshape(-1, 4)
-    lines = [f"{('G3' if ccw[i] else 'G2') if arc[i] else 'G1'} X{x} Y{y}" + (f" I{ci} J{cj}" if arc[i] else "")
+    zw = [""] * len(ends) if z is None else [f" Z{t}" for t in _format_int(z[0][ends].tolist(), z[1])]
+    lines = [f"{('G3' if ccw[i] else 'G2') if arc[i] else 'G1'} X{x} Y{y}{zw[i]}" + (f" I{ci} J{cj}" if arc[i] else "")
              for i, (x, y, ci, cj) in enumerate(text)]
     return Welded(ends, lines, int(arc.sum()), float(deviation + bound))
+
+
+def _parametric(p, moves, vw, arc, offsets):
+    """Bound of the distance between each written arc and its exact one at the same
+    fraction of their sweeps (the controller runs Z linearly in it): the centres' gap,
+    the radii's and the radius times the angles' (largest at an end); inf where an arc
+    was written as a line."""
+    out = 0.0
+    for k, (i, _, centre, sweep, _) in enumerate(moves):
+        if centre is None:
+            continue
+        if not arc[k]:
+            return np.inf
+        c_w = vw[k] + offsets[k]
+        a0, a1 = (np.arctan2(*(q - centre)[::-1]) for q in (p[i], p[moves[k][1]]))
+        w0, w1 = (np.arctan2(*(q - c_w)[::-1]) for q in (vw[k], vw[k + 1]))
+        r = np.hypot(*(p[i] - centre))
+        radii = np.hypot(*(vw[k] - c_w)), np.hypot(*(vw[k + 1] - c_w))
+        turn = np.angle(np.exp(1j * np.array([w0 - a0, w1 - a1])))
+        out = max(out, np.hypot(*(c_w - centre)) + max(abs(q - r) for q in radii) + r * np.abs(turn).max())
+    return float(out)
 
 
 def _spline(p, moves):
