@@ -2,12 +2,14 @@
 OctoPrint and Cura plugins), on the same G1 programs at the same tolerance.
 
 * Inputs: G1-only G-code from Debian's prusa-slicer 2.5 (the torus of tests/data, and
-  its bundled cylinder sliced here when ``prusa-slicer`` is installed), and a LinuxCNC
-  G1 program cut from the line-and-arc drawings of tests/drawings.py.
+  its bundled cylinder sliced here when ``prusa-slicer`` is installed, also in spiral
+  vase mode: Z rises along every move, helices), and a LinuxCNC G1 program cut from
+  the line-and-arc drawings of tests/drawings.py.
 * ArcWelder: ``$ARCWELDER`` or ~/.cache/geomspline/arcwelder/ArcWelder, built from its
   source with ``cmake -DCMAKE_BUILD_TYPE=Release .. && make ArcWelderConsole``; run as
-  ``ArcWelder -r=2T`` (its resolution is the band's width, +-T), with ``-z -y`` on the
-  CNC program (3D arcs, moves without E).  Rows without it say so.
+  ``ArcWelder -r=2T`` (its resolution is the band's width, +-T), with ``-z`` (3D arcs)
+  on the vase and ``-z -y`` (also moves without E) on the CNC program.  Rows without
+  it say so.
 * Both outputs are read back by the tests' reader; their deviation is measured per path
   (between the same lines of the input) both ways at points T/4 apart.  Ours is also
   certified (the bound the welder proves).
@@ -38,19 +40,30 @@ def _inputs(folder):
     from gcode_paths import cnc_program
 
     out = [("prusa-slicer torus (tests/data)", (ROOT / "tests/data/prusa-torus-m82.gcode").read_text(), False)]
-    if shutil.which("prusa-slicer"):
-        target = folder / "cylinder.gcode"
-        subprocess.run(["prusa-slicer", "--export-gcode", "--scale", "0.3", "-o", str(target),
-                        "/usr/share/PrusaSlicer/shapes/cylinder.stl"], capture_output=True, timeout=300)
+    vase = ["--spiral-vase", "--perimeters", "1", "--top-solid-layers", "0", "--fill-density", "0"]
+    for label, scale, extra in (("cylinder, scale 0.3", "0.3", []), ("cylinder in spiral vase mode, scale 0.4", "0.4",
+                                                                   vase)):
+        target = folder / "sliced.gcode"
+        if shutil.which("prusa-slicer"):
+            subprocess.run(["prusa-slicer", "--export-gcode", "--scale", scale, *extra, "-o", str(target),
+                            "/usr/share/PrusaSlicer/shapes/cylinder.stl"], capture_output=True, timeout=300)
         if target.exists():
-            out.append(("prusa-slicer cylinder, scale 0.3", target.read_text(), False))
-    out.append(("G1 program of 6 drawings (LinuxCNC)", cnc_program(NAMES, expressions=False), True))
+            out.append((f"prusa-slicer {label}", target.read_text(), bool(extra)))
+            target.unlink()
+    out.append(("G1 program of 6 drawings (LinuxCNC)", cnc_program(NAMES, expressions=False), True))  # 3D arcs: -z
     return out
 
 
-def _measured(before, after, tol):
-    from gcode_paths import chains, distance
+def _measured(before, after, tol, helical):
+    """Largest distance between the two programs' paths: per path in XY, or for helical
+    programs over the whole program in 3D (at samples tol/4 apart)."""
+    from gcode_paths import chains, distance, moves_3d, samples_3d
 
+    if helical:
+        from scipy.spatial import cKDTree
+
+        pa, pb = (samples_3d(moves_3d(t), tol / 4) for t in (before, after))
+        return float(max(cKDTree(pa).query(pb)[0].max(), cKDTree(pb).query(pa)[0].max()))
     ca, cb = chains(before)[1], chains(after)[1]
     if len(ca) != len(cb):
         return float("nan")
@@ -66,7 +79,8 @@ def run():
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         arcwelder = _arcwelder()
-        for name, text, cnc in _inputs(folder):
+        for name, text, three_d in _inputs(folder):
+            cnc = name.startswith("G1 program")
             stats = WeldStats()
             start = time.perf_counter()
             ours = "".join(weld_gcode(text.splitlines(keepends=True), TOL, firmware="linuxcnc" if cnc else "marlin",
@@ -74,19 +88,19 @@ def run():
             ours_s = time.perf_counter() - start
             row = dict(workload=f"arcweld {name}, tol {TOL}: time", ours_s=ours_s, moves_in=_moves(text),
                        moves=_moves(ours), bytes=len(ours), certified=stats.error,
-                       measured=_measured(text, ours, TOL))
+                       measured=_measured(text, ours, TOL, three_d and not cnc))
             if arcwelder is None:
                 rows.append(dict(row, baseline_s=None, arcwelder="not found (see the module docstring)"))
                 continue
             src, dst = folder / "in.gcode", folder / "out.gcode"
             src.write_text(text)
-            args = [arcwelder, f"-r={2 * TOL}", "-p=NONE", "-l=ERROR"] + (["-z", "-y"] if cnc else [])
+            args = [arcwelder, f"-r={2 * TOL}", "-p=NONE", "-l=ERROR"] + (["-z"] if three_d else []) + (["-y"] * cnc)
             start = time.perf_counter()
             subprocess.run(args + [str(src), str(dst)], capture_output=True, check=True, timeout=600)
             theirs_s = time.perf_counter() - start
             theirs = dst.read_text()
             rows.append(dict(row, baseline_s=theirs_s, ratio=ours_s / theirs_s, target="",
-                             aw_moves=_moves(theirs), aw_bytes=len(theirs), aw_measured=_measured(text, theirs, TOL)))
+                             aw_moves=_moves(theirs), aw_bytes=len(theirs), aw_measured=_measured(text, theirs, TOL, three_d and not cnc)))
             rows.append(dict(workload=f"arcweld {name}: moves out, ours / ArcWelder's", ratio=_moves(ours) /
                              _moves(theirs), target="<= 1x"))
     return rows

@@ -43,6 +43,8 @@ def stretch_fit(p, limits=(None, None), z=None):
     a_pt, b_pt = p[0], p[-1]
     chord = b_pt - a_pt
     c = float(np.hypot(*chord))
+    if c == 0:
+        return np.inf, None, 0.0  # a closed loop: no arc or line from a point to itself
     ex = chord / c
     ey = np.array([-ex[1], ex[0]])
     mid = 0.5 * (a_pt + b_pt)
