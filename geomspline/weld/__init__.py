@@ -102,6 +102,9 @@ def weld_gcode(lines, tol, *, firmware="marlin", digits=None, min_radius=None, m
         raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
     if digits is not None and not (int(digits) == digits and 3 <= digits <= 9):
         raise ValueError(f"digits must be an integer in 3..9, got {digits!r}")
+    for name, value in (("min_radius", min_radius), ("max_radius", max_radius)):
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     welder = _Welder(tol, FIRMWARES[firmware], digits, (min_radius, max_radius), stats or WeldStats())
     state = State()
     for number, line in enumerate(lines, 1):

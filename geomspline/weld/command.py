@@ -24,13 +24,13 @@ def add_parser(sub, parents):
                        "within --tol of the input path, both ways, after rounding; every other line is copied "
                        "byte for byte.")
     p.add_argument("input", help="G-code file, or - for standard input")
-    p.add_argument("-o", "--output", dest="target", required=True, help="output file, or - for standard output")
-    p.add_argument("--tol", type=float, required=True, help="largest distance from the input path (program units)")
+    p.add_argument("-o", "--output", dest="target", metavar="OUT", required=True, help="output file, or - for standard output")
+    p.add_argument("--tol", type=float, required=True, metavar="T", help="largest distance from the input path (program units)")
     p.add_argument("--firmware", choices=tuple(FIRMWARES), default="marlin",
                    help="controller: default decimals (linuxcnc 4, others 3) and smallest arc (default marlin)")
     p.add_argument("--digits", type=int, help="decimals of X Y I J (never fewer than the input's)")
-    p.add_argument("--min-radius", type=float, help="smallest arc radius (program units)")
-    p.add_argument("--max-radius", type=float, help="largest arc radius; longer ones stay lines")
+    p.add_argument("--min-radius", type=float, metavar="R", help="smallest arc radius (program units)")
+    p.add_argument("--max-radius", type=float, metavar="R", help="largest arc radius; longer ones stay lines")
     p.set_defaults(func=run)
 
 
