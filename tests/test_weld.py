@@ -203,3 +203,11 @@ def test_helical_runs(tol, per_turn):
     step = tol / 8
     pa, pb = samples_3d(a, step), samples_3d(b, step)
     assert max(cKDTree(pa).query(pb)[0].max(), cKDTree(pb).query(pa)[0].max()) <= tol + step / 2
+
+
+def test_radius_limits():
+    before = (DATA / "prusa-torus-m82.gcode").read_text()
+    after, stats = welded(before, 0.02, min_radius=1.0, max_radius=4.0)
+    check_welded(before, after, 0.02)
+    radii = [np.hypot(*np.subtract(m[1], m[2])) for c in chains(after)[1] for m in c["moves"] if m[2] is not None]
+    assert radii and 1.0 - 1e-3 <= min(radii) and max(radii) <= 4.0 + 1e-3  # limits, less one output unit
