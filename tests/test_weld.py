@@ -109,12 +109,12 @@ def test_cnc_program_from_drawings(names, crlf):
 
 
 def test_runs_never_span_other_lines_or_modes():
-    """Runs in G91, G18, G93, G41 or G90.1, moves with an expression, a comment, a line
+    """Runs in G91, G93, G41 or G90.1, moves with an expression, a comment, a line
     number or a feed change are left as they are; after a line the welder cannot follow
     it welds again once an absolute move gives the position."""
     circle = [f"G1 X{10 * np.cos(a):.4f} Y{10 * np.sin(a):.4f}\n" for a in np.linspace(0, np.pi, 60)[1:]]
     head = ["G17 G21 G90 G91.1\n", "G0 X10 Y0\n", "F500\n"]
-    for mode in (["G91\n"], ["G18\n"], ["G93\n"], ["G41 D1\n"], ["G90.1\n"]):
+    for mode in (["G91\n"], ["G93\n"], ["G41 D1\n"], ["G90.1\n"]):
         program = "".join(head + mode + circle + ["M2\n"])
         assert welded(program, 0.05)[0] == program
     for forget in ("#<r> = 10\n", "G28\n", "O100 call\n", "G92 X0\n"):  # the position is known again

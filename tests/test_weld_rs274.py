@@ -9,7 +9,7 @@ from geomspline.weld import weld_gcode
 
 from drawings import NAMES
 from gcode_paths import cnc_program, polyline, samples
-from test_gcode_rs274 import PRINTED, canonical, rs274, run  # noqa: F401 (fixture)
+from test_gcode_rs274 import AXES, PRINTED, canonical, rs274, run  # noqa: F401 (fixture)
 
 pytestmark = pytest.mark.extras  # needs LinuxCNC's rs274
 
@@ -40,15 +40,16 @@ def test_rs274_runs_the_welded_program_within_tol(rs274, tmp_path, tol, names, s
     assert polyline(path_out).distance_to(path_in).max() <= reach + step**2  # the sampled arcs' sag (r >= 1)
 
 
-def _path(calls, step):
-    """XY points along every move rs274 makes, at most ``step`` apart (its arcs as spirals
-    from the start radius to the end radius, as it runs them)."""
+def _path(calls, step, plane="xy"):
+    """Points (u, v) of the plane along every move rs274 makes, at most ``step`` apart
+    (its arcs as spirals from the start radius to the end radius, as it runs them)."""
+    iu, iv = AXES[plane]
     start, moves = None, []
     for name, v in calls:
         if name in ("STRAIGHT_TRAVERSE", "STRAIGHT_FEED"):
-            start = start or (v[0], v[1])
-            moves.append((1, (v[0], v[1]), None, None))
-        elif name == "ARC_FEED":  # end (first, second axis), centre, turn (> 0 counter-clockwise), ...
+            start = start or (v[iu], v[iv])
+            moves.append((1, (v[iu], v[iv]), None, None))
+        elif name == "ARC_FEED":  # end (the plane's first, second axis), centre, turn (> 0 ccw), ...
             moves.append((3 if v[4] > 0 else 2, (v[0], v[1]), (v[2], v[3]), None))
     return samples(start, moves, step)
 
@@ -89,3 +90,22 @@ def test_rs274_runs_welded_helices(rs274, tmp_path):
     step = tol / 8
     pa, pb = samples_3d(paths[0], step), samples_3d(paths[1], step)
     assert max(cKDTree(pa).query(pb)[0].max(), cKDTree(pb).query(pa)[0].max()) <= tol + step / 2 + 2 * PRINTED
+
+
+@pytest.mark.parametrize("plane, u, v, canon", [("G18", "Z", "X", "zx"), ("G19", "Y", "Z", "yz")])
+def test_rs274_runs_welded_arcs_in_other_planes(rs274, tmp_path, plane, u, v, canon):
+    """Runs in G18 (ZX) and G19 (YZ) become G2/G3 with K/I and J/K that rs274 runs on the
+    input's path."""
+    tol = 0.01
+    t = np.linspace(0, 1.5 * np.pi, 121)
+    lines = [f"{plane} G21 G90 G94 G91.1 G40", f"G0 {u}10 {v}0", "F600"]
+    lines += [f"G1 {u}{10 * np.cos(a):.4f} {v}{5 * np.sin(a):.4f}" for a in t[1:]] + ["M2"]
+    before = "\n".join(lines) + "\n"
+    after = "".join(weld_gcode(before.splitlines(keepends=True), tol, firmware="linuxcnc"))
+    assert len(after.splitlines()) < len(lines) / 4
+    calls_in, calls_out = _cuts(rs274, before, tmp_path, "in.ngc"), _cuts(rs274, after, tmp_path, "out.ngc")
+    assert [c[0] for c in calls_out].count("ARC_FEED") > 0
+    step = tol / 8
+    path_in, path_out = _path(calls_in, step, canon), _path(calls_out, step, canon)
+    assert polyline(path_in).distance_to(path_out).max() <= tol + 2 * PRINTED
+    assert polyline(path_out).distance_to(path_in).max() <= tol + 2 * PRINTED + step**2

@@ -1,8 +1,8 @@
 """Arc welding of existing G-code: runs of G1 moves rewritten as certified G2/G3 arcs.
 
-A run is a sequence of consecutive ``G1`` lines in G17, G90, G91.1 (incremental
-centres) and the same feed, moving Z the same way (not at all: arcs; up or down:
-helices, Z linear in the angle, certified in 3D), all extruding at one rate (within
+A run is a sequence of consecutive ``G1`` lines in one plane (G17, G18 or G19), G90,
+G91.1 (incremental centres) and the same feed, moving the plane's third axis the same
+way (not at all: arcs; up or down: helices, linear in the angle, certified in 3D), all extruding at one rate (within
 5 %) or none extruding.  Every other line -- comments, M-codes, tool changes, G0, feed and mode
 changes, expressions -- is passed through byte for byte and ends the run.  A run is
 welded (``fit.weld_run``) when that certifies and gains moves, else passed through.
@@ -21,7 +21,7 @@ import numpy as np
 from ..io import InputError
 from ..export.gcode import _format_int
 from .fit import grbl_accepts, weld_run
-from .parse import State, candidate, follow
+from .parse import PLANES, State, candidate, follow
 
 __all__ = ["weld_gcode", "WeldStats", "FIRMWARES", "grbl_accepts"]
 
@@ -123,8 +123,8 @@ class _Welder:
 
     def __init__(self, tol, firmware, digits, limits, stats):
         self.tol, self.firmware, self.digits, self.limits, self.stats = tol, firmware, digits, limits, stats
-        self.run = []  # (line, x, y, E increment or None, words' decimals, E word or None, Z)
-        self.start = None  # (x, y, absolute E or None, relative E, inch, Z)
+        self.run = []  # (line, u, v, E increment or None, words' decimals, E word or None, n)
+        self.start = None  # (u, v, absolute E or None, relative E, inch, n, plane): u, v, n as PLANES
 
     def take(self, state, move, line):
         """Lines to write before ``line`` is followed: ``line`` joins the run, or ends it."""
@@ -136,18 +136,21 @@ class _Welder:
         if self.run and (len(self.run) >= MAX_RUN or not self._same_rate(step)):
             yield from self.flush()
         if not self.run:
-            self.start = (state.pos["X"], state.pos["Y"], state.pos["E"], state.e_relative, state.inch, state.pos["Z"])
+            u, v, n = PLANES[state.plane][:3]
+            self.start = (state.pos[u], state.pos[v], state.pos["E"], state.e_relative, state.inch, state.pos[n],
+                          state.plane)
         self.run.append((line, *step))
 
     def _step(self, state, move):
         """(x, y, e increment, decimals, E word, z) of a move that may join a run, else None."""
         w, pos = move.words, state.pos
+        u, v, n = PLANES[state.plane][:3]
         if move.feed is not None and move.feed != state.feed or state.feed is None:
             return None
-        if "Z" in w and pos["Z"] is None:
+        if n in w and pos[n] is None:
             return None
-        x, y = w.get("X", pos["X"]), w.get("Y", pos["Y"])
-        if x == pos["X"] and y == pos["Y"]:
+        x, y = w.get(u, pos[u]), w.get(v, pos[v])
+        if x == pos[u] and y == pos[v]:
             return None
         de = None
         if "E" in w:
@@ -160,7 +163,7 @@ class _Welder:
             if de < 0:
                 return None  # a wipe that retracts: left as it is
             de = de or None
-        return x, y, de, move.decimals, w.get("E"), w.get("Z", pos["Z"])
+        return x, y, de, move.decimals, w.get("E"), w.get(n, pos[n])
 
     def _same_rate(self, step):
         """Whether a step extrudes at the run's rate (within E_VARIANCE), or neither does,
@@ -188,7 +191,7 @@ class _Welder:
             return
         v, d, e, e_abs, z = grid
         mm = 25.4 if self.start[4] else 1.0
-        welded = weld_run(v, d, self.tol, z=z, limits=self.limits,
+        welded = weld_run(v, d, self.tol, z=z, limits=self.limits, words=PLANES[self.start[6]],
                           controller_min_radius=self.firmware.min_radius / mm, mm=mm)
         if welded is None:
             self.stats.moves_out += len(run)
@@ -238,14 +241,15 @@ def _grid(run, start, digits):
     with its decimals when Z changes (or None); None when a value needs more than 9
     decimals."""
     xy = np.array([start[:2]] + [r[1:3] for r in run], float)
-    d = _decimals(xy, max([digits] + [r[4].get(a, 0) for r in run for a in "XY"]))
+    u, v, n = PLANES[start[6]][:3]
+    d = _decimals(xy, max([digits] + [r[4].get(a, 0) for r in run for a in (u, v)]))
     if d is None:
         return None
     v = np.rint(xy * 10.0**d).astype(np.int64)
     z = None
     if any(_dz(r[6], start[5]) for r in run):
         zs = [start[5]] + [r[6] for r in run]
-        zd = _decimals(zs, max(r[4].get("Z", 0) for r in run))
+        zd = _decimals(zs, max(r[4].get(n, 0) for r in run))
         if zd is None:
             return None
         z = (np.rint(np.asarray(zs) * 10.0**zd).astype(np.int64), zd)

@@ -18,6 +18,7 @@ from ..export.gcode import _format_int, _moves
 from .arcs import greedy_arcs
 
 _ALLOWANCES = (1.5, 3.0, 6.0)  # rounding allowances tried, in output units
+_ORDER = "XYZIJK"
 
 
 @dataclass
@@ -42,10 +43,12 @@ def grbl_accepts(start, end, centre, mm=1.0):
     return (diff <= 0.005) | ((diff <= 0.5) & (diff <= 0.001 * r0))
 
 
-def weld_run(v, d, tol, *, z=None, limits=(None, None), controller_min_radius=0.0, mm=1.0):
+def weld_run(v, d, tol, *, z=None, limits=(None, None), words=("X", "Y", "Z", "I", "J"), controller_min_radius=0.0,
+             mm=1.0):
     """The welded moves of one run, or None when welding gains nothing or cannot
     certify.  ``v``: (k+1, 2) int vertices in units of 10^-d; ``z``: (Z ints at the
     vertices, their decimals) for a helical run; ``limits``: (min, max) arc radius;
+    ``words``: the letters of the plane's two axes, its normal and the centre offsets;
     arcs below ``controller_min_radius`` are lines; ``mm`` per unit."""
     h = 10.0**-d
     p = v * h
@@ -74,9 +77,13 @@ def weld_run(v, d, tol, *, z=None, limits=(None, None), controller_min_radius=0.
     if not grbl_accepts(vi[:-1][arc] * h, vi[1:][arc] * h, centre[arc] * h, mm).all():
         return None
     text = np.array(_format_int(np.c_[vi[1:], offsets].ravel().tolist(), d), dtype=object).reshape(-1, 4)
-    zw = [""] * len(ends) if z is None else [f" Z{t}" for t in _format_int(z[0][ends].tolist(), z[1])]
-    lines = [f"{('G3' if ccw[i] else 'G2') if arc[i] else 'G1'} X{x} Y{y}{zw[i]}" + (f" I{ci} J{cj}" if arc[i] else "")
-             for i, (x, y, ci, cj) in enumerate(text)]
+    zw = [None] * len(ends) if z is None else _format_int(z[0][ends].tolist(), z[1])
+    lines = []
+    for i, (x, y, ci, cj) in enumerate(text):
+        pairs = [(words[0], x), (words[1], y)] + ([(words[2], zw[i])] if z is not None else [])
+        pairs += [(words[3], ci), (words[4], cj)] if arc[i] else []
+        lines.append(" ".join([("G3" if ccw[i] else "G2") if arc[i] else "G1"] +
+                              [k + t for k, t in sorted(pairs, key=lambda kv: _ORDER.index(kv[0]))]))
     return Welded(ends, lines, int(arc.sum()), float(deviation + bound))
 
 

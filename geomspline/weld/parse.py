@@ -23,6 +23,8 @@ _MOTION_WORD = re.compile(r"^\s*(?:[Nn]\d+\s*)?[Gg]0*[0-3](?![\d.])")
 # G codes that leave the position as it was in program coordinates
 _MODAL = {4, 17, 18, 19, 20, 21, 40, 49, 61, 61.1, 64, 80, 90, 91, 90.1, 91.1, 93, 94, 95}
 AXES = "XYZE"
+# per plane: the arc's first and second axis, the helix axis, the centre words (as G-code maps them)
+PLANES = {17: ("X", "Y", "Z", "I", "J"), 18: ("Z", "X", "Y", "K", "I"), 19: ("Y", "Z", "X", "J", "K")}
 
 
 @dataclass
@@ -50,10 +52,11 @@ class State:
     feed: float = None
 
     def weldable(self):
-        """Whether a G1 now may be rewritten as arcs (G17, G90, G91.1, feed per minute or
-        per revolution, no cutter compensation, the XY position known)."""
-        return (self.plane == 17 and self.absolute and self.arc_incremental and self.feed_mode != 93
-                and not self.compensation and self.pos["X"] is not None and self.pos["Y"] is not None)
+        """Whether a G1 now may be rewritten as arcs (G90, G91.1, feed per minute or per
+        revolution, no cutter compensation, the position in the plane known)."""
+        u, v = PLANES[self.plane][:2]
+        return (self.absolute and self.arc_incremental and self.feed_mode != 93 and not self.compensation
+                and self.pos[u] is not None and self.pos[v] is not None)
 
 
 def candidate(code):
@@ -69,7 +72,7 @@ def candidate(code):
         decimals[letter] = len(number.partition(".")[2])
     feed = words.pop("F", None)
     decimals.pop("F", None)
-    if "X" not in words and "Y" not in words:
+    if not any(axis in words for axis in "XYZ"):
         return None
     return Move(words, decimals, feed)
 
