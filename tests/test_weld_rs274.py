@@ -1,0 +1,111 @@
+"""Welded programs run through LinuxCNC's own interpreter (rs274, see test_gcode_rs274):
+it accepts every arc, and the canonical moves it prints for the welded program stay
+within tol of those of the input program, both ways."""
+
+import numpy as np
+import pytest
+
+from geomspline.weld import weld_gcode
+
+from drawings import NAMES
+from gcode_paths import cnc_program, polyline, samples
+from test_gcode_rs274 import AXES, PRINTED, canonical, rs274, run  # noqa: F401 (fixture)
+
+pytestmark = pytest.mark.extras  # needs LinuxCNC's rs274
+
+
+def _cuts(root, text, tmp_path, name):
+    """rs274's feed moves of a program, sampled (arcs as it runs them)."""
+    status, canon, messages = run(root, text, tmp_path, name)
+    assert status == 0, messages
+    calls = canonical(canon)
+    assert "PROGRAM_END" in [c[0] for c in calls]
+    return calls
+
+
+@pytest.mark.parametrize("tol, names, scale", [(0.01, NAMES, 10.0), (0.002, ("slot", "tab"), 3.0)])
+def test_rs274_runs_the_welded_program_within_tol(rs274, tmp_path, tol, names, scale):
+    before = cnc_program(names, scale=scale, spacing=0.06 * scale)
+    after = "".join(weld_gcode(before.splitlines(keepends=True), tol, firmware="linuxcnc"))
+    calls_in, calls_out = _cuts(rs274, before, tmp_path, "in.ngc"), _cuts(rs274, after, tmp_path, "out.ngc")
+    names = [c[0] for c in calls_out]
+    assert names.count("ARC_FEED") > 0 and len(calls_out) < len(calls_in)
+    # the same traverses, plunges and program end: every call but the feed moves
+    assert [c for c in calls_out if c[0] not in ("STRAIGHT_FEED", "ARC_FEED")] == \
+        [c for c in calls_in if c[0] not in ("STRAIGHT_FEED", "ARC_FEED")]
+    step = tol / 4
+    path_in, path_out = _path(calls_in, step), _path(calls_out, step)
+    reach = tol + 2 * PRINTED
+    assert polyline(path_in).distance_to(path_out).max() <= reach
+    assert polyline(path_out).distance_to(path_in).max() <= reach + step**2  # the sampled arcs' sag (r >= 1)
+
+
+def _path(calls, step, plane="xy"):
+    """Points (u, v) of the plane along every move rs274 makes, at most ``step`` apart
+    (its arcs as spirals from the start radius to the end radius, as it runs them)."""
+    iu, iv = AXES[plane]
+    start, moves = None, []
+    for name, v in calls:
+        if name in ("STRAIGHT_TRAVERSE", "STRAIGHT_FEED"):
+            start = start or (v[iu], v[iv])
+            moves.append((1, (v[iu], v[iv]), None, None))
+        elif name == "ARC_FEED":  # end (the plane's first, second axis), centre, turn (> 0 ccw), ...
+            moves.append((3 if v[4] > 0 else 2, (v[0], v[1]), (v[2], v[3]), None))
+    return samples(start, moves, step)
+
+
+def test_linuxcnc_example_programs(rs274):
+    """LinuxCNC's own example programs (subroutines, expressions, parameters, canned
+    cycles, moves without a G word): none has a G1 run the welder may rewrite, and each
+    comes out byte for byte as it went in."""
+    programs = sorted((rs274 / "usr/share/linuxcnc/ncfiles").glob("*.ngc"))
+    assert len(programs) > 20
+    for path in programs:
+        text = path.read_bytes().decode("latin-1")
+        assert "".join(weld_gcode(text.splitlines(keepends=True), 0.01, firmware="linuxcnc", source=str(path))) == text
+
+
+def test_rs274_runs_welded_helices(rs274, tmp_path):
+    """A helical ramp welded into G2/G3 with Z: rs274 runs it, and its canonical moves
+    (helices as it runs them) stay within tol of the input's in 3D, both ways."""
+    from scipy.spatial import cKDTree
+
+    from gcode_paths import helix_program, samples_3d
+
+    tol = 0.01
+    before = helix_program()
+    after = "".join(weld_gcode(before.splitlines(keepends=True), tol, firmware="linuxcnc"))
+    paths = []
+    for name, text in (("in.ngc", before), ("out.ngc", after)):
+        pos, moves = None, []
+        for call, v in _cuts(rs274, text, tmp_path, name):
+            if call in ("STRAIGHT_TRAVERSE", "STRAIGHT_FEED", "ARC_FEED"):
+                end = (v[0], v[1], v[5] if call == "ARC_FEED" else v[2])
+                if pos is not None and call != "STRAIGHT_TRAVERSE":
+                    moves.append((pos, end, (v[2], v[3]) if call == "ARC_FEED" else None,
+                                  call == "ARC_FEED" and v[4] > 0))
+                pos = end
+        paths.append(moves)
+    assert sum(m[2] is not None for m in paths[1]) > 0
+    step = tol / 8
+    pa, pb = samples_3d(paths[0], step), samples_3d(paths[1], step)
+    assert max(cKDTree(pa).query(pb)[0].max(), cKDTree(pb).query(pa)[0].max()) <= tol + step / 2 + 2 * PRINTED
+
+
+@pytest.mark.parametrize("plane, u, v, canon", [("G18", "Z", "X", "zx"), ("G19", "Y", "Z", "yz")])
+def test_rs274_runs_welded_arcs_in_other_planes(rs274, tmp_path, plane, u, v, canon):
+    """Runs in G18 (ZX) and G19 (YZ) become G2/G3 with K/I and J/K that rs274 runs on the
+    input's path."""
+    tol = 0.01
+    t = np.linspace(0, 1.5 * np.pi, 121)
+    lines = [f"{plane} G21 G90 G94 G91.1 G40", f"G0 {u}10 {v}0", "F600"]
+    lines += [f"G1 {u}{10 * np.cos(a):.4f} {v}{5 * np.sin(a):.4f}" for a in t[1:]] + ["M2"]
+    before = "\n".join(lines) + "\n"
+    after = "".join(weld_gcode(before.splitlines(keepends=True), tol, firmware="linuxcnc"))
+    assert len(after.splitlines()) < len(lines) / 4
+    calls_in, calls_out = _cuts(rs274, before, tmp_path, "in.ngc"), _cuts(rs274, after, tmp_path, "out.ngc")
+    assert [c[0] for c in calls_out].count("ARC_FEED") > 0
+    step = tol / 8
+    path_in, path_out = _path(calls_in, step, canon), _path(calls_out, step, canon)
+    assert polyline(path_in).distance_to(path_out).max() <= tol + 2 * PRINTED
+    assert polyline(path_out).distance_to(path_in).max() <= tol + 2 * PRINTED + step**2
