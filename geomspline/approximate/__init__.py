@@ -5,8 +5,10 @@ Layers, one per module: ``kernels`` (exact largest distances between segments an
 arcs, on the point-arc distance of :mod:`geomspline.planar`), ``certificate``
 (two-sided distance between a segment and a stretch of polyline), ``corners`` (turns
 no G1 chain within tol follows), ``primitives`` (the fewest line and circle runs),
-``polish`` (their G1 least-squares fit), ``search`` (the greedy G1 chain with
-look-ahead) and this driver (input checks, reference curve, corners, assembly).
+``polish`` (their G1 least-squares fit, cut where it does not certify), ``shooting``
+(its solver), ``search`` (the greedy G1 chain with look-ahead) and this driver (input
+checks, reference curve, corners - found, and added where a chain gets stuck -,
+assembly, the G1 check).
 Only :func:`approximate_arcs` is public; the layers are its private building blocks,
 documented in one line each.
 """

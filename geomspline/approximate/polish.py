@@ -1,15 +1,14 @@
 """G1 chain with one segment per free primitive run, by least squares.
 
-The chain is written in intrinsic form (start point, heading, then curvature and
-length per segment) so that it is G1 by construction; the ends are exact by
-construction too: an open piece's last segment is the arc from its start state
-through the end point, a closed piece ends with the G1 Hermite pair (``search``) back
-to its start state.  The free parameters (heading; curvature - none for a line - and
-log length of each other segment; start point and the pair's turn share when closed)
-minimise the distances of the vertices to their segments (squares, then sixth powers,
-which weigh the largest), each vertex assigned to the segment of its closest point,
-reassigned between rounds.  The result is certified
-like every chain (``certificate``).
+The fit (``shooting``: each segment its own state, the joints constraints) minimises
+the distances of the vertices to their segments (squares, then sixth powers, which
+weigh the largest), each vertex assigned to the segment of its closest point,
+reassigned between rounds; where it does not certify, its worst segment is cut in two
+and the fit goes on.  The fitted states are then written in intrinsic form (start
+point, heading, then curvature and length per segment), G1 by construction, with the
+ends exact: an open piece's last segment is the arc from its start state through the
+end point, a closed piece ends with the G1 Hermite pair (``search``) back to its
+start state.  The result is certified like every chain (``certificate``).
 """
 
 import copy
@@ -32,7 +31,6 @@ _PER_RUN = 48  # vertices per run in the least-squares fit
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
 _CORNERED = 4.0  # ... this many: no cut helps (a corner is missing), stop cutting
 MAX_FIT_SEGMENTS = 24  # larger pieces are left to the greedy chain
-_SPLITS = lambda m: m // 2 + 1  # noqa: E731  segments a fit may add where one per run does not certify
 _TINY = 1e3  # |k| tol above which an arc (radius below tol / 1000) is refused
 _VANISHED = 1e-12  # a fitted segment this short (extent 1) was not needed: it is dropped
 
@@ -237,7 +235,7 @@ def _assign(spline, q, wrap=False):
 
 def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True):
     """Rows (a, t, k, L, j0, j1, dev) of the certified G1 chain with one segment per run
-    (``split``: or a few more, see ``_fit``), or None (no such chain within tol, or the
+    (``split``: or up to m/2 + 1 more, see ``_fit``), or None (no such chain within tol, or the
     piece is too large for this fit).  Arcs
     that sag less than tol from their chord are then tried as lines (a drawing's lines
     whose runs took in a little of the neighbouring arcs).  ``inflections``: the
@@ -247,7 +245,7 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
         return _circle(q, prims[0], tol, limits)
     if m > MAX_FIT_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
-    rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=_SPLITS(m) if split else 0)
+    rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=m // 2 + 1 if split else 0)
     if rows is None:
         return None
     k = np.array([r[2] for r in rows])
