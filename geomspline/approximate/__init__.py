@@ -45,6 +45,7 @@ _REFERENCES = ("polyline", "spline")
 _SAG = 1.0 / 64  # reference="spline": the samples stay this share of tol from the spline
 _FINER = (1.0, 0.7, 0.5)  # shares of the search tolerance for the free runs tried in turn
 _FLAT = 1e-4  # arcs flatter than curvature _FLAT / extent only where the data demand them
+_G1 = 1e-8  # tangent jump (rad) above which a joint is not G1: far above rounding, far below sight
 _LOOSE, _STRICT, _FIT = range(3)  # how a piece's stuck chain is answered (``_chain_rows``)
 
 
@@ -205,15 +206,15 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
 
 
 def _check_g1(spline, scale):
-    """The promise checked on the result: one contiguous path, G1 at every joint that is
-    not a corner (to 1e-9)."""
+    """The promise checked on the result: one contiguous path (to 1e-9 of the extent), G1
+    at every joint that is not a corner (to _G1)."""
     joint = np.arange(len(spline)) if spline.closed else np.arange(1, len(spline))
     before = joint - 1
     te, ts = spline.end_tangents[before], spline.start_tangents[joint]
     turn = np.abs(np.arctan2(te[:, 0] * ts[:, 1] - te[:, 1] * ts[:, 0], (te * ts).sum(axis=1)))
     gap = np.hypot(*(spline.end_points[before] - spline.start_points[joint]).T)
     smooth = ~np.isin(joint, spline.corners)
-    bad = (gap > 1e-9 * scale) | (smooth & (turn > 1e-9))
+    bad = (gap > 1e-9 * scale) | (smooth & (turn > _G1))
     if bad.any():
         raise RuntimeError(f"approximate_arcs: internal error, the chain breaks G1 at joint {int(joint[bad][0])} "
                            f"(turn {float(turn[bad][0]):.3g} rad, gap {float(gap[bad][0]):.3g}); please report it")

@@ -379,7 +379,7 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks):
 def _line_into(c, end, steps=30):
     """The chain with its last segment an exact line into ``end``: the arc before it
     keeps its start and curvature, its length solved (Newton) so that its end tangent
-    points at ``end``; None when that does not converge."""
+    points at ``end``, the line along that tangent; None when that does not converge."""
     a, t, k, L = (np.array(z, dtype=float) for z in c)
     J, T, kk, s = a[-2], t[-2], k[-2], L[-2]
     for _ in range(steps):
@@ -394,10 +394,10 @@ def _line_into(c, end, steps=30):
             break
     E, TE = arc_point(J, T, kk, s), rotate(T, kk * s)
     d = end - E
-    length = float(np.hypot(*d))
-    if not (s > 0 and np.isfinite(s) and length > 0 and dot(d, TE) > 0):
+    length = float(dot(d, TE))  # along the arc's end tangent: G1 exactly, ending within ~1e-15 of end
+    if not (s > 0 and np.isfinite(s) and length > 0 and abs(d[0] * TE[1] - d[1] * TE[0]) <= 1e-12 * (1 + length)):
         return None
-    L[-2], a[-1], t[-1], k[-1], L[-1] = s, E, d / length, 0.0, length
+    L[-2], a[-1], t[-1], k[-1], L[-1] = s, E, TE, 0.0, length
     return a, t, k, L
 
 
