@@ -16,10 +16,7 @@
 """
 
 import json
-import os
-import shutil
 import subprocess
-import tempfile
 import sys
 import time
 import warnings
@@ -27,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
+
+from benchmarks.freecad_job import run_in_freecad
 
 from geomspline import ArcSpline, count_inflections
 from geomspline.approximate import approximate_arcs
@@ -108,19 +107,7 @@ def deviation(spline, points, closed, tol):
 
 def freecad(jobs):
     """toBiArcs results for the jobs, or None when freecadcmd is not installed."""
-    exe = shutil.which("freecadcmd")
-    if exe is None:
-        return None
-    with tempfile.TemporaryDirectory() as tmp:
-        src, job_in, job_out = (os.path.join(tmp, f) for f in ("bench.py", "in.json", "out.json"))
-        with open(src, "w") as fh:
-            fh.write(FREECAD_SCRIPT)
-        with open(job_in, "w") as fh:
-            json.dump(jobs, fh)
-        env = dict(os.environ, GEOMSPLINE_BENCH_IN=job_in, GEOMSPLINE_BENCH_OUT=job_out)
-        subprocess.run([exe, src], env=env, check=True, capture_output=True, timeout=600)
-        with open(job_out) as fh:
-            return json.load(fh)
+    return run_in_freecad(FREECAD_SCRIPT, jobs)
 
 
 def best_of(fn, repeat=3):  # noqa: D103  (returns the result too, unlike timing.best_of)

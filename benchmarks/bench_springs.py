@@ -12,14 +12,11 @@
    with ``makePipeShell`` (Frenet): time, validity, distance from the cylinder.
 """
 
-import json
-import os
-import shutil
-import subprocess
-import tempfile
 import time
 
 import numpy as np
+
+from benchmarks.freecad_job import run_in_freecad
 
 D, d, L0, NA = 20.0, 2.0, 50.0, 6
 
@@ -111,24 +108,14 @@ def variable_spring():
 
 
 def freecad_helix():
-    exe = shutil.which("freecadcmd")
-    if exe is None:
-        return dict(workload="FreeCAD Part.makeHelix: freecadcmd is not installed")
     from geomspline.springs import compression_spring
 
     spring = compression_spring(D, d, L0, NA)
     pitch = float(spring.pitch(spring.total_coils / 2))
     job = dict(pitch=pitch, height=pitch * NA, radius=D / 2, wire_radius=d / 2)
-    with tempfile.TemporaryDirectory() as tmp:
-        src, job_in, job_out = (os.path.join(tmp, f) for f in ("bench.py", "in.json", "out.json"))
-        with open(src, "w") as fh:
-            fh.write(FREECAD_SCRIPT)
-        with open(job_in, "w") as fh:
-            json.dump(job, fh)
-        env = dict(os.environ, GEOMSPLINE_BENCH_IN=job_in, GEOMSPLINE_BENCH_OUT=job_out)
-        subprocess.run([exe, src], env=env, check=True, capture_output=True, timeout=300)
-        with open(job_out) as fh:
-            out = json.load(fh)
+    out = run_in_freecad(FREECAD_SCRIPT, job, timeout=300)
+    if out is None:
+        return dict(workload="FreeCAD Part.makeHelix: freecadcmd is not installed")
     ours_s, solid = timed(lambda: _our_solid(spring))
     return dict(workload="the same spring: ours (geomspline.cad.occ.spring_solid) vs FreeCAD Part.makeHelix + "
                          "makePipeShell (Frenet; one pitch, plain ends)",
