@@ -304,8 +304,9 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
                                         + [[0, len(q) - 1]]))
         return pick[:-1] if closed else pick  # a lap's end is its start: measured once, on the first segment
 
-    pts = q[picks()]
-    seg = np.minimum(np.searchsorted(bounds, picks(), side="right") - 1, m - 1) if start is None else \
+    pick = picks()
+    pts = q[pick]
+    seg = np.minimum(np.searchsorted(bounds, pick, side="right") - 1, m - 1) if start is None else \
         _assign(ArcSpline._trusted(*start, closed), pts, closed)
     z, turns = model.state0(start)
     for attempt in range(splits + 1):
@@ -322,7 +323,7 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
         if rows is not None:
             return rows
         if z is not None and np.abs(res).max() > _CORNERED:
-            raise Cornered(int(picks()[np.argmax(np.abs(res))]))
+            raise Cornered(int(pick[np.argmax(np.abs(res))]))
         if z is None or model.m >= MAX_FIT_SEGMENTS:
             return None
     return None
