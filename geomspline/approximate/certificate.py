@@ -22,6 +22,7 @@ from .kernels import arc_to_segment, segment_to_arc
 __all__ = ["chain_deviation", "deviation", "nearest_param", "point_at"]
 
 _ROWS = 1 << 17  # polyline edges measured at once (bounds the temporary arrays)
+_NEAR = 32  # edge pieces this near a junction are also measured against the neighbours
 
 
 def deviation(q, a, t, k, length, j0, j1):
@@ -89,10 +90,10 @@ def _deviation(q, a, t, k, length, j0, j1, e0, cnt):
 def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
     """Certified distance between a whole chain (consecutive segments on consecutive
     stretches j0 -> j1 of q, re-cut at the junctions) and the polyline, per segment: as
-    ``deviation``, each edge
-    piece also measured against the neighbouring segments and each arc piece against the
-    neighbouring edge pieces, the least of these maxima kept (still an upper bound of the
-    distance to the nearest, and tight at junctions).  ``period``: q repeats with this
+    ``deviation``, the edge pieces within _NEAR of a junction also measured against the
+    neighbouring segments and those arc pieces against the neighbouring edge pieces, the
+    least of these maxima kept (still an upper bound of the distance to the nearest, and
+    tight at junctions).  ``period``: q repeats with this
     many vertices (a closed lap read twice)."""
     a, t, k, length = (np.asarray(z, dtype=float) for z in (a, t, k, length))
     j0, j1 = np.asarray(j0, dtype=float), np.asarray(j1, dtype=float)
@@ -123,21 +124,27 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
     sp[first] = 0.0
     s0, s1 = np.minimum(sp, sr), np.maximum(sp, sr)
     rows = len(seg)
-    near = np.arange(rows)
-    prev_row, next_row = (near - 1) % rows, (near + 1) % rows
-    if not closed:
-        prev_row[0], next_row[-1] = 0, rows - 1
+    # each edge piece against its own segment and each arc piece against its own edge;
+    # near the junctions also against the neighbouring segments and edge pieces
+    at = np.arange(rows) - first[seg]
+    near = np.zeros(rows, dtype=bool)
+    near[(at < _NEAR) | (at >= cnt[seg] - _NEAR)] = True
+    prev_row, next_row = (np.arange(rows) - 1) % rows, (np.arange(rows) + 1) % rows
     prev_seg, next_seg = (seg - 1) % m, (seg + 1) % m
     if not closed:
+        prev_row[0], next_row[-1] = 0, rows - 1
         prev_seg, next_seg = np.maximum(seg - 1, 0), np.minimum(seg + 1, m - 1)
     worst = np.empty(rows)
     for c in range(0, rows, _ROWS):
-        g = slice(c, min(c + _ROWS, rows))
-        zero = np.zeros(g.stop - g.start)
-        to_arc = np.minimum.reduce([segment_to_arc(p[g], r[g], zero, zero + 1.0, *arc(s[g]))
-                                    for s in (seg, prev_seg, next_seg)])
-        own = seg[g]
-        to_poly = np.minimum.reduce([arc_to_segment(a[own], t[own], k[own], s0[g], s1[g], p[o[g]], r[o[g]])
-                                     for o in (near, prev_row, next_row)])
+        g = np.arange(c, min(c + _ROWS, rows))
+        own, lo = seg[g], np.zeros(len(g))
+        to_arc = segment_to_arc(p[g], r[g], lo, lo + 1.0, *arc(own))
+        to_poly = arc_to_segment(a[own], t[own], k[own], s0[g], s1[g], p[g], r[g])
+        h = near[g]
+        for x, o in ((prev_seg, prev_row), (next_seg, next_row)):
+            w = g[h]
+            to_arc[h] = np.minimum(to_arc[h], segment_to_arc(p[w], r[w], lo[h], lo[h] + 1.0, *arc(x[w])))
+            to_poly[h] = np.minimum(to_poly[h], arc_to_segment(a[seg[w]], t[seg[w]], k[seg[w]], s0[w], s1[w],
+                                                                p[o[w]], r[o[w]]))
         worst[g] = np.maximum(to_arc, to_poly)
     return np.maximum.reduceat(worst, first)

@@ -420,7 +420,6 @@ def _certified(q, c, closed, model, tol, limits):
         m = len(k)
         if m == 0 or (closed and m < 2):
             return None
-    seg = _assign(ArcSpline._trusted(a, t, k, L, closed), q)
     if not limits.segment_ok(k, L).all():
         return None
     if closed:  # the lap read from the polyline's point nearest the chain's start
@@ -428,7 +427,7 @@ def _certified(q, c, closed, model, tol, limits):
         tau = nearest_param(q, a[:1], np.array([v0]))[0]
         e, x0 = int(np.floor(tau)), point_at(q, np.array([tau]))
         q = np.vstack([x0, q[e + 1:-1], q[:e + 1], x0])
-        seg = _assign(ArcSpline._trusted(a, t, k, L, closed), q)
+    seg = _assign(ArcSpline._trusted(a, t, k, L, closed), q)
     # polyline stretches: from the polyline's point nearest each junction to the next
     last = len(q) - 1
     b = np.searchsorted(seg, np.arange(1, m), side="left")

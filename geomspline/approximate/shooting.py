@@ -16,8 +16,6 @@ import functools
 
 import numpy as np
 
-from ..planar import circle_offset
-
 __all__ = ["VARS", "solve"]
 
 VARS = 5  # per segment: ax, ay, phi, k, log L
@@ -30,64 +28,76 @@ _GAP = 1e-13  # joint gap (extent 1) below which the constraints hold
 def _offsets(k, L):
     """sin(z)/k, (1 - cos z)/k (z = kL) and their derivatives in k and in L."""
     z = k * L
-    small = np.abs(z) < _SERIES
-    zs = np.where(small, 1.0, z)
     s, c = np.sin(z), np.cos(z)
-    S = np.where(small, 1 - z * z / 6, s / zs)
-    Q = np.where(small, z / 2 - z ** 3 / 24, (1 - c) / zs)
-    dS = np.where(small, -z / 3 + z ** 3 / 30, (zs * c - s) / (zs * zs))
-    dQ = np.where(small, 0.5 - z * z / 8, (zs * s - 1 + c) / (zs * zs))
+    small = np.abs(z) < _SERIES
+    with np.errstate(divide="ignore", invalid="ignore"):
+        S, Q = s / z, (1 - c) / z
+        dS, dQ = (z * c - s) / (z * z), (z * s - 1 + c) / (z * z)
+    if small.any():
+        w = z[small]
+        w2 = w * w
+        S[small], Q[small] = 1 - w2 / 6, w / 2 - w * w2 / 24
+        dS[small], dQ[small] = -w / 3 + w * w2 / 30, 0.5 - w2 / 8
     return L * S, L * Q, L * L * dS, L * L * dQ, c, s
 
 
 def _ends(a, phi, k, L):
-    """End points of the segments and their derivatives in phi, k and L ((m, 2) each)."""
-    t = np.stack([np.cos(phi), np.sin(phi)], axis=1)
-    n = np.stack([-t[:, 1], t[:, 0]], axis=1)
+    """End points of the segments and their derivatives in phi, k and L, as x and y
+    columns ((m,) each)."""
+    tx, ty = np.cos(phi), np.sin(phi)
     A, C, Ak, Ck, cz, sz = _offsets(k, L)
-    end = a + t * A[:, None] + n * C[:, None]
-    d_phi = n * A[:, None] - t * C[:, None]
-    d_k = t * Ak[:, None] + n * Ck[:, None]
-    d_L = t * cz[:, None] + n * sz[:, None]
+    end = (a[:, 0] + tx * A - ty * C, a[:, 1] + ty * A + tx * C)
+    d_phi = (-ty * A - tx * C, tx * A - ty * C)
+    d_k = (tx * Ak - ty * Ck, ty * Ak + tx * Ck)
+    d_L = (tx * cz - ty * sz, ty * cz + tx * sz)
     return end, d_phi, d_k, d_L
 
 
 def _points(z, pts, seg, tol, power):
     """Residuals (signed distances in tolerances, to ``power``) of the points and their
     derivatives in (ax, ay, phi, k) of their segments: (N,), (N, 4)."""
-    a, phi, k = z[seg, :2], z[seg, 2], z[seg, 3]
-    t = np.stack([np.cos(phi), np.sin(phi)], axis=1)
-    d = pts - a
-    u = d[:, 0] * t[:, 0] + d[:, 1] * t[:, 1]
-    v = d[:, 1] * t[:, 0] - d[:, 0] * t[:, 1]
-    f = circle_offset(u, v, k)
+    zs = z[seg]
+    phi, k = zs[:, 2], zs[:, 3]
+    tx, ty = np.cos(phi), np.sin(phi)
+    dx, dy = pts[:, 0] - zs[:, 0], pts[:, 1] - zs[:, 1]
+    u = dx * tx + dy * ty
+    v = dy * tx - dx * ty
     g = k * (u * u + v * v) - 2 * v
-    D = np.sqrt(np.maximum(1 + k * g, 1e-30))
-    fg = ((D + 1) - g * k / (2 * D)) / (D + 1) ** 2
+    e = 1 + k * g
+    D = np.sqrt(np.maximum(e, 1e-30))
+    D1 = D + 1
+    f = g / (np.sqrt(np.maximum(e, 0.0)) + 1)  # as planar.circle_offset
+    fg = (D1 - g * k / (2 * D)) / (D1 * D1)
     fu, fv = fg * 2 * k * u, fg * (2 * k * v - 2)
-    fk = fg * (u * u + v * v) - g * g / (2 * D * (D + 1) ** 2)
-    grad = np.stack([-(fu * t[:, 0] - fv * t[:, 1]), -(fu * t[:, 1] + fv * t[:, 0]), fu * v - fv * u, fk], axis=1)
+    grad = np.empty((len(u), 4))
+    grad[:, 0] = fv * ty - fu * tx
+    grad[:, 1] = -(fu * ty + fv * tx)
+    grad[:, 2] = fu * v - fv * u
+    grad[:, 3] = fg * (u * u + v * v) - g * g / (2 * D * D1 * D1)
     r = f / tol
     grad /= tol
     if power != 1:
-        grad *= (power * np.abs(r) ** (power - 1))[:, None]
-        r = r * np.abs(r) ** (power - 1)
+        w = power * np.abs(r) ** (power - 1)
+        grad *= w[:, None]
+        r = r * w / power
     return r, grad
 
 
 @functools.lru_cache(maxsize=64)
 def _joint_pattern(m, closed):
-    """Rows and columns of the joints' Jacobian entries, in the order ``_joints`` lists
-    their values: per (row in the joint, variable) of each segment's own state, then
-    the next segment's start (position and heading) for the joints that meet one."""
+    """Where the joints' Jacobian entries go in the flat Jacobian, in the order
+    ``_joints`` lists their values (per (row in the joint, variable) of each segment's
+    own state, then the next segment's start, position and heading, for the joints
+    that meet one), which of them are kept, the next segment of each, and the shape."""
     i = np.arange(m)
     joined = i if closed else i[:-1]
     nxt = (joined + 1) % m
     rows = [3 * i + r for r, _ in _OWN] + [3 * joined + r for r in range(3)]
     cols = [VARS * i + v for _, v in _OWN] + [VARS * nxt + v for v in range(3)]
     rows, cols = np.concatenate(rows), np.concatenate(cols)
-    keep = rows < (3 * m if closed else 3 * m - 1)  # an open chain's end heading is free
-    return rows[keep], cols[keep], keep, (3 * m if closed else 3 * m - 1, VARS * m)
+    shape = (3 * m if closed else 3 * m - 1, VARS * m)
+    keep = rows < shape[0]  # an open chain's end heading is free
+    return rows[keep] * shape[1] + cols[keep], keep, np.roll(i, -1), shape
 
 
 _OWN = ((0, 0), (1, 1), (0, 2), (1, 2), (0, 3), (1, 3), (0, 4), (1, 4), (2, 2), (2, 3), (2, 4))
@@ -98,24 +108,25 @@ def _joints(z, closed, end, turns, tol):
     segment, its end minus the next start (an open chain's last: minus its end point)
     and its end heading minus the next (a closed lap's last: less its turns)."""
     m = len(z)
-    a, phi, k, L = z[:, :2], z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
-    b, b_phi, b_k, b_L = _ends(a, phi, k, L)
-    nxt = np.roll(np.arange(m), -1)
-    target = a[nxt]
-    if not closed:
-        target[-1] = end
+    flat, keep, nxt, shape = _joint_pattern(m, closed)
+    phi, k, L = z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
+    (bx, by), b_phi, b_k, b_L = _ends(z, phi, k, L)
     c = np.empty((m, 3))
-    c[:, :2] = (b - target) / tol
+    c[:, 0], c[:, 1] = bx - z[nxt, 0], by - z[nxt, 1]
+    if not closed:
+        c[-1, :2] = bx[-1] - end[0], by[-1] - end[1]
+    c[:, :2] /= tol
     c[:, 2] = phi + k * L - phi[nxt]
     c[-1, 2] -= 2 * np.pi * turns
-    rows, cols, keep, shape = _joint_pattern(m, closed)
-    one = np.full(m, 1 / tol)
     joined = m if closed else m - 1
-    vals = np.concatenate([one, one, b_phi[:, 0] / tol, b_phi[:, 1] / tol, b_k[:, 0] / tol, b_k[:, 1] / tol,
-                           b_L[:, 0] * L / tol, b_L[:, 1] * L / tol, np.ones(m), L, k * L,
-                           -one[:joined], -one[:joined], -np.ones(joined)])
+    vals = np.empty((14, m))
+    vals[0:2], vals[2:4], vals[4:6], vals[6:8] = 1.0, b_phi, b_k, b_L
+    vals[6:8] *= L
+    vals[:8] /= tol
+    vals[8], vals[9], vals[10] = 1.0, L, k * L
+    vals[11:13], vals[13] = -1 / tol, -1.0
     G = np.zeros(shape)
-    G[rows, cols] = vals[keep]
+    G.flat[flat] = np.concatenate([vals[:11].ravel(), vals[11:, :joined].ravel()])[keep]
     return c.reshape(-1)[:shape[0]], G
 
 
