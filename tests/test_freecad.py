@@ -401,10 +401,8 @@ def test_stop_ends_a_runaway_surface_and_ok_after_it_does_not_restart_it(gui):
     assert r["method"] == "ThinPlate" and r["unchanged"]
 
 
-def test_panels_fit_the_default_combo_view(gui):
-    if gui["version"] >= [1, 1]:  # Qt 6: the first panel measured while off screen (visible width 0)
-        pytest.xfail("FreeCAD 1.1: the BiarcSpline panel measures 640 px wide with no visible region "
-                     "(issue 31 item 4 open there)")
+def test_panels_fit_the_default_task_view(gui):
+    # the Tasks tab beside the model (0.20, 1.0), the Tasks overlay on the right (1.1)
     for command in COMMANDS:
         assert gui["runs"]["GeomSpline_" + command]["panel"]["cut_off"] == [], command
     assert gui["background"]["busy_cut_off"] == []      # progress bar and Stop

@@ -118,7 +118,7 @@ def events(n=20):
 
 def exercise_panel(obj, panel):
     """Read the panel, type a length in inches, read the live result, type a bad value,
-    fix it, accept; save a picture of the panel."""
+    fix it, accept; save a picture of the task view showing the panel."""
     events()
     out = {"fields": list(panel.fields), "result": panel.result.text(), "cut_off": cut_off(panel),
            "combs": [obj.ViewObject.Proxy.comb_size(), panel.source_comb_size()]
@@ -148,8 +148,10 @@ def exercise_panel(obj, panel):
         out["valid_again"] = panel.valid
         out["ok_enabled_again"] = ok_button() is not None and ok_button().isEnabled()
     path = os.path.join(os.path.dirname(OUT), f"panel_{obj.Proxy.Type}.png")
-    panel.form.adjustSize()
-    panel.form.grab().save(path)
+    dock = panel.form
+    while dock.parentWidget() is not None and not isinstance(dock, QtGui.QDockWidget):
+        dock = dock.parentWidget()
+    dock.grab().save(path)        # the task view as the user sees it
     out["picture"] = path
     out["accepted"] = panel.accept()
     out["final_state"] = obj.State
@@ -494,15 +496,19 @@ def main():
     result["report_view"] = report_view()
 
 
-try:
-    main()
-except Exception:
-    result["error"] = traceback.format_exc()
-finally:
-    with open(OUT, "w") as f:
-        json.dump(result, f)
-    for name in list(App.listDocuments()):
-        App.closeDocument(name)
-    app = QtGui.QApplication.instance()
-    app.quit()                              # 0.20 and 1.0 run this script inside the event loop,
-    QtCore.QTimer.singleShot(0, app.quit)   # 1.1 before it starts
+def run():
+    try:
+        main()
+    except Exception:
+        result["error"] = traceback.format_exc()
+    finally:
+        with open(OUT, "w") as f:
+            json.dump(result, f)
+        for name in list(App.listDocuments()):
+            App.closeDocument(name)
+        QtGui.QApplication.instance().quit()
+
+
+# from the event loop, as a user's commands run: 0.20 and 1.0 run this script inside it, 1.1
+# before it starts, and a task dialog opened then never shows its Tasks panel (1.1's overlay)
+QtCore.QTimer.singleShot(0, run)
