@@ -412,7 +412,6 @@ def section(name, run, *args):
 
 def main():
     result["listed"] = "GeomSplineWorkbench" in Gui.listWorkbenches()
-    result["version"] = [int(v) for v in App.Version()[:2]]
     Gui.activateWorkbench("GeomSplineWorkbench")
     result["active"] = Gui.activeWorkbench().name()
     names = sorted(c for c in Gui.listCommands() if c.startswith("GeomSpline_"))
