@@ -264,13 +264,16 @@ def _pieces(n, cut, closed):
 
 
 def _piece_chain(sub, piece, tol, wrap, limits, level, tick=None):
-    """Rows of the chain along one piece (``_chain_rows``), each distance bound then
-    tightened by ``chain_deviation``."""
-    rows, q, period = _chain_rows(sub, piece, tol, wrap, limits, level, tick)
+    """Rows of the chain along one piece (``_chain_rows``), runs of lines merged."""
+    return _merge_lines(_chain_rows(sub, piece, tol, wrap, limits, level, tick))
+
+
+def _tightened(rows, q, wrap, period):
+    """Rows with each distance bound tightened by ``chain_deviation``."""
     a, t, k, length = (np.array([r[h] for r in rows]) for h in range(4))
     j0, j1 = np.array([r[4] for r in rows]), np.array([r[5] for r in rows])
     tight = chain_deviation(q, a, t, k, length, j0, j1, wrap, period)
-    return _merge_lines([r[:6] + (min(r[6], d),) for r, d in zip(rows, tight)])
+    return [r[:6] + (min(r[6], d),) for r, d in zip(rows, tight)]
 
 
 def _merge_lines(rows):
@@ -288,7 +291,8 @@ def _merge_lines(rows):
 
 
 def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
-    """Rows (a, t, k, L, j0, j1, dev) of the chain along one piece: one G1 segment per
+    """Rows (a, t, k, L, j0, j1, dev) of the chain along one piece, their bounds those of
+    ``chain_deviation``: one G1 segment per
     free primitive run when that certifies (``polish``; the fewest possible), else
     the run split finer, else the greedy chain (``search``).  ``level``: _FIT, a fit
     that no cut brings near tol raises NoChain there; _STRICT, so does a greedy chain
@@ -319,7 +323,7 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
                 raise NoChain(q[exc.index], int(origin[exc.index])) from None
             break
         if rows is not None:
-            return [r[:7] for r in rows], rows[0][7], None
+            return rows
     try:
         rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, True, tick)
     except NoChain:  # no chain keeps the inflections locally: one that may add some
@@ -330,7 +334,7 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
         warnings.warn("approximate_arcs: the arc spline adds inflections the points do not have (no chain within "
                       "tol keeps them where the chords sag far inside the curve): sample the curve more densely, "
                       "use reference='spline', or raise tol", InflectionWarning, stacklevel=5)
-    return rows, qq, period
+    return _tightened(rows, qq, wrap, period)
 
 
 def _reversed_rows(rows, last):

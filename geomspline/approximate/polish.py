@@ -18,7 +18,7 @@ import numpy as np
 from ..arcspline import ArcSpline
 from ..planar import arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
 from ..turns import sign_changes
-from .certificate import deviation, nearest_param, point_at
+from .certificate import chain_deviation, deviation, nearest_param, point_at
 from . import shooting
 from .search import hermite_pairs
 from .shooting import VARS
@@ -280,7 +280,7 @@ def _circle(q, prim, tol, limits):
         return None
     q = np.vstack([a, q[1:-1], a]) if np.hypot(*(a - q[0])) > 0 else q
     dev = deviation(q, a[None], t[None], np.array([k]), np.array([L]), np.array([0.0]), np.array([len(q) - 1.0]))[0]
-    return [(a, t, k, L, 0, len(q) - 1, dev, q)] if dev <= tol else None
+    return [(a, t, k, L, 0, len(q) - 1, dev)] if dev <= tol else None
 
 
 def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=0):
@@ -435,7 +435,7 @@ def _certified(q, c, closed, model, tol, limits):
     j0, j1 = np.concatenate([[0.0], tau]), np.concatenate([tau, [float(last)]])
     if (j1 <= j0).any():
         return None
-    dev = deviation(q, a, t, k, L, j0, j1)
+    dev = chain_deviation(q, a, t, k, L, j0, j1, closed)
     if (dev > tol).any():
         return None
-    return [(a[i], t[i], k[i], L[i], j0[i], j1[i], dev[i], q) for i in range(m)]
+    return [(a[i], t[i], k[i], L[i], j0[i], j1[i], dev[i]) for i in range(m)]

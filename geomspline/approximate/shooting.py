@@ -15,6 +15,7 @@ handful of iterations.  Derivatives are analytic.
 import functools
 
 import numpy as np
+from scipy.linalg import lapack
 
 __all__ = ["VARS", "solve"]
 
@@ -144,20 +145,18 @@ def _normal(grad, r, seg, m):
     return H.reshape(VARS * m, VARS * m), g.ravel()
 
 
-def _restore(z, free, lo, hi, closed, end, turns, tol):
-    """z moved back onto the joints to first order (the least change of the free
-    variables): the second-order correction that keeps the merit from refusing good
-    steps."""
-    c, G = _joints(z, closed, end, turns, tol)
-    idx = np.flatnonzero(free)
+def _restore(z, idx, lo, hi, closed, end, turns, tol):
+    """z (flat) moved back onto the joints to first order (the least change of the free
+    variables ``idx``): the second-order correction that keeps the merit from refusing
+    good steps."""
+    c, G = _joints(z.reshape(-1, VARS), closed, end, turns, tol)
     Gf = G[:, idx]
-    try:
-        corr = -Gf.T @ np.linalg.solve(Gf @ Gf.T, c)
-    except (np.linalg.LinAlgError, ValueError):
+    y, info = lapack.dgesv(Gf @ Gf.T, c)[2:]
+    if info:
         return z
-    flat = z.ravel().copy()
-    flat[idx] += corr
-    return np.clip(flat, lo.ravel(), hi.ravel()).reshape(z.shape)
+    z = z.copy()
+    z[idx] -= Gf.T @ y
+    return np.clip(z, lo, hi)
 
 
 def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns):
@@ -166,6 +165,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns):
     variables ``free`` (m, VARS) within [lo, hi].  Returns z and the residuals."""
     m = len(z)
     z = z.copy()
+    lo, hi, free = lo.ravel(), hi.ravel(), free.ravel()
     mu = 1e-6
     nu = 10.0
 
@@ -177,38 +177,38 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns):
         return r, grad, c, G, merit if np.isfinite(merit) else np.inf
 
     r, grad, c, G, merit = evaluate(z)
+    H, g = _normal(grad, r, seg, m)
     for _ in range(_STEPS):
-        H, g = _normal(grad, r, seg, m)
-        fv = free.ravel().copy()
+        fv = free.copy()
         flat = z.ravel()
         for _ in range(4):  # variables at a bound the step pushes against are held there
             idx = np.flatnonzero(fv)
             nf = len(idx)
             Hf = H[np.ix_(idx, idx)]
             K = np.zeros((nf + len(c), nf + len(c)))
-            K[:nf, :nf] = Hf + mu * np.diag(np.maximum(np.diag(Hf), 1e-12))
+            K[:nf, :nf] = Hf
+            K[np.arange(nf), np.arange(nf)] += mu * np.maximum(np.diag(Hf), 1e-12)
             K[:nf, nf:] = G[:, idx].T
             K[nf:, :nf] = G[:, idx]
             rhs = -np.concatenate([g[idx], c])
-            try:
-                sol = np.linalg.solve(K, rhs)
-            except np.linalg.LinAlgError:
+            sol, info = lapack.dgesv(K, rhs)[2:]
+            if info:
                 sol = np.linalg.lstsq(K, rhs, rcond=None)[0]
             step = np.zeros(VARS * m)
             step[idx] = sol[:nf]
-            pushed = ((flat <= lo.ravel()) & (step < 0)) | ((flat >= hi.ravel()) & (step > 0))
+            pushed = ((flat <= lo) & (step < 0)) | ((flat >= hi) & (step > 0))
             if not (pushed & fv).any():
                 break
             fv &= ~pushed
         nu = max(nu, 2 * float(np.abs(sol[nf:]).max(initial=0.0)))
         merit = 0.5 * r @ r + nu * np.abs(c).sum()
-        trial = np.clip(flat + step, lo.ravel(), hi.ravel()).reshape(m, VARS)
         with np.errstate(all="ignore"):
-            trial = _restore(trial, fv, lo, hi, closed, end, turns, tol)
+            trial = _restore(np.clip(flat + step, lo, hi), idx, lo, hi, closed, end, turns, tol).reshape(m, VARS)
         r1, grad1, c1, G1, merit1 = evaluate(trial)
         if merit1 <= merit:
             done = merit - merit1 <= _FTOL * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
             z, r, grad, c, G = trial, r1, grad1, c1, G1
+            H, g = _normal(grad, r, seg, m)
             mu = max(mu / 3, 1e-9)
             if done:
                 break
