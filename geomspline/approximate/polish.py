@@ -363,11 +363,10 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks):
         seg = new  # vertices near a junction may belong to the neighbour: fit again
     if np.abs(res).max() > _HOPELESS:  # far outside tol: more segments are needed
         return None, z, res
-    rows = None if np.abs(res).max() <= 1 else _certified(q, c, closed, model, tol, limits)
-    if rows is not None:
-        return rows, z, res
-    # else towards the least largest distance to the polyline: the sum of sixth powers
-    # over points along its edges too (chords of sparse arcs sag inside them)
+    # (a fitted vertex outside tol of its nearest segment's circle is outside tol of the
+    # chain: no certificate is tried) towards the least largest distance to the
+    # polyline: the sum of sixth powers over points along its edges too (chords of
+    # sparse arcs sag inside them)
     dense = picks(everywhere=True)
     edge = dense[dense < len(q) - 1]
     order = np.argsort(np.concatenate([dense, edge + 0.5]), kind="stable")
