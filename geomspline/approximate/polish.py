@@ -29,6 +29,7 @@ _ROUNDS = 3
 _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near the largest)
 _PER_RUN = 48  # vertices per run in the least-squares fit
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
+_REACH = 1.15  # ... along the edges before the sixth powers: they will not bring it within tol
 _CORNERED = 4.0  # ... this many: no cut helps (a corner is missing), stop cutting
 MAX_FIT_SEGMENTS = 24  # larger pieces are left to the greedy chain
 _TINY = 1e3  # |k| tol above which an arc (radius below tol / 1000) is refused
@@ -371,7 +372,10 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks):
     edge = dense[dense < len(q) - 1]
     order = np.argsort(np.concatenate([dense, edge + 0.5]), kind="stable")
     dense_pts = np.vstack([q[dense], 0.5 * (q[edge] + q[edge + 1])])[order]
-    z6, _ = solve(z, dense_pts, _assign(ArcSpline._trusted(*c, closed), dense_pts, closed), _POWER)
+    dense_seg = _assign(ArcSpline._trusted(*c, closed), dense_pts, closed)
+    if np.abs(shooting.residuals(z, dense_pts, dense_seg, tol)).max() > _REACH:
+        return None, z, res
+    z6, _ = solve(z, dense_pts, dense_seg, _POWER)
     c = model.chain(model.x_of(z6))
     return (None if c is None else _certified(q, c, closed, model, tol, limits)), z, res
 

@@ -81,21 +81,37 @@ def fit(x, tol, data=None):
     return circle if circle is not None and circle.error <= tol else None
 
 
-def _fits(q, i, ends, tol, data):
+class _Scatter:
+    """The rows [|y|^2, y, 1] (y = x - q[i]) of the points from q[i] on and their
+    products, made once for every run tried from q[i] and grown as the runs grow."""
+
+    def __init__(self, q, i):
+        self.q, self.i, self.y, self.products = q, i, np.zeros((0, 2)), np.zeros((0, 16))
+
+    def upto(self, w):
+        """y and the row products of the first w points."""
+        if w > len(self.y):
+            w = min(max(w, 2 * len(self.y)), len(self.q) - self.i)
+            y = self.q[self.i:self.i + w] - self.q[self.i]
+            rows = np.column_stack([(y * y).sum(axis=1), y, np.ones(w)])
+            self.y, self.products = y, (rows[:, :, None] * rows[:, None, :]).reshape(w, 16)
+        return self.y[:w], self.products[:w]
+
+
+def _fits(q, i, ends, tol, data, scatter=None):
     """Whether q[i..e] is within tol of one primitive, for each e of ``ends`` (as
-    ``fit``, all ends at once): the scatter of the rows [|y|^2, y, 1] (y = x - q[i]) is
-    summed along the run once, then moved to each run's mean and scale - the design
-    of ``_circle`` - and the least eigenvector of each is its circle."""
+    ``fit``, all ends at once): the scatter of the rows [|y|^2, y, 1] (y = x - q[i],
+    ``scatter``: a ``_Scatter`` from q[i]) is summed along the run once, then moved to
+    each run's mean and scale - the design of ``_circle`` - and the least eigenvector
+    of each is its circle."""
     w = int(ends.max()) - i + 1
-    x = q[i:i + w]
     use = data[i:i + w]
     inside = np.arange(w)[None] <= (ends - i)[:, None]  # (E, w)
     pick = inside & use[None]
     pick = np.where(pick.sum(axis=1, keepdims=True) >= 2, pick, inside)
-    y = x - x[0]
-    rows = np.column_stack([(y * y).sum(axis=1), y, np.ones(w)])
+    y, products = (scatter or _Scatter(q, i)).upto(w)
     weight = pick.astype(float)
-    moments = weight @ (rows[:, :, None] * rows[:, None, :]).reshape(w, 16)  # (E, 16): sums of row products
+    moments = weight @ products  # (E, 16): sums of row products
     M = moments.reshape(-1, 4, 4)
     cnt = M[:, 3, 3]
     mean = M[:, 1:3, 3] / cnt[:, None]
@@ -131,10 +147,11 @@ def _longest(q, i, last, tol, data):
     """Largest e <= last with q[i..e] within tol of one primitive: galloping, then
     bisection, each round on a batch of candidate ends."""
     good, bad, step, batch = min(i + 1, last), None, 2, _BATCH
+    scatter = _Scatter(q, i)
     while bad is None and good < last:
         ends = np.minimum(i + step * 2 ** np.arange(batch), last)
         ends = np.unique(ends[ends > good])
-        ok = _fits(q, i, ends, tol, data)
+        ok = _fits(q, i, ends, tol, data, scatter)
         if ok.all():  # further on, three doublings a batch (never far past the run's end)
             good, step, batch = int(ends[-1]), step * 2 ** batch, 3
         else:
@@ -144,7 +161,7 @@ def _longest(q, i, last, tol, data):
     while bad is not None and bad - good > 1:
         ends = np.unique(np.linspace(good, bad, _BATCH + 2).astype(int)[1:-1])
         ends = ends[(ends > good) & (ends < bad)]
-        ok = _fits(q, i, ends, tol, data)
+        ok = _fits(q, i, ends, tol, data, scatter)
         first = int(np.argmin(ok)) if not ok.all() else len(ends)
         good = int(ends[first - 1]) if first else good
         bad = int(ends[first]) if first < len(ends) else bad

@@ -17,7 +17,7 @@ import functools
 import numpy as np
 from scipy.linalg import lapack
 
-__all__ = ["VARS", "solve"]
+__all__ = ["VARS", "residuals", "solve"]
 
 VARS = 5  # per segment: ax, ay, phi, k, log L
 _SERIES = 1e-3  # |k L| below which the arc's offsets are expanded in series
@@ -82,6 +82,11 @@ def _points(z, pts, seg, tol, power):
         grad *= w[:, None]
         r = r * w / power
     return r, grad
+
+
+def residuals(z, pts, seg, tol):
+    """Signed distances of the points from the circles of their segments, in tolerances."""
+    return _points(z, pts, seg, tol, 1)[0]
 
 
 @functools.lru_cache(maxsize=64)
