@@ -246,7 +246,9 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
         return _circle(q, prims[0], tol, limits)
     if m > MAX_FIT_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
-    rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=m // 2 + 1 if split else 0)
+    # no curvature sign change that the free fits or the polyline do not have
+    limit = min(_changes([p.k for p in prims], closed), inflections)
+    rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=m // 2 + 1 if split else 0, changes=limit)
     if rows is None:
         return None
     k = np.array([r[2] for r in rows])
@@ -258,13 +260,11 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
             lines[-2] = k[-2] == 0
         try:
             straight = _fit(q, bounds, prims, closed, tol, limits, data, lines,
-                            start=tuple(np.array([r[h] for r in rows]) for h in range(4)))
+                            start=tuple(np.array([r[h] for r in rows]) for h in range(4)), changes=limit)
         except Cornered:
             straight = None
         if straight is not None:
             rows = straight
-    # no curvature sign change that the free fits or the polyline do not have
-    limit = min(_changes([p.k for p in prims], closed), inflections)
     return rows if _changes([r[2] for r in rows], closed) <= limit else None
 
 
@@ -284,11 +284,12 @@ def _circle(q, prim, tol, limits):
     return [(a, t, k, L, 0, len(q) - 1, dev)] if dev <= tol else None
 
 
-def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=0):
+def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=0, changes=None):
     """Rows of the certified chain with one segment per run (``start``: from that chain),
     or None.  ``splits``: when it does not certify, the segment with the largest
     residual is cut in two (the same arc, so the fit goes on from where it was) and
-    the chain fitted again, at most this many times."""
+    the chain fitted again, at most this many times.  ``changes``: the curvature sign
+    changes a fit certified before it converges may have."""
     m = len(prims)
     model = _Model(q, bounds, prims, closed, lines)
     # the fit uses up to _PER_RUN data points of each run (all its vertices when it has
@@ -320,7 +321,7 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
             if c is None:
                 return None
             seg = _assign(ArcSpline._trusted(*c, closed), pts, closed)
-        rows, z, res = _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks)
+        rows, z, res = _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes)
         if rows is not None:
             return rows
         if z is not None and np.abs(res).max() > _CORNERED:
@@ -339,25 +340,42 @@ class Cornered(Exception):
         self.index = index
 
 
-def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks):
+def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes=None):
     """The rounds of least squares (vertices reassigned between them), then the sixth
-    powers when that does not certify: (rows or None, states, residuals)."""
+    powers when that does not certify: (rows or None, states, residuals).  A fit is
+    certified where it converges and, once, where its fitted vertices first all come
+    within tol (the fewest segments are found; converging further only moves them)."""
     free, lo, hi = model.variables(limits)
     inset = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(lo), lo, 0.0)) + np.abs(np.where(np.isfinite(hi), hi, 0.0)))
     z = np.where(free, np.clip(z, lo + inset, hi - inset), z)
 
+    found = []
+
+    def certify(z, start=None):  # the chain of states z certified (kept in found), or not
+        if start is not None and not _settled(z, start, tol):
+            return False
+        c = model.chain(model.x_of(z))
+        rows = None if c is None else _certified(q, c, closed, model, tol, limits)
+        if rows is not None and start is not None and changes is not None and \
+                _changes([r[2] for r in rows], closed) > changes:
+            rows = None  # (converged, the fit would lose them)
+        if rows is not None:
+            found.append(rows)
+        return rows is not None
+
     def solve(z, pts, seg, power=1):
-        return shooting.solve(z, free, lo, hi, pts, seg, tol, power, closed, q[-1], turns)
+        return shooting.solve(z, free, lo, hi, pts, seg, tol, power, closed, q[-1], turns,
+                              early=lambda x, start=z: certify(x, start))
 
     for _ in range(_ROUNDS):
         z, res = solve(z, pts, seg)
+        if found:
+            return found[0], z, res
         c = model.chain(model.x_of(z))
         if c is None:
             return None, None, None
-        if np.abs(res).max() <= 1:  # every fitted vertex within tol: it may certify already
-            rows = _certified(q, c, closed, model, tol, limits)
-            if rows is not None:
-                return rows, z, res
+        if np.abs(res).max() <= 1 and certify(z):  # every fitted vertex within tol: it may certify already
+            return found[0], z, res
         new = _assign(ArcSpline._trusted(*c, closed), pts, closed)
         if np.array_equal(new, seg):
             break
@@ -376,8 +394,17 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks):
     if np.abs(shooting.residuals(z, dense_pts, dense_seg, tol)).max() > _REACH:
         return None, z, res
     z6, _ = solve(z, dense_pts, dense_seg, _POWER)
-    c = model.chain(model.x_of(z6))
-    return (None if c is None else _certified(q, c, closed, model, tol, limits)), z, res
+    if not found:
+        certify(z6)
+    return (found[0] if found else None), z, res
+
+
+def _settled(z, start, tol):
+    """Whether a fit on its way from the states ``start`` to z may stop at z: no segment
+    shrinking away (under half its start length) and no arc near flat (sagging less than
+    twice tol), which converged may vanish or become lines."""
+    k, L = z[:, 3], np.exp(z[:, 4])
+    return not ((L < 0.5 * np.exp(start[:, 4])).any() or ((k != 0) & (np.abs(k) * L * L / 8 <= 2 * tol)).any())
 
 
 def _line_into(c, end, steps=30):

@@ -164,10 +164,12 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol):
     return np.clip(z, lo, hi)
 
 
-def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns):
+def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None):
     """Least-squares chain states z (m, VARS) from the start ``z``: minimise the squared
     residuals of ``pts`` (each on its segment ``seg``) subject to the joints, over the
-    variables ``free`` (m, VARS) within [lo, hi].  Returns z and the residuals."""
+    variables ``free`` (m, VARS) within [lo, hi].  ``early(z)``: asked once, at the first
+    step on the joints whose residuals are all within tol; True stops there.  Returns
+    z and the residuals."""
     m = len(z)
     z = z.copy()
     lo, hi, free = lo.ravel(), hi.ravel(), free.ravel()
@@ -213,6 +215,10 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns):
         if merit1 <= merit:
             done = merit - merit1 <= _FTOL * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
             z, r, grad, c, G = trial, r1, grad1, c1, G1
+            if early is not None and np.abs(r).max() <= 1:
+                if early(z):
+                    break
+                early = None
             H, g = _normal(grad, r, seg, m)
             mu = max(mu / 3, 1e-9)
             if done:
