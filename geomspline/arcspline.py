@@ -326,14 +326,6 @@ class ArcSpline:
         q = np.asarray(points, dtype=float)
         if q.ndim != 2 or q.shape[1] != 2:
             raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
-        m = len(self)
-        if m * len(q) <= 200_000:  # small: all pairs
-            sj = np.tile(np.arange(m), len(q))
-            d, u = self._pair_distance(np.repeat(q, m, axis=0), sj)
-            d, u = d.reshape(len(q), m), u.reshape(len(q), m)
-            j = np.argmin(d, axis=1)
-            rows = np.arange(len(q))
-            return d[rows, j], j, self.breaks[j] + u[rows, j]
         pi, sj = self._candidate_pairs(q)
         d, u = self._pair_distance(q[pi], sj)
         order = np.lexsort((d, pi))  # per point, the candidate of least distance first
@@ -354,8 +346,13 @@ class ArcSpline:
         return mid, half
 
     def _candidate_pairs(self, q):
-        """(point, segment) pairs that can hold the closest point, by bounding disks."""
+        """(point, segment) pairs that can hold the closest point, by bounding disks: a
+        segment is a candidate unless its disk lies farther than a point of some other
+        segment.  In order of point, then segment."""
         mid, half = self._bounding_disks
+        if len(self) * len(q) <= 200_000:  # small: every disk against every point
+            D = np.hypot(q[:, None, 0] - mid[None, :, 0], q[:, None, 1] - mid[None, :, 1])
+            return np.nonzero(D - half <= D.min(axis=1)[:, None])  # (a midpoint is on the spline)
         tree = cKDTree(mid)
         upper, _ = tree.query(q)  # distance to a point on the spline: an upper bound
         reach = upper + half.max()
