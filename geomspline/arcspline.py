@@ -16,6 +16,8 @@ from .planar import arc_point, perp, point_arc, rotate
 from .turns import sign_changes
 from .validation import as_unit_vectors, shown
 
+_NEAR_DISKS = 8  # segments whose bounding disks are tried first for a point's closest point
+
 __all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL"]
 
 # An arc is drawn as its chord when its sagitta is at most line_tol (SegmentTable); the
@@ -328,7 +330,7 @@ class ArcSpline:
             raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
         pi, sj = self._candidate_pairs(q)
         d, u = self._pair_distance(q[pi], sj)
-        order = np.lexsort((d, pi))  # per point, the candidate of least distance first
+        order = np.lexsort((sj, d, pi))  # per point, the candidate of least distance first (of ties the first)
         first = np.ones(len(order), dtype=bool)
         first[1:] = pi[order][1:] != pi[order][:-1]
         best = order[first]
@@ -347,22 +349,31 @@ class ArcSpline:
 
     def _candidate_pairs(self, q):
         """(point, segment) pairs that can hold the closest point, by bounding disks: a
-        segment is a candidate unless its disk lies farther than a point of some other
-        segment.  In order of point, then segment."""
+        segment is a candidate unless its disk lies farther from the point than the
+        nearest disk centre (a point of the spline)."""
         mid, half = self._bounding_disks
-        if len(self) * len(q) <= 200_000:  # small: every disk against every point
+        m = len(self)
+        if m * len(q) <= 200_000:  # small: every disk against every point
             D = np.hypot(q[:, None, 0] - mid[None, :, 0], q[:, None, 1] - mid[None, :, 1])
-            return np.nonzero(D - half <= D.min(axis=1)[:, None])  # (a midpoint is on the spline)
-        tree = cKDTree(mid)
-        upper, _ = tree.query(q)  # distance to a point on the spline: an upper bound
-        reach = upper + half.max()
-        lists = tree.query_ball_point(q, reach)
-        counts = np.fromiter((len(c) for c in lists), dtype=np.intp, count=len(q))
-        pi = np.repeat(np.arange(len(q)), counts)
-        sj = np.fromiter((j for c in lists for j in c), dtype=np.intp, count=int(counts.sum()))
-        lower = np.linalg.norm(q[pi] - mid[sj], axis=1) - half[sj]
-        keep = lower <= upper[pi]
-        return pi[keep], sj[keep]
+            return np.nonzero(D - half <= D.min(axis=1)[:, None])
+        # the disks of the nearest few centres; the points for which a farther disk
+        # might still hold the closest point are measured against every disk
+        k = min(_NEAR_DISKS, m)
+        D, J = cKDTree(mid).query(q, k=k)
+        upper = D[:, 0]
+        keep = D - half[J] <= upper[:, None]
+        pi, sj = np.nonzero(keep)
+        sj = J[pi, sj]
+        far = np.flatnonzero(D[:, -1] - half.max() <= upper) if k < m else np.zeros(0, dtype=np.intp)
+        if len(far):
+            rows = max(1, 200_000 // m)
+            extra = [self._candidate_pairs(q[far[b:b + rows]]) for b in range(0, len(far), rows)]
+            offsets = np.arange(0, len(far), rows)
+            far_pi = np.concatenate([far[o + e[0]] for o, e in zip(offsets, extra)])
+            far_sj = np.concatenate([e[1] for e in extra])
+            near = ~np.isin(pi, far)
+            pi, sj = np.concatenate([pi[near], far_pi]), np.concatenate([sj[near], far_sj])
+        return pi, sj
 
     def _pair_distance(self, q, j):
         """Distance from points q[i] to segment j[i], and the local arc length there."""
