@@ -885,22 +885,16 @@ def _local_weights(p, p0, closed, lam, ends, movable, sigma, smooth, about):
     return smooth / np.exp(log_level)
 
 
-def _splprep_floor(p0, radius, sigma, closed):
-    """The candidate under the fair state: scipy's smoothing spline (``splprep``, cubic,
-    chord-length parameters) at the data parameters, smoothing factor n sigma^2 (rms
-    distance to the data = the noise, the fair state's discrepancy) or, where that moves
-    a point beyond ``radius``, the largest factor below it that does not (bisected in
-    log; None if none tried does).  Also returns the fit at n sigma^2 itself and
-    ``fit(s)``, the fit at any factor s (both None if the fit fails)."""
+def _floor(p0, radius, sigma, closed):
+    """The candidate under the fair state: a smoothing fit at the data (see ``_smoothing``)
+    with residual sum of squares n sigma^2 (rms distance to the data = the noise, the fair
+    state's discrepancy) or, where that moves a point beyond ``radius``, the largest one
+    below it that does not (bisected in log; None if none tried does).  Also returns the
+    fit at n sigma^2 itself and ``fit(s)``, the fit at any residual sum s (both None if
+    the fit fails)."""
     n = len(p0)
-    q = np.vstack([p0, p0[:1]]) if closed else p0
-    u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(q, axis=0).T))]
-    u /= u[-1]
     inner = safe_tol(p0, radius)
-
-    def fit(s):
-        tck, _ = splprep(q.T, u=u, s=s, per=int(closed), quiet=2)
-        return np.array(splev(u[:n], tck)).T
+    fit = _smoothing(p0, closed)
 
     def within(f):
         return f if np.hypot(*(f - p0).T).max() <= inner else None
@@ -921,8 +915,79 @@ def _splprep_floor(p0, radius, sigma, closed):
     return best, smooth, fit
 
 
+def _smoothing(p0, closed):
+    """``fit(s)``: a smoothing fit of the points at their chord-length parameters whose
+    residual sum of squares is s.  Up to 2000 points scipy's ``splprep`` (cubic, s its
+    smoothing factor; its knot search grows ~n^2); above, the penalised fit of
+    ``_penalised``, O(n) per solve."""
+    n = len(p0)
+    if n > _FLOOR_POINTS:
+        return _penalised(p0, closed)
+    q = np.vstack([p0, p0[:1]]) if closed else p0
+    u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(q, axis=0).T))]
+    u /= u[-1]
+
+    def fit(s):
+        tck, _ = splprep(q.T, u=u, s=s, per=int(closed), quiet=2)
+        return np.array(splev(u[:n], tck)).T
+
+    return fit
+
+
+def _penalised(p0, closed):
+    """``fit(s)`` of ``_smoothing`` for many points: the points P minimising
+    |P - Q|^2 + lam sum_j h_j |P''_j|^2 (P'' the second divided difference over chord
+    length in units of the mean chord, h_j its share; cyclic when closed), a band of 5
+    diagonals solved by ``_band_solve``, with lam found by regula falsi on log |P - Q|^2
+    against log lam to within 2 % of s (a discrete cubic smoothing spline)."""
+    n, w = len(p0), _HALF_BAND
+    h = np.hypot(*np.diff(np.vstack([p0, p0[:1]]) if closed else p0, axis=0).T)
+    h = h / h.mean()
+    hl, hr = (np.roll(h, 1), h) if closed else (h[:-1], h[1:])
+    j = np.arange(n) if closed else np.arange(1, n - 1)
+    share = 0.5 * (hl + hr)
+    rows = np.stack([1 / hl, -(1 / hl + 1 / hr), 1 / hr], axis=1) / np.sqrt(share)[:, None]
+    penalty = np.zeros((2 * w + 1, n))
+    for a in range(3):
+        for b in range(3):
+            np.add.at(penalty[w + b - a], (j - 1 + a) % n, rows[:, a] * rows[:, b])
+    seen = {}
+
+    def solve(x):  # x = log lam -> (log residual sum, points)
+        if x not in seen:
+            band = np.exp(x) * penalty
+            band[w] += 1.0
+            f = _band_solve(band, p0, closed)
+            seen[x] = (np.log(max(((f - p0) ** 2).sum(), 1e-300)), f)
+        return seen[x]
+
+    def fit(s):
+        y = np.log(s)
+        lo, hi = (-np.inf, np.inf)
+        near = min(seen, key=lambda x: abs(seen[x][0] - y)) if seen else 0.0
+        x = near
+        for _ in range(40):
+            r, f = solve(x)
+            if abs(r - y) <= 0.02:
+                return f
+            if r < y:
+                lo = max(lo, x)
+            else:
+                hi = min(hi, x)
+            if np.isinf(lo) or np.isinf(hi):
+                x = x + (4.0 if r < y else -4.0)
+                if not -60 < x < 60:
+                    return f
+                continue
+            (ya, fa), (yb, fb) = solve(lo), solve(hi)
+            x = lo + (hi - lo) * np.clip((y - ya) / (yb - ya), 0.1, 0.9) if yb > ya else 0.5 * (lo + hi)
+        return f
+
+    return fit
+
+
 def _quiet_fit(fit, s):
-    """``fit(s)`` of ``_splprep_floor`` without fitpack's notes; None if it fails."""
+    """``fit(s)`` of ``_floor`` without fitpack's notes; None if it fails."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
@@ -1031,8 +1096,8 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
         return _measure(it, angles_to_chords(p, t, closed), closed, signs)
 
     floor = target = projected = None
-    if radius > 0 and 4 <= n <= _FLOOR_POINTS:
-        floor, smooth, fit = _splprep_floor(p0, radius, sigma, closed)
+    if radius > 0 and n >= 4:
+        floor, smooth, fit = _floor(p0, radius, sigma, closed)
         want = None if smooth is None else turn_signs(smooth, closed)
         fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
         target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes

@@ -852,14 +852,14 @@ def test_known_noise_keeps_no_more_inflections_than_the_estimate(seed, tol):
 def test_never_more_inflections_than_the_smoothing_spline(case):
     """splprep's smoothing spline held to the same bound is a floor: the result has no
     more inflections than it, and says which it kept."""
-    from geomspline.fairing import _noise, _splprep_floor
+    from geomspline.fairing import _noise, _floor
 
     if case == "ellipse":
         q, closed, tol = noisy_ellipse(1)[0], True, 0.1
     else:
         q, _, _, tol, closed, _ = family_case(case, True)
     res = fair_points(q, tol, closed=closed)
-    floor = _splprep_floor(q, res.radius, _noise(q, closed), closed)[0]
+    floor = _floor(q, res.radius, _noise(q, closed), closed)[0]
     assert floor is not None and np.hypot(*(floor - q).T).max() <= res.radius
     assert res.inflections_after <= count_inflections(floor, closed=closed)
     assert res.method in ("steps", "splprep")
