@@ -21,8 +21,9 @@ Guarantees are enforced, not hoped for: every move (Step 1's too) is clamped to 
 of radius min(tol, 6 x noise) around the *original* point, fixed points are never moved,
 a step that would raise the inflection count is halved or undone point by point
 (``turns.guard``), and moved points are put back where the polygon would cross itself
-(``turns.uncross``).  Under the default schedule lies a floor: scipy's smoothing spline
-held to the same disc, kept when it has fewer inflections (``FairingResult.method``).
+(``turns.uncross``).  Under the default schedule lies a floor: a smoothing spline (scipy's, or
+a banded penalised fit above 2000 points) held to the same disc, kept when it has fewer
+inflections (``FairingResult.method``).
 """
 
 import warnings
@@ -71,6 +72,7 @@ _FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot sea
 _FLOOR_TV = 2.0  # the floor replaces the steps' result at as many inflections if this x its curvature TV is smaller
 _REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
 _TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: >= this x the smooth fit's (the second if the first fails)
+_WINDOWS = (16, 128, 1024)  # the sign projection moves the points this near a violated turn (wider if infeasible)
 _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
 
 FAIRNESS = "curvature TV"
@@ -938,8 +940,9 @@ def _penalised(p0, closed):
     """``fit(s)`` of ``_smoothing`` for many points: the points P minimising
     |P - Q|^2 + lam sum_j h_j |P''_j|^2 (P'' the second divided difference over chord
     length in units of the mean chord, h_j its share; cyclic when closed), a band of 5
-    diagonals solved by ``_band_solve``, with lam found by regula falsi on log |P - Q|^2
-    against log lam to within 2 % of s (a discrete cubic smoothing spline)."""
+    diagonals solved by ``_band_solve``, with lam found by secant steps on log |P - Q|^2
+    against log lam (regula falsi once bracketed) to within 2 % of s (a discrete cubic
+    smoothing spline)."""
     n, w = len(p0), _HALF_BAND
     h = np.hypot(*np.diff(np.vstack([p0, p0[:1]]) if closed else p0, axis=0).T)
     h = h / h.mean()
@@ -963,24 +966,19 @@ def _penalised(p0, closed):
 
     def fit(s):
         y = np.log(s)
-        lo, hi = (-np.inf, np.inf)
-        near = min(seen, key=lambda x: abs(seen[x][0] - y)) if seen else 0.0
-        x = near
+        lo, hi = -np.inf, np.inf
+        x = min(seen, key=lambda x: abs(seen[x][0] - y)) if seen else 4 * np.log(10.0)  # ~10 points' reach
         for _ in range(40):
             r, f = solve(x)
-            if abs(r - y) <= 0.02:
+            if abs(r - y) <= 0.02 or not -60 < x < 60:
                 return f
-            if r < y:
-                lo = max(lo, x)
-            else:
-                hi = min(hi, x)
-            if np.isinf(lo) or np.isinf(hi):
-                x = x + (4.0 if r < y else -4.0)
-                if not -60 < x < 60:
-                    return f
-                continue
-            (ya, fa), (yb, fb) = solve(lo), solve(hi)
-            x = lo + (hi - lo) * np.clip((y - ya) / (yb - ya), 0.1, 0.9) if yb > ya else 0.5 * (lo + hi)
+            lo, hi = (max(lo, x), hi) if r < y else (lo, min(hi, x))
+            near = min((a for a in seen if a != x), key=lambda a: abs(a - x), default=None)
+            slope = (seen[near][0] - r) / (near - x) if near is not None and seen[near][0] != r else 0.0
+            x += np.clip((y - r) / slope, -8, 8) if slope > 0 else (4.0 if r < y else -4.0)  # secant
+            if not lo < x < hi:  # regula falsi inside the bracket
+                (ya, _), (yb, _) = solve(lo), solve(hi)
+                x = lo + (hi - lo) * np.clip((y - ya) / (yb - ya), 0.1, 0.9)
         return f
 
     return fit
@@ -1001,7 +999,9 @@ def _sign_projection(p0, radius, smooth, closed, want=None, movable=None):
     the curve ``smooth``; each turn at least a quarter of its turn there, else 3%; free
     next to their sign changes), nearest to ``smooth`` in L1 along its normals, or None:
     each point moves along the normal of ``smooth``, the turns' sines linearised about
-    the last solution, three linear programs at most per margin (scipy's HiGHS).  Not a
+    the last solution, three times at most per margin, each a linear program (scipy's
+    HiGHS) over the points within 16 of a turn that misses its sign (128, 1024 if that is
+    infeasible; the others stay).  Not a
     method of the book: a start or a floor for the steps of §6.2.2 with no more
     inflections than ``want``.  Points not ``movable`` (n,) stay where they are."""
     movable = np.ones(len(p0), dtype=bool) if movable is None else movable
@@ -1037,7 +1037,7 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable):
     inner = safe_tol(p0, radius)
     d = np.where(movable, np.clip(goal, -inner, inner), 0.0)
     box = np.where(movable, inner, 0.0)
-    r = np.arange(len(rows))
+    mode = "wrap" if closed else "constant"
     for _ in range(3):
         q = p0 + d[:, None] * normal
         a, b, sin = turns(q)
@@ -1046,20 +1046,51 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable):
         coef = np.stack([cross(-normal[prev], b), cross(normal[rows], b) - cross(a, normal[rows]),
                          cross(a, normal[nxt])], axis=1) * (scale * -need)[:, None]
         cols = np.stack([prev, rows, nxt], axis=1)
-        lin = sparse.coo_matrix((coef.ravel(), (np.repeat(r, 3), cols.ravel())), shape=(len(rows), 2 * n))
         rhs = need * sin - margin + (coef * d[cols]).sum(axis=1)
-        eye = sparse.identity(n, format="csr")
-        gap = sparse.bmat([[eye, -eye], [-eye, -eye]])  # |d - goal| <= t
-        res = linprog(np.r_[np.zeros(n), np.ones(n)], A_ub=sparse.vstack([lin, gap]).tocsr(),
-                      b_ub=np.r_[rhs, goal, -goal], bounds=list(zip(-box, box)) + [(0, None)] * n,
-                      method="highs")
-        if res.status != 0:
+        bad = need * sin < margin
+        x = d if not bad.any() else None
+        for reach in _WINDOWS if x is None else ():  # only the points near a violated turn move
+            mark = np.zeros(n, dtype=np.int8)
+            mark[cols[bad].ravel()] = 1
+            free = (maximum_filter1d(mark, 2 * reach + 1, mode=mode) > 0) & movable
+            x = _window_lp(d, goal, box, coef, cols, rhs, free) if free.any() else None
+            if x is not None:
+                break
+        if x is None:
             return None
-        d = res.x[:n]
+        d = x
         q = p0 + d[:, None] * normal
         if sign_changes(turn_signs(q, closed), closed) <= target:
             return q
+        if not bad.any():
+            return None
     return None
+
+
+def _window_lp(d, goal, box, coef, cols, rhs, free):
+    """The linear program of ``_project_signs`` over the ``free`` moves, the others held
+    at ``d``: min sum |d - goal| subject to coef . d[cols] <= rhs, |d| <= box; the new
+    moves, or None if infeasible."""
+    index = np.full(len(d), -1)
+    index[free] = np.arange(free.sum())
+    m = int(free.sum())
+    touch = free[cols].any(axis=1)
+    c, k = coef[touch], cols[touch]
+    held = np.where(free[k], 0.0, c * d[k]).sum(axis=1)
+    r = np.repeat(np.arange(len(c)), 3)
+    inside = free[k].ravel()
+    lin = sparse.coo_matrix((c.ravel()[inside], (r[inside], index[k].ravel()[inside])), shape=(len(c), 2 * m))
+    eye = sparse.identity(m, format="csr")
+    gap = sparse.bmat([[eye, -eye], [-eye, -eye]])  # |d - goal| <= t
+    g = goal[free]
+    res = linprog(np.r_[np.zeros(m), np.ones(m)], A_ub=sparse.vstack([lin, gap]).tocsr(),
+                  b_ub=np.r_[rhs[touch] - held, g, -g], bounds=list(zip(-box[free], box[free])) + [(0, None)] * m,
+                  method="highs")
+    if res.status != 0:
+        return None
+    x = d.copy()
+    x[free] = res.x[:m]
+    return x
 
 
 def _turn_curvature(p, closed):
@@ -1104,7 +1135,9 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
         if floor is not None:
             own = turn_signs(floor, closed)
             more = sign_changes(own, closed) > sign_changes(signs, closed)
-            if more or not movable.all():  # onto Step 1's fewer signs; fixed points back in place
+            if more and n > _FLOOR_POINTS:  # the projection's linear programs grow faster than n
+                floor = None
+            elif more or not movable.all():  # onto Step 1's fewer signs; fixed points back in place
                 floor = _sign_projection(p0, radius, floor, closed, signs if more else own, movable)
         if floor is not None and len(crossing_chords(floor, closed)):
             floor = None
@@ -1115,7 +1148,7 @@ def _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, limit, p
                 continue
             ref_signs = turn_signs(ref, closed)
             if sign_changes(ref_signs, closed) >= sign_changes(signs, closed):
-                continue
+                break  # the less smooth fits have no fewer
             projected = _sign_projection(p0, radius, ref, closed, None, movable)
             if projected is not None and len(crossing_chords(projected, closed)):
                 projected = None
@@ -1191,9 +1224,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         points by ``noise_level``, whose estimate from 100 points lies within ~0.7-1.5x
         the true value.  It sets the radius min(tol, 6 x noise) every point may move
         (both schedules, Step 1 included) and the fair state's discrepancy (the rms
-        distance to the input); 0 declares the points exact: none moves.  Given, on up
-        to 2000 points, the default schedule also runs with the estimate's discrepancy
-        in the same discs and keeps that result if it has fewer inflections, so giving
+        distance to the input); 0 declares the points exact: none moves.  Given, when its
+        result keeps an inflection, the default schedule also runs with the estimate's
+        discrepancy in the same discs and keeps that result if it has fewer, so giving
         the noise never leaves more inflections than estimating it.
     closed : bool, optional
         The points form a closed curve.
@@ -1296,18 +1329,21 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     rate), the uniformly weighted fair state stands.  The weights fall to ~0.03-0.2 on a
     dimple and rise to ~100 on smooth runs: the data decide where the curve is smooth.
 
-    The floor (curves of 4-2000 points; not a method of the book; with ``fixed`` points
-    only through the projections below, which keep them in place): the smoothing spline
-    of scipy's ``splprep`` with smoothing factor n sigma^2 (rms distance sigma, the fair
-    state's discrepancy), lowered where that leaves the discs of radius r.  Its turn
-    signs at n sigma^2 are the ones the sign penalty keeps, when they have fewer sign
-    changes than Step 1's; when the floor has more inflections than Step 1, it is
-    projected onto Step 1's turn signs within the discs (``_sign_projection``).  The
+    The floor (curves of 4 points or more; not a method of the book; with ``fixed``
+    points only through the projections below, which keep them in place): a smoothing
+    spline whose rms distance to the data is sigma (the fair state's discrepancy),
+    lowered where that leaves the discs of radius r: scipy's ``splprep`` up to 2000
+    points, above them a discrete cubic smoothing spline by banded solves (O(n) each,
+    ``_penalised``).  Its turn signs are the ones the sign penalty keeps, when they have
+    fewer sign changes than Step 1's; when the floor has more inflections than Step 1, it
+    is projected onto Step 1's turn signs within the discs (``_sign_projection``; up to
+    2000 points, as its linear programs grow faster than n).  The
     steps start from whichever has the fewest inflections: Step 1, the floor, or the
     projection of the data onto the turn signs of the smoothest of the fits at 8, 4, 2
     and 1 x n sigma^2 that has fewer sign changes than Step 1 and whose signs the discs
-    allow (linear programs on the turns linearised, ``_sign_projection``; those signs
-    are then the ones kept: on dense data the fit at n sigma^2 still wiggles).  At the end the floor, or that
+    allow (linear programs on the turns linearised, over the points near a turn that
+    misses its sign, ``_sign_projection``; those signs are then the ones kept: on dense
+    data the fit at n sigma^2 still wiggles).  At the end the floor, or that
     projection, replaces the steps' result when it has fewer inflections, or as many and
     less than half its curvature TV (the noisy ellipse at tol = 2 x noise: TV 5-14
     instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil section: TV(k) 0.45-2.1 x
@@ -1377,7 +1413,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         p = uncross(p0, p, closed, before)
     else:
         run = _default_schedule(p0, p, radius, sigma, closed, lam, ends, movable, before, progress)
-        if noise is not None and n <= _FLOOR_POINTS and radius > 0:
+        if noise is not None and run[1] > 0 and radius > 0:
             # the noise given is never worse than its estimate: the same discs, the estimate's
             # discrepancy, and the fewer inflections kept (the given noise's on a tie)
             other = _default_schedule(p0, p, radius, _noise(p0, closed), closed, lam, ends, movable, before, None)

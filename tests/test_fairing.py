@@ -819,6 +819,37 @@ def test_dense_convex_data_within_tol_come_out_convex():
     assert res.max_displacement <= 0.1 and count_inflections(res.points, closed=True) == 0
 
 
+@pytest.mark.parametrize("noise", [None, 0.05])
+def test_convex_data_beyond_splprep_come_out_convex(noise):
+    """3000 points, past splprep's 2000 (the floor is then the banded penalised fit): the
+    true ellipse within tol = 0.1 of every point comes out convex (600 inflections left
+    before that floor)."""
+    q, _ = noisy_ellipse(1, m=3000, clip=0.095)
+    res = fair_points(q, 0.1, closed=True, noise=noise)
+    assert res.max_displacement <= 0.1 and count_inflections(res.points, closed=True) == 0
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_penalised_floor_meets_its_residual(closed):
+    """The banded smoothing fit used past 2000 points: residual sum within 2 % of the one
+    asked for, closer to the true curve than the data, and no more inflections as it is
+    asked to smooth harder."""
+    from geomspline.fairing import _penalised
+
+    q, p = noisy_ellipse(2, m=3000)
+    if not closed:
+        q, p = q[100:2900], p[100:2900]
+    fit = _penalised(q, closed)
+    counts = []
+    for factor in (1.0, 4.0, 16.0):
+        s = factor * len(q) * 0.05**2
+        f = fit(s)
+        assert abs(((f - q) ** 2).sum() / s - 1) <= 0.021
+        counts.append(count_inflections(f, closed=closed))
+    assert np.sqrt(((fit(len(q) * 0.05**2) - p) ** 2).sum(axis=1).mean()) < 0.5 * 0.05
+    assert counts == sorted(counts, reverse=True) and counts[-1] == 0
+
+
 @pytest.mark.parametrize("fixed", [(), (0, -1)])
 def test_open_convex_arc_within_tol_comes_out_convex(fixed):
     """An open arc of the ellipse, the true curve within 0.19 = tol - 5% of every point,
