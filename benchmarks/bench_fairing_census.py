@@ -80,7 +80,8 @@ def _contours(char, size=100.0):
             last = v[-1]
     if cur:
         out.append(cur)
-    return [[c for c in contour if np.hypot(*(c[-1] - c[0])) > 1e-9 or len(c) > 2] for contour in out]
+    out = [[c for c in contour if np.hypot(*(c[-1] - c[0])) > 1e-9 or len(c) > 2] for contour in out]
+    return [c for c in out if c]
 
 
 def _heading(v):
@@ -130,7 +131,7 @@ def _sample(run, spacing, closed):
         p, d1, d2 = _bezier(c, tt)
         pts.append(p)
         ks.append((d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(*d1.T) ** 3)
-    return np.vstack(pts), np.concatenate(ks)
+    return (np.vstack(pts), np.concatenate(ks)) if pts else (np.zeros((0, 2)), np.zeros(0))
 
 
 def glyph_curves(chars=GLYPHS, size=100.0):

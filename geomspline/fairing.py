@@ -72,6 +72,7 @@ _FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot sea
 _FLOOR_TV = 2.0  # the floor replaces the steps' result at as many inflections if this x its curvature TV is smaller
 _REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
 _TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: >= this x the smooth fit's (the second if the first fails)
+_LINEARISATIONS = 4  # the sign projection's linear programs per margin at most (turns relinearised)
 _WINDOWS = (16, 128, 1024)  # the sign projection moves the points this near a violated turn (wider if infeasible)
 _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
 
@@ -1022,32 +1023,32 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable):
     tangent = (np.roll(smooth, -1, axis=0) - np.roll(smooth, 1, axis=0)) if closed else np.gradient(smooth, axis=0)
     normal = perp(tangent / np.hypot(*tangent.T)[:, None])
     at = np.arange(n) if closed else np.arange(1, n - 1)
-    rows = at[side[at] != 0]
-    if len(rows) == 0:
+    if not (side[at] != 0).any():
         return None
-    prev, nxt = (rows - 1) % n, (rows + 1) % n
 
-    def turns(q):
-        a, b = q[rows] - q[prev], q[nxt] - q[rows]
+    def turns(q, rows):
+        a, b = q[rows] - q[(rows - 1) % n], q[(rows + 1) % n] - q[rows]
         return a, b, cross(a, b) / (np.hypot(*a.T) * np.hypot(*b.T))
 
-    need = side[rows]
-    margin = margin * np.maximum(np.abs(turns(smooth)[2]), 1e-3 * np.sqrt(np.mean(turns(smooth)[2] ** 2)))
+    least = np.abs(turns(smooth, np.arange(n))[2])
+    least = margin * np.maximum(least, 1e-3 * np.sqrt(np.mean(least[at[side[at] != 0]] ** 2)))
     goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
     inner = safe_tol(p0, radius)
     d = np.where(movable, np.clip(goal, -inner, inner), 0.0)
     box = np.where(movable, inner, 0.0)
     mode = "wrap" if closed else "constant"
-    for _ in range(3):
+    for _ in range(_LINEARISATIONS):
+        rows = at[side[at] != 0]
+        prev, nxt, need = (rows - 1) % n, (rows + 1) % n, side[rows]
         q = p0 + d[:, None] * normal
-        a, b, sin = turns(q)
+        a, b, sin = turns(q, rows)
         scale = 1.0 / (np.hypot(*a.T) * np.hypot(*b.T))
         # d sin / d d_j for j = i - 1, i, i + 1 (chord lengths held), times -need: A d <= rhs
         coef = np.stack([cross(-normal[prev], b), cross(normal[rows], b) - cross(a, normal[rows]),
                          cross(a, normal[nxt])], axis=1) * (scale * -need)[:, None]
         cols = np.stack([prev, rows, nxt], axis=1)
-        rhs = need * sin - margin + (coef * d[cols]).sum(axis=1)
-        bad = need * sin < margin
+        rhs = need * sin - least[rows] + (coef * d[cols]).sum(axis=1)
+        bad = need * sin < least[rows]
         x = d if not bad.any() else None
         for reach in _WINDOWS if x is None else ():  # only the points near a violated turn move
             mark = np.zeros(n, dtype=np.int8)
@@ -1060,10 +1061,14 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable):
             return None
         d = x
         q = p0 + d[:, None] * normal
-        if sign_changes(turn_signs(q, closed), closed) <= target:
+        got = turn_signs(q, closed)
+        if sign_changes(got, closed) <= target:
             return q
-        if not bad.any():
+        stray = np.zeros(n, dtype=bool)
+        stray[at] = (side[at] == 0) & (want[at] != 0) & (got[at] != want[at])
+        if not (bad.any() or stray.any()):
             return None
+        side[stray] = want[stray]  # a free turn beside a sign change that doubled it: held to its sign
     return None
 
 
