@@ -192,9 +192,14 @@ def selig(text):
 
 
 def airfoil_surfaces(stride=20):
-    """(name, clean points, true curvature, true end tangents) of each surface, leading
-    edge to trailing edge."""
-    for name, text in airfoil_files()[::stride]:
+    """``surfaces_of`` every ``stride``-th UIUC file."""
+    return surfaces_of(airfoil_files()[::stride])
+
+
+def surfaces_of(files):
+    """(name, clean points, true curvature, true end tangents) of each surface of the
+    (name, Selig text) ``files``, leading edge to trailing edge."""
+    for name, text in files:
         parsed = selig(text)
         if parsed is None:
             continue

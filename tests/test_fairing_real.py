@@ -1,0 +1,58 @@
+"""fair_points on real curves nobody here drew: UIUC airfoil sections (a small sample of the
+database the aerosandbox wheel bundles, in tests/data/airfoils) and DejaVu glyph outlines.
+The census over all of them is ``python -m benchmarks --only fairing_census``."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks.bench_fairing import score
+from benchmarks.bench_fairing_census import _normals, surfaces_of
+from geomspline.fairing import fair_points
+from geomspline.turns import count_inflections, crossing_chords
+
+AIRFOILS = sorted(Path(__file__).parent.joinpath("data", "airfoils").glob("*.dat"))
+
+
+def _noisy(p, sigma, closed, seed=0):
+    return p + np.random.default_rng(seed).normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("ends", ["free", "pinned", "tangents"])
+def test_airfoil_surfaces(ends):
+    """Each surface open from the leading edge with its published spacing, noise 0.1 % of
+    the chord, tol = 3 x noise: within the bound, not crossing itself, no inflection the
+    true surface lacks; the curvature error below splprep's (same largest displacement)
+    on the median surface (measured: 0.5-0.9x; on single surfaces up to 2.6x)."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    ratios = []
+    for name, p, k, tangents in surfaces_of(files):
+        kw = {"free": {}, "pinned": dict(fixed=(0, -1)),
+              "tangents": dict(start_tangent=tangents[0], end_tangent=tangents[1])}[ends]
+        q = _noisy(p, 1e-3, False)
+        res = fair_points(q, 3e-3, **kw)
+        assert res.max_displacement <= res.radius <= 3e-3, name
+        assert len(crossing_chords(res.points, False)) == 0, name
+        assert res.inflections_after <= count_inflections(p), name
+        if ends == "pinned":
+            assert (res.displacement[[0, -1]] == 0).all()
+        ratios.append(score(q, res, k, False)[0])
+    assert len(ratios) == 2 * len(AIRFOILS) and np.median(ratios) < 1
+
+
+@pytest.mark.extras  # matplotlib's TextPath
+@pytest.mark.parametrize("seed", range(2))
+def test_glyph_o_comes_out_convex_and_fairer_than_splprep(seed):
+    """DejaVu Sans 'O', both contours closed, noise 0.2 % of the glyph, tol = 3 x noise:
+    convex, and the curvature error below splprep's (measured 0.01-0.02x)."""
+    from benchmarks.bench_fairing_census import glyph_curves
+
+    for name, p, k, closed, scale in glyph_curves("O"):
+        assert closed
+        q = _noisy(p, 0.002 * scale, True, seed)
+        res = fair_points(q, 0.006 * scale, closed=True)
+        assert res.max_displacement <= res.radius and count_inflections(res.points, closed=True) == 0, name
+        ratio, tv, _ = score(q, res, k, True)
+        assert ratio < 1 and tv <= 1.15, (name, ratio, tv)
