@@ -913,7 +913,7 @@ def _floor(p0, radius, sigma, closed):
                 mid = 0.5 * (lo + hi)
                 f = within(fit(np.exp(mid)))
                 lo, hi, best = (mid, hi, f) if f is not None else (lo, mid, best)
-        except ValueError:
+        except (ValueError, np.linalg.LinAlgError):  # fitpack, or a band that does not factorise
             return None, None, None
     return best, smooth, fit
 
@@ -991,7 +991,7 @@ def _quiet_fit(fit, s):
         warnings.simplefilter("ignore")
         try:
             return fit(s)
-        except ValueError:
+        except (ValueError, np.linalg.LinAlgError):  # fitpack, or a band that does not factorise
             return None
 
 
