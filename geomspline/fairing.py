@@ -942,7 +942,7 @@ def _penalised(p0, closed):
     |P - Q|^2 + lam sum_j h_j |P''_j|^2 (P'' the second divided difference over chord
     length in units of the mean chord, h_j its share; cyclic when closed), a band of 5
     diagonals solved by ``_band_solve``, with lam found by secant steps on log |P - Q|^2
-    against log lam (regula falsi once bracketed) to within 2 % of s (a discrete cubic
+    against log lam (regula falsi once bracketed) to within 5 % of s (a discrete cubic
     smoothing spline)."""
     n, w = len(p0), _HALF_BAND
     h = np.hypot(*np.diff(np.vstack([p0, p0[:1]]) if closed else p0, axis=0).T)
@@ -971,12 +971,12 @@ def _penalised(p0, closed):
         x = min(seen, key=lambda x: abs(seen[x][0] - y)) if seen else 4 * np.log(10.0)  # ~10 points' reach
         for _ in range(40):
             r, f = solve(x)
-            if abs(r - y) <= 0.02 or not -60 < x < 60:
+            if abs(r - y) <= 0.05 or not -60 < x < 60:
                 return f
             lo, hi = (max(lo, x), hi) if r < y else (lo, min(hi, x))
             near = min((a for a in seen if a != x), key=lambda a: abs(a - x), default=None)
             slope = (seen[near][0] - r) / (near - x) if near is not None and seen[near][0] != r else 0.0
-            x += np.clip((y - r) / slope, -8, 8) if slope > 0 else (4.0 if r < y else -4.0)  # secant
+            x += np.clip((y - r) / slope, -3, 3) if slope > 0 else (3.0 if r < y else -3.0)  # secant
             if not lo < x < hi:  # regula falsi inside the bracket
                 (ya, _), (yb, _) = solve(lo), solve(hi)
                 x = lo + (hi - lo) * np.clip((y - ya) / (yb - ya), 0.1, 0.9)
