@@ -819,6 +819,37 @@ def test_dense_convex_data_within_tol_come_out_convex():
     assert res.max_displacement <= 0.1 and count_inflections(res.points, closed=True) == 0
 
 
+@pytest.mark.parametrize("noise", [None, 0.05])
+def test_convex_data_beyond_splprep_come_out_convex(noise):
+    """3000 points, past splprep's 2000 (the floor is then the banded penalised fit): the
+    true ellipse within tol = 0.1 of every point comes out convex (600 inflections left
+    before that floor)."""
+    q, _ = noisy_ellipse(1, m=3000, clip=0.095)
+    res = fair_points(q, 0.1, closed=True, noise=noise)
+    assert res.max_displacement <= 0.1 and count_inflections(res.points, closed=True) == 0
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_penalised_floor_meets_its_residual(closed):
+    """The banded smoothing fit used past 2000 points: residual sum within 5 % of the one
+    asked for, closer to the true curve than the data, and no more inflections as it is
+    asked to smooth harder."""
+    from geomspline.fairing import _penalised
+
+    q, p = noisy_ellipse(2, m=3000)
+    if not closed:
+        q, p = q[100:2900], p[100:2900]
+    fit = _penalised(q, closed)
+    counts = []
+    for factor in (1.0, 4.0, 16.0):
+        s = factor * len(q) * 0.05**2
+        f = fit(s)
+        assert abs(np.log(((f - q) ** 2).sum() / s)) <= 0.05
+        counts.append(count_inflections(f, closed=closed))
+    assert np.sqrt(((fit(len(q) * 0.05**2) - p) ** 2).sum(axis=1).mean()) < 0.5 * 0.05
+    assert counts == sorted(counts, reverse=True) and counts[-1] == 0
+
+
 @pytest.mark.parametrize("fixed", [(), (0, -1)])
 def test_open_convex_arc_within_tol_comes_out_convex(fixed):
     """An open arc of the ellipse, the true curve within 0.19 = tol - 5% of every point,
@@ -852,14 +883,14 @@ def test_known_noise_keeps_no_more_inflections_than_the_estimate(seed, tol):
 def test_never_more_inflections_than_the_smoothing_spline(case):
     """splprep's smoothing spline held to the same bound is a floor: the result has no
     more inflections than it, and says which it kept."""
-    from geomspline.fairing import _noise, _splprep_floor
+    from geomspline.fairing import _noise, _floor
 
     if case == "ellipse":
         q, closed, tol = noisy_ellipse(1)[0], True, 0.1
     else:
         q, _, _, tol, closed, _ = family_case(case, True)
     res = fair_points(q, tol, closed=closed)
-    floor = _splprep_floor(q, res.radius, _noise(q, closed), closed)[0]
+    floor = _floor(q, res.radius, _noise(q, closed), closed)[0]
     assert floor is not None and np.hypot(*(floor - q).T).max() <= res.radius
     assert res.inflections_after <= count_inflections(floor, closed=closed)
     assert res.method in ("steps", "splprep")
