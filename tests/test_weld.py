@@ -78,8 +78,8 @@ def _rates(chain):
         if centre is None:
             arc_len.append(chord)
         else:
-            r = np.hypot(*(pos - centre))
-            arc_len.append(2 * r * np.arcsin(min(1.0, chord / (2 * r))))
+            (a0, a1), r = (np.arctan2(*np.subtract(q, centre)[::-1]) for q in (pos, end)), np.hypot(*(pos - centre))
+            arc_len.append(r * np.mod(a1 - a0 if g == 3 else a0 - a1, 2 * np.pi))  # G3 counter-clockwise
         pos = np.asarray(end)
     rate = np.asarray(inc) / np.asarray(arc_len)
     return rate[rate > 0] if np.any(rate > 0) else None

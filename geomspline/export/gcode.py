@@ -20,6 +20,7 @@ unless that bound plus the spline's certified ``max_deviation`` is within ``tol`
 
 import warnings
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -67,8 +68,15 @@ class FeedWarning(UserWarning):
     """No feed was given: the program uses ``DEFAULT_FEED``."""
 
 
-def _format_int(values, digits):
-    """Decimal text of integers counted in units of 10^-digits."""
+def format_int(values, digits):
+    """Decimal text of integers counted in units of 10^-digits: the shortest that
+    reads back exactly (no trailing zeros, no exponent).
+
+    Examples
+    --------
+    >>> format_int([12500, -50, 0, 3], 4)
+    ['1.25', '-0.005', '0', '0.0003']
+    """
     scale = 10**digits
     out = []
     for n in values:
@@ -79,7 +87,7 @@ def _format_int(values, digits):
 
 
 def _number(x, digits):
-    return _format_int([int(round(float(x) * 10**digits))], digits)[0]
+    return format_int([int(round(float(x) * 10**digits))], digits)[0]
 
 
 def _in_range(angle, start, sweep):
@@ -121,12 +129,61 @@ def _arc_errors(c_true, r_true, a_true, s_true, c_w, r0, r1, a_w, s_w):
 _OFFSETS = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)], dtype=np.int64)
 
 
-def _moves(spline, digits, min_radius):
-    """Rounded moves of one spline: vertex grid ints (n+1, 2), rows that move, arc flags,
-    counter-clockwise flags, centre offsets (n, 2) ints, and the bound of the distance
-    between the written path and the spline."""
+class RoundedMoves(NamedTuple):
+    """The moves of one spline on the output grid (ints in units of 10^-digits).
+
+    Attributes
+    ----------
+    vertices : ndarray (n+1, 2) of int
+        Start of the first move, then each move's end.
+    moving : ndarray (n,) of bool
+        Moves the grid resolves (the others are left out of the program).
+    arc : ndarray (n,) of bool
+        Moves written as G2/G3 (the rest as G1).
+    ccw : ndarray (n,) of bool
+        Counter-clockwise arcs (G3).
+    offsets : ndarray (n, 2) of int
+        Each arc's centre less its start (I, J).
+    error : float
+        Bound of the distance between the written path and the spline, both ways.
+    """
+
+    vertices: np.ndarray
+    moving: np.ndarray
+    arc: np.ndarray
+    ccw: np.ndarray
+    offsets: np.ndarray
+    error: float
+
+
+def moves(spline, digits, min_radius=0.0, *, max_sweep=np.pi):
+    """The spline's lines and arcs rounded to ``digits`` decimals, with the bound of the
+    written path's distance from it (the rule of the module docstring).
+
+    Parameters
+    ----------
+    spline : ArcSpline
+    digits : int
+        Decimals of the output grid.
+    min_radius : float
+        Arcs of smaller radius are written as lines.
+    max_sweep : float, keyword-only
+        Arcs sweeping more (radians) are split into equal pieces; below 2 pi, since a
+        G2/G3 with I/J turns less than once.
+
+    Returns
+    -------
+    RoundedMoves
+
+    Examples
+    --------
+    >>> from geomspline import biarc_interpolate
+    >>> m = moves(biarc_interpolate([[0, 0], [10, 5], [20, 0]]), 3)
+    >>> m.vertices[:2].tolist(), m.offsets[0].tolist(), int(m.arc.sum()), bool(m.error < 1e-3)
+    ([[0, 0], [4410, 3680]], [10000, -7500], 4, True)
+    """
     h = 10.0**-digits
-    table = spline.segments(line_tol=0.5 * h, max_sweep=np.pi)
+    table = spline.segments(line_tol=0.5 * h, max_sweep=max_sweep)
     verts = np.vstack([table.start, table.end[-1:]])
     if not np.isfinite(verts).all():
         raise ValueError("spline has non-finite coordinates")
@@ -176,7 +233,7 @@ def _moves(spline, digits, min_radius):
     still = ~moving  # a move the grid cannot resolve is left out: its extent is its error
     err[still] = np.maximum(dv[:-1], dv[1:])[still] + np.hypot(*(table.end - table.start)[still].T) + sag_true[still]
     float_noise = 64 * np.finfo(float).eps * float(np.abs(verts).max() + np.max(np.abs(offsets), initial=0) * h)
-    return vi, moving, arc, table.sweep > 0, offsets, float(err.max(initial=0.0)) + float_noise
+    return RoundedMoves(vi, moving, arc, table.sweep > 0, offsets, float(err.max(initial=0.0)) + float_noise)
 
 
 def check_options(*, units="mm", feed=None, digits=None, plane="xy", laser=None, laser_mode="M4", program_end="M2",
@@ -278,8 +335,8 @@ def gcode_program(splines, *, units="mm", feed=None, digits=None, plane="xy", la
         raise ValueError(f"the spline's certified deviation {certified:.3g} leaves nothing of tol {tol:g} for rounding")
     d = default_digits if digits is None else int(digits)
     while True:
-        moves = [_moves(s, d, _MIN_RADIUS[units]) for s in splines]
-        error = max(m[-1] for m in moves)
+        rounded = [moves(s, d, _MIN_RADIUS[units]) for s in splines]
+        error = max(m.error for m in rounded)
         if tol is None or certified + error <= tol:
             break
         if digits is not None or d == MAX_DIGITS:
@@ -287,15 +344,15 @@ def gcode_program(splines, *, units="mm", feed=None, digits=None, plane="xy", la
             raise ValueError(f"with {d} decimals the written path is up to {error:.3g} from the spline, "
                              f"{certified:.3g} + {error:.3g} > tol {tol:g}{more}")
         d += 1
-    return _render(moves, d, error, units, unit_word, feed, plane, laser, laser_mode, program_end, percent)
+    return _render(rounded, d, error, units, unit_word, feed, plane, laser, laser_mode, program_end, percent)
 
 
-def _render(moves, d, error, units, unit_word, feed, plane, laser, laser_mode, program_end, percent):
+def _render(rounded, d, error, units, unit_word, feed, plane, laser, laser_mode, program_end, percent):
     plane_word, axes, centre_axes = _PLANES[plane]
-    count = sum(int(m[1].sum()) for m in moves)
-    arcs = sum(int(m[2].sum()) for m in moves)
+    count = sum(int(m.moving.sum()) for m in rounded)
+    arcs = sum(int(m.arc.sum()) for m in rounded)
     lines = ["%"] if percent else []
-    lines += [f"(geomspline: {len(moves)} path{'s' if len(moves) > 1 else ''}, {count} moves, {arcs} arcs, {units}, "
+    lines += [f"(geomspline: {len(rounded)} path{'s' if len(rounded) > 1 else ''}, {count} moves, {arcs} arcs, {units}, "
               f"within {error:.2g} of the spline)",
               f"{plane_word} {unit_word} G90 G94 G91.1 G40 G49 G80",
               f"F{_number(feed, min(d, 3))}"]
@@ -303,9 +360,9 @@ def _render(moves, d, error, units, unit_word, feed, plane, laser, laser_mode, p
     def words(pairs):
         return " ".join(f"{k}{v}" for k, v in sorted(pairs, key=lambda kv: _AXIS_ORDER.index(kv[0])))
 
-    for vi, moving, arc, ccw, offsets, _ in moves:
-        text = np.array(_format_int(vi.ravel().tolist(), d), dtype=object).reshape(vi.shape)
-        off = np.array(_format_int(offsets.ravel().tolist(), d), dtype=object).reshape(offsets.shape)
+    for vi, moving, arc, ccw, offsets, _ in rounded:
+        text = np.array(format_int(vi.ravel().tolist(), d), dtype=object).reshape(vi.shape)
+        off = np.array(format_int(offsets.ravel().tolist(), d), dtype=object).reshape(offsets.shape)
         lines.append(f"G0 {words(zip(axes, text[0]))}")
         if laser is not None:
             lines.append(f"{laser_mode} S{_number(laser, 3)}")

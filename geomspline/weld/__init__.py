@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..io import InputError
-from ..export.gcode import _format_int
+from ..export.gcode import format_int
 from .fit import grbl_accepts, weld_run
 from .parse import PLANES, State, candidate, follow
 
@@ -222,7 +222,7 @@ def _e_word(e, e_abs, i, j):
     value = e_abs[j] if e_abs is not None else int(e[0][i:j].sum())
     if e_abs is not None and e_abs[j] == e_abs[i]:
         return ""
-    return " E" + _format_int([int(value)], e[1])[0]
+    return " E" + format_int([int(value)], e[1])[0]
 
 
 def _decimals(values, at_least):

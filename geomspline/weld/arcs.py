@@ -1,38 +1,56 @@
 """Arcs between vertices of a polyline, each certified against its stretch.
 
 For an arc from vertex i to vertex j (centre C, radius r) whose stretch turns one way
-about C by less than 180 degrees, every ray from C meets the arc once and the stretch
+about C by less than a full turn, every ray from C meets the arc once and the stretch
 once, so the two-sided distance is at most the largest |rho - r| along the stretch:
 at its vertices, and r - rho at each chord's point nearest to C.  A line is certified
 the same way with perpendiculars, when the stretch runs forwards along it.  Among the
-circles through vertices i and j (``x^2 + y^2 - c^2/4 = y / t`` in the chord's frame,
-t = 0 the chord) the one minimising the largest residual at the vertices and chord
-midpoints is found by bisection on t (the residual is linear in t).
+circles through vertices i and j (centre (0, s) in the chord's frame, chord c:
+rho^2 - r^2 = x^2 + y^2 - c^2/4 - 2 s y) the one minimising the largest residual at the
+vertices and chord midpoints is found exactly (``_minimax``): the residual t (rho^2 -
+r^2), t = 1/2s, linear in t (the chord at t = 0), for arcs of up to a quarter turn either
+way, else rho^2 - r^2, linear in s (a half turn at s = 0).
 """
 
 import numpy as np
 
-_BISECTIONS = 48
+_STEPS = 64  # of _minimax: a handful suffice
 _LINE = 1e4  # |centre offset| / chord beyond which a circle is taken as its chord
-_MAX_SWEEP = 0.999 * np.pi
+MAX_SWEEP = 1.9 * np.pi  # below a full turn, clear of the rounding of its end points
 
 
-def _best_t(a, y):
-    """t minimising max |t a - y| (convex, piecewise linear)."""
-    ok = np.abs(a) > 0
+def _minimax(b, a):
+    """s minimising f(s) = max_k |b_k s - a_k| (convex, piecewise linear).  The roots of
+    the residuals bracket it; each step goes to the crossing of the lines that support f
+    at the bracket's ends, and stops when f there meets that lower bound (exact once both
+    lines are the optimum's)."""
+    ok = b != 0
     if not ok.any():
         return 0.0
-    roots = y[ok] / a[ok]
-    lo, hi = min(0.0, roots.min()), max(0.0, roots.max())
-    for _ in range(_BISECTIONS):
-        t = 0.5 * (lo + hi)
-        r = t * a - y
-        k = np.argmax(np.abs(r))
-        if a[k] * r[k] > 0:
-            hi = t
+    roots = a[ok] / b[ok]
+    lo, hi = roots.min(), roots.max()
+
+    def support(s):  # the line m s - q through (s, f(s)) with f's slope there
+        r = b * s - a
+        k = np.abs(r).argmax()
+        sign = 1.0 if r[k] >= 0 else -1.0
+        return sign * b[k], sign * a[k]
+
+    (m1, q1), (m2, q2) = support(lo), support(hi)
+    if m1 >= 0 or m2 <= 0:
+        return lo if m1 >= 0 else hi
+    s = lo
+    for _ in range(_STEPS):
+        s = (q1 - q2) / (m1 - m2)
+        m, q = support(s)
+        value, lower = m * s - q, m1 * s - q1
+        if value - lower <= 1e-12 * abs(value) or m == 0:
+            break
+        if m < 0:
+            m1, q1 = m, q
         else:
-            lo = t
-    return 0.5 * (lo + hi)
+            m2, q2 = m, q
+    return s
 
 
 def stretch_fit(p, limits=(None, None), z=None):
@@ -50,8 +68,11 @@ def stretch_fit(p, limits=(None, None), z=None):
     mid = 0.5 * (a_pt + b_pt)
     q = np.vstack([p, 0.5 * (p[1:] + p[:-1])]) - mid
     x, y = q @ ex, q @ ey
-    t = _best_t(x * x + y * y - 0.25 * c * c, y)
+    a = x * x + y * y - 0.25 * c * c  # rho^2 - r^2 = a - 2 s y about the centre mid + s ey
+    t = _minimax(a, y)  # t (rho^2 - r^2) / 2, t = 1 / 2s: lines at t = 0
     s = np.inf if t == 0 else 0.5 / t
+    if abs(s) < 0.5 * c:  # more than a quarter turn: weighed as rho^2 - r^2 (a half turn at s = 0)
+        s = _minimax(2 * y, a)
     if abs(s) > _LINE * c:
         return _line(p - mid, ex, ey, z)
     centre = mid + s * ey
@@ -62,7 +83,7 @@ def stretch_fit(p, limits=(None, None), z=None):
     v = p - centre
     turn = np.diff(np.unwrap(np.arctan2(v[:, 1], v[:, 0])))
     sweep = float(turn.sum())
-    if not (np.all(turn > 0) or np.all(turn < 0)) or abs(sweep) > _MAX_SWEEP:
+    if not (np.all(turn > 0) or np.all(turn < 0)) or abs(sweep) > MAX_SWEEP:
         return np.inf, None, 0.0
     rho = np.hypot(*v.T)
     d = p[1:] - p[:-1]

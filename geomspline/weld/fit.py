@@ -2,7 +2,7 @@
 
 The run's vertices are joined by the longest certified arcs (``arcs.greedy_arcs``,
 within tol less a rounding allowance), then written by the G-code writer's own move
-rounding (``export.gcode._moves``: each centre on the output grid so that start and end
+rounding (``export.gcode.moves``: each centre on the output grid so that start and end
 radii agree within one unit; the vertices are on the grid already).  The run is rewritten
 only when the arcs' certified deviation plus the writer's bound of the written path
 from them is within tol and every arc passes grbl's radius rule.  Every move ends on an
@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..arcspline import ArcSpline
-from ..export.gcode import _format_int, _moves
-from .arcs import greedy_arcs
+from ..export.gcode import format_int, moves as rounded_moves
+from .arcs import MAX_SWEEP, greedy_arcs
 
 _ALLOWANCES = (1.5, 3.0, 6.0)  # rounding allowances tried, in output units
 _ORDER = "XYZIJK"
@@ -60,7 +60,8 @@ def weld_run(v, d, tol, *, z=None, limits=(None, None), words=("X", "Y", "Z", "I
         moves = greedy_arcs(p, fit_tol, limits, zf)
         if len(moves) >= len(v) - 1:
             return None
-        vi, _, arc, ccw, offsets, bound = _moves(_spline(p, moves), d, controller_min_radius)
+        vi, _, arc, ccw, offsets, bound = rounded_moves(_spline(p, moves), d, controller_min_radius,
+                                                              max_sweep=MAX_SWEEP)
         if len(vi) != len(moves) + 1:
             return None  # a move the writer split or dropped: left as it was
         if zf is not None:  # a helix: written and exact point at the same fraction, Z alike
@@ -76,8 +77,8 @@ def weld_run(v, d, tol, *, z=None, limits=(None, None), words=("X", "Y", "Z", "I
     centre = vi[:-1] + offsets
     if not grbl_accepts(vi[:-1][arc] * h, vi[1:][arc] * h, centre[arc] * h, mm).all():
         return None
-    text = np.array(_format_int(np.c_[vi[1:], offsets].ravel().tolist(), d), dtype=object).reshape(-1, 4)
-    zw = [None] * len(ends) if z is None else _format_int(z[0][ends].tolist(), z[1])
+    text = np.array(format_int(np.c_[vi[1:], offsets].ravel().tolist(), d), dtype=object).reshape(-1, 4)
+    zw = [None] * len(ends) if z is None else format_int(z[0][ends].tolist(), z[1])
     lines = []
     for i, (x, y, ci, cj) in enumerate(text):
         pairs = [(words[0], x), (words[1], y)] + ([(words[2], zw[i])] if z is not None else [])
