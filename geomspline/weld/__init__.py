@@ -14,6 +14,7 @@ Lines are read and written as text that maps bytes one to one (latin-1), with th
 own line ends; the welder holds one run at a time (at most ``MAX_RUN`` moves).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,7 +22,7 @@ import numpy as np
 from ..io import InputError
 from ..export.gcode import format_int
 from .fit import grbl_accepts, weld_run
-from .parse import PLANES, State, candidate, follow
+from .parse import PLANES, State, candidate, follow, follow_move
 
 __all__ = ["weld_gcode", "WeldStats", "FIRMWARES", "grbl_accepts"]
 
@@ -111,9 +112,12 @@ def weld_gcode(lines, tol, *, firmware="marlin", digits=None, min_radius=None, m
         body = line.rstrip("\r\n")
         if "\0" in body:
             raise InputError(source, "a NUL byte: binary data, not G-code", number)
-        move = candidate(body) if state.weldable() else None
-        yield from welder.take(state, move, line)
-        follow(state, body, (source, number))
+        move = candidate(body)
+        yield from welder.take(state, move if move is not None and state.weldable() else None, line)
+        if move is None:
+            follow(state, body, (source, number))
+        else:
+            follow_move(state, move)
         welder.stats.lines = number
     yield from welder.flush()
 
@@ -169,13 +173,12 @@ class _Welder:
         """Whether a step extrudes at the run's rate (within E_VARIANCE), or neither does,
         and moves Z the same way (up, down or not at all)."""
         (x0, y0, e0), (x1, y1) = self.run[0][1:4], self.run[-1][1:3]
-        climb = np.sign(_dz(self.run[0][6], self.start[5]))
-        if np.sign(_dz(step[5], self.run[-1][6])) != climb:
+        if _sign(_dz(step[5], self.run[-1][6])) != _sign(_dz(self.run[0][6], self.start[5])):
             return False
         if e0 is None or step[2] is None:
             return e0 is None and step[2] is None
-        rate0 = e0 / np.hypot(x0 - self.start[0], y0 - self.start[1])
-        rate = step[2] / np.hypot(step[0] - x1, step[1] - y1)
+        rate0 = e0 / math.hypot(x0 - self.start[0], y0 - self.start[1])
+        rate = step[2] / math.hypot(step[0] - x1, step[1] - y1)
         return abs(rate / rate0 - 1) <= E_VARIANCE
 
     def flush(self):
@@ -185,7 +188,7 @@ class _Welder:
             return
         self.stats.moves_in += len(run)
         grid = _grid(run, self.start, self.digits or self.firmware.digits + self.start[4])
-        if len(run) < 3 or grid is None:
+        if len(run) < 2 or grid is None:
             self.stats.moves_out += len(run)
             yield from (r[0] for r in run)
             return
@@ -209,6 +212,10 @@ class _Welder:
             else:
                 yield text + _e_word(e, e_abs, last, end) + line[len(line.rstrip("\r\n")):]
             last = end
+
+
+def _sign(x):
+    return (x > 0) - (x < 0)
 
 
 def _dz(z, before):

@@ -12,6 +12,8 @@ r^2), t = 1/2s, linear in t (the chord at t = 0), for arcs of up to a quarter tu
 way, else rho^2 - r^2, linear in s (a half turn at s = 0).
 """
 
+import math
+
 import numpy as np
 
 _STEPS = 64  # of _minimax: a handful suffice
@@ -58,38 +60,40 @@ def stretch_fit(p, limits=(None, None), z=None):
     p[-1] that the certificate covers, else (inf, None, 0).  With ``z`` (the vertices'
     Z) the arc is a helix whose Z is linear in its angle (a line: in its length), and
     the deviation is in 3D."""
-    a_pt, b_pt = p[0], p[-1]
-    chord = b_pt - a_pt
-    c = float(np.hypot(*chord))
+    px, py = p[:, 0], p[:, 1]
+    cx, cy = px[-1] - px[0], py[-1] - py[0]
+    c = math.hypot(cx, cy)
     if c == 0:
         return np.inf, None, 0.0  # a closed loop: no arc or line from a point to itself
-    ex = chord / c
-    ey = np.array([-ex[1], ex[0]])
-    mid = 0.5 * (a_pt + b_pt)
-    q = np.vstack([p, 0.5 * (p[1:] + p[:-1])]) - mid
-    x, y = q @ ex, q @ ey
-    a = x * x + y * y - 0.25 * c * c  # rho^2 - r^2 = a - 2 s y about the centre mid + s ey
+    ex, ey = cx / c, cy / c
+    mx, my = 0.5 * (px[0] + px[-1]), 0.5 * (py[0] + py[-1])
+    qx = np.concatenate([px, 0.5 * (px[1:] + px[:-1])]) - mx  # the vertices, then the chords' midpoints
+    qy = np.concatenate([py, 0.5 * (py[1:] + py[:-1])]) - my
+    x, y = qx * ex + qy * ey, qy * ex - qx * ey
+    a = x * x + y * y - 0.25 * c * c  # rho^2 - r^2 = a - 2 s y about the centre mid + s (-ey, ex)
     t = _minimax(a, y)  # t (rho^2 - r^2) / 2, t = 1 / 2s: lines at t = 0
     s = np.inf if t == 0 else 0.5 / t
     if abs(s) < 0.5 * c:  # more than a quarter turn: weighed as rho^2 - r^2 (a half turn at s = 0)
         s = _minimax(2 * y, a)
     if abs(s) > _LINE * c:
-        return _line(p - mid, ex, ey, z)
-    centre = mid + s * ey
-    r = float(np.hypot(0.5 * c, s))
+        return _line(x[:len(px)], y[:len(px)], z)
+    centre = np.array([mx - s * ey, my + s * ex])
+    r = math.hypot(0.5 * c, s)
     lo, hi = limits
     if (lo is not None and r < lo) or (hi is not None and r > hi):
-        return _line(p - mid, ex, ey, z)
-    v = p - centre
-    turn = np.diff(np.unwrap(np.arctan2(v[:, 1], v[:, 0])))
+        return _line(x[:len(px)], y[:len(px)], z)
+    vx, vy = px - centre[0], py - centre[1]
+    turn = np.arctan2(vx[:-1] * vy[1:] - vy[:-1] * vx[1:], vx[:-1] * vx[1:] + vy[:-1] * vy[1:])
     sweep = float(turn.sum())
-    if not (np.all(turn > 0) or np.all(turn < 0)) or abs(sweep) > MAX_SWEEP:
+    if not (turn.min() > 0 or turn.max() < 0) or abs(sweep) > MAX_SWEEP:
         return np.inf, None, 0.0
-    rho = np.hypot(*v.T)
-    d = p[1:] - p[:-1]
-    u = np.clip(-np.einsum("ij,ij->i", v[:-1], d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
-    nearest = np.hypot(*(v[:-1] + u[:, None] * d).T)
-    dev = float(max(np.abs(rho - r).max(), (r - nearest).max()))
+    rho = np.hypot(vx, vy)
+    dx, dy = px[1:] - px[:-1], py[1:] - py[:-1]
+    u = np.clip(-(vx[:-1] * dx + vy[:-1] * dy) / (dx * dx + dy * dy), 0.0, 1.0)
+    nearest = np.hypot(vx[:-1] + u * dx, vy[:-1] + u * dy)
+    dev = float(max(np.abs(rho - r).max(), r - nearest.min()))
+    if z is None:
+        return dev, centre, sweep
     fraction = np.concatenate([[0.0], np.cumsum(turn)]) / sweep
     # the ray's angle along a chord is linear in the chord's parameter but for the
     # spread of 1 / rho^2 over it
@@ -97,11 +101,11 @@ def stretch_fit(p, limits=(None, None), z=None):
     return _with_z(dev, z, fraction, bend), centre, sweep
 
 
-def _line(q, ex, ey, z):
-    x = q @ ex
-    if np.any(np.diff(x) <= 0):
+def _line(x, y, z):
+    """The chord from the first to the last vertex (x along it, y across)."""
+    if np.diff(x).min() <= 0:
         return np.inf, None, 0.0
-    return _with_z(float(np.abs(q @ ey).max()), z, (x - x[0]) / (x[-1] - x[0]), 0.0), None, 0.0
+    return _with_z(float(np.abs(y).max()), z, (x - x[0]) / (x[-1] - x[0]), 0.0), None, 0.0
 
 
 def _with_z(dev, z, fraction, bend):
@@ -118,34 +122,38 @@ def _with_z(dev, z, fraction, bend):
 
 
 def greedy_arcs(p, tol, limits=(None, None), z=None):
-    """Moves (i, j, centre or None, sweep, deviation) from p[0] to p[-1], each the longest stretch
-    from the last end that ``stretch_fit`` certifies within tol (a single chord always
-    does: itself)."""
+    """Moves (i, j, centre or None, sweep, deviation) from p[0] to p[-1], each the longest
+    stretch from the last end that ``stretch_fit`` certifies within tol (a single chord
+    always does: itself), searched by galloping out from the last move's span."""
     n = len(p) - 1
-    moves, i = [], 0
+    moves, i, span = [], 0, 2
+
+    def fits(j):
+        dev, centre, sweep = stretch_fit(p[i:j + 1], limits, None if z is None else z[i:j + 1])
+        return (j, centre, sweep, dev) if dev <= tol else None
+
     while i < n:
-        best = (i + 1, None, 0.0, 0.0)
-
-        def fits(j):
-            dev, centre, sweep = stretch_fit(p[i:j + 1], limits, None if z is None else z[i:j + 1])
-            return (j, centre, sweep, dev) if dev <= tol else None
-
-        step, bad = 2, n + 1
-        while i + step <= n:
-            found = fits(i + step)
-            if found is None:
-                bad = i + step
-                break
-            best, step = found, 2 * step
-        lo = best[0]
-        hi = min(bad, n + 1)
-        while hi - lo > 1:
-            m = (lo + hi) // 2
+        best, bad = (i + 1, None, 0.0, 0.0), n + 1  # best: fits; bad: does not (n + 1: past the end)
+        guess = min(i + span, n)
+        found = fits(guess) if guess > i + 1 else None
+        if found is None:
+            bad = guess if guess > i + 1 else bad
+        else:
+            best, step = found, 1
+            while best[0] + step <= n:
+                found = fits(best[0] + step)
+                if found is None:
+                    bad = best[0] + step
+                    break
+                best, step = found, 2 * step
+        while bad - best[0] > 1:
+            m = (best[0] + bad) // 2
             found = fits(m)
             if found is None:
-                hi = m
+                bad = m
             else:
-                best, lo = found, m
+                best = found
         moves.append((i, *best))
+        span = max(2, best[0] - i)
         i = best[0]
     return moves

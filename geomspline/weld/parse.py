@@ -77,6 +77,14 @@ def candidate(code):
     return Move(words, decimals, feed)
 
 
+def follow_move(state, move):
+    """Update ``state`` by a line that ``candidate`` read (as ``follow`` would)."""
+    state.motion = 1
+    if move.feed is not None:
+        state.feed = move.feed
+    _advance(state, move.words)
+
+
 def _words(code):
     """(letter, value) pairs of a line of plain words, or None when it holds anything else."""
     code = _COMMENT.sub(" ", code)
