@@ -95,9 +95,10 @@ def e_total(chain):
     return values[-1] - chain["e0"] if values else Decimal(0)
 
 
-def cnc_program(names, *, scale=10.0, spacing=0.2, digits=4, crlf=False, expressions=True):
+def cnc_program(names, *, scale=10.0, spacing=0.2, digits=4, crlf=False, expressions=True, modal=False):
     """A LinuxCNC G1 program cutting the drawings of ``tests/drawings.py`` (scaled to mm,
-    side by side), with comments, a named parameter and expressions between the cuts."""
+    side by side), with comments, a named parameter and expressions between the cuts;
+    ``modal``: the cuts' moves without their G1 (the modal G1 of the plunge)."""
     from drawings import sample
 
     eol = "\r\n" if crlf else "\n"
@@ -109,7 +110,7 @@ def cnc_program(names, *, scale=10.0, spacing=0.2, digits=4, crlf=False, express
         p = (np.vstack([p, p[:1]]) if closed else p) * scale + [30.0 * k, 0.0]
         lines += [f"({name})", "G0 Z5", f"G0 X{p[0, 0]:.{digits}f} Y{p[0, 1]:.{digits}f}",
                   f"G1 Z{depth} F200", "F600"]
-        lines += [f"G1 X{x:.{digits}f} Y{y:.{digits}f}" for x, y in p[1:]]
+        lines += [f"{'' if modal else 'G1 '}X{x:.{digits}f} Y{y:.{digits}f}" for x, y in p[1:]]
     lines += ["G0 Z5", "M2"]
     return eol.join(lines) + eol
 

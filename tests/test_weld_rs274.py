@@ -23,9 +23,11 @@ def _cuts(root, text, tmp_path, name):
     return calls
 
 
-@pytest.mark.parametrize("tol, names, scale", [(0.01, NAMES, 10.0), (0.002, ("slot", "tab"), 3.0)])
-def test_rs274_runs_the_welded_program_within_tol(rs274, tmp_path, tol, names, scale):
-    before = cnc_program(names, scale=scale, spacing=0.06 * scale)
+@pytest.mark.parametrize("tol, names, scale, modal", [(0.01, NAMES, 10.0, False), (0.002, ("slot", "tab"), 3.0, False),
+                                                     (0.01, NAMES, 10.0, True)])
+def test_rs274_runs_the_welded_program_within_tol(rs274, tmp_path, tol, names, scale, modal):
+    """Also with the moves written as modal G1 continuation lines."""
+    before = cnc_program(names, scale=scale, spacing=0.06 * scale, modal=modal)
     after = "".join(weld_gcode(before.splitlines(keepends=True), tol, firmware="linuxcnc"))
     calls_in, calls_out = _cuts(rs274, before, tmp_path, "in.ngc"), _cuts(rs274, after, tmp_path, "out.ngc")
     names = [c[0] for c in calls_out]
@@ -107,5 +109,30 @@ def test_rs274_runs_welded_arcs_in_other_planes(rs274, tmp_path, plane, u, v, ca
     assert [c[0] for c in calls_out].count("ARC_FEED") > 0
     step = tol / 8
     path_in, path_out = _path(calls_in, step, canon), _path(calls_out, step, canon)
+    assert polyline(path_in).distance_to(path_out).max() <= tol + 2 * PRINTED
+    assert polyline(path_out).distance_to(path_in).max() <= tol + 2 * PRINTED + step**2
+
+
+def test_rs274_runs_welded_continuation_lines(rs274, tmp_path):
+    """Modal G1 continuation lines (words without G1, as CAM posts write them) are
+    welded; a continuation line after the run (past a comment) still moves straight in
+    rs274, though the welded run ended in an arc, and the path stays within tol."""
+    tol = 0.01
+    t = np.linspace(0, np.pi, 91)
+    lines = ["G17 G21 G90 G94 G91.1 G40", "G0 X10 Y0", "G1 X10 Y0 F600"]
+    lines += [f"X{10 * np.cos(a):.4f} Y{10 * np.sin(a):.4f}" for a in t[1:]]
+    lines += ["(straight on, in the modal G1)", "X-10 Y-5", "M2"]
+    before = "\n".join(lines) + "\n"
+    after = "".join(weld_gcode(before.splitlines(keepends=True), tol, firmware="linuxcnc"))
+    assert after.count("\n") < len(lines) / 4
+    assert "\nG3 X-10 Y0 " in after and "(straight on, in the modal G1)\nG1\nX-10 Y-5\nM2\n" in after
+    calls_in, calls_out = _cuts(rs274, before, tmp_path, "in.ngc"), _cuts(rs274, after, tmp_path, "out.ngc")
+    feeds = [c[0] for c in calls_out if c[0] in ("STRAIGHT_FEED", "ARC_FEED")]
+    feeds = [(c[0], c[1][:2]) for c in calls_out if c[0] in ("STRAIGHT_FEED", "ARC_FEED")]
+    # G1 X10 Y0 (to where it is), the arc, the bare G1 (rs274: a feed to where it is), the line
+    assert feeds == [("STRAIGHT_FEED", [10, 0]), ("ARC_FEED", [-10, 0]), ("STRAIGHT_FEED", [-10, 0]),
+                     ("STRAIGHT_FEED", [-10, -5])]
+    step = tol / 8
+    path_in, path_out = _path(calls_in, step), _path(calls_out, step)
     assert polyline(path_in).distance_to(path_out).max() <= tol + 2 * PRINTED
     assert polyline(path_out).distance_to(path_in).max() <= tol + 2 * PRINTED + step**2

@@ -4,7 +4,9 @@ A run is a sequence of consecutive ``G1`` lines in one plane (G17, G18 or G19), 
 G91.1 (incremental centres) and the same feed, moving the plane's third axis the same
 way (not at all: arcs; up or down: helices, linear in the angle, certified in 3D), all extruding at one rate (within
 5 %) or none extruding.  Every other line -- comments, M-codes, tool changes, G0, feed and mode
-changes, expressions -- is passed through byte for byte and ends the run.  A run is
+changes, expressions -- is passed through byte for byte and ends the run.  A run may hold
+continuation lines (words without ``G1`` in the modal G1); where a welded arc left the
+output in G2/G3, a later line moving in the modal mode gets a bare ``G1`` line before it.  A run is
 welded (``fit.weld_run``) when that certifies and gains moves, else passed through.
 Every written move ends on an input vertex and carries the E of the input moves it
 replaces: E stays proportional to length (within the run's rate) and every total is
@@ -22,7 +24,7 @@ import numpy as np
 from ..io import InputError
 from ..export.gcode import format_int
 from .fit import grbl_accepts, weld_run
-from .parse import PLANES, State, candidate, follow, follow_move
+from .parse import PLANES, State, candidate, follow, follow_move, sets_motion_mode, uses_motion_mode
 
 __all__ = ["weld_gcode", "WeldStats", "FIRMWARES", "grbl_accepts"]
 
@@ -112,7 +114,7 @@ def weld_gcode(lines, tol, *, firmware="marlin", digits=None, min_radius=None, m
         body = line.rstrip("\r\n")
         if "\0" in body:
             raise InputError(source, "a NUL byte: binary data, not G-code", number)
-        move = candidate(body)
+        move = candidate(body, state.motion)
         yield from welder.take(state, move if move is not None and state.weldable() else None, line)
         if move is None:
             follow(state, body, (source, number))
@@ -129,13 +131,14 @@ class _Welder:
         self.tol, self.firmware, self.digits, self.limits, self.stats = tol, firmware, digits, limits, stats
         self.run = []  # (line, u, v, E increment or None, words' decimals, E word or None, n)
         self.start = None  # (u, v, absolute E or None, relative E, inch, n, plane): u, v, n as PLANES
+        self.arc_mode = False  # the output's modal motion is a welded arc's where the input's is G1
 
     def take(self, state, move, line):
         """Lines to write before ``line`` is followed: ``line`` joins the run, or ends it."""
         step = self._step(state, move) if move is not None else None
         if step is None:
             yield from self.flush()
-            yield line
+            yield from self._as_it_is(line)
             return
         if self.run and (len(self.run) >= MAX_RUN or not self._same_rate(step)):
             yield from self.flush()
@@ -190,7 +193,8 @@ class _Welder:
         grid = _grid(run, self.start, self.digits or self.firmware.digits + self.start[4])
         if len(run) < 2 or grid is None:
             self.stats.moves_out += len(run)
-            yield from (r[0] for r in run)
+            for r in run:
+                yield from self._as_it_is(r[0])
             return
         v, d, e, e_abs, z = grid
         mm = 25.4 if self.start[4] else 1.0
@@ -198,7 +202,8 @@ class _Welder:
                           controller_min_radius=self.firmware.min_radius / mm, mm=mm)
         if welded is None:
             self.stats.moves_out += len(run)
-            yield from (r[0] for r in run)
+            for r in run:
+                yield from self._as_it_is(r[0])
             return
         self.stats.moves_out += len(welded.lines)
         self.stats.arcs += welded.arcs
@@ -207,11 +212,24 @@ class _Welder:
         last = 0
         for end, text in zip(welded.ends, welded.lines):
             line = run[end - 1][0]
-            if end == last + 1 and text.startswith("G1"):
+            if end == last + 1 and text.startswith("G1") and not (self.arc_mode and uses_motion_mode(line)):
                 yield line  # one input move kept as it is
             else:
                 yield text + _e_word(e, e_abs, last, end) + line[len(line.rstrip("\r\n")):]
+            self.arc_mode = not text.startswith("G1")
             last = end
+
+    def _as_it_is(self, line):
+        """``line`` unchanged; before it a bare ``G1`` when it moves in the modal motion
+        and the output's is a welded arc's (the input's being G1)."""
+        if self.arc_mode:
+            code = line.rstrip("\r\n")
+            if uses_motion_mode(code):
+                yield "G1" + line[len(code):]
+                self.arc_mode = False
+            elif sets_motion_mode(code):
+                self.arc_mode = False
+        yield line
 
 
 def _sign(x):

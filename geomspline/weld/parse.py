@@ -2,7 +2,8 @@
 state every other line leaves behind.
 
 A line may join a run only if it is exactly ``G1`` followed by X, Y, Z, E and F words
-(numbers, no comment, no line number or checksum).  Every other line is passed through
+(numbers, no comment, no line number or checksum), or those words alone while the modal
+motion is G1 (a continuation line).  Every other line is passed through
 as it is; the state (position, plane, units, distance modes, feed, extruder mode) is
 followed through the lines made of plain words, and a line this module cannot follow
 (expressions ``#<v>`` and ``[ ]``, O-words, macros, homing, offsets; not an M-code
@@ -18,10 +19,14 @@ _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)"
 _WORD = re.compile(rf"\s*([A-Za-z])\s*({_NUMBER})")
 _COMMENT = re.compile(r"\([^)]*\)|;.*$")
 _CANDIDATE = re.compile(rf"\s*[Gg]0*1(?![\d.])(?:\s*[XYZEFxyzef]\s*{_NUMBER})+\s*")
+_CONTINUATION = re.compile(rf"(?:\s*[XYZEFxyzef]\s*{_NUMBER})+\s*")  # a G1 in the modal motion G1
+_AXIS_WORD = re.compile(r"[XYZABCUVWxyzabcuvw]\s*[-+.\d\[#]")
+_G_WORD = re.compile(rf"[Gg]\s*({_NUMBER})")
 _MESSAGE = re.compile(r"^\s*[Mm]\d+(?![\d.])")  # M117 Hello and the like: no motion
 _MOTION_WORD = re.compile(r"^\s*(?:[Nn]\d+\s*)?[Gg]0*[0-3](?![\d.])")
 # G codes that leave the position as it was in program coordinates
 _MODAL = {4, 17, 18, 19, 20, 21, 40, 49, 61, 61.1, 64, 80, 90, 91, 90.1, 91.1, 93, 94, 95}
+_MOTION_GROUP = {0, 1, 2, 3, 33, 33.1}
 AXES = "XYZE"
 # per plane: the arc's first and second axis, the helix axis, the centre words (as G-code maps them)
 PLANES = {17: ("X", "Y", "Z", "I", "J"), 18: ("Z", "X", "Y", "K", "I"), 19: ("Y", "Z", "X", "J", "K")}
@@ -59,12 +64,13 @@ class State:
                 and self.pos[u] is not None and self.pos[v] is not None)
 
 
-def candidate(code):
-    """The Move of a line that may join a run, else None."""
-    if not _CANDIDATE.fullmatch(code):
+def candidate(code, motion=1):
+    """The Move of a line that may join a run, else None: ``G1`` and its words, or the
+    words alone while the modal motion (``motion``) is G1."""
+    if not (_CANDIDATE.fullmatch(code) or motion == 1 and _CONTINUATION.fullmatch(code)):
         return None
     words, decimals = {}, {}
-    for letter, number in _WORD.findall(code)[1:]:
+    for letter, number in _WORD.findall(code)[code.lstrip()[:1] in "Gg":]:
         letter = letter.upper()
         if letter in words:
             return None  # a repeated word: left to ``follow``, which reports it
@@ -75,6 +81,21 @@ def candidate(code):
     if not any(axis in words for axis in "XYZ"):
         return None
     return Move(words, decimals, feed)
+
+
+def uses_motion_mode(code):
+    """Whether a line moves in the modal motion mode: axis words and no G word but modal
+    ones (units, plane, distance and feed modes) or G53."""
+    code = _COMMENT.sub(" ", code)
+    if not _AXIS_WORD.search(code):
+        return False
+    return all(round(float(g), 1) in _MODAL or round(float(g), 1) == 53 for g in _G_WORD.findall(code))
+
+
+def sets_motion_mode(code):
+    """Whether a line names a motion mode (G0-G3, G33, G38.n, G73-G89: modal group 1)."""
+    return any(round(float(g), 1) in _MOTION_GROUP or 38 <= float(g) < 39 or 73 <= float(g) <= 89
+               for g in _G_WORD.findall(_COMMENT.sub(" ", code)))
 
 
 def follow_move(state, move):
@@ -108,6 +129,7 @@ def follow(state, code, where):
             raise InputError(where[0], f"cannot read this motion line: {code.strip()!r}", where[1])
         if not _MESSAGE.match(code):
             state.pos = dict.fromkeys(AXES)  # an expression, a macro, a checksum: position unknown
+            _modes_of_expression(state, _COMMENT.sub(" ", code))
         return
     seen, gs, ms = {}, [], []
     for letter, value in pairs:
@@ -138,6 +160,16 @@ def follow(state, code, where):
         return
     if any(axis in seen for axis in AXES) and state.motion in (0, 1, 2, 3):
         _advance(state, seen)
+
+
+def _modes_of_expression(state, code):
+    """The motion mode and feed of a line with expressions: its plain G0-G3 and F words,
+    else unknown where a G or an F word is an expression."""
+    for letter, group, value in re.findall(rf"([GgFf])\s*(({_NUMBER})|[\[#])", code):
+        if letter in "Ff":
+            state.feed = float(value) if value else None
+        elif not value or round(float(value), 1) in _MOTION_GROUP or 38 <= float(value) < 39 or 73 <= float(value) <= 89:
+            state.motion = round(float(value), 1) if value and float(value) in (0, 1, 2, 3) else None
 
 
 def _g_code(state, g):
