@@ -2,6 +2,8 @@
 it accepts every arc, and the canonical moves it prints for the welded program stay
 within tol of those of the input program, both ways."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -12,6 +14,7 @@ from gcode_paths import cnc_program, polyline, samples
 from test_gcode_rs274 import AXES, PRINTED, canonical, rs274, run  # noqa: F401 (fixture)
 
 pytestmark = pytest.mark.extras  # needs LinuxCNC's rs274
+DATA = Path(__file__).parent / "data"
 
 
 def _cuts(root, text, tmp_path, name):
@@ -77,18 +80,54 @@ def test_rs274_runs_welded_helices(rs274, tmp_path):
     tol = 0.01
     before = helix_program()
     after = "".join(weld_gcode(before.splitlines(keepends=True), tol, firmware="linuxcnc"))
-    paths = []
-    for name, text in (("in.ngc", before), ("out.ngc", after)):
-        pos, moves = None, []
-        for call, v in _cuts(rs274, text, tmp_path, name):
-            if call in ("STRAIGHT_TRAVERSE", "STRAIGHT_FEED", "ARC_FEED"):
-                end = (v[0], v[1], v[5] if call == "ARC_FEED" else v[2])
-                if pos is not None and call != "STRAIGHT_TRAVERSE":
-                    moves.append((pos, end, (v[2], v[3]) if call == "ARC_FEED" else None,
-                                  call == "ARC_FEED" and v[4] > 0))
-                pos = end
-        paths.append(moves)
+    paths = [_feeds_3d(_cuts(rs274, text, tmp_path, name)) for name, text in (("in.ngc", before), ("out.ngc", after))]
     assert sum(m[2] is not None for m in paths[1]) > 0
+    step = tol / 8
+    pa, pb = samples_3d(paths[0], step), samples_3d(paths[1], step)
+    assert max(cKDTree(pa).query(pb)[0].max(), cKDTree(pb).query(pa)[0].max()) <= tol + step / 2 + 2 * PRINTED
+
+
+def _feeds_3d(calls):
+    """rs274's feed moves in 3D [(start, end, centre or None, ccw)] (XY plane)."""
+    pos, moves = None, []
+    for call, v in calls:
+        if call in ("STRAIGHT_TRAVERSE", "STRAIGHT_FEED", "ARC_FEED"):
+            end = (v[0], v[1], v[5] if call == "ARC_FEED" else v[2])
+            if pos is not None and call != "STRAIGHT_TRAVERSE":
+                moves.append((pos, end, (v[2], v[3]) if call == "ARC_FEED" else None, call == "ARC_FEED" and v[4] > 0))
+            pos = end
+    return moves
+
+
+def _but_feeds(calls):
+    """The calls but feed moves, and feed rates set again to the same value (FreeCAD
+    writes F on every move)."""
+    out, feed = [], None
+    for c in calls:
+        if c[0] == "SET_FEED_RATE" and c[1] == feed or c[0] in ("STRAIGHT_FEED", "ARC_FEED"):
+            continue
+        feed = c[1] if c[0] == "SET_FEED_RATE" else feed
+        out.append(c)
+    return out
+
+
+@pytest.mark.parametrize("tol", [0.01, 0.05])
+def test_rs274_runs_welded_freecad_cam_output(rs274, tmp_path, tol):
+    """FreeCAD 0.20's own CAM output (tests/tools/freecad_adaptive.py: Adaptive clearing,
+    G1 only, with helical G1 ramps, posted for LinuxCNC): rs274 runs the welded program,
+    with far fewer moves, and its feed moves stay within tol of the input's in 3D, both
+    ways; traverses, comments and the rest are unchanged."""
+    from scipy.spatial import cKDTree
+
+    from gcode_paths import samples_3d
+
+    before = (DATA / "freecad-adaptive.ngc").read_text()
+    after = "".join(weld_gcode(before.splitlines(keepends=True), tol, firmware="linuxcnc"))
+    calls = [_cuts(rs274, text, tmp_path, name) for name, text in (("in.ngc", before), ("out.ngc", after))]
+    assert _but_feeds(calls[1]) == _but_feeds(calls[0])
+    paths = [_feeds_3d(c) for c in calls]
+    helices = [m for m in paths[1] if m[2] is not None and m[0][2] != m[1][2]]
+    assert len(paths[1]) < len(paths[0]) / 3 and len(helices) > 0
     step = tol / 8
     pa, pb = samples_3d(paths[0], step), samples_3d(paths[1], step)
     assert max(cKDTree(pa).query(pb)[0].max(), cKDTree(pb).query(pa)[0].max()) <= tol + step / 2 + 2 * PRINTED
