@@ -3,8 +3,10 @@ OctoPrint and Cura plugins), on the same G1 programs at the same tolerance.
 
 * Inputs: G1-only G-code from Debian's prusa-slicer 2.5 (the torus of tests/data, and
   its bundled cylinder sliced here when ``prusa-slicer`` is installed, also in spiral
-  vase mode: Z rises along every move, helices), and a LinuxCNC G1 program cut from
-  the line-and-arc drawings of tests/drawings.py.
+  vase mode: Z rises along every move, helices; and at scale 2.4, 1e5 moves, for the
+  time target of 30x), a LinuxCNC G1 program cut from the line-and-arc drawings of
+  tests/drawings.py, and FreeCAD 0.20's CAM output (tests/tools/freecad_adaptive.py run
+  by ``freecadcmd`` at full size: Adaptive clearing, helical G1 ramps).
 * ArcWelder: ``$ARCWELDER`` or ~/.cache/geomspline/arcwelder/ArcWelder, built from its
   source with ``cmake -DCMAKE_BUILD_TYPE=Release .. && make ArcWelderConsole``; run as
   ``ArcWelder -r=2T`` (its resolution is the band's width, +-T), with ``-z`` (3D arcs)
@@ -51,6 +53,20 @@ def _inputs(folder):
             out.append((f"prusa-slicer {label}", target.read_text(), bool(extra)))
             target.unlink()
     out.append(("G1 program of 6 drawings (LinuxCNC)", cnc_program(NAMES, expressions=False), True))  # 3D arcs: -z
+    cam = folder / "adaptive.ngc"
+    if shutil.which("freecadcmd"):
+        subprocess.run(["freecadcmd", str(ROOT / "tests/tools/freecad_adaptive.py")], capture_output=True, timeout=600,
+                       env=dict(os.environ, GEOMSPLINE_CAM_OUT=str(cam), GEOMSPLINE_CAM_SIZE="1"))
+    if cam.exists():
+        out.append(("FreeCAD 0.20 CAM, Adaptive with helical ramps (LinuxCNC post)", cam.read_text(), True))
+    else:
+        out.append(("FreeCAD 0.20 CAM: freecadcmd with the Path workbench not found", None, True))
+    big = folder / "big.gcode"
+    if shutil.which("prusa-slicer"):
+        subprocess.run(["prusa-slicer", "--export-gcode", "--scale", "2.4", "-o", str(big),
+                        "/usr/share/PrusaSlicer/shapes/cylinder.stl"], capture_output=True, timeout=600)
+    if big.exists():
+        out.append(("prusa-slicer cylinder, scale 2.4 (1e5 moves)", big.read_text(), False))
     return out
 
 
@@ -80,7 +96,12 @@ def run():
         folder = Path(tmp)
         arcwelder = _arcwelder()
         for name, text, three_d in _inputs(folder):
-            cnc = name.startswith("G1 program")
+            if text is None:
+                rows.append(dict(workload=f"arcweld {name}"))
+                continue
+            cnc = name.startswith(("G1 program", "FreeCAD"))
+            helical = three_d and not name.startswith("G1 program")  # measured in 3D
+            big = "1e5" in name  # too long to measure by the tests' reader: certified only
             stats = WeldStats()
             start = time.perf_counter()
             ours = "".join(weld_gcode(text.splitlines(keepends=True), TOL, firmware="linuxcnc" if cnc else "marlin",
@@ -88,7 +109,7 @@ def run():
             ours_s = time.perf_counter() - start
             row = dict(workload=f"arcweld {name}, tol {TOL}: time", ours_s=ours_s, moves_in=_moves(text),
                        moves=_moves(ours), bytes=len(ours), certified=stats.error,
-                       measured=_measured(text, ours, TOL, three_d and not cnc))
+                       measured=None if big else _measured(text, ours, TOL, helical))
             if arcwelder is None:
                 rows.append(dict(row, baseline_s=None, arcwelder="not found (see the module docstring)"))
                 continue
@@ -99,8 +120,8 @@ def run():
             subprocess.run(args + [str(src), str(dst)], capture_output=True, check=True, timeout=600)
             theirs_s = time.perf_counter() - start
             theirs = dst.read_text()
-            rows.append(dict(row, baseline_s=theirs_s, ratio=ours_s / theirs_s, target="",
-                             aw_moves=_moves(theirs), aw_bytes=len(theirs), aw_measured=_measured(text, theirs, TOL, three_d and not cnc)))
+            rows.append(dict(row, baseline_s=theirs_s, ratio=ours_s / theirs_s, target="<= 30x" if big else "",
+                             aw_moves=_moves(theirs), aw_bytes=len(theirs), aw_measured=None if big else _measured(text, theirs, TOL, helical)))
             rows.append(dict(workload=f"arcweld {name}: moves out, ours / ArcWelder's", ratio=_moves(ours) /
                              _moves(theirs), target="<= 1x"))
     return rows

@@ -211,3 +211,15 @@ def test_radius_limits():
     check_welded(before, after, 0.02)
     radii = [np.hypot(*np.subtract(m[1], m[2])) for c in chains(after)[1] for m in c["moves"] if m[2] is not None]
     assert radii and 1.0 - 1e-3 <= min(radii) and max(radii) <= 4.0 + 1e-3  # limits, less one output unit
+
+
+def test_moves_that_go_nowhere_stay_in_the_run():
+    """A G1 repeated to where it is (FreeCAD's Adaptive writes them) neither ends the run
+    nor is written when the run is welded; with E (an extrusion in place) it ends it."""
+    circle = [f"G1 X{10 * np.cos(a):.4f} Y{10 * np.sin(a):.4f}\n" for a in np.linspace(0, np.pi, 60)[1:]]
+    head, tail = ["G17 G21 G90 G91.1\n", "G0 X10 Y0\n", "F500\n"], ["M2\n"]
+    repeated = [line for k, line in enumerate(circle) for line in [line] * (1 + (k % 3 == 0))]
+    assert welded("".join(head + repeated + tail), 0.05)[0] == welded("".join(head + circle + tail), 0.05)[0]
+    extruding = circle[:30] + [circle[29].rstrip("\n") + " E0.5\n"] + circle[30:]
+    out = welded("".join(head + extruding + tail), 0.05)[0]
+    assert circle[29].rstrip("\n") + " E0.5\n" in out

@@ -352,8 +352,8 @@ def _render(rounded, d, error, units, unit_word, feed, plane, laser, laser_mode,
     count = sum(int(m.moving.sum()) for m in rounded)
     arcs = sum(int(m.arc.sum()) for m in rounded)
     lines = ["%"] if percent else []
-    lines += [f"(geomspline: {len(rounded)} path{'s' if len(rounded) > 1 else ''}, {count} moves, {arcs} arcs, {units}, "
-              f"within {error:.2g} of the spline)",
+    paths = f"{len(rounded)} path{'s' if len(rounded) > 1 else ''}"
+    lines += [f"(geomspline: {paths}, {count} moves, {arcs} arcs, {units}, within {error:.2g} of the spline)",
               f"{plane_word} {unit_word} G90 G94 G91.1 G40 G49 G80",
               f"F{_number(feed, min(d, 3))}"]
 

@@ -2,15 +2,16 @@
 
 A run is a sequence of consecutive ``G1`` lines in one plane (G17, G18 or G19), G90,
 G91.1 (incremental centres) and the same feed, moving the plane's third axis the same
-way (not at all: arcs; up or down: helices, linear in the angle, certified in 3D), all extruding at one rate (within
-5 %) or none extruding.  Every other line -- comments, M-codes, tool changes, G0, feed and mode
-changes, expressions -- is passed through byte for byte and ends the run.  A run may hold
-continuation lines (words without ``G1`` in the modal G1); where a welded arc left the
-output in G2/G3, a later line moving in the modal mode gets a bare ``G1`` line before it.  A run is
-welded (``fit.weld_run``) when that certifies and gains moves, else passed through.
-Every written move ends on an input vertex and carries the E of the input moves it
-replaces: E stays proportional to length (within the run's rate) and every total is
-the input's exactly, in its E decimals.
+way (not at all: arcs; up or down: helices, linear in the angle, certified in 3D), all
+extruding at one rate (within 5 %) or none extruding; it may hold continuation lines
+(words without ``G1`` in the modal G1) and moves that go nowhere (dropped when it is
+welded).  Every other line -- comments, M-codes, tool changes, G0, feed and mode
+changes, expressions -- is passed through byte for byte and ends the run; where a
+welded arc left the output in G2/G3, a later line moving in the modal mode gets a bare
+``G1`` line before it.  A run is welded (``fit.weld_run``) when that certifies and
+gains moves, else passed through.  Every written move ends on an input vertex and
+carries the E of the input moves it replaces: E stays proportional to length (within
+the run's rate) and every total is the input's exactly, in its E decimals.
 
 Lines are read and written as text that maps bytes one to one (latin-1), with their
 own line ends; the welder holds one run at a time (at most ``MAX_RUN`` moves).
@@ -130,13 +131,17 @@ class _Welder:
     def __init__(self, tol, firmware, digits, limits, stats):
         self.tol, self.firmware, self.digits, self.limits, self.stats = tol, firmware, digits, limits, stats
         self.run = []  # (line, u, v, E increment or None, words' decimals, E word or None, n)
+        self.still = {}  # run index -> the lines after that move that go nowhere (no E)
         self.start = None  # (u, v, absolute E or None, relative E, inch, n, plane): u, v, n as PLANES
         self.arc_mode = False  # the output's modal motion is a welded arc's where the input's is G1
 
     def take(self, state, move, line):
         """Lines to write before ``line`` is followed: ``line`` joins the run, or ends it."""
         step = self._step(state, move) if move is not None else None
-        if step is None:
+        if step is _STILL and self.run:
+            self.still.setdefault(len(self.run) - 1, []).append(line)
+            return
+        if step is None or step is _STILL:
             yield from self.flush()
             yield from self._as_it_is(line)
             return
@@ -149,7 +154,8 @@ class _Welder:
         self.run.append((line, *step))
 
     def _step(self, state, move):
-        """(x, y, e increment, decimals, E word, z) of a move that may join a run, else None."""
+        """(x, y, e increment, decimals, E word, z) of a move that may join a run, _STILL for
+        one that goes nowhere, else None."""
         w, pos = move.words, state.pos
         u, v, n = PLANES[state.plane][:3]
         if move.feed is not None and move.feed != state.feed or state.feed is None:
@@ -158,7 +164,7 @@ class _Welder:
             return None
         x, y = w.get(u, pos[u]), w.get(v, pos[v])
         if x == pos[u] and y == pos[v]:
-            return None
+            return _STILL if "E" not in w and all(w[a] == pos[a] for a in w) else None
         de = None
         if "E" in w:
             if state.e_relative:
@@ -186,24 +192,26 @@ class _Welder:
 
     def flush(self):
         """The lines of the run collected so far: welded, or as they were."""
-        run, self.run = self.run, []
+        run, self.run, still, self.still = self.run, [], self.still, {}
         if not run:
             return
-        self.stats.moves_in += len(run)
+        self.stats.moves_in += len(run) + sum(map(len, still.values()))
         grid = _grid(run, self.start, self.digits or self.firmware.digits + self.start[4])
         if len(run) < 2 or grid is None:
-            self.stats.moves_out += len(run)
-            for r in run:
-                yield from self._as_it_is(r[0])
+            self.stats.moves_out += len(run) + sum(map(len, still.values()))
+            for k, r in enumerate(run):
+                for line in [r[0]] + still.get(k, []):
+                    yield from self._as_it_is(line)
             return
         v, d, e, e_abs, z = grid
         mm = 25.4 if self.start[4] else 1.0
         welded = weld_run(v, d, self.tol, z=z, limits=self.limits, words=PLANES[self.start[6]],
                           controller_min_radius=self.firmware.min_radius / mm, mm=mm)
         if welded is None:
-            self.stats.moves_out += len(run)
-            for r in run:
-                yield from self._as_it_is(r[0])
+            self.stats.moves_out += len(run) + sum(map(len, still.values()))
+            for k, r in enumerate(run):
+                for line in [r[0]] + still.get(k, []):
+                    yield from self._as_it_is(line)
             return
         self.stats.moves_out += len(welded.lines)
         self.stats.arcs += welded.arcs
@@ -230,6 +238,9 @@ class _Welder:
             elif sets_motion_mode(code):
                 self.arc_mode = False
         yield line
+
+
+_STILL = "still"  # a G1 to where it is
 
 
 def _sign(x):

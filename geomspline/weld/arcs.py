@@ -55,48 +55,54 @@ def _minimax(b, a):
     return s
 
 
-def stretch_fit(p, limits=(None, None), z=None):
-    """(deviation, centre or None for a line, sweep) of the best arc or line from p[0] to
-    p[-1] that the certificate covers, else (inf, None, 0).  With ``z`` (the vertices'
-    Z) the arc is a helix whose Z is linear in its angle (a line: in its length), and
-    the deviation is in 3D."""
-    px, py = p[:, 0], p[:, 1]
-    cx, cy = px[-1] - px[0], py[-1] - py[0]
+def stretch_fit(q, limits=(None, None), z=None, tol=np.inf):
+    """(deviation, centre or None for a line, sweep) of the best arc or line from the
+    first to the last vertex of a stretch that the certificate covers, else (inf, None,
+    0); ``q`` (2k+1, 2): its vertices with each chord's midpoint between.  With ``z``
+    (the vertices' Z) the arc is a helix whose Z is linear in its angle (a line: in its
+    length), and the deviation is in 3D.  A deviation found above ``tol`` is not
+    completed: inf."""
+    qx, qy = q[:, 0], q[:, 1]
+    cx, cy = qx[-1] - qx[0], qy[-1] - qy[0]
     c = math.hypot(cx, cy)
     if c == 0:
         return np.inf, None, 0.0  # a closed loop: no arc or line from a point to itself
     ex, ey = cx / c, cy / c
-    mx, my = 0.5 * (px[0] + px[-1]), 0.5 * (py[0] + py[-1])
-    qx = np.concatenate([px, 0.5 * (px[1:] + px[:-1])]) - mx  # the vertices, then the chords' midpoints
-    qy = np.concatenate([py, 0.5 * (py[1:] + py[:-1])]) - my
-    x, y = qx * ex + qy * ey, qy * ex - qx * ey
-    a = x * x + y * y - 0.25 * c * c  # rho^2 - r^2 = a - 2 s y about the centre mid + s (-ey, ex)
+    mx, my = 0.5 * (qx[0] + qx[-1]), 0.5 * (qy[0] + qy[-1])
+    dx, dy = qx - mx, qy - my
+    x, y = dx * ex + dy * ey, dy * ex - dx * ey  # in the chord's frame
+    a = x * x + y * y - 0.25 * c * c  # rho^2 - r^2 = a - 2 s y about the centre (0, s)
     t = _minimax(a, y)  # t (rho^2 - r^2) / 2, t = 1 / 2s: lines at t = 0
     s = np.inf if t == 0 else 0.5 / t
     if abs(s) < 0.5 * c:  # more than a quarter turn: weighed as rho^2 - r^2 (a half turn at s = 0)
         s = _minimax(2 * y, a)
     if abs(s) > _LINE * c:
-        return _line(x[:len(px)], y[:len(px)], z)
-    centre = np.array([mx - s * ey, my + s * ex])
+        return _line(x[::2], y[::2], z)
     r = math.hypot(0.5 * c, s)
     lo, hi = limits
     if (lo is not None and r < lo) or (hi is not None and r > hi):
-        return _line(x[:len(px)], y[:len(px)], z)
-    vx, vy = px - centre[0], py - centre[1]
+        return _line(x[::2], y[::2], z)
+    y = y - s  # about the centre
+    rho = np.hypot(x, y)
+    dev = float(np.abs(rho - r).max())  # at the vertices and midpoints
+    if dev > tol:
+        return np.inf, None, 0.0
+    vx, vy = x[::2], y[::2]
     turn = np.arctan2(vx[:-1] * vy[1:] - vy[:-1] * vx[1:], vx[:-1] * vx[1:] + vy[:-1] * vy[1:])
     sweep = float(turn.sum())
     if not (turn.min() > 0 or turn.max() < 0) or abs(sweep) > MAX_SWEEP:
         return np.inf, None, 0.0
-    rho = np.hypot(vx, vy)
-    dx, dy = px[1:] - px[:-1], py[1:] - py[:-1]
+    dx, dy = vx[1:] - vx[:-1], vy[1:] - vy[:-1]
     u = np.clip(-(vx[:-1] * dx + vy[:-1] * dy) / (dx * dx + dy * dy), 0.0, 1.0)
     nearest = np.hypot(vx[:-1] + u * dx, vy[:-1] + u * dy)
-    dev = float(max(np.abs(rho - r).max(), r - nearest.min()))
+    dev = max(dev, r - float(nearest.min()))
+    centre = np.array([mx - s * ey, my + s * ex])
     if z is None:
         return dev, centre, sweep
     fraction = np.concatenate([[0.0], np.cumsum(turn)]) / sweep
     # the ray's angle along a chord is linear in the chord's parameter but for the
     # spread of 1 / rho^2 over it
+    rho = rho[::2]
     bend = np.diff(fraction) * (np.maximum(rho[:-1], rho[1:]) ** 2 / nearest**2 - 1)
     return _with_z(dev, z, fraction, bend), centre, sweep
 
@@ -127,9 +133,11 @@ def greedy_arcs(p, tol, limits=(None, None), z=None):
     always does: itself), searched by galloping out from the last move's span."""
     n = len(p) - 1
     moves, i, span = [], 0, 2
+    q = np.empty((2 * n + 1, 2))
+    q[::2], q[1::2] = p, 0.5 * (p[1:] + p[:-1])
 
     def fits(j):
-        dev, centre, sweep = stretch_fit(p[i:j + 1], limits, None if z is None else z[i:j + 1])
+        dev, centre, sweep = stretch_fit(q[2 * i:2 * j + 1], limits, None if z is None else z[i:j + 1], tol)
         return (j, centre, sweep, dev) if dev <= tol else None
 
     while i < n:

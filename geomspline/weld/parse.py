@@ -165,11 +165,11 @@ def follow(state, code, where):
 def _modes_of_expression(state, code):
     """The motion mode and feed of a line with expressions: its plain G0-G3 and F words,
     else unknown where a G or an F word is an expression."""
-    for letter, group, value in re.findall(rf"([GgFf])\s*(({_NUMBER})|[\[#])", code):
+    for letter, _, value in re.findall(rf"([GgFf])\s*(({_NUMBER})|[\[#])", code):
         if letter in "Ff":
             state.feed = float(value) if value else None
-        elif not value or round(float(value), 1) in _MOTION_GROUP or 38 <= float(value) < 39 or 73 <= float(value) <= 89:
-            state.motion = round(float(value), 1) if value and float(value) in (0, 1, 2, 3) else None
+        elif not value or sets_motion_mode(f"G{value}"):
+            state.motion = float(value) if value and float(value) in (0, 1, 2, 3) else None
 
 
 def _g_code(state, g):
