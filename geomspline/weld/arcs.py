@@ -18,7 +18,7 @@ import numpy as np
 
 _STEPS = 64  # of _minimax: a handful suffice
 _LINE = 1e4  # |centre offset| / chord beyond which a circle is taken as its chord
-MAX_SWEEP = 1.9 * np.pi  # below a full turn, clear of the rounding of its end points
+MAX_SWEEP = 2 * np.pi - 1e-3  # short of a full turn; and past a half turn the ends 4 grid units apart
 
 
 def _minimax(b, a):
@@ -55,13 +55,14 @@ def _minimax(b, a):
     return s
 
 
-def stretch_fit(q, limits=(None, None), z=None, tol=np.inf):
+def stretch_fit(q, limits=(None, None), z=None, tol=np.inf, grid=0.0):
     """(deviation, centre or None for a line, sweep) of the best arc or line from the
     first to the last vertex of a stretch that the certificate covers, else (inf, None,
     0); ``q`` (2k+1, 2): its vertices with each chord's midpoint between.  With ``z``
     (the vertices' Z) the arc is a helix whose Z is linear in its angle (a line: in its
     length), and the deviation is in 3D.  A deviation found above ``tol`` is not
-    completed: inf."""
+    completed: inf.  An arc past a half turn needs its ends 4 ``grid`` units apart, so
+    that a centre rounded to the grid cannot close it."""
     qx, qy = q[:, 0], q[:, 1]
     cx, cy = qx[-1] - qx[0], qy[-1] - qy[0]
     c = math.hypot(cx, cy)
@@ -90,7 +91,7 @@ def stretch_fit(q, limits=(None, None), z=None, tol=np.inf):
     vx, vy = x[::2], y[::2]
     turn = np.arctan2(vx[:-1] * vy[1:] - vy[:-1] * vx[1:], vx[:-1] * vx[1:] + vy[:-1] * vy[1:])
     sweep = float(turn.sum())
-    if not (turn.min() > 0 or turn.max() < 0) or abs(sweep) > MAX_SWEEP:
+    if not (turn.min() > 0 or turn.max() < 0) or abs(sweep) > MAX_SWEEP or abs(sweep) > np.pi and c < 4 * grid:
         return np.inf, None, 0.0
     dx, dy = vx[1:] - vx[:-1], vy[1:] - vy[:-1]
     u = np.clip(-(vx[:-1] * dx + vy[:-1] * dy) / (dx * dx + dy * dy), 0.0, 1.0)
@@ -127,7 +128,7 @@ def _with_z(dev, z, fraction, bend):
     return float(np.hypot(dev, dz))
 
 
-def greedy_arcs(p, tol, limits=(None, None), z=None):
+def greedy_arcs(p, tol, limits=(None, None), z=None, grid=0.0):
     """Moves (i, j, centre or None, sweep, deviation) from p[0] to p[-1], each the longest
     stretch from the last end that ``stretch_fit`` certifies within tol (a single chord
     always does: itself), searched by galloping out from the last move's span."""
@@ -137,7 +138,7 @@ def greedy_arcs(p, tol, limits=(None, None), z=None):
     q[::2], q[1::2] = p, 0.5 * (p[1:] + p[:-1])
 
     def fits(j):
-        dev, centre, sweep = stretch_fit(q[2 * i:2 * j + 1], limits, None if z is None else z[i:j + 1], tol)
+        dev, centre, sweep = stretch_fit(q[2 * i:2 * j + 1], limits, None if z is None else z[i:j + 1], tol, grid)
         return (j, centre, sweep, dev) if dev <= tol else None
 
     while i < n:

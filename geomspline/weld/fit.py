@@ -57,7 +57,7 @@ def weld_run(v, d, tol, *, z=None, limits=(None, None), words=("X", "Y", "Z", "I
         fit_tol = tol - allowance * h
         if fit_tol <= 0:
             return None
-        moves = greedy_arcs(p, fit_tol, limits, zf)
+        moves = greedy_arcs(p, fit_tol, limits, zf, h)
         if len(moves) >= len(v) - 1:
             return None
         vi, _, arc, ccw, offsets, bound = rounded_moves(_spline(p, moves), d, controller_min_radius,
