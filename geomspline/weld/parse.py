@@ -164,7 +164,8 @@ def follow(state, code, where):
 
 def _modes_of_expression(state, code):
     """The motion mode and feed of a line with expressions: its plain G0-G3 and F words,
-    else unknown where a G or an F word is an expression."""
+    else unknown where a G or an F word is an expression (named parameters left out)."""
+    code = re.sub(r"#<[^>]*>", " ", code)
     for letter, _, value in re.findall(rf"([GgFf])\s*(({_NUMBER})|[\[#])", code):
         if letter in "Ff":
             state.feed = float(value) if value else None
