@@ -2,26 +2,30 @@
 
 A run is a sequence of consecutive ``G1`` lines in one plane (G17, G18 or G19), G90,
 G91.1 (incremental centres) and the same feed, moving the plane's third axis the same
-way (not at all: arcs; up or down: helices, linear in the angle, certified in 3D), all extruding at one rate (within
-5 %) or none extruding.  Every other line -- comments, M-codes, tool changes, G0, feed and mode
-changes, expressions -- is passed through byte for byte and ends the run.  A run is
-welded (``fit.weld_run``) when that certifies and gains moves, else passed through.
-Every written move ends on an input vertex and carries the E of the input moves it
-replaces: E stays proportional to length (within the run's rate) and every total is
-the input's exactly, in its E decimals.
+way (not at all: arcs; up or down: helices, linear in the angle, certified in 3D), all
+extruding at one rate (within 5 %) or none extruding; it may hold continuation lines
+(words without ``G1`` in the modal G1) and moves that go nowhere (dropped when it is
+welded).  Every other line -- comments, M-codes, tool changes, G0, feed and mode
+changes, expressions -- is passed through byte for byte and ends the run; where a
+welded arc left the output in G2/G3, a later line moving in the modal mode gets a bare
+``G1`` line before it.  A run is welded (``fit.weld_run``) when that certifies and
+gains moves, else passed through.  Every written move ends on an input vertex and
+carries the E of the input moves it replaces: E stays proportional to length (within
+the run's rate) and every total is the input's exactly, in its E decimals.
 
 Lines are read and written as text that maps bytes one to one (latin-1), with their
 own line ends; the welder holds one run at a time (at most ``MAX_RUN`` moves).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..io import InputError
-from ..export.gcode import _format_int
+from ..export.gcode import format_int
 from .fit import grbl_accepts, weld_run
-from .parse import PLANES, State, candidate, follow
+from .parse import PLANES, State, candidate, follow, follow_move, sets_motion_mode, uses_motion_mode
 
 __all__ = ["weld_gcode", "WeldStats", "FIRMWARES", "grbl_accepts"]
 
@@ -111,9 +115,12 @@ def weld_gcode(lines, tol, *, firmware="marlin", digits=None, min_radius=None, m
         body = line.rstrip("\r\n")
         if "\0" in body:
             raise InputError(source, "a NUL byte: binary data, not G-code", number)
-        move = candidate(body) if state.weldable() else None
-        yield from welder.take(state, move, line)
-        follow(state, body, (source, number))
+        move = candidate(body, state.motion)
+        yield from welder.take(state, move if move is not None and state.weldable() else None, line)
+        if move is None:
+            follow(state, body, (source, number))
+        else:
+            follow_move(state, move)
         welder.stats.lines = number
     yield from welder.flush()
 
@@ -124,14 +131,19 @@ class _Welder:
     def __init__(self, tol, firmware, digits, limits, stats):
         self.tol, self.firmware, self.digits, self.limits, self.stats = tol, firmware, digits, limits, stats
         self.run = []  # (line, u, v, E increment or None, words' decimals, E word or None, n)
+        self.still = {}  # run index -> the lines after that move that go nowhere (no E)
         self.start = None  # (u, v, absolute E or None, relative E, inch, n, plane): u, v, n as PLANES
+        self.arc_mode = False  # the output's modal motion is a welded arc's where the input's is G1
 
     def take(self, state, move, line):
         """Lines to write before ``line`` is followed: ``line`` joins the run, or ends it."""
         step = self._step(state, move) if move is not None else None
-        if step is None:
+        if step is _STILL and self.run:
+            self.still.setdefault(len(self.run) - 1, []).append(line)
+            return
+        if step is None or step is _STILL:
             yield from self.flush()
-            yield line
+            yield from self._as_it_is(line)
             return
         if self.run and (len(self.run) >= MAX_RUN or not self._same_rate(step)):
             yield from self.flush()
@@ -142,7 +154,8 @@ class _Welder:
         self.run.append((line, *step))
 
     def _step(self, state, move):
-        """(x, y, e increment, decimals, E word, z) of a move that may join a run, else None."""
+        """(x, y, e increment, decimals, E word, z) of a move that may join a run, _STILL for
+        one that goes nowhere, else None."""
         w, pos = move.words, state.pos
         u, v, n = PLANES[state.plane][:3]
         if move.feed is not None and move.feed != state.feed or state.feed is None:
@@ -151,7 +164,7 @@ class _Welder:
             return None
         x, y = w.get(u, pos[u]), w.get(v, pos[v])
         if x == pos[u] and y == pos[v]:
-            return None
+            return _STILL if "E" not in w and all(w[a] == pos[a] for a in w) else None
         de = None
         if "E" in w:
             if state.e_relative:
@@ -169,33 +182,36 @@ class _Welder:
         """Whether a step extrudes at the run's rate (within E_VARIANCE), or neither does,
         and moves Z the same way (up, down or not at all)."""
         (x0, y0, e0), (x1, y1) = self.run[0][1:4], self.run[-1][1:3]
-        climb = np.sign(_dz(self.run[0][6], self.start[5]))
-        if np.sign(_dz(step[5], self.run[-1][6])) != climb:
+        if _sign(_dz(step[5], self.run[-1][6])) != _sign(_dz(self.run[0][6], self.start[5])):
             return False
         if e0 is None or step[2] is None:
             return e0 is None and step[2] is None
-        rate0 = e0 / np.hypot(x0 - self.start[0], y0 - self.start[1])
-        rate = step[2] / np.hypot(step[0] - x1, step[1] - y1)
+        rate0 = e0 / math.hypot(x0 - self.start[0], y0 - self.start[1])
+        rate = step[2] / math.hypot(step[0] - x1, step[1] - y1)
         return abs(rate / rate0 - 1) <= E_VARIANCE
 
     def flush(self):
         """The lines of the run collected so far: welded, or as they were."""
-        run, self.run = self.run, []
+        run, self.run, still, self.still = self.run, [], self.still, {}
         if not run:
             return
-        self.stats.moves_in += len(run)
+        self.stats.moves_in += len(run) + sum(map(len, still.values()))
         grid = _grid(run, self.start, self.digits or self.firmware.digits + self.start[4])
-        if len(run) < 3 or grid is None:
-            self.stats.moves_out += len(run)
-            yield from (r[0] for r in run)
+        if len(run) < 2 or grid is None:
+            self.stats.moves_out += len(run) + sum(map(len, still.values()))
+            for k, r in enumerate(run):
+                for line in [r[0]] + still.get(k, []):
+                    yield from self._as_it_is(line)
             return
         v, d, e, e_abs, z = grid
         mm = 25.4 if self.start[4] else 1.0
         welded = weld_run(v, d, self.tol, z=z, limits=self.limits, words=PLANES[self.start[6]],
                           controller_min_radius=self.firmware.min_radius / mm, mm=mm)
         if welded is None:
-            self.stats.moves_out += len(run)
-            yield from (r[0] for r in run)
+            self.stats.moves_out += len(run) + sum(map(len, still.values()))
+            for k, r in enumerate(run):
+                for line in [r[0]] + still.get(k, []):
+                    yield from self._as_it_is(line)
             return
         self.stats.moves_out += len(welded.lines)
         self.stats.arcs += welded.arcs
@@ -204,11 +220,31 @@ class _Welder:
         last = 0
         for end, text in zip(welded.ends, welded.lines):
             line = run[end - 1][0]
-            if end == last + 1 and text.startswith("G1"):
+            if end == last + 1 and text.startswith("G1") and not (self.arc_mode and uses_motion_mode(line)):
                 yield line  # one input move kept as it is
             else:
                 yield text + _e_word(e, e_abs, last, end) + line[len(line.rstrip("\r\n")):]
+            self.arc_mode = not text.startswith("G1")
             last = end
+
+    def _as_it_is(self, line):
+        """``line`` unchanged; before it a bare ``G1`` when it moves in the modal motion
+        and the output's is a welded arc's (the input's being G1)."""
+        if self.arc_mode:
+            code = line.rstrip("\r\n")
+            if uses_motion_mode(code):
+                yield "G1" + line[len(code):]
+                self.arc_mode = False
+            elif sets_motion_mode(code):
+                self.arc_mode = False
+        yield line
+
+
+_STILL = "still"  # a G1 to where it is
+
+
+def _sign(x):
+    return (x > 0) - (x < 0)
 
 
 def _dz(z, before):
@@ -222,7 +258,7 @@ def _e_word(e, e_abs, i, j):
     value = e_abs[j] if e_abs is not None else int(e[0][i:j].sum())
     if e_abs is not None and e_abs[j] == e_abs[i]:
         return ""
-    return " E" + _format_int([int(value)], e[1])[0]
+    return " E" + format_int([int(value)], e[1])[0]
 
 
 def _decimals(values, at_least):
