@@ -23,7 +23,7 @@ from ..biarc import biarc_interpolate
 from ..planar import arc_point, rotate
 from ..turns import sign_changes, turn_signs
 from ..validation import as_points, non_negative, positive
-from .certificate import chain_deviation
+from .certificate import chain_deviation, deviation
 from .corners import detect_corners
 from .polish import MAX_FIT_SEGMENTS, Cornered, g1_fit
 from .primitives import free_runs
@@ -264,8 +264,26 @@ def _pieces(n, cut, closed):
 
 
 def _piece_chain(sub, piece, tol, wrap, limits, level, tick=None):
-    """Rows of the chain along one piece (``_chain_rows``), runs of lines merged."""
-    return _merge_lines(_chain_rows(sub, piece, tol, wrap, limits, level, tick))
+    """Rows of the chain along one piece: its chord when that is within tol (a straight
+    piece between corners), else ``_chain_rows``, runs of lines merged."""
+    chord = None if wrap else _chord(sub, tol, limits)
+    return [chord] if chord is not None else _merge_lines(_chain_rows(sub, piece, tol, wrap, limits, level, tick))
+
+
+def _chord(sub, tol, limits):
+    """The row of the line from the first point of an open piece to its last, or None
+    when the piece strays from it by more than tol (or the limits refuse it)."""
+    d = sub[-1] - sub[0]
+    length = float(np.hypot(*d))
+    if length == 0 or not limits.segment_ok(np.zeros(1), np.array([length])).all():
+        return None
+    t = d / length
+    w = sub[1:-1] - sub[0]
+    if len(w) and np.abs(w[:, 0] * t[1] - w[:, 1] * t[0]).max() > tol:  # a vertex off the line: no need to measure
+        return None
+    last = float(len(sub) - 1)
+    dev = deviation(sub, sub[:1], t[None], np.zeros(1), np.array([length]), np.zeros(1), np.array([last]))[0]
+    return (sub[0], t, 0.0, length, 0.0, last, dev) if dev <= tol else None
 
 
 def _tightened(rows, q, wrap, period):
