@@ -356,23 +356,23 @@ class ArcSpline:
         if m * len(q) <= 200_000:  # small: every disk against every point
             D = np.hypot(q[:, None, 0] - mid[None, :, 0], q[:, None, 1] - mid[None, :, 1])
             return np.nonzero(D - half <= D.min(axis=1)[:, None])
-        # the disks of the nearest few centres; the points for which a farther disk
-        # might still hold the closest point are measured against every disk
-        k = min(_NEAR_DISKS, m)
-        D, J = cKDTree(mid).query(q, k=k)
+        # the disks of the nearest few centres; for the points that a farther disk might
+        # still serve, the disks within reach (a ball query)
+        tree = cKDTree(mid)
+        D, J = tree.query(q, k=min(_NEAR_DISKS, m))
+        D, J = D.reshape(len(q), -1), J.reshape(len(q), -1)
         upper = D[:, 0]
-        keep = D - half[J] <= upper[:, None]
-        pi, sj = np.nonzero(keep)
+        far = D[:, -1] - half.max() <= upper if J.shape[1] < m else np.zeros(len(q), dtype=bool)
+        pi, sj = np.nonzero((D - half[J] <= upper[:, None]) & ~far[:, None])
         sj = J[pi, sj]
-        far = np.flatnonzero(D[:, -1] - half.max() <= upper) if k < m else np.zeros(0, dtype=np.intp)
-        if len(far):
-            rows = max(1, 200_000 // m)
-            extra = [self._candidate_pairs(q[far[b:b + rows]]) for b in range(0, len(far), rows)]
-            offsets = np.arange(0, len(far), rows)
-            far_pi = np.concatenate([far[o + e[0]] for o, e in zip(offsets, extra)])
-            far_sj = np.concatenate([e[1] for e in extra])
-            near = ~np.isin(pi, far)
-            pi, sj = np.concatenate([pi[near], far_pi]), np.concatenate([sj[near], far_sj])
+        if far.any():
+            f = np.flatnonzero(far)
+            lists = tree.query_ball_point(q[f], upper[f] + half.max())
+            counts = np.fromiter((len(c) for c in lists), dtype=np.intp, count=len(f))
+            fp = np.repeat(f, counts)
+            fs = np.fromiter((j for c in lists for j in c), dtype=np.intp, count=int(counts.sum()))
+            keep = np.hypot(*(q[fp] - mid[fs]).T) - half[fs] <= upper[fp]
+            pi, sj = np.concatenate([pi, fp[keep]]), np.concatenate([sj, fs[keep]])
         return pi, sj
 
     def _pair_distance(self, q, j):
