@@ -55,7 +55,8 @@ def assert_same(a, b):
 
 
 def test_methods_are_registered_and_return_new_workplanes():
-    for name in ("biarcSpline", "fairedSpline", "arcApproximation", "helixSpline", "thinPlateSurface"):
+    for name in ("biarcSpline", "fairedSpline", "arcApproximation", "helixSpline", "compressionSpring",
+                 "thinPlateSurface"):
         assert callable(getattr(cq.Workplane, name))
     wp = cq.Workplane("XY")
     out = wp.biarcSpline(curve(30, closed=False))
@@ -135,9 +136,41 @@ def test_thin_plate_surface_face():
         assert surface.Value(u, v).Z() == pytest.approx(float(tps(np.array([[u, v]]))[0]), abs=1e-3)
 
 
+def test_compression_spring_on_a_plate_and_at_points():
+    D, d, L0 = 20.0, 2.0, 30.0
+    alone = cq.Workplane("XY").compressionSpring(D, d, L0, 4, tol=1e-6, combine=False).val()
+    assert isinstance(alone, cq.Solid) and alone.isValid()
+    spring = alone.spring
+    flats = sorted(round(f.Center().z, 9) for f in alone.Faces()
+                   if f.geomType() == "PLANE" and abs(f.normalAt().z) > 1 - 1e-12)
+    assert flats == [0.0, L0]  # ground at both ends
+    box = alone.BoundingBox()
+    assert box.xlen == pytest.approx(D + d, abs=1e-3) and box.ylen == pytest.approx(D + d, abs=1e-3)
+    # the wire's volume less the ground-off ends (below half a wire turn each)
+    wire_volume = np.pi * d * d / 4 * spring.wire_length
+    assert wire_volume - np.pi * D * np.pi * d * d / 4 < alone.Volume() < wire_volume
+    # on top of a plate: one solid, the volumes add (the ground end sits on the plate)
+    plate = cq.Workplane("XY").box(40, 40, 5, centered=(True, True, False))
+    fused = plate.faces(">Z").workplane().compressionSpring(D, d, L0, 4, tol=1e-6)
+    assert len(fused.solids().vals()) == 1 and fused.val().isValid()
+    # (OCCT's default volume integration is good to ~1e-4 on the swept faces)
+    assert fused.val().Volume() == pytest.approx(40 * 40 * 5 + alone.Volume(), abs=2e-4 * alone.Volume())
+    tops = [f.Center().z for f in fused.val().Faces() if f.geomType() == "PLANE" and abs(f.normalAt().z) > 1 - 1e-12]
+    assert max(tops) == pytest.approx(5 + L0, abs=1e-9)  # (OCCT's boxes of the pipe faces are loose in z)
+    # one spring at each point on the stack, in workplane coordinates
+    two = cq.Workplane("XZ").pushPoints([(0, 0), (50, 0)]).compressionSpring(D, d, L0, 4, tol=1e-6, combine=False)
+    assert [s.spring.rate for s in two.vals()] == [spring.rate] * 2
+    centres = sorted(round(s.Center().x, 6) for s in two.vals())
+    assert centres[1] - centres[0] == pytest.approx(50.0, abs=1e-6)
+    for s in two.vals():  # XZ: the normal is -y
+        assert min(v.Y for v in s.Vertices()) == pytest.approx(-L0, abs=1e-7)
+
+
 def test_bad_input_is_a_value_error():
     with pytest.raises(ValueError, match="coincide"):
         cq.Workplane("XY").biarcSpline([[0, 0], [1, 0], [1, 0]])
+    with pytest.raises(ValueError, match="solid height"):
+        cq.Workplane("XY").compressionSpring(20.0, 2.0, 10.0, 6)
     with pytest.raises(ValueError, match="tol"):
         cq.Workplane("XY").arcApproximation(curve(10, closed=False), 0.0)
     with pytest.raises(ValueError, match="shape"):

@@ -1,7 +1,7 @@
 """CadQuery plugin: ``cq.Workplane`` methods for geomspline curves and surfaces.
 
 Importing this module registers ``biarcSpline``, ``fairedSpline``, ``arcApproximation``,
-``helixSpline`` and ``thinPlateSurface`` on ``cq.Workplane`` (by calling
+``helixSpline``, ``compressionSpring`` and ``thinPlateSurface`` on ``cq.Workplane`` (by calling
 :func:`register`).  Points and shapes are in workplane coordinates; a closed arc
 spline is queued as a pending wire, so ``.extrude()`` works on it.
 """
@@ -106,6 +106,43 @@ def helixSpline(self, helix):
     return self.newObject([_place(self, occ.helix_spline_wire(helix), "Wire")])
 
 
+def compressionSpring(self, mean_diameter, wire_diameter, free_length, active_coils, *, combine=True, **options):
+    """Helical compression spring (``geomspline.springs.compression_spring``): a circle of
+    the wire diameter swept along its G2 helix-spline centreline, axis along the
+    workplane normal from each point on the stack (the workplane origin if none), ground
+    ends planar at 0 and free_length along it.
+
+    Parameters
+    ----------
+    mean_diameter, wire_diameter, free_length, active_coils : float
+        D, d (< D), L0 (mm) and n_a.
+    combine : bool or str, keyword-only
+        As for CadQuery's solids: fuse with the solid on the stack (True), "cut", or not (False).
+    **options
+        Keywords of :func:`geomspline.springs.compression_spring` (ends, dead_coils, pitch,
+        handedness, shear_modulus, density, transition, tol).
+
+    Returns
+    -------
+    cadquery.Workplane
+        With the solid(s) on the stack, each with ``.spring`` (the ``Spring``: rate,
+        centreline, the spring maker's numbers) unless combined.
+    """
+    import cadquery as cq
+
+    from ..springs import compression_spring
+
+    spring = compression_spring(mean_diameter, wire_diameter, free_length, active_coils, **options)
+    solid = cq.Solid(occ.spring_solid(spring))
+
+    def placed(location):
+        out = solid.moved(location)
+        out.spring = spring
+        return out
+
+    return self.eachpoint(placed, True, combine, clean=bool(combine))  # cleaning would drop .spring
+
+
 def thinPlateSurface(self, interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_knots=1025):
     """Face of an adaptive least-squares B-spline surface z = F(x, y) within ``tol`` of
     ``interpolator`` over ``bounds``.
@@ -134,7 +171,7 @@ def register():
     """Attach the plugin methods to ``cq.Workplane`` (idempotent)."""
     import cadquery as cq
 
-    for method in (biarcSpline, fairedSpline, arcApproximation, helixSpline, thinPlateSurface):
+    for method in (biarcSpline, fairedSpline, arcApproximation, helixSpline, compressionSpring, thinPlateSurface):
         setattr(cq.Workplane, method.__name__, method)
 
 
