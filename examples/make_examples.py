@@ -10,6 +10,8 @@ once; the files are committed and shipped in the wheel).
   (two hills, a valley and a slope) with 5 cm vertical noise.
 * spring.json : a compression spring as a helix spline: curvature and torsion in s of a
   helix of mean radius R whose pitch ramps from closed end coils to open active coils.
+* spring-variable.json : a compression spring as ``geomspline spring`` takes it: closed
+  and ground ends, a progressive pitch given as a (u, pitch) table.
 """
 
 import json
@@ -84,7 +86,23 @@ def spring():
     (HERE / "spring.json").write_text(json.dumps(spec, indent=2) + "\n")
 
 
+def variable_spring():
+    spec = {
+        "description": "Compression spring with a progressive (variable) pitch: closed ends ground flat, the "
+                       "active coils' pitch rising from the bottom to twice that at the top, scaled to the "
+                       "free length. Lengths in mm.",
+        "mean_diameter": 20.0,
+        "wire_diameter": 2.0,
+        "free_length": 60.0,
+        "active_coils": 7,
+        "ends": "closed_ground",
+        "pitch": [[0, 1.0], [0.5, 1.3], [1, 2.0]],
+    }
+    (HERE / "spring-variable.json").write_text(json.dumps(spec, indent=2) + "\n")
+
+
 if __name__ == "__main__":
     noisy_airfoil()
     terrain()
     spring()
+    variable_spring()

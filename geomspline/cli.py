@@ -1,4 +1,4 @@
-"""The ``geomspline`` command: fair, biarc, approx, helix, surface, report, demo,
+"""The ``geomspline`` command: fair, biarc, approx, helix, spring, surface, report, demo,
 freecad-install.
 
 Each subcommand reads a point file (``geomspline.io``), runs one algorithm and writes
@@ -18,8 +18,9 @@ import numpy as np
 
 from .console import Progress, Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
 from .export import WRITE_FORMATS
-from .io import ARC_FILES, MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, read_curve, read_points, write_points
-from .options import cli_kwargs, option
+from .io import (ARC_FILES, MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, load_spring_spec, read_curve,
+                 read_points, write_points)
+from .options import KG_PER_M3, OPTIONS, cli_kwargs, option
 from .weld import command as weld_command
 
 __all__ = ["main"]
@@ -237,6 +238,101 @@ def cmd_helix(args):
         from .plots import helix_figure
 
         helix_figure(args.plot, helix, title=f"helix spline, {segments} segments, length {length:g}")
+        summary.outputs.append(args.plot)
+    summary.seconds = time.perf_counter() - start
+    return summary
+
+
+SPRING_REQUIRED = ("mean_diameter", "wire_diameter", "free_length", "active_coils")
+SPRING_DEFAULT_TOL = 1e-7   # compression_spring's tol (a fraction of D)
+
+
+class SpringSummary(Summary):
+    """The spring command's line: the spring maker's numbers instead of points and deviation."""
+
+    def __init__(self, spring, **kw):
+        super().__init__("spring", 0, len(spring.centerline), spring.deviation, **kw)
+        self.spring = spring
+
+    def figures(self):
+        s = self.spring
+        lo, hi = s.active_pitch
+        pitch = f"pitch {lo:.4g}" if hi - lo <= 1e-9 * hi else f"pitch {lo:.4g}-{hi:.4g}"
+        return (f"rate {s.rate:.4g} N/mm, solid height {s.solid_height:.4g} (travel {s.max_deflection:.4g}, "
+                f"stress {float(s.shear_stress(deflection=s.max_deflection)):.4g} MPa at solid), {pitch} "
+                f"(closed {s.closed_pitch:.4g}), {s.total_coils:g} coils, {self.segments} helix segments within "
+                f"{self.deviation:.2g} of the design, {self.seconds:.2f} s")
+
+
+def _spring_from_args(args):
+    """``compression_spring`` keywords from ``--spec`` with the command-line options on top."""
+    from .springs import pitch_shape
+
+    spec = load_spring_spec(args.spec) if args.spec else {}
+    values = {}
+    for key in (*(o.key for o in OPTIONS["spring"]), "tol"):
+        v = getattr(args, key)
+        values[key] = v if v is not None else spec.get(key)
+    missing = [k for k in SPRING_REQUIRED if values[k] is None]
+    if missing:
+        raise UserError(f"spring needs --{missing[0].replace('_', '-')} (or a --spec file giving it)")
+    kwargs = {k: v for k, v in values.items() if v is not None}
+    for o in OPTIONS["spring"]:
+        if o.key in kwargs and o.key != "pitch":
+            try:
+                kwargs[o.key] = o.check(kwargs[o.key])
+            except ValueError as exc:
+                raise UserError(f"{'--' + o.key.replace('_', '-') if getattr(args, o.key) is not None else args.spec}: "
+                                f"{exc}") from None
+    if "density" in kwargs:
+        kwargs["density"] *= KG_PER_M3
+    with _geometry(args.spec if args.pitch is None else None):
+        kwargs["pitch"] = pitch_shape(kwargs.get("pitch"))
+    return kwargs
+
+
+def cmd_spring(args):
+    from .springs import compression_spring
+
+    for path, what in ((args.output, "a spring"), (args.centerline, "a spring's centreline")):
+        if path:
+            _suffix(path, SHAPE_OUTPUTS, what)
+            if Path(path).suffix.lower() != ".csv":
+                _need_build123d(f"{Path(path).suffix.lower()} output")
+    kwargs = _spring_from_args(args)
+    start = time.perf_counter()
+    with _geometry(args.spec):
+        spring = compression_spring(**kwargs)
+    summary = SpringSummary(spring)
+    for note in (spring.touching, spring.buckling):
+        if note:
+            summary.notes.append(note)
+    if args.load is not None:
+        summary.notes.append(f"at {args.load:g} N: deflection {args.load / spring.rate:.4g} mm, stress "
+                             f"{float(spring.shear_stress(args.load)):.4g} MPa"
+                             + (" (beyond solid height)" if args.load / spring.rate > spring.max_deflection else ""))
+    if args.output:
+        if Path(args.output).suffix.lower() == ".csv":
+            write_points(args.output, spring.pitch_table(), header=("turns", "z", "pitch"))
+        else:
+            from .cad.occ import spring_solid
+            from .export import write_shape
+
+            write_shape(spring_solid(spring), args.output)
+        summary.outputs.append(args.output)
+    if args.centerline:
+        if Path(args.centerline).suffix.lower() == ".csv":
+            helix = spring.centerline
+            write_points(args.centerline, helix.evaluate(np.linspace(0.0, helix.total_length, 64 * len(helix) + 1)))
+        else:
+            from .export import write_shape
+
+            write_shape(spring.centerline, args.centerline)
+        summary.outputs.append(args.centerline)
+    if args.plot:
+        from .plots import helix_figure
+
+        helix_figure(args.plot, spring.centerline, title=f"spring centreline: {spring!r}")
         summary.outputs.append(args.plot)
     summary.seconds = time.perf_counter() - start
     return summary
@@ -554,6 +650,27 @@ def build_parser():
     p.add_argument("--plot", metavar="FILE.png", help="also write a figure")
     p.set_defaults(func=cmd_helix)
 
+    p = command("spring", parents=[common],
+                help="helical compression spring: closed and ground ends, variable pitch (§6.3.2)",
+                description="Compression spring whose centreline is a G2 helix spline (§6.3.2): exact helices "
+                "where the pitch is constant, C2 pitch blends, ground ends at 0 and the free length.  -o writes "
+                "the solid (STEP/BREP; .csv: the pitch table), --centerline the centreline as one wire.  A --spec "
+                "JSON file gives any of the options below (by their keyword names); options given here win.")
+    p.add_argument("--spec", help="JSON file with mean_diameter, wire_diameter, free_length, active_coils and any "
+                   "option below")
+    for o in OPTIONS["spring"]:
+        kind = {"choice": {"choices": o.choices}, "text": {}}.get(o.kind, {"type": _positive})
+        default = "" if o.default is None else f"; default {o.default}"
+        p.add_argument("--" + o.key.replace("_", "-"), default=None, **kind,
+                       help=f"{o.doc} ({o.range_text()}{default})".replace("%", "%%"))
+    p.add_argument("--tol", type=_positive, help="largest distance of the centreline from its design where the pitch "
+                   f"varies, as a fraction of the mean diameter (default {SPRING_DEFAULT_TOL:g})")
+    p.add_argument("--load", type=_positive, metavar="N", help="also report deflection and stress at this axial load")
+    p.add_argument("-o", "--output", help="the solid: .step .stp .brep; .csv: the pitch table (turns, z, pitch)")
+    p.add_argument("--centerline", metavar="FILE", help="the centreline as one wire: .step .stp .brep; .csv: points")
+    p.add_argument("--plot", metavar="FILE.png", help="also write a figure of the centreline")
+    p.set_defaults(func=cmd_spring)
+
     surface_opts = argparse.ArgumentParser(add_help=False)
     surface_opts.add_argument("--method", choices=option("surface", "method").choices, **cli_kwargs("surface", "method"))
     surface_opts.add_argument("--power", type=_positive, **cli_kwargs("surface", "power"))
@@ -618,7 +735,8 @@ def main(argv=None):
     2
     """
     args = build_parser().parse_args(argv)
-    outputs = [p for p in (getattr(args, "output", None), getattr(args, "plot", None)) if p]
+    outputs = [p for p in (getattr(args, "output", None), getattr(args, "plot", None),
+                           getattr(args, "centerline", None)) if p]
     existed = {p: Path(p).exists() for p in outputs}
     try:
         with warnings.catch_warnings(record=True) as caught:

@@ -17,7 +17,8 @@ import numpy as np
 from .validation import too_large, too_large_text
 
 __all__ = ["InputError", "Curve", "read_curve", "read_points", "write_points", "read_arc_splines",
-           "arc_spline_from_pieces", "HelixSpec", "load_helix_spec", "read_helix_spec", "MAX_SEGMENTS"]
+           "arc_spline_from_pieces", "HelixSpec", "load_helix_spec", "read_helix_spec", "MAX_SEGMENTS",
+           "SPRING_SPEC_KEYS", "load_spring_spec"]
 
 _SPLIT = re.compile(r"[,;\s]+")
 
@@ -1029,6 +1030,23 @@ class HelixSpec:
         return NaturalEquations(self.let, self.curvature, self.torsion, self.length)
 
 
+def _spec_object(path, keys):
+    """The JSON object of a spec file, each key one of ``keys``; else InputError."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            spec = json.load(f)
+    except OSError as exc:
+        raise InputError(path, exc.strerror or str(exc)) from None
+    except json.JSONDecodeError as exc:
+        raise InputError(path, exc.msg, exc.lineno) from None
+    if not isinstance(spec, dict):
+        raise InputError(path, "expected a JSON object")
+    unknown = sorted(set(spec) - set(keys))
+    if unknown:
+        raise InputError(path, f"unknown key {unknown[0]!r}; expected {', '.join(keys)}")
+    return spec
+
+
 def load_helix_spec(path):
     """The keys of a helix spec file as a dict, checked but not completed.
 
@@ -1058,18 +1076,7 @@ def load_helix_spec(path):
     >>> sorted(raw["let"])[:3]
     ['R', 'b', 'p_active']
     """
-    try:
-        with open(path, encoding="utf-8") as f:
-            spec = json.load(f)
-    except OSError as exc:
-        raise InputError(path, exc.strerror or str(exc)) from None
-    except json.JSONDecodeError as exc:
-        raise InputError(path, exc.msg, exc.lineno) from None
-    if not isinstance(spec, dict):
-        raise InputError(path, "expected a JSON object")
-    unknown = sorted(set(spec) - set(HELIX_SPEC_KEYS))
-    if unknown:
-        raise InputError(path, f"unknown key {unknown[0]!r}; expected {', '.join(HELIX_SPEC_KEYS)}")
+    spec = _spec_object(path, HELIX_SPEC_KEYS)
     if not isinstance(spec.get("let", {}), dict):
         raise InputError(path, "'let' must be an object of name: expression")
     return spec
@@ -1101,3 +1108,44 @@ def read_helix_spec(path):
                          description=str(raw.get("description", "")))
     except ValueError as exc:
         raise InputError(path, str(exc)) from None
+
+
+#: the keys of a spring spec file: the options of ``geomspline.options.OPTIONS["spring"]``, tol, description
+SPRING_SPEC_KEYS = ("active_coils", "dead_coils", "density", "description", "ends", "free_length", "handedness",
+                    "mean_diameter", "pitch", "shear_modulus", "tol", "transition", "wire_diameter")
+
+
+def load_spring_spec(path):
+    """The keys of a compression-spring spec file as a dict, checked but not completed.
+
+    A JSON object with some of ``SPRING_SPEC_KEYS``: numbers in mm, MPa and kg/m^3 (the
+    command's units), ``pitch`` null, text (``geomspline.springs.pitch_shape``) or a list
+    of [u, pitch] pairs.  A front end merges its own options into it.
+
+    Raises
+    ------
+    InputError
+        Naming the file: unreadable JSON, another value than an object, an unknown key, a
+        value of the wrong kind.
+
+    Examples
+    --------
+    >>> from importlib import resources
+    >>> raw = load_spring_spec(resources.files("geomspline") / "examples" / "spring-variable.json")
+    >>> raw["ends"], raw["mean_diameter"]
+    ('closed_ground', 20.0)
+    """
+    spec = _spec_object(path, SPRING_SPEC_KEYS)
+    for key, value in spec.items():
+        if key in ("ends", "handedness", "description"):
+            ok = isinstance(value, str)
+        elif key == "pitch":
+            ok = value is None or isinstance(value, (str, list))
+        else:
+            ok = (value is None and key == "dead_coils") or (isinstance(value, (int, float))
+                                                             and not isinstance(value, bool))
+        if not ok:
+            raise InputError(path, f"{key}: got {json.dumps(value)[:40]}, expected "
+                             + ("text" if key in ("ends", "handedness", "description") else
+                                "null, text or [u, pitch] pairs" if key == "pitch" else "a number"))
+    return spec

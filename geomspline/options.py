@@ -21,8 +21,8 @@ __all__ = ["Option", "OPTIONS", "option", "defaults", "cli_kwargs"]
 class Option:
     """One keyword option of a library function.
 
-    ``kind`` is "length" (a distance, mm in CAD), "angle" (degrees), "float", "int", "bool"
-    or "choice";
+    ``kind`` is "length" (a distance, mm in CAD), "angle" (degrees), "float", "int", "bool",
+    "choice" or "text";
     ``low`` / ``high`` bound the value (excluded when ``low_open`` / ``high_open``);
     ``start`` is the value a new CAD feature starts with where the library has no
     default (a required argument such as a tolerance).
@@ -68,6 +68,8 @@ class Option:
             return value
         if self.kind == "bool":
             return bool(value)
+        if self.kind == "text":
+            return str(value)
         try:
             v = float(value)
         except (TypeError, ValueError):
@@ -144,7 +146,37 @@ OPTIONS = {
         Option("tol", "SurfaceTolerance", "length", 1e-3,
                "Largest distance between the B-spline surface and the interpolant", low=0.0, low_open=True),
     ),
+    "spring": (
+        Option("mean_diameter", "MeanDiameter", "length", None, "Mean coil diameter D (wire centre to wire centre)",
+               low=0.0, low_open=True, start=20.0),
+        Option("wire_diameter", "WireDiameter", "length", None, "Wire diameter d, below D",
+               low=0.0, low_open=True, start=2.0),
+        Option("free_length", "FreeLength", "length", None, "Free length L0, unloaded, at least the solid height",
+               low=0.0, low_open=True, start=50.0),
+        Option("active_coils", "ActiveCoils", "float", None, "Active coils n_a (the turns that deflect)",
+               low=0.0, low_open=True, start=6.0),
+        Option("ends", "Ends", "choice", "closed_ground",
+               "Ends: closed coils ground flat at 0 and L0, closed coils, or open (no closed coils)",
+               choices=("closed_ground", "closed", "open")),
+        Option("dead_coils", "DeadCoils", "float", None, "Closed coils at each end of closed ends (none: 1)",
+               low=0.0, low_open=True),
+        Option("pitch", "Pitch", "text", None,
+               "Pitch shape along the active coils, scaled to the free length: blank (uniform), an "
+               "expression in u = 0..1 such as 1 + sin(pi*u), or u:pitch pairs such as 0:1, 0.5:2, 1:1"),
+        Option("handedness", "Handedness", "choice", "right", "Winding: right- or left-handed",
+               choices=("right", "left")),
+        Option("shear_modulus", "ShearModulus", "float", 79_300.0, "Shear modulus G of the wire, MPa (steel 79300)",
+               low=0.0, low_open=True),
+        Option("density", "Density", "float", 7850.0, "Density of the wire, kg/m^3 (steel 7850)",
+               low=0.0, low_open=True),
+        Option("transition", "Transition", "float", 0.5,
+               "Turns over which the pitch blends from the closed coils into the active ones (C2)",
+               low=0.0, low_open=True),
+    ),
 }
+
+#: kg/m^3 (the front ends' density) in t/mm^3 (``compression_spring``'s)
+KG_PER_M3 = 1e-12
 
 
 def option(method, key):

@@ -32,9 +32,10 @@ from scipy.optimize import brentq, minimize_scalar
 from .helix import HelixSpline, helix_spline
 from .validation import positive, shown
 
-__all__ = ["Spring", "SpringWarning", "compression_spring", "touching_pitch"]
+__all__ = ["Spring", "SpringWarning", "compression_spring", "pitch_shape", "touching_pitch"]
 
 ENDS = ("closed_ground", "closed", "open")
+NEAR_TOUCH = 0.1  # active coils closer than this share of d to touching: a warning
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _PANELS_PER_TURN = 64
 
@@ -103,6 +104,36 @@ def _pitch_shape(pitch, active_coils):
         raise ValueError(f"pitch table: u must increase strictly from 0 to 1, got {shown(u)}")
     _check_shape_values(u, v)
     return CubicSpline(u, v)
+
+
+def pitch_shape(value):
+    """The ``pitch`` of :func:`compression_spring` from what a user typed (command line,
+    spec file, FreeCAD): None or blank text: uniform; "u:p, u:p, ..." or a list of
+    (u, p) pairs: the table; other text: an expression in u (``geomspline.expressions``).
+
+    Examples
+    --------
+    >>> pitch_shape("0:1, 0.5:2, 1:1")
+    [(0.0, 1.0), (0.5, 2.0), (1.0, 1.0)]
+    >>> float(pitch_shape("1 + sin(pi*u)")(0.5)), pitch_shape(" ") is None
+    (2.0, True)
+    """
+    if value is None or (isinstance(value, str) and not value.strip()):
+        return None
+    if not isinstance(value, str):
+        return value
+    if ":" in value:
+        try:
+            return [tuple(float(x) for x in pair.split(":")) for pair in value.replace(";", ",").split(",")
+                    if pair.strip()]
+        except ValueError:
+            raise ValueError(f"pitch table {value!r}: expected u:pitch pairs such as 0:1, 0.5:2, 1:1") from None
+    from .expressions import compile_expression
+
+    try:
+        return compile_expression(value, "u")
+    except ValueError as exc:
+        raise ValueError(f"pitch: {exc}") from None
 
 
 def _check_shape_values(u, v):
@@ -301,6 +332,30 @@ class Spring:
     def height(self, turns):
         """Designed height z of the centreline at ``turns`` from the bottom tip."""
         return self._design.height_and_length(2 * np.pi * np.asarray(turns, dtype=float))[0]
+
+    @property
+    def active_pitch(self):
+        """(smallest, largest) designed pitch of the active coils between the transitions."""
+        active = [(a, b) for a, b, kind in self.spans if kind in ("active", "variable")]
+        mid = 0.5 * self.total_coils  # transitions meeting in the middle: the pitch there
+        lo, hi = active[0] if active else (mid, mid)
+        p = self.pitch(np.linspace(lo, hi, int(64 * max(hi - lo, 1)) + 1))
+        return float(p.min()), float(p.max())
+
+    @property
+    def coil_clearance(self):
+        """How far the closest active turn can close before it touches the next: the
+        smallest active pitch less the touching pitch (mm)."""
+        return self.active_pitch[0] - self.closed_pitch
+
+    @property
+    def touching(self):
+        """A warning (str) when the active coils come within ``NEAR_TOUCH`` d of touching, else None."""
+        gap = self.coil_clearance
+        if gap >= NEAR_TOUCH * self.wire_diameter:
+            return None
+        return (f"the active coils nearly touch: {gap:.3g} mm from the touching pitch {self.closed_pitch:.4g} "
+                f"(under {NEAR_TOUCH:g} d): raise the free length or lower the active coils")
 
     def pitch_table(self, step=0.25):
         """(m, 3) rows (turns from the bottom tip, height z, pitch) every ``step`` turns."""

@@ -11,8 +11,9 @@ from geomspline import approximate_arcs, biarc_interpolate, double_helix, fair_p
 from geomspline.cad.build123d import thin_plate_surface
 from geomspline.cad.occ import surface_spline
 from geomspline.cli import build_parser
-from geomspline.options import OPTIONS, option
+from geomspline.options import KG_PER_M3, OPTIONS, option
 from geomspline.scattered import ShepardInterpolator, ThinPlateSpline
+from geomspline.springs import compression_spring
 
 T = np.linspace(0.0, np.pi, 100)   # sagitta of a chord 1.3e-3: within every tolerance used
 ARC = np.column_stack([np.cos(T), np.sin(T)]) * 10.0
@@ -31,12 +32,15 @@ RUN = {   # method -> call of the library function with one option set
         (ShepardInterpolator(XY, Z, **{k: kw.pop(k) for k in ("power", "radius") if k in kw})
          if {"power", "radius"} & set(kw) else ThinPlateSpline(XY, Z, smoothing=kw.pop("smoothing", 0.0))),
         (0.0, 1.0, 0.0, 1.0), (kw.pop("grid", 8),) * 2, kw.pop("tol", 0.5)),
+    "spring": lambda kw: compression_spring(**{"mean_diameter": 20.0, "wire_diameter": 2.0, "free_length": 50.0,
+                                               "active_coils": 6.0, "tol": 1e-5, **kw}),
 }
 LIBRARY = {"biarc": [biarc_interpolate], "fair": [fair_points], "approx": [approximate_arcs],
            "helix": [helix_spline_from_natural], "double_helix": [double_helix],
-           "surface": [ShepardInterpolator, ThinPlateSpline, thin_plate_surface]}
+           "surface": [ShepardInterpolator, ThinPlateSpline, thin_plate_surface], "spring": [compression_spring]}
 # options of a front end (FreeCAD / command line) with no keyword of that name in the library
-FRONT_END_ONLY = {("fair", "fixed_ends"), ("surface", "method"), ("surface", "grid")}
+# (and the spring's density: kg/m^3 in the front ends, t/mm^3 in the library, test below)
+FRONT_END_ONLY = {("fair", "fixed_ends"), ("surface", "method"), ("surface", "grid"), ("spring", "density")}
 CASES = [(m, o) for m, opts in OPTIONS.items() for o in opts]
 
 
@@ -70,6 +74,11 @@ def test_range_is_what_the_library_accepts(method, opt):
             RUN[method]({opt.key: bound})              # and accepts the closed bound itself
     if opt.initial is not None:
         RUN[method]({opt.key: opt.check(opt.initial)})
+
+
+def test_spring_density_is_the_librarys_in_kg_per_cubic_metre():
+    library = inspect.signature(compression_spring).parameters["density"].default
+    assert option("spring", "density").default * KG_PER_M3 == pytest.approx(library, rel=1e-15)
 
 
 def test_command_line_defaults_are_the_options():
