@@ -232,6 +232,56 @@ def test_helix_spec_swept_step_is_a_tube(tmp_path):
     assert min(png_size(tmp_path / "s.png")) > 200
 
 
+@needs_cad
+def test_spring_step_solid_and_centerline_wire_come_back_in_build123d(tmp_path):
+    """`spring --spec ... -o s.step --centerline w.step`: STEP read back by build123d is one
+    valid solid ground flat at 0 and L0 and one wire as long as the spring's wire."""
+    from build123d import GeomType, import_step
+
+    from geomspline.io import load_spring_spec
+    from geomspline.springs import compression_spring, pitch_shape
+
+    spec = ROOT / "geomspline" / "examples" / "spring-variable.json"
+    line = ok("spring", "--spec", spec, "--tol", "1e-6", "-o", tmp_path / "s.step", "--centerline", tmp_path / "w.step",
+              "--load", 20, "--plot", tmp_path / "s.png")
+    raw = load_spring_spec(spec)
+    d, L0 = raw["wire_diameter"], raw["free_length"]
+    spring = compression_spring(raw["mean_diameter"], d, L0, raw["active_coils"], pitch=pitch_shape(raw["pitch"]),
+                                tol=1e-6)
+    assert f"rate {spring.rate:.4g} N/mm" in line and f"{len(spring.centerline)} helix segments" in line
+    assert f"stress {float(spring.shear_stress(20.0)):.4g} MPa" in line   # --load 20
+    solids = import_step(tmp_path / "s.step").solids()
+    assert len(solids) == 1 and solids[0].is_valid
+    flats = sorted(round(f.center().Z, 7) for f in solids[0].faces()
+                   if f.geom_type == GeomType.PLANE and abs(f.normal_at().Z) > 1 - 1e-9)
+    assert flats == [0.0, L0]
+    wire_volume = np.pi * d * d / 4 * spring.wire_length   # less the ground-off ends: under half a turn each
+    assert wire_volume - np.pi * raw["mean_diameter"] * np.pi * d * d / 4 < solids[0].volume < wire_volume
+    wires = import_step(tmp_path / "w.step").wires()
+    assert len(wires) == 1 and len(wires[0].edges()) == len(spring.centerline)
+    assert wires[0].length == pytest.approx(spring.wire_length, rel=1e-9)
+    ends = np.array([tuple(wires[0].position_at(u)) for u in (0.0, 1.0)])
+    np.testing.assert_allclose(ends[:, 2], [0.0, L0], atol=1e-9)     # ground: the tips' centres on the flats
+    assert min(png_size(tmp_path / "s.png")) > 200
+
+
+def test_spring_options_win_over_the_spec_and_csv_is_the_pitch_table(tmp_path):
+    from geomspline.springs import compression_spring
+
+    (tmp_path / "s.json").write_text(json.dumps({"mean_diameter": 30, "wire_diameter": 3, "free_length": 80,
+                                                 "active_coils": 5, "ends": "closed", "density": 8000}))
+    line = ok("spring", "--spec", tmp_path / "s.json", "--free-length", 70, "--pitch", "0:1, 1:2",
+              "-o", tmp_path / "t.csv", "--centerline", tmp_path / "c.csv")
+    spring = compression_spring(30.0, 3.0, 70.0, 5, ends="closed", pitch=[(0, 1), (1, 2)], density=8000e-12)
+    table = read_csv(tmp_path / "t.csv")
+    np.testing.assert_allclose(table, spring.pitch_table(), rtol=1e-12, atol=1e-12)
+    assert table[-1, 1] == pytest.approx(70.0 - 1.5, abs=1e-9)   # closed, not ground: the tip at L0 - d/2
+    lo, hi = spring.active_pitch
+    assert f"pitch {lo:.4g}-{hi:.4g}" in line and hi > 1.5 * lo
+    points = read_csv(tmp_path / "c.csv")
+    assert np.abs(np.hypot(points[:, 0], points[:, 1]) - 15.0).max() < 1e-7 * 30   # on the coil cylinder
+
+
 def smooth(xy):
     return 1 + 0.5 * np.sin(xy[:, 0]) * np.cos(0.7 * xy[:, 1])
 
@@ -372,6 +422,7 @@ def files(tmp_path):
     (tmp_path / "big.csv").write_text("0,0\n1e300,1\n2e300,0\n")
     (tmp_path / "plane.xyz").write_text("0 0 0\n2 0 1\n0 1 2\n2 1 3\n1 0.5 1.5\n")
     (tmp_path / "spec.json").write_text('{\n  "curvature": "0.1",\n  "torsion": 0.1,,\n}\n')
+    (tmp_path / "spring.json").write_text('{"diameter": 20}')
     (tmp_path / "junk.dxf").write_text("this is not a DXF file\n")
     (tmp_path / "typo.csv").write_text("0,0.O\n1,1\n2,0\n3,1\n")  # a typo, not a header
     import ezdxf
@@ -402,6 +453,19 @@ ERRORS = [
     (["helix", "--curvature", "1 +", "--torsion", "0", "--length", "1", "--segments", "2"],
      "--curvature: invalid expression '1 +'"),
     (["surface", "{d}/ok.csv"], "{d}/ok.csv:1: expected at least 3 numbers per point, got 2"),
+    (["spring", "--mean-diameter", "20", "--free-length", "50", "--active-coils", "6"],
+     "spring needs --wire-diameter (or a --spec file giving it)"),
+    (["spring", "--mean-diameter", "20", "--wire-diameter", "20", "--free-length", "50", "--active-coils", "6"],
+     "wire_diameter 20 must be smaller than mean_diameter 20"),
+    (["spring", "--mean-diameter", "20", "--wire-diameter", "2", "--free-length", "10", "--active-coils", "6"],
+     "free_length 10 is below the solid height 16.0081"),
+    (["spring", "--mean-diameter", "20", "--wire-diameter", "2", "--free-length", "50", "--active-coils", "6",
+      "--pitch", "0:1, 0.5:0.05, 1:1"], "active coils: the pitch"),
+    (["spring", "--mean-diameter", "20", "--wire-diameter", "2", "--free-length", "50", "--active-coils", "6",
+      "--pitch", "1 + open(u)"], "pitch: unknown function 'open'"),
+    (["spring", "--mean-diameter", "20", "--wire-diameter", "2", "--free-length", "50", "--active-coils", "6",
+      "-o", "{d}/s.dxf"], "{d}/s.dxf: unknown output kind '.dxf' for a spring"),
+    (["spring", "--spec", "{d}/spring.json"], "{d}/spring.json: unknown key 'diameter'"),
     # misreads that used to pass silently
     (["biarc", "{d}/typo.csv"], "{d}/typo.csv:1: not a number: '0.O'"),
     (["biarc", "{d}/ok.csv", "--columns", "0,0"], "{d}/ok.csv:1: --columns 0,0: column 0 is given twice"),
