@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .console import Progress, Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
+from .console import Progress, SpringSummary, Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
 from .export import WRITE_FORMATS
 from .io import (ARC_FILES, MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, load_spring_spec, read_curve,
                  read_points, write_points)
@@ -245,23 +245,6 @@ def cmd_helix(args):
 
 SPRING_REQUIRED = ("mean_diameter", "wire_diameter", "free_length", "active_coils")
 SPRING_DEFAULT_TOL = 1e-7   # compression_spring's tol (a fraction of D)
-
-
-class SpringSummary(Summary):
-    """The spring command's line: the spring maker's numbers instead of points and deviation."""
-
-    def __init__(self, spring, **kw):
-        super().__init__("spring", 0, len(spring.centerline), spring.deviation, **kw)
-        self.spring = spring
-
-    def figures(self):
-        s = self.spring
-        lo, hi = s.active_pitch
-        pitch = f"pitch {lo:.4g}" if hi - lo <= 1e-9 * hi else f"pitch {lo:.4g}-{hi:.4g}"
-        return (f"rate {s.rate:.4g} N/mm, solid height {s.solid_height:.4g} (travel {s.max_deflection:.4g}, "
-                f"stress {float(s.shear_stress(deflection=s.max_deflection)):.4g} MPa at solid), {pitch} "
-                f"(closed {s.closed_pitch:.4g}), {s.total_coils:g} coils, {self.segments} helix segments within "
-                f"{self.deviation:.2g} of the design, {self.seconds:.2f} s")
 
 
 def _spring_from_args(args):

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["UserError", "Progress", "Summary", "fair_curve", "fairness_notes", "Counted", "sample_on_grid",
+__all__ = ["UserError", "Progress", "Summary", "SpringSummary", "fair_curve", "fairness_notes", "Counted", "sample_on_grid",
            "surface_face"]
 
 
@@ -123,6 +123,23 @@ class Summary:
         notes = "".join(f"; {note}" for note in self.notes)
         out = f" -> {', '.join(map(str, self.outputs))}" if self.outputs else ""
         return f"{self.what}: {self.figures()}{notes}{out}"
+
+
+class SpringSummary(Summary):
+    """A spring's line (command and demo): the spring maker's numbers instead of points."""
+
+    def __init__(self, spring, **kw):
+        super().__init__("spring", 0, len(spring.centerline), spring.deviation, **kw)
+        self.spring = spring
+
+    def figures(self):
+        s = self.spring
+        lo, hi = s.active_pitch
+        pitch = f"pitch {lo:.4g}" if hi - lo <= 1e-9 * hi else f"pitch {lo:.4g}-{hi:.4g}"
+        return (f"rate {s.rate:.4g} N/mm, solid height {s.solid_height:.4g} (travel {s.max_deflection:.4g}, "
+                f"stress {float(s.shear_stress(deflection=s.max_deflection)):.4g} MPa at solid), {pitch} "
+                f"(closed {s.closed_pitch:.4g}), {s.total_coils:g} coils, {self.segments} helix segments within "
+                f"{self.deviation:.2g} of the design, {self.seconds:.2f} s")
 
 
 def fair_curve(points, tol, *, closed, iterations=None, noise=None, quiet=False):

@@ -2,9 +2,10 @@
 ``geomspline/examples/``.
 
 A noisy NACA 0012 airfoil faired (§6.2) and approximated by fewest arcs (DXF, G-code,
-SVG, STEP, figures), a spring from a helix spline (§6.3.2) swept into a solid, and a
-scattered-data terrain (§6.5) as a B-spline face, listed with their figures in
-``index.md``.  It calls the library (and the terminal helpers of ``console``), not the
+SVG, STEP, figures), a spring from a helix spline (§6.3.2) swept into a solid, a
+variable-pitch compression spring with closed, ground ends (solid and centreline STEP,
+pitch table, figure), and a scattered-data terrain (§6.5) as a B-spline face, listed
+with their figures in ``index.md``.  It calls the library (and the terminal helpers of ``console``), not the
 command line.
 """
 
@@ -14,15 +15,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .console import Summary, UserError, fair_curve, sample_on_grid, surface_face
+from .console import SpringSummary, Summary, UserError, fair_curve, sample_on_grid, surface_face
 from .export import write, write_shape
-from .io import read_helix_spec, read_points, write_points
+from .io import load_spring_spec, read_helix_spec, read_points, write_points
 
 __all__ = ["run_demo"]
 
 EXAMPLES = resources.files(__package__) / "examples"  # package data, also in the wheel
 TERRAIN_SMOOTHING = 10.0  # thin-plate smoothing: residuals about the 5 cm noise
 TERRAIN_FACE_TOL = 0.2  # m, B-spline face against the thin-plate spline
+SPRING_TOL = 1e-5  # the variable-pitch spring's centreline within 1e-5 D (0.2 um) of its design: 130 segments
 
 
 def cad_missing():
@@ -47,7 +49,7 @@ def run_demo(out, *, quiet=False):
     Returns
     -------
     entries : list of Summary
-        One per step (airfoil fair, airfoil arcs, spring, terrain).
+        One per step (airfoil fair, airfoil arcs, helix spring, compression spring, terrain).
     seconds : float
         Total time.
 
@@ -60,14 +62,14 @@ def run_demo(out, *, quiet=False):
     -----
     STEP files are skipped (with a note in ``index.md``) when build123d is missing.
     """
-    for name in ("naca0012_noisy.csv", "terrain.xyz", "spring.json"):
+    for name in ("naca0012_noisy.csv", "terrain.xyz", "spring.json", "spring-variable.json"):
         if not (EXAMPLES / name).is_file():
             raise UserError(f"example data {EXAMPLES / name} is missing (run examples/make_examples.py)")
     out.mkdir(parents=True, exist_ok=True)
     no_cad = cad_missing()
     start = time.perf_counter()
     entries = []
-    for step in (_demo_airfoil, _demo_spring, _demo_terrain):
+    for step in (_demo_airfoil, _demo_spring, _demo_compression_spring, _demo_terrain):
         for summary in step(out, no_cad, quiet):
             entries.append(summary)
             if not quiet:
@@ -113,9 +115,8 @@ def _demo_airfoil(out, no_cad, quiet):
 
 
 def _demo_spring(out, no_cad, quiet):
-    """spring.json: helix spline -> axis points, swept solid (STEP), figure."""
+    """spring.json: helix spline -> axis points, swept solid (STEP)."""
     from .helix import natural_helix
-    from .plots import helix_figure
 
     t0 = time.perf_counter()
     spec = read_helix_spec(EXAMPLES / "spring.json")
@@ -132,8 +133,37 @@ def _demo_spring(out, no_cad, quiet):
         write_shape(helix_spline_shape(helix, wire_radius), out / "spring.step")
         s.outputs.append("spring.step")
         s.notes.append(f"swept with a circle of radius {wire_radius} mm")
-    helix_figure(out / "spring.png", helix, title="compression spring: helix spline (closed ends, ramped pitch)")
-    s.outputs.append("spring.png")
+    s.seconds = time.perf_counter() - t0
+    return (s,)
+
+
+def _demo_compression_spring(out, no_cad, quiet):
+    """spring-variable.json: compression spring, closed and ground ends, variable pitch ->
+    pitch table, solid and centreline (STEP), figure of the centreline's k and tau."""
+    from .plots import helix_figure
+    from .springs import compression_spring, pitch_shape
+
+    t0 = time.perf_counter()
+    raw = load_spring_spec(EXAMPLES / "spring-variable.json")
+    spring = compression_spring(raw["mean_diameter"], raw["wire_diameter"], raw["free_length"], raw["active_coils"],
+                                ends=raw["ends"], pitch=pitch_shape(raw["pitch"]), tol=SPRING_TOL)
+    lo, hi = spring.active_pitch
+    s = SpringSummary(spring, outputs=["compression_spring_pitch.csv"])
+    s.what = "compression spring of spring-variable.json: ground ends, variable pitch"
+    s.notes.append(f"wire {spring.wire_length:.4g} mm, mass {1000 * spring.mass:.3g} kg, index {spring.spring_index:g}, "
+                   f"centreline within {SPRING_TOL:g} D of its design")
+    write_points(out / "compression_spring_pitch.csv", spring.pitch_table(), header=("turns", "z", "pitch"))
+    if no_cad:
+        s.notes.append(no_cad)
+    else:
+        from .cad.occ import spring_solid
+
+        write_shape(spring_solid(spring), out / "compression_spring.step")
+        write_shape(spring.centerline, out / "compression_spring_axis.step")
+        s.outputs += ["compression_spring.step", "compression_spring_axis.step"]
+    helix_figure(out / "compression_spring.png", spring.centerline,
+                 title=f"compression spring: ground ends, pitch {lo:.3g}-{hi:.3g} mm (curvature and torsion C2)")
+    s.outputs.append("compression_spring.png")
     s.seconds = time.perf_counter() - t0
     return (s,)
 
