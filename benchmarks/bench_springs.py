@@ -8,37 +8,56 @@
 2. A variable-pitch spring (pitch shape 1 + sin(pi u)): ours beside the B-spline a user
    would otherwise fit through 40 points a turn of the same designed curve
    (``Edge.make_spline``) and sweep; distance from the designed curve on the BREP.
-3. FreeCAD's ``Part.makeHelix`` (freecadcmd, when installed) of the active pitch, swept
-   with ``makePipeShell`` (Frenet): time, validity, distance from the cylinder.
-"""
+3. In freecadcmd (when installed), the GeomSpline workbench's ground spring
+   (``compression_spring`` + ``freecad.geomspline.shapes.spring_solid``, what the
+   CompressionSpring feature builds) beside FreeCAD's ``Part.makeHelix`` of the active
+   pitch swept with ``makePipeShell`` (Frenet, plain ends): time, validity, distance
+   from the cylinder.
 
-import time
+Times are the best of three runs on each side (``benchmarks.timing.best_of``; a first
+run also pays for importing OCP's modules), the FreeCAD side's inside freecadcmd.
+"""
 
 import numpy as np
 
 from benchmarks.freecad_job import run_in_freecad
+from benchmarks.timing import best_of
 
 D, d, L0, NA = 20.0, 2.0, 50.0, 6
 
 FREECAD_SCRIPT = """
-import json, math, os, time
+import json, math, os, sys, time
 import Part, FreeCAD
+import freecad
 job = json.load(open(os.environ["GEOMSPLINE_BENCH_IN"]))
-t = time.perf_counter()
-helix = Part.makeHelix(job["pitch"], job["height"], job["radius"])
-wire = Part.Wire(helix.Edges)
-edge = helix.Edges[0]
-circle = Part.Wire(Part.makeCircle(job["wire_radius"], edge.valueAt(edge.FirstParameter),
-                                   edge.tangentAt(edge.FirstParameter)))
-solid = wire.makePipeShell([circle], True, True)
-elapsed = time.perf_counter() - t
+sys.path.insert(0, job["root"])
+freecad.__path__.append(os.path.join(job["root"], "freecad"))   # this checkout's workbench
+from freecad.geomspline.shapes import spring_solid
+from geomspline.springs import compression_spring
+ours = []
+for _ in range(3):
+    t = time.perf_counter()
+    spring = compression_spring(*job["spring"])
+    ground = spring_solid(spring)
+    ours.append(time.perf_counter() - t)
+elapsed = []
+for _ in range(3):
+    t = time.perf_counter()
+    helix = Part.makeHelix(job["pitch"], job["height"], job["radius"])
+    wire = Part.Wire(helix.Edges)
+    edge = helix.Edges[0]
+    circle = Part.Wire(Part.makeCircle(job["wire_radius"], edge.valueAt(edge.FirstParameter),
+                                       edge.tangentAt(edge.FirstParameter)))
+    solid = wire.makePipeShell([circle], True, True)
+    elapsed.append(time.perf_counter() - t)
 worst = 0.0
 for e in wire.Edges:
     for i in range(41):
         p = e.valueAt(e.FirstParameter + (e.LastParameter - e.FirstParameter) * i / 40)
         worst = max(worst, abs(math.hypot(p.x, p.y) - job["radius"]))
-json.dump(dict(seconds=elapsed, valid=solid.isValid(), solids=len(solid.Solids), radial=worst,
-               edges=len(wire.Edges)), open(os.environ["GEOMSPLINE_BENCH_OUT"], "w"))
+json.dump(dict(seconds=min(elapsed), valid=solid.isValid(), solids=len(solid.Solids), radial=worst,
+               edges=len(wire.Edges), ours=min(ours), ours_valid=ground.isValid(), ours_solids=len(ground.Solids),
+               version=".".join(FreeCAD.Version()[:3])), open(os.environ["GEOMSPLINE_BENCH_OUT"], "w"))
 """
 
 
@@ -47,9 +66,9 @@ def edge_points(wire, per_edge=20):
 
 
 def timed(fn):
-    t = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - t, out
+    """(best of three wall times, the result of the last run)."""
+    out = []
+    return best_of(lambda: out.append(fn())), out[-1]
 
 
 def ground_spring():
@@ -108,28 +127,22 @@ def variable_spring():
 
 
 def freecad_helix():
+    from pathlib import Path
+
     from geomspline.springs import compression_spring
 
     spring = compression_spring(D, d, L0, NA)
     pitch = float(spring.pitch(spring.total_coils / 2))
-    job = dict(pitch=pitch, height=pitch * NA, radius=D / 2, wire_radius=d / 2)
+    job = dict(pitch=pitch, height=pitch * NA, radius=D / 2, wire_radius=d / 2, spring=[D, d, L0, NA],
+               root=str(Path(__file__).resolve().parent.parent))
     out = run_in_freecad(FREECAD_SCRIPT, job, timeout=300)
     if out is None:
         return dict(workload="FreeCAD Part.makeHelix: freecadcmd is not installed")
-    ours_s, solid = timed(lambda: _our_solid(spring))
-    return dict(workload="the same spring: ours (geomspline.cad.occ.spring_solid) vs FreeCAD Part.makeHelix + "
-                         "makePipeShell (Frenet; one pitch, plain ends)",
-                ours_s=ours_s, baseline_s=out["seconds"], ratio=ours_s / out["seconds"], target="<= 10x",
-                ours_valid=solid, base_valid=out["valid"], base_solids=out["solids"],
-                base_cylinder_dev_over_D=out["radial"] / D, base_edges=out["edges"])
-
-
-def _our_solid(spring):
-    from OCP.BRepCheck import BRepCheck_Analyzer
-
-    from geomspline.cad import occ
-
-    return bool(BRepCheck_Analyzer(occ.spring_solid(spring)).IsValid())
+    return dict(workload=f"the same spring in FreeCAD {out['version']} (freecadcmd): ours (compression_spring + the "
+                         "workbench's spring_solid) vs Part.makeHelix + makePipeShell (Frenet; one pitch, plain ends)",
+                ours_s=out["ours"], baseline_s=out["seconds"], ratio=out["ours"] / out["seconds"], target="<= 10x",
+                ours_valid=out["ours_valid"], ours_solids=out["ours_solids"], base_valid=out["valid"],
+                base_solids=out["solids"], base_cylinder_dev_over_D=out["radial"] / D, base_edges=out["edges"])
 
 
 def run():

@@ -320,6 +320,43 @@ def test_double_helix_joins_edge_ends_with_their_tangents(headless):
     assert moved["valid"] and np.allclose(moved["end"], [20, 10, 9], atol=1e-7)
 
 
+def test_compression_spring_is_one_ground_solid_with_the_librarys_numbers(headless):
+    r = section(headless, "spring")
+    assert r["state"] == ["Up-to-date"] and r["valid"] and r["solids"] == 1
+    assert r["flats"] == [0.0, 50.0]                      # ground flat, normal to the axis, at 0 and L0
+    assert r["z"][0] > -1e-7 and r["z"][1] < 50.0 + 1e-7   # no vertex beyond them
+    assert r["gaps"] == [pytest.approx(1.0, abs=5e-5)] * 2   # outside diameter D + d, inside D - d (sweep within 2e-5)
+    assert r["rate"] == pytest.approx(79_300.0 * 2.0**4 / (8 * 20.0**3 * 6), rel=1e-12) == r["ref_rate"]
+    assert r["solid_height"] == pytest.approx(r["ref_solid"], rel=1e-12)
+    assert r["wire_length"] == pytest.approx(r["ref_wire"], rel=1e-12) and r["segments"] == r["ref_segments"]
+    # the wire's volume less the ground-off ends, each under half a wire turn
+    wire = np.pi * 2.0**2 / 4 * r["ref_wire"]
+    assert wire - np.pi * 20.0 * np.pi * 2.0**2 / 4 < r["volume"] < wire
+    assert r["step"] == {"solids": 1, "valid": True, "volume": pytest.approx(r["volume"], rel=1e-5)}
+    assert "rate 3.304 N/mm" in r["summary"] and "solid height" in r["summary"] and "warning" not in r["summary"]
+    assert r["hidden"] == [] and r["warning"] == ""
+
+
+def test_compression_spring_variable_pitch_touching_coils_and_bad_input(headless):
+    v = section(headless, "spring_variable")
+    assert v["state"] == ["Up-to-date"] and v["valid"]
+    assert len(v["heights"]) == len(v["design"]) == 8           # one wire section a turn
+    # the sections' centroids at the designed heights (the first one is ground: above it)
+    np.testing.assert_allclose(v["heights"][1:], v["design"][1:], atol=0.01)
+    assert v["heights"][0] > v["design"][0]
+    assert [v["min"], v["max"]] == pytest.approx(v["ref"], rel=1e-12) and v["max"] > 1.5 * v["min"]
+    touching = section(headless, "spring_touching")
+    assert touching["state"] == ["Up-to-date"] and "nearly touch" in touching["warning"]
+    assert "warning: the active coils nearly touch" in touching["summary"]
+    bad = section(headless, "spring_bad")
+    assert "Invalid" in bad["state"] and "below the solid height" in bad["status"] and "\n" not in bad["status"]
+    assert bad["valid"]                                         # the last good shape is kept
+    plain = section(headless, "spring_open")
+    assert plain["state"] == ["Up-to-date"] and plain["solids"] == 1
+    assert plain["hidden"] == ["DeadCoils", "DeadCoilsAutomatic", "Transition"]
+    assert plain["flats"] == 0                                      # open ends: not ground
+
+
 def test_scattered_surface_is_a_bspline_face_within_its_tolerance_of_the_data(headless):
     r = section(headless, "surface")
     for method in ("ThinPlate", "Shepard"):
@@ -354,7 +391,7 @@ def test_document_of_version_0_1_reopens_migrated(headless):
 def test_saved_document_reopens_and_recomputes_to_the_same_shapes(headless):
     r = section(headless, "reopen")
     assert set(r["proxies"].values()) == {"BiarcSpline", "CurvaturePlot", "ArcApproximation", "FairedSpline",
-                                          "HelixSpline", "DoubleHelix", "ScatteredSurface"}
+                                          "HelixSpline", "DoubleHelix", "CompressionSpring", "ScatteredSurface"}
     for name in r["names"]:
         assert r["states"][name] == ["Up-to-date"], name
         assert _same_shape(r["before"][name], r["restored"][name]), name
@@ -363,7 +400,7 @@ def test_saved_document_reopens_and_recomputes_to_the_same_shapes(headless):
 
 # -- GUI -------------------------------------------------------------------------------
 
-COMMANDS = ["ArcApproximation", "BiarcSpline", "CurvaturePlot", "DoubleHelix", "FairedSpline",
+COMMANDS = ["ArcApproximation", "BiarcSpline", "CompressionSpring", "CurvaturePlot", "DoubleHelix", "FairedSpline",
             "HelixSpline", "ScatteredSurface"]
 
 
@@ -452,14 +489,14 @@ def test_every_command_runs_on_a_prepared_selection(gui):
 def test_every_panel_takes_units_shows_the_result_and_refuses_bad_input(gui):
     words = {"BiarcSpline": "points ->", "FairedSpline": "inflections", "ArcApproximation": "certified deviation",
              "HelixSpline": "error estimate", "DoubleHelix": "segments", "ScatteredSurface": "poles",
-             "CurvaturePlot": "curvature"}
+             "CurvaturePlot": "curvature", "CompressionSpring": "N/mm"}
     for command in COMMANDS:
         p = gui["runs"]["GeomSpline_" + command]["panel"]
         assert p["fields"] and p["tooltips"], command
         assert words[command] in p["result"], (command, p["result"])
         assert p["accepted"] and p["final_state"] == ["Up-to-date"], command
         assert _read_png(p["picture"]).shape[0] > 50, command
-        if command in ("FairedSpline", "ArcApproximation", "HelixSpline", "ScatteredSurface"):
+        if command in ("FairedSpline", "ArcApproximation", "HelixSpline", "ScatteredSurface", "CompressionSpring"):
             assert p["scheduled"], command                       # a change starts the delayed preview
             assert p["value"] == pytest.approx(p["wanted"], rel=1e-9), command   # inches, full precision
             assert p["changed_result"] != p["result"] and p["state"] == ["Up-to-date"], command

@@ -89,6 +89,8 @@ COMMANDS = [
     _Command("HelixSpline", "Helix spline", f"{features.HelixSpline.ABOUT}.", features.make_helix_spline),
     _Command("DoubleHelix", "Double helix", f"{features.DoubleHelix.ABOUT}. Select two edges first; their "
              "nearest ends are joined.", _double_helix),
+    _Command("CompressionSpring", "Compression spring", f"{features.CompressionSpring.ABOUT}.",
+             features.make_compression_spring),
     _Command("ScatteredSurface", "Scattered surface", f"{features.ScatteredSurface.ABOUT}. Select a points "
              "object or vertices first.", lambda: features.make_scattered_surface(_point_links())),
     _Command("CurvaturePlot", "Curvature plot", f"{features.CurvaturePlot.ABOUT}. Select one curve first.",

@@ -26,12 +26,12 @@ from typing import NamedTuple
 import FreeCAD
 import numpy as np
 
-from geomspline.options import OPTIONS, option
+from geomspline.options import KG_PER_M3, OPTIONS, option
 
 from . import shapes, sources
 
 __all__ = ["make_biarc_spline", "make_faired_spline", "make_arc_approximation",
-           "make_helix_spline", "make_double_helix", "make_scattered_surface",
+           "make_helix_spline", "make_double_helix", "make_compression_spring", "make_scattered_surface",
            "make_curvature_plot", "GeomSplineError", "Choice", "Job", "BOOK", "describe"]
 
 BOOK = "Wang & Wang, Computational Geometry"   # the chapter the methods follow ("§6.2")
@@ -47,7 +47,7 @@ class GeomSplineError(RuntimeError):
 
 _TYPES = {"length": "App::PropertyLength", "angle": "App::PropertyAngle", "float": "App::PropertyFloat",
           "int": "App::PropertyInteger",
-          "bool": "App::PropertyBool", "choice": "App::PropertyEnumeration"}
+          "bool": "App::PropertyBool", "choice": "App::PropertyEnumeration", "text": "App::PropertyString"}
 SURFACE_METHODS = {"tps": "ThinPlate", "shepard": "Shepard"}   # enumeration labels (0.1 names)
 
 
@@ -87,6 +87,7 @@ _NONE = {
                                "Arcs of any radius; off: arcs flatter than MaxRadius become lines"),
     ("approx", "min_length"): ("no limit", 0.1, "Segments of any length; off: none shorter than MinLength"),
     ("surface", "radius"): ("no limit", 10.0, "Shepard: every data point counts; off: only those within Radius"),
+    ("spring", "dead_coils"): ("automatic", 1.0, "One closed coil at each end; off: DeadCoils closed coils"),
 }
 
 
@@ -97,6 +98,8 @@ def _opt(method, key, group, *, choices=None):
     doc = f"{o.doc.split(' (none:')[0]} ({o.range_text()})"
     if o.kind == "choice":
         return ((_TYPES[o.kind], o.prop, group, doc, list(choices or o.choices)),)
+    if o.kind == "text":
+        return ((_TYPES[o.kind], o.prop, group, doc, o.initial or ""),)
     if o.initial is None:
         label, start, what, *shown = _NONE[method, key]
         return (_choice(o.prop, label, start, what, group, *shown), (_TYPES[o.kind], o.prop, group, doc, start))
@@ -635,6 +638,84 @@ class DoubleHelix(_Feature):
                 f"{obj.Objective} objective")
 
 
+class CompressionSpring(_Feature):
+    """Helical compression spring: closed and ground ends, variable pitch, on a G2 helix
+    spline (6.3.2), with the spring maker's numbers."""
+
+    ICON = "CompressionSpring"
+    ABOUT = (f"Compression spring whose centreline is a G2 helix spline ({BOOK}, §6.3.2): exact helices where "
+             "the pitch is constant, C2 pitch blends from the closed end coils, a variable pitch if given, ends "
+             "ground flat; rate, stress, solid height and mass below")
+    METHOD = "spring"
+    PROPERTIES = tuple(row for o in OPTIONS["spring"] for row in _opt("spring", o.key, "Spring"))
+    MODE_TRIGGERS = ("Ends",)
+    OUTPUTS = (_SEGMENTS,
+               ("App::PropertyInteger", "HelixSegments", "Result", "Helix segments of the centreline", 0),
+               ("App::PropertyFloat", "Rate", "Result", "Rate G d^4 / (8 D^3 n_a), N/mm", 0.0),
+               ("App::PropertyLength", "SolidHeight", "Result", "Height with every coil touching", 0.0),
+               ("App::PropertyLength", "Travel", "Result", "Deflection from the free length to the solid height", 0.0),
+               ("App::PropertyFloat", "SolidStress", "Result", "Corrected shear stress at solid height, MPa", 0.0),
+               ("App::PropertyFloat", "WahlFactor", "Result", "Wahl factor (4C - 1)/(4C - 4) + 0.615/C", 0.0),
+               ("App::PropertyFloat", "SpringIndex", "Result", "Spring index C = D/d", 0.0),
+               ("App::PropertyFloat", "TotalCoils", "Result", "Active and closed coils", 0.0),
+               ("App::PropertyLength", "WireLength", "Result", "Length of the wire (the centreline)", 0.0),
+               ("App::PropertyFloat", "Mass", "Result", "Mass of the wire, g", 0.0),
+               ("App::PropertyLength", "ClosedPitch", "Result", "Pitch of the closed coils (neighbours touch)", 0.0),
+               ("App::PropertyLength", "MinPitch", "Result", "Smallest pitch of the active coils", 0.0),
+               ("App::PropertyLength", "MaxPitch", "Result", "Largest pitch of the active coils", 0.0),
+               ("App::PropertyLength", "Deviation", "Result", "Largest distance of the centreline from its design", 0.0),
+               ("App::PropertyString", "Warning", "Result", "Coils that nearly touch, buckling (empty: none)", ""))
+
+    def hidden(self, obj):
+        return {"DeadCoils", "Transition"} if obj.Ends == "open" else set()
+
+    def prepare(self, obj, p):
+        cls = type(self)
+        values = {o.key: _value(p, cls, o.prop) for o in OPTIONS["spring"]}
+        for o in OPTIONS["spring"]:
+            if values[o.key] is not None and o.kind != "text":
+                o.check(values[o.key])
+        if values["ends"] == "open":
+            values["dead_coils"] = None
+        values["density"] = float(values["density"]) * KG_PER_M3
+        return 1, (tuple(sorted(values.items())),), p.Placement
+
+    @staticmethod
+    def compute(values, progress=None):
+        import warnings
+
+        from geomspline.springs import SpringWarning, compression_spring, pitch_shape
+        kw = dict(values)
+        kw["pitch"] = pitch_shape(kw["pitch"])
+        with warnings.catch_warnings():    # the buckling warning: Spring.buckling, shown in the summary
+            warnings.simplefilter("ignore", SpringWarning)
+            return compression_spring(**kw)
+
+    def finish(self, obj, placement, spring):
+        obj.HelixSegments = len(spring.centerline)
+        obj.Rate, obj.SolidHeight, obj.Travel = spring.rate, spring.solid_height, spring.max_deflection
+        obj.SolidStress = float(spring.shear_stress(deflection=spring.max_deflection))
+        obj.WahlFactor, obj.SpringIndex, obj.TotalCoils = spring.wahl_factor, spring.spring_index, spring.total_coils
+        obj.WireLength, obj.Mass = spring.wire_length, 1e6 * spring.mass
+        obj.ClosedPitch = spring.closed_pitch
+        obj.MinPitch, obj.MaxPitch = spring.active_pitch
+        obj.Deviation = spring.deviation
+        obj.Warning = "; ".join(w for w in (spring.touching, spring.buckling) if w)
+        solid = shapes.spring_solid(spring)
+        solid.Placement = placement
+        return solid
+
+    def summary(self, obj):
+        pitch = (_text(obj.MinPitch) if obj.MaxPitch.Value - obj.MinPitch.Value <= 1e-9 * obj.MaxPitch.Value
+                 else f"{_text(obj.MinPitch)} to {_text(obj.MaxPitch)}")
+        text = (f"rate {obj.Rate:.4g} N/mm; solid height {_text(obj.SolidHeight)} after {_text(obj.Travel)} of "
+                f"travel, stress there {obj.SolidStress:.4g} MPa (Wahl factor {obj.WahlFactor:.3f}); index "
+                f"{obj.SpringIndex:.3g}, {obj.TotalCoils:g} coils, wire {_text(obj.WireLength)}, {obj.Mass:.3g} g; "
+                f"active pitch {pitch} (closed coils {_text(obj.ClosedPitch)}); {obj.HelixSegments} helix "
+                f"segments within {_text(obj.Deviation)} of the design")
+        return text + (f"; warning: {obj.Warning}" if obj.Warning else "")
+
+
 class _Reporting:
     """An interpolator that reports each evaluation to ``progress`` (no step count): the
     surface refinement evaluates it every round, so Stop ends the library call there."""
@@ -836,6 +917,17 @@ def make_double_helix(first, second, *, first_end="End", second_end="Start", obj
     """DoubleHelix feature joining edge ``first`` = (obj, "EdgeN") to edge ``second``."""
     return _make(DoubleHelix, name, doc, Edges=[first, second], FirstEnd=first_end,
                  SecondEnd=second_end, Objective=objective, Weight=weight)
+
+
+def make_compression_spring(mean_diameter=20.0, wire_diameter=2.0, free_length=50.0, active_coils=6.0, *,
+                            ends="closed_ground", dead_coils=None, pitch="", handedness="right", doc=None,
+                            name="CompressionSpring", **options):
+    """CompressionSpring feature (``geomspline.springs.compression_spring``): ``pitch`` as
+    text (``pitch_shape``: blank, an expression in u or u:pitch pairs), ``dead_coils``
+    None: one closed coil per end; ``options``: ShearModulus, Density (kg/m^3), Transition."""
+    return _make(CompressionSpring, name, doc, MeanDiameter=mean_diameter, WireDiameter=wire_diameter,
+                 FreeLength=free_length, ActiveCoils=active_coils, Ends=ends, DeadCoils=dead_coils, Pitch=pitch,
+                 Handedness=handedness, **options)
 
 
 def make_scattered_surface(source, *, method="ThinPlate", power=2.0, radius=None, smoothing=0.0,

@@ -12,7 +12,7 @@ class GeomSplineWorkbench(FreeCADGui.Workbench):
     MenuText = "GeomSpline"
     ToolTip = ("Geometric splines for CAD/CAM after Wang & Wang, Computational Geometry, chapter 6: "
                "biarc and arc splines through points (§6.1), point fairing (§6.2), helix splines "
-               "(§6.3.2), double helices (§6.4), scattered-data surfaces (§6.5)")
+               "(§6.3.2) and compression springs on them, double helices (§6.4), scattered-data surfaces (§6.5)")
     Icon = icon_path("GeomSpline")
 
     def Initialize(self):

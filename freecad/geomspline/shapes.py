@@ -2,7 +2,8 @@
 
 Arc splines become exact lines and circles, helix splines cylindrical helices
 (a 2D line on a ``Part.Cylinder``, or an exact circle / line when torsion /
-curvature vanish), B-spline functions z(x, y) a ``Part.BSplineSurface`` face.
+curvature vanish), B-spline functions z(x, y) a ``Part.BSplineSurface`` face, compression
+springs a circle swept along their centreline and ground flat.
 """
 
 import math
@@ -13,7 +14,8 @@ import Part
 
 from .sources import from_plane
 
-__all__ = ["arc_spline_wire", "helix_spline_wire", "bspline_function_face", "comb_lines", "curvature_comb"]
+__all__ = ["arc_spline_wire", "helix_spline_wire", "spring_solid", "bspline_function_face", "comb_lines",
+           "curvature_comb"]
 
 V = FreeCAD.Vector
 
@@ -84,6 +86,22 @@ def helix_spline_wire(helix):
                          float(helix.torsions[i]), float(helix.lengths[i]))
              for i in range(len(helix.lengths))]
     return _wire(edges)
+
+
+def spring_solid(spring):
+    """Solid of a ``geomspline.springs.Spring``: a circle of the wire diameter swept
+    (Frenet) along its centreline, ground flat at z = 0 and z = free length when the ends
+    are ground (the common with the slab between the two planes)."""
+    helix = spring.centerline
+    circle = Part.Wire(Part.makeCircle(0.5 * spring.wire_diameter, _vec(helix.start_points[0]), _vec(helix.frames[0][0])))
+    solid = helix_spline_wire(helix).makePipeShell([circle], True, True)
+    if spring.ends == "closed_ground":
+        reach = spring.mean_diameter + 2 * spring.wire_diameter
+        solid = solid.common(Part.makeBox(2 * reach, 2 * reach, spring.free_length, V(-reach, -reach, 0)))
+    solids = solid.Solids
+    if len(solids) != 1 or not solids[0].isValid():
+        raise ValueError(f"FreeCAD could not build the spring's solid ({len(solids)} solids)")
+    return solids[0]
 
 
 def _comb_samples(edge, samples):

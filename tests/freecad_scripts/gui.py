@@ -427,6 +427,7 @@ def main():
     runs = {}
     plan = [("GeomSpline_BiarcSpline", [(sk, "")]), ("GeomSpline_FairedSpline", [(sk, "")]),
             ("GeomSpline_ArcApproximation", [(cloud, "")]), ("GeomSpline_HelixSpline", []),
+            ("GeomSpline_CompressionSpring", []),
             ("GeomSpline_DoubleHelix", [(l1, "Edge1"), (l2, "Edge1")]),
             ("GeomSpline_ScatteredSurface", [(terrain, "")])]
     created = {}

@@ -297,6 +297,57 @@ def double_helix():
     result["double_helix_moved"] = {**report(obj), **ends()}
 
 
+def spring():
+    """CompressionSpring: one valid solid ground flat at 0 and L0 of outside diameter D + d,
+    the library's numbers; a variable pitch; a STEP round trip; bad input."""
+    doc, features = ctx["doc"], ctx["features"]
+    obj = features.make_compression_spring(20.0, 2.0, 50.0, 6.0)
+    doc.recompute()
+    shape = obj.Shape
+    flats = sorted(round(f.CenterOfMass.z, 9) for f in shape.Faces
+                   if type(f.Surface).__name__ == "Plane" and abs(f.normalAt(0, 0).z) > 1 - 1e-12)
+    def gap(radius):      # from the solid to a cylinder face about the axis
+        face = next(f for f in Part.makeCylinder(radius, 80, V(0, 0, -10)).Faces if type(f.Surface).__name__ == "Cylinder")
+        return shape.distToShape(face)[0]
+    from geomspline.springs import compression_spring
+    ref = compression_spring(20.0, 2.0, 50.0, 6.0)
+    path = os.path.join(os.path.dirname(OUT), "spring.step")
+    shape.exportStep(path)
+    back = Part.read(path)
+    result["spring"] = {
+        "state": obj.State, "valid": shape.isValid(), "solids": len(shape.Solids), "flats": flats,
+        "z": [min(v.Z for v in shape.Vertexes), max(v.Z for v in shape.Vertexes)], "gaps": [gap(12.0), gap(8.0)],
+        "rate": obj.Rate, "ref_rate": ref.rate, "solid_height": obj.SolidHeight.Value, "ref_solid": ref.solid_height,
+        "wire_length": obj.WireLength.Value, "ref_wire": ref.wire_length, "segments": obj.HelixSegments,
+        "ref_segments": len(ref.centerline), "volume": shape.Volume, "summary": obj.Proxy.summary(obj),
+        "step": {"solids": len(back.Solids), "valid": back.isValid(), "volume": back.Volume},
+        "hidden": hidden(obj), "warning": obj.Warning}
+    obj.Pitch = "0:1, 0.5:2, 1:1"
+    obj.FreeLength = 70.0
+    doc.recompute()
+    var = compression_spring(20.0, 2.0, 70.0, 6.0, pitch=[(0, 1), (0.5, 2), (1, 1)])
+    # the solid's sections by the half plane x = 0, y > 0: one per turn, at the designed heights
+    section = obj.Shape.common(Part.makeBox(0.01, 30, 80, V(-0.005, 0, -5)))
+    heights = sorted(s.CenterOfMass.z for s in section.Solids)
+    turns = np.arange(len(heights)) + 0.25     # y > 0 on the x = 0 plane: a quarter turn from the tip
+    result["spring_variable"] = {"state": obj.State, "valid": obj.Shape.isValid(), "heights": heights,
+                                 "design": [float(z) for z in var.height(turns)], "min": obj.MinPitch.Value,
+                                 "max": obj.MaxPitch.Value, "ref": list(var.active_pitch)}
+    obj.FreeLength, obj.Pitch = 17.0, ""
+    doc.recompute()
+    result["spring_touching"] = {"state": obj.State, "warning": obj.Warning, "summary": obj.Proxy.summary(obj)}
+    obj.FreeLength = 10.0
+    doc.recompute()
+    result["spring_bad"] = {"state": obj.State, "status": obj.getStatusString(), "valid": obj.Shape.isValid()}
+    obj.FreeLength, obj.Pitch, obj.Ends = 50.0, "", "open"
+    doc.recompute()
+    result["spring_open"] = {"state": obj.State, "hidden": hidden(obj), "solids": len(obj.Shape.Solids),
+                             "flats": sum(type(f.Surface).__name__ == "Plane" and abs(f.normalAt(0, 0).z) > 1 - 1e-9
+                                          for f in obj.Shape.Faces)}
+    obj.Ends = "closed_ground"
+    doc.recompute()
+
+
 def surface():
     """ScatteredSurface (thin plate and Shepard) from a points cloud; which properties show."""
     doc = ctx["doc"]
@@ -407,7 +458,8 @@ def reopen():
                         "states": {n: doc.getObject(n).State for n in names}}
 
 
-for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, helix_let, line_rule, double_helix, surface, no_scipy, reopen,
+for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, helix_let, line_rule, double_helix, spring,
+                surface, no_scipy, reopen,
                 legacy):
     try:
         section()
