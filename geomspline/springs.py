@@ -32,7 +32,7 @@ from scipy.optimize import brentq, minimize_scalar
 from .helix import HelixSpline, helix_spline
 from .validation import positive, shown
 
-__all__ = ["Spring", "SpringWarning", "compression_spring", "pitch_shape", "touching_pitch"]
+__all__ = ["Spring", "SpringWarning", "compression_spring", "mirrored", "pitch_shape", "touching_pitch"]
 
 ENDS = ("closed_ground", "closed", "open")
 NEAR_TOUCH = 0.1  # active coils closer than this share of d to touching: a warning
@@ -489,7 +489,7 @@ def compression_spring(mean_diameter, wire_diameter, free_length, active_coils, 
         raise ValueError(f"tol {tol:g}: the centreline reached only {deviation / dm:.3g} x D of its design "
                          "(with 1024 segments in each part of at most a turn); ask for a larger tol")
     if handedness == "left":
-        centerline = _mirrored(centerline)
+        centerline = mirrored(centerline)
     index = dm / d
     alpha = 0.5 if ground else (0.707 if closed else 1.0)
     limit = 2.63 / alpha
@@ -569,7 +569,7 @@ def _centerline(design, spans, tol):
     return spline, deviation
 
 
-def _mirrored(h):
+def mirrored(h):
     """The mirror image in the plane y = 0 (a left-handed spring): tau -> -tau."""
     m = np.array([1.0, -1.0, 1.0])
     frames = h.frames * m

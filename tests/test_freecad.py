@@ -355,6 +355,10 @@ def test_compression_spring_variable_pitch_touching_coils_and_bad_input(headless
     assert plain["state"] == ["Up-to-date"] and plain["solids"] == 1
     assert plain["hidden"] == ["DeadCoils", "DeadCoilsAutomatic", "Transition"]
     assert plain["flats"] == 0                                      # open ends: not ground
+    left = section(headless, "spring_left")      # the mirror image of the right-handed spring
+    r = section(headless, "spring")
+    assert left["state"] == ["Up-to-date"] and left["valid"] and left["volume"] == pytest.approx(r["volume"], rel=1e-9)
+    assert left["z"][0] > -1e-7 and left["z"][1] < 50.0 + 1e-7 and left["mirror_gap"] < 1e-7
 
 
 def test_scattered_surface_is_a_bspline_face_within_its_tolerance_of_the_data(headless):

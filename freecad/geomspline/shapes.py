@@ -89,19 +89,26 @@ def helix_spline_wire(helix):
 
 
 def spring_solid(spring):
-    """Solid of a ``geomspline.springs.Spring``: a circle of the wire diameter swept
-    (Frenet) along its centreline, ground flat at z = 0 and z = free length when the ends
-    are ground (the common with the slab between the two planes)."""
-    helix = spring.centerline
+    """Solid of a ``geomspline.springs.Spring``: a circle of the wire diameter swept along
+    its centreline, ground flat at z = 0 and z = free length when the ends are ground (the
+    common with the slab between the two planes).  ``makePipe``, not ``makePipeShell``:
+    FreeCAD 0.20's common of the latter's tube with the slab is empty once D/d >= 15 (a
+    circle gives the same tube with any trihedron).  A left-handed spring is the mirror
+    image of the right-handed one: FreeCAD 0.20 leaves material below z = 0 when it grinds
+    a left-handed tube."""
+    from geomspline.springs import mirrored
+
+    left = spring.handedness == "left"
+    helix = mirrored(spring.centerline) if left else spring.centerline
     circle = Part.Wire(Part.makeCircle(0.5 * spring.wire_diameter, _vec(helix.start_points[0]), _vec(helix.frames[0][0])))
-    solid = helix_spline_wire(helix).makePipeShell([circle], True, True)
+    solid = helix_spline_wire(helix).makePipe(Part.Face(circle))
     if spring.ends == "closed_ground":
         reach = spring.mean_diameter + 2 * spring.wire_diameter
         solid = solid.common(Part.makeBox(2 * reach, 2 * reach, spring.free_length, V(-reach, -reach, 0)))
     solids = solid.Solids
     if len(solids) != 1 or not solids[0].isValid():
         raise ValueError(f"FreeCAD could not build the spring's solid ({len(solids)} solids)")
-    return solids[0]
+    return solids[0].mirror(V(0, 0, 0), V(0, 1, 0)) if left else solids[0]
 
 
 def _comb_samples(edge, samples):

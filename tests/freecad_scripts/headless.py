@@ -344,7 +344,13 @@ def spring():
     result["spring_open"] = {"state": obj.State, "hidden": hidden(obj), "solids": len(obj.Shape.Solids),
                              "flats": sum(type(f.Surface).__name__ == "Plane" and abs(f.normalAt(0, 0).z) > 1 - 1e-9
                                           for f in obj.Shape.Faces)}
-    obj.Ends = "closed_ground"
+    obj.Ends, obj.Handedness = "closed_ground", "left"
+    doc.recompute()
+    mirror = obj.Shape.mirror(V(0, 0, 0), V(0, 1, 0))   # the right-handed spring again
+    result["spring_left"] = {"state": obj.State, "valid": obj.Shape.isValid(), "volume": obj.Shape.Volume,
+                             "z": [min(v.Z for v in obj.Shape.Vertexes), max(v.Z for v in obj.Shape.Vertexes)],
+                             "mirror_gap": max(mirror.distToShape(Part.Vertex(v.Point))[0] for v in shape.Vertexes)}
+    obj.Handedness = "right"
     doc.recompute()
 
 
