@@ -124,10 +124,13 @@ def pitch_shape(value):
         return value
     if ":" in value:
         try:
-            return [tuple(float(x) for x in pair.split(":")) for pair in value.replace(";", ",").split(",")
-                    if pair.strip()]
+            pairs = [tuple(float(x) for x in pair.split(":")) for pair in value.replace(";", ",").split(",")
+                     if pair.strip()]
         except ValueError:
-            raise ValueError(f"pitch table {value!r}: expected u:pitch pairs such as 0:1, 0.5:2, 1:1") from None
+            pairs = []
+        if not pairs or any(len(p) != 2 for p in pairs):
+            raise ValueError(f"pitch table {value!r}: expected u:pitch pairs such as 0:1, 0.5:2, 1:1")
+        return pairs
     from .expressions import compile_expression
 
     try:

@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import minimize
 
 from geomspline.helix import helix_spline, transport
-from geomspline.springs import SpringWarning, compression_spring, touching_pitch
+from geomspline.springs import NEAR_TOUCH, SpringWarning, compression_spring, mirrored, pitch_shape, touching_pitch
 
 D, d, L0, NA = 20.0, 2.0, 50.0, 6
 
@@ -259,6 +259,44 @@ def test_left_handed_is_the_mirror_image():
     u = np.linspace(0, r.centerline.total_length, 400)
     np.testing.assert_allclose(left.centerline.evaluate(u), r.centerline.evaluate(u) * [1, -1, 1], atol=1e-12 * D)
     assert left.rate == r.rate
+
+
+def test_pitch_text_is_the_table_or_the_expression_it_reads_as():
+    table = pitch_shape("0:1, 0.5:2; 1:1.5")
+    assert table == [(0.0, 1.0), (0.5, 2.0), (1.0, 1.5)]
+    u = np.linspace(0, 1, 11)
+    np.testing.assert_array_equal(pitch_shape("1 + sin(pi*u)")(u), 1 + np.sin(np.pi * u))
+    assert pitch_shape(None) is None and pitch_shape("  ") is None and pitch_shape([[0, 1], [1, 2]]) == [[0, 1], [1, 2]]
+    # the spring made from the text is the one made from the values
+    a, b = spring(pitch=pitch_shape("0:1, 1:2")), spring(pitch=[(0, 1), (1, 2)])
+    np.testing.assert_array_equal(a.centerline.breaks, b.centerline.breaks)
+    with pytest.raises(ValueError, match="expected u:pitch pairs"):
+        pitch_shape("0:1, 1")
+    with pytest.raises(ValueError, match="pitch: unknown name 's'"):
+        pitch_shape("1 + s")
+
+
+def test_active_pitch_clearance_and_the_touching_warning():
+    uniform = spring()
+    lo, hi = uniform.active_pitch
+    assert lo == pytest.approx(hi, rel=1e-12) == pytest.approx(float(uniform.pitch(uniform.total_coils / 2)), rel=1e-12)
+    assert uniform.coil_clearance == pytest.approx(lo - uniform.closed_pitch, rel=1e-12) and uniform.touching is None
+    # variable: the extremes of the scaled shape 1 + sin(pi u) over the coils between the transitions
+    var = spring(pitch=lambda u: 1 + np.sin(np.pi * u), L0=70.0, ends="open")
+    lo, hi = var.active_pitch
+    assert hi == pytest.approx(2 * lo, rel=1e-6) and hi == pytest.approx(float(var.pitch(var.total_coils / 2)), rel=1e-9)
+    # nearly solid: the active pitch within NEAR_TOUCH d of the touching pitch
+    total = NA + 2
+    close = spring(L0=total * touching_pitch(D, d) + NA * 0.5 * NEAR_TOUCH * d)
+    assert 0 < close.coil_clearance < NEAR_TOUCH * d and "nearly touch" in close.touching
+
+
+def test_mirrored_twice_is_the_same_spline():
+    h = spring(pitch=[(0, 1), (1, 2)]).centerline
+    back = mirrored(mirrored(h))
+    np.testing.assert_array_equal(back.start_points, h.start_points)
+    np.testing.assert_array_equal(back.frames, h.frames)
+    np.testing.assert_array_equal(back.torsions, h.torsions)
 
 
 def test_buckling_warning_above_the_slenderness_limit():
