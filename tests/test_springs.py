@@ -282,7 +282,8 @@ def test_active_pitch_clearance_and_the_touching_warning():
     assert lo == pytest.approx(hi, rel=1e-12) == pytest.approx(float(uniform.pitch(uniform.total_coils / 2)), rel=1e-12)
     assert uniform.coil_clearance == pytest.approx(lo - uniform.closed_pitch, rel=1e-12) and uniform.touching is None
     # variable: the extremes of the scaled shape 1 + sin(pi u) over the coils between the transitions
-    var = spring(pitch=lambda u: 1 + np.sin(np.pi * u), L0=70.0, ends="open")
+    with pytest.warns(SpringWarning, match="buckle"):   # L0 / D 3.5, open ends
+        var = spring(pitch=lambda u: 1 + np.sin(np.pi * u), L0=70.0, ends="open")
     lo, hi = var.active_pitch
     assert hi == pytest.approx(2 * lo, rel=1e-6) and hi == pytest.approx(float(var.pitch(var.total_coils / 2)), rel=1e-9)
     # nearly solid: the active pitch within NEAR_TOUCH d of the touching pitch
