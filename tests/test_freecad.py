@@ -332,7 +332,9 @@ def test_compression_spring_is_one_ground_solid_with_the_librarys_numbers(headle
     # the wire's volume less the ground-off ends, each under half a wire turn
     wire = np.pi * 2.0**2 / 4 * r["ref_wire"]
     assert wire - np.pi * 20.0 * np.pi * 2.0**2 / 4 < r["volume"] < wire
-    assert r["step"] == {"solids": 1, "valid": True, "volume": pytest.approx(r["volume"], rel=1e-5)}
+    step = r["step"]   # read back: the same faces through the same vertices (volumes: OCC's integration, ~1e-4)
+    assert step["solids"] == 1 and step["valid"] and step["faces"][0] == step["faces"][1] and step["gap"] < 1e-6
+    assert step["volume"] == pytest.approx(r["volume"], rel=5e-4)
     assert "rate 3.304 N/mm" in r["summary"] and "solid height" in r["summary"] and "warning" not in r["summary"]
     assert r["hidden"] == [] and r["warning"] == ""
 

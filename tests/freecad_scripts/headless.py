@@ -320,7 +320,9 @@ def spring():
         "rate": obj.Rate, "ref_rate": ref.rate, "solid_height": obj.SolidHeight.Value, "ref_solid": ref.solid_height,
         "wire_length": obj.WireLength.Value, "ref_wire": ref.wire_length, "segments": obj.HelixSegments,
         "ref_segments": len(ref.centerline), "volume": shape.Volume, "summary": obj.Proxy.summary(obj),
-        "step": {"solids": len(back.Solids), "valid": back.isValid(), "volume": back.Volume},
+        "step": {"solids": len(back.Solids), "valid": back.isValid(), "volume": back.Volume,
+                 "faces": [len(back.Faces), len(shape.Faces)],
+                 "gap": max(back.distToShape(Part.Vertex(v.Point))[0] for v in shape.Vertexes)},
         "hidden": hidden(obj), "warning": obj.Warning}
     obj.Pitch = "0:1, 0.5:2, 1:1"
     obj.FreeLength = 70.0
