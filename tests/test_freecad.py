@@ -363,6 +363,27 @@ def test_compression_spring_variable_pitch_touching_coils_and_bad_input(headless
     assert left["z"][0] > -1e-7 and left["z"][1] < 50.0 + 1e-7 and left["mirror_gap"] < 1e-7
 
 
+def test_freecad_reads_the_spring_commands_step_solid_and_one_wire(tmp_path):
+    """The STEP files of `geomspline spring` (written with OCP) read by FreeCAD: one valid
+    solid ground flat at 0 and L0, the centreline one wire of every segment."""
+    pytest.importorskip("build123d", reason="the spring command's STEP output needs OCP (build123d)")
+    freecadcmd, = _need(("freecadcmd", "FreeCADCmd"))
+    from geomspline.cli import main
+    from geomspline.springs import compression_spring
+
+    assert main(["spring", "-q", "--mean-diameter", "20", "--wire-diameter", "2", "--free-length", "50",
+                 "--active-coils", "6", "--pitch", "0:1, 1:2", "-o", str(tmp_path / "spring.step"),
+                 "--centerline", str(tmp_path / "spring-axis.step")]) == 0
+    spring = compression_spring(20.0, 2.0, 50.0, 6, pitch=[(0, 1), (1, 2)])
+    r, _ = _run_freecad([freecadcmd], SCRIPTS / "step_import.py", tmp_path, 120)
+    assert r["solids"] == 1 and r["valid"] and r["flats"] == [0.0, 50.0]
+    wire = np.pi * 2.0**2 / 4 * spring.wire_length      # less the ground-off ends, under half a wire turn each
+    assert wire - np.pi * 20.0 * np.pi * 2.0**2 / 4 < r["volume"] < wire
+    assert r["wires"] == 1 and r["wire_edges"] == r["edges"] == len(spring.centerline)
+    assert r["length"] == pytest.approx(spring.wire_length, rel=1e-9)
+    np.testing.assert_allclose(np.array(r["ends"])[:, 2], [0.0, 50.0], atol=1e-7)
+
+
 def test_scattered_surface_is_a_bspline_face_within_its_tolerance_of_the_data(headless):
     r = section(headless, "surface")
     for method in ("ThinPlate", "Shepard"):
