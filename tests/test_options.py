@@ -76,9 +76,12 @@ def test_range_is_what_the_library_accepts(method, opt):
         RUN[method]({opt.key: opt.check(opt.initial)})
 
 
-def test_spring_density_is_the_librarys_in_kg_per_cubic_metre():
-    library = inspect.signature(compression_spring).parameters["density"].default
-    assert option("spring", "density").default * KG_PER_M3 == pytest.approx(library, rel=1e-15)
+def test_spring_density_is_the_librarys_in_kg_per_cubic_metre_and_the_tol_in_the_help_is_its():
+    from geomspline.cli import SPRING_DEFAULT_TOL
+
+    library = inspect.signature(compression_spring).parameters
+    assert option("spring", "density").default * KG_PER_M3 == pytest.approx(library["density"].default, rel=1e-15)
+    assert SPRING_DEFAULT_TOL == library["tol"].default
 
 
 def test_command_line_defaults_are_the_options():
