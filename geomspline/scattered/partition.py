@@ -12,7 +12,15 @@ from . import _tps_kernel as _tk
 from .quadtree import DEPTH, MAX_NESTING, quadtree_leaves
 from .tps import normalisation
 
-__all__ = ["PartitionOfUnityTPS"]
+__all__ = ["PartitionOfUnityTPS", "OutOfReach"]
+
+
+class OutOfReach(Exception):
+    """A patch of a :meth:`PartitionOfUnityTPS.piece` needs sites beyond its reach."""
+
+    def __init__(self, patch, radius):
+        super().__init__(f"patch {patch} needs the sites within {radius:.6g} quadtree units")
+        self.patch, self.radius = patch, radius
 
 
 def _bump(t):
@@ -96,6 +104,43 @@ class PartitionOfUnityTPS:
         self.xy, self.f = as_scattered_data(xy, f, min_points=3)
         n = self.xy.shape[0]
         self.smoothing = as_smoothing(smoothing, n)
+        self._set_options(leaf_size, overlap, margin, min_points, n)
+        shift, scale = normalisation(self.xy)
+        u = (self.xy - shift) / scale
+        _tk.pick_pivots(u)  # ValueError if all sites are collinear
+        self._set_box(shift, scale, u.min(axis=0), u.max(axis=0))
+        z = self.quadtree_coordinates(self.xy)
+        leaves = quadtree_leaves(self.cells(z), self._mx, self._my, self.leaf_size, self.border_leaf_size)
+        geometry = self.patch_geometry(leaves)
+        self._fit(geometry, np.arange(len(leaves[0]), dtype=np.intp), z, u, self.f, n, int(_level))
+
+    @classmethod
+    def piece(cls, layout, leaves, ids, xy, f, reach):
+        """Patches ``ids`` of a partition (``layout`` = :meth:`layout` of the whole, its
+        quadtree ``leaves``), fitted to sites ``xy``, ``f`` that hold every site of the
+        box ``reach`` (quadtree coordinates (x0, x1, y0, y1), +-inf where it ends at the
+        data's box): the same local fits as the whole partition's, or
+        :class:`OutOfReach` when one needs a site beyond ``reach``.  The pieces of a
+        partition sum (:meth:`accumulate`) to the whole (the tiles of ``TiledSurface``)."""
+        self = cls.__new__(cls)
+        self.xy, self.f = np.ascontiguousarray(xy, dtype=float), np.ascontiguousarray(f, dtype=float)
+        self.smoothing = layout["smoothing"]
+        self._set_options(layout["leaf_size"], layout["overlap"], layout["margin"], layout["min_points"],
+                          layout["n"])
+        self._set_box(layout["shift"], layout["scale"], layout["umin"], layout["umax"])
+        z = self.quadtree_coordinates(self.xy)
+        u = (self.xy - self._shift) / self._scale
+        self._reach = np.asarray(reach, dtype=float)
+        self._fit(self.patch_geometry(leaves), np.asarray(ids, dtype=np.intp), z, u, self.f, layout["n"], 0)
+        return self
+
+    def layout(self):
+        """What :meth:`piece` needs of this partition besides its leaves (a dict)."""
+        return dict(smoothing=self.smoothing, leaf_size=self.leaf_size, overlap=self.overlap,
+                    margin=self.margin, min_points=self.min_points, n=self._n_all,
+                    shift=self._shift, scale=self._scale, umin=self._umin, umax=self._umax)
+
+    def _set_options(self, leaf_size, overlap, margin, min_points, n):
         leaf_size = int(leaf_size)
         if leaf_size < 1:
             raise ValueError(f"leaf_size must be >= 1, got {leaf_size}")
@@ -109,57 +154,92 @@ class PartitionOfUnityTPS:
         if min_points < 3:
             raise ValueError(f"min_points must be >= 3, got {min_points}")
         self.leaf_size, self.overlap, self.margin = leaf_size, overlap, margin
-        self.min_points = min_points = min(min_points, n)
+        self.min_points = min(min_points, n)
+        self.border_leaf_size = max(1, leaf_size // self._border_leaf_factor)
+        self._n_all = n
 
-        shift, scale = normalisation(self.xy)
-        u = (self.xy - shift) / scale
-        _tk.pick_pivots(u)  # ValueError if all sites are collinear
-        self._shift, self._scale = shift, scale
-
-        # the box: the bounding box, a hair larger, cut into mx x my top cells
-        lo = u.min(axis=0)
-        width = u.max(axis=0) - lo
+    def _set_box(self, shift, scale, umin, umax):
+        """The box: the bounding box (umin, umax in normalised coordinates), a hair
+        larger, cut into mx x my nearly square top cells."""
+        self._shift, self._scale = np.asarray(shift, dtype=float), float(scale)
+        self._umin, self._umax = np.asarray(umin, dtype=float), np.asarray(umax, dtype=float)
+        lo = self._umin
+        width = self._umax - lo
         pad = 1e-9 * float(width.max())
         lo = lo - pad
         width = width + 2 * pad
         ratio = float(width[0] / width[1])
         mx = int(min(1024, max(1, round(ratio))))
         my = int(min(1024, max(1, round(1.0 / ratio))))
-        unit = width / (np.array([mx, my], dtype=float) * (1 << DEPTH))
-        self._lo, self._unit = lo, unit
+        self._lo = lo
+        self._unit = width / (np.array([mx, my], dtype=float) * (1 << DEPTH))
+        self._mx, self._my = mx, my
         self._zmax = np.array([mx << DEPTH, my << DEPTH], dtype=float)
-        z = (u - lo) / unit  # quadtree coordinates: cells are integer squares
+        self._reach = None
+
+    def quadtree_coordinates(self, xy):
+        """Sites (N, 2) in the caller's coordinates -> quadtree coordinates (cells are
+        integer squares, the box is [0, zmax])."""
+        return ((np.asarray(xy, dtype=float) - self._shift) / self._scale - self._lo) / self._unit
+
+    def cells(self, z):
+        """Integer quadtree cells of quadtree coordinates z (clipped into the box)."""
         ic = np.floor(z).astype(np.int64)
-        ic[:, 0] = np.clip(ic[:, 0], 0, (mx << DEPTH) - 1)
-        ic[:, 1] = np.clip(ic[:, 1], 0, (my << DEPTH) - 1)
-        blf = max(1, leaf_size // self._border_leaf_factor)
-        lev, ix, iy = quadtree_leaves(ic, mx, my, leaf_size, blf)
+        ic[:, 0] = np.clip(ic[:, 0], 0, (self._mx << DEPTH) - 1)
+        ic[:, 1] = np.clip(ic[:, 1], 0, (self._my << DEPTH) - 1)
+        return ic
+
+    def patch_geometry(self, leaves):
+        """Centres cz, weight supports R, fit regions Rf, inward depths and border flags
+        (-x, +x, -y, +y) of the patches on quadtree ``leaves`` (level, ix, iy)."""
+        lev, ix, iy = leaves
+        mx, my = self._mx, self._my
         w = np.int64(1) << (DEPTH - lev)
         cz = np.column_stack([ix + 0.5 * w, iy + 0.5 * w])
         half = 0.5 * w.astype(float)
-        # border flags: -x, +x, -y, +y
         border = np.column_stack([ix == 0, ix + w == (mx << DEPTH), iy == 0, iy + w == (my << DEPTH)])
-
-        tree = cKDTree(z)
-        R = overlap * half  # weight supports (Chebyshev half-widths, z units)
-        Rf = margin * R     # fit regions
+        R = self.overlap * half  # weight supports (Chebyshev half-widths, z units)
+        Rf = self.margin * R     # fit regions
         onb = border.any(axis=1)
-        Rf[onb] = max(margin, self._border_margin) * R[onb]
+        Rf[onb] = max(self.margin, self._border_margin) * R[onb]
         depth = np.where(onb, max(1.0, self._border_depth) * R, np.inf)
-        lists = tree.query_ball_point(cz, Rf, p=np.inf, return_sorted=True)
+        return cz, R, Rf, depth, border
+
+    def _room(self, c):
+        """How far (Chebyshev, z units) a square around c may reach inside ``_reach``."""
+        if self._reach is None:
+            return np.inf
+        x0, x1, y0, y1 = self._reach
+        return min(c[0] - x0, x1 - c[0], c[1] - y0, y1 - c[1])
+
+    def _need(self, k, r):
+        """OutOfReach unless patch k's square of half-width r lies within reach."""
+        if r > self._room(self._cz[k]):
+            raise OutOfReach(int(self._ids[k]), float(r))
+
+    def _fit(self, geometry, ids, z, u, f, n, level):
+        """Fit the patches ``ids`` of ``geometry`` to the sites z/u (quadtree / normalised
+        coordinates), values f; n sites in the whole partition."""
+        cz, R, Rf, depth, border = (a[ids] for a in geometry)
+        leaf_size, min_points, scale = self.leaf_size, self.min_points, self._scale
+        tree = cKDTree(z)
+        K = cz.shape[0]
+        self._ids = ids
+        self._tree_z, self._z, self._u, self._n = tree, z, u, n
+        self._cz, self._R, self._Rf, self._depth, self._border = cz, R, Rf, depth, border
+        for k in range(K):
+            self._need(k, Rf[k])
+        lists = tree.query_ball_point(cz, Rf, p=np.inf, return_sorted=True) if K else []
 
         lam = np.asarray(self.smoothing)
         local_rtol = 1e-2
         cap = max(8 * leaf_size, 4 * min_points)
-        K = cz.shape[0]
-        cu = cz * unit + lo
-        self._tree_z, self._z, self._u, self._n = tree, z, u, n
-        self._cz, self._R, self._Rf, self._depth, self._border = cz, R, Rf, depth, border
+        cu = cz * self._unit + self._lo
 
         sites, coefs = [], []
         gs, su, vc = np.empty((K, 3)), np.empty(K), np.empty((K, 2))
         self._nested = {}
-        self._level = level = int(_level)
+        self._level = level
         lam_is_array = lam.ndim > 0
         empty, overflow = [], []
         with _tk.blas_single_thread():  # thousands of small factorisations
@@ -190,7 +270,7 @@ class PartitionOfUnityTPS:
                 lam_k = lam[idx] if lam_is_array else float(lam)
                 model = None
                 if idx.size <= cap:
-                    model = self._local_fit(u[idx], self.f[idx], lam_k, scale)
+                    model = self._local_fit(u[idx], f[idx], lam_k, scale)
                 if model is None:
                     # too many sites in the support (a quadtree leaf at the depth limit) or
                     # a multiscale neighbourhood: the sites of the weight support alone,
@@ -207,9 +287,9 @@ class PartitionOfUnityTPS:
                         gs[k], vc[k], su[k] = 0.0, 0.0, 1.0
                         continue
                     lam_k = lam[idx] if lam_is_array else float(lam)
-                    model = self._local_fit(u[idx], self.f[idx], lam_k, scale)
+                    model = self._local_fit(u[idx], f[idx], lam_k, scale)
                     if model is None:
-                        model = self._nested_fit(u[idx], self.f[idx], lam_k, scale, level, k)
+                        model = self._nested_fit(u[idx], f[idx], lam_k, scale, level, k)
                 v, e, g, c_k, s_k = model
                 sites.append(v)
                 coefs.append(e)
@@ -218,12 +298,15 @@ class PartitionOfUnityTPS:
             idx = np.unique(np.concatenate([overflow[i][1] for i in group]))
             lam_k = lam[idx] if lam_is_array else float(lam)
             with _tk.blas_single_thread():
-                self._nested_fit(u[idx], self.f[idx], lam_k, scale, level, overflow[group[0]][0])
+                self._nested_fit(u[idx], f[idx], lam_k, scale, level, overflow[group[0]][0])
             for i in group[1:]:
                 self._nested[overflow[i][0]] = self._nested[overflow[group[0]][0]]
         if empty:
             empty = np.array(empty, dtype=np.intp)
-            gs[empty], vc[empty], su[empty] = self._planes(u, self.f, tree.query(cz[empty], k=min_points)[1])
+            dist, near = tree.query(cz[empty], k=min_points)
+            for k, d in zip(empty.tolist(), np.max(dist.reshape(len(empty), -1), axis=1).tolist()):
+                self._need(k, d)
+            gs[empty], vc[empty], su[empty] = self._planes(u, f, near)
         del self._tree_z, self._z, self._u, self._n, self._Rf, self._depth
         self._cz, self._cu, self._R, self._su, self._vc, self._border = cz, cu, R, su, vc, border
         sizes = np.array([len(v) for v in sites], dtype=np.intp)
@@ -232,8 +315,10 @@ class PartitionOfUnityTPS:
         self._coefs = np.concatenate(coefs)
         self._g = gs
         self.n_patches = K
-        self.patch_centers = cu * scale + shift
-        self.patch_half_widths = R[:, None] * unit[None, :] * scale
+        self.patch_ids = ids
+        self.patch_centers = cu * scale + self._shift
+        self.patch_half_widths = R[:, None] * self._unit[None, :] * scale
+        self.overflow_ids = ids[[k for k, _ in overflow]]  # patches fitted by shared nested fits
         self.patch_sizes = sizes
         for k, nested in self._nested.items():
             self.patch_sizes[k] = nested.xy.shape[0]
@@ -338,7 +423,7 @@ class PartitionOfUnityTPS:
         TPS (its own quadtree, normalised to these sites, resolves another 2^20)."""
         if level >= MAX_NESTING or uu.shape[0] < 3:
             raise _tk.SingularSystemError(
-                f"PartitionOfUnityTPS: patch {k} ({uu.shape[0]} sites) cannot be fitted even "
+                f"PartitionOfUnityTPS: patch {self._ids[k]} ({uu.shape[0]} sites) cannot be fitted even "
                 f"after {level} nested levels: near-duplicate sites with different values?")
         smoothing = np.asarray(lam) / scale**2 if np.ndim(lam) else float(lam) / scale**2
         nested = PartitionOfUnityTPS(uu, ff, smoothing=smoothing, leaf_size=self.leaf_size,
@@ -364,6 +449,7 @@ class PartitionOfUnityTPS:
                 dk = float(np.max(tree.query(cz, k=min_points, p=np.inf)[0]))
                 rf = max(1.1 * rf, dk * (1 + 1e-9))
                 dep = max(1.5 * dep, dk * (1 + 1e-9))
+            self._need(k, rf)
             grown = np.asarray(tree.query_ball_point(cz, rf, p=np.inf, return_sorted=True),
                                dtype=np.intp)
             if b.any() and grown.size:
@@ -426,7 +512,9 @@ class PartitionOfUnityTPS:
                 out[a:b] = self._eval(q[a:b])
         return finite_surface_values(out, q).reshape(lead)
 
-    def _eval(self, q):
+    def accumulate(self, q):
+        """Sums of w_k F_k and of w_k over this partition's patches at query points q
+        (M, 2): (num, den), F = num / den (for a :meth:`piece`, its share of both)."""
         u = (q - self._shift) / self._scale
         z = (u - self._lo) / self._unit
         # candidates from the query clipped into the box (a superset of the patches
@@ -450,8 +538,14 @@ class PartitionOfUnityTPS:
             val = self._local(k, u[idx])
             num[idx] += w * val
             den[idx] += w
+        return num, den
+
+    def _eval(self, q):
+        num, den = self.accumulate(q)
         bad = den <= 0
         if bad.any():  # pragma: no cover - the cover argument says this cannot happen
+            u = (q - self._shift) / self._scale
+            z = (u - self._lo) / self._unit
             sel_all = np.flatnonzero(bad)
             kk_all = np.argmin(cdist(z[bad], self._cz, "chebyshev"), axis=1)
             for kk in np.unique(kk_all):
