@@ -122,16 +122,23 @@ class PartitionOfUnityTPS:
         data's box): the same local fits as the whole partition's, or
         :class:`OutOfReach` when one needs a site beyond ``reach``.  The pieces of a
         partition sum (:meth:`accumulate`) to the whole (the tiles of ``TiledSurface``)."""
-        self = cls.__new__(cls)
+        self = cls.frame(layout)
         self.xy, self.f = np.ascontiguousarray(xy, dtype=float), np.ascontiguousarray(f, dtype=float)
-        self.smoothing = layout["smoothing"]
-        self._set_options(layout["leaf_size"], layout["overlap"], layout["margin"], layout["min_points"],
-                          layout["n"])
-        self._set_box(layout["shift"], layout["scale"], layout["umin"], layout["umax"])
         z = self.quadtree_coordinates(self.xy)
         u = (self.xy - self._shift) / self._scale
         self._reach = np.asarray(reach, dtype=float)
         self._fit(self.patch_geometry(leaves), np.asarray(ids, dtype=np.intp), z, u, self.f, layout["n"], 0)
+        return self
+
+    @classmethod
+    def frame(cls, layout):
+        """The options, box and quadtree coordinates of a partition (a :meth:`layout`),
+        no patches: what the workers of ``TiledSurface`` bin and count sites with."""
+        self = cls.__new__(cls)
+        self.smoothing = layout["smoothing"]
+        self._set_options(layout["leaf_size"], layout["overlap"], layout["margin"], layout["min_points"],
+                          layout["n"])
+        self._set_box(layout["shift"], layout["scale"], layout["umin"], layout["umax"])
         return self
 
     def layout(self):

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-__all__ = ["DEPTH", "MAX_NESTING", "morton", "quadtree_leaves"]
+__all__ = ["DEPTH", "MAX_NESTING", "morton", "quadtree_leaves", "cell_codes", "count_in_cells"]
 
 DEPTH = 20  # quadtree depth limit below a top cell (2^20 cells per side)
 MAX_NESTING = 4  # nested partitions of unity (each resolves another 2^20 in scale)
@@ -51,19 +51,32 @@ def _split(lev, ix, iy):
             (iy[:, None] + h[:, None] * _CHILD_Y).ravel())
 
 
-def quadtree_leaves(icoord, mx, my, leaf_size, border_leaf_size):
+def cell_codes(icoord, my):
+    """Sorted keys of integer point coordinates (the input of :func:`count_in_cells`)."""
+    return np.sort(_code(icoord[:, 0], icoord[:, 1], my))
+
+
+def count_in_cells(codes, start, size):
+    """How many of the sorted keys ``codes`` lie in each cell [start, start + size)."""
+    return np.searchsorted(codes, start + size) - np.searchsorted(codes, start)
+
+
+def quadtree_leaves(icoord, mx, my, leaf_size, border_leaf_size, *, count=None):
     """Adaptive, 2:1-balanced quadtree over ``mx`` x ``my`` square top cells.
 
     Parameters
     ----------
     icoord : (N, 2) integer ndarray
-        Point coordinates in [0, mx 2^DEPTH) x [0, my 2^DEPTH).
+        Point coordinates in [0, mx 2^DEPTH) x [0, my 2^DEPTH) (None with ``count``).
     mx, my : int
         Top cells along x and y.
     leaf_size : int
         A cell is split while it holds more points than this ...
     border_leaf_size : int
         ... or than this, for cells on the border of the whole box.
+    count : callable, keyword-only
+        ``count(start, size)`` -> points in the cells of keys [start, start + size)
+        (:func:`count_in_cells` summed over chunks of points held elsewhere).
 
     Returns
     -------
@@ -79,7 +92,11 @@ def quadtree_leaves(icoord, mx, my, leaf_size, border_leaf_size):
     >>> int(level.min()), int(((1 << (2 * DEPTH)) >> (2 * level)).sum()) == 1 << (2 * DEPTH)  # they tile the cell
     (1, True)
     """
-    codes = np.sort(_code(icoord[:, 0], icoord[:, 1], my))
+    if count is None:
+        codes = cell_codes(icoord, my)
+
+        def count(start, size):
+            return count_in_cells(codes, start, size)
     tx, ty = np.meshgrid(np.arange(mx, dtype=np.int64), np.arange(my, dtype=np.int64),
                          indexing="ij")
     lev = np.zeros(mx * my, dtype=np.int64)
@@ -90,8 +107,7 @@ def quadtree_leaves(icoord, mx, my, leaf_size, border_leaf_size):
     while lev.size:
         w = np.int64(1) << (DEPTH - lev)
         start = _code(ix, iy, my)
-        cnt = (np.searchsorted(codes, start + (w * w).astype(np.uint64))
-               - np.searchsorted(codes, start))
+        cnt = count(start, (w * w).astype(np.uint64))
         border = (ix == 0) | (iy == 0) | (ix + w == XT) | (iy + w == YT)
         limit = np.where(border, border_leaf_size, leaf_size)
         split = (cnt > limit) & (lev < DEPTH)

@@ -1,0 +1,362 @@
+"""Tiled scattered-data surfaces on dask.distributed: the partition of unity of
+:class:`PartitionOfUnityTPS` (Wang & Wang, Computational Geometry, §6.5, (6.5.4) in
+every patch; the blending is beyond the book) with its patches fitted tile by tile on
+the workers of a cluster.  dask is imported when a surface is made, never at import.
+
+Every step that looks at the points runs where they are read (a task per chunk); the
+client holds sums: the bounding box, the quadtree's cell counts, the patch geometry.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+
+import numpy as np
+
+from ..validation import _duplicate_groups, as_query_points, as_smoothing, finite_surface_values
+from .partition import OutOfReach, PartitionOfUnityTPS
+from .quadtree import cell_codes, count_in_cells, quadtree_leaves
+
+__all__ = ["TiledSurface", "TileError", "local_client"]
+
+#: a tile loads the sites within this many fit-region half-widths of its patches, then
+#: (for a patch that grows past it: sparse data) the next factors, then fails
+REACH_FACTORS = (2.0, 6.0, 18.0)
+
+
+class TileError(ValueError):
+    """A tile that cannot be fitted from its data (the message names the tile)."""
+
+
+# -- tasks (run on the workers) ----------------------------------------------------
+def _array_chunk(xyz):
+    return np.ascontiguousarray(xyz, dtype=float).reshape(-1, 3)
+
+
+def _stats(xyz):
+    """(count, xy min, xy max) of a chunk."""
+    if len(xyz) == 0:
+        return 0, None, None
+    return len(xyz), xyz[:, :2].min(axis=0), xyz[:, :2].max(axis=0)
+
+
+def _codes(xyz, layout):
+    frame = PartitionOfUnityTPS.frame(layout)
+    return cell_codes(frame.cells(frame.quadtree_coordinates(xyz[:, :2])), frame._my)
+
+
+def _count(codes, start, size):
+    return count_in_cells(codes, start, size)
+
+
+def _cut(xyz, layout, boxes):
+    """The chunk's sites within each box (x0, x1, y0, y1) of quadtree coordinates."""
+    z = PartitionOfUnityTPS.frame(layout).quadtree_coordinates(xyz[:, :2])
+    out = []
+    for x0, x1, y0, y1 in boxes:
+        m = (z[:, 0] >= x0) & (z[:, 0] <= x1) & (z[:, 1] >= y0) & (z[:, 1] <= y1)
+        out.append(xyz[m])
+    return out
+
+
+def _fit_tile(layout, leaves, ids, name, reach, *parts):
+    """The PartitionOfUnityTPS piece of one tile: its patches on the sites in reach."""
+    xyz = np.concatenate(parts) if parts else np.empty((0, 3))
+    groups = _duplicate_groups(xyz[:, :2])
+    if groups:
+        p = xyz[groups[0][0]]
+        more = f" (and {len(groups) - 1} more)" if len(groups) > 1 else ""
+        raise TileError(f"tile {name}: duplicate sites at ({p[0]:.17g}, {p[1]:.17g}){more}: remove or average them")
+    try:
+        return PartitionOfUnityTPS.piece(layout, leaves, ids, xyz[:, :2], xyz[:, 2], reach)
+    except OutOfReach as exc:
+        exc.sites = len(xyz)
+        raise
+    except ValueError as exc:  # a degenerate cluster: SingularSystemError and its kind
+        raise TileError(f"tile {name}: {exc}") from None
+
+
+def _partial(piece, q):
+    return piece.accumulate(q)
+
+
+def _tile_face(pieces, rect, tol, max_knots):
+    """The B-spline face (``fit_bspline_surface``) of the surface over one tile's
+    rectangle, from the pieces whose weights reach it (its own first)."""
+    from .surface import fit_bspline_surface
+
+    def surface(q):
+        num, den = np.zeros(len(q)), np.zeros(len(q))
+        for p in pieces:
+            a, b = p.accumulate(q)
+            num += a
+            den += b
+        return num / den
+
+    x0, x1, y0, y1 = rect
+    xy = pieces[0].xy
+    xy = xy[(xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)]
+    z = surface(xy) if len(xy) else np.empty(0)
+    return fit_bspline_surface(xy, z, tol, bounds=rect, start=16, max_knots=max_knots, function=surface)
+
+
+# -- the client side -----------------------------------------------------------------
+def local_client(workers=2):
+    """A dask ``Client`` on a new ``LocalCluster`` of ``workers`` processes, one thread
+    each (close both with ``client.close(); client.cluster.close()``)."""
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
+                           dashboard_address=":0")
+    return Client(cluster)
+
+
+class TiledSurface:
+    """:class:`PartitionOfUnityTPS` fitted and evaluated tile by tile on dask.distributed.
+
+    The quadtree, its patches and their local thin-plate splines are those of
+    ``PartitionOfUnityTPS(xy, z, ...)`` on the same points and options; the patches are
+    grouped by their centres into a grid of tiles, each fitted as one task on the sites
+    within reach of its patches (sites that the task's chunk tasks cut out where the
+    points were read); every evaluation sums the tiles' shares of the blend (6.5.4 per
+    patch, blended by the partition of unity), so the surface is the whole partition's:
+    equal to it up to rounding, C^1 across tile borders as across patch borders, and
+    the same for any number of workers or task order.
+
+    Parameters
+    ----------
+    points : PointCloud or (N, 3) array_like
+        A :class:`geomspline.pointcloud.PointCloud` (read chunk by chunk on the workers)
+        or x, y, z points (cut into chunks and sent to the cluster).
+    client : distributed.Client, keyword-only
+        Default: :func:`local_client` with ``workers`` processes (closed by :meth:`close`).
+    workers : int, keyword-only
+        Workers of the default local cluster (default 2).
+    tiles : (nx, ny), keyword-only
+        The tile grid; default about ``tile_points`` sites a tile.
+    tile_points : int, keyword-only
+        Sites per tile for the default grid (default 250,000).
+    smoothing, leaf_size, overlap, margin, min_points : as for PartitionOfUnityTPS
+        (smoothing a scalar).
+    progress : callable, keyword-only
+        ``progress(done, total)`` as tiles are fitted.
+
+    Attributes
+    ----------
+    n, tile_grid, tile_names, tile_rects (T, 4) (x0, x1, y0, y1 of each tile),
+    tile_sites (T,) (sites each tile's task loaded), n_patches, bounds (of the data).
+
+    Raises
+    ------
+    TileError
+        A tile that cannot be fitted from its data: its patches need sites beyond its
+        reach (too few points near it), duplicate sites, a degenerate cluster.
+    ValueError
+        For fewer than 3 points or options out of range.
+    """
+
+    def __init__(self, points, *, client=None, workers=2, tiles=None, tile_points=250_000,
+                 smoothing=0.0, leaf_size=48, overlap=1.5, margin=1.6, min_points=24,
+                 progress=None, chunk_points=1 << 18):
+        self._own = client is None
+        self.client = client = local_client(workers) if client is None else client
+        try:
+            self._build(points, tiles, tile_points, as_smoothing(smoothing, 1), leaf_size, overlap,
+                        margin, min_points, progress, int(chunk_points))
+        except BaseException:
+            self.close()
+            raise
+
+    def _build(self, points, tiles, tile_points, smoothing, leaf_size, overlap, margin, min_points,
+               progress, chunk_points):
+        client = self.client
+        chunks = self._chunks(points, chunk_points)
+        stats = [s for s in client.gather(client.map(_stats, chunks)) if s[0]]
+        n = sum(s[0] for s in stats)
+        if n < 3:
+            raise ValueError(f"at least 3 data points are needed, got {n}")
+        lo = np.min([s[1] for s in stats], axis=0)
+        hi = np.max([s[2] for s in stats], axis=0)
+        shift = 0.5 * (lo + hi)  # as normalisation() does: min/max are exact, so is this
+        scale = 0.5 * float(np.max(hi - lo))
+        if not scale > 0:
+            scale = 1.0
+        layout = dict(smoothing=smoothing, leaf_size=leaf_size, overlap=overlap, margin=margin,
+                      min_points=min_points, n=n, shift=shift, scale=scale,
+                      umin=(lo - shift) / scale, umax=(hi - shift) / scale)
+        frame = PartitionOfUnityTPS.frame(layout)  # validates the options
+        layout = frame.layout()
+        self.n, self.bounds, self._frame = n, (lo[0], hi[0], lo[1], hi[1]), frame
+
+        codes = client.map(_codes, chunks, layout=layout)
+
+        def count(start, size):
+            return sum(client.gather(client.map(_count, codes, start=start, size=size)))
+
+        leaves = quadtree_leaves(None, frame._mx, frame._my, frame.leaf_size, frame.border_leaf_size, count=count)
+        del codes
+        cz, R, Rf, _, _ = frame.patch_geometry(leaves)
+        self.n_patches = len(cz)
+        zmax = frame._zmax
+        if tiles is None:
+            t = max(1, math.ceil(n / int(tile_points)))
+            tx = max(1, round(math.sqrt(t * zmax[0] / zmax[1])))
+            tiles = (tx, max(1, math.ceil(t / tx)))
+        tx, ty = (int(v) for v in tiles)
+        if tx < 1 or ty < 1:
+            raise ValueError(f"tiles must be two counts >= 1, got {tiles}")
+        cell = np.floor(cz / zmax * [tx, ty]).astype(int)
+        tile_of = np.minimum(cell[:, 0], tx - 1) * ty + np.minimum(cell[:, 1], ty - 1)
+        keep = [t for t in range(tx * ty) if (tile_of == t).any()]  # tiles holding patches
+        self.tile_grid = (tx, ty)
+        self._ids = [np.flatnonzero(tile_of == t) for t in keep]
+        self.tile_names = [f"({t // ty}, {t % ty})" for t in keep]
+        zr = np.array([[t // ty, t // ty + 1, t % ty, t % ty + 1] for t in keep], float) * np.repeat(
+            zmax / [tx, ty], 2)
+        self.tile_rects = self._to_xy(zr)
+        # each tile's share of the blend reaches its patches' weight supports (queries
+        # are clipped into the box first, as the partition does)
+        self._support = np.array([[np.min(cz[i, 0] - R[i]), np.max(cz[i, 0] + R[i]),
+                                   np.min(cz[i, 1] - R[i]), np.max(cz[i, 1] + R[i])] for i in self._ids])
+        leaves_f = client.scatter(leaves, broadcast=True)
+
+        def reach(i, factor):
+            ids = self._ids[i]
+            box = np.array([np.min(cz[ids, 0] - factor * Rf[ids]), np.max(cz[ids, 0] + factor * Rf[ids]),
+                            np.min(cz[ids, 1] - factor * Rf[ids]), np.max(cz[ids, 1] + factor * Rf[ids])])
+            open_ = np.array([box[0] <= 0, box[1] >= zmax[0], box[2] <= 0, box[3] >= zmax[1]])
+            return np.where(open_, [-np.inf, np.inf, -np.inf, np.inf], box)
+
+        def submit(tiles_, level):
+            boxes = [reach(i, REACH_FACTORS[level]) for i in tiles_]
+            cuts = client.map(_cut, chunks, layout=layout, boxes=boxes)
+            out = {}
+            for j, i in enumerate(tiles_):
+                parts = [client.submit(operator.getitem, c, j) for c in cuts]
+                out[client.submit(_fit_tile, layout, leaves_f, self._ids[i], self.tile_names[i], boxes[j],
+                                  *parts)] = (i, level)
+            return out
+
+        from distributed import as_completed
+
+        todo = submit(range(len(self._ids)), 0)
+        self._pieces = [None] * len(self._ids)
+        self.tile_sites = np.zeros(len(self._ids), dtype=np.intp)
+        done = 0
+        queue = as_completed(list(todo))
+        for fut in queue:
+            i, level = todo[fut]
+            if fut.status == "error":
+                exc = fut.exception()
+                if not isinstance(exc, OutOfReach):
+                    raise exc
+                if level + 1 == len(REACH_FACTORS):
+                    raise TileError(
+                        f"tile {self.tile_names[i]} ({self._rect_text(i)}): too few points near it: "
+                        f"{exc} of its centre, beyond the {getattr(exc, 'sites', '?')} sites within "
+                        f"{REACH_FACTORS[-1]:g} fit regions of its patches; use fewer, larger tiles") from None
+                more = submit([i], level + 1)
+                todo.update(more)
+                queue.update(list(more))
+                continue
+            self._pieces[i] = fut
+            done += 1
+            if progress is not None:
+                progress(done, len(self._ids))
+        sizes = client.gather(client.map(lambda p: (len(p.xy), p.overflow_ids), self._pieces))
+        self.tile_sites[:] = [s for s, _ in sizes]
+        self._check_overflow([o for _, o in sizes], cz, R)
+
+    def _check_overflow(self, overflow, cz, R):
+        """Patches fitted by one nested fit must lie in one tile (else refuse)."""
+        owner = {int(k): i for i, ks in enumerate(overflow) for k in ks}
+        ks = np.array(sorted(owner), dtype=np.intp)
+        for a in ks:
+            touch = ks[np.abs(cz[ks] - cz[a]).max(axis=1) < R[ks] + R[a]]
+            other = [owner[int(b)] for b in touch if owner[int(b)] != owner[int(a)]]
+            if other:
+                raise TileError(f"tiles {self.tile_names[owner[int(a)]]} and {self.tile_names[other[0]]}: "
+                                f"a cluster of near-coincident sites spans both; use other tiles")
+
+    def _chunks(self, points, chunk_points):
+        client = self.client
+        specs = getattr(points, "chunks", None)
+        if specs is not None:  # a PointCloud: read on the workers
+            return client.map(points.read, specs)
+        xyz = np.asarray(points, dtype=float)
+        if xyz.ndim != 2 or xyz.shape[1] != 3:
+            raise ValueError(f"points must have shape (N, 3), got shape {xyz.shape}")
+        bad = ~np.isfinite(xyz).all(axis=1)
+        if bad.any():
+            raise ValueError(f"points contain NaN or inf at index {int(np.argmax(bad))}")
+        return [client.scatter(xyz[a:a + chunk_points]) for a in range(0, len(xyz), chunk_points)]
+
+    def _to_xy(self, zr):
+        """Boxes (x0, x1, y0, y1) of quadtree coordinates -> the caller's, clipped to the data."""
+        f = self._frame
+        x = ((zr[:, :2] * f._unit[0] + f._lo[0]) * f._scale + f._shift[0]).clip(self.bounds[0], self.bounds[1])
+        y = ((zr[:, 2:] * f._unit[1] + f._lo[1]) * f._scale + f._shift[1]).clip(self.bounds[2], self.bounds[3])
+        return np.column_stack([x, y])
+
+    def _rect_text(self, i):
+        x0, x1, y0, y1 = self.tile_rects[i]
+        return f"x {x0:.6g}..{x1:.6g}, y {y0:.6g}..{y1:.6g}"
+
+    def _tiles_at(self, q):
+        """For each tile, the indices of the queries q (M, 2) its share reaches."""
+        zc = np.clip(self._frame.quadtree_coordinates(q), 0.0, self._frame._zmax)
+        out = []
+        for x0, x1, y0, y1 in self._support:
+            out.append(np.flatnonzero((zc[:, 0] >= x0) & (zc[:, 0] <= x1) & (zc[:, 1] >= y0) & (zc[:, 1] <= y1)))
+        return out
+
+    def __call__(self, xy, *, chunk=1 << 16):
+        """Evaluate at query points of shape (..., 2); returns shape (...)."""
+        q, lead = as_query_points(xy)
+        out = np.empty(len(q))
+        for a in range(0, len(q), chunk):
+            out[a:a + chunk] = self._evaluate(q[a:a + chunk])
+        return finite_surface_values(out, q).reshape(lead)
+
+    def _evaluate(self, q):
+        client = self.client
+        jobs = [(sel, client.submit(_partial, self._pieces[i], q[sel]))
+                for i, sel in enumerate(self._tiles_at(q)) if len(sel)]
+        num, den = np.zeros(len(q)), np.zeros(len(q))
+        for (sel, _), (a, b) in zip(jobs, client.gather([j for _, j in jobs])):  # in tile order
+            num[sel] += a
+            den[sel] += b
+        if not (den > 0).all():  # the cover argument of PartitionOfUnityTPS says never
+            raise RuntimeError("TiledSurface: a query point outside every patch")
+        return num / den
+
+    def faces(self, tol, *, max_knots=257):
+        """One bicubic B-spline fit (``SurfaceFit``) per tile over its rectangle, each
+        within ``tol`` / 2 of the surface, so neighbouring faces meet within ``tol``;
+        fitted on the workers.  ``geomspline.cad.occ.fit_face`` makes each a face."""
+        client = self.client
+        jobs = []
+        for i, rect in enumerate(self.tile_rects):
+            x0, x1, y0, y1 = rect
+            zr = self._frame.quadtree_coordinates(np.array([[x0, y0], [x1, y1]]))
+            near = [j for j, (a0, a1, b0, b1) in enumerate(self._support)
+                    if j != i and a0 <= zr[1, 0] and a1 >= zr[0, 0] and b0 <= zr[1, 1] and b1 >= zr[0, 1]]
+            pieces = [self._pieces[i]] + [self._pieces[j] for j in near]
+            jobs.append(client.submit(_tile_face, pieces, tuple(rect), 0.5 * float(tol), int(max_knots)))
+        return client.gather(jobs)
+
+    def close(self):
+        """Release the tiles; close the client and cluster if this surface made them."""
+        self._pieces = None
+        if self._own and self.client is not None:
+            cluster = self.client.cluster
+            self.client.close()
+            cluster.close()
+            self.client = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
