@@ -45,6 +45,9 @@ class InputError(ValueError):
         where = self.path if line is None else f"{self.path}:{line}"
         super().__init__(f"{where}: {message}")
 
+    def __reduce__(self):  # raised on a dask worker, re-raised on the client
+        return type(self), (self.path, self.message, self.line)
+
 
 @dataclass
 class Curve:

@@ -18,9 +18,12 @@ __all__ = ["PartitionOfUnityTPS", "OutOfReach"]
 class OutOfReach(Exception):
     """A patch of a :meth:`PartitionOfUnityTPS.piece` needs sites beyond its reach."""
 
-    def __init__(self, patch, radius):
+    def __init__(self, patch, radius, sites=None):
         super().__init__(f"patch {patch} needs the sites within {radius:.6g} quadtree units")
-        self.patch, self.radius = patch, radius
+        self.patch, self.radius, self.sites = patch, radius, sites
+
+    def __reduce__(self):  # raised on a dask worker
+        return type(self), (self.patch, self.radius, self.sites)
 
 
 def _bump(t):

@@ -71,8 +71,7 @@ def _fit_tile(layout, leaves, ids, name, reach, *parts):
     try:
         return PartitionOfUnityTPS.piece(layout, leaves, ids, xyz[:, :2], xyz[:, 2], reach)
     except OutOfReach as exc:
-        exc.sites = len(xyz)
-        raise
+        raise OutOfReach(exc.patch, exc.radius, len(xyz)) from None
     except ValueError as exc:  # a degenerate cluster: SingularSystemError and its kind
         raise TileError(f"tile {name}: {exc}") from None
 
@@ -175,7 +174,8 @@ class TiledSurface:
         stats = [s for s in client.gather(client.map(_stats, chunks)) if s[0]]
         n = sum(s[0] for s in stats)
         if n < 3:
-            raise ValueError(f"at least 3 data points are needed, got {n}")
+            too_few = getattr(points, "too_few", None)
+            raise too_few(n) if too_few else ValueError(f"at least 3 data points are needed, got {n}")
         lo = np.min([s[1] for s in stats], axis=0)
         hi = np.max([s[2] for s in stats], axis=0)
         shift = 0.5 * (lo + hi)  # as normalisation() does: min/max are exact, so is this
@@ -254,7 +254,7 @@ class TiledSurface:
                 if level + 1 == len(REACH_FACTORS):
                     raise TileError(
                         f"tile {self.tile_names[i]} ({self._rect_text(i)}): too few points near it: "
-                        f"{exc} of its centre, beyond the {getattr(exc, 'sites', '?')} sites within "
+                        f"{exc} of its centre, beyond the {exc.sites} sites within "
                         f"{REACH_FACTORS[-1]:g} fit regions of its patches; use fewer, larger tiles") from None
                 more = submit([i], level + 1)
                 todo.update(more)
