@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import operator
+import warnings
 
 import numpy as np
 
@@ -20,9 +21,9 @@ from .quadtree import cell_codes, count_in_cells, quadtree_leaves
 
 __all__ = ["TiledSurface", "TileError", "local_client"]
 
-#: a tile loads the sites within this many fit-region half-widths of its patches, then
-#: (for a patch that grows past it: sparse data) the next factors, then fails
-REACH_FACTORS = (2.0, 6.0, 18.0)
+#: a tile first loads the sites within this many fit-region half-widths of its patches,
+#: then (for a patch that grows past them: sparse data) twice as many, up to ``max_reach``
+FIRST_REACH = 2.0
 
 
 class TileError(ValueError):
@@ -70,10 +71,15 @@ def _fit_tile(layout, leaves, ids, name, reach, *parts):
         raise TileError(f"tile {name}: duplicate sites at ({p[0]:.17g}, {p[1]:.17g}){more}: remove or average them")
     try:
         return PartitionOfUnityTPS.piece(layout, leaves, ids, xyz[:, :2], xyz[:, 2], reach)
-    except OutOfReach as exc:
-        raise OutOfReach(exc.patch, exc.radius, len(xyz)) from None
+    except OutOfReach as exc:  # a result, not an error: the client loads more
+        return OutOfReach(exc.patch, exc.radius, len(xyz))
     except ValueError as exc:  # a degenerate cluster: SingularSystemError and its kind
         raise TileError(f"tile {name}: {exc}") from None
+
+
+def _summary(piece):
+    """(sites loaded, overflow patch ids) of a fitted tile, or its OutOfReach."""
+    return piece if isinstance(piece, OutOfReach) else (len(piece.xy), piece.overflow_ids)
 
 
 def _partial(piece, q):
@@ -138,6 +144,10 @@ class TiledSurface:
         Sites per tile for the default grid (default 250,000).
     smoothing, leaf_size, overlap, margin, min_points : as for PartitionOfUnityTPS
         (smoothing a scalar).
+    max_reach : float, keyword-only
+        A tile's task loads the sites within 2 fit-region half-widths of its patches,
+        and where a patch must grow past them (sparse data), within 4, 8, ... up to this
+        (default 8): the bound on the sites a task holds.  Past it, ``TileError``.
     progress : callable, keyword-only
         ``progress(done, total)`` as tiles are fitted.
 
@@ -157,18 +167,18 @@ class TiledSurface:
 
     def __init__(self, points, *, client=None, workers=2, tiles=None, tile_points=250_000,
                  smoothing=0.0, leaf_size=48, overlap=1.5, margin=1.6, min_points=24,
-                 progress=None, chunk_points=1 << 18):
+                 max_reach=8.0, progress=None, chunk_points=1 << 18):
         self._own = client is None
         self.client = client = local_client(workers) if client is None else client
         try:
             self._build(points, tiles, tile_points, as_smoothing(smoothing, 1), leaf_size, overlap,
-                        margin, min_points, progress, int(chunk_points))
+                        margin, min_points, float(max_reach), progress, int(chunk_points))
         except BaseException:
             self.close()
             raise
 
     def _build(self, points, tiles, tile_points, smoothing, leaf_size, overlap, margin, min_points,
-               progress, chunk_points):
+               max_reach, progress, chunk_points):
         client = self.client
         chunks = self._chunks(points, chunk_points)
         stats = [s for s in client.gather(client.map(_stats, chunks)) if s[0]]
@@ -228,45 +238,55 @@ class TiledSurface:
             open_ = np.array([box[0] <= 0, box[1] >= zmax[0], box[2] <= 0, box[3] >= zmax[1]])
             return np.where(open_, [-np.inf, np.inf, -np.inf, np.inf], box)
 
+        if not max_reach >= 1.0:
+            raise ValueError(f"max_reach must be >= 1, got {max_reach}")
+        factors = [min(FIRST_REACH, max_reach)]
+        while factors[-1] < max_reach:
+            factors.append(min(2 * factors[-1], max_reach))
+
         def submit(tiles_, level):
-            boxes = [reach(i, REACH_FACTORS[level]) for i in tiles_]
+            boxes = [reach(i, factors[level]) for i in tiles_]
             cuts = client.map(_cut, chunks, layout=layout, boxes=boxes)
-            out = {}
+            out = []
             for j, i in enumerate(tiles_):
                 parts = [client.submit(operator.getitem, c, j) for c in cuts]
-                out[client.submit(_fit_tile, layout, leaves_f, self._ids[i], self.tile_names[i], boxes[j],
-                                  *parts)] = (i, level)
+                out.append((i, client.submit(_fit_tile, layout, leaves_f, self._ids[i], self.tile_names[i],
+                                             boxes[j], *parts)))
             return out
 
         from distributed import as_completed
 
-        todo = submit(range(len(self._ids)), 0)
+        todo = {}  # summary future -> (tile, level, piece future)
+        def launch(tiles_, level):
+            for i, piece in submit(tiles_, level):
+                todo[client.submit(_summary, piece)] = (i, level, piece)
+
+        launch(range(len(self._ids)), 0)
         self._pieces = [None] * len(self._ids)
         self.tile_sites = np.zeros(len(self._ids), dtype=np.intp)
-        done = 0
+        overflow = [None] * len(self._ids)
         queue = as_completed(list(todo))
+        done = 0
         for fut in queue:
-            i, level = todo[fut]
-            if fut.status == "error":
-                exc = fut.exception()
-                if not isinstance(exc, OutOfReach):
-                    raise exc
-                if level + 1 == len(REACH_FACTORS):
+            i, level, piece = todo.pop(fut)
+            result = fut.result()  # re-raises a TileError of the tile's data
+            if isinstance(result, OutOfReach):
+                if level + 1 == len(factors):
                     raise TileError(
-                        f"tile {self.tile_names[i]} ({self._rect_text(i)}): too few points near it: "
-                        f"{exc} of its centre, beyond the {exc.sites} sites within "
-                        f"{REACH_FACTORS[-1]:g} fit regions of its patches; use fewer, larger tiles") from None
-                more = submit([i], level + 1)
-                todo.update(more)
-                queue.update(list(more))
+                        f"tile {self.tile_names[i]} ({self._rect_text(i)}): too few points near it: patch "
+                        f"{result.patch} needs the sites within {result.radius * frame._unit.max() * scale:.6g} "
+                        f"of its centre, beyond the {result.sites} sites within {factors[-1]:g} fit regions "
+                        "of its patches (max_reach)") from None
+                n_before = len(todo)
+                launch([i], level + 1)
+                queue.update(list(todo)[n_before:])
                 continue
-            self._pieces[i] = fut
+            self._pieces[i] = piece
+            self.tile_sites[i], overflow[i] = result
             done += 1
             if progress is not None:
                 progress(done, len(self._ids))
-        sizes = client.gather(client.map(lambda p: (len(p.xy), p.overflow_ids), self._pieces))
-        self.tile_sites[:] = [s for s, _ in sizes]
-        self._check_overflow([o for _, o in sizes], cz, R)
+        self._check_overflow(overflow, cz, R)
 
     def _check_overflow(self, overflow, cz, R):
         """Patches fitted by one nested fit must lie in one tile (else refuse)."""
@@ -290,7 +310,11 @@ class TiledSurface:
         bad = ~np.isfinite(xyz).all(axis=1)
         if bad.any():
             raise ValueError(f"points contain NaN or inf at index {int(np.argmax(bad))}")
-        return [client.scatter(xyz[a:a + chunk_points]) for a in range(0, len(xyz), chunk_points)]
+        # in the task graph, not scattered: a chunk on a lost worker is made again
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # dask's note on large graphs
+            return [client.submit(_array_chunk, xyz[a:a + chunk_points], pure=False)
+                    for a in range(0, len(xyz), chunk_points)]
 
     def _to_xy(self, zr):
         """Boxes (x0, x1, y0, y1) of quadtree coordinates -> the caller's, clipped to the data."""
