@@ -271,6 +271,12 @@ def _surface_name(args):
 
 
 def cmd_surface(args):
+    if args.tiled:
+        from .cli_tiled import cmd_surface_tiled
+
+        return cmd_surface_tiled(args)
+    if args.input.lower().endswith((".las", ".laz")):
+        raise UserError(f"{args.input}: LAS/LAZ point clouds are read with --tiled")
     xyz = read_points(args.input, columns=args.columns, dim=3, min_points=3)
     notes = []
     bounds = _bounds(args, xyz, notes)
@@ -387,6 +393,16 @@ def _grid(text):
         raise argparse.ArgumentTypeError("a grid needs at least 4 x 4 points")
     if nx > MAX_GRID or ny > MAX_GRID:
         raise argparse.ArgumentTypeError(f"a grid has at most {MAX_GRID} points a side, got {nx}x{ny}")
+    return nx, ny
+
+
+def _tiles(text):
+    try:
+        nx, ny = (int(v) for v in text.lower().replace("x", ",").split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NX,NY (e.g. 4,4), got {text!r}") from None
+    if nx < 1 or ny < 1:
+        raise argparse.ArgumentTypeError("tiles need at least 1 x 1")
     return nx, ny
 
 
@@ -563,8 +579,16 @@ def build_parser():
 
     p = command("surface", parents=[common, surface_opts],
                        help="surface through scattered x y z points: thin-plate spline or Shepard (§6.5)")
-    p.add_argument("input", help="x y z point file (.csv, .xyz, .txt)")
+    p.add_argument("input", help="x y z point file (.csv, .xyz, .txt; with --tiled also .las, .laz)")
     p.add_argument("--columns", type=_columns, help="0-based columns of x, y, z")
+    p.add_argument("--tiled", action="store_true",
+                   help="fit tile by tile on dask.distributed (large clouds; outputs .tif .npy .csv .step)")
+    p.add_argument("--scheduler", default="local",
+                   help="--tiled: 'local' (a cluster of --workers processes here) or a dask scheduler ADDRESS")
+    p.add_argument("--workers", type=_count(1, 256, "workers"), default=2, help="--tiled: local workers")
+    p.add_argument("--tiles", type=_tiles, help="--tiled: NX,NY tiles (default about 250,000 points a tile)")
+    p.add_argument("--classes", help="--tiled, LAS/LAZ: classifications to keep, e.g. 2,9, or 'all' "
+                   "(default 2, ground)")
     p.add_argument("--grid", type=_grid, default=(33, 33), help="NX,NY of the sampled grid / first face grid")
     p.add_argument("--tol", type=_positive, **cli_kwargs("surface", "tol"))
     p.add_argument("-o", "--output", help="output file: " + " ".join(SHAPE_OUTPUTS))

@@ -511,6 +511,18 @@ def fit_face(fit):
     return bspline_face(fit.tx, fit.ty, fit.c)
 
 
+def fit_faces(fits):
+    """One compound of the faces of ``SurfaceFit``s (the tiles of a ``TiledSurface``)."""
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    compound, builder = TopoDS_Compound(), BRep_Builder()
+    builder.MakeCompound(compound)
+    for fit in fits:
+        builder.Add(compound, fit_face(fit))
+    return compound
+
+
 def _shape_list(*shapes):
     from OCP.TopTools import TopTools_ListOfShape
 

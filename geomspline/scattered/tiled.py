@@ -139,7 +139,8 @@ class TiledSurface:
     workers : int, keyword-only
         Workers of the default local cluster (default 2).
     tiles : (nx, ny), keyword-only
-        The tile grid; default about ``tile_points`` sites a tile.
+        The tile grid; default about ``tile_points`` sites a tile, at least two tiles
+        a worker.
     tile_points : int, keyword-only
         Sites per tile for the default grid (default 250,000).
     smoothing, leaf_size, overlap, margin, min_points : as for PartitionOfUnityTPS
@@ -209,8 +210,9 @@ class TiledSurface:
         cz, R, Rf, _, _ = frame.patch_geometry(leaves)
         self.n_patches = len(cz)
         zmax = frame._zmax
-        if tiles is None:
-            t = max(1, math.ceil(n / int(tile_points)))
+        if tiles is None:  # about tile_points sites a tile, at least two tiles a worker
+            workers = len(client.scheduler_info().get("workers", {})) or 1
+            t = max(2 * workers, math.ceil(n / int(tile_points)))
             tx = max(1, round(math.sqrt(t * zmax[0] / zmax[1])))
             tiles = (tx, max(1, math.ceil(t / tx)))
         tx, ty = (int(v) for v in tiles)
