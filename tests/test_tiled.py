@@ -1,0 +1,247 @@
+"""Tiled surfaces on dask.distributed (geomspline.scattered.tiled): a LocalCluster of two
+worker processes, synthetic LAS/LAZ files written by laspy, GeoTIFFs read back by
+rasterio, STEP faces read back by build123d."""
+
+import os
+import signal
+import sys
+
+import numpy as np
+import pytest
+
+distributed = pytest.importorskip("distributed")
+laspy = pytest.importorskip("laspy")
+
+from geomspline.cli import main  # noqa: E402
+from geomspline.io import InputError  # noqa: E402
+from geomspline.pointcloud import PointCloud  # noqa: E402
+from geomspline.scattered import PartitionOfUnityTPS, franke, sample_grid  # noqa: E402
+from geomspline.scattered.tiled import TiledSurface, TileError, local_client  # noqa: E402
+
+pytestmark = pytest.mark.extras  # needs dask.distributed, laspy (+ lazrs), rasterio, build123d
+
+SIZE = np.array([400.0, 300.0])  # a 400 m x 300 m survey
+
+
+def write_las(path, xyz, classes):
+    header = laspy.LasHeader(point_format=3, version="1.2")
+    header.scales, header.offsets = [1e-3] * 3, [0.0, 0.0, 0.0]
+    las = laspy.LasData(header)
+    las.x, las.y, las.z = xyz.T
+    las.classification = classes
+    las.write(str(path))
+
+
+def terrain(n, seed):
+    """Ground (class 2) on 30 m of Franke relief, and vegetation (class 5) 5-15 m above it."""
+    rng = np.random.default_rng(seed)
+    xy = rng.random((n, 2)) * SIZE
+    z = 30 * franke(xy / SIZE)
+    classes = np.where(rng.random(n) < 0.5, 2, 5)
+    z[classes == 5] += 5 + 10 * rng.random(int((classes == 5).sum()))
+    return np.column_stack([xy, z]), classes
+
+
+@pytest.fixture(scope="module")
+def client():
+    c = local_client(2)
+    yield c
+    c.close()
+    c.cluster.close()
+
+
+@pytest.fixture(scope="module")
+def cloud(tmp_path_factory):
+    """A 100,000-point LAZ file (50,000 ground points) and its ground, read by laspy."""
+    path = tmp_path_factory.mktemp("tiled") / "survey.laz"
+    xyz, classes = terrain(100_000, 1)
+    write_las(path, xyz, classes)
+    las = laspy.read(str(path))
+    ground = np.asarray(las.classification) == 2
+    return path, np.column_stack([las.x, las.y, las.z])[ground]
+
+
+@pytest.fixture(scope="module")
+def surface(client, cloud):
+    return TiledSurface(PointCloud(cloud[0], classes=[2], chunk_points=20_000), client=client, tiles=(2, 2))
+
+
+@pytest.fixture(scope="module")
+def queries(surface):
+    """Random points, points on the tile borders, and the surface there (before any fault)."""
+    rng = np.random.default_rng(7)
+    x0, x1, y0, y1 = surface.bounds
+    q = rng.random((12_000, 2)) * [x1 - x0, y1 - y0] + [x0, y0]
+    xb = np.unique(surface.tile_rects[:, 1])[:-1]
+    yb = np.unique(surface.tile_rects[:, 3])[:-1]
+    t = rng.random(1000)
+    border = np.vstack([np.column_stack([np.full(1000, xb[0]), y0 + t * (y1 - y0)]),
+                        np.column_stack([x0 + t * (x1 - x0), np.full(1000, yb[0])])])
+    q = np.vstack([q, border])
+    return q, surface(q)
+
+
+def test_tiled_surface_equals_the_partition_of_unity_on_the_ground_points(cloud, surface, queries):
+    ground = cloud[1]
+    assert surface.n == len(ground) and len(surface.tile_names) == 4
+    reference = PartitionOfUnityTPS(ground[:, :2], ground[:, 2])
+    assert surface.n_patches == reference.n_patches
+    q, values = queries
+    relief = np.ptp(ground[:, 2])
+    assert np.abs(values - reference(q)).max() <= 1e-9 * relief
+    sites = ground[::25]
+    assert np.abs(surface(sites[:, :2]) - sites[:, 2]).max() <= 1e-9 * relief  # interpolates
+    # no task held the cloud: each tile loaded well under half of it
+    assert surface.tile_sites.max() < 0.5 * surface.n
+
+
+def test_tiled_surface_is_c1_across_tile_borders(surface):
+    x0, x1, y0, y1 = surface.bounds
+    xb = np.unique(surface.tile_rects[:, 1])[0]
+    ys = np.linspace(y0, y1, 41)[1:-1]
+
+    def one_sided(h):
+        at = lambda dx: surface(np.column_stack([np.full_like(ys, xb + dx), ys]))  # noqa: E731
+        right, left = (at(2 * h) - at(h)) / h, (at(-h) - at(-2 * h)) / h
+        return np.abs(at(h * 1e-3) - at(-h * 1e-3)).max(), np.abs(right - left).max()
+
+    jump1, slope1 = one_sided(1e-2)
+    jump2, slope2 = one_sided(1e-3)
+    # F continuous, dF/dx continuous: the one-sided difference quotients close in linearly
+    assert jump2 < 1e-3 * 1e-1 and slope2 < 0.2 * slope1
+
+
+def test_the_same_surface_on_one_worker_and_with_other_chunks(client):
+    rng = np.random.default_rng(3)
+    xy = rng.random((12_000, 2))
+    xyz = np.column_stack([xy, franke(xy)])
+    q = rng.random((3000, 2))
+    two = TiledSurface(xyz, client=client, tiles=(3, 2), chunk_points=2500)
+    with TiledSurface(xyz, workers=1, tiles=(3, 2), chunk_points=7000) as one:
+        assert np.array_equal(one(q), two(q))
+
+
+def test_a_tile_with_too_few_points_near_it_fails_naming_it(client):
+    rng = np.random.default_rng(4)
+    xy = np.vstack([rng.random((3000, 2)), 20 + 0.1 * rng.random((3, 2))])  # 3 points far out
+    with pytest.raises(TileError, match=r"^tile \(\d, \d\) \(x .*\): too few points near it: patch \d+ "
+                                        r"needs the sites within"):
+        TiledSurface(np.column_stack([xy, franke(xy / 20)]), client=client, tiles=(4, 4), max_reach=2)
+
+
+def test_bad_input_is_one_clear_line(client, tmp_path):
+    rng = np.random.default_rng(5)
+    xyz = np.column_stack([rng.random((400, 2)), rng.random(400)])
+    xyz[300, :2] = xyz[100, :2]
+    with pytest.raises(TileError, match=r"^tile \(\d, \d\): duplicate sites at \(.*\): remove or average them$"):
+        TiledSurface(xyz, client=client, tiles=(2, 2))
+    text = tmp_path / "cloud.csv"
+    lines = ["x,y,z"] + [f"{a},{b},{c}" for a, b, c in xyz[:250]]
+    lines[201] = "0.5,nan,1"
+    text.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=r"cloud.csv:202: non-finite coordinate \(nan or inf\)$"):
+        TiledSurface(PointCloud(text, chunk_points=20), client=client)
+    fake = tmp_path / "cloud.las"
+    fake.write_text("x y z\n0 0 0\n")
+    with pytest.raises(InputError, match=r"cloud.las: not a LAS/LAZ file \(Invalid file signature"):
+        PointCloud(fake)
+    las = tmp_path / "trees.las"
+    write_las(las, np.column_stack([xyz[:, :2] * 100, xyz[:, 2]]), np.full(400, 5))
+    with pytest.raises(InputError, match=r"trees.las: 0 points of classification 2 \(ground\) among the 400 "):
+        TiledSurface(PointCloud(las, classes=[2]), client=client)
+    code = main(["surface", "-q", str(las), "--tiled", "--scheduler", client.scheduler.address, "-o",
+                 str(tmp_path / "dem.tif")])
+    assert code == 2 and not (tmp_path / "dem.tif").exists()
+
+
+def test_geotiff_and_world_file_put_each_node_where_rasterio_and_gdal_say(surface, tmp_path, monkeypatch):
+    rasterio = pytest.importorskip("rasterio")
+    from geomspline.export.raster import write_elevation
+
+    x0, x1, y0, y1 = surface.bounds
+    X, Y, Z = sample_grid(surface, (x0, x1, y0, y1), (31, 41))
+    write_elevation(tmp_path / "dem.tif", X[0], Y[:, 0], Z)
+    with rasterio.open(tmp_path / "dem.tif") as dem:
+        band = dem.read(1)
+        rows, cols = np.meshgrid(np.arange(31), np.arange(41), indexing="ij")
+        xs, ys = rasterio.transform.xy(dem.transform, rows.ravel(), cols.ravel())
+    np.testing.assert_allclose(np.column_stack([xs, ys]), np.column_stack([X[::-1].ravel(), Y[::-1].ravel()]),
+                               atol=1e-9 * 400)
+    assert np.array_equal(band, Z[::-1])
+    monkeypatch.setitem(sys.modules, "rasterio", None)  # not installed: .npy + world file
+    written = write_elevation(tmp_path / "dem2.tif", X[0], Y[:, 0], Z)
+    assert [p.name for p in written] == ["dem2.npy", "dem2.wld"]
+    a, d, b, e, c, f = (float(v) for v in (tmp_path / "dem2.wld").read_text().split())
+    grid = np.load(tmp_path / "dem2.npy")
+    i, j = 7, 33  # the world file's affine map of pixel (column j, row i) from the top
+    assert np.isclose(a * j + b * i + c, X[0, j]) and np.isclose(d * j + e * i + f, Y[::-1][i, 0])
+    assert grid[i, j] == Z[::-1][i, j]
+
+
+def test_step_faces_one_per_tile_meet_within_tol(surface, tmp_path):
+    bd = pytest.importorskip("build123d")
+    from OCP.BRep import BRep_Tool
+
+    from geomspline.cad.occ import fit_faces
+    from geomspline.export import write_shape
+
+    tol = 0.05
+    fits = surface.faces(tol)
+    write_shape(fit_faces(fits), tmp_path / "tiles.step")
+    faces = bd.import_step(str(tmp_path / "tiles.step")).faces()
+    assert len(faces) == len(surface.tile_rects) == 4
+    surfaces = [BRep_Tool.Surface_s(f.wrapped) for f in faces]
+
+    def height(i, x, y):
+        return np.array([surfaces[i].Value(u, v).Z() for u, v in zip(x, y)])
+
+    # each read-back face carries its tile's rectangle; neighbours share an edge
+    rects = surface.tile_rects
+    order = [int(np.argmin([np.hypot(*(np.array(f.center().to_tuple()[:2]) - [(r[0] + r[1]) / 2, (r[2] + r[3]) / 2]))
+                            for f in faces])) for r in rects]
+    rng = np.random.default_rng(9)
+    checked = 0
+    for a in range(4):
+        for b in range(4):
+            ra, rb = rects[a], rects[b]
+            if ra[1] == rb[0] and ra[2] == rb[2]:  # b right of a
+                y = ra[2] + rng.random(200) * (ra[3] - ra[2])
+                x = np.full(200, ra[1])
+            elif ra[3] == rb[2] and ra[0] == rb[0]:  # b above a
+                x = ra[0] + rng.random(200) * (ra[1] - ra[0])
+                y = np.full(200, ra[3])
+            else:
+                continue
+            gap = np.abs(height(order[a], x, y) - height(order[b], x, y)).max()
+            assert gap <= tol
+            checked += 1
+    assert checked == 4
+    q = rng.random((500, 2)) * (rects[0, 1] - rects[0, 0], rects[0, 3] - rects[0, 2]) + rects[0, [0, 2]]
+    assert np.abs(height(order[0], q[:, 0], q[:, 1]) - surface(q)).max() <= tol / 2 * 1.05
+
+
+def test_command_on_a_scheduler_address_writes_the_geotiff(client, cloud, surface, tmp_path, capsys):
+    rasterio = pytest.importorskip("rasterio")
+    out = tmp_path / "dem.tif"
+    code = main(["surface", str(cloud[0]), "--tiled", "--scheduler", client.scheduler.address, "--grid", "41,31",
+                 "-o", str(out)])
+    assert code == 0, capsys.readouterr().err
+    assert "tiles" in capsys.readouterr().out
+    x0, x1, y0, y1 = surface.bounds
+    _, _, Z = sample_grid(surface, (x0, x1, y0, y1), (31, 41))
+    with rasterio.open(out) as dem:
+        assert np.abs(dem.read(1) - Z[::-1]).max() <= 1e-9 * np.ptp(cloud[1][:, 2])
+
+
+def test_a_worker_killed_mid_run_changes_nothing(client, cloud, queries):
+    pids = list(client.run(os.getpid).values())
+
+    def kill_one(done, total):
+        if done == 1:
+            os.kill(pids[0], signal.SIGKILL)
+
+    again = TiledSurface(PointCloud(cloud[0], classes=[2], chunk_points=20_000), client=client, tiles=(2, 2),
+                         progress=kill_one)
+    assert pids[0] not in client.run(os.getpid).values()  # the worker is gone (its nanny made another)
+    q, values = queries
+    assert np.array_equal(again(q), values)
