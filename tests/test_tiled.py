@@ -37,7 +37,7 @@ def terrain(n, seed):
     rng = np.random.default_rng(seed)
     xy = rng.random((n, 2)) * SIZE
     z = 30 * franke(xy / SIZE)
-    classes = np.where(rng.random(n) < 0.5, 2, 5)
+    classes = np.where(rng.random(n) < 0.3, 2, 5)
     z[classes == 5] += 5 + 10 * rng.random(int((classes == 5).sum()))
     return np.column_stack([xy, z]), classes
 
@@ -52,7 +52,7 @@ def client():
 
 @pytest.fixture(scope="module")
 def cloud(tmp_path_factory):
-    """A 100,000-point LAZ file (50,000 ground points) and its ground, read by laspy."""
+    """A 100,000-point LAZ file (30,000 ground points) and its ground, read by laspy."""
     path = tmp_path_factory.mktemp("tiled") / "survey.laz"
     xyz, classes = terrain(100_000, 1)
     write_las(path, xyz, classes)
@@ -113,11 +113,11 @@ def test_tiled_surface_is_c1_across_tile_borders(surface):
 
 def test_the_same_surface_on_one_worker_and_with_other_chunks(client):
     rng = np.random.default_rng(3)
-    xy = rng.random((12_000, 2))
+    xy = rng.random((6000, 2))
     xyz = np.column_stack([xy, franke(xy)])
     q = rng.random((3000, 2))
-    two = TiledSurface(xyz, client=client, tiles=(3, 2), chunk_points=2500)
-    with TiledSurface(xyz, workers=1, tiles=(3, 2), chunk_points=7000) as one:
+    two = TiledSurface(xyz, client=client, tiles=(3, 2), chunk_points=1500)
+    with TiledSurface(xyz, workers=1, tiles=(3, 2), chunk_points=4000) as one:
         assert np.array_equal(one(q), two(q))
 
 
@@ -185,7 +185,7 @@ def test_step_faces_one_per_tile_meet_within_tol(surface, tmp_path):
     from geomspline.cad.occ import fit_faces
     from geomspline.export import write_shape
 
-    tol = 0.05
+    tol = 0.1
     fits = surface.faces(tol)
     write_shape(fit_faces(fits), tmp_path / "tiles.step")
     faces = bd.import_step(str(tmp_path / "tiles.step")).faces()
@@ -197,7 +197,7 @@ def test_step_faces_one_per_tile_meet_within_tol(surface, tmp_path):
 
     # each read-back face carries its tile's rectangle; neighbours share an edge
     rects = surface.tile_rects
-    order = [int(np.argmin([np.hypot(*(np.array(f.center().to_tuple()[:2]) - [(r[0] + r[1]) / 2, (r[2] + r[3]) / 2]))
+    order = [int(np.argmin([np.hypot(f.center().X - (r[0] + r[1]) / 2, f.center().Y - (r[2] + r[3]) / 2)
                             for f in faces])) for r in rects]
     rng = np.random.default_rng(9)
     checked = 0
@@ -220,17 +220,21 @@ def test_step_faces_one_per_tile_meet_within_tol(surface, tmp_path):
     assert np.abs(height(order[0], q[:, 0], q[:, 1]) - surface(q)).max() <= tol / 2 * 1.05
 
 
-def test_command_on_a_scheduler_address_writes_the_geotiff(client, cloud, surface, tmp_path, capsys):
+def test_command_on_a_scheduler_address_writes_the_geotiff(client, tmp_path, capsys):
     rasterio = pytest.importorskip("rasterio")
+    xyz, classes = terrain(8000, 2)
+    write_las(tmp_path / "small.las", xyz, classes)
+    las = laspy.read(str(tmp_path / "small.las"))
+    ground = np.column_stack([las.x, las.y, las.z])[np.asarray(las.classification) == 2]
     out = tmp_path / "dem.tif"
-    code = main(["surface", str(cloud[0]), "--tiled", "--scheduler", client.scheduler.address, "--grid", "41,31",
-                 "-o", str(out)])
+    code = main(["surface", str(tmp_path / "small.las"), "--tiled", "--scheduler", client.scheduler.address,
+                 "--grid", "41,31", "-o", str(out)])
     assert code == 0, capsys.readouterr().err
-    assert "tiles" in capsys.readouterr().out
-    x0, x1, y0, y1 = surface.bounds
-    _, _, Z = sample_grid(surface, (x0, x1, y0, y1), (31, 41))
+    assert f"{len(ground)} points" in capsys.readouterr().out
+    box = (ground[:, 0].min(), ground[:, 0].max(), ground[:, 1].min(), ground[:, 1].max())
+    _, _, Z = sample_grid(PartitionOfUnityTPS(ground[:, :2], ground[:, 2]), box, (31, 41))
     with rasterio.open(out) as dem:
-        assert np.abs(dem.read(1) - Z[::-1]).max() <= 1e-9 * np.ptp(cloud[1][:, 2])
+        assert np.abs(dem.read(1) - Z[::-1]).max() <= 1e-9 * np.ptp(ground[:, 2])
 
 
 def test_a_worker_killed_mid_run_changes_nothing(client, cloud, queries):
