@@ -52,13 +52,21 @@ def _count(codes, start, size):
 
 
 def _cut(xyz, layout, boxes):
-    """The chunk's sites within each box (x0, x1, y0, y1) of quadtree coordinates."""
+    """The chunk's sites within each box (x0, x1, y0, y1) of quadtree coordinates, in
+    the chunk's order (a box's sites are looked up in the chunk sorted by x)."""
     z = PartitionOfUnityTPS.frame(layout).quadtree_coordinates(xyz[:, :2])
+    order = np.argsort(z[:, 0], kind="stable")
+    zx = z[order, 0]
     out = []
     for x0, x1, y0, y1 in boxes:
-        m = (z[:, 0] >= x0) & (z[:, 0] <= x1) & (z[:, 1] >= y0) & (z[:, 1] <= y1)
-        out.append(xyz[m])
+        strip = order[np.searchsorted(zx, x0, side="left"):np.searchsorted(zx, x1, side="right")]
+        strip = np.sort(strip[(z[strip, 1] >= y0) & (z[strip, 1] <= y1)])
+        out.append(xyz[strip])
     return out
+
+
+def _sum(*arrays):
+    return np.sum(arrays, axis=0)
 
 
 def _fit_tile(layout, leaves, ids, name, reach, *parts):
@@ -202,8 +210,12 @@ class TiledSurface:
 
         codes = client.map(_codes, chunks, layout=layout)
 
-        def count(start, size):
-            return sum(client.gather(client.map(_count, codes, start=start, size=size)))
+        def count(start, size):  # each level's cells sent once to each worker, the counts summed there
+            cells = client.scatter([start, size], broadcast=True)
+            parts = client.map(_count, codes, start=cells[0], size=cells[1])
+            while len(parts) > 1:
+                parts = [client.submit(_sum, *parts[i:i + 8]) for i in range(0, len(parts), 8)]
+            return parts[0].result()
 
         leaves = quadtree_leaves(None, frame._mx, frame._my, frame.leaf_size, frame.border_leaf_size, count=count)
         del codes

@@ -1,0 +1,175 @@
+"""Tiled surfaces on dask.distributed (geomspline.scattered.tiled) beside one process.
+
+* N = 1e6 (``--n`` for more, e.g. 1e7) points of Franke's function on 1 km x 1 km, read
+  from a LAZ file: TiledSurface on a LocalCluster of 2 worker processes (fit + a
+  500 x 500 grid) beside single-process PartitionOfUnityTPS (the same surface, fit +
+  the same grid) and scipy's RBFInterpolator(neighbors=50) (fit + the same grid); the
+  peak memory of each worker and of each single process; the largest difference from
+  PartitionOfUnityTPS (relative to the relief).  Target: <= 1x PartitionOfUnityTPS's
+  time (two workers beside one process).
+* N = 1e8, extrapolated, not run: with the default 250,000 sites a tile, a tile of 1e8
+  points holds as many sites and patches as a tile of 1e6 points at 1e6's density (the
+  quadtree is scale-free on such data), so the 1e6 run's tiles are the sample: its
+  measured task times (dask's task stream) per kind of task, scaled by the number of
+  such tasks at 1e8 (chunks and tiles grow as N, the quadtree's counting rounds as
+  chunks x levels), over 2 workers, plus the scheduler's measured overhead per task
+  times the tasks at 1e8.  Stated as such in the row.
+
+    python benchmarks/bench_tiled.py [--n 1e6 1e7]
+"""
+
+import argparse
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+GRID = 500
+_CHILD = r"""
+import resource, sys, time, numpy as np, laspy
+from scipy.interpolate import RBFInterpolator
+from geomspline.scattered import PartitionOfUnityTPS, sample_grid
+path, kind = sys.argv[1], sys.argv[2]
+las = laspy.read(path)
+xy, z = np.column_stack([las.x, las.y]), np.asarray(las.z, float)
+box = (xy[:, 0].min(), xy[:, 0].max(), xy[:, 1].min(), xy[:, 1].max())
+t = time.perf_counter()
+f = PartitionOfUnityTPS(xy, z) if kind == "pou" else RBFInterpolator(xy, z, neighbors=50, kernel="thin_plate_spline")
+_, _, Z = sample_grid(f, box, (%d, %d))
+seconds = time.perf_counter() - t
+np.save(sys.argv[3], Z)
+print(seconds, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20)
+""" % (GRID, GRID)
+
+
+def make_cloud(path, n, seed=0):
+    import laspy
+
+    from geomspline.scattered import franke
+
+    rng = np.random.default_rng(seed)
+    xy = rng.random((n, 2)) * 1000.0
+    header = laspy.LasHeader(point_format=3, version="1.2")
+    header.scales, header.offsets = [1e-4, 1e-4, 1e-4], [0.0, 0.0, 0.0]
+    las = laspy.LasData(header)
+    las.x, las.y, las.z = xy[:, 0], xy[:, 1], 30.0 * franke(xy / 1000.0)
+    las.classification = np.full(n, 2, dtype=np.uint8)
+    las.write(path)
+
+
+def single(path, kind, out):
+    """(seconds, peak GiB) of one single-process fit + grid, in a child."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    res = subprocess.run([sys.executable, "-c", _CHILD, path, kind, out], capture_output=True, text=True, env=env,
+                         check=True)
+    seconds, peak = (float(v) for v in res.stdout.split())
+    return seconds, peak
+
+
+def _peak_gib():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+
+
+def tiled(path, workers=2):
+    """Fit + grid on a fresh LocalCluster: seconds, workers' peak GiB, grid, task stream."""
+    from distributed import get_task_stream
+
+    from geomspline.pointcloud import PointCloud
+    from geomspline.scattered import sample_grid
+    from geomspline.scattered.tiled import TiledSurface, local_client
+
+    client = local_client(workers)
+    try:
+        t = time.perf_counter()
+        with get_task_stream(client) as stream:
+            surface = TiledSurface(PointCloud(path, chunk_points=1 << 20), client=client)
+            fit = time.perf_counter() - t
+            _, _, Z = sample_grid(surface, surface.bounds, (GRID, GRID))
+        seconds = time.perf_counter() - t
+        peaks = sorted(client.run(_peak_gib).values())
+        info = dict(tiles=len(surface.tile_names), sites_per_tile=float(np.mean(surface.tile_sites)), fit_s=fit,
+                    patches=surface.n_patches)
+        return seconds, peaks, Z, stream.data, info
+    finally:
+        client.close()
+        client.cluster.close()
+
+
+def _durations(tasks):
+    """Seconds of compute and task counts by kind of task (the key's prefix)."""
+    out = {}
+    for task in tasks:
+        kind = task["key"][0] if isinstance(task["key"], tuple) else task["key"]
+        kind = kind.rsplit("-", 1)[0]
+        for part in task["startstops"]:
+            if part["action"] == "compute":
+                s, c = out.get(kind, (0.0, 0))
+                out[kind] = (s + part["stop"] - part["start"], c + 1)
+    return out
+
+
+def extrapolate(n, seconds, tasks, workers=2, target=1e8):
+    """Seconds of the whole run at ``target`` points from the measured run at n, and the
+    measured (compute seconds, tasks) by kind.  Tasks per chunk (read, bin, cut) and per
+    tile grow as N (r = target / n); the quadtree's counting tasks search every level's
+    cells (~N) in every chunk (~N) and the cut pieces are chunks x tiles: compute and
+    tasks as r^2 for those.  The wall time not spent computing, per task (the
+    scheduler, transfers, the client's quadtree loop), is charged per task at target."""
+    r = target / n
+    by_kind = _durations(tasks)
+    compute = sum(s for s, _ in by_kind.values())
+    count = sum(c for _, c in by_kind.values())
+    overhead = max(0.0, seconds - compute / workers) / max(count, 1)
+    square = ("_count", "_sum", "getitem")
+    compute_t = sum(s * (r * r if k in square else r) for k, (s, _) in by_kind.items())
+    tasks_t = sum(c * (r * r if k in square else r) for k, (_, c) in by_kind.items())
+    return compute_t / workers + overhead * tasks_t, overhead, by_kind
+
+
+def run(sizes=(int(1e6),)):
+    rows = []
+    for n in sizes:
+        with tempfile.TemporaryDirectory() as folder:
+            path = os.path.join(folder, "cloud.laz")
+            make_cloud(path, n)
+            seconds, peaks, Z, tasks, info = tiled(path)
+            pou_s, pou_gib = single(path, "pou", os.path.join(folder, "pou.npy"))
+            reference = np.load(os.path.join(folder, "pou.npy"))
+            relief = float(np.ptp(reference))
+            rows.append(dict(workload=f"TiledSurface, 2 workers, N={n:.0e}: fit + {GRID}x{GRID} grid vs "
+                                      "PartitionOfUnityTPS in one process",
+                             ours_s=seconds, baseline_s=pou_s, ratio=seconds / pou_s, target="<= 1x",
+                             worker_peak_gib=peaks[-1], single_peak_gib=pou_gib,
+                             max_diff_rel=float(np.abs(Z - reference).max() / relief), **info))
+            if n <= int(1e6):
+                rbf_s, rbf_gib = single(path, "rbf", os.path.join(folder, "rbf.npy"))
+                rows.append(dict(workload=f"TiledSurface, 2 workers, N={n:.0e}: fit + grid vs "
+                                          "RBFInterpolator(neighbors=50) in one process",
+                                 ours_s=seconds, baseline_s=rbf_s, ratio=seconds / rbf_s, target="",
+                                 rbf_peak_gib=rbf_gib))
+            if n == sizes[0]:
+                est, overhead, by_kind = extrapolate(n, seconds, tasks)
+                rows.append(dict(workload=f"N=1e8 EXTRAPOLATED (not run) from the N={n:.0e} run's tiles and "
+                                          "task times, 2 workers: fit + grid",
+                                 ours_s=est, baseline_s=None, ratio=None, target="",
+                                 tiles_1e8=info["tiles"] * 1e8 / n, worker_peak_gib_1e8=peaks[-1],
+                                 overhead_per_task_s=overhead,
+                                 **{f"{k}_s": s for k, (s, _) in by_kind.items()}))
+    return rows
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=float, nargs="+", default=[1e6])
+    args = parser.parse_args()
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    from benchmarks.__main__ import details
+
+    for row in run(tuple(int(v) for v in args.n)):
+        ratio = f"{row['ratio']:.2f}x" if row.get("ratio") else ""
+        base = f"{row['baseline_s']:.1f} s" if row.get("baseline_s") else ""
+        print(f"{row['workload']}: {row['ours_s']:.1f} s vs {base} {ratio}; {details(row)}")
