@@ -91,7 +91,7 @@ def tiled(path, workers=2):
             _, _, Z = sample_grid(surface, surface.bounds, (GRID, GRID))
         seconds = time.perf_counter() - t
         peaks = sorted(client.run(_peak_gib).values())
-        info = dict(tiles=len(surface.tile_names), sites_per_tile=float(np.mean(surface.tile_sites)), fit_s=fit,
+        info = dict(per_task_s=per_task_cost(client), tiles=len(surface.tile_names), sites_per_tile=float(np.mean(surface.tile_sites)), fit_s=fit,
                     patches=surface.n_patches)
         return seconds, peaks, Z, stream.data, info
     finally:
@@ -112,22 +112,34 @@ def _durations(tasks):
     return out
 
 
-def extrapolate(n, seconds, tasks, workers=2, target=1e8):
-    """Seconds of the whole run at ``target`` points from the measured run at n, and the
-    measured (compute seconds, tasks) by kind.  Tasks per chunk (read, bin, cut) and per
-    tile grow as N (r = target / n); the quadtree's counting tasks search every level's
-    cells (~N) in every chunk (~N) and the cut pieces are chunks x tiles: compute and
-    tasks as r^2 for those.  The wall time not spent computing, per task (the
-    scheduler, transfers, the client's quadtree loop), is charged per task at target."""
+def extrapolate(n, seconds, tasks, per_task, workers=2, target=1e8):
+    """Seconds of the whole run at ``target`` points (and a grid of as many nodes a point)
+    from the run at n: the compute of each kind of task scaled by how that kind grows
+    (r = target / n: reading, binning, cutting, tiles, grid blocks as r; the quadtree's
+    counting, which searches every level's cells (~N) in every chunk (~N), and the cut
+    pieces (chunks x tiles) as r^2) over the workers; plus the wall time the run did
+    not spend computing on the workers (the client's quadtree loop and geometry, idle
+    workers, transfers) times r; plus dask's measured cost per task times the tasks at
+    target.  An estimate, not a run."""
     r = target / n
     by_kind = _durations(tasks)
-    compute = sum(s for s, _ in by_kind.values())
-    count = sum(c for _, c in by_kind.values())
-    overhead = max(0.0, seconds - compute / workers) / max(count, 1)
     square = ("_count", "_sum", "getitem")
+    compute = sum(s for s, _ in by_kind.values())
+    serial = max(0.0, seconds - compute / workers)
     compute_t = sum(s * (r * r if k in square else r) for k, (s, _) in by_kind.items())
     tasks_t = sum(c * (r * r if k in square else r) for k, (_, c) in by_kind.items())
-    return compute_t / workers + overhead * tasks_t, overhead, by_kind
+    return compute_t / workers + serial * r + per_task * tasks_t, serial, tasks_t, by_kind
+
+
+def _noop(i):
+    return i
+
+
+def per_task_cost(client, count=400):
+    """Wall seconds per trivial task submitted and gathered (dask's own cost)."""
+    t = time.perf_counter()
+    client.gather(client.map(_noop, range(count), pure=False))
+    return (time.perf_counter() - t) / count
 
 
 def run(sizes=(int(1e6),)):
@@ -137,6 +149,7 @@ def run(sizes=(int(1e6),)):
             path = os.path.join(folder, "cloud.laz")
             make_cloud(path, n)
             seconds, peaks, Z, tasks, info = tiled(path)
+            info["own_sites_per_tile"] = n / info["tiles"]
             pou_s, pou_gib = single(path, "pou", os.path.join(folder, "pou.npy"))
             reference = np.load(os.path.join(folder, "pou.npy"))
             relief = float(np.ptp(reference))
@@ -152,12 +165,12 @@ def run(sizes=(int(1e6),)):
                                  ours_s=seconds, baseline_s=rbf_s, ratio=seconds / rbf_s, target="",
                                  rbf_peak_gib=rbf_gib))
             if n == sizes[0]:
-                est, overhead, by_kind = extrapolate(n, seconds, tasks)
+                est, serial, tasks_t, by_kind = extrapolate(n, seconds, tasks, info["per_task_s"])
                 rows.append(dict(workload=f"N=1e8 EXTRAPOLATED (not run) from the N={n:.0e} run's tiles and "
-                                          "task times, 2 workers: fit + grid",
+                                          "task times, 2 workers: fit + a grid of 0.25 nodes a point",
                                  ours_s=est, baseline_s=None, ratio=None, target="",
                                  tiles_1e8=info["tiles"] * 1e8 / n, worker_peak_gib_1e8=peaks[-1],
-                                 overhead_per_task_s=overhead,
+                                 serial_s=serial, tasks_1e8=tasks_t, per_task_s=info["per_task_s"],
                                  **{f"{k}_s": s for k, (s, _) in by_kind.items()}))
     return rows
 
