@@ -598,3 +598,34 @@ def test_make_interpolator_picks_the_method_and_the_large_data_mode(monkeypatch)
         sc.make_interpolator(xyz, "rbf")
     with pytest.raises(ValueError, match=r"shape \(N, 3\)"):
         sc.make_interpolator(xy)
+
+
+def test_pu_pieces_on_the_sites_within_reach_sum_to_the_whole():
+    """The mechanism of TiledSurface, numpy only: patches fitted in two pieces, each on
+    the sites within its reach only, blend to the whole partition."""
+    from geomspline.scattered.partition import OutOfReach
+    from geomspline.scattered.quadtree import quadtree_leaves
+
+    rng = np.random.default_rng(11)
+    xy = rng.random((3000, 2))
+    f = franke(xy)
+    whole = PartitionOfUnityTPS(xy, f, leaf_size=16)
+    layout = whole.layout()
+    frame = PartitionOfUnityTPS.frame(layout)
+    z = frame.quadtree_coordinates(xy)
+    leaves = quadtree_leaves(frame.cells(z), frame._mx, frame._my, frame.leaf_size, frame.border_leaf_size)
+    cz, _, Rf, _, _ = frame.patch_geometry(leaves)
+    left = cz[:, 0] < frame._zmax[0] / 2
+    pieces = []
+    for ids in (np.flatnonzero(left), np.flatnonzero(~left)):
+        x0, x1 = (cz[ids, 0] - 2 * Rf[ids]).min(), (cz[ids, 0] + 2 * Rf[ids]).max()
+        near = (z[:, 0] >= x0) & (z[:, 0] <= x1)
+        assert near.sum() < 0.8 * len(xy)
+        reach = (-np.inf if x0 <= 0 else x0, np.inf if x1 >= frame._zmax[0] else x1, -np.inf, np.inf)
+        pieces.append(PartitionOfUnityTPS.piece(layout, leaves, ids, xy[near], f[near], reach))
+    q = rng.random((2000, 2)) * 1.2 - 0.1
+    (n1, d1), (n2, d2) = (p.accumulate(q) for p in pieces)
+    assert np.abs((n1 + n2) / (d1 + d2) - whole(q)).max() < 1e-13
+    ids = np.flatnonzero(left)
+    with pytest.raises(OutOfReach, match=r"^patch \d+ needs the sites within"):  # a reach too short
+        PartitionOfUnityTPS.piece(layout, leaves, ids, xy, f, (-np.inf, cz[ids, 0].max(), -np.inf, np.inf))

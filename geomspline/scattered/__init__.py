@@ -14,6 +14,9 @@ Interpolators in scipy's style: the constructor fits, a call evaluates
   (C^2) partition of unity, so that the surface is C^1 everywhere -- unlike
   ``scipy.interpolate.RBFInterpolator(neighbors=k)``, whose result jumps wherever the
   neighbour set changes.  It still interpolates every data value.
+* :class:`TiledSurface` -- the same partition of unity fitted and evaluated tile by
+  tile on a dask.distributed cluster, for clouds beyond one process (dask is imported
+  only when one is made).
 * :func:`sample_grid` -- evaluate any interpolator on a regular grid in bounded memory.
 * :func:`franke` -- Franke's test function (the usual benchmark for these methods).
 """
@@ -25,12 +28,15 @@ from ._tps_kernel import SingularSystemError
 from .partition import PartitionOfUnityTPS
 from .shepard import ShepardInterpolator
 from .surface import MAX_COEFFICIENTS, SurfaceFit, SurfaceToleranceError, fit_bspline_surface, sample_grid
+from .tiled import TiledSurface, TileError
 from .tps import DENSE_MAX_POINTS, ThinPlateSpline
 
 __all__ = [
     "ShepardInterpolator",
     "ThinPlateSpline",
     "PartitionOfUnityTPS",
+    "TiledSurface",
+    "TileError",
     "DENSE_MAX_POINTS",
     "LARGE_DATA",
     "make_interpolator",

@@ -177,10 +177,13 @@ class TiledSurface:
     def __init__(self, points, *, client=None, workers=2, tiles=None, tile_points=250_000,
                  smoothing=0.0, leaf_size=48, overlap=1.5, margin=1.6, min_points=24,
                  max_reach=8.0, progress=None, chunk_points=1 << 18):
+        if np.ndim(smoothing) != 0:
+            raise ValueError("TiledSurface: smoothing must be one number (the same in every patch)")
+        smoothing = as_smoothing(smoothing, 1)
         self._own = client is None
         self.client = client = local_client(workers) if client is None else client
         try:
-            self._build(points, tiles, tile_points, as_smoothing(smoothing, 1), leaf_size, overlap,
+            self._build(points, tiles, tile_points, smoothing, leaf_size, overlap,
                         margin, min_points, float(max_reach), progress, int(chunk_points))
         except BaseException:
             self.close()
