@@ -5,8 +5,9 @@
   500 x 500 grid) beside single-process PartitionOfUnityTPS (the same surface, fit +
   the same grid) and scipy's RBFInterpolator(neighbors=50) (fit + the same grid); the
   peak memory of each worker and of each single process; the largest difference from
-  PartitionOfUnityTPS (relative to the relief).  Target: <= 1x PartitionOfUnityTPS's
-  time (two workers beside one process).
+  PartitionOfUnityTPS (relative to the relief); the CPU seconds of all (the client and
+  both workers; the child), which a machine shared with other work slows less than the
+  wall time.  Target: <= 1x PartitionOfUnityTPS's time (two workers beside one process).
 * N = 1e8, extrapolated, not run: with the default 250,000 sites a tile, a tile of 1e8
   points holds as many sites and patches as a tile of 1e6 points at 1e6's density (the
   quadtree is scale-free on such data), so the 1e6 run's tiles are the sample: its
@@ -42,7 +43,8 @@ f = PartitionOfUnityTPS(xy, z) if kind == "pou" else RBFInterpolator(xy, z, neig
 _, _, Z = sample_grid(f, box, (%d, %d))
 seconds = time.perf_counter() - t
 np.save(sys.argv[3], Z)
-print(seconds, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20)
+use = resource.getrusage(resource.RUSAGE_SELF)
+print(seconds, use.ru_maxrss / 2**20, use.ru_utime + use.ru_stime)
 """ % (GRID, GRID)
 
 
@@ -62,16 +64,20 @@ def make_cloud(path, n, seed=0):
 
 
 def single(path, kind, out):
-    """(seconds, peak GiB) of one single-process fit + grid, in a child."""
+    """(seconds, peak GiB, CPU seconds) of one single-process fit + grid, in a child."""
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     res = subprocess.run([sys.executable, "-c", _CHILD, path, kind, out], capture_output=True, text=True, env=env,
                          check=True)
-    seconds, peak = (float(v) for v in res.stdout.split())
-    return seconds, peak
+    return tuple(float(v) for v in res.stdout.split())
 
 
 def _peak_gib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+
+
+def _cpu_s():
+    use = resource.getrusage(resource.RUSAGE_SELF)
+    return use.ru_utime + use.ru_stime
 
 
 def tiled(path, workers=2):
@@ -84,14 +90,16 @@ def tiled(path, workers=2):
 
     client = local_client(workers)
     try:
+        cpu0 = sum(client.run(_cpu_s).values()) + _cpu_s()
         t = time.perf_counter()
         with get_task_stream(client) as stream:
             surface = TiledSurface(PointCloud(path, chunk_points=1 << 20), client=client)
             fit = time.perf_counter() - t
             _, _, Z = sample_grid(surface, surface.bounds, (GRID, GRID))
         seconds = time.perf_counter() - t
+        cpu = sum(client.run(_cpu_s).values()) + _cpu_s() - cpu0
         peaks = sorted(client.run(_peak_gib).values())
-        info = dict(per_task_s=per_task_cost(client), tiles=len(surface.tile_names), sites_per_tile=float(np.mean(surface.tile_sites)), fit_s=fit,
+        info = dict(cpu_s=cpu, per_task_s=per_task_cost(client), tiles=len(surface.tile_names), sites_per_tile=float(np.mean(surface.tile_sites)), fit_s=fit,
                     patches=surface.n_patches)
         return seconds, peaks, Z, stream.data, info
     finally:
@@ -150,20 +158,20 @@ def run(sizes=(int(1e6),)):
             make_cloud(path, n)
             seconds, peaks, Z, tasks, info = tiled(path)
             info["own_sites_per_tile"] = n / info["tiles"]
-            pou_s, pou_gib = single(path, "pou", os.path.join(folder, "pou.npy"))
+            pou_s, pou_gib, pou_cpu = single(path, "pou", os.path.join(folder, "pou.npy"))
             reference = np.load(os.path.join(folder, "pou.npy"))
             relief = float(np.ptp(reference))
             rows.append(dict(workload=f"TiledSurface, 2 workers, N={n:.0e}: fit + {GRID}x{GRID} grid vs "
                                       "PartitionOfUnityTPS in one process",
                              ours_s=seconds, baseline_s=pou_s, ratio=seconds / pou_s, target="<= 1x",
-                             worker_peak_gib=peaks[-1], single_peak_gib=pou_gib,
+                             worker_peak_gib=peaks[-1], single_peak_gib=pou_gib, single_cpu_s=pou_cpu,
                              max_diff_rel=float(np.abs(Z - reference).max() / relief), **info))
             if n <= int(1e6):
-                rbf_s, rbf_gib = single(path, "rbf", os.path.join(folder, "rbf.npy"))
+                rbf_s, rbf_gib, rbf_cpu = single(path, "rbf", os.path.join(folder, "rbf.npy"))
                 rows.append(dict(workload=f"TiledSurface, 2 workers, N={n:.0e}: fit + grid vs "
                                           "RBFInterpolator(neighbors=50) in one process",
                                  ours_s=seconds, baseline_s=rbf_s, ratio=seconds / rbf_s, target="",
-                                 rbf_peak_gib=rbf_gib))
+                                 rbf_peak_gib=rbf_gib, rbf_cpu_s=rbf_cpu))
             if n == sizes[0]:
                 est, serial, tasks_t, by_kind = extrapolate(n, seconds, tasks, info["per_task_s"])
                 rows.append(dict(workload=f"N=1e8 EXTRAPOLATED (not run) from the N={n:.0e} run's tiles and "
