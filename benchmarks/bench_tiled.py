@@ -14,7 +14,8 @@
   measured task times (dask's task stream) per kind of task, scaled by the number of
   such tasks at 1e8 (chunks and tiles grow as N, the quadtree's counting rounds as
   chunks x levels), over 2 workers, plus the scheduler's measured overhead per task
-  times the tasks at 1e8.  Stated as such in the row.
+  times the tasks at 1e8; the fitted tiles' models (kept on the workers) as N.  Stated
+  as such in the row.
 
     python benchmarks/bench_tiled.py [--n 1e6 1e7]
 """
@@ -75,6 +76,17 @@ def _peak_gib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
 
 
+def _model_bytes(piece):
+    """Bytes of the arrays a fitted tile keeps (its sites, coefficients, nested fits)."""
+    total = 0
+    for value in vars(piece).values():
+        if isinstance(value, np.ndarray):
+            total += value.nbytes
+        elif isinstance(value, dict):
+            total += sum(_model_bytes(v) for v in value.values() if hasattr(v, "__dict__"))
+    return total
+
+
 def _cpu_s():
     use = resource.getrusage(resource.RUSAGE_SELF)
     return use.ru_utime + use.ru_stime
@@ -99,7 +111,8 @@ def tiled(path, workers=2):
         seconds = time.perf_counter() - t
         cpu = sum(client.run(_cpu_s).values()) + _cpu_s() - cpu0
         peaks = sorted(client.run(_peak_gib).values())
-        info = dict(cpu_s=cpu, per_task_s=per_task_cost(client), tiles=len(surface.tile_names), sites_per_tile=float(np.mean(surface.tile_sites)), fit_s=fit,
+        model = sum(client.gather(client.map(_model_bytes, surface._pieces)))
+        info = dict(model_gib=model / 2**30, cpu_s=cpu, per_task_s=per_task_cost(client), tiles=len(surface.tile_names), sites_per_tile=float(np.mean(surface.tile_sites)), fit_s=fit,
                     patches=surface.n_patches)
         return seconds, peaks, Z, stream.data, info
     finally:
@@ -177,7 +190,9 @@ def run(sizes=(int(1e6),)):
                 rows.append(dict(workload=f"N=1e8 EXTRAPOLATED (not run) from the N={n:.0e} run's tiles and "
                                           "task times, 2 workers: fit + a grid of 0.25 nodes a point",
                                  ours_s=est, baseline_s=None, ratio=None, target="",
-                                 tiles_1e8=info["tiles"] * 1e8 / n, worker_peak_gib_1e8=peaks[-1],
+                                 tiles_1e8=info["tiles"] * 1e8 / n,
+                                 # the fitted tiles stay on the workers: their models grow as N
+                                 model_gib_per_worker_1e8=info["model_gib"] * 1e8 / n / 2,
                                  serial_s=serial, tasks_1e8=tasks_t, per_task_s=info["per_task_s"],
                                  **{f"{k}_s": s for k, (s, _) in by_kind.items()}))
     return rows

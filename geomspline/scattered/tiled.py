@@ -159,6 +159,8 @@ class TiledSurface:
         (default 8): the bound on the sites a task holds.  Past it, ``TileError``.
     progress : callable, keyword-only
         ``progress(done, total)`` as tiles are fitted.
+    chunk_points : int, keyword-only
+        Points per chunk when ``points`` is an array (default 2^18).
 
     Attributes
     ----------
@@ -214,7 +216,7 @@ class TiledSurface:
         codes = client.map(_codes, chunks, layout=layout)
 
         def count(start, size):  # each level's cells sent once to each worker, the counts summed there
-            cells = client.scatter([start, size], broadcast=True)
+            cells = client.scatter([start, size], broadcast=True, hash=False)
             parts = client.map(_count, codes, start=cells[0], size=cells[1])
             while len(parts) > 1:
                 parts = [client.submit(_sum, *parts[i:i + 8]) for i in range(0, len(parts), 8)]
@@ -246,7 +248,7 @@ class TiledSurface:
         # are clipped into the box first, as the partition does)
         self._support = np.array([[np.min(cz[i, 0] - R[i]), np.max(cz[i, 0] + R[i]),
                                    np.min(cz[i, 1] - R[i]), np.max(cz[i, 1] + R[i])] for i in self._ids])
-        leaves_f = client.scatter(leaves, broadcast=True)
+        leaves_f = client.submit(tuple, leaves, pure=False)  # in the graph: made again if its worker is lost
 
         def reach(i, factor):
             ids = self._ids[i]
