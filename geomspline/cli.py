@@ -350,7 +350,7 @@ def _surface_name(args):
 
 
 def cmd_surface(args):
-    if args.tiled:
+    if getattr(args, "tiled", False):  # (``report`` on surface data comes here without it)
         from .cli_tiled import cmd_surface_tiled
 
         return cmd_surface_tiled(args)
