@@ -13,12 +13,29 @@ __all__ = ["curve_figure", "surface_figure", "helix_figure"]
 
 
 def _figure(size):
+    """An Agg figure of ``size`` (w, h) inches, laid out by hand in inches (``_grid``,
+    ``_axes``): a fixed layout draws once, where a constrained one measured every label
+    first (most of a figure's time)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=size, layout="constrained")
+    fig = Figure(figsize=size)
     FigureCanvasAgg(fig)
     return fig
+
+
+def _grid(fig, rows, *, left=0.85, right=0.2, bottom=0.55, top=0.75, gap=0.7):
+    """``rows`` subplots in one column, with margins and gaps in inches."""
+    w, h = fig.get_size_inches()
+    cell = (h - top - bottom - (rows - 1) * gap) / rows
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h, hspace=gap / cell)
+    return fig.subplots(rows, 1)
+
+
+def _axes(fig, left, bottom, width, height, **kwargs):
+    """Axes at a rectangle given in inches from the lower left corner."""
+    w, h = fig.get_size_inches()
+    return fig.add_axes((left / w, bottom / h, width / w, height / h), **kwargs)
 
 
 def _save(fig, path):
@@ -92,7 +109,7 @@ def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, ti
     rows = 4 if after is not None else 3
     fig = _figure((10, 2.6 * rows + 1))
     fig.suptitle(title)
-    axes = fig.subplots(rows, 1)
+    axes = _grid(fig, rows)
     extent = float(np.ptp(before, axis=0).max())
 
     from .biarc import optimal_tangents
@@ -171,14 +188,14 @@ def surface_figure(path, interpolator, bounds, xyz, *, shape=(121, 121), title="
     z = np.asarray(interpolator(np.column_stack([gx.ravel(), gy.ravel()])), float).reshape(gx.shape)
     fig = _figure((13, 5.5))
     fig.suptitle(title)
-    ax = fig.add_subplot(1, 2, 1)
+    ax = _axes(fig, 0.45, 0.4, 5.6, 4.5)
     filled = ax.contourf(gx, gy, z, levels=20, cmap="terrain")
     ax.contour(gx, gy, z, levels=20, colors="k", linewidths=0.3)
     ax.scatter(xyz[:, 0], xyz[:, 1], s=1.5, c="k", alpha=0.5, label=f"{len(xyz)} data points")
     ax.set_aspect("equal")
     ax.legend(loc="upper right", fontsize=8)
-    fig.colorbar(filled, ax=ax, label="z")
-    ax = fig.add_subplot(1, 2, 2, projection="3d")
+    fig.colorbar(filled, cax=_axes(fig, 6.35, 0.4, 0.17, 4.5), label="z")
+    ax = _axes(fig, 7.0, 0.15, 5.4, 4.9, projection="3d")
     rgb = LightSource(azdeg=315, altdeg=45).shade(z, cmap=_cmap("terrain"), vert_exag=2, blend_mode="soft")
     ax.plot_surface(gx, gy, z, facecolors=rgb, rstride=2, cstride=2, linewidth=0, antialiased=False, shade=False)
     ax.set_box_aspect((1, (y1 - y0) / (x1 - x0), 0.35))
@@ -201,19 +218,20 @@ def helix_figure(path, helix, *, title=""):
     helix : HelixSpline
     title : str, keyword-only
     """
-    import mpl_toolkits.mplot3d  # noqa: F401
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     fig = _figure((12, 5.5))
     fig.suptitle(title)
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax = _axes(fig, 0.3, 0.4, 5.4, 4.6, projection="3d")
     b = helix.breaks
-    for j in range(len(helix)):
-        s = np.linspace(b[j], b[j + 1], 24)
-        p = helix.evaluate(s)
-        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=("tab:blue", "tab:orange")[j % 2], lw=1.2)
+    s = b[:-1, None] + np.linspace(0.0, 1.0, 24)[None, :] * helix.lengths[:, None]
+    p = helix.evaluate(s.ravel())
+    colors = np.resize(["tab:blue", "tab:orange"], len(helix))  # segments alternately
+    ax.add_collection3d(Line3DCollection(p.reshape(len(helix), 24, 3), colors=colors, linewidths=1.2))
+    ax.auto_scale_xyz(p[:, 0], p[:, 1], p[:, 2], had_data=False)
     p = helix.evaluate(np.linspace(0, helix.total_length, 200))
     ax.set_box_aspect(tuple(np.maximum(np.ptp(p, axis=0), 1e-9 * np.ptp(p))))
-    ax = fig.add_subplot(1, 2, 2)
+    ax = _axes(fig, 6.6, 0.55, 5.2, 4.35)
     ax.step(b, np.append(helix.curvatures, helix.curvatures[-1]), where="post", label="curvature k")
     ax.step(b, np.append(helix.torsions, helix.torsions[-1]), where="post", label="torsion tau")
     ax.set_xlabel("arc length")
