@@ -36,22 +36,23 @@ def _suffix(path, allowed, what):
     return ext
 
 
-def _need_build123d(what):
+def _need_occ(what):
+    """STEP and BREP need OCP (which build123d installs), not build123d itself."""
     try:
-        import build123d  # noqa: F401
+        import OCP  # noqa: F401
     except ImportError as exc:
-        raise UserError(f"{what} needs build123d (pip install 'geomspline[build123d]'): {exc}") from None
+        raise UserError(f"{what} needs OCP (pip install 'geomspline[build123d]'): {exc}") from None
 
 
 def write_spline(spline, path, *, chord_tol=None, feed=None, notes=None, **export):
-    """``geomspline.export.write`` with the command's checks: a known extension, build123d
+    """``geomspline.export.write`` with the command's checks: a known extension, OCP
     for STEP/BREP, and the note of a G-code program written without ``feed``."""
     ext = _suffix(path, CURVE_OUTPUTS, "a curve")
     from .export import write
     from .export.gcode import FeedWarning
 
     if ext in (".step", ".stp", ".brep"):
-        _need_build123d(f"{ext} output")
+        _need_occ(f"{ext} output")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FeedWarning)
         write(spline, path, chord_tol=chord_tol, feed=feed, **export)
@@ -227,10 +228,10 @@ def cmd_helix(args):
         if ext == ".csv":
             write_points(args.output, helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
         else:
-            from .cad.build123d import helix_spline_shape
+            from .cad.occ import helix_spline_shape
             from .export import write_shape
 
-            _need_build123d(f"{ext} output")
+            _need_occ(f"{ext} output")
             write_shape(helix_spline_shape(helix, spec.wire_radius), args.output)
         summary.outputs.append(args.output)
     if args.plot:
@@ -290,10 +291,11 @@ def cmd_surface(args):
             else:
                 from .export import write_shape
 
-                _need_build123d(f"{ext} output")
-                face = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet, what=_surface_name(args))
+                _need_occ(f"{ext} output")
+                face, deviation = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet,
+                                               what=_surface_name(args))
                 write_shape(face, args.output)
-                summary.notes.append(f"B-spline face within {face.deviation:.3g} of the interpolant (tol {args.tol:g})")
+                summary.notes.append(f"B-spline face within {deviation:.3g} of the interpolant (tol {args.tol:g})")
             summary.outputs.append(args.output)
     if args.plot:
         from .plots import surface_figure

@@ -183,9 +183,10 @@ def sample_on_grid(interp, bounds, shape, *, quiet=False):
 
 
 def surface_face(interp, bounds, shape, tol, *, quiet=False, what="interpolant"):
-    """B-spline ``Face`` within ``tol`` of ``interp`` (the ``what``), with a line per
-    refinement round; a fit stopped short of ``tol`` is a UserError naming ``--tol``."""
-    from .cad.build123d import thin_plate_surface
+    """(OCP B-spline face, its deviation) within ``tol`` of ``interp`` (the ``what``), with a
+    line per refinement round; a fit stopped short of ``tol`` is a UserError naming ``--tol``.
+    It needs OCP only, not build123d (whose import takes seconds)."""
+    from .cad.occ import fit_face, interpolator_fit
     from .scattered import SurfaceToleranceError
 
     bar = Progress("surface: fitting the B-spline face", quiet=quiet)
@@ -194,7 +195,8 @@ def surface_face(interp, bounds, shape, tol, *, quiet=False, what="interpolant")
         bar.stage(f"surface: round {r}, {knots[0]}x{knots[1]} knot lines, max error {deviation:.3g} (tol {tol:g})")
 
     try:
-        return thin_plate_surface(interp, bounds, shape=shape, tol=tol, progress=report)
+        fit = interpolator_fit(interp, bounds, shape, tol, progress=report)
+        return fit_face(fit), fit.deviation
     except SurfaceToleranceError as exc:
         raise UserError(f"the B-spline face stays {exc.deviation:.3g} from the {what}, not within --tol {tol:g} "
                         f"({exc.knots[0]}x{exc.knots[1]} knot lines; {exc.reason}): "

@@ -26,11 +26,13 @@ TERRAIN_FACE_TOL = 0.2  # m, B-spline face against the thin-plate spline
 
 
 def cad_missing():
-    """None when build123d imports, else why not (the demo notes it and goes on)."""
+    """None when OCP (the OpenCASCADE kernel that build123d installs) imports, else why not
+    (the demo notes it and goes on).  STEP needs OCP only: build123d's own import takes
+    seconds."""
     try:
-        import build123d  # noqa: F401
+        import OCP  # noqa: F401
     except ImportError as exc:
-        return f"build123d is not available ({exc}): STEP skipped"
+        return f"OCP (pip install 'geomspline[build123d]') is not available ({exc}): STEP skipped"
     return None
 
 
@@ -58,7 +60,7 @@ def run_demo(out, *, quiet=False):
 
     Notes
     -----
-    STEP files are skipped (with a note in ``index.md``) when build123d is missing.
+    STEP files are skipped (with a note in ``index.md``) when OCP is missing.
     """
     for name in ("naca0012_noisy.csv", "terrain.xyz", "spring.json"):
         if not (EXAMPLES / name).is_file():
@@ -127,7 +129,7 @@ def _demo_spring(out, no_cad, quiet):
     if no_cad:
         s.notes.append(no_cad)
     else:
-        from .cad.build123d import helix_spline_shape
+        from .cad.occ import helix_spline_shape
 
         write_shape(helix_spline_shape(helix, wire_radius), out / "spring.step")
         s.outputs.append("spring.step")
@@ -154,7 +156,7 @@ def _demo_terrain(out, no_cad, quiet):
     if no_cad:
         s.notes.append(no_cad)
     else:
-        write_shape(surface_face(interp, bounds, (41, 33), TERRAIN_FACE_TOL, quiet=quiet), out / "terrain.step")
+        write_shape(surface_face(interp, bounds, (41, 33), TERRAIN_FACE_TOL, quiet=quiet)[0], out / "terrain.step")
         s.outputs.append("terrain.step")
         s.notes.append(f"B-spline face within {TERRAIN_FACE_TOL} m of the thin-plate spline")
     surface_figure(out / "terrain.png", interp, bounds, xyz, title="terrain: thin-plate spline of 2000 survey points")

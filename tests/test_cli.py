@@ -323,8 +323,17 @@ def test_freecad_install_writes_a_loader(tmp_path):
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
 
 
+def blocked(tmp_path, module):
+    """An environment in which ``import module`` raises ImportError ("blocked by the test")."""
+    (tmp_path / "block").mkdir(exist_ok=True)
+    (tmp_path / "block" / f"{module}.py").write_text("raise ImportError('blocked by the test')\n")
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(tmp_path / "block"),
+                                                                     os.environ.get("PYTHONPATH")])))
+
+
 def test_demo_writes_every_file_of_its_index(tmp_path):
-    res = run("demo", "--out", tmp_path / "d", entry_point=True)
+    # build123d blocked: the demo's STEP files need OCP only (build123d's import took seconds)
+    res = run("demo", "--out", tmp_path / "d", entry_point=True, env=blocked(tmp_path, "build123d"))
     assert res.returncode == 0, res.stderr
     index = (tmp_path / "d" / "index.md").read_text()
     names = re.findall(r"^- `([^`]+)`", index, re.M)
@@ -341,25 +350,27 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
     if HAS_CAD:
         from build123d import import_step
 
-        assert len(import_step(tmp_path / "d" / "spring.step").solids()) == 1
+        from geomspline.io import read_helix_spec
+
+        (spring,) = import_step(tmp_path / "d" / "spring.step").solids()
+        spec = read_helix_spec(ROOT / "geomspline" / "examples" / "spring.json")
+        assert spring.is_valid and np.isclose(spring.volume, np.pi * spec.wire_radius**2 * spec.length, rtol=1e-3)
         assert len(import_step(tmp_path / "d" / "terrain.step").faces()) == 1
 
 
-def test_without_build123d_the_demo_goes_on_and_step_output_is_a_user_error(tmp_path):
-    (tmp_path / "block").mkdir()
-    (tmp_path / "block" / "build123d.py").write_text("raise ImportError('blocked by the test')\n")
-    env = dict(os.environ, PYTHONPATH=str(tmp_path / "block"))
+def test_without_ocp_the_demo_goes_on_and_step_output_is_a_user_error(tmp_path):
+    env = blocked(tmp_path, "OCP")
     res = run("demo", "--out", tmp_path / "d", env=env)
     assert res.returncode == 0, res.stderr
     index = (tmp_path / "d" / "index.md").read_text()
-    assert "build123d is not available (blocked by the test)" in index
+    assert "OCP (pip install 'geomspline[build123d]') is not available (blocked by the test)" in index
     names = re.findall(r"^- `([^`]+)`", index, re.M)
     assert names and not any(n.endswith(".step") for n in names)
     assert all((tmp_path / "d" / n).stat().st_size > 0 for n in names)
     (tmp_path / "p.csv").write_text("0,0\n1,1\n2,0\n")
     res = run("biarc", tmp_path / "p.csv", "-o", tmp_path / "p.step", env=env)
     assert res.returncode == 2
-    assert res.stderr.startswith("geomspline: error: .step output needs build123d") and res.stderr.count("\n") == 1
+    assert res.stderr.startswith("geomspline: error: .step output needs OCP") and res.stderr.count("\n") == 1
 
 
 # -- user errors ----------------------------------------------------------------------------

@@ -13,7 +13,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import occ
-from ..validation import shown
 
 __all__ = [
     "arc_spline_wire",
@@ -110,13 +109,10 @@ def sweep_helix_spline(helix, profile):
     >>> spring.is_valid, math.isclose(spring.volume, math.pi * 0.2**2 * 10, rel_tol=1e-3)
     (True, True)
     """
-    from build123d import Solid, Wire
+    from build123d import Solid
 
     if np.ndim(profile) == 0 and not hasattr(profile, "wrapped"):
-        radius = float(profile)
-        if not radius > 0:
-            raise ValueError(f"profile radius must be > 0, got {shown(profile)}")
-        profile = Wire.make_circle(radius)
+        return Solid(occ.sweep_helix_spline(helix, occ.circle_wire(profile)))
     return Solid(occ.sweep_helix_spline(helix, occ.topods(profile)))
 
 
@@ -200,7 +196,9 @@ def helix_spline_shape(helix, wire_radius=None):
     >>> type(helix_spline_shape(h)).__name__, type(helix_spline_shape(h, 0.2)).__name__
     ('Wire', 'Solid')
     """
-    return sweep_helix_spline(helix, float(wire_radius)) if wire_radius else helix_spline_wire(helix)
+    from build123d import Solid, Wire
+
+    return (Solid if wire_radius else Wire)(occ.helix_spline_shape(helix, wire_radius))
 
 
 _OBJECTS = ("BiarcSpline", "FairedArcSpline", "ArcApproximation", "CompressionSpring")

@@ -338,6 +338,25 @@ def sweep_helix_spline(helix, profile):
     return sweep_frenet(helix_spline_wire(helix), face.Moved(TopLoc_Location(trsf)))
 
 
+def circle_wire(radius):
+    """``TopoDS_Wire`` of a circle of ``radius`` about the origin of the XY plane (a wire
+    profile for ``sweep_helix_spline``)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeWire
+    from OCP.gp import gp, gp_Circ
+
+    if not float(radius) > 0:
+        raise ValueError(f"profile radius must be > 0, got {shown(radius)}")
+    return BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(gp_Circ(gp.XOY_s(), float(radius))).Edge()).Wire()
+
+
+def helix_spline_shape(helix, wire_radius=None):
+    """A circle of ``wire_radius`` swept along a HelixSpline (``TopoDS_Solid``: a spring),
+    or without a radius its ``TopoDS_Wire``."""
+    if not wire_radius:
+        return helix_spline_wire(helix)
+    return sweep_helix_spline(helix, circle_wire(wire_radius))
+
+
 def _subshapes(shape, kind):
     from OCP.TopExp import TopExp_Explorer
 
@@ -525,14 +544,12 @@ def spring_solid(spring):
     swept along the centreline (Frenet), ground flat at z = 0 and z = free length when
     the ends are ground (a common with the slab between the two planes)."""
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeWire
     from OCP.BRepCheck import BRepCheck_Analyzer
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
-    from OCP.gp import gp, gp_Circ, gp_Pnt
+    from OCP.gp import gp_Pnt
     from OCP.TopAbs import TopAbs_SOLID
 
-    profile = BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(gp_Circ(gp.XOY_s(), 0.5 * spring.wire_diameter)).Edge())
-    solid = sweep_helix_spline(spring.centerline, profile.Wire())
+    solid = helix_spline_shape(spring.centerline, 0.5 * spring.wire_diameter)
     if spring.ends != "closed_ground":
         return solid
     reach = spring.mean_diameter + 2 * spring.wire_diameter
