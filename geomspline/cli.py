@@ -36,8 +36,9 @@ def _suffix(path, allowed, what):
     return ext
 
 
-def _need_occ(what):
-    """STEP and BREP need OCP (which build123d installs), not build123d itself."""
+def _need_build123d(what):
+    """STEP and BREP need the build123d extra's OCP kernel, not build123d itself (whose
+    import takes seconds)."""
     try:
         import OCP  # noqa: F401
     except ImportError as exc:
@@ -52,7 +53,7 @@ def write_spline(spline, path, *, chord_tol=None, feed=None, notes=None, **expor
     from .export.gcode import FeedWarning
 
     if ext in (".step", ".stp", ".brep"):
-        _need_occ(f"{ext} output")
+        _need_build123d(f"{ext} output")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FeedWarning)
         write(spline, path, chord_tol=chord_tol, feed=feed, **export)
@@ -231,7 +232,7 @@ def cmd_helix(args):
             from .cad.occ import helix_spline_shape
             from .export import write_shape
 
-            _need_occ(f"{ext} output")
+            _need_build123d(f"{ext} output")
             write_shape(helix_spline_shape(helix, spec.wire_radius), args.output)
         summary.outputs.append(args.output)
     if args.plot:
@@ -291,7 +292,7 @@ def cmd_surface(args):
             else:
                 from .export import write_shape
 
-                _need_occ(f"{ext} output")
+                _need_build123d(f"{ext} output")
                 face, deviation = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet,
                                                what=_surface_name(args))
                 write_shape(face, args.output)
