@@ -43,6 +43,20 @@ def _save(fig, path):
     return path
 
 
+_SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+
+
+def _power_of_ten(value, _pos=None):
+    """A symlog tick label as plain text, 0 or +-10 with a superscript power: matplotlib's
+    mathtext labels are parsed again for every figure (a sixth of a curve figure's time)."""
+    if value == 0:
+        return "0"
+    power = int(np.round(np.log10(abs(value))))
+    if not np.isclose(abs(value), 10.0**power):
+        return f"{value:.3g}".replace("-", "\u2212")
+    return ("\u2212" if value < 0 else "") + "10" + str(power).translate(_SUPERSCRIPT)
+
+
 def _spline_samples(spline, per_segment=8, total=600):
     """Arc lengths inside every segment (never on a joint), in order."""
     n = max(per_segment, int(np.ceil(total / len(spline))))
@@ -140,6 +154,7 @@ def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, ti
             color="tab:blue", lw=1.0, label="result spline")
     nonzero = np.abs(spline.curvatures[spline.curvatures != 0])
     ax.set_yscale("symlog", linthresh=float(np.median(nonzero)) if len(nonzero) else 1.0, linscale=3)
+    ax.yaxis.set_major_formatter(_power_of_ten)
     ax.axhline(0.0, color="0.5", lw=0.5)
     ax.set_xlabel("arc length")
     ax.set_ylabel("curvature (symlog)")
