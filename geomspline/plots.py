@@ -212,9 +212,28 @@ def surface_figure(path, interpolator, bounds, xyz, *, shape=(121, 121), title="
     fig.colorbar(filled, cax=_axes(fig, 6.35, 0.4, 0.17, 4.5), label="z")
     ax = _axes(fig, 7.0, 0.15, 5.4, 4.9, projection="3d")
     rgb = LightSource(azdeg=315, altdeg=45).shade(z, cmap=_cmap("terrain"), vert_exag=2, blend_mode="soft")
-    ax.plot_surface(gx, gy, z, facecolors=rgb, rstride=2, cstride=2, linewidth=0, antialiased=False, shade=False)
+    ax.add_collection3d(_surface_blocks(gx, gy, z, rgb))
+    ax.auto_scale_xyz(gx, gy, z, had_data=False)
     ax.set_box_aspect((1, (y1 - y0) / (x1 - x0), 0.35))
     return _save(fig, path)
+
+
+def _surface_blocks(gx, gy, z, colors, step=2):
+    """Poly3DCollection of a gridded surface in blocks of ``step`` x ``step`` cells, each
+    drawn as its boundary in the colour of its first node: what ``plot_surface`` draws with
+    that stride, built with whole arrays instead of a Python loop and a colour
+    conversion per block."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    ring = np.r_[np.zeros(step), np.arange(step), np.full(step, step), np.arange(step, 0, -1)]
+    di, dj = ring.astype(int), np.roll(ring, -step).astype(int)  # its boundary, in plot_surface's order
+    rows, cols = np.arange(0, gx.shape[0] - 1, step), np.arange(0, gx.shape[1] - 1, step)
+    i = np.minimum(rows[:, None, None] + di, gx.shape[0] - 1)  # the last block may be narrower
+    j = np.minimum(cols[None, :, None] + dj, gx.shape[1] - 1)
+    i, j = np.broadcast_arrays(i, j)
+    verts = np.stack([gx[i, j], gy[i, j], z[i, j]], axis=-1).reshape(-1, 4 * step, 3)
+    face = colors[rows[:, None], cols[None, :]].reshape(-1, colors.shape[-1])
+    return Poly3DCollection(verts, facecolors=face, linewidths=0, antialiased=False)
 
 
 def _cmap(name):
