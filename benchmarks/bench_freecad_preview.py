@@ -62,7 +62,7 @@ def headless(doc, features):
 
 def gui(doc, features):
     import FreeCADGui as Gui
-    from PySide import QtGui
+    from PySide import QtCore, QtGui
     from freecad.geomspline import viewprovider
     from freecad.geomspline.panel import TaskPanel
 
@@ -110,10 +110,15 @@ def gui(doc, features):
             value = tol * extent
             t0 = time.perf_counter()
             panel.fields["Tolerance"].field.setText(f"{value:.12g} mm")
-            while (abs(obj.Tolerance.Value - value) > 1e-12 * extent or panel.timer.isActive()
-                   or panel.run is not None) and time.perf_counter() - t0 < 60:
-                QtGui.QApplication.processEvents()
-                time.sleep(0.001)
+            loop, check = QtCore.QEventLoop(), QtCore.QTimer()   # wait as FreeCAD's event loop does
+            def applied_yet():
+                if not (abs(obj.Tolerance.Value - value) > 1e-12 * extent or panel.timer.isActive()
+                        or panel.run is not None) or time.perf_counter() - t0 > 60:
+                    loop.quit()
+            check.timeout.connect(applied_yet)
+            check.start(2)
+            (getattr(loop, "exec", None) or loop.exec_)()
+            check.stop()
             applied = time.perf_counter()
             Gui.updateGui()
             Gui.ActiveDocument.ActiveView.redraw()

@@ -205,7 +205,7 @@ class TaskPanel:
     """Edit a feature's parameters with a live result; OK keeps the edits, Cancel undoes
     them (and removes a feature its command just made: ``new``)."""
 
-    DELAY_MS = 400   # preview this long after the last change
+    DELAY_MS = 150   # preview this long after the last change (a third of the 0.5 s a preview may take)
     BLOCK_S = 0.3    # a preview not done by then goes on in the background (progress bar, Stop)
     POLL_MS = 100    # how often a background preview is looked at
 

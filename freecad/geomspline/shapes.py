@@ -6,6 +6,7 @@ curvature vanish), B-spline functions z(x, y) a ``Part.BSplineSurface`` face.
 """
 
 import math
+from typing import NamedTuple
 
 import FreeCAD
 import numpy as np
@@ -13,7 +14,8 @@ import Part
 
 from .sources import from_plane
 
-__all__ = ["arc_spline_wire", "helix_spline_wire", "bspline_function_face", "comb_lines", "curvature_comb"]
+__all__ = ["arc_spline_wire", "helix_spline_wire", "bspline_function_face", "CombSamples", "comb_samples",
+           "comb_lines", "curvature_comb"]
 
 V = FreeCAD.Vector
 
@@ -96,35 +98,48 @@ def _comb_samples(edge, samples):
             normal = edge.normalAt(float(u)) if k > 1e-12 else V()
         except Part.OCCError:             # lines have no normal
             k, normal = 0.0, V()
-        out.append((p, normal * k))
+        kv = normal * k
+        out.append((p.x, p.y, p.z, kv.x, kv.y, kv.z))
     return out
 
 
-def comb_lines(shape, samples, scale=0.0, cap=None):
-    """The curvature comb of ``shape``'s edges as point pairs, drawn from the samples
+class CombSamples(NamedTuple):
+    """What a curvature comb is drawn from: ``points`` and curvature vectors ``k``
+    (towards the centre, length k), arrays (edges, samples + 1, 3), and the shape's
+    bounding-box ``diagonal``.  Sampling is the OCC work (three calls a point); a comb of
+    an unchanged shape at another scale reuses it."""
+
+    points: np.ndarray
+    k: np.ndarray
+    diagonal: float
+
+
+def comb_samples(shape, samples):
+    """``CombSamples`` of ``shape``'s edges, ``samples`` + 1 points each."""
+    rows = np.array([_comb_samples(e, samples) for e in shape.Edges], float).reshape(-1, samples + 1, 6)
+    if not len(rows):
+        raise ValueError("the source has no edges")
+    return CombSamples(rows[..., :3], rows[..., 3:], float(shape.BoundBox.DiagonalLength))
+
+
+def comb_lines(sampled, scale=0.0, cap=None):
+    """The curvature comb of ``CombSamples`` as point pairs, drawn from the samples
     themselves (no OCC edges: a tooth may be far shorter than OCC's precision).
 
-    Per edge: a tooth (outward, length k*scale, at most ``cap``) at each of its
-    ``samples`` + 1 points where the curvature is not 0, and the envelope of the tips.
-    ``scale`` <= 0 picks one that makes the longest tooth a fifth of the shape's
-    bounding-box diagonal.  Returns (teeth, envelope lines, largest curvature, scale).
+    Per edge: a tooth (outward, length k*scale, at most ``cap``) at each sample where the
+    curvature is not 0, and the envelope of the tips.  ``scale`` <= 0 picks one that makes
+    the longest tooth a fifth of the shape's bounding-box diagonal.  Returns (teeth (m, 2, 3),
+    envelope lines (q, 2, 3), largest curvature, scale).
     """
-    combs = [_comb_samples(e, samples) for e in shape.Edges]
-    if not combs:
-        raise ValueError("the source has no edges")
-    k_max = max(kv.Length for comb in combs for _, kv in comb)
+    p, kv = sampled.points, sampled.k
+    k = np.linalg.norm(kv, axis=-1)
+    k_max = float(k.max())
     if scale <= 0:
-        scale = 0.2 * shape.BoundBox.DiagonalLength / k_max if k_max > 0 else 1.0
-    teeth, envelope = [], []
-    for comb in combs:
-        tips = []
-        for p, kv in comb:
-            length = kv.Length * scale if cap is None else min(kv.Length * scale, cap)
-            tip = p - kv * (length / kv.Length) if kv.Length > 0 else p
-            if kv.Length > 0:
-                teeth.append((p, tip))
-            tips.append(tip)
-        envelope += list(zip(tips, tips[1:]))
+        scale = 0.2 * sampled.diagonal / k_max if k_max > 0 else 1.0
+    length = k * scale if cap is None else np.minimum(k * scale, cap)
+    tips = p - kv * np.divide(length, k, out=np.zeros_like(k), where=k > 0)[..., None]
+    teeth = np.stack([p[k > 0], tips[k > 0]], axis=1)
+    envelope = np.stack([tips[:, :-1], tips[:, 1:]], axis=2).reshape(-1, 2, 3)
     return teeth, envelope, k_max, scale
 
 
@@ -135,10 +150,10 @@ def curvature_comb(shape, samples, scale=0.0):
     """Compound of comb teeth (outward, length k*scale) and the envelope of their tips
     (``comb_lines``; teeth shorter than OCC's precision are left out).  Returns
     (compound, largest curvature)."""
-    teeth, envelope, k_max, _ = comb_lines(shape, samples, scale)
-    shapes = [Part.LineSegment(p, tip).toShape() for p, tip in teeth if (tip - p).Length > CONFUSION]
-    shapes += [Part.LineSegment(a, b).toShape() for a, b in envelope if (b - a).Length > CONFUSION]
-    return Part.makeCompound(shapes), k_max
+    teeth, envelope, k_max, _ = comb_lines(comb_samples(shape, samples), scale)
+    pairs = np.concatenate([teeth, envelope])
+    pairs = pairs[np.linalg.norm(pairs[:, 1] - pairs[:, 0], axis=1) > CONFUSION]
+    return Part.makeCompound([Part.LineSegment(_vec(a), _vec(b)).toShape() for a, b in pairs]), k_max
 
 
 def bspline_function_face(tx, ty, coefficients, degree=3):

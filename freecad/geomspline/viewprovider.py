@@ -23,14 +23,21 @@ _COMB_PROPERTIES = (
 )
 
 
-def _source_spline(obj):
+def _source_spline(xy, placement, closed):
     """Wire of the biarc spline through the feature's source points as they are (6.1)."""
     from geomspline.biarc import biarc_interpolate
 
-    from .features import _planar
     from .shapes import arc_spline_wire
-    xy, placement = _planar(obj)
-    return arc_spline_wire(biarc_interpolate(xy, closed=obj.Closed).segments(max_sweep=None), placement)
+    return arc_spline_wire(biarc_interpolate(xy, closed=closed).segments(max_sweep=None), placement)
+
+
+def _samples(shape, density):
+    """``CombSamples`` of ``shape`` (None for a shape without edges)."""
+    from .shapes import comb_samples
+    try:
+        return comb_samples(shape, density)
+    except ValueError:
+        return None
 
 
 class _CombNode:
@@ -49,20 +56,20 @@ class _CombNode:
         self.switch.addChild(sep)
         root.addChild(self.switch)
 
-    def draw(self, shape, density, scale, cap=None):
-        """Draw the comb of ``shape`` (None: hide), teeth at most ``cap`` long; returns
-        (scale used, longest tooth), (0, 0) if none."""
+    def draw(self, sampled, scale, cap=None):
+        """Draw the comb of ``CombSamples`` (None: hide), teeth at most ``cap`` long;
+        returns (scale used, longest tooth), (0, 0) if none."""
+        import numpy as np
+
         from .shapes import comb_lines
         points, index, used, longest = [], [], 0.0, 0.0
-        if shape is not None:
-            try:
-                teeth, envelope, k_max, used = comb_lines(shape, density, scale, cap)
-            except ValueError:
-                teeth, envelope, k_max, used = [], [], 0.0, 0.0
+        if sampled is not None:
+            teeth, envelope, k_max, used = comb_lines(sampled, scale, cap)
             longest = k_max * used if cap is None else min(k_max * used, cap)
-            for a, b in teeth + envelope:
-                index += [len(points), len(points) + 1, -1]
-                points += [(a.x, a.y, a.z), (b.x, b.y, b.z)]
+            pairs = np.concatenate([teeth, envelope])
+            points = pairs.reshape(-1, 3).tolist()
+            index = np.c_[2 * np.arange(len(pairs)), 2 * np.arange(len(pairs)) + 1,
+                          np.full(len(pairs), -1)].ravel().tolist()
         self.points.point.setValues(0, len(points), points)
         self.points.point.setNum(len(points))
         self.lines.coordIndex.setValues(0, len(index), index)
@@ -130,17 +137,28 @@ class ViewProvider:
         # the combs the open panel adds are left out for large curves (seconds of OCC work)
         small = max(obj.SegmentCount, 2 * getattr(obj, "PointCount", 0)) <= EDITING_COMB_SEGMENTS
         shown = visible and (vobj.CurvatureComb or (self.editing and small))
-        scale, longest = self.comb.draw(obj.Shape if shown else None, density, scale)
-        source = None
-        if shown and self.editing and scale and small:
-            try:
-                source = _source_spline(obj)
-            except ValueError:
-                source = None
+        scale, longest = self.comb.draw(_samples(obj.Shape, density) if shown else None, scale)
+        source = self._source_samples(obj, density) if shown and self.editing and scale and small else None
         # at the result's scale; the teeth of a rough source (noise: curvature spikes 100x the
         # part) capped at the result's longest tooth, so that the comb shows where, not how much
         cap = (longest or 0.2 * obj.Shape.BoundBox.DiagonalLength) if source is not None else None
-        self.source_comb.draw(source, density, scale, cap=cap)
+        self.source_comb.draw(source, scale, cap=cap)
+
+    def _source_samples(self, obj, density):
+        """``CombSamples`` of the biarc spline through the source points (None when there is
+        none), kept while the points stay the same: a preview changes the result, not
+        the source, and building and sampling the source's spline was most of a
+        preview's drawing (0.25 s at 400 points)."""
+        from .features import _planar
+        try:
+            xy, placement = _planar(obj)
+            key = (xy.tobytes(), bool(obj.Closed), density, tuple(placement.toMatrix().A))
+            if getattr(self, "_source_key", None) != key:
+                self._source = _samples(_source_spline(xy, placement, obj.Closed), density)
+                self._source_key = key
+            return self._source
+        except ValueError:
+            return None
 
     def comb_size(self):
         """(points, teeth and envelope lines) drawn by the comb: (0, 0) when it is off."""
