@@ -116,7 +116,7 @@ def gui(doc, features):
                         or panel.run is not None) or time.perf_counter() - t0 > 60:
                     loop.quit()
             check.timeout.connect(applied_yet)
-            check.start(2)
+            check.start(20)
             (getattr(loop, "exec", None) or loop.exec_)()
             check.stop()
             applied = time.perf_counter()
