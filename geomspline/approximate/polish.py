@@ -382,10 +382,12 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
         seg = new  # vertices near a junction may belong to the neighbour: fit again
     if np.abs(res).max() > _HOPELESS:  # far outside tol: more segments are needed
         return None, z, res
-    # (a fitted vertex outside tol of its nearest segment's circle is outside tol of the
-    # chain: no certificate is tried) towards the least largest distance to the
-    # polyline: the sum of sixth powers over points along its edges too (chords of
-    # sparse arcs sag inside them)
+    # the chain (its ends made exact) may certify though a fitted vertex is outside tol of
+    # its state's circle; else towards the least largest distance to the polyline: the
+    # sum of sixth powers over points along its edges too (chords of sparse arcs sag
+    # inside them)
+    if np.abs(res).max() > 1 and certify(z):
+        return found[0], z, res
     dense = picks(everywhere=True)
     edge = dense[dense < len(q) - 1]
     order = np.argsort(np.concatenate([dense, edge + 0.5]), kind="stable")
