@@ -42,13 +42,20 @@ def cloud(doc, xy, name):
     return obj
 
 
+def approximation(doc, features, n, prefix):
+    """An arc approximation of the n-point curve, recomputed at twice the first tolerance:
+    (feature, the curve's extent)."""
+    xy = curve(n)
+    extent = float(np.ptp(xy, axis=0).max())
+    obj = features.make_arc_approximation(cloud(doc, xy, f"{prefix}{n}"), tolerance=job["tols"][0] * extent * 2,
+                                          closed=True, doc=doc)
+    doc.recompute()
+    return obj, extent
+
+
 def headless(doc, features):
     for n in job["points"]:
-        xy = curve(n)
-        extent = float(np.ptp(xy, axis=0).max())
-        src = cloud(doc, xy, f"P{n}")
-        obj = features.make_arc_approximation(src, tolerance=job["tols"][0] * extent * 2, closed=True, doc=doc)
-        doc.recompute()
+        obj, extent = approximation(doc, features, n, "P")
         for tol in job["tols"]:
             obj.Tolerance = tol * extent
             t = time.perf_counter(); doc.recompute(); total = time.perf_counter() - t
@@ -94,11 +101,7 @@ def gui(doc, features):
     TaskPanel.preview = preview_timed
 
     for n in job["points"]:
-        xy = curve(n)
-        extent = float(np.ptp(xy, axis=0).max())
-        src = cloud(doc, xy, f"G{n}")
-        obj = features.make_arc_approximation(src, tolerance=job["tols"][0] * extent * 2, closed=True, doc=doc)
-        doc.recompute()
+        obj, extent = approximation(doc, features, n, "G")
         Gui.SendMsgToActiveView("ViewFit")
         Gui.ActiveDocument.setEdit(obj.Name, 0)
         for _ in range(20):

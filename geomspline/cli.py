@@ -466,11 +466,17 @@ def _number(text, allowed, what):
     return v
 
 
-def _grid(text):
+def _pair(text, example):
+    """NX,NY (or NXxNY) as two integers."""
     try:
         nx, ny = (int(v) for v in text.lower().replace("x", ",").split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected NX,NY (e.g. 33,33), got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected NX,NY (e.g. {example}), got {text!r}") from None
+    return nx, ny
+
+
+def _grid(text):
+    nx, ny = _pair(text, "33,33")
     if nx < 4 or ny < 4:
         raise argparse.ArgumentTypeError("a grid needs at least 4 x 4 points")
     if nx > MAX_GRID or ny > MAX_GRID:
@@ -479,10 +485,7 @@ def _grid(text):
 
 
 def _tiles(text):
-    try:
-        nx, ny = (int(v) for v in text.lower().replace("x", ",").split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected NX,NY (e.g. 4,4), got {text!r}") from None
+    nx, ny = _pair(text, "4,4")
     if nx < 1 or ny < 1:
         raise argparse.ArgumentTypeError("tiles need at least 1 x 1")
     return nx, ny
