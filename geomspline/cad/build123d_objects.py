@@ -2,7 +2,7 @@
 ``ArcApproximation`` and the part object ``CompressionSpring``.
 
 Each is a ``BaseLineObject`` whose curve is the exact LINE/CIRCLE wire of an ArcSpline
-(:func:`geomspline.cad.build123d.arc_spline_wire`); use it inside ``with BuildLine():``
+(:func:`geomspline.cad.build123d_shapes.arc_spline_wire`); use it inside ``with BuildLine():``
 or in algebra mode.  This module imports build123d at its top: it is loaded on first
 use of the names through :mod:`geomspline.cad.build123d`, never by ``import geomspline``.
 """
@@ -12,7 +12,7 @@ from __future__ import annotations
 from build123d import Align, BaseLineObject, BasePartObject, Mode, RotationLike, Solid
 
 from ..options import option
-from .build123d import arc_spline_wire, helix_spline_wire
+from .build123d_shapes import arc_spline_wire, helix_spline_wire
 
 __all__ = ["BiarcSpline", "FairedArcSpline", "ArcApproximation", "CompressionSpring"]
 
