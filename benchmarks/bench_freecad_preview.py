@@ -42,20 +42,20 @@ def cloud(doc, xy, name):
     return obj
 
 
-def approximation(doc, features, n, prefix):
+def approximation(doc, make, n, prefix):
     """An arc approximation of the n-point curve, recomputed at twice the first tolerance:
     (feature, the curve's extent)."""
     xy = curve(n)
     extent = float(np.ptp(xy, axis=0).max())
-    obj = features.make_arc_approximation(cloud(doc, xy, f"{prefix}{n}"), tolerance=job["tols"][0] * extent * 2,
+    obj = make.make_arc_approximation(cloud(doc, xy, f"{prefix}{n}"), tolerance=job["tols"][0] * extent * 2,
                                           closed=True, doc=doc)
     doc.recompute()
     return obj, extent
 
 
-def headless(doc, features):
+def headless(doc, make):
     for n in job["points"]:
-        obj, extent = approximation(doc, features, n, "P")
+        obj, extent = approximation(doc, make, n, "P")
         for tol in job["tols"]:
             obj.Tolerance = tol * extent
             t = time.perf_counter(); doc.recompute(); total = time.perf_counter() - t
@@ -67,11 +67,12 @@ def headless(doc, features):
                                     state=obj.State))
 
 
-def gui(doc, features):
+def gui(doc, make):
     import FreeCADGui as Gui
     from PySide import QtCore, QtGui
-    from freecad.geomspline import viewprovider
-    from freecad.geomspline.panel import TaskPanel
+    from freecad.geomspline.gui import viewprovider
+    from freecad.geomspline.gui.panel import TaskPanel
+    from freecad.geomspline.objects.planar import ArcApproximation
 
     spent = {}
     def timed(cls, name, key):
@@ -84,15 +85,15 @@ def gui(doc, features):
                 spent[key] = spent.get(key, 0.0) + time.perf_counter() - t
         setattr(cls, name, wrapper)
     timed(viewprovider.ViewProvider, "draw_comb", "view_combs")
-    timed(features.ArcApproximation, "finish", "finish")
-    compute = features.ArcApproximation.compute
+    timed(ArcApproximation, "finish", "finish")
+    compute = ArcApproximation.compute
     def counted(*a, **k):
         t = time.perf_counter()
         try:
             return compute(*a, **k)
         finally:
             spent["library"] = spent.get("library", 0.0) + time.perf_counter() - t
-    features.ArcApproximation.compute = staticmethod(counted)
+    ArcApproximation.compute = staticmethod(counted)
     started = {}
     preview = TaskPanel.preview
     def preview_timed(self):
@@ -101,7 +102,7 @@ def gui(doc, features):
     TaskPanel.preview = preview_timed
 
     for n in job["points"]:
-        obj, extent = approximation(doc, features, n, "G")
+        obj, extent = approximation(doc, make, n, "G")
         Gui.SendMsgToActiveView("ViewFit")
         Gui.ActiveDocument.setEdit(obj.Name, 0)
         for _ in range(20):
@@ -135,10 +136,10 @@ def gui(doc, features):
 
 
 def main():
-    from freecad.geomspline import features
+    from freecad.geomspline import make
     doc = App.newDocument("PreviewBench")
     try:
-        (gui if App.GuiUp else headless)(doc, features)
+        (gui if App.GuiUp else headless)(doc, make)
     except Exception:
         import traceback
         out["error"] = traceback.format_exc()

@@ -1,7 +1,7 @@
 """The user-facing options of every method in one table: default, allowed range, kind and
 a one-sentence description.
 
-The FreeCAD property tables (``freecad.geomspline.features``), the build123d builder
+The FreeCAD property tables (``freecad.geomspline.objects``), the build123d builder
 keywords (``geomspline.cad.build123d``) and the command line (``geomspline.cli``) read
 their defaults, limits and help from here, so every front end offers what the library
 accepts (the library's own checks stay the authority; ``Option.check`` repeats them

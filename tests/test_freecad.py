@@ -401,8 +401,9 @@ def test_scattered_surface_is_a_bspline_face_within_its_tolerance_of_the_data(he
 
 def test_document_of_version_0_1_reopens_migrated(headless):
     r = section(headless, "legacy")
-    assert set(r["proxies"].values()) == {f"freecad.geomspline.features.{c}" for c in
-                                          ("FairedSpline", "ArcApproximation", "ScatteredSurface", "HelixSpline")}
+    assert set(r["proxies"].values()) == {f"freecad.geomspline.objects.{m}" for m in
+                                          ("planar.FairedSpline", "planar.ArcApproximation",
+                                           "surface.ScatteredSurface", "helix.HelixSpline")}
     assert r["grid"] == 16 and not r["old_grid"] and r["hidden"] == ["Smoothing"]
     assert r["min_length"] and r["graded"] and r["fixed_ends"] is True   # a saved value stays
     # a stored 0 became its named choice, with the value offered beside it; other values stay
@@ -423,6 +424,20 @@ def test_saved_document_reopens_and_recomputes_to_the_same_shapes(headless):
         assert r["states"][name] == ["Up-to-date"], name
         assert _same_shape(r["before"][name], r["restored"][name]), name
         assert _same_shape(r["before"][name], r["after"][name]), name
+
+
+def test_document_saved_before_the_split_reopens_and_recomputes_to_its_shapes(headless):
+    # presplit.FCStd: one of each feature saved by the GUI with e215001's code, whose
+    # proxies lived in freecad.geomspline.features (tests/freecad_scripts/make_presplit.py)
+    r = section(headless, "presplit")
+    modules = {"BiarcSpline": "planar", "FairedSpline": "planar", "ArcApproximation": "planar",
+               "HelixSpline": "helix", "DoubleHelix": "helix", "CompressionSpring": "spring",
+               "ScatteredSurface": "surface", "CurvaturePlot": "comb"}
+    assert r["proxies"] == {n: f"freecad.geomspline.objects.{m}.{n}" for n, m in modules.items()}
+    for name in modules:
+        assert r["states"][name] == ["Up-to-date"], name
+        assert not r["stored"][name].get("null") and r["after"][name]["valid"], name
+        assert _same_shape(r["stored"][name], r["after"][name]), name
 
 
 # -- GUI -------------------------------------------------------------------------------
@@ -580,6 +595,9 @@ def test_document_saved_without_the_gui_gets_view_providers_and_panels(gui):
     r = gui["restored"]
     assert r["providers"] == ["ViewProvider"] * 4 and r["icon"] and r["comb_property"]
     assert r["panel"] == sorted(["Closed", "Tolerance", "Iterations", "Mu", "Lambda", "Noise", "FixedEnds"])
+    # a document the GUI saved before the split: its view providers come from gui.viewprovider
+    assert r["presplit"] == ["freecad.geomspline.gui.viewprovider.ViewProvider"]
+    assert r["presplit_icons"] and r["presplit_comb"]
 
 
 def test_task_panel_edits_and_recomputes(gui):

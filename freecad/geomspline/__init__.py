@@ -4,8 +4,11 @@ A ``freecad.*`` namespace package: FreeCAD 0.20+ imports ``freecad.geomspline`` 
 start-up from any ``sys.path`` entry (site-packages after ``pip install geomspline``,
 or a Mod folder: an Addon Manager clone or ``geomspline freecad-install``) and, with
 the GUI, ``freecad.geomspline.init_gui``.  The algorithms come from the ``geomspline``
-package beside it.  Nothing here imports FreeCAD or FreeCADGui; the GUI modules are
-``viewprovider``, ``panel``, ``commands`` and ``init_gui``.
+package beside it.  Nothing here imports FreeCAD or FreeCADGui.  ``objects`` holds the
+document objects (headless), ``gui`` the view providers, task panels and commands,
+``make`` the makers that put both on a document; ``shapes`` and ``sources`` translate
+between the library and Part; ``features`` and ``viewprovider`` name the classes for
+documents saved before that split.
 """
 
 import importlib

@@ -4,6 +4,7 @@ start-up when the GUI is up."""
 import FreeCADGui
 
 from . import icon_path
+from .gui import viewprovider  # noqa: F401  (view providers for documents saved by freecadcmd)
 
 
 class GeomSplineWorkbench(FreeCADGui.Workbench):
@@ -16,7 +17,7 @@ class GeomSplineWorkbench(FreeCADGui.Workbench):
     Icon = icon_path("GeomSpline")
 
     def Initialize(self):
-        from freecad.geomspline import commands
+        from .gui import commands
         names = commands.register()
         self.appendToolbar("GeomSpline", names)
         self.appendMenu("GeomSpline", names)

@@ -336,7 +336,7 @@ def noisy(doc):
     """Noisy points: the greyed automatic Noise shows the estimate, the source comb stays
     near the part, the approximation says the noise is too much for its tolerance."""
     import numpy as np
-    from freecad.geomspline import features
+    from freecad.geomspline import make
     from geomspline.fairing import noise_level
     n = 150
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
@@ -347,7 +347,7 @@ def noisy(doc):
     kernel = Points.Points()
     kernel.addPoints([V(float(x), float(y), 0) for x, y in xy])
     cloud.Points = kernel
-    faired = features.make_faired_spline(cloud, tolerance=0.3, closed=True)
+    faired = make.make_faired_spline(cloud, tolerance=0.3, closed=True)
     doc.recompute()
     Gui.ActiveDocument.setEdit(faired.Name, 0)
     panel = faired.ViewObject.Proxy.panel
@@ -359,7 +359,7 @@ def noisy(doc):
            "part": faired.Shape.BoundBox.DiagonalLength, "comb": vp.comb.extent(),
            "source_comb": vp.source_comb.extent()}
     panel.reject()
-    approx = features.make_arc_approximation(cloud, tolerance=0.06, closed=True)
+    approx = make.make_arc_approximation(cloud, tolerance=0.06, closed=True)
     doc.recompute()
     Gui.ActiveDocument.setEdit(approx.Name, 0)
     panel = approx.ViewObject.Proxy.panel
@@ -479,8 +479,18 @@ def main():
     Gui.getDocument(old.Name).setEdit(faired.Name, 0)
     restored["panel"] = sorted(faired.ViewObject.Proxy.panel.fields)
     Gui.getDocument(old.Name).resetEdit()
-    result["restored"] = restored
     App.closeDocument(old.Name)
+    # saved by the GUI before the split: GuiDocument.xml names freecad.geomspline.viewprovider
+    path = os.path.join(os.path.dirname(OUT), "presplit_gui.FCStd")
+    shutil.copy(os.path.join(os.path.dirname(os.path.abspath(__file__)), "presplit.FCStd"), path)
+    saved = App.openDocument(path)
+    features = [o for o in saved.Objects if o.TypeId == "Part::FeaturePython"]
+    restored["presplit"] = sorted({f"{type(o.ViewObject.Proxy).__module__}.{type(o.ViewObject.Proxy).__name__}"
+                                   for o in features})
+    restored["presplit_icons"] = all(os.path.isfile(o.ViewObject.Proxy.getIcon()) for o in features)
+    restored["presplit_comb"] = "CurvatureComb" in saved.getObject("BiarcSpline").ViewObject.PropertiesList
+    result["restored"] = restored
+    App.closeDocument(saved.Name)
     App.setActiveDocument(doc.Name)
     Gui.ActiveDocument = Gui.getDocument(doc.Name)
 

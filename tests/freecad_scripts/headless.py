@@ -70,8 +70,8 @@ def cloud(name, points):
 def biarc():
     """BiarcSpline on a constrained sketch in a tilted plane; move a sketch vertex."""
     doc = ctx["doc"] = App.newDocument("GeomSplineTest")
-    from freecad.geomspline import features
-    ctx["features"] = features
+    from freecad.geomspline import make
+    ctx["make"] = make
     sk = doc.addObject("Sketcher::SketchObject", "Sketch")
     sk.Placement = App.Placement(V(5, -2, 3), App.Rotation(V(1, 1, 0), 35))
     corners = [(0, 0), (12, 4), (22, 12), (34, 10), (44, 2), (52, 6)]
@@ -80,7 +80,7 @@ def biarc():
         if i:
             sk.addConstraint(Sketcher.Constraint("Coincident", i - 1, 2, i, 1))
     doc.recompute()
-    obj = ctx["biarc"] = features.make_biarc_spline(sk)
+    obj = ctx["biarc"] = make.make_biarc_spline(sk)
     doc.recompute()
     pts = [[v.X, v.Y, v.Z] for v in sk.Shape.Wires[0].OrderedVertexes]
     result["biarc"] = {**report(obj), "g1": g1_gaps(obj.Shape), "sketch_g1": g1_gaps(sk.Shape),
@@ -96,7 +96,7 @@ def biarc():
     for a, b in zip(square, square[1:] + square[:1]):
         loop.addGeometry(Part.LineSegment(V(*a, 0), V(*b, 0)))
     doc.recompute()
-    ring = features.make_biarc_spline(loop, name="ClosedBiarc")
+    ring = make.make_biarc_spline(loop, name="ClosedBiarc")
     doc.recompute()
     result["biarc_closed"] = {**report(ring), "closed_property": ring.Closed, "closed": ring.Shape.Wires[0].isClosed(),
                               "g1": g1_gaps(ring.Shape)}
@@ -112,7 +112,7 @@ def long_chain():
         t = np.linspace(0, (2 if closed else 1.8) * math.pi, n, endpoint=not closed)
         pts = np.column_stack([30 * np.cos(t) + 5 * np.cos(7 * t), 20 * np.sin(t), np.zeros_like(t)])
         src = cloud(f"Chain{closed}", pts)
-        obj = ctx["features"].make_biarc_spline(src, closed=closed, name=f"Chain{closed}")
+        obj = ctx["make"].make_biarc_spline(src, closed=closed, name=f"Chain{closed}")
         ctx["doc"].recompute()
         pts = np.array([[p.x, p.y, p.z] for p in src.Points.Points])   # as stored (single precision)
         wire = obj.Shape.Wires[0]
@@ -131,7 +131,7 @@ def long_chain():
 def comb():
     """CurvaturePlot of the biarc spline."""
     source = ctx["biarc"]
-    obj = ctx["features"].make_curvature_plot(source, samples=10)
+    obj = ctx["make"].make_curvature_plot(source, samples=10)
     ctx["doc"].recompute()
     radii = [e.Curve.Radius for e in source.Shape.Edges if type(e.Curve).__name__ == "Circle"]
     result["comb"] = {**report(obj), "max_curvature": obj.MaxCurvature, "expected": 1 / min(radii),
@@ -143,7 +143,7 @@ def approx():
     doc = ctx["doc"]
     t = np.linspace(0, math.pi / 2, 60)
     ellipse = np.column_stack([40 * np.cos(t), 15 * np.sin(t), np.full_like(t, 3.0)])
-    obj = ctx["features"].make_arc_approximation(cloud("Cloud", ellipse), tolerance=0.05)
+    obj = ctx["make"].make_arc_approximation(cloud("Cloud", ellipse), tolerance=0.05)
     doc.recompute()
     result["approx"] = {**report(obj), "g1": g1_gaps(obj.Shape), "through": max_dist(obj.Shape, ellipse),
                         "points": len(ellipse), "z": [v.Z for v in obj.Shape.Vertexes]}
@@ -163,7 +163,7 @@ def faired():
     noisy = np.column_stack([s, 8 * np.sin(s / 9) + rng.normal(0, 0.15, s.size), np.zeros_like(s)])
     wire = Draft.make_wire([V(*p) for p in noisy])
     ctx["doc"].recompute()
-    obj = ctx["features"].make_faired_spline(wire, tolerance=0.3)
+    obj = ctx["make"].make_faired_spline(wire, tolerance=0.3)
     ctx["doc"].recompute()
     result["faired"] = {**report(obj), "g1": g1_gaps(obj.Shape), "through": max_dist(obj.Shape, noisy),
                         "max_displacement": obj.MaxDisplacement.Value, "tolerance": 0.3}
@@ -172,18 +172,18 @@ def faired():
 def choices():
     """"Automatic" / "no limit" as stored choices: the maker's None makes them, a number
     unmakes them and reaches the library; no property documents a magic 0."""
-    doc, features = ctx["doc"], ctx["features"]
+    doc, make = ctx["doc"], ctx["make"]
     from geomspline.fairing import fair_points
     t = np.linspace(0, math.pi / 2, 60)
     ellipse = np.column_stack([40 * np.cos(t), 15 * np.sin(t), np.zeros_like(t)])
     src = cloud("ChoiceCloud", ellipse)
-    free = features.make_arc_approximation(src, tolerance=0.05, name="NoLimits")
-    capped = features.make_arc_approximation(src, tolerance=0.05, max_radius=80.0, name="Capped")
+    free = make.make_arc_approximation(src, tolerance=0.05, name="NoLimits")
+    capped = make.make_arc_approximation(src, tolerance=0.05, max_radius=80.0, name="Capped")
     s = np.linspace(0, 50, 26)
     wavy = np.column_stack([s, 8 * np.sin(s / 9) + rng.normal(0, 0.15, s.size), np.zeros_like(s)])
     wavy_cloud = cloud("WavyCloud", wavy)
-    plain = features.make_faired_spline(wavy_cloud, tolerance=0.3, iterations=3, name="Plain")
-    told = features.make_faired_spline(wavy_cloud, tolerance=0.3, noise=0.05, name="Told")
+    plain = make.make_faired_spline(wavy_cloud, tolerance=0.3, iterations=3, name="Plain")
+    told = make.make_faired_spline(wavy_cloud, tolerance=0.3, noise=0.05, name="Told")
     doc.recompute()
     radii = lambda o: [e.Curve.Radius for e in o.Shape.Edges if type(e.Curve).__name__ == "Circle"]   # noqa: E731
     ref = fair_points(wavy[:, :2], 0.3, iterations=3)
@@ -201,7 +201,7 @@ def choices():
         "modes": {"Iterations": plain.getEditorMode("Iterations"), "MaxRadius": capped.getEditorMode("MaxRadius"),
                   "MinRadius": capped.getEditorMode("MinRadius")},
         "magic_zero": [d for d in docs if "0:" in d or "0 for" in d or "0 lets" in d],
-        "panel_fields": features.ArcApproximation.editable(free)}
+        "panel_fields": type(free.Proxy).editable(free)}
     for o in (free, capped, plain, told):
         doc.removeObject(o.Name)
 
@@ -211,7 +211,7 @@ def bad_points():
     doc = ctx["doc"]
     out = {}
     for name, pts in (("FewPoints", [(1, 2, 0)]), ("NaNPoints", [(0, 0, 0), (1, float("nan"), 0), (2, 1, 0)])):
-        obj = ctx["features"].make_biarc_spline(cloud(name + "Cloud", pts), name=name)
+        obj = ctx["make"].make_biarc_spline(cloud(name + "Cloud", pts), name=name)
         doc.recompute()
         out[name] = {"state": obj.State, "null": obj.Shape.isNull(), "status": obj.getStatusString()}
         doc.removeObject(obj.Name)
@@ -221,7 +221,7 @@ def bad_points():
 def helix():
     """HelixSpline: constant k, tau against geomspline's own evaluation; expressions."""
     doc = ctx["doc"]
-    obj = ctx["features"].make_helix_spline("0.2", "0.05", 60.0, 12)
+    obj = ctx["make"].make_helix_spline("0.2", "0.05", 60.0, 12)
     doc.recompute()
     from geomspline.helix import helix_spline_from_natural
     ref = helix_spline_from_natural(lambda s: 0.2, lambda s: 0.05, 60.0, 12)
@@ -267,7 +267,7 @@ def line_rule():
     """Nearly collinear points: arcs whose sagitta is within line_tol are built as lines
     and counted as lines (one rule, the segment table's)."""
     pts = [(0, 0, 0), (10, 0, 0), (20, 1e-6, 0), (30, 0, 0), (40, 2, 0)]
-    obj = ctx["features"].make_biarc_spline(cloud("Flat", pts))
+    obj = ctx["make"].make_biarc_spline(cloud("Flat", pts))
     ctx["doc"].recompute()
     kinds = [type(e.Curve).__name__ for e in obj.Shape.Edges]
     result["line_rule"] = {"state": obj.State, "counted": [obj.Lines, obj.Arcs],
@@ -282,7 +282,7 @@ def double_helix():
     l2 = doc.addObject("Part::Line", "Line2")
     l2.X1, l2.Y1, l2.Z1, l2.X2, l2.Y2, l2.Z2 = 20, 10, 5, 20, 20, 5
     doc.recompute()
-    obj = ctx["features"].make_double_helix((l1, "Edge1"), (l2, "Edge1"))
+    obj = ctx["make"].make_double_helix((l1, "Edge1"), (l2, "Edge1"))
     doc.recompute()
 
     def ends():
@@ -300,8 +300,8 @@ def double_helix():
 def spring():
     """CompressionSpring: one valid solid ground flat at 0 and L0 of outside diameter D + d,
     the library's numbers; a variable pitch; a STEP round trip; bad input."""
-    doc, features = ctx["doc"], ctx["features"]
-    obj = features.make_compression_spring(20.0, 2.0, 50.0, 6.0)
+    doc, make = ctx["doc"], ctx["make"]
+    obj = make.make_compression_spring(20.0, 2.0, 50.0, 6.0)
     doc.recompute()
     shape = obj.Shape
     flats = sorted(round(f.CenterOfMass.z, 9) for f in shape.Faces
@@ -364,7 +364,7 @@ def surface():
     terrain = cloud("Terrain", np.column_stack([xy, height]))
     out = {}
     for method, tol in (("ThinPlate", 1e-3), ("Shepard", 0.05)):   # Shepard's flat spots need more poles
-        obj = ctx["features"].make_scattered_surface(terrain, method=method, tolerance=tol, name=method)
+        obj = ctx["make"].make_scattered_surface(terrain, method=method, tolerance=tol, name=method)
         doc.recompute()
         out[method] = {**report(obj), "z_range": float(np.ptp(height)), "points": obj.PointCount,
                        "tol": obj.SurfaceTolerance.Value, "data_deviation": obj.DataDeviation.Value,
@@ -390,7 +390,7 @@ def no_scipy():
         del sys.modules[k]
     sys.meta_path.insert(0, Block())
     try:
-        obj = ctx["features"].make_biarc_spline(cloud("NoScipyCloud", [(0, 0, 0), (5, 2, 0), (9, 1, 0)]),
+        obj = ctx["make"].make_biarc_spline(cloud("NoScipyCloud", [(0, 0, 0), (5, 2, 0), (9, 1, 0)]),
                                                 name="NoScipy")
         doc.recompute()
         result["no_scipy"] = {"state": obj.State, "status": obj.getStatusString()}
@@ -429,13 +429,13 @@ def legacy():
     from geomspline.approximate import approximate_arcs
     from geomspline.fairing import fair_points
     from freecad.geomspline import sources
-    features = ctx["features"]
-    xy, _ = features._planar(faired)
+    from freecad.geomspline.objects.planar import planar_points
+    xy, _ = planar_points(faired)
     ref = fair_points(xy, faired.Tolerance.Value, iterations=None, mu=faired.Mu, lam=faired.Lambda,
                       closed=faired.Closed, fixed=(0, len(xy) - 1) if faired.FixedEnds and not faired.Closed else ())
     out["faired_same"] = abs(faired.MaxDisplacement.Value - float(ref.displacement.max())) <= 1e-12 \
         and faired.InflectionsAfter == ref.inflections_after
-    xy, _ = features._planar(approx)
+    xy, _ = planar_points(approx)
     spline = approximate_arcs(xy, approx.Tolerance.Value, closed=approx.Closed, min_radius=None, max_radius=500.0,
                               min_length=None, reference=approx.Reference, corner_angle=approx.CornerAngle.Value)
     out["approx_same"] = [len(approx.Shape.Edges), len(spline.lengths), approx.Deviation.Value,
@@ -466,9 +466,29 @@ def reopen():
                         "states": {n: doc.getObject(n).State for n in names}}
 
 
+def presplit():
+    """A document saved with one of each feature by the code before ``objects`` was split
+    from the GUI (proxies in ``freecad.geomspline.features``): the shapes it stored, and
+    the same after a recompute by this code."""
+    import shutil
+    path = os.path.join(os.path.dirname(OUT), "presplit.FCStd")
+    shutil.copy(os.path.join(os.path.dirname(os.path.abspath(__file__)), "presplit.FCStd"), path)
+    doc = App.openDocument(path)
+    objs = {o.Name: o for o in doc.Objects if o.TypeId == "Part::FeaturePython"}
+    out = {"proxies": {n: f"{type(o.Proxy).__module__}.{type(o.Proxy).__name__}" for n, o in objs.items()},
+           "stored": {n: signature(o.Shape) for n, o in objs.items()}}
+    for o in objs.values():
+        o.touch()
+    doc.recompute()
+    out["states"] = {n: o.State for n, o in objs.items()}
+    out["after"] = {n: signature(o.Shape) for n, o in objs.items()}
+    App.closeDocument(doc.Name)
+    result["presplit"] = out
+
+
 for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, helix_let, line_rule, double_helix, spring,
                 surface, no_scipy, reopen,
-                legacy):
+                legacy, presplit):
     try:
         section()
     except Exception:

@@ -23,7 +23,7 @@ import FreeCAD
 import FreeCADGui
 from PySide import QtCore, QtGui
 
-from . import icon_path
+from .. import icon_path
 
 __all__ = ["TaskPanel", "task_view_busy"]
 
@@ -210,7 +210,7 @@ class TaskPanel:
     POLL_MS = 100    # how often a background preview is looked at
 
     def __init__(self, obj, new=False):
-        from .features import describe
+        from ..objects.base import describe
         self.describe = describe
         # the feature, its proxies and name kept apart: Cancel of a new one deletes it
         self.obj, self.name, self.label, self.new = obj, obj.Name, obj.Label, new

@@ -4,7 +4,12 @@
 import FreeCAD
 import FreeCADGui
 
-from . import features, icon_path, sources
+from .. import icon_path, make, sources
+from ..objects.comb import CurvaturePlot
+from ..objects.helix import DoubleHelix, HelixSpline
+from ..objects.planar import ArcApproximation, BiarcSpline, FairedSpline
+from ..objects.spring import CompressionSpring
+from ..objects.surface import ScatteredSurface
 
 __all__ = ["COMMANDS", "register"]
 
@@ -37,14 +42,14 @@ def _double_helix():
         q, _ = sources.edge_end(*second, pair[1])
         return float(((p - q) ** 2).sum())
     a, b = min(ends, key=gap)     # join the two nearest ends
-    return features.make_double_helix(first, second, first_end=a, second_end=b)
+    return make.make_double_helix(first, second, first_end=a, second_end=b)
 
 
 def _curvature_plot():
     sel = FreeCADGui.Selection.getSelection()
     if len(sel) != 1 or not getattr(getattr(sel[0], "Shape", None), "Edges", None):
         raise ValueError("select one curve (an object with edges) first")
-    return features.make_curvature_plot(sel[0])
+    return make.make_curvature_plot(sel[0])
 
 
 class _Command:
@@ -80,20 +85,20 @@ class _Command:
 
 _POINTS = "a sketch, Draft wire, points object or vertices"
 COMMANDS = [
-    _Command("BiarcSpline", "Biarc spline", f"{features.BiarcSpline.ABOUT}. Select {_POINTS} first.",
-             lambda: features.make_biarc_spline(_point_links())),
-    _Command("FairedSpline", "Faired spline", f"{features.FairedSpline.ABOUT}. Select {_POINTS} first.",
-             lambda: features.make_faired_spline(_point_links())),
-    _Command("ArcApproximation", "Arc approximation", f"{features.ArcApproximation.ABOUT}. Select {_POINTS} "
-             "first.", lambda: features.make_arc_approximation(_point_links())),
-    _Command("HelixSpline", "Helix spline", f"{features.HelixSpline.ABOUT}.", features.make_helix_spline),
-    _Command("DoubleHelix", "Double helix", f"{features.DoubleHelix.ABOUT}. Select two edges first; their "
+    _Command("BiarcSpline", "Biarc spline", f"{BiarcSpline.ABOUT}. Select {_POINTS} first.",
+             lambda: make.make_biarc_spline(_point_links())),
+    _Command("FairedSpline", "Faired spline", f"{FairedSpline.ABOUT}. Select {_POINTS} first.",
+             lambda: make.make_faired_spline(_point_links())),
+    _Command("ArcApproximation", "Arc approximation", f"{ArcApproximation.ABOUT}. Select {_POINTS} "
+             "first.", lambda: make.make_arc_approximation(_point_links())),
+    _Command("HelixSpline", "Helix spline", f"{HelixSpline.ABOUT}.", make.make_helix_spline),
+    _Command("DoubleHelix", "Double helix", f"{DoubleHelix.ABOUT}. Select two edges first; their "
              "nearest ends are joined.", _double_helix),
-    _Command("CompressionSpring", "Compression spring", f"{features.CompressionSpring.ABOUT}.",
-             features.make_compression_spring),
-    _Command("ScatteredSurface", "Scattered surface", f"{features.ScatteredSurface.ABOUT}. Select a points "
-             "object or vertices first.", lambda: features.make_scattered_surface(_point_links())),
-    _Command("CurvaturePlot", "Curvature plot", f"{features.CurvaturePlot.ABOUT}. Select one curve first.",
+    _Command("CompressionSpring", "Compression spring", f"{CompressionSpring.ABOUT}.",
+             make.make_compression_spring),
+    _Command("ScatteredSurface", "Scattered surface", f"{ScatteredSurface.ABOUT}. Select a points "
+             "object or vertices first.", lambda: make.make_scattered_surface(_point_links())),
+    _Command("CurvaturePlot", "Curvature plot", f"{CurvaturePlot.ABOUT}. Select one curve first.",
              _curvature_plot),
 ]
 
