@@ -1,6 +1,11 @@
-"""The base of the GeomSpline features (``Part::FeaturePython`` proxies): properties,
-stored choices, migration of older documents, error handling, the result cache of the
-task panel's previews, persistence.
+"""The base of the GeomSpline features (``Part::FeaturePython`` proxies).
+
+Each proxy declares its properties (``properties``: the method options come from
+``geomspline.options``, as for the command line and build123d), rebuilds ``obj.Shape``
+in ``execute()`` from its linked source, and on bad input reports one line, marks the
+object in error and keeps the last good shape.  Documents saved without the GUI or by
+an older version are migrated in ``onDocumentRestored``; ``onChanged`` hides the
+properties that do not apply.
 
 A rebuild runs in three steps so that the task panel can run the slow middle one in a
 worker thread: ``prepare`` reads the document (source points, parameters) into plain
