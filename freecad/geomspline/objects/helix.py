@@ -21,7 +21,7 @@ class HelixSpline(Feature):
         ("App::PropertyStringList", "Let", "Helix", "Definitions NAME = EXPRESSION, in order, usable in "
          "Curvature, Torsion and the definitions after them (the command's --let); every expression also "
          "knows s and length", []),
-        *option_rows("helix", "length", "Helix"), *option_rows("helix", "segments", "Helix"), *option_rows("helix", "graded", "Helix"),
+        *(row for key in ("length", "segments", "graded") for row in option_rows("helix", key, "Helix")),
     )
 
     OUTPUTS = (SEGMENTS, ("App::PropertyLength", "ErrorEstimate", "Result",

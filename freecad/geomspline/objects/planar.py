@@ -160,6 +160,6 @@ class ArcApproximation(Feature):
                 f"{obj.Corners} corners); certified deviation {length_text(obj.Deviation)} "
                 f"(tolerance {length_text(obj.Tolerance)})")
         if obj.NoiseLevel.Value > self.NOISY * obj.Tolerance.Value:
-            text += (f"; the points' noise (about {length_text(obj.NoiseLevel)}) is more than a third of the tolerance, "
-                     "so the arcs follow it: fair them first (Faired spline) or raise the tolerance")
+            text += (f"; the points' noise (about {length_text(obj.NoiseLevel)}) is more than a third of the "
+                     "tolerance, so the arcs follow it: fair them first (Faired spline) or raise the tolerance")
         return text

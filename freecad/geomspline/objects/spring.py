@@ -77,9 +77,10 @@ class CompressionSpring(Feature):
     def summary(self, obj):
         pitch = (length_text(obj.MinPitch) if obj.MaxPitch.Value - obj.MinPitch.Value <= 1e-9 * obj.MaxPitch.Value
                  else f"{length_text(obj.MinPitch)} to {length_text(obj.MaxPitch)}")
-        text = (f"rate {obj.Rate:.4g} N/mm; solid height {length_text(obj.SolidHeight)} after {length_text(obj.Travel)} of "
-                f"travel, stress there {obj.SolidStress:.4g} MPa (Wahl factor {obj.WahlFactor:.3f}); index "
-                f"{obj.SpringIndex:.3g}, {obj.TotalCoils:g} coils, wire {length_text(obj.WireLength)}, {obj.Mass:.3g} g; "
+        text = (f"rate {obj.Rate:.4g} N/mm; solid height {length_text(obj.SolidHeight)} after "
+                f"{length_text(obj.Travel)} of travel, stress there {obj.SolidStress:.4g} MPa (Wahl factor "
+                f"{obj.WahlFactor:.3f}); index {obj.SpringIndex:.3g}, {obj.TotalCoils:g} coils, wire "
+                f"{length_text(obj.WireLength)}, {obj.Mass:.3g} g; "
                 f"active pitch {pitch} (closed coils {length_text(obj.ClosedPitch)}); {obj.HelixSegments} helix "
                 f"segments within {length_text(obj.Deviation)} of the design")
         return text + (f"; warning: {obj.Warning}" if obj.Warning else "")

@@ -39,7 +39,8 @@ class ScatteredSurface(Feature):
     PROPERTIES = (
         ("App::PropertyLinkSubList", "Source", "Source", "Points object(s) or vertices with the data", None),
         *option_rows("surface", "method", "Surface", choices=SURFACE_METHODS.values()),
-        *(row for key in ("power", "radius", "smoothing", "grid", "tol") for row in option_rows("surface", key, "Surface")),
+        *(row for key in ("power", "radius", "smoothing", "grid", "tol")
+          for row in option_rows("surface", key, "Surface")),
     )
     OUTPUTS = (SEGMENTS, ("App::PropertyInteger", "PointCount", "Result", "Number of data points", 0),
                ("App::PropertyLength", "DataDeviation", "Result",
