@@ -177,6 +177,19 @@ def test_closed_curves_choose_their_start_globally():
     assert len(s) < greedy_count(p, tol, True)
 
 
+def test_a_seam_segment_the_fit_shrinks_away_does_not_lose_the_fit():
+    """The issue's 400-point curve: the polish shrinks the line at the seam to length 0;
+    the chain then closes from the segment before it.  With OpenBLAS's rounding in
+    FreeCAD 1.0/1.1's Python the Hermite pair over the vanished line failed, the fit
+    was dropped and the finer runs gave 11 segments where 9 certify."""
+    s = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    p = np.c_[3 * np.cos(s), np.sin(s) + 0.3 * np.cos(2 * s)]
+    tol = 1e-3 * extent(p)
+    arcs = approximate_arcs(p, tol, closed=True)
+    assert_valid(arcs, p, tol, True)
+    assert len(arcs) <= 9
+
+
 def test_cardioid_like_curve_needs_fewer_arcs_than_freecad():
     """FreeCAD 0.20.2 Part.BSplineCurve.toBiArcs(tol) on the interpolating B-spline of
     these 1,500 points needs 20 arcs (r = 1 + 0.6 cos t and 1 + 0.7 cos t, measured by

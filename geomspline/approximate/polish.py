@@ -201,8 +201,11 @@ class _Model:
         if not self.closed:
             return a, t, k, L
         m = self.m
+        while m > 3 and L[m - 1] <= _VANISHED and abs(k[m - 1] * L[m - 1]) <= _VANISHED:
+            m -= 1  # a seam segment the fit shrank away: the pair closes from the one before
+        line = self.line[:m]
         t2 = k[m - 2] * L[m - 2] + k[m - 1] * L[m - 1]
-        share = 0.0 if self.line[-2] else 1.0 if self.line[-1] else (k[m - 2] * L[m - 2] / t2 if t2 else 0.5)
+        share = 0.0 if line[-2] else 1.0 if line[-1] else (k[m - 2] * L[m - 2] / t2 if t2 else 0.5)
         pa, pt, pk, pl, ok = hermite_pairs(a[m - 2], t[m - 2], a[0], t[0], np.array([share]), near=t2)
         if not ok[0]:
             return None
