@@ -31,7 +31,8 @@ _PER_RUN = 48  # vertices per run in the least-squares fit
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
 _REACH = 1.15  # ... along the edges before the sixth powers: they will not bring it within tol
 _CORNERED = 4.0  # ... this many: no cut helps (a corner is missing), stop cutting
-MAX_FIT_SEGMENTS = 24  # larger pieces are left to the greedy chain
+MAX_FIT_SEGMENTS = 96  # larger pieces are left to the greedy chain
+_MANY = 24  # a chain of more segments is cut wherever its fit is outside tol at once
 _TINY = 1e3  # |k| tol above which an arc (radius below tol / 1000) is refused
 _VANISHED = 1e-12  # a fitted segment this short (extent 1) was not needed: it is dropped
 
@@ -144,6 +145,18 @@ class _Model:
         mid = arc_point(a, np.array([np.cos(phi), np.sin(phi)]), k, half)
         rows = np.array([[a[0], a[1], phi, k, np.log(half)], [mid[0], mid[1], phi + k * half, k, np.log(half)]])
         return out, np.vstack([z[:s], rows, z[s + 1:]])
+
+    def dropped(self, z, gone):
+        """The model without the segments ``gone`` (a mask), which the fit shrank away
+        (neither turning nor moving: the chain stays G1 without them), and z alike."""
+        out = copy.copy(self)
+        out.m = self.m - int(gone.sum())
+        out.line, out.k0 = self.line[~gone], self.k0[~gone]
+        out.free = out.m - 1 if not self.closed else out.m
+        z = z[~gone]
+        if not self.closed:
+            z[0, :2] = self.q[0]
+        return out, z
 
     def x_of(self, z):
         """The intrinsic parameters (heading; curvature - none for a line - and log
@@ -316,15 +329,15 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
     z, turns = model.state0(start)
     for attempt in range(splits + 1):
         if attempt:  # more freedom where the fit is worst: a line becomes an arc, an arc two
-            worst = int(seg[np.argmax(np.abs(res))])
-            if not model.line[worst] and np.exp(z[worst, 4]) <= 2 * _VANISHED:
-                return None
-            model, z = model.freed(z, worst) if model.line[worst] else model.split(z, worst)
+            for worst in _worst(seg, res, model.m)[::-1]:  # (from the end: the indices before stay)
+                if not model.line[worst] and np.exp(z[worst, 4]) <= 2 * _VANISHED:
+                    return None
+                model, z = model.freed(z, worst) if model.line[worst] else model.split(z, worst)
             c = model.chain(model.x_of(z))
             if c is None:
                 return None
             seg = _assign(ArcSpline._trusted(*c, closed), pts, closed)
-        rows, z, res = _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes)
+        rows, model, z, seg, res = _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes)
         if rows is not None:
             return rows
         if z is not None and np.abs(res).max() > _CORNERED:
@@ -332,6 +345,21 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
         if z is None or model.m >= MAX_FIT_SEGMENTS:
             return None
     return None
+
+
+def _worst(seg, res, m):
+    """The segments to cut (or free) next, ascending: the one with the largest residual;
+    in a chain of more than _MANY segments, the worst of each run of neighbours with a
+    residual outside tol (a cut lets its neighbours settle too)."""
+    r = np.abs(res)
+    if m <= _MANY:
+        return [int(seg[np.argmax(r)])]
+    worst = np.zeros(m)
+    np.maximum.at(worst, seg, r)
+    out = worst > 1
+    runs = np.split(np.arange(m), np.flatnonzero(np.diff(out)) + 1)
+    cut = [int(run[np.argmax(worst[run])]) for run in runs if out[run[0]]]
+    return cut or [int(seg[np.argmax(r)])]
 
 
 class Cornered(Exception):
@@ -373,35 +401,45 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
     for _ in range(_ROUNDS):
         z, res = solve(z, pts, seg)
         if found:
-            return found[0], z, res
+            return found[0], model, z, seg, res
+        L = np.exp(z[:, 4])
+        gone = (L <= _VANISHED) & (np.abs(z[:, 3]) * L <= _VANISHED)
+        if gone.any() and model.m - gone.sum() >= (3 if closed else 1):  # fit on without them
+            model, z = model.dropped(z, gone)
+            free, lo, hi = model.variables(limits)
+            c = model.chain(model.x_of(z))
+            if c is None:
+                return None, model, None, seg, None
+            seg = _assign(ArcSpline._trusted(*c, closed), pts, closed)
+            continue
         c = model.chain(model.x_of(z))
         if c is None:
-            return None, None, None
+            return None, model, None, seg, None
         if np.abs(res).max() <= 1 and certify(z):  # every fitted vertex within tol: it may certify already
-            return found[0], z, res
+            return found[0], model, z, seg, res
         new = _assign(ArcSpline._trusted(*c, closed), pts, closed)
         if np.array_equal(new, seg):
             break
         seg = new  # vertices near a junction may belong to the neighbour: fit again
     if np.abs(res).max() > _HOPELESS:  # far outside tol: more segments are needed
-        return None, z, res
+        return None, model, z, seg, res
     # the chain (its ends made exact) may certify though a fitted vertex is outside tol of
     # its state's circle; else towards the least largest distance to the polyline: the
     # sum of sixth powers over points along its edges too (chords of sparse arcs sag
     # inside them)
     if np.abs(res).max() > 1 and certify(z):
-        return found[0], z, res
+        return found[0], model, z, seg, res
     dense = picks(everywhere=True)
     edge = dense[dense < len(q) - 1]
     order = np.argsort(np.concatenate([dense, edge + 0.5]), kind="stable")
     dense_pts = np.vstack([q[dense], 0.5 * (q[edge] + q[edge + 1])])[order]
     dense_seg = _assign(ArcSpline._trusted(*c, closed), dense_pts, closed)
     if np.abs(shooting.residuals(z, dense_pts, dense_seg, tol)).max() > _REACH:
-        return None, z, res
+        return None, model, z, seg, res
     z6, _ = solve(z, dense_pts, dense_seg, _POWER)
     if not found:
         certify(z6)
-    return (found[0] if found else None), z, res
+    return (found[0] if found else None), model, z, seg, res
 
 
 def _settled(z, start, tol):

@@ -15,7 +15,7 @@ handful of iterations.  Derivatives are analytic.
 import functools
 
 import numpy as np
-from scipy.linalg import lapack
+from scipy.linalg import lapack, solve_banded
 
 __all__ = ["VARS", "residuals", "solve"]
 
@@ -24,6 +24,7 @@ _SERIES = 1e-3  # |k L| below which the arc's offsets are expanded in series
 _STEPS = 30  # Gauss-Newton iterations at most
 _FTOL = 1e-5  # relative decrease of the merit below which the fit has converged
 _GAP = 1e-13  # joint gap (extent 1) below which the constraints hold
+_BANDED = 24  # chains of more segments solve their systems as band matrices
 
 
 def _offsets(k, L):
@@ -150,18 +151,112 @@ def _normal(grad, r, seg, m):
     return H.reshape(VARS * m, VARS * m), g.ravel()
 
 
-def _restore(z, idx, lo, hi, closed, end, turns, tol):
+def _restore(z, idx, lo, hi, closed, end, turns, tol, free):
     """z (flat) moved back onto the joints to first order (the least change of the free
     variables ``idx``): the second-order correction that keeps the merit from refusing
     good steps."""
+    m = len(z) // VARS
     c, G = _joints(z.reshape(-1, VARS), closed, end, turns, tol)
-    Gf = G[:, idx]
-    y, info = lapack.dgesv(Gf @ Gf.T, c)[2:]
-    if info:
-        return z
+    if m > _BANDED:  # the least change: [[I, G^T], [G, 0]] (dz, y) = (0, -c)
+        sol = _banded_kkt(None, 0.0, G, idx, np.concatenate([np.zeros(len(idx)), -c]), m, closed, free)
+        if sol is None:
+            return z
+        step = -sol[:len(idx)]
+    else:
+        Gf = G[:, idx]
+        y, info = lapack.dgesv(Gf @ Gf.T, c)[2:]
+        if info:
+            return z
+        step = Gf.T @ y
     z = z.copy()
-    z[idx] -= Gf.T @ y
+    z[idx] -= step
     return np.clip(z, lo, hi)
+
+
+def _kkt(H, mu, G, idx, rhs, m, closed, free):
+    """The damped Gauss-Newton step with the linearised joints over the free variables
+    ``idx``: the solution of [[Hf + mu diag(Hf), Gf^T], [Gf, 0]] x = rhs (dense LU;
+    long chains: ``_banded_kkt``)."""
+    if m > _BANDED:
+        sol = _banded_kkt(H, mu, G, idx, rhs, m, closed, free)
+        if sol is not None:
+            return sol
+    Hf, Gf = H[np.ix_(idx, idx)], G[:, idx]
+    nf, nc = len(idx), len(G)
+    K = np.zeros((nf + nc, nf + nc))
+    K[:nf, :nf] = Hf
+    K[np.arange(nf), np.arange(nf)] += mu * np.maximum(np.diag(Hf), 1e-12)
+    K[:nf, nf:] = Gf.T
+    K[nf:, :nf] = Gf
+    sol, info = lapack.dgesv(K, rhs)[2:]
+    return np.linalg.lstsq(K, rhs, rcond=None)[0] if info else sol
+
+
+@functools.lru_cache(maxsize=64)
+def _band_plan(m, closed, free):
+    """Where ``_banded_kkt`` puts each matrix entry, for chains of m segments with the
+    free variables ``free`` (bytes of a mask): the unknowns in chain order - each
+    segment's free variables, then its joint's rows - make a band matrix, but for a
+    closed lap's first position and heading, which its last joint meets too: those
+    are the border, eliminated by their Schur complement."""
+    idx = np.flatnonzero(np.frombuffer(free, dtype=bool))
+    nf = len(idx)
+    at = np.full(VARS * m, -1)
+    at[idx] = np.arange(nf)
+    i, a, b = np.meshgrid(np.arange(m), np.arange(4), np.arange(4), indexing="ij")
+    hr, hc = (VARS * i + a).ravel(), (VARS * i + b).ravel()  # the points' (ax, ay, phi, k) blocks
+    flat, _, _, shape = _joint_pattern(m, closed)
+    gr, gc = np.divmod(flat, shape[1])
+    hk, gk = (at[hr] >= 0) & (at[hc] >= 0), at[gc] >= 0
+    hr, hc, gr, gc = hr[hk], hc[hk], gr[gk], gc[gk]
+    nc = shape[0]
+    key = np.concatenate([8 * (idx // VARS) + idx % VARS, 8 * (np.arange(nc) // 3) + 5 + np.arange(nc) % 3])
+    border = np.flatnonzero(idx < 3) if closed else np.zeros(0, dtype=np.intp)
+    key[border] = -1
+    order = np.argsort(key, kind="stable")
+    nb, n = len(border), nf + nc - len(border)
+    place = np.empty(nf + nc, dtype=np.intp)
+    place[order] = np.arange(nf + nc) - nb  # the border at -nb..-1
+    rows = np.concatenate([place[at[hr]], place[nf + gr], place[at[gc]], place[:nf]])
+    cols = np.concatenate([place[at[hc]], place[at[gc]], place[nf + gr], place[:nf]])
+    inner = (rows >= 0) & (cols >= 0)
+    w = int(np.abs(rows[inner] - cols[inner]).max(initial=0))
+    band = (2 * w + rows[inner] - cols[inner]) * n + cols[inner]  # LAPACK's band storage, w rows of room
+    side = (rows >= 0) & (cols < 0)
+    both = (rows < 0) & (cols < 0)
+    return dict(hr=hr, hc=hc, gr=gr, gc=gc, inner=inner, band=band, w=w, n=n, nb=nb, order=order,
+                out=place + nb, side=side, side_at=rows[side] * nb + cols[side] + nb, both=both,
+                both_at=(rows[both] + nb) * nb + cols[both] + nb)
+
+
+def _banded_kkt(H, mu, G, idx, rhs, m, closed, free):
+    """``_kkt``'s system solved as a band matrix (LAPACK gbsv, ``_band_plan``); H None:
+    the identity, undamped.  None when singular."""
+    plan = _band_plan(m, closed, free)
+    hr, hc, gr, gc = plan["hr"], plan["hc"], plan["gr"], plan["gc"]
+    g = G[gr, gc]
+    if H is None:
+        h, damp = np.zeros(len(hr)), np.ones(len(idx))
+    else:
+        h, damp = H[hr, hc], mu * np.maximum(np.diag(H)[idx], 1e-12)
+    vals = np.concatenate([h, g, g, damp])
+    w, n, nb = plan["w"], plan["n"], plan["nb"]
+    ab = np.bincount(plan["band"], vals[plan["inner"]], (3 * w + 1) * n).reshape(-1, n)
+    b = rhs[plan["order"]]
+    if nb:
+        E = np.bincount(plan["side_at"], vals[plan["side"]], n * nb).reshape(n, nb)
+        D = np.bincount(plan["both_at"], vals[plan["both"]], nb * nb).reshape(nb, nb)
+    *_, Y, info = lapack.dgbsv(w, w, ab, np.column_stack([b[nb:], E]) if nb else b[:, None],
+                               overwrite_ab=1, overwrite_b=1)
+    if info or not np.isfinite(Y).all():
+        return None
+    if not nb:
+        return Y[plan["out"], 0]
+    try:
+        xb = np.linalg.solve(D - E.T @ Y[:, 1:], b[:nb] - E.T @ Y[:, 0])
+    except np.linalg.LinAlgError:
+        return None
+    return np.concatenate([xb, Y[:, 0] - Y[:, 1:] @ xb])[plan["out"]]
 
 
 def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None):
@@ -191,16 +286,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
         for _ in range(4):  # variables at a bound the step pushes against are held there
             idx = np.flatnonzero(fv)
             nf = len(idx)
-            Hf = H[np.ix_(idx, idx)]
-            K = np.zeros((nf + len(c), nf + len(c)))
-            K[:nf, :nf] = Hf
-            K[np.arange(nf), np.arange(nf)] += mu * np.maximum(np.diag(Hf), 1e-12)
-            K[:nf, nf:] = G[:, idx].T
-            K[nf:, :nf] = G[:, idx]
-            rhs = -np.concatenate([g[idx], c])
-            sol, info = lapack.dgesv(K, rhs)[2:]
-            if info:
-                sol = np.linalg.lstsq(K, rhs, rcond=None)[0]
+            sol = _kkt(H, mu, G, idx, -np.concatenate([g[idx], c]), m, closed, fv.tobytes())
             step = np.zeros(VARS * m)
             step[idx] = sol[:nf]
             pushed = ((flat <= lo) & (step < 0)) | ((flat >= hi) & (step > 0))
@@ -210,7 +296,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
         nu = max(nu, 2 * float(np.abs(sol[nf:]).max(initial=0.0)))
         merit = 0.5 * r @ r + nu * np.abs(c).sum()
         with np.errstate(all="ignore"):
-            trial = _restore(np.clip(flat + step, lo, hi), idx, lo, hi, closed, end, turns, tol).reshape(m, VARS)
+            trial = _restore(np.clip(flat + step, lo, hi), idx, lo, hi, closed, end, turns, tol, fv.tobytes()).reshape(m, VARS)
         r1, grad1, c1, G1, merit1 = evaluate(trial)
         if merit1 <= merit:
             done = merit - merit1 <= _FTOL * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
