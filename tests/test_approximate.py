@@ -190,6 +190,57 @@ def test_a_seam_segment_the_fit_shrinks_away_does_not_lose_the_fit():
     assert len(arcs) <= 9
 
 
+def scan(n, tol=0.01):
+    """The benchmark's scaling curve: a closed wavy contour with uniform noise of tol/4."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 1 + 0.1 * np.cos(3 * t) + 0.05 * np.sin(7 * t)
+    return np.c_[50 * r * np.cos(t), 30 * r * np.sin(t)] + np.random.default_rng(0).uniform(-1, 1, (n, 2)) * tol / 4
+
+
+def test_long_scans_are_fitted_in_fewer_segments_than_the_greedy_chain(monkeypatch):
+    """1,000 noisy points, 44 free runs: beyond the 24 segments whose systems are solved
+    dense, the fit (band matrices) still certifies, in fewer segments than the greedy
+    chain that long pieces used to get."""
+    import geomspline.approximate as A
+    p, tol = scan(1000), 0.01
+    s = approximate_arcs(p, tol, closed=True)
+    assert_valid(s, p, tol, True)
+    monkeypatch.setattr(A, "MAX_FIT_SEGMENTS", 24)  # pieces of more runs: the greedy chain
+    greedy = approximate_arcs(p, tol, closed=True)
+    assert_valid(greedy, p, tol, True)
+    assert len(s) < len(greedy)
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_banded_kkt_solves_the_dense_system(closed):
+    """The shooting's KKT system in chain order as a band matrix (a closed lap's border
+    by its Schur complement) gives the dense LU's solution, some variables held."""
+    from geomspline.approximate import shooting as S
+    rng = np.random.default_rng(3)
+    m = 30
+    z = np.column_stack([rng.normal(size=(m, 2)), rng.uniform(-3, 3, m), rng.normal(size=m), rng.normal(size=m) - 1])
+    pts = rng.normal(size=(400, 2))
+    seg = np.sort(rng.integers(0, m, 400))
+    r, grad = S._points(z, pts, seg, 0.01, 1)
+    H, g = S._normal(grad, r, seg, m)
+    c, G = S._joints(z, closed, np.zeros(2), 1, 0.01)
+    free = np.ones(S.VARS * m, dtype=bool)
+    free[rng.choice(S.VARS * m, 12, replace=False)] = False
+    if not closed:
+        free[:2] = False
+    idx = np.flatnonzero(free)
+    rhs = rng.normal(size=len(idx) + len(c))
+    banded = S._banded_kkt(H, 1e-3, G, idx, rhs, m, closed, free.tobytes())
+    nf = len(idx)
+    K = np.zeros((nf + len(c), nf + len(c)))
+    K[:nf, :nf] = H[np.ix_(idx, idx)] + np.diag(1e-3 * np.maximum(np.diag(H)[idx], 1e-12))
+    K[:nf, nf:], K[nf:, :nf] = G[:, idx].T, G[:, idx]
+    dense = np.linalg.solve(K, rhs)
+    assert np.abs(banded - dense).max() <= 1e-9 * np.abs(dense).max()
+    restored = S._banded_kkt(None, 0.0, G, idx, np.concatenate([np.zeros(nf), -c]), m, closed, free.tobytes())
+    assert np.abs(G[:, idx] @ restored[:nf] + c).max() <= 1e-9 * np.abs(c).max()  # onto the joints, linearised
+
+
 def test_cardioid_like_curve_needs_fewer_arcs_than_freecad():
     """FreeCAD 0.20.2 Part.BSplineCurve.toBiArcs(tol) on the interpolating B-spline of
     these 1,500 points needs 20 arcs (r = 1 + 0.6 cos t and 1 + 0.7 cos t, measured by

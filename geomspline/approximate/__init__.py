@@ -25,7 +25,7 @@ from ..turns import sign_changes, turn_signs
 from ..validation import as_points, non_negative, positive
 from .certificate import chain_deviation, deviation
 from .corners import detect_corners
-from .polish import MAX_FIT_SEGMENTS, Cornered, g1_fit
+from .polish import LONG, MAX_FIT_SEGMENTS, Cornered, g1_fit
 from .primitives import free_runs
 from .search import SEARCH_SHARE, Limits, NoChain, chain, refine, trial_junction
 
@@ -329,11 +329,14 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
             origin = None if origin is None else np.concatenate([origin[b:-1], origin[:b + 1]])
             known = (bounds[1:-1] - b, prims[1:-1])  # all but the run through the seam stand
     inflections = sign_changes(turn_signs(q[:-1] if wrap else q, wrap), wrap)  # the polyline's own
+    estimate = None  # of the greedy chain's count, for long pieces
     for share in _FINER:
         bounds, prims = free_runs(q, share * search_tol, data, limit=MAX_FIT_SEGMENTS,
                                   known=known if share == 1 else None)
-        if bounds is None:
-            break
+        if bounds is not None and len(prims) > LONG and estimate is None:
+            estimate = _greedy_estimate(q, tol, search_tol, limits)
+        if bounds is None or (len(prims) > LONG and estimate < len(prims)):
+            break  # (a long piece the greedy chain does in fewer segments than the runs)
         try:
             rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections, split=share == 1)
         except Cornered as exc:  # a corner near there: where allowed, the driver adds it
@@ -353,6 +356,18 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
                       "tol keeps them where the chords sag far inside the curve): sample the curve more densely, "
                       "use reference='spline', or raise tol", InflectionWarning, stacklevel=5)
     return _tightened(rows, qq, wrap, period)
+
+
+def _greedy_estimate(q, tol, search_tol, limits, share=0.1):
+    """Segments of the greedy chain along q, extrapolated from its first ``share`` of
+    the length (the fit of a long piece has at least one per free run)."""
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q, axis=0).T))])
+    k = max(int(np.searchsorted(cum, share * cum[-1])), 2)
+    try:
+        rows = chain(q[:k + 1].copy(), 0, k, tol, search_tol, limits, strict=False)
+    except NoChain:
+        return np.inf
+    return len(rows) * cum[-1] / cum[k]
 
 
 def _reversed_rows(rows, last):

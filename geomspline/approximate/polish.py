@@ -32,7 +32,7 @@ _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give u
 _REACH = 1.15  # ... along the edges before the sixth powers: they will not bring it within tol
 _CORNERED = 4.0  # ... this many: no cut helps (a corner is missing), stop cutting
 MAX_FIT_SEGMENTS = 96  # larger pieces are left to the greedy chain
-_MANY = 24  # a chain of more segments is cut wherever its fit is outside tol at once
+LONG = 24  # a chain of more segments is cut wherever its fit is outside tol at once
 _TINY = 1e3  # |k| tol above which an arc (radius below tol / 1000) is refused
 _VANISHED = 1e-12  # a fitted segment this short (extent 1) was not needed: it is dropped
 
@@ -341,6 +341,8 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
         if rows is not None:
             return rows
         if z is not None and np.abs(res).max() > _CORNERED:
+            if m > LONG:  # a long piece: the greedy chain rounds what the fit cannot
+                return None
             raise Cornered(int(pick[np.argmax(np.abs(res))]))
         if z is None or model.m >= MAX_FIT_SEGMENTS:
             return None
@@ -349,10 +351,10 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
 
 def _worst(seg, res, m):
     """The segments to cut (or free) next, ascending: the one with the largest residual;
-    in a chain of more than _MANY segments, the worst of each run of neighbours with a
+    in a chain of more than LONG segments, the worst of each run of neighbours with a
     residual outside tol (a cut lets its neighbours settle too)."""
     r = np.abs(res)
-    if m <= _MANY:
+    if m <= LONG:
         return [int(seg[np.argmax(r)])]
     worst = np.zeros(m)
     np.maximum.at(worst, seg, r)
