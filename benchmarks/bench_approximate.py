@@ -75,6 +75,11 @@ def workloads(n=1500):
     angle = rng.uniform(0, 2 * np.pi, n)
     noise = 4e-3 / 3 * np.sqrt(rng.uniform(0, 1, n))[:, None] * np.c_[np.cos(angle), np.sin(angle)]
     yield f"ellipse 2:1 with noise up to tol/3, {n} points, closed", np.c_[2 * np.cos(t), np.sin(t)] + noise, True
+    w = np.linspace(0, 2 * np.pi, 2000, endpoint=False)  # a wavy scanned contour: noise up to tol / 4
+    r = 1 + 0.1 * np.cos(3 * w) + 0.05 * np.sin(7 * w)
+    wavy = np.c_[50 * r * np.cos(w), 30 * r * np.sin(w)]
+    noise = 1e-3 * np.ptp(wavy, axis=0).max() / 4 * np.random.default_rng(0).uniform(-1, 1, (2000, 2))
+    yield "wavy contour with noise up to tol/4, 2000 points, closed", wavy + noise, True
 
 
 def polyline_distance(y, q, k=16):
