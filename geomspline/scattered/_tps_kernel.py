@@ -60,6 +60,7 @@ __all__ = [
     "evaluation_matrix",
     "kernel_block",
     "pick_pivots",
+    "refuse_collinear",
     "tps_evaluate",
     "tps_solve",
 ]
@@ -113,13 +114,18 @@ def collinearity(u: np.ndarray) -> tuple[float, tuple[int, int, int]]:
 def pick_pivots(u: np.ndarray) -> tuple[int, int, int]:
     """Three far-apart, non-collinear sites; ValueError when all are collinear."""
     ratio, piv = collinearity(u)
+    refuse_collinear(ratio)
+    return piv
+
+
+def refuse_collinear(ratio: float) -> None:
+    """ValueError when :func:`collinearity`'s ratio says all sites are collinear."""
     if not ratio > COLLINEAR_RTOL:
         raise ValueError(
             "all points are collinear (to a relative tolerance of %g): the thin-plate "
             "spline has no unique solution (its linear part is undetermined)"
             % COLLINEAR_RTOL
         )
-    return piv
 
 
 # --------------------------------------------------------------------------- kernel

@@ -16,6 +16,7 @@ import warnings
 import numpy as np
 
 from ..validation import _duplicate_groups, as_query_points, as_smoothing, finite_surface_values
+from . import _tps_kernel as _tk
 from .partition import OutOfReach, PartitionOfUnityTPS
 from .quadtree import cell_codes, count_in_cells, quadtree_leaves
 
@@ -40,6 +41,27 @@ def _stats(xyz):
     if len(xyz) == 0:
         return 0, None, None
     return len(xyz), xyz[:, :2].min(axis=0), xyz[:, :2].max(axis=0)
+
+
+def _normalised(xyz, layout):
+    return (xyz[:, :2] - layout["shift"]) / layout["scale"]
+
+
+def _u_sum(xyz, layout):
+    return _normalised(xyz, layout).sum(axis=0)
+
+
+def _farthest(xyz, layout, a, axis=None):
+    """(measure, site) of the chunk's normalised site farthest from site ``a`` (squared
+    distance) or, given ``axis``, from the line a + t axis (|cross product|): one step
+    of ``_tps_kernel.collinearity`` on a chunk; (-1, None) for an empty chunk."""
+    if len(xyz) == 0:
+        return -1.0, None
+    u = _normalised(xyz, layout)
+    d = u - a
+    m = (d * d).sum(axis=1) if axis is None else np.abs(d[:, 0] * axis[1] - d[:, 1] * axis[0])
+    i = int(np.argmax(m))
+    return float(m[i]), u[i]
 
 
 def _codes(xyz, layout):
@@ -213,6 +235,7 @@ class TiledSurface:
         layout = frame.layout()
         self.n, self.bounds, self._frame = n, (lo[0], hi[0], lo[1], hi[1]), frame
 
+        self._refuse_collinear(chunks, layout)
         codes = client.map(_codes, chunks, layout=layout)
 
         def count(start, size):  # each level's cells sent once to each worker, the counts summed there
@@ -306,6 +329,22 @@ class TiledSurface:
             if progress is not None:
                 progress(done, len(self._ids))
         self._check_overflow(overflow, cz, R)
+
+    def _refuse_collinear(self, chunks, layout):
+        """PartitionOfUnityTPS's check (``_tk.collinearity``, then ``refuse_collinear``)
+        from chunk reductions: the centroid from chunk sums, then the farthest sites."""
+        client = self.client
+        centre = np.sum(client.gather(client.map(_u_sum, chunks, layout=layout)), axis=0) / layout["n"]
+
+        def farthest(a, axis=None):  # the first of equals, in chunk order (as argmax)
+            found = client.gather(client.map(_farthest, chunks, layout=layout, a=a, axis=axis))
+            return max(found, key=lambda r: r[0])
+
+        a = farthest(centre)[1]
+        b = farthest(a)[1]
+        axis = b - a
+        length = float(np.hypot(axis[0], axis[1]))
+        _tk.refuse_collinear(farthest(a, axis)[0] / (length * length) if length else 0.0)
 
     def _check_overflow(self, overflow, cz, R):
         """Patches fitted by one nested fit must lie in one tile (else refuse)."""
