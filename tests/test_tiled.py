@@ -2,7 +2,9 @@
 worker processes, synthetic LAS/LAZ files written by laspy, GeoTIFFs read back by
 rasterio, STEP faces read back by build123d."""
 
+import contextlib
 import os
+import re
 import signal
 import sys
 
@@ -152,6 +154,27 @@ def test_bad_input_is_one_clear_line(client, tmp_path):
     code = main(["surface", "-q", str(las), "--tiled", "--scheduler", client.scheduler.address, "-o",
                  str(tmp_path / "dem.tif")])
     assert code == 2 and not (tmp_path / "dem.tif").exists()
+
+
+def test_collinear_sites_are_refused_as_the_partition_of_unity_refuses_them(client, tmp_path):
+    rng = np.random.default_rng(6)
+    t = np.sort(rng.random(900))
+    collinear = "all points are collinear (to a relative tolerance of 1e-09)"
+    x = 0.4 * np.arange(900) + 0.1
+    profile = np.column_stack([x, np.full(900, 150.0), 30 * franke(x / 400, 0.5)])  # one survey line
+    write_las(tmp_path / "profile.las", profile, np.full(900, 2))
+    text = tmp_path / "diagonal.xyz"
+    text.write_text("".join(f"{i} {2 * i} {np.sin(i / 50):.6f}\n" for i in range(900)))
+    for cloud in (PointCloud(tmp_path / "profile.las", chunk_points=200), PointCloud(text, chunk_points=200)):
+        with pytest.raises(ValueError, match=r"^" + re.escape(collinear)):
+            TiledSurface(cloud, client=client, tiles=(2, 1))
+    # nearly collinear: refused and accepted on the same side of the threshold as PoU
+    for eps, refused in ((5e-10, True), (2e-9, False)):
+        xyz = np.column_stack([100 * t, 30 * t + eps * 100 * rng.random(900), np.sin(3 * t)])
+        with pytest.raises(ValueError, match=re.escape(collinear)) if refused else contextlib.nullcontext():
+            PartitionOfUnityTPS(xyz[:, :2], xyz[:, 2])
+        with pytest.raises(ValueError, match=re.escape(collinear)) if refused else contextlib.nullcontext():
+            TiledSurface(xyz, client=client, tiles=(2, 1), chunk_points=250)
 
 
 def test_geotiff_and_world_file_put_each_node_where_rasterio_and_gdal_say(surface, tmp_path, monkeypatch):
