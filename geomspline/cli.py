@@ -691,7 +691,9 @@ def build_parser():
                    help="fit tile by tile on dask.distributed (large clouds; outputs .tif .npy .csv .step)")
     p.add_argument("--scheduler", default="local",
                    help="--tiled: 'local' (a cluster of --workers processes here) or a dask scheduler ADDRESS")
-    p.add_argument("--workers", type=_count(1, 256, "workers"), default=2, help="--tiled: local workers")
+    p.add_argument("--workers", type=_count(1, 256, "workers"),
+                   help="--tiled, --scheduler local: worker processes (default 2); a scheduler ADDRESS "
+                   "has the workers started with it (refused there)")
     p.add_argument("--tiles", type=_tiles, help="--tiled: NX,NY tiles (default about 250,000 points a tile)")
     p.add_argument("--classes", help="--tiled, LAS/LAZ: classifications to keep, e.g. 2,9, or 'all' "
                    "(default 2, ground)")

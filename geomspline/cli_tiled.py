@@ -28,7 +28,8 @@ def _client(args):
 
     logging.getLogger("distributed").setLevel(logging.ERROR)  # lost workers are retried: no log lines
     if args.scheduler == "local":
-        return local_client(args.workers), f"a local cluster of {args.workers} workers"
+        workers = args.workers or 2
+        return local_client(workers), f"a local cluster of {workers} workers"
     try:
         client = Client(args.scheduler, timeout=20)
     except (OSError, TimeoutError) as exc:
@@ -41,6 +42,9 @@ def cmd_surface_tiled(args):
     from .pointcloud import GROUND, LAS_SUFFIXES, PointCloud
     from .scattered.tiled import TiledSurface
 
+    if args.workers is not None and args.scheduler != "local":
+        raise UserError(f"--workers starts local workers; the scheduler at {args.scheduler} has its own "
+                        "(start them with `dask worker ADDRESS`)")
     if args.method != "tps":
         raise UserError("--tiled fits thin-plate splines (--method tps)")
     ext = Path(args.output).suffix.lower() if args.output else None

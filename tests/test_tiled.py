@@ -131,7 +131,7 @@ def test_a_tile_with_too_few_points_near_it_fails_naming_it(client):
         TiledSurface(np.column_stack([xy, franke(xy / 20)]), client=client, tiles=(4, 4), max_reach=2)
 
 
-def test_bad_input_is_one_clear_line(client, tmp_path):
+def test_bad_input_is_one_clear_line(client, tmp_path, capsys):
     rng = np.random.default_rng(5)
     xyz = np.column_stack([rng.random((400, 2)), rng.random(400)])
     xyz[300, :2] = xyz[100, :2]
@@ -154,6 +154,9 @@ def test_bad_input_is_one_clear_line(client, tmp_path):
     code = main(["surface", "-q", str(las), "--tiled", "--scheduler", client.scheduler.address, "-o",
                  str(tmp_path / "dem.tif")])
     assert code == 2 and not (tmp_path / "dem.tif").exists()
+    code = main(["surface", "-q", str(text), "--tiled", "--scheduler", client.scheduler.address, "--workers", "3",
+                 "-o", str(tmp_path / "dem.tif")])
+    assert code == 2 and "--workers starts local workers" in capsys.readouterr().err
 
 
 def test_collinear_sites_are_refused_as_the_partition_of_unity_refuses_them(client, tmp_path):
