@@ -37,6 +37,11 @@ def _client(args):
     return client, f"the dask scheduler at {args.scheduler} ({len(client.scheduler_info()['workers'])} workers)"
 
 
+def _crs_name(crs):
+    """An EPSG code as it is, a WKT by its name (the first quoted string)."""
+    return crs if crs.startswith("EPSG:") else crs.split('"')[1] if crs.count('"') >= 2 else "(WKT)"
+
+
 def cmd_surface_tiled(args):
     """Fit the tiled surface of ``args.input`` and write ``args.output``."""
     from .pointcloud import GROUND, LAS_SUFFIXES, PointCloud
@@ -95,10 +100,16 @@ def cmd_surface_tiled(args):
                 else:
                     from .export.raster import write_elevation
 
-                    written = write_elevation(args.output, X[0], Y[:, 0], Z)
+                    try:
+                        written = write_elevation(args.output, X[0], Y[:, 0], Z, crs=cloud.crs)
+                    except ValueError as exc:
+                        raise UserError(f"{args.input}: {exc}") from None
                     summary.outputs.extend(map(str, written))
                     if written[0].suffix == ".npy" and ext != ".npy":
-                        notes.append("rasterio is not installed: wrote .npy + world file")
+                        notes.append("rasterio is not installed: wrote .npy + world file (no CRS)")
+                    elif written[0].suffix != ".npy":
+                        notes.append(f"CRS {_crs_name(cloud.crs)} from {Path(args.input).name}" if cloud.crs else
+                                     f"{Path(args.input).name} has no CRS: none written")
         summary.seconds = time.perf_counter() - start
         return summary
     finally:

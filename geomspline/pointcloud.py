@@ -41,6 +41,21 @@ def _las_error(path, exc):
     return InputError(path, f"not a LAS/LAZ file ({text})")
 
 
+def _las_crs(header):
+    """The CRS of a LAS header: its OGC WKT record, else the EPSG code of its GeoTIFF keys
+    (projected before geographic), else None.  Read without pyproj."""
+    records = list(header.vlrs) + list(header.evlrs or [])
+    for r in records:
+        if type(r).__name__ == "WktCoordinateSystemVlr" and r.string.strip():
+            return r.string.strip()
+    for key_id in (3072, 2048):  # ProjectedCSTypeGeoKey, GeographicTypeGeoKey
+        for r in records:
+            for key in getattr(r, "geo_keys", []) if type(r).__name__ == "GeoKeyDirectoryVlr" else []:
+                if key.id == key_id and 1024 <= key.value_offset <= 32766:  # EPSG codes
+                    return f"EPSG:{key.value_offset}"
+    return None
+
+
 class PointCloud:
     """The x, y, z points of a file, as chunks that are read independently.
 
@@ -58,7 +73,8 @@ class PointCloud:
     Attributes
     ----------
     path, kind ("las" or "text"), chunks (picklable chunk specifications for
-    :meth:`read`), total (points in a LAS file's header; None for text).
+    :meth:`read`), total (points in a LAS file's header; None for text), crs (a LAS
+    file's coordinate reference system as WKT or ``"EPSG:n"``; None without one).
 
     Examples
     --------
@@ -91,13 +107,14 @@ class PointCloud:
             try:
                 with laspy.open(self.path) as f:
                     self.total = int(f.header.point_count)
+                    self.crs = _las_crs(f.header)
             except Exception as exc:  # laspy's errors and what a file that is not LAS gives
                 raise _las_error(self.path, exc) from None
             if self.total == 0:
                 raise InputError(self.path, "the LAS file holds no points")
             self.chunks = [(a, min(chunk_points, self.total - a)) for a in range(0, self.total, chunk_points)]
         else:
-            self.total = None
+            self.total, self.crs = None, None
             size = os.path.getsize(self.path)
             if size == 0:
                 raise InputError(self.path, "no points in file")

@@ -25,9 +25,12 @@ pytestmark = pytest.mark.extras  # needs dask.distributed, laspy (+ lazrs), rast
 SIZE = np.array([400.0, 300.0])  # a 400 m x 300 m survey
 
 
-def write_las(path, xyz, classes):
-    header = laspy.LasHeader(point_format=3, version="1.2")
+def write_las(path, xyz, classes, crs=None):
+    """A LAS file by laspy; ``crs`` a rasterio CRS: as an OGC WKT record (LAS 1.4)."""
+    header = laspy.LasHeader(point_format=6 if crs else 3, version="1.4" if crs else "1.2")
     header.scales, header.offsets = [1e-3] * 3, [0.0, 0.0, 0.0]
+    if crs is not None:
+        header.vlrs.append(laspy.vlrs.known.WktCoordinateSystemVlr(crs.to_wkt()))
     las = laspy.LasData(header)
     las.x, las.y, las.z = xyz.T
     las.classification = classes
@@ -246,21 +249,47 @@ def test_step_faces_one_per_tile_meet_within_tol(surface, tmp_path):
     assert np.abs(height(order[0], q[:, 0], q[:, 1]) - surface(q)).max() <= tol / 2 * 1.05
 
 
+def test_the_geotiff_carries_the_crs_of_the_las_file(tmp_path):
+    rasterio = pytest.importorskip("rasterio")
+    from laspy.vlrs.known import GeoKeyDirectoryVlr, GeoKeyEntryStruct
+
+    from geomspline.export.raster import write_elevation
+
+    xyz, classes = terrain(10, 3)
+    write_las(tmp_path / "wkt.las", xyz, classes, crs=rasterio.crs.CRS.from_epsg(2056))
+    keys = GeoKeyDirectoryVlr()  # a GeoTIFF key record: ProjectedCSTypeGeoKey = EPSG 32633
+    keys.geo_keys = [GeoKeyEntryStruct(id=3072, tiff_tag_location=0, count=1, value_offset=32633)]
+    keys.geo_keys_header.number_of_keys = 1
+    header = laspy.LasHeader(point_format=3, version="1.2")
+    header.vlrs.append(keys)
+    las = laspy.LasData(header)
+    las.x, las.y, las.z = xyz.T
+    las.write(str(tmp_path / "keys.las"))
+    write_las(tmp_path / "none.las", xyz, classes)
+    for name, epsg in (("wkt", 2056), ("keys", 32633), ("none", None)):
+        crs = PointCloud(tmp_path / f"{name}.las").crs
+        write_elevation(tmp_path / f"{name}.tif", [0.0, 1.0], [0.0, 1.0], np.zeros((2, 2)), crs=crs)
+        with rasterio.open(tmp_path / f"{name}.tif") as dem:
+            assert (dem.crs is None) if epsg is None else dem.crs.to_epsg() == epsg
+
+
 def test_command_on_a_scheduler_address_writes_the_geotiff(client, tmp_path, capsys):
     rasterio = pytest.importorskip("rasterio")
     xyz, classes = terrain(8000, 2)
-    write_las(tmp_path / "small.las", xyz, classes)
+    write_las(tmp_path / "small.las", xyz, classes, crs=rasterio.crs.CRS.from_epsg(25832))
     las = laspy.read(str(tmp_path / "small.las"))
     ground = np.column_stack([las.x, las.y, las.z])[np.asarray(las.classification) == 2]
     out = tmp_path / "dem.tif"
     code = main(["surface", str(tmp_path / "small.las"), "--tiled", "--scheduler", client.scheduler.address,
                  "--grid", "41,31", "-o", str(out)])
     assert code == 0, capsys.readouterr().err
-    assert f"{len(ground)} points" in capsys.readouterr().out
+    out_text = capsys.readouterr().out
+    assert f"{len(ground)} points" in out_text and "CRS ETRS89 / UTM zone 32N from small.las" in out_text
     box = (ground[:, 0].min(), ground[:, 0].max(), ground[:, 1].min(), ground[:, 1].max())
     _, _, Z = sample_grid(PartitionOfUnityTPS(ground[:, :2], ground[:, 2]), box, (31, 41))
     with rasterio.open(out) as dem:
         assert np.abs(dem.read(1) - Z[::-1]).max() <= 1e-9 * np.ptp(ground[:, 2])
+        assert dem.crs.to_epsg() == 25832
 
 
 def test_a_worker_killed_mid_run_changes_nothing(client, cloud, queries):

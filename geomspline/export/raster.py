@@ -31,12 +31,13 @@ def world_file_lines(x, y):
     return [f"{v:.17g}" for v in (dx, 0.0, 0.0, -dy, x[0], y[-1])]
 
 
-def write_elevation(path, x, y, Z):
+def write_elevation(path, x, y, Z, *, crs=None):
     """Write Z (ny, nx; row i at y[i], increasing y) with pixel centres at the nodes
     x, y (at least 2 each, evenly spaced).
 
-    ``.tif``/``.tiff``: a one-band float64 GeoTIFF (rasterio), north row first, or
-    without rasterio ``STEM.npy`` + ``STEM.wld``; ``.npy``: always those two.
+    ``.tif``/``.tiff``: a one-band float64 GeoTIFF (rasterio), north row first, with
+    ``crs`` (WKT or ``"EPSG:n"``, rasterio's ``CRS.from_user_input``) if given, or
+    without rasterio ``STEM.npy`` + ``STEM.wld`` (no CRS); ``.npy``: always those two.
 
     Returns
     -------
@@ -57,12 +58,20 @@ def write_elevation(path, x, y, Z):
         except ImportError:
             ext = ".npy"
         else:
+            from rasterio.crs import CRS
+            from rasterio.errors import CRSError
+
+            try:
+                crs = None if crs is None else CRS.from_user_input(crs)
+            except CRSError as exc:
+                raise ValueError(f"its coordinate reference system is not one rasterio knows ({exc})") from None
             dx = (x[-1] - x[0]) / (len(x) - 1)
             dy = (y[-1] - y[0]) / (len(y) - 1)
             with atomic_path(path) as tmp, warnings.catch_warnings():
                 warnings.filterwarnings("ignore", message="Use `@` matmul")  # affine 3, inside rasterio 1.4
                 with rasterio.open(tmp, "w", driver="GTiff", height=len(y), width=len(x), count=1,
-                                   dtype="float64", transform=from_origin(x[0] - dx / 2, y[-1] + dy / 2, dx, dy)) as dst:
+                                   dtype="float64", transform=from_origin(x[0] - dx / 2, y[-1] + dy / 2, dx, dy),
+                                   crs=crs) as dst:
                     dst.write(north_up, 1)
             return [path]
     npy, wld = path.with_suffix(".npy"), path.with_suffix(".wld")
