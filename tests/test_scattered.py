@@ -629,3 +629,26 @@ def test_pu_pieces_on_the_sites_within_reach_sum_to_the_whole():
     ids = np.flatnonzero(left)
     with pytest.raises(OutOfReach, match=r"^patch \d+ needs the sites within"):  # a reach too short
         PartitionOfUnityTPS.piece(layout, leaves, ids, xy, f, (-np.inf, cz[ids, 0].max(), -np.inf, np.inf))
+
+
+def test_quadtree_from_sparse_chunk_counts_is_the_whole_quadtree():
+    """TiledSurface's counting, numpy only: each chunk's sparse counts (occupied_cells),
+    summed (merge_counts), build the same leaves as one array of all the sites."""
+    from geomspline.scattered.quadtree import cell_codes, merge_counts, occupied_cells, quadtree_leaves, sparse_count
+    from geomspline.scattered.tps import normalisation
+
+    rng = np.random.default_rng(12)
+    xy = np.vstack([rng.random((4000, 2)) * [2.0, 1.0], 0.7 + 1e-5 * rng.random((500, 2))])  # a tight cluster
+    shift, scale = normalisation(xy)
+    u = (xy - shift) / scale
+    frame = PartitionOfUnityTPS.frame(dict(smoothing=0.0, leaf_size=16, overlap=1.5, margin=1.6, min_points=24,
+                                           n=len(xy), shift=shift, scale=scale, umin=u.min(axis=0), umax=u.max(axis=0)))
+    ic = frame.cells(frame.quadtree_coordinates(xy))
+    codes = [cell_codes(ic[a:a + 700], frame._my) for a in range(0, len(xy), 700)]
+
+    def counts(prefixes, shift):
+        return merge_counts(*(occupied_cells(c, prefixes, shift) for c in codes))
+
+    whole = quadtree_leaves(ic, frame._mx, frame._my, 16, 4)
+    sparse = quadtree_leaves(None, frame._mx, frame._my, 16, 4, count=lambda s, w: sparse_count(s, w, counts))
+    assert whole[0].max() > 12 and all(np.array_equal(a, b) for a, b in zip(whole, sparse))

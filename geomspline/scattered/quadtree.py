@@ -2,7 +2,8 @@
 
 import numpy as np
 
-__all__ = ["DEPTH", "MAX_NESTING", "morton", "quadtree_leaves", "cell_codes", "count_in_cells"]
+__all__ = ["DEPTH", "MAX_NESTING", "morton", "quadtree_leaves", "cell_codes", "count_in_cells",
+           "occupied_cells", "merge_counts", "sparse_count"]
 
 DEPTH = 20  # quadtree depth limit below a top cell (2^20 cells per side)
 MAX_NESTING = 4  # nested partitions of unity (each resolves another 2^20 in scale)
@@ -59,6 +60,40 @@ def cell_codes(icoord, my):
 def count_in_cells(codes, start, size):
     """How many of the sorted keys ``codes`` lie in each cell [start, start + size)."""
     return np.searchsorted(codes, start + size) - np.searchsorted(codes, start)
+
+
+def occupied_cells(codes, prefixes, shift):
+    """Sparse counts of the sorted keys ``codes`` in cells of one size 2^shift: of the
+    cells whose keys >> shift are ``prefixes`` (sorted), the indices of those holding
+    keys and how many (O(len(codes) + hits log len(prefixes)))."""
+    pre = codes >> np.uint64(shift)
+    first = np.flatnonzero(np.r_[True, pre[1:] != pre[:-1]]) if len(pre) else np.empty(0, np.intp)
+    keys, cnt = pre[first], np.diff(np.r_[first, len(pre)])
+    pos = np.minimum(np.searchsorted(prefixes, keys), max(len(prefixes) - 1, 0))
+    hit = (prefixes[pos] == keys) if len(prefixes) else np.zeros(len(keys), bool)
+    return pos[hit], cnt[hit]
+
+
+def merge_counts(*parts):
+    """Sum sparse counts (indices, counts) of :func:`occupied_cells` into one."""
+    idx = np.concatenate([p[0] for p in parts])
+    cnt = np.concatenate([p[1] for p in parts])
+    order = np.argsort(idx, kind="stable")
+    idx, cnt = idx[order], cnt[order]
+    first = np.flatnonzero(np.r_[True, idx[1:] != idx[:-1]]) if len(idx) else np.empty(0, np.intp)
+    return idx[first], np.add.reduceat(cnt, first) if len(first) else cnt[:0]
+
+
+def sparse_count(start, size, counts):
+    """``count(start, size)`` of :func:`quadtree_leaves` (one level's cells) from sparse
+    counts: ``counts(prefixes, shift)`` -> (indices, counts), :func:`occupied_cells` of
+    every chunk of sites summed by :func:`merge_counts`."""
+    order = np.argsort(start)
+    shift = int(size[0]).bit_length() - 1  # size = 4^(DEPTH - level)
+    idx, cnt = counts(start[order] >> np.uint64(shift), shift)
+    out = np.zeros(len(start), dtype=np.int64)
+    out[order[idx]] = cnt
+    return out
 
 
 def quadtree_leaves(icoord, mx, my, leaf_size, border_leaf_size, *, count=None):

@@ -18,7 +18,7 @@ import numpy as np
 from ..validation import _duplicate_groups, as_query_points, as_smoothing, finite_surface_values
 from . import _tps_kernel as _tk
 from .partition import OutOfReach, PartitionOfUnityTPS
-from .quadtree import cell_codes, count_in_cells, quadtree_leaves
+from .quadtree import cell_codes, merge_counts, occupied_cells, quadtree_leaves, sparse_count
 
 __all__ = ["TiledSurface", "TileError", "local_client"]
 
@@ -69,10 +69,6 @@ def _codes(xyz, layout):
     return cell_codes(frame.cells(frame.quadtree_coordinates(xyz[:, :2])), frame._my)
 
 
-def _count(codes, start, size):
-    return count_in_cells(codes, start, size)
-
-
 def _cut(xyz, layout, boxes):
     """The chunk's sites within each box (x0, x1, y0, y1) of quadtree coordinates, in
     the chunk's order (a box's sites are looked up in the chunk sorted by x)."""
@@ -85,10 +81,6 @@ def _cut(xyz, layout, boxes):
         strip = np.sort(strip[(z[strip, 1] >= y0) & (z[strip, 1] <= y1)])
         out.append(xyz[strip])
     return out
-
-
-def _sum(*arrays):
-    return np.sum(arrays, axis=0)
 
 
 def _fit_tile(layout, leaves, ids, name, reach, *parts):
@@ -238,12 +230,15 @@ class TiledSurface:
         self._refuse_collinear(chunks, layout)
         codes = client.map(_codes, chunks, layout=layout)
 
-        def count(start, size):  # each level's cells sent once to each worker, the counts summed there
-            cells = client.scatter([start, size], broadcast=True, hash=False)
-            parts = client.map(_count, codes, start=cells[0], size=cells[1])
+        def counts(prefixes, shift):  # one level's cells sent once to each worker, sparse sums there
+            prefixes = client.scatter(prefixes, broadcast=True, hash=False)
+            parts = client.map(occupied_cells, codes, prefixes=prefixes, shift=shift)
             while len(parts) > 1:
-                parts = [client.submit(_sum, *parts[i:i + 8]) for i in range(0, len(parts), 8)]
+                parts = [client.submit(merge_counts, *parts[i:i + 8]) for i in range(0, len(parts), 8)]
             return parts[0].result()
+
+        def count(start, size):
+            return sparse_count(start, size, counts)
 
         leaves = quadtree_leaves(None, frame._mx, frame._my, frame.leaf_size, frame.border_leaf_size, count=count)
         del codes
