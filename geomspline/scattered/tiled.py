@@ -69,17 +69,25 @@ def _codes(xyz, layout):
     return cell_codes(frame.cells(frame.quadtree_coordinates(xyz[:, :2])), frame._my)
 
 
-def _cut(xyz, layout, boxes):
+def _cut(xyz, layout, boxes, grid):
     """The chunk's sites within each box (x0, x1, y0, y1) of quadtree coordinates, in
-    the chunk's order (a box's sites are looked up in the chunk sorted by x)."""
-    z = PartitionOfUnityTPS.frame(layout).quadtree_coordinates(xyz[:, :2])
-    order = np.argsort(z[:, 0], kind="stable")
-    zx = z[order, 0]
+    the chunk's order: a box's sites are looked up among those of the cells of the
+    ``grid`` (nx, ny: the tile grid) that it meets, so the work is the chunk's size
+    plus the sites found, not the chunk's size per box."""
+    frame = PartitionOfUnityTPS.frame(layout)
+    z = frame.quadtree_coordinates(xyz[:, :2])
+    nx, ny = grid
+    size = frame._zmax / [nx, ny]
+    c = np.clip(np.floor(z / size).astype(np.int64), 0, [nx - 1, ny - 1])
+    order = np.argsort(c[:, 0] * ny + c[:, 1], kind="stable")
+    start = np.searchsorted((c[:, 0] * ny + c[:, 1])[order], np.arange(nx * ny + 1))
     out = []
     for x0, x1, y0, y1 in boxes:
-        strip = order[np.searchsorted(zx, x0, side="left"):np.searchsorted(zx, x1, side="right")]
-        strip = np.sort(strip[(z[strip, 1] >= y0) & (z[strip, 1] <= y1)])
-        out.append(xyz[strip])
+        (i0, j0), (i1, j1) = (np.clip(np.floor(np.array(p) / size), 0, [nx - 1, ny - 1]).astype(int)
+                              for p in ((max(x0, 0.0), max(y0, 0.0)), (min(x1, frame._zmax[0]), min(y1, frame._zmax[1]))))
+        near = np.concatenate([order[start[i * ny + j0]:start[i * ny + j1 + 1]] for i in range(i0, i1 + 1)])
+        keep = (z[near, 0] >= x0) & (z[near, 0] <= x1) & (z[near, 1] >= y0) & (z[near, 1] <= y1)
+        out.append(xyz[np.sort(near[keep])])
     return out
 
 
@@ -209,7 +217,9 @@ class TiledSurface:
                max_reach, progress, chunk_points):
         client = self.client
         chunks = self._chunks(points, chunk_points)
-        stats = [s for s in client.gather(client.map(_stats, chunks)) if s[0]]
+        every = client.gather(client.map(_stats, chunks))
+        chunks = [c for c, s in zip(chunks, every) if s[0]]  # (empty chunks dropped: no site cut from them)
+        stats = [s for s in every if s[0]]
         n = sum(s[0] for s in stats)
         if n < 3:
             too_few = getattr(points, "too_few", None)
@@ -281,12 +291,19 @@ class TiledSurface:
         while factors[-1] < max_reach:
             factors.append(min(2 * factors[-1], max_reach))
 
+        # each chunk's box of quadtree coordinates: a tile takes pieces of the chunks it meets
+        chunk_boxes = np.array([np.r_[frame.quadtree_coordinates(np.array([s[1], s[2]])).T.ravel()]
+                                for s in stats])  # x0, x1, y0, y1
+
         def submit(tiles_, level):
             boxes = [reach(i, factors[level]) for i in tiles_]
-            cuts = client.map(_cut, chunks, layout=layout, boxes=boxes)
+            cuts = client.map(_cut, chunks, layout=layout, boxes=boxes, grid=(tx, ty))
             out = []
             for j, i in enumerate(tiles_):
-                parts = [client.submit(operator.getitem, c, j) for c in cuts]
+                x0, x1, y0, y1 = boxes[j]
+                meet = ((chunk_boxes[:, 0] <= x1) & (chunk_boxes[:, 1] >= x0) & (chunk_boxes[:, 2] <= y1)
+                        & (chunk_boxes[:, 3] >= y0))
+                parts = [client.submit(operator.getitem, c, j) for c, m in zip(cuts, meet) if m]
                 out.append((i, client.submit(_fit_tile, layout, leaves_f, self._ids[i], self.tile_names[i],
                                              boxes[j], *parts)))
             return out
