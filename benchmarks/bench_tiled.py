@@ -137,14 +137,14 @@ def extrapolate(n, seconds, tasks, per_task, workers=2, target=1e8):
     """Seconds of the whole run at ``target`` points (and a grid of as many nodes a point)
     from the run at n: the compute of each kind of task scaled by how that kind grows
     (r = target / n: reading, binning, cutting, tiles, grid blocks as r; the quadtree's
-    counting, which searches every level's cells (~N) in every chunk (~N), and the cut
-    pieces (chunks x tiles) as r^2) over the workers; plus the wall time the run did
+    counting as r too (sparse counts: about N a level), the cut pieces (chunks x tiles
+    for a file in random order, as here) as r^2) over the workers; plus the wall time the run did
     not spend computing on the workers (the client's quadtree loop and geometry, idle
     workers, transfers) times r; plus dask's measured cost per task times the tasks at
     target.  An estimate, not a run."""
     r = target / n
     by_kind = _durations(tasks)
-    square = ("_count", "_sum", "getitem")
+    square = ("getitem",)  # chunks x tiles for a file in random order (a LAS file in strips: as r)
     compute = sum(s for s, _ in by_kind.values())
     serial = max(0.0, seconds - compute / workers)
     compute_t = sum(s * (r * r if k in square else r) for k, (s, _) in by_kind.items())
@@ -163,8 +163,88 @@ def per_task_cost(client, count=400):
     return (time.perf_counter() - t) / count
 
 
-def run(sizes=(int(1e6),)):
+def _strip_cut(xyz, layout, boxes):
+    """The previous cut (the baseline of :func:`scaling`): per box, the chunk's sites in
+    the box's x strip (sorted by x), then filtered by y: chunk x (tiles along y) work."""
+    from geomspline.scattered.partition import PartitionOfUnityTPS
+
+    z = PartitionOfUnityTPS.frame(layout).quadtree_coordinates(xyz[:, :2])
+    order = np.argsort(z[:, 0], kind="stable")
+    zx = z[order, 0]
+    out = []
+    for x0, x1, y0, y1 in boxes:
+        strip = order[np.searchsorted(zx, x0, side="left"):np.searchsorted(zx, x1, side="right")]
+        out.append(xyz[np.sort(strip[(z[strip, 1] >= y0) & (z[strip, 1] <= y1)])])
+    return out
+
+
+def scaling(sizes=(int(1e5), int(1e6), int(4e6)), chunk=1 << 16, tile=25_000):
+    """The two parts of TiledSurface that grew as N^2 / (chunk x leaf), run in one
+    process as the workers run them (summed over chunks, no dask): the quadtree's
+    counting (dense: every level's cells searched in every chunk, the previous way;
+    sparse: each chunk's occupied cells, merged) and the cut of every chunk by every
+    tile's reach box (previous: x strips; now: by tile-grid cell), with the pieces a
+    tile takes from chunks in file order shuffled (random) and in strips (a LAS file's
+    flight lines).  Tiles of ``tile`` sites, so tiles grow as N too."""
+    from geomspline.scattered import tiled
+    from geomspline.scattered.partition import PartitionOfUnityTPS
+    from geomspline.scattered.quadtree import cell_codes, count_in_cells, merge_counts, occupied_cells
+    from geomspline.scattered.quadtree import quadtree_leaves, sparse_count
+
     rows = []
+    for n in sizes:
+        rng = np.random.default_rng(1)
+        xyz = np.column_stack([rng.random((n, 2)) * 1000.0, np.zeros(n)])
+        lo, hi = xyz[:, :2].min(axis=0), xyz[:, :2].max(axis=0)
+        shift, scale = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo))
+        layout = PartitionOfUnityTPS.frame(dict(smoothing=0.0, leaf_size=48, overlap=1.5, margin=1.6, min_points=24,
+                                                n=n, shift=shift, scale=scale, umin=(lo - shift) / scale,
+                                                umax=(hi - shift) / scale)).layout()
+        frame = PartitionOfUnityTPS.frame(layout)
+        chunks = [xyz[a:a + chunk] for a in range(0, n, chunk)]
+        codes = [tiled._codes(c, layout) for c in chunks]
+        args = (frame._mx, frame._my, frame.leaf_size, frame.border_leaf_size)
+        t = time.perf_counter()
+        dense = quadtree_leaves(None, *args, count=lambda s, w: np.sum([count_in_cells(c, s, w) for c in codes], 0))
+        dense_s = time.perf_counter() - t
+        t = time.perf_counter()
+        sparse = quadtree_leaves(None, *args, count=lambda s, w: sparse_count(
+            s, w, lambda p, k: merge_counts(*(occupied_cells(c, p, k) for c in codes))))
+        sparse_s = time.perf_counter() - t
+        assert all(np.array_equal(a, b) for a, b in zip(dense, sparse))
+        side = round(np.sqrt(n / tile))
+        zmax = frame._zmax
+        boxes = [np.array([i, i + 1.1, j, j + 1.1]) * np.repeat(zmax / side, 2) - [0.05 * zmax[0] / side, 0,
+                                                                                      0.05 * zmax[1] / side, 0]
+                 for i in range(side) for j in range(side)]
+        t = time.perf_counter()
+        old = [_strip_cut(c, layout, boxes) for c in chunks]
+        strip_s = time.perf_counter() - t
+        t = time.perf_counter()
+        new = [tiled._cut(c, layout, boxes, (side, side)) for c in chunks]
+        grid_s = time.perf_counter() - t
+        assert all(np.array_equal(a, b) for o, w in zip(old, new) for a, b in zip(o, w))
+        strips = xyz[np.lexsort((xyz[:, 1], np.floor(xyz[:, 0] / 1000.0 * side)))]  # flight lines along y
+        pieces = {}
+        for name, cloud in (("random", xyz), ("strips", strips)):
+            zb = [frame.quadtree_coordinates(np.array([c[:, :2].min(axis=0), c[:, :2].max(axis=0)])).T.ravel()
+                  for c in (cloud[a:a + chunk] for a in range(0, n, chunk))]
+            pieces[name] = sum(int(((b[0] <= x1) & (b[1] >= x0) & (b[2] <= y1) & (b[3] >= y0)))
+                               for b in zb for x0, x1, y0, y1 in boxes)
+        rows.append(dict(workload=f"TiledSurface's quadtree counting, N={n:.0e} in {len(chunks)} chunks: sparse "
+                                  "per-chunk counts vs every level's cells in every chunk (one process)",
+                         ours_s=sparse_s, baseline_s=dense_s, ratio=sparse_s / dense_s, target="",
+                         leaves=len(dense[0])))
+        rows.append(dict(workload=f"TiledSurface's cuts, N={n:.0e}, {len(chunks)} chunks x {len(boxes)} tiles: "
+                                  "by tile-grid cell vs by x strip (one process)",
+                         ours_s=grid_s, baseline_s=strip_s, ratio=grid_s / strip_s, target="",
+                         pieces_random_order=pieces["random"], pieces_strip_order=pieces["strips"],
+                         pieces_before=len(chunks) * len(boxes)))
+    return rows
+
+
+def run(sizes=(int(1e6),)):
+    rows = scaling()
     for n in sizes:
         with tempfile.TemporaryDirectory() as folder:
             path = os.path.join(folder, "cloud.laz")

@@ -81,13 +81,15 @@ def _cut(xyz, layout, boxes, grid):
     c = np.clip(np.floor(z / size).astype(np.int64), 0, [nx - 1, ny - 1])
     order = np.argsort(c[:, 0] * ny + c[:, 1], kind="stable")
     start = np.searchsorted((c[:, 0] * ny + c[:, 1])[order], np.arange(nx * ny + 1))
+    boxes = np.asarray(boxes, dtype=float).reshape(-1, 4)
+    span = np.clip(np.floor(np.clip(boxes, 0.0, np.repeat(frame._zmax, 2)) / np.repeat(size, 2)), 0,
+                   [nx - 1, nx - 1, ny - 1, ny - 1]).astype(np.int64)  # the grid cells each box meets
+    zx, zy = z[:, 0], z[:, 1]
     out = []
-    for x0, x1, y0, y1 in boxes:
-        (i0, j0), (i1, j1) = (np.clip(np.floor(np.array(p) / size), 0, [nx - 1, ny - 1]).astype(int)
-                              for p in ((max(x0, 0.0), max(y0, 0.0)), (min(x1, frame._zmax[0]), min(y1, frame._zmax[1]))))
+    for (x0, x1, y0, y1), (i0, i1, j0, j1) in zip(boxes.tolist(), span.tolist()):
         near = np.concatenate([order[start[i * ny + j0]:start[i * ny + j1 + 1]] for i in range(i0, i1 + 1)])
-        keep = (z[near, 0] >= x0) & (z[near, 0] <= x1) & (z[near, 1] >= y0) & (z[near, 1] <= y1)
-        out.append(xyz[np.sort(near[keep])])
+        a, b = zx[near], zy[near]
+        out.append(xyz[np.sort(near[(a >= x0) & (a <= x1) & (b >= y0) & (b <= y1)])])
     return out
 
 
