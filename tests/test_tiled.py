@@ -38,11 +38,11 @@ def write_las(path, xyz, classes, crs=None):
 
 
 def terrain(n, seed):
-    """Ground (class 2) on 30 m of Franke relief, and vegetation (class 5) 5-15 m above it."""
+    """Ground (class 2, 15 %) on 30 m of Franke relief, and vegetation (class 5) 5-15 m above it."""
     rng = np.random.default_rng(seed)
     xy = rng.random((n, 2)) * SIZE
     z = 30 * franke(xy / SIZE)
-    classes = np.where(rng.random(n) < 0.3, 2, 5)
+    classes = np.where(rng.random(n) < 0.15, 2, 5)
     z[classes == 5] += 5 + 10 * rng.random(int((classes == 5).sum()))
     return np.column_stack([xy, z]), classes
 
@@ -57,13 +57,24 @@ def client():
 
 @pytest.fixture(scope="module")
 def cloud(tmp_path_factory):
-    """A 100,000-point LAZ file (30,000 ground points) and its ground, read by laspy."""
+    """A 100,000-point LAZ file (15,000 ground points) and its ground, read by laspy."""
     path = tmp_path_factory.mktemp("tiled") / "survey.laz"
     xyz, classes = terrain(100_000, 1)
     write_las(path, xyz, classes)
     las = laspy.read(str(path))
     ground = np.asarray(las.classification) == 2
     return path, np.column_stack([las.x, las.y, las.z])[ground]
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """A 16,000-point LAS file in a CRS (ETRS89 / UTM 32N) and its ground, read by laspy."""
+    rasterio = pytest.importorskip("rasterio")
+    path = tmp_path_factory.mktemp("small") / "small.las"
+    xyz, classes = terrain(16_000, 2)
+    write_las(path, xyz, classes, crs=rasterio.crs.CRS.from_epsg(25832))
+    las = laspy.read(str(path))
+    return path, np.column_stack([las.x, las.y, las.z])[np.asarray(las.classification) == 2]
 
 
 @pytest.fixture(scope="module")
@@ -118,11 +129,11 @@ def test_tiled_surface_is_c1_across_tile_borders(surface):
 
 def test_the_same_surface_on_one_worker_and_with_other_chunks(client):
     rng = np.random.default_rng(3)
-    xy = rng.random((6000, 2))
+    xy = rng.random((3000, 2))
     xyz = np.column_stack([xy, franke(xy)])
     q = rng.random((3000, 2))
-    two = TiledSurface(xyz, client=client, tiles=(3, 2), chunk_points=1500)
-    with TiledSurface(xyz, workers=1, tiles=(3, 2), chunk_points=4000) as one:
+    two = TiledSurface(xyz, client=client, tiles=(3, 2), chunk_points=700)
+    with TiledSurface(xyz, workers=1, tiles=(3, 2), chunk_points=2000) as one:
         assert np.array_equal(one(q), two(q))
 
 
@@ -273,14 +284,11 @@ def test_the_geotiff_carries_the_crs_of_the_las_file(tmp_path):
             assert (dem.crs is None) if epsg is None else dem.crs.to_epsg() == epsg
 
 
-def test_command_on_a_scheduler_address_writes_the_geotiff(client, tmp_path, capsys):
+def test_command_on_a_scheduler_address_writes_the_geotiff(client, small, tmp_path, capsys):
     rasterio = pytest.importorskip("rasterio")
-    xyz, classes = terrain(8000, 2)
-    write_las(tmp_path / "small.las", xyz, classes, crs=rasterio.crs.CRS.from_epsg(25832))
-    las = laspy.read(str(tmp_path / "small.las"))
-    ground = np.column_stack([las.x, las.y, las.z])[np.asarray(las.classification) == 2]
+    path, ground = small
     out = tmp_path / "dem.tif"
-    code = main(["surface", str(tmp_path / "small.las"), "--tiled", "--scheduler", client.scheduler.address,
+    code = main(["surface", str(path), "--tiled", "--scheduler", client.scheduler.address,
                  "--grid", "41,31", "-o", str(out)])
     assert code == 0, capsys.readouterr().err
     out_text = capsys.readouterr().out
@@ -292,15 +300,16 @@ def test_command_on_a_scheduler_address_writes_the_geotiff(client, tmp_path, cap
         assert dem.crs.to_epsg() == 25832
 
 
-def test_a_worker_killed_mid_run_changes_nothing(client, cloud, queries):
+def test_a_worker_killed_mid_run_changes_nothing(client, small):
     pids = list(client.run(os.getpid).values())
 
     def kill_one(done, total):
         if done == 1:
             os.kill(pids[0], signal.SIGKILL)
 
-    again = TiledSurface(PointCloud(cloud[0], classes=[2], chunk_points=20_000), client=client, tiles=(2, 2),
-                         progress=kill_one)
+    cloud = PointCloud(small[0], classes=[2], chunk_points=3000)
+    q = np.random.default_rng(8).random((5000, 2)) * SIZE
+    values = TiledSurface(cloud, client=client, tiles=(3, 2))(q)
+    again = TiledSurface(cloud, client=client, tiles=(3, 2), progress=kill_one)
     assert pids[0] not in client.run(os.getpid).values()  # the worker is gone (its nanny made another)
-    q, values = queries
     assert np.array_equal(again(q), values)
