@@ -12,10 +12,13 @@
   points holds as many sites and patches as a tile of 1e6 points at 1e6's density (the
   quadtree is scale-free on such data), so the 1e6 run's tiles are the sample: its
   measured task times (dask's task stream) per kind of task, scaled by the number of
-  such tasks at 1e8 (chunks and tiles grow as N, the quadtree's counting rounds as
-  chunks x levels), over 2 workers, plus the scheduler's measured overhead per task
-  times the tasks at 1e8; the fitted tiles' models (kept on the workers) as N.  Stated
-  as such in the row.
+  such tasks at 1e8 (chunks, tiles and the quadtree's sparse counts grow as N, the cut
+  pieces of this file in random order as chunks x tiles), over 2 workers, plus the
+  scheduler's measured overhead per task times the tasks at 1e8; the fitted tiles'
+  models (kept on the workers) as N.  Stated as such in the row.
+* The scaling of the counting and the cuts (:func:`scaling`, one process, 1e5-4e6
+  points in chunks of 2^16): the sparse counts beside the previous dense ones, the
+  grid-cell cuts beside the previous x strips, and the pieces a tile takes.
 
     python benchmarks/bench_tiled.py [--n 1e6 1e7]
 """
