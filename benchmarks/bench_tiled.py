@@ -191,7 +191,7 @@ def scaling(sizes=(int(1e5), int(1e6), int(4e6)), chunk=1 << 16, tile=25_000):
     flight lines).  Tiles of ``tile`` sites, so tiles grow as N too."""
     from geomspline.scattered import tiled
     from geomspline.scattered.partition import PartitionOfUnityTPS
-    from geomspline.scattered.quadtree import cell_codes, count_in_cells, merge_counts, occupied_cells
+    from geomspline.scattered.quadtree import count_in_cells, merge_counts, occupied_cells
     from geomspline.scattered.quadtree import quadtree_leaves, sparse_count
 
     rows = []

@@ -197,7 +197,8 @@ class TiledSurface:
         A tile that cannot be fitted from its data: its patches need sites beyond its
         reach (too few points near it), duplicate sites, a degenerate cluster.
     ValueError
-        For fewer than 3 points or options out of range.
+        For fewer than 3 points, points all collinear (PartitionOfUnityTPS's test, from
+        chunk reductions) or options out of range.
     """
 
     def __init__(self, points, *, client=None, workers=2, tiles=None, tile_points=250_000,
