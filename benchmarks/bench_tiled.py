@@ -247,7 +247,7 @@ def scaling(sizes=(int(1e5), int(1e6), int(4e6)), chunk=1 << 16, tile=25_000):
 
 
 def run(sizes=(int(1e6),)):
-    rows = scaling()
+    rows = []
     for n in sizes:
         with tempfile.TemporaryDirectory() as folder:
             path = os.path.join(folder, "cloud.laz")
@@ -278,7 +278,9 @@ def run(sizes=(int(1e6),)):
                                  model_gib_per_worker_1e8=info["model_gib"] * 1e8 / n / 2,
                                  serial_s=serial, tasks_1e8=tasks_t, per_task_s=info["per_task_s"],
                                  **{f"{k}_s": s for k, (s, _) in by_kind.items()}))
-    return rows
+    # last: a worker or child started after this process grew reports its size as its own peak
+    # (Linux keeps the high-water mark across fork and exec)
+    return rows + scaling()
 
 
 if __name__ == "__main__":
