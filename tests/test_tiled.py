@@ -298,6 +298,13 @@ def test_command_on_a_scheduler_address_writes_the_geotiff(client, small, tmp_pa
     with rasterio.open(out) as dem:
         assert np.abs(dem.read(1) - Z[::-1]).max() <= 1e-9 * np.ptp(ground[:, 2])
         assert dem.crs.to_epsg() == 25832
+    xyz, classes = terrain(3000, 4)
+    write_las(tmp_path / "plain.las", xyz, classes)
+    code = main(["surface", str(tmp_path / "plain.las"), "--tiled", "--scheduler", client.scheduler.address,
+                 "--tiles", "1,1", "--grid", "5,5", "-o", str(tmp_path / "plain.tif")])
+    assert code == 0 and "plain.las has no CRS: none written" in capsys.readouterr().out
+    with rasterio.open(tmp_path / "plain.tif") as dem:
+        assert dem.crs is None
 
 
 def test_a_worker_killed_mid_run_changes_nothing(client, small):
