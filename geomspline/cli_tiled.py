@@ -28,7 +28,8 @@ def _client(args):
 
     logging.getLogger("distributed").setLevel(logging.ERROR)  # lost workers are retried: no log lines
     if args.scheduler == "local":
-        return local_client(args.workers), f"a local cluster of {args.workers} workers"
+        workers = args.workers or 2
+        return local_client(workers), f"a local cluster of {workers} workers"
     try:
         client = Client(args.scheduler, timeout=20)
     except (OSError, TimeoutError) as exc:
@@ -36,11 +37,19 @@ def _client(args):
     return client, f"the dask scheduler at {args.scheduler} ({len(client.scheduler_info()['workers'])} workers)"
 
 
+def _crs_name(crs):
+    """An EPSG code as it is, a WKT by its name (the first quoted string)."""
+    return crs if crs.startswith("EPSG:") else crs.split('"')[1] if crs.count('"') >= 2 else "(WKT)"
+
+
 def cmd_surface_tiled(args):
     """Fit the tiled surface of ``args.input`` and write ``args.output``."""
     from .pointcloud import GROUND, LAS_SUFFIXES, PointCloud
     from .scattered.tiled import TiledSurface
 
+    if args.workers is not None and args.scheduler != "local":
+        raise UserError(f"--workers starts local workers; the scheduler at {args.scheduler} has its own "
+                        "(start them with `dask worker ADDRESS`)")
     if args.method != "tps":
         raise UserError("--tiled fits thin-plate splines (--method tps)")
     ext = Path(args.output).suffix.lower() if args.output else None
@@ -91,10 +100,16 @@ def cmd_surface_tiled(args):
                 else:
                     from .export.raster import write_elevation
 
-                    written = write_elevation(args.output, X[0], Y[:, 0], Z)
+                    try:
+                        written = write_elevation(args.output, X[0], Y[:, 0], Z, crs=cloud.crs)
+                    except ValueError as exc:
+                        raise UserError(f"{args.input}: {exc}") from None
                     summary.outputs.extend(map(str, written))
                     if written[0].suffix == ".npy" and ext != ".npy":
-                        notes.append("rasterio is not installed: wrote .npy + world file")
+                        notes.append("rasterio is not installed: wrote .npy + world file (no CRS)")
+                    elif written[0].suffix != ".npy":
+                        notes.append(f"CRS {_crs_name(cloud.crs)} from {Path(args.input).name}" if cloud.crs else
+                                     f"{Path(args.input).name} has no CRS: none written")
         summary.seconds = time.perf_counter() - start
         return summary
     finally:

@@ -2,7 +2,9 @@
 worker processes, synthetic LAS/LAZ files written by laspy, GeoTIFFs read back by
 rasterio, STEP faces read back by build123d."""
 
+import contextlib
 import os
+import re
 import signal
 import sys
 
@@ -23,9 +25,12 @@ pytestmark = pytest.mark.extras  # needs dask.distributed, laspy (+ lazrs), rast
 SIZE = np.array([400.0, 300.0])  # a 400 m x 300 m survey
 
 
-def write_las(path, xyz, classes):
-    header = laspy.LasHeader(point_format=3, version="1.2")
+def write_las(path, xyz, classes, crs=None):
+    """A LAS file by laspy; ``crs`` a rasterio CRS: as an OGC WKT record (LAS 1.4)."""
+    header = laspy.LasHeader(point_format=6 if crs else 3, version="1.4" if crs else "1.2")
     header.scales, header.offsets = [1e-3] * 3, [0.0, 0.0, 0.0]
+    if crs is not None:
+        header.vlrs.append(laspy.vlrs.known.WktCoordinateSystemVlr(crs.to_wkt()))
     las = laspy.LasData(header)
     las.x, las.y, las.z = xyz.T
     las.classification = classes
@@ -33,11 +38,11 @@ def write_las(path, xyz, classes):
 
 
 def terrain(n, seed):
-    """Ground (class 2) on 30 m of Franke relief, and vegetation (class 5) 5-15 m above it."""
+    """Ground (class 2, 15 %) on 30 m of Franke relief, and vegetation (class 5) 5-15 m above it."""
     rng = np.random.default_rng(seed)
     xy = rng.random((n, 2)) * SIZE
     z = 30 * franke(xy / SIZE)
-    classes = np.where(rng.random(n) < 0.3, 2, 5)
+    classes = np.where(rng.random(n) < 0.15, 2, 5)
     z[classes == 5] += 5 + 10 * rng.random(int((classes == 5).sum()))
     return np.column_stack([xy, z]), classes
 
@@ -52,13 +57,24 @@ def client():
 
 @pytest.fixture(scope="module")
 def cloud(tmp_path_factory):
-    """A 100,000-point LAZ file (30,000 ground points) and its ground, read by laspy."""
+    """A 100,000-point LAZ file (15,000 ground points) and its ground, read by laspy."""
     path = tmp_path_factory.mktemp("tiled") / "survey.laz"
     xyz, classes = terrain(100_000, 1)
     write_las(path, xyz, classes)
     las = laspy.read(str(path))
     ground = np.asarray(las.classification) == 2
     return path, np.column_stack([las.x, las.y, las.z])[ground]
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """A 16,000-point LAS file in a CRS (ETRS89 / UTM 32N) and its ground, read by laspy."""
+    rasterio = pytest.importorskip("rasterio")
+    path = tmp_path_factory.mktemp("small") / "small.las"
+    xyz, classes = terrain(16_000, 2)
+    write_las(path, xyz, classes, crs=rasterio.crs.CRS.from_epsg(25832))
+    las = laspy.read(str(path))
+    return path, np.column_stack([las.x, las.y, las.z])[np.asarray(las.classification) == 2]
 
 
 @pytest.fixture(scope="module")
@@ -113,11 +129,11 @@ def test_tiled_surface_is_c1_across_tile_borders(surface):
 
 def test_the_same_surface_on_one_worker_and_with_other_chunks(client):
     rng = np.random.default_rng(3)
-    xy = rng.random((6000, 2))
+    xy = rng.random((3000, 2))
     xyz = np.column_stack([xy, franke(xy)])
     q = rng.random((3000, 2))
-    two = TiledSurface(xyz, client=client, tiles=(3, 2), chunk_points=1500)
-    with TiledSurface(xyz, workers=1, tiles=(3, 2), chunk_points=4000) as one:
+    two = TiledSurface(xyz, client=client, tiles=(3, 2), chunk_points=700)
+    with TiledSurface(xyz, workers=1, tiles=(3, 2), chunk_points=2000) as one:
         assert np.array_equal(one(q), two(q))
 
 
@@ -129,7 +145,7 @@ def test_a_tile_with_too_few_points_near_it_fails_naming_it(client):
         TiledSurface(np.column_stack([xy, franke(xy / 20)]), client=client, tiles=(4, 4), max_reach=2)
 
 
-def test_bad_input_is_one_clear_line(client, tmp_path):
+def test_bad_input_is_one_clear_line(client, tmp_path, capsys):
     rng = np.random.default_rng(5)
     xyz = np.column_stack([rng.random((400, 2)), rng.random(400)])
     xyz[300, :2] = xyz[100, :2]
@@ -152,6 +168,30 @@ def test_bad_input_is_one_clear_line(client, tmp_path):
     code = main(["surface", "-q", str(las), "--tiled", "--scheduler", client.scheduler.address, "-o",
                  str(tmp_path / "dem.tif")])
     assert code == 2 and not (tmp_path / "dem.tif").exists()
+    code = main(["surface", "-q", str(text), "--tiled", "--scheduler", client.scheduler.address, "--workers", "3",
+                 "-o", str(tmp_path / "dem.tif")])
+    assert code == 2 and "--workers starts local workers" in capsys.readouterr().err
+
+
+def test_collinear_sites_are_refused_as_the_partition_of_unity_refuses_them(client, tmp_path):
+    rng = np.random.default_rng(6)
+    t = np.sort(rng.random(900))
+    collinear = "all points are collinear (to a relative tolerance of 1e-09)"
+    x = 0.4 * np.arange(900) + 0.1
+    profile = np.column_stack([x, np.full(900, 150.0), 30 * franke(x / 400, 0.5)])  # one survey line
+    write_las(tmp_path / "profile.las", profile, np.full(900, 2))
+    text = tmp_path / "diagonal.xyz"
+    text.write_text("".join(f"{i} {2 * i} {np.sin(i / 50):.6f}\n" for i in range(900)))
+    for cloud in (PointCloud(tmp_path / "profile.las", chunk_points=200), PointCloud(text, chunk_points=200)):
+        with pytest.raises(ValueError, match=r"^" + re.escape(collinear)):
+            TiledSurface(cloud, client=client, tiles=(2, 1))
+    # nearly collinear: refused and accepted on the same side of the threshold as PoU
+    for eps, refused in ((5e-10, True), (2e-9, False)):
+        xyz = np.column_stack([100 * t, 30 * t + eps * 100 * rng.random(900), np.sin(3 * t)])
+        with pytest.raises(ValueError, match=re.escape(collinear)) if refused else contextlib.nullcontext():
+            PartitionOfUnityTPS(xyz[:, :2], xyz[:, 2])
+        with pytest.raises(ValueError, match=re.escape(collinear)) if refused else contextlib.nullcontext():
+            TiledSurface(xyz, client=client, tiles=(2, 1), chunk_points=250)
 
 
 def test_geotiff_and_world_file_put_each_node_where_rasterio_and_gdal_say(surface, tmp_path, monkeypatch):
@@ -220,32 +260,63 @@ def test_step_faces_one_per_tile_meet_within_tol(surface, tmp_path):
     assert np.abs(height(order[0], q[:, 0], q[:, 1]) - surface(q)).max() <= tol / 2 * 1.05
 
 
-def test_command_on_a_scheduler_address_writes_the_geotiff(client, tmp_path, capsys):
+def test_the_geotiff_carries_the_crs_of_the_las_file(tmp_path):
     rasterio = pytest.importorskip("rasterio")
-    xyz, classes = terrain(8000, 2)
-    write_las(tmp_path / "small.las", xyz, classes)
-    las = laspy.read(str(tmp_path / "small.las"))
-    ground = np.column_stack([las.x, las.y, las.z])[np.asarray(las.classification) == 2]
+    from laspy.vlrs.known import GeoKeyDirectoryVlr, GeoKeyEntryStruct
+
+    from geomspline.export.raster import write_elevation
+
+    xyz, classes = terrain(10, 3)
+    write_las(tmp_path / "wkt.las", xyz, classes, crs=rasterio.crs.CRS.from_epsg(2056))
+    keys = GeoKeyDirectoryVlr()  # a GeoTIFF key record: ProjectedCSTypeGeoKey = EPSG 32633
+    keys.geo_keys = [GeoKeyEntryStruct(id=3072, tiff_tag_location=0, count=1, value_offset=32633)]
+    keys.geo_keys_header.number_of_keys = 1
+    header = laspy.LasHeader(point_format=3, version="1.2")
+    header.vlrs.append(keys)
+    las = laspy.LasData(header)
+    las.x, las.y, las.z = xyz.T
+    las.write(str(tmp_path / "keys.las"))
+    write_las(tmp_path / "none.las", xyz, classes)
+    for name, epsg in (("wkt", 2056), ("keys", 32633), ("none", None)):
+        crs = PointCloud(tmp_path / f"{name}.las").crs
+        write_elevation(tmp_path / f"{name}.tif", [0.0, 1.0], [0.0, 1.0], np.zeros((2, 2)), crs=crs)
+        with rasterio.open(tmp_path / f"{name}.tif") as dem:
+            assert (dem.crs is None) if epsg is None else dem.crs.to_epsg() == epsg
+
+
+def test_command_on_a_scheduler_address_writes_the_geotiff(client, small, tmp_path, capsys):
+    rasterio = pytest.importorskip("rasterio")
+    path, ground = small
     out = tmp_path / "dem.tif"
-    code = main(["surface", str(tmp_path / "small.las"), "--tiled", "--scheduler", client.scheduler.address,
+    code = main(["surface", str(path), "--tiled", "--scheduler", client.scheduler.address,
                  "--grid", "41,31", "-o", str(out)])
     assert code == 0, capsys.readouterr().err
-    assert f"{len(ground)} points" in capsys.readouterr().out
+    out_text = capsys.readouterr().out
+    assert f"{len(ground)} points" in out_text and "CRS ETRS89 / UTM zone 32N from small.las" in out_text
     box = (ground[:, 0].min(), ground[:, 0].max(), ground[:, 1].min(), ground[:, 1].max())
     _, _, Z = sample_grid(PartitionOfUnityTPS(ground[:, :2], ground[:, 2]), box, (31, 41))
     with rasterio.open(out) as dem:
         assert np.abs(dem.read(1) - Z[::-1]).max() <= 1e-9 * np.ptp(ground[:, 2])
+        assert dem.crs.to_epsg() == 25832
+    xyz, classes = terrain(3000, 4)
+    write_las(tmp_path / "plain.las", xyz, classes)
+    code = main(["surface", str(tmp_path / "plain.las"), "--tiled", "--scheduler", client.scheduler.address,
+                 "--tiles", "1,1", "--grid", "5,5", "-o", str(tmp_path / "plain.tif")])
+    assert code == 0 and "plain.las has no CRS: none written" in capsys.readouterr().out
+    with rasterio.open(tmp_path / "plain.tif") as dem:
+        assert dem.crs is None
 
 
-def test_a_worker_killed_mid_run_changes_nothing(client, cloud, queries):
+def test_a_worker_killed_mid_run_changes_nothing(client, small):
     pids = list(client.run(os.getpid).values())
 
     def kill_one(done, total):
         if done == 1:
             os.kill(pids[0], signal.SIGKILL)
 
-    again = TiledSurface(PointCloud(cloud[0], classes=[2], chunk_points=20_000), client=client, tiles=(2, 2),
-                         progress=kill_one)
+    cloud = PointCloud(small[0], classes=[2], chunk_points=3000)
+    q = np.random.default_rng(8).random((5000, 2)) * SIZE
+    values = TiledSurface(cloud, client=client, tiles=(3, 2))(q)
+    again = TiledSurface(cloud, client=client, tiles=(3, 2), progress=kill_one)
     assert pids[0] not in client.run(os.getpid).values()  # the worker is gone (its nanny made another)
-    q, values = queries
     assert np.array_equal(again(q), values)

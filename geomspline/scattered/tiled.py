@@ -16,8 +16,9 @@ import warnings
 import numpy as np
 
 from ..validation import _duplicate_groups, as_query_points, as_smoothing, finite_surface_values
+from . import _tps_kernel as _tk
 from .partition import OutOfReach, PartitionOfUnityTPS
-from .quadtree import cell_codes, count_in_cells, quadtree_leaves
+from .quadtree import cell_codes, merge_counts, occupied_cells, quadtree_leaves, sparse_count
 
 __all__ = ["TiledSurface", "TileError", "local_client"]
 
@@ -42,31 +43,54 @@ def _stats(xyz):
     return len(xyz), xyz[:, :2].min(axis=0), xyz[:, :2].max(axis=0)
 
 
+def _normalised(xyz, layout):
+    return (xyz[:, :2] - layout["shift"]) / layout["scale"]
+
+
+def _u_sum(xyz, layout):
+    return _normalised(xyz, layout).sum(axis=0)
+
+
+def _farthest(xyz, layout, a, axis=None):
+    """(measure, site) of the chunk's normalised site farthest from site ``a`` (squared
+    distance) or, given ``axis``, from the line a + t axis (|cross product|): one step
+    of ``_tps_kernel.collinearity`` on a chunk; (-1, None) for an empty chunk."""
+    if len(xyz) == 0:
+        return -1.0, None
+    u = _normalised(xyz, layout)
+    d = u - a
+    m = (d * d).sum(axis=1) if axis is None else np.abs(d[:, 0] * axis[1] - d[:, 1] * axis[0])
+    i = int(np.argmax(m))
+    return float(m[i]), u[i]
+
+
 def _codes(xyz, layout):
     frame = PartitionOfUnityTPS.frame(layout)
     return cell_codes(frame.cells(frame.quadtree_coordinates(xyz[:, :2])), frame._my)
 
 
-def _count(codes, start, size):
-    return count_in_cells(codes, start, size)
-
-
-def _cut(xyz, layout, boxes):
+def _cut(xyz, layout, boxes, grid):
     """The chunk's sites within each box (x0, x1, y0, y1) of quadtree coordinates, in
-    the chunk's order (a box's sites are looked up in the chunk sorted by x)."""
-    z = PartitionOfUnityTPS.frame(layout).quadtree_coordinates(xyz[:, :2])
-    order = np.argsort(z[:, 0], kind="stable")
-    zx = z[order, 0]
+    the chunk's order: a box's sites are looked up among those of the cells of the
+    ``grid`` (nx, ny: the tile grid) that it meets, so the work is the chunk's size
+    plus the sites found, not the chunk's size per box."""
+    frame = PartitionOfUnityTPS.frame(layout)
+    z = frame.quadtree_coordinates(xyz[:, :2])
+    nx, ny = grid
+    size = frame._zmax / [nx, ny]
+    c = np.clip(np.floor(z / size).astype(np.int64), 0, [nx - 1, ny - 1])
+    order = np.argsort(c[:, 0] * ny + c[:, 1], kind="stable")
+    start = np.searchsorted((c[:, 0] * ny + c[:, 1])[order], np.arange(nx * ny + 1))
+    boxes = np.asarray(boxes, dtype=float).reshape(-1, 4)
+    span = np.clip(np.floor(np.clip(boxes, 0.0, np.repeat(frame._zmax, 2)) / np.repeat(size, 2)), 0,
+                   [nx - 1, nx - 1, ny - 1, ny - 1]).astype(np.int64)  # the grid cells each box meets
+    zx, zy = z[:, 0], z[:, 1]
     out = []
-    for x0, x1, y0, y1 in boxes:
-        strip = order[np.searchsorted(zx, x0, side="left"):np.searchsorted(zx, x1, side="right")]
-        strip = np.sort(strip[(z[strip, 1] >= y0) & (z[strip, 1] <= y1)])
-        out.append(xyz[strip])
+    for (x0, x1, y0, y1), (i0, i1, j0, j1) in zip(boxes.tolist(), span.tolist()):
+        near = np.concatenate([order[start[i * ny + j0]:start[i * ny + j1 + 1]] for i in range(i0, i1 + 1)])
+        a, b = zx[near], zy[near]
+        out.append(xyz[np.sort(near[(a >= x0) & (a <= x1) & (b >= y0) & (b <= y1)])])
     return out
-
-
-def _sum(*arrays):
-    return np.sum(arrays, axis=0)
 
 
 def _fit_tile(layout, leaves, ids, name, reach, *parts):
@@ -173,7 +197,8 @@ class TiledSurface:
         A tile that cannot be fitted from its data: its patches need sites beyond its
         reach (too few points near it), duplicate sites, a degenerate cluster.
     ValueError
-        For fewer than 3 points or options out of range.
+        For fewer than 3 points, points all collinear (PartitionOfUnityTPS's test, from
+        chunk reductions) or options out of range.
     """
 
     def __init__(self, points, *, client=None, workers=2, tiles=None, tile_points=250_000,
@@ -195,7 +220,9 @@ class TiledSurface:
                max_reach, progress, chunk_points):
         client = self.client
         chunks = self._chunks(points, chunk_points)
-        stats = [s for s in client.gather(client.map(_stats, chunks)) if s[0]]
+        every = client.gather(client.map(_stats, chunks))
+        chunks = [c for c, s in zip(chunks, every) if s[0]]  # (empty chunks dropped: no site cut from them)
+        stats = [s for s in every if s[0]]
         n = sum(s[0] for s in stats)
         if n < 3:
             too_few = getattr(points, "too_few", None)
@@ -213,14 +240,18 @@ class TiledSurface:
         layout = frame.layout()
         self.n, self.bounds, self._frame = n, (lo[0], hi[0], lo[1], hi[1]), frame
 
+        self._refuse_collinear(chunks, layout)
         codes = client.map(_codes, chunks, layout=layout)
 
-        def count(start, size):  # each level's cells sent once to each worker, the counts summed there
-            cells = client.scatter([start, size], broadcast=True, hash=False)
-            parts = client.map(_count, codes, start=cells[0], size=cells[1])
+        def counts(prefixes, shift):  # one level's cells sent once to each worker, sparse sums there
+            prefixes = client.scatter(prefixes, broadcast=True, hash=False)
+            parts = client.map(occupied_cells, codes, prefixes=prefixes, shift=shift)
             while len(parts) > 1:
-                parts = [client.submit(_sum, *parts[i:i + 8]) for i in range(0, len(parts), 8)]
+                parts = [client.submit(merge_counts, *parts[i:i + 8]) for i in range(0, len(parts), 8)]
             return parts[0].result()
+
+        def count(start, size):
+            return sparse_count(start, size, counts)
 
         leaves = quadtree_leaves(None, frame._mx, frame._my, frame.leaf_size, frame.border_leaf_size, count=count)
         del codes
@@ -263,12 +294,19 @@ class TiledSurface:
         while factors[-1] < max_reach:
             factors.append(min(2 * factors[-1], max_reach))
 
+        # each chunk's box of quadtree coordinates: a tile takes pieces of the chunks it meets
+        chunk_boxes = np.array([np.r_[frame.quadtree_coordinates(np.array([s[1], s[2]])).T.ravel()]
+                                for s in stats])  # x0, x1, y0, y1
+
         def submit(tiles_, level):
             boxes = [reach(i, factors[level]) for i in tiles_]
-            cuts = client.map(_cut, chunks, layout=layout, boxes=boxes)
+            cuts = client.map(_cut, chunks, layout=layout, boxes=boxes, grid=(tx, ty))
             out = []
             for j, i in enumerate(tiles_):
-                parts = [client.submit(operator.getitem, c, j) for c in cuts]
+                x0, x1, y0, y1 = boxes[j]
+                meet = ((chunk_boxes[:, 0] <= x1) & (chunk_boxes[:, 1] >= x0) & (chunk_boxes[:, 2] <= y1)
+                        & (chunk_boxes[:, 3] >= y0))
+                parts = [client.submit(operator.getitem, c, j) for c, m in zip(cuts, meet) if m]
                 out.append((i, client.submit(_fit_tile, layout, leaves_f, self._ids[i], self.tile_names[i],
                                              boxes[j], *parts)))
             return out
@@ -306,6 +344,22 @@ class TiledSurface:
             if progress is not None:
                 progress(done, len(self._ids))
         self._check_overflow(overflow, cz, R)
+
+    def _refuse_collinear(self, chunks, layout):
+        """PartitionOfUnityTPS's check (``_tk.collinearity``, then ``refuse_collinear``)
+        from chunk reductions: the centroid from chunk sums, then the farthest sites."""
+        client = self.client
+        centre = np.sum(client.gather(client.map(_u_sum, chunks, layout=layout)), axis=0) / layout["n"]
+
+        def farthest(a, axis=None):  # the first of equals, in chunk order (as argmax)
+            found = client.gather(client.map(_farthest, chunks, layout=layout, a=a, axis=axis))
+            return max(found, key=lambda r: r[0])
+
+        a = farthest(centre)[1]
+        b = farthest(a)[1]
+        axis = b - a
+        length = float(np.hypot(axis[0], axis[1]))
+        _tk.refuse_collinear(farthest(a, axis)[0] / (length * length) if length else 0.0)
 
     def _check_overflow(self, overflow, cz, R):
         """Patches fitted by one nested fit must lie in one tile (else refuse)."""
