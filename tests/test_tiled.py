@@ -111,6 +111,17 @@ def test_tiled_surface_equals_the_partition_of_unity_on_the_ground_points(cloud,
     assert surface.tile_sites.max() < 0.5 * surface.n
 
 
+def test_a_tile_task_holds_its_own_sites_and_the_overlap_only(surface, cloud):
+    """Memory per worker task is bounded by the tile, not the cloud: each tile's fit loads
+    the ground sites of its rectangle and of the overlap around it (at 100,000 points,
+    15,149 ground, 2 x 2 tiles: 4,779-5,777 each), never the whole ground."""
+    ground = len(cloud[1])
+    share = ground / len(surface.tile_sites)
+    assert surface.tile_sites.min() >= 0.8 * share
+    assert surface.tile_sites.max() <= 1.6 * share < ground
+    assert surface.tile_sites.sum() <= 1.5 * ground
+
+
 def test_tiled_surface_is_c1_across_tile_borders(surface):
     x0, x1, y0, y1 = surface.bounds
     xb = np.unique(surface.tile_rects[:, 1])[0]
