@@ -30,9 +30,9 @@ on each side.  Lines and arcs with sharp corners are ``approximate_arcs``' job.
 """
 
 import numpy as np
-from scipy.linalg import solve_banded
 
 from .arcspline import ArcSpline
+from .banded import band_solve
 from .planar import rotate, signed_angle, unit_chords
 from .validation import as_points, as_unit_vector, as_unit_vectors, shown
 
@@ -65,57 +65,29 @@ def _end_angle(l_near, l_far, turn, shape_preserving):
     return a
 
 
-def _solve_cyclic(lower, diag, upper, rhs):
-    """Cyclic tridiagonal solve (Sherman-Morrison on a banded solve); row i reads
-    lower[i] x[i-1] + diag[i] x[i] + upper[i] x[i+1] = rhs[i], indices mod n."""
-    n = len(diag)
-    gamma = -diag[0]
-    d = diag.copy()
-    d[0] -= gamma
-    d[-1] -= lower[0] * upper[-1] / gamma
-    ab = np.zeros((3, n))
-    ab[0, 1:] = upper[:-1]
-    ab[1] = d
-    ab[2, :-1] = lower[1:]
-    u = np.zeros(n)
-    u[0], u[-1] = gamma, upper[-1]
-    y, z = solve_banded((1, 1), ab, np.column_stack([rhs, u]), check_finite=False).T
-    v_last = lower[0] / gamma
-    return y - z * (y[0] + v_last * y[-1]) / (1.0 + z[0] + v_last * z[-1])
-
-
-def _solve_tridiagonal(lower, diag, upper, rhs, cyclic):
-    """Row i: lower[i] x[i-1] + diag[i] x[i] + upper[i] x[i+1] = rhs[i] (indices mod n
-    when ``cyclic``; otherwise lower[0] and upper[-1] are ignored)."""
-    if cyclic:
-        return _solve_cyclic(lower, diag, upper, rhs)
-    ab = np.zeros((3, len(diag)))
-    ab[0, 1:] = upper[:-1]
-    ab[1] = diag
-    ab[2, :-1] = lower[1:]
-    return solve_banded((1, 1), ab, rhs, check_finite=False)
-
-
 def _solve_in_boxes(lower, diag, upper, rhs, lo, hi, cyclic):
     """The tridiagonal system with each unknown kept in [lo, hi] (active-set rounds:
     unknowns that leave their box are fixed at its edge and the rest solved again)."""
-    x = _solve_tridiagonal(lower, diag, upper, rhs, cyclic)
+    band = _band(lower, diag, upper, cyclic)
+    x = band_solve(band, rhs, cyclic)
     fixed = np.zeros(len(x), dtype=bool)
     for _ in range(10):
         out = ~fixed & ((x < lo) | (x > hi))
         if not out.any():
             break
         fixed |= out
-        value = np.where(fixed, np.clip(x, lo, hi), 0.0)
-        prev_fixed, next_fixed = np.roll(fixed, 1), np.roll(fixed, -1)
-        if not cyclic:
-            prev_fixed[0] = next_fixed[-1] = False
-        r = rhs - np.where(prev_fixed, lower * np.roll(value, 1), 0.0) \
-            - np.where(next_fixed, upper * np.roll(value, -1), 0.0)
-        low = np.where(prev_fixed | fixed, 0.0, lower)
-        up = np.where(next_fixed | fixed, 0.0, upper)
-        x = _solve_tridiagonal(low, np.where(fixed, 1.0, diag), up, np.where(fixed, value, r), cyclic)
+        x = band_solve(band, rhs, cyclic, fixed, np.where(fixed, np.clip(x, lo, hi), 0.0))
     return np.clip(x, lo, hi)
+
+
+def _band(lower, diag, upper, cyclic):
+    """The band of ``banded.band_solve`` whose row i reads lower[i] x[i-1] + diag[i] x[i]
+    + upper[i] x[i+1] (indices mod n when ``cyclic``; otherwise lower[0] and upper[-1]
+    are ignored)."""
+    band = np.array([lower, diag, upper], dtype=float)
+    if not cyclic:
+        band[0, 0] = band[2, -1] = 0.0
+    return band
 
 
 def _wedges(turn, closed):
@@ -233,7 +205,7 @@ def energy_tangents(p, start_tangent, end_tangent, closed, lam, shape_preserving
     if shape_preserving:
         beta = _solve_in_boxes(lower, diag, upper, rhs, *_wedges(turn, closed), closed)
     else:
-        beta = _solve_tridiagonal(lower, diag, upper, rhs, closed)
+        beta = band_solve(_band(lower, diag, upper, closed), rhs, closed)
     if not closed:
         beta = np.concatenate([[b0], beta, [bn]])
     return rotate(ref, beta)
