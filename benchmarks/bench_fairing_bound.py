@@ -30,6 +30,7 @@ from benchmarks.bench_fairing import case, score
 RELAXATIONS = [None, (0.6, 1e-3, False), (0.6, 1e-3, True), (0.45, 1e-3, True), (0.8, 1e-3, True),
                (0.6, 1e-2, True), (0.6, 1e-4, True)]
 SEEDS = range(10)
+_MODEL_USERS = (fairing.optimiser, fairing.noise)  # the steps and the local weights build the linear model
 
 
 @contextlib.contextmanager
@@ -37,7 +38,7 @@ def relaxed(relaxation):
     """``fair_points`` with the k_ss rows of the dimple weighted: ``relaxation`` is
     (half, weight, settled only) or None (row j of a closed curve is centred at turning
     point j + 1; the settled steps are those with phi's linearisation ``about``)."""
-    original = fairing._linear_model
+    original = fairing.model.linear_model
     if relaxation is None:
         yield
         return
@@ -53,11 +54,13 @@ def relaxed(relaxation):
         jac.vals = jac.vals * w[:, None]
         return (k, dk, jac, r0 * w, *rest)
 
-    fairing._linear_model = model
+    for user in _MODEL_USERS:
+        user.linear_model = model
     try:
         yield
     finally:
-        fairing._linear_model = original
+        for user in _MODEL_USERS:
+            user.linear_model = original
 
 
 def limacon_seeds(uneven, relaxation):

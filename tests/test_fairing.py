@@ -504,7 +504,8 @@ def test_fairness_figures_match_the_discrete_curvature():
 def test_banded_solve_matches_a_dense_solve(closed):
     """The normal equations' solver: a symmetric positive definite band of half-width 4
     (cyclic when closed) given by its diagonals, pinned unknowns eliminated."""
-    from geomspline.fairing import _HALF_BAND, _band_solve
+    from geomspline.banded import band_solve as _band_solve
+    from geomspline.fairing.model import HALF_BAND as _HALF_BAND
 
     w = _HALF_BAND
     rng = np.random.default_rng(0)
@@ -546,7 +547,8 @@ def test_banded_solve_of_a_band_that_does_not_factorise(closed):
     return zeros for n > 2000, so the step silently did nothing)."""
     from scipy.linalg.lapack import dpbtrf
 
-    from geomspline.fairing import _HALF_BAND, _band_solve
+    from geomspline.banded import band_solve as _band_solve
+    from geomspline.fairing.model import HALF_BAND as _HALF_BAND
 
     w, n = _HALF_BAND, 3000
     d = np.zeros((n if closed else n - 4, n))
@@ -577,7 +579,7 @@ def test_default_schedule_warns_when_it_stops_before_converging(monkeypatch):
         warnings.simplefilter("error")
         res = fair_points(q, tol, closed=closed)
     assert res.history[-1].curvature_change <= 1e-3
-    monkeypatch.setattr(fairing, "_MAX_STEPS", 2)
+    monkeypatch.setattr(fairing.optimiser, "_MAX_STEPS", 2)
     with pytest.warns(RuntimeWarning, match="stopped after 2 steps without converging"):
         res = fair_points(q, tol, closed=closed)
     assert res.iterations == 2 and res.max_displacement <= tol
@@ -625,7 +627,7 @@ def test_known_noise_sets_the_discrepancy_and_the_radius(monkeypatch):
         assert res.history[-1].curvature_change <= 1e-3
     import geomspline.fairing as fairing
 
-    monkeypatch.setattr(fairing, "_LOCAL_STEPS", 0)  # the uniformly weighted fair state alone
+    monkeypatch.setattr(fairing.optimiser, "_LOCAL_STEPS", 0)  # the uniformly weighted fair state alone
     for noise in (tol / 8, tol / 5):
         res = fair_points(q, tol, noise=noise)
         assert np.sqrt(np.mean(res.displacement**2)) == pytest.approx(noise, rel=0.05)
@@ -639,8 +641,8 @@ def test_local_weights_follow_the_limacon_dimple(monkeypatch):
 
     q, _, _, tol, closed, _ = family_case("limacon", False)
     seen = []
-    original = fairing._local_weights
-    monkeypatch.setattr(fairing, "_local_weights", lambda *args: seen.append(original(*args)) or seen[-1])
+    original = fairing.local_weights
+    monkeypatch.setattr(fairing, "local_weights", lambda *args: seen.append(original(*args)) or seen[-1])
     fair_points(q, tol, closed=closed)
     (w,) = seen
     dimple = np.abs(np.arctan2(q[:, 1], q[:, 0]) % (2 * np.pi) - np.pi) < 0.6
@@ -834,7 +836,7 @@ def test_penalised_floor_meets_its_residual(closed):
     """The banded smoothing fit used past 2000 points: residual sum within 5 % of the one
     asked for, closer to the true curve than the data, and no more inflections as it is
     asked to smooth harder."""
-    from geomspline.fairing import _penalised
+    from geomspline.fairing.floor import penalised as _penalised
 
     q, p = noisy_ellipse(2, m=3000)
     if not closed:
@@ -883,7 +885,8 @@ def test_known_noise_keeps_no_more_inflections_than_the_estimate(seed, tol):
 def test_never_more_inflections_than_the_smoothing_spline(case):
     """splprep's smoothing spline held to the same bound is a floor: the result has no
     more inflections than it, and says which it kept."""
-    from geomspline.fairing import _noise, _floor
+    from geomspline.fairing.floor import smoothing_floor as _floor
+    from geomspline.fairing.noise import estimated_noise as _noise
 
     if case == "ellipse":
         q, closed, tol = noisy_ellipse(1)[0], True, 0.1
@@ -904,7 +907,7 @@ def test_the_command_prints_a_stop_as_one_plain_line(monkeypatch, capsys):
     from geomspline.console import fair_curve, fairness_notes
     from geomspline.fairing import fairness_text
 
-    monkeypatch.setattr(fairing, "_MAX_STEPS", 2)
+    monkeypatch.setattr(fairing.optimiser, "_MAX_STEPS", 2)
     q, _, _, tol, closed, _ = family_case("peanut", True)
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -1,0 +1,382 @@
+"""Automatic fairing of planar point sets (§6.2, Algorithm 6.2.1).
+
+Two schedules after the inflection removal of §6.2.1 (``inflections``):
+
+* The book's plain iterations (``iterations=N``; ``plain``): optimal tangents (6.1.4), discrete
+  curvature of the biarcs (6.2.1)/(6.2.2), the explicit heat step (6.2.3), points moved
+  along their normals to the smoothed chord angles (6.2.4)-(6.2.7).  With the erratum of
+  (6.2.4): k = c alpha with c_i = (alpha_i + beta_i) / (l_i beta_i) where the three
+  intervals around the point are C type, c_i = 2 / l_i otherwise, so that
+  omega_i0 = c_{i-1} / c_i and omega_i1 = c_{i+1} / c_i.  Even and odd points move in
+  turn (red-black), so every moved point sees fixed neighbours as in the book.  An
+  explicit heat step moves a wander of wavelength m points by ~1/m^2 per iteration, so
+  this schedule needs O(n^2) iterations to converge.
+* The default: Gauss-Newton steps to the fair state (``fair_points`` says which energy,
+  under which constraints), first uniformly weighted, then with local weights from
+  Lepski's rule.  The moves along the normals of all points are found at once from
+  (6.2.7) linearised, by banded solves (cyclic for closed curves), so a few steps
+  converge whatever n.
+
+Guarantees are enforced, not hoped for: every move (Step 1's too) is clamped to the disc
+of radius min(tol, 6 x noise) around the *original* point, fixed points are never moved,
+a step that would raise the inflection count is halved or undone point by point
+(``turns.guard``), and moved points are put back where the polygon would cross itself
+(``turns.uncross``).  Under the default schedule lies a floor: a smoothing spline (scipy's, or
+a banded penalised fit above 2000 points) held to the same disc, kept when it has fewer
+inflections (``FairingResult.method``).
+
+Layers, one per module: ``results`` (the records and figures returned), ``plain`` (the
+book's schedule), ``model`` (the linearised energy and its band), ``optimiser`` (the
+Gauss-Newton steps), ``noise`` (the noise estimate and Lepski's local weights),
+``floor`` (the smoothing fit and the sign projection) and this driver; the band solves
+are ``geomspline.banded``'s, shared with §6.1.
+"""
+
+import warnings
+
+import numpy as np
+
+from .._blas import blas_single_thread
+from ..biarc import angles_to_chords, energy_tangents, spline_through
+from ..inflections import fixed_indices, remove_redundant
+from ..turns import crossing_chords, sign_changes, turn_signs, uncross
+from ..validation import as_points, non_negative, positive
+from .floor import FLOOR_POINTS, quiet_fit, sign_projection, smoothing_floor
+from .model import Problem
+from .noise import estimated_noise, local_weights, noise_level
+from .optimiser import CONVERGED, converge
+from .plain import iterate
+from .results import (FAIR_DEFAULTS, FAIRNESS, FairingResult, FairingStep, curvature_roughness, curvature_tv,
+                      discrete_curvature, extrema, fairing_step, fairness_text)
+
+__all__ = ["FAIR_DEFAULTS", "FAIRNESS", "FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature",
+           "fair_points", "fairness_text", "noise_level"]
+
+
+_NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations (and tol)
+_FLOOR_TV = 2.0  # the floor replaces the steps' result at as many inflections if this x its curvature TV is smaller
+_REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
+
+
+def _default_schedule(problem, p, sigma, limit, progress):
+    """The default schedule of ``fair_points`` from Step 1's points ``p``: the floor and the
+    starts it offers, the Gauss-Newton steps (uniform, then local weights), the crossing
+    guard, and the floor kept where it is fairer.  Returns (points, inflections,
+    history, method)."""
+    p0, radius, closed, movable = problem.p0, problem.radius, problem.closed, problem.movable
+    n = len(p0)
+    signs = turn_signs(p, closed)
+
+    floor = target = projected = None
+    if radius > 0 and n >= 4:
+        floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed)
+        want = None if smooth is None else turn_signs(smooth, closed)
+        fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
+        target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes
+        if floor is not None:
+            own = turn_signs(floor, closed)
+            more = sign_changes(own, closed) > sign_changes(signs, closed)
+            if more and n > FLOOR_POINTS:  # the projection's linear programs grow faster than n
+                floor = None
+            elif more or not movable.all():  # onto Step 1's fewer signs; fixed points back in place
+                floor = sign_projection(p0, radius, floor, closed, signs if more else own, movable)
+        if floor is not None and len(crossing_chords(floor, closed)):
+            floor = None
+        projected = None
+        for factor in _REFERENCES if smooth is not None else ():  # the smoothest fit whose signs the discs allow
+            ref = smooth if factor == 1 else quiet_fit(fit, factor * len(p0) * sigma * sigma)
+            if ref is None:
+                continue
+            ref_signs = turn_signs(ref, closed)
+            if sign_changes(ref_signs, closed) >= sign_changes(signs, closed):
+                break  # the less smooth fits have no fewer
+            projected = sign_projection(p0, radius, ref, closed, None, movable)
+            if projected is not None and len(crossing_chords(projected, closed)):
+                projected = None
+            if projected is not None:
+                target = ref_signs
+                break
+        for start in (floor, projected):
+            if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
+                p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
+    history = [fairing_step(0, angles_to_chords(p, problem.tangents(p), closed), closed, signs)]
+    method = "steps"
+    if n >= (4 if closed else 5) and radius > 0:  # k_ss needs 5 points
+        with blas_single_thread():  # thousands of small band solves
+            p, smooth, about = converge(problem, p, sigma, history, progress, kept_signs=target)
+            settled = len(history)
+            if sigma > 0 and about is not None and history[-1].curvature_change <= CONVERGED:
+                weights = local_weights(problem, p, sigma, smooth, about)
+                q, _, _ = converge(problem, p, sigma, history, progress, (weights, smooth, about), target)
+                if history[-1].curvature_change <= CONVERGED:
+                    p = q
+                else:  # the weighted steps did not converge: the uniformly weighted fair state stands
+                    del history[settled:]
+    p = uncross(p0, p, closed, limit)
+    count = sign_changes(turn_signs(p, closed), closed)
+    key = None
+    for other in (floor, projected):
+        if other is None:
+            continue
+        if key is None:
+            key = (count, curvature_tv(discrete_curvature(p, closed=closed), closed))
+        o_key = (sign_changes(turn_signs(other, closed), closed),
+                 _FLOOR_TV * curvature_tv(discrete_curvature(other, closed=closed), closed))
+        if o_key < key:  # fewer inflections, or as many and a far smaller curvature TV
+            p, count, key, method = other, o_key[0], (o_key[0], o_key[1] / _FLOOR_TV), "splprep"
+    return p, count, history, method
+
+
+
+def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
+                lam=FAIR_DEFAULTS["lam"], noise=FAIR_DEFAULTS["noise"], closed=False, fixed=(), start_tangent=None,
+                end_tangent=None, remove_inflections=True, progress=None):
+    """Fair a planar point set within ``tol``: Algorithm 6.2.1 (§6.2) -> ``FairingResult``.
+
+    Step 1 removes redundant inflections (§6.2.1).  Then, by default, points move along
+    their normals as in (6.2.7) towards the *fair state* (see Notes) by Gauss-Newton
+    steps; with ``iterations=N``, by N plain iterations of the book: the curvature heat
+    step (6.2.3) and the point moves (6.2.4)-(6.2.7).  Either way every point stays
+    within min(tol, 6 x noise) of its input (for any ``tol``; ``noise`` given or
+    estimated), ``fixed`` points do not move, the number of inflections never rises and
+    a polygon that does not cross itself is not made to.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Ordered points of a planar curve (n >= 2, no two consecutive ones equal; a
+        repeated first point of a closed curve is dropped).
+    tol : float
+        Largest distance any point may move (> 0): the tau-neighbourhood of §6.2.2.
+    iterations : int or None, optional
+        None (default): the converging schedule, which stops on a stated criterion (see
+        Notes).  An integer N >= 0: N plain iterations of (6.2.3)-(6.2.7); the book uses
+        20 for even spacing and 60-80 for uneven, and this schedule needs O(n^2)
+        iterations to converge (an explicit heat step moves a wander of m points by
+        ~1/m^2 per iteration).  0 runs Step 1 only.
+    mu : float, optional
+        Smoothing factor of the heat step (6.2.3), in (0, 0.5); plain schedule only.
+    lam : float, optional
+        Combination constant lambda (> 0) of the optimal tangents (6.1.3)/(6.1.4).
+    noise : float or None, optional
+        Standard deviation (>= 0) of the points' offsets across the curve when it is known
+        (a scanner's or digitiser's specification); None (default): estimated from the
+        points by ``noise_level``, whose estimate from 100 points lies within ~0.7-1.5x
+        the true value.  It sets the radius min(tol, 6 x noise) every point may move
+        (both schedules, Step 1 included) and the fair state's discrepancy (the rms
+        distance to the input); 0 declares the points exact: none moves.  Given, when its
+        result keeps an inflection, the default schedule also runs with the estimate's
+        discrepancy in the same discs and keeps that result if it has fewer, so giving
+        the noise never leaves more inflections than estimating it.
+    closed : bool, optional
+        The points form a closed curve.
+    fixed : sequence of int, optional
+        Indices of points that must not move (negative ones count from the end).
+    start_tangent, end_tangent : array_like, shape (2,), optional
+        Tangent directions at the ends of an open curve (default: the circle through
+        the first / last three points).
+    remove_inflections : bool, optional
+        Run Step 1 (§6.2.1); without it the inflection count of the input is kept as the
+        limit.
+    progress : callable, optional
+        ``progress(step, total)`` after each step (``total``: the cap of 30 + 10 steps, or N).
+
+    Returns
+    -------
+    FairingResult
+        The faired points, their tangents and biarc spline, displacements, the history of
+        each step and the fairness figures before and after.
+
+    Raises
+    ------
+    ValueError
+        If the points are not an (n, 2) array of finite numbers with n >= 2 and distinct
+        consecutive points; ``tol`` is not a finite number > 0; ``mu`` is not in
+        (0, 0.5); ``lam`` is not finite and > 0; ``noise`` is neither None nor a finite
+        number >= 0; ``iterations`` is neither None nor an integer >= 0; a ``fixed``
+        index is out of range or not an integer; a closed curve is given end tangents;
+        ``progress`` is not callable.
+
+    Warns
+    -----
+    RuntimeWarning
+        The default schedule ended before its convergence criterion: stalled (the sign
+        penalty's active set cycling, or lambda at its floor where the discs and signs
+        keep the points nearer to the data than the noise), or at 30 steps.  Measured
+        (``benchmarks.bench_fairing.convergence_census``): 59 of 300 random noisy curves,
+        46 of them with rms noise above 0.3 x the point spacing; none of the benchmark's
+        280 family curves; a tolerance of 2 x the noise (many points held at their discs)
+        often.  Not raised when the floor's result is kept.  Dense scans whose curvature
+        noise is ~1e4 x the curve's (1e6 points, noise ~0.2 x their spacing) stall after
+        ~16 steps barely fairer.
+
+    Notes
+    -----
+    Wang & Wang, Computational Geometry, §6.2, Algorithm 6.2.1: discrete curvature
+    (6.2.1)/(6.2.2), curvature smoothing (6.2.3), new chord angles (6.2.4)-(6.2.6) and
+    point moves along the normals (6.2.7), each clamped to the tol-disc of its input
+    point.
+
+    The default schedule makes (6.2.3) implicit and global: the fair state is the set
+    of points P minimising
+
+        E(P) = sum_j w_j h_j (phi(k)_ss)_j^2  +  lambda h sum_i |P_i - Q_i|^2,
+        phi(k) = k0 arctan(k / k0)
+
+    where w_j are local weights (below; first all 1), k_j is the turn curvature (turn
+    angle over the mean adjacent chord), k0 the mean |k| (total turn over length),
+    phi(k)_ss the second divided difference of phi(k) over arc length, h_j its share of
+    arc length, Q the input points and h their mean spacing: every point carries the
+    same noise, so each counts once however unevenly
+    they are spaced.  phi is k where |k| << k0 and k0 (pi / 2 - k0 / k), a multiple of
+    the radius of curvature, where |k| >> k0: a rounded tip whose radius grows with the
+    square of arc length (an ellipse's vertex, a leading edge) costs little, while
+    wiggles on flat parts pay as k_ss.  phi is linearised about kb, the curvature of the
+    settled points (see below) over 3 turning points, so that E is quadratic in k and a
+    noise spike cannot make itself cheap.  Subject to: every point within
+    r = min(tol, 6 x sigma) of its input, fixed points fixed, the turn signs kept (a
+    one-sided penalty, free at their sign changes; see the floor below) and no step adding
+    an inflection (damped locally, else undone point by point by ``turns.guard``).
+    Since phi(k)_ss, not phi(k)_s, is penalised, phi may vary linearly for free.  lambda
+    follows from the discrepancy principle: the rms distance to the input equals the
+    noise sigma (``noise``, else ``noise_level(Q)``), so clean samples of a smooth curve
+    (noise ~ 0) are left nearly alone, which keeps real curvature such as a leading edge.
+
+    Each step linearises (6.2.7) for all points at once (moves d along the normals turn
+    chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} - cross(u, N_j) d_j) / l) and solves the
+    normal equations, a band of 9 diagonals (cyclic when closed), by a banded Cholesky
+    factorisation in O(n).  While the points are noisy, phi's linearisation would follow
+    the noise, so the first steps minimise instead sum_j w_j h_j (k_ss)_j^2 with
+    w_j = 1 / (k_j^2 + k0^2)^2 from the current points (k_j the largest |k| of the three
+    around j): curvature varying relative to its size.  Once a step changes the
+    curvature by at most 0.3 of its size (or at step 6) the points count as settled and
+    E takes over, lambda searched once more.  lambda adapts during the first 3 steps;
+    then the Gauss-Newton steps converge linearly (about 0.7 a step; over-relaxing them
+    made the sign penalty's active set cycle).  The schedule stops once a step changes
+    the turn curvature by at most 1e-3 of its size (both rms over the points,
+    ``history[-1].curvature_change``), or when that change stalls (from step 15 on, no
+    smaller than 0.9 x the least of the three before), at the latest after 30 steps.
+
+    One lambda for the whole curve spends the discrepancy on the bias at a narrow feature
+    (a limacon's dimple) and under-smooths the rest.  So, once converged with w = 1, the
+    local weights w_j = lambda / lambda_j follow from Lepski's rule (intersection of
+    confidence intervals; ``local_weights``): about the converged points, the fair states
+    for lambda_m = lambda x 4^m, m = 3 .. -4, are linear in the data; each point takes the
+    smoothest lambda_m whose offset along the normal lies within 3.5 noise deviations (from
+    16 fixed draws of the noise sigma) of every less smooth one's, and log lambda_j is the
+    mean of those over 11 points.  Gauss-Newton steps at the same lambda then converge to
+    the weighted E, at most 10 of them; if they would not converge (judged by their linear
+    rate), the uniformly weighted fair state stands.  The weights fall to ~0.03-0.2 on a
+    dimple and rise to ~100 on smooth runs: the data decide where the curve is smooth.
+
+    The floor (curves of 4 points or more; not a method of the book; with ``fixed``
+    points only through the projections below, which keep them in place): a smoothing
+    spline whose rms distance to the data is sigma (the fair state's discrepancy),
+    lowered where that leaves the discs of radius r: scipy's ``splprep`` up to 2000
+    points, above them a discrete cubic smoothing spline by banded solves (O(n) each,
+    ``penalised``).  Its turn signs are the ones the sign penalty keeps, when they have
+    fewer sign changes than Step 1's; when the floor has more inflections than Step 1, it
+    is projected onto Step 1's turn signs within the discs (``sign_projection``; up to
+    2000 points, as its linear programs grow faster than n).  The
+    steps start from whichever has the fewest inflections: Step 1, the floor, or the
+    projection of the data onto the turn signs of the smoothest of the fits at 8, 4, 2
+    and 1 x n sigma^2 that has fewer sign changes than Step 1 and whose signs the discs
+    allow (linear programs on the turns linearised, over the points near a turn that
+    misses its sign, ``sign_projection``; those signs are then the ones kept: on dense
+    data the fit at n sigma^2 still wiggles).  At the end the floor, or that
+    projection, replaces the steps' result when it has fewer inflections, or as many and
+    less than half its curvature TV (the noisy ellipse at tol = 2 x noise: TV 5-14
+    instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil section: TV(k) 0.45-2.1 x
+    the true curve's instead of 11-65 x).  A smaller margin would reward the floor's
+    bias: it flattens curvature peaks, and keeping it for any smaller TV raised the
+    curvature error on the benchmark family up to 3.6x.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from geomspline.fairing import FAIR_DEFAULTS, fair_points
+    >>> t = np.linspace(0.0, np.pi, 60)
+    >>> arc = 2.0 * np.c_[np.cos(t), np.sin(t)]
+    >>> noisy = arc + np.random.default_rng(1).normal(scale=0.003, size=arc.shape)
+    >>> result = fair_points(noisy, 0.02)
+    >>> result.inflections_before > 0, result.inflections_after
+    (True, 0)
+    >>> bool(result.max_displacement <= 0.02)
+    True
+    >>> bool(result.curvature_tv_after < 0.1 * result.curvature_tv_before)
+    True
+    >>> bool(result.history[-1].curvature_change <= 1e-3)
+    True
+
+    The book's plain schedule, 20 iterations of (6.2.3)-(6.2.7):
+
+    >>> plain = fair_points(noisy, 0.02, iterations=20, mu=FAIR_DEFAULTS["mu"])
+    >>> plain.iterations, plain.inflections_after
+    (20, 0)
+    """
+    p0 = as_points(points, closed=closed)
+    tol = positive(tol, "tol")
+    if not (np.isfinite(mu) and 0.0 < mu < 0.5):
+        raise ValueError(f"mu must lie in (0, 0.5), got {mu!r}")
+    if not (np.isfinite(lam) and lam > 0):
+        raise ValueError(f"lam must be a finite number > 0, got {lam!r}")
+    if closed and (start_tangent is not None or end_tangent is not None):
+        raise ValueError("a closed curve takes no end tangents")
+    noise = None if noise is None else non_negative(noise, "noise")
+    if iterations is not None and (int(iterations) != iterations or iterations < 0):
+        raise ValueError(f"iterations must be an integer >= 0 or None, got {iterations!r}")
+    if progress is not None and not callable(progress):
+        raise ValueError("progress must be callable(iteration, total)")
+    n = len(p0)
+    fix = fixed_indices(fixed, n)
+    k_before = discrete_curvature(p0, closed=closed)
+    before = sign_changes(turn_signs(p0, closed), closed)
+    sigma = estimated_noise(p0, closed) if noise is None else noise
+    radius = min(tol, _NOISE_FACTOR * sigma)  # the bound of every move, Step 1's too
+    p = remove_redundant(p0, radius, closed, fix) if remove_inflections and radius > 0 else p0.copy()
+    movable = np.ones(n, dtype=bool)
+    movable[fix] = False
+    ends = (start_tangent, end_tangent)
+    if iterations is not None:
+        signs = turn_signs(p, closed)
+
+        def measure(it):
+            t = energy_tangents(p, *ends, closed, lam, False)
+            return fairing_step(it, angles_to_chords(p, t, closed), closed, signs)
+
+        history, method = [measure(0)], "plain"
+        for it in range(int(iterations) if n >= 3 and radius > 0 else 0):
+            p, signs = iterate(p, p0, closed, mu, lam, ends, movable, radius, signs)
+            history.append(measure(it + 1))
+            if progress is not None:
+                progress(it + 1, int(iterations))
+        p = uncross(p0, p, closed, before)
+    else:
+        problem = Problem(p0, radius, closed, lam, ends, movable)
+        run = _default_schedule(problem, p, sigma, before, progress)
+        if noise is not None and run[1] > 0 and radius > 0:
+            # the noise given is never worse than its estimate: the same discs, the estimate's
+            # discrepancy, and the fewer inflections kept (the given noise's on a tie)
+            other = _default_schedule(problem, p, estimated_noise(p0, closed), before, None)
+            if other[1] < run[1]:
+                run = other
+        p, _, history, method = run
+        last = history[-1]
+        if last.curvature_change > CONVERGED and method == "steps":
+            warnings.warn(f"fair_points stopped after {last.iteration} steps without converging (the last changed "
+                          f"the curvature by {last.curvature_change:.2g} of its size, converged: <= {CONVERGED:g}); "
+                          f"the points are fairer, not at the fair state", RuntimeWarning, stacklevel=2)
+    k_after = discrete_curvature(p, closed=closed)
+    after = sign_changes(turn_signs(p, closed), closed)
+    # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
+    t = energy_tangents(p, start_tangent, end_tangent, closed, lam, True)
+    spline = spline_through(p, t, closed)
+    d = p - p0
+    return FairingResult(points=p, tangents=t, spline=spline, displacement=np.hypot(d[:, 0], d[:, 1]),
+                         history=tuple(history), iterations=history[-1].iteration,
+                         inflections_before=before, inflections_after=after,
+                         curvature_tv_before=curvature_tv(k_before, closed),
+                         curvature_tv_after=curvature_tv(k_after, closed),
+                         extrema_before=extrema(k_before, closed), extrema_after=extrema(k_after, closed),
+                         noise=sigma, radius=radius, method=method)
+

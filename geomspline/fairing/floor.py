@@ -1,0 +1,237 @@
+"""The floor under the default schedule (not a method of the book): a smoothing fit held
+to the points' discs (scipy's ``splprep``, or a banded penalised fit on many points),
+and the projection of points onto a fit's turn signs by linear programs.
+"""
+
+import warnings
+
+import numpy as np
+from scipy import sparse
+from scipy.interpolate import splev, splprep
+from scipy.ndimage import maximum_filter1d
+from scipy.optimize import linprog
+
+from ..banded import band_solve
+from ..planar import cross, perp
+from ..turns import safe_tol, sign_changes, turn_signs
+from .model import HALF_BAND
+from .plain import point_sides
+
+__all__ = ["FLOOR_POINTS", "penalised", "quiet_fit", "sign_projection", "smoothing", "smoothing_floor"]
+
+
+FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
+_TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: >= this x the smooth fit's (the second if the first fails)
+_LINEARISATIONS = 4  # the sign projection's linear programs per margin at most (turns relinearised)
+_WINDOWS = (16, 128, 1024)  # the sign projection moves the points this near a violated turn (wider if infeasible)
+_FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
+
+
+def smoothing_floor(p0, radius, sigma, closed):
+    """The candidate under the fair state: a smoothing fit at the data (see ``smoothing``)
+    with residual sum of squares n sigma^2 (rms distance to the data = the noise, the fair
+    state's discrepancy) or, where that moves a point beyond ``radius``, the largest one
+    below it that does not (bisected in log; None if none tried does).  Also returns the
+    fit at n sigma^2 itself and ``fit(s)``, the fit at any residual sum s (both None if
+    the fit fails)."""
+    n = len(p0)
+    inner = safe_tol(p0, radius)
+    fit = smoothing(p0, closed)
+
+    def within(f):
+        return f if np.hypot(*(f - p0).T).max() <= inner else None
+
+    top = n * sigma * sigma
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # fitpack's notes on its knot search
+        try:
+            smooth = fit(top)
+            best = within(smooth)
+            lo, hi = np.log(top) - 2 * np.log(10.0), np.log(top)  # down to 1e-2 n sigma^2
+            for _ in range(_FLOOR_TRIES if best is None else 0):
+                mid = 0.5 * (lo + hi)
+                f = within(fit(np.exp(mid)))
+                lo, hi, best = (mid, hi, f) if f is not None else (lo, mid, best)
+        except (ValueError, np.linalg.LinAlgError):  # fitpack, or a band that does not factorise
+            return None, None, None
+    return best, smooth, fit
+
+
+def smoothing(p0, closed):
+    """``fit(s)``: a smoothing fit of the points at their chord-length parameters whose
+    residual sum of squares is s.  Up to 2000 points scipy's ``splprep`` (cubic, s its
+    smoothing factor; its knot search grows ~n^2); above, the penalised fit of
+    ``penalised``, O(n) per solve."""
+    n = len(p0)
+    if n > FLOOR_POINTS:
+        return penalised(p0, closed)
+    q = np.vstack([p0, p0[:1]]) if closed else p0
+    u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(q, axis=0).T))]
+    u /= u[-1]
+
+    def fit(s):
+        tck, _ = splprep(q.T, u=u, s=s, per=int(closed), quiet=2)
+        return np.array(splev(u[:n], tck)).T
+
+    return fit
+
+
+def penalised(p0, closed):
+    """``fit(s)`` of ``smoothing`` for many points: the points P minimising
+    |P - Q|^2 + lam sum_j h_j |P''_j|^2 (P'' the second divided difference over chord
+    length in units of the mean chord, h_j its share; cyclic when closed), a band of 5
+    diagonals solved by ``band_solve``, with lam found by secant steps on log |P - Q|^2
+    against log lam (regula falsi once bracketed) to within 5 % of s (a discrete cubic
+    smoothing spline)."""
+    n, w = len(p0), HALF_BAND
+    h = np.hypot(*np.diff(np.vstack([p0, p0[:1]]) if closed else p0, axis=0).T)
+    h = h / h.mean()
+    hl, hr = (np.roll(h, 1), h) if closed else (h[:-1], h[1:])
+    j = np.arange(n) if closed else np.arange(1, n - 1)
+    share = 0.5 * (hl + hr)
+    rows = np.stack([1 / hl, -(1 / hl + 1 / hr), 1 / hr], axis=1) / np.sqrt(share)[:, None]
+    penalty = np.zeros((2 * w + 1, n))
+    for a in range(3):
+        for b in range(3):
+            np.add.at(penalty[w + b - a], (j - 1 + a) % n, rows[:, a] * rows[:, b])
+    seen = {}
+
+    def solve(x):  # x = log lam -> (log residual sum, points)
+        if x not in seen:
+            band = np.exp(x) * penalty
+            band[w] += 1.0
+            f = band_solve(band, p0, closed)
+            seen[x] = (np.log(max(((f - p0) ** 2).sum(), 1e-300)), f)
+        return seen[x]
+
+    def fit(s):
+        y = np.log(s)
+        lo, hi = -np.inf, np.inf
+        x = min(seen, key=lambda x: abs(seen[x][0] - y)) if seen else 4 * np.log(10.0)  # ~10 points' reach
+        for _ in range(40):
+            r, f = solve(x)
+            if abs(r - y) <= 0.05 or not -60 < x < 60:
+                return f
+            lo, hi = (max(lo, x), hi) if r < y else (lo, min(hi, x))
+            near = min((a for a in seen if a != x), key=lambda a: abs(a - x), default=None)
+            slope = (seen[near][0] - r) / (near - x) if near is not None and seen[near][0] != r else 0.0
+            x += np.clip((y - r) / slope, -3, 3) if slope > 0 else (3.0 if r < y else -3.0)  # secant
+            if not lo < x < hi:  # regula falsi inside the bracket
+                (ya, _), (yb, _) = solve(lo), solve(hi)
+                x = lo + (hi - lo) * np.clip((y - ya) / (yb - ya), 0.1, 0.9)
+        return f
+
+    return fit
+
+
+def quiet_fit(fit, s):
+    """``fit(s)`` of ``smoothing_floor`` without fitpack's notes; None if it fails."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return fit(s)
+        except (ValueError, np.linalg.LinAlgError):  # fitpack, or a band that does not factorise
+            return None
+
+
+def sign_projection(p0, radius, smooth, closed, want=None, movable=None):
+    """Points within ``radius`` of ``p0`` with the turn signs ``want`` (default: those of
+    the curve ``smooth``; each turn at least a quarter of its turn there, else 3%; free
+    next to their sign changes), nearest to ``smooth`` in L1 along its normals, or None:
+    each point moves along the normal of ``smooth``, the turns' sines linearised about
+    the last solution, three times at most per margin, each a linear program (scipy's
+    HiGHS) over the points within 16 of a turn that misses its sign (128, 1024 if that is
+    infeasible; the others stay).  Not a
+    method of the book: a start or a floor for the steps of §6.2.2 with no more
+    inflections than ``want``.  Points not ``movable`` (n,) stay where they are."""
+    movable = np.ones(len(p0), dtype=bool) if movable is None else movable
+    for margin in _TURN_MARGINS:
+        q = _project_signs(p0, radius, smooth, closed, margin, turn_signs(smooth, closed) if want is None else want,
+                           movable)
+        if q is not None:
+            return q
+    return None
+
+
+def _project_signs(p0, radius, smooth, closed, margin, want, movable):
+    """``sign_projection`` onto the signs ``want``, the turns at least ``margin`` x the
+    smooth fit's (and x 1e-3 of their rms)."""
+    n = len(p0)
+    target = sign_changes(want, closed)
+    side = point_sides(want, closed)
+    tangent = (np.roll(smooth, -1, axis=0) - np.roll(smooth, 1, axis=0)) if closed else np.gradient(smooth, axis=0)
+    normal = perp(tangent / np.hypot(*tangent.T)[:, None])
+    at = np.arange(n) if closed else np.arange(1, n - 1)
+    if not (side[at] != 0).any():
+        return None
+
+    def turns(q, rows):
+        a, b = q[rows] - q[(rows - 1) % n], q[(rows + 1) % n] - q[rows]
+        return a, b, cross(a, b) / (np.hypot(*a.T) * np.hypot(*b.T))
+
+    least = np.abs(turns(smooth, np.arange(n))[2])
+    least = margin * np.maximum(least, 1e-3 * np.sqrt(np.mean(least[at[side[at] != 0]] ** 2)))
+    goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
+    inner = safe_tol(p0, radius)
+    d = np.where(movable, np.clip(goal, -inner, inner), 0.0)
+    box = np.where(movable, inner, 0.0)
+    mode = "wrap" if closed else "constant"
+    for _ in range(_LINEARISATIONS):
+        rows = at[side[at] != 0]
+        prev, nxt, need = (rows - 1) % n, (rows + 1) % n, side[rows]
+        q = p0 + d[:, None] * normal
+        a, b, sin = turns(q, rows)
+        scale = 1.0 / (np.hypot(*a.T) * np.hypot(*b.T))
+        # d sin / d d_j for j = i - 1, i, i + 1 (chord lengths held), times -need: A d <= rhs
+        coef = np.stack([cross(-normal[prev], b), cross(normal[rows], b) - cross(a, normal[rows]),
+                         cross(a, normal[nxt])], axis=1) * (scale * -need)[:, None]
+        cols = np.stack([prev, rows, nxt], axis=1)
+        rhs = need * sin - least[rows] + (coef * d[cols]).sum(axis=1)
+        bad = need * sin < least[rows]
+        x = d if not bad.any() else None
+        for reach in _WINDOWS if x is None else ():  # only the points near a violated turn move
+            mark = np.zeros(n, dtype=np.int8)
+            mark[cols[bad].ravel()] = 1
+            free = (maximum_filter1d(mark, 2 * reach + 1, mode=mode) > 0) & movable
+            x = _window_lp(d, goal, box, coef, cols, rhs, free) if free.any() else None
+            if x is not None:
+                break
+        if x is None:
+            return None
+        d = x
+        q = p0 + d[:, None] * normal
+        got = turn_signs(q, closed)
+        if sign_changes(got, closed) <= target:
+            return q
+        stray = np.zeros(n, dtype=bool)
+        stray[at] = (side[at] == 0) & (want[at] != 0) & (got[at] != want[at])
+        if not (bad.any() or stray.any()):
+            return None
+        side[stray] = want[stray]  # a free turn beside a sign change that doubled it: held to its sign
+    return None
+
+
+def _window_lp(d, goal, box, coef, cols, rhs, free):
+    """The linear program of ``_project_signs`` over the ``free`` moves, the others held
+    at ``d``: min sum |d - goal| subject to coef . d[cols] <= rhs, |d| <= box; the new
+    moves, or None if infeasible."""
+    index = np.full(len(d), -1)
+    index[free] = np.arange(free.sum())
+    m = int(free.sum())
+    touch = free[cols].any(axis=1)
+    c, k = coef[touch], cols[touch]
+    held = np.where(free[k], 0.0, c * d[k]).sum(axis=1)
+    r = np.repeat(np.arange(len(c)), 3)
+    inside = free[k].ravel()
+    lin = sparse.coo_matrix((c.ravel()[inside], (r[inside], index[k].ravel()[inside])), shape=(len(c), 2 * m))
+    eye = sparse.identity(m, format="csr")
+    gap = sparse.bmat([[eye, -eye], [-eye, -eye]])  # |d - goal| <= t
+    g = goal[free]
+    res = linprog(np.r_[np.zeros(m), np.ones(m)], A_ub=sparse.vstack([lin, gap]).tocsr(),
+                  b_ub=np.r_[rhs[touch] - held, g, -g], bounds=list(zip(-box[free], box[free])) + [(0, None)] * m,
+                  method="highs")
+    if res.status != 0:
+        return None
+    x = d.copy()
+    x[free] = res.x[:m]
+    return x

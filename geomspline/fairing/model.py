@@ -1,0 +1,202 @@
+"""The linear model of the converging schedule (§6.2, ``fair_points``' Notes): the
+turn curvature and the residuals of the fair-state energy, linear in the moves along
+the normals ((6.2.7) linearised), and their Gauss-Newton normal equations as a band of
+half-width ``HALF_BAND`` (cyclic when closed; solved by ``banded.band_solve``).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import uniform_filter1d
+
+from ..biarc import energy_tangents
+from ..planar import cross, signed_angle, unit_chords
+
+__all__ = ["HALF_BAND", "Problem", "linear_model", "normal_equations", "phi_about", "turn_curvature", "with_fidelity"]
+
+HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """What every step of the default schedule keeps: the input points ``p0``, the
+    radius every point stays within, ``closed``, the tangents' ``lam`` and ``ends``
+    (start, end tangent or None), the ``movable`` (n,) points (not ``fixed``)."""
+
+    p0: np.ndarray
+    radius: float
+    closed: bool
+    lam: float
+    ends: tuple
+    movable: np.ndarray
+
+    @property
+    def allowed(self):
+        """How far each point may move, (n,)."""
+        return np.full(len(self.p0), self.radius)
+
+    def tangents(self, p):
+        """The plain optimal tangents (6.1.4) of points ``p``."""
+        return energy_tangents(p, *self.ends, self.closed, self.lam, False)
+
+
+class _Rows:
+    """A matrix whose row r has the values ``vals[r]`` in the consecutive columns
+    ``first + r + 0 .. width - 1`` (cyclic mod n when closed; a closed curve has n rows):
+    the derivatives of the turn curvature (3 columns) and of its second difference (5)."""
+
+    def __init__(self, vals, first, n, closed):
+        self.vals, self.first, self.n, self.closed = vals, int(first), n, closed
+
+    def _take(self, d, c):
+        """d at the columns of entry c of every row."""
+        start = self.first + c
+        if self.closed:
+            return np.roll(d, -start)
+        return d[start:start + len(self.vals)]
+
+    def _put(self, out, c, v):
+        """out at the columns of entry c of every row += v."""
+        start = self.first + c
+        if self.closed:
+            out += np.roll(v, start)
+        else:
+            out[start:start + len(v)] += v
+
+    def __matmul__(self, d):
+        return sum(self.vals[:, c] * self._take(d, c) for c in range(self.vals.shape[1]))
+
+    def rmatvec(self, v):
+        """``M.T @ v``."""
+        out = np.zeros(self.n)
+        for c in range(self.vals.shape[1]):
+            self._put(out, c, self.vals[:, c] * v)
+        return out
+
+    def row_norms(self):
+        return np.sqrt((self.vals * self.vals).sum(axis=1))
+
+    def gram(self, band, weights=None):
+        """Add ``M.T diag(weights) M`` to the cyclic ``band`` (see ``band_solve``): the
+        offsets >= 0 from the products of entries, the others by symmetry."""
+        width = self.vals.shape[1]
+        upper = np.zeros((width, self.n))
+        for a in range(width):
+            va = self.vals[:, a] if weights is None else weights * self.vals[:, a]
+            for b in range(a, width):
+                self._put(upper[b - a], a, va * self.vals[:, b])
+        for o in range(width):
+            band[HALF_BAND + o] += upper[o]
+            if o:  # A[i, i - o] = A[i - o, i]
+                if self.closed:
+                    band[HALF_BAND - o] += np.roll(upper[o], o)
+                else:
+                    band[HALF_BAND - o, o:] += upper[o, :-o]
+        return band
+
+
+def linear_model(p, normal, closed, about=None, weights=None):
+    """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K with
+    respect to moves d along the normals, the weighted residuals J d + r0 of the energy
+    (K and J as ``_Rows``), the mean chord (the fidelity weight of every point) and the
+    turning points.  ``about``: (k0, kb), the energy on phi(k) linearised about kb (see
+    ``phi_about``); None: on k_ss with relative weights from these points.  ``weights``
+    (n,): the local weights of the energy (``local_weights``), row by row at its centre
+    point.
+
+    A move d_j of P_j along N_j turns chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} -
+    cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
+    """
+    n = len(p)
+    u, length = unit_chords(p, closed)
+    a = np.arange(len(length))
+    c_end = cross(u, normal[(a + 1) % n]) / length
+    c_start = cross(u, normal[a]) / length
+    if closed:  # turn at point j: from chord j - 1 to chord j
+        turn = signed_angle(np.roll(u, 1, axis=0), u)
+        span = 0.5 * (np.roll(length, 1) + length)
+        at, gap = a, length
+        before, after = (np.roll(c_start, 1), np.roll(c_end, 1)), (c_start, c_end)
+    else:
+        turn = signed_angle(u[:-1], u[1:])
+        span = 0.5 * (length[:-1] + length[1:])
+        at, gap = np.arange(1, n - 1), length[1:-1]
+        before, after = (c_start[:-1], c_end[:-1]), (c_start[1:], c_end[1:])
+    k = turn / span
+    # row of turning point j: columns j - 1, j, j + 1
+    dk = _Rows(np.stack([before[0], -after[0] - before[1], after[1]], axis=1) / span[:, None], at[0] - 1, n, closed)
+    # phi(k)_ss at the turning points between two gaps, weighted by its share of arc length
+    nxt = np.roll(gap, -1) if closed else gap[1:]
+    gap = gap if closed else gap[:-1]
+    mid = 0.5 * (gap + nxt)
+    lo, hi = 1.0 / (gap * mid), 1.0 / (nxt * mid)  # k_ss = lo k_j - (lo + hi) k_{j+1} + hi k_{j+2}
+    if about is None:  # k_ss weighted by 1 / (k^2 + k0^2)^2 (k0: mean |k|), k the largest |k| of its 3
+        phi, dphi = k, dk.vals
+        size = np.abs(k)
+        size = np.maximum(size, np.maximum(np.roll(size, 1), np.roll(size, -1)))
+        k0 = _mean_curvature(turn, span)
+        rel = 1.0 / (size * size + k0 * k0) ** 2 if k0 > 0 else np.ones(len(k))
+        rel = np.roll(rel, -1) if closed else rel[1:-1]
+        w = np.sqrt(mid * rel / rel.mean())
+    else:  # phi(k) ~ phi(kb) + phi'(kb) (k - kb), phi(x) = k0 arctan(x / k0)
+        k0, kb = about
+        slope = 1.0 / (1.0 + (kb / k0) ** 2)
+        phi = k0 * np.arctan(kb / k0) + slope * (k - kb)
+        dphi = dk.vals * slope[:, None]
+        w = np.sqrt(mid)
+    if weights is not None:  # row r of phi_ss is centred at point r + 1 (closed) or r + 2 (open)
+        w = w * np.sqrt(np.roll(weights, -1)[:len(mid)] if closed else weights[2:2 + len(mid)])
+    rows = len(mid)
+    shifted = [np.roll(dphi, -s, axis=0)[:rows] if closed else dphi[s:s + rows] for s in range(3)]
+    jac = np.zeros((rows, 5))
+    jac[:, 0:3] += lo[:, None] * shifted[0]
+    jac[:, 1:4] -= (lo + hi)[:, None] * shifted[1]
+    jac[:, 2:5] += hi[:, None] * shifted[2]
+    jac *= w[:, None]
+    pp = [np.roll(phi, -s)[:rows] if closed else phi[s:s + rows] for s in range(3)]
+    r0 = w * (lo * pp[0] - (lo + hi) * pp[1] + hi * pp[2])
+    return k, dk, _Rows(jac, dk.first, n, closed), r0, float(length.sum()) / n, at, span
+
+
+def _mean_curvature(turn, span):
+    """k0 of the energies: total |turn| over the total span of the turning points."""
+    return float(np.abs(turn).sum() / span.sum())
+
+
+def phi_about(k, span, closed):
+    """Where the energy's phi is linearised, from the turn curvature ``k`` at the turning
+    points and their ``span`` (``turn_curvature``): (k0, kb), k0 the mean curvature and kb
+    the curvature over 3 turning points (their total turn over their total span); None for
+    a straight polygon."""
+    turn = k * span
+    k0 = _mean_curvature(turn, span)
+    if not k0 > 0:
+        return None
+    mode = "wrap" if closed else "nearest"
+    return k0, uniform_filter1d(turn, 3, mode=mode) / uniform_filter1d(span, 3, mode=mode)
+
+
+def normal_equations(jac, r0, n):
+    """Gauss-Newton normal equations of the energy's residuals J d + r0: J^T J as a cyclic
+    band (see ``band_solve``), J^T r0, and the mean of the band's diagonal (its scale)."""
+    hess = jac.gram(np.zeros((2 * HALF_BAND + 1, n)))
+    return hess, jac.rmatvec(r0), max(float(hess[HALF_BAND].mean()), np.finfo(float).tiny)
+
+
+def with_fidelity(hess, fidelity, scale):
+    """A copy of the band ``hess`` with the fidelity lambda h (a number) on its diagonal,
+    plus 1e-12 x ``scale`` so that it factorises where the energy is flat."""
+    a = hess.copy()
+    a[HALF_BAND] += fidelity + 1e-12 * scale
+    return a
+
+
+def turn_curvature(p, closed):
+    """Turn over the mean adjacent chord at the turning points (all points when closed),
+    and those mean chords."""
+    u, length = unit_chords(p, closed)
+    if closed:
+        span = 0.5 * (np.roll(length, 1) + length)
+        return signed_angle(np.roll(u, 1, axis=0), u) / span, span
+    span = 0.5 * (length[:-1] + length[1:])
+    return signed_angle(u[:-1], u[1:]) / span, span
