@@ -41,7 +41,7 @@ from ..biarc import angles_to_chords, energy_tangents, spline_through
 from ..inflections import fixed_indices, remove_redundant
 from ..turns import crossing_chords, sign_changes, turn_signs, uncross
 from ..validation import as_points, non_negative, positive
-from .floor import FLOOR_POINTS, quiet_fit, sign_projection, smoothing_floor
+from .floor import FLOOR_POINTS, quiet_fit, sign_projection, smoothest_within, smoothing_floor, unspiked
 from .model import Problem
 from .noise import estimated_noise, local_weights, noise_level
 from .optimiser import CONVERGED, converge
@@ -67,9 +67,12 @@ def _default_schedule(problem, p, sigma, limit, progress):
     n = len(p0)
     signs = turn_signs(p, closed)
 
-    floor = target = projected = None
+    floor = target = projected = widest = None
     if radius > 0 and n >= 4:
         floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed)
+        if floor is not None and n <= FLOOR_POINTS:  # the smoothest fit within the discs
+            widest = smoothest_within(p0, radius, sigma, fit, smooth) if floor is smooth else floor
+            reference = smooth
         want = None if smooth is None else turn_signs(smooth, closed)
         fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
         target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes
@@ -124,6 +127,9 @@ def _default_schedule(problem, p, sigma, limit, progress):
                  _FLOOR_TV * curvature_tv(discrete_curvature(other, closed=closed), closed))
         if o_key < key:  # fewer inflections, or as many and a far smaller curvature TV
             p, count, key, method = other, o_key[0], (o_key[0], o_key[1] / _FLOOR_TV), "splprep"
+    smoother = None if widest is None else unspiked(p0, p, radius, widest, reference, closed, movable)
+    if smoother is not None:
+        p, method = smoother, "splprep"
     return p, count, history, method
 
 

@@ -13,11 +13,13 @@ from scipy.optimize import linprog
 
 from ..banded import band_solve
 from ..planar import cross, perp
-from ..turns import safe_tol, sign_changes, turn_signs
+from ..turns import crossing_chords, safe_tol, sign_changes, turn_signs
 from .model import HALF_BAND
 from .plain import point_sides
+from .results import curvature_tv, discrete_curvature
 
-__all__ = ["FLOOR_POINTS", "penalised", "quiet_fit", "sign_projection", "smoothing", "smoothing_floor"]
+__all__ = ["FLOOR_POINTS", "penalised", "quiet_fit", "sign_projection", "smoothest_within", "smoothing", "smoothing_floor",
+           "unspiked"]
 
 
 FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
@@ -25,6 +27,9 @@ _TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: >= this x the smoot
 _LINEARISATIONS = 4  # the sign projection's linear programs per margin at most (turns relinearised)
 _WINDOWS = (16, 128, 1024)  # the sign projection moves the points this near a violated turn (wider if infeasible)
 _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
+_WIDEST = 64.0  # the smoothest fit within the discs is sought up to this x n sigma^2 ...
+_WIDEST_TRIES = 6  # ... in this many bisection steps
+_SPIKY = 8.0  # it replaces the steps' result whose curvature TV is this x the fit's at n sigma^2 (``unspiked``)
 
 
 def smoothing_floor(p0, radius, sigma, closed):
@@ -55,6 +60,47 @@ def smoothing_floor(p0, radius, sigma, closed):
         except (ValueError, np.linalg.LinAlgError):  # fitpack, or a band that does not factorise
             return None, None, None
     return best, smooth, fit
+
+
+def smoothest_within(p0, radius, sigma, fit, start):
+    """The smoothest fit ``fit(s)`` (of ``smoothing_floor``) that keeps every point within
+    ``radius`` of ``p0``: s bisected in log between n sigma^2 (whose fit ``start`` keeps
+    them) and ``_WIDEST`` x that, in ``_WIDEST_TRIES`` steps.  On straight runs and
+    line-to-curve joints this is the fit without the wiggles that the fair state's
+    discrepancy (rms distance = sigma) keeps: a candidate for the final choice."""
+    inner = safe_tol(p0, radius)
+    top = len(p0) * sigma * sigma
+    lo, hi, best = np.log(top), np.log(_WIDEST * top), start
+    for _ in range(_WIDEST_TRIES):
+        mid = 0.5 * (lo + hi)
+        f = quiet_fit(fit, np.exp(mid))
+        if f is not None and np.hypot(*(f - p0).T).max() <= inner:
+            lo, best = mid, f
+        else:
+            hi = mid
+    return best
+
+
+def unspiked(p0, p, radius, widest, reference, closed, movable):
+    """The smoothest fit within the discs, ``widest`` (``smoothest_within``), in place of
+    the points ``p`` where their curvature TV is over ``_SPIKY`` x that of ``reference``,
+    the fit at their own discrepancy (n sigma^2): the fair state's one-signed turns on
+    straight runs and line-to-curve joints, pressed against the discs, turn in kinks
+    (flat runs and spikes).  Projected onto the turn signs of ``p`` (``sign_projection``)
+    where it has more sign changes or would move fixed points; None where ``p`` is not
+    that spiky, the projection fails or is no fairer by that much, or it crosses itself."""
+    def tv(q):
+        return curvature_tv(discrete_curvature(q, closed=closed), closed)
+
+    bar = tv(p) / _SPIKY
+    if not tv(reference) < bar:
+        return None
+    signs = turn_signs(p, closed)
+    if sign_changes(turn_signs(widest, closed), closed) > sign_changes(signs, closed) or not movable.all():
+        widest = sign_projection(p0, radius, widest, closed, signs, movable)
+    if widest is None or len(crossing_chords(widest, closed)) or not tv(widest) < bar:
+        return None
+    return widest if sign_changes(turn_signs(widest, closed), closed) <= sign_changes(signs, closed) else None
 
 
 def smoothing(p0, closed):
