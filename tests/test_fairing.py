@@ -934,3 +934,32 @@ def test_cosine_spaced_section_is_fair(tol):
         res = fair_points(q, tol)
         assert res.max_displacement <= res.radius <= tol and count_inflections(res.points) == 0
         assert _tv(discrete_curvature(res.points)[:-1]) <= 2.5 * _tv(k_true[:-1])
+
+
+def _line_then_arc(seed, length=60.0, r=10.0, h=0.5):
+    """A straight run of ``length`` then a quarter circle of radius r, G1 at the joint
+    (curvature 0 -> 1/r, as in a glyph's stem running into a bowl), points every h,
+    Gaussian noise 0.2 % of its size along the normals: noisy points and true curvature."""
+    s = np.arange(0.0, length + np.pi / 2 * r, h)
+    line, a = s <= length, (s - length) / r
+    p = np.where(line[:, None], np.c_[s, 0 * s], np.c_[length + r * np.sin(a), r - r * np.cos(a)])
+    normal = np.where(line[:, None], np.c_[0 * s, 1 + 0 * s], np.c_[-np.sin(a), np.cos(a)])
+    noise = np.random.default_rng(seed).normal(scale=0.14, size=len(s))
+    return p + noise[:, None] * normal, np.where(line, 0.0, 1.0 / r)
+
+
+def test_line_to_arc_runs_are_not_left_spiky():
+    """Issue 28: on a straight run into an arc the one-signed fair state turned in kinks
+    (curvature TV 66-137 x the true curve's on 4 of 8 draws, median 41x); where the
+    steps' TV is over 8 x that of the smoothing fit at their discrepancy, the smoothest
+    fit within the discs (on their turn signs) replaces them: median <= 5x, every
+    guarantee kept (bound, no crossing, no more inflections than the steps)."""
+    ratios = []
+    for seed in range(8):
+        q, k_true = _line_then_arc(seed)
+        res = fair_points(q, 3 * 0.14)
+        k = discrete_curvature(res.points)
+        ratios.append(np.abs(np.diff(k)).sum() / np.abs(np.diff(k_true)).sum())
+        assert res.max_displacement <= res.radius and len(crossing_chords(res.points, False)) == 0
+        assert res.inflections_after <= res.history[-1].inflections
+    assert np.median(ratios) <= 5.0, ratios

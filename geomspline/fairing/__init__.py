@@ -71,8 +71,8 @@ def _default_schedule(problem, p, sigma, limit, progress):
     if radius > 0 and n >= 4:
         floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed)
         if floor is not None and n <= FLOOR_POINTS:  # the smoothest fit within the discs
-            widest = smoothest_within(p0, radius, sigma, fit, smooth) if floor is smooth else floor
-            reference = smooth
+            widest = (lambda f=floor, s=smooth: smoothest_within(p0, radius, sigma, fit, s) if f is s else f,
+                      smooth)  # (sought only where the steps turn out spiky)
         want = None if smooth is None else turn_signs(smooth, closed)
         fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
         target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes
@@ -127,7 +127,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
                  _FLOOR_TV * curvature_tv(discrete_curvature(other, closed=closed), closed))
         if o_key < key:  # fewer inflections, or as many and a far smaller curvature TV
             p, count, key, method = other, o_key[0], (o_key[0], o_key[1] / _FLOOR_TV), "splprep"
-    smoother = None if widest is None else unspiked(p0, p, radius, widest, reference, closed, movable)
+    smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable)
     if smoother is not None:
         p, method = smoother, "splprep"
     return p, count, history, method

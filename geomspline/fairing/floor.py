@@ -82,7 +82,7 @@ def smoothest_within(p0, radius, sigma, fit, start):
 
 
 def unspiked(p0, p, radius, widest, reference, closed, movable):
-    """The smoothest fit within the discs, ``widest`` (``smoothest_within``), in place of
+    """The smoothest fit within the discs, ``widest()`` (``smoothest_within``), in place of
     the points ``p`` where their curvature TV is over ``_SPIKY`` x that of ``reference``,
     the fit at their own discrepancy (n sigma^2): the fair state's one-signed turns on
     straight runs and line-to-curve joints, pressed against the discs, turn in kinks
@@ -95,6 +95,7 @@ def unspiked(p0, p, radius, widest, reference, closed, movable):
     bar = tv(p) / _SPIKY
     if not tv(reference) < bar:
         return None
+    widest = widest()
     signs = turn_signs(p, closed)
     if sign_changes(turn_signs(widest, closed), closed) > sign_changes(signs, closed) or not movable.all():
         widest = sign_projection(p0, radius, widest, closed, signs, movable)
