@@ -37,7 +37,7 @@ def _ezdxf_one_by_one(table, path):
 
 
 def run():
-    from geomspline.export import write_dxf, write_gcode, write_svg
+    from geomspline.formats import write_dxf, write_gcode, write_svg
 
     rows = []
     with tempfile.TemporaryDirectory() as folder:

@@ -18,7 +18,7 @@ from .validation import as_unit_vectors, shown
 
 _NEAR_DISKS = 8  # segments whose bounding disks are tried first for a point's closest point
 
-__all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL"]
+__all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL", "arc_spline_from_pieces"]
 
 # An arc is drawn as its chord when its sagitta is at most line_tol (SegmentTable); the
 # default is this fraction of the largest coordinate (see ArcSpline.segments)
@@ -528,3 +528,76 @@ class SegmentTable:
         arcs = int(np.count_nonzero(self.is_arc))
         return (f"SegmentTable({len(self)} rows: {arcs} arcs, {len(self) - arcs} lines, "
                 f"{int(self.corner.sum())} corners{', closed' if self.closed else ''}, line_tol {self.line_tol:.3g})")
+
+
+def arc_spline_from_pieces(starts, ends, centres, ccw, *, closed=False, corner_angle=1e-3, name="curve"):
+    """ArcSpline of consecutive lines and arcs given by their end points and centres.
+
+    Parameters
+    ----------
+    starts, ends : (m, 2) array_like
+        Start and end point of each piece.
+    centres : (m, 2) array_like
+        Centre of each arc; nan for a line.
+    ccw : (m,) array_like of bool
+        True for a counter-clockwise arc (ignored for lines).
+    closed : bool, keyword-only
+        The chain is closed.
+    corner_angle : float, keyword-only
+        Joints where the tangent turns by more than this (radians) become corners.
+    name : str, keyword-only
+        Named in the error messages.
+
+    Returns
+    -------
+    ArcSpline
+        Zero-length pieces dropped; an arc whose start and end coincide is a full circle.
+
+    Raises
+    ------
+    ValueError
+        If the pieces do not join end to end or an arc's end is not on its circle.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = arc_spline_from_pieces([[0, 0], [1, 0]], [[1, 0], [2, 1]], [[np.nan, np.nan], [1, 1]], [False, True])
+    >>> s.curvatures.tolist(), round(s.total_length, 6)
+    ([0.0, 1.0], 2.570796)
+    """
+    p0 = np.asarray(starts, float).reshape(-1, 2)
+    p1 = np.asarray(ends, float).reshape(-1, 2)
+    c = np.asarray(centres, float).reshape(-1, 2)
+    w = np.asarray(ccw, bool).reshape(-1)
+    line = np.isnan(c).any(axis=1)
+    chord = p1 - p0
+    length = np.hypot(chord[:, 0], chord[:, 1])
+    tangent = np.divide(chord, length[:, None], out=np.zeros_like(chord), where=length[:, None] > 0)
+    k = np.zeros(len(p0))
+    radial = np.where(line[:, None], 0.0, p0 - c)
+    r = np.hypot(radial[:, 0], radial[:, 1])
+    a0 = np.arctan2(radial[:, 1], radial[:, 0])
+    a1 = np.arctan2(p1[:, 1] - c[:, 1], p1[:, 0] - c[:, 0])
+    with np.errstate(invalid="ignore"):
+        sweep = np.where(w, np.mod(a1 - a0, 2 * np.pi), -np.mod(a0 - a1, 2 * np.pi))
+    sweep = np.where(~line & (sweep == 0), np.where(w, 2 * np.pi, -2 * np.pi), sweep)  # a full circle
+    arc = ~line & (r > 0)
+    sign = np.where(w, 1.0, -1.0)
+    k[arc] = sign[arc] / r[arc]
+    length[arc] = r[arc] * np.abs(sweep[arc])
+    tangent[arc] = sign[arc, None] * np.column_stack([-radial[arc, 1], radial[arc, 0]]) / r[arc, None]
+    keep = length > 0
+    if not keep.any():
+        raise ValueError(f"{name}: no piece of non-zero length")
+    p0, tangent, k, length = p0[keep], tangent[keep], k[keep], length[keep]
+    turn_end = np.column_stack([np.cos(k * length), np.sin(k * length)])
+    t_end = np.column_stack([tangent[:, 0] * turn_end[:, 0] - tangent[:, 1] * turn_end[:, 1],
+                             tangent[:, 0] * turn_end[:, 1] + tangent[:, 1] * turn_end[:, 0]])
+    nxt = np.roll(tangent, -1, axis=0)
+    jump = np.arctan2(t_end[:, 0] * nxt[:, 1] - t_end[:, 1] * nxt[:, 0], np.einsum("ij,ij->i", t_end, nxt))
+    corner_after = np.abs(jump) > corner_angle
+    corners = (np.flatnonzero(corner_after[:-1]) + 1).tolist()
+    closed = bool(closed)
+    if closed and corner_after[-1]:
+        corners = [0] + corners
+    return ArcSpline(p0, tangent, k, length, closed=closed, corners=corners)

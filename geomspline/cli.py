@@ -1,7 +1,7 @@
 """The ``geomspline`` command: fair, biarc, approx, helix, spring, surface, report, demo,
 freecad-install.
 
-Each subcommand reads a point file (``geomspline.io``), runs one algorithm and writes
+Each subcommand reads a point file (``geomspline.formats``), runs one algorithm and writes
 the output its extension names; ``--plot FILE.png`` adds a figure.  User errors print
 one line ``geomspline: error: ...`` and exit with status 2; the warnings of a run that
 succeeds print one line each, ``geomspline: warning: ...``.
@@ -17,9 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from .console import Progress, SpringSummary, Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
-from .export import WRITE_FORMATS
-from .io import (ARC_FILES, MAX_SEGMENTS, HelixSpec, InputError, load_helix_spec, load_spring_spec, read_curve,
-                 read_points, write_points)
+from .formats import ARC_FILES, GCODE_SUFFIXES, WRITE_FORMATS, InputError, read, read_points, write, write_points
+from .specs import MAX_SEGMENTS, HelixSpec, load_helix_spec, load_spring_spec
 from .options import KG_PER_M3, OPTIONS, cli_kwargs, option
 from .weld import command as weld_command
 
@@ -47,11 +46,10 @@ def _need_build123d(what):
 
 
 def write_spline(spline, path, *, chord_tol=None, feed=None, notes=None, **export):
-    """``geomspline.export.write`` with the command's checks: a known extension, OCP
+    """``geomspline.formats.write`` with the command's checks: a known extension, OCP
     for STEP/BREP, and the note of a G-code program written without ``feed``."""
     ext = _suffix(path, CURVE_OUTPUTS, "a curve")
-    from .export import write
-    from .export.gcode import FeedWarning
+    from .formats import FeedWarning
 
     if ext in (".step", ".stp", ".brep"):
         _need_build123d(f"{ext} output")
@@ -73,7 +71,7 @@ def export_options(args):
 
 # -- subcommands ----------------------------------------------------------------------------
 def _read(args):
-    return read_curve(args.input, columns=args.columns)
+    return read(args.input, columns=args.columns)
 
 
 @contextmanager
@@ -231,10 +229,9 @@ def cmd_helix(args):
             write_points(args.output, helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
         else:
             from .cad.occ import helix_spline_shape
-            from .export import write_shape
 
             _need_build123d(f"{ext} output")
-            write_shape(helix_spline_shape(helix, spec.wire_radius), args.output)
+            write(helix_spline_shape(helix, spec.wire_radius), args.output)
         summary.outputs.append(args.output)
     if args.plot:
         from .plots import helix_figure
@@ -301,18 +298,15 @@ def cmd_spring(args):
             write_points(args.output, spring.pitch_table(), header=("turns", "z", "pitch"))
         else:
             from .cad.occ import spring_solid
-            from .export import write_shape
 
-            write_shape(spring_solid(spring), args.output)
+            write(spring_solid(spring), args.output)
         summary.outputs.append(args.output)
     if args.centerline:
         if Path(args.centerline).suffix.lower() == ".csv":
             helix = spring.centerline
             write_points(args.centerline, helix.evaluate(np.linspace(0.0, helix.total_length, 64 * len(helix) + 1)))
         else:
-            from .export import write_shape
-
-            write_shape(spring.centerline, args.centerline)
+            write(spring.centerline, args.centerline)
         summary.outputs.append(args.centerline)
     if args.plot:
         from .plots import helix_figure
@@ -375,12 +369,10 @@ def cmd_surface(args):
             if ext == ".csv":
                 write_points(args.output, sample_on_grid(interp, bounds, args.grid, quiet=args.quiet))
             else:
-                from .export import write_shape
-
                 _need_build123d(f"{ext} output")
                 face, deviation = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet,
                                                what=_surface_name(args))
-                write_shape(face, args.output)
+                write(face, args.output)
                 summary.notes.append(f"B-spline face within {deviation:.3g} of the interpolant (tol {args.tol:g})")
             summary.outputs.append(args.output)
     if args.plot:
@@ -509,7 +501,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 # bounds on counts typed by users: beyond them a run would take hours or all memory
-# (MAX_SEGMENTS, of a helix spec, comes from geomspline.io)
+# (MAX_SEGMENTS, of a helix spec, comes from geomspline.specs)
 MAX_ITERATIONS = 100_000
 MAX_GRID = 4097
 
@@ -542,12 +534,12 @@ class _Help(argparse.HelpFormatter):
 
 # options that only G-code output uses, and the one only .csv output uses
 GCODE_OPTIONS = ("feed", "digits", "plane", "laser", "program_end")
-GCODE_OUTPUTS = (".nc", ".gcode", ".ngc", ".tap")
+GCODE_OUTPUTS = GCODE_SUFFIXES
 
 
 def check_output_options(args):
     """Refuse, before any work, file options the output kind has no use for, and G-code
-    options out of range (``geomspline.export.gcode.check_options``)."""
+    options out of range (``geomspline.formats.gcode.check_options``)."""
     if not getattr(args, "output", None):
         return
     ext = Path(args.output).suffix.lower()
@@ -559,7 +551,7 @@ def check_output_options(args):
     if getattr(args, "chord_tol", None) is not None and ext != ".csv":
         raise UserError(f"--chord-tol is the sampling of .csv output: it does nothing for {ext or 'this'} output")
     if ext in GCODE_OUTPUTS:
-        from .export.gcode import check_options
+        from .formats.gcode import check_options
 
         options = {k: v for k, v in export_options(args).items() if v is not None}
         try:
@@ -739,7 +731,7 @@ def main(argv=None):
     Examples
     --------
     >>> import os, tempfile
-    >>> from geomspline.io import read_points, write_points
+    >>> from geomspline.formats import write_points
     >>> folder = tempfile.mkdtemp()
     >>> write_points(os.path.join(folder, "p.csv"), [[0, 0], [10, 5], [20, 0], [30, -4]])
     >>> main(["biarc", "-q", os.path.join(folder, "p.csv"), "-o", os.path.join(folder, "p.svg")])
@@ -768,7 +760,9 @@ def main(argv=None):
             if not existed[p]:
                 Path(p).unlink(missing_ok=True)
         message = str(exc)
-        if isinstance(exc, OSError) and exc.filename:
+        if isinstance(exc, InputError) and exc.keyword:  # the library's keyword is this command's option
+            message = str(exc.naming("--" + exc.keyword.replace("_", "-")))
+        elif isinstance(exc, OSError) and exc.filename:
             message = f"{exc.filename}: {exc.strerror}"
         elif isinstance(exc, MemoryError):
             message = "out of memory (" + (message or "the data are too large for this method") + ")"

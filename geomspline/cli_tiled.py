@@ -12,7 +12,7 @@ import numpy as np
 
 from .console import Progress, Summary, UserError
 from .export.raster import RASTER_SUFFIXES
-from .io import write_points
+from .formats import write, write_points
 
 __all__ = ["cmd_surface_tiled", "TILED_OUTPUTS"]
 
@@ -74,10 +74,9 @@ def cmd_surface_tiled(args):
             nx, ny = args.grid
             if ext in (".step", ".stp", ".brep"):
                 from .cad.occ import fit_faces
-                from .export import write_shape
 
                 fits = surface.faces(args.tol)
-                write_shape(fit_faces(fits), args.output)
+                write(fit_faces(fits), args.output)
                 notes.append(f"{len(fits)} B-spline faces, each within {max(f.deviation for f in fits):.3g} "
                              f"of the surface, neighbours within {args.tol:g} of each other")
                 summary.outputs.append(args.output)

@@ -17,7 +17,8 @@ import numpy as np
 
 from .console import SpringSummary, Summary, UserError, fair_curve, sample_on_grid, surface_face
 from .export import write, write_shape
-from .io import load_spring_spec, read_helix_spec, read_points, write_points
+from .formats import read_points, write_points
+from .specs import load_spring_spec, read_helix_spec
 
 __all__ = ["run_demo"]
 

@@ -17,7 +17,8 @@ import re
 
 import numpy as np
 
-from .io import InputError, _is_number, _pick_columns
+from .formats.points import _is_number, _pick_columns
+from .validation import InputError
 
 __all__ = ["PointCloud", "LAS_SUFFIXES", "GROUND"]
 

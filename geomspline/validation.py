@@ -1,11 +1,55 @@
 """Shared input checks: every public function validates through these, so a CAD user
 gets one clear ``ValueError`` that says what is wrong and where."""
 
+import os
+
 import numpy as np
 
 #: largest coordinate magnitude accepted: beyond it squares, curvatures and energies leave
 #: the float range (fairing overflows near 1e30); rescale such data (other units)
 MAX_COORDINATE = 1e15
+
+
+class InputError(ValueError):
+    """A problem in an input file: ``str()`` is ``FILE:LINE: message``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    message : str
+        What is wrong; with ``keyword``, each ``{}`` in it stands for the keyword's name.
+    line : int, optional
+        The 1-based line, where there is one.
+    keyword : str, optional, keyword-only
+        The keyword argument at fault, if any: a front end names its own option for it
+        with :meth:`naming`.
+
+    Examples
+    --------
+    >>> str(InputError("points.csv", "not a number: 'x'", 3))
+    "points.csv:3: not a number: 'x'"
+    >>> error = InputError("p.csv", "{} 0,0: column 0 is given twice", keyword="columns")
+    >>> str(error), str(error.naming("--columns"))
+    ('p.csv: columns 0,0: column 0 is given twice', 'p.csv: --columns 0,0: column 0 is given twice')
+    """
+
+    def __init__(self, path, message, line=None, *, keyword=None):
+        self.path, self.line, self.keyword, self.template = os.fspath(path), line, keyword, message
+        self.message = message if keyword is None else message.replace("{}", keyword)
+        where = self.path if line is None else f"{self.path}:{line}"
+        super().__init__(f"{where}: {self.message}")
+
+    def naming(self, name):
+        """The same error with ``name`` (e.g. a command-line flag) for the keyword."""
+        return self if self.keyword is None else InputError(self.path, self.template.replace("{}", name), self.line)
+
+    def __reduce__(self):  # raised on a dask worker, re-raised on the client
+        return _input_error, (self.path, self.template, self.line, self.keyword)
+
+
+def _input_error(path, message, line, keyword):
+    return InputError(path, message, line, keyword=keyword)
 
 
 def too_large(values):

@@ -242,7 +242,7 @@ def test_helix_wire_is_exact_for_any_turn_count_and_torsion(k, tau, turns):
 
 
 def test_long_circle_sweep_and_step_keep_the_length(tmp_path):
-    from geomspline.export import write_step
+    from geomspline.formats import write_step
     from geomspline.helix import helix_spline_from_natural
 
     for tau in (0.0, 1e-12):
@@ -311,7 +311,7 @@ def test_bad_input_is_a_value_error():
 
 def test_importing_the_adapters_loads_no_cad_package():
     code = ("import sys, geomspline, geomspline.cad, geomspline.cad.occ, geomspline.cad.build123d, "
-            "geomspline.export; "
+            "geomspline.formats, geomspline.export; "
             "print(sorted(m for m in ('build123d', 'cadquery', 'OCP', 'ezdxf') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -6,7 +6,7 @@ import pytest
 bd = pytest.importorskip("build123d")
 
 from geomspline.cad import build123d as gb  # noqa: E402
-from geomspline.export import write_step  # noqa: E402
+from geomspline.formats import write_step  # noqa: E402
 
 pytestmark = pytest.mark.extras  # needs build123d
 

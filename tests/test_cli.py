@@ -238,7 +238,7 @@ def test_spring_step_solid_and_centerline_wire_come_back_in_build123d(tmp_path):
     valid solid ground flat at 0 and L0 and one wire as long as the spring's wire."""
     from build123d import GeomType, import_step
 
-    from geomspline.io import load_spring_spec
+    from geomspline.specs import load_spring_spec
     from geomspline.springs import compression_spring, pitch_shape
 
     spec = ROOT / "geomspline" / "examples" / "spring-variable.json"
@@ -400,7 +400,7 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
     if HAS_CAD:
         from build123d import import_step
 
-        from geomspline.io import read_helix_spec
+        from geomspline.specs import read_helix_spec
 
         (spring,) = import_step(tmp_path / "d" / "spring.step").solids()
         spec = read_helix_spec(ROOT / "geomspline" / "examples" / "spring.json")
@@ -647,7 +647,7 @@ def test_progress_bar_on_a_terminal_lines_elsewhere():
 
 
 def test_imports_stay_light():
-    code = ("import sys, geomspline.cli, geomspline.io, geomspline.plots; "
+    code = ("import sys, geomspline.cli, geomspline.formats, geomspline.io, geomspline.plots; "
             "print(sorted(m for m in ('matplotlib', 'ezdxf', 'build123d', 'OCP') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out == "[]\n"
@@ -693,7 +693,7 @@ def test_approx_fair_first_gives_the_shape_not_the_noise(tmp_path):
     """`approx --fair TOL` (issue 31, item 12) on the README's noisy NACA 0012 (a convex
     contour): the points faired first, then approximated, come back as a few arcs with no
     inflection, within the stated bound of every input point."""
-    from geomspline.io import read_arc_splines, read_points
+    from geomspline.formats import read_arc_splines, read_points
 
     example = ROOT / "geomspline" / "examples" / "naca0012_noisy.csv"
     points = read_points(example)

@@ -12,8 +12,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from geomspline import ArcSpline, biarc_interpolate
-from geomspline.export import (gcode, gcode_program, svg_document, write_brep, write_curve, write_dxf,
-                               write_step)
+from geomspline.formats import gcode_program, svg_document, write, write_brep, write_dxf, write_step
+from geomspline.formats.gcode import gcode
 
 pytestmark = pytest.mark.extras  # needs ezdxf and OCP
 
@@ -484,10 +484,10 @@ def test_a_failed_write_leaves_the_target_untouched(tmp_path, ext, bad):
     target = tmp_path / f"old{ext}"
     target.write_text("previous contents\n")
     with pytest.raises(ValueError):
-        write_curve(mixed(), target, **bad)
+        write(mixed(), target, **bad)
     assert target.read_text() == "previous contents\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]  # nothing half-written
-    write_curve(mixed(), target, **({"feed": 100} if ext == ".nc" else {}))
+    write(mixed(), target, **({"feed": 100} if ext == ".nc" else {}))
     assert target.read_text() != "previous contents\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]
     assert (target.stat().st_mode & 0o777) == 0o666 & ~_umask()
@@ -517,9 +517,7 @@ def test_command_that_cannot_keep_its_tolerance_leaves_the_old_file(tmp_path):
 def test_write_by_extension_gives_each_writer_the_options_it_takes(tmp_path):
     import warnings
 
-    from geomspline.export import write
-    from geomspline.export.gcode import FeedWarning
-    from geomspline.io import read_arc_splines, read_points
+    from geomspline.formats import FeedWarning, read_arc_splines, read_points
 
     spline = mixed()
     options = dict(units="inch", feed=40, digits=5, plane="xy", program_end="M30", laser=None)

@@ -299,7 +299,7 @@ def test_helix_spline_follows_geomspline_and_rejects_unsafe_expressions(headless
 def test_helix_expressions_know_length_and_let_definitions_as_the_command_does(headless):
     r = section(headless, "helix_let")
     assert r["state"] == ["Up-to-date"] and r["valid"]
-    assert r["end_gap"] < 1e-9       # the same spline as geomspline.io.HelixSpec's equations give
+    assert r["end_gap"] < 1e-9       # the same spline as geomspline.specs.HelixSpec's equations give
     bad = section(headless, "helix_bad_let")
     assert "Invalid" in bad["state"] and "expected NAME = EXPRESSION" in bad["status"] and "\n" not in bad["status"]
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from geomspline import ArcSpline, biarc_interpolate
-from geomspline.export import gcode_program
+from geomspline.formats import gcode_program
 
 from test_export import CASES, corner_spline, curve, mixed
 
@@ -159,10 +159,10 @@ def test_rs274_runs_what_the_command_writes(rs274, tmp_path):
     """`geomspline approx ... -o x.nc`, with and without --feed, runs unedited; the path it
     runs stays within --tol of the points (certificate + the stated rounding bound)."""
     from geomspline.cli import main
-    from geomspline.io import read_curve, read_arc_splines
+    from geomspline.formats import read, read_arc_splines
 
     example = Path(__file__).resolve().parent.parent / "geomspline" / "examples" / "naca0012_noisy.csv"
-    points = read_curve(example).points
+    points = read(example).points
     for extra in ([], ["--feed", "900", "--laser", "120", "--program-end", "M30"]):
         out = tmp_path / "x.nc"
         assert main(["approx", str(example), "--tol", "0.05", "-o", str(out), "-q", *extra]) == 0

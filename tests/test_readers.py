@@ -7,8 +7,8 @@ import pytest
 from scipy.interpolate import BSpline
 
 from geomspline import ArcSpline
-from geomspline.export import gcode_program, write_dxf, write_gcode, write_svg
-from geomspline.io import InputError, arc_spline_from_pieces, read_arc_splines, read_curve
+from geomspline.arcspline import arc_spline_from_pieces
+from geomspline.formats import InputError, gcode_program, read, read_arc_splines, write_dxf, write_gcode, write_svg
 
 from test_export import CASES, corner_spline, mixed
 
@@ -59,11 +59,11 @@ def test_several_paths_come_back_in_order(tmp_path):
             assert hausdorff(a, b) <= 2e-7
 
 
-def test_read_curve_of_our_dxf_gives_points_on_the_arcs(tmp_path):
+def test_read_of_our_dxf_gives_points_on_the_arcs(tmp_path):
     """The CLI reads its own DXF output (LINE/ARC chains) as points on the curve."""
     pytest.importorskip("ezdxf")
     spline = corner_spline()
-    curve = read_curve(write_dxf(spline, tmp_path / "d.dxf"))
+    curve = read(write_dxf(spline, tmp_path / "d.dxf"))
     assert curve.closed
     assert spline.distance_to(curve.points).max() <= 1e-12
     gaps = np.linalg.norm(np.diff(curve.points, axis=0), axis=1)
@@ -83,7 +83,7 @@ def test_lwpolyline_bulges_are_arcs(tmp_path):
     np.testing.assert_allclose(slot.curvatures, [0, 0.2, 0, 0.2], atol=1e-12)
     assert slot.total_length == pytest.approx(40 + 10 * np.pi, rel=1e-12)
     assert len(slot.corners) == 0  # tangent joints
-    pts = read_curve(tmp_path / "slot.dxf").points
+    pts = read(tmp_path / "slot.dxf").points
     centre = np.array([20.0, 5.0])
     right = pts[pts[:, 0] > 20 + 1e-9]
     assert len(right) > 10  # the arc is sampled, not its chord
@@ -98,7 +98,7 @@ def test_spline_entity_is_read_on_the_curve_not_the_control_polygon(tmp_path):
     doc = ezdxf.new()
     doc.modelspace().add_open_spline(np.column_stack([ctrl, np.zeros(len(ctrl))]), degree=degree, knots=knots)
     doc.saveas(tmp_path / "s.dxf")
-    pts = read_curve(tmp_path / "s.dxf").points
+    pts = read(tmp_path / "s.dxf").points
     reference = BSpline(knots, ctrl, degree)(np.linspace(0, 1, 20001))
     # every point read lies on the B-spline (reference spacing ~4e-3), and covers it
     from scipy.spatial import cKDTree
@@ -115,7 +115,7 @@ def test_reader_errors_name_the_file_and_line(tmp_path):
     msp.add_line((1, 0, 0), (2, 0, 5))  # leaves the plane
     doc.saveas(tmp_path / "bad.dxf")
     with pytest.raises(InputError) as err:
-        read_curve(tmp_path / "bad.dxf")
+        read(tmp_path / "bad.dxf")
     assert err.value.line is not None
     lines = (tmp_path / "bad.dxf").read_text().splitlines()
     assert lines[err.value.line - 1].strip() == "LINE"
@@ -190,7 +190,7 @@ def test_dxf_chains_join_in_any_order_and_direction(spline, tmp_path):
 def test_helix_spec_files_are_read_and_checked(tmp_path):
     import json
 
-    from geomspline.io import HelixSpec, load_helix_spec, read_helix_spec
+    from geomspline.specs import HelixSpec, load_helix_spec, read_helix_spec
 
     path = tmp_path / "h.json"
     path.write_text(json.dumps({"curvature": "k0", "torsion": "0.2", "length": 12, "segments": 24,
@@ -218,19 +218,19 @@ def test_helix_spec_files_are_read_and_checked(tmp_path):
 
 @pytest.mark.parametrize("ext", [".svg", ".nc"])
 def test_the_point_reader_reads_svg_and_gcode_paths_like_dxf(ext, tmp_path):
-    """`geomspline biarc slot.svg` (issue 31, item 11): read_curve samples the first path of
+    """`geomspline biarc slot.svg` (issue 31, item 11): read samples the first path of
     an SVG or G-code file on its lines and arcs, as it samples a DXF chain."""
     from geomspline.cli import main
 
     spline = corner_spline()
     path = tmp_path / f"c{ext}"
     (write_svg(spline, path) if ext == ".svg" else write_gcode(spline, path, feed=100, digits=6))
-    curve = read_curve(path)
+    curve = read(path)
     size = np.ptp(spline.sample(n=64), axis=0).max()
     assert curve.closed and len(curve.points) > 4 * len(spline)
     assert spline.distance_to(curve.points).max() < 1e-5 * size
     gaps = np.linalg.norm(np.diff(np.vstack([curve.points, curve.points[:1]]), axis=0), axis=1)
     assert gaps.sum() == pytest.approx(spline.total_length, rel=1e-4)  # all of the path, once round
     with pytest.raises(InputError, match="planar paths, not x y z points"):
-        read_curve(path, dim=3)
+        read(path, dim=3)
     assert main(["biarc", "-q", str(path), "-o", str(tmp_path / "b.csv")]) == 0

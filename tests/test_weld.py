@@ -14,7 +14,7 @@ import pytest
 
 import geomspline.weld as weld
 from geomspline.cli import main
-from geomspline.io import InputError
+from geomspline.formats import InputError
 from geomspline.weld import WeldStats, weld_gcode
 
 from drawings import NAMES

@@ -575,7 +575,7 @@ class HelixSpline(_Feature):
     @staticmethod
     def compute(curvature, torsion, length, segments, graded, lets, progress=None):
         from geomspline.helix import natural_helix
-        from geomspline.io import HelixSpec
+        from geomspline.specs import HelixSpec
         spec = HelixSpec(curvature, torsion, length, segments, let=lets, graded=graded)
         return natural_helix(spec.equations(), spec.length, spec.segments, spec.graded)
 

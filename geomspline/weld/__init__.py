@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..io import InputError
-from ..export.gcode import format_int
+from ..formats.gcode import format_int
+from ..validation import InputError
 from .fit import grbl_accepts, weld_run
 from .parse import PLANES, State, candidate, follow, follow_move, sets_motion_mode, uses_motion_mode
 
@@ -88,7 +88,7 @@ def weld_gcode(lines, tol, *, firmware="marlin", digits=None, min_radius=None, m
 
     Raises
     ------
-    geomspline.io.InputError
+    geomspline.validation.InputError
         A malformed motion line or binary data (naming FILE:LINE).
 
     Examples

@@ -80,7 +80,7 @@ def _stream(path, write):
                 stream.flush()
             stream.detach()
     elif write:
-        from ..export import atomic_path
+        from ..formats import atomic_path
 
         with atomic_path(path) as tmp, open(tmp, "w", encoding=_ENCODING, newline="") as stream:
             yield stream

@@ -2,7 +2,7 @@
 
 The run's vertices are joined by the longest certified arcs (``arcs.greedy_arcs``,
 within tol less a rounding allowance), then written by the G-code writer's own move
-rounding (``export.gcode.moves``: each centre on the output grid so that start and end
+rounding (``formats.gcode.moves``: each centre on the output grid so that start and end
 radii agree within one unit; the vertices are on the grid already).  The run is rewritten
 only when the arcs' certified deviation plus the writer's bound of the written path
 from them is within tol and every arc passes grbl's radius rule.  Every move ends on an
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..arcspline import ArcSpline
-from ..export.gcode import format_int, moves as rounded_moves
+from ..formats.gcode import format_int, moves as rounded_moves
 from .arcs import MAX_SWEEP, greedy_arcs
 
 _ALLOWANCES = (1.5, 3.0, 6.0)  # rounding allowances tried, in output units

@@ -13,23 +13,19 @@ with a message) forgets the position until absolute moves give it again.
 import re
 from dataclasses import dataclass, field
 
-from ..io import InputError
+from ..formats.gcode import COMMENT, NUMBER, PLANES, WORD, words
+from ..validation import InputError
 
-_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)"
-_WORD = re.compile(rf"\s*([A-Za-z])\s*({_NUMBER})")
-_COMMENT = re.compile(r"\([^)]*\)|;.*$")
-_CANDIDATE = re.compile(rf"\s*[Gg]0*1(?![\d.])(?:\s*[XYZEFxyzef]\s*{_NUMBER})+\s*")
-_CONTINUATION = re.compile(rf"(?:\s*[XYZEFxyzef]\s*{_NUMBER})+\s*")  # a G1 in the modal motion G1
+_CANDIDATE = re.compile(rf"\s*[Gg]0*1(?![\d.])(?:\s*[XYZEFxyzef]\s*{NUMBER})+\s*")
+_CONTINUATION = re.compile(rf"(?:\s*[XYZEFxyzef]\s*{NUMBER})+\s*")  # a G1 in the modal motion G1
 _AXIS_WORD = re.compile(r"[XYZABCUVWxyzabcuvw]\s*[-+.\d\[#]")
-_G_WORD = re.compile(rf"[Gg]\s*({_NUMBER})")
+_G_WORD = re.compile(rf"[Gg]\s*({NUMBER})")
 _MESSAGE = re.compile(r"^\s*[Mm]\d+(?![\d.])")  # M117 Hello and the like: no motion
 _MOTION_WORD = re.compile(r"^\s*(?:[Nn]\d+\s*)?[Gg]0*[0-3](?![\d.])")
 # G codes that leave the position as it was in program coordinates
 _MODAL = {4, 17, 18, 19, 20, 21, 40, 49, 61, 61.1, 64, 80, 90, 91, 90.1, 91.1, 93, 94, 95}
 _MOTION_GROUP = {0, 1, 2, 3, 33, 33.1}
 AXES = "XYZE"
-# per plane: the arc's first and second axis, the helix axis, the centre words (as G-code maps them)
-PLANES = {17: ("X", "Y", "Z", "I", "J"), 18: ("Z", "X", "Y", "K", "I"), 19: ("Y", "Z", "X", "J", "K")}
 
 
 @dataclass
@@ -70,7 +66,7 @@ def candidate(code, motion=1):
     if not (_CANDIDATE.fullmatch(code) or motion == 1 and _CONTINUATION.fullmatch(code)):
         return None
     words, decimals = {}, {}
-    for letter, number in _WORD.findall(code)[code.lstrip()[:1] in "Gg":]:
+    for letter, number in WORD.findall(code)[code.lstrip()[:1] in "Gg":]:
         letter = letter.upper()
         if letter in words:
             return None  # a repeated word: left to ``follow``, which reports it
@@ -86,7 +82,7 @@ def candidate(code, motion=1):
 def uses_motion_mode(code):
     """Whether a line moves in the modal motion mode: axis words and no G word but modal
     ones (units, plane, distance and feed modes) or G53."""
-    code = _COMMENT.sub(" ", code)
+    code = COMMENT.sub(" ", code)
     if not _AXIS_WORD.search(code):
         return False
     return all(round(float(g), 1) in _MODAL or round(float(g), 1) == 53 for g in _G_WORD.findall(code))
@@ -95,7 +91,7 @@ def uses_motion_mode(code):
 def sets_motion_mode(code):
     """Whether a line names a motion mode (G0-G3, G33, G38.n, G73-G89: modal group 1)."""
     return any(round(float(g), 1) in _MOTION_GROUP or 38 <= float(g) < 39 or 73 <= float(g) <= 89
-               for g in _G_WORD.findall(_COMMENT.sub(" ", code)))
+               for g in _G_WORD.findall(COMMENT.sub(" ", code)))
 
 
 def follow_move(state, move):
@@ -106,30 +102,16 @@ def follow_move(state, move):
     _advance(state, move.words)
 
 
-def _words(code):
-    """(letter, value) pairs of a line of plain words, or None when it holds anything else."""
-    code = _COMMENT.sub(" ", code)
-    pairs, end = [], 0
-    for m in _WORD.finditer(code):
-        if code[end:m.start()].strip():
-            return None
-        pairs.append((m.group(1).upper(), float(m.group(2))))
-        end = m.end()
-    if code[end:].strip():
-        return None
-    return pairs
-
-
 def follow(state, code, where):
     """Update ``state`` by one line's code (newline stripped); ``where`` = (file, line)
     for errors.  A malformed motion line is an InputError naming FILE:LINE."""
-    pairs = _words(code)
+    pairs = words(code)
     if pairs is None:
-        if _MOTION_WORD.match(_COMMENT.sub(" ", code)) and not re.search(r"[#\[<=*]", code):
+        if _MOTION_WORD.match(COMMENT.sub(" ", code)) and not re.search(r"[#\[<=*]", code):
             raise InputError(where[0], f"cannot read this motion line: {code.strip()!r}", where[1])
         if not _MESSAGE.match(code):
             state.pos = dict.fromkeys(AXES)  # an expression, a macro, a checksum: position unknown
-            _modes_of_expression(state, _COMMENT.sub(" ", code))
+            _modes_of_expression(state, COMMENT.sub(" ", code))
         return
     seen, gs, ms = {}, [], []
     for letter, value in pairs:
@@ -166,7 +148,7 @@ def _modes_of_expression(state, code):
     """The motion mode and feed of a line with expressions: its plain G0-G3 and F words,
     else unknown where a G or an F word is an expression (named parameters left out)."""
     code = re.sub(r"#<[^>]*>", " ", code)
-    for letter, _, value in re.findall(rf"([GgFf])\s*(({_NUMBER})|[\[#])", code):
+    for letter, _, value in re.findall(rf"([GgFf])\s*(({NUMBER})|[\[#])", code):
         if letter in "Ff":
             state.feed = float(value) if value else None
         elif not value or sets_motion_mode(f"G{value}"):

@@ -1,10 +1,11 @@
-"""STEP and BREP export: arc and helix splines as one wire each (a face too when asked), and any
-shape (build123d, CadQuery or a raw OCP TopoDS_Shape) as it is."""
+"""STEP and BREP out: arc and helix splines as one wire each (a face too when asked),
+and any shape (build123d, CadQuery or a raw OCP TopoDS_Shape) as it is.  No reader:
+build123d, CadQuery and FreeCAD read these files back."""
 
 import re
 
 from ..cad.occ import topods
-from . import as_splines, atomic_path
+from .files import as_splines, atomic_path
 
 _STEP_UNITS = {"mm": "MM", "inch": "IN"}
 

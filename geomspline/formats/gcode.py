@@ -1,6 +1,8 @@
-"""G-code export of arc splines: programs that LinuxCNC and grbl run as they are.
+"""G-code: feed moves in (G1/G2/G3 with I/J/K or R, one ArcSpline per run between
+rapid moves), programs out that LinuxCNC and grbl run as they are; the word and plane
+tables that the welder (``geomspline.weld``) reads programs with too.
 
-A program states its modes (plane G17/G18/G19, units G21/G20, absolute G90, feed per
+The writer's program states its modes (plane G17/G18/G19, units G21/G20, absolute G90, feed per
 minute G94, incremental arc centres G91.1, no cutter or length compensation, no canned
 cycle), sets a feed before the first cut, goes with G0 to the start of each spline and
 then cuts it with G1/G2/G3 only -- corners too, so a laser never switches off inside a
@@ -18,19 +20,51 @@ move and returned; with ``tol`` the program is refused, or written with more dig
 unless that bound plus the spline's certified ``max_deviation`` is within ``tol``.
 """
 
+import re
 import warnings
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from ..validation import non_negative, shown
-from . import as_splines, write_text
+from ..arcspline import arc_spline_from_pieces
+from ..validation import InputError, non_negative, shown
+from .files import as_splines, write_text
+
+NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)"  # a G-code number: no exponent
+WORD = re.compile(rf"\s*([A-Za-z])\s*({NUMBER})")
+COMMENT = re.compile(r"\([^)]*\)|;.*$")
+#: per plane G17/G18/G19: the arc's first and second axis, the third axis, the centre words
+PLANES = {17: ("X", "Y", "Z", "I", "J"), 18: ("Z", "X", "Y", "K", "I"), 19: ("Y", "Z", "X", "J", "K")}
+#: the writer's plane names
+PLANE_NAMES = {"xy": 17, "zx": 18, "yz": 19}
+
+
+def words(code):
+    """(letter in upper case, value) pairs of a line of plain words, comments dropped,
+    or None when it holds anything else.
+
+    Examples
+    --------
+    >>> words("g1 X1.5 (cut) y-2 ; done"), words("G1 X[#1]")
+    ([('G', 1.0), ('X', 1.5), ('Y', -2.0)], None)
+    """
+    code = COMMENT.sub(" ", code)
+    pairs, end = [], 0
+    for m in WORD.finditer(code):
+        if code[end:m.start()].strip():
+            return None
+        pairs.append((m.group(1).upper(), float(m.group(2))))
+        end = m.end()
+    if code[end:].strip():
+        return None
+    return pairs
+
+
 
 _UNITS = {"mm": ("G21", 4, 3), "inch": ("G20", 5, 4)}  # word, default digits, fewest digits
 # LinuxCNC refuses arcs of radius below 0.00005 inch ("Zero-radius arc"): such arcs are G1
 _MIN_RADIUS = {"mm": 0.00005 * 25.4, "inch": 0.00005}
-_PLANES = {"xy": ("G17", "XY", "IJ"), "zx": ("G18", "ZX", "KI"), "yz": ("G19", "YZ", "JK")}
 _AXIS_ORDER = "XYZIJK"
 DEFAULT_FEED = {"mm": 500.0, "inch": 20.0}  # units per minute, used (with a warning) when no feed is given
 MAX_DIGITS = 9
@@ -250,8 +284,8 @@ def check_options(*, units="mm", feed=None, digits=None, plane="xy", laser=None,
     """
     if units not in _UNITS:
         raise ValueError(f"units must be one of {sorted(_UNITS)}, got {shown(units)}")
-    if plane not in _PLANES:
-        raise ValueError(f"plane must be one of {sorted(_PLANES)}, got {shown(plane)}")
+    if plane not in PLANE_NAMES:
+        raise ValueError(f"plane must be one of {sorted(PLANE_NAMES)}, got {shown(plane)}")
     if program_end not in ("M2", "M30"):
         raise ValueError(f"program_end must be 'M2' or 'M30', got {shown(program_end)}")
     if laser_mode not in ("M3", "M4"):
@@ -348,7 +382,9 @@ def gcode_program(splines, *, units="mm", feed=None, digits=None, plane="xy", la
 
 
 def _render(rounded, d, error, units, unit_word, feed, plane, laser, laser_mode, program_end, percent):
-    plane_word, axes, centre_axes = _PLANES[plane]
+    g = PLANE_NAMES[plane]
+    u, v, _, iu, iv = PLANES[g]
+    plane_word, axes, centre_axes = f"G{g}", u + v, iu + iv
     count = sum(int(m.moving.sum()) for m in rounded)
     arcs = sum(int(m.arc.sum()) for m in rounded)
     lines = ["%"] if percent else []
@@ -357,21 +393,21 @@ def _render(rounded, d, error, units, unit_word, feed, plane, laser, laser_mode,
               f"{plane_word} {unit_word} G90 G94 G91.1 G40 G49 G80",
               f"F{_number(feed, min(d, 3))}"]
 
-    def words(pairs):
+    def axis_words(pairs):
         return " ".join(f"{k}{v}" for k, v in sorted(pairs, key=lambda kv: _AXIS_ORDER.index(kv[0])))
 
     for vi, moving, arc, ccw, offsets, _ in rounded:
         text = np.array(format_int(vi.ravel().tolist(), d), dtype=object).reshape(vi.shape)
         off = np.array(format_int(offsets.ravel().tolist(), d), dtype=object).reshape(offsets.shape)
-        lines.append(f"G0 {words(zip(axes, text[0]))}")
+        lines.append(f"G0 {axis_words(zip(axes, text[0]))}")
         if laser is not None:
             lines.append(f"{laser_mode} S{_number(laser, 3)}")
         for i in np.flatnonzero(moving).tolist():
             end = list(zip(axes, text[i + 1]))
             if arc[i]:
-                lines.append(f"{'G3' if ccw[i] else 'G2'} {words(end + list(zip(centre_axes, off[i])))}")
+                lines.append(f"{'G3' if ccw[i] else 'G2'} {axis_words(end + list(zip(centre_axes, off[i])))}")
             else:
-                lines.append(f"G1 {words(end)}")
+                lines.append(f"G1 {axis_words(end)}")
         if laser is not None:
             lines.append("M5")
     lines.append(program_end)
@@ -428,3 +464,92 @@ def write_gcode(splines, path, **options):
     4
     """
     return write_text(path, gcode_program(splines, **options).text, encoding="ascii")
+
+
+# -- reading --------------------------------------------------------------------------------
+def read_arc_splines(path, corner_angle=1e-3):
+    """Feed moves of a G-code program as ArcSplines, one per run between rapid moves."""
+    state = {"plane": 17, "absolute": True, "ij_absolute": False, "motion": None}
+    pos = {"X": 0.0, "Y": 0.0, "Z": 0.0}
+    runs, pieces = [], []
+
+    def end_run():
+        nonlocal pieces
+        if pieces:
+            runs.append(pieces)
+        pieces = []
+
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            lines = f.read().splitlines()
+    except OSError as exc:
+        raise InputError(path, exc.strerror or str(exc)) from None
+    for number, raw in enumerate(lines, start=1):
+        if COMMENT.sub(" ", raw).strip().startswith("%"):
+            continue
+        pairs = words(raw)
+        if pairs is None:
+            raise InputError(path, f"not G-code: {WORD.sub('', COMMENT.sub(' ', raw)).strip()[:20]!r}", number)
+        values = {}
+        for letter, value in pairs:
+            if letter == "G":
+                g = value
+                if g in (0, 1, 2, 3):
+                    state["motion"] = int(g)
+                elif g in (17, 18, 19):
+                    end_run()
+                    state["plane"] = int(g)
+                elif g in (90, 91):
+                    state["absolute"] = g == 90
+                elif g in (90.1, 91.1):
+                    state["ij_absolute"] = g == 90.1
+                elif g in (2.5, 5.1, 41, 42, 41.1, 42.1, 81, 82, 83, 84, 85, 86, 87, 88, 89):
+                    raise InputError(path, f"G{value:g}: not a plain line or arc move", number)
+            elif letter in "XYZIJKRF":
+                values[letter] = value
+        u, v, third, iu, iv = PLANES[state["plane"]]
+        axes = {a for a in "XYZ" if a in values}
+        if not axes:
+            continue
+        new = dict(pos)
+        for a in axes:
+            new[a] = values[a] if state["absolute"] else pos[a] + values[a]
+        motion = state["motion"]
+        if motion is None:
+            raise InputError(path, "a move before any G0/G1/G2/G3", number)
+        p0, p1 = np.array([pos[u], pos[v]]), np.array([new[u], new[v]])
+        if motion == 0 or (new[third] != pos[third]):
+            if motion != 0 and np.any(p0 != p1):
+                raise InputError(path, f"a feed move along {third} and in the plane at once: not a planar path", number)
+            end_run()
+        elif motion == 1:
+            if np.any(p0 != p1):
+                pieces.append((p0, p1, (np.nan, np.nan), True))
+        else:
+            if "R" in values:
+                r = values["R"]
+                chord = p1 - p0
+                c2 = float(chord @ chord)
+                if c2 == 0 or 4 * r * r < c2 * (1 - 1e-9):
+                    raise InputError(path, f"R{r:g} is too small for the chord {np.sqrt(c2):.6g}", number)
+                h = np.sqrt(max(r * r - c2 / 4, 0.0))
+                left = np.array([-chord[1], chord[0]]) / np.sqrt(c2)
+                # G3 with R > 0 turns counter-clockwise the short way: centre on the left
+                side = (1 if motion == 3 else -1) * (1 if r > 0 else -1)
+                centre = (p0 + p1) / 2 + side * h * left
+            else:
+                off = np.array([values.get(iu, 0.0), values.get(iv, 0.0)])
+                centre = off if state["ij_absolute"] else p0 + off
+            pieces.append((p0, p1, centre, motion == 3))
+        pos = new
+    end_run()
+    out = []
+    for run in runs:
+        s0 = np.array([p[0] for p in run])
+        e0 = np.array([p[1] for p in run])
+        closed = len(run) > 1 and np.array_equal(e0[-1], s0[0])
+        out.append(arc_spline_from_pieces(s0, e0, [p[2] for p in run], [p[3] for p in run], closed=closed,
+                                          corner_angle=corner_angle, name="program"))
+    if not out:
+        raise InputError(path, "no feed moves (G1/G2/G3) in the program")
+    return out
