@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .console import Progress, SpringSummary, Summary, UserError, fair_curve, fairness_notes, sample_on_grid, surface_face
+from .console import (Progress, SpringSummary, Summary, UserError, fair_curve, fairness_notes, need_ocp, sample_on_grid,
+                      surface_face)
 from .formats import ARC_FILES, GCODE_SUFFIXES, WRITE_FORMATS, InputError, read, read_points, write, write_points
 from .specs import MAX_SEGMENTS, HelixSpec, load_helix_spec, load_spring_spec
 from .options import KG_PER_M3, OPTIONS, cli_kwargs, option
@@ -36,15 +37,6 @@ def _suffix(path, allowed, what):
     return ext
 
 
-def _need_build123d(what):
-    """STEP and BREP need the build123d extra's OCP kernel, not build123d itself (whose
-    import takes seconds)."""
-    try:
-        import OCP  # noqa: F401
-    except ImportError as exc:
-        raise UserError(f"{what} needs OCP (pip install 'geomspline[build123d]'): {exc}") from None
-
-
 def write_spline(spline, path, *, chord_tol=None, feed=None, notes=None, **export):
     """``geomspline.formats.write`` with the command's checks: a known extension, OCP
     for STEP/BREP, and the note of a G-code program written without ``feed``."""
@@ -52,7 +44,7 @@ def write_spline(spline, path, *, chord_tol=None, feed=None, notes=None, **expor
     from .formats import FeedWarning
 
     if ext in (".step", ".stp", ".brep"):
-        _need_build123d(f"{ext} output")
+        need_ocp(f"{ext} output")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FeedWarning)
         write(spline, path, chord_tol=chord_tol, feed=feed, **export)
@@ -230,7 +222,7 @@ def cmd_helix(args):
         else:
             from .cad.occ import helix_spline_shape
 
-            _need_build123d(f"{ext} output")
+            need_ocp(f"{ext} output")
             write(helix_spline_shape(helix, spec.wire_radius), args.output)
         summary.outputs.append(args.output)
     if args.plot:
@@ -280,7 +272,7 @@ def cmd_spring(args):
         if path:
             _suffix(path, SHAPE_OUTPUTS, what)
             if Path(path).suffix.lower() != ".csv":
-                _need_build123d(f"{Path(path).suffix.lower()} output")
+                need_ocp(f"{Path(path).suffix.lower()} output")
     kwargs = _spring_from_args(args)
     start = time.perf_counter()
     with _geometry(args.spec):
@@ -369,7 +361,7 @@ def cmd_surface(args):
             if ext == ".csv":
                 write_points(args.output, sample_on_grid(interp, bounds, args.grid, quiet=args.quiet))
             else:
-                _need_build123d(f"{ext} output")
+                need_ocp(f"{ext} output")
                 face, deviation = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet,
                                                what=_surface_name(args))
                 write(face, args.output)

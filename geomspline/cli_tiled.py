@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .console import Progress, Summary, UserError
+from .console import Progress, Summary, UserError, need_ocp
 from .export.raster import RASTER_SUFFIXES
 from .formats import write, write_points
 
@@ -48,9 +48,7 @@ def cmd_surface_tiled(args):
         raise UserError(f"{args.output}: unknown output kind {ext!r} for a tiled surface; use one of "
                         f"{', '.join(TILED_OUTPUTS)}")
     if ext in (".step", ".stp", ".brep"):
-        from .cli import _need_build123d
-
-        _need_build123d(f"{ext} output")
+        need_ocp(f"{ext} output")
     las = args.input.lower().endswith(LAS_SUFFIXES)
     classes = None
     if las and args.classes != "all":

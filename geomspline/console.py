@@ -10,11 +10,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["UserError", "Progress", "Summary", "SpringSummary", "fair_curve", "fairness_notes", "Counted", "sample_on_grid",
-           "surface_face"]
+           "surface_face", "need_ocp"]
 
 
 class UserError(Exception):
     """A mistake of the user's (bad option, missing optional package): one line, status 2."""
+
+
+def need_ocp(what):
+    """UserError unless OCP imports: STEP and BREP need the build123d extra's OCP kernel,
+    not build123d itself (whose import takes seconds)."""
+    try:
+        import OCP  # noqa: F401
+    except ImportError as exc:
+        raise UserError(f"{what} needs OCP (pip install 'geomspline[build123d]'): {exc}") from None
 
 
 class Progress:
