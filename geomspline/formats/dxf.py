@@ -374,7 +374,10 @@ def _chain_pieces(chain):
         s0, e0, c0, w0, _, _ = _pieces(e)
         if reverse:
             s0, e0, w0 = e0, s0, [not w0[0]]
-        starts, ends, centres, ccw = starts + s0, ends + e0, centres + c0, ccw + w0
+        starts += s0
+        ends += e0
+        centres += c0
+        ccw += w0
     return starts, ends, centres, ccw
 
 
