@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .console import Progress, Summary, UserError
+from .console import Progress, Summary, UserError, need_ocp
 from .export.raster import RASTER_SUFFIXES
-from .io import write_points
+from .formats import write, write_points
 
 __all__ = ["cmd_surface_tiled", "TILED_OUTPUTS"]
 
@@ -57,9 +57,7 @@ def cmd_surface_tiled(args):
         raise UserError(f"{args.output}: unknown output kind {ext!r} for a tiled surface; use one of "
                         f"{', '.join(TILED_OUTPUTS)}")
     if ext in (".step", ".stp", ".brep"):
-        from .cli import _need_build123d
-
-        _need_build123d(f"{ext} output")
+        need_ocp(f"{ext} output")
     las = args.input.lower().endswith(LAS_SUFFIXES)
     classes = None
     if las and args.classes != "all":
@@ -83,10 +81,9 @@ def cmd_surface_tiled(args):
             nx, ny = args.grid
             if ext in (".step", ".stp", ".brep"):
                 from .cad.occ import fit_faces
-                from .export import write_shape
 
                 fits = surface.faces(args.tol)
-                write_shape(fit_faces(fits), args.output)
+                write(fit_faces(fits), args.output)
                 notes.append(f"{len(fits)} B-spline faces, each within {max(f.deviation for f in fits):.3g} "
                              f"of the surface, neighbours within {args.tol:g} of each other")
                 summary.outputs.append(args.output)
