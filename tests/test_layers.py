@@ -1,6 +1,6 @@
 """The layers as the import statements of the source draw them (read with ``ast``, every
 import counted, also those inside functions; only ``if TYPE_CHECKING:`` blocks left out):
-no circle through the CAD adapters or the FreeCAD workbench, and the workbench's document
+no import circle anywhere in the package or the FreeCAD workbench, and the workbench's document
 objects reach no GUI code, so ``freecadcmd`` loads them without FreeCADGui."""
 
 import ast
@@ -64,8 +64,8 @@ def test_the_graph_is_read():
     assert "freecad.geomspline.gui.viewprovider" in GRAPH["freecad.geomspline.make"]
 
 
-def test_no_import_circle_through_the_adapters_or_the_workbench():
-    circles = sorted(m for m in GRAPH if m.startswith(("geomspline.cad", "freecad.")) and m in _reach(m))
+def test_no_import_circle_anywhere():
+    circles = sorted(m for m in GRAPH if m.startswith(("geomspline", "freecad.")) and m in _reach(m))
     assert circles == []
 
 
