@@ -318,6 +318,11 @@ def sweep_helix_spline(helix, profile):
     -------
     OCP.TopoDS.TopoDS_Solid
     """
+    return sweep_frenet(helix_spline_wire(helix), _start_profile(helix, profile))
+
+
+def _start_profile(helix, profile):
+    """The profile's face carried to the start of ``helix`` (x -> N, y -> B, z -> T)."""
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
     from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Trsf
@@ -335,7 +340,7 @@ def sweep_helix_spline(helix, profile):
     t, n, _ = np.asarray(helix.frames[0], float)
     trsf = gp_Trsf()
     trsf.SetTransformation(gp_Ax3(gp_Pnt(*helix.start_points[0]), gp_Dir(*t), gp_Dir(*n)), gp_Ax3())
-    return sweep_frenet(helix_spline_wire(helix), face.Moved(TopLoc_Location(trsf)))
+    return face.Moved(TopLoc_Location(trsf))
 
 
 def circle_wire(radius):
@@ -389,17 +394,27 @@ def _profile_face(profile):
     return planar_face(maker.Wire())
 
 
-def sweep_frenet(spine, profile):
-    """Solid swept by a planar face along a wire with a Frenet frame."""
-    from OCP.BRepCheck import BRepCheck_Analyzer
+def frenet_pipe(spine, profile):
+    """The built ``BRepOffsetAPI_MakePipe`` of a planar face along a wire, Frenet frame
+    (its ``Pipe()`` maps spine edges to faces)."""
     from OCP.BRepOffsetAPI import BRepOffsetAPI_MakePipe
     from OCP.GeomFill import GeomFill_Trihedron
 
     pipe = BRepOffsetAPI_MakePipe(spine, profile, GeomFill_Trihedron.GeomFill_IsFrenet, False)
     pipe.Build()
-    if not pipe.IsDone() or not BRepCheck_Analyzer(pipe.Shape()).IsValid():
+    if not pipe.IsDone():
         raise ValueError("OCCT could not sweep the profile along the spine")
-    return pipe.Shape()
+    return pipe
+
+
+def sweep_frenet(spine, profile):
+    """Solid swept by a planar face along a wire with a Frenet frame."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+
+    shape = frenet_pipe(spine, profile).Shape()
+    if not BRepCheck_Analyzer(shape).IsValid():
+        raise ValueError("OCCT could not sweep the profile along the spine")
+    return shape
 
 
 def greville(t, degree=3):
@@ -542,36 +557,20 @@ def fit_faces(fits):
     return compound
 
 
-def _shape_list(*shapes):
-    from OCP.TopTools import TopTools_ListOfShape
-
-    out = TopTools_ListOfShape()
-    for shape in shapes:
-        out.Append(shape)
-    return out
-
-
 def spring_solid(spring):
     """``TopoDS_Solid`` of a ``geomspline.springs.Spring``: a circle of the wire diameter
     swept along the centreline (Frenet), ground flat at z = 0 and z = free length when
-    the ends are ground (a common with the slab between the two planes)."""
-    from OCP.BRepAlgoAPI import BRepAlgoAPI_Common
+    the ends are ground (``occ_grind``: only the end pieces of the tube are cut)."""
     from OCP.BRepCheck import BRepCheck_Analyzer
-    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
-    from OCP.gp import gp_Pnt
-    from OCP.TopAbs import TopAbs_SOLID
 
-    solid = helix_spline_shape(spring.centerline, 0.5 * spring.wire_diameter)
-    if spring.ends != "closed_ground":
-        return solid
-    reach = spring.mean_diameter + 2 * spring.wire_diameter
-    box = BRepPrimAPI_MakeBox(gp_Pnt(-reach, -reach, 0.0), 2 * reach, 2 * reach, spring.free_length).Shape()
-    common = BRepAlgoAPI_Common()
-    common.SetArguments(_shape_list(solid))
-    common.SetTools(_shape_list(box))
-    common.SetUseOBB(True)
-    common.Build()
-    solids = _subshapes(common.Shape(), TopAbs_SOLID) if common.IsDone() else []
-    if len(solids) != 1 or not BRepCheck_Analyzer(solids[0]).IsValid():
-        raise ValueError(f"OCCT could not grind the spring's ends ({len(solids)} solids)")
-    return solids[0]
+    from .occ_grind import end_turns, ground_pipe
+
+    helix, radius, ground = spring.centerline, 0.5 * spring.wire_diameter, spring.ends == "closed_ground"
+    turns = helix_edge_turns(helix)
+    helix = helix.subdivided(end_turns(helix, radius, spring.free_length, turns) if ground else turns)
+    spine = helix_spline_wire(helix)  # one edge a segment
+    pipe = frenet_pipe(spine, _start_profile(helix, circle_wire(radius)))
+    solid = ground_pipe(pipe, spine, helix, radius, spring.free_length) if ground else pipe.Shape()
+    if not BRepCheck_Analyzer(solid).IsValid():
+        raise ValueError("OCCT could not " + ("grind the spring's ends" if ground else "sweep the spring's wire"))
+    return solid
