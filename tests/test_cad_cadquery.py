@@ -136,6 +136,15 @@ def test_thin_plate_surface_face():
         assert surface.Value(u, v).Z() == pytest.approx(float(tps(np.array([[u, v]]))[0]), abs=1e-3)
 
 
+def volume(solid):
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(solid.wrapped, props, 1e-9)
+    return props.Mass()
+
+
 def test_compression_spring_on_a_plate_and_at_points():
     D, d, L0 = 20.0, 2.0, 30.0
     alone = cq.Workplane("XY").compressionSpring(D, d, L0, 4, tol=1e-6, combine=False).val()
@@ -153,8 +162,8 @@ def test_compression_spring_on_a_plate_and_at_points():
     plate = cq.Workplane("XY").box(40, 40, 5, centered=(True, True, False))
     fused = plate.faces(">Z").workplane().compressionSpring(D, d, L0, 4, tol=1e-6)
     assert len(fused.solids().vals()) == 1 and fused.val().isValid()
-    # (OCCT's default volume integration is good to ~1e-4 on the swept faces)
-    assert fused.val().Volume() == pytest.approx(40 * 40 * 5 + alone.Volume(), abs=2e-4 * alone.Volume())
+    # (OCCT's default volume integration is good to ~1e-3 on the swept faces: integrated to 1e-9)
+    assert volume(fused.val()) == pytest.approx(40 * 40 * 5 + volume(alone), rel=1e-7)
     tops = [f.Center().z for f in fused.val().Faces() if f.geomType() == "PLANE" and abs(f.normalAt().z) > 1 - 1e-12]
     assert max(tops) == pytest.approx(5 + L0, abs=1e-9)  # (OCCT's boxes of the pipe faces are loose in z)
     # one spring at each point on the stack, in workplane coordinates

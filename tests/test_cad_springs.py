@@ -18,7 +18,22 @@ def ground():
     return gb.CompressionSpring(D, d, L0, NA, tol=1e-6)
 
 
-def test_ground_spring_is_one_valid_solid_with_flat_ends_at_zero_and_free_length(ground):
+def mass(part):
+    """Volume properties integrated to 1e-9 (OCCT's default is good to about 1e-4 on the
+    pipe faces and moves with the faces' layout)."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(part.wrapped, props, 1e-9)
+    return props
+
+
+def volume(part):
+    return mass(part).Mass()
+
+
+def check_ground(ground, D):
     assert ground.is_valid and len(ground.solids()) == 1
     planes = [f for f in ground.faces() if f.geom_type == bd.GeomType.PLANE]
     ends = [f for f in planes if abs(f.normal_at().Z) > 1 - 1e-12]  # normal to the axis
@@ -39,7 +54,17 @@ def test_ground_spring_is_one_valid_solid_with_flat_ends_at_zero_and_free_length
     assert ground.centerline.length == pytest.approx(ground.spring.wire_length, rel=1e-9)
     # the wire's volume, less the ground-off parts (a bit under half the wire for half a turn per end)
     full = np.pi * d * d / 4 * ground.spring.wire_length
-    assert full - 2 * np.pi * d * d / 8 * np.pi * D / 2 < ground.volume < full
+    assert full - 2 * np.pi * d * d / 8 * np.pi * D / 2 < volume(ground) < full
+
+
+def test_ground_spring_is_one_valid_solid_with_flat_ends_at_zero_and_free_length(ground):
+    check_ground(ground, D)
+
+
+def test_wide_ground_spring_is_ground_too():
+    # D/d = 20: OCCT's common of a whole end coil with the slab left the flat INTERNAL, in a
+    # shell of its own, and the coil unground below z = 0 (a valid solid, 1.4 % too large)
+    check_ground(gb.CompressionSpring(2 * D, d, L0, NA), 2 * D)
 
 
 def test_builder_and_algebra_mode_agree(ground):
@@ -47,10 +72,10 @@ def test_builder_and_algebra_mode_agree(ground):
         with bd.Locations((40, 0, 0)):
             gb.CompressionSpring(D, d, L0, NA, tol=1e-6)
     assert part.part.is_valid
-    assert part.part.volume == pytest.approx(ground.volume, rel=1e-9)
-    assert part.part.center().X == pytest.approx(ground.center().X + 40, abs=1e-6)
+    assert volume(part.part) == pytest.approx(volume(ground), rel=1e-7)  # integration: ~1e-8 apart
+    assert mass(part.part).CentreOfMass().X() == pytest.approx(mass(ground).CentreOfMass().X() + 40, abs=1e-6)
     moved = bd.Pos(40, 0, 0) * ground
-    assert moved.volume == pytest.approx(part.part.volume, rel=1e-9)
+    assert volume(moved) == pytest.approx(volume(part.part), rel=1e-7)
 
 
 def test_left_handed_open_spring_is_the_mirror_image():
