@@ -14,14 +14,15 @@
    pitch swept with ``makePipeShell`` (Frenet, plain ends): time, validity, distance
    from the cylinder.
 
-Times are the best of three runs on each side (``benchmarks.timing.best_of``; a first
-run also pays for importing OCP's modules), the FreeCAD side's inside freecadcmd.
+Times are the best of three runs on each side (``benchmarks.timing.best_times``; a first
+run also pays for importing OCP's modules), the FreeCAD side's inside freecadcmd; the
+process CPU times beside them (the machine is shared: wall time moves with its load).
 """
 
 import numpy as np
 
 from benchmarks.freecad_job import run_in_freecad
-from benchmarks.timing import best_of
+from benchmarks.timing import best_times
 
 D, d, L0, NA = 20.0, 2.0, 50.0, 6
 
@@ -34,15 +35,16 @@ sys.path.insert(0, job["root"])
 freecad.__path__.append(os.path.join(job["root"], "freecad"))   # this checkout's workbench
 from freecad.geomspline.shapes import spring_solid
 from geomspline.springs import compression_spring
-ours = []
+ours, ours_cpu = [], []
 for _ in range(3):
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     spring = compression_spring(*job["spring"])
     ground = spring_solid(spring)
     ours.append(time.perf_counter() - t)
-elapsed = []
+    ours_cpu.append(time.process_time() - c)
+elapsed, cpu = [], []
 for _ in range(3):
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     helix = Part.makeHelix(job["pitch"], job["height"], job["radius"])
     wire = Part.Wire(helix.Edges)
     edge = helix.Edges[0]
@@ -50,12 +52,13 @@ for _ in range(3):
                                        edge.tangentAt(edge.FirstParameter)))
     solid = wire.makePipeShell([circle], True, True)
     elapsed.append(time.perf_counter() - t)
+    cpu.append(time.process_time() - c)
 worst = 0.0
 for e in wire.Edges:
     for i in range(41):
         p = e.valueAt(e.FirstParameter + (e.LastParameter - e.FirstParameter) * i / 40)
         worst = max(worst, abs(math.hypot(p.x, p.y) - job["radius"]))
-json.dump(dict(seconds=min(elapsed), valid=solid.isValid(), solids=len(solid.Solids), radial=worst,
+json.dump(dict(seconds=min(elapsed), cpu=min(cpu), ours_cpu=min(ours_cpu), valid=solid.isValid(), solids=len(solid.Solids), radial=worst,
                edges=len(wire.Edges), ours=min(ours), ours_valid=ground.isValid(), ours_solids=len(ground.Solids),
                version=".".join(FreeCAD.Version()[:3])), open(os.environ["GEOMSPLINE_BENCH_OUT"], "w"))
 """
@@ -66,9 +69,13 @@ def edge_points(wire, per_edge=20):
 
 
 def timed(fn):
-    """(best of three wall times, the result of the last run)."""
+    """(best of three wall times, CPU times, the result of the last run)."""
     out = []
-    return best_of(lambda: out.append(fn())), out[-1]
+    return (*best_times(lambda: out.append(fn())), out[-1])
+
+
+def cpu_ratio(ours_cpu, base_cpu):
+    return dict(ours_cpu_s=ours_cpu, baseline_cpu_s=base_cpu, cpu_ratio=ours_cpu / base_cpu)
 
 
 def ground_spring():
@@ -76,7 +83,7 @@ def ground_spring():
 
     from geomspline.cad.build123d import CompressionSpring
 
-    ours_s, spring = timed(lambda: CompressionSpring(D, d, L0, NA))
+    ours_s, ours_cpu, spring = timed(lambda: CompressionSpring(D, d, L0, NA))
     ours_dev = np.abs(np.hypot(*edge_points(spring.centerline)[:, :2].T) - D / 2).max()
     pitch = float(spring.spring.pitch(spring.spring.total_coils / 2))
 
@@ -85,14 +92,14 @@ def ground_spring():
         start = bd.Plane(origin=helix.position_at(0), z_dir=helix.tangent_at(0))
         return helix, bd.sweep(start * bd.Circle(d / 2), path=helix, is_frenet=True)
 
-    base_s, (helix, swept) = timed(baseline)
+    base_s, base_cpu, (helix, swept) = timed(baseline)
     base_dev = np.abs(np.hypot(*edge_points(bd.Wire([helix]))[:, :2].T) - D / 2).max()
     return dict(workload=f"closed-and-ground spring (D {D:g}, d {d:g}, L0 {L0:g}, n_a {NA}), build123d solid, vs "
                          "build123d Helix + Frenet sweep (one pitch, plain ends)",
                 ours_s=ours_s, baseline_s=base_s, ratio=ours_s / base_s, target="<= 10x",
                 ours_valid=spring.is_valid, ours_edges=len(spring.centerline.edges()),
                 ours_cylinder_dev_over_D=ours_dev / D, base_valid=swept.is_valid,
-                base_cylinder_dev_over_D=base_dev / D, base_solids=len(swept.solids()))
+                base_cylinder_dev_over_D=base_dev / D, base_solids=len(swept.solids()), **cpu_ratio(ours_cpu, base_cpu))
 
 
 def variable_spring():
@@ -101,7 +108,7 @@ def variable_spring():
     from geomspline.cad.build123d import CompressionSpring
 
     shape = lambda u: 1 + np.sin(np.pi * u)  # noqa: E731
-    ours_s, spring = timed(lambda: CompressionSpring(D, d, 70.0, NA, ends="closed", pitch=shape))
+    ours_s, ours_cpu, spring = timed(lambda: CompressionSpring(D, d, 70.0, NA, ends="closed", pitch=shape))
     design = spring.spring._design
 
     def design_gap(points):
@@ -117,13 +124,14 @@ def variable_spring():
         start = bd.Plane(origin=path.position_at(0), z_dir=path.tangent_at(0))
         return path, bd.sweep(start * bd.Circle(d / 2), path=path, is_frenet=True)
 
-    base_s, (path, swept) = timed(baseline)
+    base_s, base_cpu, (path, swept) = timed(baseline)
     base_gap = design_gap(np.array([tuple(path.position_at(u)) for u in np.linspace(0, 1, 4001)]))
     return dict(workload="variable-pitch spring (1 + sin(pi u), closed ends), ours vs a B-spline through "
                          "40 points a turn of the same design + Frenet sweep",
                 ours_s=ours_s, baseline_s=base_s, ratio=ours_s / base_s, target="<= 10x",
                 ours_valid=spring.is_valid, ours_height_error_over_D=ours_gap / D,
-                base_valid=swept.is_valid, base_solids=len(swept.solids()), base_height_error_over_D=base_gap / D)
+                base_valid=swept.is_valid, base_solids=len(swept.solids()), base_height_error_over_D=base_gap / D,
+                **cpu_ratio(ours_cpu, base_cpu))
 
 
 def freecad_helix():
@@ -142,7 +150,8 @@ def freecad_helix():
                          "workbench's spring_solid) vs Part.makeHelix + makePipeShell (Frenet; one pitch, plain ends)",
                 ours_s=out["ours"], baseline_s=out["seconds"], ratio=out["ours"] / out["seconds"], target="<= 10x",
                 ours_valid=out["ours_valid"], ours_solids=out["ours_solids"], base_valid=out["valid"],
-                base_solids=out["solids"], base_cylinder_dev_over_D=out["radial"] / D, base_edges=out["edges"])
+                base_solids=out["solids"], base_cylinder_dev_over_D=out["radial"] / D, base_edges=out["edges"],
+                **cpu_ratio(out["ours_cpu"], out["cpu"]))
 
 
 def run():

@@ -32,7 +32,7 @@ from scipy.optimize import brentq, minimize_scalar
 from .helix import HelixSpline, helix_spline
 from .validation import positive, shown
 
-__all__ = ["Spring", "SpringWarning", "compression_spring", "mirrored", "pitch_shape", "touching_pitch"]
+__all__ = ["Spring", "SpringWarning", "compression_spring", "ground_ends", "mirrored", "pitch_shape", "touching_pitch"]
 
 ENDS = ("closed_ground", "closed", "open")
 NEAR_TOUCH = 0.1  # active coils closer than this share of d to touching: a warning
@@ -578,3 +578,31 @@ def mirrored(h):
     frames = h.frames * m
     frames[:, 2] *= -1
     return HelixSpline(h.breaks, h.curvatures, -h.torsions, h.start_points * m, frames)
+
+
+GRIND_TURN = 0.5 * np.pi  # the end segments a grind cuts, cut in quarter turns first
+
+
+def ground_ends(helix, radius, height, max_turn=np.inf):
+    """``helix`` (a centreline, z rising) for grinding at z = 0 and z = ``height``: the
+    segments whose wire of ``radius`` may reach past a plane cut into quarter turns
+    (``GRIND_TURN``; OCCT's common of a whole end coil with the slab left the ground flat
+    INTERNAL and the coil unground from D/d = 15 on), other segments into ``max_turn``
+    radians.  Returns (helix, low, high): segments 0..low-1 and high.. reach the planes.
+
+    Examples
+    --------
+    >>> s = compression_spring(20.0, 2.0, 50.0, 6)
+    >>> h, low, high = ground_ends(s.centerline, 1.0, 50.0)
+    >>> len(s.centerline), len(h), low, len(h) - high
+    (115, 122, 3, 3)
+    """
+    def reach(h):
+        z = np.append(h.start_points[:, 2], h.evaluate(h.total_length)[2])
+        margin = 1.001 * radius  # the wire of a segment lies within radius of it in z
+        return z[:-1] < margin, z[1:] > height - margin
+
+    below, above = reach(helix)
+    helix = helix.subdivided(np.where(below | above, np.minimum(max_turn, GRIND_TURN), max_turn))
+    below, above = reach(helix)
+    return helix, int(below.sum()), len(helix) - int(above.sum())

@@ -563,14 +563,16 @@ def spring_solid(spring):
     the ends are ground (``occ_grind``: only the end pieces of the tube are cut)."""
     from OCP.BRepCheck import BRepCheck_Analyzer
 
-    from .occ_grind import end_turns, ground_pipe
+    from ..springs import ground_ends
+    from .occ_grind import ground_pipe
 
     helix, radius, ground = spring.centerline, 0.5 * spring.wire_diameter, spring.ends == "closed_ground"
-    turns = helix_edge_turns(helix)
-    helix = helix.subdivided(end_turns(helix, radius, spring.free_length, turns) if ground else turns)
-    spine = helix_spline_wire(helix)  # one edge a segment
+    if ground:
+        helix, low, high = ground_ends(helix, radius, spring.free_length, helix_edge_turns(helix))
+    helix = helix.subdivided(helix_edge_turns(helix))  # one edge a segment
+    spine = helix_spline_wire(helix)
     pipe = frenet_pipe(spine, _start_profile(helix, circle_wire(radius)))
-    solid = ground_pipe(pipe, spine, helix, radius, spring.free_length) if ground else pipe.Shape()
+    solid = ground_pipe(pipe, spine, helix, low, high, spring.free_length) if ground else pipe.Shape()
     if not BRepCheck_Analyzer(solid).IsValid():
         raise ValueError("OCCT could not " + ("grind the spring's ends" if ground else "sweep the spring's wire"))
     return solid

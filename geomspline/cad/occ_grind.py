@@ -14,22 +14,6 @@ import numpy as np
 from .occ import _subshapes
 
 
-END_TURN = 0.5 * np.pi  # the segments the planes cut are cut in quarter turns: OCCT's common of a
-# whole end coil left the ground flat INTERNAL and the tube unground from D/d = 15 on
-
-
-def _heights(helix):
-    return np.append(helix.start_points[:, 2], helix.evaluate(helix.total_length)[2])
-
-
-def end_turns(helix, radius, height, max_turn):
-    """``max_turn`` (one per segment, for ``HelixSpline.subdivided``) with ``END_TURN``
-    on the segments whose tube may cross z = 0 or z = ``height``."""
-    z = _heights(helix)
-    ends = (z[:-1] < 1.001 * radius) | (z[1:] > height - 1.001 * radius)
-    return np.where(ends, np.minimum(max_turn, END_TURN), max_turn)
-
-
 def _shape_list(*shapes):
     from OCP.TopTools import TopTools_ListOfShape
 
@@ -105,9 +89,10 @@ def _cut(faces, cap, slab, height):
     return kept
 
 
-def ground_pipe(pipe, spine, helix, radius, height):
-    """The solid of ``pipe`` (a tube of ``radius`` swept along ``spine``, the wire of
-    ``helix``, one edge a segment, z rising) between the planes z = 0 and z = ``height``."""
+def ground_pipe(pipe, spine, helix, low, high, height):
+    """The solid of ``pipe`` (a tube swept along ``spine``, the wire of ``helix``, one edge
+    a segment, z rising) between the planes z = 0 and z = ``height``, which only segments
+    0..low-1 and high.. reach (``geomspline.springs.ground_ends``)."""
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
     from OCP.BRepTools import BRepTools_WireExplorer
     from OCP.gp import gp_Pnt
@@ -135,11 +120,7 @@ def ground_pipe(pipe, spine, helix, radius, height):
         raise ValueError(f"the spine has {len(edges)} edges for {len(helix)} segments")
     faces = [own(fill.Face(TopoDS.Edge_s(e), profile)) for e in edges]
     first, last = (own(TopoDS.Face_s(_subshapes(s, TopAbs_FACE)[0])) for s in (pipe.FirstShape(), pipe.LastShape()))
-    z = _heights(helix)
-    margin = 1.001 * radius  # the tube of a segment lies within radius of it in z
-    low = int(np.searchsorted(z[:-1], margin))  # segments 0 .. low-1 start below margin: they may cross 0
-    high = int(np.searchsorted(z[1:], height - margin, side="right"))  # high .. end above height - margin
-    reach = 2.0 * float(np.max(np.abs(helix.start_points[:, :2]))) + 4.0 * radius
+    reach = 2.0 * float(np.max(np.hypot(*helix.start_points[:, :2].T)))  # > R + r: d < D
     slab = BRepPrimAPI_MakeBox(gp_Pnt(-reach, -reach, 0.0), 2 * reach, 2 * reach, height).Shape()
     if low > high:  # the pieces would overlap: grind the whole tube
         return _solid(_cut([first, *faces, last], None, slab, height))
