@@ -91,25 +91,63 @@ def helix_spline_wire(helix):
 
 def spring_solid(spring):
     """Solid of a ``geomspline.springs.Spring``: a circle of the wire diameter swept along
-    its centreline, ground flat at z = 0 and z = free length when the ends are ground (the
-    common with the slab between the two planes).  ``makePipe``, not ``makePipeShell``:
-    FreeCAD 0.20's common of the latter's tube with the slab is empty once D/d >= 15 (a
-    circle gives the same tube with any trihedron).  A left-handed spring is the mirror
-    image of the right-handed one: FreeCAD 0.20 leaves material below z = 0 when it grinds
-    a left-handed tube."""
-    from geomspline.springs import mirrored
+    its centreline, ground flat at z = 0 and z = free length when the ends are ground
+    (``_ground``).  ``makePipe``, not ``makePipeShell``: FreeCAD 0.20's common of the
+    latter's tube with the slab was empty once D/d >= 15 (a circle gives the same tube
+    with any trihedron).  A left-handed spring is the mirror image of the right-handed
+    one: FreeCAD 0.20 left material below z = 0 when it ground a left-handed tube."""
+    from geomspline.springs import ground_ends, mirrored
 
-    left = spring.handedness == "left"
+    left, ground = spring.handedness == "left", spring.ends == "closed_ground"
     helix = mirrored(spring.centerline) if left else spring.centerline
-    circle = Part.Wire(Part.makeCircle(0.5 * spring.wire_diameter, _vec(helix.start_points[0]), _vec(helix.frames[0][0])))
+    radius = 0.5 * spring.wire_diameter
+    if ground:
+        helix, low, high = ground_ends(helix, radius, spring.free_length)
+    circle = Part.Wire(Part.makeCircle(radius, _vec(helix.start_points[0]), _vec(helix.frames[0][0])))
     solid = helix_spline_wire(helix).makePipe(Part.Face(circle))
-    if spring.ends == "closed_ground":
-        reach = spring.mean_diameter + 2 * spring.wire_diameter
-        solid = solid.common(Part.makeBox(2 * reach, 2 * reach, spring.free_length, V(-reach, -reach, 0)))
+    if ground:
+        solid = _ground(solid, helix, low, high, spring.free_length)
     solids = solid.Solids
     if len(solids) != 1 or not solids[0].isValid():
         raise ValueError(f"FreeCAD could not build the spring's solid ({len(solids)} solids)")
     return solids[0].mirror(V(0, 0, 0), V(0, 1, 0)) if left else solids[0]
+
+
+def _outward(face, direction):
+    """``face`` (planar) oriented with its normal along ``direction``."""
+    face.Orientation = "Forward" if face.Surface.Axis.dot(direction) > 0 else "Reversed"
+    return face
+
+
+def _ground(tube, helix, low, high, height):
+    """``tube`` (one face a segment of ``helix`` between its two caps) between z = 0 and
+    ``height``, which only segments 0..low-1 and high.. reach: those faces closed by a cap
+    on the tube's cross-section, cut by the slab, and put back beside the untouched faces
+    (the same construction as ``geomspline.cad.occ_grind``; a common of the whole tube
+    took 0.4-0.6 s).  The pipe's faces come in spine order; a tube that does not share
+    its section edges face to face is ground whole instead."""
+    faces = tube.Faces
+    reach = 2.0 * float(np.max(np.hypot(*helix.start_points[:, :2].T)))
+    slab = Part.makeBox(2 * reach, 2 * reach, height, V(-reach, -reach, 0))
+    sections = [[e for e in a.Edges if any(e.isSame(b) for b in c.Edges)] for a, c in zip(faces, faces[1:])]
+    if len(faces) != len(helix) + 2 or any(len(s) != 1 for s in sections) or low > high:
+        return tube.common(slab)
+
+    def cut(piece, cap):
+        kept = []
+        for face in Part.Solid(Part.Shell(piece)).common(slab).Faces:
+            if cap.isSame(face):
+                continue
+            if isinstance(face.Surface, Part.Plane) and abs(face.Surface.Axis.z) > 1 - 1e-12:
+                face = _outward(face, V(0, 0, 1 if face.Surface.Position.z > 0.5 * height else -1))
+            kept.append(face)
+        return kept
+
+    bottom_cap = _outward(Part.Face(Part.Wire(sections[low][0])), _vec(helix.frames[low][0]))
+    top_cap = _outward(Part.Face(Part.Wire(sections[high][0])), -_vec(helix.frames[high][0]))
+    middle = faces[low + 1:high + 1]
+    pieces = cut(faces[:low + 1] + [bottom_cap], bottom_cap) + cut([top_cap] + faces[high + 1:], top_cap)
+    return Part.Solid(Part.Shell(middle + pieces))
 
 
 def _comb_samples(edge, samples):
