@@ -580,29 +580,32 @@ def mirrored(h):
     return HelixSpline(h.breaks, h.curvatures, -h.torsions, h.start_points * m, frames)
 
 
-GRIND_TURN = 0.5 * np.pi  # the end segments a grind cuts, cut in quarter turns first
+GRIND_TURN = 1.05 * np.pi  # the end segments a grind cuts, cut first in (about) half turns: one
+# closed coil (a little over 2 pi of turning) in two halves, the grind crossing only the first
 
 
 def ground_ends(helix, radius, height, max_turn=np.inf):
     """``helix`` (a centreline, z rising) for grinding at z = 0 and z = ``height``: the
-    segments whose wire of ``radius`` may reach past a plane cut into quarter turns
+    segments whose wire of ``radius`` may reach past a plane cut into about half turns
     (``GRIND_TURN``; OCCT's common of a whole end coil with the slab left the ground flat
     INTERNAL and the coil unground from D/d = 15 on), other segments into ``max_turn``
-    radians.  Returns (helix, low, high): segments 0..low-1 and high.. reach the planes.
+    radians.  Returns (helix, low, high): the wire of segments 0..low-1 and high.. crosses
+    the planes (the circle of radius r about a point of tangent T reaches r sqrt(1 - T_z^2)
+    in z; z rises along a segment, T_z with it at the ends, so it is checked at the end
+    nearer the plane).
 
     Examples
     --------
     >>> s = compression_spring(20.0, 2.0, 50.0, 6)
     >>> h, low, high = ground_ends(s.centerline, 1.0, 50.0)
     >>> len(s.centerline), len(h), low, len(h) - high
-    (115, 122, 3, 3)
+    (115, 117, 1, 1)
     """
-    def reach(h):
-        z = np.append(h.start_points[:, 2], h.evaluate(h.total_length)[2])
-        margin = 1.001 * radius  # the wire of a segment lies within radius of it in z
-        return z[:-1] < margin, z[1:] > height - margin
-
-    below, above = reach(helix)
-    helix = helix.subdivided(np.where(below | above, np.minimum(max_turn, GRIND_TURN), max_turn))
-    below, above = reach(helix)
+    z0, z1 = helix.start_points[:, 2], np.append(helix.start_points[1:, 2], helix.evaluate(helix.total_length)[2])
+    near = (z0 < 1.001 * radius) | (z1 > height - 1.001 * radius)
+    helix = helix.subdivided(np.where(near, np.minimum(max_turn, GRIND_TURN), max_turn))
+    tz = np.append(helix.frames[:, 0, 2], helix.frame(helix.total_length)[0][2])
+    z = np.append(helix.start_points[:, 2], helix.evaluate(helix.total_length)[2])
+    reach = radius * np.sqrt(1 - tz * tz)
+    below, above = z[:-1] - reach[:-1] < 1e-6 * radius, z[1:] + reach[1:] > height - 1e-6 * radius
     return helix, int(below.sum()), len(helix) - int(above.sum())
