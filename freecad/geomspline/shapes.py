@@ -122,10 +122,11 @@ def _outward(face, direction):
 def _ground(tube, helix, low, high, height):
     """``tube`` (one face a segment of ``helix`` between its two caps) between z = 0 and
     ``height``, which only segments 0..low-1 and high.. reach: those faces closed by a cap
-    on the tube's cross-section, cut by the slab, and put back beside the untouched faces
-    (the same construction as ``geomspline.cad.occ_grind``; a common of the whole tube
-    took 0.4-0.6 s).  The pipe's faces come in spine order; a tube that does not share
-    its section edges face to face is ground whole instead."""
+    on the tube's cross-section, cut by the slab, and put in their place in the tube (the
+    construction of ``geomspline.cad.occ_grind``; a common of the whole tube took
+    0.4-0.6 s, and ``Part.Solid(Part.Shell(faces))`` checks and orients in 0.1 s what
+    ``replaceShape`` does in 2 ms).  The pipe's faces come in spine order; a tube that
+    does not share its section edges face to face is ground whole instead."""
     faces = tube.Faces
     reach = 2.0 * float(np.max(np.hypot(*helix.start_points[:, :2].T)))
     slab = Part.makeBox(2 * reach, 2 * reach, height, V(-reach, -reach, 0))
@@ -141,13 +142,14 @@ def _ground(tube, helix, low, high, height):
             if isinstance(face.Surface, Part.Plane) and abs(face.Surface.Axis.z) > 1 - 1e-12:
                 face = _outward(face, V(0, 0, 1 if face.Surface.Position.z > 0.5 * height else -1))
             kept.append(face)
-        return kept
+        return Part.Compound(kept)
 
     bottom_cap = _outward(Part.Face(Part.Wire(sections[low][0])), _vec(helix.frames[low][0]))
     top_cap = _outward(Part.Face(Part.Wire(sections[high][0])), -_vec(helix.frames[high][0]))
-    middle = faces[low + 1:high + 1]
-    pieces = cut(faces[:low + 1] + [bottom_cap], bottom_cap) + cut([top_cap] + faces[high + 1:], top_cap)
-    return Part.Solid(Part.Shell(middle + pieces))
+    bottom = cut(faces[:low + 1] + [bottom_cap], bottom_cap)
+    top = cut([top_cap] + faces[high + 1:], top_cap)
+    ground = tube.replaceShape([(faces[0], bottom), (faces[-1], top)])  # the caps by the cut pieces
+    return ground.removeShape(faces[1:low + 1] + faces[high + 1:-1])
 
 
 def _comb_samples(edge, samples):
