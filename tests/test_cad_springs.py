@@ -61,6 +61,17 @@ def test_ground_spring_is_one_valid_solid_with_flat_ends_at_zero_and_free_length
     check_ground(ground, D)
 
 
+def test_centerline_wire_lies_on_its_cylinder(ground):
+    h = ground.spring.centerline
+    edges = ground.centerline.edges()
+    assert len(edges) == len(h)
+    exact = np.abs(h.radii - D / 2) < 1e-12 * D  # the closed coils' and the uniform active coils' helices
+    assert 3 <= exact.sum() < len(h)
+    for edge, on in zip(edges, exact):  # on the BREP edges (OCCT's 3D curves of the helices)
+        p = np.array([tuple(edge.position_at(u)) for u in np.linspace(0, 1, 41)])
+        assert np.abs(np.hypot(p[:, 0], p[:, 1]) - D / 2).max() <= (1e-9 if on else 1e-6) * D  # blends: tol
+
+
 def test_wide_ground_spring_is_ground_too():
     # D/d = 20: OCCT's common of a whole end coil with the slab left the flat INTERNAL, in a
     # shell of its own, and the coil unground below z = 0 (a valid solid, 1.4 % too large)
