@@ -300,7 +300,7 @@ def cmd_spring(args):
         if Path(args.output).suffix.lower() == ".csv":
             write_points(args.output, spring.pitch_table(), header=("turns", "z", "pitch"))
         else:
-            from .cad.occ import spring_solid
+            from .cad.occ_spring import spring_solid
             from .export import write_shape
 
             write_shape(spring_solid(spring), args.output)

@@ -158,7 +158,7 @@ def _demo_compression_spring(out, no_cad, quiet):
     if no_cad:
         s.notes.append(no_cad)
     else:
-        from .cad.occ import spring_solid
+        from .cad.occ_spring import spring_solid
 
         write_shape(spring_solid(spring), out / "compression_spring.step")
         write_shape(spring.centerline, out / "compression_spring_axis.step")

@@ -123,7 +123,7 @@ def _ground(tube, helix, low, high, height):
     """``tube`` (one face a segment of ``helix`` between its two caps) between z = 0 and
     ``height``, which only segments 0..low-1 and high.. reach: those faces closed by a cap
     on the tube's cross-section, cut by the slab, and put in their place in the tube (the
-    construction of ``geomspline.cad.occ_grind``; a common of the whole tube took
+    construction of ``geomspline.cad.occ_spring``; a common of the whole tube took
     0.4-0.6 s, and ``Part.Solid(Part.Shell(faces))`` checks and orients in 0.1 s what
     ``replaceShape`` does in 2 ms).  The pipe's faces come in spine order; a tube that
     does not share its section edges face to face is ground whole instead."""

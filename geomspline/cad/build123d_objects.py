@@ -154,11 +154,18 @@ class CompressionSpring(BasePartObject):
                  handedness: str = "right", rotation: RotationLike = (0, 0, 0),
                  align: Align | tuple[Align, Align, Align] | None = None, mode: Mode = Mode.ADD, **options):
         from ..springs import compression_spring
-        from . import occ
+        from .occ_spring import spring_solid
 
         spring = compression_spring(mean_diameter, wire_diameter, free_length, active_coils, ends=ends,
                                     dead_coils=dead_coils, pitch=pitch, handedness=handedness, **options)
-        super().__init__(part=Solid(occ.spring_solid(spring)), rotation=rotation, align=align, mode=mode)
+        super().__init__(part=Solid(spring_solid(spring)), rotation=rotation, align=align, mode=mode)
         self.spring = spring
         self.rate = spring.rate
-        self.centerline = helix_spline_wire(spring.centerline)
+        self._centerline = None
+
+    @property
+    def centerline(self):
+        """The centreline as one wire (made on first use: a tenth of the part's time)."""
+        if self._centerline is None:
+            self._centerline = helix_spline_wire(self.spring.centerline)
+        return self._centerline

@@ -7,7 +7,7 @@ spline is queued as a pending wire, so ``.extrude()`` works on it.
 """
 
 from ..options import option
-from . import occ
+from . import occ, occ_spring
 
 __all__ = ["register"]
 
@@ -133,7 +133,7 @@ def compressionSpring(self, mean_diameter, wire_diameter, free_length, active_co
     from ..springs import compression_spring
 
     spring = compression_spring(mean_diameter, wire_diameter, free_length, active_coils, **options)
-    solid = cq.Solid(occ.spring_solid(spring))
+    solid = cq.Solid(occ_spring.spring_solid(spring))
 
     def placed(location):
         out = solid.moved(location)

@@ -555,24 +555,3 @@ def fit_faces(fits):
     for fit in fits:
         builder.Add(compound, fit_face(fit))
     return compound
-
-
-def spring_solid(spring):
-    """``TopoDS_Solid`` of a ``geomspline.springs.Spring``: a circle of the wire diameter
-    swept along the centreline (Frenet), ground flat at z = 0 and z = free length when
-    the ends are ground (``occ_grind``: only the end pieces of the tube are cut)."""
-    from OCP.BRepCheck import BRepCheck_Analyzer
-
-    from ..springs import ground_ends
-    from .occ_grind import ground_pipe
-
-    helix, radius, ground = spring.centerline, 0.5 * spring.wire_diameter, spring.ends == "closed_ground"
-    if ground:
-        helix, low, high = ground_ends(helix, radius, spring.free_length, helix_edge_turns(helix))
-    helix = helix.subdivided(helix_edge_turns(helix))  # one edge a segment
-    spine = helix_spline_wire(helix)
-    pipe = frenet_pipe(spine, _start_profile(helix, circle_wire(radius)))
-    solid = ground_pipe(pipe, spine, helix, low, high, spring.free_length) if ground else pipe.Shape()
-    if not BRepCheck_Analyzer(solid).IsValid():
-        raise ValueError("OCCT could not " + ("grind the spring's ends" if ground else "sweep the spring's wire"))
-    return solid

@@ -1,7 +1,8 @@
-"""Ground ends of a swept spring without a boolean on the whole tube.
+"""OCP solid of a spring (``spring_solid``), its ends ground without a boolean on the whole tube.
 
 The tube of a spring (one face per centreline segment, ``frenet_pipe``) meets the planes
-z = 0 and z = free length only along its first and last segments.  Those segments' faces
+z = 0 and z = free length only along its first and last half turn or so
+(``geomspline.springs.ground_ends`` cuts the end coils there).  Those segments' faces
 are closed into two small solids by the tube's own cross-sections (a planar cap on the
 section edge), each is cut by the slab between the planes, and the tube is put back
 together from the cut faces (less the caps) and the untouched ones: they share the
@@ -11,7 +12,7 @@ with the slab classified every face of it: 0.2 s of OCCT's time on a 115-segment
 
 import numpy as np
 
-from .occ import _subshapes
+from .occ import _start_profile, _subshapes, circle_wire, frenet_pipe, helix_edge_turns, helix_spline_wire
 
 
 def _shape_list(*shapes):
@@ -129,3 +130,23 @@ def ground_pipe(pipe, spine, helix, low, high, height):
     bottom = _cut([first, *faces[:low], bottom_cap], bottom_cap, slab, height)
     top = _cut([top_cap, *faces[high:], last], top_cap, slab, height)
     return _solid(faces[low:high] + bottom + top)
+
+
+def spring_solid(spring):
+    """``TopoDS_Solid`` of a ``geomspline.springs.Spring``: a circle of the wire diameter
+    swept along the centreline (Frenet), ground flat at z = 0 and z = free length when
+    the ends are ground (``ground_pipe``: only the end pieces of the tube are cut)."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+
+    from ..springs import ground_ends
+
+    helix, radius, ground = spring.centerline, 0.5 * spring.wire_diameter, spring.ends == "closed_ground"
+    if ground:
+        helix, low, high = ground_ends(helix, radius, spring.free_length, helix_edge_turns(helix))
+    helix = helix.subdivided(helix_edge_turns(helix))  # one edge a segment
+    spine = helix_spline_wire(helix)
+    pipe = frenet_pipe(spine, _start_profile(helix, circle_wire(radius)))
+    solid = ground_pipe(pipe, spine, helix, low, high, spring.free_length) if ground else pipe.Shape()
+    if not BRepCheck_Analyzer(solid).IsValid():
+        raise ValueError("OCCT could not " + ("grind the spring's ends" if ground else "sweep the spring's wire"))
+    return solid
