@@ -141,9 +141,10 @@ def spring_solid(spring):
     from ..springs import ground_ends
 
     helix, radius, ground = spring.centerline, 0.5 * spring.wire_diameter, spring.ends == "closed_ground"
-    if ground:
+    if ground:  # one edge a segment, the end coils in halves
         helix, low, high = ground_ends(helix, radius, spring.free_length, helix_edge_turns(helix))
-    helix = helix.subdivided(helix_edge_turns(helix))  # one edge a segment
+    else:
+        helix = helix.subdivided(helix_edge_turns(helix))
     spine = helix_spline_wire(helix)
     pipe = frenet_pipe(spine, _start_profile(helix, circle_wire(radius)))
     solid = ground_pipe(pipe, spine, helix, low, high, spring.free_length) if ground else pipe.Shape()
