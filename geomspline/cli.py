@@ -289,7 +289,7 @@ def cmd_spring(args):
         if Path(args.output).suffix.lower() == ".csv":
             write_points(args.output, spring.pitch_table(), header=("turns", "z", "pitch"))
         else:
-            from .cad.occ import spring_solid
+            from .cad.occ_spring import spring_solid
 
             write(spring_solid(spring), args.output)
         summary.outputs.append(args.output)
