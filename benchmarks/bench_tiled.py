@@ -99,7 +99,7 @@ def tiled(path, workers=2):
     """Fit + grid on a fresh LocalCluster: seconds, workers' peak GiB, grid, task stream."""
     from distributed import get_task_stream
 
-    from geomspline.pointcloud import PointCloud
+    from geomspline.formats.pointcloud import PointCloud
     from geomspline.scattered import sample_grid
     from geomspline.scattered.tiled import TiledSurface, local_client
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .console import Progress, Summary, UserError, need_ocp
-from .export.raster import RASTER_SUFFIXES
+from .formats.raster import RASTER_SUFFIXES
 from .formats import write, write_points
 
 __all__ = ["cmd_surface_tiled", "TILED_OUTPUTS"]
@@ -44,7 +44,7 @@ def _crs_name(crs):
 
 def cmd_surface_tiled(args):
     """Fit the tiled surface of ``args.input`` and write ``args.output``."""
-    from .pointcloud import GROUND, LAS_SUFFIXES, PointCloud
+    from .formats.pointcloud import GROUND, LAS_SUFFIXES, PointCloud
     from .scattered.tiled import TiledSurface
 
     if args.workers is not None and args.scheduler != "local":
@@ -95,7 +95,7 @@ def cmd_surface_tiled(args):
                     write_points(args.output, np.column_stack([X.ravel(), Y.ravel(), Z.ravel()]))
                     summary.outputs.append(args.output)
                 else:
-                    from .export.raster import write_elevation
+                    from .formats.raster import write_elevation
 
                     try:
                         written = write_elevation(args.output, X[0], Y[:, 0], Z, crs=cloud.crs)

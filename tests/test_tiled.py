@@ -15,8 +15,8 @@ distributed = pytest.importorskip("distributed")
 laspy = pytest.importorskip("laspy")
 
 from geomspline.cli import main  # noqa: E402
-from geomspline.io import InputError  # noqa: E402
-from geomspline.pointcloud import PointCloud  # noqa: E402
+from geomspline.validation import InputError  # noqa: E402
+from geomspline.formats.pointcloud import PointCloud  # noqa: E402
 from geomspline.scattered import PartitionOfUnityTPS, franke, sample_grid  # noqa: E402
 from geomspline.scattered.tiled import TiledSurface, TileError, local_client  # noqa: E402
 
@@ -207,7 +207,7 @@ def test_collinear_sites_are_refused_as_the_partition_of_unity_refuses_them(clie
 
 def test_geotiff_and_world_file_put_each_node_where_rasterio_and_gdal_say(surface, tmp_path, monkeypatch):
     rasterio = pytest.importorskip("rasterio")
-    from geomspline.export.raster import write_elevation
+    from geomspline.formats.raster import write_elevation
 
     x0, x1, y0, y1 = surface.bounds
     X, Y, Z = sample_grid(surface, (x0, x1, y0, y1), (31, 41))
@@ -234,7 +234,7 @@ def test_step_faces_one_per_tile_meet_within_tol(surface, tmp_path):
     from OCP.BRep import BRep_Tool
 
     from geomspline.cad.occ import fit_faces
-    from geomspline.export import write_shape
+    from geomspline.formats import write as write_shape
 
     tol = 0.1
     fits = surface.faces(tol)
@@ -275,7 +275,7 @@ def test_the_geotiff_carries_the_crs_of_the_las_file(tmp_path):
     rasterio = pytest.importorskip("rasterio")
     from laspy.vlrs.known import GeoKeyDirectoryVlr, GeoKeyEntryStruct
 
-    from geomspline.export.raster import write_elevation
+    from geomspline.formats.raster import write_elevation
 
     xyz, classes = terrain(10, 3)
     write_las(tmp_path / "wkt.las", xyz, classes, crs=rasterio.crs.CRS.from_epsg(2056))

@@ -1,7 +1,6 @@
 """Former home of the writers, kept for the scripts that import from it: every format is
 in :mod:`geomspline.formats`, with one :func:`~geomspline.formats.write` (``write_curve``
-and ``write_shape`` are its old names).  ``raster`` (GeoTIFF / .npy elevation grids) is
-still here."""
+and ``write_shape`` are its old names)."""
 
 from ..formats import (WRITE_FORMATS, FeedWarning, atomic_path, gcode_program, svg_document, svg_path, write,
                        write_brep, write_dxf, write_gcode, write_step, write_svg)

@@ -164,7 +164,7 @@ class TiledSurface:
     Parameters
     ----------
     points : PointCloud or (N, 3) array_like
-        A :class:`geomspline.pointcloud.PointCloud` (read chunk by chunk on the workers)
+        A :class:`geomspline.formats.pointcloud.PointCloud` (read chunk by chunk on the workers)
         or x, y, z points (cut into chunks and sent to the cluster).
     client : distributed.Client, keyword-only
         Default: :func:`local_client` with ``workers`` processes (closed by :meth:`close`).

@@ -4,10 +4,10 @@
 * LAS / LAZ (``laspy``, imported when a file is opened; LAZ through its ``lazrs``
   backend), optionally only some classifications (ASPRS class 2 is ground).
 * Text: x y z per line, whitespace, comma or semicolon separated (``.xyz .txt .csv``),
-  ``#`` comments, an optional header line, as :func:`geomspline.io.read_points` reads.
+  ``#`` comments, an optional header line, as :func:`geomspline.formats.read_points` reads.
 
 Errors are one line naming the file (and the line of a text file):
-:class:`geomspline.io.InputError`.
+:class:`geomspline.validation.InputError`.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ import re
 
 import numpy as np
 
-from .formats.points import _is_number, _pick_columns
-from .validation import InputError
+from ..validation import InputError
+from .points import _is_number, _pick_columns
 
 __all__ = ["PointCloud", "LAS_SUFFIXES", "GROUND"]
 
@@ -100,10 +100,10 @@ class PointCloud:
         self.classes = None if classes is None else tuple(int(c) for c in classes)
         self.columns = None if columns is None else tuple(int(c) for c in columns)
         if self.kind == "text" and self.classes is not None:
-            raise InputError(self.path, "classifications (--classes) select points of LAS/LAZ files only")
+            raise InputError(self.path, "{} (classifications) select points of LAS/LAZ files only", keyword="classes")
         if self.kind == "las":
             if self.columns is not None:
-                raise InputError(self.path, "a LAS/LAZ file has x, y, z: --columns is for text files")
+                raise InputError(self.path, "a LAS/LAZ file has x, y, z: {} is for text files", keyword="columns")
             laspy = _laspy(self.path)
             try:
                 with laspy.open(self.path) as f:
@@ -127,7 +127,7 @@ class PointCloud:
         if self.classes is not None:
             names = ", ".join(str(c) + (" (ground)" if c == GROUND else "") for c in self.classes)
             return InputError(self.path, f"{n} points of classification {names} among the {self.total:,} "
-                              "points (pick others with --classes)")
+                              "points (pick others with {{}})", keyword="classes")
         return InputError(self.path, f"at least 3 points are needed, got {n}")
 
     def read(self, chunk):

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import atomic_path
+from .files import atomic_path
 
 __all__ = ["write_elevation", "world_file_lines", "RASTER_SUFFIXES"]
 
