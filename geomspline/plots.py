@@ -7,6 +7,7 @@ no display needed).
 
 import numpy as np
 
+from .export import atomic_path
 from .fairing import fairness_text
 
 __all__ = ["curve_figure", "surface_figure", "helix_figure"]
@@ -39,7 +40,9 @@ def _axes(fig, left, bottom, width, height, **kwargs):
 
 
 def _save(fig, path):
-    fig.savefig(path, dpi=110)
+    """Write the PNG whole or not at all."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     return path
 
 
