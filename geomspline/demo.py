@@ -70,7 +70,13 @@ class Work:
         """Make ``path`` by ``fn(*args, **kwargs)`` in the second process; it becomes one of
         ``summary``'s outputs."""
         summary.outputs.append(path.name)
-        self._drawings.append((summary, path, self._pool.submit(_timed, fn, args, kwargs)))
+        with warnings.catch_warnings():  # Python >= 3.12 warns of the BLAS library's threads at the fork
+            warnings.filterwarnings("ignore", r"This process .* is multi-threaded", DeprecationWarning)
+            try:
+                future = self._pool.submit(_timed, fn, args, kwargs)
+            except BrokenProcessPool:
+                raise _died(path) from None
+        self._drawings.append((summary, path, future))
 
     def cad(self, summary, path, fn, *args, note=None):
         """Make ``path`` by ``fn(*args)`` here in ``finish`` (with ``note`` among the
@@ -96,10 +102,15 @@ class Work:
             try:
                 seconds, caught = future.result()
             except BrokenProcessPool:
-                raise RuntimeError(f"the demo's second process ended before it wrote {path.name}") from None
+                raise _died(path) from None
             summary.seconds += seconds
             for message in caught:
                 warnings.warn(message, stacklevel=2)
+
+
+def _died(path):
+    return ChildProcessError(f"the demo's second process (figures, DXF, SVG, G-code) ended abruptly: {path.name} "
+                             "was not written")
 
 
 def _timed(fn, args, kwargs):

@@ -6,6 +6,7 @@ import io
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -392,6 +393,13 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
     assert (".step" in kinds) == HAS_CAD
     for name in names:
         assert (tmp_path / "d" / name).stat().st_size > 0, name
+    assert sorted(os.listdir(tmp_path / "d")) == sorted(names + ["index.md"])  # no temporary file left
+    from PIL import Image
+
+    for name, inches in (("airfoil_fair.png", (10, 11.4)), ("terrain.png", (13, 5.5))):  # whole, at 110 dpi
+        with Image.open(tmp_path / "d" / name) as png:
+            png.load()
+            assert png.size == tuple(round(110 * x) for x in inches)
     assert len(dxf_segments(tmp_path / "d" / "airfoil_arcs.dxf")) > 0
     faired = read_csv(tmp_path / "d" / "airfoil_faired.csv")
     raw = read_csv(ROOT / "geomspline" / "examples" / "naca0012_noisy.csv")
@@ -406,6 +414,52 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
         spec = read_helix_spec(ROOT / "geomspline" / "examples" / "spring.json")
         assert spring.is_valid and np.isclose(spring.volume, np.pi * spec.wire_radius**2 * spec.length, rtol=1e-3)
         assert len(import_step(tmp_path / "d" / "terrain.step").faces()) == 1
+
+
+def start_demo(out):
+    """The demo started in its own session (a terminal's Ctrl-C reaches the whole group), and
+    the pid of its second process once that ignores SIGINT."""
+    proc = subprocess.Popen([sys.executable, "-m", "geomspline", "demo", "-q", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+    while proc.poll() is None:
+        for pid in children.read_text().split():
+            status = Path(f"/proc/{pid}/status").read_text()
+            if int(re.search(r"SigIgn:\s*(\w+)", status).group(1), 16) & (1 << (signal.SIGINT - 1)):
+                return proc, int(pid)
+    pytest.fail(f"the demo ended before its second process was seen: {proc.stderr.read()}")
+
+
+def test_ctrl_c_in_the_demo_is_one_line_and_leaves_no_partial_file(tmp_path):
+    proc, child = start_demo(tmp_path / "d")
+    os.killpg(proc.pid, signal.SIGINT)  # parent and drawing process, as a terminal does
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and err.strip().splitlines() == ["geomspline: interrupted"] and out == ""
+    assert not Path(f"/proc/{child}").exists()  # the second process ended with the first
+    made = os.listdir(tmp_path / "d")
+    assert "index.md" not in made and not [n for n in made if n.startswith(".")]  # no temporary file
+    for name in made:  # what was written is whole
+        if name.endswith(".png"):
+            assert (tmp_path / "d" / name).read_bytes().endswith(b"IEND\xaeB`\x82"), name
+
+
+def test_a_dead_drawing_process_is_a_one_line_error(tmp_path):
+    proc, child = start_demo(tmp_path / "d")
+    os.kill(child, signal.SIGKILL)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and len(err.strip().splitlines()) == 1, err
+    assert re.fullmatch(r"geomspline: error: the demo's second process \(figures, DXF, SVG, G-code\) ended "
+                        r"abruptly: \S+ was not written", err.strip())
+    assert not (tmp_path / "d" / "index.md").exists()
+
+
+def test_a_drawing_that_fails_is_a_one_line_error(tmp_path):
+    (tmp_path / "d" / "airfoil_arcs.svg").mkdir(parents=True)  # a folder where the demo writes a file
+    res = run("demo", "-q", "--out", tmp_path / "d")
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "Is a directory" in res.stderr, res.stderr
+    made = os.listdir(tmp_path / "d")
+    assert "index.md" not in made and not [n for n in made if n.startswith(".")]
+    assert "airfoil_arcs.dxf" in made and "airfoil_arcs.nc" in made  # drawn before it
 
 
 def test_without_ocp_the_demo_goes_on_and_step_output_is_a_user_error(tmp_path):
