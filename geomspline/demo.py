@@ -43,16 +43,16 @@ def cad_missing():
 
 
 class Work:
-    """The demo's two processes: this one computes every step's numbers, then writes the
-    STEP files (``cad``, run by ``finish``); a second one draws the figures and the DXF,
-    SVG and G-code files (``draw``) meanwhile, with matplotlib's and ezdxf's imports.
+    """The demo's second process: it draws the figures and the DXF, SVG and G-code files
+    (``draw``), with matplotlib's and ezdxf's imports, and finds the airfoil's arcs, while
+    this one computes the other steps' numbers, then imports OCP and writes STEP files.
 
-    The second process is forked where the platform can: it then shares this one's numpy,
-    scipy and geomspline, which a fresh interpreter imports again.  It ignores Ctrl-C:
-    on Ctrl-C or an error here the drawings not begun are dropped, the one in hand ends
-    (each file is written whole or not at all) and the exception goes on.  A drawing's
-    error is raised here by ``finish``, and a second process that dies is an error naming
-    the file it was making.  A summary's seconds are its own work in both processes.
+    It is forked where the platform can: it then shares this one's numpy, scipy and
+    geomspline, which a fresh interpreter imports again.  It ignores Ctrl-C: on Ctrl-C or an
+    error here the drawings not begun are dropped, the one in hand ends (each file is
+    written whole or not at all) and the exception goes on.  A drawing's error is raised
+    here when its value is asked for (``wait`` asks for all), and a second process that
+    dies is an error naming a file it did not write.
     """
 
     def __enter__(self):
@@ -60,52 +60,50 @@ class Work:
         context = multiprocessing.get_context("fork" if "fork" in methods else None)
         self._pool = ProcessPoolExecutor(1, mp_context=context, initializer=signal.signal,
                                          initargs=(signal.SIGINT, signal.SIG_IGN))
-        self._drawings, self._cad = [], []
+        self._drawings = []
         return self
 
     def __exit__(self, kind, exc, tb):
         self._pool.shutdown(wait=True, cancel_futures=kind is not None)
 
     def draw(self, summary, path, fn, *args, **kwargs):
-        """Make ``path`` by ``fn(*args, **kwargs)`` in the second process; it becomes one of
-        ``summary``'s outputs."""
-        summary.outputs.append(path.name)
+        """Run ``fn(*args, **kwargs)``, which writes ``path`` (and maybe more), in the second
+        process; returns a function that waits for its value.  Its seconds count in
+        ``summary``'s."""
         with warnings.catch_warnings():  # Python >= 3.12 warns of the BLAS library's threads at the fork
             warnings.filterwarnings("ignore", r"This process .* is multi-threaded", DeprecationWarning)
             try:
                 future = self._pool.submit(_timed, fn, args, kwargs)
             except BrokenProcessPool:
                 raise _died(path) from None
-        self._drawings.append((summary, path, future))
+        drawing = _Drawing(summary, path, future)
+        self._drawings.append(drawing)
+        return drawing.value
 
-    def cad(self, summary, path, fn, *args, note=None):
-        """Make ``path`` by ``fn(*args)`` here in ``finish`` (with ``note`` among the
-        summary's notes), or leave it out with ``finish``'s reason."""
-        summary.outputs.append(path.name)
-        self._cad.append((summary, path, fn, args, note))
+    def wait(self):
+        """Wait for every drawing."""
+        for drawing in self._drawings:
+            drawing.value()
 
-    def finish(self, no_cad):
-        """Write the STEP files (none, with the note ``no_cad``, if that is not None), then
-        wait for the drawings; their warnings are issued here."""
-        for summary, path, fn, args, note in self._cad:
-            if no_cad:
-                summary.outputs.remove(path.name)
-                if no_cad not in summary.notes:
-                    summary.notes.append(no_cad)
-                continue
-            t0 = time.perf_counter()
-            fn(*args)
-            summary.seconds += time.perf_counter() - t0
-            if note:
-                summary.notes.append(note)
-        for summary, path, future in self._drawings:
-            try:
-                seconds, caught = future.result()
-            except BrokenProcessPool:
-                raise _died(path) from None
-            summary.seconds += seconds
+
+class _Drawing:
+    """A job of the second process; ``value()`` waits for it, and the first time adds its
+    seconds to the summary's and issues its warnings here."""
+
+    def __init__(self, summary, path, future):
+        self.summary, self.path, self.future, self.counted = summary, path, future, False
+
+    def value(self):
+        try:
+            seconds, caught, value = self.future.result()
+        except BrokenProcessPool:
+            raise _died(self.path) from None
+        if not self.counted:
+            self.counted = True
+            self.summary.seconds += seconds
             for message in caught:
                 warnings.warn(message, stacklevel=2)
+        return value
 
 
 def _died(path):
@@ -114,12 +112,12 @@ def _died(path):
 
 
 def _timed(fn, args, kwargs):
-    """``fn(*args, **kwargs)`` in the second process: its seconds and warnings."""
+    """``fn(*args, **kwargs)`` in the second process: its seconds, warnings and value."""
     t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        fn(*args, **kwargs)
-    return time.perf_counter() - t0, [w.message for w in caught]
+        value = fn(*args, **kwargs)
+    return time.perf_counter() - t0, [w.message for w in caught], value
 
 
 def run_demo(out, *, quiet=False):
@@ -146,22 +144,23 @@ def run_demo(out, *, quiet=False):
 
     Notes
     -----
-    Two processes share the work (``Work``): this one computes every step's numbers, then
-    imports OCP and writes the STEP files; a second one draws the figures and the DXF, SVG
-    and G-code files meanwhile.  STEP files are skipped (with a note in ``index.md``) when
-    OCP is missing.  Every file is written whole or not at all.
+    Two processes share the work (``Work``): each step computes its numbers and hands its
+    drawings to the second process, then, once every step has, OCP is imported and each
+    step's ``finish`` writes its STEP files.  STEP files are skipped (with a note in
+    ``index.md``) when OCP is missing.  Every file is written whole or not at all.  A
+    step's seconds are its own work, in both processes.
     """
     for name in ("naca0012_noisy.csv", "terrain.xyz", "spring.json", "spring-variable.json"):
         if not (EXAMPLES / name).is_file():
             raise UserError(f"example data {EXAMPLES / name} is missing (run examples/make_examples.py)")
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    entries = []
     with Work() as work:
-        for step in (_demo_airfoil, _demo_spring, _demo_compression_spring, _demo_terrain):
-            entries += step(out, work, quiet)
+        finishes = [step(out, work, quiet) for step in (_demo_airfoil, _demo_spring, _demo_compression_spring,
+                                                          _demo_terrain)]
         no_cad = cad_missing()  # OCP's import (a second) once the second process has its work
-        work.finish(no_cad)
+        entries = [summary for finish in finishes for summary in finish(no_cad)]
+        work.wait()
     total = time.perf_counter() - start
     if not quiet:
         for summary in entries:
@@ -170,9 +169,22 @@ def run_demo(out, *, quiet=False):
     return entries, total
 
 
+def _fewest_arcs(points, tol, out):
+    """The airfoil's fewest arcs, their DXF, G-code, SVG and figure (in the second process,
+    which has the figure's imports); returns the arcs."""
+    from .approximate import approximate_arcs
+    from .plots import curve_figure
+
+    arcs = approximate_arcs(points, tol)
+    for name in ("airfoil_arcs.dxf", "airfoil_arcs.nc", "airfoil_arcs.svg"):
+        write(arcs, out / name, feed=600)
+    curve_figure(out / "airfoil_arcs.png", points, arcs,
+                 title=f"faired NACA 0012: {len(arcs)} lines and arcs within {tol} mm")
+    return arcs
+
+
 def _demo_airfoil(out, work, quiet):
     """Noisy NACA 0012: fair -> fewest arcs -> DXF, G-code, SVG, STEP, figures."""
-    from .approximate import approximate_arcs
     from .plots import curve_figure
 
     t0 = time.perf_counter()
@@ -182,26 +194,31 @@ def _demo_airfoil(out, work, quiet):
     _write_points(out / "airfoil_faired.csv", faired.points)
     fair = Summary(f"airfoil: fair within {fair_tol} mm", len(raw), len(faired.spline), faired.max_displacement,
                    f" mm (tol {fair_tol})", (faired.inflections_before, faired.inflections_after),
-                   outputs=["airfoil_faired.csv"])
+                   outputs=["airfoil_faired.csv", "airfoil_fair.png"])
+    approx = Summary(f"airfoil: fewest arcs within {arc_tol} mm of the faired points", len(faired.points),
+                     deviation_note=f" mm (tol {arc_tol}, certified)")
+    arcs = work.draw(approx, out / "airfoil_arcs.dxf", _fewest_arcs, faired.points, arc_tol, out)
     png = out / "airfoil_fair.png"
     work.draw(fair, png, curve_figure, png, raw, faired.spline, after=faired.points, tol=fair_tol,
               title=f"NACA 0012, 100 mm chord, measured with 0.05 mm noise: faired within {fair_tol} mm")
     fair.seconds += time.perf_counter() - t0
 
-    t0 = time.perf_counter()
-    arcs = approximate_arcs(faired.points, arc_tol)
-    approx = Summary(f"airfoil: fewest arcs within {arc_tol} mm of the faired points", len(faired.points),
-                     len(arcs), arcs.max_deviation, f" mm (tol {arc_tol}, certified)",
-                     (faired.inflections_after, arcs.inflections))
-    for path in (out / "airfoil_arcs.dxf", out / "airfoil_arcs.nc", out / "airfoil_arcs.svg"):
-        work.draw(approx, path, write, arcs, path, feed=600)
-    step = out / "airfoil_arcs.step"
-    work.cad(approx, step, write, arcs, step)
-    png = out / "airfoil_arcs.png"
-    work.draw(approx, png, curve_figure, png, faired.points, arcs,
-              title=f"faired NACA 0012: {len(arcs)} lines and arcs within {arc_tol} mm")
-    approx.seconds += time.perf_counter() - t0
-    return fair, approx
+    def finish(no_cad):
+        spline = arcs()
+        t0 = time.perf_counter()
+        approx.segments, approx.deviation = len(spline), spline.max_deviation
+        approx.inflections = (faired.inflections_after, spline.inflections)
+        approx.outputs = ["airfoil_arcs.dxf", "airfoil_arcs.nc", "airfoil_arcs.svg"]
+        if no_cad:
+            approx.notes.append(no_cad)
+        else:
+            write(spline, out / "airfoil_arcs.step")
+            approx.outputs.append("airfoil_arcs.step")
+        approx.outputs.append("airfoil_arcs.png")
+        approx.seconds += time.perf_counter() - t0
+        return fair, approx
+
+    return finish
 
 
 def _demo_spring(out, work, quiet):
@@ -215,16 +232,22 @@ def _demo_spring(out, work, quiet):
     s = Summary("spring: helix spline of spring.json", segments + 1, segments, deviation,
                 " mm (against an 8x finer spline)", outputs=["spring_axis.csv"])
     _write_points(out / "spring_axis.csv", helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
-
-    def solid(path):
-        from .cad.occ import helix_spline_shape
-
-        write_shape(helix_spline_shape(helix, wire_radius), path)
-
-    step = out / "spring.step"
-    work.cad(s, step, solid, step, note=f"swept with a circle of radius {wire_radius} mm")
     s.seconds += time.perf_counter() - t0
-    return (s,)
+
+    def finish(no_cad):
+        t0 = time.perf_counter()
+        if no_cad:
+            s.notes.append(no_cad)
+        else:
+            from .cad.occ import helix_spline_shape
+
+            write_shape(helix_spline_shape(helix, wire_radius), out / "spring.step")
+            s.outputs.append("spring.step")
+            s.notes.append(f"swept with a circle of radius {wire_radius} mm")
+        s.seconds += time.perf_counter() - t0
+        return (s,)
+
+    return finish
 
 
 def _demo_compression_spring(out, work, quiet):
@@ -243,19 +266,26 @@ def _demo_compression_spring(out, work, quiet):
     s.notes.append(f"wire {spring.wire_length:.4g} mm, mass {1000 * spring.mass:.3g} kg, index {spring.spring_index:g}, "
                    f"centreline within {SPRING_TOL:g} D of its design")
     _write_points(out / "compression_spring_pitch.csv", spring.pitch_table(), header=("turns", "z", "pitch"))
-
-    def solid(path):
-        from .cad.occ import spring_solid
-
-        write_shape(spring_solid(spring), path)
-
-    step, axis, png = out / "compression_spring.step", out / "compression_spring_axis.step", out / "compression_spring.png"
-    work.cad(s, step, solid, step)
-    work.cad(s, axis, write_shape, spring.centerline, axis)
+    png = out / "compression_spring.png"
     work.draw(s, png, helix_figure, png, spring.centerline,
               title=f"compression spring: ground ends, pitch {lo:.3g}-{hi:.3g} mm (curvature and torsion C2)")
     s.seconds += time.perf_counter() - t0
-    return (s,)
+
+    def finish(no_cad):
+        t0 = time.perf_counter()
+        if no_cad:
+            s.notes.append(no_cad)
+        else:
+            from .cad.occ import spring_solid
+
+            write_shape(spring_solid(spring), out / "compression_spring.step")
+            write_shape(spring.centerline, out / "compression_spring_axis.step")
+            s.outputs += ["compression_spring.step", "compression_spring_axis.step"]
+        s.outputs.append("compression_spring.png")
+        s.seconds += time.perf_counter() - t0
+        return (s,)
+
+    return finish
 
 
 def _demo_terrain(out, work, quiet):
@@ -270,17 +300,24 @@ def _demo_terrain(out, work, quiet):
     bounds = (0.0, 1000.0, 0.0, 800.0)
     s = Summary("terrain: thin-plate spline of terrain.xyz", len(xyz), None, residual, " m at the data points",
                 outputs=["terrain_grid.csv"])
+    png = out / "terrain.png"
+    work.draw(s, png, surface_figure, png, interp, bounds, xyz, title="terrain: thin-plate spline of 2000 survey points")
     _write_points(out / "terrain_grid.csv", sample_on_grid(interp, bounds, (51, 41), quiet=quiet))
-
-    def face(path):
-        write_shape(surface_face(interp, bounds, (41, 33), TERRAIN_FACE_TOL, quiet=quiet)[0], path)
-
-    step, png = out / "terrain.step", out / "terrain.png"
-    work.cad(s, step, face, step, note=f"B-spline face within {TERRAIN_FACE_TOL} m of the thin-plate spline")
-    work.draw(s, png, surface_figure, png, interp, bounds, xyz,
-              title="terrain: thin-plate spline of 2000 survey points")
     s.seconds += time.perf_counter() - t0
-    return (s,)
+
+    def finish(no_cad):
+        t0 = time.perf_counter()
+        if no_cad:
+            s.notes.append(no_cad)
+        else:
+            write_shape(surface_face(interp, bounds, (41, 33), TERRAIN_FACE_TOL, quiet=quiet)[0], out / "terrain.step")
+            s.outputs.append("terrain.step")
+            s.notes.append(f"B-spline face within {TERRAIN_FACE_TOL} m of the thin-plate spline")
+        s.outputs.append("terrain.png")
+        s.seconds += time.perf_counter() - t0
+        return (s,)
+
+    return finish
 
 
 def _write_points(path, points, **kwargs):
