@@ -301,7 +301,8 @@ def _demo_terrain(out, work, quiet):
     s = Summary("terrain: thin-plate spline of terrain.xyz", len(xyz), None, residual, " m at the data points",
                 outputs=["terrain_grid.csv"])
     png = out / "terrain.png"
-    work.draw(s, png, surface_figure, png, interp, bounds, xyz, title="terrain: thin-plate spline of 2000 survey points")
+    work.draw(s, png, surface_figure, png, interp, bounds, xyz,
+              title="terrain: thin-plate spline of 2000 survey points")
     _write_points(out / "terrain_grid.csv", sample_on_grid(interp, bounds, (51, 41), quiet=quiet))
     s.seconds += time.perf_counter() - t0
 
