@@ -417,24 +417,30 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
 
 
 def start_demo(out):
-    """The demo started in its own session (a terminal's Ctrl-C reaches the whole group), and
-    the pid of its second process once that ignores SIGINT."""
-    proc = subprocess.Popen([sys.executable, "-m", "geomspline", "demo", "-q", "--out", str(out)],
+    """The demo started in its own session (a terminal's Ctrl-C reaches the whole group), once
+    it reports the terrain step's sampling (every earlier step's drawings handed over): the
+    process, the pid of its second process (which ignores SIGINT), and stderr so far."""
+    proc = subprocess.Popen([sys.executable, "-m", "geomspline", "demo", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
-    while proc.poll() is None:
-        for pid in children.read_text().split():
-            status = Path(f"/proc/{pid}/status").read_text()
-            if int(re.search(r"SigIgn:\s*(\w+)", status).group(1), 16) & (1 << (signal.SIGINT - 1)):
-                return proc, int(pid)
-    pytest.fail(f"the demo ended before its second process was seen: {proc.stderr.read()}")
+    err = []
+    while not (err and err[-1].startswith("sampling")):
+        err.append(proc.stderr.readline())
+        if not err[-1]:
+            pytest.fail(f"the demo ended before its terrain step: {''.join(err)}")
+    (pid,) = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+    sigign = re.search(r"SigIgn:\s*(\w+)", Path(f"/proc/{pid}/status").read_text()).group(1)
+    assert int(sigign, 16) & (1 << (signal.SIGINT - 1))
+    return proc, int(pid), "".join(err)
 
 
 def test_ctrl_c_in_the_demo_is_one_line_and_leaves_no_partial_file(tmp_path):
-    proc, child = start_demo(tmp_path / "d")
+    proc, child, before = start_demo(tmp_path / "d")
     os.killpg(proc.pid, signal.SIGINT)  # parent and drawing process, as a terminal does
     out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130 and err.strip().splitlines() == ["geomspline: interrupted"] and out == ""
+    assert proc.returncode == 130 and out == ""
+    lines = (before + err).splitlines()  # progress lines, then one line for the Ctrl-C
+    assert lines[-1] == "geomspline: interrupted" and "Traceback" not in err, err
+    assert [line for line in lines if line.startswith("geomspline:")] == ["geomspline: interrupted"]
     assert not Path(f"/proc/{child}").exists()  # the second process ended with the first
     made = os.listdir(tmp_path / "d")
     assert "index.md" not in made and not [n for n in made if n.startswith(".")]  # no temporary file
@@ -444,12 +450,14 @@ def test_ctrl_c_in_the_demo_is_one_line_and_leaves_no_partial_file(tmp_path):
 
 
 def test_a_dead_drawing_process_is_a_one_line_error(tmp_path):
-    proc, child = start_demo(tmp_path / "d")
+    proc, child, _ = start_demo(tmp_path / "d")
     os.kill(child, signal.SIGKILL)
     out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 2 and len(err.strip().splitlines()) == 1, err
+    assert proc.returncode == 2 and out == ""
+    errors = [line for line in err.splitlines() if line.startswith("geomspline:")]
+    assert len(errors) == 1 and "Traceback" not in err, err
     assert re.fullmatch(r"geomspline: error: the demo's second process \(figures, DXF, SVG, G-code\) ended "
-                        r"abruptly: \S+ was not written", err.strip())
+                        r"abruptly: \S+ was not written", errors[0])
     assert not (tmp_path / "d" / "index.md").exists()
 
 
