@@ -6,6 +6,7 @@ import io
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -392,6 +393,13 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
     assert (".step" in kinds) == HAS_CAD
     for name in names:
         assert (tmp_path / "d" / name).stat().st_size > 0, name
+    assert sorted(os.listdir(tmp_path / "d")) == sorted(names + ["index.md"])  # no temporary file left
+    from PIL import Image
+
+    for name, inches in (("airfoil_fair.png", (10, 11.4)), ("terrain.png", (13, 5.5))):  # whole, at 110 dpi
+        with Image.open(tmp_path / "d" / name) as png:
+            png.load()
+            assert png.size == tuple(round(110 * x) for x in inches)
     assert len(dxf_segments(tmp_path / "d" / "airfoil_arcs.dxf")) > 0
     faired = read_csv(tmp_path / "d" / "airfoil_faired.csv")
     raw = read_csv(ROOT / "geomspline" / "examples" / "naca0012_noisy.csv")
@@ -406,6 +414,60 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
         spec = read_helix_spec(ROOT / "geomspline" / "examples" / "spring.json")
         assert spring.is_valid and np.isclose(spring.volume, np.pi * spec.wire_radius**2 * spec.length, rtol=1e-3)
         assert len(import_step(tmp_path / "d" / "terrain.step").faces()) == 1
+
+
+def start_demo(out):
+    """The demo started in its own session (a terminal's Ctrl-C reaches the whole group), once
+    it reports the terrain step's sampling (every earlier step's drawings handed over): the
+    process, the pid of its second process (which ignores SIGINT), and stderr so far."""
+    proc = subprocess.Popen([sys.executable, "-m", "geomspline", "demo", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    err = []
+    while not (err and err[-1].startswith("sampling")):
+        err.append(proc.stderr.readline())
+        if not err[-1]:
+            pytest.fail(f"the demo ended before its terrain step: {''.join(err)}")
+    (pid,) = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+    sigign = re.search(r"SigIgn:\s*(\w+)", Path(f"/proc/{pid}/status").read_text()).group(1)
+    assert int(sigign, 16) & (1 << (signal.SIGINT - 1))
+    return proc, int(pid), "".join(err)
+
+
+def test_ctrl_c_in_the_demo_is_one_line_and_leaves_no_partial_file(tmp_path):
+    proc, child, before = start_demo(tmp_path / "d")
+    os.killpg(proc.pid, signal.SIGINT)  # parent and drawing process, as a terminal does
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and out == ""
+    lines = (before + err).splitlines()  # progress lines, then one line for the Ctrl-C
+    assert lines[-1] == "geomspline: interrupted" and "Traceback" not in err, err
+    assert [line for line in lines if line.startswith("geomspline:")] == ["geomspline: interrupted"]
+    assert not Path(f"/proc/{child}").exists()  # the second process ended with the first
+    made = os.listdir(tmp_path / "d")
+    assert "index.md" not in made and not [n for n in made if n.startswith(".")]  # no temporary file
+    for name in made:  # what was written is whole
+        if name.endswith(".png"):
+            assert (tmp_path / "d" / name).read_bytes().endswith(b"IEND\xaeB`\x82"), name
+
+
+def test_a_dead_drawing_process_is_a_one_line_error(tmp_path):
+    proc, child, _ = start_demo(tmp_path / "d")
+    os.kill(child, signal.SIGKILL)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and out == ""
+    errors = [line for line in err.splitlines() if line.startswith("geomspline:")]
+    assert len(errors) == 1 and "Traceback" not in err, err
+    assert re.fullmatch(r"geomspline: error: the demo's second process \(figures, DXF, SVG, G-code\) ended "
+                        r"abruptly: \S+ was not written", errors[0])
+    assert not (tmp_path / "d" / "index.md").exists()
+
+
+def test_a_drawing_that_fails_is_a_one_line_error(tmp_path):
+    (tmp_path / "d" / "airfoil_arcs.svg").mkdir(parents=True)  # a folder where the demo writes a file
+    res = run("demo", "-q", "--out", tmp_path / "d")
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "Is a directory" in res.stderr, res.stderr
+    made = os.listdir(tmp_path / "d")
+    assert "index.md" not in made and not [n for n in made if n.startswith(".")]
+    assert "airfoil_arcs.dxf" in made and "airfoil_arcs.nc" in made  # drawn before it
 
 
 def test_without_ocp_the_demo_goes_on_and_step_output_is_a_user_error(tmp_path):
