@@ -21,7 +21,7 @@ import numpy as np
 
 from .console import SpringSummary, Summary, UserError, fair_curve, sample_on_grid, surface_face
 from .formats import read_points, write, write_points
-from .formats.files import atomic_path, write_text
+from .formats.files import write_text
 from .specs import load_spring_spec, read_helix_spec
 
 __all__ = ["run_demo"]
@@ -192,7 +192,7 @@ def _demo_airfoil(out, work, quiet):
     raw = read_points(EXAMPLES / "naca0012_noisy.csv")
     fair_tol, arc_tol = 0.15, 0.02  # mm: 3 sigma of the noise; a CNC profile tolerance
     faired = fair_curve(raw, fair_tol, closed=False, quiet=quiet)
-    _write_points(out / "airfoil_faired.csv", faired.points)
+    write_points(out / "airfoil_faired.csv", faired.points)
     fair = Summary(f"airfoil: fair within {fair_tol} mm", len(raw), len(faired.spline), faired.max_displacement,
                    f" mm (tol {fair_tol})", (faired.inflections_before, faired.inflections_after),
                    outputs=["airfoil_faired.csv", "airfoil_fair.png"])
@@ -232,7 +232,7 @@ def _demo_spring(out, work, quiet):
     helix, deviation = natural_helix(spec.equations(), length, segments, spec.graded)
     s = Summary("spring: helix spline of spring.json", segments + 1, segments, deviation,
                 " mm (against an 8x finer spline)", outputs=["spring_axis.csv"])
-    _write_points(out / "spring_axis.csv", helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
+    write_points(out / "spring_axis.csv", helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
     s.seconds += time.perf_counter() - t0
 
     def finish(no_cad):
@@ -266,7 +266,7 @@ def _demo_compression_spring(out, work, quiet):
     s.what = "compression spring of spring-variable.json: ground ends, variable pitch"
     s.notes.append(f"wire {spring.wire_length:.4g} mm, mass {1000 * spring.mass:.3g} kg, index {spring.spring_index:g}, "
                    f"centreline within {SPRING_TOL:g} D of its design")
-    _write_points(out / "compression_spring_pitch.csv", spring.pitch_table(), header=("turns", "z", "pitch"))
+    write_points(out / "compression_spring_pitch.csv", spring.pitch_table(), header=("turns", "z", "pitch"))
     png = out / "compression_spring.png"
     work.draw(s, png, helix_figure, png, spring.centerline,
               title=f"compression spring: ground ends, pitch {lo:.3g}-{hi:.3g} mm (curvature and torsion C2)")
@@ -304,7 +304,7 @@ def _demo_terrain(out, work, quiet):
     png = out / "terrain.png"
     work.draw(s, png, surface_figure, png, interp, bounds, xyz,
               title="terrain: thin-plate spline of 2000 survey points")
-    _write_points(out / "terrain_grid.csv", sample_on_grid(interp, bounds, (51, 41), quiet=quiet))
+    write_points(out / "terrain_grid.csv", sample_on_grid(interp, bounds, (51, 41), quiet=quiet))
     s.seconds += time.perf_counter() - t0
 
     def finish(no_cad):
@@ -320,12 +320,6 @@ def _demo_terrain(out, work, quiet):
         return (s,)
 
     return finish
-
-
-def _write_points(path, points, **kwargs):
-    """``write_points``, whole or not at all."""
-    with atomic_path(path) as tmp:
-        write_points(tmp, points, **kwargs)
 
 
 def _index(entries, total, no_cad):

@@ -514,7 +514,7 @@ ERRORS = [
     (["biarc", "{d}/ok.csv", "-o", "{d}/out.xyz"], "{d}/out.xyz: unknown output kind '.xyz'"),
     (["biarc", "{d}/lines.dxf"], "{d}/lines.dxf: no LINE, ARC, CIRCLE, LWPOLYLINE, POLYLINE or SPLINE in the model space"),
     (["biarc", "{d}/junk.dxf"], "{d}/junk.dxf: not a readable DXF file"),
-    (["biarc", "{d}/ok.csv", "-o", "{d}/no/such/dir/out.csv"], "{d}/no/such/dir/out.csv: No such file"),
+    (["biarc", "{d}/ok.csv", "-o", "{d}/no/such/dir/out.csv"], "{d}/no/such/dir: No such directory"),
     (["biarc", "{d}/ok.csv", "--columns", "1,2"], "{d}/ok.csv: --columns 1,2: the file has columns 0..1"),
     (["approx", "{d}/ok.csv", "--tol", "1", "--min-radius", "5", "--max-radius", "2"], "{d}/ok.csv: min_radius"),
     (["helix", "--spec", "{d}/spec.json"], "{d}/spec.json:3: "),

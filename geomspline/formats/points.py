@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..validation import InputError, too_large, too_large_text
+from .files import atomic_path
 
 _SPLIT = re.compile(r"[,;\s]+")
 
@@ -161,7 +162,8 @@ def write_points(path, points, *, header=None):
     """
     p = np.asarray(points, dtype=float)
     names = header or ["x", "y", "z"][: p.shape[1]]
-    np.savetxt(path, p, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    with atomic_path(path) as tmp:  # whole or not at all, as every writer
+        np.savetxt(tmp, p, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
 
 
 def write_samples(spline, path, *, chord_tol=None):
