@@ -341,7 +341,7 @@ def double_helix(p1, t1, p2, t2, *, objective="normal", weight=0.5, normals=None
                                          "jac": lambda y: problem.jacobian(y)[1:6].copy()},
                                         {"type": "ineq", "fun": lambda y: 1 - problem.value(y)[6:],
                                          "jac": lambda y: -problem.jacobian(y)[6:]}],
-                           options={"maxiter": 100, "ftol": 1e-9})
+                           options={"maxiter": 100, "ftol": 1e-14})
         fixed = pinned | (res.x <= lower + 1e-12) | (res.x >= upper - 1e-12)
         x = problem.newton(np.clip(res.x, lower, upper), fixed=fixed, iters=8)
         candidates.insert(0, x)

@@ -357,6 +357,12 @@ class HelixSpline:
         breaks = np.append(self.breaks[seg] + u, self.breaks[-1])
         return HelixSpline._chained(breaks, self.curvatures[seg], self.torsions[seg], starts, frames)
 
+    def edges(self):
+        """The edges a CAD kernel builds this curve from (lines, circles, helices on their
+        cylinders; long segments cut): ``geomspline.edgeplan.HelixEdges``."""
+        from .edgeplan import helix_edges
+        return helix_edges(self)
+
     def __repr__(self):
         return f"HelixSpline({len(self)} segments, length {self.total_length:.6g})"
 

@@ -5,7 +5,7 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 bd = pytest.importorskip("build123d")
@@ -19,6 +19,7 @@ from geomspline import ArcSpline, biarc_interpolate  # noqa: E402
 from geomspline.approximate import approximate_arcs  # noqa: E402
 from geomspline.cad import build123d as gb  # noqa: E402
 from geomspline.cad import occ  # noqa: E402
+from geomspline.edgeplan import edge_turns  # noqa: E402
 from geomspline.fairing import fair_points  # noqa: E402
 from geomspline.helix import helix_spline  # noqa: E402
 from geomspline.scattered import ShepardInterpolator, ThinPlateSpline, franke  # noqa: E402
@@ -211,10 +212,10 @@ def test_helix_edges_lie_on_their_cylinders():
 
 def wire_against_helix(helix, samples=9):
     """Largest distance of the wire's edges from ``helix.evaluate`` (each edge is a piece of
-    ``helix.subdivided(occ.helix_edge_turns(helix))``), and the wire's length."""
+    ``helix.edges()``), and the wire's length."""
     wire = gb.helix_spline_wire(helix)
     assert wire.is_valid
-    pieces = helix.subdivided(occ.helix_edge_turns(helix))
+    pieces = helix.subdivided(edge_turns(helix))
     edges = wire.edges()
     assert len(edges) == len(pieces)
     fractions = np.linspace(0, 1, samples)
@@ -229,6 +230,8 @@ def wire_against_helix(helix, samples=9):
 @given(k=st.floats(0.05, 5.0),
        tau=st.one_of(st.sampled_from([0.0, 1e-12, -1e-12, 1e-9, -1e-6]), st.floats(-3.0, 3.0)),
        turns=st.floats(0.1, 60.0))
+@example(k=0.5, tau=1e-9, turns=1.0)  # one whole turn rising 2.5e-8: its ends were two vertices OCCT could not tell
+@example(k=0.05, tau=-1e-12, turns=8.0)
 def test_helix_wire_is_exact_for_any_turn_count_and_torsion(k, tau, turns):
     """BREP length and points of one long segment agree with HelixSpline.evaluate,
     whatever the number of turns and however small the torsion (tau = 0 is a circle

@@ -296,6 +296,15 @@ def test_helix_spline_follows_geomspline_and_rejects_unsafe_expressions(headless
     assert "Invalid" in unsafe["state"] and "only plain calls" in unsafe["status"]
 
 
+def test_long_helix_segments_keep_their_length_in_freecad(headless):
+    """The workbench builds the OCP adapter's edge plan: long segments cut (a circle in
+    half turns, a helix in 8), so no periodic range wraps and no whole turn's ends are
+    two vertices closer than FreeCAD tells apart."""
+    for r in section(headless, "helix_edges"):
+        assert r["valid"] and r["edges"] == r["planned"] > 1
+        assert r["length_error"] < 1e-9 and r["off_cylinder"] < 1e-7
+
+
 def test_helix_expressions_know_length_and_let_definitions_as_the_command_does(headless):
     r = section(headless, "helix_let")
     assert r["state"] == ["Up-to-date"] and r["valid"]
@@ -437,7 +446,10 @@ def test_document_saved_before_the_split_reopens_and_recomputes_to_its_shapes(he
     for name in modules:
         assert r["states"][name] == ["Up-to-date"], name
         assert not r["stored"][name].get("null") and r["after"][name]["valid"], name
-        assert _same_shape(r["stored"][name], r["after"][name]), name
+        # the double helix's optimum was then found to SLSQP's ftol 1e-9, which left it 1e-6
+        # apart between scipy 1.10 and 1.17; now to 1e-14 (agreeing to 1e-9)
+        tol = 1e-5 if name == "DoubleHelix" else 1e-9
+        assert _same_shape(r["stored"][name], r["after"][name], tol), name
 
 
 # -- GUI -------------------------------------------------------------------------------

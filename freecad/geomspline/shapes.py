@@ -6,7 +6,6 @@ curvature vanish), B-spline functions z(x, y) a ``Part.BSplineSurface`` face, co
 springs a circle swept along their centreline and ground flat.
 """
 
-import math
 from typing import NamedTuple
 
 import FreeCAD
@@ -62,30 +61,31 @@ def arc_spline_wire(table, placement):
     return _wire(edges)
 
 
-def _helix_edge(p0, frame, k, tau, length):
-    t, n, b = (np.asarray(r, dtype=float) for r in frame)
-    if k * length < 1e-12:
-        return Part.LineSegment(_vec(p0), _vec(p0 + length * t)).toShape()
-    if abs(tau) * length < 1e-12:
-        return _arc(_vec(p0 + n / k), _vec(b), 1.0 / k, _vec(p0), k * length)
-    w = math.hypot(k, tau)
-    axis = (tau * t + k * b) / w            # the Darboux vector: the helix axis
-    radius = k / w**2
-    cylinder = Part.Cylinder()
-    cylinder.Radius = radius
-    cylinder.Axis = _vec(axis)
-    cylinder.Center = _vec(p0 + radius * n)
-    u0, v0 = cylinder.parameter(_vec(p0))
-    line = Part.Geom2d.Line2dSegment(FreeCAD.Base.Vector2d(u0, v0),
-                                     FreeCAD.Base.Vector2d(u0 + w * length, v0 + tau / w * length))
-    return line.toShape(cylinder)
-
-
 def helix_spline_wire(helix):
-    """Wire of one helix (or arc / line) edge per ``HelixSpline`` segment."""
-    edges = [_helix_edge(helix.start_points[i], helix.frames[i], float(helix.curvatures[i]),
-                         float(helix.torsions[i]), float(helix.lengths[i]))
-             for i in range(len(helix.lengths))]
+    """Wire of a ``HelixSpline``'s edge plan (``HelixSpline.edges``, as the OCP adapter
+    builds it): lines, circles, helices as 2D lines on their cylinders, long segments
+    cut."""
+    from geomspline.edgeplan import CIRCLE, LINE
+
+    plan = helix.edges()
+    edges = []
+    for j in range(len(plan.length)):
+        p0, length = _vec(plan.points[j]), float(plan.length[j])
+        du, dv = float(plan.du[j]), float(plan.dv[j])
+        if plan.kind[j] == LINE:
+            edges.append(Part.LineSegment(p0, _vec(plan.points[j + 1])).toShape())
+        elif plan.kind[j] == CIRCLE:
+            sense = plan.axis[j] if du > 0 else -plan.axis[j]
+            edges.append(_arc(_vec(plan.centre[j]), _vec(sense), float(plan.radius[j]), p0, abs(du) * length))
+        else:
+            cylinder = Part.Cylinder()
+            cylinder.Radius = float(plan.radius[j])
+            cylinder.Axis = _vec(plan.axis[j])
+            cylinder.Center = _vec(plan.centre[j])
+            u0, v0 = cylinder.parameter(p0)
+            line = Part.Geom2d.Line2dSegment(FreeCAD.Base.Vector2d(u0, v0),
+                                             FreeCAD.Base.Vector2d(u0 + du * length, v0 + dv * length))
+            edges.append(line.toShape(cylinder))
     return _wire(edges)
 
 
@@ -96,13 +96,16 @@ def spring_solid(spring):
     latter's tube with the slab was empty once D/d >= 15 (a circle gives the same tube
     with any trihedron).  A left-handed spring is the mirror image of the right-handed
     one: FreeCAD 0.20 left material below z = 0 when it ground a left-handed tube."""
+    from geomspline.edgeplan import edge_turns
     from geomspline.springs import ground_ends, mirrored
 
     left, ground = spring.handedness == "left", spring.ends == "closed_ground"
     helix = mirrored(spring.centerline) if left else spring.centerline
     radius = 0.5 * spring.wire_diameter
-    if ground:
-        helix, low, high = ground_ends(helix, radius, spring.free_length)
+    if ground:  # one edge a segment (the wire's cuts made here), the end coils in halves
+        helix, low, high = ground_ends(helix, radius, spring.free_length, edge_turns(helix))
+    else:
+        helix = helix.subdivided(edge_turns(helix))
     circle = Part.Wire(Part.makeCircle(radius, _vec(helix.start_points[0]), _vec(helix.frames[0][0])))
     solid = helix_spline_wire(helix).makePipe(Part.Face(circle))
     if ground:

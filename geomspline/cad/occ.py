@@ -7,9 +7,8 @@ so that importing this module never loads a CAD kernel.  Bad input raises
 
 import numpy as np
 
+from ..edgeplan import CIRCLE, HELIX, LINE, VERTEX_TOL, check_joints
 from ..validation import shown
-
-VERTEX_TOL = 1e-7  # OCCT's Precision::Confusion()
 _HELIX_TOL = 1e-9  # tolerance of the 3D curve OCCT builds for a helix on its cylinder
 
 
@@ -75,20 +74,6 @@ def _edge(maker, what):
     return maker.Edge()
 
 
-def _check_joints(ends, starts, what):
-    gaps = np.linalg.norm(ends - starts, axis=1)
-    bad = np.flatnonzero(~(gaps <= VERTEX_TOL))
-    if bad.size:
-        j = int(bad[0])
-        raise ValueError(f"{what}: segment {j} ends {gaps[j]:.3g} away from the next vertex")
-
-
-def _straight(k, length, radius):
-    """Segments OCCT should get as lines: the tangent turns < 1e-7 rad and the curve stays
-    within 1e-9 of its chord (a circle of radius 1e10 would lose digits in OCCT)."""
-    return (k * length <= 1e-7) & (np.minimum(2 * radius, k * length**2 / 8) <= 1e-2 * VERTEX_TOL)
-
-
 def arc_spline_wire(spline, z=0.0, *, line_tol=None):
     """Exact ``TopoDS_Wire`` (Geom_Line / Geom_Circle edges, plane z) of an ArcSpline:
     one edge per row of ``spline.segments(line_tol=line_tol, max_sweep=None)``, so an arc
@@ -151,7 +136,7 @@ def arc_spline_wire(spline, z=0.0, *, line_tol=None):
     centre = np.where(arc[:, None], table.centre, table.start)
     ends = np.where(arc[:, None], centre + radius[:, None] * np.column_stack([np.cos(last), sign * np.sin(last)]),
                     table.end)
-    _check_joints(ends, table.end, "arc spline")
+    check_joints(ends, table.end, "arc spline")
 
     verts = _vertices(corners[: m + (not closed)])
     if closed:
@@ -203,62 +188,13 @@ def planar_face(wire):
     return maker.Face()
 
 
-def _helix_geometry(helix):
-    """Per segment: kind (0 line, 1 circle, 2 helix), axis point, axis, x axis, radius,
-    turning rate du and axial rate dv per unit length; and the m + 1 joint points.
-
-    Read from the data type (axes, axis_points, radii, start tangents), so the sense of
-    rotation does not depend on a sign convention; each end is checked against the next
-    start."""
-    p = np.asarray(helix.start_points, float)
-    t = np.asarray(helix.frames, float)[:, 0]
-    axis = np.asarray(helix.axes, float)
-    a = np.asarray(helix.radii, float)
-    k = np.asarray(helix.curvatures, float)
-    length = np.asarray(helix.lengths, float)
-    _finite("helix spline", p, t, axis, a, length, helix.axis_points)
-    end_last = np.asarray(helix.evaluate(helix.breaks[-1]), float).reshape(1, 3)
-    corners = np.vstack([p, end_last])
-    line = (a == 0) | _straight(k, length, a)
-    radial = p - np.asarray(helix.axis_points, float)
-    radial -= axis * np.einsum("ij,ij->i", radial, axis)[:, None]
-    norm = np.linalg.norm(radial, axis=1)
-    xdir = radial / np.where(line, 1.0, norm)[:, None]
-    ydir = np.cross(axis, xdir)
-    du = np.einsum("ij,ij->i", t, ydir) / np.where(line, 1.0, a)
-    dv = np.einsum("ij,ij->i", t, axis)
-    kind = np.where(line, 0, np.where(np.abs(dv) * length <= 1e-2 * VERTEX_TOL, 1, 2))
-    turn = du * length
-    ends = np.where(
-        line[:, None],
-        corners[1:],
-        p - a[:, None] * xdir + a[:, None] * (np.cos(turn)[:, None] * xdir + np.sin(turn)[:, None] * ydir)
-        + np.where(kind == 2, dv * length, 0.0)[:, None] * axis,
-    )
-    _check_joints(ends, corners[1:], "helix spline")
-    return kind, p - a[:, None] * xdir, axis, xdir, a, du, dv, corners
-
-
-# most turning (radians) of one OCCT edge: a circle edge must stay below 2 pi (OCCT reduces
-# a periodic range modulo 2 pi: 20 turns became 1.15 of length); a helix edge (a 2D line
-# on its cylinder) has no such limit, but its 3D curve is approximated edge by edge
-MAX_EDGE_TURN = np.pi
-MAX_HELIX_EDGE_TURN = 16 * np.pi
-
-
-def helix_edge_turns(helix):
-    """The ``max_turn`` per segment that ``helix_spline_wire`` cuts at (for
-    ``HelixSpline.subdivided``): half a turn for circles, 8 turns for helices."""
-    kind = _helix_geometry(helix)[0]
-    return np.where(kind == 0, np.inf, np.where(kind == 1, MAX_EDGE_TURN, MAX_HELIX_EDGE_TURN))
-
-
 def helix_spline_wire(helix):
     """``TopoDS_Wire`` of a HelixSpline: helices as 2D lines on their cylinders (3D curve
     built by OCCT to 1e-9), circles for tau = 0, lines for k = 0.
 
-    A segment that turns more than ``helix_edge_turns`` is cut into equal pieces first
-    (``HelixSpline.subdivided``), so the wire is exact for any length and turn count.
+    The edges are ``geomspline.edgeplan.helix_edges``: a segment that turns more than
+    ``edgeplan.edge_turns`` is cut into equal pieces first, so the wire is exact for any
+    length and turn count.
 
     Parameters
     ----------
@@ -274,19 +210,17 @@ def helix_spline_wire(helix):
     from OCP.Geom2d import Geom2d_Line
     from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 
-    helix = helix.subdivided(helix_edge_turns(helix))
-    kind, centre, axis, xdir, radius, du, dv, corners = _helix_geometry(helix)
+    kind, centre, axis, xdir, radius, du, dv, lengths, corners = helix.edges()
     verts = _vertices(corners)
-    lengths = np.asarray(helix.lengths, float)
     edges = []
     for j in range(len(lengths)):
         what = f"helix spline segment {j}"
         v0, v1, length = verts[j], verts[j + 1], lengths[j]
-        if kind[j] == 0:
+        if kind[j] == LINE:
             chord = corners[j + 1] - corners[j]
             span = float(np.linalg.norm(chord))
             maker = BRepBuilderAPI_MakeEdge(Geom_Line(gp_Pnt(*corners[j]), gp_Dir(*chord)), v0, v1, 0.0, span)
-        elif kind[j] == 1:
+        elif kind[j] == CIRCLE:
             sense = axis[j] if du[j] > 0 else -axis[j]
             frame = gp_Ax2(gp_Pnt(*centre[j]), gp_Dir(*sense), gp_Dir(*xdir[j]))
             maker = BRepBuilderAPI_MakeEdge(Geom_Circle(frame, radius[j]), v0, v1, 0.0, abs(du[j]) * length)
@@ -295,7 +229,7 @@ def helix_spline_wire(helix):
             line = Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(du[j], dv[j]))
             maker = BRepBuilderAPI_MakeEdge(line, surface, v0, v1, 0.0, np.hypot(du[j], dv[j]) * length)
         edge = _edge(maker, what)
-        if kind[j] == 2 and not BRepLib.BuildCurves3d_s(edge, _HELIX_TOL, MaxSegment=2000):
+        if kind[j] == HELIX and not BRepLib.BuildCurves3d_s(edge, _HELIX_TOL, MaxSegment=2000):
             raise ValueError(f"{what}: OCCT could not build the 3D curve of the helix")
         edges.append(edge)
     return _wire(edges, False)

@@ -12,7 +12,8 @@ with the slab classified every face of it: 0.2 s of OCCT's time on a 115-segment
 
 import numpy as np
 
-from .occ import _start_profile, _subshapes, circle_wire, frenet_pipe, helix_edge_turns, helix_spline_wire
+from ..edgeplan import edge_turns
+from .occ import _start_profile, _subshapes, circle_wire, frenet_pipe, helix_spline_wire
 
 
 def _shape_list(*shapes):
@@ -142,9 +143,9 @@ def spring_solid(spring):
 
     helix, radius, ground = spring.centerline, 0.5 * spring.wire_diameter, spring.ends == "closed_ground"
     if ground:  # one edge a segment, the end coils in halves
-        helix, low, high = ground_ends(helix, radius, spring.free_length, helix_edge_turns(helix))
+        helix, low, high = ground_ends(helix, radius, spring.free_length, edge_turns(helix))
     else:
-        helix = helix.subdivided(helix_edge_turns(helix))
+        helix = helix.subdivided(edge_turns(helix))
     spine = helix_spline_wire(helix)
     pipe = frenet_pipe(spine, _start_profile(helix, circle_wire(radius)))
     solid = ground_pipe(pipe, spine, helix, low, high, spring.free_length) if ground else pipe.Shape()

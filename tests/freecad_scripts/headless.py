@@ -242,6 +242,26 @@ def helix():
     ctx["helix"] = obj
 
 
+def helix_edges():
+    """Long segments through the workbench's wire: the edge plan the OCP adapter builds
+    too (HelixSpline.edges), so a 20-turn helix, a circle turning 3 pi and a whole turn
+    rising 2.5e-8 keep their length and end point."""
+    from freecad.geomspline.shapes import helix_spline_wire
+    from geomspline.helix import helix_spline
+    out = []
+    for k, tau, turns in ((0.5, 0.2, 20.0), (0.5, 0.0, 1.5), (0.5, 1e-9, 1.0)):
+        length = 2 * math.pi * turns / math.hypot(k, tau)
+        h = helix_spline([0, length], [k], [tau])
+        wire = helix_spline_wire(h)
+        x = np.array([[p.x, p.y, p.z] for p in wire.discretize(400)])
+        d = x - h.axis_points[0]
+        d -= np.outer(d @ h.axes[0], h.axes[0])
+        out.append({"length_error": abs(wire.Length - length) / length, "valid": wire.isValid(),
+                    "off_cylinder": float(np.abs(np.linalg.norm(d, axis=1) - h.radii[0]).max()),
+                    "edges": len(wire.Edges), "planned": len(h.edges().length)})
+    result["helix_edges"] = out
+
+
 def helix_let():
     """The command's expressions: s, length and let definitions (geomspline.specs.HelixSpec)."""
     doc, obj = ctx["doc"], ctx["helix"]
@@ -486,7 +506,7 @@ def presplit():
     result["presplit"] = out
 
 
-for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, helix_let, line_rule, double_helix, spring,
+for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, helix_edges, helix_let, line_rule, double_helix, spring,
                 surface, no_scipy, reopen,
                 legacy, presplit):
     try:
