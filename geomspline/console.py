@@ -10,20 +10,32 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["UserError", "Progress", "Summary", "SpringSummary", "fair_curve", "fairness_notes", "Counted", "sample_on_grid",
-           "surface_face", "need_ocp"]
+           "surface_face", "need_ocp", "ocp_missing"]
 
 
 class UserError(Exception):
     """A mistake of the user's (bad option, missing optional package): one line, status 2."""
 
 
-def need_ocp(what):
-    """UserError unless OCP imports: STEP and BREP need the build123d extra's OCP kernel,
-    not build123d itself (whose import takes seconds)."""
+def ocp_missing():
+    """None when OCP (the OpenCASCADE kernel that build123d installs) imports, else the
+    ImportError's message.  A Ctrl-C during its import stays a KeyboardInterrupt:
+    pybind11 hands it on as ImportError("initialization failed"), read as OCP missing."""
     try:
         import OCP  # noqa: F401
     except ImportError as exc:
-        raise UserError(f"{what} needs OCP (pip install 'geomspline[build123d]'): {exc}") from None
+        if isinstance(exc.__cause__, KeyboardInterrupt):
+            raise exc.__cause__ from None
+        return str(exc)
+    return None
+
+
+def need_ocp(what):
+    """UserError unless OCP imports: STEP and BREP need the build123d extra's OCP kernel,
+    not build123d itself (whose import takes seconds)."""
+    reason = ocp_missing()
+    if reason:
+        raise UserError(f"{what} needs OCP (pip install 'geomspline[build123d]'): {reason}")
 
 
 class Progress:

@@ -19,7 +19,7 @@ from importlib import resources
 
 import numpy as np
 
-from .console import SpringSummary, Summary, UserError, fair_curve, sample_on_grid, surface_face
+from .console import SpringSummary, Summary, UserError, fair_curve, ocp_missing, sample_on_grid, surface_face
 from .formats import read_points, write, write_points
 from .formats.files import write_text
 from .specs import load_spring_spec, read_helix_spec
@@ -36,11 +36,8 @@ def cad_missing():
     """None when OCP (the OpenCASCADE kernel that build123d installs) imports, else why not
     (the demo notes it and goes on).  STEP needs OCP only: build123d's own import takes
     seconds."""
-    try:
-        import OCP  # noqa: F401
-    except ImportError as exc:
-        return f"OCP (pip install 'geomspline[build123d]') is not available ({exc}): STEP skipped"
-    return None
+    reason = ocp_missing()
+    return reason and f"OCP (pip install 'geomspline[build123d]') is not available ({reason}): STEP skipped"
 
 
 class Work:

@@ -374,10 +374,11 @@ def test_freecad_install_writes_a_loader(tmp_path):
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
 
 
-def blocked(tmp_path, module):
-    """An environment in which ``import module`` raises ImportError ("blocked by the test")."""
+def blocked(tmp_path, module, raising="ImportError('blocked by the test')"):
+    """An environment in which ``import module`` raises ``raising`` (ImportError "blocked by
+    the test")."""
     (tmp_path / "block").mkdir(exist_ok=True)
-    (tmp_path / "block" / f"{module}.py").write_text("raise ImportError('blocked by the test')\n")
+    (tmp_path / "block" / f"{module}.py").write_text(f"raise {raising}\n")
     return dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(tmp_path / "block"),
                                                                      os.environ.get("PYTHONPATH")])))
 
@@ -483,6 +484,19 @@ def test_without_ocp_the_demo_goes_on_and_step_output_is_a_user_error(tmp_path):
     res = run("biarc", tmp_path / "p.csv", "-o", tmp_path / "p.step", env=env)
     assert res.returncode == 2
     assert res.stderr.startswith("geomspline: error: .step output needs OCP") and res.stderr.count("\n") == 1
+
+
+def test_ctrl_c_while_ocp_imports_is_an_interrupt_not_a_missing_ocp(tmp_path):
+    # pybind11 hands a KeyboardInterrupt raised while OCP's module initialises on as
+    # ImportError("initialization failed") (seen with SIGINT 0.3 s into the demo's OCP
+    # import): the demo went on without STEP and exited 0
+    env = blocked(tmp_path, "OCP", "ImportError('initialization failed') from KeyboardInterrupt()")
+    res = run("demo", "-q", "--out", tmp_path / "d", env=env)
+    assert res.returncode == 130 and res.stderr.strip() == "geomspline: interrupted", res.stderr
+    assert not (tmp_path / "d" / "index.md").exists()
+    (tmp_path / "p.csv").write_text("0,0\n1,1\n2,0\n")
+    res = run("biarc", tmp_path / "p.csv", "-o", tmp_path / "p.step", env=env)
+    assert res.returncode == 130 and not (tmp_path / "p.step").exists()
 
 
 # -- user errors ----------------------------------------------------------------------------
