@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 
 from geomspline.fairing import discrete_curvature, fair_points
-from geomspline.turns import count_inflections, crossing_chords
+from geomspline.core.turns import count_inflections, crossing_chords
 
 
 def ellipse(seed, sigma=0.05, m=300):

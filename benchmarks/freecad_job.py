@@ -12,7 +12,7 @@ def run_in_freecad(script, job, timeout=600, *, gui=False, workbench=False):
     ``job`` in the file named by GEOMSPLINE_BENCH_IN; returns what it wrote to
     GEOMSPLINE_BENCH_OUT (JSON), or None when that FreeCAD is not installed.  With
     ``workbench`` it runs in a scratch HOME where this checkout's workbench is installed
-    (``geomspline.freecad_install``, as the tests do)."""
+    (``geomspline.app.freecad_install``, as the tests do)."""
     names = ("freecad", "xvfb-run") if gui else ("freecadcmd",)
     exes = [shutil.which(n) for n in names]
     if None in exes:
@@ -26,7 +26,7 @@ def run_in_freecad(script, job, timeout=600, *, gui=False, workbench=False):
             json.dump(job, fh)
         env = dict(os.environ, GEOMSPLINE_BENCH_IN=job_in, GEOMSPLINE_BENCH_OUT=job_out)
         if workbench:
-            from geomspline.freecad_install import install
+            from geomspline.app.freecad_install import install
 
             env = {k: v for k, v in env.items()
                    if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV") and not k.startswith("XDG_")}

@@ -12,7 +12,7 @@ cited in short as "Wang & Wang, Computational Geometry".
 """
 
 from .approximate import approximate_arcs
-from .arcspline import ArcSpline
+from .core.arcspline import ArcSpline
 from .biarc import biarc_interpolate, biarc_segments, chord_angles, optimal_tangents
 from .double_helix import double_helix
 from .fairing import FairingResult, FairingStep, curvature_roughness, discrete_curvature, fair_points

@@ -31,10 +31,10 @@ on each side.  Lines and arcs with sharp corners are ``approximate_arcs``' job.
 
 import numpy as np
 
-from .arcspline import ArcSpline
-from .banded import band_solve
-from .planar import rotate, signed_angle, unit_chords
-from .validation import as_points, as_unit_vector, as_unit_vectors, shown
+from .core.arcspline import ArcSpline
+from .core.banded import band_solve
+from .core.planar import rotate, signed_angle, unit_chords
+from .core.validation import as_points, as_unit_vector, as_unit_vectors, shown
 
 __all__ = ["optimal_tangents", "biarc_interpolate", "biarc_segments", "chord_angles", "DEFAULT_LAM"]
 

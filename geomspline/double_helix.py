@@ -32,7 +32,7 @@ from scipy.optimize import minimize
 
 from .biarc import biarc_segments
 from .helix import HelixSpline, transport
-from .validation import shown
+from .core.validation import shown
 
 __all__ = ["double_helix"]
 

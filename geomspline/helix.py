@@ -17,7 +17,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .validation import as_increasing, shown
+from .core.validation import as_increasing, shown
 
 __all__ = ["HelixSpline", "helix_spline", "helix_spline_from_natural", "NaturalEquations", "EquationError",
            "helix_error_estimate", "natural_helix"]
@@ -540,7 +540,7 @@ class NaturalEquations:
 
     The natural equations of Wang & Wang, Computational Geometry, §6.3.2 (Definition
     6.3.4), typed by a user: ``let`` definitions are evaluated in order, each may use
-    ``s``, ``length``, ``pi``, ``e``, the functions of :mod:`geomspline.expressions`
+    ``s``, ``length``, ``pi``, ``e``, the functions of :mod:`geomspline.core.expressions`
     and the definitions before it; the two expressions may use them all.
 
     Parameters
@@ -566,7 +566,7 @@ class NaturalEquations:
     """
 
     def __init__(self, lets, curvature, torsion, length):
-        from .expressions import CONSTANTS, FUNCTIONS
+        from .core.expressions import CONSTANTS, FUNCTIONS
 
         names = set(CONSTANTS) | {"s", "length"}
         self.lets = []
@@ -596,7 +596,7 @@ class NaturalEquations:
 
 
 def _expression(text, where, names):
-    from .expressions import Expression
+    from .core.expressions import Expression
 
     try:
         return Expression(text, names)

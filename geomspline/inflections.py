@@ -1,5 +1,5 @@
 """Removal of redundant inflections of planar polylines within a tolerance (Wang & Wang,
-Computational Geometry, §6.2.1; counting and the guards live in :mod:`geomspline.turns`).
+Computational Geometry, §6.2.1; counting and the guards live in :mod:`geomspline.core.turns`).
 
 The book describes §6.2.1 without specifying it; this module makes it concrete:
 
@@ -32,9 +32,9 @@ changed turn sign until the inflection count is no higher than the input's.
 
 import numpy as np
 
-from .planar import cross, perp, rotate
-from .turns import ZERO_TURN, count_inflections, guard, safe_tol, sign_changes, turn_signs, within_disc
-from .validation import as_points, positive
+from .core.planar import cross, perp, rotate
+from .core.turns import ZERO_TURN, count_inflections, guard, safe_tol, sign_changes, turn_signs, within_disc
+from .core.validation import as_points, positive
 
 __all__ = ["count_inflections", "remove_inflections", "fixed_indices"]
 

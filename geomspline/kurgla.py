@@ -13,8 +13,8 @@ O(dx^2), Theorem 6.3.1).  Kurgla II steps in arc length s (the tau = 0 case of 6
 
 import numpy as np
 
-from .arcspline import ArcSpline
-from .validation import as_increasing, shown
+from .core.arcspline import ArcSpline
+from .core.validation import as_increasing, shown
 
 __all__ = ["kurgla1", "kurgla2"]
 

@@ -30,7 +30,7 @@ from scipy.interpolate import CubicSpline, make_interp_spline
 from scipy.optimize import brentq, minimize_scalar
 
 from .helix import HelixSpline, helix_spline
-from .validation import positive, shown
+from .core.validation import positive, shown
 
 __all__ = ["Spring", "SpringWarning", "compression_spring", "ground_ends", "mirrored", "pitch_shape", "touching_pitch"]
 
@@ -109,7 +109,7 @@ def _pitch_shape(pitch, active_coils):
 def pitch_shape(value):
     """The ``pitch`` of :func:`compression_spring` from what a user typed (command line,
     spec file, FreeCAD): None or blank text: uniform; "u:p, u:p, ..." or a list of
-    (u, p) pairs: the table; other text: an expression in u (``geomspline.expressions``).
+    (u, p) pairs: the table; other text: an expression in u (``geomspline.core.expressions``).
 
     Examples
     --------
@@ -131,7 +131,7 @@ def pitch_shape(value):
         if not pairs or any(len(p) != 2 for p in pairs):
             raise ValueError(f"pitch table {value!r}: expected u:pitch pairs such as 0:1, 0.5:2, 1:1")
         return pairs
-    from .expressions import compile_expression
+    from .core.expressions import compile_expression
 
     try:
         return compile_expression(value, "u")

@@ -16,7 +16,7 @@ from scipy.spatial import cKDTree
 from geomspline import biarc_segments, optimal_tangents
 from geomspline.approximate import approximate_arcs
 from geomspline.approximate.kernels import arc_to_segment as _arc_to_segment, segment_to_arc as _segment_to_arc
-from geomspline.planar import arc_point as _arc_point
+from geomspline.core.planar import arc_point as _arc_point
 
 
 # -- curves ----------------------------------------------------------------------------

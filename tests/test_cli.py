@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from geomspline.cli import main
-from geomspline.console import Progress
+from geomspline.app.cli import main
+from geomspline.app.console import Progress
 from geomspline.fairing import fair_points
 from geomspline.inflections import count_inflections
 
@@ -239,7 +239,7 @@ def test_spring_step_solid_and_centerline_wire_come_back_in_build123d(tmp_path):
     valid solid ground flat at 0 and L0 and one wire as long as the spring's wire."""
     from build123d import GeomType, import_step
 
-    from geomspline.specs import load_spring_spec
+    from geomspline.app.specs import load_spring_spec
     from geomspline.springs import compression_spring, pitch_shape
 
     spec = ROOT / "geomspline" / "examples" / "spring-variable.json"
@@ -408,7 +408,7 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
     if HAS_CAD:
         from build123d import import_step
 
-        from geomspline.specs import read_helix_spec
+        from geomspline.app.specs import read_helix_spec
 
         (spring,) = import_step(tmp_path / "d" / "spring.step").solids()
         spec = read_helix_spec(ROOT / "geomspline" / "examples" / "spring.json")
@@ -588,7 +588,7 @@ def test_bad_counts_are_one_line_and_status_2(files, args, message):
 
 def test_gcode_options_are_checked_before_any_work(files, capsys, monkeypatch):
     """`--digits 0` is refused before the points are even read (issue 31, item 10)."""
-    import geomspline.cli as cli
+    import geomspline.app.cli as cli
 
     def never(*args, **kwargs):
         raise AssertionError("the input was read before the options were checked")
@@ -603,7 +603,7 @@ def test_gcode_options_are_checked_before_any_work(files, capsys, monkeypatch):
 def test_iterations_help_and_error_agree_and_zero_runs(files, capsys):
     """--iterations: the range in its help is the one its error states, and 0 (inflection
     removal only, as the library allows) runs (issue 31, item 10)."""
-    from geomspline.cli import build_parser
+    from geomspline.app.cli import build_parser
 
     fair = build_parser()._subparsers._group_actions[0].choices["fair"]
     text = " ".join(fair.format_help().split())
@@ -624,7 +624,7 @@ def test_bounds_beyond_the_data_are_noted(files, capsys):
 def test_help_pages_describe_every_command_and_option_with_defaults():
     """Every command page opens with a description, every option has help, and every
     option with a default states it (issue 31, item 14)."""
-    from geomspline.cli import build_parser
+    from geomspline.app.cli import build_parser
 
     commands = build_parser()._subparsers._group_actions[0].choices
     for name, parser in commands.items():
@@ -650,7 +650,7 @@ def test_a_failed_run_writes_no_file(files):
 
 
 def test_unexpected_exceptions_are_one_line(files, capsys, monkeypatch):
-    import geomspline.cli as cli
+    import geomspline.app.cli as cli
 
     def boom(*args, **kwargs):
         raise RuntimeError("std::bad_cast")  # what OCCT raised on a full disk
@@ -709,14 +709,14 @@ def test_progress_bar_on_a_terminal_lines_elsewhere():
 
 
 def test_imports_stay_light():
-    code = ("import sys, geomspline.cli, geomspline.formats, geomspline.io, geomspline.plots; "
+    code = ("import sys, geomspline.app.cli, geomspline.formats, geomspline.io, geomspline.app.plots; "
             "print(sorted(m for m in ('matplotlib', 'ezdxf', 'build123d', 'OCP') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out == "[]\n"
 
 
 def test_geomspline_package_does_not_import_the_cli():
-    code = "import sys, geomspline; print('geomspline.cli' in sys.modules)"
+    code = "import sys, geomspline; print('geomspline.app.cli' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout == "False\n"
 
 

@@ -502,7 +502,7 @@ def _umask():
 def test_command_that_cannot_keep_its_tolerance_leaves_the_old_file(tmp_path):
     """`approx --tol T --digits D -o x.nc` where D decimals cannot keep the path within T:
     status 2 with the reason, and the earlier x.nc is as it was."""
-    from geomspline.cli import main
+    from geomspline.app.cli import main
 
     example = os.path.join(os.path.dirname(__file__), "..", "geomspline", "examples", "naca0012_noisy.csv")
     target = tmp_path / "x.nc"

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from geomspline.expressions import Expression, compile_expression
+from geomspline.core.expressions import Expression, compile_expression
 
 
 def test_expressions_evaluate_numpy_and_reject_code():

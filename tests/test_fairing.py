@@ -13,7 +13,7 @@ from benchmarks.bench_fairing import FAMILY, case as family_case, curvature_erro
 from geomspline import biarc_interpolate, chord_angles, optimal_tangents
 from geomspline.fairing import curvature_roughness, discrete_curvature, fair_points, noise_level
 from geomspline.inflections import count_inflections, remove_inflections, turn_signs
-from geomspline.turns import crossing_chords
+from geomspline.core.turns import crossing_chords
 
 
 def polar(r):
@@ -504,7 +504,7 @@ def test_fairness_figures_match_the_discrete_curvature():
 def test_banded_solve_matches_a_dense_solve(closed):
     """The normal equations' solver: a symmetric positive definite band of half-width 4
     (cyclic when closed) given by its diagonals, pinned unknowns eliminated."""
-    from geomspline.banded import band_solve as _band_solve
+    from geomspline.core.banded import band_solve as _band_solve
     from geomspline.fairing.model import HALF_BAND as _HALF_BAND
 
     w = _HALF_BAND
@@ -547,7 +547,7 @@ def test_banded_solve_of_a_band_that_does_not_factorise(closed):
     return zeros for n > 2000, so the step silently did nothing)."""
     from scipy.linalg.lapack import dpbtrf
 
-    from geomspline.banded import band_solve as _band_solve
+    from geomspline.core.banded import band_solve as _band_solve
     from geomspline.fairing.model import HALF_BAND as _HALF_BAND
 
     w, n = _HALF_BAND, 3000
@@ -904,7 +904,7 @@ def test_never_more_inflections_than_the_smoothing_spline(case):
 def test_the_command_prints_a_stop_as_one_plain_line(monkeypatch, capsys):
     """The schedule cut short: one line ``geomspline: warning: ...`` on stderr, no source path."""
     import geomspline.fairing as fairing
-    from geomspline.console import fair_curve, fairness_notes
+    from geomspline.app.console import fair_curve, fairness_notes
     from geomspline.fairing import fairness_text
 
     monkeypatch.setattr(fairing.optimiser, "_MAX_STEPS", 2)

@@ -10,7 +10,7 @@ import pytest
 from benchmarks.bench_fairing import score
 from benchmarks.bench_fairing_census import _normals, surfaces_of
 from geomspline.fairing import fair_points
-from geomspline.turns import count_inflections, crossing_chords
+from geomspline.core.turns import count_inflections, crossing_chords
 
 AIRFOILS = sorted(Path(__file__).parent.joinpath("data", "airfoils").glob("*.dat"))
 

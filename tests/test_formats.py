@@ -82,7 +82,7 @@ def test_library_errors_name_the_keyword_and_the_command_its_option(tmp_path, ca
     again = pickle.loads(pickle.dumps(exc))  # as a dask worker hands it back
     assert (str(again), again.keyword) == (str(exc), "columns")
     assert str(exc.naming("--columns")) == f"{path}: --columns 1,2: the file has columns 0..1"
-    from geomspline.cli import main
+    from geomspline.app.cli import main
 
     assert main(["biarc", str(path), "--columns", "1,2", "-q"]) == 2
     assert capsys.readouterr().err == f"geomspline: error: {path}: --columns 1,2: the file has columns 0..1\n"
@@ -108,7 +108,7 @@ def test_the_former_homes_hand_on_the_same_functions():
     import geomspline.export as export
     import geomspline.formats as formats
     import geomspline.io as io
-    import geomspline.specs as specs
+    import geomspline.app.specs as specs
 
     assert export.write_curve is export.write_shape is export.write is formats.write
     assert export.atomic_path is formats.atomic_path and export.FeedWarning is formats.FeedWarning

@@ -1,6 +1,6 @@
 """The FreeCAD workbench in real FreeCAD: headless with ``freecadcmd`` and in the GUI with
 ``freecad`` under ``xvfb-run``.  Each runs one script from tests/freecad_scripts/ against
-a scratch HOME where ``geomspline.freecad_install.install()`` put the workbench (links to
+a scratch HOME where ``geomspline.app.freecad_install.install()`` put the workbench (links to
 this checkout's ``freecad/geomspline`` and ``geomspline``, the layout of an Addon Manager
 clone), and the tests assert on what the script measured.  Without FreeCAD these tests skip (and fail
 when GEOMSPLINE_REQUIRE_FREECAD=1, as in CI)."""
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from geomspline.freecad_install import PACKAGE_DIR, WORKBENCH_DIR, install
+from geomspline.app.freecad_install import PACKAGE_DIR, WORKBENCH_DIR, install
 
 pytestmark = pytest.mark.freecad  # needs FreeCAD
 
@@ -299,7 +299,7 @@ def test_helix_spline_follows_geomspline_and_rejects_unsafe_expressions(headless
 def test_helix_expressions_know_length_and_let_definitions_as_the_command_does(headless):
     r = section(headless, "helix_let")
     assert r["state"] == ["Up-to-date"] and r["valid"]
-    assert r["end_gap"] < 1e-9       # the same spline as geomspline.specs.HelixSpec's equations give
+    assert r["end_gap"] < 1e-9       # the same spline as geomspline.app.specs.HelixSpec's equations give
     bad = section(headless, "helix_bad_let")
     assert "Invalid" in bad["state"] and "expected NAME = EXPRESSION" in bad["status"] and "\n" not in bad["status"]
 
@@ -368,7 +368,7 @@ def test_freecad_reads_the_spring_commands_step_solid_and_one_wire(tmp_path):
     solid ground flat at 0 and L0, the centreline one wire of every segment."""
     pytest.importorskip("build123d", reason="the spring command's STEP output needs OCP (build123d)")
     freecadcmd, = _need(("freecadcmd", "FreeCADCmd"))
-    from geomspline.cli import main
+    from geomspline.app.cli import main
     from geomspline.springs import compression_spring
 
     assert main(["spring", "-q", "--mean-diameter", "20", "--wire-diameter", "2", "--free-length", "50",

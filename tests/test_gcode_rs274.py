@@ -158,7 +158,7 @@ def test_rs274_tiny_and_huge_arcs(rs274, tmp_path):
 def test_rs274_runs_what_the_command_writes(rs274, tmp_path):
     """`geomspline approx ... -o x.nc`, with and without --feed, runs unedited; the path it
     runs stays within --tol of the points (certificate + the stated rounding bound)."""
-    from geomspline.cli import main
+    from geomspline.app.cli import main
     from geomspline.formats import read, read_arc_splines
 
     example = Path(__file__).resolve().parent.parent / "geomspline" / "examples" / "naca0012_noisy.csv"

@@ -6,7 +6,7 @@ import pytest
 
 from geomspline import turns
 from geomspline.inflections import _boxed_monotone, count_inflections, remove_inflections
-from geomspline.turns import guard, sign_changes, turn_signs
+from geomspline.core.turns import guard, sign_changes, turn_signs
 
 
 def wavy(n, closed, noise, seed):

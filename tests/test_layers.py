@@ -76,3 +76,61 @@ def test_document_objects_reach_no_gui_code():
         assert not {m for m in reached if m.startswith("freecad.geomspline.gui")} and \
             not reached & GUI_PACKAGES, name
 
+
+
+CAD_PACKAGES = {"OCP", "build123d", "cadquery", "FreeCAD", "FreeCADGui", "Part"}
+CORE = "geomspline.core"
+APP = "geomspline.app"
+# the chapter's methods and the welder: one module or package each at the package's root
+METHODS = ("biarc", "inflections", "fairing", "approximate", "kurgla", "helix", "double_helix",
+           "springs", "scattered", "weld")
+
+
+def _in(name, package):
+    return name == package or name.startswith(package + ".")
+
+
+def _layer(prefix):
+    return [m for m in GRAPH if _in(m, prefix)]
+
+
+def test_the_root_holds_the_layers_only():
+    """The package's root: the core, the methods, the formats, the CAD front ends, the
+    application, the former homes of the old names, the demo's data."""
+    root = {p.stem for p in (ROOT / "geomspline").iterdir() if p.suffix == ".py" or
+            (p.is_dir() and p.name != "__pycache__")}
+    assert root == {"__init__", "__main__", "core", "app", "formats", "cad", "examples", "io", "export",
+                    *METHODS}
+
+
+def test_the_core_imports_only_the_core():
+    for name in _layer(CORE):
+        outside = {m for m in GRAPH[name] if _in(m, "geomspline") and not _in(m, CORE)}
+        assert not outside and not GRAPH[name] & CAD_PACKAGES, (name, outside)
+
+
+def test_methods_import_no_app_module_and_no_cad_code():
+    methods = [m for key in METHODS for m in _layer(f"geomspline.{key}")]
+    assert "geomspline.fairing.optimiser" in methods and "geomspline.weld.parse" in methods
+    for name in methods:
+        reached = _reach(name)
+        assert not {m for m in reached if _in(m, APP) or _in(m, "geomspline.cad")}, name
+        assert not reached & CAD_PACKAGES, name
+
+
+def test_the_algorithm_layer_imports_no_cad_package():
+    """``import geomspline`` (the core and every method it names) loads no CAD kernel."""
+    assert not _reach("geomspline") & CAD_PACKAGES
+    assert not {m for m in _reach("geomspline") if _in(m, APP)}
+
+
+def test_only_the_application_and_the_front_ends_import_the_application():
+    for name in GRAPH:
+        if _in(name, "geomspline") and not _in(name, APP):
+            app = {m for m in GRAPH[name] if _in(m, APP)}
+            # the CAD front ends read the option table (their keyword defaults)
+            # and the former home of the spec readers hands them on
+            allowed = {"geomspline.app.options"} if _in(name, "geomspline.cad") else \
+                {"geomspline.app.specs"} if name == "geomspline.io" else \
+                {"geomspline.app.cli"} if name == "geomspline.__main__" else set()
+            assert app <= allowed, (name, app)

@@ -1,4 +1,4 @@
-"""geomspline.options against the library: every default is the library's, every range is
+"""geomspline.app.options against the library: every default is the library's, every range is
 what the library's own validation accepts (the bound itself when closed, not beyond it),
 and the command line shows the same defaults."""
 
@@ -10,8 +10,8 @@ import pytest
 from geomspline import approximate_arcs, biarc_interpolate, double_helix, fair_points, helix_spline_from_natural
 from geomspline.cad.build123d import thin_plate_surface
 from geomspline.cad.occ import surface_spline
-from geomspline.cli import build_parser
-from geomspline.options import KG_PER_M3, OPTIONS, option
+from geomspline.app.cli import build_parser
+from geomspline.app.options import KG_PER_M3, OPTIONS, option
 from geomspline.scattered import ShepardInterpolator, ThinPlateSpline
 from geomspline.springs import compression_spring
 
@@ -77,7 +77,7 @@ def test_range_is_what_the_library_accepts(method, opt):
 
 
 def test_spring_density_is_the_librarys_in_kg_per_cubic_metre_and_the_tol_in_the_help_is_its():
-    from geomspline.cli import SPRING_DEFAULT_TOL
+    from geomspline.app.cli import SPRING_DEFAULT_TOL
 
     library = inspect.signature(compression_spring).parameters
     assert option("spring", "density").default * KG_PER_M3 == pytest.approx(library["density"].default, rel=1e-15)

@@ -7,7 +7,7 @@ import pytest
 from scipy.interpolate import BSpline
 
 from geomspline import ArcSpline
-from geomspline.arcspline import arc_spline_from_pieces
+from geomspline.core.arcspline import arc_spline_from_pieces
 from geomspline.formats import InputError, gcode_program, read, read_arc_splines, write_dxf, write_gcode, write_svg
 
 from test_export import CASES, corner_spline, mixed
@@ -190,7 +190,7 @@ def test_dxf_chains_join_in_any_order_and_direction(spline, tmp_path):
 def test_helix_spec_files_are_read_and_checked(tmp_path):
     import json
 
-    from geomspline.specs import HelixSpec, load_helix_spec, read_helix_spec
+    from geomspline.app.specs import HelixSpec, load_helix_spec, read_helix_spec
 
     path = tmp_path / "h.json"
     path.write_text(json.dumps({"curvature": "k0", "torsion": "0.2", "length": 12, "segments": 24,
@@ -220,7 +220,7 @@ def test_helix_spec_files_are_read_and_checked(tmp_path):
 def test_the_point_reader_reads_svg_and_gcode_paths_like_dxf(ext, tmp_path):
     """`geomspline biarc slot.svg` (issue 31, item 11): read samples the first path of
     an SVG or G-code file on its lines and arcs, as it samples a DXF chain."""
-    from geomspline.cli import main
+    from geomspline.app.cli import main
 
     spline = corner_spline()
     path = tmp_path / f"c{ext}"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from geomspline import ArcSpline, biarc_interpolate
-from geomspline.arcspline import DEFAULT_LINE_TOL
+from geomspline.core.arcspline import DEFAULT_LINE_TOL
 
 
 def wavy(closed):

@@ -14,8 +14,8 @@ import pytest
 distributed = pytest.importorskip("distributed")
 laspy = pytest.importorskip("laspy")
 
-from geomspline.cli import main  # noqa: E402
-from geomspline.validation import InputError  # noqa: E402
+from geomspline.app.cli import main  # noqa: E402
+from geomspline.core.validation import InputError  # noqa: E402
 from geomspline.formats.pointcloud import PointCloud  # noqa: E402
 from geomspline.scattered import PartitionOfUnityTPS, franke, sample_grid  # noqa: E402
 from geomspline.scattered.tiled import TiledSurface, TileError, local_client  # noqa: E402

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import geomspline.weld as weld
-from geomspline.cli import main
+from geomspline.app.cli import main
 from geomspline.formats import InputError
 from geomspline.weld import WeldStats, weld_gcode
 
@@ -171,7 +171,7 @@ def test_command_file_and_pipe(tmp_path, capsys):
 
 def test_interrupt_leaves_no_file(tmp_path, monkeypatch):
     """Ctrl-C in the middle of a file: neither the target nor a temporary file is left."""
-    import geomspline.weld.command as command
+    import geomspline.app.arcweld as command
 
     def interrupted(lines, *args, **kwargs):
         for number, line in enumerate(lines):

@@ -5,7 +5,7 @@ document, the way FreeCAD's Draft keeps ``draftmake`` apart from ``draftobjects`
 
 import FreeCAD
 
-from geomspline.options import option
+from geomspline.app.options import option
 
 from . import sources
 from .objects.comb import CurvaturePlot

@@ -17,12 +17,12 @@ import warnings
 
 import numpy as np
 
-from .._blas import blas_single_thread
-from ..arcspline import ArcSpline
+from ..core._blas import blas_single_thread
+from ..core.arcspline import ArcSpline
 from ..biarc import biarc_interpolate
-from ..planar import arc_point, rotate
-from ..turns import sign_changes, turn_signs
-from ..validation import as_points, non_negative, positive
+from ..core.planar import arc_point, rotate
+from ..core.turns import sign_changes, turn_signs
+from ..core.validation import as_points, non_negative, positive
 from .certificate import chain_deviation, deviation
 from .corners import detect_corners
 from .polish import LONG, MAX_FIT_SEGMENTS, Cornered, g1_fit

@@ -16,7 +16,7 @@ the polyline exactly, not on samples.
 
 import numpy as np
 
-from ..planar import arc_point, point_arc
+from ..core.planar import arc_point, point_arc
 from .kernels import arc_to_segment, segment_to_arc
 
 __all__ = ["chain_deviation", "deviation", "nearest_param", "point_at"]

@@ -10,7 +10,7 @@ over a short list of candidate positions that provably holds it.
 
 import numpy as np
 
-from ..planar import arc_point, dot, norm, perp, point_arc
+from ..core.planar import arc_point, dot, norm, perp, point_arc
 
 __all__ = ["segment_to_arc", "arc_to_segment"]
 

@@ -15,9 +15,9 @@ import copy
 
 import numpy as np
 
-from ..arcspline import ArcSpline
-from ..planar import arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
-from ..turns import sign_changes
+from ..core.arcspline import ArcSpline
+from ..core.planar import arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
+from ..core.turns import sign_changes
 from .certificate import chain_deviation, deviation, nearest_param, point_at
 from . import shooting
 from .search import hermite_pairs

@@ -6,7 +6,7 @@ fits start the G1 fit of ``polish``.
 
 import numpy as np
 
-from ..planar import norm
+from ..core.planar import norm
 
 __all__ = ["Primitive", "free_runs"]
 

@@ -20,8 +20,8 @@ one of the last two junctions back to the start.
 
 import numpy as np
 
-from ..planar import arc_point, circle_arc_length, dot, norm, perp, rotate, tangent_circle_curvature
-from ..turns import turn_signs
+from ..core.planar import arc_point, circle_arc_length, dot, norm, perp, rotate, tangent_circle_curvature
+from ..core.turns import turn_signs
 from .certificate import deviation
 
 __all__ = ["Limits", "NoChain", "chain", "hermite_pairs", "refine", "trial_junction"]

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from build123d import Align, BaseLineObject, BasePartObject, Mode, RotationLike, Solid
 
-from ..options import option
+from ..app.options import option
 from .build123d_shapes import arc_spline_wire, helix_spline_wire
 
 __all__ = ["BiarcSpline", "FairedArcSpline", "ArcApproximation", "CompressionSpring"]

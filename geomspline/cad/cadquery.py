@@ -6,7 +6,7 @@ Importing this module registers ``biarcSpline``, ``fairedSpline``, ``arcApproxim
 spline is queued as a pending wire, so ``.extrude()`` works on it.
 """
 
-from ..options import option
+from ..app.options import option
 from . import occ, occ_spring
 
 __all__ = ["register"]

@@ -7,7 +7,7 @@ so that importing this module never loads a CAD kernel.  Bad input raises
 
 import numpy as np
 
-from ..validation import shown
+from ..core.validation import shown
 
 VERTEX_TOL = 1e-7  # OCCT's Precision::Confusion()
 _HELIX_TOL = 1e-9  # tolerance of the 3D curve OCCT builds for a helix on its cylinder

@@ -36,11 +36,11 @@ import warnings
 
 import numpy as np
 
-from .._blas import blas_single_thread
+from ..core._blas import blas_single_thread
 from ..biarc import angles_to_chords, energy_tangents, spline_through
 from ..inflections import fixed_indices, remove_redundant
-from ..turns import crossing_chords, sign_changes, turn_signs, uncross
-from ..validation import as_points, non_negative, positive
+from ..core.turns import crossing_chords, sign_changes, turn_signs, uncross
+from ..core.validation import as_points, non_negative, positive
 from .floor import FLOOR_POINTS, quiet_fit, sign_projection, smoothest_within, smoothing_floor, unspiked
 from .model import Problem
 from .noise import estimated_noise, local_weights, noise_level

@@ -11,9 +11,9 @@ from scipy.interpolate import splev, splprep
 from scipy.ndimage import maximum_filter1d
 from scipy.optimize import linprog
 
-from ..banded import band_solve
-from ..planar import cross, perp
-from ..turns import crossing_chords, safe_tol, sign_changes, turn_signs
+from ..core.banded import band_solve
+from ..core.planar import cross, perp
+from ..core.turns import crossing_chords, safe_tol, sign_changes, turn_signs
 from .model import HALF_BAND
 from .plain import point_sides
 from .results import curvature_tv, discrete_curvature

@@ -10,7 +10,7 @@ import numpy as np
 from scipy.ndimage import uniform_filter1d
 
 from ..biarc import energy_tangents
-from ..planar import cross, signed_angle, unit_chords
+from ..core.planar import cross, signed_angle, unit_chords
 
 __all__ = ["HALF_BAND", "Problem", "linear_model", "normal_equations", "phi_about", "turn_curvature", "with_fidelity"]
 

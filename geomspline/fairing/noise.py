@@ -6,9 +6,9 @@ the book; they set the scale of the fair state of §6.2).
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 
-from ..banded import band_solve
-from ..planar import perp
-from ..validation import as_points
+from ..core.banded import band_solve
+from ..core.planar import perp
+from ..core.validation import as_points
 from .model import linear_model, normal_equations, with_fidelity
 
 __all__ = ["estimated_noise", "local_weights", "noise_level"]

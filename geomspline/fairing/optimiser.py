@@ -7,10 +7,10 @@ and the discs as active sets, and is damped where it would add an inflection.
 import numpy as np
 from scipy.ndimage import maximum_filter1d
 
-from ..banded import band_solve
+from ..core.banded import band_solve
 from ..biarc import angles_to_chords
-from ..planar import perp
-from ..turns import guard, safe_tol, sign_changes, turn_signs
+from ..core.planar import perp
+from ..core.turns import guard, safe_tol, sign_changes, turn_signs
 from .model import linear_model, normal_equations, phi_about, turn_curvature, with_fidelity
 from .plain import point_sides
 from .results import fairing_step

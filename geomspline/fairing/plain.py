@@ -7,8 +7,8 @@ the turn-sign neighbourhoods that the converging schedule's sign penalty reuses.
 import numpy as np
 
 from ..biarc import angles_to_chords, energy_tangents
-from ..planar import perp
-from ..turns import guard, safe_tol, sign_changes, within_disc
+from ..core.planar import perp
+from ..core.turns import guard, safe_tol, sign_changes, within_disc
 
 __all__ = ["iterate", "point_sides"]
 

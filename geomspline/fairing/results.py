@@ -6,10 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arcspline import ArcSpline
+from ..core.arcspline import ArcSpline
 from ..biarc import DEFAULT_LAM, angles_to_chords, energy_tangents
-from ..turns import sign_changes
-from ..validation import as_points, as_unit_vectors
+from ..core.turns import sign_changes
+from ..core.validation import as_points, as_unit_vectors
 
 __all__ = ["FAIR_DEFAULTS", "FAIRNESS", "FairingResult", "FairingStep", "curvature_roughness", "discrete_curvature",
            "fairness_text"]

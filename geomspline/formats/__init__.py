@@ -12,7 +12,7 @@ only when a DXF is read or written, or a STEP / BREP written.
 import inspect
 import os
 
-from ..validation import InputError
+from ..core.validation import InputError
 from . import dxf, gcode, points, step, svg
 from .dxf import write_dxf
 from .files import atomic_path, existing_file, sample_tol

@@ -13,8 +13,8 @@ import io
 
 import numpy as np
 
-from ..arcspline import arc_spline_from_pieces
-from ..validation import InputError
+from ..core.arcspline import arc_spline_from_pieces
+from ..core.validation import InputError
 from .files import SAMPLE_TOL, as_splines, atomic_path, sample_tol
 from .points import Curve
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..validation import InputError
+from ..core.validation import InputError
 
 #: points read from arcs and splines: chord error, relative to the curve's size
 SAMPLE_TOL = 1e-5

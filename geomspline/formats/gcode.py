@@ -27,8 +27,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..arcspline import arc_spline_from_pieces
-from ..validation import InputError, non_negative, shown
+from ..core.arcspline import arc_spline_from_pieces
+from ..core.validation import InputError, non_negative, shown
 from .files import as_splines, write_text
 
 NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)"  # a G-code number: no exponent

@@ -7,7 +7,7 @@
   ``#`` comments, an optional header line, as :func:`geomspline.formats.read_points` reads.
 
 Errors are one line naming the file (and the line of a text file):
-:class:`geomspline.validation.InputError`.
+:class:`geomspline.core.validation.InputError`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import re
 
 import numpy as np
 
-from ..validation import InputError
+from ..core.validation import InputError
 from .points import _is_number, _pick_columns
 
 __all__ = ["PointCloud", "LAS_SUFFIXES", "GROUND"]

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import InputError, too_large, too_large_text
+from ..core.validation import InputError, too_large, too_large_text
 from .files import atomic_path
 
 _SPLIT = re.compile(r"[,;\s]+")

@@ -11,8 +11,8 @@ import re
 
 import numpy as np
 
-from ..arcspline import arc_spline_from_pieces
-from ..validation import InputError
+from ..core.arcspline import arc_spline_from_pieces
+from ..core.validation import InputError
 from .files import as_splines, write_text
 
 #: SVG length units in mm (no unit: px)

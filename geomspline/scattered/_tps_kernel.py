@@ -47,7 +47,7 @@ from scipy.linalg import lapack as _lapack
 from scipy.linalg import blas as _blas
 from scipy.spatial.distance import cdist
 
-from .._blas import blas_single_thread
+from ..core._blas import blas_single_thread
 
 
 __all__ = [

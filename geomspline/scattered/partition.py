@@ -7,7 +7,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
-from ..validation import as_query_points, as_scattered_data, as_smoothing, finite_surface_values
+from ..core.validation import as_query_points, as_scattered_data, as_smoothing, finite_surface_values
 from . import _tps_kernel as _tk
 from .quadtree import DEPTH, MAX_NESTING, quadtree_leaves
 from .tps import normalisation

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
-from ..validation import as_query_points, as_scattered_data, finite_surface_values
+from ..core.validation import as_query_points, as_scattered_data, finite_surface_values
 from . import _tps_kernel as _tk
 from .quadtree import morton
 

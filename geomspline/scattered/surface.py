@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..validation import as_query_points, as_sites, finite_surface_values, shown
+from ..core.validation import as_query_points, as_sites, finite_surface_values, shown
 from . import _tps_kernel as _tk
 
 __all__ = ["SurfaceFit", "SurfaceToleranceError", "MAX_COEFFICIENTS", "fit_bspline_surface", "sample_grid",

@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 
-from ..validation import _duplicate_groups, as_query_points, as_smoothing, finite_surface_values
+from ..core.validation import _duplicate_groups, as_query_points, as_smoothing, finite_surface_values
 from . import _tps_kernel as _tk
 from .partition import OutOfReach, PartitionOfUnityTPS
 from .quadtree import cell_codes, merge_counts, occupied_cells, quadtree_leaves, sparse_count

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..validation import as_query_points, as_scattered_data, as_smoothing, finite_surface_values
+from ..core.validation import as_query_points, as_scattered_data, as_smoothing, finite_surface_values
 from . import _tps_kernel as _tk
 
 __all__ = ["ThinPlateSpline", "DENSE_MAX_POINTS", "normalisation"]

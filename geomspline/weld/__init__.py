@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..formats.gcode import format_int
-from ..validation import InputError
+from ..core.validation import InputError
 from .fit import grbl_accepts, weld_run
 from .parse import PLANES, State, candidate, follow, follow_move, sets_motion_mode, uses_motion_mode
 
@@ -88,7 +88,7 @@ def weld_gcode(lines, tol, *, firmware="marlin", digits=None, min_radius=None, m
 
     Raises
     ------
-    geomspline.validation.InputError
+    geomspline.core.validation.InputError
         A malformed motion line or binary data (naming FILE:LINE).
 
     Examples

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arcspline import ArcSpline
+from ..core.arcspline import ArcSpline
 from ..formats.gcode import format_int, moves as rounded_moves
 from .arcs import MAX_SWEEP, greedy_arcs
 

@@ -14,7 +14,7 @@ import re
 from dataclasses import dataclass, field
 
 from ..formats.gcode import COMMENT, NUMBER, PLANES, WORD, words
-from ..validation import InputError
+from ..core.validation import InputError
 
 _CANDIDATE = re.compile(rf"\s*[Gg]0*1(?![\d.])(?:\s*[XYZEFxyzef]\s*{NUMBER})+\s*")
 _CONTINUATION = re.compile(rf"(?:\s*[XYZEFxyzef]\s*{NUMBER})+\s*")  # a G1 in the modal motion G1

@@ -243,7 +243,7 @@ def helix():
 
 
 def helix_let():
-    """The command's expressions: s, length and let definitions (geomspline.specs.HelixSpec)."""
+    """The command's expressions: s, length and let definitions (geomspline.app.specs.HelixSpec)."""
     doc, obj = ctx["doc"], ctx["helix"]
     from geomspline.helix import natural_helix
     from geomspline.io import HelixSpec

@@ -4,7 +4,7 @@ It is built from the feature's own property table: every parameter with
 the property's documentation as tooltip, lengths and angles typed in any unit (shown in
 the user's unit schema where that keeps their digits), the stored choices "automatic" /
 "no limit" as a check box under their value (greyed: the value the last result used,
-e.g. the noise estimated), ranges from ``geomspline.options``.  Each change previews the
+e.g. the noise estimated), ranges from ``geomspline.app.options``.  Each change previews the
 result after a short pause and shows it in words (``summary()``); an error shows in red
 and OK is disabled.  The library call of a preview runs in a worker thread on plain
 copies of the input: when it takes longer than a moment the panel says "computing", shows

@@ -1,7 +1,7 @@
 """The base of the GeomSpline features (``Part::FeaturePython`` proxies).
 
 Each proxy declares its properties (``properties``: the method options come from
-``geomspline.options``, as for the command line and build123d), rebuilds ``obj.Shape``
+``geomspline.app.options``, as for the command line and build123d), rebuilds ``obj.Shape``
 in ``execute()`` from its linked source, and on bad input reports one line, marks the
 object in error and keeps the last good shape.  Documents saved without the GUI or by
 an older version are migrated in ``onDocumentRestored``; ``onChanged`` hides the
@@ -24,7 +24,7 @@ from collections import OrderedDict
 import FreeCAD
 import numpy as np
 
-from geomspline.options import OPTIONS
+from geomspline.app.options import OPTIONS
 
 from .properties import CHOICES, OUTPUT, SEGMENTS, Params
 
@@ -99,7 +99,7 @@ class Feature:
 
     ICON = ""
     ABOUT = ""         # what the method does, with the book's section (command tooltip, panel)
-    METHOD = None      # the key of geomspline.options.OPTIONS its parameters come from
+    METHOD = None      # the key of geomspline.app.options.OPTIONS its parameters come from
     PROPERTIES = ()
     OUTPUTS = (SEGMENTS,)
     THREADED = True    # compute() may run in a worker thread (no FreeCAD object in it)
@@ -107,7 +107,7 @@ class Feature:
 
     @classmethod
     def option_of(cls, prop):
-        """The ``geomspline.options.Option`` behind property ``prop`` (None if none)."""
+        """The ``geomspline.app.options.Option`` behind property ``prop`` (None if none)."""
         return next((o for o in OPTIONS.get(cls.METHOD, ()) if o.prop == prop), None)
 
     @classmethod

@@ -46,7 +46,7 @@ class HelixSpline(Feature):
     @staticmethod
     def compute(curvature, torsion, length, segments, graded, lets, progress=None):
         from geomspline.helix import natural_helix
-        from geomspline.specs import HelixSpec
+        from geomspline.app.specs import HelixSpec
         spec = HelixSpec(curvature, torsion, length, segments, let=lets, graded=graded)
         return natural_helix(spec.equations(), spec.length, spec.segments, spec.graded)
 

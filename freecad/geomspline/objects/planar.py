@@ -3,7 +3,7 @@ the biarc spline (6.1), the faired spline (6.2) and the arc approximation."""
 
 import numpy as np
 
-from geomspline.options import option
+from geomspline.app.options import option
 
 from .. import shapes, sources
 from .base import BOOK, Feature

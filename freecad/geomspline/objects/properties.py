@@ -1,12 +1,12 @@
 """The property mini-language of the features: rows (type, name, group, documentation,
-default) made from the library's options (``geomspline.options``), the stored choices
+default) made from the library's options (``geomspline.app.options``), the stored choices
 that stand for "automatic" / "no limit", and the rows several features share."""
 
 from typing import NamedTuple
 
 import FreeCAD
 
-from geomspline.options import option
+from geomspline.app.options import option
 
 _TYPES = {"length": "App::PropertyLength", "angle": "App::PropertyAngle", "float": "App::PropertyFloat",
           "int": "App::PropertyInteger",
@@ -54,7 +54,7 @@ _NONE = {
 
 
 def option_rows(method, key, group, *, choices=None):
-    """Property rows of the library option ``key`` of ``method`` (``geomspline.options``):
+    """Property rows of the library option ``key`` of ``method`` (``geomspline.app.options``):
     where the library's default is None, the stored choice standing for it, then the value."""
     o = option(method, key)
     doc = f"{o.doc.split(' (none:')[0]} ({o.range_text()})"

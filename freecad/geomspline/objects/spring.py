@@ -1,7 +1,7 @@
 """The compression spring feature: ``geomspline.springs.compression_spring`` as a solid,
 with the spring maker's numbers."""
 
-from geomspline.options import KG_PER_M3, OPTIONS
+from geomspline.app.options import KG_PER_M3, OPTIONS
 
 from .. import shapes
 from .base import BOOK, Feature

@@ -3,7 +3,7 @@ thin-plate spline or Shepard interpolant of points."""
 
 import numpy as np
 
-from geomspline.options import option
+from geomspline.app.options import option
 
 from .. import shapes, sources
 from .base import BOOK, Feature

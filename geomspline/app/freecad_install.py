@@ -16,7 +16,7 @@ from pathlib import Path
 
 __all__ = ["install", "default_mod_dirs", "PACKAGE_DIR", "WORKBENCH_DIR"]
 
-PACKAGE_DIR = Path(__file__).resolve().parent                      # geomspline/
+PACKAGE_DIR = Path(__file__).resolve().parent.parent               # geomspline/
 WORKBENCH_DIR = PACKAGE_DIR.parent / "freecad" / "geomspline"       # beside it, checkout or wheel
 MARK = ".geomspline-install"     # marks a folder this module made (safe to replace)
 VERSIONED = ("v1-1",)            # FreeCAD 1.1 reads user Mods from FreeCAD/v1-1/Mod

@@ -74,7 +74,7 @@ class ArcSpline:
     -----
     Points and tangents are derived exactly from the rows (no sampling): the point at
     arc length s of a segment is a + t sin(ks)/k + N (1 - cos(ks))/k, evaluated without
-    1/k (:func:`geomspline.planar.arc_point`).
+    1/k (:func:`geomspline.core.planar.arc_point`).
 
     Examples
     --------

@@ -20,13 +20,13 @@ from importlib import resources
 import numpy as np
 
 from .console import SpringSummary, Summary, UserError, fair_curve, sample_on_grid, surface_face
-from .formats import read_points, write, write_points
-from .formats.files import write_text
+from ..formats import read_points, write, write_points
+from ..formats.files import write_text
 from .specs import load_spring_spec, read_helix_spec
 
 __all__ = ["run_demo"]
 
-EXAMPLES = resources.files(__package__) / "examples"  # package data, also in the wheel
+EXAMPLES = resources.files("geomspline") / "examples"  # package data, also in the wheel
 TERRAIN_SMOOTHING = 10.0  # thin-plate smoothing: residuals about the 5 cm noise
 TERRAIN_FACE_TOL = 0.2  # m, B-spline face against the thin-plate spline
 SPRING_TOL = 1e-5  # the variable-pitch spring's centreline within 1e-5 D (0.2 um) of its design: 130 segments
@@ -173,7 +173,7 @@ def run_demo(out, *, quiet=False):
 def _fewest_arcs(points, tol, out):
     """The airfoil's fewest arcs, their DXF, G-code, SVG and figure (in the second process,
     which has the figure's imports); returns the arcs."""
-    from .approximate import approximate_arcs
+    from ..approximate import approximate_arcs
     from .plots import curve_figure
 
     arcs = approximate_arcs(points, tol)
@@ -224,7 +224,7 @@ def _demo_airfoil(out, work, quiet):
 
 def _demo_spring(out, work, quiet):
     """spring.json: helix spline -> axis points, swept solid (STEP)."""
-    from .helix import natural_helix
+    from ..helix import natural_helix
 
     t0 = time.perf_counter()
     spec = read_helix_spec(EXAMPLES / "spring.json")
@@ -240,7 +240,7 @@ def _demo_spring(out, work, quiet):
         if no_cad:
             s.notes.append(no_cad)
         else:
-            from .cad.occ import helix_spline_shape
+            from ..cad.occ import helix_spline_shape
 
             write(helix_spline_shape(helix, wire_radius), out / "spring.step")
             s.outputs.append("spring.step")
@@ -255,7 +255,7 @@ def _demo_compression_spring(out, work, quiet):
     """spring-variable.json: compression spring, closed and ground ends, variable pitch ->
     pitch table, solid and centreline (STEP), figure of the centreline's k and tau."""
     from .plots import helix_figure
-    from .springs import compression_spring, pitch_shape
+    from ..springs import compression_spring, pitch_shape
 
     t0 = time.perf_counter()
     raw = load_spring_spec(EXAMPLES / "spring-variable.json")
@@ -277,7 +277,7 @@ def _demo_compression_spring(out, work, quiet):
         if no_cad:
             s.notes.append(no_cad)
         else:
-            from .cad.occ_spring import spring_solid
+            from ..cad.occ_spring import spring_solid
 
             write(spring_solid(spring), out / "compression_spring.step")
             write(spring.centerline, out / "compression_spring_axis.step")
@@ -292,7 +292,7 @@ def _demo_compression_spring(out, work, quiet):
 def _demo_terrain(out, work, quiet):
     """terrain.xyz: thin-plate spline -> grid CSV, B-spline face (STEP), contour figure."""
     from .plots import surface_figure
-    from .scattered import make_interpolator
+    from ..scattered import make_interpolator
 
     t0 = time.perf_counter()
     xyz = read_points(EXAMPLES / "terrain.xyz", dim=3)

@@ -11,8 +11,8 @@ import sys
 import time
 from contextlib import contextmanager
 
-from ..console import Progress, UserError
-from . import FIRMWARES, WeldStats, weld_gcode
+from .console import Progress, UserError
+from ..weld import FIRMWARES, WeldStats, weld_gcode
 
 _ENCODING = "latin-1"  # one character per byte: every line passes through byte for byte
 

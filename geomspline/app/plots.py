@@ -7,8 +7,8 @@ no display needed).
 
 import numpy as np
 
-from .export import atomic_path
-from .fairing import fairness_text
+from ..export import atomic_path
+from ..fairing import fairness_text
 
 __all__ = ["curve_figure", "surface_figure", "helix_figure"]
 
@@ -129,8 +129,8 @@ def curve_figure(path, before, spline, *, after=None, tol=None, closed=False, ti
     axes = _grid(fig, rows)
     extent = float(np.ptp(before, axis=0).max())
 
-    from .biarc import optimal_tangents
-    from .fairing import discrete_curvature
+    from ..biarc import optimal_tangents
+    from ..fairing import discrete_curvature
 
     t0 = optimal_tangents(before, closed=closed)
     k0 = discrete_curvature(before, t0, closed=closed)

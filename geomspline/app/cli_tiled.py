@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from .console import Progress, Summary, UserError, need_ocp
-from .formats.raster import RASTER_SUFFIXES
-from .formats import write, write_points
+from ..formats.raster import RASTER_SUFFIXES
+from ..formats import write, write_points
 
 __all__ = ["cmd_surface_tiled", "TILED_OUTPUTS"]
 
@@ -24,7 +24,7 @@ def _client(args):
         from distributed import Client
     except ImportError:
         raise UserError("--tiled needs dask.distributed: pip install 'geomspline[dask]'") from None
-    from .scattered.tiled import local_client
+    from ..scattered.tiled import local_client
 
     logging.getLogger("distributed").setLevel(logging.ERROR)  # lost workers are retried: no log lines
     if args.scheduler == "local":
@@ -44,8 +44,8 @@ def _crs_name(crs):
 
 def cmd_surface_tiled(args):
     """Fit the tiled surface of ``args.input`` and write ``args.output``."""
-    from .formats.pointcloud import GROUND, LAS_SUFFIXES, PointCloud
-    from .scattered.tiled import TiledSurface
+    from ..formats.pointcloud import GROUND, LAS_SUFFIXES, PointCloud
+    from ..scattered.tiled import TiledSurface
 
     if args.workers is not None and args.scheduler != "local":
         raise UserError(f"--workers starts local workers; the scheduler at {args.scheduler} has its own "
@@ -80,7 +80,7 @@ def cmd_surface_tiled(args):
         if args.output:
             nx, ny = args.grid
             if ext in (".step", ".stp", ".brep"):
-                from .cad.occ import fit_faces
+                from ..cad.occ import fit_faces
 
                 fits = surface.faces(args.tol)
                 write(fit_faces(fits), args.output)
@@ -88,14 +88,14 @@ def cmd_surface_tiled(args):
                              f"of the surface, neighbours within {args.tol:g} of each other")
                 summary.outputs.append(args.output)
             else:
-                from .scattered import sample_grid
+                from ..scattered import sample_grid
 
                 X, Y, Z = sample_grid(surface, (x0, x1, y0, y1), (ny, nx))
                 if ext == ".csv":
                     write_points(args.output, np.column_stack([X.ravel(), Y.ravel(), Z.ravel()]))
                     summary.outputs.append(args.output)
                 else:
-                    from .formats.raster import write_elevation
+                    from ..formats.raster import write_elevation
 
                     try:
                         written = write_elevation(args.output, X[0], Y[:, 0], Z, crs=cloud.crs)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import InputError
+from ..core.validation import InputError
 
 __all__ = ["HelixSpec", "load_helix_spec", "read_helix_spec", "MAX_SEGMENTS", "HELIX_SPEC_KEYS",
            "SPRING_SPEC_KEYS", "load_spring_spec"]
@@ -78,7 +78,7 @@ class HelixSpec:
 
     def equations(self):
         """The :class:`~geomspline.helix.NaturalEquations` of this spec."""
-        from .helix import NaturalEquations
+        from ..helix import NaturalEquations
 
         return NaturalEquations(self.let, self.curvature, self.torsion, self.length)
 
@@ -163,7 +163,7 @@ def read_helix_spec(path):
         raise InputError(path, str(exc)) from None
 
 
-#: the keys of a spring spec file: the options of ``geomspline.options.OPTIONS["spring"]``, tol, description
+#: the keys of a spring spec file: the options of ``geomspline.app.options.OPTIONS["spring"]``, tol, description
 SPRING_SPEC_KEYS = ("active_coils", "dead_coils", "density", "description", "ends", "free_length", "handedness",
                     "mean_diameter", "pitch", "shear_modulus", "tol", "transition", "wire_diameter")
 

@@ -158,7 +158,7 @@ def fair_curve(points, tol, *, closed, iterations=None, noise=None, quiet=False)
     """
     import warnings
 
-    from .fairing import fair_points
+    from ..fairing import fair_points
 
     bar = Progress("fairing", quiet=quiet)
     try:
@@ -174,7 +174,7 @@ def fair_curve(points, tol, *, closed, iterations=None, noise=None, quiet=False)
 
 def fairness_notes(result):
     """The fairness figures of a FairingResult, as Summary notes."""
-    from .fairing import fairness_text
+    from ..fairing import fairness_text
 
     return [fairness_text(result.curvature_tv_before, result.curvature_tv_after),
             f"curvature extrema {result.extrema_before} -> {result.extrema_after}",
@@ -197,7 +197,7 @@ class Counted:
 
 def sample_on_grid(interp, bounds, shape, *, quiet=False):
     """(nx*ny, 3) grid points x, y, z of ``interp`` over ``bounds``, with a progress bar."""
-    from .scattered import sample_grid
+    from ..scattered import sample_grid
 
     nx, ny = shape
     bar = Progress("sampling", quiet=quiet)
@@ -212,8 +212,8 @@ def surface_face(interp, bounds, shape, tol, *, quiet=False, what="interpolant")
     """(OCP B-spline face, its deviation) within ``tol`` of ``interp`` (the ``what``), with a
     line per refinement round; a fit stopped short of ``tol`` is a UserError naming ``--tol``.
     It needs OCP only, not build123d (whose import takes seconds)."""
-    from .cad.occ import fit_face, interpolator_fit
-    from .scattered import SurfaceToleranceError
+    from ..cad.occ import fit_face, interpolator_fit
+    from ..scattered import SurfaceToleranceError
 
     bar = Progress("surface: fitting the B-spline face", quiet=quiet)
 

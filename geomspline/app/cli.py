@@ -18,10 +18,10 @@ import numpy as np
 
 from .console import (Progress, SpringSummary, Summary, UserError, fair_curve, fairness_notes, need_ocp, sample_on_grid,
                       surface_face)
-from .formats import ARC_FILES, GCODE_SUFFIXES, WRITE_FORMATS, InputError, read, read_points, write, write_points
+from ..formats import ARC_FILES, GCODE_SUFFIXES, WRITE_FORMATS, InputError, read, read_points, write, write_points
 from .specs import MAX_SEGMENTS, HelixSpec, load_helix_spec, load_spring_spec
 from .options import KG_PER_M3, OPTIONS, cli_kwargs, option
-from .weld import command as weld_command
+from . import arcweld as weld_command
 
 __all__ = ["main"]
 
@@ -41,7 +41,7 @@ def write_spline(spline, path, *, chord_tol=None, feed=None, notes=None, **expor
     """``geomspline.formats.write`` with the command's checks: a known extension, OCP
     for STEP/BREP, and the note of a G-code program written without ``feed``."""
     ext = _suffix(path, CURVE_OUTPUTS, "a curve")
-    from .formats import FeedWarning
+    from ..formats import FeedWarning
 
     if ext in (".step", ".stp", ".brep"):
         need_ocp(f"{ext} output")
@@ -108,7 +108,7 @@ def cmd_fair(args):
 
 
 def _spline_command(args, name, build, tol=None):
-    from .inflections import count_inflections
+    from ..inflections import count_inflections
 
     check_output_options(args)
     curve = _read(args)
@@ -139,13 +139,13 @@ def _spline_command(args, name, build, tol=None):
 
 
 def cmd_biarc(args):
-    from .biarc import biarc_interpolate
+    from ..biarc import biarc_interpolate
 
     return _spline_command(args, "biarc", lambda p, closed: biarc_interpolate(p, closed=closed, lam=args.lam))
 
 
 def cmd_approx(args):
-    from .approximate import approximate_arcs
+    from ..approximate import approximate_arcs
 
     faired = []
 
@@ -175,7 +175,7 @@ def cmd_approx(args):
 @contextmanager
 def _option_names():
     """Name the command's options in the errors of the natural equations (``--curvature: ...``)."""
-    from .helix import EquationError
+    from ..helix import EquationError
 
     try:
         yield
@@ -207,7 +207,7 @@ def _helix_from_args(args):
 
 
 def cmd_helix(args):
-    from .helix import natural_helix
+    from ..helix import natural_helix
 
     spec, eqs = _helix_from_args(args)
     length, segments = spec.length, spec.segments
@@ -220,7 +220,7 @@ def cmd_helix(args):
         if ext == ".csv":
             write_points(args.output, helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
         else:
-            from .cad.occ import helix_spline_shape
+            from ..cad.occ import helix_spline_shape
 
             need_ocp(f"{ext} output")
             write(helix_spline_shape(helix, spec.wire_radius), args.output)
@@ -240,7 +240,7 @@ SPRING_DEFAULT_TOL = 1e-7   # compression_spring's tol (a fraction of D)
 
 def _spring_from_args(args):
     """``compression_spring`` keywords from ``--spec`` with the command-line options on top."""
-    from .springs import pitch_shape
+    from ..springs import pitch_shape
 
     spec = load_spring_spec(args.spec) if args.spec else {}
     values = {}
@@ -266,7 +266,7 @@ def _spring_from_args(args):
 
 
 def cmd_spring(args):
-    from .springs import compression_spring
+    from ..springs import compression_spring
 
     for path, what in ((args.output, "a spring"), (args.centerline, "a spring's centreline")):
         if path:
@@ -289,7 +289,7 @@ def cmd_spring(args):
         if Path(args.output).suffix.lower() == ".csv":
             write_points(args.output, spring.pitch_table(), header=("turns", "z", "pitch"))
         else:
-            from .cad.occ_spring import spring_solid
+            from ..cad.occ_spring import spring_solid
 
             write(spring_solid(spring), args.output)
         summary.outputs.append(args.output)
@@ -311,7 +311,7 @@ def cmd_spring(args):
 
 def make_interpolator(xyz, args):
     """``geomspline.scattered.make_interpolator`` with the command's options."""
-    from .scattered import make_interpolator
+    from ..scattered import make_interpolator
 
     return make_interpolator(xyz, args.method, power=args.power, radius=args.radius, smoothing=args.smoothing)
 
@@ -352,7 +352,7 @@ def cmd_surface(args):
         interp = make_interpolator(xyz, args)
         residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
         summary = Summary(f"surface ({args.method})", len(xyz), None, residual, " at the data points", notes=notes)
-        from .scattered import LARGE_DATA
+        from ..scattered import LARGE_DATA
 
         if len(xyz) > LARGE_DATA and args.method == "tps":
             summary.notes.append("large-data mode: local thin-plate splines blended by a partition of unity")
@@ -493,7 +493,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 # bounds on counts typed by users: beyond them a run would take hours or all memory
-# (MAX_SEGMENTS, of a helix spec, comes from geomspline.specs)
+# (MAX_SEGMENTS, of a helix spec, comes from geomspline.app.specs)
 MAX_ITERATIONS = 100_000
 MAX_GRID = 4097
 
@@ -543,7 +543,7 @@ def check_output_options(args):
     if getattr(args, "chord_tol", None) is not None and ext != ".csv":
         raise UserError(f"--chord-tol is the sampling of .csv output: it does nothing for {ext or 'this'} output")
     if ext in GCODE_OUTPUTS:
-        from .formats.gcode import check_options
+        from ..formats.gcode import check_options
 
         options = {k: v for k, v in export_options(args).items() if v is not None}
         try:

@@ -2,7 +2,7 @@
 a one-sentence description.
 
 The FreeCAD property tables (``freecad.geomspline.objects``), the build123d builder
-keywords (``geomspline.cad.build123d``) and the command line (``geomspline.cli``) read
+keywords (``geomspline.cad.build123d``) and the command line (``geomspline.app.cli``) read
 their defaults, limits and help from here, so every front end offers what the library
 accepts (the library's own checks stay the authority; ``Option.check`` repeats them
 for front ends that validate before calling).  A default of ``None`` means "automatic"
@@ -11,8 +11,8 @@ or "no limit", as in the library.
 
 from dataclasses import dataclass
 
-from .biarc import DEFAULT_LAM
-from .validation import shown
+from ..biarc import DEFAULT_LAM
+from ..core.validation import shown
 
 __all__ = ["Option", "OPTIONS", "option", "defaults", "cli_kwargs"]
 
