@@ -93,3 +93,92 @@ def test_command_line_defaults_are_the_options():
              ("surface", "smoothing"): ("surface", "smoothing"), ("surface", "tol"): ("surface", "tol")}
     for (command, dest), (method, key) in flags.items():
         assert sub[command].get_default(dest) == option(method, key).default, (command, dest)
+
+
+def _defaults(function):
+    return {k: p.default for k, p in inspect.signature(function).parameters.items()}
+
+
+def test_the_options_defaults_are_the_signatures():
+    """Every option with a library keyword reads its default from that keyword's signature."""
+    from geomspline.app.options import signature_default
+    from geomspline.app.workflows import SurfaceRun
+    from geomspline.scattered import make_interpolator
+
+    assert option("fair", "mu").default == signature_default(fair_points, "mu")
+    assert option("surface", "method").default == signature_default(make_interpolator, "method")
+    assert (option("surface", "grid").default, option("surface", "tol").default) == \
+        (_defaults(SurfaceRun.fit)["grid"], _defaults(SurfaceRun.fit)["tol"])
+    assert option("spring", "density").default == 7850.0   # 7.85e-9 t/mm^3, in kg/m^3
+
+
+def test_every_command_line_default_is_the_options():
+    sub = build_parser()._subparsers._group_actions[0].choices
+    for command, method in (("biarc", "biarc"), ("fair", "fair"), ("approx", "approx"), ("surface", "surface")):
+        for o in OPTIONS[method]:
+            dest = {"surface": {"method": "method"}}.get(command, {}).get(o.key, o.key)
+            if sub[command].get_default(dest) is None and o.default is not None:
+                continue
+            if o.key == "grid":
+                assert sub[command].get_default("grid") == (o.default, o.default)
+            elif o.key != "tol" or command == "surface":
+                assert sub[command].get_default(dest) == o.default, (command, o.key)
+
+
+# FreeCAD's makers: keyword -> (method, option key); each starts as the option's ``initial``
+MAKERS = {
+    "make_biarc_spline": {"lam": ("biarc", "lam")},
+    "make_faired_spline": {"tolerance": ("fair", "tol"), "iterations": ("fair", "iterations"), "mu": ("fair", "mu"),
+                           "lam": ("fair", "lam"), "noise": ("fair", "noise"), "fixed_ends": ("fair", "fixed_ends")},
+    "make_arc_approximation": {"tolerance": ("approx", "tol"), "min_radius": ("approx", "min_radius"),
+                               "max_radius": ("approx", "max_radius"), "min_length": ("approx", "min_length")},
+    "make_helix_spline": {"length": ("helix", "length"), "segments": ("helix", "segments"),
+                          "graded": ("helix", "graded")},
+    "make_double_helix": {"objective": ("double_helix", "objective"), "weight": ("double_helix", "weight")},
+    "make_compression_spring": {k: ("spring", k) for k in ("mean_diameter", "wire_diameter", "free_length",
+                                                           "active_coils", "ends", "dead_coils", "handedness")},
+    "make_scattered_surface": {"power": ("surface", "power"), "radius": ("surface", "radius"),
+                               "smoothing": ("surface", "smoothing"), "grid": ("surface", "grid"),
+                               "tolerance": ("surface", "tol")},
+}
+
+
+def test_freecad_makers_start_at_the_options():
+    """The makers' keyword defaults (read without FreeCAD: its modules stubbed for the import)."""
+    import importlib
+    import sys
+    from unittest import mock
+
+    saved = {m: sys.modules.pop(m) for m in list(sys.modules)
+             if m in ("FreeCAD", "Part") or m.startswith("freecad.geomspline")}
+    try:
+        sys.modules.update(FreeCAD=mock.MagicMock(), Part=mock.MagicMock())
+        make = importlib.import_module("freecad.geomspline.make")
+        for maker, keys in MAKERS.items():
+            found = _defaults(getattr(make, maker))
+            for keyword, (method, key) in keys.items():
+                assert found[keyword] == option(method, key).initial, (maker, keyword)
+        surface = _defaults(make.make_scattered_surface)["method"]
+        assert make.SURFACE_METHODS[option("surface", "method").default] == surface
+    finally:
+        for m in [m for m in sys.modules if m in ("FreeCAD", "Part") or m.startswith("freecad.geomspline")]:
+            del sys.modules[m]
+        sys.modules.update(saved)
+
+
+@pytest.mark.extras
+def test_build123d_and_cadquery_keywords_default_to_the_signatures():
+    pytest.importorskip("build123d")
+    pytest.importorskip("cadquery")
+    from geomspline.cad import build123d as gb
+    from geomspline.cad import cadquery as gq
+
+    assert _defaults(gb.BiarcSpline.__init__)["lam"] == _defaults(biarc_interpolate)["lam"]
+    assert _defaults(gq.biarcSpline)["lam"] == _defaults(biarc_interpolate)["lam"]
+    spring = _defaults(gb.CompressionSpring.__init__)
+    for key in ("ends", "dead_coils", "pitch", "handedness"):
+        assert spring[key] == _defaults(compression_spring)[key], key
+    grid = option("surface", "grid").default
+    for function in (gb.thin_plate_surface, gq.thinPlateSurface):
+        assert _defaults(function)["shape"] == (grid, grid)
+        assert _defaults(function)["tol"] == option("surface", "tol").default

@@ -51,6 +51,11 @@ def _closed_default(links):
         return False
 
 
+def _spring(key):
+    """The starting value of spring option ``key``."""
+    return option("spring", key).initial
+
+
 def make_biarc_spline(source, *, closed=None, lam=option("biarc", "lam").default, doc=None, name="BiarcSpline"):
     """BiarcSpline feature through the points of ``source`` (object, (obj, subs) or list)."""
     links = _links(source)
@@ -58,7 +63,8 @@ def make_biarc_spline(source, *, closed=None, lam=option("biarc", "lam").default
     return _make(BiarcSpline, name, doc, Source=links, Closed=closed, Lambda=lam)
 
 
-def make_faired_spline(source, *, tolerance=0.1, iterations=None, mu=option("fair", "mu").default,
+def make_faired_spline(source, *, tolerance=option("fair", "tol").initial,
+                       iterations=option("fair", "iterations").default, mu=option("fair", "mu").default,
                        lam=option("fair", "lam").default, noise=option("fair", "noise").default,
                        fixed_ends=option("fair", "fixed_ends").default, closed=None, doc=None, name="FairedSpline"):
     """FairedSpline feature: fair the source points within ``tolerance``, then a biarc spline
@@ -69,8 +75,11 @@ def make_faired_spline(source, *, tolerance=0.1, iterations=None, mu=option("fai
                  Iterations=iterations, Mu=mu, Lambda=lam, Noise=noise, FixedEnds=fixed_ends)
 
 
-def make_arc_approximation(source, *, tolerance=0.01, min_radius=None, max_radius=None, min_length=None,
-                           closed=None, doc=None, name="ArcApproximation"):
+def make_arc_approximation(source, *, tolerance=option("approx", "tol").initial,
+                           min_radius=option("approx", "min_radius").default,
+                           max_radius=option("approx", "max_radius").default,
+                           min_length=option("approx", "min_length").default, closed=None, doc=None,
+                           name="ArcApproximation"):
     """ArcApproximation feature: few arcs and lines within ``tolerance`` of the source points
     (a limit None: no limit)."""
     links = _links(source)
@@ -79,7 +88,8 @@ def make_arc_approximation(source, *, tolerance=0.01, min_radius=None, max_radiu
                  MinRadius=min_radius, MaxRadius=max_radius, MinLength=min_length)
 
 
-def make_helix_spline(curvature="0.2", torsion="0.05", length=60.0, segments=12, *, let=(), graded=False,
+def make_helix_spline(curvature="0.2", torsion="0.05", length=option("helix", "length").initial,
+                      segments=option("helix", "segments").initial, *, let=(), graded=option("helix", "graded").default,
                       doc=None, name="HelixSpline"):
     """HelixSpline feature from curvature and torsion expressions in arc length s and the
     total ``length``, with ``let`` definitions ((name, expression) pairs, as ``HelixSpec``)."""
@@ -87,16 +97,18 @@ def make_helix_spline(curvature="0.2", torsion="0.05", length=60.0, segments=12,
                  Length=length, Segments=segments, Graded=graded)
 
 
-def make_double_helix(first, second, *, first_end="End", second_end="Start", objective="normal",
-                      weight=0.5, doc=None, name="DoubleHelix"):
+def make_double_helix(first, second, *, first_end="End", second_end="Start",
+                      objective=option("double_helix", "objective").default,
+                      weight=option("double_helix", "weight").default, doc=None, name="DoubleHelix"):
     """DoubleHelix feature joining edge ``first`` = (obj, "EdgeN") to edge ``second``."""
     return _make(DoubleHelix, name, doc, Edges=[first, second], FirstEnd=first_end,
                  SecondEnd=second_end, Objective=objective, Weight=weight)
 
 
-def make_compression_spring(mean_diameter=20.0, wire_diameter=2.0, free_length=50.0, active_coils=6.0, *,
-                            ends="closed_ground", dead_coils=None, pitch="", handedness="right", doc=None,
-                            name="CompressionSpring", **options):
+def make_compression_spring(mean_diameter=_spring("mean_diameter"), wire_diameter=_spring("wire_diameter"),
+                            free_length=_spring("free_length"), active_coils=_spring("active_coils"), *,
+                            ends=_spring("ends"), dead_coils=_spring("dead_coils"), pitch=_spring("pitch") or "",
+                            handedness=_spring("handedness"), doc=None, name="CompressionSpring", **options):
     """CompressionSpring feature (``geomspline.springs.compression_spring``): ``pitch`` as
     text (``pitch_shape``: blank, an expression in u or u:pitch pairs), ``dead_coils``
     None: one closed coil per end; ``options``: ShearModulus, Density (kg/m^3), Transition."""
@@ -105,7 +117,9 @@ def make_compression_spring(mean_diameter=20.0, wire_diameter=2.0, free_length=5
                  Handedness=handedness, **options)
 
 
-def make_scattered_surface(source, *, method="ThinPlate", power=2.0, radius=None, smoothing=0.0,
+def make_scattered_surface(source, *, method=SURFACE_METHODS[option("surface", "method").default],
+                           power=option("surface", "power").default, radius=option("surface", "radius").default,
+                           smoothing=option("surface", "smoothing").default,
                            grid=option("surface", "grid").default, tolerance=option("surface", "tol").default,
                            doc=None, name="ScatteredSurface"):
     """ScatteredSurface feature: a B-spline face through scattered points z = F(x, y)

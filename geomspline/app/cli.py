@@ -20,7 +20,9 @@ from .console import (Progress, SpringSummary, Summary, UserError, fair_curve, f
                       surface_face)
 from ..formats import ARC_FILES, GCODE_SUFFIXES, WRITE_FORMATS, InputError, read, read_points, write, write_points
 from .specs import MAX_SEGMENTS, HelixSpec, load_helix_spec, load_spring_spec
-from .options import KG_PER_M3, OPTIONS, cli_kwargs, option
+from ..springs import compression_spring
+from .options import OPTIONS, cli_kwargs, option, signature_default
+from .workflows import SPRING_AXIS_SAMPLES, helix_from_spec, helix_points, spring_keywords, surface_bounds
 from . import arcweld as weld_command
 
 __all__ = ["main"]
@@ -108,19 +110,15 @@ def cmd_fair(args):
 
 
 def _spline_command(args, name, build, tol=None):
-    from ..inflections import count_inflections
-
+    """A curve command: ``build(points, closed)`` gives the workflow's ``CurveRun``."""
     check_output_options(args)
     curve = _read(args)
     closed = args.closed or curve.closed
     start = time.perf_counter()
     with _geometry(args.input):
-        spline = build(curve.points, closed)
-    deviation = getattr(spline, "max_deviation", None)
-    if deviation is None:
-        deviation = float(spline.distance_to(curve.points).max())
-    summary = Summary(name, len(curve.points), len(spline), deviation, "",
-                      (count_inflections(curve.points, closed=closed), spline.inflections))
+        run = build(curve.points, closed)
+    spline = run.spline
+    summary = Summary(name, len(curve.points), len(spline), run.deviation, "", run.inflections)
     added = summary.inflections[1] - summary.inflections[0]
     if name == "biarc" and added > 0:
         summary.notes.append(f"{added} inflections added: a G1 curve must add them beside points that turn between "
@@ -139,28 +137,29 @@ def _spline_command(args, name, build, tol=None):
 
 
 def cmd_biarc(args):
-    from ..biarc import biarc_interpolate
+    from .workflows import biarc_curve
 
-    return _spline_command(args, "biarc", lambda p, closed: biarc_interpolate(p, closed=closed, lam=args.lam))
+    return _spline_command(args, "biarc", lambda p, closed: biarc_curve(p, closed=closed, lam=args.lam))
 
 
 def cmd_approx(args):
-    from ..approximate import approximate_arcs
+    from .workflows import arc_curve
 
     faired = []
 
-    def build(p, closed):
+    def build(raw, closed):
+        p = raw
         if args.fair:  # fair the noisy points first, then approximate the faired ones
             faired.append(fair_curve(p, args.fair, closed=closed, quiet=args.quiet))
             p = faired[0].points
         bar = Progress("approx", quiet=args.quiet)  # a bar on a terminal only: errors stay one line
         try:
-            return approximate_arcs(p, args.tol, closed=closed, min_radius=args.min_radius,
-                                    max_radius=args.max_radius, min_length=args.min_length,
-                                    reference=args.reference, corner_angle=args.corner_angle,
-                                    corners=() if args.no_corners else None, progress=bar)
+            run = arc_curve(p, args.tol, closed=closed, min_radius=args.min_radius, max_radius=args.max_radius,
+                            min_length=args.min_length, reference=args.reference, corner_angle=args.corner_angle,
+                            corners=() if args.no_corners else None, progress=bar)
         finally:
             bar.close()
+        return run if not faired else type(run).of(raw, run.spline, closed)  # the input's inflections
 
     summary = _spline_command(args, "approx", build, tol=args.tol)  # G-code stays within tol
     summary.deviation_note = f" (tol {args.tol:g}, certified)"
@@ -203,22 +202,22 @@ def _helix_from_args(args):
                            let=tuple(lets), graded=bool(args.graded or spec.get("graded", False)),
                            wire_radius=values["wire_radius"])
     with _option_names():
-        return helix_spec, helix_spec.equations()
+        helix_spec.equations()   # the expressions' errors before any work
+    return helix_spec
 
 
 def cmd_helix(args):
-    from ..helix import natural_helix
-
-    spec, eqs = _helix_from_args(args)
+    spec = _helix_from_args(args)
     length, segments = spec.length, spec.segments
     start = time.perf_counter()
     with _geometry(args.spec), _option_names():
-        helix, deviation = natural_helix(eqs, length, segments, spec.graded)
-    summary = Summary("helix", segments + 1, segments, deviation, " (against an 8x finer spline)")
+        run = helix_from_spec(spec)
+    helix = run.helix
+    summary = Summary("helix", segments + 1, segments, run.deviation, " (against an 8x finer spline)")
     if args.output:
         ext = _suffix(args.output, SHAPE_OUTPUTS, "a helix spline")
         if ext == ".csv":
-            write_points(args.output, helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
+            write_points(args.output, run.axis_points())
         else:
             from ..cad.occ import helix_spline_shape
 
@@ -235,13 +234,11 @@ def cmd_helix(args):
 
 
 SPRING_REQUIRED = ("mean_diameter", "wire_diameter", "free_length", "active_coils")
-SPRING_DEFAULT_TOL = 1e-7   # compression_spring's tol (a fraction of D)
+SPRING_DEFAULT_TOL = signature_default(compression_spring, "tol")   # a fraction of D
 
 
 def _spring_from_args(args):
     """``compression_spring`` keywords from ``--spec`` with the command-line options on top."""
-    from ..springs import pitch_shape
-
     spec = load_spring_spec(args.spec) if args.spec else {}
     values = {}
     for key in (*(o.key for o in OPTIONS["spring"]), "tol"):
@@ -258,16 +255,11 @@ def _spring_from_args(args):
             except ValueError as exc:
                 raise UserError(f"{'--' + o.key.replace('_', '-') if getattr(args, o.key) is not None else args.spec}: "
                                 f"{exc}") from None
-    if "density" in kwargs:
-        kwargs["density"] *= KG_PER_M3
     with _geometry(args.spec if args.pitch is None else None):
-        kwargs["pitch"] = pitch_shape(kwargs.get("pitch"))
-    return kwargs
+        return spring_keywords(kwargs)
 
 
 def cmd_spring(args):
-    from ..springs import compression_spring
-
     for path, what in ((args.output, "a spring"), (args.centerline, "a spring's centreline")):
         if path:
             _suffix(path, SHAPE_OUTPUTS, what)
@@ -295,8 +287,7 @@ def cmd_spring(args):
         summary.outputs.append(args.output)
     if args.centerline:
         if Path(args.centerline).suffix.lower() == ".csv":
-            helix = spring.centerline
-            write_points(args.centerline, helix.evaluate(np.linspace(0.0, helix.total_length, 64 * len(helix) + 1)))
+            write_points(args.centerline, helix_points(spring.centerline, SPRING_AXIS_SAMPLES))
         else:
             write(spring.centerline, args.centerline)
         summary.outputs.append(args.centerline)
@@ -309,34 +300,6 @@ def cmd_spring(args):
     return summary
 
 
-def make_interpolator(xyz, args):
-    """``geomspline.scattered.make_interpolator`` with the command's options."""
-    from ..scattered import make_interpolator
-
-    return make_interpolator(xyz, args.method, power=args.power, radius=args.radius, smoothing=args.smoothing)
-
-
-def _bounds(args, xyz, notes):
-    """``--bounds`` (refused when it misses the data, noted when it reaches beyond it), or
-    the data's box."""
-    box = tuple(float(v) for v in (xyz[:, 0].min(), xyz[:, 0].max(), xyz[:, 1].min(), xyz[:, 1].max()))
-    if args.bounds is None:
-        return box
-    (x0, x1, y0, y1), (a0, a1, b0, b1) = args.bounds, box
-    data = f"the data span x {a0:g}..{a1:g}, y {b0:g}..{b1:g}"
-    if x0 >= a1 or x1 <= a0 or y0 >= b1 or y1 <= b0:
-        raise UserError(f"--bounds {x0:g},{x1:g},{y0:g},{y1:g} holds none of the data ({data})")
-    if x0 < a0 or x1 > a1 or y0 < b0 or y1 > b1:
-        notes.append(f"--bounds reach beyond the data ({data}): extrapolated there")
-    return args.bounds
-
-
-def _surface_name(args):
-    if args.method == "shepard":
-        return "Shepard interpolant"
-    return f"thin-plate spline (smoothing {args.smoothing:g})" if args.smoothing else "thin-plate spline"
-
-
 def cmd_surface(args):
     if getattr(args, "tiled", False):  # (``report`` on surface data comes here without it)
         from .cli_tiled import cmd_surface_tiled
@@ -344,17 +307,21 @@ def cmd_surface(args):
         return cmd_surface_tiled(args)
     if args.input.lower().endswith((".las", ".laz")):
         raise UserError(f"{args.input}: LAS/LAZ point clouds are read with --tiled")
+    from .workflows import scattered_surface
+
     xyz = read_points(args.input, columns=args.columns, dim=3, min_points=3)
-    notes = []
-    bounds = _bounds(args, xyz, notes)
+    try:
+        bounds, notes = surface_bounds(xyz, args.bounds, name="--bounds")
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
     start = time.perf_counter()
     with _geometry(args.input):
-        interp = make_interpolator(xyz, args)
-        residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
-        summary = Summary(f"surface ({args.method})", len(xyz), None, residual, " at the data points", notes=notes)
-        from ..scattered import LARGE_DATA
-
-        if len(xyz) > LARGE_DATA and args.method == "tps":
+        run = scattered_surface(xyz, args.method, power=args.power, radius=args.radius, smoothing=args.smoothing,
+                                bounds=bounds)
+        interp = run.interpolator
+        summary = Summary(f"surface ({args.method})", run.count, None, run.residual, " at the data points",
+                          notes=notes)
+        if run.large:
             summary.notes.append("large-data mode: local thin-plate splines blended by a partition of unity")
         if args.output:
             ext = _suffix(args.output, SHAPE_OUTPUTS, "a surface")
@@ -362,8 +329,7 @@ def cmd_surface(args):
                 write_points(args.output, sample_on_grid(interp, bounds, args.grid, quiet=args.quiet))
             else:
                 need_ocp(f"{ext} output")
-                face, deviation = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet,
-                                               what=_surface_name(args))
+                face, deviation = surface_face(interp, bounds, args.grid, args.tol, quiet=args.quiet, what=run.what)
                 write(face, args.output)
                 summary.notes.append(f"B-spline face within {deviation:.3g} of the interpolant (tol {args.tol:g})")
             summary.outputs.append(args.output)
@@ -681,7 +647,8 @@ def build_parser():
     p.add_argument("--tiles", type=_tiles, help="--tiled: NX,NY tiles (default about 250,000 points a tile)")
     p.add_argument("--classes", help="--tiled, LAS/LAZ: classifications to keep, e.g. 2,9, or 'all' "
                    "(default 2, ground)")
-    p.add_argument("--grid", type=_grid, default=(33, 33), help="NX,NY of the sampled grid / first face grid")
+    p.add_argument("--grid", type=_grid, default=(option("surface", "grid").default,) * 2,
+                   help="NX,NY of the sampled grid / first face grid")
     p.add_argument("--tol", type=_positive, **cli_kwargs("surface", "tol"))
     p.add_argument("-o", "--output", help="output file: " + " ".join(SHAPE_OUTPUTS))
     p.add_argument("--plot", metavar="FILE.png", help="also write a figure")

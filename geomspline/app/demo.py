@@ -17,12 +17,11 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from importlib import resources
 
-import numpy as np
-
 from .console import SpringSummary, Summary, UserError, fair_curve, sample_on_grid, surface_face
 from ..formats import read_points, write, write_points
 from ..formats.files import write_text
 from .specs import load_spring_spec, read_helix_spec
+from .workflows import helix_from_spec, scattered_surface, spring_from_values
 
 __all__ = ["run_demo"]
 
@@ -173,10 +172,10 @@ def run_demo(out, *, quiet=False):
 def _fewest_arcs(points, tol, out):
     """The airfoil's fewest arcs, their DXF, G-code, SVG and figure (in the second process,
     which has the figure's imports); returns the arcs."""
-    from ..approximate import approximate_arcs
     from .plots import curve_figure
+    from .workflows import arc_curve
 
-    arcs = approximate_arcs(points, tol)
+    arcs = arc_curve(points, tol).spline
     for name in ("airfoil_arcs.dxf", "airfoil_arcs.nc", "airfoil_arcs.svg"):
         write(arcs, out / name, feed=600)
     curve_figure(out / "airfoil_arcs.png", points, arcs,
@@ -224,15 +223,14 @@ def _demo_airfoil(out, work, quiet):
 
 def _demo_spring(out, work, quiet):
     """spring.json: helix spline -> axis points, swept solid (STEP)."""
-    from ..helix import natural_helix
-
     t0 = time.perf_counter()
     spec = read_helix_spec(EXAMPLES / "spring.json")
-    length, segments, wire_radius = spec.length, spec.segments, spec.wire_radius
-    helix, deviation = natural_helix(spec.equations(), length, segments, spec.graded)
-    s = Summary("spring: helix spline of spring.json", segments + 1, segments, deviation,
+    segments, wire_radius = spec.segments, spec.wire_radius
+    run = helix_from_spec(spec)
+    helix = run.helix
+    s = Summary("spring: helix spline of spring.json", segments + 1, segments, run.deviation,
                 " mm (against an 8x finer spline)", outputs=["spring_axis.csv"])
-    write_points(out / "spring_axis.csv", helix.evaluate(np.linspace(0.0, length, 20 * segments + 1)))
+    write_points(out / "spring_axis.csv", run.axis_points())
     s.seconds += time.perf_counter() - t0
 
     def finish(no_cad):
@@ -255,12 +253,11 @@ def _demo_compression_spring(out, work, quiet):
     """spring-variable.json: compression spring, closed and ground ends, variable pitch ->
     pitch table, solid and centreline (STEP), figure of the centreline's k and tau."""
     from .plots import helix_figure
-    from ..springs import compression_spring, pitch_shape
 
     t0 = time.perf_counter()
     raw = load_spring_spec(EXAMPLES / "spring-variable.json")
-    spring = compression_spring(raw["mean_diameter"], raw["wire_diameter"], raw["free_length"], raw["active_coils"],
-                                ends=raw["ends"], pitch=pitch_shape(raw["pitch"]), tol=SPRING_TOL)
+    spring = spring_from_values({**{k: raw[k] for k in ("mean_diameter", "wire_diameter", "free_length",
+                                                         "active_coils", "ends", "pitch")}, "tol": SPRING_TOL})
     lo, hi = spring.active_pitch
     s = SpringSummary(spring, outputs=["compression_spring_pitch.csv"])
     s.what = "compression spring of spring-variable.json: ground ends, variable pitch"
@@ -292,14 +289,12 @@ def _demo_compression_spring(out, work, quiet):
 def _demo_terrain(out, work, quiet):
     """terrain.xyz: thin-plate spline -> grid CSV, B-spline face (STEP), contour figure."""
     from .plots import surface_figure
-    from ..scattered import make_interpolator
 
     t0 = time.perf_counter()
     xyz = read_points(EXAMPLES / "terrain.xyz", dim=3)
-    interp = make_interpolator(xyz, "tps", smoothing=TERRAIN_SMOOTHING)
-    residual = float(np.max(np.abs(interp(xyz[:, :2]) - xyz[:, 2])))
-    bounds = (0.0, 1000.0, 0.0, 800.0)
-    s = Summary("terrain: thin-plate spline of terrain.xyz", len(xyz), None, residual, " m at the data points",
+    run = scattered_surface(xyz, "tps", smoothing=TERRAIN_SMOOTHING, bounds=(0.0, 1000.0, 0.0, 800.0))
+    interp, bounds = run.interpolator, run.bounds
+    s = Summary("terrain: thin-plate spline of terrain.xyz", run.count, None, run.residual, " m at the data points",
                 outputs=["terrain_grid.csv"])
     png = out / "terrain.png"
     work.draw(s, png, surface_figure, png, interp, bounds, xyz,

@@ -150,8 +150,10 @@ class CompressionSpring(BasePartObject):
     """
 
     def __init__(self, mean_diameter: float, wire_diameter: float, free_length: float, active_coils: float, *,
-                 ends: str = "closed_ground", dead_coils: float | None = None, pitch=None,
-                 handedness: str = "right", rotation: RotationLike = (0, 0, 0),
+                 ends: str = option("spring", "ends").default,
+                 dead_coils: float | None = option("spring", "dead_coils").default,
+                 pitch=option("spring", "pitch").default, handedness: str = option("spring", "handedness").default,
+                 rotation: RotationLike = (0, 0, 0),
                  align: Align | tuple[Align, Align, Align] | None = None, mode: Mode = Mode.ADD, **options):
         from ..springs import compression_spring
         from .occ_spring import spring_solid

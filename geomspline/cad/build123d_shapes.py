@@ -6,6 +6,7 @@ build123d is imported on first use, not when this module is imported.
 
 import numpy as np
 
+from ..app.options import option
 from . import occ
 
 __all__ = ["arc_spline_wire", "helix_spline_wire", "sweep_helix_spline", "thin_plate_surface", "helix_spline_shape"]
@@ -100,7 +101,8 @@ def sweep_helix_spline(helix, profile):
     return Solid(occ.sweep_helix_spline(helix, occ.topods(profile)))
 
 
-def thin_plate_surface(interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_knots=1025, progress=None):
+def thin_plate_surface(interpolator, bounds, *, shape=(option("surface", "grid").default,) * 2,
+                       tol=option("surface", "tol").default, max_knots=1025, progress=None):
     """``Face`` of a B-spline surface z = F(x, y) within ``tol`` of ``interpolator``.
 
     Parameters

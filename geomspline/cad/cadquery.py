@@ -143,7 +143,8 @@ def compressionSpring(self, mean_diameter, wire_diameter, free_length, active_co
     return self.eachpoint(placed, True, combine, clean=bool(combine))  # cleaning would drop .spring
 
 
-def thinPlateSurface(self, interpolator, bounds, *, shape=(33, 33), tol=1e-3, max_knots=1025):
+def thinPlateSurface(self, interpolator, bounds, *, shape=(option("surface", "grid").default,) * 2,
+                     tol=option("surface", "tol").default, max_knots=1025):
     """Face of an adaptive least-squares B-spline surface z = F(x, y) within ``tol`` of
     ``interpolator`` over ``bounds``.
 

@@ -45,10 +45,10 @@ class HelixSpline(Feature):
 
     @staticmethod
     def compute(curvature, torsion, length, segments, graded, lets, progress=None):
-        from geomspline.helix import natural_helix
         from geomspline.app.specs import HelixSpec
-        spec = HelixSpec(curvature, torsion, length, segments, let=lets, graded=graded)
-        return natural_helix(spec.equations(), spec.length, spec.segments, spec.graded)
+        from geomspline.app.workflows import helix_from_spec
+        run = helix_from_spec(HelixSpec(curvature, torsion, length, segments, let=lets, graded=graded))
+        return run.helix, run.deviation
 
     def finish(self, obj, placement, computed):
         helix, obj.ErrorEstimate = computed

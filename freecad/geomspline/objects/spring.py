@@ -1,7 +1,7 @@
 """The compression spring feature: ``geomspline.springs.compression_spring`` as a solid,
 with the spring maker's numbers."""
 
-from geomspline.app.options import KG_PER_M3, OPTIONS
+from geomspline.app.options import OPTIONS
 
 from .. import shapes
 from .base import BOOK, Feature
@@ -46,19 +46,18 @@ class CompressionSpring(Feature):
                 o.check(values[o.key])
         if values["ends"] == "open":
             values["dead_coils"] = None
-        values["density"] = float(values["density"]) * KG_PER_M3
+        values["density"] = float(values["density"])
         return 1, (tuple(sorted(values.items())),), p.Placement
 
     @staticmethod
     def compute(values, progress=None):
         import warnings
 
-        from geomspline.springs import SpringWarning, compression_spring, pitch_shape
-        kw = dict(values)
-        kw["pitch"] = pitch_shape(kw["pitch"])
+        from geomspline.app.workflows import spring_from_values
+        from geomspline.springs import SpringWarning
         with warnings.catch_warnings():    # the buckling warning: Spring.buckling, shown in the summary
             warnings.simplefilter("ignore", SpringWarning)
-            return compression_spring(**kw)
+            return spring_from_values(dict(values))
 
     def finish(self, obj, placement, spring):
         obj.HelixSegments = len(spring.centerline)

@@ -4,6 +4,7 @@ thin-plate spline or Shepard interpolant of points."""
 import numpy as np
 
 from geomspline.app.options import option
+from geomspline.app.workflows import scattered_surface, surface_bounds
 
 from .. import shapes, sources
 from .base import BOOK, Feature
@@ -69,22 +70,20 @@ class ScatteredSurface(Feature):
         cls = type(self)
         for key in ("power", "smoothing", "grid", "tol"):
             option("surface", key).check(param_value(p, cls, option("surface", key).prop))
-        bounds = (pts[:, 0].min(), pts[:, 0].max(), pts[:, 1].min(), pts[:, 1].max())
+        bounds, _ = surface_bounds(pts)
         if bounds[1] - bounds[0] <= 0 or bounds[3] - bounds[2] <= 0:
             raise ValueError("the points span no area in x and y")
         method = {label: key for key, label in SURFACE_METHODS.items()}[p.Method]
         radius = param_value(p, cls, "Radius")
         args = (pts, method, float(p.Power), float(p.Smoothing), None if radius is None else float(radius),
-                tuple(float(b) for b in bounds), int(p.Grid), float(p.SurfaceTolerance))
+                bounds, int(p.Grid), float(p.SurfaceTolerance))
         return len(pts), args, len(pts)
 
     @staticmethod
     def compute(pts, method, power, smoothing, radius, bounds, grid, tol, progress=None):
-        from geomspline.cad.occ import surface_spline
-        from geomspline.scattered import make_interpolator
-        interp = make_interpolator(pts, method, power=power, smoothing=smoothing, radius=radius)
-        tx, ty, c = surface_spline(_Reporting(interp, progress), bounds, (grid, grid), tol)
-        return tx, ty, c, float(np.max(np.abs(interp(pts[:, :2]) - pts[:, 2])))
+        run = scattered_surface(pts, method, power=power, smoothing=smoothing, radius=radius, bounds=bounds)
+        fit = run.fit(grid, tol, interpolator=_Reporting(run.interpolator, progress))
+        return fit.tx, fit.ty, fit.c, run.residual
 
     def finish(self, obj, count, computed):
         tx, ty, c, obj.DataDeviation = computed
