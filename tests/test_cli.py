@@ -588,12 +588,12 @@ def test_bad_counts_are_one_line_and_status_2(files, args, message):
 
 def test_gcode_options_are_checked_before_any_work(files, capsys, monkeypatch):
     """`--digits 0` is refused before the points are even read (issue 31, item 10)."""
-    import geomspline.app.cli as cli
+    import geomspline.app.commands as commands
 
     def never(*args, **kwargs):
         raise AssertionError("the input was read before the options were checked")
 
-    monkeypatch.setattr(cli, "read", never)
+    monkeypatch.setattr(commands, "read", never)
     for command in (["approx", "--tol", "0.1"], ["biarc"], ["fair", "--tol", "0.1"]):
         assert main([command[0], str(files / "ok.csv"), *command[1:], "--digits", "0", "-o", str(files / "o.nc")]) == 2
         assert capsys.readouterr().err == "geomspline: error: digits must be an integer in 3..9 for mm, got 0\n"
@@ -650,12 +650,12 @@ def test_a_failed_run_writes_no_file(files):
 
 
 def test_unexpected_exceptions_are_one_line(files, capsys, monkeypatch):
-    import geomspline.app.cli as cli
+    import geomspline.app.commands as commands
 
     def boom(*args, **kwargs):
         raise RuntimeError("std::bad_cast")  # what OCCT raised on a full disk
 
-    monkeypatch.setattr(cli, "read", boom)
+    monkeypatch.setattr(commands, "read", boom)
     assert main(["biarc", str(files / "ok.csv"), "-o", str(files / "x.csv")]) == 2
     err = capsys.readouterr().err
     assert err == "geomspline: error: RuntimeError: std::bad_cast\n"

@@ -77,7 +77,7 @@ def test_range_is_what_the_library_accepts(method, opt):
 
 
 def test_spring_density_is_the_librarys_in_kg_per_cubic_metre_and_the_tol_in_the_help_is_its():
-    from geomspline.app.cli import SPRING_DEFAULT_TOL
+    from geomspline.app.commands import SPRING_DEFAULT_TOL
 
     library = inspect.signature(compression_spring).parameters
     assert option("spring", "density").default * KG_PER_M3 == pytest.approx(library["density"].default, rel=1e-15)
