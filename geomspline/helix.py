@@ -17,7 +17,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .validation import as_increasing, shown
+from .core.validation import as_increasing, shown
 
 __all__ = ["HelixSpline", "helix_spline", "helix_spline_from_natural", "NaturalEquations", "EquationError",
            "helix_error_estimate", "natural_helix"]
@@ -359,8 +359,8 @@ class HelixSpline:
 
     def edges(self):
         """The edges a CAD kernel builds this curve from (lines, circles, helices on their
-        cylinders; long segments cut): ``geomspline.edgeplan.HelixEdges``."""
-        from .edgeplan import helix_edges
+        cylinders; long segments cut): ``geomspline.core.edgeplan.HelixEdges``."""
+        from .core.edgeplan import helix_edges
         return helix_edges(self)
 
     def __repr__(self):
@@ -546,7 +546,7 @@ class NaturalEquations:
 
     The natural equations of Wang & Wang, Computational Geometry, §6.3.2 (Definition
     6.3.4), typed by a user: ``let`` definitions are evaluated in order, each may use
-    ``s``, ``length``, ``pi``, ``e``, the functions of :mod:`geomspline.expressions`
+    ``s``, ``length``, ``pi``, ``e``, the functions of :mod:`geomspline.core.expressions`
     and the definitions before it; the two expressions may use them all.
 
     Parameters
@@ -572,7 +572,7 @@ class NaturalEquations:
     """
 
     def __init__(self, lets, curvature, torsion, length):
-        from .expressions import CONSTANTS, FUNCTIONS
+        from .core.expressions import CONSTANTS, FUNCTIONS
 
         names = set(CONSTANTS) | {"s", "length"}
         self.lets = []
@@ -602,7 +602,7 @@ class NaturalEquations:
 
 
 def _expression(text, where, names):
-    from .expressions import Expression
+    from .core.expressions import Expression
 
     try:
         return Expression(text, names)

@@ -19,7 +19,7 @@ from geomspline import ArcSpline, biarc_interpolate  # noqa: E402
 from geomspline.approximate import approximate_arcs  # noqa: E402
 from geomspline.cad import build123d as gb  # noqa: E402
 from geomspline.cad import occ  # noqa: E402
-from geomspline.edgeplan import edge_turns  # noqa: E402
+from geomspline.core.edgeplan import edge_turns  # noqa: E402
 from geomspline.fairing import fair_points  # noqa: E402
 from geomspline.helix import helix_spline  # noqa: E402
 from geomspline.scattered import ShepardInterpolator, ThinPlateSpline, franke  # noqa: E402

@@ -65,7 +65,7 @@ def helix_spline_wire(helix):
     """Wire of a ``HelixSpline``'s edge plan (``HelixSpline.edges``, as the OCP adapter
     builds it): lines, circles, helices as 2D lines on their cylinders, long segments
     cut."""
-    from geomspline.edgeplan import CIRCLE, LINE
+    from geomspline.core.edgeplan import CIRCLE, LINE
 
     plan = helix.edges()
     edges = []
@@ -96,7 +96,7 @@ def spring_solid(spring):
     latter's tube with the slab was empty once D/d >= 15 (a circle gives the same tube
     with any trihedron).  A left-handed spring is the mirror image of the right-handed
     one: FreeCAD 0.20 left material below z = 0 when it ground a left-handed tube."""
-    from geomspline.edgeplan import edge_turns
+    from geomspline.core.edgeplan import edge_turns
     from geomspline.springs import ground_ends, mirrored
 
     left, ground = spring.handedness == "left", spring.ends == "closed_ground"

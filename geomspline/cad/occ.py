@@ -7,8 +7,8 @@ so that importing this module never loads a CAD kernel.  Bad input raises
 
 import numpy as np
 
-from ..edgeplan import CIRCLE, HELIX, LINE, VERTEX_TOL, check_joints
-from ..validation import shown
+from ..core.edgeplan import CIRCLE, HELIX, LINE, VERTEX_TOL, check_joints
+from ..core.validation import shown
 _HELIX_TOL = 1e-9  # tolerance of the 3D curve OCCT builds for a helix on its cylinder
 
 
@@ -192,7 +192,7 @@ def helix_spline_wire(helix):
     """``TopoDS_Wire`` of a HelixSpline: helices as 2D lines on their cylinders (3D curve
     built by OCCT to 1e-9), circles for tau = 0, lines for k = 0.
 
-    The edges are ``geomspline.edgeplan.helix_edges``: a segment that turns more than
+    The edges are ``geomspline.core.edgeplan.helix_edges``: a segment that turns more than
     ``edgeplan.edge_turns`` is cut into equal pieces first, so the wire is exact for any
     length and turn count.
 

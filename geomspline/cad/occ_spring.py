@@ -12,7 +12,7 @@ with the slab classified every face of it: 0.2 s of OCCT's time on a 115-segment
 
 import numpy as np
 
-from ..edgeplan import edge_turns
+from ..core.edgeplan import edge_turns
 from .occ import _start_profile, _subshapes, circle_wire, frenet_pipe, helix_spline_wire
 
 
