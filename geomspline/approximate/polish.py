@@ -231,12 +231,12 @@ def _radial(x, a, t, k):
     return circle_offset(dot(d, t), dot(d, perp(t)), k)
 
 
-def _assign(spline, q, wrap=False):
+def _assign(spline, q, wrap=False, closest=None):
     """Segment of each vertex's closest point, kept in order along the piece (the start
     of a closed lap before, its end after the seam).  ``wrap``: points of a closed lap
     past the seam belong to the first segment (the fit's points; the certificate's
-    stretches end at the seam)."""
-    _, _, s = spline.closest(q)
+    stretches end at the seam).  ``closest``: ``spline.closest(q)``, when known."""
+    _, _, s = spline.closest(q) if closest is None else closest
     total, m = spline.total_length, len(spline)
     if spline.closed:  # the lap of s nearest to the share of the polyline's length
         cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q, axis=0).T))])
@@ -502,7 +502,11 @@ def _certified(q, c, closed, model, tol, limits):
         tau = nearest_param(q, a[:1], np.array([v0]))[0]
         e, x0 = int(np.floor(tau)), point_at(q, np.array([tau]))
         q = np.vstack([x0, q[e + 1:-1], q[:e + 1], x0])
-    seg = _assign(ArcSpline._trusted(a, t, k, L, closed), q)
+    spline = ArcSpline._trusted(a, t, k, L, closed)
+    near = spline.closest(q)
+    if near[0].max() > tol or spline.distance_to(0.5 * (q[1:] + q[:-1])).max() > tol:
+        return None  # a vertex or edge midpoint farther than tol from the chain: no bound can hold
+    seg = _assign(spline, q, closest=near)
     # polyline stretches: from the polyline's point nearest each junction to the next
     last = len(q) - 1
     b = np.searchsorted(seg, np.arange(1, m), side="left")
