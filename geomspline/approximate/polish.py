@@ -274,6 +274,8 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
         lines = (k == 0) | flat
         if closed and lines[-1] and lines[-2]:
             lines[-2] = k[-2] == 0
+        if _changes(np.where(lines, 0.0, k), closed) > limit:
+            return None  # too many sign changes even with those arcs lines (the others keep their turn)
         try:
             straight = _fit(q, bounds, prims, closed, tol, limits, data, lines,
                             start=tuple(np.array([r[h] for r in rows]) for h in range(4)), changes=limit)
