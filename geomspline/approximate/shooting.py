@@ -24,7 +24,7 @@ _SERIES = 1e-3  # |k L| below which the arc's offsets are expanded in series
 _STEPS = 30  # Gauss-Newton iterations at most
 _FTOL = 1e-5  # relative decrease of the merit below which the fit has converged
 _GAP = 1e-13  # joint gap (extent 1) below which the constraints hold
-_BANDED = 24  # chains of more segments solve their systems as band matrices
+_BANDED = (12, 2)  # closed / open chains of more segments solve their systems as band matrices (faster)
 
 
 def _offsets(k, L):
@@ -157,7 +157,7 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free):
     good steps."""
     m = len(z) // VARS
     c, G = _joints(z.reshape(-1, VARS), closed, end, turns, tol)
-    if m > _BANDED:  # the least change: [[I, G^T], [G, 0]] (dz, y) = (0, -c)
+    if m > _BANDED[not closed]:  # the least change: [[I, G^T], [G, 0]] (dz, y) = (0, -c)
         sol = _banded_kkt(None, 0.0, G, idx, np.concatenate([np.zeros(len(idx)), -c]), m, closed, free)
         if sol is None:
             return z
@@ -175,9 +175,9 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free):
 
 def _kkt(H, mu, G, idx, rhs, m, closed, free):
     """The damped Gauss-Newton step with the linearised joints over the free variables
-    ``idx``: the solution of [[Hf + mu diag(Hf), Gf^T], [Gf, 0]] x = rhs (dense LU;
-    long chains: ``_banded_kkt``)."""
-    if m > _BANDED:
+    ``idx``: the solution of [[Hf + mu diag(Hf), Gf^T], [Gf, 0]] x = rhs (``_banded_kkt``;
+    short closed chains, or a singular band: dense LU)."""
+    if m > _BANDED[not closed]:
         sol = _banded_kkt(H, mu, G, idx, rhs, m, closed, free)
         if sol is not None:
             return sol
