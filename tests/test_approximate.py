@@ -231,13 +231,15 @@ def test_banded_kkt_solves_the_dense_system(closed):
     idx = np.flatnonzero(free)
     rhs = rng.normal(size=len(idx) + len(c))
     banded = S._banded_kkt(H, 1e-3, G, idx, rhs, m, closed, free.tobytes())
+    H, G = S._dense_h(H), S._dense_g(G, m, closed)  # (the solver keeps their entries only)
     nf = len(idx)
     K = np.zeros((nf + len(c), nf + len(c)))
     K[:nf, :nf] = H[np.ix_(idx, idx)] + np.diag(1e-3 * np.maximum(np.diag(H)[idx], 1e-12))
     K[:nf, nf:], K[nf:, :nf] = G[:, idx].T, G[:, idx]
     dense = np.linalg.solve(K, rhs)
     assert np.abs(banded - dense).max() <= 1e-9 * np.abs(dense).max()
-    restored = S._banded_kkt(None, 0.0, G, idx, np.concatenate([np.zeros(nf), -c]), m, closed, free.tobytes())
+    restored = S._banded_kkt(None, 0.0, S._joints(z, closed, np.zeros(2), 1, 0.01)[1], idx,
+                             np.concatenate([np.zeros(nf), -c]), m, closed, free.tobytes())
     assert np.abs(G[:, idx] @ restored[:nf] + c).max() <= 1e-9 * np.abs(c).max()  # onto the joints, linearised
 
 

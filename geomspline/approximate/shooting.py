@@ -111,9 +111,10 @@ _OWN = ((0, 0), (1, 1), (0, 2), (1, 2), (0, 3), (1, 3), (0, 4), (1, 4), (2, 2), 
 
 
 def _joints(z, closed, end, turns, tol):
-    """Joint constraints (positions in tolerances, headings) and their Jacobian: per
-    segment, its end minus the next start (an open chain's last: minus its end point)
-    and its end heading minus the next (a closed lap's last: less its turns)."""
+    """Joint constraints (positions in tolerances, headings) and their Jacobian's
+    entries (``_joint_pattern``'s places; ``_dense_g`` makes the matrix): per segment,
+    its end minus the next start (an open chain's last: minus its end point) and its
+    end heading minus the next (a closed lap's last: less its turns)."""
     m = len(z)
     flat, keep, nxt, shape = _joint_pattern(m, closed)
     phi, k, L = z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
@@ -132,23 +133,42 @@ def _joints(z, closed, end, turns, tol):
     vals[:8] /= tol
     vals[8], vals[9], vals[10] = 1.0, L, k * L
     vals[11:13], vals[13] = -1 / tol, -1.0
-    G = np.zeros(shape)
-    G.flat[flat] = np.concatenate([vals[:11].ravel(), vals[11:, :joined].ravel()])[keep]
-    return c.reshape(-1)[:shape[0]], G
+    return c.reshape(-1)[:shape[0]], np.concatenate([vals[:11].ravel(), vals[11:, :joined].ravel()])[keep]
+
+
+def _dense_g(G, m, closed):
+    """The joints' Jacobian (3m or 3m - 1, VARS m) from its entries ``G``."""
+    flat, _, _, shape = _joint_pattern(m, closed)
+    out = np.zeros(shape)
+    out.flat[flat] = G
+    return out
 
 
 def _normal(grad, r, seg, m):
-    """J^T J and J^T r of the points' residuals: block diagonal, one (ax, ay, phi, k)
-    block per segment."""
-    H = np.zeros((m, VARS, m, VARS))
-    i = np.arange(m)
+    """J^T J and J^T r of the points' residuals: J^T J is block diagonal, one
+    (ax, ay, phi, k) block per segment (m, 4, 4) (``_dense_h`` makes the matrix)."""
     outer = (grad[:, :, None] * grad[:, None, :]).reshape(len(r), 16)
-    H[i, :4, i, :4] = np.bincount((16 * seg[:, None] + np.arange(16)).ravel(), outer.ravel(),
-                                  16 * m).reshape(m, 4, 4)
+    blocks = np.bincount((16 * seg[:, None] + np.arange(16)).ravel(), outer.ravel(), 16 * m).reshape(m, 4, 4)
     g = np.zeros((m, VARS))
     g[:, :4] = np.bincount((4 * seg[:, None] + np.arange(4)).ravel(), (grad * r[:, None]).ravel(),
                            4 * m).reshape(m, 4)
-    return H.reshape(VARS * m, VARS * m), g.ravel()
+    return blocks, g.ravel()
+
+
+def _dense_h(blocks):
+    """J^T J (VARS m, VARS m) from its blocks."""
+    m = len(blocks)
+    H = np.zeros((m, VARS, m, VARS))
+    i = np.arange(m)
+    H[i, :4, i, :4] = blocks
+    return H.reshape(VARS * m, VARS * m)
+
+
+def _diagonal(blocks):
+    """The diagonal of J^T J (VARS m,) from its blocks."""
+    d = np.zeros((len(blocks), VARS))
+    d[:, :4] = np.diagonal(blocks, axis1=1, axis2=2)
+    return d.ravel()
 
 
 def _restore(z, idx, lo, hi, closed, end, turns, tol, free):
@@ -163,7 +183,7 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free):
             return z
         step = -sol[:len(idx)]
     else:
-        Gf = G[:, idx]
+        Gf = _dense_g(G, m, closed)[:, idx]
         y, info = lapack.dgesv(Gf @ Gf.T, c)[2:]
         if info:
             return z
@@ -181,8 +201,9 @@ def _kkt(H, mu, G, idx, rhs, m, closed, free):
         sol = _banded_kkt(H, mu, G, idx, rhs, m, closed, free)
         if sol is not None:
             return sol
-    Hf, Gf = H[np.ix_(idx, idx)], G[:, idx]
-    nf, nc = len(idx), len(G)
+    Gf = _dense_g(G, m, closed)[:, idx]
+    Hf = _dense_h(H)[np.ix_(idx, idx)]
+    nf, nc = len(idx), len(Gf)
     K = np.zeros((nf + nc, nf + nc))
     K[:nf, :nf] = Hf
     K[np.arange(nf), np.arange(nf)] += mu * np.maximum(np.diag(Hf), 1e-12)
@@ -208,6 +229,7 @@ def _band_plan(m, closed, free):
     flat, _, _, shape = _joint_pattern(m, closed)
     gr, gc = np.divmod(flat, shape[1])
     hk, gk = (at[hr] >= 0) & (at[hc] >= 0), at[gc] >= 0
+    hsel = np.flatnonzero(hk)  # = 16 i + 4 a + b: the entries of the (m, 4, 4) blocks used
     hr, hc, gr, gc = hr[hk], hc[hk], gr[gk], gc[gk]
     nc = shape[0]
     key = np.concatenate([8 * (idx // VARS) + idx % VARS, 8 * (np.arange(nc) // 3) + 5 + np.arange(nc) % 3])
@@ -224,21 +246,20 @@ def _band_plan(m, closed, free):
     band = (2 * w + rows[inner] - cols[inner]) * n + cols[inner]  # LAPACK's band storage, w rows of room
     side = (rows >= 0) & (cols < 0)
     both = (rows < 0) & (cols < 0)
-    return dict(hr=hr, hc=hc, gr=gr, gc=gc, inner=inner, band=band, w=w, n=n, nb=nb, order=order,
+    return dict(hsel=hsel, gsel=np.flatnonzero(gk), inner=inner, band=band, w=w, n=n, nb=nb, order=order,
                 out=place + nb, side=side, side_at=rows[side] * nb + cols[side] + nb, both=both,
                 both_at=(rows[both] + nb) * nb + cols[both] + nb)
 
 
 def _banded_kkt(H, mu, G, idx, rhs, m, closed, free):
-    """``_kkt``'s system solved as a band matrix (LAPACK gbsv, ``_band_plan``); H None:
-    the identity, undamped.  None when singular."""
+    """``_kkt``'s system solved as a band matrix (LAPACK gbsv, ``_band_plan``); H (the
+    blocks of J^T J) None: the identity, undamped.  None when singular."""
     plan = _band_plan(m, closed, free)
-    hr, hc, gr, gc = plan["hr"], plan["hc"], plan["gr"], plan["gc"]
-    g = G[gr, gc]
+    g = G[plan["gsel"]]
     if H is None:
-        h, damp = np.zeros(len(hr)), np.ones(len(idx))
+        h, damp = np.zeros(len(plan["hsel"])), np.ones(len(idx))
     else:
-        h, damp = H[hr, hc], mu * np.maximum(np.diag(H)[idx], 1e-12)
+        h, damp = H.reshape(-1)[plan["hsel"]], mu * np.maximum(_diagonal(H)[idx], 1e-12)
     vals = np.concatenate([h, g, g, damp])
     w, n, nb = plan["w"], plan["n"], plan["nb"]
     ab = np.bincount(plan["band"], vals[plan["inner"]], (3 * w + 1) * n).reshape(-1, n)
