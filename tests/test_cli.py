@@ -6,6 +6,7 @@ import io
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -417,26 +418,37 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
         assert len(import_step(tmp_path / "d" / "terrain.step").faces()) == 1
 
 
-def start_demo(out):
-    """The demo started in its own session (a terminal's Ctrl-C reaches the whole group), once
-    it reports the terrain step's sampling (every earlier step's drawings handed over): the
-    process, the pid of its second process (which ignores SIGINT), and stderr so far."""
-    proc = subprocess.Popen([sys.executable, "-m", "geomspline", "demo", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    err = []
-    while not (err and err[-1].startswith("sampling")):
-        err.append(proc.stderr.readline())
-        if not err[-1]:
-            pytest.fail(f"the demo ended before its terrain step: {''.join(err)}")
-    (pid,) = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
-    sigign = re.search(r"SigIgn:\s*(\w+)", Path(f"/proc/{pid}/status").read_text()).group(1)
-    assert int(sigign, 16) & (1 << (signal.SIGINT - 1))
-    return proc, int(pid), "".join(err)
+def start_demo(out, busy):
+    """The demo started in its own session (a terminal's Ctrl-C reaches the whole group) and
+    stopped (SIGSTOP to the group) once it reports the terrain step's sampling (every earlier
+    step's drawings handed over), while ``busy(out)`` says the work to interrupt is still
+    ahead: the process, the pid of its second process (which ignores SIGINT), and stderr so
+    far.  The caller signals it and sends SIGCONT.  A demo that outran the stop (a loaded
+    machine) is killed and started again, three times at most."""
+    for _ in range(3):
+        proc = subprocess.Popen([sys.executable, "-m", "geomspline", "demo", "--out", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+        err = []
+        while not (err and err[-1].startswith("sampling")):
+            err.append(proc.stderr.readline())
+            if not err[-1]:
+                pytest.fail(f"the demo ended before its terrain step: {''.join(err)}")
+        os.killpg(proc.pid, signal.SIGSTOP)
+        (pid,) = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+        sigign = re.search(r"SigIgn:\s*(\w+)", Path(f"/proc/{pid}/status").read_text()).group(1)
+        assert int(sigign, 16) & (1 << (signal.SIGINT - 1))
+        if busy(out):
+            return proc, int(pid), "".join(err)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        shutil.rmtree(out)
+    pytest.fail("the demo finished the work to interrupt before it could be stopped, three times")
 
 
 def test_ctrl_c_in_the_demo_is_one_line_and_leaves_no_partial_file(tmp_path):
-    proc, child, before = start_demo(tmp_path / "d")
+    proc, child, before = start_demo(tmp_path / "d", lambda out: not (out / "index.md").exists())
     os.killpg(proc.pid, signal.SIGINT)  # parent and drawing process, as a terminal does
+    os.killpg(proc.pid, signal.SIGCONT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and out == ""
     lines = (before + err).splitlines()  # progress lines, then one line for the Ctrl-C
@@ -451,8 +463,9 @@ def test_ctrl_c_in_the_demo_is_one_line_and_leaves_no_partial_file(tmp_path):
 
 
 def test_a_dead_drawing_process_is_a_one_line_error(tmp_path):
-    proc, child, _ = start_demo(tmp_path / "d")
+    proc, child, _ = start_demo(tmp_path / "d", lambda out: not (out / "terrain.png").exists())  # the last drawing
     os.kill(child, signal.SIGKILL)
+    os.killpg(proc.pid, signal.SIGCONT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 2 and out == ""
     errors = [line for line in err.splitlines() if line.startswith("geomspline:")]
