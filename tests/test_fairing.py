@@ -901,6 +901,19 @@ def test_never_more_inflections_than_the_smoothing_spline(case):
         np.testing.assert_array_equal(res.points, floor)
 
 
+def test_the_held_floor_keeps_every_point_within_its_disc():
+    """``held``: where splprep's fit at n sigma^2 moves points beyond the discs, the points it
+    moves too far are weighted up until none is; None where no weighting gets there."""
+    from geomspline.fairing.floor import held, smoothing
+
+    q = noisy_ellipse(0)[0]
+    fit, s, inner = smoothing(q, True), len(q) * 0.05**2, 0.1
+    assert np.hypot(*(fit(s) - q).T).max() > inner
+    f = held(fit, q, inner, s)
+    assert f is not None and np.hypot(*(f - q).T).max() <= inner
+    assert held(fit, q, inner, 64 * s) is None  # far too smooth for the discs: refused, not returned
+
+
 def test_the_command_prints_a_stop_as_one_plain_line(monkeypatch, capsys):
     """The schedule cut short: one line ``geomspline: warning: ...`` on stderr, no source path."""
     import geomspline.fairing as fairing

@@ -18,7 +18,8 @@ from .model import HALF_BAND
 from .plain import point_sides
 from .results import curvature_tv, discrete_curvature
 
-__all__ = ["FLOOR_POINTS", "penalised", "quiet_fit", "sign_projection", "smoothest_within", "smoothing", "smoothing_floor",
+__all__ = ["FLOOR_POINTS", "penalised", "quiet_fit", "sign_projection", "held", "smoothest_within", "smoothing",
+           "smoothing_floor",
            "unspiked"]
 
 
@@ -26,19 +27,20 @@ FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot sear
 _TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: >= this x the smooth fit's (the second if the first fails)
 _LINEARISATIONS = 4  # the sign projection's linear programs per margin at most (turns relinearised)
 _WINDOWS = (16, 128, 1024)  # the sign projection moves the points this near a violated turn (wider if infeasible)
+_HOLD_ROUNDS = 12  # reweighted fits at most to hold the floor's smoothing fit within the discs (``held``)
 _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
 _WIDEST = 64.0  # the smoothest fit within the discs is sought up to this x n sigma^2 ...
 _WIDEST_TRIES = 6  # ... in this many bisection steps
-_SPIKY = 8.0  # it replaces the steps' result whose curvature TV is this x the fit's at n sigma^2 (``unspiked``)
+_SPIKY = 8.0  # it replaces the steps' result whose curvature TV is this x its own (``unspiked``)
 
 
 def smoothing_floor(p0, radius, sigma, closed):
     """The candidate under the fair state: a smoothing fit at the data (see ``smoothing``)
     with residual sum of squares n sigma^2 (rms distance to the data = the noise, the fair
-    state's discrepancy) or, where that moves a point beyond ``radius``, the largest one
-    below it that does not (bisected in log; None if none tried does).  Also returns the
-    fit at n sigma^2 itself and ``fit(s)``, the fit at any residual sum s (both None if
-    the fit fails)."""
+    state's discrepancy), held within ``radius`` of every point (``held``) or, where that
+    fails, the largest residual sum below it whose fit keeps them (bisected in log; None if
+    none tried does).  Also returns the fit at n sigma^2 itself and ``fit(s)``, the fit at
+    any residual sum s (both None if the fit fails)."""
     n = len(p0)
     inner = safe_tol(p0, radius)
     fit = smoothing(p0, closed)
@@ -52,6 +54,8 @@ def smoothing_floor(p0, radius, sigma, closed):
         try:
             smooth = fit(top)
             best = within(smooth)
+            if best is None:
+                best = held(fit, p0, inner, top)
             lo, hi = np.log(top) - 2 * np.log(10.0), np.log(top)  # down to 1e-2 n sigma^2
             for _ in range(_FLOOR_TRIES if best is None else 0):
                 mid = 0.5 * (lo + hi)
@@ -62,33 +66,60 @@ def smoothing_floor(p0, radius, sigma, closed):
     return best, smooth, fit
 
 
-def smoothest_within(p0, radius, sigma, fit, start):
-    """The smoothest fit ``fit(s)`` (of ``smoothing_floor``) that keeps every point within
-    ``radius`` of ``p0``: s bisected in log between n sigma^2 (whose fit ``start`` keeps
-    them) and ``_WIDEST`` x that, in ``_WIDEST_TRIES`` steps.  On straight runs and
-    line-to-curve joints this is the fit without the wiggles that the fair state's
-    discrepancy (rms distance = sigma) keeps: a candidate for the final choice."""
+def held(fit, p0, inner, s):
+    """The fit ``fit(s, weights)`` at residual sum ``s`` with the points that it moves
+    beyond ``inner`` weighted up (each by the square of its excess, the weights then
+    scaled to a mean square of 1) until none is, ``_HOLD_ROUNDS`` at most: smooth where
+    the discs allow, pulled in where they bind.  None if it does not get there (or the
+    fit has no weights: above ``FLOOR_POINTS``)."""
+    if len(p0) > FLOOR_POINTS:
+        return None
+    w = np.ones(len(p0))
+    for _ in range(_HOLD_ROUNDS):
+        f = fit(s, w)
+        excess = np.hypot(*(f - p0).T) / inner
+        if excess.max() <= 1.0:
+            return f
+        w = w * np.maximum(excess, 1.0) ** 2
+        w /= np.sqrt(np.mean(w * w))
+    return None
+
+
+def smoothest_within(p0, radius, sigma, fit):
+    """The smoothest fit of ``smoothing_floor``'s ``fit`` held within ``radius`` of every
+    point of ``p0`` (``held``): its residual sum s bisected in log between n sigma^2 and
+    ``_WIDEST`` x that, in ``_WIDEST_TRIES`` steps; None if none is held.  On straight runs,
+    line-to-curve joints and dense ends this is the fit without the wiggles that the fair
+    state's discrepancy (rms distance = sigma) keeps: a candidate for the final choice."""
     inner = safe_tol(p0, radius)
     top = len(p0) * sigma * sigma
-    lo, hi, best = np.log(top), np.log(_WIDEST * top), start
-    for _ in range(_WIDEST_TRIES):
-        mid = 0.5 * (lo + hi)
-        f = quiet_fit(fit, np.exp(mid))
-        if f is not None and np.hypot(*(f - p0).T).max() <= inner:
-            lo, best = mid, f
-        else:
-            hi = mid
+    lo, hi, best = np.log(top), np.log(_WIDEST * top), None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # fitpack's notes on its knot search
+        for x in [lo] + [None] * _WIDEST_TRIES:
+            mid = lo if x is not None else 0.5 * (lo + hi)
+            try:
+                f = held(fit, p0, inner, np.exp(mid))
+            except (ValueError, np.linalg.LinAlgError):
+                f = None
+            if f is not None:
+                lo, best = mid, f
+            elif x is not None:
+                return None
+            else:
+                hi = mid
     return best
 
 
 def unspiked(p0, p, radius, widest, reference, closed, movable):
     """The smoothest fit within the discs, ``widest()`` (``smoothest_within``), in place of
     the points ``p`` where their curvature TV is over ``_SPIKY`` x that of ``reference``,
-    the fit at their own discrepancy (n sigma^2): the fair state's one-signed turns on
-    straight runs and line-to-curve joints, pressed against the discs, turn in kinks
-    (flat runs and spikes).  Projected onto the turn signs of ``p`` (``sign_projection``)
-    where it has more sign changes or would move fixed points; None where ``p`` is not
-    that spiky, the projection fails or is no fairer by that much, or it crosses itself."""
+    the floor (the fit at their own discrepancy, n sigma^2, held within the discs) and of
+    the fit itself: the fair state's one-signed turns on straight runs, line-to-curve
+    joints and dense ends, pressed against the discs, turn in kinks (flat runs and spikes).
+    Projected onto the turn signs of ``p`` (``sign_projection``) where it has more sign
+    changes or would move fixed points; None where ``p`` is not that spiky, there is no
+    such fit, the projection fails or is no fairer by that much, or it crosses itself."""
     def tv(q):
         return curvature_tv(discrete_curvature(q, closed=closed), closed)
 
@@ -96,6 +127,8 @@ def unspiked(p0, p, radius, widest, reference, closed, movable):
     if not tv(reference) < bar:
         return None
     widest = widest()
+    if widest is None or not tv(widest) < bar:
+        return None
     signs = turn_signs(p, closed)
     if sign_changes(turn_signs(widest, closed), closed) > sign_changes(signs, closed) or not movable.all():
         widest = sign_projection(p0, radius, widest, closed, signs, movable)
@@ -116,8 +149,9 @@ def smoothing(p0, closed):
     u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(q, axis=0).T))]
     u /= u[-1]
 
-    def fit(s):
-        tck, _ = splprep(q.T, u=u, s=s, per=int(closed), quiet=2)
+    def fit(s, weights=None):
+        w = None if weights is None else np.r_[weights, weights[:1]] if closed else weights
+        tck, _ = splprep(q.T, w=w, u=u, s=s, per=int(closed), quiet=2)
         return np.array(splev(u[:n], tck)).T
 
     return fit
