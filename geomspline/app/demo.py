@@ -202,17 +202,15 @@ def _demo_airfoil(out, work, quiet):
 
     def finish(no_cad):
         spline = arcs()
-        t0 = time.perf_counter()
         approx.segments, approx.deviation = len(spline), spline.max_deviation
         approx.inflections = (faired.inflections_after, spline.inflections)
         approx.outputs = ["airfoil_arcs.dxf", "airfoil_arcs.nc", "airfoil_arcs.svg"]
-        if no_cad:
-            approx.notes.append(no_cad)
-        else:
+
+        def step():
             write(spline, out / "airfoil_arcs.step")
-            approx.outputs.append("airfoil_arcs.step")
-        approx.outputs.append("airfoil_arcs.png")
-        approx.seconds += time.perf_counter() - t0
+            return ["airfoil_arcs.step"]
+
+        _step_files(approx, no_cad, step, after=["airfoil_arcs.png"])
         return fair, approx
 
     return finish
@@ -230,20 +228,14 @@ def _demo_spring(out, work, quiet):
     write_points(out / "spring_axis.csv", run.axis_points())
     s.seconds += time.perf_counter() - t0
 
-    def finish(no_cad):
-        t0 = time.perf_counter()
-        if no_cad:
-            s.notes.append(no_cad)
-        else:
-            from ..cad.occ import helix_spline_shape
+    def step():
+        from ..cad.occ import helix_spline_shape
 
-            write(helix_spline_shape(helix, wire_radius), out / "spring.step")
-            s.outputs.append("spring.step")
-            s.notes.append(f"swept with a circle of radius {wire_radius} mm")
-        s.seconds += time.perf_counter() - t0
-        return (s,)
+        write(helix_spline_shape(helix, wire_radius), out / "spring.step")
+        s.notes.append(f"swept with a circle of radius {wire_radius} mm")
+        return ["spring.step"]
 
-    return finish
+    return lambda no_cad: _step_files(s, no_cad, step)
 
 
 def _demo_compression_spring(out, work, quiet):
@@ -266,21 +258,14 @@ def _demo_compression_spring(out, work, quiet):
               title=f"compression spring: ground ends, pitch {lo:.3g}-{hi:.3g} mm (curvature and torsion C2)")
     s.seconds += time.perf_counter() - t0
 
-    def finish(no_cad):
-        t0 = time.perf_counter()
-        if no_cad:
-            s.notes.append(no_cad)
-        else:
-            from ..cad.occ_spring import spring_solid
+    def step():
+        from ..cad.occ_spring import spring_solid
 
-            write(spring_solid(spring), out / "compression_spring.step")
-            write(spring.centerline, out / "compression_spring_axis.step")
-            s.outputs += ["compression_spring.step", "compression_spring_axis.step"]
-        s.outputs.append("compression_spring.png")
-        s.seconds += time.perf_counter() - t0
-        return (s,)
+        write(spring_solid(spring), out / "compression_spring.step")
+        write(spring.centerline, out / "compression_spring_axis.step")
+        return ["compression_spring.step", "compression_spring_axis.step"]
 
-    return finish
+    return lambda no_cad: _step_files(s, no_cad, step, after=["compression_spring.png"])
 
 
 def _demo_terrain(out, work, quiet):
@@ -299,19 +284,26 @@ def _demo_terrain(out, work, quiet):
     write_points(out / "terrain_grid.csv", sample_on_grid(interp, bounds, (51, 41), quiet=quiet))
     s.seconds += time.perf_counter() - t0
 
-    def finish(no_cad):
-        t0 = time.perf_counter()
-        if no_cad:
-            s.notes.append(no_cad)
-        else:
-            write(surface_face(interp, bounds, (41, 33), TERRAIN_FACE_TOL, quiet=quiet)[0], out / "terrain.step")
-            s.outputs.append("terrain.step")
-            s.notes.append(f"B-spline face within {TERRAIN_FACE_TOL} m of the thin-plate spline")
-        s.outputs.append("terrain.png")
-        s.seconds += time.perf_counter() - t0
-        return (s,)
+    def step():
+        write(surface_face(interp, bounds, (41, 33), TERRAIN_FACE_TOL, quiet=quiet)[0], out / "terrain.step")
+        s.notes.append(f"B-spline face within {TERRAIN_FACE_TOL} m of the thin-plate spline")
+        return ["terrain.step"]
 
-    return finish
+    return lambda no_cad: _step_files(s, no_cad, step, after=["terrain.png"])
+
+
+def _step_files(summary, no_cad, step, after=()):
+    """A step's finish: ``step()`` writes its STEP files and returns their names (skipped,
+    with the note ``no_cad``, when OCP is missing), then the ``after`` outputs are listed;
+    its seconds count in ``summary``'s.  Returns ``(summary,)``."""
+    t0 = time.perf_counter()
+    if no_cad:
+        summary.notes.append(no_cad)
+    else:
+        summary.outputs += step()
+    summary.outputs += after
+    summary.seconds += time.perf_counter() - t0
+    return (summary,)
 
 
 def _index(entries, total, no_cad):
