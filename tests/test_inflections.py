@@ -4,7 +4,7 @@ plain references, and the removal on very noisy dense data."""
 import numpy as np
 import pytest
 
-from geomspline import turns
+from geomspline.core import turns
 from geomspline.inflections import _boxed_monotone, count_inflections, remove_inflections
 from geomspline.core.turns import guard, sign_changes, turn_signs
 

@@ -2,7 +2,7 @@
 controllers, laser cutters and CAD sketches want), beyond the book's §6.1-6.3.
 
 Layers, one per module: ``kernels`` (exact largest distances between segments and
-arcs, on the point-arc distance of :mod:`geomspline.planar`), ``certificate``
+arcs, on the point-arc distance of :mod:`geomspline.core.planar`), ``certificate``
 (two-sided distance between a segment and a stretch of polyline), ``corners`` (turns
 no G1 chain within tol follows), ``primitives`` (the fewest line and circle runs),
 ``polish`` (their G1 least-squares fit, cut where it does not certify), ``shooting``

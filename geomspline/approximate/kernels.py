@@ -1,5 +1,5 @@
 """Exact largest distances between straight segments and circular arcs (the point-arc
-distance they build on is :func:`geomspline.planar.point_arc`).
+distance they build on is :func:`geomspline.core.planar.point_arc`).
 
 An arc is given by its start ``a``, unit start tangent ``t``, signed curvature ``k``
 (0: a line), length and end ``b``; everything is vectorised over leading axes.

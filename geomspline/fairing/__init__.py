@@ -29,7 +29,7 @@ Layers, one per module: ``results`` (the records and figures returned), ``plain`
 book's schedule), ``model`` (the linearised energy and its band), ``optimiser`` (the
 Gauss-Newton steps), ``noise`` (the noise estimate and Lepski's local weights),
 ``floor`` (the smoothing fit and the sign projection) and this driver; the band solves
-are ``geomspline.banded``'s, shared with §6.1.
+are ``geomspline.core.banded``'s, shared with §6.1.
 """
 
 import warnings
