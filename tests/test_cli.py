@@ -418,6 +418,13 @@ def test_demo_writes_every_file_of_its_index(tmp_path):
         assert len(import_step(tmp_path / "d" / "terrain.step").faces()) == 1
 
 
+def _sigint_default():
+    """SIGINT at its default, as in a terminal: a job started in the background by a shell
+    without job control (a CI script's ``cmd &``) inherits SIGINT ignored, and Python then
+    installs no KeyboardInterrupt handler (the demo ran to its end and exited 0)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start_demo(out, busy):
     """The demo started in its own session (a terminal's Ctrl-C reaches the whole group) and
     stopped (SIGSTOP to the group) once it reports the terrain step's sampling (every earlier
@@ -427,7 +434,8 @@ def start_demo(out, busy):
     machine) is killed and started again, three times at most."""
     for _ in range(3):
         proc = subprocess.Popen([sys.executable, "-m", "geomspline", "demo", "--out", str(out)],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                                preexec_fn=_sigint_default)
         err = []
         while not (err and err[-1].startswith("sampling")):
             err.append(proc.stderr.readline())
