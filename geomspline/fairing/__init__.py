@@ -69,7 +69,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
 
     floor = target = projected = widest = None
     if radius > 0 and n >= 4:
-        floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed)
+        floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed, movable)
         if floor is not None and n <= FLOOR_POINTS:  # the smoothest fit within the discs
             widest = (lambda: smoothest_within(p0, radius, sigma, fit), floor)  # (sought where the steps are spiky)
         want = None if smooth is None else turn_signs(smooth, closed)

@@ -32,18 +32,20 @@ _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its ca
 _WIDEST = 64.0  # the smoothest fit within the discs is sought up to this x n sigma^2 ...
 _WIDEST_TRIES = 6  # ... in this many bisection steps
 _SPIKY = 8.0  # it replaces the steps' result whose curvature TV is this x its own (``unspiked``)
+_PIN = 1e4  # the weight of a fixed point in the smoothing fit (x the others'): the fit passes through it
 
 
-def smoothing_floor(p0, radius, sigma, closed):
-    """The candidate under the fair state: a smoothing fit at the data (see ``smoothing``)
-    with residual sum of squares n sigma^2 (rms distance to the data = the noise, the fair
-    state's discrepancy), held within ``radius`` of every point (``held``) or, where that
-    fails, the largest residual sum below it whose fit keeps them (bisected in log; None if
-    none tried does).  Also returns the fit at n sigma^2 itself and ``fit(s)``, the fit at
-    any residual sum s (both None if the fit fails)."""
+def smoothing_floor(p0, radius, sigma, closed, movable=None):
+    """The candidate under the fair state: a smoothing fit at the data (see ``smoothing``;
+    through the points not ``movable``) with residual sum of squares n sigma^2 (rms
+    distance to the data = the noise, the fair state's discrepancy), held within ``radius``
+    of every point (``held``) or, where that fails, the largest residual sum below it whose
+    fit keeps them (bisected in log; None if none tried does).  Also returns the fit at
+    n sigma^2 itself and ``fit(s)``, the fit at any residual sum s (both None if the fit
+    fails)."""
     n = len(p0)
     inner = safe_tol(p0, radius)
-    fit = smoothing(p0, closed)
+    fit = smoothing(p0, closed, movable)
 
     def within(f):
         return f if np.hypot(*(f - p0).T).max() <= inner else None
@@ -137,22 +139,28 @@ def unspiked(p0, p, radius, widest, reference, closed, movable):
     return widest if sign_changes(turn_signs(widest, closed), closed) <= sign_changes(signs, closed) else None
 
 
-def smoothing(p0, closed):
+def smoothing(p0, closed, movable=None):
     """``fit(s)``: a smoothing fit of the points at their chord-length parameters whose
     residual sum of squares is s.  Up to 2000 points scipy's ``splprep`` (cubic, s its
-    smoothing factor; its knot search grows ~n^2); above, the penalised fit of
-    ``penalised``, O(n) per solve."""
+    smoothing factor; its knot search grows ~n^2), the points not ``movable`` weighted
+    ``_PIN`` x and put back in place (a fixed end bends the fit over the arc length its
+    smoothness needs, not over the chords between the last points); above, the penalised
+    fit of ``penalised``, O(n) per solve."""
     n = len(p0)
     if n > FLOOR_POINTS:
         return penalised(p0, closed)
     q = np.vstack([p0, p0[:1]]) if closed else p0
     u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(q, axis=0).T))]
     u /= u[-1]
+    pins = np.zeros(n, dtype=bool) if movable is None else ~movable
 
     def fit(s, weights=None):
-        w = None if weights is None else np.r_[weights, weights[:1]] if closed else weights
+        w = weights if not pins.any() else np.where(pins, _PIN, 1.0) * (1.0 if weights is None else weights)
+        w = np.r_[w, w[:1]] if closed and w is not None else w
         tck, _ = splprep(q.T, w=w, u=u, s=s, per=int(closed), quiet=2)
-        return np.array(splev(u[:n], tck)).T
+        f = np.array(splev(u[:n], tck)).T
+        f[pins] = p0[pins]
+        return f
 
     return fit
 
