@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 from scipy import sparse
 from scipy.interpolate import splev, splprep
-from scipy.ndimage import maximum_filter1d
+from scipy.ndimage import maximum_filter1d, uniform_filter1d
 from scipy.optimize import linprog
 
 from ..core.banded import band_solve
@@ -24,7 +24,8 @@ __all__ = ["FLOOR_POINTS", "penalised", "quiet_fit", "sign_projection", "held", 
 
 
 FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
-_TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: >= this x the smooth fit's (the second if the first fails)
+_TURN_MARGINS = ((0.25, 1), (0.03, 1), (0.03, 9))  # the sign projection's turns: >= this x the smooth fit's, and
+# from the third on x its mean turn over as many points (its wiggles then ask for no turn), each if the last fails
 _LINEARISATIONS = 4  # the sign projection's linear programs per margin at most (turns relinearised)
 _WINDOWS = (16, 128, 1024)  # the sign projection moves the points this near a violated turn (wider if infeasible)
 _HOLD_ROUNDS = 12  # reweighted fits at most to hold the floor's smoothing fit within the discs (``held``)
@@ -234,17 +235,17 @@ def sign_projection(p0, radius, smooth, closed, want=None, movable=None):
     method of the book: a start or a floor for the steps of §6.2.2 with no more
     inflections than ``want``.  Points not ``movable`` (n,) stay where they are."""
     movable = np.ones(len(p0), dtype=bool) if movable is None else movable
-    for margin in _TURN_MARGINS:
+    for margin, mean in _TURN_MARGINS:
         q = _project_signs(p0, radius, smooth, closed, margin, turn_signs(smooth, closed) if want is None else want,
-                           movable)
+                           movable, mean)
         if q is not None:
             return q
     return None
 
 
-def _project_signs(p0, radius, smooth, closed, margin, want, movable):
+def _project_signs(p0, radius, smooth, closed, margin, want, movable, mean=1):
     """``sign_projection`` onto the signs ``want``, the turns at least ``margin`` x the
-    smooth fit's (and x 1e-3 of their rms)."""
+    smooth fit's, and x its mean turn over ``mean`` points (and x 1e-3 of their rms)."""
     n = len(p0)
     target = sign_changes(want, closed)
     side = point_sides(want, closed)
@@ -258,8 +259,11 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable):
         a, b = q[rows] - q[(rows - 1) % n], q[(rows + 1) % n] - q[rows]
         return a, b, cross(a, b) / (np.hypot(*a.T) * np.hypot(*b.T))
 
-    least = np.abs(turns(smooth, np.arange(n))[2])
-    least = margin * np.maximum(least, 1e-3 * np.sqrt(np.mean(least[at[side[at] != 0]] ** 2)))
+    turn = turns(smooth, np.arange(n))[2]
+    least = np.abs(turn)
+    if mean > 1:  # the fit's wiggles (turns of either sign about a mean near 0) ask for no turn
+        least = np.minimum(least, uniform_filter1d(turn * side, mean, mode="wrap" if closed else "nearest"))
+    least = margin * np.maximum(least, 1e-3 * np.sqrt(np.mean(turn[at[side[at] != 0]] ** 2)))
     goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
     inner = safe_tol(p0, radius)
     d = np.where(movable, np.clip(goal, -inner, inner), 0.0)
