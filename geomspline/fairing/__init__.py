@@ -275,7 +275,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     dimple and rise to ~100 on smooth runs: the data decide where the curve is smooth.
 
     The floor (curves of 4 points or more; not a method of the book; with ``fixed``
-    points only through the projections below, which keep them in place): a smoothing
+    points through them, weighted 1e4 x, and then through the projections below, which
+    keep them in place): a smoothing
     spline whose rms distance to the data is sigma (the fair state's discrepancy),
     lowered where that leaves the discs of radius r: scipy's ``splprep`` up to 2000
     points, above them a discrete cubic smoothing spline by banded solves (O(n) each,

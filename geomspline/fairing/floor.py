@@ -226,7 +226,8 @@ def quiet_fit(fit, s):
 
 def sign_projection(p0, radius, smooth, closed, want=None, movable=None):
     """Points within ``radius`` of ``p0`` with the turn signs ``want`` (default: those of
-    the curve ``smooth``; each turn at least a quarter of its turn there, else 3%; free
+    the curve ``smooth``; each turn at least a quarter of its turn there, else 3%, else 3% of
+    its mean turn over 9 points where that is less; free
     next to their sign changes), nearest to ``smooth`` in L1 along its normals, or None:
     each point moves along the normal of ``smooth``, the turns' sines linearised about
     the last solution, three times at most per margin, each a linear program (scipy's
