@@ -69,7 +69,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
 
     floor = target = projected = widest = None
     if radius > 0 and n >= 4:
-        floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed)
+        floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed, movable)
         if floor is not None and n <= FLOOR_POINTS:  # the smoothest fit within the discs
             widest = (lambda: smoothest_within(p0, radius, sigma, fit), floor)  # (sought where the steps are spiky)
         want = None if smooth is None else turn_signs(smooth, closed)
@@ -275,7 +275,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     dimple and rise to ~100 on smooth runs: the data decide where the curve is smooth.
 
     The floor (curves of 4 points or more; not a method of the book; with ``fixed``
-    points only through the projections below, which keep them in place): a smoothing
+    points through them, weighted 1e4 x, and then through the projections below, which
+    keep them in place): a smoothing
     spline whose rms distance to the data is sigma (the fair state's discrepancy),
     lowered where that leaves the discs of radius r: scipy's ``splprep`` up to 2000
     points, above them a discrete cubic smoothing spline by banded solves (O(n) each,

@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 from scipy import sparse
 from scipy.interpolate import splev, splprep
-from scipy.ndimage import maximum_filter1d
+from scipy.ndimage import maximum_filter1d, uniform_filter1d
 from scipy.optimize import linprog
 
 from ..core.banded import band_solve
@@ -24,7 +24,8 @@ __all__ = ["FLOOR_POINTS", "penalised", "quiet_fit", "sign_projection", "held", 
 
 
 FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
-_TURN_MARGINS = (0.25, 0.03)  # the sign projection's turns: >= this x the smooth fit's (the second if the first fails)
+_TURN_MARGINS = ((0.25, 1), (0.03, 1), (0.03, 9))  # the sign projection's turns: >= this x the smooth fit's, and
+# from the third on x its mean turn over as many points (its wiggles then ask for no turn), each if the last fails
 _LINEARISATIONS = 4  # the sign projection's linear programs per margin at most (turns relinearised)
 _WINDOWS = (16, 128, 1024)  # the sign projection moves the points this near a violated turn (wider if infeasible)
 _HOLD_ROUNDS = 12  # reweighted fits at most to hold the floor's smoothing fit within the discs (``held``)
@@ -32,18 +33,20 @@ _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its ca
 _WIDEST = 64.0  # the smoothest fit within the discs is sought up to this x n sigma^2 ...
 _WIDEST_TRIES = 6  # ... in this many bisection steps
 _SPIKY = 8.0  # it replaces the steps' result whose curvature TV is this x its own (``unspiked``)
+_PIN = 1e4  # the weight of a fixed point in the smoothing fit (x the others'): the fit passes through it
 
 
-def smoothing_floor(p0, radius, sigma, closed):
-    """The candidate under the fair state: a smoothing fit at the data (see ``smoothing``)
-    with residual sum of squares n sigma^2 (rms distance to the data = the noise, the fair
-    state's discrepancy), held within ``radius`` of every point (``held``) or, where that
-    fails, the largest residual sum below it whose fit keeps them (bisected in log; None if
-    none tried does).  Also returns the fit at n sigma^2 itself and ``fit(s)``, the fit at
-    any residual sum s (both None if the fit fails)."""
+def smoothing_floor(p0, radius, sigma, closed, movable=None):
+    """The candidate under the fair state: a smoothing fit at the data (see ``smoothing``;
+    through the points not ``movable``) with residual sum of squares n sigma^2 (rms
+    distance to the data = the noise, the fair state's discrepancy), held within ``radius``
+    of every point (``held``) or, where that fails, the largest residual sum below it whose
+    fit keeps them (bisected in log; None if none tried does).  Also returns the fit at
+    n sigma^2 itself and ``fit(s)``, the fit at any residual sum s (both None if the fit
+    fails)."""
     n = len(p0)
     inner = safe_tol(p0, radius)
-    fit = smoothing(p0, closed)
+    fit = smoothing(p0, closed, movable)
 
     def within(f):
         return f if np.hypot(*(f - p0).T).max() <= inner else None
@@ -137,22 +140,28 @@ def unspiked(p0, p, radius, widest, reference, closed, movable):
     return widest if sign_changes(turn_signs(widest, closed), closed) <= sign_changes(signs, closed) else None
 
 
-def smoothing(p0, closed):
+def smoothing(p0, closed, movable=None):
     """``fit(s)``: a smoothing fit of the points at their chord-length parameters whose
     residual sum of squares is s.  Up to 2000 points scipy's ``splprep`` (cubic, s its
-    smoothing factor; its knot search grows ~n^2); above, the penalised fit of
-    ``penalised``, O(n) per solve."""
+    smoothing factor; its knot search grows ~n^2), the points not ``movable`` weighted
+    ``_PIN`` x and put back in place (a fixed end bends the fit over the arc length its
+    smoothness needs, not over the chords between the last points); above, the penalised
+    fit of ``penalised``, O(n) per solve."""
     n = len(p0)
     if n > FLOOR_POINTS:
         return penalised(p0, closed)
     q = np.vstack([p0, p0[:1]]) if closed else p0
     u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(q, axis=0).T))]
     u /= u[-1]
+    pins = np.zeros(n, dtype=bool) if movable is None else ~movable
 
     def fit(s, weights=None):
-        w = None if weights is None else np.r_[weights, weights[:1]] if closed else weights
+        w = weights if not pins.any() else np.where(pins, _PIN, 1.0) * (1.0 if weights is None else weights)
+        w = np.r_[w, w[:1]] if closed and w is not None else w
         tck, _ = splprep(q.T, w=w, u=u, s=s, per=int(closed), quiet=2)
-        return np.array(splev(u[:n], tck)).T
+        f = np.array(splev(u[:n], tck)).T
+        f[pins] = p0[pins]
+        return f
 
     return fit
 
@@ -217,7 +226,8 @@ def quiet_fit(fit, s):
 
 def sign_projection(p0, radius, smooth, closed, want=None, movable=None):
     """Points within ``radius`` of ``p0`` with the turn signs ``want`` (default: those of
-    the curve ``smooth``; each turn at least a quarter of its turn there, else 3%; free
+    the curve ``smooth``; each turn at least a quarter of its turn there, else 3%, else 3% of
+    its mean turn over 9 points where that is less; free
     next to their sign changes), nearest to ``smooth`` in L1 along its normals, or None:
     each point moves along the normal of ``smooth``, the turns' sines linearised about
     the last solution, three times at most per margin, each a linear program (scipy's
@@ -226,17 +236,17 @@ def sign_projection(p0, radius, smooth, closed, want=None, movable=None):
     method of the book: a start or a floor for the steps of §6.2.2 with no more
     inflections than ``want``.  Points not ``movable`` (n,) stay where they are."""
     movable = np.ones(len(p0), dtype=bool) if movable is None else movable
-    for margin in _TURN_MARGINS:
+    for margin, mean in _TURN_MARGINS:
         q = _project_signs(p0, radius, smooth, closed, margin, turn_signs(smooth, closed) if want is None else want,
-                           movable)
+                           movable, mean)
         if q is not None:
             return q
     return None
 
 
-def _project_signs(p0, radius, smooth, closed, margin, want, movable):
+def _project_signs(p0, radius, smooth, closed, margin, want, movable, mean=1):
     """``sign_projection`` onto the signs ``want``, the turns at least ``margin`` x the
-    smooth fit's (and x 1e-3 of their rms)."""
+    smooth fit's, and x its mean turn over ``mean`` points (and x 1e-3 of their rms)."""
     n = len(p0)
     target = sign_changes(want, closed)
     side = point_sides(want, closed)
@@ -250,8 +260,11 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable):
         a, b = q[rows] - q[(rows - 1) % n], q[(rows + 1) % n] - q[rows]
         return a, b, cross(a, b) / (np.hypot(*a.T) * np.hypot(*b.T))
 
-    least = np.abs(turns(smooth, np.arange(n))[2])
-    least = margin * np.maximum(least, 1e-3 * np.sqrt(np.mean(least[at[side[at] != 0]] ** 2)))
+    turn = turns(smooth, np.arange(n))[2]
+    least = np.abs(turn)
+    if mean > 1:  # the fit's wiggles (turns of either sign about a mean near 0) ask for no turn
+        least = np.minimum(least, uniform_filter1d(turn * side, mean, mode="wrap" if closed else "nearest"))
+    least = margin * np.maximum(least, 1e-3 * np.sqrt(np.mean(turn[at[side[at] != 0]] ** 2)))
     goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
     inner = safe_tol(p0, radius)
     d = np.where(movable, np.clip(goal, -inner, inner), 0.0)
