@@ -59,12 +59,13 @@ def _points(z, pts, seg, tol, power):
     """Residuals (signed distances in tolerances, to ``power``) of the points and their
     derivatives in (ax, ay, phi, k) of their segments: (N,), (N, 4)."""
     zs = z[seg]
-    phi, k = zs[:, 2], zs[:, 3]
-    tx, ty = np.cos(phi), np.sin(phi)
+    k = zs[:, 3]
+    tx, ty = np.cos(z[:, 2])[seg], np.sin(z[:, 2])[seg]  # (one sine and cosine per segment)
     dx, dy = pts[:, 0] - zs[:, 0], pts[:, 1] - zs[:, 1]
     u = dx * tx + dy * ty
     v = dy * tx - dx * ty
-    g = k * (u * u + v * v) - 2 * v
+    uv = u * u + v * v
+    g = k * uv - 2 * v
     e = 1 + k * g
     D = np.sqrt(np.maximum(e, 1e-30))
     D1 = D + 1
@@ -75,7 +76,7 @@ def _points(z, pts, seg, tol, power):
     grad[:, 0] = fv * ty - fu * tx
     grad[:, 1] = -(fu * ty + fv * tx)
     grad[:, 2] = fu * v - fv * u
-    grad[:, 3] = fg * (u * u + v * v) - g * g / (2 * D * D1 * D1)
+    grad[:, 3] = fg * uv - g * g / (2 * D * D1 * D1)
     r = f / tol
     grad /= tol
     if power != 1:
@@ -144,15 +145,26 @@ def _dense_g(G, m, closed):
     return out
 
 
-def _normal(grad, r, seg, m):
-    """J^T J and J^T r of the points' residuals: J^T J is block diagonal, one
-    (ax, ay, phi, k) block per segment (m, 4, 4) (``_dense_h`` makes the matrix)."""
-    outer = (grad[:, :, None] * grad[:, None, :]).reshape(len(r), 16)
-    blocks = np.bincount((16 * seg[:, None] + np.arange(16)).ravel(), outer.ravel(), 16 * m).reshape(m, 4, 4)
+def _spans(seg, m):
+    """The (segment, first, end) of each non-empty run of ``seg`` (sorted)."""
+    ends = np.cumsum(np.bincount(seg, minlength=m))
+    starts = np.concatenate([[0], ends[:-1]])
+    return [(i, a, b) for i, (a, b) in enumerate(zip(starts.tolist(), ends.tolist())) if b > a]
+
+
+def _normal(grad, r, spans, m):
+    """J^T J and J^T r of the points' residuals (sorted by segment, ``_spans``): J^T J is
+    block diagonal, one (ax, ay, phi, k) block per segment (m, 4, 4) (``_dense_h`` makes
+    the matrix)."""
+    x = np.empty((len(r), 5))
+    x[:, :4], x[:, 4] = grad, r
+    out = np.zeros((m, 5, 5))
+    for i, a, b in spans:
+        w = x[a:b]
+        out[i] = w.T @ w
     g = np.zeros((m, VARS))
-    g[:, :4] = np.bincount((4 * seg[:, None] + np.arange(4)).ravel(), (grad * r[:, None]).ravel(),
-                           4 * m).reshape(m, 4)
-    return blocks, g.ravel()
+    g[:, :4] = out[:, :4, 4]
+    return out[:, :4, :4], g.ravel()
 
 
 def _dense_h(blocks):
@@ -289,6 +301,9 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
     m = len(z)
     z = z.copy()
     lo, hi, free = lo.ravel(), hi.ravel(), free.ravel()
+    order = np.argsort(seg, kind="stable")  # the points by segment: J^T J from contiguous runs
+    pts, seg = pts[order], seg[order]
+    spans = _spans(seg, m)
     mu = 1e-6
     nu = 10.0
 
@@ -300,7 +315,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
         return r, grad, c, G, merit if np.isfinite(merit) else np.inf
 
     r, grad, c, G, merit = evaluate(z)
-    H, g = _normal(grad, r, seg, m)
+    H, g = _normal(grad, r, spans, m)
     for _ in range(_STEPS):
         fv = free.copy()
         flat = z.ravel()
@@ -326,7 +341,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
                 if early(z):
                     break
                 early = None
-            H, g = _normal(grad, r, seg, m)
+            H, g = _normal(grad, r, spans, m)
             mu = max(mu / 3, 1e-9)
             if done:
                 break
@@ -334,4 +349,6 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
             break
         else:
             mu *= 10
-    return z, r
+    out = np.empty_like(r)
+    out[order] = r
+    return z, out
