@@ -152,10 +152,11 @@ def _spans(seg, m):
     return [(i, a, b) for i, (a, b) in enumerate(zip(starts.tolist(), ends.tolist())) if b > a]
 
 
-def _normal(grad, r, spans, m):
-    """J^T J and J^T r of the points' residuals (sorted by segment, ``_spans``): J^T J is
-    block diagonal, one (ax, ay, phi, k) block per segment (m, 4, 4) (``_dense_h`` makes
-    the matrix)."""
+def _normal(grad, r, seg, m, spans=None):
+    """J^T J and J^T r of the points' residuals (sorted by segment ``seg``; ``spans``:
+    its ``_spans``, when known): J^T J is block diagonal, one (ax, ay, phi, k) block per
+    segment (m, 4, 4) (``_dense_h`` makes the matrix)."""
+    spans = _spans(seg, m) if spans is None else spans
     x = np.empty((len(r), 5))
     x[:, :4], x[:, 4] = grad, r
     out = np.zeros((m, 5, 5))
@@ -315,7 +316,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
         return r, grad, c, G, merit if np.isfinite(merit) else np.inf
 
     r, grad, c, G, merit = evaluate(z)
-    H, g = _normal(grad, r, spans, m)
+    H, g = _normal(grad, r, seg, m, spans)
     for _ in range(_STEPS):
         fv = free.copy()
         flat = z.ravel()
@@ -341,7 +342,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
                 if early(z):
                     break
                 early = None
-            H, g = _normal(grad, r, spans, m)
+            H, g = _normal(grad, r, seg, m, spans)
             mu = max(mu / 3, 1e-9)
             if done:
                 break
