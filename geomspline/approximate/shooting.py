@@ -269,26 +269,30 @@ def _banded_kkt(H, mu, G, idx, rhs, m, closed, free):
     blocks of J^T J) None: the identity, undamped.  None when singular."""
     plan = _band_plan(m, closed, free)
     g = G[plan["gsel"]]
+    nh, ng, nf = len(plan["hsel"]), len(g), len(idx)
+    vals = np.empty(nh + 2 * ng + nf)
     if H is None:
-        h, damp = np.zeros(len(plan["hsel"])), np.ones(len(idx))
+        vals[:nh], vals[nh + 2 * ng:] = 0.0, 1.0
     else:
-        h, damp = H.reshape(-1)[plan["hsel"]], mu * np.maximum(_diagonal(H)[idx], 1e-12)
-    vals = np.concatenate([h, g, g, damp])
+        vals[:nh] = H.reshape(-1)[plan["hsel"]]
+        vals[nh + 2 * ng:] = mu * np.maximum(_diagonal(H)[idx], 1e-12)
+    vals[nh:nh + ng], vals[nh + ng:nh + 2 * ng] = g, g
     w, n, nb = plan["w"], plan["n"], plan["nb"]
     ab = np.bincount(plan["band"], vals[plan["inner"]], (3 * w + 1) * n).reshape(-1, n)
     b = rhs[plan["order"]]
+    B = np.empty((n, 1 + nb))
+    B[:, 0] = b[nb:]
     if nb:
         E = np.bincount(plan["side_at"], vals[plan["side"]], n * nb).reshape(n, nb)
         D = np.bincount(plan["both_at"], vals[plan["both"]], nb * nb).reshape(nb, nb)
-    *_, Y, info = lapack.dgbsv(w, w, ab, np.column_stack([b[nb:], E]) if nb else b[:, None],
-                               overwrite_ab=1, overwrite_b=1)
+        B[:, 1:] = E
+    *_, Y, info = lapack.dgbsv(w, w, ab, B, overwrite_ab=1, overwrite_b=1)
     if info or not np.isfinite(Y).all():
         return None
     if not nb:
         return Y[plan["out"], 0]
-    try:
-        xb = np.linalg.solve(D - E.T @ Y[:, 1:], b[:nb] - E.T @ Y[:, 0])
-    except np.linalg.LinAlgError:
+    xb, info = lapack.dgesv(D - E.T @ Y[:, 1:], b[:nb] - E.T @ Y[:, 0])[2:]
+    if info:
         return None
     return np.concatenate([xb, Y[:, 0] - Y[:, 1:] @ xb])[plan["out"]]
 
