@@ -134,17 +134,34 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
     if not closed:
         prev_row[0], next_row[-1] = 0, rows - 1
         prev_seg, next_seg = np.maximum(seg - 1, 0), np.minimum(seg + 1, m - 1)
-    worst = np.empty(rows)
+    worst = np.empty(rows)  # each row's own bound (an upper bound of its value)
     for c in range(0, rows, _ROWS):
         g = np.arange(c, min(c + _ROWS, rows))
         own, lo = seg[g], np.zeros(len(g))
-        to_arc = segment_to_arc(p[g], r[g], lo, lo + 1.0, *arc(own))
-        to_poly = arc_to_segment(a[own], t[own], k[own], s0[g], s1[g], p[g], r[g])
-        h = near[g]
-        for x, o in ((prev_seg, prev_row), (next_seg, next_row)):
-            w = g[h]
-            to_arc[h] = np.minimum(to_arc[h], segment_to_arc(p[w], r[w], lo[h], lo[h] + 1.0, *arc(x[w])))
-            to_poly[h] = np.minimum(to_poly[h], arc_to_segment(a[seg[w]], t[seg[w]], k[seg[w]], s0[w], s1[w],
-                                                                p[o[w]], r[o[w]]))
-        worst[g] = np.maximum(to_arc, to_poly)
+        worst[g] = np.maximum(segment_to_arc(p[g], r[g], lo, lo + 1.0, *arc(own)),
+                              arc_to_segment(a[own], t[own], k[own], s0[g], s1[g], p[g], r[g]))
+
+    def tighten(w):  # the rows w near a junction: the least over their own and neighbouring pieces
+        for c in range(0, len(w), _ROWS):
+            g = w[c:c + _ROWS]
+            lo = np.zeros(len(g))
+            to_arc = segment_to_arc(p[g], r[g], lo, lo + 1.0, *arc(seg[g]))
+            to_poly = arc_to_segment(a[seg[g]], t[seg[g]], k[seg[g]], s0[g], s1[g], p[g], r[g])
+            for x, o in ((prev_seg, prev_row), (next_seg, next_row)):
+                to_arc = np.minimum(to_arc, segment_to_arc(p[g], r[g], lo, lo + 1.0, *arc(x[g])))
+                to_poly = np.minimum(to_poly, arc_to_segment(a[seg[g]], t[seg[g]], k[seg[g]], s0[g], s1[g],
+                                                             p[o[g]], r[o[g]]))
+            worst[g] = np.maximum(to_arc, to_poly)
+
+    # a segment's bound is the largest row value; a near row whose own bound does not
+    # exceed the largest value known (of the far rows, then of the near rows tightened,
+    # largest own bound first) cannot change it: only the others are tightened
+    known = np.maximum.reduceat(np.where(near, -np.inf, worst), first)
+    top = np.lexsort((-worst, ~near, seg))[first]  # per segment its near row of largest own bound
+    top = top[near[top] & (worst[top] > known)]
+    tighten(top)
+    done = np.zeros(rows, dtype=bool)
+    done[top] = True
+    known = np.maximum(known, np.maximum.reduceat(np.where(done | ~near, worst, -np.inf), first))
+    tighten(np.flatnonzero(near & ~done & (worst > known[seg])))
     return np.maximum.reduceat(worst, first)
