@@ -214,16 +214,35 @@ def _kkt(H, mu, G, idx, rhs, m, closed, free):
         sol = _banded_kkt(H, mu, G, idx, rhs, m, closed, free)
         if sol is not None:
             return sol
-    Gf = _dense_g(G, m, closed)[:, idx]
-    Hf = _dense_h(H)[np.ix_(idx, idx)]
-    nf, nc = len(idx), len(Gf)
-    K = np.zeros((nf + nc, nf + nc))
-    K[:nf, :nf] = Hf
-    K[np.arange(nf), np.arange(nf)] += mu * np.maximum(np.diag(Hf), 1e-12)
-    K[:nf, nf:] = Gf.T
-    K[nf:, :nf] = Gf
+    plan = _dense_plan(m, closed, free)
+    K = np.zeros(plan["shape"])
+    K.flat[plan["h_at"]] = H.reshape(-1)[plan["hsel"]]
+    K.flat[plan["diag"]] += mu * np.maximum(_diagonal(H)[idx], 1e-12)
+    g = G[plan["gsel"]]
+    K.flat[plan["gt_at"]], K.flat[plan["g_at"]] = g, g
     sol, info = lapack.dgesv(K, rhs)[2:]
     return np.linalg.lstsq(K, rhs, rcond=None)[0] if info else sol
+
+
+@functools.lru_cache(maxsize=64)
+def _dense_plan(m, closed, free):
+    """Where ``_kkt``'s dense system [[Hf, Gf^T], [Gf, 0]] (free variables first, then
+    the joints) takes the entries of the (m, 4, 4) blocks of J^T J and of the joints'
+    Jacobian, for chains of m segments with the free variables ``free`` (bytes)."""
+    idx = np.flatnonzero(np.frombuffer(free, dtype=bool))
+    nf = len(idx)
+    at = np.full(VARS * m, -1)
+    at[idx] = np.arange(nf)
+    i, a, b = np.meshgrid(np.arange(m), np.arange(4), np.arange(4), indexing="ij")
+    hr, hc = at[(VARS * i + a).ravel()], at[(VARS * i + b).ravel()]
+    hk = (hr >= 0) & (hc >= 0)
+    flat, _, _, shape = _joint_pattern(m, closed)
+    gr, gc = np.divmod(flat, shape[1])
+    gk = at[gc] >= 0
+    size = nf + shape[0]
+    return dict(shape=(size, size), hsel=np.flatnonzero(hk), h_at=hr[hk] * size + hc[hk],
+                diag=np.arange(nf) * (size + 1), gsel=np.flatnonzero(gk),
+                gt_at=at[gc[gk]] * size + nf + gr[gk], g_at=(nf + gr[gk]) * size + at[gc[gk]])
 
 
 @functools.lru_cache(maxsize=64)
