@@ -157,8 +157,12 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
     # exceed the largest value known (of the far rows, then of the near rows tightened,
     # largest own bound first) cannot change it: only the others are tightened
     known = np.maximum.reduceat(np.where(near, -np.inf, worst), first)
-    top = np.lexsort((-worst, ~near, seg))[first]  # per segment its near row of largest own bound
-    top = top[near[top] & (worst[top] > known)]
+    cand = np.flatnonzero(near)
+    order = cand[np.lexsort((-worst[cand], seg[cand]))]
+    head = np.ones(len(order), dtype=bool)
+    head[1:] = seg[order[1:]] != seg[order[:-1]]
+    top = order[head]  # per segment its near row of largest own bound
+    top = top[worst[top] > known[seg[top]]]
     tighten(top)
     done = np.zeros(rows, dtype=bool)
     done[top] = True
