@@ -59,12 +59,13 @@ def _points(z, pts, seg, tol, power):
     """Residuals (signed distances in tolerances, to ``power``) of the points and their
     derivatives in (ax, ay, phi, k) of their segments: (N,), (N, 4)."""
     zs = z[seg]
-    phi, k = zs[:, 2], zs[:, 3]
-    tx, ty = np.cos(phi), np.sin(phi)
+    k = zs[:, 3]
+    tx, ty = np.cos(z[:, 2])[seg], np.sin(z[:, 2])[seg]  # (one sine and cosine per segment)
     dx, dy = pts[:, 0] - zs[:, 0], pts[:, 1] - zs[:, 1]
     u = dx * tx + dy * ty
     v = dy * tx - dx * ty
-    g = k * (u * u + v * v) - 2 * v
+    uv = u * u + v * v
+    g = k * uv - 2 * v
     e = 1 + k * g
     D = np.sqrt(np.maximum(e, 1e-30))
     D1 = D + 1
@@ -75,7 +76,7 @@ def _points(z, pts, seg, tol, power):
     grad[:, 0] = fv * ty - fu * tx
     grad[:, 1] = -(fu * ty + fv * tx)
     grad[:, 2] = fu * v - fv * u
-    grad[:, 3] = fg * (u * u + v * v) - g * g / (2 * D * D1 * D1)
+    grad[:, 3] = fg * uv - g * g / (2 * D * D1 * D1)
     r = f / tol
     grad /= tol
     if power != 1:
@@ -144,15 +145,27 @@ def _dense_g(G, m, closed):
     return out
 
 
-def _normal(grad, r, seg, m):
-    """J^T J and J^T r of the points' residuals: J^T J is block diagonal, one
-    (ax, ay, phi, k) block per segment (m, 4, 4) (``_dense_h`` makes the matrix)."""
-    outer = (grad[:, :, None] * grad[:, None, :]).reshape(len(r), 16)
-    blocks = np.bincount((16 * seg[:, None] + np.arange(16)).ravel(), outer.ravel(), 16 * m).reshape(m, 4, 4)
+def _spans(seg, m):
+    """The (segment, first, end) of each non-empty run of ``seg`` (sorted)."""
+    ends = np.cumsum(np.bincount(seg, minlength=m))
+    starts = np.concatenate([[0], ends[:-1]])
+    return [(i, a, b) for i, (a, b) in enumerate(zip(starts.tolist(), ends.tolist())) if b > a]
+
+
+def _normal(grad, r, seg, m, spans=None):
+    """J^T J and J^T r of the points' residuals (sorted by segment ``seg``; ``spans``:
+    its ``_spans``, when known): J^T J is block diagonal, one (ax, ay, phi, k) block per
+    segment (m, 4, 4) (``_dense_h`` makes the matrix)."""
+    spans = _spans(seg, m) if spans is None else spans
+    x = np.empty((len(r), 5))
+    x[:, :4], x[:, 4] = grad, r
+    out = np.zeros((m, 5, 5))
+    for i, a, b in spans:
+        w = x[a:b]
+        out[i] = w.T @ w
     g = np.zeros((m, VARS))
-    g[:, :4] = np.bincount((4 * seg[:, None] + np.arange(4)).ravel(), (grad * r[:, None]).ravel(),
-                           4 * m).reshape(m, 4)
-    return blocks, g.ravel()
+    g[:, :4] = out[:, :4, 4]
+    return out[:, :4, :4], g.ravel()
 
 
 def _dense_h(blocks):
@@ -201,16 +214,35 @@ def _kkt(H, mu, G, idx, rhs, m, closed, free):
         sol = _banded_kkt(H, mu, G, idx, rhs, m, closed, free)
         if sol is not None:
             return sol
-    Gf = _dense_g(G, m, closed)[:, idx]
-    Hf = _dense_h(H)[np.ix_(idx, idx)]
-    nf, nc = len(idx), len(Gf)
-    K = np.zeros((nf + nc, nf + nc))
-    K[:nf, :nf] = Hf
-    K[np.arange(nf), np.arange(nf)] += mu * np.maximum(np.diag(Hf), 1e-12)
-    K[:nf, nf:] = Gf.T
-    K[nf:, :nf] = Gf
+    plan = _dense_plan(m, closed, free)
+    K = np.zeros(plan["shape"])
+    K.flat[plan["h_at"]] = H.reshape(-1)[plan["hsel"]]
+    K.flat[plan["diag"]] += mu * np.maximum(_diagonal(H)[idx], 1e-12)
+    g = G[plan["gsel"]]
+    K.flat[plan["gt_at"]], K.flat[plan["g_at"]] = g, g
     sol, info = lapack.dgesv(K, rhs)[2:]
     return np.linalg.lstsq(K, rhs, rcond=None)[0] if info else sol
+
+
+@functools.lru_cache(maxsize=64)
+def _dense_plan(m, closed, free):
+    """Where ``_kkt``'s dense system [[Hf, Gf^T], [Gf, 0]] (free variables first, then
+    the joints) takes the entries of the (m, 4, 4) blocks of J^T J and of the joints'
+    Jacobian, for chains of m segments with the free variables ``free`` (bytes)."""
+    idx = np.flatnonzero(np.frombuffer(free, dtype=bool))
+    nf = len(idx)
+    at = np.full(VARS * m, -1)
+    at[idx] = np.arange(nf)
+    i, a, b = np.meshgrid(np.arange(m), np.arange(4), np.arange(4), indexing="ij")
+    hr, hc = at[(VARS * i + a).ravel()], at[(VARS * i + b).ravel()]
+    hk = (hr >= 0) & (hc >= 0)
+    flat, _, _, shape = _joint_pattern(m, closed)
+    gr, gc = np.divmod(flat, shape[1])
+    gk = at[gc] >= 0
+    size = nf + shape[0]
+    return dict(shape=(size, size), hsel=np.flatnonzero(hk), h_at=hr[hk] * size + hc[hk],
+                diag=np.arange(nf) * (size + 1), gsel=np.flatnonzero(gk),
+                gt_at=at[gc[gk]] * size + nf + gr[gk], g_at=(nf + gr[gk]) * size + at[gc[gk]])
 
 
 @functools.lru_cache(maxsize=64)
@@ -256,26 +288,30 @@ def _banded_kkt(H, mu, G, idx, rhs, m, closed, free):
     blocks of J^T J) None: the identity, undamped.  None when singular."""
     plan = _band_plan(m, closed, free)
     g = G[plan["gsel"]]
+    nh, ng, nf = len(plan["hsel"]), len(g), len(idx)
+    vals = np.empty(nh + 2 * ng + nf)
     if H is None:
-        h, damp = np.zeros(len(plan["hsel"])), np.ones(len(idx))
+        vals[:nh], vals[nh + 2 * ng:] = 0.0, 1.0
     else:
-        h, damp = H.reshape(-1)[plan["hsel"]], mu * np.maximum(_diagonal(H)[idx], 1e-12)
-    vals = np.concatenate([h, g, g, damp])
+        vals[:nh] = H.reshape(-1)[plan["hsel"]]
+        vals[nh + 2 * ng:] = mu * np.maximum(_diagonal(H)[idx], 1e-12)
+    vals[nh:nh + ng], vals[nh + ng:nh + 2 * ng] = g, g
     w, n, nb = plan["w"], plan["n"], plan["nb"]
     ab = np.bincount(plan["band"], vals[plan["inner"]], (3 * w + 1) * n).reshape(-1, n)
     b = rhs[plan["order"]]
+    B = np.empty((n, 1 + nb))
+    B[:, 0] = b[nb:]
     if nb:
         E = np.bincount(plan["side_at"], vals[plan["side"]], n * nb).reshape(n, nb)
         D = np.bincount(plan["both_at"], vals[plan["both"]], nb * nb).reshape(nb, nb)
-    *_, Y, info = lapack.dgbsv(w, w, ab, np.column_stack([b[nb:], E]) if nb else b[:, None],
-                               overwrite_ab=1, overwrite_b=1)
+        B[:, 1:] = E
+    *_, Y, info = lapack.dgbsv(w, w, ab, B, overwrite_ab=1, overwrite_b=1)
     if info or not np.isfinite(Y).all():
         return None
     if not nb:
         return Y[plan["out"], 0]
-    try:
-        xb = np.linalg.solve(D - E.T @ Y[:, 1:], b[:nb] - E.T @ Y[:, 0])
-    except np.linalg.LinAlgError:
+    xb, info = lapack.dgesv(D - E.T @ Y[:, 1:], b[:nb] - E.T @ Y[:, 0])[2:]
+    if info:
         return None
     return np.concatenate([xb, Y[:, 0] - Y[:, 1:] @ xb])[plan["out"]]
 
@@ -289,6 +325,9 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
     m = len(z)
     z = z.copy()
     lo, hi, free = lo.ravel(), hi.ravel(), free.ravel()
+    order = np.argsort(seg, kind="stable")  # the points by segment: J^T J from contiguous runs
+    pts, seg = pts[order], seg[order]
+    spans = _spans(seg, m)
     mu = 1e-6
     nu = 10.0
 
@@ -300,7 +339,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
         return r, grad, c, G, merit if np.isfinite(merit) else np.inf
 
     r, grad, c, G, merit = evaluate(z)
-    H, g = _normal(grad, r, seg, m)
+    H, g = _normal(grad, r, seg, m, spans)
     for _ in range(_STEPS):
         fv = free.copy()
         flat = z.ravel()
@@ -326,7 +365,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
                 if early(z):
                     break
                 early = None
-            H, g = _normal(grad, r, seg, m)
+            H, g = _normal(grad, r, seg, m, spans)
             mu = max(mu / 3, 1e-9)
             if done:
                 break
@@ -334,4 +373,6 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
             break
         else:
             mu *= 10
-    return z, r
+    out = np.empty_like(r)
+    out[order] = r
+    return z, out
