@@ -155,7 +155,7 @@ def _spans(seg, m):
 def _normal(grad, r, seg, m, spans=None):
     """J^T J and J^T r of the points' residuals (sorted by segment ``seg``; ``spans``:
     its ``_spans``, when known): J^T J is block diagonal, one (ax, ay, phi, k) block per
-    segment (m, 4, 4) (``_dense_h`` makes the matrix)."""
+    segment (m, 4, 4)."""
     spans = _spans(seg, m) if spans is None else spans
     x = np.empty((len(r), 5))
     x[:, :4], x[:, 4] = grad, r
@@ -166,15 +166,6 @@ def _normal(grad, r, seg, m, spans=None):
     g = np.zeros((m, VARS))
     g[:, :4] = out[:, :4, 4]
     return out[:, :4, :4], g.ravel()
-
-
-def _dense_h(blocks):
-    """J^T J (VARS m, VARS m) from its blocks."""
-    m = len(blocks)
-    H = np.zeros((m, VARS, m, VARS))
-    i = np.arange(m)
-    H[i, :4, i, :4] = blocks
-    return H.reshape(VARS * m, VARS * m)
 
 
 def _diagonal(blocks):
