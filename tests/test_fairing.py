@@ -756,9 +756,15 @@ def rms_to_polygon(q, p):
 
 
 def test_crossing_chords_of_simple_polygons():
-    t = np.linspace(0, 2 * np.pi, 9, endpoint=False)
+    t = np.linspace(0, 2 * np.pi, 9, endpoint=False) + 0.1  # (no vertex at the crossing: see the touch below)
     eight = np.c_[np.sin(t), np.sin(t) * np.cos(t)]
-    assert list(crossing_chords(eight, True)) == [0, 4]
+    assert list(crossing_chords(eight, True)) == [4, 8]
+    touch = np.array([[0, 0], [4, 0], [4, 4], [2, 0], [0, 4.0]])  # vertex 3 on chord 0, exactly
+    assert list(crossing_chords(touch, True)) == [0, 2, 3]
+    apart = np.array([[0, 0], [1, 0], [1.5, 1], [2, 0], [3, 0.0]])  # chords 0 and 3 collinear, disjoint
+    assert len(crossing_chords(apart, False)) == 0
+    back = np.r_[apart, [[0.5, 0.0]]]  # chord 4 back along the line: over chord 0, through vertices 1 and 3
+    assert list(crossing_chords(back, False)) == [0, 1, 2, 4]
     square = np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]])
     assert len(crossing_chords(square, True)) == 0 and len(crossing_chords(square, False)) == 0
     assert list(crossing_chords(square[[0, 1, 3, 2]], True)) == [1, 3]  # a bow tie

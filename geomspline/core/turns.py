@@ -242,7 +242,8 @@ def safe_tol(p, tol):
 
 
 def crossing_chords(p, closed):
-    """Sorted indices j of the chords (P_j, P_j+1) that properly cross a non-adjacent chord.
+    """Sorted indices j of the chords (P_j, P_j+1) that cross or touch a non-adjacent chord
+    (a vertex on another chord, collinear chords that overlap: the polygon is not simple).
 
     Candidate pairs come from a k-d tree over the midpoints of pieces at most L long that
     cut every chord (L: the larger of the median chord and the length over 3 n, so at most
@@ -270,8 +271,11 @@ def crossing_chords(p, closed):
     def side(o, d, q):  # sign of the turn from chord o + t d to the point q
         return np.sign(cross(d, q - o))
 
-    hit = ((side(a[i], e[i], a[j]) * side(a[i], e[i], b[j]) < 0)
-           & (side(a[j], e[j], a[i]) * side(a[j], e[j], b[i]) < 0))
+    s1, s2 = side(a[i], e[i], a[j]), side(a[i], e[i], b[j])
+    hit = (s1 * s2 <= 0) & (side(a[j], e[j], a[i]) * side(a[j], e[j], b[i]) <= 0)
+    on_line = (s1 == 0) & (s2 == 0)  # collinear: they meet only where their extents overlap
+    u0, u1 = np.einsum("ij,ij->i", a[j] - a[i], e[i]), np.einsum("ij,ij->i", b[j] - a[i], e[i])
+    hit &= ~on_line | ((np.maximum(u0, u1) >= 0) & (np.minimum(u0, u1) <= np.einsum("ij,ij->i", e[i], e[i])))
     return np.unique(np.r_[i[hit], j[hit]])
 
 
