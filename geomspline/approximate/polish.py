@@ -406,6 +406,8 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
         z, res = solve(z, pts, seg)
         if found:
             return found[0], model, z, seg, res
+        if changes is not None and _firm_changes(z, closed, tol) > changes:
+            return None, model, None, seg, None  # more inflections than allowed, firmly: it cannot be kept
         L = np.exp(z[:, 4])
         gone = (L <= _VANISHED) & (np.abs(z[:, 3]) * L <= _VANISHED)
         if gone.any() and model.m - gone.sum() >= (3 if closed else 1):  # fit on without them
@@ -444,6 +446,13 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
     if not found:
         certify(z6)
     return (found[0] if found else None), model, z, seg, res
+
+
+def _firm_changes(z, closed, tol):
+    """Curvature sign changes among the arcs of states z that sag more than tol from
+    their chords (the flatter ones may still turn either way)."""
+    k, L = z[:, 3], np.exp(z[:, 4])
+    return _changes(np.where(np.abs(k) * L * L / 8 > tol, k, 0.0), closed)
 
 
 def _settled(z, start, tol):
