@@ -406,8 +406,10 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
         z, res = solve(z, pts, seg)
         if found:
             return found[0], model, z, seg, res
-        if changes is not None and _firm_changes(z, closed, tol) > changes:
-            return None, model, None, seg, None  # more inflections than allowed, firmly: it cannot be kept
+        # more inflections than allowed, firmly: it cannot be kept (a fit far outside tol goes
+        # on: where it stays so, it finds a corner)
+        if changes is not None and np.abs(res).max() <= _CORNERED and _firm_changes(z, closed, tol) > changes:
+            return None, model, None, seg, None
         L = np.exp(z[:, 4])
         gone = (L <= _VANISHED) & (np.abs(z[:, 3]) * L <= _VANISHED)
         if gone.any() and model.m - gone.sum() >= (3 if closed else 1):  # fit on without them
