@@ -1,0 +1,36 @@
+"""A fit that cannot keep the inflections allowed stops at once (issue 27)."""
+
+import numpy as np
+
+from geomspline.approximate import approximate_arcs, polish, shooting
+
+
+def wavy(n=2000):
+    """The benchmark's wavy scanned contour: noise up to tol / 4 (tol 1e-3 of its extent)."""
+    w = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 1 + 0.1 * np.cos(3 * w) + 0.05 * np.sin(7 * w)
+    p = np.c_[50 * r * np.cos(w), 30 * r * np.sin(w)]
+    tol = 1e-3 * float(np.ptp(p, axis=0).max())
+    return p + tol / 4 * np.random.default_rng(0).uniform(-1, 1, (n, 2)), tol
+
+
+def test_firm_changes_skip_arcs_that_may_become_lines():
+    """Only arcs sagging more than tol from their chords count."""
+    L = np.full(4, 0.2)
+    k = np.array([1.0, -1.0, 0.05, -1.0])  # sags 5e-3, 5e-3, 2.5e-4, 5e-3
+    z = np.column_stack([np.zeros((4, 3)), k, np.log(L)])
+    assert polish._firm_changes(z, False, 1e-3) == 1
+    assert polish._firm_changes(z, False, 1e-5) == 3
+
+
+def test_a_fit_with_too_many_inflections_stops_at_its_first_solve(monkeypatch):
+    """The wavy contour's 22 runs fit only with 14 curvature sign changes against the 10
+    allowed: that fit now ends after 4 solves (7 before), the 25-run fit is the same:
+    certified, 12 sign changes."""
+    p, tol = wavy()
+    calls = []
+    solve = shooting.solve
+    monkeypatch.setattr(shooting, "solve", lambda *a, **k: calls.append(len(a[0])) or solve(*a, **k))
+    s = approximate_arcs(p, tol, closed=True)
+    assert len(s) == 25 and s.max_deviation <= tol and s.inflections == 12
+    assert calls.count(22) == 4 and calls.count(25) == 3
