@@ -15,6 +15,8 @@ from ..core.planar import cross, signed_angle, unit_chords
 __all__ = ["HALF_BAND", "Problem", "linear_model", "normal_equations", "phi_about", "turn_curvature", "with_fidelity"]
 
 HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
+END_SLOPE = 0.005  # phi's slope at least this near an open curve's ends (|k| >= 14 k0: a leading edge) ...
+END_SHARE = 0.1  # ... on this share of its turning points at either end
 
 
 @dataclass(frozen=True)
@@ -138,9 +140,9 @@ def linear_model(p, normal, closed, about=None, weights=None):
         rel = 1.0 / (size * size + k0 * k0) ** 2 if k0 > 0 else np.ones(len(k))
         rel = np.roll(rel, -1) if closed else rel[1:-1]
         w = np.sqrt(mid * rel / rel.mean())
-    else:  # phi(k) ~ phi(kb) + phi'(kb) (k - kb), phi(x) = k0 arctan(x / k0)
+    else:  # phi(k) ~ phi(kb) + phi'(kb) (k - kb), phi(x) = k0 arctan(x / k0), phi' floored at the ends
         k0, kb = about
-        slope = 1.0 / (1.0 + (kb / k0) ** 2)
+        slope = np.maximum(1.0 / (1.0 + (kb / k0) ** 2), _end_slope(len(kb), closed))
         phi = k0 * np.arctan(kb / k0) + slope * (k - kb)
         dphi = dk.vals * slope[:, None]
         w = np.sqrt(mid)
@@ -156,6 +158,18 @@ def linear_model(p, normal, closed, about=None, weights=None):
     pp = [np.roll(phi, -s)[:rows] if closed else phi[s:s + rows] for s in range(3)]
     r0 = w * (lo * pp[0] - (lo + hi) * pp[1] + hi * pp[2])
     return k, dk, _Rows(jac, dk.first, n, closed), r0, float(length.sum()) / n, at, span
+
+
+def _end_slope(m, closed):
+    """The least slope of phi's linearisation at each of the ``m`` turning points:
+    ``END_SLOPE`` on the first and last ``END_SHARE`` of an open curve's, else 0.  There
+    phi saturates (a dense leading edge at the start of a section, |k| ~ 40 k0: slope
+    1 / 1600), its curvature variation cost nothing and the steps left a spike there."""
+    floor = np.zeros(m)
+    if not closed:
+        end = max(1, int(END_SHARE * m))
+        floor[:end] = floor[m - end:] = END_SLOPE
+    return floor
 
 
 def _mean_curvature(turn, span):
