@@ -238,7 +238,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     square of arc length (an ellipse's vertex, a leading edge) costs little, while
     wiggles on flat parts pay as k_ss.  phi is linearised about kb, the curvature of the
     settled points (see below) over 3 turning points, so that E is quadratic in k and a
-    noise spike cannot make itself cheap.  Subject to: every point within
+    noise spike cannot make itself cheap; on the first and last 10 % of an open curve's
+    turning points its slope is at least 0.005 (|k| >= 14 k0), so that a dense leading
+    edge's curvature variation is not free.  Subject to: every point within
     r = min(tol, 6 x sigma) of its input, fixed points fixed, the turn signs kept (a
     one-sided penalty, free at their sign changes; see the floor below) and no step adding
     an inflection (damped locally, else undone point by point by ``turns.guard``).
