@@ -42,6 +42,23 @@ def test_airfoil_surfaces(ends):
     assert len(ratios) == 2 * len(AIRFOILS) and np.median(ratios) < 1
 
 
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("ends", ["free", "tangents"])
+def test_airfoil_ends_keep_phi_slope(ends):
+    """phi's slope floored near an open curve's ends (``model._end_slope``): over the
+    surfaces of tests/data/airfoils and seeds 0-4 (noise 0.1 % of the chord, tol = 3 x
+    noise) no surface's TV(k) exceeds 10 x the true one's (measured 5.3x free, 4.8x
+    tangents; 50x on both with the floor removed: a spike at a dense leading edge)."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    worst = 0.0
+    for seed in range(5):
+        for name, p, k, tangents in surfaces_of(files):
+            kw = {} if ends == "free" else dict(start_tangent=tangents[0], end_tangent=tangents[1])
+            q = _noisy(p, 1e-3, False, seed)
+            worst = max(worst, score(q, fair_points(q, 3e-3, **kw), k, False)[1])
+    assert worst < 10, worst
+
 @pytest.mark.extras  # matplotlib's TextPath
 @pytest.mark.parametrize("seed", range(2))
 def test_glyph_o_comes_out_convex_and_fairer_than_splprep(seed):
