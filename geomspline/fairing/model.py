@@ -164,7 +164,10 @@ def _end_slope(m, closed):
     """The least slope of phi's linearisation at each of the ``m`` turning points:
     ``END_SLOPE`` on the first and last ``END_SHARE`` of an open curve's, else 0.  There
     phi saturates (a dense leading edge at the start of a section, |k| ~ 40 k0: slope
-    1 / 1600), its curvature variation cost nothing and the steps left a spike there."""
+    1 / 1600), its curvature variation cost nothing and the steps left a spike there.
+    Floors from the data measured worse on the airfoil census (issue 28): where the span
+    is below c x noise (c = 1 floors none of tests/data/airfoils' leading edges; 3, 10)
+    or below half the median span."""
     floor = np.zeros(m)
     if not closed:
         end = max(1, int(END_SHARE * m))
