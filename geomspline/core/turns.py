@@ -273,7 +273,8 @@ def crossing_chords(p, closed):
 
     s1, s2 = side(a[i], e[i], a[j]), side(a[i], e[i], b[j])
     hit = (s1 * s2 <= 0) & (side(a[j], e[j], a[i]) * side(a[j], e[j], b[i]) <= 0)
-    on_line = (s1 == 0) & (s2 == 0)  # collinear: they meet only where their extents overlap
+    on_line = (s1 == 0) & (s2 == 0)  # collinear: they meet only where their extents overlap (dot products
+    # throughout, not length ** 2: an end shared exactly compares equal)
     u0, u1 = np.einsum("ij,ij->i", a[j] - a[i], e[i]), np.einsum("ij,ij->i", b[j] - a[i], e[i])
     hit &= ~on_line | ((np.maximum(u0, u1) >= 0) & (np.minimum(u0, u1) <= np.einsum("ij,ij->i", e[i], e[i])))
     return np.unique(np.r_[i[hit], j[hit]])

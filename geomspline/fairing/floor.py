@@ -96,21 +96,16 @@ def smoothest_within(p0, radius, sigma, fit):
     state's discrepancy (rms distance = sigma) keeps: a candidate for the final choice."""
     inner = safe_tol(p0, radius)
     top = len(p0) * sigma * sigma
-    lo, hi, best = np.log(top), np.log(_WIDEST * top), None
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # fitpack's notes on its knot search
-        for x in [lo] + [None] * _WIDEST_TRIES:
-            mid = lo if x is not None else 0.5 * (lo + hi)
-            try:
-                f = held(fit, p0, inner, np.exp(mid))
-            except (ValueError, np.linalg.LinAlgError):
-                f = None
-            if f is not None:
-                lo, best = mid, f
-            elif x is not None:
-                return None
-            else:
-                hi = mid
+    lo, hi = np.log(top), np.log(_WIDEST * top)
+
+    def held_at(log_s):
+        return quiet_fit(lambda s: held(fit, p0, inner, s), np.exp(log_s))
+
+    best = held_at(lo)
+    for _ in range(_WIDEST_TRIES if best is not None else 0):
+        mid = 0.5 * (lo + hi)
+        f = held_at(mid)
+        lo, hi, best = (mid, hi, f) if f is not None else (lo, mid, best)
     return best
 
 
@@ -215,7 +210,8 @@ def penalised(p0, closed):
 
 
 def quiet_fit(fit, s):
-    """``fit(s)`` of ``smoothing_floor`` without fitpack's notes; None if it fails."""
+    """``fit(s)`` (of ``smoothing_floor``, or any function of the residual sum s that fits
+    with it) without fitpack's notes; None if it fails."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
