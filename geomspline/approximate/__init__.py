@@ -26,7 +26,7 @@ from ..core.validation import as_points, non_negative, positive
 from .certificate import chain_deviation, deviation
 from .corners import detect_corners
 from .polish import LONG, MAX_FIT_SEGMENTS, Cornered, g1_fit
-from .primitives import free_runs
+from .primitives import forced_changes, free_runs
 from .search import SEARCH_SHARE, Limits, NoChain, chain, refine, trial_junction
 
 __all__ = ["approximate_arcs", "CornerWarning", "InflectionWarning"]
@@ -330,6 +330,7 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
             known = (bounds[1:-1] - b, prims[1:-1])  # all but the run through the seam stand
     inflections = sign_changes(turn_signs(q[:-1] if wrap else q, wrap), wrap)  # the polyline's own
     estimate = None  # of the greedy chain's count, for long pieces
+    forced = None  # sign changes every chain within tol has (``forced_changes``), when needed
     for share in _FINER:
         bounds, prims = free_runs(q, share * search_tol, data, limit=MAX_FIT_SEGMENTS,
                                   known=known if share == 1 else None)
@@ -337,6 +338,11 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
             estimate = _greedy_estimate(q, tol, search_tol, limits)
         if bounds is None or (len(prims) > LONG and estimate < len(prims)):
             break  # (a long piece the greedy chain does in fewer segments than the runs)
+        allowed = min(sign_changes(np.sign([p.k for p in prims]), wrap), inflections)
+        if allowed < inflections and forced is None:
+            forced = forced_changes(q, tol, wrap)
+        if allowed < inflections and forced > allowed:
+            continue  # every chain within tol turns more often than this fit may (``g1_fit``'s limit)
         try:
             rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections, split=share == 1)
         except Cornered as exc:  # a corner near there: where allowed, the driver adds it

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..core.planar import norm
 
-__all__ = ["Primitive", "free_runs"]
+__all__ = ["Primitive", "forced_changes", "free_runs"]
 
 
 class Primitive:
@@ -184,3 +184,50 @@ def free_runs(q, tol, data, limit=None, known=None):
         if limit is not None and len(prims) > limit:
             return None, None
     return np.array(bounds), prims
+
+
+_SPANS = 2.0 ** np.arange(1, 9)  # half-widths of the witness triples, in tolerances along the polyline
+_STARTS = 16  # starting vertices tried round a closed lap
+
+
+def forced_changes(q, tol, closed):
+    """A lower bound on the curvature sign changes of any curve within tol of the
+    polyline q (a closed lap when ``closed``, q[-1] = q[0]) that follows it: triples
+    (a, b, c) whose middle point lies so far to one side of the chord that every curve
+    through their tol-discs turns that way in between (a witness), counted along q as
+    the longest alternating sequence of witnesses that do not overlap (round a lap:
+    from a few starts, each within one lap)."""
+    n = len(q)
+    if closed:  # two laps, each witness also shifted one lap on
+        q = np.vstack([q[:-1], q])
+    cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+    b = np.repeat(np.arange(len(q)), len(_SPANS))
+    h = np.tile(_SPANS * tol, len(q))
+    a = np.searchsorted(cum, cum[b] - h, side="right") - 1
+    c = np.searchsorted(cum, cum[b] + h, side="left")
+    keep = (a >= 0) & (c < len(q))
+    a, b, c = a[keep], b[keep], c[keep]
+    P, Q = q[c] - q[a], q[b] - q[a]
+    det = P[:, 0] * Q[:, 1] - P[:, 1] * Q[:, 0]
+    # b's foot on the chord inside it, and b farther from the chord than 2 tol over the cosine
+    # of the largest tilt of a chord between the discs of a and c: then so is b's disc from it
+    chord = norm(P)
+    foot = (P * Q).sum(axis=1)
+    tilt = np.sqrt(np.clip(1 - (2 * tol / np.maximum(chord, 1e-300)) ** 2, 0, None))
+    firm = (foot >= 0) & (foot <= chord * chord) & (np.abs(det) * tilt > 2 * tol * chord)
+    top = len(q)
+    ends = {}
+    for sign in (1, -1):  # per sign, the earliest end of a witness starting at or after each vertex
+        w = firm & (np.sign(det) == sign)
+        e = np.full(top + 1, top)
+        np.minimum.at(e, a[w], c[w])
+        ends[sign] = np.minimum.accumulate(e[::-1])[::-1]
+    best = 0
+    for start in (np.linspace(0, n - 1, _STARTS, endpoint=False).astype(int) if closed else [0]):
+        stop = start + n - 1 if closed else n - 1
+        for sign in (1, -1):
+            count, at = 0, start
+            while ends[sign][at] <= stop:
+                at, sign, count = int(ends[sign][at]), -sign, count + 1
+            best = max(best, count - 1)
+    return best + (best % 2) if closed else best
