@@ -2,7 +2,9 @@
 
 import numpy as np
 
+from geomspline import approximate, count_inflections
 from geomspline.approximate import approximate_arcs, polish, shooting
+from geomspline.approximate.primitives import forced_changes
 
 
 def wavy(n=2000):
@@ -25,12 +27,44 @@ def test_firm_changes_skip_arcs_that_may_become_lines():
 
 def test_a_fit_with_too_many_inflections_stops_at_its_first_solve(monkeypatch):
     """The wavy contour's 22 runs fit only with 14 curvature sign changes against the 10
-    allowed: that fit now ends after 4 solves (7 before), the 25-run fit is the same:
-    certified, 12 sign changes."""
+    allowed: without the check before solving (``forced_changes`` made 0) that fit ends
+    after 4 solves (7 before); the 25-run fit is the same: certified, 12 sign changes."""
     p, tol = wavy()
+    calls = []
+    solve = shooting.solve
+    monkeypatch.setattr(shooting, "solve", lambda *a, **k: calls.append(len(a[0])) or solve(*a, **k))
+    monkeypatch.setattr(approximate, "forced_changes", lambda *a: 0)
+    s = approximate_arcs(p, tol, closed=True)
+    assert len(s) == 25 and s.max_deviation <= tol and s.inflections == 12
+    assert calls.count(22) == 4 and calls.count(25) == 3
+
+
+def test_a_fit_every_chain_outturns_is_not_solved(monkeypatch):
+    """Every chain within tol of the wavy contour changes its curvature sign at least 12
+    times (``forced_changes``), so the 22-run fit (10 allowed) is refused before its
+    first solve; the result is the same."""
+    p, tol = wavy()
+    scale = float(np.ptp(p, axis=0).max())
+    lap = np.vstack([p, p[:1]]) / scale
+    assert forced_changes(lap, tol / scale, True) == 12
     calls = []
     solve = shooting.solve
     monkeypatch.setattr(shooting, "solve", lambda *a, **k: calls.append(len(a[0])) or solve(*a, **k))
     s = approximate_arcs(p, tol, closed=True)
     assert len(s) == 25 and s.max_deviation <= tol and s.inflections == 12
-    assert calls.count(22) == 4 and calls.count(25) == 3
+    assert calls.count(22) == 0 and calls.count(25) == 3
+
+
+def test_forced_changes_is_a_lower_bound():
+    """A wave deeper than 2 tol forces its inflections, one within tol forces none, and
+    the bound never exceeds the polyline's own count nor a certified chain's."""
+    x = np.linspace(0, 4 * np.pi, 800)
+    for amplitude, expected in ((1.0, 3), (0.5e-3, 0)):
+        q = np.c_[x, amplitude * np.sin(x)] / (4 * np.pi)
+        assert forced_changes(q, 1e-3, False) == expected
+    p, tol = wavy(600)
+    lap = np.vstack([p, p[:1]])
+    for t in (0.5 * tol, tol, 3 * tol):
+        forced = forced_changes(lap, t, True)
+        assert forced <= count_inflections(p, closed=True)
+        assert forced <= approximate_arcs(p, t, closed=True).inflections
