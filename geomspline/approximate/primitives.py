@@ -188,6 +188,7 @@ def free_runs(q, tol, data, limit=None, known=None):
 
 _SPANS = 2.0 ** np.arange(1, 9)  # half-widths of the witness triples, in tolerances along the polyline
 _STARTS = 16  # starting vertices tried round a closed lap
+_STEPS = 4  # middle points per half-width
 
 
 def forced_changes(q, tol, closed):
@@ -201,8 +202,13 @@ def forced_changes(q, tol, closed):
     if closed:  # two laps, each witness also shifted one lap on
         q = np.vstack([q[:-1], q])
     cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
-    b = np.repeat(np.arange(len(q)), len(_SPANS))
-    h = np.tile(_SPANS * tol, len(q))
+    b, h = [], []
+    for span in _SPANS * tol:  # middles every 1/_STEPS of the half-width (every vertex where sparser)
+        count = int(cum[-1] * _STEPS / span) + 1
+        b.append(np.arange(len(q)) if count >= len(q) else
+                 np.minimum(np.searchsorted(cum, np.linspace(0, cum[-1], count)), len(q) - 1))
+        h.append(np.full(len(b[-1]), span))
+    b, h = np.concatenate(b), np.concatenate(h)
     a = np.searchsorted(cum, cum[b] - h, side="right") - 1
     c = np.searchsorted(cum, cum[b] + h, side="left")
     keep = (a >= 0) & (c < len(q))
