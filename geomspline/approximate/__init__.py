@@ -26,7 +26,7 @@ from ..core.validation import as_points, non_negative, positive
 from .certificate import chain_deviation, deviation
 from .corners import detect_corners
 from .polish import LONG, MAX_FIT_SEGMENTS, Cornered, g1_fit
-from .primitives import forced_changes, free_runs
+from .primitives import forced_changes, free_runs, sharpest_turn
 from .search import SEARCH_SHARE, Limits, NoChain, chain, refine, trial_junction
 
 __all__ = ["approximate_arcs", "CornerWarning", "InflectionWarning"]
@@ -46,6 +46,7 @@ _SAG = 1.0 / 64  # reference="spline": the samples stay this share of tol from t
 _FINER = (1.0, 0.7, 0.5)  # shares of the search tolerance for the free runs tried in turn
 _FLAT = 1e-4  # arcs flatter than curvature _FLAT / extent only where the data demand them
 _G1 = 1e-8  # tangent jump (rad) above which a joint is not G1: far above rounding, far below sight
+_CALM = np.radians(30.0)  # a piece turning less over 4 tol either side holds no corner for its fit to find
 _LOOSE, _STRICT, _FIT = range(3)  # how a piece's stuck chain is answered (``_chain_rows``)
 
 
@@ -339,8 +340,8 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
         if bounds is None or (len(prims) > LONG and estimate < len(prims)):
             break  # (a long piece the greedy chain does in fewer segments than the runs)
         allowed = min(sign_changes(np.sign([p.k for p in prims]), wrap), inflections)
-        if allowed < inflections and forced is None:
-            forced = forced_changes(q, tol, wrap)
+        if allowed < inflections and forced is None:  # (where a corner may hide, the fit must find it)
+            forced = forced_changes(q, tol, wrap) if sharpest_turn(q, tol) < _CALM else 0
         if allowed < inflections and forced > allowed:
             continue  # every chain within tol turns more often than this fit may (``g1_fit``'s limit)
         try:

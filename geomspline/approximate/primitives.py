@@ -237,3 +237,15 @@ def forced_changes(q, tol, closed):
                 at, sign, count = int(ends[sign][at]), -sign, count + 1
             best = max(best, count - 1)
     return best + (best % 2) if closed else best
+
+
+def sharpest_turn(q, tol, span=4.0):
+    """Largest turn (radians) of the polyline q between its chords over ``span`` tol of
+    arc length before and after a vertex (noise below tol tilts such chords little)."""
+    cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+    a = np.searchsorted(cum, cum - span * tol, side="right") - 1
+    c = np.searchsorted(cum, cum + span * tol, side="left")
+    inner = (a >= 0) & (c < len(q))
+    b = np.flatnonzero(inner)
+    u, v = q[b] - q[a[inner]], q[c[inner]] - q[b]
+    return float(np.abs(np.arctan2(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0], (u * v).sum(axis=1))).max(initial=0.0))
