@@ -62,6 +62,8 @@ class Limits:
 
     def admissible(self, lo, hi):
         """Whether [lo, hi] holds 0 or an allowed curvature."""
+        if self.kmin == 0 and self.kmax == np.inf:  # every curvature allowed: any non-empty interval
+            return lo <= hi
         ok = (lo <= 0) & (hi >= 0)
         for a, b in ((self.kmin, self.kmax), (-self.kmax, -self.kmin)):
             ok |= np.maximum(lo, a) <= np.minimum(hi, b)
@@ -96,8 +98,9 @@ def refine(p, tol, pieces_max=16):
 
 
 def _frame(J, T, x):
-    d = x - J[:, None]
-    return dot(d, T[:, None]), dot(d, perp(T)[:, None])
+    dx, dy = x[..., 0] - J[:, None, 0], x[..., 1] - J[:, None, 1]  # (the arithmetic of dot(x - J, T), by axis)
+    tx, ty = T[:, None, 0], T[:, None, 1]
+    return dx * tx + dy * ty, dx * -ty + dy * tx
 
 
 def _intervals(J, T, x, tol):
@@ -139,8 +142,11 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
         feas = limits.admissible(lo, hi)
         whole = feas.all(axis=1)
         count[going] += np.where(whole, w - start, np.argmin(feas, axis=1))
-        block_lo, block_hi = np.full((c, w - start), np.inf), np.full((c, w - start), -np.inf)
-        block_lo[going], block_hi[going] = lo, hi
+        if len(going) == c:  # (every state still going)
+            block_lo, block_hi = lo, hi
+        else:
+            block_lo, block_hi = np.full((c, w - start), np.inf), np.full((c, w - start), -np.inf)
+            block_lo[going], block_hi[going] = lo, hi
         blocks_lo.append(block_lo)
         blocks_hi.append(block_hi)
         run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
