@@ -4,7 +4,7 @@ import numpy as np
 
 from geomspline import approximate, count_inflections
 from geomspline.approximate import approximate_arcs, polish, shooting
-from geomspline.approximate.primitives import forced_changes
+from geomspline.approximate.primitives import forced_changes, sharpest_turn
 
 
 def wavy(n=2000):
@@ -68,3 +68,17 @@ def test_forced_changes_is_a_lower_bound():
         forced = forced_changes(lap, t, True)
         assert forced <= count_inflections(p, closed=True)
         assert forced <= approximate_arcs(p, t, closed=True).inflections
+
+
+def test_sharpest_turn_reads_the_chords_over_4_tol():
+    """A square's corners turn 90 degrees; the chords of a circle of radius 100 tol, 4 tol
+    long, meet at 4 / 100 rad; noise of tol / 4 at the scan's spacing stays well below 30 degrees."""
+    s = np.linspace(0, 1, 200, endpoint=False)
+    square = np.vstack([np.c_[s, 0 * s], np.c_[1 + 0 * s, s], np.c_[1 - s, 1 + 0 * s], np.c_[0 * s, 1 - s], [[0, 0]]])
+    assert abs(np.degrees(sharpest_turn(square, 1e-2)) - 90) < 1e-9
+    t = np.linspace(0, 2 * np.pi, 2001)
+    circle = np.c_[np.cos(t), np.sin(t)]
+    assert abs(sharpest_turn(circle, 1e-2) - 0.04) < 1e-3
+    t = t[::4]  # the scan's spacing, 1.25 tol, and its noise
+    noisy = np.c_[np.cos(t), np.sin(t)] + 2.5e-3 * np.random.default_rng(0).uniform(-1, 1, (len(t), 2))
+    assert sharpest_turn(noisy, 1e-2) < np.radians(20)

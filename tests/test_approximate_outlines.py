@@ -56,3 +56,15 @@ def test_traced_photograph_outlines_always_give_a_certified_chain():
             warnings.simplefilter("ignore", CornerWarning)
             s = approximate_arcs(p, 1.0, closed=True)
         assert_chain(s, p, 1.0, True)
+
+
+def test_a_fit_that_may_find_a_corner_is_solved():
+    """DejaVu Serif '&' at tol 0.5: a 4-run fit may keep no sign change where every chain
+    has 2, but its piece turns sharply (``sharpest_turn``), so it is solved and finds the
+    corner the chain needs: 23 segments, 2 corners added (refused unsolved: 26, 1)."""
+    p = contours("DejaVu Serif", "&")[1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CornerWarning)
+        s = approximate_arcs(p, 0.5, closed=True)
+    assert_chain(s, p, 0.5, True)
+    assert len(s) == 23 and len(s.added_corners) == 2
