@@ -98,18 +98,25 @@ def refine(p, tol, pieces_max=16):
 
 
 def _frame(J, T, x):
-    dx, dy = x[..., 0] - J[:, None, 0], x[..., 1] - J[:, None, 1]  # (the arithmetic of dot(x - J, T), by axis)
+    return _frame_xy(J, T, x[..., 0], x[..., 1])
+
+
+def _frame_xy(J, T, px, py):
+    """Coordinates (u, v) of the points (px, py) in the frames (T, N) at J."""
+    dx, dy = px - J[:, None, 0], py - J[:, None, 1]  # (the arithmetic of dot(x - J, T), by axis)
     tx, ty = T[:, None, 0], T[:, None, 1]
     return dx * tx + dy * ty, dx * -ty + dy * tx
 
 
-def _intervals(J, T, x, tol):
-    """Curvatures of the circles tangent to T at J within tol of x: (lo, hi), (c, w)."""
-    u, v = _frame(J, T, x)
+def _intervals(J, T, px, py, tol):
+    """Curvatures of the circles tangent to T at J within tol of the points (px, py):
+    (lo, hi), (c, w)."""
+    u, v = _frame_xy(J, T, px, py)
     c = u * u + v * v - tol * tol
     free = c <= 0  # within tol of J: every circle through J is near enough
     cs = np.where(free, 1.0, c)
-    return np.where(free, -np.inf, (2 * v - 2 * tol) / cs), np.where(free, np.inf, (2 * v + 2 * tol) / cs)
+    v2 = 2 * v
+    return np.where(free, -np.inf, (v2 - 2 * tol) / cs), np.where(free, np.inf, (v2 + 2 * tol) / cs)
 
 
 def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
@@ -130,13 +137,15 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
     while True:
         raw = j[going, None] + 1 + stride * np.arange(start, w)
         cols = np.minimum(raw, last)
-        lo, hi = _intervals(J[going], T[going], q[cols], tol)
-        if pinned:
+        lo, hi = _intervals(J[going], T[going], q[:, 0][cols], q[:, 1][cols], tol)
+        top = int(j[going].max()) + 1 + stride * (w - 1)  # the largest raw column
+        if pinned and top >= last:
             at_end = cols == last
             lo = np.where(at_end, np.maximum(lo, kb[going, None]), lo)
             hi = np.where(at_end, np.minimum(hi, kb[going, None]), hi)
-        valid = raw - stride < last
-        lo[~valid], hi[~valid] = np.inf, -np.inf
+        if top - stride >= last:
+            valid = raw - stride < last
+            lo[~valid], hi[~valid] = np.inf, -np.inf
         lo[:, 0], hi[:, 0] = np.maximum(lo[:, 0], run_lo[going]), np.minimum(hi[:, 0], run_hi[going])
         lo, hi = np.maximum.accumulate(lo, axis=1), np.minimum.accumulate(hi, axis=1)
         feas = limits.admissible(lo, hi)
