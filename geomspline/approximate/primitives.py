@@ -186,7 +186,9 @@ def free_runs(q, tol, data, limit=None, known=None):
     return np.array(bounds), prims
 
 
-_SPANS = 2.0 ** np.arange(1, 9)  # half-widths of the witness triples, in tolerances along the polyline
+# half-widths of the witness triples, in tol of arc length (at 2 tol no middle point lies 2 tol
+# off its chord, at 4 tol hardly one on a piece that turns less than 30 degrees there)
+_SPANS = 2.0 ** np.arange(3, 9)
 _STARTS = 16  # starting vertices tried round a closed lap
 _STEPS = 4  # middle points per half-width
 
