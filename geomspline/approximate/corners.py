@@ -34,25 +34,26 @@ def _side_tangents(q, i, lo, hi, tol):
     side's sampled points from it."""
     cnt = np.maximum(hi - lo, 1)
     pick = lo[:, None] + np.floor(np.linspace(0, 1, _SAMPLES)[None] * (cnt[:, None] - 1)).astype(np.intp)
-    d = q[np.minimum(pick, len(q) - 1)] - q[i][:, None]
-    mxx, mxy, myy = ((d[..., 0] ** 2).sum(1), (d[..., 0] * d[..., 1]).sum(1), (d[..., 1] ** 2).sum(1))
+    at = np.minimum(pick, len(q) - 1)
+    dx, dy = q[:, 0][at] - q[i, 0][:, None], q[:, 1][at] - q[i, 1][:, None]  # the offsets, by axis
+    mxx, mxy, myy = ((dx ** 2).sum(1), (dx * dy).sum(1), (dy ** 2).sum(1))
     angle = 0.5 * np.arctan2(2 * mxy, mxx - myy)
     line = np.stack([np.cos(angle), np.sin(angle)], axis=1)
-    line_err = np.abs(d[..., 0] * line[:, None, 1] - d[..., 1] * line[:, None, 0]).max(axis=1)
+    line_err = np.abs(dx * line[:, None, 1] - dy * line[:, None, 0]).max(axis=1)
     # circle through q[i]: centre offset w with 2 d.w = |d|^2 in least squares
-    dd = (d * d).sum(-1)
-    bx, by = (d[..., 0] * dd).sum(1), (d[..., 1] * dd).sum(1)
+    dd = dx * dx + dy * dy
+    bx, by = (dx * dd).sum(1), (dy * dd).sum(1)
     det = mxx * myy - mxy * mxy
     with np.errstate(divide="ignore", invalid="ignore"):
         w = 0.5 * np.stack([myy * bx - mxy * by, mxx * by - mxy * bx], axis=1) / det[:, None]
         r = np.hypot(w[:, 0], w[:, 1])
-        circle_err = np.abs(np.hypot(d[..., 0] - w[:, None, 0], d[..., 1] - w[:, None, 1]) - r[:, None]).max(axis=1)
+        circle_err = np.abs(np.hypot(dx - w[:, None, 0], dy - w[:, None, 1]) - r[:, None]).max(axis=1)
         circle = np.stack([-w[:, 1], w[:, 0]], axis=1) / r[:, None]
     # the circle only where the line does not fit and it turns less than a radian a side
     use = np.isfinite(circle_err) & (line_err > FIT * tol) & (circle_err < 0.5 * line_err) & (r >= WINDOW * tol)
     t = np.where(use[:, None], circle, line)
     err = np.where(use, circle_err, line_err)
-    mean = d.sum(axis=1)
+    mean = np.stack([dx.sum(axis=1), dy.sum(axis=1)], axis=1)
     t[(t * mean).sum(axis=1) < 0] *= -1
     return t, err
 
