@@ -86,16 +86,17 @@ class _Scatter:
     products, made once for every run tried from q[i] and grown as the runs grow."""
 
     def __init__(self, q, i):
-        self.q, self.i, self.y, self.products = q, i, np.zeros((0, 2)), np.zeros((0, 16))
+        self.q, self.i, self.x, self.y, self.products = q, i, np.zeros(0), np.zeros(0), np.zeros((0, 16))
 
     def upto(self, w):
-        """y and the row products of the first w points."""
+        """The coordinates of y (each contiguous) and the row products of the first w points."""
         if w > len(self.y):
             w = min(max(w, 2 * len(self.y)), len(self.q) - self.i)
             y = self.q[self.i:self.i + w] - self.q[self.i]
             rows = np.column_stack([(y * y).sum(axis=1), y, np.ones(w)])
-            self.y, self.products = y, (rows[:, :, None] * rows[:, None, :]).reshape(w, 16)
-        return self.y[:w], self.products[:w]
+            self.x, self.y = y[:, 0].copy(), y[:, 1].copy()
+            self.products = (rows[:, :, None] * rows[:, None, :]).reshape(w, 16)
+        return self.x[:w], self.y[:w], self.products[:w]
 
 
 def _fits(q, i, ends, tol, data, scatter=None):
@@ -107,9 +108,12 @@ def _fits(q, i, ends, tol, data, scatter=None):
     w = int(ends.max()) - i + 1
     use = data[i:i + w]
     inside = np.arange(w)[None] <= (ends - i)[:, None]  # (E, w)
-    pick = inside & use[None]
-    pick = np.where(pick.sum(axis=1, keepdims=True) >= 2, pick, inside)
-    y, products = (scatter or _Scatter(q, i)).upto(w)
+    if use.all():
+        pick = inside
+    else:
+        pick = inside & use[None]
+        pick = np.where(pick.sum(axis=1, keepdims=True) >= 2, pick, inside)
+    yx, yy, products = (scatter or _Scatter(q, i)).upto(w)
     weight = pick.astype(float)
     moments = weight @ products  # (E, 16): sums of row products
     M = moments.reshape(-1, 4, 4)
@@ -117,7 +121,7 @@ def _fits(q, i, ends, tol, data, scatter=None):
     mean = M[:, 1:3, 3] / cnt[:, None]
     cov = M[:, 1:3, 1:3] - cnt[:, None, None] * mean[:, :, None] * mean[:, None, :]
     angle = 0.5 * np.arctan2(2 * cov[:, 0, 1], cov[:, 0, 0] - cov[:, 1, 1])
-    zx, zy = y[None, :, 0] - mean[:, :1], y[None, :, 1] - mean[:, 1:]  # (E, w)
+    zx, zy = yx[None] - mean[:, :1], yy[None] - mean[:, 1:]  # (E, w)
     line_err = np.where(pick, np.abs(zx * np.sin(angle)[:, None] - zy * np.cos(angle)[:, None]), 0)
     ok = (line_err.max(axis=1) <= tol) | (cnt <= 2)
     if ok.all():
