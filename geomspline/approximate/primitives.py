@@ -232,7 +232,11 @@ def forced_changes(q, tol, closed):
     for sign in (1, -1):  # per sign, the earliest end of a witness starting at or after each vertex
         w = firm & (np.sign(det) == sign)
         e = np.full(top + 1, top)
-        np.minimum.at(e, a[w], c[w])
+        if w.any():  # the least end per start (sorted by start, then by end)
+            order = np.lexsort((c[w], a[w]))
+            wa, wc = a[w][order], c[w][order]
+            first = np.flatnonzero(np.concatenate([[True], wa[1:] != wa[:-1]]))
+            e[wa[first]] = wc[first]
         ends[sign] = np.minimum.accumulate(e[::-1])[::-1]
     best = 0
     for start in (np.linspace(0, n - 1, _STARTS, endpoint=False).astype(int) if closed else [0]):
