@@ -9,7 +9,7 @@ import pytest
 
 from benchmarks.bench_fairing import score
 from benchmarks.bench_fairing_census import _normals, surfaces_of
-from geomspline.fairing import fair_points
+from geomspline.fairing import fair_points, noise_level
 from geomspline.core.turns import count_inflections, crossing_chords
 
 AIRFOILS = sorted(Path(__file__).parent.joinpath("data", "airfoils").glob("*.dat"))
@@ -58,6 +58,20 @@ def test_airfoil_ends_keep_phi_slope(ends):
             q = _noisy(p, 1e-3, False, seed)
             worst = max(worst, score(q, fair_points(q, 3e-3, **kw), k, False)[1])
     assert worst < 10, worst
+
+def test_airfoil_noise_read_not_far_below_the_noise_drawn():
+    """``noise_level`` on the surfaces of tests/data/airfoils (30-157 points, cosine
+    spacing, noise 0.1 % of the chord), seeds 0-4: never below 0.6 x the rms of the offsets
+    drawn (measured 0.67x; 0.44x from the median of the residuals alone, whose spread on
+    30 points left the fair state under-smoothed: spikes, then a flattened floor)."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    worst = np.inf
+    for seed in range(5):
+        for name, p, k, tangents in surfaces_of(files):
+            e = np.random.default_rng(seed).normal(scale=1e-3, size=len(p))
+            worst = min(worst, noise_level(p + e[:, None] * _normals(p, False)) / np.sqrt(np.mean(e * e)))
+    assert worst > 0.6, worst
+
 
 @pytest.mark.extras  # matplotlib's TextPath
 @pytest.mark.parametrize("seed", range(2))

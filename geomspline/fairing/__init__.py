@@ -55,6 +55,7 @@ __all__ = ["FAIR_DEFAULTS", "FAIRNESS", "FairingResult", "FairingStep", "curvatu
 
 _NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations (and tol)
 _FLOOR_TV = 2.0  # the floor replaces the steps' result at as many inflections if this x its curvature TV is smaller
+_FLOOR_TV_OPEN = 4.0  # ... on an open curve, whose dense ends the floor flattens most
 _REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
 
 
@@ -116,16 +117,16 @@ def _default_schedule(problem, p, sigma, limit, progress):
                     del history[settled:]
     p = uncross(p0, p, closed, limit)
     count = sign_changes(turn_signs(p, closed), closed)
-    key = None
+    key, margin = None, _FLOOR_TV if closed else _FLOOR_TV_OPEN
     for other in (floor, projected):
         if other is None:
             continue
         if key is None:
             key = (count, curvature_tv(discrete_curvature(p, closed=closed), closed))
         o_key = (sign_changes(turn_signs(other, closed), closed),
-                 _FLOOR_TV * curvature_tv(discrete_curvature(other, closed=closed), closed))
+                 margin * curvature_tv(discrete_curvature(other, closed=closed), closed))
         if o_key < key:  # fewer inflections, or as many and a far smaller curvature TV
-            p, count, key, method = other, o_key[0], (o_key[0], o_key[1] / _FLOOR_TV), "splprep"
+            p, count, key, method = other, o_key[0], (o_key[0], o_key[1] / margin), "splprep"
     smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable)
     if smoother is not None:
         p, method = smoother, "splprep"
@@ -297,7 +298,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil section: TV(k) 0.45-2.1 x
     the true curve's instead of 11-65 x).  A smaller margin would reward the floor's
     bias: it flattens curvature peaks, and keeping it for any smaller TV raised the
-    curvature error on the benchmark family up to 3.6x.
+    curvature error on the benchmark family up to 3.6x.  On an open curve the margin is
+    a quarter: the floor flattens a dense end's peak (a leading edge) most, and at half
+    it was kept on the airfoil census (issue 28) where the steps' curvature error was lower.
 
     Examples
     --------

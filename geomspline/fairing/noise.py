@@ -5,6 +5,7 @@ the book; they set the scale of the fair state of §6.2).
 
 import numpy as np
 from scipy.ndimage import uniform_filter1d
+from scipy.special import gammainc, ndtri
 
 from ..core.banded import band_solve
 from ..core.planar import perp
@@ -18,6 +19,9 @@ _LADDER = (3, -4)  # local weights: lambda x 4^m for m from 3 down to -4 (``loca
 _PROBES = 16  # ... noise draws that give the spread of each level ...
 _KAPPA = 3.5  # ... a smoother level is kept while within this many spreads of every less smooth one ...
 _SPREAD = 11  # ... and log lambda is averaged over this many points
+_KEEP = 0.8  # the noise is also read from the rms of the smallest 80 % of the residuals ...
+_CUT = ndtri(0.5 + _KEEP / 2)
+_KEPT_SQUARE = gammainc(1.5, _CUT * _CUT / 2) / gammainc(0.5, _CUT * _CUT / 2)  # ... over E[x^2 | |x| <= cut]
 
 
 def noise_level(points, *, closed=False):
@@ -50,10 +54,13 @@ def noise_level(points, *, closed=False):
     -----
     Each point is compared with the least-squares cubic through itself and two
     neighbours on either side, in the frame of the chord of its neighbours; the residual
-    divided by sqrt(1 - leverage) has the noise's standard deviation, and the median of
-    their sizes / 0.6745 estimates it, so that a few genuinely sharp places (a leading
-    edge) do not count as noise.  Clean samples of a smooth curve give nearly 0.  Not a
-    method of the book: it sets the scale of the fair state of ``fair_points`` (§6.2).
+    divided by sqrt(1 - leverage) has the noise's standard deviation.  The estimate is the
+    larger of the median of their sizes / 0.6745 and the rms of the smallest 80 % of them
+    (scaled to the normal's), so that a few genuinely sharp places (a leading edge) do not
+    count as noise, while on few points (an airfoil surface of 30) the median's spread,
+    down to 0.44 x the noise drawn, does not leave the fair state under-smoothed.  Clean
+    samples of a smooth curve give nearly 0.  Not a method of the book: it sets the
+    scale of the fair state of ``fair_points`` (§6.2).
 
     Examples
     --------
@@ -98,8 +105,9 @@ def estimated_noise(p, closed):
     e0[:, 0] = 1.0
     v = np.linalg.solve(gram[ok], e0)[..., 0]
     fit = sum(v[:, i] * (powers[i][ok] * y[ok]).sum(axis=1) for i in range(4))
-    z = np.abs(fit) / np.sqrt(np.maximum(1.0 - v[:, 0], 1e-3))
-    return float(np.median(z) / 0.6745)
+    z = np.sort(np.abs(fit) / np.sqrt(np.maximum(1.0 - v[:, 0], 1e-3)))
+    kept = z[:max(1, int(round(_KEEP * len(z))))]
+    return float(max(np.median(z) / 0.6745, np.sqrt(np.mean(kept * kept) / _KEPT_SQUARE)))
 
 
 def local_weights(problem, p, sigma, smooth, about):
