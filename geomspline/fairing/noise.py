@@ -22,6 +22,8 @@ _SPREAD = 11  # ... and log lambda is averaged over this many points
 _KEEP = 0.8  # the noise is also read from the rms of the smallest 80 % of the residuals ...
 _CUT = ndtri(0.5 + _KEEP / 2)
 _KEPT_SQUARE = gammainc(1.5, _CUT * _CUT / 2) / gammainc(0.5, _CUT * _CUT / 2)  # ... over E[x^2 | |x| <= cut]
+_TRIMMED_OVER = 1.1  # ... in place of the median's reading where over this x it ...
+_TRIMMED_CAP = 1.5  # ... up to this x it (clean samples: ~4 x, their shape's residuals)
 
 
 def noise_level(points, *, closed=False):
@@ -107,7 +109,9 @@ def estimated_noise(p, closed):
     fit = sum(v[:, i] * (powers[i][ok] * y[ok]).sum(axis=1) for i in range(4))
     z = np.sort(np.abs(fit) / np.sqrt(np.maximum(1.0 - v[:, 0], 1e-3)))
     kept = z[:max(1, int(round(_KEEP * len(z))))]
-    return float(max(np.median(z) / 0.6745, np.sqrt(np.mean(kept * kept) / _KEPT_SQUARE)))
+    median = np.median(z) / 0.6745
+    trimmed = np.sqrt(np.mean(kept * kept) / _KEPT_SQUARE)
+    return float(min(trimmed, _TRIMMED_CAP * median) if trimmed > _TRIMMED_OVER * median else median)
 
 
 def local_weights(problem, p, sigma, smooth, about):
