@@ -62,7 +62,7 @@ def test_airfoil_ends_keep_phi_slope(ends):
 def test_airfoil_noise_read_not_far_below_the_noise_drawn():
     """``noise_level`` on the surfaces of tests/data/airfoils (30-157 points, cosine
     spacing, noise 0.1 % of the chord), seeds 0-4: never below 0.6 x the rms of the offsets
-    drawn (measured 0.67x; 0.44x from the median of the residuals alone, whose spread on
+    drawn (measured 0.66x; 0.44x from the median of the residuals alone, whose spread on
     30 points left the fair state under-smoothed: spikes, then a flattened floor)."""
     files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
     worst = np.inf

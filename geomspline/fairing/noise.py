@@ -56,13 +56,15 @@ def noise_level(points, *, closed=False):
     -----
     Each point is compared with the least-squares cubic through itself and two
     neighbours on either side, in the frame of the chord of its neighbours; the residual
-    divided by sqrt(1 - leverage) has the noise's standard deviation.  The estimate is the
-    larger of the median of their sizes / 0.6745 and the rms of the smallest 80 % of them
-    (scaled to the normal's), so that a few genuinely sharp places (a leading edge) do not
-    count as noise, while on few points (an airfoil surface of 30) the median's spread,
-    down to 0.44 x the noise drawn, does not leave the fair state under-smoothed.  Clean
-    samples of a smooth curve give nearly 0.  Not a method of the book: it sets the
-    scale of the fair state of ``fair_points`` (§6.2).
+    divided by sqrt(1 - leverage) has the noise's standard deviation.  The median of their
+    sizes / 0.6745 estimates it, so that a few genuinely sharp places (a leading edge) do
+    not count as noise; where the rms of the smallest 80 % of them (scaled to the
+    normal's) reads over 1.1 x that, it takes its place, up to 1.5 x the median's reading:
+    on few points (an airfoil surface of 30) the median alone spreads down to 0.44 x the
+    noise drawn and leaves the fair state under-smoothed, while clean samples of a smooth
+    curve (their trimmed rms ~4 x the median, their shape's residuals) still give nearly
+    0.  Not a method of the book: it sets the scale of the fair state of ``fair_points``
+    (§6.2).
 
     Examples
     --------
