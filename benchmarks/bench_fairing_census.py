@@ -28,6 +28,7 @@ import sys
 import time
 import warnings
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -231,11 +232,13 @@ def _normals(p, closed):
 
 
 def _census(curves, draws):
-    """Rows of (name, error ratio, TV ratio) over the curves and noise draws."""
+    """Rows of (name, error ratio, TV ratio) over the curves and noise draws; each curve
+    and draw seeded by its own (name, draw), so no two curves share their noise."""
     out = []
     for name, p, k, closed, sigma, kw in curves:
         for seed in range(draws):
-            q = p + np.random.default_rng(seed).normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
+            rng = np.random.default_rng([zlib.crc32(name.encode()), seed])  # a draw of its own for every curve
+            q = p + rng.normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
             res = fair_points(q, 3 * sigma, closed=closed, **kw)
             ratio, tv, _ = score(q, res, k, closed)
             out.append((f"{name} seed {seed}", ratio, tv))
