@@ -208,8 +208,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         The default schedule ended before its convergence criterion: stalled (the sign
         penalty's active set cycling, or lambda at its floor where the discs and signs
         keep the points nearer to the data than the noise), or at 30 steps.  Measured
-        (``benchmarks.bench_fairing.convergence_census``): 59 of 300 random noisy curves,
-        46 of them with rms noise above 0.3 x the point spacing; none of the benchmark's
+        (``benchmarks.bench_fairing.convergence_census``): 53 of 300 random noisy curves,
+        42 of them with rms noise above 0.3 x the point spacing; none of the benchmark's
         280 family curves; a tolerance of 2 x the noise (many points held at their discs)
         often.  Not raised when the floor's result is kept.  Dense scans whose curvature
         noise is ~1e4 x the curve's (1e6 points, noise ~0.2 x their spacing) stall after
@@ -273,8 +273,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     16 fixed draws of the noise sigma) of every less smooth one's, and log lambda_j is the
     mean of those over 11 points.  Gauss-Newton steps at the same lambda then converge to
     the weighted E, at most 10 of them; if they would not converge (judged by their linear
-    rate), the uniformly weighted fair state stands.  The weights fall to ~0.03-0.2 on a
-    dimple and rise to ~100 on smooth runs: the data decide where the curve is smooth.
+    rate) or stall (a step whose every point the guard puts back), the uniformly weighted
+    fair state stands.  The weights fall to ~0.03-0.2 on a dimple and rise to ~100 on
+    smooth runs: the data decide where the curve is smooth.
 
     The floor (curves of 4 points or more; not a method of the book; with ``fixed``
     points through them, weighted 1e4 x, and then through the projections below, which

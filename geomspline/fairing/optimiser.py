@@ -24,7 +24,8 @@ _ADAPT = 3  # ... in each of the first steps only
 _FREEZE = 6  # the relative weights give way to phi at this step at the latest (then plain Gauss-Newton)
 _SETTLED = 0.3  # ... or once a step changes the curvature by <= this x its size (rms both)
 _STALL_AFTER = 15  # from this step on, a change no smaller than 0.9 x the least of the last 3 ends it
-_ROUNDS = 4  # active-set rounds at most (sign pattern, discs)
+_ROUNDS = 12  # active-set rounds at most (the discs; 4 left moves past them, clipped into kinks) ...
+_SIGN_ROUNDS = 4  # ... the sign pattern's in the first of them only (more cycle: fewer runs converge)
 _SIGN_MARGIN = 1e-3  # a kept turn sign needs |k| >= this x rms k in the linear model
 _PENALTY = 100.0  # weight of the one-sided sign penalty, relative to the energy's diagonal
 _MAX_TURN = 0.5  # rad: largest turn change of one step (trust region of the linear model)
@@ -67,7 +68,10 @@ def converge(problem, p, sigma, history, progress, local=None, kept_signs=None):
         signed = kept & (step.need * step.k < 2 * step.floor) if it > 1 else np.zeros(len(step.at), dtype=bool)
         d, smooth = _discrepancy(step, smooth, signed, target, it <= adapt)
         d, kept = _active_sets(step, d, smooth, signed)
-        p, signs = _damped(problem, p, step, d, signs, limit)
+        q, signs = _damped(problem, p, step, d, signs, limit)
+        if local is not None and np.array_equal(q, p):
+            break  # every point put back: the weighted steps stall (a change of 0 is no convergence)
+        p = q
         limit = sign_changes(signs, closed)  # the count never rises from one step to the next
         k_new, span_new = turn_curvature(p, closed)
         size = np.sqrt(np.mean(k_new * k_new))
@@ -150,12 +154,14 @@ def _discrepancy(step, smooth, signed, target, search):
 
 def _active_sets(step, d, smooth, signed):
     """The sign pattern and the discs as active sets, ``_ROUNDS`` at most: rows whose
-    linearised turn falls below its floor are penalised, moves past their disc pinned at
-    its edge, and the step solved again.  Returns d and the penalised rows."""
+    linearised turn falls below its floor are penalised (in the first ``_SIGN_ROUNDS``),
+    moves past their disc pinned at its edge, and the step solved again.  Returns d and
+    the penalised rows."""
     pinned, value = ~step.movable, np.zeros(len(d))
-    for _ in range(_ROUNDS):
+    for r in range(_ROUNDS):
         lin = step.k + step.dk @ d
         now = (step.need != 0) & ((step.need * lin < step.floor) | (signed & (step.need * lin < 2 * step.floor)))
+        now = now if r < _SIGN_ROUNDS else signed
         out = step.movable & ~pinned & ((d < step.lo) | (d > step.hi))
         if (now == signed).all() and not out.any():
             break

@@ -1,0 +1,28 @@
+"""fair_points on a DejaVu glyph run (matplotlib's TextPath) where the locally weighted steps
+stalled (issue 28): a step whose every point the guard put back changed the curvature by 0,
+which counted as converged, and the spiky weighted result replaced the fair state.  The
+census over all glyphs is ``python -m benchmarks --only fairing_census``."""
+
+import numpy as np
+import pytest
+
+from benchmarks.bench_fairing import score
+from benchmarks.bench_fairing_census import _normals, glyph_curves
+from geomspline.fairing import fair_points
+
+
+@pytest.mark.extras  # matplotlib's TextPath
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_glyph_run_keeps_the_fair_state_when_the_weighted_steps_stall():
+    """'D', the outer contour's run 1 (323 points), noise 0.2 % of the glyph, seed 0,
+    tol = 3 x noise: TV(k) within 1.15 x the true outline's and the curvature error below
+    splprep's at the same largest displacement (measured TV 0.93x, error 0.023x; before:
+    TV 5.3x, error 0.034x, the floor kept in place of the spiky weighted steps)."""
+    name = "glyph 'D' contour 0 run 1"
+    p, k, closed, scale = next((p, k, c, s) for n, p, k, c, s in glyph_curves(name[7]) if n == name)
+    sigma = 0.002 * scale
+    q = p + np.random.default_rng(0).normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
+    res = fair_points(q, 3 * sigma, closed=closed)
+    assert res.max_displacement <= res.radius
+    ratio, tv, _ = score(q, res, k, closed)
+    assert ratio < 1 and tv <= 1.15, (ratio, tv)
