@@ -385,11 +385,17 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
     z = np.where(free, np.clip(z, lo + inset, hi - inset), z)
 
     found = []
+    last = [None, None, None]  # (model, states, chain) of the last chain made: certify's is often the loop's
+
+    def chain(z):
+        if last[0] is not model or not np.array_equal(last[1], z):
+            last[:] = model, z.copy(), model.chain(model.x_of(z))
+        return last[2]
 
     def certify(z, start=None):  # the chain of states z certified (kept in found), or not
         if start is not None and not _settled(z, start, tol):
             return False
-        c = model.chain(model.x_of(z))
+        c = chain(z)
         rows = None if c is None else _certified(q, c, closed, model, tol, limits)
         if rows is not None and start is not None and changes is not None and \
                 _changes([r[2] for r in rows], closed) > changes:
@@ -415,12 +421,12 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
         if gone.any() and model.m - gone.sum() >= (3 if closed else 1):  # fit on without them
             model, z = model.dropped(z, gone)
             free, lo, hi = model.variables(limits)
-            c = model.chain(model.x_of(z))
+            c = chain(z)
             if c is None:
                 return None, model, None, seg, None
             seg = _assign(ArcSpline._trusted(*c, closed), pts, closed)
             continue
-        c = model.chain(model.x_of(z))
+        c = chain(z)
         if c is None:
             return None, model, None, seg, None
         if np.abs(res).max() <= 1 and certify(z):  # every fitted vertex within tol: it may certify already

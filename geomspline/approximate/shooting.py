@@ -187,7 +187,10 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free):
             return z
         step = -sol[:len(idx)]
     else:
-        Gf = _dense_g(G, m, closed)[:, idx]
+        plan = _dense_plan(m, closed, free)
+        Gt = np.zeros((len(idx), plan["shape"][0] - len(idx)))
+        Gt.flat[plan["gt_at_t"]] = G[plan["gsel"]]
+        Gf = Gt.T  # the free columns of the joints' Jacobian (Fortran order, as a column selection makes it)
         y, info = lapack.dgesv(Gf @ Gf.T, c)[2:]
         if info:
             return z
@@ -233,7 +236,8 @@ def _dense_plan(m, closed, free):
     size = nf + shape[0]
     return dict(shape=(size, size), hsel=np.flatnonzero(hk), h_at=hr[hk] * size + hc[hk],
                 diag=np.arange(nf) * (size + 1), gsel=np.flatnonzero(gk),
-                gt_at=at[gc[gk]] * size + nf + gr[gk], g_at=(nf + gr[gk]) * size + at[gc[gk]])
+                gt_at=at[gc[gk]] * size + nf + gr[gk], g_at=(nf + gr[gk]) * size + at[gc[gk]],
+                gt_at_t=at[gc[gk]] * shape[0] + gr[gk])
 
 
 @functools.lru_cache(maxsize=64)
