@@ -16,7 +16,7 @@ import copy
 import numpy as np
 
 from ..core.arcspline import ArcSpline
-from ..core.planar import arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
+from ..core.planar import arc_offsets, arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
 from ..core.turns import sign_changes
 from .certificate import chain_deviation, deviation, nearest_param, point_at
 from . import shooting
@@ -187,10 +187,11 @@ class _Model:
         start = X[:, pos:pos + 2] if self.closed else np.broadcast_to(self.q[0], (P, 2))
         turn = th[:, None] + np.concatenate([np.zeros((P, 1)), np.cumsum(k[:, :f] * L[:, :f], axis=1)], axis=1)
         t = np.stack([np.cos(turn), np.sin(turn)], axis=2)  # (P, f + 1, 2)
-        a = np.empty((P, f + 1, 2))
-        a[:, 0] = start
-        for i in range(f):
-            a[:, i + 1] = arc_point(a[:, i], t[:, i], k[:, i], L[:, i])
+        along, across = arc_offsets(k[:, :f], L[:, :f])
+        steps = np.empty((P, 2 * f + 1, 2))  # the start, then each segment's moves along t and perp(t)
+        steps[:, 0] = start
+        steps[:, 1::2], steps[:, 2::2] = t[:, :f] * along[..., None], perp(t[:, :f]) * across[..., None]
+        a = np.ascontiguousarray(np.add.accumulate(steps, axis=1)[:, ::2])  # (as arc_point, one after another)
         ok = np.ones(P, dtype=bool)
         if self.closed:
             return a, t, np.concatenate([k, np.zeros((P, 1))], axis=1), np.concatenate([L, np.zeros((P, 1))], axis=1), ok

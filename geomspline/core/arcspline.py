@@ -17,6 +17,7 @@ from .turns import sign_changes
 from .validation import as_unit_vectors, shown
 
 _NEAR_DISKS = 8  # segments whose bounding disks are tried first for a point's closest point
+_ALL_PAIRS = 200_000  # up to this many (point, segment) pairs, every disk is tried against every point
 
 __all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL", "arc_spline_from_pieces"]
 
@@ -330,10 +331,17 @@ class ArcSpline:
             raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
         pi, sj = self._candidate_pairs(q)
         d, u = self._pair_distance(q[pi], sj)
-        order = np.lexsort((sj, d, pi))  # per point, the candidate of least distance first (of ties the first)
-        first = np.ones(len(order), dtype=bool)
-        first[1:] = pi[order][1:] != pi[order][:-1]
-        best = order[first]
+        if len(self) * len(q) <= _ALL_PAIRS and len(d) and np.isfinite(d).all():
+            # the pairs by point, then segment: each point's least distance, of ties the first
+            start = np.flatnonzero(np.concatenate([[True], pi[1:] != pi[:-1]]))
+            run = np.repeat(np.arange(len(start)), np.diff(np.append(start, len(pi))))
+            hit = np.flatnonzero(d == np.minimum.reduceat(d, start)[run])
+            best = hit[np.concatenate([[True], run[hit[1:]] != run[hit[:-1]]])]
+        else:
+            order = np.lexsort((sj, d, pi))  # per point, the candidate of least distance first (of ties the first)
+            first = np.ones(len(order), dtype=bool)
+            first[1:] = pi[order][1:] != pi[order][:-1]
+            best = order[first]
         return d[best], sj[best], self.breaks[sj[best]] + u[best]
 
     def distance_to(self, points):
@@ -353,7 +361,7 @@ class ArcSpline:
         nearest disk centre (a point of the spline)."""
         mid, half = self._bounding_disks
         m = len(self)
-        if m * len(q) <= 200_000:  # small: every disk against every point
+        if m * len(q) <= _ALL_PAIRS:  # small: every disk against every point (pairs in order)
             D = np.hypot(q[:, None, 0] - mid[None, :, 0], q[:, None, 1] - mid[None, :, 1])
             return np.nonzero(D - half <= D.min(axis=1)[:, None])
         # the disks of the nearest few centres; for the points that a farther disk might
