@@ -16,7 +16,8 @@ import copy
 import numpy as np
 
 from ..core.arcspline import ArcSpline
-from ..core.planar import arc_offsets, arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
+from ..core.planar import (arc_offsets, arc_point, circle_arc_length, circle_offset, dot, perp, rotate,
+                           tangent_circle_curvature)
 from ..core.turns import sign_changes
 from .certificate import chain_deviation, deviation, nearest_param, point_at
 from . import shooting

@@ -190,7 +190,7 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free):
         plan = _dense_plan(m, closed, free)
         Gt = np.zeros((len(idx), plan["shape"][0] - len(idx)))
         Gt.flat[plan["gt_at_t"]] = G[plan["gsel"]]
-        Gf = Gt.T  # the free columns of the joints' Jacobian (Fortran order, as a column selection makes it)
+        Gf = Gt.T  # the joints' Jacobian's free columns (Fortran order, as a column selection makes it)
         y, info = lapack.dgesv(Gf @ Gf.T, c)[2:]
         if info:
             return z
@@ -209,20 +209,25 @@ def _kkt(H, mu, G, idx, rhs, m, closed, free):
         if sol is not None:
             return sol
     plan = _dense_plan(m, closed, free)
-    K = np.zeros(plan["shape"])
-    K.flat[plan["h_at"]] = H.reshape(-1)[plan["hsel"]]
-    K.flat[plan["diag"]] += mu * np.maximum(_diagonal(H)[idx], 1e-12)
-    g = G[plan["gsel"]]
-    K.flat[plan["gt_at"]], K.flat[plan["g_at"]] = g, g
-    sol, info = lapack.dgesv(K, rhs)[2:]
-    return np.linalg.lstsq(K, rhs, rcond=None)[0] if info else sol
+
+    def system():  # in Fortran order, as LAPACK takes it (no copy)
+        Kt = np.zeros(plan["shape"])
+        Kt.flat[plan["h_at_t"]] = H.reshape(-1)[plan["hsel"]]
+        Kt.flat[plan["diag"]] += mu * np.maximum(_diagonal(H)[idx], 1e-12)
+        g = G[plan["gsel"]]
+        Kt.flat[plan["g_at"]], Kt.flat[plan["gt_at"]] = g, g
+        return Kt.T
+
+    sol, info = lapack.dgesv(system(), rhs, overwrite_a=1)[2:]
+    return np.linalg.lstsq(system(), rhs, rcond=None)[0] if info else sol
 
 
 @functools.lru_cache(maxsize=64)
 def _dense_plan(m, closed, free):
     """Where ``_kkt``'s dense system [[Hf, Gf^T], [Gf, 0]] (free variables first, then
     the joints) takes the entries of the (m, 4, 4) blocks of J^T J and of the joints'
-    Jacobian, for chains of m segments with the free variables ``free`` (bytes)."""
+    Jacobian, for chains of m segments with the free variables ``free`` (bytes);
+    ``h_at_t``: in its transpose, ``gt_at_t``: in Gf^T alone."""
     idx = np.flatnonzero(np.frombuffer(free, dtype=bool))
     nf = len(idx)
     at = np.full(VARS * m, -1)
@@ -234,10 +239,10 @@ def _dense_plan(m, closed, free):
     gr, gc = np.divmod(flat, shape[1])
     gk = at[gc] >= 0
     size = nf + shape[0]
-    return dict(shape=(size, size), hsel=np.flatnonzero(hk), h_at=hr[hk] * size + hc[hk],
+    return dict(shape=(size, size), hsel=np.flatnonzero(hk),
                 diag=np.arange(nf) * (size + 1), gsel=np.flatnonzero(gk),
-                gt_at=at[gc[gk]] * size + nf + gr[gk], g_at=(nf + gr[gk]) * size + at[gc[gk]],
-                gt_at_t=at[gc[gk]] * shape[0] + gr[gk])
+                h_at_t=hc[hk] * size + hr[hk], gt_at=at[gc[gk]] * size + nf + gr[gk],
+                g_at=(nf + gr[gk]) * size + at[gc[gk]], gt_at_t=at[gc[gk]] * shape[0] + gr[gk])
 
 
 @functools.lru_cache(maxsize=64)
