@@ -121,12 +121,20 @@ def _fits(q, i, ends, tol, data, scatter=None):
     mean = M[:, 1:3, 3] / cnt[:, None]
     cov = M[:, 1:3, 1:3] - cnt[:, None, None] * mean[:, :, None] * mean[:, None, :]
     angle = 0.5 * np.arctan2(2 * cov[:, 0, 1], cov[:, 0, 0] - cov[:, 1, 1])
-    zx, zy = yx[None] - mean[:, :1], yy[None] - mean[:, 1:]  # (E, w)
-    line_err = np.where(pick, np.abs(zx * np.sin(angle)[:, None] - zy * np.cos(angle)[:, None]), 0)
-    ok = (line_err.max(axis=1) <= tol) | (cnt <= 2)
+    # the points of each run, one run after another (row e, column c of the (E, w) grid)
+    at = np.flatnonzero(inside)
+    e, c = np.divmod(at, w)
+    first = np.concatenate([[0], np.cumsum(ends - i + 1)[:-1]])
+    picked = pick.ravel()[at]
+
+    def largest(x):  # per run, the largest of x (>= 0) over its picked points, 0 if none
+        return np.maximum.reduceat(np.where(picked, x, 0), first)
+
+    zx, zy = yx[c] - mean[e, 0], yy[c] - mean[e, 1]
+    ok = (largest(np.abs(zx * np.sin(angle)[e] - zy * np.cos(angle)[e])) <= tol) | (cnt <= 2)
     if ok.all():
         return ok
-    s = np.maximum(np.where(pick, np.maximum(np.abs(zx), np.abs(zy)), 0).max(axis=1), np.finfo(float).tiny)
+    s = np.maximum(largest(np.maximum(np.abs(zx), np.abs(zy))), np.finfo(float).tiny)
     T = np.zeros((len(ends), 4, 4))  # rows of y -> rows of (y - mean) / s
     T[:, 0, 0] = 1 / s ** 2
     T[:, 0, 1:3] = -2 * mean / s[:, None] ** 2
@@ -139,8 +147,8 @@ def _fits(q, i, ends, tol, data, scatter=None):
     with np.errstate(divide="ignore", invalid="ignore"):
         cx, cy = -B / (2 * A), -C / (2 * A)
         r2 = cx * cx + cy * cy - D / A
-        err = np.abs(np.hypot(zx / s[:, None] - cx[:, None], zy / s[:, None] - cy[:, None]) - np.sqrt(r2)[:, None])
-        circle_err = np.where(pick, err, 0).max(axis=1) * s
+        err = np.abs(np.hypot(zx / s[e] - cx[e], zy / s[e] - cy[e]) - np.sqrt(r2)[e])
+        circle_err = largest(err) * s
     return ok | ((np.abs(A) >= 1e-12) & (r2 > 0) & (circle_err <= tol))
 
 
