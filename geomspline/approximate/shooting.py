@@ -32,15 +32,17 @@ def _offsets(k, L):
     z = k * L
     s, c = np.sin(z), np.cos(z)
     small = np.abs(z) < _SERIES
+    z2 = z * z
     with np.errstate(divide="ignore", invalid="ignore"):
         S, Q = s / z, (1 - c) / z
-        dS, dQ = (z * c - s) / (z * z), (z * s - 1 + c) / (z * z)
-    if small.any():
+        dS, dQ = (z * c - s) / z2, (z * s - 1 + c) / z2
+    if np.count_nonzero(small):
         w = z[small]
         w2 = w * w
         S[small], Q[small] = 1 - w2 / 6, w / 2 - w * w2 / 24
         dS[small], dQ[small] = -w / 3 + w * w2 / 30, 0.5 - w2 / 8
-    return L * S, L * Q, L * L * dS, L * L * dQ, c, s
+    L2 = L * L
+    return L * S, L * Q, L2 * dS, L2 * dQ, c, s
 
 
 def _ends(a, phi, k, L):
@@ -58,10 +60,11 @@ def _ends(a, phi, k, L):
 def _points(z, pts, seg, tol, power):
     """Residuals (signed distances in tolerances, to ``power``) of the points and their
     derivatives in (ax, ay, phi, k) of their segments: (N,), (N, 4)."""
-    zs = z[seg]
-    k = zs[:, 3]
-    tx, ty = np.cos(z[:, 2])[seg], np.sin(z[:, 2])[seg]  # (one sine and cosine per segment)
-    dx, dy = pts[:, 0] - zs[:, 0], pts[:, 1] - zs[:, 1]
+    per = np.empty((5, len(z)))  # ax, ay, k, cos phi, sin phi of each segment (one sine and cosine each)
+    per[0], per[1], per[2] = z[:, 0], z[:, 1], z[:, 3]
+    per[3], per[4] = np.cos(z[:, 2]), np.sin(z[:, 2])
+    ax, ay, k, tx, ty = np.take(per, seg, axis=1)
+    dx, dy = pts[:, 0] - ax, pts[:, 1] - ay
     u = dx * tx + dy * ty
     v = dy * tx - dx * ty
     uv = u * u + v * v
@@ -120,12 +123,13 @@ def _joints(z, closed, end, turns, tol):
     flat, keep, nxt, shape = _joint_pattern(m, closed)
     phi, k, L = z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
     (bx, by), b_phi, b_k, b_L = _ends(z, phi, k, L)
-    c = np.empty((m, 3))
-    c[:, 0], c[:, 1] = bx - z[nxt, 0], by - z[nxt, 1]
+    ahead = z[nxt]
+    gx, gy = bx - ahead[:, 0], by - ahead[:, 1]
     if not closed:
-        c[-1, :2] = bx[-1] - end[0], by[-1] - end[1]
-    c[:, :2] /= tol
-    c[:, 2] = phi + k * L - phi[nxt]
+        gx[-1], gy[-1] = bx[-1] - end[0], by[-1] - end[1]
+    c = np.empty((m, 3))
+    c[:, 0], c[:, 1] = gx / tol, gy / tol
+    c[:, 2] = phi + k * L - ahead[:, 2]
     c[-1, 2] -= 2 * np.pi * turns
     joined = m if closed else m - 1
     vals = np.empty((14, m))
