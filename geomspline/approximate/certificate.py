@@ -53,14 +53,16 @@ def point_at(q, tau):
     """Points of the polyline q at parameters tau (vertex index + fraction)."""
     e = np.clip(np.floor(tau), 0, len(q) - 2).astype(np.intp)
     f = (tau - e)[..., None]
-    return q[e] + f * (q[e + 1] - q[e])
+    p = np.take(q, e, axis=0)  # (take: faster than indexing rows)
+    return p + f * (np.take(q, e + 1, axis=0) - p)
 
 
 def nearest_param(q, x, near, width=4):
     """Parameter of the point of q nearest each x (c, 2) among the edges within
     ``width`` of vertex ``near`` (c,)."""
     e = np.clip(near[:, None] + np.arange(-width, width)[None], 0, len(q) - 2)
-    p, d = q[e], q[e + 1] - q[e]
+    p = np.take(q, e, axis=0)
+    d = np.take(q, e + 1, axis=0) - p
     f = np.clip(((x[:, None] - p) * d).sum(-1) / np.maximum((d * d).sum(-1), np.finfo(float).tiny), 0, 1)
     dist = np.hypot(*(p + f[..., None] * d - x[:, None]).transpose(2, 0, 1))
     i = np.argmin(dist, axis=1)

@@ -330,7 +330,7 @@ class ArcSpline:
         if q.ndim != 2 or q.shape[1] != 2:
             raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
         pi, sj = self._candidate_pairs(q)
-        d, u = self._pair_distance(q[pi], sj)
+        d, u = self._pair_distance(np.take(q, pi, axis=0), sj)
         if len(self) * len(q) <= _ALL_PAIRS and len(d) and np.isfinite(d).all():
             # the pairs by point, then segment: each point's least distance, of ties the first
             start = np.flatnonzero(np.concatenate([[True], pi[1:] != pi[:-1]]))
@@ -385,8 +385,8 @@ class ArcSpline:
 
     def _pair_distance(self, q, j):
         """Distance from points q[i] to segment j[i], and the local arc length there."""
-        return point_arc(q, self.start_points[j], self.start_tangents[j], self.curvatures[j], self.lengths[j],
-                         self.end_points[j])
+        a, t, b = (np.take(x, j, axis=0) for x in (self.start_points, self.start_tangents, self.end_points))
+        return point_arc(q, a, t, self.curvatures[j], self.lengths[j], b)  # (take: faster than indexing rows)
 
     # -- the segment table every file and CAD back end draws -------------------------------
     def segments(self, *, line_tol=None, max_sweep=np.pi):
