@@ -49,20 +49,25 @@ def deviation(q, a, t, k, length, j0, j1):
     return out
 
 
+def _rows(x, i):
+    """x[i] for rows of an (n, 2) array (np.take: faster than indexing)."""
+    return np.take(x, i, axis=0)
+
+
 def point_at(q, tau):
     """Points of the polyline q at parameters tau (vertex index + fraction)."""
     e = np.clip(np.floor(tau), 0, len(q) - 2).astype(np.intp)
     f = (tau - e)[..., None]
-    p = np.take(q, e, axis=0)  # (take: faster than indexing rows)
-    return p + f * (np.take(q, e + 1, axis=0) - p)
+    p = _rows(q, e)
+    return p + f * (_rows(q, e + 1) - p)
 
 
 def nearest_param(q, x, near, width=4):
     """Parameter of the point of q nearest each x (c, 2) among the edges within
     ``width`` of vertex ``near`` (c,)."""
     e = np.clip(near[:, None] + np.arange(-width, width)[None], 0, len(q) - 2)
-    p = np.take(q, e, axis=0)
-    d = np.take(q, e + 1, axis=0) - p
+    p = _rows(q, e)
+    d = _rows(q, e + 1) - p
     f = np.clip(((x[:, None] - p) * d).sum(-1) / np.maximum((d * d).sum(-1), np.finfo(float).tiny), 0, 1)
     dist = np.hypot(*(p + f[..., None] * d - x[:, None]).transpose(2, 0, 1))
     i = np.argmin(dist, axis=1)
@@ -77,7 +82,7 @@ def _deviation(q, a, t, k, length, j0, j1, e0, cnt):
     e = e0[rows] + np.arange(len(rows)) - first[rows]
     p = point_at(q, np.maximum(e, j0[rows]))
     r = point_at(q, np.minimum(e + 1, j1[rows]))
-    arc = (a[rows], t[rows], k[rows], length[rows], b[rows])
+    arc = (_rows(a, rows), _rows(t, rows), k[rows], length[rows], _rows(b, rows))
     _, sr = point_arc(r, *arc)  # closest arc length of each edge's end vertex
     sr[first + cnt - 1] = length
     sp = np.roll(sr, 1)
@@ -119,7 +124,7 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
     e = e0[seg] + np.arange(len(seg)) - first[seg]
     p = point_at(q, np.maximum(e, j0[seg]))
     r = point_at(q, np.minimum(e + 1, j1[seg]))
-    arc = lambda i: (a[i], t[i], k[i], length[i], b[i])  # noqa: E731
+    arc = lambda i: (_rows(a, i), _rows(t, i), k[i], length[i], _rows(b, i))  # noqa: E731
     _, sr = point_arc(r, *arc(seg))
     sr[first + cnt - 1] = length
     sp = np.roll(sr, 1)
@@ -140,19 +145,21 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
     for c in range(0, rows, _ROWS):
         g = np.arange(c, min(c + _ROWS, rows))
         own, lo = seg[g], np.zeros(len(g))
-        worst[g] = np.maximum(segment_to_arc(p[g], r[g], lo, lo + 1.0, *arc(own)),
-                              arc_to_segment(a[own], t[own], k[own], s0[g], s1[g], p[g], r[g]))
+        pg, rg = _rows(p, g), _rows(r, g)
+        worst[g] = np.maximum(segment_to_arc(pg, rg, lo, lo + 1.0, *arc(own)),
+                              arc_to_segment(_rows(a, own), _rows(t, own), k[own], s0[g], s1[g], pg, rg))
 
     def tighten(w):  # the rows w near a junction: the least over their own and neighbouring pieces
         for c in range(0, len(w), _ROWS):
             g = w[c:c + _ROWS]
-            lo = np.zeros(len(g))
-            to_arc = segment_to_arc(p[g], r[g], lo, lo + 1.0, *arc(seg[g]))
-            to_poly = arc_to_segment(a[seg[g]], t[seg[g]], k[seg[g]], s0[g], s1[g], p[g], r[g])
+            lo, own = np.zeros(len(g)), seg[g]
+            pg, rg, ag, tg = _rows(p, g), _rows(r, g), _rows(a, own), _rows(t, own)
+            to_arc = segment_to_arc(pg, rg, lo, lo + 1.0, *arc(own))
+            to_poly = arc_to_segment(ag, tg, k[own], s0[g], s1[g], pg, rg)
             for x, o in ((prev_seg, prev_row), (next_seg, next_row)):
-                to_arc = np.minimum(to_arc, segment_to_arc(p[g], r[g], lo, lo + 1.0, *arc(x[g])))
-                to_poly = np.minimum(to_poly, arc_to_segment(a[seg[g]], t[seg[g]], k[seg[g]], s0[g], s1[g],
-                                                             p[o[g]], r[o[g]]))
+                to_arc = np.minimum(to_arc, segment_to_arc(pg, rg, lo, lo + 1.0, *arc(x[g])))
+                to_poly = np.minimum(to_poly, arc_to_segment(ag, tg, k[own], s0[g], s1[g],
+                                                             _rows(p, o[g]), _rows(r, o[g])))
             worst[g] = np.maximum(to_arc, to_poly)
 
     # a segment's bound is the largest row value; a near row whose own bound does not
