@@ -138,6 +138,8 @@ def _joints(z, closed, end, turns, tol):
     vals[:8] /= tol
     vals[8], vals[9], vals[10] = 1.0, L, k * L
     vals[11:13], vals[13] = -1 / tol, -1.0
+    if closed:  # every joint meets the next start: all kept, in order
+        return c.reshape(-1), vals.reshape(-1)
     return c.reshape(-1)[:shape[0]], np.concatenate([vals[:11].ravel(), vals[11:, :joined].ravel()])[keep]
 
 
