@@ -16,7 +16,8 @@ import copy
 import numpy as np
 
 from ..core.arcspline import ArcSpline
-from ..core.planar import arc_point, circle_arc_length, circle_offset, dot, perp, rotate, tangent_circle_curvature
+from ..core.planar import (arc_offsets, arc_point, circle_arc_length, circle_offset, dot, perp, rotate,
+                           tangent_circle_curvature)
 from ..core.turns import sign_changes
 from .certificate import chain_deviation, deviation, nearest_param, point_at
 from . import shooting
@@ -187,10 +188,11 @@ class _Model:
         start = X[:, pos:pos + 2] if self.closed else np.broadcast_to(self.q[0], (P, 2))
         turn = th[:, None] + np.concatenate([np.zeros((P, 1)), np.cumsum(k[:, :f] * L[:, :f], axis=1)], axis=1)
         t = np.stack([np.cos(turn), np.sin(turn)], axis=2)  # (P, f + 1, 2)
-        a = np.empty((P, f + 1, 2))
-        a[:, 0] = start
-        for i in range(f):
-            a[:, i + 1] = arc_point(a[:, i], t[:, i], k[:, i], L[:, i])
+        along, across = arc_offsets(k[:, :f], L[:, :f])
+        steps = np.empty((P, 2 * f + 1, 2))  # the start, then each segment's moves along t and perp(t)
+        steps[:, 0] = start
+        steps[:, 1::2], steps[:, 2::2] = t[:, :f] * along[..., None], perp(t[:, :f]) * across[..., None]
+        a = np.ascontiguousarray(np.add.accumulate(steps, axis=1)[:, ::2])  # (as arc_point, one after another)
         ok = np.ones(P, dtype=bool)
         if self.closed:
             return a, t, np.concatenate([k, np.zeros((P, 1))], axis=1), np.concatenate([L, np.zeros((P, 1))], axis=1), ok
@@ -385,11 +387,17 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
     z = np.where(free, np.clip(z, lo + inset, hi - inset), z)
 
     found = []
+    last = [None, None, None]  # (model, states, chain) of the last chain made: certify's is often the loop's
+
+    def chain(z):
+        if last[0] is not model or not np.array_equal(last[1], z):
+            last[:] = model, z.copy(), model.chain(model.x_of(z))
+        return last[2]
 
     def certify(z, start=None):  # the chain of states z certified (kept in found), or not
         if start is not None and not _settled(z, start, tol):
             return False
-        c = model.chain(model.x_of(z))
+        c = chain(z)
         rows = None if c is None else _certified(q, c, closed, model, tol, limits)
         if rows is not None and start is not None and changes is not None and \
                 _changes([r[2] for r in rows], closed) > changes:
@@ -415,12 +423,12 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
         if gone.any() and model.m - gone.sum() >= (3 if closed else 1):  # fit on without them
             model, z = model.dropped(z, gone)
             free, lo, hi = model.variables(limits)
-            c = model.chain(model.x_of(z))
+            c = chain(z)
             if c is None:
                 return None, model, None, seg, None
             seg = _assign(ArcSpline._trusted(*c, closed), pts, closed)
             continue
-        c = model.chain(model.x_of(z))
+        c = chain(z)
         if c is None:
             return None, model, None, seg, None
         if np.abs(res).max() <= 1 and certify(z):  # every fitted vertex within tol: it may certify already

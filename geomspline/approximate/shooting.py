@@ -32,15 +32,17 @@ def _offsets(k, L):
     z = k * L
     s, c = np.sin(z), np.cos(z)
     small = np.abs(z) < _SERIES
+    z2 = z * z
     with np.errstate(divide="ignore", invalid="ignore"):
         S, Q = s / z, (1 - c) / z
-        dS, dQ = (z * c - s) / (z * z), (z * s - 1 + c) / (z * z)
-    if small.any():
+        dS, dQ = (z * c - s) / z2, (z * s - 1 + c) / z2
+    if np.count_nonzero(small):
         w = z[small]
         w2 = w * w
         S[small], Q[small] = 1 - w2 / 6, w / 2 - w * w2 / 24
         dS[small], dQ[small] = -w / 3 + w * w2 / 30, 0.5 - w2 / 8
-    return L * S, L * Q, L * L * dS, L * L * dQ, c, s
+    L2 = L * L
+    return L * S, L * Q, L2 * dS, L2 * dQ, c, s
 
 
 def _ends(a, phi, k, L):
@@ -58,10 +60,11 @@ def _ends(a, phi, k, L):
 def _points(z, pts, seg, tol, power):
     """Residuals (signed distances in tolerances, to ``power``) of the points and their
     derivatives in (ax, ay, phi, k) of their segments: (N,), (N, 4)."""
-    zs = z[seg]
-    k = zs[:, 3]
-    tx, ty = np.cos(z[:, 2])[seg], np.sin(z[:, 2])[seg]  # (one sine and cosine per segment)
-    dx, dy = pts[:, 0] - zs[:, 0], pts[:, 1] - zs[:, 1]
+    per = np.empty((5, len(z)))  # ax, ay, k, cos phi, sin phi of each segment (one sine and cosine each)
+    per[0], per[1], per[2] = z[:, 0], z[:, 1], z[:, 3]
+    per[3], per[4] = np.cos(z[:, 2]), np.sin(z[:, 2])
+    ax, ay, k, tx, ty = np.take(per, seg, axis=1)
+    dx, dy = pts[:, 0] - ax, pts[:, 1] - ay
     u = dx * tx + dy * ty
     v = dy * tx - dx * ty
     uv = u * u + v * v
@@ -120,12 +123,13 @@ def _joints(z, closed, end, turns, tol):
     flat, keep, nxt, shape = _joint_pattern(m, closed)
     phi, k, L = z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
     (bx, by), b_phi, b_k, b_L = _ends(z, phi, k, L)
-    c = np.empty((m, 3))
-    c[:, 0], c[:, 1] = bx - z[nxt, 0], by - z[nxt, 1]
+    ahead = z[nxt]
+    gx, gy = bx - ahead[:, 0], by - ahead[:, 1]
     if not closed:
-        c[-1, :2] = bx[-1] - end[0], by[-1] - end[1]
-    c[:, :2] /= tol
-    c[:, 2] = phi + k * L - phi[nxt]
+        gx[-1], gy[-1] = bx[-1] - end[0], by[-1] - end[1]
+    c = np.empty((m, 3))
+    c[:, 0], c[:, 1] = gx / tol, gy / tol
+    c[:, 2] = phi + k * L - ahead[:, 2]
     c[-1, 2] -= 2 * np.pi * turns
     joined = m if closed else m - 1
     vals = np.empty((14, m))
@@ -134,6 +138,8 @@ def _joints(z, closed, end, turns, tol):
     vals[:8] /= tol
     vals[8], vals[9], vals[10] = 1.0, L, k * L
     vals[11:13], vals[13] = -1 / tol, -1.0
+    if closed:  # every joint meets the next start: all kept, in order
+        return c.reshape(-1), vals.reshape(-1)
     return c.reshape(-1)[:shape[0]], np.concatenate([vals[:11].ravel(), vals[11:, :joined].ravel()])[keep]
 
 
@@ -187,7 +193,10 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free):
             return z
         step = -sol[:len(idx)]
     else:
-        Gf = _dense_g(G, m, closed)[:, idx]
+        plan = _dense_plan(m, closed, free)
+        Gt = np.zeros((len(idx), plan["shape"][0] - len(idx)))
+        Gt.flat[plan["gt_at_t"]] = G[plan["gsel"]]
+        Gf = Gt.T  # the joints' Jacobian's free columns (Fortran order, as a column selection makes it)
         y, info = lapack.dgesv(Gf @ Gf.T, c)[2:]
         if info:
             return z
@@ -206,20 +215,25 @@ def _kkt(H, mu, G, idx, rhs, m, closed, free):
         if sol is not None:
             return sol
     plan = _dense_plan(m, closed, free)
-    K = np.zeros(plan["shape"])
-    K.flat[plan["h_at"]] = H.reshape(-1)[plan["hsel"]]
-    K.flat[plan["diag"]] += mu * np.maximum(_diagonal(H)[idx], 1e-12)
-    g = G[plan["gsel"]]
-    K.flat[plan["gt_at"]], K.flat[plan["g_at"]] = g, g
-    sol, info = lapack.dgesv(K, rhs)[2:]
-    return np.linalg.lstsq(K, rhs, rcond=None)[0] if info else sol
+
+    def system():  # in Fortran order, as LAPACK takes it (no copy)
+        Kt = np.zeros(plan["shape"])
+        Kt.flat[plan["h_at_t"]] = H.reshape(-1)[plan["hsel"]]
+        Kt.flat[plan["diag"]] += mu * np.maximum(_diagonal(H)[idx], 1e-12)
+        g = G[plan["gsel"]]
+        Kt.flat[plan["g_at"]], Kt.flat[plan["gt_at"]] = g, g
+        return Kt.T
+
+    sol, info = lapack.dgesv(system(), rhs, overwrite_a=1)[2:]
+    return np.linalg.lstsq(system(), rhs, rcond=None)[0] if info else sol
 
 
 @functools.lru_cache(maxsize=64)
 def _dense_plan(m, closed, free):
     """Where ``_kkt``'s dense system [[Hf, Gf^T], [Gf, 0]] (free variables first, then
     the joints) takes the entries of the (m, 4, 4) blocks of J^T J and of the joints'
-    Jacobian, for chains of m segments with the free variables ``free`` (bytes)."""
+    Jacobian, for chains of m segments with the free variables ``free`` (bytes);
+    ``h_at_t``: in its transpose, ``gt_at_t``: in Gf^T alone."""
     idx = np.flatnonzero(np.frombuffer(free, dtype=bool))
     nf = len(idx)
     at = np.full(VARS * m, -1)
@@ -231,9 +245,10 @@ def _dense_plan(m, closed, free):
     gr, gc = np.divmod(flat, shape[1])
     gk = at[gc] >= 0
     size = nf + shape[0]
-    return dict(shape=(size, size), hsel=np.flatnonzero(hk), h_at=hr[hk] * size + hc[hk],
+    return dict(shape=(size, size), hsel=np.flatnonzero(hk),
                 diag=np.arange(nf) * (size + 1), gsel=np.flatnonzero(gk),
-                gt_at=at[gc[gk]] * size + nf + gr[gk], g_at=(nf + gr[gk]) * size + at[gc[gk]])
+                h_at_t=hc[hk] * size + hr[hk], gt_at=at[gc[gk]] * size + nf + gr[gk],
+                g_at=(nf + gr[gk]) * size + at[gc[gk]], gt_at_t=at[gc[gk]] * shape[0] + gr[gk])
 
 
 @functools.lru_cache(maxsize=64)

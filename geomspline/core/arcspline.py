@@ -17,6 +17,7 @@ from .turns import sign_changes
 from .validation import as_unit_vectors, shown
 
 _NEAR_DISKS = 8  # segments whose bounding disks are tried first for a point's closest point
+_ALL_PAIRS = 200_000  # up to this many (point, segment) pairs, every disk is tried against every point
 
 __all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL", "arc_spline_from_pieces"]
 
@@ -329,11 +330,18 @@ class ArcSpline:
         if q.ndim != 2 or q.shape[1] != 2:
             raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
         pi, sj = self._candidate_pairs(q)
-        d, u = self._pair_distance(q[pi], sj)
-        order = np.lexsort((sj, d, pi))  # per point, the candidate of least distance first (of ties the first)
-        first = np.ones(len(order), dtype=bool)
-        first[1:] = pi[order][1:] != pi[order][:-1]
-        best = order[first]
+        d, u = self._pair_distance(np.take(q, pi, axis=0), sj)
+        if len(self) * len(q) <= _ALL_PAIRS and len(d) and np.isfinite(d).all():
+            # the pairs by point, then segment: each point's least distance, of ties the first
+            start = np.flatnonzero(np.concatenate([[True], pi[1:] != pi[:-1]]))
+            run = np.repeat(np.arange(len(start)), np.diff(np.append(start, len(pi))))
+            hit = np.flatnonzero(d == np.minimum.reduceat(d, start)[run])
+            best = hit[np.concatenate([[True], run[hit[1:]] != run[hit[:-1]]])]
+        else:
+            order = np.lexsort((sj, d, pi))  # per point, the candidate of least distance first (of ties the first)
+            first = np.ones(len(order), dtype=bool)
+            first[1:] = pi[order][1:] != pi[order][:-1]
+            best = order[first]
         return d[best], sj[best], self.breaks[sj[best]] + u[best]
 
     def distance_to(self, points):
@@ -353,9 +361,9 @@ class ArcSpline:
         nearest disk centre (a point of the spline)."""
         mid, half = self._bounding_disks
         m = len(self)
-        if m * len(q) <= 200_000:  # small: every disk against every point
-            D = np.hypot(q[:, None, 0] - mid[None, :, 0], q[:, None, 1] - mid[None, :, 1])
-            return np.nonzero(D - half <= D.min(axis=1)[:, None])
+        if m * len(q) <= _ALL_PAIRS:  # small: every disk against every point (pairs in order)
+            D = np.hypot(q[None, :, 0] - mid[:, None, 0], q[None, :, 1] - mid[:, None, 1])  # (m, q): fast minima
+            return np.divmod(np.flatnonzero((D - half[:, None] <= np.minimum.reduce(D)).T), m)
         # the disks of the nearest few centres; for the points that a farther disk might
         # still serve, the disks within reach (a ball query)
         tree = cKDTree(mid)
@@ -377,8 +385,8 @@ class ArcSpline:
 
     def _pair_distance(self, q, j):
         """Distance from points q[i] to segment j[i], and the local arc length there."""
-        return point_arc(q, self.start_points[j], self.start_tangents[j], self.curvatures[j], self.lengths[j],
-                         self.end_points[j])
+        a, t, b = (np.take(x, j, axis=0) for x in (self.start_points, self.start_tangents, self.end_points))
+        return point_arc(q, a, t, self.curvatures[j], self.lengths[j], b)  # (take: faster than indexing rows)
 
     # -- the segment table every file and CAD back end draws -------------------------------
     def segments(self, *, line_tol=None, max_sweep=np.pi):
