@@ -12,7 +12,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from geomspline import ArcSpline, biarc_interpolate
-from geomspline.formats import gcode_program, svg_document, write, write_brep, write_dxf, write_step
+from geomspline.formats import gcode_program, svg_document, write, write_brep, write_dxf, write_points, write_step
 from geomspline.formats.gcode import gcode
 
 pytestmark = pytest.mark.extras  # needs ezdxf and OCP
@@ -491,6 +491,29 @@ def test_a_failed_write_leaves_the_target_untouched(tmp_path, ext, bad):
     assert target.read_text() != "previous contents\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]
     assert (target.stat().st_mode & 0o777) == 0o666 & ~_umask()
+
+
+@pytest.mark.parametrize("call", ["open", "close"])
+def test_a_ctrl_c_while_the_temporary_file_is_made_leaves_none(tmp_path, monkeypatch, call):
+    # the demo's Ctrl-C test once left a .part file: the interrupt landed after mkstemp made it,
+    # before the cleanup's try; here it lands just after the file is made (in os.close) or at once
+    from geomspline.formats import files
+
+    real = getattr(os, call)
+    made = []
+
+    def interrupted(*args, **kwargs):
+        out = real(*args, **kwargs)  # the file is made (and closed) ...
+        if call == "open":
+            os.close(out)
+        made.append(args[0])
+        raise KeyboardInterrupt  # ... and the Ctrl-C lands as the call returns
+
+    monkeypatch.setattr(files.os, call, interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_points(tmp_path / "p.csv", [[0.0, 0.0], [1.0, 2.0]])
+    monkeypatch.undo()
+    assert made and list(tmp_path.iterdir()) == []
 
 
 def _umask():

@@ -2,7 +2,7 @@
 takes, and the chord tolerance of points sampled from lines and arcs."""
 
 import os
-import tempfile
+import secrets
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -40,16 +40,15 @@ def as_splines(splines):
     return out
 
 
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+_NAME_TRIES = 100  # random temporary names tried before giving up (another writer holds each)
 
 
 @contextmanager
 def atomic_path(path):
     """Yield a temporary file name beside ``path`` (same extension); when the block ends
     without an error it replaces ``path``, else it is removed and ``path`` is untouched.
+    The name is chosen before the file is made, so a Ctrl-C landing anywhere, the file's
+    creation included, leaves no temporary file behind.
 
     Examples
     --------
@@ -64,14 +63,21 @@ def atomic_path(path):
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise FileNotFoundError(2, "No such directory", str(folder))
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".part{path.suffix}", dir=folder)
-    os.close(fd)
+    tmp = None
     try:
+        for _ in range(_NAME_TRIES):
+            tmp = os.path.join(folder, f".{path.stem}.{secrets.token_hex(4)}.part{path.suffix}")
+            try:  # the mode open() would give (0666 less the umask), not mkstemp's 0600
+                os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+                break
+            except FileExistsError:
+                tmp = None
+        else:
+            raise FileExistsError(17, "No free temporary name", os.fspath(path))
         yield tmp
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the mode open() would
         os.replace(tmp, path)
     finally:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
 
 
