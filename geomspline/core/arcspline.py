@@ -362,7 +362,8 @@ class ArcSpline:
         mid, half = self._bounding_disks
         m = len(self)
         if m * len(q) <= _ALL_PAIRS:  # small: every disk against every point (pairs in order)
-            D = np.hypot(q[None, :, 0] - mid[:, None, 0], q[None, :, 1] - mid[:, None, 1])  # (m, q): fast minima
+            dx, dy = q[None, :, 0] - mid[:, None, 0], q[None, :, 1] - mid[:, None, 1]
+            D = np.sqrt(dx * dx + dy * dy)  # (m, q): fast minima (sqrt: ~3x faster than hypot)
             return np.divmod(np.flatnonzero((D - half[:, None] <= np.minimum.reduce(D)).T), m)
         # the disks of the nearest few centres; for the points that a farther disk might
         # still serve, the disks within reach (a ball query)

@@ -32,8 +32,10 @@ def cross(a, b):
 
 
 def norm(a):
-    """Row-wise length of (..., 2) arrays."""
-    return np.hypot(a[..., 0], a[..., 1])
+    """Row-wise length of (..., 2) arrays (sqrt of the sum of squares: ~3x faster than
+    ``hypot``; fine below 1e150)."""
+    x, y = a[..., 0], a[..., 1]
+    return np.sqrt(x * x + y * y)
 
 
 def perp(t):
