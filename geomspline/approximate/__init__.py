@@ -20,7 +20,7 @@ import numpy as np
 from ..core._blas import blas_single_thread
 from ..core.arcspline import ArcSpline
 from ..biarc import biarc_interpolate
-from ..core.planar import arc_point, rotate
+from ..core.planar import arc_point, norm, rotate
 from ..core.turns import sign_changes, turn_signs
 from ..core.validation import as_points, non_negative, positive
 from .certificate import chain_deviation, deviation
@@ -368,7 +368,7 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
 def _greedy_estimate(q, tol, search_tol, limits, share=0.1):
     """Segments of the greedy chain along q, extrapolated from its first ``share`` of
     the length (the fit of a long piece has at least one per free run)."""
-    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q, axis=0).T))])
+    cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
     k = max(int(np.searchsorted(cum, share * cum[-1])), 2)
     try:
         rows = chain(q[:k + 1].copy(), 0, k, tol, search_tol, limits, strict=False)

@@ -16,7 +16,7 @@ the polyline exactly, not on samples.
 
 import numpy as np
 
-from ..core.planar import arc_point, point_arc
+from ..core.planar import arc_point, norm, point_arc
 from .kernels import arc_to_segment, segment_to_arc
 
 __all__ = ["chain_deviation", "deviation", "nearest_param", "point_at"]
@@ -69,7 +69,7 @@ def nearest_param(q, x, near, width=4):
     p = _rows(q, e)
     d = _rows(q, e + 1) - p
     f = np.clip(((x[:, None] - p) * d).sum(-1) / np.maximum((d * d).sum(-1), np.finfo(float).tiny), 0, 1)
-    dist = np.hypot(*(p + f[..., None] * d - x[:, None]).transpose(2, 0, 1))
+    dist = norm(p + f[..., None] * d - x[:, None])
     i = np.argmin(dist, axis=1)
     rows = np.arange(len(x))
     return e[rows, i] + f[rows, i]

@@ -16,7 +16,7 @@ import copy
 import numpy as np
 
 from ..core.arcspline import ArcSpline
-from ..core.planar import (arc_offsets, arc_point, circle_arc_length, circle_offset, dot, perp, rotate,
+from ..core.planar import (arc_offsets, arc_point, circle_arc_length, circle_offset, dot, norm, perp, rotate,
                            tangent_circle_curvature)
 from ..core.turns import sign_changes
 from .certificate import chain_deviation, deviation, nearest_param, point_at
@@ -241,7 +241,7 @@ def _assign(spline, q, wrap=False, closest=None):
     _, _, s = spline.closest(q) if closest is None else closest
     total, m = spline.total_length, len(spline)
     if spline.closed:  # the lap of s nearest to the share of the polyline's length
-        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q, axis=0).T))])
+        cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
         s = s + total * np.round(cum / cum[-1] - s / total)
     seg = np.clip(np.searchsorted(spline.breaks, s, side="right") - 1, 0, m if wrap else m - 1)
     seg = np.maximum.accumulate(seg)

@@ -147,7 +147,8 @@ def _fits(q, i, ends, tol, data, scatter=None):
     with np.errstate(divide="ignore", invalid="ignore"):
         cx, cy = -B / (2 * A), -C / (2 * A)
         r2 = cx * cx + cy * cy - D / A
-        err = np.abs(np.hypot(zx / s[e] - cx[e], zy / s[e] - cy[e]) - np.sqrt(r2)[e])
+        ex, ey = zx / s[e] - cx[e], zy / s[e] - cy[e]
+        err = np.abs(np.sqrt(ex * ex + ey * ey) - np.sqrt(r2)[e])
         circle_err = largest(err) * s
     return ok | ((np.abs(A) >= 1e-12) & (r2 > 0) & (circle_err <= tol))
 
