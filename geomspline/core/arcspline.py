@@ -362,9 +362,14 @@ class ArcSpline:
         mid, half = self._bounding_disks
         m = len(self)
         if m * len(q) <= _ALL_PAIRS:  # small: every disk against every point (pairs in order)
-            dx, dy = q[None, :, 0] - mid[:, None, 0], q[None, :, 1] - mid[:, None, 1]
-            D = np.sqrt(dx * dx + dy * dy)  # (m, q): fast minima (sqrt: ~3x faster than hypot)
-            return np.divmod(np.flatnonzero((D - half[:, None] <= np.minimum.reduce(D)).T), m)
+            D, dy = q[None, :, 0] - mid[:, None, 0], q[None, :, 1] - mid[:, None, 1]
+            D *= D
+            dy *= dy
+            D += dy
+            np.sqrt(D, out=D)  # (m, q): fast minima (sqrt of squares in place: ~3x faster than hypot)
+            least = np.minimum.reduce(D)
+            D -= half[:, None]
+            return np.divmod(np.flatnonzero((D <= least).T), m)
         # the disks of the nearest few centres; for the points that a farther disk might
         # still serve, the disks within reach (a ball query)
         tree = cKDTree(mid)
