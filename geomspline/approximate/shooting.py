@@ -24,8 +24,7 @@ _SERIES = 1e-3  # |k L| below which the arc's offsets are expanded in series
 _STEPS = 30  # Gauss-Newton iterations at most
 _FTOL = 1e-5  # relative decrease of the merit below which the fit has converged
 _GAP = 1e-13  # joint gap (extent 1) below which the constraints hold
-_BANDED = (12, 2)  # closed / open chains of more segments restore their joints by band matrices (faster)
-_BANDED_KKT = (8, 2)  # and solve their steps so (faster from 9 closed segments: 55 -> 38 us at 12)
+_BANDED = (12, 2)  # closed / open chains of more segments solve their systems as band matrices (faster)
 
 
 def _offsets(k, L):
@@ -211,7 +210,7 @@ def _kkt(H, mu, G, idx, rhs, m, closed, free):
     """The damped Gauss-Newton step with the linearised joints over the free variables
     ``idx``: the solution of [[Hf + mu diag(Hf), Gf^T], [Gf, 0]] x = rhs (``_banded_kkt``;
     short closed chains, or a singular band: dense LU)."""
-    if m > _BANDED_KKT[not closed]:
+    if m > _BANDED[not closed]:
         sol = _banded_kkt(H, mu, G, idx, rhs, m, closed, free)
         if sol is not None:
             return sol
