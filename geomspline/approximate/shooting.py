@@ -27,34 +27,28 @@ _GAP = 1e-13  # joint gap (extent 1) below which the constraints hold
 _BANDED = (12, 2)  # closed / open chains of more segments solve their systems as band matrices (faster)
 
 
-def _offsets(k, L):
-    """sin(z)/k, (1 - cos z)/k (z = kL) and their derivatives in k and in L."""
-    z = k * L
-    s, c = np.sin(z), np.cos(z)
+def _offsets(z, L):
+    """For arcs of length L turning z = kL: rows sin(z)/k and its derivatives in k and
+    in L (cos z), then (1 - cos z)/k and its derivatives (sin z): (6, m)."""
+    out = np.empty((6, len(z)))
+    c, s = np.cos(z, out=out[2]), np.sin(z, out=out[5])
     small = np.abs(z) < _SERIES
-    z2 = z * z
-    with np.errstate(divide="ignore", invalid="ignore"):
-        S, Q = s / z, (1 - c) / z
-        dS, dQ = (z * c - s) / z2, (z * s - 1 + c) / z2
-    if np.count_nonzero(small):
+    some = bool(small.any())
+    zs = np.where(small, 1.0, z) if some else z  # no division by 0 (the series' there)
+    z2 = zs * zs
+    S, Q = s / zs, (1 - c) / zs
+    dS, dQ = (zs * c - s) / z2, (zs * s - 1 + c) / z2
+    if some:
         w = z[small]
         w2 = w * w
         S[small], Q[small] = 1 - w2 / 6, w / 2 - w * w2 / 24
         dS[small], dQ[small] = -w / 3 + w * w2 / 30, 0.5 - w2 / 8
     L2 = L * L
-    return L * S, L * Q, L2 * dS, L2 * dQ, c, s
-
-
-def _ends(a, phi, k, L):
-    """End points of the segments and their derivatives in phi, k and L, as x and y
-    columns ((m,) each)."""
-    tx, ty = np.cos(phi), np.sin(phi)
-    A, C, Ak, Ck, cz, sz = _offsets(k, L)
-    end = (a[:, 0] + tx * A - ty * C, a[:, 1] + ty * A + tx * C)
-    d_phi = (-ty * A - tx * C, tx * A - ty * C)
-    d_k = (tx * Ak - ty * Ck, ty * Ak + tx * Ck)
-    d_L = (tx * cz - ty * sz, ty * cz + tx * sz)
-    return end, d_phi, d_k, d_L
+    np.multiply(L, S, out=out[0])
+    np.multiply(L2, dS, out=out[1])
+    np.multiply(L, Q, out=out[3])
+    np.multiply(L2, dQ, out=out[4])
+    return out
 
 
 def _points(z, pts, seg, tol, power):
@@ -72,21 +66,21 @@ def _points(z, pts, seg, tol, power):
     e = 1 + k * g
     D = np.sqrt(np.maximum(e, 1e-30))
     D1 = D + 1
-    f = g / (np.sqrt(np.maximum(e, 0.0)) + 1)  # as planar.circle_offset
+    f = g / D1  # as planar.circle_offset (but within 1e-15 of a circle's centre)
     fg = (D1 - g * k / (2 * D)) / (D1 * D1)
     fu, fv = fg * 2 * k * u, fg * (2 * k * v - 2)
-    grad = np.empty((len(u), 4))
-    grad[:, 0] = fv * ty - fu * tx
-    grad[:, 1] = -(fu * ty + fv * tx)
-    grad[:, 2] = fu * v - fv * u
-    grad[:, 3] = fg * uv - g * g / (2 * D * D1 * D1)
+    grad = np.empty((4, len(u)))  # by variable, contiguous; returned transposed
+    grad[0] = fv * ty - fu * tx
+    grad[1] = -(fu * ty + fv * tx)
+    grad[2] = fu * v - fv * u
+    grad[3] = fg * uv - g * g / (2 * D * D1 * D1)
     r = f / tol
     grad /= tol
     if power != 1:
         w = power * np.abs(r) ** (power - 1)
-        grad *= w[:, None]
+        grad *= w
         r = r * w / power
-    return r, grad
+    return r, grad.T
 
 
 def residuals(z, pts, seg, tol):
@@ -122,21 +116,41 @@ def _joints(z, closed, end, turns, tol):
     m = len(z)
     flat, keep, nxt, shape = _joint_pattern(m, closed)
     phi, k, L = z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
-    (bx, by), b_phi, b_k, b_L = _ends(z, phi, k, L)
+    kL = k * L
+    O = _offsets(kL, L)
+    R, I = O[:3], O[3:]
+    tx, ty = np.cos(phi), np.sin(phi)
+    P, Q, U, V = tx * R, ty * I, ty * R, tx * I
+    X, Y = P - Q, U + V  # the end's offset and its derivatives in k and L, turned by phi
     ahead = z[nxt]
-    gx, gy = bx - ahead[:, 0], by - ahead[:, 1]
-    if not closed:
-        gx[-1], gy[-1] = bx[-1] - end[0], by[-1] - end[1]
     c = np.empty((m, 3))
-    c[:, 0], c[:, 1] = gx / tol, gy / tol
-    c[:, 2] = phi + k * L - ahead[:, 2]
+    gx, gy = c[:, 0], c[:, 1]
+    np.add(z[:, 0], P[0], out=gx)
+    gx -= Q[0]
+    np.add(z[:, 1], U[0], out=gy)
+    gy += V[0]
+    if closed:
+        gx -= ahead[:, 0]
+        gy -= ahead[:, 1]
+    else:
+        gx[:-1] -= ahead[:-1, 0]
+        gy[:-1] -= ahead[:-1, 1]
+        gx[-1] -= end[0]
+        gy[-1] -= end[1]
+    gx /= tol
+    gy /= tol
+    np.add(phi, kL, out=c[:, 2])
+    c[:, 2] -= ahead[:, 2]
     c[-1, 2] -= 2 * np.pi * turns
     joined = m if closed else m - 1
     vals = np.empty((14, m))
-    vals[0:2], vals[2:4], vals[4:6], vals[6:8] = 1.0, b_phi, b_k, b_L
-    vals[6:8] *= L
+    vals[0:2] = 1.0
+    np.negative(Y[0], out=vals[2])
+    vals[3], vals[4], vals[5] = X[0], X[1], Y[1]
+    np.multiply(X[2], L, out=vals[6])
+    np.multiply(Y[2], L, out=vals[7])
     vals[:8] /= tol
-    vals[8], vals[9], vals[10] = 1.0, L, k * L
+    vals[8], vals[9], vals[10] = 1.0, L, kL
     vals[11:13], vals[13] = -1 / tol, -1.0
     if closed:  # every joint meets the next start: all kept, in order
         return c.reshape(-1), vals.reshape(-1)
