@@ -130,8 +130,11 @@ def _fits(q, i, ends, tol, data, scatter=None):
     def largest(x):  # per run, the largest of x (>= 0) over its picked points, 0 if none
         return np.maximum.reduceat(np.where(picked, x, 0), first)
 
-    zx, zy = yx[c] - mean[e, 0], yy[c] - mean[e, 1]
-    ok = (largest(np.abs(zx * np.sin(angle)[e] - zy * np.cos(angle)[e])) <= tol) | (cnt <= 2)
+    def per(x):  # x of each run, at each of its points (take: faster than indexing)
+        return np.take(x, e)
+
+    zx, zy = np.take(yx, c) - per(mean[:, 0]), np.take(yy, c) - per(mean[:, 1])
+    ok = (largest(np.abs(zx * per(np.sin(angle)) - zy * per(np.cos(angle)))) <= tol) | (cnt <= 2)
     if ok.all():
         return ok
     s = np.maximum(largest(np.maximum(np.abs(zx), np.abs(zy))), np.finfo(float).tiny)
@@ -147,8 +150,9 @@ def _fits(q, i, ends, tol, data, scatter=None):
     with np.errstate(divide="ignore", invalid="ignore"):
         cx, cy = -B / (2 * A), -C / (2 * A)
         r2 = cx * cx + cy * cy - D / A
-        ex, ey = zx / s[e] - cx[e], zy / s[e] - cy[e]
-        err = np.abs(np.sqrt(ex * ex + ey * ey) - np.sqrt(r2)[e])
+        se = per(s)
+        ex, ey = zx / se - per(cx), zy / se - per(cy)
+        err = np.abs(np.sqrt(ex * ex + ey * ey) - per(np.sqrt(r2)))
         circle_err = largest(err) * s
     return ok | ((np.abs(A) >= 1e-12) & (r2 > 0) & (circle_err <= tol))
 
