@@ -20,8 +20,6 @@ window, the sharpest is kept.
 
 import numpy as np
 
-from ..core.planar import norm
-
 __all__ = ["detect_corners", "WINDOW"]
 
 WINDOW = 8.0  # arc length each side, in tolerances, over which the sides are fitted
@@ -48,9 +46,8 @@ def _side_tangents(q, i, lo, hi, tol):
     det = mxx * myy - mxy * mxy
     with np.errstate(divide="ignore", invalid="ignore"):
         w = 0.5 * np.stack([myy * bx - mxy * by, mxx * by - mxy * bx], axis=1) / det[:, None]
-        r = norm(w)
-        ex, ey = dx - w[:, None, 0], dy - w[:, None, 1]
-        circle_err = np.abs(np.sqrt(ex * ex + ey * ey) - r[:, None]).max(axis=1)
+        r = np.hypot(w[:, 0], w[:, 1])
+        circle_err = np.abs(np.hypot(dx - w[:, None, 0], dy - w[:, None, 1]) - r[:, None]).max(axis=1)
         circle = np.stack([-w[:, 1], w[:, 0]], axis=1) / r[:, None]
     # the circle only where the line does not fit and it turns less than a radian a side
     use = np.isfinite(circle_err) & (line_err > FIT * tol) & (circle_err < 0.5 * line_err) & (r >= WINDOW * tol)
@@ -65,12 +62,12 @@ def _arc_length(q, tol):
     """Arc length along the points, read on chords about ``tol`` long where the points
     are denser than that: noise below tol zigzags a dense polyline and inflates its own
     length several times, not that of chords over many points."""
-    edge = norm(np.diff(q, axis=0))
+    edge = np.hypot(*np.diff(q, axis=0).T)
     stride = max(1, int(2 * tol / max(float(np.median(edge)), np.finfo(float).tiny)))
     if stride == 1:
         return np.concatenate([[0.0], np.cumsum(edge)])
     at = np.append(np.arange(0, len(q) - 1, stride), len(q) - 1)
-    chord = np.concatenate([[0.0], np.cumsum(norm(np.diff(q[at], axis=0)))])
+    chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q[at], axis=0).T))])
     return np.interp(np.arange(len(q)), at, chord)
 
 
