@@ -233,7 +233,10 @@ def test_banded_kkt_solves_the_dense_system(closed):
     banded = S._banded_kkt(H, 1e-3, G, idx, rhs, m, closed, free.tobytes())
     dense_h = np.zeros((m, S.VARS, m, S.VARS))  # J^T J from its blocks (the solver keeps those only)
     dense_h[np.arange(m), :4, np.arange(m), :4] = H
-    H, G = dense_h.reshape(S.VARS * m, S.VARS * m), S._dense_g(G, m, closed)
+    flat, _, _, shape = S._joint_pattern(m, closed)  # the joints' Jacobian from its entries
+    dense_g = np.zeros(shape)
+    dense_g.flat[flat] = G
+    H, G = dense_h.reshape(S.VARS * m, S.VARS * m), dense_g
     nf = len(idx)
     K = np.zeros((nf + len(c), nf + len(c)))
     K[:nf, :nf] = H[np.ix_(idx, idx)] + np.diag(1e-3 * np.maximum(np.diag(H)[idx], 1e-12))

@@ -20,12 +20,12 @@ import numpy as np
 from ..core._blas import blas_single_thread
 from ..core.arcspline import ArcSpline
 from ..biarc import biarc_interpolate
-from ..core.planar import arc_point, norm, rotate
+from ..core.planar import arc_point, rotate, vertex_arc_lengths
 from ..core.turns import sign_changes, turn_signs
 from ..core.validation import as_points, non_negative, positive
 from .certificate import chain_deviation, deviation
 from .corners import detect_corners
-from .polish import LONG, MAX_FIT_SEGMENTS, Cornered, g1_fit
+from .polish import LONG, MAX_FIT_SEGMENTS, Cornered, g1_fit, sign_limit
 from .primitives import forced_changes, free_runs, sharpest_turn
 from .search import SEARCH_SHARE, Limits, NoChain, chain, refine, trial_junction
 
@@ -339,11 +339,11 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
             estimate = _greedy_estimate(q, tol, search_tol, limits)
         if bounds is None or (len(prims) > LONG and estimate < len(prims)):
             break  # (a long piece the greedy chain does in fewer segments than the runs)
-        allowed = min(sign_changes(np.sign([p.k for p in prims]), wrap), inflections)
+        allowed = sign_limit(prims, wrap, inflections)
         if allowed < inflections and forced is None:  # (where a corner may hide, the fit must find it)
             forced = forced_changes(q, tol, wrap) if sharpest_turn(q, tol) < _CALM else 0
         if allowed < inflections and forced > allowed:
-            continue  # every chain within tol turns more often than this fit may (``g1_fit``'s limit)
+            continue  # every chain within tol turns more often than this fit may
         try:
             rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections, split=share == 1)
         except Cornered as exc:  # a corner near there: where allowed, the driver adds it
@@ -368,7 +368,7 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
 def _greedy_estimate(q, tol, search_tol, limits, share=0.1):
     """Segments of the greedy chain along q, extrapolated from its first ``share`` of
     the length (the fit of a long piece has at least one per free run)."""
-    cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+    cum = vertex_arc_lengths(q)
     k = max(int(np.searchsorted(cum, share * cum[-1])), 2)
     try:
         rows = chain(q[:k + 1].copy(), 0, k, tol, search_tol, limits, strict=False)

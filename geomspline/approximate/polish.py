@@ -16,15 +16,15 @@ import copy
 import numpy as np
 
 from ..core.arcspline import ArcSpline
-from ..core.planar import (arc_offsets, arc_point, circle_arc_length, circle_offset, dot, norm, perp, rotate,
-                           tangent_circle_curvature)
+from ..core.planar import (arc_offsets, arc_point, circle_arc_length, circle_offset, dot, perp, rotate,
+                           tangent_circle_curvature, vertex_arc_lengths)
 from ..core.turns import sign_changes
 from .certificate import chain_deviation, deviation, nearest_param, point_at
 from . import shooting
 from .search import hermite_pairs
 from .shooting import VARS
 
-__all__ = ["Cornered", "g1_fit"]
+__all__ = ["Cornered", "g1_fit", "sign_limit"]
 
 _ROUNDS = 3
 _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near the largest)
@@ -241,7 +241,7 @@ def _assign(spline, q, wrap=False, closest=None):
     _, _, s = spline.closest(q) if closest is None else closest
     total, m = spline.total_length, len(spline)
     if spline.closed:  # the lap of s nearest to the share of the polyline's length
-        cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+        cum = vertex_arc_lengths(q)
         s = s + total * np.round(cum / cum[-1] - s / total)
     seg = np.clip(np.searchsorted(spline.breaks, s, side="right") - 1, 0, m if wrap else m - 1)
     seg = np.maximum.accumulate(seg)
@@ -264,8 +264,7 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
         return _circle(q, prims[0], tol, limits)
     if m > MAX_FIT_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
-    # no curvature sign change that the free fits or the polyline do not have
-    limit = min(_changes([p.k for p in prims], closed), inflections)
+    limit = sign_limit(prims, closed, inflections)
     rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=m // 2 + 1 if split else 0, changes=limit)
     if rows is None:
         return None
@@ -286,6 +285,12 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
         if straight is not None:
             rows = straight
     return rows if _changes([r[2] for r in rows], closed) <= limit else None
+
+
+def sign_limit(prims, closed, inflections):
+    """The curvature sign changes a fit of the runs ``prims`` may have: none that the free
+    fits or the polyline (its own ``inflections``) do not have."""
+    return min(_changes([p.k for p in prims], closed), inflections)
 
 
 def _changes(k, closed):

@@ -6,7 +6,7 @@ fits start the G1 fit of ``polish``.
 
 import numpy as np
 
-from ..core.planar import norm
+from ..core.planar import norm, vertex_arc_lengths
 
 __all__ = ["Primitive", "forced_changes", "free_runs"]
 
@@ -220,7 +220,7 @@ def forced_changes(q, tol, closed):
     n = len(q)
     if closed:  # two laps, each witness also shifted one lap on
         q = np.vstack([q[:-1], q])
-    cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+    cum = vertex_arc_lengths(q)
     b, h = [], []
     for span in _SPANS * tol:  # middles every 1/_STEPS of the half-width (every vertex where sparser)
         count = int(cum[-1] * _STEPS / span) + 1
@@ -265,7 +265,7 @@ def forced_changes(q, tol, closed):
 def sharpest_turn(q, tol, span=4.0):
     """Largest turn (radians) of the polyline q between its chords over ``span`` tol of
     arc length before and after a vertex (noise below tol tilts such chords little)."""
-    cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+    cum = vertex_arc_lengths(q)
     a = np.searchsorted(cum, cum - span * tol, side="right") - 1
     c = np.searchsorted(cum, cum + span * tol, side="left")
     inner = (a >= 0) & (c < len(q))

@@ -20,7 +20,8 @@ one of the last two junctions back to the start.
 
 import numpy as np
 
-from ..core.planar import arc_point, circle_arc_length, dot, norm, perp, rotate, tangent_circle_curvature
+from ..core.planar import (arc_point, circle_arc_length, dot, norm, perp, rotate, tangent_circle_curvature,
+                           vertex_arc_lengths)
 from ..core.turns import turn_signs
 from .certificate import deviation
 
@@ -190,7 +191,7 @@ class _Track:
     inflections)."""
 
     def __init__(self, q, strict=True):
-        self.cum = np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+        self.cum = vertex_arc_lengths(q)
         s = np.zeros(len(q), dtype=np.int8)
         s[1:-1] = turn_signs(q, False)[1:-1]
         turns = np.flatnonzero(s)

@@ -110,7 +110,7 @@ _OWN = ((0, 0), (1, 1), (0, 2), (1, 2), (0, 3), (1, 3), (0, 4), (1, 4), (2, 2), 
 
 def _joints(z, closed, end, turns, tol):
     """Joint constraints (positions in tolerances, headings) and their Jacobian's
-    entries (``_joint_pattern``'s places; ``_dense_g`` makes the matrix): per segment,
+    entries (at ``_joint_pattern``'s places of the dense matrix): per segment,
     its end minus the next start (an open chain's last: minus its end point) and its
     end heading minus the next (a closed lap's last: less its turns)."""
     m = len(z)
@@ -155,14 +155,6 @@ def _joints(z, closed, end, turns, tol):
     if closed:  # every joint meets the next start: all kept, in order
         return c.reshape(-1), vals.reshape(-1)
     return c.reshape(-1)[:shape[0]], np.concatenate([vals[:11].ravel(), vals[11:, :joined].ravel()])[keep]
-
-
-def _dense_g(G, m, closed):
-    """The joints' Jacobian (3m or 3m - 1, VARS m) from its entries ``G``."""
-    flat, _, _, shape = _joint_pattern(m, closed)
-    out = np.zeros(shape)
-    out.flat[flat] = G
-    return out
 
 
 def _spans(seg, m):

@@ -329,9 +329,9 @@ class ArcSpline:
         q = np.asarray(points, dtype=float)
         if q.ndim != 2 or q.shape[1] != 2:
             raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
-        pi, sj = self._candidate_pairs(q)
+        pi, sj, by_point = self._candidate_pairs(q)
         d, u = self._pair_distance(np.take(q, pi, axis=0), sj)
-        if len(self) * len(q) <= _ALL_PAIRS and len(d) and np.isfinite(d).all():
+        if by_point and len(d) and np.isfinite(d).all():
             # the pairs by point, then segment: each point's least distance, of ties the first
             start = np.flatnonzero(np.concatenate([[True], pi[1:] != pi[:-1]]))
             run = np.repeat(np.arange(len(start)), np.diff(np.append(start, len(pi))))
@@ -358,7 +358,8 @@ class ArcSpline:
     def _candidate_pairs(self, q):
         """(point, segment) pairs that can hold the closest point, by bounding disks: a
         segment is a candidate unless its disk lies farther from the point than the
-        nearest disk centre (a point of the spline)."""
+        nearest disk centre (a point of the spline).  Returns (points, segments, whether
+        the pairs come by point, then segment)."""
         mid, half = self._bounding_disks
         m = len(self)
         if m * len(q) <= _ALL_PAIRS:  # small: every disk against every point (pairs in order)
@@ -369,7 +370,7 @@ class ArcSpline:
             np.sqrt(D, out=D)  # (m, q): fast minima (sqrt of squares in place: ~3x faster than hypot)
             least = np.minimum.reduce(D)
             D -= half[:, None]
-            return np.divmod(np.flatnonzero((D <= least).T), m)
+            return (*np.divmod(np.flatnonzero((D <= least).T), m), True)
         # the disks of the nearest few centres; for the points that a farther disk might
         # still serve, the disks within reach (a ball query)
         tree = cKDTree(mid)
@@ -387,7 +388,7 @@ class ArcSpline:
             fs = np.fromiter((j for c in lists for j in c), dtype=np.intp, count=int(counts.sum()))
             keep = np.hypot(*(q[fp] - mid[fs]).T) - half[fs] <= upper[fp]
             pi, sj = np.concatenate([pi, fp[keep]]), np.concatenate([sj, fs[keep]])
-        return pi, sj
+        return pi, sj, False
 
     def _pair_distance(self, q, j):
         """Distance from points q[i] to segment j[i], and the local arc length there."""

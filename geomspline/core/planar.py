@@ -69,6 +69,11 @@ def unit_chords(p, closed):
     return d / length[:, None], length
 
 
+def vertex_arc_lengths(q):
+    """Arc length of the polyline ``q`` (n, 2) at each of its vertices, 0 at the first."""
+    return np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
+
+
 def arc_offsets(k, s):
     """Local coordinates (along ``t``, along ``perp(t)``) after arc length ``s`` on
     curvature ``k``: ``sin(ks)/k`` and ``(1 - cos(ks))/k``, written with ``sinc``."""
