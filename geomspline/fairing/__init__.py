@@ -42,7 +42,7 @@ from ..inflections import fixed_indices, remove_redundant
 from ..core.turns import crossing_chords, sign_changes, turn_signs, uncross
 from ..core.validation import as_points, non_negative, positive
 from .floor import FLOOR_POINTS, quiet_fit, sign_projection, smoothest_within, smoothing_floor, unspiked
-from .model import Problem
+from .model import END_SHARE, Problem
 from .noise import estimated_noise, local_weights, noise_level
 from .optimiser import CONVERGED, converge
 from .plain import iterate
@@ -122,9 +122,8 @@ def _default_schedule(problem, p, sigma, limit, progress):
         if other is None:
             continue
         if key is None:
-            key = (count, curvature_tv(discrete_curvature(p, closed=closed), closed))
-        o_key = (sign_changes(turn_signs(other, closed), closed),
-                 margin * curvature_tv(discrete_curvature(other, closed=closed), closed))
+            key = (count, _tv_of(p, closed, movable))
+        o_key = (sign_changes(turn_signs(other, closed), closed), margin * _tv_of(other, closed, movable))
         if o_key < key:  # fewer inflections, or as many and a far smaller curvature TV
             p, count, key, method = other, o_key[0], (o_key[0], o_key[1] / margin), "splprep"
     smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable)
@@ -132,6 +131,19 @@ def _default_schedule(problem, p, sigma, limit, progress):
         p, method = smoother, "splprep"
     return p, count, history, method
 
+
+def _tv_of(p, closed, movable):
+    """The curvature TV by which the floor and the steps are compared: on an open curve, less
+    the net rise over the first and last ``END_SHARE`` of the points at a free end.  There
+    the floor flattens a dense leading edge most, and a monotone rise to a peak is what a
+    correct nose has; what is left counts the spikes and kinks (a fixed end's rise is the
+    kink its noisy fixed point forces, and counts in full)."""
+    k = discrete_curvature(p, closed=closed)
+    tv = curvature_tv(k, closed)
+    if closed:
+        return tv
+    end = max(1, int(END_SHARE * len(k)))
+    return tv - movable[0] * abs(k[end] - k[0]) - movable[-1] * abs(k[-1] - k[-1 - end])
 
 
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
