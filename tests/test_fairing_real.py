@@ -59,6 +59,23 @@ def test_airfoil_ends_keep_phi_slope(ends):
             worst = max(worst, score(q, fair_points(q, 3e-3, **kw), k, False)[1])
     assert worst < 10, worst
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("seed, surface", [(2, "e387 lower"), (4, "e387 lower"), (4, "naca0012 lower"),
+                                           (7, "sd7037 lower")])
+def test_a_rising_nose_at_a_free_end_is_not_taken_for_a_spike(seed, surface):
+    """Free ends, noise 0.1 % of the chord, tol = 3 x noise: the steps' leading edge, a
+    monotone rise of curvature to the end, stands against the floor (``_tv_of``), its
+    curvature error below 0.9 x splprep's and TV(k) within 1.15 x the true (measured
+    0.39-0.86x, TV 0.24-0.61; with the rise counted in the TV the flat floor was kept:
+    1.00-1.02x, TV 0.05-0.14)."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    (p, k), = [(p, k) for name, p, k, _ in surfaces_of(files) if name == f"airfoil {surface}"]
+    q = _noisy(p, 1e-3, False, seed)
+    res = fair_points(q, 3e-3)
+    ratio, tv, _ = score(q, res, k, False)
+    assert res.method == "steps" and ratio < 0.9 and tv <= 1.15, (res.method, ratio, tv)
+
+
 def test_airfoil_noise_read_not_far_below_the_noise_drawn():
     """``noise_level`` on the surfaces of tests/data/airfoils (30-157 points, cosine
     spacing, noise 0.1 % of the chord), seeds 0-4: never below 0.6 x the rms of the offsets

@@ -314,6 +314,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     curvature error on the benchmark family up to 3.6x.  On an open curve the margin is
     a quarter: the floor flattens a dense end's peak (a leading edge) most, and at half
     it was kept on the airfoil census (issue 28) where the steps' curvature error was lower.
+    For the same reason an open curve's TV is compared less its net rise over the first
+    and last 10 % of the points at a free end (``_tv_of``): a monotone rise to a nose is
+    no spike, and counted it made the flat floor win (airfoil census: free / tangent ends
+    68 / 67 % -> 73 / 71 % below splprep's error).
 
     Examples
     --------
