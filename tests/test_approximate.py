@@ -357,6 +357,20 @@ def test_radius_and_length_limits_are_respected(limits):
     assert free.radii.min() >= 0.5
 
 
+@pytest.mark.parametrize("min_length", [0.5, 0.7])
+def test_long_minimum_lengths_give_a_chain_or_a_refusal(min_length):
+    # the fit holds variables at their bounds up to four times a step; the last time it
+    # crashed (its mask no longer that of the step's variables)
+    p = ellipse(1500)[0]
+    try:
+        s = approximate_arcs(p, ELLIPSE_TOL, closed=True, min_length=min_length)
+    except ValueError as exc:
+        assert "no G1 arc spline" in str(exc)
+    else:
+        assert (s.lengths >= min_length).all()
+        assert_valid(s, p, ELLIPSE_TOL, True)
+
+
 def test_limits_that_cannot_be_met_raise():
     p = ellipse(1500)[0]
     with pytest.raises(ValueError, match="no G1 arc spline"):

@@ -36,6 +36,8 @@ MAX_FIT_SEGMENTS = 96  # larger pieces are left to the greedy chain
 LONG = 24  # a chain of more segments is cut wherever its fit is outside tol at once
 _TINY = 1e3  # |k| tol above which an arc (radius below tol / 1000) is refused
 _VANISHED = 1e-12  # a fitted segment this short (extent 1) was not needed: it is dropped
+_INSIDE = 1e-9  # relative margin of the fit's bounds inside the limits: the chain rebuilt from
+# its states (the closing Hermite pair, the joints met to ~1e-13) moves a bound's value by rounding
 
 
 def _junction(p, r, x):
@@ -111,8 +113,8 @@ class _Model:
 
     def variables(self, limits):
         """Free variables (m, VARS) and their bounds: curvatures keep the sign of their
-        run's fit within the radius limits, lengths at least the shortest allowed; an
-        open piece starts on its first point; lines have k = 0."""
+        run's fit within the radius limits, lengths at least the shortest allowed (both
+        ``_INSIDE`` them); an open piece starts on its first point; lines have k = 0."""
         m = self.m
         free = np.ones((m, VARS), dtype=bool)
         free[:, 3] = ~self.line
@@ -121,10 +123,11 @@ class _Model:
         lo, hi = np.full((m, VARS), -np.inf), np.full((m, VARS), np.inf)
         if limits.active:
             pos, neg = self.k0 > 0, self.k0 < 0
-            lo[:, 3] = np.where(pos, max(limits.kmin, 0.0), -limits.kmax)
-            hi[:, 3] = np.where(neg, -limits.kmin, limits.kmax)
+            kmin, kmax = limits.kmin * (1 + _INSIDE), limits.kmax * (1 - _INSIDE)
+            lo[:, 3] = np.where(pos, kmin, -kmax)
+            hi[:, 3] = np.where(neg, -kmin, kmax)
             if limits.min_length > 0:
-                lo[:, 4] = np.log(limits.min_length)
+                lo[:, 4] = np.log(limits.min_length) + _INSIDE
         return free, lo, hi
 
     def freed(self, z, s):

@@ -355,15 +355,15 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
     for _ in range(_STEPS):
         fv = free.copy()
         flat = z.ravel()
-        for _ in range(4):  # variables at a bound the step pushes against are held there
+        for held in range(4):  # variables at a bound the step pushes against are held there
             idx = np.flatnonzero(fv)
             nf = len(idx)
             sol = _kkt(H, mu, G, idx, -np.concatenate([g[idx], c]), m, closed, fv.tobytes())
             step = np.zeros(VARS * m)
             step[idx] = sol[:nf]
             pushed = ((flat <= lo) & (step < 0)) | ((flat >= hi) & (step > 0))
-            if not (pushed & fv).any():
-                break
+            if held == 3 or not (pushed & fv).any():
+                break  # (the last step's push is clipped; fv stays the mask of idx)
             fv &= ~pushed
         nu = max(nu, 2 * float(np.abs(sol[nf:]).max(initial=0.0)))
         merit = 0.5 * r @ r + nu * np.abs(c).sum()
