@@ -24,7 +24,8 @@ _SERIES = 1e-3  # |k L| below which the arc's offsets are expanded in series
 _STEPS = 30  # Gauss-Newton iterations at most
 _FTOL = 1e-5  # relative decrease of the merit below which the fit has converged
 _GAP = 1e-13  # joint gap (extent 1) below which the constraints hold
-_BANDED = (12, 2)  # closed / open chains of more segments solve their systems as band matrices (faster)
+_BANDED_KKT = (8, 2)  # closed / open chains of more segments solve their steps as band matrices (faster)
+_BANDED = (12, 2)  # ... and restore their joints so (the dense least change is faster up to here)
 
 
 def _offsets(z, L):
@@ -216,7 +217,7 @@ def _kkt(H, mu, G, idx, rhs, m, closed, free):
     """The damped Gauss-Newton step with the linearised joints over the free variables
     ``idx``: the solution of [[Hf + mu diag(Hf), Gf^T], [Gf, 0]] x = rhs (``_banded_kkt``;
     short closed chains, or a singular band: dense LU)."""
-    if m > _BANDED[not closed]:
+    if m > _BANDED_KKT[not closed]:
         sol = _banded_kkt(H, mu, G, idx, rhs, m, closed, free)
         if sol is not None:
             return sol
