@@ -188,10 +188,10 @@ def _diagonal(blocks):
     return d.ravel()
 
 
-def _restore(z, idx, lo, hi, closed, end, turns, tol, free):
+def _restore(z, idx, lo, hi, closed, end, turns, tol, free, bounded=True):
     """z (flat) moved back onto the joints to first order (the least change of the free
-    variables ``idx``): the second-order correction that keeps the merit from refusing
-    good steps."""
+    variables ``idx``, clipped to [lo, hi] when ``bounded``): the second-order correction
+    that keeps the merit from refusing good steps."""
     m = len(z) // VARS
     c, G = _joints(z.reshape(-1, VARS), closed, end, turns, tol)
     if m > _BANDED[not closed]:  # the least change: [[I, G^T], [G, 0]] (dz, y) = (0, -c)
@@ -210,7 +210,7 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free):
         step = Gf.T @ y
     z = z.copy()
     z[idx] -= step
-    return np.clip(z, lo, hi)
+    return np.clip(z, lo, hi, out=z) if bounded else z
 
 
 def _kkt(H, mu, G, idx, rhs, m, closed, free):
@@ -344,14 +344,16 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
     mu = 1e-6
     nu = 10.0
 
-    def evaluate(z):
-        with np.errstate(all="ignore"):  # a wild trial step is refused by its merit
-            r, grad = _points(z, pts, seg, tol, power)
-            c, G = _joints(z, closed, end, turns, tol)
-            merit = 0.5 * r @ r + nu * np.abs(c).sum()
+    bounded = bool(np.isfinite(lo[free]).any() or np.isfinite(hi[free]).any())
+
+    def evaluate(z):  # (under errstate "ignore": a wild trial step is refused by its merit)
+        r, grad = _points(z, pts, seg, tol, power)
+        c, G = _joints(z, closed, end, turns, tol)
+        merit = 0.5 * r @ r + nu * np.abs(c).sum()
         return r, grad, c, G, merit if np.isfinite(merit) else np.inf
 
-    r, grad, c, G, merit = evaluate(z)
+    with np.errstate(all="ignore"):
+        r, grad, c, G, merit = evaluate(z)
     H, g = _normal(grad, r, seg, m, spans)
     for _ in range(_STEPS):
         fv = free.copy()
@@ -362,6 +364,8 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
             sol = _kkt(H, mu, G, idx, -np.concatenate([g[idx], c]), m, closed, fv.tobytes())
             step = np.zeros(VARS * m)
             step[idx] = sol[:nf]
+            if not bounded:
+                break
             pushed = ((flat <= lo) & (step < 0)) | ((flat >= hi) & (step > 0))
             if held == 3 or not (pushed & fv).any():
                 break  # (the last step's push is clipped; fv stays the mask of idx)
@@ -369,8 +373,11 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
         nu = max(nu, 2 * float(np.abs(sol[nf:]).max(initial=0.0)))
         merit = 0.5 * r @ r + nu * np.abs(c).sum()
         with np.errstate(all="ignore"):
-            trial = _restore(np.clip(flat + step, lo, hi), idx, lo, hi, closed, end, turns, tol, fv.tobytes()).reshape(m, VARS)
-        r1, grad1, c1, G1, merit1 = evaluate(trial)
+            trial = flat + step
+            if bounded:
+                np.clip(trial, lo, hi, out=trial)
+            trial = _restore(trial, idx, lo, hi, closed, end, turns, tol, fv.tobytes(), bounded).reshape(m, VARS)
+            r1, grad1, c1, G1, merit1 = evaluate(trial)
         if merit1 <= merit:
             done = merit - merit1 <= _FTOL * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
             z, r, grad, c, G = trial, r1, grad1, c1, G1
