@@ -51,9 +51,10 @@ def _offsets(z, L):
     return out
 
 
-def _points(z, pts, seg, tol, power):
+def _points(z, pts, seg, tol, power, lazy=False):
     """Residuals (signed distances in tolerances, to ``power``) of the points and their
-    derivatives in (ax, ay, phi, k) of their segments: (N,), (N, 4)."""
+    derivatives in (ax, ay, phi, k) of their segments: (N,), (N, 4) (``lazy``: a function
+    giving them, for a trial step that may be refused)."""
     per = np.empty((5, len(z)))  # ax, ay, k, cos phi, sin phi of each segment (one sine and cosine each)
     per[0], per[1], per[2] = z[:, 0], z[:, 1], z[:, 3]
     per[3], per[4] = np.cos(z[:, 2]), np.sin(z[:, 2])
@@ -67,20 +68,25 @@ def _points(z, pts, seg, tol, power):
     D = np.sqrt(np.maximum(e, 1e-30))
     D1 = D + 1
     f = g / D1  # as planar.circle_offset (but within 1e-15 of a circle's centre)
-    fg = (D1 - g * k / (2 * D)) / (D1 * D1)
-    fu, fv = fg * 2 * k * u, fg * (2 * k * v - 2)
-    grad = np.empty((4, len(u)))  # by variable, contiguous; returned transposed
-    grad[0] = fv * ty - fu * tx
-    grad[1] = -(fu * ty + fv * tx)
-    grad[2] = fu * v - fv * u
-    grad[3] = fg * uv - g * g / (2 * D * D1 * D1)
     r = f / tol
-    grad /= tol
     if power != 1:
         w = power * np.abs(r) ** (power - 1)
-        grad *= w
         r = r * w / power
-    return r, grad.T
+
+    def gradient():
+        fg = (D1 - g * k / (2 * D)) / (D1 * D1)
+        fu, fv = fg * 2 * k * u, fg * (2 * k * v - 2)
+        grad = np.empty((4, len(u)))  # by variable, contiguous; returned transposed
+        grad[0] = fv * ty - fu * tx
+        grad[1] = -(fu * ty + fv * tx)
+        grad[2] = fu * v - fv * u
+        grad[3] = fg * uv - g * g / (2 * D * D1 * D1)
+        grad /= tol
+        if power != 1:
+            grad *= w
+        return grad.T
+
+    return r, (gradient if lazy else gradient())
 
 
 def residuals(z, pts, seg, tol):
@@ -108,11 +114,12 @@ def _joint_pattern(m, closed):
 _OWN = ((0, 0), (1, 1), (0, 2), (1, 2), (0, 3), (1, 3), (0, 4), (1, 4), (2, 2), (2, 3), (2, 4))
 
 
-def _joints(z, closed, end, turns, tol):
+def _joints(z, closed, end, turns, tol, lazy=False):
     """Joint constraints (positions in tolerances, headings) and their Jacobian's
-    entries (at ``_joint_pattern``'s places of the dense matrix): per segment,
-    its end minus the next start (an open chain's last: minus its end point) and its
-    end heading minus the next (a closed lap's last: less its turns)."""
+    entries (at ``_joint_pattern``'s places of the dense matrix; ``lazy``: a function
+    giving them): per segment, its end minus the next start (an open chain's last:
+    minus its end point) and its end heading minus the next (a closed lap's last:
+    less its turns)."""
     m = len(z)
     flat, keep, nxt, shape = _joint_pattern(m, closed)
     phi, k, L = z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
@@ -121,7 +128,6 @@ def _joints(z, closed, end, turns, tol):
     R, I = O[:3], O[3:]
     tx, ty = np.cos(phi), np.sin(phi)
     P, Q, U, V = tx * R, ty * I, ty * R, tx * I
-    X, Y = P - Q, U + V  # the end's offset and its derivatives in k and L, turned by phi
     ahead = z[nxt]
     c = np.empty((m, 3))
     gx, gy = c[:, 0], c[:, 1]
@@ -142,19 +148,23 @@ def _joints(z, closed, end, turns, tol):
     np.add(phi, kL, out=c[:, 2])
     c[:, 2] -= ahead[:, 2]
     c[-1, 2] -= 2 * np.pi * turns
-    joined = m if closed else m - 1
-    vals = np.empty((14, m))
-    vals[0:2] = 1.0
-    np.negative(Y[0], out=vals[2])
-    vals[3], vals[4], vals[5] = X[0], X[1], Y[1]
-    np.multiply(X[2], L, out=vals[6])
-    np.multiply(Y[2], L, out=vals[7])
-    vals[:8] /= tol
-    vals[8], vals[9], vals[10] = 1.0, L, kL
-    vals[11:13], vals[13] = -1 / tol, -1.0
-    if closed:  # every joint meets the next start: all kept, in order
-        return c.reshape(-1), vals.reshape(-1)
-    return c.reshape(-1)[:shape[0]], np.concatenate([vals[:11].ravel(), vals[11:, :joined].ravel()])[keep]
+
+    def jacobian():
+        X, Y = P - Q, U + V  # the end's offset and its derivatives in k and L, turned by phi
+        vals = np.empty((14, m))
+        vals[0:2] = 1.0
+        np.negative(Y[0], out=vals[2])
+        vals[3], vals[4], vals[5] = X[0], X[1], Y[1]
+        np.multiply(X[2], L, out=vals[6])
+        np.multiply(Y[2], L, out=vals[7])
+        vals[:8] /= tol
+        vals[8], vals[9], vals[10] = 1.0, L, kL
+        vals[11:13], vals[13] = -1 / tol, -1.0
+        if closed:  # every joint meets the next start: all kept, in order
+            return vals.reshape(-1)
+        return np.concatenate([vals[:11].ravel(), vals[11:, :m - 1].ravel()])[keep]
+
+    return (c.reshape(-1) if closed else c.reshape(-1)[:shape[0]]), (jacobian if lazy else jacobian())
 
 
 def _spans(seg, m):
@@ -346,13 +356,14 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
     bounded = bool(np.isfinite(lo[free]).any() or np.isfinite(hi[free]).any())
 
     def evaluate(z):  # (under errstate "ignore": a wild trial step is refused by its merit)
-        r, grad = _points(z, pts, seg, tol, power)
-        c, G = _joints(z, closed, end, turns, tol)
+        r, grad = _points(z, pts, seg, tol, power, lazy=True)  # (the derivatives once it is taken)
+        c, G = _joints(z, closed, end, turns, tol, lazy=True)
         merit = 0.5 * r @ r + nu * np.abs(c).sum()
         return r, grad, c, G, merit if np.isfinite(merit) else np.inf
 
     with np.errstate(all="ignore"):
         r, grad, c, G, merit = evaluate(z)
+        grad, G = grad(), G()
     H, g = _normal(grad, r, seg, m, spans)
     for _ in range(_STEPS):
         fv = free.copy()
@@ -379,7 +390,8 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
             r1, grad1, c1, G1, merit1 = evaluate(trial)
         if merit1 <= merit:
             done = merit - merit1 <= _FTOL * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
-            z, r, grad, c, G = trial, r1, grad1, c1, G1
+            with np.errstate(all="ignore"):
+                z, r, grad, c, G = trial, r1, grad1(), c1, G1()
             if early is not None and np.abs(r).max() <= 1:
                 if early(z):
                     break
