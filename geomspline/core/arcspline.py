@@ -12,7 +12,7 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .planar import arc_point, perp, point_arc, rotate
+from .planar import arc_point, circle_arc_length, circle_offset, perp, rotate
 from .turns import sign_changes
 from .validation import as_unit_vectors, shown
 
@@ -330,7 +330,7 @@ class ArcSpline:
         if q.ndim != 2 or q.shape[1] != 2:
             raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
         pi, sj, by_point = self._candidate_pairs(q)
-        d, u = self._pair_distance(np.take(q, pi, axis=0), sj)
+        d, u = self._pair_distance(np.take(q.T, pi, axis=1), sj)
         if by_point and len(d) and np.isfinite(d).all():
             # the pairs by point, then segment: each point's least distance, of ties the first
             start = np.flatnonzero(np.concatenate([[True], pi[1:] != pi[:-1]]))
@@ -390,10 +390,26 @@ class ArcSpline:
             pi, sj = np.concatenate([pi, fp[keep]]), np.concatenate([sj, fs[keep]])
         return pi, sj, False
 
-    def _pair_distance(self, q, j):
-        """Distance from points q[i] to segment j[i], and the local arc length there."""
-        a, t, b = (np.take(x, j, axis=0) for x in (self.start_points, self.start_tangents, self.end_points))
-        return point_arc(q, a, t, self.curvatures[j], self.lengths[j], b)  # (take: faster than indexing rows)
+    @cached_property
+    def _pair_table(self):
+        """Rows ax, ay, tx, ty, k, L, bx, by of the segments (8, m), for ``_pair_distance``."""
+        return np.vstack([self.start_points.T, self.start_tangents.T, self.curvatures, self.lengths,
+                          self.end_points.T])
+
+    def _pair_distance(self, xy, j):
+        """Distance from points xy[:, i] (2, n) to segment j[i], and the local arc length
+        there: ``planar.point_arc``'s arithmetic, on contiguous rows (one gather)."""
+        ax, ay, tx, ty, k, length, bx, by = np.take(self._pair_table, j, axis=1)
+        x, y = xy
+        dx, dy = x - ax, y - ay
+        u, v = dx * tx + dy * ty, dy * tx - dx * ty
+        s = circle_arc_length(u, v, k)
+        inside = (s >= 0) & (s <= length)
+        radial = np.abs(circle_offset(u, v, k))
+        ex, ey = x - bx, y - by
+        da, db = np.sqrt(dx * dx + dy * dy), np.sqrt(ex * ex + ey * ey)
+        dist = np.where(inside, radial, np.minimum(da, db))
+        return dist, np.where(inside, s, np.where(da <= db, 0.0, length))
 
     # -- the segment table every file and CAD back end draws -------------------------------
     def segments(self, *, line_tol=None, max_sweep=np.pi):
