@@ -329,8 +329,9 @@ class ArcSpline:
         q = np.asarray(points, dtype=float)
         if q.ndim != 2 or q.shape[1] != 2:
             raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
-        pi, sj, by_point = self._candidate_pairs(q)
-        d, u = self._pair_distance(np.take(q.T, pi, axis=1), sj)
+        xy = np.ascontiguousarray(q.T)  # (2, q): contiguous coordinate rows
+        pi, sj, by_point = self._candidate_pairs(q, xy)
+        d, u = self._pair_distance(np.take(xy, pi, axis=1), sj)
         if by_point and len(d) and np.isfinite(d).all():
             # the pairs by point, then segment: each point's least distance, of ties the first
             start = np.flatnonzero(np.concatenate([[True], pi[1:] != pi[:-1]]))
@@ -355,15 +356,15 @@ class ArcSpline:
         half = 0.5 * self.lengths  # every point is within half the arc length of the midpoint
         return mid, half
 
-    def _candidate_pairs(self, q):
+    def _candidate_pairs(self, q, xy):
         """(point, segment) pairs that can hold the closest point, by bounding disks: a
         segment is a candidate unless its disk lies farther from the point than the
         nearest disk centre (a point of the spline).  Returns (points, segments, whether
-        the pairs come by point, then segment)."""
+        the pairs come by point, then segment).  ``xy``: q's coordinates as rows (2, q)."""
         mid, half = self._bounding_disks
         m = len(self)
         if m * len(q) <= _ALL_PAIRS:  # small: every disk against every point (pairs in order)
-            D, dy = q[None, :, 0] - mid[:, None, 0], q[None, :, 1] - mid[:, None, 1]
+            D, dy = xy[0] - mid[:, None, 0], xy[1] - mid[:, None, 1]
             D *= D
             dy *= dy
             D += dy
