@@ -354,6 +354,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
     nu = 10.0
 
     bounded = bool(np.isfinite(lo[free]).any() or np.isfinite(hi[free]).any())
+    free_idx, free_key = np.flatnonzero(free), free.tobytes()
 
     def evaluate(z):  # (under errstate "ignore": a wild trial step is refused by its merit)
         r, grad = _points(z, pts, seg, tol, power, lazy=True)  # (the derivatives once it is taken)
@@ -366,12 +367,13 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
         grad, G = grad(), G()
     H, g = _normal(grad, r, seg, m, spans)
     for _ in range(_STEPS):
-        fv = free.copy()
+        fv, idx, key = free, free_idx, free_key
         flat = z.ravel()
         for held in range(4):  # variables at a bound the step pushes against are held there
-            idx = np.flatnonzero(fv)
+            if held:
+                idx, key = np.flatnonzero(fv), fv.tobytes()
             nf = len(idx)
-            sol = _kkt(H, mu, G, idx, -np.concatenate([g[idx], c]), m, closed, fv.tobytes())
+            sol = _kkt(H, mu, G, idx, -np.concatenate([g[idx], c]), m, closed, key)
             step = np.zeros(VARS * m)
             step[idx] = sol[:nf]
             if not bounded:
@@ -379,14 +381,14 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
             pushed = ((flat <= lo) & (step < 0)) | ((flat >= hi) & (step > 0))
             if held == 3 or not (pushed & fv).any():
                 break  # (the last step's push is clipped; fv stays the mask of idx)
-            fv &= ~pushed
+            fv = fv & ~pushed
         nu = max(nu, 2 * float(np.abs(sol[nf:]).max(initial=0.0)))
         merit = 0.5 * r @ r + nu * np.abs(c).sum()
         with np.errstate(all="ignore"):
             trial = flat + step
             if bounded:
                 np.clip(trial, lo, hi, out=trial)
-            trial = _restore(trial, idx, lo, hi, closed, end, turns, tol, fv.tobytes(), bounded).reshape(m, VARS)
+            trial = _restore(trial, idx, lo, hi, closed, end, turns, tol, key, bounded).reshape(m, VARS)
             r1, grad1, c1, G1, merit1 = evaluate(trial)
         if merit1 <= merit:
             done = merit - merit1 <= _FTOL * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
