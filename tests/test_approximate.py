@@ -357,10 +357,21 @@ def test_radius_and_length_limits_are_respected(limits):
     assert free.radii.min() >= 0.5
 
 
+@pytest.mark.parametrize("min_length", [0.38, 0.41, 0.42, 0.43])
+def test_minimum_lengths_the_fit_holds_at_its_bound_are_met(min_length):
+    # segments fitted at the length bound: the chain rebuilt from the fit's states (the
+    # closing Hermite pair) came out a rounding shorter than the limit and was refused
+    # (0.41 / 0.43: "no G1 arc spline", though 0.44 has one; 0.38: 11 segments, not 10);
+    # at 0.42 the bound-holding loop crashed (its mask no longer that of the step)
+    p = ellipse(1500)[0]
+    s = approximate_arcs(p, ELLIPSE_TOL, closed=True, min_length=min_length)
+    assert (s.lengths >= min_length).all()
+    assert len(s) <= (10 if min_length < 0.4 else 11)
+    assert_valid(s, p, ELLIPSE_TOL, True)
+
+
 @pytest.mark.parametrize("min_length", [0.5, 0.7])
 def test_long_minimum_lengths_give_a_chain_or_a_refusal(min_length):
-    # the fit holds variables at their bounds up to four times a step; the last time it
-    # crashed (its mask no longer that of the step's variables)
     p = ellipse(1500)[0]
     try:
         s = approximate_arcs(p, ELLIPSE_TOL, closed=True, min_length=min_length)
