@@ -400,7 +400,7 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
         return last[2]
 
     def certify(z, start=None):  # the chain of states z certified (kept in found), or not
-        if start is not None and not _settled(z, start, tol):
+        if start is not None and not _settled(z, start, tol, closed):
             return False
         c = chain(z)
         rows = None if c is None else _certified(q, c, closed, model, tol, limits)
@@ -470,12 +470,21 @@ def _firm_changes(z, closed, tol):
     return _changes(np.where(np.abs(k) * L * L / 8 > tol, k, 0.0), closed)
 
 
-def _settled(z, start, tol):
+def _settled(z, start, tol, closed):
     """Whether a fit on its way from the states ``start`` to z may stop at z: no segment
     shrinking away (under half its start length) and no arc near flat (sagging less than
-    twice tol), which converged may vanish or become lines."""
+    twice tol) next to a line or another such arc: converged, it may vanish, or become a
+    line merged with its neighbour.  (A flat arc between curved ones may stop: made a
+    line after, it stays a segment.)"""
     k, L = z[:, 3], np.exp(z[:, 4])
-    return not ((L < 0.5 * np.exp(start[:, 4])).any() or ((k != 0) & (np.abs(k) * L * L / 8 <= 2 * tol)).any())
+    flat = np.abs(k) * L * L / 8 <= 2 * tol  # (lines too)
+    beside = np.zeros(len(k), dtype=bool)
+    beside[1:] |= flat[:-1]
+    beside[:-1] |= flat[1:]
+    if closed:
+        beside[0] |= flat[-1]
+        beside[-1] |= flat[0]
+    return not ((L < 0.5 * np.exp(start[:, 4])).any() or (flat & (k != 0) & beside).any())
 
 
 def _line_into(c, end, steps=30):
