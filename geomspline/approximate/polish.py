@@ -539,8 +539,8 @@ def _certified(q, c, closed, model, tol, limits):
         q = np.vstack([x0, q[e + 1:-1], q[:e + 1], x0])
     spline = ArcSpline._trusted(a, t, k, L, closed)
     near = spline.closest(q)
-    if near[0].max() > tol or spline.distance_to(0.5 * (q[1:] + q[:-1])).max() > tol:
-        return None  # a vertex or edge midpoint farther than tol from the chain: no bound can hold
+    if near[0].max() > tol:
+        return None  # a vertex farther than tol from the chain: no bound can hold
     seg = _assign(spline, q, closest=near)
     # polyline stretches: from the polyline's point nearest each junction to the next
     last = len(q) - 1
