@@ -114,27 +114,19 @@ def _fits(q, i, ends, tol, data, scatter=None):
         pick = inside & use[None]
         pick = np.where(pick.sum(axis=1, keepdims=True) >= 2, pick, inside)
     yx, yy, products = (scatter or _Scatter(q, i)).upto(w)
-    weight = pick.astype(float)
-    moments = weight @ products  # (E, 16): sums of row products
+    moments = pick.astype(float) @ products  # (E, 16): sums of row products
     M = moments.reshape(-1, 4, 4)
     cnt = M[:, 3, 3]
     mean = M[:, 1:3, 3] / cnt[:, None]
     cov = M[:, 1:3, 1:3] - cnt[:, None, None] * mean[:, :, None] * mean[:, None, :]
     angle = 0.5 * np.arctan2(2 * cov[:, 0, 1], cov[:, 0, 0] - cov[:, 1, 1])
-    # the points of each run, one run after another (row e, column c of the (E, w) grid)
-    at = np.flatnonzero(inside)
-    e, c = np.divmod(at, w)
-    first = np.concatenate([[0], np.cumsum(ends - i + 1)[:-1]])
-    picked = pick.ravel()[at]
 
-    def largest(x):  # per run, the largest of x (>= 0) over its picked points, 0 if none
-        return np.maximum.reduceat(np.where(picked, x, 0), first)
+    def largest(x):  # per run (row), the largest of x (>= 0) over its picked points, 0 if none
+        return np.where(pick, x, 0).max(axis=1)
 
-    def per(x):  # x of each run, at each of its points (take: faster than indexing)
-        return np.take(x, e)
-
-    zx, zy = np.take(yx, c) - per(mean[:, 0]), np.take(yy, c) - per(mean[:, 1])
-    ok = (largest(np.abs(zx * per(np.sin(angle)) - zy * per(np.cos(angle)))) <= tol) | (cnt <= 2)
+    col = lambda x: x[:, None]  # noqa: E731  a value per run, against its points
+    zx, zy = yx[None] - col(mean[:, 0]), yy[None] - col(mean[:, 1])  # (E, w): every point, each run's mean
+    ok = (largest(np.abs(zx * col(np.sin(angle)) - zy * col(np.cos(angle)))) <= tol) | (cnt <= 2)
     if ok.all():
         return ok
     s = np.maximum(largest(np.maximum(np.abs(zx), np.abs(zy))), np.finfo(float).tiny)
@@ -150,9 +142,9 @@ def _fits(q, i, ends, tol, data, scatter=None):
     with np.errstate(divide="ignore", invalid="ignore"):
         cx, cy = -B / (2 * A), -C / (2 * A)
         r2 = cx * cx + cy * cy - D / A
-        se = per(s)
-        ex, ey = zx / se - per(cx), zy / se - per(cy)
-        err = np.abs(np.sqrt(ex * ex + ey * ey) - per(np.sqrt(r2)))
+        se = col(s)
+        ex, ey = zx / se - col(cx), zy / se - col(cy)
+        err = np.abs(np.sqrt(ex * ex + ey * ey) - col(np.sqrt(r2)))
         circle_err = largest(err) * s
     return ok | ((np.abs(A) >= 1e-12) & (r2 > 0) & (circle_err <= tol))
 
