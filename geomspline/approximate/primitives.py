@@ -157,23 +157,22 @@ def _longest(q, i, last, tol, data):
     bisection, each round on a batch of candidate ends."""
     good, bad, step, batch = min(i + 1, last), None, 2, _BATCH
     scatter = _Scatter(q, i)
-    while bad is None and good < last:
-        ends = np.minimum(i + step * 2 ** np.arange(batch), last)
-        ends = np.unique(ends[ends > good])
-        ok = _fits(q, i, ends, tol, data, scatter)
+    while bad is None and good < last:  # (the ends as Python ints: lists this short are faster so)
+        ends = sorted(e for e in {min(i + step * 2 ** b, last) for b in range(batch)} if e > good)
+        ok = _fits(q, i, np.array(ends), tol, data, scatter)
         if ok.all():  # further on, three doublings a batch (never far past the run's end)
-            good, step, batch = int(ends[-1]), step * 2 ** batch, 3
+            good, step, batch = ends[-1], step * 2 ** batch, 3
         else:
             first = int(np.argmin(ok))
-            bad = int(ends[first])
-            good = int(ends[first - 1]) if first else good
+            bad = ends[first]
+            good = ends[first - 1] if first else good
     while bad is not None and bad - good > 1:
-        ends = np.unique(np.linspace(good, bad, _BATCH + 2).astype(int)[1:-1])
-        ends = ends[(ends > good) & (ends < bad)]
-        ok = _fits(q, i, ends, tol, data, scatter)
+        width = (bad - good) / (_BATCH + 1)  # np.linspace(good, bad, _BATCH + 2)'s steps
+        ends = sorted({int(h * width + good) for h in range(1, _BATCH + 1)} - {good, bad})
+        ok = _fits(q, i, np.array(ends), tol, data, scatter)
         first = int(np.argmin(ok)) if not ok.all() else len(ends)
-        good = int(ends[first - 1]) if first else good
-        bad = int(ends[first]) if first < len(ends) else bad
+        good = ends[first - 1] if first else good
+        bad = ends[first] if first < len(ends) else bad
     return good
 
 
