@@ -104,20 +104,32 @@ def _frame(J, T, x):
 
 def _frame_xy(J, T, px, py):
     """Coordinates (u, v) of the points (px, py) in the frames (T, N) at J."""
-    dx, dy = px - J[:, None, 0], py - J[:, None, 1]  # (the arithmetic of dot(x - J, T), by axis)
-    tx, ty = T[:, None, 0], T[:, None, 1]
-    return dx * tx + dy * ty, dx * -ty + dy * tx
+    col = lambda x: np.ascontiguousarray(x)[:, None]  # noqa: E731
+    dx, dy = px - col(J[:, 0]), py - col(J[:, 1])  # (the arithmetic of dot(x - J, T), by axis)
+    tx, ty = col(T[:, 0]), col(T[:, 1])
+    u = dx * tx
+    u += dy * ty
+    dx *= -ty
+    dy *= tx
+    dx += dy  # dx (-ty) + dy tx, in place (fewer large temporaries)
+    return u, dx
 
 
 def _intervals(J, T, px, py, tol):
     """Curvatures of the circles tangent to T at J within tol of the points (px, py):
     (lo, hi), (c, w)."""
     u, v = _frame_xy(J, T, px, py)
-    c = u * u + v * v - tol * tol
+    c = u * u
+    c += v * v
+    c -= tol * tol
     free = c <= 0  # within tol of J: every circle through J is near enough
-    cs = np.where(free, 1.0, c)
-    v2 = 2 * v
-    return np.where(free, -np.inf, (v2 - 2 * tol) / cs), np.where(free, np.inf, (v2 + 2 * tol) / cs)
+    c[free] = 1.0
+    v *= 2
+    lo, hi = v - 2 * tol, v + 2 * tol
+    lo /= c
+    hi /= c
+    lo[free], hi[free] = -np.inf, np.inf
+    return lo, hi
 
 
 def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
