@@ -150,7 +150,7 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
     while True:
         raw = j[going, None] + 1 + stride * np.arange(start, w)
         cols = np.minimum(raw, last)
-        lo, hi = _intervals(J[going], T[going], q[:, 0][cols], q[:, 1][cols], tol)
+        lo, hi = _intervals(J[going], T[going], np.take(q[:, 0], cols), np.take(q[:, 1], cols), tol)
         top = int(j[going].max()) + 1 + stride * (w - 1)  # the largest raw column
         if pinned and top >= last:
             at_end = cols == last
@@ -175,9 +175,10 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
         going = going[whole & (j[going] + stride * w < last)]
         if len(going) == 0:
             lo, hi = np.hstack(blocks_lo), np.hstack(blocks_hi)
-            cols = np.minimum(j[:, None] + 1 + stride * np.arange(w), last)
-            r = np.where(count > 0, cols[np.arange(c), np.maximum(count - 1, 0)], j)
-            return (r, lo, hi, cols) if columns else (r, lo, hi)
+            r = np.where(count > 0, np.minimum(j + 1 + stride * np.maximum(count - 1, 0), last), j)  # its column
+            if not columns:
+                return r, lo, hi
+            return r, lo, hi, np.minimum(j[:, None] + 1 + stride * np.arange(w), last)
         start, w = w, 4 * w
 
 
