@@ -104,20 +104,32 @@ def _frame(J, T, x):
 
 def _frame_xy(J, T, px, py):
     """Coordinates (u, v) of the points (px, py) in the frames (T, N) at J."""
-    dx, dy = px - J[:, None, 0], py - J[:, None, 1]  # (the arithmetic of dot(x - J, T), by axis)
-    tx, ty = T[:, None, 0], T[:, None, 1]
-    return dx * tx + dy * ty, dx * -ty + dy * tx
+    col = lambda x: np.ascontiguousarray(x)[:, None]  # noqa: E731
+    dx, dy = px - col(J[:, 0]), py - col(J[:, 1])  # (the arithmetic of dot(x - J, T), by axis)
+    tx, ty = col(T[:, 0]), col(T[:, 1])
+    u = dx * tx
+    u += dy * ty
+    dx *= -ty
+    dy *= tx
+    dx += dy  # dx (-ty) + dy tx, in place (fewer large temporaries)
+    return u, dx
 
 
 def _intervals(J, T, px, py, tol):
     """Curvatures of the circles tangent to T at J within tol of the points (px, py):
     (lo, hi), (c, w)."""
     u, v = _frame_xy(J, T, px, py)
-    c = u * u + v * v - tol * tol
+    c = u * u
+    c += v * v
+    c -= tol * tol
     free = c <= 0  # within tol of J: every circle through J is near enough
-    cs = np.where(free, 1.0, c)
-    v2 = 2 * v
-    return np.where(free, -np.inf, (v2 - 2 * tol) / cs), np.where(free, np.inf, (v2 + 2 * tol) / cs)
+    c[free] = 1.0
+    v *= 2
+    lo, hi = v - 2 * tol, v + 2 * tol
+    lo /= c
+    hi /= c
+    lo[free], hi[free] = -np.inf, np.inf
+    return lo, hi
 
 
 def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
@@ -138,7 +150,7 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
     while True:
         raw = j[going, None] + 1 + stride * np.arange(start, w)
         cols = np.minimum(raw, last)
-        lo, hi = _intervals(J[going], T[going], q[:, 0][cols], q[:, 1][cols], tol)
+        lo, hi = _intervals(J[going], T[going], np.take(q[:, 0], cols), np.take(q[:, 1], cols), tol)
         top = int(j[going].max()) + 1 + stride * (w - 1)  # the largest raw column
         if pinned and top >= last:
             at_end = cols == last
@@ -163,9 +175,10 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
         going = going[whole & (j[going] + stride * w < last)]
         if len(going) == 0:
             lo, hi = np.hstack(blocks_lo), np.hstack(blocks_hi)
-            cols = np.minimum(j[:, None] + 1 + stride * np.arange(w), last)
-            r = np.where(count > 0, cols[np.arange(c), np.maximum(count - 1, 0)], j)
-            return (r, lo, hi, cols) if columns else (r, lo, hi)
+            r = np.where(count > 0, np.minimum(j + 1 + stride * np.maximum(count - 1, 0), last), j)  # its column
+            if not columns:
+                return r, lo, hi
+            return r, lo, hi, np.minimum(j[:, None] + 1 + stride * np.arange(w), last)
         start, w = w, 4 * w
 
 
