@@ -36,8 +36,9 @@ def _offsets(z, L):
     small = np.abs(z) < _SERIES
     some = bool(small.any())
     zs = np.where(small, 1.0, z) if some else z  # no division by 0 (the series' there)
+    z2 = zs * zs
     S, Q = s / zs, (1 - c) / zs
-    dS, dQ = (c - S) / zs, (s - Q) / zs
+    dS, dQ = (zs * c - s) / z2, (zs * s - 1 + c) / z2
     if some:
         w = z[small]
         w2 = w * w
