@@ -563,3 +563,19 @@ def test_progress_reports_the_points_chained_and_a_raise_stops_the_call():
         approximate_arcs(p, 4e-4, closed=True, progress=stop)
     with pytest.raises(ValueError, match="progress must be callable"):
         approximate_arcs(p, 4e-4, closed=True, progress=3)
+
+
+def test_the_run_scatter_gives_the_rows_asked_when_it_grows():
+    """``_Scatter.upto`` grows its table by doubling; what it returns is still the first w
+    points' rows, each [|y|^2, y, 1] (y = x - q[i]) times itself."""
+    from geomspline.approximate.primitives import _Scatter
+
+    q = np.random.default_rng(3).normal(size=(40, 2))
+    scatter = _Scatter(q, 4)
+    for w in (3, 5, 7, 20, 36):
+        x, y, products = scatter.upto(w)
+        d = q[4:4 + w] - q[4]
+        rows = np.column_stack([(d * d).sum(axis=1), d, np.ones(w)])
+        assert len(x) == len(y) == len(products) == w
+        np.testing.assert_array_equal(np.c_[x, y], d)
+        np.testing.assert_allclose(products, (rows[:, :, None] * rows[:, None, :]).reshape(w, 16), rtol=1e-15)

@@ -91,11 +91,11 @@ class _Scatter:
     def upto(self, w):
         """The coordinates of y (each contiguous) and the row products of the first w points."""
         if w > len(self.y):
-            w = min(max(w, 2 * len(self.y)), len(self.q) - self.i)
-            y = self.q[self.i:self.i + w] - self.q[self.i]
-            rows = np.column_stack([(y * y).sum(axis=1), y, np.ones(w)])
+            grown = min(max(w, 2 * len(self.y)), len(self.q) - self.i)
+            y = self.q[self.i:self.i + grown] - self.q[self.i]
+            rows = np.column_stack([(y * y).sum(axis=1), y, np.ones(grown)])
             self.x, self.y = y[:, 0].copy(), y[:, 1].copy()
-            self.products = (rows[:, :, None] * rows[:, None, :]).reshape(w, 16)
+            self.products = (rows[:, :, None] * rows[:, None, :]).reshape(grown, 16)
         return self.x[:w], self.y[:w], self.products[:w]
 
 
