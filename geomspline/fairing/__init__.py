@@ -46,6 +46,7 @@ from .model import Problem
 from .noise import estimated_noise, local_weights, noise_level
 from .optimiser import CONVERGED, converge
 from .plain import iterate
+from .repair import despiked
 from .results import (FAIR_DEFAULTS, FAIRNESS, FairingResult, FairingStep, curvature_roughness, curvature_tv,
                       discrete_curvature, extrema, fairing_step, fairness_text)
 
@@ -68,9 +69,10 @@ def _default_schedule(problem, p, sigma, limit, progress):
     n = len(p0)
     signs = turn_signs(p, closed)
 
-    floor = target = projected = widest = None
+    floor = target = projected = widest = fitted = None
     if radius > 0 and n >= 4:
         floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed, movable)
+        fitted = smooth
         if floor is not None and n <= FLOOR_POINTS:  # the smoothest fit within the discs
             widest = (lambda: smoothest_within(p0, radius, sigma, fit), floor)  # (sought where the steps are spiky)
         want = None if smooth is None else turn_signs(smooth, closed)
@@ -130,6 +132,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
     smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable)
     if smoother is not None:
         p, method = smoother, "splprep"
+    p = despiked(p0, p, radius, fitted, closed, movable)
     return p, count, history, method
 
 
