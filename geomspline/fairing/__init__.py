@@ -132,7 +132,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
     smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable)
     if smoother is not None:
         p, method = smoother, "splprep"
-    p = despiked(p0, p, radius, fitted, closed, movable)
+    p = despiked(p0, p, radius, closed, movable)
     return p, count, history, method
 
 

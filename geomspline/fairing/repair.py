@@ -4,21 +4,26 @@ curve whose curvature varies least there (bounded least squares), kept when the 
 figure falls and no inflection or crossing is added.
 """
 
+import os
+
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from ..core.planar import perp
+from ..core.planar import perp, signed_angle, unit_chords
 from ..core.turns import crossing_chords, safe_tol, sign_changes, turn_signs
 from .model import linear_model
 from .results import curvature_tv, discrete_curvature
 
 __all__ = ["despiked"]
 
-_REACH = 6  # points moved on either side of a spike's centre
+_REACHES = tuple(int(r) for r in os.environ.get("H28S_REACHES", "16").split(","))
+_TURN = float(os.environ.get("H28S_TURN", 1e9))
+_ORDER = int(os.environ.get("H28S_ORDER", 1))
+_SHIFT = bool(os.environ.get("H28S_SHIFT"))
+_DENSE = float(os.environ.get("H28S_DENSE", 0))
 _HELD = 3  # points held on either side of them (their curvature joins the window's)
 _LINEARISATIONS = 3  # bounded least-squares solves per window, relinearised about the last
-_REPAIRS = 60  # windows tried at most per curve
-_SPIKE = 2.0  # a spike: curvature's second difference over this x the smooth fit's largest
+_REPAIRS = int(os.environ.get("H28S_REPS", 100))  # windows tried at most per curve
 
 
 def _jumps(p, closed):
@@ -30,19 +35,35 @@ def _jumps(p, closed):
     return s
 
 
-def despiked(p0, p, radius, smooth, closed, movable):
-    """``p`` with its curvature spikes repaired one window at a time, largest first: each
-    point within ``_REACH`` of the spike moves along its normal, within ``radius`` of its
-    input point of ``p0`` (``movable`` ones only), to minimise the sum of squared curvature
-    differences over the window (linearised, relinearised ``_LINEARISATIONS`` times); a
-    window is kept when the curvature TV falls and neither the inflection count nor the
-    crossings rise.  A spike is a second difference of the curvature over ``_SPIKE`` x the
-    largest of ``smooth`` (a smoothing fit of the data)."""
+def _window(n, c, reach, closed):
+    idx = np.arange(c - reach, c + reach + 1)
+    return idx % n if closed else idx[(idx >= 0) & (idx < n)]
+
+
+def _reach(p, turns, c, closed, chords):
+    """The widest reach whose window around ``c`` turns by at most ``_TURN``, or None."""
+    for reach in _REACHES:
+        idx = _window(len(p), c, reach, closed)
+        inside = closed or (c - reach - _HELD >= 0 and c + reach + _HELD < len(p))
+        dense = not inside and chords[idx[:-1]].min() < _DENSE * np.median(chords)
+        if not dense and (inside or abs(turns[idx].sum()) <= _TURN):
+            return reach
+    return None
+
+
+def _turns(p, closed):
+    u, _ = unit_chords(p, closed)
+    if closed:
+        return signed_angle(np.roll(u, 1, axis=0), u)
+    return np.r_[0.0, signed_angle(u[:-1], u[1:]), 0.0]
+
+
+def despiked(p0, p, radius, closed, movable):
+    """``p`` with its curvature spikes repaired one window at a time, largest jump first."""
     n = len(p)
-    if smooth is None or n < 2 * (_REACH + _HELD) + 3:
+    if n < 2 * (max(_REACHES) + _HELD) + 3:
         return p
-    bar = _SPIKE * _jumps(smooth, closed).max()
-    inner = safe_tol(p0, radius)
+    inner = min(safe_tol(p0, radius), float(np.hypot(*(p - p0).T).max()))
     count = sign_changes(turn_signs(p, closed), closed)
     crossed = len(crossing_chords(p, closed)) > 0
     tv = curvature_tv(discrete_curvature(p, closed=closed), closed)
@@ -50,10 +71,13 @@ def despiked(p0, p, radius, smooth, closed, movable):
     for _ in range(_REPAIRS):
         s = np.where(tried, 0.0, _jumps(p, closed))
         c = int(np.argmax(s))
-        if not s[c] > bar:
+        if not s[c] > 0:
             break
         tried[c] = True
-        q = _window_fit(p0, p, c, inner, closed, movable)
+        reach = _reach(p, _turns(p, closed), c, closed, unit_chords(p, closed)[1])
+        if reach is None:
+            continue
+        q = _window_fit(p0, p, c, reach, inner, closed, movable)
         if q is None or sign_changes(turn_signs(q, closed), closed) > count:
             continue
         q_tv = curvature_tv(discrete_curvature(q, closed=closed), closed)
@@ -62,15 +86,21 @@ def despiked(p0, p, radius, smooth, closed, movable):
     return p
 
 
-def _window_fit(p0, p, c, inner, closed, movable):
-    """``p`` with the points within ``_REACH`` of ``c`` moved (see ``despiked``), or None."""
+def _window_fit(p0, p, c, reach, inner, closed, movable):
+    """``p`` with the points within ``reach`` of ``c`` moved (see ``despiked``), or None."""
     n = len(p)
-    idx = np.arange(c - _REACH - _HELD, c + _REACH + _HELD + 1)
+    idx = np.arange(c - reach - _HELD, c + reach + _HELD + 1)
     if closed:
         idx %= n
+        at = reach + _HELD
+    elif _SHIFT:
+        c = min(max(c, reach + _HELD), n - 1 - reach - _HELD)
+        idx = np.arange(c - reach - _HELD, c + reach + _HELD + 1)
+        at = reach + _HELD
     else:
+        at = c - max(idx[0], 0)
         idx = idx[(idx >= 0) & (idx < n)]
-    free = (np.abs(np.arange(len(idx)) - (c - idx[0] if not closed else _REACH + _HELD)) <= _REACH) & movable[idx]
+    free = (np.abs(np.arange(len(idx)) - at) <= reach) & movable[idx]
     if not free.any():
         return None
     sub, base = p[idx].copy(), p0[idx]
@@ -83,9 +113,12 @@ def _window_fit(p0, p, c, inner, closed, movable):
         rows = np.arange(len(k))
         for j in range(3):
             big[rows, rows + j] = dk.vals[:, j]
-        w = 1.0 / np.sqrt(0.5 * (span[1:] + span[:-1]))
-        a = (np.diff(big, axis=0) * w[:, None])[:, free]
-        b = -np.diff(k) * w
+        if _ORDER == 1:
+            w = 1.0 / np.sqrt(0.5 * (span[1:] + span[:-1]))
+        else:
+            w = 1.0 / span[1:-1] ** 1.5
+        a = (np.diff(big, _ORDER, axis=0) * w[:, None])[:, free]
+        b = -np.diff(k, _ORDER) * w
         off = sub[free] - base[free]
         along = (off * normal[free]).sum(axis=1)
         root = np.sqrt(np.maximum(along ** 2 - (off * off).sum(axis=1) + inner * inner, 0.0))
