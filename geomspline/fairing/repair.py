@@ -17,8 +17,9 @@ __all__ = ["REPAIR_POINTS", "despiked"]
 REPAIR_POINTS = 2000  # curves of at most this many points are repaired (each window costs O(n) checks)
 _REACHES = (16, 10, 6)  # points moved on either side of a spike, the widest the window allows first
 _HELD = 3  # points held on either side of them (their curvature joins the window's)
-_DENSE = 0.5  # a window reaching an open end is not moved where a chord is below this x the median (dense ends)
+_DENSE = 0.5  # no window is moved where a chord is below this x the median (a dense leading edge)
 _LINEARISATIONS = 3  # bounded least-squares solves per window, relinearised about the last
+_GAIN = 0.01  # a window is kept when it lowers the curvature TV by at least this share (not polish)
 _REPAIRS = 100  # windows tried at most per curve
 
 
@@ -29,10 +30,10 @@ def despiked(p0, p, radius, closed, movable):
     ones only) move along their normals to minimise sum (k_{j+1} - k_j)^2 / h over the
     window, linearised, each within its disc around ``p0`` of radius ``radius`` or the
     largest move of ``p`` if smaller (the comparison with a smoothing spline holds both to
-    the same largest move).  Kept when the curvature TV falls and neither the inflections
-    nor the crossings rise.  A window that reaches an open end where the points are dense
-    (a leading edge) is narrowed until it does not: there the true curvature changes
-    fastest and the least-varying curvature would flatten it."""
+    the same largest move).  Kept when the curvature TV falls by ``_GAIN`` of itself at
+    least and neither the inflections nor the crossings rise.  A window that meets points far denser than the median (a
+    leading edge) is narrowed until it does not: there the true curvature changes fastest
+    and the least-varying curvature would flatten it."""
     n = len(p)
     if n < 2 * (_REACHES[0] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
@@ -52,7 +53,7 @@ def despiked(p0, p, radius, closed, movable):
         if q is None or sign_changes(turn_signs(q, closed), closed) > count:
             continue
         q_tv = curvature_tv(discrete_curvature(q, closed=closed), closed)
-        if q_tv < tv and (crossed or not len(crossing_chords(q, closed))):
+        if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
             p, tv = q, q_tv
     return p
 
@@ -67,15 +68,15 @@ def _jumps(p, closed):
 
 
 def _reach(p, c, closed):
-    """The widest of ``_REACHES`` whose window around ``c`` is interior, or meets no chord
-    below ``_DENSE`` x the median; None if none is."""
+    """The widest of ``_REACHES`` whose window around ``c`` meets no chord below
+    ``_DENSE`` x the median; None if none is."""
     n = len(p)
     chords = unit_chords(p, closed)[1]
+    least = _DENSE * np.median(chords)
     for reach in _REACHES:
-        if closed or (c - reach - _HELD >= 0 and c + reach + _HELD < n):
-            return reach
-        lo, hi = max(c - reach, 0), min(c + reach, n - 1)
-        if chords[lo:hi].min() >= _DENSE * np.median(chords):
+        idx = np.arange(c - reach - _HELD, c + reach + _HELD)
+        idx = idx % n if closed else idx[(idx >= 0) & (idx < n - 1)]
+        if chords[idx].min() >= least:
             return reach
     return None
 
