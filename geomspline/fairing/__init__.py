@@ -132,7 +132,8 @@ def _default_schedule(problem, p, sigma, limit, progress):
     smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable)
     if smoother is not None:
         p, method = smoother, "splprep"
-    p = despiked(p0, p, radius, closed, movable)
+    converged = method == "steps" and 0 < history[-1].curvature_change <= CONVERGED  # (0: every point put back)
+    p = despiked(p0, p, radius, closed, movable, converged)
     return p, count, history, method
 
 

@@ -20,10 +20,11 @@ _HELD = 3  # points held on either side of them (their curvature joins the windo
 _DENSE = 0.5  # no window is moved where a chord is below this x the median (a dense leading edge)
 _LINEARISATIONS = 3  # bounded least-squares solves per window, relinearised about the last
 _GAIN = 0.01  # a window is kept when it lowers the curvature TV by at least this share (not polish)
+_SPIKY = 8.0  # a converged fair state is repaired only where its largest jump is over this x its rms curvature
 _REPAIRS = 100  # windows tried at most per curve
 
 
-def despiked(p0, p, radius, closed, movable):
+def despiked(p0, p, radius, closed, movable, converged=False):
     """``p`` with its curvature spikes repaired one window at a time, the largest jump
     |k_{i-1} - 2 k_i + k_{i+1}| of the discrete curvature first (each point tried once,
     ``_REPAIRS`` at most): the points within the reach of it (``_REACHES``; ``movable``
@@ -37,6 +38,10 @@ def despiked(p0, p, radius, closed, movable):
     n = len(p)
     if n < 2 * (_REACHES[0] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
+    if converged:
+        k = discrete_curvature(p, closed=closed)
+        if not _jumps(p, closed).max() > _SPIKY * np.sqrt(np.mean(k * k)):
+            return p
     inner = min(safe_tol(p0, radius), float(np.hypot(*(p - p0).T).max()))
     count = sign_changes(turn_signs(p, closed), closed)
     crossed = len(crossing_chords(p, closed)) > 0
