@@ -28,7 +28,8 @@ inflections (``FairingResult.method``).
 Layers, one per module: ``results`` (the records and figures returned), ``plain`` (the
 book's schedule), ``model`` (the linearised energy and its band), ``optimiser`` (the
 Gauss-Newton steps), ``noise`` (the noise estimate and Lepski's local weights),
-``floor`` (the smoothing fit and the sign projection) and this driver; the band solves
+``floor`` (the smoothing fit and the sign projection), ``repair`` (curvature spikes
+repaired window by window) and this driver; the band solves
 are ``geomspline.core.banded``'s, shared with §6.1.
 """
 
@@ -306,6 +307,15 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     curvature error on the benchmark family up to 3.6x.  On an open curve the margin is
     a quarter: the floor flattens a dense end's peak (a leading edge) most, and at half
     it was kept on the airfoil census (issue 28) where the steps' curvature error was lower.
+
+    Last, curvature spikes are repaired (``repair.despiked``; not a method of the book; up
+    to 2000 points): where the steps stalled or the floor was kept, or a converged fair
+    state's largest curvature jump is over 8 x its rms curvature, the points around the
+    largest jumps move within their discs (and within the largest move so far) to the
+    least-varying curvature over windows of 13-33 points, each window kept when it lowers
+    the curvature TV by 1 % or more and adds no inflection or crossing; windows stay off
+    points denser than half the median spacing (a leading edge).  On the glyph census of
+    issue 28 this took the share within 1.15 x the true TV from 55 % to 73 %.
 
     Examples
     --------
