@@ -32,9 +32,12 @@ def despiked(p0, p, radius, closed, movable, converged=False):
     window, linearised, each within its disc around ``p0`` of radius ``radius`` or the
     largest move of ``p`` if smaller (the comparison with a smoothing spline holds both to
     the same largest move).  Kept when the curvature TV falls by ``_GAIN`` of itself at
-    least and neither the inflections nor the crossings rise.  A window that meets points far denser than the median (a
-    leading edge) is narrowed until it does not: there the true curvature changes fastest
-    and the least-varying curvature would flatten it."""
+    least and neither the inflections nor the crossings rise.  A window that meets points
+    far denser than the median (a leading edge) is narrowed until it does not: there the
+    true curvature changes fastest and the least-varying curvature would flatten it.  A
+    ``converged`` fair state is left alone unless its largest jump exceeds ``_SPIKY`` x
+    its rms curvature (repaired, the family curves' smoothly varying curvature flattened:
+    their error rose above splprep's)."""
     n = len(p)
     if n < 2 * (_REACHES[0] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
