@@ -46,15 +46,16 @@ def despiked(p0, p, radius, closed, movable, converged=False):
     strict = 1.0
     if converged:
         k = discrete_curvature(p, closed=closed)
-        if not _jumps(p, closed).max() > _SPIKY * np.sqrt(np.mean(k * k)):
+        if not _jumps(k, closed).max() > _SPIKY * np.sqrt(np.mean(k * k)):
             strict = _STRICT
     inner = min(safe_tol(p0, radius), float(np.hypot(*(p - p0).T).max()))
     count = sign_changes(turn_signs(p, closed), closed)
     crossed = len(crossing_chords(p, closed)) > 0
-    tv = curvature_tv(discrete_curvature(p, closed=closed), closed)
+    k_p = discrete_curvature(p, closed=closed)
+    tv, jumps = curvature_tv(k_p, closed), _jumps(k_p, closed)
     tried = np.zeros(n, dtype=bool)
     for _ in range(_REPAIRS):
-        s = np.where(tried, 0.0, _jumps(p, closed))
+        s = np.where(tried, 0.0, jumps)
         c = int(np.argmax(s))
         if not s[c] > 0:
             break
@@ -63,20 +64,19 @@ def despiked(p0, p, radius, closed, movable, converged=False):
         q = None if reach is None else _window_fit(p0, p, c, reach, inner, closed, movable)
         if q is None or sign_changes(turn_signs(q, closed), closed) > count:
             continue
-        k_p, k_q = discrete_curvature(p, closed=closed), discrete_curvature(q, closed=closed)
+        k_q = discrete_curvature(q, closed=closed)
         idx = np.arange(c - reach - _HELD - 1, c + reach + _HELD + 2)
         idx = idx % n if closed else idx[(idx >= 0) & (idx < n)]
         if np.abs(np.diff(k_q[idx])).sum() > strict * np.abs(np.diff(k_p[idx])).sum():
             continue
         q_tv = curvature_tv(k_q, closed)
         if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
-            p, tv = q, q_tv
+            p, tv, k_p, jumps = q, q_tv, k_q, _jumps(k_q, closed)
     return p
 
 
-def _jumps(p, closed):
-    """|k_{i-1} - 2 k_i + k_{i+1}| of the discrete curvature at every point (0 at open ends)."""
-    k = discrete_curvature(p, closed=closed)
+def _jumps(k, closed):
+    """|k_{i-1} - 2 k_i + k_{i+1}| of the discrete curvature ``k`` at every point (0 at open ends)."""
     s = np.abs(np.roll(k, 1) - 2 * k + np.roll(k, -1))
     if not closed:
         s[[0, -1]] = 0.0
