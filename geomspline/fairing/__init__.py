@@ -312,11 +312,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     to 2000 points): the points around the largest curvature jumps move within their discs
     (and within the largest move so far) to the least-varying curvature over windows of
     13-33 points, each window kept when it lowers the curvature TV by 1 % or more and adds
-    no inflection or crossing; on a converged fair state whose largest jump is at most 8 x
-    its rms curvature, only where it also cuts the TV over the window to 0.3 of it (a
-    spike, not a smoothly varying curvature).  Windows stay off points denser than half
-    the median spacing (a leading edge).  On the glyph census of issue 28 this took the
-    share within 1.15 x the true TV from 55 % to 85 %.
+    no inflection or crossing; a converged fair state only where its largest jump is over
+    8 x its rms curvature.  Windows stay off points denser than half the median spacing (a
+    leading edge).  On the glyph census of issue 28 this took the share within 1.15 x the
+    true TV from 55 % to 73 %.
 
     Examples
     --------

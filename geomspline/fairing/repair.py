@@ -20,8 +20,7 @@ _HELD = 3  # points held on either side of them (their curvature joins the windo
 _DENSE = 0.5  # no window is moved where a chord is below this x the median (a dense leading edge)
 _LINEARISATIONS = 3  # bounded least-squares solves per window, relinearised about the last
 _GAIN = 0.01  # a window is kept when it lowers the curvature TV by at least this share (not polish)
-_SPIKY = 8.0  # a converged fair state's windows are judged as the others' where its largest jump is over this x rms k
-_STRICT = 0.3  # ... else a window only where it cuts the curvature TV over it to this share at most
+_SPIKY = 8.0  # a converged fair state is repaired only where its largest jump is over this x its rms curvature
 _REPAIRS = 100  # windows tried at most per curve
 
 
@@ -36,18 +35,16 @@ def despiked(p0, p, radius, closed, movable, converged=False):
     least and neither the inflections nor the crossings rise.  A window that meets points
     far denser than the median (a leading edge) is narrowed until it does not: there the
     true curvature changes fastest and the least-varying curvature would flatten it.  A
-    ``converged`` fair state whose largest jump is at most ``_SPIKY`` x its rms curvature
-    keeps only the windows that cut the TV over them (and one point beyond) to ``_STRICT``
-    of it: spikes, not the smoothly varying curvature that the least-varying one would
-    flatten (every window kept, the family curves' error rose above splprep's)."""
+    ``converged`` fair state is left alone unless its largest jump exceeds ``_SPIKY`` x
+    its rms curvature (repaired, the family curves' smoothly varying curvature flattened:
+    their error rose above splprep's)."""
     n = len(p)
     if n < 2 * (_REACHES[0] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
-    strict = 1.0
     if converged:
         k = discrete_curvature(p, closed=closed)
         if not _jumps(k, closed).max() > _SPIKY * np.sqrt(np.mean(k * k)):
-            strict = _STRICT
+            return p
     inner = min(safe_tol(p0, radius), float(np.hypot(*(p - p0).T).max()))
     count = sign_changes(turn_signs(p, closed), closed)
     crossed = len(crossing_chords(p, closed)) > 0
@@ -65,10 +62,6 @@ def despiked(p0, p, radius, closed, movable, converged=False):
         if q is None or sign_changes(turn_signs(q, closed), closed) > count:
             continue
         k_q = discrete_curvature(q, closed=closed)
-        idx = np.arange(c - reach - _HELD - 1, c + reach + _HELD + 2)
-        idx = idx % n if closed else idx[(idx >= 0) & (idx < n)]
-        if np.abs(np.diff(k_q[idx])).sum() > strict * np.abs(np.diff(k_p[idx])).sum():
-            continue
         q_tv = curvature_tv(k_q, closed)
         if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
             p, tv, k_p, jumps = q, q_tv, k_q, _jumps(k_q, closed)
