@@ -29,8 +29,8 @@ Layers, one per module: ``results`` (the records and figures returned), ``plain`
 book's schedule), ``model`` (the linearised energy and its band), ``optimiser`` (the
 Gauss-Newton steps), ``noise`` (the noise estimate and Lepski's local weights),
 ``floor`` (the smoothing fit and the sign projection), ``repair`` (curvature spikes
-repaired window by window) and this driver; the band solves
-are ``geomspline.core.banded``'s, shared with §6.1.
+repaired window by window) and this driver; the band solves are
+``geomspline.core.banded``'s, shared with §6.1.
 """
 
 import warnings
@@ -70,10 +70,9 @@ def _default_schedule(problem, p, sigma, limit, progress):
     n = len(p0)
     signs = turn_signs(p, closed)
 
-    floor = target = projected = widest = fitted = None
+    floor = target = projected = widest = None
     if radius > 0 and n >= 4:
         floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed, movable)
-        fitted = smooth
         if floor is not None and n <= FLOOR_POINTS:  # the smoothest fit within the discs
             widest = (lambda: smoothest_within(p0, radius, sigma, fit), floor)  # (sought where the steps are spiky)
         want = None if smooth is None else turn_signs(smooth, closed)
