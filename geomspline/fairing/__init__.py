@@ -28,8 +28,9 @@ inflections (``FairingResult.method``).
 Layers, one per module: ``results`` (the records and figures returned), ``plain`` (the
 book's schedule), ``model`` (the linearised energy and its band), ``optimiser`` (the
 Gauss-Newton steps), ``noise`` (the noise estimate and Lepski's local weights),
-``floor`` (the smoothing fit and the sign projection) and this driver; the band solves
-are ``geomspline.core.banded``'s, shared with §6.1.
+``floor`` (the smoothing fit and the sign projection), ``repair`` (curvature spikes
+repaired window by window) and this driver; the band solves are
+``geomspline.core.banded``'s, shared with §6.1.
 """
 
 import warnings
@@ -46,6 +47,7 @@ from .model import END_SHARE, Problem
 from .noise import estimated_noise, local_weights, noise_level
 from .optimiser import CONVERGED, converge
 from .plain import iterate
+from .repair import despiked
 from .results import (FAIR_DEFAULTS, FAIRNESS, FairingResult, FairingStep, curvature_roughness, curvature_tv,
                       discrete_curvature, extrema, fairing_step, fairness_text)
 
@@ -129,6 +131,8 @@ def _default_schedule(problem, p, sigma, limit, progress):
     smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable)
     if smoother is not None:
         p, method = smoother, "splprep"
+    converged = method == "steps" and 0 < history[-1].curvature_change <= CONVERGED  # (0: every point put back)
+    p = despiked(p0, p, radius, closed, movable, converged)
     return p, count, history, method
 
 
@@ -318,6 +322,15 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     and last 10 % of the points at a free end (``_tv_of``): a monotone rise to a nose is
     no spike, and counted it made the flat floor win (airfoil census: free / tangent ends
     68 / 67 % -> 73 / 71 % below splprep's error).
+
+    Last, curvature spikes are repaired (``repair.despiked``; not a method of the book; up
+    to 2000 points): the points around the largest curvature jumps move within their discs
+    (and within the largest move so far) to the least-varying curvature over windows of
+    13-33 points, each window kept when it lowers the curvature TV by 1 % or more and adds
+    no inflection or crossing; a converged fair state only where its largest jump is over
+    8 x its rms curvature.  Windows stay off points denser than half the median spacing (a
+    leading edge).  On the glyph census of issue 28 this took the share within 1.15 x the
+    true TV from 55 % to 73 %.
 
     Examples
     --------
