@@ -1,0 +1,48 @@
+"""``fairing.repair.despiked``: the local repair of curvature spikes (issue 28) on a curve
+with a spike put in by hand: the curvature TV falls, every point stays within its disc
+(and within the largest move already made), no inflection is added, held points stay."""
+
+import numpy as np
+import pytest
+
+from geomspline.core.turns import crossing_chords, sign_changes, turn_signs
+from geomspline.fairing import discrete_curvature
+from geomspline.fairing.repair import despiked
+from geomspline.fairing.results import curvature_tv
+
+
+def _spiked_circle(n=120, at=(40, 41), push=0.02):
+    """A unit circle's n points (the discs' centres) and the same points with two
+    neighbours pushed out by ``push``: a curvature spike."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    p0 = np.c_[np.cos(t), np.sin(t)]
+    p = p0.copy()
+    p[list(at)] *= 1 + push
+    return p0, p
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_a_spike_is_smoothed_within_the_discs(closed):
+    p0, p = _spiked_circle()
+    radius = 0.03
+    movable = np.ones(len(p), dtype=bool)
+    k_before = discrete_curvature(p, closed=closed)
+    q = despiked(p0, p, radius, closed, movable)
+    k_after = discrete_curvature(q, closed=closed)
+    tv_true = curvature_tv(discrete_curvature(p0, closed=closed), closed)
+    assert curvature_tv(k_after, closed) <= tv_true + 1e-3 * curvature_tv(k_before, closed)  # measured 3e-6 of 72
+    moved = np.hypot(*(q - p0).T)
+    assert moved.max() <= np.hypot(*(p - p0).T).max() * (1 + 1e-12)  # never further than the largest move
+    changes = lambda x: sign_changes(turn_signs(x, closed), closed)
+    assert changes(p) == 4 and changes(q) == 0  # the spike's inflections gone
+    assert not len(crossing_chords(q, closed))
+
+
+def test_held_points_stay_and_a_curve_without_room_is_returned_as_it_is():
+    p0, p = _spiked_circle()
+    movable = np.ones(len(p), dtype=bool)
+    movable[30:52] = False  # the spike and every point near it held
+    q = despiked(p0, p, 0.03, True, movable)
+    np.testing.assert_array_equal(q[30:52], p[30:52])
+    assert curvature_tv(discrete_curvature(q, closed=True), True) <= curvature_tv(discrete_curvature(p, closed=True), True)
+    np.testing.assert_array_equal(despiked(p0, p, 0.0, True, np.ones(len(p), dtype=bool)), p)  # no disc: nothing moves
