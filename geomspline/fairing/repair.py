@@ -41,15 +41,14 @@ def despiked(p0, p, radius, closed, movable, converged=False):
     n = len(p)
     if n < 2 * (_REACHES[0] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
-    if converged:
-        k = discrete_curvature(p, closed=closed)
-        if not _jumps(k, closed).max() > _SPIKY * np.sqrt(np.mean(k * k)):
-            return p
+    k_p = discrete_curvature(p, closed=closed)
+    jumps = _jumps(k_p, closed)
+    if converged and not jumps.max() > _SPIKY * np.sqrt(np.mean(k_p * k_p)):
+        return p
     inner = min(safe_tol(p0, radius), float(np.hypot(*(p - p0).T).max()))
     count = sign_changes(turn_signs(p, closed), closed)
     crossed = len(crossing_chords(p, closed)) > 0
-    k_p = discrete_curvature(p, closed=closed)
-    tv, jumps = curvature_tv(k_p, closed), _jumps(k_p, closed)
+    tv, chords = curvature_tv(k_p, closed), unit_chords(p, closed)[1]
     tried = np.zeros(n, dtype=bool)
     for _ in range(_REPAIRS):
         s = np.where(tried, 0.0, jumps)
@@ -57,14 +56,14 @@ def despiked(p0, p, radius, closed, movable, converged=False):
         if not s[c] > 0:
             break
         tried[c] = True
-        reach = _reach(p, c, closed)
+        reach = _reach(chords, c, closed)
         q = None if reach is None else _window_fit(p0, p, c, reach, inner, closed, movable)
         if q is None or sign_changes(turn_signs(q, closed), closed) > count:
             continue
         k_q = discrete_curvature(q, closed=closed)
         q_tv = curvature_tv(k_q, closed)
         if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
-            p, tv, k_p, jumps = q, q_tv, k_q, _jumps(k_q, closed)
+            p, tv, jumps, chords = q, q_tv, _jumps(k_q, closed), unit_chords(q, closed)[1]
     return p
 
 
@@ -76,11 +75,10 @@ def _jumps(k, closed):
     return s
 
 
-def _reach(p, c, closed):
-    """The widest of ``_REACHES`` whose window around ``c`` meets no chord below
-    ``_DENSE`` x the median; None if none is."""
-    n = len(p)
-    chords = unit_chords(p, closed)[1]
+def _reach(chords, c, closed):
+    """The widest of ``_REACHES`` whose window around point ``c`` meets no chord (of the
+    curve's chord lengths ``chords``) below ``_DENSE`` x the median; None if none is."""
+    n = len(chords) if closed else len(chords) + 1
     least = _DENSE * np.median(chords)
     for reach in _REACHES:
         idx = np.arange(c - reach - _HELD, c + reach + _HELD)
