@@ -579,3 +579,32 @@ def test_the_run_scatter_gives_the_rows_asked_when_it_grows():
         assert len(x) == len(y) == len(products) == w
         np.testing.assert_array_equal(np.c_[x, y], d)
         np.testing.assert_allclose(products, (rows[:, :, None] * rows[:, None, :]).reshape(w, 16), rtol=1e-15)
+
+
+def test_the_chains_are_certified_on_the_data_polyline_its_refined_points_lie_on():
+    from geomspline.approximate.certificate import point_at
+    from geomspline.approximate.search import data_polyline, refine
+    p = np.cumsum(np.random.default_rng(3).normal(size=(40, 2)), axis=0)
+    q, _, data = refine(p, 0.05)
+    assert len(q) > 3 * len(p)
+    for lo, hi in ((0, len(q)), (5, len(q) - 3)):  # (a piece may start and end between data points)
+        poly, param = data_polyline(q[lo:hi], data[lo:hi])
+        assert len(poly) == data[lo:hi].sum() + (not data[lo]) + (not data[hi - 1])
+        np.testing.assert_allclose(point_at(poly, param), q[lo:hi], atol=1e-12)
+        assert (np.diff(param) > 0).all() and param[0] == 0 and param[-1] == len(poly) - 1
+
+
+def test_the_greedy_estimate_stops_once_it_reaches_the_runs_and_is_then_a_lower_bound():
+    from geomspline.approximate import _greedy_estimate
+    from geomspline.approximate.search import SEARCH_SHARE, Limits, refine
+    t = np.linspace(0, 2 * np.pi, 600)
+    p = np.c_[np.cos(t) * (1 + 0.1 * np.cos(5 * t)), np.sin(t) * (1 + 0.1 * np.cos(5 * t))]
+    tol = 2e-4
+    q, _, data = refine(p, tol)
+    limits = Limits(None, None, None, 1e-4)
+    full, exact = _greedy_estimate(q, data, tol, SEARCH_SHARE * tol, limits, 10 ** 9)
+    assert exact and np.isfinite(full) and full > 10
+    for runs in (3, 0.5 * full, full - 1, full, full + 1):
+        value, exact = _greedy_estimate(q, data, tol, SEARCH_SHARE * tol, limits, runs)
+        assert value == full if exact else runs <= value <= full
+        assert exact or runs <= full  # (stopped early only where the full count reaches the runs too)

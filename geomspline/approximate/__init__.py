@@ -169,6 +169,8 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
             # own corners are always within tol) if the polyline turns there by the corner
             # angle (the fit stuck) or half of it (no chain keeps the inflections); else the
             # piece again, answered more patiently; at last the refusal
+            if level == _FIT and exc.greedy:
+                level = _STRICT  # the fits found no corner: _STRICT would repeat them and this chain
             at, turn = _added_corner(p, piece, exc.index, wrap) if cornering else (None, 0.0)
             if level > _LOOSE and turn < np.radians(corner_angle) * (1.0 if level == _FIT else 0.5):
                 todo.append((piece, wrap, level - 1))
@@ -330,13 +332,13 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
             origin = None if origin is None else np.concatenate([origin[b:-1], origin[:b + 1]])
             known = (bounds[1:-1] - b, prims[1:-1])  # all but the run through the seam stand
     inflections = sign_changes(turn_signs(q[:-1] if wrap else q, wrap), wrap)  # the polyline's own
-    estimate = None  # of the greedy chain's count, for long pieces
+    estimate, exact = None, False  # of the greedy chain's count, for long pieces (or a bound reaching the runs')
     forced = None  # sign changes every chain within tol has (``forced_changes``), when needed
     for share in _FINER:
         bounds, prims = free_runs(q, share * search_tol, data, limit=MAX_FIT_SEGMENTS,
                                   known=known if share == 1 else None)
-        if bounds is not None and len(prims) > LONG and estimate is None:
-            estimate = _greedy_estimate(q, tol, search_tol, limits)
+        if bounds is not None and len(prims) > LONG and (estimate is None or (not exact and estimate < len(prims))):
+            estimate, exact = _greedy_estimate(q, data, tol, search_tol, limits, len(prims))
         if bounds is None or (len(prims) > LONG and estimate < len(prims)):
             break  # (a long piece the greedy chain does in fewer segments than the runs)
         allowed = sign_limit(prims, wrap, inflections)
@@ -353,11 +355,12 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
         if rows is not None:
             return rows
     try:
-        rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, True, tick)
-    except NoChain:  # no chain keeps the inflections locally: one that may add some
+        rows, qq, period = _greedy(q, origin, data, tol, search_tol, wrap, limits, True, tick)
+    except NoChain as exc:  # no chain keeps the inflections locally: one that may add some
         if level > _LOOSE:
+            exc.greedy = True  # (at _STRICT the same chain again: the driver need not ask)
             raise
-        rows, qq, period = _greedy(q, origin, tol, search_tol, wrap, limits, False, tick)
+        rows, qq, period = _greedy(q, origin, data, tol, search_tol, wrap, limits, False, tick)
     if sign_changes(np.sign([r[2] for r in rows]), wrap) > inflections:
         warnings.warn("approximate_arcs: the arc spline adds inflections the points do not have (no chain within "
                       "tol keeps them where the chords sag far inside the curve): sample the curve more densely, "
@@ -365,16 +368,22 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
     return _tightened(rows, qq, wrap, period)
 
 
-def _greedy_estimate(q, tol, search_tol, limits, share=0.1):
+def _greedy_estimate(q, data, tol, search_tol, limits, runs, share=0.1):
     """Segments of the greedy chain along q, extrapolated from its first ``share`` of
-    the length (the fit of a long piece has at least one per free run)."""
+    the length (the fit of a long piece has at least one per free run), and whether
+    that is the estimate itself: the chain stops once it extrapolates to ``runs`` or
+    more (its rows never drop as it goes on), and that lower bound is returned."""
     cum = vertex_arc_lengths(q)
     k = max(int(np.searchsorted(cum, share * cum[-1])), 2)
+    scale = cum[-1] / cum[k]
+    most = max(int(np.ceil(runs / scale)), 1)
+    while most * scale < runs:  # (as the estimate is computed)
+        most += 1
     try:
-        rows = chain(q[:k + 1].copy(), 0, k, tol, search_tol, limits, strict=False)
+        rows = chain(q[:k + 1].copy(), 0, k, tol, search_tol, limits, strict=False, data=data[:k + 1], most=most)
     except NoChain:
-        return np.inf
-    return len(rows) * cum[-1] / cum[k]
+        return np.inf, True
+    return len(rows) * scale, len(rows) < most
 
 
 def _reversed_rows(rows, last):
@@ -387,30 +396,34 @@ def _reversed_rows(rows, last):
     return out
 
 
-def _greedy(q, origin, tol, search_tol, wrap, limits, strict, tick=None):
-    """The greedy chain (``search.chain``) along the refined piece q; a closed one from
-    a trial junction, and from a second start half a lap on when the first gets stuck."""
+def _greedy(q, origin, data, tol, search_tol, wrap, limits, strict, tick=None):
+    """The greedy chain (``search.chain``) along the refined piece q (``data``: its data
+    points); a closed one from a trial junction, and from a second start half a lap on
+    when the first gets stuck."""
     if not wrap:
         try:
-            return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin, strict=strict, tick=tick), q, None
+            return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin, strict=strict, tick=tick,
+                         data=data), q, None
         except NoChain:
             if not strict:
                 raise
             # stuck near the end: the chain from the other end (whose stuck point, if any, differs)
             back = chain(q[::-1].copy(), 0, len(q) - 1, tol, search_tol, limits,
-                         origin=None if origin is None else origin[::-1], strict=True, tick=tick)
+                         origin=None if origin is None else origin[::-1], strict=True, tick=tick, data=data[::-1])
             return _reversed_rows(back, len(q) - 1), q, None
     m = len(q) - 1  # a lap
     qq = np.vstack([q[:-1], q[:-1], q[:1]])
+    lap_data = np.concatenate([data[:-1], data[:-1], data[:1]])
     error = NoChain(qq[0], None)
     for start in (0, m // 2):
         try:
-            J, T, j = trial_junction(qq, start, 2 * m, tol, search_tol, limits, strict)
+            J, T, j = trial_junction(qq, start, 2 * m, tol, search_tol, limits, strict, lap_data)
             if j + m > 2 * m:
                 continue
             lap = None if tick is None else (lambda share, j=j: tick(max(share * (j + m) - j, 0) / m))
             return chain(qq, (J, T, j), j + m, tol, search_tol, limits, close=(J, T, j + m),
-                         origin=None if origin is None else np.tile(origin[:-1], 2), strict=strict, tick=lap), qq, m
+                         origin=None if origin is None else np.tile(origin[:-1], 2), strict=strict, tick=lap,
+                         data=lap_data), qq, m
         except NoChain as exc:
             error = exc
     raise error

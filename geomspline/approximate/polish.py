@@ -21,7 +21,7 @@ from ..core.planar import (arc_offsets, arc_point, circle_arc_length, circle_off
 from ..core.turns import sign_changes
 from .certificate import chain_deviation, deviation, nearest_param, point_at
 from . import shooting
-from .search import hermite_pairs
+from .search import data_polyline, hermite_pairs
 from .shooting import VARS
 
 __all__ = ["Cornered", "g1_fit", "sign_limit"]
@@ -336,6 +336,7 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
 
     pick = picks()
     pts = q[pick]
+    poly = data_polyline(q, data)[0]  # the certificate's: the same curve without the points on its chords
     seg = np.minimum(np.searchsorted(bounds, pick, side="right") - 1, m - 1) if start is None else \
         _assign(ArcSpline._trusted(*start, closed), pts, closed)
     z, turns = model.state0(start)
@@ -349,7 +350,7 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
             if c is None:
                 return None
             seg = _assign(ArcSpline._trusted(*c, closed), pts, closed)
-        rows, model, z, seg, res = _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes)
+        rows, model, z, seg, res = _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes, poly)
         if rows is not None:
             return rows
         if z is not None and np.abs(res).max() > _CORNERED:
@@ -385,11 +386,12 @@ class Cornered(Exception):
         self.index = index
 
 
-def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes=None):
+def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes, poly):
     """The rounds of least squares (vertices reassigned between them), then the sixth
     powers when that does not certify: (rows or None, states, residuals).  A fit is
     certified where it converges and, once, where its fitted vertices first all come
-    within tol (the fewest segments are found; converging further only moves them)."""
+    within tol (the fewest segments are found; converging further only moves them).
+    ``poly``: the polyline certified against."""
     free, lo, hi = model.variables(limits)
     inset = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(lo), lo, 0.0)) + np.abs(np.where(np.isfinite(hi), hi, 0.0)))
     z = np.where(free, np.clip(z, lo + inset, hi - inset), z)
@@ -406,7 +408,7 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
         if start is not None and not _settled(z, start, tol, closed):
             return False
         c = chain(z)
-        rows = None if c is None else _certified(q, c, closed, model, tol, limits)
+        rows = None if c is None else _certified(poly, c, closed, model, tol, limits)
         if rows is not None and start is not None and changes is not None and \
                 _changes([r[2] for r in rows], closed) > changes:
             rows = None  # (converged, the fit would lose them)
@@ -541,9 +543,10 @@ def _certified(q, c, closed, model, tol, limits):
         e, x0 = int(np.floor(tau)), point_at(q, np.array([tau]))
         q = np.vstack([x0, q[e + 1:-1], q[:e + 1], x0])
     spline = ArcSpline._trusted(a, t, k, L, closed)
-    near = spline.closest(q)
+    near = spline.closest(np.vstack([q, 0.5 * (q[:-1] + q[1:])]))  # the vertices and edge midpoints
     if near[0].max() > tol:
-        return None  # a vertex farther than tol from the chain: no bound can hold
+        return None  # a point of the polyline farther than tol from the chain: no bound can hold
+    near = tuple(x[:len(q)] for x in near)
     seg = _assign(spline, q, closest=near)
     # polyline stretches: from the polyline's point nearest each junction to the next
     last = len(q) - 1

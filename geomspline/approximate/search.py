@@ -25,7 +25,7 @@ from ..core.planar import (arc_point, circle_arc_length, dot, norm, perp, rotate
 from ..core.turns import turn_signs
 from .certificate import deviation
 
-__all__ = ["Limits", "NoChain", "chain", "hermite_pairs", "refine", "trial_junction"]
+__all__ = ["Limits", "NoChain", "chain", "data_polyline", "hermite_pairs", "refine", "trial_junction"]
 
 SEARCH_SHARE = 0.9  # share of the tolerance used by the interval search (the rest: sag between vertices)
 _ENDS = 4  # end vertices near the reach whose curvature intervals are tried
@@ -40,7 +40,10 @@ _FIRST_WINDOW = 32
 
 class NoChain(ValueError):
     """No segment leaves the chain near ``point`` (data index ``index`` or None) within
-    tol and the limits; the driver words it in the user's units."""
+    tol and the limits; the driver words it in the user's units.  ``greedy``: raised by a
+    strict greedy chain after the fits (asking again more patiently repeats both)."""
+
+    greedy = False
 
     def __init__(self, point, index):
         super().__init__("no G1 arc spline within tol and the limits")
@@ -137,9 +140,9 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
     can follow, and the prefix intervals (lo, hi) (c, w) of vertices j+1 ... (column
     r - j - 1 is the reach's; past it, empty).  ``pinned``: the vertex ``last`` must be
     passed through.  ``stride`` > 1 reads every stride-th vertex only (a ranking
-    estimate); ``columns`` also returns the vertex of each column.  The window grows
-    fourfold until every reach is found, each new block of columns computed only for
-    the states still going."""
+    estimate); ``columns`` also returns the vertex of each column.  The window doubles
+    until every reach is found (little is computed past it), each new block of columns
+    computed only for the states still going."""
     c = len(j)
     kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape)) if pinned else None
     run_lo, run_hi = np.full(c, -np.inf), np.full(c, np.inf)  # the intervals so far
@@ -179,7 +182,7 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
             if not columns:
                 return r, lo, hi
             return r, lo, hi, np.minimum(j[:, None] + 1 + stride * np.arange(w), last)
-        start, w = w, 4 * w
+        start, w = w, 2 * w
 
 
 def _line_reach(j, lo, hi, cols):
@@ -201,10 +204,13 @@ class _Track:
     turn left / right: where the polyline turns that way and, along a straight stretch,
     the ways of the turns at its two ends (no added inflections).  ``strict=False``:
     any way along a straight stretch (the fallback where no chain keeps the
-    inflections)."""
+    inflections).  ``data``: mask of q's data points (the others on chords between
+    them): segments are certified against their polyline (``poly``, ``param``: each
+    vertex's parameter on it), the same curve with fewer edges."""
 
-    def __init__(self, q, strict=True):
+    def __init__(self, q, strict=True, data=None):
         self.cum = vertex_arc_lengths(q)
+        self.poly, self.param = data_polyline(q, data)
         s = np.zeros(len(q), dtype=np.int8)
         s[1:-1] = turn_signs(q, False)[1:-1]
         turns = np.flatnonzero(s)
@@ -224,6 +230,22 @@ class _Track:
         b = np.maximum(j - 1, 0)
         left, right = self.left[j1] - self.left[b], self.right[j1] - self.right[b]
         return (k == 0) | ((k > 0) & (left > 0)) | ((k < 0) & (right > 0))
+
+
+def data_polyline(q, data):
+    """The polyline of q's data points and its ends, and the parameter on it (vertex index
+    plus fraction) of every vertex of q."""
+    if data is None or data.all():
+        return q, np.arange(len(q), dtype=float)
+    keep = data.copy()
+    keep[[0, -1]] = True
+    poly = q[keep]
+    at = np.cumsum(keep) - 1  # the kept vertex at or before each vertex
+    at = np.minimum(at, len(poly) - 2)
+    span = norm(poly[at + 1] - poly[at])
+    frac = np.where(keep, 0.0, norm(q - poly[at]) / np.where(span > 0, span, 1.0))
+    frac[-1] = 1.0  # (the last vertex: the end of the last edge)
+    return poly, at + np.minimum(frac, 1.0)
 
 
 def hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
@@ -317,35 +339,38 @@ def _free_start(q, j, last, tol_search, limits, pinned):
     return q[j].copy(), _start_tangent(q, j, last, tol_search), j
 
 
-def trial_junction(q, j, last, tol, tol_search, limits, strict=True):
+def trial_junction(q, j, last, tol, tol_search, limits, strict=True, data=None):
     """The end of a first segment from a free start at vertex j: a primitive boundary,
     where a closed curve's chain is started."""
     J, T, j = _free_start(q, j, last, tol_search, limits, False)
     r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, False)
-    step = _step(q, _Track(q, strict), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
+    step = _step(q, _Track(q, strict, data), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
     if step is None:
         raise NoChain(q[j], None)
     return step[-1]
 
 
-def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, strict=True, tick=None):
+def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, strict=True, tick=None, data=None,
+          most=None):
     """G1 chain along q[start ...] -> list of rows (a, t, k, L, j0, j1, dev).
 
     ``start``: a vertex index (free heading) or a state (J, T, j).  Open (``close``
     None): the chain ends through q[last].  Closed: ``close`` is the state (J, T, last)
     the chain returns to, G1.  ``strict``: no inflection the polyline does not have
-    (see ``_Track``).  ``tick(share)``: called with the share of q chained after each
-    step.
+    (see ``_Track``, also for ``data``).  ``tick(share)``: called with the share of q
+    chained after each step.  ``most``: the rows so far once there are this many (an
+    unfinished chain; its count only grows: a step adds one row, a bridge one or two
+    after dropping at most one).
     """
     out = []  # rows (a, t, k, L, j0, j1, dev)
     state = _free_start(q, int(start), last, tol_search, limits, close is None) if not isinstance(start, tuple) else start
     states = [state]
-    track = _Track(q, strict)
+    track = _Track(q, strict, data)
     keeps = (True,) if strict else (True, False)  # Hermite pairs that add no inflection, first or only
     for _ in range(4 * (last - states[0][2]) + 16):  # every round advances, bar a bounded few back-steps
         J, T, j = states[-1]
-        if close is None and j == last:  # a bridge ended on the last vertex: through it
-            return out
+        if (close is None and j == last) or (most is not None and len(out) >= most):
+            return out  # (a bridge ended on the last vertex: through it)
         r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None)
         r = int(r[0])
         if close is not None and r >= last:
@@ -447,29 +472,37 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             centre = grid[rows, at]
             grid = np.clip(centre[:, None] + step[:, None] * np.linspace(-1, 1, _JUNCTIONS)[None],
                            s_lo[:, None], s_hi[:, None])
-        k, S, Jn, Tn, j1, as_line, robust, progress = (np.concatenate([c[h] for c in found]) for h in range(8))
+        k, S, Jn, Tn, j1, as_line, stride, progress = (np.concatenate([c[h] for c in found]) for h in range(8))
         fine = progress > -np.inf
         near = progress >= (1 - _TIE) * progress.max()
         if (near & (as_line >= (1 - _TIE) * progress.max())).any():  # the next segment can be a line
             near &= as_line >= (1 - _TIE) * progress.max()
-        order = np.lexsort((-robust, k != 0, ~near))
-        order = order[fine[order]][:64]
-        for c0 in range(0, len(order), 8):
-            g = order[c0:c0 + 8]
-            dev = deviation(q, np.broadcast_to(J, (len(g), 2)), np.broadcast_to(T, (len(g), 2)), k[g], S[g],
-                            np.full(len(g), j), j1[g])
-            ok = np.flatnonzero(dev <= tol)
-            if len(ok):
-                b = g[ok[0]]
-                return J, T, k[b], S[b], j1[b], dev[ok[0]], (Jn[b], Tn[b], int(j1[b]))
+        # the near candidates first, then (only when none of them certifies) the others, each
+        # group with lines first, then by the reach at half the tolerance
+        tried = 0
+        for group in (fine & near, fine & ~near):
+            g0 = np.flatnonzero(group)
+            if tried >= 64 or not len(g0):
+                continue
+            robust = _robust(q, Jn, Tn, j1, stride, g0, j, last, tol_search, limits, pinned, track.cum)
+            order = g0[np.lexsort((-robust, k[g0] != 0))][:64 - tried]
+            tried += len(order)
+            for c0 in range(0, len(order), 8):
+                g = order[c0:c0 + 8]
+                dev = deviation(track.poly, np.broadcast_to(J, (len(g), 2)), np.broadcast_to(T, (len(g), 2)), k[g],
+                                S[g], np.full(len(g), track.param[j]), track.param[j1[g]])
+                ok = np.flatnonzero(dev <= tol)
+                if len(ok):
+                    b = g[ok[0]]
+                    return J, T, k[b], S[b], j1[b], dev[ok[0]], (Jn[b], Tn[b], int(j1[b]))
         r = j + (r - j) // 2
     return None
 
 
 def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned):
     """Junctions at arc lengths ``grid`` (K, g) on the arcs of curvature ``ks`` from (J, T):
-    (k, s, point, tangent, vertex, and the length from vertex j to the next reach of a
-    line / of any segment), flat."""
+    (k, s, point, tangent, vertex, the length from vertex j to the next reach of a
+    line, the sampling stride of the reaches, and that length for any segment), flat."""
     K, g = grid.shape
     S = grid.ravel()
     k = np.repeat(ks, g)
@@ -485,5 +518,16 @@ def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits,
     rn, lo, hi, cols = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride, columns=True)
     progress = np.where(fine, cum[rn] - cum[j], -np.inf)
     as_line = np.where(fine, cum[_line_reach(j1, lo, hi, cols)] - cum[j], -np.inf)
-    robust = cum[_reach(q, Jn, Tn, j1, last, 0.5 * tol_search, limits, pinned, stride)[0]] - cum[j]
-    return k, S, Jn, Tn, j1, as_line, robust, progress
+    return k, S, Jn, Tn, j1, as_line, np.full(c, stride), progress
+
+
+def _robust(q, Jn, Tn, j1, stride, idx, j, last, tol_search, limits, pinned, cum):
+    """The length from vertex j to the reach at half the tolerance of the junction states
+    ``idx`` (read on their samples of stride ``stride``): a state's reach is its own,
+    whichever states are asked with it."""
+    out = np.empty(len(idx))
+    for st in np.unique(stride[idx]):
+        at = np.flatnonzero(stride[idx] == st)
+        i = idx[at]
+        out[at] = cum[_reach(q, Jn[i], Tn[i], j1[i], last, 0.5 * tol_search, limits, pinned, int(st))[0]] - cum[j]
+    return out

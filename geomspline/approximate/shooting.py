@@ -23,6 +23,9 @@ VARS = 5  # per segment: ax, ay, phi, k, log L
 _SERIES = 1e-3  # |k L| below which the arc's offsets are expanded in series
 _STEPS = 30  # Gauss-Newton iterations at most
 _FTOL = 1e-5  # relative decrease of the merit below which the fit has converged
+_HOPE = (6, 5, 3.0, 4.0)  # from this step on, a least-squares fit whose worst residual, falling at its
+# rate over the last 5 steps taken to the step cap, would still be 3 tol is given up (the caller cuts it
+# anyway); one now over 4 tol (the caller's corner) only when it would still be over 8
 _GAP = 1e-13  # joint gap (extent 1) below which the constraints hold
 _BANDED_KKT = (8, 2)  # closed / open chains of more segments solve their steps as band matrices (faster)
 _BANDED = (12, 2)  # ... and restore their joints so (the dense least change is faster up to here)
@@ -339,6 +342,19 @@ def _banded_kkt(H, mu, G, idx, rhs, m, closed, free):
     return np.concatenate([xb, Y[:, 0] - Y[:, 1:] @ xb])[plan["out"]]
 
 
+def _hopeless(worst, now, it):
+    """Whether the fit, at iteration ``it`` with worst residual ``now`` (``worst``: the
+    (iteration, worst residual) of the steps taken before, appended to), cannot come near
+    tol by the step cap."""
+    worst.append((it, now))
+    first, back, limit, far = _HOPE
+    if it < first or len(worst) <= back or now <= limit:
+        return False
+    then, before = worst[-1 - back]
+    last = now * min(1.0, now / before) ** ((_STEPS - it) / (it - then))
+    return last > limit and (now <= far or last > 2 * far)
+
+
 def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None):
     """Least-squares chain states z (m, VARS) from the start ``z``: minimise the squared
     residuals of ``pts`` (each on its segment ``seg``) subject to the joints, over the
@@ -367,7 +383,8 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
         r, grad, c, G, merit = evaluate(z)
         grad, G = grad(), G()
     H, g = _normal(grad, r, seg, m, spans)
-    for _ in range(_STEPS):
+    worst = [(0, np.abs(r).max())]  # after each step taken (least squares: the hopeless fits given up)
+    for it in range(1, _STEPS + 1):
         fv, idx, key = free, free_idx, free_key
         flat = z.ravel()
         for held in range(4):  # variables at a bound the step pushes against are held there
@@ -401,7 +418,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
                 early = None
             H, g = _normal(grad, r, seg, m, spans)
             mu = max(mu / 3, 1e-9)
-            if done:
+            if done or (power == 1 and _hopeless(worst, np.abs(r).max(), it)):
                 break
         elif (np.isfinite(merit1) and merit1 - merit <= _FTOL * merit) or mu > 1e8:  # no better point near: converged
             break
