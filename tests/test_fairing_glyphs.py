@@ -1,7 +1,7 @@
 """fair_points on a DejaVu glyph run (matplotlib's TextPath) where the locally weighted steps
 stalled (issue 28): a step whose every point the guard put back changed the curvature by 0,
-which counted as converged, and the spiky weighted result replaced the fair state.  The
-census over all glyphs is ``python -m benchmarks --only fairing_census``."""
+which counted as converged, and the spiky weighted result replaced the fair state; and a run
+whose end the start hooks.  The census over all glyphs is ``python -m benchmarks --only fairing_census``."""
 
 import numpy as np
 import pytest
@@ -26,3 +26,27 @@ def test_glyph_run_keeps_the_fair_state_when_the_weighted_steps_stall():
     assert res.max_displacement <= res.radius
     ratio, tv, _ = score(q, res, k, closed)
     assert ratio < 1 and tv <= 1.15, (ratio, tv)
+
+
+@pytest.mark.extras  # matplotlib's TextPath
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_a_hooked_open_end_is_repaired():
+    """'e', the outer contour's run 3 (542 points), the census's own draw (seeded by its name):
+    the start bends the last chord by 67 degrees, and an end point moved along its own normal
+    only slides along the curve.  Moved along its neighbour's, the repair undoes the hook
+    (measured TV 0.91x, error 0.41x splprep's; before: TV 37x, error 24x, last turn 1.17 rad)."""
+    import zlib
+
+    from geomspline.core.planar import signed_angle, unit_chords
+
+    name = "glyph 'e' contour 0 run 3"
+    p, k, closed, scale = next((p, k, c, s) for n, p, k, c, s in glyph_curves(name[7]) if n == name)
+    sigma = 0.002 * scale
+    rng = np.random.default_rng([zlib.crc32(name.encode()), 0])
+    q = p + rng.normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
+    res = fair_points(q, 3 * sigma, closed=closed)
+    assert res.max_displacement <= res.radius
+    ratio, tv, _ = score(q, res, k, closed)
+    assert ratio < 1 and tv <= 1.15, (ratio, tv)
+    u, _ = unit_chords(res.points, False)
+    assert np.abs(signed_angle(u[-2:-1], u[-1:])).max() < 0.05  # measured 0.01 (the clean run's: 0.005)

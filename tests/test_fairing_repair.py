@@ -46,3 +46,24 @@ def test_held_points_stay_and_a_curve_without_room_is_returned_as_it_is():
     np.testing.assert_array_equal(q[30:52], p[30:52])
     assert curvature_tv(discrete_curvature(q, closed=True), True) <= curvature_tv(discrete_curvature(p, closed=True), True)
     np.testing.assert_array_equal(despiked(p0, p, 0.0, True, np.ones(len(p), dtype=bool)), p)  # no disc: nothing moves
+
+
+def test_the_window_solver_meets_bounded_least_squares():
+    """``_box_least_squares`` on the normal equations reaches the optimum of scipy's
+    bounded least squares (bvls) within rounding, inside the box, on random small problems."""
+    from scipy.optimize import lsq_linear
+
+    from geomspline.fairing.repair import _box_least_squares
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        m = int(rng.integers(4, 40))
+        n = int(rng.integers(1, m))
+        a = rng.normal(size=(m, n)) * np.exp(rng.normal(size=n))
+        b = rng.normal(size=m) * 3
+        lo, hi = -rng.uniform(0, 1, n), rng.uniform(0, 1, n)
+        best = lsq_linear(a, b, bounds=(lo, hi), method="bvls").x
+        x, _ = _box_least_squares(a.T @ a, a.T @ b, lo, hi, np.zeros(n, dtype=np.int8))
+        assert np.all((lo <= x) & (x <= hi))
+        cost = lambda y: float(np.sum((a @ y - b) ** 2))
+        assert cost(x) <= cost(best) * (1 + 1e-9) + 1e-12

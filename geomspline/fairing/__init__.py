@@ -309,7 +309,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     and 1 x n sigma^2 that has fewer sign changes than Step 1 and whose signs the discs
     allow (linear programs on the turns linearised, over the points near a turn that
     misses its sign, ``sign_projection``; those signs are then the ones kept: on dense
-    data the fit at n sigma^2 still wiggles).  At the end the floor, or that
+    data the fit at n sigma^2 still wiggles; where the spacing is near the noise and
+    chords go backwards along the fit, the points first slide along it into order, since
+    moves along the normals alone folded the polygon there: a dense noisy limacon of
+    2000 points kept 144 sign changes instead of its 2).  At the end the floor, or that
     projection, replaces the steps' result when it has fewer inflections, or as many and
     less than half its curvature TV (the noisy ellipse at tol = 2 x noise: TV 5-14
     instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil section: TV(k) 0.45-2.1 x
@@ -327,10 +330,11 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     to 2000 points): the points around the largest curvature jumps move within their discs
     (and within the largest move so far) to the least-varying curvature over windows of
     13-33 points, each window kept when it lowers the curvature TV by 1 % or more and adds
-    no inflection or crossing; a converged fair state only where its largest jump is over
-    8 x its rms curvature.  Windows stay off points denser than half the median spacing (a
-    leading edge).  On the glyph census of issue 28 this took the share within 1.15 x the
-    true TV from 55 % to 73 %.
+    no inflection or crossing; on a converged fair state whose largest jump is at most 8 x
+    its rms curvature, only where it also cuts the TV over the window to 0.3 of it (a
+    spike, not a smoothly varying curvature).  Windows stay off points denser than half
+    the median spacing (a leading edge).  On the glyph census of issue 28 this took the
+    share within 1.15 x the true TV from 55 % to 88 %.
 
     Examples
     --------

@@ -14,7 +14,7 @@ from scipy.optimize import linprog
 from ..core.banded import band_solve
 from ..core.planar import cross, perp
 from ..core.turns import crossing_chords, safe_tol, sign_changes, turn_signs
-from .model import HALF_BAND
+from .model import END_SHARE, HALF_BAND
 from .plain import point_sides
 from .results import curvature_tv, discrete_curvature
 
@@ -34,6 +34,8 @@ _WIDEST = 64.0  # the smoothest fit within the discs is sought up to this x n si
 _WIDEST_TRIES = 6  # ... in this many bisection steps
 _SPIKY = 8.0  # it replaces the steps' result whose curvature TV is this x its own (``unspiked``)
 _PIN = 1e4  # the weight of a fixed point in the smoothing fit (x the others'): the fit passes through it
+_GAP = 0.1  # the sign projection slides points along the fit till each advances this x its mean chord ...
+_SLIDE = 0.9  # ... by at most this x the radius (where some chord goes backwards along the fit)
 
 
 def smoothing_floor(p0, radius, sigma, closed, movable=None):
@@ -228,7 +230,10 @@ def sign_projection(p0, radius, smooth, closed, want=None, movable=None):
     each point moves along the normal of ``smooth``, the turns' sines linearised about
     the last solution, three times at most per margin, each a linear program (scipy's
     HiGHS) over the points within 16 of a turn that misses its sign (128, 1024 if that is
-    infeasible; the others stay).  Not a
+    infeasible; the others stay).  Where a chord of ``p0`` goes backwards along
+    ``smooth`` (spacing near the noise), the points first slide along its tangents into
+    order (``_in_order``; None if they cannot), the normal moves then within what the
+    slides leave of the radius.  Not a
     method of the book: a start or a floor for the steps of §6.2.2 with no more
     inflections than ``want``.  Points not ``movable`` (n,) stay where they are."""
     movable = np.ones(len(p0), dtype=bool) if movable is None else movable
@@ -247,7 +252,8 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable, mean=1):
     target = sign_changes(want, closed)
     side = point_sides(want, closed)
     tangent = (np.roll(smooth, -1, axis=0) - np.roll(smooth, 1, axis=0)) if closed else np.gradient(smooth, axis=0)
-    normal = perp(tangent / np.hypot(*tangent.T)[:, None])
+    unit = tangent / np.hypot(*tangent.T)[:, None]
+    normal = perp(unit)
     at = np.arange(n) if closed else np.arange(1, n - 1)
     if not (side[at] != 0).any():
         return None
@@ -263,13 +269,18 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable, mean=1):
     least = margin * np.maximum(least, 1e-3 * np.sqrt(np.mean(turn[at[side[at] != 0]] ** 2)))
     goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
     inner = safe_tol(p0, radius)
-    d = np.where(movable, np.clip(goal, -inner, inner), 0.0)
-    box = np.where(movable, inner, 0.0)
+    slide = _in_order(p0, smooth, unit, closed, _SLIDE * inner, movable)
+    if slide is None:  # moved along the normals the polygon would fold
+        return None
+    base = p0 + slide[:, None] * unit
+    room = np.sqrt(np.maximum(inner * inner - slide * slide, 0.0))
+    d = np.where(movable, np.clip(goal, -room, room), 0.0)
+    box = np.where(movable, room, 0.0)
     mode = "wrap" if closed else "constant"
     for _ in range(_LINEARISATIONS):
         rows = at[side[at] != 0]
         prev, nxt, need = (rows - 1) % n, (rows + 1) % n, side[rows]
-        q = p0 + d[:, None] * normal
+        q = base + d[:, None] * normal
         a, b, sin = turns(q, rows)
         scale = 1.0 / (np.hypot(*a.T) * np.hypot(*b.T))
         # d sin / d d_j for j = i - 1, i, i + 1 (chord lengths held), times -need: A d <= rhs
@@ -289,7 +300,7 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable, mean=1):
         if x is None:
             return None
         d = x
-        q = p0 + d[:, None] * normal
+        q = base + d[:, None] * normal
         got = turn_signs(q, closed)
         if sign_changes(got, closed) <= target:
             return q
@@ -299,6 +310,34 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable, mean=1):
             return None
         side[stray] = want[stray]  # a free turn beside a sign change that doubled it: held to its sign
     return None
+
+
+def _in_order(p0, smooth, unit, closed, reach, movable):
+    """Moves (n,) of the points ``p0`` along the unit tangents ``unit`` of the fit ``smooth``
+    (at most ``reach``; points not ``movable`` stay) after which each chord of ``p0`` goes
+    forwards along it by at least ``_GAP`` x its mean chord: the L-infinity isotonic fit
+    of the points' positions along the fit (a closed curve's over three turns).  All 0
+    where no chord goes backwards; None where the moves cannot put them forwards.  Where
+    the spacing is near the noise the points stray along the curve too, and moves along
+    the normals alone would fold the polygon there.  An open curve's first and last
+    ``END_SHARE`` of chords are left as they are: at a dense leading edge the fit flattens
+    the nose, and its tangent says nothing of the points' order there."""
+    n = len(p0)
+    m = n if closed else n - 1  # chords
+    nxt = (np.arange(m) + 1) % n
+    mid = unit[:m] + unit[nxt]
+    steps = ((p0[nxt] - p0[:m]) * mid).sum(axis=1) / np.hypot(*mid.T)  # each chord's advance along the fit
+    end = 0 if closed else max(1, int(END_SHARE * n))
+    ordered = (np.arange(m) >= end) & (np.arange(m) < m - end)  # the chords put in order
+    if (steps[ordered] > 0).all():
+        return np.zeros(n)
+    room = steps - _GAP * np.hypot(*(smooth[nxt] - smooth[:m]).T).mean()
+    room[~ordered] = np.maximum(room[~ordered], 4.0 * reach)  # an end chord constrains no move
+    z = np.r_[0.0, np.cumsum(np.tile(room, 3)[:-1] if closed else room)]  # the advances less the gaps, summed
+    moves = 0.5 * (np.maximum.accumulate(z) + np.minimum.accumulate(z[::-1])[::-1]) - z
+    moves = moves[n:2 * n] if closed else moves  # closed: the middle of three turns
+    moves = np.where(movable, np.clip(moves, -reach, reach), 0.0)
+    return moves if (steps + moves[nxt] - moves[:m] > 0)[ordered].all() else None
 
 
 def _window_lp(d, goal, box, coef, cols, rhs, free):

@@ -97,14 +97,10 @@ class _Rows:
         return band
 
 
-def linear_model(p, normal, closed, about=None, weights=None):
-    """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K with
-    respect to moves d along the normals, the weighted residuals J d + r0 of the energy
-    (K and J as ``_Rows``), the mean chord (the fidelity weight of every point) and the
-    turning points.  ``about``: (k0, kb), the energy on phi(k) linearised about kb (see
-    ``phi_about``); None: on k_ss with relative weights from these points.  ``weights``
-    (n,): the local weights of the energy (``local_weights``), row by row at its centre
-    point.
+def turn_rows(p, normal, closed):
+    """The turns at the turning points, their spans (the mean of the two chords), the rows
+    of dk = d(turn / span) with respect to moves d along the normals (columns j - 1, j,
+    j + 1 of turning point j), the turning points and the chord lengths.
 
     A move d_j of P_j along N_j turns chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} -
     cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
@@ -117,16 +113,31 @@ def linear_model(p, normal, closed, about=None, weights=None):
     if closed:  # turn at point j: from chord j - 1 to chord j
         turn = signed_angle(np.roll(u, 1, axis=0), u)
         span = 0.5 * (np.roll(length, 1) + length)
-        at, gap = a, length
+        at = a
         before, after = (np.roll(c_start, 1), np.roll(c_end, 1)), (c_start, c_end)
     else:
         turn = signed_angle(u[:-1], u[1:])
         span = 0.5 * (length[:-1] + length[1:])
-        at, gap = np.arange(1, n - 1), length[1:-1]
+        at = np.arange(1, n - 1)
         before, after = (c_start[:-1], c_end[:-1]), (c_start[1:], c_end[1:])
+    rows = np.stack([before[0], -after[0] - before[1], after[1]], axis=1) / span[:, None]
+    return turn, span, rows, at, length
+
+
+def linear_model(p, normal, closed, about=None, weights=None):
+    """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K with
+    respect to moves d along the normals, the weighted residuals J d + r0 of the energy
+    (K and J as ``_Rows``), the mean chord (the fidelity weight of every point) and the
+    turning points.  ``about``: (k0, kb), the energy on phi(k) linearised about kb (see
+    ``phi_about``); None: on k_ss with relative weights from these points.  ``weights``
+    (n,): the local weights of the energy (``local_weights``), row by row at its centre
+    point.  K from ``turn_rows`` ((6.2.7) linearised).
+    """
+    n = len(p)
+    turn, span, rows, at, length = turn_rows(p, normal, closed)
+    gap = length if closed else length[1:-1]  # the chords after the turning points
     k = turn / span
-    # row of turning point j: columns j - 1, j, j + 1
-    dk = _Rows(np.stack([before[0], -after[0] - before[1], after[1]], axis=1) / span[:, None], at[0] - 1, n, closed)
+    dk = _Rows(rows, at[0] - 1, n, closed)
     # phi(k)_ss at the turning points between two gaps, weighted by its share of arc length
     nxt = np.roll(gap, -1) if closed else gap[1:]
     gap = gap if closed else gap[:-1]

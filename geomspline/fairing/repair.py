@@ -5,11 +5,10 @@ the fairness figure falls and no inflection or crossing is added.
 """
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 from ..core.planar import perp, unit_chords
 from ..core.turns import crossing_chords, safe_tol, sign_changes, turn_signs
-from .model import linear_model
+from .model import turn_rows
 from .results import curvature_tv, discrete_curvature
 
 __all__ = ["REPAIR_POINTS", "despiked"]
@@ -18,16 +17,19 @@ REPAIR_POINTS = 2000  # curves of at most this many points are repaired (each wi
 _REACHES = (16, 10, 6)  # points moved on either side of a spike, the widest the window allows first
 _HELD = 3  # points held on either side of them (their curvature joins the window's)
 _DENSE = 0.5  # no window is moved where a chord is below this x the median (a dense leading edge)
-_LINEARISATIONS = 3  # bounded least-squares solves per window, relinearised about the last
+_LINEARISATIONS = 3  # bounded least-squares solves per window at most, relinearised about the last
+_SETTLED = 0.01  # ... until a solve moves no point by more than this x the disc radius
 _GAIN = 0.01  # a window is kept when it lowers the curvature TV by at least this share (not polish)
-_SPIKY = 8.0  # a converged fair state is repaired only where its largest jump is over this x its rms curvature
-_REPAIRS = 100  # windows tried at most per curve
+_SPIKY = 8.0  # a converged fair state's windows are judged as the others' where its largest jump is over this x rms k
+_STRICT = 0.3  # ... else a window only where it cuts the curvature TV over it to this share at most
+_MARGIN = 0.9  # not solved: a window whose TV cannot fall by this x its bar (far tangents move a little)
+_REPAIRS = 300  # windows tried at most per curve
 
 
 def despiked(p0, p, radius, closed, movable, converged=False):
     """``p`` with its curvature spikes repaired one window at a time, the largest jump
-    |k_{i-1} - 2 k_i + k_{i+1}| of the discrete curvature first (each point tried once,
-    ``_REPAIRS`` at most): the points within the reach of it (``_REACHES``; ``movable``
+    |k_{i-1} - 2 k_i + k_{i+1}| of the discrete curvature first (each point tried once, its
+    two neighbours with it; ``_REPAIRS`` at most): the points within the reach of it (``_REACHES``; ``movable``
     ones only) move along their normals to minimise sum (k_{j+1} - k_j)^2 / h over the
     window, linearised, each within its disc around ``p0`` of radius ``radius`` or the
     largest move of ``p`` if smaller (the comparison with a smoothing spline holds both to
@@ -35,36 +37,58 @@ def despiked(p0, p, radius, closed, movable, converged=False):
     least and neither the inflections nor the crossings rise.  A window that meets points
     far denser than the median (a leading edge) is narrowed until it does not: there the
     true curvature changes fastest and the least-varying curvature would flatten it.  A
-    ``converged`` fair state is left alone unless its largest jump exceeds ``_SPIKY`` x
-    its rms curvature (repaired, the family curves' smoothly varying curvature flattened:
-    their error rose above splprep's)."""
+    ``converged`` fair state whose largest jump is at most ``_SPIKY`` x its rms curvature
+    keeps only the windows that cut the TV over them (and ``_HELD`` + 1 points beyond) to
+    ``_STRICT`` of it: spikes, not the smoothly varying curvature that the least-varying
+    one would flatten (every window kept, the family curves' error rose above splprep's).
+    A window is solved only where the TV over it can fall so far (``_outer``).  An open end
+    moves along its neighbour's normal: its own turns with a hooked last chord, and moves
+    along it slide the end along the curve instead of undoing the hook."""
     n = len(p)
     if n < 2 * (_REACHES[0] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
     k_p = discrete_curvature(p, closed=closed)
     jumps = _jumps(k_p, closed)
-    if converged and not jumps.max() > _SPIKY * np.sqrt(np.mean(k_p * k_p)):
-        return p
+    strict = _STRICT if converged and not jumps.max() > _SPIKY * np.sqrt(np.mean(k_p * k_p)) else 1.0
     inner = min(safe_tol(p0, radius), float(np.hypot(*(p - p0).T).max()))
     count = sign_changes(turn_signs(p, closed), closed)
     crossed = len(crossing_chords(p, closed)) > 0
-    tv, chords = curvature_tv(k_p, closed), unit_chords(p, closed)[1]
+    tv, spacing = curvature_tv(k_p, closed), _spacing(p, closed)
     tried = np.zeros(n, dtype=bool)
     for _ in range(_REPAIRS):
         s = np.where(tried, 0.0, jumps)
         c = int(np.argmax(s))
         if not s[c] > 0:
             break
-        tried[c] = True
-        reach = _reach(chords, c, closed)
-        q = None if reach is None else _window_fit(p0, p, c, reach, inner, closed, movable)
+        tried[np.arange(c - 1, c + 2) % n] = True  # its neighbours too: their windows nearly the same
+        reach = _reach(spacing, c, closed)
+        if reach is None:
+            continue
+        idx, near, most = _outer(k_p, c, reach, closed)
+        if most < _MARGIN * _GAIN * tv or _MARGIN * (near - most) > strict * near:
+            continue
+        q = _window_fit(p0, p, c, reach, inner, closed, movable)
         if q is None or sign_changes(turn_signs(q, closed), closed) > count:
             continue
         k_q = discrete_curvature(q, closed=closed)
+        if strict < 1 and np.abs(np.diff(k_q[idx])).sum() > strict * near:
+            continue
         q_tv = curvature_tv(k_q, closed)
         if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
-            p, tv, jumps, chords = q, q_tv, _jumps(k_q, closed), unit_chords(q, closed)[1]
+            p, k_p, tv, jumps, spacing = q, k_q, q_tv, _jumps(k_q, closed), _spacing(q, closed)
     return p
+
+
+def _outer(k, c, reach, closed):
+    """The points of a window of ``reach`` around point ``c`` and ``_HELD`` + 1 beyond
+    (those in the curve), the curvature TV over them, and the most a move within the
+    window can take off it: that TV less the change between the two outer curvatures
+    (which such a move barely alters), the whole TV where the window meets an open end."""
+    idx = np.arange(c - reach - _HELD - 1, c + reach + _HELD + 2)
+    end = not closed and (idx[0] < 0 or idx[-1] >= len(k))
+    idx = idx % len(k) if closed else idx[(idx >= 0) & (idx < len(k))]
+    tv = float(np.abs(np.diff(k[idx])).sum())
+    return idx, tv, tv if end else tv - abs(k[idx[-1]] - k[idx[0]])
 
 
 def _jumps(k, closed):
@@ -75,17 +99,55 @@ def _jumps(k, closed):
     return s
 
 
-def _reach(chords, c, closed):
-    """The widest of ``_REACHES`` whose window around point ``c`` meets no chord (of the
-    curve's chord lengths ``chords``) below ``_DENSE`` x the median; None if none is."""
+def _spacing(p, closed):
+    """The chord lengths of ``p`` and ``_DENSE`` x their median."""
+    length = unit_chords(p, closed)[1]
+    return length, _DENSE * np.median(length)
+
+
+def _reach(spacing, c, closed):
+    """The widest of ``_REACHES`` whose window around point ``c`` meets no chord below
+    the least of ``spacing`` (``_spacing``); None if none is."""
+    chords, least = spacing
     n = len(chords) if closed else len(chords) + 1
-    least = _DENSE * np.median(chords)
     for reach in _REACHES:
         idx = np.arange(c - reach - _HELD, c + reach + _HELD)
         idx = idx % n if closed else idx[(idx >= 0) & (idx < n - 1)]
         if chords[idx].min() >= least:
             return reach
     return None
+
+
+def _box_least_squares(h, g, lo, hi, side):
+    """argmin of x'hx / 2 - g'x over lo <= x <= hi (h positive definite, small) by a primal
+    active set: ``side`` (-1 / 0 / +1 per variable) the bounds held at the start (the last
+    solve's), returned with x for the next.  By hand since scipy's ``lsq_linear`` (bvls)
+    cannot be warm-started and took about half of the repair's time (2.7 of 5.0 s on 40
+    census glyphs)."""
+    side = side.copy()
+    x = np.where(side < 0, lo, np.where(side > 0, hi, np.clip(0.0, lo, hi)))
+    for _ in range(4 * len(x) + 4):
+        f = side == 0
+        y = x.copy()
+        if f.all():
+            y = np.linalg.solve(h, g)
+        elif f.any():
+            y[f] = np.linalg.solve(h[np.ix_(f, f)], g[f] - h[np.ix_(f, ~f)] @ x[~f])
+        out = f & ((y < lo) | (y > hi))
+        if out.any():  # step towards y as far as the box allows; the first bound met is held
+            step = np.where(y < lo, (lo - x) / np.minimum(y - x, -1e-300), (hi - x) / np.maximum(y - x, 1e-300))
+            j = np.flatnonzero(out)[np.argmin(step[out])]
+            x = x + max(0.0, min(step[j], 1.0)) * (y - x)
+            x[j] = lo[j] if y[j] < lo[j] else hi[j]
+            side[j] = -1 if y[j] < lo[j] else 1
+            continue
+        x = y
+        grad = h @ x - g  # at a held bound, the objective must not fall inwards
+        pull = np.where(side < 0, -grad, np.where(side > 0, grad, 0.0))
+        if not (pull > 0).any():
+            break
+        side[int(np.argmax(pull))] = 0
+    return x, side
 
 
 def _window_fit(p0, p, c, reach, inner, closed, movable):
@@ -102,26 +164,30 @@ def _window_fit(p0, p, c, reach, inner, closed, movable):
     if not free.any():
         return None
     sub, base = p[idx].copy(), p0[idx]
-    rows = np.arange(len(idx) - 2)
+    band = np.arange(len(idx) - 2)[:, None] + np.arange(3)
+    side = np.zeros(int(free.sum()), dtype=np.int8)  # -1 / +1: held at its lower / upper bound
     for _ in range(_LINEARISATIONS):
-        t = np.gradient(sub, axis=0)
+        t = (sub[2:] - sub[:-2]) / 2.0
+        t = np.r_[t[:1], t, t[-1:]]  # an open end along its neighbour's normal (see ``despiked``)
         normal = perp(t / np.hypot(*t.T)[:, None])
-        k, dk, _, _, _, _, span = linear_model(sub, normal, False)
+        turn, span, rows, _, _ = turn_rows(sub, normal, False)
+        k = turn / span
         big = np.zeros((len(k), len(sub)))  # dk/dd, dense: the window is small
-        for j in range(3):
-            big[rows, rows + j] = dk.vals[:, j]
+        big[band[:, :1], band] = rows
         w = 1.0 / np.sqrt(0.5 * (span[1:] + span[:-1]))
         off = sub[free] - base[free]
         along = (off * normal[free]).sum(axis=1)
         root = np.sqrt(np.maximum(along ** 2 - (off * off).sum(axis=1) + inner * inner, 0.0))
         lo, hi = -along - root, -along + root  # the disc's chord along the normal
-        d = lsq_linear((np.diff(big, axis=0) * w[:, None])[:, free], -np.diff(k) * w,
-                       bounds=(lo, np.maximum(hi, lo + 1e-12 * inner)), method="bvls").x
+        a = (np.diff(big, axis=0) * w[:, None])[:, free]
+        d, side = _box_least_squares(a.T @ a, a.T @ (-np.diff(k) * w), lo, np.maximum(hi, lo), side)
         moved = sub[free] + d[:, None] * normal[free]
         gap = np.hypot(*(moved - base[free]).T)
         over = gap > inner  # the chord's ends, off the disc by rounding: back onto it
         moved[over] = base[free][over] + (moved[over] - base[free][over]) * (inner / gap[over])[:, None]
         sub[free] = moved
+        if np.abs(d).max() <= _SETTLED * inner:  # the next step would be far smaller still
+            break
     q = p.copy()
     q[idx] = sub
     return q

@@ -1,0 +1,38 @@
+"""fair_points on dense noisy closed curves (issue 28: "no inflection the data does not
+need"): 2000 points with Gaussian noise in both coordinates about 2.6 x below their
+spacing, tol = 3 x noise.  There the points stray along the curve too (about 6 % of the
+chords go backwards), and the sign projection, moving points along the normals only,
+folded the polygon: 144 sign changes were left on the limacon.  The census is
+``python -m benchmarks --only fairing_guarantees`` (dense noisy closed curves)."""
+
+import numpy as np
+import pytest
+
+from benchmarks.bench_fairing_guarantees import dense_closed
+from geomspline.core.turns import count_inflections, crossing_chords
+from geomspline.fairing import fair_points
+
+SIGMA, TOL = 2e-3, 6e-3
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("shape", ["dimpled limacon", "ellipse 2:1"])
+def test_dense_closed_curve_within_tol_of_its_truth_keeps_only_its_inflections(shape):
+    """Noise cut at 0.95 tol, so the clean curve lies within tol of every point: no more
+    sign changes than it has (limacon 2, ellipse 0; before 46 and 120), every move within
+    the radius, no crossing."""
+    q, p = dense_closed(shape, 2000, SIGMA, cut=0.95 * TOL)
+    res = fair_points(q, TOL, closed=True)
+    assert res.inflections_after <= count_inflections(p, closed=True), res.inflections_after
+    assert res.max_displacement <= res.radius
+    assert len(crossing_chords(res.points, True)) == 0
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_dense_limacon_with_uncut_noise_keeps_only_its_dimple():
+    """The lead's draw (seed 1, noise not cut): the dimple's 2 sign changes remain, no
+    more (before 144)."""
+    q, p = dense_closed("dimpled limacon", 2000, SIGMA)
+    res = fair_points(q, TOL, closed=True)
+    assert res.inflections_after == count_inflections(p, closed=True) == 2
+    assert res.max_displacement <= res.radius
