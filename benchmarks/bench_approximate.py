@@ -10,6 +10,8 @@
   the longest run whose points stay within tol): not G1, so its tangent jumps are
   reported; on sampled line-and-arc drawings beside the drawing's own segment count,
   and on DejaVu glyph contours (matplotlib's TextPath).
+* The measured NACA 0012 of the examples, raw and faired, at tolerances down to 0.4 x its
+  noise (``tight_rows``), against the small-input budget of 0.05 s.
 * Scaling, 1e3 ... 1e6 points of a noisy closed contour: time over one
   ``biarc_interpolate`` of the same points (1e5: <= 50x, 1e6: <= 30x), and peak memory,
   each size in a child process under ``ulimit -v``.
@@ -214,7 +216,29 @@ def scaling_rows(sizes=(1000, 10000, 100000, 1000000)):
 
 
 def run():
-    return freecad_rows() + drawing_rows() + glyph_rows() + bitmap_rows() + scaling_rows()
+    return freecad_rows() + drawing_rows() + glyph_rows() + bitmap_rows() + tight_rows() + scaling_rows()
+
+
+def tight_rows(tols=(0.1, 0.05, 0.02)):
+    """The issue's "time explodes when tol is small against the noise": the bundled
+    measured NACA 0012 (139 points, noise sigma 0.05 mm), raw and faired within 0.15 mm
+    as the demo does, at tolerances down to 0.4 sigma; against the small-input budget
+    (0.05 s: toBiArcs takes well under a millisecond here)."""
+    from geomspline.fairing import fair_points
+    from geomspline.formats import read_points
+    raw = read_points(Path(__file__).resolve().parents[1] / "geomspline" / "examples" / "naca0012_noisy.csv")
+    faired = fair_points(raw, 0.15, closed=False).points
+    rows = []
+    for label, p in (("faired within 0.15", faired), ("raw", raw)):
+        for tol in tols:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ours_s, s = best_of(lambda: approximate_arcs(p, tol, closed=False), repeat=1)
+            rows.append(dict(workload=f"measured NACA 0012, 139 points (noise sigma 0.05), {label}, tol {tol} (baseline: the 0.05 s budget)",
+                             ours_s=ours_s, baseline_s=0.05, ratio=ours_s / 0.05, target="<= 1x",
+                             ours_segments=len(s), corners_added=len(s.added_corners),
+                             ours_deviation_over_tol=s.max_deviation / tol))
+    return rows
 
 
 def freecad_rows():
@@ -290,7 +314,7 @@ def bitmap_rows():
 
 
 if __name__ == "__main__":
-    for row in drawing_rows() + glyph_rows() + bitmap_rows() + scaling_rows():
+    for row in drawing_rows() + glyph_rows() + bitmap_rows() + tight_rows() + scaling_rows():
         print(row)
     for row in freecad_rows():
         base = "FreeCAD not installed" if row["baseline_s"] is None else (

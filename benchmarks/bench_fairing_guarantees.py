@@ -8,6 +8,12 @@
   nose to the trailing edge, noise uniform in +-tol/3 along the normals): TV(k) /
   TV(k_true) of the default over seeds 0-4, beside the book's plain schedule with 500
   iterations.
+* Dense noisy closed curves (a dimpled limacon, a 2:1 ellipse, a five-lobed flower; 500 to
+  20,000 points, Gaussian noise sigma = 2e-3 in both coordinates, about 0.4-10 x below the
+  spacing, tol = 3 sigma): "no inflection the data does not need".  With the noise cut
+  at 0.95 tol the true curve lies within tol of every point, so the result must have no
+  more sign changes of curvature than the clean curve; the lead's uncut draws of the
+  limacon (2000 and 20,000 points) beside them for information.
 
     python -m benchmarks --only fairing_guarantees
 """
@@ -45,6 +51,46 @@ def naca_upper(m=240, chord=100.0):
     k = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(*d1.T) ** 3
     u = d1 / np.hypot(*d1.T)[:, None]
     return f(beta), np.c_[-u[:, 1], u[:, 0]], k
+
+
+DENSE_SHAPES = {  # r(t) of the dense closed curves, or an ellipse's semi-axes
+    "dimpled limacon": lambda t: 1.5 + 0.8 * np.cos(t) + 0.2 * np.cos(3 * t),
+    "flower": lambda t: 1.5 + 0.25 * np.cos(5 * t),
+    "ellipse 2:1": None,
+}
+DENSE_SIZES = {"dimpled limacon": (500, 2000, 5000, 20000), "flower": (500, 2000, 5000),
+               "ellipse 2:1": (500, 2000, 5000)}
+
+
+def dense_closed(shape, n, sigma=2e-3, cut=None, seed=1):
+    """(noisy points, clean points) of a ``DENSE_SHAPES`` curve: ``n`` points at even
+    angles, Gaussian noise ``sigma`` in both coordinates, each offset cut at length ``cut``."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = DENSE_SHAPES[shape]
+    p = np.c_[1.6 * np.cos(t), 0.8 * np.sin(t)] if r is None else r(t)[:, None] * np.c_[np.cos(t), np.sin(t)]
+    e = np.random.default_rng(seed).normal(scale=sigma, size=p.shape)
+    if cut is not None:
+        e *= np.minimum(1.0, cut / np.hypot(*e.T))[:, None]
+    return p + e, p
+
+
+def _dense_rows():
+    sigma = 2e-3
+    tol = 3 * sigma
+    runs = [(shape, n, 0.95 * tol) for shape, sizes in DENSE_SIZES.items() for n in sizes]
+    runs += [("dimpled limacon", n, None) for n in (2000, 20000)]
+    out = []
+    for shape, n, cut in runs:
+        q, p = dense_closed(shape, n, sigma, cut)
+        start = time.perf_counter()
+        res = fair_points(q, tol, closed=True)
+        seconds = time.perf_counter() - start
+        clean = count_inflections(p, closed=True)
+        out.append(dict(curve=f"{shape} {n}{'' if cut else ' uncut'}", cut=cut is not None, clean=clean,
+                        before=res.inflections_before, after=res.inflections_after,
+                        move=res.max_displacement / res.radius, crossings=len(crossing_chords(res.points, True)),
+                        seconds=seconds))
+    return out
 
 
 def _tv(k):
@@ -91,6 +137,17 @@ def run():
                          ours_s=time.perf_counter() - start, baseline_s=None, ratio=float(np.median(ours)),
                          target="<= 1.15x", tv=[round(v, 2) for v in ours], kept=kept,
                          tv_plain_500=[round(v, 2) for v in plain]))
+    runs = _dense_rows()
+    cut = [r for r in runs if r["cut"]]
+    rows.append(dict(workload="dense noisy closed curves, 500-20,000 points, noise 2e-3 cut at 0.95 tol, tol 3 x "
+                     "noise: share left with no more inflections than the clean curve",
+                     ours_s=sum(r["seconds"] for r in runs), baseline_s=None,
+                     ratio=float(np.mean([r["after"] <= r["clean"] for r in cut])), target=">= 1x",
+                     largest_move_over_radius=round(max(r["move"] for r in runs), 3),
+                     crossings_cut=sum(r["crossings"] for r in cut),
+                     curves="; ".join(f"{r['curve']}: {r['before']}->{r['after']} (clean {r['clean']}, "
+                                      + (f"{r['crossings']} crossing chords, " if r["crossings"] else "")
+                                      + f"{r['seconds']:.1f} s)" for r in runs)))
     return rows
 
 
