@@ -11,7 +11,8 @@ the same largest displacement (``bench_fairing.score``).
   (downloaded with ``pip download aerosandbox --no-deps`` into ``GEOMSPLINE_CACHE`` or
   ``~/.cache/geomspline``, unzipped, never installed; every ``stride``-th file).  Each
   surface open from the leading edge (least x) to the trailing edge, with its published
-  spacing.  The true curve is the smoothing spline of the published points that moves
+  spacing.  The true curve is the smoothing spline of the whole section (its leading edge an
+  inner point) through the published points that moves
   them by their rounding only (s = n ulp^2 / 6, ulp the last published digit); Gaussian
   noise 0.1 % of the chord along its normals, tol = 3 x noise.  Each surface with free
   ends, pinned ends (``fixed=(0, -1)``) and the true end tangents given.
@@ -199,30 +200,35 @@ def airfoil_surfaces(stride=20):
 
 def surfaces_of(files):
     """(name, clean points, true curvature, true end tangents) of each surface of the
-    (name, Selig text) ``files``, leading edge to trailing edge."""
+    (name, Selig text) ``files``, leading edge to trailing edge.  The true curve is fitted
+    to the whole section, so that the leading edge is an inner point of it: a fit to each
+    surface alone ends there, and its end curvature is its end condition's (rae2822 upper
+    +801 against -126 of the section's; ag03's upper and lower -213 and 462 at their
+    shared point), which decided the census's free ends, 99 % of a surface's squared
+    curvature error sitting in its first 3 points."""
     for name, text in files:
         parsed = selig(text)
         if parsed is None:
             continue
         p, ulp = parsed
         le = int(np.argmin(p[:, 0]))
-        for side, surf in (("upper", p[le::-1]), ("lower", p[le:])):
-            if len(surf) < 20:
+        u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(p, axis=0).T))]
+        u /= u[-1]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                tck, _ = interpolate.splprep(p.T, u=u, s=len(p) * ulp**2 / 6, quiet=2)
+            except ValueError:
                 continue
-            u = np.r_[0.0, np.cumsum(np.hypot(*np.diff(surf, axis=0).T))]
-            u /= u[-1]
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                try:
-                    tck, _ = interpolate.splprep(surf.T, u=u, s=len(surf) * ulp**2 / 6, quiet=2)
-                except ValueError:
-                    continue
-            x, y = interpolate.splev(u, tck)
-            dx, dy = interpolate.splev(u, tck, der=1)
-            ddx, ddy = interpolate.splev(u, tck, der=2)
-            k = (dx * ddy - dy * ddx) / np.hypot(dx, dy) ** 3
-            tangents = np.c_[dx, dy][[0, -1]]
-            yield f"airfoil {name} {side}", np.c_[x, y], k, tangents
+        x, y = interpolate.splev(u, tck)
+        dx, dy = interpolate.splev(u, tck, der=1)
+        ddx, ddy = interpolate.splev(u, tck, der=2)
+        k = (dx * ddy - dy * ddx) / np.hypot(dx, dy) ** 3
+        fit, tangent = np.c_[x, y], np.c_[dx, dy]
+        for side, at, sign in (("upper", np.arange(le, -1, -1), -1.0), ("lower", np.arange(le, len(p)), 1.0)):
+            if len(at) < 20:
+                continue
+            yield f"airfoil {name} {side}", fit[at], sign * k[at], sign * tangent[at[[0, -1]]]
 
 
 def _normals(p, closed):

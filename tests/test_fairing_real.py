@@ -25,7 +25,8 @@ def test_airfoil_surfaces(ends):
     """Each surface open from the leading edge with its published spacing, noise 0.1 % of
     the chord, tol = 3 x noise: within the bound, not crossing itself, no inflection the
     true surface lacks; the curvature error below splprep's (same largest displacement)
-    on the median surface (measured: 0.5-0.9x; on single surfaces up to 2.6x)."""
+    on the median surface (measured 0.64-0.65x, single surfaces 0.06-3.0x; 0.5-0.9x and up to
+    2.6x against the truth fitted to each surface alone)."""
     files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
     ratios = []
     for name, p, k, tangents in surfaces_of(files):
@@ -48,8 +49,9 @@ def test_airfoil_surfaces(ends):
 def test_airfoil_ends_keep_phi_slope(ends):
     """phi's slope floored near an open curve's ends (``model._end_slope``): over the
     surfaces of tests/data/airfoils and seeds 0-4 (noise 0.1 % of the chord, tol = 3 x
-    noise) no surface's TV(k) exceeds 10 x the true one's (measured 5.3x free, 4.8x
-    tangents; 50x on both with the floor removed: a spike at a dense leading edge)."""
+    noise) no surface's TV(k) exceeds 10 x the true one's (measured 4.8x free, 4.4x
+    tangents; 5.3x / 4.8x against the truth fitted to each surface alone, and there 50x on
+    both with the floor removed: a spike at a dense leading edge)."""
     files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
     worst = 0.0
     for seed in range(5):
@@ -66,8 +68,8 @@ def test_a_rising_nose_at_a_free_end_is_not_taken_for_a_spike(seed, surface):
     """Free ends, noise 0.1 % of the chord, tol = 3 x noise: the steps' leading edge, a
     monotone rise of curvature to the end, stands against the floor (``_tv_of``), its
     curvature error below 0.9 x splprep's and TV(k) within 1.15 x the true (measured
-    0.39-0.86x, TV 0.24-0.61; with the rise counted in the TV the flat floor was kept:
-    1.00-1.02x, TV 0.05-0.14)."""
+    0.49-0.69x, TV 0.27-0.53; against the truth fitted to each surface alone 0.39-0.86x, and
+    there with the rise counted in the TV the flat floor was kept: 1.00-1.02x, TV 0.05-0.14)."""
     files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
     (p, k), = [(p, k) for name, p, k, _ in surfaces_of(files) if name == f"airfoil {surface}"]
     q = _noisy(p, 1e-3, False, seed)
