@@ -165,33 +165,45 @@ def welder(p, tol, closed):
     return len(t) // 2, jump
 
 
-def drawing_rows():
+def drawing_inputs(tol=3e-3):
+    """The tests' line-and-arc drawings sampled at 0.02, clean and with noise tol/4:
+    (name, noise over tol, points, closed, the drawing's segment count)."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from drawings import NAMES, sample
-    rows = []
     for name in NAMES:
         for noise in (0.0, 0.25):
-            tol = 3e-3
             p, closed, _, m = sample(name, spacing=0.02, noise=noise * tol, seed=1)
-            ours_s, s = best_of(lambda: approximate_arcs(p, tol, closed=closed), repeat=1)
-            base_s, (count, jump) = best_of(lambda: welder(p, tol, closed), repeat=1)
-            rows.append(dict(workload=f"drawing {name}, {len(p)} points, noise {noise} tol, tol {tol}",
-                             ours_s=ours_s, baseline_s=base_s, ratio=ours_s / base_s,
-                             target="the drawing's segment count (greedy welder: more, with tangent jumps)",
-                             drawing_segments=m, ours_segments=len(s), ours_lines=int((s.curvatures == 0).sum()),
-                             welder_segments=count, welder_tangent_jump_deg=round(jump, 2)))
+            yield name, noise, p, closed, m
+
+
+def drawing_rows(tol=3e-3):
+    rows = []
+    for name, noise, p, closed, m in drawing_inputs(tol):
+        ours_s, s = best_of(lambda: approximate_arcs(p, tol, closed=closed), repeat=1)
+        base_s, (count, jump) = best_of(lambda: welder(p, tol, closed), repeat=1)
+        rows.append(dict(workload=f"drawing {name}, {len(p)} points, noise {noise} tol, tol {tol}",
+                         ours_s=ours_s, baseline_s=base_s, ratio=ours_s / base_s,
+                         target="the drawing's segment count (greedy welder: more, with tangent jumps)",
+                         drawing_segments=m, ours_segments=len(s), ours_lines=int((s.curvatures == 0).sum()),
+                         welder_segments=count, welder_tangent_jump_deg=round(jump, 2)))
     return rows
+
+
+def scan_contour(n, tol=0.01):
+    """The scaling rows' noisy closed contour of n points (noise up to tol/4)."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 1 + 0.1 * np.cos(3 * t) + 0.05 * np.sin(7 * t)
+    return np.c_[50 * r * np.cos(t), 30 * r * np.sin(t)] + np.random.default_rng(0).uniform(-1, 1, (n, 2)) * tol / 4
 
 
 SCALING = r"""
 import json, resource, sys, time
-import numpy as np
+sys.path.insert(0, sys.argv[2])
+from benchmarks.bench_approximate import scan_contour
 from geomspline import biarc_interpolate
 from geomspline.approximate import approximate_arcs
 n, tol = int(sys.argv[1]), 0.01
-t = np.linspace(0, 2 * np.pi, n, endpoint=False)
-r = 1 + 0.1 * np.cos(3 * t) + 0.05 * np.sin(7 * t)
-p = np.c_[50 * r * np.cos(t), 30 * r * np.sin(t)] + np.random.default_rng(0).uniform(-1, 1, (n, 2)) * tol / 4
+p = scan_contour(n, tol)
 a = time.perf_counter(); biarc_interpolate(p, closed=True); b = time.perf_counter() - a
 a = time.perf_counter(); s = approximate_arcs(p, tol, closed=True); o = time.perf_counter() - a
 print(json.dumps(dict(ours=o, biarc=b, segments=len(s), peak_gib=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20)))
@@ -201,7 +213,7 @@ print(json.dumps(dict(ours=o, biarc=b, segments=len(s), peak_gib=resource.getrus
 def scaling_rows(sizes=(1000, 10000, 100000, 1000000)):
     rows = []
     for n in sizes:
-        cmd = f"ulimit -v {16 * 2**20}; exec {sys.executable} -c '{SCALING}' {n}"
+        cmd = f"ulimit -v {16 * 2**20}; exec {sys.executable} -c '{SCALING}' {n} {Path(__file__).resolve().parents[1]}"
         out = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=1800)
         if out.returncode:
             rows.append(dict(workload=f"scaling, {n} points: failed ({out.stderr.strip().splitlines()[-1]})"))
@@ -224,12 +236,8 @@ def tight_rows(tols=(0.1, 0.05, 0.02)):
     measured NACA 0012 (139 points, noise sigma 0.05 mm), raw and faired within 0.15 mm
     as the demo does, at tolerances down to 0.4 sigma; against the small-input budget
     (0.05 s: toBiArcs takes well under a millisecond here)."""
-    from geomspline.fairing import fair_points
-    from geomspline.formats import read_points
-    raw = read_points(Path(__file__).resolve().parents[1] / "geomspline" / "examples" / "naca0012_noisy.csv")
-    faired = fair_points(raw, 0.15, closed=False).points
     rows = []
-    for label, p in (("faired within 0.15", faired), ("raw", raw)):
+    for label, p in tight_inputs():
         for tol in tols:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -239,6 +247,15 @@ def tight_rows(tols=(0.1, 0.05, 0.02)):
                              ours_segments=len(s), corners_added=len(s.added_corners),
                              ours_deviation_over_tol=s.max_deviation / tol))
     return rows
+
+
+def tight_inputs():
+    """The bundled measured NACA 0012 faired within 0.15 mm as the demo does, and raw:
+    (label, points)."""
+    from geomspline.fairing import fair_points
+    from geomspline.formats import read_points
+    raw = read_points(Path(__file__).resolve().parents[1] / "geomspline" / "examples" / "naca0012_noisy.csv")
+    return (("faired within 0.15", fair_points(raw, 0.15, closed=False).points), ("raw", raw))
 
 
 def freecad_rows():
@@ -269,37 +286,49 @@ def freecad_rows():
     return rows
 
 
+def glyph_contours():
+    """(family, char, points) of the closed contours of four DejaVu glyphs, 100 units high."""
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import TextPath
+    for family, char in (("DejaVu Sans", "S"), ("DejaVu Sans", "g"), ("DejaVu Sans", "@"), ("DejaVu Serif", "&")):
+        path = TextPath((0, 0), char, size=100, prop=FontProperties(family=family))
+        for c in path.to_polygons(closed_only=True):
+            if len(c) > 4:
+                yield family, char, c[:-1]
+
+
 def glyph_rows(tol=0.5):
     """DejaVu glyph contours (matplotlib's TextPath, 100 units high) beside the greedy
     welder: segments, corners added, time."""
-    from matplotlib.font_manager import FontProperties
-    from matplotlib.textpath import TextPath
     rows = []
-    for family, char in (("DejaVu Sans", "S"), ("DejaVu Sans", "g"), ("DejaVu Sans", "@"), ("DejaVu Serif", "&")):
-        path = TextPath((0, 0), char, size=100, prop=FontProperties(family=family))
-        for p in (c[:-1] for c in path.to_polygons(closed_only=True) if len(c) > 4):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                ours_s, s = best_of(lambda: approximate_arcs(p, tol, closed=True), repeat=1)
-            base_s, (count, jump) = best_of(lambda: welder(p, tol, True), repeat=1)
-            rows.append(dict(workload=f"glyph {family} {char!r} contour, {len(p)} points, tol {tol}",
-                             ours_s=ours_s, baseline_s=base_s, ratio=ours_s / base_s,
-                             target="a chain always, G1 off its corners", ours_segments=len(s),
-                             corners=len(s.corners), corners_added=len(s.added_corners),
-                             welder_segments=count, welder_tangent_jump_deg=round(jump, 2)))
+    for family, char, p in glyph_contours():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ours_s, s = best_of(lambda: approximate_arcs(p, tol, closed=True), repeat=1)
+        base_s, (count, jump) = best_of(lambda: welder(p, tol, True), repeat=1)
+        rows.append(dict(workload=f"glyph {family} {char!r} contour, {len(p)} points, tol {tol}",
+                         ours_s=ours_s, baseline_s=base_s, ratio=ours_s / base_s,
+                         target="a chain always, G1 off its corners", ours_segments=len(s),
+                         corners=len(s.corners), corners_added=len(s.added_corners),
+                         welder_segments=count, welder_tangent_jump_deg=round(jump, 2)))
     return rows
+
+
+def bitmap_outlines():
+    """(name, points, closed) of the longest outline of three scikit-image photographs."""
+    from skimage import data, measure
+    for name in ("camera", "horse", "coins"):
+        img = getattr(data, name)().astype(float)
+        c = max(measure.find_contours(img, 0.5 if name == "horse" else img.mean()), key=len)
+        closed = bool(np.allclose(c[0], c[-1]))
+        yield name, (c[:-1] if closed else c), closed
 
 
 def bitmap_rows():
     """The longest outlines of scikit-image's sample photographs (find_contours: pixel
     staircases) at 0.5 and 1 px beside the greedy welder."""
-    from skimage import data, measure
     rows = []
-    for name in ("camera", "horse", "coins"):
-        img = getattr(data, name)().astype(float)
-        c = max(measure.find_contours(img, 0.5 if name == "horse" else img.mean()), key=len)
-        closed = bool(np.allclose(c[0], c[-1]))
-        p = c[:-1] if closed else c
+    for name, p, closed in bitmap_outlines():
         for tol in (0.5, 1.0):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
