@@ -150,9 +150,9 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
     cut = _corner_points(p, tol, closed, corners, corner_angle)
     rows, first, sag, added, done = [], [], 0.0, [], 0
     cornering = corners is None and not limits.active and reference == "polyline"
-    todo = [(piece, wrap, _FIT if cornering else _LOOSE) for piece, wrap in _pieces(n, cut, closed)[::-1]]
+    todo = [(piece, wrap, _FIT if cornering else _LOOSE, None) for piece, wrap in _pieces(n, cut, closed)[::-1]]
     while todo:
-        piece, wrap, level = todo.pop()  # how a stuck chain is answered (_FIT, _STRICT, _LOOSE)
+        piece, wrap, level, stuck = todo.pop()  # how a stuck chain is answered (_FIT, _STRICT, _LOOSE)
         sub = p[piece % n]
         if reference == "spline":
             spline = biarc_interpolate(sub, closed=wrap)
@@ -163,7 +163,7 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
             tick = None if progress is None else \
                 (lambda share, base=done, size=len(piece) - 1: progress(min(n, base + int(share * size)), n))
             piece_rows = _piece_chain(sub, None if reference == "spline" else piece % n, tol - sag, wrap, limits,
-                                      level, tick)
+                                      level, tick, stuck)
         except NoChain as exc:
             # automatic corners and no limits: a corner where the chain stuck (the polyline's
             # own corners are always within tol) if the polyline turns there by the corner
@@ -173,7 +173,7 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
                 level = _STRICT  # the fits found no corner: _STRICT would repeat them and this chain
             at, turn = _added_corner(p, piece, exc.index, wrap) if cornering else (None, 0.0)
             if level > _LOOSE and turn < np.radians(corner_angle) * (1.0 if level == _FIT else 0.5):
-                todo.append((piece, wrap, level - 1))
+                todo.append((piece, wrap, level - 1, exc))  # (what the piece tried stands)
                 continue
             if at is None:
                 x, y = origin + scale * exc.point @ frame
@@ -184,8 +184,8 @@ def _approximate(p, tol, closed, reference, corners, corner_angle, min_radius, m
                     f"corners= or lower corner_angle), points too sparse for the polyline "
                     f"(reference='spline'), or raise tol / relax the limits") from None
             added.append(int(piece[at] % n))
-            todo += [(piece[at:], False, _FIT), (piece[:at + 1], False, _FIT)] if not wrap else \
-                [(np.arange(piece[at], piece[at] + n + 1), False, _FIT)]
+            todo += [(piece[at:], False, _FIT, None), (piece[:at + 1], False, _FIT, None)] if not wrap else \
+                [(np.arange(piece[at], piece[at] + n + 1), False, _FIT, None)]
             continue
         first.append(len(rows))
         rows += piece_rows
@@ -266,11 +266,12 @@ def _pieces(n, cut, closed):
     return [(np.arange(b[i], b[i + 1] + 1), False) for i in range(len(b) - 1)]
 
 
-def _piece_chain(sub, piece, tol, wrap, limits, level, tick=None):
+def _piece_chain(sub, piece, tol, wrap, limits, level, tick=None, stuck=None):
     """Rows of the chain along one piece: its chord when that is within tol (a straight
     piece between corners), else ``_chain_rows``, runs of lines merged."""
     chord = None if wrap else _chord(sub, tol, limits)
-    return [chord] if chord is not None else _merge_lines(_chain_rows(sub, piece, tol, wrap, limits, level, tick))
+    return [chord] if chord is not None else \
+        _merge_lines(_chain_rows(sub, piece, tol, wrap, limits, level, tick, stuck))
 
 
 def _chord(sub, tol, limits):
@@ -311,14 +312,16 @@ def _merge_lines(rows):
     return out
 
 
-def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
+def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None, stuck=None):
     """Rows (a, t, k, L, j0, j1, dev) of the chain along one piece, their bounds those of
     ``chain_deviation``: one G1 segment per
     free primitive run when that certifies (``polish``; the fewest possible), else
     the run split finer, else the greedy chain (``search``).  ``level``: _FIT, a fit
     that no cut brings near tol raises NoChain there; _STRICT, so does a greedy chain
     that cannot keep the polyline's inflections; _LOOSE, that chain may add some (and
-    warns)."""
+    warns).  ``stuck``: the NoChain of the piece's last try, asked again more patiently:
+    its fits found nothing or a corner (and, ``stuck.greedy``, its strict greedy chain
+    stuck), the same again, so they are not repeated."""
     q, origin, data = refine(np.vstack([sub, sub[:1]]) if wrap else sub, tol)
     origin = None if piece is None else np.append(piece, piece[:1])[origin]
     search_tol = SEARCH_SHARE * tol
@@ -334,7 +337,7 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
     inflections = sign_changes(turn_signs(q[:-1] if wrap else q, wrap), wrap)  # the polyline's own
     estimate, exact = None, False  # of the greedy chain's count, for long pieces (or a bound reaching the runs')
     forced = None  # sign changes every chain within tol has (``forced_changes``), when needed
-    for share in _FINER:
+    for share in _FINER if stuck is None else ():
         bounds, prims = free_runs(q, share * search_tol, data, limit=MAX_FIT_SEGMENTS,
                                   known=known if share == 1 else None)
         if bounds is not None and len(prims) > LONG and (estimate is None or (not exact and estimate < len(prims))):
@@ -354,12 +357,15 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None):
             break
         if rows is not None:
             return rows
-    try:
-        rows, qq, period = _greedy(q, origin, data, tol, search_tol, wrap, limits, True, tick)
-    except NoChain as exc:  # no chain keeps the inflections locally: one that may add some
-        if level > _LOOSE:
-            exc.greedy = True  # (at _STRICT the same chain again: the driver need not ask)
-            raise
+    rows = None
+    if stuck is None or not stuck.greedy:
+        try:
+            rows, qq, period = _greedy(q, origin, data, tol, search_tol, wrap, limits, True, tick)
+        except NoChain as exc:  # no chain keeps the inflections locally: one that may add some
+            if level > _LOOSE:
+                exc.greedy = True  # (at _STRICT the same chain again: the driver need not ask)
+                raise
+    if rows is None:
         rows, qq, period = _greedy(q, origin, data, tol, search_tol, wrap, limits, False, tick)
     if sign_changes(np.sign([r[2] for r in rows]), wrap) > inflections:
         warnings.warn("approximate_arcs: the arc spline adds inflections the points do not have (no chain within "
