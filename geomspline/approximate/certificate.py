@@ -19,7 +19,7 @@ import numpy as np
 from ..core.planar import arc_point, norm, point_arc
 from .kernels import arc_to_segment, segment_to_arc
 
-__all__ = ["chain_deviation", "deviation", "nearest_param", "point_at"]
+__all__ = ["chain_deviation", "deviation", "deviation_floor", "nearest_param", "point_at"]
 
 _ROWS = 1 << 17  # polyline edges measured at once (bounds the temporary arrays)
 _NEAR = 32  # edge pieces this near a junction are also measured against the neighbours
@@ -30,13 +30,8 @@ def deviation(q, a, t, k, length, j0, j1):
     ``k``, ``length``) and the polyline from parameter ``j0[i]`` to ``j1[i]`` -> (c,).
     A parameter is a vertex index plus the fraction along the next edge, so a stretch
     may begin and end inside edges (at the polyline's points nearest the junctions)."""
-    a, t = np.atleast_2d(a), np.atleast_2d(t)
-    k, length = np.atleast_1d(k).astype(float), np.atleast_1d(length).astype(float)
-    j0, j1 = np.atleast_1d(j0).astype(float), np.atleast_1d(j1).astype(float)
+    a, t, k, length, j0, j1, e0, cnt = _stretches(q, a, t, k, length, j0, j1)
     out = np.empty(len(k))
-    e0 = np.minimum(np.floor(j0), len(q) - 2).astype(np.intp)
-    e1 = np.maximum(np.ceil(j1), e0 + 1).astype(np.intp)
-    cnt = e1 - e0
     if (cnt < 1).any():
         raise ValueError("deviation: every segment needs at least one polyline edge")
     # groups of whole segments of about _ROWS edges each (bounds the temporary arrays)
@@ -47,6 +42,30 @@ def deviation(q, a, t, k, length, j0, j1):
         g = slice(lo, hi)
         out[g] = _deviation(q, a[g], t[g], k[g], length[g], j0[g], j1[g], e0[g], cnt[g])
     return out
+
+
+def deviation_floor(q, a, t, k, length, j0, j1, most=64):
+    """A lower bound of ``deviation`` (same arguments), cheap: the largest distance
+    from each segment of the starts of (up to ``most`` of) its stretch's edges, points
+    that ``deviation`` measures the same way, bit for bit (a segment whose floor
+    exceeds tol cannot certify)."""
+    a, t, k, length, j0, j1, e0, cnt = _stretches(q, a, t, k, length, j0, j1)
+    width = int(min(cnt.max(initial=1), most))
+    at = e0[:, None] + np.arange(width)[None] * np.maximum(cnt - 1, 0)[:, None] // max(width - 1, 1)
+    x = point_at(q, np.maximum(at, j0[:, None]))  # (as each edge's start in ``_deviation``)
+    b = arc_point(a, t, k, length)
+    col = lambda z: z[:, None]  # noqa: E731
+    return point_arc(x, col(a), col(t), col(k), col(length), col(b))[0].max(axis=1)
+
+
+def _stretches(q, a, t, k, length, j0, j1):
+    """The segments as arrays, and the first edge and the number of edges of each stretch."""
+    a, t = np.atleast_2d(a), np.atleast_2d(t)
+    k, length = np.atleast_1d(k).astype(float), np.atleast_1d(length).astype(float)
+    j0, j1 = np.atleast_1d(j0).astype(float), np.atleast_1d(j1).astype(float)
+    e0 = np.minimum(np.floor(j0), len(q) - 2).astype(np.intp)
+    e1 = np.maximum(np.ceil(j1), e0 + 1).astype(np.intp)
+    return a, t, k, length, j0, j1, e0, e1 - e0
 
 
 def _rows(x, i):

@@ -23,7 +23,7 @@ import numpy as np
 from ..core.planar import (arc_point, circle_arc_length, dot, norm, perp, rotate, tangent_circle_curvature,
                            vertex_arc_lengths)
 from ..core.turns import turn_signs
-from .certificate import deviation
+from .certificate import deviation, deviation_floor
 
 __all__ = ["Limits", "NoChain", "chain", "data_polyline", "hermite_pairs", "refine", "trial_junction"]
 
@@ -487,6 +487,9 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             robust = _robust(q, Jn, Tn, j1, stride, g0, j, last, tol_search, limits, pinned, track.cum)
             order = g0[np.lexsort((-robust, k[g0] != 0))][:64 - tried]
             tried += len(order)
+            order = order[deviation_floor(track.poly, np.broadcast_to(J, (len(order), 2)),
+                                          np.broadcast_to(T, (len(order), 2)), k[order], S[order],
+                                          np.full(len(order), track.param[j]), track.param[j1[order]]) <= tol]
             for c0 in range(0, len(order), 8):
                 g = order[c0:c0 + 8]
                 dev = deviation(track.poly, np.broadcast_to(J, (len(g), 2)), np.broadcast_to(T, (len(g), 2)), k[g],
