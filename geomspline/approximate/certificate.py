@@ -45,17 +45,20 @@ def deviation(q, a, t, k, length, j0, j1):
 
 
 def deviation_floor(q, a, t, k, length, j0, j1, most=64):
-    """A lower bound of ``deviation`` (same arguments), cheap: the largest distance
-    from each segment of the starts of (up to ``most`` of) its stretch's edges, points
-    that ``deviation`` measures the same way, bit for bit (a segment whose floor
-    exceeds tol cannot certify)."""
+    """A lower bound of ``deviation`` (same arguments), cheap: the largest distance from
+    each segment of the starts of (up to ``most`` of) its stretch's edges, and from its
+    end to the stretch's last edge, values that ``deviation`` computes the same way, bit
+    for bit (a segment whose floor exceeds tol cannot certify)."""
     a, t, k, length, j0, j1, e0, cnt = _stretches(q, a, t, k, length, j0, j1)
     width = int(min(cnt.max(initial=1), most))
     at = e0[:, None] + np.arange(width)[None] * np.maximum(cnt - 1, 0)[:, None] // max(width - 1, 1)
     x = point_at(q, np.maximum(at, j0[:, None]))  # (as each edge's start in ``_deviation``)
     b = arc_point(a, t, k, length)
     col = lambda z: z[:, None]  # noqa: E731
-    return point_arc(x, col(a), col(t), col(k), col(length), col(b))[0].max(axis=1)
+    starts = point_arc(x, col(a), col(t), col(k), col(length), col(b))[0].max(axis=1)
+    e = e0 + cnt - 1  # the last edge, against the arc's end (its piece's last candidate there)
+    end = arc_to_segment(a, t, k, length, length, point_at(q, np.maximum(e, j0)), point_at(q, np.minimum(e + 1, j1)))
+    return np.maximum(starts, end)
 
 
 def _stretches(q, a, t, k, length, j0, j1):
