@@ -23,6 +23,7 @@ __all__ = ["chain_deviation", "deviation", "deviation_floor", "nearest_param", "
 
 _ROWS = 1 << 17  # polyline edges measured at once (bounds the temporary arrays)
 _NEAR = 32  # edge pieces this near a junction are also measured against the neighbours
+_ROUNDING = 1e-9  # relative margin of ``deviation_floor`` below the same values computed by ``deviation``
 
 
 def deviation(q, a, t, k, length, j0, j1):
@@ -47,8 +48,8 @@ def deviation(q, a, t, k, length, j0, j1):
 def deviation_floor(q, a, t, k, length, j0, j1, most=64):
     """A lower bound of ``deviation`` (same arguments), cheap: the largest distance from
     each segment of the starts of (up to ``most`` of) its stretch's edges, and from its
-    end to the stretch's last edge, values that ``deviation`` computes the same way, bit
-    for bit (a segment whose floor exceeds tol cannot certify)."""
+    end to the stretch's last edge, values that ``deviation`` measures too (a segment
+    whose floor exceeds tol by more than rounding, ``_ROUNDING``, cannot certify)."""
     a, t, k, length, j0, j1, e0, cnt = _stretches(q, a, t, k, length, j0, j1)
     width = int(min(cnt.max(initial=1), most))
     at = e0[:, None] + np.arange(width)[None] * np.maximum(cnt - 1, 0)[:, None] // max(width - 1, 1)
@@ -56,9 +57,13 @@ def deviation_floor(q, a, t, k, length, j0, j1, most=64):
     b = arc_point(a, t, k, length)
     col = lambda z: z[:, None]  # noqa: E731
     starts = point_arc(x, col(a), col(t), col(k), col(length), col(b))[0].max(axis=1)
-    e = e0 + cnt - 1  # the last edge, against the arc's end (its piece's last candidate there)
-    end = arc_to_segment(a, t, k, length, length, point_at(q, np.maximum(e, j0)), point_at(q, np.minimum(e + 1, j1)))
-    return np.maximum(starts, end)
+    e = e0 + cnt - 1  # the last edge, against the arc's end
+    p = point_at(q, np.maximum(e, j0))
+    d = point_at(q, np.minimum(e + 1, j1)) - p
+    w = b - p
+    dd = (d * d).sum(axis=1)
+    f = np.clip((w * d).sum(axis=1) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    return np.maximum(starts, norm(w - f[:, None] * d)) * (1 - _ROUNDING)
 
 
 def _stretches(q, a, t, k, length, j0, j1):
