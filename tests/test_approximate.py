@@ -608,3 +608,28 @@ def test_the_greedy_estimate_stops_once_it_reaches_the_runs_and_is_then_a_lower_
         value, exact = _greedy_estimate(q, data, tol, SEARCH_SHARE * tol, limits, runs)
         assert value == full if exact else runs <= value <= full
         assert exact or runs <= full  # (stopped early only where the full count reaches the runs too)
+
+
+def test_the_deviation_floor_is_a_lower_bound_of_the_certificate():
+    from geomspline.approximate.certificate import deviation, deviation_floor
+    rng = np.random.default_rng(5)
+    q = np.cumsum(rng.normal(size=(60, 2)), axis=0)
+    m = 300
+    j0 = rng.uniform(0, 50, m)
+    j1 = j0 + rng.uniform(0.2, 9, m)
+    a = q[np.floor(j0).astype(int)] + rng.normal(size=(m, 2)) * 0.3
+    phi = rng.uniform(-np.pi, np.pi, m)
+    t = np.c_[np.cos(phi), np.sin(phi)]
+    k = np.where(rng.uniform(size=m) < 0.2, 0.0, rng.normal(size=m) * 0.3)
+    length = rng.uniform(0.5, 12, m)
+    exact = deviation(q, a, t, k, length, j0, j1)
+    for most in (2, 64):
+        floor = deviation_floor(q, a, t, k, length, j0, j1, most=most)
+        assert (floor <= exact).all() and (floor > 0).all()
+    # the floor sees the arc end overshooting the stretch's last vertex: a line along
+    # one edge, running a whole edge length past its end
+    e = q[11] - q[10]
+    length = 2 * np.hypot(*e)
+    line = (q[10][None], (e / np.hypot(*e))[None], np.zeros(1), np.array([length]), np.array([10.0]), np.array([11.0]))
+    assert deviation_floor(q, *line)[0] == pytest.approx(deviation(q, *line)[0], rel=1e-6)
+    assert deviation(q, *line)[0] == pytest.approx(np.hypot(*e), rel=1e-9)
