@@ -478,7 +478,8 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
         if (near & (as_line >= (1 - _TIE) * progress.max())).any():  # the next segment can be a line
             near &= as_line >= (1 - _TIE) * progress.max()
         # the near candidates first, then (only when none of them certifies) the others, each
-        # group with lines first, then by the reach at half the tolerance
+        # group with lines first, then by the reach at half the tolerance (those whose
+        # certificate's floor is already outside tol are not measured)
         tried = 0
         for group in (fine & near, fine & ~near):
             g0 = np.flatnonzero(group)
