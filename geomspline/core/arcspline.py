@@ -18,6 +18,7 @@ from .validation import as_unit_vectors, shown
 
 _NEAR_DISKS = 8  # segments whose bounding disks are tried first for a point's closest point
 _ALL_PAIRS = 200_000  # up to this many (point, segment) pairs, every disk is tried against every point
+_BLOCK = 1 << 16  # points per block of a larger query (each point's answer its own: the temporaries stay small)
 
 __all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL", "arc_spline_from_pieces"]
 
@@ -306,12 +307,15 @@ class ArcSpline:
         return self.evaluate(s)
 
     # -- exact distance ---------------------------------------------------------
-    def closest(self, points):
+    def closest(self, points, *, within=None):
         """Exact closest points on the spline.
 
         Parameters
         ----------
         points : array_like, shape (q, 2)
+        within : float, optional
+            Wanted only if every point is at most this far from the spline: None is
+            returned as soon as a block of the points holds one farther.
 
         Returns
         -------
@@ -324,19 +328,31 @@ class ArcSpline:
         Notes
         -----
         Vectorised over points and segments; segments far from a point are pruned with
-        bounding disks, so large splines and large point sets stay cheap.
+        bounding disks, so large splines and large point sets stay cheap (a large point
+        set is answered in blocks, within bounded memory).
         """
         q = np.asarray(points, dtype=float)
         if q.ndim != 2 or q.shape[1] != 2:
             raise ValueError(f"points: expected shape (q, 2), got {q.shape}")
+        parts = []
+        for b in range(0, max(len(q), 1), _BLOCK):
+            parts.append(self._closest(q[b:b + _BLOCK]))
+            if within is not None and len(parts[-1][0]) and parts[-1][0].max() > within:
+                return None
+        return parts[0] if len(parts) == 1 else tuple(np.concatenate(x) for x in zip(*parts))
+
+    def _closest(self, q):
+        """``closest`` of the points q (n, 2), in one piece."""
         xy = np.ascontiguousarray(q.T)  # (2, q): contiguous coordinate rows
         pi, sj, by_point = self._candidate_pairs(q, xy)
         d, u = self._pair_distance(np.take(xy, pi, axis=1), sj)
         if by_point and len(d) and np.isfinite(d).all():
-            # the pairs by point, then segment: each point's least distance, of ties the first
+            # the pairs by point: each point's least distance, of ties the lowest segment
             start = np.flatnonzero(np.concatenate([[True], pi[1:] != pi[:-1]]))
             run = np.repeat(np.arange(len(start)), np.diff(np.append(start, len(pi))))
             hit = np.flatnonzero(d == np.minimum.reduceat(d, start)[run])
+            if len(hit) > len(start):  # (ties)
+                hit = hit[np.lexsort((sj[hit], run[hit]))]
             best = hit[np.concatenate([[True], run[hit[1:]] != run[hit[:-1]]])]
         else:
             order = np.lexsort((sj, d, pi))  # per point, the candidate of least distance first (of ties the first)
@@ -356,11 +372,17 @@ class ArcSpline:
         half = 0.5 * self.lengths  # every point is within half the arc length of the midpoint
         return mid, half
 
+    @cached_property
+    def _disk_tree(self):
+        """k-d tree of the bounding disks' centres (shared by the blocks of a query)."""
+        return cKDTree(self._bounding_disks[0])
+
     def _candidate_pairs(self, q, xy):
         """(point, segment) pairs that can hold the closest point, by bounding disks: a
         segment is a candidate unless its disk lies farther from the point than the
         nearest disk centre (a point of the spline).  Returns (points, segments, whether
-        the pairs come by point, then segment).  ``xy``: q's coordinates as rows (2, q)."""
+        the pairs come by point, every point with some).  ``xy``: q's coordinates as rows
+        (2, q)."""
         mid, half = self._bounding_disks
         m = len(self)
         if m * len(q) <= _ALL_PAIRS:  # small: every disk against every point (pairs in order)
@@ -374,22 +396,22 @@ class ArcSpline:
             return (*np.divmod(np.flatnonzero((D <= least).T), m), True)
         # the disks of the nearest few centres; for the points that a farther disk might
         # still serve, the disks within reach (a ball query)
-        tree = cKDTree(mid)
+        tree = self._disk_tree
         D, J = tree.query(q, k=min(_NEAR_DISKS, m))
         D, J = D.reshape(len(q), -1), J.reshape(len(q), -1)
         upper = D[:, 0]
         far = D[:, -1] - half.max() <= upper if J.shape[1] < m else np.zeros(len(q), dtype=bool)
         pi, sj = np.nonzero((D - half[J] <= upper[:, None]) & ~far[:, None])
         sj = J[pi, sj]
-        if far.any():
-            f = np.flatnonzero(far)
-            lists = tree.query_ball_point(q[f], upper[f] + half.max())
-            counts = np.fromiter((len(c) for c in lists), dtype=np.intp, count=len(f))
-            fp = np.repeat(f, counts)
-            fs = np.fromiter((j for c in lists for j in c), dtype=np.intp, count=int(counts.sum()))
-            keep = np.hypot(*(q[fp] - mid[fs]).T) - half[fs] <= upper[fp]
-            pi, sj = np.concatenate([pi, fp[keep]]), np.concatenate([sj, fs[keep]])
-        return pi, sj, False
+        if not far.any():
+            return pi, sj, True
+        f = np.flatnonzero(far)
+        lists = tree.query_ball_point(q[f], upper[f] + half.max())
+        counts = np.fromiter((len(c) for c in lists), dtype=np.intp, count=len(f))
+        fp = np.repeat(f, counts)
+        fs = np.fromiter((j for c in lists for j in c), dtype=np.intp, count=int(counts.sum()))
+        keep = np.hypot(*(q[fp] - mid[fs]).T) - half[fs] <= upper[fp]
+        return np.concatenate([pi, fp[keep]]), np.concatenate([sj, fs[keep]]), False
 
     @cached_property
     def _pair_table(self):
