@@ -16,7 +16,7 @@ import copy
 import numpy as np
 
 from ..core.arcspline import ArcSpline
-from ..core.planar import (arc_offsets, arc_point, circle_arc_length, circle_offset, dot, perp, rotate,
+from ..core.planar import (arc_offsets, arc_point, circle_arc_length, circle_offset, dot, norm, perp, rotate,
                            tangent_circle_curvature, vertex_arc_lengths)
 from ..core.turns import sign_changes
 from .certificate import chain_deviation, deviation, nearest_param, point_at
@@ -517,6 +517,14 @@ def _line_into(c, end, steps=30):
     return a, t, k, L
 
 
+def _far_midpoint(spline, q, d, tol):
+    """Whether an edge midpoint of the polyline q is farther than tol from the spline
+    (``d``: its vertices' distances, within tol).  A midpoint lies within half its edge
+    of either end, so only the edges where that bound passes tol are probed."""
+    may = np.flatnonzero(np.minimum(d[:-1], d[1:]) + 0.5 * norm(q[1:] - q[:-1]) > (1 - 1e-9) * tol)  # (rounding)
+    return len(may) > 0 and spline.closest(0.5 * (q[may] + q[may + 1]))[0].max() > tol
+
+
 def _certified(q, c, closed, model, tol, limits):
     """Rows of the chain c = (a, t, k, L) measured against the polyline q, or None when
     it breaks tol or the limits."""
@@ -543,10 +551,9 @@ def _certified(q, c, closed, model, tol, limits):
         e, x0 = int(np.floor(tau)), point_at(q, np.array([tau]))
         q = np.vstack([x0, q[e + 1:-1], q[:e + 1], x0])
     spline = ArcSpline._trusted(a, t, k, L, closed)
-    near = spline.closest(np.vstack([q, 0.5 * (q[:-1] + q[1:])]))  # the vertices and edge midpoints
-    if near[0].max() > tol:
+    near = spline.closest(q, within=tol)
+    if near is None or _far_midpoint(spline, q, near[0], tol):
         return None  # a point of the polyline farther than tol from the chain: no bound can hold
-    near = tuple(x[:len(q)] for x in near)
     seg = _assign(spline, q, closest=near)
     # polyline stretches: from the polyline's point nearest each junction to the next
     last = len(q) - 1
