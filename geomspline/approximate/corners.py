@@ -92,15 +92,16 @@ def detect_corners(p, tol, closed, corner_angle):
         c, i = slice(b, b + _BLOCK), own[b:b + _BLOCK]
         back[c], rb[c] = _side_tangents(q, i, lo[i], i, tol)  # towards the points before i
         ahead[c], ra[c] = _side_tangents(q, i, i + 1, hi[i], tol)
-    if closed:  # and repeat on the others
-        back, ahead = np.vstack([back] * 3 + [back[:1]]), np.vstack([ahead] * 3 + [ahead[:1]])
-        rb, ra = np.concatenate([rb] * 3 + [rb[:1]]), np.concatenate([ra] * 3 + [ra[:1]])
     turn = np.abs(np.arctan2(back[:, 0] * ahead[:, 1] - back[:, 1] * ahead[:, 0],
                              -(back[:, 0] * ahead[:, 0] + back[:, 1] * ahead[:, 1])))
-    ok = (rb <= FIT * tol) & (ra <= FIT * tol) & (turn >= corner_angle)
+    fits = (rb <= FIT * tol) & (ra <= FIT * tol)
+    if closed:  # and repeat on the others
+        turn, fits = np.concatenate([turn] * 3 + [turn[:1]]), np.concatenate([fits] * 3 + [fits[:1]])
+    ok = fits & (turn >= corner_angle)
     ok &= (s - s[lo] >= 0.5 * w) & (s[hi - 1] - s >= 0.5 * w)  # both sides seen (not at an open end)
     ok[[0, -1]] = False
     sparse = (idx - lo <= 1) & (hi - idx <= 2)
+    del q, idx, lo, hi, back, ahead  # (not needed below: freed for the comparisons' temporaries)
     prev, nxt = np.roll(turn, 1), np.roll(turn, -1)
     # two corners on one edge (a stroke's square end): each stands out on its other side
     pair = (turn >= corner_angle) & (nxt >= corner_angle) & (turn >= 2 * prev) & (nxt >= 2 * np.roll(turn, -2))
