@@ -21,7 +21,7 @@ from .kernels import arc_to_segment, segment_to_arc
 
 __all__ = ["chain_deviation", "deviation", "nearest_param", "point_at"]
 
-_ROWS = 1 << 17  # polyline edges measured at once (bounds the temporary arrays)
+_ROWS = 1 << 15  # polyline edges measured at once (bounds the temporary arrays: ~40 MB)
 _NEAR = 32  # edge pieces this near a junction are also measured against the neighbours
 
 
@@ -125,12 +125,15 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
     p = point_at(q, np.maximum(e, j0[seg]))
     r = point_at(q, np.minimum(e + 1, j1[seg]))
     arc = lambda i: (_rows(a, i), _rows(t, i), k[i], length[i], _rows(b, i))  # noqa: E731
-    _, sr = point_arc(r, *arc(seg))
+    rows = len(seg)
+    sr = np.empty(rows)  # the closest arc length of each edge's end vertex
+    for c in range(0, rows, _ROWS):
+        g = slice(c, c + _ROWS)
+        sr[g] = point_arc(r[g], *arc(seg[g]))[1]
     sr[first + cnt - 1] = length
     sp = np.roll(sr, 1)
     sp[first] = 0.0
     s0, s1 = np.minimum(sp, sr), np.maximum(sp, sr)
-    rows = len(seg)
     # each edge piece against its own segment and each arc piece against its own edge;
     # near the junctions also against the neighbouring segments and edge pieces
     at = np.arange(rows) - first[seg]
