@@ -89,6 +89,22 @@ def test_distance_is_exact_against_dense_sampling():
     assert s.distance_to(on).max() < 1e-12
 
 
+def test_closest_of_many_points_in_blocks_and_within():
+    s = wavy_spline()
+    rng = np.random.default_rng(5)
+    q = rng.uniform([-1, -2], [7, 2], size=(150_000, 2))  # more than one block of points
+    d, seg, u = s.closest(q)
+    part = s.closest(q[70_000:70_050])  # the answer of a point does not depend on the others asked
+    np.testing.assert_array_equal(part[0], d[70_000:70_050])
+    np.testing.assert_array_equal(part[1], seg[70_000:70_050])
+    np.testing.assert_allclose(np.linalg.norm(s.evaluate(u) - q, axis=1), d, atol=1e-12)
+    near = q[d <= 0.5]
+    got = s.closest(near, within=0.5)  # every point within: the same answer
+    np.testing.assert_array_equal(got[0], d[d <= 0.5])
+    assert s.closest(q, within=0.5) is None  # some point farther
+    assert s.closest(q, within=float(d.max())) is not None
+
+
 def test_distance_with_pruning_matches_all_pairs():
     x = np.linspace(0, 60, 2001)
     s = biarc_interpolate(np.c_[x, np.sin(x)])  # 4000 segments
