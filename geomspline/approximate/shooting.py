@@ -29,6 +29,10 @@ _HOPE = (6, 5, 3.0, 4.0)  # from this step on, a least-squares fit whose worst r
 _GAP = 1e-13  # joint gap (extent 1) below which the constraints hold
 _BANDED_KKT = (8, 2)  # closed / open chains of more segments solve their steps as band matrices (faster)
 _BANDED = (12, 2)  # ... and restore their joints so (the dense least change is faster up to here)
+_METRIC = 24  # chains of more segments restore their joints in the fit's metric (``_restore``),
+# in at most _PROJECTIONS steps; shorter ones by the least change, to which the fit's corner and
+# hopeless tests (``polish``) are fitted
+_PROJECTIONS = 3
 
 
 def _offsets(z, L):
@@ -201,11 +205,25 @@ def _diagonal(blocks):
     return d.ravel()
 
 
-def _restore(z, idx, lo, hi, closed, end, turns, tol, free, bounded=True):
-    """z (flat) moved back onto the joints to first order (the least change of the free
-    variables ``idx``, clipped to [lo, hi] when ``bounded``): the second-order correction
-    that keeps the merit from refusing good steps."""
+def _restore(z, idx, lo, hi, closed, end, turns, tol, free, bounded=True, H=None, mu=0.0):
+    """z (flat) moved back onto the joints (the free variables ``idx``, clipped to [lo, hi]
+    when ``bounded``): the second-order correction that keeps the merit from refusing good
+    steps.  ``H`` None: to first order, the least change; else (the blocks of J^T J, damped
+    by ``mu`` as in the step) up to _PROJECTIONS Newton steps onto the joints, each the
+    change that least raises the residuals (the step's own system, the gaps on the right):
+    in a long chain the least change of a good step often raises the residuals more than
+    the step lowered them, and the fit crawls."""
     m = len(z) // VARS
+    if H is not None:
+        z = z.copy()
+        for _ in range(_PROJECTIONS):
+            c, G = _joints(z.reshape(-1, VARS), closed, end, turns, tol)
+            if np.abs(c).max() * tol <= _GAP:
+                break
+            z[idx] += _kkt(H, mu, G, idx, np.concatenate([np.zeros(len(idx)), -c]), m, closed, free)[:len(idx)]
+            if bounded:
+                np.clip(z, lo, hi, out=z)
+        return z
     c, G = _joints(z.reshape(-1, VARS), closed, end, turns, tol)
     if m > _BANDED[not closed]:  # the least change: [[I, G^T], [G, 0]] (dz, y) = (0, -c)
         sol = _banded_kkt(None, 0.0, G, idx, np.concatenate([np.zeros(len(idx)), -c]), m, closed, free)
@@ -406,7 +424,8 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
             trial = flat + step
             if bounded:
                 np.clip(trial, lo, hi, out=trial)
-            trial = _restore(trial, idx, lo, hi, closed, end, turns, tol, key, bounded).reshape(m, VARS)
+            trial = _restore(trial, idx, lo, hi, closed, end, turns, tol, key, bounded,
+                             *((H, mu) if m > _METRIC else ())).reshape(m, VARS)
             r1, grad1, c1, G1, merit1 = evaluate(trial)
         if merit1 <= merit:
             done = merit - merit1 <= _FTOL * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
