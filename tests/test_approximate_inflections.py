@@ -30,7 +30,7 @@ def test_a_fit_with_too_many_inflections_stops_at_its_first_solve(monkeypatch):
     allowed: without the check before solving (``forced_changes`` made 0) that fit ends
     after 4 solves (7 before); the 25-run fit is the same: certified, 12 sign changes, in
     two solves and two more for its lines (a chain of more than 24 segments restores its
-    joints in the fit's metric: 29 steps in all, 48 with the least change)."""
+    joints in the fit's metric: 29 evaluations in all, 48 with the least change)."""
     p, tol = wavy()
     calls = []
     solve = shooting.solve

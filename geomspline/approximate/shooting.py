@@ -32,7 +32,7 @@ _BANDED = (12, 2)  # ... and restore their joints so (the dense least change is 
 _METRIC = 24  # chains of more segments restore their joints in the fit's metric (``_restore``),
 # in at most _PROJECTIONS steps; shorter ones by the least change, to which the fit's corner and
 # hopeless tests (``polish``) are fitted
-_PROJECTIONS = 3
+_PROJECTIONS = 4
 
 
 def _offsets(z, L):
