@@ -428,9 +428,14 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None)
                              *((H, mu) if m > _METRIC else ())).reshape(m, VARS)
             r1, grad1, c1, G1, merit1 = evaluate(trial)
         if merit1 <= merit:
+            with np.errstate(all="ignore"):
+                grad1 = grad1()
+            if not np.isfinite(grad1).all():
+                merit1 = np.inf  # its derivatives overflow (a point near a circle's centre): refused
+        if merit1 <= merit:
             done = merit - merit1 <= _FTOL * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
             with np.errstate(all="ignore"):
-                z, r, grad, c, G = trial, r1, grad1(), c1, G1()
+                z, r, grad, c, G = trial, r1, grad1, c1, G1()
             if early is not None and np.abs(r).max() <= 1:
                 if early(z):
                     break
