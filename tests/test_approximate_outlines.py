@@ -68,3 +68,19 @@ def test_a_fit_that_may_find_a_corner_is_solved():
         s = approximate_arcs(p, 0.5, closed=True)
     assert_chain(s, p, 0.5, True)
     assert len(s) == 23 and len(s.added_corners) == 2
+
+
+def test_a_step_whose_derivatives_overflow_is_refused():
+    """The camera's longest outline scaled by 1 + 3 2^-50 at 0.5 px: a shooting step put a
+    point near a circle's centre, its derivatives overflowed, and the KKT solve stopped
+    with "SVD did not converge"; such a step is refused, and the chain comes back."""
+    data = pytest.importorskip("skimage.data")
+    measure = pytest.importorskip("skimage.measure")
+    img = data.camera().astype(float)
+    c = max(measure.find_contours(img, img.mean()), key=len)
+    closed = bool(np.allclose(c[0], c[-1]))
+    p = (c[:-1] if closed else c) * (1 + 3 * 2.0 ** -50)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CornerWarning)
+        s = approximate_arcs(p, 0.5, closed=closed)
+    assert_chain(s, p, 0.5, closed)
