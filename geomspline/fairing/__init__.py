@@ -331,10 +331,11 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     (and within the largest move so far) to the least-varying curvature over windows of
     13-33 points, each window kept when it lowers the curvature TV by 1 % or more and adds
     no inflection or crossing; on a converged fair state whose largest jump is at most 8 x
-    its rms curvature, only where it also cuts the TV over the window to 0.3 of it (a
-    spike, not a smoothly varying curvature).  Windows stay off points denser than half
-    the median spacing (a leading edge).  On the glyph census of issue 28 this took the
-    share within 1.15 x the true TV from 55 % to 88 %.
+    its rms curvature, only where it also cuts the TV over the window to 0.7 of it, 0.3
+    where the window meets an open end (a spike or wiggle, not a smoothly varying
+    curvature).  Windows stay off points denser than half the median spacing (a leading
+    edge).  On the glyph census of issue 28 this took the share within 1.15 x the true TV
+    from 55 % to 95 % (88 % with 0.3 away from the ends too).
 
     Examples
     --------

@@ -21,7 +21,8 @@ _LINEARISATIONS = 3  # bounded least-squares solves per window at most, relinear
 _SETTLED = 0.01  # ... until a solve moves no point by more than this x the disc radius
 _GAIN = 0.01  # a window is kept when it lowers the curvature TV by at least this share (not polish)
 _SPIKY = 8.0  # a converged fair state's windows are judged as the others' where its largest jump is over this x rms k
-_STRICT = 0.3  # ... else a window only where it cuts the curvature TV over it to this share at most
+_STRICT = 0.7  # ... else a window only where it cuts the curvature TV over it to this share at most
+_STRICT_END = 0.3  # ... or to this share where it meets an open end (at 0.7 the family's free ends flattened)
 _MARGIN = 0.9  # not solved: a window whose TV cannot fall by this x its bar (far tangents move a little)
 _REPAIRS = 300  # windows tried at most per curve
 
@@ -39,8 +40,10 @@ def despiked(p0, p, radius, closed, movable, converged=False):
     true curvature changes fastest and the least-varying curvature would flatten it.  A
     ``converged`` fair state whose largest jump is at most ``_SPIKY`` x its rms curvature
     keeps only the windows that cut the TV over them (and ``_HELD`` + 1 points beyond) to
-    ``_STRICT`` of it: spikes, not the smoothly varying curvature that the least-varying
-    one would flatten (every window kept, the family curves' error rose above splprep's).
+    ``_STRICT`` of it, ``_STRICT_END`` where the window meets an open end: spikes and wiggles,
+    not the smoothly varying curvature that the least-varying one would flatten (every window
+    kept, the family curves' error rose above splprep's, most at their free ends and peaks;
+    0.3 everywhere left the glyphs' near-constant arcs wavy, 'C' run 1 at 1.22x the true TV).
     A window is solved only where the TV over it can fall so far (``_outer``).  An open end
     moves along its neighbour's normal: its own turns with a hooked last chord, and moves
     along it slide the end along the curve instead of undoing the hook."""
@@ -49,7 +52,7 @@ def despiked(p0, p, radius, closed, movable, converged=False):
         return p
     k_p = discrete_curvature(p, closed=closed)
     jumps = _jumps(k_p, closed)
-    strict = _STRICT if converged and not jumps.max() > _SPIKY * np.sqrt(np.mean(k_p * k_p)) else 1.0
+    strict = converged and not jumps.max() > _SPIKY * np.sqrt(np.mean(k_p * k_p))
     inner = min(safe_tol(p0, radius), float(np.hypot(*(p - p0).T).max()))
     count = sign_changes(turn_signs(p, closed), closed)
     crossed = len(crossing_chords(p, closed)) > 0
@@ -64,14 +67,15 @@ def despiked(p0, p, radius, closed, movable, converged=False):
         reach = _reach(spacing, c, closed)
         if reach is None:
             continue
-        idx, near, most = _outer(k_p, c, reach, closed)
-        if most < _MARGIN * _GAIN * tv or _MARGIN * (near - most) > strict * near:
+        idx, near, most, end = _outer(k_p, c, reach, closed)
+        share = (_STRICT_END if end else _STRICT) if strict else 1.0
+        if most < _MARGIN * _GAIN * tv or _MARGIN * (near - most) > share * near:
             continue
         q = _window_fit(p0, p, c, reach, inner, closed, movable)
         if q is None or sign_changes(turn_signs(q, closed), closed) > count:
             continue
         k_q = discrete_curvature(q, closed=closed)
-        if strict < 1 and np.abs(np.diff(k_q[idx])).sum() > strict * near:
+        if share < 1 and np.abs(np.diff(k_q[idx])).sum() > share * near:
             continue
         q_tv = curvature_tv(k_q, closed)
         if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
@@ -83,12 +87,13 @@ def _outer(k, c, reach, closed):
     """The points of a window of ``reach`` around point ``c`` and ``_HELD`` + 1 beyond
     (those in the curve), the curvature TV over them, and the most a move within the
     window can take off it: that TV less the change between the two outer curvatures
-    (which such a move barely alters), the whole TV where the window meets an open end."""
+    (which such a move barely alters), the whole TV where the window meets an open end;
+    and whether it does."""
     idx = np.arange(c - reach - _HELD - 1, c + reach + _HELD + 2)
     end = not closed and (idx[0] < 0 or idx[-1] >= len(k))
     idx = idx % len(k) if closed else idx[(idx >= 0) & (idx < len(k))]
     tv = float(np.abs(np.diff(k[idx])).sum())
-    return idx, tv, tv if end else tv - abs(k[idx[-1]] - k[idx[0]])
+    return idx, tv, tv if end else tv - abs(k[idx[-1]] - k[idx[0]]), end
 
 
 def _jumps(k, closed):
