@@ -617,7 +617,8 @@ def test_default_schedule_keeps_fixed_points_and_end_tangents():
 def test_known_noise_sets_the_discrepancy_and_the_radius(monkeypatch):
     """A noise the user knows replaces the estimate: the uniformly weighted fair state's rms
     distance to the input is that noise (the discrepancy principle), the radius
-    min(tol, 6 noise); the local weights then move the rms (0.95-1.25 x the noise here)."""
+    min(tol, 6 noise); the local weights then move the rms (0.95-1.25 x the noise here), as
+    the spike repair may."""
     q, tol = family_case("sine", False, 3)[0], family_case("sine", False, 3)[3]
     for noise in (tol / 8, tol / 5):
         res = fair_points(q, tol, noise=noise)
@@ -627,7 +628,9 @@ def test_known_noise_sets_the_discrepancy_and_the_radius(monkeypatch):
         assert res.history[-1].curvature_change <= 1e-3
     import geomspline.fairing as fairing
 
-    monkeypatch.setattr(fairing.optimiser, "_LOCAL_STEPS", 0)  # the uniformly weighted fair state alone
+    monkeypatch.setattr(fairing.optimiser, "_LOCAL_STEPS", 0)  # the uniformly weighted fair state alone,
+    monkeypatch.setattr(fairing, "despiked", lambda p0, p, *args: p)  # unrepaired (at tol / 8 the repair's
+    # inner windows move it to 1.34 x the noise rms, its error 2.36x -> 1.63x splprep's, TV 1.86 -> 1.32)
     for noise in (tol / 8, tol / 5):
         res = fair_points(q, tol, noise=noise)
         assert np.sqrt(np.mean(res.displacement**2)) == pytest.approx(noise, rel=0.05)
