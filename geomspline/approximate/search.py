@@ -35,7 +35,8 @@ _RANK_SAMPLES = 256  # vertices per segment length read when ranking junctions
 _TIE = 0.1  # next reaches this share shorter than the best count as equally good
 _CURVES = 3  # curvatures tried per end vertex when no line fits
 _PAIRS = np.concatenate([[0.0, 1.0], np.linspace(-0.5, 1.5, 41)])  # Hermite pair family: junction turn share
-_FIRST_WINDOW = 32
+_FIRST_WINDOW = 32  # first columns of a reach read at once
+_ROBUST_WINDOW = 8  # the same for reaches at half the tolerance (mostly a few vertices)
 
 
 class NoChain(ValueError):
@@ -135,27 +136,29 @@ def _intervals(J, T, px, py, tol):
     return lo, hi
 
 
-def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
+def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False, window=_FIRST_WINDOW):
     """For each state (J, T) at vertex j (c,): the farthest vertex r <= last the segment
     can follow, and the prefix intervals (lo, hi) (c, w) of vertices j+1 ... (column
     r - j - 1 is the reach's; past it, empty).  ``pinned``: the vertex ``last`` must be
     passed through.  ``stride`` > 1 reads every stride-th vertex only (a ranking
-    estimate); ``columns`` also returns the vertex of each column.  The window doubles
-    until every reach is found (little is computed past it), each new block of columns
-    computed only for the states still going."""
+    estimate); ``columns`` also returns the vertex of each column.  The window (first
+    ``window`` columns) doubles until every reach is found (little is computed past it),
+    each new block of columns computed only for the states still going."""
     c = len(j)
-    kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape)) if pinned else None
+    kb = None  # (pinned: the curvatures through q[last], once a block gets there)
     run_lo, run_hi = np.full(c, -np.inf), np.full(c, np.inf)  # the intervals so far
     count = np.zeros(c, dtype=np.intp)
     going = np.arange(c)
     blocks_lo, blocks_hi = [], []
-    start, w = 0, _FIRST_WINDOW
+    start, w = 0, window
     while True:
         raw = j[going, None] + 1 + stride * np.arange(start, w)
         cols = np.minimum(raw, last)
         lo, hi = _intervals(J[going], T[going], np.take(q[:, 0], cols), np.take(q[:, 1], cols), tol)
         top = int(j[going].max()) + 1 + stride * (w - 1)  # the largest raw column
         if pinned and top >= last:
+            if kb is None:
+                kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape))
             at_end = cols == last
             lo = np.where(at_end, np.maximum(lo, kb[going, None]), lo)
             hi = np.where(at_end, np.minimum(hi, kb[going, None]), hi)
@@ -177,7 +180,7 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
         run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
         going = going[whole & (j[going] + stride * w < last)]
         if len(going) == 0:
-            lo, hi = np.hstack(blocks_lo), np.hstack(blocks_hi)
+            lo, hi = (blocks_lo[0], blocks_hi[0]) if len(blocks_lo) == 1 else (np.hstack(blocks_lo), np.hstack(blocks_hi))
             r = np.where(count > 0, np.minimum(j + 1 + stride * np.maximum(count - 1, 0), last), j)  # its column
             if not columns:
                 return r, lo, hi
@@ -533,5 +536,6 @@ def _robust(q, Jn, Tn, j1, stride, idx, j, last, tol_search, limits, pinned, cum
     for st in np.unique(stride[idx]):
         at = np.flatnonzero(stride[idx] == st)
         i = idx[at]
-        out[at] = cum[_reach(q, Jn[i], Tn[i], j1[i], last, 0.5 * tol_search, limits, pinned, int(st))[0]] - cum[j]
+        out[at] = cum[_reach(q, Jn[i], Tn[i], j1[i], last, 0.5 * tol_search, limits, pinned, int(st),
+                            window=_ROBUST_WINDOW)[0]] - cum[j]
     return out
