@@ -18,6 +18,8 @@ is closed by a G1 Hermite pair (two segments, one of them a line where that fits
 one of the last two junctions back to the start.
 """
 
+import functools
+
 import numpy as np
 
 from ..core.planar import (arc_point, circle_arc_length, dot, norm, perp, rotate, tangent_circle_curvature,
@@ -35,6 +37,9 @@ _RANK_SAMPLES = 256  # vertices per segment length read when ranking junctions
 _TIE = 0.1  # next reaches this share shorter than the best count as equally good
 _CURVES = 3  # curvatures tried per end vertex when no line fits
 _PAIRS = np.concatenate([[0.0, 1.0], np.linspace(-0.5, 1.5, 41)])  # Hermite pair family: junction turn share
+_SPREAD = np.linspace(0.1, 0.9, _CURVES)  # their places in the allowed interval
+_GRID = np.linspace(0.0, 1.0, _JUNCTIONS)  # the first junction grid, over the arc lengths searched
+_ZOOM_GRID = np.linspace(-1.0, 1.0, _JUNCTIONS)  # a refined grid, in steps of the coarser one round its best
 _FIRST_WINDOW = 32  # first columns of a reach read at once
 _ROBUST_WINDOW = 8  # the same for reaches at half the tolerance (mostly a few vertices)
 
@@ -83,7 +88,7 @@ class Limits:
         a, b = max(lo, self.kmin), min(hi, self.kmax)
         if b > self.flat:
             a = max(a, self.flat)
-        return a + (b - a) * np.linspace(0.1, 0.9, _CURVES) if b > a else np.array([a])
+        return a + (b - a) * _SPREAD if b > a else np.array([a])
 
     def segment_ok(self, k, length):
         ak = np.abs(k)
@@ -451,7 +456,7 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
     so errors do not build up along the chain)."""
     while r > j:
         width = r - j
-        ends = r - np.unique(np.round(np.geomspace(1, width, min(_ENDS, width))).astype(int) - 1)
+        ends = r - _end_offsets(width)
         ks = np.unique(np.concatenate([limits.curvatures(lo[e - j - 1], hi[e - j - 1]) for e in ends]))
         inside = (lo[None, :width] <= ks[:, None]) & (hi[None, :width] >= ks[:, None])
         cover = np.where(inside.all(axis=1), width, np.argmin(inside, axis=1))
@@ -463,8 +468,7 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
         rows = np.arange(K)
         s_hi, s_lo = sv[rows, cover - 1], sv[rows, (cover - 1) // 2]
         s_lo = np.where((cover - 1) // 2 == 0, 0.5 * s_hi, s_lo)
-        frac = np.linspace(0.0, 1.0, _JUNCTIONS)
-        grid = s_lo[:, None] + (s_hi - s_lo)[:, None] * frac[None]
+        grid = s_lo[:, None] + (s_hi - s_lo)[:, None] * _GRID[None]
         found = []
         for level in range(_ZOOM + 1):
             cand = _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned)
@@ -473,7 +477,7 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             at = np.argmax(progress, axis=1)
             step = (grid[:, 1] - grid[:, 0])
             centre = grid[rows, at]
-            grid = np.clip(centre[:, None] + step[:, None] * np.linspace(-1, 1, _JUNCTIONS)[None],
+            grid = np.clip(centre[:, None] + step[:, None] * _ZOOM_GRID[None],
                            s_lo[:, None], s_hi[:, None])
         k, S, Jn, Tn, j1, as_line, stride, progress = (np.concatenate([c[h] for c in found]) for h in range(8))
         fine = progress > -np.inf
@@ -506,18 +510,30 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
     return None
 
 
+@functools.lru_cache(maxsize=1024)
+def _end_offsets(width):
+    """Offsets back from the reach of the end vertices whose intervals are tried:
+    _ENDS of them, geometrically spaced over the width."""
+    return np.unique(np.round(np.geomspace(1, width, min(_ENDS, width))).astype(int) - 1)
+
+
 def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned):
     """Junctions at arc lengths ``grid`` (K, g) on the arcs of curvature ``ks`` from (J, T):
     (k, s, point, tangent, vertex, the length from vertex j to the next reach of a
-    line, the sampling stride of the reaches, and that length for any segment), flat."""
+    line, the sampling stride of the reaches, and that length for any segment), flat.
+    A junction repeating its neighbour on the grid (clipped to an end) is computed once."""
     K, g = grid.shape
-    S = grid.ravel()
-    k = np.repeat(ks, g)
+    fresh = np.ones((K, g), dtype=bool)
+    fresh[:, 1:] = grid[:, 1:] != grid[:, :-1]
+    fresh = fresh.ravel()
+    row = np.repeat(np.arange(K), g)[fresh]
+    S = grid.ravel()[fresh]
+    k = ks[row]
     c = len(k)
     Jn = arc_point(np.broadcast_to(J, (c, 2)), np.broadcast_to(T, (c, 2)), k, S)
     Tn = rotate(np.broadcast_to(T, (c, 2)), k * S)
     width = sv.shape[1]
-    below = (np.repeat(sv, g, axis=0) <= S[:, None]) & (np.arange(width)[None] < np.repeat(cover, g)[:, None])
+    below = (np.take(sv, row, axis=0) <= S[:, None]) & (np.arange(width)[None] < cover[row][:, None])
     j1 = j + np.maximum(below.sum(axis=1), 1)
     fine = limits.segment_ok(k, S) & (S > 0) & (np.abs(k) * S < 2 * np.pi) & track.sign_ok(k, j, j1)
     cum = track.cum
@@ -525,7 +541,9 @@ def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits,
     rn, lo, hi, cols = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride, columns=True)
     progress = np.where(fine, cum[rn] - cum[j], -np.inf)
     as_line = np.where(fine, cum[_line_reach(j1, lo, hi, cols)] - cum[j], -np.inf)
-    return k, S, Jn, Tn, j1, as_line, np.full(c, stride), progress
+    back = np.cumsum(fresh) - 1  # the computed junction of each grid point
+    return (k[back], S[back], np.take(Jn, back, axis=0), np.take(Tn, back, axis=0), j1[back], as_line[back],
+            np.full(K * g, stride), progress[back])
 
 
 def _robust(q, Jn, Tn, j1, stride, idx, j, last, tol_search, limits, pinned, cum):
