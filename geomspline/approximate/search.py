@@ -141,13 +141,12 @@ def _intervals(J, T, px, py, tol):
     return lo, hi
 
 
-def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False, window=_FIRST_WINDOW):
+def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW):
     """For each state (J, T) at vertex j (c,): the farthest vertex r <= last the segment
     can follow, and the prefix intervals (lo, hi) (c, w) of vertices j+1 ... (column
     r - j - 1 is the reach's; past it, empty).  ``pinned``: the vertex ``last`` must be
     passed through.  ``stride`` > 1 reads every stride-th vertex only (a ranking
-    estimate); ``columns`` also returns the vertex of each column.  The window (first
-    ``window`` columns) doubles until every reach is found (little is computed past it),
+    estimate).  The window (first ``window`` columns) doubles until every reach is found (little is computed past it),
     each new block of columns computed only for the states still going."""
     c = len(j)
     kb = None  # (pinned: the curvatures through q[last], once a block gets there)
@@ -157,10 +156,11 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False, windo
     blocks_lo, blocks_hi = [], []
     start, w = 0, window
     while True:
-        raw = j[going, None] + 1 + stride * np.arange(start, w)
+        jg = j[going]
+        raw = jg[:, None] + 1 + stride * np.arange(start, w)
         cols = np.minimum(raw, last)
         lo, hi = _intervals(J[going], T[going], np.take(q[:, 0], cols), np.take(q[:, 1], cols), tol)
-        top = int(j[going].max()) + 1 + stride * (w - 1)  # the largest raw column
+        top = int(jg.max()) + 1 + stride * (w - 1)  # the largest raw column
         if pinned and top >= last:
             if kb is None:
                 kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape))
@@ -183,21 +183,23 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False, windo
         blocks_lo.append(block_lo)
         blocks_hi.append(block_hi)
         run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
-        going = going[whole & (j[going] + stride * w < last)]
+        going = going[whole & (jg + stride * w < last)]
         if len(going) == 0:
             lo, hi = (blocks_lo[0], blocks_hi[0]) if len(blocks_lo) == 1 else (np.hstack(blocks_lo), np.hstack(blocks_hi))
-            r = np.where(count > 0, np.minimum(j + 1 + stride * np.maximum(count - 1, 0), last), j)  # its column
-            if not columns:
-                return r, lo, hi
-            return r, lo, hi, np.minimum(j[:, None] + 1 + stride * np.arange(w), last)
+            return _column(j, count, stride, last), lo, hi
         start, w = w, 2 * w
 
 
-def _line_reach(j, lo, hi, cols):
+def _column(j, count, stride, last):
+    """The vertex of the last of ``count`` columns read from each vertex j (j: none)."""
+    return np.where(count > 0, np.minimum(j + 1 + stride * np.maximum(count - 1, 0), last), j)
+
+
+def _line_reach(j, lo, hi, stride, last):
     """Farthest vertex a line (k = 0) from each state follows, from ``_reach``'s intervals."""
     line = (lo <= 0) & (hi >= 0)
     count = np.where(line.all(axis=1), line.shape[1], np.argmin(line, axis=1))
-    return np.where(count > 0, cols[np.arange(len(j)), np.maximum(count - 1, 0)], j)
+    return _column(j, count, stride, last)
 
 
 def _advance(J, T, k, x):
@@ -538,9 +540,9 @@ def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits,
     fine = limits.segment_ok(k, S) & (S > 0) & (np.abs(k) * S < 2 * np.pi) & track.sign_ok(k, j, j1)
     cum = track.cum
     stride = max(1, (int(j1.max()) - j) // _RANK_SAMPLES)  # the next reach is read on a sample
-    rn, lo, hi, cols = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride, columns=True)
+    rn, lo, hi = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride)
     progress = np.where(fine, cum[rn] - cum[j], -np.inf)
-    as_line = np.where(fine, cum[_line_reach(j1, lo, hi, cols)] - cum[j], -np.inf)
+    as_line = np.where(fine, cum[_line_reach(j1, lo, hi, stride, last)] - cum[j], -np.inf)
     back = np.cumsum(fresh) - 1  # the computed junction of each grid point
     return (k[back], S[back], np.take(Jn, back, axis=0), np.take(Tn, back, axis=0), j1[back], as_line[back],
             np.full(K * g, stride), progress[back])
