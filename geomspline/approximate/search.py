@@ -185,7 +185,7 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
         run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
         going = going[whole & (jg + stride * w < last)]
         if len(going) == 0:
-            lo, hi = (blocks_lo[0], blocks_hi[0]) if len(blocks_lo) == 1 else (np.hstack(blocks_lo), np.hstack(blocks_hi))
+            lo, hi = (np.hstack(b) if len(b) > 1 else b[0] for b in (blocks_lo, blocks_hi))
             return _column(j, count, stride, last), lo, hi
         start, w = w, 2 * w
 
