@@ -18,6 +18,8 @@ is closed by a G1 Hermite pair (two segments, one of them a line where that fits
 one of the last two junctions back to the start.
 """
 
+import functools
+
 import numpy as np
 
 from ..core.planar import (arc_point, circle_arc_length, dot, norm, perp, rotate, tangent_circle_curvature,
@@ -35,7 +37,11 @@ _RANK_SAMPLES = 256  # vertices per segment length read when ranking junctions
 _TIE = 0.1  # next reaches this share shorter than the best count as equally good
 _CURVES = 3  # curvatures tried per end vertex when no line fits
 _PAIRS = np.concatenate([[0.0, 1.0], np.linspace(-0.5, 1.5, 41)])  # Hermite pair family: junction turn share
-_FIRST_WINDOW = 32
+_SPREAD = np.linspace(0.1, 0.9, _CURVES)  # their places in the allowed interval
+_GRID = np.linspace(0.0, 1.0, _JUNCTIONS)  # the first junction grid, over the arc lengths searched
+_ZOOM_GRID = np.linspace(-1.0, 1.0, _JUNCTIONS)  # a refined grid, in steps of the coarser one round its best
+_FIRST_WINDOW = 32  # first columns of a reach read at once
+_ROBUST_WINDOW = 8  # the same for reaches at half the tolerance (mostly a few vertices)
 
 
 class NoChain(ValueError):
@@ -82,7 +88,7 @@ class Limits:
         a, b = max(lo, self.kmin), min(hi, self.kmax)
         if b > self.flat:
             a = max(a, self.flat)
-        return a + (b - a) * np.linspace(0.1, 0.9, _CURVES) if b > a else np.array([a])
+        return a + (b - a) * _SPREAD if b > a else np.array([a])
 
     def segment_ok(self, k, length):
         ak = np.abs(k)
@@ -135,27 +141,29 @@ def _intervals(J, T, px, py, tol):
     return lo, hi
 
 
-def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
+def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW):
     """For each state (J, T) at vertex j (c,): the farthest vertex r <= last the segment
     can follow, and the prefix intervals (lo, hi) (c, w) of vertices j+1 ... (column
     r - j - 1 is the reach's; past it, empty).  ``pinned``: the vertex ``last`` must be
     passed through.  ``stride`` > 1 reads every stride-th vertex only (a ranking
-    estimate); ``columns`` also returns the vertex of each column.  The window doubles
-    until every reach is found (little is computed past it), each new block of columns
-    computed only for the states still going."""
+    estimate).  The window (first ``window`` columns) doubles until every reach is found (little is computed past it),
+    each new block of columns computed only for the states still going."""
     c = len(j)
-    kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape)) if pinned else None
+    kb = None  # (pinned: the curvatures through q[last], once a block gets there)
     run_lo, run_hi = np.full(c, -np.inf), np.full(c, np.inf)  # the intervals so far
     count = np.zeros(c, dtype=np.intp)
     going = np.arange(c)
     blocks_lo, blocks_hi = [], []
-    start, w = 0, _FIRST_WINDOW
+    start, w = 0, window
     while True:
-        raw = j[going, None] + 1 + stride * np.arange(start, w)
+        jg = j[going]
+        raw = jg[:, None] + 1 + stride * np.arange(start, w)
         cols = np.minimum(raw, last)
         lo, hi = _intervals(J[going], T[going], np.take(q[:, 0], cols), np.take(q[:, 1], cols), tol)
-        top = int(j[going].max()) + 1 + stride * (w - 1)  # the largest raw column
+        top = int(jg.max()) + 1 + stride * (w - 1)  # the largest raw column
         if pinned and top >= last:
+            if kb is None:
+                kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape))
             at_end = cols == last
             lo = np.where(at_end, np.maximum(lo, kb[going, None]), lo)
             hi = np.where(at_end, np.minimum(hi, kb[going, None]), hi)
@@ -175,21 +183,23 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, columns=False):
         blocks_lo.append(block_lo)
         blocks_hi.append(block_hi)
         run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
-        going = going[whole & (j[going] + stride * w < last)]
+        going = going[whole & (jg + stride * w < last)]
         if len(going) == 0:
-            lo, hi = np.hstack(blocks_lo), np.hstack(blocks_hi)
-            r = np.where(count > 0, np.minimum(j + 1 + stride * np.maximum(count - 1, 0), last), j)  # its column
-            if not columns:
-                return r, lo, hi
-            return r, lo, hi, np.minimum(j[:, None] + 1 + stride * np.arange(w), last)
+            lo, hi = (np.hstack(b) if len(b) > 1 else b[0] for b in (blocks_lo, blocks_hi))
+            return _column(j, count, stride, last), lo, hi
         start, w = w, 2 * w
 
 
-def _line_reach(j, lo, hi, cols):
+def _column(j, count, stride, last):
+    """The vertex of the last of ``count`` columns read from each vertex j (j: none)."""
+    return np.where(count > 0, np.minimum(j + 1 + stride * np.maximum(count - 1, 0), last), j)
+
+
+def _line_reach(j, lo, hi, stride, last):
     """Farthest vertex a line (k = 0) from each state follows, from ``_reach``'s intervals."""
     line = (lo <= 0) & (hi >= 0)
     count = np.where(line.all(axis=1), line.shape[1], np.argmin(line, axis=1))
-    return np.where(count > 0, cols[np.arange(len(j)), np.maximum(count - 1, 0)], j)
+    return _column(j, count, stride, last)
 
 
 def _advance(J, T, k, x):
@@ -448,7 +458,7 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
     so errors do not build up along the chain)."""
     while r > j:
         width = r - j
-        ends = r - np.unique(np.round(np.geomspace(1, width, min(_ENDS, width))).astype(int) - 1)
+        ends = r - _end_offsets(width)
         ks = np.unique(np.concatenate([limits.curvatures(lo[e - j - 1], hi[e - j - 1]) for e in ends]))
         inside = (lo[None, :width] <= ks[:, None]) & (hi[None, :width] >= ks[:, None])
         cover = np.where(inside.all(axis=1), width, np.argmin(inside, axis=1))
@@ -460,8 +470,7 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
         rows = np.arange(K)
         s_hi, s_lo = sv[rows, cover - 1], sv[rows, (cover - 1) // 2]
         s_lo = np.where((cover - 1) // 2 == 0, 0.5 * s_hi, s_lo)
-        frac = np.linspace(0.0, 1.0, _JUNCTIONS)
-        grid = s_lo[:, None] + (s_hi - s_lo)[:, None] * frac[None]
+        grid = s_lo[:, None] + (s_hi - s_lo)[:, None] * _GRID[None]
         found = []
         for level in range(_ZOOM + 1):
             cand = _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned)
@@ -470,7 +479,7 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             at = np.argmax(progress, axis=1)
             step = (grid[:, 1] - grid[:, 0])
             centre = grid[rows, at]
-            grid = np.clip(centre[:, None] + step[:, None] * np.linspace(-1, 1, _JUNCTIONS)[None],
+            grid = np.clip(centre[:, None] + step[:, None] * _ZOOM_GRID[None],
                            s_lo[:, None], s_hi[:, None])
         k, S, Jn, Tn, j1, as_line, stride, progress = (np.concatenate([c[h] for c in found]) for h in range(8))
         fine = progress > -np.inf
@@ -503,26 +512,40 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
     return None
 
 
+@functools.lru_cache(maxsize=1024)
+def _end_offsets(width):
+    """Offsets back from the reach of the end vertices whose intervals are tried:
+    _ENDS of them, geometrically spaced over the width."""
+    return np.unique(np.round(np.geomspace(1, width, min(_ENDS, width))).astype(int) - 1)
+
+
 def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned):
     """Junctions at arc lengths ``grid`` (K, g) on the arcs of curvature ``ks`` from (J, T):
     (k, s, point, tangent, vertex, the length from vertex j to the next reach of a
-    line, the sampling stride of the reaches, and that length for any segment), flat."""
+    line, the sampling stride of the reaches, and that length for any segment), flat.
+    A junction repeating its neighbour on the grid (clipped to an end) is computed once."""
     K, g = grid.shape
-    S = grid.ravel()
-    k = np.repeat(ks, g)
+    fresh = np.ones((K, g), dtype=bool)
+    fresh[:, 1:] = grid[:, 1:] != grid[:, :-1]
+    fresh = fresh.ravel()
+    row = np.repeat(np.arange(K), g)[fresh]
+    S = grid.ravel()[fresh]
+    k = ks[row]
     c = len(k)
     Jn = arc_point(np.broadcast_to(J, (c, 2)), np.broadcast_to(T, (c, 2)), k, S)
     Tn = rotate(np.broadcast_to(T, (c, 2)), k * S)
     width = sv.shape[1]
-    below = (np.repeat(sv, g, axis=0) <= S[:, None]) & (np.arange(width)[None] < np.repeat(cover, g)[:, None])
+    below = (np.take(sv, row, axis=0) <= S[:, None]) & (np.arange(width)[None] < cover[row][:, None])
     j1 = j + np.maximum(below.sum(axis=1), 1)
     fine = limits.segment_ok(k, S) & (S > 0) & (np.abs(k) * S < 2 * np.pi) & track.sign_ok(k, j, j1)
     cum = track.cum
     stride = max(1, (int(j1.max()) - j) // _RANK_SAMPLES)  # the next reach is read on a sample
-    rn, lo, hi, cols = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride, columns=True)
+    rn, lo, hi = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride)
     progress = np.where(fine, cum[rn] - cum[j], -np.inf)
-    as_line = np.where(fine, cum[_line_reach(j1, lo, hi, cols)] - cum[j], -np.inf)
-    return k, S, Jn, Tn, j1, as_line, np.full(c, stride), progress
+    as_line = np.where(fine, cum[_line_reach(j1, lo, hi, stride, last)] - cum[j], -np.inf)
+    back = np.cumsum(fresh) - 1  # the computed junction of each grid point
+    return (k[back], S[back], np.take(Jn, back, axis=0), np.take(Tn, back, axis=0), j1[back], as_line[back],
+            np.full(K * g, stride), progress[back])
 
 
 def _robust(q, Jn, Tn, j1, stride, idx, j, last, tol_search, limits, pinned, cum):
@@ -533,5 +556,6 @@ def _robust(q, Jn, Tn, j1, stride, idx, j, last, tol_search, limits, pinned, cum
     for st in np.unique(stride[idx]):
         at = np.flatnonzero(stride[idx] == st)
         i = idx[at]
-        out[at] = cum[_reach(q, Jn[i], Tn[i], j1[i], last, 0.5 * tol_search, limits, pinned, int(st))[0]] - cum[j]
+        out[at] = cum[_reach(q, Jn[i], Tn[i], j1[i], last, 0.5 * tol_search, limits, pinned, int(st),
+                            window=_ROBUST_WINDOW)[0]] - cum[j]
     return out
