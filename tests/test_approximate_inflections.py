@@ -29,8 +29,9 @@ def test_a_fit_with_too_many_inflections_stops_at_its_first_solve(monkeypatch):
     """The wavy contour's 22 runs fit only with 14 curvature sign changes against the 10
     allowed: without the check before solving (``forced_changes`` made 0) that fit ends
     after 4 solves (7 before); the 25-run fit is the same: certified, 12 sign changes, in
-    two solves and two more for its lines (a chain of more than 24 segments restores its
-    joints in the fit's metric: 29 evaluations in all, 48 with the least change)."""
+    three solves with those for its lines (a chain of more than 24 segments restores its
+    joints in the fit's metric: 23 evaluations in all, 48 with the least change; 4 solves,
+    29 evaluations, when every round started its damping at 1e-6)."""
     p, tol = wavy()
     calls = []
     solve = shooting.solve
@@ -38,7 +39,7 @@ def test_a_fit_with_too_many_inflections_stops_at_its_first_solve(monkeypatch):
     monkeypatch.setattr(approximate, "forced_changes", lambda *a: 0)
     s = approximate_arcs(p, tol, closed=True)
     assert len(s) == 25 and s.max_deviation <= tol and s.inflections == 12
-    assert calls.count(22) == 4 and calls.count(25) == 4
+    assert calls.count(22) == 4 and calls.count(25) == 3
 
 
 def test_a_fit_every_chain_outturns_is_not_solved(monkeypatch):
@@ -54,7 +55,7 @@ def test_a_fit_every_chain_outturns_is_not_solved(monkeypatch):
     monkeypatch.setattr(shooting, "solve", lambda *a, **k: calls.append(len(a[0])) or solve(*a, **k))
     s = approximate_arcs(p, tol, closed=True)
     assert len(s) == 25 and s.max_deviation <= tol and s.inflections == 12
-    assert calls.count(22) == 0 and calls.count(25) == 4
+    assert calls.count(22) == 0 and calls.count(25) == 3
 
 
 def test_forced_changes_is_a_lower_bound():

@@ -28,6 +28,8 @@ __all__ = ["Cornered", "g1_fit", "sign_limit"]
 
 _ROUNDS = 3
 _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near the largest)
+_AGAIN = 1e-4  # damping of the first step of a fit started again from a fitted chain (its vertices
+# reassigned, or the last fit's powers): its first steps were refused at less, growing it 10x each
 _PER_RUN = 48  # vertices per run in the least-squares fit
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
 _REACH = 1.15  # ... along the edges before the sixth powers: they will not bring it within tol
@@ -416,12 +418,12 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
             found.append(rows)
         return rows is not None
 
-    def solve(z, pts, seg, power=1):
+    def solve(z, pts, seg, power=1, again=True):
         return shooting.solve(z, free, lo, hi, pts, seg, tol, power, closed, q[-1], turns,
-                              early=lambda x, start=z: certify(x, start))
+                              early=lambda x, start=z: certify(x, start), mu=_AGAIN if again else 1e-6)
 
-    for _ in range(_ROUNDS):
-        z, res = solve(z, pts, seg)
+    for round_ in range(_ROUNDS):
+        z, res = solve(z, pts, seg, again=round_ > 0)
         if found:
             return found[0], model, z, seg, res
         # more inflections than allowed, firmly: it cannot be kept (a fit far outside tol goes

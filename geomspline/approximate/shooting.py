@@ -373,19 +373,18 @@ def _hopeless(worst, now, it):
     return last > limit and (now <= far or last > 2 * far)
 
 
-def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None):
+def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None, mu=1e-6):
     """Least-squares chain states z (m, VARS) from the start ``z``: minimise the squared
     residuals of ``pts`` (each on its segment ``seg``) subject to the joints, over the
     variables ``free`` (m, VARS) within [lo, hi].  ``early(z)``: asked once, at the first
-    step on the joints whose residuals are all within tol; True stops there.  Returns
-    z and the residuals."""
+    step on the joints whose residuals are all within tol; True stops there.  ``mu``: the
+    damping of the first step.  Returns z and the residuals."""
     m = len(z)
     z = z.copy()
     lo, hi, free = lo.ravel(), hi.ravel(), free.ravel()
     order = np.argsort(seg, kind="stable")  # the points by segment: J^T J from contiguous runs
     pts, seg = pts[order], seg[order]
     spans = _spans(seg, m)
-    mu = 1e-6
     nu = 10.0
 
     bounded = bool(np.isfinite(lo[free]).any() or np.isfinite(hi[free]).any())
