@@ -420,7 +420,7 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
 
     def solve(z, pts, seg, power=1, again=True):
         return shooting.solve(z, free, lo, hi, pts, seg, tol, power, closed, q[-1], turns,
-                              early=lambda x, start=z: certify(x, start), mu=_AGAIN if again else 1e-6)
+                              early=lambda x, start=z: certify(x, start), mu=_AGAIN if again else shooting.MU)
 
     for round_ in range(_ROUNDS):
         z, res = solve(z, pts, seg, again=round_ > 0)

@@ -486,6 +486,10 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
         near = progress >= (1 - _TIE) * progress.max()
         if (near & (as_line >= (1 - _TIE) * progress.max())).any():  # the next segment can be a line
             near &= as_line >= (1 - _TIE) * progress.max()
+        def measured(g):  # the certificate's arguments for the candidates g
+            return (track.poly, np.broadcast_to(J, (len(g), 2)), np.broadcast_to(T, (len(g), 2)), k[g], S[g],
+                    np.full(len(g), track.param[j]), track.param[j1[g]])
+
         # the near candidates first, then (only when none of them certifies) the others, each
         # group with lines first, then by the reach at half the tolerance (those whose
         # certificate's floor is already outside tol are not measured)
@@ -497,13 +501,10 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             robust = _robust(q, Jn, Tn, j1, stride, g0, j, last, tol_search, limits, pinned, track.cum)
             order = g0[np.lexsort((-robust, k[g0] != 0))][:64 - tried]
             tried += len(order)
-            order = order[deviation_floor(track.poly, np.broadcast_to(J, (len(order), 2)),
-                                          np.broadcast_to(T, (len(order), 2)), k[order], S[order],
-                                          np.full(len(order), track.param[j]), track.param[j1[order]]) <= tol]
+            order = order[deviation_floor(*measured(order)) <= tol]
             for c0 in range(0, len(order), 8):
                 g = order[c0:c0 + 8]
-                dev = deviation(track.poly, np.broadcast_to(J, (len(g), 2)), np.broadcast_to(T, (len(g), 2)), k[g],
-                                S[g], np.full(len(g), track.param[j]), track.param[j1[g]])
+                dev = deviation(*measured(g))
                 ok = np.flatnonzero(dev <= tol)
                 if len(ok):
                     b = g[ok[0]]

@@ -33,6 +33,7 @@ _METRIC = 24  # chains of more segments restore their joints in the fit's metric
 # in at most _PROJECTIONS steps; shorter ones by the least change, to which the fit's corner and
 # hopeless tests (``polish``) are fitted
 _PROJECTIONS = 4
+MU = 1e-6  # damping of a solve's first step, by default
 
 
 def _offsets(z, L):
@@ -373,7 +374,7 @@ def _hopeless(worst, now, it):
     return last > limit and (now <= far or last > 2 * far)
 
 
-def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None, mu=1e-6):
+def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None, mu=MU):
     """Least-squares chain states z (m, VARS) from the start ``z``: minimise the squared
     residuals of ``pts`` (each on its segment ``seg``) subject to the joints, over the
     variables ``free`` (m, VARS) within [lo, hi].  ``early(z)``: asked once, at the first
