@@ -18,6 +18,9 @@ from .validation import as_unit_vectors, shown
 
 _NEAR_DISKS = 8  # segments whose bounding disks are tried first for a point's closest point
 _ALL_PAIRS = 200_000  # up to this many (point, segment) pairs, every disk is tried against every point
+_ALL_DISKS = 128  # ... and so for splines of up to this many segments however many the points (faster than
+# the k-d tree's query: ~7 ns a pair against ~1.3 us a point)
+_PAIR_BLOCK = 1 << 15  # (point, segment) pairs measured at once (their temporaries stay in cache)
 _BLOCK = 1 << 16  # points per block of a larger query (each point's answer its own: the temporaries stay small)
 
 __all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL", "arc_spline_from_pieces"]
@@ -385,15 +388,21 @@ class ArcSpline:
         (2, q)."""
         mid, half = self._bounding_disks
         m = len(self)
-        if m * len(q) <= _ALL_PAIRS:  # small: every disk against every point (pairs in order)
-            D, dy = xy[0] - mid[:, None, 0], xy[1] - mid[:, None, 1]
-            D *= D
-            dy *= dy
-            D += dy
-            np.sqrt(D, out=D)  # (m, q): fast minima (sqrt of squares in place: ~3x faster than hypot)
-            least = np.minimum.reduce(D)
-            D -= half[:, None]
-            return (*np.divmod(np.flatnonzero((D <= least).T), m), True)
+        if m <= _ALL_DISKS or m * len(q) <= _ALL_PAIRS:  # every disk against every point, in blocks (by point)
+            step = max(_PAIR_BLOCK // m, 1)
+            pi, sj = [], []
+            for b in range(0, len(q), step):
+                D, dy = xy[0, b:b + step] - mid[:, None, 0], xy[1, b:b + step] - mid[:, None, 1]
+                D *= D
+                dy *= dy
+                D += dy
+                np.sqrt(D, out=D)  # (m, block): fast minima (sqrt of squares in place: ~3x faster than hypot)
+                least = np.minimum.reduce(D)
+                D -= half[:, None]
+                i, j = np.divmod(np.flatnonzero((D <= least).T), m)
+                pi.append(i + b)
+                sj.append(j)
+            return (pi[0], sj[0], True) if len(pi) == 1 else (np.concatenate(pi), np.concatenate(sj), True)
         # the disks of the nearest few centres; for the points that a farther disk might
         # still serve, the disks within reach (a ball query)
         tree = self._disk_tree
