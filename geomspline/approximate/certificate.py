@@ -24,6 +24,7 @@ __all__ = ["chain_deviation", "deviation", "deviation_floor", "nearest_param", "
 _ROWS = 1 << 15  # polyline edges measured at once (bounds the temporary arrays: ~40 MB)
 _NEAR = 32  # edge pieces this near a junction are also measured against the neighbours
 _ROUNDING = 1e-9  # relative margin of ``deviation_floor`` below the same values computed by ``deviation``
+# (and of ``chain_deviation``'s row bounds above the values it measures)
 
 
 def deviation(q, a, t, k, length, j0, j1):
@@ -153,14 +154,27 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
     r = point_at(q, np.minimum(e + 1, j1[seg]))
     arc = lambda i: (_rows(a, i), _rows(t, i), k[i], length[i], _rows(b, i))  # noqa: E731
     rows = len(seg)
-    sr = np.empty(rows)  # the closest arc length of each edge's end vertex
+    sr, dr = np.empty(rows), np.empty(rows)  # the closest arc length of each edge's end vertex, its distance
     for c in range(0, rows, _ROWS):
         g = slice(c, c + _ROWS)
-        sr[g] = point_arc(r[g], *arc(seg[g]))[1]
-    sr[first + cnt - 1] = length
-    sp = np.roll(sr, 1)
+        dr[g], sr[g] = point_arc(r[g], *arc(seg[g]))
+    reach = dr.copy()  # (a row's own value is at least its end's distance to its arc)
+    end = first + cnt - 1
+    sr[end] = length
+    dr[end] = norm(_rows(r, end) - b)
+    sp, dp = np.roll(sr, 1), np.roll(dr, 1)
     sp[first] = 0.0
+    dp[first] = norm(_rows(p, first) - a)
     s0, s1 = np.minimum(sp, sr), np.maximum(sp, sr)
+    # a row's value is at most its ends' distances to their arc points plus the sagitta of
+    # the arc piece between those (within half a turn): the chord between the arc points
+    # lies that near both the edge and the arc piece.  Rows whose bound cannot raise their
+    # segment's largest value measured are not measured.
+    turn = np.abs(k[seg]) * (s1 - s0)
+    with np.errstate(invalid="ignore"):
+        sag = np.where(turn <= np.pi, turn * (s1 - s0) / 8, np.inf)
+    margin = 1e-3 * _ROUNDING * float(np.abs(q).max())  # (rounding)
+    upper = (np.maximum(dp, dr) + sag) * (1 + _ROUNDING) + margin
     # each edge piece against its own segment and each arc piece against its own edge;
     # near the junctions also against the neighbouring segments and edge pieces
     at = np.arange(rows) - first[seg]
@@ -171,13 +185,17 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
     if not closed:
         prev_row[0], next_row[-1] = 0, rows - 1
         prev_seg, next_seg = np.maximum(seg - 1, 0), np.minimum(seg + 1, m - 1)
-    worst = np.empty(rows)  # each row's own bound (an upper bound of its value)
-    for c in range(0, rows, _ROWS):
-        g = np.arange(c, min(c + _ROWS, rows))
-        own, lo = seg[g], np.zeros(len(g))
-        pg, rg = _rows(p, g), _rows(r, g)
-        worst[g] = np.maximum(segment_to_arc(pg, rg, lo, lo + 1.0, *arc(own)),
-                              arc_to_segment(_rows(a, own), _rows(t, own), k[own], s0[g], s1[g], pg, rg))
+    worst = np.full(rows, -np.inf)  # the rows measured: their own bound, the near ones' tightened
+
+    def own(g):  # the rows g against their own segment and edge
+        out = np.empty(len(g))
+        for c in range(0, len(g), _ROWS):
+            w = g[c:c + _ROWS]
+            o, lo = seg[w], np.zeros(len(w))
+            pg, rg = _rows(p, w), _rows(r, w)
+            out[c:c + _ROWS] = np.maximum(segment_to_arc(pg, rg, lo, lo + 1.0, *arc(o)),
+                                          arc_to_segment(_rows(a, o), _rows(t, o), k[o], s0[w], s1[w], pg, rg))
+        return out
 
     def tighten(w):  # the rows w near a junction: the least over their own and neighbouring pieces
         for c in range(0, len(w), _ROWS):
@@ -192,19 +210,28 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
                                                              _rows(p, o[g]), _rows(r, o[g])))
             worst[g] = np.maximum(to_arc, to_poly)
 
-    # a segment's bound is the largest row value; a near row whose own bound does not
-    # exceed the largest value known (of the far rows, then of the near rows tightened,
-    # largest own bound first) cannot change it: only the others are tightened
+    # a segment's bound is the largest row value: a row's is at least its end vertex's
+    # distance to its arc (a near row's: to the nearest of its arc and the neighbours), so
+    # the rows whose upper bound is below the largest of those cannot raise it and are not
+    # measured
+    w = np.flatnonzero(near)
+    for x in (prev_seg, next_seg):
+        reach[w] = np.minimum(reach[w], point_arc(_rows(r, w), *arc(x[w]))[0])
+    floor = np.maximum.reduceat(reach, first) * (1 - _ROUNDING) - margin
+    g = np.flatnonzero(~(upper <= floor[seg]))  # (a NaN anywhere: measured)
+    worst[g] = own(g)
+    # near rows tightened where their own bound exceeds the largest far value (below it,
+    # tightening cannot change the bound), the largest own bound of each segment first
     known = np.maximum.reduceat(np.where(near, -np.inf, worst), first)
-    cand = np.flatnonzero(near)
+    cand = g[near[g]]
     order = cand[np.lexsort((-worst[cand], seg[cand]))]
     head = np.ones(len(order), dtype=bool)
     head[1:] = seg[order[1:]] != seg[order[:-1]]
-    top = order[head]  # per segment its near row of largest own bound
+    top = order[head]
     top = top[worst[top] > known[seg[top]]]
     tighten(top)
     done = np.zeros(rows, dtype=bool)
     done[top] = True
     known = np.maximum(known, np.maximum.reduceat(np.where(done | ~near, worst, -np.inf), first))
-    tighten(np.flatnonzero(near & ~done & (worst > known[seg])))
+    tighten(cand[~done[cand] & (worst[cand] > known[seg[cand]])])
     return np.maximum.reduceat(worst, first)
