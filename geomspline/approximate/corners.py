@@ -40,19 +40,24 @@ def _side_tangents(q, i, lo, hi, tol):
     angle = 0.5 * np.arctan2(2 * mxy, mxx - myy)
     line = np.stack([np.cos(angle), np.sin(angle)], axis=1)
     line_err = np.abs(dx * line[:, None, 1] - dy * line[:, None, 0]).max(axis=1)
-    # circle through q[i]: centre offset w with 2 d.w = |d|^2 in least squares
-    dd = dx * dx + dy * dy
-    bx, by = (dx * dd).sum(1), (dy * dd).sum(1)
-    det = mxx * myy - mxy * mxy
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w = 0.5 * np.stack([myy * bx - mxy * by, mxx * by - mxy * bx], axis=1) / det[:, None]
-        r = np.hypot(w[:, 0], w[:, 1])
-        circle_err = np.abs(np.hypot(dx - w[:, None, 0], dy - w[:, None, 1]) - r[:, None]).max(axis=1)
-        circle = np.stack([-w[:, 1], w[:, 0]], axis=1) / r[:, None]
+    t, err = line, line_err
     # the circle only where the line does not fit and it turns less than a radian a side
-    use = np.isfinite(circle_err) & (line_err > FIT * tol) & (circle_err < 0.5 * line_err) & (r >= WINDOW * tol)
-    t = np.where(use[:, None], circle, line)
-    err = np.where(use, circle_err, line_err)
+    bent = np.flatnonzero(line_err > FIT * tol)
+    if len(bent):
+        # circle through q[i]: centre offset w with 2 d.w = |d|^2 in least squares
+        ex, ey = dx[bent], dy[bent]
+        xx, xy, yy = mxx[bent], mxy[bent], myy[bent]
+        dd = ex * ex + ey * ey
+        bx, by = (ex * dd).sum(1), (ey * dd).sum(1)
+        det = xx * yy - xy * xy
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w = 0.5 * np.stack([yy * bx - xy * by, xx * by - xy * bx], axis=1) / det[:, None]
+            r = np.hypot(w[:, 0], w[:, 1])
+            circle_err = np.abs(np.hypot(ex - w[:, None, 0], ey - w[:, None, 1]) - r[:, None]).max(axis=1)
+            circle = np.stack([-w[:, 1], w[:, 0]], axis=1) / r[:, None]
+        use = np.isfinite(circle_err) & (circle_err < 0.5 * line_err[bent]) & (r >= WINDOW * tol)
+        t, err = line.copy(), line_err.copy()
+        t[bent[use]], err[bent[use]] = circle[use], circle_err[use]
     mean = np.stack([dx.sum(axis=1), dy.sum(axis=1)], axis=1)
     t[(t * mean).sum(axis=1) < 0] *= -1
     return t, err
