@@ -187,28 +187,15 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
         prev_seg, next_seg = np.maximum(seg - 1, 0), np.minimum(seg + 1, m - 1)
     worst = np.full(rows, -np.inf)  # the rows measured: their own bound, the near ones' tightened
 
-    def own(g):  # the rows g against their own segment and edge
-        out = np.empty(len(g))
+    def pieces(g, x, o):  # rows g: each edge piece against segments x, each arc piece against edge pieces o
+        out = np.empty((2, len(g)))
         for c in range(0, len(g), _ROWS):
             w = g[c:c + _ROWS]
-            o, lo = seg[w], np.zeros(len(w))
-            pg, rg = _rows(p, w), _rows(r, w)
-            out[c:c + _ROWS] = np.maximum(segment_to_arc(pg, rg, lo, lo + 1.0, *arc(o)),
-                                          arc_to_segment(_rows(a, o), _rows(t, o), k[o], s0[w], s1[w], pg, rg))
+            s, lo = seg[w], np.zeros(len(w))
+            out[0, c:c + _ROWS] = segment_to_arc(_rows(p, w), _rows(r, w), lo, lo + 1.0, *arc(x[w]))
+            out[1, c:c + _ROWS] = arc_to_segment(_rows(a, s), _rows(t, s), k[s], s0[w], s1[w],
+                                                 _rows(p, o[w]), _rows(r, o[w]))
         return out
-
-    def tighten(w):  # the rows w near a junction: the least over their own and neighbouring pieces
-        for c in range(0, len(w), _ROWS):
-            g = w[c:c + _ROWS]
-            lo, own = np.zeros(len(g)), seg[g]
-            pg, rg, ag, tg = _rows(p, g), _rows(r, g), _rows(a, own), _rows(t, own)
-            to_arc = segment_to_arc(pg, rg, lo, lo + 1.0, *arc(own))
-            to_poly = arc_to_segment(ag, tg, k[own], s0[g], s1[g], pg, rg)
-            for x, o in ((prev_seg, prev_row), (next_seg, next_row)):
-                to_arc = np.minimum(to_arc, segment_to_arc(pg, rg, lo, lo + 1.0, *arc(x[g])))
-                to_poly = np.minimum(to_poly, arc_to_segment(ag, tg, k[own], s0[g], s1[g],
-                                                             _rows(p, o[g]), _rows(r, o[g])))
-            worst[g] = np.maximum(to_arc, to_poly)
 
     # a segment's bound is the largest row value: a row's is at least its end vertex's
     # distance to its arc (a near row's: to the nearest of its arc and the neighbours), so
@@ -219,19 +206,16 @@ def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
         reach[w] = np.minimum(reach[w], point_arc(_rows(r, w), *arc(x[w]))[0])
     floor = np.maximum.reduceat(reach, first) * (1 - _ROUNDING) - margin
     g = np.flatnonzero(~(upper <= floor[seg]))  # (a NaN anywhere: measured)
-    worst[g] = own(g)
-    # near rows tightened where their own bound exceeds the largest far value (below it,
-    # tightening cannot change the bound), the largest own bound of each segment first
+    each = np.arange(rows)
+    own = pieces(g, seg, each)
+    worst[g] = own.max(axis=0)
+    # near rows: the least over their own and the neighbouring pieces, where their own bound
+    # exceeds the largest far value (below it, that cannot change the bound)
     known = np.maximum.reduceat(np.where(near, -np.inf, worst), first)
-    cand = g[near[g]]
-    order = cand[np.lexsort((-worst[cand], seg[cand]))]
-    head = np.ones(len(order), dtype=bool)
-    head[1:] = seg[order[1:]] != seg[order[:-1]]
-    top = order[head]
-    top = top[worst[top] > known[seg[top]]]
-    tighten(top)
-    done = np.zeros(rows, dtype=bool)
-    done[top] = True
-    known = np.maximum(known, np.maximum.reduceat(np.where(done | ~near, worst, -np.inf), first))
-    tighten(cand[~done[cand] & (worst[cand] > known[seg[cand]])])
+    tight = near[g] & (worst[g] > known[seg[g]])
+    w = g[tight]
+    best = own[:, tight]
+    for x, o in ((prev_seg, prev_row), (next_seg, next_row)):
+        np.minimum(best, pieces(w, x, o), out=best)
+    worst[w] = best.max(axis=0)
     return np.maximum.reduceat(worst, first)
