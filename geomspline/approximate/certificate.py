@@ -33,11 +33,13 @@ def deviation(q, a, t, k, length, j0, j1):
     A parameter is a vertex index plus the fraction along the next edge, so a stretch
     may begin and end inside edges (at the polyline's points nearest the junctions)."""
     a, t, k, length, j0, j1, e0, cnt = _stretches(q, a, t, k, length, j0, j1)
-    out = np.empty(len(k))
     if (cnt < 1).any():
         raise ValueError("deviation: every segment needs at least one polyline edge")
-    # groups of whole segments of about _ROWS edges each (bounds the temporary arrays)
     total = np.cumsum(cnt)
+    if total[-1] <= _ROWS:
+        return _deviation(q, a, t, k, length, j0, j1, e0, cnt)
+    # groups of whole segments of about _ROWS edges each (bounds the temporary arrays)
+    out = np.empty(len(k))
     marks = np.arange(1, -(-int(total[-1]) // _ROWS) + 1) * _ROWS
     bounds = np.unique(np.concatenate([[0], np.searchsorted(total, marks) + 1, [len(k)]]).clip(0, len(k)))
     for lo, hi in zip(bounds[:-1], bounds[1:]):
@@ -70,8 +72,7 @@ def deviation_floor(q, a, t, k, length, j0, j1, most=64):
 def _stretches(q, a, t, k, length, j0, j1):
     """The segments as arrays, and the first edge and the number of edges of each stretch."""
     a, t = np.atleast_2d(a), np.atleast_2d(t)
-    k, length = np.atleast_1d(k).astype(float), np.atleast_1d(length).astype(float)
-    j0, j1 = np.atleast_1d(j0).astype(float), np.atleast_1d(j1).astype(float)
+    k, length, j0, j1 = (np.atleast_1d(np.asarray(z, dtype=float)) for z in (k, length, j0, j1))
     e0 = np.minimum(np.floor(j0), len(q) - 2).astype(np.intp)
     e1 = np.maximum(np.ceil(j1), e0 + 1).astype(np.intp)
     return a, t, k, length, j0, j1, e0, e1 - e0
@@ -108,12 +109,11 @@ def _deviation(q, a, t, k, length, j0, j1, e0, cnt):
     rows = np.repeat(np.arange(len(k)), cnt)
     first = np.cumsum(cnt) - cnt
     e = e0[rows] + np.arange(len(rows)) - first[rows]
-    p = point_at(q, np.maximum(e, j0[rows]))
-    r = point_at(q, np.minimum(e + 1, j1[rows]))
+    p, r = point_at(q, np.stack([np.maximum(e, j0[rows]), np.minimum(e + 1, j1[rows])]))
     arc = (_rows(a, rows), _rows(t, rows), k[rows], length[rows], _rows(b, rows))
     _, sr = point_arc(r, *arc)  # closest arc length of each edge's end vertex
     sr[first + cnt - 1] = length
-    sp = np.roll(sr, 1)
+    sp = np.concatenate([[0.0], sr[:-1]])  # (the arc length at each edge's start vertex)
     sp[first] = 0.0
     s0, s1 = np.minimum(sp, sr), np.maximum(sp, sr)
     zero = np.zeros(len(rows))

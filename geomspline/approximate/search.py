@@ -42,6 +42,7 @@ _GRID = np.linspace(0.0, 1.0, _JUNCTIONS)  # the first junction grid, over the a
 _ZOOM_GRID = np.linspace(-1.0, 1.0, _JUNCTIONS)  # a refined grid, in steps of the coarser one round its best
 _FIRST_WINDOW = 32  # first columns of a reach read at once
 _ROBUST_WINDOW = 8  # the same for reaches at half the tolerance (mostly a few vertices)
+_OWN_WINDOW = 128  # the same for the chain's own reach (one state: columns are cheap, blocks are not)
 
 
 class NoChain(ValueError):
@@ -132,26 +133,32 @@ def _intervals(J, T, px, py, tol):
     c += v * v
     c -= tol * tol
     free = c <= 0  # within tol of J: every circle through J is near enough
-    c[free] = 1.0
+    some = free.any()
+    if some:
+        c[free] = 1.0
     v *= 2
     lo, hi = v - 2 * tol, v + 2 * tol
     lo /= c
     hi /= c
-    lo[free], hi[free] = -np.inf, np.inf
+    if some:
+        lo[free], hi[free] = -np.inf, np.inf
     return lo, hi
 
 
-def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW):
+def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW, keep="intervals"):
     """For each state (J, T) at vertex j (c,): the farthest vertex r <= last the segment
-    can follow, and the prefix intervals (lo, hi) (c, w) of vertices j+1 ... (column
-    r - j - 1 is the reach's; past it, empty).  ``pinned``: the vertex ``last`` must be
-    passed through.  ``stride`` > 1 reads every stride-th vertex only (a ranking
-    estimate).  The window (first ``window`` columns) doubles until every reach is found (little is computed past it),
-    each new block of columns computed only for the states still going."""
+    can follow, and (``keep`` "intervals") the prefix intervals (lo, hi) (c, w) of
+    vertices j+1 ... (column r - j - 1 is the reach's; past it, empty), or ("line") the
+    farthest vertex a line (k = 0) follows, or (None) nothing more.  ``pinned``: the
+    vertex ``last`` must be passed through.  ``stride`` > 1 reads every stride-th vertex
+    only (a ranking estimate).  The window (first ``window`` columns) doubles until every
+    reach is found (little is computed past it), each new block of columns computed only
+    for the states still going."""
     c = len(j)
     kb = None  # (pinned: the curvatures through q[last], once a block gets there)
     run_lo, run_hi = np.full(c, -np.inf), np.full(c, np.inf)  # the intervals so far
     count = np.zeros(c, dtype=np.intp)
+    line = np.zeros(c, dtype=np.intp) if keep == "line" else None
     going = np.arange(c)
     blocks_lo, blocks_hi = [], []
     start, w = 0, window
@@ -171,35 +178,41 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
             valid = raw - stride < last
             lo[~valid], hi[~valid] = np.inf, -np.inf
         lo[:, 0], hi[:, 0] = np.maximum(lo[:, 0], run_lo[going]), np.minimum(hi[:, 0], run_hi[going])
-        lo, hi = np.maximum.accumulate(lo, axis=1), np.minimum.accumulate(hi, axis=1)
-        feas = limits.admissible(lo, hi)
-        whole = feas.all(axis=1)
-        count[going] += np.where(whole, w - start, np.argmin(feas, axis=1))
-        if len(going) == c:  # (every state still going)
-            block_lo, block_hi = lo, hi
-        else:
-            block_lo, block_hi = np.full((c, w - start), np.inf), np.full((c, w - start), -np.inf)
-            block_lo[going], block_hi[going] = lo, hi
-        blocks_lo.append(block_lo)
-        blocks_hi.append(block_hi)
+        np.maximum.accumulate(lo, axis=1, out=lo)
+        np.minimum.accumulate(hi, axis=1, out=hi)
+        n = _prefix(limits.admissible(lo, hi))
+        count[going] += n
+        if line is not None:
+            line[going] += _prefix((lo <= 0) & (hi >= 0))
+        if keep == "intervals":
+            if len(going) == c:  # (every state still going)
+                block_lo, block_hi = lo, hi
+            else:
+                block_lo, block_hi = np.full((c, w - start), np.inf), np.full((c, w - start), -np.inf)
+                block_lo[going], block_hi[going] = lo, hi
+            blocks_lo.append(block_lo)
+            blocks_hi.append(block_hi)
         run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
-        going = going[whole & (jg + stride * w < last)]
+        going = going[(n == w - start) & (jg + stride * w < last)]
         if len(going) == 0:
+            r = _column(j, count, stride, last)
+            if keep == "line":
+                return r, _column(j, line, stride, last)
+            if keep is None:
+                return r
             lo, hi = (np.hstack(b) if len(b) > 1 else b[0] for b in (blocks_lo, blocks_hi))
-            return _column(j, count, stride, last), lo, hi
+            return r, lo, hi
         start, w = w, 2 * w
+
+
+def _prefix(ok):
+    """Length of the leading run of True in each row of ok."""
+    return np.where(ok.all(axis=1), ok.shape[1], np.argmin(ok, axis=1))
 
 
 def _column(j, count, stride, last):
     """The vertex of the last of ``count`` columns read from each vertex j (j: none)."""
     return np.where(count > 0, np.minimum(j + 1 + stride * np.maximum(count - 1, 0), last), j)
-
-
-def _line_reach(j, lo, hi, stride, last):
-    """Farthest vertex a line (k = 0) from each state follows, from ``_reach``'s intervals."""
-    line = (lo <= 0) & (hi >= 0)
-    count = np.where(line.all(axis=1), line.shape[1], np.argmin(line, axis=1))
-    return _column(j, count, stride, last)
 
 
 def _advance(J, T, k, x):
@@ -353,7 +366,7 @@ def trial_junction(q, j, last, tol, tol_search, limits, strict=True, data=None):
     """The end of a first segment from a free start at vertex j: a primitive boundary,
     where a closed curve's chain is started."""
     J, T, j = _free_start(q, j, last, tol_search, limits, False)
-    r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, False)
+    r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, False, window=_OWN_WINDOW)
     step = _step(q, _Track(q, strict, data), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
     if step is None:
         raise NoChain(q[j], None)
@@ -381,7 +394,8 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
         J, T, j = states[-1]
         if (close is None and j == last) or (most is not None and len(out) >= most):
             return out  # (a bridge ended on the last vertex: through it)
-        r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None)
+        r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None,
+                           window=_OWN_WINDOW)
         r = int(r[0])
         if close is not None and r >= last:
             for keep, back in [(keep, back) for keep in keeps for back in (2, 1) if len(states) >= back]:
@@ -532,18 +546,16 @@ def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits,
     row = np.repeat(np.arange(K), g)[fresh]
     S = grid.ravel()[fresh]
     k = ks[row]
-    c = len(k)
-    Jn = arc_point(np.broadcast_to(J, (c, 2)), np.broadcast_to(T, (c, 2)), k, S)
-    Tn = rotate(np.broadcast_to(T, (c, 2)), k * S)
+    Jn, Tn = arc_point(J, T, k, S), rotate(T, k * S)
     width = sv.shape[1]
     below = (np.take(sv, row, axis=0) <= S[:, None]) & (np.arange(width)[None] < cover[row][:, None])
     j1 = j + np.maximum(below.sum(axis=1), 1)
     fine = limits.segment_ok(k, S) & (S > 0) & (np.abs(k) * S < 2 * np.pi) & track.sign_ok(k, j, j1)
     cum = track.cum
     stride = max(1, (int(j1.max()) - j) // _RANK_SAMPLES)  # the next reach is read on a sample
-    rn, lo, hi = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride)
+    rn, rl = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride, keep="line")
     progress = np.where(fine, cum[rn] - cum[j], -np.inf)
-    as_line = np.where(fine, cum[_line_reach(j1, lo, hi, stride, last)] - cum[j], -np.inf)
+    as_line = np.where(fine, cum[rl] - cum[j], -np.inf)
     back = np.cumsum(fresh) - 1  # the computed junction of each grid point
     return (k[back], S[back], np.take(Jn, back, axis=0), np.take(Tn, back, axis=0), j1[back], as_line[back],
             np.full(K * g, stride), progress[back])
@@ -558,5 +570,5 @@ def _robust(q, Jn, Tn, j1, stride, idx, j, last, tol_search, limits, pinned, cum
         at = np.flatnonzero(stride[idx] == st)
         i = idx[at]
         out[at] = cum[_reach(q, Jn[i], Tn[i], j1[i], last, 0.5 * tol_search, limits, pinned, int(st),
-                            window=_ROBUST_WINDOW)[0]] - cum[j]
+                            window=_ROBUST_WINDOW, keep=None)] - cum[j]
     return out
