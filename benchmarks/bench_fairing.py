@@ -24,7 +24,7 @@ import numpy as np
 from scipy import interpolate
 
 from benchmarks.timing import best_of
-from geomspline import biarc_interpolate
+from geomspline import biarc_interpolate, optimal_tangents
 from geomspline.fairing import discrete_curvature, fair_points
 from geomspline.inflections import count_inflections, remove_inflections
 
@@ -164,12 +164,14 @@ def compare(name, uneven):
     return row
 
 
-def score(q, res, k_true, closed, inflections=None):
+def score(q, res, k_true, closed, inflections=None, ends=(None, None)):
     """One ``fair_points`` result ``res`` of the data ``q`` against the truth: (our curvature
     error over splprep's at equal largest displacement, TV(k) / TV(k_true), whether both
     targets are met: the error below splprep's, TV <= 1.15 and, when ``inflections`` is
-    given, the exact inflection count)."""
-    k = discrete_curvature(res.points, closed=closed)
+    given, the exact inflection count).  Our curvature (6.2.1) is at the optimal tangents
+    (6.1.4) with the end tangents ``ends`` (start, end) the fairing was given, if any."""
+    k = discrete_curvature(res.points, optimal_tangents(res.points, *ends, closed=closed, shape_preserving=False),
+                           closed=closed)
     ratio = curvature_error(k, k_true) / curvature_error(splprep_fit(q, closed, res.max_displacement)[0], k_true)
     tv = tv_ratio(k, k_true, closed)
     exact = inflections is None or count_inflections(res.points, closed=closed) == inflections

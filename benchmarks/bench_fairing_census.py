@@ -246,7 +246,7 @@ def _census(curves, draws):
             rng = np.random.default_rng([zlib.crc32(name.encode()), seed])  # a draw of its own for every curve
             q = p + rng.normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
             res = fair_points(q, 3 * sigma, closed=closed, **kw)
-            ratio, tv, _ = score(q, res, k, closed)
+            ratio, tv, _ = score(q, res, k, closed, ends=(kw.get("start_tangent"), kw.get("end_tangent")))
             out.append((f"{name} seed {seed}", ratio, tv))
     return out
 
