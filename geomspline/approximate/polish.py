@@ -28,6 +28,9 @@ __all__ = ["Cornered", "g1_fit", "sign_limit"]
 
 _ROUNDS = 3
 _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near the largest)
+_PROVISIONAL = 1e-2  # relative merit decrease at which a round before the last of a long chain (over
+# LONG segments) stops: its vertices are reassigned after it, and its slow tail (half its steps, a few
+# per cent of the merit) would only fit the old assignment
 _AGAIN = 1e-4  # damping of the first step of a fit started again from a fitted chain (its vertices
 # reassigned, or the last fit's powers): its first steps were refused at less, growing it 10x each
 _PER_RUN = 48  # vertices per run in the least-squares fit
@@ -418,17 +421,22 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
             found.append(rows)
         return rows is not None
 
-    def solve(z, pts, seg, power=1, again=True):
+    def solve(z, pts, seg, power=1, again=True, loose=False):
         return shooting.solve(z, free, lo, hi, pts, seg, tol, power, closed, q[-1], turns,
-                              early=lambda x, start=z: certify(x, start), mu=_AGAIN if again else shooting.MU)
+                              early=lambda x, start=z: certify(x, start), mu=_AGAIN if again else shooting.MU,
+                              ftol=_PROVISIONAL if loose else shooting.FTOL,
+                              hope=_REACH if model.m > LONG and power == 1 and not loose else None)
 
+    stands = False  # the last round's assignment stood: this round converges it
     for round_ in range(_ROUNDS):
-        z, res = solve(z, pts, seg, again=round_ > 0)
+        loose = model.m > LONG and round_ < _ROUNDS - 1 and not stands
+        z, res = solve(z, pts, seg, again=round_ > 0, loose=loose)
         if found:
             return found[0], model, z, seg, res
         # more inflections than allowed, firmly: it cannot be kept (a fit far outside tol goes
         # on: where it stays so, it finds a corner)
-        if changes is not None and np.abs(res).max() <= _CORNERED and _firm_changes(z, closed, tol) > changes:
+        if not loose and changes is not None and np.abs(res).max() <= _CORNERED and \
+                _firm_changes(z, closed, tol) > changes:
             return None, model, None, seg, None
         L = np.exp(z[:, 4])
         gone = (L <= _VANISHED) & (np.abs(z[:, 3]) * L <= _VANISHED)
@@ -447,7 +455,9 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
             return found[0], model, z, seg, res
         new = _assign(ArcSpline._trusted(*c, closed), pts, closed)
         if np.array_equal(new, seg):
-            break
+            if not loose:
+                break
+            stands = True
         seg = new  # vertices near a junction may belong to the neighbour: fit again
     if np.abs(res).max() > _HOPELESS:  # far outside tol: more segments are needed
         return None, model, z, seg, res

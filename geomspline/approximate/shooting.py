@@ -22,7 +22,7 @@ __all__ = ["VARS", "residuals", "solve"]
 VARS = 5  # per segment: ax, ay, phi, k, log L
 _SERIES = 1e-3  # |k L| below which the arc's offsets are expanded in series
 _STEPS = 30  # Gauss-Newton iterations at most
-_FTOL = 1e-5  # relative decrease of the merit below which the fit has converged
+FTOL = 1e-5  # relative decrease of the merit below which the fit has converged
 _HOPE = (6, 5, 3.0, 4.0)  # from this step on, a least-squares fit whose worst residual, falling at its
 # rate over the last 5 steps taken to the step cap, would still be 3 tol is given up (the caller cuts it
 # anyway); one now over 4 tol (the caller's corner) only when it would still be over 8
@@ -361,12 +361,13 @@ def _banded_kkt(H, mu, G, idx, rhs, m, closed, free):
     return np.concatenate([xb, Y[:, 0] - Y[:, 1:] @ xb])[plan["out"]]
 
 
-def _hopeless(worst, now, it):
+def _hopeless(worst, now, it, limit=None):
     """Whether the fit, at iteration ``it`` with worst residual ``now`` (``worst``: the
     (iteration, worst residual) of the steps taken before, appended to), cannot come near
-    tol by the step cap."""
+    tol (within ``limit`` tol, default _HOPE's) by the step cap."""
     worst.append((it, now))
-    first, back, limit, far = _HOPE
+    first, back, default, far = _HOPE
+    limit = default if limit is None else limit
     if it < first or len(worst) <= back or now <= limit:
         return False
     then, before = worst[-1 - back]
@@ -374,12 +375,14 @@ def _hopeless(worst, now, it):
     return last > limit and (now <= far or last > 2 * far)
 
 
-def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None, mu=MU):
+def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None, mu=MU, ftol=FTOL, hope=None):
     """Least-squares chain states z (m, VARS) from the start ``z``: minimise the squared
     residuals of ``pts`` (each on its segment ``seg``) subject to the joints, over the
     variables ``free`` (m, VARS) within [lo, hi].  ``early(z)``: asked once, at the first
     step on the joints whose residuals are all within tol; True stops there.  ``mu``: the
-    damping of the first step.  Returns z and the residuals."""
+    damping of the first step; ``ftol``: the relative decrease of the merit at which a step
+    on the joints ends the fit; ``hope``: the worst residual (tol) a least-squares fit is given
+    up above (``_hopeless``).  Returns z and the residuals."""
     m = len(z)
     z = z.copy()
     lo, hi, free = lo.ravel(), hi.ravel(), free.ravel()
@@ -433,7 +436,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
             if not np.isfinite(grad1).all():
                 merit1 = np.inf  # its derivatives overflow (a point near a circle's centre): refused
         if merit1 <= merit:
-            done = merit - merit1 <= _FTOL * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
+            done = merit - merit1 <= ftol * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
             with np.errstate(all="ignore"):
                 z, r, grad, c, G = trial, r1, grad1, c1, G1()
             if early is not None and np.abs(r).max() <= 1:
@@ -442,9 +445,9 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
                 early = None
             H, g = _normal(grad, r, seg, m, spans)
             mu = max(mu / 3, 1e-9)
-            if done or (power == 1 and _hopeless(worst, np.abs(r).max(), it)):
+            if done or (power == 1 and _hopeless(worst, np.abs(r).max(), it, hope)):
                 break
-        elif (np.isfinite(merit1) and merit1 - merit <= _FTOL * merit) or mu > 1e8:  # no better point near: converged
+        elif (np.isfinite(merit1) and merit1 - merit <= FTOL * merit) or mu > 1e8:  # no better point near: converged
             break
         else:
             mu *= 10
