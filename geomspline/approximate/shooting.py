@@ -34,6 +34,9 @@ _METRIC = 24  # chains of more segments restore their joints in the fit's metric
 # hopeless tests (``polish``) are fitted
 _PROJECTIONS = 4
 MU = 1e-6  # damping of a solve's first step, by default
+# constants as 0-d arrays (so is tol inside ``solve``): numpy takes a Python float operand
+# about a microsecond slower than an array one, and these run on arrays of a few dozen
+_ONE, _TWO, _SMALL, _LONGEST, _FLOOR = (np.array(v) for v in (1.0, 2.0, _SERIES, 50.0, 1e-30))
 
 
 def _offsets(z, L):
@@ -41,12 +44,12 @@ def _offsets(z, L):
     in L (cos z), then (1 - cos z)/k and its derivatives (sin z): (6, m)."""
     out = np.empty((6, len(z)))
     c, s = np.cos(z, out=out[2]), np.sin(z, out=out[5])
-    small = np.abs(z) < _SERIES
-    some = bool(small.any())
+    small = np.abs(z) < _SMALL
+    some = np.count_nonzero(small) > 0
     zs = np.where(small, 1.0, z) if some else z  # no division by 0 (the series' there)
     z2 = zs * zs
-    S, Q = s / zs, (1 - c) / zs
-    dS, dQ = (zs * c - s) / z2, (zs * s - 1 + c) / z2
+    S, Q = s / zs, (_ONE - c) / zs
+    dS, dQ = (zs * c - s) / z2, (zs * s - _ONE + c) / z2
     if some:
         w = z[small]
         w2 = w * w
@@ -72,10 +75,10 @@ def _points(z, pts, seg, tol, power, lazy=False):
     u = dx * tx + dy * ty
     v = dy * tx - dx * ty
     uv = u * u + v * v
-    g = k * uv - 2 * v
-    e = 1 + k * g
-    D = np.sqrt(np.maximum(e, 1e-30))
-    D1 = D + 1
+    g = k * uv - (v + v)  # (doubled by adding: the same, and faster than by a Python 2)
+    e = k * g + _ONE
+    D = np.sqrt(np.maximum(e, _FLOOR))
+    D1 = D + _ONE
     f = g / D1  # as planar.circle_offset (but within 1e-15 of a circle's centre)
     r = f / tol
     if power != 1:
@@ -83,13 +86,14 @@ def _points(z, pts, seg, tol, power, lazy=False):
         r = r * w / power
 
     def gradient():
-        fg = (D1 - g * k / (2 * D)) / (D1 * D1)
-        fu, fv = fg * 2 * k * u, fg * (2 * k * v - 2)
+        D2 = D + D
+        fg = (D1 - g * k / D2) / (D1 * D1)
+        fu, fv = (fg + fg) * k * u, fg * ((k + k) * v - _TWO)
         grad = np.empty((4, len(u)))  # by variable, contiguous; returned transposed
         grad[0] = fv * ty - fu * tx
         grad[1] = -(fu * ty + fv * tx)
         grad[2] = fu * v - fv * u
-        grad[3] = fg * uv - g * g / (2 * D * D1 * D1)
+        grad[3] = fg * uv - g * g / (D2 * D1 * D1)
         grad /= tol
         if power != 1:
             grad *= w
@@ -131,7 +135,7 @@ def _joints(z, closed, end, turns, tol, lazy=False):
     less its turns)."""
     m = len(z)
     flat, keep, nxt, shape = _joint_pattern(m, closed)
-    phi, k, L = z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], 50.0))
+    phi, k, L = z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], _LONGEST))
     kL = k * L
     O = _offsets(kL, L)
     R, I = O[:3], O[3:]
@@ -385,6 +389,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
     up above (``_hopeless``).  Returns z and the residuals."""
     m = len(z)
     z = z.copy()
+    tol = np.array(tol, dtype=float)  # (0-d: see _ONE)
     lo, hi, free = lo.ravel(), hi.ravel(), free.ravel()
     order = np.argsort(seg, kind="stable")  # the points by segment: J^T J from contiguous runs
     pts, seg = pts[order], seg[order]
@@ -397,11 +402,12 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
     def evaluate(z):  # (under errstate "ignore": a wild trial step is refused by its merit)
         r, grad = _points(z, pts, seg, tol, power, lazy=True)  # (the derivatives once it is taken)
         c, G = _joints(z, closed, end, turns, tol, lazy=True)
-        merit = 0.5 * r @ r + nu * np.abs(c).sum()
-        return r, grad, c, G, merit if np.isfinite(merit) else np.inf
+        squares, gaps = 0.5 * r @ r, np.abs(c).sum()  # the merit's terms (nu may grow before the next step)
+        merit = squares + nu * gaps
+        return r, grad, c, G, squares, gaps, merit if np.isfinite(merit) else np.inf
 
     with np.errstate(all="ignore"):
-        r, grad, c, G, merit = evaluate(z)
+        r, grad, c, G, squares, gaps, merit = evaluate(z)
         grad, G = grad(), G()
     H, g = _normal(grad, r, seg, m, spans)
     worst = [(0, np.abs(r).max())]  # after each step taken (least squares: the hopeless fits given up)
@@ -422,30 +428,31 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
                 break  # (the last step's push is clipped; fv stays the mask of idx)
             fv = fv & ~pushed
         nu = max(nu, 2 * float(np.abs(sol[nf:]).max(initial=0.0)))
-        merit = 0.5 * r @ r + nu * np.abs(c).sum()
+        merit = squares + nu * gaps
         with np.errstate(all="ignore"):
             trial = flat + step
             if bounded:
                 np.clip(trial, lo, hi, out=trial)
             trial = _restore(trial, idx, lo, hi, closed, end, turns, tol, key, bounded,
                              *((H, mu) if m > _METRIC else ())).reshape(m, VARS)
-            r1, grad1, c1, G1, merit1 = evaluate(trial)
-        if merit1 <= merit:
-            with np.errstate(all="ignore"):
+            r1, grad1, c1, G1, squares1, gaps1, merit1 = evaluate(trial)
+            if merit1 <= merit:
                 grad1 = grad1()
-            if not np.isfinite(grad1).all():
-                merit1 = np.inf  # its derivatives overflow (a point near a circle's centre): refused
+                if np.isfinite(grad1).all():
+                    G1 = G1()
+                else:
+                    merit1 = np.inf  # its derivatives overflow (a point near a circle's centre): refused
         if merit1 <= merit:
             done = merit - merit1 <= ftol * max(merit, 1e-300) and np.abs(c1).max() * tol <= _GAP
-            with np.errstate(all="ignore"):
-                z, r, grad, c, G = trial, r1, grad1, c1, G1()
-            if early is not None and np.abs(r).max() <= 1:
+            z, r, grad, c, G, squares, gaps = trial, r1, grad1, c1, G1, squares1, gaps1
+            far = np.abs(r).max()
+            if early is not None and far <= 1:
                 if early(z):
                     break
                 early = None
             H, g = _normal(grad, r, seg, m, spans)
             mu = max(mu / 3, 1e-9)
-            if done or (power == 1 and _hopeless(worst, np.abs(r).max(), it, hope)):
+            if done or (power == 1 and _hopeless(worst, far, it, hope)):
                 break
         elif (np.isfinite(merit1) and merit1 - merit <= FTOL * merit) or mu > 1e8:  # no better point near: converged
             break
