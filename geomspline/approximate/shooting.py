@@ -36,7 +36,7 @@ _PROJECTIONS = 4
 MU = 1e-6  # damping of a solve's first step, by default
 # constants as 0-d arrays (so is tol inside ``solve``): numpy takes a Python float operand
 # about a microsecond slower than an array one, and these run on arrays of a few dozen
-_ONE, _TWO, _SMALL, _LONGEST, _FLOOR = (np.array(v) for v in (1.0, 2.0, _SERIES, 50.0, 1e-30))
+_ONE, _TWO, _SMALL, _LONGEST, _FLOOR, _ROOM = (np.array(v) for v in (1.0, 2.0, _SERIES, 50.0, 1e-30, 1e-12))
 
 
 def _offsets(z, L):
@@ -138,16 +138,15 @@ def _joints(z, closed, end, turns, tol, lazy=False):
     phi, k, L = z[:, 2], z[:, 3], np.exp(np.minimum(z[:, 4], _LONGEST))
     kL = k * L
     O = _offsets(kL, L)
-    R, I = O[:3], O[3:]
     tx, ty = np.cos(phi), np.sin(phi)
-    P, Q, U, V = tx * R, ty * I, ty * R, tx * I
-    ahead = z[nxt]
+    P, Q, U, V = tx * O[0], ty * O[3], ty * O[0], tx * O[3]  # the end's offset, turned by phi
+    ahead = np.take(z, nxt, axis=0)
     c = np.empty((m, 3))
     gx, gy = c[:, 0], c[:, 1]
-    np.add(z[:, 0], P[0], out=gx)
-    gx -= Q[0]
-    np.add(z[:, 1], U[0], out=gy)
-    gy += V[0]
+    np.add(z[:, 0], P, out=gx)
+    gx -= Q
+    np.add(z[:, 1], U, out=gy)
+    gy += V
     if closed:
         gx -= ahead[:, 0]
         gy -= ahead[:, 1]
@@ -163,13 +162,15 @@ def _joints(z, closed, end, turns, tol, lazy=False):
     c[-1, 2] -= 2 * np.pi * turns
 
     def jacobian():
-        X, Y = P - Q, U + V  # the end's offset and its derivatives in k and L, turned by phi
+        R, I = O[1:3], O[4:]  # the offset's derivatives in k and L, turned by phi (rows)
+        X, Y = tx * R - ty * I, ty * R + tx * I
         vals = np.empty((14, m))
         vals[0:2] = 1.0
-        np.negative(Y[0], out=vals[2])
-        vals[3], vals[4], vals[5] = X[0], X[1], Y[1]
-        np.multiply(X[2], L, out=vals[6])
-        np.multiply(Y[2], L, out=vals[7])
+        np.negative(U + V, out=vals[2])
+        np.subtract(P, Q, out=vals[3])
+        vals[4], vals[5] = X[0], Y[0]
+        np.multiply(X[1], L, out=vals[6])
+        np.multiply(Y[1], L, out=vals[7])
         vals[:8] /= tol
         vals[8], vals[9], vals[10] = 1.0, L, kL
         vals[11:13], vals[13] = -1 / tol, -1.0
@@ -327,9 +328,14 @@ def _band_plan(m, closed, free):
     band = (2 * w + rows[inner] - cols[inner]) * n + cols[inner]  # LAPACK's band storage, w rows of room
     side = (rows >= 0) & (cols < 0)
     both = (rows < 0) & (cols < 0)
-    return dict(hsel=hsel, gsel=np.flatnonzero(gk), inner=inner, band=band, w=w, n=n, nb=nb, order=order,
-                out=place + nb, side=side, side_at=rows[side] * nb + cols[side] + nb, both=both,
-                both_at=(rows[both] + nb) * nb + cols[both] + nb)
+    size = (3 * w + 1) * n  # the band, then the border's columns E (n, nb) and corner D (nb, nb), in one sum
+    at = np.concatenate([band, size + rows[side] * nb + cols[side] + nb, size + n * nb + (rows[both] + nb) * nb
+                         + cols[both] + nb])
+    diag = VARS * (idx // VARS) + idx % VARS  # the diagonal of J^T J at the free variables ...
+    blocks = idx % VARS < 4  # ... in the (m, 4, 4) blocks (log L has none: 0)
+    return dict(hsel=hsel, gsel=np.flatnonzero(gk), w=w, n=n, nb=nb, order=order, out=place + nb,
+                at=at, take=np.concatenate([np.flatnonzero(inner), np.flatnonzero(side), np.flatnonzero(both)]),
+                size=size, diag=16 * (idx[blocks] // VARS) + 5 * (idx[blocks] % VARS), blocks=blocks)
 
 
 def _banded_kkt(H, mu, G, idx, rhs, m, closed, free):
@@ -342,17 +348,21 @@ def _banded_kkt(H, mu, G, idx, rhs, m, closed, free):
     if H is None:
         vals[:nh], vals[nh + 2 * ng:] = 0.0, 1.0
     else:
-        vals[:nh] = H.reshape(-1)[plan["hsel"]]
-        vals[nh + 2 * ng:] = mu * np.maximum(_diagonal(H)[idx], 1e-12)
+        flat = H.reshape(-1)
+        vals[:nh] = flat[plan["hsel"]]
+        diag = np.zeros(nf)  # (as _diagonal(H)[idx])
+        diag[plan["blocks"]] = flat[plan["diag"]]
+        vals[nh + 2 * ng:] = mu * np.maximum(diag, _ROOM)
     vals[nh:nh + ng], vals[nh + ng:nh + 2 * ng] = g, g
-    w, n, nb = plan["w"], plan["n"], plan["nb"]
-    ab = np.bincount(plan["band"], vals[plan["inner"]], (3 * w + 1) * n).reshape(-1, n)
+    w, n, nb, size = plan["w"], plan["n"], plan["nb"], plan["size"]
+    every = np.bincount(plan["at"], vals[plan["take"]], size + n * nb + nb * nb)
+    ab = every[:size].reshape(-1, n)
     b = rhs[plan["order"]]
     B = np.empty((n, 1 + nb))
     B[:, 0] = b[nb:]
     if nb:
-        E = np.bincount(plan["side_at"], vals[plan["side"]], n * nb).reshape(n, nb)
-        D = np.bincount(plan["both_at"], vals[plan["both"]], nb * nb).reshape(nb, nb)
+        E = every[size:size + n * nb].reshape(n, nb)
+        D = every[size + n * nb:].reshape(nb, nb)
         B[:, 1:] = E
     *_, Y, info = lapack.dgbsv(w, w, ab, B, overwrite_ab=1, overwrite_b=1)
     if info or not np.isfinite(Y).all():
