@@ -93,9 +93,12 @@ class _Scatter:
         if w > len(self.y):
             grown = min(max(w, 2 * len(self.y)), len(self.q) - self.i)
             y = self.q[self.i:self.i + grown] - self.q[self.i]
-            rows = np.column_stack([(y * y).sum(axis=1), y, np.ones(grown)])
-            self.x, self.y = y[:, 0].copy(), y[:, 1].copy()
-            self.products = (rows[:, :, None] * rows[:, None, :]).reshape(grown, 16)
+            rows = np.empty((4, grown))  # by column: |y|^2, y, 1 (their products on long rows: faster)
+            rows[1:3] = y.T
+            self.x, self.y = rows[1].copy(), rows[2].copy()
+            np.add(self.x * self.x, self.y * self.y, out=rows[0])
+            rows[3] = 1.0
+            self.products = np.ascontiguousarray((rows[:, None] * rows[None]).reshape(16, grown).T)
         return self.x[:w], self.y[:w], self.products[:w]
 
 
