@@ -70,7 +70,7 @@ def _points(z, pts, seg, tol, power, lazy=False):
     per = np.empty((5, len(z)))  # ax, ay, k, cos phi, sin phi of each segment (one sine and cosine each)
     per[0], per[1], per[2] = z[:, 0], z[:, 1], z[:, 3]
     per[3], per[4] = np.cos(z[:, 2]), np.sin(z[:, 2])
-    ax, ay, k, tx, ty = np.take(per, seg, axis=1)
+    ax, ay, k, tx, ty = per.take(seg, axis=1)
     dx, dy = pts[:, 0] - ax, pts[:, 1] - ay
     u = dx * tx + dy * ty
     v = dy * tx - dx * ty
@@ -140,7 +140,7 @@ def _joints(z, closed, end, turns, tol, lazy=False):
     O = _offsets(kL, L)
     tx, ty = np.cos(phi), np.sin(phi)
     P, Q, U, V = tx * O[0], ty * O[3], ty * O[0], tx * O[3]  # the end's offset, turned by phi
-    ahead = np.take(z, nxt, axis=0)
+    ahead = z.take(nxt, axis=0)
     c = np.empty((m, 3))
     gx, gy = c[:, 0], c[:, 1]
     np.add(z[:, 0], P, out=gx)
@@ -325,14 +325,14 @@ def _band_plan(m, closed, free):
     cols = np.concatenate([place[at[hc]], place[at[gc]], place[nf + gr], place[:nf]])
     inner = (rows >= 0) & (cols >= 0)
     w = int(np.abs(rows[inner] - cols[inner]).max(initial=0))
-    band = (2 * w + rows[inner] - cols[inner]) * n + cols[inner]  # LAPACK's band storage, w rows of room
+    band = cols[inner] * (3 * w + 1) + 2 * w + rows[inner] - cols[inner]  # LAPACK's band storage (Fortran
+    # order, as it takes it: no copy), w rows of room
     side = (rows >= 0) & (cols < 0)
     both = (rows < 0) & (cols < 0)
     size = (3 * w + 1) * n  # the band, then the border's columns E (n, nb) and corner D (nb, nb), in one sum
     at = np.concatenate([band, size + rows[side] * nb + cols[side] + nb, size + n * nb + (rows[both] + nb) * nb
                          + cols[both] + nb])
-    diag = VARS * (idx // VARS) + idx % VARS  # the diagonal of J^T J at the free variables ...
-    blocks = idx % VARS < 4  # ... in the (m, 4, 4) blocks (log L has none: 0)
+    blocks = idx % VARS < 4  # the free variables with a diagonal in the (m, 4, 4) blocks (log L has none: 0)
     return dict(hsel=hsel, gsel=np.flatnonzero(gk), w=w, n=n, nb=nb, order=order, out=place + nb,
                 at=at, take=np.concatenate([np.flatnonzero(inner), np.flatnonzero(side), np.flatnonzero(both)]),
                 size=size, diag=16 * (idx[blocks] // VARS) + 5 * (idx[blocks] % VARS), blocks=blocks)
@@ -356,9 +356,9 @@ def _banded_kkt(H, mu, G, idx, rhs, m, closed, free):
     vals[nh:nh + ng], vals[nh + ng:nh + 2 * ng] = g, g
     w, n, nb, size = plan["w"], plan["n"], plan["nb"], plan["size"]
     every = np.bincount(plan["at"], vals[plan["take"]], size + n * nb + nb * nb)
-    ab = every[:size].reshape(-1, n)
+    ab = every[:size].reshape(n, -1).T
     b = rhs[plan["order"]]
-    B = np.empty((n, 1 + nb))
+    B = np.empty((1 + nb, n)).T  # (Fortran order)
     B[:, 0] = b[nb:]
     if nb:
         E = every[size:size + n * nb].reshape(n, nb)
