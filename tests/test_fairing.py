@@ -317,6 +317,37 @@ def test_fair_points_result_fields():
     assert s.inflections <= plain.inflections
 
 
+@pytest.mark.parametrize("ends", [(None, None), ((1.0, 0.3), None), (None, (0.2, -1.0)), ((1.0, 0.3), (0.2, -1.0))])
+def test_end_turn_rows_are_the_derivative_of_the_turn_curvature(ends):
+    """Given end tangents make the ends turning points (``model.end_turns``): the turn
+    from the tangent to the end chord over half that chord, 2 alpha / l; the rows of
+    ``turn_rows`` are the derivative of those turns with respect to moves along the
+    normals (central differences), the end's column past the curve empty."""
+    from geomspline.core.planar import perp, signed_angle
+    from geomspline.fairing.model import _Rows, turn_curvature, turn_rows
+
+    rng = np.random.default_rng(3)
+    s = np.linspace(0.0, 2.0, 14) + rng.uniform(-0.03, 0.03, 14)
+    p = np.c_[s, 0.3 * np.sin(1.7 * s)]
+    unit = [None if e is None else np.asarray(e) / np.hypot(*e) for e in ends]
+    normal = perp(optimal_tangents(p, *unit, shape_preserving=False))
+    turn, span, rows, at, length = turn_rows(p, normal, False, unit)
+    assert len(at) == 12 + sum(e is not None for e in unit)
+    k, _ = turn_curvature(p, False, unit)
+    np.testing.assert_allclose(turn / span, k, rtol=1e-14)
+    u = np.diff(p, axis=0) / length[:, None]
+    if unit[0] is not None:
+        assert at[0] == 0 and np.isclose(k[0], 2.0 * signed_angle(unit[0], u[0]) / length[0])
+    if unit[1] is not None:
+        assert at[-1] == len(p) - 1 and np.isclose(k[-1], 2.0 * signed_angle(u[-1], unit[1]) / length[-1])
+    d = rng.normal(size=len(p))
+    lin = _Rows(rows * span[:, None], at[0] - 1, len(p), False) @ d  # d(turn), the rows times the spans
+    h = 1e-6
+    num = (turn_rows(p + h * d[:, None] * normal, normal, False, unit)[0]
+           - turn_rows(p - h * d[:, None] * normal, normal, False, unit)[0]) / (2 * h)
+    np.testing.assert_allclose(lin, num, rtol=1e-5, atol=1e-7)
+
+
 def test_fair_points_end_tangents_and_fixed_points():
     p, _, _ = sample("half-sine", m=80)
     tol = 0.02

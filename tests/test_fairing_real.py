@@ -25,8 +25,9 @@ def test_airfoil_surfaces(ends):
     """Each surface open from the leading edge with its published spacing, noise 0.1 % of
     the chord, tol = 3 x noise: within the bound, not crossing itself, no inflection the
     true surface lacks; the curvature error below splprep's (same largest displacement)
-    on the median surface (measured 0.64-0.65x, single surfaces 0.06-3.0x; 0.5-0.9x and up to
-    2.6x against the truth fitted to each surface alone)."""
+    on the median surface (measured free / pinned / tangents 0.65x / 0.64x / 0.56x, single
+    surfaces 0.03-3.0x, the tangents' scored at the tangents given; 0.5-0.9x and up to 2.6x
+    against the truth fitted to each surface alone)."""
     files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
     ratios = []
     for name, p, k, tangents in surfaces_of(files):
@@ -39,7 +40,7 @@ def test_airfoil_surfaces(ends):
         assert res.inflections_after <= count_inflections(p), name
         if ends == "pinned":
             assert (res.displacement[[0, -1]] == 0).all()
-        ratios.append(score(q, res, k, False)[0])
+        ratios.append(score(q, res, k, False, ends=(kw.get("start_tangent"), kw.get("end_tangent")))[0])
     assert len(ratios) == 2 * len(AIRFOILS) and np.median(ratios) < 1
 
 
@@ -49,16 +50,19 @@ def test_airfoil_surfaces(ends):
 def test_airfoil_ends_keep_phi_slope(ends):
     """phi's slope floored near an open curve's ends (``model._end_slope``): over the
     surfaces of tests/data/airfoils and seeds 0-4 (noise 0.1 % of the chord, tol = 3 x
-    noise) no surface's TV(k) exceeds 10 x the true one's (measured 4.8x free, 4.4x
-    tangents; 5.3x / 4.8x against the truth fitted to each surface alone, and there 50x on
-    both with the floor removed: a spike at a dense leading edge)."""
+    noise) no surface's TV(k) exceeds 10 x the true one's (measured 4.8x free, 3.6x
+    tangents, scored at the tangents given; 18x there before the fairing's model took the
+    end turns from them, 11x before an end stayed with its neighbour; 5.3x / 4.8x against
+    the truth fitted to each surface alone, and there 50x on both with the floor removed: a
+    spike at a dense leading edge)."""
     files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
     worst = 0.0
     for seed in range(5):
         for name, p, k, tangents in surfaces_of(files):
             kw = {} if ends == "free" else dict(start_tangent=tangents[0], end_tangent=tangents[1])
             q = _noisy(p, 1e-3, False, seed)
-            worst = max(worst, score(q, fair_points(q, 3e-3, **kw), k, False)[1])
+            at = (kw.get("start_tangent"), kw.get("end_tangent"))
+            worst = max(worst, score(q, fair_points(q, 3e-3, **kw), k, False, ends=at)[1])
     assert worst < 10, worst
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
@@ -106,3 +110,19 @@ def test_glyph_o_comes_out_convex_and_fairer_than_splprep(seed):
         assert res.max_displacement <= res.radius and count_inflections(res.points, closed=True) == 0, name
         ratio, tv, _ = score(q, res, k, True)
         assert ratio < 1 and tv <= 1.15, (name, ratio, tv)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_a_given_leading_edge_tangent_is_not_walked_off():
+    """clarky lower, seed 4, the true end tangents given (noise 0.1 % of the chord, tol = 3 x
+    noise): once the guard kept the end's neighbour in place, the end moved alone, step
+    after step, turning its end turn from 91 to -99 (true 96) and leaving TV(k) 11x the
+    true one's (error 3.8x splprep's); the end now stays with its neighbour (measured
+    0.55x, TV 0.89), judged at the given tangents."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    (p, k, t), = [(p, k, t) for name, p, k, t in surfaces_of(files) if name == "airfoil clarky lower"]
+    q = _noisy(p, 1e-3, False, 4)
+    res = fair_points(q, 3e-3, start_tangent=t[0], end_tangent=t[1])
+    ratio, tv, _ = score(q, res, k, False, ends=(t[0], t[1]))
+    assert res.max_displacement <= res.radius and ratio < 1 and tv <= 1.15, (ratio, tv)
+    np.testing.assert_allclose(res.tangents[0], t[0] / np.hypot(*t[0]), atol=1e-12)

@@ -101,7 +101,8 @@ def _default_schedule(problem, p, sigma, limit, progress):
             if projected is not None:
                 target = ref_signs
                 break
-        for start in (floor, projected):
+        given = any(e is not None for e in problem.ends)  # the fits' ends ignore given tangents: no start there
+        for start in (floor, projected) if not given else ():
             if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
                 p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
     history = [fairing_step(0, angles_to_chords(p, problem.tangents(p), closed), closed, signs)]
@@ -124,30 +125,33 @@ def _default_schedule(problem, p, sigma, limit, progress):
         if other is None:
             continue
         if key is None:
-            key = (count, _tv_of(p, closed, movable))
-        o_key = (sign_changes(turn_signs(other, closed), closed), margin * _tv_of(other, closed, movable))
+            key = (count, _tv_of(p, problem))
+        o_key = (sign_changes(turn_signs(other, closed), closed), margin * _tv_of(other, problem))
         if o_key < key:  # fewer inflections, or as many and a far smaller curvature TV
             p, count, key, method = other, o_key[0], (o_key[0], o_key[1] / margin), "splprep"
-    smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable)
+    smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable, problem.tangents)
     if smoother is not None:
         p, method = smoother, "splprep"
     converged = method == "steps" and 0 < history[-1].curvature_change <= CONVERGED  # (0: every point put back)
-    p = despiked(p0, p, radius, closed, movable, converged)
+    p = despiked(p0, p, radius, closed, movable, converged, problem.end_tangents)
     return p, count, history, method
 
 
-def _tv_of(p, closed, movable):
-    """The curvature TV by which the floor and the steps are compared: on an open curve, less
-    the net rise over the first and last ``END_SHARE`` of the points at a free end.  There
-    the floor flattens a dense leading edge most, and a monotone rise to a peak is what a
-    correct nose has; what is left counts the spikes and kinks (a fixed end's rise is the
-    kink its noisy fixed point forces, and counts in full)."""
-    k = discrete_curvature(p, closed=closed)
+def _tv_of(p, problem):
+    """The curvature TV by which the floor and the steps are compared, at the tangents of
+    ``problem`` (its end tangents, if given): on an open curve, less the net rise over the
+    first and last ``END_SHARE`` of the points at a free end.  There the floor flattens a
+    dense leading edge most, and a monotone rise to a peak is what a correct nose has; what
+    is left counts the spikes and kinks (a fixed end's rise is the kink its noisy fixed
+    point forces, and counts in full)."""
+    closed, movable = problem.closed, problem.movable
+    k = discrete_curvature(p, problem.tangents(p), closed=closed)
     tv = curvature_tv(k, closed)
     if closed:
         return tv
     end = max(1, int(END_SHARE * len(k)))
-    return tv - movable[0] * abs(k[end] - k[0]) - movable[-1] * abs(k[-1] - k[-1 - end])
+    free = [movable[i] and problem.ends[j] is None for j, i in ((0, 0), (1, -1))]
+    return tv - free[0] * abs(k[end] - k[0]) - free[1] * abs(k[-1] - k[-1 - end])
 
 
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
@@ -253,7 +257,12 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     they are spaced.  phi is k where |k| << k0 and k0 (pi / 2 - k0 / k), a multiple of
     the radius of curvature, where |k| >> k0: a rounded tip whose radius grows with the
     square of arc length (an ellipse's vertex, a leading edge) costs little, while
-    wiggles on flat parts pay as k_ss.  phi is linearised about kb, the curvature of the
+    wiggles on flat parts pay as k_ss.  Where an open end's tangent is given, the turn
+    from it to the end chord over half that chord (2 alpha / l, the end curvature of
+    (6.2.2)) joins the turning points, so that the fair state meets the tangent without a
+    spike; there the floor offers no start (its ends ignore the tangent), the floor and the
+    steps are compared at the given tangents, and an end whose neighbour a step holds in
+    place is held too where moving alone would widen its curvature jump (``optimiser``).  phi is linearised about kb, the curvature of the
     settled points (see below) over 3 turning points, so that E is quadratic in k and a
     noise spike cannot make itself cheap; on the first and last 10 % of an open curve's
     turning points its slope is at least 0.005 (|k| >= 14 k0), so that a dense leading

@@ -111,7 +111,7 @@ def smoothest_within(p0, radius, sigma, fit):
     return best
 
 
-def unspiked(p0, p, radius, widest, reference, closed, movable):
+def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None):
     """The smoothest fit within the discs, ``widest()`` (``smoothest_within``), in place of
     the points ``p`` where their curvature TV is over ``_SPIKY`` x that of ``reference``,
     the floor (the fit at their own discrepancy, n sigma^2, held within the discs) and of
@@ -119,9 +119,10 @@ def unspiked(p0, p, radius, widest, reference, closed, movable):
     joints and dense ends, pressed against the discs, turn in kinks (flat runs and spikes).
     Projected onto the turn signs of ``p`` (``sign_projection``) where it has more sign
     changes or would move fixed points; None where ``p`` is not that spiky, there is no
-    such fit, the projection fails or is no fairer by that much, or it crosses itself."""
+    such fit, the projection fails or is no fairer by that much, or it crosses itself.
+    ``tangents(q)``: the tangents at which the TVs are taken (default: the optimal ones)."""
     def tv(q):
-        return curvature_tv(discrete_curvature(q, closed=closed), closed)
+        return curvature_tv(discrete_curvature(q, None if tangents is None else tangents(q), closed=closed), closed)
 
     bar = tv(p) / _SPIKY
     if not tv(reference) < bar:

@@ -12,7 +12,7 @@ from scipy.ndimage import uniform_filter1d
 from ..biarc import energy_tangents
 from ..core.planar import cross, signed_angle, unit_chords
 
-__all__ = ["HALF_BAND", "Problem", "linear_model", "normal_equations", "phi_about", "turn_curvature", "with_fidelity"]
+__all__ = ["HALF_BAND", "Problem", "end_turns", "linear_model", "normal_equations", "phi_about", "turn_curvature", "with_fidelity"]
 
 HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
 END_SLOPE = 0.005  # phi's slope at least this near an open curve's ends (|k| >= 14 k0: a leading edge) ...
@@ -41,6 +41,11 @@ class Problem:
         """The plain optimal tangents (6.1.4) of points ``p``."""
         return energy_tangents(p, *self.ends, self.closed, self.lam, False)
 
+    @property
+    def end_tangents(self):
+        """The given (start, end) tangents as unit vectors (2,), or None each."""
+        return tuple(None if t is None else np.asarray(t, float) / np.hypot(*np.asarray(t, float)) for t in self.ends)
+
 
 class _Rows:
     """A matrix whose row r has the values ``vals[r]`` in the consecutive columns
@@ -51,19 +56,21 @@ class _Rows:
         self.vals, self.first, self.n, self.closed = vals, int(first), n, closed
 
     def _take(self, d, c):
-        """d at the columns of entry c of every row."""
+        """d at the columns of entry c of every row (0 past an open curve's ends, where an
+        end's row, ``end_turns``, has no entry)."""
         start = self.first + c
         if self.closed:
             return np.roll(d, -start)
-        return d[start:start + len(self.vals)]
+        return np.r_[0.0, d, 0.0][start + 1:start + 1 + len(self.vals)]
 
     def _put(self, out, c, v):
-        """out at the columns of entry c of every row += v."""
+        """out at the columns of entry c of every row += v (none past an open curve's ends)."""
         start = self.first + c
         if self.closed:
             out += np.roll(v, start)
         else:
-            out[start:start + len(v)] += v
+            lo, hi = max(start, 0), min(start + len(v), len(out))
+            out[lo:hi] += v[lo - start:hi - start]
 
     def __matmul__(self, d):
         return sum(self.vals[:, c] * self._take(d, c) for c in range(self.vals.shape[1]))
@@ -97,10 +104,12 @@ class _Rows:
         return band
 
 
-def turn_rows(p, normal, closed):
+def turn_rows(p, normal, closed, ends=(None, None)):
     """The turns at the turning points, their spans (the mean of the two chords), the rows
     of dk = d(turn / span) with respect to moves d along the normals (columns j - 1, j,
-    j + 1 of turning point j), the turning points and the chord lengths.
+    j + 1 of turning point j), the turning points and the chord lengths.  ``ends``: the
+    given unit (start, end) tangents of an open curve (or None each), each making its
+    end a turning point (``end_turns``).
 
     A move d_j of P_j along N_j turns chord (j, j+1) by (cross(u, N_{j+1}) d_{j+1} -
     cross(u, N_j) d_j) / l: (6.2.7) linearised, for all points at once.
@@ -120,22 +129,41 @@ def turn_rows(p, normal, closed):
         span = 0.5 * (length[:-1] + length[1:])
         at = np.arange(1, n - 1)
         before, after = (c_start[:-1], c_end[:-1]), (c_start[1:], c_end[1:])
-    rows = np.stack([before[0], -after[0] - before[1], after[1]], axis=1) / span[:, None]
-    return turn, span, rows, at, length
+    rows = np.stack([before[0], -after[0] - before[1], after[1]], axis=1)
+    if not closed:
+        (t0, s0), (t1, s1) = end_turns(u, length, ends)
+        if t0 is not None:  # the first chord turns from the fixed tangent: column j - 1 empty
+            turn, span, at = np.r_[t0, turn], np.r_[s0, span], np.r_[0, at]
+            rows = np.vstack([[0.0, -c_start[0], c_end[0]], rows])
+        if t1 is not None:
+            turn, span, at = np.r_[turn, t1], np.r_[span, s1], np.r_[at, n - 1]
+            rows = np.vstack([rows, [c_start[-1], -c_end[-1], 0.0]])
+    return turn, span, rows / span[:, None], at, length
 
 
-def linear_model(p, normal, closed, about=None, weights=None):
+def end_turns(u, length, ends):
+    """(turn, span) at each end of an open polygon (unit chords ``u``, ``length``) whose
+    unit tangent ``ends`` is given, else (None, None): the turn from the tangent to the
+    end chord over half that chord, 2 alpha / l, the end curvature of (6.2.2)."""
+    t0, t1 = ends
+    start = (None, None) if t0 is None else (float(signed_angle(t0, u[0])), 0.5 * length[0])
+    end = (None, None) if t1 is None else (float(signed_angle(u[-1], t1)), 0.5 * length[-1])
+    return start, end
+
+
+def linear_model(p, normal, closed, about=None, weights=None, ends=(None, None)):
     """Turn curvature k_j = turn_j / s_j at the turning points, its derivative K with
     respect to moves d along the normals, the weighted residuals J d + r0 of the energy
     (K and J as ``_Rows``), the mean chord (the fidelity weight of every point) and the
     turning points.  ``about``: (k0, kb), the energy on phi(k) linearised about kb (see
     ``phi_about``); None: on k_ss with relative weights from these points.  ``weights``
     (n,): the local weights of the energy (``local_weights``), row by row at its centre
-    point.  K from ``turn_rows`` ((6.2.7) linearised).
+    point.  ``ends``: the given unit end tangents, each an open end's turning point.  K
+    from ``turn_rows`` ((6.2.7) linearised).
     """
     n = len(p)
-    turn, span, rows, at, length = turn_rows(p, normal, closed)
-    gap = length if closed else length[1:-1]  # the chords after the turning points
+    turn, span, rows, at, length = turn_rows(p, normal, closed, ends)
+    gap = length if closed else length[at[:-1]]  # the chords after the turning points
     k = turn / span
     dk = _Rows(rows, at[0] - 1, n, closed)
     # phi(k)_ss at the turning points between two gaps, weighted by its share of arc length
@@ -143,9 +171,12 @@ def linear_model(p, normal, closed, about=None, weights=None):
     gap = gap if closed else gap[:-1]
     mid = 0.5 * (gap + nxt)
     lo, hi = 1.0 / (gap * mid), 1.0 / (nxt * mid)  # k_ss = lo k_j - (lo + hi) k_{j+1} + hi k_{j+2}
+    given = [] if closed else [i for i, j in ((0, 1), (-1, -2)) if at[i] in (0, n - 1) and at[i] != at[j]]
     if about is None:  # k_ss weighted by 1 / (k^2 + k0^2)^2 (k0: mean |k|), k the largest |k| of its 3
         phi, dphi = k, dk.vals
         size = np.abs(k)
+        for i, j in zip(given, (1 if i == 0 else -2 for i in given)):
+            size[i] = size[j]  # a given end's turn sized as its neighbour's: no cheap spike there
         size = np.maximum(size, np.maximum(np.roll(size, 1), np.roll(size, -1)))
         k0 = _mean_curvature(turn, span)
         rel = 1.0 / (size * size + k0 * k0) ** 2 if k0 > 0 else np.ones(len(k))
@@ -153,12 +184,16 @@ def linear_model(p, normal, closed, about=None, weights=None):
         w = np.sqrt(mid * rel / rel.mean())
     else:  # phi(k) ~ phi(kb) + phi'(kb) (k - kb), phi(x) = k0 arctan(x / k0), phi' floored at the ends
         k0, kb = about
+        if given:  # a given end linearised about its neighbour's curvature: a spike there costs in full
+            kb = kb.copy()
+            for i in given:
+                kb[i] = kb[1 if i == 0 else -2]
         slope = np.maximum(1.0 / (1.0 + (kb / k0) ** 2), _end_slope(len(kb), closed))
         phi = k0 * np.arctan(kb / k0) + slope * (k - kb)
         dphi = dk.vals * slope[:, None]
         w = np.sqrt(mid)
-    if weights is not None:  # row r of phi_ss is centred at point r + 1 (closed) or r + 2 (open)
-        w = w * np.sqrt(np.roll(weights, -1)[:len(mid)] if closed else weights[2:2 + len(mid)])
+    if weights is not None:  # row r of phi_ss is centred at the turning point after its first
+        w = w * np.sqrt(np.roll(weights, -1)[:len(mid)] if closed else weights[at[1:1 + len(mid)]])
     rows = len(mid)
     shifted = [np.roll(dphi, -s, axis=0)[:rows] if closed else dphi[s:s + rows] for s in range(3)]
     jac = np.zeros((rows, 5))
@@ -219,12 +254,17 @@ def with_fidelity(hess, fidelity, scale):
     return a
 
 
-def turn_curvature(p, closed):
-    """Turn over the mean adjacent chord at the turning points (all points when closed),
-    and those mean chords."""
+def turn_curvature(p, closed, ends=(None, None)):
+    """Turn over the mean adjacent chord at the turning points (all points when closed; an
+    open end too where its tangent is given, ``end_turns``), and those mean chords."""
     u, length = unit_chords(p, closed)
     if closed:
         span = 0.5 * (np.roll(length, 1) + length)
         return signed_angle(np.roll(u, 1, axis=0), u) / span, span
-    span = 0.5 * (length[:-1] + length[1:])
-    return signed_angle(u[:-1], u[1:]) / span, span
+    turn, span = signed_angle(u[:-1], u[1:]), 0.5 * (length[:-1] + length[1:])
+    (t0, s0), (t1, s1) = end_turns(u, length, ends)
+    if t0 is not None:
+        turn, span = np.r_[t0, turn], np.r_[s0, span]
+    if t1 is not None:
+        turn, span = np.r_[turn, t1], np.r_[span, s1]
+    return turn / span, span

@@ -135,7 +135,7 @@ def local_weights(problem, p, sigma, smooth, about):
     n = len(p)
     p0, closed, movable = problem.p0, problem.closed, problem.movable
     normal = perp(problem.tangents(p))
-    _, _, jac, r0, h, _, _ = linear_model(p, normal, closed, about)
+    _, _, jac, r0, h, _, _ = linear_model(p, normal, closed, about, ends=problem.end_tangents)
     hess, grad, scale = normal_equations(jac, r0, n)
     along = ((p - p0) * normal).sum(axis=1)
     noise = np.random.default_rng(0).normal(scale=sigma, size=(n, _PROBES))

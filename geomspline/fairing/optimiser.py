@@ -69,11 +69,12 @@ def converge(problem, p, sigma, history, progress, local=None, kept_signs=None):
         d, smooth = _discrepancy(step, smooth, signed, target, it <= adapt)
         d, kept = _active_sets(step, d, smooth, signed)
         q, signs = _damped(problem, p, step, d, signs, limit)
+        q, signs = _ends_with_neighbours(problem, p, q, signs, limit)
         if local is not None and np.array_equal(q, p):
             break  # every point put back: the weighted steps stall (a change of 0 is no convergence)
         p = q
         limit = sign_changes(signs, closed)  # the count never rises from one step to the next
-        k_new, span_new = turn_curvature(p, closed)
+        k_new, span_new = turn_curvature(p, closed, problem.end_tangents)
         size = np.sqrt(np.mean(k_new * k_new))
         change = float(np.sqrt(np.mean((k_new - step.k) ** 2)) / size) if size > 0 else 0.0
         if settled_at is None and (change <= _SETTLED or it >= _FREEZE):
@@ -99,7 +100,8 @@ class _Linearised:
         n, closed = len(p), problem.closed
         self.closed, self.movable = closed, problem.movable
         self.normal = perp(t)
-        self.k, self.dk, jac, r0, self.h, self.at, self.span = linear_model(p, self.normal, closed, about, weights)
+        self.k, self.dk, jac, r0, self.h, self.at, self.span = linear_model(p, self.normal, closed, about, weights,
+                                                                                problem.end_tangents)
         self.hess, self.grad, self.scale = normal_equations(jac, r0, n)
         self.offset = p - problem.p0
         self.along = (self.offset * self.normal).sum(axis=1)
@@ -218,6 +220,29 @@ def _damped(problem, p, step, d, signs, limit):
             bad[step.at] = step.need == 0
         factor = np.where(maximum_filter1d(bad.astype(np.int8), 7, mode=mode) > 0, 0.25 * factor, factor)
     return guard(p, q, closed, limit, old_signs=signs)
+
+
+def _ends_with_neighbours(problem, p, q, signs, limit):
+    """``q`` (turn signs ``signs``) with a given-tangent end put back where its neighbour
+    was kept in place (by the guard or the discs) and the end's move alone widens the jump
+    of turn curvature from the end to its neighbour, unless that leaves more than ``limit``
+    sign changes: the end's move was solved with its neighbour's, and alone it turns the
+    end chord away from the tangent (repeated steps so walked a leading edge's end turn
+    from 91 to -99 against a true 96).  Returns the points and their turn signs."""
+    if problem.closed or all(e is None for e in problem.ends):
+        return q, signs
+    out = None
+    for (end, nb), tangent in zip(((0, 1), (-1, -2)), problem.ends):
+        if tangent is None or not problem.movable[nb] or not (q[nb] == p[nb]).all() or (q[end] == p[end]).all():
+            continue
+        jump = [abs(np.subtract(*turn_curvature(x, False, problem.end_tangents)[0][[end, nb]])) for x in (p, q)]
+        if jump[1] > jump[0]:
+            out = q.copy() if out is None else out
+            out[end] = p[end]
+    if out is None:
+        return q, signs
+    s_out = turn_signs(out, False)
+    return (out, s_out) if sign_changes(s_out, False) <= limit else (q, signs)
 
 
 def _stops(changes, it, settling, local):

@@ -6,6 +6,7 @@ the fairness figure falls and no inflection or crossing is added.
 
 import numpy as np
 
+from ..biarc import DEFAULT_LAM, energy_tangents
 from ..core.planar import perp, unit_chords
 from ..core.turns import crossing_chords, safe_tol, sign_changes, turn_signs
 from .model import turn_rows
@@ -27,7 +28,7 @@ _MARGIN = 0.9  # not solved: a window whose TV cannot fall by this x its bar (fa
 _REPAIRS = 300  # windows tried at most per curve
 
 
-def despiked(p0, p, radius, closed, movable, converged=False):
+def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None)):
     """``p`` with its curvature spikes repaired one window at a time, the largest jump
     |k_{i-1} - 2 k_i + k_{i+1}| of the discrete curvature first (each point tried once, its
     two neighbours with it; ``_REPAIRS`` at most): the points within the reach of it (``_REACHES``; ``movable``
@@ -46,17 +47,37 @@ def despiked(p0, p, radius, closed, movable, converged=False):
     0.3 everywhere left the glyphs' near-constant arcs wavy, 'C' run 1 at 1.22x the true TV).
     A window is solved only where the TV over it can fall so far (``_outer``).  An open end
     moves along its neighbour's normal: its own turns with a hooked last chord, and moves
-    along it slide the end along the curve instead of undoing the hook."""
+    along it slide the end along the curve instead of undoing the hook.  ``ends``: the
+    given unit (start, end) tangents of an open curve, or None each: there the curvature is
+    taken at them, and an end moves along the tangent's normal, its turn from the tangent
+    (``model.end_turns``) one of the window's."""
     n = len(p)
     if n < 2 * (_REACHES[0] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
-    k_p = discrete_curvature(p, closed=closed)
+    if closed or all(e is None for e in ends):
+        def curvature(q):
+            return discrete_curvature(q, closed=closed)
+    else:
+        def curvature(q):
+            return discrete_curvature(q, energy_tangents(q, *ends, False, DEFAULT_LAM, False))
+    k_p = curvature(p)
     jumps = _jumps(k_p, closed)
     strict = converged and not jumps.max() > _SPIKY * np.sqrt(np.mean(k_p * k_p))
     inner = min(safe_tol(p0, radius), float(np.hypot(*(p - p0).T).max()))
     count = sign_changes(turn_signs(p, closed), closed)
     crossed = len(crossing_chords(p, closed)) > 0
     tv, spacing = curvature_tv(k_p, closed), _spacing(p, closed)
+    for c, tangent in zip((0, n - 1), () if closed else ends):
+        if tangent is None:
+            continue
+        for reach in _REACHES:
+            q = _window_fit(p0, p, c, reach, inner, closed, movable, ends)
+            if q is None or sign_changes(turn_signs(q, closed), closed) > count:
+                continue
+            k_q = curvature(q)
+            q_tv = curvature_tv(k_q, closed)
+            if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
+                p, k_p, tv, jumps, spacing = q, k_q, q_tv, _jumps(k_q, closed), _spacing(q, closed)
     tried = np.zeros(n, dtype=bool)
     for _ in range(_REPAIRS):
         s = np.where(tried, 0.0, jumps)
@@ -71,10 +92,10 @@ def despiked(p0, p, radius, closed, movable, converged=False):
         share = (_STRICT_END if end else _STRICT) if strict else 1.0
         if most < _MARGIN * _GAIN * tv or _MARGIN * (near - most) > share * near:
             continue
-        q = _window_fit(p0, p, c, reach, inner, closed, movable)
+        q = _window_fit(p0, p, c, reach, inner, closed, movable, ends)
         if q is None or sign_changes(turn_signs(q, closed), closed) > count:
             continue
-        k_q = discrete_curvature(q, closed=closed)
+        k_q = curvature(q)
         if share < 1 and np.abs(np.diff(k_q[idx])).sum() > share * near:
             continue
         q_tv = curvature_tv(k_q, closed)
@@ -155,7 +176,7 @@ def _box_least_squares(h, g, lo, hi, side):
     return x, side
 
 
-def _window_fit(p0, p, c, reach, inner, closed, movable):
+def _window_fit(p0, p, c, reach, inner, closed, movable, ends=(None, None)):
     """``p`` with the points within ``reach`` of ``c`` moved (see ``despiked``), or None."""
     n = len(p)
     idx = np.arange(c - reach - _HELD, c + reach + _HELD + 1)
@@ -169,16 +190,21 @@ def _window_fit(p0, p, c, reach, inner, closed, movable):
     if not free.any():
         return None
     sub, base = p[idx].copy(), p0[idx]
-    band = np.arange(len(idx) - 2)[:, None] + np.arange(3)
+    given = (None, None) if closed else (ends[0] if idx[0] == 0 else None, ends[1] if idx[-1] == n - 1 else None)
     side = np.zeros(int(free.sum()), dtype=np.int8)  # -1 / +1: held at its lower / upper bound
     for _ in range(_LINEARISATIONS):
         t = (sub[2:] - sub[:-2]) / 2.0
         t = np.r_[t[:1], t, t[-1:]]  # an open end along its neighbour's normal (see ``despiked``)
-        normal = perp(t / np.hypot(*t.T)[:, None])
-        turn, span, rows, _, _ = turn_rows(sub, normal, False)
+        t = t / np.hypot(*t.T)[:, None]
+        for at_end, tangent in zip((0, -1), given):
+            if tangent is not None:  # ... or its given tangent's
+                t[at_end] = tangent
+        normal = perp(t)
+        turn, span, rows, at, _ = turn_rows(sub, normal, False, given)
         k = turn / span
-        big = np.zeros((len(k), len(sub)))  # dk/dd, dense: the window is small
-        big[band[:, :1], band] = rows
+        big = np.zeros((len(k), len(sub) + 2))  # dk/dd, dense: the window is small (a column either side)
+        big[np.arange(len(k))[:, None], at[:, None] + np.arange(3)] = rows
+        big = big[:, 1:-1]
         w = 1.0 / np.sqrt(0.5 * (span[1:] + span[:-1]))
         off = sub[free] - base[free]
         along = (off * normal[free]).sum(axis=1)
