@@ -369,16 +369,17 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
 
 def _worst(seg, res, m):
     """The segments to cut (or free) next, ascending: the one with the largest residual;
-    in a chain of more than LONG segments, the worst of each run of neighbours with a
-    residual outside tol (a cut lets its neighbours settle too)."""
+    in a chain of more than LONG segments, each peak of the segments' largest residuals
+    along a run of neighbours outside tol (a cut lets its neighbours settle too; a run
+    with two peaks lacks freedom in two places)."""
     r = np.abs(res)
     if m <= LONG:
         return [int(seg[np.argmax(r)])]
     worst = np.zeros(m)
     np.maximum.at(worst, seg, r)
     out = worst > 1
-    runs = np.split(np.arange(m), np.flatnonzero(np.diff(out)) + 1)
-    cut = [int(run[np.argmax(worst[run])]) for run in runs if out[run[0]]]
+    before, after = np.append(-np.inf, worst[:-1]), np.append(worst[1:], -np.inf)
+    cut = np.flatnonzero(out & (worst > before) & (worst >= after)).tolist()
     return cut or [int(seg[np.argmax(r)])]
 
 
