@@ -633,3 +633,30 @@ def test_the_deviation_floor_is_a_lower_bound_of_the_certificate():
     line = (q[10][None], (e / np.hypot(*e))[None], np.zeros(1), np.array([length]), np.array([10.0]), np.array([11.0]))
     assert deviation_floor(q, *line)[0] == pytest.approx(deviation(q, *line)[0], rel=1e-6)
     assert deviation(q, *line)[0] == pytest.approx(np.hypot(*e), rel=1e-9)
+
+
+def test_long_chain_cuts_every_peak_of_a_run_outside_tol():
+    """polish._worst on a chain of more than LONG segments: every run of neighbours outside
+    tol is cut at least once, only inside such runs, at local peaks of the segments' largest
+    residuals (never two neighbours); a run with two peaks is cut twice, one with one once."""
+    from geomspline.approximate import polish as P
+    m = P.LONG + 10
+    worst = np.full(m, 0.5)
+    worst[3:8] = [1.18, 1.03, 1.17, 1.06, 1.03]  # two peaks (3, 5)
+    worst[12:17] = [1.23, 1.51, 1.21, 1.19, 1.10]  # one peak (13)
+    worst[20] = 1.02  # a run of one
+    seg = np.repeat(np.arange(m), 3)
+    res = np.repeat(worst, 3) * np.tile([0.2, -1.0, 0.7], m)  # each segment's largest |r| is its worst
+    cut = P._worst(seg, res, m)
+    assert cut == [3, 5, 13, 20]
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        worst = np.where(rng.random(m) < 0.4, rng.uniform(1.0, 1.6, m), rng.uniform(0.0, 1.0, m))
+        cut = P._worst(seg, np.repeat(worst, 3), m)
+        out = worst > 1
+        assert all(out[c] for c in cut) or (not out.any() and len(cut) == 1)
+        assert np.all(np.diff(cut) >= 2)
+        runs = np.split(np.arange(m), np.flatnonzero(np.diff(out)) + 1)
+        for run in (r for r in runs if out[r[0]]):
+            assert np.isin(run, cut).any()
+            assert np.isin(run[np.argmax(worst[run])], cut)  # (the run's largest, as before)
