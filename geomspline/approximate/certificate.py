@@ -79,8 +79,8 @@ def _stretches(q, a, t, k, length, j0, j1):
 
 
 def _rows(x, i):
-    """x[i] for rows of an (n, 2) array (np.take: faster than indexing)."""
-    return np.take(x, i, axis=0)
+    """x[i] for rows of an (n, 2) array (take: faster than indexing)."""
+    return x.take(i, axis=0)
 
 
 def point_at(q, tau):

@@ -198,7 +198,7 @@ def _normal(grad, r, seg, m, spans=None):
     out = np.zeros((m, 5, 5))
     for i, a, b in spans:
         w = x[a:b]
-        out[i] = w.T @ w
+        np.matmul(w.T, w, out=out[i])
     g = np.zeros((m, VARS))
     g[:, :4] = out[:, :4, 4]
     return out[:, :4, :4], g.ravel()

@@ -348,7 +348,7 @@ class ArcSpline:
         """``closest`` of the points q (n, 2), in one piece."""
         xy = np.ascontiguousarray(q.T)  # (2, q): contiguous coordinate rows
         pi, sj, by_point = self._candidate_pairs(q, xy)
-        d, u = self._pair_distance(np.take(xy, pi, axis=1), sj)
+        d, u = self._pair_distance(xy.take(pi, axis=1), sj)
         if by_point and len(d) and np.isfinite(d).all():
             # the pairs by point: each point's least distance, of ties the lowest segment
             start = np.flatnonzero(np.concatenate([[True], pi[1:] != pi[:-1]]))
@@ -391,8 +391,9 @@ class ArcSpline:
         if m <= _ALL_DISKS or m * len(q) <= _ALL_PAIRS:  # every disk against every point, in blocks (by point)
             step = max(_PAIR_BLOCK // m, 1)
             pi, sj = [], []
+            mx, my = np.ascontiguousarray(mid[:, :1]), np.ascontiguousarray(mid[:, 1:])  # (m, 1) each
             for b in range(0, len(q), step):
-                D, dy = xy[0, b:b + step] - mid[:, None, 0], xy[1, b:b + step] - mid[:, None, 1]
+                D, dy = xy[0, b:b + step] - mx, xy[1, b:b + step] - my
                 D *= D
                 dy *= dy
                 D += dy
@@ -431,7 +432,7 @@ class ArcSpline:
     def _pair_distance(self, xy, j):
         """Distance from points xy[:, i] (2, n) to segment j[i], and the local arc length
         there: ``planar.point_arc``'s arithmetic, on contiguous rows (one gather)."""
-        ax, ay, tx, ty, k, length, bx, by = np.take(self._pair_table, j, axis=1)
+        ax, ay, tx, ty, k, length, bx, by = self._pair_table.take(j, axis=1)
         x, y = xy
         dx, dy = x - ax, y - ay
         u, v = dx * tx + dy * ty, dy * tx - dx * ty
