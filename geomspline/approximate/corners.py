@@ -28,6 +28,12 @@ _SAMPLES = 16  # points of a side used in its fit
 _BLOCK = 1 << 14  # points whose sides are fitted at once
 
 
+def _row_max(x):
+    """x.max(axis=1) of an (n, _SAMPLES) array, read down its transposed copy (a reduction
+    along a short axis is several times slower; the largest is the same in any order)."""
+    return np.ascontiguousarray(x.T).max(axis=0)
+
+
 def _side_tangents(q, i, lo, hi, tol):
     """Unit tangent at q[i] (pointing into the side) of the line or circle through q[i]
     that fits each side q[lo:hi] (the line when it fits), and the largest distance of the
@@ -35,11 +41,13 @@ def _side_tangents(q, i, lo, hi, tol):
     cnt = np.maximum(hi - lo, 1)
     pick = lo[:, None] + np.floor(np.linspace(0, 1, _SAMPLES)[None] * (cnt[:, None] - 1)).astype(np.intp)
     at = np.minimum(pick, len(q) - 1)
-    dx, dy = q[:, 0][at] - q[i, 0][:, None], q[:, 1][at] - q[i, 1][:, None]  # the offsets, by axis
+    qx, qy = (np.ascontiguousarray(q[:, h]) for h in (0, 1))
+    dx, dy = qx.take(at) - qx.take(i)[:, None], qy.take(at) - qy.take(i)[:, None]  # the offsets, by axis
     mxx, mxy, myy = ((dx ** 2).sum(1), (dx * dy).sum(1), (dy ** 2).sum(1))
     angle = 0.5 * np.arctan2(2 * mxy, mxx - myy)
-    line = np.stack([np.cos(angle), np.sin(angle)], axis=1)
-    line_err = np.abs(dx * line[:, None, 1] - dy * line[:, None, 0]).max(axis=1)
+    cos, sin = np.cos(angle), np.sin(angle)
+    line = np.stack([cos, sin], axis=1)
+    line_err = _row_max(np.abs(dx * sin[:, None] - dy * cos[:, None]))
     t, err = line, line_err
     # the circle only where the line does not fit and it turns less than a radian a side
     bent = np.flatnonzero(line_err > FIT * tol)
@@ -53,7 +61,7 @@ def _side_tangents(q, i, lo, hi, tol):
         with np.errstate(divide="ignore", invalid="ignore"):
             w = 0.5 * np.stack([yy * bx - xy * by, xx * by - xy * bx], axis=1) / det[:, None]
             r = np.hypot(w[:, 0], w[:, 1])
-            circle_err = np.abs(np.hypot(ex - w[:, None, 0], ey - w[:, None, 1]) - r[:, None]).max(axis=1)
+            circle_err = _row_max(np.abs(np.hypot(ex - w[:, None, 0], ey - w[:, None, 1]) - r[:, None]))
             circle = np.stack([-w[:, 1], w[:, 0]], axis=1) / r[:, None]
         use = np.isfinite(circle_err) & (circle_err < 0.5 * line_err[bent]) & (r >= WINDOW * tol)
         t, err = line.copy(), line_err.copy()
