@@ -12,6 +12,7 @@ start state.  The result is certified like every chain (``certificate``).
 """
 
 import copy
+import functools
 
 import numpy as np
 
@@ -170,12 +171,7 @@ class _Model:
     def x_of(self, z):
         """The intrinsic parameters (heading; curvature - none for a line - and log
         length of each free segment; the start point when closed) of states z."""
-        parts = [[z[0, 2]]]
-        for i in range(self.free):
-            parts.append([z[i, 4]] if self.line[i] else [z[i, 3], z[i, 4]])
-        if self.closed:
-            parts.append(z[0, :2])
-        return np.concatenate(parts)
+        return np.take(z, _layout(self.line[:self.free].tobytes(), self.closed)[0])
 
     def batch(self, X):
         """The parametrised chains of many parameter vectors X (P, n) at once:
@@ -184,15 +180,12 @@ class _Model:
         through the end point."""
         P = len(X)
         th = X[:, 0]
-        pos = 1
         f, m = self.free, self.m
+        _, arcs, kpos, lpos = _layout(self.line[:f].tobytes(), self.closed)
         k, L = np.zeros((P, m)), np.ones((P, m))
-        for i in range(f):
-            if not self.line[i]:
-                k[:, i] = X[:, pos]
-                pos += 1
-            L[:, i] = np.exp(np.minimum(X[:, pos], 50.0))
-            pos += 1
+        k[:, arcs] = X[:, kpos]
+        L[:, :f] = np.exp(np.minimum(X[:, lpos], 50.0))
+        pos = 1 + len(arcs) + f
         start = X[:, pos:pos + 2] if self.closed else np.broadcast_to(self.q[0], (P, 2))
         turn = th[:, None] + np.concatenate([np.zeros((P, 1)), np.cumsum(k[:, :f] * L[:, :f], axis=1)], axis=1)
         t = np.stack([np.cos(turn), np.sin(turn)], axis=2)  # (P, f + 1, 2)
@@ -234,6 +227,25 @@ class _Model:
             return None
         return (np.vstack([a[:m - 2], pa[0]]), np.vstack([t[:m - 2], pt[0]]),
                 np.concatenate([k[:m - 2], pk[0]]), np.concatenate([L[:m - 2], pl[0]]))
+
+
+@functools.lru_cache(maxsize=256)
+def _layout(line, closed):
+    """Where ``_Model.x_of`` reads its parameter vector in the flat states (m, VARS) of
+    a chain whose free segments are lines where ``line`` (bytes of a mask) says, and
+    where ``batch`` finds them in it: the free arcs, their curvatures' and every free
+    segment's log length's positions."""
+    x, arcs, kpos, lpos = [2], [], [], []
+    for i, straight in enumerate(np.frombuffer(line, dtype=bool)):
+        if not straight:
+            arcs.append(i)
+            kpos.append(len(x))
+            x.append(VARS * i + 3)
+        lpos.append(len(x))
+        x.append(VARS * i + 4)
+    if closed:
+        x += [0, 1]
+    return tuple(np.array(v, dtype=np.intp) for v in (x, arcs, kpos, lpos))
 
 
 def _radial(x, a, t, k):
