@@ -10,7 +10,7 @@ over a short list of candidate positions that provably holds it.
 
 import numpy as np
 
-from ..core.planar import arc_point, dot, norm, perp, point_arc
+from ..core.planar import arc_offsets, circle_arc_length, circle_offset, dot, perp
 
 __all__ = ["segment_to_arc", "arc_to_segment"]
 
@@ -22,11 +22,23 @@ def segment_to_arc(p, q, lo, hi, a, t, k, length, b):
         foot = (dot(a - p, d) + dot(perp(t), d) / k) / dot(d, d)
         e = b - a
         bisector = dot(0.5 * (a + b) - p, e) / dot(d, e)
-    c = np.stack([lo, hi, foot, bisector], axis=-1)
-    c = np.clip(np.where(np.isfinite(c), c, lo[..., None]), lo[..., None], hi[..., None])
-    x = p[..., None, :] + c[..., None] * d[..., None, :]
-    ex = lambda z: z[..., None, :]  # noqa: E731  broadcast a row over the candidates
-    return point_arc(x, ex(a), ex(t), k[..., None], length[..., None], ex(b))[0].max(axis=-1)
+    c = np.stack([lo, hi, foot, bisector])  # the candidates first: (4, ...)
+    c = np.clip(np.where(np.isfinite(c), c, lo), lo, hi)
+    return _arc_distance(p[..., 0] + c * d[..., 0], p[..., 1] + c * d[..., 1], a, t, k, length, b).max(axis=0)
+
+
+def _arc_distance(x, y, a, t, k, length, b):
+    """``point_arc``'s distance of the points (x, y) (coordinates apart, candidates on the
+    first axis: the largest is then read across whole rows, not along a short axis) to
+    the arcs (..., broadcast over the candidates): the same arithmetic."""
+    dx, dy = x - a[..., 0], y - a[..., 1]
+    tx, ty = t[..., 0], t[..., 1]
+    u, v = dx * tx + dy * ty, dx * -ty + dy * tx  # (dot(d, t), dot(d, perp(t)))
+    s = circle_arc_length(u, v, k)
+    inside = (s >= 0) & (s <= length)
+    radial = np.abs(circle_offset(u, v, k))
+    ex, ey = x - b[..., 0], y - b[..., 1]
+    return np.where(inside, radial, np.minimum(np.sqrt(dx * dx + dy * dy), np.sqrt(ex * ex + ey * ey)))
 
 
 def arc_to_segment(a, t, k, lo, hi, p, q):
@@ -38,16 +50,19 @@ def arc_to_segment(a, t, k, lo, hi, p, q):
     for w in (p, q):  # arc normal through an end of pq
         dw = w - a
         angles.append(np.arctan2(k * dot(dw, t), 1 - k * dot(dw, n)))
-    phi = np.stack(angles, axis=-1)
-    phi = np.concatenate([phi, phi + np.pi], axis=-1)
+    phi = np.stack(angles)  # the candidates first, as in segment_to_arc
+    phi = np.concatenate([phi, phi + np.pi])
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         period = 2 * np.pi / np.abs(k)
-        s = np.mod(phi / k[..., None], period[..., None])
-    s = np.concatenate([lo[..., None], hi[..., None], s], axis=-1)
-    s = np.clip(np.where(np.isfinite(s), s, lo[..., None]), lo[..., None], hi[..., None])
-    ex = lambda z: z[..., None, :]  # noqa: E731
-    y = arc_point(ex(a), ex(t), k[..., None], s)
-    w = y - ex(p)
-    dd = dot(d, d)[..., None]
-    tau = np.clip(dot(w, ex(d)) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-    return norm(w - tau[..., None] * ex(d)).max(axis=-1)
+        s = np.mod(phi / k, period)
+    s = np.concatenate([lo[None], hi[None], s])
+    s = np.clip(np.where(np.isfinite(s), s, lo), lo, hi)
+    along, across = arc_offsets(k, s)  # the arc's points (as arc_point), then their distances to pq
+    tx, ty = t[..., 0], t[..., 1]
+    wx = a[..., 0] + tx * along + -ty * across - p[..., 0]
+    wy = a[..., 1] + ty * along + tx * across - p[..., 1]
+    dx, dy = d[..., 0], d[..., 1]
+    dd = dx * dx + dy * dy
+    tau = np.clip((wx * dx + wy * dy) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    rx, ry = wx - tau * dx, wy - tau * dy
+    return np.sqrt(rx * rx + ry * ry).max(axis=0)
