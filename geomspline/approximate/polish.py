@@ -40,6 +40,7 @@ _REACH = 1.15  # ... along the edges before the sixth powers: they will not brin
 _CORNERED = 4.0  # ... this many: no cut helps (a corner is missing), stop cutting
 MAX_FIT_SEGMENTS = 96  # larger pieces are left to the greedy chain
 LONG = 24  # a chain of more segments is cut wherever its fit is outside tol at once
+_PROBE = 8  # every this many vertices are measured first: most chains that fail, fail there too
 _TINY = 1e3  # |k| tol above which an arc (radius below tol / 1000) is refused
 _VANISHED = 1e-12  # a fitted segment this short (extent 1) was not needed: it is dropped
 _INSIDE = 1e-9  # relative margin of the fit's bounds inside the limits: the chain rebuilt from
@@ -576,6 +577,8 @@ def _certified(q, c, closed, model, tol, limits):
         e, x0 = int(np.floor(tau)), point_at(q, np.array([tau]))
         q = np.vstack([x0, q[e + 1:-1], q[:e + 1], x0])
     spline = ArcSpline._trusted(a, t, k, L, closed)
+    if len(q) > 8 * _PROBE and spline.closest(q[::_PROBE], within=tol) is None:
+        return None  # (a refusal found sooner on a share of the vertices: each one's distance is its own)
     near = spline.closest(q, within=tol)
     if near is None or _far_midpoint(spline, q, near[0], tol):
         return None  # a point of the polyline farther than tol from the chain: no bound can hold
