@@ -277,10 +277,10 @@ def hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
     to TE nearest to ``near``.  Returns per member the two arcs (a, t, k, L) stacked
     (c, 2, ...) and a mask of members that exist."""
     delta = np.arctan2(T[0] * TE[1] - T[1] * TE[0], dot(T, TE))
-    delta += 2 * np.pi * np.round((near - delta) / (2 * np.pi))
+    delta += 2 * np.pi * np.rint((near - delta) / (2 * np.pi))  # (np.round's, as the ufunc)
     phi1 = share * delta
     phi2 = delta - phi1
-    e1, e2 = rotate(np.broadcast_to(T, (len(share), 2)), 0.5 * phi1), rotate(np.broadcast_to(TE, (len(share), 2)), -0.5 * phi2)
+    e1, e2 = rotate(T, 0.5 * phi1), rotate(TE, -0.5 * phi2)  # (rotate broadcasts the tangent over the members)
     d = E - J
     det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -291,11 +291,13 @@ def hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
     k1, k2 = 2 * np.sin(0.5 * phi1) / c1, 2 * np.sin(0.5 * phi2) / c2
     l1, l2 = c1 / np.sinc(phi1 / (2 * np.pi)), c2 / np.sinc(phi2 / (2 * np.pi))
     mid = J + c1[:, None] * e1
-    a = np.stack([np.broadcast_to(J, mid.shape), mid], axis=1)
-    t = np.stack([np.broadcast_to(T, mid.shape), rotate(np.broadcast_to(T, (len(share), 2)), phi1)], axis=1)
+    a, t = np.empty((len(share), 2, 2)), np.empty((len(share), 2, 2))
+    a[:, 0], a[:, 1], t[:, 0], t[:, 1] = J, mid, T, rotate(T, phi1)
     # nearly parallel chords (det ~ 0) solve inexactly: only pairs that end on E
     ok &= norm(arc_point(mid, t[:, 1], k2, l2) - E) <= 1e-12 * (1 + norm(d))
-    return a, t, np.stack([k1, k2], axis=1), np.stack([l1, l2], axis=1), ok
+    k, L = np.empty((len(share), 2)), np.empty((len(share), 2))
+    k[:, 0], k[:, 1], L[:, 0], L[:, 1] = k1, k2, l1, l2
+    return a, t, k, L, ok
 
 
 def _pair(q, state, end_state, tol, limits, track, keep):

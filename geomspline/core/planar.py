@@ -50,8 +50,9 @@ def rotate(t, angle):
     """Vectors ``t`` (..., 2) turned by ``angle`` (...) counter-clockwise."""
     c, s = np.cos(angle), np.sin(angle)
     x, y = t[..., 0], t[..., 1]
-    out = np.empty(np.broadcast_shapes(t.shape, np.shape(angle) + (2,)))
-    out[..., 0] = x * c - y * s
+    first = x * c - y * s
+    out = np.empty(np.shape(first) + (2,))
+    out[..., 0] = first
     out[..., 1] = x * s + y * c
     return out
 
