@@ -348,6 +348,26 @@ def test_end_turn_rows_are_the_derivative_of_the_turn_curvature(ends):
     np.testing.assert_allclose(lin, num, rtol=1e-5, atol=1e-7)
 
 
+def test_an_end_turning_against_its_neighbour_counts_as_an_inflection():
+    """``_end_flips``: an arc turning left whose given start tangent points left of its
+    first chord (the end turn right, against the left turns after it) has one inflection
+    the turn signs do not see; the arc's own tangent none, free ends none."""
+    from geomspline.fairing import _end_flips
+    from geomspline.fairing.model import Problem
+
+    t = np.linspace(0.0, 1.0, 12)
+    arc = np.c_[np.cos(t), np.sin(t)]
+    own = (-np.sin(t[0]), np.cos(t[0]))
+
+    def flips(start, end=None):
+        return _end_flips(arc, Problem(arc, 0.1, False, 1.0, (start, end), np.ones(12, dtype=bool)))
+
+    assert flips(None) == 0 and flips(own) == 0 and flips(own, (-np.sin(t[-1]), np.cos(t[-1]))) == 0
+    assert flips((-0.6, 1.0)) == 1  # tilted left of the first chord (which leans left of the tangent)
+    right = (-np.sin(t[-1]) + 0.3 * np.cos(t[-1]), np.cos(t[-1]) + 0.3 * np.sin(t[-1]))  # the end tangent turned right
+    assert flips(None, right) == 1 and flips((-0.6, 1.0), right) == 2
+
+
 def test_fair_points_end_tangents_and_fixed_points():
     p, _, _ = sample("half-sine", m=80)
     tol = 0.02

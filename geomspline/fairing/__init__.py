@@ -43,7 +43,7 @@ from ..inflections import fixed_indices, remove_redundant
 from ..core.turns import crossing_chords, sign_changes, turn_signs, uncross
 from ..core.validation import as_points, non_negative, positive
 from .floor import FLOOR_POINTS, quiet_fit, sign_projection, smoothest_within, smoothing_floor, unspiked
-from .model import END_SHARE, Problem
+from .model import END_SHARE, Problem, turn_curvature
 from .noise import estimated_noise, local_weights, noise_level
 from .optimiser import CONVERGED, converge
 from .plain import iterate
@@ -125,16 +125,28 @@ def _default_schedule(problem, p, sigma, limit, progress):
         if other is None:
             continue
         if key is None:
-            key = (count, _tv_of(p, problem))
-        o_key = (sign_changes(turn_signs(other, closed), closed), margin * _tv_of(other, problem))
+            key = (count + _end_flips(p, problem), _tv_of(p, problem))
+        o_count = sign_changes(turn_signs(other, closed), closed)
+        o_key = (o_count + _end_flips(other, problem), margin * _tv_of(other, problem))
         if o_key < key:  # fewer inflections, or as many and a far smaller curvature TV
-            p, count, key, method = other, o_key[0], (o_key[0], o_key[1] / margin), "splprep"
+            p, count, key, method = other, o_count, (o_key[0], o_key[1] / margin), "splprep"
     smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable, problem.tangents)
     if smoother is not None:
         p, method = smoother, "splprep"
     converged = method == "steps" and 0 < history[-1].curvature_change <= CONVERGED  # (0: every point put back)
     p = despiked(p0, p, radius, closed, movable, converged, problem.end_tangents)
     return p, count, history, method
+
+
+def _end_flips(p, problem):
+    """The given-tangent ends of an open curve whose end turn (``model.end_turns``) has the
+    other sign than the turn next to it: an inflection at the given tangent that the turn
+    signs do not see (the floor, blind to the tangent, was kept for its fewer turn sign
+    changes with such an end: nm19 upper's end curvature 44,680 against a true -250)."""
+    if problem.closed or all(e is None for e in problem.ends):
+        return 0
+    k = turn_curvature(p, False, problem.end_tangents)[0]
+    return int(problem.ends[0] is not None and k[0] * k[1] < 0) + int(problem.ends[1] is not None and k[-1] * k[-2] < 0)
 
 
 def _tv_of(p, problem):
@@ -261,7 +273,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     from it to the end chord over half that chord (2 alpha / l, the end curvature of
     (6.2.2)) joins the turning points, so that the fair state meets the tangent without a
     spike; there the floor offers no start (its ends ignore the tangent), the floor and the
-    steps are compared at the given tangents, and an end whose neighbour a step holds in
+    steps are compared at the given tangents (an end turning against its neighbour counted
+    as an inflection, ``_end_flips``), and an end whose neighbour a step holds in
     place is held too where moving alone would widen its curvature jump (``optimiser``).  phi is linearised about kb, the curvature of the
     settled points (see below) over 3 turning points, so that E is quadratic in k and a
     noise spike cannot make itself cheap; on the first and last 10 % of an open curve's
