@@ -2,8 +2,11 @@
 
 * A noisy 100 x 40 ellipse (300 points, Gaussian noise 0.05 along the normals) at
   tolerances near the noise (tol = 2 and 3 x noise): spurious inflections left, with the
-  noise estimated and given, over seeds 0-9; and at loose tolerances (100, 1e9), where
-  points once moved 40 mm and 5e8 mm: the largest move.
+  noise estimated and given, over seeds 0-9, counted over the seeds where a convex answer
+  within the discs is not ruled out (``no_convex_answer``: at tol = 2 x noise seeds 1 and
+  4 have a point deeper than twice the radius inside the data's convex hull, so no convex
+  polygon lies within the discs); and at loose tolerances (100, 1e9), where points once
+  moved 40 mm and 5e8 mm: the largest move.
 * The open, cosine-spaced upper surface of a NACA 0012 (chord 100, 240 points from the
   nose to the trailing edge, noise uniform in +-tol/3 along the normals): TV(k) /
   TV(k_true) of the default over seeds 0-4, beside the book's plain schedule with 500
@@ -22,6 +25,7 @@ import time
 import warnings
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from geomspline.fairing import discrete_curvature, fair_points
 from geomspline.core.turns import count_inflections, crossing_chords
@@ -33,6 +37,19 @@ def ellipse(seed, sigma=0.05, m=300):
     normal = np.c_[20 * np.cos(t), 50 * np.sin(t)]
     normal /= np.hypot(*normal.T)[:, None]
     return p + np.random.default_rng(seed).normal(scale=sigma, size=m)[:, None] * normal
+
+
+def no_convex_answer(q, radius):
+    """Whether no convex closed polygon has its vertices within ``radius`` of the points
+    ``q`` (each of its own): some point lies deeper than 2 x ``radius`` inside their convex
+    hull.  (Such a polygon Q has every point within ``radius`` of it, so the hull lies in Q
+    grown by ``radius``; Q's vertex q_k has a supporting direction u of Q, so the hull's
+    support in u is at most u.q_k + radius <= u.p_k + 2 x radius: p_k lies within
+    2 x ``radius`` of the hull's boundary.)  A necessary condition only: False does not
+    say that a convex answer exists."""
+    hull = ConvexHull(q)
+    depth = -(q @ hull.equations[:, :2].T + hull.equations[:, 2:].T).max(axis=1)  # to the nearest edge's line
+    return bool(depth.max() > 2 * radius)
 
 
 def naca_upper(m=240, chord=100.0):
@@ -103,16 +120,24 @@ def run():
     for tol in (0.1, 0.15):
         start = time.perf_counter()
         left = {None: [], 0.05: []}
+        ruled_out = {None: [], 0.05: []}
         for seed in range(10):
             q = ellipse(seed)
             for noise in left:
-                left[noise].append(fair_points(q, tol, closed=True, noise=noise).inflections_after)
+                res = fair_points(q, tol, closed=True, noise=noise)
+                left[noise].append(res.inflections_after)
+                ruled_out[noise].append(no_convex_answer(q, res.radius))
         est, known = np.array(left[None]), np.array(left[0.05])
+        open_est, open_known = ~np.array(ruled_out[None]), ~np.array(ruled_out[0.05])
         rows.append(dict(workload=f"noisy ellipse, tol {tol:g} = {tol / 0.05:g} x noise, seeds 0-9: curves left "
-                         "with no inflection, noise estimated", ours_s=time.perf_counter() - start, baseline_s=None,
-                         ratio=float(np.mean(est == 0)), target=">= 1x", convex_estimated=f"{(est == 0).sum()}/10",
-                         convex_known=f"{(known == 0).sum()}/10", inflections_estimated=list(map(int, est)),
-                         inflections_known=list(map(int, known)), known_never_more=bool((known <= est).all())))
+                         "with no inflection where a convex answer is not ruled out, noise estimated",
+                         ours_s=time.perf_counter() - start, baseline_s=None,
+                         ratio=float(np.mean(est[open_est] == 0)), target=">= 1x",
+                         convex_estimated=f"{(est[open_est] == 0).sum()}/{open_est.sum()}",
+                         convex_known=f"{(known[open_known] == 0).sum()}/{open_known.sum()}",
+                         no_convex_answer=[s for s in range(10) if not open_est[s]],
+                         inflections_estimated=list(map(int, est)), inflections_known=list(map(int, known)),
+                         known_never_more=bool((known <= est).all())))
     for tol in (100.0, 1e9):
         start = time.perf_counter()
         res = fair_points(ellipse(0), tol, closed=True)

@@ -861,15 +861,54 @@ def test_fairing_never_crosses_itself(seed):
 
 
 @pytest.mark.parametrize("noise", [None, 0.05])
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", [0, 1, 2, 4, 9])
 def test_convex_data_within_tol_come_out_convex(seed, noise):
     """The true ellipse lies within tol = 0.1 (2 x the noise) of every point: a convex
     polygon exists within tol, and the result is one, with the noise estimated or given
-    (Step 1 alone left 10-30 inflections)."""
+    (Step 1 alone left 10-30 inflections; seeds 1, 4 and 9 are the ones whose uncut noise
+    leaves inflections or once did, below)."""
     q, _ = noisy_ellipse(seed, clip=0.095)
     res = fair_points(q, 0.1, closed=True, noise=noise)
     assert res.max_displacement <= 0.1
     assert res.inflections_before > 100 and res.inflections_after == 0 == count_inflections(res.points, closed=True)
+
+
+def test_no_convex_answer_is_ruled_out_only_where_none_exists():
+    """``no_convex_answer``: False on a convex polygon's own points (and them moved less
+    than the radius); True where a point lies deeper than twice the radius inside the
+    hull (a square's side with its middle point pushed in by 2.5 radii)."""
+    from benchmarks.bench_fairing_guarantees import no_convex_answer
+
+    _, clean = noisy_ellipse(0)
+    shaken = clean + np.random.default_rng(3).uniform(-0.07, 0.07, clean.shape)  # within 0.1 of a convex polygon
+    assert not no_convex_answer(clean, 0.1) and not no_convex_answer(shaken, 0.1)
+    side = np.linspace(0, 10, 11)
+    square = np.r_[np.c_[side, 0 * side], np.c_[10 + 0 * side, side][1:], np.c_[side[::-1], 10 + 0 * side][1:],
+                   np.c_[0 * side, side[::-1]][1:-1]]
+    square[5, 1] += 0.25  # the middle of the first side, pushed in by 2.5 x 0.1
+    assert no_convex_answer(square, 0.1) and not no_convex_answer(square, 0.13)
+
+
+@pytest.mark.parametrize("noise", [None, 0.05])
+@pytest.mark.parametrize("seed", [1, 4, 9])
+def test_uncut_noise_comes_out_convex_unless_no_convex_answer_exists(seed, noise):
+    """Issue 28's noisy ellipse with the noise not cut (tol = 0.1 = 2 x noise; 9-20 points
+    of each draw are further than tol from the true ellipse).  Seed 9 comes out convex,
+    with turns near 0 where the discs bind (the sign projection meets no margin of 3 % of
+    the smooth fit's turns, only 0.3 %; before that margin: 2 inflections left).  On seeds 1 and 4 no
+    convex polygon lies within the discs: a point lies over twice the radius inside the
+    data's convex hull (``no_convex_answer``), so the 4 and 2 inflections left are needed."""
+    from benchmarks.bench_fairing_guarantees import no_convex_answer
+
+    q, _ = noisy_ellipse(seed)
+    res = fair_points(q, 0.1, closed=True, noise=noise)
+    assert res.max_displacement <= res.radius == 0.1 and len(crossing_chords(res.points, True)) == 0
+    assert count_inflections(res.points, closed=True) == res.inflections_after
+    assert no_convex_answer(q, res.radius) == (seed in (1, 4))
+    if seed in (1, 4):
+        assert 0 < res.inflections_after <= 4
+    else:
+        assert res.inflections_after == 0
 
 
 def test_dense_convex_data_within_tol_come_out_convex():

@@ -36,3 +36,16 @@ def test_dense_limacon_with_uncut_noise_keeps_only_its_dimple():
     res = fair_points(q, TOL, closed=True)
     assert res.inflections_after == count_inflections(p, closed=True) == 2
     assert res.max_displacement <= res.radius
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_dense_flower_within_tol_of_its_truth_keeps_only_its_inflections():
+    """The five-lobed flower of 5000 points (spacing about 1 noise), noise cut at 0.95 tol:
+    its 10 sign changes, no more (before 28: no margin of the projection was met with the
+    points slid to chords of 0.1 x the mean chord, whose turns swing with the least move
+    along the normals; it now retries with 0.3 x)."""
+    q, p = dense_closed("flower", 5000, SIGMA, cut=0.95 * TOL)
+    res = fair_points(q, TOL, closed=True)
+    assert res.inflections_after == count_inflections(p, closed=True) == 10
+    assert res.max_displacement <= res.radius
+    assert len(crossing_chords(res.points, True)) == 0

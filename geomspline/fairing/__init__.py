@@ -42,7 +42,7 @@ from ..biarc import angles_to_chords, energy_tangents, spline_through
 from ..inflections import fixed_indices, remove_redundant
 from ..core.turns import crossing_chords, sign_changes, turn_signs, uncross
 from ..core.validation import as_points, non_negative, positive
-from .floor import FLOOR_POINTS, quiet_fit, sign_projection, smoothest_within, smoothing_floor, unspiked
+from .floor import FLOOR_POINTS, SLIDE_GAPS, quiet_fit, sign_projection, smoothest_within, smoothing_floor, unspiked
 from .model import END_SHARE, Problem, turn_curvature
 from .noise import estimated_noise, local_weights, noise_level
 from .optimiser import CONVERGED, converge
@@ -87,19 +87,25 @@ def _default_schedule(problem, p, sigma, limit, progress):
                 floor = sign_projection(p0, radius, floor, closed, signs if more else own, movable)
         if floor is not None and len(crossing_chords(floor, closed)):
             floor = None
-        projected = None
+        projected, tried = None, []
         for factor in _REFERENCES if smooth is not None else ():  # the smoothest fit whose signs the discs allow
             ref = smooth if factor == 1 else quiet_fit(fit, factor * len(p0) * sigma * sigma)
             if ref is None:
                 continue
             ref_signs = turn_signs(ref, closed)
-            if sign_changes(ref_signs, closed) >= sign_changes(signs, closed):
+            changes = sign_changes(ref_signs, closed)
+            if changes >= sign_changes(signs, closed):
                 break  # the less smooth fits have no fewer
-            projected = sign_projection(p0, radius, ref, closed, None, movable)
-            if projected is not None and len(crossing_chords(projected, closed)):
-                projected = None
+            projected = _projected(p0, radius, ref, closed, movable, SLIDE_GAPS[:1])
             if projected is not None:
                 target = ref_signs
+                break
+            tried.append((changes, ref, ref_signs))
+        bar = sign_changes(target, closed) if projected is not None else np.inf
+        for changes, ref, ref_signs in tried:  # the smoother fits that failed, at the wider gaps: only for fewer
+            q = _projected(p0, radius, ref, closed, movable, SLIDE_GAPS[1:]) if changes < bar else None  # changes
+            if q is not None:
+                projected, target = q, ref_signs
                 break
         given = any(e is not None for e in problem.ends)  # the fits' ends ignore given tangents: no start there
         for start in (floor, projected) if not given else ():
@@ -147,6 +153,14 @@ def _end_flips(p, problem):
         return 0
     k = turn_curvature(p, False, problem.end_tangents)[0]
     return int(problem.ends[0] is not None and k[0] * k[1] < 0) + int(problem.ends[1] is not None and k[-1] * k[-2] < 0)
+
+
+def _projected(p0, radius, ref, closed, movable, gaps):
+    """``sign_projection`` of the points onto the turn signs of the fit ``ref``, the points
+    slid along it to chords of at least ``gaps`` x its mean chord; None where it fails or
+    crosses itself."""
+    q = sign_projection(p0, radius, ref, closed, None, movable, gaps)
+    return None if q is None or len(crossing_chords(q, closed)) else q
 
 
 def _tv_of(p, problem):
@@ -334,7 +348,14 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     data the fit at n sigma^2 still wiggles; where the spacing is near the noise and
     chords go backwards along the fit, the points first slide along it into order, since
     moves along the normals alone folded the polygon there: a dense noisy limacon of
-    2000 points kept 144 sign changes instead of its 2).  At the end the floor, or that
+    2000 points kept 144 sign changes instead of its 2; each chord then advances at least
+    0.1 x the mean chord, and where that meets no margin for a fit smoother than the one
+    taken, with fewer sign changes than it, at least 0.3 x: on short chords the turns swing
+    with the least move along the normals, and a five-lobed flower of 5000 points kept 28
+    sign changes instead of its 10).  The turns asked for are at least a quarter of the
+    fit's, else 3 %, else 3 % of its mean over 9 points, else 0.3 %: a convex answer may
+    exist only with turns near 0 where the discs bind (the noisy ellipse at tol = 2 x
+    noise, seed 9, kept 2 inflections).  At the end the floor, or that
     projection, replaces the steps' result when it has fewer inflections, or as many and
     less than half its curvature TV (the noisy ellipse at tol = 2 x noise: TV 5-14
     instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil section: TV(k) 0.45-2.1 x

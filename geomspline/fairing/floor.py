@@ -18,14 +18,15 @@ from .model import END_SHARE, HALF_BAND
 from .plain import point_sides
 from .results import curvature_tv, discrete_curvature
 
-__all__ = ["FLOOR_POINTS", "penalised", "quiet_fit", "sign_projection", "held", "smoothest_within", "smoothing",
-           "smoothing_floor",
-           "unspiked"]
+__all__ = ["FLOOR_POINTS", "SLIDE_GAPS", "penalised", "quiet_fit", "sign_projection", "held", "smoothest_within",
+           "smoothing", "smoothing_floor", "unspiked"]
 
 
 FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
-_TURN_MARGINS = ((0.25, 1), (0.03, 1), (0.03, 9))  # the sign projection's turns: >= this x the smooth fit's, and
-# from the third on x its mean turn over as many points (its wiggles then ask for no turn), each if the last fails
+_TURN_MARGINS = ((0.25, 1), (0.03, 1), (0.03, 9), (0.003, 1))  # the sign projection's turns: >= this x the smooth
+# fit's, and x its mean turn over as many points (its wiggles then ask for no turn), each if the last fails (the
+# last: a convex answer can exist only with turns near 0 where the discs bind, the noisy ellipse of issue 28 at
+# tol = 2 x noise, seed 9: no margin of 3 % is met, 0.3 % is)
 _LINEARISATIONS = 4  # the sign projection's linear programs per margin at most (turns relinearised)
 _WINDOWS = (16, 128, 1024)  # the sign projection moves the points this near a violated turn (wider if infeasible)
 _HOLD_ROUNDS = 12  # reweighted fits at most to hold the floor's smoothing fit within the discs (``held``)
@@ -34,7 +35,9 @@ _WIDEST = 64.0  # the smoothest fit within the discs is sought up to this x n si
 _WIDEST_TRIES = 6  # ... in this many bisection steps
 _SPIKY = 8.0  # it replaces the steps' result whose curvature TV is this x its own (``unspiked``)
 _PIN = 1e4  # the weight of a fixed point in the smoothing fit (x the others'): the fit passes through it
-_GAP = 0.1  # the sign projection slides points along the fit till each advances this x its mean chord ...
+SLIDE_GAPS = (0.1, 0.3)  # the sign projection slides points along the fit till each advances this x its mean chord
+# (the wider if every margin fails at the first: short chords' turns swing with the least normal move; the default
+# schedule takes it for a smoother fit than the first gap's choice only, with fewer sign changes) ...
 _SLIDE = 0.9  # ... by at most this x the radius (where some chord goes backwards along the fit)
 
 
@@ -223,37 +226,50 @@ def quiet_fit(fit, s):
             return None
 
 
-def sign_projection(p0, radius, smooth, closed, want=None, movable=None):
+def sign_projection(p0, radius, smooth, closed, want=None, movable=None, gaps=SLIDE_GAPS):
     """Points within ``radius`` of ``p0`` with the turn signs ``want`` (default: those of
     the curve ``smooth``; each turn at least a quarter of its turn there, else 3%, else 3% of
-    its mean turn over 9 points where that is less; free
+    its mean turn over 9 points where that is less, else 0.3%; free
     next to their sign changes), nearest to ``smooth`` in L1 along its normals, or None:
     each point moves along the normal of ``smooth``, the turns' sines linearised about
     the last solution, three times at most per margin, each a linear program (scipy's
     HiGHS) over the points within 16 of a turn that misses its sign (128, 1024 if that is
     infeasible; the others stay).  Where a chord of ``p0`` goes backwards along
     ``smooth`` (spacing near the noise), the points first slide along its tangents into
-    order (``_in_order``; None if they cannot), the normal moves then within what the
-    slides leave of the radius.  Not a
+    order, each chord advancing at least ``gaps`` x the mean chord, each gap tried if no
+    margin is met at the last (``_in_order``; None if they cannot; a wider gap only where
+    some chord goes backwards), the normal moves then within what the slides leave of
+    the radius.  Not a
     method of the book: a start or a floor for the steps of §6.2.2 with no more
     inflections than ``want``.  Points not ``movable`` (n,) stay where they are."""
     movable = np.ones(len(p0), dtype=bool) if movable is None else movable
-    for margin, mean in _TURN_MARGINS:
-        q = _project_signs(p0, radius, smooth, closed, margin, turn_signs(smooth, closed) if want is None else want,
-                           movable, mean)
-        if q is not None:
-            return q
+    want = turn_signs(smooth, closed) if want is None else want
+    tangent = (np.roll(smooth, -1, axis=0) - np.roll(smooth, 1, axis=0)) if closed else np.gradient(smooth, axis=0)
+    unit = tangent / np.hypot(*tangent.T)[:, None]
+    inner = safe_tol(p0, radius)
+    for gap in gaps:
+        slide = _in_order(p0, smooth, unit, closed, _SLIDE * inner, movable, gap)
+        if slide is None:  # moved along the normals the polygon would fold
+            return None
+        if gap > SLIDE_GAPS[0] and not slide.any():  # no chord goes backwards: the narrow gap's programs again
+            return None
+        for margin, mean in _TURN_MARGINS:
+            q = _project_signs(p0, inner, smooth, closed, margin, want, movable, mean, unit, slide)
+            if q is not None:
+                return q
+        if not slide.any():  # no chord went backwards: a wider gap changes nothing
+            return None
     return None
 
 
-def _project_signs(p0, radius, smooth, closed, margin, want, movable, mean=1):
+def _project_signs(p0, inner, smooth, closed, margin, want, movable, mean, unit, slide):
     """``sign_projection`` onto the signs ``want``, the turns at least ``margin`` x the
-    smooth fit's, and x its mean turn over ``mean`` points (and x 1e-3 of their rms)."""
+    smooth fit's, and x its mean turn over ``mean`` points (and x 1e-3 of their rms),
+    from the points ``p0`` moved by ``slide`` along the fit's unit tangents ``unit``,
+    within ``inner`` of ``p0``."""
     n = len(p0)
     target = sign_changes(want, closed)
     side = point_sides(want, closed)
-    tangent = (np.roll(smooth, -1, axis=0) - np.roll(smooth, 1, axis=0)) if closed else np.gradient(smooth, axis=0)
-    unit = tangent / np.hypot(*tangent.T)[:, None]
     normal = perp(unit)
     at = np.arange(n) if closed else np.arange(1, n - 1)
     if not (side[at] != 0).any():
@@ -269,10 +285,6 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable, mean=1):
         least = np.minimum(least, uniform_filter1d(turn * side, mean, mode="wrap" if closed else "nearest"))
     least = margin * np.maximum(least, 1e-3 * np.sqrt(np.mean(turn[at[side[at] != 0]] ** 2)))
     goal = ((smooth - p0) * normal).sum(axis=1)  # smooth's offsets along its normals
-    inner = safe_tol(p0, radius)
-    slide = _in_order(p0, smooth, unit, closed, _SLIDE * inner, movable)
-    if slide is None:  # moved along the normals the polygon would fold
-        return None
     base = p0 + slide[:, None] * unit
     room = np.sqrt(np.maximum(inner * inner - slide * slide, 0.0))
     d = np.where(movable, np.clip(goal, -room, room), 0.0)
@@ -291,10 +303,14 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable, mean=1):
         rhs = need * sin - least[rows] + (coef * d[cols]).sum(axis=1)
         bad = need * sin < least[rows]
         x = d if not bad.any() else None
+        mark = np.zeros(n, dtype=np.int8)
+        mark[cols[bad].ravel()] = 1
+        tried = 0
         for reach in _WINDOWS if x is None else ():  # only the points near a violated turn move
-            mark = np.zeros(n, dtype=np.int8)
-            mark[cols[bad].ravel()] = 1
             free = (maximum_filter1d(mark, 2 * reach + 1, mode=mode) > 0) & movable
+            if free.sum() == tried:  # the same points as the narrower window: the same program
+                break
+            tried = free.sum()
             x = _window_lp(d, goal, box, coef, cols, rhs, free) if free.any() else None
             if x is not None:
                 break
@@ -313,10 +329,10 @@ def _project_signs(p0, radius, smooth, closed, margin, want, movable, mean=1):
     return None
 
 
-def _in_order(p0, smooth, unit, closed, reach, movable):
+def _in_order(p0, smooth, unit, closed, reach, movable, gap):
     """Moves (n,) of the points ``p0`` along the unit tangents ``unit`` of the fit ``smooth``
     (at most ``reach``; points not ``movable`` stay) after which each chord of ``p0`` goes
-    forwards along it by at least ``_GAP`` x its mean chord: the L-infinity isotonic fit
+    forwards along it by at least ``gap`` x its mean chord: the L-infinity isotonic fit
     of the points' positions along the fit (a closed curve's over three turns).  All 0
     where no chord goes backwards; None where the moves cannot put them forwards.  Where
     the spacing is near the noise the points stray along the curve too, and moves along
@@ -332,7 +348,7 @@ def _in_order(p0, smooth, unit, closed, reach, movable):
     ordered = (np.arange(m) >= end) & (np.arange(m) < m - end)  # the chords put in order
     if (steps[ordered] > 0).all():
         return np.zeros(n)
-    room = steps - _GAP * np.hypot(*(smooth[nxt] - smooth[:m]).T).mean()
+    room = steps - gap * np.hypot(*(smooth[nxt] - smooth[:m]).T).mean()
     room[~ordered] = np.maximum(room[~ordered], 4.0 * reach)  # an end chord constrains no move
     z = np.r_[0.0, np.cumsum(np.tile(room, 3)[:-1] if closed else room)]  # the advances less the gaps, summed
     moves = 0.5 * (np.maximum.accumulate(z) + np.minimum.accumulate(z[::-1])[::-1]) - z
