@@ -22,7 +22,7 @@ import functools
 
 import numpy as np
 
-from ..core.planar import (arc_point, circle_arc_length, dot, norm, perp, rotate, tangent_circle_curvature,
+from ..core.planar import (arc_point, circle_arc_length, dot, norm, perp, rotate, sinc, tangent_circle_curvature,
                            vertex_arc_lengths)
 from ..core.turns import turn_signs
 from .certificate import deviation, deviation_floor
@@ -289,7 +289,7 @@ def hermite_pairs(J, T, E, TE, share=_PAIRS, near=0.0):
     ok = np.isfinite(c1) & np.isfinite(c2) & (c1 > 0) & (c2 > 0)
     c1, c2 = np.where(ok, c1, 1.0), np.where(ok, c2, 1.0)
     k1, k2 = 2 * np.sin(0.5 * phi1) / c1, 2 * np.sin(0.5 * phi2) / c2
-    l1, l2 = c1 / np.sinc(phi1 / (2 * np.pi)), c2 / np.sinc(phi2 / (2 * np.pi))
+    l1, l2 = c1 / sinc(phi1 / (2 * np.pi)), c2 / sinc(phi2 / (2 * np.pi))
     mid = J + c1[:, None] * e1
     a, t = np.empty((len(share), 2, 2)), np.empty((len(share), 2, 2))
     a[:, 0], a[:, 1], t[:, 0], t[:, 1] = J, mid, T, rotate(T, phi1)

@@ -17,7 +17,7 @@ array([1., 1.])
 
 import numpy as np
 
-__all__ = ["dot", "cross", "norm", "perp", "rotate", "signed_angle", "unit_chords", "arc_offsets", "arc_point",
+__all__ = ["dot", "cross", "norm", "perp", "rotate", "signed_angle", "unit_chords", "sinc", "arc_offsets", "arc_point",
            "circle_arc_length", "circle_offset", "point_arc", "tangent_circle_curvature"]
 
 
@@ -75,12 +75,23 @@ def vertex_arc_lengths(q):
     return np.concatenate([[0.0], np.cumsum(norm(np.diff(q, axis=0)))])
 
 
+_EPS = np.finfo(float).eps
+
+
+def sinc(x):
+    """``np.sinc`` of float64 values, sin(pi x) / (pi x), without its wrapper (the same
+    arithmetic: 1 at 0, where its argument becomes eps)."""
+    y = np.pi * x
+    y = np.where(y, y, _EPS)
+    return np.sin(y) / y
+
+
 def arc_offsets(k, s):
     """Local coordinates (along ``t``, along ``perp(t)``) after arc length ``s`` on
     curvature ``k``: ``sin(ks)/k`` and ``(1 - cos(ks))/k``, written with ``sinc``."""
     ks = k * s
-    along = s * np.sinc(ks / np.pi)
-    half = np.sinc(ks / (2 * np.pi))
+    along = s * sinc(ks / np.pi)
+    half = sinc(ks / (2 * np.pi))
     across = 0.5 * ks * s * half * half
     return along, across
 
