@@ -61,7 +61,10 @@ class _Rows:
         start = self.first + c
         if self.closed:
             return np.roll(d, -start)
-        return np.r_[0.0, d, 0.0][start + 1:start + 1 + len(self.vals)]
+        stop = start + len(self.vals)
+        if 0 <= start and stop <= len(d):
+            return d[start:stop]
+        return np.r_[0.0, d, 0.0][start + 1:stop + 1]
 
     def _put(self, out, c, v):
         """out at the columns of entry c of every row += v (none past an open curve's ends)."""
