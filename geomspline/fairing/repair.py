@@ -16,6 +16,7 @@ __all__ = ["REPAIR_POINTS", "despiked"]
 
 REPAIR_POINTS = 2000  # curves of at most this many points are repaired (each window costs O(n) checks)
 _REACHES = (16, 10, 6)  # points moved on either side of a spike, the widest the window allows first
+_END_REACHES = _REACHES + (3, 1)  # ... and at an end whose tangent is given, down to the end's neighbour alone
 _HELD = 3  # points held on either side of them (their curvature joins the window's)
 _DENSE = 0.5  # no window is moved where a chord is below this x the median (a dense leading edge)
 _LINEARISATIONS = 3  # bounded least-squares solves per window at most, relinearised about the last
@@ -49,8 +50,10 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None))
     moves along its neighbour's normal: its own turns with a hooked last chord, and moves
     along it slide the end along the curve instead of undoing the hook.  ``ends``: the
     given unit (start, end) tangents of an open curve, or None each: there the curvature is
-    taken at them, and an end moves along the tangent's normal, its turn from the tangent
-    (``model.end_turns``) one of the window's."""
+    taken at them, an end moves along the tangent's normal, its turn from the tangent
+    (``model.end_turns``) one of the window's, and windows at that end of every reach in
+    ``_END_REACHES`` are tried first, each kept as above (the reaches 3 and 1 as well:
+    airfoil census with true end tangents, 3 draws, 73 -> 75 % within 1.15 x the true TV)."""
     n = len(p)
     if n < 2 * (_REACHES[0] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
@@ -70,7 +73,7 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None))
     for c, tangent in zip((0, n - 1), () if closed else ends):
         if tangent is None:
             continue
-        for reach in _REACHES:
+        for reach in _END_REACHES:
             q = _window_fit(p0, p, c, reach, inner, closed, movable, ends)
             if q is None or sign_changes(turn_signs(q, closed), closed) > count:
                 continue
