@@ -665,6 +665,24 @@ def test_default_schedule_keeps_fixed_points_and_end_tangents():
     assert res.displacement.max() > 0 and res.inflections_after == 1
 
 
+def test_fairness_figure_is_taken_at_the_given_end_tangents():
+    """One fairness figure (issue 28): with end tangents given, ``curvature_tv_before`` /
+    ``_after`` are the curvature TV at the optimal tangents held to them, as the fairing
+    compares its candidates, not at the free ends' tangents."""
+    p, _, _ = sample("half-sine", m=80)
+    q = add_noise(p, 0.02 / 3, np.random.default_rng(5))
+    t0, t1 = np.array([1.0, -0.2]), np.array([1.0, 0.3])
+    res = fair_points(q, 0.02, start_tangent=t0, end_tangent=t1)
+
+    def tv(points, ends):
+        k = discrete_curvature(points, optimal_tangents(points, *ends, shape_preserving=False))
+        return float(np.abs(np.diff(k)).sum())
+
+    assert res.curvature_tv_before == pytest.approx(tv(q, (t0, t1)), rel=1e-12)
+    assert res.curvature_tv_after == pytest.approx(tv(res.points, (t0, t1)), rel=1e-12)
+    assert abs(res.curvature_tv_after - tv(res.points, (None, None))) > 1e-3 * res.curvature_tv_after
+
+
 def test_known_noise_sets_the_discrepancy_and_the_radius(monkeypatch):
     """A noise the user knows replaces the estimate: the uniformly weighted fair state's rms
     distance to the input is that noise (the discrepancy principle), the radius

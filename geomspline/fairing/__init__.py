@@ -38,7 +38,7 @@ import warnings
 import numpy as np
 
 from ..core._blas import blas_single_thread
-from ..biarc import angles_to_chords, energy_tangents, spline_through
+from ..biarc import DEFAULT_LAM, angles_to_chords, energy_tangents, spline_through
 from ..inflections import fixed_indices, remove_redundant
 from ..core.turns import crossing_chords, sign_changes, turn_signs, uncross
 from ..core.validation import as_points, non_negative, positive
@@ -418,7 +418,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         raise ValueError("progress must be callable(iteration, total)")
     n = len(p0)
     fix = fixed_indices(fixed, n)
-    k_before = discrete_curvature(p0, closed=closed)
+    def figure_k(q):  # the fairness figure's curvature: optimal tangents (6.1.4) held to the given ends
+        return discrete_curvature(q, energy_tangents(q, start_tangent, end_tangent, closed, DEFAULT_LAM, False), closed=closed)
+
+    k_before = figure_k(p0)
     before = sign_changes(turn_signs(p0, closed), closed)
     sigma = estimated_noise(p0, closed) if noise is None else noise
     radius = min(tol, _NOISE_FACTOR * sigma)  # the bound of every move, Step 1's too
@@ -455,7 +458,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
             warnings.warn(f"fair_points stopped after {last.iteration} steps without converging (the last changed "
                           f"the curvature by {last.curvature_change:.2g} of its size, converged: <= {CONVERGED:g}); "
                           f"the points are fairer, not at the fair state", RuntimeWarning, stacklevel=2)
-    k_after = discrete_curvature(p, closed=closed)
+    k_after = figure_k(p)
     after = sign_changes(turn_signs(p, closed), closed)
     # the delivered spline keeps its tangents between the chords: exactly the polygon's inflections
     t = energy_tangents(p, start_tangent, end_tangent, closed, lam, True)

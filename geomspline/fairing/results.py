@@ -112,7 +112,8 @@ class FairingResult:
         Inflections of the input polygon and of the faired one.
     curvature_tv_before, curvature_tv_after : float
         Total variation sum |k_{i+1} - k_i| of the discrete curvature (6.2.1)/(6.2.2)
-        at the points (``discrete_curvature``), input and result.
+        at the points (``discrete_curvature``, with the optimal tangents (6.1.4) held to
+        the end tangents given to ``fair_points``), input and result.
     extrema_before, extrema_after : int
         Number of local extrema of that discrete curvature (bumps of a curvature comb).
     noise : float
