@@ -29,6 +29,17 @@ def test_dense_closed_curve_within_tol_of_its_truth_keeps_only_its_inflections(s
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_a_smoother_fits_own_sign_changes_are_not_kept():
+    """Noise seed 3 of the limacon (cut at 0.95 tol): the smoothest fit tried (8 x n
+    sigma^2) has 4 sign changes, the next (4 x) the dimple's 2, and the discs allow both;
+    the fewer are kept (before 4)."""
+    q, p = dense_closed("dimpled limacon", 2000, SIGMA, cut=0.95 * TOL, seed=3)
+    res = fair_points(q, TOL, closed=True)
+    assert res.inflections_after == count_inflections(p, closed=True) == 2
+    assert res.max_displacement <= res.radius and len(crossing_chords(res.points, True)) == 0
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
 def test_dense_limacon_with_uncut_noise_keeps_only_its_dimple():
     """The lead's draw (seed 1, noise not cut): the dimple's 2 sign changes remain, no
     more (before 144)."""

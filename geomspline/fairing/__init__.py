@@ -94,11 +94,13 @@ def _default_schedule(problem, p, sigma, limit, progress):
                 continue
             ref_signs = turn_signs(ref, closed)
             changes = sign_changes(ref_signs, closed)
-            if changes >= sign_changes(signs, closed):
-                break  # the less smooth fits have no fewer
-            projected = _projected(p0, radius, ref, closed, movable, SLIDE_GAPS[:1])
+            if changes >= sign_changes(signs if projected is None else target, closed):
+                break  # the less smooth fits have no fewer (than Step 1, or than the fit taken)
+            q = _projected(p0, radius, ref, closed, movable, SLIDE_GAPS[:1])
+            if q is not None:  # taken; the next less smooth fit too if it has fewer sign changes still (the
+                projected, target = q, ref_signs  # smoother fit's extra ones were then its own, not the data's)
+                continue
             if projected is not None:
-                target = ref_signs
                 break
             tried.append((changes, ref, ref_signs))
         bar = sign_changes(target, closed) if projected is not None else np.inf
@@ -348,7 +350,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     data the fit at n sigma^2 still wiggles; where the spacing is near the noise and
     chords go backwards along the fit, the points first slide along it into order, since
     moves along the normals alone folded the polygon there: a dense noisy limacon of
-    2000 points kept 144 sign changes instead of its 2; each chord then advances at least
+    2000 points kept 144 sign changes instead of its 2; the next less smooth fit's signs
+    are taken in turn while they have fewer sign changes still and the discs allow them
+    (the smoother fit's extra ones are then its own: the limacon's 8 x fit had 4, the 4 x
+    one its 2); each chord then advances at least
     0.1 x the mean chord, and where that meets no margin for a fit smoother than the one
     taken, with fewer sign changes than it, at least 0.3 x: on short chords the turns swing
     with the least move along the normals, and a five-lobed flower of 5000 points kept 28
