@@ -124,15 +124,22 @@ def _fits(q, i, ends, tol, data, scatter=None):
     cov = M[:, 1:3, 1:3] - cnt[:, None, None] * mean[:, :, None] * mean[:, None, :]
     angle = 0.5 * np.arctan2(2 * cov[:, 0, 1], cov[:, 0, 0] - cov[:, 1, 1])
 
-    def largest(x):  # per run (row), the largest of x (>= 0) over its picked points, 0 if none
-        return np.where(pick, x, 0).max(axis=1)
+    off = ~pick  # the points outside each run
+
+    def largest(x):  # per run (row), the largest of x (>= 0; a temporary, overwritten) over its picked points, 0 if none
+        np.copyto(x, 0.0, where=off)
+        return x.max(axis=1)
 
     col = lambda x: x[:, None]  # noqa: E731  a value per run, against its points
     zx, zy = yx[None] - col(mean[:, 0]), yy[None] - col(mean[:, 1])  # (E, w): every point, each run's mean
-    ok = (largest(np.abs(zx * col(np.sin(angle)) - zy * col(np.cos(angle)))) <= tol) | (cnt <= 2)
+    x = zx * col(np.sin(angle))  # (the temporaries computed in place)
+    x -= zy * col(np.cos(angle))
+    ok = (largest(np.abs(x, out=x)) <= tol) | (cnt <= 2)
     if ok.all():
         return ok
-    s = np.maximum(largest(np.maximum(np.abs(zx), np.abs(zy))), np.finfo(float).tiny)
+    x = np.abs(zx)
+    np.maximum(x, np.abs(zy), out=x)
+    s = np.maximum(largest(x), np.finfo(float).tiny)
     T = np.zeros((len(ends), 4, 4))  # rows of y -> rows of (y - mean) / s
     T[:, 0, 0] = 1 / s ** 2
     T[:, 0, 1:3] = -2 * mean / s[:, None] ** 2
@@ -146,9 +153,15 @@ def _fits(q, i, ends, tol, data, scatter=None):
         cx, cy = -B / (2 * A), -C / (2 * A)
         r2 = cx * cx + cy * cy - D / A
         se = col(s)
-        ex, ey = zx / se - col(cx), zy / se - col(cy)
-        err = np.abs(np.sqrt(ex * ex + ey * ey) - col(np.sqrt(r2)))
-        circle_err = largest(err) * s
+        ex, ey = zx / se, zy / se
+        ex -= col(cx)
+        ey -= col(cy)
+        ex *= ex
+        ey *= ey
+        ex += ey
+        np.sqrt(ex, out=ex)
+        ex -= col(np.sqrt(r2))
+        circle_err = largest(np.abs(ex, out=ex)) * s
     return ok | ((np.abs(A) >= 1e-12) & (r2 > 0) & (circle_err <= tol))
 
 
