@@ -50,7 +50,10 @@ def _circle(x):
     m = x.mean(axis=0)
     s = max(float(np.abs(x - m).max()), np.finfo(float).tiny)
     z = (x - m) / s
-    design = np.column_stack([(z * z).sum(axis=1), z, np.ones(len(z))])
+    design = np.empty((len(z), 4))  # rows [|z|^2, z, 1]
+    zx, zy = z[:, 0], z[:, 1]
+    np.add(zx * zx, zy * zy, out=design[:, 0])  # (a sum of two: the same as along the short axis)
+    design[:, 1:3], design[:, 3] = z, 1.0
     A, B, C, D = np.linalg.svd(design, full_matrices=len(z) < 4)[2][-1]  # 3 points: the null vector
     if abs(A) < 1e-12:
         return None
