@@ -157,6 +157,21 @@ def _end_flips(p, problem):
     return int(problem.ends[0] is not None and k[0] * k[1] < 0) + int(problem.ends[1] is not None and k[-1] * k[-2] < 0)
 
 
+def _with_tangent_turns(problem, p0, sigma, before, run):
+    """At a given end tangent, the default schedule also from the input points (Step 1
+    skipped), its result ``run`` replaced where that has fewer inflections counting an end
+    turning against its neighbour (``_end_flips``), or as many and a smaller ``_tv_of``.
+    Step 1 sees only the polygon's turns: where the last chords are shorter than the noise
+    it removes the inflection near an end that the given tangent needs, and the count it
+    leaves is the limit no later step may exceed (sg6041 upper: end curvature 116 against
+    a true 12).  The limit ``before`` stays the input's, so the count never rises."""
+    closed = problem.closed
+    def key(q):
+        return (sign_changes(turn_signs(q, closed), closed) + _end_flips(q, problem), _tv_of(q, problem))
+    other = _default_schedule(problem, p0.copy(), sigma, before, None)
+    return other if key(other[0]) < key(run[0]) else run
+
+
 def _projected(p0, radius, ref, closed, movable, gaps):
     """``sign_projection`` of the points onto the turn signs of the fit ``ref``, the points
     slid along it to chords of at least ``gaps`` x its mean chord; None where it fails or
@@ -457,6 +472,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
             other = _default_schedule(problem, p, estimated_noise(p0, closed), before, None)
             if other[1] < run[1]:
                 run = other
+        if any(e is not None for e in ends) and remove_inflections and radius > 0:
+            run = _with_tangent_turns(problem, p0, sigma, before, run)
         p, _, history, method = run
         last = history[-1]
         if last.curvature_change > CONVERGED and method == "steps":
