@@ -305,7 +305,11 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     (6.2.2)) joins the turning points, so that the fair state meets the tangent without a
     spike; there the floor offers no start (its ends ignore the tangent), the floor and the
     steps are compared at the given tangents (an end turning against its neighbour counted
-    as an inflection, ``_end_flips``), and an end whose neighbour a step holds in
+    as an inflection, ``_end_flips``), the schedule runs a second time from the input
+    points (Step 1, blind to the tangent, removes the inflection near a dense end that the
+    tangent needs) and the fewer inflections so counted are kept (``_with_tangent_turns``;
+    airfoil census with true end tangents: 82 / 77 % -> 90 / 88 % below splprep's error /
+    within 1.15 x the true TV), and an end whose neighbour a step holds in
     place is held too where moving alone would widen its curvature jump (``optimiser``).  phi is linearised about kb, the curvature of the
     settled points (see below) over 3 turning points, so that E is quadratic in k and a
     noise spike cannot make itself cheap; on the first and last 10 % of an open curve's
