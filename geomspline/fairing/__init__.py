@@ -58,7 +58,7 @@ __all__ = ["FAIR_DEFAULTS", "FAIRNESS", "FairingResult", "FairingStep", "curvatu
 _NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations (and tol)
 _FLOOR_TV = 2.0  # the floor replaces the steps' result at as many inflections if this x its curvature TV is smaller
 _FLOOR_TV_OPEN = 4.0  # ... on an open curve, whose dense ends the floor flattens most
-_TURN_TV = 10.0  # the run from the input is kept at one more inflection if this x its TV is smaller
+_TURN_TV = 10.0  # the run from the input is kept at one or two more inflections if this x its TV is smaller
 _REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
 
 
@@ -162,9 +162,9 @@ def _with_tangent_turns(problem, p0, sigma, before, run):
     """At a given end tangent, the default schedule also from the input points (Step 1
     skipped), its result ``run`` replaced where that has fewer inflections counting an end
     turning against its neighbour (``_end_flips``), as many and a smaller ``_tv_of``, or one
-    more and a tenth of its ``_tv_of`` (a near-zero end turn against a near-zero neighbour
-    counts as a flip: the cubic of the tests, seed 2, kept an end spike of TV 36 x the true
-    curve's against 0.91 x).
+    or two more and under a tenth of its ``_tv_of`` (a near-zero end turn against a near-zero
+    neighbour counts as a flip: the cubic of the tests, seeds 2 and 7, kept end spikes of TV
+    36 and 22 x the true curve's against 0.91 and 0.94 x; e545 upper, 7.2 x against 0.54 x).
     Step 1 sees only the polygon's turns: where the last chords are shorter than the noise
     it removes the inflection near an end that the given tangent needs, and the count it
     leaves is the limit no later step may exceed (sg6041 upper: end curvature 116 against
@@ -174,7 +174,7 @@ def _with_tangent_turns(problem, p0, sigma, before, run):
         return (sign_changes(turn_signs(q, closed), closed) + _end_flips(q, problem), _tv_of(q, problem))
     other = _default_schedule(problem, p0.copy(), sigma, before, None)
     (a, tv_a), (b, tv_b) = key(run[0]), key(other[0])
-    return other if (b, tv_b) < (a, tv_a) or (b == a + 1 and _TURN_TV * tv_b < tv_a) else run
+    return other if (b, tv_b) < (a, tv_a) or (a < b <= a + 2 and _TURN_TV * tv_b < tv_a) else run
 
 
 def _projected(p0, radius, ref, closed, movable, gaps):
