@@ -684,13 +684,13 @@ def test_fairness_figure_is_taken_at_the_given_end_tangents():
 
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2, 4, 5, 7, 8])
+@pytest.mark.parametrize("seed", [0, 1, 2, 4, 5, 7, 8, 11])
 def test_an_inflection_the_given_end_tangent_needs_is_kept(seed):
     """y = -0.1 x^2 + 10 (x - 0.95)^3 on cosine spacing (80 points, the last chords below the
     noise) with its true end tangents: the inflection at x = 0.953 is seen by the given
     tangent, not by the noisy polygon's turns; Step 1 removes it and, alone, the result
-    ended in a curvature spike on these draws (TV(k) 10-88 x the true curve's; seeds 10
-    and 11 of 0-11 still do).  The result keeps the inflection, the end curvature's sign
+    ended in a curvature spike on these draws (TV(k) 10-88 x the true curve's; seed 10 of
+    0-11 still does).  The result keeps the inflection, the end curvature's sign
     and a TV near the true one, within the discs."""
     x = (1 - np.cos(np.linspace(0.0, np.pi, 80))) / 2
     p = np.c_[x, -0.1 * x**2 + 10 * (x - 0.95) ** 3]

@@ -70,6 +70,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
     p0, radius, closed, movable = problem.p0, problem.radius, problem.closed, problem.movable
     n = len(p0)
     signs = turn_signs(p, closed)
+    given = any(e is not None for e in problem.ends)  # the fits' ends ignore given tangents: no start there
 
     floor = target = projected = widest = None
     if radius > 0 and n >= 4:
@@ -110,7 +111,6 @@ def _default_schedule(problem, p, sigma, limit, progress):
             if q is not None:
                 projected, target = q, ref_signs
                 break
-        given = any(e is not None for e in problem.ends)  # the fits' ends ignore given tangents: no start there
         for start in (floor, projected) if not given else ():
             if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
                 p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections
@@ -137,7 +137,10 @@ def _default_schedule(problem, p, sigma, limit, progress):
             key = (count + _end_flips(p, problem), _tv_of(p, problem))
         o_count = sign_changes(turn_signs(other, closed), closed)
         o_key = (o_count + _end_flips(other, problem), margin * _tv_of(other, problem))
-        if o_key < key:  # fewer inflections, or as many and a far smaller curvature TV
+        # at a given tangent the steps stand against one or two fewer inflections (counted with the end
+        # turns) at ten times their curvature TV: the fits ignore the tangent (nm19 upper's end 44,680 vs -250)
+        spiky = given and o_key[0] < key[0] <= o_key[0] + 2 and _TURN_TV * key[1] < o_key[1] / margin
+        if o_key < key and not spiky:  # fewer inflections, or as many and a far smaller curvature TV
             p, count, key, method = other, o_count, (o_key[0], o_key[1] / margin), "splprep"
     smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable, problem.tangents)
     if smoother is not None:
