@@ -59,6 +59,8 @@ _NOISE_FACTOR = 6.0  # points move at most this many estimated noise deviations 
 _FLOOR_TV = 2.0  # the floor replaces the steps' result at as many inflections if this x its curvature TV is smaller
 _FLOOR_TV_OPEN = 4.0  # ... on an open curve, whose dense ends the floor flattens most
 _TURN_TV = 10.0  # the run from the input is kept at one or two more inflections if this x its TV is smaller
+_STEPS_TV = 2.0  # ... and the steps' result stands at a given tangent against a fit with this x its TV (10: 88.5 %,
+# 3: 89.5 %, 2: 89.7 % of 3 draws of the tangent census below splprep's error; 2 lost one draw, ag36 lower seed 2)
 _REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
 
 
@@ -138,8 +140,8 @@ def _default_schedule(problem, p, sigma, limit, progress):
         o_count = sign_changes(turn_signs(other, closed), closed)
         o_key = (o_count + _end_flips(other, problem), margin * _tv_of(other, problem))
         # at a given tangent the steps stand against one or two fewer inflections (counted with the end
-        # turns) at ten times their curvature TV: the fits ignore the tangent (nm19 upper's end 44,680 vs -250)
-        spiky = given and o_key[0] < key[0] <= o_key[0] + 2 and _TURN_TV * key[1] < o_key[1] / margin
+        # turns) at _STEPS_TV times their curvature TV: the fits ignore the tangent (nm19 upper's end 44,680 vs -250)
+        spiky = given and o_key[0] < key[0] <= o_key[0] + 2 and _STEPS_TV * key[1] < o_key[1] / margin
         if o_key < key and not spiky:  # fewer inflections, or as many and a far smaller curvature TV
             p, count, key, method = other, o_count, (o_key[0], o_key[1] / margin), "splprep"
     smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable, problem.tangents)
