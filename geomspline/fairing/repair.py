@@ -25,7 +25,7 @@ _GAIN = 0.01  # a window is kept when it lowers the curvature TV by at least thi
 _SPIKY = 8.0  # a converged fair state's windows are judged as the others' where its largest jump is over this x rms k
 _STRICT = 0.7  # ... else a window only where it cuts the curvature TV over it to this share at most
 _STRICT_END = 0.3  # ... or to this share where it meets an open end (at 0.7 the family's free ends flattened)
-_RESIDUAL_AC = 0.2  # an end window is kept only if the lag-1 autocorrelation of its residuals rises less than this
+_RESIDUAL_AC = 0.2  # an end window (any, not strict) is kept if its residuals' lag-1 autocorrelation rises less
 _RESIDUAL_MS = 1.75  # ... or their mean square stays within this x the whole curve's (a levelled ramp: both)
 _MARGIN = 0.9  # not solved: a window whose TV cannot fall by this x its bar (far tangents move a little)
 _REPAIRS = 300  # windows tried at most per curve
@@ -103,7 +103,7 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None))
         k_q = curvature(q)
         if share < 1 and np.abs(np.diff(k_q[idx])).sum() > share * near:
             continue
-        if end and _levels_a_ramp(p0, p, q, idx, closed):
+        if (end or not strict) and _levels_a_ramp(p0, p, q, idx, closed):
             continue
         q_tv = curvature_tv(k_q, closed)
         if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
@@ -125,8 +125,10 @@ def _levels_a_ramp(p0, p, q, idx, closed):
     of ``p``'s over the whole curve.  Levelling a true curvature ramp at an open end leaves
     such a one-signed, too large pattern; flattening a noise hook does not (glyph census,
     issue 28: 86 -> 87 of 95 below splprep, TV within 1.15x on 90 as before; 'a' contour 1
-    run 5 1.09 -> 0.96x splprep's error, 'J' run 1 0.46 -> 0.29x: their end ramps kept).  The data decide, where the curvature's shape alone
-    could not tell the two apart."""
+    run 5 1.09 -> 0.96x splprep's error, 'J' run 1 0.46 -> 0.29x: their end ramps kept).  Every
+    window of a state not ``strict`` is judged so as well (87 / 90 -> 87 / 91: 'c' contour 0 run 3
+    1.34 -> 1.13x the true TV, a floor state's true curvature no longer levelled).  The data
+    decide, where the curvature's shape alone could not tell the two apart."""
     def lag1(r):
         return float((r[1:] * r[:-1]).sum() / max(float((r * r).sum()), 1e-300))
     rq, rp = _normal_residuals(p0, q, idx, closed), _normal_residuals(p0, p, idx, closed)
