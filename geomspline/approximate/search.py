@@ -156,44 +156,55 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
     for the states still going."""
     c = len(j)
     kb = None  # (pinned: the curvatures through q[last], once a block gets there)
-    run_lo, run_hi = np.full(c, -np.inf), np.full(c, np.inf)  # the intervals so far
-    count = np.zeros(c, dtype=np.intp)
-    line = np.zeros(c, dtype=np.intp) if keep == "line" else None
-    going = np.arange(c)
+    line = None
+    going = None  # (the first block: every state)
     blocks_lo, blocks_hi = [], []
     start, w = 0, window
     while True:
-        jg = j[going]
+        first = going is None
+        jg = j if first else j[going]
         raw = jg[:, None] + 1 + stride * np.arange(start, w)
         cols = np.minimum(raw, last)
-        lo, hi = _intervals(J[going], T[going], np.take(q[:, 0], cols), np.take(q[:, 1], cols), tol)
+        lo, hi = _intervals(J if first else J[going], T if first else T[going], np.take(q[:, 0], cols),
+                            np.take(q[:, 1], cols), tol)
         top = int(jg.max()) + 1 + stride * (w - 1)  # the largest raw column
         if pinned and top >= last:
             if kb is None:
                 kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape))
-            at_end = cols == last
-            lo = np.where(at_end, np.maximum(lo, kb[going, None]), lo)
-            hi = np.where(at_end, np.minimum(hi, kb[going, None]), hi)
+            at_end, kg = cols == last, (kb if first else kb[going])[:, None]
+            lo = np.where(at_end, np.maximum(lo, kg), lo)
+            hi = np.where(at_end, np.minimum(hi, kg), hi)
         if top - stride >= last:
             valid = raw - stride < last
             lo[~valid], hi[~valid] = np.inf, -np.inf
-        lo[:, 0], hi[:, 0] = np.maximum(lo[:, 0], run_lo[going]), np.minimum(hi[:, 0], run_hi[going])
+        if not first:  # (the intervals so far)
+            lo[:, 0], hi[:, 0] = np.maximum(lo[:, 0], run_lo[going]), np.minimum(hi[:, 0], run_hi[going])
         np.maximum.accumulate(lo, axis=1, out=lo)
         np.minimum.accumulate(hi, axis=1, out=hi)
         n = _prefix(limits.admissible(lo, hi))
-        count[going] += n
-        if line is not None:
-            line[going] += _prefix((lo <= 0) & (hi >= 0))
+        if first:
+            count = n
+            if keep == "line":
+                line = _prefix((lo <= 0) & (hi >= 0))
+        else:
+            count[going] += n
+            if line is not None:
+                line[going] += _prefix((lo <= 0) & (hi >= 0))
         if keep == "intervals":
-            if len(going) == c:  # (every state still going)
+            if first:  # (every state still going)
                 block_lo, block_hi = lo, hi
             else:
                 block_lo, block_hi = np.full((c, w - start), np.inf), np.full((c, w - start), -np.inf)
                 block_lo[going], block_hi[going] = lo, hi
             blocks_lo.append(block_lo)
             blocks_hi.append(block_hi)
-        run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
-        going = going[(n == w - start) & (jg + stride * w < last)]
+        more = (n == w - start) & (jg + stride * w < last)
+        if first:
+            run_lo, run_hi = lo[:, -1].copy(), hi[:, -1].copy()
+            going = np.flatnonzero(more)
+        else:
+            run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
+            going = going[more]
         if len(going) == 0:
             r = _column(j, count, stride, last)
             if keep == "line":
