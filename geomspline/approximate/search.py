@@ -68,12 +68,17 @@ class Limits:
         self.flat = flat
 
     @property
+    def simple(self):
+        """Every curvature allowed (``admissible`` is lo <= hi)."""
+        return self.kmin == 0 and self.kmax == np.inf
+
+    @property
     def active(self):
         return self.kmax < np.inf or self.kmin > 0 or self.min_length > 0
 
     def admissible(self, lo, hi):
         """Whether [lo, hi] holds 0 or an allowed curvature."""
-        if self.kmin == 0 and self.kmax == np.inf:  # every curvature allowed: any non-empty interval
+        if self.simple:  # every curvature allowed: any non-empty interval
             return lo <= hi
         ok = (lo <= 0) & (hi >= 0)
         for a, b in ((self.kmin, self.kmax), (-self.kmax, -self.kmin)):
@@ -164,10 +169,10 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
         first = going is None
         jg = j if first else j[going]
         raw = jg[:, None] + 1 + stride * np.arange(start, w)
-        cols = np.minimum(raw, last)
+        top = int(jg.max()) + 1 + stride * (w - 1)  # the largest raw column
+        cols = np.minimum(raw, last) if top > last else raw
         lo, hi = _intervals(J if first else J[going], T if first else T[going], np.take(q[:, 0], cols),
                             np.take(q[:, 1], cols), tol)
-        top = int(jg.max()) + 1 + stride * (w - 1)  # the largest raw column
         if pinned and top >= last:
             if kb is None:
                 kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape))
@@ -181,15 +186,26 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
             lo[:, 0], hi[:, 0] = np.maximum(lo[:, 0], run_lo[going]), np.minimum(hi[:, 0], run_hi[going])
         np.maximum.accumulate(lo, axis=1, out=lo)
         np.minimum.accumulate(hi, axis=1, out=hi)
-        n = _prefix(limits.admissible(lo, hi))
+        if keep == "line":  # (both prefixes at once)
+            ok = np.empty((2,) + lo.shape, dtype=bool)
+            if limits.simple:
+                np.less_equal(lo, hi, out=ok[0])
+            else:
+                ok[0] = limits.admissible(lo, hi)
+            np.less_equal(lo, 0, out=ok[1])
+            ok[1] &= hi >= 0
+            both = _prefix(ok.reshape(-1, lo.shape[1])).reshape(2, -1)
+            n, nl = both[0], both[1]
+        else:
+            n = _prefix(limits.admissible(lo, hi))
         if first:
             count = n
             if keep == "line":
-                line = _prefix((lo <= 0) & (hi >= 0))
+                line = nl
         else:
             count[going] += n
             if line is not None:
-                line[going] += _prefix((lo <= 0) & (hi >= 0))
+                line[going] += nl
         if keep == "intervals":
             if first:  # (every state still going)
                 block_lo, block_hi = lo, hi
