@@ -38,7 +38,7 @@ import warnings
 import numpy as np
 
 from ..core._blas import blas_single_thread
-from ..biarc import DEFAULT_LAM, angles_to_chords, energy_tangents, spline_through
+from ..biarc import angles_to_chords, energy_tangents, spline_through
 from ..inflections import fixed_indices, remove_redundant
 from ..core.turns import crossing_chords, sign_changes, turn_signs, uncross
 from ..core.validation import as_points, non_negative, positive
@@ -72,7 +72,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
     p0, radius, closed, movable = problem.p0, problem.radius, problem.closed, problem.movable
     n = len(p0)
     signs = turn_signs(p, closed)
-    given = any(e is not None for e in problem.ends)  # the fits' ends ignore given tangents: no start there
+    given = problem.given  # the fits' ends ignore given tangents: no start there
 
     floor = target = projected = widest = None
     if radius > 0 and n >= 4:
@@ -157,7 +157,7 @@ def _end_flips(p, problem):
     other sign than the turn next to it: an inflection at the given tangent that the turn
     signs do not see (the floor, blind to the tangent, was kept for its fewer turn sign
     changes with such an end: nm19 upper's end curvature 44,680 against a true -250)."""
-    if problem.closed or all(e is None for e in problem.ends):
+    if not problem.given:
         return 0
     k = turn_curvature(p, False, problem.end_tangents)[0]
     return int(problem.ends[0] is not None and k[0] * k[1] < 0) + int(problem.ends[1] is not None and k[-1] * k[-2] < 0)
@@ -452,8 +452,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
         raise ValueError("progress must be callable(iteration, total)")
     n = len(p0)
     fix = fixed_indices(fixed, n)
-    def figure_k(q):  # the fairness figure's curvature: optimal tangents (6.1.4) held to the given ends
-        return discrete_curvature(q, energy_tangents(q, start_tangent, end_tangent, closed, DEFAULT_LAM, False), closed=closed)
+    def figure_k(q):  # the fairness figure's curvature: at the optimal tangents held to the given ends
+        return discrete_curvature(q, closed=closed, start_tangent=start_tangent, end_tangent=end_tangent)
 
     k_before = figure_k(p0)
     before = sign_changes(turn_signs(p0, closed), closed)
@@ -486,7 +486,7 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
             other = _default_schedule(problem, p, estimated_noise(p0, closed), before, None)
             if other[1] < run[1]:
                 run = other
-        if any(e is not None for e in ends) and remove_inflections and radius > 0:
+        if problem.given and remove_inflections and radius > 0:
             run = _with_tangent_turns(problem, p0, sigma, before, run)
         p, _, history, method = run
         last = history[-1]

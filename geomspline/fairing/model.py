@@ -5,6 +5,7 @@ half-width ``HALF_BAND`` (cyclic when closed; solved by ``banded.band_solve``).
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.ndimage import uniform_filter1d
@@ -41,10 +42,15 @@ class Problem:
         """The plain optimal tangents (6.1.4) of points ``p``."""
         return energy_tangents(p, *self.ends, self.closed, self.lam, False)
 
-    @property
+    @cached_property
     def end_tangents(self):
         """The given (start, end) tangents as unit vectors (2,), or None each."""
         return tuple(None if t is None else np.asarray(t, float) / np.hypot(*np.asarray(t, float)) for t in self.ends)
+
+    @property
+    def given(self):
+        """Whether an open curve's end tangent is given (a closed curve takes none)."""
+        return not self.closed and any(t is not None for t in self.ends)
 
 
 class _Rows:

@@ -229,7 +229,7 @@ def _ends_with_neighbours(problem, p, q, signs, limit):
     sign changes: the end's move was solved with its neighbour's, and alone it turns the
     end chord away from the tangent (repeated steps so walked a leading edge's end turn
     from 91 to -99 against a true 96).  Returns the points and their turn signs."""
-    if problem.closed or all(e is None for e in problem.ends):
+    if not problem.given:
         return q, signs
     out = None
     for (end, nb), tangent in zip(((0, 1), (-1, -2)), problem.ends):

@@ -6,7 +6,6 @@ the fairness figure falls and no inflection or crossing is added.
 
 import numpy as np
 
-from ..biarc import DEFAULT_LAM, energy_tangents
 from ..core.planar import perp, unit_chords
 from ..core.turns import crossing_chords, safe_tol, sign_changes, turn_signs
 from .model import turn_rows
@@ -59,12 +58,9 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None))
     n = len(p)
     if n < 2 * (_REACHES[0] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
-    if closed or all(e is None for e in ends):
-        def curvature(q):
-            return discrete_curvature(q, closed=closed)
-    else:
-        def curvature(q):
-            return discrete_curvature(q, energy_tangents(q, *ends, False, DEFAULT_LAM, False))
+    def curvature(q):
+        return discrete_curvature(q, closed=closed, start_tangent=ends[0], end_tangent=ends[1])
+
     k_p = curvature(p)
     jumps = _jumps(k_p, closed)
     strict = converged and not jumps.max() > _SPIKY * np.sqrt(np.mean(k_p * k_p))

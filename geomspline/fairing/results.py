@@ -161,18 +161,19 @@ def _side_curvatures(alpha, beta, length):
     return k_out, k_in
 
 
-def _input(points, tangents, closed):
+def _input(points, tangents, closed, ends=(None, None)):
     p = as_points(points, closed=closed)
-    t = energy_tangents(p, None, None, closed, DEFAULT_LAM, False) if tangents is None else as_unit_vectors(tangents, len(p))
+    t = energy_tangents(p, *ends, closed, DEFAULT_LAM, False) if tangents is None else as_unit_vectors(tangents, len(p))
     return p, t
 
 
-def discrete_curvature(points, tangents=None, *, closed=False):
+def discrete_curvature(points, tangents=None, *, closed=False, start_tangent=None, end_tangent=None):
     """Discrete curvature (n,) at the points: k_i = (k_i^- + k_i^+) / 2 by (6.2.1)/(6.2.2).
 
-    Open ends take k_0^+ and k_n^-.  ``tangents`` default to the optimal ones (6.1.4).
+    Open ends take k_0^+ and k_n^-.  ``tangents`` default to the optimal ones (6.1.4),
+    held to ``start_tangent`` / ``end_tangent`` where given.
     """
-    p, t = _input(points, tangents, closed)
+    p, t = _input(points, tangents, closed, (start_tangent, end_tangent))
     k_out, k_in = _side_curvatures(*angles_to_chords(p, t, closed))
     if closed:
         return 0.5 * (k_out + np.roll(k_in, 1))
