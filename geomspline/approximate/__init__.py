@@ -378,7 +378,8 @@ def _greedy_estimate(q, data, tol, search_tol, limits, runs, share=0.1):
     """Segments of the greedy chain along q, extrapolated from its first ``share`` of
     the length (the fit of a long piece has at least one per free run), and whether
     that is the estimate itself: the chain stops once it extrapolates to ``runs`` or
-    more (its rows never drop as it goes on), and that lower bound is returned."""
+    more, and that lower bound is returned (the chain stops as soon as it is sure to
+    get there: ``search.chain``'s ``most``)."""
     cum = vertex_arc_lengths(q)
     k = max(int(np.searchsorted(cum, share * cum[-1])), 2)
     scale = cum[-1] / cum[k]
@@ -389,6 +390,8 @@ def _greedy_estimate(q, data, tol, search_tol, limits, runs, share=0.1):
         rows = chain(q[:k + 1].copy(), 0, k, tol, search_tol, limits, strict=False, data=data[:k + 1], most=most)
     except NoChain:
         return np.inf, True
+    if not rows or rows[-1][5] < k:  # short of the end: sure to have most rows or more
+        return max(len(rows), most) * scale, False
     return len(rows) * scale, len(rows) < most
 
 

@@ -410,9 +410,12 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
     None): the chain ends through q[last].  Closed: ``close`` is the state (J, T, last)
     the chain returns to, G1.  ``strict``: no inflection the polyline does not have
     (see ``_Track``, also for ``data``).  ``tick(share)``: called with the share of q
-    chained after each step.  ``most``: the rows so far once there are this many (an
-    unfinished chain; its count only grows: a step adds one row, a bridge one or two
-    after dropping at most one).
+    chained after each step.  ``most`` (open chains): the rows so far, ending short of
+    q[last], once the chain is sure to have this many or more.  Every round adds a row
+    (a step one, ending at or before its reach; a bridge two, or two after dropping
+    one, ending at most max(_BRIDGES) vertices past its start): a chain short of the
+    end with ``most`` - 1 rows is sure, and with ``most`` - 2 when neither its reach nor
+    a bridge from the state before gets to the end.
     """
     out = []  # rows (a, t, k, L, j0, j1, dev)
     state = _free_start(q, int(start), last, tol_search, limits, close is None) if not isinstance(start, tuple) else start
@@ -421,11 +424,14 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
     keeps = (True,) if strict else (True, False)  # Hermite pairs that add no inflection, first or only
     for _ in range(4 * (last - states[0][2]) + 16):  # every round advances, bar a bounded few back-steps
         J, T, j = states[-1]
-        if (close is None and j == last) or (most is not None and len(out) >= most):
+        if (close is None and j == last) or (most is not None and len(out) >= most - 1):
             return out  # (a bridge ended on the last vertex: through it)
         r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None,
                            window=_OWN_WINDOW)
         r = int(r[0])
+        if most is not None and close is None and len(out) >= most - 2 and r < last and \
+                (len(states) < 2 or states[-2][2] + max(_BRIDGES) < last):
+            return out
         if close is not None and r >= last:
             for keep, back in [(keep, back) for keep in keeps for back in (2, 1) if len(states) >= back]:
                 done = _pair(q, states[-back], close, tol, limits, track, keep)
@@ -470,13 +476,16 @@ def _arc_lengths(J, T, k, x):
     return circle_arc_length(u, v, k[:, None])
 
 
+_BRIDGES = (32, 16, 8, 4, 2)  # vertices ahead a bridge tries to get to, farthest first
+
+
 def _bridge(q, state, last, tol, limits, track, keeps):
     """A certified Hermite pair from ``state`` to the farthest of a few vertices ahead,
     arriving along the polyline's direction there: (rows, next state) or None.
     ``keeps``: whether it must add no inflection, in the order tried."""
     J, T, j = state
     for keep in keeps:
-        for d in (32, 16, 8, 4, 2):
+        for d in _BRIDGES:
             e = min(j + d, last)
             if e - j < 2:
                 continue
