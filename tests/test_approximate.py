@@ -610,6 +610,27 @@ def test_the_greedy_estimate_stops_once_it_reaches_the_runs_and_is_then_a_lower_
         assert exact or runs <= full  # (stopped early only where the full count reaches the runs too)
 
 
+def test_a_chain_told_most_stops_short_of_the_end_only_when_it_has_that_many_rows():
+    from geomspline.approximate.search import SEARCH_SHARE, Limits, chain, refine
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 2 * np.pi, 500)
+    p = np.c_[np.cos(t) * (1 + 0.1 * np.cos(5 * t)), np.sin(t)] + rng.uniform(-1, 1, (500, 2)) * 5e-5
+    tol = 2e-4
+    q, _, data = refine(p, tol)
+    limits = Limits(None, None, None, 1e-4)
+    last = len(q) // 3
+    full = chain(q[:last + 1].copy(), 0, last, tol, SEARCH_SHARE * tol, limits, strict=False, data=data[:last + 1])
+    assert full[-1][5] == last and len(full) > 4
+    for most in range(1, len(full) + 3):
+        rows = chain(q[:last + 1].copy(), 0, last, tol, SEARCH_SHARE * tol, limits, strict=False,
+                     data=data[:last + 1], most=most)
+        if rows and rows[-1][5] == last:  # finished: the whole chain
+            assert len(rows) == len(full) and all(np.array_equal(a[2], b[2]) for a, b in zip(rows, full))
+        else:  # stopped: the whole chain has at least most rows, these its first ones
+            assert len(full) >= most and len(rows) < most + 1
+            assert all(np.array_equal(a[2], b[2]) and a[5] == b[5] for a, b in zip(rows, full))
+
+
 def test_the_deviation_floor_is_a_lower_bound_of_the_certificate():
     from geomspline.approximate.certificate import deviation, deviation_floor
     rng = np.random.default_rng(5)
