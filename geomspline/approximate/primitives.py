@@ -242,12 +242,14 @@ def forced_changes(q, tol, closed):
     c = np.searchsorted(cum, cum[b] + h, side="left")
     keep = (a >= 0) & (c < len(q))
     a, b, c = a[keep], b[keep], c[keep]
-    P, Q = q[c] - q[a], q[b] - q[a]
-    det = P[:, 0] * Q[:, 1] - P[:, 1] * Q[:, 0]
+    x, y = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])  # (gathered by coordinate: faster)
+    ax, ay = x.take(a), y.take(a)
+    Px, Py, Qx, Qy = x.take(c) - ax, y.take(c) - ay, x.take(b) - ax, y.take(b) - ay  # P = q[c] - q[a], Q = q[b] - q[a]
+    det = Px * Qy - Py * Qx
     # b's foot on the chord inside it, and b farther from the chord than 2 tol over the cosine
     # of the largest tilt of a chord between the discs of a and c: then so is b's disc from it
-    chord = norm(P)
-    foot = (P * Q).sum(axis=1)
+    chord = np.sqrt(Px * Px + Py * Py)  # (norm(P))
+    foot = Px * Qx + Py * Qy
     tilt = np.sqrt(np.clip(1 - (2 * tol / np.maximum(chord, 1e-300)) ** 2, 0, None))
     firm = (foot >= 0) & (foot <= chord * chord) & (np.abs(det) * tilt > 2 * tol * chord)
     top = len(q)
