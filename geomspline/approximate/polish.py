@@ -423,11 +423,11 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
             last[:] = model, z.copy(), model.chain(model.x_of(z))
         return last[2]
 
-    def certify(z, start=None):  # the chain of states z certified (kept in found), or not
+    def certify(z, start=None, far=None):  # the chain of states z certified (kept in found), or not
         if start is not None and not _settled(z, start, tol, closed):
             return False
         c = chain(z)
-        rows = None if c is None else _certified(poly, c, closed, model, tol, limits)
+        rows = None if c is None else _certified(poly, c, closed, model, tol, limits, far)
         if rows is not None and start is not None and changes is not None and \
                 _changes([r[2] for r in rows], closed) > changes:
             rows = None  # (converged, the fit would lose them)
@@ -479,7 +479,7 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
     # its state's circle; else towards the least largest distance to the polyline: the
     # sum of sixth powers over points along its edges too (chords of sparse arcs sag
     # inside them)
-    if np.abs(res).max() > 1 and certify(z):
+    if np.abs(res).max() > 1 and certify(z, far=pts[np.abs(res) > 1]):
         return found[0], model, z, seg, res
     dense = picks(everywhere=True)
     edge = dense[dense < len(q) - 1]
@@ -551,9 +551,10 @@ def _far_midpoint(spline, q, d, tol):
     return len(may) > 0 and spline.closest(0.5 * (q[may] + q[may + 1]))[0].max() > tol
 
 
-def _certified(q, c, closed, model, tol, limits):
+def _certified(q, c, closed, model, tol, limits, far=None):
     """Rows of the chain c = (a, t, k, L) measured against the polyline q, or None when
-    it breaks tol or the limits."""
+    it breaks tol or the limits.  ``far``: points of the polyline likely farther than tol
+    from the chain (fitted vertices outside tol of their circles), measured first."""
     a, t, k, L = c
     m = len(k)
     if not closed and model.line[-1] and m > 1 and k[-2] != 0:
@@ -577,6 +578,8 @@ def _certified(q, c, closed, model, tol, limits):
         e, x0 = int(np.floor(tau)), point_at(q, np.array([tau]))
         q = np.vstack([x0, q[e + 1:-1], q[:e + 1], x0])
     spline = ArcSpline._trusted(a, t, k, L, closed)
+    if far is not None and len(far) and spline.closest(far, within=tol) is None:
+        return None  # (a point of the polyline farther than tol: no bound holds)
     if len(q) > 8 * _PROBE and spline.closest(q[::_PROBE], within=tol) is None:
         return None  # (a refusal found sooner on a share of the vertices: each one's distance is its own)
     near = spline.closest(q, within=tol)
