@@ -631,6 +631,41 @@ def test_a_chain_told_most_stops_short_of_the_end_only_when_it_has_that_many_row
             assert all(np.array_equal(a[2], b[2]) and a[5] == b[5] for a, b in zip(rows, full))
 
 
+def test_free_runs_from_the_data_points_answers_are_those_of_the_plain_bisection(monkeypatch):
+    """On a refined noisy curve (few data points among its vertices) the bisection's ends
+    answered from the data points of its bracket give the runs that asking every end
+    gives; the runs do not always fit less as they grow, so this checks that the same
+    ends are asked, not only that a run's end fits."""
+    from geomspline.approximate import primitives
+    from geomspline.approximate.search import SEARCH_SHARE, refine
+    rng = np.random.default_rng(11)
+    calls = []
+    plain = primitives._fits
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return plain(*args, **kwargs)
+
+    monkeypatch.setattr(primitives, "_fits", counted)
+    for n, noise in ((200, 0.25), (400, 0.25), (800, 0.1)):
+        t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+        r = 1 + 0.1 * np.cos(3 * t) + 0.05 * np.sin(7 * t)
+        tol = 5e-4
+        p = np.c_[r * np.cos(t), 0.6 * r * np.sin(t)] + rng.uniform(-1, 1, (n, 2)) * noise * tol
+        q, _, data = refine(np.vstack([p, p[:1]]), tol)
+        assert data.mean() < 0.5  # (refined: most vertices are not data points)
+        calls.clear()
+        bounds, prims = primitives.free_runs(q, SEARCH_SHARE * tol, data)
+        fewer = len(calls)
+        with monkeypatch.context() as m:
+            m.setattr(primitives, "_data_answers", lambda *args: None)
+            calls.clear()
+            b0, p0 = primitives.free_runs(q, SEARCH_SHARE * tol, data)
+        np.testing.assert_array_equal(bounds, b0)
+        assert [(a.k, a.error) for a in prims] == [(b.k, b.error) for b in p0]
+        assert fewer < len(calls)
+
+
 def test_the_deviation_floor_is_a_lower_bound_of_the_certificate():
     from geomspline.approximate.certificate import deviation, deviation_floor
     rng = np.random.default_rng(5)

@@ -185,14 +185,37 @@ def _longest(q, i, last, tol, data):
             first = int(np.argmin(ok))
             bad = ends[first]
             good = ends[first - 1] if first else good
+    ask, sparse = None, bad is not None and data[i:good + 1].sum() >= 2
     while bad is not None and bad - good > 1:
+        if ask is None and sparse:
+            ask = _data_answers(q, i, good, bad, tol, data, scatter)
         width = (bad - good) / (_BATCH + 1)  # np.linspace(good, bad, _BATCH + 2)'s steps
         ends = sorted({int(h * width + good) for h in range(1, _BATCH + 1)} - {good, bad})
-        ok = _fits(q, i, np.array(ends), tol, data, scatter)
+        ok = _fits(q, i, np.array(ends), tol, data, scatter) if ask is None else ask(ends)
         first = int(np.argmin(ok)) if not ok.all() else len(ends)
         good = ends[first - 1] if first else good
         bad = ends[first] if first < len(ends) else bad
     return good
+
+
+_DATA_BRACKET = 24  # data points of a bisection bracket fitted at once
+
+
+def _data_answers(q, i, good, bad, tol, data, scatter):
+    """The bisection's answers for every end in (good, bad), from one batch, or None.
+    Once the runs from q[i] hold two data points (q[i..good] does), only those are
+    fitted: a run fits as its last data point's does (that at or before good: as good,
+    within tol), so the data points of the bracket, when there are at most
+    _DATA_BRACKET of them (fewer than its vertices where the polyline was refined),
+    answer every end the rounds ask, the same rounds (the runs do not always fit less
+    the longer they are, so which ends are asked decides where a run ends)."""
+    inner = np.flatnonzero(data[good + 1:bad + 1]) + (good + 1)
+    if len(inner) > _DATA_BRACKET:
+        return None
+    fits = dict(zip(inner.tolist(), _fits(q, i, inner, tol, data, scatter).tolist()))
+    at = np.arange(good, bad + 1)
+    owner = np.maximum.accumulate(np.where(data[good:bad + 1], at, good))  # the data point at or before (or good)
+    return lambda ends: np.array([fits.get(int(owner[e - good]), True) for e in ends])
 
 
 def free_runs(q, tol, data, limit=None, known=None):
