@@ -17,6 +17,10 @@
   at 0.95 tol the true curve lies within tol of every point, so the result must have no
   more sign changes of curvature than the clean curve; the lead's uncut draws of the
   limacon (2000 and 20,000 points) beside them for information.
+* A dense noisy open half ellipse (100 x 30, ``half_ellipse``; 2000 to 100,000 points,
+  Gaussian noise 0.01 in both coordinates, 6 to 0.13 x the spacing, tol 0.03, free
+  ends), the noise cut at 0.95 tol (a convex answer exists: it must come out convex) and
+  uncut at 20,000 points: inflections left, CPU time.
 
     python -m benchmarks --only fairing_guarantees
 """
@@ -110,6 +114,37 @@ def _dense_rows():
     return out
 
 
+def half_ellipse(n, sigma=0.01, cut=None, seed=1):
+    """(noisy points, clean points) of the open half ellipse 50 cos t, 30 sin t, t in
+    [0, pi] at ``n`` even steps of t: Gaussian noise ``sigma`` in both coordinates, each
+    offset cut at length ``cut``."""
+    t = np.linspace(0, np.pi, n)
+    p = np.c_[50 * np.cos(t), 30 * np.sin(t)]
+    e = np.random.default_rng(seed).normal(scale=sigma, size=p.shape)
+    if cut is not None:
+        e *= np.minimum(1.0, cut / np.hypot(*e.T))[:, None]
+    return p + e, p
+
+
+HALF_ELLIPSE_SIZES = (2000, 5000, 20000, 100000)
+
+
+def _open_rows():
+    sigma, tol = 0.01, 0.03
+    runs = [(n, 0.95 * tol) for n in HALF_ELLIPSE_SIZES] + [(20000, None)]
+    out = []
+    for n, cut in runs:
+        q, p = half_ellipse(n, sigma, cut)
+        start = time.process_time()
+        res = fair_points(q, tol)
+        seconds = time.process_time() - start
+        out.append(dict(curve=f"half ellipse {n}{'' if cut else ' uncut'}", cut=cut is not None,
+                        clean=count_inflections(p), before=res.inflections_before, after=res.inflections_after,
+                        move=res.max_displacement / res.radius, crossings=len(crossing_chords(res.points, False)),
+                        seconds=seconds))
+    return out
+
+
 def _tv(k):
     return float(np.abs(np.diff(k)).sum())
 
@@ -173,6 +208,17 @@ def run():
                      curves="; ".join(f"{r['curve']}: {r['before']}->{r['after']} (clean {r['clean']}, "
                                       + (f"{r['crossings']} crossing chords, " if r["crossings"] else "")
                                       + f"{r['seconds']:.1f} s)" for r in runs)))
+    runs = _open_rows()
+    cut = [r for r in runs if r["cut"]]
+    rows.append(dict(workload="dense noisy open half ellipse 100 x 30, 2000-100,000 points, noise 0.01 cut at 0.95 tol, "
+                     "tol 0.03, free ends: share left with no more inflections than the clean curve (0)",
+                     ours_s=sum(r["seconds"] for r in runs), baseline_s=None,
+                     ratio=float(np.mean([r["after"] <= r["clean"] for r in cut])), target=">= 1x",
+                     largest_move_over_radius=round(max(r["move"] for r in runs), 3),
+                     crossings_cut=sum(r["crossings"] for r in cut),
+                     curves="; ".join(f"{r['curve']}: {r['before']}->{r['after']} ("
+                                      + (f"{r['crossings']} crossing chords, " if r["crossings"] else "")
+                                      + f"{r['seconds']:.1f} s CPU)" for r in runs)))
     return rows
 
 

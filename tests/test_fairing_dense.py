@@ -8,7 +8,7 @@ folded the polygon: 144 sign changes were left on the limacon.  The census is
 import numpy as np
 import pytest
 
-from benchmarks.bench_fairing_guarantees import dense_closed
+from benchmarks.bench_fairing_guarantees import dense_closed, half_ellipse
 from geomspline.core.turns import count_inflections, crossing_chords
 from geomspline.fairing import fair_points
 
@@ -60,3 +60,18 @@ def test_dense_flower_within_tol_of_its_truth_keeps_only_its_inflections():
     assert res.inflections_after == count_inflections(p, closed=True) == 10
     assert res.max_displacement <= res.radius
     assert len(crossing_chords(res.points, True)) == 0
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_dense_open_half_ellipse_within_tol_of_its_truth_comes_out_convex():
+    """The open half ellipse 100 x 30 of 5000 points (noise 0.01 in both coordinates, 2.5 x
+    below the spacing, cut at 0.95 tol), free ends: convex, as its truth is (before 394
+    sign changes: above 2000 points the sign projection's linear programs failed where
+    the fits, parametrised by noisy chords, left the discs; the points are now put on a
+    fit held to the discs, in order along it), every move within the radius, no crossing."""
+    q, p = half_ellipse(5000, 0.01, cut=0.95 * 0.03)
+    res = fair_points(q, 0.03)
+    assert count_inflections(p) == 0
+    assert res.inflections_after == 0, res.inflections_after
+    assert res.max_displacement <= res.radius
+    assert len(crossing_chords(res.points, False)) == 0

@@ -42,7 +42,8 @@ from ..biarc import angles_to_chords, energy_tangents, spline_through
 from ..inflections import fixed_indices, remove_redundant
 from ..core.turns import crossing_chords, sign_changes, turn_signs, uncross
 from ..core.validation import as_points, non_negative, positive
-from .floor import FLOOR_POINTS, SLIDE_GAPS, quiet_fit, sign_projection, smoothest_within, smoothing_floor, unspiked
+from .floor import (FLOOR_POINTS, SLIDE_GAPS, penalised, placed_on_fit, quiet_fit, sign_projection, smoothest_within,
+                    smoothing_floor, unspiked)
 from .model import END_SHARE, Problem, turn_curvature
 from .noise import estimated_noise, local_weights, noise_level
 from .optimiser import CONVERGED, converge
@@ -91,7 +92,8 @@ def _default_schedule(problem, p, sigma, limit, progress):
                 floor = sign_projection(p0, radius, floor, closed, signs if more else own, movable)
         if floor is not None and len(crossing_chords(floor, closed)):
             floor = None
-        projected, tried = None, []
+        projected, tried, spare = None, [], None
+        even = penalised(p0, closed, even=True) if n > FLOOR_POINTS and smooth is not None else None
         for factor in _REFERENCES if smooth is not None else ():  # the smoothest fit whose signs the discs allow
             ref = smooth if factor == 1 else quiet_fit(fit, factor * len(p0) * sigma * sigma)
             if ref is None:
@@ -100,6 +102,17 @@ def _default_schedule(problem, p, sigma, limit, progress):
             changes = sign_changes(ref_signs, closed)
             if changes >= sign_changes(signs if projected is None else target, closed):
                 break  # the less smooth fits have no fewer (than Step 1, or than the fit taken)
+            placed = False
+            for f in (fit, even) if n > FLOOR_POINTS else ():  # the points put on a fit in order, held to the
+                q = None if f is None else placed_on_fit(f, p0, radius, factor * n * sigma * sigma, closed, movable)[0]
+                got = None if q is None or len(crossing_chords(q, closed)) else turn_signs(q, closed)  # discs: O(n)
+                if got is not None and sign_changes(got, closed) <= changes:  # the fit's signs: as the projection's
+                    projected, target, placed = q, got, True
+                    break
+                if got is not None and (spare is None or sign_changes(got, closed) < sign_changes(spare[1], closed)):
+                    spare = (q, got)  # a few more (the weights' wiggles): kept if the programs fail
+            if placed:
+                continue
             q = _projected(p0, radius, ref, closed, movable, SLIDE_GAPS[:1])
             if q is not None:  # taken; the next less smooth fit too if it has fewer sign changes still (the
                 projected, target = q, ref_signs  # smoother fit's extra ones were then its own, not the data's)
@@ -113,6 +126,9 @@ def _default_schedule(problem, p, sigma, limit, progress):
             if q is not None:
                 projected, target = q, ref_signs
                 break
+        if spare is not None and sign_changes(spare[1], closed) < sign_changes(signs if projected is None else target,
+                                                                               closed):
+            projected, target = spare
         for start in (floor, projected) if not given else ():
             if start is not None and sign_changes(turn_signs(start, closed), closed) < sign_changes(signs, closed):
                 p, signs = start.copy(), turn_signs(start, closed)  # the steps start from the fewer inflections

@@ -167,15 +167,22 @@ def smoothing(p0, closed, movable=None):
     return fit
 
 
-def penalised(p0, closed):
+def penalised(p0, closed, even=False):
     """``fit(s)`` of ``smoothing`` for many points: the points P minimising
     |P - Q|^2 + lam sum_j h_j |P''_j|^2 (P'' the second divided difference over chord
     length in units of the mean chord, h_j its share; cyclic when closed), a band of 5
     diagonals solved by ``band_solve``, with lam found by secant steps on log |P - Q|^2
     against log lam (regula falsi once bracketed) to within 5 % of s (a discrete cubic
-    smoothing spline)."""
+    smoothing spline).  ``even``: the chord lengths of ``_chords`` (evened out where the
+    spacing is below the noise; None where they need not be).  ``fit(s, weights)``: the residuals weighted (w |P - Q|)
+    at the smoothness lam of the unweighted fit at s (so that weights pull the fit to
+    some points without roughening it elsewhere); ``fit.reach(s)``: lam^(1/4), the
+    fit's reach in chords."""
     n, w = len(p0), HALF_BAND
-    h = np.hypot(*np.diff(np.vstack([p0, p0[:1]]) if closed else p0, axis=0).T)
+    h, reach = _chords(p0, closed) if even else (np.hypot(*np.diff(np.vstack([p0, p0[:1]]) if closed else p0,
+                                                                    axis=0).T), 0)
+    if even and reach == 1:  # the chords stand out of the noise: the plain fit
+        return None
     h = h / h.mean()
     hl, hr = (np.roll(h, 1), h) if closed else (h[:-1], h[1:])
     j = np.arange(n) if closed else np.arange(1, n - 1)
@@ -187,7 +194,11 @@ def penalised(p0, closed):
             np.add.at(penalty[w + b - a], (j - 1 + a) % n, rows[:, a] * rows[:, b])
     seen = {}
 
-    def solve(x):  # x = log lam -> (log residual sum, points)
+    def solve(x, weights=None):  # x = log lam -> (log residual sum, points); weighted: not kept
+        if weights is not None:  # sum w^2 |P - Q|^2 + lam penalty
+            band = np.exp(x) * penalty
+            band[w] += weights * weights
+            return None, band_solve(band, (weights * weights)[:, None] * p0, closed)
         if x not in seen:
             band = np.exp(x) * penalty
             band[w] += 1.0
@@ -195,14 +206,20 @@ def penalised(p0, closed):
             seen[x] = (np.log(max(((f - p0) ** 2).sum(), 1e-300)), f)
         return seen[x]
 
-    def fit(s):
+    def fit(s, weights=None):
+        if weights is not None:  # at the smoothness of the unweighted fit at s
+            return solve(lam_of(s), weights)[1]
+        return solve(lam_of(s))[1]
+
+    def lam_of(s):
         y = np.log(s)
         lo, hi = -np.inf, np.inf
         x = min(seen, key=lambda x: abs(seen[x][0] - y)) if seen else 4 * np.log(10.0)  # ~10 points' reach
         for _ in range(40):
-            r, f = solve(x)
+            r, _ = solve(x)
+            last = x
             if abs(r - y) <= 0.05 or not -60 < x < 60:
-                return f
+                return x
             lo, hi = (max(lo, x), hi) if r < y else (lo, min(hi, x))
             near = min((a for a in seen if a != x), key=lambda a: abs(a - x), default=None)
             slope = (seen[near][0] - r) / (near - x) if near is not None and seen[near][0] != r else 0.0
@@ -210,9 +227,44 @@ def penalised(p0, closed):
             if not lo < x < hi:  # regula falsi inside the bracket
                 (ya, _), (yb, _) = solve(lo), solve(hi)
                 x = lo + (hi - lo) * np.clip((y - ya) / (yb - ya), 0.1, 0.9)
-        return f
+        return last
 
+    fit.reach = lambda s: float(np.exp(lam_of(s) / 4))  # the fit's reach in points (lam^(1/4) chords)
     return fit
+
+
+def _chords(p0, closed):
+    """(chord lengths, w) by which ``penalised(even=True)`` parametrises the points: their own where
+    the spacing stands out of the noise; where it does not (the median advance over 2 w
+    points under 0.98 x twice that over w, w = 1), each chord's share of the advance over
+    the w points around it, the smallest power of two w for which it does, averaged over
+    w chords.  Chords of points spaced at about the noise are mostly noise: as weights of
+    the second differences they made the fit at n sigma^2 wiggle and cross itself (a half
+    ellipse of 20,000 points at noise 1.5 x the spacing: 7,696 sign changes; but the
+    dimpled limacon of 20,000 points is held within its discs by the raw chords' fit and
+    not by this one: ``placed_on_fit`` tries both)."""
+    n = len(p0)
+    m = n if closed else n - 1
+    q = np.vstack([p0, p0[:1]]) if closed else p0
+    raw = np.hypot(*np.diff(q, axis=0).T)
+
+    def advance(w):  # |p[i + w] - p[i]| for every start i (wrapping when closed)
+        i = np.arange(n if closed else n - w)
+        return np.hypot(*(p0[(i + w) % n] - p0[i]).T)
+
+    w = 1
+    while 4 * w <= m and np.median(advance(2 * w)) < 0.98 * 2 * np.median(advance(w)):
+        w *= 2
+    if w == 1:
+        return raw, w
+    i = np.arange(m)
+    lo, hi = i - w // 2, i + 1 + w // 2
+    if closed:
+        spread = np.hypot(*(p0[hi % n] - p0[lo % n]).T) / (hi - lo)
+        return uniform_filter1d(spread, w, mode="wrap"), w
+    lo, hi = np.clip(lo, 0, n - 1), np.clip(hi, 0, n - 1)
+    spread = np.hypot(*(p0[hi] - p0[lo]).T) / (hi - lo)
+    return uniform_filter1d(spread, w, mode="nearest"), w
 
 
 def quiet_fit(fit, s):
@@ -381,3 +433,147 @@ def _window_lp(d, goal, box, coef, cols, rhs, free):
     x = d.copy()
     x[free] = res.x[:m]
     return x
+
+
+_FOOT_WALK = 256  # segments a point's foot on the fit is sought along, each way from its own
+_PLACE_ROUNDS = 4  # ``on_fit``'s placements at most (the slides of points left off their discs halved)
+_FOOT_ROOM = 1.0  # the feet within this share of the radius (the slides checked exactly, ``on_fit``)
+
+
+def _feet(p0, ref, closed):
+    """Each point's nearest point on the polyline ``ref`` (n vertices, the fit of the points
+    in order), found by walking from its own vertex's segment along the polyline while the
+    projection falls beyond the segment: (arc-length position of the foot, unrolled for
+    a closed curve so that it lies near the point's own vertex; distance to it; cumulative
+    lengths of ``ref``'s vertices, a closed one's n + 1)."""
+    n = len(p0)
+    q = np.vstack([ref, ref[:1]]) if closed else ref
+    e = np.diff(q, axis=0)
+    m = len(e)
+    length = np.hypot(*e.T)
+    cum = np.r_[0.0, np.cumsum(length)]
+    seg = np.minimum(np.arange(n), m - 1)
+    off = np.zeros(n, dtype=np.int64)  # the walk's steps (unrolled: a closed curve's seam crossed)
+
+    def param(k):
+        j = (seg[k] + off[k]) % m if closed else seg[k] + off[k]
+        return j, ((p0[k] - q[j]) * e[j]).sum(axis=1) / np.maximum(length[j] ** 2, 1e-300)
+
+    for step in (-1, 1):
+        k = np.arange(n) if step < 0 else np.nonzero(off == 0)[0]  # forwards: those that did not walk back
+        for _ in range(_FOOT_WALK):
+            j, t = param(k)
+            more = (t < 0) if step < 0 else (t > 1)
+            if not closed:
+                more &= (j > 0) if step < 0 else (j < m - 1)
+            k = k[more]
+            if not len(k):
+                break
+            off[k] += step
+    j, t = param(np.arange(n))
+    t = np.clip(t, 0.0, 1.0) if closed else np.clip(t, np.where(j == 0, -np.inf, 0.0), np.where(j == m - 1, np.inf, 1.0))
+    foot = q[j] + t[:, None] * e[j]  # (an open polyline's end segments extended: the fit's ends shrink)
+    x = cum[j] + t * length[j]
+    if closed:  # unrolled across the seam
+        x += np.floor_divide(seg + off, m) * cum[-1]
+    return x, np.hypot(*(p0 - foot).T), cum
+
+
+def on_fit(p0, radius, ref, closed, movable=None, gap=SLIDE_GAPS[0]):
+    """The points placed on the polyline ``ref`` (a fit of them, its vertices in their
+    order) in order along it, each within ``radius`` of its own point, or None: each goes
+    to its foot on ``ref`` (``_feet``), slid along ``ref`` by as little as puts every point
+    at least ``gap`` x the mean chord of ``ref`` past the one before (the middle of the
+    latest and earliest such positions within what the foot's distance leaves of each
+    disc, an isotonic fit in O(n)); None where some foot lies beyond the disc, no order
+    fits within the discs, or a point is not ``movable``.  Points on a polyline in order
+    along it turn no other way than it does between them: the result has at most the
+    sign changes of ``ref`` (counted by the caller) and, where ``ref`` is simple and
+    smooth, crosses itself nowhere.  Not a method of the book: a start and a floor for the
+    steps whose sign projection needs no linear program, O(n) at any size."""
+    n = len(p0)
+    if movable is not None and not movable.all():
+        return None
+    inner = safe_tol(p0, radius)
+    x, dist, cum = _feet(p0, ref, closed)
+    room = _FOOT_ROOM * inner
+    if not (dist <= room).all():
+        return None
+    a = np.sqrt(room * room - dist * dist)
+    step = gap * (cum[-1] / (n if closed else n - 1))
+    for _ in range(_PLACE_ROUNDS):  # the slides of the points off their discs (where the fit bends) halved
+        y = _ordered(x, a, step, cum[-1], closed)
+        if y is None:
+            return None
+        q = _along(ref, cum, y, closed)
+        off = np.hypot(*(q - p0).T) > inner
+        if not off.any():
+            return q
+        a[off] *= 0.0 if _ == _PLACE_ROUNDS - 2 else 0.5  # the last round: at their feet
+    return None
+
+
+def _ordered(x, a, step, total, closed):
+    """Positions y along a polyline (of length ``total``) within ``a`` of the feet ``x``,
+    each at least ``step`` past the one before (a closed curve's last also before the
+    first's next lap): the middle of the earliest and latest such positions (the
+    isotonic fit of x less the steps, bounded: O(n)); None where there are none."""
+    n = len(x)
+    z = x - step * np.arange(n)  # non-decreasing z <=> each advance >= step
+    lo, hi = z - a, z + a
+    if closed:  # five laps (z of the next lap is z + total - n step), the middle one taken: a lap of
+        shift = total - n * step  # history and future on either side of it and of the next, so that the
+        lo = (lo + shift * np.arange(-2, 3)[:, None]).ravel()  # seam's advance is read off the next lap
+        hi = (hi + shift * np.arange(-2, 3)[:, None]).ravel()
+    low = np.maximum.accumulate(lo)
+    high = np.minimum.accumulate(hi[::-1])[::-1]
+    if not (low <= high).all():
+        return None
+    y = 0.5 * (low + high)
+    if closed:
+        if not y[3 * n] - y[3 * n - 1] >= -1e-9 * step:  # the seam's advance, from the next lap
+            return None
+        y = y[2 * n:3 * n]
+    return y + step * np.arange(n)
+
+
+def _along(ref, cum, y, closed):
+    """Points at arc-length positions ``y`` along the polyline ``ref`` (closed: wrapped; open:
+    its end chords extended)."""
+    q = np.vstack([ref, ref[:1]]) if closed else ref
+    total = cum[-1]
+    y = np.mod(y, total) if closed else y  # (open: beyond the ends along the end chords)
+    j = np.clip(np.searchsorted(cum, y, side="right") - 1, 0, len(q) - 2)
+    t = (y - cum[j]) / np.maximum(cum[j + 1] - cum[j], 1e-300)
+    return q[j] + t[:, None] * (q[j + 1] - q[j])
+
+
+def placed_on_fit(fit, p0, radius, s, closed, movable=None, gap=SLIDE_GAPS[0]):
+    """(points, fit): ``on_fit`` on the fit ``fit(s)`` of ``smoothing_floor``, the points
+    whose feet on it lie beyond their discs weighted up and the fit taken again, ``_HOLD_ROUNDS`` at most, as
+    ``held`` does with the fit's own points (by the square of the excess), but spread over
+    the fit's reach (``fit.reach(s)`` points, the largest pull there, tapered by a moving
+    mean of its log) and not scaled back: a few points off a fit of thousands barely move it
+    (an open end's bias spans its reach), and a step in the weights kinks the fit; the
+    weighted fits keep the unweighted one's smoothness (``penalised``).  (None, None)
+    where it does not get there."""
+    if movable is not None and not movable.all():
+        return None, None
+    room = _FOOT_ROOM * safe_tol(p0, radius)
+    w = None
+    for _ in range(_HOLD_ROUNDS):
+        ref = quiet_fit(fit if w is None else (lambda v: fit(v, w)), s)
+        if ref is None:
+            return None, None
+        excess = _feet(p0, ref, closed)[1] / room
+        if excess.max() <= 1.0:
+            q = on_fit(p0, radius, ref, closed, movable, gap)
+            return (q, ref) if q is not None else (None, None)
+        pull = np.where(excess > 1.0, excess * excess, 1.0)
+        reach = int(min(np.ceil(getattr(fit, "reach", lambda s: 0.0)(s)), len(p0)))
+        if reach > 0:  # over the fit's reach, tapered: its bias there, not one point, is what the weights
+            mode = "wrap" if closed else "nearest"  # lower, and a step in them would kink the fit
+            pull = np.exp(uniform_filter1d(maximum_filter1d(np.log(pull), 2 * reach + 1, mode=mode), 2 * reach + 1,
+                                           mode=mode))
+        w = (np.ones(len(p0)) if w is None else w) * pull
+    return None, None
