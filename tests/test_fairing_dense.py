@@ -63,13 +63,15 @@ def test_dense_flower_within_tol_of_its_truth_keeps_only_its_inflections():
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
-def test_dense_open_half_ellipse_within_tol_of_its_truth_comes_out_convex():
-    """The open half ellipse 100 x 30 of 5000 points (noise 0.01 in both coordinates, 2.5 x
-    below the spacing, cut at 0.95 tol), free ends: convex, as its truth is (before 394
-    sign changes: above 2000 points the sign projection's linear programs failed where
-    the fits, parametrised by noisy chords, left the discs; the points are now put on a
-    fit held to the discs, in order along it), every move within the radius, no crossing."""
-    q, p = half_ellipse(5000, 0.01, cut=0.95 * 0.03)
+@pytest.mark.parametrize("n", [5000, 20000])
+def test_dense_open_half_ellipse_within_tol_of_its_truth_comes_out_convex(n):
+    """The open half ellipse 100 x 30 of 5000 / 20,000 points (noise 0.01 in both
+    coordinates, 2.5 / 0.6 x the spacing, cut at 0.95 tol), free ends: convex, as its truth
+    is (before 394 / 1916 sign changes, and 619 crossing chords at 20,000: above 2000
+    points the sign projection's linear programs failed where the fits, parametrised by
+    noisy chords, left the discs; the points are now put on a fit held to the discs, in
+    order along it), every move within the radius, no crossing."""
+    q, p = half_ellipse(n, 0.01, cut=0.95 * 0.03)
     res = fair_points(q, 0.03)
     assert count_inflections(p) == 0
     assert res.inflections_after == 0, res.inflections_after

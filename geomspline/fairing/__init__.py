@@ -62,6 +62,7 @@ _FLOOR_TV_OPEN = 4.0  # ... on an open curve, whose dense ends the floor flatten
 _TURN_TV = 10.0  # the run from the input is kept at one or two more inflections if this x its TV is smaller
 _STEPS_TV = 2.0  # ... and the steps' result stands at a given tangent against a fit with this x its TV (10: 88.5 %,
 # 3: 89.5 %, 2: 89.7 % of 3 draws of the tangent census below splprep's error; 2 lost one draw, ag36 lower seed 2)
+_PROGRAM_POINTS = 20000  # the sign projection's linear programs up to this many points (above: the placements only)
 _REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
 
 
@@ -112,6 +113,8 @@ def _default_schedule(problem, p, sigma, limit, progress):
                 if got is not None and (spare is None or sign_changes(got, closed) < sign_changes(spare[1], closed)):
                     spare = (q, got)  # a few more (the weights' wiggles): kept if the programs fail
             if placed:
+                continue
+            if n > _PROGRAM_POINTS:  # the projection's programs: 84 s on a half ellipse of 100,000 points
                 continue
             q = _projected(p0, radius, ref, closed, movable, SLIDE_GAPS[:1])
             if q is not None:  # taken; the next less smooth fit too if it has fewer sign changes still (the

@@ -436,6 +436,8 @@ def _window_lp(d, goal, box, coef, cols, rhs, free):
 
 
 _FOOT_WALK = 256  # segments a point's foot on the fit is sought along, each way from its own
+_FOOT_PULL = 1.25  # ``placed_on_fit``'s pull: the excess^4 up to this excess, then excess^2 x this^2 (a large
+# pull at once, an open end's, made the fit wiggle; excess^2 alone took over 12 rounds to converge at 100,000 points)
 _PLACE_ROUNDS = 4  # ``on_fit``'s placements at most (the slides of points left off their discs halved)
 _FOOT_ROOM = 1.0  # the feet within this share of the radius (the slides checked exactly, ``on_fit``)
 
@@ -551,7 +553,7 @@ def _along(ref, cum, y, closed):
 def placed_on_fit(fit, p0, radius, s, closed, movable=None, gap=SLIDE_GAPS[0]):
     """(points, fit): ``on_fit`` on the fit ``fit(s)`` of ``smoothing_floor``, the points
     whose feet on it lie beyond their discs weighted up and the fit taken again, ``_HOLD_ROUNDS`` at most, as
-    ``held`` does with the fit's own points (by the square of the excess), but spread over
+    ``held`` does with the fit's own points (by the excess^4 up to ``_FOOT_PULL``), but spread over
     the fit's reach (``fit.reach(s)`` points, the largest pull there, tapered by a moving
     mean of its log) and not scaled back: a few points off a fit of thousands barely move it
     (an open end's bias spans its reach), and a step in the weights kinks the fit; the
@@ -569,7 +571,7 @@ def placed_on_fit(fit, p0, radius, s, closed, movable=None, gap=SLIDE_GAPS[0]):
         if excess.max() <= 1.0:
             q = on_fit(p0, radius, ref, closed, movable, gap)
             return (q, ref) if q is not None else (None, None)
-        pull = np.where(excess > 1.0, excess * excess, 1.0)
+        pull = np.where(excess > 1.0, excess * excess * np.minimum(excess, _FOOT_PULL) ** 2, 1.0)
         reach = int(min(np.ceil(getattr(fit, "reach", lambda s: 0.0)(s)), len(p0)))
         if reach > 0:  # over the fit's reach, tapered: its bias there, not one point, is what the weights
             mode = "wrap" if closed else "nearest"  # lower, and a step in them would kink the fit
