@@ -103,17 +103,17 @@ def _default_schedule(problem, p, sigma, limit, progress):
             changes = sign_changes(ref_signs, closed)
             if changes >= sign_changes(signs if projected is None else target, closed):
                 break  # the less smooth fits have no fewer (than Step 1, or than the fit taken)
-            placed = False
+            best = None
             for f in (fit, even) if n > FLOOR_POINTS else ():  # the points put on a fit in order, held to the
                 q = None if f is None else placed_on_fit(f, p0, radius, factor * n * sigma * sigma, closed, movable)[0]
                 got = None if q is None or len(crossing_chords(q, closed)) else turn_signs(q, closed)  # discs: O(n)
-                if got is not None and sign_changes(got, closed) <= changes:  # the fit's signs: as the projection's
-                    projected, target, placed = q, got, True
-                    break
-                if got is not None and (spare is None or sign_changes(got, closed) < sign_changes(spare[1], closed)):
-                    spare = (q, got)  # a few more (the weights' wiggles): kept if the programs fail
-            if placed:
+                if got is not None and (best is None or sign_changes(got, closed) < sign_changes(best[1], closed)):
+                    best = (q, got)  # the fewer of the two fits' (the half ellipse of 100,000 points: 8 / 0)
+            if best is not None and sign_changes(best[1], closed) <= changes:  # the fit's signs: as the projection's
+                projected, target = best
                 continue
+            if best is not None and (spare is None or sign_changes(best[1], closed) < sign_changes(spare[1], closed)):
+                spare = best  # a few more (the weights' wiggles): kept if the programs fail
             if n > _PROGRAM_POINTS:  # the projection's programs: 84 s on a half ellipse of 100,000 points
                 continue
             q = _projected(p0, radius, ref, closed, movable, SLIDE_GAPS[:1])
