@@ -210,8 +210,8 @@ def run():
                                       + f"{r['seconds']:.1f} s)" for r in runs)))
     runs = _open_rows()
     cut = [r for r in runs if r["cut"]]
-    rows.append(dict(workload="dense noisy open half ellipse 100 x 30, 2000-100,000 points, noise 0.01 cut at 0.95 tol, "
-                     "tol 0.03, free ends: share left with no more inflections than the clean curve (0)",
+    rows.append(dict(workload="dense noisy open half ellipse 100 x 30, 2000-100,000 points, noise 0.01 cut at 0.95 "
+                     "tol, tol 0.03, free ends: share left with no more inflections than the clean curve (0)",
                      ours_s=sum(r["seconds"] for r in runs), baseline_s=None,
                      ratio=float(np.mean([r["after"] <= r["clean"] for r in cut])), target=">= 1x",
                      largest_move_over_radius=round(max(r["move"] for r in runs), 3),

@@ -408,7 +408,18 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     sign changes instead of its 10).  The turns asked for are at least a quarter of the
     fit's, else 3 %, else 3 % of its mean over 9 points, else 0.3 %: a convex answer may
     exist only with turns near 0 where the discs bind (the noisy ellipse at tol = 2 x
-    noise, seed 9, kept 2 inflections).  At the end the floor, or that
+    noise, seed 9, kept 2 inflections).  Above 2000 points each fit is first tried
+    without programs (``placed_on_fit``, O(n)): the points go to their feet on the fit's
+    polyline, slid along it into order (each at least 0.1 x its mean chord past the one
+    before, within what the foot's distance leaves of its disc), the fit pulled towards
+    the points whose feet lie beyond their discs by weights spread over its reach; points
+    on a polyline in order turn as it does, so they take the fit's signs.  It is tried on
+    the fit by the points' chord lengths and on one by chord lengths evened out where the
+    spacing is below the noise (noisy chords weight its second differences at random: a
+    half ellipse of 20,000 points with noise 1.5 x its spacing kept 1916 sign changes of
+    its 0 in 51 s, 100,000 points 7219 in 84 s; now 0 in 0.8 s and 7.6 s), the fewer
+    sign changes kept; the programs only where neither holds the fit's signs, and only up
+    to 20,000 points.  At the end the floor, or that
     projection, replaces the steps' result when it has fewer inflections, or as many and
     less than half its curvature TV (the noisy ellipse at tol = 2 x noise: TV 5-14
     instead of 18-33 on 4 of 10 seeds; a cosine-spaced airfoil section: TV(k) 0.45-2.1 x

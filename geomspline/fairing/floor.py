@@ -1,6 +1,8 @@
 """The floor under the default schedule (not a method of the book): a smoothing fit held
 to the points' discs (scipy's ``splprep``, or a banded penalised fit on many points),
-and the projection of points onto a fit's turn signs by linear programs.
+and the projection of points onto a fit's turn signs: by linear programs
+(``sign_projection``), or, in O(n) at any size, by putting the points on the fit in order
+along it (``placed_on_fit``).
 """
 
 import warnings
@@ -18,8 +20,8 @@ from .model import END_SHARE, HALF_BAND
 from .plain import point_sides
 from .results import curvature_tv, discrete_curvature
 
-__all__ = ["FLOOR_POINTS", "SLIDE_GAPS", "penalised", "quiet_fit", "sign_projection", "held", "smoothest_within",
-           "smoothing", "smoothing_floor", "unspiked"]
+__all__ = ["FLOOR_POINTS", "SLIDE_GAPS", "on_fit", "penalised", "placed_on_fit", "quiet_fit", "sign_projection", "held",
+           "smoothest_within", "smoothing", "smoothing_floor", "unspiked"]
 
 
 FLOOR_POINTS = 2000  # splprep's candidate up to this many points (its knot search grows ~n^2: 0.5 s at 5000)
@@ -473,7 +475,10 @@ def _feet(p0, ref, closed):
                 break
             off[k] += step
     j, t = param(np.arange(n))
-    t = np.clip(t, 0.0, 1.0) if closed else np.clip(t, np.where(j == 0, -np.inf, 0.0), np.where(j == m - 1, np.inf, 1.0))
+    if closed:
+        t = np.clip(t, 0.0, 1.0)
+    else:
+        t = np.clip(t, np.where(j == 0, -np.inf, 0.0), np.where(j == m - 1, np.inf, 1.0))
     foot = q[j] + t[:, None] * e[j]  # (an open polyline's end segments extended: the fit's ends shrink)
     x = cum[j] + t * length[j]
     if closed:  # unrolled across the seam
