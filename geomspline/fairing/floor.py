@@ -568,11 +568,13 @@ def placed_on_fit(fit, p0, radius, s, closed, movable=None, gap=SLIDE_GAPS[0]):
         return None, None
     room = _FOOT_ROOM * safe_tol(p0, radius)
     w = None
-    for _ in range(_HOLD_ROUNDS):
+    for rounds in range(_HOLD_ROUNDS):
         ref = quiet_fit(fit if w is None else (lambda v: fit(v, w)), s)
         if ref is None:
             return None, None
         excess = _feet(p0, ref, closed)[1] / room
+        if rounds and excess.max() > _FOOT_PULL:  # weighted once, still far out: points no smooth fit reaches (the
+            return None, None  # uncut half ellipse of 100,000 points: 1.55 x their discs, 12 rounds in vain)
         if excess.max() <= 1.0:
             q = on_fit(p0, radius, ref, closed, movable, gap)
             return (q, ref) if q is not None else (None, None)
