@@ -1,4 +1,5 @@
-"""Fairing with pinned ends (``fixed``) on dense, cosine-spaced sections (issue 28)."""
+"""Fairing with pinned ends (``fixed``), and with free dense ends, on dense, cosine-spaced
+sections (issue 28)."""
 
 import warnings
 
@@ -7,6 +8,7 @@ import numpy as np
 from benchmarks.bench_fairing import tv_ratio
 from geomspline.fairing import discrete_curvature, fair_points
 from geomspline.fairing.floor import smoothing, smoothing_floor
+from geomspline.fairing.model import DENSE_END_FIDELITY, Problem
 
 
 def naca0012_upper(m):
@@ -53,3 +55,46 @@ def test_pinned_ends_of_a_cosine_spaced_section_come_out_fair():
         assert res.max_displacement <= res.radius <= 3e-3
         ratios.append(tv_ratio(discrete_curvature(res.points), k_true, False))
     assert np.median(ratios) <= 1.15, ratios
+
+
+def test_a_dense_free_end_is_held_near_its_data_and_keeps_its_nose():
+    """Free ends, noise 1e-3 of the chord, tol 3 x noise, seeds 0-9: the end point at the
+    dense leading edge (first chord ~1e-3, the median 0.03) moves by at most half the noise
+    (median), and the curvature over the first three points stays within 0.25 of the clean
+    section's there (median relative error).  Before its fidelity was weighted the end point
+    moved 0.87 noise deviations (median; 1.35 on the clean points with the noise given) to
+    straighten the curvature's rise to the nose, the error 0.34."""
+    p = naca0012_upper(60)
+    k_true = discrete_curvature(p)
+    moves, errors = [], []
+    for seed in range(10):
+        q = noisy(p, 1e-3, seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a stop before convergence is not what is tested
+            res = fair_points(q, 3e-3)
+        assert res.max_displacement <= res.radius <= 3e-3
+        moves.append(res.displacement[0])
+        k = discrete_curvature(res.points)
+        errors.append(np.abs(k[:3] - k_true[:3]).mean() / np.abs(k_true[:3]).mean())
+    assert np.median(moves) <= 0.5e-3, moves
+    assert np.median(errors) <= 0.25, errors
+
+
+def test_only_a_dense_free_end_weighs_its_fidelity():
+    """``Problem.fidelity``: the end points of the cosine-spaced section (end chords 0.26 and
+    0.04 x the median) weigh ``DENSE_END_FIDELITY``, every other point 1; an end whose chord
+    is near the median, a pinned end, an end with a given tangent and a closed curve weigh 1."""
+    q = naca0012_upper(60)
+    n, movable = len(q), np.ones(len(q), dtype=bool)
+    w = Problem(q, 3e-3, False, 1.0, (None, None), movable).fidelity
+    assert w[0] == w[-1] == DENSE_END_FIDELITY and (w[1:-1] == 1).all()
+    w = Problem(q[8:], 3e-3, False, 1.0, (None, None), movable[8:]).fidelity  # first chord 0.63 x the median
+    assert w[-1] == DENSE_END_FIDELITY and (w[:-1] == 1).all()
+    pinned = movable.copy()
+    pinned[[0, -1]] = False
+    assert (Problem(q, 3e-3, False, 1.0, (None, None), pinned).fidelity == 1).all()
+    w = Problem(q, 3e-3, False, 1.0, ((1.0, 0.0), None), movable).fidelity
+    assert w[0] == 1 and w[-1] == DENSE_END_FIDELITY
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False) ** 2 / (2 * np.pi)  # dense near t = 0
+    ring = np.c_[np.cos(t), np.sin(t)]
+    assert (Problem(ring, 3e-3, True, 1.0, (None, None), movable).fidelity == 1).all()

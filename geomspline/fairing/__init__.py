@@ -211,11 +211,17 @@ def _projected(p0, radius, ref, closed, movable, gaps):
 
 def _tv_of(p, problem):
     """The curvature TV by which the floor and the steps are compared, at the tangents of
-    ``problem`` (its end tangents, if given): on an open curve, less the net rise over the
-    first and last ``END_SHARE`` of the points at a free end.  There the floor flattens a
-    dense leading edge most, and a monotone rise to a peak is what a correct nose has; what
-    is left counts the spikes and kinks (a fixed end's rise is the kink its noisy fixed
-    point forces, and counts in full)."""
+    ``problem`` (its end tangents, if given): on an open curve, less the rise over the
+    first and last ``END_SHARE`` of the points at a free end, from the curvature where that
+    share ends to its largest excursion from it there.  There the floor flattens a dense
+    leading edge most, and a rise to a peak is what a correct nose has; what is left counts
+    the spikes and kinks (a fixed end's rise is the kink its noisy fixed point forces, and
+    counts in full).  The rise is taken to the peak, not to the end point: the figure's
+    end curvature (the circle through the last three points) falls short of a steep rise's
+    last value (0.64 x the true one at the clean census surfaces' leading edges, median),
+    and the dip counted twice made the flat floor win against a steeper nose (e387 lower
+    of tests/data/airfoils, seed 4, once its dense end was held: 0.59 x splprep's error
+    against the floor's 1.00 x)."""
     closed, movable = problem.closed, problem.movable
     k = discrete_curvature(p, problem.tangents(p), closed=closed)
     tv = curvature_tv(k, closed)
@@ -223,7 +229,7 @@ def _tv_of(p, problem):
         return tv
     end = max(1, int(END_SHARE * len(k)))
     free = [movable[i] and problem.ends[j] is None for j, i in ((0, 0), (1, -1))]
-    return tv - free[0] * abs(k[end] - k[0]) - free[1] * abs(k[-1] - k[-1 - end])
+    return tv - free[0] * np.abs(k[:end] - k[end]).max() - free[1] * np.abs(k[-end:] - k[-1 - end]).max()
 
 
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
@@ -326,10 +332,14 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     phi(k)_ss the second divided difference of phi(k) over arc length, h_j its share of
     arc length, Q the input points and h their mean spacing: every point carries the
     same noise, so each counts once however unevenly
-    they are spaced.  phi is k where |k| << k0 and k0 (pi / 2 - k0 / k), a multiple of
-    the radius of curvature, where |k| >> k0: a rounded tip whose radius grows with the
-    square of arc length (an ellipse's vertex, a leading edge) costs little, while
-    wiggles on flat parts pay as k_ss.  Where an open end's tangent is given, the turn
+    they are spaced, save the end point of a free open end whose end chord is below half the
+    median chord (a dense leading edge), which counts 16 x: moved alone it straightened the
+    curvature's rise to the nose (``model.Problem.fidelity``; airfoil census, free ends:
+    77 -> 79 % below splprep's error, median ratio 0.92 -> 0.89x).  phi is k where
+    |k| << k0 and k0 (pi / 2 - k0 / k), a multiple of the radius of curvature, where
+    |k| >> k0: a rounded tip whose radius grows with the square of arc length (an
+    ellipse's vertex, a leading edge) costs little, while wiggles on flat parts pay as
+    k_ss.  Where an open end's tangent is given, the turn
     from it to the end chord over half that chord (2 alpha / l, the end curvature of
     (6.2.2)) joins the turning points, so that the fair state meets the tangent without a
     spike; there the floor offers no start (its ends ignore the tangent), the floor and the
@@ -428,10 +438,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     curvature error on the benchmark family up to 3.6x.  On an open curve the margin is
     a quarter: the floor flattens a dense end's peak (a leading edge) most, and at half
     it was kept on the airfoil census (issue 28) where the steps' curvature error was lower.
-    For the same reason an open curve's TV is compared less its net rise over the first
-    and last 10 % of the points at a free end (``_tv_of``): a monotone rise to a nose is
-    no spike, and counted it made the flat floor win (airfoil census: free / tangent ends
-    68 / 67 % -> 73 / 71 % below splprep's error).
+    For the same reason an open curve's TV is compared less its rise over the first
+    and last 10 % of the points at a free end, to its peak there (``_tv_of``): a rise to a
+    nose is no spike, and counted it made the flat floor win (airfoil census: free / tangent
+    ends 68 / 67 % -> 73 / 71 % below splprep's error).
 
     Last, curvature spikes are repaired (``repair.despiked``; not a method of the book; up
     to 2000 points): the points around the largest curvature jumps move within their discs

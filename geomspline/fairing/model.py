@@ -18,6 +18,8 @@ __all__ = ["HALF_BAND", "Problem", "end_turns", "linear_model", "normal_equation
 HALF_BAND = 4  # half-width of the band of the normal equations (k_ss of moves: 5 points)
 END_SLOPE = 0.005  # phi's slope at least this near an open curve's ends (|k| >= 14 k0: a leading edge) ...
 END_SHARE = 0.1  # ... on this share of its turning points at either end
+DENSE_END = 0.5  # a free open end whose end chord is below this x the median chord is a dense end (a leading edge) ...
+DENSE_END_FIDELITY = 16.0  # ... whose end point's fidelity weighs this x the others' (``Problem.fidelity``)
 
 
 @dataclass(frozen=True)
@@ -41,6 +43,28 @@ class Problem:
     def tangents(self, p):
         """The plain optimal tangents (6.1.4) of points ``p``."""
         return energy_tangents(p, *self.ends, self.closed, self.lam, False)
+
+    @cached_property
+    def fidelity(self):
+        """The weight of each point's fidelity term, (n,): 1, and ``DENSE_END_FIDELITY`` at
+        the end point of each free (no tangent given, movable) end of an open curve whose
+        end chord is below ``DENSE_END`` x the median chord.  There a move d of the end
+        point along its normal turns the end chord by d / l, the steepest lever on any turn
+        of the curve, and the energy's end (the curvature free to vary linearly up to it)
+        straightens a rising nose by moving the end point alone: on the airfoil census of
+        issue 28 the free end point sat 1.57 noise deviations rms off the true curve (0.56
+        inside), 0.83 outward (median), and pinned ends had the lower curvature error on
+        72 % of the surfaces.  Weighted, it stays near its data as a pinned end does, yet
+        may still move off its noise."""
+        w = np.ones(len(self.p0))
+        if self.closed or len(self.p0) < 3:
+            return w
+        chords = np.hypot(*np.diff(self.p0, axis=0).T)
+        least = DENSE_END * np.median(chords)
+        for end, (tangent, chord) in zip((0, -1), zip(self.ends, chords[[0, -1]])):
+            if tangent is None and self.movable[end] and chord < least:
+                w[end] = DENSE_END_FIDELITY
+        return w
 
     @cached_property
     def end_tangents(self):
@@ -256,7 +280,7 @@ def normal_equations(jac, r0, n):
 
 
 def with_fidelity(hess, fidelity, scale):
-    """A copy of the band ``hess`` with the fidelity lambda h (a number) on its diagonal,
+    """A copy of the band ``hess`` with the fidelity lambda h (a number, or one per point) on its diagonal,
     plus 1e-12 x ``scale`` so that it factorises where the energy is flat."""
     a = hess.copy()
     a[HALF_BAND] += fidelity + 1e-12 * scale

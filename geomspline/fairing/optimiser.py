@@ -98,7 +98,7 @@ class _Linearised:
 
     def __init__(self, problem, p, t, side, about, weights):
         n, closed = len(p), problem.closed
-        self.closed, self.movable = closed, problem.movable
+        self.closed, self.movable, self.fidelity = closed, problem.movable, problem.fidelity
         self.normal = perp(t)
         self.k, self.dk, jac, r0, self.h, self.at, self.span = linear_model(p, self.normal, closed, about, weights,
                                                                                 problem.end_tangents)
@@ -118,8 +118,9 @@ class _Linearised:
         """Moves d minimising the linearised energy at lambda ``smooth``, with the
         one-sided penalty need * k >= floor on the ``signed`` rows, ``pinned`` moves at
         ``value``."""
-        a = with_fidelity(self.hess, smooth * self.h, self.scale)  # (copied again by the solve: it eliminates pins)
-        b = -self.grad - smooth * self.h * self.along
+        fidelity = smooth * self.h * self.fidelity
+        a = with_fidelity(self.hess, fidelity, self.scale)  # (copied again by the solve: it eliminates pins)
+        b = -self.grad - fidelity * self.along
         if signed.any():
             on = np.where(signed, self.rho, 0.0)
             self.dk.gram(a, on)
