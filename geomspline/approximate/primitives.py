@@ -171,14 +171,39 @@ def _fits(q, i, ends, tol, data, scatter=None):
 _BATCH = 8  # candidate ends tested at once
 
 
-def _longest(q, i, last, tol, data):
+def _probes(good, bad):
+    """The candidate ends of a bisection round between a good and a bad end
+    (np.linspace(good, bad, _BATCH + 2)'s steps, as ints)."""
+    width = (bad - good) / (_BATCH + 1)
+    return sorted({int(h * width + good) for h in range(1, _BATCH + 1)} - {good, bad})
+
+
+def _longest(q, i, last, tol, data, guess=None):
     """Largest e <= last with q[i..e] within tol of one primitive: galloping, then
-    bisection, each round on a batch of candidate ends."""
+    bisection, each round on a batch of candidate ends.  ``guess``: a likely run
+    length (the run before's): the first batch also tests the bisection's first round
+    between the galloping ends round i + guess, which is then not asked again (every
+    end's answer is its own, so the search goes as without)."""
     good, bad, step, batch = min(i + 1, last), None, 2, _BATCH
     scatter = _Scatter(q, i)
+    known = {}  # end -> whether its run fits
+
+    def tested(ends, ahead=()):
+        todo = sorted(e for e in set(ends).union(ahead) if e not in known)
+        if todo:
+            known.update(zip(todo, _fits(q, i, np.array(todo), tol, data, scatter).tolist()))
+        return np.array([known[e] for e in ends])
+
     while bad is None and good < last:  # (the ends as Python ints: lists this short are faster so)
         ends = sorted(e for e in {min(i + step * 2 ** b, last) for b in range(batch)} if e > good)
-        ok = _fits(q, i, np.array(ends), tol, data, scatter)
+        ahead = ()
+        if guess is not None and not known:  # the first round between the galloping ends round the guess
+            at = i + guess
+            lo = max([good] + [e for e in ends if e <= at])
+            hi = min([e for e in ends if e > at], default=None)
+            if hi is not None and hi - lo > 1:
+                ahead = _probes(lo, hi)
+        ok = tested(ends, ahead)
         if ok.all():  # further on, three doublings a batch (never far past the run's end)
             good, step, batch = ends[-1], step * 2 ** batch, 3
         else:
@@ -189,9 +214,8 @@ def _longest(q, i, last, tol, data):
     while bad is not None and bad - good > 1:
         if ask is None and sparse:
             ask = _data_answers(q, i, good, bad, tol, data, scatter)
-        width = (bad - good) / (_BATCH + 1)  # np.linspace(good, bad, _BATCH + 2)'s steps
-        ends = sorted({int(h * width + good) for h in range(1, _BATCH + 1)} - {good, bad})
-        ok = _fits(q, i, np.array(ends), tol, data, scatter) if ask is None else ask(ends)
+        ends = _probes(good, bad)
+        ok = tested(ends) if ask is None else ask(ends)
         first = int(np.argmin(ok)) if not ok.all() else len(ends)
         good = ends[first - 1] if first else good
         bad = ends[first] if first < len(ends) else bad
@@ -228,7 +252,7 @@ def free_runs(q, tol, data, limit=None, known=None):
     bounds, prims = ([0], []) if known is None else (list(known[0]), list(known[1]))
     while bounds[-1] < last:
         i = bounds[-1]
-        e = _longest(q, i, last, tol, data)
+        e = _longest(q, i, last, tol, data, guess=bounds[-1] - bounds[-2] if len(bounds) > 1 else None)
         prims.append(fit(q[i:e + 1], tol, data[i:e + 1]) or _line(q[i:e + 1]))
         bounds.append(e)
         if limit is not None and len(prims) > limit:
