@@ -140,10 +140,13 @@ def _fits(q, i, ends, tol, data, scatter=None):
     ok = (largest(np.abs(x, out=x)) <= tol) | (cnt <= 2)
     if ok.all():
         return ok
+    rest = np.flatnonzero(~ok)  # the runs no line fits: only their circles
+    if len(rest) < len(ok):
+        zx, zy, mean, M, off = zx[rest], zy[rest], mean[rest], M[rest], off[rest]
     x = np.abs(zx)
     np.maximum(x, np.abs(zy), out=x)
     s = np.maximum(largest(x), np.finfo(float).tiny)
-    T = np.zeros((len(ends), 4, 4))  # rows of y -> rows of (y - mean) / s
+    T = np.zeros((len(rest), 4, 4))  # rows of y -> rows of (y - mean) / s
     T[:, 0, 0] = 1 / s ** 2
     T[:, 0, 1:3] = -2 * mean / s[:, None] ** 2
     T[:, 0, 3] = (mean * mean).sum(axis=1) / s ** 2
@@ -165,10 +168,12 @@ def _fits(q, i, ends, tol, data, scatter=None):
         np.sqrt(ex, out=ex)
         ex -= col(np.sqrt(r2))
         circle_err = largest(np.abs(ex, out=ex)) * s
-    return ok | ((np.abs(A) >= 1e-12) & (r2 > 0) & (circle_err <= tol))
+    ok[rest] = (np.abs(A) >= 1e-12) & (r2 > 0) & (circle_err <= tol)
+    return ok
 
 
 _BATCH = 8  # candidate ends tested at once
+_NEAR = 16  # galloping ends this close: the bisection's first round between them tested with the galloping batch
 
 
 def _probes(good, bad):
@@ -188,22 +193,27 @@ def _longest(q, i, last, tol, data, guess=None):
     scatter = _Scatter(q, i)
     known = {}  # end -> whether its run fits
 
-    def tested(ends, ahead=()):
-        todo = sorted(e for e in set(ends).union(ahead) if e not in known)
-        if todo:
-            known.update(zip(todo, _fits(q, i, np.array(todo), tol, data, scatter).tolist()))
+    def tested(ends, ahead=(), cut=None):  # (ends past ``cut`` only when every one up to it fits)
+        for part in ([e for e in ends if e <= cut], ends) if cut is not None else (ends,):
+            todo = sorted(e for e in set(part).union(ahead) if e not in known)
+            if todo:
+                known.update(zip(todo, _fits(q, i, np.array(todo), tol, data, scatter).tolist()))
+            if not all(known[e] for e in part):  # (the first that does not decides)
+                return np.array([known.get(e, False) for e in ends])
         return np.array([known[e] for e in ends])
 
     while bad is None and good < last:  # (the ends as Python ints: lists this short are faster so)
         ends = sorted(e for e in {min(i + step * 2 ** b, last) for b in range(batch)} if e > good)
-        ahead = ()
+        ahead, cut = [], None
         if guess is not None and not known:  # the first round between the galloping ends round the guess
-            at = i + guess
-            lo = max([good] + [e for e in ends if e <= at])
-            hi = min([e for e in ends if e > at], default=None)
-            if hi is not None and hi - lo > 1:
-                ahead = _probes(lo, hi)
-        ok = tested(ends, ahead)
+            bounds = [good] + ends
+            at = next((h for h in range(1, len(bounds)) if bounds[h] > i + guess), None)
+            if at is not None:  # (and between the neighbouring ends where they are close)
+                for h in (at - 1, at, at + 1):
+                    if 0 < h < len(bounds) and (h == at or bounds[h] - bounds[h - 1] <= _NEAR):
+                        ahead += _probes(bounds[h - 1], bounds[h])
+                        cut = bounds[min(h + 1, len(bounds) - 1)]  # (one more: a run one end longer decided too)
+        ok = tested(ends, ahead, cut)
         if ok.all():  # further on, three doublings a batch (never far past the run's end)
             good, step, batch = ends[-1], step * 2 ** batch, 3
         else:
