@@ -581,6 +581,29 @@ def test_the_run_scatter_gives_the_rows_asked_when_it_grows():
         np.testing.assert_allclose(products, (rows[:, :, None] * rows[:, None, :]).reshape(w, 16), rtol=1e-15)
 
 
+def test_the_longest_run_is_found_whatever_its_guess_and_each_end_is_tested_on_its_own():
+    """``_longest``'s guess (the run before's length) only adds ends to its first batch:
+    the run found is the same with any guess or none, and ``_fits`` answers each end as
+    alone (its circles fitted only where no line fits), so the extra ends change nothing."""
+    from geomspline.approximate.primitives import _fits, _longest, fit
+    from geomspline.approximate.search import refine
+    rng = np.random.default_rng(5)
+    t = np.linspace(0, 2 * np.pi, 700)
+    for noise, tol in ((0.002, 0.004), (0.01, 0.006), (0.0, 0.003)):
+        p = np.c_[np.cos(t) * (1 + 0.2 * np.cos(3 * t)), np.sin(t)] + noise * rng.uniform(-1, 1, (len(t), 2))
+        q, _, data = refine(p, tol)
+        last = len(q) - 1
+        for i in range(0, last - 1, 37):
+            e = _longest(q, i, last, tol, data)
+            assert i < e <= last and fit(q[i:e + 1], tol, data[i:e + 1]) is not None
+            for guess in (1, 3, 9, 17, e - i, 2 * (e - i) + 5, 400):
+                assert _longest(q, i, last, tol, data, guess=guess) == e
+            ends = np.unique(rng.integers(i + 1, min(i + 300, last) + 1, 12))
+            alone = [bool(_fits(q, i, np.array([x]), tol, data)[0]) for x in ends]
+            assert _fits(q, i, ends, tol, data).tolist() == alone
+            assert alone == [fit(q[i:x + 1], tol, data[i:x + 1]) is not None for x in ends]  # (as the one fit)
+
+
 def test_the_chains_are_certified_on_the_data_polyline_its_refined_points_lie_on():
     from geomspline.approximate.certificate import point_at
     from geomspline.approximate.search import data_polyline, refine
