@@ -43,6 +43,7 @@ _ZOOM_GRID = np.linspace(-1.0, 1.0, _JUNCTIONS)  # a refined grid, in steps of t
 _FIRST_WINDOW = 32  # first columns of a reach read at once
 _ROBUST_WINDOW = 8  # the same for reaches at half the tolerance (mostly a few vertices)
 _OWN_WINDOW = 128  # the same for the chain's own reach (one state: columns are cheap, blocks are not)
+_FLOOR_EDGES = 8  # edge starts per candidate read by its certificate's floor (a bound: any number gives the same step)
 
 
 class NoChain(ValueError):
@@ -553,7 +554,7 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             robust = _robust(q, Jn, Tn, j1, stride, g0, j, last, tol_search, limits, pinned, track.cum)
             order = g0[np.lexsort((-robust, k[g0] != 0))][:64 - tried]
             tried += len(order)
-            order = order[deviation_floor(*measured(order)) <= tol]
+            order = order[deviation_floor(*measured(order), most=_FLOOR_EDGES) <= tol]
             for c0 in range(0, len(order), 8):
                 g = order[c0:c0 + 8]
                 dev = deviation(*measured(g))
@@ -588,12 +589,16 @@ def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits,
     width = sv.shape[1]
     below = (np.take(sv, row, axis=0) <= S[:, None]) & (np.arange(width)[None] < cover[row][:, None])
     j1 = j + np.maximum(below.sum(axis=1), 1)
-    fine = limits.segment_ok(k, S) & (S > 0) & (np.abs(k) * S < 2 * np.pi) & track.sign_ok(k, j, j1)
+    fine = (S > 0) & (np.abs(k) * S < 2 * np.pi) & track.sign_ok(k, j, j1)  # (false where k or S is NaN)
+    if limits.active:
+        fine &= limits.segment_ok(k, S)
     cum = track.cum
     stride = max(1, (int(j1.max()) - j) // _RANK_SAMPLES)  # the next reach is read on a sample
     rn, rl = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride, keep="line")
     progress = np.where(fine, cum[rn] - cum[j], -np.inf)
     as_line = np.where(fine, cum[rl] - cum[j], -np.inf)
+    if fresh.all():
+        return k, S, Jn, Tn, j1, as_line, np.full(K * g, stride), progress
     back = np.cumsum(fresh) - 1  # the computed junction of each grid point
     return (k[back], S[back], np.take(Jn, back, axis=0), np.take(Tn, back, axis=0), j1[back], as_line[back],
             np.full(K * g, stride), progress[back])
