@@ -169,7 +169,7 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
     while True:
         first = going is None
         jg = j if first else j[going]
-        raw = jg[:, None] + 1 + stride * np.arange(start, w)
+        raw = jg[:, None] + _offsets(start, w, stride)
         top = int(jg.max()) + 1 + stride * (w - 1)  # the largest raw column
         cols = np.minimum(raw, last) if top > last else raw
         lo, hi = _intervals(J if first else J[going], T if first else T[going], np.take(q[:, 0], cols),
@@ -217,20 +217,30 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
             blocks_hi.append(block_hi)
         more = (n == w - start) & (jg + stride * w < last)
         if first:
-            run_lo, run_hi = lo[:, -1].copy(), hi[:, -1].copy()
             going = np.flatnonzero(more)
+            if len(going):
+                run_lo, run_hi = lo[:, -1].copy(), hi[:, -1].copy()
         else:
             run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
             going = going[more]
         if len(going) == 0:
+            if keep == "line":  # (both columns at once)
+                both = _column(j, np.stack([count, line]), stride, last)
+                return both[0], both[1]
             r = _column(j, count, stride, last)
-            if keep == "line":
-                return r, _column(j, line, stride, last)
             if keep is None:
                 return r
             lo, hi = (np.hstack(b) if len(b) > 1 else b[0] for b in (blocks_lo, blocks_hi))
             return r, lo, hi
         start, w = w, 2 * w
+
+
+@functools.lru_cache(maxsize=256)
+def _offsets(start, w, stride):
+    """Offsets from a state's vertex of the columns start ... w - 1 read (read-only)."""
+    offsets = 1 + stride * np.arange(start, w)
+    offsets.flags.writeable = False
+    return offsets
 
 
 def _prefix(ok):
@@ -608,6 +618,10 @@ def _robust(q, Jn, Tn, j1, stride, idx, j, last, tol_search, limits, pinned, cum
     """The length from vertex j to the reach at half the tolerance of the junction states
     ``idx`` (read on their samples of stride ``stride``): a state's reach is its own,
     whichever states are asked with it."""
+    if stride[idx].min() == stride[idx].max():  # (mostly: one stride)
+        st = int(stride[idx[0]])
+        return cum[_reach(q, Jn[idx], Tn[idx], j1[idx], last, 0.5 * tol_search, limits, pinned, st,
+                          window=_ROBUST_WINDOW, keep=None)] - cum[j]
     out = np.empty(len(idx))
     for st in np.unique(stride[idx]):
         at = np.flatnonzero(stride[idx] == st)
