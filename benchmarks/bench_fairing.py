@@ -207,6 +207,18 @@ def noisy_flower(n, rel_tol, rng):
     return p + _disc_noise(rng, n, tol / 3), tol
 
 
+def open_flower(n, rel_tol, rng):
+    """``noisy_flower``'s curve as an open curve over t in [0, 2 pi), noise a third of the
+    tolerance: ((points, tol), (start tangent, end tangent) of the true curve)."""
+    t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    f = lambda t: (1.0 + 0.3 * np.cos(5 * t))[:, None] * np.c_[3 * np.cos(t), np.sin(t)]
+    p = f(t)
+    tol = rel_tol * np.ptp(p, axis=0).max()
+    h = 1e-6
+    ends = tuple((f(np.array([x + h])) - f(np.array([x - h])))[0] / (2 * h) for x in (t[0], t[-1]))
+    return (p + _disc_noise(rng, n, tol / 3), tol), ends
+
+
 def random_curve(rng):
     """A random smooth curve (a few Fourier terms, open or closed, 20-300 points) with noise
     uniform in a disc of radius up to tol: (points, tol, closed, rms noise / mean spacing)."""
@@ -314,6 +326,16 @@ def run(n=100_000, extra=5):
     start = time.perf_counter()
     res = fair_points(pts, tol, closed=True)  # the default call: Step 1 (removal), then the steps
     full = min(time.perf_counter() - start, best_of(lambda: fair_points(pts, tol, closed=True), 1))
+    # the same flower opened (t in [0, 2 pi) as an open curve), its true end tangents given: the second run
+    # from the input (Step 1 skipped) is made on the end windows only
+    opened, ends = open_flower(n, 1e-5, np.random.default_rng(0))
+    base_open = best_of(lambda: biarc_interpolate(opened[0]))
+    start = time.perf_counter()
+    res_t = fair_points(*opened, start_tangent=ends[0], end_tangent=ends[1])
+    tangent = time.perf_counter() - start
+    rows.append(dict(workload=f"fair_points default, true end tangents given, {n:.0e} points (the flower opened) vs "
+                     "biarc_interpolate", ours_s=tangent, baseline_s=base_open, ratio=tangent / base_open,
+                     target="<= 50x", steps=res_t.iterations, extrema=f"{res_t.extrema_before}->{res_t.extrema_after}"))
     rows += [
         dict(workload=f"fair_points default, {n:.0e} points vs biarc_interpolate", ours_s=full,
              baseline_s=base, ratio=full / base, target="<= 50x", steps=res.iterations,

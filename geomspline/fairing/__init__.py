@@ -63,6 +63,8 @@ _TURN_TV = 10.0  # the run from the input is kept at one or two more inflections
 _STEPS_TV = 2.0  # ... and the steps' result stands at a given tangent against a fit with this x its TV (10: 88.5 %,
 # 3: 89.5 %, 2: 89.7 % of 3 draws of the tangent census below splprep's error; 2 lost one draw, ag36 lower seed 2)
 _PROGRAM_POINTS = 20000  # the sign projection's linear programs up to this many points (above: the placements only)
+_TURN_WINDOW = 120  # above FLOOR_POINTS points the run from the input is made on this many points at a given end
+_TURN_HOLD = 4  # ... with this many of the first run's points next to the window held fixed
 _REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
 
 
@@ -192,13 +194,58 @@ def _with_tangent_turns(problem, p0, sigma, before, run):
     Step 1 sees only the polygon's turns: where the last chords are shorter than the noise
     it removes the inflection near an end that the given tangent needs, and the count it
     leaves is the limit no later step may exceed (sg6041 upper: end curvature 116 against
-    a true 12).  The limit ``before`` stays the input's, so the count never rises."""
+    a true 12).  The limit ``before`` stays the input's, so the count never rises.
+
+    Above ``FLOOR_POINTS`` points the second run is made only on ``_TURN_WINDOW`` points at
+    each given end (``_end_window``), the rest held at ``run``'s points: the run from the
+    whole input cost 2.4 x the first on a 1e5-point half ellipse, and where it differs is at
+    the ends."""
     closed = problem.closed
     def key(q):
         return (sign_changes(turn_signs(q, closed), closed) + _end_flips(q, problem), _tv_of(q, problem))
-    other = _default_schedule(problem, p0.copy(), sigma, before, None)
-    (a, tv_a), (b, tv_b) = key(run[0]), key(other[0])
-    return other if (b, tv_b) < (a, tv_a) or (a < b <= a + 2 and _TURN_TV * tv_b < tv_a) else run
+
+    def better(b, a):
+        (a, tv_a), (b, tv_b) = a, b
+        return (b, tv_b) < (a, tv_a) or (a < b <= a + 2 and _TURN_TV * tv_b < tv_a)
+
+    n = len(p0)
+    if n <= FLOOR_POINTS or n < 4 * _TURN_WINDOW:
+        other = _default_schedule(problem, p0.copy(), sigma, before, None)
+        return other if better(key(other[0]), key(run[0])) else run
+    p, best = run[0], key(run[0])
+    for end in (0, 1):
+        if problem.ends[end] is None:
+            continue
+        q = _end_window(problem, p0, p, sigma, end)
+        if q is None:
+            continue
+        k = key(q)
+        if better(k, best) and sign_changes(turn_signs(q, closed), closed) <= before and not len(crossing_chords(q, closed)):
+            p, best = q, k
+    if p is run[0]:
+        return run
+    return (p, sign_changes(turn_signs(p, closed), closed)) + tuple(run[2:])
+
+
+def _end_window(problem, p0, p, sigma, end):
+    """``p`` with its first (end 0) or last (end 1) ``_TURN_WINDOW`` points replaced by the
+    default schedule run on them from the input ``p0`` (Step 1 skipped), its given tangent
+    at that end and ``_TURN_HOLD`` of ``p``'s points next to the window held fixed, so the
+    window joins ``p`` with its turns; None if fixed points of ``problem`` lie in it."""
+    w, h = _TURN_WINDOW, _TURN_HOLD
+    part = slice(0, w + h) if end == 0 else slice(len(p0) - w - h, len(p0))
+    held = slice(w, w + h) if end == 0 else slice(0, h)
+    movable = problem.movable[part].copy()
+    q0 = p0[part].copy()
+    q0[held] = p[part][held]
+    movable[held] = False
+    ends = (problem.ends[0], None) if end == 0 else (None, problem.ends[1])
+    sub = Problem(q0, problem.radius, False, problem.lam, ends, movable)
+    limit = sign_changes(turn_signs(q0, False), False)
+    q = _default_schedule(sub, q0.copy(), sigma, limit, None)[0]
+    out = p.copy()
+    out[part] = q
+    return out
 
 
 def _projected(p0, radius, ref, closed, movable, gaps):
