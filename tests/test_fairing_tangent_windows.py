@@ -52,3 +52,25 @@ def test_given_tangents_change_only_the_end_windows_of_the_first_run(monkeypatch
     assert res.max_displacement <= res.radius
     assert res.inflections_after <= count_inflections(q)
     assert len(crossing_chords(res.points, False)) == 0
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("seed", [1, 3])
+def test_an_end_window_is_not_kept_for_fewer_inflections_at_far_more_curvature_variation(seed, monkeypatch):
+    """The cubic of the tests (-0.1 x^2 + 10 (x - 0.95)^3) at 3000 cosine-spaced points, noise
+    1e-5 along the normals, tol 3e-5: seeds 1 and 3 kept a window with 3 fewer inflections at
+    75 / 20 x the first run's curvature TV before a window was held to ``_STEPS_TV`` x it.
+    Never more inflections than the first run, never over ``_STEPS_TV`` x its TV."""
+    n = 3000
+    x = (1 - np.cos(np.linspace(0.0, np.pi, n))) / 2
+    p = np.c_[x, -0.1 * x**2 + 10 * (x - 0.95) ** 3]
+    slope = -0.2 * x + 30 * (x - 0.95) ** 2
+    normals = np.c_[-slope, np.ones_like(x)] / np.hypot(slope, 1.0)[:, None]
+    q = p + np.random.default_rng(seed).normal(scale=1e-5, size=n)[:, None] * normals
+    kw = dict(start_tangent=(1.0, slope[0]), end_tangent=(1.0, slope[-1]))
+    res = fair_points(q, 3e-5, **kw)
+    monkeypatch.setattr(fairing, "_with_tangent_turns", lambda problem, p0, sigma, before, run: run)
+    first = fair_points(q, 3e-5, **kw)
+    assert res.inflections_after <= first.inflections_after
+    assert res.curvature_tv_after <= fairing._STEPS_TV * first.curvature_tv_after
+    assert res.max_displacement <= res.radius and len(crossing_chords(res.points, False)) == 0

@@ -199,7 +199,9 @@ def _with_tangent_turns(problem, p0, sigma, before, run):
     Above ``FLOOR_POINTS`` points the second run is made only on ``_TURN_WINDOW`` points at
     each given end (``_end_window``), the rest held at ``run``'s points: the run from the
     whole input cost 2.4 x the first on a 1e5-point half ellipse, and where it differs is at
-    the ends."""
+    the ends.  A window is kept by the same rule, at no more than ``_STEPS_TV`` x ``run``'s
+    ``_tv_of`` (the tests' cubic at 3000 points kept windows with 3 fewer inflections at 20-75 x
+    it), with no more inflections than the input and no crossing."""
     closed = problem.closed
     def key(q):
         return (sign_changes(turn_signs(q, closed), closed) + _end_flips(q, problem), _tv_of(q, problem))
@@ -220,7 +222,8 @@ def _with_tangent_turns(problem, p0, sigma, before, run):
         if q is None:
             continue
         k = key(q)
-        if better(k, best) and sign_changes(turn_signs(q, closed), closed) <= before and not len(crossing_chords(q, closed)):
+        if (better(k, best) and k[1] <= _STEPS_TV * best[1] and sign_changes(turn_signs(q, closed), closed) <= before
+                and not len(crossing_chords(q, closed))):
             p, best = q, k
     if p is run[0]:
         return run
