@@ -398,7 +398,8 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     points (Step 1, blind to the tangent, removes the inflection near a dense end that the
     tangent needs) and the fewer inflections so counted are kept (``_with_tangent_turns``;
     airfoil census with true end tangents: 82 / 77 % -> 90 / 88 % below splprep's error /
-    within 1.15 x the true TV), and an end whose neighbour a step holds in
+    within 1.15 x the true TV; above 2000 points that second run is made on 120 points at
+    each given end, the rest held: 1e5 points 2.2-3.5 x -> 1.25-1.3 x the free ends' time), and an end whose neighbour a step holds in
     place is held too where moving alone would widen its curvature jump (``optimiser``).  phi is linearised about kb, the curvature of the
     settled points (see below) over 3 turning points, so that E is quadratic in k and a
     noise spike cannot make itself cheap; on the first and last 10 % of an open curve's
