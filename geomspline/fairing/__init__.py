@@ -219,8 +219,6 @@ def _with_tangent_turns(problem, p0, sigma, before, run):
         if problem.ends[end] is None:
             continue
         q = _end_window(problem, p0, p, sigma, end)
-        if q is None:
-            continue
         k = key(q)
         if (better(k, best) and k[1] <= _STEPS_TV * best[1] and sign_changes(turn_signs(q, closed), closed) <= before
                 and not len(crossing_chords(q, closed))):
@@ -234,7 +232,7 @@ def _end_window(problem, p0, p, sigma, end):
     """``p`` with its first (end 0) or last (end 1) ``_TURN_WINDOW`` points replaced by the
     default schedule run on them from the input ``p0`` (Step 1 skipped), its given tangent
     at that end and ``_TURN_HOLD`` of ``p``'s points next to the window held fixed, so the
-    window joins ``p`` with its turns; None if fixed points of ``problem`` lie in it."""
+    window joins ``p`` with its turns (fixed points of ``problem`` in it stay fixed)."""
     w, h = _TURN_WINDOW, _TURN_HOLD
     part = slice(0, w + h) if end == 0 else slice(len(p0) - w - h, len(p0))
     held = slice(w, w + h) if end == 0 else slice(0, h)
