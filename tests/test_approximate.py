@@ -739,3 +739,32 @@ def test_long_chain_cuts_every_peak_of_a_run_outside_tol():
         for run in (r for r in runs if out[r[0]]):
             assert np.isin(run, cut).any()
             assert np.isin(run[np.argmax(worst[run])], cut)  # (the run's largest, as before)
+
+
+def test_fit_skips_only_lines_that_cannot_fit():
+    # _no_line says so only where the fitted line is outside tol (then fit() goes straight
+    # to the circle: the same primitive as with the line tried), and it does say so on
+    # most arcs that sag well over tol
+    from geomspline.approximate import primitives
+    rng = np.random.default_rng(11)
+    said = 0
+    for _ in range(400):
+        n = int(rng.integers(3, 120))
+        sweep, r = rng.uniform(0.01, 2.5), rng.uniform(0.5, 50)
+        t = np.sort(rng.uniform(0, sweep, n))
+        x = np.c_[np.cos(t), np.sin(t)] * r + rng.normal(scale=rng.uniform(0, 0.05), size=(n, 2)) + rng.uniform(-1e3, 1e3, 2)
+        tol = rng.uniform(0.001, 0.5)
+        if primitives._no_line(x, tol):
+            said += 1
+            assert primitives._line(x).error > tol
+            got = primitives.fit(x, tol)
+            circle = primitives._circle(x)
+            want = circle if circle is not None and circle.error <= tol else None
+            assert (got is None) == (want is None)
+            if got is not None:
+                assert (got.k, got.error) == (want.k, want.error)
+                np.testing.assert_array_equal(got.c, want.c)
+    assert said > 100
+    # a straight run and three coincident points: never
+    assert not primitives._no_line(np.c_[np.arange(10.0), 2 * np.arange(10.0)], 1e-9)
+    assert not primitives._no_line(np.ones((3, 2)), 0.0)

@@ -4,6 +4,8 @@ and arcs; their count is the least any chain of lines and arcs can have, and the
 fits start the G1 fit of ``polish``.
 """
 
+import math
+
 import numpy as np
 
 from ..core.planar import norm, vertex_arc_lengths
@@ -69,6 +71,18 @@ def _circle(x):
     return Primitive((1.0 if turn > 0 else -1.0) / (r * s), centre, None, err)
 
 
+def _no_line(x, tol):
+    """Whether surely no line is within tol of every point of x: the triangle of its
+    first, middle and last points is wider than 2 tol (its least width, twice its area
+    over its longest side; a line within tol of its corners holds it in a strip 2 tol
+    wide), with a margin far above rounding.  (Most runs that arcs fit: their line
+    fits need not be made.)"""
+    (ax, ay), (bx, by), (cx, cy) = x[[0, len(x) // 2, -1]].tolist()
+    twice_area = abs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
+    side = max(math.hypot(bx - ax, by - ay), math.hypot(cx - ax, cy - ay), math.hypot(cx - bx, cy - by))
+    return twice_area > 2 * tol * (1 + 1e-6) * side
+
+
 def fit(x, tol, data=None):
     """The line through x if it is within tol, else the fitted circle if it is; else None.
     ``data``: mask of the points that are data (the others lie on chords between them):
@@ -77,9 +91,10 @@ def fit(x, tol, data=None):
         x = x[data]
     if len(x) <= 2:
         return _line(x)
-    line = _line(x)
-    if line.error <= tol:
-        return line
+    if not _no_line(x, tol):
+        line = _line(x)
+        if line.error <= tol:
+            return line
     circle = _circle(x)
     return circle if circle is not None and circle.error <= tol else None
 
