@@ -137,6 +137,13 @@ class _Model:
                 lo[:, 4] = np.log(limits.min_length) + _INSIDE
         return free, lo, hi
 
+    def lined(self, lines):
+        """The model with the segments ``lines`` (a mask) lines and the others arcs (the
+        same junctions: they are the runs' own)."""
+        out = copy.copy(self)
+        out.line = lines
+        return out
+
     def freed(self, z, s):
         """The model with line s an arc (of curvature 0 to start with)."""
         out = copy.copy(self)
@@ -286,7 +293,9 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
     if m > MAX_FIT_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
     limit = sign_limit(prims, closed, inflections)
-    rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=m // 2 + 1 if split else 0, changes=limit)
+    runs = _Model(q, bounds, prims, closed)  # (its junctions serve the fit with lines too)
+    rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=m // 2 + 1 if split else 0, changes=limit,
+                model=runs)
     if rows is None:
         return None
     k = np.array([r[2] for r in rows])
@@ -300,7 +309,8 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
             return None  # too many sign changes even with those arcs lines (the others keep their turn)
         try:
             straight = _fit(q, bounds, prims, closed, tol, limits, data, lines,
-                            start=tuple(np.array([r[h] for r in rows]) for h in range(4)), changes=limit)
+                            start=tuple(np.array([r[h] for r in rows]) for h in range(4)), changes=limit,
+                            model=runs.lined(lines))
         except Cornered:
             straight = None
         if straight is not None:
@@ -330,14 +340,15 @@ def _circle(q, prim, tol, limits):
     return [(a, t, k, L, 0, len(q) - 1, dev)] if dev <= tol else None
 
 
-def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=0, changes=None):
+def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=0, changes=None, model=None):
     """Rows of the certified chain with one segment per run (``start``: from that chain),
     or None.  ``splits``: when it does not certify, the segment with the largest
     residual is cut in two (the same arc, so the fit goes on from where it was) and
     the chain fitted again, at most this many times.  ``changes``: the curvature sign
-    changes a fit certified before it converges may have."""
+    changes a fit certified before it converges may have.  ``model``: the runs' ``_Model``
+    with these lines, when made already."""
     m = len(prims)
-    model = _Model(q, bounds, prims, closed, lines)
+    model = _Model(q, bounds, prims, closed, lines) if model is None else model
     # the fit uses up to _PER_RUN data points of each run (all its vertices when it has
     # fewer than two); the certificate uses every vertex
     def run_pick(b0, b1, everywhere=False):
