@@ -752,7 +752,8 @@ def test_fit_skips_only_lines_that_cannot_fit():
         n = int(rng.integers(3, 120))
         sweep, r = rng.uniform(0.01, 2.5), rng.uniform(0.5, 50)
         t = np.sort(rng.uniform(0, sweep, n))
-        x = np.c_[np.cos(t), np.sin(t)] * r + rng.normal(scale=rng.uniform(0, 0.05), size=(n, 2)) + rng.uniform(-1e3, 1e3, 2)
+        x = np.c_[np.cos(t), np.sin(t)] * r + rng.uniform(-1e3, 1e3, 2)
+        x += rng.normal(scale=rng.uniform(0, 0.05), size=(n, 2))
         tol = rng.uniform(0.001, 0.5)
         if primitives._no_line(x, tol):
             said += 1

@@ -293,9 +293,9 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
     if m > MAX_FIT_SEGMENTS or (closed and m < 3) or (closed and prims[-1].k == 0 and prims[-2].k == 0):
         return None
     limit = sign_limit(prims, closed, inflections)
-    runs = _Model(q, bounds, prims, closed)  # (its junctions serve the fit with lines too)
+    runs, picked = _Model(q, bounds, prims, closed), {}  # (its junctions and picks serve the fit with lines too)
     rows = _fit(q, bounds, prims, closed, tol, limits, data, None, splits=m // 2 + 1 if split else 0, changes=limit,
-                model=runs)
+                model=runs, picked=picked)
     if rows is None:
         return None
     k = np.array([r[2] for r in rows])
@@ -310,7 +310,7 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
         try:
             straight = _fit(q, bounds, prims, closed, tol, limits, data, lines,
                             start=tuple(np.array([r[h] for r in rows]) for h in range(4)), changes=limit,
-                            model=runs.lined(lines))
+                            model=runs.lined(lines), picked=picked)
         except Cornered:
             straight = None
         if straight is not None:
@@ -340,13 +340,15 @@ def _circle(q, prim, tol, limits):
     return [(a, t, k, L, 0, len(q) - 1, dev)] if dev <= tol else None
 
 
-def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=0, changes=None, model=None):
+def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=0, changes=None, model=None,
+         picked=None):
     """Rows of the certified chain with one segment per run (``start``: from that chain),
     or None.  ``splits``: when it does not certify, the segment with the largest
     residual is cut in two (the same arc, so the fit goes on from where it was) and
     the chain fitted again, at most this many times.  ``changes``: the curvature sign
     changes a fit certified before it converges may have.  ``model``: the runs' ``_Model``
-    with these lines, when made already."""
+    with these lines, when made already; ``picked``: a dict keeping the runs' picked
+    vertices for the next fit of the same runs."""
     m = len(prims)
     model = _Model(q, bounds, prims, closed, lines) if model is None else model
     # the fit uses up to _PER_RUN data points of each run (all its vertices when it has
@@ -358,10 +360,15 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
         count = min((8 if everywhere else 1) * _PER_RUN, len(idx))
         return idx[np.linspace(0, len(idx) - 1, count).astype(int)]
 
-    def picks(everywhere=False):
+    picked = {} if picked is None else picked
+
+    def picks(everywhere=False):  # (never changed in place: kept in ``picked``)
+        if everywhere in picked:
+            return picked[everywhere]
         pick = np.unique(np.concatenate([run_pick(b0, b1, everywhere) for b0, b1 in zip(bounds[:-1], bounds[1:])]
                                         + [[0, len(q) - 1]]))
-        return pick[:-1] if closed else pick  # a lap's end is its start: measured once, on the first segment
+        picked[everywhere] = pick[:-1] if closed else pick  # a lap's end is its start: measured once, on the 1st segment
+        return picked[everywhere]
 
     pick = picks()
     pts = q[pick]

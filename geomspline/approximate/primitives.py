@@ -36,6 +36,9 @@ class Primitive:
         return self.c + r / np.linalg.norm(r) / abs(self.k)
 
 
+_TINY = np.finfo(float).tiny
+
+
 def _line(x):
     m = x.mean(axis=0)
     z = x - m
@@ -50,8 +53,9 @@ def _circle(x):
     """Algebraic circle fit: the least singular vector of [|z|^2, z, 1] (z: x centred and
     scaled); None when it degenerates to a line."""
     m = x.mean(axis=0)
-    s = max(float(np.abs(x - m).max()), np.finfo(float).tiny)
-    z = (x - m) / s
+    z = x - m
+    s = max(float(np.abs(z).max()), _TINY)
+    z /= s
     design = np.empty((len(z), 4))  # rows [|z|^2, z, 1]
     zx, zy = z[:, 0], z[:, 1]
     np.add(zx * zx, zy * zy, out=design[:, 0])  # (a sum of two: the same as along the short axis)
@@ -87,7 +91,7 @@ def fit(x, tol, data=None):
     """The line through x if it is within tol, else the fitted circle if it is; else None.
     ``data``: mask of the points that are data (the others lie on chords between them):
     with two or more, only they are fitted."""
-    if data is not None and data.sum() >= 2:
+    if data is not None and not data.all() and data.sum() >= 2:
         x = x[data]
     if len(x) <= 2:
         return _line(x)
@@ -160,7 +164,7 @@ def _fits(q, i, ends, tol, data, scatter=None):
         zx, zy, mean, M, off = zx[rest], zy[rest], mean[rest], M[rest], off[rest]
     x = np.abs(zx)
     np.maximum(x, np.abs(zy), out=x)
-    s = np.maximum(largest(x), np.finfo(float).tiny)
+    s = np.maximum(largest(x), _TINY)
     T = np.zeros((len(rest), 4, 4))  # rows of y -> rows of (y - mean) / s
     T[:, 0, 0] = 1 / s ** 2
     T[:, 0, 1:3] = -2 * mean / s[:, None] ** 2
