@@ -218,8 +218,8 @@ def _longest(q, i, last, tol, data, guess=None):
             if todo:
                 known.update(zip(todo, _fits(q, i, np.array(todo), tol, data, scatter).tolist()))
             if not all(known[e] for e in part):  # (the first that does not decides)
-                return np.array([known.get(e, False) for e in ends])
-        return np.array([known[e] for e in ends])
+                return [known.get(e, False) for e in ends]
+        return [known[e] for e in ends]
 
     while bad is None and good < last:  # (the ends as Python ints: lists this short are faster so)
         ends = sorted(e for e in {min(i + step * 2 ** b, last) for b in range(batch)} if e > good)
@@ -233,10 +233,10 @@ def _longest(q, i, last, tol, data, guess=None):
                         ahead += _probes(bounds[h - 1], bounds[h])
                         cut = bounds[min(h + 1, len(bounds) - 1)]  # (one more: a run one end longer decided too)
         ok = tested(ends, ahead, cut)
-        if ok.all():  # further on, three doublings a batch (never far past the run's end)
+        if all(ok):  # further on, three doublings a batch (never far past the run's end)
             good, step, batch = ends[-1], step * 2 ** batch, 3
         else:
-            first = int(np.argmin(ok))
+            first = ok.index(False)
             bad = ends[first]
             good = ends[first - 1] if first else good
     ask, sparse = None, bad is not None and data[i:good + 1].sum() >= 2
@@ -245,7 +245,7 @@ def _longest(q, i, last, tol, data, guess=None):
             ask = _data_answers(q, i, good, bad, tol, data, scatter)
         ends = _probes(good, bad)
         ok = tested(ends) if ask is None else ask(ends)
-        first = int(np.argmin(ok)) if not ok.all() else len(ends)
+        first = ok.index(False) if not all(ok) else len(ends)
         good = ends[first - 1] if first else good
         bad = ends[first] if first < len(ends) else bad
     return good
@@ -268,7 +268,7 @@ def _data_answers(q, i, good, bad, tol, data, scatter):
     fits = dict(zip(inner.tolist(), _fits(q, i, inner, tol, data, scatter).tolist()))
     at = np.arange(good, bad + 1)
     owner = np.maximum.accumulate(np.where(data[good:bad + 1], at, good))  # the data point at or before (or good)
-    return lambda ends: np.array([fits.get(int(owner[e - good]), True) for e in ends])
+    return lambda ends: [fits.get(int(owner[e - good]), True) for e in ends]
 
 
 def free_runs(q, tol, data, limit=None, known=None):
