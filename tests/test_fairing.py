@@ -1080,16 +1080,19 @@ def test_cosine_spaced_section_is_fair(tol):
     """Issue 28, item 1: the open NACA 0012 upper surface, chord 100, 240 cosine-spaced
     points from the nose, noise uniform in +-tol/3 along the normals.  The steps alone
     left a staircase of near-zero turns and spikes (TV(k) 11-65 x the true curve's); the
-    result is convex with TV(k) within 2.5 x the true curve's (the book's 500 plain
-    iterations: 0.7-1.4 x)."""
+    result is convex with TV(k) within 1.5 x the true curve's on every draw and 1.15 x at
+    the median (the book's 500 plain iterations: 0.7-1.4 x; tol 0.3 seed 2 was 2.07 x while
+    the floor kept over spiky steps stood without the smoothest fit within the discs)."""
     from benchmarks.bench_fairing_guarantees import _tv, naca_upper
 
     p, normal, k_true = naca_upper()
+    ratios = []
     for seed in range(5):
         q = p + np.random.default_rng(seed).uniform(-tol / 3, tol / 3, len(p))[:, None] * normal
         res = fair_points(q, tol)
         assert res.max_displacement <= res.radius <= tol and count_inflections(res.points) == 0
-        assert _tv(discrete_curvature(res.points)[:-1]) <= 2.5 * _tv(k_true[:-1])
+        ratios.append(_tv(discrete_curvature(res.points)[:-1]) / _tv(k_true[:-1]))
+    assert max(ratios) <= 1.5 and np.median(ratios) <= 1.15, ratios
 
 
 def _line_then_arc(seed, length=60.0, r=10.0, h=0.5):

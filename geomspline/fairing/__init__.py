@@ -151,6 +151,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
                 else:  # the weighted steps did not converge: the uniformly weighted fair state stands
                     del history[settled:]
     p = uncross(p0, p, closed, limit)
+    steps = p
     count = sign_changes(turn_signs(p, closed), closed)
     key, margin = None, _FLOOR_TV if closed else _FLOOR_TV_OPEN
     for other in (floor, projected):
@@ -165,8 +166,10 @@ def _default_schedule(problem, p, sigma, limit, progress):
         spiky = given and o_key[0] < key[0] <= o_key[0] + 2 and _STEPS_TV * key[1] < o_key[1] / margin
         if o_key < key and not spiky:  # fewer inflections, or as many and a far smaller curvature TV
             p, count, key, method = other, o_count, (o_key[0], o_key[1] / margin), "splprep"
-    smoother = None if widest is None else unspiked(p0, p, radius, *widest, closed, movable, problem.tangents)
-    if smoother is not None:
+    rough = p if given else steps  # (no tangent given: the steps' spikes, also where the floor was kept over them)
+    smoother = None if widest is None else unspiked(p0, rough, radius, *widest, closed, movable, problem.tangents)
+    if smoother is not None and (p is rough or (sign_changes(turn_signs(smoother, closed), closed) <= count
+                                                and _tv_of(smoother, problem) < _tv_of(p, problem))):
         p, method = smoother, "splprep"
     converged = method == "steps" and 0 < history[-1].curvature_change <= CONVERGED  # (0: every point put back)
     p = despiked(p0, p, radius, closed, movable, converged, problem.end_tangents)
@@ -490,7 +493,11 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     For the same reason an open curve's TV is compared less its rise over the first
     and last 10 % of the points at a free end, to its peak there (``_tv_of``): a rise to a
     nose is no spike, and counted it made the flat floor win (airfoil census: free / tangent
-    ends 68 / 67 % -> 73 / 71 % below splprep's error).
+    ends 68 / 67 % -> 73 / 71 % below splprep's error).  Where the steps are over 8 x
+    the floor's TV (``floor.unspiked``), the smoothest fit within the discs takes their
+    place, and with no tangent given also the floor's where the floor was kept over them
+    and the fit is fairer by ``_tv_of`` with no more inflections (the cosine-spaced NACA
+    0012 upper surface at tol 0.3: TV(k) median 0.50 -> 0.38 x the true curve's).
 
     Last, curvature spikes are repaired (``repair.despiked``; not a method of the book; up
     to 2000 points): the points around the largest curvature jumps move within their discs
