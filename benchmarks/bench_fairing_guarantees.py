@@ -149,6 +149,19 @@ def _tv(k):
     return float(np.abs(np.diff(k)).sum())
 
 
+def _dense_row(runs, workload, unit):
+    """The row of ``_dense_rows`` / ``_open_rows``' runs: the share of the cut ones left with no
+    more inflections than the clean curve, with every run's counts, crossings and time."""
+    cut = [r for r in runs if r["cut"]]
+    return dict(workload=workload, ours_s=sum(r["seconds"] for r in runs), baseline_s=None,
+                ratio=float(np.mean([r["after"] <= r["clean"] for r in cut])), target=">= 1x",
+                largest_move_over_radius=round(max(r["move"] for r in runs), 3),
+                crossings_cut=sum(r["crossings"] for r in cut),
+                curves="; ".join(f"{r['curve']}: {r['before']}->{r['after']} (clean {r['clean']}, "
+                                 + (f"{r['crossings']} crossing chords, " if r["crossings"] else "")
+                                 + f"{r['seconds']:.1f} {unit})" for r in runs))
+
+
 def run():
     rows = []
     warnings.simplefilter("ignore", RuntimeWarning)
@@ -197,28 +210,11 @@ def run():
                          ours_s=time.perf_counter() - start, baseline_s=None, ratio=float(np.median(ours)),
                          target="<= 1.15x", tv=[round(v, 2) for v in ours], kept=kept,
                          tv_plain_500=[round(v, 2) for v in plain]))
-    runs = _dense_rows()
-    cut = [r for r in runs if r["cut"]]
-    rows.append(dict(workload="dense noisy closed curves, 500-20,000 points, noise 2e-3 cut at 0.95 tol, tol 3 x "
-                     "noise: share left with no more inflections than the clean curve",
-                     ours_s=sum(r["seconds"] for r in runs), baseline_s=None,
-                     ratio=float(np.mean([r["after"] <= r["clean"] for r in cut])), target=">= 1x",
-                     largest_move_over_radius=round(max(r["move"] for r in runs), 3),
-                     crossings_cut=sum(r["crossings"] for r in cut),
-                     curves="; ".join(f"{r['curve']}: {r['before']}->{r['after']} (clean {r['clean']}, "
-                                      + (f"{r['crossings']} crossing chords, " if r["crossings"] else "")
-                                      + f"{r['seconds']:.1f} s)" for r in runs)))
-    runs = _open_rows()
-    cut = [r for r in runs if r["cut"]]
-    rows.append(dict(workload="dense noisy open half ellipse 100 x 30, 2000-100,000 points, noise 0.01 cut at 0.95 "
-                     "tol, tol 0.03, free ends: share left with no more inflections than the clean curve (0)",
-                     ours_s=sum(r["seconds"] for r in runs), baseline_s=None,
-                     ratio=float(np.mean([r["after"] <= r["clean"] for r in cut])), target=">= 1x",
-                     largest_move_over_radius=round(max(r["move"] for r in runs), 3),
-                     crossings_cut=sum(r["crossings"] for r in cut),
-                     curves="; ".join(f"{r['curve']}: {r['before']}->{r['after']} ("
-                                      + (f"{r['crossings']} crossing chords, " if r["crossings"] else "")
-                                      + f"{r['seconds']:.1f} s CPU)" for r in runs)))
+    rows.append(_dense_row(_dense_rows(), "dense noisy closed curves, 500-20,000 points, noise 2e-3 cut at 0.95 tol, "
+                           "tol 3 x noise: share left with no more inflections than the clean curve", "s"))
+    rows.append(_dense_row(_open_rows(), "dense noisy open half ellipse 100 x 30, 2000-100,000 points, noise 0.01 cut "
+                           "at 0.95 tol, tol 0.03, free ends: share left with no more inflections than the clean curve "
+                           "(0)", "s CPU"))
     return rows
 
 

@@ -166,10 +166,10 @@ def _default_schedule(problem, p, sigma, limit, progress):
         spiky = given and o_key[0] < key[0] <= o_key[0] + 2 and _STEPS_TV * key[1] < o_key[1] / margin
         if o_key < key and not spiky:  # fewer inflections, or as many and a far smaller curvature TV
             p, count, key, method = other, o_count, (o_key[0], o_key[1] / margin), "splprep"
-    rough = p if given else steps  # (no tangent given: the steps' spikes, also where the floor was kept over them)
+    rough = p if given else steps  # (no tangent given: the steps' spikes, also where the floor, key, was kept over them)
     smoother = None if widest is None else unspiked(p0, rough, radius, *widest, closed, movable, problem.tangents)
     if smoother is not None and (p is rough or (sign_changes(turn_signs(smoother, closed), closed) <= count
-                                                and _tv_of(smoother, problem) < _tv_of(p, problem))):
+                                                and _tv_of(smoother, problem) < key[1])):
         p, method = smoother, "splprep"
     converged = method == "steps" and 0 < history[-1].curvature_change <= CONVERGED  # (0: every point put back)
     p = despiked(p0, p, radius, closed, movable, converged, problem.end_tangents)

@@ -181,8 +181,7 @@ def penalised(p0, closed, even=False):
     some points without roughening it elsewhere); ``fit.reach(s)``: lam^(1/4), the
     fit's reach in chords."""
     n, w = len(p0), HALF_BAND
-    h, reach = _chords(p0, closed) if even else (np.hypot(*np.diff(np.vstack([p0, p0[:1]]) if closed else p0,
-                                                                    axis=0).T), 0)
+    h, reach = _chords(p0, closed) if even else (_chord_lengths(p0, closed), 0)
     if even and reach == 1:  # the chords stand out of the noise: the plain fit
         return None
     h = h / h.mean()
@@ -235,6 +234,11 @@ def penalised(p0, closed, even=False):
     return fit
 
 
+def _chord_lengths(p0, closed):
+    """The lengths of the chords between consecutive points (and the closing one)."""
+    return np.hypot(*np.diff(np.vstack([p0, p0[:1]]) if closed else p0, axis=0).T)
+
+
 def _chords(p0, closed):
     """(chord lengths, w) by which ``penalised(even=True)`` parametrises the points: their own where
     the spacing stands out of the noise; where it does not (the median advance over 2 w
@@ -247,8 +251,7 @@ def _chords(p0, closed):
     not by this one: ``placed_on_fit`` tries both)."""
     n = len(p0)
     m = n if closed else n - 1
-    q = np.vstack([p0, p0[:1]]) if closed else p0
-    raw = np.hypot(*np.diff(q, axis=0).T)
+    raw = _chord_lengths(p0, closed)
 
     def advance(w):  # |p[i + w] - p[i]| for every start i (wrapping when closed)
         i = np.arange(n if closed else n - w)
