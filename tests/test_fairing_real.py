@@ -10,6 +10,7 @@ import pytest
 from benchmarks.bench_fairing import score
 from benchmarks.bench_fairing_census import _normals, surfaces_of
 from geomspline.fairing import fair_points, noise_level
+from geomspline.fairing.repair import end_flips
 from geomspline.core.turns import count_inflections, crossing_chords
 
 AIRFOILS = sorted(Path(__file__).parent.joinpath("data", "airfoils").glob("*.dat"))
@@ -126,3 +127,24 @@ def test_a_given_leading_edge_tangent_is_not_walked_off():
     ratio, tv, _ = score(q, res, k, False, ends=(t[0], t[1]))
     assert res.max_displacement <= res.radius and ratio < 1 and tv <= 1.15, (ratio, tv)
     np.testing.assert_allclose(res.tangents[0], t[0] / np.hypot(*t[0]), atol=1e-12)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_a_given_trailing_edge_tangent_leaves_no_end_spike():
+    """sd7037 upper, the true end tangents given (noise 0.1 % of the chord, tol = 3 x noise,
+    draws 0-9): the true surface turns over near the trailing edge, whose last chord is ~3
+    noise deviations long; that inflection stayed in the end turn against its neighbour, a
+    spike (curvature TV 1.05-2.03 x the true one's on 7 draws, 5 of them over 1.15 x).  The
+    repair's last pass moves it next to the end (measured TV 0.52-0.78 x, error 0.43-0.65 x
+    splprep's on every draw), never with more inflections than the true surface counted
+    with its end turns against the given tangents."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    (p, k, t), = [(p, k, t) for name, p, k, t in surfaces_of(files) if name == "airfoil sd7037 upper"]
+    ends = tuple(np.asarray(v, float) / np.hypot(*v) for v in t)
+    for seed in range(10):
+        q = _noisy(p, 1e-3, False, seed)
+        res = fair_points(q, 3e-3, start_tangent=t[0], end_tangent=t[1])
+        ratio, tv, _ = score(q, res, k, False, ends=(t[0], t[1]))
+        assert res.max_displacement <= res.radius and len(crossing_chords(res.points, False)) == 0, seed
+        assert ratio < 1 and tv <= 1.15, (seed, ratio, tv)
+        assert res.inflections_after + end_flips(res.points, ends) <= count_inflections(p) + end_flips(p, ends), seed

@@ -48,7 +48,7 @@ from .model import END_SHARE, Problem, turn_curvature
 from .noise import estimated_noise, local_weights, noise_level
 from .optimiser import CONVERGED, converge
 from .plain import iterate
-from .repair import despiked
+from .repair import despiked, end_flips
 from .results import (FAIR_DEFAULTS, FAIRNESS, FairingResult, FairingStep, curvature_roughness, curvature_tv,
                       discrete_curvature, extrema, fairing_step, fairness_text)
 
@@ -172,7 +172,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
                                                 and _tv_of(smoother, problem) < key[1])):
         p, method = smoother, "splprep"
     converged = method == "steps" and 0 < history[-1].curvature_change <= CONVERGED  # (0: every point put back)
-    p = despiked(p0, p, radius, closed, movable, converged, problem.end_tangents)
+    p = despiked(p0, p, radius, closed, movable, converged, problem.end_tangents, limit)
     return p, count, history, method
 
 
@@ -181,10 +181,7 @@ def _end_flips(p, problem):
     other sign than the turn next to it: an inflection at the given tangent that the turn
     signs do not see (the floor, blind to the tangent, was kept for its fewer turn sign
     changes with such an end: nm19 upper's end curvature 44,680 against a true -250)."""
-    if not problem.given:
-        return 0
-    k = turn_curvature(p, False, problem.end_tangents)[0]
-    return int(problem.ends[0] is not None and k[0] * k[1] < 0) + int(problem.ends[1] is not None and k[-1] * k[-2] < 0)
+    return end_flips(p, problem.end_tangents) if problem.given else 0
 
 
 def _with_tangent_turns(problem, p0, sigma, before, run):
@@ -507,7 +504,11 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     its rms curvature, only where it also cuts the TV over the window to 0.7 of it, 0.3
     where the window meets an open end (a spike or wiggle, not a smoothly varying
     curvature).  Windows stay off points denser than half the median spacing (a leading
-    edge).  On the glyph census of issue 28 this took the share within 1.15 x the true TV
+    edge).  Last, at a given end tangent whose end turn has the other sign than its
+    neighbour (the inflection the tangent needs, a spike where the last chord is short
+    against the noise), the end's own windows may move that inflection next to the end
+    where the curvature TV falls by a fifth: counted with the end turns, the inflections
+    do not rise (``repair.despiked``).  On the glyph census of issue 28 this took the share within 1.15 x the true TV
     from 55 % to 95 % (88 % with 0.3 away from the ends too).
 
     Examples

@@ -8,14 +8,17 @@ import numpy as np
 
 from ..core.planar import perp, unit_chords
 from ..core.turns import crossing_chords, safe_tol, sign_changes, turn_signs
-from .model import turn_rows
+from .model import turn_curvature, turn_rows
 from .results import curvature_tv, discrete_curvature
 
-__all__ = ["REPAIR_POINTS", "despiked"]
+__all__ = ["REPAIR_POINTS", "despiked", "end_flips"]
 
 REPAIR_POINTS = 2000  # curves of at most this many points are repaired (each window costs O(n) checks)
 _REACHES = (16, 10, 6)  # points moved on either side of a spike, the widest the window allows first
 _END_REACHES = _REACHES + (3, 1)  # ... and at an end whose tangent is given, down to the end's neighbour alone
+_TRADE = 3  # last, at a given end turning against its neighbour (``end_flips``), windows of this reach at most,
+_TRADE_GAIN = 0.2  # ... which may trade that end flip for a turn sign change if the curvature TV falls by this share
+_ZIGZAG = 1.2  # ... and at a short curve's given end whose curvature zigzags (its TV over this x its range)
 _HELD = 3  # points held on either side of them (their curvature joins the window's)
 _DENSE = 0.5  # no window is moved where a chord is below this x the median (a dense leading edge)
 _LINEARISATIONS = 3  # bounded least-squares solves per window at most, relinearised about the last
@@ -30,7 +33,7 @@ _MARGIN = 0.9  # not solved: a window whose TV cannot fall by this x its bar (fa
 _REPAIRS = 300  # windows tried at most per curve
 
 
-def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None)):
+def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None), limit=None):
     """``p`` with its curvature spikes repaired one window at a time, the largest jump
     |k_{i-1} - 2 k_i + k_{i+1}| of the discrete curvature first (each point tried once, its
     two neighbours with it; ``_REPAIRS`` at most): the points within the reach of it (``_REACHES``; ``movable``
@@ -54,10 +57,20 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None))
     taken at them, an end moves along the tangent's normal, its turn from the tangent
     (``model.end_turns``) one of the window's, and windows at that end of every reach in
     ``_END_REACHES`` are tried first, each kept as above (the reaches 3 and 1 as well:
-    airfoil census with true end tangents, 3 draws, 73 -> 75 % within 1.15 x the true TV)."""
+    airfoil census with true end tangents, 3 draws, 73 -> 75 % within 1.15 x the true TV).
+    Last, at a given end whose end turn has the other sign than its neighbour's (``end_flips``:
+    the inflection the tangent needs, shown as a spike at the end turn where the last chord is
+    short against the noise) and, on a curve too short for the ``_REACHES`` windows, also at a
+    given end whose curvature zigzags (``_zigzag``), the reaches up to ``_TRADE`` are tried again;
+    there a window may trade the end flip for a turn sign change next to the end (never beyond
+    ``limit``, the input's count) when the curvature TV falls by ``_TRADE_GAIN`` at least:
+    counted with the end flips, the inflections do not rise (airfoil census with true end
+    tangents, issue 28: the trailing edges' spikes, e434 upper 90 against a true 4.9, and the
+    leading edges' zigzags of curves under 41 points, share within 1.15 x the true TV 89 -> 95 %)."""
     n = len(p)
-    if n < 2 * (_REACHES[0] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
+    if n < 2 * (_END_REACHES[-1] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
+    short = n < 2 * (_REACHES[0] + _HELD) + 3  # too short for the widest windows: only the last pass below
     def curvature(q):
         return discrete_curvature(q, closed=closed, start_tangent=ends[0], end_tangent=ends[1])
 
@@ -65,22 +78,29 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None))
     jumps = _jumps(k_p, closed)
     strict = converged and not jumps.max() > _SPIKY * np.sqrt(np.mean(k_p * k_p))
     inner = min(safe_tol(p0, radius), float(np.hypot(*(p - p0).T).max()))
-    count = sign_changes(turn_signs(p, closed), closed)
+    cap = sign_changes(turn_signs(p, closed), closed)  # a trade may add a turn sign change up to ``limit``
+    cap = cap if limit is None else max(cap, limit)
+
+    def inflections(q, flips=False):  # the turn sign changes (and end flips); inf above ``cap`` of them
+        changes = sign_changes(turn_signs(q, closed), closed)
+        return np.inf if changes > cap else changes + (end_flips(q, ends) if flips else 0)
+
+    count = inflections(p)
     crossed = len(crossing_chords(p, closed)) > 0
     tv, spacing = curvature_tv(k_p, closed), _spacing(p, closed)
-    for c, tangent in zip((0, n - 1), () if closed else ends):
+    for c, tangent in zip((0, n - 1), () if closed or short else ends):
         if tangent is None:
             continue
         for reach in _END_REACHES:
             q = _window_fit(p0, p, c, reach, inner, closed, movable, ends)
-            if q is None or sign_changes(turn_signs(q, closed), closed) > count:
+            if q is None or inflections(q) > count:
                 continue
             k_q = curvature(q)
             q_tv = curvature_tv(k_q, closed)
             if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
                 p, k_p, tv, jumps, spacing = q, k_q, q_tv, _jumps(k_q, closed), _spacing(q, closed)
     tried = np.zeros(n, dtype=bool)
-    for _ in range(_REPAIRS):
+    for _ in range(0 if short else _REPAIRS):
         s = np.where(tried, 0.0, jumps)
         c = int(np.argmax(s))
         if not s[c] > 0:
@@ -94,7 +114,7 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None))
         if most < _MARGIN * _GAIN * tv or _MARGIN * (near - most) > share * near:
             continue
         q = _window_fit(p0, p, c, reach, inner, closed, movable, ends)
-        if q is None or sign_changes(turn_signs(q, closed), closed) > count:
+        if q is None or inflections(q) > count:
             continue
         k_q = curvature(q)
         if share < 1 and np.abs(np.diff(k_q[idx])).sum() > share * near:
@@ -104,7 +124,37 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None))
         q_tv = curvature_tv(k_q, closed)
         if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
             p, k_p, tv, jumps, spacing = q, k_q, q_tv, _jumps(k_q, closed), _spacing(q, closed)
+    for c, tangent in zip((0, n - 1), () if closed else ends):  # last, a given end's own narrow windows
+        one = (tangent, None) if c == 0 else (None, tangent)
+        if tangent is None or not (end_flips(p, one) or (short and _zigzag(k_p, c, _TRADE))):
+            continue
+        for reach in (r for r in _END_REACHES if r <= _TRADE):
+            q = _window_fit(p0, p, c, reach, inner, closed, movable, ends)
+            traded = q is not None and inflections(q) > count  # the end flip become a turn sign change
+            if q is None or (traded and inflections(q, True) > inflections(p, True)):
+                continue
+            k_q = curvature(q)
+            q_tv = curvature_tv(k_q, closed)
+            gain = _TRADE_GAIN if traded else _GAIN
+            if q_tv < (1.0 - gain) * tv and (crossed or not len(crossing_chords(q, closed))):
+                p, k_p, tv, jumps, spacing = q, k_q, q_tv, _jumps(k_q, closed), _spacing(q, closed)
+                count = max(count, inflections(q))
     return p
+
+
+def _zigzag(k, c, reach):
+    """Whether the curvature over the window of ``reach`` at the open end ``c`` (``_outer``)
+    goes up and down: its TV over ``_ZIGZAG`` x its range (a ramp to a nose has TV = range)."""
+    v = k[_outer(k, c, reach, False)[0]]
+    return bool(np.abs(np.diff(v)).sum() > _ZIGZAG * np.ptp(v))
+
+
+def end_flips(p, ends):
+    """The given-tangent ends of an open curve ``p`` whose end turn (``model.end_turns``) has
+    the other sign than the turn next to it: an inflection at the given tangent that the turn
+    signs do not see."""
+    k = turn_curvature(p, False, ends)[0]
+    return int(ends[0] is not None and k[0] * k[1] < 0) + int(ends[1] is not None and k[-1] * k[-2] < 0)
 
 
 def _normal_residuals(p0, q, idx, closed):
