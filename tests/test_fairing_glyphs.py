@@ -50,3 +50,29 @@ def test_a_hooked_open_end_is_repaired():
     assert ratio < 1 and tv <= 1.15, (ratio, tv)
     u, _ = unit_chords(res.points, False)
     assert np.abs(signed_angle(u[-2:-1], u[-1:])).max() < 0.05  # measured 0.01 (the clean run's: 0.005)
+
+
+@pytest.mark.extras  # matplotlib's TextPath
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("name", ["glyph 'e' contour 1 run 0", "glyph 'm' contour 0 run 9"])
+def test_a_result_bent_off_the_data_gives_way_to_a_fairer_nearer_fit(name):
+    """The census's own draws of two runs whose repaired steps bent off the data (input
+    offsets along the normals rms 1.28 / 1.31 x the noise, lag-1 autocorrelation 0.28 /
+    0.32) with a wave the repair left: TV(k) 1.57 / 1.36 x the true outline's.  The
+    smoothest fit within the discs, repaired, is nearer the data and under half as rough:
+    TV within 1.15 x the true one's (measured 0.61 / 0.19 x), the error below splprep's at
+    the same largest displacement (0.42 / 0.79 x), every point within the radius, no
+    inflection the clean run lacks."""
+    import zlib
+
+    from geomspline.core.turns import sign_changes, turn_signs
+
+    p, k, closed, scale = next((p, k, c, s) for n, p, k, c, s in glyph_curves(name[7]) if n == name)
+    sigma = 0.002 * scale
+    rng = np.random.default_rng([zlib.crc32(name.encode()), 0])
+    q = p + rng.normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
+    res = fair_points(q, 3 * sigma, closed=closed)
+    assert res.max_displacement <= res.radius
+    assert res.inflections_after <= sign_changes(turn_signs(p, closed), closed)
+    ratio, tv, _ = score(q, res, k, closed)
+    assert ratio < 1 and tv <= 1.15, (ratio, tv)

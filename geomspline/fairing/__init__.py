@@ -66,6 +66,9 @@ _PROGRAM_POINTS = 20000  # the sign projection's linear programs up to this many
 _TURN_WINDOW = 120  # above FLOOR_POINTS points the run from the input is made on this many points at a given end
 _TURN_HOLD = 4  # ... with this many of the first run's points next to the window held fixed
 _REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
+_OFF_RMS = 1.2  # the repaired result counts as bent off the data where its residuals' rms is over this x the noise
+_OFF_AC = 0.15  # ... and their lag-1 autocorrelation over this (``_off_the_data``)
+_WIDEST_TV = 2.0  # ... and then gives way to the smoothest fit within the discs, repaired, at this x its TV
 
 
 def _default_schedule(problem, p, sigma, limit, progress):
@@ -173,7 +176,41 @@ def _default_schedule(problem, p, sigma, limit, progress):
         p, method = smoother, "splprep"
     converged = method == "steps" and 0 < history[-1].curvature_change <= CONVERGED  # (0: every point put back)
     p = despiked(p0, p, radius, closed, movable, converged, problem.end_tangents, limit)
+    if widest is not None and not given and movable.all() and _off_the_data(p0, p, sigma, closed):
+        q = widest[0]()  # bent off the data: the smoothest fit within the discs, repaired, where far fairer
+        q = None if q is None else despiked(p0, q, radius, closed, movable, False)  # and nearer the data
+        if q is not None and not len(crossing_chords(q, closed)) and _square(p0, q, closed) < _square(p0, p, closed):
+            q_count = sign_changes(turn_signs(q, closed), closed)
+            if (q_count, _WIDEST_TV * _tv_of(q, problem)) < (sign_changes(turn_signs(p, closed), closed),
+                                                             _tv_of(p, problem)):
+                p, count, method = q, q_count, "splprep"
     return p, count, history, method
+
+
+def _residuals(p0, p, closed):
+    """The input points' offsets from ``p`` along its normals (central chords)."""
+    t = (np.roll(p, -1, axis=0) - np.roll(p, 1, axis=0)) if closed else np.gradient(p, axis=0)
+    t = t / np.hypot(t[:, 0], t[:, 1])[:, None]
+    return (p0 - p)[:, 1] * t[:, 0] - (p0 - p)[:, 0] * t[:, 1]
+
+
+def _square(p0, p, closed):
+    """The sum of the squared ``_residuals``."""
+    r = _residuals(p0, p, closed)
+    return float((r * r).sum())
+
+
+def _off_the_data(p0, p, sigma, closed):
+    """Whether the input points' offsets from ``p`` (``_residuals``) look like a curve bent
+    off the data rather than noise about it: their rms over ``_OFF_RMS`` x the noise
+    ``sigma`` and their lag-1 autocorrelation over ``_OFF_AC`` (one-signed runs).  A fair
+    state that levels a true curvature ramp, or keeps a wave the repair could not take
+    out, leaves such residuals."""
+    r = _residuals(p0, p, closed)
+    square = float((r * r).sum())
+    if not (sigma > 0 and square > 0):
+        return False
+    return bool(square > len(r) * (_OFF_RMS * sigma) ** 2 and (r[1:] * r[:-1]).sum() > _OFF_AC * square)
 
 
 def _end_flips(p, problem):
@@ -510,6 +547,12 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     where the curvature TV falls by a fifth: counted with the end turns, the inflections
     do not rise (``repair.despiked``).  On the glyph census of issue 28 this took the share within 1.15 x the true TV
     from 55 % to 95 % (88 % with 0.3 away from the ends too).
+    Where the repaired result is bent off the data (the input points' offsets along its
+    normals rms over 1.2 x the noise and one-signed in runs, lag-1 autocorrelation over
+    0.15; no tangent given, no fixed point), the smoothest fit within the discs, repaired
+    too, takes its place if it is nearer the data (a smaller sum of squared offsets) and has
+    fewer inflections, or as many and under half the curvature TV (``_tv_of``): glyph
+    census 91 -> 93 of 95 within 1.15 x the true TV.
 
     Examples
     --------
