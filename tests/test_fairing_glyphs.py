@@ -54,15 +54,15 @@ def test_a_hooked_open_end_is_repaired():
 
 @pytest.mark.extras  # matplotlib's TextPath
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
-@pytest.mark.parametrize("name", ["glyph 'e' contour 1 run 0", "glyph 'm' contour 0 run 9"])
+@pytest.mark.parametrize("name", ["glyph 'e' contour 1 run 0", "glyph 'm' contour 0 run 9", "glyph 'G' contour 0 run 5"])
 def test_a_result_bent_off_the_data_gives_way_to_a_fairer_nearer_fit(name):
-    """The census's own draws of two runs whose repaired steps bent off the data (input
-    offsets along the normals rms 1.28 / 1.31 x the noise, lag-1 autocorrelation 0.28 /
-    0.32) with a wave the repair left: TV(k) 1.57 / 1.36 x the true outline's.  The
-    smoothest fit within the discs, repaired, is nearer the data and under half as rough:
-    TV within 1.15 x the true one's (measured 0.61 / 0.19 x), the error below splprep's at
-    the same largest displacement (0.42 / 0.79 x), every point within the radius, no
-    inflection the clean run lacks."""
+    """The census's own draws of three runs whose repaired steps bent off the data (input
+    offsets along the normals rms 1.28 / 1.31 / 1.18 x the noise, lag-1 autocorrelation
+    0.28 / 0.32 / 0.14) with a wave the repair left: TV(k) 1.57 / 1.36 / 1.62 x the true
+    outline's.  The smoothest fit within the discs, repaired, is nearer the data and under
+    2 / 3 as rough: TV within 1.15 x the true one's (measured 0.61 / 0.19 / 1.04 x), the
+    error below splprep's at the same largest displacement (0.42 / 0.79 / 0.04 x), every
+    point within the radius, no inflection the clean run lacks."""
     import zlib
 
     from geomspline.core.turns import sign_changes, turn_signs

@@ -66,9 +66,10 @@ _PROGRAM_POINTS = 20000  # the sign projection's linear programs up to this many
 _TURN_WINDOW = 120  # above FLOOR_POINTS points the run from the input is made on this many points at a given end
 _TURN_HOLD = 4  # ... with this many of the first run's points next to the window held fixed
 _REFERENCES = (8.0, 4.0, 2.0, 1.0)  # smoothing factors (x n sigma^2) of the fits whose turn signs the projection tries
-_OFF_RMS = 1.2  # the repaired result counts as bent off the data where its residuals' rms is over this x the noise
-_OFF_AC = 0.15  # ... and their lag-1 autocorrelation over this (``_off_the_data``)
-_WIDEST_TV = 2.0  # ... and then gives way to the smoothest fit within the discs, repaired, at this x its TV
+_OFF_RMS = 1.15  # the repaired result counts as bent off the data where its residuals' rms is over this x the noise
+_OFF_AC = 0.1  # ... and their lag-1 autocorrelation over this (``_off_the_data``)
+_WIDEST_TV = 1.5  # ... and then gives way to the smoothest fit within the discs, repaired, at this x its TV
+# (and nearer the data; glyph census: 2 -> 1.5 also 'G' contour 0 run 5, 1.62 -> 1.04 x the true TV)
 
 
 def _default_schedule(problem, p, sigma, limit, progress):
@@ -181,8 +182,10 @@ def _default_schedule(problem, p, sigma, limit, progress):
         q = None if q is None else despiked(p0, q, radius, closed, movable, False)  # and nearer the data
         if q is not None and not len(crossing_chords(q, closed)) and _square(p0, q, closed) < _square(p0, p, closed):
             q_count = sign_changes(turn_signs(q, closed), closed)
-            if (q_count, _WIDEST_TV * _tv_of(q, problem)) < (sign_changes(turn_signs(p, closed), closed),
-                                                             _tv_of(p, problem)):
+            def tv(r):  # the whole TV, the ends' rises too: both are repaired, neither the flat floor
+                return curvature_tv(discrete_curvature(r, problem.tangents(r), closed=closed), closed)
+
+            if (q_count, _WIDEST_TV * tv(q)) < (sign_changes(turn_signs(p, closed), closed), tv(p)):
                 p, count, method = q, q_count, "splprep"
     return p, count, history, method
 
@@ -548,11 +551,12 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     do not rise (``repair.despiked``).  On the glyph census of issue 28 this took the share within 1.15 x the true TV
     from 55 % to 95 % (88 % with 0.3 away from the ends too).
     Where the repaired result is bent off the data (the input points' offsets along its
-    normals rms over 1.2 x the noise and one-signed in runs, lag-1 autocorrelation over
-    0.15; no tangent given, no fixed point), the smoothest fit within the discs, repaired
+    normals rms over 1.15 x the noise and one-signed in runs, lag-1 autocorrelation over
+    0.1; no tangent given, no fixed point), the smoothest fit within the discs, repaired
     too, takes its place if it is nearer the data (a smaller sum of squared offsets) and has
-    fewer inflections, or as many and under half the curvature TV (``_tv_of``): glyph
-    census 91 -> 93 of 95 within 1.15 x the true TV.
+    fewer inflections, or as many and under 2 / 3 of the curvature TV (the whole TV, the
+    ends' rises too: both are repaired states, neither the flat floor ``_tv_of`` guards
+    against): glyph census 91 -> 94 of 95 within 1.15 x the true TV.
 
     Examples
     --------
