@@ -462,9 +462,12 @@ def _feet(p0, ref, closed):
     seg = np.minimum(np.arange(n), m - 1)
     off = np.zeros(n, dtype=np.int64)  # the walk's steps (unrolled: a closed curve's seam crossed)
 
-    def param(k):
+    px, py, qx, qy, ex, ey = (np.ascontiguousarray(a[:, c]) for a in (p0, q, e) for c in (0, 1))
+    square = np.maximum(length ** 2, 1e-300)
+
+    def param(k):  # (one coordinate at a time: numpy's sum over rows of two is slow)
         j = (seg[k] + off[k]) % m if closed else seg[k] + off[k]
-        return j, ((p0[k] - q[j]) * e[j]).sum(axis=1) / np.maximum(length[j] ** 2, 1e-300)
+        return j, ((px[k] - qx[j]) * ex[j] + (py[k] - qy[j]) * ey[j]) / square[j]
 
     for step in (-1, 1):
         k = np.arange(n) if step < 0 else np.nonzero(off == 0)[0]  # forwards: those that did not walk back

@@ -9,7 +9,7 @@ from scipy.ndimage import maximum_filter1d
 
 from ..core.banded import band_solve
 from ..biarc import angles_to_chords
-from ..core.planar import perp
+from ..core.planar import norm, perp
 from ..core.turns import guard, safe_tol, sign_changes, turn_signs
 from .model import linear_model, normal_equations, phi_about, turn_curvature, with_fidelity
 from .plain import point_sides
@@ -188,7 +188,14 @@ def _moved(problem, p, share, normal):
     """``p`` moved by ``share`` (n,) along the normals, a point that would leave its disc
     left where it is."""
     q = p + share[:, None] * normal
-    return np.where((np.hypot(*(q - problem.p0).T) > problem.allowed)[:, None], p, q)
+    r = problem.radius  # (``allowed``: the radius at every point)
+    off = q - problem.p0
+    dist = norm(off)  # within 1e-15 of ``hypot``'s (~5x dearer) where no square under- or overflows: ``hypot``
+    near = np.nonzero(~((np.abs(dist - r) > 1e-12 * r) & (dist > 1e-150) & (dist < 1e150)))[0]  # decides the rest
+    out = dist > r
+    out[near] = np.hypot(off[near, 0], off[near, 1]) > r
+    q[out] = p[out]
+    return q
 
 
 def _damped(problem, p, step, d, signs, limit):
@@ -202,6 +209,7 @@ def _damped(problem, p, step, d, signs, limit):
     d = np.clip(d, step.lo, step.hi)
     factor = _trust_factor(step, d, n)
     best = None
+    held = step.need != 0
     for _ in range(_DAMPINGS):
         q = _moved(problem, p, factor * d, step.normal)
         s_q = turn_signs(q, closed)
@@ -215,11 +223,12 @@ def _damped(problem, p, step, d, signs, limit):
             return guard(p, best[1], closed, limit, old_signs=signs)
         if best is None or count < best[0]:
             best = (count, q, factor)
-        bad = np.zeros(n, dtype=bool)
-        bad[step.at] = (step.need != 0) & (s_q[step.at] != step.need) & (s_q[step.at] != 0)
+        bad = np.zeros(n, dtype=np.int8)
+        s_at = s_q[step.at]
+        bad[step.at] = held & (s_at != step.need) & (s_at != 0)
         if not bad.any():
-            bad[step.at] = step.need == 0
-        factor = np.where(maximum_filter1d(bad.astype(np.int8), 7, mode=mode) > 0, 0.25 * factor, factor)
+            bad[step.at] = ~held
+        factor = np.where(maximum_filter1d(bad, 7, mode=mode) > 0, 0.25 * factor, factor)
     return guard(p, q, closed, limit, old_signs=signs)
 
 
