@@ -32,7 +32,7 @@ changed turn sign until the inflection count is no higher than the input's.
 
 import numpy as np
 
-from .core.planar import cross, perp, rotate
+from .core.planar import cross, dot, perp, rotate
 from .core.turns import ZERO_TURN, count_inflections, guard, safe_tol, sign_changes, turn_signs, within_disc
 from .core.validation import as_points, positive
 
@@ -225,9 +225,9 @@ def _anchor_geometry(q, anchors, closed):
     cr = cross(d_in, d_out)
     scale = np.hypot(*d_in.T) * np.hypot(*d_out.T)
     sign = np.where(np.abs(cr) <= ZERO_TURN * scale, 0, np.sign(cr))
-    turn = np.arctan2(cr, (d_in * d_out).sum(axis=1))
-    ang_a = np.arctan2(np.abs(cross(c - a, b - a)), ((c - a) * (b - a)).sum(axis=1))
-    ang_b = np.arctan2(np.abs(cross(c - b, a - b)), ((c - b) * (a - b)).sum(axis=1))
+    turn = np.arctan2(cr, dot(d_in, d_out))  # (``dot``: numpy's sum over rows of two is slow)
+    ang_a = np.arctan2(np.abs(cross(c - a, b - a)), dot(c - a, b - a))
+    ang_b = np.arctan2(np.abs(cross(c - b, a - b)), dot(c - b, a - b))
     total = ang_a + ang_b
     frac = np.where(total > 0, ang_b / np.where(total > 0, total, 1.0), 0.5)
     rot = turn * frac  # tangent-chord angle: the inscribed angle at the far anchor
@@ -264,7 +264,7 @@ def _rebuild(q, anchors, tol, closed, free=False):
     i = np.flatnonzero(inner)
     k = np.searchsorted(anchors, i) - 1
     rel = q[i] - q[a_idx[k]]
-    x, y = (rel * u[k]).sum(axis=1), (rel * v[k]).sum(axis=1)
+    x, y = dot(rel, u[k]), dot(rel, v[k])
     xi = x / np.where(length > 0, length, 1.0)[k]
     bump = np.bincount(k, weights=xi * (1 - xi) * y, minlength=m)
     s_start, s_end = _leaf_sides(types, np.where(bump > 0, -1, 1))
@@ -273,15 +273,15 @@ def _rebuild(q, anchors, tol, closed, free=False):
     con_start = np.ones(m, dtype=bool) if closed else np.arange(m) > 0
     con_end = np.ones(m, dtype=bool) if closed else np.arange(m) < m - 1
     ta, tb = qt[:-1], qt[1:]
-    ta_u, tb_u = (ta * u).sum(axis=1), (tb * u).sum(axis=1)
+    ta_u, tb_u = dot(ta, u), dot(tb, u)
     if free:
         con_start = con_start & (ta_u > 0)
         con_end = con_end & (tb_u > 0)
     usable = (length > 0) & (~con_start | (ta_u > 0)) & (~con_end | (tb_u > 0))
     blocked = bool(((length > 0) & ~usable).any())
     with np.errstate(divide="ignore", invalid="ignore"):
-        slope_a = np.where(con_start & usable, (ta * v).sum(axis=1) / ta_u, 0.0)
-        slope_b = np.where(con_end & usable, (tb * v).sum(axis=1) / tb_u, 0.0)
+        slope_a = np.where(con_start & usable, dot(ta, v) / ta_u, 0.0)
+        slope_b = np.where(con_end & usable, dot(tb, v) / tb_u, 0.0)
     slope_a = np.where(s_start * slope_a > 0, 0.0, slope_a)
     slope_b = np.where(s_end * slope_b < 0, 0.0, slope_b)
     piece = dict(length=length, s_start=s_start, s_end=s_end, con_start=con_start,
@@ -456,6 +456,15 @@ def _fit_cubic(x, y, k, tol, piece):
     return xs, (phi * best_c[k]).sum(1), feasible
 
 
+def _row_sum(a):
+    """The sums of the rows of ``a`` (m, w), column by column left to right: numpy's
+    (the same order for short rows), without its slow reduction over short rows."""
+    total = a[:, 0].copy()
+    for c in range(1, a.shape[1]):
+        total += a[:, c]
+    return total
+
+
 def _shrink(base, c, piece, d):
     """Per piece the largest lam in [0, 1] for which base + lam (c - base) keeps every point
     in its tolerance box and the first and last segments inside the quasi-tangents
@@ -463,8 +472,8 @@ def _shrink(base, c, piece, d):
     k, phi, y, radius, xs = d["k"], d["phi"], d["y"], d["radius"], d["xs"]
     first, last = d["first"], d["last"]
     length, s_start, s_end = piece["length"], piece["s_start"], piece["s_end"]
-    fb = (phi * base[k]).sum(1)
-    df = (phi * (c - base)[k]).sum(1)
+    fb = _row_sum(phi * base[k])
+    df = _row_sum(phi * (c - base)[k])
     with np.errstate(divide="ignore", invalid="ignore"):
         lim = np.where(df > 0, (y + radius - fb) / df, np.where(df < 0, (y - radius - fb) / df, np.inf))
         # junction slopes s_start (f1/x1 - slope_a) >= 0, s_end (slope_b - mk) >= 0

@@ -145,7 +145,7 @@ def _restore(old, out, closed, limit, s_old, s_new, noise):
     signs it recomputed can have moved neighbours: each round works on those alone, and
     the count is updated from them (:func:`_recount`)."""
     n = len(out)
-    moved = (out != old).any(axis=1)
+    moved = _moved_rows(out, old)
     count = sign_changes(s_new, closed)
     differ = np.flatnonzero(s_new != s_old)
     while count > limit:
@@ -211,13 +211,20 @@ def _grouped_changes(signs, grp):
     return int(np.count_nonzero((v[1:] != v[:-1]) & (g[1:] == g[:-1])))
 
 
+def _moved_rows(out, old):
+    """The rows (points) of ``out`` that differ from ``old``'s (column by column: numpy's
+    ``any`` over rows of two is slow)."""
+    return (out[:, 0] != old[:, 0]) | (out[:, 1] != old[:, 1])
+
+
 def _separate(old, out, closed):
     """Put back (in place) moved points that coincide with a neighbour."""
     limit = 1e-12 * max(-float(old.min()), float(old.max()), np.finfo(float).tiny)
     n = len(out)
     while True:
-        moved = (out != old).any(axis=1)
-        near = (np.abs(out[1:] - out[:-1]) <= limit).all(axis=1) & (moved[1:] | moved[:-1])  # pairs (j, j + 1)
+        moved = _moved_rows(out, old)
+        step = np.abs(out[1:] - out[:-1])
+        near = (step[:, 0] <= limit) & (step[:, 1] <= limit) & (moved[1:] | moved[:-1])  # pairs (j, j + 1)
         j = np.flatnonzero(near)
         if closed and n and (np.abs(out[0] - out[-1]) <= limit).all() and (moved[0] or moved[-1]):
             j = np.r_[j, n - 1]

@@ -116,7 +116,11 @@ class _Rows:
         return out
 
     def row_norms(self):
-        return np.sqrt((self.vals * self.vals).sum(axis=1))
+        square = self.vals * self.vals  # summed column by column, left to right (as numpy sums a short row)
+        total = square[:, 0].copy()
+        for c in range(1, square.shape[1]):
+            total += square[:, c]
+        return np.sqrt(total)
 
     def gram(self, band, weights=None):
         """Add ``M.T diag(weights) M`` to the cyclic ``band`` (see ``band_solve``): the

@@ -9,7 +9,7 @@ from scipy.ndimage import maximum_filter1d
 
 from ..core.banded import band_solve
 from ..biarc import angles_to_chords
-from ..core.planar import norm, perp
+from ..core.planar import dot, norm, perp
 from ..core.turns import guard, safe_tol, sign_changes, turn_signs
 from .model import linear_model, normal_equations, phi_about, turn_curvature, with_fidelity
 from .plain import point_sides
@@ -104,9 +104,9 @@ class _Linearised:
                                                                                 problem.end_tangents)
         self.hess, self.grad, self.scale = normal_equations(jac, r0, n)
         self.offset = p - problem.p0
-        self.along = (self.offset * self.normal).sum(axis=1)
+        self.along = dot(self.offset, self.normal)  # (numpy's sum over rows of two is slow)
         inner = safe_tol(problem.p0, problem.allowed)
-        root = np.sqrt(np.maximum(self.along ** 2 - (self.offset * self.offset).sum(axis=1) + inner * inner, 0.0))
+        root = np.sqrt(np.maximum(self.along ** 2 - dot(self.offset, self.offset) + inner * inner, 0.0))
         self.lo = np.where(self.movable, -self.along - root, 0.0)
         self.hi = np.where(self.movable, -self.along + root, 0.0)
         self.unit = self.scale / self.h  # lambda in units of the energy's diagonal
@@ -130,7 +130,7 @@ class _Linearised:
     def rms(self, d):
         """The rms distance of the moved points to the data."""
         e = self.offset + d[:, None] * self.normal
-        return float(np.sqrt((e * e).sum(axis=1)[self.movable].mean())) if self.movable.any() else 0.0
+        return float(np.sqrt(dot(e, e)[self.movable].mean())) if self.movable.any() else 0.0
 
 
 def _discrepancy(step, smooth, signed, target, search):
