@@ -40,8 +40,17 @@ def band_solve(band, rhs, closed, pinned=None, value=None):
         rhs[pinned] = value[pinned][:, None]
     diag = np.abs(band[w])
     eq = 1.0 / np.sqrt(np.where(diag > 0, diag, 1.0))  # equilibrate: unit diagonal
-    for o in range(-w, w + 1):
-        band[w + o] *= eq * np.roll(eq, -o)
+    if n <= 2 * w:  # the band wraps onto itself
+        for o in range(-w, w + 1):
+            band[w + o] *= eq * np.roll(eq, -o)
+    else:  # A[i, i + o] and A[i + o, i] by eq[i] eq[i + o] (mod n), each product taken once (no rolls)
+        band[w] *= eq * eq
+        for o in range(1, w + 1):
+            inner = eq[:n - o] * eq[o:]
+            band[w + o, :n - o] *= inner
+            band[w - o, o:] *= inner
+            band[w + o, n - o:] *= eq[n - o:] * eq[:o]
+            band[w - o, :o] *= eq[:o] * eq[n - o:]
     b = eq[:, None] * rhs
 
     def dense():

@@ -92,13 +92,13 @@ def estimated_noise(p, closed):
     u = q[:, 3] - q[:, 1]
     u = u / np.maximum(np.hypot(u[:, 0], u[:, 1]), np.finfo(float).tiny)[:, None]
     rel = q - q[:, 2:3]
-    x = (rel * u[:, None]).sum(axis=-1)
+    x = rel[..., 0] * u[:, None, 0] + rel[..., 1] * u[:, None, 1]  # (numpy's sum over rows of two is slow)
     y = rel[..., 1] * u[:, None, 0] - rel[..., 0] * u[:, None, 1]
     x = x / np.maximum(np.abs(x).max(axis=1, keepdims=True), np.finfo(float).tiny)
     powers = [np.ones_like(x), x]
     for _ in range(5):
         powers.append(powers[-1] * x)
-    moments = np.stack([w.sum(axis=1) for w in powers], axis=1)  # sum of x^0 .. x^6
+    moments = np.stack([_row_sum(w) for w in powers], axis=1)  # sum of x^0 .. x^6
     gram = moments[:, np.add.outer(np.arange(4), np.arange(4))]  # cubic basis 1, x, x^2, x^3
     scale = gram[:, 0, 0] + gram[:, 1, 1] + gram[:, 2, 2] + gram[:, 3, 3]
     ok = np.linalg.det(gram) > 1e-12 * scale**4
@@ -108,12 +108,21 @@ def estimated_noise(p, closed):
     e0 = np.zeros((int(ok.sum()), 4, 1))
     e0[:, 0] = 1.0
     v = np.linalg.solve(gram[ok], e0)[..., 0]
-    fit = sum(v[:, i] * (powers[i][ok] * y[ok]).sum(axis=1) for i in range(4))
+    fit = sum(v[:, i] * _row_sum(powers[i][ok] * y[ok]) for i in range(4))
     z = np.sort(np.abs(fit) / np.sqrt(np.maximum(1.0 - v[:, 0], 1e-3)))
     kept = z[:max(1, int(round(_KEEP * len(z))))]
     median = np.median(z) / 0.6745
     trimmed = np.sqrt(np.mean(kept * kept) / _KEPT_SQUARE)
     return float(min(trimmed, _TRIMMED_CAP * median) if trimmed > _TRIMMED_OVER * median else median)
+
+
+def _row_sum(a):
+    """The sums of the rows of ``a`` (m, w), column by column left to right: numpy's
+    (the same order for short rows), without its slow reduction over short rows."""
+    total = a[:, 0].copy()
+    for c in range(1, a.shape[1]):
+        total += a[:, c]
+    return total
 
 
 def local_weights(problem, p, sigma, smooth, about):
