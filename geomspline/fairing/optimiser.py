@@ -181,7 +181,22 @@ def _trust_factor(step, d, n):
     turned = np.zeros(n)
     turned[step.at] = np.abs((step.dk @ d) * step.span)
     mode = "wrap" if step.closed else "nearest"
-    return np.minimum(1.0, _MAX_TURN / np.maximum(maximum_filter1d(turned, 5, mode=mode), 1e-300))
+    return np.minimum(1.0, _MAX_TURN / np.maximum(_window_max(turned, 2, mode), 1e-300))
+
+
+def _window_max(a, reach, mode):
+    """``maximum_filter1d(a, 2 reach + 1, mode=mode)`` (mode "wrap" or "nearest") by
+    ``2 reach`` maxima of shifted copies: the same values, a tenth of its time on short
+    windows."""
+    n = len(a)
+    if n <= 2 * reach:
+        return maximum_filter1d(a, 2 * reach + 1, mode=mode)
+    pad = np.concatenate([a[n - reach:], a, a[:reach]] if mode == "wrap" else
+                         [np.repeat(a[:1], reach), a, np.repeat(a[-1:], reach)])
+    out = pad[:n].copy()
+    for s in range(1, 2 * reach + 1):
+        np.maximum(out, pad[s:s + n], out=out)
+    return out
 
 
 def _moved(problem, p, share, normal):
@@ -228,7 +243,7 @@ def _damped(problem, p, step, d, signs, limit):
         bad[step.at] = held & (s_at != step.need) & (s_at != 0)
         if not bad.any():
             bad[step.at] = ~held
-        factor = np.where(maximum_filter1d(bad, 7, mode=mode) > 0, 0.25 * factor, factor)
+        factor = np.where(_window_max(bad, 3, mode) > 0, 0.25 * factor, factor)
     return guard(p, q, closed, limit, old_signs=signs)
 
 
