@@ -23,7 +23,8 @@ import warnings
 import numpy as np
 from scipy import interpolate
 
-from benchmarks.timing import best_of
+from benchmarks.bench_fairing_guarantees import half_ellipse
+from benchmarks.timing import best_of, best_times
 from geomspline import biarc_interpolate, optimal_tangents
 from geomspline.fairing import discrete_curvature, fair_points
 from geomspline.inflections import count_inflections, remove_inflections
@@ -323,6 +324,10 @@ def run(n=100_000, extra=5):
     # here beside the closed one's, before the large calls (after them biarc_interpolate runs ~30 % faster: the heap)
     opened, ends = open_flower(n, 1e-5, np.random.default_rng(0))
     base_open = best_of(lambda: biarc_interpolate(opened[0]))
+    # a noisy open curve with free ends: the dense open half ellipse of ``bench_fairing_guarantees`` (Gaussian noise
+    # 0.01 cut at 0.95 tol, tol 0.03: ~40,000 sign changes, none left), timed in process CPU too (the machine's load)
+    arc = half_ellipse(n, 0.01, 0.95 * 0.03)[0]
+    base_arc = best_times(lambda: biarc_interpolate(arc))
     few = best_of(lambda: fair_points(pts, tol, iterations=1, **kw))
     more = best_of(lambda: fair_points(pts, tol, iterations=1 + extra, **kw))
     one = (more - few) / extra
@@ -336,6 +341,14 @@ def run(n=100_000, extra=5):
     res_t = fair_points(*opened, start_tangent=ends[0], end_tangent=ends[1])
     tangent = min(time.perf_counter() - start,
                   best_of(lambda: fair_points(*opened, start_tangent=ends[0], end_tangent=ends[1]), 1))
+    start, cpu = time.perf_counter(), time.process_time()
+    res_a = fair_points(arc, 0.03)
+    free = (time.perf_counter() - start, time.process_time() - cpu)  # (wall, CPU) of the first call, then the best
+    free = tuple(map(min, free, best_times(lambda: fair_points(arc, 0.03), 1)))
+    rows.append(dict(workload=f"fair_points default, free ends, {n:.0e} points (the noisy open half ellipse 100 x 30 of "
+                     "fairing_guarantees' dense open row) vs biarc_interpolate, process CPU", ours_s=free[1],
+                     baseline_s=base_arc[1], ratio=free[1] / base_arc[1], target="<= 50x", wall_ratio=free[0] / base_arc[0],
+                     steps=res_a.iterations, inflections=f"{res_a.inflections_before}->{res_a.inflections_after}"))
     rows.append(dict(workload=f"fair_points default, true end tangents given, {n:.0e} points (the flower opened) vs "
                      "biarc_interpolate", ours_s=tangent, baseline_s=base_open, ratio=tangent / base_open,
                      target="<= 50x", steps=res_t.iterations, extrema=f"{res_t.extrema_before}->{res_t.extrema_after}"))

@@ -447,52 +447,56 @@ _PLACE_ROUNDS = 4  # ``on_fit``'s placements at most (the slides of points left 
 _FOOT_ROOM = 1.0  # the feet within this share of the radius (the slides checked exactly, ``on_fit``)
 
 
-def _feet(p0, ref, closed):
+def _feet(p0, ref, closed, start=None):
     """Each point's nearest point on the polyline ``ref`` (n vertices, the fit of the points
-    in order), found by walking from its own vertex's segment along the polyline while the
+    in order), found by walking from its own vertex's segment (or from ``start``, the
+    segments of an earlier call on a fit near ``ref``: a walk of a segment or two instead
+    of the ~8 from its own at 100,000 noisy points) along the polyline while the
     projection falls beyond the segment: (arc-length position of the foot, unrolled for
     a closed curve so that it lies near the point's own vertex; distance to it; cumulative
-    lengths of ``ref``'s vertices, a closed one's n + 1)."""
+    lengths of ``ref``'s vertices, a closed one's n + 1; the feet's segments, unrolled, for
+    ``start``)."""
     n = len(p0)
     q = np.vstack([ref, ref[:1]]) if closed else ref
     e = np.diff(q, axis=0)
     m = len(e)
     length = np.hypot(*e.T)
     cum = np.r_[0.0, np.cumsum(length)]
-    seg = np.minimum(np.arange(n), m - 1)
+    seg = np.minimum(np.arange(n), m - 1) if start is None else start
     off = np.zeros(n, dtype=np.int64)  # the walk's steps (unrolled: a closed curve's seam crossed)
 
     px, py, qx, qy, ex, ey = (np.ascontiguousarray(a[:, c]) for a in (p0, q, e) for c in (0, 1))
     square = np.maximum(length ** 2, 1e-300)
 
-    def param(k):  # (one coordinate at a time: numpy's sum over rows of two is slow)
-        j = (seg[k] + off[k]) % m if closed else seg[k] + off[k]
-        return j, ((px[k] - qx[j]) * ex[j] + (py[k] - qy[j]) * ey[j]) / square[j]
+    def param(k):  # (one coordinate at a time: numpy's sum over rows of two is slow; k None: every point)
+        j = seg + off if k is None else seg[k] + off[k]
+        j = j % m if closed else j
+        x, y = (px, py) if k is None else (px[k], py[k])
+        return j, ((x - qx[j]) * ex[j] + (y - qy[j]) * ey[j]) / square[j]
 
     for step in (-1, 1):
-        k = np.arange(n) if step < 0 else np.nonzero(off == 0)[0]  # forwards: those that did not walk back
+        k = None if step < 0 else np.nonzero(off == 0)[0]  # forwards: those that did not walk back
         for _ in range(_FOOT_WALK):
             j, t = param(k)
             more = (t < 0) if step < 0 else (t > 1)
             if not closed:
                 more &= (j > 0) if step < 0 else (j < m - 1)
-            k = k[more]
+            k = np.nonzero(more)[0] if k is None else k[more]
             if not len(k):
                 break
             off[k] += step
-    j, t = param(np.arange(n))
+    j, t = param(None)
     if closed:
         t = np.clip(t, 0.0, 1.0)
-    else:
-        t = np.clip(t, np.where(j == 0, -np.inf, 0.0), np.where(j == m - 1, np.inf, 1.0))
-    foot = q[j] + t[:, None] * e[j]  # (an open polyline's end segments extended: the fit's ends shrink)
+    else:  # (an open polyline's end segments extended: the fit's ends shrink)
+        t = np.where(((j == 0) & (t < 0)) | ((j == m - 1) & (t > 1)), t, np.clip(t, 0.0, 1.0))
     x = cum[j] + t * length[j]
     if closed:  # unrolled across the seam
         x += np.floor_divide(seg + off, m) * cum[-1]
-    return x, np.hypot(*(p0 - foot).T), cum
+    return x, np.hypot(px - (qx[j] + t * ex[j]), py - (qy[j] + t * ey[j])), cum, seg + off
 
 
-def on_fit(p0, radius, ref, closed, movable=None, gap=SLIDE_GAPS[0]):
+def on_fit(p0, radius, ref, closed, movable=None, gap=SLIDE_GAPS[0], start=None):
     """The points placed on the polyline ``ref`` (a fit of them, its vertices in their
     order) in order along it, each within ``radius`` of its own point, or None: each goes
     to its foot on ``ref`` (``_feet``), slid along ``ref`` by as little as puts every point
@@ -503,12 +507,13 @@ def on_fit(p0, radius, ref, closed, movable=None, gap=SLIDE_GAPS[0]):
     along it turn no other way than it does between them: the result has at most the
     sign changes of ``ref`` (counted by the caller) and, where ``ref`` is simple and
     smooth, crosses itself nowhere.  Not a method of the book: a start and a floor for the
-    steps whose sign projection needs no linear program, O(n) at any size."""
+    steps whose sign projection needs no linear program, O(n) at any size.  ``start``: the
+    feet's walks start there (``_feet``)."""
     n = len(p0)
     if movable is not None and not movable.all():
         return None
     inner = safe_tol(p0, radius)
-    x, dist, cum = _feet(p0, ref, closed)
+    x, dist, cum, _ = _feet(p0, ref, closed, start)
     room = _FOOT_ROOM * inner
     if not (dist <= room).all():
         return None
@@ -573,16 +578,17 @@ def placed_on_fit(fit, p0, radius, s, closed, movable=None, gap=SLIDE_GAPS[0]):
     if movable is not None and not movable.all():
         return None, None
     room = _FOOT_ROOM * safe_tol(p0, radius)
-    w = None
+    w = at = None
     for rounds in range(_HOLD_ROUNDS):
         ref = quiet_fit(fit if w is None else (lambda v: fit(v, w)), s)
         if ref is None:
             return None, None
-        excess = _feet(p0, ref, closed)[1] / room
+        _, dist, _, at = _feet(p0, ref, closed, at)  # (each round's walks from the last round's feet)
+        excess = dist / room
         if rounds and excess.max() > _FOOT_PULL:  # weighted once, still far out: points no smooth fit reaches (the
             return None, None  # uncut half ellipse of 100,000 points: 1.55 x their discs, 12 rounds in vain)
         if excess.max() <= 1.0:
-            q = on_fit(p0, radius, ref, closed, movable, gap)
+            q = on_fit(p0, radius, ref, closed, movable, gap, at)
             return (q, ref) if q is not None else (None, None)
         pull = np.where(excess > 1.0, excess * excess * np.minimum(excess, _FOOT_PULL) ** 2, 1.0)
         reach = int(min(np.ceil(getattr(fit, "reach", lambda s: 0.0)(s)), len(p0)))
