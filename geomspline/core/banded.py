@@ -15,16 +15,17 @@ _LIFT = 1e-100  # keeps the Schur columns of the cyclic solve out of subnormal n
 _SHIFTS = (0.0, 1e-10, 1e-8, 1e-6)  # added to the unit diagonal when a band does not factorise
 
 
-def band_solve(band, rhs, closed, pinned=None, value=None):
+def band_solve(band, rhs, closed, pinned=None, value=None, overwrite=False):
     """Solve A x = rhs for the symmetric positive definite A given as a cyclic band
     (see the module).  ``pinned`` (n,) unknowns get x = ``value`` (their rows and
     columns are eliminated, so A stays symmetric).  Equilibrated to a unit diagonal,
     then a banded Cholesky factorisation (LAPACK pbtrf/pbtrs); a cyclic band by its
     Schur complement on the first w unknowns; small systems densely.  ``rhs`` (n,) or
-    (n, m): one or m right-hand sides."""
+    (n, m): one or m right-hand sides.  ``overwrite``: ``band`` is the caller's to spare
+    (it is equilibrated in place instead of copied)."""
     w = (band.shape[0] - 1) // 2
     n = band.shape[1]
-    band = band.copy()
+    band = band if overwrite else band.copy()
     shape = np.shape(rhs)
     rhs = np.array(rhs, dtype=float).reshape(n, -1)
     if pinned is not None and pinned.any():

@@ -199,11 +199,11 @@ def penalised(p0, closed, even=False):
         if weights is not None:  # sum w^2 |P - Q|^2 + lam penalty
             band = np.exp(x) * penalty
             band[w] += weights * weights
-            return None, band_solve(band, (weights * weights)[:, None] * p0, closed)
+            return None, band_solve(band, (weights * weights)[:, None] * p0, closed, overwrite=True)
         if x not in seen:
             band = np.exp(x) * penalty
             band[w] += 1.0
-            f = band_solve(band, p0, closed)
+            f = band_solve(band, p0, closed, overwrite=True)
             seen[x] = (np.log(max(((f - p0) ** 2).sum(), 1e-300)), f)
         return seen[x]
 

@@ -119,13 +119,13 @@ class _Linearised:
         one-sided penalty need * k >= floor on the ``signed`` rows, ``pinned`` moves at
         ``value``."""
         fidelity = smooth * self.h * self.fidelity
-        a = with_fidelity(self.hess, fidelity, self.scale)  # (copied again by the solve: it eliminates pins)
+        a = with_fidelity(self.hess, fidelity, self.scale)  # (a copy, the solve's to overwrite)
         b = -self.grad - fidelity * self.along
         if signed.any():
             on = np.where(signed, self.rho, 0.0)
             self.dk.gram(a, on)
             b = b + self.dk.rmatvec(on * (self.floor * self.need - self.k))
-        return band_solve(a, b, self.closed, pinned, value)
+        return band_solve(a, b, self.closed, pinned, value, overwrite=True)
 
     def rms(self, d):
         """The rms distance of the moved points to the data."""
