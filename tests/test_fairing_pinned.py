@@ -7,7 +7,9 @@ import numpy as np
 
 from benchmarks.bench_fairing import tv_ratio
 from geomspline.fairing import discrete_curvature, fair_points
-from geomspline.fairing.floor import smoothing, smoothing_floor
+from geomspline.fairing.floor import smoothest_within, smoothing, smoothing_floor
+from geomspline.fairing.results import curvature_tv
+from geomspline.inflections import count_inflections
 from geomspline.fairing.model import DENSE_END_FIDELITY, Problem
 
 
@@ -98,3 +100,38 @@ def test_only_a_dense_free_end_weighs_its_fidelity():
     t = np.linspace(0, 2 * np.pi, n, endpoint=False) ** 2 / (2 * np.pi)  # dense near t = 0
     ring = np.c_[np.cos(t), np.sin(t)]
     assert (Problem(ring, 3e-3, True, 1.0, (None, None), movable).fidelity == 1).all()
+
+
+def naca0012_nose(m):
+    """NACA 0012 upper surface from its nose (x = 0) to the trailing edge, spaced by
+    x = 1 - cos(theta): dense at the nose only, as published sections are."""
+    x = 1 - np.cos(np.linspace(0, np.pi / 2, m))
+    return np.c_[x, 0.6 * (0.2969 * np.sqrt(x) - 0.126 * x - 0.3516 * x**2 + 0.2843 * x**3 - 0.1036 * x**4)]
+
+
+def test_pinned_dense_nose_is_no_spikier_than_the_smoothest_fit_through_its_ends():
+    """Both ends fixed, the first chords about the noise (200 points, noise 1e-3 of the
+    chord, tol 3 x noise), seeds 0-9: the result's curvature TV is within 8 x that of the
+    smoothest fit held within the discs through the fixed points, wherever that fit has no
+    more inflections; the fixed points stay.  Before, the floor kept that fit out (its own
+    fit through the noisy fixed nose bends there too): seed 0 at 35 x the fit's TV, 11.6 x
+    the clean section's."""
+    p = naca0012_nose(200)
+    movable = np.ones(len(p), dtype=bool)
+    movable[[0, -1]] = False
+    compared = 0
+    for seed in range(10):
+        q = noisy(p, 1e-3, seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a stop before convergence is not what is tested
+            res = fair_points(q, 3e-3, fixed=(0, -1))
+        np.testing.assert_array_equal(res.points[[0, -1]], q[[0, -1]])
+        assert res.max_displacement <= res.radius <= 3e-3
+        fit = smoothing_floor(q, res.radius, res.noise, False, movable)[2]
+        widest = smoothest_within(q, res.radius, res.noise, fit)
+        if widest is None or count_inflections(widest) > count_inflections(res.points):
+            continue
+        compared += 1
+        tv, bar = (curvature_tv(discrete_curvature(r), False) for r in (res.points, widest))
+        assert tv <= 8 * bar, (seed, tv / bar)
+    assert compared >= 5

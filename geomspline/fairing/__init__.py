@@ -95,8 +95,10 @@ def _default_schedule(problem, p, sigma, limit, progress):
             more = sign_changes(own, closed) > sign_changes(signs, closed)
             if more and n > FLOOR_POINTS:  # the projection's linear programs grow faster than n
                 floor = None
-            elif more or not movable.all():  # onto Step 1's fewer signs; fixed points back in place
-                floor = sign_projection(p0, radius, floor, closed, signs if more else own, movable)
+            elif more or (n > FLOOR_POINTS and not movable.all()):  # onto Step 1's fewer signs; fixed points back
+                floor = sign_projection(p0, radius, floor, closed, signs if more else own, movable)  # (``smoothing``'s
+                # fit up to FLOOR_POINTS already passes through them; projected onto its own signs, a dense pinned
+                # end's fit came back kinked: mjp712rev lower, census pinned ends, TV 3.1 -> 0.63 x the true one)
         if floor is not None and len(crossing_chords(floor, closed)):
             floor = None
         projected, tried, spare = None, [], None

@@ -122,21 +122,28 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None):
     the floor (the fit at their own discrepancy, n sigma^2, held within the discs) and of
     the fit itself: the fair state's one-signed turns on straight runs, line-to-curve
     joints and dense ends, pressed against the discs, turn in kinks (flat runs and spikes).
-    Projected onto the turn signs of ``p`` (``sign_projection``) where it has more sign
-    changes or would move fixed points; None where ``p`` is not that spiky, there is no
-    such fit, the projection fails or is no fairer by that much, or it crosses itself.
+    With fixed points (not ``movable``) the floor is no such bar: through a noisy fixed point
+    at a dense end, its fit at the data's discrepancy bends where the fair state spikes, and
+    only the fit's own TV is asked to be that much below ``p``'s (airfoil census, pinned
+    ends: ag36 lower 7.3 -> 0.34 x the true TV, w1011 lower 2.6 -> 0.29 x).  Projected onto
+    the turn signs of ``p`` (``sign_projection``) where it has more sign changes or, above
+    ``FLOOR_POINTS`` (whose fit ignores them), would move fixed points (``smoothing``'s fit
+    puts them back); None where ``p`` is not that spiky, there is no such fit, the
+    projection fails or is no fairer by that much, or it crosses itself.
     ``tangents(q)``: the tangents at which the TVs are taken (default: the optimal ones)."""
     def tv(q):
         return curvature_tv(discrete_curvature(q, None if tangents is None else tangents(q), closed=closed), closed)
 
     bar = tv(p) / _SPIKY
-    if not tv(reference) < bar:
+    pinned = not movable.all()
+    if not tv(reference) < bar and not pinned:
         return None
     widest = widest()
     if widest is None or not tv(widest) < bar:
         return None
     signs = turn_signs(p, closed)
-    if sign_changes(turn_signs(widest, closed), closed) > sign_changes(signs, closed) or not movable.all():
+    if sign_changes(turn_signs(widest, closed), closed) > sign_changes(signs, closed) or (pinned and
+                                                                                         len(p0) > FLOOR_POINTS):
         widest = sign_projection(p0, radius, widest, closed, signs, movable)
     if widest is None or len(crossing_chords(widest, closed)) or not tv(widest) < bar:
         return None
