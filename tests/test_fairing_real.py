@@ -148,3 +148,22 @@ def test_a_given_trailing_edge_tangent_leaves_no_end_spike():
         assert res.max_displacement <= res.radius and len(crossing_chords(res.points, False)) == 0, seed
         assert ratio < 1 and tv <= 1.15, (seed, ratio, tv)
         assert res.inflections_after + end_flips(res.points, ends) <= count_inflections(p) + end_flips(p, ends), seed
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_pinned_ends_bend_without_a_hump_beside_them():
+    """Both ends fixed, noise 0.1 % of the chord, tol = 3 x noise, seeds 0-4 on every
+    surface: a noisy fixed point forces a bend, which the fair state put into a hump of the
+    curvature beside it (rae2822 lower seed 3: 211, 239, 101 against the true 126, 102, 59);
+    the repair beside a fixed end (least k_ss over its two neighbours) spreads it.  The
+    curvature TV is within 1.15 x the true curve's on 90 % of the draws (before: 85 %), the
+    fixed points do not move and no point leaves its disc."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    fair = []
+    for name, p, k, _ in surfaces_of(files):
+        for seed in range(5):
+            q = _noisy(p, 1e-3, False, seed)
+            res = fair_points(q, 3e-3, fixed=(0, -1))
+            assert (res.displacement[[0, -1]] == 0).all() and res.max_displacement <= res.radius <= 3e-3, name
+            fair.append(score(q, res, k, False)[1] <= 1.15)
+    assert len(fair) == 10 * len(AIRFOILS) and np.mean(fair) >= 0.9, np.mean(fair)

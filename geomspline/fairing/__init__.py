@@ -546,7 +546,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     its rms curvature, only where it also cuts the TV over the window to 0.7 of it, 0.3
     where the window meets an open end (a spike or wiggle, not a smoothly varying
     curvature).  Windows stay off points denser than half the median spacing (a leading
-    edge).  Last, at a given end tangent whose end turn has the other sign than its
+    edge); beside a fixed end of an open curve its two neighbours, then the nearest, move
+    to the least k_ss over their window first (a noisy fixed point forces a bend, which the
+    fair state put into a hump of the curvature beside it; the least k_s levelled the rise
+    to a leading edge there).  Last, at a given end tangent whose end turn has the other sign than its
     neighbour (the inflection the tangent needs, a spike where the last chord is short
     against the noise), the end's own windows may move that inflection next to the end
     where the curvature TV falls by a fifth: counted with the end turns, the inflections

@@ -19,6 +19,7 @@ _END_REACHES = _REACHES + (3, 1)  # ... and at an end whose tangent is given, do
 _TRADE = 3  # last, at a given end turning against its neighbour (``end_flips``), windows of this reach at most,
 _TRADE_GAIN = 0.2  # ... which may trade that end flip for a turn sign change if the curvature TV falls by this share
 _ZIGZAG = 1.2  # ... and at a short curve's given end whose curvature zigzags (its TV over this x its range)
+_PINNED_REACHES = (2, 1)  # ... and beside a fixed open end, its two neighbours, then the nearest alone
 _HELD = 3  # points held on either side of them (their curvature joins the window's)
 _DENSE = 0.5  # no window is moved where a chord is below this x the median (a dense leading edge)
 _LINEARISATIONS = 3  # bounded least-squares solves per window at most, relinearised about the last
@@ -58,6 +59,13 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     (``model.end_turns``) one of the window's, and windows at that end of every reach in
     ``_END_REACHES`` are tried first, each kept as above (the reaches 3 and 1 as well:
     airfoil census with true end tangents, 3 draws, 73 -> 75 % within 1.15 x the true TV).
+    Beside a fixed end of an open curve, the end's two neighbours and then the
+    nearest alone (``_PINNED_REACHES``) move to the least k_ss over their window, kept as
+    above: a noisy fixed point forces a bend, which the fair state put into a hump of the
+    curvature beside it; the least-varying curvature (k_s) levelled the true rise to a
+    leading edge there (census, pinned ends: 112 -> 119 of 130 below splprep's error but the
+    error ratio's geometric mean 1.06 x), k_ss keeps it (112 -> 118, 0.998 x; 3 draws 333 ->
+    347 of 390, TV within 1.15 x 362 -> 364).
     Last, at a given end whose end turn has the other sign than its neighbour's (``end_flips``:
     the inflection the tangent needs, shown as a spike at the end turn where the last chord is
     short against the noise) and, on a curve too short for the ``_REACHES`` windows, also at a
@@ -89,10 +97,10 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     crossed = len(crossing_chords(p, closed)) > 0
     tv, spacing = curvature_tv(k_p, closed), _spacing(p, closed)
     for c, tangent in zip((0, n - 1), () if closed or short else ends):
-        if tangent is None:
+        if tangent is None and movable[c]:
             continue
-        for reach in _END_REACHES:
-            q = _window_fit(p0, p, c, reach, inner, closed, movable, ends)
+        for reach in _END_REACHES if tangent is not None else _PINNED_REACHES:
+            q = _window_fit(p0, p, c, reach, inner, closed, movable, ends, 1 if tangent is not None else 2)
             if q is None or inflections(q) > count:
                 continue
             k_q = curvature(q)
@@ -256,8 +264,10 @@ def _box_least_squares(h, g, lo, hi, side):
     return x, side
 
 
-def _window_fit(p0, p, c, reach, inner, closed, movable, ends=(None, None)):
-    """``p`` with the points within ``reach`` of ``c`` moved (see ``despiked``), or None."""
+def _window_fit(p0, p, c, reach, inner, closed, movable, ends=(None, None), order=1):
+    """``p`` with the points within ``reach`` of ``c`` moved (see ``despiked``), or None;
+    ``order`` 2: to minimise sum (k_{j+1} - 2 k_j + k_{j-1})^2 / h^3 instead (k_ss, which
+    a curvature varying linearly does not pay)."""
     n = len(p)
     idx = np.arange(c - reach - _HELD, c + reach + _HELD + 1)
     if closed:
@@ -285,13 +295,16 @@ def _window_fit(p0, p, c, reach, inner, closed, movable, ends=(None, None)):
         big = np.zeros((len(k), len(sub) + 2))  # dk/dd, dense: the window is small (a column either side)
         big[np.arange(len(k))[:, None], at[:, None] + np.arange(3)] = rows
         big = big[:, 1:-1]
-        w = 1.0 / np.sqrt(0.5 * (span[1:] + span[:-1]))
+        if order == 1:
+            w = 1.0 / np.sqrt(0.5 * (span[1:] + span[:-1]))
+        else:
+            w = 1.0 / (np.sqrt(span[1:-1]) * 0.5 * (span[2:] + span[:-2]))
         off = sub[free] - base[free]
         along = (off * normal[free]).sum(axis=1)
         root = np.sqrt(np.maximum(along ** 2 - (off * off).sum(axis=1) + inner * inner, 0.0))
         lo, hi = -along - root, -along + root  # the disc's chord along the normal
-        a = (np.diff(big, axis=0) * w[:, None])[:, free]
-        d, side = _box_least_squares(a.T @ a, a.T @ (-np.diff(k) * w), lo, np.maximum(hi, lo), side)
+        a = (np.diff(big, n=order, axis=0) * w[:, None])[:, free]
+        d, side = _box_least_squares(a.T @ a, a.T @ (-np.diff(k, n=order) * w), lo, np.maximum(hi, lo), side)
         moved = sub[free] + d[:, None] * normal[free]
         gap = np.hypot(*(moved - base[free]).T)
         over = gap > inner  # the chord's ends, off the disc by rounding: back onto it
