@@ -86,7 +86,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
     if radius > 0 and n >= 4:
         floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed, movable)
         if floor is not None and n <= FLOOR_POINTS:  # the smoothest fit within the discs
-            widest = (lambda: smoothest_within(p0, radius, sigma, fit), floor)  # (sought where the steps are spiky)
+            widest = (lambda promising=None: smoothest_within(p0, radius, sigma, fit, promising), floor)  # (sought where the steps are spiky)
         want = None if smooth is None else turn_signs(smooth, closed)
         fewer = want is not None and sign_changes(want, closed) < sign_changes(signs, closed)
         target = want if fewer else None  # the smooth fit's signs are kept where they have fewer changes

@@ -35,6 +35,8 @@ _HOLD_ROUNDS = 12  # reweighted fits at most to hold the floor's smoothing fit w
 _FLOOR_TRIES = 8  # bisection steps of splprep's smoothing factor to hold its candidate within the radius
 _WIDEST = 64.0  # the smoothest fit within the discs is sought up to this x n sigma^2 ...
 _WIDEST_TRIES = 6  # ... in this many bisection steps
+_PROBED_TRIES = 4  # ... or this many where it is sought without the floor's word, after a probe (``unspiked``)
+_JUMPY = 4.0  # ... and only where the points' largest curvature jump |k_{i-1} - 2 k_i + k_{i+1}| is over this x rms k
 _SPIKY = 8.0  # it replaces the steps' result whose curvature TV is this x its own (``unspiked``)
 _PIN = 1e4  # the weight of a fixed point in the smoothing fit (x the others'): the fit passes through it
 SLIDE_GAPS = (0.1, 0.3)  # the sign projection slides points along the fit till each advances this x its mean chord
@@ -95,21 +97,28 @@ def held(fit, p0, inner, s):
     return None
 
 
-def smoothest_within(p0, radius, sigma, fit):
+def smoothest_within(p0, radius, sigma, fit, promising=None):
     """The smoothest fit of ``smoothing_floor``'s ``fit`` held within ``radius`` of every
     point of ``p0`` (``held``): its residual sum s bisected in log between n sigma^2 and
     ``_WIDEST`` x that, in ``_WIDEST_TRIES`` steps; None if none is held.  On straight runs,
     line-to-curve joints and dense ends this is the fit without the wiggles that the fair
-    state's discrepancy (rms distance = sigma) keeps: a candidate for the final choice."""
+    state's discrepancy (rms distance = sigma) keeps: a candidate for the final choice.
+    ``promising(q)``: None unless the fit at ``_WIDEST`` x n sigma^2, not held, passes it,
+    and then ``_PROBED_TRIES`` steps only (``unspiked`` with fixed points, where the floor
+    does not vouch for the search)."""
     inner = safe_tol(p0, radius)
     top = len(p0) * sigma * sigma
     lo, hi = np.log(top), np.log(_WIDEST * top)
+    if promising is not None:
+        probe = quiet_fit(fit, _WIDEST * top)
+        if probe is None or not promising(probe):
+            return None
 
     def held_at(log_s):
         return quiet_fit(lambda s: held(fit, p0, inner, s), np.exp(log_s))
 
     best = held_at(lo)
-    for _ in range(_WIDEST_TRIES if best is not None else 0):
+    for _ in range((_WIDEST_TRIES if promising is None else _PROBED_TRIES) if best is not None else 0):
         mid = 0.5 * (lo + hi)
         f = held_at(mid)
         lo, hi, best = (mid, hi, f) if f is not None else (lo, mid, best)
@@ -125,7 +134,12 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None):
     With fixed points (not ``movable``) the floor is no such bar: through a noisy fixed point
     at a dense end, its fit at the data's discrepancy bends where the fair state spikes, and
     only the fit's own TV is asked to be that much below ``p``'s (airfoil census, pinned
-    ends: ag36 lower 7.3 -> 0.34 x the true TV, w1011 lower 2.6 -> 0.29 x).  Projected onto
+    ends: ag36 lower 7.3 -> 0.39 x the true TV, w1011 lower 2.6 -> 0.29 x); ``widest(promising)``
+    is then asked with a probe, the fit at the widest residual sum (``smoothest_within``), and
+    only where ``p``'s curvature jumps (``_JUMPY``): sought for every pinned surface of the
+    census it cost 1.18 x the CPU and flattened smooth noses (hq359 lower 0.82 -> 0.99 x
+    splprep's error; with the jump test 1.03 x, the same counts; mh28 lower of held-out
+    files lost: a smooth overshoot, 3 x the true nose curvature, has no jump).  Projected onto
     the turn signs of ``p`` (``sign_projection``) where it has more sign changes or, above
     ``FLOOR_POINTS`` (whose fit ignores them), would move fixed points (``smoothing``'s fit
     puts them back); None where ``p`` is not that spiky, there is no such fit, the
@@ -136,9 +150,11 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None):
 
     bar = tv(p) / _SPIKY
     pinned = not movable.all()
-    if not tv(reference) < bar and not pinned:
+    vouched = tv(reference) < bar
+    if not vouched and not (pinned and _jumpy(discrete_curvature(p, None if tangents is None else tangents(p),
+                                                                 closed=closed))):
         return None
-    widest = widest()
+    widest = widest(None if vouched else lambda q: tv(q) < bar)
     if widest is None or not tv(widest) < bar:
         return None
     signs = turn_signs(p, closed)
@@ -148,6 +164,11 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None):
     if widest is None or len(crossing_chords(widest, closed)) or not tv(widest) < bar:
         return None
     return widest if sign_changes(turn_signs(widest, closed), closed) <= sign_changes(signs, closed) else None
+
+
+def _jumpy(k):
+    """Whether the curvature ``k`` has a jump |k_{i-1} - 2 k_i + k_{i+1}| over ``_JUMPY`` x its rms."""
+    return len(k) > 2 and bool(np.abs(k[:-2] - 2 * k[1:-1] + k[2:]).max() > _JUMPY * np.sqrt(np.mean(k * k)))
 
 
 def smoothing(p0, closed, movable=None):
