@@ -115,6 +115,30 @@ def test_distance_with_pruning_matches_all_pairs():
     np.testing.assert_allclose(pruned, direct, atol=1e-14)
 
 
+def test_grouped_candidates_are_the_every_disk_pairs(monkeypatch):
+    from geomspline.core import arcspline
+    s = wavy_spline()  # 78 segments
+    rng = np.random.default_rng(7)
+    along = s.evaluate(np.sort(rng.uniform(0, s.total_length, 3000)))
+    cases = [along + rng.normal(0, 0.05, along.shape),  # noisy samples in order (the fits' queries)
+             rng.uniform([-1, -2], [7, 2], size=(1000, 2)),  # scattered
+             np.vstack([along[:700], along[700:701].repeat(40, axis=0)])]  # a point repeated (groups of one place)
+    for q in cases:
+        xy = np.ascontiguousarray(q.T)
+        grouped = s._grouped_pairs(xy)
+        monkeypatch.setattr(arcspline, "_GROUPED", (10**9, 10**9))
+        every = s._candidate_pairs(q, xy)
+        direct = s.closest(q)
+        monkeypatch.undo()
+        for a, b in zip(grouped, every):
+            np.testing.assert_array_equal(a, b)  # the same pairs, in the same order
+        for a, b in zip(s.closest(q), direct):
+            assert a.tobytes() == b.tobytes()  # so the same answers, bit for bit
+    bad = cases[0].copy()
+    bad[5] = np.nan
+    assert s._grouped_pairs(np.ascontiguousarray(bad.T)) is None  # (not finite: the every-disk path answers)
+
+
 def test_closed_spline_wraps_arc_length():
     t = np.linspace(0, 2 * np.pi, 12, endpoint=False)
     s = biarc_interpolate(np.c_[np.cos(t), np.sin(t)], closed=True)

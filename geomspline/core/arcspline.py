@@ -21,6 +21,8 @@ _ALL_PAIRS = 200_000  # up to this many (point, segment) pairs, every disk is tr
 _ALL_DISKS = 128  # ... and so for splines of up to this many segments however many the points (faster than
 # the k-d tree's query: ~7 ns a pair against ~1.3 us a point)
 _PAIR_BLOCK = 1 << 15  # (point, segment) pairs measured at once (their temporaries stay in cache)
+_GROUP = 16  # consecutive points whose candidate disks are found together (``_grouped_pairs``)
+_GROUPED = (16, 256)  # ... for splines of this many segments and queries of this many points or more
 _BLOCK = 1 << 16  # points per block of a larger query (each point's answer its own: the temporaries stay small)
 
 __all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL", "arc_spline_from_pieces"]
@@ -388,6 +390,10 @@ class ArcSpline:
         (2, q)."""
         mid, half = self._bounding_disks
         m = len(self)
+        if m >= _GROUPED[0] and len(q) >= _GROUPED[1] and m <= _ALL_DISKS:
+            pairs = self._grouped_pairs(xy)
+            if pairs is not None:
+                return pairs
         if m <= _ALL_DISKS or m * len(q) <= _ALL_PAIRS:  # every disk against every point, in blocks (by point)
             step = max(_PAIR_BLOCK // m, 1)
             pi, sj = [], []
@@ -422,6 +428,45 @@ class ArcSpline:
         fs = np.fromiter((j for c in lists for j in c), dtype=np.intp, count=int(counts.sum()))
         keep = np.hypot(*(q[fp] - mid[fs]).T) - half[fs] <= upper[fp]
         return np.concatenate([pi, fp[keep]]), np.concatenate([sj, fs[keep]]), False
+
+    def _grouped_pairs(self, xy):
+        """``_candidate_pairs``' every-disk answer (the same pairs, in the same order), with
+        each point measured against the disks that can serve its group of _GROUP
+        consecutive points only: a disk farther from the group's centre, less its radius,
+        than the nearest disk centre plus twice the group's radius serves none of them
+        (each point is within that radius of the centre); None where a coordinate is not
+        finite."""
+        mid, half = self._bounding_disks
+        m, n = len(self), xy.shape[1]
+        groups = -(-n // _GROUP)
+        pad = np.empty((2, groups * _GROUP))
+        pad[:, :n] = xy
+        pad[:, n:] = xy[:, -1:]  # (the last group filled with its last point)
+        box = pad.reshape(2, groups, _GROUP)
+        lo, hi = box.min(axis=2), box.max(axis=2)
+        if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+            return None
+        centre = 0.5 * (lo + hi)
+        radius = 0.5 * np.hypot(*(hi - lo))  # (the box's half diagonal: every point of the group within it)
+        far = np.hypot(centre[0][:, None] - mid[:, 0], centre[1][:, None] - mid[:, 1])  # (groups, m)
+        reach = far.min(axis=1) + 2 * radius
+        slack = 1e-9 * (np.abs(pad).max() + reach + half.max())  # (rounding, far below any disk's margin)
+        gi, sj = np.nonzero(far - half <= (reach + slack)[:, None])  # by group, then segment
+        count = np.bincount(gi, minlength=groups)
+        first = np.cumsum(count) - count  # each group's first pair in sj
+        per = np.repeat(count, _GROUP)  # pairs of each (padded) point
+        pi = np.repeat(np.arange(groups * _GROUP), per)
+        at = np.cumsum(per) - per
+        sj = sj[np.repeat(first, _GROUP)[pi] + np.arange(len(pi)) - at[pi]]
+        D, dy = pad[0].take(pi) - mid[:, 0].take(sj), pad[1].take(pi) - mid[:, 1].take(sj)
+        D *= D  # (as the every-disk measure: the same distances, bit for bit)
+        dy *= dy
+        D += dy
+        np.sqrt(D, out=D)
+        least = np.minimum.reduceat(D, at)
+        D -= half.take(sj)
+        keep = (D <= least.repeat(per)) & (pi < n)
+        return pi[keep], sj[keep], True
 
     @cached_property
     def _pair_table(self):
