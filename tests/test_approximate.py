@@ -212,9 +212,10 @@ def test_long_scans_are_fitted_in_fewer_segments_than_the_greedy_chain(monkeypat
 
 
 @pytest.mark.parametrize("closed", [False, True])
-def test_banded_kkt_solves_the_dense_system(closed):
+def test_banded_kkt_solves_the_dense_system(closed, monkeypatch):
     """The shooting's KKT system in chain order as a band matrix (a closed lap's border
-    by its Schur complement) gives the dense LU's solution, some variables held."""
+    by its Schur complement) gives the dense LU's solution, some variables held; the
+    band's part of (H, mu) kept for the next joints gives the same band, bit for bit."""
     from geomspline.approximate import shooting as S
     rng = np.random.default_rng(3)
     m = 30
@@ -231,6 +232,16 @@ def test_banded_kkt_solves_the_dense_system(closed):
     idx = np.flatnonzero(free)
     rhs = rng.normal(size=len(idx) + len(c))
     banded = S._banded_kkt(H, 1e-3, G, idx, rhs, m, closed, free.tobytes())
+    prep = {}
+    assert S._banded_kkt(H, 1e-3, G, idx, rhs, m, closed, free.tobytes(), prep).tobytes() == banded.tobytes()
+    moved = S._joints(z + 0.01 * rng.normal(size=z.shape), closed, np.zeros(2), 1, 0.01)[1]
+    kept = S._banded_kkt(H, 1e-3, moved, idx, rhs, m, closed, free.tobytes(), prep)  # (from the part kept)
+    assert kept.tobytes() == S._banded_kkt(H, 1e-3, moved, idx, rhs, m, closed, free.tobytes()).tobytes()
+    plan = S._band_plan(m, closed, free.tobytes())
+    assert plan["alone"]
+    monkeypatch.setattr(S, "_band_plan", lambda *a: dict(plan, alone=False))  # every entry summed at once
+    assert S._banded_kkt(H, 1e-3, moved, idx, rhs, m, closed, free.tobytes()).tobytes() == kept.tobytes()
+    monkeypatch.undo()
     dense_h = np.zeros((m, S.VARS, m, S.VARS))  # J^T J from its blocks (the solver keeps those only)
     dense_h[np.arange(m), :4, np.arange(m), :4] = H
     flat, _, _, shape = S._joint_pattern(m, closed)  # the joints' Jacobian from its entries

@@ -211,14 +211,15 @@ def _diagonal(blocks):
     return d.ravel()
 
 
-def _restore(z, idx, lo, hi, closed, end, turns, tol, free, bounded=True, H=None, mu=0.0):
+def _restore(z, idx, lo, hi, closed, end, turns, tol, free, bounded=True, H=None, mu=0.0, prep=None):
     """z (flat) moved back onto the joints (the free variables ``idx``, clipped to [lo, hi]
     when ``bounded``): the second-order correction that keeps the merit from refusing good
     steps.  ``H`` None: to first order, the least change; else (the blocks of J^T J, damped
     by ``mu`` as in the step) up to _PROJECTIONS Newton steps onto the joints, each the
     change that least raises the residuals (the step's own system, the gaps on the right):
     in a long chain the least change of a good step often raises the residuals more than
-    the step lowered them, and the fit crawls."""
+    the step lowered them, and the fit crawls.  ``prep``: the step's ``_kkt`` systems' parts
+    of (H, mu), kept by the free variables."""
     m = len(z) // VARS
     if H is not None:
         z = z.copy()
@@ -226,7 +227,8 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free, bounded=True, H=None
             c, G = _joints(z.reshape(-1, VARS), closed, end, turns, tol)
             if np.abs(c).max() * tol <= _GAP:
                 break
-            z[idx] += _kkt(H, mu, G, idx, np.concatenate([np.zeros(len(idx)), -c]), m, closed, free)[:len(idx)]
+            z[idx] += _kkt(H, mu, G, idx, np.concatenate([np.zeros(len(idx)), -c]), m, closed, free,
+                           prep)[:len(idx)]
             if bounded:
                 np.clip(z, lo, hi, out=z)
         return z
@@ -250,12 +252,13 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free, bounded=True, H=None
     return np.clip(z, lo, hi, out=z) if bounded else z
 
 
-def _kkt(H, mu, G, idx, rhs, m, closed, free):
+def _kkt(H, mu, G, idx, rhs, m, closed, free, prep=None):
     """The damped Gauss-Newton step with the linearised joints over the free variables
     ``idx``: the solution of [[Hf + mu diag(Hf), Gf^T], [Gf, 0]] x = rhs (``_banded_kkt``;
-    short closed chains, or a singular band: dense LU)."""
+    short closed chains, or a singular band: dense LU).  ``prep``: a dict for the parts of
+    the band made of (H, mu) alone, kept by ``free`` for the next system of the same (H, mu)."""
     if m > _BANDED_KKT[not closed]:
-        sol = _banded_kkt(H, mu, G, idx, rhs, m, closed, free)
+        sol = _banded_kkt(H, mu, G, idx, rhs, m, closed, free, prep)
         if sol is not None:
             return sol
     plan = _dense_plan(m, closed, free)
@@ -333,29 +336,58 @@ def _band_plan(m, closed, free):
     at = np.concatenate([band, size + rows[side] * nb + cols[side] + nb, size + n * nb + (rows[both] + nb) * nb
                          + cols[both] + nb])
     blocks = idx % VARS < 4  # the free variables with a diagonal in the (m, 4, 4) blocks (log L has none: 0)
-    return dict(hsel=hsel, gsel=np.flatnonzero(gk), w=w, n=n, nb=nb, order=order, out=place + nb,
-                at=at, take=np.concatenate([np.flatnonzero(inner), np.flatnonzero(side), np.flatnonzero(both)]),
-                size=size, diag=16 * (idx[blocks] // VARS) + 5 * (idx[blocks] % VARS), blocks=blocks)
+    take = np.concatenate([np.flatnonzero(inner), np.flatnonzero(side), np.flatnonzero(both)])
+    gsel = np.flatnonzero(gk)
+    nh, ng = len(hsel), len(gsel)
+    joint = (take >= nh) & (take < nh + 2 * ng)  # the entries of the joints' Jacobian (twice: G, G^T)
+    gat, rest = at[joint], at[~joint]
+    alone = len(np.unique(gat)) == len(gat) and not np.isin(gat, rest).any()  # each G entry alone where it goes
+    src = take[~joint]  # the other entries, in the order summed: of H (< nh) and of the damped diagonal
+    return dict(hsel=hsel, gsel=gsel, w=w, n=n, nb=nb, order=order, out=place + nb, at=at, take=take,
+                size=size, diag=16 * (idx[blocks] // VARS) + 5 * (idx[blocks] % VARS), blocks=blocks,
+                alone=alone, gat=gat, gtake=gsel[(take[joint] - nh) % ng], rest=rest,
+                rtake=np.where(src < nh, src, src - 2 * ng))
 
 
-def _banded_kkt(H, mu, G, idx, rhs, m, closed, free):
-    """``_kkt``'s system solved as a band matrix (LAPACK gbsv, ``_band_plan``); H (the
-    blocks of J^T J) None: the identity, undamped.  None when singular."""
-    plan = _band_plan(m, closed, free)
-    g = G[plan["gsel"]]
-    nh, ng, nf = len(plan["hsel"]), len(g), len(idx)
-    vals = np.empty(nh + 2 * ng + nf)
+def _held(H, mu, plan, nf):
+    """The values of H's entries, then of the damped diagonal, as ``_band_plan`` lists them."""
+    nh = len(plan["hsel"])
+    vals = np.empty(nh + nf)
     if H is None:
-        vals[:nh], vals[nh + 2 * ng:] = 0.0, 1.0
+        vals[:nh], vals[nh:] = 0.0, 1.0
     else:
         flat = H.reshape(-1)
         vals[:nh] = flat[plan["hsel"]]
         diag = np.zeros(nf)  # (as _diagonal(H)[idx])
         diag[plan["blocks"]] = flat[plan["diag"]]
-        vals[nh + 2 * ng:] = mu * np.maximum(diag, _ROOM)
-    vals[nh:nh + ng], vals[nh + ng:nh + 2 * ng] = g, g
+        vals[nh:] = mu * np.maximum(diag, _ROOM)
+    return vals
+
+
+def _banded_kkt(H, mu, G, idx, rhs, m, closed, free, prep=None):
+    """``_kkt``'s system solved as a band matrix (LAPACK gbsv, ``_band_plan``); H (the
+    blocks of J^T J) None: the identity, undamped.  None when singular.  ``prep``: as
+    ``_kkt``'s (the sum of H's and the diagonal's entries made once for every G: where each
+    entry of G goes alone, its sum is 0 + G's, so the band is the same, bit for bit)."""
+    plan = _band_plan(m, closed, free)
     w, n, nb, size = plan["w"], plan["n"], plan["nb"], plan["size"]
-    every = np.bincount(plan["at"], vals[plan["take"]], size + n * nb + nb * nb)
+    total = size + n * nb + nb * nb
+    if plan["alone"]:
+        held = None if prep is None else prep.get(free)
+        if held is None:
+            held = np.bincount(plan["rest"], _held(H, mu, plan, len(idx))[plan["rtake"]], total)
+            if prep is not None:
+                prep[free] = held
+        every = held.copy()
+        every[plan["gat"]] += G[plan["gtake"]]
+    else:
+        nh, ng = len(plan["hsel"]), len(plan["gsel"])
+        g = G[plan["gsel"]]
+        vals = np.empty(nh + 2 * ng + len(idx))
+        held = _held(H, mu, plan, len(idx))
+        vals[:nh], vals[nh + 2 * ng:] = held[:nh], held[nh:]
+        vals[nh:nh + ng], vals[nh + ng:nh + 2 * ng] = g, g
+        every = np.bincount(plan["at"], vals[plan["take"]], total)
     ab = every[:size].reshape(n, -1).T
     b = rhs[plan["order"]]
     B = np.empty((1 + nb, n)).T  # (Fortran order)
@@ -423,12 +455,13 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
     worst = [(0, np.abs(r).max())]  # after each step taken (least squares: the hopeless fits given up)
     for it in range(1, _STEPS + 1):
         fv, idx, key = free, free_idx, free_key
+        prep = {}  # (this step's systems' parts of H and mu)
         flat = z.ravel()
         for held in range(4):  # variables at a bound the step pushes against are held there
             if held:
                 idx, key = np.flatnonzero(fv), fv.tobytes()
             nf = len(idx)
-            sol = _kkt(H, mu, G, idx, -np.concatenate([g[idx], c]), m, closed, key)
+            sol = _kkt(H, mu, G, idx, -np.concatenate([g[idx], c]), m, closed, key, prep)
             step = np.zeros(VARS * m)
             step[idx] = sol[:nf]
             if not bounded:
@@ -444,7 +477,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
             if bounded:
                 np.clip(trial, lo, hi, out=trial)
             trial = _restore(trial, idx, lo, hi, closed, end, turns, tol, key, bounded,
-                             *((H, mu) if m > _METRIC else ())).reshape(m, VARS)
+                             *((H, mu, prep) if m > _METRIC else ())).reshape(m, VARS)
             r1, grad1, c1, G1, squares1, gaps1, merit1 = evaluate(trial)
             if merit1 <= merit:
                 grad1 = grad1()
