@@ -21,7 +21,7 @@ _ALL_PAIRS = 200_000  # up to this many (point, segment) pairs, every disk is tr
 _ALL_DISKS = 128  # ... and so for splines of up to this many segments however many the points (faster than
 # the k-d tree's query: ~7 ns a pair against ~1.3 us a point)
 _PAIR_BLOCK = 1 << 15  # (point, segment) pairs measured at once (their temporaries stay in cache)
-_GROUP = 16  # consecutive points whose candidate disks are found together (``_grouped_pairs``)
+_GROUP = 32  # consecutive points whose candidate disks are found together (``_grouped_pairs``)
 _GROUPED = (16, 256)  # ... for splines of this many segments and queries of this many points or more
 _BLOCK = 1 << 16  # points per block of a larger query (each point's answer its own: the temporaries stay small)
 
