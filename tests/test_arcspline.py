@@ -137,6 +137,9 @@ def test_grouped_candidates_are_the_every_disk_pairs(monkeypatch):
     bad = cases[0].copy()
     bad[5] = np.nan
     assert s._grouped_pairs(np.ascontiguousarray(bad.T)) is None  # (not finite: the every-disk path answers)
+    a, t, k, L = s.start_points.copy(), s.start_tangents, s.curvatures, s.lengths
+    a[3] = np.nan
+    assert ArcSpline._trusted(a, t, k, L, False)._grouped_pairs(np.ascontiguousarray(cases[0].T)) is None
 
 
 def test_closed_spline_wraps_arc_length():

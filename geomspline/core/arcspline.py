@@ -435,7 +435,7 @@ class ArcSpline:
         consecutive points only: a disk farther from the group's centre, less its radius,
         than the nearest disk centre plus twice the group's radius serves none of them
         (each point is within that radius of the centre); None where a coordinate is not
-        finite."""
+        finite (of a point, or of the spline: a group without disks)."""
         mid, half = self._bounding_disks
         m, n = len(self), xy.shape[1]
         groups = -(-n // _GROUP)
@@ -453,6 +453,8 @@ class ArcSpline:
         slack = 1e-9 * (np.abs(pad).max() + reach + half.max())  # (rounding, far below any disk's margin)
         gi, sj = np.nonzero(far - half <= (reach + slack)[:, None])  # by group, then segment
         count = np.bincount(gi, minlength=groups)
+        if not count.all():  # (a group with no disk: a spline that is not finite)
+            return None
         first = np.cumsum(count) - count  # each group's first pair in sj
         per = np.repeat(count, _GROUP)  # pairs of each (padded) point
         pi = np.repeat(np.arange(groups * _GROUP), per)
