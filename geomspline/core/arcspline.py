@@ -23,7 +23,8 @@ _ALL_DISKS = 128  # ... and so for splines of up to this many segments however m
 _PAIR_BLOCK = 1 << 15  # (point, segment) pairs measured at once (their temporaries stay in cache)
 _GROUP = 32  # consecutive points whose candidate disks are found together (``_grouped_pairs``)
 _GROUPED = (16, 256)  # ... for splines of this many segments and queries of this many points or more
-_BLOCK = 1 << 16  # points per block of a larger query (each point's answer its own: the temporaries stay small)
+_BLOCK = 1 << 13  # points per block of a larger query (each point's answer its own: the temporaries stay small,
+# in cache and off the fresh pages a larger block's faults in)
 
 __all__ = ["ArcSpline", "SegmentTable", "DEFAULT_LINE_TOL", "arc_spline_from_pieces"]
 
