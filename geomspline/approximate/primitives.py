@@ -294,6 +294,7 @@ def free_runs(q, tol, data, limit=None, known=None):
 _SPANS = 2.0 ** np.arange(3, 9)
 _STARTS = 16  # starting vertices tried round a closed lap
 _STEPS = 4  # middle points per half-width
+_WITNESS_BLOCK = 4096  # middle points whose witness triples are measured at once
 
 
 def forced_changes(q, tol, closed):
@@ -307,35 +308,39 @@ def forced_changes(q, tol, closed):
     if closed:  # two laps, each witness also shifted one lap on
         q = np.vstack([q[:-1], q])
     cum = vertex_arc_lengths(q)
-    b, h = [], []
+    x, y = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])  # (gathered by coordinate: faster)
+    top = len(q)
+    found = {1: ([], []), -1: ([], [])}  # per sign, the (start, end) of the witnesses, in order
     for span in _SPANS * tol:  # middles every 1/_STEPS of the half-width (every vertex where sparser)
         count = int(cum[-1] * _STEPS / span) + 1
-        b.append(np.arange(len(q)) if count >= len(q) else
-                 np.minimum(np.searchsorted(cum, np.linspace(0, cum[-1], count)), len(q) - 1))
-        h.append(np.full(len(b[-1]), span))
-    b, h = np.concatenate(b), np.concatenate(h)
-    a = np.searchsorted(cum, cum[b] - h, side="right") - 1
-    c = np.searchsorted(cum, cum[b] + h, side="left")
-    keep = (a >= 0) & (c < len(q))
-    a, b, c = a[keep], b[keep], c[keep]
-    x, y = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])  # (gathered by coordinate: faster)
-    ax, ay = x.take(a), y.take(a)
-    Px, Py, Qx, Qy = x.take(c) - ax, y.take(c) - ay, x.take(b) - ax, y.take(b) - ay  # P = q[c] - q[a], Q = q[b] - q[a]
-    det = Px * Qy - Py * Qx
-    # b's foot on the chord inside it, and b farther from the chord than 2 tol over the cosine
-    # of the largest tilt of a chord between the discs of a and c: then so is b's disc from it
-    chord = np.sqrt(Px * Px + Py * Py)  # (norm(P))
-    foot = Px * Qx + Py * Qy
-    tilt = np.sqrt(np.clip(1 - (2 * tol / np.maximum(chord, 1e-300)) ** 2, 0, None))
-    firm = (foot >= 0) & (foot <= chord * chord) & (np.abs(det) * tilt > 2 * tol * chord)
-    top = len(q)
+        middles = np.arange(len(q)) if count >= len(q) else \
+            np.minimum(np.searchsorted(cum, np.linspace(0, cum[-1], count)), len(q) - 1)
+        for at in range(0, len(middles), _WITNESS_BLOCK):  # (in blocks: the temporaries stay in cache)
+            b = middles[at:at + _WITNESS_BLOCK]
+            a = np.searchsorted(cum, cum[b] - span, side="right") - 1
+            c = np.searchsorted(cum, cum[b] + span, side="left")
+            keep = (a >= 0) & (c < len(q))
+            a, b, c = a[keep], b[keep], c[keep]
+            ax, ay = x.take(a), y.take(a)
+            Px, Py, Qx, Qy = x.take(c) - ax, y.take(c) - ay, x.take(b) - ax, y.take(b) - ay  # P = q[c] - q[a], Q = q[b] - q[a]
+            det = Px * Qy - Py * Qx
+            # b's foot on the chord inside it, and b farther from the chord than 2 tol over the cosine
+            # of the largest tilt of a chord between the discs of a and c: then so is b's disc from it
+            chord = np.sqrt(Px * Px + Py * Py)  # (norm(P))
+            foot = Px * Qx + Py * Qy
+            tilt = np.sqrt(np.clip(1 - (2 * tol / np.maximum(chord, 1e-300)) ** 2, 0, None))
+            firm = (foot >= 0) & (foot <= chord * chord) & (np.abs(det) * tilt > 2 * tol * chord)
+            for sign in (1, -1):
+                w = firm & (np.sign(det) == sign)
+                found[sign][0].append(a[w])
+                found[sign][1].append(c[w])
     ends = {}
     for sign in (1, -1):  # per sign, the earliest end of a witness starting at or after each vertex
-        w = firm & (np.sign(det) == sign)
+        wa, wc = (np.concatenate(v) for v in found[sign])
         e = np.full(top + 1, top)
-        if w.any():  # the least end per start (sorted by start, then by end)
-            order = np.lexsort((c[w], a[w]))
-            wa, wc = a[w][order], c[w][order]
+        if len(wa):  # the least end per start (sorted by start, then by end)
+            order = np.lexsort((wc, wa))
+            wa, wc = wa[order], wc[order]
             first = np.flatnonzero(np.concatenate([[True], wa[1:] != wa[:-1]]))
             e[wa[first]] = wc[first]
         ends[sign] = np.minimum.accumulate(e[::-1])[::-1]
