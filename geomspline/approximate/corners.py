@@ -25,7 +25,7 @@ __all__ = ["detect_corners", "WINDOW"]
 WINDOW = 8.0  # arc length each side, in tolerances, over which the sides are fitted
 FIT = 0.5  # largest distance of a side's points from its line or circle, in tolerances
 _SAMPLES = 16  # points of a side used in its fit
-_BLOCK = 1 << 14  # points whose sides are fitted at once
+_BLOCK = 1 << 9  # points whose sides are fitted at once (their (points, _SAMPLES) arrays stay in cache, off fresh pages)
 
 
 def _row_max(x):
