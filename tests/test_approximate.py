@@ -259,6 +259,18 @@ def test_banded_kkt_solves_the_dense_system(closed, monkeypatch):
     assert np.abs(G[:, idx] @ restored[:nf] + c).max() <= 1e-9 * np.abs(c).max()  # onto the joints, linearised
 
 
+def test_residuals_in_blocks_are_the_residuals():
+    """``shooting.residuals`` measures many points in blocks: each point's residual is its own."""
+    from geomspline.approximate import shooting as S
+    rng = np.random.default_rng(8)
+    m, n = 12, 3 * S._RESIDUAL_BLOCK + 17
+    z = np.column_stack([rng.normal(size=(m, 2)), rng.uniform(-3, 3, m), rng.normal(size=m), rng.normal(size=m) - 1])
+    pts, seg = rng.normal(size=(n, 2)), np.sort(rng.integers(0, m, n))
+    whole = S._points(z, pts, seg, 0.01, 1)[0]
+    assert S.residuals(z, pts, seg, 0.01).tobytes() == whole.tobytes()
+    assert S.residuals(z, pts[:50], seg[:50], 0.01).tobytes() == whole[:50].tobytes()
+
+
 def test_cardioid_like_curve_needs_fewer_arcs_than_freecad():
     """FreeCAD 0.20.2 Part.BSplineCurve.toBiArcs(tol) on the interpolating B-spline of
     these 1,500 points needs 20 arcs (r = 1 + 0.6 cos t and 1 + 0.7 cos t, measured by

@@ -33,6 +33,7 @@ _METRIC = 24  # chains of more segments restore their joints in the fit's metric
 # in at most _PROJECTIONS steps; shorter ones by the least change, to which the fit's corner and
 # hopeless tests (``polish``) are fitted
 _PROJECTIONS = 4
+_RESIDUAL_BLOCK = 4096  # points whose residuals ``residuals`` measures at once (the temporaries stay in cache)
 MU = 1e-6  # damping of a solve's first step, by default
 # constants as 0-d arrays (so is tol inside ``solve``): numpy takes a Python float operand
 # about a microsecond slower than an array one, and these run on arrays of a few dozen
@@ -103,8 +104,13 @@ def _points(z, pts, seg, tol, power, lazy=False):
 
 
 def residuals(z, pts, seg, tol):
-    """Signed distances of the points from the circles of their segments, in tolerances."""
-    return _points(z, pts, seg, tol, 1)[0]
+    """Signed distances of the points from the circles of their segments, in tolerances
+    (in blocks of _RESIDUAL_BLOCK points, each point's its own; without the derivatives)."""
+    if len(pts) <= _RESIDUAL_BLOCK:
+        return _points(z, pts, seg, tol, 1, lazy=True)[0]
+    tol = np.array(tol, dtype=float)  # (0-d: see _ONE)
+    return np.concatenate([_points(z, pts[b:b + _RESIDUAL_BLOCK], seg[b:b + _RESIDUAL_BLOCK], tol, 1, lazy=True)[0]
+                           for b in range(0, len(pts), _RESIDUAL_BLOCK)])
 
 
 @functools.lru_cache(maxsize=64)
