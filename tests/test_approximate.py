@@ -271,6 +271,42 @@ def test_residuals_in_blocks_are_the_residuals():
     assert S.residuals(z, pts[:50], seg[:50], 0.01).tobytes() == whole[:50].tobytes()
 
 
+def test_reach_in_narrow_blocks_is_the_reach(monkeypatch):
+    """``search._reach`` reads a reach in blocks of columns (each state's prefix carried
+    between them): blocks of any width give the same reaches, and the same intervals up
+    to each reach (past it they are empty, however wide the blocks)."""
+    from geomspline.approximate import search
+    rng = np.random.default_rng(9)
+    t = np.linspace(0, 2 * np.pi, 3000)
+    q = np.c_[np.cos(t) + 0.3 * np.cos(3 * t), np.sin(t)] + rng.normal(0, 2e-4, (3000, 2))
+    tol = 2e-3
+    j = np.sort(rng.choice(2900, 120, replace=False))
+    J = q[j] + rng.normal(0, 5e-4, (120, 2))
+    a = np.arctan2(*(q[j + 1] - q[j])[:, ::-1].T) + rng.normal(0, 0.02, 120)
+    T = np.c_[np.cos(a), np.sin(a)]
+    limits = search.Limits(None, None, None, 0.0)
+    for keep, stride, pinned in (("intervals", 1, False), ("line", 1, True), (None, 3, False), ("line", 2, False)):
+        out = []
+        for cells in (10 ** 12, 16):
+            monkeypatch.setattr(search, "_REACH_CELLS", cells)
+            r = search._reach(q, J, T, j, len(q) - 1, tol, limits, pinned, stride, keep=keep)
+            out.append(r if isinstance(r, tuple) else (r,))
+        assert len(out[0]) == len(out[1])
+        np.testing.assert_array_equal(out[0][0], out[1][0])  # the reaches
+        if keep == "line":
+            np.testing.assert_array_equal(out[0][1], out[1][1])  # and a line's
+        if keep == "intervals":
+            r = out[0][0]
+            for lo, hi in (out[0][1:], out[1][1:]):
+                past = np.arange(lo.shape[1])[None] > (r - j - 1)[:, None]
+                assert (lo[past] > hi[past]).all()  # empty past the reach
+            width = min(out[0][1].shape[1], out[1][1].shape[1])
+            upto = ~(np.arange(width)[None] > (r - j - 1)[:, None])
+            for x, y in zip(out[0][1:], out[1][1:]):
+                np.testing.assert_array_equal(np.where(upto, x[:, :width], 0), np.where(upto, y[:, :width], 0))
+        assert (out[0][0] - j).max() > 64  # (some reach past the doubled windows)
+
+
 def test_cardioid_like_curve_needs_fewer_arcs_than_freecad():
     """FreeCAD 0.20.2 Part.BSplineCurve.toBiArcs(tol) on the interpolating B-spline of
     these 1,500 points needs 20 arcs (r = 1 + 0.6 cos t and 1 + 0.7 cos t, measured by

@@ -41,6 +41,8 @@ _SPREAD = np.linspace(0.1, 0.9, _CURVES)  # their places in the allowed interval
 _GRID = np.linspace(0.0, 1.0, _JUNCTIONS)  # the first junction grid, over the arc lengths searched
 _ZOOM_GRID = np.linspace(-1.0, 1.0, _JUNCTIONS)  # a refined grid, in steps of the coarser one round its best
 _FIRST_WINDOW = 32  # first columns of a reach read at once
+_REACH_CELLS = 8192  # (state, column) cells of a block of a reach read at once past the first window (the window
+# doubles while its blocks stay within this)
 _ROBUST_WINDOW = 8  # the same for reaches at half the tolerance (mostly a few vertices)
 _OWN_WINDOW = 128  # the same for the chain's own reach (one state: columns are cheap, blocks are not)
 _FLOOR_EDGES = 8  # edge starts per candidate read by its certificate's floor (a bound: any number gives the same step)
@@ -232,7 +234,8 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
                 return r
             lo, hi = (np.hstack(b) if len(b) > 1 else b[0] for b in (blocks_lo, blocks_hi))
             return r, lo, hi
-        start, w = w, 2 * w
+        start, w = w, w + min(w, max(_FIRST_WINDOW, _REACH_CELLS // len(going)))  # (blocks of at most
+        # _REACH_CELLS cells past the first window: their temporaries stay in cache, off fresh pages)
 
 
 @functools.lru_cache(maxsize=256)
