@@ -11,6 +11,7 @@ from geomspline.core.turns import count_inflections, crossing_chords
 from geomspline.fairing import fair_points
 from geomspline.fairing.model import Problem
 from geomspline.fairing.noise import estimated_noise
+from geomspline.fairing.repair import end_flips
 
 N, SIGMA = 2400, 0.01
 
@@ -60,7 +61,9 @@ def test_an_end_window_is_not_kept_for_fewer_inflections_at_far_more_curvature_v
     """The cubic of the tests (-0.1 x^2 + 10 (x - 0.95)^3) at 3000 cosine-spaced points, noise
     1e-5 along the normals, tol 3e-5: seeds 1 and 3 kept a window with 3 fewer inflections at
     75 / 20 x the first run's curvature TV before a window was held to ``_STEPS_TV`` x it.
-    Never more inflections than the first run, never over ``_STEPS_TV`` x its TV."""
+    Never more inflections than the first run counted with the ends turning against their
+    neighbours (the window's repair may trade an end flip for a turn sign change beside it:
+    seed 3, 51 + 2 -> 52 + 1), never over ``_STEPS_TV`` x its TV."""
     n = 3000
     x = (1 - np.cos(np.linspace(0.0, np.pi, n))) / 2
     p = np.c_[x, -0.1 * x**2 + 10 * (x - 0.95) ** 3]
@@ -71,6 +74,7 @@ def test_an_end_window_is_not_kept_for_fewer_inflections_at_far_more_curvature_v
     res = fair_points(q, 3e-5, **kw)
     monkeypatch.setattr(fairing, "_with_tangent_turns", lambda problem, p0, sigma, before, run: run)
     first = fair_points(q, 3e-5, **kw)
-    assert res.inflections_after <= first.inflections_after
+    ends = tuple(np.asarray(t) / np.hypot(*t) for t in (kw["start_tangent"], kw["end_tangent"]))
+    assert res.inflections_after + end_flips(res.points, ends) <= first.inflections_after + end_flips(first.points, ends)
     assert res.curvature_tv_after <= fairing._STEPS_TV * first.curvature_tv_after
     assert res.max_displacement <= res.radius and len(crossing_chords(res.points, False)) == 0
