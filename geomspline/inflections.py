@@ -32,7 +32,7 @@ changed turn sign until the inflection count is no higher than the input's.
 
 import numpy as np
 
-from .core.planar import cross, dot, perp, rotate
+from .core.planar import cross, dot, perp, rotate, row_sums
 from .core.turns import ZERO_TURN, count_inflections, guard, safe_tol, sign_changes, turn_signs, within_disc
 from .core.validation import as_points, positive
 
@@ -456,15 +456,6 @@ def _fit_cubic(x, y, k, tol, piece):
     return xs, (phi * best_c[k]).sum(1), feasible
 
 
-def _row_sum(a):
-    """The sums of the rows of ``a`` (m, w), column by column left to right: numpy's
-    (the same order for short rows), without its slow reduction over short rows."""
-    total = a[:, 0].copy()
-    for c in range(1, a.shape[1]):
-        total += a[:, c]
-    return total
-
-
 def _shrink(base, c, piece, d):
     """Per piece the largest lam in [0, 1] for which base + lam (c - base) keeps every point
     in its tolerance box and the first and last segments inside the quasi-tangents
@@ -472,8 +463,8 @@ def _shrink(base, c, piece, d):
     k, phi, y, radius, xs = d["k"], d["phi"], d["y"], d["radius"], d["xs"]
     first, last = d["first"], d["last"]
     length, s_start, s_end = piece["length"], piece["s_start"], piece["s_end"]
-    fb = _row_sum(phi * base[k])
-    df = _row_sum(phi * (c - base)[k])
+    fb = row_sums(phi * base[k])
+    df = row_sums(phi * (c - base)[k])
     with np.errstate(divide="ignore", invalid="ignore"):
         lim = np.where(df > 0, (y + radius - fb) / df, np.where(df < 0, (y - radius - fb) / df, np.inf))
         # junction slopes s_start (f1/x1 - slope_a) >= 0, s_end (slope_b - mk) >= 0

@@ -18,7 +18,7 @@ array([1., 1.])
 import numpy as np
 
 __all__ = ["dot", "cross", "norm", "perp", "rotate", "signed_angle", "unit_chords", "sinc", "arc_offsets", "arc_point",
-           "circle_arc_length", "circle_offset", "point_arc", "tangent_circle_curvature"]
+           "circle_arc_length", "circle_offset", "point_arc", "tangent_circle_curvature", "row_sums"]
 
 
 def dot(a, b):
@@ -29,6 +29,15 @@ def dot(a, b):
 def cross(a, b):
     """Row-wise z component of the cross product of (..., 2) arrays."""
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def row_sums(a):
+    """The sums of the rows of ``a`` (m, w), column by column left to right: numpy's order
+    for short rows, without its slow reduction over short rows."""
+    total = a[:, 0].copy()
+    for c in range(1, a.shape[1]):
+        total += a[:, c]
+    return total
 
 
 def norm(a):

@@ -8,7 +8,7 @@ from scipy.ndimage import uniform_filter1d
 from scipy.special import gammainc, ndtri
 
 from ..core.banded import band_solve
-from ..core.planar import perp
+from ..core.planar import perp, row_sums
 from ..core.validation import as_points
 from .model import linear_model, normal_equations, with_fidelity
 
@@ -98,7 +98,7 @@ def estimated_noise(p, closed):
     powers = [np.ones_like(x), x]
     for _ in range(5):
         powers.append(powers[-1] * x)
-    moments = np.stack([_row_sum(w) for w in powers], axis=1)  # sum of x^0 .. x^6
+    moments = np.stack([row_sums(w) for w in powers], axis=1)  # sum of x^0 .. x^6
     gram = moments[:, np.add.outer(np.arange(4), np.arange(4))]  # cubic basis 1, x, x^2, x^3
     scale = gram[:, 0, 0] + gram[:, 1, 1] + gram[:, 2, 2] + gram[:, 3, 3]
     ok = np.linalg.det(gram) > 1e-12 * scale**4
@@ -108,21 +108,12 @@ def estimated_noise(p, closed):
     e0 = np.zeros((int(ok.sum()), 4, 1))
     e0[:, 0] = 1.0
     v = np.linalg.solve(gram[ok], e0)[..., 0]
-    fit = sum(v[:, i] * _row_sum(powers[i][ok] * y[ok]) for i in range(4))
+    fit = sum(v[:, i] * row_sums(powers[i][ok] * y[ok]) for i in range(4))
     z = np.sort(np.abs(fit) / np.sqrt(np.maximum(1.0 - v[:, 0], 1e-3)))
     kept = z[:max(1, int(round(_KEEP * len(z))))]
     median = np.median(z) / 0.6745
     trimmed = np.sqrt(np.mean(kept * kept) / _KEPT_SQUARE)
     return float(min(trimmed, _TRIMMED_CAP * median) if trimmed > _TRIMMED_OVER * median else median)
-
-
-def _row_sum(a):
-    """The sums of the rows of ``a`` (m, w), column by column left to right: numpy's
-    (the same order for short rows), without its slow reduction over short rows."""
-    total = a[:, 0].copy()
-    for c in range(1, a.shape[1]):
-        total += a[:, c]
-    return total
 
 
 def local_weights(problem, p, sigma, smooth, about):
