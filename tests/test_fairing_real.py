@@ -167,3 +167,26 @@ def test_pinned_ends_bend_without_a_hump_beside_them():
             assert (res.displacement[[0, -1]] == 0).all() and res.max_displacement <= res.radius <= 3e-3, name
             fair.append(score(q, res, k, False)[1] <= 1.15)
     assert len(fair) == 10 * len(AIRFOILS) and np.mean(fair) >= 0.9, np.mean(fair)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_dense_free_ends_bend_without_a_hump_beside_them():
+    """Free ends, noise 0.1 % of the chord, tol = 3 x noise, seeds 0-4 on every surface: at a
+    dense free end (a leading edge) the fair state bends the curve beside the end point, the
+    curvature humped there or its rise flattened (clarky lower seed 0 at 1.16 x the true TV);
+    the repair puts the end point back on its data and moves its two neighbours, then the
+    nearest, to the least k_ss, as beside a fixed end.  The curvature TV is within 1.15 x the
+    true curve's on 90 % of the draws (before: 52 of 60), the error below splprep's on as many
+    as before (49 of 60), and no point leaves its disc."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    fair, below = [], []
+    for name, p, k, _ in surfaces_of(files):
+        for seed in range(5):
+            q = _noisy(p, 1e-3, False, seed)
+            res = fair_points(q, 3e-3)
+            assert res.max_displacement <= res.radius <= 3e-3, name
+            ratio, tv, _ = score(q, res, k, False)
+            fair.append(tv <= 1.15)
+            below.append(ratio < 1)
+    assert len(fair) == 10 * len(AIRFOILS) and np.mean(fair) >= 0.9, np.mean(fair)
+    assert np.sum(below) >= 49, np.sum(below)

@@ -65,7 +65,11 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     curvature beside it; the least-varying curvature (k_s) levelled the true rise to a
     leading edge there (census, pinned ends: 112 -> 119 of 130 below splprep's error but the
     error ratio's geometric mean 1.06 x), k_ss keeps it (112 -> 118, 0.998 x; 3 draws 333 ->
-    347 of 390, TV within 1.15 x 362 -> 364).
+    347 of 390, TV within 1.15 x 362 -> 364).  At a dense free end (its chord below ``_DENSE`` x
+    the median: a leading edge) the end point is put back on its data and held, and the same
+    windows are tried: the fair state moved it to flatten the rise to the nose (census, free
+    ends: 103 -> 106 of 130 below splprep's error; 3 draws 322 -> 324 of 390, TV within 1.15 x
+    365 -> 368; the end point moved in the window instead: 103 -> 103-104, three others lost).
     Last, at a given end whose end turn has the other sign than its neighbour's (``end_flips``:
     the inflection the tangent needs, shown as a spike at the end turn where the last chord is
     short against the noise) and, on a curve too short for the ``_REACHES`` windows, also at a
@@ -97,10 +101,18 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     crossed = len(crossing_chords(p, closed)) > 0
     tv, spacing = curvature_tv(k_p, closed), _spacing(p, closed)
     for c, tangent in zip((0, n - 1), () if closed or short else ends):
-        if tangent is None and movable[c]:
-            continue
+        held, back = movable, tangent is None and movable[c]
+        if back:  # a free end: a dense one only (a leading edge), put back on its data and held there
+            if not spacing[0][0 if c == 0 else -1] < spacing[1]:
+                continue
+            held = movable.copy()
+            held[c] = False
         for reach in _END_REACHES if tangent is not None else _PINNED_REACHES:
-            q = _window_fit(p0, p, c, reach, inner, closed, movable, ends, 1 if tangent is not None else 2)
+            start = p
+            if back:
+                start = p.copy()
+                start[c] = p0[c]
+            q = _window_fit(p0, start, c, reach, inner, closed, held, ends, 1 if tangent is not None else 2)
             if q is None or inflections(q) > count:
                 continue
             k_q = curvature(q)
