@@ -219,6 +219,21 @@ def test_fair_points_guarantees(case, iterations, remove):
     np.testing.assert_allclose(res.displacement, moved(res.points, q), rtol=0, atol=0)
 
 
+def test_a_short_closed_curve_with_a_fixed_point_keeps_its_guarantees():
+    """Hypothesis's example on Debian's numpy 1.24: 9 points closed, point 0 fixed, tol ~0.11
+    (a coarse ring).  The pinned search's probe, the fit at the widest residual sum, shrank the
+    ring to one point, and taking its curvature raised (points coincide / SVD did not
+    converge); such a fit is no candidate."""
+    q = np.array([[-0.22178823, 1.05699286], [0.17500799, 1.16034374], [0.27709701, 0.9173517],
+                  [0.36870039, 0.70053533], [0.39658965, 0.26026833], [0.43872447, 0.13096077],
+                  [0.08681494, -0.05819776], [0.0458007, 0.54708063], [-0.01127598, 0.67360151]])
+    tol = 0.11161588205371771
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a stop before convergence is not what is tested
+        res = fair_points(q, tol, closed=True, fixed=[0], remove_inflections=False)
+    assert_guarantees(q, res.points, tol, True, [0])
+
+
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(3, 30), st.booleans())
 def test_guarantees_on_random_points(seed, n, closed):

@@ -145,7 +145,10 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None):
     puts them back); None where ``p`` is not that spiky, there is no such fit, the
     projection fails or is no fairer by that much, or it crosses itself.
     ``tangents(q)``: the tangents at which the TVs are taken (default: the optimal ones)."""
-    def tv(q):
+    def tv(q):  # inf where two consecutive points coincide (a short closed curve's wide fit shrinks to a point)
+        d = np.diff(np.vstack([q, q[:1]]) if closed else q, axis=0)
+        if not (np.abs(d).max(axis=1) > 0).all():
+            return np.inf
         return curvature_tv(discrete_curvature(q, None if tangents is None else tangents(q), closed=closed), closed)
 
     bar = tv(p) / _SPIKY
