@@ -190,3 +190,52 @@ def test_dense_free_ends_bend_without_a_hump_beside_them():
             below.append(ratio < 1)
     assert len(fair) == 10 * len(AIRFOILS) and np.mean(fair) >= 0.9, np.mean(fair)
     assert np.sum(below) >= 49, np.sum(below)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_a_given_leading_edge_tangent_keeps_the_least_k_ss_window(monkeypatch):
+    """s1223 upper, the true end tangents given (noise 0.1 % of the chord, tol = 3 x noise,
+    draws 0-9): beside a given end the repair's first windows are fitted to the least k_ss
+    and to the least k_s, the k_ss one kept unless the k_s one's curvature TV is
+    ``_SMOOTHER`` x lower.  The least k_s alone (``_SMOOTHER`` 0: the k_s fit whenever it is
+    kept) levelled the rise to the nose: measured error 0.03-0.89 x splprep's, with k_ss
+    first 0.03-0.84 x, lower on every draw.  Both within the bound, not crossing, the TV
+    within 1.15 x the true one's, and no more inflections than the true surface counted with
+    its end turns against the given tangents.  (Not every surface gains: rae2822 loses on 7
+    of 20 draws here; the census's 130 surfaces 122 -> 123 below splprep's error.)"""
+    from geomspline.fairing import repair
+
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    (p, k, t), = [(p, k, t) for name, p, k, t in surfaces_of(files) if name == "airfoil s1223 upper"]
+    ends = tuple(np.asarray(v, float) / np.hypot(*v) for v in t)
+    default = repair._SMOOTHER
+    for seed in range(10):
+        q = _noisy(p, 1e-3, False, seed)
+        ratios = []
+        for smoother in (default, 0.0):
+            monkeypatch.setattr(repair, "_SMOOTHER", smoother)
+            res = fair_points(q, 3e-3, start_tangent=t[0], end_tangent=t[1])
+            ratio, tv, _ = score(q, res, k, False, ends=(t[0], t[1]))
+            assert res.max_displacement <= res.radius and len(crossing_chords(res.points, False)) == 0, seed
+            assert tv <= 1.15, (seed, smoother, tv)
+            assert res.inflections_after + end_flips(res.points, ends) <= count_inflections(p) + end_flips(p, ends), seed
+            ratios.append(ratio)
+        assert ratios[0] < ratios[1] < 1, (seed, ratios)
+
+
+def test_a_window_whose_least_squares_are_singular_is_not_moved(monkeypatch):
+    """The least k_ss can be blind to a move beside a given tangent (census, su-26m lower:
+    numpy's singular-matrix error out of fair_points); such a window is not moved, and the
+    repair goes on with the others."""
+    from geomspline.fairing import repair
+
+    def singular(*args):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    (p, k, t), = [(p, k, t) for name, p, k, t in surfaces_of(files) if name == "airfoil s1223 upper"]
+    q = _noisy(p, 1e-3, False, 0)
+    monkeypatch.setattr(repair, "_box_least_squares", singular)
+    assert repair._window_fit(q, q, 0, 3, 3e-3, False, np.ones(len(q), bool), (None, None), 2) is None
+    res = fair_points(q, 3e-3, start_tangent=t[0], end_tangent=t[1])
+    assert res.max_displacement <= res.radius and len(crossing_chords(res.points, False)) == 0

@@ -19,6 +19,7 @@ _END_REACHES = _REACHES + (3, 1)  # ... and at an end whose tangent is given, do
 _TRADE = 3  # last, at a given end turning against its neighbour (``end_flips``), windows of this reach at most,
 _TRADE_GAIN = 0.2  # ... which may trade that end flip for a turn sign change if the curvature TV falls by this share
 _ZIGZAG = 1.2  # ... and at a short curve's given end whose curvature zigzags (its TV over this x its range)
+_SMOOTHER = 1.3  # ... each reach's least-k_ss fit first, kept unless the least-k_s fit's curvature TV x this is below it
 _PINNED_REACHES = (2, 1)  # ... and beside a fixed open end, its two neighbours, then the nearest alone
 _HELD = 3  # points held on either side of them (their curvature joins the window's)
 _DENSE = 0.5  # no window is moved where a chord is below this x the median (a dense leading edge)
@@ -58,7 +59,11 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     taken at them, an end moves along the tangent's normal, its turn from the tangent
     (``model.end_turns``) one of the window's, and windows at that end of every reach in
     ``_END_REACHES`` are tried first, each kept as above (the reaches 3 and 1 as well:
-    airfoil census with true end tangents, 3 draws, 73 -> 75 % within 1.15 x the true TV).
+    airfoil census with true end tangents, 3 draws, 73 -> 75 % within 1.15 x the true TV);
+    at each reach the window is fitted to the least k_ss (as beside a fixed end, below) and to
+    the least k_s, the k_ss fit kept unless the k_s fit's curvature TV x ``_SMOOTHER`` is below
+    its (the least k_s alone levelled true rises to a nose: census, 130 surfaces, 122 -> 123
+    below splprep's error, 123 -> 124 within 1.15 x the true TV; k_ss alone 123 / 122).
     Beside a fixed end of an open curve, the end's two neighbours and then the
     nearest alone (``_PINNED_REACHES``) move to the least k_ss over their window, kept as
     above: a noisy fixed point forces a bend, which the fair state put into a hump of the
@@ -107,18 +112,23 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
                 continue
             held = movable.copy()
             held[c] = False
-        for reach in _END_REACHES if tangent is not None else _PINNED_REACHES:
+        best = None
+        for reach, order in ((r, o) for r in _END_REACHES for o in (2, 1)) if tangent is not None else \
+                ((r, 2) for r in _PINNED_REACHES):
             start = p
             if back:
                 start = p.copy()
                 start[c] = p0[c]
-            q = _window_fit(p0, start, c, reach, inner, closed, held, ends, 1 if tangent is not None else 2)
-            if q is None or inflections(q) > count:
-                continue
-            k_q = curvature(q)
-            q_tv = curvature_tv(k_q, closed)
-            if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
-                p, k_p, tv, jumps, spacing = q, k_q, q_tv, _jumps(k_q, closed), _spacing(q, closed)
+            q = _window_fit(p0, start, c, reach, inner, closed, held, ends, order)
+            if q is not None and inflections(q) <= count:
+                k_q = curvature(q)
+                q_tv = curvature_tv(k_q, closed)
+                if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
+                    if best is None or q_tv * _SMOOTHER < best[2]:  # least k_s beats least k_ss only by so much
+                        best = q, k_q, q_tv
+            if best is not None and (order == 1 or tangent is None):  # this reach's fits tried: the best kept
+                p, k_p, tv = best
+                jumps, spacing, best = _jumps(k_p, closed), _spacing(p, closed), None
     tried = np.zeros(n, dtype=bool)
     for _ in range(0 if short else _REPAIRS):
         s = np.where(tried, 0.0, jumps)
@@ -316,7 +326,10 @@ def _window_fit(p0, p, c, reach, inner, closed, movable, ends=(None, None), orde
         root = np.sqrt(np.maximum(along ** 2 - (off * off).sum(axis=1) + inner * inner, 0.0))
         lo, hi = -along - root, -along + root  # the disc's chord along the normal
         a = (np.diff(big, n=order, axis=0) * w[:, None])[:, free]
-        d, side = _box_least_squares(a.T @ a, a.T @ (-np.diff(k, n=order) * w), lo, np.maximum(hi, lo), side)
+        try:  # k_ss blind to a move (order 2 beside a given tangent: the curvature changed linearly): no window
+            d, side = _box_least_squares(a.T @ a, a.T @ (-np.diff(k, n=order) * w), lo, np.maximum(hi, lo), side)
+        except np.linalg.LinAlgError:
+            return None
         moved = sub[free] + d[:, None] * normal[free]
         gap = np.hypot(*(moved - base[free]).T)
         over = gap > inner  # the chord's ends, off the disc by rounding: back onto it
