@@ -9,7 +9,7 @@ import pytest
 
 from benchmarks.bench_fairing import score
 from benchmarks.bench_fairing_census import _normals, surfaces_of
-from geomspline.fairing import fair_points, noise_level
+from geomspline.fairing import discrete_curvature, fair_points, noise_level
 from geomspline.fairing.repair import end_flips
 from geomspline.core.turns import count_inflections, crossing_chords
 
@@ -239,3 +239,22 @@ def test_a_window_whose_least_squares_are_singular_is_not_moved(monkeypatch):
     assert repair._window_fit(q, q, 0, 3, 3e-3, False, np.ones(len(q), bool), (None, None), 2) is None
     res = fair_points(q, 3e-3, start_tangent=t[0], end_tangent=t[1])
     assert res.max_displacement <= res.radius and len(crossing_chords(res.points, False)) == 0
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_a_short_pinned_surface_keeps_its_nose():
+    """sd7037 lower (30 points, its nose curvature 159 at the second point, 10 at the third),
+    both ends fixed, noise 0.1 % of the chord, tol = 3 x noise, seeds 0-9: the repair beside a
+    fixed end of a curve under 41 points may move six neighbours, but not where that takes
+    the end's largest |k| below half of itself; the faired nose keeps over a quarter of the
+    true curvature there on every draw (measured 0.30 at least; 0.15 / 0.19 on seeds 8 / 9
+    with the six-point window kept whatever it did to the nose), below splprep's error."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    (p, k), = [(p, k) for name, p, k, _ in surfaces_of(files) if name == "airfoil sd7037 lower"]
+    assert len(p) < 41
+    for seed in range(10):
+        q = _noisy(p, 1e-3, False, seed)
+        res = fair_points(q, 3e-3, fixed=(0, -1))
+        assert (res.displacement[[0, -1]] == 0).all() and res.max_displacement <= res.radius, seed
+        nose = np.abs(discrete_curvature(res.points, closed=False)[:3]).max() / np.abs(k[:3]).max()
+        assert nose > 0.25 and score(q, res, k, False)[0] < 1, (seed, nose)

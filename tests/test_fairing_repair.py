@@ -67,3 +67,33 @@ def test_the_window_solver_meets_bounded_least_squares():
         assert np.all((lo <= x) & (x <= hi))
         cost = lambda y: float(np.sum((a @ y - b) ** 2))
         assert cost(x) <= cost(best) * (1 + 1e-9) + 1e-12
+
+
+@pytest.mark.parametrize("push", [0.002, 0.004, 0.008])
+def test_a_zigzag_beside_a_fixed_end_of_a_short_curve_is_repaired(push):
+    """A quarter ellipse of 30 points from its sharp vertex (curvature 2 -> 0.25), too short
+    for the ``_REACHES`` windows, both ends fixed, the two points beside the vertex pushed
+    apart along the normals: the curvature zigzags there (airfoil census, pinned ends:
+    pmc19sm lower 162, 221, 37, 6 at its nose).  The pinned end's windows run on it (they
+    did not below 41 points): the curvature TV comes back within 10 % of the true curve's,
+    the spike's inflections go, the fixed ends stay and no point leaves its disc; the clean
+    curve, whose curvature only falls from the vertex, comes back as it is."""
+    n = 30
+    t = np.linspace(0, np.pi / 2, n)
+    p0 = np.c_[2 * np.cos(t), np.sin(t)]
+    normal = p0 / np.hypot(*p0.T)[:, None]
+    p = p0.copy()
+    p[1] += push * normal[1]
+    p[2] -= push * normal[2]
+    movable = np.ones(n, dtype=bool)
+    movable[[0, -1]] = False
+    radius = 0.01
+    q = despiked(p0, p, radius, False, movable)
+    tv = lambda x: curvature_tv(discrete_curvature(x, closed=False), False)
+    assert tv(p) > 10 * tv(p0) and tv(q) <= 1.1 * tv(p0), (tv(p), tv(q), tv(p0))  # measured 1.854 / 1.855 / 1.858 of 1.744
+    changes = lambda x: sign_changes(turn_signs(x, False), False)
+    assert changes(p) == 2 and changes(q) == 0
+    np.testing.assert_array_equal(q[[0, -1]], p[[0, -1]])
+    assert np.hypot(*(q - p0).T).max() <= min(radius, np.hypot(*(p - p0).T).max()) * (1 + 1e-12)
+    assert not len(crossing_chords(q, False))
+    np.testing.assert_array_equal(despiked(p0, p0.copy(), radius, False, movable), p0)

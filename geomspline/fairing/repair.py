@@ -21,6 +21,10 @@ _TRADE_GAIN = 0.2  # ... which may trade that end flip for a turn sign change if
 _ZIGZAG = 1.2  # ... and at a short curve's given end whose curvature zigzags (its TV over this x its range)
 _SMOOTHER = 1.3  # ... each reach's least-k_ss fit first, kept unless the least-k_s fit's curvature TV x this is below it
 _PINNED_REACHES = (2, 1)  # ... and beside a fixed open end, its two neighbours, then the nearest alone
+_ZIGZAG_PINNED = 1.25  # ... on a curve too short for the ``_REACHES`` windows only where the curvature zigzags so,
+_PINNED_SHORT_REACHES = (6, 2, 1)  # ... its six neighbours first (the zigzag of a dense nose spans them),
+_NOSE_KEPT = 0.5  # ... a window wider than _PINNED_REACHES' kept only if the end's largest |k| (3 points) keeps this share
+_NOSE = 0.5  # ... where the end is a nose: its largest |k| over this x the curve's
 _HELD = 3  # points held on either side of them (their curvature joins the window's)
 _DENSE = 0.5  # no window is moved where a chord is below this x the median (a dense leading edge)
 _LINEARISATIONS = 3  # bounded least-squares solves per window at most, relinearised about the last
@@ -75,6 +79,19 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     windows are tried: the fair state moved it to flatten the rise to the nose (census, free
     ends: 103 -> 106 of 130 below splprep's error; 3 draws 322 -> 324 of 390, TV within 1.15 x
     365 -> 368; the end point moved in the window instead: 103 -> 103-104, three others lost).
+    On a curve too short for the ``_REACHES`` windows the fixed end's run only where the curvature zigzags at the fixed end (``_zigzag``, its TV
+    over ``_ZIGZAG_PINNED`` x its range): everywhere they flattened true noses (census, pinned
+    ends, surfaces under 41 points: TV within 1.15 x 94 -> 96 % either way, but the
+    median error ratio 0.848 -> 0.87 against 0.852 gated); there the end's six neighbours
+    are tried first (``_PINNED_SHORT_REACHES``): the zigzag of a dense nose spans them (e334
+    lower 595, 241, 426, -97 at points 4-7 against a true 169, 403, 193, 158; census, pinned
+    ends: TV within 1.15 x 125 -> 128 of 130, below splprep's error 118 -> 119, median
+    0.852 either way), unless the end is a nose (its largest |k| over ``_NOSE`` x the curve's)
+    and that falls below ``_NOSE_KEPT`` of itself (a true nose flattened: tests/data sd7037
+    lower seed 9, 0.46 -> 0.95 x splprep's error without the test, 0.60 with it; census 3
+    draws, TV within 1.15 x 367 -> 372 of 390, below splprep's error 347 -> 346, median 0.8474
+    -> 0.8485; without the test 372, 345, 0.8499; with it at every end, n2415 lower's trailing
+    hook was left, its repair halving the end's |k|: 127 of 130, 3 draws 371).
     Last, at a given end whose end turn has the other sign than its neighbour's (``end_flips``:
     the inflection the tangent needs, shown as a spike at the end turn where the last chord is
     short against the noise) and, on a curve too short for the ``_REACHES`` windows, also at a
@@ -105,8 +122,10 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     count = inflections(p)
     crossed = len(crossing_chords(p, closed)) > 0
     tv, spacing = curvature_tv(k_p, closed), _spacing(p, closed)
-    for c, tangent in zip((0, n - 1), () if closed or short else ends):
+    for c, tangent in zip((0, n - 1), () if closed else ends):
         held, back = movable, tangent is None and movable[c]
+        if short and (back or tangent is not None or not _zigzag(k_p, c, _TRADE, _ZIGZAG_PINNED)):
+            continue  # a curve too short for the widest windows: only a fixed end whose curvature zigzags
         if back:  # a free end: a dense one only (a leading edge), put back on its data and held there
             if not spacing[0][0 if c == 0 else -1] < spacing[1]:
                 continue
@@ -114,7 +133,7 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
             held[c] = False
         best = None
         for reach, order in ((r, o) for r in _END_REACHES for o in (2, 1)) if tangent is not None else \
-                ((r, 2) for r in _PINNED_REACHES):
+                ((r, 2) for r in (_PINNED_SHORT_REACHES if short else _PINNED_REACHES)):
             start = p
             if back:
                 start = p.copy()
@@ -123,7 +142,9 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
             if q is not None and inflections(q) <= count:
                 k_q = curvature(q)
                 q_tv = curvature_tv(k_q, closed)
-                if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
+                flattened = (tangent is None and reach > _PINNED_REACHES[0] and _nose(k_q, c) < _NOSE_KEPT * _nose(k_p, c)
+                             and _nose(k_p, c) >= _NOSE * np.abs(k_p).max())  # a wide window's cut of a true nose
+                if not flattened and q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
                     if best is None or q_tv * _SMOOTHER < best[2]:  # least k_s beats least k_ss only by so much
                         best = q, k_q, q_tv
             if best is not None and (order == 1 or tangent is None):  # this reach's fits tried: the best kept
@@ -172,11 +193,16 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     return p
 
 
-def _zigzag(k, c, reach):
+def _nose(k, c):
+    """The largest |curvature| of the 3 points at the open end ``c``."""
+    return float(np.abs(k[:3] if c == 0 else k[-3:]).max())
+
+
+def _zigzag(k, c, reach, bar=_ZIGZAG):
     """Whether the curvature over the window of ``reach`` at the open end ``c`` (``_outer``)
-    goes up and down: its TV over ``_ZIGZAG`` x its range (a ramp to a nose has TV = range)."""
+    goes up and down: its TV over ``bar`` x its range (a ramp to a nose has TV = range)."""
     v = k[_outer(k, c, reach, False)[0]]
-    return bool(np.abs(np.diff(v)).sum() > _ZIGZAG * np.ptp(v))
+    return bool(np.abs(np.diff(v)).sum() > bar * np.ptp(v))
 
 
 def end_flips(p, ends):
