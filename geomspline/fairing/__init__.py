@@ -48,7 +48,7 @@ from .model import END_SHARE, Problem, turn_curvature
 from .noise import estimated_noise, local_weights, noise_level
 from .optimiser import CONVERGED, converge
 from .plain import iterate
-from .repair import despiked, end_flips
+from .repair import despiked, end_flips, normal_residuals
 from .results import (FAIR_DEFAULTS, FAIRNESS, FairingResult, FairingStep, curvature_roughness, curvature_tv,
                       discrete_curvature, extrema, fairing_step, fairness_text)
 
@@ -179,43 +179,35 @@ def _default_schedule(problem, p, sigma, limit, progress):
         p, method = smoother, "splprep"
     converged = method == "steps" and 0 < history[-1].curvature_change <= CONVERGED  # (0: every point put back)
     p = despiked(p0, p, radius, closed, movable, converged, problem.end_tangents, limit)
-    if widest is not None and not given and movable.all() and _off_the_data(p0, p, sigma, closed):
+    r = normal_residuals(p0, p, closed) if widest is not None and not given and movable.all() else None
+    if r is not None and _off_the_data(r, sigma):
         q = widest[0]()  # bent off the data: the smoothest fit within the discs, repaired, where far fairer
         q = None if q is None else despiked(p0, q, radius, closed, movable, False)  # and nearer the data
-        if q is not None and not len(crossing_chords(q, closed)) and _square(p0, q, closed) < _square(p0, p, closed):
+        r_q = None if q is None else normal_residuals(p0, q, closed)
+        if q is not None and not len(crossing_chords(q, closed)) and (r_q * r_q).sum() < (r * r).sum():
             q_count = sign_changes(turn_signs(q, closed), closed)
-            def tv(r):  # the whole TV, the ends' rises too: both are repaired, neither the flat floor
-                return curvature_tv(discrete_curvature(r, problem.tangents(r), closed=closed), closed)
-
-            if (q_count, _WIDEST_TV * tv(q)) < (sign_changes(turn_signs(p, closed), closed), tv(p)):
+            if (q_count, _WIDEST_TV * _whole_tv(q, problem)) < (sign_changes(turn_signs(p, closed), closed),
+                                                                _whole_tv(p, problem)):
                 p, count, method = q, q_count, "splprep"
     return p, count, history, method
 
 
-def _residuals(p0, p, closed):
-    """The input points' offsets from ``p`` along its normals (central chords)."""
-    t = (np.roll(p, -1, axis=0) - np.roll(p, 1, axis=0)) if closed else np.gradient(p, axis=0)
-    t = t / np.hypot(t[:, 0], t[:, 1])[:, None]
-    return (p0 - p)[:, 1] * t[:, 0] - (p0 - p)[:, 0] * t[:, 1]
-
-
-def _square(p0, p, closed):
-    """The sum of the squared ``_residuals``."""
-    r = _residuals(p0, p, closed)
-    return float((r * r).sum())
-
-
-def _off_the_data(p0, p, sigma, closed):
-    """Whether the input points' offsets from ``p`` (``_residuals``) look like a curve bent
-    off the data rather than noise about it: their rms over ``_OFF_RMS`` x the noise
-    ``sigma`` and their lag-1 autocorrelation over ``_OFF_AC`` (one-signed runs).  A fair
-    state that levels a true curvature ramp, or keeps a wave the repair could not take
-    out, leaves such residuals."""
-    r = _residuals(p0, p, closed)
+def _off_the_data(r, sigma):
+    """Whether the input points' offsets ``r`` from a result (``repair.normal_residuals``)
+    look like a curve bent off the data rather than noise about it: their rms over
+    ``_OFF_RMS`` x the noise ``sigma`` and their lag-1 autocorrelation over ``_OFF_AC``
+    (one-signed runs).  A fair state that levels a true curvature ramp, or keeps a wave the
+    repair could not take out, leaves such residuals."""
     square = float((r * r).sum())
     if not (sigma > 0 and square > 0):
         return False
     return bool(square > len(r) * (_OFF_RMS * sigma) ** 2 and (r[1:] * r[:-1]).sum() > _OFF_AC * square)
+
+
+def _whole_tv(p, problem):
+    """The curvature TV of ``p`` at the tangents of ``problem``, the ends' rises too (unlike
+    ``_tv_of``: between two repaired states, neither is the flat floor it guards against)."""
+    return curvature_tv(discrete_curvature(p, problem.tangents(p), closed=problem.closed), problem.closed)
 
 
 def _end_flips(p, problem):

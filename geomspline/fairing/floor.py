@@ -145,17 +145,21 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None):
     puts them back); None where ``p`` is not that spiky, there is no such fit, the
     projection fails or is no fairer by that much, or it crosses itself.
     ``tangents(q)``: the tangents at which the TVs are taken (default: the optimal ones)."""
-    def tv(q):  # inf where two consecutive points coincide (a short closed curve's wide fit shrinks to a point)
+    def curvature(q):  # None where two consecutive points coincide (a short closed curve's wide fit shrinks to one)
         d = np.diff(np.vstack([q, q[:1]]) if closed else q, axis=0)
         if not (np.abs(d).max(axis=1) > 0).all():
-            return np.inf
-        return curvature_tv(discrete_curvature(q, None if tangents is None else tangents(q), closed=closed), closed)
+            return None
+        return discrete_curvature(q, None if tangents is None else tangents(q), closed=closed)
 
-    bar = tv(p) / _SPIKY
+    def tv(q, k=None):
+        k = curvature(q) if k is None else k
+        return np.inf if k is None else curvature_tv(k, closed)
+
+    k_p = curvature(p)
+    bar = tv(p, k_p) / _SPIKY
     pinned = not movable.all()
     vouched = tv(reference) < bar
-    if not vouched and not (pinned and _jumpy(discrete_curvature(p, None if tangents is None else tangents(p),
-                                                                 closed=closed))):
+    if not vouched and not (pinned and k_p is not None and _jumpy(k_p)):
         return None
     widest = widest(None if vouched else lambda q: tv(q) < bar)
     if widest is None or not tv(widest) < bar:

@@ -11,7 +11,7 @@ from ..core.turns import crossing_chords, safe_tol, sign_changes, turn_signs
 from .model import turn_curvature, turn_rows
 from .results import curvature_tv, discrete_curvature
 
-__all__ = ["REPAIR_POINTS", "despiked", "end_flips"]
+__all__ = ["REPAIR_POINTS", "despiked", "end_flips", "normal_residuals"]
 
 REPAIR_POINTS = 2000  # curves of at most this many points are repaired (each window costs O(n) checks)
 _REACHES = (16, 10, 6)  # points moved on either side of a spike, the widest the window allows first
@@ -181,15 +181,16 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
             continue
         for reach in (r for r in _END_REACHES if r <= _TRADE):
             q = _window_fit(p0, p, c, reach, inner, closed, movable, ends)
-            traded = q is not None and inflections(q) > count  # the end flip become a turn sign change
-            if q is None or (traded and inflections(q, True) > inflections(p, True)):
+            q_count = None if q is None else inflections(q)
+            traded = q is not None and q_count > count  # the end flip become a turn sign change
+            if q is None or (traded and q_count + end_flips(q, ends) > inflections(p, True)):
                 continue
             k_q = curvature(q)
             q_tv = curvature_tv(k_q, closed)
             gain = _TRADE_GAIN if traded else _GAIN
             if q_tv < (1.0 - gain) * tv and (crossed or not len(crossing_chords(q, closed))):
                 p, k_p, tv, jumps, spacing = q, k_q, q_tv, _jumps(k_q, closed), _spacing(q, closed)
-                count = max(count, inflections(q))
+                count = max(count, q_count)
     return p
 
 
@@ -213,7 +214,7 @@ def end_flips(p, ends):
     return int(ends[0] is not None and k[0] * k[1] < 0) + int(ends[1] is not None and k[-1] * k[-2] < 0)
 
 
-def _normal_residuals(p0, q, idx, closed):
+def normal_residuals(p0, q, closed, idx=slice(None)):
     """The input points' offsets from ``q`` along q's normals (central chords) at ``idx``."""
     t = (np.roll(q, -1, axis=0) - np.roll(q, 1, axis=0)) if closed else np.gradient(q, axis=0)
     t = t[idx] / np.hypot(*t[idx].T)[:, None]
@@ -233,10 +234,10 @@ def _levels_a_ramp(p0, p, q, idx, closed):
     decide, where the curvature's shape alone could not tell the two apart."""
     def lag1(r):
         return float((r[1:] * r[:-1]).sum() / max(float((r * r).sum()), 1e-300))
-    rq, rp = _normal_residuals(p0, q, idx, closed), _normal_residuals(p0, p, idx, closed)
+    rq, rp = normal_residuals(p0, q, closed, idx), normal_residuals(p0, p, closed, idx)
     if not lag1(rq) > lag1(rp) + _RESIDUAL_AC:
         return False
-    whole = _normal_residuals(p0, p, np.arange(len(p)), closed)
+    whole = normal_residuals(p0, p, closed)
     return bool(np.mean(rq * rq) > _RESIDUAL_MS * np.mean(whole * whole))
 
 
