@@ -258,3 +258,23 @@ def test_a_short_pinned_surface_keeps_its_nose():
         assert (res.displacement[[0, -1]] == 0).all() and res.max_displacement <= res.radius, seed
         nose = np.abs(discrete_curvature(res.points, closed=False)[:3]).max() / np.abs(k[:3]).max()
         assert nose > 0.25 and score(q, res, k, False)[0] < 1, (seed, nose)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_a_spike_at_a_given_end_of_a_short_surface_is_repaired():
+    """naca0012 upper (35 points, too short for the widest repair windows) with the true end
+    tangents, noise 0.1 % of the chord, tol = 3 x noise, seeds 0-9: below splprep's error and
+    within 1.15 x the true curvature TV on every draw.  Seed 4 kept one-signed spikes at both
+    given ends (-195.5 against its neighbours' -16.2 and -20.2 at the leading edge, true -70,
+    -50, -22): neither an end turning against its neighbour nor a zigzag, so the given end's
+    narrow windows did not run there (2.23 x splprep's error, 3.14 x the true TV; now 0.56 x,
+    0.68 x)."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    (p, k, t), = [(p, k, t) for name, p, k, t in surfaces_of(files) if name == "airfoil naca0012 upper"]
+    assert len(p) < 41
+    for seed in range(10):
+        q = _noisy(p, 1e-3, False, seed)
+        res = fair_points(q, 3e-3, start_tangent=t[0], end_tangent=t[1])
+        assert res.max_displacement <= res.radius and len(crossing_chords(res.points, False)) == 0, seed
+        ratio, tv, _ = score(q, res, k, False, ends=t)
+        assert ratio < 1 and tv <= 1.15, (seed, ratio, tv)

@@ -545,7 +545,9 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     neighbour (the inflection the tangent needs, a spike where the last chord is short
     against the noise), the end's own windows may move that inflection next to the end
     where the curvature TV falls by a fifth: counted with the end turns, the inflections
-    do not rise (``repair.despiked``).  On the glyph census of issue 28 this took the share within 1.15 x the true TV
+    do not rise; the same windows run where the given end's |k| is over 4 x each
+    neighbour's (a one-signed spike), the end's neighbour alone first (``repair.despiked``).
+    On the glyph census of issue 28 this took the share within 1.15 x the true TV
     from 55 % to 95 % (88 % with 0.3 away from the ends too).
     Where the repaired result is bent off the data (the input points' offsets along its
     normals rms over 1.15 x the noise and one-signed in runs, lag-1 autocorrelation over

@@ -19,6 +19,7 @@ _END_REACHES = _REACHES + (3, 1)  # ... and at an end whose tangent is given, do
 _TRADE = 3  # last, at a given end turning against its neighbour (``end_flips``), windows of this reach at most,
 _TRADE_GAIN = 0.2  # ... which may trade that end flip for a turn sign change if the curvature TV falls by this share
 _ZIGZAG = 1.2  # ... and at a short curve's given end whose curvature zigzags (its TV over this x its range)
+_END_SPIKE = 4.0  # ... and at a given end whose |k| is over this x its two neighbours' (a spike), narrowest first
 _SMOOTHER = 1.3  # ... each reach's least-k_ss fit first, kept unless the least-k_s fit's curvature TV x this is below it
 _PINNED_REACHES = (2, 1)  # ... and beside a fixed open end, its two neighbours, then the nearest alone
 _ZIGZAG_PINNED = 1.25  # ... on a curve too short for the ``_REACHES`` windows only where the curvature zigzags so,
@@ -100,7 +101,14 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     ``limit``, the input's count) when the curvature TV falls by ``_TRADE_GAIN`` at least:
     counted with the end flips, the inflections do not rise (airfoil census with true end
     tangents, issue 28: the trailing edges' spikes, e434 upper 90 against a true 4.9, and the
-    leading edges' zigzags of curves under 41 points, share within 1.15 x the true TV 89 -> 95 %)."""
+    leading edges' zigzags of curves under 41 points, share within 1.15 x the true TV 89 -> 95 %).
+    So are they at a given end whose curvature spikes one-signed (``_end_spike``: its |k| over
+    ``_END_SPIKE`` x each neighbour's; neither a flip nor a zigzag, and below 41 points no other
+    window reached it: naca0012 upper of tests/data seed 4, -195 beside -16 and -20, true -70,
+    -50, -22), there the end's neighbour alone first: a one-point spike wants a one-point
+    repair, the reach 3 first left e545 upper's nose at 1.5 x the true one (census: 123 -> 124
+    of 130 below splprep's error, TV within 1.15 x 124 -> 127; 3 draws 363 / 360 -> 365 / 366
+    of 390; the reach 3 first: 123 / 126, 364 / 366)."""
     n = len(p)
     if n < 2 * (_END_REACHES[-1] + _HELD) + 3 or n > REPAIR_POINTS or radius <= 0:
         return p
@@ -175,11 +183,13 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
         q_tv = curvature_tv(k_q, closed)
         if q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
             p, k_p, tv, jumps, spacing = q, k_q, q_tv, _jumps(k_q, closed), _spacing(q, closed)
+    narrow = [r for r in _END_REACHES if r <= _TRADE]
     for c, tangent in zip((0, n - 1), () if closed else ends):  # last, a given end's own narrow windows
         one = (tangent, None) if c == 0 else (None, tangent)
-        if tangent is None or not (end_flips(p, one) or (short and _zigzag(k_p, c, _TRADE))):
+        spike = tangent is not None and _end_spike(k_p, c)
+        if tangent is None or not (spike or end_flips(p, one) or (short and _zigzag(k_p, c, _TRADE))):
             continue
-        for reach in (r for r in _END_REACHES if r <= _TRADE):
+        for reach in narrow[::-1] if spike else narrow:  # a spike: the end's neighbour alone first
             q = _window_fit(p0, p, c, reach, inner, closed, movable, ends)
             q_count = None if q is None else inflections(q)
             traded = q is not None and q_count > count  # the end flip become a turn sign change
@@ -197,6 +207,13 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
 def _nose(k, c):
     """The largest |curvature| of the 3 points at the open end ``c``."""
     return float(np.abs(k[:3] if c == 0 else k[-3:]).max())
+
+
+def _end_spike(k, c):
+    """Whether the absolute curvature at the open end ``c`` is over ``_END_SPIKE`` x that of
+    each of its two neighbours (a rise to a nose is far gentler)."""
+    e = np.abs(k[:3] if c == 0 else k[:-4:-1])
+    return bool(e[0] > _END_SPIKE * max(e[1], e[2]))
 
 
 def _zigzag(k, c, reach, bar=_ZIGZAG):
