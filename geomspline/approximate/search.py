@@ -45,6 +45,7 @@ _REACH_CELLS = 8192  # (state, column) cells of a block of a reach read at once 
 # doubles while its blocks stay within this)
 _ROBUST_WINDOW = 8  # the same for reaches at half the tolerance (mostly a few vertices)
 _OWN_WINDOW = 128  # the same for the chain's own reach (one state: columns are cheap, blocks are not)
+_SCAN_COLUMNS = 64  # states from which a block's running bounds are taken by shifted passes
 _FLOOR_EDGES = 8  # edge starts per candidate read by its certificate's floor (a bound: any number gives the same step)
 
 
@@ -120,11 +121,12 @@ def _frame(J, T, x):
     return _frame_xy(J, T, x[..., 0], x[..., 1])
 
 
-def _frame_xy(J, T, px, py):
-    """Coordinates (u, v) of the points (px, py) in the frames (T, N) at J."""
-    col = lambda x: np.ascontiguousarray(x)[:, None]  # noqa: E731
-    dx, dy = px - col(J[:, 0]), py - col(J[:, 1])  # (the arithmetic of dot(x - J, T), by axis)
-    tx, ty = col(T[:, 0]), col(T[:, 1])
+def _frame_xy(J, T, px, py, across=False):
+    """Coordinates (u, v) of the points (px, py) in the frames (T, N) at J: a frame per
+    row of px (``across``: per column)."""
+    at = lambda x: np.ascontiguousarray(x)[None] if across else np.ascontiguousarray(x)[:, None]  # noqa: E731
+    dx, dy = px - at(J[:, 0]), py - at(J[:, 1])  # (the arithmetic of dot(x - J, T), by axis)
+    tx, ty = at(T[:, 0]), at(T[:, 1])
     u = dx * tx
     u += dy * ty
     dx *= -ty
@@ -134,9 +136,9 @@ def _frame_xy(J, T, px, py):
 
 
 def _intervals(J, T, px, py, tol):
-    """Curvatures of the circles tangent to T at J within tol of the points (px, py):
-    (lo, hi), (c, w)."""
-    u, v = _frame_xy(J, T, px, py)
+    """Curvatures of the circles tangent to T at J (c,) within tol of the points (px, py)
+    (w, c), a column per state: (lo, hi), (w, c)."""
+    u, v = _frame_xy(J, T, px, py, across=True)
     c = u * u
     c += v * v
     c -= tol * tol
@@ -153,6 +155,22 @@ def _intervals(J, T, px, py, tol):
     return lo, hi
 
 
+def _running(lo, hi):
+    """The running max of lo and min of hi down the rows (w, c): numpy's accumulate, or
+    for many columns log2(w) shifted passes (accumulate reads one element at a time)."""
+    if lo.shape[1] < _SCAN_COLUMNS:
+        return np.maximum.accumulate(lo, axis=0, out=lo), np.minimum.accumulate(hi, axis=0, out=hi)
+    a, b = np.empty_like(lo), np.empty_like(hi)
+    s = 1
+    while s < len(lo):
+        a[:s], b[:s] = lo[:s], hi[:s]
+        np.maximum(lo[s:], lo[:-s], out=a[s:])
+        np.minimum(hi[s:], hi[:-s], out=b[s:])
+        lo, hi, a, b = a, b, lo, hi
+        s *= 2
+    return lo, hi
+
+
 def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW, keep="intervals"):
     """For each state (J, T) at vertex j (c,): the farthest vertex r <= last the segment
     can follow, and (``keep`` "intervals") the prefix intervals (lo, hi) (c, w) of
@@ -161,7 +179,8 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
     vertex ``last`` must be passed through.  ``stride`` > 1 reads every stride-th vertex
     only (a ranking estimate).  The window (first ``window`` columns) doubles until every
     reach is found (little is computed past it), each new block of columns computed only
-    for the states still going."""
+    for the states still going.  (Worked with a column per state: the prefix intervals
+    only shrink, so a prefix's length is the count of its admissible rows.)"""
     c = len(j)
     kb = None  # (pinned: the curvatures through q[last], once a block gets there)
     line = None
@@ -171,24 +190,23 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
     while True:
         first = going is None
         jg = j if first else j[going]
-        raw = jg[:, None] + _offsets(start, w, stride)
-        top = int(jg.max()) + 1 + stride * (w - 1)  # the largest raw column
+        raw = _offsets(start, w, stride)[:, None] + jg[None]
+        top = int(jg.max()) + 1 + stride * (w - 1)  # the largest raw row
         cols = np.minimum(raw, last) if top > last else raw
         lo, hi = _intervals(J if first else J[going], T if first else T[going], np.take(q[:, 0], cols),
                             np.take(q[:, 1], cols), tol)
         if pinned and top >= last:
             if kb is None:
                 kb = tangent_circle_curvature(J, T, np.broadcast_to(q[last], J.shape))
-            at_end, kg = cols == last, (kb if first else kb[going])[:, None]
+            at_end, kg = cols == last, (kb if first else kb[going])[None]
             lo = np.where(at_end, np.maximum(lo, kg), lo)
             hi = np.where(at_end, np.minimum(hi, kg), hi)
         if top - stride >= last:
             valid = raw - stride < last
             lo[~valid], hi[~valid] = np.inf, -np.inf
         if not first:  # (the intervals so far)
-            lo[:, 0], hi[:, 0] = np.maximum(lo[:, 0], run_lo[going]), np.minimum(hi[:, 0], run_hi[going])
-        np.maximum.accumulate(lo, axis=1, out=lo)
-        np.minimum.accumulate(hi, axis=1, out=hi)
+            lo[0], hi[0] = np.maximum(lo[0], run_lo[going]), np.minimum(hi[0], run_hi[going])
+        lo, hi = _running(lo, hi)
         if keep == "line":  # (both prefixes at once)
             ok = np.empty((2,) + lo.shape, dtype=bool)
             if limits.simple:
@@ -197,10 +215,9 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
                 ok[0] = limits.admissible(lo, hi)
             np.less_equal(lo, 0, out=ok[1])
             ok[1] &= hi >= 0
-            both = _prefix(ok.reshape(-1, lo.shape[1])).reshape(2, -1)
-            n, nl = both[0], both[1]
+            n, nl = np.count_nonzero(ok, axis=1)
         else:
-            n = _prefix(limits.admissible(lo, hi))
+            n = np.count_nonzero(limits.admissible(lo, hi), axis=0)
         if first:
             count = n
             if keep == "line":
@@ -213,17 +230,17 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
             if first:  # (every state still going)
                 block_lo, block_hi = lo, hi
             else:
-                block_lo, block_hi = np.full((c, w - start), np.inf), np.full((c, w - start), -np.inf)
-                block_lo[going], block_hi[going] = lo, hi
+                block_lo, block_hi = np.full((w - start, c), np.inf), np.full((w - start, c), -np.inf)
+                block_lo[:, going], block_hi[:, going] = lo, hi
             blocks_lo.append(block_lo)
             blocks_hi.append(block_hi)
         more = (n == w - start) & (jg + stride * w < last)
         if first:
             going = np.flatnonzero(more)
             if len(going):
-                run_lo, run_hi = lo[:, -1].copy(), hi[:, -1].copy()
+                run_lo, run_hi = lo[-1].copy(), hi[-1].copy()
         else:
-            run_lo[going], run_hi[going] = lo[:, -1], hi[:, -1]
+            run_lo[going], run_hi[going] = lo[-1], hi[-1]
             going = going[more]
         if len(going) == 0:
             if keep == "line":  # (both columns at once)
@@ -232,7 +249,7 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
             r = _column(j, count, stride, last)
             if keep is None:
                 return r
-            lo, hi = (np.hstack(b) if len(b) > 1 else b[0] for b in (blocks_lo, blocks_hi))
+            lo, hi = (np.vstack(b).T if len(b) > 1 else b[0].T for b in (blocks_lo, blocks_hi))
             return r, lo, hi
         start, w = w, w + min(w, max(_FIRST_WINDOW, _REACH_CELLS // len(going)))  # (blocks of at most
         # _REACH_CELLS cells past the first window: their temporaries stay in cache, off fresh pages)
@@ -244,11 +261,6 @@ def _offsets(start, w, stride):
     offsets = 1 + stride * np.arange(start, w)
     offsets.flags.writeable = False
     return offsets
-
-
-def _prefix(ok):
-    """Length of the leading run of True in each row of ok."""
-    return np.where(ok.all(axis=1), ok.shape[1], np.argmin(ok, axis=1))
 
 
 def _column(j, count, stride, last):
