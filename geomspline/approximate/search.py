@@ -215,9 +215,9 @@ def _reach(q, J, T, j, last, tol, limits, pinned, stride=1, window=_FIRST_WINDOW
                 ok[0] = limits.admissible(lo, hi)
             np.less_equal(lo, 0, out=ok[1])
             ok[1] &= hi >= 0
-            n, nl = np.count_nonzero(ok, axis=1)
+            n, nl = ok.sum(axis=1)
         else:
-            n = np.count_nonzero(limits.admissible(lo, hi), axis=0)
+            n = limits.admissible(lo, hi).sum(axis=0)
         if first:
             count = n
             if keep == "line":
