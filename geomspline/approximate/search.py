@@ -43,7 +43,8 @@ _ZOOM_GRID = np.linspace(-1.0, 1.0, _JUNCTIONS)  # a refined grid, in steps of t
 _FIRST_WINDOW = 32  # first columns of a reach read at once
 _REACH_CELLS = 8192  # (state, column) cells of a block of a reach read at once past the first window (the window
 # doubles while its blocks stay within this)
-_ROBUST_WINDOW = 8  # the same for reaches at half the tolerance (mostly a few vertices)
+_ROBUST_WINDOW = 16  # the same for reaches at half the tolerance (mostly a few vertices; a wide first block is
+# cheap with its running bounds by shifted passes)
 _OWN_WINDOW = 128  # the same for the chain's own reach (one state: columns are cheap, blocks are not)
 _SCAN_COLUMNS = 64  # states from which a block's running bounds are taken by shifted passes
 _FLOOR_EDGES = 8  # edge starts per candidate read by its certificate's floor (a bound: any number gives the same step)
