@@ -9,7 +9,9 @@ import pytest
 
 from benchmarks.bench_fairing import score
 from benchmarks.bench_fairing_census import _normals, surfaces_of
-from geomspline.fairing import discrete_curvature, fair_points, noise_level
+from geomspline.fairing import _tv_of, discrete_curvature, fair_points, noise_level
+from geomspline.fairing.model import Problem
+from geomspline.fairing.results import curvature_tv
 from geomspline.fairing.repair import end_flips
 from geomspline.core.turns import count_inflections, crossing_chords
 
@@ -81,6 +83,23 @@ def test_a_rising_nose_at_a_free_end_is_not_taken_for_a_spike(seed, surface):
     res = fair_points(q, 3e-3)
     ratio, tv, _ = score(q, res, k, False)
     assert res.method == "steps" and ratio < 0.9 and tv <= 1.15, (res.method, ratio, tv)
+
+
+def test_a_rise_over_a_dense_free_end_is_not_counted():
+    """An ellipse's nose (semi-axes 1 and 0.1, curvature 100 at the vertex) on 33 points,
+    its first 7 chords under 0.3 x the median: its curvature falls from 96 to 6.7 over
+    them and the next, past the first 10 % of the points.  ``_tv_of`` leaves that rise out
+    at a free end (measured 0.10 x the whole TV; 0.67 x with the rise taken over the 10 %
+    only: census surfaces whose dense leading edge spans more points, s102s and n64110
+    lower, kept the floor's flat nose), and counts it at a fixed end."""
+    t = np.r_[np.arange(6) * 0.02, 0.12 + np.arange(27) * 0.055]
+    p = np.c_[1 - np.cos(t), 0.1 * np.sin(t)]
+    free = Problem(p, 1e-3, False, 1.0, (None, None), np.ones(len(p), dtype=bool))
+    tv = curvature_tv(discrete_curvature(p, free.tangents(p), closed=False), False)
+    assert _tv_of(p, free) < 0.15 * tv
+    pinned = np.ones(len(p), dtype=bool)
+    pinned[0] = False
+    assert _tv_of(p, Problem(p, 1e-3, False, 1.0, (None, None), pinned)) > 0.9 * tv
 
 
 def test_airfoil_noise_read_not_far_below_the_noise_drawn():

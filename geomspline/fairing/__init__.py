@@ -70,6 +70,7 @@ _OFF_RMS = 1.15  # the repaired result counts as bent off the data where its res
 _OFF_AC = 0.1  # ... and their lag-1 autocorrelation over this (``_off_the_data``)
 _WIDEST_TV = 1.5  # ... and then gives way to the smoothest fit within the discs, repaired, at this x its TV
 # (and nearer the data; glyph census: 2 -> 1.5 also 'G' contour 0 run 5, 1.62 -> 1.04 x the true TV)
+_DENSE_RUN = 0.3  # a free end's rise is taken over its chords below this x the median and one more (``_tv_of``)
 
 
 def _default_schedule(problem, p, sigma, limit, progress):
@@ -303,15 +304,23 @@ def _tv_of(p, problem):
     last value (0.64 x the true one at the clean census surfaces' leading edges, median),
     and the dip counted twice made the flat floor win against a steeper nose (e387 lower
     of tests/data/airfoils, seed 4, once its dense end was held: 0.59 x splprep's error
-    against the floor's 1.00 x)."""
+    against the floor's 1.00 x).  Where an end's chords below ``_DENSE_RUN`` x the median
+    run past that share, the rise is taken over them and one more: a dense nose spans them
+    (census, free ends: s102s and n64110 lower, 33 and 26 points, kept the floor's flat nose,
+    the steps' rise over 5 points counted past the share's 3 and 2)."""
     closed, movable = problem.closed, problem.movable
     k = discrete_curvature(p, problem.tangents(p), closed=closed)
     tv = curvature_tv(k, closed)
     if closed:
         return tv
-    end = max(1, int(END_SHARE * len(k)))
-    free = [movable[i] and problem.ends[j] is None for j, i in ((0, 0), (1, -1))]
-    return tv - free[0] * np.abs(k[:end] - k[end]).max() - free[1] * np.abs(k[-end:] - k[-1 - end]).max()
+    share = max(1, int(END_SHARE * len(k)))
+    chords = np.hypot(*np.diff(problem.p0, axis=0).T)
+    dense = chords < _DENSE_RUN * np.median(chords)
+    for v, i, tangent, d in ((k, 0, problem.ends[0], dense), (k[::-1], -1, problem.ends[1], dense[::-1])):
+        end = min(max(share, len(d) if d.all() else int(np.argmin(d)) + 1), len(k) - 1)
+        if movable[i] and tangent is None:
+            tv -= np.abs(v[:end] - v[end]).max()
+    return tv
 
 
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
