@@ -85,6 +85,24 @@ def test_a_rising_nose_at_a_free_end_is_not_taken_for_a_spike(seed, surface):
     assert res.method == "steps" and ratio < 0.9 and tv <= 1.15, (res.method, ratio, tv)
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("seed, surface", [(9, "e387 upper"), (12, "e387 lower"), (4, "clarky upper")])
+def test_a_steady_nose_at_a_free_end_is_not_taken_for_a_spike(seed, surface):
+    """Free ends, noise 0.1 % of the chord, tol = 3 x noise: the steps' steady rise to the
+    leading edge is not counted in the curvature TV by which ``floor.unspiked`` finds them
+    spiky against the flat fits (``_free_rise``): the steps stand, below 0.9 x splprep's error
+    and within 1.15 x the true TV (measured 0.84 / 0.59 / 0.27 x, TV 0.27 / 0.35 / 0.89; with
+    the rise counted, the smoothest fit within the discs took their place: 1.00 / 1.04 / 1.01 x;
+    clarky's drop after its plateau, 1.24 x the true TV, repaired by the dense end's window of
+    reach 3, ``repair._DENSE_REACHES``)."""
+    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
+    (p, k), = [(p, k) for name, p, k, _ in surfaces_of(files) if name == f"airfoil {surface}"]
+    q = _noisy(p, 1e-3, False, seed)
+    res = fair_points(q, 3e-3)
+    ratio, tv, _ = score(q, res, k, False)
+    assert res.method == "steps" and ratio < 0.9 and tv <= 1.15, (res.method, ratio, tv)
+
+
 def test_a_rise_over_a_dense_free_end_is_not_counted():
     """An ellipse's nose (semi-axes 1 and 0.1, curvature 100 at the vertex) on 33 points,
     its first 7 chords under 0.3 x the median: its curvature falls from 96 to 6.7 over

@@ -70,6 +70,7 @@ _OFF_RMS = 1.15  # the repaired result counts as bent off the data where its res
 _OFF_AC = 0.1  # ... and their lag-1 autocorrelation over this (``_off_the_data``)
 _WIDEST_TV = 1.5  # ... and then gives way to the smoothest fit within the discs, repaired, at this x its TV
 # (and nearer the data; glyph census: 2 -> 1.5 also 'G' contour 0 run 5, 1.62 -> 1.04 x the true TV)
+_STEADY = 1.25  # a free end's curvature rises steadily where its TV is at most this x its range (``_free_rise``)
 _DENSE_RUN = 0.3  # a free end's rise is taken over its chords below this x the median and one more (``_tv_of``)
 
 
@@ -174,7 +175,8 @@ def _default_schedule(problem, p, sigma, limit, progress):
         if o_key < key and not spiky:  # fewer inflections, or as many and a far smaller curvature TV
             p, count, key, method = other, o_count, (o_key[0], o_key[1] / margin), "splprep"
     rough = p if given else steps  # (no tangent given: the steps' spikes, also where the floor, key, was kept over them)
-    smoother = None if widest is None else unspiked(p0, rough, radius, *widest, closed, movable, problem.tangents)
+    smoother = None if widest is None else unspiked(p0, rough, radius, *widest, closed, movable, problem.tangents,
+                                                    lambda k: _free_rise(k, problem, steady=True))
     if smoother is not None and (p is rough or (sign_changes(turn_signs(smoother, closed), closed) <= count
                                                 and _tv_of(smoother, problem) < key[1])):
         p, method = smoother, "splprep"
@@ -308,19 +310,29 @@ def _tv_of(p, problem):
     run past that share, the rise is taken over them and one more: a dense nose spans them
     (census, free ends: s102s and n64110 lower, 33 and 26 points, kept the floor's flat nose,
     the steps' rise over 5 points counted past the share's 3 and 2)."""
-    closed, movable = problem.closed, problem.movable
-    k = discrete_curvature(p, problem.tangents(p), closed=closed)
-    tv = curvature_tv(k, closed)
-    if closed:
-        return tv
+    k = discrete_curvature(p, problem.tangents(p), closed=problem.closed)
+    return curvature_tv(k, problem.closed) - _free_rise(k, problem)
+
+
+def _free_rise(k, problem, steady=False):
+    """The rise of the curvature ``k`` that ``_tv_of`` leaves out at each free end of
+    ``problem``, over its first ``END_SHARE`` of the points or its dense chords and one more;
+    ``steady``: only where the curvature over twice as many points and 2 more has a TV of at
+    most ``_STEADY`` x its range (a rise, not a zigzag: ``floor.unspiked``)."""
+    if problem.closed:
+        return 0.0
     share = max(1, int(END_SHARE * len(k)))
     chords = np.hypot(*np.diff(problem.p0, axis=0).T)
     dense = chords < _DENSE_RUN * np.median(chords)
+    rise = 0.0
     for v, i, tangent, d in ((k, 0, problem.ends[0], dense), (k[::-1], -1, problem.ends[1], dense[::-1])):
         end = min(max(share, len(d) if d.all() else int(np.argmin(d)) + 1), len(k) - 1)
-        if movable[i] and tangent is None:
-            tv -= np.abs(v[:end] - v[end]).max()
-    return tv
+        if not problem.movable[i] or tangent is not None:
+            continue
+        w = v[:2 * end + 2]
+        if not (steady and np.abs(np.diff(w)).sum() > _STEADY * np.ptp(w)):
+            rise += np.abs(v[:end] - v[end]).max()
+    return rise
 
 
 def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_DEFAULTS["mu"],
@@ -537,7 +549,10 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     the floor's TV (``floor.unspiked``), the smoothest fit within the discs takes their
     place, and with no tangent given also the floor's where the floor was kept over them
     and the fit is fairer by ``_tv_of`` with no more inflections (the cosine-spaced NACA
-    0012 upper surface at tol 0.3: TV(k) median 0.50 -> 0.38 x the true curve's).
+    0012 upper surface at tol 0.3: TV(k) median 0.50 -> 0.38 x the true curve's).  The
+    steps' TV is taken there less a free end's rise where it is steady (``_free_rise``: a
+    rise, not a zigzag): the flat fits are no bar for a nose (airfoil census, free ends:
+    108 -> 112 of 130 below splprep's error, with the dense end's windows of reach 3).
 
     Last, curvature spikes are repaired (``repair.despiked``; not a method of the book; up
     to 2000 points): the points around the largest curvature jumps move within their discs

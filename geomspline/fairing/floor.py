@@ -125,7 +125,7 @@ def smoothest_within(p0, radius, sigma, fit, promising=None):
     return best
 
 
-def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None):
+def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None, rise=None):
     """The smoothest fit within the discs, ``widest()`` (``smoothest_within``), in place of
     the points ``p`` where their curvature TV is over ``_SPIKY`` x that of ``reference``,
     the floor (the fit at their own discrepancy, n sigma^2, held within the discs) and of
@@ -144,7 +144,8 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None):
     ``FLOOR_POINTS`` (whose fit ignores them), would move fixed points (``smoothing``'s fit
     puts them back); None where ``p`` is not that spiky, there is no such fit, the
     projection fails or is no fairer by that much, or it crosses itself.
-    ``tangents(q)``: the tangents at which the TVs are taken (default: the optimal ones)."""
+    ``tangents(q)``: the tangents at which the TVs are taken (default: the optimal ones);
+    ``rise(k)``: the part of ``p``'s curvature TV (curvature ``k``) not counted against it."""
     def curvature(q):  # None where two consecutive points coincide (a short closed curve's wide fit shrinks to one)
         d = np.diff(np.vstack([q, q[:1]]) if closed else q, axis=0)
         if not (np.abs(d).max(axis=1) > 0).all():
@@ -156,7 +157,7 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None):
         return np.inf if k is None else curvature_tv(k, closed)
 
     k_p = curvature(p)
-    bar = tv(p, k_p) / _SPIKY
+    bar = (tv(p, k_p) - (0.0 if rise is None or k_p is None else rise(k_p))) / _SPIKY
     pinned = not movable.all()
     vouched = tv(reference) < bar
     if not vouched and not (pinned and k_p is not None and _jumpy(k_p)):

@@ -22,6 +22,8 @@ _ZIGZAG = 1.2  # ... and at a short curve's given end whose curvature zigzags (i
 _END_SPIKE = 4.0  # ... and at a given end whose |k| is over this x its two neighbours' (a spike), narrowest first
 _SMOOTHER = 1.3  # ... each reach's least-k_ss fit first, kept unless the least-k_s fit's curvature TV x this is below it
 _PINNED_REACHES = (2, 1)  # ... and beside a fixed open end, its two neighbours, then the nearest alone
+_DENSE_REACHES = (3, 2, 1)  # ... and beside a dense free end held on its data, its three neighbours first,
+_DENSE_NOSE_KEPT = 0.6  # ... the three kept only if the end's largest |k| (3 points) keeps this share (at a nose)
 _ZIGZAG_PINNED = 1.25  # ... on a curve too short for the ``_REACHES`` windows only where the curvature zigzags so,
 _PINNED_SHORT_REACHES = (6, 2, 1)  # ... its six neighbours first (the zigzag of a dense nose spans them),
 _NOSE_KEPT = 0.5  # ... a window wider than _PINNED_REACHES' kept only if the end's largest |k| (3 points) keeps this share
@@ -79,7 +81,13 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     the median: a leading edge) the end point is put back on its data and held, and the same
     windows are tried: the fair state moved it to flatten the rise to the nose (census, free
     ends: 103 -> 106 of 130 below splprep's error; 3 draws 322 -> 324 of 390, TV within 1.15 x
-    365 -> 368; the end point moved in the window instead: 103 -> 103-104, three others lost).
+    365 -> 368; the end point moved in the window instead: 103 -> 103-104, three others lost),
+    its three neighbours first (``_DENSE_REACHES``): a steps' nose that the flat fits no longer
+    replace (``floor.unspiked``) may end its plateau in a drop there (tests/data clarky upper
+    seed 4, -124, -92, -78, -8.4 at points 1-4 against a true -64, -57, -42, -26: 1.24 -> 0.89 x
+    the true TV), unless that takes a nose's largest |k| below ``_DENSE_NOSE_KEPT`` of itself
+    (the NACA 0012 upper surface of 60 points, seed 0: 0.50 x, the curvature error over its
+    first 3 points 0.06 -> 0.44; clarky's 0.67 x).
     On a curve too short for the ``_REACHES`` windows the fixed end's run only where the curvature zigzags at the fixed end (``_zigzag``, its TV
     over ``_ZIGZAG_PINNED`` x its range): everywhere they flattened true noses (census, pinned
     ends, surfaces under 41 points: TV within 1.15 x 94 -> 96 % either way, but the
@@ -141,7 +149,7 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
             held[c] = False
         best = None
         for reach, order in ((r, o) for r in _END_REACHES for o in (2, 1)) if tangent is not None else \
-                ((r, 2) for r in (_PINNED_SHORT_REACHES if short else _PINNED_REACHES)):
+                ((r, 2) for r in (_PINNED_SHORT_REACHES if short else _DENSE_REACHES if back else _PINNED_REACHES)):
             start = p
             if back:
                 start = p.copy()
@@ -150,7 +158,8 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
             if q is not None and inflections(q) <= count:
                 k_q = curvature(q)
                 q_tv = curvature_tv(k_q, closed)
-                flattened = (tangent is None and reach > _PINNED_REACHES[0] and _nose(k_q, c) < _NOSE_KEPT * _nose(k_p, c)
+                kept = _DENSE_NOSE_KEPT if back else _NOSE_KEPT
+                flattened = (tangent is None and reach > _PINNED_REACHES[0] and _nose(k_q, c) < kept * _nose(k_p, c)
                              and _nose(k_p, c) >= _NOSE * np.abs(k_p).max())  # a wide window's cut of a true nose
                 if not flattened and q_tv < (1.0 - _GAIN) * tv and (crossed or not len(crossing_chords(q, closed))):
                     if best is None or q_tv * _SMOOTHER < best[2]:  # least k_s beats least k_ss only by so much
