@@ -70,31 +70,19 @@ def test_airfoil_ends_keep_phi_slope(ends):
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
 @pytest.mark.parametrize("seed, surface", [(2, "e387 lower"), (4, "e387 lower"), (4, "naca0012 lower"),
-                                           (7, "sd7037 lower")])
+                                           (7, "sd7037 lower"), (9, "e387 upper"), (12, "e387 lower"),
+                                           (4, "clarky upper")])
 def test_a_rising_nose_at_a_free_end_is_not_taken_for_a_spike(seed, surface):
     """Free ends, noise 0.1 % of the chord, tol = 3 x noise: the steps' leading edge, a
-    monotone rise of curvature to the end, stands against the floor (``_tv_of``), its
-    curvature error below 0.9 x splprep's and TV(k) within 1.15 x the true (measured
-    0.49-0.69x, TV 0.27-0.53; against the truth fitted to each surface alone 0.39-0.86x, and
-    there with the rise counted in the TV the flat floor was kept: 1.00-1.02x, TV 0.05-0.14)."""
-    files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
-    (p, k), = [(p, k) for name, p, k, _ in surfaces_of(files) if name == f"airfoil {surface}"]
-    q = _noisy(p, 1e-3, False, seed)
-    res = fair_points(q, 3e-3)
-    ratio, tv, _ = score(q, res, k, False)
-    assert res.method == "steps" and ratio < 0.9 and tv <= 1.15, (res.method, ratio, tv)
-
-
-@pytest.mark.filterwarnings("ignore::RuntimeWarning")
-@pytest.mark.parametrize("seed, surface", [(9, "e387 upper"), (12, "e387 lower"), (4, "clarky upper")])
-def test_a_steady_nose_at_a_free_end_is_not_taken_for_a_spike(seed, surface):
-    """Free ends, noise 0.1 % of the chord, tol = 3 x noise: the steps' steady rise to the
-    leading edge is not counted in the curvature TV by which ``floor.unspiked`` finds them
-    spiky against the flat fits (``_free_rise``): the steps stand, below 0.9 x splprep's error
-    and within 1.15 x the true TV (measured 0.84 / 0.59 / 0.27 x, TV 0.27 / 0.35 / 0.89; with
-    the rise counted, the smoothest fit within the discs took their place: 1.00 / 1.04 / 1.01 x;
-    clarky's drop after its plateau, 1.24 x the true TV, repaired by the dense end's window of
-    reach 3, ``repair._DENSE_REACHES``)."""
+    monotone rise of curvature to the end, stands against the floor (``_tv_of``) and against
+    the flat fits by which ``floor.unspiked`` finds steps spiky (a steady rise, ``_free_rise``,
+    not counted), its curvature error below 0.9 x splprep's and TV(k) within 1.15 x the true.
+    The first four measured 0.49-0.69x, TV 0.27-0.53 (against the truth fitted to each
+    surface alone 0.39-0.86x, and there with the rise counted in the TV the flat floor was
+    kept: 1.00-1.02x, TV 0.05-0.14); the last three 0.84 / 0.59 / 0.27 x, TV 0.27 / 0.35 /
+    0.89 (with the rise counted by ``unspiked``, the smoothest fit within the discs took their
+    place: 1.00 / 1.04 / 1.01 x; clarky's drop after its plateau, 1.24 x the true TV, repaired
+    by the dense end's window of reach 3, ``repair._DENSE_REACHES``)."""
     files = [(f.stem, f.read_text(encoding="latin-1")) for f in AIRFOILS]
     (p, k), = [(p, k) for name, p, k, _ in surfaces_of(files) if name == f"airfoil {surface}"]
     q = _noisy(p, 1e-3, False, seed)
