@@ -145,7 +145,9 @@ def _fits(q, i, ends, tol, data, scatter=None):
     mean = M[:, 1:3, 3] / cnt[:, None]
     cov = M[:, 1:3, 1:3] - cnt[:, None, None] * mean[:, :, None] * mean[:, None, :]
     angle = 0.5 * np.arctan2(2 * cov[:, 0, 1], cov[:, 0, 0] - cov[:, 1, 1])
-
+    cols = np.flatnonzero(pick.any(axis=0))  # the points some run fits: only they are measured
+    if len(cols) < w:
+        yx, yy, pick = yx[cols], yy[cols], pick[:, cols]
     off = ~pick  # the points outside each run
 
     def largest(x):  # per run (row), the largest of x (>= 0; a temporary, overwritten) over its picked points, 0 if none
