@@ -33,6 +33,7 @@ _METRIC = 24  # chains of more segments restore their joints in the fit's metric
 # in at most _PROJECTIONS steps; shorter ones by the least change, to which the fit's corner and
 # hopeless tests (``polish``) are fitted
 _PROJECTIONS = 4
+_PADDED = 4  # ``_normal`` pads the segments' points to the longest's when that at most so many times them
 _RESIDUAL_BLOCK = 4096  # points whose residuals ``residuals`` measures at once (the temporaries stay in cache)
 MU = 1e-6  # damping of a solve's first step, by default
 # constants as 0-d arrays (so is tol inside ``solve``): numpy takes a Python float operand
@@ -199,12 +200,21 @@ def _normal(grad, r, seg, m, spans=None):
     its ``_spans``, when known): J^T J is block diagonal, one (ax, ay, phi, k) block per
     segment (m, 4, 4)."""
     spans = _spans(seg, m) if spans is None else spans
-    x = np.empty((len(r), 5))
-    x[:, :4], x[:, 4] = grad, r
-    out = np.zeros((m, 5, 5))
-    for i, a, b in spans:
-        w = x[a:b]
-        np.matmul(w.T, w, out=out[i])
+    top = max(b - a for _, a, b in spans)
+    if m * top <= _PADDED * len(r):  # all blocks in one product, each segment's rows padded with zeros
+        x = np.zeros((m, top, 5))
+        start = np.zeros(m, dtype=np.intp)
+        start[[i for i, _, _ in spans]] = [a for _, a, _ in spans]
+        at = (seg, np.arange(len(r)) - start[seg])
+        x[at + (slice(0, 4),)], x[at + (4,)] = grad, r
+        out = np.matmul(x.transpose(0, 2, 1), x)
+    else:
+        x = np.empty((len(r), 5))
+        x[:, :4], x[:, 4] = grad, r
+        out = np.zeros((m, 5, 5))
+        for i, a, b in spans:
+            w = x[a:b]
+            np.matmul(w.T, w, out=out[i])
     g = np.zeros((m, VARS))
     g[:, :4] = out[:, :4, 4]
     return out[:, :4, :4], g.ravel()
