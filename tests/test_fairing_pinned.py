@@ -27,6 +27,16 @@ def noisy(p, sigma, seed):
     return p + np.random.default_rng(seed).normal(scale=sigma, size=len(p))[:, None] * np.c_[-d[:, 1], d[:, 0]]
 
 
+def pinned_fair(q, tol=3e-3):
+    """``fair_points`` with both ends fixed, checked: the ends stay, no point leaves its disc."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a stop before convergence is not what is tested
+        res = fair_points(q, tol, fixed=(0, -1))
+    np.testing.assert_array_equal(res.points[[0, -1]], q[[0, -1]])
+    assert res.max_displacement <= res.radius <= tol
+    return res
+
+
 def test_the_floor_passes_through_the_fixed_points():
     """The smoothing fit under the fair state goes through the points not ``movable``
     and, held, keeps every other point within its disc."""
@@ -50,11 +60,7 @@ def test_pinned_ends_of_a_cosine_spaced_section_come_out_fair():
     ratios = []
     for seed in range(6):
         q = noisy(p, 1e-3, seed)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # a stop before convergence is not what is tested
-            res = fair_points(q, 3e-3, fixed=(0, -1))
-        np.testing.assert_array_equal(res.points[[0, -1]], q[[0, -1]])
-        assert res.max_displacement <= res.radius <= 3e-3
+        res = pinned_fair(q)
         ratios.append(tv_ratio(discrete_curvature(res.points), k_true, False))
     assert np.median(ratios) <= 1.15, ratios
 
@@ -122,11 +128,7 @@ def test_pinned_dense_nose_is_no_spikier_than_the_smoothest_fit_through_its_ends
     compared = 0
     for seed in range(10):
         q = noisy(p, 1e-3, seed)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # a stop before convergence is not what is tested
-            res = fair_points(q, 3e-3, fixed=(0, -1))
-        np.testing.assert_array_equal(res.points[[0, -1]], q[[0, -1]])
-        assert res.max_displacement <= res.radius <= 3e-3
+        res = pinned_fair(q)
         fit = smoothing_floor(q, res.radius, res.noise, False, movable)[2]
         widest = smoothest_within(q, res.radius, res.noise, fit)
         if widest is None or count_inflections(widest) > count_inflections(res.points):
