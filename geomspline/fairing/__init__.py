@@ -322,8 +322,7 @@ def _free_rise(k, problem, steady=False):
     if problem.closed:
         return 0.0
     share = max(1, int(END_SHARE * len(k)))
-    chords = np.hypot(*np.diff(problem.p0, axis=0).T)
-    dense = chords < _DENSE_RUN * np.median(chords)
+    dense = problem.chords < _DENSE_RUN * problem.median_chord
     rise = 0.0
     for v, i, tangent, d in ((k, 0, problem.ends[0], dense), (k[::-1], -1, problem.ends[1], dense[::-1])):
         end = min(max(share, len(d) if d.all() else int(np.argmin(d)) + 1), len(k) - 1)

@@ -45,6 +45,16 @@ class Problem:
         return energy_tangents(p, *self.ends, self.closed, self.lam, False)
 
     @cached_property
+    def chords(self):
+        """The lengths of the input polyline's chords, (n - 1,) (an open curve's)."""
+        return np.hypot(*np.diff(self.p0, axis=0).T)
+
+    @cached_property
+    def median_chord(self):
+        """The median of ``chords``."""
+        return float(np.median(self.chords))
+
+    @cached_property
     def fidelity(self):
         """The weight of each point's fidelity term, (n,): 1, and ``DENSE_END_FIDELITY`` at
         the end point of each free (no tangent given, movable) end of an open curve whose
@@ -59,9 +69,8 @@ class Problem:
         w = np.ones(len(self.p0))
         if self.closed or len(self.p0) < 3:
             return w
-        chords = np.hypot(*np.diff(self.p0, axis=0).T)
-        least = DENSE_END * np.median(chords)
-        for end, (tangent, chord) in zip((0, -1), zip(self.ends, chords[[0, -1]])):
+        least = DENSE_END * self.median_chord
+        for end, (tangent, chord) in zip((0, -1), zip(self.ends, self.chords[[0, -1]])):
             if tangent is None and self.movable[end] and chord < least:
                 w[end] = DENSE_END_FIDELITY
         return w

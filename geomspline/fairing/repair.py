@@ -213,15 +213,20 @@ def despiked(p0, p, radius, closed, movable, converged=False, ends=(None, None),
     return p
 
 
+def _end_three(k, c):
+    """The |curvature| of the 3 points at the open end ``c``, the end point first."""
+    return np.abs(k[:3] if c == 0 else k[:-4:-1])
+
+
 def _nose(k, c):
     """The largest |curvature| of the 3 points at the open end ``c``."""
-    return float(np.abs(k[:3] if c == 0 else k[-3:]).max())
+    return float(_end_three(k, c).max())
 
 
 def _end_spike(k, c):
     """Whether the absolute curvature at the open end ``c`` is over ``_END_SPIKE`` x that of
     each of its two neighbours (a rise to a nose is far gentler)."""
-    e = np.abs(k[:3] if c == 0 else k[:-4:-1])
+    e = _end_three(k, c)
     return bool(e[0] > _END_SPIKE * max(e[1], e[2]))
 
 
