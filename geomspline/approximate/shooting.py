@@ -395,7 +395,7 @@ def _banded_kkt(H, mu, G, idx, rhs, m, closed, free, prep=None):
             if prep is not None:
                 prep[free] = held
         every = held.copy()
-        every[plan["gat"]] += G[plan["gtake"]]
+        every[plan["gat"]] = G[plan["gtake"]]  # (held is 0 there)
     else:
         nh, ng = len(plan["hsel"]), len(plan["gsel"])
         g = G[plan["gsel"]]
@@ -413,14 +413,17 @@ def _banded_kkt(H, mu, G, idx, rhs, m, closed, free, prep=None):
         D = every[size + n * nb:].reshape(nb, nb)
         B[:, 1:] = E
     *_, Y, info = lapack.dgbsv(w, w, ab, B, overwrite_ab=1, overwrite_b=1)
-    if info or not np.isfinite(Y).all():
+    if info or not np.isfinite(Y.T).all():  # (Y.T: C order, checked faster)
         return None
     if not nb:
         return Y[plan["out"], 0]
-    xb, info = lapack.dgesv(D - E.T @ Y[:, 1:], b[:nb] - E.T @ Y[:, 0])[2:]
+    xb, info = lapack.dgesv(D - np.dot(E.T, Y[:, 1:]), b[:nb] - np.dot(E.T, Y[:, 0]))[2:]
     if info:
         return None
-    return np.concatenate([xb, Y[:, 0] - Y[:, 1:] @ xb])[plan["out"]]
+    x = np.empty(n + nb)
+    x[:nb] = xb
+    np.subtract(Y[:, 0], np.dot(Y[:, 1:], xb), out=x[nb:])
+    return x[plan["out"]]
 
 
 def _hopeless(worst, now, it, limit=None):
