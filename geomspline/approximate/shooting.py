@@ -195,22 +195,32 @@ def _spans(seg, m):
     return [(i, a, b) for i, (a, b) in enumerate(zip(starts.tolist(), ends.tolist())) if b > a]
 
 
-def _normal(grad, r, seg, m, spans=None):
-    """J^T J and J^T r of the points' residuals (sorted by segment ``seg``; ``spans``:
-    its ``_spans``, when known): J^T J is block diagonal, one (ax, ay, phi, k) block per
-    segment (m, 4, 4)."""
-    spans = _spans(seg, m) if spans is None else spans
+def _packing(seg, m):
+    """How ``_normal`` lays out the points (sorted by segment ``seg``): the ``_spans``, the
+    most points of one, and when padding (all blocks in one product, each segment's rows
+    padded with zeros to the most: at most _PADDED times the points), each point's row in
+    the padded stack, else None."""
+    spans = _spans(seg, m)
     top = max(b - a for _, a, b in spans)
-    if m * top <= _PADDED * len(r):  # all blocks in one product, each segment's rows padded with zeros
-        x = np.zeros((m, top, 5))
-        start = np.zeros(m, dtype=np.intp)
-        start[[i for i, _, _ in spans]] = [a for _, a, _ in spans]
-        at = (seg, np.arange(len(r)) - start[seg])
-        x[at + (slice(0, 4),)], x[at + (4,)] = grad, r
-        out = np.matmul(x.transpose(0, 2, 1), x)
+    if m * top > _PADDED * len(seg):
+        return spans, top, None
+    start = np.zeros(m, dtype=np.intp)
+    start[[i for i, _, _ in spans]] = [a for _, a, _ in spans]
+    return spans, top, seg * top + np.arange(len(seg)) - start[seg]
+
+
+def _normal(grad, r, seg, m, packing=None):
+    """J^T J and J^T r of the points' residuals (sorted by segment ``seg``; ``packing``:
+    its ``_packing``, when known): J^T J is block diagonal, one (ax, ay, phi, k) block per
+    segment (m, 4, 4)."""
+    spans, top, rows = _packing(seg, m) if packing is None else packing
+    x = np.empty((len(r), 5))
+    x[:, :4], x[:, 4] = grad, r
+    if rows is not None:
+        padded = np.zeros((m, top, 5))
+        padded.reshape(-1, 5)[rows] = x
+        out = np.matmul(padded.transpose(0, 2, 1), padded)
     else:
-        x = np.empty((len(r), 5))
-        x[:, :4], x[:, 4] = grad, r
         out = np.zeros((m, 5, 5))
         for i, a, b in spans:
             w = x[a:b]
@@ -454,7 +464,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
     lo, hi, free = lo.ravel(), hi.ravel(), free.ravel()
     order = np.argsort(seg, kind="stable")  # the points by segment: J^T J from contiguous runs
     pts, seg = pts[order], seg[order]
-    spans = _spans(seg, m)
+    packing = _packing(seg, m)
     nu = 10.0
 
     bounded = bool(np.isfinite(lo[free]).any() or np.isfinite(hi[free]).any())
@@ -470,7 +480,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
     with np.errstate(all="ignore"):
         r, grad, c, G, squares, gaps, merit = evaluate(z)
         grad, G = grad(), G()
-    H, g = _normal(grad, r, seg, m, spans)
+    H, g = _normal(grad, r, seg, m, packing)
     worst = [(0, np.abs(r).max())]  # after each step taken (least squares: the hopeless fits given up)
     for it in range(1, _STEPS + 1):
         fv, idx, key = free, free_idx, free_key
@@ -512,7 +522,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
                 if early(z):
                     break
                 early = None
-            H, g = _normal(grad, r, seg, m, spans)
+            H, g = _normal(grad, r, seg, m, packing)
             mu = max(mu / 3, 1e-9)
             if done or (power == 1 and _hopeless(worst, far, it, hope)):
                 break
