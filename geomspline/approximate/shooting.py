@@ -245,24 +245,26 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free, bounded=True, H=None
     change that least raises the residuals (the step's own system, the gaps on the right):
     in a long chain the least change of a good step often raises the residuals more than
     the step lowered them, and the fit crawls.  ``prep``: the step's ``_kkt`` systems' parts
-    of (H, mu), kept by the free variables."""
+    of (H, mu), kept by the free variables.  Returns z and, when the joints were last measured
+    at z (they held), their ``_joints``, else None."""
     m = len(z) // VARS
     if H is not None:
         z = z.copy()
+        rhs = np.zeros(len(idx) + (3 * m if closed else 3 * m - 1))  # (the gaps on the right, no step's)
         for _ in range(_PROJECTIONS):
             c, G = _joints(z.reshape(-1, VARS), closed, end, turns, tol)
             if np.abs(c).max() * tol <= _GAP:
-                break
-            z[idx] += _kkt(H, mu, G, idx, np.concatenate([np.zeros(len(idx)), -c]), m, closed, free,
-                           prep)[:len(idx)]
+                return z, (c, G)
+            np.negative(c, out=rhs[len(idx):])
+            z[idx] += _kkt(H, mu, G, idx, rhs, m, closed, free, prep)[:len(idx)]
             if bounded:
                 np.clip(z, lo, hi, out=z)
-        return z
+        return z, None
     c, G = _joints(z.reshape(-1, VARS), closed, end, turns, tol)
     if m > _BANDED[not closed]:  # the least change: [[I, G^T], [G, 0]] (dz, y) = (0, -c)
         sol = _banded_kkt(None, 0.0, G, idx, np.concatenate([np.zeros(len(idx)), -c]), m, closed, free)
         if sol is None:
-            return z
+            return z, None
         step = -sol[:len(idx)]
     else:
         plan = _dense_plan(m, closed, free)
@@ -271,11 +273,11 @@ def _restore(z, idx, lo, hi, closed, end, turns, tol, free, bounded=True, H=None
         Gf = Gt.T  # the joints' Jacobian's free columns (Fortran order, as a column selection makes it)
         y, info = lapack.dgesv(Gf @ Gf.T, c)[2:]
         if info:
-            return z
+            return z, None
         step = Gf.T @ y
     z = z.copy()
     z[idx] -= step
-    return np.clip(z, lo, hi, out=z) if bounded else z
+    return (np.clip(z, lo, hi, out=z) if bounded else z), None
 
 
 def _kkt(H, mu, G, idx, rhs, m, closed, free, prep=None):
@@ -470,9 +472,9 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
     bounded = bool(np.isfinite(lo[free]).any() or np.isfinite(hi[free]).any())
     free_idx, free_key = np.flatnonzero(free), free.tobytes()
 
-    def evaluate(z):  # (under errstate "ignore": a wild trial step is refused by its merit)
+    def evaluate(z, joints=None):  # (under errstate "ignore": a wild trial step is refused by its merit)
         r, grad = _points(z, pts, seg, tol, power, lazy=True)  # (the derivatives once it is taken)
-        c, G = _joints(z, closed, end, turns, tol, lazy=True)
+        c, G = _joints(z, closed, end, turns, tol, lazy=True) if joints is None else (joints[0], lambda: joints[1])
         squares, gaps = 0.5 * r @ r, np.abs(c).sum()  # the merit's terms (nu may grow before the next step)
         merit = squares + nu * gaps
         return r, grad, c, G, squares, gaps, merit if np.isfinite(merit) else np.inf
@@ -505,9 +507,10 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
             trial = flat + step
             if bounded:
                 np.clip(trial, lo, hi, out=trial)
-            trial = _restore(trial, idx, lo, hi, closed, end, turns, tol, key, bounded,
-                             *((H, mu, prep) if m > _METRIC else ())).reshape(m, VARS)
-            r1, grad1, c1, G1, squares1, gaps1, merit1 = evaluate(trial)
+            trial, joints = _restore(trial, idx, lo, hi, closed, end, turns, tol, key, bounded,
+                                     *((H, mu, prep) if m > _METRIC else ()))
+            trial = trial.reshape(m, VARS)
+            r1, grad1, c1, G1, squares1, gaps1, merit1 = evaluate(trial, joints)  # (joints: as restored)
             if merit1 <= merit:
                 grad1 = grad1()
                 if np.isfinite(grad1).all():
