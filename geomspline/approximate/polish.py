@@ -13,6 +13,7 @@ start state.  The result is certified like every chain (``certificate``).
 
 import copy
 import functools
+import math
 
 import numpy as np
 
@@ -57,13 +58,22 @@ def _junction(p, r, x):
     elif r.k == 0:
         foot = r.project(p.c)
         u = foot - p.c
-        j = p.c + u / np.linalg.norm(u) / abs(p.k)
+        j = p.c + u / _length(u) / abs(p.k)
     else:
         u = r.c - p.c
-        u = u / max(np.linalg.norm(u), np.finfo(float).tiny)
+        u = u / max(_length(u), _TINIEST)
         a, b = p.c + u / abs(p.k), p.c - u / abs(p.k)
-        j = a if np.linalg.norm(a - x) <= np.linalg.norm(b - x) else b
-    return j if np.linalg.norm(j - x) <= 0.5 * np.linalg.norm(p.project(x) - x) + _scale(p, x) else p.project(x)
+        j = a if _length(a - x) <= _length(b - x) else b
+    foot = p.project(x)
+    return j if _length(j - x) <= 0.5 * _length(foot - x) + _scale(p, x) else foot
+
+
+_TINIEST = np.finfo(float).tiny
+
+
+def _length(v):
+    """np.linalg.norm of a vector v, without its checks: the same square root of v.v."""
+    return math.sqrt(v.dot(v))
 
 
 def _scale(p, x):
