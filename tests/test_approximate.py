@@ -624,20 +624,26 @@ def test_progress_reports_the_points_chained_and_a_raise_stops_the_call():
         approximate_arcs(p, 4e-4, closed=True, progress=3)
 
 
-def test_the_run_scatter_gives_the_rows_asked_when_it_grows():
-    """``_Scatter.upto`` grows its table by doubling; what it returns is still the first w
-    points' rows, each [|y|^2, y, 1] (y = x - q[i]) times itself."""
+def test_the_run_scatter_gives_the_sums_asked_when_it_grows():
+    """``_Scatter.upto`` grows its table by doubling; what it returns still holds, for the
+    first w points, their y = x - q[i] and the running sums of y, y^2 and y_x y_y, over
+    every point and over the data points only, and the running count of data points."""
     from geomspline.approximate.primitives import _Scatter
 
-    q = np.random.default_rng(3).normal(size=(40, 2))
-    scatter = _Scatter(q, 4)
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(40, 2))
+    data = rng.random(40) < 0.4
+    scatter = _Scatter(q, 4, data)
     for w in (3, 5, 7, 20, 36):
-        x, y, products = scatter.upto(w)
+        x, y, sums, count, at, data_sums = scatter.upto(w)
         d = q[4:4 + w] - q[4]
-        rows = np.column_stack([(d * d).sum(axis=1), d, np.ones(w)])
-        assert len(x) == len(y) == len(products) == w
-        np.testing.assert_array_equal(np.c_[x, y], d)
-        np.testing.assert_allclose(products, (rows[:, :, None] * rows[:, None, :]).reshape(w, 16), rtol=1e-15)
+        terms = np.column_stack([d, d * d, d[:, 0] * d[:, 1]])
+        np.testing.assert_array_equal(np.c_[x[:w], y[:w]], d)
+        np.testing.assert_allclose(sums[:, :w].T, np.cumsum(terms, axis=0), rtol=1e-13)
+        np.testing.assert_array_equal(count[:w], np.cumsum(data[4:4 + w]))
+        np.testing.assert_array_equal(at[at < w], np.flatnonzero(data[4:4 + w]))
+        use = data[4:4 + w]
+        np.testing.assert_allclose(data_sums[:, :use.sum()].T, np.cumsum(terms[use], axis=0), rtol=1e-13)
 
 
 def test_the_longest_run_is_found_whatever_its_guess_and_each_end_is_tested_on_its_own():

@@ -104,91 +104,99 @@ def fit(x, tol, data=None):
 
 
 class _Scatter:
-    """The rows [|y|^2, y, 1] (y = x - q[i]) of the points from q[i] on and their
-    products, made once for every run tried from q[i] and grown as the runs grow."""
+    """Running sums of x, y, x^2, y^2, xy (x, y: coordinates from q[i]) along the points
+    from q[i] on, over every point and over the data points only, made once for every
+    run tried from q[i] and grown as the runs grow."""
 
-    def __init__(self, q, i):
-        self.q, self.i, self.x, self.y, self.products = q, i, np.zeros(0), np.zeros(0), np.zeros((0, 16))
+    def __init__(self, q, i, data):
+        self.q, self.i, self.data, self.w = q, i, data, 0
 
     def upto(self, w):
-        """The coordinates of y (each contiguous) and the row products of the first w points."""
-        if w > len(self.y):
-            grown = min(max(w, 2 * len(self.y)), len(self.q) - self.i)
-            y = self.q[self.i:self.i + grown] - self.q[self.i]
-            rows = np.empty((4, grown))  # by column: |y|^2, y, 1 (their products on long rows: faster)
-            rows[1:3] = y.T
-            self.x, self.y = rows[1].copy(), rows[2].copy()
-            np.add(self.x * self.x, self.y * self.y, out=rows[0])
-            rows[3] = 1.0
-            self.products = np.ascontiguousarray((rows[:, None] * rows[None]).reshape(16, grown).T)
-        return self.x[:w], self.y[:w], self.products[:w]
+        """For (at least) the first w points: their x and y, the running sums (5, w), the
+        running count of data points, the data points' offsets and the running sums over
+        them."""
+        if w > self.w:
+            self.w = grown = min(max(w, 2 * self.w), len(self.q) - self.i)
+            terms = np.empty((5, grown))  # by row: x, y, x^2, y^2, xy
+            np.subtract(self.q[self.i:self.i + grown].T, self.q[self.i][:, None], out=terms[:2])
+            self.x, self.y = terms[0].copy(), terms[1].copy()
+            np.multiply(terms[:2], terms[:2], out=terms[2:4])
+            np.multiply(self.x, self.y, out=terms[4])
+            self.sums = np.cumsum(terms, axis=1)
+            use = self.data[self.i:self.i + grown]
+            self.count = np.cumsum(use)
+            self.at = np.flatnonzero(use)
+            self.data_sums = self.sums if len(self.at) == grown else np.cumsum(terms[:, self.at], axis=1)
+        return self.x, self.y, self.sums, self.count, self.at, self.data_sums
 
 
 def _fits(q, i, ends, tol, data, scatter=None):
-    """Whether q[i..e] is within tol of one primitive, for each e of ``ends`` (as
-    ``fit``, all ends at once): the scatter of the rows [|y|^2, y, 1] (y = x - q[i],
-    ``scatter``: a ``_Scatter`` from q[i]) is summed along the run once, then moved to
-    each run's mean and scale - the design of ``_circle`` - and the least eigenvector
-    of each is its circle."""
-    w = int(ends.max()) - i + 1
-    use = data[i:i + w]
-    inside = np.arange(w)[None] <= (ends - i)[:, None]  # (E, w)
-    if use.all():
-        pick = inside
+    """Whether q[i..e] is within tol of one primitive, for each e of ``ends`` (as ``fit``,
+    all ends at once, each answered on its own): a run's points are its data points when
+    it holds two or more, else all of them; its line is the principal axis of their
+    scatter (running sums of ``scatter``, a ``_Scatter`` from q[i]), its circle the least
+    eigenvector of the scatter of their rows [|z|^2, z, 1] (z: the points centred and
+    scaled, ``_circle``'s design)."""
+    x, y, sums, count, at, data_sums = (scatter or _Scatter(q, i, data)).upto(int(ends.max()) - i + 1)
+    last = ends - i
+    held = count[last]  # data points per run
+    if held.min() >= 2:  # (the usual) every run: its data points
+        cnt, moments = held, data_sums[:, held - 1]
+        cols = at[:held.max()]
+        off = np.arange(len(cols))[None] >= held[:, None]  # (runs, points): the points outside each run
     else:
-        pick = inside & use[None]
-        pick = np.where(pick.sum(axis=1, keepdims=True) >= 2, pick, inside)
-    yx, yy, products = (scatter or _Scatter(q, i)).upto(w)
-    moments = pick.astype(float) @ products  # (E, 16): sums of row products
-    M = moments.reshape(-1, 4, 4)
-    cnt = M[:, 3, 3]
-    mean = M[:, 1:3, 3] / cnt[:, None]
-    cov = M[:, 1:3, 1:3] - cnt[:, None, None] * mean[:, :, None] * mean[:, None, :]
-    angle = 0.5 * np.arctan2(2 * cov[:, 0, 1], cov[:, 0, 0] - cov[:, 1, 1])
-    cols = np.flatnonzero(pick.any(axis=0))  # the points some run fits: only they are measured
-    if len(cols) < w:
-        yx, yy, pick = yx[cols], yy[cols], pick[:, cols]
-    off = ~pick  # the points outside each run
+        own = held >= 2
+        cnt, moments = np.where(own, held, last + 1), sums[:, last]
+        moments[:, own] = data_sums[:, held[own] - 1]
+        cols = np.arange(last.max() + 1)
+        off = (cols[None] > last[:, None]) | (own[:, None] & ~data[i:i + len(cols)][None])
+        cols = np.flatnonzero(~off.all(axis=0))
+        off = off[:, cols]
+    return _answers(cnt, moments, x[cols], y[cols], off, tol)
 
-    def largest(x):  # per run (row), the largest of x (>= 0; a temporary, overwritten) over its picked points, 0 if none
-        np.copyto(x, 0.0, where=off)
-        return x.max(axis=1)
 
-    col = lambda x: x[:, None]  # noqa: E731  a value per run, against its points
-    zx, zy = yx[None] - col(mean[:, 0]), yy[None] - col(mean[:, 1])  # (E, w): every point, each run's mean
-    x = zx * col(np.sin(angle))  # (the temporaries computed in place)
-    x -= zy * col(np.cos(angle))
-    ok = (largest(np.abs(x, out=x)) <= tol) | (cnt <= 2)
+def _answers(cnt, moments, px, py, off, tol):
+    """Whether each run's points (px, py where ``off`` is False, per row) are within tol of
+    their line or, where not, of their circle (``_fits``); ``cnt``, ``moments``: their count
+    and sums of x, y, x^2, y^2, xy."""
+    def largest(v):  # per run (row), the largest of v (>= 0; a temporary, overwritten) over its points
+        np.copyto(v, 0.0, where=off)
+        return v.max(axis=1)
+
+    col = lambda v: v[:, None]  # noqa: E731  a value per run, against its points
+    sx, sy, sxx, syy, sxy = moments
+    mx, my = sx / cnt, sy / cnt
+    angle = 0.5 * np.arctan2(2 * (sxy - sx * my), (sxx - sx * mx) - (syy - sy * my))  # the principal axis
+    zx, zy = px[None] - col(mx), py[None] - col(my)  # (runs, points): every point, each run's mean
+    v = zx * col(np.sin(angle))  # (the temporaries computed in place)
+    v -= zy * col(np.cos(angle))
+    ok = (largest(np.abs(v, out=v)) <= tol) | (cnt <= 2)
     if ok.all():
         return ok
     rest = np.flatnonzero(~ok)  # the runs no line fits: only their circles
     if len(rest) < len(ok):
-        zx, zy, mean, M, off = zx[rest], zy[rest], mean[rest], M[rest], off[rest]
-    x = np.abs(zx)
-    np.maximum(x, np.abs(zy), out=x)
-    s = np.maximum(largest(x), _TINY)
-    T = np.zeros((len(rest), 4, 4))  # rows of y -> rows of (y - mean) / s
-    T[:, 0, 0] = 1 / s ** 2
-    T[:, 0, 1:3] = -2 * mean / s[:, None] ** 2
-    T[:, 0, 3] = (mean * mean).sum(axis=1) / s ** 2
-    T[:, 1, 1] = T[:, 2, 2] = 1 / s
-    T[:, 1:3, 3] = -mean / s[:, None]
-    T[:, 3, 3] = 1.0
-    vec = np.linalg.eigh(T @ M @ T.transpose(0, 2, 1))[1][:, :, 0]  # (E, 4)
-    A, B, C, D = vec.T
+        zx, zy, off = zx[rest], zy[rest], off[rest]
+    v = np.abs(zx)
+    np.maximum(v, np.abs(zy), out=v)
+    s = col(np.maximum(largest(v), _TINY))
+    design = np.empty((len(rest), 4, zx.shape[1]))  # per run, by row: |z|^2, z, 1 (z = (x - mean) / s; 0 off the run)
+    ex, ey = np.divide(zx, s, out=design[:, 1]), np.divide(zy, s, out=design[:, 2])
+    np.copyto(ex, 0.0, where=off)
+    np.copyto(ey, 0.0, where=off)
+    np.add(ex * ex, ey * ey, out=design[:, 0])
+    np.logical_not(off, out=design[:, 3], casting="unsafe")
+    A, B, C, D = np.linalg.eigh(design @ design.transpose(0, 2, 1))[1][:, :, 0].T
     with np.errstate(divide="ignore", invalid="ignore"):
         cx, cy = -B / (2 * A), -C / (2 * A)
         r2 = cx * cx + cy * cy - D / A
-        se = col(s)
-        ex, ey = zx / se, zy / se
-        ex -= col(cx)
-        ey -= col(cy)
+        ex = ex - col(cx)
+        ey = ey - col(cy)
         ex *= ex
         ey *= ey
         ex += ey
         np.sqrt(ex, out=ex)
         ex -= col(np.sqrt(r2))
-        circle_err = largest(np.abs(ex, out=ex)) * s
+        circle_err = largest(np.abs(ex, out=ex)) * s[:, 0]
     ok[rest] = (np.abs(A) >= 1e-12) & (r2 > 0) & (circle_err <= tol)
     return ok
 
@@ -204,14 +212,24 @@ def _probes(good, bad):
     return sorted({int(h * width + good) for h in range(1, _BATCH + 1)} - {good, bad})
 
 
+def _bracket(i, good, bad, data):
+    """The ends first tested between a good and a bad end: the bisection's first round,
+    or, where ``_data_answers`` will answer it, the bracket's data points it fits."""
+    inner = np.flatnonzero(data[good + 1:bad + 1])
+    if data[i:good + 1].sum() >= 2 and len(inner) <= _DATA_BRACKET:
+        return (inner + (good + 1)).tolist()
+    return _probes(good, bad)
+
+
 def _longest(q, i, last, tol, data, guess=None):
     """Largest e <= last with q[i..e] within tol of one primitive: galloping, then
     bisection, each round on a batch of candidate ends.  ``guess``: a likely run
     length (the run before's): the first batch also tests the bisection's first round
-    between the galloping ends round i + guess, which is then not asked again (every
-    end's answer is its own, so the search goes as without)."""
+    between the galloping ends round i + guess (or the data points ``_data_answers``
+    fits there), which is then not asked again (every end's answer is its own, so the
+    search goes as without)."""
     good, bad, step, batch = min(i + 1, last), None, 2, _BATCH
-    scatter = _Scatter(q, i)
+    scatter = _Scatter(q, i, data)
     known = {}  # end -> whether its run fits
 
     def tested(ends, ahead=(), cut=None):  # (ends past ``cut`` only when every one up to it fits)
@@ -232,7 +250,7 @@ def _longest(q, i, last, tol, data, guess=None):
             if at is not None:  # (and between the neighbouring ends where they are close)
                 for h in (at - 1, at, at + 1):
                     if 0 < h < len(bounds) and (h == at or bounds[h] - bounds[h - 1] <= _NEAR):
-                        ahead += _probes(bounds[h - 1], bounds[h])
+                        ahead += _bracket(i, bounds[h - 1], bounds[h], data)
                         cut = bounds[min(h + 1, len(bounds) - 1)]  # (one more: a run one end longer decided too)
         ok = tested(ends, ahead, cut)
         if all(ok):  # further on, three doublings a batch (never far past the run's end)
@@ -244,7 +262,7 @@ def _longest(q, i, last, tol, data, guess=None):
     ask, sparse = None, bad is not None and data[i:good + 1].sum() >= 2
     while bad is not None and bad - good > 1:
         if ask is None and sparse:
-            ask = _data_answers(q, i, good, bad, tol, data, scatter)
+            ask = _data_answers(q, i, good, bad, tol, data, scatter, known)
         ends = _probes(good, bad)
         ok = tested(ends) if ask is None else ask(ends)
         first = ok.index(False) if not all(ok) else len(ends)
@@ -256,18 +274,22 @@ def _longest(q, i, last, tol, data, guess=None):
 _DATA_BRACKET = 24  # data points of a bisection bracket fitted at once
 
 
-def _data_answers(q, i, good, bad, tol, data, scatter):
+def _data_answers(q, i, good, bad, tol, data, scatter, known):
     """The bisection's answers for every end in (good, bad), from one batch, or None.
     Once the runs from q[i] hold two data points (q[i..good] does), only those are
     fitted: a run fits as its last data point's does (that at or before good: as good,
     within tol), so the data points of the bracket, when there are at most
     _DATA_BRACKET of them (fewer than its vertices where the polyline was refined),
     answer every end the rounds ask, the same rounds (the runs do not always fit less
-    the longer they are, so which ends are asked decides where a run ends)."""
+    the longer they are, so which ends are asked decides where a run ends).  ``known``:
+    the answers already found (the first batch's, ``_bracket``), not asked again."""
     inner = np.flatnonzero(data[good + 1:bad + 1]) + (good + 1)
     if len(inner) > _DATA_BRACKET:
         return None
-    fits = dict(zip(inner.tolist(), _fits(q, i, inner, tol, data, scatter).tolist()))
+    fits = {e: known[e] for e in inner.tolist() if e in known}
+    todo = [e for e in inner.tolist() if e not in fits]
+    if todo:
+        fits.update(zip(todo, _fits(q, i, np.array(todo), tol, data, scatter).tolist()))
     at = np.arange(good, bad + 1)
     owner = np.maximum.accumulate(np.where(data[good:bad + 1], at, good))  # the data point at or before (or good)
     return lambda ends: [fits.get(int(owner[e - good]), True) for e in ends]
