@@ -48,6 +48,8 @@ _ROBUST_WINDOW = 16  # the same for reaches at half the tolerance (mostly a few 
 _OWN_WINDOW = 128  # the same for the chain's own reach (one state: columns are cheap, blocks are not)
 _SCAN_COLUMNS = 64  # states from which a block's running bounds are taken by shifted passes
 _FLOOR_EDGES = 8  # edge starts per candidate read by its certificate's floor (a bound: any number gives the same step)
+_MEASURED = 32  # candidates of a step certified at once, before any floor (measuring one more costs ~1 % of a
+# certificate call, a floor ~half of one; the step is the first that certifies, however they are batched)
 
 
 class NoChain(ValueError):
@@ -569,9 +571,16 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             return (track.poly, np.broadcast_to(J, (len(g), 2)), np.broadcast_to(T, (len(g), 2)), k[g], S[g],
                     np.full(len(g), track.param[j]), track.param[j1[g]])
 
+        def batches(order):  # the first _MEASURED at once, then those of the rest whose floor is within tol
+            yield order[:_MEASURED]
+            rest = order[_MEASURED:]
+            if len(rest):
+                rest = rest[deviation_floor(*measured(rest), most=_FLOOR_EDGES) <= tol]
+            for c0 in range(0, len(rest), 8):
+                yield rest[c0:c0 + 8]
+
         # the near candidates first, then (only when none of them certifies) the others, each
-        # group with lines first, then by the reach at half the tolerance (those whose
-        # certificate's floor is already outside tol are not measured)
+        # group with lines first, then by the reach at half the tolerance (``batches``)
         tried = 0
         for group in (fine & near, fine & ~near):
             g0 = np.flatnonzero(group)
@@ -580,9 +589,7 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             robust = _robust(q, Jn, Tn, j1, stride, g0, j, last, tol_search, limits, pinned, track.cum)
             order = g0[np.lexsort((-robust, k[g0] != 0))][:64 - tried]
             tried += len(order)
-            order = order[deviation_floor(*measured(order), most=_FLOOR_EDGES) <= tol]
-            for c0 in range(0, len(order), 8):
-                g = order[c0:c0 + 8]
+            for g in batches(order):
                 dev = deviation(*measured(g))
                 ok = np.flatnonzero(dev <= tol)
                 if len(ok):
