@@ -610,18 +610,15 @@ def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits,
     """Junctions at arc lengths ``grid`` (K, g) on the arcs of curvature ``ks`` from (J, T):
     (k, s, point, tangent, vertex, the length from vertex j to the next reach of a
     line, the sampling stride of the reaches, and that length for any segment), flat.
-    A junction repeating its neighbour on the grid (clipped to an end) is computed once."""
+    (A junction repeating its neighbour on the grid, clipped to an end, is computed again:
+    its reach is its own, whichever states are read with it, and finding the repeats
+    costs more than they do.)"""
     K, g = grid.shape
-    fresh = np.ones((K, g), dtype=bool)
-    fresh[:, 1:] = grid[:, 1:] != grid[:, :-1]
-    fresh = fresh.ravel()
-    row = np.repeat(np.arange(K), g)[fresh]
-    S = grid.ravel()[fresh]
-    k = ks[row]
+    S = grid.ravel()
+    k = np.repeat(ks, g)
     Jn, Tn = arc_point(J, T, k, S), rotate(T, k * S)
-    width = sv.shape[1]
-    below = (np.take(sv, row, axis=0) <= S[:, None]) & (np.arange(width)[None] < cover[row][:, None])
-    j1 = j + np.maximum(below.sum(axis=1), 1)
+    below = (sv[:, None] <= grid[:, :, None]) & (np.arange(sv.shape[1]) < cover[:, None, None])
+    j1 = j + np.maximum(below.sum(axis=2).ravel(), 1)
     fine = (S > 0) & (np.abs(k) * S < 2 * np.pi) & track.sign_ok(k, j, j1)  # (false where k or S is NaN)
     if limits.active:
         fine &= limits.segment_ok(k, S)
@@ -630,11 +627,7 @@ def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits,
     rn, rl = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride, keep="line")
     progress = np.where(fine, cum[rn] - cum[j], -np.inf)
     as_line = np.where(fine, cum[rl] - cum[j], -np.inf)
-    if fresh.all():
-        return k, S, Jn, Tn, j1, as_line, np.full(K * g, stride), progress
-    back = np.cumsum(fresh) - 1  # the computed junction of each grid point
-    return (k[back], S[back], np.take(Jn, back, axis=0), np.take(Tn, back, axis=0), j1[back], as_line[back],
-            np.full(K * g, stride), progress[back])
+    return k, S, Jn, Tn, j1, as_line, np.full(K * g, stride), progress
 
 
 def _robust(q, Jn, Tn, j1, stride, idx, j, last, tol_search, limits, pinned, cum):
