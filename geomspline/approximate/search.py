@@ -48,8 +48,9 @@ _ROBUST_WINDOW = 16  # the same for reaches at half the tolerance (mostly a few 
 _OWN_WINDOW = 128  # the same for the chain's own reach (one state: columns are cheap, blocks are not)
 _SCAN_COLUMNS = 64  # states from which a block's running bounds are taken by shifted passes
 _FLOOR_EDGES = 8  # edge starts per candidate read by its certificate's floor (a bound: any number gives the same step)
-_MEASURED = 32  # candidates of a step certified at once, before any floor (measuring one more costs ~1 % of a
-# certificate call, a floor ~half of one; the step is the first that certifies, however they are batched)
+_MEASURED = 512  # vertices covered by the candidates of a step certified at once, before any floor (a certificate
+# call costs about 220 us and 0.1 us a vertex, a floor about half a call; the step is the first that certifies, however
+# they are batched)
 
 
 class NoChain(ValueError):
@@ -571,9 +572,10 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             return (track.poly, np.broadcast_to(J, (len(g), 2)), np.broadcast_to(T, (len(g), 2)), k[g], S[g],
                     np.full(len(g), track.param[j]), track.param[j1[g]])
 
-        def batches(order):  # the first _MEASURED at once, then those of the rest whose floor is within tol
-            yield order[:_MEASURED]
-            rest = order[_MEASURED:]
+        def batches(order):  # those within _MEASURED vertices at once, then those of the rest whose floor is within tol
+            m = max(1, int(np.searchsorted(np.cumsum(j1[order] - j), _MEASURED, side="right")))
+            yield order[:m]
+            rest = order[m:]
             if len(rest):
                 rest = rest[deviation_floor(*measured(rest), most=_FLOOR_EDGES) <= tol]
             for c0 in range(0, len(rest), 8):
