@@ -16,7 +16,7 @@ the polyline exactly, not on samples.
 
 import numpy as np
 
-from ..core.planar import arc_point, norm, point_arc
+from ..core.planar import arc_point, circle_arc_length, dot, norm, perp, point_arc
 from .kernels import arc_to_segment, segment_to_arc
 
 __all__ = ["chain_deviation", "deviation", "deviation_floor", "nearest_param", "point_at"]
@@ -85,7 +85,8 @@ def _rows(x, i):
 
 def point_at(q, tau):
     """Points of the polyline q at parameters tau (vertex index + fraction)."""
-    e = np.clip(np.floor(tau), 0, len(q) - 2).astype(np.intp)
+    e = np.maximum(np.floor(tau), 0)
+    e = np.minimum(e, len(q) - 2, out=e).astype(np.intp)  # (clip: the same values, without its wrapper)
     f = (tau - e)[..., None]
     p = _rows(q, e)
     return p + f * (_rows(q, e + 1) - p)
@@ -107,19 +108,29 @@ def nearest_param(q, x, near, width=4):
 def _deviation(q, a, t, k, length, j0, j1, e0, cnt):
     b = arc_point(a, t, k, length)
     rows = np.repeat(np.arange(len(k)), cnt)
-    first = np.cumsum(cnt) - cnt
-    e = e0[rows] + np.arange(len(rows)) - first[rows]
-    p, r = point_at(q, np.stack([np.maximum(e, j0[rows]), np.minimum(e + 1, j1[rows])]))
+    end = np.cumsum(cnt)
+    first = end - cnt
+    e = np.arange(len(rows)) + np.repeat(e0 - first, cnt)
+    tau = np.empty((2, len(rows)))  # each edge's ends
+    np.maximum(e, j0[rows], out=tau[0])
+    np.minimum(e + 1, j1[rows], out=tau[1])
+    p, r = point_at(q, tau)
     arc = (_rows(a, rows), _rows(t, rows), k[rows], length[rows], _rows(b, rows))
-    _, sr = point_arc(r, *arc)  # closest arc length of each edge's end vertex
-    sr[first + cnt - 1] = length
+    sr = _closest_length(r, *arc)  # closest arc length of each edge's end vertex
+    sr[end - 1] = length
     sp = np.concatenate([[0.0], sr[:-1]])  # (the arc length at each edge's start vertex)
     sp[first] = 0.0
-    s0, s1 = np.minimum(sp, sr), np.maximum(sp, sr)
     zero = np.zeros(len(rows))
-    worst = np.maximum(arc_to_segment(arc[0], arc[1], arc[2], s0, s1, p, r),
+    worst = np.maximum(arc_to_segment(arc[0], arc[1], arc[2], np.minimum(sp, sr), np.maximum(sp, sr), p, r),
                        segment_to_arc(p, r, zero, zero + 1.0, *arc))
     return np.maximum.reduceat(worst, first)
+
+
+def _closest_length(x, a, t, k, length, b):
+    """``point_arc``'s arc length of the closest point alone (the same arithmetic)."""
+    d = x - a
+    s = circle_arc_length(dot(d, t), dot(d, perp(t)), k)
+    return np.where((s >= 0) & (s <= length), s, np.where(norm(d) <= norm(x - b), 0.0, length))
 
 
 def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):
