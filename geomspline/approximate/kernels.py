@@ -20,9 +20,10 @@ def segment_to_arc(p, q, lo, hi, a, t, k, length, b):
     d = q - p
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         foot = (dot(a - p, d) + dot(perp(t), d) / k) / dot(d, d)
+        c = np.empty((4,) + foot.shape)  # the candidates first: lo, hi, foot, bisector
         e = b - a
-        bisector = dot(0.5 * (a + b) - p, e) / dot(d, e)
-    c = np.stack([lo, hi, foot, bisector])  # the candidates first: (4, ...)
+        np.divide(dot(0.5 * (a + b) - p, e), dot(d, e), out=c[3])
+    c[0], c[1], c[2] = lo, hi, foot
     c = np.clip(np.where(np.isfinite(c), c, lo), lo, hi)
     return _arc_distance(p[..., 0] + c * d[..., 0], p[..., 1] + c * d[..., 1], a, t, k, length, b).max(axis=0)
 
@@ -46,16 +47,17 @@ def arc_to_segment(a, t, k, lo, hi, p, q):
     n = perp(t)
     d = q - p
     nd = perp(d)
-    angles = [np.arctan2(-dot(t, nd), dot(n, nd))]  # arc tangent parallel to pq
-    for w in (p, q):  # arc normal through an end of pq
-        dw = w - a
-        angles.append(np.arctan2(k * dot(dw, t), 1 - k * dot(dw, n)))
-    phi = np.stack(angles)  # the candidates first, as in segment_to_arc
-    phi = np.concatenate([phi, phi + np.pi])
+    dw = np.array((p, q)) - a
+    ends = np.arctan2(k * dot(dw, t), 1 - k * dot(dw, n))  # arc normal through an end of pq
+    # the candidates first, as in segment_to_arc: lo, hi, then the angles and their opposites
+    s = np.empty((8,) + ends.shape[1:])
+    np.arctan2(-dot(t, nd), dot(n, nd), out=s[2])  # arc tangent parallel to pq
+    s[3:5] = ends
+    np.add(s[2:5], np.pi, out=s[5:])
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         period = 2 * np.pi / np.abs(k)
-        s = np.mod(phi / k, period)
-    s = np.concatenate([lo[None], hi[None], s])
+        np.mod(np.divide(s[2:], k, out=s[2:]), period, out=s[2:])
+    s[0], s[1] = lo, hi
     s = np.clip(np.where(np.isfinite(s), s, lo), lo, hi)
     along, across = arc_offsets(k, s)  # the arc's points (as arc_point), then their distances to pq
     tx, ty = t[..., 0], t[..., 1]
