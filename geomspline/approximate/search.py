@@ -540,8 +540,9 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
     so errors do not build up along the chain)."""
     while r > j:
         width = r - j
-        ends = r - _end_offsets(width)
-        ks = np.unique(np.concatenate([limits.curvatures(lo[e - j - 1], hi[e - j - 1]) for e in ends]))
+        at = width - 1 - _end_offsets(width)  # (the end vertices' columns)
+        ks = np.sort(np.concatenate([limits.curvatures(a, b) for a, b in zip(lo[at].tolist(), hi[at].tolist())]))
+        ks = ks[np.concatenate(([True], ks[1:] != ks[:-1]))]  # (np.unique's arithmetic, without its wrapper)
         inside = (lo[None, :width] <= ks[:, None]) & (hi[None, :width] >= ks[:, None])
         cover = np.where(inside.all(axis=1), width, np.argmin(inside, axis=1))
         ks, cover = ks[cover > 0], cover[cover > 0]
@@ -549,28 +550,32 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             return None
         K = len(ks)
         sv = _arc_lengths(J[None], T[None], ks, q[j + 1:r + 1])  # (K, width)
-        rows = np.arange(K)
-        s_hi, s_lo = sv[rows, cover - 1], sv[rows, (cover - 1) // 2]
-        s_lo = np.where((cover - 1) // 2 == 0, 0.5 * s_hi, s_lo)
+        rows, mid = np.arange(K), (cover - 1) // 2
+        s_hi, s_lo = sv[rows, cover - 1], sv[rows, mid]
+        s_lo = np.where(mid == 0, 0.5 * s_hi, s_lo)
         grid = s_lo[:, None] + (s_hi - s_lo)[:, None] * _GRID[None]
         found = []
         for level in range(_ZOOM + 1):
             cand = _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned)
             found.append(cand)
-            progress = cand[-1].reshape(K, -1)
-            at = np.argmax(progress, axis=1)
-            step = (grid[:, 1] - grid[:, 0])
-            centre = grid[rows, at]
-            grid = np.clip(centre[:, None] + step[:, None] * _ZOOM_GRID[None],
+            if level == _ZOOM:
+                break
+            centre = grid[rows, cand[-1].reshape(K, -1).argmax(axis=1)]
+            grid = np.clip(centre[:, None] + (grid[:, 1] - grid[:, 0])[:, None] * _ZOOM_GRID[None],
                            s_lo[:, None], s_hi[:, None])
-        k, S, Jn, Tn, j1, as_line, stride, progress = (np.concatenate([c[h] for c in found]) for h in range(8))
+        k, S, Jn, Tn, j1, as_line, stride, progress = [np.concatenate([c[h] for c in found]) for h in range(8)]
         fine = progress > -np.inf
-        near = progress >= (1 - _TIE) * progress.max()
-        if (near & (as_line >= (1 - _TIE) * progress.max())).any():  # the next segment can be a line
-            near &= as_line >= (1 - _TIE) * progress.max()
+        least = (1 - _TIE) * progress.max()
+        near = progress >= least
+        liner = as_line >= least
+        if (near & liner).any():  # the next segment can be a line
+            near &= liner
+        n = len(k)
+        Jb, Tb, pj = np.broadcast_to(J, (n, 2)), np.broadcast_to(T, (n, 2)), np.full(n, track.param[j])
+
         def measured(g):  # the certificate's arguments for the candidates g
-            return (track.poly, np.broadcast_to(J, (len(g), 2)), np.broadcast_to(T, (len(g), 2)), k[g], S[g],
-                    np.full(len(g), track.param[j]), track.param[j1[g]])
+            m = len(g)
+            return track.poly, Jb[:m], Tb[:m], k[g], S[g], pj[:m], track.param[j1[g]]
 
         def batches(order):  # those within _MEASURED vertices at once, then those of the rest whose floor is within tol
             m = max(1, int(np.searchsorted(np.cumsum(j1[order] - j), _MEASURED, side="right")))
@@ -584,9 +589,11 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
         # the near candidates first, then (only when none of them certifies) the others, each
         # group with lines first, then by the reach at half the tolerance (``batches``)
         tried = 0
-        for group in (fine & near, fine & ~near):
-            g0 = np.flatnonzero(group)
-            if tried >= 64 or not len(g0):
+        for other in (False, True):
+            if tried >= 64:
+                break
+            g0 = np.flatnonzero(fine & (~near if other else near))
+            if not len(g0):
                 continue
             robust = _robust(q, Jn, Tn, j1, stride, g0, j, last, tol_search, limits, pinned, track.cum)
             order = g0[np.lexsort((-robust, k[g0] != 0))][:64 - tried]
