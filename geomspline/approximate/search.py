@@ -561,8 +561,8 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             if level == _ZOOM:
                 break
             centre = grid[rows, cand[-1].reshape(K, -1).argmax(axis=1)]
-            grid = np.clip(centre[:, None] + (grid[:, 1] - grid[:, 0])[:, None] * _ZOOM_GRID[None],
-                           s_lo[:, None], s_hi[:, None])
+            grid = (centre[:, None] + (grid[:, 1] - grid[:, 0])[:, None] * _ZOOM_GRID[None]).clip(s_lo[:, None],
+                                                                                              s_hi[:, None])
         k, S, Jn, Tn, j1, as_line, stride, progress = [np.concatenate([c[h] for c in found]) for h in range(8)]
         fine = progress > -np.inf
         least = (1 - _TIE) * progress.max()
@@ -571,7 +571,7 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
         if (near & liner).any():  # the next segment can be a line
             near &= liner
         n = len(k)
-        Jb, Tb, pj = np.broadcast_to(J, (n, 2)), np.broadcast_to(T, (n, 2)), np.full(n, track.param[j])
+        Jb, Tb, pj = J[None].repeat(n, axis=0), T[None].repeat(n, axis=0), np.full(n, track.param[j])
 
         def measured(g):  # the certificate's arguments for the candidates g
             m = len(g)
