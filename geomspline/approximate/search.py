@@ -643,14 +643,14 @@ def _robust(q, Jn, Tn, j1, stride, idx, j, last, tol_search, limits, pinned, cum
     """The length from vertex j to the reach at half the tolerance of the junction states
     ``idx`` (read on their samples of stride ``stride``): a state's reach is its own,
     whichever states are asked with it."""
-    if stride[idx].min() == stride[idx].max():  # (mostly: one stride)
-        st = int(stride[idx[0]])
-        return cum[_reach(q, Jn[idx], Tn[idx], j1[idx], last, 0.5 * tol_search, limits, pinned, st,
-                          window=_ROBUST_WINDOW, keep=None)] - cum[j]
+    strides = stride.take(idx)
+    if strides.min() == strides.max():  # (mostly: one stride)
+        return cum[_reach(q, Jn.take(idx, axis=0), Tn.take(idx, axis=0), j1.take(idx), last, 0.5 * tol_search, limits,
+                          pinned, int(strides[0]), window=_ROBUST_WINDOW, keep=None)] - cum[j]
     out = np.empty(len(idx))
-    for st in np.unique(stride[idx]):
-        at = np.flatnonzero(stride[idx] == st)
+    for st in np.unique(strides):
+        at = np.flatnonzero(strides == st)
         i = idx[at]
-        out[at] = cum[_reach(q, Jn[i], Tn[i], j1[i], last, 0.5 * tol_search, limits, pinned, int(st),
-                            window=_ROBUST_WINDOW, keep=None)] - cum[j]
+        out[at] = cum[_reach(q, Jn.take(i, axis=0), Tn.take(i, axis=0), j1.take(i), last, 0.5 * tol_search, limits,
+                            pinned, int(st), window=_ROBUST_WINDOW, keep=None)] - cum[j]
     return out
