@@ -16,7 +16,7 @@ the polyline exactly, not on samples.
 
 import numpy as np
 
-from ..core.planar import arc_point, circle_arc_length, dot, norm, perp, point_arc
+from ..core.planar import arc_point, norm, point_arc, point_arc_length
 from .kernels import arc_to_segment, segment_to_arc
 
 __all__ = ["chain_deviation", "deviation", "deviation_floor", "nearest_param", "point_at"]
@@ -116,7 +116,7 @@ def _deviation(q, a, t, k, length, j0, j1, e0, cnt):
     np.minimum(e + 1, j1[rows], out=tau[1])
     p, r = point_at(q, tau)
     arc = (_rows(a, rows), _rows(t, rows), k[rows], length[rows], _rows(b, rows))
-    sr = _closest_length(r, *arc)  # closest arc length of each edge's end vertex
+    sr = point_arc_length(r, *arc)  # closest arc length of each edge's end vertex
     sr[end - 1] = length
     sp = np.concatenate([[0.0], sr[:-1]])  # (the arc length at each edge's start vertex)
     sp[first] = 0.0
@@ -124,13 +124,6 @@ def _deviation(q, a, t, k, length, j0, j1, e0, cnt):
     worst = np.maximum(arc_to_segment(arc[0], arc[1], arc[2], np.minimum(sp, sr), np.maximum(sp, sr), p, r),
                        segment_to_arc(p, r, zero, zero + 1.0, *arc))
     return np.maximum.reduceat(worst, first)
-
-
-def _closest_length(x, a, t, k, length, b):
-    """``point_arc``'s arc length of the closest point alone (the same arithmetic)."""
-    d = x - a
-    s = circle_arc_length(dot(d, t), dot(d, perp(t)), k)
-    return np.where((s >= 0) & (s <= length), s, np.where(norm(d) <= norm(x - b), 0.0, length))
 
 
 def chain_deviation(q, a, t, k, length, j0, j1, closed, period=None):

@@ -18,7 +18,8 @@ array([1., 1.])
 import numpy as np
 
 __all__ = ["dot", "cross", "norm", "perp", "rotate", "signed_angle", "unit_chords", "sinc", "arc_offsets", "arc_point",
-           "circle_arc_length", "circle_offset", "point_arc", "tangent_circle_curvature", "row_sums"]
+           "circle_arc_length", "circle_offset", "point_arc", "point_arc_length", "tangent_circle_curvature",
+           "row_sums"]
 
 
 def dot(a, b):
@@ -137,6 +138,14 @@ def point_arc(x, a, t, k, length, b):
     da, db = norm(d), norm(x - b)
     dist = np.where(inside, radial, np.minimum(da, db))
     return dist, np.where(inside, s, np.where(da <= db, 0.0, length))
+
+
+def point_arc_length(x, a, t, k, length, b):
+    """The arc length of the closest point alone: ``point_arc``'s second value, by the
+    same arithmetic, without the distance."""
+    d = x - a
+    s = circle_arc_length(dot(d, t), dot(d, perp(t)), k)
+    return np.where((s >= 0) & (s <= length), s, np.where(norm(d) <= norm(x - b), 0.0, length))
 
 
 def tangent_circle_curvature(a, t, x):
