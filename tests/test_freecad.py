@@ -449,6 +449,11 @@ def test_document_saved_before_the_split_reopens_and_recomputes_to_its_shapes(he
         # the double helix's optimum was then found to SLSQP's ftol 1e-9, which left it 1e-6
         # apart between scipy 1.10 and 1.17; now to 1e-14 (agreeing to 1e-9)
         tol = 1e-5 if name == "DoubleHelix" else 1e-9
+        if name == "ArcApproximation":  # a better search may move the junctions: the promise is
+            # no more segments, and within tol of the same points as the stored chain (2 tol apart)
+            assert len(r["after"][name]["types"]) <= len(r["stored"][name]["types"])
+            assert r["apart"][name] <= 2 * r["tolerance"][name] + 1e-9
+            continue
         assert _same_shape(r["stored"][name], r["after"][name], tol), name
 
 

@@ -497,13 +497,25 @@ def presplit():
     objs = {o.Name: o for o in doc.Objects if o.TypeId == "Part::FeaturePython"}
     out = {"proxies": {n: f"{type(o.Proxy).__module__}.{type(o.Proxy).__name__}" for n, o in objs.items()},
            "stored": {n: signature(o.Shape) for n, o in objs.items()}}
+    arcs = [n for n, o in objs.items() if type(o.Proxy).__name__ == "ArcApproximation"]
+    stored = {n: objs[n].Shape.copy() for n in arcs}
     for o in objs.values():
         o.touch()
     doc.recompute()
     out["states"] = {n: o.State for n, o in objs.items()}
     out["after"] = {n: signature(o.Shape) for n, o in objs.items()}
+    out["apart"] = {n: hausdorff(stored[n], objs[n].Shape) for n in arcs}  # (the arc chain may move within tol)
+    out["tolerance"] = {n: float(getattr(objs[n].Tolerance, "Value", objs[n].Tolerance)) for n in arcs}
     App.closeDocument(doc.Name)
     result["presplit"] = out
+
+
+def hausdorff(a, b, samples=100):
+    """Largest distance from points along each shape's edges to the other shape."""
+    def far(x, y):
+        pts = [p for e in x.Edges for p in e.discretize(Number=max(2, samples // len(x.Edges)))]
+        return max(y.distToShape(Part.Vertex(p))[0] for p in pts)
+    return max(far(a, b), far(b, a))
 
 
 for section in (biarc, long_chain, comb, approx, faired, choices, bad_points, helix, helix_edges, helix_let, line_rule, double_helix, spring,
