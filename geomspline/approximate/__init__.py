@@ -379,8 +379,22 @@ def _greedy_estimate(q, data, tol, search_tol, limits, runs, share=0.1):
     the length (the fit of a long piece has at least one per free run), and whether
     that is the estimate itself: the chain stops once it extrapolates to ``runs`` or
     more, and that lower bound is returned (the chain stops as soon as it is sure to
-    get there: ``search.chain``'s ``most``)."""
+    get there: ``search.chain``'s ``most``).  The first half of that share is asked
+    first, whether it extrapolates to _QUICK times ``runs`` (a long piece far from the
+    greedy's count: that chain is a few times shorter, its extrapolation coarser)."""
     cum = vertex_arc_lengths(q)
+    quick = _extrapolated(q, data, tol, search_tol, limits, _QUICK * runs, 0.5 * share, cum)[0]
+    if _QUICK * runs <= quick < np.inf:
+        return quick, False  # (a lower bound: asked again, in full, should the runs outgrow it)
+    return _extrapolated(q, data, tol, search_tol, limits, runs, share, cum)
+
+
+_QUICK = 1.25  # the margin a half share's extrapolation clears to decide alone (its rows are half as many,
+# its estimate twice as coarse; on the census's long pieces it never overrules the full share)
+
+
+def _extrapolated(q, data, tol, search_tol, limits, runs, share, cum):
+    """``_greedy_estimate`` from the first ``share`` of the length (``cum``: q's vertex arc lengths)."""
     k = max(int(np.searchsorted(cum, share * cum[-1])), 2)
     scale = cum[-1] / cum[k]
     most = max(int(np.ceil(runs / scale)), 1)
