@@ -509,6 +509,10 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
     # inside them)
     if np.abs(res).max() > 1 and certify(z, far=pts[np.abs(res) > 1]):
         return found[0], model, z, seg, res
+    # a fitted vertex past _REACH: the points along the edges hold it (every vertex of a run of up to
+    # 8 _PER_RUN), as far out unless reassigned to the next segment, and fail the check below
+    if np.abs(res).max() > _REACH:
+        return None, model, z, seg, res
     dense = picks(everywhere=True)
     edge = dense[dense < len(q) - 1]
     order = np.argsort(np.concatenate([dense, edge + 0.5]), kind="stable")
