@@ -381,11 +381,12 @@ def _greedy_estimate(q, data, tol, search_tol, limits, runs, share=0.1):
     more, and that lower bound is returned (the chain stops as soon as it is sure to
     get there: ``search.chain``'s ``most``).  The first half of that share is asked
     first, whether it extrapolates to _QUICK times ``runs`` (a long piece far from the
-    greedy's count: that chain is a few times shorter, its extrapolation coarser)."""
+    greedy's count: that chain is a few times shorter, its extrapolation coarser); if
+    so, that lower bound over _QUICK is returned."""
     cum = vertex_arc_lengths(q)
     quick = _extrapolated(q, data, tol, search_tol, limits, _QUICK * runs, 0.5 * share, cum)[0]
     if _QUICK * runs <= quick < np.inf:
-        return quick, False  # (a lower bound: asked again, in full, should the runs outgrow it)
+        return quick / _QUICK, False  # (as cleared: asked again should the runs outgrow it)
     return _extrapolated(q, data, tol, search_tol, limits, runs, share, cum)
 
 
