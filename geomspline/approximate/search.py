@@ -32,7 +32,7 @@ __all__ = ["Limits", "NoChain", "chain", "data_polyline", "hermite_pairs", "refi
 SEARCH_SHARE = 0.9  # share of the tolerance used by the interval search (the rest: sag between vertices)
 _ENDS = 4  # end vertices near the reach whose curvature intervals are tried
 _JUNCTIONS = 16  # junction positions tried per curvature
-_ZOOM = 2  # refinements of the junction grid round the best
+_ZOOM = 2  # refinements of the junction grid round the best (at most: none after one that reaches no farther)
 _RANK_SAMPLES = 256  # vertices per segment length read when ranking junctions
 _TIE = 0.1  # next reaches this share shorter than the best count as equally good
 _CURVES = 3  # curvatures tried per end vertex when no line fits
@@ -533,7 +533,8 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
 
     Curvatures come from the prefix intervals at end vertices near the reach; for each,
     the junction is searched over the second half of what it covers, on a grid of
-    _JUNCTIONS arc lengths refined _ZOOM times round the best.  Next reaches within _TIE
+    _JUNCTIONS arc lengths refined up to _ZOOM times round the best (no further once a
+    refinement's best next reach is no farther than the best before).  Next reaches within _TIE
     of the best count as equal (preferring junctions after which a line reaches as
     far: a drawing's lines come out as lines); of those, lines first, then the junction
     whose next segment reaches farthest at half the tolerance (the most central state,
@@ -554,12 +555,14 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
         s_hi, s_lo = sv[rows, cover - 1], sv[rows, mid]
         s_lo = np.where(mid == 0, 0.5 * s_hi, s_lo)
         grid = s_lo[:, None] + (s_hi - s_lo)[:, None] * _GRID[None]
-        found = []
+        found, best = [], -np.inf
         for level in range(_ZOOM + 1):
             cand = _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned)
             found.append(cand)
-            if level == _ZOOM:
+            reach = cand[-1].max()
+            if level == _ZOOM or (level and reach <= best):
                 break
+            best = reach
             centre = grid[rows, cand[-1].reshape(K, -1).argmax(axis=1)]
             grid = (centre[:, None] + (grid[:, 1] - grid[:, 0])[:, None] * _ZOOM_GRID[None]).clip(s_lo[:, None],
                                                                                               s_hi[:, None])
