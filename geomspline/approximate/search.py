@@ -272,6 +272,19 @@ def _column(j, count, stride, last):
     return np.where(count > 0, np.minimum(j + 1 + stride * np.maximum(count - 1, 0), last), j)
 
 
+def _prefix(q, J, T, j, r, last, tol, limits, pinned):
+    """``_reach``'s prefix intervals (1, r - j) of the one state (J, T) at vertex j whose
+    reach r is known (read with stride 1): the same values, computed for those columns
+    only."""
+    x = q[j + 1:r + 1]
+    lo, hi = _intervals(J[None], T[None], x[:, :1], x[:, 1:], tol)
+    if pinned and r == last:
+        kb = tangent_circle_curvature(J[None], T[None], q[last][None])
+        lo[-1], hi[-1] = np.maximum(lo[-1], kb), np.minimum(hi[-1], kb)
+    lo, hi = _running(lo, hi)
+    return lo.T, hi.T
+
+
 def _advance(J, T, k, x):
     """Junction on the arc (J, T, k) closest to x (c, 2): (point, tangent, arc length)."""
     u, v = _frame(J, T, x[:, None])
@@ -429,7 +442,7 @@ def trial_junction(q, j, last, tol, tol_search, limits, strict=True, data=None):
     step = _step(q, _Track(q, strict, data), J, T, j, int(r[0]), lo[0], hi[0], last, tol, tol_search, limits, False)
     if step is None:
         raise NoChain(q[j], None)
-    return step[-1]
+    return step[6]
 
 
 def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, strict=True, tick=None, data=None,
@@ -452,13 +465,19 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
     states = [state]
     track = _Track(q, strict, data)
     keeps = (True,) if strict else (True, False)  # Hermite pairs that add no inflection, first or only
+    known = None  # the reach of the last state, when its step knows it
     for _ in range(4 * (last - states[0][2]) + 16):  # every round advances, bar a bounded few back-steps
         J, T, j = states[-1]
         if (close is None and j == last) or (most is not None and len(out) >= most - 1):
             return out  # (a bridge ended on the last vertex: through it)
-        r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None,
-                           window=_OWN_WINDOW)
-        r = int(r[0])
+        if known is None:
+            r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None,
+                               window=_OWN_WINDOW)
+            r = int(r[0])
+        else:  # (the step's junction: its reach read with stride 1 as it was ranked)
+            r = known
+            lo, hi = _prefix(q, J, T, j, r, last, tol_search, limits, close is None)
+        known = None
         if most is not None and close is None and len(out) >= most - 2 and r < last and \
                 (len(states) < 2 or states[-2][2] + max(_BRIDGES) < last):
             return out
@@ -492,7 +511,7 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
             if bridge is not None:
                 continue
             raise NoChain(q[j], None if origin is None else int(origin[j]))
-        a, t, k, length, j1, dev, nxt = step
+        a, t, k, length, j1, dev, nxt, known = step
         out.append((a, t, k, length, j, j1, dev))
         states.append(nxt)
         if tick is not None:
@@ -529,7 +548,8 @@ def _bridge(q, state, last, tol, limits, track, keeps):
 
 def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
     """One greedy step from (J, T) at vertex j with reach r: the certified segment whose
-    successor reaches farthest -> (a, t, k, L, j1, dev, next state) or None.
+    successor reaches farthest -> (a, t, k, L, j1, dev, next state, its reach or None)
+    or None.
 
     Curvatures come from the prefix intervals at end vertices near the reach; for each,
     the junction is searched over the second half of what it covers, on a grid of
@@ -566,7 +586,7 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
             centre = grid[rows, cand[-1].reshape(K, -1).argmax(axis=1)]
             grid = (centre[:, None] + (grid[:, 1] - grid[:, 0])[:, None] * _ZOOM_GRID[None]).clip(s_lo[:, None],
                                                                                               s_hi[:, None])
-        k, S, Jn, Tn, j1, as_line, stride, progress = [np.concatenate([c[h] for c in found]) for h in range(8)]
+        k, S, Jn, Tn, j1, as_line, stride, rn, progress = [np.concatenate([c[h] for c in found]) for h in range(9)]
         fine = progress > -np.inf
         least = (1 - _TIE) * progress.max()
         near = progress >= least
@@ -606,7 +626,8 @@ def _step(q, track, J, T, j, r, lo, hi, last, tol, tol_search, limits, pinned):
                 ok = np.flatnonzero(dev <= tol)
                 if len(ok):
                     b = g[ok[0]]
-                    return J, T, k[b], S[b], j1[b], dev[ok[0]], (Jn[b], Tn[b], int(j1[b]))
+                    return J, T, k[b], S[b], j1[b], dev[ok[0]], (Jn[b], Tn[b], int(j1[b])), \
+                        int(rn[b]) if stride[b] == 1 else None
         r = j + (r - j) // 2
     return None
 
@@ -621,7 +642,8 @@ def _end_offsets(width):
 def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits, pinned):
     """Junctions at arc lengths ``grid`` (K, g) on the arcs of curvature ``ks`` from (J, T):
     (k, s, point, tangent, vertex, the length from vertex j to the next reach of a
-    line, the sampling stride of the reaches, and that length for any segment), flat.
+    line, the sampling stride of the reaches, the vertex of the next reach of any
+    segment, and its length from vertex j), flat.
     (A junction repeating its neighbour on the grid, clipped to an end, is computed again:
     its reach is its own, whichever states are read with it, and finding the repeats
     costs more than they do.)"""
@@ -639,7 +661,7 @@ def _junctions(q, track, J, T, j, ks, grid, sv, cover, last, tol_search, limits,
     rn, rl = _reach(q, Jn, Tn, j1, last, tol_search, limits, pinned, stride, keep="line")
     progress = np.where(fine, cum[rn] - cum[j], -np.inf)
     as_line = np.where(fine, cum[rl] - cum[j], -np.inf)
-    return k, S, Jn, Tn, j1, as_line, np.full(K * g, stride), progress
+    return k, S, Jn, Tn, j1, as_line, np.full(K * g, stride), rn, progress
 
 
 def _robust(q, Jn, Tn, j1, stride, idx, j, last, tol_search, limits, pinned, cum):
