@@ -31,7 +31,10 @@ _BANDED_KKT = (8, 2)  # closed / open chains of more segments solve their steps 
 _BANDED = (12, 2)  # ... and restore their joints so (the dense least change is faster up to here)
 _METRIC = 24  # chains of more segments restore their joints in the fit's metric (``_restore``),
 # in at most _PROJECTIONS steps; shorter ones by the least change, to which the fit's corner and
-# hopeless tests (``polish``) are fitted
+# hopeless tests (``polish``) are fitted, until their worst residual is within _NEAR tol: from there
+# the least change crawls too (a fit of too few segments to certify took its 30 steps, its merit
+# falling ~0.3 % a step, a third of its steps refused), the metric converges in a dozen
+_NEAR = 1.5
 _PROJECTIONS = 4
 _PADDED = 4  # ``_normal`` pads the segments' points to the longest's when that at most so many times them
 _RESIDUAL_BLOCK = 4096  # points whose residuals ``residuals`` measures at once (the temporaries stay in cache)
@@ -483,7 +486,8 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
         r, grad, c, G, squares, gaps, merit = evaluate(z)
         grad, G = grad(), G()
     H, g = _normal(grad, r, seg, m, packing)
-    worst = [(0, np.abs(r).max())]  # after each step taken (least squares: the hopeless fits given up)
+    far = np.abs(r).max()
+    worst = [(0, far)]  # after each step taken (least squares: the hopeless fits given up)
     for it in range(1, _STEPS + 1):
         fv, idx, key = free, free_idx, free_key
         prep = {}  # (this step's systems' parts of H and mu)
@@ -508,7 +512,7 @@ def solve(z, free, lo, hi, pts, seg, tol, power, closed, end, turns, early=None,
             if bounded:
                 np.clip(trial, lo, hi, out=trial)
             trial, joints = _restore(trial, idx, lo, hi, closed, end, turns, tol, key, bounded,
-                                     *((H, mu, prep) if m > _METRIC else ()))
+                                     *((H, mu, prep) if m > _METRIC or far <= _NEAR else ()))
             trial = trial.reshape(m, VARS)
             r1, grad1, c1, G1, squares1, gaps1, merit1 = evaluate(trial, joints)  # (joints: as restored)
             if merit1 <= merit:
