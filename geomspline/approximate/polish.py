@@ -30,9 +30,10 @@ __all__ = ["Cornered", "g1_fit", "sign_limit"]
 
 _ROUNDS = 3
 _POWER = 3  # residual power of the last fit (minimising the sum of |r|^6: near the largest)
-_PROVISIONAL = 1e-2  # relative merit decrease at which a round before the last of a long chain (over
-# LONG segments) stops: its vertices are reassigned after it, and its slow tail (half its steps, a few
-# per cent of the merit) would only fit the old assignment
+_PROVISIONAL = 1e-2  # relative merit decrease at which a round before the last stops: its vertices
+# are reassigned after it, and its slow tail (half its steps, a few per cent of the merit) would only
+# fit the old assignment (a short chain's stops so within shooting._NEAR tol: the least change farther
+# out never holds the joints to shooting._GAP, which the stop asks)
 _AGAIN = 1e-4  # damping of the first step of a fit started again from a fitted chain (its vertices
 # reassigned, or the last fit's powers): its first steps were refused at less, growing it 10x each
 _PER_RUN = 48  # vertices per run in the least-squares fit
@@ -471,13 +472,13 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
 
     stands = False  # the last round's assignment stood: this round converges it
     for round_ in range(_ROUNDS):
-        loose = model.m > LONG and round_ < _ROUNDS - 1 and not stands
+        loose = round_ < _ROUNDS - 1 and not stands
         z, res = solve(z, pts, seg, again=round_ > 0, loose=loose)
         if found:
             return found[0], model, z, seg, res
         # more inflections than allowed, firmly: it cannot be kept (a fit far outside tol goes
-        # on: where it stays so, it finds a corner)
-        if not loose and changes is not None and np.abs(res).max() <= _CORNERED and \
+        # on: where it stays so, it finds a corner; a long chain's provisional round may lose them)
+        if (not loose or model.m <= LONG) and changes is not None and np.abs(res).max() <= _CORNERED and \
                 _firm_changes(z, closed, tol) > changes:
             return None, model, None, seg, None
         L = np.exp(z[:, 4])
