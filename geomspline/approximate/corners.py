@@ -34,14 +34,13 @@ def _row_max(x):
     return np.ascontiguousarray(x.T).max(axis=0)
 
 
-def _side_tangents(q, i, lo, hi, tol):
-    """Unit tangent at q[i] (pointing into the side) of the line or circle through q[i]
-    that fits each side q[lo:hi] (the line when it fits), and the largest distance of the
-    side's sampled points from it."""
+def _side_tangents(qx, qy, i, lo, hi, tol):
+    """Unit tangent at q[i] (pointing into the side; q's coordinates by axis ``qx``,
+    ``qy``) of the line or circle through q[i] that fits each side q[lo:hi] (the line when
+    it fits), and the largest distance of the side's sampled points from it."""
     cnt = np.maximum(hi - lo, 1)
     pick = lo[:, None] + np.floor(np.linspace(0, 1, _SAMPLES)[None] * (cnt[:, None] - 1)).astype(np.intp)
-    at = np.minimum(pick, len(q) - 1)
-    qx, qy = (np.ascontiguousarray(q[:, h]) for h in (0, 1))
+    at = np.minimum(pick, len(qx) - 1)
     dx, dy = qx.take(at) - qx.take(i)[:, None], qy.take(at) - qy.take(i)[:, None]  # the offsets, by axis
     mxx, mxy, myy = ((dx ** 2).sum(1), (dx * dy).sum(1), (dy ** 2).sum(1))
     angle = 0.5 * np.arctan2(2 * mxy, mxx - myy)
@@ -101,10 +100,11 @@ def detect_corners(p, tol, closed, corner_angle):
     own = np.arange(n, 2 * n) if closed else idx  # a closed curve's sides are fitted on the middle lap
     back, ahead = np.empty((len(own), 2)), np.empty((len(own), 2))
     rb, ra = np.empty(len(own)), np.empty(len(own))
+    qx, qy = (np.ascontiguousarray(q[:, h]) for h in (0, 1))  # (once: a block's gathers read them)
     for b in range(0, len(own), _BLOCK):  # blocks of points: the fits' arrays stay in cache
         c, i = slice(b, b + _BLOCK), own[b:b + _BLOCK]
-        back[c], rb[c] = _side_tangents(q, i, lo[i], i, tol)  # towards the points before i
-        ahead[c], ra[c] = _side_tangents(q, i, i + 1, hi[i], tol)
+        back[c], rb[c] = _side_tangents(qx, qy, i, lo[i], i, tol)  # towards the points before i
+        ahead[c], ra[c] = _side_tangents(qx, qy, i, i + 1, hi[i], tol)
     turn = np.abs(np.arctan2(back[:, 0] * ahead[:, 1] - back[:, 1] * ahead[:, 0],
                              -(back[:, 0] * ahead[:, 0] + back[:, 1] * ahead[:, 1])))
     fits = (rb <= FIT * tol) & (ra <= FIT * tol)
@@ -114,7 +114,7 @@ def detect_corners(p, tol, closed, corner_angle):
     ok &= (s - s[lo] >= 0.5 * w) & (s[hi - 1] - s >= 0.5 * w)  # both sides seen (not at an open end)
     ok[[0, -1]] = False
     sparse = (idx - lo <= 1) & (hi - idx <= 2)
-    del q, idx, lo, hi, back, ahead  # (not needed below: freed for the comparisons' temporaries)
+    del q, qx, qy, idx, lo, hi, back, ahead  # (not needed below: freed for the comparisons' temporaries)
     prev, nxt = np.roll(turn, 1), np.roll(turn, -1)
     # two corners on one edge (a stroke's square end): each stands out on its other side
     pair = (turn >= corner_angle) & (nxt >= corner_angle) & (turn >= 2 * prev) & (nxt >= 2 * np.roll(turn, -2))
