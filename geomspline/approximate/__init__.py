@@ -47,6 +47,8 @@ _FINER = (1.0, 0.7, 0.5)  # shares of the search tolerance for the free runs tri
 _FLAT = 1e-4  # arcs flatter than curvature _FLAT / extent only where the data demand them
 _G1 = 1e-8  # tangent jump (rad) above which a joint is not G1: far above rounding, far below sight
 _CALM = np.radians(30.0)  # a piece turning less over 4 tol either side holds no corner for its fit to find
+_QUICK = 1.25  # the margin a half share's extrapolation clears to decide alone (its rows are half as many,
+# its estimate twice as coarse; on the census's long pieces it never overrules the full share)
 _LOOSE, _STRICT, _FIT = range(3)  # how a piece's stuck chain is answered (``_chain_rows``)
 
 
@@ -388,10 +390,6 @@ def _greedy_estimate(q, data, tol, search_tol, limits, runs, share=0.1):
     if _QUICK * runs <= quick < np.inf:
         return quick / _QUICK, False  # (as cleared: asked again should the runs outgrow it)
     return _extrapolated(q, data, tol, search_tol, limits, runs, share, cum)
-
-
-_QUICK = 1.25  # the margin a half share's extrapolation clears to decide alone (its rows are half as many,
-# its estimate twice as coarse; on the census's long pieces it never overrules the full share)
 
 
 def _extrapolated(q, data, tol, search_tol, limits, runs, share, cum):
