@@ -318,7 +318,9 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None, stuck=None):
     """Rows (a, t, k, L, j0, j1, dev) of the chain along one piece, their bounds those of
     ``chain_deviation``: one G1 segment per
     free primitive run when that certifies (``polish``; the fewest possible), else
-    the run split finer, else the greedy chain (``search``).  ``level``: _FIT, a fit
+    the run split finer (where a coarser share's certified fit was refused for its sign
+    changes and the finer runs have as many, that fit), else the greedy chain
+    (``search``).  ``level``: _FIT, a fit
     that no cut brings near tol raises NoChain there; _STRICT, so does a greedy chain
     that cannot keep the polyline's inflections; _LOOSE, that chain may add some (and
     warns).  ``stuck``: the NoChain of the piece's last try, asked again more patiently:
@@ -339,6 +341,7 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None, stuck=None):
     inflections = sign_changes(turn_signs(q[:-1] if wrap else q, wrap), wrap)  # the polyline's own
     estimate, exact = None, False  # of the greedy chain's count, for long pieces (or a bound reaching the runs')
     forced = None  # sign changes every chain within tol has (``forced_changes``), when needed
+    refused = []  # certified fits of a coarser share refused for their sign changes (``g1_fit``)
     for share in _FINER if stuck is None else ():
         bounds, prims = free_runs(q, share * search_tol, data, limit=MAX_FIT_SEGMENTS,
                                   known=known if share == 1 else None)
@@ -347,12 +350,15 @@ def _chain_rows(sub, piece, tol, wrap, limits, level, tick=None, stuck=None):
         if bounds is None or (len(prims) > LONG and estimate < len(prims)):
             break  # (a long piece the greedy chain does in fewer segments than the runs)
         allowed = sign_limit(prims, wrap, inflections)
+        for rows in refused:  # one within this share's limit, no longer than its fit (one segment per run)
+            if len(rows) <= len(prims) and sign_changes(np.sign([r[2] for r in rows]), wrap) <= allowed:
+                return rows
         if allowed < inflections and forced is None:  # (where a corner may hide, the fit must find it)
             forced = forced_changes(q, tol, wrap) if sharpest_turn(q, tol) < _CALM else 0
         if allowed < inflections and forced > allowed:
             continue  # every chain within tol turns more often than this fit may
         try:
-            rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections, split=share == 1)
+            rows = g1_fit(q, bounds, prims, wrap, tol, limits, data, inflections, split=share == 1, refused=refused)
         except Cornered as exc:  # a corner near there: where allowed, the driver adds it
             if level == _FIT and origin is not None:
                 raise NoChain(q[exc.index], int(origin[exc.index])) from None

@@ -291,13 +291,14 @@ def _assign(spline, q, wrap=False, closest=None):
     return np.maximum.accumulate(seg)
 
 
-def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True):
+def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True, refused=None):
     """Rows (a, t, k, L, j0, j1, dev) of the certified G1 chain with one segment per run
     (``split``: or up to m/2 + 1 more, see ``_fit``), or None (no such chain within tol, or the
     piece is too large for this fit).  Arcs
     that sag less than tol from their chord are then tried as lines (a drawing's lines
     whose runs took in a little of the neighbouring arcs).  ``inflections``: the
-    polyline's own count, which the chain may not exceed."""
+    polyline's own count, which the chain may not exceed.  ``refused``: a list, given
+    the rows of a certified chain refused for more sign changes than that limit."""
     m = len(prims)
     if closed and m == 1 and prims[0].k != 0:
         return _circle(q, prims[0], tol, limits)
@@ -316,8 +317,8 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
         lines = (k == 0) | flat
         if closed and lines[-1] and lines[-2]:
             lines[-2] = k[-2] == 0
-        if _changes(np.where(lines, 0.0, k), closed) > limit:
-            return None  # too many sign changes even with those arcs lines (the others keep their turn)
+        if _changes(np.where(lines, 0.0, k), closed) > limit:  # too many sign changes even with those arcs
+            return _refused(rows, refused)  # lines (the others keep their turn)
         try:
             straight = _fit(q, bounds, prims, closed, tol, limits, data, lines,
                             start=tuple(np.array([r[h] for r in rows]) for h in range(4)), changes=limit,
@@ -326,7 +327,14 @@ def g1_fit(q, bounds, prims, closed, tol, limits, data, inflections, split=True)
             straight = None
         if straight is not None:
             rows = straight
-    return rows if _changes([r[2] for r in rows], closed) <= limit else None
+    return rows if _changes([r[2] for r in rows], closed) <= limit else _refused(rows, refused)
+
+
+def _refused(rows, refused):
+    """None, the certified ``rows`` kept in the list ``refused`` (when given)."""
+    if refused is not None:
+        refused.append(rows)
+    return None
 
 
 def sign_limit(prims, closed, inflections):
