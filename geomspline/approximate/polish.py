@@ -40,6 +40,7 @@ _PER_RUN = 48  # vertices per run in the least-squares fit
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
 _REACH = 1.15  # ... along the edges before the sixth powers: they will not bring it within tol
 _CORNERED = 4.0  # ... this many: no cut helps (a corner is missing), stop cutting
+_PEERS = 0.9  # a short chain's segments cut at once: their largest residuals this share of the worst's
 MAX_FIT_SEGMENTS = 96  # larger pieces are left to the greedy chain
 LONG = 24  # a chain of more segments is cut wherever its fit is outside tol at once
 _PROBE = 8  # every this many vertices are measured first: most chains that fail, fail there too
@@ -397,7 +398,10 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
     z, turns = model.state0(start)
     for attempt in range(splits + 1):
         if attempt:  # more freedom where the fit is worst: a line becomes an arc, an arc two
-            for worst in _worst(seg, res, model.m)[::-1]:  # (from the end: the indices before stay)
+            room = None if m > LONG else m + splits - model.m  # (a short chain: at most ``splits`` cuts in all)
+            if room is not None and room <= 0:
+                return None
+            for worst in _worst(seg, res, model.m, room)[::-1]:  # (from the end: the indices before stay)
                 if not model.line[worst] and np.exp(z[worst, 4]) <= 2 * _VANISHED:
                     return None
                 model, z = model.freed(z, worst) if model.line[worst] else model.split(z, worst)
@@ -417,20 +421,23 @@ def _fit(q, bounds, prims, closed, tol, limits, data, lines, start=None, splits=
     return None
 
 
-def _worst(seg, res, m):
-    """The segments to cut (or free) next, ascending: the one with the largest residual;
-    in a chain of more than LONG segments, each peak of the segments' largest residuals
-    along a run of neighbours outside tol (a cut lets its neighbours settle too; a run
-    with two peaks lacks freedom in two places)."""
+def _worst(seg, res, m, most=None):
+    """The segments to cut (or free) next, ascending: each peak of the segments' largest
+    residuals along a run of neighbours outside tol (a cut lets its neighbours settle too;
+    a run with two peaks lacks freedom in two places), the ``most`` highest; in a chain of
+    up to LONG segments only those outside _REACH tol (where the converged fit stays
+    outside tol) and within _PEERS of the largest (cut one at a time, the next fit would
+    cut the next: each cut costs a fit); else the one with the largest residual."""
     r = np.abs(res)
-    if m <= LONG:
-        return [int(seg[np.argmax(r)])]
     worst = np.zeros(m)
-    np.maximum.at(worst, seg, r)
-    out = worst > 1
+    with np.errstate(invalid="ignore"):  # (a NaN residual: its segment is no peak)
+        np.maximum.at(worst, seg, r)
+    out = worst > 1 if m > LONG else (worst > _REACH) & (worst >= _PEERS * worst.max())
     before, after = np.append(-np.inf, worst[:-1]), np.append(worst[1:], -np.inf)
-    cut = np.flatnonzero(out & (worst > before) & (worst >= after)).tolist()
-    return cut or [int(seg[np.argmax(r)])]
+    cut = np.flatnonzero(out & (worst > before) & (worst >= after))
+    if most is not None and len(cut) > most:
+        cut = np.sort(cut[np.argsort(-worst[cut], kind="stable")[:most]])
+    return cut.tolist() or [int(seg[np.argmax(r)])]
 
 
 class Cornered(Exception):
