@@ -76,3 +76,29 @@ def test_a_result_bent_off_the_data_gives_way_to_a_fairer_nearer_fit(name):
     assert res.inflections_after <= sign_changes(turn_signs(p, closed), closed)
     ratio, tv, _ = score(q, res, k, closed)
     assert ratio < 1 and tv <= 1.15, (ratio, tv)
+
+
+@pytest.mark.extras  # matplotlib's TextPath
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_steps_at_noise_coarse_against_the_spacing_are_halved_not_kinked():
+    """'g', the inner contour's run 1 (the census's own draw): the noise is 0.4 x the spacing,
+    so the linearised steps break the turn signs along the whole run (``optimiser.coarse``),
+    and damped locally they left kinks the repair flattened (error 1.12 x splprep's, TV 0.68 x).
+    A step first halved as a whole: error below splprep's at the same largest displacement
+    (measured 0.35 x), TV within 1.15 x the true outline's (0.70 x)."""
+    import zlib
+
+    from geomspline.fairing.floor import quiet_fit, smoothing_floor
+    from geomspline.fairing.optimiser import coarse
+
+    name = "glyph 'g' contour 1 run 1"
+    p, k, closed, scale = next((p, k, c, s) for n, p, k, c, s in glyph_curves(name[7]) if n == name)
+    sigma = 0.002 * scale
+    rng = np.random.default_rng([zlib.crc32(name.encode()), 0])
+    q = p + rng.normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
+    res = fair_points(q, 3 * sigma, closed=closed)
+    fit = smoothing_floor(q, res.radius, res.noise, closed)[2]
+    assert coarse(quiet_fit(fit, 8 * len(q) * res.noise ** 2), res.noise, closed)
+    assert res.max_displacement <= res.radius
+    ratio, tv, _ = score(q, res, k, closed)
+    assert ratio < 1 and tv <= 1.15, (ratio, tv)

@@ -46,7 +46,7 @@ from .floor import (FLOOR_POINTS, SLIDE_GAPS, penalised, placed_on_fit, quiet_fi
                     smoothing_floor, unspiked)
 from .model import END_SHARE, Problem, turn_curvature
 from .noise import estimated_noise, local_weights, noise_level
-from .optimiser import CONVERGED, converge
+from .optimiser import CONVERGED, coarse, converge
 from .plain import iterate
 from .repair import despiked, end_flips, normal_residuals
 from .results import (FAIR_DEFAULTS, FAIRNESS, FairingResult, FairingStep, curvature_roughness, curvature_tv,
@@ -85,6 +85,7 @@ def _default_schedule(problem, p, sigma, limit, progress):
     given = problem.given  # the fits' ends ignore given tangents: no start there
 
     floor = target = projected = widest = None
+    halve = False
     if radius > 0 and n >= 4:
         floor, smooth, fit = smoothing_floor(p0, radius, sigma, closed, movable)
         if floor is not None and n <= FLOOR_POINTS:  # the smoothest fit within the discs
@@ -105,8 +106,11 @@ def _default_schedule(problem, p, sigma, limit, progress):
             floor = None
         projected, tried, spare = None, [], None
         even = penalised(p0, closed, even=True) if n > FLOOR_POINTS and smooth is not None else None
+        smoothest = None if smooth is None else quiet_fit(fit, _REFERENCES[0] * n * sigma * sigma)
+        halve = smoothest is not None and coarse(smoothest, sigma, closed)
         for factor in _REFERENCES if smooth is not None else ():  # the smoothest fit whose signs the discs allow
-            ref = smooth if factor == 1 else quiet_fit(fit, factor * len(p0) * sigma * sigma)
+            ref = smoothest if factor == _REFERENCES[0] else smooth if factor == 1 else quiet_fit(
+                fit, factor * len(p0) * sigma * sigma)
             if ref is None:
                 continue
             ref_signs = turn_signs(ref, closed)
@@ -149,11 +153,11 @@ def _default_schedule(problem, p, sigma, limit, progress):
     method = "steps"
     if n >= (4 if closed else 5) and radius > 0:  # k_ss needs 5 points
         with blas_single_thread():  # thousands of small band solves
-            p, smooth, about = converge(problem, p, sigma, history, progress, kept_signs=target)
+            p, smooth, about = converge(problem, p, sigma, history, progress, kept_signs=target, halve=halve)
             settled = len(history)
             if sigma > 0 and about is not None and history[-1].curvature_change <= CONVERGED:
                 weights = local_weights(problem, p, sigma, smooth, about)
-                q, _, _ = converge(problem, p, sigma, history, progress, (weights, smooth, about), target)
+                q, _, _ = converge(problem, p, sigma, history, progress, (weights, smooth, about), target, halve)
                 if history[-1].curvature_change <= CONVERGED:
                     p = q
                 else:  # the weighted steps did not converge: the uniformly weighted fair state stands
@@ -479,6 +483,13 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     the turn curvature by at most 1e-3 of its size (both rms over the points,
     ``history[-1].curvature_change``), or when that change stalls (from step 15 on, no
     smaller than 0.9 x the least of the three before), at the latest after 30 steps.
+    Where the noise is coarse against the spacing (``optimiser.coarse``: the third-order
+    term the linearisation neglects, (sqrt(2) sigma / l)^3 / 3 at the median chord, over
+    the mean |turn| of the smoothest reference fit, 8 x n sigma^2 below), a step that adds
+    an inflection is first tried at half its length, and damped locally only if that adds
+    one too: there every step breaks the turn signs all along the curve, and the local
+    damping left kinks (glyph census of issue 28, 3 draws: 31 -> 26 of 285 curves missing
+    a target, the 'g' inner run 1.12 -> 0.35 x splprep's error).
 
     One lambda for the whole curve spends the discrepancy on the bias at a narrow feature
     (a limacon's dimple) and under-smooths the rest.  So, once converged with w = 1, the

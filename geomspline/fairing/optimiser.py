@@ -9,13 +9,13 @@ from scipy.ndimage import maximum_filter1d
 
 from ..core.banded import band_solve
 from ..biarc import angles_to_chords
-from ..core.planar import dot, norm, perp
+from ..core.planar import dot, norm, perp, signed_angle, unit_chords
 from ..core.turns import guard, safe_tol, sign_changes, turn_signs
 from .model import linear_model, normal_equations, phi_about, turn_curvature, with_fidelity
 from .plain import point_sides
 from .results import fairing_step
 
-__all__ = ["CONVERGED", "converge"]
+__all__ = ["CONVERGED", "coarse", "converge"]
 
 CONVERGED = 1e-3  # converged: a step changes the curvature by <= this x its size (rms both)
 _MAX_STEPS = 30  # Gauss-Newton steps at most (each a few O(n) banded solves)
@@ -33,7 +33,7 @@ _DAMPINGS = 10  # rounds at most of damping a step locally where it breaks the s
 _LOCAL_STEPS = 10  # Gauss-Newton steps at most to the locally weighted fair state (then the uniform one stands)
 
 
-def converge(problem, p, sigma, history, progress, local=None, kept_signs=None):
+def converge(problem, p, sigma, history, progress, local=None, kept_signs=None, halve=False):
     """Gauss-Newton steps towards the fair state (see ``fair_points``) from the points
     ``p`` (Step 1 done), each point kept within ``problem.radius`` of ``problem.p0``,
     one ``FairingStep`` appended to ``history`` per step.  Stops once a step changes
@@ -43,8 +43,9 @@ def converge(problem, p, sigma, history, progress, local=None, kept_signs=None):
     distance to the data = ``sigma``); else (weights, lambda, about) of a settled run
     (``noise.local_weights``): the locally weighted energy at that fixed lambda, phi
     linearised about the settled points' curvature.  ``kept_signs``: the turn signs the
-    sign penalty holds (default: those of ``p``).  Returns the points, lambda and phi's
-    linearisation."""
+    sign penalty holds (default: those of ``p``).  ``halve``: a step that breaks the sign
+    pattern is tried at half its length before it is damped locally (``coarse``).  Returns
+    the points, lambda and phi's linearisation."""
     closed = problem.closed
     signs = turn_signs(p, closed)
     limit = sign_changes(signs, closed)
@@ -68,7 +69,7 @@ def converge(problem, p, sigma, history, progress, local=None, kept_signs=None):
         signed = kept & (step.need * step.k < 2 * step.floor) if it > 1 else np.zeros(len(step.at), dtype=bool)
         d, smooth = _discrepancy(step, smooth, signed, target, it <= adapt)
         d, kept = _active_sets(step, d, smooth, signed)
-        q, signs = _damped(problem, p, step, d, signs, limit)
+        q, signs = _damped(problem, p, step, d, signs, limit, halve)
         q, signs = _ends_with_neighbours(problem, p, q, signs, limit)
         if local is not None and np.array_equal(q, p):
             break  # every point put back: the weighted steps stall (a change of 0 is no convergence)
@@ -213,8 +214,23 @@ def _moved(problem, p, share, normal):
     return q
 
 
-def _damped(problem, p, step, d, signs, limit):
-    """The step ``d`` (clipped to the discs, within the trust region) taken, damped by 4
+def coarse(fit, sigma, closed):
+    """Whether the noise ``sigma`` is coarse against the spacing of the points ``fit`` (a
+    smooth fit to the data): the third-order term that (6.2.7) linearised neglects, the turn
+    of a chord whose ends move a noise deviation each apart, (sqrt(2) sigma / l)^3 / 3 at the
+    median chord l, exceeds the fit's mean |turn|.  Then the linearised steps break the turn
+    signs all along the curve, and damped locally they leave kinks.  (Census of issue 28, 3
+    draws, the fit at 8 n sigma^2: DejaVu glyph runs, noise 0.4 x the spacing, 1.1-23 x;
+    airfoil surfaces median 0.003 x, at most 1.5 x.)"""
+    u, length = unit_chords(fit, closed)
+    turn = signed_angle(np.roll(u, 1, axis=0), u) if closed else signed_angle(u[:-1], u[1:])
+    spacing = float(np.median(length)) if len(turn) else 0.0
+    return bool(spacing > 0 and (np.sqrt(2.0) * sigma / spacing) ** 3 / 3.0 > np.abs(turn).mean())
+
+
+def _damped(problem, p, step, d, signs, limit, halve=False):
+    """The step ``d`` (clipped to the discs, within the trust region) taken (``halve``: if it
+    breaks the sign pattern, at half its length once: an eighth of the neglected terms), damped by 4
     near the turns where it breaks the sign pattern until it adds no inflection; when
     local damping stops helping (its kinks break signs too), the best try, or that try
     halved everywhere if it breaks fewer, goes to ``turns.guard``.  Returns the points
@@ -225,12 +241,17 @@ def _damped(problem, p, step, d, signs, limit):
     factor = _trust_factor(step, d, n)
     best = None
     held = step.need != 0
-    for _ in range(_DAMPINGS):
+    for r in range(_DAMPINGS):
         q = _moved(problem, p, factor * d, step.normal)
         s_q = turn_signs(q, closed)
         count = sign_changes(s_q, closed)
         if count <= limit:
             return q, s_q
+        if halve and not r:
+            half = _moved(problem, p, 0.5 * factor * d, step.normal)
+            s_half = turn_signs(half, closed)
+            if sign_changes(s_half, closed) <= limit:
+                return half, s_half
         if best is not None and count >= best[0]:
             half = _moved(problem, p, 0.5 * best[2] * d, step.normal)
             if sign_changes(turn_signs(half, closed), closed) < best[0]:
