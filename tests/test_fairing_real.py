@@ -91,6 +91,27 @@ def test_a_rising_nose_at_a_free_end_is_not_taken_for_a_spike(seed, surface):
     assert res.method == "steps" and ratio < 0.9 and tv <= 1.15, (res.method, ratio, tv)
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_a_free_nose_takes_the_floor_before_the_widest_fit():
+    """pmc19sm lower (a census surface, tests/data/airfoils/census), free ends, its census
+    draw (seed 0, noise 0.1 % of the chord, tol = 3 x noise): the steps spike at the nose,
+    and the floor, projected onto their turn signs, takes their place before the smoothest
+    fit within the discs (``floor.unspiked``), which cut the nose by nearly the disc radius:
+    curvature error 0.89 x splprep's, TV(k) 0.22 x the true one's (the widest fit: 1.16 x,
+    0.29 x)."""
+    import zlib
+
+    path = Path(__file__).parent.joinpath("data", "airfoils", "census", "pmc19sm.dat")
+    (name, p, k), = [(name, p, k) for name, p, k, _ in surfaces_of([("pmc19sm", path.read_text(encoding="latin-1"))])
+                     if name.endswith("lower")]
+    sigma = 1e-3 * float(np.ptp(p[:, 0]))
+    rng = np.random.default_rng([zlib.crc32(name.encode()), 0])  # the census's draw (``_census``)
+    q = p + rng.normal(scale=sigma, size=len(p))[:, None] * _normals(p, False)
+    res = fair_points(q, 3 * sigma)
+    ratio, tv, _ = score(q, res, k, False)
+    assert res.inflections_after <= count_inflections(p) and ratio < 1 and tv <= 1.15, (ratio, tv)
+
+
 def test_a_rise_over_a_dense_free_end_is_not_counted():
     """An ellipse's nose (semi-axes 1 and 0.1, curvature 100 at the vertex) on 33 points,
     its first 7 chords under 0.3 x the median: its curvature falls from 96 to 6.7 over

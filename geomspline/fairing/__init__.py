@@ -559,7 +559,11 @@ def fair_points(points, tol, *, iterations=FAIR_DEFAULTS["iterations"], mu=FAIR_
     the floor's TV (``floor.unspiked``), the smoothest fit within the discs takes their
     place, and with no tangent given also the floor's where the floor was kept over them
     and the fit is fairer by ``_tv_of`` with no more inflections (the cosine-spaced NACA
-    0012 upper surface at tol 0.3: TV(k) median 0.50 -> 0.38 x the true curve's).  The
+    0012 upper surface at tol 0.3: TV(k) median 0.50 -> 0.38 x the true curve's); on an
+    open curve with no fixed point the floor itself, on the steps' turn signs, is taken
+    first where it is so much fairer: the widest fit cut a free end's nose by up to the
+    disc radius (airfoil census, free ends, 3 draws: 337 -> 340 of 390 below splprep's
+    error; held-out files 318 -> 331 of 426).  The
     steps' TV is taken there less a free end's rise where it is steady (``_free_rise``: a
     rise, not a zigzag): the flat fits are no bar for a nose (airfoil census, free ends:
     108 -> 112 of 130 below splprep's error, with the dense end's windows of reach 3).

@@ -144,6 +144,11 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None, r
     ``FLOOR_POINTS`` (whose fit ignores them), would move fixed points (``smoothing``'s fit
     puts them back); None where ``p`` is not that spiky, there is no such fit, the
     projection fails or is no fairer by that much, or it crosses itself.
+    On an open curve with no fixed point the floor itself (``reference``), so projected, comes
+    first where it vouches: at the data's discrepancy, it keeps what the widest fit cuts by up
+    to the disc radius, a free end's nose (airfoil census, free ends, 3 draws: 337 -> 340 of
+    390 below splprep's error, held-out files 318 -> 331 of 426; pmc19sm lower 1.16 -> 0.89 x;
+    glyph runs 258 -> 262 of 285).
     ``tangents(q)``: the tangents at which the TVs are taken (default: the optimal ones);
     ``rise(k)``: the part of ``p``'s curvature TV (curvature ``k``) not counted against it."""
     def curvature(q):  # None where two consecutive points coincide (a short closed curve's wide fit shrinks to one)
@@ -162,16 +167,22 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None, r
     vouched = tv(reference) < bar
     if not vouched and not (pinned and k_p is not None and _jumpy(k_p)):
         return None
+    signs = turn_signs(p, closed)
+
+    def on_signs(q, project):  # q on the turn signs of p, fairer than the bar; None where it cannot be
+        if sign_changes(turn_signs(q, closed), closed) > sign_changes(signs, closed) or project:
+            q = sign_projection(p0, radius, q, closed, signs, movable)
+        if q is None or len(crossing_chords(q, closed)) or not tv(q) < bar:
+            return None
+        return q if sign_changes(turn_signs(q, closed), closed) <= sign_changes(signs, closed) else None
+
+    near = on_signs(reference, False) if vouched and not closed and not pinned else None
+    if near is not None:  # free open ends: the floor first
+        return near
     widest = widest(None if vouched else lambda q: tv(q) < bar)
     if widest is None or not tv(widest) < bar:
         return None
-    signs = turn_signs(p, closed)
-    if sign_changes(turn_signs(widest, closed), closed) > sign_changes(signs, closed) or (pinned and
-                                                                                         len(p0) > FLOOR_POINTS):
-        widest = sign_projection(p0, radius, widest, closed, signs, movable)
-    if widest is None or len(crossing_chords(widest, closed)) or not tv(widest) < bar:
-        return None
-    return widest if sign_changes(turn_signs(widest, closed), closed) <= sign_changes(signs, closed) else None
+    return on_signs(widest, pinned and len(p0) > FLOOR_POINTS)
 
 
 def _jumpy(k):
