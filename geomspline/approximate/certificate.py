@@ -16,8 +16,8 @@ the polyline exactly, not on samples.
 
 import numpy as np
 
-from ..core.planar import arc_point, norm, point_arc, point_arc_length
-from .kernels import arc_to_segment, segment_to_arc
+from ..core.planar import arc_point, norm, point_arc
+from .kernels import arc_end, arc_to_segment, segment_to_arc
 
 __all__ = ["chain_deviation", "deviation", "deviation_floor", "nearest_param", "point_at"]
 
@@ -106,7 +106,7 @@ def nearest_param(q, x, near, width=4):
 
 
 def _deviation(q, a, t, k, length, j0, j1, e0, cnt):
-    b = arc_point(a, t, k, length)
+    b = arc_end(a, t, k, length)
     rows = np.repeat(np.arange(len(k)), cnt)
     end = np.cumsum(cnt)
     first = end - cnt
@@ -116,13 +116,11 @@ def _deviation(q, a, t, k, length, j0, j1, e0, cnt):
     np.minimum(e + 1, j1[rows], out=tau[1])
     p, r = point_at(q, tau)
     arc = (_rows(a, rows), _rows(t, rows), k[rows], length[rows], _rows(b, rows))
-    sr = point_arc_length(r, *arc)  # closest arc length of each edge's end vertex
+    far, sr = segment_to_arc(p, r, 0.0, 1.0, *arc, at=r)  # and the closest arc length of each edge's end vertex
     sr[end - 1] = length
     sp = np.concatenate([[0.0], sr[:-1]])  # (the arc length at each edge's start vertex)
     sp[first] = 0.0
-    zero = np.zeros(len(rows))
-    worst = np.maximum(arc_to_segment(arc[0], arc[1], arc[2], np.minimum(sp, sr), np.maximum(sp, sr), p, r),
-                       segment_to_arc(p, r, zero, zero + 1.0, *arc))
+    worst = np.maximum(arc_to_segment(arc[0], arc[1], arc[2], np.minimum(sp, sr), np.maximum(sp, sr), p, r), far)
     return np.maximum.reduceat(worst, first)
 
 
