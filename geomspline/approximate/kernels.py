@@ -22,21 +22,19 @@ __all__ = ["segment_to_arc", "arc_to_segment", "arc_end"]
 _EPS = np.finfo(float).eps
 
 
-def _sinc(x):
-    """``planar.sinc`` of an array, in place."""
-    x *= np.pi
-    np.copyto(x, _EPS, where=x == 0)
-    out = np.sin(x)
-    out /= x
-    return out
-
-
 def _arc_offsets(k, s):
-    """``planar.arc_offsets`` of arrays: the same arithmetic, in fewer passes."""
+    """``planar.arc_offsets`` of arrays: the same arithmetic (``sinc`` of ks / pi and of
+    ks / 2 pi, in one pass), in place."""
     ks = k * s
-    along = _sinc(ks / np.pi)
+    y = np.empty((2,) + ks.shape)
+    np.divide(ks, np.pi, out=y[0])
+    np.divide(ks, 2 * np.pi, out=y[1])
+    y *= np.pi
+    np.copyto(y, _EPS, where=y == 0)
+    sinc = np.sin(y)
+    sinc /= y
+    along, half = sinc
     along *= s
-    half = _sinc(ks / (2 * np.pi))
     ks *= 0.5
     ks *= s
     ks *= half
