@@ -16,35 +16,16 @@ as passes in place over the (candidates, rows) arrays, the rows' values broadcas
 
 import numpy as np
 
+from ..core.planar import arc_offsets
+
 __all__ = ["segment_to_arc", "arc_to_segment", "arc_end"]
 
 
-_EPS = np.finfo(float).eps
-
-
-def _arc_offsets(k, s):
-    """``planar.arc_offsets`` of arrays: the same arithmetic (``sinc`` of ks / pi and of
-    ks / 2 pi, in one pass), in place."""
-    ks = k * s
-    y = np.empty((2,) + ks.shape)
-    np.divide(ks, np.pi, out=y[0])
-    np.divide(ks, 2 * np.pi, out=y[1])
-    y *= np.pi
-    np.copyto(y, _EPS, where=y == 0)
-    sinc = np.sin(y)
-    sinc /= y
-    along, half = sinc
-    along *= s
-    ks *= 0.5
-    ks *= s
-    ks *= half
-    ks *= half
-    return along, ks
 
 
 def arc_end(a, t, k, length):
     """``planar.arc_point`` of the arcs' ends (rows)."""
-    along, across = _arc_offsets(k, length)
+    along, across = arc_offsets(k, length)
     t0, t1 = t[:, 0], t[:, 1]
     b = np.empty_like(a)
     b[:, 0] = a[:, 0] + t0 * along - t1 * across
@@ -162,7 +143,7 @@ def arc_to_segment(a, t, k, lo, hi, p, q):
         s[2:] /= k
         np.mod(s[2:], 2 * np.pi / np.abs(k), out=s[2:])
     _clip_into(s[2:], lo, hi)
-    along, across = _arc_offsets(k, s)  # the arc's points (as arc_point), then their distances to pq
+    along, across = arc_offsets(k, s)  # the arc's points (as arc_point), then their distances to pq
     wx = t0 * along
     wx += a[:, 0]
     wx -= t1 * across

@@ -99,11 +99,21 @@ def sinc(x):
 def arc_offsets(k, s):
     """Local coordinates (along ``t``, along ``perp(t)``) after arc length ``s`` on
     curvature ``k``: ``sin(ks)/k`` and ``(1 - cos(ks))/k``, written with ``sinc``."""
-    ks = k * s
-    along = s * sinc(ks / np.pi)
-    half = sinc(ks / (2 * np.pi))
-    across = 0.5 * ks * s * half * half
-    return along, across
+    ks = np.multiply(k, s)
+    y = np.empty((2,) + ks.shape)  # (both sincs, of ks / pi and ks / 2 pi, in one pass: ``sinc``'s arithmetic)
+    np.divide(ks, np.pi, out=y[0, ...])
+    np.divide(ks, 2 * np.pi, out=y[1, ...])
+    y *= np.pi
+    np.copyto(y, _EPS, where=y == 0)
+    sincs = np.sin(y)
+    sincs /= y
+    along, half = sincs[0, ...], sincs[1, ...]
+    along *= s
+    across = 0.5 * ks
+    across *= s
+    across *= half
+    across *= half
+    return along[()], across[()]
 
 
 def arc_point(a, t, k, s):
