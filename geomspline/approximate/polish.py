@@ -40,6 +40,9 @@ _PER_RUN = 48  # vertices per run in the least-squares fit
 _HOPELESS = 1.5  # a fitted vertex this many tolerances from its segment: give up
 _REACH = 1.15  # ... along the edges before the sixth powers: they will not bring it within tol
 _CORNERED = 4.0  # ... this many: no cut helps (a corner is missing), stop cutting
+_FAR = 20.0  # ... this many, the same vertex worst before and after a round's reassignment: the fit is
+# not converged further (in the photographs' fits so, the converging round ended past _CORNERED, its worst
+# vertex that one)
 _PEERS = 0.9  # a short chain's segments cut at once: their largest residuals this share of the worst's
 MAX_FIT_SEGMENTS = 96  # larger pieces are left to the greedy chain
 LONG = 24  # a chain of more segments is cut wherever its fit is outside tol at once
@@ -453,8 +456,10 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
     """The rounds of least squares (vertices reassigned between them), then the sixth
     powers when that does not certify: (rows or None, states, residuals).  A fit is
     certified where it converges and, once, where its fitted vertices first all come
-    within tol (the fewest segments are found; converging further only moves them).
-    ``poly``: the polyline certified against."""
+    within tol (the fewest segments are found; converging further only moves them).  A
+    fit stuck at a corner (its worst vertex past _FAR tol, before and after the vertices
+    were reassigned) returns before its converging round.  ``poly``: the polyline
+    certified against."""
     free, lo, hi = model.variables(limits)
     inset = 1e-9 * np.maximum(1.0, np.abs(np.where(np.isfinite(lo), lo, 0.0)) + np.abs(np.where(np.isfinite(hi), hi, 0.0)))
     z = np.where(free, np.clip(z, lo + inset, hi - inset), z)
@@ -488,6 +493,10 @@ def _fit_model(q, model, z, turns, pts, seg, closed, tol, limits, picks, changes
     stands = False  # the last round's assignment stood: this round converges it
     for round_ in range(_ROUNDS):
         loose = round_ < _ROUNDS - 1 and not stands
+        if not loose and round_ and np.abs(res).max() > _FAR:  # stuck at a corner: not converged further
+            start = shooting.residuals(z, pts, seg, tol)
+            if np.abs(start).max() > _FAR and np.argmax(np.abs(start)) == np.argmax(np.abs(res)):
+                return None, model, z, seg, start
         z, res = solve(z, pts, seg, again=round_ > 0, loose=loose)
         if found:
             return found[0], model, z, seg, res
