@@ -3,12 +3,23 @@ stalled (issue 28): a step whose every point the guard put back changed the curv
 which counted as converged, and the spiky weighted result replaced the fair state; and a run
 whose end the start hooks.  The census over all glyphs is ``python -m benchmarks --only fairing_census``."""
 
+import zlib
+
 import numpy as np
 import pytest
 
 from benchmarks.bench_fairing import score
 from benchmarks.bench_fairing_census import _normals, glyph_curves
 from geomspline.fairing import fair_points
+
+
+def _census_draw(name):
+    """The census's own draw of the glyph run ``name`` (seeded by its name, as ``_census``):
+    the clean run, its curvature, closed, the noise and the noisy points."""
+    p, k, closed, scale = next((p, k, c, s) for n, p, k, c, s in glyph_curves(name[7]) if n == name)
+    sigma = 0.002 * scale
+    rng = np.random.default_rng([zlib.crc32(name.encode()), 0])
+    return p, k, closed, sigma, p + rng.normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
 
 
 @pytest.mark.extras  # matplotlib's TextPath
@@ -35,15 +46,10 @@ def test_a_hooked_open_end_is_repaired():
     the start bends the last chord by 67 degrees, and an end point moved along its own normal
     only slides along the curve.  Moved along its neighbour's, the repair undoes the hook
     (measured TV 0.91x, error 0.41x splprep's; before: TV 37x, error 24x, last turn 1.17 rad)."""
-    import zlib
-
     from geomspline.core.planar import signed_angle, unit_chords
 
     name = "glyph 'e' contour 0 run 3"
-    p, k, closed, scale = next((p, k, c, s) for n, p, k, c, s in glyph_curves(name[7]) if n == name)
-    sigma = 0.002 * scale
-    rng = np.random.default_rng([zlib.crc32(name.encode()), 0])
-    q = p + rng.normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
+    p, k, closed, sigma, q = _census_draw(name)
     res = fair_points(q, 3 * sigma, closed=closed)
     assert res.max_displacement <= res.radius
     ratio, tv, _ = score(q, res, k, closed)
@@ -63,14 +69,9 @@ def test_a_result_bent_off_the_data_gives_way_to_a_fairer_nearer_fit(name):
     2 / 3 as rough: TV within 1.15 x the true one's (measured 0.61 / 0.19 / 1.04 x), the
     error below splprep's at the same largest displacement (0.42 / 0.79 / 0.04 x), every
     point within the radius, no inflection the clean run lacks."""
-    import zlib
-
     from geomspline.core.turns import sign_changes, turn_signs
 
-    p, k, closed, scale = next((p, k, c, s) for n, p, k, c, s in glyph_curves(name[7]) if n == name)
-    sigma = 0.002 * scale
-    rng = np.random.default_rng([zlib.crc32(name.encode()), 0])
-    q = p + rng.normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
+    p, k, closed, sigma, q = _census_draw(name)
     res = fair_points(q, 3 * sigma, closed=closed)
     assert res.max_displacement <= res.radius
     assert res.inflections_after <= sign_changes(turn_signs(p, closed), closed)
@@ -86,16 +87,11 @@ def test_steps_at_noise_coarse_against_the_spacing_are_halved_not_kinked():
     and damped locally they left kinks the repair flattened (error 1.12 x splprep's, TV 0.68 x).
     A step first halved as a whole: error below splprep's at the same largest displacement
     (measured 0.35 x), TV within 1.15 x the true outline's (0.70 x)."""
-    import zlib
-
     from geomspline.fairing.floor import quiet_fit, smoothing_floor
     from geomspline.fairing.optimiser import coarse
 
     name = "glyph 'g' contour 1 run 1"
-    p, k, closed, scale = next((p, k, c, s) for n, p, k, c, s in glyph_curves(name[7]) if n == name)
-    sigma = 0.002 * scale
-    rng = np.random.default_rng([zlib.crc32(name.encode()), 0])
-    q = p + rng.normal(scale=sigma, size=len(p))[:, None] * _normals(p, closed)
+    p, k, closed, sigma, q = _census_draw(name)
     res = fair_points(q, 3 * sigma, closed=closed)
     fit = smoothing_floor(q, res.radius, res.noise, closed)[2]
     assert coarse(quiet_fit(fit, 8 * len(q) * res.noise ** 2), res.noise, closed)
