@@ -427,11 +427,12 @@ def _reversed_rows(rows, last):
 def _greedy(q, origin, data, tol, search_tol, wrap, limits, strict, tick=None):
     """The greedy chain (``search.chain``) along the refined piece q (``data``: its data
     points); a closed one from a trial junction, and from a second start half a lap on
-    when the first gets stuck."""
+    when the first gets stuck; a strict open one from the other end when it gets stuck,
+    or at once when its start's heading leaves the polyline (``chain``'s ``hopeless``)."""
     if not wrap:
         try:
             return chain(q, 0, len(q) - 1, tol, search_tol, limits, origin=origin, strict=strict, tick=tick,
-                         data=data), q, None
+                         data=data, hopeless=strict), q, None
         except NoChain:
             if not strict:
                 raise

@@ -446,7 +446,7 @@ def trial_junction(q, j, last, tol, tol_search, limits, strict=True, data=None):
 
 
 def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, strict=True, tick=None, data=None,
-          most=None):
+          most=None, hopeless=False):
     """G1 chain along q[start ...] -> list of rows (a, t, k, L, j0, j1, dev).
 
     ``start``: a vertex index (free heading) or a state (J, T, j).  Open (``close``
@@ -458,7 +458,8 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
     (a step one, ending at or before its reach; a bridge two, or two after dropping
     one, ending at most max(_BRIDGES) vertices past its start): a chain short of the
     end with ``most`` - 1 rows is sure, and with ``most`` - 2 when neither its reach nor
-    a bridge from the state before gets to the end.
+    a bridge from the state before gets to the end.  ``hopeless``: NoChain at once when
+    the free start's heading reaches no vertex past the next (it leaves the polyline).
     """
     out = []  # rows (a, t, k, L, j0, j1, dev)
     state = _free_start(q, int(start), last, tol_search, limits, close is None) if not isinstance(start, tuple) else start
@@ -474,6 +475,8 @@ def chain(q, start, last, tol, tol_search, limits, *, close=None, origin=None, s
             r, lo, hi = _reach(q, J[None], T[None], np.array([j]), last, tol_search, limits, close is None,
                                window=_OWN_WINDOW)
             r = int(r[0])
+            if hopeless and len(states) == 1 and r <= j + 1:
+                raise NoChain(q[j], None if origin is None else int(origin[j]))
         else:  # (the step's junction: its reach read with stride 1 as it was ranked)
             r = known
             lo, hi = _prefix(q, J, T, j, r, last, tol_search, limits, close is None)
