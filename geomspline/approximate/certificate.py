@@ -17,7 +17,7 @@ the polyline exactly, not on samples.
 import numpy as np
 
 from ..core.planar import arc_point, norm, point_arc
-from .kernels import arc_end, arc_to_segment, segment_to_arc
+from .kernels import arc_to_segment, segment_to_arc
 
 __all__ = ["chain_deviation", "deviation", "deviation_floor", "nearest_param", "point_at"]
 
@@ -106,7 +106,7 @@ def nearest_param(q, x, near, width=4):
 
 
 def _deviation(q, a, t, k, length, j0, j1, e0, cnt):
-    b = arc_end(a, t, k, length)
+    b = arc_point(a, t, k, length)
     rows = np.repeat(np.arange(len(k)), cnt)
     end = np.cumsum(cnt)
     first = end - cnt

@@ -18,19 +18,7 @@ import numpy as np
 
 from ..core.planar import arc_offsets
 
-__all__ = ["segment_to_arc", "arc_to_segment", "arc_end"]
-
-
-
-
-def arc_end(a, t, k, length):
-    """``planar.arc_point`` of the arcs' ends (rows)."""
-    along, across = arc_offsets(k, length)
-    t0, t1 = t[:, 0], t[:, 1]
-    b = np.empty_like(a)
-    b[:, 0] = a[:, 0] + t0 * along - t1 * across
-    b[:, 1] = a[:, 1] + t1 * along + t0 * across
-    return b
+__all__ = ["segment_to_arc", "arc_to_segment"]
 
 
 def _clip_into(c, lo, hi):

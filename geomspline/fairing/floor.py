@@ -168,13 +168,14 @@ def unspiked(p0, p, radius, widest, reference, closed, movable, tangents=None, r
     if not vouched and not (pinned and k_p is not None and _jumpy(k_p)):
         return None
     signs = turn_signs(p, closed)
+    changes = sign_changes(signs, closed)
 
     def on_signs(q, project):  # q on the turn signs of p, fairer than the bar; None where it cannot be
-        if sign_changes(turn_signs(q, closed), closed) > sign_changes(signs, closed) or project:
+        if sign_changes(turn_signs(q, closed), closed) > changes or project:
             q = sign_projection(p0, radius, q, closed, signs, movable)
         if q is None or len(crossing_chords(q, closed)) or not tv(q) < bar:
             return None
-        return q if sign_changes(turn_signs(q, closed), closed) <= sign_changes(signs, closed) else None
+        return q if sign_changes(turn_signs(q, closed), closed) <= changes else None
 
     near = on_signs(reference, False) if vouched and not closed and not pinned else None
     if near is not None:  # free open ends: the floor first
